@@ -1,0 +1,137 @@
+"""Argument checks shared by every package (internal).
+
+Each check raises a specific :mod:`tactile_grasp.exceptions` error whose message names
+the argument, its value and what was expected. Use them in constructors and at API
+boundaries, never ``assert`` (skipped under ``python -O``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from .exceptions import (
+    InputError,
+    NegativeValueError,
+    NonFiniteError,
+    OutOfRangeError,
+    ShapeError,
+    UnknownNameError,
+)
+
+__all__ = [
+    "as_array",
+    "as_finite_float",
+    "check_positive",
+    "check_nonnegative",
+    "check_range",
+    "check_name",
+    "check_unit_vector",
+]
+
+
+def _shape_text(shape: Sequence[int | None]) -> str:
+    return (
+        "("
+        + ", ".join("N" if s is None else str(s) for s in shape)
+        + ("," if len(shape) == 1 else "")
+        + ")"
+    )
+
+
+def as_array(
+    name: str,
+    value: Any,
+    shape: Sequence[int | None] | None = None,
+    *,
+    finite: bool = True,
+    dtype: Any = float,
+    allow_nan: bool = False,
+) -> np.ndarray:
+    """Convert an array-like to ``np.ndarray`` and check its shape and finiteness.
+
+    Args:
+        name: argument name used in error messages.
+        value: array-like.
+        shape: expected shape; ``None`` entries match any size.
+        finite: reject NaN and inf.
+        allow_nan: accept NaN (but not inf) even when ``finite`` is set (masked taxels).
+    """
+    try:
+        arr = np.asarray(value, dtype=dtype)
+    except (TypeError, ValueError) as exc:
+        raise InputError(name, value, "an array of numbers") from exc
+    if shape is not None:
+        if arr.ndim != len(shape) or any(
+            s is not None and a != s for a, s in zip(arr.shape, shape)
+        ):
+            raise ShapeError(name, arr.shape, _shape_text(shape))
+    if finite and arr.dtype.kind in "fc":
+        bad = ~np.isfinite(arr)
+        if allow_nan:
+            bad &= ~np.isnan(arr)
+        n_bad = int(np.count_nonzero(bad))
+        if n_bad:
+            raise NonFiniteError(name, n_bad, arr.size)
+    return arr
+
+
+def as_finite_float(name: str, value: Any) -> float:
+    """A finite Python float, or an :class:`InputError` naming ``name``."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(name, value, "a number") from exc
+    if not np.isfinite(out):
+        raise NonFiniteError(name, 1, 1)
+    return out
+
+
+def check_positive(name: str, value: Any, unit: str = "") -> float:
+    """A finite float > 0."""
+    out = as_finite_float(name, value)
+    if out <= 0.0:
+        raise NegativeValueError(name, value, f"a positive number{' in ' + unit if unit else ''}")
+    return out
+
+
+def check_nonnegative(name: str, value: Any, unit: str = "") -> float:
+    """A finite float >= 0."""
+    out = as_finite_float(name, value)
+    if out < 0.0:
+        raise NegativeValueError(name, value, f"a number >= 0{' in ' + unit if unit else ''}")
+    return out
+
+
+def check_range(
+    name: str, value: Any, low: float, high: float, *, inclusive: bool = True, unit: str = ""
+) -> float:
+    """A finite float in [low, high] (or (low, high) when ``inclusive`` is False)."""
+    out = as_finite_float(name, value)
+    ok = low <= out <= high if inclusive else low < out < high
+    if not ok:
+        br = "[]" if inclusive else "()"
+        u = f" {unit}" if unit else ""
+        raise OutOfRangeError(name, value, f"a number in {br[0]}{low}, {high}{br[1]}{u}")
+    return out
+
+
+def check_name(name: str, value: Any, valid: Iterable[str]) -> str:
+    """``value`` must be one of ``valid``; the error lists them."""
+    valid = list(valid)
+    if value not in valid:
+        raise UnknownNameError(name, value, valid)
+    return value
+
+
+def check_unit_vector(name: str, value: Any, dim: int = 3, tol: float = 1e-6) -> np.ndarray:
+    """A finite vector of length ``dim`` with norm 1 within ``tol``."""
+    arr = as_array(name, value, (dim,))
+    norm = float(np.linalg.norm(arr))
+    if abs(norm - 1.0) > tol:
+        raise InputError(
+            name, value, f"a unit vector (norm 1 within {tol:g})", f"norm is {norm:.6g}"
+        )
+    return arr

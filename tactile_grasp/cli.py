@@ -1,0 +1,74 @@
+"""The ``tactile-grasp`` command.
+
+Each subcommand lives in its own module under :mod:`tactile_grasp.commands`; a module
+defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args) -> CommandResult``.
+This file only dispatches and prints: a readable summary by default, or exactly one
+JSON object on stdout with ``--json``. Progress bars and logs go to stderr, so the
+JSON stays machine-readable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from collections.abc import Sequence
+
+from .commands import COMMANDS, CommandResult
+from .exceptions import TactileGraspError
+
+__all__ = ["main", "build_parser"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="tactile-grasp",
+        description="Grasp planning driven by 3-axis tactile vector arrays.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMANDS:
+        module = importlib.import_module(f"tactile_grasp.commands.{name}")
+        p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
+        p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+        module.add_arguments(p)
+        p.set_defaults(_module=module)
+    return parser
+
+
+def _to_jsonable(obj):
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): _to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _to_jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, float) and (obj != obj or obj in (float("inf"), float("-inf"))):
+        return None
+    return obj
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        result: CommandResult = args._module.run(args)
+    except TactileGraspError as exc:
+        if getattr(args, "json", False):
+            print(json.dumps({"error": type(exc).__name__, "message": str(exc)}))
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(_to_jsonable(result.data), allow_nan=False))
+    else:
+        print(result.summary)
+    return result.exit_code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,74 @@
+import json
+import math
+
+import numpy as np
+import pytest
+
+from tactile_grasp import _checks
+from tactile_grasp.cli import main
+from tactile_grasp.exceptions import (
+    InputError,
+    NegativeValueError,
+    NonFiniteError,
+    ShapeError,
+    TactileGraspError,
+    UnknownNameError,
+)
+
+
+def test_shape_error_names_argument_and_expected_shape():
+    with pytest.raises(ShapeError) as info:
+        _checks.as_array("forces", np.zeros((4, 4)), (None, None, 3))
+    msg = str(info.value)
+    assert "forces" in msg and "(4, 4)" in msg and "(N, N, 3)" in msg
+    assert isinstance(info.value, TactileGraspError)
+
+
+def test_nonfinite_error_counts_bad_values():
+    x = np.ones(10)
+    x[[2, 5]] = [np.nan, np.inf]
+    with pytest.raises(NonFiniteError) as info:
+        _checks.as_array("load", x)
+    assert info.value.count == 2 and "load" in str(info.value)
+    # NaN may be allowed (masked taxels), inf never
+    with pytest.raises(NonFiniteError):
+        _checks.as_array("load", x, allow_nan=True)
+    y = np.ones(3)
+    y[0] = np.nan
+    assert np.isnan(_checks.as_array("load", y, allow_nan=True)[0])
+
+
+def test_negative_and_range_checks():
+    with pytest.raises(NegativeValueError) as info:
+        _checks.check_nonnegative("normal_force", -1.0, "N")
+    assert "normal_force=-1.0" in str(info.value) and ">= 0" in str(info.value)
+    with pytest.raises(NegativeValueError):
+        _checks.check_positive("pitch", 0.0)
+    assert _checks.check_range("mu", 0.5, 0.0, 2.0) == 0.5
+    with pytest.raises(InputError):
+        _checks.check_range("mu", 3.0, 0.0, 2.0)
+    with pytest.raises(NonFiniteError):
+        _checks.check_positive("pitch", math.nan)
+
+
+def test_unknown_name_lists_valid_names():
+    with pytest.raises(UnknownNameError) as info:
+        _checks.check_name("object", "spanner", ["screwdriver", "hex_key"])
+    assert "spanner" in str(info.value)
+    assert "hex_key, screwdriver" in str(info.value)
+    assert isinstance(info.value, KeyError) and isinstance(info.value, ValueError)
+
+
+def test_unit_vector_check():
+    _checks.check_unit_vector("normal", [0, 0, 1])
+    with pytest.raises(InputError) as info:
+        _checks.check_unit_vector("normal", [0, 0, 2])
+    assert "norm is 2" in str(info.value)
+
+
+def test_bench_and_validate_print_one_json_object(capsys):
+    assert main(["bench", "--json", "--scale", "0.02", "--only", "__none__"]) == 0
+    out = capsys.readouterr().out
+    data = json.loads(out)
+    assert "results" in data
+    assert out.strip().count("\n") == 0
