@@ -1,0 +1,50 @@
+"""Contact mechanics: closed-form Hertz/punch formulas and the elastic pad solver.
+
+* :mod:`.hertz` — effective modulus (paper Eq. 2), Hertz sphere (paper Eq. 1) and
+  cylinder, Boussinesq flat punch, onset of yield.
+* :mod:`.elastic` — FFT-accelerated elastic half-space with a Polonsky–Keer
+  conjugate-gradient normal contact solver (load or displacement control).
+* :mod:`.layer` — optional finite-thickness correction (pad bonded to a rigid finger).
+* :mod:`.friction` — friction cones (point, soft-finger); owned and exported by the
+  grasp engineer, who adds its import line below.
+
+All quantities in SI units (m, N, Pa).
+"""
+
+from .elastic import ElasticHalfSpace, NormalContactSolution, influence_kernel, solve_normal_contact
+from .hertz import (
+    YIELD_PRESSURE_FACTOR,
+    FlatPunchResult,
+    HertzCylinderResult,
+    HertzSphereResult,
+    YieldOnsetResult,
+    effective_modulus,
+    flat_punch,
+    hertz_cylinder,
+    hertz_sphere,
+    hertz_sphere_at_approach,
+    yield_onset,
+)
+from .layer import layer_compliance_factor
+
+# friction exports (friction.py) are added by the grasp engineer
+
+__all__ = [
+    "ElasticHalfSpace",
+    "NormalContactSolution",
+    "solve_normal_contact",
+    "influence_kernel",
+    "effective_modulus",
+    "HertzSphereResult",
+    "hertz_sphere",
+    "hertz_sphere_at_approach",
+    "HertzCylinderResult",
+    "hertz_cylinder",
+    "FlatPunchResult",
+    "flat_punch",
+    "YieldOnsetResult",
+    "yield_onset",
+    "YIELD_PRESSURE_FACTOR",
+    "layer_compliance_factor",
+]
+from .friction import *  # noqa: E402, F403  (friction cones: names in friction.__all__)
