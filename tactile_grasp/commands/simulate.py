@@ -1,0 +1,166 @@
+"""``tactile-grasp simulate``: one physically simulated tactile frame."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import CommandResult
+
+NAME = "simulate"
+HELP = "simulate one 3-axis tactile frame of a catalogue object pressed on a pad"
+
+
+def add_arguments(parser) -> None:
+    from tactile_grasp.sensor.faults import FAULT_PRESETS
+    from tactile_grasp.sensor.pad import DEFAULT_PAD, pad_names
+
+    parser.add_argument("--object", required=True, metavar="NAME", help="catalogue object name")
+    parser.add_argument(
+        "--pad",
+        default=DEFAULT_PAD,
+        metavar="NAME",
+        help=f"pad preset ({', '.join(pad_names())}; default {DEFAULT_PAD})",
+    )
+    parser.add_argument(
+        "--surface",
+        default=None,
+        metavar="NAME",
+        help="contact surface of the object (default: its first)",
+    )
+    load = parser.add_mutually_exclusive_group()
+    load.add_argument(
+        "--force", type=float, default=None, metavar="N", help="normal load [N] (default 2)"
+    )
+    load.add_argument(
+        "--depth-mm",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="indentation depth [mm] instead of a load",
+    )
+    parser.add_argument(
+        "--offset-mm",
+        type=float,
+        nargs=2,
+        default=(0.0, 0.0),
+        metavar=("X", "Y"),
+        help="grasp offset [mm]: along the contact surface (X) and across it (Y)",
+    )
+    parser.add_argument(
+        "--angle-deg",
+        type=float,
+        default=0.0,
+        metavar="A",
+        help="in-plane angle of the object on the pad [deg]",
+    )
+    parser.add_argument(
+        "--roll-deg",
+        type=float,
+        default=None,
+        metavar="R",
+        help="roll of the object about its axis [deg] (edge contacts)",
+    )
+    parser.add_argument(
+        "--tangential",
+        type=float,
+        nargs=2,
+        default=(0.0, 0.0),
+        metavar=("FX", "FY"),
+        help="tangential load on the pad [N]",
+    )
+    parser.add_argument(
+        "--torsion",
+        type=float,
+        default=0.0,
+        metavar="NM",
+        help="torsion about the pad normal through the centre of pressure [N·m]",
+    )
+    parser.add_argument(
+        "--faults",
+        default="none",
+        choices=sorted(FAULT_PRESETS),
+        help="sensor non-idealities preset (default none)",
+    )
+    parser.add_argument(
+        "--temperature-k", type=float, default=293.15, metavar="K", help="pad temperature [K]"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor faults/noise")
+    parser.add_argument(
+        "--png", default=None, metavar="FILE", help="save a heat map with tangential arrows"
+    )
+
+
+def run(args) -> CommandResult:
+    from tactile_grasp.sensor import get_pad, simulate
+
+    pad = get_pad(args.pad)
+    pose = {
+        "offset": args.offset_mm[0] * 1e-3,
+        "lateral": args.offset_mm[1] * 1e-3,
+        "angle": math.radians(args.angle_deg),
+    }
+    if args.surface is not None:
+        pose["surface"] = args.surface
+    if args.roll_deg is not None:
+        pose["roll"] = math.radians(args.roll_deg)
+    frame = simulate(
+        pad,
+        args.object,
+        normal_force=args.force,
+        depth=None if args.depth_mm is None else args.depth_mm * 1e-3,
+        tangential_force=tuple(args.tangential),
+        torsion=args.torsion,
+        temperature=args.temperature_k,
+        sensor=None if args.faults == "none" else args.faults,
+        seed=args.seed,
+        **pose,
+    )
+    truth = frame.truth
+    tot = frame.total_force
+    png = None
+    if args.png:
+        from tactile_grasp.sensor.plot import save_frame_png
+
+        png = str(save_frame_png(frame, args.png))
+    lines = [
+        f"object {truth.object_name} on pad {pad.name} ({pad.rows}x{pad.cols} taxels, "
+        f"{pad.pitch * 1e3:g} mm pitch), faults {args.faults}",
+        f"applied  F = ({truth.applied_force[0]:.4f}, {truth.applied_force[1]:.4f}, "
+        f"{truth.applied_force[2]:.4f}) N, Mz = {truth.applied_torsion * 1e3:.4f} N·mm",
+        f"frame    F = ({tot[0]:.4f}, {tot[1]:.4f}, {tot[2]:.4f}) N, "
+        f"Mz = {frame.torsion * 1e3:.4f} N·mm (about the centre of pressure)",
+        f"contact  {int(truth.contact_mask.sum())} taxels, "
+        f"area {truth.contact_area * 1e6:.2f} mm², "
+        f"peak {truth.peak_pressure / 1e3:.1f} kPa, approach {truth.approach * 1e3:.3f} mm",
+        f"friction mu = {truth.friction_coefficient:g}, slip fraction {truth.slip_fraction:.2f}"
+        + (" (GROSS SLIP: friction cannot hold the load)" if truth.gross_slip else ""),
+        f"COG offset {truth.cog_offset * 1e3:.2f} mm, axis angle "
+        f"{math.degrees(truth.axis_angle):.1f} deg",
+        f"boxes    {len(truth.boxes)}: "
+        + ", ".join(
+            f"face {f} {tuple(int(v) for v in b)}" for b, f in zip(truth.boxes, truth.box_face_ids)
+        ),
+    ]
+    n_sat = int(frame.saturated.sum())
+    if n_sat:
+        lines.append(f"WARNING  {n_sat} taxels saturated")
+    if png:
+        lines.append(f"picture  {png}")
+    data = {
+        "object": truth.object_name,
+        "pad": pad.to_dict(),
+        "faults": args.faults,
+        "seed": args.seed,
+        "total_force_N": [float(v) for v in tot],
+        "torsion_Nm": frame.torsion,
+        "centre_of_pressure_m": frame.centre_of_pressure.tolist(),
+        "saturated_taxels": n_sat,
+        "invalid_taxels": int((~frame.valid).sum()),
+        "temperature_K": frame.temperature,
+        "truth": truth.to_dict(),
+        "forces_N": np.where(np.isfinite(frame.forces), frame.forces, np.nan).tolist(),
+        "png": png,
+    }
+    return CommandResult("\n".join(lines), data)

@@ -1,0 +1,359 @@
+"""Sensor non-idealities: :class:`FaultConfig` and the stateful :class:`TactileSensor`.
+
+A :class:`TactileSensor` turns ideal (physically simulated) frames into measured ones.
+It draws, once and from its seed, a per-taxel realisation of the faults (which taxels
+are dead or shorted, offsets, gains, temperature coefficients) and keeps the offset
+drift state between reads. Per taxel ``i`` and axis ``a`` (x, y, n), with full scale
+``FS_a`` (the pad's shear / normal range) and ``ΔT = T - T_ref``, the reading is
+
+    m = clip( g_i(T)·(f_i + c·Σ_{j∈N4(i)} f_j) + o_i(T, t) + σ·FS_a·ε , ±FS_a )
+    g_i(T) = (1 + γ_i)·(1 + β_i·ΔT),     o_i(T, t) = FS_a·(o_i + α_i·ΔT) + d_i(t)
+
+with crosstalk ``c`` to the four neighbours (zero beyond the border), static gain
+error ``γ_i ~ N(0, gain_std)``, gain temperature coefficient
+``β_i ~ N(temp_gain_mean, temp_gain_std)`` [1/K], static offset
+``o_i ~ N(0, offset_std)``, offset temperature coefficient ``α_i ~ N(0, temp_offset_std)``
+[1/K] (fractions of full scale), a random-walk drift ``d_i(t)`` with
+``d_i(t+Δt) = d_i(t) + drift_rate·FS_a·sqrt(Δt)·ε`` and white noise of ``σ = noise``
+of full scale. Then shorted pairs (4-neighbour pairs) both read the mean of the two
+signals, and dead taxels read NaN (``dead_mode="nan"``: the driver flags them) or 0
+on all axes (``dead_mode="zero"``: stuck, unflagged). Saturation clips every axis at
+its full scale and is recorded in ``frame.saturated`` (never silent).
+
+Assumptions: linear transduction (gain and offset per taxel and axis), linear
+temperature dependence of both around ``T_ref``; crosstalk is static, symmetric and
+nearest-neighbour (mechanical spreading in the elastomer and electrical coupling);
+noise is white, Gaussian and independent between taxels and axes.
+
+Presets (``FAULT_PRESETS``): ``"none"`` (ideal), ``"default"`` (2 % FS noise, 5 % dead
+taxels flagged NaN, temperature effects on, 1 % crosstalk, small offset/gain spread
+and drift; the closed-loop issue uses exactly this), ``"harsh"`` (5 % noise, 10 % dead
+taxels stuck at 0, 4 % crosstalk, 2 % of taxels shorted, stronger temperature and
+drift effects).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from .._checks import as_finite_float, check_name, check_nonnegative, check_positive, check_range
+from ..exceptions import InputError
+from .frame import TactileFrame
+from .pad import TactilePad, get_pad
+
+__all__ = ["FaultConfig", "FAULT_PRESETS", "get_faults", "TactileSensor"]
+
+_DEAD_MODES = ("nan", "zero")
+
+
+@dataclass(frozen=True)
+class FaultConfig:
+    """Switchable sensor non-idealities (fractions are of the per-axis full scale).
+
+    Attributes:
+        noise: white-noise standard deviation, fraction of full scale [-].
+        crosstalk: fraction of each 4-neighbour's force added to a taxel [-].
+        saturation: clip readings at the per-taxel range (recorded in ``saturated``).
+        dead_fraction: fraction of taxels that are dead [-].
+        dead_mode: ``"nan"`` (flagged by the driver) or ``"zero"`` (stuck at 0).
+        shorted_fraction: fraction of taxels in shorted neighbour pairs [-].
+        offset_std: static offset spread at ``reference_temperature``, fraction FS [-].
+        gain_std: static relative gain spread [-].
+        drift_rate: offset random walk, fraction FS per sqrt(second) [1/sqrt(s)].
+        temp_offset_std: spread of the offset temperature coefficient, fraction FS per
+            kelvin [1/K].
+        temp_gain_mean: mean relative gain temperature coefficient [1/K].
+        temp_gain_std: spread of the relative gain temperature coefficient [1/K].
+        reference_temperature: temperature at which the temperature terms vanish [K].
+    """
+
+    noise: float = 0.0
+    crosstalk: float = 0.0
+    saturation: bool = True
+    dead_fraction: float = 0.0
+    dead_mode: str = "nan"
+    shorted_fraction: float = 0.0
+    offset_std: float = 0.0
+    gain_std: float = 0.0
+    drift_rate: float = 0.0
+    temp_offset_std: float = 0.0
+    temp_gain_mean: float = 0.0
+    temp_gain_std: float = 0.0
+    reference_temperature: float = 293.15
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        for name in (
+            "noise",
+            "offset_std",
+            "gain_std",
+            "drift_rate",
+            "temp_offset_std",
+            "temp_gain_std",
+        ):
+            set_(self, name, check_nonnegative(name, getattr(self, name)))
+        set_(self, "crosstalk", check_range("crosstalk", self.crosstalk, 0.0, 0.2))
+        set_(self, "dead_fraction", check_range("dead_fraction", self.dead_fraction, 0.0, 1.0))
+        set_(
+            self,
+            "shorted_fraction",
+            check_range("shorted_fraction", self.shorted_fraction, 0.0, 1.0),
+        )
+        set_(
+            self,
+            "temp_gain_mean",
+            check_range("temp_gain_mean", self.temp_gain_mean, -0.05, 0.05, unit="1/K"),
+        )
+        set_(
+            self,
+            "reference_temperature",
+            check_positive("reference_temperature", self.reference_temperature, "K"),
+        )
+        check_name("dead_mode", self.dead_mode, _DEAD_MODES)
+        if not isinstance(self.saturation, (bool, np.bool_)):
+            raise InputError("saturation", self.saturation, "True or False")
+
+    @property
+    def temperature_effects(self) -> bool:
+        """Whether any temperature term is on."""
+        return bool(self.temp_offset_std or self.temp_gain_mean or self.temp_gain_std)
+
+    def with_(self, **changes: Any) -> FaultConfig:
+        """A copy with some switches changed."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+FAULT_PRESETS: dict[str, FaultConfig] = {
+    "none": FaultConfig(saturation=True),
+    "default": FaultConfig(
+        noise=0.02,
+        crosstalk=0.01,
+        dead_fraction=0.05,
+        dead_mode="nan",
+        offset_std=0.01,
+        gain_std=0.03,
+        drift_rate=0.001,
+        temp_offset_std=0.003,
+        temp_gain_mean=-0.002,
+        temp_gain_std=0.001,
+    ),
+    "harsh": FaultConfig(
+        noise=0.05,
+        crosstalk=0.04,
+        dead_fraction=0.10,
+        dead_mode="zero",
+        shorted_fraction=0.02,
+        offset_std=0.03,
+        gain_std=0.08,
+        drift_rate=0.005,
+        temp_offset_std=0.006,
+        temp_gain_mean=-0.004,
+        temp_gain_std=0.002,
+    ),
+}
+
+
+def get_faults(faults: str | FaultConfig | None) -> FaultConfig:
+    """A :class:`FaultConfig` from a preset name (``None`` means ``"none"``)."""
+    if faults is None:
+        return FAULT_PRESETS["none"]
+    if isinstance(faults, FaultConfig):
+        return faults
+    check_name("faults", faults, FAULT_PRESETS)
+    return FAULT_PRESETS[faults]
+
+
+def _neighbour_sum(f: np.ndarray) -> np.ndarray:
+    out = np.zeros_like(f)
+    out[1:] += f[:-1]
+    out[:-1] += f[1:]
+    out[:, 1:] += f[:, :-1]
+    out[:, :-1] += f[:, 1:]
+    return out
+
+
+class TactileSensor:
+    """A pad with one seeded realisation of its faults and its drift state.
+
+    Args:
+        pad: the pad (or a preset name).
+        faults: a :class:`FaultConfig` or a preset name (``"none"``, ``"default"``,
+            ``"harsh"``).
+        seed: seed of the fault realisation and of the noise/drift stream.
+
+    Attributes:
+        dead: (rows, cols) bool, dead taxels.
+        shorted_pairs: (k, 2, 2) int, ``[[r1, c1], [r2, c2]]`` of each shorted pair.
+        gain0, offset0: (rows, cols, 3) static gain factor [-] and offset [N].
+        gain_tc: (rows, cols, 3) relative gain temperature coefficient [1/K].
+        offset_tc: (rows, cols, 3) offset temperature coefficient [N/K].
+        drift: (rows, cols, 3) current drift offset [N].
+    """
+
+    def __init__(
+        self,
+        pad: TactilePad | str,
+        faults: FaultConfig | str | None = "default",
+        seed: int | None = 0,
+    ):
+        self.pad = get_pad(pad)
+        self.faults = get_faults(faults)
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
+            raise InputError("seed", seed, "an integer or None")
+        self.seed = seed
+        ss = np.random.SeedSequence(seed)
+        real_ss, noise_ss = ss.spawn(2)
+        self._noise_seed = noise_ss
+        rng = np.random.default_rng(real_ss)
+        fc = self.faults
+        pad_ = self.pad
+        shape3 = (pad_.rows, pad_.cols, 3)
+        fs = pad_.full_scale
+        n = pad_.rows * pad_.cols
+        order = rng.permutation(n)
+        n_dead = int(round(fc.dead_fraction * n))
+        dead = np.zeros(n, bool)
+        dead[order[:n_dead]] = True
+        self.dead = dead.reshape(pad_.shape)
+        self.shorted_pairs = self._draw_shorts(rng, int(round(fc.shorted_fraction * n / 2)))
+        self.gain0 = 1.0 + fc.gain_std * rng.standard_normal(shape3)
+        self.offset0 = fc.offset_std * fs * rng.standard_normal(shape3)
+        self.gain_tc = fc.temp_gain_mean + fc.temp_gain_std * rng.standard_normal(shape3)
+        self.offset_tc = fc.temp_offset_std * fs * rng.standard_normal(shape3)
+        for a in (
+            self.dead,
+            self.shorted_pairs,
+            self.gain0,
+            self.offset0,
+            self.gain_tc,
+            self.offset_tc,
+        ):
+            a.setflags(write=False)
+        self.reset()
+
+    def _draw_shorts(self, rng: np.random.Generator, k: int) -> np.ndarray:
+        rows, cols = self.pad.shape
+        if k <= 0:
+            return np.zeros((0, 2, 2), dtype=int)
+        pairs: list[tuple[tuple[int, int], tuple[int, int]]] = []
+        used = np.array(self.dead, copy=True)  # dead taxels are not also shorted
+        cand = [((r, c), (r, c + 1)) for r in range(rows) for c in range(cols - 1)]
+        cand += [((r, c), (r + 1, c)) for r in range(rows - 1) for c in range(cols)]
+        for i in rng.permutation(len(cand)) if cand else []:
+            if len(pairs) >= k:
+                break
+            a, b = cand[i]
+            if used[a] or used[b]:
+                continue
+            used[a] = used[b] = True
+            pairs.append((a, b))
+        return np.array(pairs, dtype=int).reshape(-1, 2, 2)
+
+    def reset(self) -> None:
+        """Restart the noise/drift stream (same seed → same sequence of readings)."""
+        self._rng = np.random.default_rng(self._noise_seed)
+        self.drift = np.zeros((self.pad.rows, self.pad.cols, 3))
+        self._last_time: float | None = None
+
+    @property
+    def shorted(self) -> np.ndarray:
+        """(rows, cols) bool, taxels in a shorted pair."""
+        m = np.zeros(self.pad.shape, bool)
+        for (r1, c1), (r2, c2) in self.shorted_pairs:
+            m[r1, c1] = m[r2, c2] = True
+        return m
+
+    def gain(self, temperature: float) -> np.ndarray:
+        """(rows, cols, 3) total gain factor at ``temperature`` [K]."""
+        dT = temperature - self.faults.reference_temperature
+        return self.gain0 * (1.0 + self.gain_tc * dT)
+
+    def offset(self, temperature: float) -> np.ndarray:
+        """(rows, cols, 3) offset [N] at ``temperature`` [K] (without drift)."""
+        dT = temperature - self.faults.reference_temperature
+        return self.offset0 + self.offset_tc * dT
+
+    def measure(
+        self, forces: np.ndarray, temperature: float, timestamp: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Measured forces and saturation mask for ideal taxel ``forces`` [N].
+
+        Args:
+            forces: (rows, cols, 3) ideal forces (fx, fy, fn) [N].
+            temperature: pad temperature [K].
+            timestamp: time of the reading [s], not earlier than the previous one.
+
+        Returns:
+            (measured (rows, cols, 3) [N], saturated (rows, cols) bool).
+        """
+        pad, fc = self.pad, self.faults
+        f = np.array(forces, dtype=float)
+        if f.shape != (pad.rows, pad.cols, 3):
+            from ..exceptions import ShapeError
+
+            raise ShapeError("forces", f.shape, f"({pad.rows}, {pad.cols}, 3)")
+        T = check_positive("temperature", temperature, "K")
+        t = as_finite_float("timestamp", timestamp)
+        if self._last_time is not None and t < self._last_time:
+            raise InputError(
+                "timestamp", t, f"a time >= the previous reading's {self._last_time} s"
+            )
+        fs = pad.full_scale
+        if fc.drift_rate > 0.0 and self._last_time is not None:
+            dt = t - self._last_time
+            self.drift = self.drift + fc.drift_rate * fs * np.sqrt(dt) * self._rng.standard_normal(
+                self.drift.shape
+            )
+        self._last_time = t
+        m = f
+        if fc.crosstalk > 0.0:
+            m = m + fc.crosstalk * _neighbour_sum(m)
+        m = self.gain(T) * m + self.offset(T) + self.drift
+        if fc.noise > 0.0:
+            m = m + fc.noise * fs * self._rng.standard_normal(m.shape)
+        for (r1, c1), (r2, c2) in self.shorted_pairs:
+            mean = 0.5 * (m[r1, c1] + m[r2, c2])
+            m[r1, c1] = mean
+            m[r2, c2] = mean
+        if fc.saturation:
+            clipped = np.clip(m, -fs, fs)
+            sat = (clipped != m).any(axis=-1)
+            m = clipped
+        else:
+            sat = (np.abs(m) > fs).any(axis=-1)
+        if fc.dead_mode == "nan":
+            m[self.dead] = np.nan
+        else:
+            m[self.dead] = 0.0
+        sat &= ~self.dead
+        return m, sat
+
+    def read(
+        self, frame: TactileFrame, temperature: float | None = None, timestamp: float | None = None
+    ) -> TactileFrame:
+        """The measured version of an ideal ``frame`` (its truth is kept).
+
+        Args:
+            frame: ideal frame of this sensor's pad.
+            temperature: pad temperature [K] (default: the frame's).
+            timestamp: time [s] (default: the frame's).
+        """
+        if not isinstance(frame, TactileFrame):
+            raise InputError("frame", frame, "a TactileFrame")
+        if frame.pad != self.pad:
+            raise InputError("frame", frame.pad.name, f"a frame of pad {self.pad.name!r}")
+        T = frame.temperature if temperature is None else temperature
+        t = frame.timestamp if timestamp is None else timestamp
+        m, sat = self.measure(frame.forces, T, t)
+        meta = dict(frame.meta)
+        meta["faults"] = self.faults.to_dict()
+        meta["sensor_seed"] = self.seed
+        return frame.with_forces(
+            m, temperature=T, timestamp=t, saturated=sat, measured=True, meta=meta
+        )

@@ -1,0 +1,326 @@
+"""Tactile frames: :class:`TactileFrame` (what the pad reads) and :class:`FrameTruth`.
+
+Force convention (CONTRIBUTING.md): ``forces[r, c] = (fx, fy, fn)`` [N]; ``fx, fy``
+are the tangential traction the object applies to the pad, integrated over the taxel,
+in pad x/y axes; ``fn >= 0`` is the compressive normal component (the force on the
+pad, as a pad-frame vector, is ``(fx, fy, -fn)``). NaN marks an invalid (dead,
+driver-flagged) taxel; consumers must mask it (``frame.valid``). Inf is never allowed.
+
+Torsion is the moment of the tangential taxel forces about the pad normal (+z, right
+handed), ``M = Σ (x - px)·fy - (y - py)·fx`` with taxel centres (x, y) [m].
+:attr:`TactileFrame.torsion` takes the reference point ``p`` at the frame's centre of
+pressure (the normal-force-weighted mean of the taxel centres); this is the soft-finger
+torsion about the contact normal, and with it the lever arm of a tangential load is
+``torsion / |tangential force|``. The simulator's applied torsion is defined the same
+way: ``simulate(..., torsion=M)`` gives a frame with ``frame.torsion == M`` (unless
+friction cannot hold it); see :mod:`tactile_grasp.sensor.simulator`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .._checks import as_array, as_finite_float, check_positive
+from ..exceptions import InputError, ShapeError
+from .pad import TactilePad
+
+__all__ = ["TactileFrame", "FrameTruth"]
+
+
+def _centres(pad: TactilePad) -> np.ndarray:
+    from .pad import _taxel_centers
+
+    return _taxel_centers(pad.rows, pad.cols, pad.pitch)
+
+
+def _frozen_array(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class FrameTruth:
+    """Ground truth of a simulated frame (pad frame, SI units).
+
+    Attributes:
+        object_name: catalogue name of the object.
+        transform_object_to_pad: (4, 4) pose of the object in the pad frame.
+        contact_mask: (rows, cols) bool, taxels holding at least one fine cell in
+            contact (positive pressure).
+        face_id: (rows, cols) int, the object face carrying most of the taxel's normal
+            force; -1 where the taxel has no contact.
+        boxes: (k, 4) float boxes ``(x1, y1, x2, y2)`` in continuous taxel coordinates
+            (CONTRIBUTING.md), one per force-bearing surface, largest force first. A
+            surface starts as an 8-connected component of taxels of one ``face_id``;
+            smallest first, a component is merged into its largest 8-neighbouring
+            component if it carries less than ``merge_threshold`` (10 %) of the total
+            normal force or if the two faces' mean normals differ by less than 45°
+            (tangent-continuous blends: a button's rim fillet belongs to its top, a
+            key's rounded corner to a flat, flutes to the handle; the two flats of a
+            hex key's edge, 60° apart, stay two surfaces). What still carries less
+            than ``region_threshold`` (2 %) gets no box.
+        box_labels: k class names (the object name).
+        box_face_ids: (k,) int, the face carrying most of each box's force.
+        region_boxes: (m, 4) boxes of the whole 8-connected contact regions (any
+            faces) carrying at least ``region_threshold`` of the normal force.
+        face_normals: face id -> pressure-weighted mean unit outward normal of that
+            face's contact, in the pad frame (points towards the pad, z < 0).
+        axis_angle: in-plane angle [rad] of the object's principal axis from pad x
+            (``atan2`` of its pad-frame x, y components).
+        cog_offset: signed distance [m] from the COG to the grasp point (the pad
+            centre's projection on the principal axis through the COG), along the
+            principal axis.
+        cog_in_pad: (3,) COG position in the pad frame [m].
+        cog_offset_in_pad: (3,) vector from the grasp point to the COG [m], pad frame.
+        applied_force: (3,) requested load (fx, fy, fn) [N] on the pad.
+        applied_torsion: requested torsion about the pad normal through the centre of
+            pressure [N·m].
+        held_force: (3,) load actually transmitted (equals ``applied_force`` unless
+            ``gross_slip``) [N].
+        held_torsion: torsion the frame's taxels carry about their centre of pressure
+            (equals ``applied_torsion`` unless ``gross_slip``) [N·m].
+        contact_torsion: physical moment of the fine-grid shear about the fine-grid
+            centre of pressure [N·m]; it exceeds ``held_torsion`` by the part the shear
+            carries within each taxel, which a 3-axis taxel cannot report.
+        approach: rigid approach (indentation depth) of the object [m].
+        contact_area: area in contact [m²].
+        peak_pressure: largest contact pressure [Pa].
+        centre_of_pressure: (2,) (x, y) of the normal pressure [m].
+        slip_fraction: fraction of the contact area that slips [-].
+        gross_slip: True when friction could not hold the applied tangential load and
+            torsion (the whole contact slides).
+        displacement: (2,) tangential rigid displacement of the object relative to the
+            finger from the brush model [m].
+        rotation: in-plane rigid rotation about the centre of pressure [rad].
+        friction_coefficient: μ used.
+        region_threshold: fraction of total normal force below which a region is
+            dropped from ``boxes``.
+        solver_iterations: iterations of the elastic solve.
+        solver_converged: whether the elastic solve met its tolerance.
+    """
+
+    object_name: str
+    transform_object_to_pad: np.ndarray
+    contact_mask: np.ndarray
+    face_id: np.ndarray
+    boxes: np.ndarray
+    box_labels: tuple[str, ...]
+    box_face_ids: np.ndarray
+    face_normals: dict[int, np.ndarray]
+    axis_angle: float
+    cog_offset: float
+    cog_in_pad: np.ndarray
+    cog_offset_in_pad: np.ndarray
+    applied_force: np.ndarray
+    applied_torsion: float
+    held_force: np.ndarray
+    held_torsion: float
+    contact_torsion: float
+    approach: float
+    contact_area: float
+    peak_pressure: float
+    centre_of_pressure: np.ndarray
+    slip_fraction: float
+    gross_slip: bool
+    displacement: np.ndarray
+    rotation: float
+    friction_coefficient: float
+    region_boxes: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    region_threshold: float = 0.02
+    merge_threshold: float = 0.10
+    solver_iterations: int = 0
+    solver_converged: bool = True
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        T = as_array("transform_object_to_pad", self.transform_object_to_pad, (4, 4))
+        set_(self, "transform_object_to_pad", _frozen_array(T))
+        mask = np.asarray(self.contact_mask, dtype=bool)
+        if mask.ndim != 2:
+            raise ShapeError("contact_mask", mask.shape, "(rows, cols)")
+        set_(self, "contact_mask", _frozen_array(mask))
+        fid = np.asarray(self.face_id, dtype=int)
+        if fid.shape != mask.shape:
+            raise ShapeError("face_id", fid.shape, str(mask.shape))
+        set_(self, "face_id", _frozen_array(fid))
+        boxes = as_array("boxes", np.reshape(self.boxes, (-1, 4)), (None, 4))
+        set_(self, "boxes", _frozen_array(boxes))
+        labels = tuple(str(s) for s in self.box_labels)
+        if len(labels) != len(boxes):
+            raise InputError("box_labels", labels, f"{len(boxes)} labels (one per box)")
+        set_(self, "box_labels", labels)
+        bfid = np.asarray(self.box_face_ids, dtype=int).reshape(-1)
+        if len(bfid) != len(boxes):
+            raise InputError("box_face_ids", bfid, f"{len(boxes)} ids (one per box)")
+        set_(self, "box_face_ids", _frozen_array(bfid))
+        rb = as_array("region_boxes", np.reshape(self.region_boxes, (-1, 4)), (None, 4))
+        set_(self, "region_boxes", _frozen_array(rb))
+        set_(
+            self,
+            "face_normals",
+            {
+                int(k): _frozen_array(as_array("face_normals", v, (3,)))
+                for k, v in self.face_normals.items()
+            },
+        )
+        for name in ("applied_force", "held_force", "cog_in_pad", "cog_offset_in_pad"):
+            set_(self, name, _frozen_array(as_array(name, getattr(self, name), (3,))))
+        for name in ("centre_of_pressure", "displacement"):
+            set_(self, name, _frozen_array(as_array(name, getattr(self, name), (2,))))
+
+    @property
+    def n_boxes(self) -> int:
+        """Number of force-bearing regions."""
+        return len(self.boxes)
+
+    def to_dict(self) -> dict:
+        """JSON-friendly summary (SI units; numpy arrays become lists)."""
+        return {
+            "object": self.object_name,
+            "transform_object_to_pad": self.transform_object_to_pad.tolist(),
+            "boxes": self.boxes.tolist(),
+            "box_labels": list(self.box_labels),
+            "box_face_ids": self.box_face_ids.tolist(),
+            "region_boxes": self.region_boxes.tolist(),
+            "face_normals": {str(k): v.tolist() for k, v in self.face_normals.items()},
+            "axis_angle_rad": self.axis_angle,
+            "cog_offset_m": self.cog_offset,
+            "cog_in_pad_m": self.cog_in_pad.tolist(),
+            "cog_offset_in_pad_m": self.cog_offset_in_pad.tolist(),
+            "applied_force_N": self.applied_force.tolist(),
+            "applied_torsion_Nm": self.applied_torsion,
+            "held_force_N": self.held_force.tolist(),
+            "held_torsion_Nm": self.held_torsion,
+            "contact_torsion_Nm": self.contact_torsion,
+            "approach_m": self.approach,
+            "contact_area_m2": self.contact_area,
+            "peak_pressure_Pa": self.peak_pressure,
+            "centre_of_pressure_m": self.centre_of_pressure.tolist(),
+            "slip_fraction": self.slip_fraction,
+            "gross_slip": self.gross_slip,
+            "displacement_m": self.displacement.tolist(),
+            "rotation_rad": self.rotation,
+            "friction_coefficient": self.friction_coefficient,
+            "contact_taxels": int(self.contact_mask.sum()),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class TactileFrame:
+    """One reading of a tactile pad.
+
+    Attributes:
+        forces: (rows, cols, 3) taxel forces (fx, fy, fn) [N]; NaN = invalid taxel.
+        pad: the :class:`TactilePad` that produced it.
+        timestamp: time of the reading [s].
+        temperature: pad temperature [K].
+        truth: simulator ground truth, or None for measured data.
+        saturated: (rows, cols) bool, taxels whose force exceeds (ideal frame) or was
+            clipped at (measured frame) the per-taxel range on any axis.
+        measured: True when the frame went through a sensor model (faults applied).
+    """
+
+    forces: np.ndarray
+    pad: TactilePad
+    timestamp: float = 0.0
+    temperature: float = 293.15
+    truth: FrameTruth | None = None
+    saturated: np.ndarray | None = None
+    measured: bool = False
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.pad, TactilePad):
+            raise InputError("pad", self.pad, "a TactilePad")
+        f = as_array("forces", self.forces, (self.pad.rows, self.pad.cols, 3), allow_nan=True)
+        set_ = object.__setattr__
+        set_(self, "forces", _frozen_array(f))
+        set_(self, "timestamp", as_finite_float("timestamp", self.timestamp))
+        set_(self, "temperature", check_positive("temperature", self.temperature, "K"))
+        if self.saturated is None:
+            sat = self.exceeds_range(f)
+        else:
+            sat = np.asarray(self.saturated, dtype=bool)
+            if sat.shape != self.pad.shape:
+                raise ShapeError("saturated", sat.shape, str(self.pad.shape))
+        set_(self, "saturated", _frozen_array(sat))
+        if self.truth is not None and not isinstance(self.truth, FrameTruth):
+            raise InputError("truth", self.truth, "a FrameTruth or None")
+
+    def exceeds_range(self, forces: np.ndarray | None = None) -> np.ndarray:
+        """(rows, cols) bool: taxels whose |fx|, |fy| > shear range or fn > normal range."""
+        f = self.forces if forces is None else forces
+        with np.errstate(invalid="ignore"):
+            return (np.abs(f[..., :2]) > self.pad.shear_range).any(axis=-1) | (
+                np.abs(f[..., 2]) > self.pad.normal_range
+            )
+
+    # --- views ----------------------------------------------------------------------
+    @property
+    def normal(self) -> np.ndarray:
+        """(rows, cols) compressive normal force fn [N]."""
+        return self.forces[..., 2]
+
+    @property
+    def shear(self) -> np.ndarray:
+        """(rows, cols, 2) tangential force (fx, fy) [N]."""
+        return self.forces[..., :2]
+
+    @property
+    def valid(self) -> np.ndarray:
+        """(rows, cols) bool, taxels with finite readings."""
+        return np.isfinite(self.forces).all(axis=-1)
+
+    @property
+    def total_force(self) -> np.ndarray:
+        """(3,) sum (fx, fy, fn) over valid taxels [N]."""
+        return np.nansum(np.where(self.valid[..., None], self.forces, 0.0), axis=(0, 1))
+
+    @property
+    def centre_of_pressure(self) -> np.ndarray:
+        """(2,) normal-force-weighted mean taxel centre (x, y) [m] (pad centre if no load)."""
+        fn = np.where(self.valid, self.forces[..., 2], 0.0)
+        fn = np.clip(fn, 0.0, None)
+        total = fn.sum()
+        if total <= 0.0:
+            return np.zeros(2)
+        c = _centres(self.pad)
+        return (c * fn[..., None]).sum(axis=(0, 1)) / total
+
+    def torsion_about(self, point_xy: Any) -> float:
+        """Moment of the tangential taxel forces about the pad normal through ``point_xy``.
+
+        Args:
+            point_xy: (2,) reference point (x, y) in the pad frame [m].
+
+        Returns:
+            ``Σ (x - px)·fy - (y - py)·fx`` over valid taxels [N·m] (right-handed about +z).
+        """
+        p = as_array("point_xy", point_xy, (2,))
+        c = _centres(self.pad) - p
+        ok = self.valid
+        f = np.where(ok[..., None], self.forces, 0.0)
+        return float(np.sum(c[..., 0] * f[..., 1] - c[..., 1] * f[..., 0]))
+
+    @property
+    def torsion(self) -> float:
+        """Torsion about the pad normal through the centre of pressure [N·m]."""
+        return self.torsion_about(self.centre_of_pressure)
+
+    def with_forces(self, forces: np.ndarray, **changes: Any) -> TactileFrame:
+        """A copy with new forces (and other fields changed); truth is kept."""
+        kw = {
+            "pad": self.pad,
+            "timestamp": self.timestamp,
+            "temperature": self.temperature,
+            "truth": self.truth,
+            "saturated": None,
+            "measured": self.measured,
+            "meta": dict(self.meta),
+        }
+        kw.update(changes)
+        return TactileFrame(forces=forces, **kw)

@@ -1,0 +1,293 @@
+"""Tactile pad geometry and elastomer: :class:`TactilePad` and its named presets.
+
+A pad is a rectangular array of ``rows × cols`` 3-axis taxels at a square ``pitch``,
+under a soft elastomer layer of Young's modulus ``E`` and Poisson's ratio ``nu``
+bonded to a rigid finger. Pad frame (CONTRIBUTING.md): origin at the pad centre on
+the undeformed elastomer surface, z the outward normal; taxel ``(r, c)`` is centred
+at ``x = (c - (cols-1)/2)·pitch``, ``y = (r - (rows-1)/2)·pitch`` and covers the
+square of side ``pitch`` around that centre (taxels tile the pad without gaps).
+
+For the elastic contact solve every taxel is split into ``oversample × oversample``
+fine cells; the fine grid covers exactly the pad footprint (the sensing area is the
+whole elastomer surface that can touch an object).
+
+Presets (``get_pad(name)``):
+
+- ``fingertip_16x16`` (the default): 16 × 16 taxels at 1.0 mm pitch, a 16 mm square
+  fingertip, the size of a human fingertip pad and of GelSight-Mini- / uSkin-class
+  robot fingertips, with a resolution (1 mm) close to the human two-point threshold
+  at the fingertip (~1-2 mm) so that button edges (4-6 mm caps) and tool edges span
+  several taxels. Silicone elastomer E = 0.5 MPa, ν = 0.49 (Shore ~A10-A20 cast
+  silicones, e.g. Ecoflex/Dragon Skin class, as in the issue), 3 mm thick. Per-taxel
+  range 0.5 N normal (0.5 MPa mean pressure on a 1 mm² taxel: above the 0.1-0.45 MPa
+  peak pressures that 1-8 N grips of the catalogue objects produce on this pad, so
+  that the "2 % of full scale" noise, 0.01 N, stays well below the 0.03-0.2 N that a
+  contact taxel carries) and 0.25 N shear (μ·p at the peak pressures). Rim rounded
+  with a 1 mm radius.
+- ``uskin_4x4``: 4 × 4 taxels at 4.7 mm pitch (18.8 mm square), the layout of the
+  XELA uSkin 4×4 3-axis module; 10 N normal / 5 N shear per taxel (order of the
+  published uSkin range), silicone skin E = 0.5 MPa, ν = 0.49, 2.5 mm thick, rim
+  rounded with a 2 mm radius.
+- ``fingertip_32x32``: 32 × 32 taxels at 0.5 mm pitch (16 mm square), a
+  camera-based (GelSight-class) resolution for studies of edge detail; 0.125 N
+  normal, 0.0625 N shear per taxel (same full-scale pressure as the default pad).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from .._checks import check_name, check_positive, check_range
+from ..exceptions import InputError
+
+__all__ = ["TactilePad", "PAD_PRESETS", "DEFAULT_PAD", "get_pad", "pad_names"]
+
+
+@lru_cache(maxsize=64)
+def _taxel_centers(rows: int, cols: int, pitch: float) -> np.ndarray:
+    x = (np.arange(cols) - (cols - 1) / 2.0) * pitch
+    y = (np.arange(rows) - (rows - 1) / 2.0) * pitch
+    xx, yy = np.meshgrid(x, y)
+    out = np.stack([xx, yy], axis=-1)
+    out.setflags(write=False)
+    return out
+
+
+def _check_int(name: str, value: Any, low: int, high: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InputError(name, value, f"an integer in [{low}, {high}]")
+    out = int(value)
+    if not low <= out <= high:
+        raise InputError(name, value, f"an integer in [{low}, {high}]")
+    return out
+
+
+@dataclass(frozen=True)
+class TactilePad:
+    """A rows × cols array of 3-axis taxels under an elastomer layer.
+
+    Attributes:
+        name: preset or user name.
+        rows: taxel rows (along pad y), >= 1.
+        cols: taxel columns (along pad x), >= 1.
+        pitch: taxel pitch [m] (centre-to-centre, and the side of a taxel's area).
+        E: elastomer Young's modulus [Pa].
+        nu: elastomer Poisson's ratio [-], in [0, 0.5).
+        thickness: elastomer thickness [m]; sets the tangential (brush) stiffness
+            G/thickness of the friction model.
+        normal_range: per-taxel full-scale compressive force [N].
+        shear_range: per-taxel full-scale tangential force, each axis [N].
+        oversample: fine cells per taxel per axis for the elastic solve (>= 1).
+        edge_radius: radius [m] of the elastomer's rounded rim (0: a sharp edge). The
+            surface is flat up to ``edge_radius`` from the border and then follows a
+            quarter circle down to ``edge_radius`` below z = 0 at the border, like a
+            moulded fingertip pad (and like the crowning of a roller: it avoids the
+            rigid-punch pressure singularity that a long object overhanging a sharp pad
+            edge would produce in the half-space model).
+    """
+
+    name: str
+    rows: int
+    cols: int
+    pitch: float
+    E: float
+    nu: float
+    thickness: float
+    normal_range: float
+    shear_range: float
+    oversample: int = 3
+    edge_radius: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise InputError("name", self.name, "a non-empty string")
+        set_ = object.__setattr__
+        set_(self, "rows", _check_int("rows", self.rows, 1, 4096))
+        set_(self, "cols", _check_int("cols", self.cols, 1, 4096))
+        set_(self, "oversample", _check_int("oversample", self.oversample, 1, 64))
+        set_(self, "pitch", check_positive("pitch", self.pitch, "m"))
+        set_(self, "E", check_positive("E", self.E, "Pa"))
+        nu = check_range("nu", self.nu, 0.0, 0.5, inclusive=True)
+        if nu >= 0.5:
+            raise InputError("nu", self.nu, "a Poisson's ratio in [0, 0.5)")
+        set_(self, "nu", nu)
+        set_(self, "thickness", check_positive("thickness", self.thickness, "m"))
+        set_(self, "normal_range", check_positive("normal_range", self.normal_range, "N"))
+        set_(self, "shear_range", check_positive("shear_range", self.shear_range, "N"))
+        half = 0.5 * min(self.rows, self.cols) * self.pitch
+        set_(self, "edge_radius", check_range("edge_radius", self.edge_radius, 0.0, half, unit="m"))
+
+    # --- geometry -------------------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols)."""
+        return (self.rows, self.cols)
+
+    @property
+    def size(self) -> tuple[float, float]:
+        """Pad footprint (width along x, height along y) [m]."""
+        return (self.cols * self.pitch, self.rows * self.pitch)
+
+    @property
+    def taxel_area(self) -> float:
+        """Area of one taxel [m²]."""
+        return self.pitch * self.pitch
+
+    @property
+    def full_scale(self) -> np.ndarray:
+        """Per-axis full scale (shear, shear, normal) [N], shape (3,)."""
+        return np.array([self.shear_range, self.shear_range, self.normal_range])
+
+    def taxel_centers(self) -> np.ndarray:
+        """Taxel centres in the pad frame [m], shape (rows, cols, 2) holding (x, y)."""
+        return _taxel_centers(self.rows, self.cols, self.pitch).copy()
+
+    def taxel_of_point(self, x: float, y: float) -> tuple[float, float]:
+        """Continuous taxel coordinates (column, row) of pad point (x, y) [m].
+
+        Taxel ``(r, c)`` covers ``[c, c+1) × [r, r+1)`` (the box convention).
+        """
+        return (x / self.pitch + self.cols / 2.0, y / self.pitch + self.rows / 2.0)
+
+    @property
+    def fine_spacing(self) -> float:
+        """Side of one fine cell of the elastic solve [m]."""
+        return self.pitch / self.oversample
+
+    @property
+    def fine_shape(self) -> tuple[int, int]:
+        """(ny, nx) of the fine grid."""
+        return (self.rows * self.oversample, self.cols * self.oversample)
+
+    def fine_centers(self) -> tuple[np.ndarray, np.ndarray]:
+        """Fine-cell centres (X, Y) [m], each of shape ``fine_shape``."""
+        h = self.fine_spacing
+        ny, nx = self.fine_shape
+        x = (np.arange(nx) + 0.5) * h - self.size[0] / 2.0
+        y = (np.arange(ny) + 0.5) * h - self.size[1] / 2.0
+        return np.meshgrid(x, y)
+
+    def surface_drop(self) -> np.ndarray:
+        """(ny, nx) depth of the undeformed elastomer surface below z = 0 [m] (rim)."""
+        X, Y = self.fine_centers()
+        R = self.edge_radius
+        out = np.zeros(X.shape)
+        if R <= 0.0:
+            return out
+        for coord, half in ((X, self.size[0] / 2), (Y, self.size[1] / 2)):
+            s = np.clip(np.abs(coord) - (half - R), 0.0, R)
+            out += R - np.sqrt(R * R - s * s)
+        return out
+
+    def bin_to_taxels(self, fine: np.ndarray) -> np.ndarray:
+        """Sum a fine-grid field (ny, nx, ...) over each taxel → (rows, cols, ...)."""
+        k = self.oversample
+        if fine.shape[:2] != self.fine_shape:
+            from ..exceptions import ShapeError
+
+            raise ShapeError("fine", fine.shape, f"{self.fine_shape} + (...)")
+        rows = fine[0::k]
+        for i in range(1, k):  # strided adds: several times faster than reshape-sum
+            rows = rows + fine[i::k]
+        out = rows[:, 0::k]
+        for j in range(1, k):
+            out = out + rows[:, j::k]
+        return out
+
+    # --- elastomer ------------------------------------------------------------------
+    @property
+    def shear_modulus(self) -> float:
+        """G = E / (2(1 + ν)) [Pa]."""
+        return self.E / (2.0 * (1.0 + self.nu))
+
+    @property
+    def tangential_stiffness(self) -> float:
+        """Brush (tangential Winkler) stiffness per unit area, G / thickness [Pa/m]."""
+        return self.shear_modulus / self.thickness
+
+    def with_(self, **changes: Any) -> TactilePad:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """JSON-friendly description (SI units)."""
+        return {
+            "name": self.name,
+            "rows": self.rows,
+            "cols": self.cols,
+            "pitch_m": self.pitch,
+            "E_Pa": self.E,
+            "nu": self.nu,
+            "thickness_m": self.thickness,
+            "normal_range_N": self.normal_range,
+            "shear_range_N": self.shear_range,
+            "oversample": self.oversample,
+            "edge_radius_m": self.edge_radius,
+        }
+
+
+#: Name of the default pad preset.
+DEFAULT_PAD = "fingertip_16x16"
+
+PAD_PRESETS: dict[str, TactilePad] = {
+    "fingertip_16x16": TactilePad(
+        name="fingertip_16x16",
+        rows=16,
+        cols=16,
+        pitch=1.0e-3,
+        E=0.5e6,
+        nu=0.49,
+        thickness=3.0e-3,
+        normal_range=0.5,
+        shear_range=0.25,
+        oversample=3,
+        edge_radius=1.0e-3,
+    ),
+    "uskin_4x4": TactilePad(
+        name="uskin_4x4",
+        rows=4,
+        cols=4,
+        pitch=4.7e-3,
+        E=0.5e6,
+        nu=0.49,
+        thickness=2.5e-3,
+        normal_range=10.0,
+        shear_range=5.0,
+        oversample=10,
+        edge_radius=2.0e-3,
+    ),
+    "fingertip_32x32": TactilePad(
+        name="fingertip_32x32",
+        rows=32,
+        cols=32,
+        pitch=0.5e-3,
+        E=0.5e6,
+        nu=0.49,
+        thickness=3.0e-3,
+        normal_range=0.125,
+        shear_range=0.0625,
+        oversample=2,
+        edge_radius=1.0e-3,
+    ),
+}
+
+
+def pad_names() -> list[str]:
+    """Names of the pad presets."""
+    return sorted(PAD_PRESETS)
+
+
+def get_pad(name: str | TactilePad = DEFAULT_PAD) -> TactilePad:
+    """The pad preset called ``name`` (a :class:`TactilePad` is returned as is).
+
+    Raises:
+        UnknownNameError: listing the valid preset names.
+    """
+    if isinstance(name, TactilePad):
+        return name
+    check_name("pad", name, PAD_PRESETS)
+    return PAD_PRESETS[name]

@@ -1,0 +1,687 @@
+"""Physically simulated 3-axis tactile frames: :func:`simulate` and :class:`PadSimulator`.
+
+Pipeline for one frame (pad frame, SI units):
+
+1. **Geometry.** The pad footprint is split into fine cells (``pad.oversample`` per
+   taxel and axis). For each cell the object's lowest surface above it is queried
+   (``shape.surface_below``): height ``h`` [m] above the undeformed pad surface z = 0,
+   the object's outward unit normal ``n`` (towards the pad, ``n_z < 0``) and the face
+   id. ``h`` is the undeformed gap (``+inf`` where the object is absent).
+2. **Normal contact.** A rigid object on an elastic half-space of effective modulus
+   ``E* = 1/((1-ν_pad²)/E_pad + (1-ν_obj²)/E_obj)`` (paper Eq. 2), solved on the fine
+   grid (the undeformed gap includes the pad's rounded rim, ``pad.edge_radius``)
+   with non-negative pressure by the Polonsky-Keer conjugate-gradient method
+   (:class:`tactile_grasp.contact.elastic.ElasticHalfSpace`), under load control (the
+   normal force) or displacement control (the indentation depth). Only the pad
+   footprint can carry pressure: an object that overhangs the pad bears on the
+   footprint only (the finger's rim beyond the elastomer is assumed lower).
+3. **Direction of force where the pad conforms.** A frictionless contact pushes along
+   the object's surface normal, so a cell with pressure ``p`` (the normal traction
+   per unit pad area) carries the conforming traction ``(p·n_x/|n_z|, p·n_y/|n_z|)``
+   tangentially plus ``p`` normally; the normal parts sum exactly to the normal load.
+   On a face lying flat on the pad the force is perpendicular; on a face tilted by θ
+   it tilts by θ; on the two faces of an edge the tilts are mirror images. Sign: at a
+   convex edge (a button's rim, a key's edge) the object pushes the pad **outward**
+   (away from the contact's interior), equivalently the wrapped pad squeezes the
+   object **inward** (the paper's "inward squeezing force"). The tilt is capped at
+   ``MAX_TILT`` (60°) where the small-slope half-space model has no meaning (side
+   walls).
+4. **Friction.** The tangential load and the torsion about the pad normal through the
+   centre of pressure that the object applies, minus what the conforming traction
+   already carries, are carried by a brush stick-slip model
+   (:mod:`tactile_grasp.sensor.traction`): stick traction ``k·(u + ω × r)`` capped at
+   ``μ·p``; if friction cannot hold the load the contact slides as a whole
+   (``truth.gross_slip``; the frame then shows ``|q| = μ·p`` everywhere and
+   ``truth.held_force`` < ``truth.applied_force``).
+5. **Taxels.** Cell forces (traction × cell area) are summed over each taxel's area:
+   the taxel forces sum exactly to the cell forces, so (with nothing saturated and no
+   gross slip) the frame's total force equals the applied load up to the elastic
+   solver's tolerance. Torsion: a 3-axis taxel reports only the net force over its
+   area, so the moment that the shear carries *within* each taxel, about
+   ``(pitch/contact size)²/3`` of the total in stick, is invisible to the array. The
+   requested torsion is therefore taken as the torsion the array reports (taxel
+   centres, about the frame's centre of pressure: ``frame.torsion``); a secant
+   iteration on the brush's torsion target matches it to 1e-4, and the physical moment
+   on the contact (which differs by that part) is ``truth.contact_torsion``.
+
+Assumptions: rigid object, linear-elastic half-space pad (contact size below the
+layer thickness; no layer correction), small slopes, quasi-static loading, normal and
+tangential problems uncoupled (ν_pad ≈ 0.5), friction in the pad plane, uniform
+friction coefficient ``obj.material.mu``. References: Johnson, *Contact Mechanics*
+(1985) §§3, 7; Polonsky & Keer, Wear 231 (1999) 206-219.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._checks import as_array, as_finite_float, check_nonnegative, check_positive
+from ..exceptions import InputError
+from .faults import FaultConfig, TactileSensor
+from .frame import FrameTruth, TactileFrame
+from .pad import TactilePad, get_pad
+from .traction import BrushSolution, solve_brush_traction
+
+__all__ = [
+    "simulate",
+    "PadSimulator",
+    "ContactField",
+    "DEFAULT_NORMAL_FORCE",
+    "REGION_THRESHOLD",
+    "MERGE_THRESHOLD",
+    "BLEND_ANGLE",
+    "MAX_TILT",
+]
+
+#: Normal force used when neither ``normal_force`` nor ``depth`` is given [N].
+DEFAULT_NORMAL_FORCE = 2.0
+#: Regions carrying less than this fraction of the total normal force get no box.
+REGION_THRESHOLD = 0.02
+#: Face components carrying less than this fraction are merged into a neighbour.
+MERGE_THRESHOLD = 0.10
+#: Adjacent faces whose mean normals differ by less than this are one surface [rad].
+BLEND_ANGLE = np.deg2rad(45.0)
+#: Largest tilt of the conforming traction from the pad normal [rad].
+MAX_TILT = np.deg2rad(60.0)
+
+
+@dataclass(frozen=True, eq=False)
+class ContactField:
+    """Fine-grid fields of a simulated contact (for plots, tests and the world model).
+
+    Attributes:
+        x, y: (ny, nx) fine-cell centres [m].
+        pressure: (ny, nx) normal pressure p [Pa].
+        traction: (ny, nx, 2) total tangential traction (conforming + friction) [Pa].
+        conforming: (ny, nx, 2) conforming (normal-following) traction [Pa].
+        friction: (ny, nx, 2) frictional traction [Pa].
+        slipping: (ny, nx) bool, cells at the Coulomb limit.
+        face_id: (ny, nx) int object face over the cell (-1 none).
+        normal_in_pad: (ny, nx, 3) object outward normal (NaN where none).
+        cell_area: fine-cell area [m²].
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    pressure: np.ndarray
+    traction: np.ndarray
+    conforming: np.ndarray
+    friction: np.ndarray
+    slipping: np.ndarray
+    face_id: np.ndarray
+    normal_in_pad: np.ndarray
+    cell_area: float
+
+
+def _resolve_object(obj: Any):
+    if isinstance(obj, str):
+        from ..objects import get_object  # lazy: objects is a lower floor, but optional here
+
+        return get_object(obj)
+    for attr in ("name", "shape", "material", "cog_in_object", "principal_axis_in_object"):
+        if not hasattr(obj, attr):
+            raise InputError("obj", obj, "an object name or a catalogue object", f"no {attr!r}")
+    return obj
+
+
+def _effective_modulus(pad: TactilePad, material: Any) -> float:
+    from ..contact.hertz import effective_modulus
+
+    E_obj = getattr(material, "E", None)
+    nu_obj = float(getattr(material, "nu", 0.3))
+    if E_obj is None or not np.isfinite(E_obj):
+        return effective_modulus(pad.E, pad.nu)
+    return effective_modulus(pad.E, pad.nu, float(E_obj), nu_obj)
+
+
+class PadSimulator:
+    """Simulator of one pad: caches the fine grid and the elastic solvers.
+
+    Args:
+        pad: the pad (or a preset name).
+        warm_start: start each elastic solve from the previous frame's pressure
+            (faster for consecutive frames of a sweep; results then depend on the
+            order of the calls within the solver tolerance).
+        tol: elastic solver tolerance on the relative pressure change [-].
+        max_iter: elastic solver iteration limit.
+    """
+
+    def __init__(
+        self,
+        pad: TactilePad | str = "fingertip_16x16",
+        *,
+        warm_start: bool = False,
+        tol: float = 1e-5,
+        max_iter: int = 300,
+    ):
+        self.pad = get_pad(pad)
+        self.warm_start = bool(warm_start)
+        self.tol = check_positive("tol", tol)
+        self.max_iter = int(max_iter)
+        self.x, self.y = self.pad.fine_centers()
+        self.x.setflags(write=False)
+        self.y.setflags(write=False)
+        self._centres = self.pad.taxel_centers()
+        self.drop = self.pad.surface_drop()
+        self.drop.setflags(write=False)
+        self._solvers: dict[float, Any] = {}
+        self._last_pressure: np.ndarray | None = None
+        self.last_field: ContactField | None = None
+
+    def solver(self, E_star: float):
+        """The (cached) elastic half-space of this pad for modulus ``E_star`` [Pa]."""
+        key = float(E_star)
+        s = self._solvers.get(key)
+        if s is None:
+            from ..contact.elastic import ElasticHalfSpace
+
+            s = ElasticHalfSpace(self.pad.fine_shape, self.pad.fine_spacing, key)
+            if len(self._solvers) > 8:
+                self._solvers.clear()
+            self._solvers[key] = s
+        return s
+
+    # ---------------------------------------------------------------------------------
+    def simulate(
+        self,
+        obj: Any,
+        transform_object_to_pad: np.ndarray | None = None,
+        *,
+        normal_force: float | None = None,
+        depth: float | None = None,
+        tangential_force: Any = (0.0, 0.0),
+        torsion: float = 0.0,
+        temperature: float = 293.15,
+        timestamp: float = 0.0,
+        sensor: TactileSensor | FaultConfig | str | None = None,
+        seed: int | None = None,
+        **pose_kwargs: Any,
+    ) -> TactileFrame:
+        """One frame; see :func:`simulate` for the arguments."""
+        pad = self.pad
+        obj = _resolve_object(obj)
+        if transform_object_to_pad is None:
+            if not hasattr(obj, "pose_on_pad"):
+                raise InputError(
+                    "transform_object_to_pad", None, "a 4x4 transform (obj has no pose_on_pad)"
+                )
+            if "pad_size" not in pose_kwargs and hasattr(obj, "contact_surface"):
+                cs = obj.contact_surface(pose_kwargs.get("surface"))
+                if getattr(cs, "needs_pad_size", False):
+                    pose_kwargs["pad_size"] = pad.size  # only the part over the pad counts
+            T = np.asarray(obj.pose_on_pad(**pose_kwargs), dtype=float)
+        else:
+            if pose_kwargs:
+                raise InputError(
+                    "pose_kwargs",
+                    sorted(pose_kwargs),
+                    "no pose arguments when transform_object_to_pad is given",
+                )
+            T = as_array("transform_object_to_pad", transform_object_to_pad, (4, 4))
+        if normal_force is not None and depth is not None:
+            raise InputError("normal_force/depth", (normal_force, depth), "at most one of the two")
+        if depth is not None:
+            depth = check_nonnegative("depth", depth, "m")
+        else:
+            normal_force = check_nonnegative(
+                "normal_force", DEFAULT_NORMAL_FORCE if normal_force is None else normal_force, "N"
+            )
+        ft = as_array("tangential_force", tangential_force, (2,))
+        mz = as_finite_float("torsion", torsion)
+        temperature = check_positive("temperature", temperature, "K")
+        timestamp = as_finite_float("timestamp", timestamp)
+        material = obj.material
+        mu = check_nonnegative("obj.material.mu", getattr(material, "mu", 0.5))
+
+        # 1. geometry
+        sample = obj.shape.surface_below(self.x, self.y, T)
+        gap = np.asarray(sample.height, dtype=float) + self.drop
+        if not np.isfinite(gap).any() and (depth is None and normal_force > 0):
+            raise InputError(
+                "transform_object_to_pad", "<pose>", "a pose with the object over the pad footprint"
+            )
+        # 2. normal contact
+        solver = self.solver(_effective_modulus(pad, material))
+        init = self._last_pressure if self.warm_start else None
+        sol = solver.solve(
+            gap,
+            load=normal_force,
+            approach=depth,
+            tol=self.tol,
+            max_iter=self.max_iter,
+            initial_pressure=init,
+        )
+        p = sol.pressure
+        if self.warm_start:
+            self._last_pressure = p if p.sum() > 0 else None
+        contact = p > 0.0
+        A = solver.cell_area
+        # 3. conforming traction
+        n = np.asarray(sample.normal_in_pad, dtype=float)
+        conf = np.zeros(p.shape + (2,))
+        if contact.any():
+            nc = n[contact]
+            nz = np.abs(nc[:, 2])
+            ratio = (
+                np.where(nz > 0, 1.0, 0.0)[:, None] * nc[:, :2] / np.where(nz > 0, nz, 1.0)[:, None]
+            )
+            rn = np.hypot(ratio[:, 0], ratio[:, 1])
+            tmax = np.tan(MAX_TILT)
+            ratio *= np.where(rn > tmax, tmax / np.where(rn > 0, rn, 1.0), 1.0)[:, None]
+            ratio[~np.isfinite(ratio)] = 0.0
+            conf[contact] = p[contact][:, None] * ratio
+        total_p = float(p.sum())
+        if total_p > 0:
+            cop = np.array([np.sum(p * self.x), np.sum(p * self.y)]) / total_p
+        else:
+            cop = np.zeros(2)
+        rx = self.x[contact] - cop[0]
+        ry = self.y[contact] - cop[1]
+        cq = conf[contact]
+        Fc = A * cq.sum(axis=0) if contact.any() else np.zeros(2)
+        Mc = A * float(np.sum(rx * cq[:, 1] - ry * cq[:, 0])) if contact.any() else 0.0
+        # 4. friction
+        fric = np.zeros(p.shape + (2,))
+        slipping = np.zeros(p.shape, bool)
+        if contact.any():
+            brush, contact_m = self._friction(p, contact, conf, rx, ry, A, mu, ft - Fc, mz, Mc)
+            fric[contact] = brush.traction
+            slipping[contact] = brush.slipping
+            slip_fraction = brush.slip_fraction
+            gross = brush.gross_slip
+            disp, rot = brush.displacement, brush.rotation
+            held_t = Fc + brush.force
+        else:
+            if np.any(ft != 0) or mz != 0:
+                raise InputError(
+                    "tangential_force/torsion",
+                    (ft.tolist(), mz),
+                    "zero loads when there is no contact",
+                )
+            slip_fraction, gross = 0.0, False
+            disp, rot = np.zeros(2), 0.0
+            held_t, contact_m = np.zeros(2), 0.0
+        traction = conf + fric
+        fine = np.concatenate([traction, p[..., None]], axis=-1) * A
+        forces = pad.bin_to_taxels(fine)
+        held_m = self._taxel_torsion(forces)
+        self.last_field = ContactField(
+            x=self.x,
+            y=self.y,
+            pressure=p,
+            traction=traction,
+            conforming=conf,
+            friction=fric,
+            slipping=slipping,
+            face_id=np.asarray(sample.face_id),
+            normal_in_pad=n,
+            cell_area=A,
+        )
+        truth = self._truth(
+            obj,
+            T,
+            sol,
+            sample,
+            forces,
+            contact,
+            cop,
+            mu,
+            applied=np.array([ft[0], ft[1], sol.total_force]),
+            applied_m=mz,
+            held=np.array([held_t[0], held_t[1], sol.total_force]),
+            held_m=held_m,
+            contact_m=contact_m,
+            slip_fraction=slip_fraction,
+            gross=gross,
+            disp=disp,
+            rot=rot,
+        )
+        frame = TactileFrame(
+            forces=forces, pad=pad, timestamp=timestamp, temperature=temperature, truth=truth
+        )
+        if sensor is None:
+            return frame
+        if not isinstance(sensor, TactileSensor):
+            sensor = TactileSensor(pad, sensor, seed=0 if seed is None else seed)
+        elif sensor.pad != pad:
+            raise InputError("sensor", sensor.pad.name, f"a sensor of pad {pad.name!r}")
+        return sensor.read(frame)
+
+    # ---------------------------------------------------------------------------------
+    def _taxel_torsion(self, forces: np.ndarray) -> float:
+        """Torsion of taxel forces about their centre of pressure (as TactileFrame.torsion)."""
+        c = self._centres
+        fn = forces[..., 2]
+        tot = float(fn.sum())
+        cop = (c * fn[..., None]).sum(axis=(0, 1)) / tot if tot > 0 else np.zeros(2)
+        d = c - cop
+        return float(np.sum(d[..., 0] * forces[..., 1] - d[..., 1] * forces[..., 0]))
+
+    def _friction(self, p, contact, conf, rx, ry, A, mu, force, mz, Mc):
+        """Brush friction whose taxel-level torsion equals the requested ``mz``.
+
+        A 3-axis taxel reports only the force over its area, so the moment the shear
+        carries inside each taxel is invisible to the array. The requested torsion is
+        taken as the torsion the taxel array reports (about its centre of pressure);
+        the physical moment on the contact (returned second, about the fine-grid
+        centre of pressure) exceeds it by that within-taxel part. A secant iteration
+        on the brush's torsion target finds it (2-3 brush solves).
+        """
+        pad = self.pad
+        k = pad.tangential_stiffness
+        pts = np.stack([rx, ry], axis=1)
+        pc = p[contact]
+        base = np.zeros(p.shape + (3,))
+        base[..., :2] = conf
+        base[..., 2] = p
+        base_t = pad.bin_to_taxels(base) * A
+        shear = np.zeros(p.shape + (2,))
+
+        def frame_torsion(sol):
+            shear[contact] = sol.traction
+            f = base_t.copy()
+            f[..., :2] += pad.bin_to_taxels(shear) * A
+            return self._taxel_torsion(f)
+
+        target = mz - Mc
+        unit = max(mu, 1e-3) * float(pc.sum()) * A  # [N]
+        if np.max(np.abs(force)) <= 1e-12 * unit and abs(target) <= 1e-12 * unit * pad.pitch:
+            n = len(pc)  # nothing for friction to carry (a symmetric press)
+            zero = BrushSolution(
+                np.zeros((n, 2)),
+                np.zeros(n, bool),
+                np.zeros(2),
+                0.0,
+                np.zeros(2),
+                0.0,
+                0.0,
+                False,
+                0,
+                True,
+            )
+            return zero, Mc
+        sol = solve_brush_traction(pc, pts, A, mu, k, force, target)
+        if not (np.any(force != 0.0) or mz != 0.0):
+            return sol, Mc + sol.torsion
+        scale = max(abs(mz), mu * float(pc.sum()) * A * pad.pitch, 1e-300)
+        m_frame = frame_torsion(sol)
+        slope = 1.0
+        for _ in range(6):
+            err = mz - m_frame
+            if sol.gross_slip or abs(err) <= 1e-4 * scale:
+                break
+            new_target = target + err / slope
+            new = solve_brush_traction(pc, pts, A, mu, k, force, new_target, initial=sol)
+            m_new = frame_torsion(new)
+            if new_target != target and m_new != m_frame:
+                slope = (m_new - m_frame) / (new_target - target)
+                if not 0.2 < slope < 5.0:
+                    slope = 1.0
+            target, sol, m_frame = new_target, new, m_new
+        return sol, Mc + sol.torsion
+
+    def _truth(
+        self,
+        obj,
+        T,
+        sol,
+        sample,
+        forces,
+        contact,
+        cop,
+        mu,
+        *,
+        applied,
+        applied_m,
+        held,
+        held_m,
+        contact_m,
+        slip_fraction,
+        gross,
+        disp,
+        rot,
+    ) -> FrameTruth:
+        pad = self.pad
+        p = sol.pressure
+        fid_fine = np.asarray(sample.face_id, dtype=int)
+        normals = np.asarray(sample.normal_in_pad, dtype=float)
+        taxel_contact = pad.bin_to_taxels(contact.astype(float)) > 0
+        faces = np.unique(fid_fine[contact]) if contact.any() else np.zeros(0, int)
+        faces = faces[faces >= 0]
+        face_id = np.full(pad.shape, -1, dtype=int)
+        face_normals: dict[int, np.ndarray] = {}
+        if len(faces):
+            per_face = np.stack([pad.bin_to_taxels(np.where(fid_fine == f, p, 0.0)) for f in faces])
+            best = np.argmax(per_face, axis=0)
+            face_id = np.where(taxel_contact & (per_face.max(axis=0) > 0), faces[best], -1)
+            for f in faces:
+                sel = contact & (fid_fine == f)
+                v = (normals[sel] * p[sel][:, None]).sum(axis=0)
+                norm = np.linalg.norm(v)
+                if norm > 0 and np.all(np.isfinite(v)):
+                    face_normals[int(f)] = v / norm
+        boxes, box_faces = _face_regions(face_id, forces[..., 2], face_normals)
+        region_boxes = _contact_regions(taxel_contact, forces[..., 2])
+        labels = [obj.name] * len(boxes)
+        R = T[:3, :3]
+        axis = R @ np.asarray(obj.principal_axis_in_object, dtype=float)
+        na = np.linalg.norm(axis)
+        axis = axis / na if na > 0 else np.array([1.0, 0.0, 0.0])
+        cog = R @ np.asarray(obj.cog_in_object, dtype=float) + T[:3, 3]
+        s = float(-cog @ axis)  # grasp point = cog + s·axis (projection of the pad centre)
+        return FrameTruth(
+            object_name=obj.name,
+            transform_object_to_pad=T,
+            contact_mask=taxel_contact,
+            face_id=face_id,
+            boxes=np.array(boxes, dtype=float).reshape(-1, 4),
+            box_labels=tuple(labels),
+            box_face_ids=np.array(box_faces, dtype=int),
+            region_boxes=np.array(region_boxes, dtype=float).reshape(-1, 4),
+            face_normals=face_normals,
+            axis_angle=float(np.arctan2(axis[1], axis[0])),
+            cog_offset=s,
+            cog_in_pad=cog,
+            cog_offset_in_pad=-s * axis,
+            applied_force=applied,
+            applied_torsion=float(applied_m),
+            held_force=held,
+            held_torsion=float(held_m),
+            contact_torsion=float(contact_m),
+            approach=float(sol.approach),
+            contact_area=float(contact.sum()) * self.pad.fine_spacing**2,
+            peak_pressure=float(p.max()) if p.size else 0.0,
+            centre_of_pressure=cop,
+            slip_fraction=float(slip_fraction),
+            gross_slip=bool(gross),
+            displacement=np.asarray(disp, dtype=float),
+            rotation=float(rot),
+            friction_coefficient=float(mu),
+            region_threshold=REGION_THRESHOLD,
+            merge_threshold=MERGE_THRESHOLD,
+            solver_iterations=int(sol.iterations),
+            solver_converged=bool(sol.converged),
+        )
+
+
+_EIGHT = np.ones((3, 3), dtype=bool)
+
+
+def _box(mask: np.ndarray) -> tuple[int, int, int, int]:
+    rr, cc = np.nonzero(mask)
+    return (int(cc.min()), int(rr.min()), int(cc.max()) + 1, int(rr.max()) + 1)
+
+
+def _face_regions(face_id: np.ndarray, fn: np.ndarray, normals: dict) -> tuple[list, list]:
+    """Boxes and face ids of the force-bearing surfaces (see :class:`FrameTruth`)."""
+    from scipy import ndimage
+
+    total = float(fn[face_id >= 0].sum())
+    if total <= 0.0:
+        return [], []
+    # one label image of the 8-connected components of every face
+    comp = np.zeros(face_id.shape, dtype=int)
+    faces_of: list[int] = [-1]
+    for f in np.unique(face_id[face_id >= 0]):
+        lab, k = ndimage.label(face_id == f, structure=_EIGHT)
+        m = lab > 0
+        comp[m] = lab[m] + (len(faces_of) - 1)
+        faces_of.extend([int(f)] * k)
+    n = len(faces_of)
+    force = np.bincount(comp.ravel(), weights=fn.ravel(), minlength=n)
+    # adjacency of components (8-neighbourhood), from shifted label images
+    rows, cols = comp.shape
+    codes = []
+    for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        c0, c1 = max(0, -dc), cols - max(0, dc)
+        a = comp[: rows - dr, c0:c1]
+        b = comp[dr:, c0 + dc : c1 + dc]
+        sel = (a != b) & (a > 0) & (b > 0)
+        lo, hi = np.minimum(a[sel], b[sel]), np.maximum(a[sel], b[sel])
+        codes.append(lo * n + hi)
+    pairs = np.unique(np.concatenate(codes)).tolist() if codes else []
+    nbr: dict[int, set] = {i: set() for i in range(1, n)}
+    for code in pairs:
+        u, v = divmod(code, n)
+        nbr[u].add(v)
+        nbr[v].add(u)
+    # merge, smallest first, a component into its largest neighbour if it is small
+    # (< MERGE_THRESHOLD of the load) or blends smoothly into it (mean face normals
+    # closer than BLEND_ANGLE: fillets, rounded corners, flutes)
+    per_face = {i: {faces_of[i]: force[i]} for i in range(1, n)}
+    alive = set(range(1, n))
+    parent = list(range(n))
+    tot = {i: float(force[i]) for i in range(1, n)}
+    cos_blend = np.cos(BLEND_ANGLE)
+
+    def normal(i: int):
+        return normals.get(max(per_face[i], key=per_face[i].get))
+
+    def smooth(i: int, j: int) -> bool:
+        a, b = normal(i), normal(j)
+        return a is not None and b is not None and float(a @ b) > cos_blend
+
+    changed = True
+    while changed:
+        changed = False
+        for i in sorted(alive, key=lambda i: tot[i]):
+            small = tot[i] < MERGE_THRESHOLD * total
+            cand = [j for j in nbr[i] if small or smooth(i, j)]
+            if not cand:
+                continue
+            j = max(cand, key=lambda j: tot[j])
+            tot[j] += tot[i]
+            for f, v in per_face[i].items():
+                per_face[j][f] = per_face[j].get(f, 0.0) + v
+            for k in nbr[i]:
+                nbr[k].discard(i)
+                if k != j:
+                    nbr[k].add(j)
+                    nbr[j].add(k)
+            nbr[j].discard(j)
+            parent[i] = j
+            alive.discard(i)
+            changed = True
+            break
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    owner = np.array([0] + [root(i) for i in range(1, n)])
+    merged = owner[comp]
+    boxes, faces = [], []
+    for j in sorted(alive, key=lambda j: -tot[j]):
+        if tot[j] < REGION_THRESHOLD * total:
+            continue
+        boxes.append(_box(merged == j))
+        faces.append(max(per_face[j], key=per_face[j].get))
+    return boxes, faces
+
+
+def _contact_regions(contact: np.ndarray, fn: np.ndarray) -> list:
+    """Boxes of the 8-connected contact regions carrying >= REGION_THRESHOLD of the load."""
+    from scipy import ndimage
+
+    total = float(fn[contact].sum())
+    if total <= 0.0:
+        return []
+    lab, k = ndimage.label(contact, structure=_EIGHT)
+    out = []
+    for i in range(1, k + 1):
+        m = lab == i
+        if float(fn[m].sum()) >= REGION_THRESHOLD * total:
+            out.append(_box(m))
+    return out
+
+
+_SIMULATORS: dict[TactilePad, PadSimulator] = {}
+
+
+def _simulator(pad: TactilePad) -> PadSimulator:
+    sim = _SIMULATORS.get(pad)
+    if sim is None:
+        if len(_SIMULATORS) > 16:
+            _SIMULATORS.clear()
+        sim = _SIMULATORS[pad] = PadSimulator(pad)
+    return sim
+
+
+def simulate(
+    pad: TactilePad | str,
+    obj: Any,
+    transform_object_to_pad: np.ndarray | None = None,
+    *,
+    normal_force: float | None = None,
+    depth: float | None = None,
+    tangential_force: Any = (0.0, 0.0),
+    torsion: float = 0.0,
+    temperature: float = 293.15,
+    timestamp: float = 0.0,
+    sensor: TactileSensor | FaultConfig | str | None = None,
+    seed: int | None = None,
+    **pose_kwargs: Any,
+) -> TactileFrame:
+    """Simulate one tactile frame of ``obj`` pressed on ``pad`` (module docstring: physics).
+
+    Args:
+        pad: a :class:`TactilePad` or preset name.
+        obj: a catalogue object or its name (:func:`tactile_grasp.objects.get_object`).
+        transform_object_to_pad: (4, 4) object pose in the pad frame [m]; ``None``:
+            ``obj.pose_on_pad(**pose_kwargs)`` (just touching z = 0).
+        normal_force: normal load [N] >= 0 (load control), or
+        depth: indentation depth (rigid approach) [m] >= 0 (displacement control);
+            neither: ``DEFAULT_NORMAL_FORCE``.
+        tangential_force: (2,) tangential load (fx, fy) the object applies to the pad,
+            pad axes [N].
+        torsion: torsion the object applies about the pad normal (+z, right handed)
+            through the centre of pressure [N·m].
+        temperature: pad temperature [K] (only the sensor model depends on it).
+        timestamp: time of the frame [s].
+        sensor: ``None`` (ideal frame), a :class:`TactileSensor` (its state advances)
+            or a fault preset / :class:`FaultConfig` (a fresh sensor seeded ``seed``).
+        seed: seed of the fault realisation and noise when ``sensor`` is a preset.
+        **pose_kwargs: ``surface``, ``offset`` [m], ``angle`` [rad], ``roll`` [rad],
+            ``lateral`` [m] (and ``pad_size``) of ``obj.pose_on_pad``; for a surface
+            that needs it (the screwdriver shaft) ``pad_size`` defaults to the pad's.
+
+    Returns:
+        :class:`TactileFrame` with :class:`FrameTruth`.
+    """
+    return _simulator(get_pad(pad)).simulate(
+        obj,
+        transform_object_to_pad,
+        normal_force=normal_force,
+        depth=depth,
+        tangential_force=tangential_force,
+        torsion=torsion,
+        temperature=temperature,
+        timestamp=timestamp,
+        sensor=sensor,
+        seed=seed,
+        **pose_kwargs,
+    )

@@ -1,0 +1,69 @@
+import json
+
+import numpy as np
+import pytest
+
+from tactile_grasp.cli import main
+
+
+def _run(capsys, *argv):
+    rc = main(["simulate", *argv])
+    out = capsys.readouterr().out
+    return rc, out
+
+
+def test_simulate_json_reports_the_frame_and_truth(capsys):
+    rc, out = _run(
+        capsys,
+        "--object",
+        "screwdriver",
+        "--force",
+        "5",
+        "--offset-mm",
+        "-30",
+        "0",
+        "--tangential",
+        "0",
+        "0.5",
+        "--torsion",
+        "0.01",
+        "--json",
+    )
+    assert rc == 0
+    data = json.loads(out)
+    np.testing.assert_allclose(data["total_force_N"], [0.0, 0.5, 5.0], atol=1e-6)
+    assert data["torsion_Nm"] == pytest.approx(0.01, rel=0.02)
+    assert data["truth"]["object"] == "screwdriver"
+    assert data["truth"]["cog_offset_m"] == pytest.approx(-0.03, abs=1e-9)
+    assert len(data["truth"]["boxes"]) >= 1
+    assert data["pad"]["rows"] == 16
+    assert np.array(data["forces_N"]).shape == (16, 16, 3)
+
+
+def test_simulate_summary_png_and_faults(capsys, tmp_path):
+    png = tmp_path / "edge.png"
+    rc, out = _run(
+        capsys,
+        "--object",
+        "hex_key",
+        "--roll-deg",
+        "30",
+        "--faults",
+        "default",
+        "--seed",
+        "3",
+        "--png",
+        str(png),
+    )
+    assert rc == 0 and "hex_key" in out and png.stat().st_size > 10_000
+    rc, out = _run(
+        capsys, "--object", "button_round", "--pad", "uskin_4x4", "--faults", "default", "--json"
+    )
+    data = json.loads(out)
+    assert np.array(data["forces_N"]).shape == (4, 4, 3)
+
+
+def test_simulate_unknown_object_is_a_clean_error(capsys):
+    rc = main(["simulate", "--object", "spanner", "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert rc == 2 and data["error"] == "UnknownNameError" and "hex_key" in data["message"]
