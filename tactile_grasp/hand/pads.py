@@ -1,0 +1,299 @@
+"""Tactile pads mounted on fingertips, and the hand files that place them.
+
+A hand file (``robots/<hand>.pads.json``) names the URDF of a hand, and for each
+fingertip pad: the link it is fixed to, the :class:`~tactile_grasp.sensor.TactilePad`
+preset it uses (resolved lazily through ``tactile_grasp.sensor.get_pad``), its size, and
+its frame relative to the link. Optionally it overrides joint torque limits
+(``{"joint": limit}``, ``"*"`` for every joint) and gives a home configuration.
+
+Pad frame (CONTRIBUTING): origin at the pad centre on the undeformed elastomer surface,
+x and y in the pad plane, z the pad's outward normal (towards the object). In the file it
+is given by ``xyz`` [m] (origin in the link frame) and the link-frame directions of its
+``z_axis`` and ``x_axis`` (x is orthogonalised against z; y = z × x).
+
+Locating files: the project's ``robots/`` folder is found next to the package source
+(``TACTILE_GRASP_ROBOTS`` overrides it). A URDF given as ``{"package": ..., "path":
+...}`` is looked up in an installed data package (example-robot-data), never copied.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._checks import as_array, check_name, check_positive
+from ..exceptions import ConfigurationError, InputError
+from .errors import HandFileError
+
+__all__ = [
+    "PadMount",
+    "HandFile",
+    "robots_dir",
+    "available_hands",
+    "hand_file_path",
+    "read_hand_file",
+    "find_data_package_file",
+    "pad_rotation_from_axes",
+]
+
+
+def pad_rotation_from_axes(z_axis: Any, x_axis: Any, name: str = "pad") -> np.ndarray:
+    """Rotation (3, 3) whose columns are the pad's x, y, z axes in the link frame.
+
+    ``x_axis`` is projected onto the plane normal to ``z_axis``; both are normalised.
+    """
+    z = as_array(f"{name}.z_axis", z_axis, (3,))
+    x = as_array(f"{name}.x_axis", x_axis, (3,))
+    nz = np.linalg.norm(z)
+    if nz < 1e-12:
+        raise InputError(f"{name}.z_axis", z_axis, "a non-zero 3-vector")
+    z = z / nz
+    x = x - np.dot(x, z) * z
+    nx = np.linalg.norm(x)
+    if nx < 1e-9:
+        raise InputError(f"{name}.x_axis", x_axis, "a 3-vector not parallel to z_axis")
+    x = x / nx
+    y = np.cross(z, x)
+    return np.column_stack([x, y, z])
+
+
+@dataclass(frozen=True)
+class PadMount:
+    """One tactile pad fixed to a fingertip link.
+
+    Attributes:
+        name: pad name (``"index"``, ``"left"``, ...).
+        link: URDF link (Pinocchio body frame) that carries the pad.
+        preset: name of the ``TactilePad`` preset (``tactile_grasp.sensor.get_pad``).
+        size: pad extent along its x and y axes [m].
+        position_in_link: pad origin in the link frame [m], shape (3,).
+        rotation_pad_to_link: rotation (3, 3) mapping pad-frame vectors to link-frame
+            vectors; its z column is the outward normal.
+    """
+
+    name: str
+    link: str
+    preset: str = "fingertip_16x16"
+    size: tuple[float, float] = (0.016, 0.016)
+    position_in_link: np.ndarray = None  # type: ignore[assignment]
+    rotation_pad_to_link: np.ndarray = None  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise InputError("name", self.name, "a non-empty pad name")
+        if not isinstance(self.link, str) or not self.link:
+            raise InputError("link", self.link, "a non-empty link name")
+        pos = np.zeros(3) if self.position_in_link is None else self.position_in_link
+        pos = as_array("position_in_link", pos, (3,)).copy()
+        rot = np.eye(3) if self.rotation_pad_to_link is None else self.rotation_pad_to_link
+        rot = as_array("rotation_pad_to_link", rot, (3, 3)).copy()
+        if not np.allclose(rot.T @ rot, np.eye(3), atol=1e-9) or np.linalg.det(rot) < 0:
+            raise InputError(
+                "rotation_pad_to_link", rot.tolist(), "a proper rotation matrix (R^T R = I, det 1)"
+            )
+        size = tuple(check_positive(f"size[{i}]", s, "m") for i, s in enumerate(self.size))
+        if len(size) != 2:
+            raise InputError("size", self.size, "two lengths (x, y) in m")
+        pos.flags.writeable = False
+        rot.flags.writeable = False
+        object.__setattr__(self, "position_in_link", pos)
+        object.__setattr__(self, "rotation_pad_to_link", rot)
+        object.__setattr__(self, "size", size)
+
+    @property
+    def transform_pad_to_link(self) -> np.ndarray:
+        """4×4 homogeneous transform mapping pad-frame points to link-frame points."""
+        out = np.eye(4)
+        out[:3, :3] = self.rotation_pad_to_link
+        out[:3, 3] = self.position_in_link
+        return out
+
+    @property
+    def half_diagonal(self) -> float:
+        """Half the pad diagonal [m] (radius of the circle that holds the pad)."""
+        return 0.5 * float(np.hypot(*self.size))
+
+    def tactile_pad(self):
+        """The ``TactilePad`` of this mount (imports ``tactile_grasp.sensor`` lazily)."""
+        try:
+            from ..sensor import get_pad  # noqa: PLC0415 - late import by design
+        except ImportError as exc:
+            raise ConfigurationError(
+                f"pad {self.name!r} uses preset {self.preset!r}, but tactile_grasp.sensor "
+                "does not provide get_pad yet"
+            ) from exc
+        return get_pad(self.preset)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], where: Any = None) -> PadMount:
+        """Build from a hand-file entry (keys: name, link, preset, size, xyz, z_axis, x_axis)."""
+        try:
+            name = data["name"]
+            link = data["link"]
+        except (KeyError, TypeError) as exc:
+            raise HandFileError(where, f"pad entry {data!r} needs 'name' and 'link'") from exc
+        rot = pad_rotation_from_axes(
+            data.get("z_axis", (0.0, 0.0, 1.0)), data.get("x_axis", (1.0, 0.0, 0.0)), name
+        )
+        return cls(
+            name=name,
+            link=link,
+            preset=str(data.get("preset", "fingertip_16x16")),
+            size=tuple(data.get("size", (0.016, 0.016))),
+            position_in_link=data.get("xyz", (0.0, 0.0, 0.0)),
+            rotation_pad_to_link=rot,
+        )
+
+
+@dataclass(frozen=True)
+class HandFile:
+    """A parsed hand file.
+
+    Attributes:
+        name: hand name.
+        path: the file it was read from.
+        urdf_path: resolved URDF path.
+        package_dirs: folders that resolve ``package://`` mesh URIs of the URDF.
+        pads: the pad mounts.
+        torque_limits: overrides ``{joint name or "*": limit}`` [N m, or N if prismatic].
+        home: optional home configuration ``{joint name: value}`` [rad or m].
+    """
+
+    name: str
+    path: Path
+    urdf_path: Path
+    package_dirs: tuple[Path, ...]
+    pads: tuple[PadMount, ...]
+    torque_limits: Mapping[str, float]
+    home: Mapping[str, float]
+
+
+def robots_dir() -> Path:
+    """The project's ``robots/`` folder (``$TACTILE_GRASP_ROBOTS`` overrides)."""
+    env = os.environ.get("TACTILE_GRASP_ROBOTS")
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[2] / "robots"
+
+
+def available_hands() -> list[str]:
+    """Names of the hands that have a ``<name>.pads.json`` file, sorted."""
+    folder = robots_dir()
+    if not folder.is_dir():
+        return []
+    return sorted(p.name[: -len(".pads.json")] for p in folder.glob("*.pads.json"))
+
+
+def hand_file_path(name: str) -> Path:
+    """Path of the hand file of ``name``; :class:`UnknownNameError` lists the valid names."""
+    check_name("name", name, available_hands())
+    return robots_dir() / f"{name}.pads.json"
+
+
+def _data_package_roots(package: str) -> list[Path]:
+    """Candidate share folders of an installed robot-data package (most likely first)."""
+    roots: list[Path] = []
+    module = package.replace("-", "_")
+    try:  # the Python module, when the wheel ships one
+        mod = __import__(module)
+        for attr in ("EXAMPLE_ROBOT_DATA_MODEL_DIR", "MODEL_DIR"):
+            val = getattr(mod, attr, None)
+            if val:
+                roots.append(Path(val).parent if Path(val).name == "robots" else Path(val))
+        get = getattr(mod, "getModelPath", None)
+        if callable(get):  # pragma: no cover - depends on the wheel
+            try:
+                roots.append(Path(get("robots")).parent)
+            except Exception:  # noqa: BLE001
+                pass
+    except ImportError:
+        pass
+    try:  # the distribution's file list (cmeel wheels install under cmeel.prefix/share)
+        dist = metadata.distribution(package)
+        for f in dist.files or ():
+            parts = Path(str(f)).parts
+            if "share" in parts:
+                i = parts.index("share")
+                if i + 1 < len(parts) and parts[i + 1] == package:
+                    roots.append(Path(dist.locate_file(Path(*parts[: i + 2]))))
+                    break
+    except metadata.PackageNotFoundError:
+        pass
+    for prefix in {sys.prefix, sys.base_prefix, "/opt/openrobots", "/usr", "/usr/local"}:
+        for base in Path(prefix).glob("lib/python*/site-packages/cmeel.prefix/share"):
+            roots.append(base / package)
+        roots.append(Path(prefix) / "share" / package)
+    for var in ("AMENT_PREFIX_PATH", "CMAKE_PREFIX_PATH", "ROS_PACKAGE_PATH"):
+        for p in os.environ.get(var, "").split(os.pathsep):
+            if p:
+                roots.append(Path(p) / "share" / package)
+    seen: list[Path] = []
+    for r in roots:
+        if r not in seen:
+            seen.append(r)
+    return seen
+
+
+def find_data_package_file(package: str, relative: str) -> tuple[Path, Path]:
+    """``(file, share_parent)`` of ``relative`` inside an installed data package.
+
+    ``share_parent`` is the folder holding ``<package>/``; it resolves ``package://``
+    URIs. Raises :class:`HandFileError` when the package or the file is not found.
+    """
+    roots = _data_package_roots(package)
+    for root in roots:
+        candidate = root / relative
+        if candidate.is_file():
+            return candidate, root.parent
+    raise HandFileError(
+        relative,
+        f"not found in an installed '{package}' package (looked in "
+        f"{', '.join(str(r) for r in roots[:4])}...); install it with `pip install {package}`",
+    )
+
+
+def read_hand_file(path: str | os.PathLike) -> HandFile:
+    """Parse a hand file (JSON) and resolve its URDF."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("path", str(path), "an existing hand file (<hand>.pads.json)")
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise HandFileError(path, f"cannot read JSON: {exc}") from exc
+    if not isinstance(data, dict) or "pads" not in data or "urdf" not in data:
+        raise HandFileError(path, "expected an object with 'urdf' and 'pads'")
+    urdf = data["urdf"]
+    package_dirs: list[Path] = [path.parent]
+    if isinstance(urdf, str):
+        urdf = {"file": urdf}
+    if "file" in urdf:
+        urdf_path = (path.parent / urdf["file"]).resolve()
+    elif "package" in urdf and "path" in urdf:
+        urdf_path, share = find_data_package_file(urdf["package"], urdf["path"])
+        package_dirs.insert(0, share)
+    else:
+        raise HandFileError(path, "'urdf' needs 'file' or 'package' and 'path'")
+    pads = tuple(PadMount.from_dict(p, path) for p in data["pads"])
+    names = [p.name for p in pads]
+    if len(set(names)) != len(names):
+        raise HandFileError(path, f"duplicate pad names in {names}")
+    limits = {str(k): float(v) for k, v in data.get("torque_limits", {}).items()}
+    home = {str(k): float(v) for k, v in data.get("home", {}).items()}
+    return HandFile(
+        name=str(data.get("hand", path.name.split(".")[0])),
+        path=path,
+        urdf_path=urdf_path,
+        package_dirs=tuple(package_dirs),
+        pads=pads,
+        torque_limits=limits,
+        home=home,
+    )

@@ -1,0 +1,294 @@
+"""Hand loading, pad frames, forward kinematics, Jacobians, limits and torque mapping."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from tactile_grasp.exceptions import InputError, ShapeError, UnknownNameError
+from tactile_grasp.hand import Hand, HandFileError, PadMount, TorqueLimitError
+
+HANDS = ["allegro_right", "pinch_gripper"]
+
+
+@pytest.fixture(scope="module", params=HANDS)
+def hand(request):
+    return Hand.load(request.param)
+
+
+@pytest.fixture(scope="module")
+def gripper():
+    return Hand.load("pinch_gripper")
+
+
+def test_available_hands():
+    assert set(HANDS) <= set(Hand.available())
+
+
+def test_unknown_hand_lists_valid_names():
+    with pytest.raises(UnknownNameError) as err:
+        Hand.load("shadow_hand")
+    msg = str(err.value)
+    assert "shadow_hand" in msg and "allegro_right" in msg and "pinch_gripper" in msg
+    assert set(HANDS) <= set(err.value.valid)
+
+
+def test_bad_urdf_path(tmp_path):
+    with pytest.raises(InputError) as err:
+        Hand.from_urdf(tmp_path / "missing.urdf", pads=[{"name": "a", "link": "x"}])
+    assert "missing.urdf" in str(err.value) and "URDF" in str(err.value)
+
+
+def test_unparsable_urdf(tmp_path):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'/><joint name='j' type='revolute'>")
+    with pytest.raises(HandFileError):
+        Hand.from_urdf(bad, pads=[{"name": "a", "link": "a"}])
+
+
+def test_pad_on_unknown_link(gripper):
+    with pytest.raises(HandFileError) as err:
+        Hand.from_urdf(gripper.urdf_path, pads=[{"name": "p", "link": "no_such_link"}])
+    assert "no_such_link" in str(err.value) and "left_finger" in str(err.value)
+
+
+@pytest.mark.parametrize("bad", [np.zeros(3), np.zeros((8, 1)), np.zeros(17)])
+def test_wrong_q_size(hand, bad):
+    with pytest.raises(ShapeError) as err:
+        hand.pad_poses(bad)
+    assert "q" in str(err.value) and f"({hand.nq},)" in str(err.value)
+
+
+def test_nonfinite_q(hand):
+    q = hand.home()
+    q[0] = np.nan
+    with pytest.raises(InputError):
+        hand.pad_poses(q)
+
+
+def test_from_urdf_with_pad_file_equals_load(gripper):
+    from tactile_grasp.hand.pads import hand_file_path
+
+    other = Hand.from_urdf(gripper.urdf_path, pads=hand_file_path("pinch_gripper"))
+    q = gripper.random_configuration(3)
+    for name in gripper.pad_names:
+        np.testing.assert_allclose(
+            other.pad_pose(name, q).transform, gripper.pad_pose(name, q).transform, atol=1e-15
+        )
+
+
+def test_pad_rotations_are_proper(hand):
+    for seed in range(5):
+        for pose in hand.pad_poses(hand.random_configuration(seed)).values():
+            r = pose.rotation
+            np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-12)
+            assert np.linalg.det(r) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_gripper_analytic_pad_poses(gripper):
+    """Wrist angles zero: pads face each other across the opening q_l + q_r."""
+    x, y, z, ql, qr = 0.02, -0.01, 0.03, 0.012, 0.007
+    q = np.array([x, y, z, 0.0, 0.0, 0.0, ql, qr])
+    poses = gripper.pad_poses(q)
+    np.testing.assert_allclose(poses["left"].position, [x, y + ql, z + 0.105], atol=1e-12)
+    np.testing.assert_allclose(poses["right"].position, [x, y - qr, z + 0.105], atol=1e-12)
+    np.testing.assert_allclose(poses["left"].normal, [0, -1, 0], atol=1e-12)
+    np.testing.assert_allclose(poses["right"].normal, [0, 1, 0], atol=1e-12)
+    opening = np.linalg.norm(poses["left"].position - poses["right"].position)
+    assert opening == pytest.approx(ql + qr, abs=1e-12)
+
+
+def test_gripper_analytic_wrist_rotation(gripper):
+    """Yaw of 90°: closing axis y turns into -x; roll of 90°: approach z turns into -y."""
+    q = np.zeros(8)
+    q[3] = np.pi / 2
+    q[6] = q[7] = 0.01
+    left = gripper.pad_pose("left", q)
+    np.testing.assert_allclose(left.position, [-0.01, 0.0, 0.105], atol=1e-12)
+    np.testing.assert_allclose(left.normal, [1.0, 0.0, 0.0], atol=1e-12)
+    q = np.zeros(8)
+    q[5] = np.pi / 2
+    left = gripper.pad_pose("left", q)
+    # roll about x maps z to -y and y to z: pad at (0, -0.105, 0), normal -z
+    np.testing.assert_allclose(left.position, [0.0, -0.105, 0.0], atol=1e-12)
+    np.testing.assert_allclose(left.normal, [0.0, 0.0, -1.0], atol=1e-12)
+
+
+def test_gripper_stroke_covers_tools(gripper):
+    lo, hi = gripper.lower_limits[6:], gripper.upper_limits[6:]
+    assert lo.sum() <= 0.003 and hi.sum() >= 0.040  # 3 mm hex key to 40 mm handle
+    assert hi.sum() == pytest.approx(0.060)
+
+
+def test_allegro_pad_is_tangent_to_fingertip():
+    hand = Hand.load("allegro_right")
+    q = hand.random_configuration(7)
+    for pad, link in [("index", "link_3.0_tip"), ("thumb", "link_15.0_tip")]:
+        tip = hand.frame_pose(link, q)
+        pose = hand.pad_pose(pad, q)
+        # 12 mm from the tip-sphere centre along the pad normal
+        np.testing.assert_allclose(pose.position - tip.position, 0.012 * pose.normal, atol=1e-12)
+
+
+def test_limits_and_torque_limits(hand):
+    assert hand.lower_limits.shape == (hand.nq,) and np.all(hand.lower_limits < hand.upper_limits)
+    if hand.name == "allegro_right":
+        np.testing.assert_allclose(hand.torque_limits, 0.7)  # datasheet override
+        assert hand.lower_limits[hand.joint_names.index("joint_12.0")] == pytest.approx(0.263)
+    else:
+        assert hand.torque_limits[hand.joint_names.index("left_finger")] == pytest.approx(40.0)
+        assert hand.torque_limits[hand.joint_names.index("wrist_roll")] == pytest.approx(10.0)
+    assert hand.within_limits(hand.home())
+
+
+def _fd_jacobian(hand, pad, q, h=1e-6):
+    """Central differences of position and of the rotation (log map, base axes)."""
+    jac = np.zeros((6, hand.nv))
+    for k in range(hand.nv):
+        dq = np.zeros(hand.nq)
+        dq[k] = h
+        a, b = hand.pad_pose(pad, q + dq), hand.pad_pose(pad, q - dq)
+        jac[:3, k] = (a.position - b.position) / (2 * h)
+        jac[3:, k] = pin.log3(a.rotation @ b.rotation.T) / (2 * h)
+    return jac
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_jacobians_match_finite_differences(hand, seed):
+    q = hand.random_configuration(seed, margin=0.01)
+    kin = hand.pad_kinematics(q)
+    for pad in hand.pad_names:
+        fd = _fd_jacobian(hand, pad, q)
+        np.testing.assert_allclose(kin.jacobians[pad], fd, atol=1e-7)
+        np.testing.assert_allclose(hand.pad_jacobian(pad, q), fd, atol=1e-7)
+
+
+def test_frame_jacobian_references(gripper):
+    q = gripper.random_configuration(2)
+    lwa = gripper.frame_jacobian("left", q)
+    local = gripper.frame_jacobian("left", q, reference="local")
+    r = gripper.pad_pose("left", q).rotation
+    np.testing.assert_allclose(lwa[:3], r @ local[:3], atol=1e-12)
+    np.testing.assert_allclose(lwa[3:], r @ local[3:], atol=1e-12)
+    with pytest.raises(UnknownNameError):
+        gripper.frame_jacobian("left", q, reference="global")
+
+
+def test_gripper_squeeze_torques(gripper):
+    """Antipodal squeeze F: each finger pushes with -F along its axis, nothing else loads."""
+    q = np.array([0.01, 0.0, -0.02, 0.0, 0.0, 0.0, 0.016, 0.016])
+    force = 12.0
+    poses = gripper.pad_poses(q)
+    wrenches = {n: force * p.normal for n, p in poses.items()}
+    tau = gripper.joint_torques(wrenches, q)
+    expected = np.zeros(8)
+    expected[6] = expected[7] = -force
+    np.testing.assert_allclose(tau, expected, atol=1e-12)
+    # a weight m g shared by both pads loads the z stage by -m g
+    tau_w = gripper.joint_torques({"left": [0, 0, -2.0], "right": [0, 0, -2.0]}, q)
+    assert tau_w[2] == pytest.approx(-4.0)
+    assert tau_w[0] == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_torques_equal_virtual_work(hand, seed):
+    """τ_k = Σ f·∂p/∂q_k (finite differences), with an offset contact point and a moment."""
+    rng = np.random.default_rng(seed)
+    q = hand.random_configuration(seed, margin=0.01)
+    forces = {n: rng.normal(size=3) for n in hand.pad_names}
+    offset = {hand.pad_names[0]: np.array([0.003, -0.002, 0.0])}
+    tau = hand.joint_torques(forces, q, points_in_pad=offset)
+    h = 1e-6
+    expected = np.zeros(hand.nv)
+    for k in range(hand.nv):
+        dq = np.zeros(hand.nq)
+        dq[k] = h
+        for name, f in forces.items():
+            r = offset.get(name, np.zeros(3))
+            pa = hand.pad_pose(name, q + dq).transform @ np.append(r, 1.0)
+            pb = hand.pad_pose(name, q - dq).transform @ np.append(r, 1.0)
+            expected[k] += f @ (pa[:3] - pb[:3]) / (2 * h)
+    np.testing.assert_allclose(tau, expected, atol=1e-7)
+    # a pure moment m about the base axes does virtual work m·ω
+    m = rng.normal(size=3)
+    name = hand.pad_names[-1]
+    tau_m = hand.joint_torques({name: np.concatenate([np.zeros(3), m])}, q)
+    np.testing.assert_allclose(tau_m, _fd_jacobian(hand, name, q)[3:].T @ m, atol=1e-7)
+
+
+def test_torque_limit_names_joint(gripper):
+    q = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.016, 0.016])
+    poses = gripper.pad_poses(q)
+    ok = {n: 30.0 * p.normal for n, p in poses.items()}
+    gripper.joint_torques(ok, q, check=True)  # 30 N < 40 N
+    too_much = {"left": 55.0 * poses["left"].normal, "right": 10.0 * poses["right"].normal}
+    with pytest.raises(TorqueLimitError) as err:
+        gripper.joint_torques(too_much, q, check=True)
+    assert err.value.joint == "left_finger"
+    assert err.value.torque == pytest.approx(-55.0)
+    assert err.value.limit == pytest.approx(40.0)
+    assert "left_finger" in str(err.value)
+
+
+def test_bad_wrench_inputs(gripper):
+    q = gripper.home()
+    with pytest.raises(UnknownNameError):
+        gripper.joint_torques({"thumb": [0, 0, 1]}, q)
+    with pytest.raises(ShapeError):
+        gripper.joint_torques({"left": [0, 0, 1, 0]}, q)
+
+
+def test_pad_mount_validation():
+    with pytest.raises(InputError):
+        PadMount("p", "l", rotation_pad_to_link=np.diag([1.0, 1.0, -1.0]))
+    with pytest.raises(InputError):
+        PadMount("p", "l", size=(0.016, -0.01))
+    m = PadMount.from_dict({"name": "p", "link": "l", "z_axis": [0, 0, 2], "x_axis": [1, 0, 1]})
+    np.testing.assert_allclose(m.rotation_pad_to_link, np.eye(3), atol=1e-12)
+
+
+def test_pad_file_torque_override(tmp_path, gripper):
+    h = Hand.from_urdf(
+        gripper.urdf_path,
+        pads=[{"name": "left", "link": "left_finger"}],
+        torque_limits={"left_finger": 25.0},
+    )
+    assert h.torque_limits[h.joint_names.index("left_finger")] == 25.0
+    with pytest.raises(UnknownNameError):
+        Hand.from_urdf(
+            gripper.urdf_path, pads=[{"name": "a", "link": "palm"}], torque_limits={"j": 1}
+        )
+
+
+def test_pad_presets_resolve_and_match_size(hand):
+    sensor = pytest.importorskip("tactile_grasp.sensor")
+    for mount in hand.pads:
+        pad = mount.tactile_pad()
+        assert isinstance(pad, sensor.TactilePad)
+        assert mount.size[0] == pytest.approx(pad.cols * pad.pitch)
+        assert mount.size[1] == pytest.approx(pad.rows * pad.pitch)
+
+
+def test_allegro_urdf_and_meshes_come_from_installed_package():
+    import os
+
+    from tactile_grasp.hand.pads import find_data_package_file
+
+    hand = Hand.load("allegro_right")
+    assert "example-robot-data" in str(hand.urdf_path)
+    geom = pin.buildGeomFromUrdf(
+        hand.model,
+        str(hand.urdf_path),
+        pin.GeometryType.VISUAL,
+        package_dirs=[str(p) for p in hand.package_dirs],
+    )
+    meshes = [o.meshPath for o in geom.geometryObjects]
+    assert len(meshes) >= 16 and all(os.path.isfile(m) for m in meshes)
+    with pytest.raises(HandFileError) as err:
+        find_data_package_file("example-robot-data", "robots/no_such_robot/x.urdf")
+    assert "no_such_robot" in str(err.value)
+    # not copied into the project's robots/ folder
+    from tactile_grasp.hand.pads import robots_dir
+
+    assert robots_dir() not in hand.urdf_path.parents
