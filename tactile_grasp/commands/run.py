@@ -1,0 +1,70 @@
+"""``tactile-grasp run TASK``: seeded closed-loop trials."""
+
+from __future__ import annotations
+
+from . import CommandResult
+
+NAME = "run"
+HELP = "run closed-loop trials of a task (button press, tool pick-up, knob turn)"
+
+
+def add_arguments(parser) -> None:
+    from tactile_grasp.sim.trial import FAULT_PRESETS, TASKS
+
+    parser.add_argument("task", choices=sorted(TASKS), help="task family")
+    parser.add_argument(
+        "--object", default=None, help="catalogue object (default: the task's first)"
+    )
+    parser.add_argument("--trials", type=int, default=10, help="number of seeded trials")
+    parser.add_argument("--seed", type=int, default=0, help="base seed")
+    parser.add_argument("--faults", choices=FAULT_PRESETS, default="none", help="sensor faults")
+    parser.add_argument("--meshcat", action="store_true", help="watch in a meshcat viewer")
+    parser.add_argument(
+        "--export-html", metavar="FILE", default=None, help="write a static HTML animation"
+    )
+    parser.add_argument("--history", action="store_true", help="include per-step histories in JSON")
+
+
+def run(args) -> CommandResult:
+    from tactile_grasp.sim.trial import run_trials
+
+    recorder = None
+    if args.meshcat or args.export_html:
+        from tactile_grasp.viz.recorder import make_recorder
+
+        recorder = make_recorder(meshcat=args.meshcat, export_html=args.export_html)
+    try:
+        summary = run_trials(
+            args.task,
+            args.object,
+            trials=args.trials,
+            seed=args.seed,
+            faults=args.faults,
+            recorder=recorder,
+        )
+    finally:
+        if recorder is not None:
+            recorder.close()
+    data = summary.as_dict()
+    if args.history:
+        data["trials"] = [t.as_dict(with_history=True) for t in summary.trials]
+    lines = [
+        f"task {summary.task} / {summary.object_name}, faults={summary.faults}: "
+        f"success {summary.success_rate:.1%} over {len(summary.trials)} trials, "
+        f"loop {summary.loop_hz:.0f} Hz, {summary.wall_time:.1f} s"
+    ]
+    for t in summary.trials:
+        status = "ok  " if t.success else "FAIL"
+        extra = "" if t.success else f"  ({t.failure_reason})"
+        off = (
+            f"{t.final_cog_offset * 1e3:5.2f} mm"
+            if t.final_cog_offset == t.final_cog_offset
+            else "   -    "
+        )
+        lines.append(
+            f"  [{status}] seed {t.seed:>10}  offset {off}  regrasps {t.regrasps}  "
+            f"peak {t.peak_force:5.2f} N  slips {t.slips}  drops {t.drops}{extra}"
+        )
+    if args.export_html:
+        lines.append(f"wrote {args.export_html}")
+    return CommandResult("\n".join(lines), data)

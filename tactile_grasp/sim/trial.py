@@ -1,0 +1,160 @@
+"""Closed-loop trials: the result record and the seeded multi-trial runner.
+
+A task module (``tactile_grasp.tasks.<task>``) provides
+``run_trial(object_name, seed, faults="none", recorder=None) -> TrialResult``. The
+runner calls it for ``trials`` consecutive seeds derived from one base seed, shows
+progress on stderr, and aggregates a :class:`RunSummary`. Trials are independent and
+deterministic: the same (task, object, seed, faults) always gives the same result.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .._checks import check_name
+from ..exceptions import InputError
+
+__all__ = ["TrialResult", "RunSummary", "TASKS", "FAULT_PRESETS", "run_trials", "trial_seed"]
+
+#: Task families and the catalogue objects each one accepts.
+TASKS: dict[str, tuple[str, ...]] = {
+    "button": ("button_rect", "button_round", "button_irregular"),
+    "tool": ("screwdriver", "hex_key", "star_key"),
+    "knob": ("knob_eccentric",),
+}
+FAULT_PRESETS = ("none", "default", "harsh")
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """One closed-loop trial.
+
+    Attributes:
+        task, object_name, seed, faults: what was run.
+        success: the task's success criterion held.
+        failure_reason: empty on success; otherwise what failed (e.g. ``"drop"``,
+            ``"offset 3.1 mm > 2 mm after 3 re-grasps"``, ``"neighbour button_rect triggered"``).
+        final_cog_offset: |grasp point − COG| along the principal axis at the end [m]
+            (tool task; NaN elsewhere).
+        regrasps: number of re-grasps (placement re-plans executed).
+        peak_force: largest total normal force of any pad during the trial [N].
+        slips: slip events the planner detected; drops: objects lost.
+        steps: loop cycles run; sim_time: simulated time [s].
+        metrics: task-specific numbers (final angle error [rad], triggered buttons, ...).
+        history: per-step records for plots (offset, forces, time), optional.
+    """
+
+    task: str
+    object_name: str
+    seed: int
+    faults: str
+    success: bool
+    failure_reason: str = ""
+    final_cog_offset: float = float("nan")
+    regrasps: int = 0
+    peak_force: float = 0.0
+    slips: int = 0
+    drops: int = 0
+    steps: int = 0
+    sim_time: float = 0.0
+    metrics: dict[str, Any] = field(default_factory=dict)
+    history: dict[str, list] = field(default_factory=dict)
+
+    def as_dict(self, with_history: bool = False) -> dict[str, Any]:
+        d = asdict(self)
+        if not with_history:
+            d.pop("history")
+        d["final_cog_offset_mm"] = d.pop("final_cog_offset") * 1e3
+        d["peak_force_N"] = d.pop("peak_force")
+        return d
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    task: str
+    object_name: str
+    faults: str
+    trials: tuple[TrialResult, ...]
+    loop_hz: float
+    wall_time: float
+
+    @property
+    def success_rate(self) -> float:
+        return float(np.mean([t.success for t in self.trials])) if self.trials else 0.0
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "task": self.task,
+            "object": self.object_name,
+            "faults": self.faults,
+            "success_rate": self.success_rate,
+            "loop_hz": self.loop_hz,
+            "wall_time_s": self.wall_time,
+            "trials": [t.as_dict() for t in self.trials],
+        }
+
+
+def trial_seed(base_seed: int, index: int) -> int:
+    """Seed of trial ``index`` of a run started from ``base_seed`` (independent streams)."""
+    return int(np.random.SeedSequence([int(base_seed), int(index)]).generate_state(1)[0])
+
+
+def run_trials(
+    task: str,
+    object_name: str | None = None,
+    *,
+    trials: int = 10,
+    seed: int = 0,
+    faults: str = "none",
+    recorder: Any = None,
+    progress: bool = True,
+    trial_fn: Callable[..., TrialResult] | None = None,
+) -> RunSummary:
+    """Run ``trials`` seeded closed-loop trials of ``task`` on ``object_name``.
+
+    Args:
+        task: ``"button"``, ``"tool"`` or ``"knob"``.
+        object_name: a catalogue object accepted by the task (default: its first).
+        trials: number of trials (> 0).
+        seed: base seed; trial i uses ``trial_seed(seed, i)``.
+        faults: sensor fault preset, ``"none"``, ``"default"`` or ``"harsh"``.
+        recorder: optional viewer/recorder passed to every trial (meshcat scenes).
+    """
+    check_name("task", task, TASKS)
+    if object_name is None:
+        object_name = TASKS[task][0]
+    check_name("object", object_name, TASKS[task])
+    check_name("faults", faults, FAULT_PRESETS)
+    if int(trials) != trials or trials <= 0:
+        raise InputError("trials", trials, "a positive integer")
+    if trial_fn is None:
+        trial_fn = importlib.import_module(f"tactile_grasp.tasks.{task}").run_trial
+    results = []
+    t0 = time.perf_counter()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=trials, desc=f"{task}/{object_name}", file=sys.stderr, leave=False)
+    loop_times: list[float] = []
+    for i in range(int(trials)):
+        r = trial_fn(object_name, trial_seed(seed, i), faults=faults, recorder=recorder)
+        results.append(r)
+        lt = r.metrics.get("loop_cycle_s")
+        if lt:
+            loop_times.extend(np.atleast_1d(lt).tolist())
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(success=f"{np.mean([x.success for x in results]):.0%}")
+    if bar is not None:
+        bar.close()
+    wall = time.perf_counter() - t0
+    loop_hz = 1.0 / float(np.median(loop_times)) if loop_times else float("nan")
+    return RunSummary(task, object_name, faults, tuple(results), loop_hz, wall)

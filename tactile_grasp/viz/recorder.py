@@ -1,0 +1,149 @@
+"""Recorders that the closed loop calls to show or export a run.
+
+``make_recorder(meshcat=True)`` opens a live meshcat viewer (a ``meshcat-server``
+subprocess, stopped again by :meth:`Recorder.close`); ``make_recorder(export_html=F)``
+records the run into a meshcat animation in-process (no server, no display) and writes
+one self-contained HTML page on close. Both can be combined.
+
+The loop calls, for each trial: ``start_trial(task, object_name, hand, obj)``, then
+``record(t, q=..., transform_object_to_hand=..., frames=..., contact_forces=...,
+cog_true_in_hand=..., cog_est_in_hand=...)`` every step, then ``end_trial(result)``.
+The export holds the first trial (one object per scene); at most ``max_frames``
+evenly spaced steps are kept so that pages stay small.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import numpy as np
+
+from .scene import GraspScene
+
+__all__ = ["Recorder", "make_recorder"]
+
+
+class Recorder:
+    """Live viewer and/or static-HTML export of closed-loop trials.
+
+    Args:
+        meshcat: open a live meshcat viewer.
+        export_html: path of the HTML animation to write on :meth:`close`.
+        max_frames: most animation frames kept in the export.
+        fps: animation frame rate [1/s].
+    """
+
+    def __init__(
+        self,
+        meshcat: bool = False,
+        export_html: str | None = None,
+        max_frames: int = 80,
+        fps: int = 20,
+    ):
+        self.export_html = export_html
+        self.max_frames = int(max_frames)
+        self.fps = int(fps)
+        self._live = None
+        self._live_scene = None
+        self._offline = None
+        self._scene = None
+        self._records: list[dict] = []
+        self._trials = 0
+        self._exported = False
+        if meshcat:
+            try:
+                import meshcat as mc
+            except ImportError as exc:  # pragma: no cover
+                from ..exceptions import OptionalDependencyError
+
+                raise OptionalDependencyError("the live viewer", "meshcat") from exc
+            self._live = mc.Visualizer()
+            print(f"meshcat viewer: {self._live.url()}", file=sys.stderr)
+
+    # -------------------------------------------------------------- loop interface
+    def start_trial(self, task: str, object_name: str, hand, obj) -> None:
+        self._trials += 1
+        if self._live is not None:
+            self._live["tactile_grasp"].delete()
+            self._live_scene = GraspScene(self._live, hand, obj)
+        if self.export_html and self._trials == 1:
+            from .offline import offline_visualizer
+
+            self._offline = offline_visualizer()
+            self._scene = GraspScene(self._offline, hand, obj)
+            self._title = f"tactile_grasp {task} / {object_name}"
+
+    def record(
+        self,
+        t: float,
+        q,
+        transform_object_to_hand=None,
+        frames=None,
+        contact_forces=None,
+        cog_true_in_hand=None,
+        cog_est_in_hand=None,
+    ) -> None:
+        state = dict(
+            q=np.array(q, float),
+            transform_object_to_hand=None
+            if transform_object_to_hand is None
+            else np.array(transform_object_to_hand, float),
+            frames=dict(frames) if frames else None,
+            contact_forces={k: np.array(v, float) for k, v in contact_forces.items()}
+            if contact_forces
+            else None,
+            cog_true_in_hand=None
+            if cog_true_in_hand is None
+            else np.array(cog_true_in_hand, float),
+            cog_est_in_hand=None if cog_est_in_hand is None else np.array(cog_est_in_hand, float),
+        )
+        if self._live_scene is not None:
+            self._live_scene.update(**state)
+        if self._scene is not None and self._trials == 1:
+            self._records.append(state)
+
+    def end_trial(self, result=None) -> None:
+        if self._scene is not None and self._trials == 1 and not self._exported:
+            self._write()
+
+    def close(self) -> None:
+        if self._scene is not None and not self._exported:
+            self._write()
+        if self._live is not None:
+            proc = getattr(self._live.window, "server_proc", None)
+            if proc is not None:
+                proc.terminate()
+                try:
+                    proc.wait(timeout=5)
+                except Exception:  # pragma: no cover
+                    proc.kill()
+            self._live = None
+
+    # ------------------------------------------------------------------ export
+    def _write(self) -> None:
+        from meshcat.animation import Animation
+
+        recs = self._records
+        if recs:
+            idx = np.unique(
+                np.linspace(0, len(recs) - 1, min(self.max_frames, len(recs))).astype(int)
+            )
+            self._scene.update(**recs[0])  # the still scene (first state)
+            anim = Animation(default_framerate=self.fps)
+            for i, k in enumerate(idx):
+                with anim.at_frame(self._offline, i) as frame:
+                    self._scene.update(**recs[k], target=frame)
+            self._offline.set_animation(anim, play=True, repetitions=0)
+        html = self._offline.window.static_html(title=self._title)
+        d = os.path.dirname(os.path.abspath(self.export_html))
+        os.makedirs(d, exist_ok=True)
+        with open(self.export_html, "w", encoding="utf-8") as f:
+            f.write(html)
+        self._exported = True
+        self._records = []
+
+
+def make_recorder(meshcat: bool = False, export_html: str | None = None, **kw) -> Recorder:
+    """A :class:`Recorder` (live viewer with ``meshcat``, HTML export with ``export_html``)."""
+    return Recorder(meshcat=meshcat, export_html=export_html, **kw)
