@@ -1,0 +1,98 @@
+"""``tactile-grasp demo``: the main job on built-in defaults (what ``make demo`` runs).
+
+1. Simulates a round-button press (2 mm off centre, so the pad wraps the cap edge)
+   and an off-centre screwdriver pinch (gravity's shear and torsion), prints their
+   totals and writes heat-map pictures.
+2. Runs the closed-loop tool pick-up task (screwdriver, hex key, star key; grasped
+   10–40 mm off the COG, re-grasped toward it) and writes its convergence plot and a
+   static HTML animation of the first trial.
+"""
+
+from __future__ import annotations
+
+import os
+
+from . import CommandResult
+
+NAME = "demo"
+HELP = "simulate a button press and a screwdriver pinch, then run closed-loop tool pick-ups"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--out", default="out/demo", help="folder for pictures and the HTML export")
+    parser.add_argument("--trials", type=int, default=3, help="closed-loop trials per tool")
+    parser.add_argument("--seed", type=int, default=0, help="base seed")
+    parser.add_argument("--no-loop", action="store_true", help="skip the closed-loop part")
+
+
+def _frames(out: str) -> tuple[list[str], dict]:
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.sensor import get_pad, save_frame_png, simulate
+
+    pad = get_pad()
+    lines, data = [], {}
+    button = simulate(pad, "button_round", normal_force=2.0, offset=0.002, seed=1)
+    g = 9.81
+    sd = get_object("screwdriver")
+    offset = 0.025  # [m] grasp point from the COG
+    weight_share = sd.mass * g / 2  # [N] per pad of a two-pad pinch
+    screw = simulate(
+        pad,
+        sd,
+        normal_force=8.0,
+        offset=offset,
+        tangential_force=(0.0, weight_share),
+        torsion=weight_share * offset,
+        seed=2,
+    )
+    for name, frame in (("button_press", button), ("screwdriver_pinch", screw)):
+        path = os.path.join(out, f"{name}.png")
+        save_frame_png(frame, path)
+        f = frame.total_force
+        lines.append(
+            f"{name:<18} total force ({f[0]:+.3f}, {f[1]:+.3f}, {f[2]:+.3f}) N, "
+            f"torsion {frame.torsion * 1e3:+.2f} N·mm -> {path}"
+        )
+        data[name] = {
+            "total_force_N": f,
+            "torsion_Nm": frame.torsion,
+            "png": path,
+        }
+    return lines, data
+
+
+def run(args) -> CommandResult:
+    os.makedirs(args.out, exist_ok=True)
+    lines, data = _frames(args.out)
+    if not args.no_loop:
+        import importlib.util
+
+        if importlib.util.find_spec("tactile_grasp.tasks.tool") is None:
+            lines.append("closed loop: tactile_grasp.tasks.tool is not available")
+        else:
+            from tactile_grasp.sim.trial import TASKS, run_trials
+            from tactile_grasp.viz.recorder import make_recorder
+
+            loop = {}
+            for obj in TASKS["tool"]:
+                html = os.path.join(args.out, f"tool_{obj}.html")
+                rec = make_recorder(export_html=html)
+                try:
+                    s = run_trials("tool", obj, trials=args.trials, seed=args.seed, recorder=rec)
+                finally:
+                    rec.close()
+                png = os.path.join(args.out, f"tool_{obj}_convergence.png")
+                try:
+                    from tactile_grasp.viz.figures import plot_convergence
+
+                    plot_convergence(s.trials, png)
+                except (ImportError, KeyError):  # history not recorded by the task
+                    png = None
+                loop[obj] = {**s.as_dict(), "html": html, "convergence_png": png}
+                offs = ", ".join(f"{t.final_cog_offset * 1e3:.2f}" for t in s.trials)
+                lines.append(
+                    f"tool/{obj:<12} success {s.success_rate:.0%} of {len(s.trials)}, "
+                    f"final offsets [{offs}] mm, loop {s.loop_hz:.0f} Hz -> {html}"
+                )
+            data["tool_task"] = loop
+    return CommandResult("\n".join(lines), data)

@@ -1,0 +1,183 @@
+"""Matplotlib figures (Agg backend; matplotlib imported late).
+
+* :func:`plot_tactile_frame` — heat map, shear quiver, surface segmentation and edges
+  of one frame (the perception pipeline's output drawn over the simulator's frame).
+* :func:`plot_pr_curves` — precision–recall curve per class (detector evaluation).
+* :func:`plot_wrench_space` — 2-D projections of the grasp wrench space (primitive
+  wrenches and their hull) with the task wrench set that the grasp must resist.
+* :func:`plot_convergence` — closed loop: COG offset against re-grasp, grip force
+  against time.
+
+Each takes an output path (PNG) or an axes, and returns the path or the figure.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+
+import numpy as np
+
+__all__ = ["plot_tactile_frame", "plot_pr_curves", "plot_wrench_space", "plot_convergence"]
+
+
+def _plt():
+    import matplotlib
+
+    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+        try:
+            matplotlib.use("Agg")
+        except Exception:  # pragma: no cover
+            pass
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path):
+    if path is None:
+        return fig
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    _plt().close(fig)
+    return path
+
+
+def plot_tactile_frame(frame, path: str | None = None, *, result=None, title: str | None = None):
+    """Heat map + shear arrows of ``frame`` with the segmentation and edges drawn over it.
+
+    Args:
+        frame: a :class:`~tactile_grasp.sensor.TactileFrame`.
+        path: PNG to write (None: return the figure).
+        result: a perception result to draw (default: run the pipeline on ``frame``).
+    """
+    plt = _plt()
+    from tactile_grasp.perception.plot import draw_perception  # noqa: F401  (optional helper)
+
+    fig, ax = plt.subplots(figsize=(6.2, 5.4))
+    draw_perception(frame, ax=ax, result=result, title=title)
+    return _save(fig, path)
+
+
+def plot_pr_curves(curves: dict, path: str | None = None, *, title: str = "precision–recall"):
+    """PR curve per class.
+
+    Args:
+        curves: ``{class: (recall (n,), precision (n,), ap)}``.
+    """
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.6, 4.6))
+    for name, (rec, prec, ap) in sorted(curves.items()):
+        ax.plot(rec, prec, label=f"{name} (AP {ap:.3f})")
+    ax.set_xlim(0, 1.01)
+    ax.set_ylim(0, 1.01)
+    ax.set_xlabel("recall")
+    ax.set_ylabel("precision")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    return _save(fig, path)
+
+
+_AXES6 = ("fx [N]", "fy [N]", "fz [N]", "mx/s [N]", "my/s [N]", "mz/s [N]")
+_AXES3 = ("fx [N]", "fy [N]", "mz/s [N]")
+
+
+def plot_wrench_space(
+    contacts,
+    task=None,
+    path: str | None = None,
+    *,
+    pairs: Sequence[tuple[int, int]] | None = None,
+    n_edges: int = 8,
+    torque_scale: float = 0.02,
+    grip: float = 1.0,
+):
+    """Projections of the grasp wrench space with the task wrench set.
+
+    The GWS drawn is the L1 one scaled by ``grip`` [N] of total normal force: the hull of
+    ``grip × primitive wrenches`` (paper Figs. 14–15). The task set is drawn negated
+    (the wrenches the grasp must apply). Torques are divided by ``torque_scale`` [m].
+    """
+    from scipy.spatial import ConvexHull, QhullError
+
+    from tactile_grasp.grasp import primitive_wrenches
+
+    plt = _plt()
+    W = grip * primitive_wrenches(contacts, n_edges=n_edges, torque_scale=torque_scale)
+    dim = W.shape[1]
+    labels = _AXES6 if dim == 6 else _AXES3
+    if pairs is None:
+        pairs = [(0, 1), (1, 5), (3, 4)] if dim == 6 else [(0, 1), (0, 2), (1, 2)]
+    fig, axes = plt.subplots(1, len(pairs), figsize=(4.4 * len(pairs), 4.2))
+    axes = np.atleast_1d(axes)
+    T = None
+    if task is not None:
+        T = -np.asarray(task.vertices, float).copy()
+        T[:, dim // 2 :] /= torque_scale
+    for ax, (i, j) in zip(axes, pairs):
+        P = W[:, [i, j]]
+        ax.scatter(P[:, 0], P[:, 1], s=8, color="#1f77b4", label="primitive wrenches")
+        try:
+            h = ConvexHull(np.vstack([P, [[0.0, 0.0]]]))
+            loop = np.append(h.vertices, h.vertices[0])
+            ax.fill(
+                h.points[loop, 0],
+                h.points[loop, 1],
+                alpha=0.2,
+                color="#1f77b4",
+                label="GWS projection",
+            )
+        except QhullError:
+            pass
+        if T is not None:
+            Q = T[:, [i, j]]
+            ax.scatter(Q[:, 0], Q[:, 1], marker="x", color="#d62728", label="−task wrenches")
+            try:
+                h = ConvexHull(Q)
+                loop = np.append(h.vertices, h.vertices[0])
+                ax.plot(Q[loop, 0], Q[loop, 1], color="#d62728", lw=1)
+            except QhullError:
+                pass
+        ax.axhline(0, color="k", lw=0.5)
+        ax.axvline(0, color="k", lw=0.5)
+        ax.set_xlabel(labels[i])
+        ax.set_ylabel(labels[j])
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="best")
+    fig.suptitle(
+        f"grasp wrench space ({len(contacts)} contacts, {grip:g} N grip, s = {torque_scale * 1e3:g} mm)"
+    )
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_convergence(trials, path: str | None = None):
+    """Closed loop: |COG offset| against re-grasp and grip force against time.
+
+    Args:
+        trials: :class:`~tactile_grasp.sim.TrialResult` s whose ``history`` holds
+            ``"regrasp_offset"`` [m] (true offset after each grasp, first = initial)
+            and ``"t"`` [s] with ``"grip_force"`` [N].
+    """
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for tr in trials:
+        h = tr.history
+        off = np.abs(np.asarray(h["regrasp_offset"], float)) * 1e3
+        a1.plot(np.arange(len(off)), off, marker="o", label=f"{tr.object_name} seed {tr.seed}")
+        if "t" in h and "grip_force" in h:
+            a2.plot(h["t"], h["grip_force"], lw=1)
+    a1.axhline(2.0, color="r", ls="--", lw=1, label="2 mm target")
+    a1.set_xlabel("grasp (0 = initial)")
+    a1.set_ylabel("|COG offset| [mm]")
+    a1.set_yscale("symlog", linthresh=1.0)
+    a1.grid(alpha=0.3)
+    a1.legend(fontsize=7)
+    a2.set_xlabel("time [s]")
+    a2.set_ylabel("grip force per pad [N]")
+    a2.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
