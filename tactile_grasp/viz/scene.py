@@ -126,9 +126,18 @@ class GraspScene:
         self._camera()
 
     def _camera(self) -> None:
-        self.viewer["/Cameras/default"].set_transform(_tf(np.eye(3), np.array([0.0, 0.0, 0.0])))
-        self.viewer["/Cameras/default/rotated/<object>"].set_property("position", [0.18, 0.14, 0.3])
         self.viewer["/Grid"].set_property("visible", False)
+        self._focused = False
+
+    def focus(self, point, distance: float = 0.25) -> None:
+        """Aim the default camera at ``point`` [m] from ``distance`` [m] away."""
+        self.viewer["/Cameras/default"].set_transform(_tf(np.eye(3), np.asarray(point, float)))
+        d = distance / np.sqrt(0.5**2 + 0.4**2 + 0.75**2)
+        # three.js camera coordinates under "rotated": y is up
+        self.viewer["/Cameras/default/rotated/<object>"].set_property(
+            "position", [0.5 * d, 0.4 * d, 0.75 * d]
+        )
+        self._focused = True
 
     def paths(self) -> list[str]:
         """Paths of the scene nodes (offline windows only)."""
@@ -171,6 +180,8 @@ class GraspScene:
         finally:
             viz.viewer = saved
         poses = self.hand.pad_poses(q)
+        if not self._focused and live:
+            self.focus(np.mean([p.position for p in poses.values()], axis=0))
         if transform_object_to_hand is not None:
             root["object"].set_transform(np.asarray(transform_object_to_hand, float))
         for name, pose in poses.items():
