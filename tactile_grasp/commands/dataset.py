@@ -1,0 +1,122 @@
+"""``tactile-grasp dataset``: generate (or resume) a sharded tactile data set.
+
+Sweeps each contact surface of the chosen objects in ``--step-mm`` steps over loads,
+pad angles, noise seeds and fault presets, renders the frames with the pad simulator
+and writes HDF5 shards plus a manifest to ``--out``. Running it again on the same
+directory with the same settings resumes: valid shards are kept, corrupt or missing
+ones are regenerated and named (``--on-corrupt raise`` stops instead).
+"""
+
+from __future__ import annotations
+
+import math
+
+from . import CommandResult
+
+NAME = "dataset"
+HELP = "generate a sharded train/val/test tactile data set (2 mm sweeps; resumable)"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--out", required=True, help="output directory")
+    parser.add_argument("--objects", nargs="+", metavar="NAME", help="objects (default: all)")
+    parser.add_argument("--step-mm", type=float, default=2.0, help="sweep step [mm] (2)")
+    parser.add_argument("--seed", type=int, default=0, help="base seed (0)")
+    parser.add_argument("--workers", type=int, default=1, help="worker processes (1)")
+    parser.add_argument("--backend", default="process", help="process | ray (process)")
+    parser.add_argument("--ray-address", default=None, help="Ray cluster address (local)")
+    parser.add_argument("--pad", default=None, help="pad preset name (the default pad)")
+    parser.add_argument(
+        "--faults", nargs="+", default=["default"], metavar="PRESET", help="fault presets"
+    )
+    parser.add_argument(
+        "--loads", nargs="+", type=float, default=[1.0, 3.0], metavar="N", help="loads [N]"
+    )
+    parser.add_argument(
+        "--angles-deg", nargs="+", type=float, default=[0.0], metavar="DEG", help="pad angles"
+    )
+    parser.add_argument(
+        "--roll-offsets-deg", nargs="+", type=float, default=[0.0], metavar="DEG",
+        help="offsets added to each tool/knob surface's roll (0)",
+    )  # fmt: skip
+    parser.add_argument("--n-seeds", type=int, default=1, help="noise seeds per train point")
+    parser.add_argument("--val-seeds", type=int, default=1, help="noise seeds per val point")
+    parser.add_argument("--test-seeds", type=int, default=1, help="noise seeds per test point")
+    parser.add_argument("--no-gravity", action="store_true", help="no gravity shear on tools")
+    parser.add_argument("--shard-size", type=int, default=256, help="frames per shard (256)")
+    parser.add_argument(
+        "--max-shards", type=int, default=None, help="stop after K new shards (resume later)"
+    )
+    parser.add_argument(
+        "--on-corrupt", default="regenerate", help="regenerate | raise (regenerate)"
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def build_spec(args):
+    """The :class:`~tactile_grasp.dataset.SweepSpec` of parsed arguments."""
+    from tactile_grasp._checks import check_positive
+    from tactile_grasp.dataset import SweepSpec
+
+    step = check_positive("--step-mm", args.step_mm, "mm") * 1e-3
+    if args.pad is not None:
+        from tactile_grasp.sensor import get_pad
+
+        get_pad(args.pad)  # unknown names list the presets
+    return SweepSpec(
+        objects=tuple(args.objects) if args.objects else None,
+        step=step,
+        loads=tuple(args.loads),
+        angles=tuple(math.radians(a) for a in args.angles_deg),
+        roll_offsets=tuple(math.radians(r) for r in args.roll_offsets_deg),
+        faults=tuple(args.faults),
+        seed=args.seed,
+        n_seeds=args.n_seeds,
+        val_seeds=args.val_seeds,
+        test_seeds=args.test_seeds,
+        gravity=not args.no_gravity,
+        shard_size=args.shard_size,
+        pad=args.pad,
+    )
+
+
+def run(args) -> CommandResult:
+    from tactile_grasp.dataset import generate_dataset
+
+    spec = build_spec(args)
+    result = generate_dataset(
+        spec,
+        args.out,
+        workers=args.workers,
+        backend=args.backend,
+        max_shards=args.max_shards,
+        on_corrupt=args.on_corrupt,
+        progress=not args.no_progress,
+        ray_address=args.ray_address,
+    )
+    data = result.as_dict()
+    data["spec"] = spec.to_dict()
+    data["pad"] = _pad_of(result.out_dir)
+    lines = [
+        f"data set {result.out_dir}: {'complete' if result.complete else 'INCOMPLETE'}, "
+        f"{result.frames_total} frames in {result.shards_total} shards "
+        f"(pad {data['pad']}, step {spec.step * 1e3:g} mm, seed {spec.seed})",
+        f"this run: {len(result.generated)} shards / {result.frames_generated} frames "
+        f"generated, {len(result.kept)} kept, {len(result.adopted)} adopted, "
+        f"{len(result.regenerated)} regenerated; {result.elapsed_s:.2f} s, "
+        f"{result.frames_per_s:.1f} frames/s ({result.backend}, {result.workers} workers)",
+    ]
+    for name, reason in result.regenerated:
+        lines.append(f"  regenerated {name}: {reason}")
+    for split, per_obj in result.counts.items():
+        parts = ", ".join(f"{k} {v}" for k, v in per_obj.items())
+        lines.append(f"  {split:<5} {sum(per_obj.values()):>7} frames: {parts}")
+    if not result.complete:
+        lines.append("  run the same command again to resume")
+    return CommandResult("\n".join(lines), data)
+
+
+def _pad_of(out_dir: str) -> str:
+    from tactile_grasp.dataset.store import read_manifest
+
+    return read_manifest(out_dir)["source"]["pad"]["name"]
