@@ -9,6 +9,7 @@ modules ``eval_<target>.py`` and ``train_<target>.py`` in this package, each wit
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import pkgutil
 from dataclasses import dataclass, field
 from typing import Any

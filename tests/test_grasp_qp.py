@@ -1,0 +1,365 @@
+"""The contact-force QP: balance, cones, bounds, references, infeasibility, warm starts."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tactile_grasp.contact.friction import pyramid_edges, pyramid_facets, torsion_coefficient
+from tactile_grasp.exceptions import (
+    ConfigurationError,
+    InfeasibleError,
+    InputError,
+    NegativeValueError,
+    NonFiniteError,
+    ShapeError,
+    UnknownNameError,
+)
+from tactile_grasp.grasp import (
+    Contact,
+    ContactForceQP,
+    build_contact_force_problem,
+    contact_wrench,
+    grasp_matrix,
+    solve_contact_forces,
+)
+
+cp = pytest.importorskip("cvxpy")
+
+R = 0.03  # [m]
+G0 = 9.81  # [m/s^2]
+
+
+def pinch(mu=0.5, soft=False, patch=4e-3):
+    if soft:
+        return [
+            Contact.soft_from_patch([R, 0, 0], [-1, 0, 0], mu, patch),
+            Contact.soft_from_patch([-R, 0, 0], [1, 0, 0], mu, patch),
+        ]
+    return [Contact([R, 0, 0], [-1, 0, 0], mu), Contact([-R, 0, 0], [1, 0, 0], mu)]
+
+
+def random_grasp(rng, n=4, soft_every=2):
+    """Contacts on a sphere of radius R, normals towards the centre (seeded)."""
+    d = rng.standard_normal((n, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    out = []
+    for i in range(n):
+        mu = rng.uniform(0.3, 1.0)
+        if soft_every and i % soft_every == 1:
+            out.append(Contact.soft_from_patch(R * d[i], -d[i], mu, 3e-3))
+        else:
+            out.append(Contact(R * d[i], -d[i], mu))
+    return out
+
+
+def feasible_wrench(rng, cs, scale=2.0):
+    """An external wrench that admissible forces balance: -G x for x inside the cones."""
+    forces, torsions = [], []
+    for c in cs:
+        lam = rng.uniform(0.0, 1.0, 8)
+        f = scale * lam @ (pyramid_edges(c.normal, c.mu, 8)) / 8
+        forces.append(f)
+        fn = f @ c.normal
+        torsions.append(rng.uniform(-1, 1) * c.torsion_coefficient * fn if c.is_soft else 0.0)
+    return -contact_wrench(cs, np.array(forces), np.array(torsions))
+
+
+def four_finger(mu=0.6):
+    dirs = np.array([[1, 0, 0.2], [-1, 0, 0.2], [0, 1, -0.3], [0, -1, -0.3]], float)
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+    return [Contact(R * d, -d, mu) for d in dirs]
+
+
+def check_solution(cs, w, sol, f_min=0.0, f_max=math.inf, n_edges=8, tol=1e-6):
+    assert sol.status == "optimal", sol.reason
+    np.testing.assert_allclose(
+        contact_wrench(cs, sol.forces, sol.torsions), -np.asarray(w), atol=tol
+    )
+    for c, f, m in zip(cs, sol.forces, sol.torsions):
+        fn = f @ c.normal
+        assert np.all(pyramid_facets(c.normal, c.mu, n_edges) @ f >= -tol)
+        assert f_min - tol <= fn <= f_max + tol
+        if c.is_soft:
+            assert abs(m) <= c.torsion_coefficient * fn + tol
+        else:
+            assert m == 0.0
+
+
+def reference_min_norm(cs, w, f_min=0.0, f_max=math.inf, n_edges=8):
+    """Independent cvxpy + Clarabel solve of the same pyramid formulation."""
+    n = len(cs)
+    f = cp.Variable((n, 3))
+    m = cp.Variable(n)
+    cons = []
+    force = 0
+    torque = 0
+    cost = 0
+    for i, c in enumerate(cs):
+        fn = c.normal @ f[i]
+        cons.append(pyramid_facets(c.normal, c.mu, n_edges) @ f[i] >= 0)
+        cons.append(fn >= f_min)
+        if np.isfinite(f_max):
+            cons.append(fn <= f_max)
+        p = c.position
+        skew = np.array([[0, -p[2], p[1]], [p[2], 0, -p[0]], [-p[1], p[0], 0]])
+        force = force + f[i]
+        torque = torque + skew @ f[i] + m[i] * c.normal
+        cost = cost + cp.sum_squares(f[i])
+        if c.is_soft:
+            g = c.torsion_coefficient
+            cons += [m[i] <= g * fn, -m[i] <= g * fn]
+            cost = cost + cp.square(m[i] / g)
+        else:
+            cons.append(m[i] == 0)
+    w = np.asarray(w, float)
+    cons += [force == -w[:3], torque == -w[3:]]
+    cp.Problem(cp.Minimize(cost), cons).solve(solver=cp.CLARABEL)
+    return f.value, m.value
+
+
+# ------------------------------------------------------------------ analytic cases
+
+
+def test_point_pinch_holds_gravity_with_the_analytic_grip():
+    # n = -x: t1 = z, so a pyramid edge points along +z and the cone is exact there;
+    # min-norm: each finger carries mg/2 by friction with f_n = mg / (2 mu)
+    mass, mu = 0.2, 0.5
+    w = [0, 0, -mass * G0, 0, 0, 0]
+    sol = solve_contact_forces(pinch(mu), w)
+    check_solution(pinch(mu), w, sol)
+    half = mass * G0 / 2
+    np.testing.assert_allclose(sol.forces, [[-half / mu, 0, half], [half / mu, 0, half]], atol=1e-8)
+    np.testing.assert_allclose(sol.friction_margins, 0.0, atol=1e-8)
+
+
+def test_planar_pinch_is_analytic():
+    mu, wy = 0.4, -3.0
+    cs = [Contact([R, 0], [-1, 0], mu), Contact([-R, 0], [1, 0], mu)]
+    sol = solve_contact_forces(cs, [0.0, wy, 0.0])
+    f = -wy / 2
+    np.testing.assert_allclose(sol.forces, [[-f / mu, f], [f / mu, f]], atol=1e-8)
+    np.testing.assert_allclose(sol.cone_margins, 0.0, atol=1e-8)
+
+
+def test_soft_pinch_carries_axial_torque_by_torsion():
+    # torque T about the pinch axis: nu_1 + nu_2 = T / gamma with |nu_i| <= f_n,i;
+    # min sum f^2 + nu^2 splits it evenly: f_n = |nu| = T / (2 gamma), M_i = T / 2
+    mu, patch, torque = 0.5, 4e-3, 0.02
+    cs = pinch(mu, soft=True, patch=patch)
+    gamma = torsion_coefficient(mu, patch)
+    w = [0, 0, 0, torque, 0, 0]
+    sol = solve_contact_forces(cs, w)
+    check_solution(cs, w, sol)
+    # the contacts supply -T about +x: M_i n_i = -T/2 x
+    np.testing.assert_allclose(
+        sol.torsions * np.array([-1, 1]), [-torque / 2, -torque / 2], atol=1e-9
+    )
+    np.testing.assert_allclose(sol.normal_forces, torque / (2 * gamma), rtol=1e-7)
+    np.testing.assert_allclose(sol.torsion_margins, 0.0, atol=1e-9)
+
+
+# ------------------------------------------------------------------ feasibility and reference
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_min_norm_matches_cvxpy_reference(seed):
+    rng = np.random.default_rng(seed)
+    cs = random_grasp(rng, n=4)
+    w = feasible_wrench(rng, cs)
+    f_min = 0.2 if seed % 2 else 0.0
+    sol = solve_contact_forces(cs, w, f_min=f_min)
+    check_solution(cs, w, sol, f_min=f_min)
+    f_ref, m_ref = reference_min_norm(cs, w, f_min=f_min)
+    scale = np.abs(f_ref).max()
+    np.testing.assert_allclose(sol.forces, f_ref, atol=1e-4 * scale)
+    np.testing.assert_allclose(sol.torsions, m_ref, atol=1e-4 * scale * R)
+
+
+def test_other_qpsolvers_backends_agree():
+    cs = four_finger()
+    w = [0.3, -0.2, -2.0, 0.01, 0.0, -0.004]
+    ref = solve_contact_forces(cs, w)
+    for name in ("clarabel",):
+        sol = solve_contact_forces(cs, w, solver=name)
+        check_solution(cs, w, sol)
+        np.testing.assert_allclose(sol.forces, ref.forces, atol=1e-6)
+
+
+def test_max_margin_reaches_the_lp_optimum_within_budget():
+    from scipy.optimize import linprog
+
+    cs = four_finger()
+    w = np.array([0.3, -0.2, -2.0, 0.01, 0.0, -0.004])
+    budget = 12.0
+    sol = solve_contact_forces(cs, w, objective="max_margin", grip_budget=budget)
+    check_solution(cs, w, sol)
+    assert sol.normal_forces.sum() <= budget + 1e-6
+    # LP: maximise s s.t. balance, a_ik . f_i >= s, sum f_n <= B (independent build)
+    n = len(cs)
+    g = grasp_matrix(cs)
+    nv = 3 * n + 1
+    rows, rhs = [], []
+    for i, c in enumerate(cs):
+        for a in pyramid_facets(c.normal, c.mu, 8):
+            r = np.zeros(nv)
+            r[3 * i : 3 * i + 3] = -a
+            r[-1] = 1.0
+            rows.append(r)
+            rhs.append(0.0)
+    r = np.zeros(nv)
+    for i, c in enumerate(cs):
+        r[3 * i : 3 * i + 3] = c.normal
+    rows.append(r)
+    rhs.append(budget)
+    a_eq = np.hstack([g, np.zeros((6, 1))])
+    cost = np.zeros(nv)
+    cost[-1] = -1.0
+    lp = linprog(cost, A_ub=rows, b_ub=rhs, A_eq=a_eq, b_eq=-w, bounds=[(None, None)] * nv)
+    assert lp.status == 0
+    assert sol.min_margin == pytest.approx(-lp.fun, rel=1e-6)
+    # deeper inside the cones than the min-norm forces
+    assert sol.min_margin > solve_contact_forces(cs, w).min_margin + 1.0
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_solutions_respect_cones_and_bounds(seed):
+    rng = np.random.default_rng(100 + seed)
+    cs = random_grasp(rng, n=5, soft_every=2)
+    w = feasible_wrench(rng, cs)
+    for objective in ("min_norm", "max_margin"):
+        sol = solve_contact_forces(cs, w, f_min=0.0, f_max=40.0, objective=objective)
+        check_solution(cs, w, sol, f_min=0.0, f_max=40.0)
+        assert sol.max_violation <= 1e-6
+
+
+# ------------------------------------------------------------------ infeasible
+
+
+def test_wrench_beyond_friction_is_infeasible_with_reason():
+    # one finger under the COG pushing up, asked for more shear than mu allows
+    cs = [Contact([0, 0, 0], [0, 0, 1], 0.5)]
+    sol = solve_contact_forces(cs, [1.0, 0, -1.0, 0, 0, 0])
+    assert sol.status == "infeasible"
+    assert "friction[0]" in sol.binding and "contact 0" in sol.reason
+    assert np.all(np.isnan(sol.forces))
+    with pytest.raises(InfeasibleError) as info:
+        sol.raise_if_infeasible()
+    assert "friction" in info.value.reason
+
+
+def test_heavy_object_beyond_the_grip_limit_names_the_bound():
+    # mg/2 = 1.47 N per finger needs f_n = 2.94 N at mu = 0.5, but f_max = 2 N
+    sol = solve_contact_forces(pinch(0.5), [0, 0, -0.3 * G0, 0, 0, 0], f_max=2.0)
+    assert sol.status == "infeasible"
+    assert {"friction[0]", "friction[1]"} <= set(sol.binding)
+    assert "f_max = 2 N" in sol.reason
+
+
+def test_torsion_about_the_axis_of_two_point_contacts_is_infeasible():
+    sol = solve_contact_forces(pinch(0.9), [0, 0, 0, 0.01, 0, 0])
+    assert sol.status == "infeasible" and sol.binding == ("balance",)
+    assert "rank 5 of 6" in sol.reason
+
+
+def test_soft_torsion_limit_is_named():
+    sol = solve_contact_forces(pinch(0.5, soft=True), [0, 0, -1.0, 0.05, 0, 0], f_max=5.0)
+    assert sol.status == "infeasible"
+    assert any(b.startswith("torsion[") for b in sol.binding)
+
+
+# ------------------------------------------------------------------ warm workspace
+
+
+def test_warm_solves_match_cold_solves_and_follow_moving_contacts(rng):
+    cs = four_finger()
+    qp = ContactForceQP(cs, f_min=0.1, f_max=30.0)
+    for k in range(10):
+        w = np.array([0.2 * math.sin(k), 0.1, -2.0 + 0.1 * k, 0.005, -0.002 * k, 0.001])
+        moved = [Contact(c.position + 1e-3 * k * np.array([0, 0, 1]), c.normal, c.mu) for c in cs]
+        warm = qp.solve(w, contacts=moved)
+        cold = solve_contact_forces(moved, w, f_min=0.1, f_max=30.0)
+        assert warm.warm == (k > 0)
+        check_solution(moved, w, warm, f_min=0.1, f_max=30.0)
+        np.testing.assert_allclose(warm.forces, cold.forces, atol=1e-7)
+    # bounds can change too
+    qp.set_bounds(f_min=1.0)
+    sol = qp.solve(w)
+    check_solution(moved, w, sol, f_min=1.0, f_max=30.0)
+
+
+def test_structure_change_needs_a_new_qp():
+    qp = ContactForceQP(four_finger())
+    qp.solve([0, 0, -1.0, 0, 0, 0])
+    with pytest.raises(ConfigurationError):
+        qp.update_contacts(four_finger()[:3])
+    with pytest.raises(ConfigurationError):
+        qp.update_contacts(pinch(soft=True) + pinch(soft=True))
+
+
+def test_problem_is_inspectable():
+    prob = build_contact_force_problem(four_finger(), [0, 0, -1.0, 0, 0, 0])
+    # 12 force unknowns, 6 balance equalities, 4 x 8 facets + nothing else finite
+    assert prob.P.shape == (12, 12) and prob.A.shape == (6, 12)
+    assert prob.G.shape == (32 + 4, 12)
+
+
+# ------------------------------------------------------------------ bad input
+
+
+@pytest.mark.parametrize(
+    "kwargs, error",
+    [
+        ({"wrench": [0, 0, -1.0]}, ShapeError),
+        ({"wrench": [0, 0, np.nan, 0, 0, 0]}, NonFiniteError),
+        ({"f_min": -1.0}, NegativeValueError),
+        ({"f_min": np.nan}, InputError),
+        ({"f_max": 0.0}, NegativeValueError),
+        ({"f_min": 5.0, "f_max": 2.0}, InputError),
+        ({"f_max": [1.0, 2.0]}, InputError),
+        ({"objective": "max_volume"}, UnknownNameError),
+        ({"solver": "gurobi_not_installed"}, UnknownNameError),
+        ({"objective": "max_margin"}, InputError),  # no budget, no finite f_max
+        ({"n_edges": 2}, InputError),
+        ({"grip_budget": 10.0}, InputError),  # a budget needs objective="max_margin"
+        ({"objective": "max_margin", "grip_budget": -1.0}, NegativeValueError),
+    ],
+)
+def test_bad_input_raises(kwargs, error):
+    args = {"contacts": four_finger(), "wrench": [0, 0, -1.0, 0, 0, 0], **kwargs}
+    with pytest.raises(error):
+        solve_contact_forces(**args)
+
+
+def test_problem_rows_are_the_grasp_matrix_and_the_facets():
+    cs = [
+        Contact([0.01, -0.02, 0.03], [0.0, 0.6, -0.8], 0.7),
+        Contact.soft_from_patch([-0.02, 0.01, -0.01], [0.0, 0.0, 1.0], 0.4, 3e-3),
+    ]
+    prob = build_contact_force_problem(cs, np.zeros(6))
+    g = grasp_matrix(cs)
+    g[:, 6] *= cs[1].torsion_coefficient  # the soft unknown is nu = M / gamma [N]
+    np.testing.assert_allclose(prob.A.toarray(), g, atol=1e-15)
+    # the first 8 inequality rows are -(facets of contact 0) <= 0
+    np.testing.assert_allclose(
+        prob.G.toarray()[:8, :3], -pyramid_facets(cs[0].normal, 0.7, 8), atol=1e-15
+    )
+
+
+def test_warm_solves_are_optimal_not_just_feasible():
+    # a polished solution on a wrong active set can be feasible but sub-optimal; the
+    # multiplier-sign certificate must reject it. Compare objective values with cvxpy.
+    for seed in range(8):
+        rng = np.random.default_rng(500 + seed)
+        cs = random_grasp(rng, n=4)
+        qp = ContactForceQP(cs, f_min=0.05)
+        w = feasible_wrench(rng, cs)
+        for _ in range(4):
+            w = w + 0.3 * feasible_wrench(rng, cs)
+            sol = qp.solve(w)
+            check_solution(cs, w, sol, f_min=0.05)
+            f_ref, m_ref = reference_min_norm(cs, w, f_min=0.05)
+            gam = np.array([c.torsion_coefficient or 1.0 for c in cs])
+            ref_obj = 0.5 * ((f_ref**2).sum() + ((m_ref / gam) ** 2).sum())
+            assert sol.objective_value <= ref_obj * (1 + 1e-7) + 1e-12
+            assert sol.objective_value == pytest.approx(ref_obj, rel=1e-6)

@@ -1,0 +1,241 @@
+"""Force closure, Ferrari-Canny epsilon and the grasp wrench space volume."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from tactile_grasp.contact.friction import torsion_coefficient
+from tactile_grasp.exceptions import ConfigurationError, InputError, NegativeValueError
+from tactile_grasp.grasp import (
+    Contact,
+    contact_wrench,
+    ferrari_canny,
+    force_closure,
+    grasp_matrix,
+    grasp_quality,
+    is_force_closure,
+    primitive_wrenches,
+    wrench_space_volume,
+)
+from tactile_grasp.validation.grasp import brute_force_epsilon
+
+R = 0.04  # [m] object radius
+
+
+def pinch(mu=0.5, model="point", patch=0.004, axis=(1.0, 0.0, 0.0), r=R):
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    if model == "soft":
+        return [
+            Contact.soft_from_patch(r * a, -a, mu, patch),
+            Contact.soft_from_patch(-r * a, a, mu, patch),
+        ]
+    return [Contact(r * a, -a, mu), Contact(-r * a, a, mu)]
+
+
+def disc(mu, beta, angles_deg=(10.0, 130.0, 250.0), planar=False):
+    """Three contacts at 120 deg on a disc, normals tilted by beta [rad] from radial."""
+    out = []
+    for a in np.deg2rad(angles_deg):
+        p = R * np.array([math.cos(a), math.sin(a), 0.0])
+        n = -np.array([math.cos(a + beta), math.sin(a + beta), 0.0])
+        out.append(Contact(p[:2], n[:2], mu) if planar else Contact(p, n, mu))
+    return out
+
+
+# ------------------------------------------------------------------ grasp matrix
+
+
+def test_grasp_matrix_maps_forces_to_the_wrench(rng):
+    cs = [
+        Contact([0.01, 0.02, -0.03], [0.0, 0.0, 1.0], 0.4),
+        Contact.soft_from_patch([-0.02, 0.01, 0.03], [0.0, 0.6, -0.8], 0.5, 3e-3),
+    ]
+    g = grasp_matrix(cs)
+    assert g.shape == (6, 7)
+    f = rng.standard_normal((2, 3))
+    tau = np.array([0.0, 0.013])
+    x = np.concatenate([f[0], f[1], [tau[1]]])
+    w = contact_wrench(cs, f, tau)
+    np.testing.assert_allclose(g @ x, w, atol=1e-15)
+    np.testing.assert_allclose(w[:3], f.sum(axis=0))
+    expected = np.cross(cs[0].position, f[0]) + np.cross(cs[1].position, f[1])
+    np.testing.assert_allclose(w[3:], expected + tau[1] * cs[1].normal, atol=1e-15)
+
+
+def test_planar_grasp_matrix():
+    cs = [Contact([0.02, 0.01], [-1.0, 0.0], 0.3)]
+    np.testing.assert_allclose(grasp_matrix(cs), [[1, 0], [0, 1], [-0.01, 0.02]])
+
+
+# ------------------------------------------------------------------ closure
+
+
+def test_antipodal_soft_pinch_is_in_force_closure():
+    res = force_closure(pinch(model="soft"))
+    assert res.in_force_closure and res.rank == 6 and res.interior_margin > 0
+
+
+def test_two_point_contacts_are_never_in_force_closure(rng):
+    # antipodal, large friction: cannot resist torsion about the pinch axis
+    res = force_closure(pinch(mu=2.0))
+    assert not res.in_force_closure and res.rank == 5
+    # and any two point contacts, anywhere (seeded random)
+    for _ in range(20):
+        n = rng.standard_normal((2, 3))
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        cs = [Contact(0.05 * rng.standard_normal(3), n[i], rng.uniform(0.2, 3.0)) for i in range(2)]
+        assert not is_force_closure(cs)
+        assert ferrari_canny(cs) == 0.0
+
+
+@pytest.mark.parametrize(
+    "planar, n_edges, factor",
+    [(True, 8, 1.0), (False, 8, 1.0), (False, 5, 1 / math.cos(math.pi / 5)), (False, 3, 2.0)],
+)
+def test_disc_closure_threshold_matches_analytic(planar, n_edges, factor):
+    # Normals tilted by beta: a normal force has torque -R sin(beta) f_n about z; the
+    # opposite torque needs a tangential force beyond tan(beta) f_n, so closure needs
+    # mu > tan(beta) (exact cone, or an even pyramid with an edge along the tangent);
+    # an odd pyramid reaches only mu cos(pi/m) along -t1, so mu > tan(beta)/cos(pi/m).
+    beta = 0.3
+    mu_star = math.tan(beta) * factor
+    assert not is_force_closure(disc(mu_star * 0.999, beta, planar=planar), n_edges)
+    assert is_force_closure(disc(mu_star * 1.001, beta, planar=planar), n_edges)
+    assert ferrari_canny(disc(mu_star * 0.999, beta, planar=planar), n_edges, R) == 0.0
+    assert ferrari_canny(disc(mu_star * 1.001, beta, planar=planar), n_edges, R) > 0.0
+
+
+def test_radial_disc_grasp_closes_for_any_friction():
+    assert is_force_closure(disc(1e-3, 0.0))
+
+
+# ------------------------------------------------------------------ epsilon
+
+
+def test_planar_antipodal_epsilon_and_volume_are_analytic():
+    # primitives (-1, +-mu, +-c), (1, +-mu, -+c) with c = R mu / s: a tetrahedron in the
+    # box [+-1] x [+-mu] x [+-c]; faces x + y/mu + z/c = 1 -> eps = 1/sqrt(1+mu^-2+c^-2),
+    # volume = box / 3 = 8 mu c / 3.
+    mu, s = 0.5, 0.02
+    cs = [Contact([R, 0.0], [-1.0, 0.0], mu), Contact([-R, 0.0], [1.0, 0.0], mu)]
+    c = R * mu / s
+    q = grasp_quality(cs, torque_scale=s)
+    assert q.epsilon == pytest.approx(1.0 / math.sqrt(1 + mu**-2 + c**-2), rel=1e-12)
+    assert q.volume == pytest.approx(8 * mu * c / 3, rel=1e-12)
+    assert q.in_force_closure and not q.degenerate
+
+
+def test_soft_pinch_epsilon_is_torsion_limited():
+    # every primitive has |torque about the pinch axis| = gamma / s exactly, so the hull
+    # is cut by the slab |m_x| <= gamma/s; a small patch makes that the nearest facet.
+    mu, patch, s = 0.5, 2e-3, R
+    q = grasp_quality(pinch(mu, "soft", patch), torque_scale=s)
+    gamma = torsion_coefficient(mu, patch)
+    assert q.epsilon == pytest.approx(gamma / s, rel=1e-12)
+    np.testing.assert_allclose(np.abs(q.weakest_direction), [0, 0, 0, 1, 0, 0], atol=1e-9)
+
+
+def test_epsilon_matches_brute_force_facet_enumeration():
+    cs = disc(0.6, 0.1) + [Contact([0.0, 0.0, 0.02], [0.0, 0.0, -1.0], 0.4)]
+    w = primitive_wrenches(cs, 4, R)
+    assert w.shape == (16, 6)
+    ref = brute_force_epsilon(w)
+    assert ferrari_canny(cs, 4, R) == pytest.approx(ref, rel=1e-9)
+
+
+def test_epsilon_invariant_to_rigid_motion(rng):
+    cs = disc(0.5, 0.1)
+    # rotations about z turn the tangent basis with the grasp: exact invariance
+    for angle in rng.uniform(-np.pi, np.pi, 3):
+        rz = Rotation.from_rotvec([0.0, 0.0, angle]).as_matrix()
+        moved = [c.moved(rz) for c in cs]
+        assert ferrari_canny(moved, 8, R) == pytest.approx(ferrari_canny(cs, 8, R), rel=1e-9)
+        assert wrench_space_volume(moved, 8, R) == pytest.approx(
+            wrench_space_volume(cs, 8, R), rel=1e-9
+        )
+    # general rotations: only the pyramids' orientation in the tangent plane changes; each
+    # pyramid lies between the cones of mu cos(pi/m) and mu, so the spread shrinks like
+    # 1 - cos(pi/m) (0.86 % for 24 edges)
+    m = 24
+    e0 = ferrari_canny(cs, m, R)
+    for seed in range(3):
+        rot = Rotation.random(random_state=seed).as_matrix()
+        e = ferrari_canny([c.moved(rot) for c in cs], m, R)
+        assert e == pytest.approx(e0, rel=1 - math.cos(math.pi / m))
+
+
+def test_epsilon_grows_monotonically_with_mu():
+    mus = [0.32, 0.4, 0.5, 0.7, 1.0, 1.5]
+    eps = [ferrari_canny(disc(mu, 0.3), 8, R) for mu in mus]
+    assert eps[0] > 0.0
+    assert all(b > a for a, b in zip(eps, eps[1:]))
+
+
+def test_epsilon_zero_out_of_closure_and_degenerate_hulls():
+    q = grasp_quality(pinch(mu=1.0))  # two point contacts: 5-D hull
+    assert q.epsilon == 0.0 and q.volume == 0.0 and q.degenerate
+    assert q.weakest_direction is None
+    single = [Contact([0.0, 0.0, -R], [0.0, 0.0, 1.0], 0.5)]
+    assert grasp_quality(single).degenerate
+    q = grasp_quality(disc(0.2, 0.3))  # full-dimensional but out of closure
+    assert q.epsilon == 0.0 and not q.in_force_closure and q.volume > 0.0
+
+
+def test_pure_torque_soft_primitives_lie_inside_the_normal_bound_hull():
+    # antipodal pinch: [0; +-gamma n] = half of one contact's [e; p x e + gamma n] plus half
+    # of the opposite one, so the pure-torque hull is contained in the normal-bound hull
+    cs = pinch(0.5, "soft", 3e-3)
+    a = grasp_quality(cs, torque_scale=R)
+    b = grasp_quality(cs, torque_scale=R, soft_primitives="pure_torque")
+    assert b.in_force_closure and a.in_force_closure
+    assert a.volume > b.volume
+
+
+# ------------------------------------------------------------------ bad input
+
+
+@pytest.mark.parametrize(
+    "make, error",
+    [
+        (lambda: Contact([0, 0, np.nan], [0, 0, 1], 0.5), InputError),
+        (lambda: Contact([0, 0, 0], [0, 0, 1.1], 0.5), InputError),
+        (lambda: Contact([0, 0, 0], [0, 0, 1], 0.0), NegativeValueError),
+        (lambda: Contact([0, 0, 0], [0, 0, 1], -1.0), NegativeValueError),
+        (lambda: Contact([0, 0], [0, 0, 1], 0.5), InputError),
+        (lambda: Contact([0, 0, 0, 0], [0, 0, 0, 1], 0.5), InputError),
+        (lambda: Contact([0, 0, 0], [0, 0, 1], 0.5, "soft"), InputError),
+        (lambda: Contact([0, 0, 0], [0, 0, 1], 0.5, "point", 1e-3), InputError),
+        (lambda: Contact([0, 0], [0, 1], 0.5, "soft", 1e-3), InputError),
+        (lambda: Contact([0, 0, 0], [0, 0, 1], 0.5, "sticky"), InputError),
+        (lambda: ferrari_canny(disc(0.5, 0.0), n_edges=2), InputError),
+        (lambda: ferrari_canny(disc(0.5, 0.0), torque_scale=0.0), NegativeValueError),
+        (lambda: is_force_closure([]), InputError),
+        (lambda: is_force_closure([1, 2]), InputError),
+        (
+            lambda: is_force_closure(disc(0.5, 0.0) + disc(0.5, 0.0, planar=True)),
+            ConfigurationError,
+        ),
+    ],
+)
+def test_bad_input_raises_clear_errors(make, error):
+    with pytest.raises(error):
+        make()
+
+
+def test_closure_lp_and_epsilon_agree_on_random_grasps(rng):
+    # the LP test and the qhull epsilon are independent computations of one property
+    n_closed = 0
+    for _ in range(25):
+        k = int(rng.integers(2, 5))
+        d = rng.standard_normal((k, 3))
+        d /= np.linalg.norm(d, axis=1)[:, None]
+        tilt = rng.normal(0.0, 0.3, (k, 3))
+        n = -(d + tilt)
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        cs = [Contact(R * d[i], n[i], rng.uniform(0.2, 1.0)) for i in range(k)]
+        closed = is_force_closure(cs, 6)
+        n_closed += closed
+        assert closed == (ferrari_canny(cs, 6, R) > 0.0)
+    assert 0 < n_closed < 25
