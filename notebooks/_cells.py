@@ -1,7 +1,9 @@
 """Cell sources of the notebooks (``md`` or ``code``); see ``_build.py``."""
 
 NB03 = [
-    ("md", """
+    (
+        "md",
+        """
 # 03 — Grasp wrench space and the contact-force QP
 
 A grasp holds an object when its contacts can push back any wrench the task throws at it.
@@ -9,8 +11,11 @@ This notebook builds a two-pad pinch on a tool handle from `tactile_grasp.grasp`
 force closure and the Ferrari–Canny quality ε, and solves the friction-cone QP for the
 forces that hold the tool against gravity. Units are SI; contact positions are relative to
 the object's centre of gravity (COG) and normals point **into** the object.
-"""),
-    ("code", """
+""",
+    ),
+    (
+        "code",
+        """
 import numpy as np
 from tactile_grasp.contact.hertz import effective_modulus, hertz_sphere
 from tactile_grasp.grasp import (Contact, ContactForceQP, ferrari_canny, grasp_matrix,
@@ -22,15 +27,21 @@ tool = get_object("screwdriver")
 mu, r = tool.material.mu, 0.016          # friction coefficient, handle radius [m]
 offset = 0.020                            # grasp point 20 mm from the COG along the axis (x)
 print(tool.name, f"mass {tool.mass * 1e3:.0f} g, mu {mu}")
-"""),
-    ("md", """
+""",
+    ),
+    (
+        "md",
+        """
 ## Point contacts cannot hold a pinch; soft fingers can
 
 Two antipodal **point** contacts cannot resist a torque about the line joining them. A soft
 fingertip pad adds torsional friction |M| ≤ γ·F_n with γ = (3π/16)·μ·a for a Hertz patch of
 radius a.
-"""),
-    ("code", """
+""",
+    ),
+    (
+        "code",
+        """
 a = 0.003  # contact patch radius [m], as the tactile pad measures it
 gamma = 3 * np.pi / 16 * mu * a
 pinch = lambda model: [
@@ -42,15 +53,21 @@ for model in ("point", "soft"):
     print(f"{model:5s}: force closure {is_force_closure(c)}, "
           f"epsilon {ferrari_canny(c, torque_scale=r):.4f}")
 print("grasp matrix G:", grasp_matrix(pinch("soft")).shape)
-"""),
-    ("md", """
+""",
+    ),
+    (
+        "md",
+        """
 ## Forces that hold the tool: the QP
 
 Unknowns are the contact forces (and the soft torsions); they must balance gravity's wrench
 about the COG and stay inside the linearised friction pyramids. `min_norm` gives the
 smallest forces; `max_margin` keeps them deep inside the cones for a given grip budget.
-"""),
-    ("code", """
+""",
+    ),
+    (
+        "code",
+        """
 g = np.array([0.0, -9.81, 0.0])  # gravity in the object frame
 w = np.concatenate([tool.mass * g, np.zeros(3)])  # gravity's wrench about the COG
 c = pinch("soft")
@@ -59,30 +76,150 @@ for objective in ("min_norm", "max_margin"):
     sol = solve_contact_forces(c, w, f_min=0.5, f_max=20.0, objective=objective, grip_budget=budget)
     print(objective, sol.status, "normal forces [N]", np.round(sol.normal_forces, 3),
           "residual", f"{sol.residual:.1e}", "min margin", f"{sol.min_margin:.3f}")
-"""),
-    ("code", """
+""",
+    ),
+    (
+        "code",
+        """
 qp = ContactForceQP(c, f_min=0.5, f_max=20.0)
 for k in range(3):  # the same structure solved again (warm-started OSQP)
     s = qp.solve(w * (1 + 0.1 * k))
     print(k, s.status, f"{s.solve_time_s * 1e6:.0f} us", "warm" if s.warm else "cold")
-"""),
-    ("md", """
+""",
+    ),
+    (
+        "md",
+        """
 ## How much grip does the task need, and why a grasp near the COG is cheaper
 
 The task-oriented measure α is the largest scale such that α × every task wrench lies in the
 L1 grasp wrench space; 1/α is the total normal force needed. Gravity's torque about the
 pinch axis grows with the COG offset, so the required grip grows too.
-"""),
-    ("code", """
+""",
+    ),
+    (
+        "code",
+        """
 for d in (0.0, 0.01, 0.02, 0.04):
     cs = [Contact([d, 0, -r], [0, 0, 1], mu, "soft", gamma), Contact([d, 0, r], [0, 0, -1], mu, "soft", gamma)]
     tq = task_quality(cs, gravity_task(tool.mass, gravity=g, force_disturbance=0.2), torque_scale=r)
     print(f"offset {d * 1e3:4.0f} mm: required total normal force {tq.required_normal_force:6.2f} N")
-"""),
-    ("code", """
+""",
+    ),
+    (
+        "code",
+        """
 from tactile_grasp.viz.figures import plot_wrench_space
 fig = plot_wrench_space(c, gravity_task(tool.mass, gravity=g, force_disturbance=0.2), grip=10.0, torque_scale=r)
-"""),
+""",
+    ),
 ]
 
-NOTEBOOKS = {"03_grasp_wrench_space": NB03}
+
+NB01 = [
+    (
+        "md",
+        """
+# 01 — Tactile vector arrays: simulate, decompose, segment, find edges
+
+A tactile frame is a `(rows, cols, 3)` array of taxel forces [N] in the pad frame:
+`(fx, fy)` the tangential traction the object applies to the pad, `fn >= 0` the
+compressive normal part. The simulator solves the pad's elastic contact with the real
+object shape, so the force *directions* carry the contact's shape (paper Ch. 2–3).
+""",
+    ),
+    (
+        "code",
+        """
+import numpy as np
+from tactile_grasp.sensor import get_pad, simulate
+from tactile_grasp.perception import perceive
+from tactile_grasp.perception.decompose import cartesian_decomposition, polar_decomposition
+
+pad = get_pad()  # 16 x 16 taxels at 1 mm pitch, silicone E = 0.5 MPa
+edge = simulate(pad, "hex_key", normal_force=3.0, roll=np.deg2rad(30), angle=np.deg2rad(15), seed=0)
+print(pad.name, edge.forces.shape, "total force [N]", np.round(edge.total_force, 4))
+""",
+    ),
+    (
+        "md",
+        """
+## Decomposition (paper Eqs. 5–6)
+
+The Cartesian decomposition gives each force's magnitude and direction cosines; the polar
+decomposition splits it into a radial part along a chosen direction (here the pad normal)
+and the perpendicular part. On the two faces of the hex key's edge the forces tilt
+symmetrically away from the edge.
+""",
+    ),
+    (
+        "code",
+        """
+cart = cartesian_decomposition(edge.forces)
+pol = polar_decomposition(edge.forces, np.array([0.0, 0.0, 1.0]))
+on = edge.normal > 0.02
+tilt = np.degrees(np.arctan2(np.hypot(*np.moveaxis(edge.shear, -1, 0)), edge.normal))[on]
+print("taxels in contact:", on.sum(), " tilt from the pad normal [deg]: min %.1f, max %.1f" % (tilt.min(), tilt.max()))
+print("decomposition fields:", [f for f in cart.__dataclass_fields__], [f for f in pol.__dataclass_fields__])
+""",
+    ),
+    (
+        "md",
+        """
+## Force-bearing surfaces, their scalar maps and edges
+
+`perceive` splits the frame into surfaces by force direction, reduces each to a
+normal-projected pressure map, fits the edge lines between surfaces with sub-taxel
+crossings, and summarises each surface (area, centroid, principal axes, normal, force,
+torsion). At a ridge the symmetric-tilt rule gives the angle between the two faces.
+""",
+    ),
+    (
+        "code",
+        """
+per = perceive(edge)
+for s in per.surfaces:
+    n = s.normal
+    print(f"surface {s.label}: {s.n_taxels} taxels, normal ({n[0]:+.3f}, {n[1]:+.3f}, {n[2]:+.3f}), "
+          f"force {s.normal_force:.3f} N, orientation {np.degrees(s.orientation):+.2f} deg")
+for e in per.edges.lines:
+    print(f"edge between {e.surfaces}: angle {np.degrees(e.angle):+.2f} deg, "
+          f"ridge angle {np.degrees(e.ridge_angle):.1f} deg (a hexagon's is 120)")
+print("true axis angle [deg]:", np.degrees(edge.truth.axis_angle))
+""",
+    ),
+    (
+        "code",
+        """
+from IPython.display import Image
+from tactile_grasp.viz.figures import plot_tactile_frame
+Image(plot_tactile_frame(edge, "hex_key_edge.png", result=per))
+""",
+    ),
+    (
+        "md",
+        """
+## A button press and an off-centre tool
+
+On a button the pad wraps the cap's rim, so the forces tilt outward all around it; on an
+off-centre tool gravity's torsion adds a swirl to the shear field. The summary's torsion
+divided by the tangential load is the lever arm to the centre of gravity (notebook 04).
+""",
+    ),
+    (
+        "code",
+        """
+button = simulate(pad, "button_round", normal_force=2.0, offset=0.002, seed=1)
+pb = perceive(button)
+print("button contact centroid [mm]:", np.round(pb.contact.centroid * 1e3, 2), "(cap centre is 2 mm off)")
+w = 0.138 * 9.81 / 2   # per-pad share of the screwdriver's weight [N]
+tool = simulate(pad, "screwdriver", normal_force=8.0, offset=0.025, tangential_force=(0.0, w), torsion=w * 0.025, seed=2)
+pt = perceive(tool)
+ft = np.hypot(*pt.contact.total_force[:2])
+print(f"screwdriver: torsion {pt.contact.torsion * 1e3:.2f} N mm, tangential {ft:.3f} N, "
+      f"lever arm {pt.contact.torsion / ft * 1e3:.1f} mm (true 25 mm)")
+""",
+    ),
+]
+
+NOTEBOOKS = {"01_tactile_vector_arrays": NB01, "03_grasp_wrench_space": NB03}

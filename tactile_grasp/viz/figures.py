@@ -44,20 +44,27 @@ def _save(fig, path):
     return path
 
 
-def plot_tactile_frame(frame, path: str | None = None, *, result=None, title: str | None = None):
-    """Heat map + shear arrows of ``frame`` with the segmentation and edges drawn over it.
+def plot_tactile_frame(frame, path: str, *, result=None):
+    """Heat map + shear arrows of ``frame`` with its surfaces, edges and boundary drawn.
 
     Args:
         frame: a :class:`~tactile_grasp.sensor.TactileFrame`.
-        path: PNG to write (None: return the figure).
-        result: a perception result to draw (default: run the pipeline on ``frame``).
-    """
-    plt = _plt()
-    from tactile_grasp.perception.plot import draw_perception  # noqa: F401  (optional helper)
+        path: PNG to write.
+        result: a :class:`~tactile_grasp.perception.Perception` (default: run
+            :func:`~tactile_grasp.perception.perceive` on ``frame``).
 
-    fig, ax = plt.subplots(figsize=(6.2, 5.4))
-    draw_perception(frame, ax=ax, result=result, title=title)
-    return _save(fig, path)
+    Returns:
+        ``path``.
+    """
+    from tactile_grasp.commands.inspect import save_inspection_png
+    from tactile_grasp.perception import perceive
+
+    _plt()
+    per = perceive(frame) if result is None else result
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    save_inspection_png(frame, per, path)
+    return str(path)
 
 
 def plot_pr_curves(curves: dict, path: str | None = None, *, title: str = "precision–recall"):
