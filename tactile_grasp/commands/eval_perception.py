@@ -1,0 +1,69 @@
+"""``tactile-grasp eval perception``: vector-array pipeline accuracy on fresh frames.
+
+Generates ``--n`` simulated frames from ``--seed`` (a seed the tests do not use; see
+:mod:`tactile_grasp.perception.evaluate` for the contact distribution and the ground
+truth) and reports segmentation mIoU on multi-face contacts, surface-normal, edge-line
+and principal-axis errors [deg] and the pipeline time per frame [us].
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from . import CommandResult
+
+HELP = "accuracy of segmentation, normals, edges and contact axes on fresh simulated frames"
+
+#: Default seed of the held-out frames (tests use other seeds).
+DEFAULT_SEED = 20261213
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the frames")
+    parser.add_argument("--n", type=int, default=96, help="number of frames (default 96)")
+    parser.add_argument(
+        "--noise",
+        type=float,
+        default=0.02,
+        metavar="FRACTION",
+        help="sensor white noise, fraction of full scale (default 0.02, the default preset)",
+    )
+
+
+def run(args) -> CommandResult:
+    from tactile_grasp._checks import check_nonnegative
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.perception.evaluate import evaluate
+
+    if args.n < 1:
+        raise InputError("--n", args.n, "at least 1 frame")
+    check_nonnegative("--noise", args.noise)
+
+    def progress(k, case):
+        if (k + 1) % 16 == 0:
+            print(f"eval perception: {k + 1}/{args.n} frames", file=sys.stderr)
+
+    r = evaluate(seed=args.seed, n=args.n, noise=args.noise, progress=progress)
+
+    def fmt(d):
+        if not d["n"]:
+            return "n/a"
+        return f"median {d['median']:.3f}, p95 {d['p95']:.3f} (n={d['n']})"
+
+    miou = r["segmentation_miou"]
+    lines = [
+        f"perception on {r['n_frames']} frames (seed {args.seed}, noise {args.noise:g} FS)",
+        "segmentation mIoU, multi-face contacts: "
+        + (f"{miou:.3f} (n={r['n_multi_face']})" if math.isfinite(miou) else "n/a"),
+        f"normal error [deg]:      {fmt(r['normal_err_deg'])}",
+        f"edge angle error [deg]:  {fmt(r['edge_angle_err_deg'])}",
+        f"orientation error [deg]: {fmt(r['orientation_err_deg'])}",
+        f"time per frame: {r['us_per_frame']:.0f} us",
+        "per case: "
+        + "; ".join(
+            f"{k} mIoU {v['miou']:.2f} normal {v['normal_err_deg_median']:.2f} deg"
+            for k, v in r["per_case"].items()
+        ),
+    ]
+    return CommandResult("\n".join(lines), r)

@@ -1,0 +1,195 @@
+"""``tactile-grasp inspect``: simulate one frame and show what the perception sees.
+
+Same contact flags as ``simulate``; runs :func:`tactile_grasp.perception.perceive` and
+prints the surfaces (normal tilt, area, orientation, force, torsion) and the edges
+(line angle, ridge angle). With ``--png`` it draws the normal-force heat map with the
+surface segmentation (outlines per surface), the tangential arrows, the sub-taxel edge
+lines and the outer contact boundary.
+"""
+
+from __future__ import annotations
+
+import math
+
+from . import CommandResult
+
+NAME = "inspect"
+HELP = "simulate one frame and show its segmentation, edges and contact summary"
+
+
+def add_arguments(parser) -> None:
+    from tactile_grasp.sensor.faults import FAULT_PRESETS
+    from tactile_grasp.sensor.pad import DEFAULT_PAD, pad_names
+
+    parser.add_argument("--object", required=True, metavar="NAME", help="catalogue object name")
+    parser.add_argument(
+        "--pad",
+        default=DEFAULT_PAD,
+        metavar="NAME",
+        help=f"pad preset ({', '.join(pad_names())}; default {DEFAULT_PAD})",
+    )
+    parser.add_argument("--surface", default=None, metavar="NAME", help="contact surface")
+    parser.add_argument("--force", type=float, default=None, metavar="N", help="normal load [N]")
+    parser.add_argument(
+        "--offset-mm", type=float, nargs=2, default=(0.0, 0.0), metavar=("X", "Y"),
+        help="grasp offset [mm]: along the contact surface (X) and across it (Y)",
+    )  # fmt: skip
+    parser.add_argument("--angle-deg", type=float, default=0.0, metavar="A",
+                        help="in-plane angle of the object on the pad [deg]")  # fmt: skip
+    parser.add_argument("--roll-deg", type=float, default=None, metavar="R",
+                        help="roll of the object about its axis [deg]")  # fmt: skip
+    parser.add_argument("--tangential", type=float, nargs=2, default=(0.0, 0.0),
+                        metavar=("FX", "FY"), help="tangential load on the pad [N]")  # fmt: skip
+    parser.add_argument("--torsion", type=float, default=0.0, metavar="NM",
+                        help="torsion about the pad normal [N·m]")  # fmt: skip
+    parser.add_argument("--faults", default="none", choices=sorted(FAULT_PRESETS),
+                        help="sensor non-idealities preset (default none)")  # fmt: skip
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor faults/noise")
+    parser.add_argument("--png", default=None, metavar="FILE",
+                        help="save the heat map with segmentation and edges")  # fmt: skip
+
+
+def run(args) -> CommandResult:
+    from tactile_grasp.perception import perceive
+    from tactile_grasp.sensor import get_pad, simulate
+
+    pad = get_pad(args.pad)
+    pose = {
+        "offset": args.offset_mm[0] * 1e-3,
+        "lateral": args.offset_mm[1] * 1e-3,
+        "angle": math.radians(args.angle_deg),
+    }
+    if args.surface is not None:
+        pose["surface"] = args.surface
+    if args.roll_deg is not None:
+        pose["roll"] = math.radians(args.roll_deg)
+    frame = simulate(
+        pad,
+        args.object,
+        normal_force=args.force,
+        tangential_force=tuple(args.tangential),
+        torsion=args.torsion,
+        sensor=None if args.faults == "none" else args.faults,
+        seed=args.seed,
+        **pose,
+    )
+    per = perceive(frame)
+    lines = [
+        f"{args.object} on {pad.name}: {per.segmentation.n_surfaces} surface(s), "
+        f"{len(per.edges.lines)} edge line(s), contact threshold "
+        f"{per.segmentation.threshold * 1e3:.1f} mN"
+    ]
+    surfaces = []
+    for s, summ in zip(per.segmentation.surfaces, per.surfaces):
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(s.normal[2])))))
+        lines.append(
+            f"  surface {s.label}: {s.n_taxels} taxels, area {summ.area * 1e6:.1f} mm², "
+            f"normal tilt {tilt:.1f} deg, orientation {math.degrees(summ.orientation):.2f} "
+            f"deg, Fn {summ.normal_force:.3f} N, torsion {summ.torsion * 1e3:.3f} N·mm"
+        )
+        surfaces.append(
+            {
+                "label": s.label,
+                "n_taxels": s.n_taxels,
+                "normal": s.normal,
+                "area_m2": summ.area,
+                "centroid_m": summ.centroid,
+                "orientation_rad": summ.orientation,
+                "total_force_N": summ.total_force,
+                "torsion_Nm": summ.torsion,
+            }
+        )
+    edges = []
+    for e in per.edges.lines:
+        lines.append(
+            f"  edge {e.surfaces}: angle {math.degrees(e.angle):.2f} deg, ridge angle "
+            f"{math.degrees(e.ridge_angle):.1f} deg ({'convex' if e.convex else 'concave'}), "
+            f"length {e.length * 1e3:.1f} mm, rms {e.rms_residual * 1e6:.0f} um"
+        )
+        edges.append(
+            {
+                "surfaces": list(e.surfaces),
+                "point_m": e.point,
+                "angle_rad": e.angle,
+                "ridge_angle_rad": e.ridge_angle,
+                "tilts_rad": [e.tilt_a, e.tilt_b],
+                "length_m": e.length,
+            }
+        )
+    truth = frame.truth
+    lines.append(
+        f"  truth: {len(truth.boxes)} surface box(es), axis angle "
+        f"{math.degrees(truth.axis_angle):.2f} deg"
+    )
+    png = None
+    if args.png:
+        png = str(save_inspection_png(frame, per, args.png))
+        lines.append(f"picture {png}")
+    data = {
+        "object": args.object,
+        "pad": pad.name,
+        "n_surfaces": per.segmentation.n_surfaces,
+        "labels": per.segmentation.labels,
+        "surfaces": surfaces,
+        "edges": edges,
+        "boundary_points_m": per.edges.boundary.points,
+        "contact_orientation_rad": None if per.contact is None else per.contact.orientation,
+        "truth_axis_angle_rad": truth.axis_angle,
+        "png": png,
+    }
+    return CommandResult("\n".join(lines), data)
+
+
+def save_inspection_png(frame, per, path):
+    """Heat map of fn with surface outlines, shear arrows, edge lines and boundary [mm]."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from tactile_grasp.exceptions import OptionalDependencyError
+
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+    except ImportError as exc:  # pragma: no cover - matplotlib is a core dependency
+        raise OptionalDependencyError("inspection plots", "matplotlib") from exc
+    pad = frame.pad
+    seg = per.segmentation
+    rows, cols = seg.labels.shape
+    h = pad.pitch * 1e3
+    ext = (-cols * h / 2, cols * h / 2, -rows * h / 2, rows * h / 2)
+    fig, ax = plt.subplots(figsize=(6.4, 5.6))
+    fn = np.where(seg.valid_mask, seg.forces[..., 2], np.nan)
+    im = ax.imshow(fn, origin="lower", extent=ext, cmap="viridis", interpolation="nearest")
+    fig.colorbar(im, ax=ax, label="normal force fn [N]")
+    x = (np.arange(cols) - (cols - 1) / 2) * h
+    y = (np.arange(rows) - (rows - 1) / 2) * h
+    colours = plt.get_cmap("tab10")
+    for s in seg.surfaces:
+        m = s.mask.astype(float)
+        ax.contour(x, y, m, levels=[0.5], colors=[colours(s.label % 10)], linewidths=2.0)
+    f = seg.forces
+    on = seg.labels >= 0
+    xx, yy = np.meshgrid(x, y)
+    ax.quiver(xx[on], yy[on], f[..., 0][on], f[..., 1][on], color="white", width=0.004)
+    for e in per.edges.lines:
+        c = e.point * 1e3
+        d = e.direction * (0.5 * max(e.length, pad.pitch) * 1e3)
+        ax.plot([c[0] - d[0], c[0] + d[0]], [c[1] - d[1], c[1] + d[1]], "r-", lw=2.5)
+        ax.plot(*(e.crossings * 1e3).T, "r.", ms=4)
+    b = per.edges.boundary
+    if len(b.points):
+        ax.plot(*(b.points * 1e3).T, "w.", ms=3)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title(
+        f"{frame.truth.object_name if frame.truth else 'frame'}: "
+        f"{seg.n_surfaces} surface(s), {len(per.edges.lines)} edge(s)"
+    )
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

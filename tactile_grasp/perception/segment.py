@@ -1,0 +1,723 @@
+"""Segmentation of a tactile vector array into force-bearing surfaces (paper Figs. 10-11).
+
+Model and assumptions:
+
+* Where the soft pad conforms to a rigid face, the force on each taxel is along the
+  face's contact normal ``n`` (``F_pad = -p n``), plus a frictional shear from tangential
+  load and torsion. The normal part changes **abruptly** at an edge between two faces
+  (a step in direction), whereas the shear part varies **smoothly** over the contact
+  (uniform stick traction, or a swirl growing linearly with the distance from the
+  torsion centre; saturating at ``mu p`` in the slip zone).
+* **Contact**: ``fn`` above a threshold: a fraction of the peak, and at least three
+  robust noise levels (``1.4826 * MAD(fn)``, the pad being mostly unloaded) above the
+  median, with one step of hysteresis growth into taxels above one noise level.
+* **Cores**: a surface is a connected region in which the force direction is locally
+  constant. Two 4-neighbour contact taxels are *linked* when the angle between their
+  force directions is below ``edge_angle`` plus twice the direction noise of the pair
+  (``sigma_t sqrt(1/|F_i|^2 + 1/|F_j|^2)``, ``sigma_t`` the RMS shear of the unloaded
+  taxels). The linked graph's connected components are found with
+  :func:`scipy.ndimage.label` on a doubled grid (taxels at even pixels, links between
+  them at odd pixels): exact graph connectivity in ~20 us. Components with at least
+  ``min_core`` taxels are cores; a contact region without one becomes one core.
+* **Merging**: within one contact region (4-connected), cores that touch (directly or
+  through one small non-core component) and whose normals differ by less than
+  ``merge_angle`` plus three standard errors of the difference (noise) are merged: a
+  face split by noise or a dead row. Separate contact regions (two lobes astride a
+  valley) stay separate surfaces, and so do parallel faces that do not touch.
+* **Assignment**: taxels outside every core (straddling an edge, noisy rim taxels) join
+  the surface of their region whose normal is closest to their direction: a taxel
+  straddling an edge carries the area-weighted mix of both faces' forces and joins the
+  face covering most of it. One-taxel-wide strips of such taxels along an edge that
+  runs inside a taxel row are dissolved into the two faces (:func:`_dissolve_mixed`),
+  and surfaces carrying less than ``small_surface_fraction`` of the normal force join
+  their strongest neighbour (the project's force-bearing-surface rule, as in
+  ``FrameTruth.boxes``).
+* **Normals** (:func:`_refine_normals`): from the core taxels touching no other surface,
+  ``n ~ (-gx, -gy, 1)`` with ``(gx, gy)`` the force-weighted tilt ``sum(fx, fy)/sum(fn)``
+  (the pressure-weighted mean normal for a curved face) or, when a uniform stick shear
+  is statistically significant, the slope of the regression ``(fx, fy) = fn g + q``.
+* Limitation: a shear that is proportional to the pressure (slip, or stick on a face
+  of nearly uniform pressure) is indistinguishable from a tilt of the face; it ends up
+  in the normal. A torsion about the contact centre shears two faces of an edge in
+  opposite directions along the edge and tilts their normals along it. The total
+  tangential load is always available from the frame sum.
+* Invalid (NaN) taxels never enter any estimate; a NaN taxel whose 4-neighbours are
+  mostly (>= 2) one surface inherits that label so that surfaces stay whole.
+
+The per-surface scalar map is the paper's "dimensionality reduction": the normal force
+``p = (-fx, -fy, fn) . n`` [N] per taxel (pressure ``p / pitch**2`` [Pa]).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+from scipy import ndimage
+
+from .._checks import as_array, check_nonnegative, check_positive, check_range
+from ..exceptions import InputError, NonFiniteError, ShapeError
+from ._grid import grid
+
+__all__ = ["Surface", "Segmentation", "segment_surfaces", "taxel_centres"]
+
+_CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
+
+
+_FLIP = np.array([-1.0, -1.0, 1.0])
+#: Largest noise allowance added to ``edge_angle`` for a link [rad].
+_MAX_EXTRA = math.radians(30.0)
+
+
+def taxel_centres(rows: int, cols: int, pitch: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pad-frame taxel centre coordinates ``(x, y)`` [m], each ``(rows, cols)``.
+
+    ``x = (c - (cols-1)/2) * pitch``, ``y = (r - (rows-1)/2) * pitch`` (CONTRIBUTING.md).
+    """
+    g = grid(int(rows), int(cols), float(pitch))
+    return g.x.reshape(rows, cols), g.y.reshape(rows, cols)
+
+
+@dataclass(frozen=True)
+class Surface:
+    """One force-bearing surface.
+
+    Attributes:
+        label: index of the surface in ``Segmentation.surfaces`` (and in ``labels``).
+        normal: unit contact normal [-] (pad frame, into the object).
+        n_taxels: number of taxels [-] (including invalid taxels filled from neighbours).
+        total_normal_force: sum of the normal-projected forces ``p`` [N].
+        pitch: taxel pitch [m].
+        segmentation: the :class:`Segmentation` it belongs to.
+
+    Properties (computed on access): ``mask`` ``(rows, cols)`` bool, the surface's
+    taxels; ``core_mask`` the taxels of its locally constant-direction core (those the
+    normal was estimated from); ``normal_force`` ``(rows, cols)`` the normal-projected
+    force ``p = (-fx, -fy, fn) . n`` [N] (0 off-surface); ``pressure`` ``p / pitch**2``
+    [Pa]; ``tangential_residual`` ``(rows, cols, 3)`` the part of the force on the pad
+    not explained by the normal, ``F_pad + p n`` [N] (0 off-surface).
+    """
+
+    label: int
+    normal: np.ndarray
+    n_taxels: int
+    total_normal_force: float
+    pitch: float
+    segmentation: Segmentation = field(repr=False, compare=False)
+
+    @property
+    def mask(self) -> np.ndarray:
+        return self.segmentation.labels == self.label
+
+    @property
+    def core_mask(self) -> np.ndarray:
+        return self.segmentation.core & self.mask
+
+    @property
+    def tangential_residual(self) -> np.ndarray:
+        return np.where(self.mask[..., None], self.segmentation.tangential_residual, 0.0)
+
+    @property
+    def normal_force(self) -> np.ndarray:
+        return np.where(self.mask, self.segmentation.normal_force, 0.0)
+
+    @property
+    def pressure(self) -> np.ndarray:
+        return self.normal_force / (self.pitch * self.pitch)
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """Surfaces of one frame.
+
+    Attributes:
+        labels: ``(rows, cols)`` int, surface index per taxel, ``-1`` off-contact
+            (invalid taxels inside a surface carry its label).
+        surfaces: the surfaces, sorted by decreasing total normal force.
+        normals: ``(n_surfaces, 3)`` their unit contact normals [-].
+        contact_mask: ``(rows, cols)`` bool, valid taxels with ``fn > threshold``.
+        valid_mask: ``(rows, cols)`` bool, finite taxels.
+        forces: ``(rows, cols, 3)`` the frame forces with invalid taxels zeroed [N].
+        normal_force: ``(rows, cols)`` the scalar ("dimensionality-reduced") map: each
+            contact taxel's force projected on its own surface's normal, ``p`` [N].
+        unit_forces: ``(rows * cols, 3)`` unit frame forces ``(fx, fy, fn)/|F|`` (0
+            off-contact); the contact direction is ``(-ux, -uy, uz)``.
+        core: ``(rows, cols)`` bool, taxels of the surface cores (locally constant
+            direction; the normals are estimated from them).
+        threshold: normal-force contact threshold used [N].
+        pitch: taxel pitch [m].
+
+    Properties (computed on access): ``direction`` ``(rows, cols, 3)`` unit contact
+    directions ``(-fx, -fy, fn)/|F|``; ``pressure`` ``normal_force / pitch**2`` [Pa];
+    ``tangential_residual`` ``(rows, cols, 3)`` ``F_pad + p n`` per taxel [N].
+    """
+
+    labels: np.ndarray
+    surfaces: tuple[Surface, ...]
+    normals: np.ndarray
+    contact_mask: np.ndarray
+    valid_mask: np.ndarray
+    forces: np.ndarray
+    normal_force: np.ndarray
+    unit_forces: np.ndarray = field(repr=False)
+    core: np.ndarray = field(repr=False)
+    threshold: float = 0.0
+    pitch: float = 1.0
+
+    @property
+    def n_surfaces(self) -> int:
+        return len(self.surfaces)
+
+    @property
+    def direction(self) -> np.ndarray:
+        return (self.unit_forces * _FLIP).reshape(*self.labels.shape, 3)
+
+    @property
+    def pressure(self) -> np.ndarray:
+        return self.normal_force / (self.pitch * self.pitch)
+
+    @property
+    def tangential_residual(self) -> np.ndarray:
+        lab = self.labels.ravel()
+        ext = np.zeros((self.n_surfaces + 1, 3))
+        ext[1:] = self.normals
+        n = ext[lab + 1]
+        f_pad = self.forces.reshape(-1, 3) * _PAD
+        p = self.normal_force.ravel()
+        out = np.where((lab >= 0)[:, None], f_pad + p[:, None] * n, 0.0)
+        return out.reshape(*self.labels.shape, 3)
+
+
+_PAD = np.array([1.0, 1.0, -1.0])
+
+
+@lru_cache(maxsize=64)
+def _options(edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction):
+    check_range("edge_angle", edge_angle, 0.0, np.pi / 2, inclusive=False, unit="rad")
+    check_range("merge_angle", merge_angle, 0.0, np.pi, unit="rad")
+    check_range("relative_threshold", relative_threshold, 0.0, 1.0, unit="-")
+    check_range("min_core_fraction", min_core_fraction, 0.0, 1.0, unit="-")
+    if int(min_core) != min_core or min_core < 1:
+        raise InputError("min_core", min_core, "an integer >= 1 (taxels)")
+    return math.cos(edge_angle), math.cos(merge_angle)
+
+
+def _forces(forces) -> np.ndarray:
+    if isinstance(forces, np.ndarray) and forces.dtype == np.float64:
+        f = forces
+    else:
+        f = as_array("forces", forces, allow_nan=True, finite=False)
+    if f.ndim != 3 or f.shape[2] != 3:
+        raise ShapeError("forces", f.shape, "(rows, cols, 3)")
+    return f
+
+
+def segment_surfaces(
+    forces,
+    pitch: float,
+    *,
+    contact_threshold: float | None = None,
+    relative_threshold: float = 0.04,
+    edge_angle: float = math.radians(10.0),
+    merge_angle: float = math.radians(20.0),
+    min_core: int = 3,
+    min_core_fraction: float = 0.02,
+    noise_sigmas: float = 3.0,
+    small_surface_fraction: float = 0.10,
+    shear_sigmas: float = 3.0,
+    dissolve_mixed: bool = True,
+    touching_only: bool = True,
+) -> Segmentation:
+    """Split a frame into force-bearing surfaces by force direction.
+
+    Args:
+        forces: ``(rows, cols, 3)`` frame forces ``(fx, fy, fn)`` [N]; NaN marks an
+            invalid taxel (inf is rejected).
+        pitch: taxel pitch [m].
+        contact_threshold: a taxel is in contact when ``fn`` exceeds this [N]; default
+            ``max(relative_threshold * max(fn), median(fn) + noise_sigmas * sigma)``
+            with ``sigma = 1.4826 * MAD(fn)`` the robust noise level of the frame
+            (capped at a quarter of the peak); taxels above ``median(fn) + sigma``
+            within two 4-neighbour steps of such a taxel are in contact too
+            (hysteresis, as in Canny's edge detector; one step).
+        relative_threshold: fraction [-] of the peak normal force used when
+            ``contact_threshold`` is None.
+        edge_angle: neighbours whose force directions differ by more than this [rad]
+            are not linked (a direction step: an edge).
+        merge_angle: cores whose normals differ by less than this [rad] are merged.
+        min_core: smallest number of taxels of a core [-].
+        min_core_fraction: smallest share [-] of the total normal force of a core.
+        noise_sigmas: noise multiples [-] for the automatic threshold (0: off).
+        small_surface_fraction: a surface carrying less than this share [-] of the
+            normal force joins the neighbouring surface it shares the longest border
+            with (the project's force-bearing-surface rule: fillets, rounded corners
+            and fragments belong to the surface they border).
+        shear_sigmas: significance [-] (standard errors) a uniform frictional shear
+            must reach to be separated from the normals (0: never; see
+            :func:`_refine_normals`).
+        touching_only: merge only cores that touch (directly or through one small
+            non-core component), so that two lobes with parallel normals stay apart.
+        dissolve_mixed: dissolve one-taxel-wide strips of straddling taxels (see
+            :func:`_dissolve_mixed`) into the two faces they lie between.
+
+    Returns:
+        A :class:`Segmentation`; no contact gives zero surfaces and all labels ``-1``.
+    """
+    f = _forces(forces)
+    pitch = check_positive("pitch", pitch, "m")
+    cos_edge, cos_merge = _options(
+        edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction
+    )
+    rows, cols, _ = f.shape
+    nan = None
+    if not math.isfinite(float(f.sum())):  # slow path: NaN taxels (inf raises)
+        if np.isinf(f).any():
+            raise NonFiniteError("forces", int(np.isinf(f).sum()), f.size)
+        nan = np.isnan(f.sum(axis=-1))
+        f = np.where(nan[..., None], 0.0, f)
+    ff = f.reshape(-1, 3)
+    fn = ff[:, 2]
+    peak = float(fn.max()) if fn.size else 0.0
+    low = None
+    if contact_threshold is None:
+        thr = relative_threshold * peak
+        if noise_sigmas > 0.0:
+            # Robust noise level of fn from the (mostly unloaded) pad: 1.4826 * MAD.
+            half = fn.size // 2
+            med = float(np.partition(fn, half)[half])
+            sigma = 1.4826 * float(np.partition(np.abs(fn - med), half)[half])
+            if sigma > 0.0:
+                low = max(thr, min(med + sigma, 0.25 * peak))
+                thr = max(thr, min(noise_sigmas * sigma + med, 0.25 * peak))
+    else:
+        thr = check_nonnegative("contact_threshold", contact_threshold, "N")
+    cf = fn > thr
+    if peak <= 0.0 or not cf.any():
+        return _empty(f, nan, thr, pitch)
+    if low is not None and low < thr:
+        # Hysteresis: taxels above one noise sigma that touch a confident contact taxel
+        # (one 4-neighbour growth step) are in contact too (a contact's faint rim).
+        weak = (fn > low).reshape(rows, cols)
+        grown = cf.reshape(rows, cols)
+        for _ in range(1):
+            g2 = grown.copy()
+            g2[1:] |= grown[:-1]
+            g2[:-1] |= grown[1:]
+            g2[:, 1:] |= grown[:, :-1]
+            g2[:, :-1] |= grown[:, 1:]
+            grown = g2 & (weak | grown)
+        cf = grown.ravel()
+
+    # Unit forces (0 off-contact) and links between 4-neighbours of nearly equal
+    # direction on a doubled grid; its connected components are the direction regions.
+    mag = np.sqrt(np.einsum("ij,ij->i", ff, ff))
+    u = ff * (cf / np.where(cf, mag, 1.0))[:, None]
+    uu = u.reshape(rows, cols, 3)
+    img = np.zeros((2 * rows - 1, 2 * cols - 1), dtype=bool)
+    img[::2, ::2] = cf.reshape(rows, cols)
+    dh = np.einsum("ijk,ijk->ij", uu[:, :-1], uu[:, 1:])
+    dv = np.einsum("ijk,ijk->ij", uu[:-1], uu[1:])
+    sigma_t = _shear_noise(ff, cf) if noise_sigmas > 0.0 else 0.0
+    if sigma_t > 0.0:
+        # Noise-aware link: the angle may exceed edge_angle by 2 standard deviations of
+        # the direction noise of the pair, sigma_t * sqrt(1/|F_i|^2 + 1/|F_j|^2) [rad].
+        inv = (cf / np.where(cf, mag, 1.0)).reshape(rows, cols) ** 2
+        tol_h = edge_angle + 2.0 * sigma_t * np.sqrt(inv[:, :-1] + inv[:, 1:])
+        tol_v = edge_angle + 2.0 * sigma_t * np.sqrt(inv[:-1] + inv[1:])
+        img[::2, 1::2] = dh > np.cos(np.minimum(tol_h, edge_angle + _MAX_EXTRA))
+        img[1::2, ::2] = dv > np.cos(np.minimum(tol_v, edge_angle + _MAX_EXTRA))
+    else:
+        img[::2, 1::2] = dh > cos_edge
+        img[1::2, ::2] = dv > cos_edge
+    lab_img, n_comp = ndimage.label(img, _CROSS)
+    comp = lab_img[::2, ::2].ravel()  # 0 off-contact
+
+    n_bins = n_comp + 1
+    counts = np.bincount(comp, minlength=n_bins)
+    sx = np.bincount(comp, weights=ff[:, 0], minlength=n_bins)
+    sy = np.bincount(comp, weights=ff[:, 1], minlength=n_bins)
+    sz = np.bincount(comp, weights=fn, minlength=n_bins)
+    ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
+    ok[0] = False
+    region_mask = cf.reshape(rows, cols) if nan is None else cf.reshape(rows, cols) | nan
+    reg_img, n_reg = ndimage.label(region_mask, _CROSS)
+    reg_flat = reg_img.ravel()
+    # A contact region without a core (a small or very noisy contact) becomes one core.
+    has_core = np.zeros(n_reg + 1, dtype=bool)
+    has_core[reg_flat[ok[comp]]] = True
+    reg_size = np.bincount(reg_flat[cf], minlength=n_reg + 1)
+    orphan = ~has_core & (reg_size >= min_core)
+    orphan[0] = False
+    if orphan.any():
+        take = cf & orphan[reg_flat]
+        comp = np.where(take, n_bins + reg_flat, comp)
+        n_bins += n_reg + 1
+        counts = np.bincount(comp, minlength=n_bins)
+        sx = np.bincount(comp, weights=ff[:, 0], minlength=n_bins)
+        sy = np.bincount(comp, weights=ff[:, 1], minlength=n_bins)
+        sz = np.bincount(comp, weights=fn, minlength=n_bins)
+        ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
+        ok[0] = False
+    cores = np.flatnonzero(ok)
+    if cores.size == 0:  # only tiny regions: one surface of all contact taxels
+        comp = cf.astype(np.intp)
+        n_bins = 2
+        counts = np.bincount(comp, minlength=2)
+        sx, sy, sz = (np.bincount(comp, weights=w, minlength=2) for w in (ff[:, 0], ff[:, 1], fn))
+        cores = np.array([1])
+
+    # Merge cores with nearly equal normals within one contact region (strongest
+    # first, greedy, tiny arrays); separate contact regions stay separate surfaces.
+    comp_region = np.zeros(n_bins, dtype=np.intp)
+    comp_region[comp] = reg_img.ravel()
+    order = cores[np.argsort(-sz[cores])].tolist()
+    regs = comp_region.tolist()
+    reach = _reach(comp.reshape(rows, cols), n_bins, cores) if touching_only else None
+    members: list[np.ndarray] = []
+    cx, cy, cz = sx.tolist(), sy.tolist(), sz.tolist()
+    leaders: list[tuple[float, float, float, int]] = []
+    group = np.full(n_bins, -1, dtype=np.intp)
+    acc: list[list[float]] = []  # summed (fx, fy, fn), taxel count
+    cnt = counts.tolist()
+    for c in order:
+        norm = math.sqrt(cx[c] ** 2 + cy[c] ** 2 + cz[c] ** 2)
+        nc = (cx[c] / norm, cy[c] / norm, cz[c] / norm)
+        # Standard error [rad] of a core's mean direction: sigma_t sqrt(n) / sum(fn).
+        var_c = (sigma_t * sigma_t * cnt[c] / (cz[c] * cz[c])) if sigma_t > 0 else 0.0
+        best, best_angle = -1, math.inf
+        for j, (lx, ly, lz, lr) in enumerate(leaders):
+            if lr != regs[c]:
+                continue
+            if reach is not None and not reach[c, members[j]].any():
+                continue
+            ang = math.acos(max(-1.0, min(1.0, lx * nc[0] + ly * nc[1] + lz * nc[2])))
+            a_ = acc[j]
+            var_l = sigma_t * sigma_t * a_[3] / (a_[2] * a_[2]) if sigma_t > 0 else 0.0
+            if ang < merge_angle + 3.0 * math.sqrt(var_c + var_l) and ang < best_angle:
+                best, best_angle = j, ang
+        if best < 0:
+            best = len(leaders)
+            leaders.append((*nc, regs[c]))
+            acc.append([0.0, 0.0, 0.0, 0.0])
+            members.append(np.zeros(n_bins, dtype=bool))
+        members[best][c] = True
+        group[c] = best
+        a = acc[best]
+        a[0] += cx[c]
+        a[1] += cy[c]
+        a[2] += cz[c]
+        a[3] += cnt[c]
+    n_surf = len(leaders)
+    # Surface normals from their cores, in the frame convention (fx, fy, fn)/|F|; the
+    # contact normal is (-nx, -ny, nz).
+    nf = np.array(acc)[:, :3]
+    nf /= np.sqrt(np.einsum("ij,ij->i", nf, nf))[:, None]
+    lab = group[comp]  # -1 off-contact and for non-core taxels
+    core = lab >= 0
+
+    # Non-core contact taxels join the surface of their contact region whose normal is
+    # closest to their direction; regions without a core (isolated spikes, fewer than
+    # ``min_core`` taxels) are noise and get no label.
+    loose = cf & ~core
+    if loose.any():
+        surf_region = np.array([ld[3] for ld in leaders])
+        lr = reg_img.ravel()[loose]
+        score = np.where(lr[:, None] == surf_region[None, :], u[loose] @ nf.T, -3.0)
+        best = np.argmax(score, axis=1)
+        lab[loose] = np.where(score[np.arange(best.size), best] > -3.0, best, -1)
+    if n_surf > 2 and dissolve_mixed:
+        lab, nf, n_surf = _dissolve_mixed(lab, nf, u, rows, cols)
+    if n_surf > 1 and small_surface_fraction > 0.0:
+        lab, nf, n_surf = _merge_small(lab, nf, fn, rows, cols, small_surface_fraction)
+    core &= lab >= 0
+    nf = _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas)
+    ext = np.zeros((n_surf + 1, 3))
+    ext[1:] = nf
+    p = np.einsum("ij,ij->i", ff, ext[lab + 1])  # = (-fx, -fy, fn) . n; 0 off-contact
+    totals = np.bincount(lab + 1, weights=p, minlength=n_surf + 1)[1:]
+    if n_surf > 1:
+        perm = np.argsort(-totals, kind="stable")
+        if (perm != np.arange(n_surf)).any():
+            inv = np.empty(n_surf + 1, dtype=np.intp)
+            inv[0] = -1
+            inv[perm + 1] = np.arange(n_surf)
+            lab = inv[lab + 1]
+            nf, totals = nf[perm], totals[perm]
+    labels = lab.reshape(rows, cols)
+    if nan is not None:
+        labels = _fill_invalid(labels, ~nan, n_surf)
+    n_per = np.bincount(labels.ravel() + 1, minlength=n_surf + 1)[1:]
+    normals = nf * _FLIP
+    seg = Segmentation(
+        labels=labels,
+        surfaces=(),
+        normals=normals,
+        contact_mask=cf.reshape(rows, cols),
+        valid_mask=_valid(nan, rows, cols),
+        forces=f,
+        normal_force=p.reshape(rows, cols),
+        unit_forces=u,
+        core=core.reshape(rows, cols),
+        threshold=float(thr),
+        pitch=pitch,
+    )
+    surfaces = tuple(
+        Surface(
+            label=k,
+            normal=normals[k],
+            n_taxels=int(n_per[k]),
+            total_normal_force=float(totals[k]),
+            pitch=pitch,
+            segmentation=seg,
+        )
+        for k in range(n_surf)
+    )
+    object.__setattr__(seg, "surfaces", surfaces)  # frozen: set once, at construction
+    return seg
+
+
+def _reach(c2: np.ndarray, n_bins: int, core_ids: np.ndarray) -> np.ndarray:
+    """``(n_bins, n_bins)`` bool: components touching (4-neighbours) directly or
+    through one non-core component."""
+    codes = []
+    for a_, b_ in ((c2[:, :-1], c2[:, 1:]), (c2[:-1], c2[1:])):
+        m = (a_ != b_) & (a_ > 0) & (b_ > 0)
+        codes.append(a_[m] * n_bins + b_[m])
+    t = np.bincount(np.concatenate(codes), minlength=n_bins * n_bins).reshape(n_bins, n_bins)
+    t = (t + t.T) > 0
+    noncore = np.ones(n_bins)
+    noncore[core_ids] = 0.0
+    tf = t.astype(np.float64)
+    return t | (((tf * noncore[None, :]) @ tf) > 0)
+
+
+def _shear_noise(ff: np.ndarray, cf: np.ndarray) -> float:
+    """Noise level [N] of the tangential components: their RMS on non-contact taxels."""
+    off = ~cf
+    n = int(np.count_nonzero(off))
+    if n < 8:
+        return 0.0
+    t = ff[off, :2]
+    return math.sqrt(float(np.einsum("ij,ij->", t, t)) / (2 * n))
+
+
+def _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas):
+    """Final normals: conforming part separated from a uniform frictional shear.
+
+    Per surface, on its core taxels that touch no other surface (a taxel next to an
+    edge holds a share of the other face's force), the tangential force is modelled as
+    ``(fx, fy) = fn * g + q``: the conforming traction is proportional to the normal
+    force (``g = n_xy / n_z`` of the outward normal, fixed on a face) while the stick
+    friction of a tangential load is uniform per unit area (``q`` per full taxel,
+    brush model). ``g`` and ``q`` follow from a linear regression of ``fx, fy`` on
+    ``fn``; it is used only when the intercept is significant (``|q| > shear_sigmas``
+    standard errors) and ``fn`` varies enough to tell the two apart, otherwise ``g`` is
+    the force-weighted mean ``sum(fx, fy) / sum(fn)``.
+    """
+    k = nf.shape[0]
+    ll = lab.reshape(rows, cols)
+    keep = core.reshape(rows, cols).copy()
+    if k > 1:
+        for a_, b_, horiz in ((ll[:, :-1], ll[:, 1:], True), (ll[:-1], ll[1:], False)):
+            mixed = (a_ != b_) & (a_ >= 0) & (b_ >= 0)
+            if horiz:
+                keep[:, :-1] &= ~mixed
+                keep[:, 1:] &= ~mixed
+            else:
+                keep[:-1] &= ~mixed
+                keep[1:] &= ~mixed
+    kl = np.where(keep.ravel(), lab, -1)
+    fn = ff[:, 2]
+    # Per-surface sums of 1, fn, fx, fy, fn fx, fn fy, fn^2, fx^2, fy^2 (one product).
+    q = np.empty((kl.size, 9))
+    q[:, 0] = 1.0
+    q[:, 1] = fn
+    q[:, 2:4] = ff[:, :2]
+    q[:, 4:7] = ff * fn[:, None]
+    q[:, 7:9] = ff[:, :2] * ff[:, :2]
+    onehot = (kl == np.arange(k)[:, None]).astype(np.float64)
+    n0, sfn, sfx, sfy, sfnfx, sfnfy, sfn2, sfx2, sfy2 = (onehot @ q).T
+    out = nf.copy()
+    for j in range(k):
+        if n0[j] < 1 or sfn[j] <= 0:
+            continue
+        gx, gy = sfx[j] / sfn[j], sfy[j] / sfn[j]
+        n = n0[j]
+        if shear_sigmas > 0 and n >= 6:
+            mfn, mfx, mfy = sfn[j] / n, sfx[j] / n, sfy[j] / n
+            var = sfn2[j] / n - mfn * mfn
+            if var > (0.1 * mfn) ** 2:
+                rx, ry = sfnfx[j] / n - mfn * mfx, sfnfy[j] / n - mfn * mfy
+                bx, by = rx / var, ry / var
+                qx, qy = mfx - bx * mfn, mfy - by * mfn
+                # Residual variance of both axes and the intercept's standard error.
+                ssr = (sfx2[j] / n - mfx * mfx - bx * rx) + (sfy2[j] / n - mfy * mfy - by * ry)
+                s2 = max(ssr, 0.0) * n / max(2.0 * (n - 2.0), 1.0)
+                se2 = s2 * (1.0 / n + mfn * mfn / (n * var))
+                if qx * qx + qy * qy > shear_sigmas**2 * 2.0 * se2:
+                    gx, gy = bx, by
+        v = np.array((gx, gy, 1.0))
+        out[j] = v / math.sqrt(gx * gx + gy * gy + 1.0)
+    return out
+
+
+def _adjacency(ll: np.ndarray, k: int, diagonal: bool) -> np.ndarray:
+    """Counts of neighbour pairs between labels (symmetric ``k x k``)."""
+    pairs = [(ll[:, :-1], ll[:, 1:]), (ll[:-1], ll[1:])]
+    if diagonal:
+        pairs += [(ll[:-1, :-1], ll[1:, 1:]), (ll[:-1, 1:], ll[1:, :-1])]
+    codes = []
+    for a_, b_ in pairs:
+        m = (a_ != b_) & (a_ >= 0) & (b_ >= 0)
+        codes.append(a_[m] * k + b_[m])
+    adj = np.bincount(np.concatenate(codes), minlength=k * k).reshape(k, k).astype(float)
+    return adj + adj.T
+
+
+def _dissolve_mixed(lab, nf, u, rows, cols):
+    """Dissolve strips of taxels that straddle an edge into the two faces.
+
+    A taxel cut by an edge carries the area-weighted mix of both faces' forces; where an
+    edge runs along a taxel row, those taxels share one intermediate direction and form
+    a surface of their own. A surface is such a strip when its normal lies between
+    those of two neighbouring surfaces ``A`` and ``B`` (within 3 deg of the great
+    circle through them, and closer to each than they are to each other) and at least
+    90 % of its taxels touch ``A`` or ``B`` (one taxel wide). Its taxels then join the
+    closer of the two by direction.
+    """
+    k = nf.shape[0]
+    ll = lab.reshape(rows, cols)
+    adj = _adjacency(ll, k, diagonal=False)
+    sin_tol = math.sin(math.radians(3.0))
+    changed = False
+    for s_ in range(k - 1, -1, -1):
+        nbrs = np.flatnonzero(adj[s_] > 0)
+        if nbrs.size < 2:
+            continue
+        ns = nf[s_]
+        best = None
+        for ia in range(nbrs.size):
+            for ib in range(ia + 1, nbrs.size):
+                a_, b_ = int(nbrs[ia]), int(nbrs[ib])
+                na, nb = nf[a_], nf[b_]
+                cab = float(na @ nb)
+                e = np.cross(na, nb)
+                en = float(np.sqrt(e @ e))
+                if en < 1e-9:
+                    continue
+                if abs(float(ns @ e)) / en < sin_tol and ns @ na > cab and ns @ nb > cab:
+                    best = (a_, b_)
+                    break
+            if best:
+                break
+        if best is None:
+            continue
+        m = ll == s_
+        near = np.zeros_like(m)
+        for t in best:
+            mt = ll == t
+            near[:, :-1] |= mt[:, 1:]
+            near[:, 1:] |= mt[:, :-1]
+            near[:-1] |= mt[1:]
+            near[1:] |= mt[:-1]
+        if np.count_nonzero(m & near) < 0.9 * np.count_nonzero(m):
+            continue
+        idx = np.flatnonzero(m.ravel())
+        a_, b_ = best
+        pick = np.where(u[idx] @ nf[a_] >= u[idx] @ nf[b_], a_, b_)
+        lab[idx] = pick
+        ll = lab.reshape(rows, cols)
+        adj[a_] += adj[s_]
+        adj[:, a_] += adj[:, s_]
+        adj[s_] = 0.0
+        adj[:, s_] = 0.0
+        changed = True
+    if not changed:
+        return lab, nf, k
+    keep = np.unique(lab[lab >= 0])
+    renum = np.full(k, -1, dtype=np.intp)
+    renum[keep] = np.arange(keep.size)
+    new = np.where(lab >= 0, renum[np.maximum(lab, 0)], -1)
+    return new, nf[keep], int(keep.size)
+
+
+def _merge_small(lab, nf, fn, rows, cols, fraction):
+    """Merge surfaces below ``fraction`` of the normal force into their strongest
+    8-neighbouring surface (smallest first); the target keeps its normal."""
+    k = nf.shape[0]
+    totals = np.bincount(lab + 1, weights=fn, minlength=k + 1)[1:]
+    limit = fraction * totals.sum()
+    if not (totals < limit).any():
+        return lab, nf, k
+    adj = _adjacency(lab.reshape(rows, cols), k, diagonal=True)
+    target = np.arange(k)
+    alive = np.ones(k, dtype=bool)
+    tot = totals.tolist()
+    while True:
+        cand = [i for i in range(k) if alive[i] and tot[i] < limit and adj[i].any()]
+        if not cand:
+            break
+        i = min(cand, key=tot.__getitem__)
+        nbrs = np.flatnonzero(adj[i] > 0)
+        j = int(max(nbrs, key=tot.__getitem__))
+        target[target == i] = j
+        tot[j] += tot[i]
+        adj[j] += adj[i]
+        adj[:, j] += adj[:, i]
+        adj[j, j] = 0.0
+        adj[i] = 0.0
+        adj[:, i] = 0.0
+        alive[i] = False
+    keep = np.flatnonzero(alive)
+    renum = np.full(k, -1, dtype=np.intp)
+    renum[keep] = np.arange(keep.size)
+    new = np.where(lab >= 0, renum[target[np.maximum(lab, 0)]], -1)
+    return new, nf[keep], int(keep.size)
+
+
+def _valid(nan, rows: int, cols: int) -> np.ndarray:
+    return np.ones((rows, cols), dtype=bool) if nan is None else ~nan
+
+
+def _fill_invalid(labels: np.ndarray, valid: np.ndarray, n_surf: int) -> np.ndarray:
+    """Give an invalid taxel the label held by >= 2 of its 4-neighbours (majority).
+
+    A plain loop over the (few) invalid taxels: faster than array code at this size.
+    """
+    rows, cols = labels.shape
+    bad = np.flatnonzero(~valid.ravel()).tolist()
+    flat = labels.ravel().tolist()
+    out = labels.copy()
+    of = out.ravel()
+    for i in bad:
+        r, c = divmod(i, cols)
+        votes: dict[int, int] = {}
+        for rr, cc in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+            if 0 <= rr < rows and 0 <= cc < cols:
+                lab = flat[rr * cols + cc]
+                if lab >= 0:
+                    votes[lab] = votes.get(lab, 0) + 1
+        if votes:
+            best = max(votes, key=votes.__getitem__)
+            if votes[best] >= 2:
+                of[i] = best
+    return out
+
+
+def _empty(f: np.ndarray, nan, thr: float, pitch: float) -> Segmentation:
+    rows, cols, _ = f.shape
+    return Segmentation(
+        labels=np.full((rows, cols), -1, dtype=np.intp),
+        surfaces=(),
+        normals=np.zeros((0, 3)),
+        contact_mask=np.zeros((rows, cols), dtype=bool),
+        valid_mask=_valid(nan, rows, cols),
+        forces=f,
+        normal_force=np.zeros((rows, cols)),
+        unit_forces=np.zeros((rows * cols, 3)),
+        core=np.zeros((rows, cols), dtype=bool),
+        threshold=float(thr),
+        pitch=pitch,
+    )

@@ -1,0 +1,198 @@
+"""Surface segmentation on analytic vector arrays (independent synthetic model)."""
+
+import numpy as np
+import pytest
+
+from tactile_grasp.exceptions import InputError, NonFiniteError, ShapeError
+from tactile_grasp.perception.segment import segment_surfaces
+from tactile_grasp.perception.synthetic import ridge_planes, synthetic_frame
+
+PITCH = 1.25e-3
+
+
+def _angle_deg(a, b):
+    return np.degrees(np.arccos(np.clip(np.dot(a, b), -1.0, 1.0)))
+
+
+def _best_iou(labels, face_id, n_faces, forces):
+    """Mean over true faces of the best IoU with any predicted surface.
+
+    Only taxels carrying at least 4 % of the peak normal force count as truth: a taxel
+    grazed by a sliver of the contact holds no measurable force.
+    """
+    fn = forces[..., 2]
+    detectable = fn > 0.04 * fn.max()
+    ious = []
+    for k in range(n_faces):
+        t = (face_id == k) & detectable
+        best = 0.0
+        for j in range(labels.max() + 1):
+            p = labels == j
+            best = max(best, (t & p).sum() / max((t | p).sum(), 1))
+        ious.append(best)
+    return float(np.mean(ious))
+
+
+def _ridge(angle_deg=20.0, tilt_a=25.0, tilt_b=25.0, offset=1e-3, **kw):
+    planes = ridge_planes(np.deg2rad(angle_deg), np.deg2rad(tilt_a), np.deg2rad(tilt_b), offset)
+    kw.setdefault("depth", 1.2e-3)
+    kw.setdefault("stiffness", 2e8)
+    return synthetic_frame(planes, pitch=PITCH, **kw)
+
+
+def test_flat_patch_is_one_surface_along_the_pad_normal():
+    sf = synthetic_frame(
+        [[0.0, 0.0, 0.0]], pitch=PITCH, depth=0.2e-3, stiffness=2e8, footprint_radius=4e-3
+    )
+    seg = segment_surfaces(sf.forces, PITCH)
+    assert seg.n_surfaces == 1
+    s = seg.surfaces[0]
+    assert _angle_deg(s.normal, [0, 0, 1]) < 1e-6
+    # Dimensionality reduction: the scalar map is the normal force, it sums to the load.
+    np.testing.assert_allclose(s.normal_force.sum(), sf.forces[..., 2].sum(), rtol=1e-12)
+    np.testing.assert_allclose(s.pressure, s.normal_force / PITCH**2)
+    np.testing.assert_allclose(s.tangential_residual, 0.0, atol=1e-15)
+    truth = sf.face_id >= 0
+    assert (s.mask & truth).sum() / (s.mask | truth).sum() > 0.9
+
+
+@pytest.mark.parametrize("angle", [0.0, 20.0, 45.0, 73.0, 90.0, 135.0])
+def test_ridge_gives_two_surfaces_with_true_normals(angle):
+    sf = _ridge(angle)
+    seg = segment_surfaces(sf.forces, PITCH)
+    assert seg.n_surfaces == 2
+    errs = sorted(min(_angle_deg(s.normal, n) for n in sf.normals) for s in seg.surfaces)
+    assert max(errs) < 0.05  # cores hold pure face forces: the normals are exact
+    assert _best_iou(seg.labels, sf.face_id, 2, sf.forces) > 0.9
+
+
+def test_ridge_with_torsion_swirl_and_noise():
+    # A torsion swirl about the pad centre has a net shear along the edge on each face
+    # (opposite on the two faces, since their centroids lie on either side): it tilts
+    # each estimated normal along the edge by ~ torsion_rate * distance (~2 deg here).
+    sf = _ridge(30.0, torsion_rate=10.0, mu=0.6, noise=0.002, seed=3)
+    seg = segment_surfaces(sf.forces, PITCH)
+    assert seg.n_surfaces == 2
+    for n in sf.normals:
+        assert min(_angle_deg(s.normal, n) for s in seg.surfaces) < 3.0
+    # Without torsion the same noise costs well under a degree.
+    sf0 = _ridge(30.0, noise=0.002, seed=3)
+    seg0 = segment_surfaces(sf0.forces, PITCH)
+    for n in sf0.normals:
+        assert min(_angle_deg(s.normal, n) for s in seg0.surfaces) < 0.7
+    assert _best_iou(seg.labels, sf.face_id, 2, sf.forces) > 0.9
+
+
+def test_swirl_on_a_flat_patch_stays_one_surface():
+    # Torsion: shear grows with radius and slips (|q| = mu p) at the rim, rotating the
+    # force direction smoothly around the patch; it is not an edge.
+    sf = synthetic_frame(
+        [[0.0, 0.0, 0.0]],
+        pitch=PITCH,
+        depth=0.2e-3,
+        stiffness=2e8,
+        footprint_radius=5e-3,
+        torsion_rate=60.0,
+        mu=0.4,
+    )
+    seg = segment_surfaces(sf.forces, PITCH)
+    assert seg.n_surfaces == 1
+    s = seg.surfaces[0]
+    assert _angle_deg(s.normal, [0, 0, 1]) < 0.5
+    # The residual holds the swirl: its moment about the normal is the frame's torsion.
+    x = (np.arange(16) - 7.5) * PITCH
+    xx, yy = np.meshgrid(x, x)
+    r = s.tangential_residual
+    m_resid = (xx * r[..., 1] - yy * r[..., 0]).sum()
+    f = sf.forces
+    m_frame = (xx * f[..., 1] - yy * f[..., 0]).sum()
+    assert m_frame > 0
+    assert m_resid == pytest.approx(m_frame, rel=0.02)
+
+
+def test_three_faces():
+    # A pyramid corner: three planes, tilted 25 deg towards 0, 120, 240 deg.
+    t = np.tan(np.deg2rad(25.0))
+    planes = [[t * np.cos(a), t * np.sin(a), 0.0] for a in np.deg2rad([0.0, 120.0, 240.0])]
+    sf = synthetic_frame(planes, pitch=PITCH, depth=1.5e-3, stiffness=2e8)
+    seg = segment_surfaces(sf.forces, PITCH)
+    assert seg.n_surfaces == 3
+    for n in sf.normals:
+        assert min(_angle_deg(s.normal, n) for s in seg.surfaces) < 0.1
+    assert _best_iou(seg.labels, sf.face_id, 3, sf.forces) > 0.9
+
+
+def test_no_contact_gives_a_clean_empty_result():
+    for forces in (np.zeros((16, 16, 3)), np.full((16, 16, 3), [0.01, 0.0, -0.02])):
+        seg = segment_surfaces(forces, PITCH)
+        assert seg.n_surfaces == 0
+        assert (seg.labels == -1).all()
+        assert not seg.contact_mask.any()
+        assert seg.normals.shape == (0, 3)
+        np.testing.assert_array_equal(seg.normal_force, 0.0)
+
+
+def test_nan_and_dead_taxels_are_masked_not_propagated():
+    sf = _ridge(20.0)
+    f = sf.forces.copy()
+    contact = np.argwhere(sf.face_id >= 0)
+    bad = contact[[5, 20, 40, 60]]
+    f[bad[:, 0], bad[:, 1]] = np.nan
+    f[bad[0, 0], bad[0, 1], 2] = 0.0  # a partly-NaN taxel is invalid as a whole
+    dead = contact[30]
+    f[dead[0], dead[1]] = 0.0  # a dead taxel reads zero: excluded by the threshold
+    seg = segment_surfaces(f, PITCH)
+    assert seg.n_surfaces == 2
+    for arr in (seg.normal_force, seg.tangential_residual, seg.normals, seg.direction):
+        assert np.isfinite(arr).all()
+    assert not seg.valid_mask[bad[:, 0], bad[:, 1]].any()
+    ref = segment_surfaces(sf.forces, PITCH)
+    for s, r in zip(seg.surfaces, ref.surfaces):
+        assert _angle_deg(s.normal, r.normal) < 1.0
+    # NaN taxels surrounded by one surface inherit its label.
+    assert (seg.labels[bad[:, 0], bad[:, 1]] >= 0).sum() >= 3
+
+
+def test_explicit_threshold_and_sorted_surfaces():
+    sf = _ridge(10.0, tilt_a=20.0, tilt_b=35.0, offset=2e-3)
+    seg = segment_surfaces(sf.forces, PITCH, contact_threshold=1e-3)
+    assert seg.threshold == 1e-3
+    totals = [s.total_normal_force for s in seg.surfaces]
+    assert totals == sorted(totals, reverse=True)
+    assert sum(s.n_taxels for s in seg.surfaces) == int((seg.labels >= 0).sum())
+
+
+def test_bad_input():
+    with pytest.raises(ShapeError, match="forces"):
+        segment_surfaces(np.ones((4, 4)), PITCH)
+    with pytest.raises(NonFiniteError, match="forces"):
+        f = np.ones((4, 4, 3))
+        f[1, 1, 0] = np.inf
+        segment_surfaces(f, PITCH)
+    with pytest.raises(InputError, match="pitch"):
+        segment_surfaces(np.ones((4, 4, 3)), -1.0)
+    with pytest.raises(InputError, match="edge_angle"):
+        segment_surfaces(np.ones((4, 4, 3)), PITCH, edge_angle=2.0)
+    with pytest.raises(InputError, match="contact_threshold"):
+        segment_surfaces(np.ones((4, 4, 3)), PITCH, contact_threshold=-1.0)
+    with pytest.raises(InputError, match="min_core"):
+        segment_surfaces(np.ones((4, 4, 3)), PITCH, min_core=0)
+
+
+def test_uniform_stick_shear_is_separated_from_the_normals():
+    # Stick friction of a tangential load is uniform per unit area (brush model), the
+    # conforming traction proportional to the pressure, which falls off away from the
+    # ridge: the regression (fx, fy) = fn g + q tells them apart.
+    kw = dict(angle_deg=25.0, depth=2.0e-3, shear_traction=(1.0e4, -5.0e3), mu=2.0)
+    sf = _ridge(**kw)
+    plain = segment_surfaces(sf.forces, PITCH, shear_sigmas=0.0)
+    split = segment_surfaces(sf.forces, PITCH)
+    assert plain.n_surfaces == split.n_surfaces == 2
+    err_plain = max(min(_angle_deg(s.normal, n) for s in plain.surfaces) for n in sf.normals)
+    err_split = max(min(_angle_deg(s.normal, n) for s in split.surfaces) for n in sf.normals)
+    assert err_plain > 2.0
+    assert err_split < 0.3 * err_plain
+    # The residual now carries the shear: its sum is the applied tangential force.
+    resid = split.tangential_residual[split.labels >= 0].sum(axis=0)
+    total = sf.forces[split.labels >= 0].sum(axis=0)
+    assert np.hypot(*(resid[:2] - total[:2])) < 0.3 * np.hypot(*total[:2])
