@@ -177,11 +177,20 @@ class HandFile:
 
 
 def robots_dir() -> Path:
-    """The project's ``robots/`` folder (``$TACTILE_GRASP_ROBOTS`` overrides)."""
+    """The project's ``robots/`` folder (``$TACTILE_GRASP_ROBOTS`` overrides).
+
+    In a source checkout or editable install it is the repository's ``robots/``; a wheel
+    installs the same files under ``<prefix>/share/tactile_grasp/robots``.
+    """
     env = os.environ.get("TACTILE_GRASP_ROBOTS")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[2] / "robots"
+    src = Path(__file__).resolve().parents[2] / "robots"
+    if src.is_dir():
+        return src
+    import sys
+
+    return Path(sys.prefix) / "share" / "tactile_grasp" / "robots"
 
 
 def available_hands() -> list[str]:
