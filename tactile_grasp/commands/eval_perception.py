@@ -3,7 +3,10 @@
 Generates ``--n`` simulated frames from ``--seed`` (a seed the tests do not use; see
 :mod:`tactile_grasp.perception.evaluate` for the contact distribution and the ground
 truth) and reports segmentation mIoU on multi-face contacts, surface-normal, edge-line
-and principal-axis errors [deg] and the pipeline time per frame [us].
+and principal-axis errors [deg] and the pipeline time per frame [us]. The segmentation truth is the simulator's
+resolved force-bearing surfaces (``FrameTruth.resolved_label``: the boxes' merge rule
+with sub-taxel rounded edges split between the flats they join); the mIoU against the
+box surfaces themselves (``FrameTruth.surface_label``) is reported alongside.
 """
 
 from __future__ import annotations
@@ -55,7 +58,9 @@ def run(args) -> CommandResult:
     lines = [
         f"perception on {r['n_frames']} frames (seed {args.seed}, noise {args.noise:g} FS)",
         "segmentation mIoU, multi-face contacts: "
-        + (f"{miou:.3f} (n={r['n_multi_face']})" if math.isfinite(miou) else "n/a"),
+        + (f"{miou:.3f} (n={r['n_multi_face']})" if math.isfinite(miou) else "n/a")
+        + f"; all frames {r['segmentation_miou_all']:.3f}"
+        + f"; against the box surfaces {r['segmentation_miou_boxes']:.3f}",
         f"normal error [deg]:      {fmt(r['normal_err_deg'])}",
         f"edge angle error [deg]:  {fmt(r['edge_angle_err_deg'])}",
         f"orientation error [deg]: {fmt(r['orientation_err_deg'])}",

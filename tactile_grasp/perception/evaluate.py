@@ -2,14 +2,24 @@
 
 Ground truth (from :class:`tactile_grasp.sensor.FrameTruth`):
 
-* **Surfaces**: the truth's documented surface rule -- 8-connected components of taxels
-  of one ``face_id``; a component carrying less than ``merge_threshold`` (10 %) of the
-  frame's normal force joins its largest 8-neighbouring component (fillets, rounded
-  corners and fragments belong to the surface they border). Each predicted surface is
-  matched one-to-one to a truth surface (greedy on IoU); a frame's IoU is the mean
+* **Surfaces**: the simulator's resolved force-bearing surfaces,
+  ``FrameTruth.resolved_label`` (what the force directions can resolve): the merge
+  rule of ``FrameTruth.boxes`` (a face component joins its largest neighbour when it
+  carries < 10 % of the normal force or when the two faces' mean normals are within
+  45 deg: fillets, rounded corners and lobe crests belong to the surface they blend
+  into; < 2 % gets no surface), applied on the simulator's fine grid after each
+  sub-taxel blend between two faces more than 45 deg apart (a hex key's 0.3 mm
+  rounded edge between its flats) is split between them by the closer normal. It is
+  derived from the simulator's per-cell face ids, normals and pressures only. The
+  boxes' own taxel-level rule lets a rounded edge that carries most of the load chain
+  its two flats into one surface (every hex-key edge frame of the default seed); the
+  mIoU against those box surfaces (``FrameTruth.surface_label``) is reported too, as
+  ``segmentation_miou_boxes``. Frames without these labels fall back to
+  :func:`truth_surfaces` (the 10 % rule on ``face_id`` alone). Each predicted surface
+  is matched one-to-one to a truth surface (greedy on IoU); a frame's IoU is the mean
   over truth surfaces of the IoU with the matched prediction (0 if unmatched).
 * **Normals**: ``-face_normals[f]`` (the truth stores the outward normal, we the contact
-  normal), ``f`` the dominant face of the matched truth surface.
+  normal), ``f`` the dominant face of the matched truth surface (``resolved_face_ids``).
 * **Edge lines**: for prism tools the faces' edges run along the principal axis, so
   the true line direction is the in-plane axis angle ``truth.axis_angle`` (mod pi);
   the frame's best-determined line (smallest ``angle_std``, at least 3 crossings) is
@@ -38,12 +48,14 @@ import numpy as np
 from scipy import ndimage
 
 from .._checks import check_nonnegative, check_positive
+from ..exceptions import InputError
 from .pipeline import Perception, perceive
 
 __all__ = [
     "CASES",
     "FrameScore",
     "truth_surfaces",
+    "frame_truth_surfaces",
     "score_frame",
     "generate_frames",
     "evaluate",
@@ -105,6 +117,48 @@ def truth_surfaces(face_id: np.ndarray, fn: np.ndarray, merge_threshold: float =
     return [(c[0], max(c[2], key=c[2].get)) for c in comps]
 
 
+def frame_truth_surfaces(frame, kind: str = "resolved") -> list:
+    """Truth surfaces of a simulated frame: list of ``(mask, dominant face id)``.
+
+    Args:
+        frame: a simulated ``TactileFrame``.
+        kind: ``"resolved"`` (``truth.resolved_label``, the default) or ``"boxes"``
+            (``truth.surface_label``, the surfaces of ``truth.boxes``); see the module
+            docstring. Without those labels, :func:`truth_surfaces` on ``face_id``.
+    """
+    truth = frame.truth
+    if kind == "resolved":
+        lab, faces = getattr(truth, "resolved_label", None), getattr(truth, "resolved_face_ids", ())
+    elif kind == "boxes":
+        lab, faces = getattr(truth, "surface_label", None), truth.box_face_ids
+    else:
+        raise InputError("kind", kind, "'resolved' or 'boxes'")
+    if lab is not None:
+        lab = np.asarray(lab)
+        return [(lab == k, int(f)) for k, f in enumerate(faces)]
+    fn = np.where(np.isfinite(frame.forces[..., 2]), frame.forces[..., 2], 0.0)
+    return truth_surfaces(np.asarray(truth.face_id), fn, truth.merge_threshold)
+
+
+def _match(surfaces, seg):
+    """Greedy one-to-one IoU matching: ``(ious per truth surface, {truth: pred})``."""
+    pred = [seg.labels == k for k in range(seg.n_surfaces)]
+    pairs = []
+    for i, (m, _) in enumerate(surfaces):
+        for j, p in enumerate(pred):
+            inter = np.count_nonzero(m & p)
+            if inter:
+                pairs.append((inter / np.count_nonzero(m | p), i, j))
+    pairs.sort(reverse=True)
+    used_t, used_p, match = set(), set(), {}
+    for iou, i, j in pairs:
+        if i not in used_t and j not in used_p:
+            used_t.add(i)
+            used_p.add(j)
+            match[i] = (j, iou)
+    return [match[i][1] if i in match else 0.0 for i in range(len(surfaces))], match
+
+
 @dataclass(frozen=True)
 class FrameScore:
     """Errors of one frame (NaN where not applicable).
@@ -114,7 +168,8 @@ class FrameScore:
         multi_face: the truth has more than one surface.
         multi_face_case: the case is one of the multi-face tool contacts (tool edges,
             the star key's lobes astride a valley).
-        iou: mean IoU over truth surfaces [-].
+        iou: mean IoU over truth (resolved) surfaces [-].
+        iou_boxes: the same against the surfaces of ``truth.boxes`` [-].
         normal_errors: angle errors [rad] of the matched surfaces' normals.
         edge_angle_error: line angle error [rad] of the best edge (straight-edge cases).
         orientation_error: principal-axis error [rad] (elongated tool contacts).
@@ -125,6 +180,7 @@ class FrameScore:
     multi_face: bool
     multi_face_case: bool
     iou: float
+    iou_boxes: float
     normal_errors: tuple[float, ...]
     edge_angle_error: float
     orientation_error: float
@@ -147,23 +203,10 @@ def score_frame(
     """Compare a :class:`Perception` of ``frame`` with ``frame.truth``."""
     truth = frame.truth
     seg = perception.segmentation
-    fn = np.where(np.isfinite(frame.forces[..., 2]), frame.forces[..., 2], 0.0)
-    surfaces = truth_surfaces(np.asarray(truth.face_id), fn, truth.merge_threshold)
-    pred = [seg.labels == k for k in range(seg.n_surfaces)]
-    pairs = []
-    for i, (m, _) in enumerate(surfaces):
-        for j, p in enumerate(pred):
-            inter = np.count_nonzero(m & p)
-            if inter:
-                pairs.append((inter / np.count_nonzero(m | p), i, j))
-    pairs.sort(reverse=True)
-    used_t, used_p, match = set(), set(), {}
-    for iou, i, j in pairs:
-        if i not in used_t and j not in used_p:
-            used_t.add(i)
-            used_p.add(j)
-            match[i] = (j, iou)
-    ious = [match[i][1] if i in match else 0.0 for i in range(len(surfaces))]
+    surfaces = frame_truth_surfaces(frame)
+    ious, match = _match(surfaces, seg)
+    box_surfaces = frame_truth_surfaces(frame, "boxes")
+    box_ious, _ = _match(box_surfaces, seg)
     normal_errors = []
     for i, (j, _) in match.items():
         face = surfaces[i][1]
@@ -188,6 +231,7 @@ def score_frame(
         multi_face=len(surfaces) > 1,
         multi_face_case=multi_face_case,
         iou=float(np.mean(ious)) if ious else float("nan"),
+        iou_boxes=float(np.mean(box_ious)) if box_ious else float("nan"),
         normal_errors=tuple(normal_errors),
         edge_angle_error=edge_err,
         orientation_error=orient_err,
@@ -287,6 +331,7 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
         if progress:
             progress(k, case)
     multi = [s.iou for s in scores if s.multi_face and s.multi_face_case]
+    case_ious = [s.iou for s in scores if s.multi_face_case]
     per_case = {}
     for case in sorted({s.case for s in scores}):
         cs = [s for s in scores if s.case == case]
@@ -302,6 +347,9 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
     return {
         "segmentation_miou": float(np.mean(multi)) if multi else float("nan"),
         "n_multi_face": len(multi),
+        "segmentation_miou_multi_face_cases": float(np.mean(case_ious)) if case_ious else math.nan,
+        "segmentation_miou_all": float(np.nanmean([s.iou for s in scores])),
+        "segmentation_miou_boxes": float(np.nanmean([s.iou_boxes for s in scores])),
         "normal_err_deg": _stats([deg(e) for s in scores for e in s.normal_errors]),
         "edge_angle_err_deg": _stats([deg(s.edge_angle_error) for s in scores]),
         "orientation_err_deg": _stats([deg(s.orientation_error) for s in scores]),

@@ -18,7 +18,14 @@ Model and assumptions:
   taxels). The linked graph's connected components are found with
   :func:`scipy.ndimage.label` on a doubled grid (taxels at even pixels, links between
   them at odd pixels): exact graph connectivity in ~20 us. Components with at least
-  ``min_core`` taxels are cores; a contact region without one becomes one core.
+  ``min_core`` taxels are cores.
+* **Direction cores** (:func:`_direction_cores`): a narrow edge contact running
+  diagonally over the grid (a hex key on its edge, two or three taxels wide) holds
+  each flat's taxels as isolated pairs along a staircase, never 4-connected: the
+  contact taxels outside every core whose direction differs from all core normals by
+  more than ``edge_angle`` plus three noise levels are clustered by direction (same
+  contact region) and a cluster with ``min_core`` taxels and ``min_core_fraction`` of
+  the force is a core too. A contact region still without a core becomes one core.
 * **Merging**: within one contact region (4-connected), cores that touch (directly or
   through one small non-core component) and whose normals differ by less than
   ``merge_angle`` plus three standard errors of the difference (noise) are merged: a
@@ -28,7 +35,8 @@ Model and assumptions:
   the surface of their region whose normal is closest to their direction: a taxel
   straddling an edge carries the area-weighted mix of both faces' forces and joins the
   face covering most of it. One-taxel-wide strips of such taxels along an edge that
-  runs inside a taxel row are dissolved into the two faces (:func:`_dissolve_mixed`),
+  runs inside a taxel row, and the one-taxel-wide rounded edge between two flats,
+  are dissolved into the two faces along the bisector (:func:`_dissolve_mixed`),
   and surfaces carrying less than ``small_surface_fraction`` of the normal force join
   their strongest neighbour (the project's force-bearing-surface rule, as in
   ``FrameTruth.boxes``).
@@ -64,6 +72,13 @@ from ._grid import grid
 __all__ = ["Surface", "Segmentation", "segment_surfaces", "taxel_centres"]
 
 _CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
+
+
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross has ~15 us of overhead)."""
+    return np.array(
+        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    )
 
 
 _FLIP = np.array([-1.0, -1.0, 1.0])
@@ -229,6 +244,7 @@ def segment_surfaces(
     shear_sigmas: float = 3.0,
     dissolve_mixed: bool = True,
     touching_only: bool = True,
+    extra_cores: bool = True,
 ) -> Segmentation:
     """Split a frame into force-bearing surfaces by force direction.
 
@@ -259,6 +275,9 @@ def segment_surfaces(
             :func:`_refine_normals`).
         touching_only: merge only cores that touch (directly or through one small
             non-core component), so that two lobes with parallel normals stay apart.
+        extra_cores: also make cores of direction clusters of taxels that are not
+            4-connected (see :func:`_direction_cores`): the flats of a narrow edge
+            contact running diagonally over the grid.
         dissolve_mixed: dissolve one-taxel-wide strips of straddling taxels (see
             :func:`_dissolve_mixed`) into the two faces they lie between.
 
@@ -344,6 +363,13 @@ def segment_surfaces(
     region_mask = cf.reshape(rows, cols) if nan is None else cf.reshape(rows, cols) | nan
     reg_img, n_reg = ndimage.label(region_mask, _CROSS)
     reg_flat = reg_img.ravel()
+    if extra_cores:
+        comp, n_bins, _, counts, sx, sy, sz = _direction_cores(
+            comp, n_bins, np.flatnonzero(ok), counts, sx, sy, sz, u, ff, cf, mag, reg_flat,
+            sigma_t, edge_angle, min_core, min_core_fraction,
+        )  # fmt: skip
+        ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
+        ok[0] = False
     # A contact region without a core (a small or very noisy contact) becomes one core.
     has_core = np.zeros(n_reg + 1, dtype=bool)
     has_core[reg_flat[ok[comp]]] = True
@@ -374,7 +400,10 @@ def segment_surfaces(
     comp_region[comp] = reg_img.ravel()
     order = cores[np.argsort(-sz[cores])].tolist()
     regs = comp_region.tolist()
-    reach = _reach(comp.reshape(rows, cols), n_bins, cores) if touching_only else None
+    # Touching test only needed when two cores share a contact region (computed once).
+    reach = None
+    if touching_only and len(set(regs[c] for c in order)) < len(order):
+        reach = _reach(comp.reshape(rows, cols), n_bins, cores)
     members: list[np.ndarray] = []
     cx, cy, cz = sx.tolist(), sy.tolist(), sz.tolist()
     leaders: list[tuple[float, float, float, int]] = []
@@ -428,11 +457,15 @@ def segment_surfaces(
         best = np.argmax(score, axis=1)
         lab[loose] = np.where(score[np.arange(best.size), best] > -3.0, best, -1)
     if n_surf > 2 and dissolve_mixed:
-        lab, nf, n_surf = _dissolve_mixed(lab, nf, u, rows, cols)
+        lab, nf, n_surf, mixed = _dissolve_mixed(lab, nf, u, rows, cols)
+        if mixed is not None:  # dissolved taxels mix two faces: no normal estimate
+            core &= ~mixed
+    else:
+        mixed = None
     if n_surf > 1 and small_surface_fraction > 0.0:
         lab, nf, n_surf = _merge_small(lab, nf, fn, rows, cols, small_surface_fraction)
     core &= lab >= 0
-    nf = _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas)
+    nf = _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas, mixed)
     ext = np.zeros((n_surf + 1, 3))
     ext[1:] = nf
     p = np.einsum("ij,ij->i", ff, ext[lab + 1])  # = (-fx, -fy, fn) . n; 0 off-contact
@@ -478,6 +511,73 @@ def segment_surfaces(
     return seg
 
 
+def _direction_cores(
+    comp, n_bins, cores, counts, sx, sy, sz, u, ff, cf, mag, reg_flat, sigma_t,
+    edge_angle, min_core, min_core_fraction,
+):  # fmt: skip
+    """Cores from direction clusters of taxels outside every linked core.
+
+    A narrow contact (an edge strip two or three taxels wide, running diagonally over
+    the grid) holds the taxels of each flat as isolated pairs along a staircase: they
+    share one direction but are not 4-connected, so no linked core forms and only the
+    rounded edge's (vertical) taxels make cores. Here the contact taxels outside
+    every core whose direction differs from all core normals by more than
+    ``edge_angle`` plus three direction-noise levels (``sigma_t / |F|``) are
+    clustered greedily in direction (seed: the strongest; members: the same contact
+    region, within ``edge_angle`` plus two noise levels of the cluster mean, one
+    refinement); a cluster with ``min_core`` taxels and ``min_core_fraction`` of the
+    normal force becomes a core.
+    """
+    in_core = np.zeros(n_bins, dtype=bool)
+    in_core[cores] = True
+    free = cf & ~in_core[comp]
+    if np.count_nonzero(free) < min_core:
+        return comp, n_bins, cores, counts, sx, sy, sz
+    idx = np.flatnonzero(free)
+    noise = sigma_t / np.maximum(mag[idx], 1e-300) if sigma_t > 0 else np.zeros(idx.size)
+    ui = u[idx]
+    if cores.size:
+        core_dirs = np.stack((sx[cores], sy[cores], sz[cores]), axis=1)
+        core_dirs /= np.sqrt(np.einsum("ij,ij->i", core_dirs, core_dirs))[:, None]
+        best_cos = (ui @ core_dirs.T).max(axis=1)
+        cand = best_cos < np.cos(np.minimum(edge_angle + 3.0 * noise, np.pi))
+    else:
+        cand = np.ones(idx.size, dtype=bool)
+    fn = ff[:, 2]
+    limit = min_core_fraction * float(sz[1:].sum())
+    if float(fn[idx] @ cand) < limit:  # not enough force outside the cores' directions
+        return comp, n_bins, cores, counts, sx, sy, sz
+    new_cores = []
+    comp = comp.copy()
+    for _ in range(4):
+        if np.count_nonzero(cand) < min_core:
+            break
+        seed = int(np.argmax(np.where(cand, fn[idx], -np.inf)))
+        d = ui[seed]
+        reg = reg_flat[idx[seed]]
+        tol = np.cos(np.minimum(edge_angle + 2.0 * noise, np.pi / 2))
+        for _refine in range(2):
+            mem = cand & (reg_flat[idx] == reg) & (ui @ d > tol)
+            if not mem.any():
+                break
+            v = ff[idx[mem]].sum(axis=0)
+            d = v / max(float(np.sqrt(v @ v)), 1e-300)
+        cand[seed] = False
+        if np.count_nonzero(mem) < min_core or float(fn[idx[mem]].sum()) < limit:
+            continue
+        cand &= ~mem
+        comp[idx[mem]] = n_bins + len(new_cores)
+        new_cores.append(n_bins + len(new_cores))
+    if not new_cores:
+        return comp, n_bins, cores, counts, sx, sy, sz
+    n_bins += len(new_cores)
+    counts = np.bincount(comp, minlength=n_bins)
+    sx = np.bincount(comp, weights=ff[:, 0], minlength=n_bins)
+    sy = np.bincount(comp, weights=ff[:, 1], minlength=n_bins)
+    sz = np.bincount(comp, weights=fn, minlength=n_bins)
+    return comp, n_bins, np.concatenate((cores, new_cores)), counts, sx, sy, sz
+
+
 def _reach(c2: np.ndarray, n_bins: int, core_ids: np.ndarray) -> np.ndarray:
     """``(n_bins, n_bins)`` bool: components touching (4-neighbours) directly or
     through one non-core component."""
@@ -503,11 +603,13 @@ def _shear_noise(ff: np.ndarray, cf: np.ndarray) -> float:
     return math.sqrt(float(np.einsum("ij,ij->", t, t)) / (2 * n))
 
 
-def _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas):
+def _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas, mixed=None):
     """Final normals: conforming part separated from a uniform frictional shear.
 
     Per surface, on its core taxels that touch no other surface (a taxel next to an
-    edge holds a share of the other face's force), the tangential force is modelled as
+    edge holds a share of the other face's force; all the surface's taxels but those
+    dissolved from a mixed strip (``mixed``) when fewer than ``max(3, 30 %)`` of them
+    are such), the tangential force is modelled as
     ``(fx, fy) = fn * g + q``: the conforming traction is proportional to the normal
     force (``g = n_xy / n_z`` of the outward normal, fixed on a face) while the stick
     friction of a tangential load is uniform per unit area (``q`` per full taxel,
@@ -521,14 +623,27 @@ def _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas):
     keep = core.reshape(rows, cols).copy()
     if k > 1:
         for a_, b_, horiz in ((ll[:, :-1], ll[:, 1:], True), (ll[:-1], ll[1:], False)):
-            mixed = (a_ != b_) & (a_ >= 0) & (b_ >= 0)
+            cut = (a_ != b_) & (a_ >= 0) & (b_ >= 0)
             if horiz:
-                keep[:, :-1] &= ~mixed
-                keep[:, 1:] &= ~mixed
+                keep[:, :-1] &= ~cut
+                keep[:, 1:] &= ~cut
             else:
-                keep[:-1] &= ~mixed
-                keep[1:] &= ~mixed
+                keep[:-1] &= ~cut
+                keep[1:] &= ~cut
     kl = np.where(keep.ravel(), lab, -1)
+    # A surface with few such taxels (a strip one or two taxels wide along an edge,
+    # every taxel touching the other face; a core broken up by noise) takes all its
+    # taxels instead: the mean over the whole strip averages the noise and a torsion's
+    # shear along the edge, where a small core would not. Such a strip's normal force
+    # varies along the edge (torsion), not across it: no shear regression there.
+    n_keep = np.bincount(kl + 1, minlength=k + 1)[1:]
+    n_all = np.bincount(lab + 1, minlength=k + 1)[1:]
+    thin = (n_keep < np.maximum(3, 0.3 * n_all)).tolist()
+    if any(thin):
+        use = np.array(thin)[np.maximum(lab, 0)] & (lab >= 0)
+        if mixed is not None:
+            use &= ~mixed
+        kl = np.where(use, lab, kl)
     fn = ff[:, 2]
     # Per-surface sums of 1, fn, fx, fy, fn fx, fn fy, fn^2, fx^2, fy^2 (one product).
     q = np.empty((kl.size, 9))
@@ -545,7 +660,7 @@ def _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas):
             continue
         gx, gy = sfx[j] / sfn[j], sfy[j] / sfn[j]
         n = n0[j]
-        if shear_sigmas > 0 and n >= 6:
+        if shear_sigmas > 0 and n >= 6 and not thin[j]:
             mfn, mfx, mfy = sfn[j] / n, sfx[j] / n, sfy[j] / n
             var = sfn2[j] / n - mfn * mfn
             if var > (0.1 * mfn) ** 2:
@@ -582,65 +697,66 @@ def _dissolve_mixed(lab, nf, u, rows, cols):
     A taxel cut by an edge carries the area-weighted mix of both faces' forces; where an
     edge runs along a taxel row, those taxels share one intermediate direction and form
     a surface of their own. A surface is such a strip when its normal lies between
-    those of two neighbouring surfaces ``A`` and ``B`` (within 3 deg of the great
+    those of two 4-neighbouring surfaces ``A`` and ``B`` (within 5 deg of the great
     circle through them, and closer to each than they are to each other) and at least
-    90 % of its taxels touch ``A`` or ``B`` (one taxel wide). Its taxels then join the
-    closer of the two by direction.
+    90 % of its taxels touch (8-neighbours) ``A`` or ``B`` (one taxel wide; a rounded
+    edge narrower than a taxel). The widest such pair is tried first. Its taxels then
+    join the closer of the two by direction (the edge's bisector). Returns the new
+    labels, normals, count and the mask of dissolved taxels (None when none).
     """
     k = nf.shape[0]
     ll = lab.reshape(rows, cols)
     adj = _adjacency(ll, k, diagonal=False)
-    sin_tol = math.sin(math.radians(3.0))
+    sin_tol = math.sin(math.radians(5.0))
     changed = False
+    mixed = np.zeros(lab.size, dtype=bool)
     for s_ in range(k - 1, -1, -1):
         nbrs = np.flatnonzero(adj[s_] > 0)
         if nbrs.size < 2:
             continue
         ns = nf[s_]
-        best = None
+        ns = nf[s_]
+        pairs = []
         for ia in range(nbrs.size):
             for ib in range(ia + 1, nbrs.size):
                 a_, b_ = int(nbrs[ia]), int(nbrs[ib])
                 na, nb = nf[a_], nf[b_]
                 cab = float(na @ nb)
-                e = np.cross(na, nb)
-                en = float(np.sqrt(e @ e))
+                e = _cross3(na, nb)
+                en = math.sqrt(float(e @ e))
                 if en < 1e-9:
                     continue
                 if abs(float(ns @ e)) / en < sin_tol and ns @ na > cab and ns @ nb > cab:
-                    best = (a_, b_)
-                    break
-            if best:
-                break
-        if best is None:
+                    pairs.append((cab, a_, b_))
+        if not pairs:
             continue
         m = ll == s_
-        near = np.zeros_like(m)
-        for t in best:
-            mt = ll == t
-            near[:, :-1] |= mt[:, 1:]
-            near[:, 1:] |= mt[:, :-1]
-            near[:-1] |= mt[1:]
-            near[1:] |= mt[:-1]
-        if np.count_nonzero(m & near) < 0.9 * np.count_nonzero(m):
-            continue
-        idx = np.flatnonzero(m.ravel())
-        a_, b_ = best
-        pick = np.where(u[idx] @ nf[a_] >= u[idx] @ nf[b_], a_, b_)
-        lab[idx] = pick
-        ll = lab.reshape(rows, cols)
-        adj[a_] += adj[s_]
-        adj[:, a_] += adj[:, s_]
-        adj[s_] = 0.0
-        adj[:, s_] = 0.0
-        changed = True
+        n_m = np.count_nonzero(m)
+        for _, a_, b_ in sorted(pairs):  # the widest pair first (the outer faces)
+            near = np.zeros_like(m)
+            for t in (a_, b_):
+                mt = ll == t
+                mt[:, :-1] |= ll[:, 1:] == t  # 8-neighbourhood: dilate along x, then y
+                mt[:, 1:] |= ll[:, :-1] == t
+                near |= mt
+                near[:-1] |= mt[1:]
+                near[1:] |= mt[:-1]
+            if np.count_nonzero(m & near) < 0.9 * n_m:
+                continue
+            idx = np.flatnonzero(m.ravel())
+            mixed[idx] = True
+            lab[idx] = np.where(u[idx] @ nf[a_] >= u[idx] @ nf[b_], a_, b_)
+            ll = lab.reshape(rows, cols)
+            adj = _adjacency(ll, k, diagonal=False)
+            changed = True
+            break
     if not changed:
-        return lab, nf, k
+        return lab, nf, k, None
     keep = np.unique(lab[lab >= 0])
     renum = np.full(k, -1, dtype=np.intp)
     renum[keep] = np.arange(keep.size)
     new = np.where(lab >= 0, renum[np.maximum(lab, 0)], -1)
-    return new, nf[keep], int(keep.size)
+    return new, nf[keep], int(keep.size), mixed
 
 
 def _merge_small(lab, nf, fn, rows, cols, fraction):

@@ -65,6 +65,19 @@ class FrameTruth:
             than ``region_threshold`` (2 %) gets no box.
         box_labels: k class names (the object name).
         box_face_ids: (k,) int, the face carrying most of each box's force.
+        surface_label: (rows, cols) int, per taxel the index into ``boxes`` of the
+            force-bearing surface it belongs to (the same merged surfaces the boxes
+            are the tight boxes of); -1 off-contact and on surfaces without a box
+            (below ``region_threshold``). None when not given (older truths).
+        resolved_label: (rows, cols) int, the force-bearing surfaces as the force
+            directions resolve them (the perception ground truth): the merge rule of
+            ``boxes`` after each sub-taxel blend (a face within 45 deg of two faces
+            more than 45 deg apart, e.g. a hex key's rounded edge between its flats)
+            is split between the two faces it joins, cell by cell by the closer
+            normal. Equals ``surface_label`` when no face is such a blend. -1
+            off-contact / below ``region_threshold``; None when not given.
+        resolved_face_ids: (k,) int, the face carrying most of each resolved surface's
+            force (indexes ``face_normals``); empty when not given.
         region_boxes: (m, 4) boxes of the whole 8-connected contact regions (any
             faces) carrying at least ``region_threshold`` of the normal force.
         face_normals: face id -> pressure-weighted mean unit outward normal of that
@@ -132,6 +145,9 @@ class FrameTruth:
     region_boxes: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     region_threshold: float = 0.02
     merge_threshold: float = 0.10
+    surface_label: np.ndarray | None = None
+    resolved_label: np.ndarray | None = None
+    resolved_face_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     solver_iterations: int = 0
     solver_converged: bool = True
 
@@ -157,6 +173,22 @@ class FrameTruth:
         if len(bfid) != len(boxes):
             raise InputError("box_face_ids", bfid, f"{len(boxes)} ids (one per box)")
         set_(self, "box_face_ids", _frozen_array(bfid))
+        if self.surface_label is not None:
+            sl = np.asarray(self.surface_label, dtype=int)
+            if sl.shape != mask.shape:
+                raise ShapeError("surface_label", sl.shape, str(mask.shape))
+            if sl.size and (sl.min() < -1 or sl.max() >= len(boxes)):
+                raise InputError("surface_label", sl, f"labels in [-1, {len(boxes) - 1}]")
+            set_(self, "surface_label", _frozen_array(sl))
+        rfid = np.asarray(self.resolved_face_ids, dtype=int).reshape(-1)
+        set_(self, "resolved_face_ids", _frozen_array(rfid))
+        if self.resolved_label is not None:
+            rl = np.asarray(self.resolved_label, dtype=int)
+            if rl.shape != mask.shape:
+                raise ShapeError("resolved_label", rl.shape, str(mask.shape))
+            if rl.size and (rl.min() < -1 or rl.max() >= len(rfid)):
+                raise InputError("resolved_label", rl, f"labels in [-1, {len(rfid) - 1}]")
+            set_(self, "resolved_label", _frozen_array(rl))
         rb = as_array("region_boxes", np.reshape(self.region_boxes, (-1, 4)), (None, 4))
         set_(self, "region_boxes", _frozen_array(rb))
         set_(

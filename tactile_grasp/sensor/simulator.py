@@ -463,7 +463,10 @@ class PadSimulator:
                 norm = np.linalg.norm(v)
                 if norm > 0 and np.all(np.isfinite(v)):
                     face_normals[int(f)] = v / norm
-        boxes, box_faces = _face_regions(face_id, forces[..., 2], face_normals)
+        boxes, box_faces, surface_label = _face_surfaces(face_id, forces[..., 2], face_normals)
+        resolved_label, resolved_faces = _resolved_surfaces(
+            pad, fid_fine, normals, p, contact, faces, face_normals, taxel_contact
+        )
         region_boxes = _contact_regions(taxel_contact, forces[..., 2])
         labels = [obj.name] * len(boxes)
         R = T[:3, :3]
@@ -502,6 +505,9 @@ class PadSimulator:
             friction_coefficient=float(mu),
             region_threshold=REGION_THRESHOLD,
             merge_threshold=MERGE_THRESHOLD,
+            surface_label=surface_label,
+            resolved_label=resolved_label,
+            resolved_face_ids=np.array(resolved_faces, dtype=int),
             solver_iterations=int(sol.iterations),
             solver_converged=bool(sol.converged),
         )
@@ -517,11 +523,22 @@ def _box(mask: np.ndarray) -> tuple[int, int, int, int]:
 
 def _face_regions(face_id: np.ndarray, fn: np.ndarray, normals: dict) -> tuple[list, list]:
     """Boxes and face ids of the force-bearing surfaces (see :class:`FrameTruth`)."""
+    boxes, faces, _ = _face_surfaces(face_id, fn, normals)
+    return boxes, faces
+
+
+def _face_surfaces(face_id: np.ndarray, fn: np.ndarray, normals: dict) -> tuple[list, list, Any]:
+    """Boxes, face ids and per-taxel labels of the force-bearing surfaces.
+
+    The label map (``FrameTruth.surface_label``) holds, per taxel, the index of the
+    box (surface) it belongs to, ``-1`` off-contact and for surfaces below
+    ``REGION_THRESHOLD`` (no box).
+    """
     from scipy import ndimage
 
     total = float(fn[face_id >= 0].sum())
     if total <= 0.0:
-        return [], []
+        return [], [], np.full(face_id.shape, -1, dtype=int)
     # one label image of the 8-connected components of every face
     comp = np.zeros(face_id.shape, dtype=int)
     faces_of: list[int] = [-1]
@@ -595,12 +612,152 @@ def _face_regions(face_id: np.ndarray, fn: np.ndarray, normals: dict) -> tuple[l
     owner = np.array([0] + [root(i) for i in range(1, n)])
     merged = owner[comp]
     boxes, faces = [], []
+    label = np.full(face_id.shape, -1, dtype=int)
     for j in sorted(alive, key=lambda j: -tot[j]):
         if tot[j] < REGION_THRESHOLD * total:
             continue
-        boxes.append(_box(merged == j))
+        m = merged == j
+        label[m] = len(boxes)
+        boxes.append(_box(m))
         faces.append(max(per_face[j], key=per_face[j].get))
-    return boxes, faces
+    return boxes, faces, label
+
+
+def _split_blends(fid_fine, normals, p, contact, faces, face_normals):
+    """Fine-cell face ids with sub-taxel blends split between the faces they join.
+
+    A face in contact whose mean normal is within ``BLEND_ANGLE`` of two other faces in
+    contact that are more than ``BLEND_ANGLE`` apart (a key's rounded edge between two
+    flats, a lobe's crest between its flanks) is a blend between them, not a surface
+    of its own: each of its cells joins whichever of the two faces has the closer
+    normal (the blend is cut along its bisector). Only faces carrying at least
+    ``REGION_THRESHOLD`` of the normal force take part. Returns None when no face is
+    such a blend. This is the rule of :class:`FrameTruth` ("the two flats of a hex
+    key's edge, 60 deg apart, stay two surfaces") applied before the merge, so that a
+    rounded edge carrying most of the load cannot chain its two flats into one.
+    """
+    total = float(p[contact].sum())
+    if total <= 0.0:
+        return None
+    share = {int(f): float(p[contact & (fid_fine == f)].sum()) / total for f in faces}
+    sig = [f for f in share if share[f] >= REGION_THRESHOLD and f in face_normals]
+    cos_b = float(np.cos(BLEND_ANGLE))
+    out = None
+    for f in sig:
+        nf = face_normals[f]
+        near = [a for a in sig if a != f and float(nf @ face_normals[a]) > cos_b]
+        pairs = [
+            (share[a] + share[b], a, b)
+            for i, a in enumerate(near)
+            for b in near[i + 1 :]
+            if float(face_normals[a] @ face_normals[b]) <= cos_b
+        ]
+        if not pairs:
+            continue
+        _, a, b = max(pairs)
+        sel = contact & (fid_fine == f)
+        n_cell = normals[sel]
+        pick = np.where(n_cell @ face_normals[a] >= n_cell @ face_normals[b], a, b)
+        if out is None:
+            out = fid_fine.copy()
+        out[sel] = pick
+    return out
+
+
+def _resolved_surfaces(pad, fid_fine, normals, p, contact, faces, face_normals, taxel_contact):
+    """Per-taxel labels and dominant faces of the resolved force-bearing surfaces.
+
+    The merge rule of the boxes applied on the fine grid (physical connectivity, so a
+    narrow face crossing the taxel grid diagonally is not cut into fragments): blends
+    are first split (:func:`_split_blends`); the surfaces start as the 8-connected
+    fine-cell components of one face and, smallest first, a component joins its
+    largest neighbour when it carries less than ``MERGE_THRESHOLD`` of the normal
+    force or when their dominant faces' mean normals are within ``BLEND_ANGLE``.
+    A taxel takes the label of the surface carrying most of its normal force;
+    surfaces below ``REGION_THRESHOLD`` get label -1. Labels are sorted by force.
+    """
+    from scipy import ndimage
+
+    empty = np.full(pad.shape, -1, dtype=int), []
+    total = float(p[contact].sum())
+    if total <= 0.0 or not len(faces):
+        return empty
+    fid = _split_blends(fid_fine, normals, p, contact, faces, face_normals)
+    if fid is None:
+        fid = fid_fine
+    comp = np.zeros(fid.shape, dtype=int)
+    face_of: list[int] = [-1]
+    for f in faces:
+        lab, k = ndimage.label(contact & (fid == f), structure=_EIGHT)
+        m = lab > 0
+        comp[m] = lab[m] + (len(face_of) - 1)
+        face_of.extend([int(f)] * k)
+    n = len(face_of)
+    flat = comp.ravel()
+    force = np.bincount(flat, weights=p.ravel(), minlength=n)
+    rows, cols = comp.shape
+    codes = []
+    for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        c0, c1 = max(0, -dc), cols - max(0, dc)
+        a = comp[: rows - dr, c0:c1]
+        b = comp[dr:, c0 + dc : c1 + dc]
+        sel = (a != b) & (a > 0) & (b > 0)
+        codes.append(np.minimum(a[sel], b[sel]) * n + np.maximum(a[sel], b[sel]))
+    nbr: dict[int, set] = {i: set() for i in range(1, n)}
+    for code in np.unique(np.concatenate(codes)).tolist():
+        u, v = divmod(code, n)
+        nbr[u].add(v)
+        nbr[v].add(u)
+    tot = {i: float(force[i]) for i in range(1, n)}
+    per_face = {i: {face_of[i]: tot[i]} for i in range(1, n)}
+    alive = set(range(1, n))
+    parent = list(range(n))
+    cos_blend = float(np.cos(BLEND_ANGLE))
+
+    def normal(i: int):
+        return face_normals.get(max(per_face[i], key=per_face[i].get))
+
+    def smooth(i: int, j: int) -> bool:
+        a, b = normal(i), normal(j)
+        return a is not None and b is not None and float(a @ b) > cos_blend
+
+    changed = True
+    while changed:
+        changed = False
+        for i in sorted(alive, key=lambda i: tot[i]):
+            small = tot[i] < MERGE_THRESHOLD * total
+            cand = [j for j in nbr[i] if small or smooth(i, j)]
+            if not cand:
+                continue
+            j = max(cand, key=lambda j: tot[j])
+            tot[j] += tot[i]
+            for f, v in per_face[i].items():
+                per_face[j][f] = per_face[j].get(f, 0.0) + v
+            for k in nbr[i]:
+                nbr[k].discard(i)
+                if k != j:
+                    nbr[k].add(j)
+                    nbr[j].add(k)
+            nbr[j].discard(j)
+            parent[i] = j
+            alive.discard(i)
+            changed = True
+            break
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    owner = np.array([0] + [root(i) for i in range(1, n)])[comp]
+    keep = [j for j in sorted(alive, key=lambda j: -tot[j]) if tot[j] >= REGION_THRESHOLD * total]
+    if not keep:
+        return empty
+    per_surf = np.stack([pad.bin_to_taxels(np.where(owner == j, p, 0.0)) for j in keep])
+    best = np.argmax(per_surf, axis=0)
+    label = np.where(taxel_contact & (per_surf.max(axis=0) > 0), best, -1)
+    dominant = [max(per_face[j], key=per_face[j].get) for j in keep]
+    return label.astype(int), dominant
 
 
 def _contact_regions(contact: np.ndarray, fn: np.ndarray) -> list:

@@ -1,0 +1,136 @@
+"""Ground truth of the perception evaluation: box-consistent and resolved surface labels,
+and the narrow hex-key edge (roll 30 deg) that the direction clusters recover."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tactile_grasp.exceptions import InputError, ShapeError
+from tactile_grasp.perception import perceive
+from tactile_grasp.perception.evaluate import frame_truth_surfaces, score_frame
+from tactile_grasp.sensor import FrameTruth, get_pad, simulate
+
+PAD = "fingertip_16x16"
+
+
+def _tight_box(mask):
+    r, c = np.nonzero(mask)
+    return (c.min(), r.min(), c.max() + 1, r.max() + 1)
+
+
+@pytest.mark.parametrize(
+    "obj, pose",
+    [
+        ("hex_key", {"surface": "long_arm_edge", "angle": 0.3}),
+        ("hex_key", {"surface": "long_arm_flat", "angle": 0.7}),
+        ("button_round", {"surface": "top"}),
+        ("star_key", {"surface": "long_arm_valley", "angle": 0.2}),
+    ],
+)
+def test_surface_label_is_the_boxes_label_map(obj, pose):
+    frame = simulate(PAD, obj, normal_force=3.0, **pose)
+    t = frame.truth
+    assert t.surface_label.shape == (16, 16)
+    assert t.surface_label.max() == len(t.boxes) - 1
+    for k, box in enumerate(t.boxes):
+        assert _tight_box(t.surface_label == k) == tuple(int(v) for v in box)
+    # Every labelled taxel is in contact; the boxes' faces are the dominant faces.
+    assert not (t.surface_label >= 0)[~t.contact_mask].any()
+    fn = frame.forces[..., 2]
+    for k, f in enumerate(t.box_face_ids):
+        m = t.surface_label == k
+        shares = {g: fn[m & (t.face_id == g)].sum() for g in np.unique(t.face_id[m])}
+        assert max(shares, key=shares.get) == f
+
+
+def test_resolved_surfaces_split_the_rounded_edge_between_the_flats():
+    # The 0.3 mm rounded edge carries most of the load: the boxes' taxel rule chains
+    # both flats through it into one surface; the resolved truth splits it between
+    # them (two surfaces, the flats' normals 60 deg apart, each flat dominant).
+    frame = simulate(PAD, "hex_key", surface="long_arm_edge", angle=0.3, normal_force=3.0)
+    t = frame.truth
+    assert len(t.boxes) == 1
+    assert sorted(t.resolved_face_ids.tolist()) == [0, 5]
+    n0, n5 = t.face_normals[0], t.face_normals[5]
+    assert math.degrees(math.acos(n0 @ n5)) == pytest.approx(60.0, abs=0.5)
+    lab = t.resolved_label
+    assert set(np.unique(lab).tolist()) == {-1, 0, 1}
+    # Both together cover exactly the contact taxels of the box surface.
+    np.testing.assert_array_equal(lab >= 0, t.surface_label >= 0)
+    # The split runs along the key (the axis), not across it: each surface's taxels
+    # lie on one side of the ridge line through the contact's centre.
+    rr, cc = np.nonzero(lab >= 0)
+    x, y = cc - cc.mean(), rr - rr.mean()
+    across = -x * math.sin(t.axis_angle) + y * math.cos(t.axis_angle)
+    side = lab[rr, cc]
+    assert abs(np.mean(np.sign(across[side == 0]))) > 0.6
+    assert np.sign(across[side == 0].mean()) != np.sign(across[side == 1].mean())
+
+
+def test_resolved_equals_boxes_without_blends():
+    frame = simulate(PAD, "button_round", surface="top", normal_force=3.0)
+    t = frame.truth
+    np.testing.assert_array_equal(t.resolved_label, t.surface_label)
+    np.testing.assert_array_equal(t.resolved_face_ids, t.box_face_ids)
+    assert [f for _, f in frame_truth_surfaces(frame)] == t.box_face_ids.tolist()
+
+
+def test_frame_truth_fields_are_checked_and_optional():
+    frame = simulate(PAD, "button_round", surface="top", normal_force=2.0)
+    t = frame.truth
+    kw = {f: getattr(t, f) for f in t.__dataclass_fields__}
+    kw.update(surface_label=None, resolved_label=None, resolved_face_ids=())
+    old = FrameTruth(**kw)  # an older truth without labels
+    assert old.surface_label is None and old.resolved_label is None
+    assert len(frame_truth_surfaces(frame.with_forces(frame.forces, truth=old))) >= 1
+    with pytest.raises(ShapeError, match="surface_label"):
+        FrameTruth(**{**kw, "surface_label": np.zeros((3, 3), int)})
+    with pytest.raises(InputError, match="surface_label"):
+        FrameTruth(**{**kw, "surface_label": np.full((16, 16), len(t.boxes))})
+    with pytest.raises(InputError, match="kind"):
+        frame_truth_surfaces(frame, "faces")
+
+
+def test_hex_key_rolled_onto_its_edge_gives_the_flats_and_the_ridge():
+    # A hex key on its edge at 15 deg: the contact is a strip two to three taxels wide
+    # running diagonally; each flat shows as isolated taxels along a staircase (no
+    # 4-connected core), the rounded edge as vertical taxels. The flats' direction
+    # clusters are cores, the rounded edge dissolves between them (its bisector).
+    frame = simulate(get_pad(), "hex_key", normal_force=3.0, roll=np.deg2rad(30),
+                     angle=np.deg2rad(15), seed=0)  # fmt: skip
+    p = perceive(frame)
+    seg = p.segmentation
+    assert seg.n_surfaces == 2
+    t = frame.truth
+    for n in seg.normals:
+        tilt = math.degrees(math.acos(n[2]))
+        assert tilt == pytest.approx(30.0, abs=2.5)
+        err = min(math.degrees(math.acos(-t.face_normals[f] @ n)) for f in (0, 5))
+        assert err < 2.5
+    assert len(p.edges.lines) == 1
+    e = p.edges.lines[0]
+    assert math.degrees(e.ridge_angle) == pytest.approx(120.0, abs=5.0)
+    d = (e.angle - t.axis_angle) % math.pi
+    assert math.degrees(min(d, math.pi - d)) < 1.0
+    # Every taxel of a strip this narrow is mixed (part flat, part rounded edge): the
+    # truth takes the side with more pressure, the force direction leans to the side
+    # with the larger tilt, so a third of the taxels differ (about 0.56 here).
+    score = score_frame(p, frame, "hex_key/roll30", True, True)
+    assert score.n_truth == 2 and score.iou > 0.5
+
+
+def test_noisy_edge_strips_keep_the_flat_normals():
+    # A hex-key edge along a taxel row: each flat is a strip one row wide, every taxel
+    # touching the other face, with a torsion shearing it along the edge. Its normal is
+    # the mean over the whole strip (not a small noisy core), within a few degrees.
+    for seed in range(6):
+        frame = simulate(PAD, "hex_key", surface="long_arm_edge", angle=0.0, normal_force=4.0,
+                         tangential_force=(0.05, 0.03), torsion=4e-4, sensor="default",
+                         seed=seed)  # fmt: skip
+        seg = perceive(frame).segmentation
+        t = frame.truth
+        assert seg.n_surfaces >= 2
+        for n in seg.normals[:2]:
+            err = min(math.degrees(math.acos(min(1.0, -t.face_normals[f] @ n))) for f in (0, 5))
+            assert err < 4.0
