@@ -1,0 +1,97 @@
+"""Benchmarks of the pose estimator (``tactile-grasp bench --only estimation``).
+
+Time per pad frame on one core for the default 16 × 16 pad, on a hex-key pinch frame
+read through the ``default`` sensor faults (noise, 5 % dead taxels, crosstalk) and
+tared: ``estimation.measure`` (tare subtraction, dead-taxel filling, axis fit, shear
+wrench), ``estimation.pad_frame`` (measurement + slip test + pose observation +
+Kalman update: what ``tactile-grasp eval pose`` reports as µs per frame) and, as the
+baseline, ``estimation.measure_ideal`` (the same measurement on the ideal frame: no
+dead taxels to fill).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import BenchCase
+
+__all__ = ["cases"]
+
+
+def _frames():
+    from tactile_grasp.estimation import Tare
+    from tactile_grasp.estimation.evaluate import build_scene
+    from tactile_grasp.sensor import TactileSensor
+
+    scene = build_scene("hex_key", offset=-0.012, tilt=np.deg2rad(7.0), gravity_angle=-1.3)
+    tares, measured = [], []
+    for k, ideal in enumerate(scene.frames):
+        sensor = TactileSensor(ideal.pad, "default", seed=3 + k)
+        zero = ideal.with_forces(np.zeros(ideal.forces.shape), truth=None)
+        tares.append(Tare.from_frames([sensor.read(zero, timestamp=1e-3 * i) for i in range(200)]))
+        measured.append([sensor.read(ideal, timestamp=0.3 + 0.01 * j) for j in range(32)])
+    return scene, tares, measured
+
+
+def _measure(ideal_frame: bool):
+    def setup():
+        from tactile_grasp.estimation import measure_contact
+
+        scene, tares, measured = _frames()
+        if ideal_frame:
+            ideal = scene.frames[0]
+            return lambda: measure_contact(ideal)
+        k = [0]
+
+        def run():
+            k[0] += 1
+            measure_contact(measured[0][k[0] % 32], tares[0], crosstalk=0.01)
+
+        return run
+
+    return setup
+
+
+def _pad_frame():
+    from tactile_grasp.estimation import PinchEstimator
+
+    scene, tares, measured = _frames()
+    est = PinchEstimator(scene.contexts, class_name="hex_key", tares=tares, crosstalk=0.01)
+    k = [0]
+
+    def run():
+        k[0] += 1
+        est.step([measured[0][k[0] % 32], measured[1][k[0] % 32]])
+
+    return run
+
+
+def cases() -> list[BenchCase]:
+    return [
+        BenchCase(
+            "estimation.measure_ideal",
+            _measure(True),
+            unit="us",
+            warmup=50,
+            repeats=500,
+            note="measure_contact on an ideal hex-key frame (no dead taxels)",
+        ),
+        BenchCase(
+            "estimation.measure",
+            _measure(False),
+            unit="us",
+            baseline="estimation.measure_ideal",
+            warmup=50,
+            repeats=500,
+            note="measure_contact on a tared default-fault frame (fills dead taxels)",
+        ),
+        BenchCase(
+            "estimation.pad_frame",
+            _pad_frame,
+            unit="us",
+            items_per_call=2,
+            warmup=50,
+            repeats=500,
+            note="per pad frame of a 2-pad PinchEstimator.step (measure, slip, pose, Kalman)",
+        ),
+    ]

@@ -1,0 +1,118 @@
+"""``tactile-grasp eval pose``: tilt and COG-offset accuracy on fresh simulated pinches.
+
+Each sample is a fresh two-pad pinch of a tool (offsets uniform in 0–40 mm from the
+COG, tilts within ±30°, continuous positions off the 2 mm dataset grid, random pad
+roll, lateral shift and grip force), read through the ``default`` sensor faults with
+the white noise set by ``--noise``, tared, and estimated by
+:class:`tactile_grasp.estimation.PinchEstimator` (see
+:mod:`tactile_grasp.estimation.evaluate`). Prints the median and 95th percentile of
+the absolute tilt error [deg] and COG-offset error [mm] for the fused hold of
+``--frames`` frames per pad (and for a single frame per pad), per object and overall,
+and the estimator's time per pad frame on one core [µs].
+"""
+
+from __future__ import annotations
+
+import sys
+
+from . import CommandResult
+
+HELP = "evaluate the tilt and COG-offset estimate on fresh simulated pinches"
+
+#: issue 7 targets at the default noise (fused estimate)
+TARGETS = {
+    "angle_median_deg": 0.3,
+    "angle_p95_deg": 1.0,
+    "cog_median_mm": 0.5,
+    "cog_p95_mm": 2.0,
+    "us_per_frame": 100.0,
+}
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument(
+        "--object",
+        action="append",
+        default=None,
+        metavar="NAME",
+        help="tool to evaluate (repeatable; default: screwdriver, hex_key, star_key)",
+    )
+    parser.add_argument("--seed", type=int, default=1, help="scene seed (default 1)")
+    parser.add_argument("--n", type=int, default=40, help="pinches per object (default 40)")
+    parser.add_argument(
+        "--noise",
+        type=float,
+        default=0.02,
+        metavar="FRACTION",
+        help="white-noise std as a fraction of full scale (default 0.02, the preset's)",
+    )
+    parser.add_argument(
+        "--frames",
+        type=int,
+        default=30,
+        metavar="K",
+        help="frames per pad fused in the static hold (default 30: 0.3 s at 100 Hz; "
+        "the light keys need it at 2 %% noise, see the single-frame figures)",
+    )
+    parser.add_argument(
+        "--faults",
+        default="default",
+        choices=("none", "default", "harsh"),
+        help="sensor fault preset (default: default; its noise is set by --noise)",
+    )
+    parser.add_argument("--no-progress", action="store_true")
+
+
+def run(args) -> CommandResult:
+    from tactile_grasp.estimation.evaluate import EVAL_OBJECTS, evaluate_pose
+    from tactile_grasp.exceptions import InputError
+
+    if args.seed < 0:
+        raise InputError("--seed", args.seed, "a non-negative integer")
+    objects = tuple(args.object) if args.object else EVAL_OBJECTS
+
+    def progress(text: str) -> None:
+        if not args.no_progress:
+            print(text, file=sys.stderr, flush=True)
+
+    rep = evaluate_pose(
+        objects,
+        seed=args.seed,
+        n=args.n,
+        noise=args.noise,
+        frames=args.frames,
+        faults=args.faults,
+        progress=progress,
+    )
+    a, c = rep["angle_err_deg"], rep["cog_err_mm"]
+    rep["targets_met"] = {
+        "angle_median_deg": a["median"] <= TARGETS["angle_median_deg"],
+        "angle_p95_deg": a["p95"] <= TARGETS["angle_p95_deg"],
+        "cog_median_mm": c["median"] <= TARGETS["cog_median_mm"],
+        "cog_p95_mm": c["p95"] <= TARGETS["cog_p95_mm"],
+        "us_per_frame": rep["us_per_frame"] <= TARGETS["us_per_frame"],
+    }
+    s1 = rep["single_frame"]
+    lines = [
+        f"pose estimate on {rep['n_per_object']} fresh pinches per object, seed {args.seed}, "
+        f"noise {args.noise:g} FS, faults {args.faults!r}, 2 pads, class given",
+        f"fused ({args.frames} frames/pad): angle error median {a['median']:.3f}° "
+        f"p95 {a['p95']:.3f}°   COG error median {c['median']:.3f} mm p95 {c['p95']:.3f} mm",
+        f"single frame/pad:  angle error median {s1['angle_err_deg']['median']:.3f}° "
+        f"p95 {s1['angle_err_deg']['p95']:.3f}°   COG error median "
+        f"{s1['cog_err_mm']['median']:.3f} mm p95 {s1['cog_err_mm']['p95']:.3f} mm",
+        f"{'object':<12} {'ang med':>8} {'ang p95':>8} {'cog med':>8} {'cog p95':>8} "
+        f"{'1f cog p95':>10} {'trusted':>8}",
+    ]
+    for name, v in rep["per_object"].items():
+        lines.append(
+            f"{name:<12} {v['angle_err_deg']['median']:8.3f} {v['angle_err_deg']['p95']:8.3f} "
+            f"{v['cog_err_mm']['median']:8.3f} {v['cog_err_mm']['p95']:8.3f} "
+            f"{v['single_frame']['cog_err_mm']['p95']:10.3f} {v['trusted_fraction']:8.2f}"
+        )
+    lines.append(f"estimator time {rep['us_per_frame']:.1f} µs per pad frame (1 core)")
+    lines.append(
+        "targets: "
+        + ", ".join(f"{k} {'ok' if ok else 'MISSED'}" for k, ok in rep["targets_met"].items())
+    )
+    return CommandResult("\n".join(lines), rep)

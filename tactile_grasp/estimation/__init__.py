@@ -1,0 +1,41 @@
+"""Pose estimation of a pinched tool and the running object estimate (floor 4).
+
+* :mod:`.measure` — one frame -> :class:`ContactMeasurement` (axis line, centre of
+  pressure, shear force and torsion), tare, dead-taxel filling;
+* :mod:`.pose` — tilt to the horizontal (clockwise positive) and COG offset
+  (lever arm = torsion / tangential gravity load) -> :class:`PoseObservation`;
+* :mod:`.slip` — slip detection (friction utilisation, shear-field change);
+* :mod:`.filter` — :class:`ObjectEstimate` and the Kalman filter on the static
+  (tilt, offset), re-grasp shifts, outlier rejection, trust;
+* :mod:`.estimator` — :class:`PinchEstimator`: frames of all pads -> estimate;
+* :mod:`.evaluate` — the held-out evaluation behind ``tactile-grasp eval pose``.
+
+SI units throughout; see each module for its model and assumptions.
+"""
+
+from .errors import FrameRejectedError
+from .estimator import PinchEstimator, StepReport
+from .filter import ObjectEstimate, ObjectFilter, Rejection
+from .measure import ContactMeasurement, Tare, forces_of, measure_contact
+from .pose import GRAVITY, PadContext, PoseObservation, observe_pad, tilt_from_axis
+from .slip import SlipDetector, SlipStatus
+
+__all__ = [
+    "ContactMeasurement",
+    "FrameRejectedError",
+    "GRAVITY",
+    "ObjectEstimate",
+    "ObjectFilter",
+    "PadContext",
+    "PinchEstimator",
+    "PoseObservation",
+    "Rejection",
+    "SlipDetector",
+    "SlipStatus",
+    "StepReport",
+    "Tare",
+    "forces_of",
+    "measure_contact",
+    "observe_pad",
+    "tilt_from_axis",
+]

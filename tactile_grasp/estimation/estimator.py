@@ -1,0 +1,213 @@
+"""The estimator of a pinched tool: frames of every pad in, :class:`ObjectEstimate` out.
+
+:class:`PinchEstimator` chains, for each pad and each time step: tare subtraction and
+contact measurement (:mod:`.measure`), slip detection (:mod:`.slip`), the pad's tilt
+and COG-offset observation (:mod:`.pose`), and the recursive filter (:mod:`.filter`),
+which fuses the pads of the pinch and successive frames. With a class name (from the
+detector, :meth:`PinchEstimator.name_object`, or the caller) the catalogue gives the
+mass (load ``m·g/n_pads`` per pad) and the friction coefficient (slip test).
+
+Assumptions: those of the modules above — a prismatic tool pinched with its axis in
+the pad planes, horizontal pad normals, quasi-static hold, load shared equally by the
+pads.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from .._checks import check_positive
+from ..exceptions import InputError
+from .errors import FrameRejectedError
+from .filter import ObjectEstimate, ObjectFilter
+from .measure import ContactMeasurement, Tare, measure_contact
+from .pose import PadContext, PoseObservation, observe_pad
+from .slip import SlipDetector, SlipStatus
+
+__all__ = ["PinchEstimator", "StepReport"]
+
+
+@dataclass(frozen=True)
+class StepReport:
+    """What happened to each pad's frame in one :meth:`PinchEstimator.step`.
+
+    Attributes:
+        accepted: per pad, whether its observation was fused.
+        reasons: per pad, the rejection reason ("" if fused).
+        observations: per pad, the observation or None.
+        slip: per pad, the slip status or None (frame not measured).
+        estimate: the estimate after the step.
+    """
+
+    accepted: tuple[bool, ...]
+    reasons: tuple[str, ...]
+    observations: tuple[PoseObservation | None, ...]
+    slip: tuple[SlipStatus | None, ...]
+    estimate: ObjectEstimate
+
+
+class PinchEstimator:
+    """Running estimate of a tool held between ``len(contexts)`` pads.
+
+    Args:
+        contexts: one :class:`PadContext` per pad (gravity direction, view sign); the
+            first pad is the reference view.
+        class_name: catalogue name of the object (sets mass and μ), or None.
+        mass: object mass [kg] (overrides the catalogue's).
+        mu: friction coefficient for the slip test [-] (overrides the catalogue's;
+            None and no class: no slip test).
+        tares: one :class:`Tare` per pad, or None.
+        crosstalk: sensor nearest-neighbour crosstalk fraction [-].
+        slip_kwargs: options of :class:`SlipDetector`.
+        filter_kwargs: options of :class:`ObjectFilter`.
+    """
+
+    def __init__(
+        self,
+        contexts: Sequence[PadContext],
+        *,
+        class_name: str | None = None,
+        mass: float | None = None,
+        mu: float | None = None,
+        tares: Sequence[Tare | None] | None = None,
+        crosstalk: float = 0.0,
+        slip_kwargs: dict | None = None,
+        filter_kwargs: dict | None = None,
+    ):
+        self.contexts = tuple(contexts)
+        if not self.contexts or not all(isinstance(c, PadContext) for c in self.contexts):
+            raise InputError("contexts", contexts, "a non-empty sequence of PadContext")
+        self.n_pads = len(self.contexts)
+        if tares is None:
+            tares = [None] * self.n_pads
+        if len(tares) != self.n_pads:
+            raise InputError("tares", len(tares), f"{self.n_pads} tares (one per pad)")
+        self.tares = tuple(tares)
+        self.crosstalk = float(crosstalk)
+        self._slip_kwargs = dict(slip_kwargs or {})
+        self.filter = ObjectFilter(None, **(filter_kwargs or {}))
+        self.mass: float | None = None
+        self.mu: float | None = None
+        self.detectors: tuple[SlipDetector, ...] = ()
+        self.set_class(class_name, mass=mass, mu=mu)
+
+    # ------------------------------------------------------------------------------
+    def set_class(
+        self, class_name: str | None, *, mass: float | None = None, mu: float | None = None
+    ) -> None:
+        """Set the object class (catalogue mass and μ) without resetting the filter."""
+        cat_mass = cat_mu = None
+        if class_name is not None:
+            from ..objects import get_object
+
+            obj = get_object(class_name)
+            cat_mass = obj.mass
+            cat_mu = float(obj.material.mu)
+        self.mass = check_positive("mass", mass, "kg") if mass is not None else cat_mass
+        self.mu = check_positive("mu", mu) if mu is not None else cat_mu
+        self.filter.class_name = class_name
+        if self.mu is not None:
+            self.detectors = tuple(
+                SlipDetector(self.mu, **self._slip_kwargs) for _ in range(self.n_pads)
+            )
+        else:
+            self.detectors = ()
+
+    def name_object(self, frame: Any, detector: Any = None, score_threshold: float = 0.5) -> str:
+        """Name the object with the contact detector and set its class.
+
+        Args:
+            frame: a frame of the first pad.
+            detector: a ``perception.detector.Detector`` (default: the shipped one).
+            score_threshold: minimum detection score [-].
+
+        Returns:
+            The class name (the best-scoring detection).
+
+        Raises:
+            FrameRejectedError: no detection above the threshold.
+        """
+        if detector is None:
+            from ..perception.detector import Detector
+
+            detector = Detector.pretrained()
+        det = detector.detect(frame).above(score_threshold)
+        if len(det) == 0:
+            raise FrameRejectedError(f"detector found no object above score {score_threshold}")
+        name = det.names[0]
+        self.set_class(name)
+        return name
+
+    # ------------------------------------------------------------------------------
+    def measure(self, pad: int, frame: Any) -> ContactMeasurement:
+        """Contact measurement of pad ``pad``'s frame (raises FrameRejectedError)."""
+        return measure_contact(frame, self.tares[pad], crosstalk=self.crosstalk)
+
+    def step(self, frames: Sequence[Any]) -> StepReport:
+        """Process one frame per pad (None: no frame from that pad this step)."""
+        frames = list(frames)
+        if len(frames) != self.n_pads:
+            raise InputError("frames", len(frames), f"{self.n_pads} frames (one per pad)")
+        accepted, reasons, obs_out, slips = [], [], [], []
+        for i, frame in enumerate(frames):
+            ts = float(getattr(frame, "timestamp", 0.0)) if frame is not None else 0.0
+            if frame is None:
+                self.filter.reject("dropped frame: no frame received", timestamp=ts, pad=i)
+                accepted.append(False)
+                reasons.append("dropped frame: no frame received")
+                obs_out.append(None)
+                slips.append(None)
+                continue
+            try:
+                m = self.measure(i, frame)
+            except FrameRejectedError as exc:
+                self.filter.reject(exc.reason, timestamp=ts, pad=i)
+                accepted.append(False)
+                reasons.append(exc.reason)
+                obs_out.append(None)
+                slips.append(None)
+                continue
+            status = self.detectors[i].update(m) if self.detectors else None
+            slips.append(status)
+            if status is not None and (status.slipping or status.reason):
+                why = f"slip: {status.reason}"
+                self.filter.reject(why, timestamp=ts, pad=i)
+                accepted.append(False)
+                reasons.append(why)
+                obs_out.append(None)
+                continue
+            try:
+                ob = observe_pad(m, self.contexts[i], mass=self.mass, n_pads=self.n_pads)
+            except FrameRejectedError as exc:
+                self.filter.reject(exc.reason, timestamp=ts, pad=i)
+                accepted.append(False)
+                reasons.append(exc.reason)
+                obs_out.append(None)
+                continue
+            ok = self.filter.update(ob, pad=i)
+            accepted.append(ok)
+            reasons.append("" if ok else self.filter.estimate.rejections[-1].reason)
+            obs_out.append(ob)
+        return StepReport(
+            accepted=tuple(accepted),
+            reasons=tuple(reasons),
+            observations=tuple(obs_out),
+            slip=tuple(slips),
+            estimate=self.filter.estimate,
+        )
+
+    def regrasp(self, delta: float, delta_std: float = 0.0, **kwargs: Any) -> None:
+        """A re-grasp moved the grasp point by ``delta`` [m] along the estimate's axis.
+
+        The slip detectors' shear references are reset (a new contact).
+        """
+        self.filter.shift(delta, delta_std, **kwargs)
+        for d in self.detectors:
+            d.reset()
+
+    @property
+    def estimate(self) -> ObjectEstimate:
+        """The current :class:`ObjectEstimate`."""
+        return self.filter.estimate

@@ -1,0 +1,406 @@
+"""Held-out evaluation of the pose estimate (``tactile-grasp eval pose``).
+
+Scene of one sample (all random numbers from one seeded generator):
+
+* a tool (screwdriver, hex key, star key) pinched between two opposed pads of the
+  default 16 × 16 pad; pad 2's frame is pad 1's turned by π about pad y (its normal is
+  opposite, the mirror view), both centred on the same point of the tool's axis;
+* the tool's COG offset ``|s|`` uniform in [0, 40] mm with a random sign (a sign or a
+  contact surface that cannot hold it — the pad would touch the key's short arm or
+  miss the screwdriver's handle — is flipped, then resampled), the tilt to the
+  horizontal uniform in ±30°, the pad's roll about its normal (the gravity direction
+  in the pad plane) uniform over the circle, a lateral shift uniform in ±0.5 mm, a
+  random contact surface of the tool and a random roll of the tool's own +x end
+  (left/right); offsets are continuous (off the dataset's 2 mm grid);
+* loads: each pad carries half the weight along the gravity direction and half of
+  gravity's torque about its centre of pressure, ``M = ((p_cog - cop) × f)·ẑ``
+  (computed from the ideal frame's centre of pressure); the grip force starts uniform
+  in [4, 8] N and is raised ×1.4 until neither pad slips grossly or over more than
+  half its contact area (a grip with a safety margin, as a planner would hold it);
+* the sensor: the ``default`` fault preset (noise, 5 % dead taxels flagged NaN,
+  crosstalk, gain and offset spread, drift) with the white noise set by ``noise``;
+  a fresh sensor realisation per pad and sample, calibrated
+  (:func:`tactile_grasp.sensor.calibrate`) and compensated; 200 unloaded frames at
+  1 kHz are the tare, then ``frames`` frames of the static hold follow at 100 Hz.
+
+Reported: single-frame errors (one frame of each pad, fused) and fused errors (the
+filter over ``frames`` frames of both pads): tilt error [deg] and COG-offset error
+[mm], median and 95th percentile, per object and overall; the estimator's time per
+pad frame (measurement + observation + filter update) on one core [µs].
+The object class is given (the true one) unless a detector names it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._checks import check_name, check_nonnegative
+from ..exceptions import InputError
+from .estimator import PinchEstimator
+from .measure import Tare
+from .pose import GRAVITY, PadContext, tilt_from_axis
+
+__all__ = [
+    "PinchScene",
+    "EVAL_OBJECTS",
+    "make_scene",
+    "build_scene",
+    "run_hold",
+    "evaluate_pose",
+]
+
+EVAL_OBJECTS = ("screwdriver", "hex_key", "star_key")
+_FRAME_DT = 0.01  # [s] 100 Hz hold
+_TARE_DT = 0.001  # [s] 1 kHz tare
+_N_TARE = 200
+
+
+@dataclass(frozen=True, eq=False)
+class PinchScene:
+    """One simulated pinch (truth and ideal frames).
+
+    Attributes:
+        object_name, surface: tool and contact surface.
+        cog_offset: truth offset (grasp point − COG) along the tool's +x axis [m].
+        tilt: truth tilt to the horizontal [rad], clockwise positive in pad 1's view.
+        offset_ref: truth offset along the right-pointing axis of pad 1's view [m].
+        gravity_in_pad: (2, 2) gravity direction in each pad.
+        normal_force: grip force per pad [N].
+        frames: the two ideal frames (pad 1, pad 2).
+        contexts: the two :class:`PadContext`.
+    """
+
+    object_name: str
+    surface: str
+    cog_offset: float
+    tilt: float
+    offset_ref: float
+    gravity_in_pad: np.ndarray
+    normal_force: float
+    frames: tuple
+    contexts: tuple
+
+
+def _half_extent(pad, angle: float) -> float:
+    """Half-extent of the pad footprint along a direction at ``angle`` [m]."""
+    w, h = pad.size
+    return 0.5 * (w * abs(np.cos(angle)) + h * abs(np.sin(angle)))
+
+
+#: catalogue geometry used by the feasibility test (objects.catalogue defaults) [m]
+_SCREWDRIVER_HANDLE = 105e-3
+_KEY_WIDTH = {"hex_key": 5e-3, "star_key": 5.5e-3}
+
+
+def _feasible(obj, surface, s: float, e: float) -> bool:
+    """Can a pad centred at offset ``s`` [m] (footprint half-extent ``e``) press it?"""
+    x = float(obj.cog_in_object[0]) + s
+    if obj.name == "screwdriver":
+        lh = _SCREWDRIVER_HANDLE
+        if surface.name == "shaft":
+            return lh + e + 1e-3 <= x <= obj.principal_length - 2e-3
+        return 2e-3 <= x <= lh - 2e-3  # a truncated contact at the handle's ends is fine
+    # L-keys: the short arm (from x = l1 - width) must stay off the opposed pad
+    width = _KEY_WIDTH[obj.name]
+    return 2e-3 <= x and x + e <= obj.principal_length - width - 0.5e-3
+
+
+def make_scene(object_name: str, rng: np.random.Generator, simulator=None) -> PinchScene:
+    """Draw and simulate one pinch (module docstring); ``simulator``: a PadSimulator."""
+    from ..objects import get_object
+    from ..sensor import get_pad
+
+    check_name("object_name", object_name, EVAL_OBJECTS)
+    pad = get_pad("fingertip_16x16") if simulator is None else simulator.pad
+    obj = get_object(object_name)
+    tilt = rng.uniform(-np.pi / 6, np.pi / 6)
+    psi = rng.uniform(-np.pi, np.pi)
+    flip = bool(rng.random() < 0.5)  # which end of the tool points right
+    angle = _axis_angle(tilt, psi, flip)
+    e = _half_extent(pad, angle)
+    surfaces = list(obj.contact_surfaces)
+    found = None
+    for _ in range(200):
+        mag = rng.uniform(0.0, 0.04)
+        sign = 1.0 if rng.random() < 0.5 else -1.0
+        order = rng.permutation(len(surfaces))
+        for sg in (sign, -sign):
+            for k in order:
+                if _feasible(obj, surfaces[k], sg * mag, e):
+                    found = (sg * mag, surfaces[k])
+                    break
+            if found:
+                break
+        if found:
+            break
+    if found is None:  # pragma: no cover - the ranges above always admit some offsets
+        raise InputError("object_name", object_name, "a tool with a feasible pinch")
+    s, cs = found
+    return build_scene(
+        object_name,
+        surface=cs.name,
+        offset=s,
+        tilt=tilt,
+        gravity_angle=psi,
+        lateral=rng.uniform(-0.5e-3, 0.5e-3),
+        flip=flip,
+        normal_force=rng.uniform(4.0, 8.0),
+        simulator=simulator,
+    )
+
+
+def _axis_angle(tilt: float, gravity_angle: float, flip: bool) -> float:
+    """Pad-1 angle of the tool's +x axis for a tilt and gravity direction [rad]."""
+    g1 = np.array([np.cos(gravity_angle), np.sin(gravity_angle)])
+    up = -g1
+    h = np.array([up[1], -up[0]])
+    a_right = np.cos(tilt) * h - np.sin(tilt) * up  # right-pointing axis, pad 1
+    a_obj = -a_right if flip else a_right
+    return float(np.arctan2(a_obj[1], a_obj[0]))
+
+
+def build_scene(
+    object_name: str,
+    *,
+    surface: str | None = None,
+    offset: float = 0.0,
+    tilt: float = 0.0,
+    gravity_angle: float = -0.5 * np.pi,
+    lateral: float = 0.0,
+    flip: bool = False,
+    normal_force: float = 6.0,
+    simulator=None,
+) -> PinchScene:
+    """Simulate one two-pad pinch with given parameters (ideal frames).
+
+    Args:
+        object_name: catalogue tool.
+        surface: contact surface (default: the first).
+        offset: grasp point − COG along the tool's +x axis [m].
+        tilt: tool axis to the horizontal, clockwise positive in pad 1's view [rad].
+        gravity_angle: direction of gravity in pad 1's plane from pad x [rad]
+            (default -π/2: gravity along -y, pad 1 "upright").
+        lateral: shift of the tool across its axis [m].
+        flip: the tool's +x end points left in pad 1's view.
+        normal_force: initial grip force per pad [N] (raised ×1.4 while a pad slips).
+        simulator: a ``PadSimulator`` to reuse.
+    """
+    from ..objects import get_object
+    from ..sensor import PadSimulator
+
+    sim = PadSimulator("fingertip_16x16", warm_start=True) if simulator is None else simulator
+    pad = sim.pad
+    obj = get_object(object_name)
+    cs = obj.contact_surface(surface)
+    angle = _axis_angle(tilt, gravity_angle, flip)
+    s = float(offset)
+    g1 = np.array([np.cos(gravity_angle), np.sin(gravity_angle)])
+    kw = {"pad_size": pad.size} if cs.needs_pad_size else {}
+    T1 = obj.pose_on_pad(surface=cs.name, offset=s, angle=angle, lateral=lateral, **kw)
+    T2 = obj.pose_on_pad(
+        surface=cs.name, offset=s, angle=np.pi - angle, roll=cs.roll + np.pi, lateral=-lateral, **kw
+    )
+    g2 = np.array([-g1[0], g1[1]])
+    load = 0.5 * obj.mass * GRAVITY
+    fn = float(normal_force)
+    for _ in range(8):
+        frames = []
+        ok = True
+        for T, gd in ((T1, g1), (T2, g2)):
+            f0 = sim.simulate(obj, T, normal_force=fn)
+            cop = f0.centre_of_pressure
+            d = f0.truth.cog_in_pad[:2] - cop
+            ft = load * gd
+            M = float(d[0] * ft[1] - d[1] * ft[0])
+            fr = sim.simulate(obj, T, normal_force=fn, tangential_force=ft, torsion=M)
+            ok &= not fr.truth.gross_slip and fr.truth.slip_fraction < 0.5
+            frames.append(fr)
+        if ok:
+            break
+        fn *= 1.4
+    truth = frames[0].truth
+    tilt_true, a_ref = tilt_from_axis(truth.axis_angle, g1)
+    ax_true = np.array([np.cos(truth.axis_angle), np.sin(truth.axis_angle)])
+    offset_ref = truth.cog_offset if float(ax_true @ a_ref) > 0 else -truth.cog_offset
+    return PinchScene(
+        object_name=object_name,
+        surface=cs.name,
+        cog_offset=float(truth.cog_offset),
+        tilt=float(tilt_true),
+        offset_ref=float(offset_ref),
+        gravity_in_pad=np.stack([g1, g2]),
+        normal_force=float(fn),
+        frames=tuple(frames),
+        contexts=(PadContext(g1, 1), PadContext(g2, -1)),
+    )
+
+
+def run_hold(
+    scene: PinchScene,
+    *,
+    n_frames: int,
+    noise: float,
+    seed: int,
+    class_name: str | None = None,
+    timer: list | None = None,
+    faults=None,
+    calibrated: bool = True,
+):
+    """Tare, then ``n_frames`` noisy frames of both pads through a :class:`PinchEstimator`.
+
+    Returns ``(single-frame estimate, fused estimate)``; ``timer`` (a list) collects
+    the per-pad-frame estimator times [s].
+    """
+    from ..sensor import FAULT_PRESETS, TactileSensor, calibrate
+
+    base = FAULT_PRESETS["default"] if faults is None else faults
+    cfg = base.with_(noise=float(noise))
+    pads = [f.pad for f in scene.frames]
+    ss = np.random.SeedSequence(seed).spawn(len(pads))
+    sensors = [TactileSensor(p, cfg, seed=int(s_.generate_state(1)[0])) for p, s_ in zip(pads, ss)]
+    cals = [calibrate(sensor, seed=seed) for sensor in sensors] if calibrated else None
+    t_cal = max(s_._last_time or 0.0 for s_ in sensors) if calibrated else 0.0
+
+    def read(k: int, t: float, fr):
+        m = sensors[k].read(fr, timestamp=t)
+        return cals[k].compensate(m) if cals else m
+
+    tares = []
+    for k, fr in enumerate(scene.frames):
+        zero = fr.with_forces(np.zeros(fr.forces.shape), truth=None)
+        tares.append(
+            Tare.from_frames([read(k, t_cal + _TARE_DT * (i + 1), zero) for i in range(_N_TARE)])
+        )
+    name = scene.object_name if class_name is None else class_name
+    est = PinchEstimator(scene.contexts, class_name=name, tares=tares, crosstalk=cfg.crosstalk)
+    single = None
+    t0 = t_cal + _TARE_DT * _N_TARE + _FRAME_DT
+    for k in range(n_frames):
+        frames = [read(i, t0 + _FRAME_DT * k, fr) for i, fr in enumerate(scene.frames)]
+        c0 = time.perf_counter()
+        est.step(frames)
+        c1 = time.perf_counter()
+        if timer is not None:
+            timer.append((c1 - c0) / len(frames))
+        if k == 0:
+            single = est.estimate
+    return single, est.estimate
+
+
+def _errors(scene: PinchScene, estimate) -> tuple[float, float]:
+    d_tilt = float(np.rad2deg(estimate.tilt - scene.tilt))
+    d_tilt = (d_tilt + 90.0) % 180.0 - 90.0
+    return d_tilt, 1e3 * (estimate.cog_offset - scene.offset_ref)
+
+
+def _stats(values: Sequence[float]) -> dict:
+    v = np.abs(np.asarray(values, dtype=float))
+    if v.size == 0:
+        return {"median": float("nan"), "p95": float("nan"), "max": float("nan")}
+    return {
+        "median": float(np.median(v)),
+        "p95": float(np.percentile(v, 95)),
+        "max": float(v.max()),
+    }
+
+
+def evaluate_pose(
+    objects: Sequence[str] = EVAL_OBJECTS,
+    *,
+    seed: int = 1,
+    n: int = 40,
+    noise: float = 0.02,
+    frames: int = 30,
+    faults: str = "default",
+    progress: Callable[[str], None] | None = None,
+) -> dict:
+    """Accuracy of the pose estimate on fresh pinches (module docstring).
+
+    Args:
+        objects: tools to evaluate.
+        seed: seed of the scenes and of the sensor realisations.
+        n: samples per object [-].
+        noise: sensor white-noise std, fraction of full scale [-].
+        frames: frames per pad fused in the hold (K) [-].
+        faults: sensor fault preset (``"none"``, ``"default"``, ``"harsh"``); its
+            white noise is replaced by ``noise``.
+        progress: called with a short text per object.
+
+    Returns:
+        ``{"angle_err_deg": {median, p95}, "cog_err_mm": {median, p95},
+        "single_frame": {...}, "per_object": {...}, "us_per_frame", ...}``.
+    """
+    from ..bench import single_thread
+    from ..sensor import PadSimulator, get_faults
+
+    fault_cfg = get_faults(faults)
+    if isinstance(n, bool) or int(n) < 1:
+        raise InputError("n", n, "a positive number of samples")
+    if isinstance(frames, bool) or int(frames) < 1:
+        raise InputError("frames", frames, "a positive number of frames")
+    noise = check_nonnegative("noise", noise)
+    objects = [check_name("objects", o, EVAL_OBJECTS) for o in objects]
+    single_thread()
+    sim = PadSimulator("fingertip_16x16", warm_start=True)
+    per_object = {}
+    all_f: dict[str, list] = {"t": [], "s": []}
+    all_1: dict[str, list] = {"t": [], "s": []}
+    timer: list[float] = []
+    for oi, name in enumerate(objects):
+        if progress:
+            progress(f"eval pose: {name} ({n} pinches)")
+        f_t, f_s, s_t, s_s, trusted, fn, t_s = [], [], [], [], 0, [], []
+        for j in range(int(n)):
+            sub = np.random.SeedSequence([int(seed), 7, oi, j])
+            rng = np.random.default_rng(sub)
+            scene = make_scene(name, rng, sim)
+            sensor_seed = int(sub.generate_state(2)[1])
+            single, fused = run_hold(
+                scene,
+                n_frames=int(frames),
+                noise=noise,
+                seed=sensor_seed,
+                timer=timer,
+                faults=fault_cfg,
+            )
+            e1 = _errors(scene, single)
+            ef = _errors(scene, fused)
+            s_t.append(e1[0])
+            s_s.append(e1[1])
+            f_t.append(ef[0])
+            f_s.append(ef[1])
+            trusted += int(fused.trusted)
+            if fused.trusted:
+                t_s.append(ef[1])
+            fn.append(scene.normal_force)
+        per_object[name] = {
+            "angle_err_deg": _stats(f_t),
+            "cog_err_mm": _stats(f_s),
+            "single_frame": {"angle_err_deg": _stats(s_t), "cog_err_mm": _stats(s_s)},
+            "trusted_fraction": trusted / int(n),
+            "trusted_cog_err_mm": _stats(t_s),
+            "grip_force_N": {"median": float(np.median(fn)), "max": float(np.max(fn))},
+            "n": int(n),
+        }
+        all_f["t"] += f_t
+        all_f["s"] += f_s
+        all_1["t"] += s_t
+        all_1["s"] += s_s
+    return {
+        "angle_err_deg": _stats(all_f["t"]),
+        "cog_err_mm": _stats(all_f["s"]),
+        "single_frame": {"angle_err_deg": _stats(all_1["t"]), "cog_err_mm": _stats(all_1["s"])},
+        "per_object": per_object,
+        "us_per_frame": float(np.median(timer) * 1e6) if timer else float("nan"),
+        "frames_fused": int(frames),
+        "pads": 2,
+        "noise": noise,
+        "faults": faults,
+        "seed": int(seed),
+        "n_per_object": int(n),
+        "class_source": "given (true class)",
+    }

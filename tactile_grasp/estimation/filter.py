@@ -1,0 +1,364 @@
+"""The running object estimate: :class:`ObjectEstimate` and its Kalman filter.
+
+Model: the state ``x = (tilt [rad], cog_offset [m])`` of a held tool is static
+between re-grasps (a random constant), so the Kalman filter reduces to recursive
+weighted least squares. Two levels, because each pad's error has a white part (noise
+of this frame) and a static part (the same in every frame of the hold: tare noise,
+filled-in dead taxels, model floor; ``PoseObservation.bias_covariance`` ``B``):
+
+* per pad ``p``, every accepted observation ``z`` with white covariance
+  ``R = covariance - B`` updates that pad's state: ``K = P_p (P_p + R)⁻¹``,
+  ``x_p ← x_p + K (z - x_p)``, ``P_p ← K R`` (``H = I``, optimal gain);
+* the pads' states are combined by generalised least squares with independent static
+  errors: ``W_p = (P_p + B̄_p)⁻¹``, ``x = (Σ W_p)⁻¹ Σ W_p x_p``, covariance
+  ``(Σ W_p)⁻¹`` (``B̄_p`` the mean static covariance of pad ``p``). So a pad whose
+  static error is large (a dead taxel where the contact line ends) weighs less and
+  less against a clean one as frames accumulate, and the covariance levels off at the
+  static floor instead of shrinking as ``1/n`` for ever.
+
+Between re-grasps nothing moves, so there is no process noise; a re-grasp moves the
+grasp point by a known commanded displacement ``δ`` along the axis
+(:meth:`ObjectFilter.shift`: ``s ← s + δ``, ``P_ss ← P_ss + σ_δ²`` for every pad), and
+may change the tilt by a known amount.
+
+Outliers: a frame is rejected (not fused) with a reason when the measurement fails
+(dropped/NaN frame, no contact, see :class:`~.errors.FrameRejectedError`), when the
+slip detector flags it, or when its normalised innovation against its pad's state
+``ν = (z - x_p)ᵀ (P_p + R)⁻¹ (z - x_p)`` exceeds the χ²(2) gate (default 25, a 5σ event:
+the per-frame noise model is approximate, so only gross outliers are cut) once
+``min_frames`` frames are fused.
+
+Trust: the estimate is trusted when at least ``min_frames`` frames are fused, its
+standard deviations are below ``trust_tilt_std`` and ``trust_offset_std``, and the
+last ``slip_quarantine`` frames held no slip.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._checks import as_finite_float, check_nonnegative, check_positive
+from ..exceptions import InputError
+from .pose import PoseObservation
+
+__all__ = ["Rejection", "ObjectEstimate", "ObjectFilter"]
+
+
+@dataclass(frozen=True)
+class Rejection:
+    """A frame the filter did not fuse.
+
+    Attributes:
+        index: frame counter of the filter (every offered frame counts) [-].
+        timestamp: frame time [s].
+        pad: pad index within the pinch (-1 if not known).
+        reason: why (``"slip: ..."``, ``"dropped frame: ..."``, ``"outlier: ..."``).
+    """
+
+    index: int
+    timestamp: float
+    pad: int
+    reason: str
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectEstimate:
+    """What the estimator believes about the held object.
+
+    Attributes:
+        class_name: object class (from the detector or the caller), or None.
+        tilt: angle of the principal axis to the horizontal plane [rad], clockwise
+            positive in the reference pad's view (:mod:`.pose`).
+        axis_angle: direction angle of the (right-pointing) principal axis in the
+            reference pad's plane [rad], NaN before the first frame.
+        cog_offset: grasp point − COG along that axis [m] (negative: the COG lies
+            ahead along the axis).
+        covariance: (2, 2) covariance of (tilt [rad], cog_offset [m]).
+        n_frames: fused observations since the start [-].
+        n_rejected: rejected frames since the start [-].
+        trusted: whether the estimate can be acted on (module docstring).
+        trust_reason: why it is (not) trusted.
+        rejections: the most recent rejections (at most 16).
+        slipping: whether the last offered frame was flagged as slipping.
+    """
+
+    class_name: str | None
+    tilt: float
+    axis_angle: float
+    cog_offset: float
+    covariance: np.ndarray
+    n_frames: int
+    n_rejected: int
+    trusted: bool
+    trust_reason: str
+    rejections: tuple[Rejection, ...] = ()
+    slipping: bool = False
+
+    @property
+    def tilt_std(self) -> float:
+        """Standard deviation of the tilt [rad]."""
+        return float(np.sqrt(self.covariance[0, 0]))
+
+    @property
+    def cog_offset_std(self) -> float:
+        """Standard deviation of the COG offset [m]."""
+        return float(np.sqrt(self.covariance[1, 1]))
+
+    @property
+    def grasp_to_cog_in_pad(self) -> np.ndarray:
+        """(2,) vector from the grasp point to the COG in the reference pad plane [m]."""
+        a = np.array([np.cos(self.axis_angle), np.sin(self.axis_angle)])
+        return -self.cog_offset * a
+
+    def to_dict(self) -> dict:
+        """JSON-friendly summary (SI units, plus degrees and mm for reading)."""
+        return {
+            "class_name": self.class_name,
+            "tilt_rad": self.tilt,
+            "tilt_deg": float(np.rad2deg(self.tilt)),
+            "axis_angle_rad": self.axis_angle,
+            "cog_offset_m": self.cog_offset,
+            "cog_offset_mm": 1e3 * self.cog_offset,
+            "tilt_std_deg": float(np.rad2deg(self.tilt_std)),
+            "cog_offset_std_mm": 1e3 * self.cog_offset_std,
+            "covariance": self.covariance.tolist(),
+            "n_frames": self.n_frames,
+            "n_rejected": self.n_rejected,
+            "trusted": self.trusted,
+            "trust_reason": self.trust_reason,
+            "slipping": self.slipping,
+            "rejections": [r.__dict__ for r in self.rejections],
+        }
+
+
+class ObjectFilter:
+    """Kalman filter on the static (tilt, COG offset) of a held tool.
+
+    Args:
+        class_name: object class, carried into the estimate.
+        prior_tilt_std: prior standard deviation of the tilt [rad].
+        prior_offset_std: prior standard deviation of the COG offset [m].
+        gate: χ²(2) innovation gate for outlier rejection (0 disables) [-].
+        min_frames: frames fused before the gate applies and trust is possible [-].
+        trust_tilt_std: largest tilt standard deviation for trust [rad].
+        trust_offset_std: largest offset standard deviation for trust [m].
+        slip_quarantine: frames after a slip during which the estimate is not
+            trusted [-].
+    """
+
+    def __init__(
+        self,
+        class_name: str | None = None,
+        *,
+        prior_tilt_std: float = np.pi / 2,
+        prior_offset_std: float = 0.1,
+        gate: float = 25.0,
+        min_frames: int = 3,
+        trust_tilt_std: float = np.deg2rad(0.5),
+        trust_offset_std: float = 1e-3,
+        slip_quarantine: int = 3,
+    ):
+        self.class_name = class_name
+        self._p0 = np.diag(
+            [
+                check_positive("prior_tilt_std", prior_tilt_std, "rad") ** 2,
+                check_positive("prior_offset_std", prior_offset_std, "m") ** 2,
+            ]
+        )
+        self.gate = check_nonnegative("gate", gate)
+        self.min_frames = int(min_frames)
+        if self.min_frames < 1:
+            raise InputError("min_frames", min_frames, "an integer >= 1")
+        self.trust_tilt_std = check_positive("trust_tilt_std", trust_tilt_std, "rad")
+        self.trust_offset_std = check_positive("trust_offset_std", trust_offset_std, "m")
+        self.slip_quarantine = int(slip_quarantine)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (a new object)."""
+        self.n_frames = 0
+        self.n_rejected = 0
+        self.index = 0
+        self.axis_angle = float("nan")
+        self._rejections: list[Rejection] = []
+        self._since_slip = 10**9
+        self._slipping = False
+        # pad -> [x (2,), P (2, 2), n fused, mean static covariance B̄ (2, 2)]
+        self._pads: dict[int, list] = {}
+
+    # ------------------------------------------------------------------------------
+    def reject(self, reason: str, *, timestamp: float = 0.0, pad: int = -1) -> None:
+        """Record a frame that is not fused (counts as an offered frame)."""
+        self.n_rejected += 1
+        self._rejections.append(Rejection(self.index, float(timestamp), int(pad), str(reason)))
+        del self._rejections[:-16]
+        if reason.startswith("slip"):
+            self._since_slip = 0
+            self._slipping = True
+        self.index += 1
+
+    def update(self, observation: PoseObservation, *, pad: int = -1) -> bool:
+        """Fuse one observation of pad ``pad``; False (and the reason recorded) if rejected."""
+        if not isinstance(observation, PoseObservation):
+            raise InputError("observation", observation, "a PoseObservation")
+        z0, z1 = observation.tilt, observation.cog_offset
+        C = observation.covariance
+        B = observation.bias_covariance
+        if not (math.isfinite(z0) and math.isfinite(z1) and np.isfinite(C).all()):
+            self.reject("non-finite observation", timestamp=observation.timestamp, pad=pad)
+            return False
+        R = C if B is None else C - B
+        st = self._pads.get(int(pad))
+        if st is None:
+            st = [np.zeros(2), self._p0.copy(), 0, np.zeros((2, 2))]
+        x, P = st[0], st[1]
+        p00, p01, p11 = float(P[0, 0]), float(P[0, 1]), float(P[1, 1])
+        r00, r01, r11 = float(R[0, 0]), float(R[0, 1]), float(R[1, 1])
+        # S = P + R and its inverse (2 x 2, symmetric, closed form)
+        s00, s01, s11 = p00 + r00, p01 + r01, p11 + r11
+        det = s00 * s11 - s01 * s01
+        if not det > 0.0:
+            self.reject("singular innovation covariance", timestamp=observation.timestamp, pad=pad)
+            return False
+        i00, i01, i11 = s11 / det, -s01 / det, s00 / det
+        n0 = z0 - float(x[0])
+        n1 = z1 - float(x[1])
+        d2 = n0 * (i00 * n0 + i01 * n1) + n1 * (i01 * n0 + i11 * n1)
+        if self.gate > 0 and st[2] >= self.min_frames and d2 > self.gate:
+            self.reject(
+                f"outlier: innovation χ² = {d2:.1f} > {self.gate:.1f} "
+                f"(tilt {np.rad2deg(n0):+.2f}°, offset {1e3 * n1:+.2f} mm)",
+                timestamp=observation.timestamp,
+                pad=pad,
+            )
+            return False
+        # K = P S⁻¹; x += K ν; P ← P - P S⁻¹ P = P S⁻¹ R = K R (no cancellation)
+        k00 = p00 * i00 + p01 * i01
+        k01 = p00 * i01 + p01 * i11
+        k10 = p01 * i00 + p11 * i01
+        k11 = p01 * i01 + p11 * i11
+        st[0] = np.array([x[0] + k00 * n0 + k01 * n1, x[1] + k10 * n0 + k11 * n1])
+        q00 = k00 * r00 + k01 * r01
+        q01 = 0.5 * (k00 * r01 + k01 * r11 + k10 * r00 + k11 * r01)
+        q11 = k10 * r01 + k11 * r11
+        st[1] = np.array([[q00, q01], [q01, q11]])
+        st[2] += 1
+        if B is not None:
+            st[3] = st[3] + (np.asarray(B, dtype=float) - st[3]) / st[2]
+        self._pads[int(pad)] = st
+        if self.n_frames == 0 or not np.isfinite(self.axis_angle):
+            self.axis_angle = observation.axis_angle
+        self.n_frames += 1
+        self.index += 1
+        self._since_slip += 1
+        self._slipping = False
+        return True
+
+    def mark_stable(self) -> None:
+        """Count a slip-free frame towards the quarantine without fusing it."""
+        self._since_slip += 1
+        self._slipping = False
+
+    def shift(
+        self,
+        delta: float,
+        delta_std: float = 0.0,
+        *,
+        tilt_change: float = 0.0,
+        tilt_change_std: float = 0.0,
+    ) -> None:
+        """Prediction step of a re-grasp.
+
+        Args:
+            delta: commanded displacement of the grasp point along the estimate's
+                axis (the right-pointing axis of :attr:`ObjectEstimate.axis_angle`) [m].
+            delta_std: its standard deviation (execution error) [m].
+            tilt_change: known change of the tilt [rad].
+            tilt_change_std: its standard deviation [rad].
+        """
+        d = as_finite_float("delta", delta)
+        ds = check_nonnegative("delta_std", delta_std, "m")
+        dt = as_finite_float("tilt_change", tilt_change)
+        dts = check_nonnegative("tilt_change_std", tilt_change_std, "rad")
+        for st in self._pads.values():
+            st[0] = st[0] + np.array([dt, d])
+            st[1] = st[1] + np.diag([dts**2, ds**2])
+
+    predict = shift
+
+    # ------------------------------------------------------------------------------
+    def _trust(self, C: np.ndarray) -> tuple[bool, str]:
+        if self.n_frames < self.min_frames:
+            return False, f"{self.n_frames} of {self.min_frames} frames fused"
+        if self._since_slip < self.slip_quarantine:
+            return False, f"slip {self._since_slip} frame(s) ago"
+        ts = float(np.sqrt(C[0, 0]))
+        os_ = float(np.sqrt(C[1, 1]))
+        if ts > self.trust_tilt_std:
+            return False, (
+                f"tilt std {np.rad2deg(ts):.2f}° > {np.rad2deg(self.trust_tilt_std):.2f}°"
+            )
+        if os_ > self.trust_offset_std:
+            return False, f"offset std {1e3 * os_:.2f} mm > {1e3 * self.trust_offset_std:.2f} mm"
+        return True, (
+            f"{self.n_frames} frames, tilt ±{np.rad2deg(ts):.2f}°, offset ±{1e3 * os_:.2f} mm"
+        )
+
+    def _combine(self, with_bias: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Generalised least-squares combination of the pads' states (module docstring)."""
+        used = [st for st in self._pads.values() if st[2] > 0]
+        if not used:
+            return np.zeros(2), self._p0.copy()
+        if len(used) == 1:
+            st = used[0]
+            return st[0].copy(), st[1] + st[3] if with_bias else st[1].copy()
+        Wsum = np.zeros((2, 2))
+        wx = np.zeros(2)
+        for st in used:
+            W = np.linalg.inv(st[1] + st[3] if with_bias else st[1])
+            Wsum += W
+            wx += W @ st[0]
+        cov = np.linalg.inv(Wsum)
+        return cov @ wx, cov
+
+    @property
+    def x(self) -> np.ndarray:
+        """(2,) combined state (tilt [rad], cog_offset [m])."""
+        return self._combine(True)[0]
+
+    @property
+    def P(self) -> np.ndarray:
+        """(2, 2) combined covariance of the white part alone (optimistic)."""
+        return self._combine(False)[1]
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """(2, 2) reported covariance: white and static parts of every pad combined."""
+        return self._combine(True)[1]
+
+    @property
+    def estimate(self) -> ObjectEstimate:
+        """The current :class:`ObjectEstimate`."""
+        x, C = self._combine(True)
+        trusted, why = self._trust(C)
+        return ObjectEstimate(
+            class_name=self.class_name,
+            tilt=float(x[0]),
+            axis_angle=float(self.axis_angle),
+            cog_offset=float(x[1]),
+            covariance=C,
+            n_frames=self.n_frames,
+            n_rejected=self.n_rejected,
+            trusted=trusted,
+            trust_reason=why,
+            rejections=tuple(self._rejections),
+            slipping=self._slipping,
+        )
+
+    def state_dict(self) -> dict[str, Any]:
+        """Plain-data snapshot (for logs)."""
+        return self.estimate.to_dict()

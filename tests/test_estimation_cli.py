@@ -1,0 +1,52 @@
+"""``tactile-grasp eval pose`` end to end (tiny run) and the benchmark cases."""
+
+import json
+
+import numpy as np
+
+from tactile_grasp.cli import main
+
+
+def test_eval_pose_json(capsys):
+    rc = main(
+        [
+            "eval",
+            "pose",
+            "--object",
+            "hex_key",
+            "--n",
+            "2",
+            "--frames",
+            "3",
+            "--seed",
+            "4",
+            "--json",
+            "--no-progress",
+        ]
+    )
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("angle_err_deg", "cog_err_mm"):
+        assert set(out[key]) >= {"median", "p95"}
+        assert np.isfinite(out[key]["median"]) and out[key]["median"] >= 0
+    assert set(out["per_object"]) == {"hex_key"}
+    assert out["per_object"]["hex_key"]["n"] == 2
+    assert out["us_per_frame"] > 0
+    assert out["frames_fused"] == 3
+    assert "targets_met" in out
+    # a tilt of at most 30° and offsets of at most 40 mm: errors cannot be absurd
+    assert out["angle_err_deg"]["max"] < 10.0
+    assert out["cog_err_mm"]["max"] < 40.0
+
+
+def test_eval_pose_rejects_bad_arguments(capsys):
+    assert main(["eval", "pose", "--n", "0", "--json"]) == 2
+    err = json.loads(capsys.readouterr().out)
+    assert err["error"] == "InputError"
+
+
+def test_bench_cases_are_well_formed():
+    from tactile_grasp.bench.estimation import cases
+
+    names = [c.name for c in cases()]
+    assert names == ["estimation.measure_ideal", "estimation.measure", "estimation.pad_frame"]

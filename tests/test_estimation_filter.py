@@ -1,0 +1,175 @@
+"""The recursive filter: fusion law, covariance shrinkage, re-grasp shift, rejections."""
+
+import numpy as np
+import pytest
+
+from tactile_grasp.estimation import ObjectFilter, PinchEstimator, PoseObservation
+from tactile_grasp.estimation.evaluate import build_scene
+from tactile_grasp.estimation.measure import Tare
+from tactile_grasp.exceptions import InputError
+from tactile_grasp.sensor import PadSimulator, TactileSensor
+
+
+def _obs(tilt, s, st, ss, t=0.0):
+    return PoseObservation(
+        tilt=tilt,
+        cog_offset=s,
+        covariance=np.diag([st**2, ss**2]),
+        axis_angle=0.0,
+        load=0.1,
+        load_source="catalogue",
+        gravity_source="pose",
+        timestamp=t,
+    )
+
+
+def test_two_observations_fuse_to_the_inverse_variance_mean():
+    f = ObjectFilter(prior_tilt_std=1e3, prior_offset_std=1e3, gate=0)
+    f.update(_obs(0.10, 0.010, 0.01, 0.002))
+    f.update(_obs(0.20, 0.016, 0.02, 0.001))
+    e = f.estimate
+    w1, w2 = 1 / 0.01**2, 1 / 0.02**2
+    assert e.tilt == pytest.approx((0.10 * w1 + 0.20 * w2) / (w1 + w2), rel=1e-6)
+    v1, v2 = 1 / 0.002**2, 1 / 0.001**2
+    assert e.cog_offset == pytest.approx((0.010 * v1 + 0.016 * v2) / (v1 + v2), rel=1e-6)
+    assert e.cog_offset_std == pytest.approx(1 / np.sqrt(v1 + v2), rel=1e-6)
+    assert e.n_frames == 2
+
+
+def test_shift_moves_the_offset_and_adds_its_variance():
+    f = ObjectFilter(gate=0)
+    f.update(_obs(0.0, 0.020, 0.01, 0.001))
+    before = f.estimate
+    f.shift(-0.015, 0.0005)
+    after = f.estimate
+    assert after.cog_offset == pytest.approx(before.cog_offset - 0.015)
+    assert after.cog_offset_std**2 == pytest.approx(before.cog_offset_std**2 + 0.0005**2)
+    assert after.tilt == before.tilt
+    with pytest.raises(InputError, match="delta_std"):
+        f.shift(0.01, -1.0)
+
+
+def test_outlier_is_rejected_with_a_reason():
+    f = ObjectFilter(min_frames=3)
+    for k in range(5):
+        f.update(_obs(0.05, 0.010, 0.002, 0.0005, t=k))
+    assert not f.update(_obs(0.05, 0.030, 0.002, 0.0005, t=9.0))
+    e = f.estimate
+    assert e.n_rejected == 1
+    assert e.rejections[-1].reason.startswith("outlier: innovation")
+    assert e.cog_offset == pytest.approx(0.010, abs=1e-4)
+
+
+@pytest.fixture(scope="module")
+def hold():
+    """A hex-key pinch, tared default sensors, 12 frames per pad."""
+    sim = PadSimulator("fingertip_16x16", warm_start=True)
+    scene = build_scene("hex_key", offset=-0.012, tilt=np.deg2rad(5.0), simulator=sim)
+    sensors = [TactileSensor(f.pad, "default", seed=40 + k) for k, f in enumerate(scene.frames)]
+    tares = []
+    for s_, fr in zip(sensors, scene.frames):
+        zero = fr.with_forces(np.zeros(fr.forces.shape), truth=None)
+        tares.append(Tare.from_frames([s_.read(zero, timestamp=1e-3 * i) for i in range(100)]))
+    frames = [
+        [s_.read(fr, timestamp=0.2 + 0.01 * k) for s_, fr in zip(sensors, scene.frames)]
+        for k in range(12)
+    ]
+    return scene, tares, frames
+
+
+def _estimator(scene, tares):
+    return PinchEstimator(scene.contexts, class_name="hex_key", tares=tares, crosstalk=0.01)
+
+
+def test_covariance_shrinks_as_frames_accumulate(hold):
+    scene, tares, frames = hold
+    est = _estimator(scene, tares)
+    stds, white = [], []
+    for fr in frames:
+        rep = est.step(fr)
+        assert all(rep.accepted), rep.reasons
+        stds.append(rep.estimate.cog_offset_std)
+        white.append(np.sqrt(est.filter.P[1, 1]))
+    # the white part shrinks with every fused frame (two per step), ~1/sqrt(n)
+    assert np.all(np.diff(white) < 0)
+    assert white[-1] == pytest.approx(white[0] / np.sqrt(12), rel=0.35)
+    # the reported std (white + the static floor, which does not average) shrinks
+    # overall and levels off at the floor
+    assert stds[-1] < 0.75 * stds[0]
+    floor = np.sqrt(est.filter.covariance[1, 1] - est.filter.P[1, 1])
+    assert stds[-1] == pytest.approx(np.hypot(white[-1], floor), rel=1e-9)
+    e = est.estimate
+    assert e.n_frames == 24
+    assert abs(e.cog_offset - scene.offset_ref) < max(4 * e.cog_offset_std, 1.5e-3)
+    # trust needs the offset std below 1 mm: the first frame is not trusted
+    est2 = _estimator(scene, tares)
+    assert not est2.step(frames[0]).estimate.trusted
+
+
+def test_nan_and_missing_frames_are_rejected_with_reasons(hold):
+    scene, tares, frames = hold
+    est = _estimator(scene, tares)
+    est.step(frames[0])
+    dead = frames[1][0].with_forces(np.full(frames[1][0].forces.shape, np.nan))
+    rep = est.step([dead, None])
+    assert rep.accepted == (False, False)
+    assert rep.reasons[0].startswith("dropped frame: 256 of 256 taxels NaN")
+    assert rep.reasons[1] == "dropped frame: no frame received"
+    e = rep.estimate
+    assert e.n_rejected == 2 and e.n_frames == 2
+    assert [r.pad for r in e.rejections] == [0, 1]
+
+
+def test_regrasp_shift_then_new_contact(hold):
+    """Fuse a hold, shift by the commanded displacement, fuse the new contact."""
+    scene, tares, frames = hold
+    sim = PadSimulator("fingertip_16x16", warm_start=True)
+    est = _estimator(scene, tares)
+    for fr in frames[:6]:
+        est.step(fr)
+    delta = 0.008  # grasp point moved 8 mm along the right-pointing axis
+    est.regrasp(delta, 0.2e-3)
+    assert est.estimate.cog_offset == pytest.approx(
+        est.filter.x[1], abs=1e-12
+    )  # the shift is in the state
+    moved = build_scene(
+        "hex_key",
+        offset=scene.cog_offset + delta * np.sign(scene.offset_ref * scene.cog_offset),
+        tilt=np.deg2rad(5.0),
+        simulator=sim,
+    )
+    assert moved.offset_ref == pytest.approx(scene.offset_ref + delta, abs=1e-9)
+    sensors = [TactileSensor(f.pad, "default", seed=60 + k) for k, f in enumerate(moved.frames)]
+    for k in range(6):
+        est.step([s_.read(fr, timestamp=1.0 + 0.01 * k) for s_, fr in zip(sensors, moved.frames)])
+    e = est.estimate
+    assert e.n_rejected == 0
+    assert abs(e.cog_offset - moved.offset_ref) < max(4 * e.cog_offset_std, 1.5e-3)
+
+
+def test_static_errors_weigh_pads_and_floor_the_covariance():
+    """Two pads: equal white noise, pad 0 with a 4 mm static error std, pad 1 with 0.5 mm.
+
+    After n frames each, the combination weighs them by 1/(σ_w²/n + B): the clean pad
+    dominates, and the reported std levels off at the combined static floor."""
+    f = ObjectFilter(gate=0)
+    sw, b0, b1 = 3e-3, 4e-3, 0.5e-3
+    for _k in range(200):
+        for pad, (z, b) in enumerate(((0.010, b0), (0.002, b1))):
+            ob = PoseObservation(
+                tilt=0.0,
+                cog_offset=z,
+                covariance=np.diag([1e-6, sw**2 + b**2]),
+                axis_angle=0.0,
+                load=0.1,
+                load_source="catalogue",
+                gravity_source="pose",
+                bias_covariance=np.diag([0.0, b**2]),
+            )
+            f.update(ob, pad=pad)
+    w0 = 1.0 / (sw**2 / 200 + b0**2)
+    w1 = 1.0 / (sw**2 / 200 + b1**2)
+    e = f.estimate
+    assert e.cog_offset == pytest.approx((0.010 * w0 + 0.002 * w1) / (w0 + w1), rel=1e-3)
+    assert e.cog_offset_std == pytest.approx(1.0 / np.sqrt(w0 + w1), rel=1e-3)
+    assert e.cog_offset_std > 1.0 / np.sqrt(1 / b0**2 + 1 / b1**2)  # never below the floor

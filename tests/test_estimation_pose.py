@@ -1,0 +1,156 @@
+"""Tilt and COG offset from simulated pinches, against the simulator's ground truth."""
+
+import numpy as np
+import pytest
+
+from tactile_grasp.estimation import (
+    ContactMeasurement,
+    PadContext,
+    measure_contact,
+    observe_pad,
+    tilt_from_axis,
+)
+from tactile_grasp.estimation.evaluate import build_scene, make_scene, run_hold
+from tactile_grasp.exceptions import InputError
+from tactile_grasp.objects import get_object
+from tactile_grasp.sensor import PadSimulator
+
+HEX = get_object("hex_key")
+
+
+@pytest.fixture(scope="module")
+def sim():
+    return PadSimulator("fingertip_16x16", warm_start=True)
+
+
+def _ideal_pinch(scene, mass):
+    obs = [
+        observe_pad(measure_contact(f), c, mass=mass) for f, c in zip(scene.frames, scene.contexts)
+    ]
+    return np.mean([o.tilt for o in obs]), np.mean([o.cog_offset for o in obs])
+
+
+@pytest.mark.parametrize(
+    ("axis_deg", "gravity", "tilt_deg"),
+    [
+        (0.0, (0.0, -1.0), 0.0),  # horizontal axis, pad upright
+        (10.0, (0.0, -1.0), -10.0),  # rising to the right: counter-clockwise, negative
+        (-20.0, (0.0, -1.0), 20.0),
+        (190.0, (0.0, -1.0), -10.0),  # the same line pointing the other way
+        (90.0 + 15.0, (1.0, 0.0), -15.0),  # pad turned: up is -x, right is +y
+    ],
+)
+def test_tilt_convention_clockwise_positive(axis_deg, gravity, tilt_deg):
+    tilt, a = tilt_from_axis(np.deg2rad(axis_deg), gravity)
+    assert np.rad2deg(tilt) == pytest.approx(tilt_deg, abs=1e-9)
+    up = -np.asarray(gravity, float)
+    right = np.array([up[1], -up[0]])
+    assert a @ right >= 0.0
+
+
+def test_lever_arm_formula_analytic():
+    """s = (-(cop·b)(a·f) - M_o)/((a×f)·z) for a hand-made measurement."""
+    g = np.array([0.0, -1.0])
+    tilt = np.deg2rad(12.0)
+    mass, s_true = 0.05, -0.023
+    load = mass * 9.81 / 2
+    a = np.array([np.cos(-tilt), np.sin(-tilt)])  # clockwise tilt by 12 deg, pointing right
+    b = np.array([-a[1], a[0]])
+    lat = 0.4e-3
+    cog = lat * b - s_true * a  # grasp point G = lat·b
+    f = load * g
+    mo = cog[0] * f[1] - cog[1] * f[0]
+    m = ContactMeasurement(
+        axis_angle=float(np.arctan2(a[1], a[0])),
+        axis_std=1e-3,
+        centre_of_pressure=lat * b + 0.002 * a,
+        normal_force=5.0,
+        shear_force=f,
+        shear_force_std=0.01,
+        torsion_origin=mo,
+        torsion=0.0,
+        torsion_std=1e-5,
+        torsion_bias_std=0.0,
+        torsion_capacity=0.02,
+        n_strip=40,
+        n_imputed=0,
+        valid_fraction=1.0,
+        noise_std=np.zeros(3),
+        shear_field=np.zeros((16, 16, 2)),
+        strip=np.ones((16, 16), bool),
+    )
+    ob = observe_pad(m, PadContext(g), mass=mass)
+    assert ob.tilt == pytest.approx(tilt, abs=1e-12)
+    assert ob.cog_offset == pytest.approx(s_true, abs=1e-12)
+    assert ob.load == pytest.approx(load)
+    # measured load (no mass) gives the same lever arm, a mirror view flips both
+    ob2 = observe_pad(m, PadContext(g, view_sign=-1))
+    assert ob2.cog_offset == pytest.approx(-s_true, abs=1e-12)
+    assert ob2.tilt == pytest.approx(-tilt, abs=1e-12)
+    # without a pad pose the shear direction is gravity's
+    ob3 = observe_pad(m, None, mass=mass)
+    assert ob3.tilt == pytest.approx(tilt, abs=1e-12)
+    assert ob3.gravity_source == "shear"
+
+
+def test_grasp_at_the_cog_reports_zero_offset(sim):
+    scene = build_scene("hex_key", offset=0.0, tilt=np.deg2rad(8.0), simulator=sim)
+    assert scene.cog_offset == pytest.approx(0.0, abs=1e-12)
+    tilt, s = _ideal_pinch(scene, HEX.mass)
+    assert abs(s) < 0.2e-3
+    assert tilt == pytest.approx(scene.tilt, abs=np.deg2rad(0.3))
+    # the same through the sensor (default faults, 10 frames per pad)
+    _, fused = run_hold(scene, n_frames=10, noise=0.02, seed=5)
+    assert abs(fused.cog_offset) < max(3 * fused.cog_offset_std, 1.0e-3)
+
+
+def test_mirrored_offsets_give_mirrored_estimates(sim):
+    out = []
+    for s in (0.015, -0.015):
+        scene = build_scene("hex_key", offset=s, tilt=np.deg2rad(-10.0), simulator=sim)
+        tilt, est = _ideal_pinch(scene, HEX.mass)
+        assert est == pytest.approx(scene.offset_ref, abs=0.3e-3)
+        out.append((tilt, est, scene.offset_ref))
+    (t1, s1, r1), (t2, s2, r2) = out
+    assert r1 == pytest.approx(-r2)
+    assert s1 == pytest.approx(-s2, abs=0.3e-3)
+    assert t1 == pytest.approx(t2, abs=np.deg2rad(0.1))
+    # mirrored tilt: the mirror image of the pinch (tilt -> -tilt) mirrors the tilt
+    scene = build_scene("hex_key", offset=0.015, tilt=np.deg2rad(10.0), simulator=sim)
+    t3, s3 = _ideal_pinch(scene, HEX.mass)
+    assert t3 == pytest.approx(-t1, abs=np.deg2rad(0.3))
+    assert s3 == pytest.approx(s1, abs=0.3e-3)
+
+
+@pytest.mark.parametrize("name", ["screwdriver", "hex_key", "star_key"])
+def test_accuracy_on_seeded_pinches_against_truth(sim, name):
+    """Ideal frames: the model error alone (tilt < 1.5°, offset < 0.7 mm, 3 scenes)."""
+    mass = get_object(name).mass
+    for j in range(3):
+        scene = make_scene(name, np.random.default_rng(100 + j), sim)
+        tilt, s = _ideal_pinch(scene, mass)
+        assert abs(np.rad2deg(tilt - scene.tilt)) < 1.5
+        assert abs(s - scene.offset_ref) < 0.7e-3, (j, scene.surface, s, scene.offset_ref)
+
+
+def test_noisy_hold_accuracy_hex_key(sim):
+    """Default faults, 20 frames per pad: errors within 3σ of the reported uncertainty."""
+    scene = make_scene("hex_key", np.random.default_rng(7), sim)
+    _, fused = run_hold(scene, n_frames=20, noise=0.02, seed=3)
+    assert abs(fused.tilt - scene.tilt) < max(4 * fused.tilt_std, np.deg2rad(0.5))
+    assert abs(fused.cog_offset - scene.offset_ref) < max(4 * fused.cog_offset_std, 1.5e-3)
+
+
+def test_context_checks():
+    with pytest.raises(InputError, match="gravity_in_pad"):
+        PadContext(np.zeros(2))
+    with pytest.raises(InputError, match="view_sign"):
+        PadContext(None, 2)
+    T = np.eye(4)
+    with pytest.raises(InputError, match="transform_pad_to_world"):
+        PadContext.from_transform(T)  # pad facing up: gravity along the normal
+    R = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # pad z = world x
+    T[:3, :3] = R
+    ctx = PadContext.from_transform(T, reference_normal_in_world=(-1.0, 0.0, 0.0))
+    assert ctx.view_sign == -1
+    assert ctx.gravity_in_pad == pytest.approx([0.0, -1.0])
