@@ -1,0 +1,115 @@
+"""Benchmarks of the tactile detector (shipped weights, one CPU thread).
+
+* ``detector.detect_b1``: batch-1 inference with NMS (``Detector.detect``), frames/s.
+* ``detector.detect_b256``: batched throughput (``detect_batch`` of 256 frames,
+  decoding and NMS per frame included), frames/s.
+* ``detector.forward_b1`` / ``detector.nms_soft``: the network alone and linear
+  soft-NMS alone (on a frame's candidates) [us].
+
+The frames are real simulator frames when the sensor and catalogue import, otherwise
+seeded synthetic force arrays of the same shape (speed does not depend on content
+beyond the candidate count). The bench harness pins torch to one thread.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import BenchCase
+
+__all__ = ["cases"]
+
+
+def _frames(n: int, seed: int = 0) -> np.ndarray:
+    try:
+        from tactile_grasp.perception.detector.data import simulate_frames
+
+        fs = simulate_frames(n_frames=min(n, 32), seed=seed, split="test")
+        reps = int(np.ceil(n / len(fs)))
+        return np.concatenate([fs.forces] * reps)[:n]
+    except Exception:  # simulator not available: synthetic patches
+        rng = np.random.default_rng(seed)
+        f = np.zeros((n, 16, 16, 3), np.float32)
+        for i in range(n):
+            r, c = rng.integers(2, 10, 2)
+            f[i, r : r + 4, c : c + 4, 2] = 0.1
+        f += rng.normal(0, 0.01, f.shape).astype(np.float32)
+        return f
+
+
+def _detector():
+    from tactile_grasp.perception.detector import Detector
+
+    return Detector.pretrained()
+
+
+def _detect_b1():
+    det = _detector()
+    frames = _frames(64)
+    state = {"i": 0}
+
+    def call():
+        i = state["i"] = (state["i"] + 1) % len(frames)
+        det.detect(frames[i])
+
+    return call
+
+
+def _detect_batch():
+    det = _detector()
+    frames = _frames(256)
+    return lambda: det.detect_batch(frames)
+
+
+def _forward_b1():
+    det = _detector()
+    x = _frames(1)
+    return lambda: det.raw(x)
+
+
+def _nms_soft():
+    from tactile_grasp.perception.nms import soft_nms
+
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(0, 12, (8, 2))
+    boxes = np.hstack([xy, xy + rng.uniform(1, 4, (8, 2))])
+    scores = rng.random(8)
+    return lambda: soft_nms(boxes, scores, "linear", nt=0.5)
+
+
+def cases() -> list[BenchCase]:
+    return [
+        BenchCase(
+            "detector.detect_b1",
+            _detect_b1,
+            unit="per_s",
+            warmup=50,
+            repeats=2000,
+            note="frames/s, batch 1, 1 thread, NMS included",
+        ),
+        BenchCase(
+            "detector.detect_b256",
+            _detect_batch,
+            unit="per_s",
+            items_per_call=256,
+            warmup=3,
+            repeats=20,
+            note="frames/s, batches of 256, 1 thread, NMS included",
+        ),
+        BenchCase(
+            "detector.forward_b1",
+            _forward_b1,
+            unit="us",
+            warmup=50,
+            repeats=1000,
+            note="network alone, batch 1",
+        ),
+        BenchCase(
+            "detector.nms_soft",
+            _nms_soft,
+            unit="us",
+            warmup=50,
+            repeats=1000,
+            note="linear soft-NMS, 8 boxes",
+        ),
+    ]

@@ -1,0 +1,122 @@
+"""``tactile-grasp eval detector``: the detector on a fresh simulated test set.
+
+The test set comes from the simulator sweep's ``test`` split
+(:func:`tactile_grasp.perception.detector.data.simulate_frames`): offsets off the
+training grid (>= 0.5 mm from every training offset), random angles and loads, and
+noise seeds from the ``test`` seed stream (never used in training, for any seed).
+Prints mAP@0.5, mAP@[.5:.95], precision, recall, F1 at ``--score-threshold``, batch-1
+frames/s on one thread, per-class figures, the confusion matrix, the hex/star-key
+confusion and the hard- vs soft-NMS recall on multi-contact frames.
+"""
+
+from __future__ import annotations
+
+from . import CommandResult
+
+HELP = "evaluate the contact detector on fresh off-grid simulated frames"
+
+TARGETS = {
+    "map50": 0.97,
+    "precision": 0.97,
+    "recall": 0.97,
+    "hex_star_confusion": 0.02,
+    "fps": 2000,
+}
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--seed", type=int, default=1, help="test-set seed (default 1)")
+    parser.add_argument("--n", type=int, default=700, help="test frames (default 700)")
+    parser.add_argument(
+        "--noise",
+        type=float,
+        default=None,
+        metavar="FRACTION",
+        help="white-noise std as a fraction of full scale (default: the preset's 0.02)",
+    )
+    parser.add_argument("--coco-out", metavar="DIR", help="write gt.json and detections.json")
+    parser.add_argument("--weights", metavar="PATH", help="checkpoint (default: shipped)")
+    parser.add_argument("--score-threshold", type=float, default=0.5)
+    parser.add_argument(
+        "--nms", default=None, help="NMS method override (hard, linear, gaussian, ...)"
+    )
+    parser.add_argument(
+        "--multi-n",
+        type=int,
+        default=240,
+        help="multi-contact frames (>= 2 boxes, off-grid, fresh seeds) for the hard vs soft NMS "
+        "study (default 240; 0: off)",
+    )
+    parser.add_argument("--no-progress", action="store_true")
+
+
+def run(args) -> CommandResult:
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.perception.detector import Detector
+    from tactile_grasp.perception.detector.data import simulate_frames
+    from tactile_grasp.perception.detector.evaluate import evaluate_detector, multi_contact_frames
+    from tactile_grasp.perception.metrics import write_coco
+
+    if args.n < 1:
+        raise InputError("--n", args.n, "a positive number of frames")
+    if args.seed < 0:
+        raise InputError("--seed", args.seed, "a non-negative integer")
+    det = Detector.load(args.weights) if args.weights else Detector.pretrained()
+    if args.nms:
+        det = det.with_nms(args.nms)
+    fs = simulate_frames(
+        "test",
+        seed=args.seed,
+        n_frames=args.n,
+        pad=det.pad["name"],
+        noise=args.noise,
+        progress=not args.no_progress,
+    )
+    if tuple(fs.class_names) != det.class_names:
+        from tactile_grasp.exceptions import CheckpointError
+
+        raise CheckpointError(
+            f"detector classes {list(det.class_names)} differ from the catalogue's "
+            f"{list(fs.class_names)}"
+        )
+    multi = multi_contact_frames(args.seed, args.multi_n, args.noise) if args.multi_n > 0 else None
+    rep, truths, dets = evaluate_detector(
+        det, fs, score_threshold=args.score_threshold, multi=multi, study_nms=args.multi_n > 0
+    )
+    rep["seed"] = args.seed
+    rep["noise"] = args.noise if args.noise is not None else 0.02
+    if args.coco_out:
+        g, d = write_coco(args.coco_out, truths, dets, fs.class_names, det.shape)
+        rep["coco"] = {"gt": str(g), "detections": str(d)}
+    rep["targets_met"] = {
+        k: (rep[k] <= v if k == "hex_star_confusion" else rep[k] >= v) for k, v in TARGETS.items()
+    }
+    lines = [
+        f"detector on {rep['n_frames']} fresh frames ({rep['n_boxes']} boxes), seed {args.seed}, "
+        f"noise {rep['noise']:g} FS, score >= {args.score_threshold}",
+        f"mAP@0.5 {rep['map50']:.4f}   mAP@[.5:.95] {rep['map50_95']:.4f}   precision "
+        f"{rep['precision']:.4f}   recall {rep['recall']:.4f}   F1 {rep['f1']:.4f}",
+        f"hex/star-key confusion {100 * rep['hex_star_confusion']:.2f} %   batch-1 "
+        f"{rep['fps']:.0f} frames/s (1 thread, NMS {det.nms_method})",
+        f"{'class':<18} {'AP50':>7} {'AP':>7} {'P':>7} {'R':>7} {'n_gt':>6}",
+    ]
+    for name, v in rep["per_class"].items():
+        lines.append(
+            f"{name:<18} {v['ap50']:7.4f} {v['ap50_95']:7.4f} {v['precision']:7.4f} "
+            f"{v['recall']:7.4f} {v['n_gt']:6d}"
+        )
+    nm = rep.get("nms", {})
+    if nm.get("n_frames"):
+        lines.append(
+            f"multi-contact frames ({nm['n_frames']}, {nm['n_boxes']} boxes): recall@thr / all kept / AP50"
+        )
+        for k, v in nm.items():
+            if isinstance(v, dict):
+                lines.append(
+                    f"  {k:<11} {v['recall']:.4f} / {v['recall_all_kept']:.4f} / {v['ap50']:.4f}"
+                )
+    lines.append(
+        "targets: "
+        + ", ".join(f"{k} {'ok' if ok else 'MISSED'}" for k, ok in rep["targets_met"].items())
+    )
+    return CommandResult("\n".join(lines), rep)

@@ -1,0 +1,190 @@
+"""``tactile-grasp train detector``: train the tactile contact detector.
+
+Data: ``--data DIR`` (a data set written by ``tactile-grasp dataset``, its ``train``
+split) or, without it, the in-process simulator sweep of
+:func:`tactile_grasp.perception.detector.data.simulate_frames` (every contact surface
+of every catalogue object in 2 mm steps, loads 1/2/4 N, angles 0-75 deg in 15 deg steps,
+default sensor faults, noise seeds from ``--seed``). After training, a validation set
+(off-grid, its own seed stream) gives the PR curves written as a PNG. The checkpoint
+a JSON record (command, seed, data, hyper-parameters, loss history, validation
+metrics) and a markdown summary are written to ``--out`` and ``--out`` with the
+suffixes ``.json`` and ``.md``.
+"""
+
+from __future__ import annotations
+
+import shlex
+import sys
+import time
+from pathlib import Path
+
+from . import CommandResult
+
+HELP = "train the tactile contact detector (YOLO-style CNN, soft-NMS)"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--data", metavar="DIR", help="data set directory (default: simulate)")
+    parser.add_argument("--epochs", type=int, default=40, help="training epochs (default 40)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of data noise and weights")
+    parser.add_argument(
+        "--out", default="detector.pt", help="checkpoint path (default detector.pt)"
+    )
+    parser.add_argument("--pr-png", metavar="PATH", help="PR-curve PNG (default: next to --out)")
+    parser.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
+    parser.add_argument("--batch-size", type=int, default=64)
+    parser.add_argument("--lr", type=float, default=4e-3)
+    parser.add_argument("--val-n", type=int, default=400, help="validation frames (default 400)")
+    parser.add_argument(
+        "--cache", metavar="NPZ", help="cache of the simulated training frames (read/written)"
+    )
+    parser.add_argument("--init", metavar="PT", help="start from this checkpoint (fine-tune)")
+    parser.add_argument(
+        "--oversample",
+        nargs="*",
+        default=[],
+        metavar="CLASS=K",
+        help="see the frames of CLASS K times per epoch (e.g. hex_key=3 star_key=3)",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _markdown(rec: dict, res, out: Path) -> str:
+    """A short human-readable record of how the weights were trained."""
+    d = rec.get("data", {})
+    cfg = rec.get("train_config", {})
+    lines = [
+        f"# {out.name}: how it was trained",
+        "",
+        f"- command: `{rec.get('command', '')}`",
+        f"- seed: {rec.get('seed')}",
+        f"- data: {d.get('source')} ({d.get('n_frames')} frames; "
+        + ", ".join(f"{k}={d[k]}" for k in ("split", "step_m", "loads_N", "faults") if k in d)
+        + ")",
+        f"- angles [rad]: {d.get('angles_rad')}",
+        f"- seed scheme: {d.get('seed_scheme', 'n/a')}",
+        f"- epochs {cfg.get('epochs')}, batch {cfg.get('batch_size')}, lr {cfg.get('lr')}, "
+        f"threads {cfg.get('threads')}, augment (90 deg rotations) {cfg.get('augment')}",
+        f"- training time: {res.seconds:.0f} s; final loss {res.history[-1]['loss']:.4f}",
+    ]
+    v = rec.get("validation")
+    if v:
+        lines.append(
+            f"- validation ({v['data'].get('n_frames')} off-grid frames, split 'val'): "
+            f"mAP@0.5 {v['map50']:.4f}, mAP@[.5:.95] {v['map50_95']:.4f}, "
+            f"P {v['precision']:.4f}, R {v['recall']:.4f}, F1 {v['f1']:.4f}"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def run(args) -> CommandResult:
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.perception.detector.data import FrameSet, load_store, simulate_frames
+    from tactile_grasp.perception.detector.evaluate import evaluate_detector, plot_pr_curves
+    from tactile_grasp.perception.detector.train import TrainConfig, train_detector
+
+    if args.epochs < 1:
+        raise InputError("--epochs", args.epochs, "a positive integer")
+    if args.seed < 0:
+        raise InputError("--seed", args.seed, "a non-negative integer")
+    progress = not args.no_progress
+    t0 = time.perf_counter()
+    if args.data:
+        fs = load_store(args.data, "train")
+    elif args.cache and Path(args.cache).exists():
+        fs = FrameSet.load(args.cache)
+    else:
+        fs = simulate_frames("train", seed=args.seed, progress=progress)
+        if args.cache:
+            fs.save(args.cache)
+    t_data = time.perf_counter() - t0
+    oversample = {}
+    for item in args.oversample:
+        name, _, k = item.partition("=")
+        if not k.isdigit() or int(k) < 1:
+            raise InputError("--oversample", item, "CLASS=K with an integer K >= 1")
+        oversample[name] = int(k)
+    init = None
+    if args.init:
+        from tactile_grasp.perception.detector import Detector
+
+        init = Detector.load(args.init, pad=fs.pad, class_names=fs.class_names)
+    cfg = TrainConfig(
+        oversample=oversample,
+        epochs=args.epochs,
+        batch_size=args.batch_size,
+        lr=args.lr,
+        seed=args.seed,
+        threads=args.threads,
+    )
+    command = "tactile-grasp train detector " + " ".join(shlex.quote(a) for a in sys.argv[3:])
+    record = {"command": command.strip(), "seed": args.seed, "data": fs.meta}
+    if args.init:
+        from tactile_grasp.perception.detector import Detector as _D
+
+        record["init"] = {"path": args.init, "training": _D.load(args.init).training}
+    res = train_detector(
+        fs.forces,
+        fs.boxes,
+        fs.labels,
+        fs.class_names,
+        fs.pad,
+        cfg,
+        normal_range=float(fs.pad.get("normal_range_N", 1.0)),
+        progress=progress,
+        record=record,
+        init=init,
+    )
+    det = res.detector
+    # validation: off-grid frames from their own seed stream (split code 1)
+    val = None
+    if args.val_n > 0 and not args.data:
+        val = simulate_frames("val", seed=args.seed, n_frames=args.val_n, progress=progress)
+    elif args.data:
+        try:
+            val = load_store(args.data, "val", limit=args.val_n or None)
+        except Exception:  # no val split: skip the PR curve
+            val = None
+    out = Path(args.out)
+    rep = None
+    png = Path(args.pr_png) if args.pr_png else out.with_suffix(".pr.png")
+    if val is not None and len(val):
+        rep, truths, dets = evaluate_detector(det, val, fps_frames=0, study_nms=False)
+        png.parent.mkdir(parents=True, exist_ok=True)
+        plot_pr_curves(truths, dets, val.class_names, png, "validation PR (IoU 0.5)")
+        det.training["validation"] = {
+            "data": val.meta,
+            **{k: rep[k] for k in ("map50", "map50_95", "precision", "recall", "f1")},
+        }
+    det.training["history"] = res.history
+    det.training["data_seconds"] = t_data
+    det.save(out)
+    import json
+
+    rec_path = out.with_suffix(".json")
+    rec_path.write_text(json.dumps(det.training, indent=1, default=float))
+    out.with_suffix(".md").write_text(_markdown(det.training, res, out))
+    data = {
+        "checkpoint": str(out),
+        "record": str(rec_path),
+        "pr_png": str(png) if rep is not None else None,
+        "n_frames": res.n_frames,
+        "epochs": args.epochs,
+        "train_seconds": res.seconds,
+        "data_seconds": t_data,
+        "final_loss": res.history[-1]["loss"],
+        "validation": rep
+        and {k: rep[k] for k in ("map50", "map50_95", "precision", "recall", "f1")},
+    }
+    lines = [
+        f"trained on {res.n_frames} frames, {args.epochs} epochs in {res.seconds:.0f} s "
+        f"(data {t_data:.0f} s); final loss {data['final_loss']:.4f}",
+        f"checkpoint: {out}   record: {rec_path}",
+    ]
+    if rep is not None:
+        lines.append(
+            f"validation ({len(val)} frames): mAP@0.5 {rep['map50']:.4f}  mAP@[.5:.95] "
+            f"{rep['map50_95']:.4f}  P {rep['precision']:.4f}  R {rep['recall']:.4f}  "
+            f"F1 {rep['f1']:.4f};  PR curves: {png}"
+        )
+    return CommandResult("\n".join(lines), data)

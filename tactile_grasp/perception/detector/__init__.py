@@ -1,0 +1,25 @@
+"""Tactile contact detector: a compact YOLO-style CNN with soft-NMS (paper Sec. 3).
+
+Modules: :mod:`.model` (network and input channels), :mod:`.loss` (paper Eqs. 7-10),
+:mod:`.detector` (inference, checkpoints, shipped weights), :mod:`.data` (training and
+test frames from the simulator or the dataset store), :mod:`.train` (training loop),
+:mod:`.evaluate` (COCO mAP, P/R/F1, confusion, speed, hard vs soft NMS).
+"""
+
+from .detector import CHECKPOINT_FORMAT, DEFAULT_WEIGHTS, Detections, Detector
+from .loss import EncodedTargets, LossTerms, encode_targets, yolo_loss
+from .model import ModelConfig, TactileYOLO, frame_channels
+
+__all__ = [
+    "CHECKPOINT_FORMAT",
+    "DEFAULT_WEIGHTS",
+    "Detections",
+    "Detector",
+    "EncodedTargets",
+    "LossTerms",
+    "encode_targets",
+    "yolo_loss",
+    "ModelConfig",
+    "TactileYOLO",
+    "frame_channels",
+]

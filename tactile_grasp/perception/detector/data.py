@@ -1,0 +1,534 @@
+"""Frames for training and evaluating the detector: the simulator sweep, or the store.
+
+:class:`FrameSet` holds frames ``(N, rows, cols, 3)`` [N] with per-frame boxes
+``(x1, y1, x2, y2)`` [taxel] and class ids (classes = catalogue object names).
+
+In-process sweep (:func:`simulate_frames`, used by ``train detector`` without
+``--data`` and by ``eval detector``), rendered with
+:func:`tactile_grasp.sensor.simulate` on the catalogue objects
+(:mod:`tactile_grasp.objects`):
+
+* ``split="train"`` (the training grid): every contact surface of every object, at the
+  offsets ``ContactSurface.offsets(step)`` (``np.arange(lo, hi, step)``, the paper's
+  2 mm sweep; buttons are swept in 2-D: the same grid for ``offset`` and ``lateral``),
+  times ``loads`` [N] times in-plane ``angles`` [rad]. An object whose grid has fewer
+  than ``min_per_object`` points is repeated with fresh noise seeds up to that count
+  (class balance: the buttons have few grid points, the screwdriver many).
+* ``split="test"``: offsets (and button laterals) **off the training grid** -- the
+  midpoints between consecutive grid offsets, each moved by a seeded uniform jitter in
+  ``[-step/4, step/4]`` (so >= step/4 = 0.5 mm from every training offset); a load
+  drawn uniformly in ``[min(loads), max(loads)]`` and an angle uniformly in
+  ``[0, 2 pi)`` per sample (off the training angle grid too), repeated with new angles
+  and loads up to ``min_per_object / 3`` samples per object; ``n_frames`` samples
+  drawn without replacement from that list when given.
+* Detection targets (:func:`detection_boxes`), from the simulator's boxes (one per
+  4-connected region of one face carrying >= 2 % of the normal load): a box lying
+  mostly (>= 50 % of its area) inside a larger one is merged into it -- at a cap's rim
+  the per-taxel majority-face vote splits one contact patch into a top face and a
+  fillet ring around it, or into corner fragments, depending on the cap's sub-taxel
+  position, and these are one contact region at the pad's 1 mm resolution; then boxes
+  under ``MIN_BOX_AREA = 3`` taxel^2 (1-2 taxel fragments) are dropped. Regions side
+  by side (a key's two flats at an edge, a Torx key's lobes, screwdriver flutes) stay
+  separate boxes.
+* Tools and the knob (pinched, held horizontally by two pads) also carry gravity: a
+  tangential load ``m g / 2`` per pad across the principal axis and a torsion
+  ``m g d / 2`` about the pad normal, ``d`` the grasp's offset from the COG [m]
+  (quasi-static equal-share model, as the dataset generator's). Buttons (pressed) get
+  none.
+* Sensor faults: the ``"default"`` preset (2 % FS noise, 5 % dead taxels read NaN,
+  crosstalk, offsets, drift); ``noise`` overrides its white-noise fraction.
+* Seeds: sample ``i`` of ``split`` gets
+  ``SeedSequence(seed, spawn_key=(split_code, i))`` (train 0, test 2), so test seeds
+  never coincide with training seeds, whatever the base seeds (``split="val"``, code
+  1, is drawn like the test split, for validation during training).
+
+Store (:func:`load_store`): a data set written by ``tactile-grasp dataset``
+(:class:`tactile_grasp.dataset.DatasetReader`), one split read in full.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from tactile_grasp._checks import check_name, check_nonnegative, check_positive
+from tactile_grasp.exceptions import DataError, InputError
+
+from ..metrics import BoxSet
+
+__all__ = [
+    "FrameSet",
+    "DEFAULT_LOADS",
+    "DEFAULT_ANGLES",
+    "GRAVITY",
+    "MIN_BOX_AREA",
+    "CONTAINED",
+    "MIN_PER_OBJECT",
+    "detection_boxes",
+    "sample_seed",
+    "sweep_samples",
+    "simulate_frames",
+    "load_store",
+]
+
+#: Training loads [N] per pad (fingertip pinch and press forces of light tools and
+#: panel buttons; the test split draws loads uniformly between the extremes).
+DEFAULT_LOADS = (1.0, 2.0, 4.0)
+#: Training in-plane angles [rad] (0, 15, ..., 75 deg; the 90 deg rotations come from
+#: the training augmentation, so the grid covers the circle in 15 deg steps).
+DEFAULT_ANGLES = tuple(np.deg2rad([0.0, 15.0, 30.0, 45.0, 60.0, 75.0]).tolist())
+#: Smallest detection target [taxel^2] (see :func:`detection_boxes`).
+MIN_BOX_AREA = 3.0
+#: Area fraction inside a larger box that merges a box into it (see :func:`detection_boxes`).
+CONTAINED = 0.5
+#: Training samples per object at least (grid repeated with fresh noise seeds).
+MIN_PER_OBJECT = 600
+#: Standard gravity [m/s^2].
+GRAVITY = 9.80665
+_SPLIT_CODE = {"train": 0, "val": 1, "test": 2}
+
+
+@dataclass(frozen=True)
+class FrameSet:
+    """Frames with ground truth.
+
+    Attributes:
+        forces: (N, rows, cols, 3) float32 [N] (NaN = invalid taxel).
+        boxes: per frame (k, 4) ``(x1, y1, x2, y2)`` [taxel].
+        labels: per frame (k,) class ids into ``class_names``.
+        class_names: classes (catalogue object names).
+        pad: ``{"name", "rows", "cols", "pitch_m", "normal_range_N"}``.
+        objects: (N,) object name of each frame.
+        meta: how the frames were made (JSON-serialisable).
+    """
+
+    forces: np.ndarray
+    boxes: tuple
+    labels: tuple
+    class_names: tuple
+    pad: dict
+    objects: tuple
+    meta: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.forces.shape[0])
+
+    def truths(self) -> list[BoxSet]:
+        """Ground truth per frame for :mod:`tactile_grasp.perception.metrics`."""
+        return [BoxSet(b, lab) for b, lab in zip(self.boxes, self.labels)]
+
+    def subset(self, index) -> FrameSet:
+        """The frames ``index`` (int array or bool mask)."""
+        idx = np.arange(len(self))[np.asarray(index)]
+        return replace(
+            self,
+            forces=self.forces[idx],
+            boxes=tuple(self.boxes[i] for i in idx),
+            labels=tuple(self.labels[i] for i in idx),
+            objects=tuple(self.objects[i] for i in idx),
+        )
+
+    def save(self, path) -> Path:
+        """Write an ``.npz`` cache (boxes flattened with offsets)."""
+        import json
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        counts = np.array([len(b) for b in self.boxes], dtype=np.int64)
+        np.savez_compressed(
+            path,
+            forces=self.forces,
+            boxes=np.concatenate(
+                [np.reshape(b, (-1, 4)) for b in self.boxes] or [np.zeros((0, 4))]
+            ),
+            labels=np.concatenate([np.reshape(x, -1) for x in self.labels] or [np.zeros(0)]),
+            counts=counts,
+            info=np.array(
+                json.dumps(
+                    {
+                        "class_names": list(self.class_names),
+                        "pad": self.pad,
+                        "objects": list(self.objects),
+                        "meta": self.meta,
+                    }
+                )
+            ),
+        )
+        return path
+
+    @classmethod
+    def load(cls, path) -> FrameSet:
+        """Read a cache written by :meth:`save`."""
+        import json
+
+        try:
+            with np.load(Path(path), allow_pickle=False) as z:
+                info = json.loads(str(z["info"]))
+                offs = np.concatenate([[0], np.cumsum(z["counts"])])
+                bx, lb = z["boxes"], z["labels"].astype(np.int64)
+                return cls(
+                    z["forces"].astype(np.float32),
+                    tuple(bx[a:b] for a, b in zip(offs[:-1], offs[1:])),
+                    tuple(lb[a:b] for a, b in zip(offs[:-1], offs[1:])),
+                    tuple(info["class_names"]),
+                    info["pad"],
+                    tuple(info["objects"]),
+                    info["meta"],
+                )
+        except (OSError, KeyError, ValueError) as exc:
+            raise DataError(f"cannot read frame cache {path}: {exc}") from exc
+
+
+def sample_seed(base_seed: int, split: str, index: int) -> int:
+    """Noise seed of sample ``index`` of ``split`` (a 63-bit integer)."""
+    ss = np.random.SeedSequence(int(base_seed), spawn_key=(_SPLIT_CODE[split], int(index)))
+    w = ss.generate_state(2, dtype=np.uint32)
+    return int((int(w[0]) << 31) ^ int(w[1])) & ((1 << 63) - 1)
+
+
+def _offgrid(grid: np.ndarray, step: float, lo: float, hi: float, rng) -> np.ndarray:
+    if grid.size >= 2:
+        mids = 0.5 * (grid[:-1] + grid[1:])
+    elif grid.size == 1:
+        mids = grid + np.array([-0.5, 0.5]) * step
+    else:
+        return grid
+    mids = mids + rng.uniform(-0.25, 0.25, mids.shape) * step
+    keep = (mids >= lo - 1e-12) & (mids <= hi + 1e-12)
+    if not keep.any():  # very narrow range: stay on the quarter points inside it
+        mids = np.clip(grid + 0.25 * step, lo, hi)
+        return mids
+    return mids[keep]
+
+
+def sweep_samples(
+    split: str,
+    *,
+    seed: int = 0,
+    objects: Sequence[str] | None = None,
+    step: float = 2e-3,
+    loads: Sequence[float] = DEFAULT_LOADS,
+    angles: Sequence[float] = DEFAULT_ANGLES,
+    n_seeds: int = 1,
+    min_per_object: int = MIN_PER_OBJECT,
+    surfaces: Sequence[str] | None = None,
+) -> list[dict]:
+    """The sample list of the sweep (see the module docstring), in a fixed order.
+
+    Each sample: ``{"object", "surface", "offset" [m], "lateral" [m], "angle" [rad],
+    "load" [N], "seed"}``.
+    """
+    check_name("split", split, ("train", "val", "test"))
+    check_positive("step", step, "m")
+    from tactile_grasp.objects import OBJECT_NAMES, get_object
+
+    names = tuple(OBJECT_NAMES) if objects is None else tuple(objects)
+    for n in names:
+        check_name("objects", n, OBJECT_NAMES)
+    rng = np.random.default_rng(
+        np.random.SeedSequence(int(seed), spawn_key=(9, _SPLIT_CODE[split]))
+    )
+    lo_l, hi_l = float(min(loads)), float(max(loads))
+    out = []
+    for name in names:
+        obj = get_object(name)
+        per_obj = []
+        for cs in obj.contact_surfaces:
+            if surfaces is not None and cs.name not in surfaces:
+                continue
+            grid = np.asarray(cs.offsets(step), dtype=float)
+            lo, hi = cs.sweep_range
+            button = obj.kind == "button"
+            if split == "train":
+                lats = grid if button else np.zeros(1)
+                for off in grid:
+                    for lat in lats:
+                        for ang in angles:
+                            for load in loads:
+                                per_obj.append(
+                                    {
+                                        "object": name,
+                                        "surface": cs.name,
+                                        "offset": float(off),
+                                        "lateral": float(lat),
+                                        "angle": float(ang),
+                                        "load": float(load),
+                                    }
+                                )
+            else:
+                offs = _offgrid(grid, step, lo, hi, rng)
+                lats = _offgrid(grid, step, lo, hi, rng) if button else np.zeros(1)
+                for off in offs:
+                    for lat in lats:
+                        per_obj.append(
+                            {
+                                "object": name,
+                                "surface": cs.name,
+                                "offset": float(off),
+                                "lateral": float(lat),
+                                "angle": float(rng.uniform(0.0, 2 * np.pi)),
+                                "load": float(rng.uniform(lo_l, hi_l)),
+                            }
+                        )
+        reps = int(n_seeds)
+        if split == "train" and per_obj:
+            reps *= max(1, int(np.ceil(min_per_object / len(per_obj))))
+        elif per_obj:  # test: resample angles/loads to reach the same balance
+            reps = max(1, int(np.ceil(min_per_object / 3 / len(per_obj))))
+        for r in range(reps):
+            for smp in per_obj:
+                smp = dict(smp)
+                if split != "train" and r > 0:
+                    smp["angle"] = float(rng.uniform(0.0, 2 * np.pi))
+                    smp["load"] = float(rng.uniform(lo_l, hi_l))
+                out.append(smp)
+    for i, smp in enumerate(out):
+        smp["seed"] = sample_seed(seed, split, i)
+    return out
+
+
+def detection_boxes(
+    boxes: np.ndarray, min_area: float = MIN_BOX_AREA, contained: float = CONTAINED
+) -> np.ndarray:
+    """Detection targets from the simulator's force-bearing regions (module docstring).
+
+    1. A box with at least ``contained`` of its area inside a larger box is merged into
+       it (their union replaces the larger box), repeatedly: a cap's top face inside its
+       fillet ring, edge fragments inside a face, are one contact region at the pad's
+       resolution.
+    2. Boxes with an area under ``min_area`` are dropped (1-2 taxel fragments).
+
+    Args:
+        boxes: (k, 4) ``FrameTruth.boxes`` ``(x1, y1, x2, y2)`` [taxel].
+        min_area: smallest box area kept [taxel^2].
+        contained: area fraction inside a larger box that merges a box [-].
+
+    Returns:
+        (m, 4) target boxes [taxel], m <= k, in input order of the surviving boxes.
+    """
+    b = [np.asarray(x, dtype=float) for x in np.asarray(boxes, dtype=float).reshape(-1, 4)]
+    alive = [True] * len(b)
+
+    def area(x):
+        return max(0.0, x[2] - x[0]) * max(0.0, x[3] - x[1])
+
+    changed = True
+    while changed:
+        changed = False
+        for i in range(len(b)):
+            if not alive[i] or area(b[i]) <= 0:
+                continue
+            for j in range(len(b)):
+                if i == j or not alive[j] or area(b[j]) < area(b[i]):
+                    continue
+                if area(b[j]) == area(b[i]) and j > i:
+                    continue
+                iw = min(b[i][2], b[j][2]) - max(b[i][0], b[j][0])
+                ih = min(b[i][3], b[j][3]) - max(b[i][1], b[j][1])
+                inter = max(0.0, iw) * max(0.0, ih)
+                if inter >= contained * area(b[i]):
+                    b[j] = np.array(
+                        [
+                            min(b[i][0], b[j][0]),
+                            min(b[i][1], b[j][1]),
+                            max(b[i][2], b[j][2]),
+                            max(b[i][3], b[j][3]),
+                        ]
+                    )
+                    alive[i] = False
+                    changed = True
+                    break
+    out = [x for x, ok in zip(b, alive) if ok and area(x) >= min_area]
+    return np.array(out, dtype=float).reshape(-1, 4)
+
+
+def _render(sample: dict, pad, sensor_config, class_index: dict):
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.sensor import simulate
+
+    obj = get_object(sample["object"])
+    cs = obj.contact_surface(sample["surface"])
+    kw = {}
+    if getattr(cs, "needs_pad_size", False):
+        kw["pad_size"] = (pad.cols * pad.pitch, pad.rows * pad.pitch)
+    ft, mz = (0.0, 0.0), 0.0
+    if obj.kind != "button":
+        w = obj.mass * GRAVITY / 2.0
+        a = sample["angle"]
+        ft = (w * np.sin(a), -w * np.cos(a))  # across the axis, "down"
+        mz = w * sample["offset"]
+    frame = simulate(
+        pad,
+        obj,
+        normal_force=sample["load"],
+        tangential_force=ft,
+        torsion=mz,
+        sensor=sensor_config,
+        seed=sample["seed"],
+        surface=sample["surface"],
+        offset=sample["offset"],
+        lateral=sample.get("lateral", 0.0),
+        angle=sample["angle"],
+        **kw,
+    )
+    labels = np.array([class_index[str(n)] for n in frame.truth.box_labels], dtype=np.int64)
+    boxes = detection_boxes(frame.truth.boxes)
+    lab = int(labels[0]) if len(labels) else class_index[obj.name]
+    return np.asarray(frame.forces, np.float32), boxes, np.full(len(boxes), lab, np.int64)
+
+
+def simulate_frames(
+    split: str = "train",
+    *,
+    seed: int = 0,
+    n_frames: int | None = None,
+    objects: Sequence[str] | None = None,
+    pad: str = "fingertip_16x16",
+    step: float = 2e-3,
+    loads: Sequence[float] = DEFAULT_LOADS,
+    angles: Sequence[float] = DEFAULT_ANGLES,
+    n_seeds: int = 1,
+    noise: float | None = None,
+    progress: bool = False,
+    surfaces: Sequence[str] | None = None,
+) -> FrameSet:
+    """Render the sweep (module docstring) with the pad simulator.
+
+    Args:
+        split: ``"train"`` (grid), ``"test"`` (off-grid offsets, random angles/loads) or
+            ``"val"`` (drawn like ``"test"``, from its own seed stream).
+        seed: base seed [-].
+        n_frames: draw this many samples (seeded, without replacement); ``None``: all.
+        objects: object names (default: the whole catalogue).
+        pad: pad preset name.
+        step: sweep step along each surface [m].
+        loads: normal loads [N] (test: the range they span).
+        angles: in-plane angles [rad] (train only).
+        n_seeds: noise seeds per training grid point.
+        noise: white-noise fraction of full scale (``None``: the default preset's).
+        progress: a tqdm bar on stderr.
+        surfaces: only these contact-surface names (``None``: all).
+    """
+    from tactile_grasp.objects import OBJECT_NAMES
+    from tactile_grasp.sensor import get_faults, get_pad
+
+    pad_obj = get_pad(pad)
+    faults = get_faults("default")
+    if noise is not None:
+        faults = replace(faults, noise=check_nonnegative("noise", noise))
+    class_names = tuple(OBJECT_NAMES)
+    class_index = {n: i for i, n in enumerate(class_names)}
+    samples = sweep_samples(
+        split,
+        seed=seed,
+        objects=objects,
+        step=step,
+        loads=loads,
+        angles=angles,
+        n_seeds=n_seeds,
+        surfaces=surfaces,
+    )
+    if n_frames is not None:
+        if int(n_frames) < 1:
+            raise InputError("n_frames", n_frames, "a positive number of frames")
+        rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(8,)))
+        k = min(int(n_frames), len(samples))
+        pick = np.sort(rng.choice(len(samples), size=k, replace=False))
+        samples = [samples[i] for i in pick]
+    it = samples
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(samples, desc=f"simulate {split} frames", file=sys.stderr, unit="frame")
+    forces, boxes, labels = [], [], []
+    for s in it:
+        f, b, lab = _render(s, pad_obj, faults, class_index)
+        forces.append(f)
+        boxes.append(b)
+        labels.append(lab)
+    meta = {
+        "source": "simulator",
+        "split": split,
+        "seed": int(seed),
+        "n_frames": len(samples),
+        "objects": list(objects) if objects is not None else list(class_names),
+        "step_m": float(step),
+        "loads_N": [float(x) for x in loads],
+        "angles_rad": [float(x) for x in angles],
+        "n_seeds": int(n_seeds),
+        "faults": "default" if noise is None else f"default, noise={float(noise):g}",
+        "seed_scheme": "SeedSequence(seed, spawn_key=(split_code, index)), train 0 / test 2",
+    }
+    return FrameSet(
+        np.stack(forces) if forces else np.zeros((0, pad_obj.rows, pad_obj.cols, 3), np.float32),
+        tuple(boxes),
+        tuple(labels),
+        class_names,
+        {
+            "name": pad_obj.name,
+            "rows": pad_obj.rows,
+            "cols": pad_obj.cols,
+            "pitch_m": pad_obj.pitch,
+            "normal_range_N": pad_obj.normal_range,
+        },
+        tuple(s["object"] for s in samples),
+        meta,
+    )
+
+
+def load_store(directory, split: str = "train", *, limit: int | None = None) -> FrameSet:
+    """Read one split of a data set written by the dataset generator.
+
+    Args:
+        directory: the data set directory (``manifest.json`` inside).
+        split: ``train``, ``val`` or ``test``.
+        limit: read at most this many frames.
+
+    Raises:
+        DataError: no data set there, or the split is empty.
+    """
+    from tactile_grasp.dataset import DatasetReader
+
+    reader = DatasetReader(directory)
+    check_name("split", split, reader.splits)
+    forces, boxes, labels, objs = [], [], [], []
+    n = 0
+    for batch in reader.iter_batches(split, 256):
+        for i in range(len(batch)):
+            b, lab = batch.boxes_of(i)
+            tb = detection_boxes(b)
+            lab = np.asarray(lab, np.int64).reshape(-1)
+            boxes.append(tb)
+            labels.append(np.full(len(tb), int(lab[0]) if len(lab) else -1, np.int64))
+            obj_idx = batch.sample.get("object")
+            objs.append(reader.object_names[int(obj_idx[i])] if obj_idx is not None else "")
+        forces.append(np.asarray(batch.forces, np.float32))
+        n += len(batch)
+        if limit is not None and n >= limit:
+            break
+    if not forces:
+        raise DataError(f"data set {directory} has no frames in split {split!r}")
+    f = np.concatenate(forces)
+    if limit is not None:
+        f, boxes, labels, objs = f[:limit], boxes[:limit], labels[:limit], objs[:limit]
+    src_pad = reader.manifest.get("source", {}).get("pad", {})
+    rows, cols = f.shape[1:3]
+    pad = {
+        "name": str(src_pad.get("name", reader.manifest.get("spec", {}).get("pad", "unknown"))),
+        "rows": int(rows),
+        "cols": int(cols),
+        "pitch_m": float(src_pad.get("pitch_m", src_pad.get("pitch", 1e-3))),
+        "normal_range_N": float(src_pad.get("normal_range_N", src_pad.get("normal_range", 1.0))),
+    }
+    meta = {
+        "source": "store",
+        "directory": str(Path(directory).resolve()),
+        "split": split,
+        "n_frames": int(f.shape[0]),
+        "spec": reader.manifest.get("spec", {}),
+    }
+    return FrameSet(f, tuple(boxes), tuple(labels), reader.class_names, pad, tuple(objs), meta)

@@ -1,0 +1,385 @@
+"""The tactile contact detector: network + decoding + NMS, checkpoints, shipped weights.
+
+:class:`Detector` wraps a trained :class:`~.model.TactileYOLO` with its class names
+(catalogue object names) and the pad it was trained for. ``detect(frame)`` returns
+:class:`Detections`: boxes ``(x1, y1, x2, y2)`` in continuous taxel coordinates
+[taxel], scores ``conf * p(class)`` [dimensionless], and class ids.
+
+Decoding. Class: a frame holds one object, so by default (``frame_class=True``) the
+cells' class probabilities are averaged, weighted by each cell's best objectness, and
+that average is averaged with the frame head's softmax into one frame distribution
+``p``; every box gets the class ``k = argmax p`` and the score
+``conf * p_k`` (``frame_class=False``: each box its cell's ``max p(c)``, as in YOLO).
+Every predictor with score ``>= min_score`` is a candidate (the 32 best at
+most); candidates go
+through NMS (default: linear soft-NMS, paper Eq. 11, ``N_t = 0.5``, class-agnostic,
+since one frame holds one object); at most ``max_detections`` are returned.
+
+Checkpoints (``torch.save`` of a dict of plain data and tensors, loaded with
+``weights_only=True``) record the architecture, the class list, the pad geometry
+(name, rows, cols, pitch) and how the weights were trained. Loading one for another pad
+or class list raises :class:`~tactile_grasp.exceptions.CheckpointError`.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from tactile_grasp._checks import as_array, check_name, check_range
+from tactile_grasp.exceptions import CheckpointError, InputError, ShapeError
+
+from ..metrics import BoxSet
+from ..nms import NMS_METHODS, nms_core
+from .model import SIZE_GAIN, ModelConfig, TactileYOLO
+
+__all__ = ["Detections", "Detector", "DEFAULT_WEIGHTS", "CHECKPOINT_FORMAT", "pad_record"]
+
+#: Path of the shipped weights.
+DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "data" / "detector_default.pt"
+#: Candidates (best scores) that enter NMS at most, per frame.
+_MAX_CANDIDATES = 32
+#: Format tag written into every checkpoint.
+CHECKPOINT_FORMAT = "tactile_grasp.detector/1"
+
+
+@dataclass(frozen=True)
+class Detections:
+    """Detected contact regions of one frame.
+
+    Attributes:
+        boxes: (k, 4) ``(x1, y1, x2, y2)`` [taxel], by decreasing score.
+        scores: (k,) confidences ``conf * p(class)`` [dimensionless].
+        labels: (k,) class ids into ``class_names``.
+        class_names: the detector's classes.
+    """
+
+    boxes: np.ndarray
+    scores: np.ndarray
+    labels: np.ndarray
+    class_names: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return int(self.scores.size)
+
+    @property
+    def names(self) -> list[str]:
+        """Class name of each box."""
+        return [self.class_names[i] for i in self.labels]
+
+    def above(self, score_threshold: float) -> Detections:
+        """The detections with score ``>= score_threshold``."""
+        m = self.scores >= score_threshold
+        return Detections(self.boxes[m], self.scores[m], self.labels[m], self.class_names)
+
+    def to_boxset(self) -> BoxSet:
+        """As a :class:`~tactile_grasp.perception.metrics.BoxSet` for the metrics."""
+        return BoxSet(self.boxes, self.labels, self.scores)
+
+
+def pad_record(pad: Any) -> dict:
+    """``{"name", "rows", "cols", "pitch_m"}`` of a pad (a ``TactilePad`` or preset name)."""
+    if isinstance(pad, str):
+        from tactile_grasp.sensor import get_pad
+
+        pad = get_pad(pad)
+    try:
+        return {
+            "name": str(pad.name),
+            "rows": int(pad.rows),
+            "cols": int(pad.cols),
+            "pitch_m": float(pad.pitch),
+        }
+    except AttributeError as exc:
+        raise InputError("pad", pad, "a TactilePad or a pad preset name") from exc
+
+
+def _compile(model: TactileYOLO):
+    """Batch norms folded, traced and frozen (about 2x faster at batch 1 on a CPU)."""
+    fused = model.fused().eval()
+    for p in fused.parameters():
+        p.requires_grad_(False)
+    example = torch.zeros(2, model.config.rows, model.config.cols, 3)
+    with torch.inference_mode(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # torch.jit deprecation notices
+        traced = torch.jit.trace(fused, example, check_trace=False)
+        return torch.jit.freeze(traced.eval())
+
+
+def _sigmoid(x: np.ndarray) -> np.ndarray:
+    return 1.0 / (1.0 + np.exp(-x))
+
+
+class Detector:
+    """A trained tactile detector (see the module docstring).
+
+    Args:
+        model: the network (its batch norms are folded for inference).
+        class_names: the K class names, in the network's class order.
+        pad: ``{"name", "rows", "cols", "pitch_m"}`` of the pad it was trained for.
+        nms_method: one of :data:`~tactile_grasp.perception.nms.NMS_METHODS`.
+        nms_threshold: hard-NMS IoU threshold or soft-NMS ``N_t`` [dimensionless].
+        min_score: candidates below this score are dropped before NMS [dimensionless].
+        max_detections: boxes kept per frame.
+        frame_class: label every box with one frame class (see the module docstring)
+            instead of its own cell's most likely class.
+        training: free-form record of how the weights were trained.
+    """
+
+    def __init__(
+        self,
+        model: TactileYOLO,
+        class_names: Sequence[str],
+        pad: dict,
+        *,
+        nms_method: str = "linear",
+        nms_threshold: float = 0.5,
+        min_score: float = 0.05,
+        max_detections: int = 20,
+        frame_class: bool = True,
+        training: dict | None = None,
+    ):
+        self.class_names = tuple(str(c) for c in class_names)
+        if len(self.class_names) != model.config.n_classes:
+            raise InputError(
+                "class_names",
+                class_names,
+                f"{model.config.n_classes} names (the network's class count)",
+            )
+        self.pad = dict(pad)
+        if (self.pad["rows"], self.pad["cols"]) != (model.config.rows, model.config.cols):
+            raise InputError("pad", pad, f"a {model.config.rows}x{model.config.cols} pad")
+        self.nms_method = check_name("nms_method", nms_method, NMS_METHODS)
+        self.nms_threshold = check_range("nms_threshold", nms_threshold, 0.0, 1.0)
+        self.min_score = check_range("min_score", min_score, 0.0, 1.0)
+        self.max_detections = int(max_detections)
+        self.frame_class = bool(frame_class)
+        self.training = dict(training or {})
+        self.model = model.eval()
+        self._upper = np.array([model.config.cols, model.config.rows] * 2, dtype=float)
+        # subnormal floats in the trained activations slow CPU convolutions down
+        # several-fold; flushing them to zero changes results by < 1e-38
+        torch.set_flush_denormal(True)
+        self._fast = _compile(model)
+
+    @property
+    def config(self) -> ModelConfig:
+        return self.model.config
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols) of the frames it accepts."""
+        return (self.config.rows, self.config.cols)
+
+    # --- inference ----------------------------------------------------------------
+    def _forces(self, frames: Any, batched: bool) -> np.ndarray:
+        forces = getattr(frames, "forces", frames)
+        arr = as_array("frame", forces, allow_nan=True, dtype=np.float32)
+        want = (*self.shape, 3)
+        if batched:
+            if arr.ndim != 4 or arr.shape[1:] != want:
+                raise ShapeError("frames", arr.shape, f"(N, {want[0]}, {want[1]}, 3)")
+        elif arr.shape != want:
+            raise ShapeError(
+                "frame",
+                arr.shape,
+                f"({want[0]}, {want[1]}, 3) (the pad '{self.pad['name']}' this detector "
+                "was trained for)",
+            )
+        return arr
+
+    def raw(self, forces: np.ndarray) -> np.ndarray:
+        """Head output (N, S_r, S_c, 5B + K) of frames (N, rows, cols, 3) [N]."""
+        with torch.inference_mode():
+            return self._fast(torch.from_numpy(np.ascontiguousarray(forces))).numpy()
+
+    def _decode(self, raw: np.ndarray) -> list[Detections]:
+        """Detections of every frame of a raw head batch (N, S_r, S_c, 5B + 2K)."""
+        cfg = self.config
+        nb, k_n = cfg.boxes_per_cell, cfg.n_classes
+        n, sr, sc, _ = raw.shape
+        box = raw[..., : 5 * nb].reshape(n, sr, sc, nb, 5)
+        conf = _sigmoid(box[..., 4])  # (N, S_r, S_c, B)
+        logits = raw[..., 5 * nb : 5 * nb + k_n]
+        e = np.exp(logits - logits.max(axis=-1, keepdims=True))
+        probs = e / e.sum(axis=-1, keepdims=True)  # (N, S_r, S_c, K)
+        if self.frame_class:
+            # one object per frame: pool the cells' class probabilities, weighted by
+            # their best objectness, with the frame head's, into one frame class
+            w = conf.max(axis=-1)
+            p = (w[..., None] * probs).sum(axis=(1, 2))
+            p /= np.maximum(w.sum(axis=(1, 2)), 1e-12)[:, None]
+            fl = raw[:, 0, 0, 5 * nb + k_n :]
+            pf = np.exp(fl - fl.max(axis=-1, keepdims=True))
+            p = 0.5 * (p + pf / pf.sum(axis=-1, keepdims=True))
+            k = p.argmax(axis=-1)
+            score = conf * p[np.arange(n), k][:, None, None, None]
+            label = np.broadcast_to(k[:, None, None], (n, sr, sc))
+        else:
+            score = conf * probs.max(axis=-1)[..., None]
+            label = probs.argmax(axis=-1)
+        keep = score >= self.min_score
+        out = []
+        for f in range(n):
+            ii, jj, kk = np.nonzero(keep[f])
+            if ii.size == 0:
+                out.append(
+                    Detections(
+                        np.zeros((0, 4)), np.zeros(0), np.zeros(0, dtype=np.int64), self.class_names
+                    )
+                )
+                continue
+            sf = score[f, ii, jj, kk]
+            if ii.size > _MAX_CANDIDATES:  # bound the NMS work: best candidates only
+                top = np.argpartition(-sf, _MAX_CANDIDATES)[:_MAX_CANDIDATES]
+                ii, jj, kk, sf = ii[top], jj[top], kk[top], sf[top]
+            t = _sigmoid(box[f, ii, jj, kk, :4])
+            cx = (jj + 2.0 * t[:, 0] - 0.5) * cfg.cell
+            cy = (ii + 2.0 * t[:, 1] - 0.5) * cfg.cell
+            w = (SIZE_GAIN * t[:, 2]) ** 2 * cfg.cols
+            h = (SIZE_GAIN * t[:, 3]) ** 2 * cfg.rows
+            boxes = np.stack([cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2], axis=1)
+            np.clip(boxes, 0.0, self._upper, out=boxes)
+            lab = label[f, ii, jj].astype(np.int64)
+            res = nms_core(boxes, sf, self.nms_method, self.nms_threshold, 0.5, self.min_score)
+            idx = res.indices[: self.max_detections]
+            out.append(
+                Detections(
+                    boxes[idx], res.scores[: self.max_detections], lab[idx], self.class_names
+                )
+            )
+        return out
+
+    def detect(self, frame: Any) -> Detections:
+        """Detect contact regions in one frame.
+
+        Args:
+            frame: a ``TactileFrame`` or its (rows, cols, 3) forces ``(fx, fy, fn)`` [N]
+                (NaN = invalid taxel).
+        """
+        forces = self._forces(frame, batched=False)
+        return self._decode(self.raw(forces[None]))[0]
+
+    def detect_batch(self, frames: Any) -> list[Detections]:
+        """Detect in a batch of frames (N, rows, cols, 3) [N]; one result per frame."""
+        forces = self._forces(frames, batched=True)
+        return self._decode(self.raw(forces))
+
+    # --- checkpoints --------------------------------------------------------------
+    def state(self) -> dict:
+        """The checkpoint dict (see the module docstring)."""
+        return {
+            "format": CHECKPOINT_FORMAT,
+            "model_config": self.config.to_dict(),
+            "class_names": list(self.class_names),
+            "pad": dict(self.pad),
+            "nms": {
+                "method": self.nms_method,
+                "threshold": self.nms_threshold,
+                "min_score": self.min_score,
+                "max_detections": self.max_detections,
+                "frame_class": self.frame_class,
+            },
+            "training": self.training,
+            "state_dict": {k: v.detach().clone() for k, v in self.model.state_dict().items()},
+        }
+
+    def save(self, path) -> Path:
+        """Write the checkpoint to ``path``; returns it."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        torch.save(self.state(), path)
+        return path
+
+    @classmethod
+    def load(cls, path, *, pad: Any = None, class_names: Sequence[str] | None = None) -> Detector:
+        """Load a checkpoint, optionally checking it against a pad and class list.
+
+        Args:
+            path: checkpoint file.
+            pad: ``TactilePad``, preset name or pad record the caller will feed; a
+                different geometry raises :class:`CheckpointError`.
+            class_names: the class list the caller expects (same order), or ``None``.
+
+        Raises:
+            CheckpointError: unreadable file, wrong format, or a pad / class mismatch.
+        """
+        path = Path(path)
+        try:
+            ck = torch.load(path, map_location="cpu", weights_only=True)
+        except FileNotFoundError as exc:
+            raise CheckpointError(f"detector checkpoint {path} does not exist") from exc
+        except Exception as exc:  # torch raises many kinds here
+            raise CheckpointError(f"cannot read detector checkpoint {path}: {exc}") from exc
+        if not isinstance(ck, dict) or ck.get("format") != CHECKPOINT_FORMAT:
+            raise CheckpointError(
+                f"{path} is not a tactile_grasp detector checkpoint (format "
+                f"{ck.get('format') if isinstance(ck, dict) else type(ck).__name__!r}, "
+                f"expected {CHECKPOINT_FORMAT!r})"
+            )
+        names = tuple(ck["class_names"])
+        if class_names is not None and tuple(class_names) != names:
+            raise CheckpointError(
+                f"checkpoint {path.name} was trained for the classes {list(names)}, "
+                f"not {list(class_names)}"
+            )
+        if pad is not None:
+            want = pad if isinstance(pad, dict) else pad_record(pad)
+            have = ck["pad"]
+            same = (
+                int(want["rows"]) == have["rows"]
+                and int(want["cols"]) == have["cols"]
+                and abs(float(want["pitch_m"]) - have["pitch_m"]) <= 1e-9
+            )
+            if not same:
+                raise CheckpointError(
+                    f"checkpoint {path.name} was trained for the pad '{have['name']}' "
+                    f"({have['rows']}x{have['cols']} taxels at {have['pitch_m'] * 1e3:g} mm), "
+                    f"not '{want.get('name', '?')}' ({want['rows']}x{want['cols']} at "
+                    f"{float(want['pitch_m']) * 1e3:g} mm): train one for that pad with "
+                    "`tactile-grasp train detector`"
+                )
+        try:
+            model = TactileYOLO(ModelConfig(**ck["model_config"]))
+            model.load_state_dict(ck["state_dict"])
+        except (TypeError, RuntimeError, KeyError) as exc:
+            raise CheckpointError(
+                f"checkpoint {path.name} does not fit the network: {exc}"
+            ) from exc
+        n = ck.get("nms", {})
+        return cls(
+            model,
+            names,
+            ck["pad"],
+            nms_method=n.get("method", "linear"),
+            nms_threshold=n.get("threshold", 0.5),
+            min_score=n.get("min_score", 0.05),
+            max_detections=n.get("max_detections", 20),
+            frame_class=n.get("frame_class", True),
+            training=ck.get("training", {}),
+        )
+
+    @classmethod
+    def pretrained(cls, *, pad: Any = None, class_names: Sequence[str] | None = None) -> Detector:
+        """The shipped weights (``tactile_grasp/data/detector_default.pt``), checked as in
+        :meth:`load`."""
+        return cls.load(DEFAULT_WEIGHTS, pad=pad, class_names=class_names)
+
+    def with_nms(
+        self, method: str, threshold: float | None = None, *, frame_class: bool | None = None
+    ) -> Detector:
+        """A detector sharing this network with another NMS (or class pooling) setting."""
+        other = object.__new__(Detector)
+        other.__dict__.update(self.__dict__)
+        if frame_class is not None:
+            other.frame_class = bool(frame_class)
+        other.nms_method = check_name("method", method, NMS_METHODS)
+        if threshold is not None:
+            other.nms_threshold = check_range("threshold", threshold, 0.0, 1.0)
+        return other

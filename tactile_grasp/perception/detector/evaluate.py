@@ -1,0 +1,207 @@
+"""Evaluation of a detector on a frame set: COCO mAP, P/R/F1, confusion, speed, NMS study.
+
+:func:`evaluate_detector` runs the detector on every frame and reports
+
+* ``map50``, ``map50_95`` (COCO, 101-point), ``precision``, ``recall``, ``f1`` at the
+  score threshold (IoU 0.5, class-aware), ``per_class``, ``confusion`` (see
+  :func:`tactile_grasp.perception.metrics.evaluate_detections`);
+* ``hex_star_confusion``: detections matched to a hex-key box labelled star key, plus
+  the reverse, as a fraction of all detections matched to hex- or star-key boxes;
+* ``fps``: batch-1 frames/s of ``Detector.detect`` (network, decoding and NMS) on one
+  torch thread, ``1 / median`` per-frame wall time over the set [1/s];
+* ``nms``: on *multi-contact* frames (two or more target boxes: Torx-key lobes, hex-key
+  edge flats, screwdriver flutes; by default those of the set, or a dedicated set from
+  :func:`multi_contact_frames`), recall at the score threshold, the recall of all kept
+  boxes, precision and AP50, for hard NMS, linear soft-NMS (Eq. 11, N_t 0.5 and 0.7)
+  and Gaussian soft-NMS on the same network outputs.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import torch
+
+from ..metrics import evaluate_detections, pr_curves, precision_recall_f1
+from .data import FrameSet
+from .detector import Detector
+
+__all__ = [
+    "evaluate_detector",
+    "measure_fps",
+    "hex_star_confusion",
+    "plot_pr_curves",
+    "nms_study",
+    "multi_contact_frames",
+    "MULTI_CONTACT",
+]
+
+
+def measure_fps(detector: Detector, forces: np.ndarray, max_frames: int = 500) -> float:
+    """Batch-1 frames/s of ``detector.detect`` on one torch thread [1/s]."""
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        frames = forces[:max_frames]
+        for f in frames[:20]:
+            detector.detect(f)
+        times = np.empty(len(frames))
+        clock = time.perf_counter
+        for i, f in enumerate(frames):
+            t0 = clock()
+            detector.detect(f)
+            times[i] = clock() - t0
+    finally:
+        torch.set_num_threads(old)
+    return float(1.0 / np.median(times))
+
+
+def hex_star_confusion(confusion: dict) -> float:
+    """Hex-key <-> star-key confusions / detections matched to hex- or star-key boxes."""
+    labels = confusion["labels"]
+    if "hex_key" not in labels or "star_key" not in labels:
+        return float("nan")
+    cm = np.asarray(confusion["matrix"])
+    h, s = labels.index("hex_key"), labels.index("star_key")
+    k = len(labels) - 1
+    matched = cm[h, :k].sum() + cm[s, :k].sum()
+    return float((cm[h, s] + cm[s, h]) / matched) if matched else 0.0
+
+
+#: Contact surfaces that give two or more target boxes (lobes, edge flats, flutes).
+MULTI_CONTACT = {
+    "objects": ("star_key", "hex_key", "screwdriver"),
+    "surfaces": ("long_arm_valley", "long_arm_edge", "handle_flute"),
+}
+
+
+def multi_contact_frames(
+    seed: int, n: int, noise: float | None = None, max_rounds: int = 12
+) -> FrameSet:
+    """Up to ``n`` fresh test-split frames of :data:`MULTI_CONTACT` surfaces with >= 2
+    target boxes.
+
+    Each round draws the whole off-grid test sweep of those surfaces from the base seed
+    ``seed + 100000 * round`` (test seed stream: never a training seed) and keeps the
+    frames with two or more boxes, until ``n`` are found or ``max_rounds`` have run.
+    """
+    from .data import simulate_frames
+
+    parts = []
+    found = 0
+    for r in range(max_rounds):
+        fs = simulate_frames(
+            "test",
+            seed=seed + 100000 * r,
+            objects=MULTI_CONTACT["objects"],
+            surfaces=MULTI_CONTACT["surfaces"],
+            noise=noise,
+        )
+        fs = fs.subset(np.array([len(b) >= 2 for b in fs.boxes], dtype=bool))
+        parts.append(fs)
+        found += len(fs)
+        if found >= n:
+            break
+    out = parts[0]
+    if len(parts) > 1:
+        from dataclasses import replace
+
+        out = replace(
+            out,
+            forces=np.concatenate([p.forces for p in parts]),
+            boxes=tuple(b for p in parts for b in p.boxes),
+            labels=tuple(x for p in parts for x in p.labels),
+            objects=tuple(o for p in parts for o in p.objects),
+        )
+    return out.subset(np.arange(min(n, len(out))))
+
+
+def nms_study(detector: Detector, fs: FrameSet, score_threshold: float = 0.5) -> dict:
+    """Hard vs soft NMS on the frames of ``fs`` with two or more target boxes."""
+    multi = np.array([len(b) >= 2 for b in fs.boxes], dtype=bool)
+    out = {
+        "n_frames": int(multi.sum()),
+        "n_boxes": int(sum(len(b) for b in fs.boxes if len(b) >= 2)),
+    }
+    if not multi.any():
+        return out
+    sub = fs.subset(multi)
+    truths = sub.truths()
+    variants = {
+        "hard_0.5": ("hard", 0.5),
+        "linear_0.5": ("linear", 0.5),
+        "linear_0.7": ("linear", 0.7),
+        "gaussian": ("gaussian", 0.5),
+    }
+    from ..metrics import average_precision
+
+    for key, (method, thr) in variants.items():
+        det = detector.with_nms(method, thr)
+        dets = [d.to_boxset() for d in det.detect_batch(sub.forces)]
+        at = precision_recall_f1(truths, dets, score_threshold=score_threshold)
+        allk = precision_recall_f1(truths, dets, score_threshold=0.0)
+        ap = average_precision(truths, dets, fs.class_names, iou_thresholds=[0.5])
+        out[key] = {
+            "recall": at.recall,
+            "precision": at.precision,
+            "recall_all_kept": allk.recall,
+            "ap50": ap.map50,
+        }
+    return out
+
+
+def evaluate_detector(
+    detector: Detector,
+    fs: FrameSet,
+    *,
+    score_threshold: float = 0.5,
+    fps_frames: int = 500,
+    study_nms: bool = True,
+    multi: FrameSet | None = None,
+) -> tuple[dict, list, list]:
+    """Evaluate ``detector`` on ``fs`` (see the module docstring).
+
+    Returns:
+        ``(report, truths, detections)``: the JSON-ready report, and the per-frame
+        ground-truth and detection :class:`~tactile_grasp.perception.metrics.BoxSet`
+        lists (for COCO export).
+    """
+    truths = fs.truths()
+    dets = [d.to_boxset() for d in detector.detect_batch(fs.forces)]
+    m = evaluate_detections(truths, dets, fs.class_names, score_threshold=score_threshold)
+    report = m.as_dict()
+    report["hex_star_confusion"] = hex_star_confusion(m.confusion)
+    report["fps"] = measure_fps(detector, fs.forces, fps_frames) if fps_frames else None
+    report["n_frames"] = len(fs)
+    report["n_boxes"] = int(sum(len(b) for b in fs.boxes))
+    report["nms_method"] = detector.nms_method
+    report["nms_threshold"] = detector.nms_threshold
+    if study_nms:
+        report["nms"] = nms_study(detector, multi if multi is not None else fs, score_threshold)
+    return report, truths, dets
+
+
+def plot_pr_curves(truths, dets, class_names, path, title: str = "") -> None:
+    """Write the per-class PR curves at IoU 0.5 (COCO-interpolated) as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..metrics import RECALL_POINTS
+
+    curves = pr_curves(truths, dets, class_names)
+    fig, ax = plt.subplots(figsize=(6, 4.5), dpi=110)
+    for c in curves:
+        ax.plot(RECALL_POINTS, c.interpolated, label=f"{c.class_name} (AP50 {c.ap:.3f})")
+    ax.set_xlabel("recall")
+    ax.set_ylabel("precision")
+    ax.set_xlim(0, 1.01)
+    ax.set_ylim(0, 1.01)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title(title or "tactile detector, PR at IoU 0.5")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

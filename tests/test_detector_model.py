@@ -1,0 +1,295 @@
+"""Detector network, loss (paper Eqs. 7-10), augmentation, checkpoints, bad input."""
+
+import numpy as np
+import pytest
+import torch
+
+from tactile_grasp.exceptions import CheckpointError, InputError, ShapeError
+from tactile_grasp.perception.detector import (
+    Detector,
+    ModelConfig,
+    TactileYOLO,
+    encode_targets,
+    yolo_loss,
+)
+from tactile_grasp.perception.detector.loss import torch_box_iou
+from tactile_grasp.perception.detector.train import (
+    TrainConfig,
+    rotate90,
+    train_detector,
+)
+
+
+def synthetic_set(n, seed, rows=16, cols=16):
+    """n frames of 3 classes: 0 one square patch, 1 two bars, 2 one wide bar.
+
+    Pressure is a flat patch of 0.05 N per taxel with a slight outward tilt of the
+    force at the patch rim; boxes are the tight boxes of each patch.
+    """
+    rng = np.random.default_rng(seed)
+    forces = np.zeros((n, rows, cols, 3), np.float32)
+    boxes, labels = [], []
+    for i in range(n):
+        k = int(rng.integers(3))
+        patches = []
+        if k == 0:
+            s = int(rng.integers(3, 6))
+            r, c = rng.integers(0, rows - s), rng.integers(0, cols - s)
+            patches.append((r, c, s, s))
+        elif k == 1:
+            r, c = rng.integers(0, rows - 6), rng.integers(0, cols - 6)
+            patches += [(r, c, 6, 2), (r, c + 4, 6, 2)]
+        else:
+            r, c = rng.integers(0, rows - 2), rng.integers(0, cols - 10)
+            patches.append((r, c, 2, 10))
+        b = []
+        for r, c, h, w in patches:
+            forces[i, r : r + h, c : c + w, 2] = 0.05 * (1 + 0.1 * rng.random())
+            forces[i, r : r + h, c, 0] = -0.01
+            forces[i, r : r + h, c + w - 1, 0] = 0.01
+            b.append([c, r, c + w, r + h])
+        forces[i] += rng.normal(0, 1e-4, forces[i].shape).astype(np.float32)
+        forces[i, ..., 2] = np.maximum(forces[i, ..., 2], 0)
+        boxes.append(np.array(b, float))
+        labels.append(np.full(len(b), k))
+    return forces, boxes, labels
+
+
+PAD = {"name": "synthetic_16x16", "rows": 16, "cols": 16, "pitch_m": 1e-3}
+NAMES = ("square", "two_bars", "wide_bar")
+
+
+CFG = ModelConfig(n_classes=3, normal_range=0.1)
+
+
+def _model(seed=0):
+    torch.manual_seed(seed)
+    return TactileYOLO(CFG)
+
+
+def test_encode_targets_cells_neighbours_and_overflow():
+    boxes = [
+        np.array([[1.0, 5.0, 5.0, 9.0]]),  # centre (3, 7): mid-cell (3, 1)
+        np.array([[2.0, 4.0, 6.0, 8.0]]),  # centre (4, 6): corner of cells (2..3, 1..2)
+        np.array([[0, 0, 2, 2], [0.2, 0, 1.8, 2], [0.5, 0.5, 1.5, 1.5]]),  # all in cell (0, 0)
+    ]
+    labels = [np.array([1]), np.array([2]), np.array([0, 0, 0])]
+    t = encode_targets(boxes, labels, CFG)
+    assert t.slot[0, 3, 1, 0] and t.slot[0].sum() == 1
+    assert t.cls[0, 3, 1] == 1 and (t.cls[0] >= 0).sum() == 1
+    np.testing.assert_allclose(t.boxes[0, 3, 1, 0].numpy(), [1, 5, 5, 9])
+    # a centre on a cell corner goes to the four cells around it
+    cells = {tuple(x) for x in np.argwhere(t.slot[1, ..., 0].numpy())}
+    assert cells == {(2, 1), (2, 2), (3, 1), (3, 2)}
+    assert (t.cls[1] == 2).sum() == 4
+    # three boxes centred in cell (0, 0) with B = 2: the smallest is dropped
+    assert t.slot[2, 0, 0].all() and t.dropped == 1
+    np.testing.assert_allclose(t.boxes[2, 0, 0, 0].numpy(), [0, 0, 2, 2])
+
+
+def test_noobj_and_class_terms_analytic():
+    model = _model()
+    nb, sr, sc, k = CFG.boxes_per_cell, *CFG.grid, CFG.n_classes
+    raw = torch.zeros(1, sr, sc, 5 * nb + 2 * k)
+    raw[..., 4::5][..., :nb] = -2.0  # objectness logits of every predictor
+    empty = encode_targets([np.zeros((0, 4))], [np.zeros(0, int)], CFG)
+    terms = yolo_loss(model, raw, empty, lambda_noobj=0.5)
+    s = 1 / (1 + np.exp(2.0))
+    # Eq. 9's second term over the no-object predictors (every one here)
+    assert terms.noobj.item() == pytest.approx(0.5 * sr * sc * nb * s**2, rel=1e-5)
+    assert terms.coord.item() == 0 and terms.obj.item() == 0 and terms.cls.item() == 0
+    # one object: uniform class probabilities give (K-1)/K^2 + (1 - 1/K)^2 (Eq. 10)
+    one = encode_targets([np.array([[1.0, 1.0, 5.0, 5.0]])], [np.array([0])], CFG)
+    terms = yolo_loss(model, raw, one, lambda_noobj=0.5, target="one")
+    assert terms.cls.item() == pytest.approx((k - 1) / k**2 + (1 - 1 / k) ** 2, rel=1e-5)
+    # the responsible predictor leaves the no-object sum and enters Eq. 9's first term
+    assert terms.noobj.item() == pytest.approx(0.5 * (sr * sc * nb - 1) * s**2, rel=1e-5)
+    assert terms.obj.item() == pytest.approx((1 - s) ** 2, rel=1e-5)
+    # auxiliary frame-class cross-entropy with uniform frame logits: log K
+    assert terms.frame.item() == pytest.approx(np.log(k), rel=1e-5)
+
+
+def test_coord_term_vanishes_for_exact_box():
+    model = _model()
+    nb, k = CFG.boxes_per_cell, CFG.n_classes
+    sr, sc = CFG.grid
+    raw = torch.zeros(1, sr, sc, 5 * nb + 2 * k)
+    # logits 0: centre offset 0.5 cell, sqrt(w/W) = 1.25 * 0.5 -> w = 0.390625 * 16 = 6.25
+    half = 3.125
+    t = encode_targets([np.array([[3 - half, 3 - half, 3 + half, 3 + half]])], [np.array([0])], CFG)
+    terms = yolo_loss(model, raw, t)
+    assert terms.coord.item() == pytest.approx(0.0, abs=1e-10)
+    # shifting the true box by 0.5 taxel in x: centre offset error 0.25 cell
+    t = encode_targets(
+        [np.array([[3.5 - half, 3 - half, 3.5 + half, 3 + half]])], [np.array([0])], CFG
+    )
+    assert yolo_loss(model, raw, t).coord.item() == pytest.approx(5.0 * 0.25**2, rel=1e-5)
+    # a 9-taxel wide box: (sqrt(9/16) - 0.625)^2 on the width term (Eq. 8)
+    t = encode_targets([np.array([[-1.5, 3 - half, 7.5, 3 + half]])], [np.array([0])], CFG)
+    assert yolo_loss(model, raw, t).coord.item() == pytest.approx(
+        5.0 * (0.75 - 0.625) ** 2, rel=1e-5
+    )
+
+
+def test_torch_iou_matches_numpy():
+    from tactile_grasp.perception.nms import box_iou
+
+    rng = np.random.default_rng(0)
+    a = np.hstack([rng.uniform(0, 8, (20, 2)), rng.uniform(9, 16, (20, 2))])
+    b = np.hstack([rng.uniform(0, 8, (20, 2)), rng.uniform(9, 16, (20, 2))])
+    got = torch_box_iou(torch.tensor(a), torch.tensor(b)).numpy()
+    np.testing.assert_allclose(got, np.diag(box_iou(a, b)), atol=1e-12)
+
+
+def test_rotate90_maps_forces_and_boxes():
+    f = np.zeros((1, 16, 16, 3), np.float32)
+    f[0, 2, 5] = [0.3, 0.1, 1.0]  # taxel row 2, col 5
+    box = [np.array([[5.0, 2.0, 6.0, 3.0]])]
+    g, gb = rotate90(f, box, 1)
+    r, c = np.argwhere(g[0, ..., 2] > 0)[0]
+    # +90 deg: (x, y) -> (-y, x): column 5 -> row 5, row 2 -> column 16-1-2 = 13
+    assert (r, c) == (5, 13)
+    np.testing.assert_allclose(g[0, r, c], [-0.1, 0.3, 1.0])
+    np.testing.assert_allclose(gb[0], [[13, 5, 14, 6]])
+    # four quarter turns are the identity
+    g4, gb4 = rotate90(f, box, 4)
+    np.testing.assert_array_equal(g4, f)
+    np.testing.assert_allclose(gb4[0], box[0])
+
+
+def test_loss_decreases_on_tiny_set():
+    f, b, lab = synthetic_set(96, seed=3)
+    losses = []
+    train_detector(
+        f,
+        b,
+        lab,
+        NAMES,
+        PAD,
+        TrainConfig(epochs=6, batch_size=32, threads=1, seed=0, augment=False),
+        normal_range=0.1,
+        progress=lambda e: losses.append(e["loss"]),
+    )
+    assert len(losses) == 6
+    assert losses[-1] < 0.5 * losses[0]
+
+
+@pytest.fixture(scope="module")
+def small_detector():
+    f, b, lab = synthetic_set(400, seed=1)
+    res = train_detector(
+        f, b, lab, NAMES, PAD, TrainConfig(epochs=10, threads=1, seed=0), normal_range=0.1
+    )
+    return res.detector
+
+
+def test_trained_on_synthetic_finds_the_patches(small_detector):
+    from tactile_grasp.perception.metrics import BoxSet, evaluate_detections
+
+    f, b, lab = synthetic_set(100, seed=77)
+    dets = [d.to_boxset() for d in small_detector.detect_batch(f)]
+    m = evaluate_detections([BoxSet(x, y) for x, y in zip(b, lab)], dets, NAMES)
+    assert m.map50 > 0.8
+
+
+def test_single_and_batch_agree_and_traced_matches_eager(small_detector):
+    f, _, _ = synthetic_set(5, seed=5)
+    batch = small_detector.detect_batch(f)
+    for i in range(5):
+        one = small_detector.detect(f[i])
+        np.testing.assert_allclose(one.boxes, batch[i].boxes, atol=1e-5)
+        np.testing.assert_array_equal(one.labels, batch[i].labels)
+    with torch.inference_mode():
+        eager = small_detector.model(torch.from_numpy(f)).numpy()
+    np.testing.assert_allclose(small_detector.raw(f), eager, atol=1e-4)
+
+
+def test_nan_taxels_accepted(small_detector):
+    f, _, _ = synthetic_set(1, seed=9)
+    f[0, 3, 3] = np.nan
+    d = small_detector.detect(f[0])
+    assert np.all(np.isfinite(d.boxes))
+
+
+def test_checkpoint_roundtrip_and_mismatch(small_detector, tmp_path):
+    p = small_detector.save(tmp_path / "d.pt")
+    d2 = Detector.load(p, pad=PAD, class_names=NAMES)
+    f, _, _ = synthetic_set(3, seed=11)
+    for x in f:
+        np.testing.assert_allclose(d2.detect(x).boxes, small_detector.detect(x).boxes, atol=1e-6)
+    other_pad = {**PAD, "name": "other", "rows": 32, "cols": 32, "pitch_m": 0.5e-3}
+    with pytest.raises(CheckpointError, match="pad"):
+        Detector.load(p, pad=other_pad)
+    with pytest.raises(CheckpointError, match="classes"):
+        Detector.load(p, class_names=("a", "b", "c"))
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError):
+        Detector.load(bad)
+    torch.save({"format": "something/else"}, tmp_path / "other.pt")
+    with pytest.raises(CheckpointError, match="format"):
+        Detector.load(tmp_path / "other.pt")
+    with pytest.raises(CheckpointError, match="does not exist"):
+        Detector.load(tmp_path / "missing.pt")
+
+
+def test_wrong_frame_shape(small_detector):
+    with pytest.raises(ShapeError, match="frame") as info:
+        small_detector.detect(np.zeros((8, 8, 3)))
+    assert "(16, 16, 3)" in str(info.value)
+    with pytest.raises(ShapeError, match="frame"):
+        small_detector.detect(np.zeros((16, 16)))
+    with pytest.raises(ShapeError, match="frames"):
+        small_detector.detect_batch(np.zeros((16, 16, 3)))
+    with pytest.raises(InputError):
+        small_detector.detect(np.full((16, 16, 3), np.inf))
+
+
+def test_bad_config():
+    with pytest.raises(InputError, match="rows"):
+        ModelConfig(rows=15)
+    with pytest.raises(InputError, match="epochs"):
+        TrainConfig(epochs=0)
+    with pytest.raises(InputError):
+        yolo_loss(
+            _model(),
+            torch.zeros(1, 8, 8, 13),
+            encode_targets([np.zeros((0, 4))], [np.zeros(0, int)], CFG),
+            target="bogus",
+        )
+
+
+def test_train_command_on_cached_frames(tmp_path, capsys):
+    import json
+
+    from tactile_grasp.cli import main
+    from tactile_grasp.perception.detector.data import FrameSet
+
+    f, b, lab = synthetic_set(64, seed=2)
+    cache = FrameSet(f, tuple(b), tuple(lab), NAMES, {**PAD, "normal_range_N": 0.1}, ("x",) * 64)
+    cache.save(tmp_path / "frames.npz")
+    out = tmp_path / "det.pt"
+    rc = main(
+        [
+            "train",
+            "detector",
+            "--cache",
+            str(tmp_path / "frames.npz"),
+            "--epochs",
+            "2",
+            "--val-n",
+            "0",
+            "--threads",
+            "1",
+            "--out",
+            str(out),
+            "--no-progress",
+            "--json",
+        ]
+    )
+    assert rc == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["n_frames"] == 64 and data["epochs"] == 2
+    rec = json.loads(out.with_suffix(".json").read_text())
+    assert rec["seed"] == 0 and len(rec["history"]) == 2
+    assert Detector.load(out, class_names=NAMES).shape == (16, 16)

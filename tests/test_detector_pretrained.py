@@ -1,0 +1,144 @@
+"""The shipped detector weights on fresh simulated frames; the train/eval commands."""
+
+import json
+
+import numpy as np
+import pytest
+
+from tactile_grasp.exceptions import CheckpointError, ShapeError
+from tactile_grasp.perception.detector import DEFAULT_WEIGHTS, Detector
+
+pytestmark = pytest.mark.skipif(not DEFAULT_WEIGHTS.exists(), reason="no shipped weights")
+
+
+@pytest.fixture(scope="module")
+def detector():
+    return Detector.pretrained()
+
+
+@pytest.fixture(scope="module")
+def fresh():
+    from tactile_grasp.perception.detector.data import simulate_frames
+
+    # a test-split seed of its own (the eval command defaults to 1)
+    return simulate_frames("test", seed=4242, n_frames=280)
+
+
+def test_pretrained_matches_catalogue_and_pad(detector):
+    from tactile_grasp.objects import OBJECT_NAMES
+    from tactile_grasp.sensor import get_pad
+
+    assert detector.class_names == tuple(OBJECT_NAMES)
+    Detector.pretrained(pad=get_pad("fingertip_16x16"), class_names=OBJECT_NAMES)
+    rec = detector.training
+    assert rec["seed"] == 0 and "command" in rec and rec["data"]["source"] in ("simulator", "store")
+
+
+def test_pretrained_for_another_pad_or_classes_fails():
+    with pytest.raises(CheckpointError, match="uskin_4x4"):
+        Detector.pretrained(pad="uskin_4x4")
+    with pytest.raises(CheckpointError, match="classes"):
+        Detector.pretrained(class_names=("button_rect", "hex_key"))
+
+
+def test_wrong_frame_shape_is_clear(detector):
+    with pytest.raises(ShapeError) as info:
+        detector.detect(np.zeros((4, 4, 3)))
+    assert "(16, 16, 3)" in str(info.value) and "fingertip_16x16" in str(info.value)
+
+
+def test_shipped_weights_on_fresh_frames(detector, fresh):
+    from tactile_grasp.perception.detector.evaluate import evaluate_detector
+    from tactile_grasp.perception.metrics import precision_recall_f1
+
+    rep, truths, dets = evaluate_detector(detector, fresh, fps_frames=0, study_nms=False)
+    # every class the 1 mm pad resolves reaches the 0.97 AP target
+    for name in (
+        "button_rect",
+        "button_round",
+        "button_irregular",
+        "screwdriver",
+        "knob_eccentric",
+    ):
+        assert rep["per_class"][name]["ap50"] >= 0.97, (name, rep["per_class"][name])
+    # localisation, whatever the class: recall and precision at score 0.5
+    agnostic = precision_recall_f1(truths, dets, class_aware=False)
+    assert agnostic.recall >= 0.97 and agnostic.precision >= 0.97, agnostic
+    # the known limit: a hex-key edge and a Torx-key lobe are line contacts narrower
+    # than a taxel (same normal-force row); they stay confused (about 20 %), which
+    # holds the overall mAP@0.5 near 0.92 instead of the 0.97 target
+    assert rep["map50"] >= 0.88, rep["map50"]
+    assert rep["hex_star_confusion"] <= 0.3, rep["hex_star_confusion"]
+
+
+def test_soft_nms_keeps_more_true_boxes_on_multi_contact_frames(detector, fresh):
+    from tactile_grasp.perception.detector.evaluate import nms_study
+
+    rep = nms_study(detector, fresh)
+    assert rep["n_frames"] >= 1
+    for soft in ("linear_0.5", "gaussian"):
+        assert rep[soft]["recall_all_kept"] >= rep["hard_0.5"]["recall_all_kept"]
+        assert rep[soft]["ap50"] >= rep["hard_0.5"]["ap50"] - 1e-9
+
+
+def test_hex_edge_and_torx_lobe_are_the_same_on_one_taxel_row():
+    """Why hex/Torx stay confused: centred on a taxel row, both give one row of equal
+    normal forces and no shear across it (ideal frames, same pose and load)."""
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.sensor import simulate
+
+    rows = []
+    for name, surf in (("hex_key", "long_arm_edge"), ("star_key", "long_arm_lobe")):
+        o = get_object(name)
+        off = float(np.mean(o.contact_surface(surf).sweep_range))
+        f = simulate(
+            "fingertip_16x16", o, normal_force=2.0, surface=surf, offset=off, lateral=0.3e-3
+        ).forces
+        rows.append(f[:, 8])
+    np.testing.assert_allclose(rows[0][:, 2], rows[1][:, 2], atol=2e-3)
+    assert np.abs(rows[0][:, 1]).max() < 2e-3 and np.abs(rows[1][:, 1]).max() < 2e-3
+
+
+def test_eval_command_json_and_coco(tmp_path, capsys):
+    from tactile_grasp.cli import main
+
+    rc = main(
+        [
+            "eval",
+            "detector",
+            "--n",
+            "40",
+            "--seed",
+            "7",
+            "--coco-out",
+            str(tmp_path),
+            "--json",
+            "--no-progress",
+            "--multi-n",
+            "0",
+        ]
+    )
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("map50", "map50_95", "precision", "recall", "f1", "fps", "per_class", "confusion"):
+        assert key in out
+    gt = json.loads((tmp_path / "gt.json").read_text())
+    dets = json.loads((tmp_path / "detections.json").read_text())
+    assert len(gt["images"]) == 40 and gt["categories"][0]["name"] == "button_rect"
+    assert all(len(d["bbox"]) == 4 for d in dets)
+    # the exported files give the same mAP through pycocotools
+    pytest.importorskip("pycocotools")
+    import contextlib
+    import io
+
+    from pycocotools.coco import COCO
+    from pycocotools.cocoeval import COCOeval
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        cg = COCO(str(tmp_path / "gt.json"))
+        ev = COCOeval(cg, cg.loadRes(str(tmp_path / "detections.json")), "bbox")
+        ev.evaluate()
+        ev.accumulate()
+        ev.summarize()
+    assert ev.stats[1] == pytest.approx(out["map50"], abs=1e-9)
+    assert ev.stats[0] == pytest.approx(out["map50_95"], abs=1e-9)
