@@ -222,4 +222,88 @@ print(f"screwdriver: torsion {pt.contact.torsion * 1e3:.2f} N mm, tangential {ft
     ),
 ]
 
-NOTEBOOKS = {"01_tactile_vector_arrays": NB01, "03_grasp_wrench_space": NB03}
+NB02 = [
+    (
+        "md",
+        """
+# 02 — The tactile contact detector
+
+A compact YOLO-style CNN reads the `(16, 16, 3)` force array (plus derived channels) and
+predicts, on an 8×8 grid, boxes (centre, √w, √h), objectness and class probabilities
+(paper Eqs. 7–10); soft-NMS (paper Eq. 11) keeps overlapping contacts such as a star key's
+lobes. Here we train a tiny model for a few epochs on a small simulated sweep, then
+evaluate the shipped weights on fresh held-out frames (positions off the 2 mm training
+grid, unseen noise seeds) with COCO-style metrics.
+""",
+    ),
+    (
+        "code",
+        """
+import numpy as np, torch
+from tactile_grasp.perception.detector.data import simulate_frames
+from tactile_grasp.perception.detector.train import TrainConfig, train_detector
+from tactile_grasp.perception.detector.detector import Detector, pad_record
+
+torch.manual_seed(0)
+train = simulate_frames("train", seed=0, n_frames=240, objects=["button_round", "screwdriver", "knob_eccentric"])
+print(len(train), "training frames; classes:", train.class_names)
+res = train_detector(train.forces, train.boxes, train.labels, train.class_names, pad_record("fingertip_16x16"),
+                     TrainConfig(epochs=6, batch_size=32, threads=1, seed=0),
+                     normal_range=train.pad.get("normal_range_N", 0.5))
+print("loss per epoch:", [round(h["loss"], 3) for h in res.history], f"({res.seconds:.1f} s)")
+""",
+    ),
+    (
+        "md",
+        """
+## The shipped weights on fresh held-out frames
+
+`Detector.pretrained()` loads the weights shipped in the package (how they were trained is
+recorded next to them, `tactile_grasp/data/detector_default.md`).
+""",
+    ),
+    (
+        "code",
+        """
+from tactile_grasp.perception.detector.evaluate import evaluate_detector
+from tactile_grasp.perception.metrics import pr_curves
+det = Detector.pretrained()
+test = simulate_frames("test", seed=4242, n_frames=140)
+report, truths, dets = evaluate_detector(det, test, fps_frames=100, study_nms=False)
+print({k: round(report[k], 3) for k in ("map50", "map50_95", "precision", "recall", "f1")})
+print("AP50 per class:", {k: round(v["ap50"], 3) for k, v in report["per_class"].items()})
+""",
+    ),
+    (
+        "code",
+        """
+from IPython.display import Image
+from tactile_grasp.perception.detector.evaluate import plot_pr_curves
+plot_pr_curves(truths, dets, test.class_names, "pr.png", title="held-out PR curves (IoU 0.5)")
+Image("pr.png")
+""",
+    ),
+    (
+        "md",
+        """
+## Hard NMS against soft-NMS on a multi-contact frame
+
+A star key pressed in a valley gives two lobes whose boxes overlap; hard NMS at IoU 0.5
+can delete one of them, the linear soft-NMS of paper Eq. 11 only lowers its score.
+""",
+    ),
+    (
+        "code",
+        """
+from tactile_grasp.perception.nms import hard_nms, soft_nms
+boxes = np.array([[2.0, 6.0, 14.0, 8.0], [2.0, 7.0, 14.0, 9.0], [2.0, 12.0, 6.0, 14.0]])
+scores = np.array([0.95, 0.9, 0.6])
+h = hard_nms(boxes, scores, 0.3)
+print("hard NMS keeps", h.indices)
+s = soft_nms(boxes, scores, method="linear", nt=0.3)
+print("soft-NMS keeps", s.indices, "with scores", np.round(s.scores, 3))
+""",
+    ),
+]
+
+NOTEBOOKS = {"01_tactile_vector_arrays": NB01, "02_detector": NB02, "03_grasp_wrench_space": NB03}
