@@ -4,7 +4,10 @@ The target (issue 5): decomposition + segmentation + edges + summary of one defa
 frame (16 x 16 taxels) in <= 200 us on one core. Cases:
 
 * ``perception.perceive_edge``: :func:`perceive` on a hex key pressed on an edge
-  (two faces and a rounded corner), read through the ``default`` sensor preset;
+  (two faces and a rounded corner), read through the ``default`` sensor preset
+  (segmentation and summaries; ``Perception.edges`` is computed on first access);
+* ``perception.perceive_edge_all``: the same with ``.edges`` accessed (everything of
+  issue 5: segmentation, edges, boundary and summaries);
 * ``perception.perceive_button``: the same on a round button (top and rim fillet);
 * ``perception.perceive_synthetic_ridge``: an analytic two-face ridge with a torsion
   swirl (:mod:`tactile_grasp.perception.synthetic`);
@@ -32,12 +35,14 @@ def _frame(obj: str, **pose):
     return simulate("fingertip_16x16", obj, normal_force=3.0, sensor="default", seed=7, **pose)
 
 
-def _perceive(obj: str, **pose):
+def _perceive(obj: str, edges: bool = False, **pose):
     def setup():
         from ..perception import perceive
 
         frame = _frame(obj, **pose)
-        perceive(frame)
+        _ = perceive(frame).edges  # warm the caches (and the lazy edges path)
+        if edges:
+            return lambda: perceive(frame).edges
         return lambda: perceive(frame)
 
     return setup
@@ -89,7 +94,13 @@ def cases() -> list[BenchCase]:
             "perception.perceive_edge",
             _perceive("hex_key", surface="long_arm_edge", angle=math.radians(20.0)),
             baseline="perception.numpy_100_ops",
-            note="perceive(): hex key edge, default faults, 16x16 (target <= 200 us)",
+            note="perceive(): hex key edge, default faults, 16x16 (edges lazy)",
+        ),
+        BenchCase(
+            "perception.perceive_edge_all",
+            _perceive("hex_key", edges=True, surface="long_arm_edge", angle=math.radians(20.0)),
+            baseline="perception.numpy_100_ops",
+            note="perceive() + .edges: all of issue 5 on one frame (target <= 200 us)",
         ),
         BenchCase(
             "perception.numpy_100_ops",

@@ -35,6 +35,18 @@ class Grid:
     inv_dx: np.ndarray  # (N,) 1 / (x[right] - x[left]) [1/m] (0 on a 1-wide pad)
     inv_dy: np.ndarray  # (N,) 1 / (y[down] - y[up]) [1/m]
     ones_xy: np.ndarray  # (N, 3) columns 1, x, y
+    row: np.ndarray  # (N,) row index r
+    col: np.ndarray  # (N,) column index c
+    edge_rows: np.ndarray  # (N,) bool, first or last row
+    edge_cols: np.ndarray  # (N,) bool, first or last column
+    border_one: np.ndarray  # (2, N) rows: border (0/1), 1
+    xy: np.ndarray  # (2, N) rows x, y [m]
+    rldu: np.ndarray  # (4, N) rows right, left, down, up (clamped at the border)
+    stack_shape: tuple[int, int]  # two doubled grids stacked with a blank row between
+    low_offset: int  # flat offset of the lower doubled grid in the stack
+    node_pos_low: np.ndarray  # (N,) node_pos on the lower grid of the stack
+    link_pos_low: np.ndarray  # (P,) link_pos on the lower grid of the stack
+    nbr4: np.ndarray  # (N, 4) 4-neighbours (up, down, left, right), -1 off the pad
 
 
 @lru_cache(maxsize=16)
@@ -68,9 +80,46 @@ def grid(rows: int, cols: int, pitch: float) -> Grid:
     inv_dx = np.divide(1.0, spanx, out=np.zeros_like(spanx), where=spanx > 0)
     inv_dy = np.divide(1.0, spany, out=np.zeros_like(spany), where=spany > 0)
     ones_xy = np.stack((np.ones_like(x), x, y), axis=1)
-    for a in (inv_dx, inv_dy, ones_xy):
+    edge_rows = (r == 0) | (r == rows - 1)
+    edge_cols = (c == 0) | (c == cols - 1)
+    border_one = np.stack((border.astype(np.float64), np.ones_like(x)))
+    xy = np.stack((x, y))
+    rldu = np.stack((right, left, down, up))
+    height = 2 * rows - 1
+    low_offset = (height + 1) * width
+    node_pos_low = node_pos + low_offset
+    link_pos_low = link_pos + low_offset
+    k = np.arange(rows * cols)
+    nbr4 = np.stack(
+        (
+            np.where(r > 0, k - cols, -1),
+            np.where(r < rows - 1, k + cols, -1),
+            np.where(c > 0, k - 1, -1),
+            np.where(c < cols - 1, k + 1, -1),
+        ),
+        axis=1,
+    )
+    for a in (
+        inv_dx,
+        inv_dy,
+        ones_xy,
+        r,
+        c,
+        edge_rows,
+        edge_cols,
+        border_one,
+        nbr4,
+        xy,
+        rldu,
+        node_pos_low,
+        link_pos_low,
+    ):
         a.setflags(write=False)
     return Grid(
-        rows, cols, pitch, x, y, pi, pj, dx, dy, node_pos, link_pos, left, right, up, down,
-        border, inv_dx, inv_dy, ones_xy,
+        rows=rows, cols=cols, pitch=pitch, x=x, y=y, pair_i=pi, pair_j=pj, pair_dx=dx,
+        pair_dy=dy, node_pos=node_pos, link_pos=link_pos, left=left, right=right, up=up,
+        down=down, border=border, inv_dx=inv_dx, inv_dy=inv_dy, ones_xy=ones_xy, row=r,
+        col=c, edge_rows=edge_rows, edge_cols=edge_cols, border_one=border_one, nbr4=nbr4, xy=xy, rldu=rldu,
+        stack_shape=(2 * height + 1, width), low_offset=low_offset, node_pos_low=node_pos_low,
+        link_pos_low=link_pos_low,
     )  # fmt: skip

@@ -131,6 +131,11 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 _EMPTY2 = np.zeros((0, 2))
 
 
+def _clip(a: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """``np.clip`` without its Python-level overhead (same values, NaN propagates)."""
+    return np.minimum(np.maximum(a, lo), hi)
+
+
 def _surface_edge(seg: Segmentation, g, a: int, b: int, sel: np.ndarray, cents):
     """Line between surfaces ``a`` and ``b`` from the neighbour pairs ``sel``."""
     na = seg.normals[a].tolist()
@@ -144,11 +149,11 @@ def _surface_edge(seg: Segmentation, g, a: int, b: int, sel: np.ndarray, cents):
     dp = np.array((-(na[0] + nb[0]), -(na[1] + nb[1]), na[2] + nb[2])) / (1.0 + c)
     pi, pj = g.pair_i[sel], g.pair_j[sel]
     ff = seg.forces.reshape(-1, 3)
-    fi, fj = ff[pi], ff[pj]
-    ri = np.clip((fi @ dm) / np.maximum(fi @ dp, 1e-300), -1.0, 1.0)
-    rj = np.clip((fj @ dm) / np.maximum(fj @ dp, 1e-300), -1.0, 1.0)
+    fi, fj = ff.take(pi, axis=0), ff.take(pj, axis=0)
+    ri = _clip((fi @ dm) / np.maximum(fi @ dp, 1e-300), -1.0, 1.0)
+    rj = _clip((fj @ dm) / np.maximum(fj @ dp, 1e-300), -1.0, 1.0)
     sign = np.where(seg.labels.ravel()[pi] == a, 0.5, -0.5)
-    t = np.clip(0.5 + sign * (ri + rj), 0.0, 1.0)
+    t = _clip(0.5 + sign * (ri + rj), 0.0, 1.0)
     px = g.x[pi] + t * g.pair_dx[sel]
     py = g.y[pi] + t * g.pair_dy[sel]
     fn = seg.forces.reshape(-1, 3)[:, 2]
@@ -226,7 +231,7 @@ def _boundary(seg: Segmentation, g) -> ContactBoundary:
     valid = seg.valid_mask.ravel()
     level = seg.threshold
     fn = seg.forces.reshape(-1, 3)[:, 2]
-    truncated = bool(np.any(contact & g.border))
+    truncated = bool((contact & g.border).any())
     ci, cj = contact[g.pair_i], contact[g.pair_j]
     hit = (ci != cj) & valid[g.pair_i] & valid[g.pair_j]
     if not hit.any():
@@ -235,21 +240,20 @@ def _boundary(seg: Segmentation, g) -> ContactBoundary:
     inside_i = ci[hit]
     ins = np.where(inside_i, pi, pj)
     out = np.where(inside_i, pj, pi)
-    fi, fo = fn[ins], fn[out]
-    t = np.clip((fi - level) / np.maximum(fi - fo, 1e-300), 0.0, 1.0)
-    px = g.x[ins] + t * (g.x[out] - g.x[ins])
-    py = g.y[ins] + t * (g.y[out] - g.y[ins])
+    fi, fo = fn.take(ins), fn.take(out)
+    t = _clip((fi - level) / np.maximum(fi - fo, 1e-300), 0.0, 1.0)
+    xy_in = g.xy.take(ins, axis=1)  # (2, m) rows x, y
+    pts = xy_in + t * (g.xy.take(out, axis=1) - xy_in)
     # Outline direction: perpendicular to the fn gradient (central differences).
-    gx = (fn[g.right[ins]] - fn[g.left[ins]]) * g.inv_dx[ins]
-    gy = (fn[g.down[ins]] - fn[g.up[ins]]) * g.inv_dy[ins]
+    v = fn.take(g.rldu.take(ins, axis=1))  # fn right, left, down, up of each inside taxel
+    gx = (v[0] - v[1]) * g.inv_dx.take(ins)
+    gy = (v[2] - v[3]) * g.inv_dy.take(ins)
     ang = np.arctan2(-gx, gy)  # direction (-gy, gx) rotated; folded below
     ang = (ang + np.pi / 2) % np.pi - np.pi / 2
-    points = np.empty((px.size, 2))
-    points[:, 0], points[:, 1] = px, py
     return ContactBoundary(
-        points=points,
+        points=pts.T.copy(),
         tangent_angle=ang,
-        surface=seg.labels.ravel()[ins],
+        surface=seg.labels.ravel().take(ins),
         truncated=truncated,
         level=level,
     )
@@ -277,13 +281,13 @@ def find_edges(seg: Segmentation) -> Edges:
             hi = np.maximum(li, lj)
             code = np.where(diff, lo * k + hi, -1)
             # Unweighted label centroids orient the tilt directions.
-            m = lab >= 0
-            cnt = np.maximum(np.bincount(lab[m], minlength=k), 1)
+            lab1 = lab + 1  # bin 0: off-contact
+            cnt = np.maximum(np.bincount(lab1, minlength=k + 1)[1:], 1)
             cents = np.empty((k, 2))
-            cents[:, 0] = np.bincount(lab[m], weights=g.x[m], minlength=k) / cnt
-            cents[:, 1] = np.bincount(lab[m], weights=g.y[m], minlength=k) / cnt
-            for c in np.unique(code[diff]):
-                a, b = divmod(int(c), k)
+            cents[:, 0] = np.bincount(lab1, weights=g.x, minlength=k + 1)[1:] / cnt
+            cents[:, 1] = np.bincount(lab1, weights=g.y, minlength=k + 1)[1:] / cnt
+            for c in sorted(set(code[diff].tolist())):  # the few label pairs, in order
+                a, b = divmod(c, k)
                 edge = _surface_edge(seg, g, a, b, code == c, cents)
                 if edge is not None:
                     lines.append(edge)

@@ -322,10 +322,11 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
     scores: list[FrameScore] = []
     times = []
     for k, (frame, case, multi, straight) in enumerate(generate_frames(seed, n, noise)):
-        perceive(frame)  # warm caches for this pad
+        _ = perceive(frame).edges  # warm caches for this pad
         t0 = time.perf_counter()
         for _ in range(5):
             p = perceive(frame)
+            _ = p.edges  # the whole pipeline: edges are computed on first access
         times.append((time.perf_counter() - t0) / 5)
         scores.append(score_frame(p, frame, case, straight, multi))
         if progress:

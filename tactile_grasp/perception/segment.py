@@ -17,7 +17,8 @@ Model and assumptions:
   (``sigma_t sqrt(1/|F_i|^2 + 1/|F_j|^2)``, ``sigma_t`` the RMS shear of the unloaded
   taxels). The linked graph's connected components are found with
   :func:`scipy.ndimage.label` on a doubled grid (taxels at even pixels, links between
-  them at odd pixels): exact graph connectivity in ~20 us. Components with at least
+  them at odd pixels): exact graph connectivity; the same call labels the contact
+  regions on a second doubled grid stacked below (:func:`_label_graphs`). Components with at least
   ``min_core`` taxels are cores.
 * **Direction cores** (:func:`_direction_cores`): a narrow edge contact running
   diagonally over the grid (a hex key on its edge, two or three taxels wide) holds
@@ -51,6 +52,12 @@ Model and assumptions:
   tangential load is always available from the frame sum.
 * Invalid (NaN) taxels never enter any estimate; a NaN taxel whose 4-neighbours are
   mostly (>= 2) one surface inherits that label so that surfaces stay whole.
+
+Implementation (speed, issue 5): the frame is read once into contiguous ``(3, N)``
+rows; neighbour pairs, index tables and the stacked doubled grid are cached per pad
+shape (:mod:`._grid`); gathers use ``take`` (about ten times cheaper than fancy
+indexing on these small arrays) and per-surface sums one one-hot matrix product;
+the few per-surface scalars are plain Python floats.
 
 The per-surface scalar map is the paper's "dimensionality reduction": the normal force
 ``p = (-fx, -fy, fn) . n`` [N] per taxel (pressure ``p / pitch**2`` [Pa]).
@@ -198,7 +205,7 @@ class Segmentation:
         lab = self.labels.ravel()
         ext = np.zeros((self.n_surfaces + 1, 3))
         ext[1:] = self.normals
-        n = ext[lab + 1]
+        n = ext.take(lab + 1, axis=0)
         f_pad = self.forces.reshape(-1, 3) * _PAD
         p = self.normal_force.ravel()
         out = np.where((lab >= 0)[:, None], f_pad + p[:, None] * n, 0.0)
@@ -206,6 +213,8 @@ class Segmentation:
 
 
 _PAD = np.array([1.0, 1.0, -1.0])
+_NO = np.zeros(1, dtype=bool)  # appended so that index -1 (off the pad) reads False
+_MINUS1 = np.full(1, -1, dtype=np.intp)  # the same for labels
 
 
 @lru_cache(maxsize=64)
@@ -285,7 +294,8 @@ def segment_surfaces(
         A :class:`Segmentation`; no contact gives zero surfaces and all labels ``-1``.
     """
     f = _forces(forces)
-    pitch = check_positive("pitch", pitch, "m")
+    if not (type(pitch) is float and 0.0 < pitch < math.inf):  # fast path: a float
+        pitch = check_positive("pitch", pitch, "m")
     cos_edge, cos_merge = _options(
         edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction
     )
@@ -297,7 +307,8 @@ def segment_surfaces(
         nan = np.isnan(f.sum(axis=-1))
         f = np.where(nan[..., None], 0.0, f)
     ff = f.reshape(-1, 3)
-    fn = ff[:, 2]
+    ft = ff.T.copy()  # (3, N) contiguous rows fx, fy, fn: fast row-wise operations
+    fn = ft[2]
     peak = float(fn.max()) if fn.size else 0.0
     low = None
     if contact_threshold is None:
@@ -318,54 +329,41 @@ def segment_surfaces(
     if low is not None and low < thr:
         # Hysteresis: taxels above one noise sigma that touch a confident contact taxel
         # (one 4-neighbour growth step) are in contact too (a contact's faint rim).
-        weak = (fn > low).reshape(rows, cols)
-        grown = cf.reshape(rows, cols)
-        for _ in range(1):
-            g2 = grown.copy()
-            g2[1:] |= grown[:-1]
-            g2[:-1] |= grown[1:]
-            g2[:, 1:] |= grown[:, :-1]
-            g2[:, :-1] |= grown[:, 1:]
-            grown = g2 & (weak | grown)
-        cf = grown.ravel()
+        g = grid(rows, cols, pitch)
+        near = np.concatenate((cf, _NO)).take(g.nbr4).any(axis=1)  # a 4-neighbour in cf
+        cf = cf | ((fn > low) & near)
 
     # Unit forces (0 off-contact) and links between 4-neighbours of nearly equal
     # direction on a doubled grid; its connected components are the direction regions.
+    g = grid(rows, cols, pitch)  # cached geometry and neighbour pairs
     mag = np.sqrt(np.einsum("ij,ij->i", ff, ff))
-    u = ff * (cf / np.where(cf, mag, 1.0))[:, None]
-    uu = u.reshape(rows, cols, 3)
-    img = np.zeros((2 * rows - 1, 2 * cols - 1), dtype=bool)
-    img[::2, ::2] = cf.reshape(rows, cols)
-    dh = np.einsum("ijk,ijk->ij", uu[:, :-1], uu[:, 1:])
-    dv = np.einsum("ijk,ijk->ij", uu[:-1], uu[1:])
+    inv_mag = cf / np.where(cf, mag, 1.0)  # 1/|F| on contact taxels, 0 elsewhere
+    u = ff * inv_mag[:, None]
+    # Cosine of the angle between the directions of each 4-neighbour pair.
+    # (take: a row gather ~10x cheaper than fancy indexing at this size)
+    dots = np.einsum("ij,ij->i", u.take(g.pair_i, axis=0), u.take(g.pair_j, axis=0))
     sigma_t = _shear_noise(ff, cf) if noise_sigmas > 0.0 else 0.0
     if sigma_t > 0.0:
         # Noise-aware link: the angle may exceed edge_angle by 2 standard deviations of
         # the direction noise of the pair, sigma_t * sqrt(1/|F_i|^2 + 1/|F_j|^2) [rad].
-        inv = (cf / np.where(cf, mag, 1.0)).reshape(rows, cols) ** 2
-        tol_h = edge_angle + 2.0 * sigma_t * np.sqrt(inv[:, :-1] + inv[:, 1:])
-        tol_v = edge_angle + 2.0 * sigma_t * np.sqrt(inv[:-1] + inv[1:])
-        img[::2, 1::2] = dh > np.cos(np.minimum(tol_h, edge_angle + _MAX_EXTRA))
-        img[1::2, ::2] = dv > np.cos(np.minimum(tol_v, edge_angle + _MAX_EXTRA))
+        inv = inv_mag * inv_mag
+        tol = edge_angle + 2.0 * sigma_t * np.sqrt(inv[g.pair_i] + inv[g.pair_j])
+        linked = dots > np.cos(np.minimum(tol, edge_angle + _MAX_EXTRA))
     else:
-        img[::2, 1::2] = dh > cos_edge
-        img[1::2, ::2] = dv > cos_edge
-    lab_img, n_comp = ndimage.label(img, _CROSS)
-    comp = lab_img[::2, ::2].ravel()  # 0 off-contact
+        linked = dots > cos_edge
+    region = cf if nan is None else cf | nan.ravel()
+    comp, n_comp, reg_flat, n_reg = _label_graphs(g, cf, linked, region)
 
     n_bins = n_comp + 1
     counts = np.bincount(comp, minlength=n_bins)
-    sx = np.bincount(comp, weights=ff[:, 0], minlength=n_bins)
-    sy = np.bincount(comp, weights=ff[:, 1], minlength=n_bins)
+    sx = np.bincount(comp, weights=ft[0], minlength=n_bins)
+    sy = np.bincount(comp, weights=ft[1], minlength=n_bins)
     sz = np.bincount(comp, weights=fn, minlength=n_bins)
     ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
     ok[0] = False
-    region_mask = cf.reshape(rows, cols) if nan is None else cf.reshape(rows, cols) | nan
-    reg_img, n_reg = ndimage.label(region_mask, _CROSS)
-    reg_flat = reg_img.ravel()
     if extra_cores:
         comp, n_bins, _, counts, sx, sy, sz = _direction_cores(
-            comp, n_bins, np.flatnonzero(ok), counts, sx, sy, sz, u, ff, cf, mag, reg_flat,
+            comp, n_bins, np.flatnonzero(ok), counts, sx, sy, sz, u, ff, ft, cf, mag, reg_flat,
             sigma_t, edge_angle, min_core, min_core_fraction,
         )  # fmt: skip
         ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
@@ -381,8 +379,8 @@ def segment_surfaces(
         comp = np.where(take, n_bins + reg_flat, comp)
         n_bins += n_reg + 1
         counts = np.bincount(comp, minlength=n_bins)
-        sx = np.bincount(comp, weights=ff[:, 0], minlength=n_bins)
-        sy = np.bincount(comp, weights=ff[:, 1], minlength=n_bins)
+        sx = np.bincount(comp, weights=ft[0], minlength=n_bins)
+        sy = np.bincount(comp, weights=ft[1], minlength=n_bins)
         sz = np.bincount(comp, weights=fn, minlength=n_bins)
         ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
         ok[0] = False
@@ -391,26 +389,27 @@ def segment_surfaces(
         comp = cf.astype(np.intp)
         n_bins = 2
         counts = np.bincount(comp, minlength=2)
-        sx, sy, sz = (np.bincount(comp, weights=w, minlength=2) for w in (ff[:, 0], ff[:, 1], fn))
+        sx, sy, sz = (np.bincount(comp, weights=w, minlength=2) for w in ft)
         cores = np.array([1])
 
     # Merge cores with nearly equal normals within one contact region (strongest
     # first, greedy, tiny arrays); separate contact regions stay separate surfaces.
     comp_region = np.zeros(n_bins, dtype=np.intp)
-    comp_region[comp] = reg_img.ravel()
+    comp_region[comp] = reg_flat
     order = cores[np.argsort(-sz[cores])].tolist()
     regs = comp_region.tolist()
     # Touching test only needed when two cores share a contact region (computed once).
     reach = None
     if touching_only and len(set(regs[c] for c in order)) < len(order):
-        reach = _reach(comp.reshape(rows, cols), n_bins, cores)
-    members: list[np.ndarray] = []
+        # reach[a][b] for cores a, b in ``order`` positions (nested lists: tiny).
+        reach = _reach(comp, n_bins, cores, g).take(order, 0).take(order, 1).tolist()
+    members: list[list[int]] = []  # positions in ``order`` of each leader's cores
     cx, cy, cz = sx.tolist(), sy.tolist(), sz.tolist()
     leaders: list[tuple[float, float, float, int]] = []
     group = np.full(n_bins, -1, dtype=np.intp)
     acc: list[list[float]] = []  # summed (fx, fy, fn), taxel count
     cnt = counts.tolist()
-    for c in order:
+    for pos, c in enumerate(order):
         norm = math.sqrt(cx[c] ** 2 + cy[c] ** 2 + cz[c] ** 2)
         nc = (cx[c] / norm, cy[c] / norm, cz[c] / norm)
         # Standard error [rad] of a core's mean direction: sigma_t sqrt(n) / sum(fn).
@@ -419,7 +418,7 @@ def segment_surfaces(
         for j, (lx, ly, lz, lr) in enumerate(leaders):
             if lr != regs[c]:
                 continue
-            if reach is not None and not reach[c, members[j]].any():
+            if reach is not None and not any(reach[pos][m] for m in members[j]):
                 continue
             ang = math.acos(max(-1.0, min(1.0, lx * nc[0] + ly * nc[1] + lz * nc[2])))
             a_ = acc[j]
@@ -430,8 +429,8 @@ def segment_surfaces(
             best = len(leaders)
             leaders.append((*nc, regs[c]))
             acc.append([0.0, 0.0, 0.0, 0.0])
-            members.append(np.zeros(n_bins, dtype=bool))
-        members[best][c] = True
+            members.append([])
+        members[best].append(pos)
         group[c] = best
         a = acc[best]
         a[0] += cx[c]
@@ -452,10 +451,12 @@ def segment_surfaces(
     loose = cf & ~core
     if loose.any():
         surf_region = np.array([ld[3] for ld in leaders])
-        lr = reg_img.ravel()[loose]
-        score = np.where(lr[:, None] == surf_region[None, :], u[loose] @ nf.T, -3.0)
+        li = np.flatnonzero(loose)
+        lr = reg_flat.take(li)
+        score = np.where(lr[:, None] == surf_region[None, :], u.take(li, axis=0) @ nf.T, -3.0)
         best = np.argmax(score, axis=1)
-        lab[loose] = np.where(score[np.arange(best.size), best] > -3.0, best, -1)
+        top = score.ravel().take(np.arange(best.size) * n_surf + best)
+        lab[li] = np.where(top > -3.0, best, -1)
     if n_surf > 2 and dissolve_mixed:
         lab, nf, n_surf, mixed = _dissolve_mixed(lab, nf, u, rows, cols)
         if mixed is not None:  # dissolved taxels mix two faces: no normal estimate
@@ -465,14 +466,16 @@ def segment_surfaces(
     if n_surf > 1 and small_surface_fraction > 0.0:
         lab, nf, n_surf = _merge_small(lab, nf, fn, rows, cols, small_surface_fraction)
     core &= lab >= 0
-    nf = _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas, mixed)
+    nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed)
     ext = np.zeros((n_surf + 1, 3))
     ext[1:] = nf
-    p = np.einsum("ij,ij->i", ff, ext[lab + 1])  # = (-fx, -fy, fn) . n; 0 off-contact
+    p = np.einsum("ij,ij->i", ff, ext.take(lab + 1, axis=0))  # = (-fx, -fy, fn) . n; 0 off-contact
     totals = np.bincount(lab + 1, weights=p, minlength=n_surf + 1)[1:]
     if n_surf > 1:
-        perm = np.argsort(-totals, kind="stable")
-        if (perm != np.arange(n_surf)).any():
+        tl = totals.tolist()
+        perm_l = sorted(range(n_surf), key=lambda i: -tl[i])  # stable, decreasing
+        if perm_l != list(range(n_surf)):
+            perm = np.array(perm_l)
             inv = np.empty(n_surf + 1, dtype=np.intp)
             inv[0] = -1
             inv[perm + 1] = np.arange(n_surf)
@@ -480,7 +483,7 @@ def segment_surfaces(
             nf, totals = nf[perm], totals[perm]
     labels = lab.reshape(rows, cols)
     if nan is not None:
-        labels = _fill_invalid(labels, ~nan, n_surf)
+        labels = _fill_invalid(labels, nan, g)
     n_per = np.bincount(labels.ravel() + 1, minlength=n_surf + 1)[1:]
     normals = nf * _FLIP
     seg = Segmentation(
@@ -511,8 +514,36 @@ def segment_surfaces(
     return seg
 
 
+def _label_graphs(g, nodes: np.ndarray, linked: np.ndarray, region: np.ndarray):
+    """Connected components of the linked graph and of the contact regions.
+
+    ``nodes`` (N,) bool taxels of the linked graph, ``linked`` (P,) bool its links
+    between the 4-neighbour pairs of ``g``; ``region`` (N,) bool taxels whose
+    4-connected components are the contact regions. Returns ``(comp, n_comp,
+    reg, n_reg)``: per-taxel labels ``1..n`` (0 outside) and counts, numbered in
+    raster order exactly as :func:`scipy.ndimage.label` numbers each graph on its own.
+
+    One labelling pass does both (a label call costs ~25 us whatever its size): the
+    linked graph on the upper doubled grid (taxels at even pixels, links between them
+    at odd pixels) and the regions on the lower one, below a blank row. Components
+    are numbered in raster order, so the upper ones keep their own numbering and the
+    lower ones follow.
+    """
+    img = np.zeros(g.stack_shape[0] * g.stack_shape[1], dtype=bool)
+    img[g.node_pos] = nodes
+    img[g.link_pos] = linked
+    img[g.node_pos_low] = region
+    img[g.link_pos_low] = region.take(g.pair_i) & region.take(g.pair_j)
+    lab_img, n_all = ndimage.label(img.reshape(g.stack_shape), _CROSS)
+    lab_img = lab_img.ravel()
+    comp = lab_img.take(g.node_pos)
+    n_comp = int(lab_img[: g.low_offset].max())
+    low = lab_img.take(g.node_pos_low)
+    return comp, n_comp, np.where(low > 0, low - n_comp, 0), int(n_all) - n_comp
+
+
 def _direction_cores(
-    comp, n_bins, cores, counts, sx, sy, sz, u, ff, cf, mag, reg_flat, sigma_t,
+    comp, n_bins, cores, counts, sx, sy, sz, u, ff, ft, cf, mag, reg_flat, sigma_t,
     edge_angle, min_core, min_core_fraction,
 ):  # fmt: skip
     """Cores from direction clusters of taxels outside every linked core.
@@ -535,35 +566,37 @@ def _direction_cores(
         return comp, n_bins, cores, counts, sx, sy, sz
     idx = np.flatnonzero(free)
     noise = sigma_t / np.maximum(mag[idx], 1e-300) if sigma_t > 0 else np.zeros(idx.size)
-    ui = u[idx]
+    ui = u.take(idx, axis=0)
     if cores.size:
-        core_dirs = np.stack((sx[cores], sy[cores], sz[cores]), axis=1)
-        core_dirs /= np.sqrt(np.einsum("ij,ij->i", core_dirs, core_dirs))[:, None]
-        best_cos = (ui @ core_dirs.T).max(axis=1)
+        core_dirs = np.array((sx, sy, sz)).take(cores, axis=1)  # (3, n_cores)
+        core_dirs /= np.sqrt((core_dirs * core_dirs).sum(axis=0))
+        best_cos = (ui @ core_dirs).max(axis=1)
         cand = best_cos < np.cos(np.minimum(edge_angle + 3.0 * noise, np.pi))
     else:
         cand = np.ones(idx.size, dtype=bool)
-    fn = ff[:, 2]
+    fn = ft[2]
+    fn_idx = fn.take(idx)
     limit = min_core_fraction * float(sz[1:].sum())
-    if float(fn[idx] @ cand) < limit:  # not enough force outside the cores' directions
+    if float(fn_idx @ cand) < limit:  # not enough force outside the cores' directions
         return comp, n_bins, cores, counts, sx, sy, sz
     new_cores = []
     comp = comp.copy()
+    reg_idx = reg_flat.take(idx)
+    tol = np.cos(np.minimum(edge_angle + 2.0 * noise, np.pi / 2))
     for _ in range(4):
         if np.count_nonzero(cand) < min_core:
             break
-        seed = int(np.argmax(np.where(cand, fn[idx], -np.inf)))
+        seed = int(np.argmax(np.where(cand, fn_idx, -np.inf)))
         d = ui[seed]
-        reg = reg_flat[idx[seed]]
-        tol = np.cos(np.minimum(edge_angle + 2.0 * noise, np.pi / 2))
+        same_reg = cand & (reg_idx == reg_idx[seed])
         for _refine in range(2):
-            mem = cand & (reg_flat[idx] == reg) & (ui @ d > tol)
+            mem = same_reg & (ui @ d > tol)
             if not mem.any():
                 break
-            v = ff[idx[mem]].sum(axis=0)
+            v = ff.take(idx[mem], axis=0).sum(axis=0)
             d = v / max(float(np.sqrt(v @ v)), 1e-300)
         cand[seed] = False
-        if np.count_nonzero(mem) < min_core or float(fn[idx[mem]].sum()) < limit:
+        if np.count_nonzero(mem) < min_core or float(fn_idx[mem].sum()) < limit:
             continue
         cand &= ~mem
         comp[idx[mem]] = n_bins + len(new_cores)
@@ -572,21 +605,20 @@ def _direction_cores(
         return comp, n_bins, cores, counts, sx, sy, sz
     n_bins += len(new_cores)
     counts = np.bincount(comp, minlength=n_bins)
-    sx = np.bincount(comp, weights=ff[:, 0], minlength=n_bins)
-    sy = np.bincount(comp, weights=ff[:, 1], minlength=n_bins)
+    sx = np.bincount(comp, weights=ft[0], minlength=n_bins)
+    sy = np.bincount(comp, weights=ft[1], minlength=n_bins)
     sz = np.bincount(comp, weights=fn, minlength=n_bins)
     return comp, n_bins, np.concatenate((cores, new_cores)), counts, sx, sy, sz
 
 
-def _reach(c2: np.ndarray, n_bins: int, core_ids: np.ndarray) -> np.ndarray:
+def _reach(comp: np.ndarray, n_bins: int, core_ids: np.ndarray, g) -> np.ndarray:
     """``(n_bins, n_bins)`` bool: components touching (4-neighbours) directly or
-    through one non-core component."""
-    codes = []
-    for a_, b_ in ((c2[:, :-1], c2[:, 1:]), (c2[:-1], c2[1:])):
-        m = (a_ != b_) & (a_ > 0) & (b_ > 0)
-        codes.append(a_[m] * n_bins + b_[m])
-    t = np.bincount(np.concatenate(codes), minlength=n_bins * n_bins).reshape(n_bins, n_bins)
-    t = (t + t.T) > 0
+    through one non-core component (``comp`` flat, 0 off-contact)."""
+    a_, b_ = comp.take(g.pair_i), comp.take(g.pair_j)
+    m = (a_ != b_) & (a_ > 0) & (b_ > 0)
+    t = np.zeros((n_bins, n_bins), dtype=bool)
+    t[a_[m], b_[m]] = True
+    t |= t.T
     noncore = np.ones(n_bins)
     noncore[core_ids] = 0.0
     tf = t.astype(np.float64)
@@ -599,11 +631,11 @@ def _shear_noise(ff: np.ndarray, cf: np.ndarray) -> float:
     n = int(np.count_nonzero(off))
     if n < 8:
         return 0.0
-    t = ff[off, :2]
+    t = ff[:, :2].take(np.flatnonzero(off), axis=0)
     return math.sqrt(float(np.einsum("ij,ij->", t, t)) / (2 * n))
 
 
-def _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas, mixed=None):
+def _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed=None):
     """Final normals: conforming part separated from a uniform frictional shear.
 
     Per surface, on its core taxels that touch no other surface (a taxel next to an
@@ -619,18 +651,16 @@ def _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas, mixed=None):
     the force-weighted mean ``sum(fx, fy) / sum(fn)``.
     """
     k = nf.shape[0]
-    ll = lab.reshape(rows, cols)
-    keep = core.reshape(rows, cols).copy()
     if k > 1:
-        for a_, b_, horiz in ((ll[:, :-1], ll[:, 1:], True), (ll[:-1], ll[1:], False)):
-            cut = (a_ != b_) & (a_ >= 0) & (b_ >= 0)
-            if horiz:
-                keep[:, :-1] &= ~cut
-                keep[:, 1:] &= ~cut
-            else:
-                keep[:-1] &= ~cut
-                keep[1:] &= ~cut
-    kl = np.where(keep.ravel(), lab, -1)
+        g = grid(rows, cols, 1.0)  # neighbour pairs only (pitch-independent)
+        li, lj = lab[g.pair_i], lab[g.pair_j]
+        cut = (li != lj) & (li >= 0) & (lj >= 0)
+        keep = core.copy()
+        keep[g.pair_i[cut]] = False
+        keep[g.pair_j[cut]] = False
+    else:
+        keep = core
+    kl = np.where(keep, lab, -1)
     # A surface with few such taxels (a strip one or two taxels wide along an edge,
     # every taxel touching the other face; a core broken up by noise) takes all its
     # taxels instead: the mean over the whole strip averages the noise and a torsion's
@@ -644,16 +674,16 @@ def _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas, mixed=None):
         if mixed is not None:
             use &= ~mixed
         kl = np.where(use, lab, kl)
-    fn = ff[:, 2]
-    # Per-surface sums of 1, fn, fx, fy, fn fx, fn fy, fn^2, fx^2, fy^2 (one product).
-    q = np.empty((kl.size, 9))
-    q[:, 0] = 1.0
-    q[:, 1] = fn
-    q[:, 2:4] = ff[:, :2]
-    q[:, 4:7] = ff * fn[:, None]
-    q[:, 7:9] = ff[:, :2] * ff[:, :2]
+    # Per-surface sums of 1, fn, fx, fy, fn fx, fn fy, fn^2, fx^2, fy^2 (one product;
+    # ``ft`` holds the rows fx, fy, fn).
+    q = np.empty((9, kl.size))
+    q[0] = 1.0
+    q[1] = ft[2]
+    q[2:4] = ft[:2]
+    np.multiply(ft, ft[2], out=q[4:7])
+    np.multiply(ft[:2], ft[:2], out=q[7:9])
     onehot = (kl == np.arange(k)[:, None]).astype(np.float64)
-    n0, sfn, sfx, sfy, sfnfx, sfnfy, sfn2, sfx2, sfy2 = (onehot @ q).T
+    n0, sfn, sfx, sfy, sfnfx, sfnfy, sfn2, sfx2, sfy2 = (q @ onehot.T).tolist()
     out = nf.copy()
     for j in range(k):
         if n0[j] < 1 or sfn[j] <= 0:
@@ -673,8 +703,8 @@ def _refine_normals(lab, core, ff, nf, rows, cols, shear_sigmas, mixed=None):
                 se2 = s2 * (1.0 / n + mfn * mfn / (n * var))
                 if qx * qx + qy * qy > shear_sigmas**2 * 2.0 * se2:
                     gx, gy = bx, by
-        v = np.array((gx, gy, 1.0))
-        out[j] = v / math.sqrt(gx * gx + gy * gy + 1.0)
+        nrm = math.sqrt(gx * gx + gy * gy + 1.0)
+        out[j] = (gx / nrm, gy / nrm, 1.0 / nrm)
     return out
 
 
@@ -745,7 +775,8 @@ def _dissolve_mixed(lab, nf, u, rows, cols):
                 continue
             idx = np.flatnonzero(m.ravel())
             mixed[idx] = True
-            lab[idx] = np.where(u[idx] @ nf[a_] >= u[idx] @ nf[b_], a_, b_)
+            ui = u.take(idx, axis=0)
+            lab[idx] = np.where(ui @ nf[a_] >= ui @ nf[b_], a_, b_)
             ll = lab.reshape(rows, cols)
             adj = _adjacency(ll, k, diagonal=False)
             changed = True
@@ -797,29 +828,24 @@ def _valid(nan, rows: int, cols: int) -> np.ndarray:
     return np.ones((rows, cols), dtype=bool) if nan is None else ~nan
 
 
-def _fill_invalid(labels: np.ndarray, valid: np.ndarray, n_surf: int) -> np.ndarray:
+def _fill_invalid(labels: np.ndarray, nan: np.ndarray, g) -> np.ndarray:
     """Give an invalid taxel the label held by >= 2 of its 4-neighbours (majority).
 
-    A plain loop over the (few) invalid taxels: faster than array code at this size.
+    Ties go to the label met first in the order up, down, left, right. ``nan`` is the
+    ``(rows, cols)`` mask of invalid taxels, ``g`` the cached grid geometry.
     """
-    rows, cols = labels.shape
-    bad = np.flatnonzero(~valid.ravel()).tolist()
-    flat = labels.ravel().tolist()
-    out = labels.copy()
-    of = out.ravel()
-    for i in bad:
-        r, c = divmod(i, cols)
-        votes: dict[int, int] = {}
-        for rr, cc in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
-            if 0 <= rr < rows and 0 <= cc < cols:
-                lab = flat[rr * cols + cc]
-                if lab >= 0:
-                    votes[lab] = votes.get(lab, 0) + 1
-        if votes:
-            best = max(votes, key=votes.__getitem__)
-            if votes[best] >= 2:
-                of[i] = best
-    return out
+    bad = np.flatnonzero(nan)
+    flat = labels.ravel()
+    # Neighbour labels (m, 4); index -1 (off the pad) reads the appended label -1.
+    lv = np.concatenate((flat, _MINUS1)).take(g.nbr4.take(bad, axis=0))
+    # votes[t, i]: how many of the 4 neighbours share the label of neighbour i.
+    votes = ((lv[:, :, None] == lv[:, None, :]) & (lv[:, None, :] >= 0)).sum(axis=2)
+    first = np.argmax(votes, axis=1)  # first neighbour of the most voted label
+    out = flat.copy()
+    out[bad] = np.where(
+        votes.max(axis=1) >= 2, lv.ravel().take(4 * np.arange(bad.size) + first), flat[bad]
+    )
+    return out.reshape(labels.shape)
 
 
 def _empty(f: np.ndarray, nan, thr: float, pitch: float) -> Segmentation:

@@ -86,64 +86,72 @@ class ContactSummary:
 
 
 def _summaries(seg: Segmentation) -> list[ContactSummary]:
-    """Summaries of every surface, then of the whole contact (label -1)."""
+    """Summaries of every surface, then of the whole contact (label -1).
+
+    All per-taxel sums come from one one-hot matrix product; the few per-surface
+    scalars are then evaluated in plain Python floats (same IEEE operations as the
+    array code; ``atan2`` and ``hypot`` stay numpy's).
+    """
     k = seg.n_surfaces
     rows, cols = seg.labels.shape
     g = grid(rows, cols, seg.pitch)
     lab = seg.labels.ravel()
-    f = seg.forces.reshape(-1, 3)
     w = np.maximum(seg.normal_force.ravel(), 0.0)
-    # Per-taxel quantities (columns), summed per surface with one one-hot product:
-    # w, w x, w y | w x x, w x y | w y y | fx, fy, fn | moments about the origin.
-    q = np.empty((lab.size, 12))
-    q[:, 0:3] = g.ones_xy * w[:, None]
-    q[:, 3:5] = g.ones_xy[:, 1:] * q[:, 1:2]
-    q[:, 5] = q[:, 2] * g.y
-    q[:, 6:9] = f
-    q[:, 9:11] = g.ones_xy[:, 2:0:-1] * f[:, 2:3]
-    q[:, 9] = -q[:, 9]
-    q[:, 11] = g.x * f[:, 1] - g.y * f[:, 0]
+    # Per-taxel quantities (rows), summed per surface with one one-hot product:
+    # w, w x, w y | w x x, w x y | w y y | fx, fy, fn | moments about the origin |
+    # on the pad border, 1 (taxel counts).
+    q = np.empty((14, lab.size))
+    q[0] = w
+    np.multiply(g.xy, w, out=q[1:3])
+    np.multiply(g.xy, q[1], out=q[3:5])
+    np.multiply(q[2], g.y, out=q[5])
+    q[6:9] = seg.forces.reshape(-1, 3).T
+    fx, fy, fn = q[6], q[7], q[8]
+    np.multiply(g.y, fn, out=q[9])
+    np.negative(q[9], out=q[9])
+    np.multiply(g.x, fn, out=q[10])
+    np.subtract(g.x * fy, g.y * fx, out=q[11])
+    q[12:14] = g.border_one
     onehot = (lab == np.arange(k)[:, None]).astype(np.float64)
-    raw = np.empty((12, k + 1))
-    raw[:, :k] = (onehot @ q).T
+    raw = np.empty((14, k + 1))
+    raw[:, :k] = q @ onehot.T
     raw[:, k] = raw[:, :k].sum(axis=1)
-    wsum = raw[0]
-    safe = np.where(wsum > 0, wsum, 1.0)
-    cx, cy = raw[1] / safe, raw[2] / safe
-    sxx = raw[3] / safe - cx * cx
-    sxy = raw[4] / safe - cx * cy
-    syy = raw[5] / safe - cy * cy
-    theta = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
-    theta = np.where(theta <= -np.pi / 2 + 1e-15, np.pi / 2, theta)
-    half = np.hypot(0.5 * (sxx - syy), sxy)
-    mean = 0.5 * (sxx + syy)
-    elong = (mean + half) > 4.0 * np.maximum(mean - half, 1e-30)
+    rl = raw.tolist()
+    wsum = rl[0]
+    safe = [v if v > 0 else 1.0 for v in wsum]
+    cx = [a / b for a, b in zip(rl[1], safe)]
+    cy = [a / b for a, b in zip(rl[2], safe)]
+    sxx = [a / b - c * c for a, b, c in zip(rl[3], safe, cx)]
+    sxy = [a / b - c * d for a, b, c, d in zip(rl[4], safe, cx, cy)]
+    syy = [a / b - c * c for a, b, c in zip(rl[5], safe, cy)]
+    two = np.array((sxy, [a - b for a, b in zip(sxx, syy)]))  # 2 sxy / 2, sxx - syy
+    theta = (0.5 * np.arctan2(2.0 * two[0], two[1])).tolist()
+    theta = [np.pi / 2 if t <= -np.pi / 2 + 1e-15 else t for t in theta]
+    half = np.hypot(0.5 * two[1], two[0]).tolist()
+    mean = [0.5 * (a + b) for a, b in zip(sxx, syy)]
     # Only contacts cut by the pad border (a tool crossing the pad): for a contact
     # inside the pad the moments are unbiased, and the centres of an ellipse's chords
     # lie on a conjugate diameter rather than on its axis.
-    at_border = np.zeros(k + 1, dtype=bool)
-    on_border = (lab >= 0) & g.border
-    if on_border.any():
-        at_border[:k] = np.bincount(lab[on_border], minlength=k)[:k] > 0
-        at_border[k] = True
-    elong &= at_border
-    elong[:k] &= k == 1  # per surface only for a single surface (it is the contact)
-    if elong.any():
+    elong = [
+        (m + h) > 4.0 * max(m - h, 1e-30) and nb > 0 and (j == k or k == 1)
+        for j, (m, h, nb) in enumerate(zip(mean, half, rl[12]))
+    ]
+    if any(elong):
         theta = _centre_line(seg, g, lab, w, k, theta, elong)
     tot = raw[6:9].T  # (k+1, 3) summed (fx, fy, fn)
     total_dir = tot[k] * _FLIP
     normals = np.empty((k + 1, 3))
     normals[:k] = seg.normals
     normals[k] = total_dir / max(float(np.sqrt(total_dir @ total_dir)), 1e-300)
-    # Moments about the pad origin of F_pad = (fx, fy, -fn) at (x, y, 0), shifted to the
-    # centroid c = (cx, cy, 0): M_c = M_o - c x F_pad.
-    mcx = raw[9] + cy * tot[:, 2]
-    mcy = raw[10] - cx * tot[:, 2]
-    mcz = raw[11] - (cx * tot[:, 1] - cy * tot[:, 0])
-    torsion = mcx * normals[:, 0] + mcy * normals[:, 1] + mcz * normals[:, 2]
-    counts = [s.n_taxels for s in seg.surfaces]
-    counts.append(int(np.count_nonzero(seg.labels >= 0)))
+    nl = normals.tolist()
+    counts = [int(round(v)) for v in rl[13]]
     area_unit = seg.pitch * seg.pitch
+    # The small per-summary arrays, built in one call each (rows are handed out).
+    cos_sin = [(math.cos(t), math.sin(t)) for t in theta]
+    cents = np.array((cx, cy)).T
+    axes = np.array([[[c, -s_], [s_, c]] for c, s_ in cos_sin])
+    moments = np.array([(m + h, max(m - h, 0.0)) for m, h in zip(mean, half)])
+    totals = tot.copy()
     out = []
     for j in range(k + 1):
         proj = counts[j] * area_unit
@@ -166,22 +174,27 @@ def _summaries(seg: Segmentation) -> list[ContactSummary]:
                 )  # fmt: skip
             )
             continue
-        th = float(theta[j])
-        c, s_ = math.cos(th), math.sin(th)
+        # Moments about the pad origin of F_pad = (fx, fy, -fn) at (x, y, 0), shifted
+        # to the centroid c = (cx, cy, 0): M_c = M_o - c x F_pad.
+        fx, fy, fz = rl[6][j], rl[7][j], rl[8][j]
+        mcx = rl[9][j] + cy[j] * fz
+        mcy = rl[10][j] - cx[j] * fz
+        mcz = rl[11][j] - (cx[j] * fy - cy[j] * fx)
+        n = nl[j]
         out.append(
             ContactSummary(
                 label=j if j < k else -1,
                 n_taxels=counts[j],
                 projected_area=proj,
-                area=proj / max(float(normals[j, 2]), 1e-12),
-                centroid=np.array([cx[j], cy[j]]),
-                orientation=th,
-                principal_axes=np.array([[c, -s_], [s_, c]]),
-                principal_moments=np.array([mean[j] + half[j], max(mean[j] - half[j], 0.0)]),
+                area=proj / max(n[2], 1e-12),
+                centroid=cents[j],
+                orientation=float(theta[j]),
+                principal_axes=axes[j],
+                principal_moments=moments[j],
                 normal=normals[j],
-                total_force=tot[j].copy(),
-                normal_force=float(wsum[j]),
-                torsion=float(torsion[j]),
+                total_force=totals[j],
+                normal_force=wsum[j],
+                torsion=mcx * n[0] + mcy * n[1] + mcz * n[2],
             )
         )
     return out
@@ -196,23 +209,23 @@ def _centre_line(seg, g, lab, w, k, theta, elong):
     y) lies on the axis, so a weighted least-squares line through these centres gives
     the orientation. Cross-sections touching the pad border across the axis (cut
     open) are left out. Used when the moment ratio exceeds 4 (elongation 2) and the
-    contact reaches the pad border.
+    contact reaches the pad border. ``theta`` and ``elong`` are lists (one per group).
     """
     rows, cols = seg.labels.shape
-    r_idx, c_idx = np.divmod(np.arange(rows * cols), cols)
-    out = theta.copy()
-    on = lab >= 0
-    for j in np.flatnonzero(elong).tolist():
+    out = list(theta)
+    for j in [i for i, e in enumerate(elong) if e]:
         if j == k and k == 1 and elong[0]:
             out[k] = out[0]  # one surface: the whole contact is the same taxel set
             continue
-        m = on if j == k else lab == j
+        m = lab >= 0 if j == k else lab == j
         along_x = abs(math.cos(theta[j])) >= abs(math.sin(theta[j]))
-        sl, n_sl, pos, across = (c_idx, cols, g.x, g.y) if along_x else (r_idx, rows, g.y, g.x)
-        edge = (r_idx == 0) | (r_idx == rows - 1) if along_x else (c_idx == 0) | (c_idx == cols - 1)
+        if along_x:
+            sl, n_sl, pos, across, edge = g.col, cols, g.x, g.y, g.edge_rows
+        else:
+            sl, n_sl, pos, across, edge = g.row, rows, g.y, g.x, g.edge_cols
         ww = np.where(m, w, 0.0)
         wsl = np.bincount(sl, weights=ww, minlength=n_sl)
-        cut = np.bincount(sl, weights=(m & edge).astype(float), minlength=n_sl) > 0
+        cut = np.bincount(sl[m & edge], minlength=n_sl) > 0
         okm = (wsl > 0) & ~cut
         if np.count_nonzero(okm) < 3:
             continue

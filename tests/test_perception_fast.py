@@ -1,0 +1,135 @@
+"""The fast paths of the perception pipeline give the results of the plain algorithms.
+
+Each vectorised shortcut is checked against a straightforward reference: the lazy
+``Perception.edges`` against an eager :func:`find_edges`, the one-pass labelling of
+both graphs against two :func:`scipy.ndimage.label` calls, the vectorised majority
+fill of invalid taxels against a per-taxel loop, and the cached neighbour tables
+against explicit index arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from tactile_grasp.perception import find_edges, perceive, segment_surfaces
+from tactile_grasp.perception._grid import grid
+from tactile_grasp.perception.segment import _fill_invalid, _label_graphs
+from tactile_grasp.sensor import simulate
+
+_CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, np.ndarray):
+        return a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
+    if isinstance(a, float):
+        return a == b or (math.isnan(a) and math.isnan(b))
+    return a == b
+
+
+@pytest.mark.parametrize(
+    ("obj", "pose"),
+    [
+        ("hex_key", {"surface": "long_arm_edge", "angle": math.radians(20.0)}),
+        ("star_key", {"surface": "long_arm_valley", "angle": 0.4}),
+        ("button_round", {"surface": "top"}),
+    ],
+)
+def test_lazy_edges_equal_eager_find_edges(obj, pose):
+    frame = simulate("fingertip_16x16", obj, normal_force=3.0, sensor="default", seed=3, **pose)
+    per = perceive(frame)
+    assert "edges" not in per.__dict__  # not computed yet
+    eager = find_edges(segment_surfaces(frame.forces, frame.pad.pitch))
+    lazy = per.edges
+    assert per.edges is lazy  # computed once, then kept
+    assert len(lazy.lines) == len(eager.lines)
+    for la, ea in zip(lazy.lines, eager.lines):
+        for name in la.__dataclass_fields__:
+            assert _same(getattr(la, name), getattr(ea, name)), name
+    for name in lazy.boundary.__dataclass_fields__:
+        assert _same(getattr(lazy.boundary, name), getattr(eager.boundary, name)), name
+
+
+def test_explicit_edges_argument_is_kept():
+    from tactile_grasp.perception import Perception
+
+    seg = segment_surfaces(np.zeros((4, 4, 3)), 1e-3)
+    per = Perception(segmentation=seg, edges=None, surfaces=(), contact=None)
+    assert per.edges is None  # the planner's "no edges" perception stays as built
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_one_pass_labelling_matches_two_label_calls(seed):
+    rng = np.random.default_rng(seed)
+    rows, cols = (16, 16) if seed < 3 else (7, 11)
+    g = grid(rows, cols, 1e-3)
+    nodes = rng.random(rows * cols) < 0.6
+    region = nodes | (rng.random(rows * cols) < 0.1)
+    linked = (rng.random(g.pair_i.size) < 0.7) & nodes[g.pair_i] & nodes[g.pair_j]
+    comp, n_comp, reg, n_reg = _label_graphs(g, nodes, linked, region)
+    img = np.zeros((2 * rows - 1, 2 * cols - 1), dtype=bool)
+    img.ravel()[g.node_pos] = nodes
+    img.ravel()[g.link_pos] = linked
+    ref_img, ref_n = ndimage.label(img, _CROSS)
+    ref_reg, ref_nreg = ndimage.label(region.reshape(rows, cols), _CROSS)
+    assert n_comp == ref_n and n_reg == ref_nreg
+    np.testing.assert_array_equal(comp, ref_img.ravel()[g.node_pos])
+    np.testing.assert_array_equal(reg, ref_reg.ravel())
+
+
+def _fill_reference(labels: np.ndarray, invalid: np.ndarray) -> np.ndarray:
+    """Per-taxel majority of the 4-neighbours (>= 2 votes, first met wins ties)."""
+    rows, cols = labels.shape
+    out = labels.copy()
+    for r, c in zip(*np.nonzero(invalid)):
+        votes: dict[int, int] = {}
+        for rr, cc in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+            if 0 <= rr < rows and 0 <= cc < cols and labels[rr, cc] >= 0:
+                votes[int(labels[rr, cc])] = votes.get(int(labels[rr, cc]), 0) + 1
+        if votes:
+            best = max(votes, key=votes.__getitem__)
+            if votes[best] >= 2:
+                out[r, c] = best
+    return out
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_fill_invalid_matches_per_taxel_majority(seed):
+    rng = np.random.default_rng(100 + seed)
+    rows, cols = (16, 16) if seed % 2 else (5, 9)
+    labels = rng.integers(-1, 3, size=(rows, cols)).astype(np.intp)
+    invalid = rng.random((rows, cols)) < 0.3
+    labels[invalid] = -1
+    out = _fill_invalid(labels, invalid, grid(rows, cols, 1e-3))
+    np.testing.assert_array_equal(out, _fill_reference(labels, invalid))
+
+
+def test_fill_invalid_tie_goes_to_the_first_neighbour():
+    # Up and down say 1, left and right say 2: a 2-2 tie, "up" is met first.
+    labels = np.array([[-1, 1, -1], [2, -1, 2], [-1, 1, -1]], dtype=np.intp)
+    invalid = np.zeros((3, 3), dtype=bool)
+    invalid[1, 1] = True
+    assert _fill_invalid(labels, invalid, grid(3, 3, 1e-3))[1, 1] == 1
+    labels[0, 1] = labels[2, 1] = -1  # only left and right: label 2
+    assert _fill_invalid(labels, invalid, grid(3, 3, 1e-3))[1, 1] == 2
+
+
+def test_neighbour_table_matches_index_arithmetic():
+    rows, cols = 4, 6
+    g = grid(rows, cols, 2e-3)
+    for k in range(rows * cols):
+        r, c = divmod(k, cols)
+        want = [
+            k - cols if r > 0 else -1,
+            k + cols if r < rows - 1 else -1,
+            k - 1 if c > 0 else -1,
+            k + 1 if c < cols - 1 else -1,
+        ]
+        assert g.nbr4[k].tolist() == want
+        assert g.row[k] == r and g.col[k] == c
+    np.testing.assert_array_equal(g.xy[0], g.x)
+    np.testing.assert_array_equal(g.border_one[0], g.border.astype(float))
