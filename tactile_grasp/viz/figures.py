@@ -165,26 +165,44 @@ def plot_convergence(trials, path: str | None = None):
     """Closed loop: |COG offset| against re-grasp and grip force against time.
 
     Args:
-        trials: :class:`~tactile_grasp.sim.TrialResult` s whose ``history`` holds
-            ``"regrasp_offset"`` [m] (true offset after each grasp, first = initial)
-            and ``"t"`` [s] with ``"grip_force"`` [N].
+        trials: :class:`~tactile_grasp.sim.TrialResult` s of the tool task: their
+            ``metrics["regrasp_log"]`` holds the true offset after each grasp (the first
+            is the initial grasp) and their ``history`` the per-cycle ``t`` [s],
+            ``grip`` [N] and ``offset_true`` / ``offset_est`` [m].
+        path: PNG to write (None: return the figure).
     """
     plt = _plt()
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(14, 4))
     for tr in trials:
         h = tr.history
-        off = np.abs(np.asarray(h["regrasp_offset"], float)) * 1e3
-        a1.plot(np.arange(len(off)), off, marker="o", label=f"{tr.object_name} seed {tr.seed}")
-        if "t" in h and "grip_force" in h:
-            a2.plot(h["t"], h["grip_force"], lw=1)
+        log = tr.metrics.get("regrasp_log") or []
+        off = np.abs([e["offset_true"] for e in log]) * 1e3
+        label = f"{tr.object_name} seed {tr.seed}"
+        a1.plot(np.arange(len(off)), off, marker="o", label=label)
+        if "t" in h and "grip" in h:
+            a2.plot(h["t"], h["grip"], lw=1)
+        if "t" in h and "offset_true" in h and "offset_est" in h:
+            # magnitudes: the estimate's sign is along the pad's view of the axis, the
+            # truth's along the object's own axis
+            (line,) = a3.plot(h["t"], np.abs(h["offset_true"]) * 1e3, lw=1)
+            est = np.abs(np.asarray(h["offset_est"], float)) * 1e3
+            std = np.asarray(h.get("offset_std", np.zeros(len(est))), float)
+            # not observable yet (unloaded pads: lever arm 0/0) or implausible
+            est[~(np.isfinite(std) & (std < 0.01) & (np.abs(est) < 150.0))] = np.nan
+            a3.plot(h["t"], est, lw=1, ls="--", color=line.get_color())
     a1.axhline(2.0, color="r", ls="--", lw=1, label="2 mm target")
     a1.set_xlabel("grasp (0 = initial)")
     a1.set_ylabel("|COG offset| [mm]")
-    a1.set_yscale("symlog", linthresh=1.0)
+    a1.set_ylim(bottom=0.0)
+    a1.xaxis.set_major_locator(plt.MaxNLocator(integer=True))
     a1.grid(alpha=0.3)
     a1.legend(fontsize=7)
     a2.set_xlabel("time [s]")
     a2.set_ylabel("grip force per pad [N]")
     a2.grid(alpha=0.3)
+    a3.set_xlabel("time [s]")
+    a3.set_ylabel("|COG offset| [mm]")
+    a3.set_title("true (solid) and estimated (dashed)", fontsize=9)
+    a3.grid(alpha=0.3)
     fig.tight_layout()
     return _save(fig, path)
