@@ -1,4 +1,4 @@
-"""Planning: fingertip placement on the object (casadi/IPOPT) and, later, the planner."""
+"""Planning: fingertip placement on the object (casadi/IPOPT) and the GraspPlanner."""
 
 from .placement import (
     CylinderSurface,
@@ -8,8 +8,30 @@ from .placement import (
     PlacementWeights,
     plan_placement,
 )
+from .planner import (
+    ACTIONS,
+    DEFAULT_GRAVITY_IN_HAND,
+    Decision,
+    DecisionContext,
+    GraspEstimate,
+    GraspPlanner,
+    LeverArmEstimator,
+    PlanStep,
+    PlanTargets,
+    StabilityCheck,
+)
 
 __all__ = [
+    "ACTIONS",
+    "DEFAULT_GRAVITY_IN_HAND",
+    "Decision",
+    "DecisionContext",
+    "GraspEstimate",
+    "GraspPlanner",
+    "LeverArmEstimator",
+    "PlanStep",
+    "PlanTargets",
+    "StabilityCheck",
     "CylinderSurface",
     "PlacementOptimizer",
     "PlacementProblem",

@@ -1,0 +1,1431 @@
+"""GraspPlanner: the Python planning API of the closed loop.
+
+One call, :meth:`GraspPlanner.step`, runs a whole perceive → estimate → QP cycle on
+the latest tactile frames and returns a frozen :class:`PlanStep`:
+
+1. **detect** — the tactile detector (``Detector.pretrained()``, loaded lazily) names
+   the object on the first contact and after each re-grasp (then the friction
+   coefficient comes from the catalogue); the vector-array pipeline
+   (:func:`~tactile_grasp.perception.perceive`) summarises every pad's contact patch
+   (centroid, principal axis, area, normal, force, torsion) on every cycle. Frames
+   are first temperature-compensated with the pads' calibrations when given. A
+   dropped frame (``None``) reuses that pad's last perception, marked stale.
+2. **estimate** — the :class:`LeverArmEstimator` (or any object with ``update`` and
+   ``reset``) fuses the patches into a :class:`GraspEstimate`: the mass (the task's
+   prior fused with the measured load), the tool axis from the patches' principal
+   axes, and the COG offset along that axis from the lever arm ``torsion / load``.
+3. **QP** — the task's contacts (soft fingers, ``gamma = (3 pi/16) mu a``) and its task
+   wrench set go through the warm-started :class:`~tactile_grasp.grasp.ContactForceQP`
+   (friction pyramids, torsion limits, normal-force bounds); the worst wrench sets the
+   grip force needed, which is multiplied by a safety factor; the contact wrenches
+   map to joint torques ``tau = sum J_i^T w_i`` (the map of :meth:`Hand.joint_torques`,
+   at the contact points, with the Jacobians kept while ``q`` does not change).
+4. **check** — force closure and Ferrari–Canny ε (recomputed when the contacts move,
+   cached otherwise), friction and torsion margins, torque-limit ratio.
+5. **decide** — the task may choose the action (:meth:`~tactile_grasp.tasks.base.Task.decide`);
+   otherwise the default policy: ``abort`` when the contact is lost (drop) or no
+   admissible grip exists and no re-grasp can help; ``squeeze`` on slip (grip x
+   ``slip_squeeze``) or while the QP has no admissible forces yet (grip doubled per
+   cycle up to the limit: the patch, hence the torsion limit, grows with it); ``regrasp``
+   (fingertip placement toward the estimated COG with the casadi/IPOPT
+   :class:`~tactile_grasp.planning.placement.PlacementOptimizer`, IK as a fallback)
+   when the converged estimate puts the grasp farther than ``recentre_tolerance``
+   from the COG or the grip it needs exceeds the limit; ``hold`` otherwise.
+
+Frames: everything is in the hand base frame; the grasp analysis uses the base
+frame's axes with the origin at the estimated COG (:mod:`tactile_grasp.tasks.base`).
+
+Assumptions: quasi-static grasps (the load on the fingers balances gravity and the
+external disturbance); the hand knows gravity in its base frame; two-pad pinch of a
+bar-like object for the built-in estimator (the COG lies on the bar axis; its
+offset across the axis along the pinch axis has no lever arm about that axis and is
+not observed); one Coulomb friction coefficient per object.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .._checks import as_array, check_name, check_positive, check_range
+from ..exceptions import (
+    CheckpointError,
+    InputError,
+    OptionalDependencyError,
+    SolverError,
+)
+
+__all__ = [
+    "ACTIONS",
+    "Decision",
+    "DecisionContext",
+    "GraspEstimate",
+    "LeverArmEstimator",
+    "StabilityCheck",
+    "PlanTargets",
+    "PlanStep",
+    "GraspPlanner",
+    "DEFAULT_GRAVITY_IN_HAND",
+]
+
+#: Gravity in the hand base frame when the gripper points down (fingers along +z of
+#: the base, which faces the floor) [m/s^2].
+DEFAULT_GRAVITY_IN_HAND = (0.0, 0.0, 9.80665)
+
+
+#: pad preset -> the shipped detector (None when its weights are missing or unusable)
+_PRETRAINED: dict[str, Any] = {}
+
+
+def _frozen(a: Any) -> np.ndarray:
+    out = np.array(a, dtype=float, copy=True)
+    out.flags.writeable = False
+    return out
+
+
+#: Every action a planner step can return.
+ACTIONS = (
+    "hold",  # keep the grasp, grip force from the QP
+    "squeeze",  # raise the grip force (slip or too little margin)
+    "regrasp",  # move the fingertips to new targets (placement toward the COG)
+    "recentre",  # move a single pad over the target (button)
+    "press",  # push along the pad normal (button)
+    "turn",  # rotate the grasp about an axis (knob)
+    "lift",  # lift the object (tool, after the first squeeze)
+    "release",  # open: the task is done
+    "abort",  # give up with a reason (infeasible, dropped, out of re-grasps)
+)
+
+
+# ============================================================================ task hooks
+
+
+@dataclass(frozen=True)
+class DecisionContext:
+    """What :meth:`Task.decide` sees on one planner step (all SI, grasp frame).
+
+    Attributes:
+        t: time [s].
+        step: index of this planner step (0 first).
+        q: current hand configuration [rad or m].
+        estimate: the planner's current object estimate (:class:`GraspEstimate`).
+        contacts: contacts used in the QP (may be empty without contact).
+        forces: the :class:`~tactile_grasp.grasp.ForceSolution` of the worst task
+            wrench (None without contacts).
+        grip_required: normal force per pad the QP needs [N] (NaN when infeasible).
+        grip_command: the grip force the default policy would command [N].
+        quality: the planner's :class:`StabilityCheck`
+            checks (closure, ε, margins, torque limits).
+        regrasps: re-grasps already executed.
+        slipping: the planner detected slip on this step.
+        in_contact: pad name -> whether that pad touches the object.
+        default_action: the action the default policy chose.
+        default_reason: its reason.
+    """
+
+    t: float
+    step: int
+    q: np.ndarray
+    estimate: Any
+    contacts: tuple
+    forces: Any
+    grip_required: float
+    grip_command: float
+    quality: Any
+    regrasps: int
+    slipping: bool
+    in_contact: Mapping[str, bool]
+    default_action: str
+    default_reason: str
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A task's answer to :meth:`Task.decide`.
+
+    Attributes:
+        action: one of :data:`ACTIONS`.
+        reason: a short human-readable reason (shown in the trial log).
+        grip_force: grip/press force command per pad [N] (None: keep the default).
+        q_target: joint target [rad or m] (None: none).
+        pad_targets: pad name -> target position of the pad origin, hand base frame
+            [m] (None: none).
+        data: task-specific numbers (kept in ``PlanStep.targets.data``).
+    """
+
+    action: str
+    reason: str = ""
+    grip_force: float | None = None
+    q_target: np.ndarray | None = None
+    pad_targets: Mapping[str, np.ndarray] | None = None
+    data: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        check_name("action", self.action, ACTIONS)
+
+
+# ============================================================================ estimate
+
+
+@dataclass(frozen=True)
+class GraspEstimate:
+    """The planner's belief about the grasped object (hand base frame, SI units).
+
+    Attributes:
+        t: time of the last fused frame [s].
+        n_frames: frames fused since the last reset (re-grasp).
+        in_contact: whether every needed pad touches the object.
+        mass: estimated mass [kg] (from the measured load; the prior before lift).
+        gravity_in_hand: gravity vector [m/s^2], (3,).
+        load_in_hand: the estimated weight ``mass * g`` the fingers carry [N], (3,).
+        grasp_point_in_hand: centre of the pads' contact centroids [m], (3,).
+        pinch_axis_in_hand: unit vector from the second pad toward the first (from the
+            pads' normals, hand kinematics).
+        axis_in_hand: unit tool axis (principal axis of the patches) [-], (3,).
+        cog_offset: signed COG position along ``axis_in_hand`` from the grasp point [m].
+        cog_offset_std: standard error of ``cog_offset`` [m] (inf before 2 frames).
+        cog_in_hand: ``grasp_point + cog_offset * axis`` [m], (3,).
+        tilt: angle of the axis from the horizontal, in the pad plane [rad].
+        object_name: the detector's object class, or None.
+        mu: friction coefficient in use (dimensionless).
+        lever_samples: number of frames whose lever arm was usable (load above noise).
+        converged: ``n_frames >= min_frames`` and ``cog_offset_std`` at most
+            ``max(tolerance, relative_tolerance * |cog_offset|)``.
+        pinch_width: distance between the two pad planes [m].
+    """
+
+    t: float
+    n_frames: int
+    in_contact: bool
+    mass: float
+    gravity_in_hand: np.ndarray
+    load_in_hand: np.ndarray
+    grasp_point_in_hand: np.ndarray
+    pinch_axis_in_hand: np.ndarray
+    axis_in_hand: np.ndarray
+    cog_offset: float
+    cog_offset_std: float
+    cog_in_hand: np.ndarray
+    tilt: float
+    object_name: str | None
+    mu: float
+    lever_samples: int = 0
+    converged: bool = False
+    pinch_width: float = math.nan
+
+    def as_dict(self) -> dict:
+        """JSON-friendly summary (SI units)."""
+        return {
+            "t_s": self.t,
+            "n_frames": self.n_frames,
+            "in_contact": self.in_contact,
+            "mass_kg": self.mass,
+            "cog_offset_m": self.cog_offset,
+            "cog_offset_std_m": self.cog_offset_std,
+            "cog_in_hand_m": self.cog_in_hand.tolist(),
+            "axis_in_hand": self.axis_in_hand.tolist(),
+            "tilt_rad": self.tilt,
+            "object_name": self.object_name,
+            "mu": self.mu,
+            "converged": self.converged,
+        }
+
+
+def _perceive_no_edges(forces: np.ndarray, pitch: float):
+    """:func:`~tactile_grasp.perception.perceive` without the edge finder (edges=None).
+
+    Args:
+        forces: (rows, cols, 3) frame forces (fx, fy, fn) [N], NaN for invalid taxels.
+        pitch: taxel pitch [m].
+    """
+    from ..perception import Perception, segment_surfaces, summarize_all
+
+    seg = segment_surfaces(forces, pitch)
+    surfaces, contact = summarize_all(seg)
+    return Perception(segmentation=seg, edges=None, surfaces=surfaces, contact=contact)
+
+
+def _same_contacts(old, new, tol: float) -> bool:
+    """Whether two contact tuples agree within ``tol`` [m] (and 1 % on gamma)."""
+    if len(old) != len(new):
+        return False
+    for a, b in zip(old, new):
+        if a.model != b.model or abs(a.mu - b.mu) > 1e-12:
+            return False
+        if (
+            np.max(np.abs(a.position - b.position)) > tol
+            or np.max(np.abs(a.normal - b.normal)) > 1e-3
+        ):
+            return False
+        ga, gb = a.torsion_coefficient or 0.0, b.torsion_coefficient or 0.0
+        if abs(ga - gb) > 0.01 * max(ga, gb):
+            return False
+    return True
+
+
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross costs ~20 us of dispatch per call)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+def _grow(mask: np.ndarray) -> np.ndarray:
+    """4-neighbour dilation of a boolean taxel mask."""
+    out = mask.copy()
+    out[1:] |= mask[:-1]
+    out[:-1] |= mask[1:]
+    out[:, 1:] |= mask[:, :-1]
+    out[:, :-1] |= mask[:, 1:]
+    return out
+
+
+def _neighbour_sum(a: np.ndarray) -> np.ndarray:
+    """Sum of the 4-neighbours of every taxel (zero beyond the border)."""
+    out = np.zeros_like(a)
+    out[1:] += a[:-1]
+    out[:-1] += a[1:]
+    out[:, 1:] += a[:, :-1]
+    out[:, :-1] += a[:, 1:]
+    return out
+
+
+def _patch_load(seg, dilate: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Force and moment (about the pad origin) the object applies to a pad, pad frame.
+
+    Sums ``F_pad = (fx, fy, -fn)`` over the contact taxels dilated by ``dilate`` taxels
+    (the rim carries shear but little pressure). An invalid (dead) taxel with at least
+    two contact taxels among its 4-neighbours is taken as in contact and filled with
+    their mean (interpolation along a line contact); other invalid taxels count zero.
+
+    Returns:
+        ((3,) force [N], (3,) moment [N m]) in pad axes.
+    """
+    contact = seg.contact_mask
+    valid = seg.valid_mask
+    f = np.where(valid[..., None], np.asarray(seg.forces, dtype=float), 0.0)
+    cf = contact.astype(float)
+    n_contact = _neighbour_sum(cf)
+    dead_in = ~valid & (n_contact >= 2.0)
+    if dead_in.any():
+        fill = _neighbour_sum(f * cf[..., None]) / np.maximum(n_contact, 1.0)[..., None]
+        f[dead_in] = fill[dead_in]
+    mask = contact | dead_in
+    for _ in range(int(dilate)):
+        mask = _grow(mask)
+    rows, cols = mask.shape
+    pitch = seg.pitch
+    ri, ci = np.nonzero(mask)
+    xs = (ci - 0.5 * (cols - 1)) * pitch
+    ys = (ri - 0.5 * (rows - 1)) * pitch
+    fm = f[ri, ci]
+    fx, fy, fn = fm[:, 0], fm[:, 1], -fm[:, 2]
+    force = np.array([fx.sum(), fy.sum(), fn.sum()])
+    # r x F with r = (x, y, 0)
+    moment = np.array([(ys * fn).sum(), -(xs * fn).sum(), (xs * fy - ys * fx).sum()])
+    return force, moment
+
+
+class LeverArmEstimator:
+    """Recursive COG estimate of a bar pinched between two pads.
+
+    Model (quasi-static, per frame k): the pads carry the object's weight ``W = m g``,
+    so the moment about the grasp point ``c`` (the centre of the two patches) of the
+    loads the object applies to the pads, along the pinch axis ``e``, is
+    ``M_k = sum_i ((o_i - c) x F_i + M_i) . e`` (pad origins ``o_i``, summed taxel
+    forces ``F_i`` and their moments ``M_i`` about ``o_i``, hand frame). Gravity acts
+    at ``c + s a`` on the bar axis ``a``, so ``M = s m ((a x g) . e)``: the lever arm
+    is the torsion over the tangential load (DESIGN: lever arm = torsion / load).
+
+    The state does not move while the object is held, so the estimator averages
+    ``M_k`` over the frames since the last reset and divides by the weight term; the
+    standard error of ``s`` is the frames' spread of ``M`` over sqrt(n) (the sensor
+    noise dominates it) plus the relative mass uncertainty. The mass fuses the prior
+    (the catalogue mass, relative standard deviation ``mass_prior_std``) with the
+    measured load along gravity, frame by frame (a scalar Kalman update whose frame
+    variance is the measured spread). Noise on the light keys' summed load (tens of
+    mN against a weight of 0.15-0.2 N) is why the weight, not the per-frame load,
+    divides the moment. The axis ``a`` is the mean of the patches' principal axes
+    (sign-aligned, projected into the pad plane), from elongated patches only
+    (elongation > 1.3); without one it is the horizontal across the pinch.
+
+    Args:
+        gravity_in_hand: gravity [m/s^2], (3,).
+        mass_prior: prior mass [kg] (> 0), e.g. the catalogue mass.
+        mass_prior_std: relative standard deviation of the prior [-] (> 0).
+        min_frames: frames before the estimate may converge (>= 2).
+        tolerance: standard error at which it has converged [m] ...
+        relative_tolerance: ... or this fraction of ``|cog_offset|`` when larger (a
+            far-off grasp needs no sub-millimetre estimate to be re-planned) [-].
+        min_load_fraction: frames whose load along gravity is below this fraction of
+            the prior weight are not fused (0: off; the planner's ``begin_estimate``
+            discards the lift's frames instead, since a light key's summed load can be
+            biased by tens of percent where the pad wraps a lobe and taxels are dead).
+        load_bias: systematic uncertainty of the measured load, as a fraction of the
+            weight, kept in its variance however many frames are averaged [-].
+        max_load_deviation: frames whose summed load (in the pad plane) differs from
+            the mean of the frames fused so far by more than this fraction of the
+            weight plus four frame standard deviations are not fused (a disturbance
+            acts) [-].
+        load_noise: smallest frame standard deviation assumed for that test [N].
+        dilate: taxels added around each contact patch when summing the loads.
+    """
+
+    def __init__(
+        self,
+        gravity_in_hand: Any = DEFAULT_GRAVITY_IN_HAND,
+        mass_prior: float = 0.05,
+        *,
+        mass_prior_std: float = 0.05,
+        min_frames: int = 12,
+        tolerance: float = 3e-4,
+        relative_tolerance: float = 0.1,
+        min_load_fraction: float = 0.0,
+        load_bias: float = 0.1,
+        max_load_deviation: float = 0.3,
+        load_noise: float = 0.02,
+        dilate: int = 1,
+    ) -> None:
+        self.gravity = as_array("gravity_in_hand", gravity_in_hand, (3,))
+        if not np.linalg.norm(self.gravity) > 0:
+            raise InputError("gravity_in_hand", gravity_in_hand, "a non-zero vector in m/s^2")
+        self.mass_prior = check_positive("mass_prior", mass_prior, "kg")
+        self.mass_prior_std = check_positive("mass_prior_std", mass_prior_std)
+        if int(min_frames) != min_frames or min_frames < 2:
+            raise InputError("min_frames", min_frames, "an integer >= 2")
+        self.min_frames = int(min_frames)
+        self.tolerance = check_positive("tolerance", tolerance, "m")
+        self.relative_tolerance = check_range("relative_tolerance", relative_tolerance, 0.0, 1.0)
+        self.max_load_deviation = check_positive("max_load_deviation", max_load_deviation)
+        self.load_noise = check_positive("load_noise", load_noise, "N")
+        self.load_bias = check_range("load_bias", load_bias, 0.0, 10.0)
+        self.min_load_fraction = check_range("min_load_fraction", min_load_fraction, 0.0, 1.0)
+        if int(dilate) != dilate or dilate < 0:
+            raise InputError("dilate", dilate, "an integer >= 0")
+        self.dilate = int(dilate)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the fused frames (after a re-grasp the grasp point has moved)."""
+        self._n = 0
+        self._sum_m = 0.0
+        self._sum_mm = 0.0
+        self._load_n = 0
+        self._sum_f = np.zeros(3)
+        self._sum_w = 0.0
+        self._sum_ww = 0.0
+        self._axis_sum = np.zeros(3)
+        self._axis_ref: np.ndarray | None = None
+        self._last: GraspEstimate | None = None
+
+    def update(
+        self,
+        perceptions: Mapping[str, Any],
+        pad_poses: Mapping[str, Any],
+        t: float,
+        *,
+        stale: Mapping[str, bool] | None = None,
+        object_name: str | None = None,
+        mu: float = 0.5,
+    ) -> GraspEstimate:
+        """Fuse one cycle's patches.
+
+        Args:
+            perceptions: pad -> :class:`~tactile_grasp.perception.Perception` or None.
+            pad_poses: pad -> :class:`~tactile_grasp.hand.Pose` (hand base frame).
+            t: time [s].
+            stale: pad -> True when its perception was reused (dropped frame); a
+                cycle with a stale pad is not fused.
+            object_name: the detector's object class, if any.
+            mu: friction coefficient in use.
+        """
+        names = [n for n, p in perceptions.items() if p is not None and p.contact is not None]
+        if len(names) < 2:
+            return self._estimate(t, False, object_name, mu, None, None)
+        names = names[:2]
+        self._width = None
+        centroids, forces, moments, origins = [], [], [], []
+        for name in names:
+            per = perceptions[name]
+            c = per.contact
+            pose = pad_poses[name]
+            rot = pose.rotation
+            centroids.append(pose.position + rot @ np.array([c.centroid[0], c.centroid[1], 0.0]))
+            f_pad, m_pad = _patch_load(per.segmentation, self.dilate)
+            forces.append(rot @ f_pad)
+            moments.append(rot @ m_pad)
+            origins.append(pose.position)
+            if c.elongation > 1.3:
+                ang = c.orientation
+                self._add_axis(rot @ np.array([math.cos(ang), math.sin(ang), 0.0]), None)
+        centre = 0.5 * (centroids[0] + centroids[1])
+        # the pinch axis from the kinematics (the pads' normals), not from the noisy
+        # centroids: 0.3 mm of centroid noise across a 5 mm key would tilt it by 3 deg
+        n1, n2 = pad_poses[names[0]].normal, pad_poses[names[1]].normal
+        e = n2 - n1
+        e = e / max(float(np.linalg.norm(e)), 1e-12)
+        self._width = abs(float((origins[0] - origins[1]) @ e))
+        if self._axis_ref is not None:
+            self._axis_sum -= (self._axis_sum @ e) * e
+        fresh = not (stale and any(stale.get(n, False) for n in names))
+        if fresh:
+            g = self.gravity
+            gh = g / np.linalg.norm(g)
+            f_tot = forces[0] + forces[1]
+            w_meas = float(f_tot @ gh)  # load along gravity [N]
+            weight = self._mass()[0] * float(np.linalg.norm(g))
+            ok_load = self.min_load_fraction <= 0.0 or (
+                w_meas >= self.min_load_fraction * self.mass_prior * float(np.linalg.norm(g))
+            )
+            ok_dev = True
+            if self._n >= 3:
+                # a disturbance shows as a jump of the load from the frames fused so far
+                d_load = f_tot - self._sum_f / self._n
+                dev = float(np.linalg.norm(d_load - (d_load @ e) * e))  # in the pad plane
+                spread = max(self._load_spread(), self.load_noise)
+                ok_dev = dev <= self.max_load_deviation * weight + 4.0 * spread
+            if ok_load and ok_dev:
+                m_tot = sum(_cross3(o - centre, f) + m for o, f, m in zip(origins, forces, moments))
+                m_e = float(m_tot @ e)
+                self._n += 1
+                self._sum_m += m_e
+                self._sum_mm += m_e * m_e
+                self._load_n += 1
+                self._sum_f = self._sum_f + f_tot
+                self._sum_w += w_meas
+                self._sum_ww += w_meas * w_meas
+        return self._estimate(t, True, object_name, mu, centre, e)
+
+    def _add_axis(self, a: np.ndarray, e: np.ndarray | None) -> None:
+        na = float(np.linalg.norm(a))
+        if na < 1e-9:
+            return
+        a = a / na
+        if self._axis_ref is None:
+            self._axis_ref = a.copy()
+        self._axis_sum += a if a @ self._axis_ref >= 0 else -a
+
+    def _load_spread(self) -> float:
+        """Frame standard deviation of the load along gravity [N] (0 before 3 frames)."""
+        n = self._load_n
+        if n < 3:
+            return 0.0
+        mean_w = self._sum_w / n
+        return math.sqrt(max(self._sum_ww / n - mean_w**2, 0.0) * n / (n - 1))
+
+    def _mass(self) -> tuple[float, float]:
+        """Posterior mass and its standard deviation [kg]."""
+        g = float(np.linalg.norm(self.gravity))
+        m0 = self.mass_prior
+        v0 = (self.mass_prior_std * m0) ** 2
+        n = self._load_n
+        if n < 2:
+            return m0, math.sqrt(v0)
+        mean_w = self._sum_w / n
+        var_w = max(self._sum_ww / n - mean_w**2, 1e-12) * n / (n - 1)
+        # variance of the mean measured mass: noise over n frames plus a systematic part
+        v_meas = var_w / g**2 / n + (self.load_bias * mean_w / g) ** 2 + 1e-30
+        m = (m0 / v0 + (mean_w / g) / v_meas) / (1.0 / v0 + 1.0 / v_meas)
+        return m, math.sqrt(1.0 / (1.0 / v0 + 1.0 / v_meas))
+
+    def _estimate(self, t, in_contact, object_name, mu, centre, e) -> GraspEstimate:
+        g = self.gravity
+        last = self._last
+        if centre is None:
+            if last is not None:
+                from dataclasses import replace
+
+                est = replace(
+                    last,
+                    t=float(t),
+                    in_contact=False,
+                    object_name=object_name or last.object_name,
+                    mu=float(mu),
+                    converged=False,
+                )
+            else:
+                z = _frozen(np.zeros(3))
+                est = GraspEstimate(
+                    t=float(t),
+                    n_frames=0,
+                    in_contact=False,
+                    mass=self.mass_prior,
+                    gravity_in_hand=_frozen(g),
+                    load_in_hand=z,
+                    grasp_point_in_hand=z,
+                    pinch_axis_in_hand=z,
+                    axis_in_hand=z,
+                    cog_offset=0.0,
+                    cog_offset_std=math.inf,
+                    cog_in_hand=z,
+                    tilt=0.0,
+                    object_name=object_name,
+                    mu=float(mu),
+                )
+            self._last = est
+            return est
+        if self._axis_ref is not None and np.linalg.norm(self._axis_sum) > 1e-9:
+            a = self._axis_sum / np.linalg.norm(self._axis_sum)
+        else:  # no elongated patch yet: the horizontal direction across the pinch
+            a = _cross3(e, g)
+            a = a / max(float(np.linalg.norm(a)), 1e-12)
+        mass, mass_std = self._mass()
+        den = mass * float(_cross3(a, g) @ e)  # [N]: M = s * den
+        n = self._n
+        if n >= 1 and abs(den) > 1e-12:
+            m_mean = self._sum_m / n
+            s = m_mean / den
+            if n >= 2:
+                var_m = max(self._sum_mm / n - m_mean**2, 0.0) * n / (n - 1)
+                std = math.hypot(math.sqrt(var_m / n) / abs(den), s * mass_std / mass)
+            else:
+                std = math.inf
+        else:
+            s, std = 0.0, math.inf
+        gh = g / np.linalg.norm(g)
+        tilt = math.asin(float(np.clip(a @ gh, -1.0, 1.0)))
+        width = self._width if self._width is not None else math.nan
+        est = GraspEstimate(
+            t=float(t),
+            n_frames=n,
+            in_contact=bool(in_contact),
+            mass=float(mass),
+            gravity_in_hand=_frozen(g),
+            load_in_hand=_frozen(mass * g),
+            grasp_point_in_hand=_frozen(centre),
+            pinch_axis_in_hand=_frozen(e),
+            axis_in_hand=_frozen(a),
+            cog_offset=float(s),
+            cog_offset_std=float(std),
+            cog_in_hand=_frozen(centre + s * a),
+            tilt=float(tilt),
+            object_name=object_name,
+            mu=float(mu),
+            lever_samples=n,
+            converged=bool(
+                n >= self.min_frames
+                and std <= max(self.tolerance, self.relative_tolerance * abs(s))
+            ),
+            pinch_width=float(width),
+        )
+        self._last = est
+        return est
+
+
+# ============================================================================ results
+
+
+@dataclass(frozen=True)
+class StabilityCheck:
+    """Stability of the current grasp (step 4).
+
+    Attributes:
+        qp_ok: the contact-force QP found admissible forces for every task wrench
+            within the normal-force limits.
+        force_closure: the contacts are in force closure (soft fingers).
+        epsilon: Ferrari–Canny ε (dimensionless, torques over ``torque_scale``).
+        min_friction_margin: smallest pyramid margin over contacts and wrenches [N].
+        min_torsion_margin: smallest ``gamma f_n - |M|`` [N m].
+        torque_ratio: largest ``|tau_j| / tau_max,j`` over the joints [-].
+        torque_ok: ``torque_ratio <= 1``.
+        grip_required: largest normal force per pad the QP needs [N] (NaN if none).
+        binding: the binding constraints when the QP is infeasible.
+    """
+
+    qp_ok: bool
+    force_closure: bool
+    epsilon: float
+    min_friction_margin: float
+    min_torsion_margin: float
+    torque_ratio: float
+    torque_ok: bool
+    grip_required: float
+    binding: tuple[str, ...] = ()
+
+    @property
+    def stable(self) -> bool:
+        """QP feasible, force closure and torques within limits."""
+        return self.qp_ok and self.force_closure and self.torque_ok
+
+
+@dataclass(frozen=True)
+class PlanTargets:
+    """Where the hand should go (step 5).
+
+    Attributes:
+        q: joint target [rad or m], (nq,), or None.
+        pad_targets: pad -> target of the pad origin in the hand base frame [m].
+        method: ``"placement"`` (casadi/IPOPT), ``"ik"`` (fallback), or the task's.
+        shift_in_hand: planned motion of the grasp centre [m], (3,).
+        placement: the :class:`~tactile_grasp.planning.placement.PlacementResult`.
+        data: task-specific numbers.
+    """
+
+    q: np.ndarray | None
+    pad_targets: Mapping[str, np.ndarray]
+    method: str
+    shift_in_hand: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    placement: Any = None
+    data: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PlanStep:
+    """The outcome of one :meth:`GraspPlanner.step`.
+
+    Attributes:
+        t: time [s].
+        action: one of :data:`ACTIONS`.
+        reason: why (human readable).
+        grip_force: commanded normal force per pad [N].
+        detections: pad -> detector output (``Detections``) when the detector ran.
+        perceptions: pad -> :class:`~tactile_grasp.perception.Perception` or None.
+        stale: pad -> True when its frame was dropped and the last one reused.
+        estimate: the :class:`GraspEstimate` (or the task estimator's estimate).
+        contacts: the QP's contacts (grasp frame: base axes at the estimated COG).
+        forces: the :class:`~tactile_grasp.grasp.ForceSolution` of the worst wrench.
+        torques: joint efforts for those forces [N m or N], (nv,), or None.
+        quality: :class:`StabilityCheck`.
+        targets: :class:`PlanTargets` for ``regrasp``/``recentre``/..., else None.
+        slipping: slip was detected on this step.
+        timings: seconds per stage: ``detect``, ``perceive``, ``estimate``, ``qp``,
+            ``check``, ``replan``, ``total``; ``cycle`` = total minus replan and
+            detection (the perceive → estimate → QP loop).
+    """
+
+    t: float
+    action: str
+    reason: str
+    grip_force: float
+    detections: Mapping[str, Any]
+    perceptions: Mapping[str, Any]
+    stale: Mapping[str, bool]
+    estimate: Any
+    contacts: tuple
+    forces: Any
+    torques: np.ndarray | None
+    quality: StabilityCheck
+    targets: PlanTargets | None
+    slipping: bool
+    timings: Mapping[str, float]
+
+
+# ============================================================================ planner
+
+
+class GraspPlanner:
+    """Closed-loop grasp planner (module docstring).
+
+    Args:
+        hand: the :class:`~tactile_grasp.hand.Hand`.
+        task: a :class:`~tactile_grasp.tasks.base.Task`.
+        detector: a ``Detector``; ``None`` loads ``Detector.pretrained()`` on first use
+            (the planner runs without it when no weights are shipped).
+        use_detector: run the detector at all.
+        estimator: object with ``update(perceptions, pad_poses, t, *, stale,
+            object_name, mu)`` and ``reset()``; default :class:`LeverArmEstimator` with
+            the task object's catalogue mass as prior.
+        calibrations: pad -> :class:`~tactile_grasp.sensor.Calibration` for
+            temperature/offset compensation of the measured frames.
+        gravity_in_hand: gravity in the hand base frame [m/s^2], (3,).
+        objective: QP objective, ``"min_norm"`` or ``"max_margin"``.
+        n_edges: friction-pyramid edges.
+        safety_factor: grip command over the QP's required grip (>= 1).
+        slip_squeeze: grip multiplier on a detected slip (>= 1).
+        recentre_tolerance: |estimated COG offset| that triggers a re-grasp [m].
+        max_regrasps: re-grasps allowed before the planner holds or aborts.
+        uncertainty_sigmas: the task wrench set is widened by the COG moved by this
+            many standard errors along the axis.
+        torque_scale: length dividing torques in ε [m].
+        slip_index: a patch is taken as slipping when its load index
+            ``|f_t| / (mu f_n) + |M| / (gamma f_n)`` reaches this value [-] (the
+            linear interaction of the friction and torsion limits is 1; the brush
+            model of the pad holds up to about 2, so 1.5 flags incipient slip).
+        quality_refresh_steps: force closure and ε (a qhull hull, ~7 ms) are
+            recomputed at least every this many steps ...
+        perceive_edges: run the perception's edge finder (the button task needs the
+            cap's edges; the pinch does not, which saves ~15 % of perception).
+        contact_tolerance: the QP keeps its contacts while none moves by more than
+            this [m] (and no normal turns or patch changes by ~1 %), which saves the
+            solver's matrix update on a held grasp.
+        qp_wrenches: the QP is solved for this many task wrenches per cycle, the
+            hardest by the load index ``|f| / mu + |tau| / gamma`` (torque about the
+            contacts' centre); the grip follows the worst of them.
+        slip_distance: both patches moving this far the same way between frames is a
+            slip [m].
+        slip_angle: both patches turning this far about the pinch axis is a pivot
+            [rad].
+        infeasible_patience: consecutive infeasible QPs at the grip limit before the
+            planner aborts (a single noisy frame must not end a trial).
+        quality_refresh_distance: ... or when a contact moves by more than this
+            relative to the contacts' centre [m] (or its normal turns by ~0.05 rad).
+    """
+
+    def __init__(
+        self,
+        hand,
+        task,
+        *,
+        detector: Any = None,
+        use_detector: bool = True,
+        estimator: Any = None,
+        calibrations: Mapping[str, Any] | None = None,
+        gravity_in_hand: Any = DEFAULT_GRAVITY_IN_HAND,
+        objective: str = "min_norm",
+        n_edges: int = 8,
+        safety_factor: float = 1.5,
+        slip_squeeze: float = 1.3,
+        recentre_tolerance: float = 1e-3,
+        max_regrasps: int = 3,
+        uncertainty_sigmas: float = 2.0,
+        torque_scale: float = 0.01,
+        slip_index: float = 1.5,
+        quality_refresh_steps: int = 25,
+        quality_refresh_distance: float = 2e-3,
+        qp_wrenches: int = 1,
+        perceive_edges: bool = True,
+        contact_tolerance: float = 1e-4,
+        slip_distance: float = 6e-4,
+        slip_angle: float = np.deg2rad(3.0),
+        infeasible_patience: int = 5,
+    ) -> None:
+        from ..grasp import OBJECTIVES
+
+        self.hand = hand
+        self.task = task
+        self.pads = tuple(task.pads or hand.pad_names)
+        for p in self.pads:
+            check_name("pads", p, hand.pad_names)
+        self.objective = check_name("objective", objective, OBJECTIVES)
+        self.n_edges = int(n_edges)
+        self.safety_factor = check_range("safety_factor", safety_factor, 1.0, 100.0)
+        self.slip_squeeze = check_range("slip_squeeze", slip_squeeze, 1.0, 10.0)
+        self.recentre_tolerance = check_positive("recentre_tolerance", recentre_tolerance, "m")
+        if int(max_regrasps) != max_regrasps or max_regrasps < 0:
+            raise InputError("max_regrasps", max_regrasps, "an integer >= 0")
+        self.max_regrasps = int(max_regrasps)
+        self.uncertainty_sigmas = check_range("uncertainty_sigmas", uncertainty_sigmas, 0.0, 10.0)
+        self.torque_scale = check_positive("torque_scale", torque_scale, "m")
+        self.slip_index = check_positive("slip_index", slip_index)
+        self.quality_refresh_steps = max(int(quality_refresh_steps), 1)
+        if int(qp_wrenches) != qp_wrenches or qp_wrenches < 1:
+            raise InputError("qp_wrenches", qp_wrenches, "an integer >= 1")
+        self.qp_wrenches = int(qp_wrenches)
+        self.perceive_edges = bool(perceive_edges)
+        self.contact_tolerance = check_positive("contact_tolerance", contact_tolerance, "m")
+        self._kin_cache: tuple | None = None
+        self._comp_cache: dict[str, tuple] = {}
+        self._qp_contacts: tuple | None = None
+        self.slip_distance = check_positive("slip_distance", slip_distance, "m")
+        self.slip_angle = check_positive("slip_angle", slip_angle, "rad")
+        if int(infeasible_patience) != infeasible_patience or infeasible_patience < 1:
+            raise InputError("infeasible_patience", infeasible_patience, "an integer >= 1")
+        self.infeasible_patience = int(infeasible_patience)
+        # normals compare at 0.05 rad per quality_refresh_distance
+        self._normal_scale = float(quality_refresh_distance) / 0.05
+        self.quality_refresh_distance = check_positive(
+            "quality_refresh_distance", quality_refresh_distance, "m"
+        )
+        self.gravity_in_hand = as_array("gravity_in_hand", gravity_in_hand, (3,))
+        self.calibrations = dict(calibrations or {})
+        self.use_detector = bool(use_detector)
+        self._detector = detector
+        self._detector_failed = False
+        self.estimator = estimator or LeverArmEstimator(
+            self.gravity_in_hand, mass_prior=float(getattr(task, "mass", task.object.mass))
+        )
+        self._placement = None
+        self._qp = None
+        self._qp_key = None
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Forget everything about the current grasp (a new trial)."""
+        self.estimator.reset()
+        self.regrasps = 0
+        self.slips = 0
+        self.steps = 0
+        self._last_perception: dict[str, Any] = {}
+        self._was_in_contact = False
+        self._need_detect = True
+        self._object_name: str | None = None
+        self._mu = float(self.task.mu)
+        self._grip = float(self.task.grip_min)
+        self._quality_cache: tuple | None = None
+        self._last_centroids: dict[str, tuple] = {}
+        self._infeasible_count = 0
+        self._last_estimate = None
+        self._cog_prior: float | None = None
+        self._hopeless = ""
+
+    def begin_estimate(self) -> None:
+        """Discard the frames fused so far: call once the object is fully lifted (the
+        frames taken while the support still carried part of it bias the lever arm)."""
+        self.estimator.reset()
+
+    def regrasp_done(self) -> None:
+        """Tell the planner that its re-grasp targets were executed (new contacts).
+
+        The new grasp starts from the smallest grip, and until the estimator has
+        re-converged the COG is taken within ``2 sigma + 8 % of the move + 1 mm`` of
+        the grasp (the previous estimate's standard error, its relative bias on the
+        light keys, the execution error) instead of the task's full uncertainty.
+        """
+        last = self._last_estimate
+        cap = float(getattr(self.task, "cog_uncertainty", 0.04))
+        if last is not None and math.isfinite(last.cog_offset_std):
+            prior = 2.0 * last.cog_offset_std + 0.08 * abs(last.cog_offset) + 1e-3
+            self._cog_prior = min(cap, prior)
+        else:
+            self._cog_prior = None
+        self._grip = float(self.task.grip_min)
+        self.regrasps += 1
+        self.estimator.reset()
+        self._need_detect = True
+        self._quality_cache = None
+        self._last_centroids = {}
+
+    @property
+    def object_name(self) -> str | None:
+        """Object class named by the detector (None until detected)."""
+        return self._object_name
+
+    @property
+    def mu(self) -> float:
+        """Friction coefficient in use (dimensionless)."""
+        return self._mu
+
+    # ------------------------------------------------------------------ detector
+    def detector(self):
+        """The detector (loaded on first use), or None when unavailable."""
+        if not self.use_detector or self._detector_failed:
+            return None
+        if self._detector is None:
+            pad = self.hand.pad(self.pads[0]).preset
+            if pad not in _PRETRAINED:  # loaded once per process and pad preset
+                try:
+                    from ..perception.detector import Detector
+
+                    _PRETRAINED[pad] = Detector.pretrained(pad=pad)
+                except (CheckpointError, OptionalDependencyError, FileNotFoundError, OSError):
+                    _PRETRAINED[pad] = None
+            self._detector = _PRETRAINED[pad]
+            if self._detector is None:
+                self._detector_failed = True
+                return None
+        return self._detector
+
+    def _compensated(self, pad: str, frame) -> np.ndarray:
+        """The frame's forces compensated with the pad's calibration [N], (rows, cols, 3).
+
+        Same model as :meth:`~tactile_grasp.sensor.Calibration.compensate`
+        (``(m - o - o_T dT) / (g + g_T dT)``, NaN on unusable taxels), with the
+        temperature terms kept while the pad temperature does not change.
+        """
+        cal = self.calibrations.get(pad)
+        if cal is None:
+            return frame.forces
+        dT = frame.temperature - cal.reference_temperature
+        hit = self._comp_cache.get(pad)
+        if hit is None or hit[0] != dT:
+            off_t = cal.offset_tc * dT
+            gain = cal.gain + cal.gain_tc * dT
+            hit = self._comp_cache[pad] = (dT, off_t, gain, ~cal.usable)
+        _, off_t, gain, bad = hit
+        with np.errstate(invalid="ignore", divide="ignore"):
+            f = (frame.forces - cal.offset - off_t) / gain
+        f[bad] = np.nan
+        return f
+
+    def _detect(self, frames: Mapping[str, Any]) -> dict[str, Any]:
+        det = self.detector()
+        if det is None:
+            return {}
+        out = {}
+        votes: dict[str, float] = {}
+        for name, fr in frames.items():
+            if fr is None:
+                continue
+            try:
+                d = det.detect(fr)
+            except Exception:  # noqa: BLE001 - a detector failure must not stop the loop
+                continue
+            out[name] = d
+            for lab, sc in zip(d.names, d.scores):
+                votes[lab] = votes.get(lab, 0.0) + float(sc)
+        if votes:
+            best = max(votes, key=votes.get)
+            if votes[best] >= 0.3:
+                from ..objects import OBJECT_NAMES, get_object
+
+                self._object_name = best
+                if best in OBJECT_NAMES:
+                    self._mu = float(get_object(best).material.mu)
+        return out
+
+    # ------------------------------------------------------------------ the step
+    def step(self, frames: Mapping[str, Any], q: Any, t: float) -> PlanStep:
+        """One perceive → estimate → QP → check → decide cycle.
+
+        Args:
+            frames: pad name -> measured :class:`~tactile_grasp.sensor.TactileFrame`,
+                or None for a dropped frame.
+            q: current hand configuration [rad or m], (nq,).
+            t: time [s].
+
+        Returns:
+            :class:`PlanStep`.
+        """
+        from ..perception import perceive
+
+        t_start = time.perf_counter()
+        q = self.hand.check_q(q)
+        timings = dict.fromkeys(("detect", "perceive", "estimate", "qp", "check", "replan"), 0.0)
+        if not isinstance(frames, Mapping):
+            raise InputError("frames", frames, "a mapping pad name -> TactileFrame or None")
+        # -- 1. detect / perceive
+        frames = {p: frames.get(p) for p in self.pads}
+        # compensated force arrays (the calibration's model, without building frames)
+        arrays = {p: (None if f is None else self._compensated(p, f)) for p, f in frames.items()}
+        t0 = time.perf_counter()
+        detections: dict[str, Any] = {}
+        if self._need_detect and any(f is not None for f in frames.values()):
+            if self.calibrations:
+                frames = {
+                    p: (f if f is None else f.with_forces(arrays[p], saturated=f.saturated))
+                    for p, f in frames.items()
+                }
+            detections = self._detect(frames)
+            self._need_detect = not detections and not self._detector_failed and self.use_detector
+        t1 = time.perf_counter()
+        timings["detect"] = t1 - t0
+        perceptions: dict[str, Any] = {}
+        stale: dict[str, bool] = {}
+        for p, fr in frames.items():
+            if fr is None:
+                perceptions[p] = self._last_perception.get(p)
+                stale[p] = True
+            else:
+                pitch = fr.pad.pitch
+                if self.perceive_edges:
+                    per = perceive(arrays[p], pitch)
+                else:
+                    per = _perceive_no_edges(arrays[p], pitch)
+                perceptions[p] = per
+                self._last_perception[p] = per
+                stale[p] = False
+        t2 = time.perf_counter()
+        timings["perceive"] = t2 - t1
+        # -- 2. estimate
+        poses = self._kinematics(q).poses
+        est = self.estimator.update(
+            perceptions, poses, t, stale=stale, object_name=self._object_name, mu=self._mu
+        )
+        t3 = time.perf_counter()
+        timings["estimate"] = t3 - t2
+        in_contact = {
+            p: perceptions[p] is not None and perceptions[p].contact is not None for p in self.pads
+        }
+        slipping = self._slip(perceptions, stale, poses)
+        # -- 3. QP
+        contacts = self.task.contacts_from_frames(perceptions, poses, est)
+        sol, grip_req, binding = None, math.nan, ()
+        torques = None
+        qp_ok = False
+        self._hopeless = ""
+        if contacts:
+            sol, grip_req, binding = self._solve(contacts, est)
+            qp_ok = sol is not None and sol.ok
+            if qp_ok:
+                torques = self._torques(contacts, sol, perceptions, q, est)
+            else:
+                self._hopeless = self._best_case(contacts, est)
+        t4 = time.perf_counter()
+        timings["qp"] = t4 - t3
+        # -- 4. check
+        quality = self._quality(contacts, sol, grip_req, binding, torques, qp_ok, perceptions)
+        t5 = time.perf_counter()
+        timings["check"] = t5 - t4
+        # -- 5. decide
+        action, reason, grip = self._default(est, quality, in_contact, slipping, grip_req)
+        targets = None
+        ctx = DecisionContext(
+            t=float(t),
+            step=self.steps,
+            q=q,
+            estimate=est,
+            contacts=contacts,
+            forces=sol,
+            grip_required=grip_req,
+            grip_command=grip,
+            quality=quality,
+            regrasps=self.regrasps,
+            slipping=slipping,
+            in_contact=in_contact,
+            default_action=action,
+            default_reason=reason,
+        )
+        decision = self.task.decide(ctx)
+        if isinstance(decision, Decision):
+            action, reason = decision.action, decision.reason or reason
+            if decision.grip_force is not None:
+                grip = float(decision.grip_force)
+            if decision.q_target is not None or decision.pad_targets:
+                targets = PlanTargets(
+                    q=None if decision.q_target is None else _frozen(decision.q_target),
+                    pad_targets={k: _frozen(v) for k, v in (decision.pad_targets or {}).items()},
+                    method="task",
+                    data=dict(decision.data),
+                )
+        if action == "regrasp" and targets is None:
+            t6 = time.perf_counter()
+            targets = self._replan(est, q, grip)
+            timings["replan"] = time.perf_counter() - t6
+            if targets is None:
+                action, reason = "hold", reason + "; re-plan failed, holding"
+        if action == "squeeze" and slipping:
+            self.slips += 1
+        self._grip = grip
+        self._last_estimate = est
+        self._was_in_contact = self._was_in_contact or all(in_contact.values())
+        self.steps += 1
+        total = time.perf_counter() - t_start
+        timings["total"] = total
+        timings["cycle"] = total - timings["replan"] - timings["detect"]
+        return PlanStep(
+            t=float(t),
+            action=action,
+            reason=reason,
+            grip_force=float(grip),
+            detections=detections,
+            perceptions=perceptions,
+            stale=stale,
+            estimate=est,
+            contacts=contacts,
+            forces=sol,
+            torques=torques,
+            quality=quality,
+            targets=targets,
+            slipping=slipping,
+            timings=timings,
+        )
+
+    # ------------------------------------------------------------------ internals
+    def _slip(self, perceptions, stale, poses) -> bool:
+        """Slip: a patch at its friction/torsion limit, or the object moving on the pads.
+
+        * load index ``|f_t| / (mu f_n) + |M| / (gamma f_n) >= slip_index`` on a pad;
+        * both patch centroids moved by more than ``slip_distance`` since the last
+          fresh frame, the same way in the hand frame (noise moves them independently);
+        * both patches' principal axes turned by more than ``slip_angle`` the same way
+          about the pinch axis (the tool pivots in the grasp).
+        """
+        mu = self._mu
+        slip = False
+        moves, turns = [], []
+        for p, per in perceptions.items():
+            if per is None or per.contact is None or stale.get(p, False):
+                continue
+            c = per.contact
+            fn = max(float(c.normal_force), 1e-9)
+            ft = math.hypot(c.total_force[0], c.total_force[1])
+            a = math.sqrt(max(c.area, 1e-12) / math.pi)
+            gamma = 3.0 * math.pi / 16.0 * mu * a
+            # combined load index: the linear interaction of the two limits
+            index = ft / (mu * fn) + abs(c.torsion) / (gamma * fn)
+            if index >= self.slip_index:
+                slip = True
+            rot = poses[p].rotation
+            cen = rot @ np.array([c.centroid[0], c.centroid[1], 0.0])
+            ang = float(c.orientation)
+            prev = self._last_centroids.get(p)
+            if prev is not None:
+                moves.append(cen - prev[0])
+                d = (ang - prev[1] + np.pi / 2) % np.pi - np.pi / 2  # line angles
+                # the pads face each other: a turn of the object about the pinch axis
+                # shows with opposite signs about their normals
+                turns.append(d if p == self.pads[0] else -d)
+            self._last_centroids[p] = (cen, ang)
+        if len(moves) == 2:
+            m1, m2 = moves
+            n1, n2 = float(np.linalg.norm(m1)), float(np.linalg.norm(m2))
+            if min(n1, n2) > self.slip_distance and float(m1 @ m2) > 0.7 * n1 * n2:
+                slip = True
+        if (
+            len(turns) == 2
+            and turns[0] * turns[1] > 0
+            and min(abs(turns[0]), abs(turns[1])) > self.slip_angle
+        ):
+            slip = True
+        return slip
+
+    def _solve(self, contacts, est):
+        from ..grasp import ContactForceQP
+
+        wrenches = np.atleast_2d(np.asarray(self.task.task_wrench_set(est), float))
+        # widen by the COG uncertainty along the axis (torque of the weight moved by ds)
+        std = est.cog_offset_std
+        cap = float(getattr(self.task, "cog_uncertainty", 0.04))
+        if self._cog_prior is not None:
+            cap = min(cap, self._cog_prior)
+        ds = cap if not math.isfinite(std) else min(self.uncertainty_sigmas * std, cap)
+        if ds > 0:
+            # the persistent load (the first row: the weight) with the COG moved by ds
+            # along the axis; transient rows (disturbances) stay at the estimate
+            a = np.asarray(est.axis_in_hand, float)
+            w0 = wrenches[0]
+            extra = []
+            for sgn in (1.0, -1.0):
+                w2 = w0.copy()
+                w2[3:] += _cross3(sgn * ds * a, w0[:3])
+                extra.append(w2)
+            wrenches = np.vstack([wrenches, extra])
+        if len(wrenches) > self.qp_wrenches:
+            # solve only the hardest rows: load index |f| / mu + |tau_c| / gamma, with the
+            # torque taken about the contacts' centre (what the torsion must carry)
+            c_rel = np.mean([c.position for c in contacts], axis=0)
+            gam = [c.torsion_coefficient for c in contacts if c.torsion_coefficient]
+            gamma = (
+                float(np.mean(gam))
+                if gam
+                else 0.5 * float(np.ptp([c.position for c in contacts], axis=0).max() or 1e-3)
+            )
+            tau_c = wrenches[:, 3:] - np.cross(c_rel, wrenches[:, :3])
+            index = np.linalg.norm(wrenches[:, :3], axis=1) / self._mu + np.linalg.norm(
+                tau_c, axis=1
+            ) / max(gamma, 1e-6)
+            wrenches = wrenches[np.argsort(-index)[: self.qp_wrenches]]
+        key = (len(contacts), tuple(c.model for c in contacts))
+        fmax = float(self.task.grip_max)
+        if self._qp is None or self._qp_key != key:
+            self._qp = ContactForceQP(
+                contacts,
+                f_min=self.task.grip_min,
+                f_max=fmax,
+                objective=self.objective,
+                n_edges=self.n_edges,
+                grip_budget=fmax * len(contacts) if self.objective == "max_margin" else None,
+            )
+            self._qp_key = key
+            self._qp_contacts = contacts
+        elif self._qp_contacts is not None and _same_contacts(
+            self._qp_contacts, contacts, self.contact_tolerance
+        ):
+            pass  # a held grasp: keep the solver's matrices
+        else:
+            self._qp.update_contacts(contacts)
+            self._qp_contacts = contacts
+        worst, req, binding = None, -math.inf, ()
+        for w in wrenches:
+            try:
+                s = self._qp.solve(w)
+            except SolverError:
+                return None, math.nan, ("solver",)
+            if not s.ok:
+                return s, math.nan, s.binding
+            r = float(np.max(s.normal_forces))
+            if r > req:
+                worst, req = s, r
+        return worst, req, binding
+
+    def _best_case(self, contacts, est) -> str:
+        """Reason to abort at once, or "": can no grasp here ever hold the weight?
+
+        Solves the QP for the first task wrench (the persistent load) with its moment
+        about the contacts' centre removed (the COG as if between the pads): if even
+        that needs more than ``grip_max``, no re-grasp can help (too heavy for the
+        friction available).
+        """
+        w = np.atleast_2d(np.asarray(self.task.task_wrench_set(est), float))[0].copy()
+        c_rel = np.mean([c.position for c in contacts], axis=0)
+        w[3:] = _cross3(c_rel, w[:3])
+        try:
+            sol = self._qp.solve(w)
+        except SolverError:
+            return ""
+        if sol.ok:
+            return ""
+        weight = float(np.linalg.norm(w[:3]))
+        return (
+            f"infeasible: the load {weight:.2f} N exceeds what friction can hold at the grip "
+            f"limit even with the COG between the pads ({len(contacts)} pads x "
+            f"{float(self.task.grip_max):.1f} N, mu {self._mu:.2f}; binding: "
+            f"{', '.join(sol.binding) or 'friction'})"
+        )
+
+    def _torques(self, contacts, sol, perceptions, q, est):
+        """tau = sum_i J_i^T [f_i; (p_i - o_i) x f_i + M_i n_i] [N m or N], (nv,).
+
+        ``J_i``: the pad's Jacobian at its origin ``o_i`` (base axes); ``p_i`` the
+        contact point (hand frame); the forces are those the pads apply to the object.
+        Same map as :meth:`Hand.joint_torques`, with the Jacobians kept per ``q``.
+        """
+        names = [p for p in self.pads if perceptions.get(p) is not None and perceptions[p].contact]
+        kin = self._kinematics(q)
+        cog = np.asarray(getattr(est, "cog_in_hand", np.zeros(3)), float)
+        tau = np.zeros(self.hand.nv)
+        for name, c, f, m in zip(names, contacts, sol.forces, sol.torsions):
+            r = c.position + cog - kin.poses[name].position
+            w = np.concatenate([f, _cross3(r, f) + m * c.normal])
+            tau += kin.jacobians[name].T @ w
+        return tau
+
+    def _kinematics(self, q):
+        """Pad poses and Jacobians at ``q`` (kept while ``q`` does not change)."""
+        qkey = q.tobytes()
+        if self._kin_cache is None or self._kin_cache[0] != qkey:
+            self._kin_cache = (qkey, self.hand.pad_kinematics(q))
+        return self._kin_cache[1]
+
+    def _quality(self, contacts, sol, grip_req, binding, torques, qp_ok, perceptions):
+        closure, eps = False, 0.0
+        if contacts and len(contacts) >= 2:
+            # the contact geometry relative to its own centre (the COG estimate wanders
+            # with the sensor noise; epsilon changes little with it)
+            mean = np.mean([c.position for c in contacts], axis=0)
+            key = np.concatenate(
+                [
+                    np.concatenate([c.position - mean, c.normal * self._normal_scale])
+                    for c in contacts
+                ]
+            )
+            cache = self._quality_cache
+            if (
+                cache is not None
+                and cache[0].shape == key.shape
+                and np.max(np.abs(cache[0] - key)) < self.quality_refresh_distance
+                and self.steps - cache[3] < self.quality_refresh_steps
+            ):
+                closure, eps = cache[1], cache[2]
+            else:
+                from ..grasp import ferrari_canny, is_force_closure
+
+                try:
+                    closure = bool(is_force_closure(contacts, n_edges=self.n_edges))
+                    eps = (
+                        float(ferrari_canny(contacts, self.n_edges, self.torque_scale))
+                        if closure
+                        else 0.0
+                    )
+                except Exception:  # noqa: BLE001 - qhull degeneracy: no closure
+                    closure, eps = False, 0.0
+                self._quality_cache = (key, closure, eps, self.steps)
+        if torques is not None:
+            ratio = float(np.max(np.abs(torques) / self.hand.torque_limits))
+        else:
+            ratio = math.nan
+        fm = float(np.min(sol.friction_margins)) if qp_ok else math.nan
+        tm_arr = sol.torsion_margins[np.isfinite(sol.torsion_margins)] if qp_ok else np.zeros(0)
+        tm = float(np.min(tm_arr)) if tm_arr.size else math.nan
+        return StabilityCheck(
+            qp_ok=bool(qp_ok),
+            force_closure=bool(closure) or not self.task.requires_closure,
+            epsilon=float(eps),
+            min_friction_margin=fm,
+            min_torsion_margin=tm,
+            torque_ratio=ratio,
+            torque_ok=bool(math.isfinite(ratio) and ratio <= 1.0),
+            grip_required=float(grip_req),
+            binding=tuple(binding),
+        )
+
+    def _default(self, est, quality, in_contact, slipping, grip_req):
+        task = self.task
+        gmax, gmin = float(task.grip_max), float(task.grip_min)
+        all_contact = all(in_contact.values())
+        if not all_contact:
+            if self._was_in_contact:
+                lost = [p for p, c in in_contact.items() if not c]
+                return "abort", f"contact lost on {', '.join(lost)}: object dropped", gmin
+            return "squeeze", "closing on the object", max(self._grip, gmin)
+        can_regrasp = self.regrasps < self.max_regrasps
+        off = abs(est.cog_offset) if est.converged else math.nan
+        if not quality.qp_ok and self._hopeless:
+            return "abort", self._hopeless, gmax
+        if not quality.qp_ok:
+            why = ", ".join(quality.binding) or "no admissible forces"
+            if est.converged and off > self.recentre_tolerance and can_regrasp:
+                return (
+                    "regrasp",
+                    f"grip needed exceeds {gmax:.1f} N ({why}); re-grasp toward the COG",
+                    gmax,
+                )
+            self._infeasible_count += 1
+            settled = est.n_frames >= 2 * getattr(self.estimator, "min_frames", 10) or est.converged
+            if settled and self._infeasible_count >= self.infeasible_patience:
+                return (
+                    "abort",
+                    f"infeasible: no grip up to {gmax:.1f} N per pad holds the task wrenches "
+                    f"(binding: {why}; weight {est.mass * np.linalg.norm(self.gravity_in_hand):.2f} N, "
+                    f"mu {self._mu:.2f})",
+                    gmax,
+                )
+            # the patch (hence the torsion a soft finger can carry) grows with the
+            # grip: double it, re-checking each cycle, rather than jump to the limit
+            grip = min(gmax, max(2.0 * self._grip, gmin))
+            return "squeeze", f"no admissible forces yet ({why}): squeezing to {grip:.1f} N", grip
+        self._infeasible_count = 0
+        grip = min(gmax, max(gmin, self.safety_factor * grip_req))
+        if grip < self._grip:  # relax slowly, tighten at once
+            grip = self._grip + 0.3 * (grip - self._grip)
+        if slipping:
+            return "squeeze", "slip detected", min(gmax, max(grip, self.slip_squeeze * self._grip))
+        if est.converged and off > self.recentre_tolerance and can_regrasp:
+            return (
+                "regrasp",
+                f"grasp {off * 1e3:.2f} mm from the estimated COG (> {self.recentre_tolerance * 1e3:.1f} mm)",
+                grip,
+            )
+        if not quality.torque_ok and math.isfinite(quality.torque_ratio):
+            return "hold", f"torque ratio {quality.torque_ratio:.2f} > 1", grip
+        return "hold", "grasp stable", grip
+
+    def _replan(self, est, q, grip) -> PlanTargets | None:
+        """Placement toward the estimated COG (casadi/IPOPT), IK as a fallback."""
+        surf_fn = getattr(self.task, "grasp_surface", None)
+        shift = est.cog_offset * np.asarray(est.axis_in_hand, float)
+        poses = self.hand.pad_poses(q)
+        pad_targets = {p: poses[p].position + shift for p in self.pads}
+        if surf_fn is not None:
+            try:
+                surface, t_obj, cog_obj = surf_fn(est)
+                from .placement import PlacementOptimizer, PlacementProblem
+
+                if self._placement is None:
+                    self._placement = PlacementOptimizer(self.hand, self.pads)
+                prob = PlacementProblem(surface, t_obj, cog_obj, grip_force=max(grip, 0.1))
+                res = self._placement.solve(prob, q)
+                if res.success:
+                    return PlanTargets(
+                        q=_frozen(res.q),
+                        pad_targets={
+                            p: _frozen(x) for p, x in zip(res.pads, res.pad_positions_in_hand)
+                        },
+                        method="placement",
+                        shift_in_hand=_frozen(shift),
+                        placement=res,
+                    )
+            except (SolverError, InputError):
+                pass
+        from ..hand import IKTarget
+
+        try:
+            ik = self.hand.solve_ik(
+                [IKTarget(p, pad_targets[p], poses[p].normal) for p in self.pads], q
+            )
+        except (SolverError, InputError):
+            return None
+        if not ik.converged:
+            return None
+        return PlanTargets(
+            q=_frozen(ik.q),
+            pad_targets={p: _frozen(x) for p, x in pad_targets.items()},
+            method="ik",
+            shift_in_hand=_frozen(shift),
+        )

@@ -1,0 +1,106 @@
+"""Closed-loop tool pick-up: success, determinism, drops and infeasible tasks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tactile_grasp.exceptions import InputError, UnknownNameError
+from tactile_grasp.sim.trial import run_trials
+from tactile_grasp.tasks.tool import run_trial, trial_setup
+
+
+@pytest.mark.parametrize(
+    ("name", "seed", "faults"),
+    [
+        ("hex_key", 1, "none"),
+        ("screwdriver", 2, "none"),
+        ("star_key", 3, "none"),
+        ("hex_key", 4, "default"),
+    ],
+)
+def test_tool_pickup_succeeds(name, seed, faults):
+    r = run_trial(name, seed, faults)
+    setup = trial_setup(name, seed)
+    assert 0.010 <= abs(setup["offset"]) <= 0.040
+    assert abs(setup["tilt"]) <= np.deg2rad(20.0)
+    assert r.success, r.failure_reason
+    assert r.failure_reason == ""
+    assert r.final_cog_offset <= 2e-3
+    assert 1 <= r.regrasps <= 3
+    assert r.drops == 0
+    assert r.peak_force <= 15.0 * (1 + 1e-6)
+    # the history records the re-grasps: the true offset shrinks from the start
+    log = r.metrics["regrasp_log"]
+    assert abs(log[0]["offset_true"]) == pytest.approx(abs(setup["offset"]), abs=1e-9)
+    assert abs(log[-1]["offset_true"]) == pytest.approx(r.final_cog_offset, abs=1e-9)
+    assert len(r.history["t"]) == r.steps == len(r.metrics["loop_cycle_s"])
+
+
+def test_same_seed_same_result():
+    a = run_trial("hex_key", 11, "default")
+    b = run_trial("hex_key", 11, "default")
+    da, db = a.as_dict(with_history=True), b.as_dict(with_history=True)
+    for d in (da, db):
+        d["metrics"].pop("loop_cycle_s")
+        d["metrics"].pop("loop_cycle_cpu_s")
+        d["metrics"].pop("wall_time_s")
+    assert da == db
+
+
+def test_drop_is_detected_and_reported():
+    # the true friction is 20x lower than the robot believes: the screwdriver slides out
+    r = run_trial("screwdriver", 5, "none", mu_scale=0.05)
+    assert not r.success
+    assert r.drops == 1
+    assert r.failure_reason.startswith("drop")
+
+
+def test_too_heavy_tool_aborts_with_a_clear_reason():
+    # 30x the screwdriver's mass (41 N): mu 0.7 x 2 pads x 15 N cannot hold it
+    r = run_trial("screwdriver", 6, "none", mass_scale=30.0)
+    assert not r.success
+    assert r.drops == 0
+    assert r.failure_reason.startswith("abort: infeasible")
+    assert "exceeds what friction can hold" in r.failure_reason
+    assert r.steps < 10  # no hang: it stops before lifting
+
+
+def test_recorder_sees_every_step():
+    class Rec:
+        def __init__(self):
+            self.calls = []
+
+        def start_trial(self, task, object_name, hand, obj):
+            self.calls.append(("start", task, object_name))
+
+        def record(self, t, **kw):
+            assert kw["transform_object_to_hand"].shape == (4, 4)
+            assert set(kw["contact_forces"]) <= {"left", "right"}
+            self.calls.append(("record", t))
+
+        def end_trial(self, result):
+            self.calls.append(("end", result.success))
+
+    rec = Rec()
+    r = run_trial("hex_key", 7, "none", recorder=rec, disturbance=False)
+    assert rec.calls[0] == ("start", "tool", "hex_key")
+    assert rec.calls[-1] == ("end", r.success)
+    assert sum(c[0] == "record" for c in rec.calls) == r.steps
+
+
+def test_runner_aggregates_tool_trials():
+    s = run_trials("tool", "hex_key", trials=2, seed=3, progress=False)
+    assert len(s.trials) == 2
+    assert s.loop_hz > 0
+    assert 0.0 <= s.success_rate <= 1.0
+    assert s.as_dict()["trials"][0]["task"] == "tool"
+
+
+def test_bad_arguments():
+    with pytest.raises(UnknownNameError):
+        run_trial("button_rect", 0)
+    with pytest.raises(UnknownNameError):
+        run_trial("hex_key", 0, faults="awful")
+    with pytest.raises(InputError):
+        run_trial("hex_key", 0, mass_scale=0.0)

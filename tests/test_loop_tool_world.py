@@ -1,0 +1,169 @@
+"""The quasi-static pinch world: equilibrium, pivot, slide/drop, determinism."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tactile_grasp.exceptions import InputError
+from tactile_grasp.hand import Hand
+from tactile_grasp.sim.world import PinchWorld, rotation_about
+
+
+@pytest.fixture(scope="module")
+def hand():
+    return Hand.load("pinch_gripper")
+
+
+def _pad_loads(world, ws):
+    """Sum of the loads the object applies to the pads (hand frame) and their moment
+    about the grasp centre along the pinch axis, from the frames' ground truth."""
+    poses = world.hand.pad_poses(world.q)
+    f_sum = np.zeros(3)
+    m_e = 0.0
+    e = world.pinch_axis()
+    for pad, truth in ws.truth.items():
+        rot = poses[pad].rotation
+        fx, fy, fn = truth.held_force
+        f_sum += rot @ np.array([fx, fy, -fn])
+        m_e += truth.held_torsion * float(rot[:, 2] @ e)
+    return f_sum, m_e
+
+
+def test_rotation_about_is_rodrigues():
+    r = rotation_about([0.0, 0.0, 2.0], math.pi / 2)
+    np.testing.assert_allclose(r @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-15)
+
+
+def test_held_tool_is_in_equilibrium(hand):
+    """The pads carry the weight, and its moment m g d cos(tilt) about the pinch axis."""
+    world = PinchWorld(hand, "hex_key", seed=0)
+    tilt = np.deg2rad(12.0)
+    world.place(-0.02, tilt)
+    assert world.in_grasp
+    assert world.cog_offset() == pytest.approx(0.02, abs=1e-12)
+    ws = world.step(4.0, support=0.0)
+    assert not (ws.pivoted or ws.slipped or ws.dropped)
+    f_sum, m_e = _pad_loads(world, ws)
+    w = world.mass * world.gravity
+    np.testing.assert_allclose(
+        f_sum - (f_sum @ world.pinch_axis()) * world.pinch_axis(), w, atol=1e-6
+    )
+    # gravity's moment about the pinch axis through the grasp centre
+    r = world.cog_in_hand() - world.grasp_centre()
+    expected = float(np.cross(r, w) @ world.pinch_axis())
+    assert abs(expected) == pytest.approx(world.mass * 9.80665 * 0.02 * math.cos(tilt), rel=0.02)
+    assert m_e == pytest.approx(expected, rel=1e-3)
+    # squeeze: each pad's normal force is the grip
+    assert ws.normal_forces == {"left": pytest.approx(4.0), "right": pytest.approx(4.0)}
+
+
+def test_support_carries_the_weight_before_the_lift(hand):
+    world = PinchWorld(hand, "screwdriver", seed=0)
+    world.place(-0.01, 0.0)
+    ws = world.step(3.0, support=1.0)
+    f_sum, m_e = _pad_loads(world, ws)
+    assert np.linalg.norm(f_sum - (f_sum @ world.pinch_axis()) * world.pinch_axis()) < 1e-9
+    assert abs(m_e) < 1e-12
+
+
+def test_off_centre_tool_pivots_toward_hanging(hand):
+    """Too little grip for gravity's torque: the tool turns about the pinch axis until
+    torsional friction holds it, and its COG moves under the grasp point."""
+    world = PinchWorld(hand, "screwdriver", seed=0)
+    world.place(-0.035, 0.0)
+    r0 = world.cog_in_hand() - world.grasp_centre()
+    g = world.gravity / np.linalg.norm(world.gravity)
+    horizontal0 = np.linalg.norm(r0 - (r0 @ g) * g)
+    ws = world.step(2.0, support=0.0)
+    assert ws.pivoted and not ws.dropped
+    assert abs(ws.pivot_angle) > np.deg2rad(1.0)
+    r1 = world.cog_in_hand() - world.grasp_centre()
+    horizontal1 = np.linalg.norm(r1 - (r1 @ g) * g)
+    assert horizontal1 < horizontal0  # the lever arm of gravity shrank
+    assert np.linalg.norm(r1) == pytest.approx(np.linalg.norm(r0), rel=1e-9)  # rigid
+    # after the pivot the grasp holds: the next step neither pivots nor slips
+    ws2 = world.step(2.0)
+    assert not (ws2.pivoted or ws2.slipped or ws2.dropped)
+    assert world.pivots == 1
+
+
+def test_grip_on_the_cog_does_not_pivot(hand):
+    world = PinchWorld(hand, "screwdriver", seed=0)
+    world.place(-0.0005, 0.0)
+    ws = world.step(2.0, support=0.0)
+    assert not ws.pivoted
+
+
+def test_too_little_friction_drops_the_tool(hand):
+    """Weight beyond 2 mu N: the tool slides out (drop), the pads read no contact."""
+    world = PinchWorld(hand, "screwdriver", seed=0, mu_scale=0.05)
+    world.place(-0.005, 0.0)
+    mu = world.mu
+    grip = 0.8 * world.mass * 9.80665 / (2 * mu)  # 80 % of what friction needs
+    ws = world.step(grip, support=0.0)
+    assert ws.dropped and world.dropped and not world.in_grasp
+    ws2 = world.step(grip)
+    assert all(np.nansum(f.forces[..., 2]) < 0.05 for f in ws2.frames.values())
+    # with 20 % more than needed it holds
+    world = PinchWorld(hand, "screwdriver", seed=0, mu_scale=0.05)
+    world.place(-0.0, 0.0)
+    ws = world.step(1.25 * world.mass * 9.80665 / (2 * mu), support=0.0)
+    assert not ws.dropped
+
+
+def test_regrasp_execution_error_is_seeded(hand):
+    errs = []
+    for seed in range(40):
+        world = PinchWorld(hand, "hex_key", seed=seed)
+        world.place(-0.02, 0.0)
+        q = world.q.copy()
+        q[0] += 0.01
+        errs.append(world.regrasp(q)["execution_error"])
+        assert world.in_grasp
+    errs = np.array(errs)
+    assert np.std(errs) == pytest.approx(2e-4, rel=0.25)
+    a = PinchWorld(hand, "hex_key", seed=7)
+    b = PinchWorld(hand, "hex_key", seed=7)
+    for w in (a, b):
+        w.place(-0.02, 0.1)
+    np.testing.assert_array_equal(
+        a.regrasp(a.q)["execution_error"], b.regrasp(b.q)["execution_error"]
+    )
+
+
+def test_default_faults_drop_frames_deterministically(hand):
+    def frames(seed):
+        w = PinchWorld(hand, "hex_key", faults="default", seed=seed)
+        w.place(-0.01, 0.0)
+        w.calibrate(seed)
+        out = []
+        for _ in range(60):
+            ws = w.step(3.0, support=0.0)
+            out.append([None if f is None else f.forces for f in ws.frames.values()])
+        return out
+
+    a, b = frames(3), frames(3)
+    dropped = sum(f is None for pair in a for f in pair)
+    assert 1 <= dropped <= 15  # 1 in 20 of 120 frames
+    for pa, pb in zip(a, b):
+        for fa, fb in zip(pa, pb):
+            assert (fa is None) == (fb is None)
+            if fa is not None:
+                np.testing.assert_array_equal(fa, fb)
+
+
+def test_bad_world_arguments(hand):
+    with pytest.raises(InputError):
+        PinchWorld(hand, "hex_key", mass_scale=-1.0)
+    with pytest.raises(InputError):
+        PinchWorld(hand, "hex_key", faults="awful")
+    with pytest.raises(InputError):
+        PinchWorld(Hand.load("allegro_right"), "hex_key")
+    world = PinchWorld(hand, "hex_key")
+    world.place(-0.01, 0.0)
+    with pytest.raises(InputError):
+        world.step(-1.0)

@@ -1,0 +1,206 @@
+"""GraspPlanner and LeverArmEstimator against the pinch world's ground truth and analytic cases."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tactile_grasp.exceptions import InputError
+from tactile_grasp.hand import Hand
+from tactile_grasp.planning import (
+    ACTIONS,
+    Decision,
+    GraspPlanner,
+    LeverArmEstimator,
+    PlanStep,
+)
+from tactile_grasp.sim.world import PinchWorld
+from tactile_grasp.tasks import Task, patch_contact
+from tactile_grasp.tasks.tool import ToolTask
+
+
+@pytest.fixture(scope="module")
+def hand():
+    return Hand.load("pinch_gripper")
+
+
+def _held(hand, name="hex_key", offset=-0.02, tilt=0.175, grip=3.0, faults="none"):
+    """A tool held off the support; ``tilt`` [rad] (0.175 rad = 10 deg)."""
+    world = PinchWorld(hand, name, faults=faults, seed=3)
+    world.place(offset, tilt)
+    world.step(grip, support=1.0)
+    ws = world.step(grip, support=0.0)
+    return world, ws
+
+
+def test_patch_contact_gamma_is_hertz_soft_finger():
+    c = patch_contact([0.0, 0.0, 0.0], [0.0, 1.0, 0.0], 0.6, area=math.pi * 0.002**2)
+    assert c.model == "soft"
+    # gamma = (3 pi / 16) mu a
+    assert c.torsion_coefficient == pytest.approx(3 * math.pi / 16 * 0.6 * 0.002, rel=1e-12)
+
+
+def test_estimator_reads_the_lever_arm(hand):
+    """Ideal frames: the COG from torsion / load matches the world's true COG."""
+    world, ws = _held(hand, offset=-0.025)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    planner.begin_estimate()
+    for _ in range(3):
+        ws = world.step(world.grip)
+        st = planner.step(ws.frames, world.q, ws.t)
+    est = st.estimate
+    a_true = world.axis_in_hand()
+    # the COG estimate lies on the true COG's vertical line (lever arm), within 0.3 mm,
+    # and its offset along the axis matches the truth's 25 mm (sign: the axis' sign)
+    lever_err = (est.cog_in_hand - world.cog_in_hand()) @ np.cross(
+        world.pinch_axis(), world.gravity / np.linalg.norm(world.gravity)
+    )
+    assert abs(lever_err) < 3e-4, lever_err
+    assert abs(est.cog_offset) == pytest.approx(0.025, abs=5e-4)
+    assert abs(abs(est.axis_in_hand @ a_true) - 1.0) < 1e-3
+    assert est.tilt == pytest.approx(
+        math.asin(abs(a_true @ world.gravity) / np.linalg.norm(world.gravity))
+        * np.sign(est.axis_in_hand @ world.gravity),
+        abs=np.deg2rad(1.0),
+    )
+    assert est.mass == pytest.approx(world.mass, rel=0.02)
+
+
+def test_step_forces_balance_and_map_to_torques(hand):
+    world, ws = _held(hand, offset=-0.015)
+    task = ToolTask("hex_key")
+    planner = GraspPlanner(hand, task, use_detector=False)
+    st = planner.step(ws.frames, world.q, ws.t)
+    assert isinstance(st, PlanStep)
+    assert st.action in ACTIONS
+    assert st.forces is not None and st.forces.ok
+    # the solved contact wrenches balance the worst task wrench: sum f = -w_force
+    f_sum = st.forces.forces.sum(axis=0)
+    w = task.task_wrench_set(st.estimate)
+    assert np.min(np.linalg.norm(w[:, :3] + f_sum, axis=1)) < 1e-6
+    # torques: tau = sum J_i^T [f_i; M_i n_i] at the contact points, recomputed with
+    # the hand's own torque map (Jacobian shifted to the point in the pad frame)
+    poses = hand.pad_poses(world.q)
+    wr, pts = {}, {}
+    for p, c, f, m in zip(hand.pad_names, st.contacts, st.forces.forces, st.forces.torsions):
+        wr[p] = np.concatenate([f, m * c.normal])
+        p_hand = c.position + st.estimate.cog_in_hand
+        pts[p] = poses[p].rotation.T @ (p_hand - poses[p].position)
+    np.testing.assert_allclose(
+        st.torques, hand.joint_torques(wr, world.q, points_in_pad=pts), atol=1e-12
+    )
+    # the finger joints push with the normal force (prismatic: tau = -J^T f along y)
+    assert np.abs(st.torques[6:8]).max() == pytest.approx(st.forces.normal_forces.max(), rel=1e-6)
+    assert st.quality.force_closure
+    assert st.quality.epsilon > 0
+    assert st.quality.torque_ok
+    assert st.grip_force >= st.quality.grip_required
+    assert set(st.timings) >= {"detect", "perceive", "estimate", "qp", "check", "replan", "total"}
+
+
+def test_required_grip_matches_the_soft_finger_limit(hand):
+    """Analytic: two antipodal soft fingers on the pinch axis carry a moment about that
+    axis by torsion only, so N = M / (gamma_1 + gamma_2) per pad (ideal frames)."""
+    world, ws = _held(hand, offset=-0.03, tilt=0.0)
+    task = ToolTask("hex_key")
+    planner = GraspPlanner(hand, task, use_detector=False)
+    planner.begin_estimate()
+    st = None
+    for _ in range(14):
+        ws = world.step(world.grip)
+        st = planner.step(ws.frames, world.q, ws.t)
+        if st.estimate.converged:
+            break
+    est = st.estimate
+    assert est.converged
+    w = est.mass * np.linalg.norm(est.gravity_in_hand)
+    gammas = sum(c.torsion_coefficient for c in st.contacts)
+    # the hardest task wrench: the weight plus the 1 N push along gravity, at the COG,
+    # 30 mm from the pinch line; its tangential part needs far less
+    moment = (w + task.disturbance_force) * abs(est.cog_offset)
+    torsion_need = moment / gammas
+    friction_need = (w + task.disturbance_force) / (2 * task.mu * math.cos(math.pi / 8))
+    assert torsion_need > 5 * friction_need
+    assert st.quality.grip_required == pytest.approx(torsion_need, rel=0.02)
+    assert st.quality.min_torsion_margin == pytest.approx(0.0, abs=1e-6)
+
+
+def test_dropped_frame_reuses_the_last_perception(hand):
+    world, ws = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    st0 = planner.step(ws.frames, world.q, ws.t)
+    frames = dict(ws.frames)
+    frames["left"] = None
+    st1 = planner.step(frames, world.q, ws.t + 0.01)
+    assert st1.stale == {"left": True, "right": False}
+    assert st1.perceptions["left"] is st0.perceptions["left"]
+    assert st1.action != "abort"
+
+
+def test_contact_lost_is_an_abort_naming_the_pad(hand):
+    world, ws = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    planner.step(ws.frames, world.q, ws.t)
+    world.in_grasp = False  # the object is gone: the pads read no contact
+    ws = world.step(world.grip)
+    st = planner.step(ws.frames, world.q, ws.t)
+    assert st.action == "abort"
+    assert "dropped" in st.reason and "left" in st.reason
+
+
+def test_task_decide_hook_overrides_the_default(hand):
+    class Press(Task):
+        name = "press"
+
+        def decide(self, context):
+            assert context.default_action in ACTIONS
+            return Decision("press", "test", grip_force=2.5, q_target=context.q)
+
+    world, ws = _held(hand)
+    planner = GraspPlanner(hand, Press("hex_key"), use_detector=False)
+    st = planner.step(ws.frames, world.q, ws.t)
+    assert st.action == "press"
+    assert st.grip_force == 2.5
+    assert st.targets is not None and st.targets.method == "task"
+
+
+def test_regrasp_targets_move_the_grasp_onto_the_cog(hand):
+    """Placement toward the estimated COG: the planned pads straddle the COG line."""
+    world, ws = _held(hand, offset=-0.02, tilt=np.deg2rad(5.0))
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    planner.begin_estimate()
+    st = None
+    for _ in range(30):
+        ws = world.step(world.grip)
+        st = planner.step(ws.frames, world.q, ws.t)
+        if st.action == "regrasp":
+            break
+    assert st.action == "regrasp", st.reason
+    tg = st.targets
+    assert tg.method in ("placement", "ik")
+    centre = 0.5 * (tg.pad_targets["left"] + tg.pad_targets["right"])
+    # the new grasp centre lies within 0.5 mm of the true COG's vertical line
+    g = world.gravity / np.linalg.norm(world.gravity)
+    lever = np.cross(world.pinch_axis(), g)
+    assert abs((centre - world.cog_in_hand()) @ lever) < 5e-4
+    world.regrasp(tg.q)
+    assert abs(world.cog_offset()) < 1.5e-3  # 0.2 mm execution error, ideal frames
+
+
+def test_bad_options_raise(hand):
+    task = ToolTask("hex_key")
+    with pytest.raises(InputError, match="safety_factor"):
+        GraspPlanner(hand, task, safety_factor=0.5)
+    with pytest.raises(InputError, match="max_regrasps"):
+        GraspPlanner(hand, task, max_regrasps=-1)
+    with pytest.raises(InputError, match="objective"):
+        GraspPlanner(hand, task, objective="fastest")
+    planner = GraspPlanner(hand, task, use_detector=False)
+    with pytest.raises(InputError, match="frames"):
+        planner.step([None, None], hand.home(), 0.0)
+    with pytest.raises(InputError, match="min_frames"):
+        LeverArmEstimator(min_frames=1)
+    with pytest.raises(InputError, match="action"):
+        Decision("dance")
