@@ -1,0 +1,998 @@
+"""Knob turn: find an eccentric knob's true rotation axis from the shear field and turn it.
+
+The task (issue 8): turn ``knob_eccentric`` by a seeded random target angle to within
+±1° against its detent torque, with the pinch gripper, without slip. The planner sees
+only tactile frames and its own joint positions (:mod:`tactile_grasp.sim.knob_world`
+owns the truth).
+
+How the axis shows up in the shear field (hand plane, knob angle θ about ``-z``,
+``S v = (v_y, -v_x)``). The pads touch the rim at ``P_i = C ± R e_y`` (C: cap centre,
+R: cap radius, e_y: pinch axis) with in-plane tangents ``t_L = -e_x``, ``t_R = +e_x``.
+Let ``u_i`` be pad i's tangential stick displacement (pad relative to the rim, along
+``t_i``; read from the measured shear force through the pad's stick law, see below),
+and ``δs_i = t_i·(δW + δψ ẑ×(P_i - W))`` the tangential motion of the pad at its
+contact for a known wrist motion (δW, δψ). A knob rotation δθ about its true axis A
+moves the rim at ``P_i`` by ``δθ·S(P_i - A)``, so (no slip)
+
+    δs_i - δu_i = δθ · t_i·S(P_i - A).                                      (1)
+
+* Summing (1) over both pads: ``t_L·S(P_L - A) + t_R·S(P_R - A) = -2R`` for *any*
+  A, so ``δθ = -(δs_L + δs_R - δu_L - δu_R) / (2R)``: the knob angle follows from the
+  kinematics plus the current shear (the sum telescopes; no drift).
+* The difference of (1) is linear in A: the *common-mode* shear (equal shear in the
+  hand frame on both pads, a constraint force taken by the bearing) that a rotation
+  about a wrong centre produces measures the axis offset **along the pinch axis**.
+* The offset **across** the pinch axis moves the cap centre along ``e_y``; the
+  force-controlled fingers follow it, so the pinch midpoint
+  ``m = W·e_y + (q_L - q_R)/2 = C·e_y`` (joint encoders) measures it:
+  ``m' = (C + δθ S(C - A))·e_y'``, again linear in A.
+
+The estimator stacks these equations from every step (a linear least-squares problem
+in A with a weak prior at the first cap-centre estimate) and re-solves A each cycle.
+
+Procedure: grasp at the (approximately known) cap position → **probe** (turn 3 × 2°
+about the measured cap centre C) → **unload** (turn back until the pads carry no
+torque, so the knob keeps its angle when released) → **re-place** the pinch about the
+estimated axis (open, yaw so that the pinch axis is perpendicular to ``C - A``: both
+pads at the same distance from the axis, equal lever arms, least grip; close) →
+**turn** in increments of ≤ 4° about the estimated axis, each step also translating
+the wrist to cancel the measured common-mode shear and re-centre the fingers, with
+the grip force from the contact-force QP (two soft-finger contacts, the detent torque
+about the estimated axis as the task wrench set, friction cones, safety factor) →
+stop when the estimated angle is within 0.05° of the target.
+
+Stick law: the planner models its pads' tangential stick on the rim (a cylinder of
+the catalogue radius) with the brush model of :mod:`tactile_grasp.sensor` under pure
+translation, ``F(u) = A_c Σ min(k u, μ p_j)``, from one elastic solve of the pad per
+grip level (its own sensor model and the catalogue geometry, no world state), and
+inverts it for ``u``.
+
+Planner API: :class:`KnobPlanner` runs the loop's cycle (rim fast path
+:func:`measure_rim` → :class:`KnobAxisEstimator` → warm-started
+:class:`~tactile_grasp.grasp.ContactForceQP`; ~1 kHz on one core, measured per cycle
+into ``TrialResult.metrics["loop_cycle_s"]``). The same estimator plugs into the
+general :class:`~tactile_grasp.planning.planner.GraspPlanner` through
+:class:`KnobGraspEstimator`, with :meth:`KnobTask.decide` choosing the ``"turn"``
+targets (:func:`turn_target`) and ``"release"``; that path runs the full perception
+pipeline per pad and is slower (~250 Hz), so :func:`run_trial` uses
+:class:`KnobPlanner`.
+
+Ablation (``run_trial(..., use_axis_estimate=False)``: no re-placement, turning about
+the measured cap centre, no common-mode correction): the pads slip in most trials.
+
+Assumptions: quasi-static; the pinch gripper keeps pitch = roll = 0 and the knob axis
+parallel to the hand z axis (approach along the axis, known from the panel); the knob
+rim radius R, the detent torque amplitude and the friction coefficient come from the
+catalogue (the eccentricity, the axis position and the knob angle do not); the knob
+rests inside its detent friction band when released with unloaded pads.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .._checks import check_positive
+from ..exceptions import InputError
+from ..grasp import ContactForceQP
+from .base import Task, patch_contact
+
+__all__ = [
+    "KnobTask",
+    "KnobEstimate",
+    "KnobAxisEstimator",
+    "KnobPlanner",
+    "KnobGraspEstimator",
+    "turn_target",
+    "RimMeasurement",
+    "measure_rim",
+    "run_trial",
+]
+
+PADS = ("left", "right")
+
+
+def _s(v: np.ndarray) -> np.ndarray:
+    return np.array([v[1], -v[0]])
+
+
+_ST = np.array([[0.0, -1.0], [1.0, 0.0]])  # S^T: t·S(A) = (S^T t)·A
+
+
+@dataclass(frozen=True)
+class KnobEstimate:
+    """The planner's belief (hand frame, SI units).
+
+    Attributes:
+        t: time [s].
+        n_frames: cycles fused.
+        axis_in_hand: estimated rotation axis point (x, y, z_rim_mid) [m], (3,).
+        axis_std: standard error of the axis position, (2,) [m].
+        cap_centre_in_hand: estimated cap centre (x, y) [m], (2,).
+        turned: estimated knob rotation since the start [rad].
+        pad_torque: torque the pads apply about the estimated axis [N m].
+        common_mode: half the difference of the stick displacements, (u_L - u_R)/2 [m].
+        cog_in_hand: the grasp-frame origin used for the QP (= ``axis_in_hand``).
+        cog_offset, cog_offset_std: 0 (no COG re-grasp for a pinned knob) [m].
+        mass: knob mass from the catalogue [kg].
+        converged: the axis standard error is below 0.1 mm.
+    """
+
+    t: float
+    n_frames: int
+    axis_in_hand: np.ndarray
+    axis_std: np.ndarray
+    cap_centre_in_hand: np.ndarray
+    turned: float
+    pad_torque: float
+    common_mode: float
+    cog_in_hand: np.ndarray
+    cog_offset: float = 0.0
+    cog_offset_std: float = 0.0
+    mass: float = 0.0
+    converged: bool = False
+
+
+class _StickLaw:
+    """The planner's stick law F(u) of its pad on the rim at one grip (module doc)."""
+
+    def __init__(self, pad: Any, obj: Any, normal_force: float):
+        from ..sensor import PadSimulator
+
+        sim = PadSimulator(pad)
+        fr = sim.simulate(obj, obj.pose_on_pad("rim", offset=0.0), normal_force=normal_force)
+        self.approach = float(fr.truth.approach)  # the pad model's indentation [m]
+        p = np.sort(sim.last_field.pressure[sim.last_field.pressure > 0.0])
+        self.k = pad.tangential_stiffness
+        self.mu = float(obj.material.mu)
+        self.a = sim.last_field.cell_area
+        u_max = self.mu * float(p[-1]) / self.k
+        self.u = np.linspace(0.0, u_max, 200)
+        lim = self.k * self.u[:, None]
+        self.f = self.a * np.minimum(lim, self.mu * p[None, :]).sum(axis=1)
+
+    def displacement(self, force: float) -> float:
+        """u [m] for a tangential force [N] (clipped at the sliding force)."""
+        return math.copysign(float(np.interp(abs(force), self.f, self.u)), force)
+
+
+class KnobAxisEstimator:
+    """Least-squares estimate of the knob axis and angle (module doc, Eq. 1).
+
+    Args:
+        cap_radius: R [m].
+        sigma_shear: standard deviation of a stick-displacement increment [m].
+        sigma_midpoint: standard deviation of a pinch-midpoint increment [m].
+        prior_std: prior standard deviation of the axis around the first cap centre [m].
+    """
+
+    def __init__(
+        self,
+        cap_radius: float,
+        *,
+        sigma_shear: float = 10e-6,
+        sigma_midpoint: float = 3e-6,
+        prior_std: float = 5e-3,
+    ):
+        self.radius = check_positive("cap_radius", cap_radius, "m")
+        self.sigma_shear = check_positive("sigma_shear", sigma_shear, "m")
+        self.sigma_midpoint = check_positive("sigma_midpoint", sigma_midpoint, "m")
+        self.prior_std = check_positive("prior_std", prior_std, "m")
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (a new trial)."""
+        self.info = np.zeros((2, 2))
+        self.vec = np.zeros(2)
+        self.axis: np.ndarray | None = None
+        self.turned = 0.0
+        self.n = 0
+        self.release()
+
+    def release(self) -> None:
+        """The fingers opened: the next contact starts a new stick segment."""
+        self._prev: dict | None = None
+
+    def update(
+        self,
+        pad_transforms: dict[str, np.ndarray],
+        cops: dict[str, np.ndarray],
+        u: dict[str, float],
+        approach: float,
+    ) -> dict:
+        """Fuse one cycle.
+
+        Args:
+            pad_transforms: pad -> 4x4 pad-to-hand pose (``Pose.transform``) [m].
+            cops: pad -> (2,) centre of pressure on the pad [m].
+            u: pad -> stick displacement along the pad y axis [m] (pad relative to the
+                rim, from the shear through the stick law).
+            approach: pad indentation [m]: the pad is pressed in, so the rim contact
+                point lies this far behind the undeformed pad surface (-z of the pad).
+
+        Returns:
+            The hand-plane geometry of this cycle: ``P`` (pad -> rim contact point),
+            ``t`` (pad -> tangent), ``C`` (cap centre), ``ey`` (pinch axis) [m].
+        """
+        loc, pts, tang = {}, {}, {}
+        for p in PADS:
+            tf = np.asarray(pad_transforms[p], float)
+            c = cops[p]
+            loc[p] = np.array([float(c[0]), float(c[1]), -float(approach), 1.0])
+            pts[p] = (tf @ loc[p])[:2]
+            tt = tf[:2, 1]
+            tang[p] = tt / np.linalg.norm(tt)
+        d = pts["left"] - pts["right"]
+        ey = d / np.linalg.norm(d)
+        cap = 0.5 * (pts["left"] + pts["right"])
+        obs = {"T": pad_transforms, "loc": loc, "P": pts, "t": tang, "u": dict(u), "C": cap}
+        obs["ey"] = ey
+        obs["m"] = float(cap @ ey)
+        self.n += 1
+        prev = self._prev
+        self._prev = obs
+        if self.axis is None:
+            self.axis = np.array(cap, float)
+            self.info = np.eye(2) / self.prior_std**2
+            self.vec = self.info @ self.axis
+        if prev is None:
+            return obs
+        ds, du = {}, {}
+        for p in PADS:
+            # motion of the pad material at the previous contact point (finger slide
+            # along the pad normal has no tangential part)
+            moved = (np.asarray(pad_transforms[p], float) @ prev["loc"][p])[:2]
+            ds[p] = float(prev["t"][p] @ (moved - prev["P"][p]))
+            du[p] = obs["u"][p] - prev["u"][p]
+        dth = -(ds["left"] + ds["right"] - du["left"] - du["right"]) / (2.0 * self.radius)
+        self.turned += dth
+        if abs(dth) < 1e-5:
+            return obs
+        ws = 1.0 / self.sigma_shear**2
+        for p in PADS:
+            t = prev["t"][p]
+            z = dth * float(t @ _s(prev["P"][p])) - (ds[p] - du[p])
+            h = dth * (_ST @ t)
+            self.info += ws * np.outer(h, h)
+            self.vec += ws * h * z
+        c_old = prev["C"]
+        z = obs["m"] - float(c_old @ ey) - dth * float(_s(c_old) @ ey)
+        h = -dth * (_ST @ ey)
+        wm = 1.0 / self.sigma_midpoint**2
+        self.info += wm * np.outer(h, h)
+        self.vec += wm * h * z
+        self.axis = np.linalg.solve(self.info, self.vec)
+        return obs
+
+    @property
+    def axis_std(self) -> np.ndarray:
+        """(2,) standard errors [m]."""
+        if self.axis is None:
+            return np.full(2, np.inf)
+        return np.sqrt(np.diag(np.linalg.inv(self.info)))
+
+
+class KnobTask(Task):
+    """Knob turn (module doc).
+
+    Args:
+        object_name: ``"knob_eccentric"``.
+        target: knob rotation to achieve from the start [rad] (sign = direction).
+        knob: the :class:`~tactile_grasp.objects.EccentricKnob` model the planner
+            assumes (default: the catalogue knob); only R, τ_d and τ_f are used.
+        tolerance: angle tolerance of success [rad].
+        torque_margin: factor on the catalogue torque τ_d + τ_f in the task wrench set.
+        grip_min, grip_max: normal force bounds per pad [N].
+        step_angle: largest turning increment of :meth:`decide` [rad].
+        stop_tolerance: :meth:`decide` releases within this of the target [rad].
+    """
+
+    name = "knob"
+
+    def __init__(
+        self,
+        object_name: str = "knob_eccentric",
+        target: float = 0.5,
+        *,
+        knob: Any = None,
+        tolerance: float = math.radians(1.0),
+        torque_margin: float = 1.2,
+        grip_min: float = 2.0,
+        grip_max: float = 15.0,
+        step_angle: float = math.radians(4.0),
+        stop_tolerance: float = math.radians(0.2),
+    ):
+        super().__init__(object_name, PADS, grip_min=grip_min, grip_max=grip_max)
+        from ..objects import EccentricKnob
+
+        self.knob = EccentricKnob() if knob is None else knob
+        if not math.isfinite(float(target)):
+            raise InputError("target", target, "a finite angle in rad")
+        self.target = float(target)
+        self.tolerance = check_positive("tolerance", tolerance, "rad")
+        self.torque_margin = check_positive("torque_margin", torque_margin)
+        self.step_angle = check_positive("step_angle", step_angle, "rad")
+        self.stop_tolerance = check_positive("stop_tolerance", stop_tolerance, "rad")
+
+    @property
+    def max_torque(self) -> float:
+        """Largest torque the grasp must hold: margin × (τ_d + τ_f) [N m]."""
+        return self.torque_margin * self.knob.max_turning_torque
+
+    def decide(self, context: Any) -> Any:
+        """Turning policy for :class:`~tactile_grasp.planning.planner.GraspPlanner`.
+
+        With a :class:`KnobEstimate` (from :class:`KnobGraspEstimator`): ``"release"``
+        once the estimated rotation is within :attr:`stop_tolerance` of :attr:`target`, otherwise
+        ``"turn"`` by at most :attr:`step_angle` about the estimated axis
+        (:func:`turn_target`), keeping the planner's grip command. The probe / unload /
+        re-place sequence before the turn is run by :func:`run_trial`.
+        """
+        est = context.estimate
+        if not isinstance(est, KnobEstimate) or not all(context.in_contact.values()):
+            return None
+        try:  # the planner's own Decision class (its isinstance check)
+            from ..planning.planner import Decision as PlannerDecision
+        except ImportError:  # pragma: no cover - planner absent
+            from .base import Decision as PlannerDecision
+        remaining = self.target - est.turned
+        if abs(remaining) <= self.stop_tolerance:
+            return PlannerDecision("release", "target angle reached", data={"remaining": remaining})
+        dth = math.copysign(min(abs(remaining), self.step_angle), remaining)
+        return PlannerDecision(
+            "turn",
+            f"turn {math.degrees(dth):.2f} deg about the estimated axis",
+            q_target=turn_target(context.q, est, dth),
+            data={"dtheta": dth, "remaining": remaining},
+        )
+
+    def task_wrench_set(self, estimate: Any) -> np.ndarray:
+        """±max_torque about the knob axis (-z of the hand) at the estimated axis.
+
+        Returns:
+            (2, 6) wrenches ``[force [N]; torque [N m]]`` on the knob about
+            ``estimate.cog_in_hand`` (the estimated axis point).
+        """
+        tq = self.max_torque
+        return np.array([[0, 0, 0, 0, 0, -tq], [0, 0, 0, 0, 0, tq]], float)
+
+
+@dataclass(frozen=True)
+class RimMeasurement:
+    """What one frame says about a rim (line) contact (pad frame, SI units).
+
+    Attributes:
+        shear_force: (2,) summed tangential force the rim applies to the pad [N].
+        normal_force: summed compressive normal force [N].
+        centre_of_pressure: (2,) normal-force-weighted taxel centre [m].
+        n_contact: taxels in the contact region [-].
+        n_filled: invalid (NaN) taxels of the region filled from neighbours [-].
+    """
+
+    shear_force: np.ndarray
+    normal_force: float
+    centre_of_pressure: np.ndarray
+    n_contact: int
+    n_filled: int
+
+
+def measure_rim(
+    forces: np.ndarray,
+    pitch: float,
+    offset: np.ndarray | None = None,
+    *,
+    noise_std: float = 0.0,
+    crosstalk: float = 0.0,
+    min_valid_fraction: float = 0.5,
+) -> RimMeasurement | None:
+    """Shear, normal force and centre of pressure of a contact (fast path, ~50 µs).
+
+    Steps: subtract the tare ``offset``; fill each invalid taxel with the mean of its
+    valid 4-neighbours (unbiased for a linear field); the contact is the taxels with
+    ``fn > max(3 noise_std, 0.05 max fn)``, grown by one taxel (crosstalk spill-over);
+    sums over it are divided by ``1 + 4·crosstalk`` (linear nearest-neighbour
+    crosstalk, exact away from the border).
+
+    Args:
+        forces: (rows, cols, 3) compensated frame forces [N] (NaN = invalid).
+        pitch: taxel pitch [m].
+        offset: (rows, cols, 3) tare offset [N] or None.
+        noise_std: normal-force noise per taxel [N].
+        crosstalk: crosstalk fraction [-].
+        min_valid_fraction: fewer valid taxels: the frame is unusable (None).
+
+    Returns:
+        :class:`RimMeasurement`, or None without contact or with too few valid taxels.
+    """
+    f = forces if offset is None else forces - offset
+    bad = np.isnan(f).any(axis=-1)
+    n_bad = int(bad.sum())
+    if n_bad > (1.0 - min_valid_fraction) * bad.size:
+        return None
+    if n_bad:
+        f = np.where(bad[..., None], 0.0, f)
+        ok = (~bad).astype(float)
+        acc = np.zeros_like(f)
+        cnt = np.zeros(bad.shape)
+        acc[1:] += f[:-1]
+        acc[:-1] += f[1:]
+        acc[:, 1:] += f[:, :-1]
+        acc[:, :-1] += f[:, 1:]
+        cnt[1:] += ok[:-1]
+        cnt[:-1] += ok[1:]
+        cnt[:, 1:] += ok[:, :-1]
+        cnt[:, :-1] += ok[:, 1:]
+        fill = acc / np.maximum(cnt, 1.0)[..., None]
+        f = np.where(bad[..., None], fill, f)
+    fn = f[..., 2]
+    peak = float(fn.max())
+    if peak <= 3.0 * noise_std or peak <= 0.0:
+        return None
+    core = fn > max(3.0 * noise_std, 0.05 * peak)
+    region = core.copy()
+    region[1:] |= core[:-1]
+    region[:-1] |= core[1:]
+    region[:, 1:] |= core[:, :-1]
+    region[:, :-1] |= core[:, 1:]
+    scale = 1.0 / (1.0 + 4.0 * crosstalk)
+    sel = f[region]
+    shear = sel[:, :2].sum(axis=0) * scale
+    rows, cols = fn.shape
+    w = np.where(core, fn, 0.0)
+    tot = float(w.sum())
+    xs = (np.arange(cols) - 0.5 * (cols - 1)) * pitch
+    ys = (np.arange(rows) - 0.5 * (rows - 1)) * pitch
+    cop = np.array([float(w.sum(axis=0) @ xs), float(w.sum(axis=1) @ ys)]) / tot
+    return RimMeasurement(
+        shear, float(sel[:, 2].sum()) * scale, cop, int(region.sum()), int((bad & region).sum())
+    )
+
+
+@dataclass
+class _Meas:
+    shear_y: float  # pad-frame y shear (object on pad) [N]
+    normal: float  # [N]
+    cop: np.ndarray  # (2,) [m]
+
+
+def _fuse(estimator, task, shear_y, cops, poses, law, t):
+    """Stick displacements from the shear, the estimator update, the estimate."""
+    u = {p: law.displacement(-shear_y[p]) for p in PADS}
+    geo = estimator.update(
+        {p: poses[p].transform for p in PADS}, {p: cops[p] for p in PADS}, u, law.approach
+    )
+    a = estimator.axis
+    torque = sum((-shear_y[p]) * float(geo["t"][p] @ _s(geo["P"][p] - a)) for p in PADS)
+    z_mid = float(np.mean([poses[p].position[2] for p in PADS]))
+    axis3 = np.array([a[0], a[1], z_mid])
+    std = estimator.axis_std
+    est = KnobEstimate(
+        t=float(t),
+        n_frames=estimator.n,
+        axis_in_hand=axis3,
+        axis_std=std,
+        cap_centre_in_hand=geo["C"],
+        turned=estimator.turned,
+        pad_torque=float(torque),
+        common_mode=0.5 * (u["left"] - u["right"]),
+        cog_in_hand=axis3,
+        mass=float(task.object.mass),
+        converged=bool(np.max(std) < 1e-4),
+    )
+    return est, geo
+
+
+class KnobGraspEstimator:
+    """The knob axis estimator behind :class:`~tactile_grasp.planning.planner.GraspPlanner`'s
+    estimator interface (``update(perceptions, pad_poses, t, *, stale, object_name,
+    mu)`` and ``reset()``), so that ``GraspPlanner(hand, KnobTask(...),
+    estimator=KnobGraspEstimator(task))`` runs the knob task's turning steps.
+
+    It reads each pad's contact summary (``total_force[1]``: the pad-frame y shear,
+    ``centroid``: the centre of pressure, ``normal_force``) and uses the stick law at
+    the measured normal force (0.5 N bins, prepared on first use). A cycle with a
+    stale (dropped) frame is not fused; the last estimate is returned.
+
+    Args:
+        task: the :class:`KnobTask` (rim radius, object).
+    """
+
+    def __init__(self, task: KnobTask):
+        from ..objects import make_knob
+        from ..sensor import get_pad
+
+        self.task = task
+        self.pad = get_pad("fingertip_16x16")
+        self.obj = make_knob(task.knob, 0.0)
+        self.estimator = KnobAxisEstimator(task.knob.cap_radius)
+        self._laws: dict[float, _StickLaw] = {}
+        self.last: KnobEstimate | None = None
+
+    def reset(self) -> None:
+        """Forget everything (a new grasp sequence)."""
+        self.estimator.reset()
+        self.last = None
+
+    def release(self) -> None:
+        """The fingers opened (the next contact starts a new stick segment)."""
+        self.estimator.release()
+
+    def _law(self, normal_force: float) -> _StickLaw:
+        key = max(round(normal_force / 0.5) * 0.5, 0.5)
+        if key not in self._laws:
+            self._laws[key] = _StickLaw(self.pad, self.obj, key)
+        return self._laws[key]
+
+    def update(self, perceptions, pad_poses, t, *, stale=None, object_name=None, mu=None):
+        """Fuse one planner step; returns a :class:`KnobEstimate`."""
+        stale = stale or {}
+        ok = all(
+            perceptions.get(p) is not None and perceptions[p].contact is not None for p in PADS
+        )
+        if not ok or any(stale.get(p, False) for p in PADS):
+            if self.last is None:
+                z = np.zeros(3)
+                return KnobEstimate(
+                    float(t),
+                    0,
+                    z,
+                    np.full(2, np.inf),
+                    z[:2],
+                    0.0,
+                    0.0,
+                    0.0,
+                    z,
+                    mass=float(self.task.object.mass),
+                )
+            return self.last
+        cs = {p: perceptions[p].contact for p in PADS}
+        law = self._law(float(np.mean([c.normal_force for c in cs.values()])))
+        est, _ = _fuse(
+            self.estimator,
+            self.task,
+            {p: float(cs[p].total_force[1]) for p in PADS},
+            {p: np.asarray(cs[p].centroid, float) for p in PADS},
+            pad_poses,
+            law,
+            t,
+        )
+        self.last = est
+        return est
+
+
+def turn_target(q: np.ndarray, estimate: KnobEstimate, dtheta: float, correct: bool = True):
+    """Joint target turning the pinch by knob angle ``dtheta`` [rad] about the estimated axis.
+
+    With ``correct``, the wrist also moves along the palm x axis by the measured
+    common-mode stick displacement (cancelling the constraint force a wrong centre
+    builds up) and along the pinch axis by half the finger asymmetry (re-centring).
+
+    Args:
+        q: current pinch-gripper configuration (8,) [m, rad].
+        estimate: the :class:`KnobEstimate`.
+        dtheta: knob angle increment [rad] (about the knob axis, -z of the hand).
+        correct: apply the two corrections.
+    """
+    qt = _rotate_about(np.asarray(q, float), estimate.axis_in_hand[:2], dtheta)
+    if correct:
+        ex = np.array([math.cos(qt[3]), math.sin(qt[3])])
+        ey = np.array([-math.sin(qt[3]), math.cos(qt[3])])
+        qt[:2] += estimate.common_mode * ex
+        qt[:2] += 0.5 * (float(q[6]) - float(q[7])) * ey
+    return qt
+
+
+@dataclass
+class KnobPlanner:
+    """One perceive → estimate → QP cycle per call of :meth:`cycle` (module doc).
+
+    Args:
+        task: the :class:`KnobTask`.
+        calibrations: pad -> sensor calibration (temperature/offset compensation).
+        safety_factor: grip command over the QP's required normal force.
+        crosstalk: sensor crosstalk fraction divided out of the shear sums.
+    """
+
+    task: KnobTask
+    calibrations: dict = field(default_factory=dict)
+    safety_factor: float = 1.4
+    crosstalk: float = 0.0
+
+    def __post_init__(self) -> None:
+        from ..hand import Hand
+        from ..objects import make_knob
+
+        self.hand = Hand.load("pinch_gripper")
+        self.pad = self.hand.pad(PADS[0]).preset
+        from ..sensor import get_pad
+
+        self.pad = get_pad(self.pad)
+        self.obj = make_knob(self.task.knob, 0.0)
+        self.radius = self.task.knob.cap_radius
+        self.estimator = KnobAxisEstimator(self.radius)
+        self._laws: dict[float, _StickLaw] = {}
+        self._qp: ContactForceQP | None = None
+        self.tares: dict[str, Any] = {}
+        self._last: dict[str, _Meas] = {}
+        self.cycle_times: list[float] = []
+        self.grip = 6.0
+
+    def set_grip(self, grip: float) -> None:
+        """Command a grip force per pad [N] (its stick law is prepared here)."""
+        self.grip = float(grip)
+        self.law(self.grip)
+
+    def law(self, grip: float) -> _StickLaw:
+        key = round(grip / 0.1) * 0.1
+        if key not in self._laws:
+            self._laws[key] = _StickLaw(self.pad, self.obj, key)
+        return self._laws[key]
+
+    def set_tare(self, frames: list[dict]) -> None:
+        """Tare the pads from unloaded frames (list of pad -> frame)."""
+        from ..estimation.measure import Tare
+
+        for p in PADS:
+            fr = [self._comp(p, f[p]) for f in frames if f.get(p) is not None]
+            if len(fr) >= 2:
+                self.tares[p] = Tare.from_frames(fr)
+
+    def _comp(self, p: str, frame: Any) -> Any:
+        cal = self.calibrations.get(p)
+        return cal.compensate(frame) if cal is not None else frame
+
+    # ------------------------------------------------------------------ cycle
+    def cycle(self, frames: dict, q: np.ndarray, t: float) -> tuple[KnobEstimate, Any, float]:
+        """Perceive both pads, update the estimate, solve the QP.
+
+        Returns:
+            (estimate, force solution or None, required normal force per pad [N]).
+        """
+        t0 = time.perf_counter()
+        meas: dict[str, _Meas] = {}
+        lost = []
+        self.stale = False
+        for p in PADS:
+            fr = frames.get(p)
+            if fr is None:  # dropped frame: nothing is fused this cycle (the loop holds)
+                self.stale = True
+                continue
+            tare = self.tares.get(p)
+            m = measure_rim(
+                self._comp(p, fr).forces,
+                self.pad.pitch,
+                None if tare is None else tare.offset,
+                noise_std=0.0 if tare is None else float(tare.noise_std[2]),
+                crosstalk=self.crosstalk,
+            )
+            if m is None or m.normal_force < 0.3 * self.task.grip_min:
+                lost.append(p)
+                continue
+            meas[p] = _Meas(float(m.shear_force[1]), float(m.normal_force), m.centre_of_pressure)
+        self._last.update(meas)
+        if lost or self.stale:
+            self.cycle_times.append(time.perf_counter() - t0)
+            return None, None, math.nan
+        law = self.law(self.grip)  # built by set_grip, outside the timed cycle
+        poses = self.hand.pad_poses(q)
+        est, geo = _fuse(
+            self.estimator,
+            self.task,
+            {p: meas[p].shear_y for p in PADS},
+            {p: meas[p].cop for p in PADS},
+            poses,
+            law,
+            t,
+        )
+        pts, ey, axis3, z_mid = geo["P"], geo["ey"], est.axis_in_hand, float(est.axis_in_hand[2])
+        # QP: two soft contacts about the estimated axis
+        contacts = []
+        for p, sgn in (("left", 1.0), ("right", -1.0)):
+            pos = np.array([pts[p][0], pts[p][1], z_mid]) - axis3
+            n = np.array([-sgn * ey[0], -sgn * ey[1], 0.0])
+            contacts.append(patch_contact(pos, n, self.task.mu, 1.2e-4))
+        if self._qp is None:
+            self._qp = ContactForceQP(
+                contacts, f_min=self.task.grip_min, f_max=self.task.grip_max, n_edges=8
+            )
+        else:
+            self._qp.update_contacts(contacts)
+        worst, req = None, -math.inf
+        for wr in self.task.task_wrench_set(est):
+            sol = self._qp.solve(wr)
+            if not sol.ok:
+                worst, req = sol, math.nan
+                break
+            r = float(np.max(sol.normal_forces))
+            if r > req:
+                worst, req = sol, r
+        self.cycle_times.append(time.perf_counter() - t0)
+        return est, worst, req
+
+
+# ============================================================================== trial
+
+
+def _rotate_about(q: np.ndarray, centre: np.ndarray, dtheta: float) -> np.ndarray:
+    """Wrist target turning the hand by knob angle ``dtheta`` (about -z) about ``centre``."""
+    out = q.copy()
+    dpsi = -dtheta
+    c, s = math.cos(dpsi), math.sin(dpsi)
+    r = q[:2] - centre
+    out[:2] = centre + np.array([c * r[0] - s * r[1], s * r[0] + c * r[1]])
+    out[3] = q[3] + dpsi
+    return out
+
+
+def _wrap_yaw(psi: float, lo: float, hi: float) -> float | None:
+    for k in (0, -1, 1, -2, 2):
+        v = psi + k * math.pi
+        if lo <= v <= hi:
+            return v
+    return None
+
+
+def run_trial(
+    object_name: str = "knob_eccentric",
+    seed: int = 0,
+    faults: str = "none",
+    recorder: Any = None,
+    *,
+    knob: Any = None,
+    target: float | None = None,
+    grip_max: float = 15.0,
+    step_angle: float = math.radians(4.0),
+    max_steps: int = 150,
+    lose_contact_at_step: int | None = None,
+    use_axis_estimate: bool = True,
+):
+    """One seeded knob-turn trial (module doc) -> :class:`~tactile_grasp.sim.trial.TrialResult`.
+
+    Args:
+        object_name: ``"knob_eccentric"``.
+        seed: trial seed (axis position, knob angle, target, approach error, sensors).
+        faults: sensor fault preset.
+        recorder: optional viewer recorder.
+        knob: knob model of the world (default: the catalogue knob); the planner
+            assumes the same R, τ_d, τ_f.
+        target: rotation to achieve [rad] (default: seeded, ±U(20°, 120°)).
+        grip_max: largest normal force per pad [N].
+        step_angle: largest turning increment [rad].
+        max_steps: cycle budget (a trial that exceeds it fails with a clear reason).
+        lose_contact_at_step: fault injection for tests: the fingers lose the knob at
+            this cycle (it must be reported as a drop).
+        use_axis_estimate: False ignores the axis estimate (an ablation that shows
+            why it matters): no re-placement, the hand turns about the measured cap
+            centre, no common-mode correction.
+    """
+    from ..objects import EccentricKnob
+    from ..sim.knob_world import HOME_Q, KnobWorld
+    from ..sim.knob_world import PADS as WPADS
+    from ..sim.trial import TrialResult
+
+    if object_name != "knob_eccentric":
+        from ..exceptions import UnknownNameError
+
+        raise UnknownNameError("object_name", object_name, ["knob_eccentric"])
+    knob = EccentricKnob() if knob is None else knob
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 81]))
+    axis = rng.uniform(-5e-3, 5e-3, 2)
+    pitch = knob.detent_pitch
+    band = math.asin(min(knob.friction_torque / max(knob.detent_torque, 1e-12), 1.0))
+    band /= knob.detents_per_rev
+    angle0 = pitch * int(rng.integers(0, knob.detents_per_rev)) + rng.uniform(-0.9, 0.9) * band
+    if target is None:
+        target = float(rng.choice([-1.0, 1.0]) * math.radians(rng.uniform(20.0, 120.0)))
+    approach_err = rng.uniform(-1.5e-3, 1.5e-3, 2)
+    world = KnobWorld(knob, axis, angle0, faults=faults, seed=int(rng.integers(2**31)))
+    task = KnobTask(object_name, target, knob=knob, grip_max=grip_max, step_angle=step_angle)
+    crosstalk = world.sensors[WPADS[0]].faults.crosstalk
+    planner = KnobPlanner(task, dict(world.calibrations), crosstalk=crosstalk)
+    est_c0 = world.cap_centre + approach_err  # "vision": the cap position, ±1.5 mm
+    if recorder is not None:
+        recorder.start_trial("knob", object_name, world.hand, world.obj)
+
+    steps = 0
+    slips_detected = 0
+    regrasps = 0
+    drops = 0
+    reason = ""
+    log: dict[str, list] = {
+        "t": [],
+        "turned_est": [],
+        "turned_true": [],
+        "grip": [],
+        "axis_err": [],
+    }
+
+    def record(obs, est):
+        if recorder is None:
+            return
+        a_true = np.array([world.axis_in_hand[0], world.axis_in_hand[1], 0.105])
+        recorder.record(
+            obs.t,
+            q=obs.q,
+            transform_object_to_hand=world.transform_object_to_hand(),
+            frames={p: f for p, f in obs.frames.items() if f is not None},
+            contact_forces=world.contact_forces_in_hand(),
+            cog_true_in_hand=a_true,
+            cog_est_in_hand=None if est is None else est.axis_in_hand,
+        )
+
+    # tare: unloaded frames before the grasp
+    q = HOME_Q.copy()
+    q[:2] = est_c0
+    obs = world.move(q)
+    tare_frames = [obs.frames]
+    for _ in range(3):
+        tare_frames.append(world.move(q).frames)
+    planner.set_tare(tare_frames)
+    planner.set_grip(8.0)
+    obs = world.close(q, planner.grip)
+    theta_true0 = world.angle
+
+    def cycle(obs):
+        nonlocal steps, drops, reason, slips_detected
+        steps += 1
+        est, sol, req = planner.cycle(obs.frames, obs.q, obs.t)
+        record(obs, est)
+        if est is None:
+            return None, sol, req
+        log["t"].append(obs.t)
+        log["turned_est"].append(est.turned)
+        log["turned_true"].append(world.angle - theta_true0)
+        log["grip"].append(planner.grip)
+        log["axis_err"].append(float(np.linalg.norm(est.axis_in_hand[:2] - world.axis_in_hand)))
+        return est, sol, req
+
+    def grip_from(req):
+        if not math.isfinite(req):
+            return None
+        g = min(task.grip_max, max(task.grip_min, planner.safety_factor * req))
+        return round(g / 0.5) * 0.5
+
+    est, sol, req = cycle(obs)
+    for _ in range(5):  # dropped frames: hold and read again
+        if est is not None or not planner.stale:
+            break
+        est, sol, req = cycle(world.move(world.q))
+    status = "probe"
+    if est is None:
+        status, reason = "abort", "no contact with the knob after closing"
+    elif not math.isfinite(req):
+        status = "abort"
+        reason = (
+            f"infeasible: holding the detent torque {task.max_torque:.3f} N m needs more "
+            f"than {task.grip_max:.1f} N per pad at mu = {task.mu:.2f} "
+            f"({getattr(sol, 'reason', '')})"
+        )
+    probe_step = math.copysign(math.radians(2.0), target)
+    probe_left = 3
+    unload_steps = 0
+    while status not in ("done", "abort"):
+        if steps >= max_steps:
+            status, reason = "abort", f"step limit {max_steps} reached"
+            break
+        if lose_contact_at_step is not None and steps == lose_contact_at_step:
+            world.open()
+        g = grip_from(req)
+        if g is not None and status in ("turn", "probe"):
+            planner.set_grip(max(g, planner.grip) if status == "probe" else g)
+        if status == "probe":
+            qt = _rotate_about(world.q, est.cap_centre_in_hand, probe_step)
+            probe_left -= 1
+            obs = world.move(qt, planner.grip)
+            if probe_left == 0:
+                status = "unload"
+        elif status == "unload":
+            # turn back until the pads carry no torque about the axis
+            # the pads (k_rot) and the detent (tau_d n) act in series while the knob
+            # follows the fingers back
+            law = planner.law(planner.grip)
+            k_rot = 2.0 * law.f[1] / law.u[1] * planner.radius**2
+            k_det = max(task.knob.detent_torque * task.knob.detents_per_rev, 1e-6)
+            dth = -0.6 * est.pad_torque * (1.0 / k_rot + 1.0 / k_det)
+            unload_steps += 1
+            if abs(est.pad_torque) < 2.5e-3 or unload_steps > 8:
+                status = "regrasp"
+                continue
+            obs = world.move(_rotate_about(world.q, est.axis_in_hand[:2], dth), planner.grip)
+        elif status == "regrasp" and not use_axis_estimate:
+            status = "turn"  # ablation: keep the first grasp
+            continue
+        elif status == "regrasp":
+            a = est.axis_in_hand[:2]
+            c = est.cap_centre_in_hand
+            d = c - a
+            psi = math.atan2(d[1], d[0])  # e_x along C - A: pinch axis perpendicular
+            remaining = target - est.turned
+            lo = -math.pi + max(0.0, remaining) + 0.05
+            hi = math.pi - max(0.0, -remaining) - 0.05
+            psi = _wrap_yaw(psi, lo, hi)
+            if psi is None:
+                psi = float(world.q[3])
+            world.open()
+            planner.estimator.release()
+            qn = world.q.copy()
+            qn[:2] = c
+            qn[3] = psi
+            world.move(qn)
+            obs = world.close(qn, planner.grip)
+            regrasps += 1
+            status = "turn"
+        elif status == "turn":
+            remaining = target - est.turned
+            if abs(remaining) <= math.radians(0.05):
+                status = "done"
+                break
+            dth = math.copysign(min(abs(remaining), step_angle), remaining)
+            if use_axis_estimate:
+                qt = turn_target(world.q, est, dth)
+            else:
+                qt = _rotate_about(world.q, est.cap_centre_in_hand, dth)
+            obs = world.move(qt, planner.grip)
+        est, sol, req = cycle(obs)
+        for _ in range(5):  # a dropped frame: hold still and read again
+            if est is not None or not planner.stale:
+                break
+            est, sol, req = cycle(world.move(world.q))
+        if est is None:
+            drops += 1
+            status, reason = "abort", "contact lost: the knob left the fingers (drop)"
+            break
+        law = planner.law(planner.grip)
+        near = max(abs(planner._last[p].shear_y) for p in WPADS) > 0.9 * law.f[-1]
+        if near:
+            slips_detected += 1
+        if status == "turn" and not math.isfinite(req):
+            status = "abort"
+            reason = f"infeasible: no grip up to {task.grip_max:.1f} N holds the detent torque"
+
+    final_err = world.angle - theta_true0 - target
+    true_slips = world.slips
+    success = status == "done" and abs(final_err) <= task.tolerance and true_slips == 0
+    if not reason:
+        if true_slips:
+            reason = f"slip: {true_slips} gross-slip events"
+        elif abs(final_err) > task.tolerance:
+            reason = f"angle error {math.degrees(final_err):.2f} deg > {math.degrees(task.tolerance):.1f} deg"
+    if success:
+        reason = ""
+    a_est = None if est is None else est.axis_in_hand[:2]
+    metrics = {
+        "target_rad": target,
+        "final_angle_error_rad": float(final_err),
+        "final_angle_error_deg": math.degrees(final_err),
+        "turned_true_rad": float(world.angle - theta_true0),
+        "turned_est_rad": float(np.nan if est is None else est.turned),
+        "axis_error_m": float("nan")
+        if a_est is None
+        else float(np.linalg.norm(a_est - world.axis_in_hand)),
+        "eccentricity_m": knob.eccentricity,
+        "true_slips": int(true_slips),
+        "status": status,
+        "loop_cycle_s": list(planner.cycle_times),
+    }
+    result = TrialResult(
+        task="knob",
+        object_name=object_name,
+        seed=int(seed),
+        faults=faults,
+        success=bool(success),
+        failure_reason=reason,
+        regrasps=regrasps,
+        peak_force=float(world.peak_force),
+        slips=int(slips_detected),
+        drops=int(drops),
+        steps=int(steps),
+        sim_time=float(world.t),
+        metrics=metrics,
+        history=log,
+    )
+    if recorder is not None:
+        recorder.end_trial(result)
+    return result

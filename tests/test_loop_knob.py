@@ -1,0 +1,264 @@
+"""Knob-turn loop: the world's mechanics, the rim measurement, the axis estimator, trials."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tactile_grasp.exceptions import InputError, UnknownNameError
+from tactile_grasp.objects import EccentricKnob, get_object
+from tactile_grasp.sensor import PadSimulator, TactileSensor, calibrate
+from tactile_grasp.sim.knob_world import HOME_Q, PADS, KnobWorld
+from tactile_grasp.sim.trial import run_trials
+from tactile_grasp.tasks.knob import (
+    KnobAxisEstimator,
+    KnobTask,
+    measure_rim,
+    run_trial,
+)
+
+KNOB = EccentricKnob()
+DEG = math.pi / 180.0
+
+
+# ----------------------------------------------------------------------------- sensing
+def test_measure_rim_matches_the_applied_load():
+    obj = get_object("knob_eccentric")
+    sim = PadSimulator("fingertip_16x16")
+    fr = sim.simulate(obj, obj.pose_on_pad("rim"), normal_force=9.0, tangential_force=(0.4, -2.5))
+    m = measure_rim(fr.forces, fr.pad.pitch)
+    np.testing.assert_allclose(m.shear_force, [0.4, -2.5], atol=1e-6)
+    assert m.normal_force == pytest.approx(9.0, rel=1e-6)
+    # taxel-level centre of pressure vs the fine-grid truth
+    np.testing.assert_allclose(m.centre_of_pressure, fr.truth.centre_of_pressure, atol=0.2e-3)
+
+
+def test_measure_rim_with_default_faults_after_compensation_and_tare():
+    obj = get_object("knob_eccentric")
+    sim = PadSimulator("fingertip_16x16")
+    sensor = TactileSensor("fingertip_16x16", "default", seed=5)
+    cal = calibrate(sensor)
+    temp = sensor.faults.reference_temperature + 10.0
+    from tactile_grasp.estimation.measure import Tare
+    from tactile_grasp.sensor import TactileFrame
+
+    zero = np.zeros((16, 16, 3))
+    tare = Tare.from_frames(
+        [
+            cal.compensate(sensor.read(TactileFrame(zero, sim.pad, 3.0 + 0.02 * i, temp)))
+            for i in range(4)
+        ]
+    )
+    fr = sim.simulate(
+        obj,
+        obj.pose_on_pad("rim"),
+        normal_force=10.0,
+        tangential_force=(0.0, 3.0),
+        temperature=temp,
+        timestamp=3.2,
+        sensor=sensor,
+    )
+    m = measure_rim(
+        cal.compensate(fr).forces, 1e-3, tare.offset, noise_std=tare.noise_std[2], crosstalk=0.01
+    )
+    assert m.n_filled > 0  # dead taxels inside the contact were filled
+    assert m.shear_force[1] == pytest.approx(3.0, rel=0.05)
+    assert m.normal_force == pytest.approx(10.0, rel=0.05)
+
+
+def test_measure_rim_without_contact_is_none():
+    assert measure_rim(np.zeros((16, 16, 3)), 1e-3) is None
+
+
+# ----------------------------------------------------------------------------- world
+def _closed_world(angle=0.0, axis=(1e-3, -2e-3), grip=10.0, yaw=0.0):
+    w = KnobWorld(KNOB, axis, angle, faults="none", seed=1)
+    q = HOME_Q.copy()
+    q[:2] = w.cap_centre
+    q[3] = yaw
+    w.close(q, grip)
+    return w
+
+
+def test_world_stick_law_agrees_with_the_sensor_brush_solver():
+    w = _closed_world()
+    law = w._law(10.0)
+    assert law.f_max == pytest.approx(w.mu * 10.0, rel=1e-3)  # sliding at mu N
+    obj = get_object("knob_eccentric")
+    sim = PadSimulator("fingertip_16x16")
+    for frac in (0.2, 0.5, 0.8):
+        u = frac * law.u_slip
+        f = law.force(u)
+        fr = sim.simulate(obj, obj.pose_on_pad("rim"), normal_force=10.0, tangential_force=(0, f))
+        # the sensor's brush solver, under the world's force, displaces by u
+        assert fr.truth.displacement[1] == pytest.approx(u, rel=0.03)
+        assert not fr.truth.gross_slip
+
+
+def test_free_knob_settles_at_the_edge_of_its_friction_band():
+    w = KnobWorld(KNOB, (0.0, 0.0), 5.0 * DEG, faults="none", seed=0)
+    w.open()
+    n, td, tf = KNOB.detents_per_rev, KNOB.detent_torque, KNOB.friction_torque
+    assert abs(td * math.sin(n * w.angle)) == pytest.approx(tf, rel=1e-6)
+    assert w.angle == pytest.approx(math.asin(tf / td) / n, rel=1e-6)
+
+
+def _turn_about(w, centre, dth):
+    from tactile_grasp.tasks.knob import _rotate_about
+
+    return w.move(_rotate_about(w.q, np.asarray(centre), dth))
+
+
+def test_knob_is_in_quasi_static_equilibrium_while_turned():
+    w = _closed_world()
+    _turn_about(w, w.axis_in_hand, 3.0 * DEG)
+    contacts = w._contacts(w.q)
+    from tactile_grasp.sim.knob_world import _s
+
+    tau = sum(
+        w.state[p].force * float(contacts[p][1] @ _s(contacts[p][0] - w.axis_in_hand)) for p in PADS
+    )
+    detent = KNOB.detent_torque * math.sin(KNOB.detents_per_rev * w.angle)
+    assert tau - detent == pytest.approx(KNOB.friction_torque, abs=1e-6)  # driven: +tau_f
+    assert 0.0 < w.angle < 3.0 * DEG  # the knob lags the fingers (pad compliance)
+    assert w.slips == 0
+
+
+def test_turning_about_the_cap_centre_loads_the_pads_in_common_mode():
+    e = KNOB.eccentricity
+    # axis offset along the pinch axis (e_y at yaw 0): C - A = (0, e). Eq. (1) with the
+    # hand turned about C: u_L - u_R = -dtheta (lambda_L(A) - lambda_R(A)) = 2 e dtheta
+    w = _closed_world(axis=(0.0, 0.0), angle=-90.0 * DEG)
+    theta0 = w.angle
+    _turn_about(w, w.cap_centre.copy(), 2.0 * DEG)
+    dth = w.angle - theta0
+    assert dth > 0.5 * DEG
+    assert w.state["left"].u - w.state["right"].u == pytest.approx(2 * e * dth, rel=0.05)
+    # axis offset across the pinch axis: C - A = (e, 0): no common mode to first order,
+    # but the cap centre moves along e_y by -e dtheta, and the fingers follow it
+    w2 = _closed_world(axis=(0.0, 0.0), angle=0.0)
+    theta0 = w2.angle
+    _turn_about(w2, w2.cap_centre.copy(), 2.0 * DEG)
+    dth2 = w2.angle - theta0
+    u_l, u_r = w2.state["left"].u, w2.state["right"].u
+    assert abs(u_l - u_r) < 0.05 * abs(u_l)
+    assert w2.q[6] - w2.q[7] == pytest.approx(-2 * e * dth2, rel=0.05)
+
+
+def test_estimator_recovers_the_axis_from_noise_free_probes():
+    w = _closed_world(axis=(1.5e-3, -1.0e-3), angle=40.0 * DEG, grip=12.0)
+    task = KnobTask("knob_eccentric", 0.5)
+    from tactile_grasp.tasks.knob import KnobPlanner
+
+    planner = KnobPlanner(task)
+    planner.set_grip(12.0)
+    obs = w._observe()
+    est, _, _ = planner.cycle(obs.frames, obs.q, obs.t)
+    theta0 = w.angle
+    for _ in range(4):
+        obs = _turn_about(w, est.cap_centre_in_hand, 2.0 * DEG)
+        est, _, _ = planner.cycle(obs.frames, obs.q, obs.t)
+    assert np.linalg.norm(est.axis_in_hand[:2] - w.axis_in_hand) < 0.1e-3
+    assert est.turned == pytest.approx(w.angle - theta0, abs=0.02 * DEG)
+
+
+def test_estimator_rejects_bad_arguments():
+    with pytest.raises(InputError, match="cap_radius"):
+        KnobAxisEstimator(-1.0)
+    with pytest.raises(InputError, match="target"):
+        KnobTask("knob_eccentric", float("nan"))
+    with pytest.raises(UnknownNameError):
+        KnobWorld(KNOB, (0.0, 0.0), faults="bad")
+    with pytest.raises(InputError, match="knob"):
+        KnobWorld("knob", (0.0, 0.0))
+
+
+# ----------------------------------------------------------------------------- trials
+@pytest.mark.parametrize("seed,faults", [(0, "none"), (2, "none"), (3, "default"), (6, "default")])
+def test_trial_reaches_the_target_within_one_degree_without_slip(seed, faults):
+    r = run_trial("knob_eccentric", seed, faults)
+    assert r.success, r.failure_reason
+    assert abs(r.metrics["final_angle_error_rad"]) <= 1.0 * DEG
+    assert r.metrics["true_slips"] == 0 and r.slips == 0 and r.drops == 0
+    assert r.metrics["axis_error_m"] < 0.3e-3  # the axis came from the shear field
+    assert r.regrasps == 1  # re-placed once about the estimated axis
+    assert r.peak_force <= 15.0
+    assert len(r.metrics["loop_cycle_s"]) >= r.steps
+
+
+def test_same_seed_same_result():
+    a = run_trial("knob_eccentric", 4, "default")
+    b = run_trial("knob_eccentric", 4, "default")
+
+    def strip(r):
+        d = r.as_dict(with_history=True)
+        d.pop("final_cog_offset_mm")  # NaN for the knob
+        d["metrics"] = {k: v for k, v in d["metrics"].items() if k != "loop_cycle_s"}
+        return d
+
+    assert strip(a) == strip(b)
+    c = run_trial("knob_eccentric", 5, "default")
+    assert c.metrics["target_rad"] != a.metrics["target_rad"]
+
+
+def test_turning_without_the_axis_estimate_slips_and_the_planner_sees_it():
+    r = run_trial("knob_eccentric", 0, "none", use_axis_estimate=False)
+    assert not r.success
+    assert r.metrics["true_slips"] > 0
+    assert r.slips > 0  # detected from the shear at the friction limit
+    assert "slip" in r.failure_reason
+
+
+def test_lost_contact_is_reported_as_a_drop():
+    r = run_trial("knob_eccentric", 0, "none", lose_contact_at_step=15)
+    assert not r.success
+    assert r.drops == 1
+    assert "drop" in r.failure_reason
+
+
+def test_detent_too_strong_for_the_friction_ends_with_a_clear_status():
+    strong = EccentricKnob(detent_torque=1.0)
+    r = run_trial("knob_eccentric", 0, "none", knob=strong)
+    assert not r.success
+    assert r.failure_reason.startswith("infeasible")
+    assert r.steps <= 3
+    assert r.metrics["status"] == "abort"
+
+
+def test_run_trials_runs_the_knob_task():
+    s = run_trials("knob", trials=2, seed=1, progress=False)
+    assert s.success_rate == 1.0
+    assert np.isfinite(s.loop_hz) and s.loop_hz > 0
+
+
+def test_unknown_object_is_rejected():
+    with pytest.raises(UnknownNameError):
+        run_trial("screwdriver", 0)
+
+
+def test_grasp_planner_runs_the_turning_steps_with_the_knob_estimator():
+    from tactile_grasp.planning.planner import GraspPlanner
+    from tactile_grasp.tasks.knob import KnobEstimate, KnobGraspEstimator
+
+    task = KnobTask("knob_eccentric", 12.0 * DEG)
+    w = _closed_world(axis=(0.5e-3, 0.8e-3), angle=0.0, grip=12.0)  # C - A along e_x
+    planner = GraspPlanner(w.hand, task, estimator=KnobGraspEstimator(task), use_detector=False)
+    theta0 = w.angle
+    obs = w._observe()
+    actions = []
+    for _ in range(12):
+        ps = planner.step(obs.frames, obs.q, obs.t)
+        actions.append(ps.action)
+        assert isinstance(ps.estimate, KnobEstimate)
+        assert ps.forces is not None and ps.forces.ok  # QP about the estimated axis
+        if ps.action != "turn":
+            break
+        obs = w.move(ps.targets.q, ps.grip_force)
+    assert actions[0] == "turn" and actions[-1] == "release"
+    est = ps.estimate
+    assert est.turned == pytest.approx(w.angle - theta0, abs=0.2 * DEG)
+    assert abs(w.angle - theta0 - task.target) < 1.0 * DEG
+    assert np.linalg.norm(est.axis_in_hand[:2] - w.axis_in_hand) < 0.3e-3
+    assert w.slips == 0
