@@ -306,4 +306,120 @@ print("soft-NMS keeps", s.indices, "with scores", np.round(s.scores, 3))
     ),
 ]
 
-NOTEBOOKS = {"01_tactile_vector_arrays": NB01, "02_detector": NB02, "03_grasp_wrench_space": NB03}
+NB04 = [
+    (
+        "md",
+        """
+# 04 — Closed-loop re-planning toward the centre of gravity
+
+The pinch gripper grasps a hex key 25 mm away from its centre of gravity (COG). Gravity's
+torque about the pinch axis must then be carried by torsional friction in the pads, which
+shows up in the tactile shear field as a swirl. The `GraspPlanner` reads the lever arm
+(torsion / tangential load) from the two pads, solves the friction-cone QP for the grip,
+and, once the estimate has converged, re-plans the fingertip placement toward the
+estimated COG. The `PinchWorld` owns the truth (the planner never sees it).
+""",
+    ),
+    (
+        "code",
+        """
+import numpy as np
+from tactile_grasp.hand import Hand
+from tactile_grasp.planning import GraspPlanner
+from tactile_grasp.sim.world import PinchWorld
+from tactile_grasp.tasks.tool import ToolTask
+
+hand = Hand.load("pinch_gripper")
+world = PinchWorld(hand, "hex_key", seed=0)
+world.place(0.025, np.deg2rad(10.0))       # grasp 25 mm off the COG, tool tilted 10 deg
+task = ToolTask("hex_key")
+planner = GraspPlanner(hand, task, perceive_edges=False)
+print(f"true offset {world.cog_offset() * 1e3:.1f} mm, mass {world.mass * 1e3:.1f} g")
+""",
+    ),
+    (
+        "md",
+        """
+## Lift, estimate, re-grasp
+
+Each `planner.step` is one perceive → estimate → QP → check → decide cycle and returns a
+frozen `PlanStep`. We lift by lowering the support under the tool, then let the planner
+estimate until it asks for a re-grasp, and execute its new joint targets.
+""",
+    ),
+    (
+        "code",
+        """
+grip = task.grip_min
+def cycle(support=None):
+    global grip
+    ws = world.step(grip, support=support)
+    st = planner.step(ws.frames, world.q, ws.t)
+    grip = st.grip_force
+    return ws, st
+
+for support in (1.0, 1.0, 0.75, 0.5, 0.25, 0.0):
+    ws, st = cycle(support)
+planner.begin_estimate()
+for k in range(80):
+    ws, st = cycle()
+    if st.action == "regrasp":
+        break
+e = st.estimate
+print(f"after {k + 1} cycles: action {st.action!r} ({st.reason})")
+print(f"estimated offset {e.cog_offset * 1e3:+.2f} ± {e.cog_offset_std * 1e3:.2f} mm, true {world.cog_offset() * 1e3:+.2f} mm")
+print("grip per pad [N]:", round(st.grip_force, 2), " joint torques [N or N m]:", np.round(st.torques, 3))
+print("force closure:", st.quality.force_closure, " epsilon:", round(st.quality.epsilon, 4), " torque ratio:", round(st.quality.torque_ratio, 3))
+print({k: f"{v * 1e6:.0f} us" for k, v in st.timings.items()})
+""",
+    ),
+    (
+        "code",
+        """
+for n in range(3):                  # at most 3 re-grasps
+    if st.action != "regrasp":
+        break
+    world.regrasp(st.targets.q)     # the hand moves to the planned placement
+    planner.regrasp_done()
+    grip = task.grip_min
+    for support in (1.0, 1.0, 0.75, 0.5, 0.25, 0.0):
+        ws, st = cycle(support)
+    planner.begin_estimate()
+    for k in range(80):
+        ws, st = cycle()
+        if st.action == "regrasp" or (st.estimate.converged and st.action == "hold"):
+            break
+    print(f"re-grasp {n + 1}: true offset {world.cog_offset() * 1e3:+.2f} mm, "
+          f"estimated {st.estimate.cog_offset * 1e3:+.2f} mm, next action {st.action!r}, grip {st.grip_force:.2f} N")
+""",
+    ),
+    (
+        "md",
+        """
+## Many seeded trials, and the convergence plot
+
+`run_trials` runs whole seeded trials (random 10–40 mm initial offsets, ±20° tilt, a push
+at the end); the tool task succeeds when the final true offset is ≤ 2 mm, nothing dropped,
+the grip stayed within its limit, with ≤ 3 re-grasps.
+""",
+    ),
+    (
+        "code",
+        """
+from IPython.display import Image
+from tactile_grasp.sim import run_trials
+from tactile_grasp.viz.figures import plot_convergence
+summary = run_trials("tool", "screwdriver", trials=4, seed=7, progress=False)
+for t in summary.trials:
+    print(f"seed {t.seed}: success {t.success}, final offset {t.final_cog_offset * 1e3:.2f} mm, re-grasps {t.regrasps}")
+Image(plot_convergence(summary.trials, "convergence.png"))
+""",
+    ),
+]
+
+NOTEBOOKS = {
+    "01_tactile_vector_arrays": NB01,
+    "02_detector": NB02,
+    "03_grasp_wrench_space": NB03,
+    "04_closed_loop": NB04,
+}
