@@ -49,4 +49,9 @@ def test_bench_cases_are_well_formed():
     from tactile_grasp.bench.estimation import cases
 
     names = [c.name for c in cases()]
-    assert names == ["estimation.measure_ideal", "estimation.measure", "estimation.pad_frame"]
+    assert names == [
+        "estimation.numpy_baseline",
+        "estimation.measure_ideal",
+        "estimation.measure",
+        "estimation.pad_frame",
+    ]

@@ -109,3 +109,80 @@ def test_bad_inputs_name_the_argument():
         measure_contact(f, pitch=PITCH, crosstalk=0.5)
     with pytest.raises(InputError, match="frames"):
         Tare.from_frames([np.zeros((16, 16, 3))])
+
+
+def _conforming_frame(angle=0.4, half_width=1.5e-3, u=(0.004, -0.002), omega=0.3, slope=1.0):
+    """A line contact whose traction also follows its curved surface: the conforming
+    traction ``p·tan θ`` across the axis with ``tan θ = slope·η/half_width`` (odd in
+    ``η``: no net force, no torsion) plus the rigid stick field of :func:`_strip_frame`."""
+    over = 9
+    n = 16 * over
+    xf = (np.arange(n) - 0.5 * (n - 1)) * PITCH / over
+    X, Y = np.meshgrid(xf, xf)
+    a = np.array([np.cos(angle), np.sin(angle)])
+    b = np.array([-a[1], a[0]])
+    eta = b[0] * X + b[1] * Y
+    inside = np.abs(eta) <= half_width
+    p = np.where(inside, 0.1 * (1.0 - (eta / half_width) ** 2), 0.0)
+    conf = p * slope * eta / half_width
+    fine = np.zeros((n, n, 3))
+    fine[..., 2] = p
+    fine[..., 0] = conf * b[0] + np.where(inside, u[0] - omega * Y, 0.0)
+    fine[..., 1] = conf * b[1] + np.where(inside, u[1] + omega * X, 0.0)
+    return fine.reshape(16, over, 16, over, 3).mean(axis=(1, 3))
+
+
+def test_pivot_takes_the_lever_away_from_a_filled_rim_taxel():
+    f = _conforming_frame()
+    X, Y = _grid()
+    F_true = f[..., :2].sum(axis=(0, 1))
+    M_true = float(np.sum(X * f[..., 1] - Y * f[..., 0]))
+    ref = measure_contact(f, pitch=PITCH, noise_std=0.0)
+    assert ref.torsion_origin == pytest.approx(M_true, rel=1e-9)
+    # without filled taxels the pivot is the contact centre and the identity is exact
+    p = ref.pivot
+    assert ref.pivot_torsion + p[0] * F_true[1] - p[1] * F_true[0] == pytest.approx(M_true)
+    # kill the contact taxel farthest out along the line (on the pad's rim)
+    cand = np.argwhere(ref.strip & (f[..., 2] > 0.02))
+    r, c = max(cand, key=lambda rc: X[rc[0], rc[1]] ** 2 + Y[rc[0], rc[1]] ** 2)
+    g = f.copy()
+    g[r, c] = np.nan
+    m = measure_contact(g, pitch=PITCH, noise_std=0.0)
+    assert m.n_imputed == 1
+    p = m.pivot
+    M_pivot = m.pivot_torsion + p[0] * F_true[1] - p[1] * F_true[0]
+    err_sum = abs(m.torsion_origin - M_true)
+    err_pivot = abs(M_pivot - M_true)
+    # the pivot sits on the axis at the dead taxel: only its along-axis error × η remains
+    lever = np.hypot(X[r, c], Y[r, c])
+    assert np.hypot(*(p - [X[r, c], Y[r, c]])) < lever
+    assert err_pivot < 0.25 * err_sum, (err_pivot, err_sum)
+    assert m.pivot_torsion_bias_std > 0.0
+    assert ref.axis_bias_std == 0.0  # no filled taxels, no static axis error
+
+
+def _double_line_frame(angle, gap=3.5e-3, half_width=1.3e-3, over=9):
+    """Two parallel line contacts ``±gap`` [m] off the axis (a fluted handle pressed
+    across a flute): wider than long inside the moment window."""
+    n = 16 * over
+    xf = (np.arange(n) - 0.5 * (n - 1)) * PITCH / over
+    X, Y = np.meshgrid(xf, xf)
+    eta = -np.sin(angle) * X + np.cos(angle) * Y
+    fine = np.zeros((n, n, 3))
+    for e0 in (-gap, gap):
+        d = (eta - e0) / half_width
+        fine[..., 2] += np.where(np.abs(d) <= 1.0, 0.1 * (1.0 - d * d), 0.0)
+    return fine.reshape(16, over, 16, over, 3).mean(axis=(1, 3))
+
+
+@pytest.mark.parametrize("angle", [0.2, -0.9, 1.3])
+def test_wide_double_line_axis_with_dead_taxels(angle):
+    f = _double_line_frame(angle)
+    rng = np.random.default_rng(4)
+    g = f.copy()
+    g[rng.random((16, 16)) < 0.05] = np.nan
+    for frame in (f, g):
+        m = measure_contact(frame, pitch=PITCH, noise_std=0.0)
+        err = (m.axis_angle - angle + np.pi / 2) % np.pi - np.pi / 2
+        assert abs(err) < np.deg2rad(0.5), np.rad2deg(err)
+        assert (m.axis_bias_std > 0.0) == (m.n_imputed > 0)

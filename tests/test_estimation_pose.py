@@ -91,6 +91,31 @@ def test_lever_arm_formula_analytic():
     ob3 = observe_pad(m, None, mass=mass)
     assert ob3.tilt == pytest.approx(tilt, abs=1e-12)
     assert ob3.gravity_source == "shear"
+    # with a pivot and a known load, M_o = M_p + p × f replaces the strip's sum: a
+    # measured shear force that is off (a badly filled dead taxel) no longer matters
+    from dataclasses import replace
+
+    p = lat * b + 0.006 * a  # on the axis line, 6 mm along
+    err = np.array([0.0, 0.02])  # N, a fill error of the measured force
+    mp = mo - (p[0] * (f + err)[1] - p[1] * (f + err)[0])  # what the strip sum gives
+    mp_true = mo - (p[0] * f[1] - p[1] * f[0])
+    m_bad = replace(
+        m,
+        shear_force=f + err,
+        torsion_origin=mo + p[0] * err[1] - p[1] * err[0],  # the lever of the error
+        pivot=p,
+        pivot_torsion=mp + p[0] * err[1] - p[1] * err[0],  # = mp_true: no lever at p
+        pivot_torsion_std=1e-5,
+        pivot_torsion_bias_std=0.0,
+    )
+    assert m_bad.pivot_torsion == pytest.approx(mp_true, abs=1e-15)
+    ob4 = observe_pad(m_bad, PadContext(g), mass=mass)
+    assert ob4.cog_offset == pytest.approx(s_true, abs=1e-12)
+    ob5 = observe_pad(m_bad, PadContext(g), mass=mass, pivot=False)
+    # the strip sum carries the error's lever: s shifts by -(p × err)·ẑ / ((â × f)·ẑ)
+    shift = -(p[0] * err[1] - p[1] * err[0]) / (a[0] * f[1] - a[1] * f[0])
+    assert abs(shift) > 4e-4
+    assert ob5.cog_offset - s_true == pytest.approx(shift, rel=1e-9)
 
 
 def test_grasp_at_the_cog_reports_zero_offset(sim):

@@ -6,7 +6,9 @@ tared: ``estimation.measure`` (tare subtraction, dead-taxel filling, axis fit, s
 wrench), ``estimation.pad_frame`` (measurement + slip test + pose observation +
 Kalman update: what ``tactile-grasp eval pose`` reports as µs per frame) and, as the
 baseline, ``estimation.measure_ideal`` (the same measurement on the ideal frame: no
-dead taxels to fill).
+dead taxels to fill), and ``estimation.numpy_baseline``: a fixed workload of 60 small
+numpy operations on 256-element arrays (the size of one pad frame), the machine-load
+reference of ``pad_frame`` (its ratio is comparable between runs on a shared machine).
 """
 
 from __future__ import annotations
@@ -66,8 +68,34 @@ def _pad_frame():
     return run
 
 
+def _numpy_baseline():
+    rng = np.random.default_rng(0)
+    a = rng.standard_normal((256, 3))
+    b = rng.standard_normal(256)
+    m = np.ones(3)
+
+    def run():
+        for _ in range(10):
+            c = a @ m  # 6 small operations, x 10
+            d = np.where(c > 0.0, b, 0.0)
+            e = d * b
+            float(e.sum())
+            np.maximum(c, 0.0)
+            float(b @ d)
+
+    return run
+
+
 def cases() -> list[BenchCase]:
     return [
+        BenchCase(
+            "estimation.numpy_baseline",
+            _numpy_baseline,
+            unit="us",
+            warmup=50,
+            repeats=500,
+            note="60 small numpy operations on 256-element arrays (machine-load reference)",
+        ),
         BenchCase(
             "estimation.measure_ideal",
             _measure(True),
@@ -90,6 +118,7 @@ def cases() -> list[BenchCase]:
             _pad_frame,
             unit="us",
             items_per_call=2,
+            baseline="estimation.numpy_baseline",
             warmup=50,
             repeats=500,
             note="per pad frame of a 2-pad PinchEstimator.step (measure, slip, pose, Kalman)",

@@ -316,14 +316,21 @@ class ObjectFilter:
         if len(used) == 1:
             st = used[0]
             return st[0].copy(), st[1] + st[3] if with_bias else st[1].copy()
-        Wsum = np.zeros((2, 2))
-        wx = np.zeros(2)
+        w00 = w01 = w11 = b0 = b1 = 0.0
         for st in used:
-            W = np.linalg.inv(st[1] + st[3] if with_bias else st[1])
-            Wsum += W
-            wx += W @ st[0]
-        cov = np.linalg.inv(Wsum)
-        return cov @ wx, cov
+            C = st[1] + st[3] if with_bias else st[1]
+            c00, c01, c11 = float(C[0, 0]), float(C[0, 1]), float(C[1, 1])
+            det = c00 * c11 - c01 * c01
+            i00, i01, i11 = c11 / det, -c01 / det, c00 / det  # W = C⁻¹ (2 x 2)
+            x0, x1 = float(st[0][0]), float(st[0][1])
+            w00 += i00
+            w01 += i01
+            w11 += i11
+            b0 += i00 * x0 + i01 * x1
+            b1 += i01 * x0 + i11 * x1
+        det = w00 * w11 - w01 * w01
+        cov = np.array([[w11 / det, -w01 / det], [-w01 / det, w00 / det]])
+        return cov @ np.array([b0, b1]), cov
 
     @property
     def x(self) -> np.ndarray:

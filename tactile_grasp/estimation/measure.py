@@ -1,6 +1,6 @@
 """One tactile frame -> one contact measurement: axis line, centre of pressure, shear wrench.
 
-This is the per-frame fast path of the estimator (~0.1 ms for a 16 × 16 pad, numpy on
+This is the per-frame fast path of the estimator (~0.1–0.2 ms for a 16 × 16 pad, numpy on
 precomputed taxel grids; ``tactile-grasp bench --only estimation``). Pad frame and force convention of CONTRIBUTING.md:
 ``forces[r, c] = (fx, fy, fn)`` [N], ``(fx, fy)`` the traction the object applies to
 the pad, ``fn >= 0`` compressive; taxel centres at ``x = (c - (cols-1)/2)·pitch``,
@@ -23,18 +23,23 @@ Steps and their assumptions:
    **contact strip** is every taxel within the thresholded contact's half-width plus
    ``STRIP_MARGIN`` pitch (which also collects the crosstalk spill-over) of the line.
 3. **Invalid taxels** (NaN, flagged dead) inside the strip are filled from valid strip
-   taxels at the same distance from the axis line (:func:`_impute`: the field is
-   invariant along the axis up to the linear torsion part); a frame with fewer than
-   ``min_valid_fraction`` valid taxels is a dropped frame
+   taxels of both sides of the line at the same distance ``|η|`` from it
+   (:func:`_impute`, :func:`_fill_weights`: the field is invariant along the axis up
+   to the linear torsion part, the pressure is even in ``η`` and the conforming
+   traction odd); they are filled again about the refined axis of step 4 (the rough
+   axis can be far off for a wide contact) and the axis refined once more. A frame
+   with fewer than ``min_valid_fraction`` valid taxels is a dropped frame
    (:class:`~tactile_grasp.estimation.errors.FrameRejectedError`). Limitation: where a
    line contact ends on the pad's rim the field is not invariant, and a dead taxel
-   there (its unpaired conforming traction has the longest lever) is filled poorly;
-   its uncertainty says so (step 5).
+   there is filled poorly; step 6 takes its lever away, step 5 says what is left.
 4. **Axis line, second pass**: second moments of every strip taxel's normal force (no
    threshold: thresholding a taxel-sampled line biases its angle) under the smooth
    window ``(1 - r²/R²)²`` centred on the contact. The windowed field is symmetric
    about the line whatever the pad's square border clips off, so the line is an
-   eigenvector (the one closest to the first pass). ``R`` adapts to the contact's
+   eigenvector (the one closest to the first pass; for a contact wider than
+   ``AXIS_GRADIENT_HALF`` pitch, whose two moments are nearly equal, the one closest to
+   the direction of least pressure variation, :func:`_gradient_axis`, computed from
+   valid taxels only). ``R`` adapts to the contact's
    half-width (7 mm for narrow lines, 5 mm for contacts wider than 5 mm, which reach
    the pad's rim, whose compliance breaks the along-axis invariance). Accuracy:
    sub-taxel; on ideal frames ~0.05° median, ≤ ~1° for a wide fluted handle.
@@ -51,7 +56,18 @@ Steps and their assumptions:
    lever), so a pad with a badly placed dead taxel weighs little in the fusion;
    the axis-angle standard deviation propagates the normal-force noise through the
    windowed moments, ``σ_α = σ_n·√(Σ (w ξ η)²)/(W·(λ1 - λ2))`` (ξ, η along and across
-   the axis, w the window, W the windowed load, λ the windowed moments).
+   the axis, w the window, W the windowed load, λ the windowed moments); its static
+   part from filled taxels uses ``IMPUTE_REL·fn`` per filled taxel in place of ``σ_n``.
+6. **Pivot** (dead-taxel-robust torsion). The conforming traction of a prism points
+   across the axis and is odd in ``η``: it carries no net force and no torsion, but a
+   filled taxel's error ``e`` (mostly across the axis) adds ``r_b × e`` to ``M_o``.
+   About a point ``p`` on the axis at the filled taxel's ``ξ`` that error has no
+   lever, and ``M_o = M_p + p × F``. So ``p`` is the ξ-centroid of the filled taxels
+   weighted by their fill variance (shrunk towards the contact centre by the white
+   noise ``σ²·N·ξ_p²/PIVOT_FRAMES`` a far pivot adds over a hold), and with a known
+   load vector ``F`` (catalogue weight share and pad pose, :mod:`.pose`) the torsion
+   about the origin is ``M_p + p × F``: exact for one filled taxel up to its small
+   along-axis error × ``η``. Without filled taxels ``p`` is the contact centre.
 """
 
 from __future__ import annotations
@@ -71,12 +87,18 @@ __all__ = ["Tare", "ContactMeasurement", "measure_contact", "forces_of"]
 
 _MAD = 1.4826  # MAD -> standard deviation for Gaussian noise
 _ONES3 = np.ones(3)
-#: relative uncertainty of a filled-in (dead) taxel's shear [-]
+#: relative uncertainty of a filled-in (dead) taxel's shear and normal force [-]
 IMPUTE_REL = 0.3
 #: the same within two taxels of the pad border (the rim) [-]
 IMPUTE_REL_RIM = 1.0
 #: margin of the contact strip beyond the thresholded contact [pitch]
 STRIP_MARGIN = 1.0
+#: half-width [pitch] from which the pressure gradients pick the principal axis
+AXIS_GRADIENT_HALF = 3.0
+#: fill dead taxels again about the refined axis (1) or not (0) [-]
+REFILL = 1.0
+#: frames of a hold the torsion pivot is chosen for [-]
+PIVOT_FRAMES = 30.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,6 +167,17 @@ class ContactMeasurement:
             slip detector's shear-change test).
         strip: (rows, cols) bool strip mask.
         timestamp: frame time [s].
+        axis_bias_std: standard deviation of the static part of the axis-angle error
+            from filled-in taxels (the same in every frame of a hold) [rad].
+        pivot: (2,) point on the axis line about which the filled-in taxels'
+            across-axis shear has (on average) no lever [m]: the contact's centre on
+            the axis without filled taxels, else their ξ-centroid weighted by the
+            variance of their fill (module docstring, step 6).
+        pivot_torsion: torsion of the strip's shear about ``pivot``,
+            ``Σ (r_i - pivot) × f_i`` [N·m]; ``torsion_origin = pivot_torsion +
+            pivot × shear_force``.
+        pivot_torsion_std: its white-noise standard deviation per frame [N·m].
+        pivot_torsion_bias_std: its static part (tare noise, filled taxels) [N·m].
     """
 
     axis_angle: float
@@ -165,6 +198,11 @@ class ContactMeasurement:
     shear_field: np.ndarray
     strip: np.ndarray
     timestamp: float = 0.0
+    axis_bias_std: float = 0.0
+    pivot: np.ndarray | None = None
+    pivot_torsion: float = float("nan")
+    pivot_torsion_std: float = float("nan")
+    pivot_torsion_bias_std: float = float("nan")
 
     @property
     def axis(self) -> np.ndarray:
@@ -196,6 +234,18 @@ class _Grid:
             ]
         )
         rr, cc = np.divmod(np.arange(rows * cols), cols)
+        # 4-neighbour indices of every taxel, rows*cols where there is none
+        n_all = rows * cols
+        idx = np.arange(n_all)
+        self.nbr = np.stack(
+            [
+                np.where(rr > 0, idx - cols, n_all),
+                np.where(rr < rows - 1, idx + cols, n_all),
+                np.where(cc > 0, idx - 1, n_all),
+                np.where(cc < cols - 1, idx + 1, n_all),
+            ],
+            axis=1,
+        )
         ring = np.minimum(np.minimum(rr, rows - 1 - rr), np.minimum(cc, cols - 1 - cc))
         # relative uncertainty of a filled-in taxel: the rim (outer two rings) breaks the
         # along-axis invariance the filling relies on
@@ -235,6 +285,48 @@ def forces_of(frame: Any) -> np.ndarray:
 
 
 _IMPUTE_CACHE: dict[bytes, tuple] = {}
+#: kernel width of the fill in |η| [pitch] (start; doubled while too few samples)
+IMPUTE_H = 0.16
+#: effective samples the fill asks for before it stops widening its kernel [-]
+IMPUTE_NEFF = 8.0
+#: ridge on the asymmetry terms of the fill, relative to the summed weight [-]
+IMPUTE_RIDGE = 0.05
+
+
+def _fill_weights(xi, eta, bad, good, pitch):
+    """Linear smoother (k, m): filled values of ``bad`` from the values of ``good``.
+
+    Model (a prism pressed along its axis; see :func:`_impute`): each force component
+    at ``(ξ, η)`` is ``even(|η|) + sign(η)·odd(|η|) + ξ·lin(|η|)``: the normal pressure
+    and the stick area are even in ``η``, the conforming traction across the axis is
+    odd, and the torsional stick shear is linear along the axis. Each invalid taxel
+    gets the local weighted least-squares fit, over valid taxels of both sides of the
+    line, with basis ``1, s, Δ|η|, s·Δ|η|, Δξ`` (``s = ±1``: same side / mirror side)
+    and weights ``exp(-(Δ|η|/h)²)``, evaluated at its own position (``1 + s`` at
+    ``Δ = 0``). A small ridge on the asymmetry terms ``s`` and ``s·Δ|η|`` makes the fit
+    fall back to the mirror image when one side has no samples.
+    """
+    ab = np.abs(eta[bad])[:, None]
+    ag = np.abs(eta[good])[None, :]
+    side = np.where(eta[bad] >= 0.0, 1.0, -1.0)[:, None]
+    sg = np.where(eta[good][None, :] * side >= 0.0, 1.0, -1.0)
+    de = (ag - ab) / pitch  # (k, m)
+    dx = (xi[good][None, :] - xi[bad][:, None]) / pitch
+    h = IMPUTE_H
+    for _ in range(6):
+        w = np.exp(-((de / h) ** 2))
+        sw = w.sum(axis=1)
+        neff = sw * sw / np.maximum((w * w).sum(axis=1), 1e-300)
+        if neff.min() >= IMPUTE_NEFF:
+            break
+        h *= 2.0
+    X = np.stack([np.ones_like(de), sg, de, sg * de, dx], axis=-1)  # (k, m, 5)
+    Xw = X * w[..., None]
+    A = np.einsum("kmp,kmq->kpq", Xw, X)
+    reg = np.array([1e-9, IMPUTE_RIDGE, 1e-9, IMPUTE_RIDGE, 1e-9])
+    A += reg[None, :, None] * np.eye(5)[None] * sw[:, None, None]
+    sol = np.linalg.solve(A, np.swapaxes(Xw, 1, 2))  # (k, 5, m)
+    return sol[:, 0, :] + sol[:, 1, :]
 
 
 def _impute(
@@ -244,20 +336,21 @@ def _impute(
     region: np.ndarray,
     pitch: float,
     key: tuple,
+    loose: float = 1.0,
 ) -> np.ndarray | None:
     """Fill invalid taxels of ``region`` in place from taxels at the same distance η.
 
     A prism's contact field is invariant along the axis up to the linear torsion part,
-    and two taxels whose centres lie at the same distance ``η`` from the axis line
-    intersect the (translation-invariant) contact identically; an oblique line
-    samples η densely along its length. So each invalid taxel gets the local
-    weighted least-squares fit ``v ≈ a + b·Δη + c·Δξ`` of the valid taxels of the
-    region, weights ``exp(-(Δη/h)²)`` with ``h = 0.08·pitch`` (doubled up to four
-    times while fewer than 2 effective samples carry weight), evaluated at its own
-    position (``a``). The fit is linear in the data, so its weights depend only on
-    the geometry; they are cached per dead-taxel mask (``key = (mask bytes, angle,
+    and two taxels whose centres lie at the same distance ``|η|`` from the axis line
+    (on either side: mirror symmetry) intersect the contact alike; an oblique line
+    samples ``|η|`` densely along its length. Each invalid taxel gets the local
+    weighted least-squares fit of :func:`_fill_weights` (kernel ``h = IMPUTE_H``
+    pitch, doubled up to five times while fewer than ``IMPUTE_NEFF`` effective
+    samples carry weight). The fit is linear in the data, so its weights depend only
+    on the geometry; they are cached per dead-taxel mask (``key = (mask bytes, angle,
     cx, cy, half-width)``) and reused while the axis pose stays within 1.5° and half
-    a pitch.
+    a pitch (``loose`` times that: the first, provisional fill before the refill about
+    the refined axis reuses weights of a nearby pose).
     ``f`` is the flattened (n, 3) field with zeros at invalid taxels; ``g`` the taxel
     grid. Returns the filled taxel indices (None if none).
     """
@@ -267,9 +360,9 @@ def _impute(
         a0, cx0, cy0, h0 = hit[0]
         da = abs((angle - a0 + 0.5 * math.pi) % math.pi - 0.5 * math.pi)
         if (
-            da > 0.026
-            or abs(cx - cx0) + abs(cy - cy0) > 0.5 * pitch
-            or abs(half - h0) > 0.5 * pitch
+            da > 0.026 * loose
+            or abs(cx - cx0) + abs(cy - cy0) > 0.5 * pitch * loose
+            or abs(half - h0) > 2.0 * pitch
         ):
             hit = None
     if hit is None:
@@ -279,20 +372,7 @@ def _impute(
             hit = ((angle, cx, cy, half), bad[:0], good[:0], np.zeros((0, 0)))
         else:
             xi, eta = _xi_eta(angle, cx, cy, g)
-            de = (eta[good][None, :] - eta[bad][:, None]) / pitch  # (k, m)
-            dx = (xi[good][None, :] - xi[bad][:, None]) / pitch
-            h = 0.08
-            for _ in range(5):
-                w = np.exp(-((de / h) ** 2))
-                sw = w.sum(axis=1)
-                neff = sw * sw / np.maximum((w * w).sum(axis=1), 1e-300)
-                if neff.min() >= 2.0:
-                    break
-                h *= 2.0
-            X = np.stack([np.ones_like(de), de, dx], axis=-1)  # (k, m, 3)
-            Xw = X * w[..., None]
-            A = np.einsum("kmp,kmq->kpq", Xw, X) + 1e-9 * np.eye(3)
-            wmat = np.linalg.solve(A, np.swapaxes(Xw, 1, 2))[:, 0, :]  # (k, m)
+            wmat = _fill_weights(xi, eta, bad, good, pitch)
             hit = ((angle, cx, cy, half), bad, good, wmat)
         if len(_IMPUTE_CACHE) > 64:
             _IMPUTE_CACHE.clear()
@@ -345,13 +425,23 @@ def _rough_axis(w0: np.ndarray, F2: np.ndarray, g: _Grid):
 def _strip(angle: float, cx: float, cy: float, w0: np.ndarray, g: _Grid):
     """Taxels within the thresholded contact's half-width + a margin of the axis line.
 
-    Returns ``(strip mask, η, half-width)`` with ``η`` the signed distance from the
+    Only thresholded taxels with a thresholded 4-neighbour count for the half-width
+    (an isolated taxel above the threshold is a noise spike, not contact).
+    Returns ``(strip mask, |η|, half-width)`` with ``η`` the signed distance from the
     axis line through ``(cx, cy)`` [m].
     """
     ca, sa = math.cos(angle), math.sin(angle)
     ae = np.abs(ca * g.y - sa * g.x - (ca * cy - sa * cx))
-    half = float(ae[w0 > 0].max())
+    on = _supported(w0 > 0, g)
+    half = float(ae[on].max())
     return ae <= half + STRIP_MARGIN * g.pitch, ae, half
+
+
+def _supported(mask: np.ndarray, g: _Grid) -> np.ndarray:
+    """Taxels of ``mask`` (flat) with at least one 4-neighbour in it (all if none)."""
+    ext = np.append(mask, False)  # index n: "no neighbour"
+    on = mask & ext[g.nbr].any(axis=1)
+    return on if on.any() else mask
 
 
 def _xi_eta(angle: float, cx: float, cy: float, g: _Grid):
@@ -360,6 +450,28 @@ def _xi_eta(angle: float, cx: float, cy: float, g: _Grid):
     xi = ca * g.x + sa * g.y - (ca * cx + sa * cy)
     eta = ca * g.y - sa * g.x - (ca * cy - sa * cx)
     return xi, eta
+
+
+def _gradient_axis(w, win, valid, rows, cols):
+    """Axis of a wide contact: the direction along which the pressure does not vary.
+
+    Structure tensor ``J = Σ win·∇p ∇pᵀ`` of the windowed pressure (central
+    differences between valid taxels); the axis is its eigenvector of the smaller
+    eigenvalue (a prism's contact is invariant along its axis, so ``∇p ⟂ axis``).
+    """
+    P = w.reshape(rows, cols)
+    Wn = win.reshape(rows, cols)[1:-1, 1:-1]
+    gx = P[1:-1, 2:] - P[1:-1, :-2]
+    gy = P[2:, 1:-1] - P[:-2, 1:-1]
+    if valid is not None:
+        V = valid.reshape(rows, cols)
+        ok = V[1:-1, 2:] & V[1:-1, :-2] & V[2:, 1:-1] & V[:-2, 1:-1]
+        Wn = Wn * ok
+    jxx = float(np.vdot(Wn * gx, gx))
+    jyy = float(np.vdot(Wn * gy, gy))
+    jxy = float(np.vdot(Wn * gx, gy))
+    th = 0.5 * math.atan2(2.0 * jxy, jxx - jyy) + 0.5 * math.pi
+    return _fold(th)
 
 
 def _windowed_axis(w: np.ndarray, g: _Grid, cx: float, cy: float, R: float, guess: float):
@@ -495,18 +607,41 @@ def measure_contact(
         # the filling weights depend on the geometry only: cached per dead-taxel mask
         # and reused while the axis pose stays within 1.5° and 0.5 mm (a hold)
         key = (valid.tobytes(), angle, cx, cy, half)
-        filled = _impute(f, valid, g, strip, pitch, key)
+        filled = _impute(f, valid, g, strip, pitch, key, loose=4.0 if REFILL else 1.0)
         w0 = np.where(fn > thr, fn, 0.0)
     # pass 2: windowed moments of every strip taxel (no threshold)
     R = g.radius_for(half) if window_radius is None else window_radius
     w = np.where(strip, np.maximum(fn, 0.0), 0.0)
+    if half >= AXIS_GRADIENT_HALF * pitch:
+        # a wide contact (a double line across a flute) has nearly equal moments:
+        # the pressure gradients pick which principal axis is the tool's
+        R0 = g.radius_for(half)
+        win0 = np.maximum(1.0 - ((g.x - cx) ** 2 + (g.y - cy) ** 2) / (R0 * R0), 0.0) ** 2
+        angle = _gradient_axis(w, win0, valid, rows, cols)
     angle, cx, cy, win, W, lam = _windowed_axis(w, g, cx, cy, R, angle)
+    if filled is not None and REFILL:
+        # fill again about the refined axis (the rough one can be off, even by 90° for
+        # a wide contact) and refine the axis once more
+        f[filled] = 0.0
+        key = (valid.tobytes() + b"2", angle, cx, cy, half)
+        filled = _impute(f, valid, g, strip, pitch, key)
+        w0 = np.where(fn > thr, fn, 0.0)
+        w = np.where(strip, np.maximum(fn, 0.0), 0.0)
+        angle, cx, cy, win, W, lam = _windowed_axis(w, g, cx, cy, R, angle)
     xi, eta = _xi_eta(angle, cx, cy, g)
     ae = np.abs(eta)
-    strip &= ae <= float(ae[(w0 > 0) & strip].max()) + STRIP_MARGIN * pitch
+    sel = _supported(w0 > 0, g) & strip
+    if not sel.any():
+        sel = (w0 > 0) & strip
+    strip &= ae <= float(ae[sel].max(initial=0.0)) + STRIP_MARGIN * pitch
     # axis-angle noise through the windowed moments
     wxe = win * xi * eta * strip
     axis_std = sig_n * math.sqrt(float(wxe @ wxe)) / (W * lam)
+    axis_bias_std = 0.0
+    if filled is not None:
+        # a filled taxel's normal force is uncertain by IMPUTE_REL (its rim value 100 %)
+        fb = wxe[filled] * g.impute_rel[filled] * np.maximum(f[filled, 2], 0.0)
+        axis_bias_std = math.sqrt(float(fb @ fb)) / (W * lam)
     # shear wrench over the strip
     scale = 1.0 / (1.0 + 4.0 * crosstalk)
     st = strip[:, None] * f  # (n, 3) strip forces
@@ -536,6 +671,30 @@ def measure_contact(
     inflate = 1.0 if tare is None else math.sqrt(1.0 + 1.0 / tare.n_frames)
     sig_F = sig_t * math.sqrt(n_strip) * inflate * scale
     cap = float(fn_s @ np.hypot(g.x - copx, g.y - copy))
+    # pivot on the axis line where the filled taxels' across-axis shear has no lever
+    ca, sa = math.cos(angle), math.sin(angle)
+    xi_p = 0.0
+    var_P = 0.0
+    if filled is not None:
+        fi = filled[strip[filled]]
+        if fi.size:
+            fb = f[fi]
+            f_xi = ca * fb[:, 0] + sa * fb[:, 1]
+            f_eta = ca * fb[:, 1] - sa * fb[:, 0]
+            rel2 = g.impute_rel[fi] ** 2
+            wb = rel2 * f_eta * f_eta + 1e-30
+            # shrunk towards the centre by the white noise a far pivot adds over a
+            # hold of PIVOT_FRAMES frames (σ²·N·ξ̄² per frame)
+            shrink = sig_t * sig_t * int(np.count_nonzero(strip)) / PIVOT_FRAMES
+            xi_p = float(wb @ xi[fi]) / (float(wb.sum()) + shrink)
+            var_P = float(np.sum(rel2 * (((xi[fi] - xi_p) * f_eta) ** 2 + (eta[fi] * f_xi) ** 2)))
+    px, py = cx + xi_p * ca, cy + xi_p * sa
+    Mp = Mo - (px * Fy - py * Fx)
+    # white noise of Σ (r - p) × f over the strip: σ²·Σ |r_i - p|²
+    sx_strip = g.xy @ strip
+    rp2 = r2_strip - 2.0 * (px * sx_strip[0] + py * sx_strip[1]) + n_strip * (px * px + py * py)
+    var_Mp = sig_t * sig_t * max(rp2, 0.0)
+    var_P += 0.0 if tare is None else var_Mp / tare.n_frames
     return ContactMeasurement(
         axis_angle=angle,
         axis_std=axis_std,
@@ -555,4 +714,9 @@ def measure_contact(
         shear_field=st[:, :2].reshape(rows, cols, 2),
         strip=strip.reshape(rows, cols),
         timestamp=float(getattr(frame, "timestamp", 0.0)),
+        axis_bias_std=axis_bias_std,
+        pivot=np.array([px, py]),
+        pivot_torsion=float(Mp),
+        pivot_torsion_std=math.sqrt(var_Mp) * scale,
+        pivot_torsion_bias_std=math.sqrt(var_P) * scale,
     )

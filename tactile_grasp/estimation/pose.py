@@ -15,7 +15,11 @@ Physics (a tool held in a two-pad pinch, quasi-static):
   convention of ``FrameTruth.cog_offset``). The torsion about the pad origin
   ``M_o = (p_cog × f)·ẑ`` then gives
   ``s = (-(cop·b̂)(â·f) - M_o) / ((â × f)·ẑ)``: lever arm = torsion / tangential load.
-  The along-axis position of the centre of pressure drops out.
+  The along-axis position of the centre of pressure drops out. With a known load
+  vector ``f`` the torsion is taken about the measurement's pivot ``p`` on the axis
+  (:mod:`.measure`, step 6): ``M_o = M_p + (p × f)·ẑ``, which takes the lever away
+  from the filled-in dead taxels' across-axis shear (the part of the shear the
+  conforming traction dominates); its variances are the pivot torsion's.
 * The tangential load is the catalogue weight share ``m·g/n`` when the object class is
   known (detector or caller), else the measured shear magnitude.
 * **Tilt** (angle of the axis to the horizontal plane): ``û = -ĝ`` is "up" in the pad
@@ -67,7 +71,8 @@ __all__ = [
 
 #: standard gravity [m/s²]
 GRAVITY = 9.81
-#: model-error floor of the tilt (taxel sampling of narrow lines, rim effects) [rad]
+#: model-error floor of the tilt (taxel sampling of narrow lines, rim effects) [rad];
+#: filled-in taxels add ``ContactMeasurement.axis_bias_std``
 MODEL_TILT_STD = float(np.deg2rad(0.2))
 #: model-error floor of the offset (off-axis COG of L-keys × tan(tilt), ...) [m]
 MODEL_OFFSET_STD = 0.3e-3
@@ -201,6 +206,7 @@ def observe_pad(
     mass: float | None = None,
     n_pads: int = 2,
     load: float | None = None,
+    pivot: bool = True,
 ) -> PoseObservation:
     """Tilt and COG offset from one pad's contact measurement (module docstring).
 
@@ -211,6 +217,9 @@ def observe_pad(
         n_pads: pads sharing the weight [-].
         load: tangential gravity load on this pad [N] (overrides ``mass``); neither:
             the measured shear magnitude.
+        pivot: with a known load (``mass`` or ``load``), take the torsion about the
+            origin as ``pivot_torsion + pivot × f`` with the known load vector ``f``
+            instead of the strip's sum (module docstring); False: the strip's sum.
 
     Raises:
         FrameRejectedError: no gravity direction (shear below noise and no pose), or
@@ -255,15 +264,23 @@ def observe_pad(
         raise FrameRejectedError("axis along gravity: no gravity torque about the pad normal")
     copx, copy = m.centre_of_pressure
     cop_b = -ay * float(copx) + ax * float(copy)  # cop·b̂, b̂ = ẑ × â
-    s = (-cop_b * (ax * fx + ay * fy) - m.torsion_origin) / c
+    Mo = m.torsion_origin
+    sig_m, sig_mb = m.torsion_std, m.torsion_bias_std
+    if pivot and load_source != "measured" and m.pivot is not None:
+        # torsion about the origin from the pivot torsion and the known load vector:
+        # the filled taxels' across-axis shear has no lever about the pivot
+        px, py = float(m.pivot[0]), float(m.pivot[1])
+        Mo = m.pivot_torsion + (px * fy - py * fx)
+        sig_m, sig_mb = m.pivot_torsion_std, m.pivot_torsion_bias_std
+    s = (-cop_b * (ax * fx + ay * fy) - Mo) / c
     var_tilt = m.axis_std**2 + var_g
     tan2 = math.tan(tilt) ** 2
-    var_s = (m.torsion_std / c) ** 2 + s * s * tan2 * var_tilt
+    var_s = (sig_m / c) ** 2 + s * s * tan2 * var_tilt
     if load_source == "measured":
         var_s += (s * m.shear_force_std / F) ** 2
     # static part: tare noise and filled-in taxels, plus the model floor
-    bias_tilt = MODEL_TILT_STD**2
-    bias_s = (m.torsion_bias_std / c) ** 2 + MODEL_OFFSET_STD**2
+    bias_tilt = MODEL_TILT_STD**2 + m.axis_bias_std**2
+    bias_s = (sig_mb / c) ** 2 + MODEL_OFFSET_STD**2
     sign = ctx.view_sign
     cov = np.array([[var_tilt + bias_tilt, 0.0], [0.0, var_s + bias_s]])
     return PoseObservation(
