@@ -72,3 +72,31 @@ def test_bench_and_validate_print_one_json_object(capsys):
     data = json.loads(out)
     assert "results" in data
     assert out.strip().count("\n") == 0
+
+
+def test_bench_harness_medians_baseline_and_failures():
+    import time
+
+    from tactile_grasp.bench import BenchCase, run_cases
+
+    def slow():
+        return lambda: time.sleep(2e-3)
+
+    def fast():
+        return lambda: time.sleep(2e-4)
+
+    def broken():
+        def f():
+            raise RuntimeError("boom")
+
+        return f
+
+    cases = [
+        BenchCase("t.slow", slow, unit="ms", warmup=1, repeats=10),
+        BenchCase("t.fast", fast, unit="ms", baseline="t.slow", warmup=1, repeats=10),
+        BenchCase("t.broken", broken, warmup=1, repeats=5),
+    ]
+    res = {r.name: r for r in run_cases(cases)}
+    assert res["t.slow"].value >= 2.0  # [ms] per call, at least the sleep
+    assert res["t.fast"].speedup_vs_baseline > 2.0
+    assert "boom" in res["t.broken"].error and res["t.broken"].value != res["t.broken"].value

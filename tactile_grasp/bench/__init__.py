@@ -62,10 +62,13 @@ class BenchResult:
     baseline: str | None = None
     speedup_vs_baseline: float | None = None
     extra: dict = field(default_factory=dict)
+    error: str = ""
 
     @property
     def value(self) -> float:
-        """The reported figure in ``unit``."""
+        """The reported figure in ``unit`` (NaN when the case failed)."""
+        if self.error:
+            return float("nan")
         per_item = self.median_s / self.items_per_call
         return {"us": per_item * 1e6, "ms": per_item * 1e3, "per_s": 1.0 / per_item}[self.unit]
 
@@ -82,6 +85,7 @@ class BenchResult:
             "baseline": self.baseline,
             "speedup_vs_baseline": self.speedup_vs_baseline,
             "note": self.note,
+            "error": self.error or None,
         }
 
 
@@ -136,27 +140,54 @@ def run_cases(
     by_name = {c.name: c for c in cases}
     fns: dict[str, Callable] = {}
     times: dict[str, list[np.ndarray]] = {}
+    errors: dict[str, str] = {}
+
+    def setup(c: BenchCase) -> bool:
+        if c.name in errors:
+            return False
+        if c.name not in fns:
+            try:
+                fns[c.name] = c.setup()
+            except Exception as exc:  # a broken case is reported, the others still run
+                errors[c.name] = f"setup: {type(exc).__name__}: {exc}"
+                return False
+        return True
+
     for case in cases:
         if progress:
             progress(case.name)
-        if case.name not in fns:
-            fns[case.name] = case.setup()
         names = [case.name]
         if case.baseline:
-            base = by_name[case.baseline]
-            if base.name not in fns:
-                fns[base.name] = base.setup()
-            names.append(base.name)
+            names.append(by_name[case.baseline].name)
+        if not all(setup(by_name[n]) for n in names):
+            continue
         reps = max(3, int(case.repeats * scale))
         blocks = 5 if case.baseline else 1
-        for _ in range(blocks):
-            for n in names:
-                c = by_name[n]
-                times.setdefault(n, []).append(
-                    time_call(fns[n], max(1, int(c.warmup * scale)), max(1, reps // blocks))
-                )
+        try:
+            for _ in range(blocks):
+                for n in names:
+                    c = by_name[n]
+                    times.setdefault(n, []).append(
+                        time_call(fns[n], max(1, int(c.warmup * scale)), max(1, reps // blocks))
+                    )
+        except Exception as exc:
+            errors[case.name] = f"{type(exc).__name__}: {exc}"
     results: dict[str, BenchResult] = {}
     for case in cases:
+        if case.name in errors or case.name not in times:
+            results[case.name] = BenchResult(
+                case.name,
+                float("nan"),
+                float("nan"),
+                float("nan"),
+                0,
+                case.unit,
+                case.items_per_call,
+                case.note,
+                case.baseline,
+                error=errors.get(case.name, "not run"),
+            )
+            continue
         t = np.concatenate(times[case.name])
         results[case.name] = BenchResult(
             name=case.name,
@@ -172,8 +203,8 @@ def run_cases(
     out = []
     for case in cases:
         r = results[case.name]
-        if case.baseline:
-            b = results[case.baseline]
+        b = results.get(case.baseline) if case.baseline else None
+        if b is not None and not r.error and not b.error:
             r = BenchResult(**{**r.__dict__, "speedup_vs_baseline": b.median_s / r.median_s})
         out.append(r)
     return out

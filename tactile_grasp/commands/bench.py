@@ -34,6 +34,9 @@ def run(args) -> CommandResult:
     )
     lines = [f"{'case':<34} {'median':>12}  {'p10..p90':>22}  note"]
     for r in results:
+        if r.error:
+            lines.append(f"{r.name:<34} {'FAILED':>15}   {r.error}")
+            continue
         f = 1.0 / r.items_per_call
         scale = {"us": 1e6, "ms": 1e3, "per_s": None}[r.unit]
         if scale is None:
@@ -49,4 +52,7 @@ def run(args) -> CommandResult:
         "threads": 1,
         "results": [r.as_dict() for r in results],
     }
-    return CommandResult("\n".join(lines), data)
+    failed = [r.name for r in results if r.error]
+    if failed:
+        lines.append(f"{len(failed)} case(s) failed: {', '.join(failed)}")
+    return CommandResult("\n".join(lines), data, exit_code=1 if failed else 0)
