@@ -1,0 +1,78 @@
+"""Button press: find a cap from the wrapping forces, re-centre, press it to its trigger.
+
+Runs seeded closed-loop trials of the button task (``tactile_grasp.tasks.button``) in
+the quasi-static button world (``tactile_grasp.sim.button_world``): the Allegro index
+fingertip (a crowned 16 x 16 tactile pad) approaches ``button_rect``, ``button_round``
+or ``button_irregular`` on a panel of neighbours at 9 mm pitch, missing the cap centre
+by up to 3 mm; it touches lightly, fits the cap outline to the contact patch and the
+outward (wrapping) shear at the rim, re-centres, and presses until the force on the
+cap reaches F = P A (paper Eq. 4), backing off if a neighbour is loaded. Prints, per
+trial, the approach and final offsets, the locate rounds, the forces on the target and
+its most loaded neighbour, and the outcome. Headless by default.
+
+Usage::
+
+    python scenarios/button_press.py --object button_round --trials 5 --seed 0
+    python scenarios/button_press.py --faults default --trials 10
+    python scenarios/button_press.py --meshcat            # watch in a meshcat viewer
+    python scenarios/button_press.py --export-html button.html
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+
+def main(argv: list[str] | None = None) -> int:
+    from tactile_grasp.sim.trial import FAULT_PRESETS, TASKS, run_trials
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--object", choices=TASKS["button"], default="button_round", help="button")
+    ap.add_argument("--trials", type=int, default=5, help="number of seeded trials")
+    ap.add_argument("--seed", type=int, default=0, help="base seed")
+    ap.add_argument("--faults", choices=FAULT_PRESETS, default="none", help="sensor faults")
+    ap.add_argument("--meshcat", action="store_true", help="watch in a meshcat viewer")
+    ap.add_argument("--export-html", metavar="FILE", default=None, help="static HTML animation")
+    args = ap.parse_args(argv)
+    recorder = None
+    if args.meshcat or args.export_html:
+        from tactile_grasp.viz.recorder import make_recorder
+
+        recorder = make_recorder(meshcat=args.meshcat, export_html=args.export_html)
+    try:
+        summary = run_trials(
+            "button",
+            args.object,
+            trials=args.trials,
+            seed=args.seed,
+            faults=args.faults,
+            recorder=recorder,
+        )
+    finally:
+        if recorder is not None:
+            recorder.close()
+    print(
+        f"{args.object}, faults={args.faults}: success {summary.success_rate:.0%} over "
+        f"{len(summary.trials)} trials, loop {summary.loop_hz:.0f} Hz"
+    )
+    for t in summary.trials:
+        m = t.metrics
+        print(
+            f"  seed {t.seed:>10}  offset {m['initial_offset_mm']:4.2f} -> "
+            f"{m['final_offset_mm']:4.2f} mm  rounds {m['locate_rounds']}  "
+            f"shifts {m['neighbour_shifts']}  F = P A = {m['press_force_N']:.2f} N  "
+            f"cap max {m['target_max_force_N']:.2f} N  neighbour max "
+            f"{m['neighbour_max_force_N']:.2f} N  cue {m['trigger_cue'] or '-':8s}  "
+            f"cycle {np.median(m['loop_cycle_s']) * 1e3:.2f} ms  "
+            f"{'ok' if t.success else 'FAIL: ' + t.failure_reason}"
+        )
+    if args.export_html:
+        print(f"wrote {args.export_html}")
+    return 0 if summary.success_rate > 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,232 @@
+"""Button task and its world: physics checks, the cap fit, and seeded closed-loop trials."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tactile_grasp.objects import ButtonPanel, MicroSwitch, SwitchState
+from tactile_grasp.sim.button_world import ButtonWorld, ButtonWorldConfig, CrownedPanel
+from tactile_grasp.tasks.button import ButtonTask, _hand, fit_cap_centre, hertz_radius, run_trial
+
+
+@pytest.fixture(scope="module")
+def hand():
+    return _hand("allegro_right")
+
+
+def _task(world: ButtonWorld) -> ButtonTask:
+    return ButtonTask(
+        world.target,
+        world.hand,
+        world.pad_name,
+        world.panel,
+        world.nominal_transform_panel_to_hand,
+        world.press_normal_in_hand,
+        world.pad_pose(world.hover_q).position,
+    )
+
+
+def _press_to(world: ButtonWorld, position: np.ndarray, force: float, step: float = 0.05e-3):
+    """Advance the pad from ``position`` along its normal until the ideal frame reads
+    ``force`` [N]; returns the last observation."""
+    n = world.press_normal_in_hand
+    p = np.asarray(position, float).copy()
+    obs = world.move_pad(p, lateral=False)
+    while obs.ideal_frame.forces[..., 2].sum() < force:
+        p = p + step * n
+        obs = world.move_pad(p, lateral=False)
+    return obs
+
+
+# ----------------------------------------------------------------------------- world
+
+
+def test_crown_adds_r2_over_2R_to_the_gap():
+    panel = ButtonPanel.default()
+    flat = CrownedPanel(panel, np.zeros(5), np.inf)
+    crowned = CrownedPanel(panel, np.zeros(5), 20e-3)
+    T = panel.pose_on_pad("button_irregular")
+    x = np.array([0.0, 1e-3, 3e-3, -4e-3])
+    y = np.array([0.0, 2e-3, -1e-3, 4e-3])
+    h_flat = flat.surface_below(x, y, T).height
+    h_crown = crowned.surface_below(x, y, T).height
+    np.testing.assert_allclose(h_crown - h_flat, (x * x + y * y) / (2 * 20e-3), atol=1e-12)
+
+
+def test_cap_travel_lowers_the_surface():
+    panel = ButtonPanel.default()
+    travel = np.zeros(5)
+    travel[panel.names.index("button_irregular")] = 1.2e-3
+    shape = CrownedPanel(panel, travel, np.inf)
+    T = panel.pose_on_pad("button_irregular")
+    h = shape.surface_below(np.zeros(1), np.zeros(1), T).height
+    assert h[0] == pytest.approx(1.2e-3, abs=1e-12)
+
+
+def test_single_cap_equilibrium_matches_the_switch(hand):
+    """On the large irregular cap (the only cap under the pad) the contact force equals
+    the switch force at the cap travel, and the frame carries the same load."""
+    world = ButtonWorld(
+        "button_irregular", 3, config=ButtonWorldConfig(offset=(0.0, 0.0)), hand=hand
+    )
+    sw = world.panel.button("button_irregular").switch
+    obs = _press_to(world, world.pad_pose(world.hover_q).position, 1.8, step=0.2e-3)
+    f_cap = obs.cap_forces["button_irregular"]
+    d = obs.travels["button_irregular"]
+    assert d > sw.pretravel_gap  # past the gap, in the effective travel
+    assert f_cap == pytest.approx(float(sw.force_at(d)), abs=0.01)
+    assert obs.ideal_frame.forces[..., 2].sum() == pytest.approx(f_cap, rel=0.01)
+    assert all(v == 0.0 for k, v in obs.cap_forces.items() if k != "button_irregular")
+    # the contact force maps to the joint torques tau = J^T f
+    tau = world.hand.joint_torques({world.pad_name: obs.contact_force_in_hand}, obs.q)
+    np.testing.assert_allclose(obs.joint_torques, tau, atol=1e-12)
+
+
+def test_trigger_exactly_at_trigger_travel(hand):
+    world = ButtonWorld(
+        "button_irregular", 4, config=ButtonWorldConfig(offset=(0.0, 0.0)), hand=hand
+    )
+    sw = world.panel.button("button_irregular").switch
+    n = world.press_normal_in_hand
+    p = world.pad_pose(world.hover_q).position + (world.config.hover + 2.2e-3) * n
+    seen = []
+    for _ in range(40):
+        obs = world.move_pad(p, lateral=False)
+        d = obs.travels["button_irregular"]
+        seen.append((d, obs.states["button_irregular"]))
+        if d > sw.trigger_travel + 0.2e-3:
+            break
+        p = p + 0.05e-3 * n
+    for d, st in seen:
+        want = SwitchState.TRIGGERED if d >= sw.trigger_travel else SwitchState.UNTRIGGERED
+        assert st is want
+    assert world.triggered == ("button_irregular",)
+    assert world.max_force[world.target_index] >= sw.trigger_force
+
+
+# ----------------------------------------------------------------------------- Eq. 4
+
+
+def test_press_force_is_pressure_times_area(hand):
+    """Paper Eq. 4: the same switch behind every cap, so P = F / A differs per cap."""
+    tasks = {
+        n: _task(ButtonWorld(n, 0, hand=hand))
+        for n in ("button_rect", "button_round", "button_irregular")
+    }
+    for t in tasks.values():
+        assert t.press_force == pytest.approx(t.required_pressure * t.cap_area, rel=1e-12)
+        assert t.press_force == pytest.approx(t.button.switch.trigger_force, rel=1e-12)
+    p = {n: t.required_pressure for n, t in tasks.items()}
+    assert p["button_rect"] == pytest.approx(2.5 / 24e-6, rel=1e-9)
+    assert p["button_rect"] > p["button_round"] > p["button_irregular"]
+    assert p["button_rect"] / p["button_irregular"] == pytest.approx(300.0 / 24.0, rel=1e-9)
+
+
+# ----------------------------------------------------------------------------- the fit
+
+
+def _touch_frame(hand, name, offset):
+    from tactile_grasp.perception import perceive
+
+    world = ButtonWorld(
+        name, 0, config=ButtonWorldConfig(offset=offset, angle_error=0.0), hand=hand
+    )
+    obs = _press_to(world, world.pad_pose(world.hover_q).position, 1.3, step=0.1e-3)
+    pose = world.pad_pose()
+    task = _task(world)
+    b = world.panel.button(name)
+    T = world.transform_panel_to_pad()
+    truth = (T @ np.array([b.centre_in_panel[0], b.centre_in_panel[1], 0.0, 1.0]))[:2]
+    seg = perceive(obs.ideal_frame).segmentation
+    contact = seg.contact_mask | (seg.labels >= 0)
+    f = obs.ideal_frame.forces
+    fz = f[..., 2][contact].sum()
+    a = 0.9 * hertz_radius(fz, task.crown_radius, task.modulus)
+    rot = task.cap_rotation_in_pad(pose)
+    fit = fit_cap_centre(
+        f,
+        contact,
+        task.taxel_centres,
+        b.cap.outline,
+        rot,
+        b.cap.fillet_radius,
+        disc_radius=a,
+        others=task.neighbour_map(rot, pose, np.zeros(2)),
+    )
+    return fit, truth
+
+
+@pytest.mark.parametrize(
+    "name, offset", [("button_round", (2.5e-3, 1.5e-3)), ("button_rect", (-2.0e-3, 2.0e-3))]
+)
+def test_cap_fit_moves_toward_the_true_centre(hand, name, offset):
+    """With the cap's rim inside the patch the fit closes most of the offset."""
+    fit, truth = _touch_frame(hand, name, offset)
+    assert np.linalg.norm(truth) > 2e-3
+    err = np.linalg.norm(fit.centre - truth)
+    assert err < 0.5 * np.linalg.norm(truth)
+    assert fit.centre @ truth > 0.0
+
+
+def test_cap_fit_of_a_centred_cap_stays_put(hand):
+    fit, truth = _touch_frame(hand, "button_round", (0.0, 0.0))
+    assert np.linalg.norm(truth) < 0.2e-3
+    assert np.linalg.norm(fit.centre - truth) < 0.5e-3
+
+
+# ----------------------------------------------------------------------------- the loop
+
+
+@pytest.mark.parametrize("name", ["button_rect", "button_round", "button_irregular"])
+def test_button_press_succeeds(name):
+    r = run_trial(name, 3)
+    assert r.success, r.failure_reason
+    m = r.metrics
+    assert m["triggered"] == [name]
+    assert m["neighbour_max_force_N"] < 2.5  # below the neighbours' trigger force
+    assert m["target_max_force_N"] >= 2.5
+    assert m["target_max_force_N"] < 30.0  # below the damage force
+    assert m["initial_offset_mm"] > 0.5
+    assert len(m["loop_cycle_s"]) == r.steps
+    assert 0.0 < m["max_joint_torque_Nm"] < 0.7  # Allegro joint torque limit
+
+
+def test_button_press_with_default_faults():
+    r = run_trial("button_round", 1, faults="default")
+    assert r.success, r.failure_reason
+    assert r.metrics["triggered"] == ["button_round"]
+
+
+def test_same_seed_same_result():
+    a = run_trial("button_irregular", 5, faults="default")
+    b = run_trial("button_irregular", 5, faults="default")
+    da, db = a.as_dict(with_history=True), b.as_dict(with_history=True)
+    for d in (da, db):
+        d["metrics"].pop("loop_cycle_s")  # wall-clock times
+        assert np.isnan(d.pop("final_cog_offset_mm"))  # no COG in the button task
+    assert da == db
+
+
+def test_recentring_prevents_a_neighbour_trigger():
+    """3 mm toward button_round_2: pressing where the approach landed triggers the
+    neighbour (reported as the failure), re-centring on the fitted cap does not."""
+    cfg = ButtonWorldConfig(offset=(-3e-3, 0.0))
+    blind = run_trial("button_round", 0, config=cfg, recentre_tolerance=1.0, neighbour_limit=100.0)
+    assert not blind.success
+    assert "neighbour button_round_2 triggered" in blind.failure_reason
+    assert "button_round_2" in blind.metrics["triggered"]
+    guided = run_trial("button_round", 0, config=cfg)
+    assert guided.success, guided.failure_reason
+    assert guided.metrics["final_offset_mm"] < 1.0
+
+
+def test_infeasible_switch_ends_with_a_clear_status():
+    """A switch whose trigger force needs more than the damage guard: abort at once."""
+    sw = MicroSwitch(trigger_force=20.0, damage_force=30.0)
+    panel = ButtonPanel.default(switch=sw)
+    r = run_trial("button_rect", 0, panel=panel)
+    assert not r.success
+    assert r.failure_reason.startswith("aborted: infeasible")
+    assert r.steps < 5
+    assert r.metrics["damaged"] == []
