@@ -14,6 +14,7 @@ evenly spaced steps are kept so that pages stay small.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 
@@ -58,7 +59,9 @@ class Recorder:
                 from ..exceptions import OptionalDependencyError
 
                 raise OptionalDependencyError("the live viewer", "meshcat") from exc
-            self._live = mc.Visualizer()
+            # meshcat prints its URL on stdout; keep stdout for the --json object
+            with contextlib.redirect_stdout(sys.stderr):
+                self._live = mc.Visualizer()
             print(f"meshcat viewer: {self._live.url()}", file=sys.stderr)
 
     # -------------------------------------------------------------- loop interface

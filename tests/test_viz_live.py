@@ -1,0 +1,28 @@
+"""The live meshcat viewer (``--meshcat``): it starts, takes the scene, prints nothing on
+stdout (which belongs to ``--json``), and leaves no server process behind."""
+
+import numpy as np
+
+
+def test_live_viewer_lifecycle(capsys):
+    from tactile_grasp.hand import Hand
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.viz.recorder import make_recorder
+
+    rec = make_recorder(meshcat=True)
+    proc = rec._live.window.server_proc
+    assert proc is not None and proc.poll() is None
+    hand = Hand.load("pinch_gripper")
+    rec.start_trial("tool", "screwdriver", hand, get_object("screwdriver"))
+    q = hand.home()
+    rec.record(
+        0.0,
+        q,
+        transform_object_to_hand=np.eye(4),
+        contact_forces={n: [0.0, 0.0, 1.0] for n in hand.pad_names},
+        cog_true_in_hand=[0.0, 0.0, 0.1],
+    )
+    rec.end_trial()
+    rec.close()
+    assert proc.poll() is not None  # the meshcat-server subprocess is gone
+    assert capsys.readouterr().out == ""
