@@ -61,35 +61,3 @@ def test_fitted_coefficients_match_the_realisation():
     np.testing.assert_allclose(
         cal.offset_tc[ok], sensor.offset_tc[ok], atol=3e-4 * pad.normal_range
     )
-
-
-@pytest.mark.parametrize("preset", ["default", "harsh"])
-def test_compensated_contact_sums_to_the_applied_load(preset):
-    """Crosstalk is fitted, not folded into the offsets: a compensated frame of a real
-    contact (10 K above calibration) sums to the applied load, and the unloaded taxels
-    read zero on average."""
-    from tactile_grasp.sensor import simulate
-
-    pad = get_pad()
-    sensor = TactileSensor(pad, preset, seed=5)
-    cal = calibrate(sensor, seed=1)
-    c_true = sensor.faults.crosstalk
-    assert abs(np.median(cal.crosstalk[cal.usable][:, 2]) - c_true) < 0.25 * c_true
-    totals, far = [], []
-    for k in range(8):
-        ideal = simulate(pad, "button_round", normal_force=2.0, offset=1e-3 * (k % 3))
-        # right after calibration, so that offset drift (a random walk) stays small
-        m = sensor.read(
-            ideal, temperature=cal.reference_temperature + 10.0, timestamp=2.0 + 0.01 * k
-        )
-        c = cal.compensate(m, remove_crosstalk=True)
-        fn = np.nan_to_num(c.forces[..., 2])
-        # on the usable contact taxels (dead ones are missing; summing the noise of the
-        # whole pad would swamp the comparison)
-        ok = cal.usable & np.isfinite(c.forces[..., 2])
-        on = ok & (ideal.forces[..., 2] > 0)
-        totals.append(fn[on].sum() / ideal.forces[..., 2][on].sum())
-        far.append(fn[ok & (ideal.forces[..., 2] == 0)].mean())
-    # default: 2 % FS noise; harsh: 5 % FS noise, 10 % stuck taxels, 4 % crosstalk
-    assert abs(np.mean(totals) - 1.0) < (0.05 if preset == "default" else 0.10), totals
-    assert abs(np.mean(far)) < 0.002, far  # [N] per unloaded taxel

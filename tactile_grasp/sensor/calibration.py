@@ -35,7 +35,7 @@ import numpy as np
 
 from .._checks import as_array, check_positive, check_range
 from ..exceptions import InputError
-from .faults import TactileSensor, _neighbour_sum
+from .faults import TactileSensor
 from .frame import TactileFrame
 from .pad import TactilePad
 
@@ -57,11 +57,6 @@ class Calibration:
         shorted: (rows, cols) bool, taxels in a shorted pair.
         residual_rms: (3,) RMS fit residual per axis over usable taxels [N].
         temperatures: calibration temperatures [K].
-        crosstalk: (rows, cols, 3) fitted fraction of the 4-neighbour sum of the true
-            forces that each reading picks up [-] (0: no crosstalk model). Fitting it
-            keeps the neighbours' calibration loads out of the offsets (otherwise a
-            1 % crosstalk biases every offset by 4 × 1 % of the mean load, and a
-            compensated no-contact region reads negative).
     """
 
     pad: TactilePad
@@ -74,23 +69,14 @@ class Calibration:
     shorted: np.ndarray
     residual_rms: np.ndarray
     temperatures: tuple[float, ...]
-    crosstalk: np.ndarray | None = None
 
     @property
     def usable(self) -> np.ndarray:
         """(rows, cols) bool, taxels neither dead nor shorted."""
         return ~(self.dead | self.shorted)
 
-    def compensate(self, frame: TactileFrame, *, remove_crosstalk: bool = False) -> TactileFrame:
-        """Offset-, gain- and temperature-compensated copy of a measured ``frame``.
-
-        Args:
-            frame: a measured frame of this calibration's pad.
-            remove_crosstalk: also undo the fitted neighbour crosstalk (two fixed-point
-                steps of ``m = g f + c N(f)``). Off by default: the estimators model
-                the crosstalk themselves (``crosstalk=`` arguments), and removing it
-                twice would under-read loads by ``4 c``.
-        """
+    def compensate(self, frame: TactileFrame) -> TactileFrame:
+        """Offset-, gain- and temperature-compensated copy of a measured ``frame``."""
         if not isinstance(frame, TactileFrame):
             raise InputError("frame", frame, "a TactileFrame")
         if frame.pad != self.pad:
@@ -98,13 +84,7 @@ class Calibration:
         dT = frame.temperature - self.reference_temperature
         g = self.gain + self.gain_tc * dT
         with np.errstate(invalid="ignore", divide="ignore"):
-            m = frame.forces - self.offset - self.offset_tc * dT
-            f = m / g
-            if remove_crosstalk and self.crosstalk is not None and np.any(self.crosstalk):
-                # m = g f + c N(f): two fixed-point steps (c is ~1 %, so they converge)
-                for _ in range(2):
-                    nb = _neighbour_sum(np.where(np.isfinite(f), f, 0.0))
-                    f = (m - self.crosstalk * nb) / g
+            f = (frame.forces - self.offset - self.offset_tc * dT) / g
         f[~self.usable] = np.nan
         meta = dict(frame.meta)
         meta["compensated"] = True
@@ -125,15 +105,6 @@ def _random_loads(pad: TactilePad, rng: np.random.Generator, n: int, fraction: f
     u = rng.uniform(-1.0, 1.0, shape)
     u[..., 2] = 0.5 * (u[..., 2] + 1.0)  # normal in [0, 1]
     return fraction * fs * u
-
-
-def _fit(X: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """Least squares per taxel-axis: X (K, r, c, 3, p), M (K, r, c, 3) -> (r, c, 3, p)."""
-    p = X.shape[-1]
-    A = np.einsum("kijap,kijaq->ijapq", X, X)
-    b = np.einsum("kijap,kija->ijap", X, M)
-    A = A + 1e-12 * np.eye(p) * np.trace(A, axis1=-2, axis2=-1)[..., None, None]
-    return np.linalg.solve(A, b[..., None])[..., 0]
 
 
 def calibrate(
@@ -200,28 +171,19 @@ def calibrate(
     dT = np.asarray(dts)[:, None, None, None] * np.ones_like(F)
     nan_taxel = np.isnan(M).any(axis=(0, 3))
     Mz = np.where(np.isnan(M), 0.0, M)
-    # 1. design [1, ΔT, f, ΔT·f, N(f)] per taxel-axis (N = 4-neighbour sum of the known
-    #    loads, the crosstalk regressor): batched 5x5 normal equations; the crosstalk
-    #    is one physical coupling, so it is pooled (median over taxels) per axis
-    NB = np.stack([_neighbour_sum(f) for f in F])
-    X = np.stack([np.ones_like(F), dT, F, dT * F, NB], axis=-1)  # (K, r, c, 3, 5)
-    coef = _fit(X, Mz)
-    live = ~nan_taxel & (np.abs(coef[..., 2]) >= min_gain).all(axis=-1)
-    c_axis = np.median(coef[live][..., 4], axis=0) if live.any() else np.zeros(3)
-    crosstalk = np.broadcast_to(c_axis, coef.shape[:-1]).copy()
-    # 2. refit [1, ΔT, f, ΔT·f] with that crosstalk removed
-    X = X[..., :4]
-    coef = _fit(X, Mz - crosstalk * NB)
+    # design [1, ΔT, f, ΔT·f] per taxel-axis: batched 4x4 normal equations
+    X = np.stack([np.ones_like(F), dT, F, dT * F], axis=-1)  # (K, r, c, 3, 4)
+    A = np.einsum("kijap,kijaq->ijapq", X, X)
+    b = np.einsum("kijap,kija->ijap", X, Mz)
+    A = A + 1e-12 * np.eye(4) * np.trace(A, axis1=-2, axis2=-1)[..., None, None]
+    coef = np.linalg.solve(A, b[..., None])[..., 0]
     offset, offset_tc, gain, gain_tc = (coef[..., i] for i in range(4))
-    Mz_raw, Mz = Mz, Mz - crosstalk * NB
     resid = Mz - np.einsum("kijap,ijap->kija", X, coef)
     stuck = (np.abs(gain) < min_gain).any(axis=-1)
     dead = nan_taxel | stuck
     shorted = np.zeros(pad.shape, bool)
-    same_x = (
-        np.all(Mz_raw[:, :, 1:] == Mz_raw[:, :, :-1], axis=(0, 3)) & ~dead[:, 1:] & ~dead[:, :-1]
-    )
-    same_y = np.all(Mz_raw[:, 1:] == Mz_raw[:, :-1], axis=(0, 3)) & ~dead[1:] & ~dead[:-1]
+    same_x = np.all(Mz[:, :, 1:] == Mz[:, :, :-1], axis=(0, 3)) & ~dead[:, 1:] & ~dead[:, :-1]
+    same_y = np.all(Mz[:, 1:] == Mz[:, :-1], axis=(0, 3)) & ~dead[1:] & ~dead[:-1]
     shorted[:, 1:] |= same_x
     shorted[:, :-1] |= same_x
     shorted[1:] |= same_y
@@ -243,7 +205,6 @@ def calibrate(
         shorted=shorted,
         residual_rms=rms,
         temperatures=tuple(float(x) for x in temperatures),
-        crosstalk=np.where(dead[..., None], 0.0, crosstalk),
     )
 
 
