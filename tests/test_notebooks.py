@@ -24,16 +24,24 @@ def test_outputs_are_stripped(path):
             assert not cell.outputs and cell.execution_count is None, path
 
 
+@pytest.mark.xdist_group("kernels")
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[os.path.basename(p) for p in NOTEBOOKS])
 def test_notebook_executes(path, tmp_path):
+    from jupyter_client import KernelManager
     from nbclient import NotebookClient
 
     nb = nbformat.read(path, as_version=4)
+    # IPC sockets, not TCP: no port races with other tests (meshcat server, kernels)
+    km = KernelManager(kernel_name="python3", transport="ipc", ip=str(tmp_path / "kernel"))
     env_backend = os.environ.get("MPLBACKEND")
     os.environ["MPLBACKEND"] = "Agg"
     try:
         NotebookClient(
-            nb, timeout=240, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+            nb,
+            km=km,
+            timeout=240,
+            kernel_name="python3",
+            resources={"metadata": {"path": str(tmp_path)}},
         ).execute()
     finally:
         if env_backend is None:

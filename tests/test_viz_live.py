@@ -2,8 +2,10 @@
 stdout (which belongs to ``--json``), and leaves no server process behind."""
 
 import numpy as np
+import pytest
 
 
+@pytest.mark.xdist_group("kernels")  # binds TCP ports: keep it apart from other port users
 def test_live_viewer_lifecycle(capsys):
     from tactile_grasp.hand import Hand
     from tactile_grasp.objects import get_object
