@@ -25,33 +25,12 @@ import numpy as np
 
 
 def main(argv: list[str] | None = None) -> int:
-    from tactile_grasp.sim.trial import FAULT_PRESETS, TASKS, run_trials
+    from tactile_grasp.sim.trial import add_trial_arguments, run_from_args
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--object", choices=TASKS["tool"], default="screwdriver", help="tool")
-    ap.add_argument("--trials", type=int, default=5, help="number of seeded trials")
-    ap.add_argument("--seed", type=int, default=0, help="base seed")
-    ap.add_argument("--faults", choices=FAULT_PRESETS, default="none", help="sensor faults")
-    ap.add_argument("--meshcat", action="store_true", help="watch in a meshcat viewer")
-    ap.add_argument("--export-html", metavar="FILE", default=None, help="static HTML animation")
+    add_trial_arguments(ap, "tool", trials=5)
     args = ap.parse_args(argv)
-    recorder = None
-    if args.meshcat or args.export_html:
-        from tactile_grasp.viz.recorder import make_recorder
-
-        recorder = make_recorder(meshcat=args.meshcat, export_html=args.export_html)
-    try:
-        summary = run_trials(
-            "tool",
-            args.object,
-            trials=args.trials,
-            seed=args.seed,
-            faults=args.faults,
-            recorder=recorder,
-        )
-    finally:
-        if recorder is not None:
-            recorder.close()
+    summary = run_from_args(args, "tool")
     print(
         f"{args.object}, faults={args.faults}: success {summary.success_rate:.0%} over "
         f"{len(summary.trials)} trials, loop {summary.loop_hz:.0f} Hz"

@@ -9,42 +9,16 @@ HELP = "run closed-loop trials of a task (button press, tool pick-up, knob turn)
 
 
 def add_arguments(parser) -> None:
-    from tactile_grasp.sim.trial import FAULT_PRESETS, TASKS
+    from tactile_grasp.sim.trial import add_trial_arguments
 
-    parser.add_argument("task", choices=sorted(TASKS), help="task family")
-    parser.add_argument(
-        "--object", default=None, help="catalogue object (default: the task's first)"
-    )
-    parser.add_argument("--trials", type=int, default=10, help="number of seeded trials")
-    parser.add_argument("--seed", type=int, default=0, help="base seed")
-    parser.add_argument("--faults", choices=FAULT_PRESETS, default="none", help="sensor faults")
-    parser.add_argument("--meshcat", action="store_true", help="watch in a meshcat viewer")
-    parser.add_argument(
-        "--export-html", metavar="FILE", default=None, help="write a static HTML animation"
-    )
+    add_trial_arguments(parser)
     parser.add_argument("--history", action="store_true", help="include per-step histories in JSON")
 
 
 def run(args) -> CommandResult:
-    from tactile_grasp.sim.trial import run_trials
+    from tactile_grasp.sim.trial import run_from_args
 
-    recorder = None
-    if args.meshcat or args.export_html:
-        from tactile_grasp.viz.recorder import make_recorder
-
-        recorder = make_recorder(meshcat=args.meshcat, export_html=args.export_html)
-    try:
-        summary = run_trials(
-            args.task,
-            args.object,
-            trials=args.trials,
-            seed=args.seed,
-            faults=args.faults,
-            recorder=recorder,
-        )
-    finally:
-        if recorder is not None:
-            recorder.close()
+    summary = run_from_args(args)
     data = summary.as_dict()
     if args.history:
         data["trials"] = [t.as_dict(with_history=True) for t in summary.trials]
