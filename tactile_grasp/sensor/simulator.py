@@ -54,7 +54,7 @@ friction coefficient ``obj.material.mu``. References: Johnson, *Contact Mechanic
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -568,49 +568,8 @@ def _face_surfaces(face_id: np.ndarray, fn: np.ndarray, normals: dict) -> tuple[
     # merge, smallest first, a component into its largest neighbour if it is small
     # (< MERGE_THRESHOLD of the load) or blends smoothly into it (mean face normals
     # closer than BLEND_ANGLE: fillets, rounded corners, flutes)
-    per_face = {i: {faces_of[i]: force[i]} for i in range(1, n)}
-    alive = set(range(1, n))
-    parent = list(range(n))
-    tot = {i: float(force[i]) for i in range(1, n)}
-    cos_blend = np.cos(BLEND_ANGLE)
-
-    def normal(i: int):
-        return normals.get(max(per_face[i], key=per_face[i].get))
-
-    def smooth(i: int, j: int) -> bool:
-        a, b = normal(i), normal(j)
-        return a is not None and b is not None and float(a @ b) > cos_blend
-
-    changed = True
-    while changed:
-        changed = False
-        for i in sorted(alive, key=lambda i: tot[i]):
-            small = tot[i] < MERGE_THRESHOLD * total
-            cand = [j for j in nbr[i] if small or smooth(i, j)]
-            if not cand:
-                continue
-            j = max(cand, key=lambda j: tot[j])
-            tot[j] += tot[i]
-            for f, v in per_face[i].items():
-                per_face[j][f] = per_face[j].get(f, 0.0) + v
-            for k in nbr[i]:
-                nbr[k].discard(i)
-                if k != j:
-                    nbr[k].add(j)
-                    nbr[j].add(k)
-            nbr[j].discard(j)
-            parent[i] = j
-            alive.discard(i)
-            changed = True
-            break
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            i = parent[i]
-        return i
-
-    owner = np.array([0] + [root(i) for i in range(1, n)])
-    merged = owner[comp]
+    mr = _merge_regions(n, nbr, force, faces_of, normals, total)
+    merged, alive, tot, per_face = mr.owner[comp], mr.alive, mr.tot, mr.per_face
     boxes, faces = [], []
     label = np.full(face_id.shape, -1, dtype=int)
     for j in sorted(alive, key=lambda j: -tot[j]):
@@ -708,48 +667,8 @@ def _resolved_surfaces(pad, fid_fine, normals, p, contact, faces, face_normals, 
         u, v = divmod(code, n)
         nbr[u].add(v)
         nbr[v].add(u)
-    tot = {i: float(force[i]) for i in range(1, n)}
-    per_face = {i: {face_of[i]: tot[i]} for i in range(1, n)}
-    alive = set(range(1, n))
-    parent = list(range(n))
-    cos_blend = float(np.cos(BLEND_ANGLE))
-
-    def normal(i: int):
-        return face_normals.get(max(per_face[i], key=per_face[i].get))
-
-    def smooth(i: int, j: int) -> bool:
-        a, b = normal(i), normal(j)
-        return a is not None and b is not None and float(a @ b) > cos_blend
-
-    changed = True
-    while changed:
-        changed = False
-        for i in sorted(alive, key=lambda i: tot[i]):
-            small = tot[i] < MERGE_THRESHOLD * total
-            cand = [j for j in nbr[i] if small or smooth(i, j)]
-            if not cand:
-                continue
-            j = max(cand, key=lambda j: tot[j])
-            tot[j] += tot[i]
-            for f, v in per_face[i].items():
-                per_face[j][f] = per_face[j].get(f, 0.0) + v
-            for k in nbr[i]:
-                nbr[k].discard(i)
-                if k != j:
-                    nbr[k].add(j)
-                    nbr[j].add(k)
-            nbr[j].discard(j)
-            parent[i] = j
-            alive.discard(i)
-            changed = True
-            break
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            i = parent[i]
-        return i
-
-    owner = np.array([0] + [root(i) for i in range(1, n)])[comp]
+    mr = _merge_regions(n, nbr, force, face_of, face_normals, total)
+    owner, alive, tot, per_face = mr.owner[comp], mr.alive, mr.tot, mr.per_face
     keep = [j for j in sorted(alive, key=lambda j: -tot[j]) if tot[j] >= REGION_THRESHOLD * total]
     if not keep:
         return empty
@@ -842,3 +761,63 @@ def simulate(
         seed=seed,
         **pose_kwargs,
     )
+
+
+class _Merged(NamedTuple):
+    owner: np.ndarray  # (n,) root region of each region (0: background)
+    alive: set  # the root regions
+    tot: dict  # root region -> load [N]
+    per_face: dict  # root region -> {face id: load [N]}
+
+
+def _merge_regions(n: int, nbr: dict, force, face_of, face_normals: dict, total: float) -> _Merged:
+    """Merge connected face regions into force-bearing surfaces (the boxes' rule).
+
+    Region ``i`` (1..n-1; 0 is the background) with neighbour sets ``nbr``, load
+    ``force[i]`` [N] and face ``face_of[i]`` merges, smallest first, into its largest
+    neighbour when it carries under ``MERGE_THRESHOLD`` of ``total`` or its dominant
+    face's normal is within ``BLEND_ANGLE`` of the neighbour's (fillets, rounded
+    corners, flutes). ``nbr`` is updated in place.
+    """
+    tot = {i: float(force[i]) for i in range(1, n)}
+    per_face = {i: {face_of[i]: tot[i]} for i in range(1, n)}
+    alive = set(range(1, n))
+    parent = list(range(n))
+    cos_blend = float(np.cos(BLEND_ANGLE))
+
+    def normal(i: int):
+        return face_normals.get(max(per_face[i], key=per_face[i].get))
+
+    def smooth(i: int, j: int) -> bool:
+        a, b = normal(i), normal(j)
+        return a is not None and b is not None and float(a @ b) > cos_blend
+
+    changed = True
+    while changed:
+        changed = False
+        for i in sorted(alive, key=lambda i: tot[i]):
+            small = tot[i] < MERGE_THRESHOLD * total
+            cand = [j for j in nbr[i] if small or smooth(i, j)]
+            if not cand:
+                continue
+            j = max(cand, key=lambda j: tot[j])
+            tot[j] += tot[i]
+            for f, v in per_face[i].items():
+                per_face[j][f] = per_face[j].get(f, 0.0) + v
+            for k in nbr[i]:
+                nbr[k].discard(i)
+                if k != j:
+                    nbr[k].add(j)
+                    nbr[j].add(k)
+            nbr[j].discard(j)
+            parent[i] = j
+            alive.discard(i)
+            changed = True
+            break
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    return _Merged(np.array([0] + [root(i) for i in range(1, n)]), alive, tot, per_face)
