@@ -18,61 +18,18 @@ HELP = "simulate one frame and show its segmentation, edges and contact summary"
 
 
 def add_arguments(parser) -> None:
-    from tactile_grasp.sensor.faults import FAULT_PRESETS
-    from tactile_grasp.sensor.pad import DEFAULT_PAD, pad_names
+    from .simulate import add_arguments as simulate_arguments
 
-    parser.add_argument("--object", required=True, metavar="NAME", help="catalogue object name")
-    parser.add_argument(
-        "--pad",
-        default=DEFAULT_PAD,
-        metavar="NAME",
-        help=f"pad preset ({', '.join(pad_names())}; default {DEFAULT_PAD})",
-    )
-    parser.add_argument("--surface", default=None, metavar="NAME", help="contact surface")
-    parser.add_argument("--force", type=float, default=None, metavar="N", help="normal load [N]")
-    parser.add_argument(
-        "--offset-mm", type=float, nargs=2, default=(0.0, 0.0), metavar=("X", "Y"),
-        help="grasp offset [mm]: along the contact surface (X) and across it (Y)",
-    )  # fmt: skip
-    parser.add_argument("--angle-deg", type=float, default=0.0, metavar="A",
-                        help="in-plane angle of the object on the pad [deg]")  # fmt: skip
-    parser.add_argument("--roll-deg", type=float, default=None, metavar="R",
-                        help="roll of the object about its axis [deg]")  # fmt: skip
-    parser.add_argument("--tangential", type=float, nargs=2, default=(0.0, 0.0),
-                        metavar=("FX", "FY"), help="tangential load on the pad [N]")  # fmt: skip
-    parser.add_argument("--torsion", type=float, default=0.0, metavar="NM",
-                        help="torsion about the pad normal [N·m]")  # fmt: skip
-    parser.add_argument("--faults", default="none", choices=sorted(FAULT_PRESETS),
-                        help="sensor non-idealities preset (default none)")  # fmt: skip
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor faults/noise")
-    parser.add_argument("--png", default=None, metavar="FILE",
-                        help="save the heat map with segmentation and edges")  # fmt: skip
+    simulate_arguments(parser)  # the same contact flags as ``simulate``
 
 
 def run(args) -> CommandResult:
     from tactile_grasp.perception import perceive
-    from tactile_grasp.sensor import get_pad, simulate
 
-    pad = get_pad(args.pad)
-    pose = {
-        "offset": args.offset_mm[0] * 1e-3,
-        "lateral": args.offset_mm[1] * 1e-3,
-        "angle": math.radians(args.angle_deg),
-    }
-    if args.surface is not None:
-        pose["surface"] = args.surface
-    if args.roll_deg is not None:
-        pose["roll"] = math.radians(args.roll_deg)
-    frame = simulate(
-        pad,
-        args.object,
-        normal_force=args.force,
-        tangential_force=tuple(args.tangential),
-        torsion=args.torsion,
-        sensor=None if args.faults == "none" else args.faults,
-        seed=args.seed,
-        **pose,
-    )
+    from .simulate import frame_from_args
+
+    frame = frame_from_args(args)
+    pad = frame.pad
     per = perceive(frame)
     lines = [
         f"{args.object} on {pad.name}: {per.segmentation.n_surfaces} surface(s), "

@@ -88,11 +88,12 @@ def add_arguments(parser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor faults/noise")
     parser.add_argument(
-        "--png", default=None, metavar="FILE", help="save a heat map with tangential arrows"
+        "--png", default=None, metavar="FILE", help="save a picture of the frame (PNG)"
     )
 
 
-def run(args) -> CommandResult:
+def frame_from_args(args):
+    """The frame the contact flags of :func:`add_arguments` describe (also ``inspect``)."""
     from tactile_grasp.sensor import get_pad, simulate
 
     pad = get_pad(args.pad)
@@ -117,6 +118,12 @@ def run(args) -> CommandResult:
         seed=args.seed,
         **pose,
     )
+    return frame
+
+
+def run(args) -> CommandResult:
+    frame = frame_from_args(args)
+    pad = frame.pad
     truth = frame.truth
     tot = frame.total_force
     png = None
