@@ -67,7 +67,7 @@ def _cycle(object_name: str):
 
 
 def _perceive_pair():
-    from tactile_grasp.planning.planner import _perceive_no_edges as perceive
+    from tactile_grasp.perception import perceive  # edges are lazy: not computed here
 
     _, planner, stream = recorded_stream("hex_key")
     cal = planner.calibrations

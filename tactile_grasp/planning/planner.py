@@ -236,20 +236,6 @@ class GraspEstimate:
         }
 
 
-def _perceive_no_edges(forces: np.ndarray, pitch: float):
-    """:func:`~tactile_grasp.perception.perceive` without the edge finder (edges=None).
-
-    Args:
-        forces: (rows, cols, 3) frame forces (fx, fy, fn) [N], NaN for invalid taxels.
-        pitch: taxel pitch [m].
-    """
-    from ..perception import Perception, segment_surfaces, summarize_all
-
-    seg = segment_surfaces(forces, pitch)
-    surfaces, contact = summarize_all(seg)
-    return Perception(segmentation=seg, edges=None, surfaces=surfaces, contact=contact)
-
-
 def _same_contacts(old, new, tol: float) -> bool:
     """Whether two contact tuples agree within ``tol`` [m] (and 1 % on gamma)."""
     if len(old) != len(new):
@@ -748,8 +734,9 @@ class GraspPlanner:
             model of the pad holds up to about 2, so 1.5 flags incipient slip).
         quality_refresh_steps: force closure and ε (a qhull hull, ~7 ms) are
             recomputed at least every this many steps ...
-        perceive_edges: run the perception's edge finder (the button task needs the
-            cap's edges; the pinch does not, which saves ~15 % of perception).
+        perceive_edges: run the perception's edge finder in every cycle (otherwise it
+            runs only when a task reads ``perception.edges``; the pinch never does,
+            which saves ~15 % of perception).
         contact_tolerance: the QP keeps its contacts while none moves by more than
             this [m] (and no normal turns or patch changes by ~1 %), which saves the
             solver's matrix update on a held grasp.
@@ -1013,10 +1000,9 @@ class GraspPlanner:
                 stale[p] = True
             else:
                 pitch = fr.pad.pitch
+                per = perceive(arrays[p], pitch)  # edges are computed when first read
                 if self.perceive_edges:
-                    per = perceive(arrays[p], pitch)
-                else:
-                    per = _perceive_no_edges(arrays[p], pitch)
+                    per.edges  # noqa: B018  (computed eagerly, inside the timed stage)
                 perceptions[p] = per
                 self._last_perception[p] = per
                 stale[p] = False
