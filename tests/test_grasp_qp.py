@@ -363,3 +363,65 @@ def test_warm_solves_are_optimal_not_just_feasible():
             ref_obj = 0.5 * ((f_ref**2).sum() + ((m_ref / gam) ** 2).sum())
             assert sol.objective_value <= ref_obj * (1 + 1e-7) + 1e-12
             assert sol.objective_value == pytest.approx(ref_obj, rel=1e-6)
+
+
+# ------------------------------------------------------------------ active-set reuse
+
+
+def smooth_wrenches(n=60, seed=3):
+    """A slowly moving gravity + disturbance wrench, as in a control loop."""
+    rng = np.random.default_rng(seed)
+    k = np.arange(n)
+    tilt = 0.4 * np.sin(2 * math.pi * k / n)
+    w = np.zeros((n, 6))
+    w[:, 0] = 0.2 * G0 * np.sin(tilt)
+    w[:, 2] = -0.2 * G0 * np.cos(tilt)
+    w[:, :3] += 0.05 * rng.standard_normal((n, 3)).cumsum(axis=0) / math.sqrt(n)
+    w[:, 3:] = 0.004 * np.sin(2 * math.pi * k[:, None] / n * np.array([1.0, 2.0, 3.0]))
+    return w
+
+
+@pytest.mark.parametrize("f_min", [0.0, 0.6])
+def test_active_set_reuse_is_taken_and_matches_the_reference(f_min):
+    cs = four_finger()
+    qp = ContactForceQP(cs, f_min=f_min, f_max=30.0)
+    plain = ContactForceQP(cs, f_min=f_min, f_max=30.0, active_set=False)
+    used = 0
+    for k, w in enumerate(smooth_wrenches()):
+        sol = qp.solve(w)
+        check_solution(cs, w, sol, f_min=f_min, f_max=30.0, tol=1e-9)
+        used += sol.solver == "active-set"
+        # both are exact KKT points (polished OSQP / the active-set solve)
+        np.testing.assert_allclose(sol.forces, plain.solve(w).forces, atol=1e-9)
+        if k % 6 == 0:  # cvxpy is slow: a sample of the steps
+            f_ref, _ = reference_min_norm(cs, w, f_min=f_min, f_max=30.0)
+            np.testing.assert_allclose(sol.forces, f_ref, rtol=1e-4, atol=1e-5)
+            assert sol.objective_value <= 0.5 * (f_ref**2).sum() * (1 + 1e-9)
+    # it must actually be used along a smooth trajectory (else the speed-up is fiction)
+    assert used >= 50
+
+
+def test_active_set_reuse_survives_jumps_bounds_and_infeasible_wrenches():
+    # random jumps change the active set: the primal-dual steps or OSQP must still give
+    # the optimum, equal to the OSQP-only path; an infeasible wrench in between must
+    # not leave a stale set behind
+    rng = np.random.default_rng(11)
+    cs = random_grasp(rng, n=4)
+    fast = ContactForceQP(cs, f_min=0.05)
+    plain = ContactForceQP(cs, f_min=0.05, active_set=False)
+    kinds = set()
+    for k in range(30):
+        w = feasible_wrench(rng, cs)
+        if k == 12:
+            w = np.array([0.0, 0.0, -1e3, 0.0, 0.0, 0.0])  # far beyond friction
+        if k == 20:
+            fast.set_bounds(f_min=0.5)
+            plain.set_bounds(f_min=0.5)
+        a, b = fast.solve(w), plain.solve(w)
+        assert a.status == b.status
+        kinds.add(a.solver)
+        if a.ok:
+            check_solution(cs, w, a, f_min=0.5 if k >= 20 else 0.05)
+            np.testing.assert_allclose(a.forces, b.forces, atol=1e-6)
+            assert a.objective_value <= b.objective_value + 1e-9
+    assert "active-set" in kinds and "osqp" in kinds

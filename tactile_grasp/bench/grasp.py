@@ -4,8 +4,10 @@ The QP cases solve the same 4-contact, 8-edge min-norm problem (12 unknowns, 42 
 along a smooth, seeded wrench trajectory (gravity of a 0.2 kg object swinging with
 disturbances, as in a control loop):
 
-* ``grasp.qp_warm``: :class:`ContactForceQP` keeps its OSQP workspace; each call
-  updates ``l/u`` for the new wrench and warm-starts (polished, balance to ~1e-12 N).
+* ``grasp.qp_warm``: :class:`ContactForceQP` first re-solves the KKT system of the
+  last active set (exact when it is still optimal), else it updates ``l/u`` of its kept
+  OSQP workspace and warm-starts (polished, balance to ~1e-12 N).
+* ``grasp.qp_warm_osqp``: the same with ``active_set=False`` (OSQP every call).
 * ``grasp.qp_warm_moving``: the contacts also move each call (``update(Ax=...)``).
 * ``grasp.qp_cold``: ``qpsolvers.solve_qp(..., solver="osqp")`` on the same matrices
   (built outside the timing) with the same tolerances, from scratch each call.
@@ -66,6 +68,15 @@ def _qp_warm():
     from tactile_grasp.grasp import ContactForceQP
 
     qp = ContactForceQP(four_finger_grasp())
+    nxt = _cycle(list(wrench_trajectory()))
+    qp.solve(nxt())
+    return lambda: qp.solve(nxt())
+
+
+def _qp_warm_osqp():
+    from tactile_grasp.grasp import ContactForceQP
+
+    qp = ContactForceQP(four_finger_grasp(), active_set=False)
     nxt = _cycle(list(wrench_trajectory()))
     qp.solve(nxt())
     return lambda: qp.solve(nxt())
@@ -149,7 +160,16 @@ def cases() -> list[BenchCase]:
             baseline="grasp.qp_cold",
             repeats=2000,
             warmup=200,
-            note="ContactForceQP min-norm, 4 contacts x 8 edges, OSQP update + warm start",
+            note="ContactForceQP min-norm, 4 contacts x 8 edges: last active set reused, "
+            "else OSQP update + warm start",
+        ),
+        BenchCase(
+            "grasp.qp_warm_osqp",
+            _qp_warm_osqp,
+            baseline="grasp.qp_cold",
+            repeats=2000,
+            warmup=200,
+            note="as qp_warm with active_set=False: OSQP update + warm start every call",
         ),
         BenchCase(
             "grasp.qp_warm_moving",

@@ -30,7 +30,12 @@ Objectives
 Solvers
 -------
 The problem is solved through qpsolvers (``solver`` names the backend; OSQP is the
-default). :class:`ContactForceQP` keeps one OSQP workspace with a fixed sparsity
+default). In a control loop the same structure is solved with slowly changing numbers,
+so the optimal active set rarely changes: with OSQP, :class:`ContactForceQP` first
+solves the dense KKT system of the previous solve's active set (a few dozen unknowns)
+and accepts it only when it is primal feasible and every multiplier has its bound's
+sign, which makes it the exact optimum; a few primal-dual active-set steps repair small
+changes of the set; failing that, OSQP runs (``ForceSolution.solver`` says which). :class:`ContactForceQP` keeps one OSQP workspace with a fixed sparsity
 pattern: new contact positions/normals/patches change only the numbers
 (``update(Ax=...)``), a new wrench or new bounds change ``l``/``u``, and each solve is
 warm-started from the previous one. ADMM runs to ``eps = 1e-3`` and the solution is
@@ -95,6 +100,8 @@ _PHASE1_TOL = 1e-7  # [N] total relaxation below which the phase-1 LP calls it f
 _ACCURACY = 1e-6  # [N] balance / cone / bound accuracy a returned solution must meet
 _OSQP_INF = 1e30  # OSQP_INFTY
 _REFINE_EPS = (1e-6, 1e-10)  # ADMM tolerances tried when a polished solution fails
+_AS_STEPS = 3  # primal-dual active-set steps before falling back to OSQP
+_AS_TOL = 1e-9  # [-] feasibility / multiplier-sign tolerance, times the wrench scale
 
 
 @dataclass(frozen=True)
@@ -526,6 +533,10 @@ class ContactForceQP:
         solver: qpsolvers backend name (``"osqp"`` keeps a warm workspace).
         eps_abs: absolute ADMM tolerance of OSQP before polishing [N].
         eps_rel: relative ADMM tolerance of OSQP before polishing (dimensionless).
+        active_set: reuse the previous solve's active set (OSQP backend only): the
+            KKT system of that set is solved directly and accepted only if it is
+            primal feasible and its multipliers have the right signs (then it is the
+            exact optimum); otherwise OSQP runs warm. ``False``: OSQP on every solve.
     """
 
     def __init__(
@@ -539,6 +550,7 @@ class ContactForceQP:
         solver: str = "osqp",
         eps_abs: float = 1e-3,
         eps_rel: float = 1e-3,
+        active_set: bool = True,
     ):
         cs = check_contacts(contacts)
         self.objective = check_name("objective", objective, OBJECTIVES)
@@ -558,6 +570,10 @@ class ContactForceQP:
         self.grip_budget = self._budget(grip_budget)
         self._osqp = None
         self._fast = False
+        self.active_set = bool(active_set)
+        self._a_stale = False  # OSQP's A lags the contacts (see update_contacts)
+        self._wset: np.ndarray | None = None  # rows of the last optimal active set
+        self._wlow: np.ndarray | None = None  # True where that row is at its lower bound
         self._base_bounds()
         self._set_wrench(np.zeros(st.nw))
         self._p, self._q = self._p_q()
@@ -657,12 +673,16 @@ class ContactForceQP:
         self._st.check_same(cs)
         self._contacts = cs
         self._num = _Numbers(self._st, cs)
-        if self._osqp is not None:
-            ax = self._num.ax * self._ax_scale
-            if self._fast:
-                self._osqp._solver.update_data_mat(P_x=None, P_i=None, A_x=ax, A_i=None)
-            else:
-                self._osqp.update(Ax=ax)
+        # OSQP gets the new matrix only when it runs (the active-set path may not need it)
+        self._a_stale = self._osqp is not None
+
+    def _push_matrix(self) -> None:
+        ax = self._num.ax * self._ax_scale
+        if self._fast:
+            self._osqp._solver.update_data_mat(P_x=None, P_i=None, A_x=ax, A_i=None)
+        else:
+            self._osqp.update(Ax=ax)
+        self._a_stale = False
 
     def set_bounds(self, f_min=None, f_max=None, grip_budget=None) -> None:
         """New normal-force bounds [N] and/or grip budget [N] (``None`` keeps them)."""
@@ -809,15 +829,23 @@ class ContactForceQP:
         self._set_wrench(w)
         if self.solver != "osqp":
             return self._solve_qpsolvers(w, t0)
+        if self.active_set and self._wset is not None:
+            out = self._active_set_solve(t0)
+            if out is not None:
+                return out
+        self._wset = None  # set again by a certified OSQP solution
         warm = self._osqp is not None
         if not warm:
             self._setup_osqp()
+        elif self._a_stale:
+            self._push_matrix()
         try:
             x, y, status, polished, iters = self._osqp_solve()
             elapsed = time.perf_counter() - t0
             if status == 1:  # OSQP_SOLVED
                 out = self._result(x, elapsed, int(iters), "osqp", warm)
                 if self._certified(out, y, polished):
+                    self._remember(y)
                     return out
                 # the polished active set was wrong: tighter ADMM, then polish again
                 try:
@@ -829,7 +857,11 @@ class ContactForceQP:
                             break
                         out = self._result(x, time.perf_counter() - t0, int(iters), "osqp", warm)
                         last = k == len(_REFINE_EPS) - 1
-                        if self._certified(out, y, polished) or (last and self._accurate(out)):
+                        if self._certified(out, y, polished):
+                            self._remember(y)
+                            return out
+                        if last and self._accurate(out):
+                            self._wset = None
                             return out
                 finally:
                     self._osqp.update_settings(eps_abs=self.eps_abs, eps_rel=self.eps_rel)
@@ -844,6 +876,74 @@ class ContactForceQP:
                 return diag
         # not converged or not accurate: an independent cold solve, then diagnose
         return self._solve_qpsolvers(w, t0, fallback=True)
+
+    def _remember(self, y: np.ndarray) -> None:
+        """Keep the active set of a certified polished OSQP solution.
+
+        Polishing zeroes the multipliers of the rows it guessed inactive, so the active
+        rows are the balance rows and those with ``y != 0`` (``y < 0``: lower bound).
+        """
+        act = y != 0.0
+        act[: self._st.nw] = True
+        rows = np.flatnonzero(act)
+        if rows.size > self._st.nv:  # degenerate vertex (e.g. max-margin ties): no reuse
+            self._wset = None
+            return
+        self._wset, self._wlow = rows, y[rows] < 0.0
+
+    def _active_set_solve(self, t0: float) -> ForceSolution | None:
+        """Exact solve on the previous active set, updated by primal-dual steps.
+
+        With the working set ``W`` (balance rows and the bounds taken as equalities) the
+        KKT system ``[P -A_W^T; A_W 0] [x; lam] = [-q; b_W]`` is solved densely. The
+        point is the optimum iff every other row holds (to ``1e-9`` of the wrench
+        scale) and each multiplier has its bound's sign (``lam >= 0`` at a lower bound,
+        ``<= 0`` at an upper one). Otherwise ``W`` keeps the rows with the right sign
+        and gains the violated ones (a primal-dual active-set step, which converges in
+        a few steps when the wrench moves smoothly), at most ``_AS_STEPS`` times; then
+        None (the caller runs OSQP). Rank-deficient sets (more active rows than
+        unknowns, e.g. a contact at the cone apex or the ties of a max-margin vertex)
+        give None as well, and are not kept.
+        """
+        st = self._st
+        nv, nw = st.nv, st.nw
+        a, lo, hi = st.dense, self._lo, self._hi
+        tol = _AS_TOL * self._wscale
+        w_rows, low = self._wset, self._wlow
+        for step in range(1, _AS_STEPS + 1):
+            k = w_rows.size
+            if k > nv:
+                break
+            aw = a[w_rows]
+            n = nv + k
+            kkt = np.zeros((n, n))
+            kkt.flat[: nv * (n + 1) : n + 1] = self._pdiag
+            kkt[:nv, nv:] = -aw.T
+            kkt[nv:, :nv] = aw
+            rhs = np.empty(n)
+            rhs[:nv] = -self._q
+            rhs[nv:] = np.where(low, lo[w_rows], hi[w_rows])
+            try:
+                sol = np.linalg.solve(kkt, rhs)
+            except np.linalg.LinAlgError:
+                break
+            r = a @ sol[:nv]
+            below, above = lo - r, r - hi
+            bad_row = np.maximum(below, above) > tol
+            signed = np.where(low, sol[nv:], -sol[nv:])
+            signed[:nw] = 0.0  # balance rows: free multipliers
+            bad_lam = signed < -tol
+            if not bad_row.any() and not bad_lam.any():
+                if not np.abs(kkt @ sol - rhs).max() <= tol:  # (catches NaN too)
+                    break
+                self._wset, self._wlow = w_rows, low
+                return self._result(sol[:nv], time.perf_counter() - t0, step, "active-set", True)
+            new = np.flatnonzero(bad_row)
+            w_rows = np.concatenate([w_rows[~bad_lam], new])
+            low = np.concatenate([low[~bad_lam], below[new] > above[new]])
+            order = np.argsort(w_rows, kind="stable")
+            w_rows, low = w_rows[order], low[order]
+        return None
 
     def _certified(self, out: ForceSolution, y: np.ndarray, polished: int) -> bool:
         """Polished, primal feasible to 1e-6 N and KKT multiplier signs right."""
