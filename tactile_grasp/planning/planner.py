@@ -44,6 +44,7 @@ not observed); one Coulomb friction coefficient per object.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Mapping
@@ -281,6 +282,22 @@ def _neighbour_sum(a: np.ndarray) -> np.ndarray:
     return out
 
 
+@functools.lru_cache(maxsize=8)
+def _coordinates(rows: int, cols: int, pitch: float) -> np.ndarray:
+    """(3, rows * cols) rows ``[1, x, y]`` of the taxel centres [m], pad frame."""
+    ri, ci = np.divmod(np.arange(rows * cols), cols)
+    out = np.stack(
+        [np.ones(rows * cols), (ci - 0.5 * (cols - 1)) * pitch, (ri - 0.5 * (rows - 1)) * pitch]
+    )
+    out.setflags(write=False)
+    return out
+
+
+def _norm(v: np.ndarray) -> float:
+    """Euclidean norm of a small vector (np.linalg.norm's dispatch costs microseconds)."""
+    return math.sqrt(float(v @ v))
+
+
 def _patch_load(seg, dilate: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Force and moment (about the pad origin) the object applies to a pad, pad frame.
 
@@ -294,26 +311,26 @@ def _patch_load(seg, dilate: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """
     contact = seg.contact_mask
     valid = seg.valid_mask
-    f = np.where(valid[..., None], np.asarray(seg.forces, dtype=float), 0.0)
-    cf = contact.astype(float)
-    n_contact = _neighbour_sum(cf)
-    dead_in = ~valid & (n_contact >= 2.0)
-    if dead_in.any():
-        fill = _neighbour_sum(f * cf[..., None]) / np.maximum(n_contact, 1.0)[..., None]
-        f[dead_in] = fill[dead_in]
-    mask = contact | dead_in
+    f = np.asarray(seg.forces, dtype=float)
+    rows, cols = contact.shape
+    if not valid.all():
+        f = np.where(valid[..., None], f, 0.0)
+        cf = contact.astype(float)
+        n_contact = _neighbour_sum(cf)
+        dead_in = ~valid & (n_contact >= 2.0)
+        if dead_in.any():
+            fill = _neighbour_sum(f * cf[..., None]) / np.maximum(n_contact, 1.0)[..., None]
+            f[dead_in] = fill[dead_in]
+            contact = contact | dead_in
+    mask = contact
     for _ in range(int(dilate)):
         mask = _grow(mask)
-    rows, cols = mask.shape
-    pitch = seg.pitch
-    ri, ci = np.nonzero(mask)
-    xs = (ci - 0.5 * (cols - 1)) * pitch
-    ys = (ri - 0.5 * (rows - 1)) * pitch
-    fm = f[ri, ci]
-    fx, fy, fn = fm[:, 0], fm[:, 1], -fm[:, 2]
-    force = np.array([fx.sum(), fy.sum(), fn.sum()])
-    # r x F with r = (x, y, 0)
-    moment = np.array([(ys * fn).sum(), -(xs * fn).sum(), (xs * fy - ys * fx).sum()])
+    # one product gives every sum: rows [1, x, y] of the taxel coordinates times the
+    # masked forces -> S[0] = sum f, S[1] = sum x f, S[2] = sum y f
+    s = _coordinates(rows, cols, float(seg.pitch)) @ (f.reshape(-1, 3) * mask.reshape(-1, 1))
+    # F = (fx, fy, fn) with fn = -fz; r x F with r = (x, y, 0)
+    force = np.array([s[0, 0], s[0, 1], -s[0, 2]])
+    moment = np.array([-s[2, 2], s[1, 2], s[1, 1] - s[2, 0]])
     return force, moment
 
 
@@ -454,25 +471,25 @@ class LeverArmEstimator:
         # centroids: 0.3 mm of centroid noise across a 5 mm key would tilt it by 3 deg
         n1, n2 = pad_poses[names[0]].normal, pad_poses[names[1]].normal
         e = n2 - n1
-        e = e / max(float(np.linalg.norm(e)), 1e-12)
+        e = e / max(_norm(e), 1e-12)
         self._width = abs(float((origins[0] - origins[1]) @ e))
         if self._axis_ref is not None:
             self._axis_sum -= (self._axis_sum @ e) * e
         fresh = not (stale and any(stale.get(n, False) for n in names))
         if fresh:
             g = self.gravity
-            gh = g / np.linalg.norm(g)
+            gh = g / _norm(g)
             f_tot = forces[0] + forces[1]
             w_meas = float(f_tot @ gh)  # load along gravity [N]
-            weight = self._mass()[0] * float(np.linalg.norm(g))
+            weight = self._mass()[0] * _norm(g)
             ok_load = self.min_load_fraction <= 0.0 or (
-                w_meas >= self.min_load_fraction * self.mass_prior * float(np.linalg.norm(g))
+                w_meas >= self.min_load_fraction * self.mass_prior * _norm(g)
             )
             ok_dev = True
             if self._n >= 3:
                 # a disturbance shows as a jump of the load from the frames fused so far
                 d_load = f_tot - self._sum_f / self._n
-                dev = float(np.linalg.norm(d_load - (d_load @ e) * e))  # in the pad plane
+                dev = _norm(d_load - (d_load @ e) * e)  # in the pad plane
                 spread = max(self._load_spread(), self.load_noise)
                 ok_dev = dev <= self.max_load_deviation * weight + 4.0 * spread
             if ok_load and ok_dev:
@@ -488,7 +505,7 @@ class LeverArmEstimator:
         return self._estimate(t, True, object_name, mu, centre, e)
 
     def _add_axis(self, a: np.ndarray, e: np.ndarray | None) -> None:
-        na = float(np.linalg.norm(a))
+        na = _norm(a)
         if na < 1e-9:
             return
         a = a / na
@@ -506,7 +523,7 @@ class LeverArmEstimator:
 
     def _mass(self) -> tuple[float, float]:
         """Posterior mass and its standard deviation [kg]."""
-        g = float(np.linalg.norm(self.gravity))
+        g = _norm(self.gravity)
         m0 = self.mass_prior
         v0 = (self.mass_prior_std * m0) ** 2
         n = self._load_n
@@ -555,11 +572,11 @@ class LeverArmEstimator:
                 )
             self._last = est
             return est
-        if self._axis_ref is not None and np.linalg.norm(self._axis_sum) > 1e-9:
-            a = self._axis_sum / np.linalg.norm(self._axis_sum)
+        if self._axis_ref is not None and _norm(self._axis_sum) > 1e-9:
+            a = self._axis_sum / _norm(self._axis_sum)
         else:  # no elongated patch yet: the horizontal direction across the pinch
             a = _cross3(e, g)
-            a = a / max(float(np.linalg.norm(a)), 1e-12)
+            a = a / max(_norm(a), 1e-12)
         mass, mass_std = self._mass()
         den = mass * float(_cross3(a, g) @ e)  # [N]: M = s * den
         n = self._n
@@ -573,8 +590,8 @@ class LeverArmEstimator:
                 std = math.inf
         else:
             s, std = 0.0, math.inf
-        gh = g / np.linalg.norm(g)
-        tilt = math.asin(float(np.clip(a @ gh, -1.0, 1.0)))
+        gh = g / _norm(g)
+        tilt = math.asin(min(max(float(a @ gh), -1.0), 1.0))
         width = self._width if self._width is not None else math.nan
         est = GraspEstimate(
             t=float(t),
@@ -1175,16 +1192,25 @@ class GraspPlanner:
         if len(wrenches) > self.qp_wrenches:
             # solve only the hardest rows: load index |f| / mu + |tau_c| / gamma, with the
             # torque taken about the contacts' centre (what the torsion must carry)
-            c_rel = np.mean([c.position for c in contacts], axis=0)
+            pos = np.array([c.position for c in contacts])
+            c_rel = pos.mean(axis=0)
             gam = [c.torsion_coefficient for c in contacts if c.torsion_coefficient]
             gamma = (
-                float(np.mean(gam))
+                sum(gam) / len(gam)
                 if gam
-                else 0.5 * float(np.ptp([c.position for c in contacts], axis=0).max() or 1e-3)
+                else 0.5 * float((pos.max(axis=0) - pos.min(axis=0)).max() or 1e-3)
             )
-            tau_c = wrenches[:, 3:] - np.cross(c_rel, wrenches[:, :3])
-            index = np.linalg.norm(wrenches[:, :3], axis=1) / self._mu + np.linalg.norm(
-                tau_c, axis=1
+            f = wrenches[:, :3]
+            tau_c = wrenches[:, 3:] - np.stack(
+                [
+                    c_rel[1] * f[:, 2] - c_rel[2] * f[:, 1],
+                    c_rel[2] * f[:, 0] - c_rel[0] * f[:, 2],
+                    c_rel[0] * f[:, 1] - c_rel[1] * f[:, 0],
+                ],
+                axis=1,
+            )
+            index = np.sqrt((f * f).sum(axis=1)) / self._mu + np.sqrt(
+                (tau_c * tau_c).sum(axis=1)
             ) / max(gamma, 1e-6)
             wrenches = wrenches[np.argsort(-index)[: self.qp_wrenches]]
         key = (len(contacts), tuple(c.model for c in contacts))
