@@ -20,7 +20,7 @@ import sys
 
 
 def main(argv: list[str] | None = None) -> int:
-    from tactile_grasp.sim.trial import add_trial_arguments, run_from_args
+    from tactile_grasp.commands.trial_flags import add_trial_arguments, run_from_args
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_trial_arguments(ap, "knob", trials=5)

@@ -8,6 +8,7 @@ import pytest
 
 from tactile_grasp.exceptions import InputError, ShapeError, UnknownNameError
 from tactile_grasp.hand import Hand, HandFileError, PadMount, TorqueLimitError
+from tactile_grasp.sensor import get_pad
 
 HANDS = ["allegro_right", "pinch_gripper"]
 
@@ -264,7 +265,7 @@ def test_pad_file_torque_override(tmp_path, gripper):
 def test_pad_presets_resolve_and_match_size(hand):
     sensor = pytest.importorskip("tactile_grasp.sensor")
     for mount in hand.pads:
-        pad = mount.tactile_pad()
+        pad = get_pad(mount.preset)
         assert isinstance(pad, sensor.TactilePad)
         assert mount.size[0] == pytest.approx(pad.cols * pad.pitch)
         assert mount.size[1] == pytest.approx(pad.rows * pad.pitch)

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from tactile_grasp.objects import ButtonPanel, MicroSwitch, SwitchState
+from tactile_grasp.sim.button_trial import _hand, run_trial
 from tactile_grasp.sim.button_world import ButtonWorld, ButtonWorldConfig, CrownedPanel
-from tactile_grasp.tasks.button import ButtonTask, _hand, fit_cap_centre, hertz_radius, run_trial
+from tactile_grasp.tasks.button import ButtonTask, fit_cap_centre, hertz_radius
 
 
 @pytest.fixture(scope="module")

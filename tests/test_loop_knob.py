@@ -10,13 +10,13 @@ import pytest
 from tactile_grasp.exceptions import InputError, UnknownNameError
 from tactile_grasp.objects import EccentricKnob, get_object
 from tactile_grasp.sensor import PadSimulator, TactileSensor, calibrate
+from tactile_grasp.sim.knob_trial import run_trial
 from tactile_grasp.sim.knob_world import HOME_Q, PADS, KnobWorld
 from tactile_grasp.sim.trial import run_trials
 from tactile_grasp.tasks.knob import (
     KnobAxisEstimator,
     KnobTask,
     measure_rim,
-    run_trial,
 )
 
 KNOB = EccentricKnob()

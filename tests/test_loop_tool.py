@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from tactile_grasp.exceptions import InputError, UnknownNameError
+from tactile_grasp.sim.tool_trial import run_trial, trial_setup
 from tactile_grasp.sim.trial import run_trials
-from tactile_grasp.tasks.tool import run_trial, trial_setup
 
 
 @pytest.mark.parametrize(

@@ -9,6 +9,7 @@ import re
 import numpy as np
 import pytest
 
+from tactile_grasp.sensor import get_pad
 from tactile_grasp.viz.browser import canvas_stats, find_chromium
 
 pytestmark = pytest.mark.browser
@@ -35,7 +36,7 @@ def exported(tmp_path_factory):
     T[:3, 3] = centre - np.array([0.06, 0.0, 0.0])  # handle point 60 mm from the butt
     for i in range(5):
         frames = {
-            n: simulate(pad.tactile_pad(), obj, normal_force=1.0 + i, seed=i)
+            n: simulate(get_pad(pad.preset), obj, normal_force=1.0 + i, seed=i)
             for n, pad in ((m.name, m) for m in hand.pads)
         }
         rec.record(

@@ -27,11 +27,12 @@ def recorded_stream(object_name: str = "button_round", n: int = _N_FRAMES, seed:
 
     The pad is put over the true cap centre and pressed in 0.05 mm steps from the
     touch to the trigger; the planner is built as in
-    :func:`tactile_grasp.tasks.button.run_trial` (tared calibration, no detector).
+    :func:`tactile_grasp.sim.button_trial.run_trial` (tared calibration, no detector).
     """
     from tactile_grasp.planning import GraspPlanner
+    from tactile_grasp.sim.button_trial import _hand
     from tactile_grasp.sim.button_world import ButtonWorld
-    from tactile_grasp.tasks.button import ButtonTask, _hand
+    from tactile_grasp.tasks.button import ButtonTask
 
     world = ButtonWorld(object_name, seed, "default", hand=_hand("allegro_right"))
     hover = world.pad_pose(world.hover_q).position

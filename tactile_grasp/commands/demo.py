@@ -65,34 +65,29 @@ def run(args) -> CommandResult:
     os.makedirs(args.out, exist_ok=True)
     lines, data = _frames(args.out)
     if not args.no_loop:
-        import importlib.util
+        from tactile_grasp.sim.trial import TASKS, run_trials
+        from tactile_grasp.viz.recorder import make_recorder
 
-        if importlib.util.find_spec("tactile_grasp.tasks.tool") is None:
-            lines.append("closed loop: tactile_grasp.tasks.tool is not available")
-        else:
-            from tactile_grasp.sim.trial import TASKS, run_trials
-            from tactile_grasp.viz.recorder import make_recorder
+        loop = {}
+        for obj in TASKS["tool"]:
+            html = os.path.join(args.out, f"tool_{obj}.html")
+            rec = make_recorder(export_html=html)
+            try:
+                s = run_trials("tool", obj, trials=args.trials, seed=args.seed, recorder=rec)
+            finally:
+                rec.close()
+            png = os.path.join(args.out, f"tool_{obj}_convergence.png")
+            try:
+                from tactile_grasp.viz.figures import plot_convergence
 
-            loop = {}
-            for obj in TASKS["tool"]:
-                html = os.path.join(args.out, f"tool_{obj}.html")
-                rec = make_recorder(export_html=html)
-                try:
-                    s = run_trials("tool", obj, trials=args.trials, seed=args.seed, recorder=rec)
-                finally:
-                    rec.close()
-                png = os.path.join(args.out, f"tool_{obj}_convergence.png")
-                try:
-                    from tactile_grasp.viz.figures import plot_convergence
-
-                    plot_convergence(s.trials, png)
-                except (ImportError, KeyError):  # history not recorded by the task
-                    png = None
-                loop[obj] = {**s.as_dict(), "html": html, "convergence_png": png}
-                offs = ", ".join(f"{t.final_cog_offset * 1e3:.2f}" for t in s.trials)
-                lines.append(
-                    f"tool/{obj:<12} success {s.success_rate:.0%} of {len(s.trials)}, "
-                    f"final offsets [{offs}] mm, loop {s.loop_hz:.0f} Hz -> {html}"
-                )
-            data["tool_task"] = loop
+                plot_convergence(s.trials, png)
+            except (ImportError, KeyError):  # history not recorded by the task
+                png = None
+            loop[obj] = {**s.as_dict(), "html": html, "convergence_png": png}
+            offs = ", ".join(f"{t.final_cog_offset * 1e3:.2f}" for t in s.trials)
+            lines.append(
+                f"tool/{obj:<12} success {s.success_rate:.0%} of {len(s.trials)}, "
+                f"final offsets [{offs}] mm, loop {s.loop_hz:.0f} Hz -> {html}"
+            )
+        data["tool_task"] = loop
     return CommandResult("\n".join(lines), data)

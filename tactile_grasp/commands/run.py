@@ -9,14 +9,14 @@ HELP = "run closed-loop trials of a task (button press, tool pick-up, knob turn)
 
 
 def add_arguments(parser) -> None:
-    from tactile_grasp.sim.trial import add_trial_arguments
+    from tactile_grasp.commands.trial_flags import add_trial_arguments
 
     add_trial_arguments(parser)
     parser.add_argument("--history", action="store_true", help="include per-step histories in JSON")
 
 
 def run(args) -> CommandResult:
-    from tactile_grasp.sim.trial import run_from_args
+    from tactile_grasp.commands.trial_flags import run_from_args
 
     summary = run_from_args(args)
     data = summary.as_dict()

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_array, check_name, check_positive
-from ..exceptions import ConfigurationError, InputError
+from ..exceptions import InputError
 from .errors import HandFileError
 
 __all__ = [
@@ -120,17 +120,6 @@ class PadMount:
     def half_diagonal(self) -> float:
         """Half the pad diagonal [m] (radius of the circle that holds the pad)."""
         return 0.5 * float(np.hypot(*self.size))
-
-    def tactile_pad(self):
-        """The ``TactilePad`` of this mount (imports ``tactile_grasp.sensor`` lazily)."""
-        try:
-            from ..sensor import get_pad  # noqa: PLC0415 - late import by design
-        except ImportError as exc:
-            raise ConfigurationError(
-                f"pad {self.name!r} uses preset {self.preset!r}, but tactile_grasp.sensor "
-                "does not provide get_pad yet"
-            ) from exc
-        return get_pad(self.preset)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], where: Any = None) -> PadMount:

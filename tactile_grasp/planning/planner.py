@@ -10,8 +10,10 @@ the latest tactile frames and returns a frozen :class:`PlanStep`:
    (centroid, principal axis, area, normal, force, torsion) on every cycle. Frames
    are first temperature-compensated with the pads' calibrations when given. A
    dropped frame (``None``) reuses that pad's last perception, marked stale.
-2. **estimate** — the :class:`LeverArmEstimator` (or any object with ``update`` and
-   ``reset``) fuses the patches into a :class:`GraspEstimate`: the mass (the task's
+2. **estimate** — the estimation package's hand-frame
+   :class:`~tactile_grasp.estimation.hand_frame.LeverArmEstimator` (or any object with
+   ``update`` and ``reset``) fuses the patches into a
+   :class:`~tactile_grasp.estimation.hand_frame.GraspEstimate`: the mass (the task's
    prior fused with the measured load), the tool axis from the patches' principal
    axes, and the COG offset along that axis from the lever arm ``torsion / load``.
 3. **QP** — the task's contacts (soft fingers, ``gamma = (3 pi/16) mu a``) and its task
@@ -44,7 +46,6 @@ not observed); one Coulomb friction coefficient per object.
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from collections.abc import Mapping
@@ -54,6 +55,13 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_array, check_name, check_positive, check_range
+from ..estimation.hand_frame import (
+    DEFAULT_GRAVITY_IN_HAND,
+    GraspEstimate,
+    LeverArmEstimator,
+    _cross3,
+    _frozen,
+)
 from ..exceptions import (
     CheckpointError,
     InputError,
@@ -74,19 +82,8 @@ __all__ = [
     "DEFAULT_GRAVITY_IN_HAND",
 ]
 
-#: Gravity in the hand base frame when the gripper points down (fingers along +z of
-#: the base, which faces the floor) [m/s^2].
-DEFAULT_GRAVITY_IN_HAND = (0.0, 0.0, 9.80665)
-
-
 #: pad preset -> the shipped detector (None when its weights are missing or unusable)
 _PRETRAINED: dict[str, Any] = {}
-
-
-def _frozen(a: Any) -> np.ndarray:
-    out = np.array(a, dtype=float, copy=True)
-    out.flags.writeable = False
-    return out
 
 
 #: Every action a planner step can return.
@@ -173,70 +170,6 @@ class Decision:
 # ============================================================================ estimate
 
 
-@dataclass(frozen=True)
-class GraspEstimate:
-    """The planner's belief about the grasped object (hand base frame, SI units).
-
-    Attributes:
-        t: time of the last fused frame [s].
-        n_frames: frames fused since the last reset (re-grasp).
-        in_contact: whether every needed pad touches the object.
-        mass: estimated mass [kg] (from the measured load; the prior before lift).
-        gravity_in_hand: gravity vector [m/s^2], (3,).
-        load_in_hand: the estimated weight ``mass * g`` the fingers carry [N], (3,).
-        grasp_point_in_hand: centre of the pads' contact centroids [m], (3,).
-        pinch_axis_in_hand: unit vector from the second pad toward the first (from the
-            pads' normals, hand kinematics).
-        axis_in_hand: unit tool axis (principal axis of the patches) [-], (3,).
-        cog_offset: signed COG position along ``axis_in_hand`` from the grasp point [m].
-        cog_offset_std: standard error of ``cog_offset`` [m] (inf before 2 frames).
-        cog_in_hand: ``grasp_point + cog_offset * axis`` [m], (3,).
-        tilt: angle of the axis from the horizontal, in the pad plane [rad].
-        object_name: the detector's object class, or None.
-        mu: friction coefficient in use (dimensionless).
-        lever_samples: number of frames whose lever arm was usable (load above noise).
-        converged: ``n_frames >= min_frames`` and ``cog_offset_std`` at most
-            ``max(tolerance, relative_tolerance * |cog_offset|)``.
-        pinch_width: distance between the two pad planes [m].
-    """
-
-    t: float
-    n_frames: int
-    in_contact: bool
-    mass: float
-    gravity_in_hand: np.ndarray
-    load_in_hand: np.ndarray
-    grasp_point_in_hand: np.ndarray
-    pinch_axis_in_hand: np.ndarray
-    axis_in_hand: np.ndarray
-    cog_offset: float
-    cog_offset_std: float
-    cog_in_hand: np.ndarray
-    tilt: float
-    object_name: str | None
-    mu: float
-    lever_samples: int = 0
-    converged: bool = False
-    pinch_width: float = math.nan
-
-    def as_dict(self) -> dict:
-        """JSON-friendly summary (SI units)."""
-        return {
-            "t_s": self.t,
-            "n_frames": self.n_frames,
-            "in_contact": self.in_contact,
-            "mass_kg": self.mass,
-            "cog_offset_m": self.cog_offset,
-            "cog_offset_std_m": self.cog_offset_std,
-            "cog_in_hand_m": self.cog_in_hand.tolist(),
-            "axis_in_hand": self.axis_in_hand.tolist(),
-            "tilt_rad": self.tilt,
-            "object_name": self.object_name,
-            "mu": self.mu,
-            "converged": self.converged,
-        }
-
-
 def _same_contacts(old, new, tol: float) -> bool:
     """Whether two contact tuples agree within ``tol`` [m] (and 1 % on gamma)."""
     if len(old) != len(new):
@@ -253,371 +186,6 @@ def _same_contacts(old, new, tol: float) -> bool:
         if abs(ga - gb) > 0.01 * max(ga, gb):
             return False
     return True
-
-
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (np.cross costs ~20 us of dispatch per call)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
-
-
-def _grow(mask: np.ndarray) -> np.ndarray:
-    """4-neighbour dilation of a boolean taxel mask."""
-    out = mask.copy()
-    out[1:] |= mask[:-1]
-    out[:-1] |= mask[1:]
-    out[:, 1:] |= mask[:, :-1]
-    out[:, :-1] |= mask[:, 1:]
-    return out
-
-
-def _neighbour_sum(a: np.ndarray) -> np.ndarray:
-    """Sum of the 4-neighbours of every taxel (zero beyond the border)."""
-    out = np.zeros_like(a)
-    out[1:] += a[:-1]
-    out[:-1] += a[1:]
-    out[:, 1:] += a[:, :-1]
-    out[:, :-1] += a[:, 1:]
-    return out
-
-
-@functools.lru_cache(maxsize=8)
-def _coordinates(rows: int, cols: int, pitch: float) -> np.ndarray:
-    """(3, rows * cols) rows ``[1, x, y]`` of the taxel centres [m], pad frame."""
-    ri, ci = np.divmod(np.arange(rows * cols), cols)
-    out = np.stack(
-        [np.ones(rows * cols), (ci - 0.5 * (cols - 1)) * pitch, (ri - 0.5 * (rows - 1)) * pitch]
-    )
-    out.setflags(write=False)
-    return out
-
-
-def _norm(v: np.ndarray) -> float:
-    """Euclidean norm of a small vector (np.linalg.norm's dispatch costs microseconds)."""
-    return math.sqrt(float(v @ v))
-
-
-def _patch_load(seg, dilate: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """Force and moment (about the pad origin) the object applies to a pad, pad frame.
-
-    Sums ``F_pad = (fx, fy, -fn)`` over the contact taxels dilated by ``dilate`` taxels
-    (the rim carries shear but little pressure). An invalid (dead) taxel with at least
-    two contact taxels among its 4-neighbours is taken as in contact and filled with
-    their mean (interpolation along a line contact); other invalid taxels count zero.
-
-    Returns:
-        ((3,) force [N], (3,) moment [N m]) in pad axes.
-    """
-    contact = seg.contact_mask
-    valid = seg.valid_mask
-    f = np.asarray(seg.forces, dtype=float)
-    rows, cols = contact.shape
-    if not valid.all():
-        f = np.where(valid[..., None], f, 0.0)
-        cf = contact.astype(float)
-        n_contact = _neighbour_sum(cf)
-        dead_in = ~valid & (n_contact >= 2.0)
-        if dead_in.any():
-            fill = _neighbour_sum(f * cf[..., None]) / np.maximum(n_contact, 1.0)[..., None]
-            f[dead_in] = fill[dead_in]
-            contact = contact | dead_in
-    mask = contact
-    for _ in range(int(dilate)):
-        mask = _grow(mask)
-    # one product gives every sum: rows [1, x, y] of the taxel coordinates times the
-    # masked forces -> S[0] = sum f, S[1] = sum x f, S[2] = sum y f
-    s = _coordinates(rows, cols, float(seg.pitch)) @ (f.reshape(-1, 3) * mask.reshape(-1, 1))
-    # F = (fx, fy, fn) with fn = -fz; r x F with r = (x, y, 0)
-    force = np.array([s[0, 0], s[0, 1], -s[0, 2]])
-    moment = np.array([-s[2, 2], s[1, 2], s[1, 1] - s[2, 0]])
-    return force, moment
-
-
-class LeverArmEstimator:
-    """Recursive COG estimate of a bar pinched between two pads.
-
-    Model (quasi-static, per frame k): the pads carry the object's weight ``W = m g``,
-    so the moment about the grasp point ``c`` (the centre of the two patches) of the
-    loads the object applies to the pads, along the pinch axis ``e``, is
-    ``M_k = sum_i ((o_i - c) x F_i + M_i) . e`` (pad origins ``o_i``, summed taxel
-    forces ``F_i`` and their moments ``M_i`` about ``o_i``, hand frame). Gravity acts
-    at ``c + s a`` on the bar axis ``a``, so ``M = s m ((a x g) . e)``: the lever arm
-    is the torsion over the tangential load (DESIGN: lever arm = torsion / load).
-
-    The state does not move while the object is held, so the estimator averages
-    ``M_k`` over the frames since the last reset and divides by the weight term; the
-    standard error of ``s`` is the frames' spread of ``M`` over sqrt(n) (the sensor
-    noise dominates it) plus the relative mass uncertainty. The mass fuses the prior
-    (the catalogue mass, relative standard deviation ``mass_prior_std``) with the
-    measured load along gravity, frame by frame (a scalar Kalman update whose frame
-    variance is the measured spread). Noise on the light keys' summed load (tens of
-    mN against a weight of 0.15-0.2 N) is why the weight, not the per-frame load,
-    divides the moment. The axis ``a`` is the mean of the patches' principal axes
-    (sign-aligned, projected into the pad plane), from elongated patches only
-    (elongation > 1.3); without one it is the horizontal across the pinch.
-
-    Args:
-        gravity_in_hand: gravity [m/s^2], (3,).
-        mass_prior: prior mass [kg] (> 0), e.g. the catalogue mass.
-        mass_prior_std: relative standard deviation of the prior [-] (> 0).
-        min_frames: frames before the estimate may converge (>= 2).
-        tolerance: standard error at which it has converged [m] ...
-        relative_tolerance: ... or this fraction of ``|cog_offset|`` when larger (a
-            far-off grasp needs no sub-millimetre estimate to be re-planned) [-].
-        min_load_fraction: frames whose load along gravity is below this fraction of
-            the prior weight are not fused (0: off; the planner's ``begin_estimate``
-            discards the lift's frames instead, since a light key's summed load can be
-            biased by tens of percent where the pad wraps a lobe and taxels are dead).
-        load_bias: systematic uncertainty of the measured load, as a fraction of the
-            weight, kept in its variance however many frames are averaged [-].
-        max_load_deviation: frames whose summed load (in the pad plane) differs from
-            the mean of the frames fused so far by more than this fraction of the
-            weight plus four frame standard deviations are not fused (a disturbance
-            acts) [-].
-        load_noise: smallest frame standard deviation assumed for that test [N].
-        dilate: taxels added around each contact patch when summing the loads.
-    """
-
-    def __init__(
-        self,
-        gravity_in_hand: Any = DEFAULT_GRAVITY_IN_HAND,
-        mass_prior: float = 0.05,
-        *,
-        mass_prior_std: float = 0.05,
-        min_frames: int = 12,
-        tolerance: float = 3e-4,
-        relative_tolerance: float = 0.1,
-        min_load_fraction: float = 0.0,
-        load_bias: float = 0.1,
-        max_load_deviation: float = 0.3,
-        load_noise: float = 0.02,
-        dilate: int = 1,
-    ) -> None:
-        self.gravity = as_array("gravity_in_hand", gravity_in_hand, (3,))
-        if not np.linalg.norm(self.gravity) > 0:
-            raise InputError("gravity_in_hand", gravity_in_hand, "a non-zero vector in m/s^2")
-        self.mass_prior = check_positive("mass_prior", mass_prior, "kg")
-        self.mass_prior_std = check_positive("mass_prior_std", mass_prior_std)
-        if int(min_frames) != min_frames or min_frames < 2:
-            raise InputError("min_frames", min_frames, "an integer >= 2")
-        self.min_frames = int(min_frames)
-        self.tolerance = check_positive("tolerance", tolerance, "m")
-        self.relative_tolerance = check_range("relative_tolerance", relative_tolerance, 0.0, 1.0)
-        self.max_load_deviation = check_positive("max_load_deviation", max_load_deviation)
-        self.load_noise = check_positive("load_noise", load_noise, "N")
-        self.load_bias = check_range("load_bias", load_bias, 0.0, 10.0)
-        self.min_load_fraction = check_range("min_load_fraction", min_load_fraction, 0.0, 1.0)
-        if int(dilate) != dilate or dilate < 0:
-            raise InputError("dilate", dilate, "an integer >= 0")
-        self.dilate = int(dilate)
-        self.reset()
-
-    def reset(self) -> None:
-        """Forget the fused frames (after a re-grasp the grasp point has moved)."""
-        self._n = 0
-        self._sum_m = 0.0
-        self._sum_mm = 0.0
-        self._load_n = 0
-        self._sum_f = np.zeros(3)
-        self._sum_w = 0.0
-        self._sum_ww = 0.0
-        self._axis_sum = np.zeros(3)
-        self._axis_ref: np.ndarray | None = None
-        self._last: GraspEstimate | None = None
-
-    def update(
-        self,
-        perceptions: Mapping[str, Any],
-        pad_poses: Mapping[str, Any],
-        t: float,
-        *,
-        stale: Mapping[str, bool] | None = None,
-        object_name: str | None = None,
-        mu: float = 0.5,
-    ) -> GraspEstimate:
-        """Fuse one cycle's patches.
-
-        Args:
-            perceptions: pad -> :class:`~tactile_grasp.perception.Perception` or None.
-            pad_poses: pad -> :class:`~tactile_grasp.hand.Pose` (hand base frame).
-            t: time [s].
-            stale: pad -> True when its perception was reused (dropped frame); a
-                cycle with a stale pad is not fused.
-            object_name: the detector's object class, if any.
-            mu: friction coefficient in use.
-        """
-        names = [n for n, p in perceptions.items() if p is not None and p.contact is not None]
-        if len(names) < 2:
-            return self._estimate(t, False, object_name, mu, None, None)
-        names = names[:2]
-        self._width = None
-        centroids, forces, moments, origins = [], [], [], []
-        for name in names:
-            per = perceptions[name]
-            c = per.contact
-            pose = pad_poses[name]
-            rot = pose.rotation
-            centroids.append(pose.position + rot @ np.array([c.centroid[0], c.centroid[1], 0.0]))
-            f_pad, m_pad = _patch_load(per.segmentation, self.dilate)
-            forces.append(rot @ f_pad)
-            moments.append(rot @ m_pad)
-            origins.append(pose.position)
-            if c.elongation > 1.3:
-                ang = c.orientation
-                self._add_axis(rot @ np.array([math.cos(ang), math.sin(ang), 0.0]), None)
-        centre = 0.5 * (centroids[0] + centroids[1])
-        # the pinch axis from the kinematics (the pads' normals), not from the noisy
-        # centroids: 0.3 mm of centroid noise across a 5 mm key would tilt it by 3 deg
-        n1, n2 = pad_poses[names[0]].normal, pad_poses[names[1]].normal
-        e = n2 - n1
-        e = e / max(_norm(e), 1e-12)
-        self._width = abs(float((origins[0] - origins[1]) @ e))
-        if self._axis_ref is not None:
-            self._axis_sum -= (self._axis_sum @ e) * e
-        fresh = not (stale and any(stale.get(n, False) for n in names))
-        if fresh:
-            g = self.gravity
-            gh = g / _norm(g)
-            f_tot = forces[0] + forces[1]
-            w_meas = float(f_tot @ gh)  # load along gravity [N]
-            weight = self._mass()[0] * _norm(g)
-            ok_load = self.min_load_fraction <= 0.0 or (
-                w_meas >= self.min_load_fraction * self.mass_prior * _norm(g)
-            )
-            ok_dev = True
-            if self._n >= 3:
-                # a disturbance shows as a jump of the load from the frames fused so far
-                d_load = f_tot - self._sum_f / self._n
-                dev = _norm(d_load - (d_load @ e) * e)  # in the pad plane
-                spread = max(self._load_spread(), self.load_noise)
-                ok_dev = dev <= self.max_load_deviation * weight + 4.0 * spread
-            if ok_load and ok_dev:
-                m_tot = sum(_cross3(o - centre, f) + m for o, f, m in zip(origins, forces, moments))
-                m_e = float(m_tot @ e)
-                self._n += 1
-                self._sum_m += m_e
-                self._sum_mm += m_e * m_e
-                self._load_n += 1
-                self._sum_f = self._sum_f + f_tot
-                self._sum_w += w_meas
-                self._sum_ww += w_meas * w_meas
-        return self._estimate(t, True, object_name, mu, centre, e)
-
-    def _add_axis(self, a: np.ndarray, e: np.ndarray | None) -> None:
-        na = _norm(a)
-        if na < 1e-9:
-            return
-        a = a / na
-        if self._axis_ref is None:
-            self._axis_ref = a.copy()
-        self._axis_sum += a if a @ self._axis_ref >= 0 else -a
-
-    def _load_spread(self) -> float:
-        """Frame standard deviation of the load along gravity [N] (0 before 3 frames)."""
-        n = self._load_n
-        if n < 3:
-            return 0.0
-        mean_w = self._sum_w / n
-        return math.sqrt(max(self._sum_ww / n - mean_w**2, 0.0) * n / (n - 1))
-
-    def _mass(self) -> tuple[float, float]:
-        """Posterior mass and its standard deviation [kg]."""
-        g = _norm(self.gravity)
-        m0 = self.mass_prior
-        v0 = (self.mass_prior_std * m0) ** 2
-        n = self._load_n
-        if n < 2:
-            return m0, math.sqrt(v0)
-        mean_w = self._sum_w / n
-        var_w = max(self._sum_ww / n - mean_w**2, 1e-12) * n / (n - 1)
-        # variance of the mean measured mass: noise over n frames plus a systematic part
-        v_meas = var_w / g**2 / n + (self.load_bias * mean_w / g) ** 2 + 1e-30
-        m = (m0 / v0 + (mean_w / g) / v_meas) / (1.0 / v0 + 1.0 / v_meas)
-        return m, math.sqrt(1.0 / (1.0 / v0 + 1.0 / v_meas))
-
-    def _estimate(self, t, in_contact, object_name, mu, centre, e) -> GraspEstimate:
-        g = self.gravity
-        last = self._last
-        if centre is None:
-            if last is not None:
-                from dataclasses import replace
-
-                est = replace(
-                    last,
-                    t=float(t),
-                    in_contact=False,
-                    object_name=object_name or last.object_name,
-                    mu=float(mu),
-                    converged=False,
-                )
-            else:
-                z = _frozen(np.zeros(3))
-                est = GraspEstimate(
-                    t=float(t),
-                    n_frames=0,
-                    in_contact=False,
-                    mass=self.mass_prior,
-                    gravity_in_hand=_frozen(g),
-                    load_in_hand=z,
-                    grasp_point_in_hand=z,
-                    pinch_axis_in_hand=z,
-                    axis_in_hand=z,
-                    cog_offset=0.0,
-                    cog_offset_std=math.inf,
-                    cog_in_hand=z,
-                    tilt=0.0,
-                    object_name=object_name,
-                    mu=float(mu),
-                )
-            self._last = est
-            return est
-        if self._axis_ref is not None and _norm(self._axis_sum) > 1e-9:
-            a = self._axis_sum / _norm(self._axis_sum)
-        else:  # no elongated patch yet: the horizontal direction across the pinch
-            a = _cross3(e, g)
-            a = a / max(_norm(a), 1e-12)
-        mass, mass_std = self._mass()
-        den = mass * float(_cross3(a, g) @ e)  # [N]: M = s * den
-        n = self._n
-        if n >= 1 and abs(den) > 1e-12:
-            m_mean = self._sum_m / n
-            s = m_mean / den
-            if n >= 2:
-                var_m = max(self._sum_mm / n - m_mean**2, 0.0) * n / (n - 1)
-                std = math.hypot(math.sqrt(var_m / n) / abs(den), s * mass_std / mass)
-            else:
-                std = math.inf
-        else:
-            s, std = 0.0, math.inf
-        gh = g / _norm(g)
-        tilt = math.asin(min(max(float(a @ gh), -1.0), 1.0))
-        width = self._width if self._width is not None else math.nan
-        est = GraspEstimate(
-            t=float(t),
-            n_frames=n,
-            in_contact=bool(in_contact),
-            mass=float(mass),
-            gravity_in_hand=_frozen(g),
-            load_in_hand=_frozen(mass * g),
-            grasp_point_in_hand=_frozen(centre),
-            pinch_axis_in_hand=_frozen(e),
-            axis_in_hand=_frozen(a),
-            cog_offset=float(s),
-            cog_offset_std=float(std),
-            cog_in_hand=_frozen(centre + s * a),
-            tilt=float(tilt),
-            object_name=object_name,
-            mu=float(mu),
-            lever_samples=n,
-            converged=bool(
-                n >= self.min_frames
-                and std <= max(self.tolerance, self.relative_tolerance * abs(s))
-            ),
-            pinch_width=float(width),
-        )
-        self._last = est
-        return est
 
 
 # ============================================================================ results

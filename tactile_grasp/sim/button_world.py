@@ -63,6 +63,7 @@ from .._checks import check_name, check_nonnegative, check_positive
 from ..exceptions import InputError
 from ..objects import ButtonCap, ButtonPanel, SwitchState, get_object, homogeneous, rotation_z
 from ..objects.shapes import CompositeShape, Shape, TransformedShape
+from ..sensor import get_pad
 
 __all__ = [
     "ButtonWorldConfig",
@@ -293,7 +294,7 @@ class ButtonWorld:
         self.hand = hand if hand is not None else Hand.load(cfg.hand)
         check_name("pad", cfg.pad, self.hand.pad_names)
         self.pad_name = cfg.pad
-        self.pad = self.hand.pad(cfg.pad).tactile_pad()
+        self.pad = get_pad(self.hand.pad(cfg.pad).preset)
         self.simulator = PadSimulator(self.pad, warm_start=True)
         self._shape = CrownedPanel(self.panel, np.zeros(len(self.panel.buttons)), cfg.crown_radius)
         self.material = get_object(target).material

@@ -1,6 +1,6 @@
 """Closed-loop trials: the result record and the seeded multi-trial runner.
 
-A task module (``tactile_grasp.tasks.<task>``) provides
+A trial module (``tactile_grasp.sim.<task>_trial``) provides
 ``run_trial(object_name, seed, faults="none", recorder=None) -> TrialResult``. The
 runner calls it for ``trials`` consecutive seeds derived from one base seed, shows
 progress on stderr, and aggregates a :class:`RunSummary`. Trials are independent and
@@ -20,6 +20,9 @@ import numpy as np
 
 from .._checks import check_name
 from ..exceptions import InputError
+from ..tasks.button import BUTTON_OBJECTS
+from ..tasks.knob import KNOB_OBJECTS
+from ..tasks.tool import TOOL_OBJECTS
 
 __all__ = [
     "TrialResult",
@@ -28,15 +31,13 @@ __all__ = [
     "FAULT_PRESETS",
     "run_trials",
     "trial_seed",
-    "add_trial_arguments",
-    "run_from_args",
 ]
 
 #: Task families and the catalogue objects each one accepts.
 TASKS: dict[str, tuple[str, ...]] = {
-    "button": ("button_rect", "button_round", "button_irregular"),
-    "tool": ("screwdriver", "hex_key", "star_key"),
-    "knob": ("knob_eccentric",),
+    "button": BUTTON_OBJECTS,
+    "tool": TOOL_OBJECTS,
+    "knob": KNOB_OBJECTS,
 }
 FAULT_PRESETS = ("none", "default", "harsh")
 
@@ -144,7 +145,7 @@ def run_trials(
     if int(trials) != trials or trials <= 0:
         raise InputError("trials", trials, "a positive integer")
     if trial_fn is None:
-        trial_fn = importlib.import_module(f"tactile_grasp.tasks.{task}").run_trial
+        trial_fn = importlib.import_module(f"tactile_grasp.sim.{task}_trial").run_trial
     results = []
     t0 = time.perf_counter()
     bar = None
@@ -167,52 +168,3 @@ def run_trials(
     wall = time.perf_counter() - t0
     loop_hz = 1.0 / float(np.median(loop_times)) if loop_times else float("nan")
     return RunSummary(task, object_name, faults, tuple(results), loop_hz, wall)
-
-
-def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) -> None:
-    """The flags every closed-loop entry point shares (``tactile-grasp run``, scenarios).
-
-    Args:
-        parser: an ``argparse`` parser.
-        task: fix the task (scenarios); ``None`` adds a positional ``task`` argument.
-        trials: default number of trials.
-    """
-    if task is None:
-        parser.add_argument("task", choices=sorted(TASKS), help="task family")
-        parser.add_argument(
-            "--object", default=None, help="catalogue object (default: the task's first)"
-        )
-    elif len(TASKS[task]) > 1:
-        parser.add_argument(
-            "--object", choices=TASKS[task], default=TASKS[task][0], help="catalogue object"
-        )
-    parser.add_argument("--trials", type=int, default=trials, help="number of seeded trials")
-    parser.add_argument("--seed", type=int, default=0, help="base seed")
-    parser.add_argument("--faults", choices=FAULT_PRESETS, default="none", help="sensor faults")
-    parser.add_argument("--meshcat", action="store_true", help="watch in a live meshcat viewer")
-    parser.add_argument(
-        "--export-html", metavar="FILE", default=None, help="write a static HTML animation"
-    )
-
-
-def run_from_args(args, task: str | None = None) -> RunSummary:
-    """Run the trials that :func:`add_trial_arguments` flags describe; the viewer or
-    HTML recorder (``--meshcat`` / ``--export-html``) is opened and always closed."""
-    task = task or args.task
-    recorder = None
-    if args.meshcat or args.export_html:
-        from tactile_grasp.viz.recorder import make_recorder
-
-        recorder = make_recorder(meshcat=args.meshcat, export_html=args.export_html)
-    try:
-        return run_trials(
-            task,
-            getattr(args, "object", None),
-            trials=args.trials,
-            seed=args.seed,
-            faults=args.faults,
-            recorder=recorder,
-        )
-    finally:
-        if recorder is not None:
-            recorder.close()

@@ -55,6 +55,7 @@ import numpy as np
 
 from .._checks import as_array, check_name, check_nonnegative, check_positive, check_range
 from ..exceptions import InputError
+from ..sensor import get_pad
 
 __all__ = [
     "FAULT_DROP_PROBABILITY",
@@ -199,7 +200,7 @@ class PinchWorld:
         ss = np.random.SeedSequence([self.seed, 8])
         s_sensor, s_drop, s_exec = ss.spawn(3)
         sensor_seeds = s_sensor.generate_state(len(self.pads))
-        self.tactile_pads = {p: hand.pad(p).tactile_pad() for p in self.pads}
+        self.tactile_pads = {p: get_pad(hand.pad(p).preset) for p in self.pads}
         self.sensors = {
             p: TactileSensor(self.tactile_pads[p], self.faults, seed=int(s))
             for p, s in zip(self.pads, sensor_seeds)

@@ -67,21 +67,24 @@ import numpy as np
 
 from .._checks import check_name, check_positive
 from ..exceptions import InputError
+from ..sensor import get_pad
 from .base import Decision, DecisionContext, Task
 
 __all__ = [
+    "BUTTON_OBJECTS",
     "ButtonEstimate",
     "ButtonEstimator",
     "CapFit",
     "ButtonTask",
     "fit_cap_centre",
     "hertz_radius",
-    "run_trial",
     "PROBE_FORCE",
     "PATCH_FORCE",
     "TARE_FRAMES",
 ]
 
+#: The panel's buttons this task presses (catalogue names).
+BUTTON_OBJECTS = ("button_rect", "button_round", "button_irregular")
 #: Contact force of the locating touch [N] (the cap moves about 1 mm of its 2.3 mm to
 #: the trigger; the Hertz patch of the crowned pad, ~3 mm in radius, reaches the rim).
 PROBE_FORCE = 1.3
@@ -278,7 +281,7 @@ def fit_cap_centre(
 class ButtonEstimate:
     """The planner's belief in the button task (hand frame, SI units).
 
-    Planner-facing fields (see :class:`~tactile_grasp.planning.planner.GraspEstimate`):
+    Planner-facing fields (see :class:`~tactile_grasp.estimation.hand_frame.GraspEstimate`):
     ``t, n_frames, in_contact, mass, gravity_in_hand, cog_in_hand`` (the contact point:
     the origin of the grasp frame), ``axis_in_hand``, ``cog_offset`` (0),
     ``cog_offset_std`` (0: the contact point is the origin, no COG to estimate), ``object_name``, ``mu``,
@@ -558,9 +561,7 @@ class ButtonTask(Task):
         max_shifts: int = 2,
         crown_radius: float = 20e-3,
     ) -> None:
-        from ..sim.trial import TASKS
-
-        check_name("object_name", object_name, TASKS["button"])
+        check_name("object_name", object_name, BUTTON_OBJECTS)
         b = panel.button(object_name)
         super().__init__(
             object_name,
@@ -574,7 +575,7 @@ class ButtonTask(Task):
         self.panel = panel
         self.button = b
         self.cap = b.cap
-        tpad = hand.pad(pad).tactile_pad()
+        tpad = get_pad(hand.pad(pad).preset)
         self.pitch = float(tpad.pitch)
         self.taxel_centres = tpad.taxel_centers()
         self.pad_size = tpad.size
@@ -839,186 +840,3 @@ def _rot2(a: float) -> np.ndarray:
     """2x2 rotation by ``a`` [rad]."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s], [s, c]])
-
-
-# ============================================================================ trial
-
-_HANDS: dict[str, Any] = {}
-
-
-def _hand(name: str):
-    from ..hand import Hand
-
-    if name not in _HANDS:
-        _HANDS[name] = Hand.load(name)
-    return _HANDS[name]
-
-
-def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any = None, **options):
-    """One seeded closed-loop button press (see the module doc).
-
-    Args:
-        object_name: the target button.
-        seed: trial seed.
-        faults: ``"none"``, ``"default"`` or ``"harsh"``.
-        recorder: optional viewer recorder (``start_trial``/``record``/``end_trial``).
-        **options: passed to :class:`ButtonTask` (``press_margin``, ...); a
-            ``config`` key goes to the world (:class:`~tactile_grasp.sim.button_world.ButtonWorldConfig`),
-            ``max_steps`` bounds the loop (default 300), ``panel`` replaces the default
-            :class:`~tactile_grasp.objects.ButtonPanel` (world and map).
-
-    Returns:
-        :class:`~tactile_grasp.sim.trial.TrialResult` (metrics: ``loop_cycle_s``,
-        ``triggered``, ``target_force_N``, ``neighbour_max_force_N``, ``offset_mm``,
-        ``final_offset_mm``, ``trigger_cue``, ``max_joint_torque_Nm``, ...).
-    """
-    from ..planning.planner import GraspPlanner
-    from ..sim.button_world import ButtonWorld, ButtonWorldConfig
-    from ..sim.trial import TrialResult
-
-    config = options.pop("config", None) or ButtonWorldConfig()
-    max_steps = int(options.pop("max_steps", 300))
-    options.setdefault("crown_radius", config.crown_radius)
-    panel = options.pop("panel", None)
-    world = ButtonWorld(
-        object_name, seed, faults, config=config, panel=panel, hand=_hand(config.hand)
-    )
-    task = ButtonTask(
-        object_name,
-        world.hand,
-        world.pad_name,
-        world.panel,
-        world.nominal_transform_panel_to_hand,
-        world.press_normal_in_hand,
-        world.pad_pose(world.hover_q).position,
-        **options,
-    )
-    cal = None
-    obs = world.settle()
-    if world.calibration is not None:
-        # tare at no load before touching (the average of a few frames at the hover
-        # pose): removes the offset drift since calibration and the calibration's
-        # crosstalk bias in the offsets
-        tare = [world.settle().frame for _ in range(TARE_FRAMES)]
-        tare = [f for f in tare if f is not None]
-        if tare:
-            mean = np.mean([f.forces for f in tare], axis=0)
-            cal = {world.pad_name: world.calibration.retare(tare[-1].with_forces(mean))}
-        else:
-            cal = {world.pad_name: world.calibration}
-    planner = GraspPlanner(
-        world.hand,
-        task,
-        estimator=task.estimator,
-        calibrations=cal,
-        use_detector=False,
-        perceive_edges=False,
-    )
-    if recorder is not None:
-        recorder.start_trial("button", object_name, world.hand, world.viewer_object())
-    cycles: list[float] = []
-    actions: dict[str, int] = {}
-    reason = ""
-    final = "timeout"
-    hist: dict[str, list] = {"t": [], "depth_mm": [], "target_force_N": [], "action": []}
-    steps = 0
-    tau_max = 0.0
-    while steps < max_steps:
-        steps += 1
-        ps = planner.step({world.pad_name: obs.frame}, obs.q, obs.t)
-        cycles.append(max(ps.timings["cycle"] - task.estimator.fit_time, 0.0))
-        actions[ps.action] = actions.get(ps.action, 0) + 1
-        est = ps.estimate
-        hist["t"].append(obs.t)
-        hist["depth_mm"].append(obs.depth * 1e3)
-        hist["target_force_N"].append(float(getattr(est, "target_force", 0.0)))
-        hist["action"].append(ps.action)
-        if recorder is not None:
-            _record(recorder, world, obs, est)
-        target = None
-        if ps.targets is not None and world.pad_name in ps.targets.pad_targets:
-            target = np.asarray(ps.targets.pad_targets[world.pad_name], float)
-        if ps.action in ("release", "abort"):
-            reason = ps.reason
-            final = ps.action
-            obs = world.move_pad(target if target is not None else task.lateral, lateral=False)
-            break
-        obs = world.move_pad(target) if target is not None else world.settle()
-        tau_max = max(tau_max, float(np.max(np.abs(obs.joint_torques))))
-    # outcome from the world's truth
-    trig = world.triggered
-    damaged = world.damaged
-    neighbours = [n for n in trig if n != object_name]
-    success = object_name in trig and not neighbours and not damaged and final == "release"
-    if success:
-        why = ""
-    elif damaged:
-        why = f"damage force on {', '.join(damaged)}"
-    elif neighbours:
-        why = f"neighbour {', '.join(neighbours)} triggered"
-    elif final == "abort":
-        why = f"aborted: {reason}"
-    elif final == "timeout":
-        why = f"no decision within {max_steps} steps"
-    else:
-        why = f"released without trigger ({reason})"
-    true_centre = world.true_cap_centre_in_hand()
-    n = world.press_normal_in_hand
-
-    def lateral_err(p):
-        d = np.asarray(p, float) - true_centre
-        return float(np.linalg.norm(d - (d @ n) * n))
-
-    ti = world.target_index
-    others = [i for i in range(len(world.panel.buttons)) if i != ti]
-    metrics = {
-        "loop_cycle_s": cycles,
-        "triggered": list(trig),
-        "damaged": list(damaged),
-        "target_max_force_N": float(world.max_force[ti]),
-        "neighbour_max_force_N": float(max(world.max_force[others])) if others else 0.0,
-        "press_force_N": task.press_force,
-        "required_pressure_Pa": task.required_pressure,
-        "cap_area_m2": task.cap_area,
-        "initial_offset_mm": lateral_err(world.pad_pose(world.hover_q).position) * 1e3,
-        "final_offset_mm": lateral_err(task.lateral) * 1e3,
-        "locate_rounds": task.locate_rounds,
-        "neighbour_shifts": task.shifts,
-        "trigger_cue": task.trigger_cue,
-        "actions": actions,
-        "elastic_solves": world.solves,
-        "max_joint_torque_Nm": tau_max,
-    }
-    result = TrialResult(
-        task="button",
-        object_name=object_name,
-        seed=int(seed),
-        faults=faults,
-        success=bool(success),
-        failure_reason=why,
-        regrasps=task.locate_rounds - 1 + task.shifts if task.locate_rounds else task.shifts,
-        peak_force=float(world.peak_force),
-        steps=steps,
-        sim_time=float(world.t),
-        metrics=metrics,
-        history=hist,
-    )
-    if recorder is not None:
-        recorder.end_trial(result)
-    return result
-
-
-def _record(recorder, world, obs, est) -> None:
-    pose = world.pad_pose(obs.q)
-    T_obj_hand = world.transform_panel_to_hand
-    frames = {world.pad_name: obs.frame if obs.frame is not None else obs.ideal_frame}
-    recorder.record(
-        obs.t,
-        q=obs.q,
-        transform_object_to_hand=T_obj_hand,
-        frames=frames,
-        contact_forces={world.pad_name: -obs.contact_force_in_hand},
-        cog_true_in_hand=world.true_cap_centre_in_hand(),
-        cog_est_in_hand=getattr(est, "cog_in_hand", None),
-    )
-    del pose

@@ -21,6 +21,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..sensor import get_pad
+
 __all__ = ["GraspScene", "ROOT", "FORCE_SCALE", "TAXEL_SCALE"]
 
 ROOT = "tactile_grasp"
@@ -97,7 +99,7 @@ class GraspScene:
             )
         self._pads = {}
         for mount in hand.pads:
-            pad = mount.tactile_pad()
+            pad = get_pad(mount.preset)
             self._pads[mount.name] = pad
             if taxels:
                 w = 0.85 * pad.pitch

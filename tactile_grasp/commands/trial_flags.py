@@ -1,0 +1,58 @@
+"""The command-line flags of closed-loop trials, shared by ``tactile-grasp run`` and the
+scripts in ``scenarios/`` (top floor: it may open the viewer from :mod:`tactile_grasp.viz`).
+"""
+
+from __future__ import annotations
+
+from tactile_grasp.sim.trial import FAULT_PRESETS, TASKS, RunSummary, run_trials
+
+__all__ = ["add_trial_arguments", "run_from_args"]
+
+
+def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) -> None:
+    """The flags every closed-loop entry point shares (``tactile-grasp run``, scenarios).
+
+    Args:
+        parser: an ``argparse`` parser.
+        task: fix the task (scenarios); ``None`` adds a positional ``task`` argument.
+        trials: default number of trials.
+    """
+    if task is None:
+        parser.add_argument("task", choices=sorted(TASKS), help="task family")
+        parser.add_argument(
+            "--object", default=None, help="catalogue object (default: the task's first)"
+        )
+    elif len(TASKS[task]) > 1:
+        parser.add_argument(
+            "--object", choices=TASKS[task], default=TASKS[task][0], help="catalogue object"
+        )
+    parser.add_argument("--trials", type=int, default=trials, help="number of seeded trials")
+    parser.add_argument("--seed", type=int, default=0, help="base seed")
+    parser.add_argument("--faults", choices=FAULT_PRESETS, default="none", help="sensor faults")
+    parser.add_argument("--meshcat", action="store_true", help="watch in a live meshcat viewer")
+    parser.add_argument(
+        "--export-html", metavar="FILE", default=None, help="write a static HTML animation"
+    )
+
+
+def run_from_args(args, task: str | None = None) -> RunSummary:
+    """Run the trials that :func:`add_trial_arguments` flags describe; the viewer or
+    HTML recorder (``--meshcat`` / ``--export-html``) is opened and always closed."""
+    task = task or args.task
+    recorder = None
+    if args.meshcat or args.export_html:
+        from tactile_grasp.viz.recorder import make_recorder
+
+        recorder = make_recorder(meshcat=args.meshcat, export_html=args.export_html)
+    try:
+        return run_trials(
+            task,
+            getattr(args, "object", None),
+            trials=args.trials,
+            seed=args.seed,
+            faults=args.faults,
+            recorder=recorder,
+        )
+    finally:
+        if recorder is not None:
+            recorder.close()

@@ -1,0 +1,287 @@
+"""One seeded closed-loop knob turn (:mod:`tactile_grasp.tasks.knob`).
+
+The world (:class:`~tactile_grasp.sim.knob_world.KnobWorld`) holds the knob's truth;
+the :class:`~tactile_grasp.tasks.knob.KnobPlanner` sees only the frames. The phases
+and the success criterion are described in :mod:`tactile_grasp.tasks.knob`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..objects import EccentricKnob
+from ..tasks.knob import KnobPlanner, KnobTask, _rotate_about, turn_target
+from .knob_world import HOME_Q, KnobWorld
+from .knob_world import PADS as WPADS
+from .trial import TrialResult
+
+__all__ = ["run_trial"]
+
+
+def _wrap_yaw(psi: float, lo: float, hi: float) -> float | None:
+    for k in (0, -1, 1, -2, 2):
+        v = psi + k * math.pi
+        if lo <= v <= hi:
+            return v
+    return None
+
+
+def run_trial(
+    object_name: str = "knob_eccentric",
+    seed: int = 0,
+    faults: str = "none",
+    recorder: Any = None,
+    *,
+    knob: Any = None,
+    target: float | None = None,
+    grip_max: float = 15.0,
+    step_angle: float = math.radians(4.0),
+    max_steps: int = 150,
+    lose_contact_at_step: int | None = None,
+    use_axis_estimate: bool = True,
+):
+    """One seeded knob-turn trial (module doc) -> :class:`~tactile_grasp.sim.trial.TrialResult`.
+
+    Args:
+        object_name: ``"knob_eccentric"``.
+        seed: trial seed (axis position, knob angle, target, approach error, sensors).
+        faults: sensor fault preset.
+        recorder: optional viewer recorder.
+        knob: knob model of the world (default: the catalogue knob); the planner
+            assumes the same R, τ_d, τ_f.
+        target: rotation to achieve [rad] (default: seeded, ±U(20°, 120°)).
+        grip_max: largest normal force per pad [N].
+        step_angle: largest turning increment [rad].
+        max_steps: cycle budget (a trial that exceeds it fails with a clear reason).
+        lose_contact_at_step: fault injection for tests: the fingers lose the knob at
+            this cycle (it must be reported as a drop).
+        use_axis_estimate: False ignores the axis estimate (an ablation that shows
+            why it matters): no re-placement, the hand turns about the measured cap
+            centre, no common-mode correction.
+    """
+
+    if object_name != "knob_eccentric":
+        from ..exceptions import UnknownNameError
+
+        raise UnknownNameError("object_name", object_name, ["knob_eccentric"])
+    knob = EccentricKnob() if knob is None else knob
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 81]))
+    axis = rng.uniform(-5e-3, 5e-3, 2)
+    pitch = knob.detent_pitch
+    band = math.asin(min(knob.friction_torque / max(knob.detent_torque, 1e-12), 1.0))
+    band /= knob.detents_per_rev
+    angle0 = pitch * int(rng.integers(0, knob.detents_per_rev)) + rng.uniform(-0.9, 0.9) * band
+    if target is None:
+        target = float(rng.choice([-1.0, 1.0]) * math.radians(rng.uniform(20.0, 120.0)))
+    approach_err = rng.uniform(-1.5e-3, 1.5e-3, 2)
+    world = KnobWorld(knob, axis, angle0, faults=faults, seed=int(rng.integers(2**31)))
+    task = KnobTask(object_name, target, knob=knob, grip_max=grip_max, step_angle=step_angle)
+    crosstalk = world.sensors[WPADS[0]].faults.crosstalk
+    planner = KnobPlanner(task, dict(world.calibrations), crosstalk=crosstalk)
+    est_c0 = world.cap_centre + approach_err  # "vision": the cap position, ±1.5 mm
+    if recorder is not None:
+        recorder.start_trial("knob", object_name, world.hand, world.obj)
+
+    steps = 0
+    slips_detected = 0
+    regrasps = 0
+    drops = 0
+    reason = ""
+    log: dict[str, list] = {
+        "t": [],
+        "turned_est": [],
+        "turned_true": [],
+        "grip": [],
+        "axis_err": [],
+    }
+
+    def record(obs, est):
+        if recorder is None:
+            return
+        a_true = np.array([world.axis_in_hand[0], world.axis_in_hand[1], 0.105])
+        recorder.record(
+            obs.t,
+            q=obs.q,
+            transform_object_to_hand=world.transform_object_to_hand(),
+            frames={p: f for p, f in obs.frames.items() if f is not None},
+            contact_forces=world.contact_forces_in_hand(),
+            cog_true_in_hand=a_true,
+            cog_est_in_hand=None if est is None else est.axis_in_hand,
+        )
+
+    # tare: unloaded frames before the grasp
+    q = HOME_Q.copy()
+    q[:2] = est_c0
+    obs = world.move(q)
+    tare_frames = [obs.frames]
+    for _ in range(3):
+        tare_frames.append(world.move(q).frames)
+    planner.set_tare(tare_frames)
+    planner.set_grip(8.0)
+    obs = world.close(q, planner.grip)
+    theta_true0 = world.angle
+
+    def cycle(obs):
+        nonlocal steps, drops, reason, slips_detected
+        steps += 1
+        est, sol, req = planner.cycle(obs.frames, obs.q, obs.t)
+        record(obs, est)
+        if est is None:
+            return None, sol, req
+        log["t"].append(obs.t)
+        log["turned_est"].append(est.turned)
+        log["turned_true"].append(world.angle - theta_true0)
+        log["grip"].append(planner.grip)
+        log["axis_err"].append(float(np.linalg.norm(est.axis_in_hand[:2] - world.axis_in_hand)))
+        return est, sol, req
+
+    def grip_from(req):
+        if not math.isfinite(req):
+            return None
+        g = min(task.grip_max, max(task.grip_min, planner.safety_factor * req))
+        return round(g / 0.5) * 0.5
+
+    est, sol, req = cycle(obs)
+    for _ in range(5):  # dropped frames: hold and read again
+        if est is not None or not planner.stale:
+            break
+        est, sol, req = cycle(world.move(world.q))
+    status = "probe"
+    if est is None:
+        status, reason = "abort", "no contact with the knob after closing"
+    elif not math.isfinite(req):
+        status = "abort"
+        reason = (
+            f"infeasible: holding the detent torque {task.max_torque:.3f} N m needs more "
+            f"than {task.grip_max:.1f} N per pad at mu = {task.mu:.2f} "
+            f"({getattr(sol, 'reason', '')})"
+        )
+    probe_step = math.copysign(math.radians(2.0), target)
+    probe_left = 3
+    unload_steps = 0
+    while status not in ("done", "abort"):
+        if steps >= max_steps:
+            status, reason = "abort", f"step limit {max_steps} reached"
+            break
+        if lose_contact_at_step is not None and steps == lose_contact_at_step:
+            world.open()
+        g = grip_from(req)
+        if g is not None and status in ("turn", "probe"):
+            planner.set_grip(max(g, planner.grip) if status == "probe" else g)
+        if status == "probe":
+            qt = _rotate_about(world.q, est.cap_centre_in_hand, probe_step)
+            probe_left -= 1
+            obs = world.move(qt, planner.grip)
+            if probe_left == 0:
+                status = "unload"
+        elif status == "unload":
+            # turn back until the pads carry no torque about the axis
+            # the pads (k_rot) and the detent (tau_d n) act in series while the knob
+            # follows the fingers back
+            law = planner.law(planner.grip)
+            k_rot = 2.0 * law.f[1] / law.u[1] * planner.radius**2
+            k_det = max(task.knob.detent_torque * task.knob.detents_per_rev, 1e-6)
+            dth = -0.6 * est.pad_torque * (1.0 / k_rot + 1.0 / k_det)
+            unload_steps += 1
+            if abs(est.pad_torque) < 2.5e-3 or unload_steps > 8:
+                status = "regrasp"
+                continue
+            obs = world.move(_rotate_about(world.q, est.axis_in_hand[:2], dth), planner.grip)
+        elif status == "regrasp" and not use_axis_estimate:
+            status = "turn"  # ablation: keep the first grasp
+            continue
+        elif status == "regrasp":
+            a = est.axis_in_hand[:2]
+            c = est.cap_centre_in_hand
+            d = c - a
+            psi = math.atan2(d[1], d[0])  # e_x along C - A: pinch axis perpendicular
+            remaining = target - est.turned
+            lo = -math.pi + max(0.0, remaining) + 0.05
+            hi = math.pi - max(0.0, -remaining) - 0.05
+            psi = _wrap_yaw(psi, lo, hi)
+            if psi is None:
+                psi = float(world.q[3])
+            world.open()
+            planner.estimator.release()
+            qn = world.q.copy()
+            qn[:2] = c
+            qn[3] = psi
+            world.move(qn)
+            obs = world.close(qn, planner.grip)
+            regrasps += 1
+            status = "turn"
+        elif status == "turn":
+            remaining = target - est.turned
+            if abs(remaining) <= math.radians(0.05):
+                status = "done"
+                break
+            dth = math.copysign(min(abs(remaining), step_angle), remaining)
+            if use_axis_estimate:
+                qt = turn_target(world.q, est, dth)
+            else:
+                qt = _rotate_about(world.q, est.cap_centre_in_hand, dth)
+            obs = world.move(qt, planner.grip)
+        est, sol, req = cycle(obs)
+        for _ in range(5):  # a dropped frame: hold still and read again
+            if est is not None or not planner.stale:
+                break
+            est, sol, req = cycle(world.move(world.q))
+        if est is None:
+            drops += 1
+            status, reason = "abort", "contact lost: the knob left the fingers (drop)"
+            break
+        law = planner.law(planner.grip)
+        near = max(abs(planner._last[p].shear_y) for p in WPADS) > 0.9 * law.f[-1]
+        if near:
+            slips_detected += 1
+        if status == "turn" and not math.isfinite(req):
+            status = "abort"
+            reason = f"infeasible: no grip up to {task.grip_max:.1f} N holds the detent torque"
+
+    final_err = world.angle - theta_true0 - target
+    true_slips = world.slips
+    success = status == "done" and abs(final_err) <= task.tolerance and true_slips == 0
+    if not reason:
+        if true_slips:
+            reason = f"slip: {true_slips} gross-slip events"
+        elif abs(final_err) > task.tolerance:
+            reason = f"angle error {math.degrees(final_err):.2f} deg > {math.degrees(task.tolerance):.1f} deg"
+    if success:
+        reason = ""
+    a_est = None if est is None else est.axis_in_hand[:2]
+    metrics = {
+        "target_rad": target,
+        "final_angle_error_rad": float(final_err),
+        "final_angle_error_deg": math.degrees(final_err),
+        "turned_true_rad": float(world.angle - theta_true0),
+        "turned_est_rad": float(np.nan if est is None else est.turned),
+        "axis_error_m": float("nan")
+        if a_est is None
+        else float(np.linalg.norm(a_est - world.axis_in_hand)),
+        "eccentricity_m": knob.eccentricity,
+        "true_slips": int(true_slips),
+        "status": status,
+        "loop_cycle_s": list(planner.cycle_times),
+    }
+    result = TrialResult(
+        task="knob",
+        object_name=object_name,
+        seed=int(seed),
+        faults=faults,
+        success=bool(success),
+        failure_reason=reason,
+        regrasps=regrasps,
+        peak_force=float(world.peak_force),
+        slips=int(slips_detected),
+        drops=int(drops),
+        steps=int(steps),
+        sim_time=float(world.t),
+        metrics=metrics,
+        history=log,
+    )
+    if recorder is not None:
+        recorder.end_trial(result)
+    return result
