@@ -100,3 +100,45 @@ def test_bench_harness_medians_baseline_and_failures():
     assert res["t.slow"].value >= 2.0  # [ms] per call, at least the sleep
     assert res["t.fast"].speedup_vs_baseline > 2.0
     assert "boom" in res["t.broken"].error and res["t.broken"].value != res["t.broken"].value
+
+
+def test_lower_floors_never_import_higher_ones():
+    # DESIGN.md's floors: a package may import only its own floor and those below
+    import ast
+    import pathlib
+
+    import tactile_grasp
+
+    floor = {
+        "contact": 1,
+        "objects": 1,
+        "hand": 1,
+        "sensor": 2,
+        "grasp": 2,
+        "perception": 3,
+        "dataset": 3,
+        "estimation": 4,
+        "planning": 5,
+        "tasks": 6,
+        "sim": 7,
+        "viz": 8,
+    }
+    root = pathlib.Path(tactile_grasp.__file__).parent
+    bad = []
+    for path in root.rglob("*.py"):
+        rel = path.relative_to(root).parts
+        if len(rel) < 2 or rel[0] not in floor:
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.ImportFrom):
+                continue
+            mod = node.module or ""
+            if node.level >= 2:
+                target = mod.split(".")[0]
+            elif node.level == 0 and mod.startswith("tactile_grasp."):
+                target = mod.split(".")[1]
+            else:
+                continue
+            if floor.get(target, 0) > floor[rel[0]]:
+                bad.append(f"{'/'.join(rel)}:{node.lineno} imports {mod}")
+    assert not bad, bad
