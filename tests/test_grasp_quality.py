@@ -131,10 +131,31 @@ def test_soft_pinch_epsilon_is_torsion_limited():
     # every primitive has |torque about the pinch axis| = gamma / s exactly, so the hull
     # is cut by the slab |m_x| <= gamma/s; a small patch makes that the nearest facet.
     mu, patch, s = 0.5, 2e-3, R
-    q = grasp_quality(pinch(mu, "soft", patch), torque_scale=s)
+    q = grasp_quality(pinch(mu, "soft", patch), torque_scale=s, soft_primitives="normal_bound")
     gamma = torsion_coefficient(mu, patch)
     assert q.epsilon == pytest.approx(gamma / s, rel=1e-12)
     np.testing.assert_allclose(np.abs(q.weakest_direction), [0, 0, 0, 1, 0, 0], atol=1e-9)
+
+
+def test_soft_pinch_pure_torque_epsilon_is_the_bipyramid_inradius():
+    # issue 3's soft primitives: the point primitives (all with m_x = 0 for a pinch along
+    # x) plus [0; +-gamma n / s]. The hull is a bipyramid over the 5-D point hull with
+    # apexes at +-h = +-gamma/s on the m_x axis, so each facet's distance obeys
+    # 1/eps^2 = 1/r^2 + 1/h^2, with r the 5-D inradius of the point hull (computed here
+    # independently by qhull in the 5 coordinates without m_x).
+    from scipy.spatial import ConvexHull
+
+    mu, patch, s = 0.5, 2e-3, R
+    gamma = torsion_coefficient(mu, patch)
+    pts = primitive_wrenches(pinch(mu), 8, s)
+    assert np.abs(pts[:, 3]).max() < 1e-15
+    base = np.vstack([np.zeros(5), np.delete(pts, 3, axis=1)])
+    r5 = float(np.min(-ConvexHull(base).equations[:, -1]))
+    h = gamma / s
+    expected = 1.0 / math.sqrt(1.0 / r5**2 + 1.0 / h**2)
+    q = grasp_quality(pinch(mu, "soft", patch), torque_scale=s)  # default: pure_torque
+    assert q.epsilon == pytest.approx(expected, rel=1e-9)
+    assert q.epsilon < min(r5, h)
 
 
 def test_epsilon_matches_brute_force_facet_enumeration():
@@ -187,8 +208,8 @@ def test_pure_torque_soft_primitives_lie_inside_the_normal_bound_hull():
     # antipodal pinch: [0; +-gamma n] = half of one contact's [e; p x e + gamma n] plus half
     # of the opposite one, so the pure-torque hull is contained in the normal-bound hull
     cs = pinch(0.5, "soft", 3e-3)
-    a = grasp_quality(cs, torque_scale=R)
-    b = grasp_quality(cs, torque_scale=R, soft_primitives="pure_torque")
+    a = grasp_quality(cs, torque_scale=R, soft_primitives="normal_bound")
+    b = grasp_quality(cs, torque_scale=R)  # the default is the issue's pure-torque set
     assert b.in_force_closure and a.in_force_closure
     assert a.volume > b.volume
 

@@ -63,7 +63,7 @@ def _lever_scale(contacts) -> float:
 
 
 def force_closure(
-    contacts, n_edges: int = 8, soft_primitives: str = "normal_bound"
+    contacts, n_edges: int = 8, soft_primitives: str = "pure_torque"
 ) -> ClosureResult:
     """Force-closure test with details (see the module docstring).
 
@@ -125,7 +125,7 @@ def force_closure(
     )
 
 
-def is_force_closure(contacts, n_edges: int = 8, soft_primitives: str = "normal_bound") -> bool:
+def is_force_closure(contacts, n_edges: int = 8, soft_primitives: str = "pure_torque") -> bool:
     """Whether the grasp is in force closure (linearised cones with ``n_edges`` edges).
 
     Args:

@@ -12,11 +12,15 @@ Model
   normal force, each pyramid edge ``e_k`` gives ``[e_k; (p x e_k) / s]`` with ``s`` the
   ``torque_scale`` [m]. For a soft finger, ``soft_primitives`` chooses
 
-  - ``"normal_bound"`` (default): ``[e_k; (p x e_k +/- gamma n) / s]`` - the vertices
-    of ``{f in pyramid, |M| <= gamma f_n, f_n = 1}``, exactly the linear soft-finger
-    model the force QP uses (torsion needs normal force);
-  - ``"pure_torque"``: the point-contact primitives plus ``[0; +/- gamma n / s]``
-    (torsion counted as its own unit of effort, as in Dex-Net).
+  - ``"pure_torque"`` (default, the convention of issue 3 and of Dex-Net): the
+    point-contact primitives plus ``[0; +/- gamma n / s]`` (torsion counted as its own
+    unit of effort);
+  - ``"normal_bound"``: ``[e_k; (p x e_k +/- gamma n) / s]`` - the vertices of
+    ``{f in pyramid, |M| <= gamma f_n, f_n = 1}``, exactly the linear soft-finger
+    model the force QP uses (torsion needs normal force). Its hull contains the
+    pure-torque one (for an antipodal pinch ``[0; gamma n]`` is the mean of two of its
+    primitives), so its epsilon is larger; the task measure (:func:`task_quality`)
+    uses it by default because it compares task wrenches with what the QP can apply.
 
   The grasp wrench space (GWS) is ``conv{0, w_j}``: wrenches reachable with a total
   normal force of at most 1 N.
@@ -108,7 +112,7 @@ def primitive_wrenches(
     contacts,
     n_edges: int = 8,
     torque_scale: float = 1.0,
-    soft_primitives: str = "normal_bound",
+    soft_primitives: str = "pure_torque",
 ) -> np.ndarray:
     """Primitive wrenches of the L1 grasp wrench space, one per row.
 

@@ -104,7 +104,7 @@ def wrench_hull(
     contacts,
     n_edges: int = 8,
     torque_scale: float = 1.0,
-    soft_primitives: str = "normal_bound",
+    soft_primitives: str = "pure_torque",
 ) -> WrenchHull:
     """Facets of the L1 grasp wrench space (see the module docstring).
 
@@ -137,7 +137,7 @@ def grasp_quality(
     contacts,
     n_edges: int = 8,
     torque_scale: float = 1.0,
-    soft_primitives: str = "normal_bound",
+    soft_primitives: str = "pure_torque",
 ) -> GraspQuality:
     """Ferrari-Canny epsilon, GWS volume and closure from one qhull call.
 
@@ -167,7 +167,7 @@ def ferrari_canny(
     contacts,
     n_edges: int = 8,
     torque_scale: float = 1.0,
-    soft_primitives: str = "normal_bound",
+    soft_primitives: str = "pure_torque",
 ) -> float:
     """Ferrari-Canny L1 quality epsilon (0 when not in force closure or degenerate).
 
@@ -187,7 +187,7 @@ def wrench_space_volume(
     contacts,
     n_edges: int = 8,
     torque_scale: float = 1.0,
-    soft_primitives: str = "normal_bound",
+    soft_primitives: str = "pure_torque",
 ) -> float:
     """Volume of the L1 grasp wrench space ``conv{0, w_j}`` (0 when degenerate).
 

@@ -180,10 +180,11 @@ def cases() -> list[dict]:
         )
     )
 
-    # 2. antipodal soft pinch on a sphere: closure, eps = gamma / s (torsion-limited)
+    # 2. antipodal soft pinch on a sphere: closure, eps = gamma / s (torsion-limited) with
+    # the QP's soft-finger model ("normal_bound" primitives)
     mu, r, patch = 0.5, 0.03, 2e-3
     cs = _pinch(mu, r, soft=True, patch=patch)
-    q = grasp_quality(cs, torque_scale=r)
+    q = grasp_quality(cs, torque_scale=r, soft_primitives="normal_bound")
     gamma = torsion_coefficient(mu, patch)
     pts = _pinch(mu, r)
     qp_ = grasp_quality(pts, torque_scale=r)
