@@ -133,3 +133,73 @@ def test_neighbour_table_matches_index_arithmetic():
         assert g.row[k] == r and g.col[k] == c
     np.testing.assert_array_equal(g.xy[0], g.x)
     np.testing.assert_array_equal(g.border_one[0], g.border.astype(float))
+
+
+def _reach_reference(comp: np.ndarray, cores: list[int], rows: int, cols: int):
+    """Dense touching matrix of the components, then one step through a non-core one."""
+    n = int(comp.max()) + 1
+    t = np.zeros((n, n), dtype=bool)
+    c2 = comp.reshape(rows, cols)
+    for a_, b_ in ((c2[:, :-1], c2[:, 1:]), (c2[:-1], c2[1:])):
+        m = (a_ != b_) & (a_ > 0) & (b_ > 0)
+        t[a_[m], b_[m]] = True
+    t |= t.T
+    noncore = [x for x in range(1, n) if x not in cores]
+    out = []
+    for a in cores:
+        out.append([bool(t[a, b] or any(t[a, x] and t[x, b] for x in noncore)) for b in cores])
+    return out
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_core_reach_matches_dense_reference(seed):
+    from tactile_grasp.perception.segment import _reach, _tables
+
+    rng = np.random.default_rng(200 + seed)
+    rows, cols = (16, 16) if seed % 2 else (6, 9)
+    # Sparse components (0: off-contact), so that some cores reach others and some not.
+    density = 0.12 if seed % 2 else 0.35
+    comp = rng.integers(1, 9, size=rows * cols) * (rng.random(rows * cols) < density)
+    cores = sorted(rng.choice(np.arange(1, 9), size=4, replace=False).tolist())
+    order = rng.permutation(cores).tolist()
+    got = _reach(comp, np.array(cores), order, _tables(rows, cols))
+    want = _reach_reference(comp, order, rows, cols)
+    assert 0 < sum(map(sum, want)) < 16  # a mix of reached and unreached pairs
+    assert got == want
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_refined_normals_match_per_surface_loop(seed):
+    """One product over both taxel sets gives the per-surface mean tilt of a plain loop.
+
+    With ``shear_sigmas=0`` the normal of surface ``j`` is ``(-gx, -gy, 1)`` normalised,
+    ``g = sum(fx, fy) / sum(fn)`` over its core taxels that touch no other surface, or
+    over all its non-dissolved taxels when fewer than ``max(3, 30 %)`` are such.
+    """
+    from tactile_grasp.perception.segment import _refine_normals
+
+    rng = np.random.default_rng(300 + seed)
+    rows, cols, k = 8, 10, 3
+    lab = rng.integers(-1, k, size=rows * cols)
+    core = (lab >= 0) & (rng.random(rows * cols) < 0.8)
+    mixed = (lab >= 0) & (rng.random(rows * cols) < 0.1) if seed % 2 else None
+    if mixed is not None:
+        core &= ~mixed
+    ft = np.vstack((rng.normal(0, 0.1, (2, rows * cols)), rng.uniform(0.5, 2.0, rows * cols)))
+    nf = np.tile([0.0, 0.0, 1.0], (k, 1))
+    got = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas=0.0, mixed=mixed)
+    lab2 = lab.reshape(rows, cols)
+    for j in range(k):
+        keep = []
+        for t in np.flatnonzero(core & (lab == j)):
+            r, c = divmod(int(t), cols)
+            nb = [(r + dr, c + dc) for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1))]
+            nb = [lab2[a, b] for a, b in nb if 0 <= a < rows and 0 <= b < cols]
+            if all(v < 0 or v == j for v in nb):
+                keep.append(t)
+        n_all = int(np.count_nonzero(lab == j))
+        if len(keep) < max(3, 0.3 * n_all):
+            keep = np.flatnonzero((lab == j) & (True if mixed is None else ~mixed))
+        g = ft[:2, keep].sum(axis=1) / ft[2, keep].sum()
+        want = np.array([g[0], g[1], 1.0]) / np.sqrt(g @ g + 1.0)
+        np.testing.assert_allclose(got[j], want, rtol=0, atol=1e-12)

@@ -37,11 +37,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from ._grid import grid
-from .segment import Segmentation
+from .segment import Segmentation, _new
 
 __all__ = ["SurfaceEdge", "ContactBoundary", "Edges", "find_edges"]
 
@@ -136,8 +137,24 @@ def _clip(a: np.ndarray, lo: float, hi: float) -> np.ndarray:
     return np.minimum(np.maximum(a, lo), hi)
 
 
-def _surface_edge(seg: Segmentation, g, a: int, b: int, sel: np.ndarray, cents):
-    """Line between surfaces ``a`` and ``b`` from the neighbour pairs ``sel``."""
+@lru_cache(maxsize=16)
+def _tables(rows: int, cols: int, pitch: float):
+    """Per-shape constants: the grid, ``(2, P)`` pair steps ``(dx, dy)`` [m], ``(3, N)``
+    rows ``x, y, 1``, ``(2, N)`` inverse central-difference spans and a ``(2, 4)``
+    matrix turning the right, left, down, up values into central differences."""
+    g = grid(rows, cols, pitch)
+    dxy = np.array((g.pair_dx, g.pair_dy))
+    xy1 = np.array((g.x, g.y, np.ones_like(g.x)))
+    inv_d = np.array((g.inv_dx, g.inv_dy))
+    diff = np.array(((1.0, -1.0, 0.0, 0.0), (0.0, 0.0, 1.0, -1.0)))
+    for a in (dxy, xy1, inv_d, diff):
+        a.setflags(write=False)
+    return g, dxy, xy1, inv_d, diff
+
+
+def _surface_edge(seg: Segmentation, tb, a: int, b: int, sel: np.ndarray, cents):
+    """Line between surfaces ``a`` and ``b`` from the neighbour pairs ``sel`` (indices)."""
+    g, dxy = tb[0], tb[1]
     na = seg.normals[a].tolist()
     nb = seg.normals[b].tolist()
     # Area-mixing model: a taxel straddling the edge carries F = p((1-a) n_a + a n_b)
@@ -145,38 +162,43 @@ def _surface_edge(seg: Segmentation, g, a: int, b: int, sel: np.ndarray, cents):
     # = 1 - 2a exactly, c = n_a.n_b. For a neighbour pair (i on face a, j on face b) at
     # centres 0 and 1 along the pair axis, the edge lies at t = 1/2 + (r_i + r_j)/2.
     c = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2]
-    dm = np.array((nb[0] - na[0], nb[1] - na[1], na[2] - nb[2])) / max(1.0 - c, 1e-12)
-    dp = np.array((-(na[0] + nb[0]), -(na[1] + nb[1]), na[2] + nb[2])) / (1.0 + c)
+    im, ip = 1.0 / max(1.0 - c, 1e-12), 1.0 / (1.0 + c)
+    dmp = np.array(
+        (
+            ((nb[0] - na[0]) * im, (nb[1] - na[1]) * im, (na[2] - nb[2]) * im),
+            (-(na[0] + nb[0]) * ip, -(na[1] + nb[1]) * ip, (na[2] + nb[2]) * ip),
+        )
+    )  # (2, 3) rows: d_minus, d_plus
     pi, pj = g.pair_i[sel], g.pair_j[sel]
-    ff = seg.forces.reshape(-1, 3)
-    fi, fj = ff.take(pi, axis=0), ff.take(pj, axis=0)
-    ri = _clip((fi @ dm) / np.maximum(fi @ dp, 1e-300), -1.0, 1.0)
-    rj = _clip((fj @ dm) / np.maximum(fj @ dp, 1e-300), -1.0, 1.0)
+    m = pi.size
+    ft = seg.forces.reshape(-1, 3)
+    fij = ft.take(np.concatenate((pi, pj)), axis=0)  # (2m, 3): pair_i, then pair_j
+    pm = dmp @ fij.T  # (2, 2m)
+    r = np.minimum(np.maximum(pm[0] / np.maximum(pm[1], 1e-300), -1.0), 1.0)
     sign = np.where(seg.labels.ravel()[pi] == a, 0.5, -0.5)
-    t = _clip(0.5 + sign * (ri + rj), 0.0, 1.0)
-    px = g.x[pi] + t * g.pair_dx[sel]
-    py = g.y[pi] + t * g.pair_dy[sel]
-    fn = seg.forces.reshape(-1, 3)[:, 2]
-    w = np.minimum(fn[pi], fn[pj])
+    t = np.minimum(np.maximum(0.5 + sign * (r[:m] + r[m:]), 0.0), 1.0)
+    pts_t = g.xy.take(pi, axis=1) + t * dxy.take(sel, axis=1)  # (2, m) crossings
+    fn = fij[:, 2]
+    w = np.minimum(fn[:m], fn[m:])
     wsum = float(w.sum())
-    if px.size < 2 or wsum <= 0.0:
+    if m < 2 or wsum <= 0.0:
         return None
-    cx, cy = float(w @ px) / wsum, float(w @ py) / wsum
-    dx, dy = px - cx, py - cy
-    wdx = w * dx
-    sxx, sxy, syy = float(wdx @ dx) / wsum, float(wdx @ dy) / wsum, float((w * dy) @ dy) / wsum
+    cx, cy = (pts_t @ w / wsum).tolist()
+    d = pts_t - ((cx,), (cy,))
+    (sxx, sxy), (_, syy) = ((d * w) @ d.T / wsum).tolist()
     theta = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
     half = math.hypot(0.5 * (sxx - syy), sxy)
     minor = max(0.5 * (sxx + syy) - half, 0.0)
     major = 0.5 * (sxx + syy) + half
-    n_pts = px.size
     floor = (0.1 * seg.pitch) ** 2  # crossing position uncertainty, at least 0.1 pitch
+    # A scatter without extent (round-off only: one weighted crossing) has no direction.
+    tiny = (1e-6 * seg.pitch) ** 2
     angle_std = (
-        math.sqrt((minor + floor) / ((n_pts - 2) * major)) if n_pts > 2 and major > 0 else math.inf
+        math.sqrt((minor + floor) / ((m - 2) * major)) if m > 2 and major > tiny else math.inf
     )
     ct, st = math.cos(theta), math.sin(theta)
     # In-plane unit vector from a's side towards b's side.
-    side = (cents[b, 0] - cents[a, 0]) * -st + (cents[b, 1] - cents[a, 1]) * ct
+    side = (cents[b][0] - cents[a][0]) * -st + (cents[b][1] - cents[a][1]) * ct
     dab = (-st, ct) if side >= 0 else (st, -ct)
     e3 = (
         na[1] * nb[2] - na[2] * nb[1],
@@ -205,17 +227,15 @@ def _surface_edge(seg: Segmentation, g, a: int, b: int, sel: np.ndarray, cents):
     else:
         e_in = np.full(2, np.nan)
         tilt_a = tilt_b = 0.0
-    along = dx * ct + dy * st
-    pts = np.empty((px.size, 2))
-    pts[:, 0] = px
-    pts[:, 1] = py
-    return SurfaceEdge(
+    along = np.array((ct, st)) @ d
+    return _new(
+        SurfaceEdge,
         surfaces=(a, b),
         point=np.array((cx, cy)),
         direction=np.array((ct, st)),
         angle=_fold(theta),
         direction_from_normals=e_in,
-        crossings=pts,
+        crossings=pts_t.T.copy(),
         length=float(along.max() - along.min()),
         rms_residual=math.sqrt(minor),
         angle_std=angle_std,
@@ -226,34 +246,37 @@ def _surface_edge(seg: Segmentation, g, a: int, b: int, sel: np.ndarray, cents):
     )
 
 
-def _boundary(seg: Segmentation, g) -> ContactBoundary:
+def _boundary(seg: Segmentation, tb) -> ContactBoundary:
+    g, inv_d, diff = tb[0], tb[3], tb[4]
     contact = seg.contact_mask.ravel()
-    valid = seg.valid_mask.ravel()
     level = seg.threshold
     fn = seg.forces.reshape(-1, 3)[:, 2]
-    truncated = bool((contact & g.border).any())
-    ci, cj = contact[g.pair_i], contact[g.pair_j]
-    hit = (ci != cj) & valid[g.pair_i] & valid[g.pair_j]
-    if not hit.any():
+    truncated = bool(np.count_nonzero(contact & g.border))
+    ci = contact[g.pair_i]
+    hit = ci != contact[g.pair_j]
+    if seg.valid_mask is not None and not seg.valid_mask.all():
+        valid = seg.valid_mask.ravel()
+        hit &= valid[g.pair_i] & valid[g.pair_j]
+    idx = hit.nonzero()[0]
+    if not idx.size:
         return ContactBoundary(_EMPTY2, np.zeros(0), np.zeros(0, dtype=int), truncated, level)
-    pi, pj = g.pair_i[hit], g.pair_j[hit]
-    inside_i = ci[hit]
+    pi, pj = g.pair_i[idx], g.pair_j[idx]
+    inside_i = ci[idx]
     ins = np.where(inside_i, pi, pj)
     out = np.where(inside_i, pj, pi)
-    fi, fo = fn.take(ins), fn.take(out)
-    t = _clip((fi - level) / np.maximum(fi - fo, 1e-300), 0.0, 1.0)
+    fi, fo = fn[ins], fn[out]
+    t = np.minimum(np.maximum((fi - level) / np.maximum(fi - fo, 1e-300), 0.0), 1.0)
     xy_in = g.xy.take(ins, axis=1)  # (2, m) rows x, y
     pts = xy_in + t * (g.xy.take(out, axis=1) - xy_in)
     # Outline direction: perpendicular to the fn gradient (central differences).
-    v = fn.take(g.rldu.take(ins, axis=1))  # fn right, left, down, up of each inside taxel
-    gx = (v[0] - v[1]) * g.inv_dx.take(ins)
-    gy = (v[2] - v[3]) * g.inv_dy.take(ins)
-    ang = np.arctan2(-gx, gy)  # direction (-gy, gx) rotated; folded below
+    gxy = (diff @ fn[g.rldu.take(ins, axis=1)]) * inv_d.take(ins, axis=1)  # rows gx, gy
+    ang = np.arctan2(-gxy[0], gxy[1])  # direction (-gy, gx) rotated; folded below
     ang = (ang + np.pi / 2) % np.pi - np.pi / 2
-    return ContactBoundary(
+    return _new(
+        ContactBoundary,
         points=pts.T.copy(),
         tangent_angle=ang,
-        surface=seg.labels.ravel().take(ins),
+        surface=seg.labels.ravel()[ins],
         truncated=truncated,
         level=level,
     )
@@ -269,26 +292,28 @@ def find_edges(seg: Segmentation) -> Edges:
         :class:`Edges`; positions in pad-frame metres, angles in radians.
     """
     rows, cols = seg.labels.shape
-    g = grid(rows, cols, seg.pitch)
+    tb = _tables(rows, cols, seg.pitch)
+    g = tb[0]
     lines: list[SurfaceEdge] = []
     k = seg.n_surfaces
     if k > 1:
         lab = seg.labels.ravel()
         li, lj = lab[g.pair_i], lab[g.pair_j]
-        diff = (li != lj) & (li >= 0) & (lj >= 0)
-        if diff.any():
-            lo = np.minimum(li, lj)
-            hi = np.maximum(li, lj)
-            code = np.where(diff, lo * k + hi, -1)
+        lo = np.minimum(li, lj)
+        sel = ((li != lj) & (lo >= 0)).nonzero()[0]
+        if sel.size:
             # Unweighted label centroids orient the tilt directions.
-            lab1 = lab + 1  # bin 0: off-contact
-            cnt = np.maximum(np.bincount(lab1, minlength=k + 1)[1:], 1)
-            cents = np.empty((k, 2))
-            cents[:, 0] = np.bincount(lab1, weights=g.x, minlength=k + 1)[1:] / cnt
-            cents[:, 1] = np.bincount(lab1, weights=g.y, minlength=k + 1)[1:] / cnt
-            for c in sorted(set(code[diff].tolist())):  # the few label pairs, in order
-                a, b = divmod(c, k)
-                edge = _surface_edge(seg, g, a, b, code == c, cents)
+            s = tb[2] @ (lab == np.arange(k)[:, None]).T  # (3, k) sums of x, y, 1
+            cents = (s[:2] / np.maximum(s[2], 1.0)).T.tolist()
+            if k == 2:  # one possible pair of labels
+                groups = [(0, 1, sel)]
+            else:
+                code = (lo * k + np.maximum(li, lj))[sel]
+                groups = [
+                    (*divmod(c, k), sel[code == c]) for c in sorted(set(code.tolist()))
+                ]  # the few label pairs, in order
+            for a, b, pairs in groups:
+                edge = _surface_edge(seg, tb, a, b, pairs, cents)
                 if edge is not None:
                     lines.append(edge)
-    return Edges(lines=tuple(lines), boundary=_boundary(seg, g))
+    return Edges(lines=tuple(lines), boundary=_boundary(seg, tb))

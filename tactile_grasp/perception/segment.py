@@ -18,7 +18,7 @@ Model and assumptions:
   taxels). The linked graph's connected components are found with
   :func:`scipy.ndimage.label` on a doubled grid (taxels at even pixels, links between
   them at odd pixels): exact graph connectivity; the same call labels the contact
-  regions on a second doubled grid stacked below (:func:`_label_graphs`). Components with at least
+  regions on the plain taxel grid stacked below (:func:`_label_graphs`). Components with at least
   ``min_core`` taxels are cores.
 * **Direction cores** (:func:`_direction_cores`): a narrow edge contact running
   diagonally over the grid (a hex key on its edge, two or three taxels wide) holds
@@ -54,10 +54,12 @@ Model and assumptions:
   mostly (>= 2) one surface inherits that label so that surfaces stay whole.
 
 Implementation (speed, issue 5): the frame is read once into contiguous ``(3, N)``
-rows; neighbour pairs, index tables and the stacked doubled grid are cached per pad
-shape (:mod:`._grid`); gathers use ``take`` (about ten times cheaper than fancy
-indexing on these small arrays) and per-surface sums one one-hot matrix product;
-the few per-surface scalars are plain Python floats.
+rows; neighbour pairs, index tables and the labelling image layout are cached per pad
+shape (:func:`_tables`, :mod:`._grid`); row gathers of 2-D arrays use ``take``
+(several times cheaper than fancy indexing on these small arrays), reductions run
+along the long axis, per-surface sums are one one-hot matrix product and the few
+per-surface scalars are plain Python floats. The results equal those of the plain
+formulation up to floating-point round-off (summation order).
 
 The per-surface scalar map is the paper's "dimensionality reduction": the normal force
 ``p = (-fx, -fy, fn) . n`` [N] per taxel (pressure ``p / pitch**2`` [Pa]).
@@ -217,6 +219,14 @@ _NO = np.zeros(1, dtype=bool)  # appended so that index -1 (off the pad) reads F
 _MINUS1 = np.full(1, -1, dtype=np.intp)  # the same for labels
 
 
+def _new(cls, **fields):
+    """A frozen dataclass instance from all its fields (what the generated ``__init__``
+    does, without one ``object.__setattr__`` call per field)."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
+
 @lru_cache(maxsize=64)
 def _options(edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction):
     check_range("edge_angle", edge_angle, 0.0, np.pi / 2, inclusive=False, unit="rad")
@@ -300,22 +310,24 @@ def segment_surfaces(
         edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction
     )
     rows, cols, _ = f.shape
-    nan = None
-    if not math.isfinite(float(f.sum())):  # slow path: NaN taxels (inf raises)
+    n_tax = rows * cols
+    ft = f.reshape(n_tax, 3).T.copy()  # (3, N) contiguous rows fx, fy, fn
+    nan = nan_flat = None
+    if not math.isfinite(float(np.add.reduce(ft, axis=None))):  # slow path: NaN (inf raises)
         if np.isinf(f).any():
             raise NonFiniteError("forces", int(np.isinf(f).sum()), f.size)
-        nan = np.isnan(f.sum(axis=-1))
+        nan_flat = np.isnan(ft.sum(axis=0))
+        nan = nan_flat.reshape(rows, cols)
         f = np.where(nan[..., None], 0.0, f)
-    ff = f.reshape(-1, 3)
-    ft = ff.T.copy()  # (3, N) contiguous rows fx, fy, fn: fast row-wise operations
+        np.copyto(ft, 0.0, where=nan_flat)
     fn = ft[2]
-    peak = float(fn.max()) if fn.size else 0.0
+    peak = float(np.maximum.reduce(fn)) if n_tax else 0.0
     low = None
     if contact_threshold is None:
         thr = relative_threshold * peak
         if noise_sigmas > 0.0:
             # Robust noise level of fn from the (mostly unloaded) pad: 1.4826 * MAD.
-            half = fn.size // 2
+            half = n_tax // 2
             med = float(np.partition(fn, half)[half])
             sigma = 1.4826 * float(np.partition(np.abs(fn - med), half)[half])
             if sigma > 0.0:
@@ -324,139 +336,159 @@ def segment_surfaces(
     else:
         thr = check_nonnegative("contact_threshold", contact_threshold, "N")
     cf = fn > thr
-    if peak <= 0.0 or not cf.any():
+    if peak <= 0.0 or not np.count_nonzero(cf):
         return _empty(f, nan, thr, pitch)
+    tb = _tables(rows, cols)
+    pi, pj = tb.pair_i, tb.pair_j
     if low is not None and low < thr:
         # Hysteresis: taxels above one noise sigma that touch a confident contact taxel
         # (one 4-neighbour growth step) are in contact too (a contact's faint rim).
-        g = grid(rows, cols, pitch)
-        near = np.concatenate((cf, _NO)).take(g.nbr4).any(axis=1)  # a 4-neighbour in cf
-        cf = cf | ((fn > low) & near)
+        near = np.concatenate((cf, _NO)).take(tb.nbr4t).any(axis=0)  # a 4-neighbour in cf
+        cf |= (fn > low) & near
 
     # Unit forces (0 off-contact) and links between 4-neighbours of nearly equal
     # direction on a doubled grid; its connected components are the direction regions.
-    g = grid(rows, cols, pitch)  # cached geometry and neighbour pairs
-    mag = np.sqrt(np.einsum("ij,ij->i", ff, ff))
+    sq = ft * ft
+    sq2 = sq[0] + sq[1]  # fx^2 + fy^2
+    mag = np.sqrt(sq2 + sq[2])
     inv_mag = cf / np.where(cf, mag, 1.0)  # 1/|F| on contact taxels, 0 elsewhere
-    u = ff * inv_mag[:, None]
+    ut = ft * inv_mag  # (3, N) unit forces
+    uf = ut.ravel()
     # Cosine of the angle between the directions of each 4-neighbour pair.
-    # (take: a row gather ~10x cheaper than fancy indexing at this size)
-    dots = np.einsum("ij,ij->i", u.take(g.pair_i, axis=0), u.take(g.pair_j, axis=0))
-    sigma_t = _shear_noise(ff, cf) if noise_sigmas > 0.0 else 0.0
+    dots = (uf.take(tb.pair_i3) * uf.take(tb.pair_j3)).sum(axis=0)
+    sigma_t = 0.0
+    if noise_sigmas > 0.0:
+        # Noise level [N] of the tangential components: their RMS on non-contact taxels.
+        off = ~cf
+        n_off = int(np.count_nonzero(off))
+        if n_off >= 8:
+            sigma_t = math.sqrt(float(sq2 @ off) / (2 * n_off))
     if sigma_t > 0.0:
         # Noise-aware link: the angle may exceed edge_angle by 2 standard deviations of
         # the direction noise of the pair, sigma_t * sqrt(1/|F_i|^2 + 1/|F_j|^2) [rad].
         inv = inv_mag * inv_mag
-        tol = edge_angle + 2.0 * sigma_t * np.sqrt(inv[g.pair_i] + inv[g.pair_j])
+        tol = edge_angle + 2.0 * sigma_t * np.sqrt(inv[pi] + inv[pj])
         linked = dots > np.cos(np.minimum(tol, edge_angle + _MAX_EXTRA))
     else:
         linked = dots > cos_edge
-    region = cf if nan is None else cf | nan.ravel()
-    comp, n_comp, reg_flat, n_reg = _label_graphs(g, cf, linked, region)
+    region = cf if nan is None else cf | nan_flat
+    comp, n_comp, reg_flat, n_reg = _label_graphs(tb, cf, linked, region)
 
     n_bins = n_comp + 1
-    counts = np.bincount(comp, minlength=n_bins)
-    sx = np.bincount(comp, weights=ft[0], minlength=n_bins)
-    sy = np.bincount(comp, weights=ft[1], minlength=n_bins)
-    sz = np.bincount(comp, weights=fn, minlength=n_bins)
+    counts, sx, sy, sz = _comp_sums(comp, n_bins, ft)
     ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
     ok[0] = False
     if extra_cores:
-        comp, n_bins, _, counts, sx, sy, sz = _direction_cores(
-            comp, n_bins, np.flatnonzero(ok), counts, sx, sy, sz, u, ff, ft, cf, mag, reg_flat,
+        got = _direction_cores(
+            comp, n_bins, ok, sx, sy, sz, ut, f.reshape(n_tax, 3), fn, cf, mag, reg_flat,
             sigma_t, edge_angle, min_core, min_core_fraction,
         )  # fmt: skip
-        ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
-        ok[0] = False
+        if got is not None:
+            comp, n_bins = got
+            counts, sx, sy, sz = _comp_sums(comp, n_bins, ft)
+            ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
+            ok[0] = False
     # A contact region without a core (a small or very noisy contact) becomes one core.
+    comp_region = np.zeros(n_bins, dtype=np.intp)
+    comp_region[comp] = reg_flat  # every taxel of a component lies in one region
     has_core = np.zeros(n_reg + 1, dtype=bool)
-    has_core[reg_flat[ok[comp]]] = True
-    reg_size = np.bincount(reg_flat[cf], minlength=n_reg + 1)
-    orphan = ~has_core & (reg_size >= min_core)
-    orphan[0] = False
-    if orphan.any():
-        take = cf & orphan[reg_flat]
-        comp = np.where(take, n_bins + reg_flat, comp)
-        n_bins += n_reg + 1
-        counts = np.bincount(comp, minlength=n_bins)
-        sx = np.bincount(comp, weights=ft[0], minlength=n_bins)
-        sy = np.bincount(comp, weights=ft[1], minlength=n_bins)
-        sz = np.bincount(comp, weights=fn, minlength=n_bins)
-        ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
-        ok[0] = False
-    cores = np.flatnonzero(ok)
+    has_core[comp_region[ok]] = True
+    if np.count_nonzero(has_core) < n_reg:  # has_core[0] stays False
+        reg_size = np.bincount(reg_flat[cf], minlength=n_reg + 1)
+        orphan = ~has_core & (reg_size >= min_core)
+        orphan[0] = False
+        if orphan.any():
+            take = cf & orphan[reg_flat]
+            comp = np.where(take, n_bins + reg_flat, comp)
+            n_bins += n_reg + 1
+            counts, sx, sy, sz = _comp_sums(comp, n_bins, ft)
+            ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
+            ok[0] = False
+            comp_region = np.zeros(n_bins, dtype=np.intp)
+            comp_region[comp] = reg_flat
+    cores = ok.nonzero()[0]
     if cores.size == 0:  # only tiny regions: one surface of all contact taxels
         comp = cf.astype(np.intp)
         n_bins = 2
-        counts = np.bincount(comp, minlength=2)
-        sx, sy, sz = (np.bincount(comp, weights=w, minlength=2) for w in ft)
+        counts, sx, sy, sz = _comp_sums(comp, n_bins, ft)
         cores = np.array([1])
+        comp_region = np.zeros(n_bins, dtype=np.intp)
+        comp_region[comp] = reg_flat
 
     # Merge cores with nearly equal normals within one contact region (strongest
     # first, greedy, tiny arrays); separate contact regions stay separate surfaces.
-    comp_region = np.zeros(n_bins, dtype=np.intp)
-    comp_region[comp] = reg_flat
-    order = cores[np.argsort(-sz[cores])].tolist()
-    regs = comp_region.tolist()
-    # Touching test only needed when two cores share a contact region (computed once).
-    reach = None
-    if touching_only and len(set(regs[c] for c in order)) < len(order):
-        # reach[a][b] for cores a, b in ``order`` positions (nested lists: tiny).
-        reach = _reach(comp, n_bins, cores, g).take(order, 0).take(order, 1).tolist()
-    members: list[list[int]] = []  # positions in ``order`` of each leader's cores
     cx, cy, cz = sx.tolist(), sy.tolist(), sz.tolist()
-    leaders: list[tuple[float, float, float, int]] = []
-    group = np.full(n_bins, -1, dtype=np.intp)
-    acc: list[list[float]] = []  # summed (fx, fy, fn), taxel count
     cnt = counts.tolist()
+    regs = comp_region.tolist()
+    order = sorted(cores.tolist(), key=lambda c: -cz[c])  # stable, decreasing force
+    # Touching test only needed when two cores share a contact region (computed once).
+    # Touching test only needed when two cores share a contact region, and computed on
+    # the first pair that passes the angle test (two faces of an edge never do).
+    need_reach = touching_only and len(set(regs[c] for c in order)) < len(order)
+    reach = None  # reach[a][b] for cores a, b in ``order`` positions (nested lists)
+    members: list[list[int]] = []  # positions in ``order`` of each leader's cores
+    leaders: list[tuple[float, float, float, int]] = []
+    group = [-1] * n_bins
+    acc: list[list[float]] = []  # summed (fx, fy, fn), taxel count
+    s2 = sigma_t * sigma_t
     for pos, c in enumerate(order):
-        norm = math.sqrt(cx[c] ** 2 + cy[c] ** 2 + cz[c] ** 2)
-        nc = (cx[c] / norm, cy[c] / norm, cz[c] / norm)
+        xc, yc, zc = cx[c], cy[c], cz[c]
+        norm = math.sqrt(xc * xc + yc * yc + zc * zc)
+        ncx, ncy, ncz = xc / norm, yc / norm, zc / norm
         # Standard error [rad] of a core's mean direction: sigma_t sqrt(n) / sum(fn).
-        var_c = (sigma_t * sigma_t * cnt[c] / (cz[c] * cz[c])) if sigma_t > 0 else 0.0
+        var_c = (s2 * cnt[c] / (zc * zc)) if sigma_t > 0 else 0.0
         best, best_angle = -1, math.inf
+        rc = regs[c]
         for j, (lx, ly, lz, lr) in enumerate(leaders):
-            if lr != regs[c]:
+            if lr != rc:
                 continue
-            if reach is not None and not any(reach[pos][m] for m in members[j]):
-                continue
-            ang = math.acos(max(-1.0, min(1.0, lx * nc[0] + ly * nc[1] + lz * nc[2])))
+            ang = math.acos(max(-1.0, min(1.0, lx * ncx + ly * ncy + lz * ncz)))
             a_ = acc[j]
-            var_l = sigma_t * sigma_t * a_[3] / (a_[2] * a_[2]) if sigma_t > 0 else 0.0
-            if ang < merge_angle + 3.0 * math.sqrt(var_c + var_l) and ang < best_angle:
-                best, best_angle = j, ang
+            var_l = s2 * a_[3] / (a_[2] * a_[2]) if sigma_t > 0 else 0.0
+            if not (ang < merge_angle + 3.0 * math.sqrt(var_c + var_l) and ang < best_angle):
+                continue
+            if need_reach:
+                if reach is None:
+                    reach = _reach(comp, cores, order, tb)
+                rp = reach[pos]
+                if not any(rp[m] for m in members[j]):
+                    continue
+            best, best_angle = j, ang
         if best < 0:
             best = len(leaders)
-            leaders.append((*nc, regs[c]))
+            leaders.append((ncx, ncy, ncz, rc))
             acc.append([0.0, 0.0, 0.0, 0.0])
             members.append([])
         members[best].append(pos)
         group[c] = best
         a = acc[best]
-        a[0] += cx[c]
-        a[1] += cy[c]
-        a[2] += cz[c]
+        a[0] += xc
+        a[1] += yc
+        a[2] += zc
         a[3] += cnt[c]
     n_surf = len(leaders)
     # Surface normals from their cores, in the frame convention (fx, fy, fn)/|F|; the
     # contact normal is (-nx, -ny, nz).
-    nf = np.array(acc)[:, :3]
-    nf /= np.sqrt(np.einsum("ij,ij->i", nf, nf))[:, None]
-    lab = group[comp]  # -1 off-contact and for non-core taxels
+    nrm = [math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]) for a in acc]
+    nf = np.array([(a[0] / n, a[1] / n, a[2] / n) for a, n in zip(acc, nrm)])
+    lab = np.array(group, dtype=np.intp)[comp]  # -1 off-contact and for non-core taxels
     core = lab >= 0
 
     # Non-core contact taxels join the surface of their contact region whose normal is
     # closest to their direction; regions without a core (isolated spikes, fewer than
     # ``min_core`` taxels) are noise and get no label.
     loose = cf & ~core
-    if loose.any():
-        surf_region = np.array([ld[3] for ld in leaders])
-        li = np.flatnonzero(loose)
-        lr = reg_flat.take(li)
-        score = np.where(lr[:, None] == surf_region[None, :], u.take(li, axis=0) @ nf.T, -3.0)
-        best = np.argmax(score, axis=1)
-        top = score.ravel().take(np.arange(best.size) * n_surf + best)
-        lab[li] = np.where(top > -3.0, best, -1)
+    li = loose.nonzero()[0]
+    if li.size:
+        score = nf @ ut.take(li, axis=1)  # (n_surf, m) cosines
+        if n_reg == 1:  # every surface and loose taxel in the one contact region
+            lab[li] = score.argmax(axis=0) if n_surf > 1 else 0
+        else:
+            surf_region = np.array([ld[3] for ld in leaders])
+            score = np.where(surf_region[:, None] == reg_flat[li], score, -3.0)
+            best = score.argmax(axis=0)
+            lab[li] = np.where(score.max(axis=0) > -3.0, best, -1)
+    u = ut.T  # (N, 3) view: unit frame forces per taxel
     if n_surf > 2 and dissolve_mixed:
         lab, nf, n_surf, mixed = _dissolve_mixed(lab, nf, u, rows, cols)
         if mixed is not None:  # dissolved taxels mix two faces: no normal estimate
@@ -465,12 +497,13 @@ def segment_surfaces(
         mixed = None
     if n_surf > 1 and small_surface_fraction > 0.0:
         lab, nf, n_surf = _merge_small(lab, nf, fn, rows, cols, small_surface_fraction)
-    core &= lab >= 0
-    nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed)
-    ext = np.zeros((n_surf + 1, 3))
-    ext[1:] = nf
-    p = np.einsum("ij,ij->i", ff, ext.take(lab + 1, axis=0))  # = (-fx, -fy, fn) . n; 0 off-contact
-    totals = np.bincount(lab + 1, weights=p, minlength=n_surf + 1)[1:]
+        core &= lab >= 0
+    nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed, sq)
+    ext = np.zeros((3, n_surf + 1))
+    ext[:, 1:] = nf.T
+    lab1 = lab + 1
+    p = (ft * ext.take(lab1, axis=1)).sum(axis=0)  # = (-fx, -fy, fn) . n; 0 off-contact
+    totals = np.bincount(lab1, weights=p, minlength=n_surf + 1)[1:]
     if n_surf > 1:
         tl = totals.tolist()
         perm_l = sorted(range(n_surf), key=lambda i: -tl[i])  # stable, decreasing
@@ -479,14 +512,17 @@ def segment_surfaces(
             inv = np.empty(n_surf + 1, dtype=np.intp)
             inv[0] = -1
             inv[perm + 1] = np.arange(n_surf)
-            lab = inv[lab + 1]
+            lab = inv[lab1]
             nf, totals = nf[perm], totals[perm]
     labels = lab.reshape(rows, cols)
     if nan is not None:
-        labels = _fill_invalid(labels, nan, g)
-    n_per = np.bincount(labels.ravel() + 1, minlength=n_surf + 1)[1:]
+        labels = _fill_invalid(labels, nan, tb)
+        n_per = np.bincount(labels.ravel() + 1, minlength=n_surf + 1)[1:].tolist()
+    else:
+        n_per = np.bincount(lab + 1, minlength=n_surf + 1)[1:].tolist()
     normals = nf * _FLIP
-    seg = Segmentation(
+    seg = _new(
+        Segmentation,
         labels=labels,
         surfaces=(),
         normals=normals,
@@ -499,12 +535,14 @@ def segment_surfaces(
         threshold=float(thr),
         pitch=pitch,
     )
+    tl = totals.tolist()
     surfaces = tuple(
-        Surface(
+        _new(
+            Surface,
             label=k,
             normal=normals[k],
-            n_taxels=int(n_per[k]),
-            total_normal_force=float(totals[k]),
+            n_taxels=n_per[k],
+            total_normal_force=tl[k],
             pitch=pitch,
             segmentation=seg,
         )
@@ -514,37 +552,89 @@ def segment_surfaces(
     return seg
 
 
+@dataclass(frozen=True)
+class _Tables:
+    """Per-pad-shape index tables of the segmentation (cached by :func:`_tables`)."""
+
+    rows: int
+    cols: int
+    pair_i: np.ndarray  # (P,) first taxel of each 4-neighbour pair (as ``Grid.pair_i``)
+    pair_j: np.ndarray  # (P,) second taxel
+    pair_i3: np.ndarray  # (3, P) flat indices of pair_i in a (3, N) array
+    pair_j3: np.ndarray  # (3, P) the same for pair_j
+    nbr4t: np.ndarray  # (4, N) 4-neighbours up, down, left, right; -1 off the pad
+    label_shape: tuple[int, int]  # labelling image: doubled grid, blank row, plain grid
+    label_pos: np.ndarray  # (N + P + N,) pixels of the nodes, links, region taxels
+    read_pos: np.ndarray  # (2 N,) pixels of the nodes, then of the region taxels
+
+
+@lru_cache(maxsize=16)
+def _tables(rows: int, cols: int) -> _Tables:
+    g = grid(rows, cols, 1.0)  # pitch-independent index tables
+    n = rows * cols
+    off3 = (n * np.arange(3))[:, None]
+    width = 2 * cols - 1
+    height = 2 * rows - 1
+    r, c = np.divmod(np.arange(n), cols)
+    reg_pos = (height + 1 + r) * width + c  # plain grid below a blank row
+    out = _Tables(
+        rows=rows,
+        cols=cols,
+        pair_i=g.pair_i,
+        pair_j=g.pair_j,
+        pair_i3=g.pair_i + off3,
+        pair_j3=g.pair_j + off3,
+        nbr4t=np.ascontiguousarray(g.nbr4.T),
+        label_shape=(height + 1 + rows, width),
+        label_pos=np.concatenate((g.node_pos, g.link_pos, reg_pos)),
+        read_pos=np.concatenate((g.node_pos, reg_pos)),
+    )
+    for a in (out.pair_i3, out.pair_j3, out.nbr4t, out.label_pos, out.read_pos):
+        a.setflags(write=False)
+    return out
+
+
+def _comp_sums(comp: np.ndarray, n_bins: int, ft: np.ndarray):
+    """Taxel counts and summed ``fx, fy, fn`` per component (``ft`` the (3, N) rows)."""
+    return (
+        np.bincount(comp, minlength=n_bins),
+        np.bincount(comp, weights=ft[0], minlength=n_bins),
+        np.bincount(comp, weights=ft[1], minlength=n_bins),
+        np.bincount(comp, weights=ft[2], minlength=n_bins),
+    )
+
+
 def _label_graphs(g, nodes: np.ndarray, linked: np.ndarray, region: np.ndarray):
     """Connected components of the linked graph and of the contact regions.
 
     ``nodes`` (N,) bool taxels of the linked graph, ``linked`` (P,) bool its links
-    between the 4-neighbour pairs of ``g``; ``region`` (N,) bool taxels whose
-    4-connected components are the contact regions. Returns ``(comp, n_comp,
-    reg, n_reg)``: per-taxel labels ``1..n`` (0 outside) and counts, numbered in
-    raster order exactly as :func:`scipy.ndimage.label` numbers each graph on its own.
+    between the 4-neighbour pairs of ``g`` (a :class:`._grid.Grid` or the cached
+    tables of the pad shape); ``region`` (N,) bool taxels whose 4-connected components
+    are the contact regions. Returns ``(comp, n_comp, reg, n_reg)``: per-taxel labels
+    ``1..n`` (0 outside) and counts, numbered in raster order exactly as
+    :func:`scipy.ndimage.label` numbers each graph on its own.
 
-    One labelling pass does both (a label call costs ~25 us whatever its size): the
-    linked graph on the upper doubled grid (taxels at even pixels, links between them
-    at odd pixels) and the regions on the lower one, below a blank row. Components
+    One labelling pass does both (a label call costs ~15 us whatever its size): the
+    linked graph on a doubled grid (taxels at even pixels, links between them at odd
+    pixels) and the regions on the plain grid below it, after a blank row. Components
     are numbered in raster order, so the upper ones keep their own numbering and the
     lower ones follow.
     """
-    img = np.zeros(g.stack_shape[0] * g.stack_shape[1], dtype=bool)
-    img[g.node_pos] = nodes
-    img[g.link_pos] = linked
-    img[g.node_pos_low] = region
-    img[g.link_pos_low] = region.take(g.pair_i) & region.take(g.pair_j)
-    lab_img, n_all = ndimage.label(img.reshape(g.stack_shape), _CROSS)
-    lab_img = lab_img.ravel()
-    comp = lab_img.take(g.node_pos)
-    n_comp = int(lab_img[: g.low_offset].max())
-    low = lab_img.take(g.node_pos_low)
-    return comp, n_comp, np.where(low > 0, low - n_comp, 0), int(n_all) - n_comp
+    tb = g if isinstance(g, _Tables) else _tables(g.rows, g.cols)
+    img = np.zeros(tb.label_shape, dtype=bool)
+    img.ravel()[tb.label_pos] = np.concatenate((nodes, linked, region))
+    lab_img, n_all = ndimage.label(img, _CROSS)
+    both = lab_img.ravel().take(tb.read_pos)
+    n = nodes.size
+    comp = both[:n]
+    n_comp = int(comp.max())  # every component of the linked graph holds a taxel
+    reg = both[n:]
+    return comp, n_comp, np.maximum(reg - n_comp, 0), int(n_all) - n_comp
 
 
 def _direction_cores(
-    comp, n_bins, cores, counts, sx, sy, sz, u, ff, ft, cf, mag, reg_flat, sigma_t,
-    edge_angle, min_core, min_core_fraction,
+    comp, n_bins, ok, sx, sy, sz, ut, ff, fn, cf, mag, reg_flat, sigma_t, edge_angle,
+    min_core, min_core_fraction,
 ):  # fmt: skip
     """Cores from direction clusters of taxels outside every linked core.
 
@@ -558,27 +648,32 @@ def _direction_cores(
     region, within ``edge_angle`` plus two noise levels of the cluster mean, one
     refinement); a cluster with ``min_core`` taxels and ``min_core_fraction`` of the
     normal force becomes a core.
+
+    ``ok`` marks the components that are cores, ``ut`` holds the (3, N) unit forces
+    and ``ff`` the (N, 3) forces. Returns ``(comp, n_bins)`` with the new cores, or
+    None when there is none.
     """
-    in_core = np.zeros(n_bins, dtype=bool)
-    in_core[cores] = True
-    free = cf & ~in_core[comp]
+    free = cf & ~ok[comp]
     if np.count_nonzero(free) < min_core:
-        return comp, n_bins, cores, counts, sx, sy, sz
-    idx = np.flatnonzero(free)
+        return None
+    idx = free.nonzero()[0]
     noise = sigma_t / np.maximum(mag[idx], 1e-300) if sigma_t > 0 else np.zeros(idx.size)
-    ui = u.take(idx, axis=0)
+    ui = ut.take(idx, axis=1).T  # (m, 3)
+    cores = ok.nonzero()[0]
     if cores.size:
-        core_dirs = np.array((sx, sy, sz)).take(cores, axis=1)  # (3, n_cores)
-        core_dirs /= np.sqrt((core_dirs * core_dirs).sum(axis=0))
-        best_cos = (ui @ core_dirs).max(axis=1)
+        # Unit directions of the cores (a few; plain floats), one row each.
+        dirs = []
+        for x, y, z in zip(*np.array((sx, sy, sz)).take(cores, axis=1).tolist()):
+            n = math.sqrt(x * x + y * y + z * z)
+            dirs.append((x / n, y / n, z / n))
+        best_cos = (np.array(dirs) @ ui.T).max(axis=0)
         cand = best_cos < np.cos(np.minimum(edge_angle + 3.0 * noise, np.pi))
     else:
         cand = np.ones(idx.size, dtype=bool)
-    fn = ft[2]
-    fn_idx = fn.take(idx)
-    limit = min_core_fraction * float(sz[1:].sum())
+    fn_idx = fn[idx]
+    limit = min_core_fraction * float(np.add.reduce(sz[1:]))
     if float(fn_idx @ cand) < limit:  # not enough force outside the cores' directions
-        return comp, n_bins, cores, counts, sx, sy, sz
+        return None
     new_cores = []
     comp = comp.copy()
     reg_idx = reg_flat.take(idx)
@@ -602,40 +697,45 @@ def _direction_cores(
         comp[idx[mem]] = n_bins + len(new_cores)
         new_cores.append(n_bins + len(new_cores))
     if not new_cores:
-        return comp, n_bins, cores, counts, sx, sy, sz
-    n_bins += len(new_cores)
-    counts = np.bincount(comp, minlength=n_bins)
-    sx = np.bincount(comp, weights=ft[0], minlength=n_bins)
-    sy = np.bincount(comp, weights=ft[1], minlength=n_bins)
-    sz = np.bincount(comp, weights=fn, minlength=n_bins)
-    return comp, n_bins, np.concatenate((cores, new_cores)), counts, sx, sy, sz
+        return None
+    return comp, n_bins + len(new_cores)
 
 
-def _reach(comp: np.ndarray, n_bins: int, core_ids: np.ndarray, g) -> np.ndarray:
-    """``(n_bins, n_bins)`` bool: components touching (4-neighbours) directly or
-    through one non-core component (``comp`` flat, 0 off-contact)."""
-    a_, b_ = comp.take(g.pair_i), comp.take(g.pair_j)
-    m = (a_ != b_) & (a_ > 0) & (b_ > 0)
-    t = np.zeros((n_bins, n_bins), dtype=bool)
-    t[a_[m], b_[m]] = True
-    t |= t.T
-    noncore = np.ones(n_bins)
-    noncore[core_ids] = 0.0
-    tf = t.astype(np.float64)
-    return t | (((tf * noncore[None, :]) @ tf) > 0)
+def _reach(comp: np.ndarray, cores: np.ndarray, order: list[int], tb) -> list[list[bool]]:
+    """``reach[a][b]`` for the cores ``order[a]``, ``order[b]``: they touch (4-neighbours)
+    directly or through one non-core component (``comp`` flat, 0 off-contact)."""
+    a_, b_ = comp[tb.pair_i], comp[tb.pair_j]
+    m = (a_ != b_) & (np.minimum(a_, b_) > 0)
+    nbr: dict[int, set[int]] = {}
+    for a, b in set(zip(a_[m].tolist(), b_[m].tolist())):  # the few touching pairs
+        nbr.setdefault(a, set()).add(b)
+        nbr.setdefault(b, set()).add(a)
+    core_set = set(cores.tolist())
+    out = []
+    for c in order:
+        direct = nbr.get(c, set())
+        r = set(direct)
+        for x in direct:
+            if x not in core_set:
+                r |= nbr[x]
+        out.append([d in r for d in order])
+    return out
 
 
-def _shear_noise(ff: np.ndarray, cf: np.ndarray) -> float:
-    """Noise level [N] of the tangential components: their RMS on non-contact taxels."""
-    off = ~cf
-    n = int(np.count_nonzero(off))
-    if n < 8:
-        return 0.0
-    t = ff[:, :2].take(np.flatnonzero(off), axis=0)
-    return math.sqrt(float(np.einsum("ij,ij->", t, t)) / (2 * n))
+@lru_cache(maxsize=32)
+def _pair_onehot(k: int) -> np.ndarray:
+    """``((k + 1)^2, 2 (k + 1))``: row ``a (k + 1) + b`` holds ones in columns ``a`` and
+    ``k + 1 + b`` (two one-hot label encodings side by side, label + 1 in ``0..k``)."""
+    n = k + 1
+    m = np.zeros((n * n, 2 * n))
+    idx = np.arange(n * n)
+    m[idx, idx // n] = 1.0
+    m[idx, n + idx % n] = 1.0
+    m.setflags(write=False)
+    return m
 
 
-def _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed=None):
+def _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed=None, sq=None):
     """Final normals: conforming part separated from a uniform frictional shear.
 
     Per surface, on its core taxels that touch no other surface (a taxel next to an
@@ -648,43 +748,45 @@ def _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed=None):
     brush model). ``g`` and ``q`` follow from a linear regression of ``fx, fy`` on
     ``fn``; it is used only when the intercept is significant (``|q| > shear_sigmas``
     standard errors) and ``fn`` varies enough to tell the two apart, otherwise ``g`` is
-    the force-weighted mean ``sum(fx, fy) / sum(fn)``.
+    the force-weighted mean ``sum(fx, fy) / sum(fn)``. ``ft`` holds the (3, N) rows
+    ``fx, fy, fn`` and ``sq`` (optional) their squares.
     """
     k = nf.shape[0]
     if k > 1:
-        g = grid(rows, cols, 1.0)  # neighbour pairs only (pitch-independent)
-        li, lj = lab[g.pair_i], lab[g.pair_j]
-        cut = (li != lj) & (li >= 0) & (lj >= 0)
-        keep = core.copy()
-        keep[g.pair_i[cut]] = False
-        keep[g.pair_j[cut]] = False
+        # A core taxel with a 4-neighbour on another surface is left out.
+        labn = np.concatenate((lab, _MINUS1)).take(_tables(rows, cols).nbr4t)  # (4, N)
+        keep = core & ~((labn != lab) & (labn >= 0)).any(axis=0)
     else:
         keep = core
-    kl = np.where(keep, lab, -1)
     # A surface with few such taxels (a strip one or two taxels wide along an edge,
     # every taxel touching the other face; a core broken up by noise) takes all its
     # taxels instead: the mean over the whole strip averages the noise and a torsion's
     # shear along the edge, where a small core would not. Such a strip's normal force
     # varies along the edge (torsion), not across it: no shear regression there.
-    n_keep = np.bincount(kl + 1, minlength=k + 1)[1:]
-    n_all = np.bincount(lab + 1, minlength=k + 1)[1:]
-    thin = (n_keep < np.maximum(3, 0.3 * n_all)).tolist()
-    if any(thin):
-        use = np.array(thin)[np.maximum(lab, 0)] & (lab >= 0)
-        if mixed is not None:
-            use &= ~mixed
-        kl = np.where(use, lab, kl)
-    # Per-surface sums of 1, fn, fx, fy, fn fx, fn fy, fn^2, fx^2, fy^2 (one product;
-    # ``ft`` holds the rows fx, fy, fn).
-    q = np.empty((9, kl.size))
-    q[0] = 1.0
-    q[1] = ft[2]
-    q[2:4] = ft[:2]
-    np.multiply(ft, ft[2], out=q[4:7])
-    np.multiply(ft[:2], ft[:2], out=q[7:9])
-    onehot = (kl == np.arange(k)[:, None]).astype(np.float64)
-    n0, sfn, sfx, sfy, sfnfx, sfnfy, sfn2, sfx2, sfy2 = (q @ onehot.T).tolist()
-    out = nf.copy()
+    # Per-surface sums of fx, fy, fn, fn fx, fn fy, fn^2, fx^2, fy^2, 1 over both
+    # taxel sets (kept taxels; all but the dissolved ones) in one product.
+    q = np.empty((9, lab.size))
+    q[0:3] = ft
+    np.multiply(ft, ft[2], out=q[3:6])
+    if sq is None:
+        np.multiply(ft[:2], ft[:2], out=q[6:8])
+    else:
+        q[6:8] = sq[:2]
+    q[8] = 1.0
+    lab1 = lab + 1
+    all1 = lab1 if mixed is None else np.where(mixed, 0, lab1)
+    onehot = _pair_onehot(k).take(np.where(keep, lab1, 0) * (k + 1) + all1, axis=0)
+    sums = q @ onehot  # (9, 2 k + 2)
+    n_keep = sums[8].tolist()
+    n_all = np.bincount(lab1, minlength=k + 1).tolist()
+    # Column of surface j: 1 + j (kept taxels) or k + 2 + j (thin: all its taxels).
+    thin, col = [], []
+    for j in range(k):
+        t = n_keep[1 + j] < max(3, 0.3 * n_all[1 + j])
+        thin.append(t)
+        col.append(k + 2 + j if t else 1 + j)
+    sfx, sfy, sfn, sfnfx, sfnfy, sfn2, sfx2, sfy2, n0 = sums.take(col, axis=1).tolist()
+    out = nf.tolist()
     for j in range(k):
         if n0[j] < 1 or sfn[j] <= 0:
             continue
@@ -705,7 +807,7 @@ def _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed=None):
                     gx, gy = bx, by
         nrm = math.sqrt(gx * gx + gy * gy + 1.0)
         out[j] = (gx / nrm, gy / nrm, 1.0 / nrm)
-    return out
+    return np.array(out).reshape(k, 3)
 
 
 def _adjacency(ll: np.ndarray, k: int, diagonal: bool) -> np.ndarray:
@@ -832,18 +934,21 @@ def _fill_invalid(labels: np.ndarray, nan: np.ndarray, g) -> np.ndarray:
     """Give an invalid taxel the label held by >= 2 of its 4-neighbours (majority).
 
     Ties go to the label met first in the order up, down, left, right. ``nan`` is the
-    ``(rows, cols)`` mask of invalid taxels, ``g`` the cached grid geometry.
+    ``(rows, cols)`` mask of invalid taxels, ``g`` the cached grid geometry (or the
+    segmentation's cached tables of the pad shape).
     """
-    bad = np.flatnonzero(nan)
+    tb = g if isinstance(g, _Tables) else _tables(g.rows, g.cols)
+    bad = nan.ravel().nonzero()[0]
+    m = bad.size
     flat = labels.ravel()
-    # Neighbour labels (m, 4); index -1 (off the pad) reads the appended label -1.
-    lv = np.concatenate((flat, _MINUS1)).take(g.nbr4.take(bad, axis=0))
-    # votes[t, i]: how many of the 4 neighbours share the label of neighbour i.
-    votes = ((lv[:, :, None] == lv[:, None, :]) & (lv[:, None, :] >= 0)).sum(axis=2)
-    first = np.argmax(votes, axis=1)  # first neighbour of the most voted label
+    # Neighbour labels (4, m); index -1 (off the pad) reads the appended label -1.
+    lv = np.concatenate((flat, _MINUS1)).take(tb.nbr4t.take(bad, axis=1))
+    # votes[i, t]: how many of the 4 neighbours share the label of neighbour i.
+    votes = ((lv[:, None, :] == lv[None, :, :]) & (lv[None, :, :] >= 0)).sum(axis=1)
+    first = votes.argmax(axis=0)  # first neighbour of the most voted label
     out = flat.copy()
     out[bad] = np.where(
-        votes.max(axis=1) >= 2, lv.ravel().take(4 * np.arange(bad.size) + first), flat[bad]
+        votes.max(axis=0) >= 2, lv.ravel().take(first * m + np.arange(m)), flat[bad]
     )
     return out.reshape(labels.shape)
 

@@ -29,11 +29,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from ._grid import grid
-from .segment import Segmentation
+from .segment import Segmentation, _new
 
 _FLIP = np.array([-1.0, -1.0, 1.0])
 
@@ -85,82 +86,97 @@ class ContactSummary:
         return float(np.sqrt(self.principal_moments[0] / lo)) if lo > 0 else float("inf")
 
 
+@lru_cache(maxsize=16)
+def _tables(rows: int, cols: int, pitch: float):
+    """Per-shape constants: ``(6, N)`` rows 1, x, y, xx, xy, yy; ``(3, N)`` rows 1, x, y;
+    a ``(17, N)`` template whose last rows are border (0/1) and 1."""
+    g = grid(rows, cols, pitch)
+    x, y = g.x, g.y
+    g6 = np.array((np.ones_like(x), x, y, x * x, x * y, y * y))
+    g3 = np.ascontiguousarray(g6[:3])
+    tpl = np.zeros((17, rows * cols))
+    tpl[15:17] = g.border_one
+    for a in (g6, g3, tpl):
+        a.setflags(write=False)
+    return g, g6, g3, tpl
+
+
+@lru_cache(maxsize=32)
+def _onehot_rows(k: int) -> np.ndarray:
+    """``(k + 1, k + 1)``: row ``l + 1`` selects column ``l`` (surface ``l``) and column
+    ``k`` (the whole contact); row 0 (label -1, off-contact) selects nothing."""
+    m = np.zeros((k + 1, k + 1))
+    m[1:, k] = 1.0
+    m[np.arange(1, k + 1), np.arange(k)] = 1.0
+    m.setflags(write=False)
+    return m
+
+
 def _summaries(seg: Segmentation) -> list[ContactSummary]:
     """Summaries of every surface, then of the whole contact (label -1).
 
-    All per-taxel sums come from one one-hot matrix product; the few per-surface
-    scalars are then evaluated in plain Python floats (same IEEE operations as the
-    array code; ``atan2`` and ``hypot`` stay numpy's).
+    All per-taxel sums come from one one-hot matrix product (moments about the pad
+    origin, shifted to the centroids afterwards); the few per-surface scalars are
+    then evaluated in plain Python floats.
     """
     k = seg.n_surfaces
     rows, cols = seg.labels.shape
-    g = grid(rows, cols, seg.pitch)
+    g, g6, g3, tpl = _tables(rows, cols, seg.pitch)
     lab = seg.labels.ravel()
     w = np.maximum(seg.normal_force.ravel(), 0.0)
-    # Per-taxel quantities (rows), summed per surface with one one-hot product:
-    # w, w x, w y | w x x, w x y | w y y | fx, fy, fn | moments about the origin |
-    # on the pad border, 1 (taxel counts).
-    q = np.empty((14, lab.size))
-    q[0] = w
-    np.multiply(g.xy, w, out=q[1:3])
-    np.multiply(g.xy, q[1], out=q[3:5])
-    np.multiply(q[2], g.y, out=q[5])
-    q[6:9] = seg.forces.reshape(-1, 3).T
-    fx, fy, fn = q[6], q[7], q[8]
-    np.multiply(g.y, fn, out=q[9])
-    np.negative(q[9], out=q[9])
-    np.multiply(g.x, fn, out=q[10])
-    np.subtract(g.x * fy, g.y * fx, out=q[11])
-    q[12:14] = g.border_one
-    onehot = (lab == np.arange(k)[:, None]).astype(np.float64)
-    raw = np.empty((14, k + 1))
-    raw[:, :k] = q @ onehot.T
-    raw[:, k] = raw[:, :k].sum(axis=1)
-    rl = raw.tolist()
-    wsum = rl[0]
-    safe = [v if v > 0 else 1.0 for v in wsum]
-    cx = [a / b for a, b in zip(rl[1], safe)]
-    cy = [a / b for a, b in zip(rl[2], safe)]
-    sxx = [a / b - c * c for a, b, c in zip(rl[3], safe, cx)]
-    sxy = [a / b - c * d for a, b, c, d in zip(rl[4], safe, cx, cy)]
-    syy = [a / b - c * c for a, b, c in zip(rl[5], safe, cy)]
-    two = np.array((sxy, [a - b for a, b in zip(sxx, syy)]))  # 2 sxy / 2, sxx - syy
-    theta = (0.5 * np.arctan2(2.0 * two[0], two[1])).tolist()
-    theta = [np.pi / 2 if t <= -np.pi / 2 + 1e-15 else t for t in theta]
-    half = np.hypot(0.5 * two[1], two[0]).tolist()
-    mean = [0.5 * (a + b) for a, b in zip(sxx, syy)]
-    # Only contacts cut by the pad border (a tool crossing the pad): for a contact
-    # inside the pad the moments are unbiased, and the centres of an ellipse's chords
-    # lie on a conjugate diameter rather than on its axis.
-    elong = [
-        (m + h) > 4.0 * max(m - h, 1e-30) and nb > 0 and (j == k or k == 1)
-        for j, (m, h, nb) in enumerate(zip(mean, half, rl[12]))
-    ]
+    n_tax = lab.size
+    # Per-taxel rows, summed per surface and over the contact with one product:
+    # w (1, x, y, xx, xy, yy) | (fx, fy, fn) x (1, x, y) | on the border, 1.
+    q = tpl.copy()
+    np.multiply(g6, w, out=q[:6])
+    ft = seg.forces.reshape(n_tax, 3).T
+    np.multiply(ft[:, None, :], g3, out=q[6:15].reshape(3, 3, n_tax))
+    raw = q @ _onehot_rows(k).take(lab + 1, axis=0)  # (17, k + 1)
+    (wsum, swx, swy, swxx, swxy, swyy, fxs, xfx, yfx, fys, xfy, yfy, fns, xfn, yfn,
+     n_border, n_tax_j) = raw.tolist()  # fmt: skip
+    cx, cy, theta, mean, half, elong = [], [], [], [], [], []
+    for j in range(k + 1):
+        s = wsum[j] if wsum[j] > 0 else 1.0
+        x_, y_ = swx[j] / s, swy[j] / s
+        sxx = swxx[j] / s - x_ * x_
+        sxy = swxy[j] / s - x_ * y_
+        syy = swyy[j] / s - y_ * y_
+        t = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+        h = math.hypot(0.5 * (sxx - syy), sxy)
+        m = 0.5 * (sxx + syy)
+        cx.append(x_)
+        cy.append(y_)
+        theta.append(math.pi / 2 if t <= -math.pi / 2 + 1e-15 else t)
+        mean.append(m)
+        half.append(h)
+        # Only contacts cut by the pad border (a tool crossing the pad): for a contact
+        # inside the pad the moments are unbiased, and the centres of an ellipse's
+        # chords lie on a conjugate diameter rather than on its axis.
+        elong.append((m + h) > 4.0 * max(m - h, 1e-30) and n_border[j] > 0 and (j == k or k == 1))
     if any(elong):
         theta = _centre_line(seg, g, lab, w, k, theta, elong)
-    tot = raw[6:9].T  # (k+1, 3) summed (fx, fy, fn)
-    total_dir = tot[k] * _FLIP
-    normals = np.empty((k + 1, 3))
-    normals[:k] = seg.normals
-    normals[k] = total_dir / max(float(np.sqrt(total_dir @ total_dir)), 1e-300)
-    nl = normals.tolist()
-    counts = [int(round(v)) for v in rl[13]]
+    tx, ty, tz = -fxs[k], -fys[k], fns[k]  # the whole contact's direction
+    tn = max(math.sqrt(tx * tx + ty * ty + tz * tz), 1e-300)
+    nl = seg.normals.tolist()
+    nl.append([tx / tn, ty / tn, tz / tn])
+    normals = np.array(nl).reshape(k + 1, 3)
+    totals = np.array((fxs, fys, fns)).T
     area_unit = seg.pitch * seg.pitch
     # The small per-summary arrays, built in one call each (rows are handed out).
     cos_sin = [(math.cos(t), math.sin(t)) for t in theta]
     cents = np.array((cx, cy)).T
-    axes = np.array([[[c, -s_], [s_, c]] for c, s_ in cos_sin])
+    axes = np.array([((c, -s_), (s_, c)) for c, s_ in cos_sin])
     moments = np.array([(m + h, max(m - h, 0.0)) for m, h in zip(mean, half)])
-    totals = tot.copy()
     out = []
     for j in range(k + 1):
-        proj = counts[j] * area_unit
+        count = int(round(n_tax_j[j]))
+        proj = count * area_unit
         if wsum[j] <= 0:
             nan2 = np.full(2, np.nan)
             out.append(
                 ContactSummary(
                     j if j < k else -1,
-                    counts[j],
+                    count,
                     proj,
                     float("nan"),
                     nan2,
@@ -168,7 +184,7 @@ def _summaries(seg: Segmentation) -> list[ContactSummary]:
                     np.full((2, 2), np.nan),
                     nan2,
                     normals[j],
-                    tot[j],
+                    totals[j],
                     0.0,
                     0.0,
                 )  # fmt: skip
@@ -176,15 +192,16 @@ def _summaries(seg: Segmentation) -> list[ContactSummary]:
             continue
         # Moments about the pad origin of F_pad = (fx, fy, -fn) at (x, y, 0), shifted
         # to the centroid c = (cx, cy, 0): M_c = M_o - c x F_pad.
-        fx, fy, fz = rl[6][j], rl[7][j], rl[8][j]
-        mcx = rl[9][j] + cy[j] * fz
-        mcy = rl[10][j] - cx[j] * fz
-        mcz = rl[11][j] - (cx[j] * fy - cy[j] * fx)
+        fx, fy, fz = fxs[j], fys[j], fns[j]
+        mcx = -yfn[j] + cy[j] * fz
+        mcy = xfn[j] - cx[j] * fz
+        mcz = (xfy[j] - yfx[j]) - (cx[j] * fy - cy[j] * fx)
         n = nl[j]
         out.append(
-            ContactSummary(
+            _new(
+                ContactSummary,
                 label=j if j < k else -1,
-                n_taxels=counts[j],
+                n_taxels=count,
                 projected_area=proj,
                 area=proj / max(n[2], 1e-12),
                 centroid=cents[j],
@@ -200,6 +217,19 @@ def _summaries(seg: Segmentation) -> list[ContactSummary]:
     return out
 
 
+@lru_cache(maxsize=16)
+def _slices(rows: int, cols: int) -> tuple[np.ndarray, np.ndarray]:
+    """One-hot ``(N, cols)`` of each taxel's column and ``(N, rows)`` of its row."""
+    n = rows * cols
+    by_col = np.zeros((n, cols))
+    by_col[np.arange(n), np.arange(n) % cols] = 1.0
+    by_row = np.zeros((n, rows))
+    by_row[np.arange(n), np.arange(n) // cols] = 1.0
+    by_col.setflags(write=False)
+    by_row.setflags(write=False)
+    return by_col, by_row
+
+
 def _centre_line(seg, g, lab, w, k, theta, elong):
     """Orientation of elongated groups from their centre line (truncation-robust).
 
@@ -212,6 +242,7 @@ def _centre_line(seg, g, lab, w, k, theta, elong):
     contact reaches the pad border. ``theta`` and ``elong`` are lists (one per group).
     """
     rows, cols = seg.labels.shape
+    by_col, by_row = _slices(rows, cols)
     out = list(theta)
     for j in [i for i, e in enumerate(elong) if e]:
         if j == k and k == 1 and elong[0]:
@@ -220,25 +251,34 @@ def _centre_line(seg, g, lab, w, k, theta, elong):
         m = lab >= 0 if j == k else lab == j
         along_x = abs(math.cos(theta[j])) >= abs(math.sin(theta[j]))
         if along_x:
-            sl, n_sl, pos, across, edge = g.col, cols, g.x, g.y, g.edge_rows
+            onehot, pos, across, edge = by_col, g.x, g.y, g.edge_rows
         else:
-            sl, n_sl, pos, across, edge = g.row, rows, g.y, g.x, g.edge_cols
+            onehot, pos, across, edge = by_row, g.y, g.x, g.edge_cols
         ww = np.where(m, w, 0.0)
-        wsl = np.bincount(sl, weights=ww, minlength=n_sl)
-        cut = np.bincount(sl[m & edge], minlength=n_sl) > 0
-        okm = (wsl > 0) & ~cut
-        if np.count_nonzero(okm) < 3:
+        # Per cross-section: weight, weighted across and along positions, cut taxels.
+        wsl, swa, swp, n_cut = (np.array((ww, ww * across, ww * pos, m & edge)) @ onehot).tolist()
+        # Weighted centres (position along, across) of the cross-sections left whole.
+        pts = []
+        wt = mp = ma = 0.0
+        for a, c, sa, sp in zip(wsl, n_cut, swa, swp):
+            if a > 0 and c == 0:
+                ca, cp = sa / a, sp / a
+                pts.append((a, cp, ca))
+                wt += a
+                mp += a * cp
+                ma += a * ca
+        if len(pts) < 3:
             continue
-        ca = np.bincount(sl, weights=ww * across, minlength=n_sl)[okm] / wsl[okm]
-        cp = np.bincount(sl, weights=ww * pos, minlength=n_sl)[okm] / wsl[okm]
-        ws = wsl[okm]
-        mp = float(ws @ cp) / float(ws.sum())
-        ma = float(ws @ ca) / float(ws.sum())
-        dp = cp - mp
-        den = float(ws @ (dp * dp))
+        mp /= wt
+        ma /= wt
+        den = num = 0.0
+        for a, cp, ca in pts:
+            dp = cp - mp
+            den += a * dp * dp
+            num += a * dp * (ca - ma)
         if den <= 0:
             continue
-        slope = float(ws @ (dp * (ca - ma))) / den
+        slope = num / den
         t = math.atan(slope) if along_x else math.atan2(1.0, slope)
         t = (t + math.pi / 2) % math.pi - math.pi / 2
         out[j] = math.pi / 2 if t <= -math.pi / 2 + 1e-15 else t
