@@ -196,3 +196,55 @@ def test_uniform_stick_shear_is_separated_from_the_normals():
     resid = split.tangential_residual[split.labels >= 0].sum(axis=0)
     total = sf.forces[split.labels >= 0].sum(axis=0)
     assert np.hypot(*(resid[:2] - total[:2])) < 0.3 * np.hypot(*total[:2])
+
+
+def _two_lines(gap_fn: float, seed: int = 0, angle: float = 0.0):
+    """Two parallel line loads 3 taxels apart, force straight along the pad normal
+    (the directions cannot separate them), over a valley of ``gap_fn`` [N]."""
+    rng = np.random.default_rng(seed)
+    rows = cols = 16
+    y, x = np.mgrid[0:rows, 0:cols].astype(float)
+    c, s = np.cos(angle), np.sin(angle)
+    d = -(x - 7.5) * s + (y - 7.5) * c  # across the lines [taxel]
+    along = (x - 7.5) * c + (y - 7.5) * s
+    fn = np.zeros((rows, cols))
+    inside = np.abs(along) <= 6.0
+    for centre in (-1.5, 1.5):
+        fn += 0.15 * np.exp(-0.5 * ((d - centre) / 0.5) ** 2)
+    fn += gap_fn * (np.abs(d) < 1.0)
+    fn = np.where(inside, fn, 0.0)
+    f = np.zeros((rows, cols, 3))
+    f[..., 2] = fn + 0.003 * rng.standard_normal((rows, cols))
+    f[..., :2] = 0.003 * rng.standard_normal((rows, cols, 2))
+    return f, d, fn
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.6, np.pi / 4])
+def test_two_line_contacts_are_split_at_the_pressure_valley(angle):
+    # star key: two lobes astride a valley, a taxel or two apart, touch on the grid and
+    # have nearly parallel force directions; the split follows the valley (d = 0)
+    f, d, fn = _two_lines(0.0, angle=angle)
+    seg = segment_surfaces(f, PITCH)
+    assert seg.n_surfaces == 2
+    loaded = fn > 0.05
+    for side in (d < 0, d > 0):
+        labs = seg.labels[loaded & side]
+        assert (labs >= 0).all()
+        assert np.mean(labs == np.bincount(labs).argmax()) > 0.97  # one label per side
+    assert seg.labels[loaded & (d < 0)][0] != seg.labels[loaded & (d > 0)][0]
+    for n in seg.normals:
+        assert _angle_deg(n, [0.0, 0.0, 1.0]) < 3.0
+    # without the valley rule the direction cores see one surface
+    assert segment_surfaces(f, PITCH, valley_ratio=0.0).n_surfaces == 1
+
+
+def test_one_line_or_a_shallow_valley_stays_one_surface():
+    # a filled valley (the profile dips by less than 40 %) is one broad contact
+    f, _, _ = _two_lines(0.12)
+    assert segment_surfaces(f, PITCH).n_surfaces == 1
+    rng = np.random.default_rng(3)
+    y, x = np.mgrid[0:16, 0:16].astype(float)
+    one = np.zeros((16, 16, 3))
+    one[..., 2] = 0.2 * np.exp(-0.5 * ((y - 7.5) / 0.8) ** 2) * (np.abs(x - 7.5) <= 6)
+    one[..., 2] += 0.003 * rng.standard_normal((16, 16))
+    assert segment_surfaces(one, PITCH).n_surfaces == 1

@@ -80,7 +80,7 @@ def _perceive_pair():
     def call():
         pair = frames[state["i"] % len(frames)]
         state["i"] += 1
-        return [perceive(f, pitch) for f, pitch in pair]
+        return [perceive(f, pitch, valley_ratio=0.0) for f, pitch in pair]  # as the planner
 
     return call
 

@@ -41,6 +41,13 @@ Model and assumptions:
   and surfaces carrying less than ``small_surface_fraction`` of the normal force join
   their strongest neighbour (the project's force-bearing-surface rule, as in
   ``FrameTruth.boxes``).
+* **Pressure valleys** (:func:`_split_valleys`): two parallel line contacts a taxel or
+  two apart (a star key's two lobes astride a valley) touch on the grid and their force
+  directions differ by only a few degrees (the pad averages each lobe's curvature:
+  2-8 deg measured on the simulator's frames, against a 45 deg difference of the lobes'
+  face normals), so no direction rule separates them; an elongated region whose
+  normal-force profile across its axis has two peaks over a valley deeper than
+  ``valley_ratio`` is split at the valley instead.
 * **Normals** (:func:`_refine_normals`): from the core taxels touching no other surface,
   ``n ~ (-gx, -gy, 1)`` with ``(gx, gy)`` the force-weighted tilt ``sum(fx, fy)/sum(fn)``
   (the pressure-weighted mean normal for a curved face) or, when a uniform stick shear
@@ -264,6 +271,7 @@ def segment_surfaces(
     dissolve_mixed: bool = True,
     touching_only: bool = True,
     extra_cores: bool = True,
+    valley_ratio: float = 0.6,
 ) -> Segmentation:
     """Split a frame into force-bearing surfaces by force direction.
 
@@ -299,6 +307,11 @@ def segment_surfaces(
             contact running diagonally over the grid.
         dissolve_mixed: dissolve one-taxel-wide strips of straddling taxels (see
             :func:`_dissolve_mixed`) into the two faces they lie between.
+        valley_ratio: an elongated contact region whose pressure profile across its
+            axis has two peaks with a valley below this fraction [-] of the lower peak
+            is split at the valley into two surfaces (two lobes of a star key astride a
+            valley), whatever the direction cores said (0: off; see
+            :func:`_split_valleys`).
 
     Returns:
         A :class:`Segmentation`; no contact gives zero surfaces and all labels ``-1``.
@@ -498,6 +511,13 @@ def segment_surfaces(
     if n_surf > 1 and small_surface_fraction > 0.0:
         lab, nf, n_surf = _merge_small(lab, nf, fn, rows, cols, small_surface_fraction)
         core &= lab >= 0
+    if valley_ratio > 0.0:
+        got = _split_valleys(lab, nf, ft, cf, cols, valley_ratio)
+        if got is not None:
+            lab, nf, n_surf, split = got
+            core |= split
+            if mixed is not None:
+                mixed &= ~split
     nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed, sq)
     ext = np.zeros((3, n_surf + 1))
     ext[:, 1:] = nf.T
@@ -890,6 +910,139 @@ def _dissolve_mixed(lab, nf, u, rows, cols):
     renum[keep] = np.arange(keep.size)
     new = np.where(lab >= 0, renum[np.maximum(lab, 0)], -1)
     return new, nf[keep], int(keep.size), mixed
+
+
+_EIGHT = np.ones((3, 3), dtype=bool)
+_VALLEY_STEP = 0.1  # [taxel] profile grid step across the axis
+_VALLEY_SIGMA = 0.35  # [taxel] Gaussian kernel of the profile (sub-taxel smoothing)
+_VALLEY_SHARE = 0.15  # [-] smallest share of the region's normal force per side
+_VALLEY_TAXELS = 3  # smallest number of taxels per side
+
+
+def _principal(idx: np.ndarray, w: np.ndarray, cols: int):
+    """``fn``-weighted principal second moments of taxels ``idx`` (weights ``w``):
+    ``(big, small, dx, dy, minor axis (px, py))`` in taxel units, or None (no weight)."""
+    total = float(w.sum())
+    if total <= 0.0:
+        return None
+    x = (idx % cols).astype(float)
+    y = (idx // cols).astype(float)
+    dx = x - float(w @ x) / total
+    dy = y - float(w @ y) / total
+    sxx, syy, sxy = float(w @ (dx * dx)), float(w @ (dy * dy)), float(w @ (dx * dy))
+    half = 0.5 * (sxx + syy)
+    disc = math.sqrt(max(half * half - (sxx * syy - sxy * sxy), 0.0))
+    big, small = half + disc, half - disc
+    if abs(sxy) > 1e-12 * total:
+        px, py = small - syy, sxy  # eigenvector of the minor axis
+        norm = math.hypot(px, py)
+        px, py = px / norm, py / norm
+    else:
+        px, py = (1.0, 0.0) if sxx <= syy else (0.0, 1.0)
+    return big, max(small, 1e-12 * total), dx, dy, px, py
+
+
+def _valley_kernel() -> np.ndarray:
+    r = int(math.ceil(3.0 * _VALLEY_SIGMA / _VALLEY_STEP))
+    k = np.arange(-r, r + 1) * (_VALLEY_STEP / _VALLEY_SIGMA)
+    return np.exp(-0.5 * k * k)
+
+
+_KERNEL = _valley_kernel()
+
+
+def _split_valleys(lab, nf, ft, cf, cols, ratio):
+    """Split elongated contact regions at a pressure valley running along their axis.
+
+    Two parallel line contacts a taxel or two apart (the lobes of a star key astride a
+    valley, pressed by a soft pad) touch on the grid and have force directions only a
+    few degrees apart (the pad averages each lobe's curvature), so the direction cores
+    cannot separate them; the normal force across the region's axis can: it has two
+    peaks with a valley between. Per contact region of at least 6 taxels with an
+    elongation (square root of the ratio of the principal second moments,
+    ``fn``-weighted) of at least 2, the profile of ``fn`` across the axis (binned at
+    0.1 taxel and smoothed by a Gaussian of 0.35 taxel) is searched for its two
+    highest peaks; if the minimum between them is below ``ratio`` times the lower peak
+    and each side carries at least 15 % of the region's normal force and 3 taxels,
+    the region's taxels become two surfaces split at that minimum (replacing the
+    region's direction-based labels); their normals start from their summed forces.
+    Regions are 8-connected here (a line running diagonally over the grid is a
+    staircase of 4-separated taxels).
+
+    Returns:
+        ``(lab, nf, n_surf, split)`` with ``split`` the (N,) taxels relabelled, or None
+        when no region was split.
+    """
+    fn = ft[2]
+    idx_all = np.flatnonzero(cf)
+    if idx_all.size < 6:
+        return None
+    w_all = np.maximum(fn[idx_all], 0.0)
+    pr = _principal(idx_all, w_all, cols)
+    if pr is None or pr[0] < 4.0 * pr[1]:
+        return None  # a round contact (a button) has no long region either
+    grid8, n8 = ndimage.label(cf.reshape(-1, cols), structure=_EIGHT)
+    splits = []
+    for k in range(1, n8 + 1):
+        if n8 == 1:
+            idx, w = idx_all, w_all
+        else:
+            idx = np.flatnonzero(grid8.ravel() == k)
+            if idx.size < 6:
+                continue
+            w = np.maximum(fn[idx], 0.0)
+            pr = _principal(idx, w, cols)
+            if pr is None or pr[0] < 4.0 * pr[1]:
+                continue
+        _, _, dx, dy, px, py = pr
+        d = dx * px + dy * py
+        lo = float(d.min()) - 1.0
+        bins = ((d - lo) / _VALLEY_STEP).astype(np.intp)
+        n_bins = int(bins.max()) + int(1.0 / _VALLEY_STEP) + 1
+        prof = np.convolve(np.bincount(bins, weights=w, minlength=n_bins), _KERNEL, "same")
+        inner = prof[1:-1]
+        peaks = np.flatnonzero((inner >= prof[:-2]) & (inner > prof[2:])) + 1
+        if peaks.size < 2:
+            continue
+        a, b = sorted(peaks[np.argsort(-prof[peaks], kind="stable")[:2]].tolist())
+        j = a + int(np.argmin(prof[a : b + 1]))
+        if not prof[j] < ratio * min(prof[a], prof[b]):
+            continue
+        side = bins > j
+        total = float(w.sum())
+        wa = float(w @ side)
+        na = int(np.count_nonzero(side))
+        if min(wa, total - wa) < _VALLEY_SHARE * total:
+            continue
+        if min(na, idx.size - na) < _VALLEY_TAXELS:
+            continue
+        splits.append((idx, side))
+    if not splits:
+        return None
+    new = lab.copy()
+    n_old = nf.shape[0]
+    split = np.zeros(lab.shape[0], dtype=bool)
+    nxt = n_old
+    for idx, side in splits:
+        new[idx[~side]] = nxt
+        new[idx[side]] = nxt + 1
+        split[idx] = True
+        nxt += 2
+    present = np.zeros(nxt, dtype=bool)
+    present[new[new >= 0]] = True
+    keep = np.flatnonzero(present)
+    renum = np.full(nxt, -1, dtype=np.intp)
+    renum[keep] = np.arange(keep.size)
+    out = np.where(new >= 0, renum[np.maximum(new, 0)], -1)
+    nf_new = np.empty((keep.size, 3))
+    for i, old in enumerate(keep.tolist()):
+        if old < n_old:
+            nf_new[i] = nf[old]
+        else:
+            sel = new == old
+            v = np.array([ft[0][sel].sum(), ft[1][sel].sum(), ft[2][sel].sum()])
+            nf_new[i] = v / max(float(np.linalg.norm(v)), 1e-300)
+    return out, nf_new, int(keep.size), split
 
 
 def _merge_small(lab, nf, fn, rows, cols, fraction):

@@ -585,7 +585,10 @@ class GraspPlanner:
                 stale[p] = True
             else:
                 pitch = fr.pad.pitch
-                per = perceive(arrays[p], pitch)  # edges are computed when first read
+                # edges are computed when first read; the planner and the tasks read
+                # whole-contact quantities only, so the valley split of the surfaces
+                # (perception.segment._split_valleys) is skipped in the loop
+                per = perceive(arrays[p], pitch, valley_ratio=0.0)
                 if self.perceive_edges:
                     per.edges  # noqa: B018  (computed eagerly, inside the timed stage)
                 perceptions[p] = per
