@@ -53,5 +53,6 @@ def test_bench_cases_are_well_formed():
         "estimation.numpy_baseline",
         "estimation.measure_ideal",
         "estimation.measure",
+        "estimation.measure_pair",
         "estimation.pad_frame",
     ]

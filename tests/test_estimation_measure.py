@@ -186,3 +186,134 @@ def test_wide_double_line_axis_with_dead_taxels(angle):
         err = (m.axis_angle - angle + np.pi / 2) % np.pi - np.pi / 2
         assert abs(err) < np.deg2rad(0.5), np.rad2deg(err)
         assert (m.axis_bias_std > 0.0) == (m.n_imputed > 0)
+
+
+_FIELDS = [
+    "axis_angle",
+    "axis_std",
+    "centre_of_pressure",
+    "normal_force",
+    "shear_force",
+    "shear_force_std",
+    "torsion_origin",
+    "torsion",
+    "torsion_std",
+    "torsion_bias_std",
+    "torsion_capacity",
+    "n_strip",
+    "n_imputed",
+    "valid_fraction",
+    "noise_std",
+    "shear_field",
+    "strip",
+    "axis_bias_std",
+    "pivot",
+    "pivot_torsion",
+    "pivot_torsion_std",
+    "pivot_torsion_bias_std",
+]
+
+
+def _assert_same(a, b, rel=1e-12):
+    for name in _FIELDS:
+        va = np.asarray(getattr(a, name), dtype=float)
+        vb = np.asarray(getattr(b, name), dtype=float)
+        scale = max(float(np.abs(va).max()), 1e-300)
+        assert np.abs(va - vb).max() <= rel * scale, (name, va, vb)
+
+
+def test_batched_frames_equal_one_by_one_measurements():
+    from tactile_grasp.estimation import measure_contacts
+
+    rng = np.random.default_rng(11)
+    frames = []
+    for angle, hw in ((0.4, 1.5e-3), (-1.0, 1.1e-3), (0.2, 0.0)):
+        f = _conforming_frame(angle=angle) if hw else _double_line_frame(angle)
+        f = f + 0.002 * rng.standard_normal(f.shape)
+        f[rng.random((16, 16)) < 0.05] = np.nan
+        frames.append(f)
+    # a dropped frame in the batch is rejected alone
+    frames.insert(1, np.full((16, 16, 3), np.nan))
+    one = []
+    for f in frames:
+        try:
+            one.append(measure_contact(f, pitch=PITCH, noise_std=0.002, crosstalk=0.01))
+        except FrameRejectedError as exc:
+            one.append(exc)
+    # fresh fill caches give both orders the same weights
+    from tactile_grasp.estimation import measure as M
+
+    M._IMPUTE_CACHE.clear()
+    many = measure_contacts(frames, pitch=PITCH, noise_std=0.002, crosstalk=0.01)
+    assert len(many) == len(frames)
+    assert isinstance(many[1], FrameRejectedError) and "dropped frame" in many[1].reason
+    for a, b in zip(one, many):
+        if isinstance(a, FrameRejectedError):
+            assert isinstance(b, FrameRejectedError) and a.reason == b.reason
+        else:
+            assert a.n_imputed > 0
+            _assert_same(a, b)
+    with pytest.raises(InputError, match="tares"):
+        measure_contacts(frames, [None], pitch=PITCH)
+
+
+def test_filled_taxel_terms_match_the_array_formulas():
+    """The per-taxel loop of ``_filled_terms`` against the module docstring's sums."""
+    from tactile_grasp.estimation import measure as M
+
+    g = M._grid(16, 16, PITCH)
+    rng = np.random.default_rng(5)
+    bad = np.array([3, 40, 77, 130, 131, 250])
+    good = np.setdiff1d(np.arange(256), bad)
+    fill = M._Fill((0.0, 0.0, 0.0, 0.0), bad, good, rng.random((bad.size, good.size)), g)
+    F = rng.standard_normal((3, 256)) * 0.01
+    wxe = rng.standard_normal(256) * 1e-6
+    strip = rng.random(256) < 0.7
+    strip[bad[0]] = False
+    ca, sa, cx, cy = np.cos(0.3), np.sin(0.3), 0.4e-3, -0.7e-3
+    shrink_n = 3e-6
+    axis_b, var_b, xi_p, var_p = M._filled_terms(fill, F, wxe, strip, ca, sa, cx, cy, shrink_n)
+    rel = g.impute_rel[bad]
+    fx, fy, fn = F[:, bad]
+    x, y = g.x[bad], g.y[bad]
+    assert axis_b == pytest.approx(np.sqrt(np.sum((wxe[bad] * rel * np.maximum(fn, 0)) ** 2)))
+    assert var_b == pytest.approx(np.sum(rel**2 * ((x * fy) ** 2 + (y * fx) ** 2)))
+    k = strip[bad]
+    xi = ca * x + sa * y - (ca * cx + sa * cy)
+    eta = ca * y - sa * x - (ca * cy - sa * cx)
+    f_xi, f_eta = ca * fx + sa * fy, ca * fy - sa * fx
+    wb = rel[k] ** 2 * f_eta[k] ** 2 + 1e-30
+    xi_ref = np.sum(wb * xi[k]) / (np.sum(wb) + shrink_n / M.PIVOT_FRAMES)
+    assert xi_p == pytest.approx(xi_ref, rel=1e-12)
+    ref = np.sum(rel[k] ** 2 * ((xi[k] - xi_ref) ** 2 * f_eta[k] ** 2 + eta[k] ** 2 * f_xi[k] ** 2))
+    assert var_p == pytest.approx(ref, rel=1e-12)
+
+
+def test_fast_built_results_carry_every_field():
+    """The hot path builds its frozen results without ``__init__``: all fields set."""
+    from dataclasses import fields
+
+    from tactile_grasp.estimation import (
+        ContactMeasurement,
+        ObjectFilter,
+        PadContext,
+        PoseObservation,
+        SlipDetector,
+        SlipStatus,
+        observe_pad,
+    )
+    from tactile_grasp.estimation.filter import ObjectEstimate
+
+    f = _conforming_frame()
+    m = measure_contact(f, pitch=PITCH, noise_std=0.001)
+    ob = observe_pad(m, PadContext((0.0, -1.0)), mass=0.02)
+    st = SlipDetector(0.5).update(m)
+    flt = ObjectFilter()
+    flt.update(ob)
+    for obj, cls in (
+        (m, ContactMeasurement),
+        (ob, PoseObservation),
+        (st, SlipStatus),
+        (flt.estimate, ObjectEstimate),
+    ):
+        assert set(vars(obj)) == {fl.name for fl in fields(cls)}, cls.__name__

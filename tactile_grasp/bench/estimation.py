@@ -3,7 +3,8 @@
 Time per pad frame on one core for the default 16 × 16 pad, on a hex-key pinch frame
 read through the ``default`` sensor faults (noise, 5 % dead taxels, crosstalk) and
 tared: ``estimation.measure`` (tare subtraction, dead-taxel filling, axis fit, shear
-wrench), ``estimation.pad_frame`` (measurement + slip test + pose observation +
+wrench), ``estimation.measure_pair`` (the same for both pads' frames together, per
+frame: what ``PinchEstimator.step`` does), ``estimation.pad_frame`` (measurement + slip test + pose observation +
 Kalman update: what ``tactile-grasp eval pose`` reports as µs per frame) and, as the
 baseline, ``estimation.measure_ideal`` (the same measurement on the ideal frame: no
 dead taxels to fill), and ``estimation.numpy_baseline``: a fixed workload of 60 small
@@ -52,6 +53,19 @@ def _measure(ideal_frame: bool):
         return run
 
     return setup
+
+
+def _measure_pair():
+    from tactile_grasp.estimation import measure_contacts
+
+    scene, tares, measured = _frames()
+    k = [0]
+
+    def run():
+        k[0] += 1
+        measure_contacts([measured[0][k[0] % 32], measured[1][k[0] % 32]], tares, crosstalk=0.01)
+
+    return run
 
 
 def _pad_frame():
@@ -112,6 +126,16 @@ def cases() -> list[BenchCase]:
             warmup=50,
             repeats=500,
             note="measure_contact on a tared default-fault frame (fills dead taxels)",
+        ),
+        BenchCase(
+            "estimation.measure_pair",
+            _measure_pair,
+            unit="us",
+            items_per_call=2,
+            baseline="estimation.measure",
+            warmup=50,
+            repeats=500,
+            note="per frame of measure_contacts on both pads' frames together",
         ),
         BenchCase(
             "estimation.pad_frame",

@@ -1,7 +1,8 @@
 """Pose estimation of a pinched tool and the running object estimate (floor 4).
 
-* :mod:`.measure` — one frame -> :class:`ContactMeasurement` (axis line, centre of
-  pressure, shear force and torsion), tare, dead-taxel filling;
+* :mod:`.measure` — one frame (or the pads' frames together) ->
+  :class:`ContactMeasurement` (axis line, centre of pressure, shear force and
+  torsion), tare, dead-taxel filling;
 * :mod:`.pose` — tilt to the horizontal (clockwise positive) and COG offset
   (lever arm = torsion / tangential gravity load) -> :class:`PoseObservation`;
 * :mod:`.slip` — slip detection (friction utilisation, shear-field change);
@@ -16,7 +17,7 @@ SI units throughout; see each module for its model and assumptions.
 from .errors import FrameRejectedError
 from .estimator import PinchEstimator, StepReport
 from .filter import ObjectEstimate, ObjectFilter, Rejection
-from .measure import ContactMeasurement, Tare, forces_of, measure_contact
+from .measure import ContactMeasurement, Tare, forces_of, measure_contact, measure_contacts
 from .pose import GRAVITY, PadContext, PoseObservation, observe_pad, tilt_from_axis
 from .slip import SlipDetector, SlipStatus
 
@@ -36,6 +37,7 @@ __all__ = [
     "Tare",
     "forces_of",
     "measure_contact",
+    "measure_contacts",
     "observe_pad",
     "tilt_from_axis",
 ]

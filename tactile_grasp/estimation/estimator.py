@@ -22,7 +22,7 @@ from .._checks import check_positive
 from ..exceptions import InputError
 from .errors import FrameRejectedError
 from .filter import ObjectEstimate, ObjectFilter
-from .measure import ContactMeasurement, Tare, measure_contact
+from .measure import ContactMeasurement, Tare, measure_contact, measure_contacts
 from .pose import PadContext, PoseObservation, observe_pad
 from .slip import SlipDetector, SlipStatus
 
@@ -146,10 +146,25 @@ class PinchEstimator:
         return measure_contact(frame, self.tares[pad], crosstalk=self.crosstalk)
 
     def step(self, frames: Sequence[Any]) -> StepReport:
-        """Process one frame per pad (None: no frame from that pad this step)."""
+        """Process one frame per pad (None: no frame from that pad this step).
+
+        The pads' frames are measured together (:func:`.measure.measure_contacts`),
+        then each pad's slip test, observation and filter update run in pad order.
+        """
         frames = list(frames)
         if len(frames) != self.n_pads:
             raise InputError("frames", len(frames), f"{self.n_pads} frames (one per pad)")
+        got = [i for i, fr in enumerate(frames) if fr is not None]
+        measured = dict(
+            zip(
+                got,
+                measure_contacts(
+                    [frames[i] for i in got],
+                    [self.tares[i] for i in got],
+                    crosstalk=self.crosstalk,
+                ),
+            )
+        )
         accepted, reasons, obs_out, slips = [], [], [], []
         for i, frame in enumerate(frames):
             ts = float(getattr(frame, "timestamp", 0.0)) if frame is not None else 0.0
@@ -160,9 +175,9 @@ class PinchEstimator:
                 obs_out.append(None)
                 slips.append(None)
                 continue
-            try:
-                m = self.measure(i, frame)
-            except FrameRejectedError as exc:
+            m = measured[i]
+            if isinstance(m, FrameRejectedError):
+                exc = m
                 self.filter.reject(exc.reason, timestamp=ts, pad=i)
                 accepted.append(False)
                 reasons.append(exc.reason)

@@ -43,6 +43,7 @@ import numpy as np
 
 from .._checks import as_finite_float, check_nonnegative, check_positive
 from ..exceptions import InputError
+from .measure import fast_new
 from .pose import PoseObservation
 
 __all__ = ["Rejection", "ObjectEstimate", "ObjectFilter"]
@@ -187,7 +188,8 @@ class ObjectFilter:
         self._rejections: list[Rejection] = []
         self._since_slip = 10**9
         self._slipping = False
-        # pad -> [x (2,), P (2, 2), n fused, mean static covariance B̄ (2, 2)]
+        # pad -> [x0, x1, P00, P01, P11, n fused, B̄00, B̄01, B̄11] (B̄ the mean static
+        # covariance; plain floats: the update is scalar arithmetic)
         self._pads: dict[int, list] = {}
 
     # ------------------------------------------------------------------------------
@@ -205,19 +207,30 @@ class ObjectFilter:
         """Fuse one observation of pad ``pad``; False (and the reason recorded) if rejected."""
         if not isinstance(observation, PoseObservation):
             raise InputError("observation", observation, "a PoseObservation")
-        z0, z1 = observation.tilt, observation.cog_offset
-        C = observation.covariance
+        z0, z1 = float(observation.tilt), float(observation.cog_offset)
+        (c00, c01), (c10, c11) = np.asarray(observation.covariance, dtype=float).tolist()
         B = observation.bias_covariance
-        if not (math.isfinite(z0) and math.isfinite(z1) and np.isfinite(C).all()):
+        if not (
+            math.isfinite(z0)
+            and math.isfinite(z1)
+            and math.isfinite(c00)
+            and math.isfinite(c01)
+            and math.isfinite(c10)
+            and math.isfinite(c11)
+        ):
             self.reject("non-finite observation", timestamp=observation.timestamp, pad=pad)
             return False
-        R = C if B is None else C - B
-        st = self._pads.get(int(pad))
+        if B is None:
+            b00 = b01 = b11 = 0.0
+        else:
+            (b00, b01), (_, b11) = np.asarray(B, dtype=float).tolist()
+        # white part R = C - B
+        r00, r01, r11 = c00 - b00, c01 - b01, c11 - b11
+        key = int(pad)
+        st = self._pads.get(key)
         if st is None:
-            st = [np.zeros(2), self._p0.copy(), 0, np.zeros((2, 2))]
-        x, P = st[0], st[1]
-        p00, p01, p11 = float(P[0, 0]), float(P[0, 1]), float(P[1, 1])
-        r00, r01, r11 = float(R[0, 0]), float(R[0, 1]), float(R[1, 1])
+            st = self._new_pad()
+        x0, x1, p00, p01, p11, n = st[0], st[1], st[2], st[3], st[4], st[5]
         # S = P + R and its inverse (2 x 2, symmetric, closed form)
         s00, s01, s11 = p00 + r00, p01 + r01, p11 + r11
         det = s00 * s11 - s01 * s01
@@ -225,13 +238,13 @@ class ObjectFilter:
             self.reject("singular innovation covariance", timestamp=observation.timestamp, pad=pad)
             return False
         i00, i01, i11 = s11 / det, -s01 / det, s00 / det
-        n0 = z0 - float(x[0])
-        n1 = z1 - float(x[1])
+        n0 = z0 - x0
+        n1 = z1 - x1
         d2 = n0 * (i00 * n0 + i01 * n1) + n1 * (i01 * n0 + i11 * n1)
-        if self.gate > 0 and st[2] >= self.min_frames and d2 > self.gate:
+        if self.gate > 0 and n >= self.min_frames and d2 > self.gate:
             self.reject(
                 f"outlier: innovation χ² = {d2:.1f} > {self.gate:.1f} "
-                f"(tilt {np.rad2deg(n0):+.2f}°, offset {1e3 * n1:+.2f} mm)",
+                f"(tilt {math.degrees(n0):+.2f}°, offset {1e3 * n1:+.2f} mm)",
                 timestamp=observation.timestamp,
                 pad=pad,
             )
@@ -241,22 +254,31 @@ class ObjectFilter:
         k01 = p00 * i01 + p01 * i11
         k10 = p01 * i00 + p11 * i01
         k11 = p01 * i01 + p11 * i11
-        st[0] = np.array([x[0] + k00 * n0 + k01 * n1, x[1] + k10 * n0 + k11 * n1])
-        q00 = k00 * r00 + k01 * r01
-        q01 = 0.5 * (k00 * r01 + k01 * r11 + k10 * r00 + k11 * r01)
-        q11 = k10 * r01 + k11 * r11
-        st[1] = np.array([[q00, q01], [q01, q11]])
-        st[2] += 1
+        st[0] = x0 + k00 * n0 + k01 * n1
+        st[1] = x1 + k10 * n0 + k11 * n1
+        st[2] = k00 * r00 + k01 * r01
+        st[3] = 0.5 * (k00 * r01 + k01 * r11 + k10 * r00 + k11 * r01)
+        st[4] = k10 * r01 + k11 * r11
+        n += 1
+        st[5] = n
         if B is not None:
-            st[3] = st[3] + (np.asarray(B, dtype=float) - st[3]) / st[2]
-        self._pads[int(pad)] = st
-        if self.n_frames == 0 or not np.isfinite(self.axis_angle):
+            # running mean of the static covariance B̄
+            st[6] += (b00 - st[6]) / n
+            st[7] += (b01 - st[7]) / n
+            st[8] += (b11 - st[8]) / n
+        self._pads[key] = st
+        if self.n_frames == 0 or not math.isfinite(self.axis_angle):
             self.axis_angle = observation.axis_angle
         self.n_frames += 1
         self.index += 1
         self._since_slip += 1
         self._slipping = False
         return True
+
+    def _new_pad(self) -> list:
+        """State of a pad without observations: ``[x0, x1, P00, P01, P11, n, B̄00, B̄01, B̄11]``."""
+        p = self._p0
+        return [0.0, 0.0, float(p[0, 0]), float(p[0, 1]), float(p[1, 1]), 0, 0.0, 0.0, 0.0]
 
     def mark_stable(self) -> None:
         """Count a slip-free frame towards the quarantine without fusing it."""
@@ -285,52 +307,64 @@ class ObjectFilter:
         dt = as_finite_float("tilt_change", tilt_change)
         dts = check_nonnegative("tilt_change_std", tilt_change_std, "rad")
         for st in self._pads.values():
-            st[0] = st[0] + np.array([dt, d])
-            st[1] = st[1] + np.diag([dts**2, ds**2])
+            st[0] += dt
+            st[1] += d
+            st[2] += dts * dts
+            st[4] += ds * ds
 
     predict = shift
 
     # ------------------------------------------------------------------------------
-    def _trust(self, C: np.ndarray) -> tuple[bool, str]:
+    def _trust(self, c00: float, c11: float) -> tuple[bool, str]:
         if self.n_frames < self.min_frames:
             return False, f"{self.n_frames} of {self.min_frames} frames fused"
         if self._since_slip < self.slip_quarantine:
             return False, f"slip {self._since_slip} frame(s) ago"
-        ts = float(np.sqrt(C[0, 0]))
-        os_ = float(np.sqrt(C[1, 1]))
+        ts = math.sqrt(c00)
+        os_ = math.sqrt(c11)
         if ts > self.trust_tilt_std:
             return False, (
-                f"tilt std {np.rad2deg(ts):.2f}° > {np.rad2deg(self.trust_tilt_std):.2f}°"
+                f"tilt std {math.degrees(ts):.2f}° > {math.degrees(self.trust_tilt_std):.2f}°"
             )
         if os_ > self.trust_offset_std:
             return False, f"offset std {1e3 * os_:.2f} mm > {1e3 * self.trust_offset_std:.2f} mm"
         return True, (
-            f"{self.n_frames} frames, tilt ±{np.rad2deg(ts):.2f}°, offset ±{1e3 * os_:.2f} mm"
+            f"{self.n_frames} frames, tilt ±{math.degrees(ts):.2f}°, offset ±{1e3 * os_:.2f} mm"
         )
 
-    def _combine(self, with_bias: bool) -> tuple[np.ndarray, np.ndarray]:
-        """Generalised least-squares combination of the pads' states (module docstring)."""
-        used = [st for st in self._pads.values() if st[2] > 0]
+    def _combine_floats(self, with_bias: bool) -> tuple[float, float, float, float, float]:
+        """``(x0, x1, C00, C01, C11)`` of :meth:`_combine` in plain floats."""
+        used = [st for st in self._pads.values() if st[5] > 0]
         if not used:
-            return np.zeros(2), self._p0.copy()
+            p = self._p0
+            return 0.0, 0.0, float(p[0, 0]), float(p[0, 1]), float(p[1, 1])
         if len(used) == 1:
             st = used[0]
-            return st[0].copy(), st[1] + st[3] if with_bias else st[1].copy()
+            if with_bias:
+                return st[0], st[1], st[2] + st[6], st[3] + st[7], st[4] + st[8]
+            return st[0], st[1], st[2], st[3], st[4]
         w00 = w01 = w11 = b0 = b1 = 0.0
         for st in used:
-            C = st[1] + st[3] if with_bias else st[1]
-            c00, c01, c11 = float(C[0, 0]), float(C[0, 1]), float(C[1, 1])
+            if with_bias:
+                c00, c01, c11 = st[2] + st[6], st[3] + st[7], st[4] + st[8]
+            else:
+                c00, c01, c11 = st[2], st[3], st[4]
             det = c00 * c11 - c01 * c01
             i00, i01, i11 = c11 / det, -c01 / det, c00 / det  # W = C⁻¹ (2 x 2)
-            x0, x1 = float(st[0][0]), float(st[0][1])
+            x0, x1 = st[0], st[1]
             w00 += i00
             w01 += i01
             w11 += i11
             b0 += i00 * x0 + i01 * x1
             b1 += i01 * x0 + i11 * x1
         det = w00 * w11 - w01 * w01
-        cov = np.array([[w11 / det, -w01 / det], [-w01 / det, w00 / det]])
-        return cov @ np.array([b0, b1]), cov
+        v00, v01, v11 = w11 / det, -w01 / det, w00 / det
+        return v00 * b0 + v01 * b1, v01 * b0 + v11 * b1, v00, v01, v11
+
+    def _combine(self, with_bias: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Generalised least-squares combination of the pads' states (module docstring)."""
+        x0, x1, c00, c01, c11 = self._combine_floats(with_bias)
+        return np.array([x0, x1]), np.array([[c00, c01], [c01, c11]])
 
     @property
     def x(self) -> np.ndarray:
@@ -350,20 +384,23 @@ class ObjectFilter:
     @property
     def estimate(self) -> ObjectEstimate:
         """The current :class:`ObjectEstimate`."""
-        x, C = self._combine(True)
-        trusted, why = self._trust(C)
-        return ObjectEstimate(
-            class_name=self.class_name,
-            tilt=float(x[0]),
-            axis_angle=float(self.axis_angle),
-            cog_offset=float(x[1]),
-            covariance=C,
-            n_frames=self.n_frames,
-            n_rejected=self.n_rejected,
-            trusted=trusted,
-            trust_reason=why,
-            rejections=tuple(self._rejections),
-            slipping=self._slipping,
+        x0, x1, c00, c01, c11 = self._combine_floats(True)
+        trusted, why = self._trust(c00, c11)
+        return fast_new(
+            ObjectEstimate,
+            {
+                "class_name": self.class_name,
+                "tilt": x0,
+                "axis_angle": float(self.axis_angle),
+                "cog_offset": x1,
+                "covariance": np.array([[c00, c01], [c01, c11]]),
+                "n_frames": self.n_frames,
+                "n_rejected": self.n_rejected,
+                "trusted": trusted,
+                "trust_reason": why,
+                "rejections": tuple(self._rejections),
+                "slipping": self._slipping,
+            },
         )
 
     def state_dict(self) -> dict[str, Any]:

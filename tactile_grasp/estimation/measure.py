@@ -1,7 +1,11 @@
 """One tactile frame -> one contact measurement: axis line, centre of pressure, shear wrench.
 
-This is the per-frame fast path of the estimator (~0.1–0.2 ms for a 16 × 16 pad, numpy on
-precomputed taxel grids; ``tactile-grasp bench --only estimation``). Pad frame and force convention of CONTRIBUTING.md:
+This is the per-frame fast path of the estimator. Its cost on a 16 × 16 pad is the
+per-call overhead of ~120 small numpy operations, so the pads of a pinch are measured
+together (:func:`measure_contacts`: every per-taxel operation acts on all frames,
+component-major (3, n) fields; per-shape tables and per-dead-mask fill weights are
+cached); ``tactile-grasp bench --only estimation`` times it. Pad frame and force
+convention of CONTRIBUTING.md:
 ``forces[r, c] = (fx, fy, fn)`` [N], ``(fx, fy)`` the traction the object applies to
 the pad, ``fn >= 0`` compressive; taxel centres at ``x = (c - (cols-1)/2)·pitch``,
 ``y = (r - (rows-1)/2)·pitch``.
@@ -73,7 +77,7 @@ Steps and their assumptions:
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -83,7 +87,7 @@ from .._checks import as_array, check_nonnegative, check_positive, check_range
 from ..exceptions import InputError
 from .errors import FrameRejectedError
 
-__all__ = ["Tare", "ContactMeasurement", "measure_contact", "forces_of"]
+__all__ = ["Tare", "ContactMeasurement", "measure_contact", "measure_contacts", "forces_of"]
 
 _MAD = 1.4826  # MAD -> standard deviation for Gaussian noise
 _ONES3 = np.ones(3)
@@ -211,10 +215,11 @@ class ContactMeasurement:
 
 
 class _Grid:
-    """Taxel coordinates of one pad geometry (cached)."""
+    """Taxel coordinates and per-shape tables of one pad geometry (cached)."""
 
     def __init__(self, rows: int, cols: int, pitch: float):
         self.rows, self.cols, self.pitch = rows, cols, pitch
+        n = rows * cols
         x = (np.arange(cols) - 0.5 * (cols - 1)) * pitch
         y = (np.arange(rows) - 0.5 * (rows - 1)) * pitch
         self.X, self.Y = np.meshgrid(x, y)
@@ -224,33 +229,19 @@ class _Grid:
         self.xy = np.stack([self.x, self.y])  # (2, n)
         # monomials 1, x, y, x², xy, y² (one matrix product gives all raw moments)
         self.mono = np.stack(
-            [
-                np.ones(rows * cols),
-                self.x,
-                self.y,
-                self.x * self.x,
-                self.x * self.y,
-                self.y * self.y,
-            ]
+            [np.ones(n), self.x, self.y, self.x * self.x, self.x * self.y, self.y * self.y]
         )
-        rr, cc = np.divmod(np.arange(rows * cols), cols)
-        # 4-neighbour indices of every taxel, rows*cols where there is none
-        n_all = rows * cols
-        idx = np.arange(n_all)
-        self.nbr = np.stack(
-            [
-                np.where(rr > 0, idx - cols, n_all),
-                np.where(rr < rows - 1, idx + cols, n_all),
-                np.where(cc > 0, idx - 1, n_all),
-                np.where(cc < cols - 1, idx + 1, n_all),
-            ],
-            axis=1,
-        )
+        self.mono_t = self.mono.T.copy()  # (n, 6)
+        self.mono3 = self.mono[:3].copy()  # 1, x, y
+        self.mono3_t = self.mono3.T.copy()  # (n, 3)
+        # 1, x, y, r²: any quadratic form c0 + c1·x + c2·y + c3·r² in one product
+        self.quad = np.stack([np.ones(n), self.x, self.y, self.r2])
+        rr, cc = np.divmod(np.arange(n), cols)
         ring = np.minimum(np.minimum(rr, rows - 1 - rr), np.minimum(cc, cols - 1 - cc))
         # relative uncertainty of a filled-in taxel: the rim (outer two rings) breaks the
         # along-axis invariance the filling relies on
         self.impute_rel = np.where(ring < 2, IMPUTE_REL_RIM, IMPUTE_REL)
-        self.n = rows * cols
+        self.n = n
         side = min(rows, cols) * pitch
         self.r_max = 0.44 * side  # 7 mm on a 16 mm pad
         self.r_min = 0.31 * side  # 5 mm
@@ -267,12 +258,12 @@ _GRIDS: dict[tuple[int, int, float], _Grid] = {}
 
 
 def _grid(rows: int, cols: int, pitch: float) -> _Grid:
-    key = (rows, cols, float(pitch))
+    key = (rows, cols, pitch)
     g = _GRIDS.get(key)
     if g is None:
         if len(_GRIDS) > 16:
             _GRIDS.clear()
-        g = _GRIDS[key] = _Grid(rows, cols, pitch)
+        g = _GRIDS[key] = _Grid(rows, cols, float(pitch))
     return g
 
 
@@ -284,7 +275,47 @@ def forces_of(frame: Any) -> np.ndarray:
     return f
 
 
-_IMPUTE_CACHE: dict[bytes, tuple] = {}
+def fast_new(cls: type, fields: dict[str, Any]) -> Any:
+    """An instance of the frozen dataclass ``cls`` from the dict of *all* its fields.
+
+    Skips the generated ``__init__`` (one ``object.__setattr__`` per field, ~4 µs for
+    :class:`ContactMeasurement`) on the per-frame hot path; the caller passes every
+    field (tests check the field sets).
+    """
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
+
+class _DeadMask:
+    """One sensor's dead-taxel (NaN) mask and what is derived from it (cached)."""
+
+    __slots__ = ("valid", "n_valid", "dead3", "key")
+
+    def __init__(self, nan_rows: np.ndarray):
+        n = nan_rows.size
+        self.valid = ~nan_rows
+        self.valid.setflags(write=False)
+        self.n_valid = int(np.count_nonzero(self.valid))
+        dead = np.flatnonzero(nan_rows)
+        self.dead3 = np.concatenate([dead, dead + n, dead + 2 * n])  # in a (3, n) field
+        self.key = self.valid.tobytes()
+
+
+_DEAD_MASKS: dict[bytes, _DeadMask] = {}
+
+
+def _dead_mask(nan_rows: np.ndarray) -> _DeadMask:
+    key = nan_rows.tobytes()
+    mk = _DEAD_MASKS.get(key)
+    if mk is None:
+        if len(_DEAD_MASKS) > 64:
+            _DEAD_MASKS.clear()
+        mk = _DEAD_MASKS[key] = _DeadMask(nan_rows)
+    return mk
+
+
+_IMPUTE_CACHE: dict[bytes, Any] = {}
 #: kernel width of the fill in |η| [pitch] (start; doubled while too few samples)
 IMPUTE_H = 0.16
 #: effective samples the fill asks for before it stops widening its kernel [-]
@@ -329,6 +360,48 @@ def _fill_weights(xi, eta, bad, good, pitch):
     return sol[:, 0, :] + sol[:, 1, :]
 
 
+class _Fill:
+    """Cached filling of one dead-taxel mask about one axis pose (:func:`_impute`).
+
+    Attributes: ``pose`` (angle, cx, cy, half-width) it was built for; ``bad``/``good``
+    taxel indices (``bad3``: flat in a (3, n) field); ``wmat_t`` (n, k) the transposed
+    linear smoother over all taxels (zero rows off the valid region); per filled taxel:
+    ``rel`` its relative uncertainty, ``rel2`` its square, ``xy1`` (3, k) rows
+    ``x, y, 1`` and ``torsion_coef`` (3, k) rows ``rel²·(y², x², 0)`` (variance of its
+    torsion per squared force component); ``taxel_lists`` their x, y and rel as lists.
+    """
+
+    __slots__ = (
+        "pose",
+        "bad",
+        "bad3",
+        "wmat_t",
+        "rel",
+        "rel2",
+        "xy1",
+        "torsion_coef",
+        "taxel_lists",
+    )
+
+    def __init__(self, pose, bad, good, wmat, g: _Grid):
+        self.pose = pose
+        self.bad = bad
+        # flat indices of the filled taxels in a (3, n) field, rows fx, fy, fn
+        self.bad3 = np.concatenate([bad, bad + g.n, bad + 2 * g.n])
+        # (n, k): the smoother over all taxels (zero rows off the valid region)
+        self.wmat_t = np.zeros((g.n, bad.size))
+        self.wmat_t[good] = wmat.T
+        rel = g.impute_rel[bad]
+        self.rel = rel
+        self.rel2 = rel * rel
+        xb, yb = g.x[bad], g.y[bad]
+        self.xy1 = np.stack([xb, yb, np.ones(bad.size)])  # (3, k)
+        self.torsion_coef = np.stack(
+            [self.rel2 * yb * yb, self.rel2 * xb * xb, np.zeros(bad.size)]
+        )  # (3, k)
+        self.taxel_lists = (xb.tolist(), yb.tolist(), rel.tolist())  # for _filled_terms
+
+
 def _impute(
     f: np.ndarray,
     valid: np.ndarray,
@@ -337,7 +410,7 @@ def _impute(
     pitch: float,
     key: tuple,
     loose: float = 1.0,
-) -> np.ndarray | None:
+) -> _Fill | None:
     """Fill invalid taxels of ``region`` in place from taxels at the same distance η.
 
     A prism's contact field is invariant along the axis up to the linear torsion part,
@@ -351,13 +424,13 @@ def _impute(
     cx, cy, half-width)``) and reused while the axis pose stays within 1.5° and half
     a pitch (``loose`` times that: the first, provisional fill before the refill about
     the refined axis reuses weights of a nearby pose).
-    ``f`` is the flattened (n, 3) field with zeros at invalid taxels; ``g`` the taxel
-    grid. Returns the filled taxel indices (None if none).
+    ``f`` is the (3, n) field (rows fx, fy, fn) with zeros at invalid taxels; ``g``
+    the taxel grid. Returns the :class:`_Fill` used (None if nothing was filled).
     """
     mask_key, angle, cx, cy, half = key
     hit = _IMPUTE_CACHE.get(mask_key)
     if hit is not None:
-        a0, cx0, cy0, h0 = hit[0]
+        a0, cx0, cy0, h0 = hit.pose
         da = abs((angle - a0 + 0.5 * math.pi) % math.pi - 0.5 * math.pi)
         if (
             da > 0.026 * loose
@@ -369,26 +442,18 @@ def _impute(
         bad = np.flatnonzero(~valid & region)
         good = np.flatnonzero(valid & region)
         if bad.size == 0 or good.size < 3:
-            hit = ((angle, cx, cy, half), bad[:0], good[:0], np.zeros((0, 0)))
+            hit = _Fill((angle, cx, cy, half), bad[:0], good[:0], np.zeros((0, 0)), g)
         else:
             xi, eta = _xi_eta(angle, cx, cy, g)
             wmat = _fill_weights(xi, eta, bad, good, pitch)
-            hit = ((angle, cx, cy, half), bad, good, wmat)
+            hit = _Fill((angle, cx, cy, half), bad, good, wmat, g)
         if len(_IMPUTE_CACHE) > 64:
             _IMPUTE_CACHE.clear()
         _IMPUTE_CACHE[mask_key] = hit
-    _, bad, good, wmat = hit
-    if bad.size == 0:
+    if hit.bad.size == 0:
         return None
-    f[bad] = wmat @ f[good]
-    return bad
-
-
-def _moments(w: np.ndarray, g: _Grid):
-    """Total, centroid and central second moments of the weights ``w`` (one product)."""
-    m0, mx, my, mxx, mxy, myy = g.mono @ w
-    cx, cy = mx / m0, my / m0
-    return m0, cx, cy, mxx / m0 - cx * cx, mxy / m0 - cx * cy, myy / m0 - cy * cy
+    f.reshape(-1).put(hit.bad3, f @ hit.wmat_t)
+    return hit
 
 
 def _fold(angle: float) -> float:
@@ -397,20 +462,24 @@ def _fold(angle: float) -> float:
     return 0.5 * math.pi if a <= -0.5 * math.pi + 1e-15 else a
 
 
-def _rough_axis(w0: np.ndarray, F2: np.ndarray, g: _Grid):
+def _rough_axis(mom: list, fn: np.ndarray, g: _Grid):
     """First pass: unwindowed principal axes of the thresholded load + disambiguation.
 
-    A clearly elongated contact (moment ratio > 4) lies along its major axis;
-    otherwise (a double line across a flute or valley can be wider than long) the axis
-    is the eigenvector along which the pressure varies least (smaller
-    directional-gradient energy, central differences).
+    ``mom``: raw moments ``Σ w·(1, x, y, x², xy, y²)`` of the thresholded load, ``fn``
+    the (flat) normal force. A clearly elongated contact (moment ratio > 4) lies along
+    its major axis; otherwise (a double line across a flute or valley can be wider
+    than long) the axis is the eigenvector along which the pressure varies least
+    (smaller directional-gradient energy, central differences).
     """
-    W, cx, cy, sxx, sxy, syy = _moments(w0, g)
+    m0, mx, my, mxx, mxy, myy = mom
+    cx, cy = mx / m0, my / m0
+    sxx, sxy, syy = mxx / m0 - cx * cx, mxy / m0 - cx * cy, myy / m0 - cy * cy
     th = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
     half = math.hypot(0.5 * (sxx - syy), sxy)
     mean = 0.5 * (sxx + syy)
     if mean - half > 0.0 and (mean + half) > 4.0 * (mean - half):
         return _fold(th), cx, cy  # clearly elongated: a single line contact
+    F2 = fn.reshape(g.rows, g.cols)
     gx = F2[:, 2:] - F2[:, :-2]
     gy = F2[2:, :] - F2[:-2, :]
     exx = float(np.vdot(gx, gx))
@@ -422,26 +491,66 @@ def _rough_axis(w0: np.ndarray, F2: np.ndarray, g: _Grid):
     return _fold(th if e1 <= e2 else th + 0.5 * math.pi), cx, cy
 
 
-def _strip(angle: float, cx: float, cy: float, w0: np.ndarray, g: _Grid):
-    """Taxels within the thresholded contact's half-width + a margin of the axis line.
+def _axis_frames(angles: list, cxs: list, cys: list, g: _Grid) -> np.ndarray:
+    """(A, 2, n): each taxel's ``(ξ, η)`` along and across each frame's axis line [m].
 
-    Only thresholded taxels with a thresholded 4-neighbour count for the half-width
-    (an isolated taxel above the threshold is a noise spike, not contact).
-    Returns ``(strip mask, |η|, half-width)`` with ``η`` the signed distance from the
-    axis line through ``(cx, cy)`` [m].
+    One product of the taxel monomials ``(1, x, y)`` with each frame's rotation.
     """
-    ca, sa = math.cos(angle), math.sin(angle)
-    ae = np.abs(ca * g.y - sa * g.x - (ca * cy - sa * cx))
-    on = _supported(w0 > 0, g)
-    half = float(ae[on].max())
-    return ae <= half + STRIP_MARGIN * g.pitch, ae, half
+    coef = []
+    for a, cx, cy in zip(angles, cxs, cys):
+        ca, sa = math.cos(a), math.sin(a)
+        coef.append([[-(ca * cx + sa * cy), ca, sa], [-(ca * cy - sa * cx), -sa, ca]])
+    return np.array(coef) @ g.mono3
 
 
-def _supported(mask: np.ndarray, g: _Grid) -> np.ndarray:
-    """Taxels of ``mask`` (flat) with at least one 4-neighbour in it (all if none)."""
-    ext = np.append(mask, False)  # index n: "no neighbour"
-    on = mask & ext[g.nbr].any(axis=1)
-    return on if on.any() else mask
+def _supported_batch(mask: np.ndarray, g: _Grid) -> np.ndarray:
+    """(A, n) taxels of each row of ``mask`` with a 4-neighbour in it (the row if none)."""
+    A = mask.shape[0]
+    M = mask.reshape(A, g.rows, g.cols)
+    B = np.zeros((A, g.rows + 2, g.cols + 2), dtype=bool)
+    B[:, 1:-1, 1:-1] = M
+    nb = B[:, :-2, 1:-1] | B[:, 2:, 1:-1]
+    nb |= B[:, 1:-1, :-2]
+    nb |= B[:, 1:-1, 2:]
+    nb &= M
+    on = nb.reshape(A, g.n)
+    has = on.any(axis=1)
+    if not has.all():
+        for j in np.flatnonzero(~has).tolist():
+            on[j] = mask[j]
+    return on
+
+
+def _window_batch(g: _Grid, cxs: list, cys: list, Rs: list) -> np.ndarray:
+    """(A, n) moment windows ``max(1 - |r - c|²/R², 0)²`` about each ``c = (cx, cy)``."""
+    coef = []
+    for cx, cy, R in zip(cxs, cys, Rs):
+        inv_r2 = 1.0 / (R * R)
+        coef.append(
+            [1.0 - (cx * cx + cy * cy) * inv_r2, 2.0 * cx * inv_r2, 2.0 * cy * inv_r2, -inv_r2]
+        )
+    win = np.array(coef) @ g.quad
+    np.maximum(win, 0.0, out=win)
+    win *= win
+    return win
+
+
+def _axis_from_moments(mom: list, guess: float):
+    """Windowed pass: axis from the raw moments of the windowed load (None: no load).
+
+    Returns ``(angle, cx, cy, W, λ1 - λ2)``; of the two principal axes the one closer
+    to ``guess``.
+    """
+    W, mx, my, mxx, mxy, myy = mom
+    if not W > 0.0:
+        return None
+    cx, cy = mx / W, my / W
+    sxx, sxy, syy = mxx / W - cx * cx, mxy / W - cx * cy, myy / W - cy * cy
+    th = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+    lam = max(2.0 * math.hypot(0.5 * (sxx - syy), sxy), 1e-30)
+    if abs(math.cos(th - guess)) < abs(math.sin(th - guess)):
+        th += 0.5 * math.pi
+    return _fold(th), cx, cy, W, lam
 
 
 def _xi_eta(angle: float, cx: float, cy: float, g: _Grid):
@@ -467,31 +576,29 @@ def _gradient_axis(w, win, valid, rows, cols):
         V = valid.reshape(rows, cols)
         ok = V[1:-1, 2:] & V[1:-1, :-2] & V[2:, 1:-1] & V[:-2, 1:-1]
         Wn = Wn * ok
-    jxx = float(np.vdot(Wn * gx, gx))
+    wgx = Wn * gx
+    jxx = float(np.vdot(wgx, gx))
     jyy = float(np.vdot(Wn * gy, gy))
-    jxy = float(np.vdot(Wn * gx, gy))
+    jxy = float(np.vdot(wgx, gy))
     th = 0.5 * math.atan2(2.0 * jxy, jxx - jyy) + 0.5 * math.pi
     return _fold(th)
 
 
-def _windowed_axis(w: np.ndarray, g: _Grid, cx: float, cy: float, R: float, guess: float):
-    """Second pass: moments under the window ``(1 - r²/R²)²`` centred on the contact.
+def _noise_from_frame(fx, fy, fn) -> np.ndarray:
+    """(3,) white-noise std (fx, fy, fn) [N] estimated from one frame (no tare).
 
-    The window is centred on the first-pass centroid, which lies on the axis line up
-    to the clipping asymmetry. Returns ``(angle, cx, cy, window, W, λ1 - λ2)``.
+    Pure-noise taxels read fn symmetric about 0; contact taxels read fn > 0, so the
+    negative readings are noise only: ``E[fn² | fn < 0] = σ_n²``; the shear noise is
+    the MAD of the off-contact shear.
     """
-    inv_r2 = 1.0 / (R * R)
-    win = 1.0 - (g.r2 - 2.0 * cx * g.x - 2.0 * cy * g.y + (cx * cx + cy * cy)) * inv_r2
-    np.maximum(win, 0.0, out=win)
-    win *= win
-    W, cx, cy, sxx, sxy, syy = _moments(w * win, g)
-    if not W > 0.0:
-        raise FrameRejectedError("no contact inside the moment window")
-    th = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
-    lam = max(2.0 * math.hypot(0.5 * (sxx - syy), sxy), 1e-30)
-    if abs(math.cos(th - guess)) < abs(math.sin(th - guess)):
-        th += 0.5 * math.pi
-    return _fold(th), cx, cy, win, W, lam
+    neg = fn[fn < 0.0]
+    sn = float(np.sqrt(np.mean(neg * neg))) if neg.size >= 8 else 0.0
+    off = fn < 3.0 * sn
+    if np.count_nonzero(off) >= 8 and sn > 0.0:
+        st = _MAD * float(np.median(np.abs(np.concatenate([fx[off], fy[off]]))))
+    else:
+        st = sn
+    return np.array([st, st, sn])
 
 
 def measure_contact(
@@ -530,193 +637,434 @@ def measure_contact(
     Raises:
         FrameRejectedError: dropped/mostly-NaN frame, or no contact.
     """
-    forces = forces_of(frame)
-    pad = getattr(frame, "pad", None)
-    if pad is not None:
-        pitch = pad.pitch
-    elif pitch is None:
-        raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
+    out = measure_contacts(
+        [frame],
+        [tare],
+        pitch=pitch,
+        noise_std=noise_std,
+        crosstalk=crosstalk,
+        threshold=threshold,
+        window_radius=window_radius,
+        min_valid_fraction=min_valid_fraction,
+    )[0]
+    if isinstance(out, FrameRejectedError):
+        raise out
+    return out
+
+
+def measure_contacts(
+    frames: Sequence[Any],
+    tares: Sequence[Tare | None] | None = None,
+    *,
+    pitch: float | None = None,
+    noise_std: Any = None,
+    crosstalk: float = 0.0,
+    threshold: float | None = None,
+    window_radius: float | None = None,
+    min_valid_fraction: float = 0.5,
+) -> list[ContactMeasurement | FrameRejectedError]:
+    """:func:`measure_contact` of several frames at once (the pads of a pinch).
+
+    Frames of one pad geometry (and all tared or none) are processed together, each
+    numpy operation acting on all of them (the per-frame cost on a 16 × 16 pad is
+    dominated by the per-call overhead of numpy); each result equals
+    :func:`measure_contact` of that frame alone (up to floating-point rounding).
+
+    Args:
+        frames: ``TactileFrame`` s or (rows, cols, 3) force arrays [N] (then ``pitch``).
+        tares: one :class:`Tare` or None per frame (None: no tares).
+        pitch, noise_std, crosstalk, threshold, window_radius, min_valid_fraction: as
+            for :func:`measure_contact`, shared by all frames.
+
+    Returns:
+        One entry per frame: its :class:`ContactMeasurement`, or the
+        :class:`~tactile_grasp.estimation.errors.FrameRejectedError` that rejects it.
+    """
+    frames = list(frames)
+    P = len(frames)
+    if tares is None:
+        tares = [None] * P
     else:
-        pitch = check_positive("pitch", pitch, "m")
-    rows, cols, _ = forces.shape
-    g = _grid(rows, cols, pitch)
-    if crosstalk:
-        crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)
-    f = forces
-    if tare is not None:
-        if tare.offset.shape != forces.shape:
-            raise InputError("tare", tare.offset.shape, f"a tare of shape {forces.shape}")
-        f = f - tare.offset
-    f = f.reshape(-1, 3)
-    nan_rows = np.isnan(f @ _ONES3)  # NaN propagates through the sum of the axes
-    n_imputed = 0
-    if nan_rows.any():
-        valid = ~nan_rows
-        n_valid = int(valid.sum())
-        if n_valid < min_valid_fraction * g.n:
-            raise FrameRejectedError(
-                f"dropped frame: {g.n - n_valid} of {g.n} taxels NaN "
-                f"(needs >= {min_valid_fraction:.0%} valid)"
-            )
-        n_imputed = g.n - n_valid
-        f = np.where(valid[:, None], f, 0.0)
-    else:
-        valid = None
-        n_valid = g.n
-    if not np.isfinite(f).all():
-        raise InputError("frame", "<inf values>", "finite readings or NaN")
-    fx = f[:, 0]
-    fy = f[:, 1]
-    fn = f[:, 2]
-    # noise level
-    if noise_std is not None:
-        sig = np.broadcast_to(as_array("noise_std", noise_std), (3,)).astype(float)
-        if np.any(sig < 0):
-            raise InputError("noise_std", noise_std, "standard deviations >= 0 in N")
-    elif tare is not None:
-        sig = tare.noise_std
-    else:
-        # pure-noise taxels read fn symmetric about 0; contact taxels read fn > 0, so
-        # the negative readings are noise only: E[fn² | fn < 0] = σ_n²
-        neg = fn[fn < 0.0]
-        sn = float(np.sqrt(np.mean(neg * neg))) if neg.size >= 8 else 0.0
-        off = fn < 3.0 * sn
-        if np.count_nonzero(off) >= 8 and sn > 0.0:
-            st = _MAD * float(np.median(np.abs(np.concatenate([fx[off], fy[off]]))))
+        tares = list(tares)
+        if len(tares) != P:
+            raise InputError("tares", len(tares), f"{P} tares (one per frame) or None")
+    if P == 0:
+        return []
+    forces_l = []
+    pitches = []
+    p_arg = None
+    for fr in frames:
+        forces_l.append(forces_of(fr))
+        pad = getattr(fr, "pad", None)
+        if pad is not None:
+            pitches.append(pad.pitch)
+        elif pitch is None:
+            raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
         else:
-            st = sn
-        sig = np.array([st, st, sn])
-    sig_t = math.sqrt(0.5 * (sig[0] ** 2 + sig[1] ** 2))
-    sig_n = float(sig[2])
-    if threshold is None:
-        thr = max(3.0 * sig_n, 0.15 * float(fn.max()))
+            if p_arg is None:
+                p_arg = check_positive("pitch", pitch, "m")
+            pitches.append(p_arg)
+    kw = {
+        "noise_std": noise_std,
+        "crosstalk": crosstalk,
+        "threshold": threshold,
+        "window_radius": window_radius,
+        "min_valid_fraction": min_valid_fraction,
+    }
+    shape = forces_l[0].shape
+    tared = tares[0] is not None
+    if P > 1 and not all(
+        fo.shape == shape and p_ == pitches[0] and (t is not None) == tared
+        for fo, p_, t in zip(forces_l, pitches, tares)
+    ):
+        # mixed geometries: one by one
+        out = []
+        for fo, p_, t in zip(forces_l, pitches, tares):
+            out += _measure_batch([fo], [t], [getattr(fr, "timestamp", 0.0)], p_, **kw)
+        return out
+    stamps = [getattr(fr, "timestamp", 0.0) for fr in frames]
+    return _measure_batch(forces_l, tares, stamps, pitches[0], **kw)
+
+
+def _measure_batch(
+    forces_l: list,
+    tares: list,
+    stamps: list,
+    pitch: float,
+    *,
+    noise_std: Any,
+    crosstalk: float,
+    threshold: float | None,
+    window_radius: float | None,
+    min_valid_fraction: float,
+) -> list[ContactMeasurement | FrameRejectedError]:
+    """The steps of the module docstring for frames of one geometry, all tared or none.
+
+    The forces are held component-major, ``F[j] = (fx, fy, fn)`` as (3, n) rows, and
+    every per-taxel operation acts on the (A, n) arrays of the A frames of the batch;
+    the per-frame scalars are Python lists. A frame rejected on the way is taken out
+    by measuring the remaining ones again (a frame's result does not depend on the
+    others; fill weights computed meanwhile stay cached).
+    """
+    P = len(forces_l)
+    shape = forces_l[0].shape
+    rows, cols, _ = shape
+    g = _grid(rows, cols, pitch)
+    n = g.n
+    if crosstalk and not (type(crosstalk) is float and 0.0 <= crosstalk <= 0.2):
+        crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)
+    tared = tares[0] is not None
+    F = np.empty((P, 3, n))
+    for j in range(P):
+        fo = forces_l[j]
+        if fo.shape != shape:  # pragma: no cover - measure_contacts groups by shape
+            raise InputError("frames", fo.shape, f"frames of one shape {shape}")
+        if tared:
+            off = tares[j].offset
+            if off.shape != shape:
+                raise InputError("tare", off.shape, f"a tare of shape {shape}")
+            np.subtract(fo.reshape(n, 3).T, off.reshape(n, 3).T, out=F[j])
+        else:
+            F[j] = fo.reshape(n, 3).T
+    if noise_std is not None:
+        sig_given = np.broadcast_to(as_array("noise_std", noise_std), (3,)).astype(float)
+        if np.any(sig_given < 0):
+            raise InputError("noise_std", noise_std, "standard deviations >= 0 in N")
     else:
-        thr = check_nonnegative("threshold", threshold, "N")
+        sig_given = None
+    if threshold is not None:
+        threshold = check_nonnegative("threshold", threshold, "N")
     if window_radius is not None:
         window_radius = check_positive("window_radius", window_radius, "m")
-    w0 = np.where(fn > thr, fn, 0.0)
-    if np.count_nonzero(w0) < 3:
-        raise FrameRejectedError(
-            f"no contact: fewer than 3 taxels above {thr:.3g} N (max {float(fn.max()):.3g} N)"
-        )
-    # pass 1: rough axis, strip, dead-taxel filling
-    angle, cx, cy = _rough_axis(w0, fn.reshape(rows, cols), g)
-    strip, _, half = _strip(angle, cx, cy, w0, g)
-    filled = None
-    if n_imputed:
-        # the filling weights depend on the geometry only: cached per dead-taxel mask
-        # and reused while the axis pose stays within 1.5° and 0.5 mm (a hold)
-        key = (valid.tobytes(), angle, cx, cy, half)
-        filled = _impute(f, valid, g, strip, pitch, key, loose=4.0 if REFILL else 1.0)
-        w0 = np.where(fn > thr, fn, 0.0)
+
+    def again(rejected: dict) -> list:
+        """Results with the frames ``rejected`` (index -> error) taken out."""
+        keep = [i for i in range(P) if i not in rejected]
+        rest = []
+        if keep:
+            rest = _measure_batch(
+                [forces_l[i] for i in keep],
+                [tares[i] for i in keep],
+                [stamps[i] for i in keep],
+                pitch,
+                noise_std=noise_std,
+                crosstalk=crosstalk,
+                threshold=threshold,
+                window_radius=window_radius,
+                min_valid_fraction=min_valid_fraction,
+            )
+        res = [rejected.get(i) for i in range(P)]
+        for i, r in zip(keep, rest):
+            res[i] = r
+        return res
+
+    # dead (NaN) taxels: zeroed now, filled from the contact's symmetry below
+    valid_l: list = [None] * P
+    vkey_l: list = [b""] * P
+    n_valid_l = [n] * P
+    rejected: dict = {}
+    S = np.add.reduce(F, axis=1)  # (A, n) fx + fy + fn: NaN where any axis is
+    if not math.isfinite(float(np.add.reduce(S, None))):
+        nan_rows = np.isnan(S)
+        for j, any_nan in enumerate(nan_rows.any(axis=1).tolist()):
+            if not any_nan:
+                continue
+            mk = _dead_mask(nan_rows[j])
+            if mk.n_valid < min_valid_fraction * n:
+                rejected[j] = FrameRejectedError(
+                    f"dropped frame: {n - mk.n_valid} of {n} taxels NaN "
+                    f"(needs >= {min_valid_fraction:.0%} valid)"
+                )
+                F[j] = 0.0
+                continue
+            F[j].reshape(-1).put(mk.dead3, 0.0)
+            valid_l[j], n_valid_l[j], vkey_l[j] = mk.valid, mk.n_valid, mk.key
+        if not math.isfinite(float(np.add.reduce(F, None))) and not np.isfinite(F).all():
+            raise InputError("frame", "<inf values>", "finite readings or NaN")
+    if rejected:
+        return again(rejected)
+    fn = F[:, 2]
+    # noise level
+    sig_l, sig_t_l, sig_n_l = [], [], []
+    for j in range(P):
+        if sig_given is not None:
+            sg = sig_given
+        elif tared:
+            sg = tares[j].noise_std
+        else:
+            sg = _noise_from_frame(F[j, 0], F[j, 1], F[j, 2])
+        s_x, s_y, s_n = sg.tolist()
+        sig_l.append(sg)
+        sig_t_l.append(math.sqrt(0.5 * (s_x * s_x + s_y * s_y)))
+        sig_n_l.append(s_n)
+    fmax_l = np.maximum.reduce(fn, axis=1).tolist()
+    if threshold is None:
+        thr_l = [max(3.0 * sn, 0.15 * fm) for sn, fm in zip(sig_n_l, fmax_l)]
+    else:
+        thr_l = [threshold] * P
+    thr_c = np.array(thr_l)[:, None]
+    above = fn > thr_c
+    for j, c in enumerate(np.add.reduce(above, axis=1).tolist()):
+        if c < 3:
+            rejected[j] = FrameRejectedError(
+                f"no contact: fewer than 3 taxels above {thr_l[j]:.3g} N (max {fmax_l[j]:.3g} N)"
+            )
+    if rejected:
+        return again(rejected)
+    w0 = np.where(above, fn, 0.0)
+    # pass 1: rough axis, strip (thresholded half-width + margin), dead-taxel filling
+    ang_l, cx_l, cy_l = [], [], []
+    for j, mom in enumerate((w0 @ g.mono_t).tolist()):
+        a_, cx_, cy_ = _rough_axis(mom, fn[j], g)
+        ang_l.append(a_)
+        cx_l.append(cx_)
+        cy_l.append(cy_)
+    on = _supported_batch(above, g)
+    ae = np.abs(_axis_frames(ang_l, cx_l, cy_l, g)[:, 1])
+    half_l = np.maximum.reduce(ae * on, axis=1).tolist()
+    strip = ae <= (np.array(half_l) + STRIP_MARGIN * pitch)[:, None]
+    filled_l: list = [None] * P
+    for j in range(P):
+        if valid_l[j] is not None:
+            # the filling weights depend on the geometry only: cached per dead-taxel
+            # mask and reused while the axis pose stays within 1.5° and 0.5 mm (a hold)
+            key = (vkey_l[j], ang_l[j], cx_l[j], cy_l[j], half_l[j])
+            filled_l[j] = _impute(F[j], valid_l[j], g, strip[j], pitch, key, 4.0)
     # pass 2: windowed moments of every strip taxel (no threshold)
-    R = g.radius_for(half) if window_radius is None else window_radius
+    R_l = [g.radius_for(h) if window_radius is None else window_radius for h in half_l]
     w = np.where(strip, np.maximum(fn, 0.0), 0.0)
-    if half >= AXIS_GRADIENT_HALF * pitch:
-        # a wide contact (a double line across a flute) has nearly equal moments:
-        # the pressure gradients pick which principal axis is the tool's
-        R0 = g.radius_for(half)
-        win0 = np.maximum(1.0 - ((g.x - cx) ** 2 + (g.y - cy) ** 2) / (R0 * R0), 0.0) ** 2
-        angle = _gradient_axis(w, win0, valid, rows, cols)
-    angle, cx, cy, win, W, lam = _windowed_axis(w, g, cx, cy, R, angle)
-    if filled is not None and REFILL:
+    win = _window_batch(g, cx_l, cy_l, R_l)
+    for j in range(P):
+        if half_l[j] >= AXIS_GRADIENT_HALF * pitch:
+            # a wide contact (a double line across a flute) has nearly equal moments:
+            # the pressure gradients pick which principal axis is the tool's
+            R0 = g.radius_for(half_l[j])
+            win0 = win[j] if R0 == R_l[j] else _window_batch(g, [cx_l[j]], [cy_l[j]], [R0])[0]
+            ang_l[j] = _gradient_axis(w[j], win0, valid_l[j], rows, cols)
+    W_l, lam_l = [0.0] * P, [0.0] * P
+    for j, mom in enumerate(((w * win) @ g.mono_t).tolist()):
+        r = _axis_from_moments(mom, ang_l[j])
+        if r is None:
+            rejected[j] = FrameRejectedError("no contact inside the moment window")
+            continue
+        ang_l[j], cx_l[j], cy_l[j], W_l[j], lam_l[j] = r
+    if rejected:
+        return again(rejected)
+    refill = [j for j in range(P) if filled_l[j] is not None] if REFILL else []
+    if refill:
         # fill again about the refined axis (the rough one can be off, even by 90° for
         # a wide contact) and refine the axis once more
-        f[filled] = 0.0
-        key = (valid.tobytes() + b"2", angle, cx, cy, half)
-        filled = _impute(f, valid, g, strip, pitch, key)
-        w0 = np.where(fn > thr, fn, 0.0)
+        for j in refill:
+            Fj = F[j]
+            Fj.reshape(-1).put(filled_l[j].bad3, 0.0)
+            key = (vkey_l[j] + b"2", ang_l[j], cx_l[j], cy_l[j], half_l[j])
+            filled_l[j] = _impute(Fj, valid_l[j], g, strip[j], pitch, key)
         w = np.where(strip, np.maximum(fn, 0.0), 0.0)
-        angle, cx, cy, win, W, lam = _windowed_axis(w, g, cx, cy, R, angle)
-    xi, eta = _xi_eta(angle, cx, cy, g)
+        win2 = _window_batch(g, cx_l, cy_l, R_l)
+        moms = ((w * win2) @ g.mono_t).tolist()
+        for j in refill:
+            r = _axis_from_moments(moms[j], ang_l[j])
+            if r is None:
+                rejected[j] = FrameRejectedError("no contact inside the moment window")
+                continue
+            ang_l[j], cx_l[j], cy_l[j], W_l[j], lam_l[j] = r
+            win[j] = win2[j]
+        if rejected:
+            return again(rejected)
+    # the strip about the refined axis: half-width of the (filled) thresholded contact
+    ca_l = [math.cos(a_) for a_ in ang_l]
+    sa_l = [math.sin(a_) for a_ in ang_l]
+    xe = _axis_frames(ang_l, cx_l, cy_l, g)
+    xi = xe[:, 0]
+    eta = xe[:, 1]
     ae = np.abs(eta)
-    sel = _supported(w0 > 0, g) & strip
-    if not sel.any():
-        sel = (w0 > 0) & strip
-    strip &= ae <= float(ae[sel].max(initial=0.0)) + STRIP_MARGIN * pitch
+    if any(fl is not None for fl in filled_l):
+        # filled taxels may have joined the thresholded contact (they read 0 before)
+        above = fn > thr_c
+        on = _supported_batch(above, g)
+    sel = on & strip
+    has = sel.any(axis=1)
+    if not has.all():
+        for j in np.flatnonzero(~has).tolist():
+            sel[j] = above[j] & strip[j]
+    hm = np.maximum.reduce(ae * sel, axis=1)
+    hm += STRIP_MARGIN * pitch
+    strip &= ae <= hm[:, None]
     # axis-angle noise through the windowed moments
-    wxe = win * xi * eta * strip
-    axis_std = sig_n * math.sqrt(float(wxe @ wxe)) / (W * lam)
-    axis_bias_std = 0.0
-    if filled is not None:
-        # a filled taxel's normal force is uncertain by IMPUTE_REL (its rim value 100 %)
-        fb = wxe[filled] * g.impute_rel[filled] * np.maximum(f[filled, 2], 0.0)
-        axis_bias_std = math.sqrt(float(fb @ fb)) / (W * lam)
-    # shear wrench over the strip
+    wxe = win * xi
+    wxe *= eta
+    wxe *= strip
+    wxe2_l = np.add.reduce(wxe * wxe, axis=1).tolist()
+    # shear wrench over the strip: one product gives Σ f, Σ x·f, Σ y·f
     scale = 1.0 / (1.0 + 4.0 * crosstalk)
-    st = strip[:, None] * f  # (n, 3) strip forces
-    sx = st[:, 0]
-    sy = st[:, 1]
-    Fx, Fy = st[:, :2].sum(axis=0) * scale
-    Mo = float(g.x @ sy - g.y @ sx) * scale
-    fn_s = np.maximum(st[:, 2], 0.0)
-    Fn = float(fn_s.sum())
-    copx, copy = (g.xy @ fn_s) / Fn
-    Mc = Mo - (copx * Fy - copy * Fx)
-    n_strip = int(np.count_nonzero(strip))
-    r2_strip = float(g.r2 @ strip)
-    var_M = sig_t * sig_t * r2_strip
-    var_B = 0.0 if tare is None else var_M / tare.n_frames
-    if filled is not None:
-        # a filled taxel is uncertain by IMPUTE_REL of its (large, conforming) shear
-        fb = f[filled]
-        var_B += float(
-            np.sum(
-                g.impute_rel[filled] ** 2
-                * ((g.x[filled] * fb[:, 1]) ** 2 + (g.y[filled] * fb[:, 0]) ** 2)
+    shear = F[:, :2] * strip[:, None, :]  # (A, 2, n) strip shear
+    fn_s = w * strip  # compressive normal force of the strip
+    sh_l = (shear @ g.mono3_t).tolist()  # (A, 2, 3)
+    pn_l = (fn_s @ g.mono3_t).tolist()  # (A, 3)
+    sm_l = (strip @ g.mono_t).tolist()  # (A, 6)
+    cop_l = [(pn[1] / pn[0], pn[2] / pn[0]) for pn in pn_l]
+    # torsion capacity Σ fn·|r - cop|
+    d2 = np.array([[cx * cx + cy * cy, -2.0 * cx, -2.0 * cy, 1.0] for cx, cy in cop_l]) @ g.quad
+    np.maximum(d2, 0.0, out=d2)
+    np.sqrt(d2, out=d2)
+    d2 *= fn_s
+    cap_l = np.add.reduce(d2, axis=1).tolist()
+    shear_t = shear.transpose(0, 2, 1).copy()  # (A, n, 2): the fields, pixel-major
+    res = []
+    for j in range(P):
+        t = tares[j]
+        ca, sa, cx, cy = ca_l[j], sa_l[j], cx_l[j], cy_l[j]
+        sig_t = sig_t_l[j]
+        inv_wl = 1.0 / (W_l[j] * lam_l[j])
+        axis_std = sig_n_l[j] * math.sqrt(wxe2_l[j]) * inv_wl
+        axis_bias_std = 0.0
+        (Fx, mxx_, myx), (Fy, mxy_, _) = sh_l[j]
+        Fn = pn_l[j][0]
+        Fx *= scale
+        Fy *= scale
+        Mo = (mxy_ - myx) * scale
+        copx, copy = cop_l[j]
+        Mc = Mo - (copx * Fy - copy * Fx)
+        n_s, sx_s, sy_s, sxx_s, _, syy_s = sm_l[j]
+        n_strip = int(n_s)
+        r2_strip = sxx_s + syy_s
+        var_M = sig_t * sig_t * r2_strip
+        var_B = 0.0 if t is None else var_M / t.n_frames
+        xi_p = 0.0
+        var_P = 0.0
+        filled = filled_l[j]
+        if filled is not None:
+            axis_bias_std, var_B_f, xi_p, var_P = _filled_terms(
+                filled, F[j], wxe[j], strip[j], ca, sa, cx, cy, sig_t * sig_t * n_strip
+            )
+            axis_bias_std *= inv_wl
+            var_B += var_B_f
+        sig_M = math.sqrt(var_M) * scale
+        sig_B = math.sqrt(var_B) * scale
+        inflate = 1.0 if t is None else math.sqrt(1.0 + 1.0 / t.n_frames)
+        sig_F = sig_t * math.sqrt(n_strip) * inflate * scale
+        px, py = cx + xi_p * ca, cy + xi_p * sa
+        Mp = Mo - (px * Fy - py * Fx)
+        # white noise of Σ (r - p) × f over the strip: σ²·Σ |r_i - p|²
+        rp2 = r2_strip - 2.0 * (px * sx_s + py * sy_s) + n_strip * (px * px + py * py)
+        var_Mp = sig_t * sig_t * max(rp2, 0.0)
+        var_P += 0.0 if t is None else var_Mp / t.n_frames
+        res.append(
+            fast_new(
+                ContactMeasurement,
+                {
+                    "axis_angle": ang_l[j],
+                    "axis_std": axis_std,
+                    "centre_of_pressure": np.array([copx, copy]),
+                    "normal_force": Fn,
+                    "shear_force": np.array([Fx, Fy]),
+                    "shear_force_std": sig_F,
+                    "torsion_origin": Mo,
+                    "torsion": Mc,
+                    "torsion_std": sig_M,
+                    "torsion_bias_std": sig_B,
+                    "torsion_capacity": cap_l[j],
+                    "n_strip": n_strip,
+                    "n_imputed": n - n_valid_l[j],
+                    "valid_fraction": n_valid_l[j] / n,
+                    "noise_std": sig_l[j],
+                    "shear_field": shear_t[j].reshape(rows, cols, 2),
+                    "strip": strip[j].reshape(rows, cols),
+                    "timestamp": float(stamps[j]),
+                    "axis_bias_std": axis_bias_std,
+                    "pivot": np.array([px, py]),
+                    "pivot_torsion": Mp,
+                    "pivot_torsion_std": math.sqrt(var_Mp) * scale,
+                    "pivot_torsion_bias_std": math.sqrt(var_P) * scale,
+                },
             )
         )
-    sig_M = math.sqrt(var_M) * scale
-    sig_B = math.sqrt(var_B) * scale
-    inflate = 1.0 if tare is None else math.sqrt(1.0 + 1.0 / tare.n_frames)
-    sig_F = sig_t * math.sqrt(n_strip) * inflate * scale
-    cap = float(fn_s @ np.hypot(g.x - copx, g.y - copy))
+    return res
+
+
+def _filled_terms(filled: _Fill, F, wxe, strip, ca, sa, cx, cy, shrink_n):
+    """Uncertainty terms of the filled-in taxels of one frame (module docstring 5, 6).
+
+    ``F`` is the frame's (3, n) field, ``wxe`` the windowed ``w·ξ·η`` of its strip.
+    Returns ``(√Σ (w ξ η · rel · fn)²`` (times ``1/(W λ)``: the static axis error),
+    the static torsion variance ``Σ rel²·((x fy)² + (y fx)²)``, the pivot's ``ξ_p``,
+    the pivot torsion's static variance from the filled taxels). ``shrink_n`` is σ²·N.
+    A plain loop: a frame has a handful of filled taxels, fewer than numpy calls.
+    """
+    bad = filled.bad
+    fxs, fys, fns = F[:, bad].tolist()
+    wxes = wxe.take(bad).tolist()
+    ins = strip.take(bad).tolist()
+    xs, ys, rels = filled.taxel_lists
+    ax2 = var_b = 0.0
+    sw = swx = 0.0
+    rows = []
+    c0 = ca * cx + sa * cy
+    c1 = ca * cy - sa * cx
+    for fx, fy, fz, we, inside, x, y, rel in zip(fxs, fys, fns, wxes, ins, xs, ys, rels):
+        r2 = rel * rel
+        # a filled taxel's normal force is uncertain by IMPUTE_REL (its rim value 100 %)
+        b = we * rel * (fz if fz > 0.0 else 0.0)
+        ax2 += b * b
+        # ... and its (large, conforming) shear, with the lever of its position
+        var_b += r2 * (y * y) * (fx * fx) + r2 * (x * x) * (fy * fy)
+        if inside:
+            f_xi = ca * fx + sa * fy
+            f_eta = ca * fy - sa * fx
+            xi = ca * x + sa * y - c0
+            eta = ca * y - sa * x - c1
+            wb = r2 * f_eta * f_eta + 1e-30
+            sw += wb
+            swx += wb * xi
+            rows.append((r2, f_xi * f_xi, f_eta * f_eta, xi, eta))
+    if not rows:
+        return math.sqrt(ax2), var_b, 0.0, 0.0
     # pivot on the axis line where the filled taxels' across-axis shear has no lever
-    ca, sa = math.cos(angle), math.sin(angle)
-    xi_p = 0.0
-    var_P = 0.0
-    if filled is not None:
-        fi = filled[strip[filled]]
-        if fi.size:
-            fb = f[fi]
-            f_xi = ca * fb[:, 0] + sa * fb[:, 1]
-            f_eta = ca * fb[:, 1] - sa * fb[:, 0]
-            rel2 = g.impute_rel[fi] ** 2
-            wb = rel2 * f_eta * f_eta + 1e-30
-            # shrunk towards the centre by the white noise a far pivot adds over a
-            # hold of PIVOT_FRAMES frames (σ²·N·ξ̄² per frame)
-            shrink = sig_t * sig_t * int(np.count_nonzero(strip)) / PIVOT_FRAMES
-            xi_p = float(wb @ xi[fi]) / (float(wb.sum()) + shrink)
-            var_P = float(np.sum(rel2 * (((xi[fi] - xi_p) * f_eta) ** 2 + (eta[fi] * f_xi) ** 2)))
-    px, py = cx + xi_p * ca, cy + xi_p * sa
-    Mp = Mo - (px * Fy - py * Fx)
-    # white noise of Σ (r - p) × f over the strip: σ²·Σ |r_i - p|²
-    sx_strip = g.xy @ strip
-    rp2 = r2_strip - 2.0 * (px * sx_strip[0] + py * sx_strip[1]) + n_strip * (px * px + py * py)
-    var_Mp = sig_t * sig_t * max(rp2, 0.0)
-    var_P += 0.0 if tare is None else var_Mp / tare.n_frames
-    return ContactMeasurement(
-        axis_angle=angle,
-        axis_std=axis_std,
-        centre_of_pressure=np.array([copx, copy]),
-        normal_force=Fn,
-        shear_force=np.array([Fx, Fy]),
-        shear_force_std=sig_F,
-        torsion_origin=Mo,
-        torsion=float(Mc),
-        torsion_std=sig_M,
-        torsion_bias_std=sig_B,
-        torsion_capacity=cap,
-        n_strip=n_strip,
-        n_imputed=n_imputed,
-        valid_fraction=n_valid / g.n,
-        noise_std=sig,
-        shear_field=st[:, :2].reshape(rows, cols, 2),
-        strip=strip.reshape(rows, cols),
-        timestamp=float(getattr(frame, "timestamp", 0.0)),
-        axis_bias_std=axis_bias_std,
-        pivot=np.array([px, py]),
-        pivot_torsion=float(Mp),
-        pivot_torsion_std=math.sqrt(var_Mp) * scale,
-        pivot_torsion_bias_std=math.sqrt(var_P) * scale,
-    )
+    # (only filled taxels left in the refined strip count), shrunk towards the centre
+    # by the white noise a far pivot adds over a hold of PIVOT_FRAMES frames (σ²·N·ξ̄²)
+    xi_p = swx / (sw + shrink_n / PIVOT_FRAMES)
+    var_p = 0.0
+    for r2, q_xi, q_eta, xi, eta in rows:
+        d = xi - xi_p
+        var_p += r2 * (d * d * q_eta + eta * eta * q_xi)
+    return math.sqrt(ax2), var_b, xi_p, var_p

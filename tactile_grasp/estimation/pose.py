@@ -37,7 +37,10 @@ Physics (a tool held in a two-pad pinch, quasi-static):
 * Limitation: the torsion locates the COG perpendicular to gravity only; a COG off the
   axis line by ``l`` within the pad plane (an L-key's short arm when the key is pressed
   on an edge, roll ≠ 0) adds ``l·tan(tilt)`` to ``s`` (≤ 0.65 mm for the catalogue keys
-  at 30° tilt). Loads are assumed shared equally by the pads.
+  at 30° tilt; ideal-frame holds on the keys' edge/valley surfaces, roll 30°, give
+  ``(1.1 ± 0.1 mm)·tan(tilt)``, i.e. ``l = z_cog·sin 30°``). The sign of ``l`` (which
+  way the short arm points) is not observable from one hold: the section looks the same
+  at ±30°. Loads are assumed shared equally by the pads.
 * Simulation convention (for the world model): pad ``i`` gets the tangential load
   ``f_i = (m·g/n)·ĝ_i`` and the torsion ``M_i = ((p_cog - cop_i) × f_i)·ẑ`` about its
   centre of pressure ``cop_i`` (``sensor.simulate``'s ``torsion`` reference point).
@@ -57,7 +60,7 @@ import numpy as np
 from .._checks import as_array, check_positive
 from ..exceptions import InputError
 from .errors import FrameRejectedError
-from .measure import ContactMeasurement
+from .measure import ContactMeasurement, fast_new
 
 __all__ = [
     "GRAVITY",
@@ -169,6 +172,9 @@ class PoseObservation:
         return np.array([self.tilt, self.cog_offset])
 
 
+_DEFAULT_CONTEXT = PadContext()
+
+
 def tilt_from_axis(axis_angle: float, gravity_in_pad: Any) -> tuple[float, np.ndarray]:
     """Tilt to the horizontal (clockwise positive) of an axis line in a pad.
 
@@ -225,16 +231,23 @@ def observe_pad(
         FrameRejectedError: no gravity direction (shear below noise and no pose), or
             the axis is vertical (no torque from gravity).
     """
-    ctx = PadContext() if context is None else context
-    if isinstance(n_pads, bool) or not isinstance(n_pads, (int, np.integer)) or n_pads < 1:
+    ctx = _DEFAULT_CONTEXT if context is None else context
+    if type(n_pads) is not int and (
+        isinstance(n_pads, bool) or not isinstance(n_pads, (int, np.integer))
+    ):
+        raise InputError("n_pads", n_pads, "a positive integer")
+    if n_pads < 1:
         raise InputError("n_pads", n_pads, "a positive integer")
     m = measurement
-    F_meas = float(np.hypot(m.shear_force[0], m.shear_force[1]))
+    sfx, sfy = m.shear_force.tolist()
+    F_meas = math.hypot(sfx, sfy)
     if load is not None:
         F = check_positive("load", load, "N")
         load_source = "given"
     elif mass is not None:
-        F = check_positive("mass", mass, "kg") * GRAVITY / n_pads
+        if not (type(mass) is float and mass > 0.0 and mass < math.inf):
+            mass = check_positive("mass", mass, "kg")
+        F = mass * GRAVITY / n_pads
         load_source = "catalogue"
     else:
         F = F_meas
@@ -244,7 +257,7 @@ def observe_pad(
                 f"no load: shear {F:.3g} N within 2σ ({m.shear_force_std:.3g} N) of noise"
             )
     if ctx.gravity_in_pad is not None:
-        gd = ctx.gravity_in_pad
+        gx, gy = ctx.gravity_in_pad.tolist()
         gravity_source = "pose"
         var_g = 0.0
     else:
@@ -253,23 +266,22 @@ def observe_pad(
                 f"no gravity direction: shear {F_meas:.3g} N within 2σ "
                 f"({m.shear_force_std:.3g} N) of noise and no pad pose"
             )
-        gd = m.shear_force / F_meas
+        gx, gy = sfx / F_meas, sfy / F_meas
         gravity_source = "shear"
         var_g = (m.shear_force_std / F_meas) ** 2
-    gx, gy = float(gd[0]), float(gd[1])
     tilt, ax, ay = _tilt_xy(m.axis_angle, gx, gy)
     fx, fy = F * gx, F * gy
     c = ax * fy - ay * fx  # (â × f)·ẑ = ∓F·cos(tilt)
     if abs(c) < 1e-3 * F:
         raise FrameRejectedError("axis along gravity: no gravity torque about the pad normal")
-    copx, copy = m.centre_of_pressure
-    cop_b = -ay * float(copx) + ax * float(copy)  # cop·b̂, b̂ = ẑ × â
+    copx, copy = m.centre_of_pressure.tolist()
+    cop_b = -ay * copx + ax * copy  # cop·b̂, b̂ = ẑ × â
     Mo = m.torsion_origin
     sig_m, sig_mb = m.torsion_std, m.torsion_bias_std
     if pivot and load_source != "measured" and m.pivot is not None:
         # torsion about the origin from the pivot torsion and the known load vector:
         # the filled taxels' across-axis shear has no lever about the pivot
-        px, py = float(m.pivot[0]), float(m.pivot[1])
+        px, py = m.pivot.tolist()
         Mo = m.pivot_torsion + (px * fy - py * fx)
         sig_m, sig_mb = m.pivot_torsion_std, m.pivot_torsion_bias_std
     s = (-cop_b * (ax * fx + ay * fy) - Mo) / c
@@ -283,14 +295,17 @@ def observe_pad(
     bias_s = (sig_mb / c) ** 2 + MODEL_OFFSET_STD**2
     sign = ctx.view_sign
     cov = np.array([[var_tilt + bias_tilt, 0.0], [0.0, var_s + bias_s]])
-    return PoseObservation(
-        tilt=sign * tilt,
-        cog_offset=sign * float(s),
-        covariance=cov,
-        axis_angle=math.atan2(ay, ax),
-        load=F,
-        load_source=load_source,
-        gravity_source=gravity_source,
-        timestamp=m.timestamp,
-        bias_covariance=np.array([[bias_tilt, 0.0], [0.0, bias_s]]),
+    return fast_new(
+        PoseObservation,
+        {
+            "tilt": sign * tilt,
+            "cog_offset": sign * float(s),
+            "covariance": cov,
+            "axis_angle": math.atan2(ay, ax),
+            "load": F,
+            "load_source": load_source,
+            "gravity_source": gravity_source,
+            "timestamp": m.timestamp,
+            "bias_covariance": np.array([[bias_tilt, 0.0], [0.0, bias_s]]),
+        },
     )

@@ -33,7 +33,7 @@ import numpy as np
 
 from .._checks import check_positive, check_range
 from ..exceptions import InputError
-from .measure import ContactMeasurement
+from .measure import ContactMeasurement, fast_new
 
 __all__ = ["SlipStatus", "SlipDetector"]
 
@@ -114,10 +114,11 @@ class SlipDetector:
         """Friction utilisation ``u`` of a measurement [-]."""
         if m.normal_force <= 0.0:
             return float("inf")
-        fu = float(np.hypot(m.shear_force[0], m.shear_force[1])) / (self.mu * m.normal_force)
+        sfx, sfy = m.shear_force.tolist()
+        fu = math.hypot(sfx, sfy) / (self.mu * m.normal_force)
         mu_c = self.mu * m.torsion_capacity
         tu = abs(m.torsion) / mu_c if mu_c > 0 else 0.0
-        return float(np.hypot(fu, tu))
+        return math.hypot(fu, tu)
 
     def update(self, m: ContactMeasurement) -> SlipStatus:
         """Test one frame's measurement; returns its :class:`SlipStatus`."""
@@ -129,9 +130,12 @@ class SlipDetector:
         if self._ref and self.change_sigmas > 0:
             k = len(self._ref)
             n = m.n_strip
-            sig2 = 0.5 * float(m.noise_std[0] ** 2 + m.noise_std[1] ** 2)
+            s_x, s_y = m.noise_std[:2].tolist()
+            sig2 = 0.5 * (s_x * s_x + s_y * s_y)
             if n > 0 and sig2 > 0:
-                d = (m.shear_field - self._ref_sum * (1.0 / k))[m.strip]
+                d = self._ref_sum * (-1.0 / k)
+                d += m.shear_field
+                d *= m.strip[..., None]  # the strip's taxels only
                 change = float(np.vdot(d, d)) / (2.0 * sig2 * n * (1.0 + 1.0 / k))
                 changed = change > 1.0 + self.change_sigmas / math.sqrt(n)
         fired = u >= self.slip_ratio or changed
@@ -156,17 +160,23 @@ class SlipDetector:
         else:
             q = m.shear_field
             self._ref.append(q)
-            self._ref_sum = q.copy() if self._ref_sum is None else self._ref_sum + q
+            if self._ref_sum is None:
+                self._ref_sum = q.copy()
+            else:
+                self._ref_sum += q
             if len(self._ref) > self.history:
-                self._ref_sum = self._ref_sum - self._ref.popleft()
-        status = SlipStatus(
-            index=self.index,
-            utilisation=u,
-            change=change,
-            warning=u >= self.warn_ratio,
-            slipping=slipping,
-            onset_index=self._run_start if slipping else -1,
-            reason=reason,
+                self._ref_sum -= self._ref.popleft()
+        status = fast_new(
+            SlipStatus,
+            {
+                "index": self.index,
+                "utilisation": u,
+                "change": change,
+                "warning": u >= self.warn_ratio,
+                "slipping": slipping,
+                "onset_index": self._run_start if slipping else -1,
+                "reason": reason,
+            },
         )
         self.index += 1
         return status
