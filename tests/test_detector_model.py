@@ -204,6 +204,33 @@ def test_single_and_batch_agree_and_traced_matches_eager(small_detector):
     np.testing.assert_allclose(small_detector.raw(f), eager, atol=1e-4)
 
 
+def test_single_frame_net_matches_eager_network(small_detector):
+    """The numpy batch-1 network gives the eager torch head (NaN taxels included)."""
+    f, _, _ = synthetic_set(6, seed=11)
+    f[2, 4, 5] = np.nan
+    f[3, 0, :, 1] = np.nan
+    with torch.inference_mode():
+        eager = small_detector.model(torch.from_numpy(f)).numpy()
+    nb5 = 5 * CFG.boxes_per_cell + CFG.n_classes
+    for i in range(len(f)):
+        cells, frame = small_detector._single(f[i])
+        np.testing.assert_allclose(cells, eager[i, ..., :nb5].reshape(-1, nb5), atol=1e-4)
+        np.testing.assert_allclose(frame, eager[i, 0, 0, nb5:], atol=1e-4)
+
+
+@pytest.mark.parametrize("method,frame_class", [("hard", False), ("gaussian", True)])
+def test_single_and_batch_agree_for_other_decoders(small_detector, method, frame_class):
+    det = small_detector.with_nms(method, 0.5, frame_class=frame_class)
+    f, _, _ = synthetic_set(8, seed=12)
+    batch = det.detect_batch(f)
+    for i in range(len(f)):
+        one = det.detect(f[i])
+        assert len(one) == len(batch[i])
+        np.testing.assert_allclose(one.boxes, batch[i].boxes, atol=1e-5)
+        np.testing.assert_allclose(one.scores, batch[i].scores, atol=1e-5)
+        np.testing.assert_array_equal(one.labels, batch[i].labels)
+
+
 def test_nan_taxels_accepted(small_detector):
     f, _, _ = synthetic_set(1, seed=9)
     f[0, 3, 3] = np.nan
@@ -293,3 +320,27 @@ def test_train_command_on_cached_frames(tmp_path, capsys):
     rec = json.loads(out.with_suffix(".json").read_text())
     assert rec["seed"] == 0 and len(rec["history"]) == 2
     assert Detector.load(out, class_names=NAMES).shape == (16, 16)
+
+
+def test_training_jitter_stays_in_the_angle_bins_and_on_the_offset_grid():
+    from tactile_grasp.perception.detector.data import (
+        DEFAULT_ANGLES,
+        JITTER_LATERAL,
+        sweep_samples,
+    )
+
+    objs = ("hex_key", "button_round")
+    plain = sweep_samples("train", seed=3, objects=objs)
+    jit = sweep_samples("train", seed=3, objects=objs, jitter=True)
+    again = sweep_samples("train", seed=3, objects=objs, jitter=True)
+    assert len(plain) == len(jit) and jit == again  # same list, seeded draws
+    half = 0.5 * (DEFAULT_ANGLES[1] - DEFAULT_ANGLES[0])
+    d_ang = np.array([j["angle"] - p["angle"] for p, j in zip(plain, jit)])
+    assert np.all(np.abs(d_ang) <= half + 1e-12) and np.std(d_ang) > 0.3 * half
+    for p, j in zip(plain, jit):
+        assert j["offset"] == p["offset"] and j["load"] == p["load"]
+        if p["object"] == "hex_key":
+            assert abs(j["lateral"]) <= JITTER_LATERAL
+        else:  # buttons keep their 2-D grid
+            assert j["lateral"] == p["lateral"]
+    assert np.std([j["lateral"] for j in jit if j["object"] == "hex_key"]) > 0.2e-3

@@ -64,10 +64,11 @@ def test_shipped_weights_on_fresh_frames(detector, fresh):
     # localisation, whatever the class: recall and precision at score 0.5
     agnostic = precision_recall_f1(truths, dets, class_aware=False)
     assert agnostic.recall >= 0.97 and agnostic.precision >= 0.97, agnostic
-    # the known limit: a hex-key edge and a Torx-key lobe are line contacts narrower
-    # than a taxel (same normal-force row); they stay confused (about 20 %), which
-    # holds the overall mAP@0.5 near 0.92 instead of the 0.97 target
-    assert rep["map50"] >= 0.88, rep["map50"]
+    # the known limit: the hex-key edge and the Torx-key lobe (line contacts) stay
+    # confused (about 20 %), which holds the overall mAP@0.5 near 0.93 instead of the
+    # 0.97 target; the frames do hold the cue (tests below: the outward shear across
+    # a taxel boundary, and the pose-known oracle), the network does not extract it
+    assert rep["map50"] >= 0.9, rep["map50"]
     assert rep["hex_star_confusion"] <= 0.3, rep["hex_star_confusion"]
 
 
@@ -81,22 +82,55 @@ def test_soft_nms_keeps_more_true_boxes_on_multi_contact_frames(detector, fresh)
         assert rep[soft]["ap50"] >= rep["hard_0.5"]["ap50"] - 1e-9
 
 
-def test_hex_edge_and_torx_lobe_are_the_same_on_one_taxel_row():
-    """Why hex/Torx stay confused: centred on a taxel row, both give one row of equal
-    normal forces and no shear across it (ideal frames, same pose and load)."""
+def _key_line(name, surf, lateral):
     from tactile_grasp.objects import get_object
     from tactile_grasp.sensor import simulate
 
-    rows = []
-    for name, surf in (("hex_key", "long_arm_edge"), ("star_key", "long_arm_lobe")):
-        o = get_object(name)
-        off = float(np.mean(o.contact_surface(surf).sweep_range))
-        f = simulate(
-            "fingertip_16x16", o, normal_force=2.0, surface=surf, offset=off, lateral=0.3e-3
-        ).forces
-        rows.append(f[:, 8])
+    o = get_object(name)
+    off = float(np.mean(o.contact_surface(surf).sweep_range))
+    return simulate(
+        "fingertip_16x16", o, normal_force=2.0, surface=surf, offset=off, lateral=lateral
+    ).forces
+
+
+PAIR = (("hex_key", "long_arm_edge"), ("star_key", "long_arm_lobe"))
+
+
+def test_hex_edge_and_torx_lobe_same_normal_row_when_centred_on_a_taxel_row():
+    """Centred on a taxel row, both keys give one row of equal normal forces and no
+    shear across it (ideal frames, same pose and load): no cue in that pose."""
+    rows = [_key_line(n, s, 0.3e-3)[:, 8] for n, s in PAIR]  # cross-sections
     np.testing.assert_allclose(rows[0][:, 2], rows[1][:, 2], atol=2e-3)
     assert np.abs(rows[0][:, 1]).max() < 2e-3 and np.abs(rows[1][:, 1]).max() < 2e-3
+
+
+def test_hex_edge_and_torx_lobe_differ_in_shear_across_a_taxel_boundary():
+    """On a taxel boundary the two taxel rows carry the same normal forces for both
+    keys, but the outward shear differs: the hex key's flats are inclined by 30 deg
+    (|fy| / fn = tan 30 deg), the Torx lobe's flanks less (about 0.37 at 2 N)."""
+    ratio, fn = [], []
+    for n, s in PAIR:
+        f = _key_line(n, s, 0.0)
+        # the line runs along x (taxel columns) on the boundary of rows 7 and 8
+        fn.append(f[7:9, :, 2].sum(axis=1))
+        ratio.append(np.abs(f[7:9, :, 1].sum(axis=1)) / f[7:9, :, 2].sum(axis=1))
+    np.testing.assert_allclose(fn[0], fn[1], rtol=1e-3)
+    np.testing.assert_allclose(fn[0], [1.0, 1.0], rtol=1e-2)
+    np.testing.assert_allclose(ratio[0], np.tan(np.deg2rad(30.0)), rtol=1e-2)
+    assert np.all((ratio[1] > 0.3) & (ratio[1] < 0.45)), ratio[1]
+
+
+def test_pose_known_oracle_separates_hex_edge_from_torx_lobe():
+    """The information is in the noisy frames: knowing the pose, a likelihood-ratio
+    test tells the hex edge from the Torx lobe far better than chance (0.5), on the
+    shear alone too (recorded: 0.99 on all 240 samples of seed 1)."""
+    from tactile_grasp.perception.detector.evaluate import hex_torx_oracle
+
+    rep = hex_torx_oracle(seed=1, n=30)
+    assert rep["n"] == 30
+    assert rep["accuracy"]["all"] >= 0.9, rep
+    assert rep["accuracy"]["shear"] >= 0.85, rep
+    assert rep["accuracy"]["same_mass"] >= 0.85, rep
 
 
 def test_eval_command_json_and_coco(tmp_path, capsys):

@@ -1,10 +1,13 @@
 """Benchmarks of the tactile detector (shipped weights, one CPU thread).
 
-* ``detector.detect_b1``: batch-1 inference with NMS (``Detector.detect``), frames/s.
+* ``detector.detect_b1``: batch-1 inference with NMS (``Detector.detect``: the numpy
+  single-frame network), frames/s; baseline ``detector.detect_b1_graph``, the same
+  frame through the traced torch graph and the batch decoder (the former path).
 * ``detector.detect_b256``: batched throughput (``detect_batch`` of 256 frames,
   decoding and NMS per frame included), frames/s.
-* ``detector.forward_b1`` / ``detector.nms_soft``: the network alone and linear
-  soft-NMS alone (on a frame's candidates) [us].
+* ``detector.forward_b1`` / ``detector.forward_b1_graph`` / ``detector.nms_soft``: the
+  network alone (single-frame path / traced graph) and linear soft-NMS alone (on a
+  frame's candidates) [us].
 
 The frames are real simulator frames when the sensor and catalogue import, otherwise
 seeded synthetic force arrays of the same shape (speed does not depend on content
@@ -55,6 +58,18 @@ def _detect_b1():
     return call
 
 
+def _detect_b1_graph():
+    det = _detector()
+    frames = _frames(64)
+    state = {"i": 0}
+
+    def call():
+        i = state["i"] = (state["i"] + 1) % len(frames)
+        det._decode(det.raw(frames[i : i + 1]))
+
+    return call
+
+
 def _detect_batch():
     det = _detector()
     frames = _frames(256)
@@ -62,6 +77,12 @@ def _detect_batch():
 
 
 def _forward_b1():
+    det = _detector()
+    x = _frames(1)[0]
+    return lambda: det._single(x)
+
+
+def _forward_b1_graph():
     det = _detector()
     x = _frames(1)
     return lambda: det.raw(x)
@@ -85,7 +106,16 @@ def cases() -> list[BenchCase]:
             unit="per_s",
             warmup=50,
             repeats=2000,
+            baseline="detector.detect_b1_graph",
             note="frames/s, batch 1, 1 thread, NMS included",
+        ),
+        BenchCase(
+            "detector.detect_b1_graph",
+            _detect_b1_graph,
+            unit="per_s",
+            warmup=50,
+            repeats=1000,
+            note="frames/s, batch 1 via the traced graph + batch decoder",
         ),
         BenchCase(
             "detector.detect_b256",
@@ -102,7 +132,16 @@ def cases() -> list[BenchCase]:
             unit="us",
             warmup=50,
             repeats=1000,
-            note="network alone, batch 1",
+            baseline="detector.forward_b1_graph",
+            note="network alone, batch 1 (single-frame path)",
+        ),
+        BenchCase(
+            "detector.forward_b1_graph",
+            _forward_b1_graph,
+            unit="us",
+            warmup=50,
+            repeats=1000,
+            note="network alone, batch 1, traced torch graph",
         ),
         BenchCase(
             "detector.nms_soft",

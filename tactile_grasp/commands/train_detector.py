@@ -4,7 +4,9 @@ Data: ``--data DIR`` (a data set written by ``tactile-grasp dataset``, its ``tra
 split) or, without it, the in-process simulator sweep of
 :func:`tactile_grasp.perception.detector.data.simulate_frames` (every contact surface
 of every catalogue object in 2 mm steps, loads 1/2/4 N, angles 0-75 deg in 15 deg steps,
-default sensor faults, noise seeds from ``--seed``). After training, a validation set
+default sensor faults, noise seeds from ``--seed``; ``--jitter`` jitters the angles
+within their bins and shifts tools sideways, ``--n-seeds K`` renders every grid point K
+times). After training, a validation set
 (off-grid, its own seed stream) gives the PR curves written as a PNG. The checkpoint
 a JSON record (command, seed, data, hyper-parameters, loss history, validation
 metrics) and a markdown summary are written to ``--out`` and ``--out`` with the
@@ -46,6 +48,18 @@ def add_arguments(parser) -> None:
         metavar="CLASS=K",
         help="see the frames of CLASS K times per epoch (e.g. hex_key=3 star_key=3)",
     )
+    parser.add_argument(
+        "--jitter",
+        action="store_true",
+        help="jitter the training angles within their 15 deg bins and shift tools "
+        "sideways by up to 0.5 mm (line contacts at every sub-taxel position)",
+    )
+    parser.add_argument(
+        "--n-seeds",
+        type=int,
+        default=1,
+        help="noise seeds (and jitter draws) per training grid point (default 1)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -59,12 +73,17 @@ def _markdown(rec: dict, res, out: Path) -> str:
         f"- command: `{rec.get('command', '')}`",
         f"- seed: {rec.get('seed')}",
         f"- data: {d.get('source')} ({d.get('n_frames')} frames; "
-        + ", ".join(f"{k}={d[k]}" for k in ("split", "step_m", "loads_N", "faults") if k in d)
+        + ", ".join(
+            f"{k}={d[k]}"
+            for k in ("split", "step_m", "loads_N", "n_seeds", "jitter", "faults")
+            if k in d
+        )
         + ")",
         f"- angles [rad]: {d.get('angles_rad')}",
         f"- seed scheme: {d.get('seed_scheme', 'n/a')}",
         f"- epochs {cfg.get('epochs')}, batch {cfg.get('batch_size')}, lr {cfg.get('lr')}, "
-        f"threads {cfg.get('threads')}, augment (90 deg rotations) {cfg.get('augment')}",
+        f"threads {cfg.get('threads')}, augment (90 deg rotations) {cfg.get('augment')}, "
+        f"oversample {cfg.get('oversample') or 'none'}",
         f"- training time: {res.seconds:.0f} s; final loss {res.history[-1]['loss']:.4f}",
     ]
     v = rec.get("validation")
@@ -87,6 +106,8 @@ def run(args) -> CommandResult:
         raise InputError("--epochs", args.epochs, "a positive integer")
     if args.seed < 0:
         raise InputError("--seed", args.seed, "a non-negative integer")
+    if args.n_seeds < 1:
+        raise InputError("--n-seeds", args.n_seeds, "a positive integer")
     progress = not args.no_progress
     t0 = time.perf_counter()
     if args.data:
@@ -94,7 +115,13 @@ def run(args) -> CommandResult:
     elif args.cache and Path(args.cache).exists():
         fs = FrameSet.load(args.cache)
     else:
-        fs = simulate_frames("train", seed=args.seed, progress=progress)
+        fs = simulate_frames(
+            "train",
+            seed=args.seed,
+            progress=progress,
+            jitter=args.jitter,
+            n_seeds=args.n_seeds,
+        )
         if args.cache:
             fs.save(args.cache)
     t_data = time.perf_counter() - t0

@@ -223,7 +223,7 @@ def soft_nms(
 
 def _soft_core(iou, scores, method, nt, sigma, score_threshold) -> NMSResult:
     """Soft-NMS loop on plain Python floats (fast for the few boxes of a frame)."""
-    u = iou.tolist()
+    u = iou if isinstance(iou, list) else iou.tolist()
     s = [float(x) for x in scores]
     alive = [i for i in range(len(s)) if s[i] >= score_threshold]
     keep, kept = [], []
@@ -250,7 +250,7 @@ def _soft_core(iou, scores, method, nt, sigma, score_threshold) -> NMSResult:
 
 def _hard_core(iou, scores, thr) -> NMSResult:
     order = np.argsort(-scores, kind="stable").tolist()
-    u = iou.tolist()
+    u = iou if isinstance(iou, list) else iou.tolist()
     keep = []
     for i in order:
         if all(u[k][i] < thr for k in keep):
@@ -291,10 +291,38 @@ def nms_core(
             sigma=sigma,
             score_threshold=score_threshold,
         )
-    iou = _iou(boxes, boxes, 0.0)
+    if boxes.shape[0] <= _SMALL:
+        iou = _iou_small(boxes.tolist())
+    else:
+        iou = _iou(boxes, boxes, 0.0)
     if method == "hard":
         return _hard_core(iou, scores, threshold)
     return _soft_core(iou, scores, method, threshold, sigma, score_threshold)
+
+
+#: Box counts up to which :func:`nms_core` computes the IoU matrix in plain Python
+#: (a dozen numpy calls cost more than the few pairs).
+_SMALL = 8
+
+
+def _iou_small(b: list) -> list:
+    """IoU matrix (list of lists) of a few continuous boxes; same arithmetic as :func:`_iou`."""
+    n = len(b)
+    area = [(x2 - x1) * (y2 - y1) for x1, y1, x2, y2 in b]
+    u = [[0.0] * n for _ in range(n)]
+    for i in range(n):
+        ax1, ay1, ax2, ay2 = b[i]
+        row = u[i]
+        for j in range(i, n):
+            bx1, by1, bx2, by2 = b[j]
+            iw = min(ax2, bx2) - max(ax1, bx1)
+            ih = min(ay2, by2) - max(ay1, by1)
+            inter = (iw if iw > 0.0 else 0.0) * (ih if ih > 0.0 else 0.0)
+            union = area[i] + area[j] - inter
+            v = inter / union if union > 0.0 else 0.0
+            row[j] = v
+            u[j][i] = v
+    return u
 
 
 def overlap_count_filter(

@@ -1,7 +1,8 @@
 """Tactile contact detector: a compact YOLO-style CNN with soft-NMS (paper Sec. 3).
 
 Modules: :mod:`.model` (network and input channels), :mod:`.loss` (paper Eqs. 7-10),
-:mod:`.detector` (inference, checkpoints, shipped weights), :mod:`.data` (training and
+:mod:`.detector` (inference, checkpoints, shipped weights), :mod:`.single` (the
+batch-1 network in numpy for ``Detector.detect``), :mod:`.data` (training and
 test frames from the simulator or the dataset store), :mod:`.train` (training loop),
 :mod:`.evaluate` (COCO mAP, P/R/F1, confusion, speed, hard vs soft NMS).
 """

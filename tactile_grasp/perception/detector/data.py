@@ -14,6 +14,13 @@ In-process sweep (:func:`simulate_frames`, used by ``train detector`` without
   times ``loads`` [N] times in-plane ``angles`` [rad]. An object whose grid has fewer
   than ``min_per_object`` points is repeated with fresh noise seeds up to that count
   (class balance: the buttons have few grid points, the screwdriver many).
+  ``jitter=True`` (``train detector --jitter``) moves every training sample's angle by
+  a seeded uniform draw within its angle bin (``+-`` half the grid spacing, so the
+  bins still tile the circle with the 90 deg rotations) and shifts tools and the knob
+  sideways by a uniform ``lateral`` in ``[-JITTER_LATERAL, JITTER_LATERAL]``: a
+  line contact (a key's edge or lobe) then crosses the taxel grid at every sub-taxel
+  position and angle instead of the grid's 24 fixed lines through the pad centre.
+  The offsets stay on the training grid, so the test split stays off it.
 * ``split="test"``: offsets (and button laterals) **off the training grid** -- the
   midpoints between consecutive grid offsets, each moved by a seeded uniform jitter in
   ``[-step/4, step/4]`` (so >= step/4 = 0.5 mm from every training offset); a load
@@ -68,6 +75,7 @@ __all__ = [
     "MIN_BOX_AREA",
     "CONTAINED",
     "MIN_PER_OBJECT",
+    "JITTER_LATERAL",
     "detection_boxes",
     "sample_seed",
     "sweep_samples",
@@ -87,6 +95,8 @@ MIN_BOX_AREA = 3.0
 CONTAINED = 0.5
 #: Training samples per object at least (grid repeated with fresh noise seeds).
 MIN_PER_OBJECT = 600
+#: Half-range of the sideways shift of tools and the knob with ``jitter`` [m].
+JITTER_LATERAL = 0.5e-3
 #: Standard gravity [m/s^2].
 GRAVITY = 9.80665
 _SPLIT_CODE = {"train": 0, "val": 1, "test": 2}
@@ -216,8 +226,12 @@ def sweep_samples(
     n_seeds: int = 1,
     min_per_object: int = MIN_PER_OBJECT,
     surfaces: Sequence[str] | None = None,
+    jitter: bool = False,
 ) -> list[dict]:
     """The sample list of the sweep (see the module docstring), in a fixed order.
+
+    ``jitter`` (train split only): angles jittered within their bins and tools shifted
+    sideways (module docstring).
 
     Each sample: ``{"object", "surface", "offset" [m], "lateral" [m], "angle" [rad],
     "load" [N], "seed"}``.
@@ -233,6 +247,9 @@ def sweep_samples(
         np.random.SeedSequence(int(seed), spawn_key=(9, _SPLIT_CODE[split]))
     )
     lo_l, hi_l = float(min(loads)), float(max(loads))
+    ang_sorted = np.sort(np.asarray(angles, dtype=float))
+    # angle bin width: the grid spacing (a single angle: the 90 deg rotation period)
+    spacing = float(np.min(np.diff(ang_sorted))) if ang_sorted.size > 1 else 0.5 * np.pi
     out = []
     for name in names:
         obj = get_object(name)
@@ -285,6 +302,10 @@ def sweep_samples(
                 if split != "train" and r > 0:
                     smp["angle"] = float(rng.uniform(0.0, 2 * np.pi))
                     smp["load"] = float(rng.uniform(lo_l, hi_l))
+                elif split == "train" and jitter:
+                    smp["angle"] = float(smp["angle"] + rng.uniform(-0.5, 0.5) * spacing)
+                    if obj.kind != "button":
+                        smp["lateral"] = float(rng.uniform(-1.0, 1.0) * JITTER_LATERAL)
                 out.append(smp)
     for i, smp in enumerate(out):
         smp["seed"] = sample_seed(seed, split, i)
@@ -346,7 +367,9 @@ def detection_boxes(
     return np.array(out, dtype=float).reshape(-1, 4)
 
 
-def _render(sample: dict, pad, sensor_config, class_index: dict):
+def _render(sample: dict, pad, sensor_config, class_index: dict, mass: float | None = None):
+    """One frame of ``sample``: ``(forces, target boxes, labels)``; ``mass`` [kg]
+    overrides the object's mass in the gravity share (analysis only)."""
     from tactile_grasp.objects import get_object
     from tactile_grasp.sensor import simulate
 
@@ -357,7 +380,7 @@ def _render(sample: dict, pad, sensor_config, class_index: dict):
         kw["pad_size"] = (pad.cols * pad.pitch, pad.rows * pad.pitch)
     ft, mz = (0.0, 0.0), 0.0
     if obj.kind != "button":
-        w = obj.mass * GRAVITY / 2.0
+        w = (obj.mass if mass is None else float(mass)) * GRAVITY / 2.0
         a = sample["angle"]
         ft = (w * np.sin(a), -w * np.cos(a))  # across the axis, "down"
         mz = w * sample["offset"]
@@ -395,6 +418,7 @@ def simulate_frames(
     noise: float | None = None,
     progress: bool = False,
     surfaces: Sequence[str] | None = None,
+    jitter: bool = False,
 ) -> FrameSet:
     """Render the sweep (module docstring) with the pad simulator.
 
@@ -412,6 +436,8 @@ def simulate_frames(
         noise: white-noise fraction of full scale (``None``: the default preset's).
         progress: a tqdm bar on stderr.
         surfaces: only these contact-surface names (``None``: all).
+        jitter: training angles jittered within their bins, tools shifted sideways
+            (module docstring; train split only).
     """
     from tactile_grasp.objects import OBJECT_NAMES
     from tactile_grasp.sensor import get_faults, get_pad
@@ -431,6 +457,7 @@ def simulate_frames(
         angles=angles,
         n_seeds=n_seeds,
         surfaces=surfaces,
+        jitter=jitter,
     )
     if n_frames is not None:
         if int(n_frames) < 1:
@@ -460,6 +487,7 @@ def simulate_frames(
         "loads_N": [float(x) for x in loads],
         "angles_rad": [float(x) for x in angles],
         "n_seeds": int(n_seeds),
+        "jitter": bool(jitter) and split == "train",
         "faults": "default" if noise is None else f"default, noise={float(noise):g}",
         "seed_scheme": "SeedSequence(seed, spawn_key=(split_code, index)), train 0 / test 2",
     }

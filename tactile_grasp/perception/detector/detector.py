@@ -15,6 +15,11 @@ most); candidates go
 through NMS (default: linear soft-NMS, paper Eq. 11, ``N_t = 0.5``, class-agnostic,
 since one frame holds one object); at most ``max_detections`` are returned.
 
+Inference paths: ``detect_batch`` runs the traced, batch-norm-folded torch graph;
+``detect`` (batch 1) runs the same network as :class:`~.single.SingleFrameNet` (numpy
+with ``torch.mm``, no graph dispatch) and a one-frame decoder; both give the same boxes,
+scores and labels up to float32 rounding.
+
 Checkpoints (``torch.save`` of a dict of plain data and tensors, loaded with
 ``weights_only=True``) record the architecture, the class list, the pad geometry
 (name, rows, cols, pitch) and how the weights were trained. Loading one for another pad
@@ -38,6 +43,7 @@ from tactile_grasp.exceptions import CheckpointError, InputError, ShapeError
 from ..metrics import BoxSet
 from ..nms import NMS_METHODS, nms_core
 from .model import SIZE_GAIN, ModelConfig, TactileYOLO
+from .single import SingleFrameNet
 
 __all__ = ["Detections", "Detector", "DEFAULT_WEIGHTS", "CHECKPOINT_FORMAT", "pad_record"]
 
@@ -167,6 +173,10 @@ class Detector:
         # several-fold; flushing them to zero changes results by < 1e-38
         torch.set_flush_denormal(True)
         self._fast = _compile(model)
+        self._single = SingleFrameNet(model)
+        self._empty = Detections(
+            np.zeros((0, 4)), np.zeros(0), np.zeros(0, dtype=np.int64), self.class_names
+        )
 
     @property
     def config(self) -> ModelConfig:
@@ -256,15 +266,65 @@ class Detector:
             )
         return out
 
+    def _decode_one(self, cells: np.ndarray, frame: np.ndarray) -> Detections:
+        """:meth:`_decode` of one frame from :class:`~.single.SingleFrameNet` outputs:
+        ``cells`` (S_r * S_c, 5B + K) and the frame logits ``frame`` (K,)."""
+        cfg = self.config
+        nb, k_n = cfg.boxes_per_cell, cfg.n_classes
+        box = cells[:, : 5 * nb].reshape(-1, nb, 5)
+        conf = 1.0 / (1.0 + np.exp(-box[..., 4]))  # (S, B)
+        logits = cells[:, 5 * nb : 5 * nb + k_n]
+        e = np.exp(logits - logits.max(axis=1, keepdims=True))
+        if self.frame_class:
+            probs = e / e.sum(axis=1, keepdims=True)
+            w = conf.max(axis=1)
+            p = (w @ probs) / max(float(w.sum()), 1e-12)
+            pf = np.exp(frame - frame.max())
+            p = 0.5 * (p + pf / pf.sum())
+            k = int(p.argmax())
+            score = conf * p[k]
+            label = None
+        else:
+            score = conf * (e.max(axis=1) / e.sum(axis=1))[:, None]
+            label = e.argmax(axis=1)
+        flat = np.flatnonzero(score >= self.min_score)
+        if flat.size == 0:
+            return self._empty
+        sf = score.ravel()[flat]
+        if flat.size > _MAX_CANDIDATES:  # bound the NMS work: best candidates only
+            top = np.argpartition(-sf, _MAX_CANDIDATES)[:_MAX_CANDIDATES]
+            flat, sf = flat[top], sf[top]
+        cell, j = np.divmod(flat, nb)
+        ii, jj = np.divmod(cell, cfg.grid[1])
+        t = 1.0 / (1.0 + np.exp(-box[cell, j, :4]))
+        half_w = 0.5 * cfg.cols * (SIZE_GAIN * t[:, 2]) ** 2
+        half_h = 0.5 * cfg.rows * (SIZE_GAIN * t[:, 3]) ** 2
+        cx = (jj + 2.0 * t[:, 0] - 0.5) * cfg.cell
+        cy = (ii + 2.0 * t[:, 1] - 0.5) * cfg.cell
+        boxes = np.stack([cx - half_w, cy - half_h, cx + half_w, cy + half_h], axis=1)
+        np.clip(boxes, 0.0, self._upper, out=boxes)
+        res = nms_core(boxes, sf, self.nms_method, self.nms_threshold, 0.5, self.min_score)
+        idx = res.indices[: self.max_detections]
+        if label is None:
+            lab = np.full(idx.size, k, dtype=np.int64)
+        else:
+            lab = label[cell[idx]].astype(np.int64)
+        return Detections(boxes[idx], res.scores[: self.max_detections], lab, self.class_names)
+
     def detect(self, frame: Any) -> Detections:
         """Detect contact regions in one frame.
+
+        Runs the network as :class:`~.single.SingleFrameNet` (numpy and ``torch.mm``;
+        the same outputs as :meth:`detect_batch` to float32 rounding, several times
+        faster than the traced graph at batch 1).
 
         Args:
             frame: a ``TactileFrame`` or its (rows, cols, 3) forces ``(fx, fy, fn)`` [N]
                 (NaN = invalid taxel).
         """
         forces = self._forces(frame, batched=False)
-        return self._decode(self.raw(forces[None]))[0]
+        cells, logits = self._single(forces)
+        return self._decode_one(cells, logits)
 
     def detect_batch(self, frames: Any) -> list[Detections]:
         """Detect in a batch of frames (N, rows, cols, 3) [N]; one result per frame."""

@@ -14,6 +14,11 @@
   :func:`multi_contact_frames`), recall at the score threshold, the recall of all kept
   boxes, precision and AP50, for hard NMS, linear soft-NMS (Eq. 11, N_t 0.5 and 0.7)
   and Gaussian soft-NMS on the same network outputs.
+
+:func:`hex_torx_oracle` asks whether the frames hold the information that tells the
+hex key's edge from the Torx key's lobe (the pair the detector confuses): a
+likelihood-ratio test that knows each test sample's pose and load (but not its
+noise) and compares the noisy frame with the two ideal frames of that pose.
 """
 
 from __future__ import annotations
@@ -35,6 +40,8 @@ __all__ = [
     "nms_study",
     "multi_contact_frames",
     "MULTI_CONTACT",
+    "hex_torx_oracle",
+    "HEX_TORX_PAIR",
 ]
 
 
@@ -205,3 +212,81 @@ def plot_pr_curves(truths, dets, class_names, path, title: str = "") -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+#: The confused pair: (object, contact surface) of the hex-key edge and the Torx lobe.
+HEX_TORX_PAIR = (("hex_key", "long_arm_edge"), ("star_key", "long_arm_lobe"))
+
+
+def hex_torx_oracle(seed: int = 1, n: int | None = None, noise: float | None = None) -> dict:
+    """Pose-known separability of the hex-key edge and the Torx-key lobe frames.
+
+    For each test-split sample of those two surfaces (seeded as in
+    :func:`~.data.simulate_frames`), the noisy frame ``F`` is compared with the ideal
+    frames ``I_h``, ``I_s`` (no sensor faults) of the hex edge and the Torx lobe at the
+    same offset, angle, lateral shift, load, gravity share and torsion (each key with
+    its own mass): the class is the one with the smaller
+    ``sum((F - I)^2 / var)`` over the valid taxels, ``var = ((noise^2 + offset^2) FS^2
+    + (gain^2 + crosstalk^2) I^2)`` per channel (``FS`` the channel's full scale). The
+    test is an upper bound for a classifier that must also find the pose; it is done
+    on all channels, on the normal force alone, on the shear alone, and with both
+    hypotheses given the true key's gravity load (no mass cue).
+
+    Returns:
+        ``{"n", "accuracy": {"all", "normal", "shear", "same_mass"}, "median_margin"}``
+        (margin: the wrong hypothesis' weighted SSE minus the right one's, all channels).
+    """
+    from dataclasses import replace as _replace
+
+    from tactile_grasp.objects import OBJECT_NAMES, get_object
+    from tactile_grasp.sensor import get_faults, get_pad
+
+    from .data import _render, sweep_samples
+
+    pad = get_pad("fingertip_16x16")
+    faults = get_faults("default")
+    if noise is not None:
+        faults = _replace(faults, noise=float(noise))
+    objects = tuple(o for o, _ in HEX_TORX_PAIR)
+    surf = dict(HEX_TORX_PAIR)
+    samples = [
+        smp
+        for smp in sweep_samples("test", seed=seed, objects=objects)
+        if smp["surface"] == surf[smp["object"]]
+    ]
+    if n is not None:
+        rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(11,)))
+        pick = np.sort(rng.choice(len(samples), size=min(int(n), len(samples)), replace=False))
+        samples = [samples[i] for i in pick]
+    index = {name: i for i, name in enumerate(OBJECT_NAMES)}
+    fs = np.array([pad.shear_range, pad.shear_range, pad.normal_range])
+    a_var = (faults.noise**2 + faults.offset_std**2) * fs**2
+    b_var = faults.gain_std**2 + faults.crosstalk**2
+    hits = {"all": 0, "normal": 0, "shear": 0, "same_mass": 0}
+    margins = []
+    for smp in samples:
+        f, _, _ = _render(smp, pad, faults, index)
+        ok = ~np.isnan(f).any(axis=-1)
+        true_mass = get_object(smp["object"]).mass
+        sse = {k: {} for k in hits}
+        for obj, sname in HEX_TORX_PAIR:
+            hyp = {**smp, "object": obj, "surface": sname}
+            for key, mass in (("own", None), ("same_mass", true_mass)):
+                ideal = _render(hyp, pad, None, index, mass=mass)[0]
+                r = ((f - ideal) ** 2 / (a_var + b_var * ideal**2))[ok]
+                if key == "own":
+                    sse["all"][obj] = r.sum()
+                    sse["normal"][obj] = r[:, 2].sum()
+                    sse["shear"][obj] = r[:, :2].sum()
+                else:
+                    sse["same_mass"][obj] = r.sum()
+        for key in hits:
+            hits[key] += min(sse[key], key=sse[key].get) == smp["object"]
+        other = objects[1] if smp["object"] == objects[0] else objects[0]
+        margins.append(sse["all"][other] - sse["all"][smp["object"]])
+    m = max(len(samples), 1)
+    return {
+        "n": len(samples),
+        "accuracy": {k: v / m for k, v in hits.items()},
+        "median_margin": float(np.median(margins)) if margins else float("nan"),
+    }
