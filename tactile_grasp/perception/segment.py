@@ -512,7 +512,7 @@ def segment_surfaces(
         lab, nf, n_surf = _merge_small(lab, nf, fn, rows, cols, small_surface_fraction)
         core &= lab >= 0
     if valley_ratio > 0.0:
-        got = _split_valleys(lab, nf, ft, cf, cols, valley_ratio)
+        got = _split_valleys(lab, nf, ft, cf, rows, cols, valley_ratio)
         if got is not None:
             lab, nf, n_surf, split = got
             core |= split
@@ -912,34 +912,19 @@ def _dissolve_mixed(lab, nf, u, rows, cols):
     return new, nf[keep], int(keep.size), mixed
 
 
-_EIGHT = np.ones((3, 3), dtype=bool)
 _VALLEY_STEP = 0.1  # [taxel] profile grid step across the axis
 _VALLEY_SIGMA = 0.35  # [taxel] Gaussian kernel of the profile (sub-taxel smoothing)
 _VALLEY_SHARE = 0.15  # [-] smallest share of the region's normal force per side
 _VALLEY_TAXELS = 3  # smallest number of taxels per side
 
 
-def _principal(idx: np.ndarray, w: np.ndarray, cols: int):
-    """``fn``-weighted principal second moments of taxels ``idx`` (weights ``w``):
-    ``(big, small, dx, dy, minor axis (px, py))`` in taxel units, or None (no weight)."""
-    total = float(w.sum())
-    if total <= 0.0:
-        return None
-    x = (idx % cols).astype(float)
-    y = (idx // cols).astype(float)
-    dx = x - float(w @ x) / total
-    dy = y - float(w @ y) / total
-    sxx, syy, sxy = float(w @ (dx * dx)), float(w @ (dy * dy)), float(w @ (dx * dy))
-    half = 0.5 * (sxx + syy)
-    disc = math.sqrt(max(half * half - (sxx * syy - sxy * sxy), 0.0))
-    big, small = half + disc, half - disc
-    if abs(sxy) > 1e-12 * total:
-        px, py = small - syy, sxy  # eigenvector of the minor axis
-        norm = math.hypot(px, py)
-        px, py = px / norm, py / norm
-    else:
-        px, py = (1.0, 0.0) if sxx <= syy else (0.0, 1.0)
-    return big, max(small, 1e-12 * total), dx, dy, px, py
+@lru_cache(maxsize=8)
+def _moment_table(rows: int, cols: int) -> np.ndarray:
+    """(6, rows*cols) monomials ``1, x, y, x^2, y^2, x y`` of the taxel indices."""
+    y, x = np.divmod(np.arange(rows * cols, dtype=float), cols)
+    out = np.stack([np.ones_like(x), x, y, x * x, y * y, x * y])
+    out.setflags(write=False)
+    return out
 
 
 def _valley_kernel() -> np.ndarray:
@@ -951,98 +936,74 @@ def _valley_kernel() -> np.ndarray:
 _KERNEL = _valley_kernel()
 
 
-def _split_valleys(lab, nf, ft, cf, cols, ratio):
-    """Split elongated contact regions at a pressure valley running along their axis.
+def _split_valleys(lab, nf, ft, cf, rows, cols, ratio):
+    """Split an elongated contact at a pressure valley running along its axis.
 
     Two parallel line contacts a taxel or two apart (the lobes of a star key astride a
     valley, pressed by a soft pad) touch on the grid and have force directions only a
     few degrees apart (the pad averages each lobe's curvature), so the direction cores
-    cannot separate them; the normal force across the region's axis can: it has two
-    peaks with a valley between. Per contact region of at least 6 taxels with an
-    elongation (square root of the ratio of the principal second moments,
-    ``fn``-weighted) of at least 2, the profile of ``fn`` across the axis (binned at
-    0.1 taxel and smoothed by a Gaussian of 0.35 taxel) is searched for its two
-    highest peaks; if the minimum between them is below ``ratio`` times the lower peak
-    and each side carries at least 15 % of the region's normal force and 3 taxels,
-    the region's taxels become two surfaces split at that minimum (replacing the
-    region's direction-based labels); their normals start from their summed forces.
-    Regions are 8-connected here (a line running diagonally over the grid is a
-    staircase of 4-separated taxels).
+    cannot separate them; the normal force across the contact's axis can: it has two
+    peaks with a valley between. When the contact (all contact taxels, ``fn``-weighted)
+    has an elongation (square root of the ratio of its principal second moments) of at
+    least 2, the profile of ``fn`` across its axis (binned at 0.1 taxel and smoothed by
+    a Gaussian of 0.35 taxel) is searched for its two highest peaks; if the minimum
+    between them is below ``ratio`` times the lower peak and each side carries at least
+    15 % of the normal force and 3 taxels, the contact taxels become two surfaces split
+    at that minimum (replacing the direction-based labels); their normals start from
+    their summed forces.
 
     Returns:
         ``(lab, nf, n_surf, split)`` with ``split`` the (N,) taxels relabelled, or None
-        when no region was split.
+        when the contact was not split.
     """
     fn = ft[2]
-    idx_all = np.flatnonzero(cf)
-    if idx_all.size < 6:
+    w_full = np.where(cf, np.maximum(fn, 0.0), 0.0)
+    m0, m1x, m1y, m2x, m2y, mxy = (_moment_table(rows, cols) @ w_full).tolist()
+    if m0 <= 0.0:
         return None
-    w_all = np.maximum(fn[idx_all], 0.0)
-    pr = _principal(idx_all, w_all, cols)
-    if pr is None or pr[0] < 4.0 * pr[1]:
-        return None  # a round contact (a button) has no long region either
-    grid8, n8 = ndimage.label(cf.reshape(-1, cols), structure=_EIGHT)
-    splits = []
-    for k in range(1, n8 + 1):
-        if n8 == 1:
-            idx, w = idx_all, w_all
-        else:
-            idx = np.flatnonzero(grid8.ravel() == k)
-            if idx.size < 6:
-                continue
-            w = np.maximum(fn[idx], 0.0)
-            pr = _principal(idx, w, cols)
-            if pr is None or pr[0] < 4.0 * pr[1]:
-                continue
-        _, _, dx, dy, px, py = pr
-        d = dx * px + dy * py
-        lo = float(d.min()) - 1.0
-        bins = ((d - lo) / _VALLEY_STEP).astype(np.intp)
-        n_bins = int(bins.max()) + int(1.0 / _VALLEY_STEP) + 1
-        prof = np.convolve(np.bincount(bins, weights=w, minlength=n_bins), _KERNEL, "same")
-        inner = prof[1:-1]
-        peaks = np.flatnonzero((inner >= prof[:-2]) & (inner > prof[2:])) + 1
-        if peaks.size < 2:
-            continue
-        a, b = sorted(peaks[np.argsort(-prof[peaks], kind="stable")[:2]].tolist())
-        j = a + int(np.argmin(prof[a : b + 1]))
-        if not prof[j] < ratio * min(prof[a], prof[b]):
-            continue
-        side = bins > j
-        total = float(w.sum())
-        wa = float(w @ side)
-        na = int(np.count_nonzero(side))
-        if min(wa, total - wa) < _VALLEY_SHARE * total:
-            continue
-        if min(na, idx.size - na) < _VALLEY_TAXELS:
-            continue
-        splits.append((idx, side))
-    if not splits:
+    mx, my = m1x / m0, m1y / m0
+    sxx, syy, sxy = m2x / m0 - mx * mx, m2y / m0 - my * my, mxy / m0 - mx * my
+    half = 0.5 * (sxx + syy)
+    disc = math.sqrt(max(half * half - (sxx * syy - sxy * sxy), 0.0))
+    big, small = half + disc, max(half - disc, 0.0)
+    if big < 4.0 * max(small, 1e-12):
+        return None  # elongation < 2 (a button, a flat patch)
+    if abs(sxy) > 1e-12:
+        px, py = small - syy, sxy  # eigenvector of the minor axis
+        norm = math.hypot(px, py)
+        px, py = px / norm, py / norm
+    else:
+        px, py = (1.0, 0.0) if sxx <= syy else (0.0, 1.0)
+    idx = np.flatnonzero(cf)
+    if idx.size < 6:
         return None
-    new = lab.copy()
-    n_old = nf.shape[0]
-    split = np.zeros(lab.shape[0], dtype=bool)
-    nxt = n_old
-    for idx, side in splits:
-        new[idx[~side]] = nxt
-        new[idx[side]] = nxt + 1
-        split[idx] = True
-        nxt += 2
-    present = np.zeros(nxt, dtype=bool)
-    present[new[new >= 0]] = True
-    keep = np.flatnonzero(present)
-    renum = np.full(nxt, -1, dtype=np.intp)
-    renum[keep] = np.arange(keep.size)
-    out = np.where(new >= 0, renum[np.maximum(new, 0)], -1)
-    nf_new = np.empty((keep.size, 3))
-    for i, old in enumerate(keep.tolist()):
-        if old < n_old:
-            nf_new[i] = nf[old]
-        else:
-            sel = new == old
-            v = np.array([ft[0][sel].sum(), ft[1][sel].sum(), ft[2][sel].sum()])
-            nf_new[i] = v / max(float(np.linalg.norm(v)), 1e-300)
-    return out, nf_new, int(keep.size), split
+    tab = _moment_table(rows, cols)
+    d = tab[1].take(idx) * px + tab[2].take(idx) * py
+    lo = float(d.min()) - 1.0
+    bins = ((d - lo) * (1.0 / _VALLEY_STEP)).astype(np.intp)
+    w = w_full.take(idx)
+    prof = np.convolve(np.bincount(bins, weights=w), _KERNEL)  # "full": offset by r
+    inner = prof[1:-1]
+    peaks = np.flatnonzero((inner >= prof[:-2]) & (inner > prof[2:])) + 1
+    if peaks.size < 2:
+        return None
+    a, b = sorted(peaks[np.argsort(-prof[peaks], kind="stable")[:2]].tolist())
+    j = a + int(np.argmin(prof[a : b + 1]))
+    if not prof[j] < ratio * min(prof[a], prof[b]):
+        return None
+    side = bins > j - (_KERNEL.size // 2)
+    wa = float(w @ side)
+    na = int(np.count_nonzero(side))
+    if min(wa, m0 - wa) < _VALLEY_SHARE * m0 or min(na, idx.size - na) < _VALLEY_TAXELS:
+        return None
+    out = np.full(lab.shape[0], -1, dtype=np.intp)
+    out[idx] = side
+    split = cf.copy()
+    nf_new = np.empty((2, 3))
+    for k, sel in enumerate((idx[~side], idx[side])):
+        v = np.array([ft[0].take(sel).sum(), ft[1].take(sel).sum(), ft[2].take(sel).sum()])
+        nf_new[k] = v / max(float(np.linalg.norm(v)), 1e-300)
+    return out, nf_new, 2, split
 
 
 def _merge_small(lab, nf, fn, rows, cols, fraction):
