@@ -177,6 +177,9 @@ def test_bad_input():
         segment_surfaces(np.ones((4, 4, 3)), PITCH, contact_threshold=-1.0)
     with pytest.raises(InputError, match="min_core"):
         segment_surfaces(np.ones((4, 4, 3)), PITCH, min_core=0)
+    for bad in (-0.1, 1.0, float("nan")):
+        with pytest.raises(InputError, match="valley_ratio"):
+            segment_surfaces(np.ones((4, 4, 3)), PITCH, valley_ratio=bad)
 
 
 def test_uniform_stick_shear_is_separated_from_the_normals():

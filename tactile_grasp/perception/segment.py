@@ -322,6 +322,10 @@ def segment_surfaces(
     cos_edge, cos_merge = _options(
         edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction
     )
+    if not (type(valley_ratio) is float and 0.0 <= valley_ratio < 1.0):  # fast path: float
+        check_range("valley_ratio", valley_ratio, 0.0, 1.0, unit="-")
+        if valley_ratio >= 1.0:
+            raise InputError("valley_ratio", valley_ratio, "a fraction in [0, 1) (0: off)")
     rows, cols, _ = f.shape
     n_tax = rows * cols
     ft = f.reshape(n_tax, 3).T.copy()  # (3, N) contiguous rows fx, fy, fn
