@@ -70,6 +70,29 @@ def test_shipped_weights_on_fresh_frames(detector, fresh):
     # a taxel boundary, and the pose-known oracle), the network does not extract it
     assert rep["map50"] >= 0.9, rep["map50"]
     assert rep["hex_star_confusion"] <= 0.3, rep["hex_star_confusion"]
+    # YOLOv5's multi-label convention (the runner-up class as a second hypothesis)
+    # lets the ambiguous line contacts count for both keys at their own confidence
+    assert rep["multi_label"]["map50"] >= max(rep["map50"], 0.95), rep["multi_label"]
+
+
+def test_alternatives_repeat_each_box_with_the_runner_up_class(detector, fresh):
+    alt = detector.with_nms(detector.nms_method, alternatives=True)
+    forces = fresh.forces[:40]
+    for one, two in zip(detector.detect_batch(forces), alt.detect_batch(forces)):
+        n = len(one)
+        np.testing.assert_array_equal(two.boxes[:n], one.boxes)
+        np.testing.assert_array_equal(two.labels[:n], one.labels)
+        extra = len(two) - n
+        assert 0 <= extra <= n
+        if extra:
+            assert len(set(two.labels[n:].tolist())) == 1
+            assert two.labels[n] != one.labels[0]  # a different class
+            ratio = two.scores[n:] / one.scores[:extra]
+            assert np.all(ratio <= 1.0 + 1e-12) and np.ptp(ratio) < 1e-9  # one p2/p1
+    # the one-frame path gives the same as the batch path
+    a = alt.detect(forces[0])
+    b = alt.detect_batch(forces[:1])[0]
+    np.testing.assert_allclose(a.scores, b.scores)
 
 
 def test_soft_nms_keeps_more_true_boxes_on_multi_contact_frames(detector, fresh):

@@ -135,6 +135,12 @@ class Detector:
         max_detections: boxes kept per frame.
         frame_class: label every box with one frame class (see the module docstring)
             instead of its own cell's most likely class.
+        alternatives: with ``frame_class``, also return every kept box once more with
+            the frame's runner-up class and the score ``score * p_2 / p_1`` (when it
+            reaches ``min_score``): the multi-label output that YOLOv5's validation uses
+            for mAP, which lets an ambiguous contact (a hex-key edge or a Torx lobe)
+            count for both candidate classes at their own confidence. Off by default
+            (precision and recall at a score threshold are for single labels).
         training: free-form record of how the weights were trained.
     """
 
@@ -149,6 +155,7 @@ class Detector:
         min_score: float = 0.05,
         max_detections: int = 20,
         frame_class: bool = True,
+        alternatives: bool = False,
         training: dict | None = None,
     ):
         self.class_names = tuple(str(c) for c in class_names)
@@ -166,6 +173,7 @@ class Detector:
         self.min_score = check_range("min_score", min_score, 0.0, 1.0)
         self.max_detections = int(max_detections)
         self.frame_class = bool(frame_class)
+        self.alternatives = bool(alternatives)
         self.training = dict(training or {})
         self.model = model.eval()
         self._upper = np.array([model.config.cols, model.config.rows] * 2, dtype=float)
@@ -231,6 +239,12 @@ class Detector:
             k = p.argmax(axis=-1)
             score = conf * p[np.arange(n), k][:, None, None, None]
             label = np.broadcast_to(k[:, None, None], (n, sr, sc))
+            if self.alternatives:
+                # the runner-up class of each frame and its probability over the best's
+                p2 = p.copy()
+                p2[np.arange(n), k] = -1.0
+                k2 = p2.argmax(axis=-1)
+                ratio2 = p2[np.arange(n), k2] / np.maximum(p[np.arange(n), k], 1e-12)
         else:
             score = conf * probs.max(axis=-1)[..., None]
             label = probs.argmax(axis=-1)
@@ -259,11 +273,18 @@ class Detector:
             lab = label[f, ii, jj].astype(np.int64)
             res = nms_core(boxes, sf, self.nms_method, self.nms_threshold, 0.5, self.min_score)
             idx = res.indices[: self.max_detections]
-            out.append(
-                Detections(
-                    boxes[idx], res.scores[: self.max_detections], lab[idx], self.class_names
-                )
+            kept_boxes, kept_scores, kept_lab = (
+                boxes[idx],
+                res.scores[: self.max_detections],
+                lab[idx],
             )
+            if self.alternatives and self.frame_class:
+                alt = kept_scores * ratio2[f]
+                ok = alt >= self.min_score
+                kept_boxes = np.concatenate([kept_boxes, kept_boxes[ok]])
+                kept_scores = np.concatenate([kept_scores, alt[ok]])
+                kept_lab = np.concatenate([kept_lab, np.full(int(ok.sum()), k2[f], np.int64)])
+            out.append(Detections(kept_boxes, kept_scores, kept_lab, self.class_names))
         return out
 
     def _decode_one(self, cells: np.ndarray, frame: np.ndarray) -> Detections:
@@ -323,6 +344,8 @@ class Detector:
                 (NaN = invalid taxel).
         """
         forces = self._forces(frame, batched=False)
+        if self.alternatives:
+            return self._decode(self.raw(forces[None]))[0]
         cells, logits = self._single(forces)
         return self._decode_one(cells, logits)
 
@@ -432,13 +455,20 @@ class Detector:
         return cls.load(DEFAULT_WEIGHTS, pad=pad, class_names=class_names)
 
     def with_nms(
-        self, method: str, threshold: float | None = None, *, frame_class: bool | None = None
+        self,
+        method: str,
+        threshold: float | None = None,
+        *,
+        frame_class: bool | None = None,
+        alternatives: bool | None = None,
     ) -> Detector:
         """A detector sharing this network with another NMS (or class pooling) setting."""
         other = object.__new__(Detector)
         other.__dict__.update(self.__dict__)
         if frame_class is not None:
             other.frame_class = bool(frame_class)
+        if alternatives is not None:
+            other.alternatives = bool(alternatives)
         other.nms_method = check_name("method", method, NMS_METHODS)
         if threshold is not None:
             other.nms_threshold = check_range("threshold", threshold, 0.0, 1.0)

@@ -184,6 +184,14 @@ def evaluate_detector(
     report["n_boxes"] = int(sum(len(b) for b in fs.boxes))
     report["nms_method"] = detector.nms_method
     report["nms_threshold"] = detector.nms_threshold
+    if detector.frame_class and not detector.alternatives:
+        # the multi-label convention of YOLOv5's validation: each box once more with the
+        # runner-up class at its own confidence (a separate figure; the numbers above
+        # are single-label)
+        alt = detector.with_nms(detector.nms_method, alternatives=True)
+        da = [d.to_boxset() for d in alt.detect_batch(fs.forces)]
+        ma = evaluate_detections(truths, da, fs.class_names, score_threshold=score_threshold)
+        report["multi_label"] = {"map50": ma.map50, "map50_95": ma.map50_95}
     if study_nms:
         report["nms"] = nms_study(detector, multi if multi is not None else fs, score_threshold)
     return report, truths, dets
