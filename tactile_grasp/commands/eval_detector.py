@@ -96,6 +96,15 @@ def run(args) -> CommandResult:
         f"noise {rep['noise']:g} FS, score >= {args.score_threshold}",
         f"mAP@0.5 {rep['map50']:.4f}   mAP@[.5:.95] {rep['map50_95']:.4f}   precision "
         f"{rep['precision']:.4f}   recall {rep['recall']:.4f}   F1 {rep['f1']:.4f}",
+        *(
+            [
+                f"multi-label (YOLOv5 convention: + runner-up class) mAP@0.5 "
+                f"{rep['multi_label']['map50']:.4f}   mAP@[.5:.95] "
+                f"{rep['multi_label']['map50_95']:.4f} (targets are judged single-label)"
+            ]
+            if "multi_label" in rep
+            else []
+        ),
         f"hex/star-key confusion {100 * rep['hex_star_confusion']:.2f} %   batch-1 "
         f"{rep['fps']:.0f} frames/s (1 thread, NMS {det.nms_method})",
         f"{'class':<18} {'AP50':>7} {'AP':>7} {'P':>7} {'R':>7} {'n_gt':>6}",
