@@ -20,37 +20,27 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 import numpy as np
 
 
-def main(argv: list[str] | None = None) -> int:
-    from tactile_grasp.commands.trial_flags import add_trial_arguments, run_from_args
-
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    add_trial_arguments(ap, "button", trials=5)
-    args = ap.parse_args(argv)
-    summary = run_from_args(args, "button")
-    print(
-        f"{args.object}, faults={args.faults}: success {summary.success_rate:.0%} over "
-        f"{len(summary.trials)} trials, loop {summary.loop_hz:.0f} Hz"
+def _describe(t) -> str:
+    m = t.metrics
+    return (
+        f"offset {m['initial_offset_mm']:4.2f} -> "
+        f"{m['final_offset_mm']:4.2f} mm  rounds {m['locate_rounds']}  "
+        f"shifts {m['neighbour_shifts']}  F = P A = {m['press_force_N']:.2f} N  "
+        f"cap max {m['target_max_force_N']:.2f} N  neighbour max "
+        f"{m['neighbour_max_force_N']:.2f} N  cue {m['trigger_cue'] or '-':8s}  "
+        f"cycle {np.median(m['loop_cycle_s']) * 1e3:.2f} ms"
     )
-    for t in summary.trials:
-        m = t.metrics
-        print(
-            f"  seed {t.seed:>10}  offset {m['initial_offset_mm']:4.2f} -> "
-            f"{m['final_offset_mm']:4.2f} mm  rounds {m['locate_rounds']}  "
-            f"shifts {m['neighbour_shifts']}  F = P A = {m['press_force_N']:.2f} N  "
-            f"cap max {m['target_max_force_N']:.2f} N  neighbour max "
-            f"{m['neighbour_max_force_N']:.2f} N  cue {m['trigger_cue'] or '-':8s}  "
-            f"cycle {np.median(m['loop_cycle_s']) * 1e3:.2f} ms  "
-            f"{'ok' if t.success else 'FAIL: ' + t.failure_reason}"
-        )
-    if args.export_html:
-        print(f"wrote {args.export_html}")
-    return 0 if summary.success_rate > 0 else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    from tactile_grasp.commands.trial_flags import scenario_main
+
+    return scenario_main("button", argv, _describe, description=__doc__.splitlines()[0])
 
 
 if __name__ == "__main__":

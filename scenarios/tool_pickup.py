@@ -17,37 +17,27 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 
 import numpy as np
 
 
-def main(argv: list[str] | None = None) -> int:
-    from tactile_grasp.commands.trial_flags import add_trial_arguments, run_from_args
-
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    add_trial_arguments(ap, "tool", trials=5)
-    args = ap.parse_args(argv)
-    summary = run_from_args(args, "tool")
-    print(
-        f"{args.object}, faults={args.faults}: success {summary.success_rate:.0%} over "
-        f"{len(summary.trials)} trials, loop {summary.loop_hz:.0f} Hz"
+def _describe(t) -> str:
+    m = t.metrics
+    path = " -> ".join(f"{abs(r['offset_true']) * 1e3:.2f}" for r in m["regrasp_log"])
+    return (
+        f"tilt {math.degrees(m['initial_tilt_rad']):+5.1f} deg  "
+        f"offset [mm] {path}  est {m['final_offset_est_m'] * 1e3:+.2f} mm  "
+        f"grip {m['final_grip_N']:4.1f} N (peak {t.peak_force:4.1f})  "
+        f"cycle {np.median(m['loop_cycle_s']) * 1e3:.2f} ms"
     )
-    for t in summary.trials:
-        m = t.metrics
-        path = " -> ".join(f"{abs(r['offset_true']) * 1e3:.2f}" for r in m["regrasp_log"])
-        print(
-            f"  seed {t.seed:>10}  tilt {math.degrees(m['initial_tilt_rad']):+5.1f} deg  "
-            f"offset [mm] {path}  est {m['final_offset_est_m'] * 1e3:+.2f} mm  "
-            f"grip {m['final_grip_N']:4.1f} N (peak {t.peak_force:4.1f})  "
-            f"cycle {np.median(m['loop_cycle_s']) * 1e3:.2f} ms  "
-            f"{'ok' if t.success else 'FAIL: ' + t.failure_reason}"
-        )
-    if args.export_html:
-        print(f"wrote {args.export_html}")
-    return 0 if summary.success_rate > 0 else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    from tactile_grasp.commands.trial_flags import scenario_main
+
+    return scenario_main("tool", argv, _describe, description=__doc__.splitlines()[0])
 
 
 if __name__ == "__main__":

@@ -187,7 +187,7 @@ def test_other_qpsolvers_backends_agree():
 
 
 def test_max_margin_reaches_the_lp_optimum_within_budget():
-    from scipy.optimize import linprog
+    from tactile_grasp.validation.grasp import max_margin_lp
 
     cs = four_finger()
     w = np.array([0.3, -0.2, -2.0, 0.01, 0.0, -0.004])
@@ -196,28 +196,7 @@ def test_max_margin_reaches_the_lp_optimum_within_budget():
     check_solution(cs, w, sol)
     assert sol.normal_forces.sum() <= budget + 1e-6
     # LP: maximise s s.t. balance, a_ik . f_i >= s, sum f_n <= B (independent build)
-    n = len(cs)
-    g = grasp_matrix(cs)
-    nv = 3 * n + 1
-    rows, rhs = [], []
-    for i, c in enumerate(cs):
-        for a in pyramid_facets(c.normal, c.mu, 8):
-            r = np.zeros(nv)
-            r[3 * i : 3 * i + 3] = -a
-            r[-1] = 1.0
-            rows.append(r)
-            rhs.append(0.0)
-    r = np.zeros(nv)
-    for i, c in enumerate(cs):
-        r[3 * i : 3 * i + 3] = c.normal
-    rows.append(r)
-    rhs.append(budget)
-    a_eq = np.hstack([g, np.zeros((6, 1))])
-    cost = np.zeros(nv)
-    cost[-1] = -1.0
-    lp = linprog(cost, A_ub=rows, b_ub=rhs, A_eq=a_eq, b_eq=-w, bounds=[(None, None)] * nv)
-    assert lp.status == 0
-    assert sol.min_margin == pytest.approx(-lp.fun, rel=1e-6)
+    assert sol.min_margin == pytest.approx(max_margin_lp(cs, w, budget), rel=1e-6)
     # deeper inside the cones than the min-norm forces
     assert sol.min_margin > solve_contact_forces(cs, w).min_margin + 1.0
 

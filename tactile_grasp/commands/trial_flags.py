@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from tactile_grasp.sim.trial import FAULT_PRESETS, TASKS, RunSummary, run_trials
 
-__all__ = ["add_trial_arguments", "run_from_args"]
+__all__ = ["add_trial_arguments", "run_from_args", "scenario_main"]
 
 
 def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) -> None:
@@ -56,3 +56,29 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
     finally:
         if recorder is not None:
             recorder.close()
+
+
+def scenario_main(task: str, argv, describe, *, description: str = "", trials: int = 5) -> int:
+    """The body of a ``scenarios/`` script: parse its flags, run the trials, print a
+    header and one line per trial (``describe(trial) -> str``).
+
+    Returns:
+        The exit code: 0 when at least one trial succeeded, 1 otherwise.
+    """
+    import argparse
+
+    ap = argparse.ArgumentParser(description=description)
+    add_trial_arguments(ap, task, trials=trials)
+    args = ap.parse_args(argv)
+    summary = run_from_args(args, task)
+    name = getattr(args, "object", None) or TASKS[task][0]
+    print(
+        f"{name}, faults={args.faults}: success {summary.success_rate:.0%} over "
+        f"{len(summary.trials)} trials, loop {summary.loop_hz:.0f} Hz"
+    )
+    for t in summary.trials:
+        status = "ok" if t.success else "FAIL: " + t.failure_reason
+        print(f"  seed {t.seed:>10}  {describe(t)}  {status}")
+    if args.export_html:
+        print(f"wrote {args.export_html}")
+    return 0 if summary.success_rate > 0 else 1

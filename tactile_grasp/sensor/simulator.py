@@ -389,19 +389,8 @@ class PadSimulator:
         target = mz - Mc
         unit = max(mu, 1e-3) * float(pc.sum()) * A  # [N]
         if np.max(np.abs(force)) <= 1e-12 * unit and abs(target) <= 1e-12 * unit * pad.pitch:
-            n = len(pc)  # nothing for friction to carry (a symmetric press)
-            zero = BrushSolution(
-                np.zeros((n, 2)),
-                np.zeros(n, bool),
-                np.zeros(2),
-                0.0,
-                np.zeros(2),
-                0.0,
-                0.0,
-                False,
-                0,
-                True,
-            )
+            # nothing for friction to carry (a symmetric press)
+            zero = BrushSolution.unloaded(len(pc))
             return zero, Mc
         sol = solve_brush_traction(pc, pts, A, mu, k, force, target)
         if not (np.any(force != 0.0) or mz != 0.0):

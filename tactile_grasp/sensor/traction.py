@@ -71,6 +71,14 @@ class BrushSolution:
     iterations: int
     converged: bool
 
+    @classmethod
+    def unloaded(cls, n: int) -> BrushSolution:
+        """No frictional shear on ``n`` cells (nothing for friction to carry)."""
+        return cls(
+            np.zeros((n, 2)), np.zeros(n, bool), np.zeros(2), 0.0, np.zeros(2), 0.0, 0.0,
+            False, 0, True,
+        )  # fmt: skip
+
 
 def _evaluate(x, rx, ry, cap, k, area):
     vx = x[0] - x[2] * ry
@@ -130,18 +138,7 @@ def solve_brush_traction(
     if len(p) == 0:
         if np.any(T != 0.0):
             raise ShapeError("pressure", p.shape, "(n,) with n >= 1 contact cells")
-        return BrushSolution(
-            np.zeros((0, 2)),
-            np.zeros(0, bool),
-            np.zeros(2),
-            0.0,
-            np.zeros(2),
-            0.0,
-            0.0,
-            False,
-            0,
-            True,
-        )
+        return BrushSolution.unloaded(0)
     rx, ry = r[:, 0], r[:, 1]
     cap = mu * p
     normal = float(p.sum() * area)

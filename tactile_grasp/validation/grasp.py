@@ -13,7 +13,47 @@ import math
 
 import numpy as np
 
-__all__ = ["cases", "brute_force_epsilon"]
+__all__ = ["cases", "brute_force_epsilon", "max_margin_lp"]
+
+
+def max_margin_lp(contacts, wrench, budget: float, n_edges: int = 8) -> float:
+    """Largest smallest pyramid-facet margin ``s`` [N] by an LP (HiGHS), built
+    independently of the QP: maximise ``s`` s.t. ``G f = -wrench``, ``a_ik . f_i >= s``
+    and ``sum_i n_i . f_i <= budget`` (point contacts, ``n_edges`` facets)."""
+    from scipy.optimize import linprog
+
+    from tactile_grasp.contact.friction import pyramid_facets
+    from tactile_grasp.grasp import grasp_matrix
+
+    n = len(contacts)
+    nv = 3 * n + 1
+    rows, rhs = [], []
+    for i, c in enumerate(contacts):
+        for a in pyramid_facets(c.normal, c.mu, n_edges):
+            r = np.zeros(nv)
+            r[3 * i : 3 * i + 3] = -a
+            r[-1] = 1.0
+            rows.append(r)
+            rhs.append(0.0)
+    r = np.zeros(nv)
+    for i, c in enumerate(contacts):
+        r[3 * i : 3 * i + 3] = c.normal
+    rows.append(r)
+    rhs.append(budget)
+    cost = np.zeros(nv)
+    cost[-1] = -1.0
+    lp = linprog(
+        cost,
+        A_ub=np.array(rows),
+        b_ub=rhs,
+        A_eq=np.hstack([grasp_matrix(contacts), np.zeros((6, 1))]),
+        b_eq=-np.asarray(wrench, float),
+        bounds=[(None, None)] * nv,
+        method="highs",
+    )
+    if lp.status != 0:
+        raise RuntimeError(f"reference LP failed: {lp.message}")
+    return float(-lp.fun)
 
 
 def brute_force_epsilon(points, tol: float = 1e-10) -> float:
@@ -302,47 +342,17 @@ def cases() -> list[dict]:
     )
 
     # 8. max-margin QP: its smallest facet margin equals the LP optimum (HiGHS)
-    from scipy.optimize import linprog
-
-    from tactile_grasp.contact.friction import pyramid_facets
-    from tactile_grasp.grasp import grasp_matrix
-
     cs = _four_finger()
     budget = 12.0
     sol = solve_contact_forces(cs, wr, objective="max_margin", grip_budget=budget)
-    n = len(cs)
-    nv = 3 * n + 1
-    rows, rhs = [], []
-    for i, c in enumerate(cs):
-        for a in pyramid_facets(c.normal, c.mu, 8):
-            r_ = np.zeros(nv)
-            r_[3 * i : 3 * i + 3] = -a
-            r_[-1] = 1.0
-            rows.append(r_)
-            rhs.append(0.0)
-    r_ = np.zeros(nv)
-    for i, c in enumerate(cs):
-        r_[3 * i : 3 * i + 3] = c.normal
-    rows.append(r_)
-    rhs.append(budget)
-    cost = np.zeros(nv)
-    cost[-1] = -1.0
-    lp = linprog(
-        cost,
-        A_ub=np.array(rows),
-        b_ub=rhs,
-        A_eq=np.hstack([grasp_matrix(cs), np.zeros((6, 1))]),
-        b_eq=-wr,
-        bounds=[(None, None)] * nv,
-        method="highs",
-    )
+    lp_margin = max_margin_lp(cs, wr, budget)
     out.append(
         _case(
             "grasp.qp_max_margin_vs_lp",
             {"n_contacts": 4, "grip_budget_N": budget, "wrench": wr.tolist()},
             {"min_margin_N": sol.min_margin, "sum_normal_N": float(sol.normal_forces.sum())},
-            {"min_margin_N": float(-lp.fun)},
-            {"margin_rel": _rel(sol.min_margin, float(-lp.fun))},
+            {"min_margin_N": lp_margin},
+            {"margin_rel": _rel(sol.min_margin, lp_margin)},
             {"margin_rel": 1e-6},
         )
     )
