@@ -77,18 +77,21 @@ def test_shipped_weights_on_fresh_frames(detector, fresh):
 
 def test_alternatives_repeat_each_box_with_the_runner_up_class(detector, fresh):
     alt = detector.with_nms(detector.nms_method, alternatives=True)
-    forces = fresh.forces[:40]
+    forces = fresh.forces  # all 280: hex/Torx frames are the ambiguous ones
+    n_extra = 0
     for one, two in zip(detector.detect_batch(forces), alt.detect_batch(forces)):
         n = len(one)
         np.testing.assert_array_equal(two.boxes[:n], one.boxes)
         np.testing.assert_array_equal(two.labels[:n], one.labels)
         extra = len(two) - n
         assert 0 <= extra <= n
+        n_extra += extra
         if extra:
             assert len(set(two.labels[n:].tolist())) == 1
             assert two.labels[n] != one.labels[0]  # a different class
             ratio = two.scores[n:] / one.scores[:extra]
             assert np.all(ratio <= 1.0 + 1e-12) and np.ptp(ratio) < 1e-9  # one p2/p1
+    assert n_extra > 0  # some runner-up hypotheses reach min_score (else vacuous)
     # the one-frame path gives the same as the batch path
     a = alt.detect(forces[0])
     b = alt.detect_batch(forces[:1])[0]

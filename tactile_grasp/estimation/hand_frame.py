@@ -25,6 +25,11 @@ from typing import Any
 
 import numpy as np
 
+from .._arrays import cross3 as _cross3
+from .._arrays import frozen as _frozen
+from .._arrays import grow4 as _grow
+from .._arrays import neighbour_sum as _neighbour_sum
+from .._arrays import norm3 as _norm
 from .._checks import as_array, check_positive, check_range
 from ..exceptions import InputError
 
@@ -33,12 +38,6 @@ __all__ = ["DEFAULT_GRAVITY_IN_HAND", "GraspEstimate", "LeverArmEstimator", "pat
 #: Gravity in the hand base frame when the gripper points down (fingers along +z of
 #: the base, which faces the floor) [m/s^2].
 DEFAULT_GRAVITY_IN_HAND = (0.0, 0.0, 9.80665)
-
-
-def _frozen(a: Any) -> np.ndarray:
-    out = np.array(a, dtype=float, copy=True)
-    out.flags.writeable = False
-    return out
 
 
 @dataclass(frozen=True)
@@ -105,33 +104,6 @@ class GraspEstimate:
         }
 
 
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (np.cross costs ~20 us of dispatch per call)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
-
-
-def _grow(mask: np.ndarray) -> np.ndarray:
-    """4-neighbour dilation of a boolean taxel mask."""
-    out = mask.copy()
-    out[1:] |= mask[:-1]
-    out[:-1] |= mask[1:]
-    out[:, 1:] |= mask[:, :-1]
-    out[:, :-1] |= mask[:, 1:]
-    return out
-
-
-def _neighbour_sum(a: np.ndarray) -> np.ndarray:
-    """Sum of the 4-neighbours of every taxel (zero beyond the border)."""
-    out = np.zeros_like(a)
-    out[1:] += a[:-1]
-    out[:-1] += a[1:]
-    out[:, 1:] += a[:, :-1]
-    out[:, :-1] += a[:, 1:]
-    return out
-
-
 @functools.lru_cache(maxsize=8)
 def _coordinates(rows: int, cols: int, pitch: float) -> np.ndarray:
     """(3, rows * cols) rows ``[1, x, y]`` of the taxel centres [m], pad frame."""
@@ -141,11 +113,6 @@ def _coordinates(rows: int, cols: int, pitch: float) -> np.ndarray:
     )
     out.setflags(write=False)
     return out
-
-
-def _norm(v: np.ndarray) -> float:
-    """Euclidean norm of a small vector (np.linalg.norm's dispatch costs microseconds)."""
-    return math.sqrt(float(v @ v))
 
 
 def patch_load(seg, dilate: int = 1) -> tuple[np.ndarray, np.ndarray]:

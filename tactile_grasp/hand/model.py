@@ -30,18 +30,13 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .._arrays import frozen as _frozen
 from .._checks import as_array, check_name
 from ..exceptions import InputError, ShapeError
 from .errors import HandFileError, TorqueLimitError
 from .pads import HandFile, PadMount, available_hands, hand_file_path, read_hand_file
 
 __all__ = ["Pose", "PadKinematics", "Hand"]
-
-
-def _frozen(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.flags.writeable = False
-    return a
 
 
 @dataclass(frozen=True)

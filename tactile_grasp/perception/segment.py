@@ -81,6 +81,7 @@ from functools import lru_cache
 import numpy as np
 from scipy import ndimage
 
+from .._arrays import cross3 as _cross3
 from .._checks import as_array, check_nonnegative, check_positive, check_range
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from ._grid import grid
@@ -88,13 +89,6 @@ from ._grid import grid
 __all__ = ["Surface", "Segmentation", "segment_surfaces", "taxel_centres"]
 
 _CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
-
-
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (np.cross has ~15 us of overhead)."""
-    return np.array(
-        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-    )
 
 
 _FLIP = np.array([-1.0, -1.0, 1.0])

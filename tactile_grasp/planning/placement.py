@@ -56,6 +56,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .._arrays import frozen as _frozen
 from .._checks import as_array, check_name, check_nonnegative, check_positive, check_range
 from ..exceptions import InfeasibleError, InputError, SolverError
 
@@ -67,12 +68,6 @@ __all__ = [
     "PlacementOptimizer",
     "plan_placement",
 ]
-
-
-def _frozen(a: Any) -> np.ndarray:
-    out = np.array(a, dtype=float)
-    out.flags.writeable = False
-    return out
 
 
 @dataclass(frozen=True)

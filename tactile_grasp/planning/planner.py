@@ -54,14 +54,10 @@ from typing import Any
 
 import numpy as np
 
+from .._arrays import cross3 as _cross3
+from .._arrays import frozen as _frozen
 from .._checks import as_array, check_name, check_positive, check_range
-from ..estimation.hand_frame import (
-    DEFAULT_GRAVITY_IN_HAND,
-    GraspEstimate,
-    LeverArmEstimator,
-    _cross3,
-    _frozen,
-)
+from ..estimation.hand_frame import DEFAULT_GRAVITY_IN_HAND, GraspEstimate, LeverArmEstimator
 from ..exceptions import (
     CheckpointError,
     InputError,

@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from .._arrays import neighbour_sum as _neighbour_sum
 from .._checks import as_finite_float, check_name, check_nonnegative, check_positive, check_range
 from ..exceptions import InputError
 from .frame import TactileFrame
@@ -167,15 +168,6 @@ def get_faults(faults: str | FaultConfig | None) -> FaultConfig:
         return faults
     check_name("faults", faults, FAULT_PRESETS)
     return FAULT_PRESETS[faults]
-
-
-def _neighbour_sum(f: np.ndarray) -> np.ndarray:
-    out = np.zeros_like(f)
-    out[1:] += f[:-1]
-    out[:-1] += f[1:]
-    out[:, 1:] += f[:, :-1]
-    out[:, :-1] += f[:, 1:]
-    return out
 
 
 class TactileSensor:

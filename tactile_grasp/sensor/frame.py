@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from .._arrays import frozen as _frozen
 from .._checks import as_array, as_finite_float, check_positive
 from ..exceptions import InputError, ShapeError
 from .pad import TactilePad
@@ -34,12 +35,6 @@ def _centres(pad: TactilePad) -> np.ndarray:
     from .pad import _taxel_centers
 
     return _taxel_centers(pad.rows, pad.cols, pad.pitch)
-
-
-def _frozen_array(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -154,17 +149,17 @@ class FrameTruth:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         T = as_array("transform_object_to_pad", self.transform_object_to_pad, (4, 4))
-        set_(self, "transform_object_to_pad", _frozen_array(T))
+        set_(self, "transform_object_to_pad", _frozen(T, None))
         mask = np.asarray(self.contact_mask, dtype=bool)
         if mask.ndim != 2:
             raise ShapeError("contact_mask", mask.shape, "(rows, cols)")
-        set_(self, "contact_mask", _frozen_array(mask))
+        set_(self, "contact_mask", _frozen(mask, None))
         fid = np.asarray(self.face_id, dtype=int)
         if fid.shape != mask.shape:
             raise ShapeError("face_id", fid.shape, str(mask.shape))
-        set_(self, "face_id", _frozen_array(fid))
+        set_(self, "face_id", _frozen(fid, None))
         boxes = as_array("boxes", np.reshape(self.boxes, (-1, 4)), (None, 4))
-        set_(self, "boxes", _frozen_array(boxes))
+        set_(self, "boxes", _frozen(boxes, None))
         labels = tuple(str(s) for s in self.box_labels)
         if len(labels) != len(boxes):
             raise InputError("box_labels", labels, f"{len(boxes)} labels (one per box)")
@@ -172,37 +167,37 @@ class FrameTruth:
         bfid = np.asarray(self.box_face_ids, dtype=int).reshape(-1)
         if len(bfid) != len(boxes):
             raise InputError("box_face_ids", bfid, f"{len(boxes)} ids (one per box)")
-        set_(self, "box_face_ids", _frozen_array(bfid))
+        set_(self, "box_face_ids", _frozen(bfid, None))
         if self.surface_label is not None:
             sl = np.asarray(self.surface_label, dtype=int)
             if sl.shape != mask.shape:
                 raise ShapeError("surface_label", sl.shape, str(mask.shape))
             if sl.size and (sl.min() < -1 or sl.max() >= len(boxes)):
                 raise InputError("surface_label", sl, f"labels in [-1, {len(boxes) - 1}]")
-            set_(self, "surface_label", _frozen_array(sl))
+            set_(self, "surface_label", _frozen(sl, None))
         rfid = np.asarray(self.resolved_face_ids, dtype=int).reshape(-1)
-        set_(self, "resolved_face_ids", _frozen_array(rfid))
+        set_(self, "resolved_face_ids", _frozen(rfid, None))
         if self.resolved_label is not None:
             rl = np.asarray(self.resolved_label, dtype=int)
             if rl.shape != mask.shape:
                 raise ShapeError("resolved_label", rl.shape, str(mask.shape))
             if rl.size and (rl.min() < -1 or rl.max() >= len(rfid)):
                 raise InputError("resolved_label", rl, f"labels in [-1, {len(rfid) - 1}]")
-            set_(self, "resolved_label", _frozen_array(rl))
+            set_(self, "resolved_label", _frozen(rl, None))
         rb = as_array("region_boxes", np.reshape(self.region_boxes, (-1, 4)), (None, 4))
-        set_(self, "region_boxes", _frozen_array(rb))
+        set_(self, "region_boxes", _frozen(rb, None))
         set_(
             self,
             "face_normals",
             {
-                int(k): _frozen_array(as_array("face_normals", v, (3,)))
+                int(k): _frozen(as_array("face_normals", v, (3,)), None)
                 for k, v in self.face_normals.items()
             },
         )
         for name in ("applied_force", "held_force", "cog_in_pad", "cog_offset_in_pad"):
-            set_(self, name, _frozen_array(as_array(name, getattr(self, name), (3,))))
+            set_(self, name, _frozen(as_array(name, getattr(self, name), (3,)), None))
         for name in ("centre_of_pressure", "displacement"):
-            set_(self, name, _frozen_array(as_array(name, getattr(self, name), (2,))))
+            set_(self, name, _frozen(as_array(name, getattr(self, name), (2,)), None))
 
     @property
     def n_boxes(self) -> int:
@@ -270,7 +265,7 @@ class TactileFrame:
             raise InputError("pad", self.pad, "a TactilePad")
         f = as_array("forces", self.forces, (self.pad.rows, self.pad.cols, 3), allow_nan=True)
         set_ = object.__setattr__
-        set_(self, "forces", _frozen_array(f))
+        set_(self, "forces", _frozen(f, None))
         set_(self, "timestamp", as_finite_float("timestamp", self.timestamp))
         set_(self, "temperature", check_positive("temperature", self.temperature, "K"))
         if self.saturated is None:
@@ -279,7 +274,7 @@ class TactileFrame:
             sat = np.asarray(self.saturated, dtype=bool)
             if sat.shape != self.pad.shape:
                 raise ShapeError("saturated", sat.shape, str(self.pad.shape))
-        set_(self, "saturated", _frozen_array(sat))
+        set_(self, "saturated", _frozen(sat, None))
         if self.truth is not None and not isinstance(self.truth, FrameTruth):
             raise InputError("truth", self.truth, "a FrameTruth or None")
 

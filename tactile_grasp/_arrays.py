@@ -1,0 +1,54 @@
+"""Small array helpers shared by every floor (no project imports).
+
+Each is a few numpy operations cheaper than its general numpy counterpart on the tiny
+arrays of the control loop (``np.cross``/``np.linalg.norm`` spend microseconds in
+dispatch), or a read-only copy for frozen result dataclasses.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["frozen", "cross3", "norm3", "neighbour_sum", "grow4"]
+
+
+def frozen(a: Any, dtype: Any = float) -> np.ndarray:
+    """A read-only copy of ``a`` (as ``dtype``; ``None`` keeps its dtype)."""
+    out = np.array(a, dtype=dtype, copy=True)
+    out.flags.writeable = False
+    return out
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors."""
+    return np.array(
+        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    )
+
+
+def norm3(v: np.ndarray) -> float:
+    """Euclidean norm of a small vector."""
+    return math.sqrt(float(v @ v))
+
+
+def neighbour_sum(a: np.ndarray) -> np.ndarray:
+    """Sum of the 4-neighbours of every taxel (axes 0 and 1; zero beyond the border)."""
+    out = np.zeros_like(a)
+    out[1:] += a[:-1]
+    out[:-1] += a[1:]
+    out[:, 1:] += a[:, :-1]
+    out[:, :-1] += a[:, 1:]
+    return out
+
+
+def grow4(mask: np.ndarray) -> np.ndarray:
+    """4-neighbour dilation of a boolean taxel mask."""
+    out = mask.copy()
+    out[1:] |= mask[:-1]
+    out[:-1] |= mask[1:]
+    out[:, 1:] |= mask[:, :-1]
+    out[:, :-1] |= mask[:, 1:]
+    return out
