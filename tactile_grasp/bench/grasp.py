@@ -64,22 +64,16 @@ def _cycle(items):
     return nxt
 
 
-def _qp_warm():
-    from tactile_grasp.grasp import ContactForceQP
+def _qp_warm(active_set: bool = True):
+    def setup():
+        from tactile_grasp.grasp import ContactForceQP
 
-    qp = ContactForceQP(four_finger_grasp())
-    nxt = _cycle(list(wrench_trajectory()))
-    qp.solve(nxt())
-    return lambda: qp.solve(nxt())
+        qp = ContactForceQP(four_finger_grasp(), active_set=active_set)
+        nxt = _cycle(list(wrench_trajectory()))
+        qp.solve(nxt())
+        return lambda: qp.solve(nxt())
 
-
-def _qp_warm_osqp():
-    from tactile_grasp.grasp import ContactForceQP
-
-    qp = ContactForceQP(four_finger_grasp(), active_set=False)
-    nxt = _cycle(list(wrench_trajectory()))
-    qp.solve(nxt())
-    return lambda: qp.solve(nxt())
+    return setup
 
 
 def _qp_warm_moving():
@@ -156,7 +150,7 @@ def cases() -> list[BenchCase]:
     return [
         BenchCase(
             "grasp.qp_warm",
-            _qp_warm,
+            _qp_warm(),
             baseline="grasp.qp_cold",
             repeats=2000,
             warmup=200,
@@ -165,7 +159,7 @@ def cases() -> list[BenchCase]:
         ),
         BenchCase(
             "grasp.qp_warm_osqp",
-            _qp_warm_osqp,
+            _qp_warm(active_set=False),
             baseline="grasp.qp_cold",
             repeats=2000,
             warmup=200,
