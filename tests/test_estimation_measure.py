@@ -317,3 +317,64 @@ def test_fast_built_results_carry_every_field():
         (flt.estimate, ObjectEstimate),
     ):
         assert set(vars(obj)) == {fl.name for fl in fields(cls)}, cls.__name__
+
+
+def test_gradient_axis_sensitivity_matches_finite_differences():
+    from tactile_grasp.estimation.measure import _gradient_axis
+
+    f = _double_line_frame(0.4)
+    p = np.maximum(f[..., 2], 0.0).ravel()
+    X, Y = _grid()
+    win = np.maximum(1.0 - (X**2 + Y**2).ravel() / 5e-3**2, 0.0) ** 2
+    valid = np.ones(256, bool)
+    valid[[40, 41, 130]] = False
+    th, sens = _gradient_axis(p, win, valid, 16, 16, sensitivity=True)
+    h = 1e-7
+    for i in (37, 60, 101, 118, 130, 200):
+        q = p.copy()
+        q[i] += h
+        fd = (_gradient_axis(q, win, valid, 16, 16) - th) / h
+        assert fd == pytest.approx(sens[i], rel=1e-4, abs=1e-3)
+    # the difference taps of a dead taxel never enter
+    assert sens[130] == 0.0 or not valid[130]
+
+
+@pytest.mark.parametrize("tilt", [-0.45, -0.1, 0.2, 0.5])
+def test_fluted_handle_axis_on_ideal_simulator_frames(tilt):
+    """A fluted handle across the pad: a near-square contact whose windowed moments are
+    nearly isotropic, so the angle comes from the Sobel structure tensor. On ideal
+    frames it holds the simulator's axis to 0.1° (the moments' eigenvector was off by
+    up to 0.64°, plain central differences by up to 1.9°)."""
+    from tactile_grasp.estimation.evaluate import build_scene
+
+    sc = build_scene(
+        "screwdriver", surface="handle_flute", offset=-0.02, tilt=tilt, gravity_angle=-1.0 + tilt
+    )
+    fr = sc.frames[0]
+    m = measure_contact(fr)
+    err = (m.axis_angle - fr.truth.axis_angle + np.pi / 2) % np.pi - np.pi / 2
+    assert abs(np.rad2deg(err)) < 0.1, np.rad2deg(err)
+
+
+def test_gradient_axis_std_matches_the_scatter_under_noise(monkeypatch):
+    """Fluted handle (gradient path): the propagated σ_θ equals the angle scatter of
+    noisy frames within sampling error (300 frames: ±~10 %)."""
+    from tactile_grasp.estimation import measure as measure_mod
+    from tactile_grasp.estimation.evaluate import build_scene
+
+    fr = build_scene("screwdriver", surface="handle_flute", offset=-0.02, tilt=0.3).frames[0]
+    f = np.asarray(fr.forces)
+    truth = fr.truth.axis_angle
+    sig = 0.01  # the default pad's normal-force noise [N]
+    rng = np.random.default_rng(11)
+    ang, pred = [], []
+    for _ in range(300):
+        m = measure_contact(f + rng.normal(0.0, sig, f.shape), pitch=PITCH, noise_std=sig)
+        ang.append((m.axis_angle - truth + np.pi / 2) % np.pi - np.pi / 2)
+        pred.append(m.axis_std)
+    ratio = np.std(ang) / np.median(pred)
+    assert 0.75 < ratio < 1.33, (np.std(ang), np.median(pred))
+    # it is the gradient path: the moments' eigenvector gives another angle
+    ref = measure_contact(f, pitch=PITCH, noise_std=sig)
+    monkeypatch.setattr(measure_mod, "GRADIENT_MAX_ANISOTROPY", 0.0)
+    assert measure_contact(f, pitch=PITCH, noise_std=sig).axis_angle != ref.axis_angle

@@ -41,12 +41,15 @@ Steps and their assumptions:
    window ``(1 - r²/R²)²`` centred on the contact. The windowed field is symmetric
    about the line whatever the pad's square border clips off, so the line is an
    eigenvector (the one closest to the first pass; for a contact wider than
-   ``AXIS_GRADIENT_HALF`` pitch, whose two moments are nearly equal, the one closest to
-   the direction of least pressure variation, :func:`_gradient_axis`, computed from
-   valid taxels only). ``R`` adapts to the contact's
+   ``AXIS_GRADIENT_HALF`` pitch, the one closest to the direction of least pressure
+   variation, :func:`_gradient_axis`, computed from valid taxels only). Where such a
+   wide contact's windowed moments are also nearly isotropic (anisotropy below
+   ``GRADIENT_MAX_ANISOTROPY``: a fluted handle spanning the pad) their eigenvectors
+   are ill-conditioned and the gradient axis itself is the angle, its noise
+   propagated through the structure tensor. ``R`` adapts to the contact's
    half-width (7 mm for narrow lines, 5 mm for contacts wider than 5 mm, which reach
    the pad's rim, whose compliance breaks the along-axis invariance). Accuracy:
-   sub-taxel; on ideal frames ~0.05° median, ≤ ~1° for a wide fluted handle.
+   sub-taxel; on ideal frames ~0.05° median for lines and the fluted handle.
    The shear wrench is summed over the strip: force ``F = Σ (fx, fy)`` [N] and the
    torsion about the pad origin ``M_o = Σ x·fy - y·fx`` [N·m]. A linear
    nearest-neighbour crosstalk ``c`` scales every sum by ``1 + 4c`` (exact away from
@@ -99,6 +102,10 @@ IMPUTE_REL_RIM = 1.0
 STRIP_MARGIN = 1.0
 #: half-width [pitch] from which the pressure gradients pick the principal axis
 AXIS_GRADIENT_HALF = 3.0
+#: ... and whose windowed moments are this close to isotropic, (λ1 - λ2)/(λ1 + λ2)
+#: below it, take the angle from the gradients (a fluted handle across the pad: 0.26;
+#: the hex edge's and Torx valley's double lines: >= 0.45, held by their moments) [-]
+GRADIENT_MAX_ANISOTROPY = 0.4
 #: fill dead taxels again about the refined axis (1) or not (0) [-]
 REFILL = 1.0
 #: frames of a hold the torsion pivot is chosen for [-]
@@ -538,8 +545,8 @@ def _window_batch(g: _Grid, cxs: list, cys: list, Rs: list) -> np.ndarray:
 def _axis_from_moments(mom: list, guess: float):
     """Windowed pass: axis from the raw moments of the windowed load (None: no load).
 
-    Returns ``(angle, cx, cy, W, λ1 - λ2)``; of the two principal axes the one closer
-    to ``guess``.
+    Returns ``(angle, cx, cy, W, λ1 - λ2, (λ1 - λ2)/(λ1 + λ2))``; of the two principal
+    axes the one closer to ``guess``.
     """
     W, mx, my, mxx, mxy, myy = mom
     if not W > 0.0:
@@ -550,7 +557,7 @@ def _axis_from_moments(mom: list, guess: float):
     lam = max(2.0 * math.hypot(0.5 * (sxx - syy), sxy), 1e-30)
     if abs(math.cos(th - guess)) < abs(math.sin(th - guess)):
         th += 0.5 * math.pi
-    return _fold(th), cx, cy, W, lam
+    return _fold(th), cx, cy, W, lam, lam / max(sxx + syy, 1e-30)
 
 
 def _xi_eta(angle: float, cx: float, cy: float, g: _Grid):
@@ -561,27 +568,60 @@ def _xi_eta(angle: float, cx: float, cy: float, g: _Grid):
     return xi, eta
 
 
-def _gradient_axis(w, win, valid, rows, cols):
+def _gradient_axis(w, win, valid, rows, cols, sensitivity: bool = False):
     """Axis of a wide contact: the direction along which the pressure does not vary.
 
-    Structure tensor ``J = Σ win·∇p ∇pᵀ`` of the windowed pressure (central
-    differences between valid taxels); the axis is its eigenvector of the smaller
-    eigenvalue (a prism's contact is invariant along its axis, so ``∇p ⟂ axis``).
+    Structure tensor ``J = Σ win·∇p ∇pᵀ`` of the windowed pressure, the gradient taken
+    with the Sobel operator (central difference across, [1, 2, 1] smoothing along);
+    the axis is J's eigenvector of the smaller eigenvalue (a prism's contact is
+    invariant along its axis, so ``∇p ⟂ axis``). The smoothing matters: plain central
+    differences of a taxel-sampled band edge bias the angle towards the pad
+    diagonals (up to 1.9° on ideal fluted-handle frames, 0.06° with Sobel,
+    ``tests/test_estimation_measure.py``). Gradients whose difference taps touch a
+    dead (filled) taxel are left out (``valid``).
+
+    With ``sensitivity`` also returns ``∂θ/∂p`` (n,) [rad/N], the first-order response
+    of the angle to each taxel's pressure: ``σ_θ = σ_n·|∂θ/∂p|`` for white noise.
     """
     P = w.reshape(rows, cols)
     Wn = win.reshape(rows, cols)[1:-1, 1:-1]
-    gx = P[1:-1, 2:] - P[1:-1, :-2]
-    gy = P[2:, 1:-1] - P[:-2, 1:-1]
+    dx = P[:, 2:] - P[:, :-2]
+    dy = P[2:, :] - P[:-2, :]
+    gx = dx[:-2] + dx[2:] + 2.0 * dx[1:-1]
+    gy = dy[:, :-2] + dy[:, 2:] + 2.0 * dy[:, 1:-1]
     if valid is not None:
+        # the difference taps must be valid (a filled taxel's smoothing-tap share is
+        # small; requiring all nine taps would drop a third of the gradients at 5 % dead)
         V = valid.reshape(rows, cols)
-        ok = V[1:-1, 2:] & V[1:-1, :-2] & V[2:, 1:-1] & V[:-2, 1:-1]
-        Wn = Wn * ok
-    wgx = Wn * gx
-    jxx = float(np.vdot(wgx, gx))
-    jyy = float(np.vdot(Wn * gy, gy))
-    jxy = float(np.vdot(wgx, gy))
-    th = 0.5 * math.atan2(2.0 * jxy, jxx - jyy) + 0.5 * math.pi
-    return _fold(th)
+        vx = V[1:-1, 2:] & V[1:-1, :-2]
+        vx &= V[2:, 1:-1]
+        vx &= V[:-2, 1:-1]
+        Wn = Wn * vx
+    A = Wn * gx
+    B = Wn * gy
+    jxx = float(np.vdot(A, gx))
+    jyy = float(np.vdot(B, gy))
+    jxy = float(np.vdot(A, gy))
+    th = _fold(0.5 * math.atan2(2.0 * jxy, jxx - jyy) + 0.5 * math.pi)
+    if not sensitivity:
+        return th
+    # θ = ½ atan2(2 Jxy, D) (+π/2), D = Jxx - Jyy: dθ = Σ U δgx + V δgy
+    D = jxx - jyy
+    Q = D * D + 4.0 * jxy * jxy
+    if not Q > 0.0:
+        return th, np.full(rows * cols, np.inf)
+    U = (D * B - 2.0 * jxy * A) / Q
+    Vv = (D * A + 2.0 * jxy * B) / Q
+    S = np.zeros((rows, cols))
+    # adjoints of the two Sobel operators
+    for k, c in ((0, 1.0), (1, 2.0), (2, 1.0)):
+        cu = c * U
+        S[k : rows - 2 + k, 2:] += cu
+        S[k : rows - 2 + k, :-2] -= cu
+        cv = c * Vv
+        S[2:, k : cols - 2 + k] += cv
+        S[:-2, k : cols - 2 + k] -= cv
+    return th, S.reshape(-1)
 
 
 def _noise_from_frame(fx, fy, fn) -> np.ndarray:
@@ -874,20 +914,28 @@ def _measure_batch(
     R_l = [g.radius_for(h) if window_radius is None else window_radius for h in half_l]
     w = np.where(strip, np.maximum(fn, 0.0), 0.0)
     win = _window_batch(g, cx_l, cy_l, R_l)
-    for j in range(P):
-        if half_l[j] >= AXIS_GRADIENT_HALF * pitch:
-            # a wide contact (a double line across a flute) has nearly equal moments:
-            # the pressure gradients pick which principal axis is the tool's
-            R0 = g.radius_for(half_l[j])
-            win0 = win[j] if R0 == R_l[j] else _window_batch(g, [cx_l[j]], [cy_l[j]], [R0])[0]
-            ang_l[j] = _gradient_axis(w[j], win0, valid_l[j], rows, cols)
+    # a wide contact (a double line across a flute) has nearly equal moments, so its
+    # angle comes from the pressure gradients (the moments still give its centre)
+    wide = [j for j in range(P) if half_l[j] >= AXIS_GRADIENT_HALF * pitch]
+    sens_l: list = [None] * P
+    win0_l: list = [None] * P
+    for j in wide:
+        R0 = g.radius_for(half_l[j])
+        win0_l[j] = win[j] if R0 == R_l[j] else _window_batch(g, [cx_l[j]], [cy_l[j]], [R0])[0]
+        ang_l[j], sens_l[j] = _gradient_axis(
+            w[j], win0_l[j], valid_l[j], rows, cols, sensitivity=True
+        )
     W_l, lam_l = [0.0] * P, [0.0] * P
     for j, mom in enumerate(((w * win) @ g.mono_t).tolist()):
         r = _axis_from_moments(mom, ang_l[j])
         if r is None:
             rejected[j] = FrameRejectedError("no contact inside the moment window")
             continue
-        ang_l[j], cx_l[j], cy_l[j], W_l[j], lam_l[j] = r
+        a_m, cx_l[j], cy_l[j], W_l[j], lam_l[j], aniso = r
+        if aniso >= GRADIENT_MAX_ANISOTROPY:
+            sens_l[j] = None  # clearly elongated after all: the moments hold the angle
+        if sens_l[j] is None:
+            ang_l[j] = a_m
     if rejected:
         return again(rejected)
     refill = [j for j in range(P) if filled_l[j] is not None] if REFILL else []
@@ -903,11 +951,19 @@ def _measure_batch(
         win2 = _window_batch(g, cx_l, cy_l, R_l)
         moms = ((w * win2) @ g.mono_t).tolist()
         for j in refill:
+            if sens_l[j] is not None:
+                ang_l[j], sens_l[j] = _gradient_axis(
+                    w[j], win0_l[j], valid_l[j], rows, cols, sensitivity=True
+                )
             r = _axis_from_moments(moms[j], ang_l[j])
             if r is None:
                 rejected[j] = FrameRejectedError("no contact inside the moment window")
                 continue
-            ang_l[j], cx_l[j], cy_l[j], W_l[j], lam_l[j] = r
+            a_m, cx_l[j], cy_l[j], W_l[j], lam_l[j], aniso = r
+            if aniso >= GRADIENT_MAX_ANISOTROPY:
+                sens_l[j] = None
+            if sens_l[j] is None:
+                ang_l[j] = a_m
             win[j] = win2[j]
         if rejected:
             return again(rejected)
@@ -955,8 +1011,13 @@ def _measure_batch(
         t = tares[j]
         ca, sa, cx, cy = ca_l[j], sa_l[j], cx_l[j], cy_l[j]
         sig_t = sig_t_l[j]
-        inv_wl = 1.0 / (W_l[j] * lam_l[j])
-        axis_std = sig_n_l[j] * math.sqrt(wxe2_l[j]) * inv_wl
+        sens = sens_l[j]
+        if sens is None:  # windowed moments
+            inv_wl = 1.0 / (W_l[j] * lam_l[j])
+            axis_std = sig_n_l[j] * math.sqrt(wxe2_l[j]) * inv_wl
+        else:  # gradient axis of a wide contact
+            inv_wl = 1.0
+            axis_std = sig_n_l[j] * math.sqrt(float(np.vdot(sens, sens)))
         axis_bias_std = 0.0
         (Fx, mxx_, myx), (Fy, mxy_, _) = sh_l[j]
         Fn = pn_l[j][0]
@@ -975,7 +1036,15 @@ def _measure_batch(
         filled = filled_l[j]
         if filled is not None:
             axis_bias_std, var_B_f, xi_p, var_P = _filled_terms(
-                filled, F[j], wxe[j], strip[j], ca, sa, cx, cy, sig_t * sig_t * n_strip
+                filled,
+                F[j],
+                wxe[j] if sens is None else sens,
+                strip[j],
+                ca,
+                sa,
+                cx,
+                cy,
+                sig_t * sig_t * n_strip,
             )
             axis_bias_std *= inv_wl
             var_B += var_B_f
