@@ -409,6 +409,18 @@ class _Fill:
         self.taxel_lists = (xb.tolist(), yb.tolist(), rel.tolist())  # for _filled_terms
 
 
+def _pose_close(pose, angle, cx, cy, half, pitch, loose: float = 1.0) -> bool:
+    """Is the axis pose ``(angle, cx, cy, half)`` within the fill weights' tolerance of
+    ``pose`` (1.5° and half a pitch, times ``loose``; half-width within 2 pitch)?"""
+    a0, cx0, cy0, h0 = pose
+    da = abs((angle - a0 + 0.5 * math.pi) % math.pi - 0.5 * math.pi)
+    return (
+        da <= 0.026 * loose
+        and abs(cx - cx0) + abs(cy - cy0) <= 0.5 * pitch * loose
+        and abs(half - h0) <= 2.0 * pitch
+    )
+
+
 def _impute(
     f: np.ndarray,
     valid: np.ndarray,
@@ -436,15 +448,8 @@ def _impute(
     """
     mask_key, angle, cx, cy, half = key
     hit = _IMPUTE_CACHE.get(mask_key)
-    if hit is not None:
-        a0, cx0, cy0, h0 = hit.pose
-        da = abs((angle - a0 + 0.5 * math.pi) % math.pi - 0.5 * math.pi)
-        if (
-            da > 0.026 * loose
-            or abs(cx - cx0) + abs(cy - cy0) > 0.5 * pitch * loose
-            or abs(half - h0) > 2.0 * pitch
-        ):
-            hit = None
+    if hit is not None and not _pose_close(hit.pose, angle, cx, cy, half, pitch, loose):
+        hit = None
     if hit is None:
         bad = np.flatnonzero(~valid & region)
         good = np.flatnonzero(valid & region)
@@ -975,9 +980,12 @@ def _measure_batch(
     eta = xe[:, 1]
     ae = np.abs(eta)
     if any(fl is not None for fl in filled_l):
-        # filled taxels may have joined the thresholded contact (they read 0 before)
-        above = fn > thr_c
-        on = _supported_batch(above, g)
+        # filled taxels may have joined the thresholded contact (they read 0 before);
+        # one above the threshold is a fit of its contact, not a noise spike, so it
+        # counts as supported (only filled taxels change: valid readings are as read)
+        above_f = fn > thr_c
+        on = on | (above_f & ~above)
+        above = above_f
     sel = on & strip
     has = sel.any(axis=1)
     if not has.all():
