@@ -320,7 +320,7 @@ def test_fast_built_results_carry_every_field():
 
 
 def test_gradient_axis_sensitivity_matches_finite_differences():
-    from tactile_grasp.estimation.measure import _gradient_axis
+    from tactile_grasp.estimation._kernels import gradient_axis
 
     f = _double_line_frame(0.4)
     p = np.maximum(f[..., 2], 0.0).ravel()
@@ -328,12 +328,12 @@ def test_gradient_axis_sensitivity_matches_finite_differences():
     win = np.maximum(1.0 - (X**2 + Y**2).ravel() / 5e-3**2, 0.0) ** 2
     valid = np.ones(256, bool)
     valid[[40, 41, 130]] = False
-    th, sens = _gradient_axis(p, win, valid, 16, 16, sensitivity=True)
+    th, sens = gradient_axis(p, win, valid, 16, 16)
     h = 1e-7
     for i in (37, 60, 101, 118, 130, 200):
         q = p.copy()
         q[i] += h
-        fd = (_gradient_axis(q, win, valid, 16, 16) - th) / h
+        fd = (gradient_axis(q, win, valid, 16, 16)[0] - th) / h
         assert fd == pytest.approx(sens[i], rel=1e-4, abs=1e-3)
     # the difference taps of a dead taxel never enter
     assert sens[130] == 0.0 or not valid[130]

@@ -1,10 +1,11 @@
 """One tactile frame -> one contact measurement: axis line, centre of pressure, shear wrench.
 
-This is the per-frame fast path of the estimator. Its cost on a 16 × 16 pad is the
-per-call overhead of ~120 small numpy operations, so the pads of a pinch are measured
-together (:func:`measure_contacts`: every per-taxel operation acts on all frames,
-component-major (3, n) fields; per-shape tables and per-dead-mask fill weights are
-cached); ``tactile-grasp bench --only estimation`` times it. Pad frame and force
+This is the per-frame fast path of the estimator. The passes over the taxels run as
+numba kernels (:mod:`._kernels`: rough axis and strip, windowed axis, sums); Python
+keeps the tare, the dead-taxel masks and fill weights (cached per mask and axis pose),
+the rejections and the result records. The pads of a pinch are measured in one call
+(:func:`measure_contacts`; frames held component-major, (3, n) fields per frame);
+``tactile-grasp bench --only estimation`` times it. Pad frame and force
 convention of CONTRIBUTING.md:
 ``forces[r, c] = (fx, fy, fn)`` [N], ``(fx, fy)`` the traction the object applies to
 the pad, ``fn >= 0`` compressive; taxel centres at ``x = (c - (cols-1)/2)·pitch``,
@@ -42,7 +43,7 @@ Steps and their assumptions:
    about the line whatever the pad's square border clips off, so the line is an
    eigenvector (the one closest to the first pass; for a contact wider than
    ``AXIS_GRADIENT_HALF`` pitch, the one closest to the direction of least pressure
-   variation, :func:`_gradient_axis`, computed from valid taxels only). Where such a
+   variation, :func:`._kernels.gradient_axis`, computed from valid taxels only). Where such a
    wide contact's windowed moments are also nearly isotropic (anisotropy below
    ``GRADIENT_MAX_ANISOTROPY``: a fluted handle spanning the pad) their eigenvectors
    are ill-conditioned and the gradient axis itself is the angle, its noise
@@ -88,6 +89,7 @@ import numpy as np
 
 from .._checks import as_array, check_nonnegative, check_positive, check_range
 from ..exceptions import InputError
+from . import _kernels as _k
 from .errors import FrameRejectedError
 
 __all__ = ["Tare", "ContactMeasurement", "measure_contact", "measure_contacts", "forces_of"]
@@ -102,6 +104,8 @@ IMPUTE_REL_RIM = 1.0
 STRIP_MARGIN = 1.0
 #: half-width [pitch] from which the pressure gradients pick the principal axis
 AXIS_GRADIENT_HALF = 3.0
+#: second-moment ratio above which the thresholded contact is a single line [-]
+ELONGATED_RATIO = 4.0
 #: ... and whose windowed moments are this close to isotropic, (λ1 - λ2)/(λ1 + λ2)
 #: below it, take the angle from the gradients (a fluted handle across the pad: 0.26;
 #: the hex edge's and Torx valley's double lines: >= 0.45, held by their moments) [-]
@@ -229,26 +233,17 @@ class _Grid:
         n = rows * cols
         x = (np.arange(cols) - 0.5 * (cols - 1)) * pitch
         y = (np.arange(rows) - 0.5 * (rows - 1)) * pitch
-        self.X, self.Y = np.meshgrid(x, y)
-        self.x = self.X.ravel().copy()
-        self.y = self.Y.ravel().copy()
-        self.r2 = self.x * self.x + self.y * self.y
-        self.xy = np.stack([self.x, self.y])  # (2, n)
-        # monomials 1, x, y, x², xy, y² (one matrix product gives all raw moments)
-        self.mono = np.stack(
-            [np.ones(n), self.x, self.y, self.x * self.x, self.x * self.y, self.y * self.y]
-        )
-        self.mono_t = self.mono.T.copy()  # (n, 6)
-        self.mono3 = self.mono[:3].copy()  # 1, x, y
-        self.mono3_t = self.mono3.T.copy()  # (n, 3)
-        # 1, x, y, r²: any quadratic form c0 + c1·x + c2·y + c3·r² in one product
-        self.quad = np.stack([np.ones(n), self.x, self.y, self.r2])
+        X, Y = np.meshgrid(x, y)
+        self.x = X.ravel().copy()
+        self.y = Y.ravel().copy()
         rr, cc = np.divmod(np.arange(n), cols)
         ring = np.minimum(np.minimum(rr, rows - 1 - rr), np.minimum(cc, cols - 1 - cc))
         # relative uncertainty of a filled-in taxel: the rim (outer two rings) breaks the
         # along-axis invariance the filling relies on
         self.impute_rel = np.where(ring < 2, IMPUTE_REL_RIM, IMPUTE_REL)
         self.n = n
+        self.all_valid = np.ones(n, dtype=bool)  # the valid mask of a frame without NaN
+        self.no_window = np.zeros(0)
         side = min(rows, cols) * pitch
         self.r_max = 0.44 * side  # 7 mm on a 16 mm pad
         self.r_min = 0.31 * side  # 5 mm
@@ -322,7 +317,9 @@ def _dead_mask(nan_rows: np.ndarray) -> _DeadMask:
     return mk
 
 
-_IMPUTE_CACHE: dict[bytes, Any] = {}
+_IMPUTE_CACHE: dict[bytes, list] = {}
+#: axis poses whose fill weights are kept per dead-taxel mask [-]
+IMPUTE_POSES = 8
 #: kernel width of the fill in |η| [pitch] (start; doubled while too few samples)
 IMPUTE_H = 0.16
 #: effective samples the fill asks for before it stops widening its kernel [-]
@@ -342,29 +339,10 @@ def _fill_weights(xi, eta, bad, good, pitch):
     line, with basis ``1, s, Δ|η|, s·Δ|η|, Δξ`` (``s = ±1``: same side / mirror side)
     and weights ``exp(-(Δ|η|/h)²)``, evaluated at its own position (``1 + s`` at
     ``Δ = 0``). A small ridge on the asymmetry terms ``s`` and ``s·Δ|η|`` makes the fit
-    fall back to the mirror image when one side has no samples.
+    fall back to the mirror image when one side has no samples. Compiled:
+    :func:`._kernels.fill_weights`.
     """
-    ab = np.abs(eta[bad])[:, None]
-    ag = np.abs(eta[good])[None, :]
-    side = np.where(eta[bad] >= 0.0, 1.0, -1.0)[:, None]
-    sg = np.where(eta[good][None, :] * side >= 0.0, 1.0, -1.0)
-    de = (ag - ab) / pitch  # (k, m)
-    dx = (xi[good][None, :] - xi[bad][:, None]) / pitch
-    h = IMPUTE_H
-    for _ in range(6):
-        w = np.exp(-((de / h) ** 2))
-        sw = w.sum(axis=1)
-        neff = sw * sw / np.maximum((w * w).sum(axis=1), 1e-300)
-        if neff.min() >= IMPUTE_NEFF:
-            break
-        h *= 2.0
-    X = np.stack([np.ones_like(de), sg, de, sg * de, dx], axis=-1)  # (k, m, 5)
-    Xw = X * w[..., None]
-    A = np.einsum("kmp,kmq->kpq", Xw, X)
-    reg = np.array([1e-9, IMPUTE_RIDGE, 1e-9, IMPUTE_RIDGE, 1e-9])
-    A += reg[None, :, None] * np.eye(5)[None] * sw[:, None, None]
-    sol = np.linalg.solve(A, np.swapaxes(Xw, 1, 2))  # (k, 5, m)
-    return sol[:, 0, :] + sol[:, 1, :]
+    return _k.fill_weights(xi, eta, bad, good, pitch, IMPUTE_H, IMPUTE_NEFF, IMPUTE_RIDGE)
 
 
 class _Fill:
@@ -373,9 +351,7 @@ class _Fill:
     Attributes: ``pose`` (angle, cx, cy, half-width) it was built for; ``bad``/``good``
     taxel indices (``bad3``: flat in a (3, n) field); ``wmat_t`` (n, k) the transposed
     linear smoother over all taxels (zero rows off the valid region); per filled taxel:
-    ``rel`` its relative uncertainty, ``rel2`` its square, ``xy1`` (3, k) rows
-    ``x, y, 1`` and ``torsion_coef`` (3, k) rows ``rel²·(y², x², 0)`` (variance of its
-    torsion per squared force component); ``taxel_lists`` their x, y and rel as lists.
+    ``rel`` its relative uncertainty and ``xy`` (2, k) its position (rows x, y) [m].
     """
 
     __slots__ = (
@@ -384,10 +360,7 @@ class _Fill:
         "bad3",
         "wmat_t",
         "rel",
-        "rel2",
-        "xy1",
-        "torsion_coef",
-        "taxel_lists",
+        "xy",
     )
 
     def __init__(self, pose, bad, good, wmat, g: _Grid):
@@ -398,15 +371,8 @@ class _Fill:
         # (n, k): the smoother over all taxels (zero rows off the valid region)
         self.wmat_t = np.zeros((g.n, bad.size))
         self.wmat_t[good] = wmat.T
-        rel = g.impute_rel[bad]
-        self.rel = rel
-        self.rel2 = rel * rel
-        xb, yb = g.x[bad], g.y[bad]
-        self.xy1 = np.stack([xb, yb, np.ones(bad.size)])  # (3, k)
-        self.torsion_coef = np.stack(
-            [self.rel2 * yb * yb, self.rel2 * xb * xb, np.zeros(bad.size)]
-        )  # (3, k)
-        self.taxel_lists = (xb.tolist(), yb.tolist(), rel.tolist())  # for _filled_terms
+        self.rel = g.impute_rel[bad]
+        self.xy = np.stack([g.x[bad], g.y[bad]])  # (2, k)
 
 
 def _pose_close(pose, angle, cx, cy, half, pitch, loose: float = 1.0) -> bool:
@@ -440,16 +406,26 @@ def _impute(
     pitch, doubled up to five times while fewer than ``IMPUTE_NEFF`` effective
     samples carry weight). The fit is linear in the data, so its weights depend only
     on the geometry; they are cached per dead-taxel mask (``key = (mask bytes, angle,
-    cx, cy, half-width)``) and reused while the axis pose stays within 1.5° and half
-    a pitch (``loose`` times that: the first, provisional fill before the refill about
+    cx, cy, half-width)``), up to ``IMPUTE_POSES`` poses per mask (a noisy axis, as a
+    wide contact's, wanders over a few), and reused while the axis pose stays within
+    1.5° and half a pitch (``loose`` times that: the first, provisional fill before the refill about
     the refined axis reuses weights of a nearby pose).
     ``f`` is the (3, n) field (rows fx, fy, fn) with zeros at invalid taxels; ``g``
     the taxel grid. Returns the :class:`_Fill` used (None if nothing was filled).
     """
     mask_key, angle, cx, cy, half = key
-    hit = _IMPUTE_CACHE.get(mask_key)
-    if hit is not None and not _pose_close(hit.pose, angle, cx, cy, half, pitch, loose):
-        hit = None
+    fills = _IMPUTE_CACHE.get(mask_key)
+    if fills is None:
+        if len(_IMPUTE_CACHE) > 64:
+            _IMPUTE_CACHE.clear()
+        fills = _IMPUTE_CACHE[mask_key] = []
+    hit = None
+    for k, fl in enumerate(fills):
+        if _pose_close(fl.pose, angle, cx, cy, half, pitch, loose):
+            hit = fl
+            if k:  # most recently used first
+                fills.insert(0, fills.pop(k))
+            break
     if hit is None:
         bad = np.flatnonzero(~valid & region)
         good = np.flatnonzero(valid & region)
@@ -459,9 +435,8 @@ def _impute(
             xi, eta = _xi_eta(angle, cx, cy, g)
             wmat = _fill_weights(xi, eta, bad, good, pitch)
             hit = _Fill((angle, cx, cy, half), bad, good, wmat, g)
-        if len(_IMPUTE_CACHE) > 64:
-            _IMPUTE_CACHE.clear()
-        _IMPUTE_CACHE[mask_key] = hit
+        fills.insert(0, hit)
+        del fills[IMPUTE_POSES:]
     if hit.bad.size == 0:
         return None
     f.reshape(-1).put(hit.bad3, f @ hit.wmat_t)
@@ -474,159 +449,12 @@ def _fold(angle: float) -> float:
     return 0.5 * math.pi if a <= -0.5 * math.pi + 1e-15 else a
 
 
-def _rough_axis(mom: list, fn: np.ndarray, g: _Grid):
-    """First pass: unwindowed principal axes of the thresholded load + disambiguation.
-
-    ``mom``: raw moments ``Σ w·(1, x, y, x², xy, y²)`` of the thresholded load, ``fn``
-    the (flat) normal force. A clearly elongated contact (moment ratio > 4) lies along
-    its major axis; otherwise (a double line across a flute or valley can be wider
-    than long) the axis is the eigenvector along which the pressure varies least
-    (smaller directional-gradient energy, central differences).
-    """
-    m0, mx, my, mxx, mxy, myy = mom
-    cx, cy = mx / m0, my / m0
-    sxx, sxy, syy = mxx / m0 - cx * cx, mxy / m0 - cx * cy, myy / m0 - cy * cy
-    th = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
-    half = math.hypot(0.5 * (sxx - syy), sxy)
-    mean = 0.5 * (sxx + syy)
-    if mean - half > 0.0 and (mean + half) > 4.0 * (mean - half):
-        return _fold(th), cx, cy  # clearly elongated: a single line contact
-    F2 = fn.reshape(g.rows, g.cols)
-    gx = F2[:, 2:] - F2[:, :-2]
-    gy = F2[2:, :] - F2[:-2, :]
-    exx = float(np.vdot(gx, gx))
-    eyy = float(np.vdot(gy, gy))
-    exy = float(np.vdot(gx[1:-1, :], gy[:, 1:-1]))
-    c, s_ = math.cos(th), math.sin(th)
-    e1 = c * c * exx + 2 * c * s_ * exy + s_ * s_ * eyy
-    e2 = s_ * s_ * exx - 2 * c * s_ * exy + c * c * eyy
-    return _fold(th if e1 <= e2 else th + 0.5 * math.pi), cx, cy
-
-
-def _axis_frames(angles: list, cxs: list, cys: list, g: _Grid) -> np.ndarray:
-    """(A, 2, n): each taxel's ``(ξ, η)`` along and across each frame's axis line [m].
-
-    One product of the taxel monomials ``(1, x, y)`` with each frame's rotation.
-    """
-    coef = []
-    for a, cx, cy in zip(angles, cxs, cys):
-        ca, sa = math.cos(a), math.sin(a)
-        coef.append([[-(ca * cx + sa * cy), ca, sa], [-(ca * cy - sa * cx), -sa, ca]])
-    return np.array(coef) @ g.mono3
-
-
-def _supported_batch(mask: np.ndarray, g: _Grid) -> np.ndarray:
-    """(A, n) taxels of each row of ``mask`` with a 4-neighbour in it (the row if none)."""
-    A = mask.shape[0]
-    M = mask.reshape(A, g.rows, g.cols)
-    B = np.zeros((A, g.rows + 2, g.cols + 2), dtype=bool)
-    B[:, 1:-1, 1:-1] = M
-    nb = B[:, :-2, 1:-1] | B[:, 2:, 1:-1]
-    nb |= B[:, 1:-1, :-2]
-    nb |= B[:, 1:-1, 2:]
-    nb &= M
-    on = nb.reshape(A, g.n)
-    has = on.any(axis=1)
-    if not has.all():
-        for j in np.flatnonzero(~has).tolist():
-            on[j] = mask[j]
-    return on
-
-
-def _window_batch(g: _Grid, cxs: list, cys: list, Rs: list) -> np.ndarray:
-    """(A, n) moment windows ``max(1 - |r - c|²/R², 0)²`` about each ``c = (cx, cy)``."""
-    coef = []
-    for cx, cy, R in zip(cxs, cys, Rs):
-        inv_r2 = 1.0 / (R * R)
-        coef.append(
-            [1.0 - (cx * cx + cy * cy) * inv_r2, 2.0 * cx * inv_r2, 2.0 * cy * inv_r2, -inv_r2]
-        )
-    win = np.array(coef) @ g.quad
-    np.maximum(win, 0.0, out=win)
-    win *= win
-    return win
-
-
-def _axis_from_moments(mom: list, guess: float):
-    """Windowed pass: axis from the raw moments of the windowed load (None: no load).
-
-    Returns ``(angle, cx, cy, W, λ1 - λ2, (λ1 - λ2)/(λ1 + λ2))``; of the two principal
-    axes the one closer to ``guess``.
-    """
-    W, mx, my, mxx, mxy, myy = mom
-    if not W > 0.0:
-        return None
-    cx, cy = mx / W, my / W
-    sxx, sxy, syy = mxx / W - cx * cx, mxy / W - cx * cy, myy / W - cy * cy
-    th = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
-    lam = max(2.0 * math.hypot(0.5 * (sxx - syy), sxy), 1e-30)
-    if abs(math.cos(th - guess)) < abs(math.sin(th - guess)):
-        th += 0.5 * math.pi
-    return _fold(th), cx, cy, W, lam, lam / max(sxx + syy, 1e-30)
-
-
 def _xi_eta(angle: float, cx: float, cy: float, g: _Grid):
     """Taxel coordinates along (ξ) and across (η) the axis line through (cx, cy) [m]."""
     ca, sa = math.cos(angle), math.sin(angle)
     xi = ca * g.x + sa * g.y - (ca * cx + sa * cy)
     eta = ca * g.y - sa * g.x - (ca * cy - sa * cx)
     return xi, eta
-
-
-def _gradient_axis(w, win, valid, rows, cols, sensitivity: bool = False):
-    """Axis of a wide contact: the direction along which the pressure does not vary.
-
-    Structure tensor ``J = Σ win·∇p ∇pᵀ`` of the windowed pressure, the gradient taken
-    with the Sobel operator (central difference across, [1, 2, 1] smoothing along);
-    the axis is J's eigenvector of the smaller eigenvalue (a prism's contact is
-    invariant along its axis, so ``∇p ⟂ axis``). The smoothing matters: plain central
-    differences of a taxel-sampled band edge bias the angle towards the pad
-    diagonals (up to 1.9° on ideal fluted-handle frames, 0.06° with Sobel,
-    ``tests/test_estimation_measure.py``). Gradients whose difference taps touch a
-    dead (filled) taxel are left out (``valid``).
-
-    With ``sensitivity`` also returns ``∂θ/∂p`` (n,) [rad/N], the first-order response
-    of the angle to each taxel's pressure: ``σ_θ = σ_n·|∂θ/∂p|`` for white noise.
-    """
-    P = w.reshape(rows, cols)
-    Wn = win.reshape(rows, cols)[1:-1, 1:-1]
-    dx = P[:, 2:] - P[:, :-2]
-    dy = P[2:, :] - P[:-2, :]
-    gx = dx[:-2] + dx[2:] + 2.0 * dx[1:-1]
-    gy = dy[:, :-2] + dy[:, 2:] + 2.0 * dy[:, 1:-1]
-    if valid is not None:
-        # the difference taps must be valid (a filled taxel's smoothing-tap share is
-        # small; requiring all nine taps would drop a third of the gradients at 5 % dead)
-        V = valid.reshape(rows, cols)
-        vx = V[1:-1, 2:] & V[1:-1, :-2]
-        vx &= V[2:, 1:-1]
-        vx &= V[:-2, 1:-1]
-        Wn = Wn * vx
-    A = Wn * gx
-    B = Wn * gy
-    jxx = float(np.vdot(A, gx))
-    jyy = float(np.vdot(B, gy))
-    jxy = float(np.vdot(A, gy))
-    th = _fold(0.5 * math.atan2(2.0 * jxy, jxx - jyy) + 0.5 * math.pi)
-    if not sensitivity:
-        return th
-    # θ = ½ atan2(2 Jxy, D) (+π/2), D = Jxx - Jyy: dθ = Σ U δgx + V δgy
-    D = jxx - jyy
-    Q = D * D + 4.0 * jxy * jxy
-    if not Q > 0.0:
-        return th, np.full(rows * cols, np.inf)
-    U = (D * B - 2.0 * jxy * A) / Q
-    Vv = (D * A + 2.0 * jxy * B) / Q
-    S = np.zeros((rows, cols))
-    # adjoints of the two Sobel operators
-    for k, c in ((0, 1.0), (1, 2.0), (2, 1.0)):
-        cu = c * U
-        S[k : rows - 2 + k, 2:] += cu
-        S[k : rows - 2 + k, :-2] -= cu
-        cv = c * Vv
-        S[2:, k : cols - 2 + k] += cv
-        S[:-2, k : cols - 2 + k] -= cv
-    return th, S.reshape(-1)
 
 
 def _noise_from_frame(fx, fy, fn) -> np.ndarray:
@@ -887,261 +715,229 @@ def _measure_batch(
         thr_l = [max(3.0 * sn, 0.15 * fm) for sn, fm in zip(sig_n_l, fmax_l)]
     else:
         thr_l = [threshold] * P
-    thr_c = np.array(thr_l)[:, None]
-    above = fn > thr_c
-    for j, c in enumerate(np.add.reduce(above, axis=1).tolist()):
-        if c < 3:
-            rejected[j] = FrameRejectedError(
-                f"no contact: fewer than 3 taxels above {thr_l[j]:.3g} N (max {fmax_l[j]:.3g} N)"
-            )
-    if rejected:
-        return again(rejected)
-    w0 = np.where(above, fn, 0.0)
-    # pass 1: rough axis, strip (thresholded half-width + margin), dead-taxel filling
-    ang_l, cx_l, cy_l = [], [], []
-    for j, mom in enumerate((w0 @ g.mono_t).tolist()):
-        a_, cx_, cy_ = _rough_axis(mom, fn[j], g)
-        ang_l.append(a_)
-        cx_l.append(cx_)
-        cy_l.append(cy_)
-    on = _supported_batch(above, g)
-    ae = np.abs(_axis_frames(ang_l, cx_l, cy_l, g)[:, 1])
-    half_l = np.maximum.reduce(ae * on, axis=1).tolist()
-    strip = ae <= (np.array(half_l) + STRIP_MARGIN * pitch)[:, None]
-    filled_l: list = [None] * P
+    x, y = g.x, g.y
+    margin = STRIP_MARGIN * pitch
+    scale = 1.0 / (1.0 + 4.0 * crosstalk)
+    res: list = []
     for j in range(P):
-        if valid_l[j] is not None:
+        Fj = F[j]
+        valid = valid_l[j]
+        vmask = g.all_valid if valid is None else valid
+        thr = thr_l[j]
+        # pass 1: rough axis, strip (thresholded half-width + margin), dead-taxel filling
+        count, ang, cx, cy, half, above, on, strip = _k.rough_pass(
+            Fj, x, y, rows, cols, thr, margin, ELONGATED_RATIO
+        )
+        if count < 3:
+            res.append(
+                FrameRejectedError(
+                    f"no contact: fewer than 3 taxels above {thr:.3g} N (max {fmax_l[j]:.3g} N)"
+                )
+            )
+            continue
+        filled = None
+        if valid is not None:
             # the filling weights depend on the geometry only: cached per dead-taxel
             # mask and reused while the axis pose stays within 1.5° and 0.5 mm (a hold)
-            key = (vkey_l[j], ang_l[j], cx_l[j], cy_l[j], half_l[j])
-            filled_l[j] = _impute(F[j], valid_l[j], g, strip[j], pitch, key, 4.0)
-    # pass 2: windowed moments of every strip taxel (no threshold)
-    R_l = [g.radius_for(h) if window_radius is None else window_radius for h in half_l]
-    w = np.where(strip, np.maximum(fn, 0.0), 0.0)
-    win = _window_batch(g, cx_l, cy_l, R_l)
-    # a wide contact (a double line across a flute) has nearly equal moments, so its
-    # angle comes from the pressure gradients (the moments still give its centre)
-    wide = [j for j in range(P) if half_l[j] >= AXIS_GRADIENT_HALF * pitch]
-    sens_l: list = [None] * P
-    win0_l: list = [None] * P
-    for j in wide:
-        R0 = g.radius_for(half_l[j])
-        win0_l[j] = win[j] if R0 == R_l[j] else _window_batch(g, [cx_l[j]], [cy_l[j]], [R0])[0]
-        ang_l[j], sens_l[j] = _gradient_axis(
-            w[j], win0_l[j], valid_l[j], rows, cols, sensitivity=True
+            filled = _impute(Fj, valid, g, strip, pitch, (vkey_l[j], ang, cx, cy, half), 4.0)
+        # pass 2: windowed moments of every strip taxel (no threshold); a wide contact
+        # (a double line across a flute) whose moments are nearly isotropic takes its
+        # angle from the pressure gradients (the moments still give its centre)
+        R = g.radius_for(half) if window_radius is None else window_radius
+        wide = half >= AXIS_GRADIENT_HALF * pitch
+        win0 = _k.window(x, y, cx, cy, g.radius_for(half)) if wide else g.no_window
+        ok, ang, cx, cy, W, lam, wide, w, win, sens = _k.axis_pass(
+            Fj, x, y, rows, cols, strip, vmask, cx, cy, R, ang, wide, win0, GRADIENT_MAX_ANISOTROPY
         )
-    W_l, lam_l = [0.0] * P, [0.0] * P
-    for j, mom in enumerate(((w * win) @ g.mono_t).tolist()):
-        r = _axis_from_moments(mom, ang_l[j])
-        if r is None:
-            rejected[j] = FrameRejectedError("no contact inside the moment window")
-            continue
-        a_m, cx_l[j], cy_l[j], W_l[j], lam_l[j], aniso = r
-        if aniso >= GRADIENT_MAX_ANISOTROPY:
-            sens_l[j] = None  # clearly elongated after all: the moments hold the angle
-        if sens_l[j] is None:
-            ang_l[j] = a_m
-    if rejected:
-        return again(rejected)
-    refill = [j for j in range(P) if filled_l[j] is not None] if REFILL else []
-    if refill:
-        # fill again about the refined axis (the rough one can be off, even by 90° for
-        # a wide contact) and refine the axis once more
-        for j in refill:
-            Fj = F[j]
-            Fj.reshape(-1).put(filled_l[j].bad3, 0.0)
-            key = (vkey_l[j] + b"2", ang_l[j], cx_l[j], cy_l[j], half_l[j])
-            filled_l[j] = _impute(Fj, valid_l[j], g, strip[j], pitch, key)
-        w = np.where(strip, np.maximum(fn, 0.0), 0.0)
-        win2 = _window_batch(g, cx_l, cy_l, R_l)
-        moms = ((w * win2) @ g.mono_t).tolist()
-        for j in refill:
-            if sens_l[j] is not None:
-                ang_l[j], sens_l[j] = _gradient_axis(
-                    w[j], win0_l[j], valid_l[j], rows, cols, sensitivity=True
-                )
-            r = _axis_from_moments(moms[j], ang_l[j])
-            if r is None:
-                rejected[j] = FrameRejectedError("no contact inside the moment window")
-                continue
-            a_m, cx_l[j], cy_l[j], W_l[j], lam_l[j], aniso = r
-            if aniso >= GRADIENT_MAX_ANISOTROPY:
-                sens_l[j] = None
-            if sens_l[j] is None:
-                ang_l[j] = a_m
-            win[j] = win2[j]
-        if rejected:
-            return again(rejected)
-    # the strip about the refined axis: half-width of the (filled) thresholded contact
-    ca_l = [math.cos(a_) for a_ in ang_l]
-    sa_l = [math.sin(a_) for a_ in ang_l]
-    xe = _axis_frames(ang_l, cx_l, cy_l, g)
-    xi = xe[:, 0]
-    eta = xe[:, 1]
-    ae = np.abs(eta)
-    if any(fl is not None for fl in filled_l):
-        # filled taxels may have joined the thresholded contact (they read 0 before);
-        # one above the threshold is a fit of its contact, not a noise spike, so it
-        # counts as supported (only filled taxels change: valid readings are as read)
-        above_f = fn > thr_c
-        on = on | (above_f & ~above)
-        above = above_f
-    sel = on & strip
-    has = sel.any(axis=1)
-    if not has.all():
-        for j in np.flatnonzero(~has).tolist():
-            sel[j] = above[j] & strip[j]
-    hm = np.maximum.reduce(ae * sel, axis=1)
-    hm += STRIP_MARGIN * pitch
-    strip &= ae <= hm[:, None]
-    # axis-angle noise through the windowed moments
-    wxe = win * xi
-    wxe *= eta
-    wxe *= strip
-    wxe2_l = np.add.reduce(wxe * wxe, axis=1).tolist()
-    # shear wrench over the strip: one product gives Σ f, Σ x·f, Σ y·f
-    scale = 1.0 / (1.0 + 4.0 * crosstalk)
-    shear = F[:, :2] * strip[:, None, :]  # (A, 2, n) strip shear
-    fn_s = w * strip  # compressive normal force of the strip
-    sh_l = (shear @ g.mono3_t).tolist()  # (A, 2, 3)
-    pn_l = (fn_s @ g.mono3_t).tolist()  # (A, 3)
-    sm_l = (strip @ g.mono_t).tolist()  # (A, 6)
-    cop_l = [(pn[1] / pn[0], pn[2] / pn[0]) for pn in pn_l]
-    # torsion capacity Σ fn·|r - cop|
-    d2 = np.array([[cx * cx + cy * cy, -2.0 * cx, -2.0 * cy, 1.0] for cx, cy in cop_l]) @ g.quad
-    np.maximum(d2, 0.0, out=d2)
-    np.sqrt(d2, out=d2)
-    d2 *= fn_s
-    cap_l = np.add.reduce(d2, axis=1).tolist()
-    shear_t = shear.transpose(0, 2, 1).copy()  # (A, n, 2): the fields, pixel-major
-    res = []
-    for j in range(P):
-        t = tares[j]
-        ca, sa, cx, cy = ca_l[j], sa_l[j], cx_l[j], cy_l[j]
-        sig_t = sig_t_l[j]
-        sens = sens_l[j]
-        if sens is None:  # windowed moments
-            inv_wl = 1.0 / (W_l[j] * lam_l[j])
-            axis_std = sig_n_l[j] * math.sqrt(wxe2_l[j]) * inv_wl
-        else:  # gradient axis of a wide contact
-            inv_wl = 1.0
-            axis_std = sig_n_l[j] * math.sqrt(float(np.vdot(sens, sens)))
-        axis_bias_std = 0.0
-        (Fx, mxx_, myx), (Fy, mxy_, _) = sh_l[j]
-        Fn = pn_l[j][0]
-        Fx *= scale
-        Fy *= scale
-        Mo = (mxy_ - myx) * scale
-        copx, copy = cop_l[j]
-        Mc = Mo - (copx * Fy - copy * Fx)
-        n_s, sx_s, sy_s, sxx_s, _, syy_s = sm_l[j]
-        n_strip = int(n_s)
-        r2_strip = sxx_s + syy_s
-        var_M = sig_t * sig_t * r2_strip
-        var_B = 0.0 if t is None else var_M / t.n_frames
-        xi_p = 0.0
-        var_P = 0.0
-        filled = filled_l[j]
-        if filled is not None:
-            axis_bias_std, var_B_f, xi_p, var_P = _filled_terms(
-                filled,
-                F[j],
-                wxe[j] if sens is None else sens,
-                strip[j],
-                ca,
-                sa,
+        if ok and filled is not None and REFILL:
+            # fill again about the refined axis (the rough one can be off, even by 90°
+            # for a wide contact) and refine the axis once more
+            Fj.reshape(-1).put(filled.bad3, 0.0)
+            filled = _impute(Fj, valid, g, strip, pitch, (vkey_l[j] + b"2", ang, cx, cy, half))
+            ok, ang, cx, cy, W, lam, wide, w, win, sens = _k.axis_pass(
+                Fj,
+                x,
+                y,
+                rows,
+                cols,
+                strip,
+                vmask,
                 cx,
                 cy,
-                sig_t * sig_t * n_strip,
+                R,
+                ang,
+                wide,
+                win0,
+                GRADIENT_MAX_ANISOTROPY,
             )
-            axis_bias_std *= inv_wl
-            var_B += var_B_f
-        sig_M = math.sqrt(var_M) * scale
-        sig_B = math.sqrt(var_B) * scale
-        inflate = 1.0 if t is None else math.sqrt(1.0 + 1.0 / t.n_frames)
-        sig_F = sig_t * math.sqrt(n_strip) * inflate * scale
-        px, py = cx + xi_p * ca, cy + xi_p * sa
-        Mp = Mo - (px * Fy - py * Fx)
-        # white noise of Σ (r - p) × f over the strip: σ²·Σ |r_i - p|²
-        rp2 = r2_strip - 2.0 * (px * sx_s + py * sy_s) + n_strip * (px * px + py * py)
-        var_Mp = sig_t * sig_t * max(rp2, 0.0)
-        var_P += 0.0 if t is None else var_Mp / t.n_frames
+        if not ok:
+            res.append(FrameRejectedError("no contact inside the moment window"))
+            continue
+        # the strip about the refined axis (half-width of the filled thresholded
+        # contact) and its sums: shear force, torsion, normal load, torsion capacity
+        strip, wxe, wxe2, sh, pn, sm, cap, field = _k.sums_pass(
+            Fj, x, y, strip, above, on, thr, filled is not None, ang, cx, cy, win, margin
+        )
         res.append(
-            fast_new(
-                ContactMeasurement,
-                {
-                    "axis_angle": ang_l[j],
-                    "axis_std": axis_std,
-                    "centre_of_pressure": np.array([copx, copy]),
-                    "normal_force": Fn,
-                    "shear_force": np.array([Fx, Fy]),
-                    "shear_force_std": sig_F,
-                    "torsion_origin": Mo,
-                    "torsion": Mc,
-                    "torsion_std": sig_M,
-                    "torsion_bias_std": sig_B,
-                    "torsion_capacity": cap_l[j],
-                    "n_strip": n_strip,
-                    "n_imputed": n - n_valid_l[j],
-                    "valid_fraction": n_valid_l[j] / n,
-                    "noise_std": sig_l[j],
-                    "shear_field": shear_t[j].reshape(rows, cols, 2),
-                    "strip": strip[j].reshape(rows, cols),
-                    "timestamp": float(stamps[j]),
-                    "axis_bias_std": axis_bias_std,
-                    "pivot": np.array([px, py]),
-                    "pivot_torsion": Mp,
-                    "pivot_torsion_std": math.sqrt(var_Mp) * scale,
-                    "pivot_torsion_bias_std": math.sqrt(var_P) * scale,
-                },
+            _result(
+                Fj,
+                filled,
+                tares[j],
+                stamps[j],
+                sig_l[j],
+                sig_t_l[j],
+                sig_n_l[j],
+                n_valid_l[j],
+                g,
+                scale,
+                ang,
+                cx,
+                cy,
+                W,
+                lam,
+                sens if wide else None,
+                wxe,
+                wxe2,
+                sh,
+                pn,
+                sm,
+                cap,
+                field,
+                strip,
             )
         )
     return res
 
 
+def _result(
+    Fj,
+    filled,
+    t,
+    stamp,
+    sig,
+    sig_t,
+    sig_n,
+    n_valid,
+    g,
+    scale,
+    ang,
+    cx,
+    cy,
+    W,
+    lam,
+    sens,
+    wxe,
+    wxe2,
+    sh,
+    pn,
+    sm,
+    cap,
+    field,
+    strip,
+) -> ContactMeasurement:
+    """The :class:`ContactMeasurement` of one frame from its sums (steps 4-6)."""
+    ca, sa = math.cos(ang), math.sin(ang)
+    if sens is None:  # windowed moments
+        inv_wl = 1.0 / (W * lam)
+        axis_std = sig_n * math.sqrt(wxe2) * inv_wl
+    else:  # gradient axis of a wide contact
+        inv_wl = 1.0
+        axis_std = sig_n * math.sqrt(float(np.vdot(sens, sens)))
+    axis_bias_std = 0.0
+    Fx, Fy, Mo = sh.tolist()
+    Fn, pnx, pny = pn.tolist()
+    Fx *= scale
+    Fy *= scale
+    Mo *= scale
+    copx, copy = pnx / Fn, pny / Fn
+    Mc = Mo - (copx * Fy - copy * Fx)
+    n_s, sx_s, sy_s, sxx_s, _, syy_s = sm.tolist()
+    n_strip = int(n_s)
+    r2_strip = sxx_s + syy_s
+    var_M = sig_t * sig_t * r2_strip
+    var_B = 0.0 if t is None else var_M / t.n_frames
+    xi_p = 0.0
+    var_P = 0.0
+    if filled is not None:
+        axis_bias_std, var_B_f, xi_p, var_P = _filled_terms(
+            filled,
+            Fj,
+            wxe if sens is None else sens,
+            strip,
+            ca,
+            sa,
+            cx,
+            cy,
+            sig_t * sig_t * n_strip,
+        )
+        axis_bias_std *= inv_wl
+        var_B += var_B_f
+    sig_M = math.sqrt(var_M) * scale
+    sig_B = math.sqrt(var_B) * scale
+    inflate = 1.0 if t is None else math.sqrt(1.0 + 1.0 / t.n_frames)
+    sig_F = sig_t * math.sqrt(n_strip) * inflate * scale
+    px, py = cx + xi_p * ca, cy + xi_p * sa
+    Mp = Mo - (px * Fy - py * Fx)
+    # white noise of Σ (r - p) × f over the strip: σ²·Σ |r_i - p|²
+    rp2 = r2_strip - 2.0 * (px * sx_s + py * sy_s) + n_strip * (px * px + py * py)
+    var_Mp = sig_t * sig_t * max(rp2, 0.0)
+    var_P += 0.0 if t is None else var_Mp / t.n_frames
+    rows, cols = g.rows, g.cols
+    return fast_new(
+        ContactMeasurement,
+        {
+            "axis_angle": ang,
+            "axis_std": axis_std,
+            "centre_of_pressure": np.array([copx, copy]),
+            "normal_force": Fn,
+            "shear_force": np.array([Fx, Fy]),
+            "shear_force_std": sig_F,
+            "torsion_origin": Mo,
+            "torsion": Mc,
+            "torsion_std": sig_M,
+            "torsion_bias_std": sig_B,
+            "torsion_capacity": cap,
+            "n_strip": n_strip,
+            "n_imputed": g.n - n_valid,
+            "valid_fraction": n_valid / g.n,
+            "noise_std": sig,
+            "shear_field": field.reshape(rows, cols, 2),
+            "strip": strip.reshape(rows, cols),
+            "timestamp": float(stamp),
+            "axis_bias_std": axis_bias_std,
+            "pivot": np.array([px, py]),
+            "pivot_torsion": Mp,
+            "pivot_torsion_std": math.sqrt(var_Mp) * scale,
+            "pivot_torsion_bias_std": math.sqrt(var_P) * scale,
+        },
+    )
+
+
 def _filled_terms(filled: _Fill, F, wxe, strip, ca, sa, cx, cy, shrink_n):
     """Uncertainty terms of the filled-in taxels of one frame (module docstring 5, 6).
 
-    ``F`` is the frame's (3, n) field, ``wxe`` the windowed ``w·ξ·η`` of its strip.
-    Returns ``(√Σ (w ξ η · rel · fn)²`` (times ``1/(W λ)``: the static axis error),
-    the static torsion variance ``Σ rel²·((x fy)² + (y fx)²)``, the pivot's ``ξ_p``,
-    the pivot torsion's static variance from the filled taxels). ``shrink_n`` is σ²·N.
-    A plain loop: a frame has a handful of filled taxels, fewer than numpy calls.
+    ``F`` is the frame's (3, n) field, ``wxe`` the axis angle's per-taxel sensitivity
+    (the windowed ``w·ξ·η`` of its strip, or the gradient axis' ``∂θ/∂p``). Returns
+    ``(√Σ (wxe · rel · fn)²`` (times ``1/(W λ)`` for the moments: the static axis
+    error), the static torsion variance ``Σ rel²·((x fy)² + (y fx)²)``, the pivot's
+    ``ξ_p``, the pivot torsion's static variance from the filled taxels). The pivot lies
+    on the axis line where the filled taxels' across-axis shear has no lever (only
+    filled taxels in the refined strip count), shrunk towards the centre by the white
+    noise a far pivot adds over a hold of ``PIVOT_FRAMES`` frames (``shrink_n`` is
+    ``σ²·N``). Compiled: :func:`._kernels.filled_terms`.
     """
-    bad = filled.bad
-    fxs, fys, fns = F[:, bad].tolist()
-    wxes = wxe.take(bad).tolist()
-    ins = strip.take(bad).tolist()
-    xs, ys, rels = filled.taxel_lists
-    ax2 = var_b = 0.0
-    sw = swx = 0.0
-    rows = []
-    c0 = ca * cx + sa * cy
-    c1 = ca * cy - sa * cx
-    for fx, fy, fz, we, inside, x, y, rel in zip(fxs, fys, fns, wxes, ins, xs, ys, rels):
-        r2 = rel * rel
-        # a filled taxel's normal force is uncertain by IMPUTE_REL (its rim value 100 %)
-        b = we * rel * (fz if fz > 0.0 else 0.0)
-        ax2 += b * b
-        # ... and its (large, conforming) shear, with the lever of its position
-        var_b += r2 * (y * y) * (fx * fx) + r2 * (x * x) * (fy * fy)
-        if inside:
-            f_xi = ca * fx + sa * fy
-            f_eta = ca * fy - sa * fx
-            xi = ca * x + sa * y - c0
-            eta = ca * y - sa * x - c1
-            wb = r2 * f_eta * f_eta + 1e-30
-            sw += wb
-            swx += wb * xi
-            rows.append((r2, f_xi * f_xi, f_eta * f_eta, xi, eta))
-    if not rows:
-        return math.sqrt(ax2), var_b, 0.0, 0.0
-    # pivot on the axis line where the filled taxels' across-axis shear has no lever
-    # (only filled taxels left in the refined strip count), shrunk towards the centre
-    # by the white noise a far pivot adds over a hold of PIVOT_FRAMES frames (σ²·N·ξ̄²)
-    xi_p = swx / (sw + shrink_n / PIVOT_FRAMES)
-    var_p = 0.0
-    for r2, q_xi, q_eta, xi, eta in rows:
-        d = xi - xi_p
-        var_p += r2 * (d * d * q_eta + eta * eta * q_xi)
-    return math.sqrt(ax2), var_b, xi_p, var_p
+    return _k.filled_terms(
+        filled.bad,
+        F,
+        wxe,
+        strip,
+        filled.xy[0],
+        filled.xy[1],
+        filled.rel,
+        ca,
+        sa,
+        cx,
+        cy,
+        shrink_n,
+        PIVOT_FRAMES,
+    )

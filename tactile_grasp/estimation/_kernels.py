@@ -1,0 +1,492 @@
+"""Compiled per-frame passes of the contact measurement (:mod:`.measure`).
+
+The measurement's cost was the per-call overhead of ~120 small numpy operations per
+pad pair (``tactile-grasp bench --only estimation``); these numba kernels do the same
+arithmetic in three passes over the taxels of one frame, so a frame costs a handful of
+calls. The algorithm, its assumptions and its units are those of :mod:`.measure`'s
+module docstring (steps 2, 4 and the sums of 4-5); the Python side keeps what needs
+Python objects: the fill-weight cache, the rejections and the result records.
+
+Conventions: ``F`` is one frame's (3, n) field, rows ``fx, fy, fn`` [N], taxel ``i``
+at ``(x[i], y[i])`` [m], row-major on a ``rows × cols`` grid; ``valid`` marks readings
+that are not filled in. ``error_model="numpy"``: a division by zero gives inf/nan as
+numpy would (the callers test the denominators first).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["rough_pass", "axis_pass", "sums_pass", "gradient_axis", "window"]
+
+_HALF_PI = 0.5 * math.pi
+
+
+@njit(cache=True, error_model="numpy")
+def _fold(angle):
+    a = (angle + _HALF_PI) % math.pi - _HALF_PI
+    if a <= -_HALF_PI + 1e-15:
+        return _HALF_PI
+    return a
+
+
+@njit(cache=True, error_model="numpy")
+def window(x, y, cx, cy, R):
+    """(n,) moment window ``max(1 - |r - c|²/R², 0)²``."""
+    n = x.size
+    out = np.empty(n)
+    inv = 1.0 / (R * R)
+    for i in range(n):
+        dx = x[i] - cx
+        dy = y[i] - cy
+        v = 1.0 - (dx * dx + dy * dy) * inv
+        out[i] = v * v if v > 0.0 else 0.0
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def rough_pass(F, x, y, rows, cols, thr, margin, elongated):
+    """Step 2: thresholded contact, rough axis, support and strip of one frame.
+
+    Returns ``(n_above, angle, cx, cy, half, above, on, strip)``: taxels above ``thr``
+    [N], the principal axis of their load (the major axis when the moment ratio
+    exceeds ``elongated``, else the direction of least pressure variation), the
+    supported contact (a 4-neighbour above too; all of it if none is), its half-width
+    about the axis [m] and the strip within ``half + margin`` [m] of the line.
+    """
+    n = rows * cols
+    fn = F[2]
+    above = np.zeros(n, np.bool_)
+    m0 = mx = my = mxx = mxy = myy = 0.0
+    count = 0
+    for i in range(n):
+        v = fn[i]
+        if v > thr:
+            above[i] = True
+            count += 1
+            m0 += v
+            mx += v * x[i]
+            my += v * y[i]
+            mxx += v * x[i] * x[i]
+            mxy += v * x[i] * y[i]
+            myy += v * y[i] * y[i]
+    on = np.zeros(n, np.bool_)
+    strip = np.zeros(n, np.bool_)
+    if count < 3:
+        return count, 0.0, 0.0, 0.0, 0.0, above, on, strip
+    cx = mx / m0
+    cy = my / m0
+    sxx = mxx / m0 - cx * cx
+    sxy = mxy / m0 - cx * cy
+    syy = myy / m0 - cy * cy
+    th = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+    half_ = math.hypot(0.5 * (sxx - syy), sxy)
+    mean = 0.5 * (sxx + syy)
+    if mean - half_ > 0.0 and (mean + half_) > elongated * (mean - half_):
+        ang = _fold(th)
+    else:
+        exx = eyy = exy = 0.0
+        for r in range(rows):
+            for c in range(1, cols - 1):
+                gx = fn[r * cols + c + 1] - fn[r * cols + c - 1]
+                exx += gx * gx
+        for r in range(1, rows - 1):
+            for c in range(cols):
+                gy = fn[(r + 1) * cols + c] - fn[(r - 1) * cols + c]
+                eyy += gy * gy
+        for r in range(1, rows - 1):
+            for c in range(1, cols - 1):
+                gx = fn[r * cols + c + 1] - fn[r * cols + c - 1]
+                gy = fn[(r + 1) * cols + c] - fn[(r - 1) * cols + c]
+                exy += gx * gy
+        ca = math.cos(th)
+        s_ = math.sin(th)
+        e1 = ca * ca * exx + 2 * ca * s_ * exy + s_ * s_ * eyy
+        e2 = s_ * s_ * exx - 2 * ca * s_ * exy + ca * ca * eyy
+        ang = _fold(th if e1 <= e2 else th + _HALF_PI)
+    # supported contact: a 4-neighbour above too
+    any_on = False
+    for r in range(rows):
+        for c in range(cols):
+            i = r * cols + c
+            if above[i] and (
+                (r > 0 and above[i - cols])
+                or (r < rows - 1 and above[i + cols])
+                or (c > 0 and above[i - 1])
+                or (c < cols - 1 and above[i + 1])
+            ):
+                on[i] = True
+                any_on = True
+    if not any_on:
+        on[:] = above
+    ca = math.cos(ang)
+    sa = math.sin(ang)
+    half = 0.0
+    for i in range(n):
+        if on[i]:
+            e = abs(ca * (y[i] - cy) - sa * (x[i] - cx))
+            if e > half:
+                half = e
+    lim = half + margin
+    for i in range(n):
+        strip[i] = abs(ca * (y[i] - cy) - sa * (x[i] - cx)) <= lim
+    return count, ang, cx, cy, half, above, on, strip
+
+
+@njit(cache=True, error_model="numpy")
+def gradient_axis(w, win, valid, rows, cols):
+    """Axis of a wide contact: the direction along which the pressure does not vary.
+
+    Structure tensor ``J = Σ win·∇p ∇pᵀ`` of the windowed pressure ``w``, the
+    gradient taken with the Sobel operator (central difference across, [1, 2, 1]
+    smoothing along); the axis is J's eigenvector of the smaller eigenvalue (a prism's
+    contact is invariant along its axis, so ``∇p ⟂ axis``). The smoothing matters:
+    plain central differences of a taxel-sampled band edge bias the angle towards the
+    pad diagonals (up to 1.9° on ideal fluted-handle frames, 0.06° with Sobel,
+    ``tests/test_estimation_measure.py``). Gradients whose difference taps touch an
+    invalid (filled) taxel are left out (``valid``).
+
+    Returns ``(angle [rad], ∂θ/∂p (n,) [rad/N])``: the first-order response of the
+    angle to each taxel's pressure, so ``σ_θ = σ_n·|∂θ/∂p|`` for white noise
+    (``θ = ½ atan2(2 Jxy, Jxx - Jyy) + π/2`` differentiated through J and the Sobel
+    operators' adjoints); all inf when J is isotropic.
+    """
+    n = rows * cols
+    m = (rows - 2) * (cols - 2)
+    gxs = np.empty(m)
+    gys = np.empty(m)
+    wts = np.empty(m)
+    jxx = jyy = jxy = 0.0
+    k = 0
+    for r in range(1, rows - 1):
+        for c in range(1, cols - 1):
+            i = r * cols + c
+            dxu = w[i - cols + 1] - w[i - cols - 1]
+            dx0 = w[i + 1] - w[i - 1]
+            dxd = w[i + cols + 1] - w[i + cols - 1]
+            dyl = w[i + cols - 1] - w[i - cols - 1]
+            dy0 = w[i + cols] - w[i - cols]
+            dyr = w[i + cols + 1] - w[i - cols + 1]
+            gx = dxu + dxd + 2.0 * dx0
+            gy = dyl + dyr + 2.0 * dy0
+            wt = win[i]
+            if not (valid[i + 1] and valid[i - 1] and valid[i + cols] and valid[i - cols]):
+                wt = 0.0
+            gxs[k] = gx
+            gys[k] = gy
+            wts[k] = wt
+            jxx += wt * gx * gx
+            jyy += wt * gy * gy
+            jxy += wt * gx * gy
+            k += 1
+    th = _fold(0.5 * math.atan2(2.0 * jxy, jxx - jyy) + _HALF_PI)
+    S = np.zeros(n)
+    D = jxx - jyy
+    Q = D * D + 4.0 * jxy * jxy
+    if not Q > 0.0:
+        S[:] = np.inf
+        return th, S
+    k = 0
+    for r in range(1, rows - 1):
+        for c in range(1, cols - 1):
+            i = r * cols + c
+            a = wts[k] * gxs[k]
+            b = wts[k] * gys[k]
+            u = (D * b - 2.0 * jxy * a) / Q
+            v = (D * a + 2.0 * jxy * b) / Q
+            # adjoint of gx: rows r-1, r, r+1 with weights 1, 2, 1 at columns c±1
+            S[i - cols + 1] += u
+            S[i - cols - 1] -= u
+            S[i + 1] += 2.0 * u
+            S[i - 1] -= 2.0 * u
+            S[i + cols + 1] += u
+            S[i + cols - 1] -= u
+            # adjoint of gy: columns c-1, c, c+1 with weights 1, 2, 1 at rows r±1
+            S[i + cols - 1] += v
+            S[i - cols - 1] -= v
+            S[i + cols] += 2.0 * v
+            S[i - cols] -= 2.0 * v
+            S[i + cols + 1] += v
+            S[i - cols + 1] -= v
+            k += 1
+    return th, S
+
+
+@njit(cache=True, error_model="numpy")
+def axis_pass(F, x, y, rows, cols, strip, valid, cx0, cy0, R, guess, grad, win0, aniso_max):
+    """Step 4: windowed moments of the strip's load, and the gradient axis if ``grad``.
+
+    ``(cx0, cy0)``: the window centre [m], ``R`` its radius [m]; ``win0``: the window
+    of the gradient axis (used if ``grad``). Returns ``(ok, angle, cx, cy, W, λ1 - λ2,
+    grad, w, win, sens)``: ``ok`` False when no load is inside the window; ``grad`` is
+    kept only while the moments are less anisotropic than ``aniso_max``.
+    """
+    n = rows * cols
+    fn = F[2]
+    w = np.zeros(n)
+    for i in range(n):
+        if strip[i] and fn[i] > 0.0:
+            w[i] = fn[i]
+    win = window(x, y, cx0, cy0, R)
+    sens = np.zeros(0)
+    ang_g = guess
+    if grad:
+        ang_g, sens = gradient_axis(w, win0, valid, rows, cols)
+    W = mx = my = mxx = mxy = myy = 0.0
+    for i in range(n):
+        v = w[i] * win[i]
+        W += v
+        mx += v * x[i]
+        my += v * y[i]
+        mxx += v * x[i] * x[i]
+        mxy += v * x[i] * y[i]
+        myy += v * y[i] * y[i]
+    if not W > 0.0:
+        return False, guess, cx0, cy0, 0.0, 0.0, grad, w, win, sens
+    cx = mx / W
+    cy = my / W
+    sxx = mxx / W - cx * cx
+    sxy = mxy / W - cx * cy
+    syy = myy / W - cy * cy
+    th = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+    lam = max(2.0 * math.hypot(0.5 * (sxx - syy), sxy), 1e-30)
+    if abs(math.cos(th - ang_g)) < abs(math.sin(th - ang_g)):
+        th += _HALF_PI
+    a_m = _fold(th)
+    aniso = lam / max(sxx + syy, 1e-30)
+    if grad and aniso >= aniso_max:
+        grad = False
+    return True, (ang_g if grad else a_m), cx, cy, W, lam, grad, w, win, sens
+
+
+@njit(cache=True, error_model="numpy")
+def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin):
+    """Final strip about the refined axis and the sums of steps 4-5 of one frame.
+
+    Returns ``(strip, wxe, Σ wxe², shear (3,), torsion sums, normal sums (3,),
+    strip moments (6,), torsion capacity, shear field (n, 2))``:
+
+    * ``strip``: taxels within the (filled) thresholded contact's half-width plus
+      ``margin`` [m] of the line (a subset of the given strip);
+    * ``wxe``: the windowed ``w·ξ·η`` of the strip (axis-angle noise);
+    * ``(Σ fx, Σ fy, Σ x·fy - y·fx)`` over the strip, ``(Σ fn⁺, Σ x fn⁺, Σ y fn⁺)``,
+      ``(N, Σx, Σy, Σx², Σxy, Σy²)`` of the strip taxels, ``Σ fn⁺·|r - cop|``.
+    """
+    n = x.size
+    fx = F[0]
+    fy = F[1]
+    fn = F[2]
+    ca = math.cos(ang)
+    sa = math.sin(ang)
+    xi = np.empty(n)
+    ae = np.empty(n)
+    sel_any = False
+    hm = 0.0
+    for i in range(n):
+        dx = x[i] - cx
+        dy = y[i] - cy
+        xi[i] = ca * dx + sa * dy
+        e = ca * dy - sa * dx
+        ae[i] = e
+        a_i = abs(e)
+        ab = above[i]
+        sup = on[i]
+        if filled and fn[i] > thr and not ab:
+            sup = True  # a filled taxel above the threshold: a fit, not a spike
+        if sup and strip[i]:
+            sel_any = True
+            if a_i > hm:
+                hm = a_i
+    if not sel_any:
+        for i in range(n):
+            ab = above[i] or (filled and fn[i] > thr)
+            if ab and strip[i]:
+                a_i = abs(ae[i])
+                if a_i > hm:
+                    hm = a_i
+    hm += margin
+    out = np.zeros(n, np.bool_)
+    wxe = np.zeros(n)
+    field = np.zeros((n, 2))
+    wxe2 = 0.0
+    sfx = sfy = mo = 0.0
+    pn0 = pnx = pny = 0.0
+    s0 = sx = sy = sxx = sxy = syy = 0.0
+    for i in range(n):
+        if not (strip[i] and abs(ae[i]) <= hm):
+            continue
+        out[i] = True
+        q = win[i] * xi[i] * ae[i]
+        wxe[i] = q
+        wxe2 += q * q
+        a = fx[i]
+        b = fy[i]
+        field[i, 0] = a
+        field[i, 1] = b
+        sfx += a
+        sfy += b
+        mo += x[i] * b - y[i] * a
+        v = fn[i] if fn[i] > 0.0 else 0.0
+        pn0 += v
+        pnx += v * x[i]
+        pny += v * y[i]
+        s0 += 1.0
+        sx += x[i]
+        sy += y[i]
+        sxx += x[i] * x[i]
+        sxy += x[i] * y[i]
+        syy += y[i] * y[i]
+    copx = pnx / pn0
+    copy = pny / pn0
+    cap = 0.0
+    for i in range(n):
+        if out[i] and fn[i] > 0.0:
+            dx = x[i] - copx
+            dy = y[i] - copy
+            cap += fn[i] * math.sqrt(dx * dx + dy * dy)
+    return (
+        out,
+        wxe,
+        wxe2,
+        np.array([sfx, sfy, mo]),
+        np.array([pn0, pnx, pny]),
+        np.array([s0, sx, sy, sxx, sxy, syy]),
+        cap,
+        field,
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def filled_terms(bad, F, wxe, strip, xs, ys, rels, ca, sa, cx, cy, shrink_n, pivot_frames):
+    """Uncertainty terms of one frame's filled-in taxels (:func:`.measure._filled_terms`).
+
+    ``bad``: their indices, ``xs, ys, rels``: their positions [m] and relative
+    uncertainties; ``wxe``: the axis angle's per-taxel sensitivity (windowed ``w·ξ·η``
+    or the gradient axis' ``∂θ/∂p``). Returns ``(√Σ (wxe·rel·fn⁺)², Σ rel²·((y fx)² +
+    (x fy)²), ξ_p, pivot-torsion variance)``.
+    """
+    ax2 = 0.0
+    var_b = 0.0
+    sw = 0.0
+    swx = 0.0
+    c0 = ca * cx + sa * cy
+    c1 = ca * cy - sa * cx
+    k = bad.size
+    r2s = np.empty(k)
+    qxi = np.empty(k)
+    qeta = np.empty(k)
+    xis = np.empty(k)
+    etas = np.empty(k)
+    m = 0
+    for t in range(k):
+        i = bad[t]
+        fx = F[0, i]
+        fy = F[1, i]
+        fz = F[2, i]
+        x = xs[t]
+        y = ys[t]
+        rel = rels[t]
+        r2 = rel * rel
+        b = wxe[i] * rel * (fz if fz > 0.0 else 0.0)
+        ax2 += b * b
+        var_b += r2 * (y * y) * (fx * fx) + r2 * (x * x) * (fy * fy)
+        if strip[i]:
+            f_xi = ca * fx + sa * fy
+            f_eta = ca * fy - sa * fx
+            xi = ca * x + sa * y - c0
+            eta = ca * y - sa * x - c1
+            wb = r2 * f_eta * f_eta + 1e-30
+            sw += wb
+            swx += wb * xi
+            r2s[m] = r2
+            qxi[m] = f_xi * f_xi
+            qeta[m] = f_eta * f_eta
+            xis[m] = xi
+            etas[m] = eta
+            m += 1
+    if m == 0:
+        return math.sqrt(ax2), var_b, 0.0, 0.0
+    xi_p = swx / (sw + shrink_n / pivot_frames)
+    var_p = 0.0
+    for t in range(m):
+        d = xis[t] - xi_p
+        var_p += r2s[t] * (d * d * qeta[t] + etas[t] * etas[t] * qxi[t])
+    return math.sqrt(ax2), var_b, xi_p, var_p
+
+
+@njit(cache=True, error_model="numpy")
+def fill_weights(xi, eta, bad, good, pitch, h0, neff_min, ridge):
+    """Linear smoother (k, m): filled values of ``bad`` from the values of ``good``.
+
+    The local weighted least-squares fit of :func:`.measure._fill_weights` (basis
+    ``1, s, Δ|η|, s·Δ|η|, Δξ`` in pitch units, weights ``exp(-(Δ|η|/h)²)`` with ``h``
+    from ``h0`` pitch doubled up to five times until every row has ``neff_min``
+    effective samples, a ridge ``ridge·Σw`` on the asymmetry terms), evaluated at
+    the filled taxel (``1 + s`` at ``Δ = 0``): row ``t`` is ``w_i·(v·X_i)`` with
+    ``A v = e₀ + e₁``, ``A = Σ w X Xᵀ + ridge``.
+    """
+    k = bad.size
+    m = good.size
+    de = np.empty((k, m))
+    dx = np.empty((k, m))
+    sg = np.empty((k, m))
+    for t in range(k):
+        b = bad[t]
+        ab = abs(eta[b])
+        side = 1.0 if eta[b] >= 0.0 else -1.0
+        for i in range(m):
+            q = good[i]
+            de[t, i] = (abs(eta[q]) - ab) / pitch
+            dx[t, i] = (xi[q] - xi[b]) / pitch
+            sg[t, i] = 1.0 if eta[q] * side >= 0.0 else -1.0
+    h = h0
+    w = np.empty((k, m))
+    for _ in range(6):
+        worst = np.inf
+        inv = 1.0 / (h * h)
+        for t in range(k):
+            s1 = 0.0
+            s2 = 0.0
+            for i in range(m):
+                v = math.exp(-de[t, i] * de[t, i] * inv)
+                w[t, i] = v
+                s1 += v
+                s2 += v * v
+            neff = s1 * s1 / max(s2, 1e-300)
+            if neff < worst:
+                worst = neff
+        if worst >= neff_min:
+            break
+        h *= 2.0
+    out = np.empty((k, m))
+    A = np.empty((5, 5))
+    X = np.empty(5)
+    reg = np.array([1e-9, ridge, 1e-9, ridge, 1e-9])
+    rhs = np.array([1.0, 1.0, 0.0, 0.0, 0.0])
+    for t in range(k):
+        A[:, :] = 0.0
+        sw = 0.0
+        for i in range(m):
+            X[0] = 1.0
+            X[1] = sg[t, i]
+            X[2] = de[t, i]
+            X[3] = sg[t, i] * de[t, i]
+            X[4] = dx[t, i]
+            wi = w[t, i]
+            sw += wi
+            for p in range(5):
+                for q in range(p, 5):
+                    A[p, q] += wi * X[p] * X[q]
+        for p in range(5):
+            for q in range(p):
+                A[p, q] = A[q, p]
+            A[p, p] += reg[p] * sw
+        v = np.linalg.solve(A, rhs)
+        for i in range(m):
+            s = sg[t, i]
+            d = de[t, i]
+            out[t, i] = w[t, i] * (v[0] + v[1] * s + v[2] * d + v[3] * s * d + v[4] * dx[t, i])
+    return out
