@@ -272,7 +272,7 @@ def test_filled_taxel_terms_match_the_array_formulas():
     strip[bad[0]] = False
     ca, sa, cx, cy = np.cos(0.3), np.sin(0.3), 0.4e-3, -0.7e-3
     shrink_n = 3e-6
-    axis_b, var_b, xi_p, var_p = M._filled_terms(fill, F, wxe, strip, ca, sa, cx, cy, shrink_n)
+    axis_b, var_b, xi_p, var_p = M._filled_terms(fill, F, wxe, strip, ca, sa, cx, cy, shrink_n, g)
     rel = g.impute_rel[bad]
     fx, fy, fn = F[:, bad]
     x, y = g.x[bad], g.y[bad]
@@ -378,3 +378,22 @@ def test_gradient_axis_std_matches_the_scatter_under_noise(monkeypatch):
     ref = measure_contact(f, pitch=PITCH, noise_std=sig)
     monkeypatch.setattr(measure_mod, "GRADIENT_MAX_ANISOTROPY", 0.0)
     assert measure_contact(f, pitch=PITCH, noise_std=sig).axis_angle != ref.axis_angle
+
+
+def test_fill_value_and_slope_are_exact_on_a_linear_even_profile():
+    """A field linear in |η| (even across the line, any offset along it) is inside the
+    fill's model: the filled value and the fit's slope in |η| (the line-position term
+    of the fill uncertainty) come out exact."""
+    from tactile_grasp.estimation import measure as M
+
+    g = M._grid(16, 16, PITCH)
+    angle, cx, cy = 0.37, 0.3e-3, -0.2e-3
+    xi, eta = M._xi_eta(angle, cx, cy, g)
+    A, B = 0.2, -0.05 / PITCH  # [N], [N/m]
+    field = A + B * np.abs(eta) + 0.01 * xi / PITCH  # plus a linear trend along the line
+    region = np.abs(eta) <= 3e-3
+    bad = np.flatnonzero(region)[[5, 20, 41]]
+    good = np.setdiff1d(np.flatnonzero(region), bad)
+    wmat, dmat = M._fill_weights(xi, eta, bad, good, PITCH)
+    assert wmat @ field[good] == pytest.approx(field[bad], rel=1e-6)
+    assert dmat @ field[good] == pytest.approx(np.full(bad.size, B * PITCH), rel=1e-6)

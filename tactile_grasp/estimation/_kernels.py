@@ -360,7 +360,7 @@ def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin):
 
 
 @njit(cache=True, error_model="numpy")
-def filled_terms(bad, F, wxe, strip, xs, ys, rels, ca, sa, cx, cy, shrink_n, pivot_frames):
+def filled_terms(bad, F, wxe, strip, xs, ys, rels, slopes, ca, sa, cx, cy, shrink_n, pivot_frames):
     """Uncertainty terms of one frame's filled-in taxels (:func:`.measure._filled_terms`).
 
     ``bad``: their indices, ``xs, ys, rels``: their positions [m] and relative
@@ -392,18 +392,22 @@ def filled_terms(bad, F, wxe, strip, xs, ys, rels, ca, sa, cx, cy, shrink_n, piv
         r2 = rel * rel
         b = wxe[i] * rel * (fz if fz > 0.0 else 0.0)
         ax2 += b * b
-        var_b += r2 * (y * y) * (fx * fx) + r2 * (x * x) * (fy * fy)
+        gx = slopes[0, t]
+        gy = slopes[1, t]
+        var_b += (y * y) * (r2 * fx * fx + gx * gx) + (x * x) * (r2 * fy * fy + gy * gy)
         if strip[i]:
             f_xi = ca * fx + sa * fy
             f_eta = ca * fy - sa * fx
             xi = ca * x + sa * y - c0
             eta = ca * y - sa * x - c1
-            wb = r2 * f_eta * f_eta + 1e-30
+            v_xi = r2 * f_xi * f_xi + ca * ca * gx * gx + sa * sa * gy * gy
+            v_eta = r2 * f_eta * f_eta + sa * sa * gx * gx + ca * ca * gy * gy
+            wb = v_eta + 1e-30
             sw += wb
             swx += wb * xi
-            r2s[m] = r2
-            qxi[m] = f_xi * f_xi
-            qeta[m] = f_eta * f_eta
+            r2s[m] = 1.0
+            qxi[m] = v_xi
+            qeta[m] = v_eta
             xis[m] = xi
             etas[m] = eta
             m += 1
@@ -462,10 +466,13 @@ def fill_weights(xi, eta, bad, good, pitch, h0, neff_min, ridge):
             break
         h *= 2.0
     out = np.empty((k, m))
+    dout = np.empty((k, m))
     A = np.empty((5, 5))
     X = np.empty(5)
     reg = np.array([1e-9, ridge, 1e-9, ridge, 1e-9])
-    rhs = np.array([1.0, 1.0, 0.0, 0.0, 0.0])
+    rhs = np.zeros((5, 2))
+    rhs[0, 0] = rhs[1, 0] = 1.0  # value at the filled taxel: 1 + s
+    rhs[2, 1] = rhs[3, 1] = 1.0  # its slope in |η|: Δ|η| + s·Δ|η|
     for t in range(k):
         A[:, :] = 0.0
         sw = 0.0
@@ -484,9 +491,12 @@ def fill_weights(xi, eta, bad, good, pitch, h0, neff_min, ridge):
             for q in range(p):
                 A[p, q] = A[q, p]
             A[p, p] += reg[p] * sw
-        v = np.linalg.solve(A, rhs)
+        V = np.linalg.solve(A, rhs)
         for i in range(m):
             s = sg[t, i]
             d = de[t, i]
-            out[t, i] = w[t, i] * (v[0] + v[1] * s + v[2] * d + v[3] * s * d + v[4] * dx[t, i])
-    return out
+            wi = w[t, i]
+            xd = dx[t, i]
+            out[t, i] = wi * (V[0, 0] + V[1, 0] * s + V[2, 0] * d + V[3, 0] * s * d + V[4, 0] * xd)
+            dout[t, i] = wi * (V[0, 1] + V[1, 1] * s + V[2, 1] * d + V[3, 1] * s * d + V[4, 1] * xd)
+    return out, dout

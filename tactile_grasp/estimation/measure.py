@@ -61,7 +61,10 @@ Steps and their assumptions:
    plus ``IMPUTE_REL·|r × f|`` per filled-in taxel (its shear, mostly the conforming
    traction on curved or edge faces, is only known to ~30 %; 100 % on the pad's rim,
    where a line contact ends and its unpaired conforming traction has the longest
-   lever), so a pad with a badly placed dead taxel weighs little in the fusion;
+   lever; and, in quadrature, by the fit's slope in ``|η|`` times ``IMPUTE_ETA_STD``:
+   a thin line's conforming traction changes sign within a fraction of a pitch of the
+   line the fill mirrors about), so a pad with a badly placed dead taxel weighs little
+   in the fusion;
    the axis-angle standard deviation propagates the normal-force noise through the
    windowed moments, ``σ_α = σ_n·√(Σ (w ξ η)²)/(W·(λ1 - λ2))`` (ξ, η along and across
    the axis, w the window, W the windowed load, λ the windowed moments); its static
@@ -326,6 +329,12 @@ IMPUTE_H = 0.16
 IMPUTE_NEFF = 8.0
 #: ridge on the asymmetry terms of the fill, relative to the summed weight [-]
 IMPUTE_RIDGE = 0.05
+#: lateral uncertainty [m] of the line a fill mirrors about: the conforming traction of
+#: a thin line contact changes sign within ±0.3 mm of it and its pressure centroid can
+#: sit ~0.1 mm off that traction's centre, so a filled shear is also uncertain by its
+#: slope in |η| times this (calibrated on held-out pinches: the COG z-scores of the
+#: fused hex- and star-key estimates become Gaussian-like, median |z| 0.56-0.80)
+IMPUTE_ETA_STD = 0.3e-3
 
 
 def _fill_weights(xi, eta, bad, good, pitch):
@@ -359,11 +368,12 @@ class _Fill:
         "bad",
         "bad3",
         "wmat_t",
+        "dmat_t",
         "rel",
         "xy",
     )
 
-    def __init__(self, pose, bad, good, wmat, g: _Grid):
+    def __init__(self, pose, bad, good, wmat, g: _Grid, dmat=None):
         self.pose = pose
         self.bad = bad
         # flat indices of the filled taxels in a (3, n) field, rows fx, fy, fn
@@ -371,6 +381,10 @@ class _Fill:
         # (n, k): the smoother over all taxels (zero rows off the valid region)
         self.wmat_t = np.zeros((g.n, bad.size))
         self.wmat_t[good] = wmat.T
+        # (n, k): the smoother of the fit's slope in |η| [1/pitch] (zero: none given)
+        self.dmat_t = np.zeros((g.n, bad.size))
+        if dmat is not None:
+            self.dmat_t[good] = dmat.T
         self.rel = g.impute_rel[bad]
         self.xy = np.stack([g.x[bad], g.y[bad]])  # (2, k)
 
@@ -433,8 +447,8 @@ def _impute(
             hit = _Fill((angle, cx, cy, half), bad[:0], good[:0], np.zeros((0, 0)), g)
         else:
             xi, eta = _xi_eta(angle, cx, cy, g)
-            wmat = _fill_weights(xi, eta, bad, good, pitch)
-            hit = _Fill((angle, cx, cy, half), bad, good, wmat, g)
+            wmat, dmat = _fill_weights(xi, eta, bad, good, pitch)
+            hit = _Fill((angle, cx, cy, half), bad, good, wmat, g, dmat)
         fills.insert(0, hit)
         del fills[IMPUTE_POSES:]
     if hit.bad.size == 0:
@@ -869,6 +883,7 @@ def _result(
             cx,
             cy,
             sig_t * sig_t * n_strip,
+            g,
         )
         axis_bias_std *= inv_wl
         var_B += var_B_f
@@ -913,7 +928,7 @@ def _result(
     )
 
 
-def _filled_terms(filled: _Fill, F, wxe, strip, ca, sa, cx, cy, shrink_n):
+def _filled_terms(filled: _Fill, F, wxe, strip, ca, sa, cx, cy, shrink_n, g: _Grid):
     """Uncertainty terms of the filled-in taxels of one frame (module docstring 5, 6).
 
     ``F`` is the frame's (3, n) field, ``wxe`` the axis angle's per-taxel sensitivity
@@ -926,6 +941,9 @@ def _filled_terms(filled: _Fill, F, wxe, strip, ca, sa, cx, cy, shrink_n):
     noise a far pivot adds over a hold of ``PIVOT_FRAMES`` frames (``shrink_n`` is
     ``σ²·N``). Compiled: :func:`._kernels.filled_terms`.
     """
+    # the fill's error from the line's lateral position: slope in |η| times σ_η
+    slopes = np.abs(F @ filled.dmat_t)
+    slopes *= IMPUTE_ETA_STD / g.pitch
     return _k.filled_terms(
         filled.bad,
         F,
@@ -934,6 +952,7 @@ def _filled_terms(filled: _Fill, F, wxe, strip, ca, sa, cx, cy, shrink_n):
         filled.xy[0],
         filled.xy[1],
         filled.rel,
+        slopes,
         ca,
         sa,
         cx,
