@@ -20,7 +20,17 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["rough_pass", "axis_pass", "sums_pass", "gradient_axis", "window"]
+__all__ = [
+    "rough_pass",
+    "axis_pass",
+    "sums_pass",
+    "gradient_axis",
+    "window",
+    "fill_weights",
+    "fill_apply",
+    "filled_terms",
+    "strip_change",
+]
 
 _HALF_PI = 0.5 * math.pi
 
@@ -360,13 +370,33 @@ def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin):
 
 
 @njit(cache=True, error_model="numpy")
-def filled_terms(bad, F, wxe, strip, xs, ys, rels, slopes, ca, sa, cx, cy, shrink_n, pivot_frames):
+def fill_apply(F, bad, good, wmat):
+    """Fill the ``bad`` taxels of the (3, n) field ``F`` in place: ``wmat @ F[:, good]``."""
+    for t in range(bad.size):
+        a = b = c = 0.0
+        for i in range(good.size):
+            wv = wmat[t, i]
+            q = good[i]
+            a += wv * F[0, q]
+            b += wv * F[1, q]
+            c += wv * F[2, q]
+        F[0, bad[t]] = a
+        F[1, bad[t]] = b
+        F[2, bad[t]] = c
+
+
+@njit(cache=True, error_model="numpy")
+def filled_terms(
+    bad, F, wxe, strip, xs, ys, rels, good, dmat, eta_scale, ca, sa, cx, cy, shrink_n, pivot_frames
+):
     """Uncertainty terms of one frame's filled-in taxels (:func:`.measure._filled_terms`).
 
     ``bad``: their indices, ``xs, ys, rels``: their positions [m] and relative
     uncertainties; ``wxe``: the axis angle's per-taxel sensitivity (windowed ``w·ξ·η``
-    or the gradient axis' ``∂θ/∂p``). Returns ``(√Σ (wxe·rel·fn⁺)², Σ rel²·((y fx)² +
-    (x fy)²), ξ_p, pivot-torsion variance)``.
+    or the gradient axis' ``∂θ/∂p``); ``dmat`` (k, m): the fill's slope smoother over
+    the ``good`` taxels, ``eta_scale`` the line's lateral uncertainty in pitch: a filled
+    shear component is uncertain by ``√((rel·f)² + (|∂f/∂|η||·eta_scale)²)``. Returns
+    ``(√Σ (wxe·rel·fn⁺)², Σ (y² var fx + x² var fy), ξ_p, pivot-torsion variance)``.
     """
     ax2 = 0.0
     var_b = 0.0
@@ -392,8 +422,14 @@ def filled_terms(bad, F, wxe, strip, xs, ys, rels, slopes, ca, sa, cx, cy, shrin
         r2 = rel * rel
         b = wxe[i] * rel * (fz if fz > 0.0 else 0.0)
         ax2 += b * b
-        gx = slopes[0, t]
-        gy = slopes[1, t]
+        gx = 0.0  # the fit's slope in |η| of fx, fy at the filled taxel
+        gy = 0.0
+        for j in range(good.size):
+            q = good[j]
+            gx += dmat[t, j] * F[0, q]
+            gy += dmat[t, j] * F[1, q]
+        gx = abs(gx) * eta_scale
+        gy = abs(gy) * eta_scale
         var_b += (y * y) * (r2 * fx * fx + gx * gx) + (x * x) * (r2 * fy * fy + gy * gy)
         if strip[i]:
             f_xi = ca * fx + sa * fy
@@ -500,3 +536,18 @@ def fill_weights(xi, eta, bad, good, pitch, h0, neff_min, ridge):
             out[t, i] = wi * (V[0, 0] + V[1, 0] * s + V[2, 0] * d + V[3, 0] * s * d + V[4, 0] * xd)
             dout[t, i] = wi * (V[0, 1] + V[1, 1] * s + V[2, 1] * d + V[3, 1] * s * d + V[4, 1] * xd)
     return out, dout
+
+
+@njit(cache=True, error_model="numpy")
+def strip_change(field, ref_sum, inv_k, strip):
+    """``Σ |field - ref_sum·inv_k|²`` over the ``strip`` taxels of (rows, cols, 2) fields
+    (the slip detector's shear-field change, :class:`.slip.SlipDetector`) [N²]."""
+    rows, cols = strip.shape
+    out = 0.0
+    for r in range(rows):
+        for c in range(cols):
+            if strip[r, c]:
+                a = field[r, c, 0] - ref_sum[r, c, 0] * inv_k
+                b = field[r, c, 1] - ref_sum[r, c, 1] * inv_k
+                out += a * a + b * b
+    return out

@@ -22,7 +22,7 @@ from .._checks import check_positive
 from ..exceptions import InputError
 from .errors import FrameRejectedError
 from .filter import ObjectEstimate, ObjectFilter
-from .measure import ContactMeasurement, Tare, measure_contact, measure_contacts
+from .measure import ContactMeasurement, Tare, fast_new, measure_contact, measure_contacts
 from .pose import PadContext, PoseObservation, observe_pad
 from .slip import SlipDetector, SlipStatus
 
@@ -205,12 +205,15 @@ class PinchEstimator:
             accepted.append(ok)
             reasons.append("" if ok else self.filter.estimate.rejections[-1].reason)
             obs_out.append(ob)
-        return StepReport(
-            accepted=tuple(accepted),
-            reasons=tuple(reasons),
-            observations=tuple(obs_out),
-            slip=tuple(slips),
-            estimate=self.filter.estimate,
+        return fast_new(
+            StepReport,
+            {
+                "accepted": tuple(accepted),
+                "reasons": tuple(reasons),
+                "observations": tuple(obs_out),
+                "slip": tuple(slips),
+                "estimate": self.filter.estimate,
+            },
         )
 
     def regrasp(self, delta: float, delta_std: float = 0.0, **kwargs: Any) -> None:

@@ -47,7 +47,9 @@ Steps and their assumptions:
    wide contact's windowed moments are also nearly isotropic (anisotropy below
    ``GRADIENT_MAX_ANISOTROPY``: a fluted handle spanning the pad) their eigenvectors
    are ill-conditioned and the gradient axis itself is the angle, its noise
-   propagated through the structure tensor. ``R`` adapts to the contact's
+   propagated through the structure tensor (its window: ``GRADIENT_WINDOW`` of the pad
+   side, off the outer ``GRADIENT_RIM_RINGS`` rings, whose compliance bends the
+   pressure where the contact meets the border). ``R`` adapts to the contact's
    half-width (7 mm for narrow lines, 5 mm for contacts wider than 5 mm, which reach
    the pad's rim, whose compliance breaks the along-axis invariance). Accuracy:
    sub-taxel; on ideal frames ~0.05° median for lines and the fluted handle.
@@ -113,6 +115,11 @@ ELONGATED_RATIO = 4.0
 #: below it, take the angle from the gradients (a fluted handle across the pad: 0.26;
 #: the hex edge's and Torx valley's double lines: >= 0.45, held by their moments) [-]
 GRADIENT_MAX_ANISOTROPY = 0.4
+#: the gradient axis' window: radius as a fraction of the pad side (6 mm on 16 mm) [-],
+#: with the outer rings left out (the rim's compliance raises the pressure where a
+#: wide contact meets the border, a gradient along the axis) [-]
+GRADIENT_WINDOW = 0.375
+GRADIENT_RIM_RINGS = 3
 #: fill dead taxels again about the refined axis (1) or not (0) [-]
 REFILL = 1.0
 #: frames of a hold the torsion pivot is chosen for [-]
@@ -244,6 +251,8 @@ class _Grid:
         # relative uncertainty of a filled-in taxel: the rim (outer two rings) breaks the
         # along-axis invariance the filling relies on
         self.impute_rel = np.where(ring < 2, IMPUTE_REL_RIM, IMPUTE_REL)
+        # taxels the gradient axis may use: off the outer GRADIENT_RIM_RINGS rings
+        self.inner = (ring >= GRADIENT_RIM_RINGS).astype(float)
         self.n = n
         self.all_valid = np.ones(n, dtype=bool)  # the valid mask of a frame without NaN
         self.no_window = np.zeros(0)
@@ -252,6 +261,7 @@ class _Grid:
         self.r_min = 0.31 * side  # 5 mm
         self.w_lo = 0.19 * side  # 3 mm
         self.w_hi = 0.31 * side  # 5 mm
+        self.r_grad = GRADIENT_WINDOW * side  # 6 mm
 
     def radius_for(self, half_width: float) -> float:
         """Window radius [m] for a contact of half-width ``half_width`` [m]."""
@@ -358,33 +368,20 @@ class _Fill:
     """Cached filling of one dead-taxel mask about one axis pose (:func:`_impute`).
 
     Attributes: ``pose`` (angle, cx, cy, half-width) it was built for; ``bad``/``good``
-    taxel indices (``bad3``: flat in a (3, n) field); ``wmat_t`` (n, k) the transposed
-    linear smoother over all taxels (zero rows off the valid region); per filled taxel:
-    ``rel`` its relative uncertainty and ``xy`` (2, k) its position (rows x, y) [m].
+    taxel indices; ``wmat`` (k, m) the linear smoother (filled values from the ``good``
+    values), ``dmat`` (k, m) the same for the fit's slope in ``|η|`` [1/pitch] (zeros
+    when not given); per filled taxel: ``rel`` its relative uncertainty and ``xy``
+    (2, k) its position (rows x, y) [m].
     """
 
-    __slots__ = (
-        "pose",
-        "bad",
-        "bad3",
-        "wmat_t",
-        "dmat_t",
-        "rel",
-        "xy",
-    )
+    __slots__ = ("pose", "bad", "good", "wmat", "dmat", "rel", "xy")
 
     def __init__(self, pose, bad, good, wmat, g: _Grid, dmat=None):
         self.pose = pose
         self.bad = bad
-        # flat indices of the filled taxels in a (3, n) field, rows fx, fy, fn
-        self.bad3 = np.concatenate([bad, bad + g.n, bad + 2 * g.n])
-        # (n, k): the smoother over all taxels (zero rows off the valid region)
-        self.wmat_t = np.zeros((g.n, bad.size))
-        self.wmat_t[good] = wmat.T
-        # (n, k): the smoother of the fit's slope in |η| [1/pitch] (zero: none given)
-        self.dmat_t = np.zeros((g.n, bad.size))
-        if dmat is not None:
-            self.dmat_t[good] = dmat.T
+        self.good = good
+        self.wmat = np.ascontiguousarray(wmat, dtype=float)
+        self.dmat = np.zeros_like(self.wmat) if dmat is None else np.ascontiguousarray(dmat)
         self.rel = g.impute_rel[bad]
         self.xy = np.stack([g.x[bad], g.y[bad]])  # (2, k)
 
@@ -453,7 +450,7 @@ def _impute(
         del fills[IMPUTE_POSES:]
     if hit.bad.size == 0:
         return None
-    f.reshape(-1).put(hit.bad3, f @ hit.wmat_t)
+    _k.fill_apply(f, hit.bad, hit.good, hit.wmat)
     return hit
 
 
@@ -759,14 +756,18 @@ def _measure_batch(
         # angle from the pressure gradients (the moments still give its centre)
         R = g.radius_for(half) if window_radius is None else window_radius
         wide = half >= AXIS_GRADIENT_HALF * pitch
-        win0 = _k.window(x, y, cx, cy, g.radius_for(half)) if wide else g.no_window
+        if wide:  # the gradient axis' window: clear of the pad's compliant rim
+            win0 = _k.window(x, y, cx, cy, g.r_grad)
+            win0 *= g.inner
+        else:
+            win0 = g.no_window
         ok, ang, cx, cy, W, lam, wide, w, win, sens = _k.axis_pass(
             Fj, x, y, rows, cols, strip, vmask, cx, cy, R, ang, wide, win0, GRADIENT_MAX_ANISOTROPY
         )
         if ok and filled is not None and REFILL:
             # fill again about the refined axis (the rough one can be off, even by 90°
             # for a wide contact) and refine the axis once more
-            Fj.reshape(-1).put(filled.bad3, 0.0)
+            Fj[:, filled.bad] = 0.0
             filled = _impute(Fj, valid, g, strip, pitch, (vkey_l[j] + b"2", ang, cx, cy, half))
             ok, ang, cx, cy, W, lam, wide, w, win, sens = _k.axis_pass(
                 Fj,
@@ -941,9 +942,6 @@ def _filled_terms(filled: _Fill, F, wxe, strip, ca, sa, cx, cy, shrink_n, g: _Gr
     noise a far pivot adds over a hold of ``PIVOT_FRAMES`` frames (``shrink_n`` is
     ``σ²·N``). Compiled: :func:`._kernels.filled_terms`.
     """
-    # the fill's error from the line's lateral position: slope in |η| times σ_η
-    slopes = np.abs(F @ filled.dmat_t)
-    slopes *= IMPUTE_ETA_STD / g.pitch
     return _k.filled_terms(
         filled.bad,
         F,
@@ -952,7 +950,9 @@ def _filled_terms(filled: _Fill, F, wxe, strip, ca, sa, cx, cy, shrink_n, g: _Gr
         filled.xy[0],
         filled.xy[1],
         filled.rel,
-        slopes,
+        filled.good,
+        filled.dmat,
+        IMPUTE_ETA_STD / g.pitch,
         ca,
         sa,
         cx,

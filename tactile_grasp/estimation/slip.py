@@ -33,6 +33,7 @@ import numpy as np
 
 from .._checks import check_positive, check_range
 from ..exceptions import InputError
+from ._kernels import strip_change as _strip_change
 from .measure import ContactMeasurement, fast_new
 
 __all__ = ["SlipStatus", "SlipDetector"]
@@ -133,10 +134,9 @@ class SlipDetector:
             s_x, s_y = m.noise_std[:2].tolist()
             sig2 = 0.5 * (s_x * s_x + s_y * s_y)
             if n > 0 and sig2 > 0:
-                d = self._ref_sum * (-1.0 / k)
-                d += m.shear_field
-                d *= m.strip[..., None]  # the strip's taxels only
-                change = float(np.vdot(d, d)) / (2.0 * sig2 * n * (1.0 + 1.0 / k))
+                # Σ over the strip's taxels of |field - mean of the reference|²
+                d2 = _strip_change(m.shear_field, self._ref_sum, 1.0 / k, m.strip)
+                change = d2 / (2.0 * sig2 * n * (1.0 + 1.0 / k))
                 changed = change > 1.0 + self.change_sigmas / math.sqrt(n)
         fired = u >= self.slip_ratio or changed
         if fired:
