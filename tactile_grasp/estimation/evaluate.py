@@ -26,7 +26,8 @@ Scene of one sample (all random numbers from one seeded generator):
 Reported: single-frame errors (one frame of each pad, fused) and fused errors (the
 filter over ``frames`` frames of both pads): tilt error [deg] and COG-offset error
 [mm], median and 95th percentile, per object and overall; the estimator's time per
-pad frame (measurement + observation + filter update) on one core [µs].
+pad frame (measurement + observation + filter update) on one core [µs], median over
+every step, the steps of a hold timed back to back once its frames are read.
 The object class is given (the true one) unless a detector names it.
 """
 
@@ -279,8 +280,13 @@ def run_hold(
     est = PinchEstimator(scene.contexts, class_name=name, tares=tares, crosstalk=cfg.crosstalk)
     single = None
     t0 = t_cal + _TARE_DT * _N_TARE + _FRAME_DT
-    for k in range(n_frames):
-        frames = [read(i, t0 + _FRAME_DT * k, fr) for i, fr in enumerate(scene.frames)]
+    # the hold's frames are read first, so the timed steps run back to back (the
+    # estimator's own cost, not that of the sensor model run between them)
+    hold = [
+        [read(i, t0 + _FRAME_DT * k, fr) for i, fr in enumerate(scene.frames)]
+        for k in range(n_frames)
+    ]
+    for k, frames in enumerate(hold):
         c0 = time.perf_counter()
         est.step(frames)
         c1 = time.perf_counter()
