@@ -58,6 +58,30 @@ def window(x, y, cx, cy, R):
 
 
 @njit(cache=True, error_model="numpy")
+def _moments(v, x, y):
+    """``(Σv, cx, cy, σxx, σxy, σyy, θ)`` of a (n,) load ``v``: its centroid, central
+    second moments and principal-axis angle ``½ atan2(2σxy, σxx - σyy)`` (zeros when
+    ``Σv <= 0``)."""
+    m0 = mx = my = mxx = mxy = myy = 0.0
+    for i in range(v.size):
+        a = v[i]
+        m0 += a
+        mx += a * x[i]
+        my += a * y[i]
+        mxx += a * x[i] * x[i]
+        mxy += a * x[i] * y[i]
+        myy += a * y[i] * y[i]
+    if not m0 > 0.0:
+        return m0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    cx = mx / m0
+    cy = my / m0
+    sxx = mxx / m0 - cx * cx
+    sxy = mxy / m0 - cx * cy
+    syy = myy / m0 - cy * cy
+    return m0, cx, cy, sxx, sxy, syy, 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+
+
+@njit(cache=True, error_model="numpy")
 def rough_pass(F, x, y, rows, cols, thr, margin, elongated):
     """Step 2: thresholded contact, rough axis, support and strip of one frame.
 
@@ -69,30 +93,13 @@ def rough_pass(F, x, y, rows, cols, thr, margin, elongated):
     """
     n = rows * cols
     fn = F[2]
-    above = np.zeros(n, np.bool_)
-    m0 = mx = my = mxx = mxy = myy = 0.0
-    count = 0
-    for i in range(n):
-        v = fn[i]
-        if v > thr:
-            above[i] = True
-            count += 1
-            m0 += v
-            mx += v * x[i]
-            my += v * y[i]
-            mxx += v * x[i] * x[i]
-            mxy += v * x[i] * y[i]
-            myy += v * y[i] * y[i]
+    above = fn > thr
+    count = int(np.count_nonzero(above))
+    m0, cx, cy, sxx, sxy, syy, th = _moments(np.where(above, fn, 0.0), x, y)
     on = np.zeros(n, np.bool_)
     strip = np.zeros(n, np.bool_)
     if count < 3:
         return count, 0.0, 0.0, 0.0, 0.0, above, on, strip
-    cx = mx / m0
-    cy = my / m0
-    sxx = mxx / m0 - cx * cx
-    sxy = mxy / m0 - cx * cy
-    syy = myy / m0 - cy * cy
-    th = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
     half_ = math.hypot(0.5 * (sxx - syy), sxy)
     mean = 0.5 * (sxx + syy)
     if mean - half_ > 0.0 and (mean + half_) > elongated * (mean - half_):
@@ -245,23 +252,9 @@ def axis_pass(F, x, y, rows, cols, strip, valid, cx0, cy0, R, guess, grad, win0,
     ang_g = guess
     if grad:
         ang_g, sens = gradient_axis(w, win0, valid, rows, cols)
-    W = mx = my = mxx = mxy = myy = 0.0
-    for i in range(n):
-        v = w[i] * win[i]
-        W += v
-        mx += v * x[i]
-        my += v * y[i]
-        mxx += v * x[i] * x[i]
-        mxy += v * x[i] * y[i]
-        myy += v * y[i] * y[i]
+    W, cx, cy, sxx, sxy, syy, th = _moments(w * win, x, y)
     if not W > 0.0:
         return False, guess, cx0, cy0, 0.0, 0.0, grad, w, win, sens
-    cx = mx / W
-    cy = my / W
-    sxx = mxx / W - cx * cx
-    sxy = mxy / W - cx * cy
-    syy = myy / W - cy * cy
-    th = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
     lam = max(2.0 * math.hypot(0.5 * (sxx - syy), sxy), 1e-30)
     if abs(math.cos(th - ang_g)) < abs(math.sin(th - ang_g)):
         th += _HALF_PI

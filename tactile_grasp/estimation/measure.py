@@ -793,64 +793,24 @@ def _measure_batch(
         strip, wxe, wxe2, sh, pn, sm, cap, field = _k.sums_pass(
             Fj, x, y, strip, above, on, thr, filled is not None, ang, cx, cy, win, margin
         )
+        noise = (sig_l[j], sig_t_l[j], sig_n_l[j])
+        axis = (ang, cx, cy, W, lam, sens if wide else None)
+        sums = (wxe, wxe2, sh, pn, sm, cap, field, strip)
         res.append(
-            _result(
-                Fj,
-                filled,
-                tares[j],
-                stamps[j],
-                sig_l[j],
-                sig_t_l[j],
-                sig_n_l[j],
-                n_valid_l[j],
-                g,
-                scale,
-                ang,
-                cx,
-                cy,
-                W,
-                lam,
-                sens if wide else None,
-                wxe,
-                wxe2,
-                sh,
-                pn,
-                sm,
-                cap,
-                field,
-                strip,
-            )
+            _result(Fj, filled, tares[j], stamps[j], noise, n_valid_l[j], g, scale, axis, sums)
         )
     return res
 
 
-def _result(
-    Fj,
-    filled,
-    t,
-    stamp,
-    sig,
-    sig_t,
-    sig_n,
-    n_valid,
-    g,
-    scale,
-    ang,
-    cx,
-    cy,
-    W,
-    lam,
-    sens,
-    wxe,
-    wxe2,
-    sh,
-    pn,
-    sm,
-    cap,
-    field,
-    strip,
-) -> ContactMeasurement:
-    """The :class:`ContactMeasurement` of one frame from its sums (steps 4-6)."""
+def _result(Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums) -> ContactMeasurement:
+    """The :class:`ContactMeasurement` of one frame from its sums (steps 4-6).
+
+    ``noise``: ``(σ (3,), σ_t, σ_n)``; ``axis``: ``(angle, cx, cy, W, λ1 - λ2, ∂θ/∂p or
+    None)``; ``sums``: what :func:`._kernels.sums_pass` returned.
+    """
+    sig, sig_t, sig_n = noise
+    ang, cx, cy, W, lam, sens = axis
+    wxe, wxe2, sh, pn, sm, cap, field, strip = sums
     ca, sa = math.cos(ang), math.sin(ang)
     if sens is None:  # windowed moments
         inv_wl = 1.0 / (W * lam)
