@@ -145,3 +145,16 @@ def test_presets_and_bad_config():
         FaultConfig(dead_mode="stuck")
     with pytest.raises(InputError):
         TactileSensor(get_pad(), "default", seed=1.5)
+
+
+def test_last_timestamp_follows_the_readings():
+    from tactile_grasp.sensor import TactileSensor, get_pad
+
+    pad = get_pad("fingertip_16x16")
+    sensor = TactileSensor(pad, "default", seed=0)
+    assert sensor.last_timestamp is None
+    frame = TactileFrame(pad=pad, forces=np.zeros((pad.rows, pad.cols, 3)))
+    sensor.read(frame, timestamp=0.25)
+    assert sensor.last_timestamp == 0.25
+    sensor.reset()
+    assert sensor.last_timestamp is None

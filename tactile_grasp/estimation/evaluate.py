@@ -264,7 +264,7 @@ def run_hold(
     ss = np.random.SeedSequence(seed).spawn(len(pads))
     sensors = [TactileSensor(p, cfg, seed=int(s_.generate_state(1)[0])) for p, s_ in zip(pads, ss)]
     cals = [calibrate(sensor, seed=seed) for sensor in sensors] if calibrated else None
-    t_cal = max(s_._last_time or 0.0 for s_ in sensors) if calibrated else 0.0
+    t_cal = max(s_.last_timestamp or 0.0 for s_ in sensors) if calibrated else 0.0
 
     def read(k: int, t: float, fr):
         m = sensors[k].read(fr, timestamp=t)

@@ -254,6 +254,12 @@ class TactileSensor:
         self._last_time: float | None = None
 
     @property
+    def last_timestamp(self) -> float | None:
+        """Timestamp of the latest reading [s] (None before the first); a later reading
+        must not be older."""
+        return self._last_time
+
+    @property
     def shorted(self) -> np.ndarray:
         """(rows, cols) bool, taxels in a shorted pair."""
         m = np.zeros(self.pad.shape, bool)

@@ -598,7 +598,7 @@ class PinchWorld:
         out = {}
         for i, pad in enumerate(self.pads):
             out[pad] = calibrate(self.sensors[pad], seed=int(seed) + i, start_time=self.t)
-            self.t = max(self.t, float(self.sensors[pad]._last_time or 0.0)) + self.dt
+            self.t = max(self.t, float(self.sensors[pad].last_timestamp or 0.0)) + self.dt
         return out
 
     def state(self) -> PinchState:
