@@ -348,7 +348,8 @@ IMPUTE_ETA_STD = 0.3e-3
 
 
 def _fill_weights(xi, eta, bad, good, pitch):
-    """Linear smoother (k, m): filled values of ``bad`` from the values of ``good``.
+    """Linear smoothers ``(wmat, dmat)``, each (k, m): the filled values of ``bad`` from
+    the values of ``good``, and the fit's slope in ``|η|`` there [1/pitch].
 
     Model (a prism pressed along its axis; see :func:`_impute`): each force component
     at ``(ξ, η)`` is ``even(|η|) + sign(η)·odd(|η|) + ξ·lin(|η|)``: the normal pressure
