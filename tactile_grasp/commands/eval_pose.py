@@ -102,13 +102,14 @@ def run(args) -> CommandResult:
         f"p95 {s1['angle_err_deg']['p95']:.3f}°   COG error median "
         f"{s1['cog_err_mm']['median']:.3f} mm p95 {s1['cog_err_mm']['p95']:.3f} mm",
         f"{'object':<12} {'ang med':>8} {'ang p95':>8} {'cog med':>8} {'cog p95':>8} "
-        f"{'1f cog p95':>10} {'trusted':>8}",
+        f"{'1f cog p95':>10} {'trusted':>8} {'|z| med':>8} {'|z| p95':>8}",
     ]
     for name, v in rep["per_object"].items():
         lines.append(
             f"{name:<12} {v['angle_err_deg']['median']:8.3f} {v['angle_err_deg']['p95']:8.3f} "
             f"{v['cog_err_mm']['median']:8.3f} {v['cog_err_mm']['p95']:8.3f} "
-            f"{v['single_frame']['cog_err_mm']['p95']:10.3f} {v['trusted_fraction']:8.2f}"
+            f"{v['single_frame']['cog_err_mm']['p95']:10.3f} {v['trusted_fraction']:8.2f} "
+            f"{v['cog_z']['median']:8.2f} {v['cog_z']['p95']:8.2f}"
         )
     lines.append(f"estimator time {rep['us_per_frame']:.1f} µs per pad frame (1 core)")
     lines.append(

@@ -25,7 +25,10 @@ Scene of one sample (all random numbers from one seeded generator):
 
 Reported: single-frame errors (one frame of each pad, fused) and fused errors (the
 filter over ``frames`` frames of both pads): tilt error [deg] and COG-offset error
-[mm], median and 95th percentile, per object and overall; the estimator's time per
+[mm], median and 95th percentile, per object and overall; per object the COG error
+in units of its reported standard deviation (``cog_z``: |z| median and p95, a
+calibrated covariance gives 0.67 and 1.96, and the trusted estimates beyond 3σ);
+the estimator's time per
 pad frame (measurement + observation + filter update) on one core [µs], median over
 every step, the steps of a hold timed back to back once its frames are read.
 The object class is given (the true one) unless a detector names it.
@@ -33,6 +36,7 @@ The object class is given (the true one) unless a detector names it.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -360,6 +364,7 @@ def evaluate_pose(
         if progress:
             progress(f"eval pose: {name} ({n} pinches)")
         f_t, f_s, s_t, s_s, trusted, fn, t_s = [], [], [], [], 0, [], []
+        z_all, z_trusted = [], []
         for j in range(int(n)):
             sub = np.random.SeedSequence([int(seed), 7, oi, j])
             rng = np.random.default_rng(sub)
@@ -380,8 +385,12 @@ def evaluate_pose(
             f_t.append(ef[0])
             f_s.append(ef[1])
             trusted += int(fused.trusted)
+            # the COG error in units of its reported standard deviation (calibration)
+            z = 1e-3 * ef[1] / math.sqrt(float(fused.covariance[1, 1]))
+            z_all.append(z)
             if fused.trusted:
                 t_s.append(ef[1])
+                z_trusted.append(z)
             fn.append(scene.normal_force)
         per_object[name] = {
             "angle_err_deg": _stats(f_t),
@@ -389,6 +398,10 @@ def evaluate_pose(
             "single_frame": {"angle_err_deg": _stats(s_t), "cog_err_mm": _stats(s_s)},
             "trusted_fraction": trusted / int(n),
             "trusted_cog_err_mm": _stats(t_s),
+            "cog_z": {
+                **_stats(z_all),
+                "trusted_beyond_3": int(np.sum(np.abs(z_trusted) > 3.0)),
+            },
             "grip_force_N": {"median": float(np.median(fn)), "max": float(np.max(fn))},
             "n": int(n),
         }
