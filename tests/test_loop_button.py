@@ -17,15 +17,7 @@ def hand():
 
 
 def _task(world: ButtonWorld) -> ButtonTask:
-    return ButtonTask(
-        world.target,
-        world.hand,
-        world.pad_name,
-        world.panel,
-        world.nominal_transform_panel_to_hand,
-        world.press_normal_in_hand,
-        world.pad_pose(world.hover_q).position,
-    )
+    return world.task()
 
 
 def _press_to(world: ButtonWorld, position: np.ndarray, force: float, step: float = 0.05e-3):

@@ -32,22 +32,13 @@ def recorded_stream(object_name: str = "button_round", n: int = _N_FRAMES, seed:
     from tactile_grasp.planning import GraspPlanner
     from tactile_grasp.sim.button_trial import _hand
     from tactile_grasp.sim.button_world import ButtonWorld
-    from tactile_grasp.tasks.button import ButtonTask
 
     world = ButtonWorld(object_name, seed, "default", hand=_hand("allegro_right"))
     hover = world.pad_pose(world.hover_q).position
     n_vec = world.press_normal_in_hand
     centre = world.true_cap_centre_in_hand()
     start = centre + ((hover - centre) @ n_vec) * n_vec  # above the true centre
-    task = ButtonTask(
-        object_name,
-        world.hand,
-        world.pad_name,
-        world.panel,
-        world.nominal_transform_panel_to_hand,
-        n_vec,
-        start,
-    )
+    task = world.task(start)
     task.centre_in_hand = centre
     planner = GraspPlanner(
         world.hand,

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..hand import Hand
 from ..planning.planner import GraspPlanner
-from ..tasks.button import TARE_FRAMES, ButtonTask
+from ..tasks.button import TARE_FRAMES
 from .button_world import ButtonWorld, ButtonWorldConfig
 from .trial import TrialResult
 
@@ -54,16 +54,7 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     world = ButtonWorld(
         object_name, seed, faults, config=config, panel=panel, hand=_hand(config.hand)
     )
-    task = ButtonTask(
-        object_name,
-        world.hand,
-        world.pad_name,
-        world.panel,
-        world.nominal_transform_panel_to_hand,
-        world.press_normal_in_hand,
-        world.pad_pose(world.hover_q).position,
-        **options,
-    )
+    task = world.task(**options)
     cal = None
     obs = world.settle()
     if world.calibration is not None:

@@ -362,6 +362,24 @@ class ButtonWorld:
         """Direction the pad presses along (its normal at the hover pose), hand frame."""
         return self._press_normal.copy()
 
+    def task(self, start: np.ndarray | None = None, **options: Any):
+        """The :class:`~tactile_grasp.tasks.button.ButtonTask` a planner gets for this
+        world: what it may know (the target, the hand and pad, the panel's nominal pose,
+        the press normal), starting at ``start`` (default: the hover pose's pad
+        position, hand frame [m]); ``options`` go to the task."""
+        from ..tasks.button import ButtonTask
+
+        return ButtonTask(
+            self.target,
+            self.hand,
+            self.pad_name,
+            self.panel,
+            self.nominal_transform_panel_to_hand,
+            self.press_normal_in_hand,
+            self.pad_pose(self.hover_q).position if start is None else start,
+            **options,
+        )
+
     def pad_pose(self, q: np.ndarray | None = None):
         """Pad pose in the hand frame for ``q`` (default: the current configuration)."""
         return self.hand.pad_pose(self.pad_name, self.q if q is None else q)
