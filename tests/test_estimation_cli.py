@@ -32,8 +32,7 @@ def test_eval_pose_json(capsys):
     assert set(out["per_object"]) == {"hex_key"}
     assert out["per_object"]["hex_key"]["n"] == 2
     z = out["per_object"]["hex_key"]["cog_z"]  # COG error over its reported std
-    assert np.isfinite(z["median"]) and z["median"] >= 0
-    assert z["trusted_beyond_3"] in (0, 1, 2)
+    assert 0.0 <= z["median"] <= z["p95"] <= z["max"] < 50.0
     assert out["us_per_frame"] > 0
     assert out["frames_fused"] == 3
     assert "targets_met" in out

@@ -335,8 +335,17 @@ def test_gradient_axis_sensitivity_matches_finite_differences():
         q[i] += h
         fd = (gradient_axis(q, win, valid, 16, 16)[0] - th) / h
         assert fd == pytest.approx(sens[i], rel=1e-4, abs=1e-3)
-    # the difference taps of a dead taxel never enter
-    assert sens[130] == 0.0 or not valid[130]
+    # a taxel inside a 3 x 3 dead block is a tap only of gradients that touch the block
+    # with a difference tap: it cannot move the angle at all
+    block = np.zeros((16, 16), bool)
+    block[8:11, 7:10] = True  # centred on taxel (9, 8) = 152
+    v2 = ~block.ravel()
+    th2, sens2 = gradient_axis(p, win, v2, 16, 16)
+    assert sens2[152] == 0.0
+    q = p.copy()
+    q[152] += 1.0
+    assert gradient_axis(q, win, v2, 16, 16)[0] == th2
+    assert gradient_axis(q, win, valid, 16, 16)[0] != th  # ... which a valid one does
 
 
 @pytest.mark.parametrize("tilt", [-0.45, -0.1, 0.2, 0.5])

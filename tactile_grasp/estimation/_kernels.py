@@ -162,8 +162,8 @@ def gradient_axis(w, win, valid, rows, cols):
     smoothing along); the axis is J's eigenvector of the smaller eigenvalue (a prism's
     contact is invariant along its axis, so ``∇p ⟂ axis``). The smoothing matters:
     plain central differences of a taxel-sampled band edge bias the angle towards the
-    pad diagonals (up to 1.9° on ideal fluted-handle frames, 0.06° with Sobel,
-    ``tests/test_estimation_measure.py``). Gradients whose difference taps touch an
+    pad diagonals (ideal fluted-handle frames, 5 mm window: up to 1.9°, 0.06° with
+    Sobel; the measurement's 6 mm rim-free window: 0.04°). Gradients whose difference taps touch an
     invalid (filled) taxel are left out (``valid``).
 
     Returns ``(angle [rad], ∂θ/∂p (n,) [rad/N])``: the first-order response of the
@@ -238,7 +238,7 @@ def axis_pass(F, x, y, rows, cols, strip, valid, cx0, cy0, R, guess, grad, win0,
 
     ``(cx0, cy0)``: the window centre [m], ``R`` its radius [m]; ``win0``: the window
     of the gradient axis (used if ``grad``). Returns ``(ok, angle, cx, cy, W, λ1 - λ2,
-    grad, w, win, sens)``: ``ok`` False when no load is inside the window; ``grad`` is
+    grad, win, sens)``: ``ok`` False when no load is inside the window; ``grad`` is
     kept only while the moments are less anisotropic than ``aniso_max``.
     """
     n = rows * cols
@@ -254,7 +254,7 @@ def axis_pass(F, x, y, rows, cols, strip, valid, cx0, cy0, R, guess, grad, win0,
         ang_g, sens = gradient_axis(w, win0, valid, rows, cols)
     W, cx, cy, sxx, sxy, syy, th = _moments(w * win, x, y)
     if not W > 0.0:
-        return False, guess, cx0, cy0, 0.0, 0.0, grad, w, win, sens
+        return False, guess, cx0, cy0, 0.0, 0.0, grad, win, sens
     lam = max(2.0 * math.hypot(0.5 * (sxx - syy), sxy), 1e-30)
     if abs(math.cos(th - ang_g)) < abs(math.sin(th - ang_g)):
         th += _HALF_PI
@@ -262,7 +262,7 @@ def axis_pass(F, x, y, rows, cols, strip, valid, cx0, cy0, R, guess, grad, win0,
     aniso = lam / max(sxx + syy, 1e-30)
     if grad and aniso >= aniso_max:
         grad = False
-    return True, (ang_g if grad else a_m), cx, cy, W, lam, grad, w, win, sens
+    return True, (ang_g if grad else a_m), cx, cy, W, lam, grad, win, sens
 
 
 @njit(cache=True, error_model="numpy")
@@ -285,7 +285,7 @@ def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin):
     ca = math.cos(ang)
     sa = math.sin(ang)
     xi = np.empty(n)
-    ae = np.empty(n)
+    eta = np.empty(n)
     sel_any = False
     hm = 0.0
     for i in range(n):
@@ -293,7 +293,7 @@ def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin):
         dy = y[i] - cy
         xi[i] = ca * dx + sa * dy
         e = ca * dy - sa * dx
-        ae[i] = e
+        eta[i] = e
         a_i = abs(e)
         ab = above[i]
         sup = on[i]
@@ -307,7 +307,7 @@ def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin):
         for i in range(n):
             ab = above[i] or (filled and fn[i] > thr)
             if ab and strip[i]:
-                a_i = abs(ae[i])
+                a_i = abs(eta[i])
                 if a_i > hm:
                     hm = a_i
     hm += margin
@@ -319,10 +319,10 @@ def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin):
     pn0 = pnx = pny = 0.0
     s0 = sx = sy = sxx = sxy = syy = 0.0
     for i in range(n):
-        if not (strip[i] and abs(ae[i]) <= hm):
+        if not (strip[i] and abs(eta[i]) <= hm):
             continue
         out[i] = True
-        q = win[i] * xi[i] * ae[i]
+        q = win[i] * xi[i] * eta[i]
         wxe[i] = q
         wxe2 += q * q
         a = fx[i]

@@ -762,7 +762,7 @@ def _measure_batch(
             win0 *= g.inner
         else:
             win0 = g.no_window
-        ok, ang, cx, cy, W, lam, wide, w, win, sens = _k.axis_pass(
+        ok, ang, cx, cy, W, lam, wide, win, sens = _k.axis_pass(
             Fj, x, y, rows, cols, strip, vmask, cx, cy, R, ang, wide, win0, GRADIENT_MAX_ANISOTROPY
         )
         if ok and filled is not None and REFILL:
@@ -770,7 +770,7 @@ def _measure_batch(
             # for a wide contact) and refine the axis once more
             Fj[:, filled.bad] = 0.0
             filled = _impute(Fj, valid, g, strip, pitch, (vkey_l[j] + b"2", ang, cx, cy, half))
-            ok, ang, cx, cy, W, lam, wide, w, win, sens = _k.axis_pass(
+            ok, ang, cx, cy, W, lam, wide, win, sens = _k.axis_pass(
                 Fj,
                 x,
                 y,
