@@ -134,3 +134,64 @@ def test_noisy_edge_strips_keep_the_flat_normals():
         for n in seg.normals[:2]:
             err = min(math.degrees(math.acos(min(1.0, -t.face_normals[f] @ n))) for f in (0, 5))
             assert err < 4.0
+
+
+def test_resolved_share_and_taxel_forces():
+    # The share is 1 inside a face and falls towards 0.5 on taxels straddling the hex
+    # key's edge; the shares of the two surfaces on a taxel, recomputed here from the
+    # per-face forces of the flats, agree where the taxel holds only the two flats.
+    frame = simulate(PAD, "hex_key", surface="long_arm_edge", angle=0.3, normal_force=3.0,
+                     sensor="default", seed=3)  # fmt: skip
+    t = frame.truth
+    lab, share = t.resolved_label, t.resolved_share
+    assert share.shape == (16, 16)
+    np.testing.assert_array_equal(share[lab < 0], 0.0)
+    inside = share[lab >= 0]
+    assert inside.min() >= 0.5 - 1e-12 and inside.max() <= 1.0 + 1e-12
+    assert np.any(inside < 2.0 / 3.0) and np.any(inside > 0.99)
+    # The noise-free forces are those of the ideal frame of the same pose.
+    ideal = simulate(PAD, "hex_key", surface="long_arm_edge", angle=0.3, normal_force=3.0)
+    np.testing.assert_allclose(t.taxel_forces, ideal.forces, atol=1e-12)
+    assert not np.allclose(frame.forces[np.isfinite(frame.forces)],
+                           ideal.forces[np.isfinite(frame.forces)])  # fmt: skip
+    # A button's top: no straddling taxel.
+    b = simulate(PAD, "button_round", surface="top", normal_force=3.0).truth
+    assert np.all(b.resolved_share[b.resolved_label >= 0] > 0.99)
+    kw = {f: getattr(t, f) for f in t.__dataclass_fields__}
+    with pytest.raises(InputError, match="resolved_share"):
+        FrameTruth(**{**kw, "resolved_share": np.full((16, 16), 1.5)})
+    with pytest.raises(ShapeError, match="taxel_forces"):
+        FrameTruth(**{**kw, "taxel_forces": np.zeros((16, 16))})
+
+
+def test_resolvable_iou_leaves_out_weak_and_straddling_taxels():
+    from tactile_grasp.perception.evaluate import resolvable_void
+
+    frame = simulate(PAD, "hex_key", surface="long_arm_edge", angle=0.3, normal_force=3.0,
+                     sensor="default", seed=3)  # fmt: skip
+    t = frame.truth
+    void = resolvable_void(frame, 0.01)
+    lab = t.resolved_label
+    weak = t.taxel_forces[..., 2] < 0.02
+    np.testing.assert_array_equal(void, (lab >= 0) & (weak | (t.resolved_share < 2.0 / 3.0)))
+    # A perfect prediction of the resolvable taxels only scores 1 there and less on
+    # the strict IoU (the void taxels count as missed).
+    pred = np.where(void, -1, lab)
+
+    class P:
+        pass
+
+    p = perceive(frame)
+    seg = P()
+    seg.labels, seg.n_surfaces = pred, int(pred.max()) + 1
+    seg.normals = np.tile([0.0, 0.0, 1.0], (seg.n_surfaces, 1))
+    perception = P()
+    perception.segmentation, perception.contact = seg, None
+    perception.edges = type("E", (), {"lines": ()})()
+    s = score_frame(perception, frame, "hex_key/long_arm_edge", False, True, 0.01)
+    assert s.iou_resolvable == pytest.approx(1.0)
+    assert s.iou < 0.95
+    n_truth = np.count_nonzero(lab >= 0)
+    assert s.resolvable_fraction == pytest.approx(1.0 - np.count_nonzero(void) / n_truth)
+    # Without the noise level there is no resolvable figure.
+    assert math.isnan(score_frame(p, frame, "x", False, True).iou_resolvable)

@@ -6,7 +6,9 @@ truth) and reports segmentation mIoU on multi-face contacts, surface-normal, edg
 and principal-axis errors [deg] and the pipeline time per frame [us]. The segmentation truth is the simulator's
 resolved force-bearing surfaces (``FrameTruth.resolved_label``: the boxes' merge rule
 with sub-taxel rounded edges split between the flats they join); the mIoU against the
-box surfaces themselves (``FrameTruth.surface_label``) is reported alongside.
+box surfaces themselves (``FrameTruth.surface_label``) is reported alongside, and so is
+the resolvable mIoU (taxels below 2 noise sigma and taxels straddling an edge left out;
+see :func:`tactile_grasp.perception.evaluate.resolvable_void`).
 """
 
 from __future__ import annotations
@@ -61,6 +63,8 @@ def run(args) -> CommandResult:
         + (f"{miou:.3f} (n={r['n_multi_face']})" if math.isfinite(miou) else "n/a")
         + f"; all frames {r['segmentation_miou_all']:.3f}"
         + f"; against the box surfaces {r['segmentation_miou_boxes']:.3f}",
+        f"resolvable mIoU, multi-face contacts: {r['segmentation_miou_resolvable']:.3f}"
+        + f" ({100 * r['resolvable_fraction']:.0f} % of their truth taxels resolvable)",
         f"normal error [deg]:      {fmt(r['normal_err_deg'])}",
         f"edge angle error [deg]:  {fmt(r['edge_angle_err_deg'])}",
         f"orientation error [deg]: {fmt(r['orientation_err_deg'])}",

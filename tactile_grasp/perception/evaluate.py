@@ -18,6 +18,18 @@ Ground truth (from :class:`tactile_grasp.sensor.FrameTruth`):
   :func:`truth_surfaces` (the 10 % rule on ``face_id`` alone). Each predicted surface
   is matched one-to-one to a truth surface (greedy on IoU); a frame's IoU is the mean
   over truth surfaces of the IoU with the matched prediction (0 if unmatched).
+* **Resolvable surfaces** (``segmentation_miou_resolvable``, reported beside the
+  headline, which stays the strict figure): the same IoU with two kinds of truth taxel
+  left out of both truth and prediction (a "void" region, as the PASCAL VOC
+  segmentation benchmark leaves out its object borders): taxels whose noise-free normal
+  force (``FrameTruth.taxel_forces``) is below ``RESOLVABLE_SIGMAS`` = 2 noise
+  standard deviations (no method can tell them from unloaded taxels), and taxels whose
+  surface carries less than ``RESOLVABLE_SHARE`` = 2/3 of their normal force
+  (``FrameTruth.resolved_share``: a taxel straddling an edge, whose force is the mix
+  of both faces'; its label depends on the sub-taxel position of the edge, not on
+  anything its force direction can show at the noise). It separates what the
+  segmentation gets wrong from what the frame cannot tell; on the hex-key edge
+  contacts about 28 % of the truth taxels straddle the edge (seed 1).
 * **Normals**: ``-face_normals[f]`` (the truth stores the outward normal, we the contact
   normal), ``f`` the dominant face of the matched truth surface (``resolved_face_ids``).
 * **Edge lines**: for prism tools the faces' edges run along the principal axis, so
@@ -62,6 +74,13 @@ __all__ = [
 ]
 
 _EIGHT = np.ones((3, 3), dtype=bool)
+
+#: Truth taxels whose noise-free normal force is below this many noise standard
+#: deviations are left out of the resolvable IoU [-].
+RESOLVABLE_SIGMAS = 2.0
+#: Truth taxels whose surface carries less than this share of their normal force
+#: (straddling an edge) are left out of the resolvable IoU [-].
+RESOLVABLE_SHARE = 2.0 / 3.0
 
 #: (object, surface, multi-face, straight edge between faces) evaluated by default;
 #: the multi-face tool contacts are drawn twice as often. The star key's two lobes
@@ -140,9 +159,16 @@ def frame_truth_surfaces(frame, kind: str = "resolved") -> list:
     return truth_surfaces(np.asarray(truth.face_id), fn, truth.merge_threshold)
 
 
-def _match(surfaces, seg):
-    """Greedy one-to-one IoU matching: ``(ious per truth surface, {truth: pred})``."""
+def _match(surfaces, seg, void=None):
+    """Greedy one-to-one IoU matching: ``(ious per truth surface, {truth: pred})``.
+
+    ``void`` (optional ``(rows, cols)`` bool): taxels left out of truth and prediction.
+    """
     pred = [seg.labels == k for k in range(seg.n_surfaces)]
+    if void is not None:
+        keep = ~void
+        pred = [p & keep for p in pred]
+        surfaces = [(m & keep, f) for m, f in surfaces]
     pairs = []
     for i, (m, _) in enumerate(surfaces):
         for j, p in enumerate(pred):
@@ -159,6 +185,26 @@ def _match(surfaces, seg):
     return [match[i][1] if i in match else 0.0 for i in range(len(surfaces))], match
 
 
+def resolvable_void(frame, noise_sigma: float):
+    """Truth taxels left out of the resolvable IoU (module docstring), or None.
+
+    Args:
+        frame: a simulated frame whose truth has ``taxel_forces`` and
+            ``resolved_share``.
+        noise_sigma: standard deviation [N] of the normal-force noise (0: ideal).
+    """
+    truth = frame.truth
+    tf = getattr(truth, "taxel_forces", None)
+    share = getattr(truth, "resolved_share", None)
+    lab = getattr(truth, "resolved_label", None)
+    if tf is None or share is None or lab is None:
+        return None
+    labelled = np.asarray(lab) >= 0
+    weak = np.asarray(tf)[..., 2] < RESOLVABLE_SIGMAS * float(noise_sigma)
+    mixed = np.asarray(share) < RESOLVABLE_SHARE
+    return labelled & (weak | mixed)
+
+
 @dataclass(frozen=True)
 class FrameScore:
     """Errors of one frame (NaN where not applicable).
@@ -170,6 +216,9 @@ class FrameScore:
             the star key's lobes astride a valley).
         iou: mean IoU over truth (resolved) surfaces [-].
         iou_boxes: the same against the surfaces of ``truth.boxes`` [-].
+        iou_resolvable: the IoU without the void taxels (:func:`resolvable_void`)
+            [-]; NaN when the truth lacks the fields or no truth taxel is resolvable.
+        resolvable_fraction: share of the truth taxels outside the void [-].
         normal_errors: angle errors [rad] of the matched surfaces' normals.
         edge_angle_error: line angle error [rad] of the best edge (straight-edge cases).
         orientation_error: principal-axis error [rad] (elongated tool contacts).
@@ -181,6 +230,8 @@ class FrameScore:
     multi_face_case: bool
     iou: float
     iou_boxes: float
+    iou_resolvable: float
+    resolvable_fraction: float
     normal_errors: tuple[float, ...]
     edge_angle_error: float
     orientation_error: float
@@ -199,12 +250,26 @@ def score_frame(
     case: str = "",
     straight_edge: bool = False,
     multi_face_case: bool = False,
+    noise_sigma: float | None = None,
 ):
-    """Compare a :class:`Perception` of ``frame`` with ``frame.truth``."""
+    """Compare a :class:`Perception` of ``frame`` with ``frame.truth``.
+
+    ``noise_sigma`` [N] (the normal-force noise of the sensor) enables the resolvable
+    IoU (:func:`resolvable_void`); None leaves it NaN.
+    """
     truth = frame.truth
     seg = perception.segmentation
     surfaces = frame_truth_surfaces(frame)
     ious, match = _match(surfaces, seg)
+    iou_res, res_frac = float("nan"), float("nan")
+    void = None if noise_sigma is None else resolvable_void(frame, noise_sigma)
+    if void is not None and surfaces:
+        n_truth = sum(int(np.count_nonzero(m)) for m, _ in surfaces)
+        n_void = sum(int(np.count_nonzero(m & void)) for m, _ in surfaces)
+        res_frac = 1.0 - n_void / n_truth if n_truth else float("nan")
+        kept = [(m, f) for m, f in surfaces if np.any(m & ~void)]
+        if kept:
+            iou_res = float(np.mean(_match(kept, seg, void)[0]))
     box_surfaces = frame_truth_surfaces(frame, "boxes")
     box_ious, _ = _match(box_surfaces, seg)
     normal_errors = []
@@ -232,6 +297,8 @@ def score_frame(
         multi_face_case=multi_face_case,
         iou=float(np.mean(ious)) if ious else float("nan"),
         iou_boxes=float(np.mean(box_ious)) if box_ious else float("nan"),
+        iou_resolvable=iou_res,
+        resolvable_fraction=res_frac,
         normal_errors=tuple(normal_errors),
         edge_angle_error=edge_err,
         orientation_error=orient_err,
@@ -299,6 +366,11 @@ def generate_frames(seed: int, n: int, noise: float = 0.02, cases: Iterable = CA
         yield frame, f"{obj_name}/{surface}", multi, straight
 
 
+def _nanmean(values) -> float:
+    v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
+    return float(v.mean()) if v.size else float("nan")
+
+
 def _stats(values) -> dict:
     v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
     if v.size == 0:
@@ -314,11 +386,16 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
     """Generate ``n`` frames from ``seed`` and score the pipeline on them.
 
     Returns:
-        ``{"segmentation_miou", "normal_err_deg": {"median", "p95", "n"},
+        ``{"segmentation_miou", "segmentation_miou_resolvable", "resolvable_fraction",
+        "normal_err_deg": {"median", "p95", "n"},
         "edge_angle_err_deg": {...}, "orientation_err_deg": {...}, "us_per_frame",
         "per_case": {...}, "n_frames", "noise", "seed"}``; angles in degrees.
     """
     check_positive("n", n)
+    from ..sensor import get_pad
+
+    # Normal-force noise [N] of the frames (the resolvable IoU's detection floor).
+    noise_sigma = float(noise) * float(get_pad("fingertip_16x16").normal_range)
     scores: list[FrameScore] = []
     times = []
     for k, (frame, case, multi, straight) in enumerate(generate_frames(seed, n, noise)):
@@ -328,10 +405,11 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
             p = perceive(frame)
             _ = p.edges  # the whole pipeline: edges are computed on first access
         times.append((time.perf_counter() - t0) / 5)
-        scores.append(score_frame(p, frame, case, straight, multi))
+        scores.append(score_frame(p, frame, case, straight, multi, noise_sigma))
         if progress:
             progress(k, case)
     multi = [s.iou for s in scores if s.multi_face and s.multi_face_case]
+    multi_res = [s for s in scores if s.multi_face and s.multi_face_case]
     case_ious = [s.iou for s in scores if s.multi_face_case]
     per_case = {}
     for case in sorted({s.case for s in scores}):
@@ -339,6 +417,7 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
         per_case[case] = {
             "n": len(cs),
             "miou": float(np.nanmean([s.iou for s in cs])),
+            "miou_resolvable": _nanmean([s.iou_resolvable for s in cs]),
             "multi_face_fraction": float(np.mean([s.multi_face for s in cs])),
             "normal_err_deg_median": _stats([math.degrees(e) for s in cs for e in s.normal_errors])[
                 "median"
@@ -351,6 +430,8 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
         "segmentation_miou_multi_face_cases": float(np.mean(case_ious)) if case_ious else math.nan,
         "segmentation_miou_all": float(np.nanmean([s.iou for s in scores])),
         "segmentation_miou_boxes": float(np.nanmean([s.iou_boxes for s in scores])),
+        "segmentation_miou_resolvable": _nanmean([s.iou_resolvable for s in multi_res]),
+        "resolvable_fraction": _nanmean([s.resolvable_fraction for s in multi_res]),
         "normal_err_deg": _stats([deg(e) for s in scores for e in s.normal_errors]),
         "edge_angle_err_deg": _stats([deg(s.edge_angle_error) for s in scores]),
         "orientation_err_deg": _stats([deg(s.orientation_error) for s in scores]),

@@ -73,6 +73,13 @@ class FrameTruth:
             off-contact / below ``region_threshold``; None when not given.
         resolved_face_ids: (k,) int, the face carrying most of each resolved surface's
             force (indexes ``face_normals``); empty when not given.
+        resolved_share: (rows, cols) float, the fraction [-] of each taxel's normal
+            force carried by its ``resolved_label`` surface: 1 inside a face, near 0.5
+            on a taxel straddling the edge between two surfaces; 0 where the label is
+            -1. None when not given.
+        taxel_forces: (rows, cols, 3) the noise-free taxel forces (fx, fy, fn) [N] of
+            the ideal frame (a measured frame keeps its ideal forces here). None when
+            not given.
         region_boxes: (m, 4) boxes of the whole 8-connected contact regions (any
             faces) carrying at least ``region_threshold`` of the normal force.
         face_normals: face id -> pressure-weighted mean unit outward normal of that
@@ -143,6 +150,8 @@ class FrameTruth:
     surface_label: np.ndarray | None = None
     resolved_label: np.ndarray | None = None
     resolved_face_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    resolved_share: np.ndarray | None = None
+    taxel_forces: np.ndarray | None = None
     solver_iterations: int = 0
     solver_converged: bool = True
 
@@ -184,6 +193,14 @@ class FrameTruth:
             if rl.size and (rl.min() < -1 or rl.max() >= len(rfid)):
                 raise InputError("resolved_label", rl, f"labels in [-1, {len(rfid) - 1}]")
             set_(self, "resolved_label", _frozen(rl, None))
+        if self.resolved_share is not None:
+            rs = as_array("resolved_share", self.resolved_share, mask.shape)
+            if rs.size and (rs.min() < 0.0 or rs.max() > 1.0 + 1e-12):
+                raise InputError("resolved_share", rs, "fractions in [0, 1]")
+            set_(self, "resolved_share", _frozen(rs, None))
+        if self.taxel_forces is not None:
+            tf = as_array("taxel_forces", self.taxel_forces, (*mask.shape, 3))
+            set_(self, "taxel_forces", _frozen(tf, None))
         rb = as_array("region_boxes", np.reshape(self.region_boxes, (-1, 4)), (None, 4))
         set_(self, "region_boxes", _frozen(rb, None))
         set_(

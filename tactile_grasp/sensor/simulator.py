@@ -453,7 +453,7 @@ class PadSimulator:
                 if norm > 0 and np.all(np.isfinite(v)):
                     face_normals[int(f)] = v / norm
         boxes, box_faces, surface_label = _face_surfaces(face_id, forces[..., 2], face_normals)
-        resolved_label, resolved_faces = _resolved_surfaces(
+        resolved_label, resolved_faces, resolved_share = _resolved_surfaces(
             pad, fid_fine, normals, p, contact, faces, face_normals, taxel_contact
         )
         region_boxes = _contact_regions(taxel_contact, forces[..., 2])
@@ -497,6 +497,8 @@ class PadSimulator:
             surface_label=surface_label,
             resolved_label=resolved_label,
             resolved_face_ids=np.array(resolved_faces, dtype=int),
+            resolved_share=resolved_share,
+            taxel_forces=np.array(forces, dtype=float),
             solver_iterations=int(sol.iterations),
             solver_converged=bool(sol.converged),
         )
@@ -623,10 +625,15 @@ def _resolved_surfaces(pad, fid_fine, normals, p, contact, faces, face_normals, 
     force or when their dominant faces' mean normals are within ``BLEND_ANGLE``.
     A taxel takes the label of the surface carrying most of its normal force;
     surfaces below ``REGION_THRESHOLD`` get label -1. Labels are sorted by force.
+
+    Returns:
+        ``(label, dominant faces, share)``: ``share`` is the fraction of each labelled
+        taxel's normal force that its surface carries (1 inside a face, about 0.5 on a
+        taxel straddling an edge; 0 off-contact).
     """
     from scipy import ndimage
 
-    empty = np.full(pad.shape, -1, dtype=int), []
+    empty = np.full(pad.shape, -1, dtype=int), [], np.zeros(pad.shape)
     total = float(p[contact].sum())
     if total <= 0.0 or not len(faces):
         return empty
@@ -663,9 +670,11 @@ def _resolved_surfaces(pad, fid_fine, normals, p, contact, faces, face_normals, 
         return empty
     per_surf = np.stack([pad.bin_to_taxels(np.where(owner == j, p, 0.0)) for j in keep])
     best = np.argmax(per_surf, axis=0)
-    label = np.where(taxel_contact & (per_surf.max(axis=0) > 0), best, -1)
+    top = per_surf.max(axis=0)
+    label = np.where(taxel_contact & (top > 0), best, -1)
+    share = np.where(label >= 0, top / np.where(top > 0, per_surf.sum(axis=0), 1.0), 0.0)
     dominant = [max(per_face[j], key=per_face[j].get) for j in keep]
-    return label.astype(int), dominant
+    return label.astype(int), dominant, share
 
 
 def _contact_regions(contact: np.ndarray, fn: np.ndarray) -> list:
