@@ -57,6 +57,16 @@ Model and assumptions:
   in the normal. A torsion about the contact centre shears two faces of an edge in
   opposite directions along the edge and tilts their normals along it. The total
   tangential load is always available from the frame sum.
+* Limitation (measured, not modelled): at a 1 mm pitch a narrow ridge reads the same
+  whether it is an edge between two flats (a hex key on its 0.3 mm rounded edge, two
+  surfaces) or a curved lobe (a Torx key's lobe, one surface): across the contact the
+  transverse force direction swings about +-30 deg in both, and a step model
+  ``c + A tanh(d / 0.35 taxel)`` and a ramp ``c + b d`` fit both about equally (ratio
+  of their weighted residuals 0.6-3.8 on hex edges, 0.75-3.1 on Torx lobes at the
+  default noise; 0.1-1.6 and 0.15-1.25 on ideal frames). A step-model split of every
+  narrow ridge was tried: on the hex edges the mIoU went 0.40 -> 0.65 and the normal
+  error median 26.7 -> 11.0 deg, on the Torx lobes 0.57 -> 0.52 and 2.0 -> 12.9 deg;
+  it is not used. Which of the two a ridge is needs the object's class.
 * Invalid (NaN) taxels never enter any estimate; a NaN taxel whose 4-neighbours are
   mostly (>= 2) one surface inherits that label so that surfaces stay whole.
 
