@@ -69,6 +69,7 @@ __all__ = [
     "truth_surfaces",
     "frame_truth_surfaces",
     "score_frame",
+    "resolvable_void",
     "generate_frames",
     "evaluate",
 ]
