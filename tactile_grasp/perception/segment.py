@@ -91,9 +91,9 @@ from functools import lru_cache
 import numpy as np
 from scipy import ndimage
 
-from .._arrays import cross3 as _cross3
 from .._checks import as_array, check_nonnegative, check_positive, check_range
 from ..exceptions import InputError, NonFiniteError, ShapeError
+from . import _segment_kernels as _k
 from ._grid import grid
 
 __all__ = ["Surface", "Segmentation", "segment_surfaces", "taxel_centres"]
@@ -227,6 +227,19 @@ class Segmentation:
 
 _PAD = np.array([1.0, 1.0, -1.0])
 _NO = np.zeros(1, dtype=bool)  # appended so that index -1 (off the pad) reads False
+
+
+class _NoNan(dict):
+    """``(N,)`` all-False read-only masks by taxel count (a frame without NaN)."""
+
+    def __missing__(self, n):
+        m = np.zeros(n, dtype=bool)
+        m.setflags(write=False)
+        self[n] = m
+        return m
+
+
+_NO_NAN = _NoNan()
 _MINUS1 = np.full(1, -1, dtype=np.intp)  # the same for labels
 
 
@@ -341,62 +354,22 @@ def segment_surfaces(
         nan = nan_flat.reshape(rows, cols)
         f = np.where(nan[..., None], 0.0, f)
         np.copyto(ft, 0.0, where=nan_flat)
-    fn = ft[2]
-    peak = float(np.maximum.reduce(fn)) if n_tax else 0.0
-    low = None
     if contact_threshold is None:
-        thr = relative_threshold * peak
-        if noise_sigmas > 0.0:
-            # Robust noise level of fn from the (mostly unloaded) pad: 1.4826 * MAD.
-            half = n_tax // 2
-            med = float(np.partition(fn, half)[half])
-            sigma = 1.4826 * float(np.partition(np.abs(fn - med), half)[half])
-            if sigma > 0.0:
-                low = max(thr, min(med + sigma, 0.25 * peak))
-                thr = max(thr, min(noise_sigmas * sigma + med, 0.25 * peak))
+        given = -1.0
     else:
-        thr = check_nonnegative("contact_threshold", contact_threshold, "N")
-    cf = fn > thr
-    if peak <= 0.0 or not np.count_nonzero(cf):
-        return _empty(f, nan, thr, pitch)
+        given = check_nonnegative("contact_threshold", contact_threshold, "N")
     tb = _tables(rows, cols)
-    pi, pj = tb.pair_i, tb.pair_j
-    if low is not None and low < thr:
-        # Hysteresis: taxels above one noise sigma that touch a confident contact taxel
-        # (one 4-neighbour growth step) are in contact too (a contact's faint rim).
-        near = np.concatenate((cf, _NO)).take(tb.nbr4t).any(axis=0)  # a 4-neighbour in cf
-        cf |= (fn > low) & near
-
-    # Unit forces (0 off-contact) and links between 4-neighbours of nearly equal
-    # direction on a doubled grid; its connected components are the direction regions.
-    sq = ft * ft
-    sq2 = sq[0] + sq[1]  # fx^2 + fy^2
-    mag = np.sqrt(sq2 + sq[2])
-    inv_mag = cf / np.where(cf, mag, 1.0)  # 1/|F| on contact taxels, 0 elsewhere
-    ut = ft * inv_mag  # (3, N) unit forces
-    uf = ut.ravel()
-    # Cosine of the angle between the directions of each 4-neighbour pair.
-    dots = (uf.take(tb.pair_i3) * uf.take(tb.pair_j3)).sum(axis=0)
-    sigma_t = 0.0
-    if noise_sigmas > 0.0:
-        # Noise level [N] of the tangential components: their RMS on non-contact taxels.
-        off = ~cf
-        n_off = int(np.count_nonzero(off))
-        if n_off >= 8:
-            sigma_t = math.sqrt(float(sq2 @ off) / (2 * n_off))
-    if sigma_t > 0.0:
-        # Noise-aware link: the angle may exceed edge_angle by 2 standard deviations of
-        # the direction noise of the pair, sigma_t * sqrt(1/|F_i|^2 + 1/|F_j|^2) [rad].
-        inv = inv_mag * inv_mag
-        tol = edge_angle + 2.0 * sigma_t * np.sqrt(inv[pi] + inv[pj])
-        linked = dots > np.cos(np.minimum(tol, edge_angle + _MAX_EXTRA))
-    else:
-        linked = dots > cos_edge
-    region = cf if nan is None else cf | nan_flat
-    comp, n_comp, reg_flat, n_reg = _label_graphs(tb, cf, linked, region)
-
+    # Contact mask, unit forces, noise-aware direction links and the components of
+    # the linked graph and of the contact regions, in one compiled pass.
+    cf, thr, peak, ut, mag, sq2, sigma_t, comp, n_comp, reg_flat, n_reg = _k.front(
+        ft, _NO_NAN[n_tax] if nan_flat is None else nan_flat, tb.pair_i, tb.pair_j,
+        tb.nbr4t, relative_threshold, noise_sigmas, given, edge_angle, _MAX_EXTRA,
+    )  # fmt: skip
+    fn = ft[2]
+    if peak <= 0.0 or n_comp == 0:
+        return _empty(f, nan, thr, pitch)
     n_bins = n_comp + 1
-    counts, sx, sy, sz = _comp_sums(comp, n_bins, ft)
+    counts, sx, sy, sz = _k.comp_sums(comp, n_bins, ft)
     ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
     ok[0] = False
     if extra_cores:
@@ -406,7 +379,7 @@ def segment_surfaces(
         )  # fmt: skip
         if got is not None:
             comp, n_bins = got
-            counts, sx, sy, sz = _comp_sums(comp, n_bins, ft)
+            counts, sx, sy, sz = _k.comp_sums(comp, n_bins, ft)
             ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
             ok[0] = False
     # A contact region without a core (a small or very noisy contact) becomes one core.
@@ -422,7 +395,7 @@ def segment_surfaces(
             take = cf & orphan[reg_flat]
             comp = np.where(take, n_bins + reg_flat, comp)
             n_bins += n_reg + 1
-            counts, sx, sy, sz = _comp_sums(comp, n_bins, ft)
+            counts, sx, sy, sz = _k.comp_sums(comp, n_bins, ft)
             ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
             ok[0] = False
             comp_region = np.zeros(n_bins, dtype=np.intp)
@@ -431,7 +404,7 @@ def segment_surfaces(
     if cores.size == 0:  # only tiny regions: one surface of all contact taxels
         comp = cf.astype(np.intp)
         n_bins = 2
-        counts, sx, sy, sz = _comp_sums(comp, n_bins, ft)
+        counts, sx, sy, sz = _k.comp_sums(comp, n_bins, ft)
         cores = np.array([1])
         comp_region = np.zeros(n_bins, dtype=np.intp)
         comp_region[comp] = reg_flat
@@ -526,7 +499,7 @@ def segment_surfaces(
             core |= split
             if mixed is not None:
                 mixed &= ~split
-    nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed, sq)
+    nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed)
     ext = np.zeros((3, n_surf + 1))
     ext[:, 1:] = nf.T
     lab1 = lab + 1
@@ -763,7 +736,7 @@ def _pair_onehot(k: int) -> np.ndarray:
     return m
 
 
-def _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed=None, sq=None):
+def _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed=None):
     """Final normals: conforming part separated from a uniform frictional shear.
 
     Per surface, on its core taxels that touch no other surface (a taxel next to an
@@ -777,65 +750,11 @@ def _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed=None, sq=
     ``fn``; it is used only when the intercept is significant (``|q| > shear_sigmas``
     standard errors) and ``fn`` varies enough to tell the two apart, otherwise ``g`` is
     the force-weighted mean ``sum(fx, fy) / sum(fn)``. ``ft`` holds the (3, N) rows
-    ``fx, fy, fn`` and ``sq`` (optional) their squares.
+    ``fx, fy, fn`` (compiled: :func:`._segment_kernels.refine_normals`).
     """
-    k = nf.shape[0]
-    if k > 1:
-        # A core taxel with a 4-neighbour on another surface is left out.
-        labn = np.concatenate((lab, _MINUS1)).take(_tables(rows, cols).nbr4t)  # (4, N)
-        keep = core & ~((labn != lab) & (labn >= 0)).any(axis=0)
-    else:
-        keep = core
-    # A surface with few such taxels (a strip one or two taxels wide along an edge,
-    # every taxel touching the other face; a core broken up by noise) takes all its
-    # taxels instead: the mean over the whole strip averages the noise and a torsion's
-    # shear along the edge, where a small core would not. Such a strip's normal force
-    # varies along the edge (torsion), not across it: no shear regression there.
-    # Per-surface sums of fx, fy, fn, fn fx, fn fy, fn^2, fx^2, fy^2, 1 over both
-    # taxel sets (kept taxels; all but the dissolved ones) in one product.
-    q = np.empty((9, lab.size))
-    q[0:3] = ft
-    np.multiply(ft, ft[2], out=q[3:6])
-    if sq is None:
-        np.multiply(ft[:2], ft[:2], out=q[6:8])
-    else:
-        q[6:8] = sq[:2]
-    q[8] = 1.0
-    lab1 = lab + 1
-    all1 = lab1 if mixed is None else np.where(mixed, 0, lab1)
-    onehot = _pair_onehot(k).take(np.where(keep, lab1, 0) * (k + 1) + all1, axis=0)
-    sums = q @ onehot  # (9, 2 k + 2)
-    n_keep = sums[8].tolist()
-    n_all = np.bincount(lab1, minlength=k + 1).tolist()
-    # Column of surface j: 1 + j (kept taxels) or k + 2 + j (thin: all its taxels).
-    thin, col = [], []
-    for j in range(k):
-        t = n_keep[1 + j] < max(3, 0.3 * n_all[1 + j])
-        thin.append(t)
-        col.append(k + 2 + j if t else 1 + j)
-    sfx, sfy, sfn, sfnfx, sfnfy, sfn2, sfx2, sfy2, n0 = sums.take(col, axis=1).tolist()
-    out = nf.tolist()
-    for j in range(k):
-        if n0[j] < 1 or sfn[j] <= 0:
-            continue
-        gx, gy = sfx[j] / sfn[j], sfy[j] / sfn[j]
-        n = n0[j]
-        if shear_sigmas > 0 and n >= 6 and not thin[j]:
-            mfn, mfx, mfy = sfn[j] / n, sfx[j] / n, sfy[j] / n
-            var = sfn2[j] / n - mfn * mfn
-            if var > (0.1 * mfn) ** 2:
-                rx, ry = sfnfx[j] / n - mfn * mfx, sfnfy[j] / n - mfn * mfy
-                bx, by = rx / var, ry / var
-                qx, qy = mfx - bx * mfn, mfy - by * mfn
-                # Residual variance of both axes and the intercept's standard error.
-                ssr = (sfx2[j] / n - mfx * mfx - bx * rx) + (sfy2[j] / n - mfy * mfy - by * ry)
-                s2 = max(ssr, 0.0) * n / max(2.0 * (n - 2.0), 1.0)
-                se2 = s2 * (1.0 / n + mfn * mfn / (n * var))
-                if qx * qx + qy * qy > shear_sigmas**2 * 2.0 * se2:
-                    gx, gy = bx, by
-        nrm = math.sqrt(gx * gx + gy * gy + 1.0)
-        out[j] = (gx / nrm, gy / nrm, 1.0 / nrm)
-    return np.array(out).reshape(k, 3)
+    if mixed is None:
+        mixed = _NO_NAN[lab.size]
+    return _k.refine_normals(lab, core, ft, nf, _tables(rows, cols).nbr4t, shear_sigmas, mixed)
 
 
 def _adjacency(ll: np.ndarray, k: int, diagonal: bool) -> np.ndarray:
@@ -864,62 +783,13 @@ def _dissolve_mixed(lab, nf, u, rows, cols):
     join the closer of the two by direction (the edge's bisector). Returns the new
     labels, normals, count and the mask of dissolved taxels (None when none).
     """
-    k = nf.shape[0]
-    ll = lab.reshape(rows, cols)
-    adj = _adjacency(ll, k, diagonal=False)
-    sin_tol = math.sin(math.radians(5.0))
-    changed = False
-    mixed = np.zeros(lab.size, dtype=bool)
-    for s_ in range(k - 1, -1, -1):
-        nbrs = np.flatnonzero(adj[s_] > 0)
-        if nbrs.size < 2:
-            continue
-        ns = nf[s_]
-        ns = nf[s_]
-        pairs = []
-        for ia in range(nbrs.size):
-            for ib in range(ia + 1, nbrs.size):
-                a_, b_ = int(nbrs[ia]), int(nbrs[ib])
-                na, nb = nf[a_], nf[b_]
-                cab = float(na @ nb)
-                e = _cross3(na, nb)
-                en = math.sqrt(float(e @ e))
-                if en < 1e-9:
-                    continue
-                if abs(float(ns @ e)) / en < sin_tol and ns @ na > cab and ns @ nb > cab:
-                    pairs.append((cab, a_, b_))
-        if not pairs:
-            continue
-        m = ll == s_
-        n_m = np.count_nonzero(m)
-        for _, a_, b_ in sorted(pairs):  # the widest pair first (the outer faces)
-            near = np.zeros_like(m)
-            for t in (a_, b_):
-                mt = ll == t
-                mt[:, :-1] |= ll[:, 1:] == t  # 8-neighbourhood: dilate along x, then y
-                mt[:, 1:] |= ll[:, :-1] == t
-                near |= mt
-                near[:-1] |= mt[1:]
-                near[1:] |= mt[:-1]
-            if np.count_nonzero(m & near) < 0.9 * n_m:
-                continue
-            idx = np.flatnonzero(m.ravel())
-            mixed[idx] = True
-            ui = u.take(idx, axis=0)
-            lab[idx] = np.where(ui @ nf[a_] >= ui @ nf[b_], a_, b_)
-            ll = lab.reshape(rows, cols)
-            adj = _adjacency(ll, k, diagonal=False)
-            changed = True
-            break
+    new, keep, mixed, changed = _k.dissolve_mixed(lab, nf, u, rows, cols, _SIN_5DEG)
     if not changed:
-        return lab, nf, k, None
-    keep = np.unique(lab[lab >= 0])
-    renum = np.full(k, -1, dtype=np.intp)
-    renum[keep] = np.arange(keep.size)
-    new = np.where(lab >= 0, renum[np.maximum(lab, 0)], -1)
+        return lab, nf, nf.shape[0], None
     return new, nf[keep], int(keep.size), mixed
 
 
+_SIN_5DEG = math.sin(math.radians(5.0))  # mixed strip: off the faces' great circle
 _VALLEY_STEP = 0.1  # [taxel] profile grid step across the axis
 _VALLEY_SIGMA = 0.35  # [taxel] Gaussian kernel of the profile (sub-taxel smoothing)
 _VALLEY_SHARE = 0.15  # [-] smallest share of the region's normal force per side
@@ -964,87 +834,21 @@ def _split_valleys(lab, nf, ft, cf, rows, cols, ratio):
         ``(lab, nf, n_surf, split)`` with ``split`` the (N,) taxels relabelled, or None
         when the contact was not split.
     """
-    fn = ft[2]
-    w_full = np.where(cf, np.maximum(fn, 0.0), 0.0)
-    m0, m1x, m1y, m2x, m2y, mxy = (_moment_table(rows, cols) @ w_full).tolist()
-    if m0 <= 0.0:
-        return None
-    mx, my = m1x / m0, m1y / m0
-    sxx, syy, sxy = m2x / m0 - mx * mx, m2y / m0 - my * my, mxy / m0 - mx * my
-    half = 0.5 * (sxx + syy)
-    disc = math.sqrt(max(half * half - (sxx * syy - sxy * sxy), 0.0))
-    big, small = half + disc, max(half - disc, 0.0)
-    if big < 4.0 * max(small, 1e-12):
-        return None  # elongation < 2 (a button, a flat patch)
-    if abs(sxy) > 1e-12:
-        px, py = small - syy, sxy  # eigenvector of the minor axis
-        norm = math.hypot(px, py)
-        px, py = px / norm, py / norm
-    else:
-        px, py = (1.0, 0.0) if sxx <= syy else (0.0, 1.0)
-    idx = np.flatnonzero(cf)
-    if idx.size < 6:
-        return None
     tab = _moment_table(rows, cols)
-    d = tab[1].take(idx) * px + tab[2].take(idx) * py
-    lo = float(d.min()) - 1.0
-    bins = ((d - lo) * (1.0 / _VALLEY_STEP)).astype(np.intp)
-    w = w_full.take(idx)
-    prof = np.convolve(np.bincount(bins, weights=w), _KERNEL)  # "full": offset by r
-    inner = prof[1:-1]
-    peaks = np.flatnonzero((inner >= prof[:-2]) & (inner > prof[2:])) + 1
-    if peaks.size < 2:
+    split, side, dirs = _k.split_valleys(
+        ft, cf, tab[1], tab[2], _KERNEL, _VALLEY_STEP, ratio, _VALLEY_SHARE, _VALLEY_TAXELS
+    )
+    if not split:
         return None
-    a, b = sorted(peaks[np.argsort(-prof[peaks], kind="stable")[:2]].tolist())
-    j = a + int(np.argmin(prof[a : b + 1]))
-    if not prof[j] < ratio * min(prof[a], prof[b]):
-        return None
-    side = bins > j - (_KERNEL.size // 2)
-    wa = float(w @ side)
-    na = int(np.count_nonzero(side))
-    if min(wa, m0 - wa) < _VALLEY_SHARE * m0 or min(na, idx.size - na) < _VALLEY_TAXELS:
-        return None
-    out = np.full(lab.shape[0], -1, dtype=np.intp)
-    out[idx] = side
-    split = cf.copy()
-    nf_new = np.empty((2, 3))
-    for k, sel in enumerate((idx[~side], idx[side])):
-        v = np.array([ft[0].take(sel).sum(), ft[1].take(sel).sum(), ft[2].take(sel).sum()])
-        nf_new[k] = v / max(float(np.linalg.norm(v)), 1e-300)
-    return out, nf_new, 2, split
+    out = np.where(cf, side.astype(np.intp), -1)
+    return out, dirs, 2, cf.copy()
 
 
 def _merge_small(lab, nf, fn, rows, cols, fraction):
     """Merge surfaces below ``fraction`` of the normal force into their strongest
-    8-neighbouring surface (smallest first); the target keeps its normal."""
-    k = nf.shape[0]
-    totals = np.bincount(lab + 1, weights=fn, minlength=k + 1)[1:]
-    limit = fraction * totals.sum()
-    if not (totals < limit).any():
-        return lab, nf, k
-    adj = _adjacency(lab.reshape(rows, cols), k, diagonal=True)
-    target = np.arange(k)
-    alive = np.ones(k, dtype=bool)
-    tot = totals.tolist()
-    while True:
-        cand = [i for i in range(k) if alive[i] and tot[i] < limit and adj[i].any()]
-        if not cand:
-            break
-        i = min(cand, key=tot.__getitem__)
-        nbrs = np.flatnonzero(adj[i] > 0)
-        j = int(max(nbrs, key=tot.__getitem__))
-        target[target == i] = j
-        tot[j] += tot[i]
-        adj[j] += adj[i]
-        adj[:, j] += adj[:, i]
-        adj[j, j] = 0.0
-        adj[i] = 0.0
-        adj[:, i] = 0.0
-        alive[i] = False
-    keep = np.flatnonzero(alive)
-    renum = np.full(k, -1, dtype=np.intp)
-    renum[keep] = np.arange(keep.size)
-    new = np.where(lab >= 0, renum[target[np.maximum(lab, 0)]], -1)
+    8-neighbouring surface (smallest first; ties to the lower label); the target keeps
+    its normal (compiled: :func:`._segment_kernels.merge_small`)."""
+    new, keep = _k.merge_small(lab, fn, rows, cols, nf.shape[0], fraction)
     return new, nf[keep], int(keep.size)
 
 
@@ -1061,18 +865,7 @@ def _fill_invalid(labels: np.ndarray, nan: np.ndarray, g) -> np.ndarray:
     """
     tb = g if isinstance(g, _Tables) else _tables(g.rows, g.cols)
     bad = nan.ravel().nonzero()[0]
-    m = bad.size
-    flat = labels.ravel()
-    # Neighbour labels (4, m); index -1 (off the pad) reads the appended label -1.
-    lv = np.concatenate((flat, _MINUS1)).take(tb.nbr4t.take(bad, axis=1))
-    # votes[i, t]: how many of the 4 neighbours share the label of neighbour i.
-    votes = ((lv[:, None, :] == lv[None, :, :]) & (lv[None, :, :] >= 0)).sum(axis=1)
-    first = votes.argmax(axis=0)  # first neighbour of the most voted label
-    out = flat.copy()
-    out[bad] = np.where(
-        votes.max(axis=0) >= 2, lv.ravel().take(first * m + np.arange(m)), flat[bad]
-    )
-    return out.reshape(labels.shape)
+    return _k.fill_invalid(labels.ravel(), bad, tb.nbr4t).reshape(labels.shape)
 
 
 def _empty(f: np.ndarray, nan, thr: float, pitch: float) -> Segmentation:

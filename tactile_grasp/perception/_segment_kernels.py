@@ -1,0 +1,612 @@
+"""Compiled per-frame passes of :mod:`tactile_grasp.perception.segment` (numba).
+
+Each kernel computes exactly what the numpy formulation it replaced did (see the
+docstrings in ``segment.py`` for the model); the inputs are the frame's contiguous
+``(3, N)`` rows ``fx, fy, fn`` [N] and the pad shape's cached neighbour tables. Sums run
+in taxel order, as :func:`numpy.bincount` does, so the per-component sums are the same
+numbers; the connected components are numbered in raster order of their first taxel,
+as :func:`scipy.ndimage.label` numbers them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, error_model="numpy")
+def _find(parent, i):
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@njit(cache=True, error_model="numpy")
+def _select(values, rank):
+    """The element of ``values`` at ``rank`` in sorted order (as
+    ``np.partition(values, rank)[rank]``), by quickselect on a copy."""
+    a = values.copy()
+    lo, hi = 0, a.size - 1
+    while lo < hi:
+        pivot = a[(lo + hi) // 2]
+        i, j = lo, hi
+        while i <= j:
+            while a[i] < pivot:
+                i += 1
+            while a[j] > pivot:
+                j -= 1
+            if i <= j:
+                a[i], a[j] = a[j], a[i]
+                i += 1
+                j -= 1
+        if rank <= j:
+            hi = j
+        elif rank >= i:
+            lo = i
+        else:
+            return a[rank]
+    return a[rank]
+
+
+@njit(cache=True, error_model="numpy")
+def _components(nodes, pair_i, pair_j, linked, out):
+    """Connected components of the graph on ``nodes`` (N,) bool whose edges are the
+    pairs ``(pair_i[k], pair_j[k])`` with ``linked[k]``; ``out`` (N,) gets labels
+    ``1..n`` numbered by each component's first taxel (raster order), 0 off ``nodes``.
+    Returns ``n``."""
+    n_tax = nodes.size
+    parent = np.arange(n_tax)
+    for k in range(pair_i.size):
+        if linked[k]:
+            a, b = pair_i[k], pair_j[k]
+            if nodes[a] and nodes[b]:
+                ra, rb = _find(parent, a), _find(parent, b)
+                if ra != rb:
+                    if ra < rb:
+                        parent[rb] = ra
+                    else:
+                        parent[ra] = rb
+    n = 0
+    root_label = np.zeros(n_tax, dtype=np.intp)
+    for i in range(n_tax):
+        if not nodes[i]:
+            out[i] = 0
+            continue
+        r = _find(parent, i)
+        if root_label[r] == 0:
+            n += 1
+            root_label[r] = n
+        out[i] = root_label[r]
+    return n
+
+
+@njit(cache=True, error_model="numpy")
+def front(
+    ft, nan_flat, pair_i, pair_j, nbr4t, relative_threshold, noise_sigmas,
+    contact_threshold, edge_angle, max_extra,
+):  # fmt: skip
+    """Contact mask, unit forces, direction links and both component labellings.
+
+    Args:
+        ft: (3, N) rows ``fx, fy, fn`` [N] (invalid taxels zeroed).
+        nan_flat: (N,) bool invalid taxels (all False when none).
+        pair_i, pair_j: (P,) the 4-neighbour pairs; ``nbr4t`` (4, N) the
+            4-neighbours (-1 off the pad).
+        relative_threshold, noise_sigmas: the automatic threshold's parameters.
+        contact_threshold: the given threshold [N], or a negative number for the
+            automatic one.
+        edge_angle, max_extra: link angle and its largest noise allowance [rad].
+
+    Returns:
+        ``(cf, thr, peak, ut, mag, sq2, sigma_t, comp, n_comp, reg, n_reg)``: contact
+        taxels (N,) bool, threshold [N], peak ``fn`` [N], unit forces (3, N) (0
+        off-contact), ``|F|`` (N,), ``fx^2 + fy^2`` (N,), tangential noise level [N],
+        linked-graph labels (N,) and count, contact-region labels (N,) (4-connected
+        ``cf | nan``) and count.
+    """
+    n = ft.shape[1]
+    fn = ft[2]
+    peak = -np.inf
+    for i in range(n):
+        if fn[i] > peak:
+            peak = fn[i]
+    low = -1.0
+    use_low = False
+    if contact_threshold < 0.0:
+        thr = relative_threshold * peak
+        if noise_sigmas > 0.0:
+            half = n // 2
+            med = _select(fn, half)
+            sigma = 1.4826 * _select(np.abs(fn - med), half)
+            if sigma > 0.0:
+                low = max(thr, min(med + sigma, 0.25 * peak))
+                thr = max(thr, min(noise_sigmas * sigma + med, 0.25 * peak))
+                use_low = True
+    else:
+        thr = contact_threshold
+    cf = fn > thr
+    ut = np.zeros((3, n))
+    mag = np.zeros(n)
+    sq2 = np.zeros(n)
+    comp = np.zeros(n, dtype=np.intp)
+    reg = np.zeros(n, dtype=np.intp)
+    n_cf = 0
+    for i in range(n):
+        if cf[i]:
+            n_cf += 1
+    if peak <= 0.0 or n_cf == 0:
+        return cf, thr, peak, ut, mag, sq2, 0.0, comp, 0, reg, 0
+    if use_low and low < thr:
+        grown = cf.copy()
+        for i in range(n):
+            if not cf[i] and fn[i] > low:
+                for k in range(4):
+                    j = nbr4t[k, i]
+                    if j >= 0 and cf[j]:
+                        grown[i] = True
+                        break
+        cf = grown
+    inv_mag = np.zeros(n)
+    off_sum = 0.0
+    n_off = 0
+    for i in range(n):
+        s2 = ft[0, i] * ft[0, i] + ft[1, i] * ft[1, i]
+        sq2[i] = s2
+        m = math.sqrt(s2 + ft[2, i] * ft[2, i])
+        mag[i] = m
+        if cf[i]:
+            inv_mag[i] = 1.0 / m
+            ut[0, i] = ft[0, i] * inv_mag[i]
+            ut[1, i] = ft[1, i] * inv_mag[i]
+            ut[2, i] = ft[2, i] * inv_mag[i]
+        else:
+            off_sum += s2
+            n_off += 1
+    sigma_t = 0.0
+    if noise_sigmas > 0.0 and n_off >= 8:
+        sigma_t = math.sqrt(off_sum / (2 * n_off))
+    n_p = pair_i.size
+    linked = np.zeros(n_p, dtype=np.bool_)
+    cos_edge = math.cos(edge_angle)
+    cap = edge_angle + max_extra
+    for k in range(n_p):
+        a, b = pair_i[k], pair_j[k]
+        dot = ut[0, a] * ut[0, b] + ut[1, a] * ut[1, b] + ut[2, a] * ut[2, b]
+        if sigma_t > 0.0:
+            tol = edge_angle + 2.0 * sigma_t * math.sqrt(
+                inv_mag[a] * inv_mag[a] + inv_mag[b] * inv_mag[b]
+            )
+            linked[k] = dot > math.cos(min(tol, cap))
+        else:
+            linked[k] = dot > cos_edge
+    n_comp = _components(cf, pair_i, pair_j, linked, comp)
+    region = cf | nan_flat
+    all_pairs = np.ones(n_p, dtype=np.bool_)
+    n_reg = _components(region, pair_i, pair_j, all_pairs, reg)
+    return cf, thr, peak, ut, mag, sq2, sigma_t, comp, n_comp, reg, n_reg
+
+
+@njit(cache=True, error_model="numpy")
+def comp_sums(comp, n_bins, ft):
+    """Taxel counts and summed ``fx, fy, fn`` per component label ``0..n_bins-1``."""
+    counts = np.zeros(n_bins, dtype=np.intp)
+    sx = np.zeros(n_bins)
+    sy = np.zeros(n_bins)
+    sz = np.zeros(n_bins)
+    for i in range(comp.size):
+        c = comp[i]
+        counts[c] += 1
+        sx[c] += ft[0, i]
+        sy[c] += ft[1, i]
+        sz[c] += ft[2, i]
+    return counts, sx, sy, sz
+
+
+@njit(cache=True, error_model="numpy")
+def fill_invalid(flat, bad, nbr4t):
+    """Labels of the invalid taxels ``bad`` from their 4-neighbours' majority.
+
+    A bad taxel takes the label held by the most of its 4-neighbours (up, down, left,
+    right; off-pad reads -1) when at least two hold it, ties to the first in that
+    order; otherwise it keeps its label. Reads the labels before any fill.
+    """
+    out = flat.copy()
+    lv = np.empty(4, dtype=np.intp)
+    for t in range(bad.size):
+        i = bad[t]
+        for k in range(4):
+            j = nbr4t[k, i]
+            lv[k] = flat[j] if j >= 0 else -1
+        best, best_v = -1, 0
+        for a in range(4):
+            v = 0
+            for b in range(4):
+                if lv[b] >= 0 and lv[b] == lv[a]:
+                    v += 1
+            if v > best_v:
+                best, best_v = a, v
+        if best_v >= 2:
+            out[i] = lv[best]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def split_valleys(ft, cf, xs, ys, kernel, step, ratio, share, min_taxels):
+    """The pressure-valley split of :func:`segment._split_valleys`.
+
+    Args:
+        ft: (3, N) rows ``fx, fy, fn`` [N]; ``cf`` (N,) contact taxels.
+        xs, ys: (N,) taxel column and row indices (as floats).
+        kernel: the profile's Gaussian smoothing kernel (odd length).
+        step: profile bin [taxel]; ``ratio`` the valley depth; ``share`` and
+            ``min_taxels`` the smallest force share and taxel count per side.
+
+    Returns:
+        ``(split, side, dirs)``: whether the contact was split, (N,) bool the taxels
+        of the second side (contact taxels only), (2, 3) the sides' unit summed forces.
+    """
+    n = cf.size
+    side = np.zeros(n, dtype=np.bool_)
+    dirs = np.zeros((2, 3))
+    m0 = m1x = m1y = m2x = m2y = mxy = 0.0
+    n_c = 0
+    for i in range(n):
+        if cf[i]:
+            n_c += 1
+            w = max(ft[2, i], 0.0)
+            x, y = xs[i], ys[i]
+            m0 += w
+            m1x += w * x
+            m1y += w * y
+            m2x += w * x * x
+            m2y += w * y * y
+            mxy += w * x * y
+    if m0 <= 0.0:
+        return False, side, dirs
+    mx, my = m1x / m0, m1y / m0
+    sxx, syy, sxy = m2x / m0 - mx * mx, m2y / m0 - my * my, mxy / m0 - mx * my
+    half = 0.5 * (sxx + syy)
+    disc = math.sqrt(max(half * half - (sxx * syy - sxy * sxy), 0.0))
+    big, small = half + disc, max(half - disc, 0.0)
+    if big < 4.0 * max(small, 1e-12):
+        return False, side, dirs
+    if abs(sxy) > 1e-12:
+        px, py = small - syy, sxy
+        norm = math.hypot(px, py)
+        px, py = px / norm, py / norm
+    elif sxx <= syy:
+        px, py = 1.0, 0.0
+    else:
+        px, py = 0.0, 1.0
+    if n_c < 6:
+        return False, side, dirs
+    idx = np.empty(n_c, dtype=np.intp)
+    d = np.empty(n_c)
+    c = 0
+    for i in range(n):
+        if cf[i]:
+            idx[c] = i
+            d[c] = xs[i] * px + ys[i] * py
+            c += 1
+    lo = d.min() - 1.0
+    bins = np.empty(n_c, dtype=np.intp)
+    for c in range(n_c):
+        bins[c] = int((d[c] - lo) * (1.0 / step))
+    n_bins = bins.max() + 1
+    hist = np.zeros(n_bins)
+    for c in range(n_c):
+        hist[bins[c]] += max(ft[2, idx[c]], 0.0)
+    nk = kernel.size
+    prof = np.zeros(n_bins + nk - 1)  # full convolution: offset by nk // 2
+    for a in range(n_bins):
+        if hist[a] != 0.0:
+            for b in range(nk):
+                prof[a + b] += hist[a] * kernel[b]
+    # The two highest local maxima (ties: the lower index first).
+    p1 = p2 = -1
+    for t in range(1, prof.size - 1):
+        if prof[t] >= prof[t - 1] and prof[t] > prof[t + 1]:
+            if p1 < 0 or prof[t] > prof[p1]:
+                p2 = p1
+                p1 = t
+            elif p2 < 0 or prof[t] > prof[p2]:
+                p2 = t
+    if p2 < 0:
+        return False, side, dirs
+    a, b = min(p1, p2), max(p1, p2)
+    j = a
+    for t in range(a, b + 1):
+        if prof[t] < prof[j]:
+            j = t
+    if not prof[j] < ratio * min(prof[a], prof[b]):
+        return False, side, dirs
+    cut = j - nk // 2
+    wa = 0.0
+    na = 0
+    for c in range(n_c):
+        if bins[c] > cut:
+            wa += max(ft[2, idx[c]], 0.0)
+            na += 1
+    if min(wa, m0 - wa) < share * m0 or min(na, n_c - na) < min_taxels:
+        return False, side, dirs
+    v = np.zeros((2, 3))
+    for c in range(n_c):
+        s = 1 if bins[c] > cut else 0
+        i = idx[c]
+        side[i] = s == 1
+        v[s, 0] += ft[0, i]
+        v[s, 1] += ft[1, i]
+        v[s, 2] += ft[2, i]
+    for s in range(2):
+        norm = max(math.sqrt(v[s, 0] ** 2 + v[s, 1] ** 2 + v[s, 2] ** 2), 1e-300)
+        dirs[s, 0] = v[s, 0] / norm
+        dirs[s, 1] = v[s, 1] / norm
+        dirs[s, 2] = v[s, 2] / norm
+    return True, side, dirs
+
+
+@njit(cache=True, error_model="numpy")
+def refine_normals(lab, core, ft, nf, nbr4t, shear_sigmas, mixed):
+    """The final surface normals of :func:`segment._refine_normals` (same model).
+
+    ``lab`` (N,) surface labels (-1 off), ``core`` (N,) core taxels, ``ft`` the (3, N)
+    force rows, ``nf`` (k, 3) the current unit force directions, ``mixed`` (N,)
+    taxels dissolved from a mixed strip. Returns the (k, 3) unit force directions.
+    """
+    k = nf.shape[0]
+    n = lab.size
+    # Sums per surface of fx, fy, fn, fn fx, fn fy, fn^2, fx^2, fy^2, count over the
+    # kept taxels (0) and over all taxels but the dissolved ones (1).
+    s = np.zeros((2, k, 9))
+    n_all = np.zeros(k)
+    for i in range(n):
+        j = lab[i]
+        if j < 0:
+            continue
+        n_all[j] += 1.0
+        keep = core[i]
+        if keep and k > 1:
+            for t in range(4):
+                m = nbr4t[t, i]
+                if m >= 0 and lab[m] >= 0 and lab[m] != j:
+                    keep = False
+                    break
+        fx, fy, fz = ft[0, i], ft[1, i], ft[2, i]
+        for which in range(2):
+            if which == 0 and not keep:
+                continue
+            if which == 1 and mixed[i]:
+                continue
+            r = s[which, j]
+            r[0] += fx
+            r[1] += fy
+            r[2] += fz
+            r[3] += fx * fz
+            r[4] += fy * fz
+            r[5] += fz * fz
+            r[6] += fx * fx
+            r[7] += fy * fy
+            r[8] += 1.0
+    out = nf.copy()
+    for j in range(k):
+        thin = s[0, j, 8] < max(3.0, 0.3 * n_all[j])
+        r = s[1, j] if thin else s[0, j]
+        sfx, sfy, sfn, sfnfx, sfnfy, sfn2, sfx2, sfy2, n0 = (
+            r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8],
+        )  # fmt: skip
+        if n0 < 1 or sfn <= 0:
+            continue
+        gx, gy = sfx / sfn, sfy / sfn
+        if shear_sigmas > 0 and n0 >= 6 and not thin:
+            mfn, mfx, mfy = sfn / n0, sfx / n0, sfy / n0
+            var = sfn2 / n0 - mfn * mfn
+            if var > (0.1 * mfn) ** 2:
+                rx, ry = sfnfx / n0 - mfn * mfx, sfnfy / n0 - mfn * mfy
+                bx, by = rx / var, ry / var
+                qx, qy = mfx - bx * mfn, mfy - by * mfn
+                ssr = (sfx2 / n0 - mfx * mfx - bx * rx) + (sfy2 / n0 - mfy * mfy - by * ry)
+                s2 = max(ssr, 0.0) * n0 / max(2.0 * (n0 - 2.0), 1.0)
+                se2 = s2 * (1.0 / n0 + mfn * mfn / (n0 * var))
+                if qx * qx + qy * qy > shear_sigmas**2 * 2.0 * se2:
+                    gx, gy = bx, by
+        nrm = math.sqrt(gx * gx + gy * gy + 1.0)
+        out[j, 0] = gx / nrm
+        out[j, 1] = gy / nrm
+        out[j, 2] = 1.0 / nrm
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def adjacency(lab, rows, cols, k, diagonal):
+    """(k, k) counts of neighbour pairs between different labels (symmetric): the
+    4-neighbour pairs, and the two diagonals when ``diagonal``; ``lab`` (N,)."""
+    adj = np.zeros((k, k))
+    for r in range(rows):
+        for c in range(cols):
+            a = lab[r * cols + c]
+            if a < 0:
+                continue
+            for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
+                if dr == 1 and dc != 0 and not diagonal:
+                    continue
+                r2, c2 = r + dr, c + dc
+                if r2 >= rows or c2 < 0 or c2 >= cols:
+                    continue
+                b = lab[r2 * cols + c2]
+                if b >= 0 and b != a:
+                    adj[a, b] += 1.0
+                    adj[b, a] += 1.0
+    return adj
+
+
+@njit(cache=True, error_model="numpy")
+def _renumber(lab, target, alive):
+    """Labels through ``target`` (merged label of each old one), renumbered over the
+    ``alive`` ones in order; returns ``(labels, kept old labels)``."""
+    k = alive.size
+    renum = np.full(k, -1, dtype=np.intp)
+    keep = np.empty(k, dtype=np.intp)
+    m = 0
+    for i in range(k):
+        if alive[i]:
+            renum[i] = m
+            keep[m] = i
+            m += 1
+    out = np.full(lab.size, -1, dtype=np.intp)
+    for i in range(lab.size):
+        if lab[i] >= 0:
+            out[i] = renum[target[lab[i]]]
+    return out, keep[:m]
+
+
+@njit(cache=True, error_model="numpy")
+def merge_small(lab, fn, rows, cols, k, fraction):
+    """Surfaces below ``fraction`` of the normal force join their strongest 8-neighbour.
+
+    Smallest first; ``fn`` (N,) the normal forces summed per surface. Returns
+    ``(labels, kept old labels)`` (all kept when nothing is merged).
+    """
+    tot = np.zeros(k)
+    for i in range(lab.size):
+        if lab[i] >= 0:
+            tot[lab[i]] += fn[i]
+    limit = fraction * tot.sum()
+    target = np.arange(k)
+    alive = np.ones(k, dtype=np.bool_)
+    small = False
+    for i in range(k):
+        if tot[i] < limit:
+            small = True
+    if not small:
+        return lab.copy(), target
+    adj = adjacency(lab, rows, cols, k, True)
+    while True:
+        best = -1
+        for i in range(k):
+            if alive[i] and tot[i] < limit:
+                touches = False
+                for j in range(k):
+                    if adj[i, j] != 0.0:
+                        touches = True
+                        break
+                if touches and (best < 0 or tot[i] < tot[best]):
+                    best = i
+        if best < 0:
+            break
+        i = best
+        j = -1
+        for t in range(k):
+            if adj[i, t] > 0 and (j < 0 or tot[t] > tot[j]):
+                j = t
+        for t in range(k):
+            if target[t] == i:
+                target[t] = j
+        tot[j] += tot[i]
+        for t in range(k):
+            adj[j, t] += adj[i, t]
+        for t in range(k):
+            adj[t, j] += adj[t, i]
+        adj[j, j] = 0.0
+        for t in range(k):
+            adj[i, t] = 0.0
+            adj[t, i] = 0.0
+        alive[i] = False
+    return _renumber(lab, target, alive)
+
+
+@njit(cache=True, error_model="numpy")
+def dissolve_mixed(lab, nf, u, rows, cols, sin_tol):
+    """The mixed-strip dissolution of :func:`segment._dissolve_mixed` (same rule).
+
+    ``lab`` (N,) labels, ``nf`` (k, 3) unit force directions, ``u`` (N, 3) unit
+    forces. Returns ``(labels, kept old labels, mixed (N,) bool, changed)``.
+    """
+    k = nf.shape[0]
+    n = lab.size
+    lab = lab.copy()
+    mixed = np.zeros(n, dtype=np.bool_)
+    adj = adjacency(lab, rows, cols, k, False)
+    changed = False
+    near = np.zeros(n, dtype=np.bool_)
+    for s_ in range(k - 1, -1, -1):
+        ns = nf[s_]
+        # Candidate pairs (cos between them, a, b), tried widest first.
+        pc = []
+        pa = []
+        pb = []
+        for a_ in range(k):
+            if adj[s_, a_] <= 0:
+                continue
+            for b_ in range(a_ + 1, k):
+                if adj[s_, b_] <= 0:
+                    continue
+                na, nb = nf[a_], nf[b_]
+                cab = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2]
+                ex = na[1] * nb[2] - na[2] * nb[1]
+                ey = na[2] * nb[0] - na[0] * nb[2]
+                ez = na[0] * nb[1] - na[1] * nb[0]
+                en = math.sqrt(ex * ex + ey * ey + ez * ez)
+                if en < 1e-9:
+                    continue
+                off = abs(ns[0] * ex + ns[1] * ey + ns[2] * ez) / en
+                sa = ns[0] * na[0] + ns[1] * na[1] + ns[2] * na[2]
+                sb = ns[0] * nb[0] + ns[1] * nb[1] + ns[2] * nb[2]
+                if off < sin_tol and sa > cab and sb > cab:
+                    pc.append(cab)
+                    pa.append(a_)
+                    pb.append(b_)
+        if len(pc) == 0:
+            continue
+        n_m = 0
+        for i in range(n):
+            if lab[i] == s_:
+                n_m += 1
+        used = np.zeros(len(pc), dtype=np.bool_)
+        for _ in range(len(pc)):
+            # the next pair in (cos, a, b) order
+            q = -1
+            for t in range(len(pc)):
+                if not used[t]:
+                    if q < 0 or (pc[t], pa[t], pb[t]) < (pc[q], pa[q], pb[q]):
+                        q = t
+            used[q] = True
+            a_, b_ = pa[q], pb[q]
+            # 8-neighbourhood of surfaces a_ and b_
+            for i in range(n):
+                near[i] = False
+            for r in range(rows):
+                for c in range(cols):
+                    t_ = lab[r * cols + c]
+                    if t_ == a_ or t_ == b_:
+                        for dr in range(-1, 2):
+                            for dc in range(-1, 2):
+                                r2, c2 = r + dr, c + dc
+                                if 0 <= r2 < rows and 0 <= c2 < cols:
+                                    near[r2 * cols + c2] = True
+            hit = 0
+            for i in range(n):
+                if lab[i] == s_ and near[i]:
+                    hit += 1
+            if hit < 0.9 * n_m:
+                continue
+            na, nb = nf[a_], nf[b_]
+            for i in range(n):
+                if lab[i] == s_:
+                    mixed[i] = True
+                    da = u[i, 0] * na[0] + u[i, 1] * na[1] + u[i, 2] * na[2]
+                    db = u[i, 0] * nb[0] + u[i, 1] * nb[1] + u[i, 2] * nb[2]
+                    lab[i] = a_ if da >= db else b_
+            adj = adjacency(lab, rows, cols, k, False)
+            changed = True
+            break
+    if not changed:
+        return lab, np.arange(k), mixed, False
+    alive = np.zeros(k, dtype=np.bool_)
+    for i in range(n):
+        if lab[i] >= 0:
+            alive[lab[i]] = True
+    new, keep = _renumber(lab, np.arange(k), alive)
+    return new, keep, mixed, True
