@@ -1,10 +1,10 @@
 """The fast paths of the perception pipeline give the results of the plain algorithms.
 
 Each vectorised shortcut is checked against a straightforward reference: the lazy
-``Perception.edges`` against an eager :func:`find_edges`, the one-pass labelling of
-both graphs against two :func:`scipy.ndimage.label` calls, the vectorised majority
-fill of invalid taxels against a per-taxel loop, and the cached neighbour tables
-against explicit index arithmetic.
+``Perception.edges`` against an eager :func:`find_edges`, the compiled component
+labelling against :func:`scipy.ndimage.label`, the majority fill of invalid taxels
+against a per-taxel loop, the core reach against a dense touching matrix, and the
+cached neighbour tables against explicit index arithmetic.
 """
 
 from __future__ import annotations
@@ -15,9 +15,10 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
+from tactile_grasp.perception import _segment_kernels as kern
 from tactile_grasp.perception import find_edges, perceive, segment_surfaces
 from tactile_grasp.perception._grid import grid
-from tactile_grasp.perception.segment import _fill_invalid, _label_graphs
+from tactile_grasp.perception.segment import _fill_invalid, _tables
 from tactile_grasp.sensor import simulate
 
 _CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
@@ -63,14 +64,22 @@ def test_explicit_edges_argument_is_kept():
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_one_pass_labelling_matches_two_label_calls(seed):
+def test_component_labels_match_scipy_label(seed):
+    # The linked graph (taxels joined by their links only) against ndimage.label on a
+    # doubled grid (taxels at even pixels, links at odd ones), and the 4-connected
+    # regions against ndimage.label on the plain grid: same components, same numbers.
     rng = np.random.default_rng(seed)
     rows, cols = (16, 16) if seed < 3 else (7, 11)
     g = grid(rows, cols, 1e-3)
+    tb = _tables(rows, cols)
     nodes = rng.random(rows * cols) < 0.6
     region = nodes | (rng.random(rows * cols) < 0.1)
     linked = (rng.random(g.pair_i.size) < 0.7) & nodes[g.pair_i] & nodes[g.pair_j]
-    comp, n_comp, reg, n_reg = _label_graphs(g, nodes, linked, region)
+    comp = np.zeros(rows * cols, dtype=np.intp)
+    n_comp = kern._components(nodes, tb.pair_i, tb.pair_j, linked, comp)
+    reg = np.zeros(rows * cols, dtype=np.intp)
+    all_pairs = np.ones(g.pair_i.size, dtype=bool)
+    n_reg = kern._components(region, tb.pair_i, tb.pair_j, all_pairs, reg)
     img = np.zeros((2 * rows - 1, 2 * cols - 1), dtype=bool)
     img.ravel()[g.node_pos] = nodes
     img.ravel()[g.link_pos] = linked
@@ -153,8 +162,6 @@ def _reach_reference(comp: np.ndarray, cores: list[int], rows: int, cols: int):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_core_reach_matches_dense_reference(seed):
-    from tactile_grasp.perception.segment import _reach, _tables
-
     rng = np.random.default_rng(200 + seed)
     rows, cols = (16, 16) if seed % 2 else (6, 9)
     # Sparse components (0: off-contact), so that some cores reach others and some not.
@@ -162,7 +169,11 @@ def test_core_reach_matches_dense_reference(seed):
     comp = rng.integers(1, 9, size=rows * cols) * (rng.random(rows * cols) < density)
     cores = sorted(rng.choice(np.arange(1, 9), size=4, replace=False).tolist())
     order = rng.permutation(cores).tolist()
-    got = _reach(comp, np.array(cores), order, _tables(rows, cols))
+    tb = _tables(rows, cols)
+    touch = kern.touching(comp.astype(np.intp), 9, tb.pair_i, tb.pair_j)
+    ok = np.zeros(9, dtype=bool)
+    ok[cores] = True
+    got = [[bool(kern.reaches(touch, ok, a, b)) for b in order] for a in order]
     want = _reach_reference(comp, order, rows, cols)
     assert 0 < sum(map(sum, want)) < 16  # a mix of reached and unreached pairs
     assert got == want

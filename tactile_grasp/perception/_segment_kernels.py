@@ -101,9 +101,9 @@ def front(
         edge_angle, max_extra: link angle and its largest noise allowance [rad].
 
     Returns:
-        ``(cf, thr, peak, ut, mag, sq2, sigma_t, comp, n_comp, reg, n_reg)``: contact
+        ``(cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg, n_reg)``: contact
         taxels (N,) bool, threshold [N], peak ``fn`` [N], unit forces (3, N) (0
-        off-contact), ``|F|`` (N,), ``fx^2 + fy^2`` (N,), tangential noise level [N],
+        off-contact), ``|F|`` (N,), tangential noise level [N],
         linked-graph labels (N,) and count, contact-region labels (N,) (4-connected
         ``cf | nan``) and count.
     """
@@ -130,7 +130,6 @@ def front(
     cf = fn > thr
     ut = np.zeros((3, n))
     mag = np.zeros(n)
-    sq2 = np.zeros(n)
     comp = np.zeros(n, dtype=np.intp)
     reg = np.zeros(n, dtype=np.intp)
     n_cf = 0
@@ -138,7 +137,7 @@ def front(
         if cf[i]:
             n_cf += 1
     if peak <= 0.0 or n_cf == 0:
-        return cf, thr, peak, ut, mag, sq2, 0.0, comp, 0, reg, 0
+        return cf, thr, peak, ut, mag, 0.0, comp, 0, reg, 0
     if use_low and low < thr:
         grown = cf.copy()
         for i in range(n):
@@ -154,7 +153,6 @@ def front(
     n_off = 0
     for i in range(n):
         s2 = ft[0, i] * ft[0, i] + ft[1, i] * ft[1, i]
-        sq2[i] = s2
         m = math.sqrt(s2 + ft[2, i] * ft[2, i])
         mag[i] = m
         if cf[i]:
@@ -186,7 +184,7 @@ def front(
     region = cf | nan_flat
     all_pairs = np.ones(n_p, dtype=np.bool_)
     n_reg = _components(region, pair_i, pair_j, all_pairs, reg)
-    return cf, thr, peak, ut, mag, sq2, sigma_t, comp, n_comp, reg, n_reg
+    return cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg, n_reg
 
 
 @njit(cache=True, error_model="numpy")
@@ -610,3 +608,321 @@ def dissolve_mixed(lab, nf, u, rows, cols, sin_tol):
             alive[lab[i]] = True
     new, keep = _renumber(lab, np.arange(k), alive)
     return new, keep, mixed, True
+
+
+@njit(cache=True, error_model="numpy")
+def _core_flags(counts, sz, min_core, min_core_fraction):
+    """Components that are cores: ``min_core`` taxels and ``min_core_fraction`` of the
+    normal force of all components (label 0, off-contact, never)."""
+    total = 0.0
+    for c in range(1, sz.size):
+        total += sz[c]
+    ok = np.zeros(sz.size, dtype=np.bool_)
+    for c in range(1, sz.size):
+        ok[c] = counts[c] >= min_core and sz[c] >= min_core_fraction * total
+    return ok
+
+
+@njit(cache=True, error_model="numpy")
+def _direction_cores(
+    comp, n_bins, ok, sx, sy, sz, ut, ft, cf, mag, reg, sigma_t, edge_angle, min_core,
+    min_core_fraction,
+):  # fmt: skip
+    """The direction-cluster cores of :func:`segment._direction_cores` (same rule).
+
+    Returns ``(comp, n_bins)``, unchanged when no new core forms.
+    """
+    n = comp.size
+    m = 0
+    for i in range(n):
+        if cf[i] and not ok[comp[i]]:
+            m += 1
+    if m < min_core:
+        return comp, n_bins
+    idx = np.empty(m, dtype=np.intp)
+    t = 0
+    for i in range(n):
+        if cf[i] and not ok[comp[i]]:
+            idx[t] = i
+            t += 1
+    noise = np.zeros(m)
+    if sigma_t > 0:
+        for t in range(m):
+            noise[t] = sigma_t / max(mag[idx[t]], 1e-300)
+    n_core = 0
+    for c in range(ok.size):
+        if ok[c]:
+            n_core += 1
+    cand = np.ones(m, dtype=np.bool_)
+    if n_core:
+        dirs = np.empty((n_core, 3))
+        q = 0
+        for c in range(ok.size):
+            if ok[c]:
+                nrm = math.sqrt(sx[c] * sx[c] + sy[c] * sy[c] + sz[c] * sz[c])
+                dirs[q, 0], dirs[q, 1], dirs[q, 2] = sx[c] / nrm, sy[c] / nrm, sz[c] / nrm
+                q += 1
+        for t in range(m):
+            i = idx[t]
+            best = -np.inf
+            for q in range(n_core):
+                v = dirs[q, 0] * ut[0, i] + dirs[q, 1] * ut[1, i] + dirs[q, 2] * ut[2, i]
+                if v > best:
+                    best = v
+            cand[t] = best < math.cos(min(edge_angle + 3.0 * noise[t], np.pi))
+    total = 0.0
+    for c in range(1, sz.size):
+        total += sz[c]
+    limit = min_core_fraction * total
+    got = 0.0
+    for t in range(m):
+        if cand[t]:
+            got += ft[2, idx[t]]
+    if got < limit:
+        return comp, n_bins
+    comp = comp.copy()
+    tol = np.empty(m)
+    for t in range(m):
+        tol[t] = math.cos(min(edge_angle + 2.0 * noise[t], np.pi / 2))
+    mem = np.zeros(m, dtype=np.bool_)
+    n_new = 0
+    for _ in range(4):
+        n_cand = 0
+        for t in range(m):
+            if cand[t]:
+                n_cand += 1
+        if n_cand < min_core:
+            break
+        seed = -1
+        for t in range(m):
+            if cand[t] and (seed < 0 or ft[2, idx[t]] > ft[2, idx[seed]]):
+                seed = t
+        d0, d1, d2 = ut[0, idx[seed]], ut[1, idx[seed]], ut[2, idx[seed]]
+        r_seed = reg[idx[seed]]
+        for _refine in range(2):
+            anym = False
+            v0 = v1 = v2 = 0.0
+            for t in range(m):
+                i = idx[t]
+                mem[t] = (
+                    cand[t]
+                    and reg[i] == r_seed
+                    and ut[0, i] * d0 + ut[1, i] * d1 + ut[2, i] * d2 > tol[t]
+                )
+                if mem[t]:
+                    anym = True
+                    v0 += ft[0, i]
+                    v1 += ft[1, i]
+                    v2 += ft[2, i]
+            if not anym:
+                break
+            nv = max(math.sqrt(v0 * v0 + v1 * v1 + v2 * v2), 1e-300)
+            d0, d1, d2 = v0 / nv, v1 / nv, v2 / nv
+        cand[seed] = False
+        n_mem = 0
+        f_mem = 0.0
+        for t in range(m):
+            if mem[t]:
+                n_mem += 1
+                f_mem += ft[2, idx[t]]
+        if n_mem < min_core or f_mem < limit:
+            continue
+        for t in range(m):
+            if mem[t]:
+                cand[t] = False
+                comp[idx[t]] = n_bins + n_new
+        n_new += 1
+    return comp, n_bins + n_new
+
+
+@njit(cache=True, error_model="numpy")
+def touching(comp, n_bins, pair_i, pair_j):
+    """(n_bins, n_bins) bool: components (labels > 0) holding 4-neighbour taxels
+    (symmetric). Labels >= ``n_bins`` are ignored (``n_bins`` 1: an empty matrix)."""
+    touch = np.zeros((n_bins, n_bins), dtype=np.bool_)
+    for k in range(pair_i.size):
+        a, b = comp[pair_i[k]], comp[pair_j[k]]
+        if a != b and a > 0 and b > 0 and a < n_bins and b < n_bins:
+            touch[a, b] = True
+            touch[b, a] = True
+    return touch
+
+
+@njit(cache=True, error_model="numpy")
+def reaches(touch, ok, c, d):
+    """Components ``c`` and ``d`` touch directly or through one component that is not
+    a core (``ok`` False)."""
+    if touch[c, d]:
+        return True
+    for x in range(1, touch.shape[0]):
+        if not ok[x] and touch[c, x] and touch[x, d]:
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def group_cores(
+    comp, n_comp, cf, ut, ft, mag, reg, n_reg, sigma_t, edge_angle, merge_angle,
+    min_core, min_core_fraction, extra_cores, touching_only, pair_i, pair_j,
+):  # fmt: skip
+    """Cores, their merging into surfaces and the assignment of the other taxels.
+
+    The steps of :func:`segment.segment_surfaces` between the direction links and the
+    mixed-strip dissolution (its docstring: cores, direction cores, merging, assignment):
+    the cores of the linked components, the direction-cluster cores, one core per
+    contact region without one, the greedy merge of cores (strongest first) whose
+    normals agree within ``merge_angle`` plus three standard errors and that touch
+    (directly or through one non-core component, when ``touching_only``), and the
+    assignment of the non-core contact taxels to the surface of their region closest
+    in direction.
+
+    Returns:
+        ``(lab, core, nf)``: per-taxel surface labels (N,) (-1 off-contact), the core
+        taxels (N,) and the surfaces' unit force directions (k, 3).
+    """
+    n = comp.size
+    n_bins = n_comp + 1
+    counts, sx, sy, sz = comp_sums(comp, n_bins, ft)
+    ok = _core_flags(counts, sz, min_core, min_core_fraction)
+    if extra_cores:
+        comp2, n2 = _direction_cores(
+            comp, n_bins, ok, sx, sy, sz, ut, ft, cf, mag, reg, sigma_t, edge_angle,
+            min_core, min_core_fraction,
+        )  # fmt: skip
+        if n2 > n_bins:
+            comp, n_bins = comp2, n2
+            counts, sx, sy, sz = comp_sums(comp, n_bins, ft)
+            ok = _core_flags(counts, sz, min_core, min_core_fraction)
+    comp_region = np.zeros(n_bins, dtype=np.intp)
+    for i in range(n):
+        comp_region[comp[i]] = reg[i]
+    has_core = np.zeros(n_reg + 1, dtype=np.bool_)
+    for c in range(n_bins):
+        if ok[c]:
+            has_core[comp_region[c]] = True
+    n_has = 0
+    for r in range(n_reg + 1):
+        if has_core[r]:
+            n_has += 1
+    if n_has < n_reg:
+        reg_size = np.zeros(n_reg + 1, dtype=np.intp)
+        for i in range(n):
+            if cf[i]:
+                reg_size[reg[i]] += 1
+        orphan = np.zeros(n_reg + 1, dtype=np.bool_)
+        any_orphan = False
+        for r in range(1, n_reg + 1):
+            orphan[r] = not has_core[r] and reg_size[r] >= min_core
+            any_orphan |= orphan[r]
+        if any_orphan:
+            comp = comp.copy()
+            for i in range(n):
+                if cf[i] and orphan[reg[i]]:
+                    comp[i] = n_bins + reg[i]
+            n_bins += n_reg + 1
+            counts, sx, sy, sz = comp_sums(comp, n_bins, ft)
+            ok = _core_flags(counts, sz, min_core, min_core_fraction)
+            comp_region = np.zeros(n_bins, dtype=np.intp)
+            for i in range(n):
+                comp_region[comp[i]] = reg[i]
+    n_cores = 0
+    for c in range(n_bins):
+        if ok[c]:
+            n_cores += 1
+    if n_cores == 0:  # only tiny regions: one surface of all contact taxels
+        comp = np.zeros(n, dtype=np.intp)
+        for i in range(n):
+            if cf[i]:
+                comp[i] = 1
+        n_bins = 2
+        counts, sx, sy, sz = comp_sums(comp, n_bins, ft)
+        ok = np.zeros(2, dtype=np.bool_)
+        ok[1] = True
+        n_cores = 1
+        comp_region = np.zeros(n_bins, dtype=np.intp)
+        for i in range(n):
+            comp_region[comp[i]] = reg[i]
+    cores = np.empty(n_cores, dtype=np.intp)
+    q = 0
+    for c in range(n_bins):
+        if ok[c]:
+            cores[q] = c
+            q += 1
+    order = cores[np.argsort(-sz[cores], kind="mergesort")]  # stable, decreasing force
+    # Touching test needed when two cores share a contact region.
+    need_reach = False
+    if touching_only:
+        for a in range(n_cores):
+            for b in range(a + 1, n_cores):
+                if comp_region[order[a]] == comp_region[order[b]]:
+                    need_reach = True
+    touch = touching(comp, n_bins if need_reach else 1, pair_i, pair_j)
+    # Greedy merge, strongest first.
+    group = np.full(n_bins, -1, dtype=np.intp)
+    lead = np.zeros((n_cores, 3))
+    lead_reg = np.zeros(n_cores, dtype=np.intp)
+    acc = np.zeros((n_cores, 4))
+    n_lead = 0
+    s2 = sigma_t * sigma_t
+    for pos in range(n_cores):
+        c = order[pos]
+        xc, yc, zc = sx[c], sy[c], sz[c]
+        norm = math.sqrt(xc * xc + yc * yc + zc * zc)
+        ncx, ncy, ncz = xc / norm, yc / norm, zc / norm
+        var_c = (s2 * counts[c] / (zc * zc)) if sigma_t > 0 else 0.0
+        best, best_angle = -1, np.inf
+        rc = comp_region[c]
+        for j in range(n_lead):
+            if lead_reg[j] != rc:
+                continue
+            dot = lead[j, 0] * ncx + lead[j, 1] * ncy + lead[j, 2] * ncz
+            ang = math.acos(max(-1.0, min(1.0, dot)))
+            var_l = s2 * acc[j, 3] / (acc[j, 2] * acc[j, 2]) if sigma_t > 0 else 0.0
+            if not (ang < merge_angle + 3.0 * math.sqrt(var_c + var_l) and ang < best_angle):
+                continue
+            if need_reach:
+                # a core of leader j touches c directly or through one non-core component
+                reached = False
+                for p2 in range(pos):
+                    d = order[p2]
+                    if group[d] == j and reaches(touch, ok, c, d):
+                        reached = True
+                        break
+                if not reached:
+                    continue
+            best, best_angle = j, ang
+        if best < 0:
+            best = n_lead
+            lead[best, 0], lead[best, 1], lead[best, 2] = ncx, ncy, ncz
+            lead_reg[best] = rc
+            n_lead += 1
+        group[c] = best
+        acc[best, 0] += xc
+        acc[best, 1] += yc
+        acc[best, 2] += zc
+        acc[best, 3] += counts[c]
+    nf = np.empty((n_lead, 3))
+    for j in range(n_lead):
+        nrm = math.sqrt(acc[j, 0] ** 2 + acc[j, 1] ** 2 + acc[j, 2] ** 2)
+        nf[j, 0], nf[j, 1], nf[j, 2] = acc[j, 0] / nrm, acc[j, 1] / nrm, acc[j, 2] / nrm
+    lab = np.empty(n, dtype=np.intp)
+    core = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        lab[i] = group[comp[i]]
+        core[i] = lab[i] >= 0
+    # Non-core contact taxels join the closest surface of their region (none: -1).
+    for i in range(n):
+        if not cf[i] or core[i]:
+            continue
+        best, best_s = -1, -np.inf
+        for j in range(n_lead):
+            s = nf[j, 0] * ut[0, i] + nf[j, 1] * ut[1, i] + nf[j, 2] * ut[2, i]
+            if n_reg != 1 and lead_reg[j] != reg[i]:
+                s = -3.0
+            if s > best_s:
+                best, best_s = j, s
+        if n_reg == 1:
+            lab[i] = best if n_lead > 1 else 0
+        else:
+            lab[i] = best if best_s > -3.0 else -1
+    return lab, core, nf

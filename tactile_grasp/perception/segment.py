@@ -15,17 +15,16 @@ Model and assumptions:
   constant. Two 4-neighbour contact taxels are *linked* when the angle between their
   force directions is below ``edge_angle`` plus twice the direction noise of the pair
   (``sigma_t sqrt(1/|F_i|^2 + 1/|F_j|^2)``, ``sigma_t`` the RMS shear of the unloaded
-  taxels). The linked graph's connected components are found with
-  :func:`scipy.ndimage.label` on a doubled grid (taxels at even pixels, links between
-  them at odd pixels): exact graph connectivity; the same call labels the contact
-  regions on the plain taxel grid stacked below (:func:`_label_graphs`). Components with at least
-  ``min_core`` taxels are cores.
-* **Direction cores** (:func:`_direction_cores`): a narrow edge contact running
+  taxels). The linked graph's connected components (union-find, numbered in raster
+  order of their first taxel) with at least ``min_core`` taxels are cores; the contact
+  regions are the 4-connected components of the contact (and invalid) taxels.
+* **Direction cores**: a narrow edge contact running
   diagonally over the grid (a hex key on its edge, two or three taxels wide) holds
   each flat's taxels as isolated pairs along a staircase, never 4-connected: the
   contact taxels outside every core whose direction differs from all core normals by
   more than ``edge_angle`` plus three noise levels are clustered by direction (same
-  contact region) and a cluster with ``min_core`` taxels and ``min_core_fraction`` of
+  contact region; seed the strongest, members within ``edge_angle`` plus two noise
+  levels of the cluster mean, two refinements, at most four clusters) and a cluster with ``min_core`` taxels and ``min_core_fraction`` of
   the force is a core too. A contact region still without a core becomes one core.
 * **Merging**: within one contact region (4-connected), cores that touch (directly or
   through one small non-core component) and whose normals differ by less than
@@ -71,12 +70,15 @@ Model and assumptions:
   mostly (>= 2) one surface inherits that label so that surfaces stay whole.
 
 Implementation (speed, issue 5): the frame is read once into contiguous ``(3, N)``
-rows; neighbour pairs, index tables and the labelling image layout are cached per pad
-shape (:func:`_tables`, :mod:`._grid`); row gathers of 2-D arrays use ``take``
-(several times cheaper than fancy indexing on these small arrays), reductions run
-along the long axis, per-surface sums are one one-hot matrix product and the few
-per-surface scalars are plain Python floats. The results equal those of the plain
-formulation up to floating-point round-off (summation order).
+rows and the per-frame passes are numba kernels (:mod:`._segment_kernels`: contact
+mask, links and labellings; cores, merging and assignment; the mixed-strip
+dissolution, small-surface merge, valley split, normal refinement and NaN fill);
+neighbour tables are cached per pad shape (:func:`_tables`). Python keeps the
+argument checks, the result records and the final projection. Against the numpy
+formulation they replaced, labels, masks and thresholds are identical and normals
+agree to 1e-13 relative (summation order) on 501 frames of all catalogue objects
+(default and 5 % noise, ideal, with NaN taxels) and 1,111 runs with non-default
+options.
 
 The per-surface scalar map is the paper's "dimensionality reduction": the normal force
 ``p = (-fx, -fy, fn) . n`` [N] per taxel (pressure ``p / pitch**2`` [Pa]).
@@ -89,7 +91,6 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
-from scipy import ndimage
 
 from .._checks import as_array, check_nonnegative, check_positive, check_range
 from ..exceptions import InputError, NonFiniteError, ShapeError
@@ -97,9 +98,6 @@ from . import _segment_kernels as _k
 from ._grid import grid
 
 __all__ = ["Surface", "Segmentation", "segment_surfaces", "taxel_centres"]
-
-_CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
-
 
 _FLIP = np.array([-1.0, -1.0, 1.0])
 #: Largest noise allowance added to ``edge_angle`` for a link [rad].
@@ -226,7 +224,6 @@ class Segmentation:
 
 
 _PAD = np.array([1.0, 1.0, -1.0])
-_NO = np.zeros(1, dtype=bool)  # appended so that index -1 (off the pad) reads False
 
 
 class _NoNan(dict):
@@ -240,7 +237,6 @@ class _NoNan(dict):
 
 
 _NO_NAN = _NoNan()
-_MINUS1 = np.full(1, -1, dtype=np.intp)  # the same for labels
 
 
 def _new(cls, **fields):
@@ -320,7 +316,7 @@ def segment_surfaces(
         touching_only: merge only cores that touch (directly or through one small
             non-core component), so that two lobes with parallel normals stay apart.
         extra_cores: also make cores of direction clusters of taxels that are not
-            4-connected (see :func:`_direction_cores`): the flats of a narrow edge
+            4-connected (see *Direction cores* above): the flats of a narrow edge
             contact running diagonally over the grid.
         dissolve_mixed: dissolve one-taxel-wide strips of straddling taxels (see
             :func:`_dissolve_mixed`) into the two faces they lie between.
@@ -336,9 +332,7 @@ def segment_surfaces(
     f = _forces(forces)
     if not (type(pitch) is float and 0.0 < pitch < math.inf):  # fast path: a float
         pitch = check_positive("pitch", pitch, "m")
-    cos_edge, cos_merge = _options(
-        edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction
-    )
+    _options(edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction)
     if not (type(valley_ratio) is float and 0.0 <= valley_ratio < 1.0):  # fast path: float
         check_range("valley_ratio", valley_ratio, 0.0, 1.0, unit="-")
         if valley_ratio >= 1.0:
@@ -361,127 +355,20 @@ def segment_surfaces(
     tb = _tables(rows, cols)
     # Contact mask, unit forces, noise-aware direction links and the components of
     # the linked graph and of the contact regions, in one compiled pass.
-    cf, thr, peak, ut, mag, sq2, sigma_t, comp, n_comp, reg_flat, n_reg = _k.front(
+    cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg_flat, n_reg = _k.front(
         ft, _NO_NAN[n_tax] if nan_flat is None else nan_flat, tb.pair_i, tb.pair_j,
         tb.nbr4t, relative_threshold, noise_sigmas, given, edge_angle, _MAX_EXTRA,
     )  # fmt: skip
     fn = ft[2]
     if peak <= 0.0 or n_comp == 0:
         return _empty(f, nan, thr, pitch)
-    n_bins = n_comp + 1
-    counts, sx, sy, sz = _k.comp_sums(comp, n_bins, ft)
-    ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
-    ok[0] = False
-    if extra_cores:
-        got = _direction_cores(
-            comp, n_bins, ok, sx, sy, sz, ut, f.reshape(n_tax, 3), fn, cf, mag, reg_flat,
-            sigma_t, edge_angle, min_core, min_core_fraction,
-        )  # fmt: skip
-        if got is not None:
-            comp, n_bins = got
-            counts, sx, sy, sz = _k.comp_sums(comp, n_bins, ft)
-            ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
-            ok[0] = False
-    # A contact region without a core (a small or very noisy contact) becomes one core.
-    comp_region = np.zeros(n_bins, dtype=np.intp)
-    comp_region[comp] = reg_flat  # every taxel of a component lies in one region
-    has_core = np.zeros(n_reg + 1, dtype=bool)
-    has_core[comp_region[ok]] = True
-    if np.count_nonzero(has_core) < n_reg:  # has_core[0] stays False
-        reg_size = np.bincount(reg_flat[cf], minlength=n_reg + 1)
-        orphan = ~has_core & (reg_size >= min_core)
-        orphan[0] = False
-        if orphan.any():
-            take = cf & orphan[reg_flat]
-            comp = np.where(take, n_bins + reg_flat, comp)
-            n_bins += n_reg + 1
-            counts, sx, sy, sz = _k.comp_sums(comp, n_bins, ft)
-            ok = (counts >= min_core) & (sz >= min_core_fraction * (sz.sum() - sz[0]))
-            ok[0] = False
-            comp_region = np.zeros(n_bins, dtype=np.intp)
-            comp_region[comp] = reg_flat
-    cores = ok.nonzero()[0]
-    if cores.size == 0:  # only tiny regions: one surface of all contact taxels
-        comp = cf.astype(np.intp)
-        n_bins = 2
-        counts, sx, sy, sz = _k.comp_sums(comp, n_bins, ft)
-        cores = np.array([1])
-        comp_region = np.zeros(n_bins, dtype=np.intp)
-        comp_region[comp] = reg_flat
-
-    # Merge cores with nearly equal normals within one contact region (strongest
-    # first, greedy, tiny arrays); separate contact regions stay separate surfaces.
-    cx, cy, cz = sx.tolist(), sy.tolist(), sz.tolist()
-    cnt = counts.tolist()
-    regs = comp_region.tolist()
-    order = sorted(cores.tolist(), key=lambda c: -cz[c])  # stable, decreasing force
-    # Touching test only needed when two cores share a contact region (computed once).
-    # Touching test only needed when two cores share a contact region, and computed on
-    # the first pair that passes the angle test (two faces of an edge never do).
-    need_reach = touching_only and len(set(regs[c] for c in order)) < len(order)
-    reach = None  # reach[a][b] for cores a, b in ``order`` positions (nested lists)
-    members: list[list[int]] = []  # positions in ``order`` of each leader's cores
-    leaders: list[tuple[float, float, float, int]] = []
-    group = [-1] * n_bins
-    acc: list[list[float]] = []  # summed (fx, fy, fn), taxel count
-    s2 = sigma_t * sigma_t
-    for pos, c in enumerate(order):
-        xc, yc, zc = cx[c], cy[c], cz[c]
-        norm = math.sqrt(xc * xc + yc * yc + zc * zc)
-        ncx, ncy, ncz = xc / norm, yc / norm, zc / norm
-        # Standard error [rad] of a core's mean direction: sigma_t sqrt(n) / sum(fn).
-        var_c = (s2 * cnt[c] / (zc * zc)) if sigma_t > 0 else 0.0
-        best, best_angle = -1, math.inf
-        rc = regs[c]
-        for j, (lx, ly, lz, lr) in enumerate(leaders):
-            if lr != rc:
-                continue
-            ang = math.acos(max(-1.0, min(1.0, lx * ncx + ly * ncy + lz * ncz)))
-            a_ = acc[j]
-            var_l = s2 * a_[3] / (a_[2] * a_[2]) if sigma_t > 0 else 0.0
-            if not (ang < merge_angle + 3.0 * math.sqrt(var_c + var_l) and ang < best_angle):
-                continue
-            if need_reach:
-                if reach is None:
-                    reach = _reach(comp, cores, order, tb)
-                rp = reach[pos]
-                if not any(rp[m] for m in members[j]):
-                    continue
-            best, best_angle = j, ang
-        if best < 0:
-            best = len(leaders)
-            leaders.append((ncx, ncy, ncz, rc))
-            acc.append([0.0, 0.0, 0.0, 0.0])
-            members.append([])
-        members[best].append(pos)
-        group[c] = best
-        a = acc[best]
-        a[0] += xc
-        a[1] += yc
-        a[2] += zc
-        a[3] += cnt[c]
-    n_surf = len(leaders)
-    # Surface normals from their cores, in the frame convention (fx, fy, fn)/|F|; the
-    # contact normal is (-nx, -ny, nz).
-    nrm = [math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]) for a in acc]
-    nf = np.array([(a[0] / n, a[1] / n, a[2] / n) for a, n in zip(acc, nrm)])
-    lab = np.array(group, dtype=np.intp)[comp]  # -1 off-contact and for non-core taxels
-    core = lab >= 0
-
-    # Non-core contact taxels join the surface of their contact region whose normal is
-    # closest to their direction; regions without a core (isolated spikes, fewer than
-    # ``min_core`` taxels) are noise and get no label.
-    loose = cf & ~core
-    li = loose.nonzero()[0]
-    if li.size:
-        score = nf @ ut.take(li, axis=1)  # (n_surf, m) cosines
-        if n_reg == 1:  # every surface and loose taxel in the one contact region
-            lab[li] = score.argmax(axis=0) if n_surf > 1 else 0
-        else:
-            surf_region = np.array([ld[3] for ld in leaders])
-            score = np.where(surf_region[:, None] == reg_flat[li], score, -3.0)
-            best = score.argmax(axis=0)
-            lab[li] = np.where(score.max(axis=0) > -3.0, best, -1)
+    # Cores, direction cores, orphan regions, the greedy merge of cores into surfaces
+    # and the assignment of the other contact taxels (compiled).
+    lab, core, nf = _k.group_cores(
+        comp, n_comp, cf, ut, ft, mag, reg_flat, n_reg, sigma_t, edge_angle, merge_angle,
+        min_core, min_core_fraction, extra_cores, touching_only, tb.pair_i, tb.pair_j,
+    )  # fmt: skip
+    n_surf = nf.shape[0]
     u = ut.T  # (N, 3) view: unit frame forces per taxel
     if n_surf > 2 and dissolve_mixed:
         lab, nf, n_surf, mixed = _dissolve_mixed(lab, nf, u, rows, cols)
@@ -561,179 +448,22 @@ class _Tables:
     cols: int
     pair_i: np.ndarray  # (P,) first taxel of each 4-neighbour pair (as ``Grid.pair_i``)
     pair_j: np.ndarray  # (P,) second taxel
-    pair_i3: np.ndarray  # (3, P) flat indices of pair_i in a (3, N) array
-    pair_j3: np.ndarray  # (3, P) the same for pair_j
     nbr4t: np.ndarray  # (4, N) 4-neighbours up, down, left, right; -1 off the pad
-    label_shape: tuple[int, int]  # labelling image: doubled grid, blank row, plain grid
-    label_pos: np.ndarray  # (N + P + N,) pixels of the nodes, links, region taxels
-    read_pos: np.ndarray  # (2 N,) pixels of the nodes, then of the region taxels
 
 
 @lru_cache(maxsize=16)
 def _tables(rows: int, cols: int) -> _Tables:
     g = grid(rows, cols, 1.0)  # pitch-independent index tables
-    n = rows * cols
-    off3 = (n * np.arange(3))[:, None]
-    width = 2 * cols - 1
-    height = 2 * rows - 1
-    r, c = np.divmod(np.arange(n), cols)
-    reg_pos = (height + 1 + r) * width + c  # plain grid below a blank row
     out = _Tables(
         rows=rows,
         cols=cols,
-        pair_i=g.pair_i,
-        pair_j=g.pair_j,
-        pair_i3=g.pair_i + off3,
-        pair_j3=g.pair_j + off3,
+        pair_i=np.ascontiguousarray(g.pair_i),
+        pair_j=np.ascontiguousarray(g.pair_j),
         nbr4t=np.ascontiguousarray(g.nbr4.T),
-        label_shape=(height + 1 + rows, width),
-        label_pos=np.concatenate((g.node_pos, g.link_pos, reg_pos)),
-        read_pos=np.concatenate((g.node_pos, reg_pos)),
     )
-    for a in (out.pair_i3, out.pair_j3, out.nbr4t, out.label_pos, out.read_pos):
+    for a in (out.pair_i, out.pair_j, out.nbr4t):
         a.setflags(write=False)
     return out
-
-
-def _comp_sums(comp: np.ndarray, n_bins: int, ft: np.ndarray):
-    """Taxel counts and summed ``fx, fy, fn`` per component (``ft`` the (3, N) rows)."""
-    return (
-        np.bincount(comp, minlength=n_bins),
-        np.bincount(comp, weights=ft[0], minlength=n_bins),
-        np.bincount(comp, weights=ft[1], minlength=n_bins),
-        np.bincount(comp, weights=ft[2], minlength=n_bins),
-    )
-
-
-def _label_graphs(g, nodes: np.ndarray, linked: np.ndarray, region: np.ndarray):
-    """Connected components of the linked graph and of the contact regions.
-
-    ``nodes`` (N,) bool taxels of the linked graph, ``linked`` (P,) bool its links
-    between the 4-neighbour pairs of ``g`` (a :class:`._grid.Grid` or the cached
-    tables of the pad shape); ``region`` (N,) bool taxels whose 4-connected components
-    are the contact regions. Returns ``(comp, n_comp, reg, n_reg)``: per-taxel labels
-    ``1..n`` (0 outside) and counts, numbered in raster order exactly as
-    :func:`scipy.ndimage.label` numbers each graph on its own.
-
-    One labelling pass does both (a label call costs ~15 us whatever its size): the
-    linked graph on a doubled grid (taxels at even pixels, links between them at odd
-    pixels) and the regions on the plain grid below it, after a blank row. Components
-    are numbered in raster order, so the upper ones keep their own numbering and the
-    lower ones follow.
-    """
-    tb = g if isinstance(g, _Tables) else _tables(g.rows, g.cols)
-    img = np.zeros(tb.label_shape, dtype=bool)
-    img.ravel()[tb.label_pos] = np.concatenate((nodes, linked, region))
-    lab_img, n_all = ndimage.label(img, _CROSS)
-    both = lab_img.ravel().take(tb.read_pos)
-    n = nodes.size
-    comp = both[:n]
-    n_comp = int(comp.max())  # every component of the linked graph holds a taxel
-    reg = both[n:]
-    return comp, n_comp, np.maximum(reg - n_comp, 0), int(n_all) - n_comp
-
-
-def _direction_cores(
-    comp, n_bins, ok, sx, sy, sz, ut, ff, fn, cf, mag, reg_flat, sigma_t, edge_angle,
-    min_core, min_core_fraction,
-):  # fmt: skip
-    """Cores from direction clusters of taxels outside every linked core.
-
-    A narrow contact (an edge strip two or three taxels wide, running diagonally over
-    the grid) holds the taxels of each flat as isolated pairs along a staircase: they
-    share one direction but are not 4-connected, so no linked core forms and only the
-    rounded edge's (vertical) taxels make cores. Here the contact taxels outside
-    every core whose direction differs from all core normals by more than
-    ``edge_angle`` plus three direction-noise levels (``sigma_t / |F|``) are
-    clustered greedily in direction (seed: the strongest; members: the same contact
-    region, within ``edge_angle`` plus two noise levels of the cluster mean, one
-    refinement); a cluster with ``min_core`` taxels and ``min_core_fraction`` of the
-    normal force becomes a core.
-
-    ``ok`` marks the components that are cores, ``ut`` holds the (3, N) unit forces
-    and ``ff`` the (N, 3) forces. Returns ``(comp, n_bins)`` with the new cores, or
-    None when there is none.
-    """
-    free = cf & ~ok[comp]
-    if np.count_nonzero(free) < min_core:
-        return None
-    idx = free.nonzero()[0]
-    noise = sigma_t / np.maximum(mag[idx], 1e-300) if sigma_t > 0 else np.zeros(idx.size)
-    ui = ut.take(idx, axis=1).T  # (m, 3)
-    cores = ok.nonzero()[0]
-    if cores.size:
-        # Unit directions of the cores (a few; plain floats), one row each.
-        dirs = []
-        for x, y, z in zip(*np.array((sx, sy, sz)).take(cores, axis=1).tolist()):
-            n = math.sqrt(x * x + y * y + z * z)
-            dirs.append((x / n, y / n, z / n))
-        best_cos = (np.array(dirs) @ ui.T).max(axis=0)
-        cand = best_cos < np.cos(np.minimum(edge_angle + 3.0 * noise, np.pi))
-    else:
-        cand = np.ones(idx.size, dtype=bool)
-    fn_idx = fn[idx]
-    limit = min_core_fraction * float(np.add.reduce(sz[1:]))
-    if float(fn_idx @ cand) < limit:  # not enough force outside the cores' directions
-        return None
-    new_cores = []
-    comp = comp.copy()
-    reg_idx = reg_flat.take(idx)
-    tol = np.cos(np.minimum(edge_angle + 2.0 * noise, np.pi / 2))
-    for _ in range(4):
-        if np.count_nonzero(cand) < min_core:
-            break
-        seed = int(np.argmax(np.where(cand, fn_idx, -np.inf)))
-        d = ui[seed]
-        same_reg = cand & (reg_idx == reg_idx[seed])
-        for _refine in range(2):
-            mem = same_reg & (ui @ d > tol)
-            if not mem.any():
-                break
-            v = ff.take(idx[mem], axis=0).sum(axis=0)
-            d = v / max(float(np.sqrt(v @ v)), 1e-300)
-        cand[seed] = False
-        if np.count_nonzero(mem) < min_core or float(fn_idx[mem].sum()) < limit:
-            continue
-        cand &= ~mem
-        comp[idx[mem]] = n_bins + len(new_cores)
-        new_cores.append(n_bins + len(new_cores))
-    if not new_cores:
-        return None
-    return comp, n_bins + len(new_cores)
-
-
-def _reach(comp: np.ndarray, cores: np.ndarray, order: list[int], tb) -> list[list[bool]]:
-    """``reach[a][b]`` for the cores ``order[a]``, ``order[b]``: they touch (4-neighbours)
-    directly or through one non-core component (``comp`` flat, 0 off-contact)."""
-    a_, b_ = comp[tb.pair_i], comp[tb.pair_j]
-    m = (a_ != b_) & (np.minimum(a_, b_) > 0)
-    nbr: dict[int, set[int]] = {}
-    for a, b in set(zip(a_[m].tolist(), b_[m].tolist())):  # the few touching pairs
-        nbr.setdefault(a, set()).add(b)
-        nbr.setdefault(b, set()).add(a)
-    core_set = set(cores.tolist())
-    out = []
-    for c in order:
-        direct = nbr.get(c, set())
-        r = set(direct)
-        for x in direct:
-            if x not in core_set:
-                r |= nbr[x]
-        out.append([d in r for d in order])
-    return out
-
-
-@lru_cache(maxsize=32)
-def _pair_onehot(k: int) -> np.ndarray:
-    """``((k + 1)^2, 2 (k + 1))``: row ``a (k + 1) + b`` holds ones in columns ``a`` and
-    ``k + 1 + b`` (two one-hot label encodings side by side, label + 1 in ``0..k``)."""
-    n = k + 1
-    m = np.zeros((n * n, 2 * n))
-    idx = np.arange(n * n)
-    m[idx, idx // n] = 1.0
-    m[idx, n + idx % n] = 1.0
-    m.setflags(write=False)
-    return m
 
 
 def _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed=None):
@@ -755,19 +485,6 @@ def _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed=None):
     if mixed is None:
         mixed = _NO_NAN[lab.size]
     return _k.refine_normals(lab, core, ft, nf, _tables(rows, cols).nbr4t, shear_sigmas, mixed)
-
-
-def _adjacency(ll: np.ndarray, k: int, diagonal: bool) -> np.ndarray:
-    """Counts of neighbour pairs between labels (symmetric ``k x k``)."""
-    pairs = [(ll[:, :-1], ll[:, 1:]), (ll[:-1], ll[1:])]
-    if diagonal:
-        pairs += [(ll[:-1, :-1], ll[1:, 1:]), (ll[:-1, 1:], ll[1:, :-1])]
-    codes = []
-    for a_, b_ in pairs:
-        m = (a_ != b_) & (a_ >= 0) & (b_ >= 0)
-        codes.append(a_[m] * k + b_[m])
-    adj = np.bincount(np.concatenate(codes), minlength=k * k).reshape(k, k).astype(float)
-    return adj + adj.T
 
 
 def _dissolve_mixed(lab, nf, u, rows, cols):
