@@ -12,8 +12,8 @@ and writes three files to ``--out``:
 
 Usage::
 
-    python benchmarks/report.py                 # full run (~10 min on 2 cores)
-    python benchmarks/report.py --quick         # fewer repeats and frames (~3 min)
+    python benchmarks/report.py                 # full run (~3 min on 2 cores)
+    python benchmarks/report.py --quick         # fewer repeats and frames (~1 min)
     python benchmarks/report.py --only eval_pose bench --out /tmp/report
 
 Figures are medians over repeats after warm-up (``bench``) or over the held-out frames

@@ -214,3 +214,48 @@ def test_refined_normals_match_per_surface_loop(seed):
         g = ft[:2, keep].sum(axis=1) / ft[2, keep].sum()
         want = np.array([g[0], g[1], 1.0]) / np.sqrt(g @ g + 1.0)
         np.testing.assert_allclose(got[j], want, rtol=0, atol=1e-12)
+
+
+def test_strided_and_fortran_frames_give_the_contiguous_results():
+    # A slice of a larger array, a Fortran-ordered copy and a frame of a (rows, cols,
+    # 3, T) log are read like the contiguous frame (the compiled passes need C order).
+    frame = simulate("fingertip_16x16", "hex_key", normal_force=3.0, sensor="default", seed=5,
+                     surface="long_arm_edge", angle=0.4)  # fmt: skip
+    f = np.nan_to_num(frame.forces)
+    ref = perceive(f, 1e-3)
+    big = np.zeros((32, 32, 3))
+    big[::2, ::2] = f
+    log = np.stack([f, 2 * f], axis=-1)
+    for g in (big[::2, ::2], np.asfortranarray(f), log[..., 0]):
+        assert not g.flags.c_contiguous
+        per = perceive(g, 1e-3)
+        np.testing.assert_array_equal(per.segmentation.labels, ref.segmentation.labels)
+        np.testing.assert_array_equal(per.segmentation.normals, ref.segmentation.normals)
+        assert per.contact.orientation == ref.contact.orientation
+        assert len(per.edges.lines) == len(ref.edges.lines)
+        for a, b in zip(per.edges.lines, ref.edges.lines):
+            assert a.angle == b.angle
+
+
+def test_empty_pads_and_hand_edited_labels_are_clear_errors():
+    import dataclasses
+
+    from tactile_grasp.exceptions import InputError, ShapeError
+    from tactile_grasp.perception import summarize_all
+
+    for shape in ((0, 5, 3), (5, 0, 3)):
+        with pytest.raises(ShapeError, match="rows, cols >= 1"):
+            segment_surfaces(np.zeros(shape), 1e-3)
+    with pytest.raises(InputError, match="min_core"):
+        segment_surfaces(np.zeros((4, 4, 3)), 1e-3, min_core=10**20)
+    frame = simulate("fingertip_16x16", "hex_key", normal_force=3.0, surface="long_arm_edge",
+                     angle=0.3)  # fmt: skip
+    seg = segment_surfaces(frame.forces, frame.pad.pitch)
+    assert seg.n_surfaces == 2
+    lab = seg.labels.copy()
+    lab[lab == 1] = 7  # a label with no surface
+    bad = dataclasses.replace(seg, labels=lab)
+    with pytest.raises(InputError, match=r"seg.labels.*\[-1, 1\]"):
+        find_edges(bad)
+    with pytest.raises(InputError, match="seg.labels"):
+        summarize_all(bad)

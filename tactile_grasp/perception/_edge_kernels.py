@@ -57,6 +57,8 @@ LINE_FIELDS = (
     "ridge_angle",
 )
 
+#: Angles within this of -pi/2 [rad] fold to +pi/2 (round-off reaches ~6e-14).
+FOLD_TOL = 1e-12
 _HALF_PI = 0.5 * math.pi
 
 
@@ -74,9 +76,10 @@ def _nmax(a, b):
 
 @njit(cache=True, error_model="numpy")
 def _fold(angle):
-    """Line angle [rad] folded to ``(-pi/2, pi/2]``."""
+    """Line angle [rad] folded to ``(-pi/2, pi/2]`` (within ``FOLD_TOL`` of ``-pi/2``
+    counts as ``pi/2``: above the round-off of the angle's arithmetic)."""
     a = (angle + _HALF_PI) % math.pi - _HALF_PI
-    if a <= -_HALF_PI + 1e-15:
+    if a <= -_HALF_PI + FOLD_TOL:
         return _HALF_PI
     return a
 

@@ -25,6 +25,8 @@ from numba import njit
 
 __all__ = ["summary_pass"]
 
+#: Angles within this of -pi/2 [rad] fold to +pi/2.
+FOLD_TOL = 1e-12
 _HALF_PI = 0.5 * math.pi
 
 
@@ -36,8 +38,9 @@ def _pmax(a, b):
 
 @njit(cache=True, error_model="numpy")
 def _fold(t):
-    """A line angle in ``(-pi/2, pi/2]``: ``-pi/2`` (to 1e-15) becomes ``pi/2``."""
-    return _HALF_PI if t <= -_HALF_PI + 1e-15 else t
+    """A line angle in ``(-pi/2, pi/2]``: ``-pi/2`` (to ``FOLD_TOL``, above the
+    round-off of the moments, which reaches ~6e-14) becomes ``pi/2``."""
+    return _HALF_PI if t <= -_HALF_PI + FOLD_TOL else t
 
 
 @njit(cache=True, error_model="numpy")

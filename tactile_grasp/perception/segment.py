@@ -77,8 +77,11 @@ neighbour tables are cached per pad shape (:func:`_tables`). Python keeps the
 argument checks, the result records and the final projection. Against the numpy
 formulation they replaced, labels, masks and thresholds are identical and normals
 agree to 1e-13 relative (summation order) on 501 frames of all catalogue objects
-(default and 5 % noise, ideal, with NaN taxels) and 1,111 runs with non-default
-options.
+(default and 5 % noise, ideal, with NaN taxels), 1,111 runs with non-default options
+and 3,000 random frames of 1x1 to 20x20 pads. Exact ties are the exception: on
+symmetric noise-free frames a taxel can score the same against two surfaces, or two
+surfaces carry the same force, and the last bit of the summation order decides (a
+review found 4 such frames in 5,500 random ones); neither answer is more right.
 
 The per-surface scalar map is the paper's "dimensionality reduction": the normal force
 ``p = (-fx, -fy, fn) . n`` [N] per taxel (pressure ``p / pitch**2`` [Pa]).
@@ -253,8 +256,8 @@ def _options(edge_angle, merge_angle, relative_threshold, min_core, min_core_fra
     check_range("merge_angle", merge_angle, 0.0, np.pi, unit="rad")
     check_range("relative_threshold", relative_threshold, 0.0, 1.0, unit="-")
     check_range("min_core_fraction", min_core_fraction, 0.0, 1.0, unit="-")
-    if int(min_core) != min_core or min_core < 1:
-        raise InputError("min_core", min_core, "an integer >= 1 (taxels)")
+    if int(min_core) != min_core or not 1 <= min_core <= 2**31:
+        raise InputError("min_core", min_core, "an integer in [1, 2**31] (taxels)")
     return math.cos(edge_angle), math.cos(merge_angle)
 
 
@@ -263,8 +266,10 @@ def _forces(forces) -> np.ndarray:
         f = forces
     else:
         f = as_array("forces", forces, allow_nan=True, finite=False)
-    if f.ndim != 3 or f.shape[2] != 3:
-        raise ShapeError("forces", f.shape, "(rows, cols, 3)")
+    if f.ndim != 3 or f.shape[2] != 3 or f.shape[0] < 1 or f.shape[1] < 1:
+        raise ShapeError("forces", f.shape, "(rows, cols, 3) with rows, cols >= 1")
+    if not f.flags.c_contiguous:  # a strided view (a slice, a frame of a log)
+        f = np.ascontiguousarray(f)
     return f
 
 
@@ -567,6 +572,21 @@ def _merge_small(lab, nf, fn, rows, cols, fraction):
     its normal (compiled: :func:`._segment_kernels.merge_small`)."""
     new, keep = _k.merge_small(lab, fn, rows, cols, nf.shape[0], fraction)
     return new, nf[keep], int(keep.size)
+
+
+def _checked(seg: Segmentation) -> tuple[np.ndarray, np.ndarray]:
+    """``(labels, forces)`` of ``seg`` for the compiled passes of its consumers
+    (summaries, edges): C-contiguous, labels in ``[-1, n_surfaces - 1]`` (a
+    Segmentation built or edited by hand is checked, not trusted)."""
+    lab, f = seg.labels, seg.forces
+    if lab.size and (int(lab.max()) >= seg.n_surfaces or int(lab.min()) < -1):
+        raise InputError(
+            "seg.labels", f"[{int(lab.min())}, {int(lab.max())}]",
+            f"labels in [-1, {seg.n_surfaces - 1}] (one per surface, -1 off-contact)",
+        )  # fmt: skip
+    if f.shape != (*lab.shape, 3):
+        raise ShapeError("seg.forces", f.shape, f"{(*lab.shape, 3)} (the labels' shape, 3)")
+    return np.ascontiguousarray(lab), np.ascontiguousarray(f, dtype=np.float64)
 
 
 def _valid(nan, rows: int, cols: int) -> np.ndarray:
