@@ -259,3 +259,26 @@ def test_empty_pads_and_hand_edited_labels_are_clear_errors():
         find_edges(bad)
     with pytest.raises(InputError, match="seg.labels"):
         summarize_all(bad)
+
+
+def test_int_options_and_nan_free_frames_reuse_the_compiled_kernels():
+    # An int where a float is expected, or a read-only all-False mask, is another numba
+    # type: the kernels would compile again (seconds, in the middle of a control loop).
+    frame = simulate("fingertip_16x16", "hex_key", normal_force=3.0, sensor="default", seed=2,
+                     surface="long_arm_edge", angle=0.3)  # fmt: skip
+    f = np.array(frame.forces)
+    segment_surfaces(f, 1e-3)
+    clean = np.nan_to_num(f)
+    segment_surfaces(clean, 1e-3)
+    kernels = (kern.front, kern.group_cores, kern.refine_normals, kern.merge_small)
+    before = [len(k.signatures) for k in kernels]
+    opts = dict(relative_threshold=0, noise_sigmas=3, shear_sigmas=0, min_core=3.0,
+                small_surface_fraction=0, valley_ratio=0, edge_angle=np.float32(0.2),
+                touching_only=np.bool_(True))  # fmt: skip
+    segment_surfaces(f, 1e-3, **opts)
+    segment_surfaces(clean, 1e-3, **opts)
+    assert [len(k.signatures) for k in kernels] == before
+    with pytest.raises(Exception, match="shear_sigmas"):
+        segment_surfaces(f, 1e-3, shear_sigmas="three")
+    with pytest.raises(Exception, match="noise_sigmas"):
+        segment_surfaces(f, 1e-3, noise_sigmas=-1.0)

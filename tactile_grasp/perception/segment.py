@@ -230,11 +230,13 @@ _PAD = np.array([1.0, 1.0, -1.0])
 
 
 class _NoNan(dict):
-    """``(N,)`` all-False read-only masks by taxel count (a frame without NaN)."""
+    """``(N,)`` all-False masks by taxel count (a frame without NaN, no dissolved
+    taxels). Shared and never written; left writable so that the kernels see the same
+    array type as a frame's own NaN mask (a read-only array is another numba type and
+    would compile every kernel a second time)."""
 
     def __missing__(self, n):
         m = np.zeros(n, dtype=bool)
-        m.setflags(write=False)
         self[n] = m
         return m
 
@@ -251,14 +253,33 @@ def _new(cls, **fields):
 
 
 @lru_cache(maxsize=64)
-def _options(edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction):
-    check_range("edge_angle", edge_angle, 0.0, np.pi / 2, inclusive=False, unit="rad")
-    check_range("merge_angle", merge_angle, 0.0, np.pi, unit="rad")
-    check_range("relative_threshold", relative_threshold, 0.0, 1.0, unit="-")
-    check_range("min_core_fraction", min_core_fraction, 0.0, 1.0, unit="-")
+def _options(
+    edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction, noise_sigmas,
+    shear_sigmas, small_surface_fraction, valley_ratio, dissolve_mixed, touching_only,
+    extra_cores,
+):  # fmt: skip
+    """The options checked and normalised to the kernels' types (floats, int, bools):
+    an int where a float is expected would otherwise compile the kernels again, seconds
+    in the middle of a control loop. Cached on the raw values."""
+    out = (
+        check_range("edge_angle", edge_angle, 0.0, np.pi / 2, inclusive=False, unit="rad"),
+        check_range("merge_angle", merge_angle, 0.0, np.pi, unit="rad"),
+        check_range("relative_threshold", relative_threshold, 0.0, 1.0, unit="-"),
+        min_core,
+        check_range("min_core_fraction", min_core_fraction, 0.0, 1.0, unit="-"),
+        check_nonnegative("noise_sigmas", noise_sigmas, "-"),
+        check_nonnegative("shear_sigmas", shear_sigmas, "-"),
+        check_nonnegative("small_surface_fraction", small_surface_fraction, "-"),
+        check_range("valley_ratio", valley_ratio, 0.0, 1.0, unit="-"),
+        bool(dissolve_mixed),
+        bool(touching_only),
+        bool(extra_cores),
+    )
     if int(min_core) != min_core or not 1 <= min_core <= 2**31:
         raise InputError("min_core", min_core, "an integer in [1, 2**31] (taxels)")
-    return math.cos(edge_angle), math.cos(merge_angle)
+    if out[8] >= 1.0:
+        raise InputError("valley_ratio", valley_ratio, "a fraction in [0, 1) (0: off)")
+    return (*out[:3], int(min_core), *out[4:])
 
 
 def _forces(forces) -> np.ndarray:
@@ -337,11 +358,15 @@ def segment_surfaces(
     f = _forces(forces)
     if not (type(pitch) is float and 0.0 < pitch < math.inf):  # fast path: a float
         pitch = check_positive("pitch", pitch, "m")
-    _options(edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction)
-    if not (type(valley_ratio) is float and 0.0 <= valley_ratio < 1.0):  # fast path: float
-        check_range("valley_ratio", valley_ratio, 0.0, 1.0, unit="-")
-        if valley_ratio >= 1.0:
-            raise InputError("valley_ratio", valley_ratio, "a fraction in [0, 1) (0: off)")
+    (
+        edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction,
+        noise_sigmas, shear_sigmas, small_surface_fraction, valley_ratio, dissolve_mixed,
+        touching_only, extra_cores,
+    ) = _options(
+        edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction,
+        noise_sigmas, shear_sigmas, small_surface_fraction, valley_ratio, dissolve_mixed,
+        touching_only, extra_cores,
+    )  # fmt: skip
     rows, cols, _ = f.shape
     n_tax = rows * cols
     ft = f.reshape(n_tax, 3).T.copy()  # (3, N) contiguous rows fx, fy, fn
