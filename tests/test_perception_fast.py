@@ -282,3 +282,15 @@ def test_int_options_and_nan_free_frames_reuse_the_compiled_kernels():
         segment_surfaces(f, 1e-3, shear_sigmas="three")
     with pytest.raises(Exception, match="noise_sigmas"):
         segment_surfaces(f, 1e-3, noise_sigmas=-1.0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_quickselect_median_matches_partition(seed):
+    # The threshold's median and MAD: the element of rank n // 2, as np.partition.
+    rng = np.random.default_rng(400 + seed)
+    for n in (1, 2, 3, 7, 256, 257):
+        x = rng.normal(size=n)
+        if seed % 2:
+            x = np.round(x, 1)  # many duplicates
+        for rank in {0, n // 2, n - 1}:
+            assert kern._select(x, rank) == np.partition(x, rank)[rank]

@@ -18,6 +18,7 @@ from numba import njit
 
 @njit(cache=True, error_model="numpy")
 def _find(parent, i):
+    """Root of ``i`` in the union-find forest ``parent`` (with path halving)."""
     while parent[i] != i:
         parent[i] = parent[parent[i]]
         i = parent[i]
