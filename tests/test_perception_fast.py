@@ -254,11 +254,18 @@ def test_empty_pads_and_hand_edited_labels_are_clear_errors():
     assert seg.n_surfaces == 2
     lab = seg.labels.copy()
     lab[lab == 1] = 7  # a label with no surface
-    bad = dataclasses.replace(seg, labels=lab)
-    with pytest.raises(InputError, match=r"seg.labels.*\[-1, 1\]"):
-        find_edges(bad)
-    with pytest.raises(InputError, match="seg.labels"):
-        summarize_all(bad)
+    with pytest.raises(InputError, match=r"labels.*\[-1, 1\]"):
+        dataclasses.replace(seg, labels=lab)
+    with pytest.raises(ShapeError, match="normals"):
+        dataclasses.replace(seg, normals=seg.normals[:1])
+    # An edited Segmentation whose arrays are strided views is put in C order, so
+    # its summaries and edges are those of the original.
+    big = np.zeros((32, 32, 3))
+    big[::2, ::2] = seg.forces
+    view = dataclasses.replace(seg, forces=big[::2, ::2])
+    assert view.forces.flags.c_contiguous
+    assert summarize_all(view)[1].orientation == summarize_all(seg)[1].orientation
+    assert find_edges(view).lines[0].angle == find_edges(seg).lines[0].angle
 
 
 def test_int_options_and_nan_free_frames_reuse_the_compiled_kernels():

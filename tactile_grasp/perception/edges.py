@@ -52,7 +52,7 @@ import numpy as np
 
 from . import _edge_kernels as _k
 from ._grid import grid
-from .segment import Segmentation, _checked, _new
+from .segment import Segmentation, _new
 
 __all__ = ["SurfaceEdge", "ContactBoundary", "Edges", "find_edges"]
 
@@ -177,13 +177,13 @@ def find_edges(seg: Segmentation) -> Edges:
     Returns:
         :class:`Edges`; positions in pad-frame metres, angles in radians.
     """
-    (labels, forces), level = _checked(seg), seg.threshold
+    labels, forces, level = seg.labels, seg.forces, seg.threshold
     xy, pairs, rldu, all_valid = _tables(*labels.shape, seg.pitch)
-    valid = all_valid if seg.valid_mask is None else np.ascontiguousarray(seg.valid_mask)
-    contact = np.ascontiguousarray(seg.contact_mask)
+    valid = all_valid if seg.valid_mask is None else seg.valid_mask
+    contact = seg.contact_mask
     if seg.n_surfaces > 1:
         values, crossings, truncated, points, angle, surface = _k.frame_edges(
-            forces, labels, np.ascontiguousarray(seg.normals), contact, valid, xy, pairs,
+            forces, labels, seg.normals, contact, valid, xy, pairs,
             rldu, seg.n_surfaces, seg.pitch, level,
         )  # fmt: skip
         lines = _lines(values, crossings)

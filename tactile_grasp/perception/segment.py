@@ -202,6 +202,37 @@ class Segmentation:
     threshold: float = 0.0
     pitch: float = 1.0
 
+    def __post_init__(self) -> None:
+        # A Segmentation built or edited by hand (``dataclasses.replace``) is checked
+        # and its arrays put in C order, as the compiled passes of its consumers
+        # (summaries, edges) need; segment_surfaces builds its own without __init__.
+        set_ = object.__setattr__
+        lab = np.ascontiguousarray(self.labels)
+        if lab.ndim != 2:
+            raise ShapeError("labels", lab.shape, "(rows, cols)")
+        k = len(self.surfaces)
+        if lab.size and (int(lab.max()) >= k or int(lab.min()) < -1):
+            raise InputError(
+                "labels", f"[{int(lab.min())}, {int(lab.max())}]",
+                f"labels in [-1, {k - 1}] (one per surface, -1 off-contact)",
+            )  # fmt: skip
+        set_(self, "labels", lab)
+        for name, shape in (
+            ("forces", (*lab.shape, 3)),
+            ("normals", (k, 3)),
+            ("contact_mask", lab.shape),
+            ("valid_mask", lab.shape),
+            ("normal_force", lab.shape),
+            ("core", lab.shape),
+        ):
+            a = getattr(self, name)
+            if a is None and name == "valid_mask":  # optional: every taxel valid
+                continue
+            a = np.ascontiguousarray(a)
+            if a.shape != shape:
+                raise ShapeError(name, a.shape, str(shape))
+            set_(self, name, a)
+
     @property
     def n_surfaces(self) -> int:
         return len(self.surfaces)
@@ -597,21 +628,6 @@ def _merge_small(lab, nf, fn, rows, cols, fraction):
     its normal (compiled: :func:`._segment_kernels.merge_small`)."""
     new, keep = _k.merge_small(lab, fn, rows, cols, nf.shape[0], fraction)
     return new, nf[keep], int(keep.size)
-
-
-def _checked(seg: Segmentation) -> tuple[np.ndarray, np.ndarray]:
-    """``(labels, forces)`` of ``seg`` for the compiled passes of its consumers
-    (summaries, edges): C-contiguous, labels in ``[-1, n_surfaces - 1]`` (a
-    Segmentation built or edited by hand is checked, not trusted)."""
-    lab, f = seg.labels, seg.forces
-    if lab.size and (int(lab.max()) >= seg.n_surfaces or int(lab.min()) < -1):
-        raise InputError(
-            "seg.labels", f"[{int(lab.min())}, {int(lab.max())}]",
-            f"labels in [-1, {seg.n_surfaces - 1}] (one per surface, -1 off-contact)",
-        )  # fmt: skip
-    if f.shape != (*lab.shape, 3):
-        raise ShapeError("seg.forces", f.shape, f"{(*lab.shape, 3)} (the labels' shape, 3)")
-    return np.ascontiguousarray(lab), np.ascontiguousarray(f, dtype=np.float64)
 
 
 def _valid(nan, rows: int, cols: int) -> np.ndarray:

@@ -39,7 +39,7 @@ import numpy as np
 
 from ._grid import grid
 from ._summary_kernels import summary_pass
-from .segment import Segmentation, _checked, _new
+from .segment import Segmentation, _new
 
 __all__ = [
     "ContactSummary",
@@ -98,15 +98,9 @@ def _summaries(seg: Segmentation) -> list[ContactSummary]:
     """
     k = seg.n_surfaces
     rows, cols = seg.labels.shape
-    labels, forces = _checked(seg)
     xy = grid(rows, cols, seg.pitch).xy
     geo, vec, scalars = summary_pass(
-        labels,
-        np.ascontiguousarray(seg.normal_force),
-        forces,
-        np.ascontiguousarray(seg.normals),
-        xy,
-        seg.pitch,
+        seg.labels, seg.normal_force, seg.forces, seg.normals, xy, seg.pitch
     )
     return [
         _new(
