@@ -84,48 +84,93 @@ def _bench(name: str) -> tuple[str, ...]:
     return ("results", name, "value")
 
 
-#: The issues' targets (issue number, figure, bound).
-TARGETS: tuple[Target, ...] = (
-    Target("perception of one frame, all of issue 5", 5, "bench",
-           _bench("perception.perceive_edge_all"), "<=", 200.0, "us"),
-    Target("perception time per frame (eval)", 5, "eval_perception", ("us_per_frame",),
-           "<=", 200.0, "us"),
-    Target("segmentation mIoU, multi-face contacts", 5, "eval_perception",
-           ("segmentation_miou",), ">=", 0.9, "-"),
-    Target("surface normal error, median", 5, "eval_perception",
-           ("normal_err_deg", "median"), "<=", 2.0, "deg"),
-    Target("edge line angle error, median", 5, "eval_perception",
-           ("edge_angle_err_deg", "median"), "<=", 1.0, "deg"),
-    Target("contact axis error, median", 5, "eval_perception",
-           ("orientation_err_deg", "median"), "<=", 0.5, "deg"),
-    Target("detector mAP@0.5", 6, "eval_detector", ("map50",), ">=", 0.97, "-"),
-    Target("detector precision", 6, "eval_detector", ("precision",), ">=", 0.97, "-"),
-    Target("detector recall", 6, "eval_detector", ("recall",), ">=", 0.97, "-"),
-    Target("hex/Torx confusion", 6, "eval_detector", ("hex_star_confusion",), "<=",
-           0.02, "-"),
-    Target("detector batch-1 with NMS", 6, "bench", _bench("detector.detect_b1"), ">=",
-           2000.0, "frames/s"),
-    Target("pose angle error, median (pooled)", 7, "eval_pose",
-           ("angle_err_deg", "median"), "<=", 0.3, "deg"),
-    Target("pose angle error, p95 (pooled)", 7, "eval_pose", ("angle_err_deg", "p95"),
-           "<=", 1.0, "deg"),
-    Target("COG offset error, median (pooled)", 7, "eval_pose", ("cog_err_mm", "median"),
-           "<=", 0.5, "mm"),
-    Target("COG offset error, p95 (pooled)", 7, "eval_pose", ("cog_err_mm", "p95"), "<=",
-           2.0, "mm"),
-    *(
-        Target(f"{obj}: {what}", 7, "eval_pose", ("per_object", obj, key, stat), "<=",
-               bound, unit)
-        for obj in ("screwdriver", "hex_key", "star_key")
-        for what, key, stat, bound, unit in (
-            ("angle error median", "angle_err_deg", "median", 0.3, "deg"),
-            ("angle error p95", "angle_err_deg", "p95", 1.0, "deg"),
-            ("COG error median", "cog_err_mm", "median", 0.5, "mm"),
-            ("COG error p95", "cog_err_mm", "p95", 2.0, "mm"),
+def _eval_targets() -> tuple[Target, ...]:
+    """The eval commands' targets, from the ``TARGETS`` each command checks itself
+    (one place for each bound)."""
+    from tactile_grasp.commands import eval_detector, eval_perception, eval_pose
+
+    per = eval_perception.TARGETS
+    det = eval_detector.TARGETS
+    pose = eval_pose.TARGETS
+    out = [
+        Target(f"perception {label}", 5, "eval_perception", path, per[key][1], per[key][0], unit)
+        for label, key, path, unit in (
+            ("time per frame", "us_per_frame", ("us_per_frame",), "us"),
+            (
+                "segmentation mIoU, multi-face contacts",
+                "segmentation_miou",
+                ("segmentation_miou",),
+                "-",
+            ),
+            (
+                "surface normal error, median",
+                "normal_err_deg_median",
+                ("normal_err_deg", "median"),
+                "deg",
+            ),
+            (
+                "edge line angle error, median",
+                "edge_angle_err_deg_median",
+                ("edge_angle_err_deg", "median"),
+                "deg",
+            ),
+            (
+                "contact axis error, median",
+                "orientation_err_deg_median",
+                ("orientation_err_deg", "median"),
+                "deg",
+            ),
         )
-    ),
-    Target("pose estimate per pad frame", 7, "bench", _bench("estimation.pad_frame"),
-           "<=", 100.0, "us"),
+    ]
+    out += [
+        Target(
+            f"detector {label}",
+            6,
+            "eval_detector",
+            (key,),
+            "<=" if key == "hex_star_confusion" else ">=",
+            float(det[key]),
+            unit,
+        )
+        for label, key, unit in (
+            ("mAP@0.5", "map50", "-"),
+            ("precision", "precision", "-"),
+            ("recall", "recall", "-"),
+            ("hex/Torx confusion", "hex_star_confusion", "-"),
+        )
+    ]
+    pose_rows = (
+        ("angle error median", ("angle_err_deg", "median"), "angle_median_deg", "deg"),
+        ("angle error p95", ("angle_err_deg", "p95"), "angle_p95_deg", "deg"),
+        ("COG error median", ("cog_err_mm", "median"), "cog_median_mm", "mm"),
+        ("COG error p95", ("cog_err_mm", "p95"), "cog_p95_mm", "mm"),
+    )
+    out += [
+        Target(f"pose {label} (pooled)", 7, "eval_pose", path, "<=", pose[key], unit)
+        for label, path, key, unit in pose_rows
+    ]
+    out += [
+        Target(f"{obj}: {label}", 7, "eval_pose", ("per_object", obj, *path), "<=", pose[key], unit)
+        for obj in ("screwdriver", "hex_key", "star_key")
+        for label, path, key, unit in pose_rows
+    ]
+    # The same bounds on the bench's timings of those paths.
+    out += [
+        Target("perception of one frame, all of issue 5", 5, "bench",
+               _bench("perception.perceive_edge_all"), "<=", per["us_per_frame"][0], "us"),
+        Target("detector batch-1 with NMS", 6, "bench", _bench("detector.detect_b1"), ">=",
+               float(det["fps"]), "frames/s"),
+        Target("pose estimate per pad frame", 7, "bench", _bench("estimation.pad_frame"),
+               "<=", pose["us_per_frame"], "us"),
+    ]  # fmt: skip
+    return tuple(out)
+
+
+#: The issues' targets: the eval commands' own (also applied to the bench's timings of
+#: those paths), then the other issues' bench targets (stated in the issues and in the
+#: bench cases' notes).
+TARGETS: tuple[Target, ...] = (
+    *_eval_targets(),
     Target("contact-force QP, warm", 3, "bench", _bench("grasp.qp_warm"), "<=", 50.0,
            "us"),
     Target("placement re-plan", 4, "bench", _bench("hand.placement_replan"), "<=", 100.0,

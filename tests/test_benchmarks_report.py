@@ -124,5 +124,20 @@ def test_every_eval_target_resolves_on_the_commands_output(report, source, argv)
     out = json.loads(proc.stdout)
     targets = [t for t in report.TARGETS if t.source == source]
     assert targets
-    for c in report.check(targets, {source: out}):
+    checks = report.check(targets, {source: out})
+    for c in checks:
         assert c.measured is not None and math.isfinite(c.measured), (c.target.label, c.reason)
+    # The report judges each figure as the command itself does (same bound, same side).
+    met = out["targets_met"]
+    if source == "eval_perception":
+        by_label = {c.target.label: c.met for c in checks}
+        assert by_label["perception time per frame"] == met["us_per_frame"]
+        assert (
+            by_label["perception segmentation mIoU, multi-face contacts"]
+            == met["segmentation_miou"]
+        )
+        assert by_label["perception surface normal error, median"] == met["normal_err_deg_median"]
+    else:
+        pooled = {c.target.path: c.met for c in checks if c.target.path[0] != "per_object"}
+        assert pooled[("angle_err_deg", "median")] == met["angle_median_deg"]
+        assert pooled[("cog_err_mm", "p95")] == met["cog_p95_mm"]

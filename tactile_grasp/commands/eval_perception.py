@@ -23,6 +23,15 @@ HELP = "accuracy of segmentation, normals, edges and contact axes on fresh simul
 #: Default seed of the held-out frames (tests use other seeds).
 DEFAULT_SEED = 20261213
 
+#: issue 5 targets at the default noise: ``(bound, "<=" or ">=")``
+TARGETS = {
+    "segmentation_miou": (0.9, ">="),
+    "normal_err_deg_median": (2.0, "<="),
+    "edge_angle_err_deg_median": (1.0, "<="),
+    "orientation_err_deg_median": (0.5, "<="),
+    "us_per_frame": (200.0, "<="),
+}
+
 
 def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the frames")
@@ -56,6 +65,16 @@ def run(args) -> CommandResult:
             return "n/a"
         return f"median {d['median']:.3f}, p95 {d['p95']:.3f} (n={d['n']})"
 
+    measured = {
+        "segmentation_miou": r["segmentation_miou"],
+        "normal_err_deg_median": r["normal_err_deg"]["median"],
+        "edge_angle_err_deg_median": r["edge_angle_err_deg"]["median"],
+        "orientation_err_deg_median": r["orientation_err_deg"]["median"],
+        "us_per_frame": r["us_per_frame"],
+    }
+    r["targets_met"] = {
+        k: (measured[k] <= v if op == "<=" else measured[k] >= v) for k, (v, op) in TARGETS.items()
+    }
     miou = r["segmentation_miou"]
     lines = [
         f"perception on {r['n_frames']} frames (seed {args.seed}, noise {args.noise:g} FS)",
@@ -69,6 +88,8 @@ def run(args) -> CommandResult:
         f"edge angle error [deg]:  {fmt(r['edge_angle_err_deg'])}",
         f"orientation error [deg]: {fmt(r['orientation_err_deg'])}",
         f"time per frame: {r['us_per_frame']:.0f} us",
+        "targets: "
+        + ", ".join(f"{k} {'ok' if ok else 'MISSED'}" for k, ok in r["targets_met"].items()),
         "per case: "
         + "; ".join(
             f"{k} mIoU {v['miou']:.2f} normal {v['normal_err_deg_median']:.2f} deg"
