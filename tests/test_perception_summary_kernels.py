@@ -25,7 +25,7 @@ from tactile_grasp.perception.evaluate import generate_frames
 
 def _fold(t):
     t = (t + math.pi / 2) % math.pi - math.pi / 2
-    return math.pi / 2 if t <= -math.pi / 2 + 1e-15 else t
+    return math.pi / 2 if t <= -math.pi / 2 + 1e-12 else t
 
 
 def _centre_line(m, w, g, theta):

@@ -20,6 +20,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .._jit import fold_line
+
 __all__ = [
     "rough_pass",
     "axis_pass",
@@ -33,14 +35,6 @@ __all__ = [
 ]
 
 _HALF_PI = 0.5 * math.pi
-
-
-@njit(cache=True, error_model="numpy")
-def _fold(angle):
-    a = (angle + _HALF_PI) % math.pi - _HALF_PI
-    if a <= -_HALF_PI + 1e-15:
-        return _HALF_PI
-    return a
 
 
 @njit(cache=True, error_model="numpy")
@@ -103,7 +97,7 @@ def rough_pass(F, x, y, rows, cols, thr, margin, elongated):
     half_ = math.hypot(0.5 * (sxx - syy), sxy)
     mean = 0.5 * (sxx + syy)
     if mean - half_ > 0.0 and (mean + half_) > elongated * (mean - half_):
-        ang = _fold(th)
+        ang = fold_line(th)
     else:
         exx = eyy = exy = 0.0
         for r in range(rows):
@@ -123,7 +117,7 @@ def rough_pass(F, x, y, rows, cols, thr, margin, elongated):
         s_ = math.sin(th)
         e1 = ca * ca * exx + 2 * ca * s_ * exy + s_ * s_ * eyy
         e2 = s_ * s_ * exx - 2 * ca * s_ * exy + ca * ca * eyy
-        ang = _fold(th if e1 <= e2 else th + _HALF_PI)
+        ang = fold_line(th if e1 <= e2 else th + _HALF_PI)
     # supported contact: a 4-neighbour above too
     any_on = False
     for r in range(rows):
@@ -199,7 +193,7 @@ def gradient_axis(w, win, valid, rows, cols):
             jyy += wt * gy * gy
             jxy += wt * gx * gy
             k += 1
-    th = _fold(0.5 * math.atan2(2.0 * jxy, jxx - jyy) + _HALF_PI)
+    th = fold_line(0.5 * math.atan2(2.0 * jxy, jxx - jyy) + _HALF_PI)
     S = np.zeros(n)
     D = jxx - jyy
     Q = D * D + 4.0 * jxy * jxy
@@ -258,7 +252,7 @@ def axis_pass(F, x, y, rows, cols, strip, valid, cx0, cy0, R, guess, grad, win0,
     lam = max(2.0 * math.hypot(0.5 * (sxx - syy), sxy), 1e-30)
     if abs(math.cos(th - ang_g)) < abs(math.sin(th - ang_g)):
         th += _HALF_PI
-    a_m = _fold(th)
+    a_m = fold_line(th)
     aniso = lam / max(sxx + syy, 1e-30)
     if grad and aniso >= aniso_max:
         grad = False

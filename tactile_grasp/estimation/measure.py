@@ -455,12 +455,6 @@ def _impute(
     return hit
 
 
-def _fold(angle: float) -> float:
-    """A line angle folded to (-π/2, π/2]."""
-    a = (angle + 0.5 * math.pi) % math.pi - 0.5 * math.pi
-    return 0.5 * math.pi if a <= -0.5 * math.pi + 1e-15 else a
-
-
 def _xi_eta(angle: float, cx: float, cy: float, g: _Grid):
     """Taxel coordinates along (ξ) and across (η) the axis line through (cx, cy) [m]."""
     ca, sa = math.cos(angle), math.sin(angle)

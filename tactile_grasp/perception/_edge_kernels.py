@@ -30,6 +30,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .._jit import fold_line
+
 __all__ = ["LINE_FIELDS", "surface_lines", "contact_boundary", "frame_edges"]
 
 #: Columns of the ``(L, 17)`` per-line output of :func:`surface_lines`: the labels
@@ -57,8 +59,6 @@ LINE_FIELDS = (
     "ridge_angle",
 )
 
-#: Angles within this of -pi/2 [rad] fold to +pi/2 (round-off reaches ~6e-14).
-FOLD_TOL = 1e-12
 _HALF_PI = 0.5 * math.pi
 
 
@@ -72,16 +72,6 @@ def _nmin(a, b):
 def _nmax(a, b):
     """``np.maximum`` of two floats (NaN if either is NaN)."""
     return a if a >= b or a != a else b
-
-
-@njit(cache=True, error_model="numpy")
-def _fold(angle):
-    """Line angle [rad] folded to ``(-pi/2, pi/2]`` (within ``FOLD_TOL`` of ``-pi/2``
-    counts as ``pi/2``: above the round-off of the angle's arithmetic)."""
-    a = (angle + _HALF_PI) % math.pi - _HALF_PI
-    if a <= -_HALF_PI + FOLD_TOL:
-        return _HALF_PI
-    return a
 
 
 @njit(cache=True, error_model="numpy")
@@ -239,7 +229,7 @@ def _fit_line(F, labels, xy, normals, a, b, pairs, cents, pitch, out, crossings)
         tilt_a = math.atan2(na0 * dx + na1 * dy + na2 * dz, na0 * wx + na1 * wy + na2 * wz)
         tilt_b = math.atan2(-(nb0 * dx + nb1 * dy + nb2 * dz), nb0 * wx + nb1 * wy + nb2 * wz)
     out[0], out[1], out[2], out[3] = cx, cy, ct, st
-    out[4] = _fold(theta)
+    out[4] = fold_line(theta)
     out[5], out[6] = ex_in, ey_in
     out[7] = hi - lo
     out[8] = math.sqrt(minor)

@@ -23,24 +23,16 @@ import math
 import numpy as np
 from numba import njit
 
+from .._jit import fold_end, fold_line
+
 __all__ = ["summary_pass"]
 
-#: Angles within this of -pi/2 [rad] fold to +pi/2.
-FOLD_TOL = 1e-12
-_HALF_PI = 0.5 * math.pi
 
 
 @njit(cache=True, error_model="numpy")
 def _pmax(a, b):
     """Python's ``max(a, b)``: ``b`` only when ``b > a`` (so a NaN ``a`` is kept)."""
     return b if b > a else a
-
-
-@njit(cache=True, error_model="numpy")
-def _fold(t):
-    """A line angle in ``(-pi/2, pi/2]``: ``-pi/2`` (to ``FOLD_TOL``, above the
-    round-off of the moments, which reaches ~6e-14) becomes ``pi/2``."""
-    return _HALF_PI if t <= -_HALF_PI + FOLD_TOL else t
 
 
 @njit(cache=True, error_model="numpy")
@@ -99,7 +91,7 @@ def _centre_line(lab, w, xy, rows, cols, j, k, theta):
         return False, 0.0
     slope = num / den
     t = math.atan(slope) if along_x else math.atan2(1.0, slope)
-    return True, _fold((t + _HALF_PI) % math.pi - _HALF_PI)
+    return True, fold_line(t)
 
 
 @njit(cache=True, error_model="numpy")
@@ -191,7 +183,7 @@ def summary_pass(labels, normal_force, forces, normals, xy, pitch):
         syy = a[5] / s - cy * cy
         h = math.hypot(0.5 * (sxx - syy), sxy)
         m = 0.5 * (sxx + syy)
-        theta[j] = _fold(0.5 * math.atan2(2.0 * sxy, sxx - syy))
+        theta[j] = fold_end(0.5 * math.atan2(2.0 * sxy, sxx - syy))
         centroid[j, 0] = cx
         centroid[j, 1] = cy
         moments[j, 0] = m + h
