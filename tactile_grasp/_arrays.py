@@ -2,7 +2,8 @@
 
 Each is a few numpy operations cheaper than its general numpy counterpart on the tiny
 arrays of the control loop (``np.cross``/``np.linalg.norm`` spend microseconds in
-dispatch), or a read-only copy for frozen result dataclasses.
+dispatch), or a read-only copy for frozen result dataclasses; and the bounded cache
+the per-shape and per-mask tables of the loop live in.
 """
 
 from __future__ import annotations
@@ -12,7 +13,26 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["frozen", "cross3", "norm3", "neighbour_sum", "grow4"]
+__all__ = ["frozen", "cross3", "norm3", "neighbour_sum", "grow4", "BoundedCache"]
+
+
+class BoundedCache(dict):
+    """A dict of built values that forgets them all once it holds more than ``limit``
+    (the per-pad, per-shape and per-dead-mask tables of the loop: a handful in use,
+    so a rare full clear costs one rebuild each)."""
+
+    def __init__(self, limit: int) -> None:
+        super().__init__()
+        self.limit = int(limit)
+
+    def fetch(self, key: Any, build: Any, *args: Any) -> Any:
+        """The value of ``key``, built by ``build(*args)`` when absent."""
+        value = self.get(key)
+        if value is None:
+            if len(self) > self.limit:
+                self.clear()
+            value = self[key] = build(*args)
+        return value
 
 
 def frozen(a: Any, dtype: Any = float) -> np.ndarray:

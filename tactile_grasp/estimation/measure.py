@@ -92,6 +92,7 @@ from typing import Any
 
 import numpy as np
 
+from .._arrays import BoundedCache
 from .._checks import as_array, check_nonnegative, check_positive, check_range
 from ..exceptions import InputError
 from . import _kernels as _k
@@ -269,17 +270,11 @@ class _Grid:
         return self.r_max + t * (self.r_min - self.r_max)
 
 
-_GRIDS: dict[tuple[int, int, float], _Grid] = {}
+_GRIDS = BoundedCache(16)  # (rows, cols, pitch) -> _Grid
 
 
 def _grid(rows: int, cols: int, pitch: float) -> _Grid:
-    key = (rows, cols, pitch)
-    g = _GRIDS.get(key)
-    if g is None:
-        if len(_GRIDS) > 16:
-            _GRIDS.clear()
-        g = _GRIDS[key] = _Grid(rows, cols, float(pitch))
-    return g
+    return _GRIDS.fetch((rows, cols, pitch), _Grid, rows, cols, float(pitch))
 
 
 def forces_of(frame: Any) -> np.ndarray:
@@ -317,20 +312,14 @@ class _DeadMask:
         self.key = self.valid.tobytes()
 
 
-_DEAD_MASKS: dict[bytes, _DeadMask] = {}
+_DEAD_MASKS = BoundedCache(64)  # NaN-row bytes -> _DeadMask
 
 
 def _dead_mask(nan_rows: np.ndarray) -> _DeadMask:
-    key = nan_rows.tobytes()
-    mk = _DEAD_MASKS.get(key)
-    if mk is None:
-        if len(_DEAD_MASKS) > 64:
-            _DEAD_MASKS.clear()
-        mk = _DEAD_MASKS[key] = _DeadMask(nan_rows)
-    return mk
+    return _DEAD_MASKS.fetch(nan_rows.tobytes(), _DeadMask, nan_rows)
 
 
-_IMPUTE_CACHE: dict[bytes, list] = {}
+_IMPUTE_CACHE = BoundedCache(64)  # dead-mask key -> list of _Fill
 #: axis poses whose fill weights are kept per dead-taxel mask [-]
 IMPUTE_POSES = 8
 #: kernel width of the fill in |η| [pitch] (start; doubled while too few samples)
@@ -426,11 +415,7 @@ def _impute(
     the taxel grid. Returns the :class:`_Fill` used (None if nothing was filled).
     """
     mask_key, angle, cx, cy, half = key
-    fills = _IMPUTE_CACHE.get(mask_key)
-    if fills is None:
-        if len(_IMPUTE_CACHE) > 64:
-            _IMPUTE_CACHE.clear()
-        fills = _IMPUTE_CACHE[mask_key] = []
+    fills = _IMPUTE_CACHE.fetch(mask_key, list)
     hit = None
     for k, fl in enumerate(fills):
         if _pose_close(fl.pose, angle, cx, cy, half, pitch, loose):

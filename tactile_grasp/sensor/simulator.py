@@ -58,6 +58,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .._arrays import BoundedCache
 from .._checks import as_array, as_finite_float, check_nonnegative, check_positive
 from ..exceptions import InputError
 from .faults import FaultConfig, TactileSensor
@@ -693,16 +694,11 @@ def _contact_regions(contact: np.ndarray, fn: np.ndarray) -> list:
     return out
 
 
-_SIMULATORS: dict[TactilePad, PadSimulator] = {}
+_SIMULATORS = BoundedCache(16)  # pad -> PadSimulator
 
 
 def _simulator(pad: TactilePad) -> PadSimulator:
-    sim = _SIMULATORS.get(pad)
-    if sim is None:
-        if len(_SIMULATORS) > 16:
-            _SIMULATORS.clear()
-        sim = _SIMULATORS[pad] = PadSimulator(pad)
-    return sim
+    return _SIMULATORS.fetch(pad, PadSimulator, pad)
 
 
 def simulate(
