@@ -393,10 +393,6 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
         "per_case": {...}, "n_frames", "noise", "seed"}``; angles in degrees.
     """
     check_positive("n", n)
-    from ..sensor import get_pad
-
-    # Normal-force noise [N] of the frames (the resolvable IoU's detection floor).
-    noise_sigma = float(noise) * float(get_pad("fingertip_16x16").normal_range)
     scores: list[FrameScore] = []
     times = []
     for k, (frame, case, multi, straight) in enumerate(generate_frames(seed, n, noise)):
@@ -406,6 +402,8 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
             p = perceive(frame)
             _ = p.edges  # the whole pipeline: edges are computed on first access
         times.append((time.perf_counter() - t0) / 5)
+        # the frame's normal-force noise [N]: the resolvable IoU's detection floor
+        noise_sigma = float(noise) * frame.pad.normal_range
         scores.append(score_frame(p, frame, case, straight, multi, noise_sigma))
         if progress:
             progress(k, case)
