@@ -28,7 +28,6 @@ from .._jit import fold_end, fold_line
 __all__ = ["summary_pass"]
 
 
-
 @njit(cache=True, error_model="numpy")
 def _pmax(a, b):
     """Python's ``max(a, b)``: ``b`` only when ``b > a`` (so a NaN ``a`` is kept)."""
