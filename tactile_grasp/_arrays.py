@@ -17,21 +17,24 @@ __all__ = ["frozen", "cross3", "norm3", "neighbour_sum", "grow4", "BoundedCache"
 
 
 class BoundedCache(dict):
-    """A dict of built values that forgets them all once it holds more than ``limit``
-    (the per-pad, per-shape and per-dead-mask tables of the loop: a handful in use,
-    so a rare full clear costs one rebuild each)."""
+    """A dict of built values holding at most ``limit`` of them, the least recently
+    used forgotten first (the per-pad, per-shape and per-dead-mask tables of the loop:
+    a handful in use). Evicting the oldest rather than clearing all keeps the tables
+    of the frames in flight, so what a frame gets does not depend on how many other
+    keys came before it (a fill reused within its pose tolerance stays reused)."""
 
     def __init__(self, limit: int) -> None:
         super().__init__()
-        self.limit = int(limit)
+        self.limit = max(int(limit), 1)
 
     def fetch(self, key: Any, build: Any, *args: Any) -> Any:
         """The value of ``key``, built by ``build(*args)`` when absent."""
-        value = self.get(key)
+        value = self.pop(key, None)
         if value is None:
-            if len(self) > self.limit:
-                self.clear()
-            value = self[key] = build(*args)
+            value = build(*args)
+            while len(self) >= self.limit:
+                del self[next(iter(self))]
+        self[key] = value  # (re)inserted last: the most recently used
         return value
 
 

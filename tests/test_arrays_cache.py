@@ -1,9 +1,9 @@
-"""tactile_grasp._arrays.BoundedCache: built once per key, forgotten past its limit."""
+"""tactile_grasp._arrays.BoundedCache: built once per key, least recently used evicted."""
 
 from tactile_grasp._arrays import BoundedCache
 
 
-def test_builds_once_per_key_and_clears_past_the_limit():
+def test_builds_once_per_key_and_evicts_the_least_recently_used():
     calls = []
 
     def build(x):
@@ -14,8 +14,19 @@ def test_builds_once_per_key_and_clears_past_the_limit():
     a = c.fetch("a", build, 1)
     assert c.fetch("a", build, 99) is a and calls == [1]  # cached: not rebuilt
     c.fetch("b", build, 2)
-    c.fetch("c", build, 3)  # 3 entries now: above the limit of 2
-    assert len(c) == 3
-    c.fetch("d", build, 4)  # the full cache is forgotten, then d is built
-    assert list(c) == ["d"] and calls == [1, 2, 3, 4]
-    assert c.fetch("a", build, 5) == [5]  # rebuilt after the clear
+    assert c.fetch("a", build, 99) is a  # a used again: b is now the oldest
+    c.fetch("c", build, 3)  # over the limit: b goes, a and c stay
+    assert list(c) == ["a", "c"] and calls == [1, 2, 3]
+    assert c.fetch("a", build, 99) is a
+    assert c.fetch("b", build, 4) == [4]  # rebuilt after its eviction
+    assert len(c) == 2
+
+
+def test_a_value_in_use_survives_any_number_of_other_keys():
+    # the per-dead-mask fills of the frames in flight must not be forgotten because
+    # other masks passed through (results would then depend on history)
+    c = BoundedCache(4)
+    keep = c.fetch("hold", list)
+    for k in range(100):
+        c.fetch(k, list)
+        assert c.fetch("hold", list) is keep

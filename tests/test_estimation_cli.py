@@ -41,6 +41,20 @@ def test_eval_pose_json(capsys):
     assert out["cog_err_mm"]["max"] < 40.0
 
 
+def test_eval_pose_of_one_object_reproduces_its_figures_of_a_longer_run():
+    # scenes are keyed by the object (not its place in the list) and nothing carries
+    # over from one scene to the next (warm starts, cached fills), so an object
+    # evaluated alone, or after others, gets the same figures
+    from tactile_grasp.estimation.evaluate import evaluate_pose
+
+    kw = {"seed": 3, "n": 2, "frames": 2}
+    alone = evaluate_pose(("star_key",), **kw)["per_object"]["star_key"]
+    after = evaluate_pose(("screwdriver", "hex_key", "star_key"), **kw)["per_object"]["star_key"]
+    for key in ("angle_err_deg", "cog_err_mm"):
+        assert alone[key] == after[key]
+        assert alone["single_frame"][key] == after["single_frame"][key]
+
+
 def test_eval_pose_rejects_bad_arguments(capsys):
     assert main(["eval", "pose", "--n", "0", "--json"]) == 2
     err = json.loads(capsys.readouterr().out)

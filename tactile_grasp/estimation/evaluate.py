@@ -198,6 +198,9 @@ def build_scene(
     from ..sensor import PadSimulator
 
     sim = PadSimulator("fingertip_16x16", warm_start=True) if simulator is None else simulator
+    # warm starts only within this scene: its frames do not depend on earlier scenes
+    # (an object evaluated alone reproduces its figures of a full run)
+    sim.forget()
     pad = sim.pad
     obj = get_object(object_name)
     cs = obj.contact_surface(surface)
@@ -360,7 +363,10 @@ def evaluate_pose(
     all_f: dict[str, list] = {"t": [], "s": []}
     all_1: dict[str, list] = {"t": [], "s": []}
     timer: list[float] = []
-    for oi, name in enumerate(objects):
+    for name in objects:
+        # scenes keyed by the object's place in EVAL_OBJECTS, not in ``objects``: an
+        # object evaluated alone sees the scenes it sees in the full run
+        oi = EVAL_OBJECTS.index(name)
         if progress:
             progress(f"eval pose: {name} ({n} pinches)")
         f_t, f_s, s_t, s_s, trusted, fn, t_s = [], [], [], [], 0, [], []

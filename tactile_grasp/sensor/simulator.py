@@ -185,6 +185,11 @@ class PadSimulator:
             self._solvers[key] = s
         return s
 
+    def forget(self) -> None:
+        """Drop the warm start: the next solve starts cold, so what follows does not
+        depend on what was simulated before (one scene of an evaluation)."""
+        self._last_pressure = None
+
     # ---------------------------------------------------------------------------------
     def simulate(
         self,
