@@ -193,6 +193,10 @@ class Check:
     measured: float | None
     met: bool | None
     reason: str = ""
+    #: 95 % interval of the figure where its command reports one (``<stat>_ci95``
+    #: beside a median or p95: a sample of 40 decides a figure near its target only
+    #: when the interval clears it)
+    interval: tuple[float, float] | None = None
 
 
 def lookup(output: dict | None, path: tuple[str, ...]) -> tuple[float | None, str]:
@@ -223,6 +227,25 @@ def lookup(output: dict | None, path: tuple[str, ...]) -> tuple[float | None, st
     return v, ""
 
 
+def lookup_interval(output: dict | None, path: tuple[str, ...]) -> tuple[float, float] | None:
+    """The ``[lo, hi]`` reported beside the figure at ``path`` as ``<last>_ci95``, if any."""
+    if output is None or not path:
+        return None
+    node: object = output
+    for key in path[:-1]:
+        if not isinstance(node, dict) or key not in node:
+            return None
+        node = node[key]
+    ci = node.get(f"{path[-1]}_ci95") if isinstance(node, dict) else None
+    if (
+        isinstance(ci, (list, tuple))
+        and len(ci) == 2
+        and all(isinstance(q, (int, float)) and math.isfinite(q) for q in ci)
+    ):
+        return float(ci[0]), float(ci[1])
+    return None
+
+
 def check(targets, outputs: dict) -> list[Check]:
     """Each target against the outputs (``{source: JSON or None}``)."""
     out = []
@@ -234,7 +257,7 @@ def check(targets, outputs: dict) -> list[Check]:
             out.append(Check(t, None, None, reason))
             continue
         met = v <= t.value if t.op == "<=" else v >= t.value
-        out.append(Check(t, v, met))
+        out.append(Check(t, v, met, interval=lookup_interval(outputs.get(t.source), t.path)))
     return out
 
 
@@ -277,9 +300,10 @@ def to_markdown(checks: list[Check], meta: dict) -> str:
         t = c.target
         unit = "" if t.unit == "-" else f" {t.unit}"
         met = {True: "yes", False: "**no**", None: f"missing ({c.reason})"}[c.met]
+        ci = "" if c.interval is None else f" (95 % CI {_fmt(c.interval[0])}–{_fmt(c.interval[1])})"
         lines.append(
             f"| {t.issue} | {t.label} | {_fmt(c.measured)}{unit if c.measured is not None else ''}"
-            f" | {t.op} {_fmt(t.value)}{unit} | {met} |"
+            f"{ci} | {t.op} {_fmt(t.value)}{unit} | {met} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -383,7 +407,8 @@ def main(argv=None) -> int:
         "checks": [
             {"label": c.target.label, "issue": c.target.issue, "source": c.target.source,
              "path": list(c.target.path), "op": c.target.op, "target": c.target.value,
-             "unit": c.target.unit, "measured": c.measured, "met": c.met, "reason": c.reason}
+             "unit": c.target.unit, "measured": c.measured, "met": c.met, "reason": c.reason,
+             "ci95": None if c.interval is None else list(c.interval)}
             for c in checks
         ],
         "outputs": outputs,

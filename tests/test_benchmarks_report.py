@@ -141,3 +141,35 @@ def test_every_eval_target_resolves_on_the_commands_output(report, source, argv)
         pooled = {c.target.path: c.met for c in checks if c.target.path[0] != "per_object"}
         assert pooled[("angle_err_deg", "median")] == met["angle_median_deg"]
         assert pooled[("cog_err_mm", "p95")] == met["cog_p95_mm"]
+        # per tool too: the command's own per-object verdicts are the report's
+        for c in checks:
+            if c.target.path[0] == "per_object":
+                obj, fig, stat = c.target.path[1:]
+                key = {"angle_err_deg": "angle", "cog_err_mm": "cog"}[fig]
+                unit = {"angle": "deg", "cog": "mm"}[key]
+                assert c.met == out["per_object"][obj]["targets_met"][f"{key}_{stat}_{unit}"]
+        # the medians and p95s carry their bootstrap intervals into the report
+        with_ci = [c for c in checks if c.target.path[-1] in ("median", "p95")]
+        assert with_ci and all(c.interval is not None for c in with_ci)
+        assert all(c.interval[0] <= c.measured <= c.interval[1] for c in with_ci)
+
+
+def test_interval_beside_a_figure_is_shown_and_a_malformed_one_ignored(report):
+    T = report.Target
+    targets = [
+        T("cog", 7, "eval_pose", ("cog_err_mm", "median"), "<=", 0.5, "mm"),
+        T("ang", 7, "eval_pose", ("angle_err_deg", "median"), "<=", 0.3, "deg"),
+        T("fps", 6, "eval_detector", ("fps",), ">=", 2000.0, "frames/s"),
+    ]
+    outputs = {
+        "eval_pose": {
+            "cog_err_mm": {"median": 0.509, "median_ci95": [0.301, 0.68]},
+            "angle_err_deg": {"median": 0.1, "median_ci95": [0.2, "x"]},
+        },
+        "eval_detector": {"fps": 3000.0},
+    }
+    got = {c.target.label: c for c in report.check(targets, outputs)}
+    assert got["cog"].interval == (0.301, 0.68) and got["cog"].met is False
+    assert got["ang"].interval is None and got["fps"].interval is None
+    md = report.to_markdown(list(got.values()), {"mode": "full", "date": "d", "machine": {}})
+    assert "| 7 | cog | 0.509 mm (95 % CI 0.301–0.68) | <= 0.5 mm | **no** |" in md

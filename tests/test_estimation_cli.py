@@ -1,6 +1,7 @@
 """``tactile-grasp eval pose`` end to end (tiny run) and the benchmark cases."""
 
 import json
+import math
 
 import numpy as np
 
@@ -39,6 +40,39 @@ def test_eval_pose_json(capsys):
     # a tilt of at most 30° and offsets of at most 40 mm: errors cannot be absurd
     assert out["angle_err_deg"]["max"] < 10.0
     assert out["cog_err_mm"]["max"] < 40.0
+    # each tool is judged on its own (the issue's table is per tool), with intervals
+    v = out["per_object"]["hex_key"]
+    assert set(v["targets_met"]) == {"angle_median_deg", "angle_p95_deg", "cog_median_mm",
+                                     "cog_p95_mm"}  # fmt: skip
+    assert v["targets_met"]["cog_median_mm"] == (v["cog_err_mm"]["median"] <= 0.5)
+    assert out["all_objects_met"] == all(v["targets_met"].values())
+    lo, hi = v["cog_err_mm"]["median_ci95"]
+    assert lo <= v["cog_err_mm"]["median"] <= hi
+
+
+def test_bootstrap_intervals_bracket_the_figure_narrow_with_n_and_are_reproducible():
+    from tactile_grasp.estimation.evaluate import _stats
+
+    rng = np.random.default_rng(5)
+    small = _stats(rng.normal(0.0, 1.0, 40))
+    large = _stats(rng.normal(0.0, 1.0, 4000))
+    for st in (small, large):
+        for q in ("median", "p95"):
+            lo, hi = st[f"{q}_ci95"]
+            assert lo <= st[q] <= hi
+    # |N(0, 1)|: median 0.674, p95 1.960; 4000 samples pin them to a few %
+    lo, hi = large["median_ci95"]
+    assert lo < 0.674 < hi and hi - lo < 0.08
+    w_large = hi - lo
+    lo, hi = large["p95_ci95"]
+    assert lo < 1.960 < hi
+    # 100x the samples: a ~10x narrower interval (1/sqrt(n))
+    w_small = small["median_ci95"][1] - small["median_ci95"][0]
+    assert 4.0 < w_small / w_large < 25.0
+    again = _stats(np.random.default_rng(5).normal(0.0, 1.0, 40))
+    assert again == small
+    empty = _stats([])
+    assert empty["n"] == 0 and math.isnan(empty["median_ci95"][0])
 
 
 def test_eval_pose_of_one_object_reproduces_its_figures_of_a_longer_run():

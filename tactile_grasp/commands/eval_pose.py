@@ -86,12 +86,13 @@ def run(args) -> CommandResult:
     )
     a, c = rep["angle_err_deg"], rep["cog_err_mm"]
     rep["targets_met"] = {
-        "angle_median_deg": a["median"] <= TARGETS["angle_median_deg"],
-        "angle_p95_deg": a["p95"] <= TARGETS["angle_p95_deg"],
-        "cog_median_mm": c["median"] <= TARGETS["cog_median_mm"],
-        "cog_p95_mm": c["p95"] <= TARGETS["cog_p95_mm"],
+        **_accuracy_met(rep),
         "us_per_frame": rep["us_per_frame"] <= TARGETS["us_per_frame"],
     }
+    # the issue's table holds for each tool, not only pooled
+    for v in rep["per_object"].values():
+        v["targets_met"] = _accuracy_met(v)
+    rep["all_objects_met"] = all(all(v["targets_met"].values()) for v in rep["per_object"].values())
     s1 = rep["single_frame"]
     lines = [
         f"pose estimate on {rep['n_per_object']} fresh pinches per object, seed {args.seed}, "
@@ -113,7 +114,35 @@ def run(args) -> CommandResult:
         )
     lines.append(f"estimator time {rep['us_per_frame']:.1f} µs per pad frame (1 core)")
     lines.append(
-        "targets: "
+        "targets, pooled: "
         + ", ".join(f"{k} {'ok' if ok else 'MISSED'}" for k, ok in rep["targets_met"].items())
     )
+    for name, v in rep["per_object"].items():
+        missed = [k for k, ok in v["targets_met"].items() if not ok]
+        lines.append(
+            f"targets, {name}: "
+            + (", ".join(f"{k} MISSED ({_with_ci(v, k)})" for k in missed) if missed else "all met")
+        )
     return CommandResult("\n".join(lines), rep)
+
+
+#: accuracy target -> (figure, statistic) in a report block
+_ACCURACY = {
+    "angle_median_deg": ("angle_err_deg", "median"),
+    "angle_p95_deg": ("angle_err_deg", "p95"),
+    "cog_median_mm": ("cog_err_mm", "median"),
+    "cog_p95_mm": ("cog_err_mm", "p95"),
+}
+
+
+def _accuracy_met(block: dict) -> dict:
+    """The accuracy targets judged on one block (pooled or one object) of the report."""
+    return {k: block[f][q] <= TARGETS[k] for k, (f, q) in _ACCURACY.items()}
+
+
+def _with_ci(block: dict, key: str) -> str:
+    """``"0.509, 95 % CI 0.40-0.66, target 0.5"`` for one accuracy target of a block."""
+    f, q = _ACCURACY[key]
+    d = block[f]
+    lo, hi = d[f"{q}_ci95"]
+    return f"{d[q]:.3f}, 95 % CI {lo:.3f}-{hi:.3f}, target {TARGETS[key]:g}"

@@ -23,7 +23,8 @@ Scene of one sample (all random numbers from one seeded generator):
   (:func:`tactile_grasp.sensor.calibrate`) and compensated; 200 unloaded frames at
   1 kHz are the tare, then ``frames`` frames of the static hold follow at 100 Hz.
 
-Reported: single-frame errors (one frame of each pad, fused) and fused errors (the
+Reported (each figure with its 95 % bootstrap interval, ``median_ci95``/``p95_ci95``):
+single-frame errors (one frame of each pad, fused) and fused errors (the
 filter over ``frames`` frames of both pads): tilt error [deg] and COG-offset error
 [mm], median and 95th percentile, per object and overall; per object the COG error
 in units of its reported standard deviation (``cog_z``: |z| median and p95, a
@@ -310,14 +311,40 @@ def _errors(scene: PinchScene, estimate) -> tuple[float, float]:
     return d_tilt, 1e3 * (estimate.cog_offset - scene.offset_ref)
 
 
+#: bootstrap resamples behind the confidence intervals of the median and p95 [-]
+N_BOOTSTRAP = 2000
+
+
 def _stats(values: Sequence[float]) -> dict:
+    """Median, 95th percentile and max of ``|values|``, with 95 % bootstrap intervals.
+
+    ``median_ci95`` and ``p95_ci95`` are percentile-bootstrap intervals
+    (``N_BOOTSTRAP`` resamples): on 40 samples a median is only known to about ±20 %,
+    which is what decides a figure near its target. The resampling seed is fixed, so
+    the interval is a reproducible property of the sample.
+    """
     v = np.abs(np.asarray(values, dtype=float))
     if v.size == 0:
-        return {"median": float("nan"), "p95": float("nan"), "max": float("nan")}
+        nan = float("nan")
+        return {
+            "median": nan,
+            "p95": nan,
+            "max": nan,
+            "median_ci95": [nan, nan],
+            "p95_ci95": [nan, nan],
+            "n": 0,
+        }
+    rng = np.random.default_rng(0)
+    boot = v[rng.integers(0, v.size, (N_BOOTSTRAP, v.size))]
+    med_b = np.median(boot, axis=1)
+    p95_b = np.percentile(boot, 95, axis=1)
     return {
         "median": float(np.median(v)),
         "p95": float(np.percentile(v, 95)),
         "max": float(v.max()),
+        "median_ci95": [float(q) for q in np.percentile(med_b, [2.5, 97.5])],
+        "p95_ci95": [float(q) for q in np.percentile(p95_b, [2.5, 97.5])],
+        "n": int(v.size),
     }
 
 
