@@ -137,6 +137,10 @@ def test_every_eval_target_resolves_on_the_commands_output(report, source, argv)
             == met["segmentation_miou"]
         )
         assert by_label["perception surface normal error, median"] == met["normal_err_deg_median"]
+        # the mIoU (a mean) and the medians carry their bootstrap intervals
+        for c in checks:
+            if c.target.path[-1] in ("segmentation_miou", "median"):
+                assert c.interval is not None and c.interval[0] <= c.measured <= c.interval[1]
     else:
         pooled = {c.target.path: c.met for c in checks if c.target.path[0] != "per_object"}
         assert pooled[("angle_err_deg", "median")] == met["angle_median_deg"]

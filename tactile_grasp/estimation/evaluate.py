@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._bootstrap import summary
 from .._checks import check_name, check_nonnegative
 from ..exceptions import InputError
 from .estimator import PinchEstimator
@@ -311,41 +312,15 @@ def _errors(scene: PinchScene, estimate) -> tuple[float, float]:
     return d_tilt, 1e3 * (estimate.cog_offset - scene.offset_ref)
 
 
-#: bootstrap resamples behind the confidence intervals of the median and p95 [-]
-N_BOOTSTRAP = 2000
-
-
 def _stats(values: Sequence[float]) -> dict:
-    """Median, 95th percentile and max of ``|values|``, with 95 % bootstrap intervals.
-
-    ``median_ci95`` and ``p95_ci95`` are percentile-bootstrap intervals
-    (``N_BOOTSTRAP`` resamples): on 40 samples a median is only known to about ±20 %,
-    which is what decides a figure near its target. The resampling seed is fixed, so
-    the interval is a reproducible property of the sample.
-    """
+    """Median, 95th percentile and max of ``|values|``, each with its 95 % bootstrap
+    interval (``median_ci95``, ``p95_ci95``: :mod:`tactile_grasp._bootstrap`; on 40
+    samples a median is only known to about ±20 %, which decides a figure near its
+    target)."""
     v = np.abs(np.asarray(values, dtype=float))
-    if v.size == 0:
-        nan = float("nan")
-        return {
-            "median": nan,
-            "p95": nan,
-            "max": nan,
-            "median_ci95": [nan, nan],
-            "p95_ci95": [nan, nan],
-            "n": 0,
-        }
-    rng = np.random.default_rng(0)
-    boot = v[rng.integers(0, v.size, (N_BOOTSTRAP, v.size))]
-    med_b = np.median(boot, axis=1)
-    p95_b = np.percentile(boot, 95, axis=1)
-    return {
-        "median": float(np.median(v)),
-        "p95": float(np.percentile(v, 95)),
-        "max": float(v.max()),
-        "median_ci95": [float(q) for q in np.percentile(med_b, [2.5, 97.5])],
-        "p95_ci95": [float(q) for q in np.percentile(p95_b, [2.5, 97.5])],
-        "n": int(v.size),
-    }
+    out = summary(v)
+    out["max"] = float(v.max()) if v.size else float("nan")
+    return out
 
 
 def evaluate_pose(

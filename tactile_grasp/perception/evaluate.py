@@ -59,6 +59,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import ndimage
 
+from .._bootstrap import mean_interval, summary
 from .._checks import check_nonnegative, check_positive
 from ..exceptions import InputError
 from .pipeline import Perception, perceive
@@ -372,15 +373,11 @@ def _nanmean(values) -> float:
     return float(v.mean()) if v.size else float("nan")
 
 
-def _stats(values) -> dict:
-    v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
-    if v.size == 0:
-        return {"median": float("nan"), "p95": float("nan"), "n": 0}
-    return {
-        "median": float(np.median(v)),
-        "p95": float(np.percentile(v, 95)),
-        "n": int(v.size),
-    }
+def _stats(values, groups=None) -> dict:
+    """Median and p95 of the finite ``values`` with their 95 % bootstrap intervals
+    (:func:`tactile_grasp._bootstrap.summary`; ``groups``, e.g. the frame of each
+    surface normal, are resampled together)."""
+    return summary(values, groups=groups)
 
 
 def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=None) -> dict:
@@ -425,13 +422,17 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
     deg = math.degrees
     return {
         "segmentation_miou": float(np.mean(multi)) if multi else float("nan"),
+        "segmentation_miou_ci95": mean_interval(multi),
         "n_multi_face": len(multi),
         "segmentation_miou_multi_face_cases": float(np.mean(case_ious)) if case_ious else math.nan,
         "segmentation_miou_all": float(np.nanmean([s.iou for s in scores])),
         "segmentation_miou_boxes": float(np.nanmean([s.iou_boxes for s in scores])),
         "segmentation_miou_resolvable": _nanmean([s.iou_resolvable for s in multi_res]),
         "resolvable_fraction": _nanmean([s.resolvable_fraction for s in multi_res]),
-        "normal_err_deg": _stats([deg(e) for s in scores for e in s.normal_errors]),
+        "normal_err_deg": _stats(
+            [deg(e) for s in scores for e in s.normal_errors],
+            groups=[k for k, s in enumerate(scores) for _ in s.normal_errors],
+        ),
         "edge_angle_err_deg": _stats([deg(s.edge_angle_error) for s in scores]),
         "orientation_err_deg": _stats([deg(s.orientation_error) for s in scores]),
         "us_per_frame": float(np.median(times) * 1e6),

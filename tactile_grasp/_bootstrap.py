@@ -1,0 +1,80 @@
+"""Percentile-bootstrap intervals of the evaluation commands' figures.
+
+A median over 40 pinches or 64 frames is itself uncertain (about ±20 % here), and a
+figure near its target is only settled when its interval clears the target. The
+intervals are percentile bootstraps (``N_RESAMPLES`` resamples, a fixed seed, so an
+interval is a reproducible property of the sample). Values that come in groups
+sharing a cause (the several surface normals of one frame) are resampled by group
+(cluster bootstrap), since resampling them one by one would treat correlated errors
+as independent and give too narrow an interval.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+__all__ = ["N_RESAMPLES", "summary", "mean_interval"]
+
+#: bootstrap resamples per interval [-]
+N_RESAMPLES = 2000
+_NAN2 = [float("nan"), float("nan")]
+
+
+def _resampled(v: np.ndarray, groups: np.ndarray | None, rng) -> list[np.ndarray]:
+    """``N_RESAMPLES`` resamples of ``v`` (by group when ``groups`` is given)."""
+    if groups is None:
+        return list(v[rng.integers(0, v.size, (N_RESAMPLES, v.size))])
+    keys, inverse = np.unique(groups, return_inverse=True)
+    members = [np.flatnonzero(inverse == k) for k in range(keys.size)]
+    out = []
+    for pick in rng.integers(0, keys.size, (N_RESAMPLES, keys.size)):
+        out.append(v[np.concatenate([members[k] for k in pick])])
+    return out
+
+
+def _clean(values, groups):
+    v = np.asarray(values, dtype=float).ravel()
+    g = None if groups is None else np.asarray(groups).ravel()
+    if g is not None and g.size != v.size:
+        raise ValueError(f"groups: {g.size} labels for {v.size} values")
+    ok = np.isfinite(v)
+    return v[ok], (None if g is None else g[ok])
+
+
+def summary(values: Sequence[float], *, groups: Sequence | None = None) -> dict:
+    """``{"median", "p95", "n", "median_ci95", "p95_ci95"}`` of the finite ``values``.
+
+    ``groups``: one label per value; values of one label are resampled together.
+    """
+    v, g = _clean(values, groups)
+    if v.size == 0:
+        nan = float("nan")
+        return {"median": nan, "p95": nan, "n": 0, "median_ci95": _NAN2, "p95_ci95": _NAN2}
+    rng = np.random.default_rng(0)
+    if g is None:
+        boot = v[rng.integers(0, v.size, (N_RESAMPLES, v.size))]
+        med_b = np.median(boot, axis=1)
+        p95_b = np.percentile(boot, 95, axis=1)
+    else:
+        res = _resampled(v, g, rng)
+        med_b = np.array([np.median(r) for r in res])
+        p95_b = np.array([np.percentile(r, 95) for r in res])
+    return {
+        "median": float(np.median(v)),
+        "p95": float(np.percentile(v, 95)),
+        "n": int(v.size),
+        "median_ci95": [float(q) for q in np.percentile(med_b, [2.5, 97.5])],
+        "p95_ci95": [float(q) for q in np.percentile(p95_b, [2.5, 97.5])],
+    }
+
+
+def mean_interval(values: Sequence[float]) -> list[float]:
+    """95 % bootstrap interval ``[lo, hi]`` of the mean of the finite ``values``."""
+    v, _ = _clean(values, None)
+    if v.size == 0:
+        return list(_NAN2)
+    rng = np.random.default_rng(0)
+    boot = v[rng.integers(0, v.size, (N_RESAMPLES, v.size))].mean(axis=1)
+    return [float(q) for q in np.percentile(boot, [2.5, 97.5])]
