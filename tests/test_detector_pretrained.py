@@ -182,6 +182,9 @@ def test_eval_command_json_and_coco(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     for key in ("map50", "map50_95", "precision", "recall", "f1", "fps", "per_class", "confusion"):
         assert key in out
+    for key in ("map50", "precision", "recall", "f1", "hex_star_confusion"):
+        lo, hi = out[f"{key}_ci95"]  # frame-bootstrap interval around the figure
+        assert lo <= out[key] <= hi
     gt = json.loads((tmp_path / "gt.json").read_text())
     dets = json.loads((tmp_path / "detections.json").read_text())
     assert len(gt["images"]) == 40 and gt["categories"][0]["name"] == "button_rect"

@@ -173,3 +173,54 @@ def test_bad_inputs():
         average_precision([_gt([[0, 0, 1, 1]], [0])], [], NAMES)
     with pytest.raises(InputError, match="scores"):
         average_precision([_gt([[0, 0, 1, 1]], [0])], [_gt([[0, 0, 1, 1]], [0])], NAMES)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_bootstrap_table_reproduces_the_figures_and_duplicated_frames(seed):
+    # the resampling re-weights per-frame sums; with unit weights it must give exactly
+    # the sample's figures, and weight 2 on a frame the figures of the list with that
+    # frame twice (the COCO accumulation of an explicit resample)
+    from tactile_grasp.perception.metrics import _FrameTable
+
+    truths, dets = _random_case(seed)
+    m = evaluate_detections(truths, dets, NAMES)
+    table = _FrameTable(truths, dets, len(NAMES), 0.5, 0.5)
+    fig = table.figures(np.ones(len(truths)), NAMES)
+    assert fig["map50"] == pytest.approx(m.map50, abs=1e-12)
+    assert (fig["precision"], fig["recall"], fig["f1"]) == pytest.approx(
+        (m.precision, m.recall, m.f1), abs=1e-12
+    )
+    np.testing.assert_array_equal(fig["confusion"]["matrix"], m.confusion["matrix"])
+    w = np.zeros(len(truths))
+    pick = np.random.default_rng(seed).integers(0, len(truths), len(truths))
+    np.add.at(w, pick, 1.0)
+    explicit = evaluate_detections([truths[i] for i in np.sort(pick)],
+                                   [dets[i] for i in np.sort(pick)], NAMES)  # fmt: skip
+    got = table.figures(w, NAMES)
+    assert (got["precision"], got["recall"]) == pytest.approx(
+        (explicit.precision, explicit.recall), abs=1e-12
+    )
+    # AP: equal up to the order of tied scores among copies of one frame
+    assert got["map50"] == pytest.approx(explicit.map50, abs=1e-9)
+    np.testing.assert_array_equal(got["confusion"]["matrix"], explicit.confusion["matrix"])
+
+
+def test_bootstrap_intervals_bracket_the_figures_and_narrow_with_more_frames():
+    from tactile_grasp.perception.metrics import bootstrap_intervals
+
+    truths, dets = _random_case(4, n_frames=400)
+    m = evaluate_detections(truths, dets, NAMES)
+    ci = bootstrap_intervals(truths, dets, NAMES, n_resamples=300)
+    for key in ("map50", "precision", "recall", "f1"):
+        lo, hi = ci[key]
+        assert lo <= getattr(m, key) <= hi and hi - lo < 0.2
+    few = bootstrap_intervals(truths[:40], dets[:40], NAMES, n_resamples=300)
+    w = lambda c: c[1] - c[0]  # noqa: E731
+    assert w(few["precision"]) > 1.8 * w(ci["precision"])  # 10x the frames: ~3x narrower
+    assert bootstrap_intervals(truths, dets, NAMES, n_resamples=300) == ci  # reproducible
+    extra = bootstrap_intervals(
+        truths, dets, NAMES, n_resamples=50, extra={"cm00": lambda c: c["matrix"][0][0]}
+    )
+    assert extra["cm00"][0] <= extra["cm00"][1]
+    empty = bootstrap_intervals([], [], NAMES)
+    assert all(np.isnan(v).all() for v in empty.values())

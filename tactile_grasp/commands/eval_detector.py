@@ -96,6 +96,11 @@ def run(args) -> CommandResult:
         f"noise {rep['noise']:g} FS, score >= {args.score_threshold}",
         f"mAP@0.5 {rep['map50']:.4f}   mAP@[.5:.95] {rep['map50_95']:.4f}   precision "
         f"{rep['precision']:.4f}   recall {rep['recall']:.4f}   F1 {rep['f1']:.4f}",
+        "95 % frame-bootstrap intervals: "
+        + "   ".join(
+            f"{k} {rep[k + '_ci95'][0]:.4f}-{rep[k + '_ci95'][1]:.4f}"
+            for k in ("map50", "precision", "recall", "f1", "hex_star_confusion")
+        ),
         *(
             [
                 f"multi-label (YOLOv5 convention: + runner-up class) mAP@0.5 "

@@ -32,6 +32,7 @@ pycocotools implementation (cocoeval.py).
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,6 +58,7 @@ __all__ = [
     "average_precision",
     "confusion_matrix",
     "evaluate_detections",
+    "bootstrap_intervals",
     "to_coco",
     "write_coco",
 ]
@@ -521,6 +523,136 @@ def evaluate_detections(
         confusion,
         ap,
     )
+
+
+#: frame resamples behind :func:`bootstrap_intervals` [-]
+BOOTSTRAP_RESAMPLES = 500
+
+
+class _FrameTable:
+    """What each frame contributes to the figures, matched once (at one IoU, one score
+    threshold), so that a resample of the frames only re-weights sums.
+
+    Attributes: ``tp``, ``fp``, ``n_gt`` (F,) per-frame counts at the score threshold;
+    ``cm`` (F, K+1, K+1) per-frame confusion matrices; per class ``k``: ``scores[k]``,
+    ``matched[k]``, ``frame[k]`` of every detection (all scores, for AP) sorted as
+    :func:`_accumulate` sorts them, and ``gt[k]`` (F,) its ground-truth counts.
+    """
+
+    def __init__(self, truths, detections, n_classes, score_threshold, iou_threshold):
+        thr = np.array([iou_threshold])
+        F = len(truths)
+        self.n_frames = F
+        self.tp = np.zeros(F)
+        self.fp = np.zeros(F)
+        self.n_gt = np.zeros(F)
+        self.cm = np.zeros((F, n_classes + 1, n_classes + 1))
+        for f, (t, d) in enumerate(zip(truths, detections)):
+            r = precision_recall_f1(
+                [t], [d], score_threshold=score_threshold, iou_threshold=iou_threshold
+            )
+            self.tp[f], self.fp[f], self.n_gt[f] = r.tp, r.fp, len(t)
+            self.cm[f] = confusion_matrix(
+                [t], [d], n_classes, score_threshold=score_threshold, iou_threshold=iou_threshold
+            )
+        self.scores, self.matched, self.frame, self.gt = [], [], [], []
+        for k in range(n_classes):
+            sc, ma, fr = [], [], []
+            gt = np.zeros(F)
+            for f, (t, d) in enumerate(zip(truths, detections)):
+                g, b, s_ = _per_class_frame(t, d, k, 100)
+                gt[f] = g.shape[0]
+                if b.shape[0]:
+                    sc.append(s_)
+                    ma.append(_match(g, b, thr)[0] >= 0)
+                    fr.append(np.full(b.shape[0], f))
+            sc_a = np.concatenate(sc) if sc else np.zeros(0)
+            order = np.argsort(-sc_a, kind="mergesort")  # as _accumulate
+            self.scores.append(sc_a[order])
+            self.matched.append((np.concatenate(ma) if ma else np.zeros(0, bool))[order])
+            self.frame.append((np.concatenate(fr) if fr else np.zeros(0, np.int64))[order])
+            self.gt.append(gt)
+
+    def figures(self, w: np.ndarray, names: Sequence[str]) -> dict:
+        """mAP@0.5, P, R, F1 and the confusion matrix with frame weights ``w`` (F,)
+        (each frame counted ``w[f]`` times; all ones: the figures of the sample)."""
+        tp, fp, n_gt = float(w @ self.tp), float(w @ self.fp), float(w @ self.n_gt)
+        precision = tp / (tp + fp) if tp + fp else 0.0
+        recall = tp / n_gt if n_gt else 0.0
+        f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+        aps = []
+        for k in range(len(self.scores)):
+            n_k = float(w @ self.gt[k])
+            if n_k == 0:
+                continue  # the class is absent from this resample, as in average_precision
+            wk = w[self.frame[k]]
+            m = self.matched[k]
+            tpc = np.cumsum(wk * m)
+            fpc = np.cumsum(wk * ~m)
+            rc = tpc / n_k
+            pr = tpc / (fpc + tpc + np.spacing(1))
+            q = np.zeros(RECALL_POINTS.size)
+            if pr.size:
+                mono = np.maximum.accumulate(pr[::-1])[::-1]
+                inds = np.searchsorted(rc, RECALL_POINTS, side="left")
+                ok = inds < mono.size
+                q[ok] = mono[inds[ok]]
+            aps.append(q.mean())
+        cm = np.tensordot(w, self.cm, axes=1)
+        return {
+            "map50": float(np.mean(aps)) if aps else float("nan"),
+            "precision": float(precision),
+            "recall": float(recall),
+            "f1": float(f1),
+            "confusion": {"labels": [*names, "background"], "matrix": cm.tolist()},
+        }
+
+
+def bootstrap_intervals(
+    truths: Sequence[BoxSet],
+    detections: Sequence[BoxSet],
+    class_names: Sequence[str],
+    *,
+    score_threshold: float = 0.5,
+    iou_threshold: float = 0.5,
+    n_resamples: int = BOOTSTRAP_RESAMPLES,
+    seed: int = 0,
+    extra: dict | None = None,
+) -> dict:
+    """95 % frame-bootstrap intervals ``[lo, hi]`` of mAP@0.5, precision, recall and F1.
+
+    The frames are resampled with replacement (a frame's boxes share its pose and noise,
+    so they go together); each frame is matched once and a resample re-weights its
+    counts and detections (:class:`_FrameTable`), so ``n_resamples`` cost about one
+    AP computation each in sums. ``extra``: ``{name: f(confusion dict) -> float}``,
+    figures of the confusion matrix to give intervals too (the hex/Torx confusion).
+    The seed is fixed by default: the interval is a reproducible property of the sample.
+    """
+    names = _class_names(class_names)
+    _check_pairs(truths, detections)
+    n_resamples = int(check_positive("n_resamples", n_resamples))
+    table = _FrameTable(truths, detections, len(names), score_threshold, iou_threshold)
+    F = table.n_frames
+    keys = ("map50", "precision", "recall", "f1", *(extra or {}))
+    if F == 0:
+        return {k: [float("nan"), float("nan")] for k in keys}
+    rng = np.random.default_rng(seed)
+    draws = {k: [] for k in keys}
+    for _ in range(n_resamples):
+        w = np.bincount(rng.integers(0, F, F), minlength=F).astype(float)
+        fig = table.figures(w, names)
+        for k in ("map50", "precision", "recall", "f1"):
+            draws[k].append(fig[k])
+        for k, fn in (extra or {}).items():
+            draws[k].append(fn(fig["confusion"]))
+    out = {}
+    for k, v in draws.items():
+        a = np.asarray(v, dtype=float)
+        a = a[np.isfinite(a)]
+        out[k] = (
+            [float(q) for q in np.percentile(a, [2.5, 97.5])] if a.size else [math.nan, math.nan]
+        )
+    return out
 
 
 def to_coco(

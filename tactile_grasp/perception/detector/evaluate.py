@@ -28,7 +28,7 @@ import time
 import numpy as np
 import torch
 
-from ..metrics import evaluate_detections, pr_curves, precision_recall_f1
+from ..metrics import bootstrap_intervals, evaluate_detections, pr_curves, precision_recall_f1
 from .data import FrameSet
 from .detector import Detector
 
@@ -179,6 +179,17 @@ def evaluate_detector(
     m = evaluate_detections(truths, dets, fs.class_names, score_threshold=score_threshold)
     report = m.as_dict()
     report["hex_star_confusion"] = hex_star_confusion(m.confusion)
+    # 95 % frame-bootstrap intervals (a figure near its target is settled only when its
+    # interval clears it): "<figure>_ci95" beside each figure
+    ci = bootstrap_intervals(
+        truths,
+        dets,
+        fs.class_names,
+        score_threshold=score_threshold,
+        extra={"hex_star_confusion": hex_star_confusion},
+    )
+    for key, interval in ci.items():
+        report[f"{key}_ci95"] = interval
     report["fps"] = measure_fps(detector, fs.forces, fps_frames) if fps_frames else None
     report["n_frames"] = len(fs)
     report["n_boxes"] = int(sum(len(b) for b in fs.boxes))
