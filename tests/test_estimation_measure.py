@@ -406,3 +406,24 @@ def test_fill_value_and_slope_are_exact_on_a_linear_even_profile():
     wmat, dmat = M._fill_weights(xi, eta, bad, good, PITCH)
     assert wmat @ field[good] == pytest.approx(field[bad], rel=1e-6)
     assert dmat @ field[good] == pytest.approx(np.full(bad.size, B * PITCH), rel=1e-6)
+
+
+def test_thin_line_axis_averages_taxel_aliasing_over_the_inscribed_window():
+    # Torx-key pinches (lobes and the valley's double line, thinner than the pitch) on
+    # ideal simulator frames: the axis comes from the windowed moments, whose taxel
+    # aliasing only a long stretch of line averages out. With the pad's inscribed
+    # circle (8 mm) as window: mean 0.25°, 90th percentile 0.75° on these 30 scenes;
+    # the 7 mm window of before gave 0.36° and 1.15°.
+    from tactile_grasp.estimation.evaluate import make_scene
+    from tactile_grasp.sensor import PadSimulator
+
+    sim = PadSimulator("fingertip_16x16", warm_start=True)
+    err = []
+    for j in range(30):
+        rng = np.random.default_rng(np.random.SeedSequence([4, 7, 2, j]))
+        fr = make_scene("star_key", rng, sim).frames[0]
+        m = measure_contact(fr, noise_std=1e-4)
+        d = np.rad2deg(m.axis_angle - fr.truth.axis_angle)
+        err.append(abs((d + 90.0) % 180.0 - 90.0))
+    assert np.mean(err) <= 0.3
+    assert np.percentile(err, 90) <= 0.9

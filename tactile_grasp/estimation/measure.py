@@ -50,9 +50,16 @@ Steps and their assumptions:
    propagated through the structure tensor (its window: ``GRADIENT_WINDOW`` of the pad
    side, off the outer ``GRADIENT_RIM_RINGS`` rings, whose compliance bends the
    pressure where the contact meets the border). ``R`` adapts to the contact's
-   half-width (7 mm for narrow lines, 5 mm for contacts wider than 5 mm, which reach
-   the pad's rim, whose compliance breaks the along-axis invariance). Accuracy:
-   sub-taxel; on ideal frames ~0.05° median for lines and the fluted handle.
+   half-width: for narrow lines it is the pad's inscribed circle (8 mm on the 16 mm
+   pad), since a line thinner than the pitch is aliased by the taxel grid and only a
+   long stretch of it averages that out (``eval pose``, seeds 1-12, against the
+   7 mm window of before: the star key's tilt p95 at most 0.98° on any seed instead
+   of 1.50°, its mean over seeds 0.67 -> 0.50°; median tilt errors 12-35 % lower for
+   every tool; COG figures unchanged within their seed-to-seed noise; 9 mm gave a
+   similar tilt, 10 mm broke the screwdriver's, median 0.28°); 5 mm for contacts wider than
+   5 mm, which reach the pad's rim, whose compliance breaks the along-axis
+   invariance. Accuracy: sub-taxel; on ideal frames ~0.05° median for lines and the
+   fluted handle.
    The shear wrench is summed over the strip: force ``F = Σ (fx, fy)`` [N] and the
    torsion about the pad origin ``M_o = Σ x·fy - y·fx`` [N·m]. A linear
    nearest-neighbour crosstalk ``c`` scales every sum by ``1 + 4c`` (exact away from
@@ -258,7 +265,7 @@ class _Grid:
         self.all_valid = np.ones(n, dtype=bool)  # the valid mask of a frame without NaN
         self.no_window = np.zeros(0)
         side = min(rows, cols) * pitch
-        self.r_max = 0.44 * side  # 7 mm on a 16 mm pad
+        self.r_max = 0.5 * side  # 8 mm on a 16 mm pad: the inscribed circle
         self.r_min = 0.31 * side  # 5 mm
         self.w_lo = 0.19 * side  # 3 mm
         self.w_hi = 0.31 * side  # 5 mm
@@ -489,7 +496,7 @@ def measure_contact(
         threshold: normal force [N] above which a taxel is in contact for the first
             (rough) axis fit and the strip width; default ``max(3σ_n, 0.15·max fn)``.
         window_radius: radius of the moment window [m]; default adapts to the
-            contact's half-width ``w``: 0.44 × the pad's smaller side (7 mm on the
+            contact's half-width ``w``: 0.5 × the pad's smaller side (8 mm on the
             16 mm pad) for ``w <= 3 mm``, 0.31 × (5 mm) for ``w >= 5 mm``, linear
             between (a wide contact reaches the pad's rim, whose compliance breaks
             the along-axis invariance).
