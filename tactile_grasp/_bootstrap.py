@@ -15,17 +15,22 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["N_RESAMPLES", "summary", "mean_interval"]
+__all__ = ["N_RESAMPLES", "summary", "mean_interval", "percentile_interval"]
 
 #: bootstrap resamples per interval [-]
 N_RESAMPLES = 2000
 _NAN2 = [float("nan"), float("nan")]
 
 
-def _resampled(v: np.ndarray, groups: np.ndarray | None, rng) -> list[np.ndarray]:
-    """``N_RESAMPLES`` resamples of ``v`` (by group when ``groups`` is given)."""
-    if groups is None:
-        return list(v[rng.integers(0, v.size, (N_RESAMPLES, v.size))])
+def percentile_interval(draws) -> list[float]:
+    """``[2.5 %, 97.5 %]`` percentiles of the finite bootstrap ``draws`` (NaN if none)."""
+    a = np.asarray(draws, dtype=float)
+    a = a[np.isfinite(a)]
+    return [float(q) for q in np.percentile(a, [2.5, 97.5])] if a.size else list(_NAN2)
+
+
+def _resampled_by_group(v: np.ndarray, groups: np.ndarray, rng) -> list[np.ndarray]:
+    """``N_RESAMPLES`` resamples of ``v``, whole groups drawn with replacement."""
     keys, inverse = np.unique(groups, return_inverse=True)
     members = [np.flatnonzero(inverse == k) for k in range(keys.size)]
     out = []
@@ -58,15 +63,15 @@ def summary(values: Sequence[float], *, groups: Sequence | None = None) -> dict:
         med_b = np.median(boot, axis=1)
         p95_b = np.percentile(boot, 95, axis=1)
     else:
-        res = _resampled(v, g, rng)
+        res = _resampled_by_group(v, g, rng)
         med_b = np.array([np.median(r) for r in res])
         p95_b = np.array([np.percentile(r, 95) for r in res])
     return {
         "median": float(np.median(v)),
         "p95": float(np.percentile(v, 95)),
         "n": int(v.size),
-        "median_ci95": [float(q) for q in np.percentile(med_b, [2.5, 97.5])],
-        "p95_ci95": [float(q) for q in np.percentile(p95_b, [2.5, 97.5])],
+        "median_ci95": percentile_interval(med_b),
+        "p95_ci95": percentile_interval(p95_b),
     }
 
 
@@ -76,5 +81,4 @@ def mean_interval(values: Sequence[float]) -> list[float]:
     if v.size == 0:
         return list(_NAN2)
     rng = np.random.default_rng(0)
-    boot = v[rng.integers(0, v.size, (N_RESAMPLES, v.size))].mean(axis=1)
-    return [float(q) for q in np.percentile(boot, [2.5, 97.5])]
+    return percentile_interval(v[rng.integers(0, v.size, (N_RESAMPLES, v.size))].mean(axis=1))

@@ -54,7 +54,7 @@ Steps and their assumptions:
    pad), since a line thinner than the pitch is aliased by the taxel grid and only a
    long stretch of it averages that out (``eval pose``, seeds 1-12, against the
    7 mm window of before: the star key's tilt p95 at most 0.98° on any seed instead
-   of 1.50°, its mean over seeds 0.67 -> 0.50°; median tilt errors 12-35 % lower for
+   of 1.50°, its mean over seeds 0.67 -> 0.50°; median tilt errors 11-38 % lower for
    every tool; COG figures unchanged within their seed-to-seed noise; 9 mm gave a
    similar tilt, 10 mm broke the screwdriver's, median 0.28°); 5 mm for contacts wider than
    5 mm, which reach the pad's rim, whose compliance breaks the along-axis

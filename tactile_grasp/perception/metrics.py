@@ -32,7 +32,6 @@ pycocotools implementation (cocoeval.py).
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +41,7 @@ import numpy as np
 from tactile_grasp._checks import as_array, check_positive, check_range
 from tactile_grasp.exceptions import InputError, ShapeError
 
+from .._bootstrap import percentile_interval
 from .nms import box_iou
 
 __all__ = [
@@ -67,6 +67,8 @@ __all__ = [
 IOU_THRESHOLDS = np.linspace(0.5, 0.95, int(np.round((0.95 - 0.5) / 0.05)) + 1)
 #: COCO's 101 recall points 0:0.01:1.
 RECALL_POINTS = np.linspace(0.0, 1.0, int(np.round((1.0 - 0.0) / 0.01)) + 1)
+#: detections kept per frame and class, as COCO's maxDets.
+COCO_MAX_DETS = 100
 
 
 @dataclass(frozen=True)
@@ -288,14 +290,27 @@ def _accumulate(scores_list, matched_list, n_gt, thresholds):
         pr = tp / (fp + tp + np.spacing(1))
         max_rec[ti] = rc[-1] if rc.size else 0.0
         raw[ti] = (scores, pr.copy(), rc)
-        q = np.zeros(RECALL_POINTS.size)
-        if pr.size:
-            mono = np.maximum.accumulate(pr[::-1])[::-1]
-            inds = np.searchsorted(rc, RECALL_POINTS, side="left")
-            ok = inds < mono.size
-            q[ok] = mono[inds[ok]]
-        interp[ti] = q
+        interp[ti] = _interp101(pr, rc)
     return interp, max_rec, raw
+
+
+def _interp101(pr: np.ndarray, rc: np.ndarray) -> np.ndarray:
+    """COCO's 101-point interpolated precision of a score-sorted curve ``(pr, rc)``."""
+    q = np.zeros(RECALL_POINTS.size)
+    if pr.size:
+        mono = np.maximum.accumulate(pr[::-1])[::-1]
+        inds = np.searchsorted(rc, RECALL_POINTS, side="left")
+        ok = inds < mono.size
+        q[ok] = mono[inds[ok]]
+    return q
+
+
+def _prf(tp: float, fp: float, n_gt: float) -> tuple[float, float, float]:
+    """Precision, recall and F1 of the counts (0 where undefined)."""
+    precision = tp / (tp + fp) if tp + fp else 0.0
+    recall = tp / n_gt if n_gt else 0.0
+    f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+    return float(precision), float(recall), float(f1)
 
 
 def _ap_core(truths, detections, n_classes, thresholds, max_dets):
@@ -331,7 +346,7 @@ def average_precision(
     class_names: Sequence[str],
     *,
     iou_thresholds=None,
-    max_dets: int = 100,
+    max_dets: int = COCO_MAX_DETS,
 ) -> APResult:
     """COCO-style AP per class and IoU threshold, mAP@0.5 and mAP@[.5:.95].
 
@@ -368,7 +383,7 @@ def pr_curves(
     class_names: Sequence[str],
     *,
     iou_threshold: float = 0.5,
-    max_dets: int = 100,
+    max_dets: int = COCO_MAX_DETS,
 ) -> list[PRCurve]:
     """Per-class precision-recall curves at one IoU threshold (classes with ground truth).
 
@@ -427,10 +442,7 @@ def precision_recall_f1(
             tp += int(np.count_nonzero(m >= 0))
             fp += int(np.count_nonzero(m < 0))
     fn = n_gt - tp
-    precision = tp / (tp + fp) if tp + fp else 0.0
-    recall = tp / n_gt if n_gt else 0.0
-    f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
-    return PRF1(float(precision), float(recall), float(f1), tp, fp, fn)
+    return PRF1(*_prf(tp, fp, n_gt), tp, fp, fn)
 
 
 def confusion_matrix(
@@ -560,7 +572,7 @@ class _FrameTable:
             sc, ma, fr = [], [], []
             gt = np.zeros(F)
             for f, (t, d) in enumerate(zip(truths, detections)):
-                g, b, s_ = _per_class_frame(t, d, k, 100)
+                g, b, s_ = _per_class_frame(t, d, k, COCO_MAX_DETS)
                 gt[f] = g.shape[0]
                 if b.shape[0]:
                     sc.append(s_)
@@ -576,10 +588,7 @@ class _FrameTable:
     def figures(self, w: np.ndarray, names: Sequence[str]) -> dict:
         """mAP@0.5, P, R, F1 and the confusion matrix with frame weights ``w`` (F,)
         (each frame counted ``w[f]`` times; all ones: the figures of the sample)."""
-        tp, fp, n_gt = float(w @ self.tp), float(w @ self.fp), float(w @ self.n_gt)
-        precision = tp / (tp + fp) if tp + fp else 0.0
-        recall = tp / n_gt if n_gt else 0.0
-        f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+        precision, recall, f1 = _prf(float(w @ self.tp), float(w @ self.fp), float(w @ self.n_gt))
         aps = []
         for k in range(len(self.scores)):
             n_k = float(w @ self.gt[k])
@@ -589,21 +598,13 @@ class _FrameTable:
             m = self.matched[k]
             tpc = np.cumsum(wk * m)
             fpc = np.cumsum(wk * ~m)
-            rc = tpc / n_k
-            pr = tpc / (fpc + tpc + np.spacing(1))
-            q = np.zeros(RECALL_POINTS.size)
-            if pr.size:
-                mono = np.maximum.accumulate(pr[::-1])[::-1]
-                inds = np.searchsorted(rc, RECALL_POINTS, side="left")
-                ok = inds < mono.size
-                q[ok] = mono[inds[ok]]
-            aps.append(q.mean())
+            aps.append(_interp101(tpc / (fpc + tpc + np.spacing(1)), tpc / n_k).mean())
         cm = np.tensordot(w, self.cm, axes=1)
         return {
             "map50": float(np.mean(aps)) if aps else float("nan"),
-            "precision": float(precision),
-            "recall": float(recall),
-            "f1": float(f1),
+            "precision": precision,
+            "recall": recall,
+            "f1": f1,
             "confusion": {"labels": [*names, "background"], "matrix": cm.tolist()},
         }
 
@@ -645,14 +646,7 @@ def bootstrap_intervals(
             draws[k].append(fig[k])
         for k, fn in (extra or {}).items():
             draws[k].append(fn(fig["confusion"]))
-    out = {}
-    for k, v in draws.items():
-        a = np.asarray(v, dtype=float)
-        a = a[np.isfinite(a)]
-        out[k] = (
-            [float(q) for q in np.percentile(a, [2.5, 97.5])] if a.size else [math.nan, math.nan]
-        )
-    return out
+    return {k: percentile_interval(v) for k, v in draws.items()}
 
 
 def to_coco(

@@ -518,12 +518,6 @@ def _box(mask: np.ndarray) -> tuple[int, int, int, int]:
     return (int(cc.min()), int(rr.min()), int(cc.max()) + 1, int(rr.max()) + 1)
 
 
-def _face_regions(face_id: np.ndarray, fn: np.ndarray, normals: dict) -> tuple[list, list]:
-    """Boxes and face ids of the force-bearing surfaces (see :class:`FrameTruth`)."""
-    boxes, faces, _ = _face_surfaces(face_id, fn, normals)
-    return boxes, faces
-
-
 def _face_surfaces(face_id: np.ndarray, fn: np.ndarray, normals: dict) -> tuple[list, list, Any]:
     """Boxes, face ids and per-taxel labels of the force-bearing surfaces.
 

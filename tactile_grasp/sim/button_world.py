@@ -622,12 +622,6 @@ class ButtonWorld:
         return tuple(n for n, t in zip(self.panel.names, self.ever_damaged) if t)
 
 
-def _ik_target(pad: str, position: np.ndarray, normal: np.ndarray):
-    from ..hand import IKTarget
-
-    return IKTarget(pad, np.asarray(position, float), np.asarray(normal, float))
-
-
 def _align_z(z_axis: np.ndarray) -> np.ndarray:
     """A rotation whose third column is the unit vector ``z_axis``."""
     z = np.asarray(z_axis, float) / np.linalg.norm(z_axis)
