@@ -64,12 +64,18 @@ def test_shipped_weights_on_fresh_frames(detector, fresh):
     # localisation, whatever the class: recall and precision at score 0.5
     agnostic = precision_recall_f1(truths, dets, class_aware=False)
     assert agnostic.recall >= 0.97 and agnostic.precision >= 0.97, agnostic
-    # the known limit: the hex-key edge and the Torx-key lobe (line contacts) stay
-    # confused (about 20 %), which holds the overall mAP@0.5 near 0.93 instead of the
-    # 0.97 target; the frames do hold the cue (tests below: the outward shear across
-    # a taxel boundary, and the pose-known oracle), the network does not extract it
-    assert rep["map50"] >= 0.9, rep["map50"]
-    assert rep["hex_star_confusion"] <= 0.3, rep["hex_star_confusion"]
+    # the known limit: the hex-key edge and the Torx-key lobe (line contacts). The
+    # network alone confuses them on about 20 % of the key detections (mAP@0.5 0.933
+    # on this set); the line-profile verifier brings that to 7.6 % and the mAP to
+    # 0.961 (recorded), short of the 2 % and 0.97 targets
+    assert rep["map50"] >= 0.95, rep["map50"]
+    assert rep["hex_star_confusion"] <= 0.12, rep["hex_star_confusion"]
+    plain = detector.with_nms(detector.nms_method, verify=False)
+    rep0, _, _ = evaluate_detector(plain, fresh, fps_frames=0, study_nms=False)
+    assert rep["map50"] >= rep0["map50"] + 0.015, (rep["map50"], rep0["map50"])
+    assert rep["hex_star_confusion"] <= rep0["hex_star_confusion"] - 0.05
+    vs = rep["verifier"]
+    assert vs["decided"] >= 0.3 * vs["key_frames"] and vs["accuracy_decided"] >= 0.75, vs
     # YOLOv5's multi-label convention (the runner-up class as a second hypothesis)
     # lets the ambiguous line contacts count for both keys at their own confidence
     assert rep["multi_label"]["map50"] >= max(rep["map50"], 0.95), rep["multi_label"]

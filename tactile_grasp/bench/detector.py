@@ -8,6 +8,10 @@
 * ``detector.forward_b1`` / ``detector.forward_b1_graph`` / ``detector.nms_soft``: the
   network alone (single-frame path / traced graph) and linear soft-NMS alone (on a
   frame's candidates) [us].
+* ``detector.detect_b1_keys``: batch-1 frames/s on hex-key and Torx-key frames only,
+  where the line-profile verifier runs (:mod:`~tactile_grasp.perception.detector.verify`);
+  baseline ``detector.detect_b1_keys_plain``, the same frames without the verifier;
+  ``detector.verify``: the verifier alone on those frames [us].
 
 The frames are real simulator frames when the sensor and catalogue import, otherwise
 seeded synthetic force arrays of the same shape (speed does not depend on content
@@ -40,6 +44,36 @@ def _frames(n: int, seed: int = 0) -> np.ndarray:
         return f
 
 
+def _key_frames(n: int, seed: int = 0) -> np.ndarray:
+    """Hex-key and Torx-key frames (all surfaces) of the test split."""
+    from tactile_grasp.perception.detector.data import simulate_frames
+
+    fs = simulate_frames(n_frames=n, seed=seed, split="test", objects=("hex_key", "star_key"))
+    return fs.forces
+
+
+def _cycling(fn, frames):
+    """A call that applies ``fn`` to the next frame of ``frames`` (round robin)."""
+    state = {"i": 0}
+
+    def call():
+        i = state["i"] = (state["i"] + 1) % len(frames)
+        fn(frames[i])
+
+    return call
+
+
+def _detect_b1_keys(verify: bool = True):
+    d = _detector()
+    return _cycling(d.with_nms(d.nms_method, verify=verify).detect, _key_frames(64))
+
+
+def _verify():
+    from tactile_grasp.perception.detector.verify import LineVerifier
+
+    return _cycling(LineVerifier().hex_torx, _key_frames(64))
+
+
 def _detector():
     from tactile_grasp.perception.detector import Detector
 
@@ -47,27 +81,12 @@ def _detector():
 
 
 def _detect_b1():
-    det = _detector()
-    frames = _frames(64)
-    state = {"i": 0}
-
-    def call():
-        i = state["i"] = (state["i"] + 1) % len(frames)
-        det.detect(frames[i])
-
-    return call
+    return _cycling(_detector().detect, _frames(64))
 
 
 def _detect_b1_graph():
     det = _detector()
-    frames = _frames(64)
-    state = {"i": 0}
-
-    def call():
-        i = state["i"] = (state["i"] + 1) % len(frames)
-        det._decode(det.raw(frames[i : i + 1]))
-
-    return call
+    return _cycling(lambda f: det._decode(det.raw(f[None]), f[None]), _frames(64))
 
 
 def _detect_batch():
@@ -142,6 +161,31 @@ def cases() -> list[BenchCase]:
             warmup=50,
             repeats=1000,
             note="network alone, batch 1, traced torch graph",
+        ),
+        BenchCase(
+            "detector.detect_b1_keys",
+            _detect_b1_keys,
+            unit="per_s",
+            warmup=50,
+            repeats=1000,
+            baseline="detector.detect_b1_keys_plain",
+            note="frames/s, batch 1, hex/Torx-key frames, line-profile verifier on",
+        ),
+        BenchCase(
+            "detector.detect_b1_keys_plain",
+            lambda: _detect_b1_keys(verify=False),
+            unit="per_s",
+            warmup=50,
+            repeats=1000,
+            note="frames/s, batch 1, hex/Torx-key frames, verifier off",
+        ),
+        BenchCase(
+            "detector.verify",
+            _verify,
+            unit="us",
+            warmup=50,
+            repeats=1000,
+            note="line-profile verifier alone (4 hypotheses), hex/Torx-key frames",
         ),
         BenchCase(
             "detector.nms_soft",

@@ -6,7 +6,9 @@ training grid (>= 0.5 mm from every training offset), random angles and loads, a
 noise seeds from the ``test`` seed stream (never used in training, for any seed).
 Prints mAP@0.5, mAP@[.5:.95], precision, recall, F1 at ``--score-threshold``, batch-1
 frames/s on one thread, per-class figures, the confusion matrix, the hex/star-key
-confusion and the hard- vs soft-NMS recall on multi-contact frames.
+confusion and the hard- vs soft-NMS recall on multi-contact frames. With the
+line-profile verifier on (the default; ``--no-verify`` turns it off) it also prints
+what the verifier decided and the frames/s without it, measured in the same run.
 """
 
 from __future__ import annotations
@@ -47,6 +49,11 @@ def add_arguments(parser) -> None:
         help="multi-contact frames (>= 2 boxes, off-grid, fresh seeds) for the hard vs soft NMS "
         "study (default 240; 0: off)",
     )
+    parser.add_argument(
+        "--no-verify",
+        action="store_true",
+        help="the network's hex/Torx call alone (no line-profile verifier)",
+    )
     parser.add_argument("--no-progress", action="store_true")
 
 
@@ -64,6 +71,8 @@ def run(args) -> CommandResult:
     det = Detector.load(args.weights) if args.weights else Detector.pretrained()
     if args.nms:
         det = det.with_nms(args.nms)
+    if args.no_verify:
+        det = det.with_nms(det.nms_method, verify=False)
     fs = simulate_frames(
         "test",
         seed=args.seed,
@@ -111,7 +120,21 @@ def run(args) -> CommandResult:
             else []
         ),
         f"hex/star-key confusion {100 * rep['hex_star_confusion']:.2f} %   batch-1 "
-        f"{rep['fps']:.0f} frames/s (1 thread, NMS {det.nms_method})",
+        f"{rep['fps']:.0f} frames/s (1 thread, NMS {det.nms_method}; mean-time "
+        f"{rep.get('fps_mean', float('nan')):.0f})",
+        *(
+            [
+                f"line-profile verifier (weight {vs['weight']:g}): decided {vs['decided']} of "
+                f"{vs['key_frames']} hex/Torx-key frames, right on "
+                f"{100 * vs['accuracy_decided']:.1f} %, gated "
+                + (", ".join(f"{k} {n}" for k, n in vs["gated"].items()) or "none")
+                + f"; {vs['us_per_call']:.0f} us per call; without it "
+                f"{rep.get('fps_without_verifier', float('nan')):.0f} frames/s (mean-time "
+                f"{rep.get('fps_mean_without_verifier', float('nan')):.0f})"
+            ]
+            if (vs := rep.get("verifier"))
+            else []
+        ),
         f"{'class':<18} {'AP50':>7} {'AP':>7} {'P':>7} {'R':>7} {'n_gt':>6}",
     ]
     for name, v in rep["per_class"].items():

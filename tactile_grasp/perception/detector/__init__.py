@@ -4,12 +4,14 @@ Modules: :mod:`.model` (network and input channels), :mod:`.loss` (paper Eqs. 7-
 :mod:`.detector` (inference, checkpoints, shipped weights), :mod:`.single` (the
 batch-1 network in numpy for ``Detector.detect``), :mod:`.data` (training and
 test frames from the simulator or the dataset store), :mod:`.train` (training loop),
-:mod:`.evaluate` (COCO mAP, P/R/F1, confusion, speed, hard vs soft NMS).
+:mod:`.evaluate` (COCO mAP, P/R/F1, confusion, speed, hard vs soft NMS), :mod:`.verify`
+(the line-profile verifier: hex-key edge vs Torx-key lobe).
 """
 
 from .detector import CHECKPOINT_FORMAT, DEFAULT_WEIGHTS, Detections, Detector
 from .loss import EncodedTargets, LossTerms, encode_targets, yolo_loss
 from .model import ModelConfig, TactileYOLO, frame_channels
+from .verify import LineTable, LineVerifier, VerifierCall, build_line_table
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -23,4 +25,8 @@ __all__ = [
     "ModelConfig",
     "TactileYOLO",
     "frame_channels",
+    "LineTable",
+    "LineVerifier",
+    "VerifierCall",
+    "build_line_table",
 ]

@@ -15,6 +15,13 @@ most); candidates go
 through NMS (default: linear soft-NMS, paper Eq. 11, ``N_t = 0.5``, class-agnostic,
 since one frame holds one object); at most ``max_detections`` are returned.
 
+Verifier (:mod:`.verify`): when the frame class is the hex key or the Torx key, a
+second stage fits the frame's contact line with both keys' ideal line profiles and adds
+``verify_weight`` times their log-likelihood ratio to the logit of the hex share of
+``p_hex + p_star`` (the sum, and so every other class, is unchanged); frames its gates
+turn away (a key end on the pad, a flat or valley fitting best) keep the network's
+``p``. On by default when the shipped line table is for this detector's pad.
+
 Inference paths: ``detect_batch`` runs the traced, batch-norm-folded torch graph;
 ``detect`` (batch 1) runs the same network as :class:`~.single.SingleFrameNet` (numpy
 with ``torch.mm``, no graph dispatch) and a one-frame decoder; both give the same boxes,
@@ -28,6 +35,7 @@ or class list raises :class:`~tactile_grasp.exceptions.CheckpointError`.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -44,6 +52,7 @@ from ..metrics import BoxSet
 from ..nms import NMS_METHODS, nms_core
 from .model import SIZE_GAIN, ModelConfig, TactileYOLO
 from .single import SingleFrameNet
+from .verify import LineVerifier, check_weight
 
 __all__ = ["Detections", "Detector", "DEFAULT_WEIGHTS", "CHECKPOINT_FORMAT", "pad_record"]
 
@@ -53,6 +62,9 @@ DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "data" / "detector_defau
 _MAX_CANDIDATES = 32
 #: Format tag written into every checkpoint.
 CHECKPOINT_FORMAT = "tactile_grasp.detector/1"
+#: Weight of the verifier's log-likelihood ratio on the hex/Torx logit [-]: picked on
+#: the validation split (``tactile_grasp/data/detector_default.md``).
+VERIFY_WEIGHT = 1.0
 
 
 @dataclass(frozen=True)
@@ -142,6 +154,10 @@ class Detector:
             count for both candidate classes at their own confidence. Off by default
             (precision and recall at a score threshold are for single labels).
         training: free-form record of how the weights were trained.
+        verifier: ``"auto"`` (the shipped :class:`~.verify.LineVerifier` when its table
+            is for this pad and both keys are classes, else none), a
+            :class:`~.verify.LineVerifier`, or ``None`` (the network's class alone).
+        verify_weight: weight of the verifier's log-likelihood ratio [-] (>= 0).
     """
 
     def __init__(
@@ -157,6 +173,8 @@ class Detector:
         frame_class: bool = True,
         alternatives: bool = False,
         training: dict | None = None,
+        verifier: Any = "auto",
+        verify_weight: float = VERIFY_WEIGHT,
     ):
         self.class_names = tuple(str(c) for c in class_names)
         if len(self.class_names) != model.config.n_classes:
@@ -185,6 +203,50 @@ class Detector:
         self._empty = Detections(
             np.zeros((0, 4)), np.zeros(0), np.zeros(0, dtype=np.int64), self.class_names
         )
+        self.verify_weight = check_weight(verify_weight)
+        self._pair = (
+            (self.class_names.index("hex_key"), self.class_names.index("star_key"))
+            if {"hex_key", "star_key"} <= set(self.class_names)
+            else None
+        )
+        self.verifier = self._make_verifier(verifier)
+
+    def _make_verifier(self, verifier: Any) -> LineVerifier | None:
+        if verifier is None or self._pair is None:
+            return None
+        if isinstance(verifier, LineVerifier):
+            v = verifier
+            if (v.pad.rows, v.pad.cols) != self.shape:
+                raise InputError("verifier", verifier, f"a LineVerifier for a {self.shape} pad")
+            return v
+        if verifier != "auto":
+            raise InputError("verifier", verifier, "'auto', a LineVerifier or None")
+        from tactile_grasp.exceptions import CheckpointError
+
+        try:
+            from tactile_grasp.sensor import get_pad
+
+            return LineVerifier(pad=get_pad(self.pad["name"]))
+        except (CheckpointError, InputError, KeyError):
+            return None  # no table for this pad: the network's class alone
+
+    def _verified(self, p: np.ndarray, forces: np.ndarray) -> np.ndarray:
+        """The frame class distribution ``p`` (K,) after the verifier (module docstring)."""
+        if self.verifier is None or self.verify_weight == 0.0:
+            return p
+        h, s = self._pair
+        if int(p.argmax()) not in (h, s):
+            return p
+        call = self.verifier.hex_torx(forces)
+        if not call.applies:
+            return p
+        m = p[h] + p[s]
+        q0 = min(max(p[h] / m, 1e-9), 1.0 - 1e-9)
+        z = math.log(q0 / (1.0 - q0)) + self.verify_weight * call.log_ratio
+        q = 1.0 / (1.0 + math.exp(-min(max(z, -50.0), 50.0)))
+        p = p.copy()
+        p[h], p[s] = m * q, m * (1.0 - q)
+        return p
 
     @property
     def config(self) -> ModelConfig:
@@ -217,8 +279,9 @@ class Detector:
         with torch.inference_mode():
             return self._fast(torch.from_numpy(np.ascontiguousarray(forces))).numpy()
 
-    def _decode(self, raw: np.ndarray) -> list[Detections]:
-        """Detections of every frame of a raw head batch (N, S_r, S_c, 5B + 2K)."""
+    def _decode(self, raw: np.ndarray, forces: np.ndarray | None = None) -> list[Detections]:
+        """Detections of every frame of a raw head batch (N, S_r, S_c, 5B + 2K);
+        ``forces`` (N, rows, cols, 3): the frames, for the verifier."""
         cfg = self.config
         nb, k_n = cfg.boxes_per_cell, cfg.n_classes
         n, sr, sc, _ = raw.shape
@@ -236,6 +299,9 @@ class Detector:
             fl = raw[:, 0, 0, 5 * nb + k_n :]
             pf = np.exp(fl - fl.max(axis=-1, keepdims=True))
             p = 0.5 * (p + pf / pf.sum(axis=-1, keepdims=True))
+            if forces is not None:
+                for f in range(n):
+                    p[f] = self._verified(p[f], forces[f])
             k = p.argmax(axis=-1)
             score = conf * p[np.arange(n), k][:, None, None, None]
             label = np.broadcast_to(k[:, None, None], (n, sr, sc))
@@ -287,9 +353,12 @@ class Detector:
             out.append(Detections(kept_boxes, kept_scores, kept_lab, self.class_names))
         return out
 
-    def _decode_one(self, cells: np.ndarray, frame: np.ndarray) -> Detections:
+    def _decode_one(
+        self, cells: np.ndarray, frame: np.ndarray, forces: np.ndarray | None = None
+    ) -> Detections:
         """:meth:`_decode` of one frame from :class:`~.single.SingleFrameNet` outputs:
-        ``cells`` (S_r * S_c, 5B + K) and the frame logits ``frame`` (K,)."""
+        ``cells`` (S_r * S_c, 5B + K), the frame logits ``frame`` (K,) and the frame's
+        ``forces`` (rows, cols, 3), for the verifier."""
         cfg = self.config
         nb, k_n = cfg.boxes_per_cell, cfg.n_classes
         box = cells[:, : 5 * nb].reshape(-1, nb, 5)
@@ -302,6 +371,8 @@ class Detector:
             p = (w @ probs) / max(float(w.sum()), 1e-12)
             pf = np.exp(frame - frame.max())
             p = 0.5 * (p + pf / pf.sum())
+            if forces is not None:
+                p = self._verified(p, forces)
             k = int(p.argmax())
             score = conf * p[k]
             label = None
@@ -345,14 +416,14 @@ class Detector:
         """
         forces = self._forces(frame, batched=False)
         if self.alternatives:
-            return self._decode(self.raw(forces[None]))[0]
+            return self._decode(self.raw(forces[None]), forces[None])[0]
         cells, logits = self._single(forces)
-        return self._decode_one(cells, logits)
+        return self._decode_one(cells, logits, forces)
 
     def detect_batch(self, frames: Any) -> list[Detections]:
         """Detect in a batch of frames (N, rows, cols, 3) [N]; one result per frame."""
         forces = self._forces(frames, batched=True)
-        return self._decode(self.raw(forces))
+        return self._decode(self.raw(forces), forces)
 
     # --- checkpoints --------------------------------------------------------------
     def state(self) -> dict:
@@ -368,6 +439,7 @@ class Detector:
                 "min_score": self.min_score,
                 "max_detections": self.max_detections,
                 "frame_class": self.frame_class,
+                "verify_weight": self.verify_weight,
             },
             "training": self.training,
             "state_dict": {k: v.detach().clone() for k, v in self.model.state_dict().items()},
@@ -446,6 +518,7 @@ class Detector:
             max_detections=n.get("max_detections", 20),
             frame_class=n.get("frame_class", True),
             training=ck.get("training", {}),
+            verify_weight=n.get("verify_weight", VERIFY_WEIGHT),
         )
 
     @classmethod
@@ -461,10 +534,14 @@ class Detector:
         *,
         frame_class: bool | None = None,
         alternatives: bool | None = None,
+        verify: bool | None = None,
     ) -> Detector:
-        """A detector sharing this network with another NMS (or class pooling) setting."""
+        """A detector sharing this network with another NMS (or class pooling) setting;
+        ``verify=False`` drops the verifier, ``True`` keeps (or makes) the shipped one."""
         other = object.__new__(Detector)
         other.__dict__.update(self.__dict__)
+        if verify is not None:
+            other.verifier = (self.verifier or self._make_verifier("auto")) if verify else None
         if frame_class is not None:
             other.frame_class = bool(frame_class)
         if alternatives is not None:

@@ -35,6 +35,8 @@ from .detector import Detector
 __all__ = [
     "evaluate_detector",
     "measure_fps",
+    "frame_times",
+    "verifier_summary",
     "hex_star_confusion",
     "plot_pr_curves",
     "nms_study",
@@ -46,7 +48,14 @@ __all__ = [
 
 
 def measure_fps(detector: Detector, forces: np.ndarray, max_frames: int = 500) -> float:
-    """Batch-1 frames/s of ``detector.detect`` on one torch thread [1/s]."""
+    """Batch-1 frames/s of ``detector.detect`` on one torch thread [1/s]
+    (``1 / median`` frame time; :func:`frame_times` for the times)."""
+    return float(1.0 / np.median(frame_times(detector, forces, max_frames)))
+
+
+def frame_times(detector: Detector, forces: np.ndarray, max_frames: int = 500) -> np.ndarray:
+    """Wall time [s] of ``detector.detect`` on each of the first ``max_frames`` frames,
+    one torch thread, after 20 warm-up calls."""
     old = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
@@ -61,7 +70,7 @@ def measure_fps(detector: Detector, forces: np.ndarray, max_frames: int = 500) -
             times[i] = clock() - t0
     finally:
         torch.set_num_threads(old)
-    return float(1.0 / np.median(times))
+    return times
 
 
 def hex_star_confusion(confusion: dict) -> float:
@@ -190,7 +199,19 @@ def evaluate_detector(
     )
     for key, interval in ci.items():
         report[f"{key}_ci95"] = interval
-    report["fps"] = measure_fps(detector, fs.forces, fps_frames) if fps_frames else None
+    report["fps"] = None
+    if fps_frames:
+        times = frame_times(detector, fs.forces, fps_frames)
+        report["fps"] = float(1.0 / np.median(times))
+        # the verifier runs on the key frames only: the mean shows its share too
+        report["fps_mean"] = float(1.0 / np.mean(times))
+        if detector.verifier is not None:
+            plain = detector.with_nms(detector.nms_method, verify=False)
+            t0 = frame_times(plain, fs.forces, fps_frames)
+            report["fps_without_verifier"] = float(1.0 / np.median(t0))
+            report["fps_mean_without_verifier"] = float(1.0 / np.mean(t0))
+    if detector.verifier is not None:
+        report["verifier"] = verifier_summary(detector, fs)
     report["n_frames"] = len(fs)
     report["n_boxes"] = int(sum(len(b) for b in fs.boxes))
     report["nms_method"] = detector.nms_method
@@ -206,6 +227,35 @@ def evaluate_detector(
     if study_nms:
         report["nms"] = nms_study(detector, multi if multi is not None else fs, score_threshold)
     return report, truths, dets
+
+
+def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
+    """How the line-profile verifier acts on the hex-key and Torx-key frames of ``fs``:
+    how many it decides, why it leaves the rest to the network (its gates), how often
+    its own call is right on those it decides, and its time per call [us]."""
+    v = detector.verifier
+    n, gated, right, decided, times = 0, {}, 0, 0, []
+    clock = time.perf_counter
+    for f, obj in zip(fs.forces, fs.objects):
+        if obj not in ("hex_key", "star_key"):
+            continue
+        n += 1
+        t0 = clock()
+        call = v.hex_torx(f)
+        times.append(clock() - t0)
+        if not call.applies:
+            gated[call.reason] = gated.get(call.reason, 0) + 1
+            continue
+        decided += 1
+        right += (call.log_ratio > 0) == (obj == "hex_key")
+    return {
+        "weight": detector.verify_weight,
+        "key_frames": n,
+        "decided": decided,
+        "gated": gated,
+        "accuracy_decided": right / decided if decided else float("nan"),
+        "us_per_call": float(np.median(times) * 1e6) if times else float("nan"),
+    }
 
 
 def plot_pr_curves(truths, dets, class_names, path, title: str = "") -> None:

@@ -1,0 +1,350 @@
+"""Compiled passes of the line-profile verifier (:mod:`.verify`).
+
+The model, its assumptions and its units are those of :mod:`.verify`'s module
+docstring. Conventions: a frame is ``(n, 3)`` rows ``(fx, fy, fn)`` [N] (NaN: invalid),
+taxel ``i`` at ``(x[i], y[i])`` [m]; a line at angle ``th`` [rad] and lateral offset
+``lat`` [m] is the set ``-sin(th) x + cos(th) y = lat``; ``s`` is the signed distance
+across it and ``t`` the coordinate along it. Tables (float64, C order):
+
+* ``g[h, it, il, k, c]``: the across-line profile of hypothesis ``h`` at angle bin
+  ``it`` (angle folded into [0, 45 deg]), load bin ``il``, ``s`` bin ``k``; channel
+  ``c`` = (fn, f_across, f_along) [N];
+* ``cb[h, it, il, kd]``: the along-line rim factor at distance ``kd * dd`` from where
+  the line leaves the pad [-];
+* ``g2[h, it, il, k2, kd2, c]``: the profile of the taxels within ``nd2 * dd2`` of the
+  rim, by ``(s, d)`` (NaN where the simulator gave no sample; ``has2[h]`` false: none).
+
+``error_model="numpy"``, and every index is clamped before use (numba checks no bounds).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["verify_pass", "line_end_inside"]
+
+_QUARTER_PI = 0.25 * math.pi
+_HALF_PI = 0.5 * math.pi
+
+
+@njit(cache=True, error_model="numpy")
+def _bins(theta_fold, dth, nt, load, loads):
+    """Angle and load bins with their interpolation weights."""
+    u = theta_fold / dth
+    if u < 0.0:
+        u = 0.0
+    if u > nt - 1 - 1e-9:
+        u = nt - 1 - 1e-9
+    it = int(u)
+    ft = u - it
+    nl = loads.shape[0]
+    il = 0
+    while il < nl - 2 and loads[il + 1] < load:
+        il += 1
+    fl = (load - loads[il]) / (loads[il + 1] - loads[il])
+    fl = min(max(fl, 0.0), 1.0)
+    return it, ft, il, fl
+
+
+@njit(cache=True, error_model="numpy")
+def _chord(th, lat, half_x, half_y):
+    """``(lo, hi)``: the along-line coordinates [m] where the line leaves the pad
+    rectangle ``|x| <= half_x, |y| <= half_y``; its points are
+    ``(-lat sin th + t cos th, lat cos th + t sin th)``."""
+    c = math.cos(th)
+    s = math.sin(th)
+    lo = -1e9
+    hi = 1e9
+    if abs(c) > 1e-12:
+        a = (-half_x + lat * s) / c
+        b = (half_x + lat * s) / c
+        lo = max(lo, min(a, b))
+        hi = min(hi, max(a, b))
+    if abs(s) > 1e-12:
+        a = (-half_y - lat * c) / s
+        b = (half_y - lat * c) / s
+        lo = max(lo, min(a, b))
+        hi = min(hi, max(a, b))
+    return lo, hi
+
+
+@njit(cache=True, error_model="numpy")
+def _rim_distance(th, lat, x, y, half_x, half_y):
+    """Distance along the line from ``(x, y)``'s projection to the nearer point where
+    the line leaves the pad [m]."""
+    lo, hi = _chord(th, lat, half_x, half_y)
+    t = x * math.cos(th) + y * math.sin(th)
+    return min(t - lo, hi - t)
+
+
+@njit(cache=True, error_model="numpy")
+def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes):
+    """Weighted SSE of hypothesis ``h`` after ``passes`` Gauss-Newton steps on the line's
+    angle and lateral offset (module docstring of :mod:`.verify`)."""
+    s0, ds, dd, s20, ds2, dd2, dth, half_x, half_y = (
+        geo[0],
+        geo[1],
+        geo[2],
+        geo[3],
+        geo[4],
+        geo[5],
+        geo[6],
+        geo[7],
+        geo[8],
+    )
+    n = xs.shape[0]
+    ns = g.shape[3]
+    nd = cb.shape[3]
+    nt = g.shape[1]
+    ns2 = g2.shape[3]
+    nd2 = g2.shape[4]
+    v = np.zeros(3)
+    dv = np.zeros(3)
+    w2 = np.zeros(3)
+    gz = np.zeros(n)
+    px = np.zeros(n)
+    py = np.zeros(n)
+    dz = np.zeros(n)
+    dpx = np.zeros(n)
+    dpy = np.zeros(n)
+    tt = np.zeros(n)
+    ata = np.zeros((6, 6))
+    atb = np.zeros(6)
+    row = np.zeros(6)
+    for ig in range(passes + 1):
+        final = ig == passes
+        sn = math.sin(th)
+        cs = math.cos(th)
+        fold = abs(((th + _QUARTER_PI) % _HALF_PI) - _QUARTER_PI)
+        it, ft, il, fl = _bins(fold, dth, nt, load, loads)
+        sgz = 0.0
+        for i in range(n):
+            s = -sn * xs[i] + cs * ys[i] - lat
+            tt[i] = cs * xs[i] + sn * ys[i]
+            u = (s - s0) / ds
+            if u < 0.0:
+                u = 0.0
+            if u > ns - 1.001:
+                u = ns - 1.001
+            k = int(u)
+            fk = u - k
+            for c in range(3):
+                a0 = (1 - ft) * (
+                    (1 - fl) * g[h, it, il, k, c] + fl * g[h, it, il + 1, k, c]
+                ) + ft * ((1 - fl) * g[h, it + 1, il, k, c] + fl * g[h, it + 1, il + 1, k, c])
+                a1 = (1 - ft) * (
+                    (1 - fl) * g[h, it, il, k + 1, c] + fl * g[h, it, il + 1, k + 1, c]
+                ) + ft * (
+                    (1 - fl) * g[h, it + 1, il, k + 1, c] + fl * g[h, it + 1, il + 1, k + 1, c]
+                )
+                v[c] = a0 * (1 - fk) + a1 * fk
+                dv[c] = (a1 - a0) / ds
+            d = _rim_distance(th, lat, xs[i], ys[i], half_x, half_y)
+            kd = int(d / dd) if d > 0.0 else 0
+            if kd > nd - 1:
+                kd = nd - 1
+            rim = (1 - ft) * ((1 - fl) * cb[h, it, il, kd] + fl * cb[h, it, il + 1, kd]) + ft * (
+                (1 - fl) * cb[h, it + 1, il, kd] + fl * cb[h, it + 1, il + 1, kd]
+            )
+            for c in range(3):
+                v[c] *= rim
+                dv[c] *= rim
+            if has2[h] and d < nd2 * dd2 and abs(s) < -s20:
+                u2 = (s - s20) / ds2
+                if u2 < 0.0:
+                    u2 = 0.0
+                if u2 > ns2 - 1.001:
+                    u2 = ns2 - 1.001
+                j0 = int(u2)
+                f2 = u2 - j0
+                k2 = int(d / dd2) if d > 0.0 else 0
+                if k2 > nd2 - 1:
+                    k2 = nd2 - 1
+                missing = False
+                for c in range(3):
+                    tot = 0.0
+                    for jj in range(2):
+                        wj = f2 if jj else 1 - f2
+                        for ti in range(2):
+                            wt = ft if ti else 1 - ft
+                            for lj in range(2):
+                                wl = fl if lj else 1 - fl
+                                val = g2[h, it + ti, il + lj, j0 + jj, k2, c]
+                                if math.isnan(val):
+                                    missing = True
+                                tot += wj * wt * wl * val
+                    w2[c] = tot
+                if not missing:
+                    for c in range(3):
+                        v[c] = w2[c]
+            gz[i] = v[0]
+            px[i] = -sn * v[1] + cs * v[2]
+            py[i] = cs * v[1] + sn * v[2]
+            dz[i] = dv[0]
+            dpx[i] = -sn * dv[1] + cs * dv[2]
+            dpy[i] = cs * dv[1] + sn * dv[2]
+            sgz += gz[i]
+        if sgz < 1e-9:
+            sgz = 1e-9
+        m = 4 if final else 6
+        ata[:, :] = 0.0
+        atb[:] = 0.0
+        btb = 0.0
+        for i in range(n):
+            q = gz[i] / sgz
+            for ch in range(3):
+                for j in range(6):
+                    row[j] = 0.0
+                if ch == 0:
+                    pred = gz[i]
+                    obs = fo[i, 2]
+                    var = av[2] + bv * pred * pred
+                    row[0] = pred
+                    slope = dz[i]
+                elif ch == 1:
+                    pred = px[i]
+                    obs = fo[i, 0]
+                    var = av[0] + bv * pred * pred
+                    row[0] = pred
+                    row[1] = q
+                    row[3] = -q * (ys[i] - cy)
+                    slope = dpx[i]
+                else:
+                    pred = py[i]
+                    obs = fo[i, 1]
+                    var = av[1] + bv * pred * pred
+                    row[0] = pred
+                    row[2] = q
+                    row[3] = q * (xs[i] - cx)
+                    slope = dpy[i]
+                # d pred / d th = -t dpred/ds ; d pred / d lat = -dpred/ds
+                row[4] = -tt[i] * slope
+                row[5] = -slope
+                iw = 1.0 / math.sqrt(var)
+                ob = obs * iw
+                btb += ob * ob
+                for j in range(m):
+                    rj = row[j] * iw
+                    atb[j] += rj * ob
+                    for k in range(m):
+                        ata[j, k] += rj * row[k] * iw
+        a = np.empty((m, m))
+        b = np.empty(m)
+        for j in range(m):
+            b[j] = atb[j]
+            for k in range(m):
+                a[j, k] = ata[j, k]
+            a[j, j] += 1e-9
+        beta = np.linalg.solve(a, b)
+        if final:
+            return btb - np.dot(beta, b)
+        scale = max(beta[0], 0.3)
+        th += min(max(beta[4] / scale, -0.05), 0.05)
+        lat += min(max(beta[5] / scale, -0.2e-3), 0.2e-3)
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _line_moments(f, x, y, thr):
+    """``(valid, w, cx, cy, th)``: the valid taxels, the weights ``max(fn - thr, 0)``,
+    their centroid [m] and principal-axis angle [rad] (NaN when no weight)."""
+    nt = f.shape[0]
+    sw = 0.0
+    sx = 0.0
+    sy = 0.0
+    w = np.zeros(nt)
+    ok = np.zeros(nt, np.bool_)
+    for i in range(nt):
+        ok[i] = not (math.isnan(f[i, 0]) or math.isnan(f[i, 1]) or math.isnan(f[i, 2]))
+        if ok[i]:
+            w[i] = max(f[i, 2] - thr, 0.0)
+            sw += w[i]
+            sx += w[i] * x[i]
+            sy += w[i] * y[i]
+    if sw <= 0.0:
+        return ok, w, math.nan, math.nan, math.nan
+    cx = sx / sw
+    cy = sy / sw
+    cxx = 0.0
+    cyy = 0.0
+    cxy = 0.0
+    for i in range(nt):
+        dx = x[i] - cx
+        dy = y[i] - cy
+        cxx += w[i] * dx * dx
+        cyy += w[i] * dy * dy
+        cxy += w[i] * dx * dy
+    return ok, w, cx, cy, 0.5 * math.atan2(2 * cxy, cxx - cyy)
+
+
+@njit(cache=True, error_model="numpy")
+def verify_pass(f, x, y, g, cb, g2, has2, geo, loads, av, bv, passes, near, thr, gain, out):
+    """SSE of every hypothesis into ``out`` (H,); returns the number of taxels fitted
+    (0: no contact above ``thr``, ``out`` left NaN).
+
+    The line pose starts from the moments of ``max(fn - thr, 0)``; the taxels within
+    ``near`` [m] of that line enter the fit, and their normal-force sum over ``gain``
+    (the crosstalk's gain on a sum) is the load that picks the table's load bins.
+    """
+    nt = f.shape[0]
+    ok, w, cx, cy, th = _line_moments(f, x, y, thr)
+    out[:] = np.nan
+    if not math.isfinite(th):
+        return 0
+    lat = -math.sin(th) * cx + math.cos(th) * cy
+    idx = np.empty(nt, np.int64)
+    n = 0
+    load = 0.0
+    for i in range(nt):
+        if ok[i] and abs(-math.sin(th) * x[i] + math.cos(th) * y[i] - lat) < near:
+            idx[n] = i
+            n += 1
+            load += f[i, 2]
+    if n < 6:
+        return 0
+    load /= gain
+    xs = np.empty(n)
+    ys = np.empty(n)
+    fo = np.empty((n, 3))
+    for j in range(n):
+        xs[j] = x[idx[j]]
+        ys[j] = y[idx[j]]
+        for c in range(3):
+            fo[j, c] = f[idx[j], c]
+    for h in range(g.shape[0]):
+        out[h] = _fit(
+            h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes[h]
+        )
+    return n
+
+
+@njit(cache=True, error_model="numpy")
+def line_end_inside(f, x, y, half_x, half_y, thr, on_thr, gap):
+    """Does the contact line stop inside the pad (a key's end on the pad)?
+
+    The line from the moments of ``max(fn - thr, 0)``; the taxels within 1 mm of it
+    with ``fn > on_thr`` [N] are the line's; True when the loaded stretch stops more than
+    ``gap`` [m] short of either point where the line leaves the pad (or when nothing is
+    loaded: the infinite-line model has nothing to fit).
+    """
+    nt = f.shape[0]
+    ok, w, cx, cy, th = _line_moments(f, x, y, thr)
+    if not math.isfinite(th):
+        return True
+    c = math.cos(th)
+    s = math.sin(th)
+    lat = -s * cx + c * cy
+    tmin = 1e9
+    tmax = -1e9
+    for i in range(nt):
+        if w[i] > 0.0 and f[i, 2] > on_thr and abs(-s * x[i] + c * y[i] - lat) < 1.0e-3:
+            t = c * x[i] + s * y[i]
+            tmin = min(tmin, t)
+            tmax = max(tmax, t)
+    if tmax < tmin:
+        return True
+    lo, hi = _chord(th, lat, half_x, half_y)
+    return tmin > lo + gap or tmax < hi - gap

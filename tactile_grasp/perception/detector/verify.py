@@ -1,0 +1,510 @@
+"""Line-profile verifier: tells a hex key's edge from a Torx key's lobe by fitting both.
+
+Why. A hex key pressed on its edge (two flats at 120 deg, 0.3 mm corner radius) and a
+Torx key pressed on a lobe both give a straight ridge of contact one or two taxels
+wide. The detector's network confuses the two (about 37 % of those frames, seed 1;
+``tactile_grasp/data/detector_default.md``), although the frames do differ: across the
+line, the hex edge's flats tilt the force by 30 deg where the lobe's curvature tilts it
+less and more gradually, and the hex contact is wider at high load. How much each
+taxel shows of that depends on where the line crosses the taxel grid (its angle and
+sub-taxel offset), so the comparison has to be made at the line's own pose. A
+pose-known likelihood-ratio oracle separates the pair on 0.98 of the frames; a
+network, which must find the pose implicitly, 0.63-0.78.
+
+Model (per hypothesis ``h``: hex edge, Torx lobe, and, as a gate, hex flat and Torx
+valley) and its assumptions:
+
+* A long prism contact is invariant along its axis away from the pad's rim: each
+  taxel's ideal force is a function of its signed distance ``s`` to the line only (the
+  line-spread function, ``LineTable.g``: fn, f_across, f_along [N] in ``s`` bins of
+  0.04 mm, per line angle folded into [0, 45 deg] (3 deg bins: the grid's symmetry)
+  and normal load (8 bins, 0.7-4.8 N); linear interpolation in all three).
+* The rim changes that: the pad's free border lets the pressure rise toward it (the
+  finite footprint). An along-line factor ``LineTable.border`` (by the distance from
+  the taxel's projection to where the line leaves the pad, 0.25 mm bins) scales the
+  profile, and within 3 mm of the rim the edge/lobe profiles come from a 2-D table
+  ``LineTable.g2`` by ``(s, d)``.
+* Friction shear from the held tool's weight and torque is a nuisance: a uniform
+  traction ``(Ux, Uy)`` and a rotation ``Omega`` about the contact centre, both
+  distributed like the predicted normal force (a stick contact). With a load scale
+  ``k`` they enter a weighted linear least-squares fit (4 parameters) of the frame's
+  fitted taxels (within 3.5 mm of the line).
+* The line's pose starts from the normal-force moments and is refined by two
+  Gauss-Newton steps on its angle and lateral offset (through the table's ``s``
+  derivative), then the weighted SSE of the final 4-parameter fit is the score. The
+  weights are the sensor's noise model: variance ``a_c + b * pred^2`` per channel, ``a``
+  the white noise and offset spread of the fault preset (times the channel's full
+  scale), ``b`` its gain spread and crosstalk.
+* Not modelled (gates): a key end on the pad (the line stops inside it:
+  :func:`._verify_kernels.line_end_inside`) and partial slip, where the shear follows
+  the friction limit rather than the normal force. A frame that a flat or valley
+  hypothesis fits best is not an edge/lobe contact either.
+
+The two scores make a log-likelihood ratio ``(SSE_lobe - SSE_edge) / 2``;
+:class:`~.detector.Detector` adds it, weighted by ``VERIFY_WEIGHT`` (1: the ratio taken
+at face value; the validation split's mAP@0.5 is flat within 0.001 for weights
+0.75-2, ``detector_default.md``), to the logit of the network's hex-vs-Torx share of
+the frame class.
+
+The tables are built from the simulator's ideal frames (no noise, no faults, no
+gravity, no torsion) of the pad they are for (:func:`build_line_table`, a few minutes;
+``tactile-grasp train verifier``) and shipped as ``tactile_grasp/data/line_table.npz``
+(float16). No test or training frame enters them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tactile_grasp._checks import as_array
+from tactile_grasp.exceptions import CheckpointError, InputError, ShapeError
+
+from . import _verify_kernels as _k
+
+__all__ = [
+    "LineTable",
+    "LineVerifier",
+    "VerifierCall",
+    "build_line_table",
+    "DEFAULT_TABLE",
+    "SURFACES",
+]
+
+#: Path of the shipped table.
+DEFAULT_TABLE = Path(__file__).resolve().parents[2] / "data" / "line_table.npz"
+#: The hypotheses, in table order: the pair to tell apart, then the gate surfaces.
+SURFACES = (
+    ("hex_key", "long_arm_edge"),
+    ("star_key", "long_arm_lobe"),
+    ("hex_key", "long_arm_flat"),
+    ("star_key", "long_arm_valley"),
+)
+#: Table format tag.
+TABLE_FORMAT = "tactile_grasp.line_table/1"
+
+# builder grid (module docstring)
+_THETA_STEP = math.radians(3.0)
+_THETA_MAX = math.radians(45.0)
+_LOADS = (0.7, 1.0, 1.4, 1.9, 2.5, 3.2, 4.0, 4.8)  # [N]
+_LATS = tuple(np.arange(0.0, 0.5001e-3, 0.05e-3))  # [m] sub-taxel line offsets
+_DS, _SMAX = 0.04e-3, 4.0e-3  # [m] s bins of g
+_DD, _ND = 0.25e-3, 40  # [m] rim-distance bins of the border factor
+_BORDER_LATS = (0.0, 0.15e-3, 0.3e-3, 0.45e-3)  # [m]
+_DS2, _S2MAX = 0.05e-3, 2.0e-3  # [m] s bins of g2
+_DD2, _D2MAX = 0.25e-3, 3.0e-3  # [m] rim-distance bins of g2
+_LATS2 = tuple(np.arange(0.0, 0.5001e-3, 0.025e-3))  # [m]
+_INTERIOR_RIM = 2.5  # [pitch] g samples taxels at least this far inside the rim
+
+# fit (module docstring)
+#: Gauss-Newton steps on the line pose before the final fit [-]: the edge/lobe pair ...
+GN_PASSES = 2
+#: ... and the flat/valley gate hypotheses.
+GATE_PASSES = 0
+#: Taxels within this distance of the line enter the fit [m].
+NEAR = 3.5e-3
+#: Normal force subtracted before the pose moments [N].
+MOMENT_THRESHOLD = 0.03
+#: Line-end gate: a taxel on the line carries more than this [N] ...
+END_ON = 0.04
+#: ... and the loaded stretch stops this far short of the rim [m].
+END_GAP = 1.8e-3
+
+
+@dataclass(frozen=True)
+class LineTable:
+    """The verifier's profile tables (module docstring), float64 in memory.
+
+    Attributes:
+        g: (H, T, L, S, 3) across-line profiles [N].
+        border: (H, T, L, D) along-line rim factors [-].
+        g2: (H, T, L, S2, D2, 3) near-rim profiles [N] (NaN: no sample); only the
+            first ``g2.shape[0]`` hypotheses have one.
+        theta_step: angle bin [rad]; loads: (L,) load bins [N].
+        s0, ds, dd, s2_0, ds2, dd2: bin origins and widths [m].
+        surfaces: ``(object, surface)`` per hypothesis.
+        pad: ``{"name", "rows", "cols", "pitch_m"}`` of the pad the table is for.
+        meta: how it was built.
+    """
+
+    g: np.ndarray
+    border: np.ndarray
+    g2: np.ndarray
+    theta_step: float
+    loads: np.ndarray
+    s0: float
+    ds: float
+    dd: float
+    s2_0: float
+    ds2: float
+    dd2: float
+    surfaces: tuple
+    pad: dict
+    meta: dict = field(default_factory=dict)
+
+    def save(self, path) -> Path:
+        """Write the table (float16 arrays, compressed npz); returns the path."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        head = {
+            "format": TABLE_FORMAT,
+            "theta_step": self.theta_step,
+            "loads": [float(v) for v in self.loads],
+            "bins": [self.s0, self.ds, self.dd, self.s2_0, self.ds2, self.dd2],
+            "surfaces": [list(s) for s in self.surfaces],
+            "pad": self.pad,
+            "meta": self.meta,
+        }
+        with open(path, "wb") as fh:
+            np.savez_compressed(
+                fh,
+                head=np.array(json.dumps(head)),
+                g=self.g.astype(np.float16),
+                border=self.border.astype(np.float16),
+                g2=self.g2.astype(np.float16),
+            )
+        return path
+
+    @classmethod
+    def load(cls, path) -> LineTable:
+        """Read a table written by :meth:`save`.
+
+        Raises:
+            CheckpointError: missing, unreadable or not a line table.
+        """
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                head = json.loads(str(z["head"]))
+                arrays = {
+                    k: np.ascontiguousarray(z[k], dtype=np.float64) for k in ("g", "border", "g2")
+                }
+        except FileNotFoundError as exc:
+            raise CheckpointError(f"line table {path} does not exist") from exc
+        except Exception as exc:  # zip, json and key errors
+            raise CheckpointError(f"cannot read line table {path}: {exc}") from exc
+        if head.get("format") != TABLE_FORMAT:
+            raise CheckpointError(
+                f"{path} is not a line table (format {head.get('format')!r}, "
+                f"expected {TABLE_FORMAT!r})"
+            )
+        s0, ds, dd, s2_0, ds2, dd2 = head["bins"]
+        return cls(
+            theta_step=float(head["theta_step"]),
+            loads=np.asarray(head["loads"], dtype=np.float64),
+            s0=s0,
+            ds=ds,
+            dd=dd,
+            s2_0=s2_0,
+            ds2=ds2,
+            dd2=dd2,
+            surfaces=tuple(tuple(s) for s in head["surfaces"]),
+            pad=dict(head["pad"]),
+            meta=dict(head.get("meta", {})),
+            **arrays,
+        )
+
+
+def _pad_xy(pad) -> tuple[np.ndarray, np.ndarray]:
+    """Taxel centres ``(X, Y)`` [m], each (rows, cols) (CONTRIBUTING.md convention)."""
+    from ..segment import taxel_centres
+
+    return taxel_centres(pad.rows, pad.cols, pad.pitch)
+
+
+def _rim_distance(th, lat, x, y, half_x, half_y) -> np.ndarray:
+    """Vectorised :func:`._verify_kernels._rim_distance` [m]."""
+    c, s = math.cos(th), math.sin(th)
+    t = x * c + y * s
+    lo, hi = -np.inf, np.inf
+    if abs(c) > 1e-12:
+        a, b = (-half_x + lat * s) / c, (half_x + lat * s) / c
+        lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+    if abs(s) > 1e-12:
+        a, b = (-half_y - lat * c) / s, (half_y - lat * c) / s
+        lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+    return np.minimum(t - lo, hi - t)
+
+
+def _ideal(pad, obj, surface, load, lat, th) -> np.ndarray:
+    """The simulator's ideal frame (rows, cols, 3) [N] of a centred contact."""
+    from tactile_grasp.sensor import simulate
+
+    return np.asarray(
+        simulate(
+            pad, obj, normal_force=load, surface=surface, offset=0.0, lateral=lat, angle=th
+        ).forces,
+        dtype=np.float64,
+    )
+
+
+def _fill_along(values: np.ndarray, empty: np.ndarray, grid: np.ndarray, **kw) -> None:
+    """Fill ``values[empty]`` (per channel) by linear interpolation over ``grid``."""
+    for c in range(values.shape[-1]):
+        values[empty, c] = np.interp(grid[empty], grid[~empty], values[~empty, c], **kw)
+
+
+def build_line_table(
+    pad: Any = "fingertip_16x16",
+    *,
+    thetas: np.ndarray | None = None,
+    loads: tuple | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> LineTable:
+    """Build the verifier's tables from the simulator's ideal frames (module docstring).
+
+    Args:
+        pad: ``TactilePad`` or preset name.
+        thetas: angle bins [rad] (default 0-45 deg in 3 deg steps; a subset of those
+            reproduces the same entries, as the tests check).
+        loads: load bins [N] (default 0.7-4.8 N, 8 bins).
+        progress: called with a line of text per surface.
+    """
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.sensor import get_pad
+
+    pad = get_pad(pad) if isinstance(pad, str) else pad
+    thetas = (
+        np.arange(0.0, _THETA_MAX + 1e-9, _THETA_STEP) if thetas is None else np.asarray(thetas)
+    )
+    loads = np.asarray(_LOADS if loads is None else loads, dtype=float)
+    X, Y = _pad_xy(pad)
+    half_x, half_y = 0.5 * pad.cols * pad.pitch, 0.5 * pad.rows * pad.pitch
+    n_s, n_s2 = int(round(_SMAX / _DS)), int(round(_S2MAX / _DS2))
+    sb = _DS * np.arange(-n_s, n_s + 1)  # symmetric about s = 0
+    s2 = _DS2 * np.arange(-n_s2, n_s2 + 1)
+    nd2 = int(round(_D2MAX / _DD2))
+    rim = _INTERIOR_RIM * pad.pitch
+    inner = (np.abs(X) <= half_x - rim) & (np.abs(Y) <= half_y - rim)
+    H, T, L = len(SURFACES), len(thetas), len(loads)
+    g = np.zeros((H, T, L, sb.size, 3))
+    cnt = np.zeros((H, T, L, sb.size))
+    border = np.ones((H, T, L, _ND))
+    n2 = 2  # the edge/lobe pair has near-rim tables
+    acc2 = np.zeros((n2, T, L, s2.size, nd2, 3))
+    cnt2 = np.zeros((n2, T, L, s2.size, nd2))
+    t0 = time.perf_counter()
+    for h, (oname, surface) in enumerate(SURFACES):
+        obj = get_object(oname)
+        for it, th in enumerate(thetas):
+            across = np.array([-math.sin(th), math.cos(th)])
+            along = np.array([math.cos(th), math.sin(th)])
+            for il, load in enumerate(loads):
+                # 1. interior profile, both mirror images (s -> -s, f_across -> -f_across)
+                for lat in _LATS:
+                    fr = _ideal(pad, obj, surface, load, lat, th)
+                    s = X * across[0] + Y * across[1] - lat
+                    fa = fr[..., 0] * across[0] + fr[..., 1] * across[1]
+                    fl = fr[..., 0] * along[0] + fr[..., 1] * along[1]
+                    # the bins are symmetric about s = 0: the mirror image of bin k is
+                    # bin (n - 1 - k), exactly (no rounding ties)
+                    k = np.rint((s[inner] - sb[0]) / _DS).astype(int)
+                    for sign in (1.0, -1.0):
+                        kk = k if sign > 0 else sb.size - 1 - k
+                        m = (kk >= 0) & (kk < sb.size)
+                        np.add.at(g[h, it, il, :, 0], kk[m], fr[..., 2][inner][m])
+                        np.add.at(g[h, it, il, :, 1], kk[m], sign * fa[inner][m])
+                        np.add.at(g[h, it, il, :, 2], kk[m], fl[inner][m])
+                        np.add.at(cnt[h, it, il], kk[m], 1)
+                prof = g[h, it, il] / np.maximum(cnt[h, it, il], 1)[:, None]
+                empty = cnt[h, it, il] == 0
+                if empty.any() and (~empty).any():
+                    _fill_along(prof, empty, sb)
+                g[h, it, il] = prof
+                # 2. the rim factor: least-squares scale of the interior profile's fn
+                num, den = np.zeros(_ND), np.zeros(_ND)
+                for lat in _BORDER_LATS:
+                    fr = _ideal(pad, obj, surface, load, lat, th)
+                    s = X * across[0] + Y * across[1] - lat
+                    u = np.clip((s - sb[0]) / _DS, 0, sb.size - 1.001)
+                    i0 = u.astype(int)
+                    pz = prof[i0, 0] * (1 - (u - i0)) + prof[i0 + 1, 0] * (u - i0)
+                    d = _rim_distance(th, lat, X, Y, half_x, half_y)
+                    k = np.clip((np.maximum(d, 0.0) / _DD).astype(int), 0, _ND - 1)
+                    m = (pz > 1e-3) & (d > -0.5e-3)
+                    np.add.at(num, k[m], (fr[..., 2] * pz)[m])
+                    np.add.at(den, k[m], (pz * pz)[m])
+                border[h, it, il] = np.where(den > 0, num / np.maximum(den, 1e-12), 1.0)
+                # 3. near-rim profiles by (s, d), edge/lobe only
+                if h < n2:
+                    for lat in _LATS2:
+                        fr = _ideal(pad, obj, surface, load, lat, th)
+                        s = X * across[0] + Y * across[1] - lat
+                        d = _rim_distance(th, lat, X, Y, half_x, half_y)
+                        fa = fr[..., 0] * across[0] + fr[..., 1] * across[1]
+                        fl = fr[..., 0] * along[0] + fr[..., 1] * along[1]
+                        m = (d < _D2MAX) & (d > -0.5e-3) & (np.abs(s) < _S2MAX)
+                        kd = np.clip((np.maximum(d[m], 0.0) / _DD2).astype(int), 0, nd2 - 1)
+                        k2 = np.rint((s[m] + _S2MAX) / _DS2).astype(int)
+                        for sign in (1.0, -1.0):
+                            ks = k2 if sign > 0 else s2.size - 1 - k2
+                            for c, v in enumerate((fr[..., 2][m], sign * fa[m], fl[m])):
+                                np.add.at(acc2[h, it, il, :, :, c], (ks, kd), v)
+                            np.add.at(cnt2[h, it, il], (ks, kd), 1)
+        if progress:
+            progress(f"{oname}:{surface} done ({time.perf_counter() - t0:.0f} s)")
+    g2 = acc2 / np.maximum(cnt2, 1)[..., None]
+    for idx in np.ndindex(n2, T, L):
+        for j in range(nd2):
+            empty = cnt2[idx][:, j] == 0
+            if empty.all():
+                g2[idx][:, j, :] = np.nan
+            elif empty.any():
+                _fill_along(g2[idx][:, j, :], empty, s2, left=0.0, right=0.0)
+    from .detector import pad_record
+
+    return LineTable(
+        g=g,
+        border=border,
+        g2=g2,
+        theta_step=float(thetas[1] - thetas[0]) if len(thetas) > 1 else _THETA_STEP,
+        loads=loads,
+        s0=float(sb[0]),
+        ds=_DS,
+        dd=_DD,
+        s2_0=-_S2MAX,
+        ds2=_DS2,
+        dd2=_DD2,
+        surfaces=SURFACES,
+        pad=pad_record(pad),
+        meta={
+            "built_by": "tactile_grasp.perception.detector.verify.build_line_table",
+            "thetas_deg": [round(math.degrees(t), 6) for t in thetas],
+            "seconds": round(time.perf_counter() - t0, 1),
+        },
+    )
+
+
+@dataclass(frozen=True)
+class VerifierCall:
+    """The verifier's verdict on one frame.
+
+    Attributes:
+        log_ratio: ``(SSE_lobe - SSE_edge) / 2`` [-]: > 0 favours the hex key's edge,
+            < 0 the Torx key's lobe; NaN when gated.
+        reason: ``""`` when the ratio applies, else why not: ``"no line"`` (nothing
+            to fit), ``"line end"`` (a key end on the pad), ``"flat or valley"`` (a
+            flat or valley hypothesis fits best).
+        sse: (4,) weighted SSE per hypothesis of :data:`SURFACES` [-].
+    """
+
+    log_ratio: float
+    reason: str
+    sse: np.ndarray
+
+    @property
+    def applies(self) -> bool:
+        return not self.reason
+
+
+class LineVerifier:
+    """Fits the :data:`SURFACES` hypotheses to a frame (module docstring).
+
+    Args:
+        table: a :class:`LineTable` (default: the shipped one).
+        faults: the sensor's fault preset or :class:`~tactile_grasp.sensor.FaultConfig`
+            (its noise model weights the fit; default ``"default"``).
+        pad: the pad the frames come from (default: the table's); a different
+            geometry than the table's raises :class:`CheckpointError`.
+    """
+
+    def __init__(self, table: LineTable | None = None, *, faults: Any = "default", pad: Any = None):
+        from tactile_grasp.sensor import get_faults, get_pad
+
+        self.table = table if table is not None else _default_table()
+        t = self.table
+        pad_obj = (
+            get_pad(t.pad["name"] if pad is None else pad) if not hasattr(pad, "rows") else pad
+        )
+        if (pad_obj.rows, pad_obj.cols) != (t.pad["rows"], t.pad["cols"]) or abs(
+            pad_obj.pitch - t.pad["pitch_m"]
+        ) > 1e-12:
+            raise CheckpointError(
+                f"line table built for the pad '{t.pad['name']}' ({t.pad['rows']}x"
+                f"{t.pad['cols']} at {t.pad['pitch_m'] * 1e3:g} mm), not "
+                f"'{pad_obj.name}' ({pad_obj.rows}x{pad_obj.cols} at {pad_obj.pitch * 1e3:g} mm)"
+            )
+        self.pad = pad_obj
+        fc = get_faults(faults)
+        full = np.array([pad_obj.shear_range, pad_obj.shear_range, pad_obj.normal_range])
+        self._av = np.ascontiguousarray((fc.noise**2 + fc.offset_std**2) * full**2)
+        self._bv = float(fc.gain_std**2 + fc.crosstalk**2)
+        self._gain = 1.0 + 4.0 * fc.crosstalk  # a 4-neighbour crosstalk on a sum
+        X, Y = _pad_xy(pad_obj)
+        self._x, self._y = np.ascontiguousarray(X.ravel()), np.ascontiguousarray(Y.ravel())
+        self._half = (0.5 * pad_obj.cols * pad_obj.pitch, 0.5 * pad_obj.rows * pad_obj.pitch)
+        n2 = t.g2.shape[0]
+        H = t.g.shape[0]
+        g2 = np.full((H,) + t.g2.shape[1:], np.nan)
+        g2[:n2] = t.g2
+        self._g2 = np.ascontiguousarray(g2)
+        self._has2 = np.array([h < n2 for h in range(H)], dtype=np.bool_)
+        self._geo = np.array(
+            [t.s0, t.ds, t.dd, t.s2_0, t.ds2, t.dd2, t.theta_step, self._half[0], self._half[1]]
+        )
+        self._out = np.empty(H)
+        self._passes = np.array([GN_PASSES if h < 2 else GATE_PASSES for h in range(H)], np.int64)
+        self.names = tuple(f"{o}:{s}" for o, s in t.surfaces)
+
+    def _rows(self, forces) -> np.ndarray:
+        f = getattr(forces, "forces", forces)
+        arr = as_array("frame", f, allow_nan=True, dtype=np.float64)
+        want = (self.pad.rows, self.pad.cols, 3)
+        if arr.shape != want:
+            raise ShapeError("frame", arr.shape, str(want))
+        return np.ascontiguousarray(arr.reshape(-1, 3))
+
+    def sse(self, forces) -> np.ndarray:
+        """(H,) weighted SSE per hypothesis of the table (NaN: nothing to fit)."""
+        return self._sse(self._rows(forces))
+
+    def _sse(self, f: np.ndarray) -> np.ndarray:
+        t = self.table
+        _k.verify_pass(
+            f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads,
+            self._av, self._bv, self._passes, NEAR, MOMENT_THRESHOLD, self._gain, self._out,
+        )  # fmt: skip
+        return self._out.copy()
+
+    def line_end_inside(self, forces) -> bool:
+        """Does the contact line stop inside the pad (:func:`._verify_kernels.line_end_inside`)?"""
+        f = self._rows(forces)
+        return bool(
+            _k.line_end_inside(
+                f, self._x, self._y, self._half[0], self._half[1], MOMENT_THRESHOLD, END_ON, END_GAP
+            )
+        )
+
+    def hex_torx(self, forces) -> VerifierCall:
+        """The hex-edge vs Torx-lobe verdict on one frame, with its gates."""
+        f = self._rows(forces)
+        sse = self._sse(f)
+        if not np.isfinite(sse).all():
+            return VerifierCall(math.nan, "no line", sse)
+        if _k.line_end_inside(
+            f, self._x, self._y, self._half[0], self._half[1], MOMENT_THRESHOLD, END_ON, END_GAP
+        ):
+            return VerifierCall(math.nan, "line end", sse)
+        if sse[2:].min() < sse[:2].min():
+            return VerifierCall(math.nan, "flat or valley", sse)
+        return VerifierCall(0.5 * float(sse[1] - sse[0]), "", sse)
+
+
+@lru_cache(maxsize=1)
+def _default_table() -> LineTable:
+    return LineTable.load(DEFAULT_TABLE)
+
+
+def check_weight(weight: float) -> float:
+    """The verifier weight (>= 0) or an :class:`InputError`."""
+    if not (isinstance(weight, (int, float)) and math.isfinite(weight) and weight >= 0):
+        raise InputError("verify_weight", weight, "a finite number >= 0")
+    return float(weight)

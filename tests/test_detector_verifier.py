@@ -1,0 +1,219 @@
+"""The line-profile verifier (hex-key edge vs Torx-key lobe) and its use in the detector."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tactile_grasp.exceptions import CheckpointError, InputError, ShapeError
+from tactile_grasp.perception.detector.verify import (
+    DEFAULT_TABLE,
+    SURFACES,
+    LineTable,
+    LineVerifier,
+    build_line_table,
+)
+
+pytestmark = pytest.mark.skipif(not DEFAULT_TABLE.exists(), reason="no shipped line table")
+
+
+@pytest.fixture(scope="module")
+def verifier():
+    return LineVerifier()
+
+
+def _frame(obj, surface, rng, sensor=None, offset=None):
+    """A held key's frame as the detector's data sweep renders it (gravity shear and
+    torsion of half the weight), random pose and load."""
+    from tactile_grasp.objects import OBJECT_NAMES
+    from tactile_grasp.perception.detector.data import _render
+    from tactile_grasp.sensor import get_pad
+
+    s = {
+        "object": obj,
+        "surface": surface,
+        "offset": float(rng.uniform(-0.02, 0.02)) if offset is None else offset,
+        "lateral": float(rng.uniform(-0.5e-3, 0.5e-3)),
+        "angle": float(rng.uniform(0.0, 2 * math.pi)),
+        "load": float(rng.uniform(1.0, 4.5)),
+        "seed": int(rng.integers(2**31)),
+    }
+    idx = {n: i for i, n in enumerate(OBJECT_NAMES)}
+    return _render(s, get_pad("fingertip_16x16"), sensor, idx)[0]
+
+
+def test_rebuilt_entries_equal_the_shipped_table():
+    """The table is a deterministic function of the simulator: rebuilding one angle bin
+    and two load bins reproduces the shipped entries (to its float16 storage)."""
+    shipped = LineTable.load(DEFAULT_TABLE)
+    assert shipped.surfaces == SURFACES and shipped.pad["name"] == "fingertip_16x16"
+    it, loads = 7, (1.9, 4.0)  # 21 deg
+    il = [int(np.flatnonzero(np.isclose(shipped.loads, v))[0]) for v in loads]
+    part = build_line_table(thetas=[it * shipped.theta_step], loads=loads)
+    tol = dict(rtol=2e-3, atol=2e-4)
+    np.testing.assert_allclose(part.g[:, 0], shipped.g[:, it][:, il], **tol)
+    np.testing.assert_allclose(
+        part.border[:, 0], shipped.border[:, it][:, il], rtol=2e-3, atol=2e-3
+    )
+    a, b = part.g2[:, 0], shipped.g2[:, it][:, il]
+    np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
+    np.testing.assert_allclose(a[~np.isnan(a)], b[~np.isnan(b)], **tol)
+
+
+def test_table_profiles_are_physical():
+    """The profiles (taxel forces by the distance s of the taxel centre to the line):
+    the normal force is even in s and flat-topped over one taxel width (a 1 mm taxel
+    covers the whole narrow ridge), the across-line shear is odd and points outward
+    (the pad's conforming traction), and one taxel-wide strip carries the load per
+    millimetre of a 16 mm line."""
+    t = LineTable.load(DEFAULT_TABLE)
+    s = t.s0 + t.ds * np.arange(t.g.shape[3])
+    for h in (0, 1):  # hex edge, Torx lobe: one ridge
+        prof = t.g[h, 0, 3]  # 0 deg, 1.9 N
+        np.testing.assert_allclose(prof[:, 0], prof[::-1, 0], atol=1e-6)
+        np.testing.assert_allclose(prof[:, 1], -prof[::-1, 1], atol=1e-6)
+        assert abs(s[int(np.argmax(prof[:, 0]))]) <= 0.5e-3
+        assert np.all(prof[np.abs(s) > 1.3e-3, 0] < 1e-3)
+        outward = np.sign(s) * prof[:, 1]
+        assert outward.min() > -2e-3 and outward.max() > 0.015
+        line_load = prof[:, 0].sum() * t.ds / 1e-3  # [N per mm of line]
+        assert abs(line_load - 1.9 / 16) < 0.02, line_load
+    # the hex edge's flats tilt the force more than the lobe's curvature
+    assert np.abs(t.g[0, 0, 3, :, 1]).max() > 1.3 * np.abs(t.g[1, 0, 3, :, 1]).max()
+
+
+def test_ideal_frames_are_told_apart(verifier):
+    """Ideal (noise-free) frames of held keys at random poses and loads: the hex edge
+    is called hex, the Torx lobe Torx; flats and valleys are turned away by the gate."""
+    rng = np.random.default_rng(5)
+    calls = {}
+    for obj, surf in SURFACES:
+        calls[surf] = [verifier.hex_torx(_frame(obj, surf, rng)) for _ in range(24)]
+    edge = [c for c in calls["long_arm_edge"] if c.applies]
+    lobe = [c for c in calls["long_arm_lobe"] if c.applies]
+    assert len(edge) >= 20 and len(lobe) >= 20
+    assert all(c.log_ratio > 0 for c in edge)
+    assert sum(c.log_ratio < 0 for c in lobe) >= 0.9 * len(lobe)
+    for surf in ("long_arm_flat", "long_arm_valley"):
+        assert sum(not c.applies for c in calls[surf]) >= 22, [c.reason for c in calls[surf]]
+        assert all(c.reason in ("flat or valley", "line end") for c in calls[surf] if not c.applies)
+
+
+def test_noisy_frames_beat_the_network(verifier):
+    """At the default sensor faults, on fresh edge/lobe frames the verifier calls the
+    key right far more often than chance (recorded: 0.83-0.86 on 240 test frames)."""
+    from tactile_grasp.sensor import TactileSensor, get_faults, get_pad
+
+    rng = np.random.default_rng(11)
+    pad = get_pad("fingertip_16x16")
+    right = n = 0
+    for k in range(60):
+        obj, surf = SURFACES[k % 2]
+        sensor = TactileSensor(pad, get_faults("default"), seed=int(rng.integers(2**31)))
+        c = verifier.hex_torx(_frame(obj, surf, rng, sensor))
+        if c.applies:
+            n += 1
+            right += (c.log_ratio > 0) == (obj == "hex_key")
+    assert n >= 45
+    assert right / n >= 0.75, (right, n)
+
+
+def test_gates_key_end_and_empty_frame(verifier):
+    from tactile_grasp.objects import get_object
+
+    lo = get_object("hex_key").contact_surface("long_arm_edge").sweep_range[0]
+    rng = np.random.default_rng(3)
+    f = _frame("hex_key", "long_arm_edge", rng, offset=float(lo) + 1e-3)  # end on the pad
+    assert verifier.line_end_inside(f)
+    assert verifier.hex_torx(f).reason == "line end"
+    empty = verifier.hex_torx(np.zeros((16, 16, 3)))
+    assert empty.reason == "no line" and math.isnan(empty.log_ratio)
+    assert np.isnan(empty.sse).all()
+
+
+def test_nan_taxels_are_left_out(verifier):
+    """Dead (NaN) taxels never enter the fit: a frame with a dead row still gives
+    finite scores and the same call, for each key."""
+    rng = np.random.default_rng(8)
+    for obj, surf in SURFACES[:2]:
+        for _ in range(4):
+            f = _frame(obj, surf, rng).copy()
+            ref = verifier.hex_torx(f)
+            f[int(rng.integers(4, 12)), :, :] = np.nan  # a dead row across the line
+            got = verifier.hex_torx(f)
+            assert np.isfinite(got.sse).all()
+            if ref.applies and got.applies:
+                assert (got.log_ratio > 0) == (ref.log_ratio > 0) == (obj == "hex_key")
+
+
+def test_bad_input(verifier, tmp_path):
+    with pytest.raises(ShapeError, match="frame"):
+        verifier.sse(np.zeros((4, 4, 3)))
+    with pytest.raises(CheckpointError, match="uskin_4x4"):
+        LineVerifier(pad="uskin_4x4")
+    with pytest.raises(CheckpointError, match="does not exist"):
+        LineTable.load(tmp_path / "none.npz")
+    bad = tmp_path / "bad.npz"
+    np.savez(
+        bad, head=np.array('{"format": "other"}'), g=np.zeros(1), border=np.zeros(1), g2=np.zeros(1)
+    )
+    with pytest.raises(CheckpointError, match="not a line table"):
+        LineTable.load(bad)
+    from tactile_grasp.perception.detector import Detector
+
+    det = Detector.pretrained()
+    with pytest.raises(InputError, match="verify_weight"):
+        Detector(det.model, det.class_names, det.pad, verify_weight=-1.0)
+    with pytest.raises(InputError, match="verifier"):
+        Detector(det.model, det.class_names, det.pad, verifier="yes")
+
+
+def test_save_load_round_trip(tmp_path):
+    t = LineTable.load(DEFAULT_TABLE)
+    path = t.save(tmp_path / "t.npz")
+    u = LineTable.load(path)
+    np.testing.assert_array_equal(u.g, t.g)
+    np.testing.assert_array_equal(np.isnan(u.g2), np.isnan(t.g2))
+    assert u.pad == t.pad and u.surfaces == t.surfaces and np.allclose(u.loads, t.loads)
+
+
+def test_detector_uses_the_verifier_only_on_key_frames():
+    """The verifier moves probability between the two keys only: frames of other
+    objects give identical detections with and without it, and on key frames the
+    sum of the two keys' frame-class probabilities is unchanged."""
+    from tactile_grasp.perception.detector import Detector
+    from tactile_grasp.perception.detector.data import simulate_frames
+
+    det = Detector.pretrained()
+    assert det.verifier is not None and det.verify_weight == 1.0
+    plain = det.with_nms(det.nms_method, verify=False)
+    assert plain.verifier is None
+    fs = simulate_frames("test", seed=4343, n_frames=60)
+    h, s = det.class_names.index("hex_key"), det.class_names.index("star_key")
+    changed = 0
+    for f, obj in zip(fs.forces, fs.objects):
+        a, b = det.detect(f), plain.detect(f)
+        if obj not in ("hex_key", "star_key"):
+            np.testing.assert_array_equal(a.labels, b.labels)
+            np.testing.assert_allclose(a.scores, b.scores)
+            np.testing.assert_allclose(a.boxes, b.boxes)
+        elif len(a) and len(b):
+            # a frame's scores are conf * p_k: the verifier rescales them all alike, so
+            # the best box stays the same (fewer or more may pass min_score)
+            np.testing.assert_allclose(a.boxes[0], b.boxes[0])
+            changed += int(a.labels[0] != b.labels[0])
+    # on the frame class: the two keys' shares move, their sum and the rest do not
+    p = np.full(len(det.class_names), 0.02)
+    p[h], p[s] = 0.5, 0.5 - 0.02 * (len(p) - 2)
+    for f, obj in zip(fs.forces, fs.objects):
+        if obj in ("hex_key", "star_key") and det.verifier.hex_torx(f).applies:
+            q = det._verified(p, f)
+            assert abs(q.sum() - 1.0) < 1e-12 and q[h] + q[s] == pytest.approx(p[h] + p[s])
+            others = [i for i in range(len(p)) if i not in (h, s)]
+            np.testing.assert_array_equal(q[others], p[others])
+            assert q[h] != p[h]
+    # batch and one-frame paths agree with the verifier on
+    for one, many in zip([det.detect(f) for f in fs.forces[:20]], det.detect_batch(fs.forces[:20])):
+        np.testing.assert_array_equal(one.labels, many.labels)
+        np.testing.assert_allclose(one.scores, many.scores, rtol=1e-4, atol=1e-6)
+    assert changed >= 1  # some key frame changes its call (else the test is vacuous)
