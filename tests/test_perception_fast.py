@@ -44,7 +44,12 @@ def test_lazy_edges_equal_eager_find_edges(obj, pose):
     frame = simulate("fingertip_16x16", obj, normal_force=3.0, sensor="default", seed=3, **pose)
     per = perceive(frame)
     assert "edges" not in per.__dict__  # not computed yet
-    eager = find_edges(segment_surfaces(frame.forces, frame.pad.pitch))
+    # the same segmentation (perceive's, after its ridge test), edges found eagerly
+    eager = find_edges(per.segmentation)
+    if obj != "hex_key":  # no ridge there: perceive's segmentation is segment_surfaces'
+        np.testing.assert_array_equal(
+            per.segmentation.labels, segment_surfaces(frame.forces, frame.pad.pitch).labels
+        )
     lazy = per.edges
     assert per.edges is lazy  # computed once, then kept
     assert len(lazy.lines) == len(eager.lines)

@@ -7,7 +7,9 @@ frame (16 x 16 taxels) in <= 200 us on one core. Cases:
   (two faces and a rounded corner), read through the ``default`` sensor preset
   (segmentation and summaries; ``Perception.edges`` is computed on first access);
 * ``perception.perceive_edge_all``: the same with ``.edges`` accessed (everything of
-  issue 5: segmentation, edges, boundary and summaries);
+  issue 5: segmentation, the ridge test and re-segmentation, edges, boundary and
+  summaries); ``perception.perceive_edge_all_noridge`` without the ridge test
+  (``perceive(ridge=False)``, as the planner's loop runs it);
 * ``perception.perceive_button``: the same on a round button (top and rim fillet);
 * ``perception.perceive_synthetic_ridge``: an analytic two-face ridge with a torsion
   swirl (:mod:`tactile_grasp.perception.synthetic`);
@@ -35,15 +37,15 @@ def _frame(obj: str, **pose):
     return simulate("fingertip_16x16", obj, normal_force=3.0, sensor="default", seed=7, **pose)
 
 
-def _perceive(obj: str, edges: bool = False, **pose):
+def _perceive(obj: str, edges: bool = False, ridge: bool = True, **pose):
     def setup():
         from ..perception import perceive
 
         frame = _frame(obj, **pose)
-        _ = perceive(frame).edges  # warm the caches (and the lazy edges path)
+        _ = perceive(frame, ridge=ridge).edges  # warm the caches (and the lazy edges path)
         if edges:
-            return lambda: perceive(frame).edges
-        return lambda: perceive(frame)
+            return lambda: perceive(frame, ridge=ridge).edges
+        return lambda: perceive(frame, ridge=ridge)
 
     return setup
 
@@ -101,6 +103,18 @@ def cases() -> list[BenchCase]:
             _perceive("hex_key", edges=True, surface="long_arm_edge", angle=math.radians(20.0)),
             baseline="perception.numpy_100_ops",
             note="perceive() + .edges: all of issue 5 on one frame (target <= 200 us)",
+        ),
+        BenchCase(
+            "perception.perceive_edge_all_noridge",
+            _perceive(
+                "hex_key",
+                edges=True,
+                ridge=False,
+                surface="long_arm_edge",
+                angle=math.radians(20.0),
+            ),
+            baseline="perception.perceive_edge_all",
+            note="the same without the ridge test (perceive(ridge=False), as the planner runs)",
         ),
         BenchCase(
             "perception.numpy_100_ops",

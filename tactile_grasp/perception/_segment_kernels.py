@@ -927,3 +927,57 @@ def group_cores(
         else:
             lab[i] = best if best_s > -3.0 else -1
     return lab, core, nf
+
+
+@njit(cache=True, error_model="numpy")
+def ridge_labels(ft, inside, xs, ys, angle, lateral, two_faces, core_dist):
+    """Labels, cores and unit force directions of :func:`segment.relabel_ridge`.
+
+    ``inside`` (N,) the valid contact taxels; with ``two_faces`` the taxels with
+    ``-sin(angle) x + cos(angle) y > lateral`` are surface 1, the others 0, and the core
+    of each is its taxels farther than ``core_dist`` [m] from the line (a face without
+    such taxels, or a line that misses one side: its direction from all its taxels;
+    a line that leaves one side empty gives one surface); else every taxel is
+    surface 0 and the core. Returns ``(lab (N,), core (N,), nf (k, 3))``, ``nf`` the
+    normalised force sums (the force-weighted mean direction).
+    """
+    n = inside.size
+    lab = np.full(n, -1, np.int64)
+    core = np.zeros(n, np.bool_)
+    sn = math.sin(angle)
+    cs = math.cos(angle)
+    count = np.zeros(2, np.int64)
+    for i in range(n):
+        if inside[i]:
+            if two_faces:
+                d = -sn * xs[i] + cs * ys[i] - lateral
+                lab[i] = 1 if d > 0.0 else 0
+                core[i] = abs(d) > core_dist
+            else:
+                lab[i] = 0
+                core[i] = True
+            count[lab[i]] += 1
+    if two_faces and (count[0] == 0 or count[1] == 0):
+        for i in range(n):
+            if inside[i]:
+                lab[i] = 0
+                core[i] = True
+    k = 2 if lab.max() == 1 else 1
+    all_sum = np.zeros((k, 3))
+    core_sum = np.zeros((k, 3))
+    for i in range(n):
+        j = lab[i]
+        if j < 0:
+            continue
+        for c in range(3):
+            all_sum[j, c] += ft[c, i]
+            if core[i]:
+                core_sum[j, c] += ft[c, i]
+    nf = np.zeros((k, 3))
+    for j in range(k):
+        v = core_sum[j] if core_sum[j, 2] > 0.0 else all_sum[j]
+        norm = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        if norm > 0.0:
+            for c in range(3):
+                nf[j, c] = v[c] / norm
+    return lab, core, nf

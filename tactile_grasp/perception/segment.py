@@ -65,7 +65,11 @@ Model and assumptions:
   default noise; 0.1-1.6 and 0.15-1.25 on ideal frames). A step-model split of every
   narrow ridge was tried: on the hex edges the mIoU went 0.40 -> 0.65 and the normal
   error median 26.7 -> 11.0 deg, on the Torx lobes 0.57 -> 0.52 and 2.0 -> 12.9 deg;
-  it is not used. Which of the two a ridge is needs the object's class.
+  it is not used. Which of the two a ridge is takes a fit of the whole ridge against
+  both line models, which :func:`~tactile_grasp.perception.pipeline.perceive` runs on
+  narrow ridges and then re-segments them with :func:`relabel_ridge`: ``eval
+  perception`` seeds 1/3/5, hex-edge IoU 0.40/0.39/0.35 -> 0.67/0.57/0.61, their face
+  normals 27 -> 7-8 deg median, Torx-lobe IoU 0.57/0.59/0.62 -> 0.76/0.78/0.74.
 * Invalid (NaN) taxels never enter any estimate; a NaN taxel whose 4-neighbours are
   mostly (>= 2) one surface inherits that label so that surfaces stay whole.
 
@@ -100,9 +104,12 @@ from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _segment_kernels as _k
 from ._grid import grid
 
-__all__ = ["Surface", "Segmentation", "segment_surfaces", "taxel_centres"]
+__all__ = ["Surface", "Segmentation", "segment_surfaces", "relabel_ridge", "taxel_centres"]
 
 _FLIP = np.array([-1.0, -1.0, 1.0])
+#: relabel_ridge: a face's normal comes from its taxels whose centre is farther than this
+#: from the line [pitch] (0.5: the taxel lies on one side; picked on seed 7, 0.45-0.55 alike)
+_RIDGE_CORE = 0.5
 #: Largest noise allowance added to ``edge_angle`` for a link [rad].
 _MAX_EXTRA = math.radians(30.0)
 
@@ -448,6 +455,14 @@ def segment_surfaces(
             if mixed is not None:
                 mixed &= ~split
     nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed)
+    return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb)
+
+
+def _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb) -> Segmentation:
+    """The :class:`Segmentation` of flat labels ``lab`` (N,) with the unit force
+    directions ``nf`` (k, 3) of its surfaces: normal-projected forces, surfaces sorted by
+    decreasing normal force, invalid taxels labelled from their neighbours."""
+    n_surf = nf.shape[0]
     ext = np.zeros((3, n_surf + 1))
     ext[:, 1:] = nf.T
     lab1 = lab + 1
@@ -499,6 +514,57 @@ def segment_surfaces(
     )
     object.__setattr__(seg, "surfaces", surfaces)  # frozen: set once, at construction
     return seg
+
+
+def relabel_ridge(
+    seg: Segmentation, two_faces: bool, angle: float, lateral: float, shear_sigmas: float = 3.0
+) -> Segmentation:
+    """The contact of ``seg`` re-segmented as one narrow ridge along a known line.
+
+    A ridge one or two taxels wide is either a sharp edge between two faces (a hex
+    key's edge: the force direction steps across the line) or one curved face (a Torx
+    lobe: it turns gradually); at a 1 mm pitch the direction rules above cannot tell
+    the two apart (module docstring), a fit of the whole ridge can
+    (:meth:`tactile_grasp.perception.detector.verify.LineVerifier.fit`, used by
+    :func:`~tactile_grasp.perception.pipeline.perceive`). This takes that verdict:
+
+    * ``two_faces``: the contact taxels on either side of the line
+      ``-sin(angle) x + cos(angle) y = lateral`` [rad, m] (pad coordinates) are the
+      two faces. Each face's normal is the force-weighted mean direction of its taxels
+      whose centre lies more than ``_RIDGE_CORE`` (half a pitch) from the line: a
+      taxel across the line carries both faces' forces, and on a 1 mm pad every taxel
+      of a two-taxel-wide ridge touches the other face, so the core rule of
+      :func:`_refine_normals` would leave none (no separation of a uniform shear
+      either: too few taxels per face). Measured: the hex-key edge's face normals
+      7-8 deg median error against 27 deg unsplit (``eval perception``, seeds 1-5);
+    * otherwise: all contact taxels are one surface, normal as in
+      :func:`_refine_normals`.
+
+    Invalid taxels as in :func:`segment_surfaces` (compiled part:
+    :func:`._segment_kernels.ridge_labels`). A segmentation without contact is
+    returned as it is.
+    """
+    if seg.n_surfaces == 0:
+        return seg
+    rows, cols = seg.labels.shape
+    g = grid(rows, cols, float(seg.pitch))
+    ft = seg.forces.reshape(rows * cols, 3).T.copy()
+    cf = seg.contact_mask.ravel()
+    nan = None if seg.valid_mask.all() else ~seg.valid_mask
+    inside = seg.labels.ravel() >= 0
+    if nan is not None:
+        inside &= ~nan.ravel()
+    lab, core, nf = _k.ridge_labels(
+        ft, inside, g.x, g.y, float(angle), float(lateral), bool(two_faces),
+        _RIDGE_CORE * seg.pitch,
+    )  # fmt: skip
+    if nf.shape[0] == 1:
+        nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas)
+    tb = _tables(rows, cols)
+    return _finish(
+        lab, core, nf, ft, seg.forces, nan, cf, seg.unit_forces, seg.threshold, seg.pitch,
+        rows, cols, tb,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -583,8 +583,9 @@ class GraspPlanner:
                 pitch = fr.pad.pitch
                 # edges are computed when first read; the planner and the tasks read
                 # whole-contact quantities only, so the valley split of the surfaces
-                # (perception.segment._split_valleys) is skipped in the loop
-                per = perceive(arrays[p], pitch, valley_ratio=0.0)
+                # (perception.segment._split_valleys) and the ridge re-segmentation
+                # (perception.pipeline, its line fit) are skipped in the loop
+                per = perceive(arrays[p], pitch, ridge=False, valley_ratio=0.0)
                 if self.perceive_edges:
                     per.edges  # noqa: B018  (computed eagerly, inside the timed stage)
                 perceptions[p] = per

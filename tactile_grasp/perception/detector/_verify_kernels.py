@@ -72,18 +72,10 @@ def _chord(th, lat, half_x, half_y):
 
 
 @njit(cache=True, error_model="numpy")
-def _rim_distance(th, lat, x, y, half_x, half_y):
-    """Distance along the line from ``(x, y)``'s projection to the nearer point where
-    the line leaves the pad [m]."""
-    lo, hi = _chord(th, lat, half_x, half_y)
-    t = x * math.cos(th) + y * math.sin(th)
-    return min(t - lo, hi - t)
-
-
-@njit(cache=True, error_model="numpy")
 def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes):
-    """Weighted SSE of hypothesis ``h`` after ``passes`` Gauss-Newton steps on the line's
-    angle and lateral offset (module docstring of :mod:`.verify`)."""
+    """``(sse, th, lat)``: the weighted SSE of hypothesis ``h`` after ``passes``
+    Gauss-Newton steps on the line's angle and lateral offset, and that line pose
+    (module docstring of :mod:`.verify`)."""
     s0, ds, dd, s20, ds2, dd2, dth, half_x, half_y = (
         geo[0],
         geo[1],
@@ -119,6 +111,7 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
         sn = math.sin(th)
         cs = math.cos(th)
         fold = abs(((th + _QUARTER_PI) % _HALF_PI) - _QUARTER_PI)
+        lo, hi = _chord(th, lat, half_x, half_y)  # where the line leaves the pad
         it, ft, il, fl = _bins(fold, dth, nt, load, loads)
         sgz = 0.0
         for i in range(n):
@@ -142,7 +135,7 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
                 )
                 v[c] = a0 * (1 - fk) + a1 * fk
                 dv[c] = (a1 - a0) / ds
-            d = _rim_distance(th, lat, xs[i], ys[i], half_x, half_y)
+            d = min(tt[i] - lo, hi - tt[i])  # along-line distance to the rim
             kd = int(d / dd) if d > 0.0 else 0
             if kd > nd - 1:
                 kd = nd - 1
@@ -227,24 +220,28 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
                 ob = obs * iw
                 btb += ob * ob
                 for j in range(m):
-                    rj = row[j] * iw
-                    atb[j] += rj * ob
-                    for k in range(m):
-                        ata[j, k] += rj * row[k] * iw
+                    row[j] *= iw
+                for j in range(m):
+                    rj = row[j]
+                    if rj != 0.0:
+                        atb[j] += rj * ob
+                        for k in range(j, m):  # upper triangle: the matrix is symmetric
+                            ata[j, k] += rj * row[k]
         a = np.empty((m, m))
         b = np.empty(m)
         for j in range(m):
             b[j] = atb[j]
-            for k in range(m):
+            for k in range(j, m):
                 a[j, k] = ata[j, k]
+                a[k, j] = ata[j, k]
             a[j, j] += 1e-9
         beta = np.linalg.solve(a, b)
         if final:
-            return btb - np.dot(beta, b)
+            return btb - np.dot(beta, b), th, lat
         scale = max(beta[0], 0.3)
         th += min(max(beta[4] / scale, -0.05), 0.05)
         lat += min(max(beta[5] / scale, -0.2e-3), 0.2e-3)
-    return 0.0
+    return 0.0, th, lat
 
 
 @njit(cache=True, error_model="numpy")
@@ -281,9 +278,12 @@ def _line_moments(f, x, y, thr):
 
 
 @njit(cache=True, error_model="numpy")
-def verify_pass(f, x, y, g, cb, g2, has2, geo, loads, av, bv, passes, near, thr, gain, out):
-    """SSE of every hypothesis into ``out`` (H,); returns the number of taxels fitted
-    (0: no contact above ``thr``, ``out`` left NaN).
+def verify_pass(
+    f, x, y, g, cb, g2, has2, geo, loads, av, bv, passes, near, thr, gain, hyps, out, pose
+):
+    """SSE of the hypotheses ``hyps`` into ``out`` (H,) and their fitted line poses
+    ``(th, lat)`` into ``pose`` (H, 2); returns the number of taxels fitted (0: no
+    contact above ``thr``, ``out`` left NaN; so are the hypotheses not in ``hyps``).
 
     The line pose starts from the moments of ``max(fn - thr, 0)``; the taxels within
     ``near`` [m] of that line enter the fit, and their normal-force sum over ``gain``
@@ -292,6 +292,7 @@ def verify_pass(f, x, y, g, cb, g2, has2, geo, loads, av, bv, passes, near, thr,
     nt = f.shape[0]
     ok, w, cx, cy, th = _line_moments(f, x, y, thr)
     out[:] = np.nan
+    pose[:, :] = np.nan
     if not math.isfinite(th):
         return 0
     lat = -math.sin(th) * cx + math.cos(th) * cy
@@ -314,8 +315,8 @@ def verify_pass(f, x, y, g, cb, g2, has2, geo, loads, av, bv, passes, near, thr,
         ys[j] = y[idx[j]]
         for c in range(3):
             fo[j, c] = f[idx[j], c]
-    for h in range(g.shape[0]):
-        out[h] = _fit(
+    for h in hyps:
+        out[h], pose[h, 0], pose[h, 1] = _fit(
             h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes[h]
         )
     return n

@@ -46,6 +46,11 @@ at face value; the validation split's mAP@0.5 is flat within 0.001 for weights
 0.75-2, ``detector_default.md``), to the logit of the network's hex-vs-Torx share of
 the frame class.
 
+The perception pipeline uses the same fit, edge and lobe hypotheses only, to tell a
+narrow ridge's two faces from one curved face
+(:func:`tactile_grasp.perception.pipeline.perceive`,
+:func:`tactile_grasp.perception.segment.relabel_ridge`).
+
 The tables are built from the simulator's ideal frames (no noise, no faults, no
 gravity, no torsion) of the pad they are for (:func:`build_line_table`, a few minutes;
 ``tactile-grasp train verifier``) and shipped as ``tactile_grasp/data/line_table.npz``
@@ -221,7 +226,8 @@ def _pad_xy(pad) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _rim_distance(th, lat, x, y, half_x, half_y) -> np.ndarray:
-    """Vectorised :func:`._verify_kernels._rim_distance` [m]."""
+    """Distance along the line from each taxel's projection to the nearer point where
+    the line leaves the pad [m] (the compiled fit's rim distance, vectorised)."""
     c, s = math.cos(th), math.sin(th)
     t = x * c + y * s
     lo, hi = -np.inf, np.inf
@@ -414,9 +420,22 @@ class LineVerifier:
             (its noise model weights the fit; default ``"default"``).
         pad: the pad the frames come from (default: the table's); a different
             geometry than the table's raises :class:`CheckpointError`.
+        gn_passes: Gauss-Newton steps on the line pose for the edge/lobe pair
+            (default ``GN_PASSES``).
+        near: taxels within this distance of the line enter the fit [m] (default
+            ``NEAR``, wide enough for the flat and valley hypotheses; the edge and lobe
+            profiles vanish beyond 1.3 mm).
     """
 
-    def __init__(self, table: LineTable | None = None, *, faults: Any = "default", pad: Any = None):
+    def __init__(
+        self,
+        table: LineTable | None = None,
+        *,
+        faults: Any = "default",
+        pad: Any = None,
+        gn_passes: int = GN_PASSES,
+        near: float = NEAR,
+    ):
         from tactile_grasp.sensor import get_faults, get_pad
 
         self.table = table if table is not None else _default_table()
@@ -451,7 +470,14 @@ class LineVerifier:
             [t.s0, t.ds, t.dd, t.s2_0, t.ds2, t.dd2, t.theta_step, self._half[0], self._half[1]]
         )
         self._out = np.empty(H)
-        self._passes = np.array([GN_PASSES if h < 2 else GATE_PASSES for h in range(H)], np.int64)
+        self._pose = np.empty((H, 2))
+        self._all = np.arange(H, dtype=np.int64)
+        if int(gn_passes) != gn_passes or not 0 <= gn_passes <= 10:
+            raise InputError("gn_passes", gn_passes, "an integer in [0, 10]")
+        self._passes = np.array([int(gn_passes) if h < 2 else GATE_PASSES for h in range(H)])
+        if not (isinstance(near, (int, float)) and 0.5e-3 <= near <= 8e-3):
+            raise InputError("near", near, "a distance in [0.5e-3, 8e-3] m")
+        self._near = float(near)
         self.names = tuple(f"{o}:{s}" for o, s in t.surfaces)
 
     def _rows(self, forces) -> np.ndarray:
@@ -466,11 +492,23 @@ class LineVerifier:
         """(H,) weighted SSE per hypothesis of the table (NaN: nothing to fit)."""
         return self._sse(self._rows(forces))
 
-    def _sse(self, f: np.ndarray) -> np.ndarray:
+    def fit(self, forces, hypotheses=None) -> tuple[np.ndarray, np.ndarray]:
+        """``(sse, pose)``: the weighted SSE (H,) of each hypothesis and its fitted line
+        pose (H, 2) ``(angle [rad], lateral offset [m])`` (the line
+        ``-sin(angle) x + cos(angle) y = lateral`` in pad coordinates); ``hypotheses``:
+        indices into :data:`SURFACES` to fit (default all; the others are NaN)."""
+        hyps = self._all if hypotheses is None else np.asarray(hypotheses, dtype=np.int64)
+        if hyps.size and (hyps.min() < 0 or hyps.max() >= len(self.names)):
+            raise InputError("hypotheses", hypotheses, f"indices in [0, {len(self.names) - 1}]")
+        sse = self._sse(self._rows(forces), hyps)
+        return sse, self._pose.copy()
+
+    def _sse(self, f: np.ndarray, hyps: np.ndarray | None = None) -> np.ndarray:
         t = self.table
         _k.verify_pass(
             f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads,
-            self._av, self._bv, self._passes, NEAR, MOMENT_THRESHOLD, self._gain, self._out,
+            self._av, self._bv, self._passes, self._near, MOMENT_THRESHOLD, self._gain,
+            self._all if hyps is None else hyps, self._out, self._pose,
         )  # fmt: skip
         return self._out.copy()
 

@@ -1,0 +1,150 @@
+"""The ridge test of the perception pipeline: an edge between two faces or one curved
+face, told apart by a line fit, and the re-segmentation along the fitted line."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tactile_grasp.perception import perceive, segment_surfaces
+from tactile_grasp.perception.detector.verify import DEFAULT_TABLE
+from tactile_grasp.perception.evaluate import frame_truth_surfaces, generate_frames
+from tactile_grasp.perception.segment import relabel_ridge
+from tactile_grasp.perception.synthetic import ridge_planes, synthetic_frame
+
+PITCH = 1e-3
+
+
+def _angle_deg(a, b):
+    return math.degrees(
+        math.acos(np.clip(np.dot(a, b) / np.linalg.norm(a) / np.linalg.norm(b), -1, 1))
+    )
+
+
+def _miou(seg, truth):
+    """Mean over truth surfaces of the best IoU with a predicted surface."""
+    out = []
+    for m, _ in truth:
+        best = 0.0
+        for j in range(seg.n_surfaces):
+            p = seg.labels == j
+            best = max(best, (m & p).sum() / max((m | p).sum(), 1))
+        out.append(best)
+    return float(np.mean(out))
+
+
+def _synthetic(angle_deg, offset=0.3e-3, tilt=25.0):
+    planes = ridge_planes(np.deg2rad(angle_deg), np.deg2rad(tilt), np.deg2rad(tilt), offset)
+    return synthetic_frame(planes, pitch=PITCH, depth=1.2e-3, stiffness=2e8)
+
+
+@pytest.mark.parametrize("angle", [0.0, 20.0, 45.0, 110.0])
+def test_relabel_along_the_true_line_recovers_both_faces(angle):
+    """An analytic two-face ridge split along its true line: the two faces' taxels and,
+    from the taxels off the line (pure face forces), their normals to 0.5 deg."""
+    sf = _synthetic(angle)
+    seg = segment_surfaces(sf.forces, PITCH)
+    two = relabel_ridge(seg, True, math.radians(angle), 0.3e-3)
+    assert two.n_surfaces == 2
+    # within the contact the split is the faces' (the truth also marks rim taxels
+    # below the contact threshold)
+    truth = [((sf.face_id == k) & (seg.labels >= 0), k) for k in (0, 1)]
+    assert _miou(two, truth) > 0.97
+    errs = sorted(min(_angle_deg(s.normal, n) for n in sf.normals) for s in two.surfaces)
+    assert errs[-1] < 0.5, errs
+    # the normal forces of the scalar map still sum to the frame's
+    assert two.normal_force.sum() == pytest.approx(seg.normal_force.sum(), rel=0.02)
+    one = relabel_ridge(seg, False, 0.0, 0.0)
+    assert one.n_surfaces == 1
+    np.testing.assert_array_equal(one.labels >= 0, seg.labels >= 0)
+    # one surface: its normal lies between the two faces'
+    a, b = sf.normals
+    n = one.normals[0]
+    assert _angle_deg(n, a) < _angle_deg(a, b) and _angle_deg(n, b) < _angle_deg(a, b)
+
+
+def test_relabel_edge_cases():
+    sf = _synthetic(30.0)
+    seg = segment_surfaces(sf.forces, PITCH)
+    # a line that misses the contact leaves one surface
+    far = relabel_ridge(seg, True, math.radians(30.0), 20e-3)
+    assert far.n_surfaces == 1
+    # no contact: returned as it is
+    empty = segment_surfaces(np.zeros((16, 16, 3)), PITCH)
+    assert relabel_ridge(empty, True, 0.0, 0.0) is empty
+    # an invalid taxel inside the contact gets a label from its neighbours, no NaN
+    f = sf.forces.copy()
+    r, c = np.argwhere(sf.face_id == 0)[3]
+    f[r, c] = np.nan
+    seg_nan = segment_surfaces(f, PITCH)
+    two = relabel_ridge(seg_nan, True, math.radians(30.0), 0.3e-3)
+    assert two.labels[r, c] >= 0 and np.isfinite(two.normals).all()
+
+
+pytestmark_table = pytest.mark.skipif(not DEFAULT_TABLE.exists(), reason="no line table")
+
+
+def _ideal(obj, surface, angle, lateral):
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.sensor import simulate
+
+    return simulate(
+        "fingertip_16x16",
+        get_object(obj),
+        normal_force=3.0,
+        surface=surface,
+        offset=0.0,
+        lateral=lateral,
+        angle=angle,
+    )
+
+
+@pytestmark_table
+def test_perceive_splits_a_hex_edge_and_keeps_a_torx_lobe_whole():
+    """Ideal frames of held keys: the hex key's edge comes out as two surfaces and the
+    Torx key's lobe as one, each close to the simulator's truth surfaces."""
+    rng = np.random.default_rng(2)
+    edge_ious, lobe_ious, edges_split, lobes_whole = [], [], 0, 0
+    for _ in range(10):
+        ang, lat = float(rng.uniform(0, np.pi)), float(rng.uniform(-0.5e-3, 0.5e-3))
+        hex_frame = _ideal("hex_key", "long_arm_edge", ang, lat)
+        p = perceive(hex_frame)
+        edges_split += p.segmentation.n_surfaces == 2
+        edge_ious.append(_miou(p.segmentation, frame_truth_surfaces(hex_frame)))
+        lobe = _ideal("star_key", "long_arm_lobe", ang, lat)
+        q = perceive(lobe)
+        lobes_whole += q.segmentation.n_surfaces == 1
+        lobe_ious.append(_miou(q.segmentation, frame_truth_surfaces(lobe)))
+    # the line fit calls about 9 in 10 ideal frames right (9 edges and 8 lobes here;
+    # 23/23 and 22/24 of held keys in test_detector_verifier): the ideal lobe and edge
+    # are most alike where the line runs along a taxel row
+    assert edges_split >= 8 and lobes_whole >= 8, (edges_split, lobes_whole)
+    assert np.median(edge_ious) > 0.7 and np.median(lobe_ious) > 0.85, (edge_ious, lobe_ious)
+    # a button is no ridge: the same result with and without the test
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.sensor import simulate
+
+    b = simulate("fingertip_16x16", get_object("button_round"), normal_force=3.0)
+    np.testing.assert_array_equal(
+        perceive(b).segmentation.labels, perceive(b, ridge=False).segmentation.labels
+    )
+
+
+@pytestmark_table
+def test_ridge_test_lifts_the_noisy_multi_face_iou():
+    """At the default sensor faults (a seed of its own), the hex-key edges' IoU against
+    the truth rises well above the direction rules' (recorded, seeds 1, 3, 5, 11:
+    0.35-0.40 -> 0.57-0.67), and the Torx lobes' does not fall."""
+    from tactile_grasp.perception.evaluate import score_frame
+
+    got = {"hex_key/long_arm_edge": [], "star_key/long_arm_lobe": []}
+    for fr, case, multi, straight in generate_frames(13, 60, 0.02):
+        if case in got:
+            a = score_frame(perceive(fr), fr, case, straight, multi).iou
+            b = score_frame(perceive(fr, ridge=False), fr, case, straight, multi).iou
+            got[case].append((a, b))
+    edge = np.array(got["hex_key/long_arm_edge"])
+    lobe = np.array(got["star_key/long_arm_lobe"])
+    assert len(edge) >= 10 and len(lobe) >= 5
+    assert edge[:, 0].mean() >= edge[:, 1].mean() + 0.1, edge.mean(axis=0)
+    assert lobe[:, 0].mean() >= lobe[:, 1].mean() - 0.02, lobe.mean(axis=0)
