@@ -212,6 +212,11 @@ def test_detector_uses_the_verifier_only_on_key_frames():
             others = [i for i in range(len(p)) if i not in (h, s)]
             np.testing.assert_array_equal(q[others], p[others])
             assert q[h] != p[h]
+            # a network already sure of one key is left alone (VERIFY_SKIP)
+            sure = p.copy()
+            m = p[h] + p[s]
+            sure[h], sure[s] = 0.9995 * m, 0.0005 * m
+            np.testing.assert_array_equal(det._verified(sure, f), sure)
     # batch and one-frame paths agree with the verifier on
     for one, many in zip([det.detect(f) for f in fs.forces[:20]], det.detect_batch(fs.forces[:20])):
         np.testing.assert_array_equal(one.labels, many.labels)

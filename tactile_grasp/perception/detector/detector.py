@@ -16,7 +16,8 @@ through NMS (default: linear soft-NMS, paper Eq. 11, ``N_t = 0.5``, class-agnost
 since one frame holds one object); at most ``max_detections`` are returned.
 
 Verifier (:mod:`.verify`): when the frame class is the hex key or the Torx key, a
-second stage fits the frame's contact line with both keys' ideal line profiles and adds
+second stage (unless the network is already sure of one key: ``VERIFY_SKIP``) fits
+the frame's contact line with both keys' ideal line profiles and adds
 ``verify_weight`` times their log-likelihood ratio to the logit of the hex share of
 ``p_hex + p_star`` (the sum, and so every other class, is unchanged); frames its gates
 turn away (a key end on the pad, a flat or valley fitting best) keep the network's
@@ -65,6 +66,11 @@ CHECKPOINT_FORMAT = "tactile_grasp.detector/1"
 #: Weight of the verifier's log-likelihood ratio on the hex/Torx logit [-]: picked on
 #: the validation split (``tactile_grasp/data/detector_default.md``).
 VERIFY_WEIGHT = 1.0
+#: The verifier is not run when the network gives either key at least ``1 - VERIFY_SKIP``
+#: of ``p_hex + p_star`` [-]: on val seeds 1000-1002 that skips half its calls (630 ->
+#: 322 of 2,100 frames, mostly flats and valleys, which its gate turns away anyway)
+#: with the same mAP, P, R and confusion to the last digit.
+VERIFY_SKIP = 0.01
 
 
 @dataclass(frozen=True)
@@ -237,11 +243,13 @@ class Detector:
         h, s = self._pair
         if int(p.argmax()) not in (h, s):
             return p
+        m = p[h] + p[s]
+        q0 = min(max(p[h] / m, 1e-9), 1.0 - 1e-9)
+        if min(q0, 1.0 - q0) < VERIFY_SKIP:
+            return p
         call = self.verifier.hex_torx(forces)
         if not call.applies:
             return p
-        m = p[h] + p[s]
-        q0 = min(max(p[h] / m, 1e-9), 1.0 - 1e-9)
         z = math.log(q0 / (1.0 - q0)) + self.verify_weight * call.log_ratio
         q = 1.0 / (1.0 + math.exp(-min(max(z, -50.0), 50.0)))
         p = p.copy()
