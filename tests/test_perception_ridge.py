@@ -128,6 +128,14 @@ def test_perceive_splits_a_hex_edge_and_keeps_a_torx_lobe_whole():
     np.testing.assert_array_equal(
         perceive(b).segmentation.labels, perceive(b, ridge=False).segmentation.labels
     )
+    # the ridge gate: moment ratio of the normal force above 30 % of its peak
+    from tactile_grasp.perception.detector.verify import LineVerifier
+    from tactile_grasp.perception.pipeline import RIDGE_ELONGATION, RIDGE_PEAK_SHARE
+
+    v = LineVerifier()
+    assert v.elongation(b, RIDGE_PEAK_SHARE) < 1.5
+    assert v.elongation(hex_frame, RIDGE_PEAK_SHARE) > RIDGE_ELONGATION
+    assert v.elongation(np.zeros((16, 16, 3))) == 0.0
 
 
 @pytestmark_table
@@ -148,3 +156,24 @@ def test_ridge_test_lifts_the_noisy_multi_face_iou():
     assert len(edge) >= 10 and len(lobe) >= 5
     assert edge[:, 0].mean() >= edge[:, 1].mean() + 0.1, edge.mean(axis=0)
     assert lobe[:, 0].mean() >= lobe[:, 1].mean() - 0.02, lobe.mean(axis=0)
+
+
+@pytest.mark.parametrize("two_faces", [True, False])
+def test_segment_ridge_equals_relabelling_the_full_segmentation(two_faces):
+    """The fast path (contact mask, then the ridge labels) gives what re-labelling the
+    full direction-rule segmentation gives: same labels, normals and scalar map, NaN
+    taxels included."""
+    from tactile_grasp.perception import segment_ridge
+
+    rng = np.random.default_rng(4)
+    for angle in (0.0, 25.0, 60.0):
+        sf = _synthetic(angle, tilt=20.0)
+        f = sf.forces + rng.normal(0, 2e-3, sf.forces.shape)
+        f[5, 7] = np.nan
+        a = segment_ridge(f, PITCH, two_faces, math.radians(angle), 0.3e-3)
+        b = relabel_ridge(segment_surfaces(f, PITCH), two_faces, math.radians(angle), 0.3e-3)
+        np.testing.assert_array_equal(a.labels, b.labels)
+        np.testing.assert_allclose(a.normals, b.normals, atol=1e-12)
+        np.testing.assert_allclose(a.normal_force, b.normal_force, atol=1e-12)
+    empty = segment_ridge(np.zeros((16, 16, 3)), PITCH, True, 0.0, 0.0)
+    assert empty.n_surfaces == 0

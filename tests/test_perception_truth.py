@@ -124,11 +124,13 @@ def test_noisy_edge_strips_keep_the_flat_normals():
     # A hex-key edge along a taxel row: each flat is a strip one row wide, every taxel
     # touching the other face, with a torsion shearing it along the edge. Its normal is
     # the mean over the whole strip (not a small noisy core), within a few degrees.
+    # The direction rules (ridge=False): the ridge test's faces take their normals from
+    # the taxels wholly on one side instead (4.1 deg at worst on these frames).
     for seed in range(6):
         frame = simulate(PAD, "hex_key", surface="long_arm_edge", angle=0.0, normal_force=4.0,
                          tangential_force=(0.05, 0.03), torsion=4e-4, sensor="default",
                          seed=seed)  # fmt: skip
-        seg = perceive(frame).segmentation
+        seg = perceive(frame, ridge=False).segmentation
         t = frame.truth
         assert seg.n_surfaces >= 2
         for n in seg.normals[:2]:

@@ -24,7 +24,14 @@ from .decompose import (
 )
 from .edges import ContactBoundary, Edges, SurfaceEdge, find_edges
 from .pipeline import Perception, perceive
-from .segment import Segmentation, Surface, segment_surfaces, taxel_centres
+from .segment import (
+    Segmentation,
+    Surface,
+    relabel_ridge,
+    segment_ridge,
+    segment_surfaces,
+    taxel_centres,
+)
 from .summary import ContactSummary, summarize, summarize_all, summarize_contact
 
 __all__ = [
@@ -39,6 +46,8 @@ __all__ = [
     "Surface",
     "Segmentation",
     "segment_surfaces",
+    "segment_ridge",
+    "relabel_ridge",
     "taxel_centres",
     "SurfaceEdge",
     "ContactBoundary",

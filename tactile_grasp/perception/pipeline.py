@@ -9,10 +9,12 @@ not pay for it); see those modules for the models and their assumptions. A narro
 ridge contact (a hex key's edge, a Torx key's lobe) is fitted with the line-profile
 models of :mod:`tactile_grasp.perception.detector.verify` and re-segmented along the
 fitted line (two faces) or as one curved face: the direction rules alone cannot tell
-the two at a 1 mm pitch. It costs ~+120 us on those frames (``tactile-grasp bench
---only perception``, ``perceive_edge_all`` against ``perceive_edge_all_noridge``);
-``perceive(..., ridge=False)`` skips it (the planner's loop, which reads whole-contact
-quantities only). The
+the two at a 1 mm pitch. The ridge path replaces the direction rules' passes on those
+frames (the contact mask is the same): it costs ~+60 us on the hex-edge bench frame
+(``tactile-grasp bench --only perception``, ``perceive_edge_all`` 155 us against
+``perceive_edge_all_noridge`` 97 us in the same run) and ~+6 us elsewhere (the moment
+test); ``perceive(..., ridge=False)`` skips it (the planner's loop, which reads
+whole-contact quantities only). The
 decomposition of paper Eqs. 5-6 is in :mod:`tactile_grasp.perception.decompose`; the
 segmentation applies Eq. 6 with the radial direction set to each surface's normal.
 """
@@ -28,7 +30,7 @@ import numpy as np
 
 from ..exceptions import InputError
 from .edges import Edges, find_edges
-from .segment import Segmentation, relabel_ridge, segment_surfaces
+from .segment import Segmentation, segment_ridge, segment_surfaces
 from .summary import ContactSummary, summarize_all
 
 __all__ = ["Perception", "perceive"]
@@ -73,10 +75,15 @@ def _lazy(seg: Segmentation, surfaces, contact) -> Perception:
     return out
 
 
-#: A contact whose moment ratio ``sqrt(major / minor)`` reaches this is a narrow ridge
-#: [-] (hex-key edges and Torx-key lobes: 9-16 on the default pad; flats 4-7, a star
-#: key's valley 2-5, a screwdriver's land 3-9.5).
+#: A contact whose moment ratio ``sqrt(major / minor)`` of the normal force above
+#: ``RIDGE_PEAK_SHARE`` of its peak reaches this is a narrow ridge [-]. ``eval
+#: perception`` seeds 1, 3 and 7, smallest ratio: hex-key edges 9.4, Torx-key lobes
+#: 15.4; largest: hex-key flats 8.5, star-key valleys 5.8, a screwdriver's land 11.8
+#: (5 % of them above 5.0). Without the peak share (0.03 N) the edges reach down to
+#: 7.2 and the lobes to 6.7.
 RIDGE_ELONGATION = 9.0
+#: ... the share of the peak normal force below which taxels do not count [-]
+RIDGE_PEAK_SHARE = 0.3
 
 
 #: Gauss-Newton steps of the ridge test's line fit [-] (as the detector's verifier).
@@ -107,20 +114,35 @@ def _ridge_verifier(rows: int, cols: int, pitch: float):
     return LineVerifier(table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR)
 
 
-def _ridge(seg: Segmentation, forces, contact):
-    """``seg`` re-segmented by the ridge test (:func:`perceive`), or None to keep it."""
-    if contact is None or contact.elongation < RIDGE_ELONGATION:
-        return None
-    v = _ridge_verifier(*seg.labels.shape, float(seg.pitch))
+def _ridge(forces, pitch: float, segment_options: dict) -> Segmentation | None:
+    """The segmentation of a narrow ridge frame by the ridge test (:func:`perceive`), or
+    None (not a ridge, or no table for this pad): the direction rules decide."""
+    f = np.asarray(forces, dtype=np.float64)
+    if f.ndim != 3 or f.shape[2] != 3:
+        return None  # segment_surfaces raises the shape error
+    v = _ridge_verifier(f.shape[0], f.shape[1], float(pitch))
     if v is None:
         return None
-    # the frame's shape and values were checked by segment_surfaces: the kernel directly
-    f = np.ascontiguousarray(forces, dtype=np.float64).reshape(-1, 3)
-    sse = v._sse(f, _RIDGE_HYPOTHESES)
+    rows = np.ascontiguousarray(f).reshape(-1, 3)
+    if not v._elongation(rows, RIDGE_PEAK_SHARE) >= RIDGE_ELONGATION:
+        return None
+    sse = v._sse(rows, _RIDGE_HYPOTHESES)
     if not (math.isfinite(sse[0]) and math.isfinite(sse[1])):
         return None  # nothing to fit
     two = bool(sse[0] < sse[1])
-    return relabel_ridge(seg, two, float(v._pose[0, 0]), float(v._pose[0, 1]))
+    opts = {k: segment_options[k] for k in _RIDGE_OPTIONS if k in segment_options}
+    return segment_ridge(forces, pitch, two, float(v._pose[0, 0]), float(v._pose[0, 1]), **opts)
+
+
+#: segment_surfaces options that the ridge path uses (the contact mask's and the
+#: one-surface normal's); the others belong to the direction rules it replaces
+_RIDGE_OPTIONS = (
+    "contact_threshold",
+    "relative_threshold",
+    "noise_sigmas",
+    "shear_sigmas",
+    "edge_angle",
+)
 
 
 #: the two ridge models: an edge between two faces (the hex key's) and one curved face
@@ -141,8 +163,10 @@ def perceive(
         ridge: test a narrow ridge contact (moment ratio >= ``RIDGE_ELONGATION``) for
             an edge between two faces or one curved face by fitting both line models
             (:class:`~tactile_grasp.perception.detector.verify.LineVerifier`, where its
-            table is for this pad) and re-segment it accordingly
-            (:func:`~tactile_grasp.perception.segment.relabel_ridge`).
+            table is for this pad) and segment it accordingly
+            (:func:`~tactile_grasp.perception.segment.segment_ridge`: the contact mask
+            of :func:`segment_surfaces`, then the ridge's faces instead of the
+            direction rules).
         **segment_options: passed to :func:`segment_surfaces` (thresholds, angles).
 
     Returns:
@@ -155,11 +179,8 @@ def perceive(
         forces = frame
         if pitch is None:
             raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
-    seg = segment_surfaces(forces, pitch, **segment_options)
+    seg = _ridge(forces, pitch, segment_options) if ridge else None
+    if seg is None:
+        seg = segment_surfaces(forces, pitch, **segment_options)
     surfaces, contact = summarize_all(seg)
-    if ridge:
-        again = _ridge(seg, forces, contact)
-        if again is not None:
-            seg = again
-            surfaces, contact = summarize_all(seg)
     return _lazy(seg, surfaces, contact)

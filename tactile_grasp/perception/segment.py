@@ -67,9 +67,10 @@ Model and assumptions:
   error median 26.7 -> 11.0 deg, on the Torx lobes 0.57 -> 0.52 and 2.0 -> 12.9 deg;
   it is not used. Which of the two a ridge is takes a fit of the whole ridge against
   both line models, which :func:`~tactile_grasp.perception.pipeline.perceive` runs on
-  narrow ridges and then re-segments them with :func:`relabel_ridge`: ``eval
-  perception`` seeds 1/3/5, hex-edge IoU 0.40/0.39/0.35 -> 0.67/0.57/0.61, their face
-  normals 27 -> 7-8 deg median, Torx-lobe IoU 0.57/0.59/0.62 -> 0.76/0.78/0.74.
+  narrow ridges, then segments them with :func:`segment_ridge` (the contact mask, then
+  the ridge's faces; :func:`relabel_ridge` does the same to a finished segmentation):
+  ``eval perception`` seeds 1/3/5, hex-edge IoU 0.40/0.39/0.35 -> 0.67/0.56/0.60, their
+  face normals 27 -> 7-8 deg median, Torx-lobe IoU 0.57/0.59/0.62 -> 0.75/0.77/0.77.
 * Invalid (NaN) taxels never enter any estimate; a NaN taxel whose 4-neighbours are
   mostly (>= 2) one surface inherits that label so that surfaces stay whole.
 
@@ -104,7 +105,14 @@ from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _segment_kernels as _k
 from ._grid import grid
 
-__all__ = ["Surface", "Segmentation", "segment_surfaces", "relabel_ridge", "taxel_centres"]
+__all__ = [
+    "Surface",
+    "Segmentation",
+    "segment_surfaces",
+    "segment_ridge",
+    "relabel_ridge",
+    "taxel_centres",
+]
 
 _FLIP = np.array([-1.0, -1.0, 1.0])
 #: relabel_ridge: a face's normal comes from its taxels whose centre is farther than this
@@ -393,9 +401,6 @@ def segment_surfaces(
     Returns:
         A :class:`Segmentation`; no contact gives zero surfaces and all labels ``-1``.
     """
-    f = _forces(forces)
-    if not (type(pitch) is float and 0.0 < pitch < math.inf):  # fast path: a float
-        pitch = check_positive("pitch", pitch, "m")
     (
         edge_angle, merge_angle, relative_threshold, min_core, min_core_fraction,
         noise_sigmas, shear_sigmas, small_surface_fraction, valley_ratio, dissolve_mixed,
@@ -405,28 +410,10 @@ def segment_surfaces(
         noise_sigmas, shear_sigmas, small_surface_fraction, valley_ratio, dissolve_mixed,
         touching_only, extra_cores,
     )  # fmt: skip
-    rows, cols, _ = f.shape
-    n_tax = rows * cols
-    ft = f.reshape(n_tax, 3).T.copy()  # (3, N) contiguous rows fx, fy, fn
-    nan = nan_flat = None
-    if not math.isfinite(float(np.add.reduce(ft, axis=None))):  # slow path: NaN (inf raises)
-        if np.isinf(f).any():
-            raise NonFiniteError("forces", int(np.isinf(f).sum()), f.size)
-        nan_flat = np.isnan(ft.sum(axis=0))
-        nan = nan_flat.reshape(rows, cols)
-        f = np.where(nan[..., None], 0.0, f)
-        np.copyto(ft, 0.0, where=nan_flat)
-    if contact_threshold is None:
-        given = -1.0
-    else:
-        given = check_nonnegative("contact_threshold", contact_threshold, "N")
-    tb = _tables(rows, cols)
-    # Contact mask, unit forces, noise-aware direction links and the components of
-    # the linked graph and of the contact regions, in one compiled pass.
-    cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg_flat, n_reg = _k.front(
-        ft, _NO_NAN[n_tax] if nan_flat is None else nan_flat, tb.pair_i, tb.pair_j,
-        tb.nbr4t, relative_threshold, noise_sigmas, given, edge_angle, _MAX_EXTRA,
-    )  # fmt: skip
+    f, ft, nan, pitch, rows, cols, tb, front = _front(
+        forces, pitch, contact_threshold, relative_threshold, noise_sigmas, edge_angle
+    )
+    cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg_flat, n_reg = front
     fn = ft[2]
     if peak <= 0.0 or n_comp == 0:
         return _empty(f, nan, thr, pitch)
@@ -455,6 +442,87 @@ def segment_surfaces(
             if mixed is not None:
                 mixed &= ~split
     nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas, mixed)
+    return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb)
+
+
+def _front(forces, pitch, contact_threshold, relative_threshold, noise_sigmas, edge_angle):
+    """The checked frame and the compiled front pass of :func:`segment_surfaces`:
+    ``(f, ft, nan, pitch, rows, cols, tables, front)`` with ``f`` the frame with invalid
+    taxels zeroed, ``ft`` its (3, N) rows, ``nan`` the (rows, cols) invalid mask or None,
+    and ``front`` the outputs of :func:`._segment_kernels.front` (contact mask, unit
+    forces, direction links and the components of both labellings)."""
+    f = _forces(forces)
+    if not (type(pitch) is float and 0.0 < pitch < math.inf):  # fast path: a float
+        pitch = check_positive("pitch", pitch, "m")
+    rows, cols, _ = f.shape
+    n_tax = rows * cols
+    ft = f.reshape(n_tax, 3).T.copy()  # (3, N) contiguous rows fx, fy, fn
+    nan = nan_flat = None
+    if not math.isfinite(float(np.add.reduce(ft, axis=None))):  # slow path: NaN (inf raises)
+        if np.isinf(f).any():
+            raise NonFiniteError("forces", int(np.isinf(f).sum()), f.size)
+        nan_flat = np.isnan(ft.sum(axis=0))
+        nan = nan_flat.reshape(rows, cols)
+        f = np.where(nan[..., None], 0.0, f)
+        np.copyto(ft, 0.0, where=nan_flat)
+    if contact_threshold is None:
+        given = -1.0
+    else:
+        given = check_nonnegative("contact_threshold", contact_threshold, "N")
+    tb = _tables(rows, cols)
+    # Contact mask, unit forces, noise-aware direction links and the components of
+    # the linked graph and of the contact regions, in one compiled pass.
+    front = _k.front(
+        ft, _NO_NAN[n_tax] if nan_flat is None else nan_flat, tb.pair_i, tb.pair_j,
+        tb.nbr4t, relative_threshold, noise_sigmas, given, edge_angle, _MAX_EXTRA,
+    )  # fmt: skip
+    return f, ft, nan, pitch, rows, cols, tb, front
+
+
+def segment_ridge(
+    forces,
+    pitch: float,
+    two_faces: bool,
+    angle: float,
+    lateral: float,
+    *,
+    contact_threshold: float | None = None,
+    relative_threshold: float = 0.04,
+    noise_sigmas: float = 3.0,
+    shear_sigmas: float = 3.0,
+    edge_angle: float = math.radians(10.0),
+) -> Segmentation:
+    """``relabel_ridge(segment_surfaces(forces, pitch, ...), two_faces, angle, lateral)``
+    without the direction rules' passes (the ridge labels do not depend on them): the
+    contact mask of :func:`segment_surfaces` (same threshold options), then the ridge
+    labels and normals of :func:`relabel_ridge`. The same labels and normals (tests)."""
+    opts = _options(
+        edge_angle, math.radians(20.0), relative_threshold, 3, 0.02, noise_sigmas,
+        shear_sigmas, 0.1, 0.6, True, True, True,
+    )  # fmt: skip
+    edge_angle, relative_threshold, noise_sigmas, shear_sigmas = opts[0], opts[2], opts[5], opts[6]
+    f, ft, nan, pitch, rows, cols, tb, front = _front(
+        forces, pitch, contact_threshold, relative_threshold, noise_sigmas, edge_angle
+    )
+    cf, thr, peak, ut = front[0], front[1], front[2], front[3]
+    if peak <= 0.0 or front[7] == 0:
+        return _empty(f, nan, thr, pitch)
+    return _ridge_segmentation(
+        ft, f, nan, cf, ut.T, thr, pitch, rows, cols, tb, two_faces, angle, lateral, shear_sigmas
+    )
+
+
+def _ridge_segmentation(
+    ft, f, nan, cf, u, thr, pitch, rows, cols, tb, two_faces, angle, lateral, shear_sigmas
+) -> Segmentation:
+    """The ridge labels, cores and normals (:func:`relabel_ridge`) and the result."""
+    g = grid(rows, cols, float(pitch))
+    inside = cf if nan is None else cf & ~nan.ravel()
+    lab, core, nf = _k.ridge_labels(
+        ft, inside, g.x, g.y, float(angle), float(lateral), bool(two_faces), _RIDGE_CORE * pitch
+    )
+    if nf.shape[0] == 1:
+        nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas)
     return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb)
 
 
@@ -547,23 +615,12 @@ def relabel_ridge(
     if seg.n_surfaces == 0:
         return seg
     rows, cols = seg.labels.shape
-    g = grid(rows, cols, float(seg.pitch))
     ft = seg.forces.reshape(rows * cols, 3).T.copy()
-    cf = seg.contact_mask.ravel()
     nan = None if seg.valid_mask.all() else ~seg.valid_mask
-    inside = seg.labels.ravel() >= 0
-    if nan is not None:
-        inside &= ~nan.ravel()
-    lab, core, nf = _k.ridge_labels(
-        ft, inside, g.x, g.y, float(angle), float(lateral), bool(two_faces),
-        _RIDGE_CORE * seg.pitch,
-    )  # fmt: skip
-    if nf.shape[0] == 1:
-        nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas)
-    tb = _tables(rows, cols)
-    return _finish(
-        lab, core, nf, ft, seg.forces, nan, cf, seg.unit_forces, seg.threshold, seg.pitch,
-        rows, cols, tb,
+    cf = seg.contact_mask.ravel()
+    return _ridge_segmentation(
+        ft, seg.forces, nan, cf, seg.unit_forces, seg.threshold, seg.pitch, rows, cols,
+        _tables(rows, cols), two_faces, angle, lateral, shear_sigmas,
     )  # fmt: skip
 
 

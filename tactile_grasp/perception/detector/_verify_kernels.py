@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["verify_pass", "line_end_inside"]
+__all__ = ["verify_pass", "line_end_inside", "line_elongation"]
 
 _QUARTER_PI = 0.25 * math.pi
 _HALF_PI = 0.5 * math.pi
@@ -246,8 +246,9 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
 
 @njit(cache=True, error_model="numpy")
 def _line_moments(f, x, y, thr):
-    """``(valid, w, cx, cy, th)``: the valid taxels, the weights ``max(fn - thr, 0)``,
-    their centroid [m] and principal-axis angle [rad] (NaN when no weight)."""
+    """``(valid, w, cx, cy, th, cxx, cyy, cxy)``: the valid taxels, the weights
+    ``max(fn - thr, 0)``, their centroid [m], principal-axis angle [rad] (NaN when no
+    weight) and weighted second moments about the centroid [N m^2]."""
     nt = f.shape[0]
     sw = 0.0
     sx = 0.0
@@ -262,7 +263,7 @@ def _line_moments(f, x, y, thr):
             sx += w[i] * x[i]
             sy += w[i] * y[i]
     if sw <= 0.0:
-        return ok, w, math.nan, math.nan, math.nan
+        return ok, w, math.nan, math.nan, math.nan, 0.0, 0.0, 0.0
     cx = sx / sw
     cy = sy / sw
     cxx = 0.0
@@ -274,7 +275,7 @@ def _line_moments(f, x, y, thr):
         cxx += w[i] * dx * dx
         cyy += w[i] * dy * dy
         cxy += w[i] * dx * dy
-    return ok, w, cx, cy, 0.5 * math.atan2(2 * cxy, cxx - cyy)
+    return ok, w, cx, cy, 0.5 * math.atan2(2 * cxy, cxx - cyy), cxx, cyy, cxy
 
 
 @njit(cache=True, error_model="numpy")
@@ -290,7 +291,7 @@ def verify_pass(
     (the crosstalk's gain on a sum) is the load that picks the table's load bins.
     """
     nt = f.shape[0]
-    ok, w, cx, cy, th = _line_moments(f, x, y, thr)
+    ok, w, cx, cy, th, _, _, _ = _line_moments(f, x, y, thr)
     out[:] = np.nan
     pose[:, :] = np.nan
     if not math.isfinite(th):
@@ -332,7 +333,7 @@ def line_end_inside(f, x, y, half_x, half_y, thr, on_thr, gap):
     loaded: the infinite-line model has nothing to fit).
     """
     nt = f.shape[0]
-    ok, w, cx, cy, th = _line_moments(f, x, y, thr)
+    ok, w, cx, cy, th, _, _, _ = _line_moments(f, x, y, thr)
     if not math.isfinite(th):
         return True
     c = math.cos(th)
@@ -349,3 +350,24 @@ def line_end_inside(f, x, y, half_x, half_y, thr, on_thr, gap):
         return True
     lo, hi = _chord(th, lat, half_x, half_y)
     return tmin > lo + gap or tmax < hi - gap
+
+
+@njit(cache=True, error_model="numpy")
+def line_elongation(f, x, y, thr, peak_share):
+    """``sqrt(major / minor)`` of the second moments of ``max(fn - t, 0)`` over the
+    valid taxels, ``t = max(thr, peak_share * max(fn))`` [-] (inf for a line, 0 without
+    weight): how line-like the contact is."""
+    nt = f.shape[0]
+    peak = 0.0
+    for i in range(nt):
+        if f[i, 2] > peak:  # NaN compares False
+            peak = f[i, 2]
+    ok, w, cx, cy, th, cxx, cyy, cxy = _line_moments(f, x, y, max(thr, peak_share * peak))
+    if not math.isfinite(th):
+        return 0.0
+    mean = 0.5 * (cxx + cyy)
+    half = math.sqrt(0.25 * (cxx - cyy) ** 2 + cxy * cxy)
+    lo = mean - half
+    if lo <= 0.0:
+        return math.inf
+    return math.sqrt((mean + half) / lo)

@@ -512,6 +512,14 @@ class LineVerifier:
         )  # fmt: skip
         return self._out.copy()
 
+    def elongation(self, forces, peak_share: float = 0.0) -> float:
+        """``sqrt(major / minor)`` moment ratio [-] of the frame's normal force above
+        ``max(MOMENT_THRESHOLD, peak_share * peak)`` (:func:`._verify_kernels.line_elongation`)."""
+        return float(self._elongation(self._rows(forces), peak_share))
+
+    def _elongation(self, f: np.ndarray, peak_share: float = 0.0) -> float:
+        return _k.line_elongation(f, self._x, self._y, MOMENT_THRESHOLD, peak_share)
+
     def line_end_inside(self, forces) -> bool:
         """Does the contact line stop inside the pad (:func:`._verify_kernels.line_end_inside`)?"""
         f = self._rows(forces)
