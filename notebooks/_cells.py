@@ -286,6 +286,38 @@ Image("pr.png")
     (
         "md",
         """
+## The hex key's edge and the Torx key's lobe: a physics second stage
+
+Both keys pressed on a ridge give a straight line of contact one or two taxels wide; what
+tells them apart (the hex flats tilt the force by 30 deg, the lobe's curvature less) shows
+only at the line's own pose on the taxel grid, which the network does not find. The
+detector's second stage fits the frame's line with both keys' ideal line profiles (a table
+built from the simulator's noise-free frames, `detector.verify`) and adds the
+log-likelihood ratio to the network's hex-vs-Torx logit. Below: the same frames with the
+network alone and with the verifier.
+""",
+    ),
+    (
+        "code",
+        """
+from tactile_grasp.perception.detector.verify import LineVerifier
+from tactile_grasp.sensor import get_pad, simulate
+pad = get_pad()
+plain = det.with_nms(det.nms_method, verify=False)
+rep0, _, _ = evaluate_detector(plain, test, fps_frames=0, study_nms=False)
+for name, r in (("network alone", rep0), ("with the verifier", report)):
+    print(f"{name:18s} mAP@0.5 {r['map50']:.3f}  hex/Torx confusion {r['hex_star_confusion']:.3f}")
+v = LineVerifier()
+hex_frame = simulate(pad, "hex_key", surface="long_arm_edge", normal_force=3.0, angle=0.3, lateral=2e-4)
+lobe_frame = simulate(pad, "star_key", surface="long_arm_lobe", normal_force=3.0, angle=0.3, lateral=2e-4)
+for name, fr in (("hex edge", hex_frame), ("Torx lobe", lobe_frame)):
+    call = v.hex_torx(fr)
+    print(f"{name}: log-likelihood ratio hex/Torx {call.log_ratio:+.1f}")
+""",
+    ),
+    (
+        "md",
+        """
 ## Hard NMS against soft-NMS on a multi-contact frame
 
 A star key pressed in a valley gives two lobes whose boxes overlap; hard NMS at IoU 0.5
