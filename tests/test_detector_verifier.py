@@ -173,8 +173,110 @@ def test_save_load_round_trip(tmp_path):
     path = t.save(tmp_path / "t.npz")
     u = LineTable.load(path)
     np.testing.assert_array_equal(u.g, t.g)
-    np.testing.assert_array_equal(np.isnan(u.g2), np.isnan(t.g2))
+    np.testing.assert_array_equal(u.border, t.border)
+    np.testing.assert_array_equal(u.g2, t.g2)  # NaN in the same places (equal_nan)
+    assert (u.theta_step, u.s0, u.ds, u.dd, u.s2_0, u.ds2, u.dd2) == (
+        t.theta_step, t.s0, t.ds, t.dd, t.s2_0, t.ds2, t.dd2,
+    )  # fmt: skip
     assert u.pad == t.pad and u.surfaces == t.surfaces and np.allclose(u.loads, t.loads)
+
+
+def test_unusable_tables_are_refused(tmp_path):
+    """The compiled fit checks no bounds: a table with one angle or load bin, shapes
+    that disagree, or angle bins not from 0 is refused before it reaches it."""
+    from dataclasses import replace
+
+    t = LineTable.load(DEFAULT_TABLE)
+    assert t.problem() == ""
+    bad = {
+        "one angle bin": replace(t, g=t.g[:, :1], border=t.border[:, :1], g2=t.g2[:, :1]),
+        "one load bin": replace(
+            t, g=t.g[:, :, :1], border=t.border[:, :, :1], g2=t.g2[:, :, :1], loads=t.loads[:1]
+        ),
+        "border shape": replace(t, border=t.border[:, :, :-1]),
+        "loads": replace(t, loads=t.loads[::-1].copy()),
+        "angles from 6 deg": replace(
+            t, meta={**t.meta, "thetas_deg": [d + 6.0 for d in t.meta["thetas_deg"]]}
+        ),
+    }
+    for name, table in bad.items():
+        assert table.problem(), name
+        with pytest.raises(CheckpointError, match="line table"):
+            LineVerifier(table)
+    # a file with the format tag but a field missing
+    head = '{"format": "tactile_grasp.line_table/1"}'
+    np.savez(tmp_path / "half.npz", head=np.array(head), g=t.g, border=t.border, g2=t.g2)
+    with pytest.raises(CheckpointError, match="field"):
+        LineTable.load(tmp_path / "half.npz")
+
+
+def test_one_verifier_serves_several_threads():
+    """The fit's outputs are per call: two threads fitting different frames get the
+    results each frame gives alone."""
+    import sys
+    import threading
+
+    rng = np.random.default_rng(21)
+    frames = [_frame(*SURFACES[k % 2], rng) for k in range(6)]
+    v = LineVerifier()
+    alone = [v.fit(f) for f in frames]
+    errors = []
+
+    def work(k):
+        for _ in range(300):
+            sse, pose = v.fit(frames[k])
+            if not (np.array_equal(sse, alone[k][0]) and np.array_equal(pose, alone[k][1])):
+                errors.append(k)
+                return
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        threads = [threading.Thread(target=work, args=(k,)) for k in range(len(frames))]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert not errors
+
+
+def test_noise_free_fault_model_and_point_contacts(verifier):
+    """A noise-free fault model ("none") gets a variance floor instead of infinite
+    weights; a point contact is no line for the elongation gate."""
+    rng = np.random.default_rng(6)
+    quiet = LineVerifier(faults="none")
+    for obj, surf in SURFACES[:2]:
+        c = quiet.hex_torx(_frame(obj, surf, rng))
+        assert np.isfinite(c.sse[:2]).all()
+        if c.applies:
+            assert (c.log_ratio > 0) == (obj == "hex_key")
+    point = np.zeros((16, 16, 3))
+    point[7, 8, 2] = 1.0
+    assert verifier.elongation(point) == 0.0
+    point[7, 9, 2] = 0.8  # two taxels: still a point
+    assert verifier.elongation(point, 0.3) == 0.0
+    blob = np.zeros((16, 16, 3))
+    blob[6:9, 6:9, 2] = 0.5  # a 3 x 3 patch: round
+    assert verifier.elongation(blob) < 1.5
+    # the hypotheses argument
+    f = _frame("hex_key", "long_arm_edge", rng)
+    sse0, _ = verifier.fit(f, 0)
+    assert np.isfinite(sse0[0]) and np.isnan(sse0[1:]).all()
+    with pytest.raises(InputError, match="hypotheses"):
+        verifier.fit(f, [0.7])
+    with pytest.raises(InputError, match="hypotheses"):
+        verifier.fit(f, [4])
+
+
+def test_a_saved_detector_keeps_its_verifier_setting(tmp_path):
+    from tactile_grasp.perception.detector import Detector
+
+    det = Detector.pretrained()
+    off = det.with_nms(det.nms_method, verify=False)
+    assert Detector.load(off.save(tmp_path / "off.pt")).verifier is None
+    assert Detector.load(det.save(tmp_path / "on.pt")).verifier is not None
 
 
 def test_detector_uses_the_verifier_only_on_key_frames():
@@ -191,9 +293,9 @@ def test_detector_uses_the_verifier_only_on_key_frames():
     fs = simulate_frames("test", seed=4343, n_frames=60)
     h, s = det.class_names.index("hex_key"), det.class_names.index("star_key")
     changed = 0
-    for f, obj in zip(fs.forces, fs.objects):
+    for f in fs.forces:
         a, b = det.detect(f), plain.detect(f)
-        if obj not in ("hex_key", "star_key"):
+        if len(b) == 0 or b.labels[0] not in (h, s):  # the network names no key
             np.testing.assert_array_equal(a.labels, b.labels)
             np.testing.assert_allclose(a.scores, b.scores)
             np.testing.assert_allclose(a.boxes, b.boxes)

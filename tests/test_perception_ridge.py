@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from tactile_grasp.perception import perceive, segment_surfaces
+from tactile_grasp.perception import perceive, segment_ridge, segment_surfaces
 from tactile_grasp.perception.detector.verify import DEFAULT_TABLE
 from tactile_grasp.perception.evaluate import frame_truth_surfaces, generate_frames
 from tactile_grasp.perception.segment import relabel_ridge
@@ -177,3 +177,37 @@ def test_segment_ridge_equals_relabelling_the_full_segmentation(two_faces):
         np.testing.assert_allclose(a.normal_force, b.normal_force, atol=1e-12)
     empty = segment_ridge(np.zeros((16, 16, 3)), PITCH, True, 0.0, 0.0)
     assert empty.n_surfaces == 0
+
+
+def test_ridge_path_input_errors_match_segment_surfaces():
+    """A ridge frame gets the errors every frame gets: unknown or bad segmentation
+    options, and bad line parameters of the ridge functions."""
+    from tactile_grasp.exceptions import InputError, NonFiniteError
+
+    frame = _ideal("hex_key", "long_arm_edge", 0.4, 0.0)
+    with pytest.raises(TypeError, match="min_cores"):
+        perceive(frame, min_cores=3)
+    with pytest.raises(InputError, match="valley_ratio"):
+        perceive(frame, valley_ratio=5.0)
+    seg = segment_surfaces(frame.forces, PITCH)
+    with pytest.raises((InputError, NonFiniteError), match="angle"):
+        relabel_ridge(seg, True, float("nan"), 0.0)
+    with pytest.raises((InputError, NonFiniteError), match="lateral"):
+        segment_ridge(frame.forces, PITCH, True, 0.0, "x")
+    bad = frame.forces.copy()
+    bad[8, 8, 0] = np.inf
+    with pytest.raises(NonFiniteError):
+        perceive(bad, PITCH)
+
+
+def test_small_round_contacts_skip_the_ridge_test():
+    """Gaussian blobs of 0.4-0.8 taxel: no ridge, the direction rules' result."""
+    rng = np.random.default_rng(9)
+    x, y = np.meshgrid(np.arange(16.0), np.arange(16.0))
+    for _ in range(40):
+        cx, cy, sig = rng.uniform(4, 11), rng.uniform(4, 11), rng.uniform(0.4, 0.8)
+        f = np.zeros((16, 16, 3))
+        f[..., 2] = 0.5 * np.exp(-((x - cx) ** 2 + (y - cy) ** 2) / (2 * sig**2))
+        f += rng.normal(0, 2e-3, f.shape)
+        a, b = perceive(f, PITCH), perceive(f, PITCH, ridge=False)
+        np.testing.assert_array_equal(a.segmentation.labels, b.segmentation.labels)

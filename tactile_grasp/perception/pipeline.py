@@ -21,6 +21,7 @@ segmentation applies Eq. 6 with the radial direction set to each surface's norma
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -28,9 +29,12 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import InputError
+from .._checks import check_nonnegative, check_positive
+from ..exceptions import InputError, ShapeError
 from .edges import Edges, find_edges
 from .segment import Segmentation, segment_ridge, segment_surfaces
+from .segment import _forces as _frame_forces
+from .segment import _options as _seg_options
 from .summary import ContactSummary, summarize_all
 
 __all__ = ["Perception", "perceive"]
@@ -116,22 +120,63 @@ def _ridge_verifier(rows: int, cols: int, pitch: float):
 
 def _ridge(forces, pitch: float, segment_options: dict) -> Segmentation | None:
     """The segmentation of a narrow ridge frame by the ridge test (:func:`perceive`), or
-    None (not a ridge, or no table for this pad): the direction rules decide."""
-    f = np.asarray(forces, dtype=np.float64)
-    if f.ndim != 3 or f.shape[2] != 3:
-        return None  # segment_surfaces raises the shape error
+    None (not a ridge, no table for this pad, or input that segment_surfaces is to
+    reject with its own clear error)."""
+    try:
+        f = _frame_forces(forces)
+        pitch = check_positive("pitch", pitch, "m")
+    except (InputError, ShapeError):
+        return None  # segment_surfaces raises the same error
+    if np.isinf(f).any():
+        return None  # segment_surfaces raises a NonFiniteError
+    _check_options(segment_options)  # the same errors as segment_surfaces
     v = _ridge_verifier(f.shape[0], f.shape[1], float(pitch))
     if v is None:
         return None
-    rows = np.ascontiguousarray(f).reshape(-1, 3)
+    rows = f.reshape(-1, 3)
     if not v._elongation(rows, RIDGE_PEAK_SHARE) >= RIDGE_ELONGATION:
         return None
-    sse = v._sse(rows, _RIDGE_HYPOTHESES)
+    sse, pose = v._fit(rows, _RIDGE_HYPOTHESES)
     if not (math.isfinite(sse[0]) and math.isfinite(sse[1])):
         return None  # nothing to fit
     two = bool(sse[0] < sse[1])
     opts = {k: segment_options[k] for k in _RIDGE_OPTIONS if k in segment_options}
-    return segment_ridge(forces, pitch, two, float(v._pose[0, 0]), float(v._pose[0, 1]), **opts)
+    return segment_ridge(forces, pitch, two, float(pose[0, 0]), float(pose[0, 1]), **opts)
+
+
+def _check_options(options: dict) -> None:
+    """Raise what :func:`segment_surfaces` raises for these options (names and values)."""
+    params = _segment_params()
+    unknown = set(options) - set(params)
+    if unknown:
+        raise TypeError(f"segment_surfaces() got unexpected keyword arguments {sorted(unknown)}")
+    vals = {**params, **options}
+    _seg_options(*(vals[k] for k in _OPTION_ORDER))
+    if vals["contact_threshold"] is not None:
+        check_nonnegative("contact_threshold", vals["contact_threshold"], "N")
+
+
+@lru_cache(maxsize=1)
+def _segment_params() -> dict:
+    sig = inspect.signature(segment_surfaces)
+    return {k: p.default for k, p in sig.parameters.items() if k not in ("forces", "pitch")}
+
+
+#: the order of segment._options' arguments
+_OPTION_ORDER = (
+    "edge_angle",
+    "merge_angle",
+    "relative_threshold",
+    "min_core",
+    "min_core_fraction",
+    "noise_sigmas",
+    "shear_sigmas",
+    "small_surface_fraction",
+    "valley_ratio",
+    "dissolve_mixed",
+    "touching_only",
+    "extra_cores",
+)
 
 
 #: segment_surfaces options that the ridge path uses (the contact mask's and the

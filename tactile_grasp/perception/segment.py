@@ -100,7 +100,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .._checks import as_array, check_nonnegative, check_positive, check_range
+from .._checks import as_array, as_finite_float, check_nonnegative, check_positive, check_range
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _segment_kernels as _k
 from ._grid import grid
@@ -501,6 +501,8 @@ def segment_ridge(
         shear_sigmas, 0.1, 0.6, True, True, True,
     )  # fmt: skip
     edge_angle, relative_threshold, noise_sigmas, shear_sigmas = opts[0], opts[2], opts[5], opts[6]
+    angle = as_finite_float("angle", angle)
+    lateral = as_finite_float("lateral", lateral)
     f, ft, nan, pitch, rows, cols, tb, front = _front(
         forces, pitch, contact_threshold, relative_threshold, noise_sigmas, edge_angle
     )
@@ -587,7 +589,8 @@ def _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb) -> Seg
 def relabel_ridge(
     seg: Segmentation, two_faces: bool, angle: float, lateral: float, shear_sigmas: float = 3.0
 ) -> Segmentation:
-    """The contact of ``seg`` re-segmented as one narrow ridge along a known line.
+    """The contact of ``seg`` re-segmented as one narrow ridge along a known line
+    (``angle``, ``lateral``: finite numbers, else an :class:`InputError` naming them).
 
     A ridge one or two taxels wide is either a sharp edge between two faces (a hex
     key's edge: the force direction steps across the line) or one curved face (a Torx
@@ -609,9 +612,12 @@ def relabel_ridge(
       :func:`_refine_normals`.
 
     Invalid taxels as in :func:`segment_surfaces` (compiled part:
-    :func:`._segment_kernels.ridge_labels`). A segmentation without contact is
+    :func:`._segment_kernels.ridge_labels`). A segmentation without surfaces is
     returned as it is.
     """
+    angle = as_finite_float("angle", angle)
+    lateral = as_finite_float("lateral", lateral)
+    shear_sigmas = check_nonnegative("shear_sigmas", shear_sigmas, "-")
     if seg.n_surfaces == 0:
         return seg
     rows, cols = seg.labels.shape

@@ -14,7 +14,9 @@ across it and ``t`` the coordinate along it. Tables (float64, C order):
 * ``g2[h, it, il, k2, kd2, c]``: the profile of the taxels within ``nd2 * dd2`` of the
   rim, by ``(s, d)`` (NaN where the simulator gave no sample; ``has2[h]`` false: none).
 
-``error_model="numpy"``, and every index is clamped before use (numba checks no bounds).
+``error_model="numpy"``. The distance indices are clamped before use; the angle and load
+bins need at least two bins each, which :meth:`.verify.LineTable.problem` checks before a
+table reaches these kernels (numba checks no bounds).
 """
 
 from __future__ import annotations
@@ -236,6 +238,8 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
                 a[k, j] = ata[j, k]
             a[j, j] += 1e-9
         beta = np.linalg.solve(a, b)
+        if not np.isfinite(beta).all():
+            return math.nan, th, lat  # a degenerate fit: no score, no pose update
         if final:
             return btb - np.dot(beta, b), th, lat
         scale = max(beta[0], 0.3)
@@ -284,7 +288,8 @@ def verify_pass(
 ):
     """SSE of the hypotheses ``hyps`` into ``out`` (H,) and their fitted line poses
     ``(th, lat)`` into ``pose`` (H, 2); returns the number of taxels fitted (0: no
-    contact above ``thr``, ``out`` left NaN; so are the hypotheses not in ``hyps``).
+    contact above ``thr`` or fewer than 6 taxels near the line, ``out`` left NaN; so
+    are the hypotheses not in ``hyps``, and a hypothesis whose fit is degenerate).
 
     The line pose starts from the moments of ``max(fn - thr, 0)``; the taxels within
     ``near`` [m] of that line enter the fit, and their normal-force sum over ``gain``
@@ -353,10 +358,12 @@ def line_end_inside(f, x, y, half_x, half_y, thr, on_thr, gap):
 
 
 @njit(cache=True, error_model="numpy")
-def line_elongation(f, x, y, thr, peak_share):
+def line_elongation(f, x, y, thr, peak_share, min_length):
     """``sqrt(major / minor)`` of the second moments of ``max(fn - t, 0)`` over the
-    valid taxels, ``t = max(thr, peak_share * max(fn))`` [-] (inf for a line, 0 without
-    weight): how line-like the contact is."""
+    valid taxels, ``t = max(thr, peak_share * max(fn))`` [-]: how line-like the contact
+    is. 0 (not a line) when fewer than three taxels carry weight or the weighted
+    standard deviation along the major axis is below ``min_length`` [m] (a point
+    contact, whose minor moment can vanish); inf for a perfectly thin line."""
     nt = f.shape[0]
     peak = 0.0
     for i in range(nt):
@@ -365,9 +372,19 @@ def line_elongation(f, x, y, thr, peak_share):
     ok, w, cx, cy, th, cxx, cyy, cxy = _line_moments(f, x, y, max(thr, peak_share * peak))
     if not math.isfinite(th):
         return 0.0
+    count = 0
+    sw = 0.0
+    for i in range(nt):
+        if w[i] > 0.0:
+            count += 1
+            sw += w[i]
+    if count < 3:
+        return 0.0
     mean = 0.5 * (cxx + cyy)
     half = math.sqrt(0.25 * (cxx - cyy) ** 2 + cxy * cxy)
     lo = mean - half
+    if (mean + half) / sw < min_length * min_length:
+        return 0.0
     if lo <= 0.0:
         return math.inf
     return math.sqrt((mean + half) / lo)

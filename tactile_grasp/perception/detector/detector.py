@@ -222,8 +222,12 @@ class Detector:
             return None
         if isinstance(verifier, LineVerifier):
             v = verifier
-            if (v.pad.rows, v.pad.cols) != self.shape:
-                raise InputError("verifier", verifier, f"a LineVerifier for a {self.shape} pad")
+            if (v.pad.rows, v.pad.cols) != self.shape or abs(
+                v.pad.pitch - float(self.pad["pitch_m"])
+            ) > 1e-12:
+                raise InputError(
+                    "verifier", verifier, f"a LineVerifier for this detector's pad {self.pad}"
+                )
             return v
         if verifier != "auto":
             raise InputError("verifier", verifier, "'auto', a LineVerifier or None")
@@ -448,6 +452,7 @@ class Detector:
                 "max_detections": self.max_detections,
                 "frame_class": self.frame_class,
                 "verify_weight": self.verify_weight,
+                "verify": self.verifier is not None,
             },
             "training": self.training,
             "state_dict": {k: v.detach().clone() for k, v in self.model.state_dict().items()},
@@ -527,6 +532,7 @@ class Detector:
             frame_class=n.get("frame_class", True),
             training=ck.get("training", {}),
             verify_weight=n.get("verify_weight", VERIFY_WEIGHT),
+            verifier="auto" if n.get("verify", True) else None,
         )
 
     @classmethod

@@ -35,10 +35,11 @@ valley) and its assumptions:
   weights are the sensor's noise model: variance ``a_c + b * pred^2`` per channel, ``a``
   the white noise and offset spread of the fault preset (times the channel's full
   scale), ``b`` its gain spread and crosstalk.
-* Not modelled (gates): a key end on the pad (the line stops inside it:
-  :func:`._verify_kernels.line_end_inside`) and partial slip, where the shear follows
-  the friction limit rather than the normal force. A frame that a flat or valley
-  hypothesis fits best is not an edge/lobe contact either.
+* Not modelled: a key end on the pad (the line stops inside it:
+  :func:`._verify_kernels.line_end_inside`; gated: the network's call stands), and
+  partial slip, where the shear follows the friction limit rather than the normal force
+  (not gated: its misfit enters both hypotheses' SSE). A frame that a flat or valley
+  hypothesis fits best is not an edge/lobe contact either (gated).
 
 The two scores make a log-likelihood ratio ``(SSE_lobe - SSE_edge) / 2``;
 :class:`~.detector.Detector` adds it, weighted by ``VERIFY_WEIGHT`` (1: the ratio taken
@@ -118,6 +119,11 @@ GATE_PASSES = 0
 NEAR = 3.5e-3
 #: Normal force subtracted before the pose moments [N].
 MOMENT_THRESHOLD = 0.03
+#: A contact whose weighted deviation along its major axis is below this is a point,
+#: not a line [m] (a 5 mm line has 1.44 mm).
+MIN_LINE_STD = 1.2e-3
+#: Floor on the additive noise of the fit's weights [full scale] (see LineVerifier).
+_NOISE_FLOOR = 1e-3
 #: Line-end gate: a taxel on the line carries more than this [N] ...
 END_ON = 0.04
 #: ... and the loaded stretch stops this far short of the rim [m].
@@ -196,26 +202,59 @@ class LineTable:
             raise CheckpointError(f"line table {path} does not exist") from exc
         except Exception as exc:  # zip, json and key errors
             raise CheckpointError(f"cannot read line table {path}: {exc}") from exc
-        if head.get("format") != TABLE_FORMAT:
+        if not isinstance(head, dict) or head.get("format") != TABLE_FORMAT:
+            fmt = head.get("format") if isinstance(head, dict) else type(head).__name__
             raise CheckpointError(
-                f"{path} is not a line table (format {head.get('format')!r}, "
-                f"expected {TABLE_FORMAT!r})"
+                f"{path} is not a line table (format {fmt!r}, expected {TABLE_FORMAT!r})"
             )
-        s0, ds, dd, s2_0, ds2, dd2 = head["bins"]
-        return cls(
-            theta_step=float(head["theta_step"]),
-            loads=np.asarray(head["loads"], dtype=np.float64),
-            s0=s0,
-            ds=ds,
-            dd=dd,
-            s2_0=s2_0,
-            ds2=ds2,
-            dd2=dd2,
-            surfaces=tuple(tuple(s) for s in head["surfaces"]),
-            pad=dict(head["pad"]),
-            meta=dict(head.get("meta", {})),
-            **arrays,
-        )
+        try:
+            s0, ds, dd, s2_0, ds2, dd2 = (float(v) for v in head["bins"])
+            table = cls(
+                theta_step=float(head["theta_step"]),
+                loads=np.asarray(head["loads"], dtype=np.float64),
+                s0=s0,
+                ds=ds,
+                dd=dd,
+                s2_0=s2_0,
+                ds2=ds2,
+                dd2=dd2,
+                surfaces=tuple(tuple(s) for s in head["surfaces"]),
+                pad=dict(head["pad"]),
+                meta=dict(head.get("meta", {})),
+                **arrays,
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise CheckpointError(f"line table {path} lacks or garbles a field: {exc!r}") from exc
+        problem = table.problem()
+        if problem:
+            raise CheckpointError(f"line table {path}: {problem}")
+        return table
+
+    def problem(self) -> str:
+        """What makes the table unusable by :class:`LineVerifier` (``""``: nothing):
+        array shapes that disagree, fewer than two angle or load bins, loads not
+        increasing, angle bins that do not start at 0 in steps of ``theta_step`` (the
+        compiled fit assumes both; it checks no bounds)."""
+        g = self.g
+        if g.ndim != 5 or g.shape[-1] != 3:
+            return f"g has shape {g.shape}, expected (H, T, L, S, 3)"
+        H, T, L = g.shape[:3]
+        if self.border.shape[:3] != (H, T, L) or self.border.ndim != 4:
+            return f"border has shape {self.border.shape}, expected ({H}, {T}, {L}, D)"
+        if self.g2.ndim != 6 or self.g2.shape[1:3] != (T, L) or self.g2.shape[0] > H:
+            return f"g2 has shape {self.g2.shape}, expected (<= {H}, {T}, {L}, S2, D2, 3)"
+        if len(self.surfaces) != H:
+            return f"{len(self.surfaces)} surfaces for {H} hypotheses"
+        if T < 2 or L < 2 or g.shape[3] < 2:
+            return f"{T} angle, {L} load and {g.shape[3]} distance bins (at least 2 each)"
+        if self.loads.shape != (L,) or not np.all(np.diff(self.loads) > 0):
+            return f"loads {self.loads.tolist()} are not {L} increasing values"
+        thetas = self.meta.get("thetas_deg")
+        if thetas is not None:
+            want = np.degrees(self.theta_step) * np.arange(T)
+            if len(thetas) != T or not np.allclose(thetas, want, atol=1e-6):
+                return f"angle bins {thetas} are not 0, {np.degrees(self.theta_step):g}, ... deg"
+        return ""
 
 
 def _pad_xy(pad) -> tuple[np.ndarray, np.ndarray]:
@@ -440,6 +479,9 @@ class LineVerifier:
 
         self.table = table if table is not None else _default_table()
         t = self.table
+        problem = t.problem()
+        if problem:
+            raise CheckpointError(f"line table: {problem}")
         pad_obj = (
             get_pad(t.pad["name"] if pad is None else pad) if not hasattr(pad, "rows") else pad
         )
@@ -454,7 +496,11 @@ class LineVerifier:
         self.pad = pad_obj
         fc = get_faults(faults)
         full = np.array([pad_obj.shear_range, pad_obj.shear_range, pad_obj.normal_range])
-        self._av = np.ascontiguousarray((fc.noise**2 + fc.offset_std**2) * full**2)
+        # a floor of 1e-3 full scale on the additive noise: a noise-free fault model
+        # ("none") would give zero variance, an infinite weight, where the model
+        # predicts no force
+        sd = max(math.hypot(fc.noise, fc.offset_std), _NOISE_FLOOR)
+        self._av = np.ascontiguousarray(sd**2 * full**2)
         self._bv = float(fc.gain_std**2 + fc.crosstalk**2)
         self._gain = 1.0 + 4.0 * fc.crosstalk  # a 4-neighbour crosstalk on a sum
         X, Y = _pad_xy(pad_obj)
@@ -469,8 +515,6 @@ class LineVerifier:
         self._geo = np.array(
             [t.s0, t.ds, t.dd, t.s2_0, t.ds2, t.dd2, t.theta_step, self._half[0], self._half[1]]
         )
-        self._out = np.empty(H)
-        self._pose = np.empty((H, 2))
         self._all = np.arange(H, dtype=np.int64)
         if int(gn_passes) != gn_passes or not 0 <= gn_passes <= 10:
             raise InputError("gn_passes", gn_passes, "an integer in [0, 10]")
@@ -497,28 +541,43 @@ class LineVerifier:
         pose (H, 2) ``(angle [rad], lateral offset [m])`` (the line
         ``-sin(angle) x + cos(angle) y = lateral`` in pad coordinates); ``hypotheses``:
         indices into :data:`SURFACES` to fit (default all; the others are NaN)."""
-        hyps = self._all if hypotheses is None else np.asarray(hypotheses, dtype=np.int64)
-        if hyps.size and (hyps.min() < 0 or hyps.max() >= len(self.names)):
-            raise InputError("hypotheses", hypotheses, f"indices in [0, {len(self.names) - 1}]")
-        sse = self._sse(self._rows(forces), hyps)
-        return sse, self._pose.copy()
+        if hypotheses is None:
+            hyps = self._all
+        else:
+            raw = np.atleast_1d(np.asarray(hypotheses))
+            ok = raw.ndim == 1 and raw.dtype.kind in "iu"
+            if not ok or (raw.size and (raw.min() < 0 or raw.max() >= len(self.names))):
+                raise InputError(
+                    "hypotheses", hypotheses, f"integer indices in [0, {len(self.names) - 1}]"
+                )
+            hyps = np.ascontiguousarray(raw, dtype=np.int64)
+        return self._fit(self._rows(forces), hyps)
 
-    def _sse(self, f: np.ndarray, hyps: np.ndarray | None = None) -> np.ndarray:
+    def _fit(self, f: np.ndarray, hyps: np.ndarray | None = None):
+        """``(sse (H,), pose (H, 2))`` of the checked frame rows ``f`` (N, 3). The
+        outputs are fresh arrays per call: one verifier may serve several threads."""
         t = self.table
+        H = t.g.shape[0]
+        out, pose = np.empty(H), np.empty((H, 2))
         _k.verify_pass(
             f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads,
             self._av, self._bv, self._passes, self._near, MOMENT_THRESHOLD, self._gain,
-            self._all if hyps is None else hyps, self._out, self._pose,
+            self._all if hyps is None else hyps, out, pose,
         )  # fmt: skip
-        return self._out.copy()
+        return out, pose
+
+    def _sse(self, f: np.ndarray, hyps: np.ndarray | None = None) -> np.ndarray:
+        return self._fit(f, hyps)[0]
 
     def elongation(self, forces, peak_share: float = 0.0) -> float:
         """``sqrt(major / minor)`` moment ratio [-] of the frame's normal force above
-        ``max(MOMENT_THRESHOLD, peak_share * peak)`` (:func:`._verify_kernels.line_elongation`)."""
-        return float(self._elongation(self._rows(forces), peak_share))
+        ``max(MOMENT_THRESHOLD, peak_share * peak)``; 0 for a point contact (fewer than 3
+        taxels, or a major-axis deviation under ``MIN_LINE_STD``):
+        :func:`._verify_kernels.line_elongation`."""
+        return float(self._elongation(self._rows(forces), float(peak_share)))
 
     def _elongation(self, f: np.ndarray, peak_share: float = 0.0) -> float:
-        return _k.line_elongation(f, self._x, self._y, MOMENT_THRESHOLD, peak_share)
+        return _k.line_elongation(f, self._x, self._y, MOMENT_THRESHOLD, peak_share, MIN_LINE_STD)
 
     def line_end_inside(self, forces) -> bool:
         """Does the contact line stop inside the pad (:func:`._verify_kernels.line_end_inside`)?"""
