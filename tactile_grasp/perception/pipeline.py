@@ -129,7 +129,8 @@ def _ridge(forces, pitch: float, segment_options: dict) -> Segmentation | None:
         return None  # segment_surfaces raises the same error
     if np.isinf(f).any():
         return None  # segment_surfaces raises a NonFiniteError
-    _check_options(segment_options)  # the same errors as segment_surfaces
+    if segment_options:  # the defaults are valid
+        _check_options(segment_options)  # the same errors as segment_surfaces
     v = _ridge_verifier(f.shape[0], f.shape[1], float(pitch))
     if v is None:
         return None
