@@ -11,9 +11,9 @@ models of :mod:`tactile_grasp.perception.detector.verify` and re-segmented along
 fitted line (two faces) or as one curved face: the direction rules alone cannot tell
 the two at a 1 mm pitch. The ridge path replaces the direction rules' passes on those
 frames (the contact mask is the same): it costs ~+60 us on the hex-edge bench frame
-(``tactile-grasp bench --only perception``, ``perceive_edge_all`` 155 us against
-``perceive_edge_all_noridge`` 97 us in the same run) and ~+6 us elsewhere (the moment
-test); ``perceive(..., ridge=False)`` skips it (the planner's loop, which reads
+(``tactile-grasp bench --only perception``, ``perceive_edge_all`` 149-152 us against
+``perceive_edge_all_noridge`` 90-94 us in the same runs) and a few us elsewhere (the
+moment test); ``perceive(..., ridge=False)`` skips it (the planner's loop, which reads
 whole-contact quantities only). The
 decomposition of paper Eqs. 5-6 is in :mod:`tactile_grasp.perception.decompose`; the
 segmentation applies Eq. 6 with the radial direction set to each surface's normal.
