@@ -199,6 +199,38 @@ Image(plot_tactile_frame(edge, "hex_key_edge.png", result=per))
     (
         "md",
         """
+## Two faces or one curved face: the ridge test
+
+At a 1 mm pitch a hex key's edge (two flats, 0.3 mm corner) and a Torx key's lobe (one
+curved face) are both a ridge one or two taxels wide, and the force directions alone do
+not tell them apart. `perceive` fits such a ridge with both line models (the detector's
+line-profile verifier) and splits it along the fitted line, or keeps it as one surface;
+`perceive(..., ridge=False)` shows what the direction rules alone give.
+""",
+    ),
+    (
+        "code",
+        """
+from tactile_grasp.perception.evaluate import frame_truth_surfaces
+def best_iou(seg, truth):
+    return np.mean([max(((m & (seg.labels == j)).sum() / (m | (seg.labels == j)).sum()
+                         for j in range(seg.n_surfaces)), default=0.0) for m, _ in truth])
+rng = np.random.default_rng(4)
+for obj, surf in (("hex_key", "long_arm_edge"), ("star_key", "long_arm_lobe")):
+    ious = {True: [], False: []}
+    for k in range(10):  # random poses and loads, default sensor faults
+        fr = simulate(pad, obj, surface=surf, normal_force=rng.uniform(1.5, 5.0), angle=rng.uniform(0, np.pi),
+                      lateral=rng.uniform(-5e-4, 5e-4), sensor="default", seed=k)
+        truth = frame_truth_surfaces(fr)
+        for ridge in (True, False):
+            ious[ridge].append(best_iou(perceive(fr, ridge=ridge).segmentation, truth))
+    print(f"{obj} ({len(truth)} truth surface(s)): mean IoU {np.mean(ious[True]):.2f} with the ridge test, "
+          f"{np.mean(ious[False]):.2f} with the direction rules alone")
+""",
+    ),
+    (
+        "md",
+        """
 ## A button press and an off-centre tool
 
 On a button the pad wraps the cap's rim, so the forces tilt outward all around it; on an
