@@ -551,7 +551,9 @@ class Detector:
         verify: bool | None = None,
     ) -> Detector:
         """A detector sharing this network with another NMS (or class pooling) setting;
-        ``verify=False`` drops the verifier, ``True`` keeps (or makes) the shipped one."""
+        ``verify=False`` drops the verifier, ``True`` keeps (or makes) the shipped one
+        (none when this detector has no hex and Torx classes or the table is for
+        another pad)."""
         other = object.__new__(Detector)
         other.__dict__.update(self.__dict__)
         if verify is not None:
