@@ -52,6 +52,18 @@ def _bins(theta_fold, dth, nt, load, loads):
 
 
 @njit(cache=True, error_model="numpy")
+def _cell(u, n):
+    """``(k, f)``: the bin ``k`` in ``[0, n - 2]`` and the fraction ``f`` in ``[0, 1)`` of
+    a position ``u`` [bins] on an ``n``-bin axis, clamped to its ends."""
+    if u < 0.0:
+        u = 0.0
+    if u > n - 1.001:
+        u = n - 1.001
+    k = int(u)
+    return k, u - k
+
+
+@njit(cache=True, error_model="numpy")
 def _chord(th, lat, half_x, half_y):
     """``(lo, hi)``: the along-line coordinates [m] where the line leaves the pad
     rectangle ``|x| <= half_x, |y| <= half_y``; its points are
@@ -119,13 +131,7 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
         for i in range(n):
             s = -sn * xs[i] + cs * ys[i] - lat
             tt[i] = cs * xs[i] + sn * ys[i]
-            u = (s - s0) / ds
-            if u < 0.0:
-                u = 0.0
-            if u > ns - 1.001:
-                u = ns - 1.001
-            k = int(u)
-            fk = u - k
+            k, fk = _cell((s - s0) / ds, ns)
             for c in range(3):
                 a0 = (1 - ft) * (
                     (1 - fl) * g[h, it, il, k, c] + fl * g[h, it, il + 1, k, c]
@@ -148,13 +154,7 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
                 v[c] *= rim
                 dv[c] *= rim
             if has2[h] and d < nd2 * dd2 and abs(s) < -s20:
-                u2 = (s - s20) / ds2
-                if u2 < 0.0:
-                    u2 = 0.0
-                if u2 > ns2 - 1.001:
-                    u2 = ns2 - 1.001
-                j0 = int(u2)
-                f2 = u2 - j0
+                j0, f2 = _cell((s - s20) / ds2, ns2)
                 k2 = int(d / dd2) if d > 0.0 else 0
                 if k2 > nd2 - 1:
                     k2 = nd2 - 1
