@@ -109,6 +109,8 @@ def test_perceive_splits_a_hex_edge_and_keeps_a_torx_lobe_whole():
         ang, lat = float(rng.uniform(0, np.pi)), float(rng.uniform(-0.5e-3, 0.5e-3))
         hex_frame = _ideal("hex_key", "long_arm_edge", ang, lat)
         p = perceive(hex_frame)
+        assert p.ridge == ("two faces" if p.segmentation.n_surfaces == 2 else "one face")
+        assert perceive(hex_frame, ridge=False).ridge == ""
         edges_split += p.segmentation.n_surfaces == 2
         edge_ious.append(_miou(p.segmentation, frame_truth_surfaces(hex_frame)))
         lobe = _ideal("star_key", "long_arm_lobe", ang, lat)
@@ -128,6 +130,7 @@ def test_perceive_splits_a_hex_edge_and_keeps_a_torx_lobe_whole():
     np.testing.assert_array_equal(
         perceive(b).segmentation.labels, perceive(b, ridge=False).segmentation.labels
     )
+    assert perceive(b).ridge == ""
     # the ridge gate: moment ratio of the normal force above 30 % of its peak
     from tactile_grasp.perception.detector.verify import LineVerifier
     from tactile_grasp.perception.pipeline import RIDGE_ELONGATION, RIDGE_PEAK_SHARE

@@ -225,6 +225,7 @@ class FrameScore:
         edge_angle_error: line angle error [rad] of the best edge (straight-edge cases).
         orientation_error: principal-axis error [rad] (elongated tool contacts).
         n_truth, n_pred: surface counts.
+        ridge: the ridge test's verdict on the frame (``Perception.ridge``).
     """
 
     case: str
@@ -239,6 +240,7 @@ class FrameScore:
     orientation_error: float
     n_truth: int
     n_pred: int
+    ridge: str = ""
 
 
 def _line_err(a: float, b: float) -> float:
@@ -306,6 +308,7 @@ def score_frame(
         orientation_error=orient_err,
         n_truth=len(surfaces),
         n_pred=seg.n_surfaces,
+        ridge=getattr(perception, "ridge", ""),
     )
 
 
@@ -415,6 +418,9 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
             "miou": float(np.nanmean([s.iou for s in cs])),
             "miou_resolvable": _nanmean([s.iou_resolvable for s in cs]),
             "multi_face_fraction": float(np.mean([s.multi_face for s in cs])),
+            # how the ridge test segmented the case's frames (the rest: direction rules)
+            "ridge_two_faces": float(np.mean([s.ridge == "two faces" for s in cs])),
+            "ridge_one_face": float(np.mean([s.ridge == "one face" for s in cs])),
             "normal_err_deg_median": _stats([math.degrees(e) for s in cs for e in s.normal_errors])[
                 "median"
             ],

@@ -50,12 +50,16 @@ class Perception:
             :func:`perceive`: computed on first access, then kept).
         surfaces: one :class:`ContactSummary` per surface, in label order.
         contact: summary of the whole contact, or None without contact.
+        ridge: the ridge test's verdict (:func:`perceive`): ``"two faces"`` or
+            ``"one face"`` when the frame was segmented as a narrow ridge, ``""`` when
+            the direction rules segmented it.
     """
 
     segmentation: Segmentation
     edges: Edges
     surfaces: tuple[ContactSummary, ...]
     contact: ContactSummary | None
+    ridge: str = ""
 
     @property
     def in_contact(self) -> bool:
@@ -70,12 +74,13 @@ class Perception:
         raise AttributeError(name)
 
 
-def _lazy(seg: Segmentation, surfaces, contact) -> Perception:
+def _lazy(seg: Segmentation, surfaces, contact, ridge: str = "") -> Perception:
     """A :class:`Perception` whose ``edges`` are found on first access."""
     out = object.__new__(Perception)
     object.__setattr__(out, "segmentation", seg)
     object.__setattr__(out, "surfaces", surfaces)
     object.__setattr__(out, "contact", contact)
+    object.__setattr__(out, "ridge", ridge)
     return out
 
 
@@ -118,10 +123,10 @@ def _ridge_verifier(rows: int, cols: int, pitch: float):
     return LineVerifier(table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR)
 
 
-def _ridge(forces, pitch: float, segment_options: dict) -> Segmentation | None:
-    """The segmentation of a narrow ridge frame by the ridge test (:func:`perceive`), or
-    None (not a ridge, no table for this pad, or input that segment_surfaces is to
-    reject with its own clear error)."""
+def _ridge(forces, pitch: float, segment_options: dict):
+    """``(segmentation, verdict)`` of a narrow ridge frame by the ridge test
+    (:func:`perceive`), or None (not a ridge, no table for this pad, or input that
+    segment_surfaces is to reject with its own clear error)."""
     try:
         f = _frame_forces(forces)
         pitch = check_positive("pitch", pitch, "m")
@@ -142,7 +147,8 @@ def _ridge(forces, pitch: float, segment_options: dict) -> Segmentation | None:
         return None  # nothing to fit
     two = bool(sse[0] < sse[1])
     opts = {k: segment_options[k] for k in _RIDGE_OPTIONS if k in segment_options}
-    return segment_ridge(forces, pitch, two, float(pose[0, 0]), float(pose[0, 1]), **opts)
+    seg = segment_ridge(forces, pitch, two, float(pose[0, 0]), float(pose[0, 1]), **opts)
+    return seg, "two faces" if two else "one face"
 
 
 def _check_options(options: dict) -> None:
@@ -225,8 +231,9 @@ def perceive(
         forces = frame
         if pitch is None:
             raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
-    seg = _ridge(forces, pitch, segment_options) if ridge else None
-    if seg is None:
-        seg = segment_surfaces(forces, pitch, **segment_options)
+    got = _ridge(forces, pitch, segment_options) if ridge else None
+    seg, verdict = (
+        got if got is not None else (segment_surfaces(forces, pitch, **segment_options), "")
+    )
     surfaces, contact = summarize_all(seg)
-    return _lazy(seg, surfaces, contact)
+    return _lazy(seg, surfaces, contact, verdict)
