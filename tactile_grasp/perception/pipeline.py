@@ -21,7 +21,6 @@ segmentation applies Eq. 6 with the radial direction set to each surface's norma
 
 from __future__ import annotations
 
-import inspect
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -29,12 +28,11 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_nonnegative, check_positive
+from .._checks import check_positive
 from ..exceptions import InputError, ShapeError
 from .edges import Edges, find_edges
 from .segment import Segmentation, segment_ridge, segment_surfaces
 from .segment import _forces as _frame_forces
-from .segment import _options as _seg_options
 from .summary import ContactSummary, summarize_all
 
 __all__ = ["Perception", "perceive"]
@@ -98,11 +96,12 @@ RIDGE_PEAK_SHARE = 0.3
 #: Gauss-Newton steps of the ridge test's line fit [-] (as the detector's verifier).
 #: Hex-edge / Torx-lobe IoU, mean over ``eval perception`` seeds 1, 3, 5, 11 (96 frames
 #: each): 0.556 / 0.711 with 0 steps (the pose from the moments), 0.595 / 0.743 with
-#: 1, 0.611 / 0.758 with 2; the fit costs ~35 / 55 / 80 us.
+#: 1, 0.611 / 0.758 with 2; the two fits cost 16 / 30 / 43 us on the hex-edge bench
+#: frame (24 / 44 / 65 us with the detector's 3.5 mm band).
 RIDGE_GN_PASSES = 2
 #: The ridge test fits the taxels within this distance of the line [m]: the edge and
 #: lobe profiles vanish beyond 1.3 mm (the same IoUs as with the detector's 3.5 mm band
-#: to 0.003, at 44 instead of 68 us per fit).
+#: to 0.003, at 43 instead of 65 us).
 RIDGE_NEAR = 2.0e-3
 
 
@@ -111,10 +110,10 @@ def _ridge_verifier(rows: int, cols: int, pitch: float):
     """The line-profile verifier for this pad geometry, or None (no table for it)."""
     from tactile_grasp.exceptions import CheckpointError
 
-    from .detector.verify import DEFAULT_TABLE, LineTable, LineVerifier
+    from .detector.verify import LineVerifier, default_table
 
     try:
-        table = LineTable.load(DEFAULT_TABLE)
+        table = default_table()  # the one the detector's verifier reads
     except CheckpointError:
         return None
     rec = table.pad
@@ -134,8 +133,6 @@ def _ridge(forces, pitch: float, segment_options: dict):
         return None  # segment_surfaces raises the same error
     if np.isinf(f).any():
         return None  # segment_surfaces raises a NonFiniteError
-    if segment_options:  # the defaults are valid
-        _check_options(segment_options)  # the same errors as segment_surfaces
     v = _ridge_verifier(f.shape[0], f.shape[1], float(pitch))
     if v is None:
         return None
@@ -146,55 +143,9 @@ def _ridge(forces, pitch: float, segment_options: dict):
     if not (math.isfinite(sse[0]) and math.isfinite(sse[1])):
         return None  # nothing to fit
     two = bool(sse[0] < sse[1])
-    opts = {k: segment_options[k] for k in _RIDGE_OPTIONS if k in segment_options}
-    seg = segment_ridge(forces, pitch, two, float(pose[0, 0]), float(pose[0, 1]), **opts)
+    # segment_ridge checks every option as segment_surfaces does
+    seg = segment_ridge(forces, pitch, two, float(pose[0, 0]), float(pose[0, 1]), **segment_options)
     return seg, "two faces" if two else "one face"
-
-
-def _check_options(options: dict) -> None:
-    """Raise what :func:`segment_surfaces` raises for these options (names and values)."""
-    params = _segment_params()
-    unknown = set(options) - set(params)
-    if unknown:
-        raise TypeError(f"segment_surfaces() got unexpected keyword arguments {sorted(unknown)}")
-    vals = {**params, **options}
-    _seg_options(*(vals[k] for k in _OPTION_ORDER))
-    if vals["contact_threshold"] is not None:
-        check_nonnegative("contact_threshold", vals["contact_threshold"], "N")
-
-
-@lru_cache(maxsize=1)
-def _segment_params() -> dict:
-    sig = inspect.signature(segment_surfaces)
-    return {k: p.default for k, p in sig.parameters.items() if k not in ("forces", "pitch")}
-
-
-#: the order of segment._options' arguments
-_OPTION_ORDER = (
-    "edge_angle",
-    "merge_angle",
-    "relative_threshold",
-    "min_core",
-    "min_core_fraction",
-    "noise_sigmas",
-    "shear_sigmas",
-    "small_surface_fraction",
-    "valley_ratio",
-    "dissolve_mixed",
-    "touching_only",
-    "extra_cores",
-)
-
-
-#: segment_surfaces options that the ridge path uses (the contact mask's and the
-#: one-surface normal's); the others belong to the direction rules it replaces
-_RIDGE_OPTIONS = (
-    "contact_threshold",
-    "relative_threshold",
-    "noise_sigmas",
-    "shear_sigmas",
-    "edge_angle",
-)
 
 
 #: the two ridge models: an edge between two faces (the hex key's) and one curved face

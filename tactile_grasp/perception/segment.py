@@ -94,6 +94,7 @@ The per-surface scalar map is the paper's "dimensionality reduction": the normal
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -480,26 +481,15 @@ def _front(forces, pitch, contact_threshold, relative_threshold, noise_sigmas, e
 
 
 def segment_ridge(
-    forces,
-    pitch: float,
-    two_faces: bool,
-    angle: float,
-    lateral: float,
-    *,
-    contact_threshold: float | None = None,
-    relative_threshold: float = 0.04,
-    noise_sigmas: float = 3.0,
-    shear_sigmas: float = 3.0,
-    edge_angle: float = math.radians(10.0),
+    forces, pitch: float, two_faces: bool, angle: float, lateral: float, **options
 ) -> Segmentation:
-    """``relabel_ridge(segment_surfaces(forces, pitch, ...), two_faces, angle, lateral)``
-    without the direction rules' passes (the ridge labels do not depend on them): the
-    contact mask of :func:`segment_surfaces` (same threshold options), then the ridge
-    labels and normals of :func:`relabel_ridge`. The same labels and normals (tests)."""
-    opts = _options(
-        edge_angle, math.radians(20.0), relative_threshold, 3, 0.02, noise_sigmas,
-        shear_sigmas, 0.1, 0.6, True, True, True,
-    )  # fmt: skip
+    """``relabel_ridge(segment_surfaces(forces, pitch, **options), two_faces, angle,
+    lateral)`` without the direction rules' passes (the ridge labels do not depend on
+    them): the contact mask of :func:`segment_surfaces`, then the ridge labels and
+    normals of :func:`relabel_ridge`. The same labels and normals (tests). ``options``
+    are :func:`segment_surfaces`' keyword options, checked as it checks them; only the
+    contact threshold's, ``edge_angle`` and ``shear_sigmas`` act here."""
+    contact_threshold, opts = _checked_options(options)
     edge_angle, relative_threshold, noise_sigmas, shear_sigmas = opts[0], opts[2], opts[5], opts[6]
     angle = as_finite_float("angle", angle)
     lateral = as_finite_float("lateral", lateral)
@@ -512,6 +502,26 @@ def segment_ridge(
     return _ridge_segmentation(
         ft, f, nan, cf, ut.T, thr, pitch, rows, cols, tb, two_faces, angle, lateral, shear_sigmas
     )
+
+
+@lru_cache(maxsize=1)
+def _option_defaults() -> tuple[dict, tuple[str, ...]]:
+    """:func:`segment_surfaces`' keyword options with their defaults, and the order of
+    :func:`_options`' arguments (both read from the signatures: one source of truth)."""
+    sig = inspect.signature(segment_surfaces)
+    defaults = {k: p.default for k, p in sig.parameters.items() if k not in ("forces", "pitch")}
+    return defaults, tuple(inspect.signature(_options).parameters)
+
+
+def _checked_options(options: dict):
+    """``(contact_threshold, normalised options of _options)`` from keyword options of
+    :func:`segment_surfaces`, with its errors (an unknown name raises a TypeError)."""
+    defaults, order = _option_defaults()
+    unknown = set(options) - set(defaults)
+    if unknown:
+        raise TypeError(f"segment_surfaces() got unexpected keyword arguments {sorted(unknown)}")
+    vals = {**defaults, **options}
+    return vals["contact_threshold"], _options(*(vals[k] for k in order))
 
 
 def _ridge_segmentation(

@@ -53,7 +53,7 @@ narrow ridge's two faces from one curved face
 :func:`tactile_grasp.perception.segment.relabel_ridge`).
 
 The tables are built from the simulator's ideal frames (no noise, no faults, no
-gravity, no torsion) of the pad they are for (:func:`build_line_table`, a few minutes;
+gravity, no torsion) of the pad they are for (:func:`build_line_table`, about 30 s;
 ``tactile-grasp train verifier``) and shipped as ``tactile_grasp/data/line_table.npz``
 (float16). No test or training frame enters them.
 """
@@ -82,6 +82,7 @@ __all__ = [
     "VerifierCall",
     "build_line_table",
     "DEFAULT_TABLE",
+    "default_table",
     "SURFACES",
 ]
 
@@ -267,15 +268,8 @@ def _pad_xy(pad) -> tuple[np.ndarray, np.ndarray]:
 def _rim_distance(th, lat, x, y, half_x, half_y) -> np.ndarray:
     """Distance along the line from each taxel's projection to the nearer point where
     the line leaves the pad [m] (the compiled fit's rim distance, vectorised)."""
-    c, s = math.cos(th), math.sin(th)
-    t = x * c + y * s
-    lo, hi = -np.inf, np.inf
-    if abs(c) > 1e-12:
-        a, b = (-half_x + lat * s) / c, (half_x + lat * s) / c
-        lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
-    if abs(s) > 1e-12:
-        a, b = (-half_y - lat * c) / s, (half_y - lat * c) / s
-        lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+    lo, hi = _k._chord(th, lat, half_x, half_y)
+    t = x * math.cos(th) + y * math.sin(th)
     return np.minimum(t - lo, hi - t)
 
 
@@ -289,6 +283,14 @@ def _ideal(pad, obj, surface, load, lat, th) -> np.ndarray:
         ).forces,
         dtype=np.float64,
     )
+
+
+def _ideal_once(rendered: dict, pad, obj, surface, load, th, lat) -> np.ndarray:
+    """:func:`_ideal` of a sub-taxel offset ``lat``, rendered once per ``rendered`` dict."""
+    key = round(float(lat), 12)
+    if key not in rendered:
+        rendered[key] = _ideal(pad, obj, surface, load, lat, th)
+    return rendered[key]
 
 
 def _fill_along(values: np.ndarray, empty: np.ndarray, grid: np.ndarray, **kw) -> None:
@@ -343,9 +345,11 @@ def build_line_table(
             across = np.array([-math.sin(th), math.cos(th)])
             along = np.array([math.cos(th), math.sin(th)])
             for il, load in enumerate(loads):
+                rendered: dict[float, np.ndarray] = {}  # the three passes share offsets
+                args = (pad, obj, surface, load, th)
                 # 1. interior profile, both mirror images (s -> -s, f_across -> -f_across)
                 for lat in _LATS:
-                    fr = _ideal(pad, obj, surface, load, lat, th)
+                    fr = _ideal_once(rendered, *args, lat)
                     s = X * across[0] + Y * across[1] - lat
                     fa = fr[..., 0] * across[0] + fr[..., 1] * across[1]
                     fl = fr[..., 0] * along[0] + fr[..., 1] * along[1]
@@ -367,7 +371,7 @@ def build_line_table(
                 # 2. the rim factor: least-squares scale of the interior profile's fn
                 num, den = np.zeros(_ND), np.zeros(_ND)
                 for lat in _BORDER_LATS:
-                    fr = _ideal(pad, obj, surface, load, lat, th)
+                    fr = _ideal_once(rendered, *args, lat)
                     s = X * across[0] + Y * across[1] - lat
                     u = np.clip((s - sb[0]) / _DS, 0, sb.size - 1.001)
                     i0 = u.astype(int)
@@ -381,7 +385,7 @@ def build_line_table(
                 # 3. near-rim profiles by (s, d), edge/lobe only
                 if h < n2:
                     for lat in _LATS2:
-                        fr = _ideal(pad, obj, surface, load, lat, th)
+                        fr = _ideal_once(rendered, *args, lat)
                         s = X * across[0] + Y * across[1] - lat
                         d = _rim_distance(th, lat, X, Y, half_x, half_y)
                         fa = fr[..., 0] * across[0] + fr[..., 1] * across[1]
@@ -477,7 +481,7 @@ class LineVerifier:
     ):
         from tactile_grasp.sensor import get_faults, get_pad
 
-        self.table = table if table is not None else _default_table()
+        self.table = table if table is not None else default_table()
         t = self.table
         problem = t.problem()
         if problem:
@@ -604,7 +608,8 @@ class LineVerifier:
 
 
 @lru_cache(maxsize=1)
-def _default_table() -> LineTable:
+def default_table() -> LineTable:
+    """The shipped table (``DEFAULT_TABLE``), read once per process."""
     return LineTable.load(DEFAULT_TABLE)
 
 
