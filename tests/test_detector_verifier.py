@@ -101,7 +101,8 @@ def test_ideal_frames_are_told_apart(verifier):
 
 def test_noisy_frames_beat_the_network(verifier):
     """At the default sensor faults, on fresh edge/lobe frames the verifier calls the
-    key right far more often than chance (recorded: 0.83-0.86 on 240 test frames)."""
+    key right far more often than chance (recorded: 0.87-0.90 on 211-213 decided test
+    frames of 240, seeds 1, 5, 9)."""
     from tactile_grasp.sensor import TactileSensor, get_faults, get_pad
 
     rng = np.random.default_rng(11)
@@ -116,6 +117,32 @@ def test_noisy_frames_beat_the_network(verifier):
             right += (c.log_ratio > 0) == (obj == "hex_key")
     assert n >= 45
     assert right / n >= 0.75, (right, n)
+
+
+def test_second_start_never_raises_a_score_and_rescues_side_minima(verifier):
+    """The pair's second start (each of hex edge / Torx lobe refitted from the pose the
+    other converged to) keeps the lower SSE: no score rises over the single-start fit,
+    the gate hypotheses are untouched, and on some noisy frames a side minimum is left
+    (a strictly lower SSE)."""
+    from tactile_grasp.sensor import TactileSensor, get_faults, get_pad
+
+    one = LineVerifier(cross_start=False)
+    rng = np.random.default_rng(21)
+    pad = get_pad("fingertip_16x16")
+    lower = 0
+    for k in range(40):
+        obj, surf = SURFACES[k % 2]
+        sensor = TactileSensor(pad, get_faults("default"), seed=int(rng.integers(2**31)))
+        f = _frame(obj, surf, rng, sensor)
+        a, b = verifier.sse(f), one.sse(f)
+        if not np.isfinite(b).all():
+            continue
+        assert (a[:2] <= b[:2] + 1e-9 * np.abs(b[:2])).all(), (a, b)
+        np.testing.assert_array_equal(a[2:], b[2:])
+        lower += bool((a[:2] < b[:2] - 1e-6 * np.abs(b[:2])).any())
+    assert lower >= 1
+    with pytest.raises(InputError, match="cross_start"):
+        LineVerifier(cross_start="yes")
 
 
 def test_gates_key_end_and_empty_frame(verifier):

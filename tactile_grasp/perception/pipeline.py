@@ -93,7 +93,9 @@ RIDGE_ELONGATION = 9.0
 RIDGE_PEAK_SHARE = 0.3
 
 
-#: Gauss-Newton steps of the ridge test's line fit [-] (as the detector's verifier).
+#: Gauss-Newton steps of the ridge test's line fit [-], one start (the detector's
+#: verifier takes 4 steps and a second start per hypothesis; here the second start
+#: lowered seed 1's mIoU from 0.699 to 0.687, seed 3 unchanged).
 #: Hex-edge / Torx-lobe IoU, mean over ``eval perception`` seeds 1, 3, 5, 11 (96 frames
 #: each): 0.556 / 0.711 with 0 steps (the pose from the moments), 0.595 / 0.743 with
 #: 1, 0.611 / 0.758 with 2; the two fits cost 16 / 30 / 43 us on the hex-edge bench
@@ -119,7 +121,7 @@ def _ridge_verifier(rows: int, cols: int, pitch: float):
     rec = table.pad
     if (rec["rows"], rec["cols"]) != (rows, cols) or abs(rec["pitch_m"] - pitch) > 1e-12:
         return None
-    return LineVerifier(table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR)
+    return LineVerifier(table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False)
 
 
 def _ridge(forces, pitch: float, segment_options: dict):

@@ -89,7 +89,9 @@ def _chord(th, lat, half_x, half_y):
 def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes):
     """``(sse, th, lat)``: the weighted SSE of hypothesis ``h`` after ``passes``
     Gauss-Newton steps on the line's angle and lateral offset, and that line pose
-    (module docstring of :mod:`.verify`)."""
+    (module docstring of :mod:`.verify`). ``geo``: ``(s0, ds, dd, s2_0, ds2, dd2,
+    theta_step, half_x, half_y, near_gn)``; the steps fit only the taxels within
+    ``near_gn`` [m] of the current line, the final fit all of ``xs, ys``."""
     s0, ds, dd, s20, ds2, dd2, dth, half_x, half_y = (
         geo[0],
         geo[1],
@@ -101,6 +103,7 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
         geo[7],
         geo[8],
     )
+    near_gn = geo[9]
     n = xs.shape[0]
     ns = g.shape[3]
     nd = cb.shape[3]
@@ -117,6 +120,7 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
     dpx = np.zeros(n)
     dpy = np.zeros(n)
     tt = np.zeros(n)
+    use = np.ones(n, np.bool_)
     ata = np.zeros((6, 6))
     atb = np.zeros(6)
     row = np.zeros(6)
@@ -131,6 +135,9 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
         for i in range(n):
             s = -sn * xs[i] + cs * ys[i] - lat
             tt[i] = cs * xs[i] + sn * ys[i]
+            use[i] = final or abs(s) < near_gn
+            if not use[i]:
+                continue
             k, fk = _cell((s - s0) / ds, ns)
             for c in range(3):
                 a0 = (1 - ft) * (
@@ -189,6 +196,8 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
         atb[:] = 0.0
         btb = 0.0
         for i in range(n):
+            if not use[i]:
+                continue
             q = gz[i] / sgz
             for ch in range(3):
                 for j in range(6):
@@ -284,7 +293,7 @@ def _line_moments(f, x, y, thr):
 
 @njit(cache=True, error_model="numpy")
 def verify_pass(
-    f, x, y, g, cb, g2, has2, geo, loads, av, bv, passes, near, thr, gain, hyps, out, pose
+    f, x, y, g, cb, g2, has2, geo, loads, av, bv, passes, near, thr, gain, hyps, partner, out, pose
 ):
     """SSE of the hypotheses ``hyps`` into ``out`` (H,) and their fitted line poses
     ``(th, lat)`` into ``pose`` (H, 2); returns the number of taxels fitted (0: no
@@ -294,6 +303,11 @@ def verify_pass(
     The line pose starts from the moments of ``max(fn - thr, 0)``; the taxels within
     ``near`` [m] of that line enter the fit, and their normal-force sum over ``gain``
     (the crosstalk's gain on a sum) is the load that picks the table's load bins.
+    ``partner[h] >= 0`` (a hypothesis also in ``hyps``): ``h`` is fitted a second time
+    from the pose ``partner[h]`` converged to, and the lower SSE stands (a second start:
+    the Gauss-Newton steps from the moments' pose can stop in a side minimum a degree
+    or two off, which the other hypothesis of the pair, fitted to the same line, does
+    not share); ``-1``: one start.
     """
     nt = f.shape[0]
     ok, w, cx, cy, th, _, _, _ = _line_moments(f, x, y, thr)
@@ -325,6 +339,17 @@ def verify_pass(
         out[h], pose[h, 0], pose[h, 1] = _fit(
             h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes[h]
         )
+    first = pose.copy()  # the second starts use the first fits' poses, in any order
+    for h in hyps:
+        o = partner[h]
+        if o < 0 or not math.isfinite(first[o, 0]):
+            continue
+        e, t2, l2 = _fit(
+            h, first[o, 0], first[o, 1], load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo,
+            loads, av, bv, passes[h],
+        )  # fmt: skip
+        if math.isfinite(e) and not e >= out[h]:  # also when the first fit was NaN
+            out[h], pose[h, 0], pose[h, 1] = e, t2, l2
     return n
 
 

@@ -29,9 +29,11 @@ valley) and its assumptions:
   distributed like the predicted normal force (a stick contact). With a load scale
   ``k`` they enter a weighted linear least-squares fit (4 parameters) of the frame's
   fitted taxels (within 3.5 mm of the line).
-* The line's pose starts from the normal-force moments and is refined by two
+* The line's pose starts from the normal-force moments and is refined by four
   Gauss-Newton steps on its angle and lateral offset (through the table's ``s``
-  derivative), then the weighted SSE of the final 4-parameter fit is the score. The
+  derivative); the edge and lobe hypotheses are each fitted a second time from the pose
+  the other one converged to (a start off a side minimum), the lower SSE standing. The
+  weighted SSE of the final 4-parameter fit is the score. The
   weights are the sensor's noise model: variance ``a_c + b * pred^2`` per channel, ``a``
   the white noise and offset spread of the fault preset (times the channel's full
   scale), ``b`` its gain spread and crosstalk.
@@ -113,7 +115,15 @@ _INTERIOR_RIM = 2.5  # [pitch] g samples taxels at least this far inside the rim
 
 # fit (module docstring)
 #: Gauss-Newton steps on the line pose before the final fit [-]: the edge/lobe pair ...
-GN_PASSES = 2
+#: (4 with the second starts: the verifier's own call right on 0.898 of the validation
+#: split's edge/lobe frames it decides (seed 1000), 0.847 with 2 steps and one start;
+#: 3 steps 0.851 with one start, 0.893 with two)
+GN_PASSES = 4
+#: The Gauss-Newton steps fit the taxels within this distance of the line [m], the final
+#: fit all within ``near``: the edge and lobe profiles vanish beyond 1.3 mm, so the
+#: farther taxels carry no pose information (the same calls on the validation split's
+#: seeds 1000-1002 for 1.2, 1.5, 2 and 3.5 mm; 171 instead of 244 us per call)
+GN_NEAR = 1.5e-3
 #: ... and the flat/valley gate hypotheses.
 GATE_PASSES = 0
 #: Taxels within this distance of the line enter the fit [m].
@@ -465,6 +475,9 @@ class LineVerifier:
             geometry than the table's raises :class:`CheckpointError`.
         gn_passes: Gauss-Newton steps on the line pose for the edge/lobe pair
             (default ``GN_PASSES``).
+        cross_start: fit each of the edge/lobe pair a second time from the pose the
+            other converged to and keep the lower SSE (default True;
+            :func:`._verify_kernels.verify_pass`).
         near: taxels within this distance of the line enter the fit [m] (default
             ``NEAR``, wide enough for the flat and valley hypotheses; the edge and lobe
             profiles vanish beyond 1.3 mm).
@@ -478,6 +491,7 @@ class LineVerifier:
         pad: Any = None,
         gn_passes: int = GN_PASSES,
         near: float = NEAR,
+        cross_start: bool = True,
     ):
         from tactile_grasp.sensor import get_faults, get_pad
 
@@ -517,12 +531,21 @@ class LineVerifier:
         self._g2 = np.ascontiguousarray(g2)
         self._has2 = np.array([h < n2 for h in range(H)], dtype=np.bool_)
         self._geo = np.array(
-            [t.s0, t.ds, t.dd, t.s2_0, t.ds2, t.dd2, t.theta_step, self._half[0], self._half[1]]
-        )
+            [
+                t.s0, t.ds, t.dd, t.s2_0, t.ds2, t.dd2, t.theta_step, self._half[0],
+                self._half[1], GN_NEAR,
+            ]
+        )  # fmt: skip
         self._all = np.arange(H, dtype=np.int64)
         if int(gn_passes) != gn_passes or not 0 <= gn_passes <= 10:
             raise InputError("gn_passes", gn_passes, "an integer in [0, 10]")
         self._passes = np.array([int(gn_passes) if h < 2 else GATE_PASSES for h in range(H)])
+        if not isinstance(cross_start, (bool, np.bool_)):
+            raise InputError("cross_start", cross_start, "True or False")
+        # the pair's second starts (table order: hex edge 0, Torx lobe 1)
+        self._partner = np.array(
+            [1 - h if (cross_start and h < 2) else -1 for h in range(H)], dtype=np.int64
+        )
         if not (isinstance(near, (int, float)) and 0.5e-3 <= near <= 8e-3):
             raise InputError("near", near, "a distance in [0.5e-3, 8e-3] m")
         self._near = float(near)
@@ -566,7 +589,7 @@ class LineVerifier:
         _k.verify_pass(
             f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads,
             self._av, self._bv, self._passes, self._near, MOMENT_THRESHOLD, self._gain,
-            self._all if hyps is None else hyps, out, pose,
+            self._all if hyps is None else hyps, self._partner, out, pose,
         )  # fmt: skip
         return out, pose
 
