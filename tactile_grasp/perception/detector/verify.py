@@ -29,7 +29,7 @@ valley) and its assumptions:
   distributed like the predicted normal force (a stick contact). With a load scale
   ``k`` they enter a weighted linear least-squares fit (4 parameters) of the frame's
   fitted taxels (within 3.5 mm of the line).
-* The line's pose starts from the normal-force moments and is refined by four
+* The line's pose starts from the normal-force moments and is refined by three
   Gauss-Newton steps on its angle and lateral offset (through the table's ``s``
   derivative); the edge and lobe hypotheses are each fitted a second time from the pose
   the other one converged to (a start off a side minimum), the lower SSE standing. The
@@ -115,17 +115,18 @@ _INTERIOR_RIM = 2.5  # [pitch] g samples taxels at least this far inside the rim
 
 # fit (module docstring)
 #: Gauss-Newton steps on the line pose before the final fit [-]: the edge/lobe pair ...
-#: (4 with the second starts: the verifier's own call right on 0.898 of the validation
-#: split's edge/lobe frames it decides (seed 1000), 0.847 with 2 steps and one start;
-#: 3 steps 0.851 with one start, 0.893 with two)
-GN_PASSES = 4
+#: (with the second starts, the verifier's own call on the validation split's edge/lobe
+#: frames it decides, seeds 1000 / 1001 / 1002: 0.893 / 0.857 / 0.890 with 3 steps,
+#: 0.898 / 0.852 / 0.876 with 4; seed 1000 with 2 steps and one start, as before:
+#: 0.847)
+GN_PASSES = 3
+#: ... and the flat/valley gate hypotheses.
+GATE_PASSES = 0
 #: The Gauss-Newton steps fit the taxels within this distance of the line [m], the final
 #: fit all within ``near``: the edge and lobe profiles vanish beyond 1.3 mm, so the
 #: farther taxels carry no pose information (the same calls on the validation split's
-#: seeds 1000-1002 for 1.2, 1.5, 2 and 3.5 mm; 171 instead of 244 us per call)
+#: seeds 1000-1002 for 1.2, 1.5, 2 and 3.5 mm, with 4 steps 171 instead of 244 us a call)
 GN_NEAR = 1.5e-3
-#: ... and the flat/valley gate hypotheses.
-GATE_PASSES = 0
 #: Taxels within this distance of the line enter the fit [m].
 NEAR = 3.5e-3
 #: Normal force subtracted before the pose moments [N].
