@@ -214,3 +214,113 @@ def test_small_round_contacts_skip_the_ridge_test():
         f += rng.normal(0, 2e-3, f.shape)
         a, b = perceive(f, PITCH), perceive(f, PITCH, ridge=False)
         np.testing.assert_array_equal(a.segmentation.labels, b.segmentation.labels)
+
+
+def _model_ridge(angle, lateral, a, tan_phi, q, pitch=PITCH, n=16, fine=40):
+    """A frame rendered from the ridge model of ``segment._ridge_normals`` itself: the
+    parabola pressure of half-width ``a`` across the line, conforming traction
+    ``p·tan_phi`` away from the line, and a friction ``q`` [Pa] across the line, uniform
+    over the contact; each taxel integrates its footprint (``fine`` x ``fine`` cells)."""
+    c = (np.arange(n) - 0.5 * (n - 1)) * pitch
+    u = ((np.arange(fine) + 0.5) / fine - 0.5) * pitch
+    X = c[None, :, None, None] + u[None, None, None, :]
+    Y = c[:, None, None, None] + u[None, None, :, None]
+    b = np.array([-math.sin(angle), math.cos(angle)])
+    s = b[0] * X + b[1] * Y - lateral
+    p = 1e5 * np.clip(1.0 - (s / a) ** 2, 0.0, None)
+    shear = (p * tan_phi * np.sign(s) + q * (np.abs(s) < a)).sum(axis=(2, 3))
+    dA = (pitch / fine) ** 2
+    f = np.zeros((n, n, 3))
+    f[..., 0], f[..., 1] = shear * b[0] * dA, shear * b[1] * dA
+    f[..., 2] = p.sum(axis=(2, 3)) * dA
+    return f
+
+
+@pytest.mark.parametrize(
+    "angle, lateral, a", [(0.0, 0.3e-3, 0.5e-3), (0.35, -0.2e-3, 0.7e-3), (0.79, 0.1e-3, 0.4e-3)]
+)
+def test_ridge_tilt_recovers_the_model_it_assumes(angle, lateral, a):
+    """The compiled fit of the ridge model returns the tilt and half-width of a frame
+    rendered from that model (numerical footprint integrals against its closed forms),
+    the friction across the line removed; its footprint convolutions match a numerical
+    quadrature."""
+    from tactile_grasp.perception import _segment_kernels as K
+    from tactile_grasp.perception.segment import grid
+
+    tan_phi = math.tan(math.radians(30.0))
+    f = _model_ridge(angle, lateral, a, tan_phi, q=3e3)
+    ft = f.reshape(-1, 3).T.copy()
+    g = grid(16, 16, PITCH)
+    t, a_fit, pure = K.ridge_tilt(
+        ft, ft[2] > 1e-9, g.x, g.y, angle, lateral, PITCH, 2.5e-3, 0.05e-3, 2e-3
+    )
+    assert t == pytest.approx(tan_phi, rel=2e-3)
+    assert a_fit == pytest.approx(a, rel=1e-2)
+    assert 0.0 <= pure < 0.4  # a narrow ridge: the fit, not the core taxels
+    # the closed-form footprint convolutions against a numerical quadrature
+    w1, w2 = sorted((abs(math.cos(angle)), abs(math.sin(angle))), reverse=True)
+    grid_u = np.linspace(-0.5, 0.5, 801)
+    for x in (-0.9, -0.2, 0.0, 0.4, 1.1):
+        uu, vv = np.meshgrid(grid_u, grid_u)
+        sx = x + uu * math.cos(angle) + vv * math.sin(angle)  # across-line positions
+        k = np.clip(1.0 - (sx / (a / PITCH)) ** 2, 0.0, None)
+        for kind, vals in ((0, k), (1, k * np.sign(sx)), (2, np.abs(sx) < a / PITCH)):
+            assert K._trap(kind, x, a / PITCH, w1, w2) == pytest.approx(
+                float(np.mean(vals)), abs=3e-3
+            )
+
+
+def test_narrow_wedge_faces_from_the_ridge_fit():
+    """A narrow analytic wedge (30 deg faces, 0.25 mm deep, its line 0.3 mm off the
+    taxel centres): the ridge fit gives both faces' normals within 1.5 deg, where the
+    core taxels' mean directions (the fallback) are 4-18 deg off."""
+    import tactile_grasp.perception.segment as S
+
+    for angle in (20.0, 45.0, 110.0):
+        planes = ridge_planes(np.deg2rad(angle), np.deg2rad(30), np.deg2rad(30), 0.3e-3)
+        sf = synthetic_frame(planes, pitch=PITCH, depth=0.25e-3, stiffness=2e8)
+        seg = segment_surfaces(sf.forces, PITCH)
+        two = relabel_ridge(seg, True, math.radians(angle), 0.3e-3)
+        errs = [min(_angle_deg(s.normal, n) for n in sf.normals) for s in two.surfaces]
+        assert two.n_surfaces == 2 and max(errs) < 1.5, (angle, errs)
+        keep = S.RIDGE_PURE_SHARE
+        try:
+            S.RIDGE_PURE_SHARE = -1.0  # every ridge "wide": the core directions
+            core = relabel_ridge(seg, True, math.radians(angle), 0.3e-3)
+        finally:
+            S.RIDGE_PURE_SHARE = keep
+        core_errs = [min(_angle_deg(s.normal, n) for n in sf.normals) for s in core.surfaces]
+        assert max(core_errs) > 3.0 * max(errs), (angle, errs, core_errs)
+
+
+@pytestmark_table
+def test_hex_edge_face_normals_of_held_keys():
+    """Noisy frames of held hex keys pressed on an edge (``eval perception``'s
+    generator, default noise, the key's weight as shear): the ridge fit's face
+    normals have a median error under 4 deg and under half the core taxels' mean
+    directions' (those see few taxels, each holding both faces and the friction).
+    On ideal frames without load the core directions are good (0.6 deg median
+    against the fit's 1.2 deg: the parabola and the rounded corner); noise and load
+    are what the fit is for."""
+    import tactile_grasp.perception.segment as S
+
+    fit, core = [], []
+    for frame, case, _, _ in generate_frames(11, 48, 0.02):
+        if case != "hex_key/long_arm_edge":
+            continue
+        faces = [n for n in frame.truth.face_normals.values() if abs(n[2]) < 0.99]
+        for out in (fit, core):
+            keep = S.RIDGE_PURE_SHARE
+            if out is core:
+                S.RIDGE_PURE_SHARE = -1.0  # every ridge "wide": the core directions
+            try:
+                p = perceive(frame)
+            finally:
+                S.RIDGE_PURE_SHARE = keep
+            if p.ridge != "two faces":
+                continue
+            # the pipeline's normals point along the force (into the object): -n_face
+            out.extend(min(_angle_deg(s.normal, -np.asarray(n)) for n in faces)
+                       for s in p.segmentation.surfaces)  # fmt: skip
+    assert len(fit) >= 12
+    assert np.median(fit) < 4.0 and np.median(fit) < 0.5 * np.median(core), (fit, core)

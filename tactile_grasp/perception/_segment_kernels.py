@@ -981,3 +981,188 @@ def ridge_labels(ft, inside, xs, ys, angle, lateral, two_faces, core_dist):
             for c in range(3):
                 nf[j, c] = v[c] / norm
     return lab, core, nf
+
+
+# --- the ridge's face tilt (segment._ridge_tilt) ------------------------------------
+# Pressure across a ridge line: the parabola k(s) = max(0, 1 - s²/a²) (half-width a);
+# a taxel at across-line offset x sees it through its footprint's cross-section, the
+# trapezoid box(w1) * box(w2) of unit area (w1 = |cos|, w2 = |sin| of the line's angle,
+# pitch units). Those convolutions are differences of the once- and twice-integrated
+# functions (closed forms below) of the pressure (k), the pressure signed by the side
+# of the line (k·sign s) and the contact indicator (|s| < a).
+
+
+@njit(cache=True, error_model="numpy")
+def _k2(x, a):
+    """``(I0, I1)``: the parabola k integrated once and twice from -a, at ``x``."""
+    if x <= -a:
+        return 0.0, 0.0
+    a2 = a * a
+    if x <= a:
+        i0 = (x + a) - (x * x * x + a2 * a) / (3.0 * a2)
+        i1 = 0.5 * (x + a) ** 2 - (0.25 * x**4 + a2 * a * x + 0.75 * a2 * a2) / (3.0 * a2)
+        return i0, i1
+    t0 = 4.0 * a / 3.0
+    t1 = 2.0 * a2 - (0.25 * a2 * a2 + a2 * a2 + 0.75 * a2 * a2) / (3.0 * a2)  # I1(a)
+    return t0, t1 + t0 * (x - a)
+
+
+@njit(cache=True, error_model="numpy")
+def _ks2(x, a):
+    """The same for the side-signed pressure ``k(s)·sign(s)``."""
+    i0, i1 = _k2(x, a)
+    if x <= 0.0:
+        return -i0, -i1
+    z0, z1 = _k2(0.0, a)
+    return i0 - 2.0 * z0, i1 - 2.0 * z1 - 2.0 * z0 * x
+
+
+@njit(cache=True, error_model="numpy")
+def _m2(x, a):
+    """The same for the contact indicator ``|s| < a``."""
+    if x <= -a:
+        return 0.0, 0.0
+    if x <= a:
+        u = x + a
+        return u, 0.5 * u * u
+    w = 2.0 * a
+    return w, 0.5 * w * w + w * (x - a)
+
+
+@njit(cache=True, error_model="numpy")
+def _trap(kind, x, a, w1, w2):
+    """The convolution at ``x`` of function ``kind`` (0: k, 1: k·sign, 2: indicator)
+    with the unit-area trapezoid box(w1) * box(w2), w1 >= w2 (pitch units)."""
+    if w2 < 1e-6:  # axis-aligned: one box, first difference of the first integral
+        h = 0.5 * w1
+        if kind == 0:
+            return (_k2(x + h, a)[0] - _k2(x - h, a)[0]) / w1
+        if kind == 1:
+            return (_ks2(x + h, a)[0] - _ks2(x - h, a)[0]) / w1
+        return (_m2(x + h, a)[0] - _m2(x - h, a)[0]) / w1
+    c1 = 0.5 * (w1 + w2)
+    c2 = 0.5 * (w1 - w2)
+    tot = 0.0
+    for off, sg in ((c1, 1.0), (c2, -1.0), (-c2, -1.0), (-c1, 1.0)):
+        if kind == 0:
+            v = _k2(x + off, a)[1]
+        elif kind == 1:
+            v = _ks2(x + off, a)[1]
+        else:
+            v = _m2(x + off, a)[1]
+        tot += sg * v
+    return tot / (w1 * w2)
+
+
+@njit(cache=True, error_model="numpy")
+def _ridge_fit_score(s, fn, a, w1, w2):
+    """``(Σ fn K)² / Σ K²`` for half-width ``a``: the explained share of ``Σ fn²``."""
+    sk = 0.0
+    kk = 0.0
+    for i in range(s.size):
+        k = _trap(0, s[i], a, w1, w2)
+        sk += fn[i] * k
+        kk += k * k
+    return sk * sk / kk if kk > 0.0 else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def ridge_tilt(ft, inside, xs, ys, angle, lateral, pitch, band, a_lo, a_hi):
+    """``(tan φ, a [m], pure)``: the face tilt of a symmetric ridge along the line
+    ``-sin(angle) x + cos(angle) y = lateral``, its contact half-width, and the smaller
+    of the two sides' shares of normal force on taxels that lie wholly on that side
+    (the ``inside`` taxels; 0 when a side is empty). The fit takes the ``inside`` taxels
+    within ``band`` [m] of the line; NaNs when fewer than 6 or a degenerate fit
+    (module note above, :func:`segment._ridge_normals`).
+
+    The half-width maximises the normal-force fit (golden section on [a_lo, a_hi] [m]
+    after a 12-point scan); the across-line shear is then regressed on the side-signed
+    pressure (slope: tan φ) and the contact area (a uniform friction per area).
+    """
+    sn = math.sin(angle)
+    cs = math.cos(angle)
+    w1 = abs(cs)
+    w2 = abs(sn)
+    if w2 > w1:
+        w1, w2 = w2, w1
+    n = inside.size
+    s = np.empty(n)
+    fn = np.empty(n)
+    fa = np.empty(n)
+    m = 0
+    half = 0.5 * (w1 + w2) * pitch  # a taxel farther than this lies on one side
+    side_all = np.zeros(2)
+    side_pure = np.zeros(2)
+    for i in range(n):
+        if not inside[i]:
+            continue
+        d = -sn * xs[i] + cs * ys[i] - lateral
+        load = max(ft[2, i], 0.0)
+        k = 1 if d > 0.0 else 0
+        side_all[k] += load
+        if abs(d) > half:
+            side_pure[k] += load
+        if abs(d) >= band:
+            continue
+        s[m] = d / pitch
+        fn[m] = ft[2, i]
+        fa[m] = -sn * ft[0, i] + cs * ft[1, i]
+        m += 1
+    pure = 0.0
+    if side_all[0] > 0.0 and side_all[1] > 0.0:
+        pure = min(side_pure[0] / side_all[0], side_pure[1] / side_all[1])
+    if m < 6:
+        return math.nan, math.nan, pure
+    s = s[:m]
+    fn = fn[:m]
+    fa = fa[:m]
+    lo = a_lo / pitch
+    hi = a_hi / pitch
+    best_a = lo
+    best = -1.0
+    for j in range(12):
+        a = lo + (hi - lo) * j / 11.0
+        v = _ridge_fit_score(s, fn, a, w1, w2)
+        if v > best:
+            best, best_a = v, a
+    step = (hi - lo) / 11.0
+    x0 = max(lo, best_a - step)
+    x3 = min(hi, best_a + step)
+    gr = 0.5 * (math.sqrt(5.0) - 1.0)
+    x1 = x3 - gr * (x3 - x0)
+    x2 = x0 + gr * (x3 - x0)
+    f1 = _ridge_fit_score(s, fn, x1, w1, w2)
+    f2 = _ridge_fit_score(s, fn, x2, w1, w2)
+    for _ in range(12):
+        if f1 > f2:
+            x3, x2, f2 = x2, x1, f1
+            x1 = x3 - gr * (x3 - x0)
+            f1 = _ridge_fit_score(s, fn, x1, w1, w2)
+        else:
+            x0, x1, f1 = x1, x2, f2
+            x2 = x0 + gr * (x3 - x0)
+            f2 = _ridge_fit_score(s, fn, x2, w1, w2)
+    a = 0.5 * (x0 + x3)
+    sk = 0.0
+    kk = 0.0
+    for i in range(m):
+        k = _trap(0, s[i], a, w1, w2)
+        sk += fn[i] * k
+        kk += k * k
+    if kk <= 0.0 or sk <= 0.0:
+        return math.nan, a * pitch, pure
+    p = sk / kk
+    # across shear = tan(phi) * p * K_sign + q * A: 2 x 2 normal equations
+    s11 = s12 = s22 = b1 = b2 = 0.0
+    for i in range(m):
+        x1_ = p * _trap(1, s[i], a, w1, w2)
+        x2_ = _trap(2, s[i], a, w1, w2)
+        s11 += x1_ * x1_
+        s12 += x1_ * x2_
+        s22 += x2_ * x2_
+        b1 += x1_ * fa[i]
+        b2 += x2_ * fa[i]
+    det = s11 * s22 - s12 * s12
+    if not det > 1e-12 * s11 * s22:
+        return math.nan, a * pitch, pure
+    return (s22 * b1 - s12 * b2) / det, a * pitch, pure

@@ -70,7 +70,9 @@ Model and assumptions:
   narrow ridges, then segments them with :func:`segment_ridge` (the contact mask, then
   the ridge's faces; :func:`relabel_ridge` does the same to a finished segmentation):
   ``eval perception`` seeds 1/3/5, hex-edge IoU 0.40/0.39/0.35 -> 0.67/0.56/0.60, their
-  face normals 27 -> 7-8 deg median, Torx-lobe IoU 0.57/0.59/0.62 -> 0.75/0.77/0.77.
+  face normals 27 -> 7-8 deg median, Torx-lobe IoU 0.57/0.59/0.62 -> 0.75/0.77/0.77;
+  the faces' normals by the symmetric-tilt rule fitted to the whole ridge
+  (:func:`_ridge_normals`, a parabola pressure across the line) then 2.4/4.0/3.3 deg.
 * Invalid (NaN) taxels never enter any estimate; a NaN taxel whose 4-neighbours are
   mostly (>= 2) one surface inherits that label so that surfaces stay whole.
 
@@ -118,7 +120,21 @@ __all__ = [
 _FLIP = np.array([-1.0, -1.0, 1.0])
 #: relabel_ridge: a face's normal comes from its taxels whose centre is farther than this
 #: from the line [pitch] (0.5: the taxel lies on one side; picked on seed 7, 0.45-0.55 alike)
+#: where the ridge fit of :func:`_ridge_normals` fails
 _RIDGE_CORE = 0.5
+#: the ridge fit's taxels: within this distance of the line [pitch] ...
+RIDGE_TILT_BAND = 2.5
+#: ... and the range of its contact half-width [pitch]
+RIDGE_HALF_WIDTH = (0.05, 2.0)
+#: a ridge whose taxels wholly on one side of the line carry this share of each side's
+#: normal force, or whose fitted half-width reaches the range's end, keeps the core
+#: directions (pure face forces: exact for a wide ridge, which the parabola fits
+#: poorly; the ``eval perception`` ridges stay below 0.3, an analytic 25 deg wedge
+#: pressed 1.2 mm deep has 0.44-0.55) [-]
+RIDGE_PURE_SHARE = 0.4
+#: a fitted face tilt beyond 60 deg (the simulator's cap on the conforming tilt) is a
+#: failed fit: the core directions stand
+_TAN_MAX_TILT = math.tan(math.radians(60.0))
 #: Largest noise allowance added to ``edge_angle`` for a link [rad].
 _MAX_EXTRA = math.radians(30.0)
 
@@ -535,7 +551,45 @@ def _ridge_segmentation(
     )
     if nf.shape[0] == 1:
         nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas)
+    else:
+        nf = _ridge_normals(ft, inside, g, float(angle), float(lateral), float(pitch), nf)
     return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb)
+
+
+def _ridge_normals(ft, inside, g, angle, lateral, pitch, nf):
+    """The two faces' normals of a ridge by the symmetric-tilt rule, from a fit of the
+    whole ridge (``nf`` (2, 3) the core taxels' mean directions, kept if the fit fails).
+
+    Model (a prism's edge pressed along its axis, the edge line in the pad plane): the
+    faces are mirror images about the plane through the line and the pad normal, each
+    tilted by φ across the line, so the conforming traction is ``p·tan φ`` pointing
+    away from the line on either side and has no along-line part; the pressure across
+    the line is a parabola ``p(s) = P·(1 - s²/a²)`` (a line contact of half-width
+    ``a``), and each taxel reports its footprint's integral of it. A taxel next to the
+    line holds both faces' tractions, which cancel in part; the core taxels alone are
+    too few on a one- or two-taxel-wide ridge (their mean direction underestimates φ:
+    the hex-key edge's 30 deg faces came out at 20-29 deg). So ``a`` is fitted to the
+    normal forces of the taxels within ``RIDGE_TILT_BAND`` of the line, and the
+    across-line shear is regressed on the side-signed pressure each taxel then holds
+    (slope ``tan φ``) plus a friction uniform per contact area (the brush model's
+    stick shear of a tangential load), which the rule removes with the along-line
+    shear. Compiled: :func:`._segment_kernels.ridge_tilt`. Limitations: an asymmetric
+    edge (faces of unequal tilt) gets the mean tilt; the rounded corner of a real edge
+    (the hex key's 0.3 mm) lowers the fitted φ a little (28 deg median for 30).
+    """
+    t, a, pure = _k.ridge_tilt(
+        ft, inside, g.x, g.y, angle, lateral, pitch, RIDGE_TILT_BAND * pitch,
+        RIDGE_HALF_WIDTH[0] * pitch, RIDGE_HALF_WIDTH[1] * pitch,
+    )  # fmt: skip
+    wide = pure >= RIDGE_PURE_SHARE or not a < 0.95 * RIDGE_HALF_WIDTH[1] * pitch
+    if wide or not (math.isfinite(t) and abs(t) <= _TAN_MAX_TILT):
+        return nf  # a wide ridge (its core taxels hold pure face forces) or a failed fit
+    bx, by = -math.sin(angle), math.cos(angle)  # across the line, towards surface 1
+    out = np.empty((2, 3))
+    for j, sg in ((0, -1.0), (1, 1.0)):
+        v = np.array([sg * t * bx, sg * t * by, 1.0])
+        out[j] = v / math.sqrt(float(v @ v))
+    return out
 
 
 def _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb) -> Segmentation:
@@ -611,13 +665,15 @@ def relabel_ridge(
 
     * ``two_faces``: the contact taxels on either side of the line
       ``-sin(angle) x + cos(angle) y = lateral`` [rad, m] (pad coordinates) are the
-      two faces. Each face's normal is the force-weighted mean direction of its taxels
-      whose centre lies more than ``_RIDGE_CORE`` (half a pitch) from the line: a
-      taxel across the line carries both faces' forces, and on a 1 mm pad every taxel
-      of a two-taxel-wide ridge touches the other face, so the core rule of
-      :func:`_refine_normals` would leave none (no separation of a uniform shear
-      either: too few taxels per face). Measured: the hex-key edge's face normals
-      7-8 deg median error against 27 deg unsplit (``eval perception``, seeds 1-5);
+      two faces. Their normals follow from the symmetric-tilt rule fitted to the whole
+      ridge (:func:`_ridge_normals`): on a 1 mm pad every taxel of a two-taxel-wide
+      ridge touches the other face, so the core rule of :func:`_refine_normals` would
+      leave none. Measured, the hex-key edge's face normals (``eval perception``,
+      seeds 1 / 3 / 5 / 7): 2.4 / 4.0 / 3.3 / 3.4 deg median error, against 7-8 deg
+      from the force-weighted mean direction of each face's taxels more than
+      ``_RIDGE_CORE`` (half a pitch) from the line, which stays the rule for a wide
+      ridge (pure face forces on its core taxels) and where the fit fails, and 27 deg
+      unsplit;
     * otherwise: all contact taxels are one surface, normal as in
       :func:`_refine_normals`.
 
