@@ -1,6 +1,7 @@
 """The ridge test of the perception pipeline: an edge between two faces or one curved
 face, told apart by a line fit, and the re-segmentation along the fitted line."""
 
+import contextlib
 import math
 
 import numpy as np
@@ -270,12 +271,24 @@ def test_ridge_tilt_recovers_the_model_it_assumes(angle, lateral, a):
             )
 
 
+@contextlib.contextmanager
+def _core_directions():
+    """Every ridge counts as wide: the faces' normals are their core taxels' mean
+    directions (the fallback of ``segment._ridge_normals``)."""
+    import tactile_grasp.perception.segment as S
+
+    keep = S.RIDGE_PURE_SHARE
+    S.RIDGE_PURE_SHARE = -1.0
+    try:
+        yield
+    finally:
+        S.RIDGE_PURE_SHARE = keep
+
+
 def test_narrow_wedge_faces_from_the_ridge_fit():
     """A narrow analytic wedge (30 deg faces, 0.25 mm deep, its line 0.3 mm off the
     taxel centres): the ridge fit gives both faces' normals within 1.5 deg, where the
     core taxels' mean directions (the fallback) are 4-18 deg off."""
-    import tactile_grasp.perception.segment as S
-
     for angle in (20.0, 45.0, 110.0):
         planes = ridge_planes(np.deg2rad(angle), np.deg2rad(30), np.deg2rad(30), 0.3e-3)
         sf = synthetic_frame(planes, pitch=PITCH, depth=0.25e-3, stiffness=2e8)
@@ -283,12 +296,8 @@ def test_narrow_wedge_faces_from_the_ridge_fit():
         two = relabel_ridge(seg, True, math.radians(angle), 0.3e-3)
         errs = [min(_angle_deg(s.normal, n) for n in sf.normals) for s in two.surfaces]
         assert two.n_surfaces == 2 and max(errs) < 1.5, (angle, errs)
-        keep = S.RIDGE_PURE_SHARE
-        try:
-            S.RIDGE_PURE_SHARE = -1.0  # every ridge "wide": the core directions
+        with _core_directions():
             core = relabel_ridge(seg, True, math.radians(angle), 0.3e-3)
-        finally:
-            S.RIDGE_PURE_SHARE = keep
         core_errs = [min(_angle_deg(s.normal, n) for n in sf.normals) for s in core.surfaces]
         assert max(core_errs) > 3.0 * max(errs), (angle, errs, core_errs)
 
@@ -302,21 +311,14 @@ def test_hex_edge_face_normals_of_held_keys():
     On ideal frames without load the core directions are good (0.6 deg median
     against the fit's 1.2 deg: the parabola and the rounded corner); noise and load
     are what the fit is for."""
-    import tactile_grasp.perception.segment as S
-
     fit, core = [], []
     for frame, case, _, _ in generate_frames(11, 48, 0.02):
         if case != "hex_key/long_arm_edge":
             continue
         faces = [n for n in frame.truth.face_normals.values() if abs(n[2]) < 0.99]
         for out in (fit, core):
-            keep = S.RIDGE_PURE_SHARE
-            if out is core:
-                S.RIDGE_PURE_SHARE = -1.0  # every ridge "wide": the core directions
-            try:
+            with _core_directions() if out is core else contextlib.nullcontext():
                 p = perceive(frame)
-            finally:
-                S.RIDGE_PURE_SHARE = keep
             if p.ridge != "two faces":
                 continue
             # the pipeline's normals point along the force (into the object): -n_face

@@ -983,7 +983,7 @@ def ridge_labels(ft, inside, xs, ys, angle, lateral, two_faces, core_dist):
     return lab, core, nf
 
 
-# --- the ridge's face tilt (segment._ridge_tilt) ------------------------------------
+# --- the ridge's face tilt (segment._ridge_normals) ---------------------------------
 # Pressure across a ridge line: the parabola k(s) = max(0, 1 - s²/a²) (half-width a);
 # a taxel at across-line offset x sees it through its footprint's cross-section, the
 # trapezoid box(w1) * box(w2) of unit area (w1 = |cos|, w2 = |sin| of the line's angle,
@@ -1002,9 +1002,8 @@ def _k2(x, a):
         i0 = (x + a) - (x * x * x + a2 * a) / (3.0 * a2)
         i1 = 0.5 * (x + a) ** 2 - (0.25 * x**4 + a2 * a * x + 0.75 * a2 * a2) / (3.0 * a2)
         return i0, i1
-    t0 = 4.0 * a / 3.0
-    t1 = 2.0 * a2 - (0.25 * a2 * a2 + a2 * a2 + 0.75 * a2 * a2) / (3.0 * a2)  # I1(a)
-    return t0, t1 + t0 * (x - a)
+    t0 = 4.0 * a / 3.0  # I0(a), the whole parabola
+    return t0, t0 * a + t0 * (x - a)  # I1(a) = 4a²/3
 
 
 @njit(cache=True, error_model="numpy")
@@ -1013,7 +1012,7 @@ def _ks2(x, a):
     i0, i1 = _k2(x, a)
     if x <= 0.0:
         return -i0, -i1
-    z0, z1 = _k2(0.0, a)
+    z0, z1 = 2.0 * a / 3.0, 0.25 * a * a  # I0(0), I1(0)
     return i0 - 2.0 * z0, i1 - 2.0 * z1 - 2.0 * z0 * x
 
 
@@ -1055,14 +1054,21 @@ def _trap(kind, x, a, w1, w2):
 
 
 @njit(cache=True, error_model="numpy")
-def _ridge_fit_score(s, fn, a, w1, w2):
-    """``(Σ fn K)² / Σ K²`` for half-width ``a``: the explained share of ``Σ fn²``."""
+def _ridge_sums(s, fn, a, w1, w2):
+    """``(Σ fn K, Σ K²)`` of the taxels' pressure regressors ``K`` for half-width ``a``."""
     sk = 0.0
     kk = 0.0
     for i in range(s.size):
         k = _trap(0, s[i], a, w1, w2)
         sk += fn[i] * k
         kk += k * k
+    return sk, kk
+
+
+@njit(cache=True, error_model="numpy")
+def _ridge_fit_score(s, fn, a, w1, w2):
+    """``(Σ fn K)² / Σ K²`` for half-width ``a``: the explained part of ``Σ fn²``."""
+    sk, kk = _ridge_sums(s, fn, a, w1, w2)
     return sk * sk / kk if kk > 0.0 else 0.0
 
 
@@ -1143,12 +1149,7 @@ def ridge_tilt(ft, inside, xs, ys, angle, lateral, pitch, band, a_lo, a_hi):
             x2 = x0 + gr * (x3 - x0)
             f2 = _ridge_fit_score(s, fn, x2, w1, w2)
     a = 0.5 * (x0 + x3)
-    sk = 0.0
-    kk = 0.0
-    for i in range(m):
-        k = _trap(0, s[i], a, w1, w2)
-        sk += fn[i] * k
-        kk += k * k
+    sk, kk = _ridge_sums(s, fn, a, w1, w2)
     if kk <= 0.0 or sk <= 0.0:
         return math.nan, a * pitch, pure
     p = sk / kk

@@ -10,9 +10,9 @@ ridge contact (a hex key's edge, a Torx key's lobe) is fitted with the line-prof
 models of :mod:`tactile_grasp.perception.detector.verify` and re-segmented along the
 fitted line (two faces) or as one curved face: the direction rules alone cannot tell
 the two at a 1 mm pitch. The ridge path replaces the direction rules' passes on those
-frames (the contact mask is the same): it costs ~+60 us on the hex-edge bench frame
-(``tactile-grasp bench --only perception``, ``perceive_edge_all`` 149-152 us against
-``perceive_edge_all_noridge`` 90-94 us in the same runs) and a few us elsewhere (the
+frames (the contact mask is the same): it costs ~+65 us on the hex-edge bench frame
+(``tactile-grasp bench --only perception``, ``perceive_edge_all`` 159 us against
+``perceive_edge_all_noridge`` 93 us in the same run) and a few us elsewhere (the
 moment test); ``perceive(..., ridge=False)`` skips it (the planner's loop, which reads
 whole-contact quantities only). The
 decomposition of paper Eqs. 5-6 is in :mod:`tactile_grasp.perception.decompose`; the
@@ -94,7 +94,7 @@ RIDGE_PEAK_SHARE = 0.3
 
 
 #: Gauss-Newton steps of the ridge test's line fit [-], one start (the detector's
-#: verifier takes 4 steps and a second start per hypothesis; here the second start
+#: verifier takes 3 steps and a second start per hypothesis; here the second start
 #: lowered seed 1's mIoU from 0.699 to 0.687, seed 3 unchanged).
 #: Hex-edge / Torx-lobe IoU, mean over ``eval perception`` seeds 1, 3, 5, 11 (96 frames
 #: each): 0.556 / 0.711 with 0 steps (the pose from the moments), 0.595 / 0.743 with

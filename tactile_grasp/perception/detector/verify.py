@@ -609,7 +609,9 @@ class LineVerifier:
 
     def line_end_inside(self, forces) -> bool:
         """Does the contact line stop inside the pad (:func:`._verify_kernels.line_end_inside`)?"""
-        f = self._rows(forces)
+        return self._line_end(self._rows(forces))
+
+    def _line_end(self, f: np.ndarray) -> bool:
         return bool(
             _k.line_end_inside(
                 f, self._x, self._y, self._half[0], self._half[1], MOMENT_THRESHOLD, END_ON, END_GAP
@@ -622,9 +624,7 @@ class LineVerifier:
         sse = self._sse(f)
         if not np.isfinite(sse).all():
             return VerifierCall(math.nan, "no line", sse)
-        if _k.line_end_inside(
-            f, self._x, self._y, self._half[0], self._half[1], MOMENT_THRESHOLD, END_ON, END_GAP
-        ):
+        if self._line_end(f):
             return VerifierCall(math.nan, "line end", sse)
         if sse[2:].min() < sse[:2].min():
             return VerifierCall(math.nan, "flat or valley", sse)
