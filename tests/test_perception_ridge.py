@@ -253,7 +253,8 @@ def test_ridge_tilt_recovers_the_model_it_assumes(angle, lateral, a):
     ft = f.reshape(-1, 3).T.copy()
     g = grid(16, 16, PITCH)
     t, a_fit, pure = K.ridge_tilt(
-        ft, ft[2] > 1e-9, g.x, g.y, angle, lateral, PITCH, 2.5e-3, 0.05e-3, 2e-3
+        ft, ft[2] > 1e-9, np.ones(256, bool), g.x, g.y, angle, lateral, PITCH, 2.5e-3, 0.05e-3,
+        2e-3,
     )
     assert t == pytest.approx(tan_phi, rel=2e-3)
     assert a_fit == pytest.approx(a, rel=1e-2)
@@ -269,6 +270,35 @@ def test_ridge_tilt_recovers_the_model_it_assumes(angle, lateral, a):
             assert K._trap(kind, x, a / PITCH, w1, w2) == pytest.approx(
                 float(np.mean(vals)), abs=3e-3
             )
+
+
+def test_ridge_tilt_fits_every_valid_taxel_not_only_the_thresholded_ones():
+    """A frame of the ridge model with white noise (10 mN, the default preset's) and the
+    contact mask a threshold of 3 sigma: fitting only the taxels above it sees the
+    low-force taxels that noise lifted over it, a wider profile (mean over 30 noise draws:
+    half-width 10 % too large, tilt 28.6 deg for 30); the kernel fits every valid taxel
+    within the contact's along-line extent (30.4 deg, half-width 0.5 % off)."""
+    from tactile_grasp.perception import _segment_kernels as K
+    from tactile_grasp.perception.segment import grid
+
+    angle, lateral, a = 0.35, 0.15e-3, 0.45e-3
+    tan_phi = math.tan(math.radians(30.0))
+    clean = _model_ridge(angle, lateral, a, tan_phi, q=3e3)
+    clean[..., :] *= 2.4 / clean[..., 2].sum()  # a 2.4 N contact
+    g = grid(16, 16, PITCH)
+    rng = np.random.default_rng(5)
+    fit, thresholded = [], []
+    for _ in range(30):
+        f = clean + rng.normal(0.0, 0.01, clean.shape)
+        ft = f.reshape(-1, 3).T.copy()
+        inside = ft[2] > 0.03
+        args = (g.x, g.y, angle, lateral, PITCH, 2.5e-3, 0.05e-3, 2e-3)
+        fit.append(K.ridge_tilt(ft, inside, np.ones(256, bool), *args)[:2])
+        thresholded.append(K.ridge_tilt(ft, inside, inside, *args)[:2])
+    tilt = np.degrees(np.arctan(np.array(fit)[:, 0]))
+    tilt_thr = np.degrees(np.arctan(np.array(thresholded)[:, 0]))
+    assert abs(tilt.mean() - 30.0) < 0.5 and np.array(fit)[:, 1].mean() == pytest.approx(a, rel=0.05)
+    assert tilt_thr.mean() < 29.0 and np.array(thresholded)[:, 1].mean() > 1.05 * a
 
 
 @contextlib.contextmanager

@@ -5,7 +5,9 @@ frame (16 x 16 taxels) in <= 200 us on one core. Cases:
 
 * ``perception.perceive_edge``: :func:`perceive` on a hex key pressed on an edge
   (two faces and a rounded corner), read through the ``default`` sensor preset
-  (segmentation and summaries; ``Perception.edges`` is computed on first access);
+  (segmentation and summaries; ``Perception.edges`` is computed on first access); the
+  ``perceive`` cases are told the preset's 1 % crosstalk and remove it first, as
+  ``eval perception`` does (``perception.remove_crosstalk``: that step alone);
 * ``perception.perceive_edge_all``: the same with ``.edges`` accessed (everything of
   issue 5: segmentation, the ridge test and re-segmentation, edges, boundary and
   summaries); ``perception.perceive_edge_all_noridge`` without the ridge test
@@ -37,17 +39,34 @@ def _frame(obj: str, **pose):
     return simulate("fingertip_16x16", obj, normal_force=3.0, sensor="default", seed=7, **pose)
 
 
+def _crosstalk() -> float:
+    """The ``default`` preset's crosstalk, which the pipeline is told (as in ``eval``)."""
+    from ..sensor import FAULT_PRESETS
+
+    return FAULT_PRESETS["default"].crosstalk
+
+
 def _perceive(obj: str, edges: bool = False, ridge: bool = True, **pose):
     def setup():
         from ..perception import perceive
 
         frame = _frame(obj, **pose)
-        _ = perceive(frame, ridge=ridge).edges  # warm the caches (and the lazy edges path)
+        c = _crosstalk()
+        _ = perceive(frame, ridge=ridge, crosstalk=c).edges  # warm the caches (lazy edges)
         if edges:
-            return lambda: perceive(frame, ridge=ridge).edges
-        return lambda: perceive(frame, ridge=ridge)
+            return lambda: perceive(frame, ridge=ridge, crosstalk=c).edges
+        return lambda: perceive(frame, ridge=ridge, crosstalk=c)
 
     return setup
+
+
+def _remove_crosstalk():
+    from ..perception import remove_crosstalk
+
+    f = _frame("hex_key", surface="long_arm_edge", angle=math.radians(20.0)).forces
+    c = _crosstalk()
+    remove_crosstalk(f, c)
+    return lambda: remove_crosstalk(f, c)
 
 
 def _segment_edge():
@@ -126,6 +145,12 @@ def cases() -> list[BenchCase]:
             _segment_edge,
             baseline="perception.numpy_100_ops",
             note="segment_surfaces() only, same frame",
+        ),
+        BenchCase(
+            "perception.remove_crosstalk",
+            _remove_crosstalk,
+            baseline="perception.perceive_edge_all",
+            note="the sensor's 1 % crosstalk taken out (part of every perceive case here)",
         ),
         BenchCase(
             "perception.perceive_button",

@@ -43,6 +43,12 @@ def add_arguments(parser) -> None:
         metavar="FRACTION",
         help="sensor white noise, fraction of full scale (default 0.02, the default preset)",
     )
+    parser.add_argument(
+        "--raw-crosstalk",
+        action="store_true",
+        help="do not tell the pipeline the sensor's crosstalk (default: it removes the "
+        "default preset's 1 %%, as for a calibrated sensor)",
+    )
 
 
 def run(args) -> CommandResult:
@@ -58,7 +64,13 @@ def run(args) -> CommandResult:
         if (k + 1) % 16 == 0:
             print(f"eval perception: {k + 1}/{args.n} frames", file=sys.stderr)
 
-    r = evaluate(seed=args.seed, n=args.n, noise=args.noise, progress=progress)
+    r = evaluate(
+        seed=args.seed,
+        n=args.n,
+        noise=args.noise,
+        progress=progress,
+        known_crosstalk=not args.raw_crosstalk,
+    )
 
     def fmt(d):
         if not d["n"]:
@@ -77,7 +89,8 @@ def run(args) -> CommandResult:
     }
     miou = r["segmentation_miou"]
     lines = [
-        f"perception on {r['n_frames']} frames (seed {args.seed}, noise {args.noise:g} FS)",
+        f"perception on {r['n_frames']} frames (seed {args.seed}, noise {args.noise:g} FS, "
+        f"crosstalk removed {100 * r['crosstalk_removed']:g} %)",
         "segmentation mIoU, multi-face contacts: "
         + (f"{miou:.3f} (n={r['n_multi_face']})" if math.isfinite(miou) else "n/a")
         + f"; all frames {r['segmentation_miou_all']:.3f}"

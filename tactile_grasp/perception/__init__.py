@@ -23,7 +23,7 @@ from .decompose import (
     polar_decomposition,
 )
 from .edges import ContactBoundary, Edges, SurfaceEdge, find_edges
-from .pipeline import Perception, perceive
+from .pipeline import Perception, perceive, remove_crosstalk
 from .segment import (
     Segmentation,
     Surface,
@@ -59,4 +59,5 @@ __all__ = [
     "summarize_contact",
     "Perception",
     "perceive",
+    "remove_crosstalk",
 ]

@@ -1073,12 +1073,15 @@ def _ridge_fit_score(s, fn, a, w1, w2):
 
 
 @njit(cache=True, error_model="numpy")
-def ridge_tilt(ft, inside, xs, ys, angle, lateral, pitch, band, a_lo, a_hi):
+def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_hi):
     """``(tan φ, a [m], pure)``: the face tilt of a symmetric ridge along the line
     ``-sin(angle) x + cos(angle) y = lateral``, its contact half-width, and the smaller
     of the two sides' shares of normal force on taxels that lie wholly on that side
-    (the ``inside`` taxels; 0 when a side is empty). The fit takes the ``inside`` taxels
-    within ``band`` [m] of the line; NaNs when fewer than 6 or a degenerate fit
+    (the ``inside`` taxels, the contact; 0 when a side is empty). The fit takes the
+    ``valid`` taxels within ``band`` [m] of the line and within the along-line extent
+    of the ``inside`` ones, whether or not they passed the contact threshold: a fit on
+    the thresholded taxels alone sees only the low-force taxels that noise lifted above
+    it, a wider profile than the true one. NaNs when fewer than 6 or a degenerate fit
     (module note above, :func:`segment._ridge_normals`).
 
     The half-width maximises the normal-force fit (golden section on [a_lo, a_hi] [m]
@@ -1099,6 +1102,8 @@ def ridge_tilt(ft, inside, xs, ys, angle, lateral, pitch, band, a_lo, a_hi):
     half = 0.5 * (w1 + w2) * pitch  # a taxel farther than this lies on one side
     side_all = np.zeros(2)
     side_pure = np.zeros(2)
+    lo_al = math.inf
+    hi_al = -math.inf
     for i in range(n):
         if not inside[i]:
             continue
@@ -1108,7 +1113,16 @@ def ridge_tilt(ft, inside, xs, ys, angle, lateral, pitch, band, a_lo, a_hi):
         side_all[k] += load
         if abs(d) > half:
             side_pure[k] += load
-        if abs(d) >= band:
+        al = cs * xs[i] + sn * ys[i]
+        lo_al = min(lo_al, al)
+        hi_al = max(hi_al, al)
+    tol = 1e-9 * pitch
+    for i in range(n):
+        if not valid[i]:
+            continue
+        d = -sn * xs[i] + cs * ys[i] - lateral
+        al = cs * xs[i] + sn * ys[i]
+        if abs(d) >= band or al < lo_al - tol or al > hi_al + tol:
             continue
         s[m] = d / pitch
         fn[m] = ft[2, i]
@@ -1167,3 +1181,44 @@ def ridge_tilt(ft, inside, xs, ys, angle, lateral, pitch, band, a_lo, a_hi):
     if not det > 1e-12 * s11 * s22:
         return math.nan, a * pitch, pure
     return (s22 * b1 - s12 * b2) / det, a * pitch, pure
+
+
+# --- sensor crosstalk (pipeline.remove_crosstalk) ------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def unmix_crosstalk(f, c, iterations):
+    """``x`` with ``x + c·N(x) = f`` (``N``: the sum of the 4-neighbours, zero beyond the
+    border) by ``iterations`` Jacobi steps from ``x = f`` (error ``(4c)^k`` of the
+    signal); ``f`` (rows, cols, 3) with NaN for invalid taxels, which stay NaN and count
+    as zero force in their neighbours' sums. Returns ``(x, number of inf values)``
+    (``x`` is not computed when that is not 0)."""
+    rows, cols, nc = f.shape
+    n_inf = 0
+    # component-major, with a ring of zeros: the neighbour sums need no branches
+    f0 = np.zeros((nc, rows + 2, cols + 2))
+    for r in range(rows):
+        for q in range(cols):
+            for k in range(nc):
+                v = f[r, q, k]
+                if np.isinf(v):
+                    n_inf += 1
+                elif not np.isnan(v):
+                    f0[k, r + 1, q + 1] = v
+    if n_inf:
+        return np.empty((0, 0, nc)), n_inf
+    x = f0.copy()
+    y = f0.copy()
+    for _ in range(iterations):
+        for k in range(nc):
+            for r in range(1, rows + 1):
+                for q in range(1, cols + 1):
+                    s = x[k, r - 1, q] + x[k, r + 1, q] + x[k, r, q - 1] + x[k, r, q + 1]
+                    y[k, r, q] = f0[k, r, q] - c * s
+        x, y = y, x
+    out = np.empty((rows, cols, nc))
+    for r in range(rows):
+        for q in range(cols):
+            for k in range(nc):
+                out[r, q, k] = np.nan if np.isnan(f[r, q, k]) else x[k, r + 1, q + 1]
+    return out, 0

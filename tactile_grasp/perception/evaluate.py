@@ -383,8 +383,19 @@ def _stats(values, groups=None) -> dict:
     return summary(values, groups=groups)
 
 
-def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=None) -> dict:
+def evaluate(
+    seed: int = 20261213,
+    n: int = 64,
+    noise: float = 0.02,
+    progress=None,
+    known_crosstalk: bool = True,
+) -> dict:
     """Generate ``n`` frames from ``seed`` and score the pipeline on them.
+
+    With ``known_crosstalk`` the pipeline is told the sensor's crosstalk (the
+    ``default`` preset's, as a calibrated sensor would state it; 0 for ideal frames)
+    and removes it (:func:`~tactile_grasp.perception.pipeline.remove_crosstalk`);
+    without, it sees the raw frames. The time per frame includes that step.
 
     Returns:
         ``{"segmentation_miou", "segmentation_miou_resolvable", "resolvable_fraction",
@@ -393,13 +404,16 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
         "per_case": {...}, "n_frames", "noise", "seed"}``; angles in degrees.
     """
     check_positive("n", n)
+    from ..sensor import FAULT_PRESETS
+
+    xt = FAULT_PRESETS["default"].crosstalk if known_crosstalk and noise > 0 else 0.0
     scores: list[FrameScore] = []
     times = []
     for k, (frame, case, multi, straight) in enumerate(generate_frames(seed, n, noise)):
-        _ = perceive(frame).edges  # warm caches for this pad
+        _ = perceive(frame, crosstalk=xt).edges  # warm caches for this pad
         t0 = time.perf_counter()
         for _ in range(5):
-            p = perceive(frame)
+            p = perceive(frame, crosstalk=xt)
             _ = p.edges  # the whole pipeline: edges are computed on first access
         times.append((time.perf_counter() - t0) / 5)
         # the frame's normal-force noise [N]: the resolvable IoU's detection floor
@@ -445,5 +459,6 @@ def evaluate(seed: int = 20261213, n: int = 64, noise: float = 0.02, progress=No
         "per_case": per_case,
         "n_frames": len(scores),
         "noise": noise,
+        "crosstalk_removed": xt,
         "seed": seed,
     }

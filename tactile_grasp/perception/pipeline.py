@@ -28,14 +28,15 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_positive
-from ..exceptions import InputError, ShapeError
+from .._checks import check_positive, check_range
+from ..exceptions import InputError, NonFiniteError, ShapeError
 from .edges import Edges, find_edges
 from .segment import Segmentation, segment_ridge, segment_surfaces
+from . import _segment_kernels as _sk
 from .segment import _forces as _frame_forces
 from .summary import ContactSummary, summarize_all
 
-__all__ = ["Perception", "perceive"]
+__all__ = ["Perception", "perceive", "remove_crosstalk"]
 
 
 @dataclass(frozen=True)
@@ -156,8 +157,56 @@ def _ridge(forces, pitch: float, segment_options: dict):
 _RIDGE_HYPOTHESES = np.array([0, 1], dtype=np.int64)
 
 
+#: relative error [-] to which :func:`remove_crosstalk` inverts the crosstalk
+CROSSTALK_TOL = 1e-4
+
+
+def remove_crosstalk(forces, crosstalk: float) -> np.ndarray:
+    """Taxel forces with the sensor's nearest-neighbour crosstalk taken out.
+
+    The sensor model (:class:`tactile_grasp.sensor.FaultConfig`, before gain, offset
+    and noise) adds ``crosstalk`` times each 4-neighbour's force to a taxel, on every
+    axis: ``m = (I + c·N) f``, ``N`` the 4-neighbour sum (zero beyond the pad border).
+    This solves that system (Jacobi steps from ``m``, converging as ``(4c)^k`` since
+    ``4c < 1``, to ``CROSSTALK_TOL`` of the signal). Invalid (NaN) taxels stay NaN and
+    count as zero in their neighbours' sums, so the ``c`` share of their true force
+    stays in their neighbours. The noise is not amplified (the inverse's gain is within
+    ``1 ± 4c``). The spill matters most on narrow contacts: on a hex key's edge, 1 %
+    crosstalk widens the across-line profile enough to lower the fitted face tilt by
+    about 1-1.5 deg (``eval perception``).
+
+    Args:
+        forces: (rows, cols, 3) measured forces [N], NaN for invalid taxels.
+        crosstalk: the sensor's crosstalk fraction ``c`` [-] in [0, 0.2] (its
+            calibration or datasheet value; 0 returns a float copy of ``forces``).
+    """
+    f = _frame_forces(forces)
+    c = crosstalk
+    if not (type(c) is float and 0.0 <= c <= 0.2):  # fast path: a float in range
+        c = check_range("crosstalk", crosstalk, 0.0, 0.2)
+    if c == 0.0:
+        if np.isinf(f).any():
+            raise NonFiniteError("forces", int(np.isinf(f).sum()), f.size)
+        return f.astype(float, copy=True)
+    out, n_inf = _sk.unmix_crosstalk(f, c, _crosstalk_steps(c))
+    if n_inf:
+        raise NonFiniteError("forces", n_inf, f.size)
+    return out
+
+
+@lru_cache(maxsize=16)
+def _crosstalk_steps(c: float) -> int:
+    """Jacobi steps of :func:`remove_crosstalk` for crosstalk ``c`` (> 0)."""
+    return max(1, math.ceil(math.log(CROSSTALK_TOL) / math.log(4.0 * c)))
+
+
 def perceive(
-    frame: Any, pitch: float | None = None, *, ridge: bool = True, **segment_options
+    frame: Any,
+    pitch: float | None = None,
+    *,
+    ridge: bool = True,
+    crosstalk: float = 0.0,
+    **segment_options,
 ) -> Perception:
     """Run the perception pipeline on a frame.
 
@@ -172,6 +221,9 @@ def perceive(
             (:func:`~tactile_grasp.perception.segment.segment_ridge`: the contact mask
             of :func:`segment_surfaces`, then the ridge's faces instead of the
             direction rules).
+        crosstalk: the sensor's nearest-neighbour crosstalk fraction [-] (its
+            calibration value; :class:`tactile_grasp.sensor.FaultConfig` ``crosstalk``):
+            when positive, :func:`remove_crosstalk` is applied to the forces first.
         **segment_options: passed to :func:`segment_surfaces` (thresholds, angles).
 
     Returns:
@@ -184,6 +236,8 @@ def perceive(
         forces = frame
         if pitch is None:
             raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
+    if crosstalk:
+        forces = remove_crosstalk(forces, crosstalk)
     got = _ridge(forces, pitch, segment_options) if ridge else None
     seg, verdict = (
         got if got is not None else (segment_surfaces(forces, pitch, **segment_options), "")

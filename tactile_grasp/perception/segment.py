@@ -72,7 +72,9 @@ Model and assumptions:
   ``eval perception`` seeds 1/3/5, hex-edge IoU 0.40/0.39/0.35 -> 0.67/0.56/0.60, their
   face normals 27 -> 7-8 deg median, Torx-lobe IoU 0.57/0.59/0.62 -> 0.75/0.77/0.77;
   the faces' normals by the symmetric-tilt rule fitted to the whole ridge
-  (:func:`_ridge_normals`, a parabola pressure across the line) then 2.4/4.0/3.3 deg.
+  (:func:`_ridge_normals`, a parabola pressure across the line) then 2.4/4.0/3.3 deg,
+  and 1.7/2.1/2.3 deg when the fit takes the below-threshold taxels too and the
+  sensor's crosstalk is removed (``perceive(..., crosstalk=)``).
 * Invalid (NaN) taxels never enter any estimate; a NaN taxel whose 4-neighbours are
   mostly (>= 2) one surface inherits that label so that surfaces stay whole.
 
@@ -305,6 +307,18 @@ class _NoNan(dict):
 
 
 _NO_NAN = _NoNan()
+
+
+class _AllTrue(dict):
+    """``(N,)`` all-True masks by taxel count (every taxel valid); as :class:`_NoNan`."""
+
+    def __missing__(self, n):
+        m = np.ones(n, dtype=bool)
+        self[n] = m
+        return m
+
+
+_NOT_NAN = _AllTrue()
 
 
 def _new(cls, **fields):
@@ -552,11 +566,12 @@ def _ridge_segmentation(
     if nf.shape[0] == 1:
         nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas)
     else:
-        nf = _ridge_normals(ft, inside, g, float(angle), float(lateral), float(pitch), nf)
+        valid = _NOT_NAN[lab.size] if nan is None else ~nan.ravel()
+        nf = _ridge_normals(ft, inside, valid, g, float(angle), float(lateral), float(pitch), nf)
     return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb)
 
 
-def _ridge_normals(ft, inside, g, angle, lateral, pitch, nf):
+def _ridge_normals(ft, inside, valid, g, angle, lateral, pitch, nf):
     """The two faces' normals of a ridge by the symmetric-tilt rule, from a fit of the
     whole ridge (``nf`` (2, 3) the core taxels' mean directions, kept if the fit fails).
 
@@ -569,16 +584,22 @@ def _ridge_normals(ft, inside, g, angle, lateral, pitch, nf):
     line holds both faces' tractions, which cancel in part; the core taxels alone are
     too few on a one- or two-taxel-wide ridge (their mean direction underestimates φ:
     the hex-key edge's 30 deg faces came out at 20-29 deg). So ``a`` is fitted to the
-    normal forces of the taxels within ``RIDGE_TILT_BAND`` of the line, and the
+    normal forces of the valid taxels within ``RIDGE_TILT_BAND`` of the line and within
+    the contact's along-line extent, below the contact threshold or not (the
+    thresholded taxels alone include only the weak ones that noise lifted over the
+    threshold: a wider profile, a smaller tilt), and the
     across-line shear is regressed on the side-signed pressure each taxel then holds
     (slope ``tan φ``) plus a friction uniform per contact area (the brush model's
     stick shear of a tangential load), which the rule removes with the along-line
-    shear. Compiled: :func:`._segment_kernels.ridge_tilt`. Limitations: an asymmetric
-    edge (faces of unequal tilt) gets the mean tilt; the rounded corner of a real edge
-    (the hex key's 0.3 mm) lowers the fitted φ a little (28 deg median for 30).
+    shear. Compiled: :func:`._segment_kernels.ridge_tilt`. Fitted tilt of the hex key's
+    30 deg faces (``eval perception`` frames, median): 30.0 deg on ideal frames (seeds
+    1, 3); at the default noise 26-28 deg with the thresholded taxels only, 27.5-28
+    with every valid one (seeds 1/3/5/7), 29-30 when the sensor's 1 % crosstalk is
+    removed too (``perceive(..., crosstalk=)``: its spill widens the profile).
+    Limitations: an asymmetric edge (faces of unequal tilt) gets the mean tilt.
     """
     t, a, pure = _k.ridge_tilt(
-        ft, inside, g.x, g.y, angle, lateral, pitch, RIDGE_TILT_BAND * pitch,
+        ft, inside, valid, g.x, g.y, angle, lateral, pitch, RIDGE_TILT_BAND * pitch,
         RIDGE_HALF_WIDTH[0] * pitch, RIDGE_HALF_WIDTH[1] * pitch,
     )  # fmt: skip
     wide = pure >= RIDGE_PURE_SHARE or not a < 0.95 * RIDGE_HALF_WIDTH[1] * pitch
