@@ -253,7 +253,16 @@ def test_ridge_tilt_recovers_the_model_it_assumes(angle, lateral, a):
     ft = f.reshape(-1, 3).T.copy()
     g = grid(16, 16, PITCH)
     t, a_fit, pure = K.ridge_tilt(
-        ft, ft[2] > 1e-9, np.ones(256, bool), g.x, g.y, angle, lateral, PITCH, 2.5e-3, 0.05e-3,
+        ft,
+        ft[2] > 1e-9,
+        np.ones(256, bool),
+        g.x,
+        g.y,
+        angle,
+        lateral,
+        PITCH,
+        2.5e-3,
+        0.05e-3,
         2e-3,
     )
     assert t == pytest.approx(tan_phi, rel=2e-3)
@@ -297,7 +306,9 @@ def test_ridge_tilt_fits_every_valid_taxel_not_only_the_thresholded_ones():
         thresholded.append(K.ridge_tilt(ft, inside, inside, *args)[:2])
     tilt = np.degrees(np.arctan(np.array(fit)[:, 0]))
     tilt_thr = np.degrees(np.arctan(np.array(thresholded)[:, 0]))
-    assert abs(tilt.mean() - 30.0) < 0.5 and np.array(fit)[:, 1].mean() == pytest.approx(a, rel=0.05)
+    assert abs(tilt.mean() - 30.0) < 0.5 and np.array(fit)[:, 1].mean() == pytest.approx(
+        a, rel=0.05
+    )
     assert tilt_thr.mean() < 29.0 and np.array(thresholded)[:, 1].mean() > 1.05 * a
 
 

@@ -30,9 +30,9 @@ import numpy as np
 
 from .._checks import check_positive, check_range
 from ..exceptions import InputError, NonFiniteError, ShapeError
+from . import _segment_kernels as _sk
 from .edges import Edges, find_edges
 from .segment import Segmentation, segment_ridge, segment_surfaces
-from . import _segment_kernels as _sk
 from .segment import _forces as _frame_forces
 from .summary import ContactSummary, summarize_all
 
