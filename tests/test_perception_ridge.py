@@ -312,6 +312,39 @@ def test_ridge_tilt_fits_every_valid_taxel_not_only_the_thresholded_ones():
     assert tilt_thr.mean() < 29.0 and np.array(thresholded)[:, 1].mean() > 1.05 * a
 
 
+@pytestmark_table
+def test_ridge_contact_from_the_line_model():
+    """Held hex keys on an edge (``eval perception``'s generator, default faults,
+    generator seed 13, 14 two-face frames): the ridge's contact taken from its fitted
+    line model (the taxels whose footprint reaches ``|s| < a``) matches the simulator's
+    contact taxels with a mean IoU of 0.89, the thresholded mask 0.75 (it misses the
+    taxels the contact edge barely enters and takes spill-over ones); the surfaces'
+    mean IoU 0.78 against 0.67."""
+    import tactile_grasp.perception.segment as S
+
+    model, thr, iou_model, iou_thr = [], [], [], []
+    for frame, case, _, _ in generate_frames(13, 80, 0.02):
+        if case != "hex_key/long_arm_edge":
+            continue
+        truth = np.asarray(frame.truth.contact_mask)
+        p = perceive(frame, crosstalk=0.01)
+        if p.ridge != "two faces":
+            continue
+        keep = S.RIDGE_MODEL_CONTACT
+        S.RIDGE_MODEL_CONTACT = False
+        try:
+            q = perceive(frame, crosstalk=0.01)
+        finally:
+            S.RIDGE_MODEL_CONTACT = keep
+        for out, iou, r in ((model, iou_model, p), (thr, iou_thr, q)):
+            m = r.segmentation.contact_mask
+            out.append((m & truth).sum() / (m | truth).sum())
+            iou.append(_miou(r.segmentation, frame_truth_surfaces(frame)))
+    assert len(model) >= 12
+    assert np.mean(model) > np.mean(thr) + 0.05, (np.mean(model), np.mean(thr))
+    assert np.mean(iou_model) > np.mean(iou_thr) + 0.04, (np.mean(iou_model), np.mean(iou_thr))
+
+
 @contextlib.contextmanager
 def _core_directions():
     """Every ridge counts as wide: the faces' normals are their core taxels' mean

@@ -1183,6 +1183,32 @@ def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_h
     return (s22 * b1 - s12 * b2) / det, a * pitch, pure
 
 
+@njit(cache=True, error_model="numpy")
+def ridge_contact(inside, xs, ys, angle, lateral, pitch, a):
+    """The contact mask (N,) of a fitted ridge (:func:`segment._ridge_segmentation`):
+    the taxels whose footprint (side ``pitch``) reaches the line contact ``|s| < a``
+    [m] about ``-sin(angle) x + cos(angle) y = lateral``, within the along-line extent
+    of the ``inside`` taxels."""
+    sn = math.sin(angle)
+    cs = math.cos(angle)
+    half = 0.5 * (abs(cs) + abs(sn)) * pitch  # the footprint's half-extent across
+    n = inside.size
+    lo = math.inf
+    hi = -math.inf
+    for i in range(n):
+        if inside[i]:
+            al = cs * xs[i] + sn * ys[i]
+            lo = min(lo, al)
+            hi = max(hi, al)
+    tol = 1e-9 * pitch
+    out = np.zeros(n, np.bool_)
+    for i in range(n):
+        d = -sn * xs[i] + cs * ys[i] - lateral
+        al = cs * xs[i] + sn * ys[i]
+        out[i] = abs(d) < a + half and lo - tol <= al <= hi + tol
+    return out
+
+
 # --- sensor crosstalk (pipeline.remove_crosstalk) ------------------------------------
 
 

@@ -134,6 +134,13 @@ RIDGE_HALF_WIDTH = (0.05, 2.0)
 #: poorly; the ``eval perception`` ridges stay below 0.3, an analytic 25 deg wedge
 #: pressed 1.2 mm deep has 0.44-0.55) [-]
 RIDGE_PURE_SHARE = 0.4
+#: A fitted narrow two-face ridge takes the contact of its line model: the valid
+#: taxels whose footprint reaches the line contact ``|s| < a`` of the fitted half-width,
+#: within the thresholded contact's extent along the line (the threshold misses the
+#: taxels a contact edge barely enters, below the noise, and takes the ones that noise
+#: or the crosstalk spill lift over it). ``eval perception`` hex-key edges (tuning
+#: seeds 7, 11): IoU 0.59 -> 0.71; ``a`` minus 0.025-0.1 taxel gave 0.716-0.720.
+RIDGE_MODEL_CONTACT = True
 #: a fitted face tilt beyond 60 deg (the simulator's cap on the conforming tilt) is a
 #: failed fit: the core directions stand
 _TAN_MAX_TILT = math.tan(math.radians(60.0))
@@ -567,13 +574,21 @@ def _ridge_segmentation(
         nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas)
     else:
         valid = _NOT_NAN[lab.size] if nan is None else ~nan.ravel()
-        nf = _ridge_normals(ft, inside, valid, g, float(angle), float(lateral), float(pitch), nf)
+        nf, a = _ridge_normals(ft, inside, valid, g, float(angle), float(lateral), float(pitch), nf)
+        if RIDGE_MODEL_CONTACT and math.isfinite(a):
+            # the contact of the fitted line model, not the thresholded one
+            cf = _k.ridge_contact(inside, g.x, g.y, float(angle), float(lateral), pitch, a)
+            inside = cf & valid
+            lab, core, _ = _k.ridge_labels(
+                ft, inside, g.x, g.y, float(angle), float(lateral), True, _RIDGE_CORE * pitch
+            )
     return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb)
 
 
 def _ridge_normals(ft, inside, valid, g, angle, lateral, pitch, nf):
     """The two faces' normals of a ridge by the symmetric-tilt rule, from a fit of the
-    whole ridge (``nf`` (2, 3) the core taxels' mean directions, kept if the fit fails).
+    whole ridge (``nf`` (2, 3) the core taxels' mean directions, kept if the fit fails),
+    and the fitted contact half-width ``a`` [m] (NaN where ``nf`` is kept).
 
     Model (a prism's edge pressed along its axis, the edge line in the pad plane): the
     faces are mirror images about the plane through the line and the pad normal, each
@@ -604,13 +619,13 @@ def _ridge_normals(ft, inside, valid, g, angle, lateral, pitch, nf):
     )  # fmt: skip
     wide = pure >= RIDGE_PURE_SHARE or not a < 0.95 * RIDGE_HALF_WIDTH[1] * pitch
     if wide or not (math.isfinite(t) and abs(t) <= _TAN_MAX_TILT):
-        return nf  # a wide ridge (its core taxels hold pure face forces) or a failed fit
+        return nf, math.nan  # a wide ridge (its core taxels: pure face forces) or no fit
     bx, by = -math.sin(angle), math.cos(angle)  # across the line, towards surface 1
     out = np.empty((2, 3))
     for j, sg in ((0, -1.0), (1, 1.0)):
         v = np.array([sg * t * bx, sg * t * by, 1.0])
         out[j] = v / math.sqrt(float(v @ v))
-    return out
+    return out, a
 
 
 def _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb) -> Segmentation:
