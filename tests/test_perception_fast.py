@@ -46,7 +46,10 @@ def test_lazy_edges_equal_eager_find_edges(obj, pose):
     assert "edges" not in per.__dict__  # not computed yet
     # the same segmentation (perceive's, after its ridge test), edges found eagerly
     eager = find_edges(per.segmentation)
-    if obj != "hex_key":  # no ridge there: perceive's segmentation is segment_surfaces'
+    # the line models split the hex edge (a ridge) and the Torx valley; elsewhere
+    # perceive's segmentation is segment_surfaces'
+    assert per.ridge == {"hex_key": "two faces", "star_key": "valley"}.get(obj, "")
+    if not per.ridge:
         np.testing.assert_array_equal(
             per.segmentation.labels, segment_surfaces(frame.forces, frame.pad.pitch).labels
         )

@@ -233,6 +233,40 @@ def fill_invalid(flat, bad, nbr4t):
 
 
 @njit(cache=True, error_model="numpy")
+def finish_pass(ft, lab, nf, bad, nbr4t):
+    """The per-taxel part of :func:`segment._finish` in one pass: the normal-projected
+    forces ``p = f . n`` of the labelled taxels (0 off-contact), the surfaces' totals,
+    their order by decreasing total (stable), the labels renumbered in that order and
+    the invalid taxels ``bad`` filled (:func:`fill_invalid`), and the taxel count per
+    surface. Returns ``(labels, p, totals (sorted), perm, counts)``."""
+    n = lab.size
+    k = nf.shape[0]
+    p = np.zeros(n)
+    totals = np.zeros(k)
+    for i in range(n):
+        j = lab[i]
+        if j >= 0:
+            v = ft[0, i] * nf[j, 0] + ft[1, i] * nf[j, 1] + ft[2, i] * nf[j, 2]
+            p[i] = v
+            totals[j] += v
+    perm = np.argsort(-totals, kind="mergesort")
+    inv = np.empty(k, np.int64)
+    for r in range(k):
+        inv[perm[r]] = r
+    out = lab.copy()
+    for i in range(n):
+        if lab[i] >= 0:
+            out[i] = inv[lab[i]]
+    if bad.size:
+        out = fill_invalid(out, bad, nbr4t)
+    counts = np.zeros(k, np.int64)
+    for i in range(n):
+        if out[i] >= 0:
+            counts[out[i]] += 1
+    return out, p, totals[perm], perm, counts
+
+
+@njit(cache=True, error_model="numpy")
 def split_valleys(ft, cf, xs, ys, kernel, step, ratio, share, min_taxels):
     """The pressure-valley split of :func:`segment._split_valleys`.
 
@@ -1084,8 +1118,8 @@ def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_h
     it, a wider profile than the true one. NaNs when fewer than 6 or a degenerate fit
     (module note above, :func:`segment._ridge_normals`).
 
-    The half-width maximises the normal-force fit (golden section on [a_lo, a_hi] [m]
-    after a 12-point scan); the across-line shear is then regressed on the side-signed
+    The half-width maximises the normal-force fit (10 golden-section steps on [a_lo,
+    a_hi] [m] after a 12-point scan); the across-line shear is then regressed on the side-signed
     pressure (slope: tan φ) and the contact area (a uniform friction per area).
     """
     sn = math.sin(angle)
@@ -1153,7 +1187,7 @@ def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_h
     x2 = x0 + gr * (x3 - x0)
     f1 = _ridge_fit_score(s, fn, x1, w1, w2)
     f2 = _ridge_fit_score(s, fn, x2, w1, w2)
-    for _ in range(12):
+    for _ in range(10):  # the bracket shrinks to 0.016 of a scan step (~3 um)
         if f1 > f2:
             x3, x2, f2 = x2, x1, f1
             x1 = x3 - gr * (x3 - x0)

@@ -32,7 +32,7 @@ from .._checks import check_positive, check_range
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _segment_kernels as _sk
 from .edges import Edges, find_edges
-from .segment import Segmentation, segment_ridge, segment_surfaces
+from .segment import Segmentation, relabel_ridge, segment_ridge, segment_surfaces, taxel_centres
 from .segment import _forces as _frame_forces
 from .summary import ContactSummary, summarize_all
 
@@ -101,7 +101,7 @@ RIDGE_PEAK_SHARE = 0.3
 #: each): 0.556 / 0.711 with 0 steps (the pose from the moments), 0.595 / 0.743 with
 #: 1, 0.611 / 0.758 with 2; the two fits cost 16 / 30 / 43 us on the hex-edge bench
 #: frame (24 / 44 / 65 us with the detector's 3.5 mm band).
-RIDGE_GN_PASSES = 2
+RIDGE_GN_PASSES = 3
 #: The ridge test fits the taxels within this distance of the line [m]: the edge and
 #: lobe profiles vanish beyond 1.3 mm (the same IoUs as with the detector's 3.5 mm band
 #: to 0.003, at 43 instead of 65 us).
@@ -109,11 +109,14 @@ RIDGE_NEAR = 2.0e-3
 
 
 @lru_cache(maxsize=8)
-def _ridge_verifier(rows: int, cols: int, pitch: float):
-    """The line-profile verifier for this pad geometry, or None (no table for it)."""
+def _ridge_verifier(rows: int, cols: int, pitch: float, valley: bool = False):
+    """The line-profile verifier for this pad geometry, or None (no table for it):
+    the ridge test's (``valley`` False) or the valley test's (the detector's 3.5 mm
+    band, which the valley's two lobes need, and ``VALLEY_GN_PASSES`` steps on its
+    line)."""
     from tactile_grasp.exceptions import CheckpointError
 
-    from .detector.verify import LineVerifier, default_table
+    from .detector.verify import NEAR, LineVerifier, default_table
 
     try:
         table = default_table()  # the one the detector's verifier reads
@@ -122,13 +125,42 @@ def _ridge_verifier(rows: int, cols: int, pitch: float):
     rec = table.pad
     if (rec["rows"], rec["cols"]) != (rows, cols) or abs(rec["pitch_m"] - pitch) > 1e-12:
         return None
+    if valley:
+        return LineVerifier(table, near=NEAR, cross_start=False, gate_passes=VALLEY_GN_PASSES)
     return LineVerifier(table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False)
 
 
-def _ridge(forces, pitch: float, segment_options: dict):
-    """``(segmentation, verdict)`` of a narrow ridge frame by the ridge test
-    (:func:`perceive`), or None (not a ridge, no table for this pad, or input that
-    segment_surfaces is to reject with its own clear error)."""
+#: A line model's contact replaces the thresholded one on the frames the line models
+#: segment (ridges and valleys; :meth:`LineVerifier.model_contact`): the taxels where
+#: the fitted model predicts normal force, within the measured contact's extent along
+#: the line. The threshold misses the taxels a contact's edge barely enters (their
+#: force is below the noise) and takes those that noise or crosstalk lift over it.
+#: ``eval perception``, tuning seeds 7 and 11: hex-key edge IoU 0.69 -> 0.81, Torx-key
+#: valley 0.74 -> 0.93 (test seeds in the README).
+LINE_MODEL_CONTACT = True
+#: The valley test: a contact that the direction rules split into two surfaces, with a
+#: moment ratio from this up to ``RIDGE_ELONGATION`` [-] (``eval perception`` seeds 7,
+#: 11: Torx-key valleys 2.9-5.8, hex-key flats 4.9-7.1 but one surface, buttons below
+#: 2.2), is a valley between two lobes when the valley profile fits it better than the
+#: flat one (every valley frame of those seeds; 2 of 54 button frames, which have one
+#: surface).
+VALLEY_ELONGATION = 2.5
+#: Gauss-Newton steps on the valley's line (the two surfaces are its two sides).
+VALLEY_GN_PASSES = 3
+
+
+#: the two ridge models: an edge between two faces (the hex key's) and one curved face
+#: (the Torx key's lobe). No flat-face gate: a flat narrow enough to reach the ridge
+#: elongation is one surface, as the curved-face verdict makes it.
+_RIDGE_HYPOTHESES = np.array([0, 1], dtype=np.int64)
+#: the valley test's: a flat face (the hex key's) against a Torx key's valley
+_VALLEY_HYPOTHESES = np.array([2, 3], dtype=np.int64)
+
+
+def _line_context(forces, pitch: float):
+    """``(verifier, rows, elongation)`` of a frame for the line tests, or None (no
+    table for this pad, or input that segment_surfaces is to reject with its own clear
+    error)."""
     try:
         f = _frame_forces(forces)
         pitch = check_positive("pitch", pitch, "m")
@@ -140,21 +172,58 @@ def _ridge(forces, pitch: float, segment_options: dict):
     if v is None:
         return None
     rows = f.reshape(-1, 3)
-    if not v._elongation(rows, RIDGE_PEAK_SHARE) >= RIDGE_ELONGATION:
+    return v, rows, float(v._elongation(rows, RIDGE_PEAK_SHARE))
+
+
+def _model_contact(v, rows, h: int, pose):
+    """The ``contact`` callable of :func:`segment_ridge` for hypothesis ``h`` at ``pose``
+    (None when ``LINE_MODEL_CONTACT`` is off)."""
+    if not LINE_MODEL_CONTACT:
+        return None
+    return lambda inside: v._model_contact(rows, h, pose, inside)[0]
+
+
+def _ridge(forces, pitch: float, segment_options: dict, ctx):
+    """``(segmentation, verdict)`` of a narrow ridge frame by the ridge test
+    (:func:`perceive`), or None (not a ridge)."""
+    v, rows, elongation = ctx
+    if not elongation >= RIDGE_ELONGATION:
         return None
     sse, pose = v._fit(rows, _RIDGE_HYPOTHESES)
     if not (math.isfinite(sse[0]) and math.isfinite(sse[1])):
         return None  # nothing to fit
     two = bool(sse[0] < sse[1])
+    h = 0 if two else 1
     # segment_ridge checks every option as segment_surfaces does
-    seg = segment_ridge(forces, pitch, two, float(pose[0, 0]), float(pose[0, 1]), **segment_options)
+    seg = segment_ridge(
+        forces, pitch, two, float(pose[0, 0]), float(pose[0, 1]),
+        contact=_model_contact(v, rows, h, pose[h]), **segment_options,
+    )  # fmt: skip
     return seg, "two faces" if two else "one face"
 
 
-#: the two ridge models: an edge between two faces (the hex key's) and one curved face
-#: (the Torx key's lobe). No flat-face gate: a flat narrow enough to reach the ridge
-#: elongation is one surface, as the curved-face verdict makes it.
-_RIDGE_HYPOTHESES = np.array([0, 1], dtype=np.int64)
+def _valley(seg: Segmentation, forces, pitch: float, ctx):
+    """``(segmentation, "valley")`` of a two-lobe valley frame by the valley test
+    (``VALLEY_ELONGATION``), or None."""
+    _, rows, elongation = ctx
+    if seg.n_surfaces != 2 or not VALLEY_ELONGATION <= elongation < RIDGE_ELONGATION:
+        return None
+    n_rows, n_cols = seg.labels.shape
+    v = _ridge_verifier(n_rows, n_cols, float(pitch), True)
+    sse, pose = v._fit(rows, _VALLEY_HYPOTHESES)
+    if not (math.isfinite(sse[3]) and sse[3] < sse[2]):
+        return None
+    th, lat = float(pose[3, 0]), float(pose[3, 1])
+    # the direction rules' normals stay, each on the side of the line its surface lies
+    x, y = taxel_centres(n_rows, n_cols, float(pitch))
+    d = -math.sin(th) * x + math.cos(th) * y - lat
+    w = np.maximum(seg.normal_force, 0.0)
+    side = [float((w * d)[seg.labels == j].sum()) for j in range(2)]
+    if not side[0] * side[1] < 0.0:
+        return None  # the two surfaces are not the valley's two sides
+    normals = seg.normals if side[0] < 0.0 else seg.normals[::-1]
+    contact = _model_contact(v, rows, 3, pose[3])
+    return relabel_ridge(seg, True, th, lat, contact=contact, side_normals=normals), "valley"
 
 
 #: relative error [-] to which :func:`remove_crosstalk` inverts the crosstalk
@@ -238,9 +307,11 @@ def perceive(
             raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
     if crosstalk:
         forces = remove_crosstalk(forces, crosstalk)
-    got = _ridge(forces, pitch, segment_options) if ridge else None
-    seg, verdict = (
-        got if got is not None else (segment_surfaces(forces, pitch, **segment_options), "")
-    )
+    ctx = _line_context(forces, pitch) if ridge else None
+    got = _ridge(forces, pitch, segment_options, ctx) if ctx is not None else None
+    if got is None:
+        seg = segment_surfaces(forces, pitch, **segment_options)
+        got = _valley(seg, forces, pitch, ctx) if ctx is not None else None
+    seg, verdict = got if got is not None else (seg, "")
     surfaces, contact = summarize_all(seg)
     return _lazy(seg, surfaces, contact, verdict)

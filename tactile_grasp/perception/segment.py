@@ -314,6 +314,7 @@ class _NoNan(dict):
 
 
 _NO_NAN = _NoNan()
+_NO_BAD = np.zeros(0, dtype=np.intp)  # no invalid taxels to fill
 
 
 class _AllTrue(dict):
@@ -518,14 +519,22 @@ def _front(forces, pitch, contact_threshold, relative_threshold, noise_sigmas, e
 
 
 def segment_ridge(
-    forces, pitch: float, two_faces: bool, angle: float, lateral: float, **options
+    forces,
+    pitch: float,
+    two_faces: bool,
+    angle: float,
+    lateral: float,
+    *,
+    contact=None,
+    **options,
 ) -> Segmentation:
     """``relabel_ridge(segment_surfaces(forces, pitch, **options), two_faces, angle,
     lateral)`` without the direction rules' passes (the ridge labels do not depend on
     them): the contact mask of :func:`segment_surfaces`, then the ridge labels and
     normals of :func:`relabel_ridge`. The same labels and normals (tests). ``options``
     are :func:`segment_surfaces`' keyword options, checked as it checks them; only the
-    contact threshold's, ``edge_angle`` and ``shear_sigmas`` act here."""
+    contact threshold's, ``edge_angle`` and ``shear_sigmas`` act here. ``contact``: as
+    :func:`relabel_ridge`'s."""
     contact_threshold, opts = _checked_options(options)
     edge_angle, relative_threshold, noise_sigmas, shear_sigmas = opts[0], opts[2], opts[5], opts[6]
     angle = as_finite_float("angle", angle)
@@ -537,8 +546,9 @@ def segment_ridge(
     if peak <= 0.0 or front[7] == 0:
         return _empty(f, nan, thr, pitch)
     return _ridge_segmentation(
-        ft, f, nan, cf, ut.T, thr, pitch, rows, cols, tb, two_faces, angle, lateral, shear_sigmas
-    )
+        ft, f, nan, cf, ut.T, thr, pitch, rows, cols, tb, two_faces, angle, lateral, shear_sigmas,
+        _contact_rule(contact, (rows, cols)),
+    )  # fmt: skip
 
 
 @lru_cache(maxsize=1)
@@ -562,26 +572,69 @@ def _checked_options(options: dict):
 
 
 def _ridge_segmentation(
-    ft, f, nan, cf, u, thr, pitch, rows, cols, tb, two_faces, angle, lateral, shear_sigmas
+    ft,
+    f,
+    nan,
+    cf,
+    u,
+    thr,
+    pitch,
+    rows,
+    cols,
+    tb,
+    two_faces,
+    angle,
+    lateral,
+    shear_sigmas,
+    contact=None,
+    side_normals=None,
 ) -> Segmentation:
-    """The ridge labels, cores and normals (:func:`relabel_ridge`) and the result."""
+    """The ridge labels, cores and normals (:func:`relabel_ridge`) and the result.
+    ``contact``: None (the thresholded mask ``cf``, or the fitted ridge's line contact),
+    or a callable taking the valid thresholded contact (N,) and returning the contact
+    (N,) bool to split (a line model's: :func:`~.pipeline.perceive`). ``side_normals``:
+    None, or the (2, 3) unit force directions of the sides ``d <= 0`` and ``d > 0``
+    to keep (two faces only)."""
     g = grid(rows, cols, float(pitch))
     inside = cf if nan is None else cf & ~nan.ravel()
+    given = contact is not None
+    # the normals come from the thresholded contact's measured forces (a model's
+    # contact adds taxels of noise-level force); a model's contact is split below
     lab, core, nf = _k.ridge_labels(
         ft, inside, g.x, g.y, float(angle), float(lateral), bool(two_faces), _RIDGE_CORE * pitch
     )
     if nf.shape[0] == 1:
         nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas)
+    elif side_normals is not None:
+        nf = np.array(side_normals, dtype=float)
     else:
         valid = _NOT_NAN[lab.size] if nan is None else ~nan.ravel()
         nf, a = _ridge_normals(ft, inside, valid, g, float(angle), float(lateral), float(pitch), nf)
-        if RIDGE_MODEL_CONTACT and math.isfinite(a):
+        if RIDGE_MODEL_CONTACT and not given and math.isfinite(a):
             # the contact of the fitted line model, not the thresholded one
             cf = _k.ridge_contact(inside, g.x, g.y, float(angle), float(lateral), pitch, a)
             inside = cf & valid
             lab, core, _ = _k.ridge_labels(
                 ft, inside, g.x, g.y, float(angle), float(lateral), True, _RIDGE_CORE * pitch
             )
+    if given:
+        cf = np.asarray(contact(inside), dtype=bool)
+        inside = cf if nan is None else cf & ~nan.ravel()
+        lab, core, _ = _k.ridge_labels(
+            ft, inside, g.x, g.y, float(angle), float(lateral), nf.shape[0] == 2,
+            _RIDGE_CORE * pitch,
+        )  # fmt: skip
+    if given and nan is not None:
+        # invalid taxels of a model's contact: the side of the line they lie on (the
+        # neighbour vote of _finish would leave one in a line one taxel wide unlabelled)
+        gap = cf & nan.ravel()
+        if gap.any():
+            lab = lab.copy()
+            if lab.max() == 1:
+                d = -math.sin(angle) * g.x[gap] + math.cos(angle) * g.y[gap] - lateral
+                lab[gap] = (d > 0.0).astype(lab.dtype)
+            else:
+                lab[gap] = 0
     return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb)
 
 
@@ -621,11 +674,9 @@ def _ridge_normals(ft, inside, valid, g, angle, lateral, pitch, nf):
     if wide or not (math.isfinite(t) and abs(t) <= _TAN_MAX_TILT):
         return nf, math.nan  # a wide ridge (its core taxels: pure face forces) or no fit
     bx, by = -math.sin(angle), math.cos(angle)  # across the line, towards surface 1
-    out = np.empty((2, 3))
-    for j, sg in ((0, -1.0), (1, 1.0)):
-        v = np.array([sg * t * bx, sg * t * by, 1.0])
-        out[j] = v / math.sqrt(float(v @ v))
-    return out, a
+    c = 1.0 / math.sqrt(t * t + 1.0)
+    tx, ty = t * bx * c, t * by * c
+    return np.array([[-tx, -ty, c], [tx, ty, c]]), a
 
 
 def _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb) -> Segmentation:
@@ -633,27 +684,12 @@ def _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb) -> Seg
     directions ``nf`` (k, 3) of its surfaces: normal-projected forces, surfaces sorted by
     decreasing normal force, invalid taxels labelled from their neighbours."""
     n_surf = nf.shape[0]
-    ext = np.zeros((3, n_surf + 1))
-    ext[:, 1:] = nf.T
-    lab1 = lab + 1
-    p = (ft * ext.take(lab1, axis=1)).sum(axis=0)  # = (-fx, -fy, fn) . n; 0 off-contact
-    totals = np.bincount(lab1, weights=p, minlength=n_surf + 1)[1:]
+    bad = _NO_BAD if nan is None else nan.ravel().nonzero()[0]
+    lab, p, totals, perm, n_per = _k.finish_pass(ft, lab, nf, bad, tb.nbr4t)
     if n_surf > 1:
-        tl = totals.tolist()
-        perm_l = sorted(range(n_surf), key=lambda i: -tl[i])  # stable, decreasing
-        if perm_l != list(range(n_surf)):
-            perm = np.array(perm_l)
-            inv = np.empty(n_surf + 1, dtype=np.intp)
-            inv[0] = -1
-            inv[perm + 1] = np.arange(n_surf)
-            lab = inv[lab1]
-            nf, totals = nf[perm], totals[perm]
+        nf = nf[perm]
     labels = lab.reshape(rows, cols)
-    if nan is not None:
-        labels = _fill_invalid(labels, nan, tb)
-        n_per = np.bincount(labels.ravel() + 1, minlength=n_surf + 1)[1:].tolist()
-    else:
-        n_per = np.bincount(lab + 1, minlength=n_surf + 1)[1:].tolist()
+    n_per = n_per.tolist()
     normals = nf * _FLIP
     seg = _new(
         Segmentation,
@@ -687,7 +723,14 @@ def _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb) -> Seg
 
 
 def relabel_ridge(
-    seg: Segmentation, two_faces: bool, angle: float, lateral: float, shear_sigmas: float = 3.0
+    seg: Segmentation,
+    two_faces: bool,
+    angle: float,
+    lateral: float,
+    shear_sigmas: float = 3.0,
+    *,
+    contact=None,
+    side_normals=None,
 ) -> Segmentation:
     """The contact of ``seg`` re-segmented as one narrow ridge along a known line
     (``angle``, ``lateral``: finite numbers, else an :class:`InputError` naming them).
@@ -713,6 +756,17 @@ def relabel_ridge(
     * otherwise: all contact taxels are one surface, normal as in
       :func:`_refine_normals`.
 
+    The contact split is ``seg``'s, except for a narrow two-face ridge whose fit holds:
+    the taxels whose footprint reaches its fitted line contact (``RIDGE_MODEL_CONTACT``).
+    ``contact`` overrides both: a (rows, cols) bool mask, or a callable taking the valid
+    contact taxels (N,) bool and returning the (N,) bool contact (the pipeline passes
+    the contact of the fitted line-profile model,
+    :meth:`~tactile_grasp.perception.detector.verify.LineVerifier.model_contact`).
+    ``side_normals`` (two faces): the (2, 3) unit contact normals of the sides
+    ``d <= 0`` and ``d > 0`` of the line (``d = -sin(angle) x + cos(angle) y -
+    lateral``) to keep instead of fitting them (the pipeline keeps a valley's
+    direction-rule normals).
+
     Invalid taxels as in :func:`segment_surfaces` (compiled part:
     :func:`._segment_kernels.ridge_labels`). A segmentation without surfaces is
     returned as it is.
@@ -729,7 +783,34 @@ def relabel_ridge(
     return _ridge_segmentation(
         ft, seg.forces, nan, cf, seg.unit_forces, seg.threshold, seg.pitch, rows, cols,
         _tables(rows, cols), two_faces, angle, lateral, shear_sigmas,
+        _contact_rule(contact, (rows, cols)), _side_normals(side_normals, two_faces),
     )  # fmt: skip
+
+
+def _side_normals(normals, two_faces: bool):
+    """``side_normals`` of :func:`relabel_ridge` as (2, 3) unit force directions (the
+    internal sign: ``_FLIP`` of the contact normals), or None."""
+    if normals is None:
+        return None
+    n = as_array("side_normals", normals, (2, 3))
+    norm = np.linalg.norm(n, axis=1)
+    if not two_faces or not (norm > 0).all():
+        raise InputError("side_normals", n, "two non-zero normals, with two_faces")
+    return (n / norm[:, None]) * _FLIP
+
+
+def _contact_rule(contact, shape):
+    """``contact`` of :func:`relabel_ridge` / :func:`segment_ridge` as the callable
+    :func:`_ridge_segmentation` takes (None stays None): a ``shape`` (rows, cols) bool
+    mask, or a callable of the valid thresholded contact (N,) returning the (N,)
+    contact."""
+    if contact is None or callable(contact):
+        return contact
+    m = np.asarray(contact)
+    if m.dtype != bool or m.shape != tuple(shape):
+        raise InputError("contact", m.shape, f"a {tuple(shape)} bool mask or a callable")
+    flat = np.ascontiguousarray(m.ravel())
+    return lambda inside: flat
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["verify_pass", "line_end_inside", "line_elongation"]
+__all__ = ["verify_pass", "line_end_inside", "line_elongation", "profile_contact"]
 
 _QUARTER_PI = 0.25 * math.pi
 _HALF_PI = 0.5 * math.pi
@@ -413,3 +413,59 @@ def line_elongation(f, x, y, thr, peak_share, min_length):
     if lo <= 0.0:
         return math.inf
     return math.sqrt((mean + half) / lo)
+
+
+@njit(cache=True, error_model="numpy")
+def profile_contact(f, x, y, g, geo, loads, h, th, lat, near, thr, gain, rel, inside):
+    """The contact of hypothesis ``h``'s profile at the fitted line ``(th, lat)``: the
+    taxels whose predicted normal force (the across-line profile ``g[h]`` at the line's
+    angle and load, interpolated as :func:`_fit` does; no rim factor) exceeds ``rel``
+    times the largest prediction, within the along-line extent of the ``inside``
+    taxels. The load is the normal-force sum over ``gain`` of the valid taxels above
+    ``thr`` within ``near`` of the line (:func:`verify_pass`'s rule). Returns
+    ``(contact (n,) bool, s (n,) [m])``, ``s`` the signed distance across the line;
+    no contact when the load or the prediction is zero."""
+    n = f.shape[0]
+    s0, ds, dth = geo[0], geo[1], geo[6]
+    sn = math.sin(th)
+    cs = math.cos(th)
+    s = np.empty(n)
+    load = 0.0
+    lo = math.inf
+    hi = -math.inf
+    for i in range(n):
+        s[i] = -sn * x[i] + cs * y[i] - lat
+        fn = f[i, 2]
+        if not math.isnan(fn) and fn > thr and abs(s[i]) < near:
+            load += fn
+        if inside[i]:
+            t = cs * x[i] + sn * y[i]
+            lo = min(lo, t)
+            hi = max(hi, t)
+    load /= gain
+    out = np.zeros(n, np.bool_)
+    if not load > 0.0 or not lo <= hi:
+        return out, s
+    nt = g.shape[1]
+    ns = g.shape[3]
+    fold = abs(((th + _QUARTER_PI) % _HALF_PI) - _QUARTER_PI)
+    it, ft, il, fl = _bins(fold, dth, nt, load, loads)
+    pred = np.zeros(n)
+    peak = 0.0
+    for i in range(n):
+        k, fk = _cell((s[i] - s0) / ds, ns)
+        a0 = (1 - ft) * ((1 - fl) * g[h, it, il, k, 0] + fl * g[h, it, il + 1, k, 0]) + ft * (
+            (1 - fl) * g[h, it + 1, il, k, 0] + fl * g[h, it + 1, il + 1, k, 0]
+        )
+        a1 = (1 - ft) * (
+            (1 - fl) * g[h, it, il, k + 1, 0] + fl * g[h, it, il + 1, k + 1, 0]
+        ) + ft * ((1 - fl) * g[h, it + 1, il, k + 1, 0] + fl * g[h, it + 1, il + 1, k + 1, 0])
+        pred[i] = a0 * (1 - fk) + a1 * fk
+        peak = max(peak, pred[i])
+    if not peak > 0.0:
+        return out, s
+    tol = 1e-9  # [m]: taxel centres on the extent's ends
+    for i in range(n):
+        t = cs * x[i] + sn * y[i]
+        out[i] = pred[i] > rel * peak and lo - tol <= t <= hi + tol
+    return out, s

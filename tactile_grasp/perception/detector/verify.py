@@ -129,6 +129,11 @@ GATE_PASSES = 0
 GN_NEAR = 1.5e-3
 #: Taxels within this distance of the line enter the fit [m].
 NEAR = 3.5e-3
+#: A line model's contact (:meth:`LineVerifier.model_contact`): the taxels where its
+#: profile predicts more than this share of its peak normal force [-] (the table's
+#: float16 profiles and the interpolation between load bins smear a little force past
+#: the contact's edge).
+PROFILE_CONTACT_REL = 0.002
 #: Normal force subtracted before the pose moments [N].
 MOMENT_THRESHOLD = 0.03
 #: A contact whose weighted deviation along its major axis is below this is a point,
@@ -482,6 +487,9 @@ class LineVerifier:
         near: taxels within this distance of the line enter the fit [m] (default
             ``NEAR``, wide enough for the flat and valley hypotheses; the edge and lobe
             profiles vanish beyond 1.3 mm).
+        gate_passes: Gauss-Newton steps for the flat and valley hypotheses (default
+            ``GATE_PASSES``: their pose from the moments is enough for the gate; the
+            perception pipeline refines the valley's line, whose contact it draws).
     """
 
     def __init__(
@@ -493,6 +501,7 @@ class LineVerifier:
         gn_passes: int = GN_PASSES,
         near: float = NEAR,
         cross_start: bool = True,
+        gate_passes: int = GATE_PASSES,
     ):
         from tactile_grasp.sensor import get_faults, get_pad
 
@@ -540,7 +549,9 @@ class LineVerifier:
         self._all = np.arange(H, dtype=np.int64)
         if int(gn_passes) != gn_passes or not 0 <= gn_passes <= 10:
             raise InputError("gn_passes", gn_passes, "an integer in [0, 10]")
-        self._passes = np.array([int(gn_passes) if h < 2 else GATE_PASSES for h in range(H)])
+        if int(gate_passes) != gate_passes or not 0 <= gate_passes <= 10:
+            raise InputError("gate_passes", gate_passes, "an integer in [0, 10]")
+        self._passes = np.array([int(gn_passes) if h < 2 else int(gate_passes) for h in range(H)])
         if not isinstance(cross_start, (bool, np.bool_)):
             raise InputError("cross_start", cross_start, "True or False")
         # the pair's second starts (table order: hex edge 0, Torx lobe 1)
@@ -596,6 +607,25 @@ class LineVerifier:
 
     def _sse(self, f: np.ndarray, hyps: np.ndarray | None = None) -> np.ndarray:
         return self._fit(f, hyps)[0]
+
+    def model_contact(self, forces, h: int, pose, inside, rel: float | None = None):
+        """The contact of hypothesis ``h``'s fitted line model: ``(contact, s)``, (n,)
+        bool and the signed distance [m] across the line ``pose = (angle, lateral)``
+        (:func:`._verify_kernels.profile_contact`: the taxels where the profile
+        predicts more than ``rel`` (default ``PROFILE_CONTACT_REL``) of its peak normal
+        force, within the along-line extent of the (n,) bool ``inside`` taxels, the
+        measured contact)."""
+        if not (isinstance(h, (int, np.integer)) and 0 <= h < len(self.names)):
+            raise InputError("h", h, f"a hypothesis index in [0, {len(self.names) - 1}]")
+        return self._model_contact(self._rows(forces), int(h), pose, inside, rel)
+
+    def _model_contact(self, f, h: int, pose, inside, rel: float | None = None):
+        t = self.table
+        rel = PROFILE_CONTACT_REL if rel is None else rel
+        return _k.profile_contact(
+            f, self._x, self._y, t.g, self._geo, t.loads, h, float(pose[0]), float(pose[1]),
+            self._near, MOMENT_THRESHOLD, self._gain, float(rel), inside,
+        )  # fmt: skip
 
     def elongation(self, forces, peak_share: float = 0.0) -> float:
         """``sqrt(major / minor)`` moment ratio [-] of the frame's normal force above
