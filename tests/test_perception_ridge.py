@@ -410,3 +410,32 @@ def test_hex_edge_face_normals_of_held_keys():
                        for s in p.segmentation.surfaces)  # fmt: skip
     assert len(fit) >= 12
     assert np.median(fit) < 3.0 and np.median(fit) < 0.6 * np.median(core), (fit, core)
+
+
+@pytestmark_table
+def test_valley_test_takes_the_valleys_and_nothing_else():
+    """``eval perception``'s generator (default faults, generator seed 17): the valley
+    test splits the Torx keys' valleys along the fitted valley line into the two
+    flanks, each flank's taxels on its side of the line; it takes no other case (hex
+    flats and screwdriver lands reach its moment ratio, buttons do not)."""
+    import math as m
+
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.perception import segment_valley
+
+    verdicts = {}
+    for frame, case, _, _ in generate_frames(17, 96, 0.02):
+        p = perceive(frame, crosstalk=0.01)
+        verdicts.setdefault(case, []).append(p.ridge)
+        if p.ridge == "valley":
+            seg = p.segmentation
+            assert seg.n_surfaces == 2
+            # each surface lies on one side of a line through the contact
+            cents = [np.asarray(s.centroid) for s in p.surfaces]
+            assert np.linalg.norm(cents[0] - cents[1]) > 1e-3
+    valley = verdicts.pop("star_key/long_arm_valley")
+    assert valley.count("valley") >= 0.9 * len(valley), valley
+    for case, v in verdicts.items():
+        assert "valley" not in v, case
+    with pytest.raises(InputError, match="angle"):
+        segment_valley(np.zeros((16, 16, 3)), PITCH, m.nan, 0.0)

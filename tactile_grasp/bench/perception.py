@@ -12,6 +12,7 @@ frame (16 x 16 taxels) in <= 200 us on one core. Cases:
   issue 5: segmentation, the ridge test and re-segmentation, edges, boundary and
   summaries); ``perception.perceive_edge_all_noridge`` without the ridge test
   (``perceive(ridge=False)``, as the planner's loop runs it);
+  ``perception.perceive_valley_all`` the same on a Torx key's valley (the valley test);
 * ``perception.perceive_button``: the same on a round button (top and rim fillet);
 * ``perception.perceive_synthetic_ridge``: an analytic two-face ridge with a torsion
   swirl (:mod:`tactile_grasp.perception.synthetic`);
@@ -134,6 +135,12 @@ def cases() -> list[BenchCase]:
             ),
             baseline="perception.perceive_edge_all",
             note="the same without the ridge test (perceive(ridge=False), as the planner runs)",
+        ),
+        BenchCase(
+            "perception.perceive_valley_all",
+            _perceive("star_key", edges=True, surface="long_arm_valley", angle=0.4),
+            baseline="perception.perceive_edge_all",
+            note="the same on a Torx key's valley (two lobes; the valley test and its split)",
         ),
         BenchCase(
             "perception.numpy_100_ops",

@@ -30,6 +30,7 @@ from .segment import (
     relabel_ridge,
     segment_ridge,
     segment_surfaces,
+    segment_valley,
     taxel_centres,
 )
 from .summary import ContactSummary, summarize, summarize_all, summarize_contact
@@ -47,6 +48,7 @@ __all__ = [
     "Segmentation",
     "segment_surfaces",
     "segment_ridge",
+    "segment_valley",
     "relabel_ridge",
     "taxel_centres",
     "SurfaceEdge",

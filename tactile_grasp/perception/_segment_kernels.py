@@ -964,7 +964,7 @@ def group_cores(
 
 
 @njit(cache=True, error_model="numpy")
-def ridge_labels(ft, inside, xs, ys, angle, lateral, two_faces, core_dist):
+def ridge_labels(ft, inside, extra, xs, ys, angle, lateral, two_faces, core_dist):
     """Labels, cores and unit force directions of :func:`segment.relabel_ridge`.
 
     ``inside`` (N,) the valid contact taxels; with ``two_faces`` the taxels with
@@ -972,8 +972,10 @@ def ridge_labels(ft, inside, xs, ys, angle, lateral, two_faces, core_dist):
     of each is its taxels farther than ``core_dist`` [m] from the line (a face without
     such taxels, or a line that misses one side: its direction from all its taxels;
     a line that leaves one side empty gives one surface); else every taxel is
-    surface 0 and the core. Returns ``(lab (N,), core (N,), nf (k, 3))``, ``nf`` the
-    normalised force sums (the force-weighted mean direction).
+    surface 0 and the core. ``extra`` (N,): taxels labelled by the same rule that
+    count nowhere else (a model's contact taxels without a valid reading). Returns
+    ``(lab (N,), core (N,), nf (k, 3))``, ``nf`` the normalised force sums of the
+    ``inside`` taxels (the force-weighted mean direction).
     """
     n = inside.size
     lab = np.full(n, -1, np.int64)
@@ -982,26 +984,27 @@ def ridge_labels(ft, inside, xs, ys, angle, lateral, two_faces, core_dist):
     cs = math.cos(angle)
     count = np.zeros(2, np.int64)
     for i in range(n):
-        if inside[i]:
+        if inside[i] or extra[i]:
             if two_faces:
                 d = -sn * xs[i] + cs * ys[i] - lateral
                 lab[i] = 1 if d > 0.0 else 0
-                core[i] = abs(d) > core_dist
+                core[i] = abs(d) > core_dist and inside[i]
             else:
                 lab[i] = 0
-                core[i] = True
-            count[lab[i]] += 1
+                core[i] = inside[i]
+            if inside[i]:
+                count[lab[i]] += 1
     if two_faces and (count[0] == 0 or count[1] == 0):
         for i in range(n):
-            if inside[i]:
+            if inside[i] or extra[i]:
                 lab[i] = 0
-                core[i] = True
+                core[i] = inside[i]
     k = 2 if lab.max() == 1 else 1
     all_sum = np.zeros((k, 3))
     core_sum = np.zeros((k, 3))
     for i in range(n):
         j = lab[i]
-        if j < 0:
+        if j < 0 or not inside[i]:
             continue
         for c in range(3):
             all_sum[j, c] += ft[c, i]

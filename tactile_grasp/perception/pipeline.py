@@ -32,7 +32,7 @@ from .._checks import check_positive, check_range
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _segment_kernels as _sk
 from .edges import Edges, find_edges
-from .segment import Segmentation, relabel_ridge, segment_ridge, segment_surfaces, taxel_centres
+from .segment import Segmentation, segment_ridge, segment_surfaces, segment_valley
 from .segment import _forces as _frame_forces
 from .summary import ContactSummary, summarize_all
 
@@ -109,14 +109,13 @@ RIDGE_NEAR = 2.0e-3
 
 
 @lru_cache(maxsize=8)
-def _ridge_verifier(rows: int, cols: int, pitch: float, valley: bool = False):
+def _ridge_verifier(rows: int, cols: int, pitch: float, valley: int = 0):
     """The line-profile verifier for this pad geometry, or None (no table for it):
-    the ridge test's (``valley`` False) or the valley test's (the detector's 3.5 mm
-    band, which the valley's two lobes need, and ``VALLEY_GN_PASSES`` steps on its
-    line)."""
+    the ridge test's (``valley`` 0) or the valley test's (``VALLEY_NEAR``, which the
+    valley's two lobes need, and ``valley`` - 1 steps on its line)."""
     from tactile_grasp.exceptions import CheckpointError
 
-    from .detector.verify import NEAR, LineVerifier, default_table
+    from .detector.verify import LineVerifier, default_table
 
     try:
         table = default_table()  # the one the detector's verifier reads
@@ -126,7 +125,7 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, valley: bool = False):
     if (rec["rows"], rec["cols"]) != (rows, cols) or abs(rec["pitch_m"] - pitch) > 1e-12:
         return None
     if valley:
-        return LineVerifier(table, near=NEAR, cross_start=False, gate_passes=VALLEY_GN_PASSES)
+        return LineVerifier(table, near=VALLEY_NEAR, cross_start=False, valley_passes=valley - 1)
     return LineVerifier(table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False)
 
 
@@ -138,15 +137,22 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, valley: bool = False):
 #: ``eval perception``, tuning seeds 7 and 11: hex-key edge IoU 0.69 -> 0.81, Torx-key
 #: valley 0.74 -> 0.93 (test seeds in the README).
 LINE_MODEL_CONTACT = True
-#: The valley test: a contact that the direction rules split into two surfaces, with a
-#: moment ratio from this up to ``RIDGE_ELONGATION`` [-] (``eval perception`` seeds 7,
-#: 11: Torx-key valleys 2.9-5.8, hex-key flats 4.9-7.1 but one surface, buttons below
-#: 2.2), is a valley between two lobes when the valley profile fits it better than the
-#: flat one (every valley frame of those seeds; 2 of 54 button frames, which have one
-#: surface).
+#: The valley test: a contact with a moment ratio from this up to ``RIDGE_ELONGATION``
+#: [-] (``eval perception`` seeds 7, 11: Torx-key valleys 2.9-5.8, hex-key flats
+#: 4.9-7.1, screwdriver lands 5.1-11.8, buttons below 2.2) is a valley between two lobes
+#: when the valley profile fits it better than the flat one (every valley frame of those
+#: seeds, no hex flat or screwdriver land; 2 of 54 buttons, below this ratio) and its
+#: split along the fitted line leaves two surfaces (:func:`segment_valley`).
 VALLEY_ELONGATION = 2.5
-#: Gauss-Newton steps on the valley's line (the two surfaces are its two sides).
+#: ... a first fit of both profiles at the pose from the moments goes on to the refined
+#: valley fit when the valley's SSE is below this times the flat's [-] (the same seeds
+#: and seed 1: valleys 0.38-1.09, hex flats 1.21-2.48, screwdriver lands 1.28-2.44)
+VALLEY_GATE_RATIO = 1.15
+#: Gauss-Newton steps on the valley's line (the two surfaces are its two sides) ...
 VALLEY_GN_PASSES = 3
+#: ... and the band of taxels its fit takes [m] (tuning seeds 7, 11: valley IoU
+#: 0.915 / 0.910 for 3.0 and 3.5 mm, 0.906-0.908 with 2 steps on 2.5-3 mm).
+VALLEY_NEAR = 3.0e-3
 
 
 #: the two ridge models: an edge between two faces (the hex key's) and one curved face
@@ -155,6 +161,7 @@ VALLEY_GN_PASSES = 3
 _RIDGE_HYPOTHESES = np.array([0, 1], dtype=np.int64)
 #: the valley test's: a flat face (the hex key's) against a Torx key's valley
 _VALLEY_HYPOTHESES = np.array([2, 3], dtype=np.int64)
+_VALLEY_ONLY = np.array([3], dtype=np.int64)
 
 
 def _line_context(forces, pitch: float):
@@ -202,28 +209,29 @@ def _ridge(forces, pitch: float, segment_options: dict, ctx):
     return seg, "two faces" if two else "one face"
 
 
-def _valley(seg: Segmentation, forces, pitch: float, ctx):
+def _valley(forces, pitch: float, segment_options: dict, ctx):
     """``(segmentation, "valley")`` of a two-lobe valley frame by the valley test
     (``VALLEY_ELONGATION``), or None."""
     _, rows, elongation = ctx
-    if seg.n_surfaces != 2 or not VALLEY_ELONGATION <= elongation < RIDGE_ELONGATION:
+    if not VALLEY_ELONGATION <= elongation < RIDGE_ELONGATION:
         return None
-    n_rows, n_cols = seg.labels.shape
-    v = _ridge_verifier(n_rows, n_cols, float(pitch), True)
-    sse, pose = v._fit(rows, _VALLEY_HYPOTHESES)
-    if not (math.isfinite(sse[3]) and sse[3] < sse[2]):
+    shape = ctx[0].pad.shape
+    # both profiles at the moments' pose first (a flat, a fluted land: stop here), then
+    # the valley's line refined
+    sse0, _ = _ridge_verifier(*shape, float(pitch), 1)._fit(rows, _VALLEY_HYPOTHESES)
+    if not sse0[3] < VALLEY_GATE_RATIO * sse0[2]:
         return None
-    th, lat = float(pose[3, 0]), float(pose[3, 1])
-    # the direction rules' normals stay, each on the side of the line its surface lies
-    x, y = taxel_centres(n_rows, n_cols, float(pitch))
-    d = -math.sin(th) * x + math.cos(th) * y - lat
-    w = np.maximum(seg.normal_force, 0.0)
-    side = [float((w * d)[seg.labels == j].sum()) for j in range(2)]
-    if not side[0] * side[1] < 0.0:
-        return None  # the two surfaces are not the valley's two sides
-    normals = seg.normals if side[0] < 0.0 else seg.normals[::-1]
-    contact = _model_contact(v, rows, 3, pose[3])
-    return relabel_ridge(seg, True, th, lat, contact=contact, side_normals=normals), "valley"
+    v = _ridge_verifier(*shape, float(pitch), 1 + VALLEY_GN_PASSES)
+    sse, pose = v._fit(rows, _VALLEY_ONLY)
+    if not (math.isfinite(sse[3]) and sse[3] < sse0[2]):
+        return None
+    seg = segment_valley(
+        forces, pitch, float(pose[3, 0]), float(pose[3, 1]),
+        contact=_model_contact(v, rows, 3, pose[3]), **segment_options,
+    )  # fmt: skip
+    if seg.n_surfaces != 2:
+        return None  # not two flanks: the direction rules decide
+    return seg, "valley"
 
 
 #: relative error [-] to which :func:`remove_crosstalk` inverts the crosstalk
@@ -308,10 +316,13 @@ def perceive(
     if crosstalk:
         forces = remove_crosstalk(forces, crosstalk)
     ctx = _line_context(forces, pitch) if ridge else None
-    got = _ridge(forces, pitch, segment_options, ctx) if ctx is not None else None
-    if got is None:
-        seg = segment_surfaces(forces, pitch, **segment_options)
-        got = _valley(seg, forces, pitch, ctx) if ctx is not None else None
-    seg, verdict = got if got is not None else (seg, "")
+    got = None
+    if ctx is not None:
+        got = _ridge(forces, pitch, segment_options, ctx)
+        if got is None:
+            got = _valley(forces, pitch, segment_options, ctx)
+    seg, verdict = (
+        got if got is not None else (segment_surfaces(forces, pitch, **segment_options), "")
+    )
     surfaces, contact = summarize_all(seg)
     return _lazy(seg, surfaces, contact, verdict)

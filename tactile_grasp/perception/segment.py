@@ -551,6 +551,37 @@ def segment_ridge(
     )  # fmt: skip
 
 
+def segment_valley(
+    forces, pitch: float, angle: float, lateral: float, *, contact=None, **options
+) -> Segmentation:
+    """A contact on both flanks of a valley (the two lobes of a Torx key either side of
+    the valley between them, pressed together on the pad), split along the valley's
+    line ``-sin(angle) x + cos(angle) y = lateral`` [rad, m]: the contact taxels on each
+    side are one surface, with its normal by the direction rules' final rule
+    (:func:`_refine_normals`: the conforming traction proportional to the normal
+    force, a friction uniform per area). Each flank of a Torx valley is its own curved
+    face; the direction rules split most such frames the same way but not all, and a
+    fitted line puts the split where the valley is. The contact is the thresholded one
+    unless ``contact`` is given (as :func:`relabel_ridge`'s:
+    :func:`~tactile_grasp.perception.pipeline.perceive` passes the fitted valley
+    profile's). ``options``: :func:`segment_surfaces`' keyword options, checked as it
+    checks them; the contact threshold's and ``shear_sigmas`` act here."""
+    contact_threshold, opts = _checked_options(options)
+    edge_angle, relative_threshold, noise_sigmas, shear_sigmas = opts[0], opts[2], opts[5], opts[6]
+    angle = as_finite_float("angle", angle)
+    lateral = as_finite_float("lateral", lateral)
+    f, ft, nan, pitch, rows, cols, tb, front = _front(
+        forces, pitch, contact_threshold, relative_threshold, noise_sigmas, edge_angle
+    )
+    cf, thr, peak, ut = front[0], front[1], front[2], front[3]
+    if peak <= 0.0 or front[7] == 0:
+        return _empty(f, nan, thr, pitch)
+    return _ridge_segmentation(
+        ft, f, nan, cf, ut.T, thr, pitch, rows, cols, tb, True, angle, lateral, shear_sigmas,
+        _contact_rule(contact, (rows, cols)), True,
+    )  # fmt: skip
+
+
 @lru_cache(maxsize=1)
 def _option_defaults() -> tuple[dict, tuple[str, ...]]:
     """:func:`segment_surfaces`' keyword options with their defaults, and the order of
@@ -587,26 +618,26 @@ def _ridge_segmentation(
     lateral,
     shear_sigmas,
     contact=None,
-    side_normals=None,
+    refine_sides=False,
 ) -> Segmentation:
     """The ridge labels, cores and normals (:func:`relabel_ridge`) and the result.
     ``contact``: None (the thresholded mask ``cf``, or the fitted ridge's line contact),
     or a callable taking the valid thresholded contact (N,) and returning the contact
-    (N,) bool to split (a line model's: :func:`~.pipeline.perceive`). ``side_normals``:
-    None, or the (2, 3) unit force directions of the sides ``d <= 0`` and ``d > 0``
-    to keep (two faces only)."""
+    (N,) bool to split (a line model's: :func:`~.pipeline.perceive`).
+    ``refine_sides``: the two sides' normals by :func:`_refine_normals` instead of the
+    ridge fit (:func:`segment_valley`)."""
     g = grid(rows, cols, float(pitch))
     inside = cf if nan is None else cf & ~nan.ravel()
     given = contact is not None
     # the normals come from the thresholded contact's measured forces (a model's
     # contact adds taxels of noise-level force); a model's contact is split below
+    none = _NO_NAN[cf.size]
     lab, core, nf = _k.ridge_labels(
-        ft, inside, g.x, g.y, float(angle), float(lateral), bool(two_faces), _RIDGE_CORE * pitch
-    )
-    if nf.shape[0] == 1:
+        ft, inside, none, g.x, g.y, float(angle), float(lateral), bool(two_faces),
+        _RIDGE_CORE * pitch,
+    )  # fmt: skip
+    if nf.shape[0] == 1 or refine_sides:
         nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas)
-    elif side_normals is not None:
-        nf = np.array(side_normals, dtype=float)
     else:
         valid = _NOT_NAN[lab.size] if nan is None else ~nan.ravel()
         nf, a = _ridge_normals(ft, inside, valid, g, float(angle), float(lateral), float(pitch), nf)
@@ -615,26 +646,20 @@ def _ridge_segmentation(
             cf = _k.ridge_contact(inside, g.x, g.y, float(angle), float(lateral), pitch, a)
             inside = cf & valid
             lab, core, _ = _k.ridge_labels(
-                ft, inside, g.x, g.y, float(angle), float(lateral), True, _RIDGE_CORE * pitch
-            )
+                ft, inside, none, g.x, g.y, float(angle), float(lateral), True,
+                _RIDGE_CORE * pitch,
+            )  # fmt: skip
     if given:
         cf = np.asarray(contact(inside), dtype=bool)
-        inside = cf if nan is None else cf & ~nan.ravel()
-        lab, core, _ = _k.ridge_labels(
-            ft, inside, g.x, g.y, float(angle), float(lateral), nf.shape[0] == 2,
+        # its invalid taxels: the side of the line they lie on (the neighbour vote of
+        # _finish would leave one in a line one taxel wide unlabelled)
+        inside, extra = (cf, none) if nan is None else (cf & ~nan.ravel(), cf & nan.ravel())
+        lab, core, nf_model = _k.ridge_labels(
+            ft, inside, extra, g.x, g.y, float(angle), float(lateral), nf.shape[0] == 2,
             _RIDGE_CORE * pitch,
         )  # fmt: skip
-    if given and nan is not None:
-        # invalid taxels of a model's contact: the side of the line they lie on (the
-        # neighbour vote of _finish would leave one in a line one taxel wide unlabelled)
-        gap = cf & nan.ravel()
-        if gap.any():
-            lab = lab.copy()
-            if lab.max() == 1:
-                d = -math.sin(angle) * g.x[gap] + math.cos(angle) * g.y[gap] - lateral
-                lab[gap] = (d > 0.0).astype(lab.dtype)
-            else:
-                lab[gap] = 0
+        if nf_model.shape[0] != nf.shape[0]:  # the model's contact left one side empty
+            nf = _refine_normals(lab, core, ft, nf_model, rows, cols, shear_sigmas)
     return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb)
 
 
@@ -730,7 +755,6 @@ def relabel_ridge(
     shear_sigmas: float = 3.0,
     *,
     contact=None,
-    side_normals=None,
 ) -> Segmentation:
     """The contact of ``seg`` re-segmented as one narrow ridge along a known line
     (``angle``, ``lateral``: finite numbers, else an :class:`InputError` naming them).
@@ -762,10 +786,6 @@ def relabel_ridge(
     contact taxels (N,) bool and returning the (N,) bool contact (the pipeline passes
     the contact of the fitted line-profile model,
     :meth:`~tactile_grasp.perception.detector.verify.LineVerifier.model_contact`).
-    ``side_normals`` (two faces): the (2, 3) unit contact normals of the sides
-    ``d <= 0`` and ``d > 0`` of the line (``d = -sin(angle) x + cos(angle) y -
-    lateral``) to keep instead of fitting them (the pipeline keeps a valley's
-    direction-rule normals).
 
     Invalid taxels as in :func:`segment_surfaces` (compiled part:
     :func:`._segment_kernels.ridge_labels`). A segmentation without surfaces is
@@ -774,6 +794,7 @@ def relabel_ridge(
     angle = as_finite_float("angle", angle)
     lateral = as_finite_float("lateral", lateral)
     shear_sigmas = check_nonnegative("shear_sigmas", shear_sigmas, "-")
+    shape = seg.labels.shape
     if seg.n_surfaces == 0:
         return seg
     rows, cols = seg.labels.shape
@@ -782,21 +803,9 @@ def relabel_ridge(
     cf = seg.contact_mask.ravel()
     return _ridge_segmentation(
         ft, seg.forces, nan, cf, seg.unit_forces, seg.threshold, seg.pitch, rows, cols,
-        _tables(rows, cols), two_faces, angle, lateral, shear_sigmas,
-        _contact_rule(contact, (rows, cols)), _side_normals(side_normals, two_faces),
+        _tables(rows, cols), bool(two_faces), angle, lateral, shear_sigmas,
+        _contact_rule(contact, shape),
     )  # fmt: skip
-
-
-def _side_normals(normals, two_faces: bool):
-    """``side_normals`` of :func:`relabel_ridge` as (2, 3) unit force directions (the
-    internal sign: ``_FLIP`` of the contact normals), or None."""
-    if normals is None:
-        return None
-    n = as_array("side_normals", normals, (2, 3))
-    norm = np.linalg.norm(n, axis=1)
-    if not two_faces or not (norm > 0).all():
-        raise InputError("side_normals", n, "two non-zero normals, with two_faces")
-    return (n / norm[:, None]) * _FLIP
 
 
 def _contact_rule(contact, shape):

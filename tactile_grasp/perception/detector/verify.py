@@ -487,9 +487,10 @@ class LineVerifier:
         near: taxels within this distance of the line enter the fit [m] (default
             ``NEAR``, wide enough for the flat and valley hypotheses; the edge and lobe
             profiles vanish beyond 1.3 mm).
-        gate_passes: Gauss-Newton steps for the flat and valley hypotheses (default
-            ``GATE_PASSES``: their pose from the moments is enough for the gate; the
-            perception pipeline refines the valley's line, whose contact it draws).
+        valley_passes: Gauss-Newton steps for the valley hypothesis (default
+            ``GATE_PASSES``, as the flat one: their pose from the moments is enough
+            for the gate; the perception pipeline refines the valley's line, whose
+            contact it draws).
     """
 
     def __init__(
@@ -501,7 +502,7 @@ class LineVerifier:
         gn_passes: int = GN_PASSES,
         near: float = NEAR,
         cross_start: bool = True,
-        gate_passes: int = GATE_PASSES,
+        valley_passes: int = GATE_PASSES,
     ):
         from tactile_grasp.sensor import get_faults, get_pad
 
@@ -549,9 +550,10 @@ class LineVerifier:
         self._all = np.arange(H, dtype=np.int64)
         if int(gn_passes) != gn_passes or not 0 <= gn_passes <= 10:
             raise InputError("gn_passes", gn_passes, "an integer in [0, 10]")
-        if int(gate_passes) != gate_passes or not 0 <= gate_passes <= 10:
-            raise InputError("gate_passes", gate_passes, "an integer in [0, 10]")
-        self._passes = np.array([int(gn_passes) if h < 2 else int(gate_passes) for h in range(H)])
+        if int(valley_passes) != valley_passes or not 0 <= valley_passes <= 10:
+            raise InputError("valley_passes", valley_passes, "an integer in [0, 10]")
+        passes = {0: int(gn_passes), 1: int(gn_passes), 3: int(valley_passes)}
+        self._passes = np.array([passes.get(h, GATE_PASSES) for h in range(H)])
         if not isinstance(cross_start, (bool, np.bool_)):
             raise InputError("cross_start", cross_start, "True or False")
         # the pair's second starts (table order: hex edge 0, Torx lobe 1)
