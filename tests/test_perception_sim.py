@@ -96,7 +96,7 @@ def test_truth_surfaces_follow_the_merge_rule():
 def test_eval_command_reports_the_contract():
     from tactile_grasp.commands import eval_perception
 
-    args = argparse.Namespace(seed=97, n=5, noise=0.02, raw_crosstalk=False)
+    args = argparse.Namespace(seed=97, n=5, noise=0.02, raw_crosstalk=False, no_line_models=False)
     r = eval_perception.run(args)
     assert r.data["crosstalk_removed"] == 0.01  # the default preset's, told to perceive
     for key in ("segmentation_miou", "normal_err_deg", "edge_angle_err_deg",

@@ -44,6 +44,12 @@ def add_arguments(parser) -> None:
         help="sensor white noise, fraction of full scale (default 0.02, the default preset)",
     )
     parser.add_argument(
+        "--no-line-models",
+        action="store_true",
+        help="the direction rules alone: no line-profile models of the catalogue tools "
+        "(perceive(ridge=False))",
+    )
+    parser.add_argument(
         "--raw-crosstalk",
         action="store_true",
         help="do not tell the pipeline the sensor's crosstalk (default: it removes the "
@@ -70,6 +76,7 @@ def run(args) -> CommandResult:
         noise=args.noise,
         progress=progress,
         known_crosstalk=not args.raw_crosstalk,
+        line_models=not args.no_line_models,
     )
 
     def fmt(d):
@@ -90,7 +97,9 @@ def run(args) -> CommandResult:
     miou = r["segmentation_miou"]
     lines = [
         f"perception on {r['n_frames']} frames (seed {args.seed}, noise {args.noise:g} FS, "
-        f"crosstalk removed {100 * r['crosstalk_removed']:g} %)",
+        f"crosstalk removed {100 * r['crosstalk_removed']:g} %"
+        + ("" if r["line_models"] else ", no line models")
+        + ")",
         "segmentation mIoU, multi-face contacts: "
         + (f"{miou:.3f} (n={r['n_multi_face']})" if math.isfinite(miou) else "n/a")
         + f"; all frames {r['segmentation_miou_all']:.3f}"

@@ -389,6 +389,7 @@ def evaluate(
     noise: float = 0.02,
     progress=None,
     known_crosstalk: bool = True,
+    line_models: bool = True,
 ) -> dict:
     """Generate ``n`` frames from ``seed`` and score the pipeline on them.
 
@@ -396,6 +397,8 @@ def evaluate(
     ``default`` preset's, as a calibrated sensor would state it; 0 for ideal frames)
     and removes it (:func:`~tactile_grasp.perception.pipeline.remove_crosstalk`);
     without, it sees the raw frames. The time per frame includes that step.
+    ``line_models`` False runs ``perceive(ridge=False)``: the direction rules alone, no
+    line-profile model of a catalogue tool (the ridge and valley tests).
 
     Returns:
         ``{"segmentation_miou", "segmentation_miou_resolvable", "resolvable_fraction",
@@ -410,10 +413,10 @@ def evaluate(
     scores: list[FrameScore] = []
     times = []
     for k, (frame, case, multi, straight) in enumerate(generate_frames(seed, n, noise)):
-        _ = perceive(frame, crosstalk=xt).edges  # warm caches for this pad
+        _ = perceive(frame, crosstalk=xt, ridge=line_models).edges  # warm caches for this pad
         t0 = time.perf_counter()
         for _ in range(5):
-            p = perceive(frame, crosstalk=xt)
+            p = perceive(frame, crosstalk=xt, ridge=line_models)
             _ = p.edges  # the whole pipeline: edges are computed on first access
         times.append((time.perf_counter() - t0) / 5)
         # the frame's normal-force noise [N]: the resolvable IoU's detection floor
@@ -460,5 +463,6 @@ def evaluate(
         "n_frames": len(scores),
         "noise": noise,
         "crosstalk_removed": xt,
+        "line_models": bool(line_models),
         "seed": seed,
     }
