@@ -439,3 +439,37 @@ def test_valley_test_takes_the_valleys_and_nothing_else():
         assert "valley" not in v, case
     with pytest.raises(InputError, match="angle"):
         segment_valley(np.zeros((16, 16, 3)), PITCH, m.nan, 0.0)
+
+
+def test_prism_rule_removes_a_common_friction_shear():
+    """An analytic wide ridge (25 deg faces, pressed 1.2 mm: the core taxels hold pure
+    face forces) with a friction shear of 7 % of the pressure in a fixed direction (4
+    deg of tilt on every face): split along its line, the two faces' normals by the
+    prism rule (no along-line part, the across-line part split by the symmetric-tilt
+    rule) are within 0.3 deg of the faces'. A single face of an elongated contact
+    (10 deg across its axis) loses the along-line part of the shear exactly; the
+    across-line part stays (a single face cannot tell it from its tilt)."""
+    from tactile_grasp.perception import prism_normals
+
+    angle, offset = 0.35, 0.3e-3
+    shear = (0.06, -0.04)
+    planes = ridge_planes(angle, np.deg2rad(25), np.deg2rad(25), offset)
+    sf = synthetic_frame(planes, pitch=PITCH, depth=1.2e-3, stiffness=2e8, shear_ratio=shear)
+    two = relabel_ridge(segment_surfaces(sf.forces, PITCH), True, angle, offset)
+    errs = [min(_angle_deg(s.normal, n) for n in sf.normals) for s in two.surfaces]
+    assert two.n_surfaces == 2 and max(errs) < 0.3, errs
+    # one face, tilted across the axis, the shear along it then across it
+    ax = np.array([math.cos(angle), math.sin(angle)])
+    ac = np.array([-ax[1], ax[0]])
+    plane = np.array([[*(np.tan(np.deg2rad(10)) * ac), 0.0]])
+    for along, across, expect in ((0.05, 0.0, 0.0), (0.0, 0.05, math.degrees(math.atan(0.05)))):
+        sh = along * ax + across * ac
+        sf = synthetic_frame(plane, pitch=PITCH, depth=2.5e-3, stiffness=2e7, shear_ratio=sh,
+                             footprint_axes=(6e-3, 2e-3), footprint_angle=angle)  # fmt: skip
+        seg = segment_surfaces(sf.forces, PITCH)
+        assert seg.n_surfaces == 1
+        before = _angle_deg(seg.surfaces[0].normal, sf.normals[0])
+        after = _angle_deg(prism_normals(seg, angle).surfaces[0].normal, sf.normals[0])
+        assert after == pytest.approx(expect, abs=0.3), (along, across, before, after)
+        if along:
+            assert before > 2.0  # the along-line shear had tilted it

@@ -27,6 +27,7 @@ from .pipeline import Perception, perceive, remove_crosstalk
 from .segment import (
     Segmentation,
     Surface,
+    prism_normals,
     relabel_ridge,
     segment_ridge,
     segment_surfaces,
@@ -49,6 +50,7 @@ __all__ = [
     "segment_surfaces",
     "segment_ridge",
     "segment_valley",
+    "prism_normals",
     "relabel_ridge",
     "taxel_centres",
     "SurfaceEdge",

@@ -32,7 +32,7 @@ from .._checks import check_positive, check_range
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _segment_kernels as _sk
 from .edges import Edges, find_edges
-from .segment import Segmentation, segment_ridge, segment_surfaces, segment_valley
+from .segment import Segmentation, prism_normals, segment_ridge, segment_surfaces, segment_valley
 from .segment import _forces as _frame_forces
 from .summary import ContactSummary, summarize_all
 
@@ -148,6 +148,12 @@ VALLEY_ELONGATION = 2.5
 #: valley fit when the valley's SSE is below this times the flat's [-] (the same seeds
 #: and seed 1: valleys 0.38-1.09, hex flats 1.21-2.48, screwdriver lands 1.28-2.44)
 VALLEY_GATE_RATIO = 1.15
+#: A single surface of a contact with at least this moment ratio [-] is a prism's face
+#: pressed along its axis (a hex key's flat: 4.9-8.4, a screwdriver's land: 5-11.8 on
+#: ``eval perception`` seeds 1, 7, 11; buttons below 2.2): its normal loses its
+#: along-line part (:func:`~tactile_grasp.perception.segment.prism_normals`), as the
+#: ridge and valley splits' normals do.
+PRISM_ELONGATION = 2.5
 #: Gauss-Newton steps on the valley's line (the two surfaces are its two sides) ...
 VALLEY_GN_PASSES = 3
 #: ... and the band of taxels its fit takes [m] (tuning seeds 7, 11: valley IoU
@@ -180,6 +186,15 @@ def _line_context(forces, pitch: float):
         return None
     rows = f.reshape(-1, 3)
     return v, rows, float(v._elongation(rows, RIDGE_PEAK_SHARE))
+
+
+def _axis_angle(ctx) -> float:
+    """The contact's principal-axis angle [rad] (the line verifier's moments)."""
+    from .detector._verify_kernels import _line_moments
+    from .detector.verify import MOMENT_THRESHOLD
+
+    v, rows, _ = ctx
+    return float(_line_moments(rows, v._x, v._y, MOMENT_THRESHOLD)[4])
 
 
 def _model_contact(v, rows, h: int, pose):
@@ -321,8 +336,11 @@ def perceive(
         got = _ridge(forces, pitch, segment_options, ctx)
         if got is None:
             got = _valley(forces, pitch, segment_options, ctx)
-    seg, verdict = (
-        got if got is not None else (segment_surfaces(forces, pitch, **segment_options), "")
-    )
+    if got is not None:
+        seg, verdict = got
+    else:
+        seg, verdict = segment_surfaces(forces, pitch, **segment_options), ""
+        if ctx is not None and seg.n_surfaces == 1 and ctx[2] >= PRISM_ELONGATION:
+            seg = prism_normals(seg, _axis_angle(ctx))
     surfaces, contact = summarize_all(seg)
     return _lazy(seg, surfaces, contact, verdict)

@@ -660,7 +660,60 @@ def _ridge_segmentation(
         )  # fmt: skip
         if nf_model.shape[0] != nf.shape[0]:  # the model's contact left one side empty
             nf = _refine_normals(lab, core, ft, nf_model, rows, cols, shear_sigmas)
+    nf = _prism_directions(nf, float(angle))
     return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb)
+
+
+def _prism_directions(nf, angle: float):
+    """Unit force directions ``nf`` (k, 3) of a prism's contact along the line at
+    ``angle`` [rad]: without their along-line part, and for two faces with the
+    across-line part split by the symmetric-tilt rule (``±`` half the difference).
+
+    Model: a prism pressed along its axis (the line in the pad plane) is invariant
+    along it, so its faces' conforming traction has no along-line part; a friction
+    shear shifts every face's force direction the same way, which the difference of
+    two mirror-image faces (the two faces of an edge, the two flanks of a valley)
+    cancels. What is left of the friction is the across-line part on a single face.
+    ``eval perception`` (seeds 5, 7, default): Torx-valley flank normals 2.09 -> 0.92
+    deg median (1.12 with the along-line part removed alone), hex-key flats 1.93 ->
+    1.25, Torx lobes 1.46 -> 0.84, screwdriver lands 9.0 -> 7.0 (their across-line
+    friction stays). The fitted ridge's normals have that form already."""
+    k = nf.shape[0]
+    if k not in (1, 2):
+        return nf
+    sn, cs = math.sin(angle), math.cos(angle)
+    rows = nf.tolist()  # plain floats: a few operations on one or two vectors
+    if not all(r[2] > 0.0 for r in rows):
+        return nf  # a direction in the pad plane: nothing to project
+    across = [(-sn * r[0] + cs * r[1]) / r[2] for r in rows]  # tan of the across tilt
+    if k == 2:
+        half = 0.5 * (across[0] - across[1])
+        across = [half, -half]
+    out = []
+    for t in across:
+        c = 1.0 / math.sqrt(t * t + 1.0)
+        out.append((-sn * t * c, cs * t * c, c))
+    return np.array(out)
+
+
+def prism_normals(seg: Segmentation, angle: float) -> Segmentation:
+    """``seg`` with the normals of a prism pressed along the line at ``angle`` [rad]
+    (:func:`_prism_directions`: no along-line part; two surfaces by the
+    symmetric-tilt rule); the normal-projected forces follow. A segmentation of more
+    than two surfaces is returned as it is.
+    """
+    angle = as_finite_float("angle", angle)
+    k = seg.n_surfaces
+    if k not in (1, 2):
+        return seg
+    rows, cols = seg.labels.shape
+    ft = seg.forces.reshape(rows * cols, 3).T.copy()
+    nan = None if seg.valid_mask.all() else ~seg.valid_mask
+    nf = _prism_directions(np.asarray(seg.normals) * _FLIP, angle)
+    return _finish(
+        seg.labels.ravel(), seg.core.ravel(), nf, ft, seg.forces, nan, seg.contact_mask.ravel(),
+        seg.unit_forces, seg.threshold, seg.pitch, rows, cols, _tables(rows, cols),
+    )  # fmt: skip
 
 
 def _ridge_normals(ft, inside, valid, g, angle, lateral, pitch, nf):
