@@ -17,6 +17,35 @@ from numba import njit
 
 
 @njit(cache=True, error_model="numpy")
+def frame_rows(f):
+    """``(ft, f0, nan, n_inf)`` of a (rows, cols, 3) frame: its (3, N) rows ``fx, fy,
+    fn`` and a copy of the frame, both with the invalid taxels (any NaN component)
+    zeroed, the (N,) invalid mask and the number of inf values (the caller raises)."""
+    rows, cols, nc = f.shape
+    n = rows * cols
+    ft = np.empty((nc, n))
+    f0 = np.empty((rows, cols, nc))
+    nan = np.zeros(n, np.bool_)
+    n_inf = 0
+    for r in range(rows):
+        for q in range(cols):
+            i = r * cols + q
+            bad = False
+            for k in range(nc):
+                v = f[r, q, k]
+                if np.isnan(v):
+                    bad = True
+                elif np.isinf(v):
+                    n_inf += 1
+            nan[i] = bad
+            for k in range(nc):
+                v = 0.0 if bad else f[r, q, k]
+                ft[k, i] = v
+                f0[r, q, k] = v
+    return ft, f0, nan, n_inf
+
+
+@njit(cache=True, error_model="numpy")
 def _find(parent, i):
     """Root of ``i`` in the union-find forest ``parent`` (with path halving)."""
     while parent[i] != i:

@@ -495,15 +495,15 @@ def _front(forces, pitch, contact_threshold, relative_threshold, noise_sigmas, e
         pitch = check_positive("pitch", pitch, "m")
     rows, cols, _ = f.shape
     n_tax = rows * cols
-    ft = f.reshape(n_tax, 3).T.copy()  # (3, N) contiguous rows fx, fy, fn
     nan = nan_flat = None
-    if not math.isfinite(float(np.add.reduce(ft, axis=None))):  # slow path: NaN (inf raises)
-        if np.isinf(f).any():
-            raise NonFiniteError("forces", int(np.isinf(f).sum()), f.size)
-        nan_flat = np.isnan(ft.sum(axis=0))
+    ft, f0, nan_flat, n_inf = _k.frame_rows(f)  # (3, N) contiguous rows fx, fy, fn
+    if n_inf:
+        raise NonFiniteError("forces", n_inf, f.size)
+    if nan_flat.any():  # invalid taxels: zero in f and ft
         nan = nan_flat.reshape(rows, cols)
-        f = np.where(nan[..., None], 0.0, f)
-        np.copyto(ft, 0.0, where=nan_flat)
+        f = f0
+    else:
+        nan_flat = None
     if contact_threshold is None:
         given = -1.0
     else:
@@ -636,11 +636,13 @@ def _ridge_segmentation(
         ft, inside, none, g.x, g.y, float(angle), float(lateral), bool(two_faces),
         _RIDGE_CORE * pitch,
     )  # fmt: skip
+    fitted = False
     if nf.shape[0] == 1 or refine_sides:
         nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas)
     else:
         valid = _NOT_NAN[lab.size] if nan is None else ~nan.ravel()
         nf, a = _ridge_normals(ft, inside, valid, g, float(angle), float(lateral), float(pitch), nf)
+        fitted = math.isfinite(a)
         if RIDGE_MODEL_CONTACT and not given and math.isfinite(a):
             # the contact of the fitted line model, not the thresholded one
             cf = _k.ridge_contact(inside, g.x, g.y, float(angle), float(lateral), pitch, a)
@@ -660,7 +662,9 @@ def _ridge_segmentation(
         )  # fmt: skip
         if nf_model.shape[0] != nf.shape[0]:  # the model's contact left one side empty
             nf = _refine_normals(lab, core, ft, nf_model, rows, cols, shear_sigmas)
-    nf = _prism_directions(nf, float(angle))
+            fitted = False
+    if not fitted:
+        nf = _prism_directions(nf, float(angle))  # the ridge fit's normals have that form
     return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb)
 
 
