@@ -1,4 +1,4 @@
-"""One call for the whole vector-array pipeline: segment -> ridge test -> edges -> summaries.
+"""One call for the whole vector-array pipeline: segment -> line models -> edges -> summaries.
 
 ``perceive(frame)`` runs :func:`~tactile_grasp.perception.segment.segment_surfaces`
 and the contact summaries on one frame, and
@@ -9,11 +9,16 @@ not pay for it); see those modules for the models and their assumptions. A narro
 ridge contact (a hex key's edge, a Torx key's lobe) is fitted with the line-profile
 models of :mod:`tactile_grasp.perception.detector.verify` and re-segmented along the
 fitted line (two faces) or as one curved face: the direction rules alone cannot tell
-the two at a 1 mm pitch. The ridge path replaces the direction rules' passes on those
-frames (the contact mask is the same): it costs ~+65 us on the hex-edge bench frame
-(``tactile-grasp bench --only perception``, ``perceive_edge_all`` 159 us against
-``perceive_edge_all_noridge`` 93 us in the same run) and a few us elsewhere (the
-moment test); ``perceive(..., ridge=False)`` skips it (the planner's loop, which reads
+the two at a 1 mm pitch. A contact that the valley profile fits better than the flat
+one (a Torx key's valley) is split along the fitted valley line
+(:func:`~tactile_grasp.perception.segment.segment_valley`). Both paths take the fitted
+model's contact and replace the direction rules' passes on those frames; a single
+elongated surface gets the prism rule's normal
+(:func:`~tactile_grasp.perception.segment.prism_normals`). They cost ~+95 us on the
+hex-edge bench frame (``tactile-grasp bench --only perception``,
+``perceive_edge_all`` 180 us against ``perceive_edge_all_noridge`` 87 us in the same
+run; the valley frame 168 us) and a few us elsewhere (the moment test);
+``perceive(..., ridge=False)`` skips them (the planner's loop, which reads
 whole-contact quantities only). The
 decomposition of paper Eqs. 5-6 is in :mod:`tactile_grasp.perception.decompose`; the
 segmentation applies Eq. 6 with the radial direction set to each surface's normal.
@@ -306,13 +311,20 @@ def perceive(
         frame: a ``TactileFrame`` (uses ``frame.forces`` and ``frame.pad.pitch``) or a
             ``(rows, cols, 3)`` array of frame forces ``(fx, fy, fn)`` [N].
         pitch: taxel pitch [m]; required for an array, ignored for a frame.
-        ridge: test a narrow ridge contact (moment ratio >= ``RIDGE_ELONGATION``) for
-            an edge between two faces or one curved face by fitting both line models
+        ridge: use the line-profile models
             (:class:`~tactile_grasp.perception.detector.verify.LineVerifier`, where its
-            table is for this pad) and segment it accordingly
-            (:func:`~tactile_grasp.perception.segment.segment_ridge`: the contact mask
-            of :func:`segment_surfaces`, then the ridge's faces instead of the
-            direction rules).
+            table is for this pad): test a narrow ridge contact (moment ratio >=
+            ``RIDGE_ELONGATION``) for an edge between two faces or one curved face and
+            segment it accordingly
+            (:func:`~tactile_grasp.perception.segment.segment_ridge`); test a contact
+            of moment ratio in [``VALLEY_ELONGATION``, ``RIDGE_ELONGATION``) for a
+            valley between two lobes
+            (:func:`~tactile_grasp.perception.segment.segment_valley`); both with the
+            fitted model's contact (``LINE_MODEL_CONTACT``) instead of the direction
+            rules; a single surface of a contact of moment ratio >=
+            ``PRISM_ELONGATION`` gets the prism rule's normal
+            (:func:`~tactile_grasp.perception.segment.prism_normals`). False: the
+            direction rules alone.
         crosstalk: the sensor's nearest-neighbour crosstalk fraction [-] (its
             calibration value; :class:`tactile_grasp.sensor.FaultConfig` ``crosstalk``):
             when positive, :func:`remove_crosstalk` is applied to the forces first.

@@ -75,8 +75,23 @@ Model and assumptions:
   (:func:`_ridge_normals`, a parabola pressure across the line) then 2.4/4.0/3.3 deg,
   and 1.7/2.1/2.3 deg when the fit takes the below-threshold taxels too and the
   sensor's crosstalk is removed (``perceive(..., crosstalk=)``).
+* Line contacts of the catalogue tools (measured on ``eval perception``; the test
+  seeds in the README). Where a line-profile model explains the contact (the ridge
+  test above; the valley test: a Torx key's valley, two lobe flanks,
+  :func:`segment_valley`) the contact is the fitted model's, the taxels where it
+  predicts force: the threshold misses the taxels a contact edge barely enters (their
+  force is below the noise) and takes those that noise or crosstalk lift over it.
+  Their normals follow the prism rule (:func:`_prism_directions`, :func:`prism_normals`
+  for the single face of an elongated contact): a prism pressed along its axis has no
+  along-line conforming traction, and the two faces of an edge or a valley are mirror
+  images, so a friction shear common to both cancels in their difference. What stays
+  is the across-line friction on a single face (a screwdriver's land: 5-10 deg), and,
+  on the hex-key edges, the taxels straddling the edge, whose truth label the
+  simulator decides on its 1/3-taxel cells (about 3-4 per frame, resolved shares
+  0.51-0.64): the hex-edge IoU stops at 0.71-0.78 where the valleys reach 0.91-0.94.
 * Invalid (NaN) taxels never enter any estimate; a NaN taxel whose 4-neighbours are
-  mostly (>= 2) one surface inherits that label so that surfaces stay whole.
+  mostly (>= 2) one surface inherits that label so that surfaces stay whole (a line
+  model's contact labels its NaN taxels by their side of the line).
 
 Implementation (speed, issue 5): the frame is read once into contiguous ``(3, N)``
 rows and the per-frame passes are numba kernels (:mod:`._segment_kernels`: contact
