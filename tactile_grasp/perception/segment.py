@@ -550,20 +550,7 @@ def segment_ridge(
     are :func:`segment_surfaces`' keyword options, checked as it checks them; only the
     contact threshold's, ``edge_angle`` and ``shear_sigmas`` act here. ``contact``: as
     :func:`relabel_ridge`'s."""
-    contact_threshold, opts = _checked_options(options)
-    edge_angle, relative_threshold, noise_sigmas, shear_sigmas = opts[0], opts[2], opts[5], opts[6]
-    angle = as_finite_float("angle", angle)
-    lateral = as_finite_float("lateral", lateral)
-    f, ft, nan, pitch, rows, cols, tb, front = _front(
-        forces, pitch, contact_threshold, relative_threshold, noise_sigmas, edge_angle
-    )
-    cf, thr, peak, ut = front[0], front[1], front[2], front[3]
-    if peak <= 0.0 or front[7] == 0:
-        return _empty(f, nan, thr, pitch)
-    return _ridge_segmentation(
-        ft, f, nan, cf, ut.T, thr, pitch, rows, cols, tb, two_faces, angle, lateral, shear_sigmas,
-        _contact_rule(contact, (rows, cols)),
-    )  # fmt: skip
+    return _line_split(forces, pitch, bool(two_faces), angle, lateral, contact, options, False)
 
 
 def segment_valley(
@@ -581,6 +568,12 @@ def segment_valley(
     :func:`~tactile_grasp.perception.pipeline.perceive` passes the fitted valley
     profile's). ``options``: :func:`segment_surfaces`' keyword options, checked as it
     checks them; the contact threshold's and ``shear_sigmas`` act here."""
+    return _line_split(forces, pitch, True, angle, lateral, contact, options, True)
+
+
+def _line_split(forces, pitch, two_faces, angle, lateral, contact, options, refine_sides):
+    """:func:`segment_ridge` / :func:`segment_valley`: the checked options and line, the
+    front pass's contact, then :func:`_ridge_segmentation`."""
     contact_threshold, opts = _checked_options(options)
     edge_angle, relative_threshold, noise_sigmas, shear_sigmas = opts[0], opts[2], opts[5], opts[6]
     angle = as_finite_float("angle", angle)
@@ -592,8 +585,8 @@ def segment_valley(
     if peak <= 0.0 or front[7] == 0:
         return _empty(f, nan, thr, pitch)
     return _ridge_segmentation(
-        ft, f, nan, cf, ut.T, thr, pitch, rows, cols, tb, True, angle, lateral, shear_sigmas,
-        _contact_rule(contact, (rows, cols)), True,
+        ft, f, nan, cf, ut.T, thr, pitch, rows, cols, tb, two_faces, angle, lateral, shear_sigmas,
+        _contact_rule(contact, (rows, cols)), refine_sides,
     )  # fmt: skip
 
 
