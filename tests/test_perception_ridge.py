@@ -321,8 +321,9 @@ def test_contact_of_the_line_models():
     fitted parabola's (taxels whose footprint reaches ``|s| < a``: ``segment_ridge``
     alone, two-face ridges) and the fitted line-profile model's (``perceive``).
     Measured: hex-key edges (20 frames) 0.75 / 0.89 / 0.91, Torx-key valleys (20)
-    0.75 / - / 0.94, Torx-key lobes (10) 0.77 / - / 0.95; the surfaces' mean IoU
-    0.64 / 0.73 / 0.74, 0.77 / - / 0.91, 0.81 / - / 0.95."""
+    0.75 / - / 0.95, Torx-key lobes (10) 0.77 / - / 0.95; the surfaces' mean IoU
+    0.64 / 0.74 / 0.74 (the straddling taxels decide the hex edges' rest), 0.78 / - /
+    0.94, 0.81 / - / 0.95."""
     import tactile_grasp.perception.pipeline as P
     import tactile_grasp.perception.segment as S
 
@@ -348,7 +349,7 @@ def test_contact_of_the_line_models():
     m = {k: float(np.mean(v)) for k, v in iou.items()}
     edge, valley, lobe = cases
     assert c[edge, "threshold"] + 0.1 < c[edge, "parabola"] < c[edge, "profile"], c
-    assert m[edge, "threshold"] + 0.07 < m[edge, "parabola"] <= m[edge, "profile"], m
+    assert m[edge, "threshold"] + 0.07 < min(m[edge, "parabola"], m[edge, "profile"]), m
     for case in (valley, lobe):
         assert c[case, "profile"] > max(0.9, c[case, "threshold"] + 0.15), (case, c)
         assert m[case, "profile"] > max(0.88, m[case, "threshold"] + 0.1), (case, m)
@@ -420,8 +421,9 @@ def test_valley_test_takes_the_valleys_and_nothing_else():
     flats and screwdriver lands reach its moment ratio, buttons do not)."""
     import math as m
 
+    import tactile_grasp.perception.pipeline as P
     from tactile_grasp.exceptions import InputError
-    from tactile_grasp.perception import segment_valley
+    from tactile_grasp.perception import segment_valley, taxel_centres
 
     verdicts = {}
     for frame, case, _, _ in generate_frames(17, 96, 0.02):
@@ -433,6 +435,15 @@ def test_valley_test_takes_the_valleys_and_nothing_else():
             # each surface lies on one side of a line through the contact
             cents = [np.asarray(s.centroid) for s in p.surfaces]
             assert np.linalg.norm(cents[0] - cents[1]) > 1e-3
+            # each flank's taxels on its own side of the fitted valley line
+            f = P.remove_crosstalk(frame.forces, 0.01)
+            ctx = P._line_context(f, PITCH)
+            v = P._ridge_verifier(16, 16, PITCH, 1 + P.VALLEY_GN_PASSES)
+            th, lat = v._fit(ctx[1], P._VALLEY_ONLY)[1][3]
+            x, y = taxel_centres(16, 16, PITCH)
+            d = -m.sin(th) * x + m.cos(th) * y - lat
+            sides = [np.sign(d[seg.labels == k]) for k in range(2)]
+            assert all(abs(sd.sum()) == sd.size for sd in sides) and sides[0][0] != sides[1][0]
     valley = verdicts.pop("star_key/long_arm_valley")
     assert valley.count("valley") >= 0.9 * len(valley), valley
     for case, v in verdicts.items():
@@ -473,3 +484,45 @@ def test_prism_rule_removes_a_common_friction_shear():
         assert after == pytest.approx(expect, abs=0.3), (along, across, before, after)
         if along:
             assert before > 2.0  # the along-line shear had tilted it
+
+
+def test_line_model_splits_checked_and_stable():
+    """A model contact with no valid taxel gives no surface; a contact callable that
+    returns the wrong thing and bad arguments of ``LineVerifier.model_contact`` and of
+    ``perceive(crosstalk=)`` raise errors naming them; ``prism_normals`` keeps the
+    labels (a NaN block on the contact's edge: the same labels, twice)."""
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.perception import prism_normals
+    from tactile_grasp.perception.detector.verify import LineVerifier
+
+    sf = _synthetic(20.0)
+    seg = segment_surfaces(sf.forces, PITCH)
+    none = relabel_ridge(seg, True, math.radians(20), 0.3e-3, contact=np.zeros((16, 16), bool))
+    assert none.n_surfaces == 0 and not (none.labels >= 0).any()
+    with pytest.raises(InputError, match="contact"):
+        relabel_ridge(seg, True, 0.35, 0.0, contact=lambda inside: np.ones((16, 16), bool))
+    with pytest.raises(InputError, match="contact"):
+        relabel_ridge(seg, True, 0.35, 0.0, contact=np.ones((15, 16), bool))
+    v = LineVerifier()
+    with pytest.raises(InputError, match="inside"):
+        v.model_contact(sf.forces, 0, (0.35, 0.0), np.ones(10, bool))
+    with pytest.raises(InputError, match="pose"):
+        v.model_contact(sf.forces, 0, (0.35,), np.ones(256, bool))
+    with pytest.raises(InputError, match="pose"):
+        v.model_contact(sf.forces, 0, (math.nan, 0.0), np.ones(256, bool))
+    with pytest.raises(InputError, match="h"):
+        v.model_contact(sf.forces, 7, (0.35, 0.0), np.ones(256, bool))
+    for bad in (None, np.array([0.01, 0.02]), 0.5):
+        with pytest.raises(InputError, match="crosstalk"):
+            perceive(sf.forces, PITCH, crosstalk=bad)
+    # prism_normals on a one-surface elongated contact with a NaN block on its edge
+    f = sf.forces.copy()
+    rows, cols = np.nonzero(seg.labels >= 0)
+    r0, c0 = rows.max() - 1, cols[np.argmax(rows)]
+    f[r0 : r0 + 2, max(c0 - 1, 0) : c0 + 2] = np.nan
+    one = relabel_ridge(segment_surfaces(f, PITCH), False, math.radians(20), 0.3e-3)
+    once = prism_normals(one, math.radians(20))
+    twice = prism_normals(once, math.radians(20))
+    np.testing.assert_array_equal(once.labels, one.labels)
+    np.testing.assert_array_equal(twice.labels, one.labels)
+    assert once.surfaces[0].n_taxels == one.surfaces[0].n_taxels

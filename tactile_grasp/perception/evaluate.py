@@ -404,7 +404,10 @@ def evaluate(
         ``{"segmentation_miou", "segmentation_miou_resolvable", "resolvable_fraction",
         "normal_err_deg": {"median", "p95", "n"},
         "edge_angle_err_deg": {...}, "orientation_err_deg": {...}, "us_per_frame",
-        "per_case": {...}, "n_frames", "noise", "seed"}``; angles in degrees.
+        "per_case": {...}, "n_frames", "noise", "crosstalk_removed", "line_models",
+        "seed"}``; angles in degrees. ``per_case`` holds per case the mIoU, the normal
+        error median and the shares of its frames the line models split (``ridge_two_
+        faces``, ``ridge_one_face``, ``valley``).
     """
     check_positive("n", n)
     from ..sensor import FAULT_PRESETS
@@ -435,9 +438,10 @@ def evaluate(
             "miou": float(np.nanmean([s.iou for s in cs])),
             "miou_resolvable": _nanmean([s.iou_resolvable for s in cs]),
             "multi_face_fraction": float(np.mean([s.multi_face for s in cs])),
-            # how the ridge test segmented the case's frames (the rest: direction rules)
+            # how the line models segmented the case's frames (the rest: direction rules)
             "ridge_two_faces": float(np.mean([s.ridge == "two faces" for s in cs])),
             "ridge_one_face": float(np.mean([s.ridge == "one face" for s in cs])),
+            "valley": float(np.mean([s.ridge == "valley" for s in cs])),
             "normal_err_deg_median": _stats([math.degrees(e) for s in cs for e in s.normal_errors])[
                 "median"
             ],

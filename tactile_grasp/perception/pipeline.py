@@ -54,9 +54,10 @@ class Perception:
             :func:`perceive`: computed on first access, then kept).
         surfaces: one :class:`ContactSummary` per surface, in label order.
         contact: summary of the whole contact, or None without contact.
-        ridge: the ridge test's verdict (:func:`perceive`): ``"two faces"`` or
-            ``"one face"`` when the frame was segmented as a narrow ridge, ``""`` when
-            the direction rules segmented it.
+        ridge: the line models' verdict (:func:`perceive`): ``"two faces"`` or
+            ``"one face"`` when the frame was segmented as a narrow ridge, ``"valley"``
+            when it was split as a valley between two lobes, ``""`` when the direction
+            rules segmented it.
     """
 
     segmentation: Segmentation
@@ -100,16 +101,18 @@ RIDGE_PEAK_SHARE = 0.3
 
 
 #: Gauss-Newton steps of the ridge test's line fit [-], one start (the detector's
-#: verifier takes 3 steps and a second start per hypothesis; here the second start
-#: lowered seed 1's mIoU from 0.699 to 0.687, seed 3 unchanged).
-#: Hex-edge / Torx-lobe IoU, mean over ``eval perception`` seeds 1, 3, 5, 11 (96 frames
-#: each): 0.556 / 0.711 with 0 steps (the pose from the moments), 0.595 / 0.743 with
-#: 1, 0.611 / 0.758 with 2; the two fits cost 16 / 30 / 43 us on the hex-edge bench
-#: frame (24 / 44 / 65 us with the detector's 3.5 mm band).
+#: verifier takes 3 steps and a second start per hypothesis; here, with the line
+#: models' contact, the second start gave tuning seeds 7 / 11 a mIoU of 0.830 / 0.822
+#: against 0.845 / 0.821 and cost ~50 us more). Hex-edge IoU with the line models'
+#: contact, seeds 7 / 11: 0.696 / 0.733 with 2 steps (20 % / 5 % of the hex edges called
+#: one face), 0.784 / 0.743 with 3 (5 % / 0 %); the fit of both hypotheses costs 38 /
+#: 49 us on the hex-edge bench frame. (Before the line models' contact, over seeds 1,
+#: 3, 5, 11: hex-edge / Torx-lobe IoU 0.556 / 0.711 with 0 steps, 0.595 / 0.743 with
+#: 1, 0.611 / 0.758 with 2.)
 RIDGE_GN_PASSES = 3
 #: The ridge test fits the taxels within this distance of the line [m]: the edge and
-#: lobe profiles vanish beyond 1.3 mm (the same IoUs as with the detector's 3.5 mm band
-#: to 0.003, at 43 instead of 65 us).
+#: lobe profiles vanish beyond 1.3 mm (1.5 mm gave the same IoUs on seeds 7, 11, 2 us
+#: faster; the detector's 3.5 mm band the same to 0.003 before, 22 us slower).
 RIDGE_NEAR = 2.0e-3
 
 
@@ -129,6 +132,9 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, valley: int = 0):
     rec = table.pad
     if (rec["rows"], rec["cols"]) != (rows, cols) or abs(rec["pitch_m"] - pitch) > 1e-12:
         return None
+    # Both keep the default preset's fault model, crosstalk included, also after
+    # perceive(crosstalk=) took it out: built crosstalk-free they gave tuning seeds
+    # 7 / 11 / 13 a mIoU of 0.841 / 0.843 / 0.830 against 0.855 / 0.843 / 0.826.
     if valley:
         return LineVerifier(table, near=VALLEY_NEAR, cross_start=False, valley_passes=valley - 1)
     return LineVerifier(table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False)
@@ -220,10 +226,10 @@ def _ridge(forces, pitch: float, segment_options: dict, ctx):
     if not (math.isfinite(sse[0]) and math.isfinite(sse[1])):
         return None  # nothing to fit
     two = bool(sse[0] < sse[1])
-    h = 0 if two else 1
+    h = 0 if two else 1  # the winner's line: its split, its contact, its prism axis
     # segment_ridge checks every option as segment_surfaces does
     seg = segment_ridge(
-        forces, pitch, two, float(pose[0, 0]), float(pose[0, 1]),
+        forces, pitch, two, float(pose[h, 0]), float(pose[h, 1]),
         contact=_model_contact(v, rows, h, pose[h]), **segment_options,
     )  # fmt: skip
     return seg, "two faces" if two else "one face"
@@ -264,13 +270,16 @@ def remove_crosstalk(forces, crosstalk: float) -> np.ndarray:
     The sensor model (:class:`tactile_grasp.sensor.FaultConfig`, before gain, offset
     and noise) adds ``crosstalk`` times each 4-neighbour's force to a taxel, on every
     axis: ``m = (I + c·N) f``, ``N`` the 4-neighbour sum (zero beyond the pad border).
-    This solves that system (Jacobi steps from ``m``, converging as ``(4c)^k`` since
-    ``4c < 1``, to ``CROSSTALK_TOL`` of the signal). Invalid (NaN) taxels stay NaN and
-    count as zero in their neighbours' sums, so the ``c`` share of their true force
-    stays in their neighbours. The noise is not amplified (the inverse's gain is within
-    ``1 ± 4c``). The spill matters most on narrow contacts: on a hex key's edge, 1 %
-    crosstalk widens the across-line profile enough to lower the fitted face tilt by
-    about 1-1.5 deg (``eval perception``).
+    This solves that system (Jacobi steps from ``m``: the error after ``k`` of them is
+    at most ``(4c)^(k+1)`` of the solution, ``4c < 1``; ``k`` is the least that brings
+    that to ``CROSSTALK_TOL``). Invalid (NaN) taxels stay NaN and count as zero in
+    their neighbours' sums, so the ``c`` share of their true force stays in their
+    neighbours. The inverse's gain lies in ``[1/(1 + 4c), 1/(1 - 4c)]`` (the smooth and
+    the checkerboard patterns): at the default preset's 1 % the noise changes by at
+    most 4 %, at the 20 % limit a checkerboard noise grows 5x. The spill matters most
+    on narrow contacts: on a hex key's edge, 1 % crosstalk widens the across-line
+    profile enough to lower the fitted face tilt by about 1-1.5 deg
+    (``eval perception``).
 
     Args:
         forces: (rows, cols, 3) measured forces [N], NaN for invalid taxels.
@@ -294,7 +303,7 @@ def remove_crosstalk(forces, crosstalk: float) -> np.ndarray:
 @lru_cache(maxsize=16)
 def _crosstalk_steps(c: float) -> int:
     """Jacobi steps of :func:`remove_crosstalk` for crosstalk ``c`` (> 0)."""
-    return max(1, math.ceil(math.log(CROSSTALK_TOL) / math.log(4.0 * c)))
+    return max(1, math.ceil(math.log(CROSSTALK_TOL) / math.log(4.0 * c)) - 1)
 
 
 def perceive(
@@ -340,6 +349,8 @@ def perceive(
         forces = frame
         if pitch is None:
             raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
+    if not (type(crosstalk) is float and 0.0 <= crosstalk <= 0.2):  # fast path: a float
+        crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)
     if crosstalk:
         forces = remove_crosstalk(forces, crosstalk)
     ctx = _line_context(forces, pitch) if ridge else None

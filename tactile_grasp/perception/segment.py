@@ -149,8 +149,8 @@ RIDGE_HALF_WIDTH = (0.05, 2.0)
 #: poorly; the ``eval perception`` ridges stay below 0.3, an analytic 25 deg wedge
 #: pressed 1.2 mm deep has 0.44-0.55) [-]
 RIDGE_PURE_SHARE = 0.4
-#: A fitted narrow two-face ridge takes the contact of its line model: the valid
-#: taxels whose footprint reaches the line contact ``|s| < a`` of the fitted half-width,
+#: A fitted narrow two-face ridge takes the contact of its line model: the taxels
+#: (valid or not) whose footprint reaches the line contact ``|s| < a`` of the fitted half-width,
 #: within the thresholded contact's extent along the line (the threshold misses the
 #: taxels a contact edge barely enters, below the noise, and takes the ones that noise
 #: or the crosstalk spill lift over it). ``eval perception`` hex-key edges (tuning
@@ -229,7 +229,10 @@ class Segmentation:
             (invalid taxels inside a surface carry its label).
         surfaces: the surfaces, sorted by decreasing total normal force.
         normals: ``(n_surfaces, 3)`` their unit contact normals [-].
-        contact_mask: ``(rows, cols)`` bool, valid taxels with ``fn > threshold``.
+        contact_mask: ``(rows, cols)`` bool, valid taxels with ``fn > threshold``
+            (the direction rules); a line model's split (:func:`segment_ridge`,
+            :func:`segment_valley`, :func:`relabel_ridge`) holds the model's contact,
+            invalid taxels included (labelled by their side of the line).
         valid_mask: ``(rows, cols)`` bool, finite taxels.
         forces: ``(rows, cols, 3)`` the frame forces with invalid taxels zeroed [N].
         normal_force: ``(rows, cols)`` the scalar ("dimensionality-reduced") map: each
@@ -561,7 +564,8 @@ def segment_valley(
     line ``-sin(angle) x + cos(angle) y = lateral`` [rad, m]: the contact taxels on each
     side are one surface, with its normal by the direction rules' final rule
     (:func:`_refine_normals`: the conforming traction proportional to the normal
-    force, a friction uniform per area). Each flank of a Torx valley is its own curved
+    force, a friction uniform per area), then the prism rule
+    (:func:`_prism_directions`: the two flanks mirror images about the valley's plane). Each flank of a Torx valley is its own curved
     face; the direction rules split most such frames the same way but not all, and a
     fitted line puts the split where the valley is. The contact is the thresholded one
     unless ``contact`` is given (as :func:`relabel_ridge`'s:
@@ -645,6 +649,7 @@ def _ridge_segmentation(
         _RIDGE_CORE * pitch,
     )  # fmt: skip
     fitted = False
+    modelled = given  # a model's contact labels its invalid taxels itself
     if nf.shape[0] == 1 or refine_sides:
         nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas)
     else:
@@ -652,18 +657,21 @@ def _ridge_segmentation(
         nf, a = _ridge_normals(ft, inside, valid, g, float(angle), float(lateral), float(pitch), nf)
         fitted = math.isfinite(a)
         if RIDGE_MODEL_CONTACT and not given and math.isfinite(a):
-            # the contact of the fitted line model, not the thresholded one
+            # the contact of the fitted line model, not the thresholded one; its invalid
+            # taxels are labelled by their side of the line (the neighbour vote of
+            # _finish would leave one in a line one taxel wide unlabelled)
             cf = _k.ridge_contact(inside, g.x, g.y, float(angle), float(lateral), pitch, a)
-            inside = cf & valid
+            modelled = True
+            inside, extra = (cf, none) if nan is None else (cf & valid, cf & nan.ravel())
             lab, core, _ = _k.ridge_labels(
-                ft, inside, none, g.x, g.y, float(angle), float(lateral), True,
+                ft, inside, extra, g.x, g.y, float(angle), float(lateral), True,
                 _RIDGE_CORE * pitch,
             )  # fmt: skip
     if given:
-        cf = np.asarray(contact(inside), dtype=bool)
-        # its invalid taxels: the side of the line they lie on (the neighbour vote of
-        # _finish would leave one in a line one taxel wide unlabelled)
+        cf = _given_contact(contact, inside)
         inside, extra = (cf, none) if nan is None else (cf & ~nan.ravel(), cf & nan.ravel())
+        if not inside.any():
+            return _empty(f, nan, thr, pitch)  # the model's contact holds no valid taxel
         lab, core, nf_model = _k.ridge_labels(
             ft, inside, extra, g.x, g.y, float(angle), float(lateral), nf.shape[0] == 2,
             _RIDGE_CORE * pitch,
@@ -673,7 +681,18 @@ def _ridge_segmentation(
             fitted = False
     if not fitted:
         nf = _prism_directions(nf, float(angle))  # the ridge fit's normals have that form
-    return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb)
+    # a model's contact has labelled its invalid taxels; those outside it are off-contact
+    return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb, not modelled)
+
+
+def _given_contact(contact, inside) -> np.ndarray:
+    """The (N,) bool contact that ``contact(inside)`` returns, checked."""
+    cf = np.asarray(contact(inside))
+    if cf.dtype != bool or cf.shape != inside.shape:
+        raise InputError(
+            "contact", f"<{cf.dtype} array of shape {cf.shape}>", f"{inside.shape} bool"
+        )
+    return np.ascontiguousarray(cf)
 
 
 def _prism_directions(nf, angle: float):
@@ -711,8 +730,8 @@ def _prism_directions(nf, angle: float):
 def prism_normals(seg: Segmentation, angle: float) -> Segmentation:
     """``seg`` with the normals of a prism pressed along the line at ``angle`` [rad]
     (:func:`_prism_directions`: no along-line part; two surfaces by the
-    symmetric-tilt rule); the normal-projected forces follow. A segmentation of more
-    than two surfaces is returned as it is.
+    symmetric-tilt rule); the normal-projected forces follow, the labels stay. A
+    segmentation of more than two surfaces is returned as it is.
     """
     angle = as_finite_float("angle", angle)
     k = seg.n_surfaces
@@ -724,7 +743,7 @@ def prism_normals(seg: Segmentation, angle: float) -> Segmentation:
     nf = _prism_directions(np.asarray(seg.normals) * _FLIP, angle)
     return _finish(
         seg.labels.ravel(), seg.core.ravel(), nf, ft, seg.forces, nan, seg.contact_mask.ravel(),
-        seg.unit_forces, seg.threshold, seg.pitch, rows, cols, _tables(rows, cols),
+        seg.unit_forces, seg.threshold, seg.pitch, rows, cols, _tables(rows, cols), False,
     )  # fmt: skip
 
 
@@ -769,12 +788,15 @@ def _ridge_normals(ft, inside, valid, g, angle, lateral, pitch, nf):
     return np.array([[-tx, -ty, c], [tx, ty, c]]), a
 
 
-def _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb) -> Segmentation:
+def _finish(
+    lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb, fill: bool = True
+) -> Segmentation:
     """The :class:`Segmentation` of flat labels ``lab`` (N,) with the unit force
     directions ``nf`` (k, 3) of its surfaces: normal-projected forces, surfaces sorted by
-    decreasing normal force, invalid taxels labelled from their neighbours."""
+    decreasing normal force, invalid taxels labelled from their neighbours (``fill``;
+    False: labels already final)."""
     n_surf = nf.shape[0]
-    bad = _NO_BAD if nan is None else nan.ravel().nonzero()[0]
+    bad = _NO_BAD if nan is None or not fill else nan.ravel().nonzero()[0]
     lab, p, totals, perm, n_per = _k.finish_pass(ft, lab, nf, bad, tb.nbr4t)
     if n_surf > 1:
         nf = nf[perm]
@@ -845,6 +867,10 @@ def relabel_ridge(
     * otherwise: all contact taxels are one surface, normal as in
       :func:`_refine_normals`.
 
+    Every normal then follows the prism rule (:func:`_prism_directions`: no along-line
+    part; two faces split their across-line part symmetrically), which the fitted
+    ridge's normals satisfy already.
+
     The contact split is ``seg``'s, except for a narrow two-face ridge whose fit holds:
     the taxels whose footprint reaches its fitted line contact (``RIDGE_MODEL_CONTACT``).
     ``contact`` overrides both: a (rows, cols) bool mask, or a callable taking the valid
@@ -883,7 +909,7 @@ def _contact_rule(contact, shape):
     m = np.asarray(contact)
     if m.dtype != bool or m.shape != tuple(shape):
         raise InputError("contact", m.shape, f"a {tuple(shape)} bool mask or a callable")
-    flat = np.ascontiguousarray(m.ravel())
+    flat = m.ravel().copy()  # the result's contact mask: not the caller's array
     return lambda inside: flat
 
 

@@ -550,7 +550,7 @@ class LineVerifier:
         self._all = np.arange(H, dtype=np.int64)
         if int(gn_passes) != gn_passes or not 0 <= gn_passes <= 10:
             raise InputError("gn_passes", gn_passes, "an integer in [0, 10]")
-        if int(valley_passes) != valley_passes or not 0 <= valley_passes <= 10:
+        if not (isinstance(valley_passes, (int, np.integer)) and 0 <= valley_passes <= 10):
             raise InputError("valley_passes", valley_passes, "an integer in [0, 10]")
         passes = {0: int(gn_passes), 1: int(gn_passes), 3: int(valley_passes)}
         self._passes = np.array([passes.get(h, GATE_PASSES) for h in range(H)])
@@ -619,7 +619,16 @@ class LineVerifier:
         measured contact)."""
         if not (isinstance(h, (int, np.integer)) and 0 <= h < len(self.names)):
             raise InputError("h", h, f"a hypothesis index in [0, {len(self.names) - 1}]")
-        return self._model_contact(self._rows(forces), int(h), pose, inside, rel)
+        f = self._rows(forces)
+        pose = as_array("pose", pose, (2,))  # finite (angle [rad], lateral [m])
+        m = np.asarray(inside)
+        if m.dtype != bool or m.shape != (f.shape[0],):
+            raise InputError(
+                "inside", f"<{m.dtype} array of shape {m.shape}>", f"({f.shape[0]},) bool"
+            )
+        if rel is not None and not (isinstance(rel, (int, float)) and 0.0 <= rel < 1.0):
+            raise InputError("rel", rel, "a share in [0, 1)")
+        return self._model_contact(f, int(h), pose, np.ascontiguousarray(m), rel)
 
     def _model_contact(self, f, h: int, pose, inside, rel: float | None = None):
         t = self.table
