@@ -526,3 +526,29 @@ def test_line_model_splits_checked_and_stable():
     np.testing.assert_array_equal(once.labels, one.labels)
     np.testing.assert_array_equal(twice.labels, one.labels)
     assert once.surfaces[0].n_taxels == one.surfaces[0].n_taxels
+
+
+@pytestmark_table
+def test_flat_gate_keeps_screwdriver_lands_off_the_ridge_path():
+    """Fluted screwdriver lands long enough to reach the ridge's moment ratio
+    (``eval perception``'s generator, seed 11): without the flat-profile gate 3 of the
+    9 are split by the ridge test (2 of them as two faces of an edge they do not have);
+    with it 1; a hex edge or a Torx lobe keeps its verdict."""
+    import tactile_grasp.perception.pipeline as P
+
+    keep = P.RIDGE_FLAT_GATE
+    got = {}
+    try:
+        for gate in (0.0, keep):
+            P.RIDGE_FLAT_GATE = gate
+            got[gate] = [(c, perceive(f, crosstalk=0.01).ridge)
+                         for f, c, _, _ in generate_frames(11, 96, 0.02)]  # fmt: skip
+    finally:
+        P.RIDGE_FLAT_GATE = keep
+
+    def lands(v):
+        return sum(1 for c, r in v if c == "screwdriver/handle_land" and r)
+
+    assert lands(got[0.0]) >= 3 and lands(got[keep]) <= 1, got
+    keys = [(a, b) for a, b in zip(got[0.0], got[keep]) if a[0].startswith(("hex", "star"))]
+    assert all(a == b for a, b in keys)

@@ -173,9 +173,16 @@ VALLEY_NEAR = 3.0e-3
 
 
 #: the two ridge models: an edge between two faces (the hex key's) and one curved face
-#: (the Torx key's lobe). No flat-face gate: a flat narrow enough to reach the ridge
-#: elongation is one surface, as the curved-face verdict makes it.
+#: (the Torx key's lobe)
 _RIDGE_HYPOTHESES = np.array([0, 1], dtype=np.int64)
+_FLAT = np.array([2], dtype=np.int64)
+#: A ridge with a moment ratio below this [-] is tested against the flat profile (the
+#: hex key's flat) too, and one that it fits better than both is no ridge: a fluted
+#: screwdriver land long enough to reach the ridge ratio (lands 5-11.8 on tuning seeds
+#: 7, 11, 13; hex edges from 9.4, median 22; Torx lobes from 15.6). Land IoU 0.75 /
+#: 0.61 / 0.66 -> 0.81 / 0.68 / 0.66 on those seeds (the 1-2 lands of 9 that were split
+#: as two faces); no hex edge or Torx lobe changed its verdict.
+RIDGE_FLAT_GATE = 12.0
 #: the valley test's: a flat face (the hex key's) against a Torx key's valley
 _VALLEY_HYPOTHESES = np.array([2, 3], dtype=np.int64)
 _VALLEY_ONLY = np.array([3], dtype=np.int64)
@@ -225,6 +232,8 @@ def _ridge(forces, pitch: float, segment_options: dict, ctx):
     sse, pose = v._fit(rows, _RIDGE_HYPOTHESES)
     if not (math.isfinite(sse[0]) and math.isfinite(sse[1])):
         return None  # nothing to fit
+    if elongation < RIDGE_FLAT_GATE and v._fit(rows, _FLAT)[0][2] < min(sse[0], sse[1]):
+        return None  # a flat face fits it better (a screwdriver's land): not a ridge
     two = bool(sse[0] < sse[1])
     h = 0 if two else 1  # the winner's line: its split, its contact, its prism axis
     # segment_ridge checks every option as segment_surfaces does
