@@ -146,7 +146,8 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, valley: int = 0):
 #: the line. The threshold misses the taxels a contact's edge barely enters (their
 #: force is below the noise) and takes those that noise or crosstalk lift over it.
 #: ``eval perception``, tuning seeds 7 and 11: hex-key edge IoU 0.69 -> 0.81, Torx-key
-#: valley 0.74 -> 0.93 (test seeds in the README).
+#: valley 0.74 -> 0.93 (test seeds in the README; the profile's threshold
+#: ``PROFILE_CONTACT_REL`` 0.0005-0.004 gave mIoU 0.842-0.865 on seeds 7, 11, 13).
 LINE_MODEL_CONTACT = True
 #: The valley test: a contact with a moment ratio from this up to ``RIDGE_ELONGATION``
 #: [-] (``eval perception`` seeds 7, 11: Torx-key valleys 2.9-5.8, hex-key flats

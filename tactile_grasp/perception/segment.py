@@ -88,7 +88,9 @@ Model and assumptions:
   is the across-line friction on a single face (a screwdriver's land: 5-10 deg), and,
   on the hex-key edges, the taxels straddling the edge, whose truth label the
   simulator decides on its 1/3-taxel cells (about 3-4 per frame, resolved shares
-  0.51-0.64): the hex-edge IoU stops at 0.71-0.78 where the valleys reach 0.91-0.94.
+  0.51-0.64): split by the best straight line, even the truth's own contact gives the
+  hex edges an IoU of 0.864 (seeds 1, 3, 5); the pipeline reaches 0.72-0.82 there and
+  0.93-0.95 on the valleys.
 * Invalid (NaN) taxels never enter any estimate; a NaN taxel whose 4-neighbours are
   mostly (>= 2) one surface inherits that label so that surfaces stay whole (a line
   model's contact labels its NaN taxels by their side of the line).
