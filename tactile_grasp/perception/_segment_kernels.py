@@ -1138,6 +1138,10 @@ def _ridge_fit_score(s, fn, a, w1, w2):
     return sk * sk / kk if kk > 0.0 else 0.0
 
 
+_TILT_SCAN = 8  # half-widths scanned on [a_lo, a_hi] before the golden section ...
+_TILT_GOLDEN = 12  # ... and its steps
+
+
 @njit(cache=True, error_model="numpy")
 def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_hi):
     """``(tan φ, a [m], pure)``: the face tilt of a symmetric ridge along the line
@@ -1150,8 +1154,8 @@ def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_h
     it, a wider profile than the true one. NaNs when fewer than 6 or a degenerate fit
     (module note above, :func:`segment._ridge_normals`).
 
-    The half-width maximises the normal-force fit (10 golden-section steps on [a_lo,
-    a_hi] [m] after a 12-point scan); the across-line shear is then regressed on the side-signed
+    The half-width maximises the normal-force fit (golden-section steps on [a_lo,
+    a_hi] [m] after a scan; ``_TILT_SCAN`` points, ``_TILT_GOLDEN`` steps); the across-line shear is then regressed on the side-signed
     pressure (slope: tan φ) and the contact area (a uniform friction per area).
     """
     sn = math.sin(angle)
@@ -1206,12 +1210,12 @@ def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_h
     hi = a_hi / pitch
     best_a = lo
     best = -1.0
-    for j in range(12):
-        a = lo + (hi - lo) * j / 11.0
+    for j in range(_TILT_SCAN):
+        a = lo + (hi - lo) * j / (_TILT_SCAN - 1.0)
         v = _ridge_fit_score(s, fn, a, w1, w2)
         if v > best:
             best, best_a = v, a
-    step = (hi - lo) / 11.0
+    step = (hi - lo) / (_TILT_SCAN - 1.0)
     x0 = max(lo, best_a - step)
     x3 = min(hi, best_a + step)
     gr = 0.5 * (math.sqrt(5.0) - 1.0)
@@ -1219,7 +1223,7 @@ def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_h
     x2 = x0 + gr * (x3 - x0)
     f1 = _ridge_fit_score(s, fn, x1, w1, w2)
     f2 = _ridge_fit_score(s, fn, x2, w1, w2)
-    for _ in range(10):  # the bracket shrinks to 0.016 of a scan step (~3 um)
+    for _ in range(_TILT_GOLDEN):  # the bracket: 2 scan steps x 0.618^12, ~3 um
         if f1 > f2:
             x3, x2, f2 = x2, x1, f1
             x1 = x3 - gr * (x3 - x0)

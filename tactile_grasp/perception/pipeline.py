@@ -111,9 +111,9 @@ RIDGE_PEAK_SHARE = 0.3
 #: 1, 0.611 / 0.758 with 2.)
 RIDGE_GN_PASSES = 3
 #: The ridge test fits the taxels within this distance of the line [m]: the edge and
-#: lobe profiles vanish beyond 1.3 mm (1.5 mm gave the same IoUs on seeds 7, 11, 2 us
-#: faster; the detector's 3.5 mm band the same to 0.003 before, 22 us slower).
-RIDGE_NEAR = 2.0e-3
+#: lobe profiles vanish beyond 1.3 mm (2 mm gave the same IoUs on seeds 7, 11 to 0.004,
+#: 2 us slower; the detector's 3.5 mm band the same to 0.003 before, 22 us slower).
+RIDGE_NEAR = 1.5e-3
 
 
 @lru_cache(maxsize=8)

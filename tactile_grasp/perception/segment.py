@@ -605,9 +605,18 @@ def _option_defaults() -> tuple[dict, tuple[str, ...]]:
     return defaults, tuple(inspect.signature(_options).parameters)
 
 
+@lru_cache(maxsize=1)
+def _default_options():
+    """:func:`_checked_options` of no options (the common call, computed once)."""
+    defaults, order = _option_defaults()
+    return defaults["contact_threshold"], _options(*(defaults[k] for k in order))
+
+
 def _checked_options(options: dict):
     """``(contact_threshold, normalised options of _options)`` from keyword options of
     :func:`segment_surfaces`, with its errors (an unknown name raises a TypeError)."""
+    if not options:
+        return _default_options()
     defaults, order = _option_defaults()
     unknown = set(options) - set(defaults)
     if unknown:
