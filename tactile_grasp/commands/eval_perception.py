@@ -8,7 +8,10 @@ resolved force-bearing surfaces (``FrameTruth.resolved_label``: the boxes' merge
 with sub-taxel rounded edges split between the flats they join); the mIoU against the
 box surfaces themselves (``FrameTruth.surface_label``) is reported alongside, and so is
 the resolvable mIoU (taxels below 2 noise sigma and taxels straddling an edge left out;
-see :func:`tactile_grasp.perception.evaluate.resolvable_void`).
+see :func:`tactile_grasp.perception.evaluate.resolvable_void`). The pipeline is told
+the sensor's crosstalk (the ``default`` preset's 1 %, as a calibrated sensor states it)
+and removes it first; ``--raw-crosstalk`` shows it the raw frames, ``--no-line-models``
+runs the direction rules alone (no line-profile model of a catalogue tool).
 """
 
 from __future__ import annotations

@@ -46,7 +46,8 @@ as a tangential load in a random in-plane direction plus that load's moment abou
 grasp point as torsion. Buttons are pressed with a random tangential misalignment of
 1.5 % of the press per axis. Frames are read through the ``default`` sensor preset
 with its noise set to ``noise`` (fraction of full scale; dead taxels, crosstalk,
-offsets and gain spread included).
+offsets and gain spread included). :func:`evaluate` tells the pipeline the preset's
+crosstalk (``perceive(..., crosstalk=)``), as a calibrated sensor would state it.
 """
 
 from __future__ import annotations
