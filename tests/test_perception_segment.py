@@ -251,3 +251,34 @@ def test_one_line_or_a_shallow_valley_stays_one_surface():
     one[..., 2] = 0.2 * np.exp(-0.5 * ((y - 7.5) / 0.8) ** 2) * (np.abs(x - 7.5) <= 6)
     one[..., 2] += 0.003 * rng.standard_normal((16, 16))
     assert segment_surfaces(one, PITCH).n_surfaces == 1
+
+
+def test_noise_merge_joins_the_fragments_of_a_lightly_loaded_face():
+    """A flat face over most of the pad, lightly loaded (about 1.5 noise sigma per
+    taxel, generator seeds 0-11): the direction rules alone break it into 3.75
+    fragments on average; with the noise merge (touching surfaces whose directions agree
+    within 5 standard errors: the fragments are chosen by direction, so they differ by
+    more than their own noise suggests) 2.0. A ridge of two faces 50 deg apart keeps
+    the same surfaces."""
+    import tactile_grasp.perception.segment as S
+    from tactile_grasp.perception.synthetic import ridge_planes, synthetic_frame
+
+    keep = S.NOISE_MERGE_SIGMAS
+    flat_n = {0.0: [], keep: []}
+    ridge = {0.0: [], keep: []}
+    try:
+        for seed in range(12):
+            flat = synthetic_frame(np.array([[0.0, 0.0, 0.0]]), pitch=1e-3, depth=0.08e-3,
+                                   stiffness=2.0e8, noise=0.012, seed=seed,
+                                   footprint_radius=7e-3)  # fmt: skip
+            edge = synthetic_frame(ridge_planes(0.4, np.deg2rad(25), np.deg2rad(25), 0.0),
+                                   pitch=1e-3, depth=1.0e-3, stiffness=2.0e8, noise=0.012,
+                                   seed=seed)  # fmt: skip
+            for sig in flat_n:
+                S.NOISE_MERGE_SIGMAS = sig
+                flat_n[sig].append(S.segment_surfaces(flat.forces, 1e-3).n_surfaces)
+                ridge[sig].append(S.segment_surfaces(edge.forces, 1e-3).labels)
+    finally:
+        S.NOISE_MERGE_SIGMAS = keep
+    assert np.mean(flat_n[0.0]) > 3.0 and np.mean(flat_n[keep]) < 2.5, flat_n
+    assert all(np.array_equal(a, b) for a, b in zip(ridge[0.0], ridge[keep]))

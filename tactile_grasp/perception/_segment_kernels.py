@@ -525,6 +525,81 @@ def _renumber(lab, target, alive):
 
 
 @njit(cache=True, error_model="numpy")
+def merge_noise(lab, ft, rows, cols, k, sigma_t, sigmas):
+    """Touching surfaces whose mean force directions differ by less than ``sigmas``
+    standard errors of that difference are one surface (:func:`segment._merge_noise`).
+
+    The standard error of a surface's mean direction is ``sigma_t * sqrt(n) / |F|``
+    (``n`` taxels, ``F`` their force sum, ``sigma_t`` [N] the tangential noise per
+    taxel and axis); pairs merge greedily, the most alike first. Returns ``(labels,
+    kept old labels, merged)``: ``merged[j]`` true where kept surface ``j`` took
+    another one in.
+    """
+    F = np.zeros((k, 3))
+    cnt = np.zeros(k)
+    for i in range(lab.size):
+        j = lab[i]
+        if j >= 0:
+            cnt[j] += 1.0
+            for c in range(3):
+                F[j, c] += ft[c, i]
+    adj = adjacency(lab, rows, cols, k, True)
+    target = np.arange(k)
+    alive = np.ones(k, dtype=np.bool_)
+    took = np.zeros(k, dtype=np.bool_)
+    while True:
+        best = -1.0
+        ba = -1
+        bb = -1
+        for a in range(k):
+            if not alive[a]:
+                continue
+            na = math.sqrt(F[a, 0] ** 2 + F[a, 1] ** 2 + F[a, 2] ** 2)
+            if not na > 0.0:
+                continue
+            for b in range(a + 1, k):
+                if not alive[b] or adj[a, b] <= 0.0:
+                    continue
+                nb = math.sqrt(F[b, 0] ** 2 + F[b, 1] ** 2 + F[b, 2] ** 2)
+                if not nb > 0.0:
+                    continue
+                dot = (F[a, 0] * F[b, 0] + F[a, 1] * F[b, 1] + F[a, 2] * F[b, 2]) / (na * nb)
+                ang = math.acos(min(1.0, max(-1.0, dot)))
+                se = sigma_t * math.sqrt(cnt[a] / (na * na) + cnt[b] / (nb * nb))
+                if not se > 0.0:
+                    continue
+                r = ang / se
+                if r < sigmas and (ba < 0 or r < best):
+                    best, ba, bb = r, a, b
+        if ba < 0:
+            break
+        # b joins a
+        for c in range(3):
+            F[ba, c] += F[bb, c]
+        cnt[ba] += cnt[bb]
+        for t in range(k):
+            adj[ba, t] += adj[bb, t]
+            adj[t, ba] += adj[t, bb]
+            adj[bb, t] = 0.0
+            adj[t, bb] = 0.0
+        adj[ba, ba] = 0.0
+        alive[bb] = False
+        took[ba] = True
+        for t in range(k):
+            if target[t] == bb:
+                target[t] = ba
+    keep = np.nonzero(alive)[0]
+    new_index = np.full(k, -1, np.int64)
+    for r in range(keep.size):
+        new_index[keep[r]] = r
+    out = lab.copy()
+    for i in range(lab.size):
+        if lab[i] >= 0:
+            out[i] = new_index[target[lab[i]]]
+    return out, keep, took[keep]
+
+
+@njit(cache=True, error_model="numpy")
 def merge_small(lab, fn, rows, cols, k, fraction):
     """Surfaces below ``fraction`` of the normal force join their strongest 8-neighbour.
 

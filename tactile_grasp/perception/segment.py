@@ -158,6 +158,14 @@ RIDGE_PURE_SHARE = 0.4
 #: or the crosstalk spill lift over it). ``eval perception`` hex-key edges (tuning
 #: seeds 7, 11): IoU 0.59 -> 0.71; ``a`` minus 0.025-0.1 taxel gave 0.716-0.720.
 RIDGE_MODEL_CONTACT = True
+#: Touching surfaces whose mean force directions differ by less than this many standard
+#: errors of the difference are one surface (:func:`_merge_noise`) [-]; 0: off. The
+#: fragments are chosen by direction, so they differ by more than their own noise
+#: suggests: 3 left a synthetic light flat in more pieces than 5. ``eval perception``
+#: tuning seeds 7 / 11 / 13: irregular-button IoU 0.19-0.23 -> 0.32-0.33, seed 13's hex
+#: flats 0.65 -> 0.80 (a fragmented flat), the other cases unchanged; mIoU over all
+#: frames +0.009 / +0.009 / +0.027.
+NOISE_MERGE_SIGMAS = 5.0
 #: a fitted face tilt beyond 60 deg (the simulator's cap on the conforming tilt) is a
 #: failed fit: the core directions stand
 _TAN_MAX_TILT = math.tan(math.radians(60.0))
@@ -493,6 +501,8 @@ def segment_surfaces(
     if n_surf > 1 and small_surface_fraction > 0.0:
         lab, nf, n_surf = _merge_small(lab, nf, fn, rows, cols, small_surface_fraction)
         core &= lab >= 0
+    if n_surf > 1 and NOISE_MERGE_SIGMAS > 0.0:
+        lab, nf, n_surf = _merge_noise(lab, nf, ft, rows, cols, sigma_t)
     if valley_ratio > 0.0:
         got = _split_valleys(lab, nf, ft, cf, rows, cols, valley_ratio)
         if got is not None:
@@ -1043,6 +1053,26 @@ def _split_valleys(lab, nf, ft, cf, rows, cols, ratio):
         return None
     out = np.where(cf, side.astype(np.intp), -1)
     return out, dirs, 2, cf.copy()
+
+
+def _merge_noise(lab, nf, ft, rows, cols, sigma_t):
+    """Touching surfaces whose force directions agree within ``NOISE_MERGE_SIGMAS``
+    standard errors are one (compiled: :func:`._segment_kernels.merge_noise`): on a
+    broad, lightly loaded face each taxel's direction is uncertain by tens of degrees
+    and the direction rules break it into fragments a few degrees apart. A merged
+    surface's direction is its force sum's; the others keep theirs."""
+    new, keep, took = _k.merge_noise(
+        lab, ft, rows, cols, nf.shape[0], float(sigma_t), NOISE_MERGE_SIGMAS
+    )
+    if keep.size == nf.shape[0]:
+        return lab, nf, nf.shape[0]
+    nf = nf[keep].copy()
+    for j in np.nonzero(took)[0]:
+        v = ft[:, new == j].sum(axis=1)
+        nrm = float(np.linalg.norm(v))
+        if nrm > 0.0:
+            nf[j] = v / nrm
+    return new, nf, int(keep.size)
 
 
 def _merge_small(lab, nf, fn, rows, cols, fraction):
