@@ -18,7 +18,7 @@ from scipy import ndimage
 from tactile_grasp.perception import _segment_kernels as kern
 from tactile_grasp.perception import find_edges, perceive, segment_surfaces
 from tactile_grasp.perception._grid import grid
-from tactile_grasp.perception.segment import _fill_invalid, _tables
+from tactile_grasp.perception.segment import _tables
 from tactile_grasp.sensor import simulate
 
 _CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
@@ -114,6 +114,14 @@ def _fill_reference(labels: np.ndarray, invalid: np.ndarray) -> np.ndarray:
     return out
 
 
+def _fill_invalid(labels, invalid):
+    """The segmentation's fill of invalid taxels (kernel ``fill_invalid``, which
+    ``segment._finish`` runs through ``finish_pass``)."""
+    tb = _tables(*labels.shape)
+    bad = invalid.ravel().nonzero()[0]
+    return kern.fill_invalid(labels.ravel(), bad, tb.nbr4t).reshape(labels.shape)
+
+
 @pytest.mark.parametrize("seed", range(8))
 def test_fill_invalid_matches_per_taxel_majority(seed):
     rng = np.random.default_rng(100 + seed)
@@ -121,7 +129,7 @@ def test_fill_invalid_matches_per_taxel_majority(seed):
     labels = rng.integers(-1, 3, size=(rows, cols)).astype(np.intp)
     invalid = rng.random((rows, cols)) < 0.3
     labels[invalid] = -1
-    out = _fill_invalid(labels, invalid, grid(rows, cols, 1e-3))
+    out = _fill_invalid(labels, invalid)
     np.testing.assert_array_equal(out, _fill_reference(labels, invalid))
 
 
@@ -130,9 +138,9 @@ def test_fill_invalid_tie_goes_to_the_first_neighbour():
     labels = np.array([[-1, 1, -1], [2, -1, 2], [-1, 1, -1]], dtype=np.intp)
     invalid = np.zeros((3, 3), dtype=bool)
     invalid[1, 1] = True
-    assert _fill_invalid(labels, invalid, grid(3, 3, 1e-3))[1, 1] == 1
+    assert _fill_invalid(labels, invalid)[1, 1] == 1
     labels[0, 1] = labels[2, 1] = -1  # only left and right: label 2
-    assert _fill_invalid(labels, invalid, grid(3, 3, 1e-3))[1, 1] == 2
+    assert _fill_invalid(labels, invalid)[1, 1] == 2
 
 
 def test_neighbour_table_matches_index_arithmetic():

@@ -322,8 +322,8 @@ def test_contact_of_the_line_models():
     alone, two-face ridges) and the fitted line-profile model's (``perceive``).
     Measured: hex-key edges (20 frames) 0.75 / 0.89 / 0.91, Torx-key valleys (20)
     0.75 / - / 0.95, Torx-key lobes (10) 0.77 / - / 0.95; the surfaces' mean IoU
-    0.64 / 0.74 / 0.74 (the straddling taxels decide the hex edges' rest), 0.78 / - /
-    0.94, 0.81 / - / 0.95."""
+    0.64 / 0.76 / 0.77 (the straddling taxels decide the hex edges' rest), 0.78 / - /
+    0.96, 0.81 / - / 0.95."""
     import tactile_grasp.perception.pipeline as P
     import tactile_grasp.perception.segment as S
 
@@ -391,7 +391,7 @@ def test_hex_edge_face_normals_of_held_keys():
     """Noisy frames of held hex keys pressed on an edge (``eval perception``'s
     generator, default noise, the key's weight as shear, the crosstalk not removed):
     the ridge fit's face normals have a median error under 3 deg (2.2 measured) and
-    under 0.6 of the core taxels' mean directions' (4.2; those see few taxels, each
+    under 0.6 of the core taxels' mean directions' (6.4; those see few taxels, each
     holding both faces and the friction).
     On ideal frames without load the core directions are good (0.6 deg median
     against the fit's 1.2 deg: the parabola and the rounded corner); noise and load
@@ -417,35 +417,36 @@ def test_hex_edge_face_normals_of_held_keys():
 def test_valley_test_takes_the_valleys_and_nothing_else():
     """``eval perception``'s generator (default faults, generator seed 17): the valley
     test splits the Torx keys' valleys along the fitted valley line into the two
-    flanks, each flank's taxels on its side of the line; it takes no other case (hex
-    flats and screwdriver lands reach its moment ratio, buttons do not)."""
+    flanks, each predicted flank lying in a different truth flank (its contact taxels
+    that the truth counts in contact all in one truth surface: measured on every frame,
+    asserted >= 90 % per frame); it takes no other case (hex flats and screwdriver lands
+    reach its moment ratio, buttons do not)."""
     import math as m
 
-    import tactile_grasp.perception.pipeline as P
     from tactile_grasp.exceptions import InputError
-    from tactile_grasp.perception import segment_valley, taxel_centres
+    from tactile_grasp.perception import segment_valley
 
-    verdicts = {}
+    verdicts, purity = {}, []
     for frame, case, _, _ in generate_frames(17, 96, 0.02):
         p = perceive(frame, crosstalk=0.01)
         verdicts.setdefault(case, []).append(p.ridge)
         if p.ridge == "valley":
             seg = p.segmentation
             assert seg.n_surfaces == 2
-            # each surface lies on one side of a line through the contact
-            cents = [np.asarray(s.centroid) for s in p.surfaces]
-            assert np.linalg.norm(cents[0] - cents[1]) > 1e-3
-            # each flank's taxels on its own side of the fitted valley line
-            f = P.remove_crosstalk(frame.forces, 0.01)
-            ctx = P._line_context(f, PITCH)
-            v = P._ridge_verifier(16, 16, PITCH, 1 + P.VALLEY_GN_PASSES)
-            th, lat = v._fit(ctx[1], P._VALLEY_ONLY)[1][3]
-            x, y = taxel_centres(16, 16, PITCH)
-            d = -m.sin(th) * x + m.cos(th) * y - lat
-            sides = [np.sign(d[seg.labels == k]) for k in range(2)]
-            assert all(abs(sd.sum()) == sd.size for sd in sides) and sides[0][0] != sides[1][0]
+            # each flank is one truth flank: its taxels in contact lie (nearly) all in
+            # one truth surface, a different one for each
+            truth = frame_truth_surfaces(frame)
+            owner = []
+            for k in range(2):
+                mine = seg.labels == k
+                share = [np.count_nonzero(mine & t) for t, _ in truth]
+                inside = max(np.count_nonzero(mine & (sum(t for t, _ in truth) > 0)), 1)
+                owner.append(int(np.argmax(share)))
+                purity.append(max(share) / inside)
+            assert owner[0] != owner[1]
     valley = verdicts.pop("star_key/long_arm_valley")
     assert valley.count("valley") >= 0.9 * len(valley), valley
+    assert np.median(purity) > 0.98 and np.min(purity) > 0.9, purity
     for case, v in verdicts.items():
         assert "valley" not in v, case
     with pytest.raises(InputError, match="angle"):

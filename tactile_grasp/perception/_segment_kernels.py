@@ -532,8 +532,8 @@ def merge_noise(lab, ft, rows, cols, k, sigma_t, sigmas):
     The standard error of a surface's mean direction is ``sigma_t * sqrt(n) / |F|``
     (``n`` taxels, ``F`` their force sum, ``sigma_t`` [N] the tangential noise per
     taxel and axis); pairs merge greedily, the most alike first. Returns ``(labels,
-    kept old labels, merged)``: ``merged[j]`` true where kept surface ``j`` took
-    another one in.
+    kept old labels, merged, force sums)``: ``merged[j]`` true where kept surface ``j``
+    took another one in, ``force sums`` (kept, 3) their summed forces.
     """
     F = np.zeros((k, 3))
     cnt = np.zeros(k)
@@ -588,15 +588,8 @@ def merge_noise(lab, ft, rows, cols, k, sigma_t, sigmas):
         for t in range(k):
             if target[t] == bb:
                 target[t] = ba
-    keep = np.nonzero(alive)[0]
-    new_index = np.full(k, -1, np.int64)
-    for r in range(keep.size):
-        new_index[keep[r]] = r
-    out = lab.copy()
-    for i in range(lab.size):
-        if lab[i] >= 0:
-            out[i] = new_index[target[lab[i]]]
-    return out, keep, took[keep]
+    out, keep = _renumber(lab, target, alive)
+    return out, keep, took[keep], F[keep]
 
 
 @njit(cache=True, error_model="numpy")
@@ -1247,8 +1240,6 @@ def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_h
     half = 0.5 * (w1 + w2) * pitch  # a taxel farther than this lies on one side
     side_all = np.zeros(2)
     side_pure = np.zeros(2)
-    lo_al = math.inf
-    hi_al = -math.inf
     for i in range(n):
         if not inside[i]:
             continue
@@ -1258,9 +1249,7 @@ def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_h
         side_all[k] += load
         if abs(d) > half:
             side_pure[k] += load
-        al = cs * xs[i] + sn * ys[i]
-        lo_al = min(lo_al, al)
-        hi_al = max(hi_al, al)
+    lo_al, hi_al = along_extent(inside, xs, ys, angle)
     tol = 1e-9 * pitch
     for i in range(n):
         if not valid[i]:
@@ -1329,6 +1318,22 @@ def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_h
 
 
 @njit(cache=True, error_model="numpy")
+def along_extent(inside, xs, ys, angle):
+    """``(lo, hi)`` [m]: the extent along the line direction ``angle`` [rad] of the
+    ``inside`` taxels' centres (``(inf, -inf)`` when there are none)."""
+    sn = math.sin(angle)
+    cs = math.cos(angle)
+    lo = math.inf
+    hi = -math.inf
+    for i in range(inside.size):
+        if inside[i]:
+            t = cs * xs[i] + sn * ys[i]
+            lo = min(lo, t)
+            hi = max(hi, t)
+    return lo, hi
+
+
+@njit(cache=True, error_model="numpy")
 def ridge_contact(inside, xs, ys, angle, lateral, pitch, a):
     """The contact mask (N,) of a fitted ridge (:func:`segment._ridge_segmentation`):
     the taxels whose footprint (side ``pitch``) reaches the line contact ``|s| < a``
@@ -1338,13 +1343,7 @@ def ridge_contact(inside, xs, ys, angle, lateral, pitch, a):
     cs = math.cos(angle)
     half = 0.5 * (abs(cs) + abs(sn)) * pitch  # the footprint's half-extent across
     n = inside.size
-    lo = math.inf
-    hi = -math.inf
-    for i in range(n):
-        if inside[i]:
-            al = cs * xs[i] + sn * ys[i]
-            lo = min(lo, al)
-            hi = max(hi, al)
+    lo, hi = along_extent(inside, xs, ys, angle)
     tol = 1e-9 * pitch
     out = np.zeros(n, np.bool_)
     for i in range(n):
@@ -1360,8 +1359,8 @@ def ridge_contact(inside, xs, ys, angle, lateral, pitch, a):
 @njit(cache=True, error_model="numpy")
 def unmix_crosstalk(f, c, iterations):
     """``x`` with ``x + c·N(x) = f`` (``N``: the sum of the 4-neighbours, zero beyond the
-    border) by ``iterations`` Jacobi steps from ``x = f`` (error ``(4c)^k`` of the
-    signal); ``f`` (rows, cols, 3) with NaN for invalid taxels, which stay NaN and count
+    border) by ``iterations`` Jacobi steps from ``x = f`` (error at most ``(4c)^(k+1)``
+    of the solution after ``k`` steps); ``f`` (rows, cols, 3) with NaN for invalid taxels, which stay NaN and count
     as zero force in their neighbours' sums. Returns ``(x, number of inf values)``
     (``x`` is not computed when that is not 0)."""
     rows, cols, nc = f.shape

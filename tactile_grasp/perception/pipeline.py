@@ -14,10 +14,10 @@ one (a Torx key's valley) is split along the fitted valley line
 (:func:`~tactile_grasp.perception.segment.segment_valley`). Both paths take the fitted
 model's contact and replace the direction rules' passes on those frames; a single
 elongated surface gets the prism rule's normal
-(:func:`~tactile_grasp.perception.segment.prism_normals`). They cost ~+95 us on the
+(:func:`~tactile_grasp.perception.segment.prism_normals`). They cost ~+85 us on the
 hex-edge bench frame (``tactile-grasp bench --only perception``,
-``perceive_edge_all`` 180 us against ``perceive_edge_all_noridge`` 87 us in the same
-run; the valley frame 168 us) and a few us elsewhere (the moment test);
+``perceive_edge_all`` 171 us against ``perceive_edge_all_noridge`` 88 us in the same
+run; the valley frame 164 us) and a few us elsewhere (the moment test);
 ``perceive(..., ridge=False)`` skips them (the planner's loop, which reads
 whole-contact quantities only). The
 decomposition of paper Eqs. 5-6 is in :mod:`tactile_grasp.perception.decompose`; the
@@ -105,8 +105,8 @@ RIDGE_PEAK_SHARE = 0.3
 #: models' contact, the second start gave tuning seeds 7 / 11 a mIoU of 0.830 / 0.822
 #: against 0.845 / 0.821 and cost ~50 us more). Hex-edge IoU with the line models'
 #: contact, seeds 7 / 11: 0.696 / 0.733 with 2 steps (20 % / 5 % of the hex edges called
-#: one face), 0.784 / 0.743 with 3 (5 % / 0 %); the fit of both hypotheses costs 38 /
-#: 49 us on the hex-edge bench frame. (Before the line models' contact, over seeds 1,
+#: one face), 0.784 / 0.743 with 3 (5 % / 0 %); the fit of both hypotheses costs 36 /
+#: 46 us on the hex-edge bench frame (``RIDGE_NEAR`` 1.5 mm). (Before the line models' contact, over seeds 1,
 #: 3, 5, 11: hex-edge / Torx-lobe IoU 0.556 / 0.711 with 0 steps, 0.595 / 0.743 with
 #: 1, 0.611 / 0.758 with 2.)
 RIDGE_GN_PASSES = 3
@@ -176,7 +176,7 @@ VALLEY_NEAR = 3.0e-3
 #: the two ridge models: an edge between two faces (the hex key's) and one curved face
 #: (the Torx key's lobe)
 _RIDGE_HYPOTHESES = np.array([0, 1], dtype=np.int64)
-_FLAT = np.array([2], dtype=np.int64)
+_RIDGE_AND_FLAT = np.array([0, 1, 2], dtype=np.int64)
 #: A ridge with a moment ratio below this [-] is tested against the flat profile (the
 #: hex key's flat) too, and one that it fits better than both is no ridge: a fluted
 #: screwdriver land long enough to reach the ridge ratio (lands 5-11.8 on tuning seeds
@@ -230,10 +230,11 @@ def _ridge(forces, pitch: float, segment_options: dict, ctx):
     v, rows, elongation = ctx
     if not elongation >= RIDGE_ELONGATION:
         return None
-    sse, pose = v._fit(rows, _RIDGE_HYPOTHESES)
+    gate = elongation < RIDGE_FLAT_GATE
+    sse, pose = v._fit(rows, _RIDGE_AND_FLAT if gate else _RIDGE_HYPOTHESES)
     if not (math.isfinite(sse[0]) and math.isfinite(sse[1])):
         return None  # nothing to fit
-    if elongation < RIDGE_FLAT_GATE and v._fit(rows, _FLAT)[0][2] < min(sse[0], sse[1]):
+    if gate and sse[2] < min(sse[0], sse[1]):
         return None  # a flat face fits it better (a screwdriver's land): not a ridge
     two = bool(sse[0] < sse[1])
     h = 0 if two else 1  # the winner's line: its split, its contact, its prism axis

@@ -329,32 +329,26 @@ class Segmentation:
 _PAD = np.array([1.0, 1.0, -1.0])
 
 
-class _NoNan(dict):
-    """``(N,)`` all-False masks by taxel count (a frame without NaN, no dissolved
-    taxels). Shared and never written; left writable so that the kernels see the same
-    array type as a frame's own NaN mask (a read-only array is another numba type and
-    would compile every kernel a second time)."""
+class _ConstMask(dict):
+    """``(N,)`` constant bool masks by taxel count: all False (``_NO_NAN``: a frame
+    without NaN, no dissolved taxels) or all True (``_NOT_NAN``: every taxel valid).
+    Shared and never written; left writable so that the kernels see the same array type
+    as a frame's own NaN mask (a read-only array is another numba type and would
+    compile every kernel a second time)."""
+
+    def __init__(self, value: bool):
+        super().__init__()
+        self.value = bool(value)
 
     def __missing__(self, n):
-        m = np.zeros(n, dtype=bool)
+        m = np.full(n, self.value, dtype=bool)
         self[n] = m
         return m
 
 
-_NO_NAN = _NoNan()
+_NO_NAN = _ConstMask(False)
+_NOT_NAN = _ConstMask(True)
 _NO_BAD = np.zeros(0, dtype=np.intp)  # no invalid taxels to fill
-
-
-class _AllTrue(dict):
-    """``(N,)`` all-True masks by taxel count (every taxel valid); as :class:`_NoNan`."""
-
-    def __missing__(self, n):
-        m = np.ones(n, dtype=bool)
-        self[n] = m
-        return m
-
-
-_NOT_NAN = _AllTrue()
 
 
 def _new(cls, **fields):
@@ -1061,17 +1055,16 @@ def _merge_noise(lab, nf, ft, rows, cols, sigma_t):
     broad, lightly loaded face each taxel's direction is uncertain by tens of degrees
     and the direction rules break it into fragments a few degrees apart. A merged
     surface's direction is its force sum's; the others keep theirs."""
-    new, keep, took = _k.merge_noise(
+    new, keep, took, F = _k.merge_noise(
         lab, ft, rows, cols, nf.shape[0], float(sigma_t), NOISE_MERGE_SIGMAS
     )
     if keep.size == nf.shape[0]:
         return lab, nf, nf.shape[0]
     nf = nf[keep].copy()
     for j in np.nonzero(took)[0]:
-        v = ft[:, new == j].sum(axis=1)
-        nrm = float(np.linalg.norm(v))
+        nrm = float(np.linalg.norm(F[j]))
         if nrm > 0.0:
-            nf[j] = v / nrm
+            nf[j] = F[j] / nrm
     return new, nf, int(keep.size)
 
 
@@ -1085,18 +1078,6 @@ def _merge_small(lab, nf, fn, rows, cols, fraction):
 
 def _valid(nan, rows: int, cols: int) -> np.ndarray:
     return np.ones((rows, cols), dtype=bool) if nan is None else ~nan
-
-
-def _fill_invalid(labels: np.ndarray, nan: np.ndarray, g) -> np.ndarray:
-    """Give an invalid taxel the label held by >= 2 of its 4-neighbours (majority).
-
-    Ties go to the label met first in the order up, down, left, right. ``nan`` is the
-    ``(rows, cols)`` mask of invalid taxels, ``g`` the cached grid geometry (or the
-    segmentation's cached tables of the pad shape).
-    """
-    tb = g if isinstance(g, _Tables) else _tables(g.rows, g.cols)
-    bad = nan.ravel().nonzero()[0]
-    return _k.fill_invalid(labels.ravel(), bad, tb.nbr4t).reshape(labels.shape)
 
 
 def _empty(f: np.ndarray, nan, thr: float, pitch: float) -> Segmentation:

@@ -26,6 +26,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .._segment_kernels import along_extent
+
 __all__ = ["verify_pass", "line_end_inside", "line_elongation", "profile_contact"]
 
 _QUARTER_PI = 0.25 * math.pi
@@ -431,17 +433,12 @@ def profile_contact(f, x, y, g, geo, loads, h, th, lat, near, thr, gain, rel, in
     cs = math.cos(th)
     s = np.empty(n)
     load = 0.0
-    lo = math.inf
-    hi = -math.inf
     for i in range(n):
         s[i] = -sn * x[i] + cs * y[i] - lat
         fn = f[i, 2]
         if not math.isnan(fn) and fn > thr and abs(s[i]) < near:
             load += fn
-        if inside[i]:
-            t = cs * x[i] + sn * y[i]
-            lo = min(lo, t)
-            hi = max(hi, t)
+    lo, hi = along_extent(inside, x, y, th)
     load /= gain
     out = np.zeros(n, np.bool_)
     if not load > 0.0 or not lo <= hi:

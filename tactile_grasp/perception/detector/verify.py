@@ -550,7 +550,8 @@ class LineVerifier:
         self._all = np.arange(H, dtype=np.int64)
         if int(gn_passes) != gn_passes or not 0 <= gn_passes <= 10:
             raise InputError("gn_passes", gn_passes, "an integer in [0, 10]")
-        if not (isinstance(valley_passes, (int, np.integer)) and 0 <= valley_passes <= 10):
+        ok = isinstance(valley_passes, (int, np.integer)) and not isinstance(valley_passes, bool)
+        if not (ok and 0 <= valley_passes <= 10):
             raise InputError("valley_passes", valley_passes, "an integer in [0, 10]")
         passes = {0: int(gn_passes), 1: int(gn_passes), 3: int(valley_passes)}
         self._passes = np.array([passes.get(h, GATE_PASSES) for h in range(H)])
