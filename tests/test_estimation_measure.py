@@ -257,35 +257,125 @@ def test_batched_frames_equal_one_by_one_measurements():
         measure_contacts(frames, [None], pitch=PITCH)
 
 
-def test_filled_taxel_terms_match_the_array_formulas():
-    """The per-taxel loop of ``_filled_terms`` against the module docstring's sums."""
+def _fill_fixture(seed=5, angle=0.3, cx=0.4e-3, cy=-0.7e-3):
+    """A strip, its dead taxels and their fill (real local fits) on the 16 x 16 grid."""
     from tactile_grasp.estimation import measure as M
 
     g = M._grid(16, 16, PITCH)
+    xi, eta = M._xi_eta(angle, cx, cy, g)
+    region = np.abs(eta) <= 3e-3
+    idx = np.flatnonzero(region)
+    bad = idx[[4, 19, 40, 41, 63]]
+    good = np.setdiff1d(idx, bad)
+    wmat, dmat, design, ainv = M._fill_weights(xi, eta, bad, good, PITCH)
+    fill = M._Fill((angle, cx, cy, 3e-3), bad, good, wmat, g, dmat, design, ainv)
+    return M, g, xi, eta, region, bad, good, fill
+
+
+def _local_fit_residual_var(xi, eta, b, good, y, h):
+    """Reference of one filled taxel's residual variance: the weighted least-squares fit
+    of the fill's model (basis 1, s, d|eta|, s d|eta|, d xi; weights exp(-(d|eta|/h)^2);
+    the fill's ridge on the asymmetry terms) done with numpy."""
+    from tactile_grasp.estimation import measure as M
+
+    de = (np.abs(eta[good]) - abs(eta[b])) / PITCH
+    dx = (xi[good] - xi[b]) / PITCH
+    sg = np.where(eta[good] * (1.0 if eta[b] >= 0 else -1.0) >= 0, 1.0, -1.0)
+    w = np.exp(-((de / h) ** 2))
+    X = np.stack([np.ones_like(de), sg, de, sg * de, dx], axis=1)
+    reg = np.array([1e-9, M.IMPUTE_RIDGE, 1e-9, M.IMPUTE_RIDGE, 1e-9]) * w.sum()
+    beta = np.linalg.solve(X.T @ (w[:, None] * X) + np.diag(reg), X.T @ (w * y))
+    r = y - X @ beta
+    neff = w.sum() ** 2 / np.sum(w * w)
+    return np.sum(w * r * r) / w.sum() * neff / max(neff - 5.0, 1.0)
+
+
+def test_fill_residual_scatter_matches_a_numpy_weighted_least_squares():
+    """The compiled residual variance of each fill's local fit (along and across the
+    axis) against the same fit done with numpy."""
+    M, g, xi, eta, region, bad, good, fill = _fill_fixture()
+    rng = np.random.default_rng(2)
+    F = rng.standard_normal((3, g.n)) * 0.01
+    ca, sa = np.cos(0.3), np.sin(0.3)
+    got = M._k.fill_residuals(F, good, fill.design, fill.ainv, ca, sa)
+    f_xi, f_eta = ca * F[0] + sa * F[1], ca * F[1] - sa * F[0]
+    for t, b in enumerate(bad):
+        de = (np.abs(eta[good]) - abs(eta[b])) / PITCH
+        h = _fill_h(fill, t, de)  # the fill's kernel width: a doubling of IMPUTE_H
+        assert np.log2(h / M.IMPUTE_H) == pytest.approx(round(np.log2(h / M.IMPUTE_H)))
+        assert got[t, 0] == pytest.approx(_local_fit_residual_var(xi, eta, b, good, f_xi[good], h))
+        assert got[t, 1] == pytest.approx(_local_fit_residual_var(xi, eta, b, good, f_eta[good], h))
+
+
+def _fill_h(fill, t, de):
+    """The kernel width [pitch] behind fill ``t``'s weights (one weight inverts it)."""
+    w = fill.design[t, :, 0]
+    i = int(np.argmax((w < 0.9) & (w > 1e-3)))
+    return abs(de[i]) / np.sqrt(-np.log(w[i]))
+
+
+def test_fill_residual_scatter_predicts_the_fill_error_on_a_rough_profile():
+    """Sub-taxel structure the fill's model cannot follow (a static roughness of std
+    tau on every taxel, as the taxel sampling of a line thinner than the pitch makes)
+    shows in the local fit's residuals: over many roughness draws the fill errors'
+    mean square matches the predicted variance (plus the fitted value's own spread),
+    within 30 %."""
+    M, g, xi, eta, region, bad, good, fill = _fill_fixture()
+    rng = np.random.default_rng(11)
+    ca, sa = np.cos(0.3), np.sin(0.3)
+    tau = 2e-3
+    smooth = 0.05 - 8.0 * np.abs(eta) + 0.3 * xi  # [N]: even in eta, a trend along
+    err2, pred = [], []
+    for _ in range(300):
+        f_eta = smooth + tau * rng.standard_normal(g.n)
+        F = np.zeros((3, g.n))
+        F[0], F[1] = -sa * f_eta, ca * f_eta  # across the axis only
+        filled = fill.wmat @ f_eta[good]
+        err2.append((filled - f_eta[bad]) ** 2)
+        pred.append(M._k.fill_residuals(F, good, fill.design, fill.ainv, ca, sa)[:, 1])
+    err2, pred = np.mean(err2, axis=0), np.mean(pred, axis=0)
+    spread = tau**2 * np.sum(fill.wmat**2, axis=1)  # the filled value's own noise
+    ratio = err2 / (pred + spread)
+    assert np.all((ratio > 0.7) & (ratio < 1.3)), ratio
+
+
+def test_filled_taxel_terms_match_the_array_formulas():
+    """The per-taxel loop of ``_filled_terms`` against the module docstring's sums: a
+    filled shear component's static variance is the larger of its relative floor and
+    its local fit's residual scatter beyond the white noise."""
+    M, g, xi_g, eta_g, region, bad, good, fill = _fill_fixture()
     rng = np.random.default_rng(5)
-    bad = np.array([3, 40, 77, 130, 131, 250])
-    good = np.setdiff1d(np.arange(256), bad)
-    fill = M._Fill((0.0, 0.0, 0.0, 0.0), bad, good, rng.random((bad.size, good.size)), g)
     F = rng.standard_normal((3, 256)) * 0.01
     wxe = rng.standard_normal(256) * 1e-6
     strip = rng.random(256) < 0.7
     strip[bad[0]] = False
+    strip[bad[1:]] = True
     ca, sa, cx, cy = np.cos(0.3), np.sin(0.3), 0.4e-3, -0.7e-3
     shrink_n = 3e-6
-    axis_b, var_b, xi_p, var_p = M._filled_terms(fill, F, wxe, strip, ca, sa, cx, cy, shrink_n, g)
+    fill.dmat[:] = 0.0  # no line-position term here (its own test below)
+    noise_var = 0.5 * np.median(M._k.fill_residuals(F, good, fill.design, fill.ainv, ca, sa))
+    axis_b, var_b, xi_p, var_p = M._filled_terms(
+        fill, F, wxe, strip, ca, sa, cx, cy, shrink_n, g, noise_var
+    )
+    res = M._k.fill_residuals(F, good, fill.design, fill.ainv, ca, sa)
     rel = g.impute_rel[bad]
     fx, fy, fn = F[:, bad]
     x, y = g.x[bad], g.y[bad]
+    f_xi, f_eta = ca * fx + sa * fy, ca * fy - sa * fx
+    e_xi = np.maximum((rel * f_xi) ** 2, res[:, 0] - noise_var)
+    e_eta = np.maximum((rel * f_eta) ** 2, res[:, 1] - noise_var)
+    assert np.any(res[:, 1] - noise_var > (rel * f_eta) ** 2)  # both branches taken
+    assert np.any(res[:, 1] - noise_var < (rel * f_eta) ** 2)
+    v_fx, v_fy = ca**2 * e_xi + sa**2 * e_eta, sa**2 * e_xi + ca**2 * e_eta
     assert axis_b == pytest.approx(np.sqrt(np.sum((wxe[bad] * rel * np.maximum(fn, 0)) ** 2)))
-    assert var_b == pytest.approx(np.sum(rel**2 * ((x * fy) ** 2 + (y * fx) ** 2)))
+    assert var_b == pytest.approx(np.sum(y**2 * v_fx + x**2 * v_fy))
     k = strip[bad]
     xi = ca * x + sa * y - (ca * cx + sa * cy)
     eta = ca * y - sa * x - (ca * cy - sa * cx)
-    f_xi, f_eta = ca * fx + sa * fy, ca * fy - sa * fx
-    wb = rel[k] ** 2 * f_eta[k] ** 2 + 1e-30
+    wb = e_eta[k] + 1e-30
     xi_ref = np.sum(wb * xi[k]) / (np.sum(wb) + shrink_n / M.PIVOT_FRAMES)
     assert xi_p == pytest.approx(xi_ref, rel=1e-12)
-    ref = np.sum(rel[k] ** 2 * ((xi[k] - xi_ref) ** 2 * f_eta[k] ** 2 + eta[k] ** 2 * f_xi[k] ** 2))
+    ref = np.sum((xi[k] - xi_ref) ** 2 * e_eta[k] + eta[k] ** 2 * e_xi[k])
     assert var_p == pytest.approx(ref, rel=1e-12)
 
 
@@ -403,7 +493,7 @@ def test_fill_value_and_slope_are_exact_on_a_linear_even_profile():
     region = np.abs(eta) <= 3e-3
     bad = np.flatnonzero(region)[[5, 20, 41]]
     good = np.setdiff1d(np.flatnonzero(region), bad)
-    wmat, dmat = M._fill_weights(xi, eta, bad, good, PITCH)
+    wmat, dmat, _, _ = M._fill_weights(xi, eta, bad, good, PITCH)
     assert wmat @ field[good] == pytest.approx(field[bad], rel=1e-6)
     assert dmat @ field[good] == pytest.approx(np.full(bad.size, B * PITCH), rel=1e-6)
 

@@ -29,6 +29,7 @@ __all__ = [
     "gradient_axis",
     "window",
     "fill_weights",
+    "fill_residuals",
     "fill_apply",
     "filled_terms",
     "strip_change",
@@ -374,15 +375,35 @@ def fill_apply(F, bad, good, wmat):
 
 @njit(cache=True, error_model="numpy")
 def filled_terms(
-    bad, F, wxe, strip, xs, ys, rels, good, dmat, eta_scale, ca, sa, cx, cy, shrink_n, pivot_frames
+    bad,
+    F,
+    wxe,
+    strip,
+    xs,
+    ys,
+    rels,
+    good,
+    dmat,
+    eta_scale,
+    ca,
+    sa,
+    cx,
+    cy,
+    shrink_n,
+    pivot_frames,
+    resid,
+    noise_var,
 ):
     """Uncertainty terms of one frame's filled-in taxels (:func:`.measure._filled_terms`).
 
     ``bad``: their indices, ``xs, ys, rels``: their positions [m] and relative
     uncertainties; ``wxe``: the axis angle's per-taxel sensitivity (windowed ``w·ξ·η``
     or the gradient axis' ``∂θ/∂p``); ``dmat`` (k, m): the fill's slope smoother over
-    the ``good`` taxels, ``eta_scale`` the line's lateral uncertainty in pitch: a filled
-    shear component is uncertain by ``√((rel·f)² + (|∂f/∂|η||·eta_scale)²)``. Returns
+    the ``good`` taxels, ``eta_scale`` the line's lateral uncertainty in pitch;
+    ``resid`` (k, 2) the residual variances of the fills' local fits along and across
+    the axis (:func:`fill_residuals`) and ``noise_var`` the white noise's share of them:
+    a filled shear component is uncertain by
+    ``√(max((rel·f)², resid - noise_var) + (|∂f/∂|η||·eta_scale)²)``. Returns
     ``(√Σ (wxe·rel·fn⁺)², Σ (y² var fx + x² var fy), ξ_p, pivot-torsion variance)``.
     """
     ax2 = 0.0
@@ -417,14 +438,20 @@ def filled_terms(
             gy += dmat[t, j] * F[1, q]
         gx = abs(gx) * eta_scale
         gy = abs(gy) * eta_scale
-        var_b += (y * y) * (r2 * fx * fx + gx * gx) + (x * x) * (r2 * fy * fy + gy * gy)
+        f_xi = ca * fx + sa * fy
+        f_eta = ca * fy - sa * fx
+        # the fill's own error: its relative floor or the scatter of its local fit
+        # beyond white noise (sub-taxel structure the fit's model does not follow)
+        e_xi = max(r2 * f_xi * f_xi, resid[t, 0] - noise_var)
+        e_eta = max(r2 * f_eta * f_eta, resid[t, 1] - noise_var)
+        v_fx = ca * ca * e_xi + sa * sa * e_eta
+        v_fy = sa * sa * e_xi + ca * ca * e_eta
+        var_b += (y * y) * (v_fx + gx * gx) + (x * x) * (v_fy + gy * gy)
         if strip[i]:
-            f_xi = ca * fx + sa * fy
-            f_eta = ca * fy - sa * fx
             xi = ca * x + sa * y - c0
             eta = ca * y - sa * x - c1
-            v_xi = r2 * f_xi * f_xi + ca * ca * gx * gx + sa * sa * gy * gy
-            v_eta = r2 * f_eta * f_eta + sa * sa * gx * gx + ca * ca * gy * gy
+            v_xi = e_xi + ca * ca * gx * gx + sa * sa * gy * gy
+            v_eta = e_eta + sa * sa * gx * gx + ca * ca * gy * gy
             wb = v_eta + 1e-30
             sw += wb
             swx += wb * xi
@@ -490,6 +517,7 @@ def fill_weights(xi, eta, bad, good, pitch, h0, neff_min, ridge):
         h *= 2.0
     out = np.empty((k, m))
     dout = np.empty((k, m))
+    ainv = np.empty((k, 5, 5))
     A = np.empty((5, 5))
     X = np.empty(5)
     reg = np.array([1e-9, ridge, 1e-9, ridge, 1e-9])
@@ -522,7 +550,13 @@ def fill_weights(xi, eta, bad, good, pitch, h0, neff_min, ridge):
             xd = dx[t, i]
             out[t, i] = wi * (V[0, 0] + V[1, 0] * s + V[2, 0] * d + V[3, 0] * s * d + V[4, 0] * xd)
             dout[t, i] = wi * (V[0, 1] + V[1, 1] * s + V[2, 1] * d + V[3, 1] * s * d + V[4, 1] * xd)
-    return out, dout
+        ainv[t] = np.linalg.inv(A)
+    design = np.empty((k, m, 4))
+    design[:, :, 0] = w
+    design[:, :, 1] = sg
+    design[:, :, 2] = de
+    design[:, :, 3] = dx
+    return out, dout, design, ainv
 
 
 @njit(cache=True, error_model="numpy")
@@ -537,4 +571,68 @@ def strip_change(field, ref_sum, inv_k, strip):
                 a = field[r, c, 0] - ref_sum[r, c, 0] * inv_k
                 b = field[r, c, 1] - ref_sum[r, c, 1] * inv_k
                 out += a * a + b * b
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def fill_residuals(F, good, design, ainv, ca, sa):
+    """(k, 2) weighted residual variance [N²] of each filled taxel's local fit, for the
+    shear along (ξ) and across (η) the axis (:func:`.measure._fill_resid`).
+
+    ``design`` (k, m, 4) holds the fit's weights and regressors ``(w, s, Δ|η|, Δξ)``
+    over the ``good`` taxels and ``ainv`` (k, 5, 5) the inverse of its normal matrix
+    (:func:`fill_weights`). Per filled taxel the fit's coefficients ``β = A⁻¹ Σ w X y``
+    are formed for both components; the variance is ``Σ w r² / Σ w`` scaled by
+    ``n_eff / (n_eff - 5)`` (``n_eff = (Σ w)² / Σ w²``, at least one degree of freedom).
+    """
+    k = design.shape[0]
+    m = good.size
+    out = np.zeros((k, 2))
+    X = np.empty(5)
+    bx = np.empty(5)
+    by = np.empty(5)
+    yx = np.empty(m)
+    yy = np.empty(m)
+    for i in range(m):
+        q = good[i]
+        yx[i] = ca * F[0, q] + sa * F[1, q]
+        yy[i] = ca * F[1, q] - sa * F[0, q]
+    for t in range(k):
+        bx[:] = 0.0
+        by[:] = 0.0
+        for i in range(m):
+            wi = design[t, i, 0]
+            s = design[t, i, 1]
+            d = design[t, i, 2]
+            X[0] = 1.0
+            X[1] = s
+            X[2] = d
+            X[3] = s * d
+            X[4] = design[t, i, 3]
+            for p in range(5):
+                bx[p] += wi * X[p] * yx[i]
+                by[p] += wi * X[p] * yy[i]
+        cx = ainv[t] @ bx
+        cy = ainv[t] @ by
+        sw = 0.0
+        sw2 = 0.0
+        rx = 0.0
+        ry = 0.0
+        for i in range(m):
+            wi = design[t, i, 0]
+            s = design[t, i, 1]
+            d = design[t, i, 2]
+            xd = design[t, i, 3]
+            px = cx[0] + cx[1] * s + cx[2] * d + cx[3] * s * d + cx[4] * xd
+            py = cy[0] + cy[1] * s + cy[2] * d + cy[3] * s * d + cy[4] * xd
+            ex = yx[i] - px
+            ey = yy[i] - py
+            sw += wi
+            sw2 += wi * wi
+            rx += wi * ex * ex
+            ry += wi * ey * ey
+        neff = sw * sw / max(sw2, 1e-300)
+        dof = neff / max(neff - 5.0, 1.0)
+        out[t, 0] = rx / max(sw, 1e-300) * dof
+        out[t, 1] = ry / max(sw, 1e-300) * dof
     return out

@@ -67,13 +67,21 @@ Steps and their assumptions:
 5. **Uncertainty** (white noise ``σ`` per taxel and axis, independent): ``σ_F = σ·√N``
    (inflated by ``√(1 + 1/n_tare)``), ``σ_M = σ·√(Σ |r_i|²)`` per frame; the static
    part, the same in every frame of a hold, is ``σ_M/√n_tare`` (the tare's own noise)
-   plus ``IMPUTE_REL·|r × f|`` per filled-in taxel (its shear, mostly the conforming
-   traction on curved or edge faces, is only known to ~30 %; 100 % on the pad's rim,
-   where a line contact ends and its unpaired conforming traction has the longest
-   lever; and, in quadrature, by the fit's slope in ``|η|`` times ``IMPUTE_ETA_STD``:
-   a thin line's conforming traction changes sign within a fraction of a pitch of the
-   line the fill mirrors about), so a pad with a badly placed dead taxel weighs little
-   in the fusion;
+   plus the lever ``r ×`` the fill error of each filled-in taxel. A filled shear
+   component (along and across the axis) is uncertain by the larger of two terms: a
+   floor of ``IMPUTE_REL`` of its value (~30 %; 100 % on the pad's rim, where a line
+   contact ends and its unpaired conforming traction has the longest lever), and the
+   scatter of its own local fit's residuals beyond the white noise
+   (:func:`._kernels.fill_residuals`: the taxel sampling of a line thinner than the
+   pitch makes taxels at the same ``|η|`` read differently, a sub-taxel roughness
+   the fill's model cannot follow and that a smooth stretch of line does not have);
+   in quadrature, the fit's slope in ``|η|`` times ``IMPUTE_ETA_STD`` (a thin line's
+   conforming traction changes sign within a fraction of a pitch of the line the fill
+   mirrors about). So a pad with a badly placed dead taxel weighs little in the
+   fusion. Against the floor alone, on ``eval pose`` (seeds 7/11/13, 40 pinches
+   each): hex-key COG median 0.57/0.44/0.51 -> 0.45/0.41/0.45 mm, star key
+   0.51/0.48/0.78 -> 0.52/0.54/0.72 mm; with dead taxels alone and no noise (seed 1)
+   the star key's 0.40 -> 0.29 mm (0.25 mm if the better pad were always known);
    the axis-angle standard deviation propagates the normal-force noise through the
    windowed moments, ``σ_α = σ_n·√(Σ (w ξ η)²)/(W·(λ1 - λ2))`` (ξ, η along and across
    the axis, w the window, W the windowed load, λ the windowed moments); its static
@@ -371,14 +379,19 @@ class _Fill:
     (2, k) its position (rows x, y) [m].
     """
 
-    __slots__ = ("pose", "bad", "good", "wmat", "dmat", "rel", "xy")
+    __slots__ = ("pose", "bad", "good", "wmat", "dmat", "design", "ainv", "rel", "xy")
 
-    def __init__(self, pose, bad, good, wmat, g: _Grid, dmat=None):
+    def __init__(self, pose, bad, good, wmat, g: _Grid, dmat=None, design=None, ainv=None):
         self.pose = pose
         self.bad = bad
         self.good = good
         self.wmat = np.ascontiguousarray(wmat, dtype=float)
         self.dmat = np.zeros_like(self.wmat) if dmat is None else np.ascontiguousarray(dmat)
+        k, m = self.wmat.shape
+        # the local fits themselves (weights, regressors, inverse normal matrices), for
+        # their residual scatter; without them the scatter counts as zero
+        self.design = np.zeros((k, m, 4)) if design is None else design
+        self.ainv = np.zeros((k, 5, 5)) if ainv is None else ainv
         self.rel = g.impute_rel[bad]
         self.xy = np.stack([g.x[bad], g.y[bad]])  # (2, k)
 
@@ -437,8 +450,8 @@ def _impute(
             hit = _Fill((angle, cx, cy, half), bad[:0], good[:0], np.zeros((0, 0)), g)
         else:
             xi, eta = _xi_eta(angle, cx, cy, g)
-            wmat, dmat = _fill_weights(xi, eta, bad, good, pitch)
-            hit = _Fill((angle, cx, cy, half), bad, good, wmat, g, dmat)
+            wmat, dmat, design, ainv = _fill_weights(xi, eta, bad, good, pitch)
+            hit = _Fill((angle, cx, cy, half), bad, good, wmat, g, dmat, design, ainv)
         fills.insert(0, hit)
         del fills[IMPUTE_POSES:]
     if hit.bad.size == 0:
@@ -832,6 +845,7 @@ def _result(Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums) -> Conta
             cy,
             sig_t * sig_t * n_strip,
             g,
+            sig_t * sig_t,
         )
         axis_bias_std *= inv_wl
         var_B += var_B_f
@@ -876,7 +890,9 @@ def _result(Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums) -> Conta
     )
 
 
-def _filled_terms(filled: _Fill, F, wxe, strip, ca, sa, cx, cy, shrink_n, g: _Grid):
+def _filled_terms(
+    filled: _Fill, F, wxe, strip, ca, sa, cx, cy, shrink_n, g: _Grid, noise_var: float = 0.0
+):
     """Uncertainty terms of the filled-in taxels of one frame (module docstring 5, 6).
 
     ``F`` is the frame's (3, n) field, ``wxe`` the axis angle's per-taxel sensitivity
@@ -906,4 +922,6 @@ def _filled_terms(filled: _Fill, F, wxe, strip, ca, sa, cx, cy, shrink_n, g: _Gr
         cy,
         shrink_n,
         PIVOT_FRAMES,
+        _k.fill_residuals(F, filled.good, filled.design, filled.ainv, ca, sa),
+        noise_var,
     )
