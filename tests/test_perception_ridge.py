@@ -355,6 +355,28 @@ def test_contact_of_the_line_models():
         assert m[case, "profile"] > max(0.88, m[case, "threshold"] + 0.1), (case, m)
 
 
+def test_line_model_contact_widens_where_the_line_meets_the_rim():
+    """Where a line contact runs off the pad, the pad's free border changes its profile
+    (the pressure rises, the contact widens); the line model's contact takes the table's
+    rim factor and 2-D rim profile there, as the fit does. On ideal hex-edge and
+    Torx-lobe frames (12, seed 3) it holds 0.986 of the truth contact taxels within one
+    taxel of the border (0.958 with the interior profile alone) and every interior one,
+    with 0.8 taxels per frame outside the truth contact."""
+    cases = (("hex_key", "long_arm_edge", True, True), ("star_key", "long_arm_lobe", False, True))
+    rim_recall, inner_recall, extra = [], [], []
+    for frame, _, _, _ in generate_frames(3, 12, 0.0, cases):
+        lab = perceive(frame).segmentation.labels
+        truth = np.asarray(frame.truth.contact_mask)
+        r, c = np.indices(lab.shape)
+        rim = np.minimum.reduce([r, lab.shape[0] - 1 - r, c, lab.shape[1] - 1 - c]) <= 1
+        rim_recall.append(np.sum(truth & rim & (lab >= 0)) / max(np.sum(truth & rim), 1))
+        inner_recall.append(np.sum(truth & ~rim & (lab >= 0)) / max(np.sum(truth & ~rim), 1))
+        extra.append(np.sum(~truth & (lab >= 0)))
+    assert np.mean(rim_recall) >= 0.975, rim_recall
+    assert np.mean(inner_recall) >= 0.995, inner_recall
+    assert np.mean(extra) <= 1.5, extra
+
+
 @contextlib.contextmanager
 def _core_directions():
     """Every ridge counts as wide: the faces' normals are their core taxels' mean

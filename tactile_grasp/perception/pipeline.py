@@ -148,6 +148,10 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, valley: int = 0):
 #: ``eval perception``, tuning seeds 7 and 11: hex-key edge IoU 0.69 -> 0.81, Torx-key
 #: valley 0.74 -> 0.93 (test seeds in the README; the profile's threshold
 #: ``PROFILE_CONTACT_REL`` 0.0005-0.004 gave mIoU 0.842-0.865 on seeds 7, 11, 13).
+#: Where the line meets the pad's rim the model's profile is the fit's rim-aware one
+#: (the contact widens there): tuning seeds 7 / 11 / 13 mIoU 0.873 / 0.869 / 0.848 ->
+#: 0.882 / 0.872 / 0.857 (hex-key edges 0.817 / 0.792 / 0.740 -> 0.834 / 0.800 / 0.758;
+#: missed truth taxels in the border row 53 -> 39, in the next row 35 -> 18).
 LINE_MODEL_CONTACT = True
 #: The valley test: a contact with a moment ratio from this up to ``RIDGE_ELONGATION``
 #: [-] (``eval perception`` seeds 7, 11: Torx-key valleys 2.9-5.8, hex-key flats

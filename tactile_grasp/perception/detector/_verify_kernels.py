@@ -418,12 +418,13 @@ def line_elongation(f, x, y, thr, peak_share, min_length):
 
 
 @njit(cache=True, error_model="numpy")
-def profile_contact(f, x, y, g, geo, loads, h, th, lat, near, thr, gain, rel, inside):
+def profile_contact(f, x, y, g, cb, g2, has2, geo, loads, h, th, lat, near, thr, gain, rel, inside):
     """The contact of hypothesis ``h``'s profile at the fitted line ``(th, lat)``: the
     taxels whose predicted normal force (the across-line profile ``g[h]`` at the line's
-    angle and load, interpolated as :func:`_fit` does; no rim factor) exceeds ``rel``
-    times the largest prediction, within the along-line extent of the ``inside``
-    taxels. The load is the normal-force sum over ``gain`` of the valid taxels above
+    angle and load, with the rim factor ``cb`` and, where the table has it, the 2-D rim
+    profile ``g2``, interpolated as :func:`_fit` does: :func:`_rim_fn`) exceeds ``rel``
+    times the largest interior prediction, within the along-line extent of the
+    ``inside`` taxels (the line's contact widens where it meets the pad's rim). The load is the normal-force sum over ``gain`` of the valid taxels above
     ``thr`` within ``near`` of the line (:func:`verify_pass`'s rule). Returns
     ``(contact (n,) bool, s (n,) [m])``, ``s`` the signed distance across the line;
     no contact when the load or the prediction is zero."""
@@ -462,7 +463,48 @@ def profile_contact(f, x, y, g, geo, loads, h, th, lat, near, thr, gain, rel, in
     if not peak > 0.0:
         return out, s
     tol = 1e-9  # [m]: taxel centres on the extent's ends
+    cl, ch = _chord(th, lat, geo[7], geo[8])  # where the line leaves the pad
     for i in range(n):
         t = cs * x[i] + sn * y[i]
-        out[i] = pred[i] > rel * peak and lo - tol <= t <= hi + tol
+        if not (pred[i] > 0.0 and lo - tol <= t <= hi + tol):
+            continue
+        # near the rim the profile changes (the pad's free border): the rim factor,
+        # or the 2-D rim profile where the table has it
+        d = min(t - cl, ch - t)
+        out[i] = _rim_fn(h, it, ft, il, fl, s[i], d, pred[i], cb, g2, has2, geo) > rel * peak
     return out, s
+
+
+@njit(cache=True, error_model="numpy")
+def _rim_fn(h, it, ft, il, fl, s, d, v, cb, g2, has2, geo):
+    """The normal force [N] that :func:`_fit` predicts for a taxel at ``(s, d)`` (``d``
+    the along-line distance to the rim) from the interior profile's ``v``."""
+    dd, s20, ds2, dd2 = geo[2], geo[3], geo[4], geo[5]
+    nd = cb.shape[3]
+    kd = int(d / dd) if d > 0.0 else 0
+    if kd > nd - 1:
+        kd = nd - 1
+    rim = (1 - ft) * ((1 - fl) * cb[h, it, il, kd] + fl * cb[h, it, il + 1, kd]) + ft * (
+        (1 - fl) * cb[h, it + 1, il, kd] + fl * cb[h, it + 1, il + 1, kd]
+    )
+    v = v * rim
+    ns2 = g2.shape[3]
+    nd2 = g2.shape[4]
+    if has2[h] and d < nd2 * dd2 and abs(s) < -s20:
+        j0, f2 = _cell((s - s20) / ds2, ns2)
+        k2 = int(d / dd2) if d > 0.0 else 0
+        if k2 > nd2 - 1:
+            k2 = nd2 - 1
+        tot = 0.0
+        for jj in range(2):
+            wj = f2 if jj else 1 - f2
+            for ti in range(2):
+                wt = ft if ti else 1 - ft
+                for lj in range(2):
+                    wl = fl if lj else 1 - fl
+                    val = g2[h, it + ti, il + lj, j0 + jj, k2, 0]
+                    if math.isnan(val):
+                        return v
+                    tot += wj * wt * wl * val
+        return tot
+    return v

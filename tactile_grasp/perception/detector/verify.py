@@ -635,7 +635,8 @@ class LineVerifier:
         t = self.table
         rel = PROFILE_CONTACT_REL if rel is None else rel
         return _k.profile_contact(
-            f, self._x, self._y, t.g, self._geo, t.loads, h, float(pose[0]), float(pose[1]),
+            f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads, h,
+            float(pose[0]), float(pose[1]),
             self._near, MOMENT_THRESHOLD, self._gain, float(rel), inside,
         )  # fmt: skip
 
