@@ -145,6 +145,39 @@ def test_second_start_never_raises_a_score_and_rescues_side_minima(verifier):
         LineVerifier(cross_start="yes")
 
 
+def test_start_offsets_take_a_valley_fit_out_of_its_side_minima():
+    """A Torx valley's two short lines give a moments' angle degrees off, and the
+    Gauss-Newton steps from there stop in the side minimum next to it. Trying the lines
+    at +-4 deg before the steps (the perception pipeline's ``VALLEY_STARTS``) leaves 1
+    of 120 default-fault valley frames (seed 4) more than 1.5 deg off the truth axis,
+    against 8 from the moments alone (max 2.0 against 3.4 deg). The start lines are
+    fitted with every hypothesis; the best one's steps stand."""
+    import math
+
+    from tactile_grasp.perception.evaluate import generate_frames
+    from tactile_grasp.perception.pipeline import VALLEY_GN_PASSES, VALLEY_NEAR, VALLEY_STARTS
+
+    cases = (("star_key", "long_arm_valley", True, True),)
+    frames = [f for f, *_ in generate_frames(4, 120, 0.02, cases)]
+    far = {}
+    for starts in (VALLEY_STARTS, ()):
+        v = LineVerifier(
+            near=VALLEY_NEAR, cross_start=False, valley_passes=VALLEY_GN_PASSES,
+            start_offsets=starts,
+        )  # fmt: skip
+        err = []
+        for fr in frames:
+            _, pose = v.fit(fr.forces, [3])
+            d = math.degrees(pose[3, 0] - fr.truth.axis_angle)
+            err.append(abs((d + 90.0) % 180.0 - 90.0))
+        far[len(starts)] = sum(e > 1.5 for e in err)
+    assert far[2] <= 2 and far[0] >= 5, far
+    with pytest.raises(InputError, match="start_offsets"):
+        LineVerifier(start_offsets=(0.0, 1.0))  # 57 deg
+    with pytest.raises(InputError, match="start_offsets"):
+        LineVerifier(start_offsets=((0.1, 0.2),))
+
+
 def test_gates_key_end_and_empty_frame(verifier):
     from tactile_grasp.objects import get_object
 

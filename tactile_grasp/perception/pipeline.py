@@ -136,7 +136,10 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, valley: int = 0):
     # perceive(crosstalk=) took it out: built crosstalk-free they gave tuning seeds
     # 7 / 11 / 13 a mIoU of 0.841 / 0.843 / 0.830 against 0.855 / 0.843 / 0.826.
     if valley:
-        return LineVerifier(table, near=VALLEY_NEAR, cross_start=False, valley_passes=valley - 1)
+        return LineVerifier(
+            table, near=VALLEY_NEAR, cross_start=False, valley_passes=valley - 1,
+            start_offsets=VALLEY_STARTS if valley > 1 else (),
+        )  # fmt: skip
     return LineVerifier(table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False)
 
 
@@ -175,6 +178,15 @@ VALLEY_GN_PASSES = 3
 #: ... and the band of taxels its fit takes [m] (tuning seeds 7, 11: valley IoU
 #: 0.915 / 0.910 for 3.0 and 3.5 mm, 0.906-0.908 with 2 steps on 2.5-3 mm).
 VALLEY_NEAR = 3.0e-3
+#: ... and the angle offsets [rad] from the moments' line tried before those steps (the
+#: best-fitting start is stepped from). A valley's two short lines give a moments' angle
+#: up to ~4 deg off and the steps stop in the side minimum next to it (one tuning frame:
+#: SSE 706 at 2.9 deg off against 263 at the truth). Tuning seeds 7 / 11 / 13: valley IoU
+#: 0.928 / 0.943 / 0.955 -> 0.951 / 0.956 / 0.954 with +-4 deg (+-2 and +-4: 0.952 /
+#: 0.957 / 0.952, 19 us more; +-2..6 the same; +-3: 0.950 / 0.956 / 0.947; +-2: 0.933 /
+#: 0.955 / 0.952; two steps instead of three lose 0.003-0.005; the same scan on the
+#: ridge test changed no hex edge). Each start costs one fit (~10 us on a valley frame).
+VALLEY_STARTS = (math.radians(-4.0), math.radians(4.0))
 
 
 #: the two ridge models: an edge between two faces (the hex key's) and one curved face

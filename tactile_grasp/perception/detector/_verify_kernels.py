@@ -295,8 +295,9 @@ def _line_moments(f, x, y, thr):
 
 @njit(cache=True, error_model="numpy")
 def verify_pass(
-    f, x, y, g, cb, g2, has2, geo, loads, av, bv, passes, near, thr, gain, hyps, partner, out, pose
-):
+    f, x, y, g, cb, g2, has2, geo, loads, av, bv, passes, near, thr, gain, hyps, partner, starts,
+    out, pose,
+):  # fmt: skip
     """SSE of the hypotheses ``hyps`` into ``out`` (H,) and their fitted line poses
     ``(th, lat)`` into ``pose`` (H, 2); returns the number of taxels fitted (0: no
     contact above ``thr`` or fewer than 6 taxels near the line, ``out`` left NaN; so
@@ -309,7 +310,10 @@ def verify_pass(
     from the pose ``partner[h]`` converged to, and the lower SSE stands (a second start:
     the Gauss-Newton steps from the moments' pose can stop in a side minimum a degree
     or two off, which the other hypothesis of the pair, fitted to the same line, does
-    not share); ``-1``: one start.
+    not share); ``-1``: one start. ``starts`` [rad]: angle offsets from the moments'
+    line tried first for every hypothesis; the one whose line (through the same
+    centroid) fits best before any step is where the steps start (empty: the moments'
+    line alone).
     """
     nt = f.shape[0]
     ok, w, cx, cy, th, _, _, _ = _line_moments(f, x, y, thr)
@@ -338,8 +342,23 @@ def verify_pass(
         for c in range(3):
             fo[j, c] = f[idx[j], c]
     for h in hyps:
+        t0, l0 = th, lat
+        if starts.size:
+            # the moments' angle of a short, wide contact (a valley's two lines) can be
+            # degrees off, and the steps stop in the side minimum nearest to it
+            best = _fit(
+                h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, 0
+            )[0]
+            for d in starts:
+                t1 = th + d
+                l1 = -math.sin(t1) * cx + math.cos(t1) * cy
+                e = _fit(
+                    h, t1, l1, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, 0
+                )[0]
+                if e < best:
+                    best, t0, l0 = e, t1, l1
         out[h], pose[h, 0], pose[h, 1] = _fit(
-            h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes[h]
+            h, t0, l0, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes[h]
         )
     first = pose.copy()  # the second starts use the first fits' poses, in any order
     for h in hyps:

@@ -491,6 +491,9 @@ class LineVerifier:
             ``GATE_PASSES``, as the flat one: their pose from the moments is enough
             for the gate; the perception pipeline refines the valley's line, whose
             contact it draws).
+        start_offsets: angle offsets [rad] from the moments' line whose lines are
+            tried before the steps (the best start is stepped from; default none:
+            :func:`._verify_kernels.verify_pass`).
     """
 
     def __init__(
@@ -503,6 +506,7 @@ class LineVerifier:
         near: float = NEAR,
         cross_start: bool = True,
         valley_passes: int = GATE_PASSES,
+        start_offsets: tuple = (),
     ):
         from tactile_grasp.sensor import get_faults, get_pad
 
@@ -564,6 +568,10 @@ class LineVerifier:
         if not (isinstance(near, (int, float)) and 0.5e-3 <= near <= 8e-3):
             raise InputError("near", near, "a distance in [0.5e-3, 8e-3] m")
         self._near = float(near)
+        so = np.asarray(start_offsets, dtype=float) if len(start_offsets) else np.zeros(0)
+        if so.ndim != 1 or not np.all(np.abs(so) <= math.radians(30.0)):
+            raise InputError("start_offsets", start_offsets, "angle offsets within ±30° in rad")
+        self._starts = np.ascontiguousarray(so)
         self.names = tuple(f"{o}:{s}" for o, s in t.surfaces)
 
     def _rows(self, forces) -> np.ndarray:
@@ -604,7 +612,7 @@ class LineVerifier:
         _k.verify_pass(
             f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads,
             self._av, self._bv, self._passes, self._near, MOMENT_THRESHOLD, self._gain,
-            self._all if hyps is None else hyps, self._partner, out, pose,
+            self._all if hyps is None else hyps, self._partner, self._starts, out, pose,
         )  # fmt: skip
         return out, pose
 
