@@ -197,3 +197,64 @@ def test_resolvable_iou_leaves_out_weak_and_straddling_taxels():
     assert s.resolvable_fraction == pytest.approx(1.0 - np.count_nonzero(void) / n_truth)
     # Without the noise level there is no resolvable figure.
     assert math.isnan(score_frame(p, frame, "x", False, True).iou_resolvable)
+
+
+def _two_faces_on_a_line(sampler_on: bool):
+    """The resolved truth of two faces 60 deg apart meeting on the line
+    ``y = y0 + x tan(10 deg)``, uniform pressure on a 3 mm band about it (fine-cell
+    face ids from the cell centres, the sub-points from the same exact geometry), and
+    the exact share of the upper face on every labelled taxel (an area fraction:
+    400 x 400 points per taxel)."""
+    from tactile_grasp.sensor.simulator import _resolved_surfaces
+
+    pad = get_pad(PAD)
+    X, Y = pad.fine_centers()
+    t, y0 = math.tan(math.radians(10.0)), 0.123e-3
+    band = 1.5e-3
+
+    def face_at(x, y):
+        return np.where(y > y0 + x * t, 1, 2)
+
+    n1 = np.array([0.0, math.sin(math.radians(30)), -math.cos(math.radians(30))])
+    n2 = np.array([0.0, -n1[1], n1[2]])
+
+    def sampler(x, y):
+        f = face_at(x, y)
+        return f, np.where((f == 1)[..., None], n1, n2)
+
+    d = (Y - y0 - X * t) * math.cos(math.radians(10.0))
+    contact = np.abs(d) < band
+    p = np.where(contact, 1.0, 0.0)
+    fid = np.where(contact, face_at(X, Y), -1)
+    normals = np.where((fid == 1)[..., None], n1, n2)
+    taxel_contact = pad.bin_to_taxels(contact.astype(float)) > 0
+    lab, faces, share = _resolved_surfaces(
+        pad, fid, normals, p, contact, np.array([1, 2]), {1: n1, 2: n2}, taxel_contact,
+        sampler if sampler_on else None,
+    )  # fmt: skip
+    up = faces.index(1)
+    got = np.where(lab == up, share, 1.0 - share)
+    k = 400
+    u = (np.arange(k) + 0.5) / k
+    exact = np.full(lab.shape, np.nan)
+    for r, c in zip(*np.nonzero(lab >= 0), strict=True):
+        x = (c + u[None, :]) * pad.pitch - pad.size[0] / 2
+        y = (r + u[:, None]) * pad.pitch - pad.size[1] / 2
+        inb = np.abs((y - y0 - x * t) * math.cos(math.radians(10.0))) < band
+        exact[r, c] = np.sum(inb & (face_at(x, y) == 1)) / np.sum(inb)
+    m = lab >= 0
+    return got[m], exact[m]
+
+
+def test_resolved_share_splits_boundary_cells_by_their_area():
+    """A fine cell straddling the line between two faces is shared out by sub-points:
+    every taxel's share of the upper face comes within 0.01 of the exact area fraction
+    (uniform pressure; 0.002 measured), and each taxel goes to the face with the larger
+    exact share. Given whole to the face at its centre, the cells put the shares up to
+    0.10 off."""
+    got, exact = _two_faces_on_a_line(True)
+    assert np.max(np.abs(got - exact)) <= 0.01
+    clear = np.abs(exact - 0.5) > 0.01
+    assert np.all((got[clear] > 0.5) == (exact[clear] > 0.5))
+    old, exact = _two_faces_on_a_line(False)
+    assert np.max(np.abs(old - exact)) >= 0.08

@@ -9,8 +9,15 @@ Ground truth (from :class:`tactile_grasp.sensor.FrameTruth`):
   45 deg: fillets, rounded corners and lobe crests belong to the surface they blend
   into; < 2 % gets no surface), applied on the simulator's fine grid after each
   sub-taxel blend between two faces more than 45 deg apart (a hex key's 0.3 mm
-  rounded edge between its flats) is split between them by the closer normal. It is
-  derived from the simulator's per-cell face ids, normals and pressures only. The
+  rounded edge between its flats) is split between them by the closer normal, and
+  with each fine cell on a boundary between two surfaces shared out between them by
+  sub-points (before, such a cell went whole to the face at its centre, 1/3 taxel
+  wide: a taxel whose centre lies 1/6-1/3 of a pitch from a hex key's edge was often
+  given to the far face by the one cell at the pressure peak; the line fit itself is
+  within 0.07 deg and 6 um of the edge, median. Hex-key edge IoU, seeds 1 / 3 / 5 /
+  default: 0.787 / 0.750 / 0.735 / 0.829 against the cell truth, 0.848 / 0.816 /
+  0.854 / 0.907 against this one). It is derived from the simulator's per-cell face
+  ids, normals and pressures and the object's face ids at the sub-points only. The
   boxes' own taxel-level rule lets a rounded edge that carries most of the load chain
   its two flats into one surface (every hex-key edge frame of the default seed); the
   mIoU against those box surfaces (``FrameTruth.surface_label``) is reported too, as

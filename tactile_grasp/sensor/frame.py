@@ -69,7 +69,10 @@ class FrameTruth:
             ``boxes`` after each sub-taxel blend (a face within 45 deg of two faces
             more than 45 deg apart, e.g. a hex key's rounded edge between its flats)
             is split between the two faces it joins, cell by cell by the closer
-            normal. Equals ``surface_label`` when no face is such a blend. -1
+            normal; a fine cell on the boundary between two surfaces is shared out
+            between them by sub-points (``BOUNDARY_SUBSAMPLE``² per cell, uniform
+            pressure within the cell) instead of going whole to the face at its centre.
+            Equals ``surface_label`` when no face is such a blend. -1
             off-contact / below ``region_threshold``; None when not given.
         resolved_face_ids: (k,) int, the face carrying most of each resolved surface's
             force (indexes ``face_normals``); empty when not given.

@@ -459,8 +459,13 @@ class PadSimulator:
                 if norm > 0 and np.all(np.isfinite(v)):
                     face_normals[int(f)] = v / norm
         boxes, box_faces, surface_label = _face_surfaces(face_id, forces[..., 2], face_normals)
+
+        def sampler(x, y):
+            smp = obj.shape.surface_below(x, y, T)
+            return np.asarray(smp.face_id, dtype=int), np.asarray(smp.normal_in_pad, float)
+
         resolved_label, resolved_faces, resolved_share = _resolved_surfaces(
-            pad, fid_fine, normals, p, contact, faces, face_normals, taxel_contact
+            pad, fid_fine, normals, p, contact, faces, face_normals, taxel_contact, sampler
         )
         region_boxes = _contact_regions(taxel_contact, forces[..., 2])
         labels = [obj.name] * len(boxes)
@@ -586,13 +591,20 @@ def _split_blends(fid_fine, normals, p, contact, faces, face_normals):
     key's edge, 60 deg apart, stay two surfaces") applied before the merge, so that a
     rounded edge carrying most of the load cannot chain its two flats into one.
     """
+    out, _ = _blend_split(fid_fine, normals, p, contact, faces, face_normals)
+    return out
+
+
+def _blend_split(fid_fine, normals, p, contact, faces, face_normals):
+    """:func:`_split_blends` and its blends: ``(face ids or None, {blend: (a, b)})``."""
     total = float(p[contact].sum())
     if total <= 0.0:
-        return None
+        return None, {}
     share = {int(f): float(p[contact & (fid_fine == f)].sum()) / total for f in faces}
     sig = [f for f in share if share[f] >= REGION_THRESHOLD and f in face_normals]
     cos_b = float(np.cos(BLEND_ANGLE))
     out = None
+    blends: dict[int, tuple[int, int]] = {}
     for f in sig:
         nf = face_normals[f]
         near = [a for a in sig if a != f and float(nf @ face_normals[a]) > cos_b]
@@ -611,10 +623,18 @@ def _split_blends(fid_fine, normals, p, contact, faces, face_normals):
         if out is None:
             out = fid_fine.copy()
         out[sel] = pick
-    return out
+        blends[int(f)] = (int(a), int(b))
+    return out, blends
 
 
-def _resolved_surfaces(pad, fid_fine, normals, p, contact, faces, face_normals, taxel_contact):
+#: sub-points per fine-cell side at which the resolved truth splits a cell on the
+#: boundary between two surfaces (:func:`_resolved_surfaces`) [-]
+BOUNDARY_SUBSAMPLE = 6
+
+
+def _resolved_surfaces(
+    pad, fid_fine, normals, p, contact, faces, face_normals, taxel_contact, sampler=None
+):
     """Per-taxel labels and dominant faces of the resolved force-bearing surfaces.
 
     The merge rule of the boxes applied on the fine grid (physical connectivity, so a
@@ -625,6 +645,17 @@ def _resolved_surfaces(pad, fid_fine, normals, p, contact, faces, face_normals, 
     force or when their dominant faces' mean normals are within ``BLEND_ANGLE``.
     A taxel takes the label of the surface carrying most of its normal force;
     surfaces below ``REGION_THRESHOLD`` get label -1. Labels are sorted by force.
+
+    A fine cell on the boundary between two kept surfaces is split between them rather
+    than given whole to one: ``sampler(x, y)`` (the object's face ids and normals at
+    pad points) is queried at ``BOUNDARY_SUBSAMPLE²`` points of the cell, each point
+    takes its face (a blend's point by the closer normal, as above), that face's
+    surface among the cell's 8-neighbourhood, and the cell's pressure is shared out in
+    proportion (uniform within the cell). Without it a cell straddling an edge goes
+    whole to the face at its centre, and a taxel whose centre lies 1/6-1/3 of a pitch
+    from a hex key's edge can be given to the far face (its cell nearest the edge, at the
+    pressure peak, outweighs the others): 21-23 % of those taxels against 12 % at
+    0.1-0.2 pitch (``eval perception`` hex-key edges, seeds 7, 11, 13). None: no split.
 
     Returns:
         ``(label, dominant faces, share)``: ``share`` is the fraction of each labelled
@@ -637,7 +668,7 @@ def _resolved_surfaces(pad, fid_fine, normals, p, contact, faces, face_normals, 
     total = float(p[contact].sum())
     if total <= 0.0 or not len(faces):
         return empty
-    fid = _split_blends(fid_fine, normals, p, contact, faces, face_normals)
+    fid, blends = _blend_split(fid_fine, normals, p, contact, faces, face_normals)
     if fid is None:
         fid = fid_fine
     comp = np.zeros(fid.shape, dtype=int)
@@ -668,13 +699,65 @@ def _resolved_surfaces(pad, fid_fine, normals, p, contact, faces, face_normals, 
     keep = [j for j in sorted(alive, key=lambda j: -tot[j]) if tot[j] >= REGION_THRESHOLD * total]
     if not keep:
         return empty
-    per_surf = np.stack([pad.bin_to_taxels(np.where(owner == j, p, 0.0)) for j in keep])
+    weights = np.stack([(owner == j).astype(float) for j in keep])  # (k, ny, nx) shares
+    if sampler is not None and len(keep) > 1:
+        _split_boundary_cells(
+            weights, owner, fid, keep, contact, blends, face_normals, pad, sampler
+        )
+    per_surf = np.stack([pad.bin_to_taxels(w * p) for w in weights])
     best = np.argmax(per_surf, axis=0)
     top = per_surf.max(axis=0)
     label = np.where(taxel_contact & (top > 0), best, -1)
     share = np.where(label >= 0, top / np.where(top > 0, per_surf.sum(axis=0), 1.0), 0.0)
     dominant = [max(per_face[j], key=per_face[j].get) for j in keep]
     return label.astype(int), dominant, share
+
+
+def _split_boundary_cells(weights, owner, fid, keep, contact, blends, face_normals, pad, sampler):
+    """Share each boundary cell's pressure between the kept surfaces by sub-points, in
+    place in ``weights`` (k, ny, nx) (:func:`_resolved_surfaces`)."""
+    ny, nx = owner.shape
+    idx = {j: i for i, j in enumerate(keep)}
+    lab = np.full(owner.shape, -1)
+    for j, i in idx.items():
+        lab[owner == j] = i
+    lab[~contact] = -1
+    pad_lab = np.pad(lab, 1, constant_values=-1)
+    pad_fid = np.pad(fid, 1, constant_values=-1)
+    mixed = np.zeros(owner.shape, bool)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            nb = pad_lab[1 + dr : 1 + dr + ny, 1 + dc : 1 + dc + nx]
+            mixed |= (nb >= 0) & (nb != lab)
+    cells = np.argwhere(mixed & (lab >= 0))
+    if not len(cells):
+        return
+    h = pad.fine_spacing
+    k = BOUNDARY_SUBSAMPLE
+    u = (np.arange(k) + 0.5) / k - 0.5  # sub-point offsets [cells]
+    du, dv = np.meshgrid(u * h, u * h)
+    x0 = (cells[:, 1] + 0.5) * h - pad.size[0] / 2.0
+    y0 = (cells[:, 0] + 0.5) * h - pad.size[1] / 2.0
+    xs = x0[:, None] + du.ravel()[None, :]
+    ys = y0[:, None] + dv.ravel()[None, :]
+    face, nrm = sampler(xs, ys)  # (m, k²), (m, k², 3)
+    for f, (a, b) in blends.items():  # a blend's sub-points by the closer normal
+        sel = face == f
+        if sel.any():
+            na, nb_ = face_normals[a], face_normals[b]
+            face[sel] = np.where(nrm[sel] @ na >= nrm[sel] @ nb_, a, b)
+    for c, (r, q) in enumerate(cells):
+        # the surfaces of the cell's neighbourhood, by the face each cell carries
+        win_l = pad_lab[r : r + 3, q : q + 3].ravel()
+        win_f = pad_fid[r : r + 3, q : q + 3].ravel()
+        own = lab[r, q]
+        counts = np.zeros(len(keep))
+        fc = face[c]
+        for ff in np.unique(fc):
+            hit = win_l[(win_f == ff) & (win_l >= 0)]
+            # the cell's own surface when it carries that face, else a neighbour's
+            counts[hit[0] if hit.size and own not in hit else own] += np.count_nonzero(fc == ff)
+        weights[:, r, q] = counts / counts.sum()
 
 
 def _contact_regions(contact: np.ndarray, fn: np.ndarray) -> list:
