@@ -108,9 +108,7 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
     near_gn = geo[9]
     n = xs.shape[0]
     ns = g.shape[3]
-    nd = cb.shape[3]
     nt = g.shape[1]
-    ns2 = g2.shape[3]
     nd2 = g2.shape[4]
     v = np.zeros(3)
     dv = np.zeros(3)
@@ -153,34 +151,15 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
                 v[c] = a0 * (1 - fk) + a1 * fk
                 dv[c] = (a1 - a0) / ds
             d = min(tt[i] - lo, hi - tt[i])  # along-line distance to the rim
-            kd = int(d / dd) if d > 0.0 else 0
-            if kd > nd - 1:
-                kd = nd - 1
-            rim = (1 - ft) * ((1 - fl) * cb[h, it, il, kd] + fl * cb[h, it, il + 1, kd]) + ft * (
-                (1 - fl) * cb[h, it + 1, il, kd] + fl * cb[h, it + 1, il + 1, kd]
-            )
+            rim = _rim_factor(cb, h, it, ft, il, fl, d, dd)
             for c in range(3):
                 v[c] *= rim
                 dv[c] *= rim
             if has2[h] and d < nd2 * dd2 and abs(s) < -s20:
-                j0, f2 = _cell((s - s20) / ds2, ns2)
-                k2 = int(d / dd2) if d > 0.0 else 0
-                if k2 > nd2 - 1:
-                    k2 = nd2 - 1
                 missing = False
                 for c in range(3):
-                    tot = 0.0
-                    for jj in range(2):
-                        wj = f2 if jj else 1 - f2
-                        for ti in range(2):
-                            wt = ft if ti else 1 - ft
-                            for lj in range(2):
-                                wl = fl if lj else 1 - fl
-                                val = g2[h, it + ti, il + lj, j0 + jj, k2, c]
-                                if math.isnan(val):
-                                    missing = True
-                                tot += wj * wt * wl * val
-                    w2[c] = tot
+                    w2[c] = _rim_profile(g2, h, it, ft, il, fl, s, d, s20, ds2, dd2, c)
+                    missing = missing or math.isnan(w2[c])
                 if not missing:
                     for c in range(3):
                         v[c] = w2[c]
@@ -499,31 +478,41 @@ def _rim_fn(h, it, ft, il, fl, s, d, v, cb, g2, has2, geo):
     """The normal force [N] that :func:`_fit` predicts for a taxel at ``(s, d)`` (``d``
     the along-line distance to the rim) from the interior profile's ``v``."""
     dd, s20, ds2, dd2 = geo[2], geo[3], geo[4], geo[5]
+    v = v * _rim_factor(cb, h, it, ft, il, fl, d, dd)
+    if has2[h] and d < g2.shape[4] * dd2 and abs(s) < -s20:
+        w = _rim_profile(g2, h, it, ft, il, fl, s, d, s20, ds2, dd2, 0)
+        if not math.isnan(w):
+            return w
+    return v
+
+
+@njit(cache=True, error_model="numpy")
+def _rim_factor(cb, h, it, ft, il, fl, d, dd):
+    """The along-line rim factor ``cb`` at distance ``d`` [m] from the rim (bins of
+    ``dd``, clamped), interpolated in angle and load [-]."""
     nd = cb.shape[3]
     kd = int(d / dd) if d > 0.0 else 0
     if kd > nd - 1:
         kd = nd - 1
-    rim = (1 - ft) * ((1 - fl) * cb[h, it, il, kd] + fl * cb[h, it, il + 1, kd]) + ft * (
+    return (1 - ft) * ((1 - fl) * cb[h, it, il, kd] + fl * cb[h, it, il + 1, kd]) + ft * (
         (1 - fl) * cb[h, it + 1, il, kd] + fl * cb[h, it + 1, il + 1, kd]
     )
-    v = v * rim
-    ns2 = g2.shape[3]
-    nd2 = g2.shape[4]
-    if has2[h] and d < nd2 * dd2 and abs(s) < -s20:
-        j0, f2 = _cell((s - s20) / ds2, ns2)
-        k2 = int(d / dd2) if d > 0.0 else 0
-        if k2 > nd2 - 1:
-            k2 = nd2 - 1
-        tot = 0.0
-        for jj in range(2):
-            wj = f2 if jj else 1 - f2
-            for ti in range(2):
-                wt = ft if ti else 1 - ft
-                for lj in range(2):
-                    wl = fl if lj else 1 - fl
-                    val = g2[h, it + ti, il + lj, j0 + jj, k2, 0]
-                    if math.isnan(val):
-                        return v
-                    tot += wj * wt * wl * val
-        return tot
-    return v
+
+
+@njit(cache=True, error_model="numpy")
+def _rim_profile(g2, h, it, ft, il, fl, s, d, s20, ds2, dd2, c):
+    """Channel ``c`` of the 2-D rim profile ``g2`` at ``(s, d)``, interpolated in ``s``,
+    angle and load; NaN where the table has no sample."""
+    j0, f2 = _cell((s - s20) / ds2, g2.shape[3])
+    k2 = int(d / dd2) if d > 0.0 else 0
+    if k2 > g2.shape[4] - 1:
+        k2 = g2.shape[4] - 1
+    tot = 0.0
+    for jj in range(2):
+        wj = f2 if jj else 1 - f2
+        for ti in range(2):
+            wt = ft if ti else 1 - ft
+            for lj in range(2):
+                wl = fl if lj else 1 - fl
+                tot += wj * wt * wl * g2[h, it + ti, il + lj, j0 + jj, k2, c]
+    return tot
