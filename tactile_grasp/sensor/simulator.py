@@ -586,17 +586,13 @@ def _split_blends(fid_fine, normals, p, contact, faces, face_normals):
     flats, a lobe's crest between its flanks) is a blend between them, not a surface
     of its own: each of its cells joins whichever of the two faces has the closer
     normal (the blend is cut along its bisector). Only faces carrying at least
-    ``REGION_THRESHOLD`` of the normal force take part. Returns None when no face is
-    such a blend. This is the rule of :class:`FrameTruth` ("the two flats of a hex
+    ``REGION_THRESHOLD`` of the normal force take part (face ids None when no face is
+    such a blend). This is the rule of :class:`FrameTruth` ("the two flats of a hex
     key's edge, 60 deg apart, stay two surfaces") applied before the merge, so that a
     rounded edge carrying most of the load cannot chain its two flats into one.
+    Returns ``(face ids or None, {blend: (a, b)})``: the split ids and each blend's two
+    faces (the boundary-cell split of :func:`_resolved_surfaces` applies the same rule).
     """
-    out, _ = _blend_split(fid_fine, normals, p, contact, faces, face_normals)
-    return out
-
-
-def _blend_split(fid_fine, normals, p, contact, faces, face_normals):
-    """:func:`_split_blends` and its blends: ``(face ids or None, {blend: (a, b)})``."""
     total = float(p[contact].sum())
     if total <= 0.0:
         return None, {}
@@ -668,7 +664,7 @@ def _resolved_surfaces(
     total = float(p[contact].sum())
     if total <= 0.0 or not len(faces):
         return empty
-    fid, blends = _blend_split(fid_fine, normals, p, contact, faces, face_normals)
+    fid, blends = _split_blends(fid_fine, normals, p, contact, faces, face_normals)
     if fid is None:
         fid = fid_fine
     comp = np.zeros(fid.shape, dtype=int)
