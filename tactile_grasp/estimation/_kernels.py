@@ -577,7 +577,7 @@ def strip_change(field, ref_sum, inv_k, strip):
 @njit(cache=True, error_model="numpy")
 def fill_residuals(F, good, design, ainv, ca, sa):
     """(k, 2) weighted residual variance [N²] of each filled taxel's local fit, for the
-    shear along (ξ) and across (η) the axis (:func:`.measure._fill_resid`).
+    shear along (ξ) and across (η) the axis (:func:`.measure._filled_terms`).
 
     ``design`` (k, m, 4) holds the fit's weights and regressors ``(w, s, Δ|η|, Δξ)``
     over the ``good`` taxels and ``ainv`` (k, 5, 5) the inverse of its normal matrix

@@ -577,17 +577,8 @@ def merge_noise(lab, ft, rows, cols, k, sigma_t, sigmas):
         for c in range(3):
             F[ba, c] += F[bb, c]
         cnt[ba] += cnt[bb]
-        for t in range(k):
-            adj[ba, t] += adj[bb, t]
-            adj[t, ba] += adj[t, bb]
-            adj[bb, t] = 0.0
-            adj[t, bb] = 0.0
-        adj[ba, ba] = 0.0
-        alive[bb] = False
+        _absorb(adj, target, alive, ba, bb)
         took[ba] = True
-        for t in range(k):
-            if target[t] == bb:
-                target[t] = ba
     out, keep = _renumber(lab, target, alive)
     return out, keep, took[keep], F[keep]
 
@@ -631,20 +622,29 @@ def merge_small(lab, fn, rows, cols, k, fraction):
         for t in range(k):
             if adj[i, t] > 0 and (j < 0 or tot[t] > tot[j]):
                 j = t
-        for t in range(k):
-            if target[t] == i:
-                target[t] = j
         tot[j] += tot[i]
-        for t in range(k):
-            adj[j, t] += adj[i, t]
-        for t in range(k):
-            adj[t, j] += adj[t, i]
-        adj[j, j] = 0.0
-        for t in range(k):
-            adj[i, t] = 0.0
-            adj[t, i] = 0.0
-        alive[i] = False
+        _absorb(adj, target, alive, j, i)
     return _renumber(lab, target, alive)
+
+
+@njit(cache=True, error_model="numpy")
+def _absorb(adj, target, alive, into, gone):
+    """Surface ``gone`` joins ``into`` in a merge's bookkeeping, in place: its
+    adjacency row and column fold into ``into``'s (no self-adjacency), it is no longer
+    alive, and every label that pointed to it points to ``into``."""
+    k = alive.size
+    for t in range(k):
+        adj[into, t] += adj[gone, t]
+    for t in range(k):
+        adj[t, into] += adj[t, gone]
+    adj[into, into] = 0.0
+    for t in range(k):
+        adj[gone, t] = 0.0
+        adj[t, gone] = 0.0
+    alive[gone] = False
+    for t in range(k):
+        if target[t] == gone:
+            target[t] = into
 
 
 @njit(cache=True, error_model="numpy")
@@ -1223,8 +1223,9 @@ def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_h
     (module note above, :func:`segment._ridge_normals`).
 
     The half-width maximises the normal-force fit (golden-section steps on [a_lo,
-    a_hi] [m] after a scan; ``_TILT_SCAN`` points, ``_TILT_GOLDEN`` steps); the across-line shear is then regressed on the side-signed
-    pressure (slope: tan φ) and the contact area (a uniform friction per area).
+    a_hi] [m] after a scan; ``_TILT_SCAN`` points, ``_TILT_GOLDEN`` steps); the
+    across-line shear is then regressed on the side-signed pressure (slope: tan φ) and
+    the contact area (a uniform friction per area).
     """
     sn = math.sin(angle)
     cs = math.cos(angle)
@@ -1287,7 +1288,7 @@ def ridge_tilt(ft, inside, valid, xs, ys, angle, lateral, pitch, band, a_lo, a_h
     x2 = x0 + gr * (x3 - x0)
     f1 = _ridge_fit_score(s, fn, x1, w1, w2)
     f2 = _ridge_fit_score(s, fn, x2, w1, w2)
-    for _ in range(_TILT_GOLDEN):  # the bracket: 2 scan steps x 0.618^12, ~3 um
+    for _ in range(_TILT_GOLDEN):  # the bracket: 2 scan steps x 0.618^12, ~1.7 um
         if f1 > f2:
             x3, x2, f2 = x2, x1, f1
             x1 = x3 - gr * (x3 - x0)

@@ -14,10 +14,10 @@ one (a Torx key's valley) is split along the fitted valley line
 (:func:`~tactile_grasp.perception.segment.segment_valley`). Both paths take the fitted
 model's contact and replace the direction rules' passes on those frames; a single
 elongated surface gets the prism rule's normal
-(:func:`~tactile_grasp.perception.segment.prism_normals`). They cost ~+85 us on the
+(:func:`~tactile_grasp.perception.segment.prism_normals`). They cost ~+88 us on the
 hex-edge bench frame (``tactile-grasp bench --only perception``,
-``perceive_edge_all`` 171 us against ``perceive_edge_all_noridge`` 88 us in the same
-run; the valley frame 164 us) and a few us elsewhere (the moment test);
+``perceive_edge_all`` 175 us against ``perceive_edge_all_noridge`` 87 us in the same
+run; the valley frame 187 us) and a few us elsewhere (the moment test);
 ``perceive(..., ridge=False)`` skips them (the planner's loop, which reads
 whole-contact quantities only). The
 decomposition of paper Eqs. 5-6 is in :mod:`tactile_grasp.perception.decompose`; the
@@ -117,10 +117,12 @@ RIDGE_NEAR = 1.5e-3
 
 
 @lru_cache(maxsize=8)
-def _ridge_verifier(rows: int, cols: int, pitch: float, valley: int = 0):
+def _ridge_verifier(rows: int, cols: int, pitch: float, test: str = "ridge"):
     """The line-profile verifier for this pad geometry, or None (no table for it):
-    the ridge test's (``valley`` 0) or the valley test's (``VALLEY_NEAR``, which the
-    valley's two lobes need, and ``valley`` - 1 steps on its line)."""
+    ``test`` "ridge" (the ridge test's), "valley gate" (the valley test's first fit, at
+    the moments' pose) or "valley" (its refined fit: ``VALLEY_STARTS`` and
+    ``VALLEY_GN_PASSES`` steps on the line); both valley fits take ``VALLEY_NEAR``,
+    which the valley's two lobes need."""
     from tactile_grasp.exceptions import CheckpointError
 
     from .detector.verify import LineVerifier, default_table
@@ -135,12 +137,14 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, valley: int = 0):
     # Both keep the default preset's fault model, crosstalk included, also after
     # perceive(crosstalk=) took it out: built crosstalk-free they gave tuning seeds
     # 7 / 11 / 13 a mIoU of 0.841 / 0.843 / 0.830 against 0.855 / 0.843 / 0.826.
-    if valley:
-        return LineVerifier(
-            table, near=VALLEY_NEAR, cross_start=False, valley_passes=valley - 1,
-            start_offsets=VALLEY_STARTS if valley > 1 else (),
-        )  # fmt: skip
-    return LineVerifier(table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False)
+    if test == "ridge":
+        return LineVerifier(table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False)
+    refine = test == "valley"
+    return LineVerifier(
+        table, near=VALLEY_NEAR, cross_start=False,
+        valley_passes=VALLEY_GN_PASSES if refine else 0,
+        start_offsets=VALLEY_STARTS if refine else (),
+    )  # fmt: skip
 
 
 #: A line model's contact replaces the thresholded one on the frames the line models
@@ -183,9 +187,10 @@ VALLEY_NEAR = 3.0e-3
 #: up to ~4 deg off and the steps stop in the side minimum next to it (one tuning frame:
 #: SSE 706 at 2.9 deg off against 263 at the truth). Tuning seeds 7 / 11 / 13: valley IoU
 #: 0.928 / 0.943 / 0.955 -> 0.951 / 0.956 / 0.954 with +-4 deg (+-2 and +-4: 0.952 /
-#: 0.957 / 0.952, 19 us more; +-2..6 the same; +-3: 0.950 / 0.956 / 0.947; +-2: 0.933 /
-#: 0.955 / 0.952; two steps instead of three lose 0.003-0.005; the same scan on the
-#: ridge test changed no hex edge). Each start costs one fit (~10 us on a valley frame).
+#: 0.957 / 0.952, ~30 us more; +-2..6 the same; +-3: 0.950 / 0.956 / 0.947; +-2: 0.933 /
+#: 0.955 / 0.952; two steps instead of three: -0.005 to +0.001; the same scan on the
+#: ridge test changed no hex edge). The two starts cost 11 us on the bench's valley
+#: frame (175 -> 186 us).
 VALLEY_STARTS = (math.radians(-4.0), math.radians(4.0))
 
 
@@ -271,10 +276,10 @@ def _valley(forces, pitch: float, segment_options: dict, ctx):
     shape = ctx[0].pad.shape
     # both profiles at the moments' pose first (a flat, a fluted land: stop here), then
     # the valley's line refined
-    sse0, _ = _ridge_verifier(*shape, float(pitch), 1)._fit(rows, _VALLEY_HYPOTHESES)
+    sse0, _ = _ridge_verifier(*shape, float(pitch), "valley gate")._fit(rows, _VALLEY_HYPOTHESES)
     if not sse0[3] < VALLEY_GATE_RATIO * sse0[2]:
         return None
-    v = _ridge_verifier(*shape, float(pitch), 1 + VALLEY_GN_PASSES)
+    v = _ridge_verifier(*shape, float(pitch), "valley")
     sse, pose = v._fit(rows, _VALLEY_ONLY)
     if not (math.isfinite(sse[3]) and sse[3] < sse0[2]):
         return None

@@ -86,11 +86,11 @@ Model and assumptions:
   along-line conforming traction, and the two faces of an edge or a valley are mirror
   images, so a friction shear common to both cancels in their difference. What stays
   is the across-line friction on a single face (a screwdriver's land: 5-10 deg), and,
-  on the hex-key edges, the taxels straddling the edge, whose truth label the
-  simulator decides on its 1/3-taxel cells (about 3-4 per frame, resolved shares
-  0.51-0.64): split by the best straight line, even the truth's own contact gives the
-  hex edges an IoU of 0.864 (seeds 1, 3, 5); the pipeline reaches 0.72-0.82 there and
-  0.93-0.95 on the valleys.
+  on the hex-key edges, the taxels straddling the edge (resolved shares near 0.5): split
+  by the best straight line, the truth's own contact gives the hex edges an IoU of
+  0.963, by the fitted line 0.937 (seeds 1, 3, 5, frames with two truth surfaces; the
+  truth's boundary cells split by sub-points); the pipeline reaches 0.86 there (its
+  own contact, and 5-10 % of the edges called one face) and 0.93-0.95 on the valleys.
 * Invalid (NaN) taxels never enter any estimate; a NaN taxel whose 4-neighbours are
   mostly (>= 2) one surface inherits that label so that surfaces stay whole (a line
   model's contact labels its NaN taxels by their side of the line).
@@ -654,7 +654,9 @@ def _ridge_segmentation(
     ``refine_sides``: the two sides' normals by :func:`_refine_normals` instead of the
     ridge fit (:func:`segment_valley`)."""
     g = grid(rows, cols, float(pitch))
-    inside = cf if nan is None else cf & ~nan.ravel()
+    nan_f = None if nan is None else nan.ravel()
+    valid = _NOT_NAN[cf.size] if nan is None else ~nan_f
+    inside = cf if nan is None else cf & valid
     given = contact is not None
     # the normals come from the thresholded contact's measured forces (a model's
     # contact adds taxels of noise-level force); a model's contact is split below
@@ -668,7 +670,6 @@ def _ridge_segmentation(
     if nf.shape[0] == 1 or refine_sides:
         nf = _refine_normals(lab, core, ft, nf, rows, cols, shear_sigmas)
     else:
-        valid = _NOT_NAN[lab.size] if nan is None else ~nan.ravel()
         nf, a = _ridge_normals(ft, inside, valid, g, float(angle), float(lateral), float(pitch), nf)
         fitted = math.isfinite(a)
         if RIDGE_MODEL_CONTACT and not given and math.isfinite(a):
@@ -677,14 +678,14 @@ def _ridge_segmentation(
             # _finish would leave one in a line one taxel wide unlabelled)
             cf = _k.ridge_contact(inside, g.x, g.y, float(angle), float(lateral), pitch, a)
             modelled = True
-            inside, extra = (cf, none) if nan is None else (cf & valid, cf & nan.ravel())
+            inside, extra = (cf, none) if nan is None else (cf & valid, cf & nan_f)
             lab, core, _ = _k.ridge_labels(
                 ft, inside, extra, g.x, g.y, float(angle), float(lateral), True,
                 _RIDGE_CORE * pitch,
             )  # fmt: skip
     if given:
         cf = _given_contact(contact, inside)
-        inside, extra = (cf, none) if nan is None else (cf & ~nan.ravel(), cf & nan.ravel())
+        inside, extra = (cf, none) if nan is None else (cf & valid, cf & nan_f)
         if not inside.any():
             return _empty(f, nan, thr, pitch)  # the model's contact holds no valid taxel
         lab, core, nf_model = _k.ridge_labels(
@@ -735,8 +736,14 @@ def _prism_directions(nf, angle: float):
     if k == 2:
         half = 0.5 * (across[0] - across[1])
         across = [half, -half]
+    return _across_normals(across, sn, cs)
+
+
+def _across_normals(tans, sn: float, cs: float) -> np.ndarray:
+    """(k, 3) unit normals tilted across the line at angle ``atan2(sn, cs)`` by ``atan``
+    of each of ``tans`` (towards the line's left normal ``(-sn, cs)``), none along it."""
     out = []
-    for t in across:
+    for t in tans:
         c = 1.0 / math.sqrt(t * t + 1.0)
         out.append((-sn * t * c, cs * t * c, c))
     return np.array(out)
@@ -797,10 +804,8 @@ def _ridge_normals(ft, inside, valid, g, angle, lateral, pitch, nf):
     wide = pure >= RIDGE_PURE_SHARE or not a < 0.95 * RIDGE_HALF_WIDTH[1] * pitch
     if wide or not (math.isfinite(t) and abs(t) <= _TAN_MAX_TILT):
         return nf, math.nan  # a wide ridge (its core taxels: pure face forces) or no fit
-    bx, by = -math.sin(angle), math.cos(angle)  # across the line, towards surface 1
-    c = 1.0 / math.sqrt(t * t + 1.0)
-    tx, ty = t * bx * c, t * by * c
-    return np.array([[-tx, -ty, c], [tx, ty, c]]), a
+    # the two faces tilt away from the line on either side (surface 1 on its left)
+    return _across_normals((-t, t), math.sin(angle), math.cos(angle)), a
 
 
 def _finish(

@@ -140,14 +140,8 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
                 continue
             k, fk = _cell((s - s0) / ds, ns)
             for c in range(3):
-                a0 = (1 - ft) * (
-                    (1 - fl) * g[h, it, il, k, c] + fl * g[h, it, il + 1, k, c]
-                ) + ft * ((1 - fl) * g[h, it + 1, il, k, c] + fl * g[h, it + 1, il + 1, k, c])
-                a1 = (1 - ft) * (
-                    (1 - fl) * g[h, it, il, k + 1, c] + fl * g[h, it, il + 1, k + 1, c]
-                ) + ft * (
-                    (1 - fl) * g[h, it + 1, il, k + 1, c] + fl * g[h, it + 1, il + 1, k + 1, c]
-                )
+                a0 = _profile_at(g, h, it, ft, il, fl, k, c)
+                a1 = _profile_at(g, h, it, ft, il, fl, k + 1, c)
                 v[c] = a0 * (1 - fk) + a1 * fk
                 dv[c] = (a1 - a0) / ds
             d = min(tt[i] - lo, hi - tt[i])  # along-line distance to the rim
@@ -422,8 +416,9 @@ def profile_contact(f, x, y, g, cb, g2, has2, geo, loads, h, th, lat, near, thr,
     angle and load, with the rim factor ``cb`` and, where the table has it, the 2-D rim
     profile ``g2``, interpolated as :func:`_fit` does: :func:`_rim_fn`) exceeds ``rel``
     times the largest interior prediction, within the along-line extent of the
-    ``inside`` taxels (the line's contact widens where it meets the pad's rim). The load is the normal-force sum over ``gain`` of the valid taxels above
-    ``thr`` within ``near`` of the line (:func:`verify_pass`'s rule). Returns
+    ``inside`` taxels (the line's contact widens where it meets the pad's rim). The
+    load is the normal-force sum over ``gain`` of the valid taxels above ``thr`` within
+    ``near`` of the line (:func:`verify_pass`'s rule). Returns
     ``(contact (n,) bool, s (n,) [m])``, ``s`` the signed distance across the line;
     no contact when the load or the prediction is zero."""
     n = f.shape[0]
@@ -450,12 +445,8 @@ def profile_contact(f, x, y, g, cb, g2, has2, geo, loads, h, th, lat, near, thr,
     peak = 0.0
     for i in range(n):
         k, fk = _cell((s[i] - s0) / ds, ns)
-        a0 = (1 - ft) * ((1 - fl) * g[h, it, il, k, 0] + fl * g[h, it, il + 1, k, 0]) + ft * (
-            (1 - fl) * g[h, it + 1, il, k, 0] + fl * g[h, it + 1, il + 1, k, 0]
-        )
-        a1 = (1 - ft) * (
-            (1 - fl) * g[h, it, il, k + 1, 0] + fl * g[h, it, il + 1, k + 1, 0]
-        ) + ft * ((1 - fl) * g[h, it + 1, il, k + 1, 0] + fl * g[h, it + 1, il + 1, k + 1, 0])
+        a0 = _profile_at(g, h, it, ft, il, fl, k, 0)
+        a1 = _profile_at(g, h, it, ft, il, fl, k + 1, 0)
         pred[i] = a0 * (1 - fk) + a1 * fk
         peak = max(peak, pred[i])
     if not peak > 0.0:
@@ -484,6 +475,15 @@ def _rim_fn(h, it, ft, il, fl, s, d, v, cb, g2, has2, geo):
         if not math.isnan(w):
             return w
     return v
+
+
+@njit(cache=True, error_model="numpy")
+def _profile_at(g, h, it, ft, il, fl, k, c):
+    """Channel ``c`` of the across-line profile ``g[h]`` in ``s`` bin ``k``, interpolated
+    in angle and load (the weights of :func:`_bins`) [N]."""
+    return (1 - ft) * ((1 - fl) * g[h, it, il, k, c] + fl * g[h, it, il + 1, k, c]) + ft * (
+        (1 - fl) * g[h, it + 1, il, k, c] + fl * g[h, it + 1, il + 1, k, c]
+    )
 
 
 @njit(cache=True, error_model="numpy")
