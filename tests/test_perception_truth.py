@@ -258,3 +258,39 @@ def test_resolved_share_splits_boundary_cells_by_their_area():
     assert np.all((got[clear] > 0.5) == (exact[clear] > 0.5))
     old, exact = _two_faces_on_a_line(False)
     assert np.max(np.abs(old - exact)) >= 0.08
+
+
+def test_a_face_cut_along_a_thin_contact_stays_one_surface():
+    """A contact strip four fine cells wide between two faces 60 deg apart, where for a
+    stretch of 8 cells along it one face has no cell (a light hex-key edge, thinner
+    than a cell, whose line wanders across the cell grid): that face's cells form two
+    8-connected pieces, each over 10 % of the load, in one connected contact. They are
+    one plane's, so the resolved truth has two surfaces, not three, and its labels are
+    each taxel's face. (From the 8-connected pieces of each face's cells, the rule
+    before, the face's two pieces stayed apart: 6 of 288 hex-key edges of ``eval
+    perception``'s generator, seeds 7 / 11 / 13, had four truth surfaces.)"""
+    from tactile_grasp.sensor.simulator import _resolved_surfaces
+
+    pad = get_pad(PAD)
+    ny, nx = pad.fine_shape
+    n1 = np.array([-math.sin(math.radians(30)), 0.0, -math.cos(math.radians(30))])
+    n2 = np.array([-n1[0], 0.0, n1[2]])
+    cols = np.arange(nx)[None, :].repeat(ny, 0)
+    rows = np.arange(ny)[:, None].repeat(nx, 1)
+    contact = (cols >= 22) & (cols <= 25)
+    fid = np.where(contact, np.where(cols <= 23, 1, 2), -1)
+    fid[contact & (rows >= 20) & (rows < 28)] = 2  # face 1 has no cell here
+    normals = np.where((fid == 1)[..., None], n1, n2)
+    p = np.where(contact, 1.0, 0.0)
+    taxel_contact = pad.bin_to_taxels(contact.astype(float)) > 0
+    lab, faces, share = _resolved_surfaces(
+        pad, fid, normals, p, contact, np.array([1, 2]), {1: n1, 2: n2}, taxel_contact
+    )
+    assert sorted(faces) == [1, 2], faces
+    assert set(np.unique(lab).tolist()) == {-1, 0, 1}
+    # each labelled taxel carries its dominant face's label
+    per_face = {f: pad.bin_to_taxels(np.where(fid == f, p, 0.0)) for f in (1, 2)}
+    dominant = np.where(per_face[1] > per_face[2], 1, 2)
+    m = lab >= 0
+    np.testing.assert_array_equal(np.asarray(faces)[lab[m]], dominant[m])
+    assert np.all(share[m] >= 0.5)

@@ -635,10 +635,14 @@ def _resolved_surfaces(
 
     The merge rule of the boxes applied on the fine grid (physical connectivity, so a
     narrow face crossing the taxel grid diagonally is not cut into fragments): blends
-    are first split (:func:`_split_blends`); the surfaces start as the 8-connected
-    fine-cell components of one face and, smallest first, a component joins its
-    largest neighbour when it carries less than ``MERGE_THRESHOLD`` of the normal
-    force or when their dominant faces' mean normals are within ``BLEND_ANGLE``.
+    are first split (:func:`_split_blends`); the surfaces start as the fine cells of
+    one face within one 8-connected contact region and, smallest first, a component
+    joins its largest neighbour when it carries less than ``MERGE_THRESHOLD`` of the
+    normal force or when their dominant faces' mean normals are within
+    ``BLEND_ANGLE``. (Starting from the 8-connected components of each face's cells
+    instead cut a light hex-key edge, a line thinner than a cell, into four or six
+    surfaces where for a stretch one face had no cell: 9 of 240 hex-key edges of
+    ``eval perception`` seed 13 at default noise.)
     A taxel takes the label of the surface carrying most of its normal force;
     surfaces below ``REGION_THRESHOLD`` get label -1. Labels are sorted by force.
 
@@ -667,13 +671,17 @@ def _resolved_surfaces(
     fid, blends = _split_blends(fid_fine, normals, p, contact, faces, face_normals)
     if fid is None:
         fid = fid_fine
+    # one start component per face and connected contact region: a face's cells within
+    # one contact are one plane's, even where a contact thinner than a cell leaves
+    # that face no cell for a stretch along it (see the docstring)
+    region, _ = ndimage.label(contact, structure=_EIGHT)
     comp = np.zeros(fid.shape, dtype=int)
     face_of: list[int] = [-1]
     for f in faces:
-        lab, k = ndimage.label(contact & (fid == f), structure=_EIGHT)
-        m = lab > 0
-        comp[m] = lab[m] + (len(face_of) - 1)
-        face_of.extend([int(f)] * k)
+        sel = contact & (fid == f)
+        for r in np.unique(region[sel]).tolist():
+            comp[sel & (region == r)] = len(face_of)
+            face_of.append(int(f))
     n = len(face_of)
     flat = comp.ravel()
     force = np.bincount(flat, weights=p.ravel(), minlength=n)
