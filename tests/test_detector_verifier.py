@@ -178,6 +178,51 @@ def test_start_offsets_take_a_valley_fit_out_of_its_side_minima():
         LineVerifier(start_offsets=((0.1, 0.2),))
 
 
+def test_ridge_starts_take_the_edge_fit_out_of_its_side_minima():
+    """On a hex-key edge the Gauss-Newton steps from the moments' line can stop in a
+    side minimum degrees off, and the Torx-lobe hypothesis then fits better: the
+    perception pipeline's ridge test tries the edge hypothesis's lines at
+    ``RIDGE_STARTS`` (+-2 deg) first. Of 400 default-fault hex-key edges (seed 4) none
+    is then more than 1 deg off the truth axis (worst 0.39 deg) and 362 are called
+    edges, against 5 (worst 3.8 deg) and 357 from the moments alone. The lobe's fit is
+    untouched: ``start_hypotheses`` picks the hypotheses that take the starts."""
+    import math
+
+    from tactile_grasp.perception.evaluate import generate_frames
+    from tactile_grasp.perception.pipeline import (
+        RIDGE_GN_PASSES,
+        RIDGE_NEAR,
+        RIDGE_STARTS,
+        remove_crosstalk,
+    )  # fmt: skip
+
+    cases = (("hex_key", "long_arm_edge", True, True),)
+    frames = [f for f, *_ in generate_frames(4, 400, 0.02, cases)]
+    far, edges, lobe_sse = {}, {}, {}
+    for starts in (RIDGE_STARTS, ()):
+        v = LineVerifier(
+            gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False,
+            start_offsets=starts, start_hypotheses=(0,),
+        )  # fmt: skip
+        err, calls, lobe = [], [], []
+        for fr in frames:
+            sse, pose = v.fit(remove_crosstalk(fr.forces, 0.01), [0, 1])
+            d = math.degrees(pose[0, 0] - fr.truth.axis_angle)
+            err.append(abs((d + 90.0) % 180.0 - 90.0))
+            calls.append(sse[0] < sse[1])
+            lobe.append(sse[1])
+        far[len(starts)] = sum(e > 1.0 for e in err)
+        edges[len(starts)] = sum(calls)
+        lobe_sse[len(starts)] = np.array(lobe)
+    assert far[2] == 0 and far[0] >= 3, far
+    assert edges[2] >= edges[0] + 3, edges
+    np.testing.assert_array_equal(lobe_sse[2], lobe_sse[0])
+    with pytest.raises(InputError, match="start_hypotheses"):
+        LineVerifier(start_offsets=RIDGE_STARTS, start_hypotheses=(4,))
+    with pytest.raises(InputError, match="start_hypotheses"):
+        LineVerifier(start_offsets=RIDGE_STARTS, start_hypotheses=(0.5,))
+
+
 def test_gates_key_end_and_empty_frame(verifier):
     from tactile_grasp.objects import get_object
 

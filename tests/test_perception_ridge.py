@@ -377,6 +377,42 @@ def test_line_model_contact_widens_where_the_line_meets_the_rim():
     assert np.mean(extra) <= 1.5, extra
 
 
+@pytestmark_table
+def test_line_model_contact_runs_off_the_pad_when_its_extent_reaches_the_rim():
+    """The measured contact's along-line extent bounds a line model's contact, except
+    where it ends within ``RIM_REACH`` of where the line leaves the pad: there the line
+    runs off the pad (its last taxels before the rim can lie below the threshold), and
+    the contact goes on to the rim. An ideal hex-key edge, the measured contact cut
+    1.5 mm (reaches the rim) and 3 mm (stops) short of where the line leaves the pad."""
+    from tactile_grasp.perception.detector import _verify_kernels as K
+    from tactile_grasp.perception.detector.verify import RIM_REACH, LineVerifier
+    from tactile_grasp.sensor import simulate
+
+    frame = simulate("fingertip_16x16", "hex_key", surface="long_arm_edge", angle=0.3,
+                     normal_force=3.0)  # fmt: skip
+    v = LineVerifier()
+    _, pose = v.fit(frame.forces, [0])
+    th, lat = float(pose[0, 0]), float(pose[0, 1])
+    _, hi = K._chord(th, lat, *v._half)
+    t = math.cos(th) * v._x + math.sin(th) * v._y  # along-line coordinate [m]
+    fn = frame.forces[..., 2].ravel()
+    full, _ = v.model_contact(frame.forces, 0, pose[0], fn > 0.03)
+    assert np.any(full & (t > hi - 1.0e-3))  # the whole line's contact reaches the rim
+    assert 1.5e-3 < RIM_REACH < 3.0e-3
+    for short, reaches in ((1.5e-3, True), (3.0e-3, False)):
+        inside = (fn > 0.03) & (t <= hi - short)
+        got, _ = v.model_contact(frame.forces, 0, pose[0], inside)
+        end = t[inside].max()
+        beyond = got & (t > end + 1e-9)
+        if reaches:
+            np.testing.assert_array_equal(got & (t > end + 1e-9), full & (t > end + 1e-9))
+            assert beyond.any()
+        else:
+            assert not beyond.any()
+        # short of the extent's end the contact is the whole line's
+        np.testing.assert_array_equal(got & (t <= end), full & (t <= end))
+
+
 @contextlib.contextmanager
 def _core_directions():
     """Every ridge counts as wide: the faces' normals are their core taxels' mean

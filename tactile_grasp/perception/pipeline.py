@@ -114,6 +114,14 @@ RIDGE_GN_PASSES = 3
 #: lobe profiles vanish beyond 1.3 mm (2 mm gave the same IoUs on seeds 7, 11 to 0.004,
 #: 2 us slower; the detector's 3.5 mm band the same to 0.003 before, 22 us slower).
 RIDGE_NEAR = 1.5e-3
+#: ... and the angle offsets [rad] from the moments' line tried before the edge
+#: hypothesis's steps, as the valley test's (``VALLEY_STARTS``). Tuning seeds 7 / 11 /
+#: 13, hex-key edges and Torx lobes of 300 frames each: the ridge call right on 0.912 of
+#: them -> 0.921 (hex edges called one face 8.8 -> 7.5 %; both hypotheses from the
+#: starts: 0.923 at twice the cost, 0.922 / 0.920 with +-1.5 / +-1 deg; two steps
+#: instead of three: 0.914); ``eval perception --n 192``: mIoU 0.918 / 0.899 / 0.890 ->
+#: 0.918 / 0.903 / 0.894. The starts cost ~12 us on a ridge frame.
+RIDGE_STARTS = (math.radians(-2.0), math.radians(2.0))
 
 
 @lru_cache(maxsize=8)
@@ -138,7 +146,10 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, test: str = "ridge"):
     # perceive(crosstalk=) took it out: built crosstalk-free they gave tuning seeds
     # 7 / 11 / 13 a mIoU of 0.841 / 0.843 / 0.830 against 0.855 / 0.843 / 0.826.
     if test == "ridge":
-        return LineVerifier(table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False)
+        return LineVerifier(
+            table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False,
+            start_offsets=RIDGE_STARTS, start_hypotheses=(0,),
+        )  # fmt: skip
     refine = test == "valley"
     return LineVerifier(
         table, near=VALLEY_NEAR, cross_start=False,
@@ -188,9 +199,8 @@ VALLEY_NEAR = 3.0e-3
 #: SSE 706 at 2.9 deg off against 263 at the truth). Tuning seeds 7 / 11 / 13: valley IoU
 #: 0.928 / 0.943 / 0.955 -> 0.951 / 0.956 / 0.954 with +-4 deg (+-2 and +-4: 0.952 /
 #: 0.957 / 0.952, ~30 us more; +-2..6 the same; +-3: 0.950 / 0.956 / 0.947; +-2: 0.933 /
-#: 0.955 / 0.952; two steps instead of three: -0.005 to +0.001; the same scan on the
-#: ridge test changed no hex edge). The two starts cost 11 us on the bench's valley
-#: frame (175 -> 186 us).
+#: 0.955 / 0.952; two steps instead of three: -0.005 to +0.001). The two starts cost
+#: 11 us on the bench's valley frame (175 -> 186 us).
 VALLEY_STARTS = (math.radians(-4.0), math.radians(4.0))
 
 

@@ -269,7 +269,7 @@ def _line_moments(f, x, y, thr):
 @njit(cache=True, error_model="numpy")
 def verify_pass(
     f, x, y, g, cb, g2, has2, geo, loads, av, bv, passes, near, thr, gain, hyps, partner, starts,
-    out, pose,
+    start_on, out, pose,
 ):  # fmt: skip
     """SSE of the hypotheses ``hyps`` into ``out`` (H,) and their fitted line poses
     ``(th, lat)`` into ``pose`` (H, 2); returns the number of taxels fitted (0: no
@@ -284,9 +284,9 @@ def verify_pass(
     the Gauss-Newton steps from the moments' pose can stop in a side minimum a degree
     or two off, which the other hypothesis of the pair, fitted to the same line, does
     not share); ``-1``: one start. ``starts`` [rad]: angle offsets from the moments'
-    line tried first for every hypothesis; the one whose line (through the same
-    centroid) fits best before any step is where the steps start (empty: the moments'
-    line alone).
+    line tried first for every hypothesis ``h`` with ``start_on[h]``; the one whose line
+    (through the same centroid) fits best before any step is where the steps start
+    (empty: the moments' line alone).
     """
     nt = f.shape[0]
     ok, w, cx, cy, th, _, _, _ = _line_moments(f, x, y, thr)
@@ -316,7 +316,7 @@ def verify_pass(
             fo[j, c] = f[idx[j], c]
     for h in hyps:
         t0, l0 = th, lat
-        if starts.size:
+        if starts.size and start_on[h]:
             # the moments' angle of a short, wide contact (a valley's two lines) can be
             # degrees off, and the steps stop in the side minimum nearest to it
             best = _fit(
@@ -410,13 +410,17 @@ def line_elongation(f, x, y, thr, peak_share, min_length):
 
 
 @njit(cache=True, error_model="numpy")
-def profile_contact(f, x, y, g, cb, g2, has2, geo, loads, h, th, lat, near, thr, gain, rel, inside):
+def profile_contact(
+    f, x, y, g, cb, g2, has2, geo, loads, h, th, lat, near, thr, gain, rel, reach, inside
+):
     """The contact of hypothesis ``h``'s profile at the fitted line ``(th, lat)``: the
     taxels whose predicted normal force (the across-line profile ``g[h]`` at the line's
     angle and load, with the rim factor ``cb`` and, where the table has it, the 2-D rim
     profile ``g2``, interpolated as :func:`_fit` does: :func:`_rim_fn`) exceeds ``rel``
     times the largest interior prediction, within the along-line extent of the
-    ``inside`` taxels (the line's contact widens where it meets the pad's rim). The
+    ``inside`` taxels (the line's contact widens where it meets the pad's rim); an end
+    of that extent within ``reach`` [m] of where the line leaves the pad is the rim (the
+    line runs off the pad: its last taxels there can lie below the threshold). The
     load is the normal-force sum over ``gain`` of the valid taxels above ``thr`` within
     ``near`` of the line (:func:`verify_pass`'s rule). Returns
     ``(contact (n,) bool, s (n,) [m])``, ``s`` the signed distance across the line;
@@ -453,6 +457,10 @@ def profile_contact(f, x, y, g, cb, g2, has2, geo, loads, h, th, lat, near, thr,
         return out, s
     tol = 1e-9  # [m]: taxel centres on the extent's ends
     cl, ch = _chord(th, lat, geo[7], geo[8])  # where the line leaves the pad
+    if lo - cl < reach:
+        lo = -math.inf
+    if ch - hi < reach:
+        hi = math.inf
     for i in range(n):
         t = cs * x[i] + sn * y[i]
         if not (pred[i] > 0.0 and lo - tol <= t <= hi + tol):

@@ -134,6 +134,14 @@ NEAR = 3.5e-3
 #: float16 profiles and the interpolation between load bins smear a little force past
 #: the contact's edge).
 PROFILE_CONTACT_REL = 0.002
+#: ... and an end of the measured contact's along-line extent within this of where the
+#: line leaves the pad [m] is taken to run off it (the last taxels before the rim can
+#: lie below the threshold; the pad's border does not stop the key). ``eval
+#: perception`` tuning seeds 7 / 11 / 13, 160 frames per case: hex-key edge IoU 0.868 /
+#: 0.871 / 0.871 -> 0.876 / 0.878 / 0.877 with 1.5 mm (1 mm: 0.874 / 0.878 / 0.877, 2.5
+#: mm: 0.876 / 0.878 / 0.878), Torx valleys 0.952 / 0.951 / 0.951 -> 0.954 / 0.955 /
+#: 0.956, Torx lobes 0.969 / 0.970 / 0.970 -> 0.978 / 0.976 / 0.976.
+RIM_REACH = 2.0e-3
 #: Normal force subtracted before the pose moments [N].
 MOMENT_THRESHOLD = 0.03
 #: A contact whose weighted deviation along its major axis is below this is a point,
@@ -493,7 +501,9 @@ class LineVerifier:
             contact it draws).
         start_offsets: angle offsets [rad] from the moments' line whose lines are
             tried before the steps (the best start is stepped from; default none:
-            :func:`._verify_kernels.verify_pass`).
+            :func:`._verify_kernels.verify_pass`) ...
+        start_hypotheses: ... for these hypotheses (indices into :data:`SURFACES`;
+            default None: all).
     """
 
     def __init__(
@@ -507,6 +517,7 @@ class LineVerifier:
         cross_start: bool = True,
         valley_passes: int = GATE_PASSES,
         start_offsets: tuple = (),
+        start_hypotheses: tuple | None = None,
     ):
         from tactile_grasp.sensor import get_faults, get_pad
 
@@ -572,6 +583,16 @@ class LineVerifier:
         if so.ndim != 1 or not np.all(np.abs(so) <= math.radians(30.0)):
             raise InputError("start_offsets", start_offsets, "angle offsets within ±30° in rad")
         self._starts = np.ascontiguousarray(so)
+        on = np.ones(H, dtype=np.bool_)
+        if start_hypotheses is not None:
+            idx = list(start_hypotheses)
+            if not all(isinstance(h, (int, np.integer)) and 0 <= h < H for h in idx):
+                raise InputError(
+                    "start_hypotheses", start_hypotheses, f"hypothesis indices in [0, {H - 1}]"
+                )
+            on[:] = False
+            on[idx] = True
+        self._start_on = on
         self.names = tuple(f"{o}:{s}" for o, s in t.surfaces)
 
     def _rows(self, forces) -> np.ndarray:
@@ -612,7 +633,8 @@ class LineVerifier:
         _k.verify_pass(
             f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads,
             self._av, self._bv, self._passes, self._near, MOMENT_THRESHOLD, self._gain,
-            self._all if hyps is None else hyps, self._partner, self._starts, out, pose,
+            self._all if hyps is None else hyps, self._partner, self._starts, self._start_on,
+            out, pose,
         )  # fmt: skip
         return out, pose
 
@@ -645,7 +667,7 @@ class LineVerifier:
         return _k.profile_contact(
             f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads, h,
             float(pose[0]), float(pose[1]),
-            self._near, MOMENT_THRESHOLD, self._gain, float(rel), inside,
+            self._near, MOMENT_THRESHOLD, self._gain, float(rel), RIM_REACH, inside,
         )  # fmt: skip
 
     def elongation(self, forces, peak_share: float = 0.0) -> float:
