@@ -429,3 +429,48 @@ def test_detector_uses_the_verifier_only_on_key_frames():
         np.testing.assert_array_equal(one.labels, many.labels)
         np.testing.assert_allclose(one.scores, many.scores, rtol=1e-4, atol=1e-6)
     assert changed >= 1  # some key frame changes its call (else the test is vacuous)
+
+
+def test_dead_share_puts_the_dead_taxels_load_back():
+    """Two dead taxels on an ideal hex-key edge (3 N, the line at 0.3 rad through the pad
+    centre) take 12 % of the band's normal force with them; the profile's share of their
+    places puts it back to within 1.5 % of the whole band's sum (0.5 % measured), the
+    load that picks the table's bins. No dead taxel: the sum as it is.
+    ``LineVerifier(dead_share=)`` takes it for every hypothesis's fit."""
+    import math
+
+    from tactile_grasp.perception.detector import _verify_kernels as K
+    from tactile_grasp.sensor import simulate
+
+    frame = simulate("fingertip_16x16", "hex_key", surface="long_arm_edge", angle=0.3,
+                     normal_force=3.0)  # fmt: skip
+    v = LineVerifier(dead_share=True)
+    t = v.table
+    _, pose = v.fit(frame.forces, [0])
+    th, lat = float(pose[0, 0]), float(pose[0, 1])
+    f = frame.forces.reshape(-1, 3)
+    s = -math.sin(th) * v._x + math.cos(th) * v._y - lat
+    band = np.abs(s) < 3.5e-3
+    whole = f[band, 2].sum()
+    on_line = np.argsort(np.where(band, -f[:, 2], 0.0))[[0, 5]]  # two of the most loaded
+    valid = band.copy()
+    valid[on_line] = False
+    load = f[valid, 2].sum()
+    assert load < 0.9 * whole
+    got = K._dead_corrected(
+        t.g, v._geo, t.loads, 0, th, lat, load, v._x[valid].copy(), v._y[valid].copy(),
+        s[on_line].copy(),
+    )  # fmt: skip
+    assert got == pytest.approx(whole, rel=0.015)
+    same = K._dead_corrected(
+        t.g, v._geo, t.loads, 0, th, lat, load, v._x[valid].copy(), v._y[valid].copy(),
+        np.zeros(0),
+    )  # fmt: skip
+    assert same == load
+    bad = frame.forces.copy()
+    bad.reshape(-1, 3)[on_line] = np.nan
+    a, _ = v.fit(bad, [0, 1])
+    b, _ = LineVerifier().fit(bad, [0, 1])
+    assert not np.allclose(a[:2], b[:2])
+    with pytest.raises(InputError, match="dead_share"):
+        LineVerifier(dead_share=1)

@@ -122,6 +122,17 @@ RIDGE_NEAR = 1.5e-3
 #: instead of three: 0.914); ``eval perception --n 192``: mIoU 0.918 / 0.899 / 0.890 ->
 #: 0.918 / 0.903 / 0.894. The starts cost ~12 us on a ridge frame.
 RIDGE_STARTS = (math.radians(-2.0), math.radians(2.0))
+#: The line tests' verifiers put the dead (NaN) taxels' share of the profile back into
+#: the line's load (``LineVerifier(dead_share=)``): a dead taxel on a light edge takes up
+#: to a sixth of its load away, and a load bin too low picks a narrower profile for
+#: every hypothesis. Ridge calls right, seeds 31-35 (1,993 hex-edge and Torx-lobe
+#: frames): 0.916 -> 0.925; with dead taxels the only fault (600 frames): 0.962 ->
+#: 0.973. ``eval perception --n 192``, tuning seeds 7 / 11 / 13: mIoU 0.918 / 0.903 /
+#: 0.894 -> 0.922 / 0.906 / 0.909. The detector's verifier keeps the plain sum: with the
+#: correction ``eval detector`` seeds 1 / 5 / 9 gave a hex/Torx confusion of 9.3 / 7.2 /
+#: 6.0 % against 8.3 / 7.2 / 5.0 % (its second starts and the network's logit decide
+#: those frames with it).
+DEAD_SHARE = True
 
 
 @lru_cache(maxsize=8)
@@ -148,13 +159,13 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, test: str = "ridge"):
     if test == "ridge":
         return LineVerifier(
             table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False,
-            start_offsets=RIDGE_STARTS, start_hypotheses=(0,),
+            start_offsets=RIDGE_STARTS, start_hypotheses=(0,), dead_share=DEAD_SHARE,
         )  # fmt: skip
     refine = test == "valley"
     return LineVerifier(
         table, near=VALLEY_NEAR, cross_start=False,
         valley_passes=VALLEY_GN_PASSES if refine else 0,
-        start_offsets=VALLEY_STARTS if refine else (),
+        start_offsets=VALLEY_STARTS if refine else (), dead_share=DEAD_SHARE,
     )  # fmt: skip
 
 

@@ -267,9 +267,43 @@ def _line_moments(f, x, y, thr):
 
 
 @njit(cache=True, error_model="numpy")
+def _dead_corrected(g, geo, loads, h, th, lat, load, xs, ys, dead):
+    """The line's load [N] with the dead taxels' share put back: ``load`` (the valid
+    fitted taxels' normal-force sum) times ``(valid + dead) / valid`` of hypothesis
+    ``h``'s interior profile at the line ``(th, lat)`` and ``load``, ``dead`` the signed
+    distances [m] of the dead taxels within the band (none: ``load``). A dead taxel on
+    the line takes up to a sixth of a light edge's load with it, and a load bin too low
+    picks a narrower profile for every hypothesis."""
+    if dead.size == 0:
+        return load
+    fold = abs(((th + _QUARTER_PI) % _HALF_PI) - _QUARTER_PI)
+    it, ft, il, fl = _bins(fold, geo[6], g.shape[1], load, loads)
+    sn = math.sin(th)
+    cs = math.cos(th)
+    valid = 0.0
+    for j in range(xs.shape[0]):
+        valid += _profile_value(g, h, it, ft, il, fl, -sn * xs[j] + cs * ys[j] - lat, geo)
+    missing = 0.0
+    for j in range(dead.shape[0]):
+        missing += _profile_value(g, h, it, ft, il, fl, dead[j], geo)
+    if not valid > 0.0:
+        return load
+    return load * (valid + missing) / valid
+
+
+@njit(cache=True, error_model="numpy")
+def _profile_value(g, h, it, ft, il, fl, s, geo):
+    """Hypothesis ``h``'s interior normal-force profile [N] at ``s`` [m] (the bins of
+    :func:`_bins`, linear in ``s``)."""
+    k, fk = _cell((s - geo[0]) / geo[1], g.shape[3])
+    a0 = _profile_at(g, h, it, ft, il, fl, k, 0)
+    return a0 * (1 - fk) + _profile_at(g, h, it, ft, il, fl, k + 1, 0) * fk
+
+
+@njit(cache=True, error_model="numpy")
 def verify_pass(
     f, x, y, g, cb, g2, has2, geo, loads, av, bv, passes, near, thr, gain, hyps, partner, starts,
-    start_on, out, pose,
+    start_on, dead_share, out, pose,
 ):  # fmt: skip
     """SSE of the hypotheses ``hyps`` into ``out`` (H,) and their fitted line poses
     ``(th, lat)`` into ``pose`` (H, 2); returns the number of taxels fitted (0: no
@@ -278,7 +312,9 @@ def verify_pass(
 
     The line pose starts from the moments of ``max(fn - thr, 0)``; the taxels within
     ``near`` [m] of that line enter the fit, and their normal-force sum over ``gain``
-    (the crosstalk's gain on a sum) is the load that picks the table's load bins.
+    (the crosstalk's gain on a sum), with ``dead_share`` the share of the dead taxels
+    within ``near`` put back per hypothesis (:func:`_dead_corrected`), is the load that
+    picks the table's load bins.
     ``partner[h] >= 0`` (a hypothesis also in ``hyps``): ``h`` is fitted a second time
     from the pose ``partner[h]`` converged to, and the lower SSE stands (a second start:
     the Gauss-Newton steps from the moments' pose can stop in a side minimum a degree
@@ -306,6 +342,16 @@ def verify_pass(
     if n < 6:
         return 0
     load /= gain
+    # the dead (NaN) taxels within near of the line: their share of the profile is
+    # missing from that sum
+    dead = np.empty(nt)
+    nd = 0
+    for i in range(nt):
+        if dead_share and not ok[i]:
+            s = -math.sin(th) * x[i] + math.cos(th) * y[i] - lat
+            if abs(s) < near:
+                dead[nd] = s
+                nd += 1
     xs = np.empty(n)
     ys = np.empty(n)
     fo = np.empty((n, 3))
@@ -314,7 +360,11 @@ def verify_pass(
         ys[j] = y[idx[j]]
         for c in range(3):
             fo[j, c] = f[idx[j], c]
+    hload = np.full(out.shape[0], load)  # per hypothesis
     for h in hyps:
+        hload[h] = _dead_corrected(g, geo, loads, h, th, lat, load, xs, ys, dead[:nd])
+    for h in hyps:
+        load = hload[h]
         t0, l0 = th, lat
         if starts.size and start_on[h]:
             # the moments' angle of a short, wide contact (a valley's two lines) can be
@@ -339,7 +389,7 @@ def verify_pass(
         if o < 0 or not math.isfinite(first[o, 0]):
             continue
         e, t2, l2 = _fit(
-            h, first[o, 0], first[o, 1], load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo,
+            h, first[o, 0], first[o, 1], hload[h], xs, ys, fo, cx, cy, g, cb, g2, has2, geo,
             loads, av, bv, passes[h],
         )  # fmt: skip
         if math.isfinite(e) and not e >= out[h]:  # also when the first fit was NaN
@@ -411,8 +461,9 @@ def line_elongation(f, x, y, thr, peak_share, min_length):
 
 @njit(cache=True, error_model="numpy")
 def profile_contact(
-    f, x, y, g, cb, g2, has2, geo, loads, h, th, lat, near, thr, gain, rel, reach, inside
-):
+    f, x, y, g, cb, g2, has2, geo, loads, h, th, lat, near, thr, gain, rel, reach, dead_share,
+    inside,
+):  # fmt: skip
     """The contact of hypothesis ``h``'s profile at the fitted line ``(th, lat)``: the
     taxels whose predicted normal force (the across-line profile ``g[h]`` at the line's
     angle and load, with the rim factor ``cb`` and, where the table has it, the 2-D rim
@@ -422,7 +473,8 @@ def profile_contact(
     of that extent within ``reach`` [m] of where the line leaves the pad is the rim (the
     line runs off the pad: its last taxels there can lie below the threshold). The
     load is the normal-force sum over ``gain`` of the valid taxels above ``thr`` within
-    ``near`` of the line (:func:`verify_pass`'s rule). Returns
+    ``near`` of the line, with ``dead_share`` the dead taxels' share put back
+    (:func:`_dead_corrected`, as :func:`verify_pass` takes it). Returns
     ``(contact (n,) bool, s (n,) [m])``, ``s`` the signed distance across the line;
     no contact when the load or the prediction is zero."""
     n = f.shape[0]
@@ -431,13 +483,28 @@ def profile_contact(
     cs = math.cos(th)
     s = np.empty(n)
     load = 0.0
+    xs = np.empty(n)
+    ys = np.empty(n)
+    dead = np.empty(n)
+    nv = 0
+    nd = 0
     for i in range(n):
         s[i] = -sn * x[i] + cs * y[i] - lat
         fn = f[i, 2]
-        if not math.isnan(fn) and fn > thr and abs(s[i]) < near:
-            load += fn
+        if abs(s[i]) < near:
+            if math.isnan(fn):
+                if dead_share:
+                    dead[nd] = s[i]
+                    nd += 1
+            elif fn > thr:
+                load += fn
+                xs[nv] = x[i]
+                ys[nv] = y[i]
+                nv += 1
     lo, hi = along_extent(inside, x, y, th)
     load /= gain
+    if h < g.shape[0] and load > 0.0:  # the dead taxels' share, as verify_pass takes it
+        load = _dead_corrected(g, geo, loads, h, th, lat, load, xs[:nv], ys[:nv], dead[:nd])
     out = np.zeros(n, np.bool_)
     if not load > 0.0 or not lo <= hi:
         return out, s

@@ -504,6 +504,9 @@ class LineVerifier:
             :func:`._verify_kernels.verify_pass`) ...
         start_hypotheses: ... for these hypotheses (indices into :data:`SURFACES`;
             default None: all).
+        dead_share: put the dead (NaN) taxels' share of the profile back into the
+            line's load (:func:`._verify_kernels._dead_corrected`; default False, the
+            detector's verifier: ``DEAD_SHARE``).
     """
 
     def __init__(
@@ -518,6 +521,7 @@ class LineVerifier:
         valley_passes: int = GATE_PASSES,
         start_offsets: tuple = (),
         start_hypotheses: tuple | None = None,
+        dead_share: bool = False,
     ):
         from tactile_grasp.sensor import get_faults, get_pad
 
@@ -593,6 +597,9 @@ class LineVerifier:
             on[:] = False
             on[idx] = True
         self._start_on = on
+        if not isinstance(dead_share, (bool, np.bool_)):
+            raise InputError("dead_share", dead_share, "True or False")
+        self._dead_share = bool(dead_share)
         self.names = tuple(f"{o}:{s}" for o, s in t.surfaces)
 
     def _rows(self, forces) -> np.ndarray:
@@ -634,7 +641,7 @@ class LineVerifier:
             f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads,
             self._av, self._bv, self._passes, self._near, MOMENT_THRESHOLD, self._gain,
             self._all if hyps is None else hyps, self._partner, self._starts, self._start_on,
-            out, pose,
+            self._dead_share, out, pose,
         )  # fmt: skip
         return out, pose
 
@@ -667,7 +674,8 @@ class LineVerifier:
         return _k.profile_contact(
             f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads, h,
             float(pose[0]), float(pose[1]),
-            self._near, MOMENT_THRESHOLD, self._gain, float(rel), RIM_REACH, inside,
+            self._near, MOMENT_THRESHOLD, self._gain, float(rel), RIM_REACH, self._dead_share,
+            inside,
         )  # fmt: skip
 
     def elongation(self, forces, peak_share: float = 0.0) -> float:
