@@ -180,21 +180,22 @@ def test_start_offsets_take_a_valley_fit_out_of_its_side_minima():
 
 def test_ridge_starts_take_the_edge_fit_out_of_its_side_minima():
     """On a hex-key edge the Gauss-Newton steps from the moments' line can stop in a
-    side minimum degrees off, and the Torx-lobe hypothesis then fits better: the
-    perception pipeline's ridge test tries the edge hypothesis's lines at
-    ``RIDGE_STARTS`` (+-2 deg) first. Of 400 default-fault hex-key edges (seed 4) none
+    side minimum degrees off, and the Torx-lobe hypothesis then fits better: where it
+    does, the perception pipeline's ridge test fits the edge again from the lines at
+    ``RIDGE_STARTS`` (+-2 deg). Of 400 default-fault hex-key edges (seed 4) none
     is then more than 1 deg off the truth axis (worst 0.39 deg) and 362 are called
     edges, against 5 (worst 3.8 deg) and 357 from the moments alone. The lobe's fit is
     untouched: ``start_hypotheses`` picks the hypotheses that take the starts."""
     import math
 
+    from tactile_grasp.perception import perceive
     from tactile_grasp.perception.evaluate import generate_frames
     from tactile_grasp.perception.pipeline import (
         RIDGE_GN_PASSES,
         RIDGE_NEAR,
         RIDGE_STARTS,
         remove_crosstalk,
-    )  # fmt: skip
+    )
 
     cases = (("hex_key", "long_arm_edge", True, True),)
     frames = [f for f, *_ in generate_frames(4, 400, 0.02, cases)]
@@ -217,6 +218,10 @@ def test_ridge_starts_take_the_edge_fit_out_of_its_side_minima():
     assert far[2] == 0 and far[0] >= 3, far
     assert edges[2] >= edges[0] + 3, edges
     np.testing.assert_array_equal(lobe_sse[2], lobe_sse[0])
+    # perceive refits the edge where the lobe fits better: 369 of the 400 called two
+    # faces (365 without the starts; its verifiers also put the dead taxels' load back)
+    calls = [perceive(fr, crosstalk=0.01).ridge for fr in frames]
+    assert calls.count("two faces") >= 366, calls.count("two faces")
     with pytest.raises(InputError, match="start_hypotheses"):
         LineVerifier(start_offsets=RIDGE_STARTS, start_hypotheses=(4,))
     with pytest.raises(InputError, match="start_hypotheses"):

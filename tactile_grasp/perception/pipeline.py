@@ -114,13 +114,16 @@ RIDGE_GN_PASSES = 3
 #: lobe profiles vanish beyond 1.3 mm (2 mm gave the same IoUs on seeds 7, 11 to 0.004,
 #: 2 us slower; the detector's 3.5 mm band the same to 0.003 before, 22 us slower).
 RIDGE_NEAR = 1.5e-3
-#: ... and the angle offsets [rad] from the moments' line tried before the edge
-#: hypothesis's steps, as the valley test's (``VALLEY_STARTS``). Tuning seeds 7 / 11 /
-#: 13, hex-key edges and Torx lobes of 300 frames each: the ridge call right on 0.912 of
-#: them -> 0.921 (hex edges called one face 8.8 -> 7.5 %; both hypotheses from the
-#: starts: 0.923 at twice the cost, 0.922 / 0.920 with +-1.5 / +-1 deg; two steps
+#: ... and, where the edge fits worse than the lobe (one curved face), the edge's fit
+#: again from the moments' line turned by these angles [rad] (the best-fitting start is
+#: stepped from, as in the valley test's ``VALLEY_STARTS``; the lower SSE stands): the
+#: steps from the moments' line can stop in a side minimum degrees off. Tuning seeds 7
+#: / 11 / 13, hex-key edges and Torx lobes of 300 frames each: the ridge call right on
+#: 0.912 of them -> 0.921 (hex edges called one face 8.8 -> 7.5 %; both hypotheses from
+#: the starts on every frame: 0.923, 0.922 / 0.920 with +-1.5 / +-1 deg; two steps
 #: instead of three: 0.914); ``eval perception --n 192``: mIoU 0.918 / 0.899 / 0.890 ->
-#: 0.918 / 0.903 / 0.894. The starts cost ~12 us on a ridge frame.
+#: 0.918 / 0.903 / 0.894. The refit costs ~20 us on a frame called one face (the
+#: Torx lobes), none on one called two faces.
 RIDGE_STARTS = (math.radians(-2.0), math.radians(2.0))
 #: The line tests' verifiers put the dead (NaN) taxels' share of the profile back into
 #: the line's load (``LineVerifier(dead_share=)``): a dead taxel on a light edge takes up
@@ -138,10 +141,10 @@ DEAD_SHARE = True
 @lru_cache(maxsize=8)
 def _ridge_verifier(rows: int, cols: int, pitch: float, test: str = "ridge"):
     """The line-profile verifier for this pad geometry, or None (no table for it):
-    ``test`` "ridge" (the ridge test's), "valley gate" (the valley test's first fit, at
-    the moments' pose) or "valley" (its refined fit: ``VALLEY_STARTS`` and
-    ``VALLEY_GN_PASSES`` steps on the line); both valley fits take ``VALLEY_NEAR``,
-    which the valley's two lobes need."""
+    ``test`` "ridge" (the ridge test's), "ridge starts" (its edge refit from
+    ``RIDGE_STARTS``), "valley gate" (the valley test's first fit, at the moments' pose)
+    or "valley" (its refined fit: ``VALLEY_STARTS`` and ``VALLEY_GN_PASSES`` steps on the
+    line); both valley fits take ``VALLEY_NEAR``, which the valley's two lobes need."""
     from tactile_grasp.exceptions import CheckpointError
 
     from .detector.verify import LineVerifier, default_table
@@ -156,10 +159,11 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, test: str = "ridge"):
     # Both keep the default preset's fault model, crosstalk included, also after
     # perceive(crosstalk=) took it out: built crosstalk-free they gave tuning seeds
     # 7 / 11 / 13 a mIoU of 0.841 / 0.843 / 0.830 against 0.855 / 0.843 / 0.826.
-    if test == "ridge":
+    if test in ("ridge", "ridge starts"):
+        starts = RIDGE_STARTS if test == "ridge starts" else ()
         return LineVerifier(
             table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False,
-            start_offsets=RIDGE_STARTS, start_hypotheses=(0,), dead_share=DEAD_SHARE,
+            start_offsets=starts, dead_share=DEAD_SHARE,
         )  # fmt: skip
     refine = test == "valley"
     return LineVerifier(
@@ -218,6 +222,7 @@ VALLEY_STARTS = (math.radians(-4.0), math.radians(4.0))
 #: the two ridge models: an edge between two faces (the hex key's) and one curved face
 #: (the Torx key's lobe)
 _RIDGE_HYPOTHESES = np.array([0, 1], dtype=np.int64)
+_EDGE = np.array([0], dtype=np.int64)
 _RIDGE_AND_FLAT = np.array([0, 1, 2], dtype=np.int64)
 #: A ridge with a moment ratio below this [-] is tested against the flat profile (the
 #: hex key's flat) too, and one that it fits better than both is no ridge: a fluted
@@ -276,6 +281,12 @@ def _ridge(forces, pitch: float, segment_options: dict, ctx):
     sse, pose = v._fit(rows, _RIDGE_AND_FLAT if gate else _RIDGE_HYPOTHESES)
     if not (math.isfinite(sse[0]) and math.isfinite(sse[1])):
         return None  # nothing to fit
+    if sse[0] > sse[1]:
+        # one curved face, unless the edge's steps stopped in a side minimum: its fit
+        # again from the lines at RIDGE_STARTS (a frame called two faces keeps its call)
+        s2, p2 = _ridge_verifier(*v.pad.shape, float(pitch), "ridge starts")._fit(rows, _EDGE)
+        if s2[0] < sse[0]:
+            sse[0], pose[0] = s2[0], p2[0]
     if gate and sse[2] < min(sse[0], sse[1]):
         return None  # a flat face fits it better (a screwdriver's land): not a ridge
     two = bool(sse[0] < sse[1])
