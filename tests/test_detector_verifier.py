@@ -180,12 +180,12 @@ def test_start_offsets_take_a_valley_fit_out_of_its_side_minima():
 
 def test_ridge_starts_take_the_edge_fit_out_of_its_side_minima():
     """On a hex-key edge the Gauss-Newton steps from the moments' line can stop in a
-    side minimum degrees off, and the Torx-lobe hypothesis then fits better: where it
-    does, the perception pipeline's ridge test fits the edge again from the lines at
-    ``RIDGE_STARTS`` (+-2 deg). Of 400 default-fault hex-key edges (seed 4) none
-    is then more than 1 deg off the truth axis (worst 0.39 deg) and 362 are called
-    edges, against 5 (worst 3.8 deg) and 357 from the moments alone. The lobe's fit is
-    untouched: ``start_hypotheses`` picks the hypotheses that take the starts."""
+    side minimum degrees off, and the Torx-lobe hypothesis then fits better. The edge's
+    fit again from the lines at ``RIDGE_STARTS`` (+-2 deg), the lower SSE kept, leaves
+    none of 400 default-fault hex-key edges (seed 4) more than 1 deg off the truth axis
+    and calls 362 of them edges, against 5 (worst 3.8 deg) and 357 from the moments
+    alone. The perception pipeline's ridge test refits only where the lobe fits better
+    (where a refit can change the call)."""
     import math
 
     from tactile_grasp.perception import perceive
@@ -199,33 +199,24 @@ def test_ridge_starts_take_the_edge_fit_out_of_its_side_minima():
 
     cases = (("hex_key", "long_arm_edge", True, True),)
     frames = [f for f, *_ in generate_frames(4, 400, 0.02, cases)]
-    far, edges, lobe_sse = {}, {}, {}
-    for starts in (RIDGE_STARTS, ()):
-        v = LineVerifier(
-            gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False,
-            start_offsets=starts, start_hypotheses=(0,),
-        )  # fmt: skip
-        err, calls, lobe = [], [], []
-        for fr in frames:
-            sse, pose = v.fit(remove_crosstalk(fr.forces, 0.01), [0, 1])
-            d = math.degrees(pose[0, 0] - fr.truth.axis_angle)
-            err.append(abs((d + 90.0) % 180.0 - 90.0))
-            calls.append(sse[0] < sse[1])
-            lobe.append(sse[1])
-        far[len(starts)] = sum(e > 1.0 for e in err)
-        edges[len(starts)] = sum(calls)
-        lobe_sse[len(starts)] = np.array(lobe)
-    assert far[2] == 0 and far[0] >= 3, far
-    assert edges[2] >= edges[0] + 3, edges
-    np.testing.assert_array_equal(lobe_sse[2], lobe_sse[0])
+    kw = dict(gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False)
+    plain, starts = LineVerifier(**kw), LineVerifier(start_offsets=RIDGE_STARTS, **kw)
+    far, edges = {True: 0, False: 0}, {True: 0, False: 0}
+    for fr in frames:
+        f = remove_crosstalk(fr.forces, 0.01)
+        sse, pose = plain.fit(f, [0, 1])
+        s2, p2 = starts.fit(f, [0])
+        for refit in (True, False):
+            e, th = (s2[0], p2[0, 0]) if refit and s2[0] < sse[0] else (sse[0], pose[0, 0])
+            d = math.degrees(th - fr.truth.axis_angle)
+            far[refit] += abs((d + 90.0) % 180.0 - 90.0) > 1.0
+            edges[refit] += bool(e < sse[1])
+    assert far[True] == 0 and far[False] >= 3, far
+    assert edges[True] >= edges[False] + 3, edges
     # perceive refits the edge where the lobe fits better: 369 of the 400 called two
     # faces (365 without the starts; its verifiers also put the dead taxels' load back)
     calls = [perceive(fr, crosstalk=0.01).ridge for fr in frames]
     assert calls.count("two faces") >= 366, calls.count("two faces")
-    with pytest.raises(InputError, match="start_hypotheses"):
-        LineVerifier(start_offsets=RIDGE_STARTS, start_hypotheses=(4,))
-    with pytest.raises(InputError, match="start_hypotheses"):
-        LineVerifier(start_offsets=RIDGE_STARTS, start_hypotheses=(0.5,))
 
 
 def test_gates_key_end_and_empty_frame(verifier):

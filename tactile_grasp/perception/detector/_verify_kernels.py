@@ -303,7 +303,7 @@ def _profile_value(g, h, it, ft, il, fl, s, geo):
 @njit(cache=True, error_model="numpy")
 def verify_pass(
     f, x, y, g, cb, g2, has2, geo, loads, av, bv, passes, near, thr, gain, hyps, partner, starts,
-    start_on, dead_share, out, pose,
+    dead_share, out, pose,
 ):  # fmt: skip
     """SSE of the hypotheses ``hyps`` into ``out`` (H,) and their fitted line poses
     ``(th, lat)`` into ``pose`` (H, 2); returns the number of taxels fitted (0: no
@@ -320,9 +320,9 @@ def verify_pass(
     the Gauss-Newton steps from the moments' pose can stop in a side minimum a degree
     or two off, which the other hypothesis of the pair, fitted to the same line, does
     not share); ``-1``: one start. ``starts`` [rad]: angle offsets from the moments'
-    line tried first for every hypothesis ``h`` with ``start_on[h]``; the one whose line
-    (through the same centroid) fits best before any step is where the steps start
-    (empty: the moments' line alone).
+    line tried first for every hypothesis; the one whose line (through the same
+    centroid) fits best before any step is where the steps start (empty: the moments'
+    line alone).
     """
     nt = f.shape[0]
     ok, w, cx, cy, th, _, _, _ = _line_moments(f, x, y, thr)
@@ -366,7 +366,7 @@ def verify_pass(
     for h in hyps:
         load = hload[h]
         t0, l0 = th, lat
-        if starts.size and start_on[h]:
+        if starts.size:
             # the moments' angle of a short, wide contact (a valley's two lines) can be
             # degrees off, and the steps stop in the side minimum nearest to it
             best = _fit(

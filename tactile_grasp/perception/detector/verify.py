@@ -501,9 +501,7 @@ class LineVerifier:
             contact it draws).
         start_offsets: angle offsets [rad] from the moments' line whose lines are
             tried before the steps (the best start is stepped from; default none:
-            :func:`._verify_kernels.verify_pass`) ...
-        start_hypotheses: ... for these hypotheses (indices into :data:`SURFACES`;
-            default None: all).
+            :func:`._verify_kernels.verify_pass`).
         dead_share: put the dead (NaN) taxels' share of the profile back into the
             line's load (:func:`._verify_kernels._dead_corrected`; default False, the
             detector's verifier: ``DEAD_SHARE``).
@@ -520,7 +518,6 @@ class LineVerifier:
         cross_start: bool = True,
         valley_passes: int = GATE_PASSES,
         start_offsets: tuple = (),
-        start_hypotheses: tuple | None = None,
         dead_share: bool = False,
     ):
         from tactile_grasp.sensor import get_faults, get_pad
@@ -587,16 +584,6 @@ class LineVerifier:
         if so.ndim != 1 or not np.all(np.abs(so) <= math.radians(30.0)):
             raise InputError("start_offsets", start_offsets, "angle offsets within ±30° in rad")
         self._starts = np.ascontiguousarray(so)
-        on = np.ones(H, dtype=np.bool_)
-        if start_hypotheses is not None:
-            idx = list(start_hypotheses)
-            if not all(isinstance(h, (int, np.integer)) and 0 <= h < H for h in idx):
-                raise InputError(
-                    "start_hypotheses", start_hypotheses, f"hypothesis indices in [0, {H - 1}]"
-                )
-            on[:] = False
-            on[idx] = True
-        self._start_on = on
         if not isinstance(dead_share, (bool, np.bool_)):
             raise InputError("dead_share", dead_share, "True or False")
         self._dead_share = bool(dead_share)
@@ -640,8 +627,8 @@ class LineVerifier:
         _k.verify_pass(
             f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads,
             self._av, self._bv, self._passes, self._near, MOMENT_THRESHOLD, self._gain,
-            self._all if hyps is None else hyps, self._partner, self._starts, self._start_on,
-            self._dead_share, out, pose,
+            self._all if hyps is None else hyps, self._partner, self._starts, self._dead_share,
+            out, pose,
         )  # fmt: skip
         return out, pose
 
