@@ -14,10 +14,10 @@ one (a Torx key's valley) is split along the fitted valley line
 (:func:`~tactile_grasp.perception.segment.segment_valley`). Both paths take the fitted
 model's contact and replace the direction rules' passes on those frames; a single
 elongated surface gets the prism rule's normal
-(:func:`~tactile_grasp.perception.segment.prism_normals`). They cost ~+88 us on the
+(:func:`~tactile_grasp.perception.segment.prism_normals`). They cost ~+92 us on the
 hex-edge bench frame (``tactile-grasp bench --only perception``,
-``perceive_edge_all`` 175 us against ``perceive_edge_all_noridge`` 87 us in the same
-run; the valley frame 187 us) and a few us elsewhere (the moment test);
+``perceive_edge_all`` 174 us against ``perceive_edge_all_noridge`` 82 us in the same
+run; the valley frame 191 us) and a few us elsewhere (the moment test);
 ``perceive(..., ridge=False)`` skips them (the planner's loop, which reads
 whole-contact quantities only). The
 decomposition of paper Eqs. 5-6 is in :mod:`tactile_grasp.perception.decompose`; the

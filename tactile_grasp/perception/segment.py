@@ -88,9 +88,9 @@ Model and assumptions:
   is the across-line friction on a single face (a screwdriver's land: 5-10 deg), and,
   on the hex-key edges, the taxels straddling the edge (resolved shares near 0.5): split
   by the best straight line, the truth's own contact gives the hex edges an IoU of
-  0.963, by the fitted line 0.937 (seeds 1, 3, 5, frames with two truth surfaces; the
-  truth's boundary cells split by sub-points); the pipeline reaches 0.86 there (its
-  own contact, and 5-10 % of the edges called one face) and 0.93-0.95 on the valleys.
+  0.954, by the ridge fit's line 0.926 (seeds 1, 3, 5, the 60 frames with two truth
+  surfaces; a 0.1 deg x 5 um grid search); the pipeline reaches 0.88 there (its own
+  contact, and 6-7 % of the edges called one face) and 0.93-0.95 on the valleys.
 * Invalid (NaN) taxels never enter any estimate; a NaN taxel whose 4-neighbours are
   mostly (>= 2) one surface inherits that label so that surfaces stay whole (a line
   model's contact labels its NaN taxels by their side of the line).

@@ -503,7 +503,7 @@ def profile_contact(
                 nv += 1
     lo, hi = along_extent(inside, x, y, th)
     load /= gain
-    if h < g.shape[0] and load > 0.0:  # the dead taxels' share, as verify_pass takes it
+    if load > 0.0:  # the dead taxels' share, as verify_pass takes it
         load = _dead_corrected(g, geo, loads, h, th, lat, load, xs[:nv], ys[:nv], dead[:nd])
     out = np.zeros(n, np.bool_)
     if not load > 0.0 or not lo <= hi:

@@ -137,10 +137,11 @@ PROFILE_CONTACT_REL = 0.002
 #: ... and an end of the measured contact's along-line extent within this of where the
 #: line leaves the pad [m] is taken to run off it (the last taxels before the rim can
 #: lie below the threshold; the pad's border does not stop the key). ``eval
-#: perception`` tuning seeds 7 / 11 / 13, 160 frames per case: hex-key edge IoU 0.868 /
-#: 0.871 / 0.871 -> 0.876 / 0.878 / 0.877 with 1.5 mm (1 mm: 0.874 / 0.878 / 0.877, 2.5
-#: mm: 0.876 / 0.878 / 0.878), Torx valleys 0.952 / 0.951 / 0.951 -> 0.954 / 0.955 /
-#: 0.956, Torx lobes 0.969 / 0.970 / 0.970 -> 0.978 / 0.976 / 0.976.
+#: perception --n 192``, tuning seeds 7 / 11 / 13: mIoU 0.912 / 0.896 / 0.884 -> 0.918
+#: / 0.899 / 0.890 (hex-key edges 0.877 / 0.843 / 0.818 -> 0.882 / 0.846 / 0.829; 1.5
+#: and 2.5 mm within 0.001 of that). On 160 frames per case of those seeds: hex-key
+#: edges +0.006 to +0.008 for 1-2.5 mm, Torx valleys +0.002 to +0.005, lobes +0.005 to
+#: +0.009.
 RIM_REACH = 2.0e-3
 #: Normal force subtracted before the pose moments [N].
 MOMENT_THRESHOLD = 0.03
@@ -503,8 +504,9 @@ class LineVerifier:
             tried before the steps (the best start is stepped from; default none:
             :func:`._verify_kernels.verify_pass`).
         dead_share: put the dead (NaN) taxels' share of the profile back into the
-            line's load (:func:`._verify_kernels._dead_corrected`; default False, the
-            detector's verifier: ``DEAD_SHARE``).
+            line's load (:func:`._verify_kernels._dead_corrected`; default False, as
+            the detector's verifier takes it; the perception pipeline's line tests set
+            it: :data:`tactile_grasp.perception.pipeline.DEAD_SHARE`).
     """
 
     def __init__(
