@@ -188,6 +188,7 @@ def test_ridge_starts_take_the_edge_fit_out_of_its_side_minima():
     (where a refit can change the call)."""
     import math
 
+    import tactile_grasp.perception.pipeline as P
     from tactile_grasp.perception import perceive
     from tactile_grasp.perception.evaluate import generate_frames
     from tactile_grasp.perception.pipeline import (
@@ -213,10 +214,22 @@ def test_ridge_starts_take_the_edge_fit_out_of_its_side_minima():
             edges[refit] += bool(e < sse[1])
     assert far[True] == 0 and far[False] >= 3, far
     assert edges[True] >= edges[False] + 3, edges
-    # perceive refits the edge where the lobe fits better: 369 of the 400 called two
-    # faces (365 without the starts; its verifiers also put the dead taxels' load back)
-    calls = [perceive(fr, crosstalk=0.01).ridge for fr in frames]
-    assert calls.count("two faces") >= 366, calls.count("two faces")
+    # perceive refits the edge only where the lobe fits better: no frame called two
+    # faces loses that call, and 369 of the 400 are called two faces (365 without the
+    # starts; its verifiers also put the dead taxels' load back)
+    calls = {}
+    try:
+        for starts in (RIDGE_STARTS, ()):
+            P.RIDGE_STARTS = starts
+            P._ridge_verifier.cache_clear()
+            calls[len(starts)] = [perceive(fr, crosstalk=0.01).ridge for fr in frames]
+    finally:
+        P.RIDGE_STARTS = RIDGE_STARTS
+        P._ridge_verifier.cache_clear()
+    pairs = list(zip(calls[0], calls[2], strict=True))
+    assert not any(a == "two faces" and b != "two faces" for a, b in pairs)
+    gained = sum(a == "one face" and b == "two faces" for a, b in pairs)
+    assert gained >= 3 and calls[2].count("two faces") >= 366, (gained, calls[2].count("two faces"))
 
 
 def test_gates_key_end_and_empty_frame(verifier):
@@ -458,15 +471,16 @@ def test_dead_share_puts_the_dead_taxels_load_back():
         s[on_line].copy(),
     )  # fmt: skip
     assert got == pytest.approx(whole, rel=0.015)
+    # dead taxels beyond the profile's reach (3 mm off the line) take no load away
     same = K._dead_corrected(
         t.g, v._geo, t.loads, 0, th, lat, load, v._x[valid].copy(), v._y[valid].copy(),
-        np.zeros(0),
+        np.array([3.0e-3, -3.2e-3]),
     )  # fmt: skip
-    assert same == load
+    assert same == pytest.approx(load, rel=1e-9)
     bad = frame.forces.copy()
     bad.reshape(-1, 3)[on_line] = np.nan
     a, _ = v.fit(bad, [0, 1])
     b, _ = LineVerifier().fit(bad, [0, 1])
-    assert not np.allclose(a[:2], b[:2])
+    assert a[0] != b[0] and a[1] != b[1], (a, b)  # each hypothesis fitted at its load
     with pytest.raises(InputError, match="dead_share"):
         LineVerifier(dead_share=1)

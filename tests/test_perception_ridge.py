@@ -393,24 +393,25 @@ def test_line_model_contact_runs_off_the_pad_when_its_extent_reaches_the_rim():
     v = LineVerifier()
     _, pose = v.fit(frame.forces, [0])
     th, lat = float(pose[0, 0]), float(pose[0, 1])
-    _, hi = K._chord(th, lat, *v._half)
-    t = math.cos(th) * v._x + math.sin(th) * v._y  # along-line coordinate [m]
+    lo, hi = K._chord(th, lat, *v._half)
     fn = frame.forces[..., 2].ravel()
     full, _ = v.model_contact(frame.forces, 0, pose[0], fn > 0.03)
-    assert np.any(full & (t > hi - 1.0e-3))  # the whole line's contact reaches the rim
     assert 1.5e-3 < RIM_REACH < 3.0e-3
-    for short, reaches in ((1.5e-3, True), (3.0e-3, False)):
-        inside = (fn > 0.03) & (t <= hi - short)
-        got, _ = v.model_contact(frame.forces, 0, pose[0], inside)
-        end = t[inside].max()
-        beyond = got & (t > end + 1e-9)
-        if reaches:
-            np.testing.assert_array_equal(got & (t > end + 1e-9), full & (t > end + 1e-9))
-            assert beyond.any()
-        else:
-            assert not beyond.any()
-        # short of the extent's end the contact is the whole line's
-        np.testing.assert_array_equal(got & (t <= end), full & (t <= end))
+    for sign, rim in ((1.0, hi), (-1.0, -lo)):  # either end of the line
+        t = sign * (math.cos(th) * v._x + math.sin(th) * v._y)  # along the line [m]
+        assert np.any(full & (t > rim - 1.0e-3))  # the whole line's contact reaches it
+        for short, reaches in ((1.5e-3, True), (3.0e-3, False)):
+            inside = (fn > 0.03) & (t <= rim - short)
+            got, _ = v.model_contact(frame.forces, 0, pose[0], inside)
+            end = t[inside].max()
+            beyond = t > end + 1e-9
+            if reaches:
+                np.testing.assert_array_equal(got & beyond, full & beyond)
+                assert (got & beyond).any()
+            else:
+                assert not (got & beyond).any()
+            # short of the extent's end the contact is the whole line's
+            np.testing.assert_array_equal(got & ~beyond, full & ~beyond)
 
 
 @contextlib.contextmanager

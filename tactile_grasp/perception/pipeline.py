@@ -115,8 +115,8 @@ RIDGE_GN_PASSES = 3
 #: 2 us slower; the detector's 3.5 mm band the same to 0.003 before, 22 us slower).
 RIDGE_NEAR = 1.5e-3
 #: ... and, where the edge fits worse than the lobe (one curved face), the edge's fit
-#: again from the moments' line turned by these angles [rad] (the best-fitting start is
-#: stepped from, as in the valley test's ``VALLEY_STARTS``; the lower SSE stands): the
+#: again from the best-fitting of the moments' line and that line turned by these
+#: angles [rad] (as the valley test's ``VALLEY_STARTS``; the lower SSE stands): the
 #: steps from the moments' line can stop in a side minimum degrees off. Tuning seeds 7
 #: / 11 / 13, hex-key edges and Torx lobes of 300 frames each: the ridge call right on
 #: 0.912 of them -> 0.921 (hex edges called one face 8.8 -> 7.5 %; both hypotheses from
@@ -176,8 +176,9 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, test: str = "ridge"):
 #: A line model's contact replaces the thresholded one on the frames the line models
 #: segment (ridges and valleys; :meth:`LineVerifier.model_contact`): the taxels where
 #: the fitted model predicts normal force, within the measured contact's extent along
-#: the line. The threshold misses the taxels a contact's edge barely enters (their
-#: force is below the noise) and takes those that noise or crosstalk lift over it.
+#: the line (to the rim where that extent ends near it: ``verify.RIM_REACH``). The
+#: threshold misses the taxels a contact's edge barely enters (their force is below
+#: the noise) and takes those that noise or crosstalk lift over it.
 #: ``eval perception``, tuning seeds 7 and 11: hex-key edge IoU 0.69 -> 0.81, Torx-key
 #: valley 0.74 -> 0.93 (test seeds in the README; the profile's threshold
 #: ``PROFILE_CONTACT_REL`` 0.0005-0.004 gave mIoU 0.842-0.865 on seeds 7, 11, 13).

@@ -641,8 +641,8 @@ def _resolved_surfaces(
     normal force or when their dominant faces' mean normals are within
     ``BLEND_ANGLE``. (Starting from the 8-connected components of each face's cells
     instead cut a light hex-key edge, a line thinner than a cell, into four or six
-    surfaces where for a stretch one face had no cell: 9 of 240 hex-key edges of
-    ``eval perception`` seed 13 at default noise.)
+    surfaces where for a stretch one face had no cell: 6 of the 288 hex-key edges of
+    ``eval perception --n 480`` seeds 7, 11 and 13.)
     A taxel takes the label of the surface carrying most of its normal force;
     surfaces below ``REGION_THRESHOLD`` get label -1. Labels are sorted by force.
 

@@ -128,9 +128,8 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
         final = ig == passes
         sn = math.sin(th)
         cs = math.cos(th)
-        fold = abs(((th + _QUARTER_PI) % _HALF_PI) - _QUARTER_PI)
         lo, hi = _chord(th, lat, half_x, half_y)  # where the line leaves the pad
-        it, ft, il, fl = _bins(fold, dth, nt, load, loads)
+        it, ft, il, fl = _bins(_fold(th), dth, nt, load, loads)
         sgz = 0.0
         for i in range(n):
             s = -sn * xs[i] + cs * ys[i] - lat
@@ -267,6 +266,13 @@ def _line_moments(f, x, y, thr):
 
 
 @njit(cache=True, error_model="numpy")
+def _fold(th):
+    """The line angle ``th`` [rad] folded into [0, pi/4] (the taxel grid's symmetry: the
+    table's angle axis)."""
+    return abs(((th + _QUARTER_PI) % _HALF_PI) - _QUARTER_PI)
+
+
+@njit(cache=True, error_model="numpy")
 def _dead_corrected(g, geo, loads, h, th, lat, load, xs, ys, dead):
     """The line's load [N] with the dead taxels' share put back: ``load`` (the valid
     fitted taxels' normal-force sum) times ``(valid + dead) / valid`` of hypothesis
@@ -276,8 +282,7 @@ def _dead_corrected(g, geo, loads, h, th, lat, load, xs, ys, dead):
     picks a narrower profile for every hypothesis."""
     if dead.size == 0:
         return load
-    fold = abs(((th + _QUARTER_PI) % _HALF_PI) - _QUARTER_PI)
-    it, ft, il, fl = _bins(fold, geo[6], g.shape[1], load, loads)
+    it, ft, il, fl = _bins(_fold(th), geo[6], g.shape[1], load, loads)
     sn = math.sin(th)
     cs = math.cos(th)
     valid = 0.0
@@ -364,24 +369,24 @@ def verify_pass(
     for h in hyps:
         hload[h] = _dead_corrected(g, geo, loads, h, th, lat, load, xs, ys, dead[:nd])
     for h in hyps:
-        load = hload[h]
+        lh = hload[h]
         t0, l0 = th, lat
         if starts.size:
             # the moments' angle of a short, wide contact (a valley's two lines) can be
             # degrees off, and the steps stop in the side minimum nearest to it
-            best = _fit(
-                h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, 0
-            )[0]
+            best = _fit(h, th, lat, lh, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, 0)[
+                0
+            ]
             for d in starts:
                 t1 = th + d
                 l1 = -math.sin(t1) * cx + math.cos(t1) * cy
-                e = _fit(
-                    h, t1, l1, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, 0
-                )[0]
+                e = _fit(h, t1, l1, lh, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, 0)[
+                    0
+                ]
                 if e < best:
                     best, t0, l0 = e, t1, l1
         out[h], pose[h, 0], pose[h, 1] = _fit(
-            h, t0, l0, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes[h]
+            h, t0, l0, lh, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes[h]
         )
     first = pose.copy()  # the second starts use the first fits' poses, in any order
     for h in hyps:
@@ -473,12 +478,13 @@ def profile_contact(
     of that extent within ``reach`` [m] of where the line leaves the pad is the rim (the
     line runs off the pad: its last taxels there can lie below the threshold). The
     load is the normal-force sum over ``gain`` of the valid taxels above ``thr`` within
-    ``near`` of the line, with ``dead_share`` the dead taxels' share put back
-    (:func:`_dead_corrected`, as :func:`verify_pass` takes it). Returns
+    ``near`` of the line (``verify_pass`` sums every valid taxel there), with
+    ``dead_share`` the share of the taxels with no normal force there put back
+    (:func:`_dead_corrected`, as ``verify_pass`` does). Returns
     ``(contact (n,) bool, s (n,) [m])``, ``s`` the signed distance across the line;
     no contact when the load or the prediction is zero."""
     n = f.shape[0]
-    s0, ds, dth = geo[0], geo[1], geo[6]
+    dth = geo[6]
     sn = math.sin(th)
     cs = math.cos(th)
     s = np.empty(n)
@@ -508,17 +514,11 @@ def profile_contact(
     out = np.zeros(n, np.bool_)
     if not load > 0.0 or not lo <= hi:
         return out, s
-    nt = g.shape[1]
-    ns = g.shape[3]
-    fold = abs(((th + _QUARTER_PI) % _HALF_PI) - _QUARTER_PI)
-    it, ft, il, fl = _bins(fold, dth, nt, load, loads)
+    it, ft, il, fl = _bins(_fold(th), dth, g.shape[1], load, loads)
     pred = np.zeros(n)
     peak = 0.0
     for i in range(n):
-        k, fk = _cell((s[i] - s0) / ds, ns)
-        a0 = _profile_at(g, h, it, ft, il, fl, k, 0)
-        a1 = _profile_at(g, h, it, ft, il, fl, k + 1, 0)
-        pred[i] = a0 * (1 - fk) + a1 * fk
+        pred[i] = _profile_value(g, h, it, ft, il, fl, s[i], geo)
         peak = max(peak, pred[i])
     if not peak > 0.0:
         return out, s

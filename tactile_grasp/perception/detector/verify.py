@@ -643,7 +643,8 @@ class LineVerifier:
         (:func:`._verify_kernels.profile_contact`: the taxels where the profile
         predicts more than ``rel`` (default ``PROFILE_CONTACT_REL``) of its peak normal
         force, within the along-line extent of the (n,) bool ``inside`` taxels, the
-        measured contact)."""
+        measured contact, an end of it within ``RIM_REACH`` of the rim taken to the
+        rim)."""
         if not (isinstance(h, (int, np.integer)) and 0 <= h < len(self.names)):
             raise InputError("h", h, f"a hypothesis index in [0, {len(self.names) - 1}]")
         f = self._rows(forces)
