@@ -122,8 +122,9 @@ RIDGE_NEAR = 1.5e-3
 #: 0.912 of them -> 0.921 (hex edges called one face 8.8 -> 7.5 %; both hypotheses from
 #: the starts on every frame: 0.923, 0.922 / 0.920 with +-1.5 / +-1 deg; two steps
 #: instead of three: 0.914); ``eval perception --n 192``: mIoU 0.918 / 0.899 / 0.890 ->
-#: 0.918 / 0.903 / 0.894. The refit costs ~20 us on a frame called one face (the
-#: Torx lobes), none on one called two faces.
+#: 0.918 / 0.903 / 0.894. The refit costs ~50 us on a frame called one face (the
+#: Torx lobes: 183 us for the whole bench-style lobe frame), none on one called two
+#: faces.
 RIDGE_STARTS = (math.radians(-2.0), math.radians(2.0))
 #: The line tests' verifiers put the dead (NaN) taxels' share of the profile back into
 #: the line's load (``LineVerifier(dead_share=)``): a dead taxel on a light edge takes up
