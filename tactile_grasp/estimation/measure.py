@@ -96,6 +96,13 @@ Steps and their assumptions:
    load vector ``F`` (catalogue weight share and pad pose, :mod:`.pose`) the torsion
    about the origin is ``M_p + p × F``: exact for one filled taxel up to its small
    along-axis error × ``η``. Without filled taxels ``p`` is the contact centre.
+   Limitation: no one pivot removes the levers of several filled taxels spread along
+   the axis. That decides the star key's worst pinches: a Torx valley's flanks carry
+   40-60 mN of across-axis conforming shear per taxel, which the fill misses by up to
+   25 mN per dead taxel against a 75 mN weight share per pad (``eval pose`` seed 5,
+   star key pinch 34: the pads' offsets -6.69 / -13.69 mm with dead taxels the only
+   fault, -10.27 mm on both without faults, truth -9.67 mm). A fill from the line
+   table's valley profile at the fitted pose is the candidate remedy.
 """
 
 from __future__ import annotations
