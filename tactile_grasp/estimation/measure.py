@@ -101,8 +101,11 @@ Steps and their assumptions:
    40-60 mN of across-axis conforming shear per taxel, which the fill misses by up to
    25 mN per dead taxel against a 75 mN weight share per pad (``eval pose`` seed 5,
    star key pinch 34: the pads' offsets -6.69 / -13.69 mm with dead taxels the only
-   fault, -10.27 mm on both without faults, truth -9.67 mm). A fill from the line
-   table's valley profile at the fitted pose is the candidate remedy.
+   fault, -10.27 mm on both without faults, truth -9.67 mm). Over 40 star-key pinches
+   (seeds 3 / 5) the default faults give a COG median of 0.65 / 0.71 mm and a p95 of
+   2.86 / 3.43 mm; the same faults without dead taxels give 0.39 / 0.40 mm and
+   1.15 / 1.21 mm. A fill from the line table's valley profile at the fitted pose is
+   the candidate remedy.
 """
 
 from __future__ import annotations
