@@ -353,11 +353,11 @@ def test_filled_taxel_terms_match_the_array_formulas():
     ca, sa, cx, cy = np.cos(0.3), np.sin(0.3), 0.4e-3, -0.7e-3
     shrink_n = 3e-6
     fill.dmat[:] = 0.0  # no line-position term here (its own test below)
-    noise_var = 0.5 * np.median(M._k.fill_residuals(F, good, fill.design, fill.ainv, ca, sa))
+    res = M._k.fill_residuals(F, good, fill.design, fill.ainv, ca, sa)
+    noise_var = 0.5 * np.median(res)
     axis_b, var_b, xi_p, var_p = M._filled_terms(
         fill, F, wxe, strip, ca, sa, cx, cy, shrink_n, g, noise_var
     )
-    res = M._k.fill_residuals(F, good, fill.design, fill.ainv, ca, sa)
     rel = g.impute_rel[bad]
     fx, fy, fn = F[:, bad]
     x, y = g.x[bad], g.y[bad]

@@ -293,4 +293,8 @@ def test_a_face_cut_along_a_thin_contact_stays_one_surface():
     dominant = np.where(per_face[1] > per_face[2], 1, 2)
     m = lab >= 0
     np.testing.assert_array_equal(np.asarray(faces)[lab[m]], dominant[m])
-    assert np.all(share[m] >= 0.5)
+    # a taxel's share is its own face's part of its load (1 inside a face, below 1 on
+    # the taxels the two faces share)
+    both = per_face[1] + per_face[2]
+    np.testing.assert_allclose(share[m], np.maximum(per_face[1], per_face[2])[m] / both[m])
+    assert (share[m] < 1.0).any() and (share[m] == 1.0).any()

@@ -614,13 +614,17 @@ def _split_blends(fid_fine, normals, p, contact, faces, face_normals):
             continue
         _, a, b = max(pairs)
         sel = contact & (fid_fine == f)
-        n_cell = normals[sel]
-        pick = np.where(n_cell @ face_normals[a] >= n_cell @ face_normals[b], a, b)
         if out is None:
             out = fid_fine.copy()
-        out[sel] = pick
+        out[sel] = _closer_face(normals[sel], a, b, face_normals)
         blends[int(f)] = (int(a), int(b))
     return out, blends
+
+
+def _closer_face(normals, a: int, b: int, face_normals) -> np.ndarray:
+    """Per point of a blend between faces ``a`` and ``b``: the one whose mean normal is
+    closer to the point's ``normals`` (..., 3) (the blend cut along its bisector)."""
+    return np.where(normals @ face_normals[a] >= normals @ face_normals[b], a, b)
 
 
 #: sub-points per fine-cell side at which the resolved truth splits a cell on the
@@ -642,7 +646,9 @@ def _resolved_surfaces(
     ``BLEND_ANGLE``. (Starting from the 8-connected components of each face's cells
     instead cut a light hex-key edge, a line thinner than a cell, into four or six
     surfaces where for a stretch one face had no cell: 6 of the 288 hex-key edges of
-    ``eval perception --n 480`` seeds 7, 11 and 13.)
+    ``eval perception --n 480`` seeds 7, 11 and 13. The boxes' taxel rule,
+    :func:`_face_surfaces`, keeps the per-face components: the shipped detector was
+    trained and is scored on those boxes.)
     A taxel takes the label of the surface carrying most of its normal force;
     surfaces below ``REGION_THRESHOLD`` get label -1. Labels are sorted by force.
 
@@ -705,9 +711,7 @@ def _resolved_surfaces(
         return empty
     weights = np.stack([(owner == j).astype(float) for j in keep])  # (k, ny, nx) shares
     if sampler is not None and len(keep) > 1:
-        _split_boundary_cells(
-            weights, owner, fid, keep, contact, blends, face_normals, pad, sampler
-        )
+        _split_boundary_cells(weights, owner, fid, keep, blends, face_normals, pad, sampler)
     per_surf = np.stack([pad.bin_to_taxels(w * p) for w in weights])
     best = np.argmax(per_surf, axis=0)
     top = per_surf.max(axis=0)
@@ -717,15 +721,14 @@ def _resolved_surfaces(
     return label.astype(int), dominant, share
 
 
-def _split_boundary_cells(weights, owner, fid, keep, contact, blends, face_normals, pad, sampler):
+def _split_boundary_cells(weights, owner, fid, keep, blends, face_normals, pad, sampler):
     """Share each boundary cell's pressure between the kept surfaces by sub-points, in
     place in ``weights`` (k, ny, nx) (:func:`_resolved_surfaces`)."""
     ny, nx = owner.shape
     idx = {j: i for i, j in enumerate(keep)}
     lab = np.full(owner.shape, -1)
     for j, i in idx.items():
-        lab[owner == j] = i
-    lab[~contact] = -1
+        lab[owner == j] = i  # -1 off the contact (owner 0, never kept)
     pad_lab = np.pad(lab, 1, constant_values=-1)
     pad_fid = np.pad(fid, 1, constant_values=-1)
     mixed = np.zeros(owner.shape, bool)
@@ -740,16 +743,15 @@ def _split_boundary_cells(weights, owner, fid, keep, contact, blends, face_norma
     k = BOUNDARY_SUBSAMPLE
     u = (np.arange(k) + 0.5) / k - 0.5  # sub-point offsets [cells]
     du, dv = np.meshgrid(u * h, u * h)
-    x0 = (cells[:, 1] + 0.5) * h - pad.size[0] / 2.0
-    y0 = (cells[:, 0] + 0.5) * h - pad.size[1] / 2.0
+    X, Y = pad.fine_centers()
+    x0, y0 = X[cells[:, 0], cells[:, 1]], Y[cells[:, 0], cells[:, 1]]
     xs = x0[:, None] + du.ravel()[None, :]
     ys = y0[:, None] + dv.ravel()[None, :]
     face, nrm = sampler(xs, ys)  # (m, k²), (m, k², 3)
     for f, (a, b) in blends.items():  # a blend's sub-points by the closer normal
         sel = face == f
         if sel.any():
-            na, nb_ = face_normals[a], face_normals[b]
-            face[sel] = np.where(nrm[sel] @ na >= nrm[sel] @ nb_, a, b)
+            face[sel] = _closer_face(nrm[sel], a, b, face_normals)
     for c, (r, q) in enumerate(cells):
         # the surfaces of the cell's neighbourhood, by the face each cell carries
         win_l = pad_lab[r : r + 3, q : q + 3].ravel()

@@ -109,7 +109,6 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
     n = xs.shape[0]
     ns = g.shape[3]
     nt = g.shape[1]
-    nd2 = g2.shape[4]
     v = np.zeros(3)
     dv = np.zeros(3)
     w2 = np.zeros(3)
@@ -148,7 +147,7 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
             for c in range(3):
                 v[c] *= rim
                 dv[c] *= rim
-            if has2[h] and d < nd2 * dd2 and abs(s) < -s20:
+            if _in_rim_table(has2, h, g2, d, s, geo):
                 missing = False
                 for c in range(3):
                     w2[c] = _rim_profile(g2, h, it, ft, il, fl, s, d, s20, ds2, dd2, c)
@@ -339,24 +338,21 @@ def verify_pass(
     idx = np.empty(nt, np.int64)
     n = 0
     load = 0.0
+    dead = np.empty(nt)  # the dead (NaN) taxels within near: their share is missing
+    nd = 0
     for i in range(nt):
-        if ok[i] and abs(-math.sin(th) * x[i] + math.cos(th) * y[i] - lat) < near:
-            idx[n] = i
-            n += 1
-            load += f[i, 2]
+        s = -math.sin(th) * x[i] + math.cos(th) * y[i] - lat
+        if abs(s) < near:
+            if ok[i]:
+                idx[n] = i
+                n += 1
+                load += f[i, 2]
+            elif dead_share:
+                dead[nd] = s
+                nd += 1
     if n < 6:
         return 0
     load /= gain
-    # the dead (NaN) taxels within near of the line: their share of the profile is
-    # missing from that sum
-    dead = np.empty(nt)
-    nd = 0
-    for i in range(nt):
-        if dead_share and not ok[i]:
-            s = -math.sin(th) * x[i] + math.cos(th) * y[i] - lat
-            if abs(s) < near:
-                dead[nd] = s
-                nd += 1
     xs = np.empty(n)
     ys = np.empty(n)
     fo = np.empty((n, 3))
@@ -545,11 +541,18 @@ def _rim_fn(h, it, ft, il, fl, s, d, v, cb, g2, has2, geo):
     the along-line distance to the rim) from the interior profile's ``v``."""
     dd, s20, ds2, dd2 = geo[2], geo[3], geo[4], geo[5]
     v = v * _rim_factor(cb, h, it, ft, il, fl, d, dd)
-    if has2[h] and d < g2.shape[4] * dd2 and abs(s) < -s20:
+    if _in_rim_table(has2, h, g2, d, s, geo):
         w = _rim_profile(g2, h, it, ft, il, fl, s, d, s20, ds2, dd2, 0)
         if not math.isnan(w):
             return w
     return v
+
+
+@njit(cache=True, error_model="numpy")
+def _in_rim_table(has2, h, g2, d, s, geo):
+    """Does the 2-D rim profile ``g2`` cover hypothesis ``h`` at ``(s, d)`` (``d`` the
+    along-line distance to the rim [m])?"""
+    return has2[h] and d < g2.shape[4] * geo[5] and abs(s) < -geo[3]
 
 
 @njit(cache=True, error_model="numpy")
