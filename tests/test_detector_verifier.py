@@ -484,3 +484,38 @@ def test_dead_share_puts_the_dead_taxels_load_back():
     assert a[0] != b[0] and a[1] != b[1], (a, b)  # each hypothesis fitted at its load
     with pytest.raises(InputError, match="dead_share"):
         LineVerifier(dead_share=1)
+
+
+def test_the_sensors_crosstalk_is_taken_out_before_the_fit(verifier):
+    """The detector's verifier takes the fault preset's 1 % crosstalk out of a frame
+    before it fits it, and models what is left (none): so it scores a crosstalk-mixed
+    frame exactly as a crosstalk-free model scores the unmixed frame, and the mix of
+    ``(I + c·N)`` then inverted gives back the ideal frame's fit."""
+    from dataclasses import replace
+
+    from tactile_grasp.perception import remove_crosstalk
+    from tactile_grasp.sensor import get_faults
+
+    assert verifier.crosstalk == pytest.approx(get_faults("default").crosstalk)
+    rng = np.random.default_rng(3)
+    ideal = _frame("hex_key", "long_arm_edge", rng)
+    c = 0.05
+    mixed = ideal.copy()
+    pad = np.pad(ideal, ((1, 1), (1, 1), (0, 0)))
+    mixed += c * (pad[:-2, 1:-1] + pad[2:, 1:-1] + pad[1:-1, :-2] + pad[1:-1, 2:])
+    faults = replace(get_faults("default"), crosstalk=c)
+    takes_out = LineVerifier(faults=faults)  # crosstalk: the preset's c
+    assert takes_out.crosstalk == c
+    clean_model = LineVerifier(faults=replace(faults, crosstalk=0.0), crosstalk=0.0)
+    np.testing.assert_allclose(
+        takes_out.sse(mixed), clean_model.sse(remove_crosstalk(mixed, c)), rtol=1e-12
+    )
+    np.testing.assert_allclose(takes_out.sse(mixed), clean_model.sse(ideal), rtol=1e-3)
+    # fitted as given (crosstalk=0, the perception pipeline's setting), the same frame
+    # is another fit: the spill widens the line
+    as_given = LineVerifier(faults=faults, crosstalk=0.0)
+    spill = as_given.sse(mixed)[:2] / takes_out.sse(mixed)[:2]
+    assert np.all(spill > 1.05), spill
+    for bad in (-0.01, 0.3, float("nan"), True, "0.01"):
+        with pytest.raises(InputError, match="crosstalk"):
+            LineVerifier(crosstalk=bad)

@@ -164,13 +164,13 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, test: str = "ridge"):
         starts = RIDGE_STARTS if test == "ridge starts" else ()
         return LineVerifier(
             table, gn_passes=RIDGE_GN_PASSES, near=RIDGE_NEAR, cross_start=False,
-            start_offsets=starts, dead_share=DEAD_SHARE,
+            start_offsets=starts, dead_share=DEAD_SHARE, crosstalk=0.0,
         )  # fmt: skip
     refine = test == "valley"
     return LineVerifier(
         table, near=VALLEY_NEAR, cross_start=False,
         valley_passes=VALLEY_GN_PASSES if refine else 0,
-        start_offsets=VALLEY_STARTS if refine else (), dead_share=DEAD_SHARE,
+        start_offsets=VALLEY_STARTS if refine else (), dead_share=DEAD_SHARE, crosstalk=0.0,
     )  # fmt: skip
 
 

@@ -36,7 +36,20 @@ valley) and its assumptions:
   weighted SSE of the final 4-parameter fit is the score. The
   weights are the sensor's noise model: variance ``a_c + b * pred^2`` per channel, ``a``
   the white noise and offset spread of the fault preset (times the channel's full
-  scale), ``b`` its gain spread and crosstalk.
+  scale), ``b`` its gain spread and the crosstalk the frame still holds.
+* The sensor's nearest-neighbour crosstalk is deterministic and known (the preset's
+  1 %), so the public methods take it out of the frame before the fit
+  (``LineVerifier(crosstalk=)``, :func:`tactile_grasp.perception.remove_crosstalk`)
+  instead of leaving it in as a misfit: the spill widens a one-taxel ridge, which is
+  what tells the edge from the lobe. The verifier's own call on the edge/lobe frames
+  it decides (the 240 samples of the test split, seed 2) is 0.982 on ideal frames,
+  0.941 with the 2 % noise alone, 0.918 with noise and crosstalk fitted as given,
+  0.922 with noise and the 1 % offset spread, and 0.884 at the whole default preset:
+  the noise and the offsets a single untared frame carries are most of what it
+  misses (``tactile_grasp/data/detector_default.md``). Taking the
+  crosstalk out lowered the detector's hex/Torx confusion on val seeds 1000-1002 from
+  47 to 42 of 631 key detections (test seeds 1 / 5 / 9: 0.083 / 0.072 / 0.050 ->
+  0.078 / 0.072 / 0.045).
 * Not modelled: a key end on the pad (the line stops inside it:
   :func:`._verify_kernels.line_end_inside`; gated: the network's call stands), and
   partial slip, where the shear follows the friction limit rather than the normal force
@@ -507,6 +520,14 @@ class LineVerifier:
             line's load (:func:`._verify_kernels._dead_corrected`; default False, as
             the detector's verifier takes it; the perception pipeline's line tests set
             it: :data:`tactile_grasp.perception.pipeline.DEAD_SHARE`).
+        crosstalk: the sensor's nearest-neighbour crosstalk [-] in [0, 0.2] that the
+            public methods (:meth:`hex_torx`, :meth:`sse`, :meth:`fit`,
+            :meth:`model_contact`, ...) take out of a frame before they fit it
+            (:func:`tactile_grasp.perception.remove_crosstalk`); the fit's noise model
+            then keeps only the crosstalk left, ``max(faults.crosstalk - crosstalk, 0)``.
+            Default: the fault preset's (``faults``), as the detector's verifier takes
+            it; 0 fits frames as given (the perception pipeline, whose frames
+            :func:`~tactile_grasp.perception.perceive` has already cleaned).
     """
 
     def __init__(
@@ -521,8 +542,11 @@ class LineVerifier:
         valley_passes: int = GATE_PASSES,
         start_offsets: tuple = (),
         dead_share: bool = False,
+        crosstalk: float | None = None,
     ):
         from tactile_grasp.sensor import get_faults, get_pad
+
+        from ..pipeline import remove_crosstalk
 
         self.table = table if table is not None else default_table()
         t = self.table
@@ -548,8 +572,17 @@ class LineVerifier:
         # predicts no force
         sd = max(math.hypot(fc.noise, fc.offset_std), _NOISE_FLOOR)
         self._av = np.ascontiguousarray(sd**2 * full**2)
-        self._bv = float(fc.gain_std**2 + fc.crosstalk**2)
-        self._gain = 1.0 + 4.0 * fc.crosstalk  # a 4-neighbour crosstalk on a sum
+        if crosstalk is None:
+            crosstalk = fc.crosstalk
+        elif isinstance(crosstalk, bool) or not (
+            isinstance(crosstalk, (int, float)) and 0.0 <= crosstalk <= 0.2
+        ):
+            raise InputError("crosstalk", crosstalk, "a crosstalk fraction in [0, 0.2]")
+        self.crosstalk = float(crosstalk)
+        self._unmix = remove_crosstalk
+        left = max(fc.crosstalk - self.crosstalk, 0.0)  # what the frames still hold
+        self._bv = float(fc.gain_std**2 + left**2)
+        self._gain = 1.0 + 4.0 * left  # a 4-neighbour crosstalk on a sum
         X, Y = _pad_xy(pad_obj)
         self._x, self._y = np.ascontiguousarray(X.ravel()), np.ascontiguousarray(Y.ravel())
         self._half = (0.5 * pad_obj.cols * pad_obj.pitch, 0.5 * pad_obj.rows * pad_obj.pitch)
@@ -597,6 +630,8 @@ class LineVerifier:
         want = (self.pad.rows, self.pad.cols, 3)
         if arr.shape != want:
             raise ShapeError("frame", arr.shape, str(want))
+        if self.crosstalk > 0.0:
+            arr = self._unmix(arr, self.crosstalk)
         return np.ascontiguousarray(arr.reshape(-1, 3))
 
     def sse(self, forces) -> np.ndarray:
