@@ -1,6 +1,7 @@
 """The shipped detector weights on fresh simulated frames; the train/eval commands."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -45,6 +46,49 @@ def test_wrong_frame_shape_is_clear(detector):
     with pytest.raises(ShapeError) as info:
         detector.detect(np.zeros((4, 4, 3)))
     assert "(16, 16, 3)" in str(info.value) and "fingertip_16x16" in str(info.value)
+
+
+def test_unloaded_and_invalid_frames_give_no_detections(detector, fresh, tmp_path):
+    """The no-contact gate: frames of an unloaded pad read through the default preset
+    (noise, offsets, dead taxels) and frames without valid taxels reach no network and
+    get no boxes, with the reason; every fresh test frame (loads from 0.7 N) passes it
+    and is detected as without the gate; a tensile (sign-flipped) frame is an error.
+    Without the gate, the network boxes most unloaded frames (why the gate exists)."""
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.sensor import TactileSensor, get_faults, get_pad, simulate
+
+    pad = get_pad("fingertip_16x16")
+    assert detector.contact_gate
+    assert detector.contact_noise == pytest.approx(math.hypot(0.02, 0.01) * pad.normal_range)
+    from tactile_grasp.sensor import TactileFrame
+
+    zero = TactileFrame(np.zeros((16, 16, 3)), pad)
+    unloaded = [
+        TactileSensor(pad, get_faults("default"), seed=s).read(zero).forces for s in range(40)
+    ]
+    for f in unloaded:
+        d = detector.detect(f)
+        assert len(d) == 0 and d.reason.startswith("no contact"), d.reason
+    assert detector.detect(np.full((16, 16, 3), np.nan)).reason == "no valid taxels"
+    off = detector.with_nms(detector.nms_method)
+    off.contact_noise = None
+    assert sum(len(off.detect(f).above(0.5)) > 0 for f in unloaded) >= 20
+    # nothing of the fresh test split is gated, and the batch path gates alike
+    assert not any(detector.no_contact(f) for f in fresh.forces)
+    batch = np.stack([fresh.forces[0], unloaded[0].astype(np.float32)])
+    got = detector.detect_batch(batch)
+    assert len(got[0]) > 0 and got[0].reason == "" and len(got[1]) == 0
+    assert got[1].reason.startswith("no contact")
+    # the lightest press of the catalogue's widest contact still gets through
+    light = simulate(pad, "button_irregular", normal_force=1.0, sensor="default", seed=3)
+    assert detector.no_contact(light) == "" and "button_irregular" in detector.detect(light).names
+    with pytest.raises(InputError, match="compressive"):
+        detector.detect(light.forces * np.array([1.0, 1.0, -1.0]))
+    with pytest.raises(InputError, match="contact_gate"):
+        Detector(detector.model, detector.class_names, detector.pad, contact_gate="yes")
+    # the setting travels with a saved checkpoint
+    plain = Detector(detector.model, detector.class_names, detector.pad, contact_gate=False)
+    assert not Detector.load(plain.save(tmp_path / "d.pt")).contact_gate
 
 
 def test_shipped_weights_on_fresh_frames(detector, fresh):

@@ -23,6 +23,22 @@ the frame's contact line with both keys' ideal line profiles and adds
 turn away (a key end on the pad, a flat or valley fitting best) keep the network's
 ``p``. On by default when the shipped line table is for this detector's pad.
 
+No-contact gate. The network was trained on frames that hold a contact, and an
+unloaded pad's noise looks to it like a light press of the irregular button (75 of 100
+unloaded ``default``-preset frames gave a box scored >= 0.5 before the gate). So a
+frame goes to the network only when its normal force shows a contact: the sum of the
+valid taxels' normal forces at least ``GATE_SUM_SIGMAS`` of its noise (``σ_n·√n``,
+``σ_n`` the white noise and offset spread of the ``default`` preset the detector was
+trained for, times the pad's normal full scale), or their force above ``2 σ_n``
+summing to at least ``GATE_EXCESS`` ``σ_n`` per valid taxel (a light line contact
+whose sum is small). Otherwise the frame gets no detections, with the reason in
+``Detections.reason`` (also for a frame without valid taxels). On 2,000 unloaded
+frames 3 pass the gate; of the 4,200 frames of test seeds 1, 5, 9 and validation seeds
+1000-1002 (loads from 0.7 N) none is stopped. A frame whose normal forces sum to
+``-GATE_NEGATIVE_SIGMAS`` of that noise or less is tensile, not a reading of the pad
+frame's convention (``fn >= 0`` compressive), and raises :class:`InputError`.
+``Detector(contact_gate=False)`` turns the gate off.
+
 Inference paths: ``detect_batch`` runs the traced, batch-norm-folded torch graph;
 ``detect`` (batch 1) runs the same network as :class:`~.single.SingleFrameNet` (numpy
 with ``torch.mm``, no graph dispatch) and a one-frame decoder; both give the same boxes,
@@ -71,6 +87,15 @@ VERIFY_WEIGHT = 1.0
 #: 322 of 2,100 frames, mostly flats and valleys, which its gate turns away anyway)
 #: with the same mAP, P, R and confusion to the last digit.
 VERIFY_SKIP = 0.01
+#: No-contact gate (module docstring): a frame whose normal forces sum to at least this
+#: many standard deviations of their noise holds a contact [-] ...
+GATE_SUM_SIGMAS = 3.5
+#: ... as does one whose taxels' normal force above 2 σ_n sums to at least this many σ_n
+#: per valid taxel (8 σ_n on a 16 x 16 pad) [-] ...
+GATE_EXCESS = 8.0 / 256.0
+#: ... and one whose normal forces sum to this many standard deviations below zero is
+#: tensile (a sign error), an InputError [-].
+GATE_NEGATIVE_SIGMAS = 5.0
 
 
 @dataclass(frozen=True)
@@ -82,12 +107,16 @@ class Detections:
         scores: (k,) confidences ``conf * p(class)`` [dimensionless].
         labels: (k,) class ids into ``class_names``.
         class_names: the detector's classes.
+        reason: why the network did not look at the frame (then there are no boxes):
+            ``"no valid taxels"`` or ``"no contact: ..."`` (the no-contact gate of the
+            module docstring); ``""`` when it did.
     """
 
     boxes: np.ndarray
     scores: np.ndarray
     labels: np.ndarray
     class_names: tuple[str, ...]
+    reason: str = ""
 
     def __len__(self) -> int:
         return int(self.scores.size)
@@ -100,7 +129,9 @@ class Detections:
     def above(self, score_threshold: float) -> Detections:
         """The detections with score ``>= score_threshold``."""
         m = self.scores >= score_threshold
-        return Detections(self.boxes[m], self.scores[m], self.labels[m], self.class_names)
+        return Detections(
+            self.boxes[m], self.scores[m], self.labels[m], self.class_names, self.reason
+        )
 
     def to_boxset(self) -> BoxSet:
         """As a :class:`~tactile_grasp.perception.metrics.BoxSet` for the metrics."""
@@ -164,6 +195,9 @@ class Detector:
             is for this pad and both keys are classes, else none), a
             :class:`~.verify.LineVerifier`, or ``None`` (the network's class alone).
         verify_weight: weight of the verifier's log-likelihood ratio [-] (>= 0).
+        contact_gate: send only frames that show a contact to the network (module
+            docstring); its noise level comes from the pad preset named in ``pad``
+            (a pad that is no preset: no gate).
     """
 
     def __init__(
@@ -181,6 +215,7 @@ class Detector:
         training: dict | None = None,
         verifier: Any = "auto",
         verify_weight: float = VERIFY_WEIGHT,
+        contact_gate: bool = True,
     ):
         self.class_names = tuple(str(c) for c in class_names)
         if len(self.class_names) != model.config.n_classes:
@@ -216,6 +251,64 @@ class Detector:
             else None
         )
         self.verifier = self._make_verifier(verifier)
+        if not isinstance(contact_gate, (bool, np.bool_)):
+            raise InputError("contact_gate", contact_gate, "True or False")
+        self.contact_noise = self._gate_noise() if contact_gate else None
+
+    def _gate_noise(self) -> float | None:
+        """``σ_n`` [N] of the no-contact gate: the ``default`` preset's white noise and
+        offset spread times the pad's normal full scale (None: the pad is no preset)."""
+        from tactile_grasp.sensor import get_faults, get_pad
+
+        try:
+            pad = get_pad(self.pad["name"])
+        except (InputError, KeyError):
+            return None
+        if (pad.rows, pad.cols) != self.shape:
+            return None
+        fc = get_faults("default")
+        return float(math.hypot(fc.noise, fc.offset_std) * pad.normal_range)
+
+    @property
+    def contact_gate(self) -> bool:
+        """Whether frames pass the no-contact gate before the network."""
+        return self.contact_noise is not None
+
+    def no_contact(self, frame: Any) -> str:
+        """Why the no-contact gate keeps ``frame`` (a ``TactileFrame`` or its forces)
+        from the network, or ``""`` when it lets it through (module docstring)."""
+        return self._gate(self._forces(frame, batched=False))
+
+    def _gate(self, forces: np.ndarray, index: int | None = None) -> str:
+        sn = self.contact_noise
+        if sn is None:
+            return ""
+        fn = forces[..., 2]
+        valid = fn == fn  # not NaN
+        n = int(np.count_nonzero(valid))
+        if n == 0:
+            return "no valid taxels"
+        v = fn[valid].astype(float)
+        total = float(v.sum())
+        z = total / (sn * math.sqrt(n))
+        if z <= -GATE_NEGATIVE_SIGMAS:
+            where = "frame" if index is None else f"frames[{index}]"
+            raise InputError(
+                where,
+                f"<normal forces summing to {total:.3g} N>",
+                "compressive normal forces (fn >= 0 in the pad frame; "
+                f"noise alone sums to about ±{sn * math.sqrt(n):.2g} N)",
+            )
+        if z >= GATE_SUM_SIGMAS:
+            return ""
+        excess = float(np.maximum(v - 2.0 * sn, 0.0).sum())
+        if excess >= GATE_EXCESS * n * sn:
+            return ""
+        return (
+            f"no contact: normal force {total:.3g} N ({z:.1f} noise sd, needs "
+            f"{GATE_SUM_SIGMAS:g}), {excess:.3g} N above 2 sd (needs "
+            f"{GATE_EXCESS * n * sn:.3g} N)"
+        )
 
     def _make_verifier(self, verifier: Any) -> LineVerifier | None:
         if verifier is None or self._pair is None:
@@ -427,6 +520,11 @@ class Detector:
                 (NaN = invalid taxel).
         """
         forces = self._forces(frame, batched=False)
+        why = self._gate(forces)
+        if why:
+            return Detections(
+                self._empty.boxes, self._empty.scores, self._empty.labels, self.class_names, why
+            )
         if self.alternatives:
             return self._decode(self.raw(forces[None]), forces[None])[0]
         cells, logits = self._single(forces)
@@ -435,7 +533,13 @@ class Detector:
     def detect_batch(self, frames: Any) -> list[Detections]:
         """Detect in a batch of frames (N, rows, cols, 3) [N]; one result per frame."""
         forces = self._forces(frames, batched=True)
-        return self._decode(self.raw(forces), forces)
+        gated = [self._gate(f, i) for i, f in enumerate(forces)]
+        out = self._decode(self.raw(forces), forces)
+        for i, why in enumerate(gated):
+            if why:
+                e = self._empty
+                out[i] = Detections(e.boxes, e.scores, e.labels, self.class_names, why)
+        return out
 
     # --- checkpoints --------------------------------------------------------------
     def state(self) -> dict:
@@ -453,6 +557,7 @@ class Detector:
                 "frame_class": self.frame_class,
                 "verify_weight": self.verify_weight,
                 "verify": self.verifier is not None,
+                "contact_gate": self.contact_gate,
             },
             "training": self.training,
             "state_dict": {k: v.detach().clone() for k, v in self.model.state_dict().items()},
@@ -533,6 +638,7 @@ class Detector:
             training=ck.get("training", {}),
             verify_weight=n.get("verify_weight", VERIFY_WEIGHT),
             verifier="auto" if n.get("verify", True) else None,
+            contact_gate=bool(n.get("contact_gate", True)),
         )
 
     @classmethod
