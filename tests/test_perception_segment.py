@@ -253,6 +253,37 @@ def test_one_line_or_a_shallow_valley_stays_one_surface():
     assert segment_surfaces(one, PITCH).n_surfaces == 1
 
 
+def test_a_flat_punchs_rim_peaks_are_no_valley():
+    """A flat profile that rises to two rim peaks over a plateau (the soft pad's edge
+    rise under a flat face, resolved at a fine pitch) stays one surface: nothing lies
+    beyond its peaks, unlike two line contacts, which keep their own outer flanks (the
+    split above) or lie apart; a simulated hex-key flat on the 0.5 mm pad was split into
+    two 19 deg faces before, its Torx valley stays two lobes."""
+    import math
+
+    from tactile_grasp.perception import perceive
+    from tactile_grasp.sensor import simulate
+
+    rng = np.random.default_rng(4)
+    y, x = np.mgrid[0:16, 0:16].astype(float)
+    punch = np.zeros((16, 16, 3))
+    inside = np.abs(y - 7.5) <= 2.6  # across the whole pad: an elongated contact
+    edge_rise = np.where(np.abs(np.abs(y - 7.5) - 2.5) < 0.1, 0.21, 0.10)
+    punch[..., 2] = np.where(inside, edge_rise, 0.0) + 0.002 * rng.standard_normal((16, 16))
+    assert segment_surfaces(punch, PITCH).n_surfaces == 1
+    # the same rim peaks with a gap between them are two lines
+    apart = punch.copy()
+    apart[np.abs(y - 7.5) < 2, 2] = 0.0
+    assert segment_surfaces(apart, PITCH).n_surfaces == 2
+    for surface, n in (("long_arm_flat", 1), ("long_arm_valley", 2)):
+        fr = simulate("fingertip_32x32", "hex_key" if "flat" in surface else "star_key",
+                      normal_force=3.0, surface=surface)  # fmt: skip
+        seg = perceive(fr).segmentation
+        assert seg.n_surfaces == n, (surface, seg.n_surfaces)
+    flat = perceive(simulate("fingertip_32x32", "hex_key", normal_force=3.0)).segmentation
+    assert math.degrees(math.acos(abs(flat.normals[0][2]))) < 1.0
+
+
 def test_noise_merge_joins_the_fragments_of_a_lightly_loaded_face():
     """A flat face over most of the pad, lightly loaded (about 1.5 noise sigma per
     taxel, generator seeds 0-11): the direction rules alone break it into 3.75

@@ -1004,6 +1004,7 @@ _VALLEY_STEP = 0.1  # [taxel] profile grid step across the axis
 _VALLEY_SIGMA = 0.35  # [taxel] Gaussian kernel of the profile (sub-taxel smoothing)
 _VALLEY_SHARE = 0.15  # [-] smallest share of the region's normal force per side
 _VALLEY_TAXELS = 3  # smallest number of taxels per side
+_VALLEY_OUTER = 0.1  # [-] smallest share of a side's force beyond its peak (outer flank)
 
 
 @lru_cache(maxsize=8)
@@ -1035,8 +1036,16 @@ def _split_valleys(lab, nf, ft, cf, rows, cols, ratio):
     has an elongation (square root of the ratio of its principal second moments) of at
     least 2, the profile of ``fn`` across its axis (binned at 0.1 taxel and smoothed by
     a Gaussian of 0.35 taxel) is searched for its two highest peaks; if the minimum
-    between them is below ``ratio`` times the lower peak and each side carries at least
-    15 % of the normal force and 3 taxels, the contact taxels become two surfaces split
+    between them is below ``ratio`` times the lower peak, each side carries at least
+    15 % of the normal force and 3 taxels, and each side's taxels more than half a taxel
+    beyond its peak (away from the valley) carry at least ``_VALLEY_OUTER`` of its force
+    unless the valley falls below a quarter of the lower peak (a line contact's own
+    outer flank, or a gap between the two: a flat face pressed by the soft pad peaks at
+    its two rims, the edge rise of a flat punch, over a plateau of about half the peak,
+    which the 0.5 mm pitch of ``fingertip_32x32`` resolves as two peaks with nothing
+    beyond them; that split it in two 19 deg "faces"; a Torx valley's lobes there peak
+    on their outer rows too, with no force between them), the contact taxels become two
+    surfaces split
     at that minimum (replacing the direction-based labels); their normals start from
     their summed forces.
 
@@ -1046,8 +1055,9 @@ def _split_valleys(lab, nf, ft, cf, rows, cols, ratio):
     """
     tab = _moment_table(rows, cols)
     split, side, dirs = _k.split_valleys(
-        ft, cf, tab[1], tab[2], _KERNEL, _VALLEY_STEP, ratio, _VALLEY_SHARE, _VALLEY_TAXELS
-    )
+        ft, cf, tab[1], tab[2], _KERNEL, _VALLEY_STEP, ratio, _VALLEY_SHARE, _VALLEY_TAXELS,
+        _VALLEY_OUTER,
+    )  # fmt: skip
     if not split:
         return None
     out = np.where(cf, side.astype(np.intp), -1)
