@@ -612,3 +612,49 @@ def test_flat_gate_keeps_screwdriver_lands_off_the_ridge_path():
     assert lands(got[0.0]) >= 3 and lands(got[keep]) <= 1, got
     keys = [(a, b) for a, b in zip(got[0.0], got[keep]) if a[0].startswith(("hex", "star"))]
     assert all(a == b for a, b in keys)
+
+
+def test_the_line_models_on_the_fine_pad():
+    """``fingertip_32x32`` (0.5 mm pitch) has its own shipped line table, and the
+    verifier's per-taxel force thresholds scale with the taxel area: a Torx lobe is one
+    curved face there and a hex edge two faces (without the table the direction rules
+    split the lobe into two 22 deg faces; ``eval perception`` on that pad, seeds 7 / 11,
+    160 frames: mIoU 0.653 / 0.650 -> 0.886 / 0.887). A pad with no table is refused
+    by name."""
+    import math
+
+    from tactile_grasp.exceptions import CheckpointError
+    from tactile_grasp.perception import perceive
+    from tactile_grasp.perception.detector.verify import (
+        END_ON,
+        MOMENT_THRESHOLD,
+        LineVerifier,
+        default_table,
+        table_for,
+    )
+    from tactile_grasp.sensor import simulate
+
+    fine = table_for("fingertip_32x32")
+    assert fine.pad["name"] == "fingertip_32x32" and table_for("fingertip_16x16") is default_table()
+    v = LineVerifier(pad="fingertip_32x32")
+    assert v.table is fine
+    assert v._moment_thr == pytest.approx(MOMENT_THRESHOLD / 4) and v._end_on == pytest.approx(
+        END_ON / 4
+    )
+    assert LineVerifier()._moment_thr == MOMENT_THRESHOLD
+    with pytest.raises(CheckpointError, match="uskin_4x4"):
+        table_for("uskin_4x4")
+    calls = {}
+    for obj, surface in (("star_key", "long_arm_lobe"), ("hex_key", "long_arm_edge")):
+        for seed in range(3):
+            fr = simulate("fingertip_32x32", obj, surface=surface, normal_force=3.0, angle=0.3 + seed,
+                          sensor="default", seed=seed)  # fmt: skip
+            per = perceive(fr, crosstalk=0.01)
+            calls.setdefault(surface, []).append(per.ridge)
+            if surface == "long_arm_edge":
+                assert per.segmentation.n_surfaces == 2
+                tilts = [math.degrees(math.acos(abs(n[2]))) for n in per.segmentation.normals]
+                assert all(18.0 < t < 36.0 for t in tilts), tilts
+            else:
+                assert per.segmentation.n_surfaces == 1
+    assert calls == {"long_arm_lobe": ["one face"] * 3, "long_arm_edge": ["two faces"] * 3}

@@ -148,14 +148,11 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, test: str = "ridge"):
     line); both valley fits take ``VALLEY_NEAR``, which the valley's two lobes need."""
     from tactile_grasp.exceptions import CheckpointError
 
-    from .detector.verify import LineVerifier, default_table
+    from .detector.verify import LineVerifier, _table_of
 
-    try:
-        table = default_table()  # the one the detector's verifier reads
+    try:  # fingertip_16x16's is the one the detector's verifier reads
+        table = _table_of(rows, cols, pitch)
     except CheckpointError:
-        return None
-    rec = table.pad
-    if (rec["rows"], rec["cols"]) != (rows, cols) or abs(rec["pitch_m"] - pitch) > 1e-12:
         return None
     # Both keep the default preset's fault model, crosstalk included, also after
     # perceive(crosstalk=) took it out: built crosstalk-free they gave tuning seeds
@@ -259,10 +256,9 @@ def _line_context(forces, pitch: float):
 def _axis_angle(ctx) -> float:
     """The contact's principal-axis angle [rad] (the line verifier's moments)."""
     from .detector._verify_kernels import _line_moments
-    from .detector.verify import MOMENT_THRESHOLD
 
     v, rows, _ = ctx
-    return float(_line_moments(rows, v._x, v._y, MOMENT_THRESHOLD)[4])
+    return float(_line_moments(rows, v._x, v._y, v._moment_thr)[4])
 
 
 def _model_contact(v, rows, h: int, pose):

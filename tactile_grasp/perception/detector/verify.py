@@ -70,7 +70,10 @@ narrow ridge's two faces from one curved face
 The tables are built from the simulator's ideal frames (no noise, no faults, no
 gravity, no torsion) of the pad they are for (:func:`build_line_table`, about 30 s;
 ``tactile-grasp train verifier``) and shipped as ``tactile_grasp/data/line_table.npz``
-(float16). No test or training frame enters them.
+(float16); ``line_table_fingertip_32x32.npz`` is the same for the 0.5 mm pad
+(``build_line_table("fingertip_32x32")``, 63 s), which the perception pipeline's line
+tests use there (:func:`table_for`; the per-taxel force thresholds ``MOMENT_THRESHOLD``
+and ``END_ON`` scale with the taxel area). No test or training frame enters them.
 """
 
 from __future__ import annotations
@@ -98,11 +101,15 @@ __all__ = [
     "build_line_table",
     "DEFAULT_TABLE",
     "default_table",
+    "table_for",
     "SURFACES",
 ]
 
-#: Path of the shipped table.
+#: Path of the shipped table (``fingertip_16x16``, the detector's pad).
 DEFAULT_TABLE = Path(__file__).resolve().parents[2] / "data" / "line_table.npz"
+#: The shipped tables of other pads: ``line_table_<pad name>.npz`` beside it (built by
+#: :func:`build_line_table` for that pad preset; ``fingertip_32x32``: 63 s here).
+PAD_TABLES = tuple(sorted(DEFAULT_TABLE.parent.glob("line_table_*.npz")))
 #: The hypotheses, in table order: the pair to tell apart, then the gate surfaces.
 SURFACES = (
     ("hex_key", "long_arm_edge"),
@@ -156,7 +163,9 @@ PROFILE_CONTACT_REL = 0.002
 #: edges +0.006 to +0.008 for 1-2.5 mm, Torx valleys +0.002 to +0.005, lobes +0.005 to
 #: +0.009.
 RIM_REACH = 2.0e-3
-#: Normal force subtracted before the pose moments [N].
+#: Normal force subtracted before the pose moments [N], on a 1 mm taxel: this and
+#: ``END_ON`` scale with the taxel's area on another pad (0.0075 N on the 0.5 mm
+#: ``fingertip_32x32``), as the force a line puts on one taxel does.
 MOMENT_THRESHOLD = 0.03
 #: A contact whose weighted deviation along its major axis is below this is a point,
 #: not a line [m] (a 5 mm line has 1.44 mm).
@@ -548,7 +557,9 @@ class LineVerifier:
 
         from ..pipeline import remove_crosstalk
 
-        self.table = table if table is not None else default_table()
+        if table is None:
+            table = default_table() if pad is None else table_for(get_pad(pad))
+        self.table = table
         t = self.table
         problem = t.problem()
         if problem:
@@ -565,6 +576,9 @@ class LineVerifier:
                 f"'{pad_obj.name}' ({pad_obj.rows}x{pad_obj.cols} at {pad_obj.pitch * 1e3:g} mm)"
             )
         self.pad = pad_obj
+        area = (pad_obj.pitch / 1e-3) ** 2  # the taxel's area against a 1 mm taxel's
+        self._moment_thr = MOMENT_THRESHOLD * area
+        self._end_on = END_ON * area
         fc = get_faults(faults)
         full = np.array([pad_obj.shear_range, pad_obj.shear_range, pad_obj.normal_range])
         # a floor of 1e-3 full scale on the additive noise: a noise-free fault model
@@ -663,7 +677,7 @@ class LineVerifier:
         out, pose = np.empty(H), np.empty((H, 2))
         _k.verify_pass(
             f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads,
-            self._av, self._bv, self._passes, self._near, MOMENT_THRESHOLD, self._gain,
+            self._av, self._bv, self._passes, self._near, self._moment_thr, self._gain,
             self._all if hyps is None else hyps, self._partner, self._starts, self._dead_share,
             out, pose,
         )  # fmt: skip
@@ -699,7 +713,7 @@ class LineVerifier:
         return _k.profile_contact(
             f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads, h,
             float(pose[0]), float(pose[1]),
-            self._near, MOMENT_THRESHOLD, self._gain, float(rel), RIM_REACH, self._dead_share,
+            self._near, self._moment_thr, self._gain, float(rel), RIM_REACH, self._dead_share,
             inside,
         )  # fmt: skip
 
@@ -711,7 +725,7 @@ class LineVerifier:
         return float(self._elongation(self._rows(forces), float(peak_share)))
 
     def _elongation(self, f: np.ndarray, peak_share: float = 0.0) -> float:
-        return _k.line_elongation(f, self._x, self._y, MOMENT_THRESHOLD, peak_share, MIN_LINE_STD)
+        return _k.line_elongation(f, self._x, self._y, self._moment_thr, peak_share, MIN_LINE_STD)
 
     def line_end_inside(self, forces) -> bool:
         """Does the contact line stop inside the pad (:func:`._verify_kernels.line_end_inside`)?"""
@@ -720,7 +734,14 @@ class LineVerifier:
     def _line_end(self, f: np.ndarray) -> bool:
         return bool(
             _k.line_end_inside(
-                f, self._x, self._y, self._half[0], self._half[1], MOMENT_THRESHOLD, END_ON, END_GAP
+                f,
+                self._x,
+                self._y,
+                self._half[0],
+                self._half[1],
+                self._moment_thr,
+                self._end_on,
+                END_GAP,
             )
         )
 
@@ -741,6 +762,36 @@ class LineVerifier:
 def default_table() -> LineTable:
     """The shipped table (``DEFAULT_TABLE``), read once per process."""
     return LineTable.load(DEFAULT_TABLE)
+
+
+@lru_cache(maxsize=8)
+def _table_of(rows: int, cols: int, pitch: float) -> LineTable:
+    for path in (DEFAULT_TABLE, *PAD_TABLES):
+        t = default_table() if path == DEFAULT_TABLE else LineTable.load(path)
+        rec = t.pad
+        if (rec["rows"], rec["cols"]) == (rows, cols) and abs(rec["pitch_m"] - pitch) <= 1e-12:
+            return t
+    names = [LineTable.load(p).pad["name"] for p in (DEFAULT_TABLE, *PAD_TABLES)]
+    raise CheckpointError(
+        f"no shipped line table for a {rows}x{cols} pad at {pitch * 1e3:g} mm (tables: "
+        f"{', '.join(names)}; build one with build_line_table(pad))"
+    )
+
+
+def table_for(pad: Any) -> LineTable:
+    """The shipped table for ``pad`` (a ``TactilePad`` or preset name; matched by its
+    geometry: rows, cols, pitch), read once per process.
+
+    Raises:
+        CheckpointError: no shipped table is for that geometry.
+    """
+    from tactile_grasp.sensor import get_pad
+
+    p = get_pad(pad)
+    try:
+        return _table_of(int(p.rows), int(p.cols), float(p.pitch))
+    except CheckpointError as exc:
+        raise CheckpointError(f"pad '{p.name}': {exc}") from None
 
 
 def check_weight(weight: float) -> float:
