@@ -28,6 +28,7 @@ __all__ = [
     "check_nonnegative",
     "check_range",
     "check_name",
+    "check_seed",
     "check_unit_vector",
 ]
 
@@ -124,6 +125,23 @@ def check_name(name: str, value: Any, valid: Iterable[str]) -> str:
     if value not in valid:
         raise UnknownNameError(name, value, valid)
     return value
+
+
+def check_seed(name: str, value: Any, *, allow_none: bool = False) -> int | None:
+    """A random seed: a non-negative integer (``None`` too when ``allow_none``).
+
+    numpy's ``SeedSequence`` takes only non-negative integers; checking at the API
+    entry names the argument instead of failing deep inside numpy. ``bool`` and floats
+    (even integral ones) are rejected: a seed is an integer.
+    """
+    if value is None and allow_none:
+        return None
+    expected = "a non-negative integer" + (" or None" if allow_none else "")
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InputError(name, value, expected)
+    if value < 0:
+        raise NegativeValueError(name, value, expected)
+    return int(value)
 
 
 def check_unit_vector(name: str, value: Any, dim: int = 3, tol: float = 1e-6) -> np.ndarray:

@@ -59,6 +59,16 @@ def test_unknown_name_lists_valid_names():
     assert isinstance(info.value, KeyError) and isinstance(info.value, ValueError)
 
 
+def test_seed_check():
+    assert _checks.check_seed("seed", np.uint32(7)) == 7
+    assert _checks.check_seed("seed", None, allow_none=True) is None
+    with pytest.raises(NegativeValueError, match="seed=-1: expected a non-negative integer"):
+        _checks.check_seed("seed", -1)
+    for bad in (1.5, 2.0, True, "3", None):
+        with pytest.raises(InputError, match="seed"):
+            _checks.check_seed("seed", bad)
+
+
 def test_unit_vector_check():
     _checks.check_unit_vector("normal", [0, 0, 1])
     with pytest.raises(InputError) as info:

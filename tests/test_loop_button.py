@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tactile_grasp.exceptions import InputError
 from tactile_grasp.objects import ButtonPanel, MicroSwitch, SwitchState
 from tactile_grasp.sim.button_trial import _hand, run_trial
 from tactile_grasp.sim.button_world import ButtonWorld, ButtonWorldConfig, CrownedPanel
@@ -212,6 +213,11 @@ def test_recentring_prevents_a_neighbour_trigger():
     guided = run_trial("button_round", 0, config=cfg)
     assert guided.success, guided.failure_reason
     assert guided.metrics["final_offset_mm"] < 1.0
+
+
+def test_negative_seed_is_named(hand):
+    with pytest.raises(InputError, match="seed=-1: expected a non-negative integer"):
+        ButtonWorld("button_round", -1, hand=hand)
 
 
 def test_infeasible_switch_ends_with_a_clear_status():

@@ -173,6 +173,10 @@ def test_estimator_rejects_bad_arguments():
         KnobWorld(KNOB, (0.0, 0.0), faults="bad")
     with pytest.raises(InputError, match="knob"):
         KnobWorld("knob", (0.0, 0.0))
+    with pytest.raises(InputError, match="seed=-1: expected a non-negative integer"):
+        KnobWorld(KNOB, (0.0, 0.0), seed=-1)
+    with pytest.raises(InputError, match="seed=-3: expected a non-negative integer"):
+        run_trial(seed=-3)
 
 
 # ----------------------------------------------------------------------------- trials

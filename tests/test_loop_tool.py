@@ -7,7 +7,7 @@ import pytest
 
 from tactile_grasp.exceptions import InputError, UnknownNameError
 from tactile_grasp.sim.tool_trial import run_trial, trial_setup
-from tactile_grasp.sim.trial import run_trials
+from tactile_grasp.sim.trial import run_trials, trial_seed
 
 
 @pytest.mark.parametrize(
@@ -104,3 +104,9 @@ def test_bad_arguments():
         run_trial("hex_key", 0, faults="awful")
     with pytest.raises(InputError):
         run_trial("hex_key", 0, mass_scale=0.0)
+    with pytest.raises(InputError, match="seed=-1: expected a non-negative integer"):
+        run_trial("hex_key", -1)
+    with pytest.raises(InputError, match="seed=-1: expected a non-negative integer"):
+        run_trials("tool", "hex_key", trials=1, seed=-1, progress=False)
+    with pytest.raises(InputError, match="base_seed=-2"):
+        trial_seed(-2, 0)

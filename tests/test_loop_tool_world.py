@@ -163,6 +163,8 @@ def test_bad_world_arguments(hand):
         PinchWorld(hand, "hex_key", faults="awful")
     with pytest.raises(InputError):
         PinchWorld(Hand.load("allegro_right"), "hex_key")
+    with pytest.raises(InputError, match="seed=-1: expected a non-negative integer"):
+        PinchWorld(hand, "hex_key", seed=-1)
     world = PinchWorld(hand, "hex_key")
     world.place(-0.01, 0.0)
     with pytest.raises(InputError):

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from tactile_grasp.exceptions import InputError
 from tactile_grasp.sensor import TactileFrame, TactileSensor, calibrate, compensation_error, get_pad
 
 
@@ -47,6 +48,13 @@ def test_calibration_finds_dead_and_shorted_taxels():
     m = sensor.read(TactileFrame(np.zeros(pad.shape + (3,)), pad, timestamp=1e3))
     comp = cal.compensate(m)
     assert np.all(np.isnan(comp.forces[~cal.usable])) and np.isfinite(comp.forces[cal.usable]).all()
+
+
+def test_negative_seed_is_named():
+    sensor = TactileSensor(get_pad("uskin_4x4"), "default", seed=2)
+    with pytest.raises(InputError, match="seed=-1: expected a non-negative integer"):
+        calibrate(sensor, seed=-1)
+    assert sensor.last_timestamp is None  # rejected before any reading
 
 
 def test_fitted_coefficients_match_the_realisation():

@@ -145,6 +145,8 @@ def test_presets_and_bad_config():
         FaultConfig(dead_mode="stuck")
     with pytest.raises(InputError):
         TactileSensor(get_pad(), "default", seed=1.5)
+    with pytest.raises(InputError, match="seed=-1: expected a non-negative integer or None"):
+        TactileSensor(get_pad(), "default", seed=-1)
 
 
 def test_last_timestamp_follows_the_readings():

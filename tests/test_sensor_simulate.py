@@ -278,3 +278,5 @@ def test_bad_inputs_raise_clear_errors(pad):
         simulate(pad, "hex_key", torsion=float("inf"))
     with pytest.raises(NegativeValueError):
         simulate(pad, "hex_key", depth=-1e-4)
+    with pytest.raises(NegativeValueError, match="seed=-1: expected a non-negative integer"):
+        simulate(pad, "hex_key", sensor="default", seed=-1)

@@ -33,7 +33,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .._checks import as_array, check_positive, check_range
+from .._checks import as_array, check_positive, check_range, check_seed
 from ..exceptions import InputError
 from .faults import TactileSensor
 from .frame import TactileFrame
@@ -152,7 +152,7 @@ def calibrate(
         raise InputError("n_loads/repeats", (n_loads, repeats), "positive integers")
     load_fraction = check_range("load_fraction", load_fraction, 0.0, 1.0, inclusive=False)
     check_positive("frame_interval", frame_interval, "s")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed("seed", seed))
     inputs, readings, dts = [], [], []
     t = float(start_time)
     for T in temperatures:

@@ -40,7 +40,14 @@ from typing import Any
 import numpy as np
 
 from .._arrays import neighbour_sum as _neighbour_sum
-from .._checks import as_finite_float, check_name, check_nonnegative, check_positive, check_range
+from .._checks import (
+    as_finite_float,
+    check_name,
+    check_nonnegative,
+    check_positive,
+    check_range,
+    check_seed,
+)
 from ..exceptions import InputError
 from .frame import TactileFrame
 from .pad import TactilePad, get_pad
@@ -196,9 +203,7 @@ class TactileSensor:
     ):
         self.pad = get_pad(pad)
         self.faults = get_faults(faults)
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
-            raise InputError("seed", seed, "an integer or None")
-        self.seed = seed
+        self.seed = check_seed("seed", seed, allow_none=True)
         ss = np.random.SeedSequence(seed)
         real_ss, noise_ss = ss.spawn(2)
         self._noise_seed = noise_ss

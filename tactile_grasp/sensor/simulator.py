@@ -59,7 +59,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .._arrays import BoundedCache
-from .._checks import as_array, as_finite_float, check_nonnegative, check_positive
+from .._checks import as_array, as_finite_float, check_nonnegative, check_positive, check_seed
 from ..exceptions import InputError
 from .faults import FaultConfig, TactileSensor
 from .frame import FrameTruth, TactileFrame
@@ -208,6 +208,7 @@ class PadSimulator:
     ) -> TactileFrame:
         """One frame; see :func:`simulate` for the arguments."""
         pad = self.pad
+        seed = check_seed("seed", seed, allow_none=True)
         obj = _resolve_object(obj)
         if transform_object_to_pad is None:
             if not hasattr(obj, "pose_on_pad"):

@@ -59,7 +59,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_name, check_nonnegative, check_positive
+from .._checks import check_name, check_nonnegative, check_positive, check_seed
 from ..exceptions import InputError
 from ..objects import ButtonCap, ButtonPanel, SwitchState, get_object, homogeneous, rotation_z
 from ..objects.shapes import CompositeShape, Shape, TransformedShape
@@ -284,7 +284,7 @@ class ButtonWorld:
         check_name("target", target, self.panel.names)
         self.target = target
         self.target_index = self.panel.names.index(target)
-        self.seed = int(seed)
+        self.seed = check_seed("seed", seed)
         self.faults = faults
         ss = np.random.SeedSequence([self.seed, 0xB077])
         s_pose, s_sensor, s_drop, s_exec, s_calib = ss.spawn(5)

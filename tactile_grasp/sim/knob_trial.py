@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import check_seed
 from ..objects import EccentricKnob
 from ..tasks.knob import KnobPlanner, KnobTask, _rotate_about, turn_target
 from .knob_world import HOME_Q, KnobWorld
@@ -67,8 +68,9 @@ def run_trial(
         from ..exceptions import UnknownNameError
 
         raise UnknownNameError("object_name", object_name, ["knob_eccentric"])
+    seed = check_seed("seed", seed)
     knob = EccentricKnob() if knob is None else knob
-    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 81]))
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 81]))
     axis = rng.uniform(-5e-3, 5e-3, 2)
     pitch = knob.detent_pitch
     band = math.asin(min(knob.friction_torque / max(knob.detent_torque, 1e-12), 1.0))

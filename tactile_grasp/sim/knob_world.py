@@ -59,7 +59,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, check_name, check_positive
+from .._checks import as_array, check_name, check_positive, check_seed
 from ..exceptions import InputError
 
 __all__ = ["KnobWorld", "KnobObservation", "PADS", "PANEL_Z", "HOME_Q"]
@@ -176,6 +176,7 @@ class KnobWorld:
         from ..sensor import PadSimulator, TactileSensor, calibrate
 
         check_name("faults", self.faults, ("none", "default", "harsh"))
+        self.seed = check_seed("seed", self.seed)
         for attr in ("cap_radius", "eccentricity", "height", "detent_torque", "friction_torque"):
             if not hasattr(self.knob, attr):
                 raise InputError("knob", self.knob, "an EccentricKnob", f"no {attr!r}")
@@ -184,7 +185,7 @@ class KnobWorld:
         self.hand = Hand.load("pinch_gripper")
         self.obj = make_knob(self.knob, 0.0)
         self.mu = float(self.obj.material.mu)
-        ss = np.random.SeedSequence([int(self.seed), 8])
+        ss = np.random.SeedSequence([self.seed, 8])
         s_sens, s_drop = ss.spawn(2)
         seeds = s_sens.generate_state(len(PADS))
         self._sims = {p: PadSimulator(self.hand.pad(p).preset) for p in PADS}

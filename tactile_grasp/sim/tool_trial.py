@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_name
+from .._checks import check_name, check_seed
 from ..planning import GraspPlanner
 from ..tasks.tool import TOOL_OBJECTS, ToolTask
 from .trial import FAULT_PRESETS, TrialResult
@@ -47,7 +47,7 @@ def trial_setup(object_name: str, seed: int) -> dict:
 
     obj = get_object(object_name)
     lo, hi = obj.contact_surfaces[0].sweep_range
-    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 81]))
+    rng = np.random.default_rng(np.random.SeedSequence([check_seed("seed", seed), 81]))
     mag = float(rng.uniform(0.010, 0.040))
     margin = 0.008
     sides = [s for s in (1.0, -1.0) if lo + margin <= s * mag <= hi - margin]
@@ -105,7 +105,7 @@ def run_trial(
     """
     check_name("object_name", object_name, TOOL_OBJECTS)
     check_name("faults", faults, FAULT_PRESETS)
-    seed = int(seed)
+    seed = check_seed("seed", seed)
     hand = _hand()
     setup = trial_setup(object_name, seed)
     world = PinchWorld(

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_name
+from .._checks import check_name, check_seed
 from ..exceptions import InputError
 from ..tasks.button import BUTTON_OBJECTS
 from ..tasks.knob import KNOB_OBJECTS
@@ -113,7 +113,9 @@ class RunSummary:
 
 def trial_seed(base_seed: int, index: int) -> int:
     """Seed of trial ``index`` of a run started from ``base_seed`` (independent streams)."""
-    return int(np.random.SeedSequence([int(base_seed), int(index)]).generate_state(1)[0])
+    base_seed = check_seed("base_seed", base_seed)
+    index = check_seed("index", index)
+    return int(np.random.SeedSequence([base_seed, index]).generate_state(1)[0])
 
 
 def run_trials(
@@ -142,6 +144,7 @@ def run_trials(
         object_name = TASKS[task][0]
     check_name("object", object_name, TASKS[task])
     check_name("faults", faults, FAULT_PRESETS)
+    seed = check_seed("seed", seed)
     if int(trials) != trials or trials <= 0:
         raise InputError("trials", trials, "a positive integer")
     if trial_fn is None:

@@ -53,7 +53,14 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, check_name, check_nonnegative, check_positive, check_range
+from .._checks import (
+    as_array,
+    check_name,
+    check_nonnegative,
+    check_positive,
+    check_range,
+    check_seed,
+)
 from ..exceptions import InputError
 from ..sensor import get_pad
 
@@ -180,7 +187,7 @@ class PinchWorld:
             raise InputError("hand", hand, "a hand with exactly two pads (a pinch gripper)")
         self.pads = tuple(hand.pad_names)
         self.faults = check_name("faults", faults, FAULT_PRESETS)
-        self.seed = int(seed)
+        self.seed = check_seed("seed", seed)
         base = get_object(object_name)
         self.catalogue_object = base
         mass_scale = check_positive("mass_scale", mass_scale)
@@ -595,6 +602,7 @@ class PinchWorld:
         """
         from ..sensor import calibrate
 
+        seed = check_seed("seed", seed)
         out = {}
         for i, pad in enumerate(self.pads):
             out[pad] = calibrate(self.sensors[pad], seed=int(seed) + i, start_time=self.t)
