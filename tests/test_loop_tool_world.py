@@ -166,6 +166,16 @@ def test_bad_world_arguments(hand):
     with pytest.raises(InputError, match="seed=-1: expected a non-negative integer"):
         PinchWorld(hand, "hex_key", seed=-1)
     world = PinchWorld(hand, "hex_key")
+    # the hex key's long arm spans about -51..+29 mm from the COG: a grasp beyond it
+    # would leave both pads reading 0 N
+    with pytest.raises(
+        InputError, match=r"offset=1.0: expected an offset in \[-0.05073, 0.02927\] m"
+    ):
+        world.place(1.0, 0.1)
+    with pytest.raises(InputError, match="offset"):
+        world.place(-0.052, 0.0)
+    with pytest.raises(InputError, match="tilt"):
+        world.place(-0.01, float("nan"))
     world.place(-0.01, 0.0)
     with pytest.raises(InputError):
         world.step(-1.0)

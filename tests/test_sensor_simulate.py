@@ -1,5 +1,7 @@
 """The pad simulator against closed-form contact mechanics and its own contract."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -8,6 +10,7 @@ from tactile_grasp.exceptions import (
     InputError,
     NegativeValueError,
     NonFiniteError,
+    OutOfRangeError,
     ShapeError,
     UnknownNameError,
 )
@@ -223,11 +226,14 @@ def test_ground_truth_pose_and_cog(pad):
 
 
 def test_saturation_is_recorded_not_hidden(pad):
-    fr = simulate(pad, "hex_key", normal_force=40.0, roll=np.pi / 6)
+    # a low-range pad: saturating the default pad (0.5 N per taxel) needs ~10 N, an
+    # indentation near its 3 mm elastomer thickness (40 N would need 6.4 mm: rejected)
+    pad = replace(pad, name="low_range_16x16", normal_range=0.1)
+    fr = simulate(pad, "hex_key", normal_force=4.0, roll=np.pi / 6)
     assert fr.saturated.any()
     over = np.abs(fr.forces) / pad.full_scale
     assert over.max() > 1.0  # the ideal frame keeps the true value
-    meas = simulate(pad, "hex_key", normal_force=40.0, roll=np.pi / 6, sensor="none")
+    meas = simulate(pad, "hex_key", normal_force=4.0, roll=np.pi / 6, sensor="none")
     np.testing.assert_array_equal(meas.saturated, fr.saturated)
     assert np.abs(meas.forces / pad.full_scale).max() == pytest.approx(1.0)
 
@@ -280,3 +286,31 @@ def test_bad_inputs_raise_clear_errors(pad):
         simulate(pad, "hex_key", depth=-1e-4)
     with pytest.raises(NegativeValueError, match="seed=-1: expected a non-negative integer"):
         simulate(pad, "hex_key", sensor="default", seed=-1)
+
+
+def test_indentation_beyond_the_elastomer_thickness_is_rejected(pad):
+    assert pad.thickness == pytest.approx(3e-3)
+    with pytest.raises(OutOfRangeError, match=r"depth=0\.05: .*thickness 0\.003 m"):
+        simulate(pad, "hex_key", depth=50e-3)
+    with pytest.raises(OutOfRangeError, match="depth"):
+        simulate(pad, "hex_key", depth=pad.thickness)  # at the thickness: rejected too
+    assert simulate(pad, "hex_key", depth=0.9 * pad.thickness).total_force[2] > 0
+    # load control: the approach the load needs is checked after the solve
+    with pytest.raises(OutOfRangeError) as info:
+        simulate(pad, "hex_key", normal_force=1e9)
+    msg = str(info.value)
+    assert "normal_force=1000000000.0" in msg and "indentation of" in msg and "0.003 m" in msg
+    with pytest.raises(OutOfRangeError, match="normal_force=40.0"):
+        simulate(pad, "hex_key", normal_force=40.0, roll=np.pi / 6)  # needs 6.4 mm
+    # a pose above the pad: the indentation is the approach minus the first-touch gap
+    T = get_object("hex_key").pose_on_pad()
+    T[2, 3] += 1e-3
+    assert simulate(pad, "hex_key", T, depth=3.5e-3).total_force[2] > 0
+    with pytest.raises(OutOfRangeError, match="first-touch gap"):
+        simulate(pad, "hex_key", T, depth=4.5e-3)
+
+
+@pytest.mark.parametrize("temperature", [20.0, 199.0, 401.0, 1e6])
+def test_temperature_outside_the_operating_range_is_rejected(pad, temperature):
+    with pytest.raises(OutOfRangeError, match=r"temperature=.*\[200.0, 400.0\] K"):
+        simulate(pad, "hex_key", temperature=temperature)

@@ -44,6 +44,17 @@ Pipeline for one frame (pad frame, SI units):
    iteration on the brush's torsion target matches it to 1e-4, and the physical moment
    on the contact (which differs by that part) is ``truth.contact_torsion``.
 
+Physical limits (checked, :class:`~tactile_grasp.exceptions.OutOfRangeError`): the
+indentation, the rigid approach minus the object's first-touch gap over the pad
+(``depth - min(gap)``, or the solved approach under load control), must stay below
+the elastomer thickness ``pad.thickness``: the layer cannot be compressed by more
+than its thickness (the half-space model is an approximation well before that; in
+the closed-loop trials, grips up to 15 N, the fingertip pad's indentation stays
+below about 0.8 of its 3 mm). The pad temperature must lie in ``TEMPERATURE_RANGE`` (200-400 K): the
+sensor model's temperature terms are linear around ``reference_temperature``
+(293.15 K, calibrated over -10..+30 K of it), which has no meaning far outside an
+elastomer sensor's operating range.
+
 Assumptions: rigid object, linear-elastic half-space pad (contact size below the
 layer thickness; no layer correction), small slopes, quasi-static loading, normal and
 tangential problems uncoupled (ν_pad ≈ 0.5), friction in the pad plane, uniform
@@ -59,8 +70,15 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .._arrays import BoundedCache
-from .._checks import as_array, as_finite_float, check_nonnegative, check_positive, check_seed
-from ..exceptions import InputError
+from .._checks import (
+    as_array,
+    as_finite_float,
+    check_nonnegative,
+    check_positive,
+    check_range,
+    check_seed,
+)
+from ..exceptions import InputError, OutOfRangeError
 from .faults import FaultConfig, TactileSensor
 from .frame import FrameTruth, TactileFrame
 from .pad import TactilePad, get_pad
@@ -75,6 +93,7 @@ __all__ = [
     "MERGE_THRESHOLD",
     "BLEND_ANGLE",
     "MAX_TILT",
+    "TEMPERATURE_RANGE",
 ]
 
 #: Normal force used when neither ``normal_force`` nor ``depth`` is given [N].
@@ -87,6 +106,11 @@ MERGE_THRESHOLD = 0.10
 BLEND_ANGLE = np.deg2rad(45.0)
 #: Largest tilt of the conforming traction from the pad normal [rad].
 MAX_TILT = np.deg2rad(60.0)
+#: Accepted pad temperatures [K] (-73 to 127 °C): a generous operating range of a
+#: silicone-skin tactile sensor; the sensor model's temperature terms are linear
+#: around ``FaultConfig.reference_temperature`` (293.15 K) and calibrated over
+#: -10..+30 K of it, and mean nothing at cryogenic or kiln temperatures.
+TEMPERATURE_RANGE = (200.0, 400.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -238,7 +262,9 @@ class PadSimulator:
             )
         ft = as_array("tangential_force", tangential_force, (2,))
         mz = as_finite_float("torsion", torsion)
-        temperature = check_positive("temperature", temperature, "K")
+        temperature = check_range(
+            "temperature", temperature, TEMPERATURE_RANGE[0], TEMPERATURE_RANGE[1], unit="K"
+        )
         timestamp = as_finite_float("timestamp", timestamp)
         material = obj.material
         mu = check_nonnegative("obj.material.mu", getattr(material, "mu", 0.5))
@@ -249,6 +275,16 @@ class PadSimulator:
         if not np.isfinite(gap).any() and (depth is None and normal_force > 0):
             raise InputError(
                 "transform_object_to_pad", "<pose>", "a pose with the object over the pad footprint"
+            )
+        # first-touch gap: the indentation is the approach minus it (0 for pose_on_pad)
+        h_touch = float(np.min(gap[np.isfinite(gap)])) if np.isfinite(gap).any() else np.inf
+        if depth is not None and depth - h_touch >= pad.thickness:
+            touch = f" minus the first-touch gap {h_touch:.4g} m" if abs(h_touch) > 1e-9 else ""
+            raise OutOfRangeError(
+                "depth",
+                depth,
+                f"an indentation depth{touch} below the elastomer thickness "
+                f"{pad.thickness:g} m of pad {pad.name!r}",
             )
         # 2. normal contact
         solver = self.solver(_effective_modulus(pad, material))
@@ -261,6 +297,14 @@ class PadSimulator:
             max_iter=self.max_iter,
             initial_pressure=init,
         )
+        if depth is None and sol.approach - h_touch >= pad.thickness:
+            raise OutOfRangeError(
+                "normal_force",
+                normal_force,
+                f"a load the elastomer of pad {pad.name!r} can carry",
+                f"it needs an indentation of {sol.approach - h_touch:.4g} m, at or beyond "
+                f"the elastomer thickness {pad.thickness:g} m",
+            )
         p = sol.pressure
         if self.warm_start:
             self._last_pressure = p if p.sum() > 0 else None
@@ -814,12 +858,16 @@ def simulate(
             ``obj.pose_on_pad(**pose_kwargs)`` (just touching z = 0).
         normal_force: normal load [N] >= 0 (load control), or
         depth: indentation depth (rigid approach) [m] >= 0 (displacement control);
-            neither: ``DEFAULT_NORMAL_FORCE``.
+            neither: ``DEFAULT_NORMAL_FORCE``. The indentation (``depth`` minus the
+            first-touch gap, or the approach the load needs) must stay below
+            ``pad.thickness``: the elastomer cannot be compressed by more than its
+            thickness (``OutOfRangeError`` naming ``depth`` or ``normal_force``).
         tangential_force: (2,) tangential load (fx, fy) the object applies to the pad,
             pad axes [N].
         torsion: torsion the object applies about the pad normal (+z, right handed)
             through the centre of pressure [N·m].
-        temperature: pad temperature [K] (only the sensor model depends on it).
+        temperature: pad temperature [K] in ``TEMPERATURE_RANGE`` (200-400 K; only
+            the sensor model depends on it).
         timestamp: time of the frame [s].
         sensor: ``None`` (ideal frame), a :class:`TactileSensor` (its state advances)
             or a fault preset / :class:`FaultConfig` (a fresh sensor seeded ``seed``).

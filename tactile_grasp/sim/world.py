@@ -55,13 +55,14 @@ import numpy as np
 
 from .._checks import (
     as_array,
+    as_finite_float,
     check_name,
     check_nonnegative,
     check_positive,
     check_range,
     check_seed,
 )
-from ..exceptions import InputError
+from ..exceptions import InputError, OutOfRangeError
 from ..sensor import get_pad
 
 __all__ = [
@@ -323,11 +324,27 @@ class PinchWorld:
         the axis. The support carries the tool; the fingers then close on it.
 
         Args:
-            offset: grasp point minus COG along the axis [m].
+            offset: grasp point minus COG along the axis [m], within the contact
+                surface's ``sweep_range`` (the grasp centre must lie on the tool:
+                hex key about -51..+29 mm; beyond it neither pad touches the tool).
             tilt: rotation of the axis about the pinch axis [rad].
             q: hand configuration (default: the home pose with open fingers).
+
+        Raises:
+            OutOfRangeError: ``offset`` puts the grasp off the tool.
         """
         from ..objects import rotation_x
+
+        offset = as_finite_float("offset", offset)
+        tilt = as_finite_float("tilt", tilt)
+        lo, hi = self.catalogue_object.contact_surface(self.surface).sweep_range
+        if not lo <= offset <= hi:
+            raise OutOfRangeError(
+                "offset",
+                offset,
+                f"an offset in [{lo:.4g}, {hi:.4g}] m (the grasp point on the "
+                f"{self.surface} surface of {self.object.name})",
+            )
 
         q0 = self.hand.home() if q is None else self.hand.check_q(q)
         q0 = q0.copy()
