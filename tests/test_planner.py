@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tactile_grasp.exceptions import InputError
+from tactile_grasp.exceptions import InputError, UnknownNameError
 from tactile_grasp.hand import Hand
 from tactile_grasp.planning import (
     ACTIONS,
@@ -139,6 +139,19 @@ def test_dropped_frame_reuses_the_last_perception(hand):
     assert st1.action != "abort"
 
 
+def test_all_nan_frames_are_a_frame_fault_not_a_drop(hand):
+    """No valid taxel says nothing about the contact: handled as dropped frames."""
+    world, ws = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    st0 = planner.step(ws.frames, world.q, ws.t)
+    bad = {p: f.with_forces(np.full_like(f.forces, np.nan)) for p, f in ws.frames.items()}
+    st = planner.step(bad, world.q, ws.t + 0.01)
+    assert st.action != "abort" and "dropped" not in st.reason.split(";")[0]
+    assert "frame fault on left, right: no valid taxel" in st.reason
+    assert st.stale == {"left": True, "right": True}
+    assert st.perceptions["left"] is st0.perceptions["left"]
+
+
 def test_contact_lost_is_an_abort_naming_the_pad(hand):
     world, ws = _held(hand)
     planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
@@ -200,6 +213,10 @@ def test_bad_options_raise(hand):
     planner = GraspPlanner(hand, task, use_detector=False)
     with pytest.raises(InputError, match="frames"):
         planner.step([None, None], hand.home(), 0.0)
+    with pytest.raises(InputError, match="t=.*finite"):
+        planner.step({"left": None, "right": None}, hand.home(), float("nan"))
+    with pytest.raises(UnknownNameError, match="frames='bogus': expected one of left, right"):
+        planner.step({"bogus": None}, hand.home(), 0.0)
     with pytest.raises(InputError, match="min_frames"):
         LeverArmEstimator(min_frames=1)
     with pytest.raises(InputError, match="action"):

@@ -9,7 +9,9 @@ the latest tactile frames and returns a frozen :class:`PlanStep`:
    (:func:`~tactile_grasp.perception.perceive`) summarises every pad's contact patch
    (centroid, principal axis, area, normal, force, torsion) on every cycle. Frames
    are first temperature-compensated with the pads' calibrations when given. A
-   dropped frame (``None``) reuses that pad's last perception, marked stale.
+   dropped frame (``None``) reuses that pad's last perception, marked stale; so does
+   a frame without a single valid (finite) taxel, a sensor or driver fault (all NaN)
+   that says nothing about the contact, and the step's reason names it.
 2. **estimate** — the estimation package's hand-frame
    :class:`~tactile_grasp.estimation.hand_frame.LeverArmEstimator` (or any object with
    ``update`` and ``reset``) fuses the patches into a
@@ -56,13 +58,14 @@ import numpy as np
 
 from .._arrays import cross3 as _cross3
 from .._arrays import frozen as _frozen
-from .._checks import as_array, check_name, check_positive, check_range
+from .._checks import as_array, as_finite_float, check_name, check_positive, check_range
 from ..estimation.hand_frame import DEFAULT_GRAVITY_IN_HAND, GraspEstimate, LeverArmEstimator
 from ..exceptions import (
     CheckpointError,
     InputError,
     OptionalDependencyError,
     SolverError,
+    UnknownNameError,
 )
 
 __all__ = [
@@ -543,24 +546,43 @@ class GraspPlanner:
 
         Args:
             frames: pad name -> measured :class:`~tactile_grasp.sensor.TactileFrame`,
-                or None for a dropped frame.
+                or None for a dropped frame. Every key must be a pad of the hand
+                (frames of hand pads the task does not use are ignored). A frame
+                without one finite taxel (all NaN: a sensor or driver fault) is
+                handled as a dropped frame: the pad's last perception is reused,
+                marked stale, and the reason names the fault (it is no evidence
+                that the object was lost).
             q: current hand configuration [rad or m], (nq,).
-            t: time [s].
+            t: time [s], finite.
 
         Returns:
             :class:`PlanStep`.
+
+        Raises:
+            UnknownNameError: a key of ``frames`` is not a pad of the hand.
+            NonFiniteError: ``t`` is NaN or infinite.
         """
         from ..perception import perceive
 
         t_start = time.perf_counter()
         q = self.hand.check_q(q)
+        t = as_finite_float("t", t)
         timings = dict.fromkeys(("detect", "perceive", "estimate", "qp", "check", "replan"), 0.0)
         if not isinstance(frames, Mapping):
             raise InputError("frames", frames, "a mapping pad name -> TactileFrame or None")
+        for name in frames:
+            if name not in self.hand.pad_names:
+                raise UnknownNameError("frames", name, self.hand.pad_names)
         # -- 1. detect / perceive
         frames = {p: frames.get(p) for p in self.pads}
         # compensated force arrays (the calibration's model, without building frames)
         arrays = {p: (None if f is None else self._compensated(p, f)) for p, f in frames.items()}
+        # a frame without a valid taxel is a sensor fault: handled as a dropped frame
+        faulty = [
+            p for p, a in arrays.items() if a is not None and not np.isfinite(a).all(axis=-1).any()
+        ]
+        for p in faulty:
+            frames[p] = arrays[p] = None
         t0 = time.perf_counter()
         detections: dict[str, Any] = {}
         if self._need_detect and any(f is not None for f in frames.values()):
@@ -660,6 +682,11 @@ class GraspPlanner:
             timings["replan"] = time.perf_counter() - t6
             if targets is None:
                 action, reason = "hold", reason + "; re-plan failed, holding"
+        if faulty:
+            reason += (
+                f"; frame fault on {', '.join(faulty)}: no valid taxel, handled as a dropped "
+                "frame (last perception reused)"
+            )
         if action == "squeeze" and slipping:
             self.slips += 1
         self._grip = grip
