@@ -81,6 +81,15 @@ def _estimator(scene, tares):
     return PinchEstimator(scene.contexts, class_name="hex_key", tares=tares, crosstalk=0.01)
 
 
+def test_crosstalk_outside_the_sensor_range_is_rejected(hold):
+    scene, tares, _ = hold
+    with pytest.raises(InputError, match=r"crosstalk=5: expected a number in \[0.0, 0.2\]"):
+        PinchEstimator(scene.contexts, tares=tares, crosstalk=5)
+    with pytest.raises(InputError, match="crosstalk"):
+        PinchEstimator(scene.contexts, tares=tares, crosstalk=-0.01)
+    assert PinchEstimator(scene.contexts, tares=tares, crosstalk=0.2).crosstalk == 0.2
+
+
 def test_covariance_shrinks_as_frames_accumulate(hold):
     scene, tares, frames = hold
     est = _estimator(scene, tares)

@@ -91,6 +91,27 @@ def test_tare_recovers_offset_and_noise():
     assert t.noise_std == pytest.approx(sig, rel=0.05)
 
 
+def test_loaded_tare_frames_are_rejected():
+    from tactile_grasp.sensor import TactileFrame, TactileSensor, get_pad, simulate
+
+    pad = get_pad()  # 0.5 N normal full scale per taxel
+    loaded = simulate(pad, "button_rect", normal_force=8.0)
+    assert loaded.forces[..., 2].max() > 0.8 * pad.normal_range
+    with pytest.raises(InputError, match=r"unloaded frames: .*0.8 x the 0.5 N full scale"):
+        Tare.from_frames([loaded, loaded])
+    # the limit follows the pad; raw arrays are checked against normal_range when given
+    with pytest.raises(InputError, match=r"taxel \(\d+, \d+\) reads"):
+        Tare.from_frames([loaded.forces, loaded.forces], normal_range=pad.normal_range)
+    assert Tare.from_frames([loaded.forces] * 2).n_frames == 2  # no full scale: unchecked
+    # a raw (uncompensated) harsh sensor at T_ref + 20 K is still an unloaded tare
+    sensor = TactileSensor(pad, "harsh", seed=0)
+    zero = TactileFrame(np.zeros(pad.shape + (3,)), pad, temperature=313.15)
+    tare = Tare.from_frames([sensor.read(zero, timestamp=0.01 * i) for i in range(2)])
+    assert np.nanmax(tare.offset[..., 2]) > 0.2 * pad.normal_range  # a 20 % rule would fail
+    with pytest.raises(InputError, match="max_normal_fraction"):
+        Tare.from_frames([zero, zero], max_normal_fraction=1.5)
+
+
 def test_nan_frame_is_rejected_with_a_reason():
     f = np.full((16, 16, 3), np.nan)
     with pytest.raises(FrameRejectedError, match="dropped frame: 256 of 256 taxels NaN"):

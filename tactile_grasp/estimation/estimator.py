@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from .._checks import check_positive
+from .._checks import check_positive, check_range
 from ..exceptions import InputError
 from .errors import FrameRejectedError
 from .filter import ObjectEstimate, ObjectFilter
@@ -59,7 +59,8 @@ class PinchEstimator:
         mu: friction coefficient for the slip test [-] (overrides the catalogue's;
             None and no class: no slip test).
         tares: one :class:`Tare` per pad, or None.
-        crosstalk: sensor nearest-neighbour crosstalk fraction [-].
+        crosstalk: sensor nearest-neighbour crosstalk fraction [-], in [0, 0.2] (the
+            range of :class:`~tactile_grasp.sensor.FaultConfig` and ``perceive``).
         slip_kwargs: options of :class:`SlipDetector`.
         filter_kwargs: options of :class:`ObjectFilter`.
     """
@@ -85,7 +86,7 @@ class PinchEstimator:
         if len(tares) != self.n_pads:
             raise InputError("tares", len(tares), f"{self.n_pads} tares (one per pad)")
         self.tares = tuple(tares)
-        self.crosstalk = float(crosstalk)
+        self.crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)  # as perceive()
         self._slip_kwargs = dict(slip_kwargs or {})
         self.filter = ObjectFilter(None, **(filter_kwargs or {}))
         self.mass: float | None = None

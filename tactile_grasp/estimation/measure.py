@@ -150,6 +150,18 @@ GRADIENT_RIM_RINGS = 3
 REFILL = 1.0
 #: frames of a hold the torsion pivot is chosen for [-]
 PIVOT_FRAMES = 30.0
+#: A tare frame set is rejected as loaded when a taxel's mean normal reading exceeds
+#: this fraction of the pad's normal full scale. Unloaded readings of the fault
+#: presets stay below it: compensated, <= 0.10 (harsh) and <= 0.05 (default); raw
+#: (uncompensated) readings carry the offset temperature terms, up to 0.47 (harsh)
+#: / 0.22 (default) at the worlds' T_ref + 20 K and 0.65 / 0.31 at T_ref + 30 K, the
+#: top of the calibration range (the largest taxel of 40 sensors, 2-frame tares,
+#: fingertip_16x16; uskin_4x4 lower). Only clearly loaded frames are caught: the
+#: peak taxel of a button_rect press reaches 0.68 at 5 N and 1.37 at 10 N, but the
+#: hex-key edge only 0.38 at 5 N and 0.68 at 10 N; lighter presses cannot be told
+#: from the harsh preset's raw offsets by one taxel. Callers whose tare frames are
+#: compensated may pass ``max_normal_fraction=0.2`` (compensated offsets <= 0.10).
+TARE_MAX_NORMAL_FRACTION = 0.8
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,11 +179,28 @@ class Tare:
     n_frames: int
 
     @classmethod
-    def from_frames(cls, frames: Iterable[Any]) -> Tare:
+    def from_frames(
+        cls,
+        frames: Iterable[Any],
+        *,
+        normal_range: float | None = None,
+        max_normal_fraction: float = TARE_MAX_NORMAL_FRACTION,
+    ) -> Tare:
         """Tare from unloaded frames (``TactileFrame`` or (rows, cols, 3) arrays [N]).
 
-        At least two frames are needed for the noise estimate.
+        At least two frames are needed for the noise estimate. Loaded frames are
+        rejected: no taxel's mean normal reading may exceed ``max_normal_fraction``
+        of the per-taxel normal full scale (``TARE_MAX_NORMAL_FRACTION``, 0.8: above
+        every fault preset's unloaded offsets, raw or compensated, up to T_ref + 30 K).
+        The full scale is ``normal_range`` [N] or, by default, the first frame's
+        ``pad.normal_range``; raw arrays without ``normal_range`` have no full scale
+        and are not checked.
+
+        Raises:
+            InputError: fewer than two frames, inf readings, no valid taxel, or a
+                taxel loaded beyond the limit (the message names it).
         """
+        frames = list(frames)
         arrs = [forces_of(f) for f in frames]
         if len(arrs) < 2:
             raise InputError("frames", len(arrs), "at least 2 unloaded frames")
@@ -185,6 +214,23 @@ class Tare:
                 raise InputError("frames", "<all NaN>", "frames with valid taxels")
             var = stack[:, ok].var(axis=0, ddof=1)  # (n_ok, 3)
         noise = np.sqrt(np.median(var, axis=0))
+        if normal_range is None:
+            pad = next((f.pad for f in frames if getattr(f, "pad", None) is not None), None)
+            normal_range = None if pad is None else pad.normal_range
+        if normal_range is not None:
+            fs = check_positive("normal_range", normal_range, "N")
+            frac = check_range("max_normal_fraction", max_normal_fraction, 0.0, 1.0)
+            fn = np.where(ok, offset[..., 2], -np.inf)
+            loaded = fn > frac * fs
+            if loaded.any():
+                r, c = np.unravel_index(int(np.argmax(fn)), fn.shape)
+                raise InputError(
+                    "frames",
+                    f"<{int(loaded.sum())} of {fn.size} taxels loaded>",
+                    f"unloaded frames: every taxel's mean normal reading <= "
+                    f"{frac:g} x the {fs:g} N full scale",
+                    f"taxel ({r}, {c}) reads {fn[r, c]:.4g} N on average",
+                )
         offset.setflags(write=False)
         noise.setflags(write=False)
         return cls(offset=offset, noise_std=noise, n_frames=len(arrs))
