@@ -288,6 +288,15 @@ def test_bad_inputs_raise_clear_errors(pad):
         simulate(pad, "hex_key", sensor="default", seed=-1)
 
 
+def test_unknown_keyword_names_it_and_lists_the_pose_arguments(pad):
+    with pytest.raises(InputError) as info:
+        simulate(pad, "hex_key", force=2.0)  # a typo of normal_force
+    msg = str(info.value)
+    assert msg.startswith("force=2.0: ") and "unknown keyword 'force'" in msg
+    assert "angle, lateral, offset, pad_size, roll, surface" in msg and "normal_force" in msg
+    assert not isinstance(info.value, TypeError)
+
+
 def test_indentation_beyond_the_elastomer_thickness_is_rejected(pad):
     assert pad.thickness == pytest.approx(3e-3)
     with pytest.raises(OutOfRangeError, match=r"depth=0\.05: .*thickness 0\.003 m"):

@@ -64,7 +64,9 @@ friction coefficient ``obj.material.mu``. References: Johnson, *Contact Mechanic
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -150,6 +152,48 @@ def _resolve_object(obj: Any):
         if not hasattr(obj, attr):
             raise InputError("obj", obj, "an object name or a catalogue object", f"no {attr!r}")
     return obj
+
+
+_SIMULATE_ARGUMENTS = (
+    "normal_force",
+    "depth",
+    "tangential_force",
+    "torsion",
+    "temperature",
+    "timestamp",
+    "sensor",
+    "seed",
+)
+
+
+@lru_cache(maxsize=32)
+def _pose_arguments(fn: Any) -> tuple[str, ...] | None:
+    """Keyword arguments ``fn`` (a ``pose_on_pad``) accepts; None: any (``**kwargs``)."""
+    try:
+        params = inspect.signature(fn).parameters.values()
+    except (TypeError, ValueError):  # pragma: no cover - builtins without a signature
+        return None
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        return None
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    return tuple(p.name for p in params if p.kind in kinds and p.name != "self")
+
+
+def _check_pose_kwargs(obj: Any, pose_kwargs: dict) -> None:
+    """Unknown pose arguments (a typo such as ``force=``) as an error listing the valid."""
+    fn = getattr(type(obj), "pose_on_pad", None)
+    valid = _pose_arguments(fn) if fn is not None else _pose_arguments(obj.pose_on_pad)
+    if valid is None:
+        return
+    for name, value in pose_kwargs.items():
+        if name not in valid:
+            raise InputError(
+                name,
+                value,
+                f"a pose argument of {type(obj).__name__}.pose_on_pad "
+                f"({', '.join(sorted(valid))}) or of simulate ({', '.join(_SIMULATE_ARGUMENTS)})",
+                f"unknown keyword {name!r}",
+            )
 
 
 def _effective_modulus(pad: TactilePad, material: Any) -> float:
@@ -239,6 +283,7 @@ class PadSimulator:
                 raise InputError(
                     "transform_object_to_pad", None, "a 4x4 transform (obj has no pose_on_pad)"
                 )
+            _check_pose_kwargs(obj, pose_kwargs)
             if "pad_size" not in pose_kwargs and hasattr(obj, "contact_surface"):
                 cs = obj.contact_surface(pose_kwargs.get("surface"))
                 if getattr(cs, "needs_pad_size", False):
@@ -875,6 +920,8 @@ def simulate(
         **pose_kwargs: ``surface``, ``offset`` [m], ``angle`` [rad], ``roll`` [rad],
             ``lateral`` [m] (and ``pad_size``) of ``obj.pose_on_pad``; for a surface
             that needs it (the screwdriver shaft) ``pad_size`` defaults to the pad's.
+            Any other keyword (a typo such as ``force=``) raises an ``InputError``
+            naming it and listing the accepted ones.
 
     Returns:
         :class:`TactileFrame` with :class:`FrameTruth`.
