@@ -152,6 +152,24 @@ def test_all_nan_frames_are_a_frame_fault_not_a_drop(hand):
     assert st.perceptions["left"] is st0.perceptions["left"]
 
 
+def test_the_object_is_named_on_the_first_frames_that_touch_it(hand):
+    """Frames read before the fingers touch give the detector nothing (its no-contact
+    gate): the planner names no object from them and detects again on the next step,
+    where the contact names the tool."""
+    world = PinchWorld(hand, "hex_key", faults="default", seed=3)
+    world.place(-0.02, 0.175)
+    open_frames = world.step(0.0, support=1.0)  # the fingers still open: no contact
+    planner = GraspPlanner(hand, ToolTask("hex_key"))
+    st = planner.step(open_frames.frames, world.q, open_frames.t)
+    assert all(len(d) == 0 and d.reason for d in st.detections.values())
+    assert planner.object_name is None
+    world.step(3.0, support=1.0)
+    ws = world.step(3.0, support=0.0)
+    st = planner.step(ws.frames, world.q, ws.t)
+    assert any(len(d) for d in st.detections.values())
+    assert planner.object_name == "hex_key"
+
+
 def test_contact_lost_is_an_abort_naming_the_pad(hand):
     world, ws = _held(hand)
     planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
@@ -217,6 +235,11 @@ def test_bad_options_raise(hand):
         planner.step({"left": None, "right": None}, hand.home(), float("nan"))
     with pytest.raises(UnknownNameError, match="frames='bogus': expected one of left, right"):
         planner.step({"bogus": None}, hand.home(), 0.0)
+    planner.step({"left": None, "right": None}, hand.home(), 5.0)
+    with pytest.raises(InputError, match="t=1.0: expected a time >= the previous step's 5 s"):
+        planner.step({"left": None, "right": None}, hand.home(), 1.0)
+    planner.reset()  # a new grasp, a new clock
+    planner.step({"left": None, "right": None}, hand.home(), 1.0)
     with pytest.raises(InputError, match="min_frames"):
         LeverArmEstimator(min_frames=1)
     with pytest.raises(InputError, match="action"):

@@ -55,11 +55,16 @@ def _cycle(object_name: str):
     def setup():
         _, planner, stream = recorded_stream(object_name)
         state = {"i": 0}
+        period = (
+            stream[-1][2] - stream[0][2] + (stream[-1][2] - stream[0][2]) / max(len(stream) - 1, 1)
+        )
 
         def call():
-            frames, q, t = stream[state["i"] % len(stream)]
+            lap, k = divmod(state["i"], len(stream))
+            frames, q, t = stream[k]
             state["i"] += 1
-            return planner.step(frames, q, t + 1e-3 * state["i"])
+            t += lap * period  # each replay of the stream later than the last
+            return planner.step(frames, q, t)
 
         return call
 

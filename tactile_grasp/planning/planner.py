@@ -425,6 +425,7 @@ class GraspPlanner:
         self._last_perception: dict[str, Any] = {}
         self._was_in_contact = False
         self._need_detect = True
+        self._last_t: float | None = None
         self._object_name: str | None = None
         self._mu = float(self.task.mu)
         self._grip = float(self.task.grip_min)
@@ -528,7 +529,7 @@ class GraspPlanner:
             except Exception:  # noqa: BLE001 - a detector failure must not stop the loop
                 continue
             out[name] = d
-            for lab, sc in zip(d.names, d.scores):
+            for lab, sc in zip(d.names, d.scores):  # none when the frame held no contact
                 votes[lab] = votes.get(lab, 0.0) + float(sc)
         if votes:
             best = max(votes, key=votes.get)
@@ -553,7 +554,8 @@ class GraspPlanner:
                 marked stale, and the reason names the fault (it is no evidence
                 that the object was lost).
             q: current hand configuration [rad or m], (nq,).
-            t: time [s], finite.
+            t: time [s], finite, not before the previous step's (``reset`` starts a
+                new grasp and its clock).
 
         Returns:
             :class:`PlanStep`.
@@ -561,12 +563,17 @@ class GraspPlanner:
         Raises:
             UnknownNameError: a key of ``frames`` is not a pad of the hand.
             NonFiniteError: ``t`` is NaN or infinite.
+            InputError: ``t`` lies before the previous step's.
         """
         from ..perception import perceive
 
         t_start = time.perf_counter()
         q = self.hand.check_q(q)
         t = as_finite_float("t", t)
+        if self._last_t is not None and t < self._last_t:
+            raise InputError(
+                "t", t, f"a time >= the previous step's {self._last_t:g} s (reset() starts anew)"
+            )
         timings = dict.fromkeys(("detect", "perceive", "estimate", "qp", "check", "replan"), 0.0)
         if not isinstance(frames, Mapping):
             raise InputError("frames", frames, "a mapping pad name -> TactileFrame or None")
@@ -592,7 +599,10 @@ class GraspPlanner:
                     for p, f in frames.items()
                 }
             detections = self._detect(frames)
-            self._need_detect = not detections and not self._detector_failed and self.use_detector
+            # done once a frame gave a box (a frame before contact gives none: the
+            # detector's no-contact gate), or when there is no detector
+            found = any(len(d) for d in detections.values())
+            self._need_detect = not found and not self._detector_failed and self.use_detector
         t1 = time.perf_counter()
         timings["detect"] = t1 - t0
         perceptions: dict[str, Any] = {}
@@ -693,6 +703,7 @@ class GraspPlanner:
         self._last_estimate = est
         self._was_in_contact = self._was_in_contact or all(in_contact.values())
         self.steps += 1
+        self._last_t = t
         total = time.perf_counter() - t_start
         timings["total"] = total
         timings["cycle"] = total - timings["replan"] - timings["detect"]

@@ -29,14 +29,17 @@ unloaded ``default``-preset frames gave a box scored >= 0.5 before the gate). So
 frame goes to the network only when its normal force shows a contact: the sum of the
 valid taxels' normal forces at least ``GATE_SUM_SIGMAS`` of its noise (``σ_n·√n``,
 ``σ_n`` the white noise and offset spread of the ``default`` preset the detector was
-trained for, times the pad's normal full scale), or their force above ``2 σ_n``
-summing to at least ``GATE_EXCESS`` ``σ_n`` per valid taxel (a light line contact
-whose sum is small). Otherwise the frame gets no detections, with the reason in
-``Detections.reason`` (also for a frame without valid taxels). On 2,000 unloaded
-frames 3 pass the gate; of the 4,200 frames of test seeds 1, 5, 9 and validation seeds
-1000-1002 (loads from 0.7 N) none is stopped. A frame whose normal forces sum to
-``-GATE_NEGATIVE_SIGMAS`` of that noise or less is tensile, not a reading of the pad
-frame's convention (``fn >= 0`` compressive), and raises :class:`InputError`.
+trained for, times the pad's normal full scale; the frame's own level when its
+negative readings show more, as a raw frame away from its calibration temperature
+does), or their force above ``2 σ_n`` summing to at least ``GATE_EXCESS`` ``σ_n`` per
+valid taxel (a light line contact whose sum is small). Otherwise the frame gets no
+detections, with the reason in ``Detections.reason`` (also for a frame without valid
+taxels). Of 2,000 unloaded frames at the reference temperature 1 passes the gate, of
+600 at +10 to +30 K none, of 57 open-finger frames of the pinch world 1; of the 4,200
+frames of test seeds 1, 5, 9 and validation seeds 1000-1002 (loads from 0.7 N) none is
+stopped. A frame whose normal forces sum to ``-GATE_NEGATIVE_SIGMAS`` robust noise
+levels (median absolute deviation) or less is tensile, not a reading of the pad frame's
+convention (``fn >= 0`` compressive), and raises :class:`InputError`.
 ``Detector(contact_gate=False)`` turns the gate off.
 
 Inference paths: ``detect_batch`` runs the traced, batch-norm-folded torch graph;
@@ -91,8 +94,8 @@ VERIFY_SKIP = 0.01
 #: many standard deviations of their noise holds a contact [-] ...
 GATE_SUM_SIGMAS = 3.5
 #: ... as does one whose taxels' normal force above 2 σ_n sums to at least this many σ_n
-#: per valid taxel (8 σ_n on a 16 x 16 pad) [-] ...
-GATE_EXCESS = 8.0 / 256.0
+#: per valid taxel (12 σ_n on a 16 x 16 pad) [-] ...
+GATE_EXCESS = 12.0 / 256.0
 #: ... and one whose normal forces sum to this many standard deviations below zero is
 #: tensile (a sign error), an InputError [-].
 GATE_NEGATIVE_SIGMAS = 5.0
@@ -288,17 +291,26 @@ class Detector:
         n = int(np.count_nonzero(valid))
         if n == 0:
             return "no valid taxels"
-        v = fn[valid].astype(float)
-        total = float(v.sum())
-        z = total / (sn * math.sqrt(n))
-        if z <= -GATE_NEGATIVE_SIGMAS:
-            where = "frame" if index is None else f"frames[{index}]"
-            raise InputError(
-                where,
-                f"<normal forces summing to {total:.3g} N>",
-                "compressive normal forces (fn >= 0 in the pad frame; "
-                f"noise alone sums to about ±{sn * math.sqrt(n):.2g} N)",
-            )
+        v = fn[valid]
+        total = float(v.sum(dtype=float))
+        root_n = math.sqrt(n)
+        # the noise is the preset's unless the frame shows more (a raw frame away from
+        # the calibration temperature): from the negative readings, which a contact does
+        # not raise; the tensile test takes the median deviation, which a sign-flipped
+        # contact does not raise either
+        if total <= -GATE_NEGATIVE_SIGMAS * sn * root_n:  # the median only when it may be
+            robust = max(sn, 1.4826 * float(np.median(np.abs(v - np.median(v)))))
+            if total <= -GATE_NEGATIVE_SIGMAS * robust * root_n:
+                where = "frame" if index is None else f"frames[{index}]"
+                raise InputError(
+                    where,
+                    f"<normal forces summing to {total:.3g} N>",
+                    "compressive normal forces (fn >= 0 in the pad frame; "
+                    f"noise alone sums to about ±{robust * root_n:.2g} N)",
+                )
+        neg = np.minimum(v, 0.0)
+        sn = max(sn, math.sqrt(2.0 * float(np.dot(neg, neg)) / n))
+        z = total / (sn * root_n)
         if z >= GATE_SUM_SIGMAS:
             return ""
         excess = float(np.maximum(v - 2.0 * sn, 0.0).sum())
