@@ -33,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
         p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
         module.add_arguments(p)
-        p.set_defaults(_module=module)
+        p.set_defaults(_module=module, _prog=p.prog)
     return parser
 
 
@@ -61,7 +61,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except TactileGraspError as exc:
         if getattr(args, "json", False):
             print(json.dumps({"error": type(exc).__name__, "message": str(exc)}))
-        print(f"error: {exc}", file=sys.stderr)
+        # argparse's own style for the flags it rejects: "tactile-grasp simulate: error: ..."
+        print(f"{getattr(args, '_prog', parser.prog)}: error: {exc}", file=sys.stderr)
         return 2
     if args.json:
         print(json.dumps(_to_jsonable(result.data), allow_nan=False))

@@ -1,6 +1,9 @@
-"""``tactile-grasp run``: one JSON object with the contract keys, and the HTML export."""
+"""``tactile-grasp run``: one JSON object with the contract keys, and the HTML export;
+the argument errors every command shares (seeds, ``--json``, output paths)."""
 
 import json
+
+import pytest
 
 from tactile_grasp.cli import main
 
@@ -34,3 +37,27 @@ def test_run_rejects_an_object_of_another_task(capsys):
     code = main(["run", "tool", "--object", "button_rect", "--trials", "1"])
     err = capsys.readouterr().err
     assert code == 2 and "button_rect" in err and "hex_key" in err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["simulate", "--object", "hex_key", "--faults", "default"],
+        ["inspect", "--object", "hex_key"],
+        ["eval", "perception", "--n", "1"],
+        ["eval", "detector", "--n", "1", "--no-progress"],
+        ["eval", "pose", "--n", "1", "--no-progress"],
+        ["run", "tool", "--trials", "1"],
+        ["demo", "--no-loop"],
+    ],
+    ids=lambda a: " ".join(a[:2]),
+)
+def test_every_command_rejects_a_negative_seed_up_front(argv, capsys, tmp_path):
+    if argv[0] == "demo":
+        argv = [*argv, "--out", str(tmp_path / "demo")]
+    code = main([*argv, "--seed", "-1"])
+    err = capsys.readouterr().err
+    prog = "tactile-grasp " + " ".join(argv[:2] if argv[0] == "eval" else argv[:1])
+    assert code == 2
+    assert f"{prog}: error: --seed=-1: expected a non-negative integer" in err
+    assert not (tmp_path / "demo").exists()  # checked before any work

@@ -13,7 +13,7 @@ def add_target_arguments(parser, prefix: str) -> None:
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
         module.add_arguments(p)
-        p.set_defaults(_target_module=module)
+        p.set_defaults(_target_module=module, _prog=p.prog)
 
 
 def run_target(args) -> CommandResult:

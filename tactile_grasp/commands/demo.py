@@ -62,6 +62,9 @@ def _frames(out: str) -> tuple[list[str], dict]:
 
 
 def run(args) -> CommandResult:
+    from ._args import check_seed
+
+    check_seed("--seed", args.seed)
     os.makedirs(args.out, exist_ok=True)
     lines, data = _frames(args.out)
     if not args.no_loop:

@@ -65,6 +65,9 @@ def run(args) -> CommandResult:
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.perception.evaluate import evaluate
 
+    from ._args import check_seed
+
+    check_seed("--seed", args.seed)
     if args.n < 1:
         raise InputError("--n", args.n, "at least 1 frame")
     check_nonnegative("--noise", args.noise)

@@ -92,10 +92,18 @@ def add_arguments(parser) -> None:
     )
 
 
+def check_args(args) -> None:
+    """Check the flags of :func:`add_arguments` (also ``inspect``'s) before any work."""
+    from ._args import check_seed
+
+    check_seed("--seed", args.seed)
+
+
 def frame_from_args(args):
     """The frame the contact flags of :func:`add_arguments` describe (also ``inspect``)."""
     from tactile_grasp.sensor import get_pad, simulate
 
+    check_args(args)
     pad = get_pad(args.pad)
     pose = {
         "offset": args.offset_mm[0] * 1e-3,

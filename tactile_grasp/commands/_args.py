@@ -1,0 +1,136 @@
+"""Checks of command-line flags (internal), run before a command starts its work.
+
+Each check raises an :class:`~tactile_grasp.exceptions.InputError` whose message names
+the flag as the user typed it (``--seed``), the value in the flag's own unit (``mm``
+stays ``mm``) and what was expected, so the CLI can print it as one line and exit 2.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from tactile_grasp.exceptions import InputError, NegativeValueError, UnknownNameError
+
+__all__ = [
+    "check_seed",
+    "check_count",
+    "check_finite",
+    "check_nonnegative",
+    "check_positive",
+    "check_range",
+    "check_choice",
+    "check_output_file",
+    "check_output_dir",
+    "make_parent",
+]
+
+
+def _unit(unit: str) -> str:
+    return f" in {unit}" if unit else ""
+
+
+def check_seed(flag: str, value: Any) -> int:
+    """A seed: an integer >= 0 (numpy's generators reject negative seeds)."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise InputError(flag, value, "a non-negative integer")
+    return value
+
+
+def check_count(flag: str, value: Any, minimum: int = 1, what: str = "") -> int:
+    """An integer >= ``minimum`` (a number of frames, trials, ...)."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        text = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        raise InputError(flag, value, text + (f" ({what})" if what else ""))
+    return value
+
+
+def check_finite(flag: str, value: Any, unit: str = "") -> float:
+    """A finite number (NaN and inf are named as the user typed them)."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(flag, value, f"a number{_unit(unit)}") from exc
+    if not math.isfinite(out):
+        raise InputError(flag, value, f"a finite number{_unit(unit)}")
+    return out
+
+
+def check_nonnegative(flag: str, value: Any, unit: str = "") -> float:
+    """A finite number >= 0."""
+    out = check_finite(flag, value, unit)
+    if out < 0.0:
+        raise NegativeValueError(flag, value, f"a number >= 0{_unit(unit)}")
+    return out
+
+
+def check_positive(flag: str, value: Any, unit: str = "") -> float:
+    """A finite number > 0."""
+    out = check_finite(flag, value, unit)
+    if out <= 0.0:
+        raise NegativeValueError(flag, value, f"a finite positive number{_unit(unit)}")
+    return out
+
+
+def check_range(flag: str, value: Any, low: float, high: float, unit: str = "") -> float:
+    """A finite number in [low, high]."""
+    out = check_finite(flag, value, unit)
+    if not low <= out <= high:
+        raise InputError(flag, value, f"a number in [{low:g}, {high:g}]{_unit(unit)}")
+    return out
+
+
+def check_choice(flag: str, value: Any, valid: Iterable[str]) -> str:
+    """One of ``valid``; the error lists them."""
+    valid = list(valid)
+    if value not in valid:
+        raise UnknownNameError(flag, value, valid)
+    return value
+
+
+def _check_location(flag: str, path: str, folder: Path) -> None:
+    """``folder`` exists as a writable directory, or can be created (its nearest
+    existing ancestor is a writable directory)."""
+    a = Path(os.path.abspath(folder))
+    while not a.exists() and a != a.parent:
+        a = a.parent
+    if not a.is_dir():
+        raise InputError(flag, path, "a path whose folders can be created", f"{a} is a file")
+    if not os.access(a, os.W_OK | os.X_OK):
+        raise InputError(flag, path, "a writable location", f"{a} is not writable")
+
+
+def check_output_file(flag: str, path: Any) -> Path:
+    """The path of a file a command will write. Missing parent folders are created when
+    it is written (:func:`make_parent`); an existing directory is an error."""
+    if not isinstance(path, (str, os.PathLike)) or not str(path):
+        raise InputError(flag, path, "a file path")
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(flag, str(path), "a file path, not an existing directory")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise InputError(flag, str(path), "a writable file", "permission denied")
+    _check_location(flag, str(path), p.parent)
+    return p
+
+
+def check_output_dir(flag: str, path: Any) -> Path:
+    """The path of a directory a command will write into (created with its parents when
+    missing); an existing file is an error."""
+    if not isinstance(path, (str, os.PathLike)) or not str(path):
+        raise InputError(flag, path, "a directory path")
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(flag, str(path), "a directory, not an existing file")
+    _check_location(flag, str(path), p)
+    return p
+
+
+def make_parent(path: Any) -> Path:
+    """Create the missing parent folders of an output file (checked before)."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    return p
