@@ -61,3 +61,24 @@ def test_every_command_rejects_a_negative_seed_up_front(argv, capsys, tmp_path):
     assert code == 2
     assert f"{prog}: error: --seed=-1: expected a non-negative integer" in err
     assert not (tmp_path / "demo").exists()  # checked before any work
+
+
+@pytest.mark.parametrize("where", ["group", "target"])
+def test_json_works_before_and_after_the_target(where, capsys):
+    flags = ["--n", "2", "--multi-n", "0", "--no-progress", "--no-verify"]
+    argv = (
+        ["eval", "--json", "detector", *flags]
+        if where == "group"
+        else ["eval", "detector", "--json", *flags]
+    )
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    data = json.loads(out)  # one JSON object, not the readable summary
+    assert data["n_frames"] == 2 and out.strip().count("\n") == 0
+    assert main(["eval", "detector", *flags]) == 0
+    assert capsys.readouterr().out.startswith("detector on 2 fresh frames")
+
+
+def test_group_json_reports_errors_as_json(capsys):
+    assert main(["train", "--json", "detector", "--epochs", "0"]) == 2
+    assert json.loads(capsys.readouterr().out)["error"] == "InputError"

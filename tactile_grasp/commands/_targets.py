@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 from . import CommandResult, discover_targets
 
 
@@ -11,7 +13,14 @@ def add_target_arguments(parser, prefix: str) -> None:
     sub.required = True
     for name, module in targets.items():
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
-        p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+        # SUPPRESS: left out after the target, the group's ``--json`` (``eval --json X``)
+        # is kept instead of being reset to False by the target parser's default
+        p.add_argument(
+            "--json",
+            action="store_true",
+            default=argparse.SUPPRESS,
+            help="print one JSON object on stdout",
+        )
         module.add_arguments(p)
         p.set_defaults(_target_module=module, _prog=p.prog)
 
