@@ -2,6 +2,7 @@
 follows the contract."""
 
 import json
+import re
 
 import pytest
 
@@ -41,3 +42,18 @@ def test_validate_json_is_one_object(capsys):
     out = capsys.readouterr().out
     data = json.loads(out)
     assert code == 0 and data["cases"] and all(c["passed"] for c in data["cases"])
+
+
+def test_validate_summary_prints_relative_errors_in_percent(capsys):
+    from tactile_grasp.commands.validate import format_error
+
+    case = {"reference": {"contact_radius_m": 1e-3}}
+    assert format_error(case, "contact_radius_m", 0.0116) == "contact_radius 1.16 %"
+    assert format_error(case, "torsion_rel", 2e-3) == "torsion 0.2 %"
+    assert format_error(case, "face0_tilt_deg", 0.5) == "face0_tilt 0.5 deg"  # absolute
+    assert format_error(case, "residual", 1e-9) == "residual 1e-09"
+    assert main(["validate", "--only", "contact"]) == 0
+    out = capsys.readouterr().out
+    sphere = next(line for line in out.splitlines() if "hertz_sphere" in line)
+    assert re.search(r"contact_radius [0-9.e+-]+ %", sphere), sphere
+    assert "_m=" not in out and "_Pa" not in out and "=" not in out

@@ -7,9 +7,36 @@ from . import CommandResult
 NAME = "validate"
 HELP = "check the physics and the grasp metrics against analytic/reference cases"
 
+#: unit suffixes of the error names (``approach_m``, ``face0_tilt_deg``, ...)
+_UNITS = ("_deg", "_rad", "_Pa", "_Nm", "_N", "_mm", "_m", "_kg")
+
+#: errors that are relative although their quantity is not in the case's reference
+#: (the Hertz pressure profile's RMS is relative to the peak pressure p0)
+_RELATIVE = {"pressure_profile_rms"}
+
 
 def add_arguments(parser) -> None:
     parser.add_argument("--only", nargs="*", metavar="AREA", help="areas (default: all)")
+
+
+def _strip_unit(key: str) -> tuple[str, str]:
+    for suffix in _UNITS:
+        if key.endswith(suffix):
+            return key[: -len(suffix)], suffix[1:]
+    return key, ""
+
+
+def format_error(case: dict, key: str, value: float) -> str:
+    """One error of a case as it reads: a relative error in % (``contact_radius 1.16 %``;
+    the validation modules compute the error of a reference quantity relative to it, and
+    name other relative errors ``*_rel``), an absolute one in the unit its name ends
+    with (``face0_tilt 3.6e-15 deg``)."""
+    if key.endswith("_rel"):
+        return f"{key[:-4]} {100 * value:.3g} %"
+    if key in case.get("reference", {}) or key in _RELATIVE:
+        return f"{_strip_unit(key)[0]} {100 * value:.3g} %"
+    label, unit = _strip_unit(key)
+    return f"{label} {value:.3g}" + (f" {unit}" if unit else "")
 
 
 def run(args) -> CommandResult:
@@ -18,8 +45,10 @@ def run(args) -> CommandResult:
     cases = all_cases(args.only)
     lines = []
     for c in cases:
-        errs = ", ".join(f"{k}={v:.3g}" for k, v in c.get("errors", {}).items())
-        lines.append(f"[{'PASS' if c['passed'] else 'FAIL'}] {c['name']}: {errs}")
+        errs = ", ".join(format_error(c, k, v) for k, v in c.get("errors", {}).items())
+        lines.append(
+            f"[{'PASS' if c['passed'] else 'FAIL'}] {c['name']}" + (f": {errs}" if errs else "")
+        )
     n_ok = sum(c["passed"] for c in cases)
     lines.append(f"{n_ok}/{len(cases)} cases passed")
     return CommandResult(
