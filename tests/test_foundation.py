@@ -77,11 +77,30 @@ def test_unit_vector_check():
 
 
 def test_bench_and_validate_print_one_json_object(capsys):
-    assert main(["bench", "--json", "--scale", "0.02", "--only", "__none__"]) == 0
+    assert main(["bench", "--json", "--scale", "0.02", "--only", "objects"]) == 0
     out = capsys.readouterr().out
     data = json.loads(out)
-    assert "results" in data
+    assert data["results"] and all(r["name"].startswith("objects.") for r in data["results"])
     assert out.strip().count("\n") == 0
+
+
+@pytest.mark.parametrize("command", ["bench", "validate"])
+def test_unknown_area_names_are_rejected_with_the_valid_ones(command, capsys):
+    assert main([command, "--only", "objects", "nope"] if command == "bench" else
+                [command, "--only", "contact", "nope"]) == 2  # fmt: skip
+    err = capsys.readouterr().err
+    assert f"tactile-grasp {command}: error: --only='nope': expected one of" in err
+    assert ("sensor" in err and "grasp" in err) and "results" not in err
+    with pytest.raises(SystemExit):  # --only without a name is argparse's error
+        main([command, "--only"])
+
+
+def test_bench_discover_cases_rejects_an_unknown_area():
+    from tactile_grasp.bench import area_names, discover_cases
+
+    assert {"sensor", "objects"} <= set(area_names())
+    with pytest.raises(UnknownNameError, match="areas='nope'"):
+        discover_cases(["nope"])
 
 
 def test_bench_harness_medians_baseline_and_failures():

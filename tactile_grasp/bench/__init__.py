@@ -21,7 +21,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["BenchCase", "BenchResult", "run_cases", "discover_cases", "time_call", "single_thread"]
+__all__ = [
+    "BenchCase",
+    "BenchResult",
+    "area_names",
+    "run_cases",
+    "discover_cases",
+    "time_call",
+    "single_thread",
+]
 
 
 @dataclass(frozen=True)
@@ -120,15 +128,29 @@ def single_thread() -> None:
         pass
 
 
-def discover_cases(areas: list[str] | None = None) -> list[BenchCase]:
-    """All cases of the area modules in this package (or only ``areas``)."""
+def area_names() -> list[str]:
+    """The benchmark areas: the modules of this package (``sensor``, ``grasp``, ...)."""
     import tactile_grasp.bench as pkg
 
+    return sorted(i.name for i in pkgutil.iter_modules(pkg.__path__) if not i.name.startswith("_"))
+
+
+def discover_cases(areas: list[str] | None = None) -> list[BenchCase]:
+    """All cases of the area modules in this package (or only ``areas``).
+
+    Raises:
+        UnknownNameError: an entry of ``areas`` is not an area (lists the areas).
+    """
+    from tactile_grasp._checks import check_name
+
+    names = area_names()
+    for area in areas or ():
+        check_name("areas", area, names)
     cases: list[BenchCase] = []
-    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda i: i.name):
-        if info.name.startswith("_") or (areas and info.name not in areas):
+    for name in names:
+        if areas and name not in areas:
             continue
-        module = importlib.import_module(f"tactile_grasp.bench.{info.name}")
+        module = importlib.import_module(f"tactile_grasp.bench.{name}")
         cases.extend(module.cases())
     return cases
 

@@ -12,7 +12,7 @@ HELP = "time the hot paths (medians after warm-up; baselines measured in the sam
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--only", nargs="*", metavar="AREA", help="areas to run (default: all)")
+    parser.add_argument("--only", nargs="+", metavar="AREA", help="areas to run (default: all)")
     parser.add_argument(
         "--scale",
         type=float,
@@ -22,11 +22,15 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> CommandResult:
-    from tactile_grasp.bench import discover_cases, run_cases, single_thread
+    from tactile_grasp.bench import area_names, discover_cases, run_cases, single_thread
     from tactile_grasp.exceptions import InputError
+
+    from ._args import check_choice
 
     if args.scale <= 0:
         raise InputError("--scale", args.scale, "a positive number")
+    for area in args.only or ():
+        check_choice("--only", area, area_names())
     single_thread()
     cases = discover_cases(args.only)
     results = run_cases(

@@ -16,7 +16,16 @@ _RELATIVE = {"pressure_profile_rms"}
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--only", nargs="*", metavar="AREA", help="areas (default: all)")
+    parser.add_argument("--only", nargs="+", metavar="AREA", help="areas (default: all)")
+
+
+def area_names() -> list[str]:
+    """The validation areas: the modules of :mod:`tactile_grasp.validation`."""
+    import pkgutil
+
+    import tactile_grasp.validation as pkg
+
+    return sorted(i.name for i in pkgutil.iter_modules(pkg.__path__) if not i.name.startswith("_"))
 
 
 def _strip_unit(key: str) -> tuple[str, str]:
@@ -42,6 +51,10 @@ def format_error(case: dict, key: str, value: float) -> str:
 def run(args) -> CommandResult:
     from tactile_grasp.validation import all_cases
 
+    from ._args import check_choice
+
+    for area in args.only or ():
+        check_choice("--only", area, area_names())
     cases = all_cases(args.only)
     lines = []
     for c in cases:
