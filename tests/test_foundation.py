@@ -95,6 +95,13 @@ def test_unknown_area_names_are_rejected_with_the_valid_ones(command, capsys):
         main([command, "--only"])
 
 
+@pytest.mark.parametrize("scale", ["nan", "inf", "0", "-1"])
+def test_bench_scale_must_be_finite_and_positive(scale, capsys):
+    assert main(["bench", "--scale", scale, "--only", "objects"]) == 2
+    err = capsys.readouterr().err
+    assert f"--scale={float(scale)!r}: expected a finite positive number" in err
+
+
 def test_bench_discover_cases_rejects_an_unknown_area():
     from tactile_grasp.bench import area_names, discover_cases
 

@@ -48,38 +48,45 @@ def check_count(flag: str, value: Any, minimum: int = 1, what: str = "") -> int:
     return value
 
 
-def check_finite(flag: str, value: Any, unit: str = "") -> float:
-    """A finite number (NaN and inf are named as the user typed them)."""
+def _number(flag: str, value: Any, expected: str) -> float:
     try:
         out = float(value)
     except (TypeError, ValueError) as exc:
-        raise InputError(flag, value, f"a number{_unit(unit)}") from exc
+        raise InputError(flag, value, expected) from exc
     if not math.isfinite(out):
-        raise InputError(flag, value, f"a finite number{_unit(unit)}")
+        raise InputError(flag, value, expected)
     return out
+
+
+def check_finite(flag: str, value: Any, unit: str = "") -> float:
+    """A finite number (NaN and inf are named as the user typed them)."""
+    return _number(flag, value, f"a finite number{_unit(unit)}")
 
 
 def check_nonnegative(flag: str, value: Any, unit: str = "") -> float:
     """A finite number >= 0."""
-    out = check_finite(flag, value, unit)
+    expected = f"a finite number >= 0{_unit(unit)}"
+    out = _number(flag, value, expected)
     if out < 0.0:
-        raise NegativeValueError(flag, value, f"a number >= 0{_unit(unit)}")
+        raise NegativeValueError(flag, value, expected)
     return out
 
 
 def check_positive(flag: str, value: Any, unit: str = "") -> float:
     """A finite number > 0."""
-    out = check_finite(flag, value, unit)
+    expected = f"a finite positive number{_unit(unit)}"
+    out = _number(flag, value, expected)
     if out <= 0.0:
-        raise NegativeValueError(flag, value, f"a finite positive number{_unit(unit)}")
+        raise NegativeValueError(flag, value, expected)
     return out
 
 
 def check_range(flag: str, value: Any, low: float, high: float, unit: str = "") -> float:
     """A finite number in [low, high]."""
-    out = check_finite(flag, value, unit)
+    expected = f"a number in [{low:g}, {high:g}]{_unit(unit)}"
+    out = _number(flag, value, expected)
     if not low <= out <= high:
-        raise InputError(flag, value, f"a number in [{low:g}, {high:g}]{_unit(unit)}")
+        raise InputError(flag, value, expected)
     return out
 
 

@@ -23,12 +23,10 @@ def add_arguments(parser) -> None:
 
 def run(args) -> CommandResult:
     from tactile_grasp.bench import area_names, discover_cases, run_cases, single_thread
-    from tactile_grasp.exceptions import InputError
 
-    from ._args import check_choice
+    from ._args import check_choice, check_positive
 
-    if args.scale <= 0:
-        raise InputError("--scale", args.scale, "a positive number")
+    check_positive("--scale", args.scale)  # NaN crashed int(), inf overflowed
     for area in args.only or ():
         check_choice("--only", area, area_names())
     single_thread()
