@@ -82,3 +82,51 @@ def test_json_works_before_and_after_the_target(where, capsys):
 def test_group_json_reports_errors_as_json(capsys):
     assert main(["train", "--json", "detector", "--epochs", "0"]) == 2
     assert json.loads(capsys.readouterr().out)["error"] == "InputError"
+
+
+# (argv, flag, kind): every output flag, "file" or "dir"
+OUTPUT_FLAGS = [
+    (["simulate", "--object", "hex_key"], "--png", "file"),
+    (["inspect", "--object", "hex_key"], "--png", "file"),
+    (["run", "knob", "--trials", "1"], "--export-html", "file"),
+    (["train", "detector", "--epochs", "1", "--no-progress"], "--out", "file"),
+    (["train", "detector", "--epochs", "1", "--no-progress"], "--pr-png", "file"),
+    (["train", "detector", "--epochs", "1", "--no-progress"], "--cache", "file"),
+    (["train", "verifier", "--no-progress"], "--out", "file"),
+    (["dataset", "--objects", "button_round", "--no-progress"], "--out", "dir"),
+    (["demo", "--no-loop"], "--out", "dir"),
+    (["eval", "detector", "--n", "1", "--multi-n", "0", "--no-progress"], "--coco-out", "dir"),
+]
+
+
+@pytest.mark.parametrize(
+    "argv,flag,kind", OUTPUT_FLAGS, ids=[f"{a[0]}-{a[1]}{f}" for a, f, _ in OUTPUT_FLAGS]
+)
+def test_output_paths_of_the_wrong_kind_are_rejected_up_front(argv, flag, kind, capsys, tmp_path):
+    wrong = tmp_path / "taken"
+    if kind == "file":
+        wrong.mkdir()  # a file output whose path is a directory
+        expected = "expected a file path, not an existing directory"
+    else:
+        wrong.write_text("x")  # a directory output whose path is a file
+        expected = "expected a directory, not an existing file"
+    if argv[:2] == ["train", "detector"] and flag != "--out":
+        argv = [*argv, "--out", str(tmp_path / "det.pt")]  # never the working directory
+    code = main([*argv, flag, str(wrong)])
+    captured = capsys.readouterr()
+    assert code == 2, captured.out
+    assert f"error: {flag}='{wrong}': {expected}" in captured.err
+    # checked before the work: no trial, frame or training progress printed
+    assert "%|" not in captured.err and "frames" not in captured.err
+    # a folder below an existing file cannot be created
+    blocked = tmp_path / "file.txt"
+    blocked.write_text("x")
+    assert main([*argv, flag, str(blocked / "sub" / "out.png")]) == 2
+    assert f"{blocked} is a file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["simulate", "inspect"])
+def test_png_creates_missing_parent_folders_like_export_html(command, capsys, tmp_path):
+    png = tmp_path / "a" / "b" / "frame.png"
+    assert main([command, "--object", "hex_key", "--png", str(png)]) == 0
+    assert png.stat().st_size > 1000 and str(png) in capsys.readouterr().out

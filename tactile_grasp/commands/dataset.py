@@ -83,7 +83,10 @@ def build_spec(args):
 def run(args) -> CommandResult:
     from tactile_grasp.dataset import generate_dataset
 
+    from ._args import check_output_dir
+
     spec = build_spec(args)
+    check_output_dir("--out", args.out)
     result = generate_dataset(
         spec,
         args.out,

@@ -62,9 +62,11 @@ def _frames(out: str) -> tuple[list[str], dict]:
 
 
 def run(args) -> CommandResult:
-    from ._args import check_seed
+    from ._args import check_count, check_output_dir, check_seed
 
     check_seed("--seed", args.seed)
+    check_count("--trials", args.trials)
+    check_output_dir("--out", args.out)
     os.makedirs(args.out, exist_ok=True)
     lines, data = _frames(args.out)
     if not args.no_loop:

@@ -64,10 +64,14 @@ def run(args) -> CommandResult:
     from tactile_grasp.perception.detector.evaluate import evaluate_detector, multi_contact_frames
     from tactile_grasp.perception.metrics import write_coco
 
+    from ._args import check_output_dir
+
     if args.n < 1:
         raise InputError("--n", args.n, "a positive number of frames")
     if args.seed < 0:
         raise InputError("--seed", args.seed, "a non-negative integer")
+    if args.coco_out is not None:
+        check_output_dir("--coco-out", args.coco_out)
     det = Detector.load(args.weights) if args.weights else Detector.pretrained()
     if args.nms:
         det = det.with_nms(args.nms)
@@ -94,7 +98,7 @@ def run(args) -> CommandResult:
     )
     rep["seed"] = args.seed
     rep["noise"] = args.noise if args.noise is not None else 0.02
-    if args.coco_out:
+    if args.coco_out is not None:
         g, d = write_coco(args.coco_out, truths, dets, fs.class_names, det.shape)
         rep["coco"] = {"gt": str(g), "detections": str(d)}
     rep["targets_met"] = {

@@ -79,7 +79,7 @@ def run(args) -> CommandResult:
         f"{math.degrees(truth.axis_angle):.2f} deg"
     )
     png = None
-    if args.png:
+    if args.png is not None:
         png = str(save_inspection_png(frame, per, args.png))
         lines.append(f"picture {png}")
     data = {
@@ -147,6 +147,7 @@ def save_inspection_png(frame, per, path):
     )
     fig.tight_layout()
     out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)  # as every output flag does
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out

@@ -94,9 +94,11 @@ def add_arguments(parser) -> None:
 
 def check_args(args) -> None:
     """Check the flags of :func:`add_arguments` (also ``inspect``'s) before any work."""
-    from ._args import check_seed
+    from ._args import check_output_file, check_seed
 
     check_seed("--seed", args.seed)
+    if args.png is not None:
+        check_output_file("--png", args.png)
 
 
 def frame_from_args(args):
@@ -135,10 +137,12 @@ def run(args) -> CommandResult:
     truth = frame.truth
     tot = frame.total_force
     png = None
-    if args.png:
+    if args.png is not None:
         from tactile_grasp.sensor.plot import save_frame_png
 
-        png = str(save_frame_png(frame, args.png))
+        from ._args import make_parent
+
+        png = str(save_frame_png(frame, make_parent(args.png)))
     lines = [
         f"object {truth.object_name} on pad {pad.name} ({pad.rows}x{pad.cols} taxels, "
         f"{pad.pitch * 1e3:g} mm pitch), faults {args.faults}",

@@ -108,6 +108,14 @@ def run(args) -> CommandResult:
         raise InputError("--seed", args.seed, "a non-negative integer")
     if args.n_seeds < 1:
         raise InputError("--n-seeds", args.n_seeds, "a positive integer")
+    from ._args import check_output_file
+
+    check_output_file("--out", args.out)
+    for suffix in (".json", ".md"):  # the record and summary written next to it
+        check_output_file("--out", Path(args.out).with_suffix(suffix))
+    check_output_file("--pr-png", args.pr_png or Path(args.out).with_suffix(".pr.png"))
+    if args.cache is not None:
+        check_output_file("--cache", args.cache)  # read when it exists, else written
     progress = not args.no_progress
     t0 = time.perf_counter()
     if args.data:

@@ -30,7 +30,10 @@ def run(args) -> CommandResult:
     from tactile_grasp.perception.detector.verify import build_line_table
     from tactile_grasp.sensor import get_pad
 
+    from ._args import check_output_file
+
     pad = get_pad(args.pad)  # an unknown name raises an InputError naming the presets
+    check_output_file("--out", args.out)
 
     def progress(line: str) -> None:
         if not args.no_progress:

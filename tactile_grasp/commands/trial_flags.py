@@ -38,10 +38,12 @@ def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) ->
 def run_from_args(args, task: str | None = None) -> RunSummary:
     """Run the trials that :func:`add_trial_arguments` flags describe; the viewer or
     HTML recorder (``--meshcat`` / ``--export-html``) is opened and always closed."""
-    from ._args import check_seed
+    from ._args import check_output_file, check_seed
 
     task = task or args.task
     check_seed("--seed", args.seed)
+    if args.export_html is not None:  # before the trials, not when the recorder closes
+        check_output_file("--export-html", args.export_html)
     recorder = None
     if args.meshcat or args.export_html:
         from tactile_grasp.viz.recorder import make_recorder
