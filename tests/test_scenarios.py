@@ -27,3 +27,32 @@ def test_scenario_runs_one_trial(name, extra, capsys, tmp_path):
     assert code == 0, out
     assert "success 100% over 1 trials" in out
     assert html.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("name", ["tool_pickup", "button_press", "knob_turn"])
+@pytest.mark.parametrize(
+    "argv,text",
+    [
+        (["--trials", "0"], "--trials=0: expected a positive integer"),
+        (["--seed", "-1"], "--seed=-1: expected a non-negative integer"),
+    ],
+)
+def test_scenario_bad_arguments_are_a_clean_error(name, argv, text, capsys):
+    assert _load(name).main(argv) == 2
+    captured = capsys.readouterr()
+    assert f": error: {text}" in captured.err  # "<script>: error: ..." (prog is argv[0])
+    assert "Traceback" not in captured.err and captured.out == ""
+
+
+def test_scenario_script_exits_2_without_a_traceback():
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, os.path.join(SCEN, "knob_turn.py"), "--trials", "0"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == "knob_turn.py: error: --trials=0: expected a positive integer"

@@ -38,9 +38,10 @@ def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) ->
 def run_from_args(args, task: str | None = None) -> RunSummary:
     """Run the trials that :func:`add_trial_arguments` flags describe; the viewer or
     HTML recorder (``--meshcat`` / ``--export-html``) is opened and always closed."""
-    from ._args import check_output_file, check_seed
+    from ._args import check_count, check_output_file, check_seed
 
     task = task or args.task
+    check_count("--trials", args.trials)
     check_seed("--seed", args.seed)
     if args.export_html is not None:  # before the trials, not when the recorder closes
         check_output_file("--export-html", args.export_html)
@@ -68,14 +69,22 @@ def scenario_main(task: str, argv, describe, *, description: str = "", trials: i
     header and one line per trial (``describe(trial) -> str``).
 
     Returns:
-        The exit code: 0 when at least one trial succeeded, 1 otherwise.
+        The exit code: 0 when at least one trial succeeded, 1 otherwise, 2 for a bad
+        argument (printed as ``<script>: error: ...`` on stderr, as argparse does).
     """
     import argparse
+    import sys
+
+    from tactile_grasp.exceptions import TactileGraspError
 
     ap = argparse.ArgumentParser(description=description)
     add_trial_arguments(ap, task, trials=trials)
     args = ap.parse_args(argv)
-    summary = run_from_args(args, task)
+    try:
+        summary = run_from_args(args, task)
+    except TactileGraspError as exc:
+        print(f"{ap.prog}: error: {exc}", file=sys.stderr)
+        return 2
     name = getattr(args, "object", None) or TASKS[task][0]
     print(
         f"{name}, faults={args.faults}: success {summary.success_rate:.0%} over "
