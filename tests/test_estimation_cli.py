@@ -4,6 +4,7 @@ import json
 import math
 
 import numpy as np
+import pytest
 
 from tactile_grasp.cli import main
 
@@ -106,3 +107,12 @@ def test_bench_cases_are_well_formed():
         "estimation.measure_pair",
         "estimation.pad_frame",
     ]
+
+
+def test_eval_pose_rejects_a_tool_given_twice(capsys, monkeypatch):
+    import tactile_grasp.estimation.evaluate as ev
+
+    monkeypatch.setattr(ev, "evaluate_pose", lambda *a, **k: pytest.fail("evaluated"))
+    assert main(["eval", "pose", "--object", "hex_key", "--object", "hex_key"]) == 2
+    err = capsys.readouterr().err
+    assert "--object='hex_key': expected each tool at most once (given 2 times)" in err

@@ -130,3 +130,26 @@ def test_png_creates_missing_parent_folders_like_export_html(command, capsys, tm
     png = tmp_path / "a" / "b" / "frame.png"
     assert main([command, "--object", "hex_key", "--png", str(png)]) == 0
     assert png.stat().st_size > 1000 and str(png) in capsys.readouterr().out
+
+
+def _no_frames(*args, **kwargs):
+    raise AssertionError("frames simulated before the arguments were checked")
+
+
+@pytest.mark.parametrize(
+    "flags,text",
+    [
+        (["--multi-n", "-1"], "--multi-n=-1: expected an integer >= 0"),
+        (["--score-threshold", "2"], "--score-threshold=2.0: expected a number in [0, 1]"),
+    ],
+)
+def test_eval_detector_checks_its_flags_before_simulating(flags, text, capsys, monkeypatch):
+    monkeypatch.setattr("tactile_grasp.perception.detector.data.simulate_frames", _no_frames)
+    assert main(["eval", "detector", "--n", "2", "--no-progress", *flags]) == 2
+    assert f"tactile-grasp eval detector: error: {text}" in capsys.readouterr().err
+
+
+def test_eval_perception_progress_ends_at_n_of_n(capsys):
+    assert main(["eval", "perception", "--n", "3", "--json"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == "eval perception: 3/3 frames"

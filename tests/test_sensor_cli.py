@@ -67,3 +67,16 @@ def test_simulate_unknown_object_is_a_clean_error(capsys):
     rc = main(["simulate", "--object", "spanner", "--json"])
     data = json.loads(capsys.readouterr().out)
     assert rc == 2 and data["error"] == "UnknownNameError" and "hex_key" in data["message"]
+
+
+@pytest.mark.parametrize("command", ["simulate", "inspect"])
+def test_the_summary_names_the_contact_surface(command, capsys):
+    from tactile_grasp.objects import get_object
+
+    first, *others = [c.name for c in get_object("hex_key").contact_surfaces]
+    assert main([command, "--object", "hex_key"]) == 0
+    out = capsys.readouterr().out
+    assert f"{first} (the default; others: {', '.join(others)})" in out
+    assert main([command, "--object", "hex_key", "--surface", others[0], "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["surface" if command == "simulate" else "contact_surface"] == others[0]

@@ -64,12 +64,14 @@ def run(args) -> CommandResult:
     from tactile_grasp.perception.detector.evaluate import evaluate_detector, multi_contact_frames
     from tactile_grasp.perception.metrics import write_coco
 
-    from ._args import check_output_dir
+    from ._args import check_count, check_output_dir, check_range
 
     if args.n < 1:
         raise InputError("--n", args.n, "a positive number of frames")
     if args.seed < 0:
         raise InputError("--seed", args.seed, "a non-negative integer")
+    check_range("--score-threshold", args.score_threshold, 0.0, 1.0)  # before the frames
+    check_count("--multi-n", args.multi_n, minimum=0, what="0: no multi-contact study")
     if args.coco_out is not None:
         check_output_dir("--coco-out", args.coco_out)
     det = Detector.load(args.weights) if args.weights else Detector.pretrained()

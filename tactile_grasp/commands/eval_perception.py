@@ -73,7 +73,7 @@ def run(args) -> CommandResult:
     check_nonnegative("--noise", args.noise)
 
     def progress(k, case):
-        if (k + 1) % 16 == 0:
+        if (k + 1) % 16 == 0 or k + 1 == args.n:  # the last line reads n/n
             print(f"eval perception: {k + 1}/{args.n} frames", file=sys.stderr)
 
     r = evaluate(

@@ -70,6 +70,11 @@ def run(args) -> CommandResult:
     if args.seed < 0:
         raise InputError("--seed", args.seed, "a non-negative integer")
     objects = tuple(args.object) if args.object else EVAL_OBJECTS
+    for name in objects:
+        if objects.count(name) > 1:
+            raise InputError(
+                "--object", name, "each tool at most once", f"given {objects.count(name)} times"
+            )
 
     def progress(text: str) -> None:
         if not args.no_progress:

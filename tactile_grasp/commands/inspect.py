@@ -26,15 +26,16 @@ def add_arguments(parser) -> None:
 def run(args) -> CommandResult:
     from tactile_grasp.perception import perceive
 
-    from .simulate import frame_from_args
+    from .simulate import frame_from_args, surface_of, surface_text
 
     frame = frame_from_args(args)
     pad = frame.pad
     per = perceive(frame)
     lines = [
-        f"{args.object} on {pad.name}: {per.segmentation.n_surfaces} surface(s), "
+        f"{args.object} on {pad.name}, contact surface {surface_text(args)}",
+        f"  perceived: {per.segmentation.n_surfaces} surface(s), "
         f"{len(per.edges.lines)} edge line(s), contact threshold "
-        f"{per.segmentation.threshold * 1e3:.1f} mN"
+        f"{per.segmentation.threshold * 1e3:.1f} mN",
     ]
     surfaces = []
     for s, summ in zip(per.segmentation.surfaces, per.surfaces):
@@ -84,6 +85,7 @@ def run(args) -> CommandResult:
         lines.append(f"picture {png}")
     data = {
         "object": args.object,
+        "contact_surface": surface_of(args)[0],
         "pad": pad.name,
         "n_surfaces": per.segmentation.n_surfaces,
         "labels": per.segmentation.labels,

@@ -101,6 +101,25 @@ def check_args(args) -> None:
         check_output_file("--png", args.png)
 
 
+def surface_of(args) -> tuple[str, bool]:
+    """The contact surface the flags press and whether it is the object's default."""
+    from tactile_grasp.objects import get_object
+
+    obj = get_object(args.object)
+    return obj.contact_surface(args.surface).name, args.surface is None
+
+
+def surface_text(args) -> str:
+    """``"long_arm_flat (the default; others: long_arm_edge)"`` for the readable summaries."""
+    from tactile_grasp.objects import get_object
+
+    name, default = surface_of(args)
+    if not default:
+        return name
+    others = [c.name for c in get_object(args.object).contact_surfaces if c.name != name]
+    return f"{name} (the default" + (f"; others: {', '.join(others)}" if others else "") + ")"
+
+
 def frame_from_args(args):
     """The frame the contact flags of :func:`add_arguments` describe (also ``inspect``)."""
     from tactile_grasp.sensor import get_pad, simulate
@@ -146,6 +165,7 @@ def run(args) -> CommandResult:
     lines = [
         f"object {truth.object_name} on pad {pad.name} ({pad.rows}x{pad.cols} taxels, "
         f"{pad.pitch * 1e3:g} mm pitch), faults {args.faults}",
+        f"surface  {surface_text(args)}",
         f"applied  F = ({truth.applied_force[0]:.4f}, {truth.applied_force[1]:.4f}, "
         f"{truth.applied_force[2]:.4f}) N, Mz = {truth.applied_torsion * 1e3:.4f} N·mm",
         f"frame    F = ({tot[0]:.4f}, {tot[1]:.4f}, {tot[2]:.4f}) N, "
@@ -169,6 +189,7 @@ def run(args) -> CommandResult:
         lines.append(f"picture  {png}")
     data = {
         "object": truth.object_name,
+        "surface": surface_of(args)[0],
         "pad": pad.to_dict(),
         "faults": args.faults,
         "seed": args.seed,
