@@ -116,3 +116,17 @@ def test_eval_pose_rejects_a_tool_given_twice(capsys, monkeypatch):
     assert main(["eval", "pose", "--object", "hex_key", "--object", "hex_key"]) == 2
     err = capsys.readouterr().err
     assert "--object='hex_key': expected each tool at most once (given 2 times)" in err
+
+
+@pytest.mark.parametrize(
+    "flags,text",
+    [
+        (["--n", "0"], "--n=0: expected a positive integer"),
+        (["--noise", "nan"], "--noise=nan: expected a finite number >= 0"),
+        (["--frames", "0"], "--frames=0: expected a positive integer"),
+        (["--object", "button_rect"], "--object='button_rect': expected one of hex_key"),
+    ],
+)
+def test_eval_pose_errors_name_the_flag(flags, text, capsys):
+    assert main(["eval", "pose", "--no-progress", *flags]) == 2
+    assert f"tactile-grasp eval pose: error: {text}" in capsys.readouterr().err

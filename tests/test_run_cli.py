@@ -141,6 +141,9 @@ def _no_frames(*args, **kwargs):
     [
         (["--multi-n", "-1"], "--multi-n=-1: expected an integer >= 0"),
         (["--score-threshold", "2"], "--score-threshold=2.0: expected a number in [0, 1]"),
+        (["--noise", "-1"], "--noise=-1.0: expected a finite number >= 0"),
+        (["--nms", "soft"], "--nms='soft': expected one of gaussian, hard"),
+        (["--weights", "nope.pt"], "--weights='nope.pt': expected an existing checkpoint file"),
     ],
 )
 def test_eval_detector_checks_its_flags_before_simulating(flags, text, capsys, monkeypatch):
@@ -153,3 +156,8 @@ def test_eval_perception_progress_ends_at_n_of_n(capsys):
     assert main(["eval", "perception", "--n", "3", "--json"]) == 0
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1] == "eval perception: 3/3 frames"
+
+
+def test_eval_perception_noise_error_shows_the_value(capsys):
+    assert main(["eval", "perception", "--noise", "nan"]) == 2
+    assert "--noise=nan: expected a finite number >= 0" in capsys.readouterr().err

@@ -80,3 +80,31 @@ def test_the_summary_names_the_contact_surface(command, capsys):
     assert main([command, "--object", "hex_key", "--surface", others[0], "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["surface" if command == "simulate" else "contact_surface"] == others[0]
+
+
+@pytest.mark.parametrize(
+    "flags,text",
+    [
+        (["--depth-mm", "-1"], "--depth-mm=-1.0: expected a finite number >= 0 in mm"),
+        (["--force", "nan"], "--force=nan: expected a finite number >= 0 in N"),
+        (["--offset-mm", "nan", "0"], "--offset-mm=[nan, 0.0]: expected two finite numbers"),
+        (["--offset-mm", "100", "0"], "--offset-mm=[100.0, 0.0]: expected a grasp offset"),
+        (["--angle-deg", "inf"], "--angle-deg=inf: expected a finite number in deg"),
+        (["--roll-deg", "nan"], "--roll-deg=nan: expected a finite number in deg"),
+        (["--tangential", "0", "inf"], "--tangential=[0.0, inf]: expected two finite numbers"),
+        (["--torsion", "nan"], "--torsion=nan: expected a finite number"),
+        (["--temperature-k", "0"], "--temperature-k=0.0: expected a finite positive number in K"),
+        (["--surface", "tip"], "--surface='tip': expected one of long_arm_edge, long_arm_flat"),
+        (["--pad", "nopad"], "--pad='nopad': expected one of fingertip_16x16"),
+    ],
+)
+@pytest.mark.parametrize("command", ["simulate", "inspect"])
+def test_bad_contact_flags_name_the_flag_and_the_value_typed(command, flags, text, capsys):
+    assert main([command, "--object", "hex_key", *flags]) == 2
+    err = capsys.readouterr().err
+    assert f"tactile-grasp {command}: error: {text}" in err
+
+
+def test_unknown_object_names_the_object_flag(capsys):
+    assert main(["simulate", "--object", "spanner"]) == 2
+    assert "--object='spanner': expected one of" in capsys.readouterr().err

@@ -13,6 +13,8 @@ what the verifier decided and the frames/s without it, measured in the same run.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from . import CommandResult
 
 HELP = "evaluate the contact detector on fresh off-grid simulated frames"
@@ -64,18 +66,26 @@ def run(args) -> CommandResult:
     from tactile_grasp.perception.detector.evaluate import evaluate_detector, multi_contact_frames
     from tactile_grasp.perception.metrics import write_coco
 
-    from ._args import check_count, check_output_dir, check_range
+    from ._args import check_choice, check_count, check_nonnegative, check_output_dir, check_range
 
     if args.n < 1:
         raise InputError("--n", args.n, "a positive number of frames")
     if args.seed < 0:
         raise InputError("--seed", args.seed, "a non-negative integer")
+    if args.noise is not None:
+        check_nonnegative("--noise", args.noise)
     check_range("--score-threshold", args.score_threshold, 0.0, 1.0)  # before the frames
+    if args.nms is not None:
+        from tactile_grasp.perception.nms import NMS_METHODS
+
+        check_choice("--nms", args.nms, NMS_METHODS)
+    if args.weights is not None and not Path(args.weights).is_file():
+        raise InputError("--weights", args.weights, "an existing checkpoint file")
     check_count("--multi-n", args.multi_n, minimum=0, what="0: no multi-contact study")
     if args.coco_out is not None:
         check_output_dir("--coco-out", args.coco_out)
     det = Detector.load(args.weights) if args.weights else Detector.pretrained()
-    if args.nms:
+    if args.nms is not None:
         det = det.with_nms(args.nms)
     if args.no_verify:
         det = det.with_nms(det.nms_method, verify=False)

@@ -61,11 +61,10 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> CommandResult:
-    from tactile_grasp._checks import check_nonnegative
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.perception.evaluate import evaluate
 
-    from ._args import check_seed
+    from ._args import check_nonnegative, check_seed
 
     check_seed("--seed", args.seed)
     if args.n < 1:

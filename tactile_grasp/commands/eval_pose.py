@@ -67,10 +67,16 @@ def run(args) -> CommandResult:
     from tactile_grasp.estimation.evaluate import EVAL_OBJECTS, evaluate_pose
     from tactile_grasp.exceptions import InputError
 
+    from ._args import check_choice, check_count, check_nonnegative
+
     if args.seed < 0:
         raise InputError("--seed", args.seed, "a non-negative integer")
+    check_count("--n", args.n, what="pinches per object")
+    check_nonnegative("--noise", args.noise)
+    check_count("--frames", args.frames, what="frames per pad")
     objects = tuple(args.object) if args.object else EVAL_OBJECTS
     for name in objects:
+        check_choice("--object", name, EVAL_OBJECTS)
         if objects.count(name) > 1:
             raise InputError(
                 "--object", name, "each tool at most once", f"given {objects.count(name)} times"

@@ -93,9 +93,41 @@ def add_arguments(parser) -> None:
 
 
 def check_args(args) -> None:
-    """Check the flags of :func:`add_arguments` (also ``inspect``'s) before any work."""
-    from ._args import check_output_file, check_seed
+    """Check the flags of :func:`add_arguments` (also ``inspect``'s) before any work; the
+    errors name the flag and the value as typed (``--depth-mm=-1.0 ... in mm``)."""
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.objects import OBJECT_NAMES, get_object
+    from tactile_grasp.sensor.pad import pad_names
 
+    from ._args import (
+        check_choice,
+        check_finite,
+        check_nonnegative,
+        check_output_file,
+        check_positive,
+        check_seed,
+    )
+
+    check_choice("--object", args.object, OBJECT_NAMES)
+    check_choice("--pad", args.pad, pad_names())
+    if args.surface is not None:
+        surfaces = [c.name for c in get_object(args.object).contact_surfaces]
+        check_choice("--surface", args.surface, surfaces)
+    if args.force is not None:
+        check_nonnegative("--force", args.force, "N")
+    if args.depth_mm is not None:
+        check_nonnegative("--depth-mm", args.depth_mm, "mm")
+    for flag, values, unit in (
+        ("--offset-mm", args.offset_mm, "mm"),
+        ("--tangential", args.tangential, "N"),
+    ):
+        if not all(math.isfinite(v) for v in values):
+            raise InputError(flag, list(values), f"two finite numbers in {unit}")
+    check_finite("--angle-deg", args.angle_deg, "deg")
+    if args.roll_deg is not None:
+        check_finite("--roll-deg", args.roll_deg, "deg")
+    check_finite("--torsion", args.torsion, "N·m")
+    check_positive("--temperature-k", args.temperature_k, "K")
     check_seed("--seed", args.seed)
     if args.png is not None:
         check_output_file("--png", args.png)
@@ -122,7 +154,7 @@ def surface_text(args) -> str:
 
 def frame_from_args(args):
     """The frame the contact flags of :func:`add_arguments` describe (also ``inspect``)."""
-    from tactile_grasp.sensor import get_pad, simulate
+    from tactile_grasp.sensor import get_pad
 
     check_args(args)
     pad = get_pad(args.pad)
@@ -135,7 +167,25 @@ def frame_from_args(args):
         pose["surface"] = args.surface
     if args.roll_deg is not None:
         pose["roll"] = math.radians(args.roll_deg)
-    frame = simulate(
+    from tactile_grasp.exceptions import InputError
+
+    try:
+        return _simulate(args, pad, pose)
+    except InputError as exc:
+        if exc.argument != "transform_object_to_pad":
+            raise
+        raise InputError(
+            "--offset-mm",
+            list(args.offset_mm),
+            "a grasp offset that keeps the object over the pad",
+            f"{args.object} at --angle-deg {args.angle_deg:g} misses pad {pad.name}",
+        ) from exc
+
+
+def _simulate(args, pad, pose):
+    from tactile_grasp.sensor import simulate
+
+    return simulate(
         pad,
         args.object,
         normal_force=args.force,
@@ -147,7 +197,6 @@ def frame_from_args(args):
         seed=args.seed,
         **pose,
     )
-    return frame
 
 
 def run(args) -> CommandResult:
