@@ -161,3 +161,12 @@ def test_eval_perception_progress_ends_at_n_of_n(capsys):
 def test_eval_perception_noise_error_shows_the_value(capsys):
     assert main(["eval", "perception", "--noise", "nan"]) == 2
     assert "--noise=nan: expected a finite number >= 0" in capsys.readouterr().err
+
+
+def test_demo_checks_trials_before_writing(capsys, tmp_path):
+    out = tmp_path / "demo"
+    assert main(["demo", "--trials", "0", "--out", str(out)]) == 2
+    assert "tactile-grasp demo: error: --trials=0: expected a positive integer" in (
+        capsys.readouterr().err
+    )
+    assert not out.exists()
