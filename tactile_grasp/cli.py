@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import sys
 from collections.abc import Sequence
 
@@ -64,10 +65,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         # argparse's own style for the flags it rejects: "tactile-grasp simulate: error: ..."
         print(f"{getattr(args, '_prog', parser.prog)}: error: {exc}", file=sys.stderr)
         return 2
-    if args.json:
-        print(json.dumps(_to_jsonable(result.data), allow_nan=False))
-    else:
-        print(result.summary)
+    try:
+        if args.json:
+            print(json.dumps(_to_jsonable(result.data), allow_nan=False))
+        else:
+            print(result.summary)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # the reader stopped early (``tactile-grasp ... | head``): no traceback; stdout
+        # goes to devnull so that the interpreter's final flush does not fail again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return result.exit_code
 
 

@@ -102,6 +102,24 @@ def test_bench_scale_must_be_finite_and_positive(scale, capsys):
     assert f"--scale={float(scale)!r}: expected a finite positive number" in err
 
 
+def test_a_reader_that_stops_early_gets_no_traceback():
+    """``tactile-grasp ... | head``: the summary's write meets a closed pipe; the
+    command ends quietly with its own exit code instead of a BrokenPipeError."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tactile_grasp", "validate", "--only", "contact"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    proc.stdout.close()  # the reader is gone before anything is printed
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    assert proc.wait(timeout=120) == 0, err
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
+
+
 def test_bench_discover_cases_rejects_an_unknown_area():
     from tactile_grasp.bench import area_names, discover_cases
 

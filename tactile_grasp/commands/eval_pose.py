@@ -108,8 +108,9 @@ def run(args) -> CommandResult:
     lines = [
         f"pose estimate on {rep['n_per_object']} fresh pinches per object, seed {args.seed}, "
         f"noise {args.noise:g} FS, faults {args.faults!r}, 2 pads, class given",
-        f"fused ({args.frames} frames/pad): angle error median {a['median']:.3f}° "
-        f"p95 {a['p95']:.3f}°   COG error median {c['median']:.3f} mm p95 {c['p95']:.3f} mm",
+        f"fused ({args.frames} frames/pad; 95 % bootstrap intervals in brackets): angle error "
+        f"median {_ci(a, 'median', '°')} p95 {_ci(a, 'p95', '°')}   COG error median "
+        f"{_ci(c, 'median', ' mm')} p95 {_ci(c, 'p95', ' mm')}",
         f"single frame/pad:  angle error median {s1['angle_err_deg']['median']:.3f}° "
         f"p95 {s1['angle_err_deg']['p95']:.3f}°   COG error median "
         f"{s1['cog_err_mm']['median']:.3f} mm p95 {s1['cog_err_mm']['p95']:.3f} mm",
@@ -149,6 +150,12 @@ _ACCURACY = {
 def _accuracy_met(block: dict) -> dict:
     """The accuracy targets judged on one block (pooled or one object) of the report."""
     return {k: block[f][q] <= TARGETS[k] for k, (f, q) in _ACCURACY.items()}
+
+
+def _ci(d: dict, q: str, unit: str) -> str:
+    """``"0.080° [0.059-0.098]"``: statistic ``q`` of a summary with its interval."""
+    lo, hi = d[f"{q}_ci95"]
+    return f"{d[q]:.3f}{unit} [{lo:.3f}-{hi:.3f}]"
 
 
 def _with_ci(block: dict, key: str) -> str:
