@@ -227,7 +227,7 @@ def test_ground_truth_pose_and_cog(pad):
 
 def test_saturation_is_recorded_not_hidden(pad):
     # a low-range pad: saturating the default pad (0.5 N per taxel) needs ~10 N, an
-    # indentation near its 3 mm elastomer thickness (40 N would need 6.4 mm: rejected)
+    # indentation near its 3 mm elastomer thickness (40 N would need 6.4 mm)
     pad = replace(pad, name="low_range_16x16", normal_range=0.1)
     fr = simulate(pad, "hex_key", normal_force=4.0, roll=np.pi / 6)
     assert fr.saturated.any()
@@ -309,8 +309,13 @@ def test_indentation_beyond_the_elastomer_thickness_is_rejected(pad):
         simulate(pad, "hex_key", normal_force=1e9)
     msg = str(info.value)
     assert "normal_force=1000000000.0" in msg and "indentation of" in msg and "0.003 m" in msg
-    with pytest.raises(OutOfRangeError, match="normal_force=40.0"):
-        simulate(pad, "hex_key", normal_force=40.0, roll=np.pi / 6)  # needs 6.4 mm
+    # between 1 and LOAD_INDENTATION_LIMIT thicknesses the half-space extrapolates (a
+    # closed loop that squeezes must not stop): 40 N needs 6.4 mm, 2.1 thicknesses
+    deep = simulate(pad, "hex_key", normal_force=40.0, roll=np.pi / 6)
+    assert deep.truth.approach > 2.0 * pad.thickness
+    assert deep.total_force[2] == pytest.approx(40.0, rel=1e-3)
+    with pytest.raises(OutOfRangeError, match="normal_force=200.0.*3 x the elastomer"):
+        simulate(pad, "hex_key", normal_force=200.0, roll=np.pi / 6)
     # a pose above the pad: the indentation is the approach minus the first-touch gap
     T = get_object("hex_key").pose_on_pad()
     T[2, 3] += 1e-3

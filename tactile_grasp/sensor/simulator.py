@@ -45,12 +45,17 @@ Pipeline for one frame (pad frame, SI units):
    on the contact (which differs by that part) is ``truth.contact_torsion``.
 
 Physical limits (checked, :class:`~tactile_grasp.exceptions.OutOfRangeError`): the
-indentation, the rigid approach minus the object's first-touch gap over the pad
-(``depth - min(gap)``, or the solved approach under load control), must stay below
-the elastomer thickness ``pad.thickness``: the layer cannot be compressed by more
-than its thickness (the half-space model is an approximation well before that; in
-the closed-loop trials, grips up to 15 N, the fingertip pad's indentation stays
-below about 0.8 of its 3 mm). The pad temperature must lie in ``TEMPERATURE_RANGE`` (200-400 K): the
+indentation, the rigid approach minus the object's first-touch gap over the pad, must
+stay below the elastomer thickness ``pad.thickness`` when it is asked for
+(``depth - min(gap)``): the layer cannot be compressed by more than its thickness.
+Under load control the solved indentation may pass it (a grip squeezed up on a key's
+narrow edge: 3.1 mm on the 3 mm pad at 5.5 N in notebook 04's closed loop): the
+half-space model has no layer to bottom out on, so there it extrapolates (a real
+layer stiffens and carries the load with less indentation), and only a load needing
+``LOAD_INDENTATION_LIMIT`` (3) times the thickness or more is refused as meaningless
+(the half-space model is an approximation well before that; in the closed-loop
+trials, grips up to 15 N, the fingertip pad's indentation stays below about 0.8 of
+its 3 mm). The pad temperature must lie in ``TEMPERATURE_RANGE`` (200-400 K): the
 sensor model's temperature terms are linear around ``reference_temperature``
 (293.15 K, calibrated over -10..+30 K of it), which has no meaning far outside an
 elastomer sensor's operating range.
@@ -112,6 +117,8 @@ MAX_TILT = np.deg2rad(60.0)
 #: silicone-skin tactile sensor; the sensor model's temperature terms are linear
 #: around ``FaultConfig.reference_temperature`` (293.15 K) and calibrated over
 #: -10..+30 K of it, and mean nothing at cryogenic or kiln temperatures.
+#: Under load control an indentation of this many elastomer thicknesses is refused [-].
+LOAD_INDENTATION_LIMIT = 3.0
 TEMPERATURE_RANGE = (200.0, 400.0)
 
 
@@ -342,13 +349,13 @@ class PadSimulator:
             max_iter=self.max_iter,
             initial_pressure=init,
         )
-        if depth is None and sol.approach - h_touch >= pad.thickness:
+        if depth is None and sol.approach - h_touch >= LOAD_INDENTATION_LIMIT * pad.thickness:
             raise OutOfRangeError(
                 "normal_force",
                 normal_force,
                 f"a load the elastomer of pad {pad.name!r} can carry",
                 f"it needs an indentation of {sol.approach - h_touch:.4g} m, at or beyond "
-                f"the elastomer thickness {pad.thickness:g} m",
+                f"{LOAD_INDENTATION_LIMIT:g} x the elastomer thickness {pad.thickness:g} m",
             )
         p = sol.pressure
         if self.warm_start:
