@@ -99,6 +99,21 @@ def test_trigger_exactly_at_trigger_travel(hand):
     assert world.max_force[world.target_index] >= sw.trigger_force
 
 
+def test_an_over_press_reads_force_instead_of_failing(hand):
+    """Pressed 6 mm past hover (the pad's indentation twice its 3 mm elastomer), the
+    world still reads a frame: the force keeps rising toward the task's damage guard
+    instead of the simulator refusing the press (the half-space extrapolates there)."""
+    world = ButtonWorld("button_round", 0, config=ButtonWorldConfig(offset=(0.0, 0.0)), hand=hand)
+    n = world.press_normal_in_hand
+    hover = world.pad_pose(world.hover_q).position + world.config.hover * n
+    forces = []
+    for depth in (5.5e-3, 6.0e-3, 6.5e-3):
+        obs = world.move_pad(hover + depth * n, lateral=False)
+        forces.append(float(world.max_force[world.target_index]))
+        assert obs is not None
+    assert forces[0] < forces[1] < forces[2], forces
+
+
 # ----------------------------------------------------------------------------- Eq. 4
 
 

@@ -302,14 +302,16 @@ def test_indentation_beyond_the_elastomer_thickness_is_rejected(pad):
     with pytest.raises(OutOfRangeError, match=r"depth=0\.05: .*thickness 0\.003 m"):
         simulate(pad, "hex_key", depth=50e-3)
     with pytest.raises(OutOfRangeError, match="depth"):
-        simulate(pad, "hex_key", depth=pad.thickness)  # at the thickness: rejected too
+        simulate(pad, "hex_key", depth=3 * pad.thickness)  # at the limit: rejected too
     assert simulate(pad, "hex_key", depth=0.9 * pad.thickness).total_force[2] > 0
+    # past one thickness the half-space extrapolates (a button pressed past its travel)
+    assert simulate(pad, "hex_key", depth=1.5 * pad.thickness).total_force[2] > 0
     # load control: the approach the load needs is checked after the solve
     with pytest.raises(OutOfRangeError) as info:
         simulate(pad, "hex_key", normal_force=1e9)
     msg = str(info.value)
     assert "normal_force=1000000000.0" in msg and "indentation of" in msg and "0.003 m" in msg
-    # between 1 and LOAD_INDENTATION_LIMIT thicknesses the half-space extrapolates (a
+    # between 1 and INDENTATION_LIMIT thicknesses the half-space extrapolates (a
     # closed loop that squeezes must not stop): 40 N needs 6.4 mm, 2.1 thicknesses
     deep = simulate(pad, "hex_key", normal_force=40.0, roll=np.pi / 6)
     assert deep.truth.approach > 2.0 * pad.thickness
@@ -321,7 +323,7 @@ def test_indentation_beyond_the_elastomer_thickness_is_rejected(pad):
     T[2, 3] += 1e-3
     assert simulate(pad, "hex_key", T, depth=3.5e-3).total_force[2] > 0
     with pytest.raises(OutOfRangeError, match="first-touch gap"):
-        simulate(pad, "hex_key", T, depth=4.5e-3)
+        simulate(pad, "hex_key", T, depth=10.5e-3)
 
 
 @pytest.mark.parametrize("temperature", [20.0, 199.0, 401.0, 1e6])

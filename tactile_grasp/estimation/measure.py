@@ -214,12 +214,12 @@ class Tare:
                 raise InputError("frames", "<all NaN>", "frames with valid taxels")
             var = stack[:, ok].var(axis=0, ddof=1)  # (n_ok, 3)
         noise = np.sqrt(np.median(var, axis=0))
+        frac = check_range("max_normal_fraction", max_normal_fraction, 0.0, 1.0)
         if normal_range is None:
             pad = next((f.pad for f in frames if getattr(f, "pad", None) is not None), None)
             normal_range = None if pad is None else pad.normal_range
         if normal_range is not None:
             fs = check_positive("normal_range", normal_range, "N")
-            frac = check_range("max_normal_fraction", max_normal_fraction, 0.0, 1.0)
             fn = np.where(ok, offset[..., 2], -np.inf)
             loaded = fn > frac * fs
             if loaded.any():

@@ -599,10 +599,10 @@ class GraspPlanner:
                     for p, f in frames.items()
                 }
             detections = self._detect(frames)
-            # done once a frame gave a box (a frame before contact gives none: the
-            # detector's no-contact gate), or when there is no detector
-            found = any(len(d) for d in detections.values())
-            self._need_detect = not found and not self._detector_failed and self.use_detector
+            # done once the boxes name the object (a frame before contact gives none:
+            # the detector's no-contact gate), or when there is no detector
+            named = self._object_name is not None
+            self._need_detect = not named and not self._detector_failed and self.use_detector
         t1 = time.perf_counter()
         timings["detect"] = t1 - t0
         perceptions: dict[str, Any] = {}

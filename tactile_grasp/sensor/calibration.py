@@ -152,7 +152,7 @@ def calibrate(
         raise InputError("n_loads/repeats", (n_loads, repeats), "positive integers")
     load_fraction = check_range("load_fraction", load_fraction, 0.0, 1.0, inclusive=False)
     check_positive("frame_interval", frame_interval, "s")
-    rng = np.random.default_rng(check_seed("seed", seed))
+    rng = np.random.default_rng(check_seed("seed", seed, allow_none=True))
     inputs, readings, dts = [], [], []
     t = float(start_time)
     for T in temperatures:

@@ -45,17 +45,16 @@ Pipeline for one frame (pad frame, SI units):
    on the contact (which differs by that part) is ``truth.contact_torsion``.
 
 Physical limits (checked, :class:`~tactile_grasp.exceptions.OutOfRangeError`): the
-indentation, the rigid approach minus the object's first-touch gap over the pad, must
-stay below the elastomer thickness ``pad.thickness`` when it is asked for
-(``depth - min(gap)``): the layer cannot be compressed by more than its thickness.
-Under load control the solved indentation may pass it (a grip squeezed up on a key's
-narrow edge: 3.1 mm on the 3 mm pad at 5.5 N in notebook 04's closed loop): the
-half-space model has no layer to bottom out on, so there it extrapolates (a real
-layer stiffens and carries the load with less indentation), and only a load needing
-``LOAD_INDENTATION_LIMIT`` (3) times the thickness or more is refused as meaningless
-(the half-space model is an approximation well before that; in the closed-loop
-trials, grips up to 15 N, the fingertip pad's indentation stays below about 0.8 of
-its 3 mm). The pad temperature must lie in ``TEMPERATURE_RANGE`` (200-400 K): the
+indentation, the rigid approach minus the object's first-touch gap over the pad
+(``depth - min(gap)`` under displacement control, the solved approach minus it under
+load control), is refused at ``INDENTATION_LIMIT`` (3) times the elastomer thickness
+``pad.thickness`` or more, where the half-space model means nothing. Between one and
+three thicknesses the model has no layer to bottom out on and extrapolates (a real
+layer stiffens and carries the load with less indentation; the half-space model is an
+approximation well before one thickness): closed loops reach there, and must not stop
+(notebook 04 squeezes a hex key to 5.5 N, which needed 3.1 mm on the 3 mm pad in its
+closed loop's pose; a button pressed past 6 mm of travel, 2.0 thicknesses, is still
+short of the 15 N its task's damage guard aborts at). The pad temperature must lie in ``TEMPERATURE_RANGE`` (200-400 K): the
 sensor model's temperature terms are linear around ``reference_temperature``
 (293.15 K, calibrated over -10..+30 K of it), which has no meaning far outside an
 elastomer sensor's operating range.
@@ -92,6 +91,8 @@ from .pad import TactilePad, get_pad
 from .traction import BrushSolution, solve_brush_traction
 
 __all__ = [
+    "INDENTATION_LIMIT",
+    "TEMPERATURE_RANGE",
     "simulate",
     "PadSimulator",
     "ContactField",
@@ -117,9 +118,10 @@ MAX_TILT = np.deg2rad(60.0)
 #: silicone-skin tactile sensor; the sensor model's temperature terms are linear
 #: around ``FaultConfig.reference_temperature`` (293.15 K) and calibrated over
 #: -10..+30 K of it, and mean nothing at cryogenic or kiln temperatures.
-#: Under load control an indentation of this many elastomer thicknesses is refused [-].
-LOAD_INDENTATION_LIMIT = 3.0
 TEMPERATURE_RANGE = (200.0, 400.0)
+#: An indentation of this many elastomer thicknesses or more is refused [-] (module
+#: docstring: below it, past one thickness, the half-space model extrapolates).
+INDENTATION_LIMIT = 3.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -330,13 +332,13 @@ class PadSimulator:
             )
         # first-touch gap: the indentation is the approach minus it (0 for pose_on_pad)
         h_touch = float(np.min(gap[np.isfinite(gap)])) if np.isfinite(gap).any() else np.inf
-        if depth is not None and depth - h_touch >= pad.thickness:
+        if depth is not None and depth - h_touch >= INDENTATION_LIMIT * pad.thickness:
             touch = f" minus the first-touch gap {h_touch:.4g} m" if abs(h_touch) > 1e-9 else ""
             raise OutOfRangeError(
                 "depth",
                 depth,
-                f"an indentation depth{touch} below the elastomer thickness "
-                f"{pad.thickness:g} m of pad {pad.name!r}",
+                f"an indentation depth{touch} below {INDENTATION_LIMIT:g} x the elastomer "
+                f"thickness {pad.thickness:g} m of pad {pad.name!r}",
             )
         # 2. normal contact
         solver = self.solver(_effective_modulus(pad, material))
@@ -349,13 +351,13 @@ class PadSimulator:
             max_iter=self.max_iter,
             initial_pressure=init,
         )
-        if depth is None and sol.approach - h_touch >= LOAD_INDENTATION_LIMIT * pad.thickness:
+        if depth is None and sol.approach - h_touch >= INDENTATION_LIMIT * pad.thickness:
             raise OutOfRangeError(
                 "normal_force",
                 normal_force,
                 f"a load the elastomer of pad {pad.name!r} can carry",
                 f"it needs an indentation of {sol.approach - h_touch:.4g} m, at or beyond "
-                f"{LOAD_INDENTATION_LIMIT:g} x the elastomer thickness {pad.thickness:g} m",
+                f"{INDENTATION_LIMIT:g} x the elastomer thickness {pad.thickness:g} m",
             )
         p = sol.pressure
         if self.warm_start:
@@ -911,9 +913,10 @@ def simulate(
         normal_force: normal load [N] >= 0 (load control), or
         depth: indentation depth (rigid approach) [m] >= 0 (displacement control);
             neither: ``DEFAULT_NORMAL_FORCE``. The indentation (``depth`` minus the
-            first-touch gap, or the approach the load needs) must stay below
-            ``pad.thickness``: the elastomer cannot be compressed by more than its
-            thickness (``OutOfRangeError`` naming ``depth`` or ``normal_force``).
+            first-touch gap, or the approach the load needs minus it) must stay below
+            ``INDENTATION_LIMIT`` times ``pad.thickness`` (``OutOfRangeError`` naming
+            ``depth`` or ``normal_force``); past one thickness the half-space model
+            extrapolates (module docstring).
         tangential_force: (2,) tangential load (fx, fy) the object applies to the pad,
             pad axes [N].
         torsion: torsion the object applies about the pad normal (+z, right handed)

@@ -89,7 +89,7 @@ from typing import Any
 
 import numpy as np
 
-from tactile_grasp._checks import as_array
+from tactile_grasp._checks import as_array, check_range
 from tactile_grasp.exceptions import CheckpointError, InputError, ShapeError
 
 from . import _verify_kernels as _k
@@ -588,11 +588,11 @@ class LineVerifier:
         self._av = np.ascontiguousarray(sd**2 * full**2)
         if crosstalk is None:
             crosstalk = fc.crosstalk
-        elif isinstance(crosstalk, bool) or not (
-            isinstance(crosstalk, (int, float)) and 0.0 <= crosstalk <= 0.2
+        elif isinstance(crosstalk, (bool, np.bool_)) or not isinstance(
+            crosstalk, (int, float, np.integer, np.floating)
         ):
             raise InputError("crosstalk", crosstalk, "a crosstalk fraction in [0, 0.2]")
-        self.crosstalk = float(crosstalk)
+        self.crosstalk = check_range("crosstalk", float(crosstalk), 0.0, 0.2)
         self._unmix = remove_crosstalk
         left = max(fc.crosstalk - self.crosstalk, 0.0)  # what the frames still hold
         self._bv = float(fc.gain_std**2 + left**2)
