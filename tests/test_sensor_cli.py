@@ -79,7 +79,7 @@ def test_the_summary_names_the_contact_surface(command, capsys):
     assert f"{first} (the default; others: {', '.join(others)})" in out
     assert main([command, "--object", "hex_key", "--surface", others[0], "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["surface" if command == "simulate" else "contact_surface"] == others[0]
+    assert data["surface"] == others[0]
 
 
 @pytest.mark.parametrize(
@@ -93,7 +93,10 @@ def test_the_summary_names_the_contact_surface(command, capsys):
         (["--roll-deg", "nan"], "--roll-deg=nan: expected a finite number in deg"),
         (["--tangential", "0", "inf"], "--tangential=[0.0, inf]: expected two finite numbers"),
         (["--torsion", "nan"], "--torsion=nan: expected a finite number"),
-        (["--temperature-k", "0"], "--temperature-k=0.0: expected a finite positive number in K"),
+        (["--temperature-k", "0"], "--temperature-k=0.0: expected a number in [200, 400] in K"),
+        (["--temperature-k", "500"], "--temperature-k=500.0: expected a number in [200, 400]"),
+        (["--depth-mm", "50"], "--depth-mm=50.0: expected an indentation below 9 mm"),
+        (["--force", "1e6"], "--force=1000000.0: expected a load pad fingertip_16x16 can carry"),
         (["--surface", "tip"], "--surface='tip': expected one of long_arm_edge, long_arm_flat"),
         (["--pad", "nopad"], "--pad='nopad': expected one of fingertip_16x16"),
     ],

@@ -127,7 +127,11 @@ def run(args) -> CommandResult:
     lines.append(f"estimator time {rep['us_per_frame']:.1f} µs per pad frame (1 core)")
     lines.append(
         "targets, pooled: "
-        + ", ".join(f"{k} {'ok' if ok else 'MISSED'}" for k, ok in rep["targets_met"].items())
+        + ", ".join(
+            f"{k} {'ok' if ok else 'MISSED'}"
+            + ("" if ok or k not in _ACCURACY else f" ({_with_ci(rep, k)})")
+            for k, ok in rep["targets_met"].items()
+        )
     )
     for name, v in rep["per_object"].items():
         missed = [k for k, ok in v["targets_met"].items() if not ok]

@@ -85,7 +85,7 @@ def run(args) -> CommandResult:
         lines.append(f"picture {png}")
     data = {
         "object": args.object,
-        "contact_surface": surface_of(args)[0],
+        "surface": surface_of(args)[0],
         "pad": pad.name,
         "n_surfaces": per.segmentation.n_surfaces,
         "labels": per.segmentation.labels,

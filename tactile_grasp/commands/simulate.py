@@ -104,7 +104,7 @@ def check_args(args) -> None:
         check_finite,
         check_nonnegative,
         check_output_file,
-        check_positive,
+        check_range,
         check_seed,
     )
 
@@ -127,7 +127,9 @@ def check_args(args) -> None:
     if args.roll_deg is not None:
         check_finite("--roll-deg", args.roll_deg, "deg")
     check_finite("--torsion", args.torsion, "N·m")
-    check_positive("--temperature-k", args.temperature_k, "K")
+    from tactile_grasp.sensor.simulator import TEMPERATURE_RANGE
+
+    check_range("--temperature-k", args.temperature_k, *TEMPERATURE_RANGE, "K")
     check_seed("--seed", args.seed)
     if args.png is not None:
         check_output_file("--png", args.png)
@@ -172,6 +174,24 @@ def frame_from_args(args):
     try:
         return _simulate(args, pad, pose)
     except InputError as exc:
+        if exc.argument in ("depth", "normal_force"):
+            # the pad's limit on the indentation: named by the flag, in its unit
+            from tactile_grasp.sensor.simulator import INDENTATION_LIMIT
+
+            limit_mm = INDENTATION_LIMIT * pad.thickness * 1e3
+            if exc.argument == "depth":
+                raise InputError(
+                    "--depth-mm",
+                    args.depth_mm,
+                    f"an indentation below {limit_mm:g} mm ({INDENTATION_LIMIT:g} x the "
+                    f"{pad.thickness * 1e3:g} mm elastomer of pad {pad.name}) past first touch",
+                ) from exc
+            raise InputError(
+                "--force",
+                args.force,
+                f"a load pad {pad.name} can carry with less than {limit_mm:g} mm of indentation",
+                str(exc),
+            ) from exc
         if exc.argument != "transform_object_to_pad":
             raise
         raise InputError(

@@ -114,8 +114,12 @@ def run(args) -> CommandResult:
     for suffix in (".json", ".md"):  # the record and summary written next to it
         check_output_file("--out", Path(args.out).with_suffix(suffix))
     check_output_file("--pr-png", args.pr_png or Path(args.out).with_suffix(".pr.png"))
-    if args.cache is not None:
-        check_output_file("--cache", args.cache)  # read when it exists, else written
+    if args.cache is not None:  # read when it exists (a read-only one too), else written
+        cache = Path(args.cache)
+        if cache.is_dir():
+            raise InputError("--cache", str(args.cache), "a file path, not an existing directory")
+        if not cache.exists():
+            check_output_file("--cache", args.cache)
     progress = not args.no_progress
     t0 = time.perf_counter()
     if args.data:
