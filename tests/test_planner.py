@@ -170,6 +170,33 @@ def test_the_object_is_named_on_the_first_frames_that_touch_it(hand):
     assert planner.object_name == "hex_key"
 
 
+def test_a_sensor_that_stays_down_ends_the_grasp(hand):
+    """Dropped frames reuse the pad's last perception, but not for ever: after
+    ``max_stale_steps`` steps without a usable frame from a pad the planner aborts,
+    naming the pad; a frame that arrives in time resets the count."""
+    world, ws = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False, max_stale_steps=5)
+    t = ws.t
+    planner.step(ws.frames, world.q, t)
+    nan = ws.frames["left"].with_forces(np.full_like(ws.frames["left"].forces, np.nan))
+    for k in range(5):  # dropped, then faulty: both count
+        t += 0.01
+        frames = {"left": None if k % 2 else nan, "right": ws.frames["right"]}
+        assert planner.step(frames, world.q, t).action != "abort"
+    t += 0.01
+    planner.step(ws.frames, world.q, t)  # the sensor is back: the count restarts
+    for _ in range(5):
+        t += 0.01
+        assert (
+            planner.step({"left": None, "right": ws.frames["right"]}, world.q, t).action != "abort"
+        )
+    t += 0.01
+    st = planner.step({"left": None, "right": ws.frames["right"]}, world.q, t)
+    assert st.action == "abort" and st.reason.startswith("sensor fault: no usable frame from left")
+    with pytest.raises(InputError, match="max_stale_steps"):
+        GraspPlanner(hand, ToolTask("hex_key"), max_stale_steps=0)
+
+
 def test_contact_lost_is_an_abort_naming_the_pad(hand):
     world, ws = _held(hand)
     planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)

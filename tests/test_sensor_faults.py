@@ -160,3 +160,19 @@ def test_last_timestamp_follows_the_readings():
     assert sensor.last_timestamp == 0.25
     sensor.reset()
     assert sensor.last_timestamp is None
+
+
+def test_read_refuses_a_temperature_outside_the_models_range(pad):
+    """The temperature terms are linear about 293 K and mean nothing at 20 K or 1e6 K:
+    the sensor refuses to read at such a temperature (the simulator does too)."""
+    from tactile_grasp.sensor.frame import TEMPERATURE_RANGE
+
+    assert TEMPERATURE_RANGE == (200.0, 400.0)
+    sensor = TactileSensor(pad, get_faults("default"), seed=0)
+    frame = TactileFrame(np.zeros((pad.rows, pad.cols, 3)), pad)
+    assert np.isfinite(sensor.read(frame, temperature=310.0).forces).any()
+    for bad in (20.0, 1e6):
+        with pytest.raises(InputError, match="temperature"):
+            sensor.read(frame, temperature=bad)
+    with pytest.raises(InputError, match="temperature"):
+        sensor.read(TactileFrame(np.zeros((pad.rows, pad.cols, 3)), pad, temperature=500.0))

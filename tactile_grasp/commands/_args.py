@@ -34,10 +34,11 @@ def _unit(unit: str) -> str:
 
 
 def check_seed(flag: str, value: Any) -> int:
-    """A seed: an integer >= 0 (numpy's generators reject negative seeds)."""
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise InputError(flag, value, "a non-negative integer")
-    return value
+    """A seed: an integer >= 0 (numpy's generators reject negative seeds); the API's
+    own check (:func:`tactile_grasp._checks.check_seed`), named by the flag."""
+    from tactile_grasp._checks import check_seed as _check_seed
+
+    return _check_seed(flag, value)
 
 
 def check_count(flag: str, value: Any, minimum: int = 1, what: str = "") -> int:

@@ -70,8 +70,9 @@ def run(args) -> CommandResult:
 
     if args.n < 1:
         raise InputError("--n", args.n, "a positive number of frames")
-    if args.seed < 0:
-        raise InputError("--seed", args.seed, "a non-negative integer")
+    from ._args import check_seed
+
+    check_seed("--seed", args.seed)
     if args.noise is not None:
         check_nonnegative("--noise", args.noise)
     check_range("--score-threshold", args.score_threshold, 0.0, 1.0)  # before the frames

@@ -67,10 +67,9 @@ def run(args) -> CommandResult:
     from tactile_grasp.estimation.evaluate import EVAL_OBJECTS, evaluate_pose
     from tactile_grasp.exceptions import InputError
 
-    from ._args import check_choice, check_count, check_nonnegative
+    from ._args import check_choice, check_count, check_nonnegative, check_seed
 
-    if args.seed < 0:
-        raise InputError("--seed", args.seed, "a non-negative integer")
+    check_seed("--seed", args.seed)
     check_count("--n", args.n, what="pinches per object")
     check_nonnegative("--noise", args.noise)
     check_count("--frames", args.frames, what="frames per pad")

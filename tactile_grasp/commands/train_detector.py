@@ -104,8 +104,9 @@ def run(args) -> CommandResult:
 
     if args.epochs < 1:
         raise InputError("--epochs", args.epochs, "a positive integer")
-    if args.seed < 0:
-        raise InputError("--seed", args.seed, "a non-negative integer")
+    from ._args import check_seed
+
+    check_seed("--seed", args.seed)
     if args.n_seeds < 1:
         raise InputError("--n-seeds", args.n_seeds, "a positive integer")
     from ._args import check_output_file

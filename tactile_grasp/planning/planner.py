@@ -331,6 +331,10 @@ class GraspPlanner:
             slip [m].
         slip_angle: both patches turning this far about the pinch axis is a pivot
             [rad].
+        max_stale_steps: consecutive steps a pad may go without a usable frame (dropped,
+            or no valid taxel) on its last perception before the planner aborts: a
+            sensor or link that stays down is no grasp to hold on to (50: half a second
+            at the 100 Hz of the simulated loops).
         infeasible_patience: consecutive infeasible QPs at the grip limit before the
             planner aborts (a single noisy frame must not end a trial).
         quality_refresh_distance: ... or when a contact moves by more than this
@@ -364,6 +368,7 @@ class GraspPlanner:
         slip_distance: float = 6e-4,
         slip_angle: float = np.deg2rad(3.0),
         infeasible_patience: int = 5,
+        max_stale_steps: int = 50,
     ) -> None:
         from ..grasp import OBJECTIVES
 
@@ -397,6 +402,12 @@ class GraspPlanner:
         if int(infeasible_patience) != infeasible_patience or infeasible_patience < 1:
             raise InputError("infeasible_patience", infeasible_patience, "an integer >= 1")
         self.infeasible_patience = int(infeasible_patience)
+        ok = isinstance(max_stale_steps, (int, np.integer)) and not isinstance(
+            max_stale_steps, bool
+        )
+        if not ok or max_stale_steps < 1:
+            raise InputError("max_stale_steps", max_stale_steps, "an integer >= 1")
+        self.max_stale_steps = int(max_stale_steps)
         # normals compare at 0.05 rad per quality_refresh_distance
         self._normal_scale = float(quality_refresh_distance) / 0.05
         self.quality_refresh_distance = check_positive(
@@ -426,6 +437,7 @@ class GraspPlanner:
         self._was_in_contact = False
         self._need_detect = True
         self._last_t: float | None = None
+        self._stale_run: dict[str, int] = {}
         self._object_name: str | None = None
         self._mu = float(self.task.mu)
         self._grip = float(self.task.grip_min)
@@ -692,6 +704,17 @@ class GraspPlanner:
             timings["replan"] = time.perf_counter() - t6
             if targets is None:
                 action, reason = "hold", reason + "; re-plan failed, holding"
+        for p in self.pads:
+            self._stale_run[p] = self._stale_run.get(p, 0) + 1 if stale.get(p, False) else 0
+        down = [p for p in self.pads if self._stale_run[p] > self.max_stale_steps]
+        if down:
+            action = "abort"
+            reason = (
+                f"sensor fault: no usable frame from {', '.join(down)} for "
+                f"{max(self._stale_run[p] for p in down)} steps (max_stale_steps "
+                f"{self.max_stale_steps})"
+            )
+            targets = None
         if faulty:
             reason += (
                 f"; frame fault on {', '.join(faulty)}: no valid taxel, handled as a dropped "

@@ -49,7 +49,7 @@ from .._checks import (
     check_seed,
 )
 from ..exceptions import InputError
-from .frame import TactileFrame
+from .frame import TEMPERATURE_RANGE, TactileFrame
 from .pad import TactilePad, get_pad
 
 __all__ = ["FaultConfig", "FAULT_PRESETS", "get_faults", "TactileSensor"]
@@ -344,7 +344,7 @@ class TactileSensor:
 
         Args:
             frame: ideal frame of this sensor's pad.
-            temperature: pad temperature [K] (default: the frame's).
+            temperature: pad temperature [K] in ``TEMPERATURE_RANGE`` (default: the frame's).
             timestamp: time [s] (default: the frame's).
         """
         if not isinstance(frame, TactileFrame):
@@ -352,6 +352,7 @@ class TactileSensor:
         if frame.pad != self.pad:
             raise InputError("frame", frame.pad.name, f"a frame of pad {self.pad.name!r}")
         T = frame.temperature if temperature is None else temperature
+        T = check_range("temperature", T, *TEMPERATURE_RANGE, unit="K")
         t = frame.timestamp if timestamp is None else timestamp
         m, sat = self.measure(frame.forces, T, t)
         meta = dict(frame.meta)

@@ -28,7 +28,14 @@ from .._checks import as_array, as_finite_float, check_positive
 from ..exceptions import InputError, ShapeError
 from .pad import TactilePad
 
-__all__ = ["TactileFrame", "FrameTruth"]
+__all__ = ["TactileFrame", "FrameTruth", "TEMPERATURE_RANGE"]
+
+#: Accepted pad temperatures [K] (-73 to 127 °C): a generous operating range of a
+#: silicone-skin tactile sensor; the sensor model's temperature terms are linear
+#: around ``FaultConfig.reference_temperature`` (293.15 K) and calibrated over
+#: -10..+30 K of it, and mean nothing at cryogenic or kiln temperatures. The simulator
+#: and the sensor model (``TactileSensor.read``) refuse pad temperatures outside it.
+TEMPERATURE_RANGE = (200.0, 400.0)
 
 
 def _centres(pad: TactilePad) -> np.ndarray:

@@ -86,7 +86,7 @@ from .._checks import (
 )
 from ..exceptions import InputError, OutOfRangeError
 from .faults import FaultConfig, TactileSensor
-from .frame import FrameTruth, TactileFrame
+from .frame import TEMPERATURE_RANGE, FrameTruth, TactileFrame
 from .pad import TactilePad, get_pad
 from .traction import BrushSolution, solve_brush_traction
 
@@ -114,11 +114,6 @@ MERGE_THRESHOLD = 0.10
 BLEND_ANGLE = np.deg2rad(45.0)
 #: Largest tilt of the conforming traction from the pad normal [rad].
 MAX_TILT = np.deg2rad(60.0)
-#: Accepted pad temperatures [K] (-73 to 127 °C): a generous operating range of a
-#: silicone-skin tactile sensor; the sensor model's temperature terms are linear
-#: around ``FaultConfig.reference_temperature`` (293.15 K) and calibrated over
-#: -10..+30 K of it, and mean nothing at cryogenic or kiln temperatures.
-TEMPERATURE_RANGE = (200.0, 400.0)
 #: An indentation of this many elastomer thicknesses or more is refused [-] (module
 #: docstring: below it, past one thickness, the half-space model extrapolates).
 INDENTATION_LIMIT = 3.0
