@@ -13,7 +13,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from tactile_grasp.exceptions import InputError, NegativeValueError, UnknownNameError
+from tactile_grasp.exceptions import InputError, NegativeValueError
 
 __all__ = [
     "check_seed",
@@ -92,11 +92,10 @@ def check_range(flag: str, value: Any, low: float, high: float, unit: str = "") 
 
 
 def check_choice(flag: str, value: Any, valid: Iterable[str]) -> str:
-    """One of ``valid``; the error lists them."""
-    valid = list(valid)
-    if value not in valid:
-        raise UnknownNameError(flag, value, valid)
-    return value
+    """One of ``valid``; the error lists them (the API's ``check_name``, by the flag)."""
+    from tactile_grasp._checks import check_name
+
+    return check_name(flag, value, valid)
 
 
 def _check_location(flag: str, path: str, folder: Path) -> None:
