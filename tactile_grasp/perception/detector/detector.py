@@ -543,7 +543,11 @@ class Detector:
         return self._decode_one(cells, logits, forces)
 
     def detect_batch(self, frames: Any) -> list[Detections]:
-        """Detect in a batch of frames (N, rows, cols, 3) [N]; one result per frame."""
+        """Detect in a batch of frames (N, rows, cols, 3) [N]; one result per frame.
+
+        Frames the no-contact gate keeps from the network get no boxes and their
+        reason, as in :meth:`detect`; a tensile frame (a sign error) raises for the
+        batch, naming ``frames[i]``."""
         forces = self._forces(frames, batched=True)
         gated = [self._gate(f, i) for i, f in enumerate(forces)]
         out = self._decode(self.raw(forces), forces)
