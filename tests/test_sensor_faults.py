@@ -174,5 +174,5 @@ def test_read_refuses_a_temperature_outside_the_models_range(pad):
     for bad in (20.0, 1e6):
         with pytest.raises(InputError, match="temperature"):
             sensor.read(frame, temperature=bad)
-    with pytest.raises(InputError, match="temperature"):
-        sensor.read(TactileFrame(np.zeros((pad.rows, pad.cols, 3)), pad, temperature=500.0))
+    with pytest.raises(InputError, match="temperature=500.0"):  # nor is such a frame made
+        TactileFrame(np.zeros((pad.rows, pad.cols, 3)), pad, temperature=500.0)

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from .._arrays import frozen as _frozen
-from .._checks import as_array, as_finite_float, check_positive
+from .._checks import as_array, as_finite_float, check_range
 from ..exceptions import InputError, ShapeError
 from .pad import TactilePad
 
@@ -33,8 +33,9 @@ __all__ = ["TactileFrame", "FrameTruth", "TEMPERATURE_RANGE"]
 #: Accepted pad temperatures [K] (-73 to 127 °C): a generous operating range of a
 #: silicone-skin tactile sensor; the sensor model's temperature terms are linear
 #: around ``FaultConfig.reference_temperature`` (293.15 K) and calibrated over
-#: -10..+30 K of it, and mean nothing at cryogenic or kiln temperatures. The simulator
-#: and the sensor model (``TactileSensor.read``) refuse pad temperatures outside it.
+#: -10..+30 K of it, and mean nothing at cryogenic or kiln temperatures. Frames, the
+#: simulator and the sensor model (``TactileSensor.read``) refuse pad temperatures
+#: outside it.
 TEMPERATURE_RANGE = (200.0, 400.0)
 
 
@@ -271,7 +272,7 @@ class TactileFrame:
         forces: (rows, cols, 3) taxel forces (fx, fy, fn) [N]; NaN = invalid taxel.
         pad: the :class:`TactilePad` that produced it.
         timestamp: time of the reading [s].
-        temperature: pad temperature [K].
+        temperature: pad temperature [K] in ``TEMPERATURE_RANGE``.
         truth: simulator ground truth, or None for measured data.
         saturated: (rows, cols) bool, taxels whose force exceeds (ideal frame) or was
             clipped at (measured frame) the per-taxel range on any axis.
@@ -294,7 +295,11 @@ class TactileFrame:
         set_ = object.__setattr__
         set_(self, "forces", _frozen(f, None))
         set_(self, "timestamp", as_finite_float("timestamp", self.timestamp))
-        set_(self, "temperature", check_positive("temperature", self.temperature, "K"))
+        set_(
+            self,
+            "temperature",
+            check_range("temperature", self.temperature, *TEMPERATURE_RANGE, unit="K"),
+        )
         if self.saturated is None:
             sat = self.exceeds_range(f)
         else:
