@@ -102,7 +102,15 @@ OUTPUT_FLAGS = [
 @pytest.mark.parametrize(
     "argv,flag,kind", OUTPUT_FLAGS, ids=[f"{a[0]}-{a[1]}{f}" for a, f, _ in OUTPUT_FLAGS]
 )
-def test_output_paths_of_the_wrong_kind_are_rejected_up_front(argv, flag, kind, capsys, tmp_path):
+def test_output_paths_of_the_wrong_kind_are_rejected_up_front(
+    argv, flag, kind, capsys, tmp_path, monkeypatch
+):
+    from tactile_grasp.sensor.simulator import PadSimulator
+
+    def no_work(*args, **kwargs):  # every command's work simulates frames
+        raise AssertionError("a frame was simulated before the output flag was checked")
+
+    monkeypatch.setattr(PadSimulator, "simulate", no_work)
     wrong = tmp_path / "taken"
     if kind == "file":
         wrong.mkdir()  # a file output whose path is a directory
@@ -116,8 +124,6 @@ def test_output_paths_of_the_wrong_kind_are_rejected_up_front(argv, flag, kind, 
     captured = capsys.readouterr()
     assert code == 2, captured.out
     assert f"error: {flag}='{wrong}': {expected}" in captured.err
-    # checked before the work: no trial, frame or training progress printed
-    assert "%|" not in captured.err and "frames" not in captured.err
     # a folder below an existing file cannot be created
     blocked = tmp_path / "file.txt"
     blocked.write_text("x")

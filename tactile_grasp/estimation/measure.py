@@ -104,8 +104,18 @@ Steps and their assumptions:
    fault, -10.27 mm on both without faults, truth -9.67 mm). Over 40 star-key pinches
    (seeds 3 / 5) the default faults give a COG median of 0.65 / 0.71 mm and a p95 of
    2.86 / 3.43 mm; the same faults without dead taxels give 0.39 / 0.40 mm and
-   1.15 / 1.21 mm. A fill from the line table's valley profile at the fitted pose is
-   the candidate remedy.
+   1.15 / 1.21 mm. Better interpolation does not remove it (eleventh session, a
+   noise-free per-pad study on tuning seeds 7 / 11 / 13): a penalised spline in ``η``
+   with a linear ``ξ`` term, a pressure-concentration factor per rim ring, anisotropic
+   Gaussian-process kriging or lattice-line bracketing lower the pad-level p95 from
+   3.5 to ~2.6 mm at best and none of them lowers the fused median with noise (the
+   spline: 0.51-0.83 mm against 0.41-0.72 on six seeds). The simulator's field is not
+   invariant along the axis for several mm at both line ends (the finite footprint's
+   end effect widens the contact), and even the nearest bracketing taxels leave 2-6 mN
+   rms (oversampling the elastic solve 3 / 6 / 9 x: 9.0 / 6.5 / 6.4 mN, so it is not
+   aliasing); the pads' fusion is within ~0.2 mm (p95) of an oracle picking the better
+   pad. What would help is information the frame lacks (a re-grasp that moves the dead
+   taxels along the line, a load ramp whose change holds no conforming shear).
 """
 
 from __future__ import annotations

@@ -296,7 +296,7 @@ def finish_pass(ft, lab, nf, bad, nbr4t):
 
 
 @njit(cache=True, error_model="numpy")
-def split_valleys(ft, cf, xs, ys, kernel, step, ratio, share, min_taxels, outer):
+def split_valleys(ft, cf, xs, ys, kernel, step, ratio, share, min_taxels, outer, gap):
     """The pressure-valley split of :func:`segment._split_valleys`.
 
     Args:
@@ -306,9 +306,9 @@ def split_valleys(ft, cf, xs, ys, kernel, step, ratio, share, min_taxels, outer)
         step: profile bin [taxel]; ``ratio`` the valley depth; ``share`` and
             ``min_taxels`` the smallest force share and taxel count per side;
             ``outer`` the smallest share of each side's force on the taxels more than
-            half a taxel beyond its peak, away from the valley, unless the valley is
-            deeper than a quarter of the lower peak (each side is a line contact with
-            its own outer flank, not the rim of one wide contact, or the two are apart).
+            half a taxel beyond its peak, away from the valley, unless the valley falls
+            below ``gap`` times the lower peak (each side is a line contact with its
+            own outer flank, not the rim of one wide contact, or the two are apart).
 
     Returns:
         ``(split, side, dirs)``: whether the contact was split, (N,) bool the taxels
@@ -401,17 +401,18 @@ def split_valleys(ft, cf, xs, ys, kernel, step, ratio, share, min_taxels, outer)
     # each peak's outer flank: a flat face pressed by a soft pad peaks at its rims (the
     # pressure rises toward the edges of a flat punch), which a fine pitch resolves as
     # two peaks with nothing beyond them
-    da = lo + (a - nk // 2) * step  # the peaks' positions across the axis [taxel]
-    db = lo + (b - nk // 2) * step
-    fa = fb = 0.0
-    for c in range(n_c):
-        w = max(ft[2, idx[c]], 0.0)
-        if d[c] < da - 0.5:
-            fa += w
-        elif d[c] > db + 0.5:
-            fb += w
-    if prof[j] >= 0.25 * min(prof[a], prof[b]) and (fa < outer * (m0 - wa) or fb < outer * wa):
-        return False, side, dirs
+    if prof[j] >= gap * min(prof[a], prof[b]):
+        da = lo + (a - nk // 2) * step  # the peaks' positions across the axis [taxel]
+        db = lo + (b - nk // 2) * step
+        fa = fb = 0.0
+        for c in range(n_c):
+            w = max(ft[2, idx[c]], 0.0)
+            if d[c] < da - 0.5:
+                fa += w
+            elif d[c] > db + 0.5:
+                fb += w
+        if fa < outer * (m0 - wa) or fb < outer * wa:
+            return False, side, dirs
     v = np.zeros((2, 3))
     for c in range(n_c):
         s = 1 if bins[c] > cut else 0

@@ -1005,6 +1005,7 @@ _VALLEY_SIGMA = 0.35  # [taxel] Gaussian kernel of the profile (sub-taxel smooth
 _VALLEY_SHARE = 0.15  # [-] smallest share of the region's normal force per side
 _VALLEY_TAXELS = 3  # smallest number of taxels per side
 _VALLEY_OUTER = 0.1  # [-] smallest share of a side's force beyond its peak (outer flank)
+_VALLEY_GAP = 0.25  # [-] ... unless the valley is below this share of the lower peak
 
 
 @lru_cache(maxsize=8)
@@ -1039,15 +1040,15 @@ def _split_valleys(lab, nf, ft, cf, rows, cols, ratio):
     between them is below ``ratio`` times the lower peak, each side carries at least
     15 % of the normal force and 3 taxels, and each side's taxels more than half a taxel
     beyond its peak (away from the valley) carry at least ``_VALLEY_OUTER`` of its force
-    unless the valley falls below a quarter of the lower peak (a line contact's own
-    outer flank, or a gap between the two: a flat face pressed by the soft pad peaks at
-    its two rims, the edge rise of a flat punch, over a plateau of about half the peak,
-    which the 0.5 mm pitch of ``fingertip_32x32`` resolves as two peaks with nothing
-    beyond them; that split it in two 19 deg "faces"; a Torx valley's lobes there peak
-    on their outer rows too, with no force between them), the contact taxels become two
-    surfaces split
-    at that minimum (replacing the direction-based labels); their normals start from
-    their summed forces.
+    unless the valley falls below ``_VALLEY_GAP`` (a quarter) of the lower peak (a line
+    contact's own outer flank, or a gap between the two: a flat face pressed by the soft
+    pad peaks at its two rims, the edge rise of a flat punch, over a plateau of about
+    half the peak, which the 0.5 mm pitch of ``fingertip_32x32`` resolves as two peaks
+    with nothing beyond them; that split it in two 19 deg "faces"; a Torx valley's lobes
+    there peak on their outer rows too, with no force between them), the contact taxels
+    become two
+    surfaces split at that minimum (replacing the direction-based labels); their normals
+    start from their summed forces.
 
     Returns:
         ``(lab, nf, n_surf, split)`` with ``split`` the (N,) taxels relabelled, or None
@@ -1056,7 +1057,7 @@ def _split_valleys(lab, nf, ft, cf, rows, cols, ratio):
     tab = _moment_table(rows, cols)
     split, side, dirs = _k.split_valleys(
         ft, cf, tab[1], tab[2], _KERNEL, _VALLEY_STEP, ratio, _VALLEY_SHARE, _VALLEY_TAXELS,
-        _VALLEY_OUTER,
+        _VALLEY_OUTER, _VALLEY_GAP,
     )  # fmt: skip
     if not split:
         return None

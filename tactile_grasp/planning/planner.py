@@ -637,6 +637,9 @@ class GraspPlanner:
                 stale[p] = False
         t2 = time.perf_counter()
         timings["perceive"] = t2 - t1
+        for p in self.pads:  # steps in a row each pad went without a usable frame
+            self._stale_run[p] = self._stale_run.get(p, 0) + 1 if stale[p] else 0
+        down = [p for p in self.pads if self._stale_run[p] > self.max_stale_steps]
         # -- 2. estimate
         poses = self._kinematics(q).poses
         est = self.estimator.update(
@@ -670,51 +673,50 @@ class GraspPlanner:
         # -- 5. decide
         action, reason, grip = self._default(est, quality, in_contact, slipping, grip_req)
         targets = None
-        ctx = DecisionContext(
-            t=float(t),
-            step=self.steps,
-            q=q,
-            estimate=est,
-            contacts=contacts,
-            forces=sol,
-            grip_required=grip_req,
-            grip_command=grip,
-            quality=quality,
-            regrasps=self.regrasps,
-            slipping=slipping,
-            in_contact=in_contact,
-            default_action=action,
-            default_reason=reason,
-        )
-        decision = self.task.decide(ctx)
-        if isinstance(decision, Decision):
-            action, reason = decision.action, decision.reason or reason
-            if decision.grip_force is not None:
-                grip = float(decision.grip_force)
-            if decision.q_target is not None or decision.pad_targets:
-                targets = PlanTargets(
-                    q=None if decision.q_target is None else _frozen(decision.q_target),
-                    pad_targets={k: _frozen(v) for k, v in (decision.pad_targets or {}).items()},
-                    method="task",
-                    data=dict(decision.data),
-                )
-        if action == "regrasp" and targets is None:
-            t6 = time.perf_counter()
-            targets = self._replan(est, q, grip)
-            timings["replan"] = time.perf_counter() - t6
-            if targets is None:
-                action, reason = "hold", reason + "; re-plan failed, holding"
-        for p in self.pads:
-            self._stale_run[p] = self._stale_run.get(p, 0) + 1 if stale.get(p, False) else 0
-        down = [p for p in self.pads if self._stale_run[p] > self.max_stale_steps]
-        if down:
+        if down:  # a sensor that stays down ends the grasp: no task decision, no re-plan
             action = "abort"
             reason = (
                 f"sensor fault: no usable frame from {', '.join(down)} for "
                 f"{max(self._stale_run[p] for p in down)} steps (max_stale_steps "
                 f"{self.max_stale_steps})"
             )
-            targets = None
+        else:
+            ctx = DecisionContext(
+                t=float(t),
+                step=self.steps,
+                q=q,
+                estimate=est,
+                contacts=contacts,
+                forces=sol,
+                grip_required=grip_req,
+                grip_command=grip,
+                quality=quality,
+                regrasps=self.regrasps,
+                slipping=slipping,
+                in_contact=in_contact,
+                default_action=action,
+                default_reason=reason,
+            )
+            decision = self.task.decide(ctx)
+            if isinstance(decision, Decision):
+                action, reason = decision.action, decision.reason or reason
+                if decision.grip_force is not None:
+                    grip = float(decision.grip_force)
+                if decision.q_target is not None or decision.pad_targets:
+                    targets = PlanTargets(
+                        q=None if decision.q_target is None else _frozen(decision.q_target),
+                        pad_targets={
+                            k: _frozen(v) for k, v in (decision.pad_targets or {}).items()
+                        },
+                        method="task",
+                        data=dict(decision.data),
+                    )
+            if action == "regrasp" and targets is None:
+                t6 = time.perf_counter()
+                targets = self._replan(est, q, grip)
+                timings["replan"] = time.perf_counter() - t6
+                if targets is None:
+                    action, reason = "hold", reason + "; re-plan failed, holding"
         if faulty:
             reason += (
                 f"; frame fault on {', '.join(faulty)}: no valid taxel, handled as a dropped "

@@ -34,6 +34,7 @@ drift effects).
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
@@ -123,6 +124,14 @@ class FaultConfig:
         check_name("dead_mode", self.dead_mode, _DEAD_MODES)
         if not isinstance(self.saturation, (bool, np.bool_)):
             raise InputError("saturation", self.saturation, "True or False")
+
+    @property
+    def additive_std(self) -> float:
+        """The additive error of one untared reading at the reference temperature, white
+        noise and static offset spread together, ``hypot(noise, offset_std)`` [full
+        scale]: what a single-frame model (the detector's gate, the line verifier's
+        weights) takes as its noise."""
+        return math.hypot(self.noise, self.offset_std)
 
     @property
     def temperature_effects(self) -> bool:
@@ -351,8 +360,10 @@ class TactileSensor:
             raise InputError("frame", frame, "a TactileFrame")
         if frame.pad != self.pad:
             raise InputError("frame", frame.pad.name, f"a frame of pad {self.pad.name!r}")
-        T = frame.temperature if temperature is None else temperature
-        T = check_range("temperature", T, *TEMPERATURE_RANGE, unit="K")
+        if temperature is None:
+            T = frame.temperature  # in range: TactileFrame checks it
+        else:
+            T = check_range("temperature", temperature, *TEMPERATURE_RANGE, unit="K")
         t = frame.timestamp if timestamp is None else timestamp
         m, sat = self.measure(frame.forces, T, t)
         meta = dict(frame.meta)

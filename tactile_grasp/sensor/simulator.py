@@ -54,10 +54,10 @@ layer stiffens and carries the load with less indentation; the half-space model 
 approximation well before one thickness): closed loops reach there, and must not stop
 (notebook 04 squeezes a hex key to 5.5 N, which needed 3.1 mm on the 3 mm pad in its
 closed loop's pose; a button pressed past 6 mm of travel, 2.0 thicknesses, is still
-short of the 15 N its task's damage guard aborts at). The pad temperature must lie in ``TEMPERATURE_RANGE`` (200-400 K): the
-sensor model's temperature terms are linear around ``reference_temperature``
-(293.15 K, calibrated over -10..+30 K of it), which has no meaning far outside an
-elastomer sensor's operating range.
+short of the 15 N its task's damage guard aborts at). The pad temperature must lie in
+``TEMPERATURE_RANGE`` (200-400 K, :mod:`.frame`): the sensor model's temperature terms
+are linear around ``reference_temperature`` (293.15 K, calibrated over -10..+30 K of
+it), which has no meaning far outside an elastomer sensor's operating range.
 
 Assumptions: rigid object, linear-elastic half-space pad (contact size below the
 layer thickness; no layer correction), small slopes, quasi-static loading, normal and
@@ -101,7 +101,6 @@ __all__ = [
     "MERGE_THRESHOLD",
     "BLEND_ANGLE",
     "MAX_TILT",
-    "TEMPERATURE_RANGE",
 ]
 
 #: Normal force used when neither ``normal_force`` nor ``depth`` is given [N].
@@ -311,9 +310,7 @@ class PadSimulator:
             )
         ft = as_array("tangential_force", tangential_force, (2,))
         mz = as_finite_float("torsion", torsion)
-        temperature = check_range(
-            "temperature", temperature, TEMPERATURE_RANGE[0], TEMPERATURE_RANGE[1], unit="K"
-        )
+        temperature = check_range("temperature", temperature, *TEMPERATURE_RANGE, unit="K")
         timestamp = as_finite_float("timestamp", timestamp)
         material = obj.material
         mu = check_nonnegative("obj.material.mu", getattr(material, "mu", 0.5))

@@ -58,7 +58,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -269,8 +269,7 @@ class Detector:
             return None
         if (pad.rows, pad.cols) != self.shape:
             return None
-        fc = get_faults("default")
-        return float(math.hypot(fc.noise, fc.offset_std) * pad.normal_range)
+        return float(get_faults("default").additive_std * pad.normal_range)
 
     @property
     def contact_gate(self) -> bool:
@@ -534,9 +533,7 @@ class Detector:
         forces = self._forces(frame, batched=False)
         why = self._gate(forces)
         if why:
-            return Detections(
-                self._empty.boxes, self._empty.scores, self._empty.labels, self.class_names, why
-            )
+            return replace(self._empty, reason=why)
         if self.alternatives:
             return self._decode(self.raw(forces[None]), forces[None])[0]
         cells, logits = self._single(forces)
@@ -553,8 +550,7 @@ class Detector:
         out = self._decode(self.raw(forces), forces)
         for i, why in enumerate(gated):
             if why:
-                e = self._empty
-                out[i] = Detections(e.boxes, e.scores, e.labels, self.class_names, why)
+                out[i] = replace(self._empty, reason=why)
         return out
 
     # --- checkpoints --------------------------------------------------------------

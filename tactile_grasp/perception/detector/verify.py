@@ -584,7 +584,7 @@ class LineVerifier:
         # a floor of 1e-3 full scale on the additive noise: a noise-free fault model
         # ("none") would give zero variance, an infinite weight, where the model
         # predicts no force
-        sd = max(math.hypot(fc.noise, fc.offset_std), _NOISE_FLOOR)
+        sd = max(fc.additive_std, _NOISE_FLOOR)
         self._av = np.ascontiguousarray(sd**2 * full**2)
         if crosstalk is None:
             crosstalk = fc.crosstalk
@@ -764,17 +764,22 @@ def default_table() -> LineTable:
     return LineTable.load(DEFAULT_TABLE)
 
 
-@lru_cache(maxsize=8)
+@lru_cache(maxsize=1)
+def _shipped_tables() -> tuple[LineTable, ...]:
+    """Every shipped table (``DEFAULT_TABLE`` first, then ``PAD_TABLES``), read once."""
+    return (default_table(), *(LineTable.load(p) for p in PAD_TABLES))
+
+
 def _table_of(rows: int, cols: int, pitch: float) -> LineTable:
-    for path in (DEFAULT_TABLE, *PAD_TABLES):
-        t = default_table() if path == DEFAULT_TABLE else LineTable.load(path)
+    """The shipped table of a pad geometry, or :class:`CheckpointError`."""
+    tables = _shipped_tables()
+    for t in tables:
         rec = t.pad
         if (rec["rows"], rec["cols"]) == (rows, cols) and abs(rec["pitch_m"] - pitch) <= 1e-12:
             return t
-    names = [LineTable.load(p).pad["name"] for p in (DEFAULT_TABLE, *PAD_TABLES)]
     raise CheckpointError(
         f"no shipped line table for a {rows}x{cols} pad at {pitch * 1e3:g} mm (tables: "
-        f"{', '.join(names)}; build one with build_line_table(pad))"
+        f"{', '.join(t.pad['name'] for t in tables)}; build one with build_line_table(pad))"
     )
 
 
