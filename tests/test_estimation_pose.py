@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from tactile_grasp.estimation import (
+    GRAVITY,
     ContactMeasurement,
     PadContext,
     measure_contact,
@@ -53,7 +54,7 @@ def test_lever_arm_formula_analytic():
     g = np.array([0.0, -1.0])
     tilt = np.deg2rad(12.0)
     mass, s_true = 0.05, -0.023
-    load = mass * 9.81 / 2
+    load = mass * GRAVITY / 2
     a = np.array([np.cos(-tilt), np.sin(-tilt)])  # clockwise tilt by 12 deg, pointing right
     b = np.array([-a[1], a[0]])
     lat = 0.4e-3

@@ -7,6 +7,7 @@ import pytest
 from scipy.integrate import quad
 
 from tactile_grasp.contact.friction import (
+    check_mu,
     cone_margin,
     in_friction_cone,
     in_friction_pyramid,
@@ -130,3 +131,25 @@ def test_bad_input_raises(call, error):
     with pytest.raises(error) as info:
         call()
     assert "expected" in str(info.value)
+
+
+def test_pyramid_facet_margin_falls_when_pushing_along_its_direction():
+    # a_k . f is the tangential force still available along +(cos ph_k t1 + sin ph_k t2)
+    n = np.array([0.0, 0.0, 1.0])
+    m, mu = 8, 0.5
+    a = pyramid_facets(n, mu, m)
+    t1, t2 = tangent_basis(n)
+    ph = 2.0 * np.pi * np.arange(m) / m + np.pi / m
+    f0 = n.copy()
+    for k in range(m):
+        u = np.cos(ph[k]) * t1 + np.sin(ph[k]) * t2
+        base = a[k] @ f0
+        assert base == pytest.approx(mu * np.cos(np.pi / m))
+        assert a[k] @ (f0 + 0.1 * u) == pytest.approx(base - 0.1)
+        assert a[k] @ (f0 - 0.1 * u) == pytest.approx(base + 0.1)
+
+
+def test_mu_refuses_a_bool():
+    with pytest.raises(InputError, match="mu"):
+        check_mu(True)
+    assert check_mu(0.5) == 0.5

@@ -404,3 +404,17 @@ def test_active_set_reuse_survives_jumps_bounds_and_infeasible_wrenches():
             np.testing.assert_allclose(a.forces, b.forces, atol=1e-6)
             assert a.objective_value <= b.objective_value + 1e-9
     assert "active-set" in kinds and "osqp" in kinds
+
+
+def test_grip_budget_nan_is_refused():
+    from tactile_grasp.grasp import ContactForceQP
+
+    cs = [
+        Contact([0.03, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.5),
+        Contact([-0.03, 0.0, 0.0], [1.0, 0.0, 0.0], 0.5),
+    ]
+    with pytest.raises(InputError, match="grip_budget"):
+        ContactForceQP(cs, objective="min_norm", grip_budget=float("nan"))
+    with pytest.raises(InputError, match="grip_budget"):
+        ContactForceQP(cs, objective="max_margin", grip_budget=float("nan"), f_max=10.0)
+    ContactForceQP(cs, objective="min_norm", grip_budget=float("inf"))  # "no budget"

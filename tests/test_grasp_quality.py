@@ -260,3 +260,58 @@ def test_closure_lp_and_epsilon_agree_on_random_grasps(rng):
         n_closed += closed
         assert closed == (ferrari_canny(cs, 6, R) > 0.0)
     assert 0 < n_closed < 25
+
+
+# ------------------------------------------------------------------ soft closure
+
+
+def _three_soft_contacts():
+    # three soft contacts (mu 0.4, 5 mm patches) that the pure-torque primitives call
+    # closed: a wrench the admissible forces cannot balance exists (fresh-review case)
+    p = [
+        [0.01271973, -0.02711859, -0.00167054],
+        [-0.01795806, 0.02378057, -0.00346301],
+        [-0.0106072, -0.01834224, 0.02123793],
+    ]
+    n = np.array(
+        [
+            [-0.81180432, 0.38106541, 0.44245101],
+            [0.93383506, -0.18339288, 0.30711421],
+            [0.39658085, 0.35557944, -0.84633734],
+        ]
+    )
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    return [Contact.soft_from_patch(pi, ni, 0.4, 0.005) for pi, ni in zip(p, n)]
+
+
+def test_soft_closure_needs_normal_force_for_torsion():
+    from scipy.spatial import ConvexHull
+
+    from tactile_grasp.grasp import solve_contact_forces
+
+    cs = _three_soft_contacts()
+    assert not force_closure(cs).in_force_closure  # default: the admissible forces
+    assert not is_force_closure(cs)
+    assert force_closure(cs, soft_primitives="pure_torque").in_force_closure
+    assert ferrari_canny(cs, torque_scale=1.0, soft_primitives="normal_bound") == 0.0
+    # the hull facet of the admissible primitives nearest the origin: no admissible
+    # forces push against its normal (the force QP agrees with the closure test)
+    w = primitive_wrenches(cs, 8, 1.0, "normal_bound")
+    eq = ConvexHull(w).equations  # a . x + b <= 0 inside; b >= 0: origin not inside
+    a = eq[int(np.argmax(eq[:, -1])), :-1]
+    assert eq[:, -1].max() >= -1e-12
+    sol = solve_contact_forces(cs, -a)
+    assert sol.status == "infeasible"
+    # an antipodal soft pinch: both primitive sets agree
+    pinch_cs = pinch(0.5, "soft", 3e-3)
+    assert is_force_closure(pinch_cs) and is_force_closure(pinch_cs, soft_primitives="pure_torque")
+
+
+def test_contact_wrench_refuses_torsion_on_a_point_contact():
+    cs = [
+        Contact([0.0, 0.0, -R], [0.0, 0.0, 1.0], 0.5),
+        Contact([0.0, 0.0, R], [0.0, 0.0, -1.0], 0.5),
+    ]
+    with pytest.raises(InputError, match=r"torsions\[0\]"):
+        contact_wrench(cs, np.zeros((2, 3)), [0.7, 0.0])
+    np.testing.assert_allclose(contact_wrench(cs, np.zeros((2, 3)), [0.0, 0.0]), 0.0)

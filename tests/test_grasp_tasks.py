@@ -18,7 +18,7 @@ from tactile_grasp.grasp import (
     task_quality,
 )
 
-R, MU, PATCH, G0 = 0.03, 0.5, 4e-3, 9.81
+R, MU, PATCH, G0 = 0.03, 0.5, 4e-3, 9.80665
 
 
 def soft_pinch(mu=MU, patch=PATCH):

@@ -293,3 +293,23 @@ def test_allegro_urdf_and_meshes_come_from_installed_package():
     from tactile_grasp.hand.pads import robots_dir
 
     assert robots_dir() not in hand.urdf_path.parents
+
+
+def test_nan_torque_limit_and_out_of_range_home_are_refused(gripper):
+    with pytest.raises(HandFileError, match="left_finger.*nan"):
+        Hand.from_urdf(
+            gripper.urdf_path,
+            pads=[{"name": "left", "link": "left_finger"}],
+            torque_limits={"left_finger": float("nan")},
+        )
+    model = pin.buildModelFromUrdf(str(gripper.urdf_path))
+    pads = [PadMount("left", "left_finger")]
+    with pytest.raises(InputError, match="home"):
+        Hand(model, pads, name="g", home={"wrist_x": 5.0})
+    with pytest.raises(InputError, match="home"):
+        Hand(
+            pin.buildModelFromUrdf(str(gripper.urdf_path)),
+            pads,
+            name="g",
+            home={"wrist_x": float("nan")},
+        )

@@ -144,6 +144,10 @@ def test_epsilon_of_the_planned_pinch(gripper, optimizer):
     eps_off = grasp.ferrari_canny(off, torque_scale=0.01)
     assert eps_at_cog > 0.0
     assert eps_off < eps_at_cog
+    # PlacementResult.epsilon with the soft model: the normal-bound set of the same pads
+    nb = grasp.ferrari_canny(soft, 8, 0.01, "normal_bound")
+    eps_soft = res.epsilon(mu=0.5, model="soft", torsion_coefficient=0.002)
+    assert eps_soft == pytest.approx(nb, rel=1e-12) and eps_soft > 0.0
 
 
 def test_handle_too_thick_is_infeasible(gripper, optimizer):

@@ -18,8 +18,14 @@ Model and assumptions
   a Hertz patch of radius ``a`` [m] with uniform friction, integrating the Hertz
   pressure ``p(r) ~ sqrt(1 - r^2/a^2)`` times ``mu r`` over the patch gives
   ``gamma = (3 pi / 16) mu a`` [m] (Johnson, *Contact Mechanics*, 1985, Sec. 5.9).
-  Tangential and torsional friction are treated as independent (linear limit
-  surface), the common linearisation of the soft-finger model.
+  Tangential and torsional friction are limited independently (``||f_t|| <= mu
+  f_n`` and ``|M| <= gamma f_n``: a "box" limit surface, the soft-finger model of
+  Murray, Li & Sastry). It is not conservative where a contact slides and twists near
+  both limits at once: the real limit surface of a pressure patch is close to the
+  ellipsoid ``(||f_t|| / mu)^2 + (M / gamma)^2 <= f_n^2`` (Howe & Cutkosky 1996), which
+  needs up to ``sqrt(2)`` times the normal force of the box at the corner (a soft pinch
+  holding its weight with the torsion at 83 % of its limit: 2.57 N per pad against
+  the box's 1.96 N). Grip safety factors must cover that.
 
 References: Mason & Salisbury (1985); Murray, Li & Sastry, *A Mathematical
 Introduction to Robotic Manipulation* (1994), Ch. 5.
@@ -52,7 +58,9 @@ _UNIT_TOL = 1e-6
 
 
 def check_mu(mu) -> float:
-    """``mu`` as a float > 0 (dimensionless friction coefficient)."""
+    """``mu`` as a float > 0 (dimensionless friction coefficient; a bool is refused)."""
+    if isinstance(mu, (bool, np.bool_)):
+        raise InputError("mu", mu, "a friction coefficient > 0 (a number, not a bool)")
     return check_positive("mu", mu)
 
 
@@ -151,8 +159,8 @@ def pyramid_facets(normal, mu, n_edges: int = 8) -> np.ndarray:
 
     ``a_k = mu cos(pi/m) n - (cos ph_k t1 + sin ph_k t2)`` with ``ph_k = th_k + pi/m``
     (the facet between edges ``k`` and ``k+1``); ``a_k . f`` [N] is the tangential
-    force the contact can still take along ``-(cos ph_k t1 + sin ph_k t2)`` before
-    it reaches that facet. In 2-D the two rows are ``mu n -/+ t``.
+    force the contact can still take along ``+(cos ph_k t1 + sin ph_k t2)`` before
+    it reaches that facet (pushing that way lowers it). In 2-D the two rows are ``mu n -/+ t``.
 
     Args:
         normal: unit normal into the object, (3,) or (2,).

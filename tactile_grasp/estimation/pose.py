@@ -3,7 +3,7 @@
 Physics (a tool held in a two-pad pinch, quasi-static):
 
 * The tool's principal axis lies in the pad plane; the pad normals are horizontal, so
-  gravity ``g = 9.81 m/s²`` acts in the pad plane. Each of the ``n`` pads carries
+  gravity ``g = 9.80665 m/s²`` acts in the pad plane. Each of the ``n`` pads carries
   ``1/n`` of the weight as tangential load, ``f = (m·g/n)·ĝ`` [N] (``ĝ`` the unit
   gravity direction in the pad plane, the direction of the translational shear), and
   ``1/n`` of gravity's torque about the pinch axis as torsion about its normal:
@@ -72,8 +72,8 @@ __all__ = [
     "tilt_from_axis",
 ]
 
-#: standard gravity [m/s²]
-GRAVITY = 9.81
+#: standard gravity [m/s²] (the value the simulators and the planner use)
+GRAVITY = 9.80665
 #: model-error floor of the tilt (taxel sampling of narrow lines, rim effects) [rad];
 #: filled-in taxels add ``ContactMeasurement.axis_bias_std``
 MODEL_TILT_STD = float(np.deg2rad(0.2))

@@ -13,8 +13,21 @@ wrench space: ``rank [w_j] = d`` (6, or 3 in the plane) **and** there are weight
 
 solved with HiGHS (``scipy.optimize.linprog``); closure iff ``t* > tol``. The origin is
 then strictly inside the convex hull of the primitive wrenches, which is the same
-condition as a positive Ferrari-Canny epsilon. The result does not depend on the
-torque scale; torques are scaled by the largest lever arm for conditioning.
+condition as a positive Ferrari-Canny epsilon of the same primitive set. The result
+does not depend on the torque scale; torques are scaled by the largest lever arm for
+conditioning.
+
+Soft fingers: the test uses the ``"normal_bound"`` primitives by default,
+``[e_k; (p x e_k +/- gamma n) / s]``, the generators of ``{f in pyramid, |M| <= gamma
+f_n}``: exactly the forces the contact can apply (torsional friction needs normal
+force), which is what "balance every wrench with admissible forces" means. The
+``"pure_torque"`` set (Ferrari-Canny's quality convention, the default of
+:func:`~tactile_grasp.grasp.ferrari_canny`) adds ``[0; +/- gamma n / s]``, a torsion
+without normal force; as a closure test it calls grasps closed that no admissible
+forces hold (three soft contacts, mu 0.4, 5 mm patches: closed under it, the
+normal-bound hull misses the origin and the force QP finds no forces for the wrench
+along that facet's normal; 77 of 400 random 2-3-contact soft grasps differed, never the
+other way round). For two antipodal soft contacts the two sets agree.
 """
 
 from __future__ import annotations
@@ -63,14 +76,15 @@ def _lever_scale(contacts) -> float:
 
 
 def force_closure(
-    contacts, n_edges: int = 8, soft_primitives: str = "pure_torque"
+    contacts, n_edges: int = 8, soft_primitives: str = "normal_bound"
 ) -> ClosureResult:
     """Force-closure test with details (see the module docstring).
 
     Args:
         contacts: sequence of :class:`~tactile_grasp.grasp.Contact`.
         n_edges: pyramid edges per contact (>= 3; planar cones are exact).
-        soft_primitives: soft-finger primitive set, ``"normal_bound"`` or ``"pure_torque"``.
+        soft_primitives: soft-finger primitive set, ``"normal_bound"`` (default: the
+            admissible forces) or ``"pure_torque"`` (module docstring).
     """
     cs = check_contacts(contacts)
     d = wrench_dim(cs)
@@ -125,12 +139,13 @@ def force_closure(
     )
 
 
-def is_force_closure(contacts, n_edges: int = 8, soft_primitives: str = "pure_torque") -> bool:
+def is_force_closure(contacts, n_edges: int = 8, soft_primitives: str = "normal_bound") -> bool:
     """Whether the grasp is in force closure (linearised cones with ``n_edges`` edges).
 
     Args:
         contacts: sequence of :class:`~tactile_grasp.grasp.Contact`.
         n_edges: pyramid edges per contact (>= 3; planar cones are exact).
-        soft_primitives: soft-finger primitive set, ``"normal_bound"`` or ``"pure_torque"``.
+        soft_primitives: soft-finger primitive set, ``"normal_bound"`` (default: the
+            admissible forces) or ``"pure_torque"`` (module docstring).
     """
     return force_closure(contacts, n_edges, soft_primitives).in_force_closure

@@ -17,10 +17,13 @@ Model
     unit of effort);
   - ``"normal_bound"``: ``[e_k; (p x e_k +/- gamma n) / s]`` - the vertices of
     ``{f in pyramid, |M| <= gamma f_n, f_n = 1}``, exactly the linear soft-finger
-    model the force QP uses (torsion needs normal force). Its hull contains the
-    pure-torque one (for an antipodal pinch ``[0; gamma n]`` is the mean of two of its
-    primitives), so its epsilon is larger; the task measure (:func:`task_quality`)
-    uses it by default because it compares task wrenches with what the QP can apply.
+    model the force QP uses (torsion needs normal force). For an antipodal pinch its
+    hull contains the pure-torque one (``[0; gamma n]`` is the mean of two of its
+    primitives), so its epsilon is larger there; not in general (three soft contacts
+    can give the pure-torque set the larger epsilon, or closure where this set has
+    none). The force-closure test (:func:`~tactile_grasp.grasp.force_closure`) and the
+    task measure (:func:`task_quality`) use it by default: they ask what forces the
+    contacts can apply.
 
   The grasp wrench space (GWS) is ``conv{0, w_j}``: wrenches reachable with a total
   normal force of at most 1 N.
@@ -32,6 +35,7 @@ import numpy as np
 
 from tactile_grasp._checks import as_array, check_name, check_positive
 from tactile_grasp.contact.friction import check_n_edges, pyramid_edges
+from tactile_grasp.exceptions import InputError
 
 from .contact import check_contacts
 
@@ -98,6 +102,11 @@ def contact_wrench(contacts, forces, torsions=None) -> np.ndarray:
     d = cs[0].dim
     f = as_array("forces", forces, (len(cs), d))
     tau = np.zeros(len(cs)) if torsions is None else as_array("torsions", torsions, (len(cs),))
+    for k, (c, t) in enumerate(zip(cs, tau)):
+        if t != 0.0 and not c.is_soft:
+            raise InputError(
+                f"torsions[{k}]", float(t), "0 for a point contact (only soft contacts twist)"
+            )
     force = f.sum(axis=0)
     if d == 2:
         torque = sum(float(c.position[0] * fi[1] - c.position[1] * fi[0]) for c, fi in zip(cs, f))

@@ -25,7 +25,10 @@ Objectives
   a strictly convex QP: minimise ``-B s + (rho/2) sum_i (|f_i|^2 + nu_i^2)`` with
   ``rho = 1e-2`` (dimensionless), which picks the smallest forces among the optimal
   margins; the LP optimum sits at a vertex, so for small ``rho`` the margin ``s`` is
-  the LP's exactly (checked against a HiGHS LP in the tests).
+  the LP's on most grasps (checked against a HiGHS LP in the tests). Where the LP's
+  optimal face is flat in ``s`` the regulariser trades a little margin for smaller
+  forces: on 20 feasible random 3-4-contact grasps (f_max 15 N) 3 fell short of the LP
+  margin, by at most 0.36 % (conservative: the forces stay admissible).
 
 Solvers
 -------
@@ -597,9 +600,13 @@ class ContactForceQP:
 
     def _budget(self, grip_budget) -> float:
         if self.objective != "max_margin":
-            if grip_budget is not None and np.isfinite(grip_budget):
+            if grip_budget is not None and not (
+                isinstance(grip_budget, (int, float, np.floating)) and grip_budget == _INF
+            ):
                 raise InputError("grip_budget", grip_budget, "None unless objective='max_margin'")
             return _INF
+        if grip_budget is not None and np.isnan(grip_budget):
+            raise InputError("grip_budget", grip_budget, "a total normal force in N, not NaN")
         if grip_budget is None:
             total = float(np.sum(self.f_max))
             if not np.isfinite(total):
@@ -1125,7 +1132,14 @@ class ContactForceQP:
             kind, _, idx = name.partition("[")
             i = int(idx[:-1]) if idx else -1
             if kind == "friction":
-                txt = f"friction cone of contact {i} short by {slack[k]:.3g} N of tangential force"
+                if self._contacts[0].dim == 2:  # the planar cone is exact
+                    txt = f"friction cone of contact {i} short by {slack[k]:.3g} N of tangential force"
+                else:
+                    txt = (
+                        f"friction pyramid of contact {i} overrun by {slack[k]:.3g} N of "
+                        "tangential force across one facet (along an edge direction the "
+                        f"shortfall is up to {slack[k] / math.cos(math.pi / self.n_edges):.3g} N)"
+                    )
                 if np.isfinite(self.f_max[i]) and fn[i] >= self.f_max[i] - 1e-9:
                     txt += f" with its normal force at f_max = {self.f_max[i]:.3g} N"
             elif kind == "torsion":

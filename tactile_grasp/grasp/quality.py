@@ -169,13 +169,20 @@ def ferrari_canny(
     torque_scale: float = 1.0,
     soft_primitives: str = "pure_torque",
 ) -> float:
-    """Ferrari-Canny L1 quality epsilon (0 when not in force closure or degenerate).
+    """Ferrari-Canny L1 quality epsilon (0 when the hull of the primitive wrenches does
+    not hold the origin inside, or is degenerate).
 
     Args:
         contacts: sequence of :class:`~tactile_grasp.grasp.Contact`.
         n_edges: pyramid edges per contact (>= 3; planar cones are exact).
         torque_scale: length dividing the torques [m] (> 0).
-        soft_primitives: ``"normal_bound"`` or ``"pure_torque"``.
+        soft_primitives: ``"pure_torque"`` (default: the quality convention of
+            Ferrari-Canny and Dex-Net, a soft contact's torsion its own unit of
+            effort) or ``"normal_bound"`` (torsion needs normal force, as in the force
+            QP and :func:`~tactile_grasp.grasp.force_closure`). With three or more soft
+            contacts the pure-torque epsilon can be positive for a grasp that is not in
+            force closure (:mod:`tactile_grasp.grasp.closure`); the normal-bound one is
+            positive exactly when the grasp is.
 
     Returns:
         epsilon, N of wrench per N of total normal force (dimensionless).

@@ -49,7 +49,7 @@ __all__ = [
     "task_quality",
 ]
 
-_G = (0.0, 0.0, -9.81)
+_G = (0.0, 0.0, -9.80665)  # standard gravity [m/s²], as the planner and simulators
 
 
 @dataclass(frozen=True, eq=False)

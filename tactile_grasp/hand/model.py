@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._arrays import frozen as _frozen
-from .._checks import as_array, check_name
+from .._checks import as_array, check_name, check_range
 from ..exceptions import InputError, ShapeError
 from .errors import HandFileError, TorqueLimitError
 from .pads import HandFile, PadMount, available_hands, hand_file_path, read_hand_file
@@ -168,15 +168,23 @@ class Hand:
             else:
                 check_name("torque_limits key", key, list(self._joint_names) + ["*"])
                 limits[self._joint_names.index(key)] = value
-        if np.any(limits <= 0):
-            bad = self._joint_names[int(np.argmin(limits))]
-            raise HandFileError(urdf_path, f"joint {bad!r} has no positive torque limit")
+        bad_limit = ~(limits > 0)  # NaN too: a NaN limit would switch the check off
+        if np.any(bad_limit):
+            k = int(np.argmax(bad_limit))
+            raise HandFileError(
+                urdf_path,
+                f"joint {self._joint_names[k]!r} has torque limit {float(limits[k])}: expected a "
+                "positive number of N m (inf for none)",
+            )
         self._torque_limits = _frozen(limits)
         q_home = np.clip(pin.neutral(model), self._lower, self._upper)
         for key, value in (home or {}).items():
             check_name("home key", key, self._joint_names)
-            q_home[self._joint_names.index(key)] = value
-        self._home = _frozen(np.clip(q_home, self._lower, self._upper))
+            k = self._joint_names.index(key)
+            lo, hi = float(self._lower[k]), float(self._upper[k])
+            check_range(f"home[{key!r}]", value, lo, hi, unit="rad or m")
+            q_home[k] = value
+        self._home = _frozen(q_home)
         self._symbolic = None
 
     # ------------------------------------------------------------------ building

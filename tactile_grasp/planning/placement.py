@@ -264,17 +264,33 @@ class PlacementResult:
             for p, n in zip(self.contact_points_in_object, self.contact_normals_in_object)
         ]
 
-    def epsilon(self, mu: float, torque_scale: float = 0.01, n_edges: int = 8) -> float:
-        """Ferrari–Canny ε of the planned contacts (point contacts, friction ``mu``).
+    def epsilon(
+        self,
+        mu: float,
+        torque_scale: float = 0.01,
+        n_edges: int = 8,
+        model: str = "point",
+        torsion_coefficient: float | None = None,
+    ) -> float:
+        """Ferrari–Canny ε of the planned contacts (friction ``mu``).
+
+        Point contacts (the default) give 0 for any two-pad pinch: two points cannot
+        resist a torsion about the line through them. Soft pads (``model="soft"`` with
+        their ``torsion_coefficient`` γ [m], e.g. from the Hertz patch:
+        :func:`tactile_grasp.contact.friction.torsion_coefficient`) use the
+        normal-bound primitives, the force QP's model.
 
         Args:
             mu: friction coefficient (> 0).
             torque_scale: length dividing the torques [m].
             n_edges: friction-pyramid edges.
+            model: ``"point"`` or ``"soft"``.
+            torsion_coefficient: γ [m] for soft contacts.
         """
         from ..grasp import ferrari_canny
 
-        return float(ferrari_canny(self.contacts(mu), n_edges=n_edges, torque_scale=torque_scale))
+        cs = self.contacts(mu, model, torsion_coefficient)
+        return float(ferrari_canny(cs, n_edges, torque_scale, "normal_bound"))
 
 
 _DEFAULT_IPOPT = {

@@ -198,7 +198,9 @@ class StabilityCheck:
         qp_ok: the contact-force QP found admissible forces for every task wrench
             within the normal-force limits.
         force_closure: the contacts are in force closure (soft fingers).
-        epsilon: Ferrari–Canny ε (dimensionless, torques over ``torque_scale``).
+        epsilon: Ferrari–Canny ε (dimensionless, torques over ``torque_scale``) of
+            the normal-bound primitive set (soft torsion needs normal force: the force
+            QP's contact model), 0 out of closure.
         min_friction_margin: smallest pyramid margin over contacts and wrenches [N].
         min_torsion_margin: smallest ``gamma f_n - |M|`` [N m].
         torque_ratio: largest ``|tau_j| / tau_max,j`` over the joints [-].
@@ -950,9 +952,13 @@ class GraspPlanner:
                 from ..grasp import ferrari_canny, is_force_closure
 
                 try:
+                    # both on the forces the contacts can apply (soft torsion needs
+                    # normal force): epsilon > 0 exactly when in closure
                     closure = bool(is_force_closure(contacts, n_edges=self.n_edges))
                     eps = (
-                        float(ferrari_canny(contacts, self.n_edges, self.torque_scale))
+                        float(
+                            ferrari_canny(contacts, self.n_edges, self.torque_scale, "normal_bound")
+                        )
                         if closure
                         else 0.0
                     )

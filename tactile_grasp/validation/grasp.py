@@ -200,7 +200,7 @@ def cases() -> list[dict]:
     )
 
     out = []
-    g0 = 9.81
+    g0 = 9.80665  # standard gravity, as gravity_task
 
     # 1. planar antipodal pinch on a disc: eps and volume in closed form
     mu, r, s = 0.5, 0.04, 0.02
