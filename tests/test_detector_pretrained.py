@@ -84,6 +84,8 @@ def test_unloaded_and_invalid_frames_give_no_detections(detector, fresh, tmp_pat
     assert detector.no_contact(light) == "" and "button_irregular" in detector.detect(light).names
     with pytest.raises(InputError, match="compressive"):
         detector.detect(light.forces * np.array([1.0, 1.0, -1.0]))
+    with pytest.raises(InputError, match="a frame in mN"):  # was three button_irregular boxes
+        detector.detect(light.forces * 1000.0)
     with pytest.raises(InputError, match="contact_gate"):
         Detector(detector.model, detector.class_names, detector.pad, contact_gate="yes")
     # the setting travels with a saved checkpoint

@@ -182,3 +182,20 @@ def test_static_errors_weigh_pads_and_floor_the_covariance():
     assert e.cog_offset == pytest.approx((0.010 * w0 + 0.002 * w1) / (w0 + w1), rel=1e-3)
     assert e.cog_offset_std == pytest.approx(1.0 / np.sqrt(w0 + w1), rel=1e-3)
     assert e.cog_offset_std > 1.0 / np.sqrt(1 / b0**2 + 1 / b1**2)  # never below the floor
+
+
+def test_noise_free_frames_fuse_and_become_trusted():
+    # ideal frames: the white covariance is zero; without a floor every frame after the
+    # first was rejected as a singular innovation covariance and the estimate never
+    # became trusted
+    from tactile_grasp.estimation import PinchEstimator
+    from tactile_grasp.estimation.evaluate import build_scene
+
+    scene = build_scene("hex_key", offset=-0.012, tilt=np.deg2rad(7.0))
+    est = PinchEstimator(scene.contexts, class_name="hex_key")
+    for _ in range(30):
+        rep = est.step(list(scene.frames))
+    e = rep.estimate
+    assert e.trusted, e.trust_reason
+    assert e.cog_offset == pytest.approx(-0.012, abs=0.5e-3)
+    assert e.tilt == pytest.approx(np.deg2rad(7.0), abs=np.deg2rad(0.5))

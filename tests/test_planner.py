@@ -271,3 +271,51 @@ def test_bad_options_raise(hand):
         LeverArmEstimator(min_frames=1)
     with pytest.raises(InputError, match="action"):
         Decision("dance")
+
+
+def test_frames_and_configurations_in_the_wrong_units_are_refused(hand):
+    """Raw arrays, forces in mN, a flipped normal-force sign and joints in mm are
+    errors that name what is wrong, not a "closing on the object" or a stable hold."""
+    from tactile_grasp.exceptions import ShapeError
+
+    world, ws = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    q = world.q
+    with pytest.raises(InputError, match=r"frames\['left'\]='<ndarray>': expected a TactileFrame"):
+        planner.step({p: f.forces for p, f in ws.frames.items()}, q, 0.0)
+    with pytest.raises(InputError, match=r"frames\['left'\].*fn up to .*a frame in mN"):
+        planner.step({p: f.with_forces(f.forces * 1000) for p, f in ws.frames.items()}, q, 0.0)
+    flipped = {}
+    for p, f in ws.frames.items():
+        g = f.forces.copy()
+        g[..., 2] *= -1.0
+        flipped[p] = f.with_forces(g)
+    with pytest.raises(InputError, match=r"frames\['left'\].*compressive normal forces"):
+        planner.step(flipped, q, 0.0)
+    from tactile_grasp.sensor import simulate
+
+    other = simulate("fingertip_32x32", "hex_key", normal_force=2.0)  # another pad's frame
+    with pytest.raises(ShapeError, match=r"frames\['left'\].forces.*\(16, 16, 3\)"):
+        planner.step({"left": other, "right": None}, q, 0.0)
+    bad_q = np.array(q, float)
+    k = hand.joint_names.index("left_finger")
+    bad_q[k] *= 1000.0  # a finger opening given in mm
+    with pytest.raises(InputError, match=rf"q\[{k}\]=.*'left_finger' within its limits"):
+        planner.step(ws.frames, bad_q, 0.0)
+    step = planner.step(ws.frames, q, 0.0)  # the same frames in N and m are planned
+    assert step.action in ("hold", "squeeze", "regrasp", "lift")
+
+
+def test_a_pad_without_a_detector_is_reported(hand):
+    from tactile_grasp.sensor import simulate
+
+    pads = [
+        {"name": "left", "link": "left_finger", "preset": "fingertip_32x32"},
+        {"name": "right", "link": "right_finger", "preset": "fingertip_32x32"},
+    ]
+    h32 = Hand.from_urdf(hand.urdf_path, pads=pads)
+    planner = GraspPlanner(h32, ToolTask("hex_key"))
+    fr = simulate("fingertip_32x32", "hex_key", normal_force=2.0, sensor="default", seed=1)
+    with pytest.warns(RuntimeWarning, match="no detector for pad preset 'fingertip_32x32'"):
+        step = planner.step({"left": fr, "right": fr}, h32.home(), 0.0)
+    assert planner.detector() is None and step.detections == {}

@@ -46,7 +46,14 @@ from ..exceptions import InputError
 from .measure import fast_new
 from .pose import PoseObservation
 
-__all__ = ["Rejection", "ObjectEstimate", "ObjectFilter"]
+__all__ = ["Rejection", "ObjectEstimate", "ObjectFilter", "WHITE_FLOOR"]
+
+#: Floor on the white (per-frame) standard deviations ``(tilt [rad], offset [m])``: 1
+#: µrad and 0.1 µm, the numerics of one frame. Without it noise-free frames (a
+#: simulation study) give ``R = 0``, the first update makes ``P = 0`` and every later
+#: frame is rejected as a "singular innovation covariance" (the estimate never became
+#: trusted).
+WHITE_FLOOR = (1e-6, 1e-7)
 
 
 @dataclass(frozen=True)
@@ -224,8 +231,12 @@ class ObjectFilter:
             b00 = b01 = b11 = 0.0
         else:
             (b00, b01), (_, b11) = np.asarray(B, dtype=float).tolist()
-        # white part R = C - B
+        # white part R = C - B, with a numerical floor (WHITE_FLOOR)
         r00, r01, r11 = c00 - b00, c01 - b01, c11 - b11
+        r00 = max(r00, WHITE_FLOOR[0] ** 2)
+        r11 = max(r11, WHITE_FLOOR[1] ** 2)
+        lim = 0.999 * math.sqrt(r00 * r11)  # and positive definite
+        r01 = min(max(r01, -lim), lim)
         key = int(pad)
         st = self._pads.get(key)
         if st is None:

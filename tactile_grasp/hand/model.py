@@ -358,6 +358,22 @@ class Hand:
             return as_array(name, arr, (self.nq,))  # raises NonFiniteError
         return arr
 
+    def check_q_limits(self, q: Any, name: str = "q", tol: float = 1e-6) -> np.ndarray:
+        """:meth:`check_q`, and every joint within its limits (``tol`` [rad or m]
+        beyond them allowed), or an :class:`InputError` naming the joint: a
+        configuration given in mm or degrees is refused instead of planned with."""
+        arr = self.check_q(q, name)
+        out = (arr < self._lower - tol) | (arr > self._upper + tol)
+        if out.any():
+            k = int(np.argmax(out))
+            raise InputError(
+                f"{name}[{k}]",
+                float(arr[k]),
+                f"joint {self._joint_names[k]!r} within its limits "
+                f"[{self._lower[k]:.6g}, {self._upper[k]:.6g}] (rad or m)",
+            )
+        return arr
+
     def within_limits(self, q: Any, tol: float = 1e-9) -> bool:
         q = self.check_q(q)
         return bool(np.all(q >= self._lower - tol) and np.all(q <= self._upper + tol))

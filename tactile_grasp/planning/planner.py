@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -64,9 +65,11 @@ from ..exceptions import (
     CheckpointError,
     InputError,
     OptionalDependencyError,
+    ShapeError,
     SolverError,
     UnknownNameError,
 )
+from ..sensor.frame import check_reading
 
 __all__ = [
     "ACTIONS",
@@ -83,6 +86,8 @@ __all__ = [
 
 #: pad preset -> the shipped detector (None when its weights are missing or unusable)
 _PRETRAINED: dict[str, Any] = {}
+#: why the shipped detector could not be loaded for a pad preset
+_PRETRAINED_ERROR: dict[str, str] = {}
 
 
 #: Every action a planner step can return.
@@ -379,6 +384,13 @@ class GraspPlanner:
         self.pads = tuple(task.pads or hand.pad_names)
         for p in self.pads:
             check_name("pads", p, hand.pad_names)
+        from ..sensor import get_faults, get_pad
+
+        # each pad's preset (shape and range of its frames) and the normal-force noise
+        # of one default-preset reading [N], for the checks of step()'s frames
+        self._pad_presets = {p: get_pad(hand.pad(p).preset) for p in self.pads}
+        sd = get_faults("default").additive_std
+        self._reading_noise = {p: sd * pp.normal_range for p, pp in self._pad_presets.items()}
         self.objective = check_name("objective", objective, OBJECTIVES)
         self.n_edges = int(n_edges)
         self.safety_factor = check_range("safety_factor", safety_factor, 1.0, 100.0)
@@ -499,13 +511,40 @@ class GraspPlanner:
                     from ..perception.detector import Detector
 
                     _PRETRAINED[pad] = Detector.pretrained(pad=pad)
-                except (CheckpointError, OptionalDependencyError, FileNotFoundError, OSError):
+                except (CheckpointError, OptionalDependencyError, FileNotFoundError, OSError) as e:
                     _PRETRAINED[pad] = None
+                    _PRETRAINED_ERROR[pad] = str(e)
             self._detector = _PRETRAINED[pad]
             if self._detector is None:
                 self._detector_failed = True
+                # the loop goes on with the task's object (no class from the frames):
+                # say so once, with the cause, instead of planning on in silence
+                warnings.warn(
+                    f"GraspPlanner: no detector for pad preset {pad!r}, the object is not "
+                    f"named from the frames ({_PRETRAINED_ERROR.get(pad, 'unavailable')}); "
+                    "use_detector=False silences this",
+                    RuntimeWarning,
+                    stacklevel=3,
+                )
                 return None
         return self._detector
+
+    def _check_frame(self, pad: str, frame) -> None:
+        """A frame of ``pad`` must be None or a ``TactileFrame`` of the pad's shape."""
+        if frame is None:
+            return
+        if not (hasattr(frame, "forces") and hasattr(frame, "pad")):
+            raise InputError(
+                f"frames[{pad!r}]",
+                f"<{type(frame).__name__}>",
+                "a TactileFrame or None (a force array needs its pad and time: "
+                "tactile_grasp.sensor.TactileFrame)",
+            )
+        want = self._pad_presets[pad].shape + (3,)
+        if tuple(np.shape(frame.forces)) != want:
+            raise ShapeError(
+                f"frames[{pad!r}].forces", np.shape(frame.forces), f"{want} (pad {pad!r})"
+            )
 
     def _compensated(self, pad: str, frame) -> np.ndarray:
         """The frame's forces compensated with the pad's calibration [N], (rows, cols, 3).
@@ -577,12 +616,18 @@ class GraspPlanner:
         Raises:
             UnknownNameError: a key of ``frames`` is not a pad of the hand.
             NonFiniteError: ``t`` is NaN or infinite.
-            InputError: ``t`` lies before the previous step's.
+            InputError: ``t`` lies before the previous step's; a joint of ``q`` lies
+                outside its limits (a configuration in mm or degrees); a frame is not a
+                ``TactileFrame``, or its compensated forces are no reading of the pad
+                in N (beyond 10 times its range: mN) or are tensile (normal forces
+                summing well below zero: a flipped sign convention;
+                :func:`tactile_grasp.sensor.frame.check_reading`).
+            ShapeError: a frame's forces do not have its pad's shape.
         """
         from ..perception import perceive
 
         t_start = time.perf_counter()
-        q = self.hand.check_q(q)
+        q = self.hand.check_q_limits(q)
         t = as_finite_float("t", t)
         if self._last_t is not None and t < self._last_t:
             raise InputError(
@@ -596,8 +641,13 @@ class GraspPlanner:
                 raise UnknownNameError("frames", name, self.hand.pad_names)
         # -- 1. detect / perceive
         frames = {p: frames.get(p) for p in self.pads}
+        for p, f in frames.items():
+            self._check_frame(p, f)
         # compensated force arrays (the calibration's model, without building frames)
         arrays = {p: (None if f is None else self._compensated(p, f)) for p, f in frames.items()}
+        for p, a in arrays.items():
+            if a is not None:  # mN or a flipped sign: an error, not "no contact"
+                check_reading(f"frames[{p!r}]", a, self._pad_presets[p], self._reading_noise[p])
         # a frame without a valid taxel is a sensor fault: handled as a dropped frame
         faulty = [
             p for p, a in arrays.items() if a is not None and not np.isfinite(a).all(axis=-1).any()

@@ -28,7 +28,7 @@ from .._checks import as_array, as_finite_float, check_range
 from ..exceptions import InputError, ShapeError
 from .pad import TactilePad
 
-__all__ = ["TactileFrame", "FrameTruth", "TEMPERATURE_RANGE"]
+__all__ = ["TactileFrame", "FrameTruth", "TEMPERATURE_RANGE", "RANGE_FACTOR", "check_reading"]
 
 #: Accepted pad temperatures [K] (-73 to 127 °C): a generous operating range of a
 #: silicone-skin tactile sensor; the sensor model's temperature terms are linear
@@ -37,6 +37,61 @@ __all__ = ["TactileFrame", "FrameTruth", "TEMPERATURE_RANGE"]
 #: simulator and the sensor model (``TactileSensor.read``) refuse pad temperatures
 #: outside it.
 TEMPERATURE_RANGE = (200.0, 400.0)
+
+
+#: A reading beyond this many times the pad's per-axis range is no reading of the pad
+#: in newtons (a frame in mN, or of another sensor): :func:`check_reading` [-].
+RANGE_FACTOR = 10.0
+#: Normal forces summing to this many noise levels below zero are tensile: a sign
+#: convention error (fn > 0 presses the pad), :func:`check_reading` [-].
+TENSILE_SIGMAS = 5.0
+
+
+def check_reading(name: str, forces: Any, pad: TactilePad, noise_std: float) -> None:
+    """Raise an :class:`InputError` naming ``name`` when a frame's forces [N] cannot be a
+    reading of ``pad`` in this package's convention: a finite value beyond
+    ``RANGE_FACTOR`` times the pad's per-axis range (a frame in mN), or normal forces
+    that sum to ``TENSILE_SIGMAS`` noise levels below zero or less (compressive is
+    ``fn >= 0``; the noise level is the larger of ``noise_std`` [N] and the frame's
+    own median absolute deviation, which a contact with its sign flipped does not
+    raise). NaN taxels are ignored.
+
+    Args:
+        name: what to call the frame in the error (e.g. ``"frames['left']"``).
+        forces: (rows, cols, 3) forces ``(fx, fy, fn)`` [N].
+        pad: the pad the frame is of (its ``shear_range``, ``normal_range``).
+        noise_std: the normal-force noise of one reading [N] (> 0).
+    """
+    f = np.asarray(forces, dtype=float)
+    rng = np.array([pad.shear_range, pad.shear_range, pad.normal_range], dtype=float)
+    with np.errstate(invalid="ignore"):
+        ratio = np.abs(f) / rng
+    worst = float(np.nanmax(ratio)) if np.isfinite(ratio).any() else 0.0
+    if worst > RANGE_FACTOR:
+        axis = int(np.nanargmax(ratio.reshape(-1, 3)) % 3)
+        peak = float(np.nanmax(np.abs(f[..., axis])))
+        raise InputError(
+            name,
+            f"<{('fx', 'fy', 'fn')[axis]} up to {peak:.4g}>",
+            f"forces in N within the pad's range ({pad.normal_range:g} N normal, "
+            f"{pad.shear_range:g} N shear per taxel; {RANGE_FACTOR:g} x that is no reading: "
+            "a frame in mN?)",
+        )
+    fn = f[..., 2]
+    v = fn[np.isfinite(fn)]
+    if v.size == 0:
+        return
+    total = float(v.sum())
+    root_n = float(np.sqrt(v.size))
+    if total <= -TENSILE_SIGMAS * noise_std * root_n:  # the median only when it may be
+        robust = max(noise_std, 1.4826 * float(np.median(np.abs(v - np.median(v)))))
+        if total <= -TENSILE_SIGMAS * robust * root_n:
+            raise InputError(
+                name,
+                f"<normal forces summing to {total:.3g} N>",
+                "compressive normal forces (fn >= 0 in the pad frame; "
+                f"noise alone sums to about ±{robust * root_n:.2g} N)",
+            )
 
 
 def _centres(pad: TactilePad) -> np.ndarray:

@@ -37,9 +37,11 @@ detections, with the reason in ``Detections.reason`` (also for a frame without v
 taxels). Of 2,000 unloaded frames at the reference temperature 1 passes the gate, of
 600 at +10 to +30 K none, of 57 open-finger frames of the pinch world 1; of the 4,200
 frames of test seeds 1, 5, 9 and validation seeds 1000-1002 (loads from 0.7 N) none is
-stopped. A frame whose normal forces sum to ``-GATE_NEGATIVE_SIGMAS`` robust noise
-levels (median absolute deviation) or less is tensile, not a reading of the pad frame's
-convention (``fn >= 0`` compressive), and raises :class:`InputError`.
+stopped. A frame that is no reading of the pad in this package's units and signs raises
+:class:`InputError` (:func:`tactile_grasp.sensor.frame.check_reading`): normal forces
+summing to ``-GATE_NEGATIVE_SIGMAS`` robust noise levels (median absolute deviation) or
+less are tensile (``fn >= 0`` is compressive), and a value beyond 10 times the pad's
+range is no reading in N (a frame in mN got three "button_irregular" boxes before).
 ``Detector(contact_gate=False)`` turns the gate off.
 
 Inference paths: ``detect_batch`` runs the traced, batch-norm-folded torch graph;
@@ -67,6 +69,7 @@ import torch
 
 from tactile_grasp._checks import as_array, check_name, check_range
 from tactile_grasp.exceptions import CheckpointError, InputError, ShapeError
+from tactile_grasp.sensor.frame import TENSILE_SIGMAS, check_reading
 
 from ..metrics import BoxSet
 from ..nms import NMS_METHODS, nms_core
@@ -97,8 +100,8 @@ GATE_SUM_SIGMAS = 3.5
 #: per valid taxel (12 σ_n on a 16 x 16 pad) [-] ...
 GATE_EXCESS = 12.0 / 256.0
 #: ... and one whose normal forces sum to this many standard deviations below zero is
-#: tensile (a sign error), an InputError [-].
-GATE_NEGATIVE_SIGMAS = 5.0
+#: tensile (a sign error), an InputError [-] (``sensor.frame.TENSILE_SIGMAS``).
+GATE_NEGATIVE_SIGMAS = TENSILE_SIGMAS
 
 
 @dataclass(frozen=True)
@@ -257,17 +260,25 @@ class Detector:
         if not isinstance(contact_gate, (bool, np.bool_)):
             raise InputError("contact_gate", contact_gate, "True or False")
         self.contact_noise = self._gate_noise() if contact_gate else None
+        self._gate_pad = self._preset_pad() if contact_gate else None
 
-    def _gate_noise(self) -> float | None:
-        """``σ_n`` [N] of the no-contact gate: the ``default`` preset's white noise and
-        offset spread times the pad's normal full scale (None: the pad is no preset)."""
-        from tactile_grasp.sensor import get_faults, get_pad
+    def _preset_pad(self):
+        """The pad preset of the checkpoint's pad (None: no preset of that shape)."""
+        from tactile_grasp.sensor import get_pad
 
         try:
             pad = get_pad(self.pad["name"])
         except (InputError, KeyError):
             return None
-        if (pad.rows, pad.cols) != self.shape:
+        return pad if (pad.rows, pad.cols) == self.shape else None
+
+    def _gate_noise(self) -> float | None:
+        """``σ_n`` [N] of the no-contact gate: the ``default`` preset's white noise and
+        offset spread times the pad's normal full scale (None: the pad is no preset)."""
+        from tactile_grasp.sensor import get_faults
+
+        pad = self._preset_pad()
+        if pad is None:
             return None
         return float(get_faults("default").additive_std * pad.normal_range)
 
@@ -293,20 +304,14 @@ class Detector:
         v = fn[valid]
         total = float(v.sum(dtype=float))
         root_n = math.sqrt(n)
-        # the noise is the preset's unless the frame shows more (a raw frame away from
-        # the calibration temperature): from the negative readings, which a contact does
-        # not raise; the tensile test takes the median deviation, which a sign-flipped
-        # contact does not raise either
-        if total <= -GATE_NEGATIVE_SIGMAS * sn * root_n:  # the median only when it may be
-            robust = max(sn, 1.4826 * float(np.median(np.abs(v - np.median(v)))))
-            if total <= -GATE_NEGATIVE_SIGMAS * robust * root_n:
-                where = "frame" if index is None else f"frames[{index}]"
-                raise InputError(
-                    where,
-                    f"<normal forces summing to {total:.3g} N>",
-                    "compressive normal forces (fn >= 0 in the pad frame; "
-                    f"noise alone sums to about ±{robust * root_n:.2g} N)",
-                )
+        # a frame that is no reading of the pad in N (mN, a flipped sign: tensile)
+        # raises (tactile_grasp.sensor.frame.check_reading); the noise is the preset's
+        # unless the frame shows more (a raw frame away from the calibration
+        # temperature): from the negative readings, which a contact does not raise
+        if self._gate_pad is not None:
+            check_reading(
+                "frame" if index is None else f"frames[{index}]", forces, self._gate_pad, sn
+            )
         neg = np.minimum(v, 0.0)
         sn = max(sn, math.sqrt(2.0 * float(np.dot(neg, neg)) / n))
         z = total / (sn * root_n)
@@ -627,8 +632,9 @@ class Detector:
                     f"checkpoint {path.name} was trained for the pad '{have['name']}' "
                     f"({have['rows']}x{have['cols']} taxels at {have['pitch_m'] * 1e3:g} mm), "
                     f"not '{want.get('name', '?')}' ({want['rows']}x{want['cols']} at "
-                    f"{float(want['pitch_m']) * 1e3:g} mm): train one for that pad with "
-                    "`tactile-grasp train detector`"
+                    f"{float(want['pitch_m']) * 1e3:g} mm): render a dataset for that pad "
+                    f"(`tactile-grasp dataset --pad {want.get('name', 'NAME')} --out DIR`), "
+                    "then train on it (`tactile-grasp train detector --data DIR`)"
                 )
         try:
             model = TactileYOLO(ModelConfig(**ck["model_config"]))
