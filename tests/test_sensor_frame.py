@@ -86,3 +86,25 @@ def test_saturation_is_recorded(pad):
     f[0, 1, 0] = -0.6  # above the 0.5 N shear range
     fr = TactileFrame(f, pad)
     assert fr.saturated[2, 2] and fr.saturated[0, 1] and fr.saturated.sum() == 2
+
+
+def test_check_reading_refuses_mn_and_flipped_contacts_not_offsets():
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.sensor import get_pad, simulate
+    from tactile_grasp.sensor.frame import check_reading
+
+    pad = get_pad("fingertip_16x16")
+    sd = 0.0112  # the default preset's additive noise on the normal axis [N]
+    fr = simulate(
+        pad, "hex_key", surface="long_arm_edge", normal_force=3.0, sensor="default", seed=2
+    )
+    check_reading("f", fr.forces, pad, sd)  # a reading in N passes
+    with pytest.raises(InputError, match="a frame in mN"):
+        check_reading("f", fr.forces * 1000.0, pad, sd)
+    flipped = fr.forces * np.array([1.0, 1.0, -1.0])
+    with pytest.raises(InputError, match="f=.*below their median.*compressive"):
+        check_reading("f", flipped, pad, sd)
+    # a coherent offset of every taxel (-2.6 N over the pad) is no flipped contact
+    check_reading("f", fr.forces - np.array([0.0, 0.0, 0.01]), pad, sd)
+    rng = np.random.default_rng(0)
+    check_reading("f", rng.normal(0.0, sd, (16, 16, 3)), pad, sd)  # noise alone

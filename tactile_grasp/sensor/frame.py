@@ -42,19 +42,27 @@ TEMPERATURE_RANGE = (200.0, 400.0)
 #: A reading beyond this many times the pad's per-axis range is no reading of the pad
 #: in newtons (a frame in mN, or of another sensor): :func:`check_reading` [-].
 RANGE_FACTOR = 10.0
-#: Normal forces summing to this many noise levels below zero are tensile: a sign
-#: convention error (fn > 0 presses the pad), :func:`check_reading` [-].
-TENSILE_SIGMAS = 5.0
+#: A frame whose normal forces fall below their median by more than 3 noise levels,
+#: summed, by at least this many noise levels, with under a tenth of that above it, is
+#: a contact read with the wrong sign (tensile; fn > 0 presses the pad):
+#: :func:`check_reading` [-].
+TENSILE_SIGMAS = 20.0
 
 
 def check_reading(name: str, forces: Any, pad: TactilePad, noise_std: float) -> None:
     """Raise an :class:`InputError` naming ``name`` when a frame's forces [N] cannot be a
     reading of ``pad`` in this package's convention: a finite value beyond
-    ``RANGE_FACTOR`` times the pad's per-axis range (a frame in mN), or normal forces
-    that sum to ``TENSILE_SIGMAS`` noise levels below zero or less (compressive is
-    ``fn >= 0``; the noise level is the larger of ``noise_std`` [N] and the frame's
-    own median absolute deviation, which a contact with its sign flipped does not
-    raise). NaN taxels are ignored.
+    ``RANGE_FACTOR`` times the pad's per-axis range (a frame in mN), or a contact read
+    with its sign flipped (tensile: the normal forces fall more than 3 noise levels
+    below their median by ``TENSILE_SIGMAS`` noise levels or more in sum, and rise
+    above it by under a tenth of that). The test looks at the shape of the frame, not
+    its sum: a coherent offset (a raw or badly compensated frame of a warm pad, whose
+    every taxel reads a little low: -2.6 N over a 16 x 16 pad under the harsh faults)
+    moves the median with it and passes; so does a flipped contact that covers most of
+    the pad (its median lies inside it), which only the sum tells (the detector's gate
+    tests the sum of raw frames too). The noise level is the larger of
+    ``noise_std`` [N] and the frame's own median absolute deviation. NaN taxels are
+    ignored.
 
     Args:
         name: what to call the frame in the error (e.g. ``"frames['left']"``).
@@ -81,16 +89,19 @@ def check_reading(name: str, forces: Any, pad: TactilePad, noise_std: float) -> 
     v = fn[np.isfinite(fn)]
     if v.size == 0:
         return
-    total = float(v.sum())
-    root_n = float(np.sqrt(v.size))
-    if total <= -TENSILE_SIGMAS * noise_std * root_n:  # the median only when it may be
-        robust = max(noise_std, 1.4826 * float(np.median(np.abs(v - np.median(v)))))
-        if total <= -TENSILE_SIGMAS * robust * root_n:
+    if float(v.min()) >= -3.0 * noise_std:
+        return  # no taxel reads below the noise: no flipped contact (the fast path)
+    med = float(np.median(v))
+    sd = max(noise_std, 1.4826 * float(np.median(np.abs(v - med))))
+    low = float(np.maximum(med - v - 3.0 * sd, 0.0).sum())
+    if low >= TENSILE_SIGMAS * sd:
+        high = float(np.maximum(v - med - 3.0 * sd, 0.0).sum())
+        if high < 0.1 * low:
             raise InputError(
                 name,
-                f"<normal forces summing to {total:.3g} N>",
-                "compressive normal forces (fn >= 0 in the pad frame; "
-                f"noise alone sums to about ±{robust * root_n:.2g} N)",
+                f"<normal forces {low:.3g} N below their median {med:.3g} N, {high:.3g} N above>",
+                "compressive normal forces (fn >= 0 in the pad frame: a contact presses "
+                "its taxels up, not down)",
             )
 
 

@@ -38,10 +38,12 @@ taxels). Of 2,000 unloaded frames at the reference temperature 1 passes the gate
 600 at +10 to +30 K none, of 57 open-finger frames of the pinch world 1; of the 4,200
 frames of test seeds 1, 5, 9 and validation seeds 1000-1002 (loads from 0.7 N) none is
 stopped. A frame that is no reading of the pad in this package's units and signs raises
-:class:`InputError` (:func:`tactile_grasp.sensor.frame.check_reading`): normal forces
-summing to ``-GATE_NEGATIVE_SIGMAS`` robust noise levels (median absolute deviation) or
-less are tensile (``fn >= 0`` is compressive), and a value beyond 10 times the pad's
-range is no reading in N (a frame in mN got three "button_irregular" boxes before).
+:class:`InputError` (:func:`tactile_grasp.sensor.frame.check_reading`): a contact read
+with its sign flipped (normal forces ``GATE_NEGATIVE_SIGMAS`` robust noise levels below
+their median in sum, ``fn >= 0`` is compressive; a coherent offset passes), and a value
+beyond 10 times the pad's range (a frame in mN got three "button_irregular" boxes
+before); so does one whose normal forces sum to ``-GATE_NEGATIVE_SUM_SIGMAS`` robust
+noise levels or less (a flipped contact over most of the pad).
 ``Detector(contact_gate=False)`` turns the gate off.
 
 Inference paths: ``detect_batch`` runs the traced, batch-norm-folded torch graph;
@@ -99,9 +101,13 @@ GATE_SUM_SIGMAS = 3.5
 #: ... as does one whose taxels' normal force above 2 σ_n sums to at least this many σ_n
 #: per valid taxel (12 σ_n on a 16 x 16 pad) [-] ...
 GATE_EXCESS = 12.0 / 256.0
-#: ... and one whose normal forces sum to this many standard deviations below zero is
-#: tensile (a sign error), an InputError [-] (``sensor.frame.TENSILE_SIGMAS``).
+#: ... and one whose normal forces fall below their median by this many standard
+#: deviations in sum (beyond 3 each), with little above it, is a contact read with its
+#: sign flipped (tensile), an InputError [-] (``sensor.frame.TENSILE_SIGMAS``).
 GATE_NEGATIVE_SIGMAS = TENSILE_SIGMAS
+#: ... as is one whose normal forces sum to this many robust standard deviations below
+#: zero (a flipped contact over most of the pad) [-].
+GATE_NEGATIVE_SUM_SIGMAS = 5.0
 
 
 @dataclass(frozen=True)
@@ -308,10 +314,19 @@ class Detector:
         # raises (tactile_grasp.sensor.frame.check_reading); the noise is the preset's
         # unless the frame shows more (a raw frame away from the calibration
         # temperature): from the negative readings, which a contact does not raise
+        where = "frame" if index is None else f"frames[{index}]"
         if self._gate_pad is not None:
-            check_reading(
-                "frame" if index is None else f"frames[{index}]", forces, self._gate_pad, sn
-            )
+            check_reading(where, forces, self._gate_pad, sn)
+        # a wide contact with its sign flipped (its median inside it) shows in the sum
+        if total <= -GATE_NEGATIVE_SUM_SIGMAS * sn * root_n:  # the median only when it may be
+            robust = max(sn, 1.4826 * float(np.median(np.abs(v - np.median(v)))))
+            if total <= -GATE_NEGATIVE_SUM_SIGMAS * robust * root_n:
+                raise InputError(
+                    where,
+                    f"<normal forces summing to {total:.3g} N>",
+                    "compressive normal forces (fn >= 0 in the pad frame; "
+                    f"noise alone sums to about ±{robust * root_n:.2g} N)",
+                )
         neg = np.minimum(v, 0.0)
         sn = max(sn, math.sqrt(2.0 * float(np.dot(neg, neg)) / n))
         z = total / (sn * root_n)
