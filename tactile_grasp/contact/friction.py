@@ -12,6 +12,11 @@ Model and assumptions
   ``mu cos(pi/m)`` from the axis (per unit normal force).
 * Tangent basis (reproducible): ``t1 = unit(e x n)`` where ``e`` is the first
   coordinate axis (x, y, z order) with the smallest ``|n . e|``; ``t2 = n x t1``.
+  Where the rule switches axes (``|n_x| = |n_y|``, ...) the pyramid turns about ``n``
+  at once, so a force QP's normal forces can jump there by up to ``1/cos(pi/m) - 1``
+  (3.6 % at ``m = 8``: an antipodal pinch along ``n = (0.3, 0.3 +/- 1e-9, 0.905)``
+  with its load across the axis needs 2.072 or 2.000 N). Smooth in the normal
+  elsewhere; the error is on the safe side (the pyramid is inside the cone).
   In the plane (2-D normals), the tangent is ``t = (-n_y, n_x)`` and the "pyramid" is
   the exact 2-D cone with the two edges ``n +/- mu t``.
 * Soft-finger contact: torsional friction about the normal, ``|M| <= gamma f_n``. For
