@@ -17,6 +17,7 @@ from tactile_grasp.exceptions import (
 from tactile_grasp.objects import get_object
 from tactile_grasp.sensor import PadSimulator, get_pad, simulate
 from tactile_grasp.sensor.indenters import flat_box_object, sphere_object, wedge_object
+from tactile_grasp.sensor.simulator import INDENTATION_LIMIT, IndentationLimitError
 
 
 @pytest.fixture(scope="module")
@@ -316,7 +317,7 @@ def test_indentation_beyond_the_elastomer_thickness_is_rejected(pad):
     deep = simulate(pad, "hex_key", normal_force=40.0, roll=np.pi / 6)
     assert deep.truth.approach > 2.0 * pad.thickness
     assert deep.total_force[2] == pytest.approx(40.0, rel=1e-3)
-    with pytest.raises(OutOfRangeError, match="normal_force=200.0.*3 x the elastomer"):
+    with pytest.raises(OutOfRangeError, match="normal_force=200.0.*3 x its elastomer"):
         simulate(pad, "hex_key", normal_force=200.0, roll=np.pi / 6)
     # a pose above the pad: the indentation is the approach minus the first-touch gap
     T = get_object("hex_key").pose_on_pad()
@@ -324,6 +325,41 @@ def test_indentation_beyond_the_elastomer_thickness_is_rejected(pad):
     assert simulate(pad, "hex_key", T, depth=3.5e-3).total_force[2] > 0
     with pytest.raises(OutOfRangeError, match="first-touch gap"):
         simulate(pad, "hex_key", T, depth=10.5e-3)
+
+
+def test_indentation_limit_error_reads_clearly_and_carries_the_numbers(pad):
+    """The limit error says what depth is accepted and how deep the given one indents
+    (it read 'an indentation depth minus the first-touch gap ... below 3 x ...'), and
+    carries the numbers a closed loop ends its trial with."""
+    T = get_object("hex_key").pose_on_pad()
+    T[2, 3] += 1e-3
+    with pytest.raises(IndentationLimitError) as info:
+        simulate(pad, "hex_key", T, depth=10.5e-3)
+    err = info.value
+    assert isinstance(err, OutOfRangeError) and err.argument == "depth"
+    assert str(err) == (
+        "depth=0.0105: expected a depth that indents pad 'fingertip_16x16' less than "
+        "0.009 m, 3 x its elastomer thickness 0.003 m (it indents 0.0095 m: the depth "
+        "minus the first-touch gap 0.001 m)"
+    )
+    assert err.indentation == pytest.approx(9.5e-3, abs=1e-6)
+    assert err.limit == pytest.approx(INDENTATION_LIMIT * pad.thickness)
+    assert err.first_touch == pytest.approx(1e-3, abs=1e-6)
+    assert err.reason == (
+        "pressed too deep: the pad would indent 9.5 mm, beyond the simulator's 9 mm "
+        "limit (3 x the 3 mm elastomer of pad 'fingertip_16x16')"
+    )
+    with pytest.raises(IndentationLimitError) as info:
+        simulate(pad, "hex_key", depth=50e-3)  # touching pose: no gap to mention
+    assert str(info.value).endswith("(it indents 0.05 m)")
+    with pytest.raises(IndentationLimitError) as info:
+        simulate(pad, "hex_key", normal_force=200.0, roll=np.pi / 6)
+    err = info.value
+    assert err.argument == "normal_force" and err.indentation > err.limit
+    assert str(err).startswith(
+        "normal_force=200.0: expected a load that indents pad 'fingertip_16x16' less "
+        "than 0.009 m, 3 x its elastomer thickness 0.003 m (it needs an indentation of "
+    )
 
 
 @pytest.mark.parametrize("temperature", [20.0, 199.0, 401.0, 1e6])

@@ -44,7 +44,8 @@ Pipeline for one frame (pad frame, SI units):
    iteration on the brush's torsion target matches it to 1e-4, and the physical moment
    on the contact (which differs by that part) is ``truth.contact_torsion``.
 
-Physical limits (checked, :class:`~tactile_grasp.exceptions.OutOfRangeError`): the
+Physical limits (checked, :class:`IndentationLimitError`, an
+:class:`~tactile_grasp.exceptions.OutOfRangeError`): the
 indentation, the rigid approach minus the object's first-touch gap over the pad
 (``depth - min(gap)`` under displacement control, the solved approach minus it under
 load control), is refused at ``INDENTATION_LIMIT`` (3) times the elastomer thickness
@@ -54,7 +55,9 @@ layer stiffens and carries the load with less indentation; the half-space model 
 approximation well before one thickness): closed loops reach there, and must not stop
 (notebook 04 squeezes a hex key to 5.5 N, which needed 3.1 mm on the 3 mm pad in its
 closed loop's pose; a button pressed past 6 mm of travel, 2.0 thicknesses, is still
-short of the 15 N its task's damage guard aborts at). The pad temperature must lie in
+short of the 15 N its task's damage guard aborts at); a closed loop that drives a pad
+to the limit ends that trial as a failure (``IndentationLimitError.reason``, "pressed
+too deep"). The pad temperature must lie in
 ``TEMPERATURE_RANGE`` (200-400 K, :mod:`.frame`): the sensor model's temperature terms
 are linear around ``reference_temperature`` (293.15 K, calibrated over -10..+30 K of
 it), which has no meaning far outside an elastomer sensor's operating range.
@@ -92,6 +95,7 @@ from .traction import BrushSolution, solve_brush_traction
 
 __all__ = [
     "INDENTATION_LIMIT",
+    "IndentationLimitError",
     "TEMPERATURE_RANGE",
     "simulate",
     "PadSimulator",
@@ -116,6 +120,54 @@ MAX_TILT = np.deg2rad(60.0)
 #: An indentation of this many elastomer thicknesses or more is refused [-] (module
 #: docstring: below it, past one thickness, the half-space model extrapolates).
 INDENTATION_LIMIT = 3.0
+
+
+class IndentationLimitError(OutOfRangeError):
+    """A depth or load that would indent the pad ``INDENTATION_LIMIT`` elastomer
+    thicknesses or more (the module docstring's physical limits).
+
+    A closed loop that drives a pad that deep ends its trial on it (a failure with
+    :attr:`reason`) instead of stopping the run.
+
+    Attributes:
+        indentation: the indentation the depth or load would need [m] (the rigid
+            approach minus the object's first-touch gap over the pad).
+        limit: the largest indentation simulated, ``INDENTATION_LIMIT * pad.thickness`` [m].
+        pad_name: the pad.
+        first_touch: the first-touch gap [m] (depth control; 0 for a touching pose).
+    """
+
+    def __init__(
+        self, argument: str, value: Any, pad: TactilePad, indentation: float, first_touch=0.0
+    ):
+        self.indentation = float(indentation)
+        self.limit = INDENTATION_LIMIT * pad.thickness
+        self.pad_name = pad.name
+        self.first_touch = float(first_touch)
+        what = "a depth" if argument == "depth" else "a load"
+        expected = (
+            f"{what} that indents pad {pad.name!r} less than {self.limit:.4g} m, "
+            f"{INDENTATION_LIMIT:g} x its elastomer thickness {pad.thickness:g} m"
+        )
+        if argument != "depth":
+            detail = f"it needs an indentation of {self.indentation:.4g} m"
+        elif abs(self.first_touch) > 1e-9:
+            detail = (
+                f"it indents {self.indentation:.4g} m: the depth minus the first-touch "
+                f"gap {self.first_touch:.4g} m"
+            )
+        else:
+            detail = f"it indents {self.indentation:.4g} m"
+        super().__init__(argument, value, expected, detail)
+
+    @property
+    def reason(self) -> str:
+        """A trial's failure reason, in mm: ``"pressed too deep: ..."``."""
+        return (
+            f"pressed too deep: the pad would indent {self.indentation * 1e3:.1f} mm, beyond "
+            f"the simulator's {self.limit * 1e3:.3g} mm limit ({INDENTATION_LIMIT:g} x the "
+            f"{self.limit / INDENTATION_LIMIT * 1e3:.3g} mm elastomer of pad {self.pad_name!r})"
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -325,13 +377,7 @@ class PadSimulator:
         # first-touch gap: the indentation is the approach minus it (0 for pose_on_pad)
         h_touch = float(np.min(gap[np.isfinite(gap)])) if np.isfinite(gap).any() else np.inf
         if depth is not None and depth - h_touch >= INDENTATION_LIMIT * pad.thickness:
-            touch = f" minus the first-touch gap {h_touch:.4g} m" if abs(h_touch) > 1e-9 else ""
-            raise OutOfRangeError(
-                "depth",
-                depth,
-                f"an indentation depth{touch} below {INDENTATION_LIMIT:g} x the elastomer "
-                f"thickness {pad.thickness:g} m of pad {pad.name!r}",
-            )
+            raise IndentationLimitError("depth", depth, pad, depth - h_touch, h_touch)
         # 2. normal contact
         solver = self.solver(_effective_modulus(pad, material))
         init = self._last_pressure if self.warm_start else None
@@ -344,13 +390,7 @@ class PadSimulator:
             initial_pressure=init,
         )
         if depth is None and sol.approach - h_touch >= INDENTATION_LIMIT * pad.thickness:
-            raise OutOfRangeError(
-                "normal_force",
-                normal_force,
-                f"a load the elastomer of pad {pad.name!r} can carry",
-                f"it needs an indentation of {sol.approach - h_touch:.4g} m, at or beyond "
-                f"{INDENTATION_LIMIT:g} x the elastomer thickness {pad.thickness:g} m",
-            )
+            raise IndentationLimitError("normal_force", normal_force, pad, sol.approach - h_touch)
         p = sol.pressure
         if self.warm_start:
             self._last_pressure = p if p.sum() > 0 else None
@@ -906,7 +946,7 @@ def simulate(
         depth: indentation depth (rigid approach) [m] >= 0 (displacement control);
             neither: ``DEFAULT_NORMAL_FORCE``. The indentation (``depth`` minus the
             first-touch gap, or the approach the load needs minus it) must stay below
-            ``INDENTATION_LIMIT`` times ``pad.thickness`` (``OutOfRangeError`` naming
+            ``INDENTATION_LIMIT`` times ``pad.thickness`` (``IndentationLimitError`` naming
             ``depth`` or ``normal_force``); past one thickness the half-space model
             extrapolates (module docstring).
         tangential_force: (2,) tangential load (fx, fy) the object applies to the pad,
