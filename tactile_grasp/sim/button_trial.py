@@ -8,12 +8,14 @@ the success criterion are described in :mod:`tactile_grasp.tasks.button`.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
 from ..hand import Hand
 from ..planning.planner import GraspPlanner
+from ..sensor.simulator import IndentationLimitError
 from ..tasks.button import TARE_FRAMES
 from .button_world import ButtonWorld, ButtonWorldConfig
 from .trial import TrialResult
@@ -45,7 +47,10 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     Returns:
         :class:`~tactile_grasp.sim.trial.TrialResult` (metrics: ``loop_cycle_s``,
         ``triggered``, ``target_force_N``, ``neighbour_max_force_N``, ``offset_mm``,
-        ``final_offset_mm``, ``trigger_cue``, ``max_joint_torque_Nm``, ...).
+        ``final_offset_mm``, ``trigger_cue``, ``max_joint_torque_Nm``,
+        ``too_deep_indentation_mm``, ...). A command that would press the pad past the
+        simulator's indentation limit (:class:`~tactile_grasp.sensor.simulator.IndentationLimitError`)
+        ends the trial as a failure (``"pressed too deep: ..."``), not the run.
     """
     config = options.pop("config", None) or ButtonWorldConfig()
     max_steps = int(options.pop("max_steps", 300))
@@ -85,6 +90,7 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     hist: dict[str, list] = {"t": [], "depth_mm": [], "target_force_N": [], "action": []}
     steps = 0
     tau_max = 0.0
+    too_deep: IndentationLimitError | None = None
     while steps < max_steps:
         steps += 1
         ps = planner.step({world.pad_name: obs.frame}, obs.q, obs.t)
@@ -100,12 +106,20 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
         target = None
         if ps.targets is not None and world.pad_name in ps.targets.pad_targets:
             target = np.asarray(ps.targets.pad_targets[world.pad_name], float)
-        if ps.action in ("release", "abort"):
-            reason = ps.reason
-            final = ps.action
-            obs = world.move_pad(target if target is not None else task.lateral, lateral=False)
+        try:
+            if ps.action in ("release", "abort"):
+                reason = ps.reason
+                final = ps.action
+                obs = world.move_pad(target if target is not None else task.lateral, lateral=False)
+                break
+            obs = world.move_pad(target) if target is not None else world.settle()
+        except IndentationLimitError as exc:
+            # the command would indent the pad past the simulator's limit (3 elastomer
+            # thicknesses): there is no frame to give, the press has failed; the trial
+            # ends here and the run goes on
+            too_deep = exc
+            final = "too deep"
             break
-        obs = world.move_pad(target) if target is not None else world.settle()
         tau_max = max(tau_max, float(np.max(np.abs(obs.joint_torques))))
     # outcome from the world's truth
     trig = world.triggered
@@ -114,6 +128,12 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     success = object_name in trig and not neighbours and not damaged and final == "release"
     if success:
         why = ""
+    elif too_deep is not None:
+        why = too_deep.reason
+        if damaged or neighbours:
+            why += (
+                "; " + ", ".join(damaged or neighbours) + (" damaged" if damaged else " triggered")
+            )
     elif damaged:
         why = f"damage force on {', '.join(damaged)}"
     elif neighbours:
@@ -150,6 +170,7 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
         "actions": actions,
         "elastic_solves": world.solves,
         "max_joint_torque_Nm": tau_max,
+        "too_deep_indentation_mm": math.nan if too_deep is None else too_deep.indentation * 1e3,
     }
     result = TrialResult(
         task="button",

@@ -403,6 +403,12 @@ class ButtonWorld:
                 keeps pointing along :attr:`press_normal_in_hand`).
             lateral: apply the lateral execution error (default: when the command moves
                 the pad by more than 50 um in the panel plane).
+
+        Raises:
+            IndentationLimitError: the pad would indent the panel
+                ``INDENTATION_LIMIT`` elastomer thicknesses or more
+                (:mod:`tactile_grasp.sensor.simulator`); the world has moved and cannot
+                give a frame there: a trial ends on it (``error.reason``).
         """
         cfg = self.config
         target = np.asarray(position_in_hand, float).reshape(3).copy()

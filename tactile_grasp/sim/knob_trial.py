@@ -14,6 +14,7 @@ import numpy as np
 
 from .._checks import check_seed
 from ..objects import EccentricKnob
+from ..sensor.simulator import IndentationLimitError
 from ..tasks.knob import KnobPlanner, KnobTask, _rotate_about, turn_target
 from .knob_world import HOME_Q, KnobWorld
 from .knob_world import PADS as WPADS
@@ -54,7 +55,10 @@ def run_trial(
         knob: knob model of the world (default: the catalogue knob); the planner
             assumes the same R, τ_d, τ_f.
         target: rotation to achieve [rad] (default: seeded, ±U(20°, 120°)).
-        grip_max: largest normal force per pad [N].
+        grip_max: largest normal force per pad [N]. A grip that would indent a pad
+            past the simulator's limit
+            (:class:`~tactile_grasp.sensor.simulator.IndentationLimitError`) ends the
+            trial as a failure (``"pressed too deep: ..."``), not the run.
         step_angle: largest turning increment [rad].
         max_steps: cycle budget (a trial that exceeds it fails with a clear reason).
         lose_contact_at_step: fault injection for tests: the fingers lose the knob at
@@ -114,134 +118,142 @@ def run_trial(
             cog_est_in_hand=None if est is None else est.axis_in_hand,
         )
 
-    # tare: unloaded frames before the grasp
-    q = HOME_Q.copy()
-    q[:2] = est_c0
-    obs = world.move(q)
-    tare_frames = [obs.frames]
-    for _ in range(3):
-        tare_frames.append(world.move(q).frames)
-    planner.set_tare(tare_frames)
-    planner.set_grip(8.0)
-    obs = world.close(q, planner.grip)
+    est = None
+    status = "abort"
     theta_true0 = world.angle
+    try:
+        # tare: unloaded frames before the grasp
+        q = HOME_Q.copy()
+        q[:2] = est_c0
+        obs = world.move(q)
+        tare_frames = [obs.frames]
+        for _ in range(3):
+            tare_frames.append(world.move(q).frames)
+        planner.set_tare(tare_frames)
+        planner.set_grip(8.0)
+        obs = world.close(q, planner.grip)
+        theta_true0 = world.angle
 
-    def cycle(obs):
-        nonlocal steps, drops, reason, slips_detected
-        steps += 1
-        est, sol, req = planner.cycle(obs.frames, obs.q, obs.t)
-        record(obs, est)
-        if est is None:
-            return None, sol, req
-        log["t"].append(obs.t)
-        log["turned_est"].append(est.turned)
-        log["turned_true"].append(world.angle - theta_true0)
-        log["grip"].append(planner.grip)
-        log["axis_err"].append(float(np.linalg.norm(est.axis_in_hand[:2] - world.axis_in_hand)))
-        return est, sol, req
+        def cycle(obs):
+            nonlocal steps, drops, reason, slips_detected
+            steps += 1
+            est, sol, req = planner.cycle(obs.frames, obs.q, obs.t)
+            record(obs, est)
+            if est is None:
+                return None, sol, req
+            log["t"].append(obs.t)
+            log["turned_est"].append(est.turned)
+            log["turned_true"].append(world.angle - theta_true0)
+            log["grip"].append(planner.grip)
+            log["axis_err"].append(float(np.linalg.norm(est.axis_in_hand[:2] - world.axis_in_hand)))
+            return est, sol, req
 
-    def grip_from(req):
-        if not math.isfinite(req):
-            return None
-        g = min(task.grip_max, max(task.grip_min, planner.safety_factor * req))
-        return round(g / 0.5) * 0.5
+        def grip_from(req):
+            if not math.isfinite(req):
+                return None
+            g = min(task.grip_max, max(task.grip_min, planner.safety_factor * req))
+            return round(g / 0.5) * 0.5
 
-    est, sol, req = cycle(obs)
-    for _ in range(5):  # dropped frames: hold and read again
-        if est is not None or not planner.stale:
-            break
-        est, sol, req = cycle(world.move(world.q))
-    status = "probe"
-    if est is None:
-        status, reason = "abort", "no contact with the knob after closing"
-    elif not math.isfinite(req):
-        status = "abort"
-        reason = (
-            f"infeasible: holding the detent torque {task.max_torque:.3f} N m needs more "
-            f"than {task.grip_max:.1f} N per pad at mu = {task.mu:.2f} "
-            f"({getattr(sol, 'reason', '')})"
-        )
-    probe_step = math.copysign(math.radians(2.0), target)
-    probe_left = 3
-    unload_steps = 0
-    while status not in ("done", "abort"):
-        if steps >= max_steps:
-            status, reason = "abort", f"step limit {max_steps} reached"
-            break
-        if lose_contact_at_step is not None and steps == lose_contact_at_step:
-            world.open()
-        g = grip_from(req)
-        if g is not None and status in ("turn", "probe"):
-            planner.set_grip(max(g, planner.grip) if status == "probe" else g)
-        if status == "probe":
-            qt = _rotate_about(world.q, est.cap_centre_in_hand, probe_step)
-            probe_left -= 1
-            obs = world.move(qt, planner.grip)
-            if probe_left == 0:
-                status = "unload"
-        elif status == "unload":
-            # turn back until the pads carry no torque about the axis
-            # the pads (k_rot) and the detent (tau_d n) act in series while the knob
-            # follows the fingers back
-            law = planner.law(planner.grip)
-            k_rot = 2.0 * law.f[1] / law.u[1] * planner.radius**2
-            k_det = max(task.knob.detent_torque * task.knob.detents_per_rev, 1e-6)
-            dth = -0.6 * est.pad_torque * (1.0 / k_rot + 1.0 / k_det)
-            unload_steps += 1
-            if abs(est.pad_torque) < 2.5e-3 or unload_steps > 8:
-                status = "regrasp"
-                continue
-            obs = world.move(_rotate_about(world.q, est.axis_in_hand[:2], dth), planner.grip)
-        elif status == "regrasp" and not use_axis_estimate:
-            status = "turn"  # ablation: keep the first grasp
-            continue
-        elif status == "regrasp":
-            a = est.axis_in_hand[:2]
-            c = est.cap_centre_in_hand
-            d = c - a
-            psi = math.atan2(d[1], d[0])  # e_x along C - A: pinch axis perpendicular
-            remaining = target - est.turned
-            lo = -math.pi + max(0.0, remaining) + 0.05
-            hi = math.pi - max(0.0, -remaining) - 0.05
-            psi = _wrap_yaw(psi, lo, hi)
-            if psi is None:
-                psi = float(world.q[3])
-            world.open()
-            planner.estimator.release()
-            qn = world.q.copy()
-            qn[:2] = c
-            qn[3] = psi
-            world.move(qn)
-            obs = world.close(qn, planner.grip)
-            regrasps += 1
-            status = "turn"
-        elif status == "turn":
-            remaining = target - est.turned
-            if abs(remaining) <= math.radians(0.05):
-                status = "done"
-                break
-            dth = math.copysign(min(abs(remaining), step_angle), remaining)
-            if use_axis_estimate:
-                qt = turn_target(world.q, est, dth)
-            else:
-                qt = _rotate_about(world.q, est.cap_centre_in_hand, dth)
-            obs = world.move(qt, planner.grip)
         est, sol, req = cycle(obs)
-        for _ in range(5):  # a dropped frame: hold still and read again
+        for _ in range(5):  # dropped frames: hold and read again
             if est is not None or not planner.stale:
                 break
             est, sol, req = cycle(world.move(world.q))
+        status = "probe"
         if est is None:
-            drops += 1
-            status, reason = "abort", "contact lost: the knob left the fingers (drop)"
-            break
-        law = planner.law(planner.grip)
-        near = max(abs(planner._last[p].shear_y) for p in WPADS) > 0.9 * law.f[-1]
-        if near:
-            slips_detected += 1
-        if status == "turn" and not math.isfinite(req):
+            status, reason = "abort", "no contact with the knob after closing"
+        elif not math.isfinite(req):
             status = "abort"
-            reason = f"infeasible: no grip up to {task.grip_max:.1f} N holds the detent torque"
+            reason = (
+                f"infeasible: holding the detent torque {task.max_torque:.3f} N m needs more "
+                f"than {task.grip_max:.1f} N per pad at mu = {task.mu:.2f} "
+                f"({getattr(sol, 'reason', '')})"
+            )
+        probe_step = math.copysign(math.radians(2.0), target)
+        probe_left = 3
+        unload_steps = 0
+        while status not in ("done", "abort"):
+            if steps >= max_steps:
+                status, reason = "abort", f"step limit {max_steps} reached"
+                break
+            if lose_contact_at_step is not None and steps == lose_contact_at_step:
+                world.open()
+            g = grip_from(req)
+            if g is not None and status in ("turn", "probe"):
+                planner.set_grip(max(g, planner.grip) if status == "probe" else g)
+            if status == "probe":
+                qt = _rotate_about(world.q, est.cap_centre_in_hand, probe_step)
+                probe_left -= 1
+                obs = world.move(qt, planner.grip)
+                if probe_left == 0:
+                    status = "unload"
+            elif status == "unload":
+                # turn back until the pads carry no torque about the axis
+                # the pads (k_rot) and the detent (tau_d n) act in series while the knob
+                # follows the fingers back
+                law = planner.law(planner.grip)
+                k_rot = 2.0 * law.f[1] / law.u[1] * planner.radius**2
+                k_det = max(task.knob.detent_torque * task.knob.detents_per_rev, 1e-6)
+                dth = -0.6 * est.pad_torque * (1.0 / k_rot + 1.0 / k_det)
+                unload_steps += 1
+                if abs(est.pad_torque) < 2.5e-3 or unload_steps > 8:
+                    status = "regrasp"
+                    continue
+                obs = world.move(_rotate_about(world.q, est.axis_in_hand[:2], dth), planner.grip)
+            elif status == "regrasp" and not use_axis_estimate:
+                status = "turn"  # ablation: keep the first grasp
+                continue
+            elif status == "regrasp":
+                a = est.axis_in_hand[:2]
+                c = est.cap_centre_in_hand
+                d = c - a
+                psi = math.atan2(d[1], d[0])  # e_x along C - A: pinch axis perpendicular
+                remaining = target - est.turned
+                lo = -math.pi + max(0.0, remaining) + 0.05
+                hi = math.pi - max(0.0, -remaining) - 0.05
+                psi = _wrap_yaw(psi, lo, hi)
+                if psi is None:
+                    psi = float(world.q[3])
+                world.open()
+                planner.estimator.release()
+                qn = world.q.copy()
+                qn[:2] = c
+                qn[3] = psi
+                world.move(qn)
+                obs = world.close(qn, planner.grip)
+                regrasps += 1
+                status = "turn"
+            elif status == "turn":
+                remaining = target - est.turned
+                if abs(remaining) <= math.radians(0.05):
+                    status = "done"
+                    break
+                dth = math.copysign(min(abs(remaining), step_angle), remaining)
+                if use_axis_estimate:
+                    qt = turn_target(world.q, est, dth)
+                else:
+                    qt = _rotate_about(world.q, est.cap_centre_in_hand, dth)
+                obs = world.move(qt, planner.grip)
+            est, sol, req = cycle(obs)
+            for _ in range(5):  # a dropped frame: hold still and read again
+                if est is not None or not planner.stale:
+                    break
+                est, sol, req = cycle(world.move(world.q))
+            if est is None:
+                drops += 1
+                status, reason = "abort", "contact lost: the knob left the fingers (drop)"
+                break
+            law = planner.law(planner.grip)
+            near = max(abs(planner._last[p].shear_y) for p in WPADS) > 0.9 * law.f[-1]
+            if near:
+                slips_detected += 1
+            if status == "turn" and not math.isfinite(req):
+                status = "abort"
+                reason = f"infeasible: no grip up to {task.grip_max:.1f} N holds the detent torque"
+    except IndentationLimitError as exc:
+        # a grip that would indent a pad past the simulator's limit (3 elastomer
+        # thicknesses): no frame exists there; the trial fails, the run goes on
+        status, reason = "abort", exc.reason
 
     final_err = world.angle - theta_true0 - target
     true_slips = world.slips

@@ -16,6 +16,7 @@ import numpy as np
 
 from .._checks import check_name, check_seed
 from ..planning import GraspPlanner
+from ..sensor.simulator import IndentationLimitError
 from ..tasks.tool import TOOL_OBJECTS, ToolTask
 from .trial import FAULT_PRESETS, TrialResult
 from .world import PinchWorld
@@ -102,6 +103,9 @@ def run_trial(
         estimate that triggered it, the method). ``history``: per cycle ``t``,
         ``phase``, ``action``, ``reason``, ``grip``, the two normal forces, the true
         and estimated offsets, the estimate's standard error and the re-grasp count.
+        A grip that would indent a pad past the simulator's limit
+        (:class:`~tactile_grasp.sensor.simulator.IndentationLimitError`) ends the trial
+        as a failure (``"pressed too deep: ..."``), not the run.
     """
     check_name("object_name", object_name, TOOL_OBJECTS)
     check_name("faults", faults, FAULT_PRESETS)
@@ -193,59 +197,64 @@ def run_trial(
             return f"abort: {st.reason}"
         return ""
 
-    done = False
-    while not done and not failure:
-        # close and lift
-        for support in (1.0, 1.0, 0.75, 0.5, 0.25, 0.0):
-            ws, st = cycle("lift", support=support)
-            failure = lost(ws, st)
+    try:
+        done = False
+        while not done and not failure:
+            # close and lift
+            for support in (1.0, 1.0, 0.75, 0.5, 0.25, 0.0):
+                ws, st = cycle("lift", support=support)
+                failure = lost(ws, st)
+                if failure:
+                    break
             if failure:
                 break
-        if failure:
-            break
-        planner.begin_estimate()
-        regrasped = False
-        for _ in range(int(estimate_steps)):
-            if state["steps"] >= max_steps:
-                failure = f"timeout after {state['steps']} cycles"
-                break
-            ws, st = cycle("estimate")
-            failure = lost(ws, st)
+            planner.begin_estimate()
+            regrasped = False
+            for _ in range(int(estimate_steps)):
+                if state["steps"] >= max_steps:
+                    failure = f"timeout after {state['steps']} cycles"
+                    break
+                ws, st = cycle("estimate")
+                failure = lost(ws, st)
+                if failure:
+                    break
+                if st.action == "regrasp" and st.targets is not None and st.targets.q is not None:
+                    world.regrasp(st.targets.q)
+                    planner.regrasp_done()
+                    state["grip"] = task.grip_min  # the fingers reopened and closed
+                    regrasp_log.append(
+                        {
+                            "regrasp": planner.regrasps,
+                            "offset_true": world.cog_offset(),
+                            "offset_est_before": float(st.estimate.cog_offset),
+                            "method": st.targets.method,
+                        }
+                    )
+                    regrasped = True
+                    break
+                if st.estimate.converged and st.action == "hold":
+                    break
             if failure:
                 break
-            if st.action == "regrasp" and st.targets is not None and st.targets.q is not None:
-                world.regrasp(st.targets.q)
-                planner.regrasp_done()
-                state["grip"] = task.grip_min  # the fingers reopened and closed
-                regrasp_log.append(
-                    {
-                        "regrasp": planner.regrasps,
-                        "offset_true": world.cog_offset(),
-                        "offset_est_before": float(st.estimate.cog_offset),
-                        "method": st.targets.method,
-                    }
-                )
-                regrasped = True
-                break
-            if st.estimate.converged and st.action == "hold":
-                break
-        if failure:
-            break
-        if not regrasped:
-            done = True
-    # hold test: a push at the COG in the pads' plane, then quiet
-    if not failure and disturbance:
-        e = world.pinch_axis()
-        g = world.gravity / np.linalg.norm(world.gravity)
-        u = np.cross(e, g)
-        ang = setup["push_angle"]
-        direction = math.cos(ang) * g + math.sin(ang) * u
-        push = setup["push"] * direction
-        for k in range(10):
-            ws, st = cycle("hold", force=push if k < 5 else (0.0, 0.0, 0.0))
-            failure = lost(ws, st)
-            if failure:
-                break
+            if not regrasped:
+                done = True
+        # hold test: a push at the COG in the pads' plane, then quiet
+        if not failure and disturbance:
+            e = world.pinch_axis()
+            g = world.gravity / np.linalg.norm(world.gravity)
+            u = np.cross(e, g)
+            ang = setup["push_angle"]
+            direction = math.cos(ang) * g + math.sin(ang) * u
+            push = setup["push"] * direction
+            for k in range(10):
+                ws, st = cycle("hold", force=push if k < 5 else (0.0, 0.0, 0.0))
+                failure = lost(ws, st)
+                if failure:
+                    break
+    except IndentationLimitError as exc:
+        # the grip would indent a pad past the simulator's limit (3 elastomer
+        # thicknesses): no frame exists there; the trial fails, the run goes on
+        failure = exc.reason
     if world.dropped:
         drops = 1
     final_offset = abs(world.cog_offset())
