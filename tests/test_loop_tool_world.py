@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tactile_grasp.exceptions import InputError
+from tactile_grasp.exceptions import InputError, UnknownNameError
 from tactile_grasp.hand import Hand
 from tactile_grasp.sim.world import PinchWorld, rotation_about
 
@@ -179,3 +179,14 @@ def test_bad_world_arguments(hand):
     world.place(-0.01, 0.0)
     with pytest.raises(InputError):
         world.step(-1.0)
+
+
+@pytest.mark.parametrize("name", ["button_rect", "knob_eccentric", "spanner"])
+def test_pinch_world_names_the_tools_it_can_hold(hand, name):
+    """PinchWorld(hand, 'button_rect').place(0, 0) failed inside the cap geometry with
+    a pose error; the constructor now refuses a name that is not a catalogue tool."""
+    with pytest.raises(UnknownNameError) as info:
+        PinchWorld(hand, name)
+    assert str(info.value) == (
+        f"object_name={name!r}: expected one of hex_key, screwdriver, star_key"
+    )

@@ -145,7 +145,8 @@ class PinchWorld:
 
     Args:
         hand: :class:`~tactile_grasp.hand.Hand` with two pads (``pinch_gripper``).
-        object_name: catalogue tool (``screwdriver``, ``hex_key``, ``star_key``).
+        object_name: catalogue tool (``screwdriver``, ``hex_key``, ``star_key``;
+            another name raises an ``UnknownNameError`` listing them).
         faults: sensor fault preset (``none``, ``default``, ``harsh``).
         seed: seed of the sensors' fault realisation, noise, frame drops and the
             execution error.
@@ -182,7 +183,12 @@ class PinchWorld:
 
         from ..objects import get_object
         from ..sensor import FAULT_PRESETS, TactileSensor
+        from ..tasks.tool import TOOL_OBJECTS
 
+        # the geometry below (pinch across the tool's axis, sweep of its contact
+        # surface) holds for the catalogue tools only: a button's pose fails deep in
+        # the cap geometry, so the name is checked first
+        check_name("object_name", object_name, TOOL_OBJECTS)
         self.hand = hand
         if len(hand.pad_names) != 2:
             raise InputError("hand", hand, "a hand with exactly two pads (a pinch gripper)")
