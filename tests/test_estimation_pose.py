@@ -180,3 +180,34 @@ def test_context_checks():
     ctx = PadContext.from_transform(T, reference_normal_in_world=(-1.0, 0.0, 0.0))
     assert ctx.view_sign == -1
     assert ctx.gravity_in_pad == pytest.approx([0.0, -1.0])
+
+
+@pytest.mark.parametrize(
+    "kwargs,name,value",
+    [
+        ({"offset": -12.0}, "offset", -12.0),  # mm for m
+        ({"lateral": 0.4}, "lateral", 0.4),
+        ({"tilt": 7.0}, "tilt", 7.0),  # degrees for radians
+        ({"tilt": -0.5 * np.pi}, "tilt", -0.5 * np.pi),
+    ],
+)
+def test_build_scene_checks_offset_lateral_and_tilt_first(kwargs, name, value):
+    """build_scene(offset=-12) failed as the simulator's 'transform_object_to_pad=<pose>'
+    error and tilt=7.0 (degrees) was simulated as 7 rad; both name the argument now."""
+    from tactile_grasp.exceptions import OutOfRangeError
+
+    with pytest.raises(OutOfRangeError) as info:
+        build_scene("hex_key", **kwargs)
+    err = info.value
+    assert err.argument == name and err.value == value
+    msg = str(err)
+    if name == "tilt":
+        assert "in (-pi/2, pi/2) rad" in msg
+    else:
+        assert (
+            msg.startswith(f"{name}={value!r}: expected a") and " m, where part of hex_key" in msg
+        )
+    if name == "offset":
+        assert "given in mm? -12 mm = -0.012 m lies in the range" in msg
+    if value == 7.0:
+        assert "in degrees? 7 deg = 0.1222 rad" in msg

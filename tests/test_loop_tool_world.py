@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tactile_grasp.exceptions import InputError, UnknownNameError
+from tactile_grasp.exceptions import InputError, OutOfRangeError, UnknownNameError
 from tactile_grasp.hand import Hand
 from tactile_grasp.sim.world import PinchWorld, rotation_about
 
@@ -190,3 +190,19 @@ def test_pinch_world_names_the_tools_it_can_hold(hand, name):
     assert str(info.value) == (
         f"object_name={name!r}: expected one of hex_key, screwdriver, star_key"
     )
+
+
+@pytest.mark.parametrize("tilt", [20.0, -7.0, 0.5 * math.pi, -math.pi])
+def test_place_refuses_a_tilt_at_or_beyond_a_right_angle(hand, tilt):
+    """place(offset, tilt=20) (degrees for radians) placed the tool 20 rad about the
+    pinch axis without a word."""
+    world = PinchWorld(hand, "hex_key")
+    with pytest.raises(OutOfRangeError) as info:
+        world.place(-0.01, tilt)
+    msg = str(info.value)
+    assert msg.startswith(f"tilt={tilt!r}: expected a tilt of the tool axis from the horizontal")
+    assert "in (-pi/2, pi/2) rad" in msg
+    if abs(tilt) < 90.0:
+        assert f"in degrees? {tilt:g} deg = {math.radians(tilt):.4g} rad" in msg
+    world.place(-0.01, np.deg2rad(20.0))  # the trials' range, in radians
+    assert world.in_grasp

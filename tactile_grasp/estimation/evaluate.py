@@ -45,8 +45,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._bootstrap import summary
-from .._checks import check_name, check_nonnegative
-from ..exceptions import InputError
+from .._checks import as_finite_float, check_name, check_nonnegative
+from ..exceptions import InputError, OutOfRangeError
 from .estimator import PinchEstimator
 from .measure import Tare
 from .pose import GRAVITY, PadContext, tilt_from_axis
@@ -187,18 +187,33 @@ def build_scene(
     Args:
         object_name: catalogue tool.
         surface: contact surface (default: the first).
-        offset: grasp point − COG along the tool's +x axis [m].
-        tilt: tool axis to the horizontal, clockwise positive in pad 1's view [rad].
+        offset: grasp point − COG along the tool's +x axis [m]; part of the tool must
+            be able to lie over the pad (``OutOfRangeError`` naming it and the range,
+            :func:`tactile_grasp.sensor.simulator.pose_ranges`).
+        tilt: tool axis to the horizontal, clockwise positive in pad 1's view [rad],
+            in (-π/2, π/2) (a value in degrees is refused).
         gravity_angle: direction of gravity in pad 1's plane from pad x [rad]
             (default -π/2: gravity along -y, pad 1 "upright").
-        lateral: shift of the tool across its axis [m].
+        lateral: shift of the tool across its axis [m] (checked like ``offset``).
         flip: the tool's +x end points left in pad 1's view.
         normal_force: initial grip force per pad [N] (raised ×1.4 while a pad slips).
         simulator: a ``PadSimulator`` to reuse.
     """
     from ..objects import get_object
     from ..sensor import PadSimulator
+    from ..sensor.simulator import check_pose_arguments
 
+    tilt = as_finite_float("tilt", tilt)
+    if not abs(tilt) < 0.5 * np.pi:
+        raise OutOfRangeError(
+            "tilt",
+            tilt,
+            "a tilt of the tool axis to the horizontal in (-pi/2, pi/2) rad",
+            f"{tilt:g} rad is {np.degrees(tilt):.4g} deg; in degrees? {tilt:g} deg = "
+            f"{np.radians(tilt):.4g} rad"
+            if abs(tilt) < 90.0
+            else "",
+        )
     sim = PadSimulator("fingertip_16x16", warm_start=True) if simulator is None else simulator
     # warm starts only within this scene: its frames do not depend on earlier scenes
     # (an object evaluated alone reproduces its figures of a full run)
@@ -207,6 +222,9 @@ def build_scene(
     obj = get_object(object_name)
     cs = obj.contact_surface(surface)
     angle = _axis_angle(tilt, gravity_angle, flip)
+    # before the geometry: an offset in mm (offset=-12) missed the pad and failed as
+    # the simulator's 'transform_object_to_pad=<pose>' error
+    check_pose_arguments(obj, pad, surface=cs.name, angle=angle, offset=offset, lateral=lateral)
     s = float(offset)
     g1 = np.array([np.cos(gravity_angle), np.sin(gravity_angle)])
     kw = {"pad_size": pad.size} if cs.needs_pad_size else {}

@@ -96,6 +96,8 @@ from .traction import BrushSolution, solve_brush_traction
 __all__ = [
     "INDENTATION_LIMIT",
     "IndentationLimitError",
+    "check_pose_arguments",
+    "pose_ranges",
     "TEMPERATURE_RANGE",
     "simulate",
     "PadSimulator",
@@ -249,6 +251,111 @@ def _check_pose_kwargs(obj: Any, pose_kwargs: dict) -> None:
                 f"({', '.join(sorted(valid))}) or of simulate ({', '.join(_SIMULATE_ARGUMENTS)})",
                 f"unknown keyword {name!r}",
             )
+
+
+def _axis_frame(axis: np.ndarray) -> np.ndarray:
+    """(3, 3) orthonormal rows (axis, b, c): projections onto the axis and across it."""
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    helper = np.array([0.0, 1.0, 0.0]) if abs(a[1]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    b = helper - (helper @ a) * a
+    b /= np.linalg.norm(b)
+    return np.stack([a, b, np.cross(a, b)])
+
+
+def _projected_box(shape: Any, rows: np.ndarray):
+    """(lo, hi) of the shape's points projected on the first two of ``rows`` [m], or
+    None where the shape gives no bounding box."""
+    tf = np.eye(4)
+    tf[:3, :3] = rows
+    try:
+        box = shape._bounds_xy(tf)
+    except (AttributeError, NotImplementedError):  # a duck-typed shape without one
+        return None
+    return None if box is None else (np.asarray(box[0], float), np.asarray(box[1], float))
+
+
+def pose_ranges(
+    obj: Any, pad: TactilePad | str, surface: str | None = None, angle: float = 0.0
+) -> dict[str, tuple[float, float]] | None:
+    """Ranges of ``pose_on_pad``'s ``offset`` and ``lateral`` [m] within which part of
+    a catalogue object can lie over the pad footprint (outside them none can).
+
+    Tools and the knob: the pad centre's distance along the principal axis from the
+    COG must reach the object's extent along the axis within the footprint's
+    half-extent along it (``angle`` [rad] is the axis's angle in the pad plane), and
+    the axis's shift across it must stay within the object's largest distance from its
+    axis plus the footprint's half-extent across it. Buttons: the cap centre's offset
+    and lateral shift within the cap's plan radius plus those half-extents. A necessary
+    condition only (a pose inside can still miss the pad, where the object is narrow);
+    it catches a value in the wrong unit (millimetres for metres) before the geometry.
+
+    Returns:
+        ``{"offset": (lo, hi), "lateral": (lo, hi)}`` [m], or None for an object
+        without catalogue geometry (a kind, a principal axis and a bounding box).
+    """
+    pad = get_pad(pad)
+    kind = getattr(obj, "kind", None)
+    axis = getattr(obj, "principal_axis_in_object", None)
+    if kind is None or axis is None or not hasattr(obj, "shape"):
+        return None
+    a = as_finite_float("angle", angle)
+    w, h = pad.size
+    e_along = float(0.5 * (w * abs(np.cos(a)) + h * abs(np.sin(a))))
+    e_across = float(0.5 * (w * abs(np.sin(a)) + h * abs(np.cos(a))))
+    if kind == "button":  # offset and lateral place the cap centre in the pad plane
+        box = _projected_box(obj.shape, np.eye(3))
+        if box is None:
+            return None
+        r = float(np.hypot(*np.maximum(np.abs(box[0]), np.abs(box[1]))))
+        return {"offset": (-(r + e_along), r + e_along), "lateral": (-(r + e_across), r + e_across)}
+    rows = _axis_frame(axis)
+    box_b = _projected_box(obj.shape, rows)
+    box_c = _projected_box(obj.shape, rows[[0, 2, 1]])
+    if box_b is None or box_c is None:
+        return None
+    s_cog = float(np.asarray(obj.cog_in_object, float) @ rows[0])
+    rho = float(
+        np.hypot(max(abs(box_b[0][1]), abs(box_b[1][1])), max(abs(box_c[0][1]), abs(box_c[1][1])))
+    )
+    return {
+        "offset": (float(box_b[0][0]) - s_cog - e_along, float(box_b[1][0]) - s_cog + e_along),
+        "lateral": (-(rho + e_across), rho + e_across),
+    }
+
+
+def check_pose_arguments(
+    obj: Any,
+    pad: TactilePad | str,
+    *,
+    surface: str | None = None,
+    angle: float = 0.0,
+    offset: float = 0.0,
+    lateral: float = 0.0,
+) -> None:
+    """``offset`` and ``lateral`` [m] within :func:`pose_ranges`, or an
+    :class:`~tactile_grasp.exceptions.OutOfRangeError` naming the argument, its value
+    in m and the range (with a hint when the value reads as millimetres)."""
+    pad = get_pad(pad)
+    ranges = pose_ranges(obj, pad, surface, angle)
+    if ranges is None:
+        return
+    where = f"surface {surface!r}, " if surface is not None else ""
+    for name, value in (("offset", offset), ("lateral", lateral)):
+        v = as_finite_float(name, value)
+        lo, hi = ranges[name]
+        if lo <= v <= hi:
+            continue
+        hint = ""
+        if lo <= v * 1e-3 <= hi:
+            hint = f"{v:g} m; given in mm? {v:g} mm = {v * 1e-3:g} m lies in the range"
+        raise OutOfRangeError(
+            name,
+            value,
+            f"{'an' if name == 'offset' else 'a'} {name} in [{lo:.4g}, {hi:.4g}] m, where part "
+            f"of {obj.name} can lie over the {pad.size[0] * 1e3:g} x {pad.size[1] * 1e3:g} mm "
+            f"footprint of pad {pad.name!r} ({where}angle {float(angle):.4g} rad)",
+            hint,
+        )
 
 
 def _effective_modulus(pad: TactilePad, material: Any) -> float:

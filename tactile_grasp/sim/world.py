@@ -333,16 +333,29 @@ class PinchWorld:
             offset: grasp point minus COG along the axis [m], within the contact
                 surface's ``sweep_range`` (the grasp centre must lie on the tool:
                 hex key about -51..+29 mm; beyond it neither pad touches the tool).
-            tilt: rotation of the axis about the pinch axis [rad].
+            tilt: rotation of the axis about the pinch axis from the horizontal [rad],
+                in (-pi/2, pi/2) (a value in degrees, tilt=20, is refused).
             q: hand configuration (default: the home pose with open fingers).
 
         Raises:
-            OutOfRangeError: ``offset`` puts the grasp off the tool.
+            OutOfRangeError: ``offset`` puts the grasp off the tool, or ``tilt`` is
+                at or beyond pi/2.
         """
         from ..objects import rotation_x
 
         offset = as_finite_float("offset", offset)
         tilt = as_finite_float("tilt", tilt)
+        if not abs(tilt) < 0.5 * np.pi:  # tilt=20 meant degrees; +-pi/2: the axis vertical
+            raise OutOfRangeError(
+                "tilt",
+                tilt,
+                "a tilt of the tool axis from the horizontal, about the pinch axis, in "
+                "(-pi/2, pi/2) rad",
+                f"{tilt:g} rad is {np.degrees(tilt):.4g} deg; in degrees? {tilt:g} deg = "
+                f"{np.radians(tilt):.4g} rad"
+                if abs(tilt) < 90.0
+                else "",
+            )
         lo, hi = self.catalogue_object.contact_surface(self.surface).sweep_range
         if not lo <= offset <= hi:
             raise OutOfRangeError(
