@@ -17,7 +17,7 @@ from tactile_grasp.exceptions import (
 from tactile_grasp.objects import get_object
 from tactile_grasp.sensor import PadSimulator, get_pad, simulate
 from tactile_grasp.sensor.indenters import flat_box_object, sphere_object, wedge_object
-from tactile_grasp.sensor.simulator import INDENTATION_LIMIT, IndentationLimitError
+from tactile_grasp.sensor.simulator import INDENTATION_LIMIT, IndentationLimitError, pose_ranges
 
 
 @pytest.fixture(scope="module")
@@ -366,3 +366,50 @@ def test_indentation_limit_error_reads_clearly_and_carries_the_numbers(pad):
 def test_temperature_outside_the_operating_range_is_rejected(pad, temperature):
     with pytest.raises(OutOfRangeError, match=r"temperature=.*\[200.0, 400.0\] K"):
         simulate(pad, "hex_key", temperature=temperature)
+
+
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [({"offset": 5}, "offset"), ({"offset": -0.07}, "offset"), ({"lateral": 2.0}, "lateral")],
+)
+def test_offset_and_lateral_off_the_pad_name_the_argument(pad, kwargs, name):
+    """simulate(pad, obj, offset=5) (mm for m) failed as 'transform_object_to_pad=<pose>:
+    expected a pose with the object over the pad footprint', naming neither."""
+    with pytest.raises(OutOfRangeError) as info:
+        simulate(pad, "hex_key", normal_force=2.0, **kwargs)
+    err = info.value
+    assert err.argument == name and err.value == kwargs[name]
+    lo, hi = pose_ranges(get_object("hex_key"), pad)[name]
+    msg = str(err)
+    assert msg.startswith(f"{name}={kwargs[name]!r}: expected a")
+    assert f"[{lo:.4g}, {hi:.4g}] m, where part of hex_key can lie over the 16 x 16 mm" in msg
+    if kwargs.get("offset") == 5:
+        assert msg.endswith("(5 m; given in mm? 5 mm = 0.005 m lies in the range)")
+
+
+@pytest.mark.parametrize("name", ["hex_key", "star_key", "screwdriver", "knob_eccentric"])
+def test_pose_ranges_are_where_the_object_can_lie_over_the_pad(pad, name):
+    """Every sweep lies inside the ranges (no pose the catalogue uses is refused) and a
+    pose just beyond them has nothing over the footprint (the check refuses only poses
+    the simulator could not press)."""
+    obj = get_object(name)
+    x, y = PadSimulator(pad).x, PadSimulator(pad).y
+    for angle in (0.0, 0.4, 0.5 * np.pi):
+        ranges = pose_ranges(obj, pad, angle=angle)
+        for cs in obj.contact_surfaces:
+            lo, hi = ranges["offset"]
+            assert lo < cs.sweep_range[0] and cs.sweep_range[1] < hi
+            for off in (lo - 1e-4, hi + 1e-4):
+                T = obj.pose_on_pad(cs.name, offset=off, angle=angle)
+                assert not np.isfinite(obj.shape.surface_below(x, y, T).height).any()
+            lo, hi = ranges["lateral"]
+            for lat in (lo - 1e-4, hi + 1e-4):
+                T = obj.pose_on_pad(cs.name, offset=0.0, angle=angle, lateral=lat)
+                assert not np.isfinite(obj.shape.surface_below(x, y, T).height).any()
+    for button in ("button_round", "button_rect", "button_irregular"):
+        obj = get_object(button)
+        r = pose_ranges(obj, pad)
+        for key in ("offset", "lateral"):
+            lo, hi = r[key]
+            T = obj.pose_on_pad(**{key: hi + 1e-4})
+            assert not np.isfinite(obj.shape.surface_below(x, y, T).height).any()

@@ -446,6 +446,16 @@ class PadSimulator:
                     "transform_object_to_pad", None, "a 4x4 transform (obj has no pose_on_pad)"
                 )
             _check_pose_kwargs(obj, pose_kwargs)
+            # offset/lateral against the footprint first: a value in mm (offset=5) missed
+            # the pad and failed as 'transform_object_to_pad=<pose>', naming neither
+            check_pose_arguments(
+                obj,
+                pad,
+                surface=pose_kwargs.get("surface"),
+                angle=pose_kwargs.get("angle", 0.0),
+                offset=pose_kwargs.get("offset", 0.0),
+                lateral=pose_kwargs.get("lateral", 0.0),
+            )
             if "pad_size" not in pose_kwargs and hasattr(obj, "contact_surface"):
                 cs = obj.contact_surface(pose_kwargs.get("surface"))
                 if getattr(cs, "needs_pad_size", False):
@@ -1070,7 +1080,10 @@ def simulate(
             ``lateral`` [m] (and ``pad_size``) of ``obj.pose_on_pad``; for a surface
             that needs it (the screwdriver shaft) ``pad_size`` defaults to the pad's.
             Any other keyword (a typo such as ``force=``) raises an ``InputError``
-            naming it and listing the accepted ones.
+            naming it and listing the accepted ones. ``offset`` and ``lateral`` of a
+            catalogue object outside :func:`pose_ranges` (no part of the object could
+            lie over the footprint: a value in mm, say) raise an ``OutOfRangeError``
+            naming the argument and the range in m.
 
     Returns:
         :class:`TactileFrame` with :class:`FrameTruth`.
