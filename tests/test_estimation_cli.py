@@ -122,7 +122,8 @@ def test_eval_pose_rejects_a_tool_given_twice(capsys, monkeypatch):
     "flags,text",
     [
         (["--n", "0"], "--n=0: expected a positive integer"),
-        (["--noise", "nan"], "--noise=nan: expected a finite number >= 0"),
+        (["--noise", "nan"], "--noise=nan: expected a fraction in [0, 1) (of full scale)"),
+        (["--noise", "2"], "--noise=2.0: expected a fraction in [0, 1) (of full scale)"),
         (["--frames", "0"], "--frames=0: expected a positive integer"),
         (["--object", "button_rect"], "--object='button_rect': expected one of hex_key"),
     ],

@@ -147,7 +147,8 @@ def _no_frames(*args, **kwargs):
     [
         (["--multi-n", "-1"], "--multi-n=-1: expected an integer >= 0"),
         (["--score-threshold", "2"], "--score-threshold=2.0: expected a number in [0, 1]"),
-        (["--noise", "-1"], "--noise=-1.0: expected a finite number >= 0"),
+        (["--noise", "-1"], "--noise=-1.0: expected a fraction in [0, 1) (of full scale)"),
+        (["--noise", "1"], "--noise=1.0: expected a fraction in [0, 1) (of full scale)"),
         (["--nms", "soft"], "--nms='soft': expected one of gaussian, hard"),
         (["--weights", "nope.pt"], "--weights='nope.pt': expected an existing checkpoint file"),
     ],
@@ -166,7 +167,7 @@ def test_eval_perception_progress_ends_at_n_of_n(capsys):
 
 def test_eval_perception_noise_error_shows_the_value(capsys):
     assert main(["eval", "perception", "--noise", "nan"]) == 2
-    assert "--noise=nan: expected a finite number >= 0" in capsys.readouterr().err
+    assert "--noise=nan: expected a fraction in [0, 1) (of full scale)" in capsys.readouterr().err
 
 
 def test_demo_checks_trials_before_writing(capsys, tmp_path):

@@ -22,6 +22,7 @@ __all__ = [
     "check_nonnegative",
     "check_positive",
     "check_range",
+    "check_fraction",
     "check_choice",
     "check_output_file",
     "check_output_dir",
@@ -87,6 +88,16 @@ def check_range(flag: str, value: Any, low: float, high: float, unit: str = "") 
     expected = f"a number in [{low:g}, {high:g}]{_unit(unit)}"
     out = _number(flag, value, expected)
     if not low <= out <= high:
+        raise InputError(flag, value, expected)
+    return out
+
+
+def check_fraction(flag: str, value: Any, what: str = "") -> float:
+    """A fraction in [0, 1) (a noise level as a fraction of full scale: 1 would be noise
+    as large as the sensor's whole range)."""
+    expected = "a fraction in [0, 1)" + (f" ({what})" if what else "")
+    out = _number(flag, value, expected)
+    if not 0.0 <= out < 1.0:
         raise InputError(flag, value, expected)
     return out
 

@@ -12,7 +12,14 @@ HELP = "time the hot paths (medians after warm-up; baselines measured in the sam
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--only", nargs="+", metavar="AREA", help="areas to run (default: all)")
+    from tactile_grasp.bench import area_names
+
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        metavar="AREA",
+        help=f"areas to run: {', '.join(area_names())} (default: all)",
+    )
     parser.add_argument(
         "--scale",
         type=float,

@@ -80,13 +80,27 @@ def build_spec(args):
     )
 
 
+def check_args(args) -> None:
+    """The run flags that :func:`generate_dataset` would only check after writing the
+    manifest and starting the progress bar: named by their flag, before anything is
+    written."""
+    from tactile_grasp.dataset import BACKENDS, CORRUPT_POLICIES
+
+    from ._args import check_choice, check_count, check_output_dir
+
+    check_choice("--backend", args.backend, BACKENDS)
+    check_choice("--on-corrupt", args.on_corrupt, CORRUPT_POLICIES)
+    check_count("--workers", args.workers, what="worker processes")
+    if args.max_shards is not None:
+        check_count("--max-shards", args.max_shards, minimum=0, what="new shards this run")
+    check_output_dir("--out", args.out)
+
+
 def run(args) -> CommandResult:
     from tactile_grasp.dataset import generate_dataset
 
-    from ._args import check_output_dir
-
     spec = build_spec(args)
-    check_output_dir("--out", args.out)
+    check_args(args)
     result = generate_dataset(
         spec,
         args.out,

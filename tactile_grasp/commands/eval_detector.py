@@ -8,7 +8,10 @@ Prints mAP@0.5, mAP@[.5:.95], precision, recall, F1 at ``--score-threshold``, ba
 frames/s on one thread, per-class figures, the confusion matrix, the hex/star-key
 confusion and the hard- vs soft-NMS recall on multi-contact frames. With the
 line-profile verifier on (the default; ``--no-verify`` turns it off) it also prints
-what the verifier decided and the frames/s without it, measured in the same run.
+what the verifier's own call decided on the hex/Torx-key frames (before it is combined
+with the network's score; the figures above are the combined detector's), its time
+per call and the frames/s without it, measured in the same run. The NMS study uses
+``--multi-n`` dedicated frames, ``min(240, --n)`` by default.
 """
 
 from __future__ import annotations
@@ -18,6 +21,10 @@ from pathlib import Path
 from . import CommandResult
 
 HELP = "evaluate the contact detector on fresh off-grid simulated frames"
+
+#: Multi-contact frames of the NMS study when ``--multi-n`` is not given (fewer when
+#: ``--n`` is smaller: ``min(MULTI_N, --n)``).
+MULTI_N = 240
 
 TARGETS = {
     "map50": 0.97,
@@ -36,27 +43,40 @@ def add_arguments(parser) -> None:
         type=float,
         default=None,
         metavar="FRACTION",
-        help="white-noise std as a fraction of full scale (default: the preset's 0.02)",
+        help="white-noise std, a fraction of full scale in [0, 1) (default: the preset's 0.02)",
     )
     parser.add_argument("--coco-out", metavar="DIR", help="write gt.json and detections.json")
     parser.add_argument("--weights", metavar="PATH", help="checkpoint (default: shipped)")
-    parser.add_argument("--score-threshold", type=float, default=0.5)
+    parser.add_argument(
+        "--score-threshold",
+        type=float,
+        default=0.5,
+        metavar="S",
+        help="detection confidence in [0, 1] at which precision, recall, F1, the confusion "
+        "and the NMS study's recall are counted (default 0.5; mAP uses every score)",
+    )
     parser.add_argument(
         "--nms", default=None, help="NMS method override (hard, linear, gaussian, ...)"
     )
     parser.add_argument(
         "--multi-n",
         type=int,
-        default=240,
+        default=None,
+        metavar="K",
         help="multi-contact frames (>= 2 boxes, off-grid, fresh seeds) for the hard vs soft NMS "
-        "study (default 240; 0: off)",
+        f"study (default: min({MULTI_N}, --n), {MULTI_N} for the default --n; 0: off)",
     )
     parser.add_argument(
         "--no-verify",
         action="store_true",
         help="the network's hex/Torx call alone (no line-profile verifier)",
     )
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def default_multi_n(n: int) -> int:
+    """The NMS study's frames when ``--multi-n`` is not given: ``min(MULTI_N, n)``."""
+    return min(MULTI_N, n)
 
 
 def run(args) -> CommandResult:
@@ -66,7 +86,7 @@ def run(args) -> CommandResult:
     from tactile_grasp.perception.detector.evaluate import evaluate_detector, multi_contact_frames
     from tactile_grasp.perception.metrics import write_coco
 
-    from ._args import check_choice, check_count, check_nonnegative, check_output_dir, check_range
+    from ._args import check_choice, check_count, check_fraction, check_output_dir, check_range
 
     if args.n < 1:
         raise InputError("--n", args.n, "a positive number of frames")
@@ -74,7 +94,7 @@ def run(args) -> CommandResult:
 
     check_seed("--seed", args.seed)
     if args.noise is not None:
-        check_nonnegative("--noise", args.noise)
+        check_fraction("--noise", args.noise, "of full scale")
     check_range("--score-threshold", args.score_threshold, 0.0, 1.0)  # before the frames
     if args.nms is not None:
         from tactile_grasp.perception.nms import NMS_METHODS
@@ -82,7 +102,8 @@ def run(args) -> CommandResult:
         check_choice("--nms", args.nms, NMS_METHODS)
     if args.weights is not None and not Path(args.weights).is_file():
         raise InputError("--weights", args.weights, "an existing checkpoint file")
-    check_count("--multi-n", args.multi_n, minimum=0, what="0: no multi-contact study")
+    multi_n = default_multi_n(args.n) if args.multi_n is None else args.multi_n
+    check_count("--multi-n", multi_n, minimum=0, what="0: no multi-contact study")
     if args.coco_out is not None:
         check_output_dir("--coco-out", args.coco_out)
     det = Detector.load(args.weights) if args.weights else Detector.pretrained()
@@ -105,11 +126,20 @@ def run(args) -> CommandResult:
             f"detector classes {list(det.class_names)} differ from the catalogue's "
             f"{list(fs.class_names)}"
         )
-    multi = multi_contact_frames(args.seed, args.multi_n, args.noise) if args.multi_n > 0 else None
+    multi = None
+    if multi_n > 0:
+        multi = multi_contact_frames(
+            args.seed,
+            multi_n,
+            args.noise,
+            pad=det.pad["name"],
+            progress=not args.no_progress,
+        )
     rep, truths, dets = evaluate_detector(
-        det, fs, score_threshold=args.score_threshold, multi=multi, study_nms=args.multi_n > 0
+        det, fs, score_threshold=args.score_threshold, multi=multi, study_nms=multi_n > 0
     )
     rep["seed"] = args.seed
+    rep["multi_n"] = multi_n
     rep["noise"] = args.noise if args.noise is not None else 0.02
     if args.coco_out is not None:
         g, d = write_coco(args.coco_out, truths, dets, fs.class_names, det.shape)
@@ -141,11 +171,13 @@ def run(args) -> CommandResult:
         f"{rep.get('fps_mean', float('nan')):.0f})",
         *(
             [
-                f"line-profile verifier (weight {vs['weight']:g}): decided {vs['decided']} of "
-                f"{vs['key_frames']} hex/Torx-key frames, right on "
-                f"{100 * vs['accuracy_decided']:.1f} %, gated "
+                f"line-profile verifier (weight {vs['weight']:g}), its own call before it is "
+                f"combined with the network's: decided {vs['decided']} of "
+                f"{vs['key_frames']} hex/Torx-key frames, its own call right on "
+                f"{100 * vs['accuracy_decided']:.1f} % of those, gated "
                 + (", ".join(f"{k} {n}" for k, n in vs["gated"].items()) or "none")
-                + f"; {vs['us_per_call']:.0f} us per call; without it "
+                + f"; {vs['us_per_call']:.0f} us per call (median, after a warm-up call); "
+                f"the detector without it "
                 f"{rep.get('fps_without_verifier', float('nan')):.0f} frames/s (mean-time "
                 f"{rep.get('fps_mean_without_verifier', float('nan')):.0f})"
             ]

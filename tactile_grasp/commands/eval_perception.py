@@ -11,7 +11,9 @@ the resolvable mIoU (taxels below 2 noise sigma and taxels straddling an edge le
 see :func:`tactile_grasp.perception.evaluate.resolvable_void`). The pipeline is told
 the sensor's crosstalk (the ``default`` preset's 1 %, as a calibrated sensor states it)
 and removes it first; ``--raw-crosstalk`` shows it the raw frames, ``--no-line-models``
-runs the direction rules alone (no line-profile model of a catalogue tool).
+runs the direction rules alone (no line-profile model of a catalogue tool). ``--pad``
+simulates the frames on another pad preset (``fingertip_32x32``: the 0.5 mm pad); the
+targets were set for the default ``fingertip_16x16``.
 """
 
 from __future__ import annotations
@@ -37,6 +39,8 @@ TARGETS = {
 
 
 def add_arguments(parser) -> None:
+    from tactile_grasp.sensor.pad import DEFAULT_PAD, pad_names
+
     parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the frames")
     parser.add_argument("--n", type=int, default=96, help="number of frames (default 96)")
     parser.add_argument(
@@ -44,7 +48,15 @@ def add_arguments(parser) -> None:
         type=float,
         default=0.02,
         metavar="FRACTION",
-        help="sensor white noise, fraction of full scale (default 0.02, the default preset)",
+        help="sensor white noise, a fraction of full scale in [0, 1) (default 0.02, the "
+        "default preset)",
+    )
+    parser.add_argument(
+        "--pad",
+        default=DEFAULT_PAD,
+        metavar="NAME",
+        help=f"pad preset the frames are simulated on ({', '.join(pad_names())}; default "
+        f"{DEFAULT_PAD}); the same --seed gives the same contacts on every pad",
     )
     parser.add_argument(
         "--no-line-models",
@@ -63,13 +75,16 @@ def add_arguments(parser) -> None:
 def run(args) -> CommandResult:
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.perception.evaluate import evaluate
+    from tactile_grasp.sensor.pad import DEFAULT_PAD, pad_names
 
-    from ._args import check_nonnegative, check_seed
+    from ._args import check_choice, check_fraction, check_seed
 
     check_seed("--seed", args.seed)
     if args.n < 1:
         raise InputError("--n", args.n, "at least 1 frame")
-    check_nonnegative("--noise", args.noise)
+    check_fraction("--noise", args.noise, "of full scale")
+    # a Namespace built by hand (tests, scripts) may predate --pad: the default pad
+    pad = check_choice("--pad", getattr(args, "pad", DEFAULT_PAD), pad_names())
 
     def progress(k, case):
         if (k + 1) % 16 == 0 or k + 1 == args.n:  # the last line reads n/n
@@ -82,6 +97,7 @@ def run(args) -> CommandResult:
         progress=progress,
         known_crosstalk=not args.raw_crosstalk,
         line_models=not args.no_line_models,
+        pad=pad,
     )
 
     def fmt(d):
@@ -101,7 +117,8 @@ def run(args) -> CommandResult:
     }
     miou = r["segmentation_miou"]
     lines = [
-        f"perception on {r['n_frames']} frames (seed {args.seed}, noise {args.noise:g} FS, "
+        f"perception on {r['n_frames']} frames (pad {r['pad']}, seed {args.seed}, "
+        f"noise {args.noise:g} FS, "
         f"crosstalk removed {100 * r['crosstalk_removed']:g} %"
         + ("" if r["line_models"] else ", no line models")
         + ")",

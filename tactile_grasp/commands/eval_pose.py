@@ -44,7 +44,7 @@ def add_arguments(parser) -> None:
         type=float,
         default=0.02,
         metavar="FRACTION",
-        help="white-noise std as a fraction of full scale (default 0.02, the preset's)",
+        help="white-noise std, a fraction of full scale in [0, 1) (default 0.02, the preset's)",
     )
     parser.add_argument(
         "--frames",
@@ -67,11 +67,11 @@ def run(args) -> CommandResult:
     from tactile_grasp.estimation.evaluate import EVAL_OBJECTS, evaluate_pose
     from tactile_grasp.exceptions import InputError
 
-    from ._args import check_choice, check_count, check_nonnegative, check_seed
+    from ._args import check_choice, check_count, check_fraction, check_seed
 
     check_seed("--seed", args.seed)
     check_count("--n", args.n, what="pinches per object")
-    check_nonnegative("--noise", args.noise)
+    check_fraction("--noise", args.noise, "of full scale")
     check_count("--frames", args.frames, what="frames per pad")
     objects = tuple(args.object) if args.object else EVAL_OBJECTS
     for name in objects:

@@ -131,8 +131,12 @@ def save_inspection_png(frame, per, path):
         ax.contour(x, y, m, levels=[0.5], colors=[colours(s.label % 10)], linewidths=2.0)
     f = seg.forces
     on = seg.labels >= 0
-    xx, yy = np.meshgrid(x, y)
-    ax.quiver(xx[on], yy[on], f[..., 0][on], f[..., 1][on], color="white", width=0.004)
+    u, v = f[..., 0][on], f[..., 1][on]
+    # no arrows to draw without contact or shear: quiver's autoscale would take the mean
+    # of no arrows (no contact) or divide by a zero length (no shear), with warnings
+    if np.any(np.hypot(u, v) > 0.0):
+        xx, yy = np.meshgrid(x, y)
+        ax.quiver(xx[on], yy[on], u, v, color="white", width=0.004)
     for e in per.edges.lines:
         c = e.point * 1e3
         d = e.direction * (0.5 * max(e.length, pad.pitch) * 1e3)

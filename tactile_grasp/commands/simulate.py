@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 
@@ -81,7 +82,8 @@ def add_arguments(parser) -> None:
         "--faults",
         default="none",
         choices=sorted(FAULT_PRESETS),
-        help="sensor non-idealities preset (default none)",
+        help="sensor preset the frame is read through (default none: the ideal sensor, "
+        "no noise or faults, clipping at the pad's per-taxel range)",
     )
     parser.add_argument(
         "--temperature-k", type=float, default=293.15, metavar="K", help="pad temperature [K]"
@@ -172,7 +174,7 @@ def frame_from_args(args):
     from tactile_grasp.exceptions import InputError
 
     try:
-        return _simulate(args, pad, pose)
+        frame = _simulate(args, pad, pose)
     except InputError as exc:
         if exc.argument in ("depth", "normal_force"):
             # the pad's limit on the indentation: named by the flag, in its unit
@@ -200,6 +202,30 @@ def frame_from_args(args):
             "a grasp offset that keeps the object over the pad",
             f"{args.object} at --angle-deg {args.angle_deg:g} misses pad {pad.name}",
         ) from exc
+    warning = indentation_warning(frame)
+    if warning:
+        prog = getattr(args, "_prog", f"tactile-grasp {NAME}")
+        print(f"{prog}: warning: {warning}", file=sys.stderr)
+    return frame
+
+
+def indentation_warning(frame) -> str | None:
+    """A warning when the object indents the pad past one elastomer thickness (the
+    half-space model extrapolates there; the simulator refuses only from
+    ``INDENTATION_LIMIT`` thicknesses on), else None."""
+    from tactile_grasp.sensor.simulator import INDENTATION_LIMIT
+
+    pad, approach = frame.pad, frame.truth.approach
+    if approach <= pad.thickness:
+        return None
+    return (
+        f"the approach {approach * 1e3:.2f} mm exceeds the {pad.thickness * 1e3:g} mm "
+        f"elastomer thickness of pad {pad.name} ({approach / pad.thickness:.1f} x): past one "
+        "thickness the half-space contact model extrapolates (a real layer stiffens and "
+        "carries the load with less indentation), so the frame is only indicative; an "
+        f"indentation of {INDENTATION_LIMIT:g} x ({INDENTATION_LIMIT * pad.thickness * 1e3:g} "
+        "mm) or more is refused"
+    )
 
 
 def _simulate(args, pad, pose):
@@ -213,7 +239,10 @@ def _simulate(args, pad, pose):
         tangential_force=tuple(args.tangential),
         torsion=args.torsion,
         temperature=args.temperature_k,
-        sensor=None if args.faults == "none" else args.faults,
+        # every preset, "none" too, is a sensor reading: "none" is the ideal sensor of
+        # FAULT_PRESETS, which clips at the pad's range (as in the closed loops and in
+        # simulate(sensor="none")), so "saturated" taxels are clipped ones
+        sensor=args.faults,
         seed=args.seed,
         **pose,
     )
@@ -253,7 +282,11 @@ def run(args) -> CommandResult:
     ]
     n_sat = int(frame.saturated.sum())
     if n_sat:
-        lines.append(f"WARNING  {n_sat} taxels saturated")
+        lines.append(
+            f"WARNING  {n_sat} taxels saturated: clipped at the pad's per-taxel range "
+            f"({pad.normal_range:g} N normal, {pad.shear_range:g} N shear), so the frame "
+            "carries less than the applied load"
+        )
     if png:
         lines.append(f"picture  {png}")
     data = {

@@ -34,8 +34,16 @@ def add_arguments(parser) -> None:
     )
     parser.add_argument("--pr-png", metavar="PATH", help="PR-curve PNG (default: next to --out)")
     parser.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
-    parser.add_argument("--batch-size", type=int, default=64)
-    parser.add_argument("--lr", type=float, default=4e-3)
+    parser.add_argument(
+        "--batch-size", type=int, default=64, help="frames per training step (default 64)"
+    )
+    parser.add_argument(
+        "--lr",
+        type=float,
+        default=4e-3,
+        help="peak Adam learning rate, cosine-decayed to 5 %% of it over the epochs "
+        "(default 0.004)",
+    )
     parser.add_argument("--val-n", type=int, default=400, help="validation frames (default 400)")
     parser.add_argument(
         "--cache", metavar="NPZ", help="cache of the simulated training frames (read/written)"
@@ -109,7 +117,10 @@ def run(args) -> CommandResult:
     check_seed("--seed", args.seed)
     if args.n_seeds < 1:
         raise InputError("--n-seeds", args.n_seeds, "a positive integer")
-    from ._args import check_output_file
+    from ._args import check_count, check_output_file, check_positive
+
+    check_count("--batch-size", args.batch_size, what="frames per step")
+    check_positive("--lr", args.lr)
 
     check_output_file("--out", args.out)
     for suffix in (".json", ".md"):  # the record and summary written next to it

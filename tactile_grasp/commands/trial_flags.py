@@ -4,9 +4,14 @@ scripts in ``scenarios/`` (top floor: it may open the viewer from :mod:`tactile_
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from tactile_grasp.sim.trial import FAULT_PRESETS, TASKS, RunSummary, run_trials
 
-__all__ = ["add_trial_arguments", "run_from_args", "scenario_main"]
+__all__ = ["add_trial_arguments", "run_from_args", "scenario_main", "HTML_SUFFIXES"]
+
+#: File name endings ``--export-html`` accepts (the animation is an HTML page).
+HTML_SUFFIXES = (".html", ".htm")
 
 
 def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) -> None:
@@ -26,25 +31,46 @@ def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) ->
         parser.add_argument(
             "--object", choices=TASKS[task], default=TASKS[task][0], help="catalogue object"
         )
-    parser.add_argument("--trials", type=int, default=trials, help="number of seeded trials")
-    parser.add_argument("--seed", type=int, default=0, help="base seed")
-    parser.add_argument("--faults", choices=FAULT_PRESETS, default="none", help="sensor faults")
+    parser.add_argument(
+        "--trials", type=int, default=trials, help="number of seeded trials (default %(default)s)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="base seed (default %(default)s)")
+    parser.add_argument(
+        "--faults",
+        choices=FAULT_PRESETS,
+        default="none",
+        help="sensor fault preset (default %(default)s)",
+    )
     parser.add_argument("--meshcat", action="store_true", help="watch in a live meshcat viewer")
     parser.add_argument(
-        "--export-html", metavar="FILE", default=None, help="write a static HTML animation"
+        "--export-html",
+        metavar="FILE",
+        default=None,
+        help="write a static HTML animation (a .html or .htm file)",
     )
 
 
 def run_from_args(args, task: str | None = None) -> RunSummary:
     """Run the trials that :func:`add_trial_arguments` flags describe; the viewer or
     HTML recorder (``--meshcat`` / ``--export-html``) is opened and always closed."""
-    from ._args import check_count, check_output_file, check_seed
+    from tactile_grasp.exceptions import InputError
+
+    from ._args import check_choice, check_count, check_output_file, check_seed
 
     task = task or args.task
+    if getattr(args, "object", None) is not None:  # named by its flag, as the others are
+        check_choice("--object", args.object, TASKS[task])
     check_count("--trials", args.trials)
     check_seed("--seed", args.seed)
     if args.export_html is not None:  # before the trials, not when the recorder closes
         check_output_file("--export-html", args.export_html)
+        if Path(args.export_html).suffix.lower() not in HTML_SUFFIXES:
+            raise InputError(
+                "--export-html",
+                args.export_html,
+                "a file name ending in " + " or ".join(HTML_SUFFIXES),
+                "the animation is written as HTML",
+            )
     recorder = None
     if args.meshcat or args.export_html:
         from tactile_grasp.viz.recorder import make_recorder

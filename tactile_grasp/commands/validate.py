@@ -16,7 +16,12 @@ _RELATIVE = {"pressure_profile_rms"}
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--only", nargs="+", metavar="AREA", help="areas (default: all)")
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        metavar="AREA",
+        help=f"areas to check: {', '.join(area_names())} (default: all)",
+    )
 
 
 def area_names() -> list[str]:

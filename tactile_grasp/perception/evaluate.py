@@ -51,9 +51,11 @@ surfaces from the catalogue, uniform in-plane angle, normal loads 1.5-5 N. Tools
 held in a two-pad pinch within +-10 mm of their COG: each pad carries half the weight
 as a tangential load in a random in-plane direction plus that load's moment about the
 grasp point as torsion. Buttons are pressed with a random tangential misalignment of
-1.5 % of the press per axis. Frames are read through the ``default`` sensor preset
-with its noise set to ``noise`` (fraction of full scale; dead taxels, crosstalk,
-offsets and gain spread included). :func:`evaluate` tells the pipeline the preset's
+1.5 % of the press per axis. The frames are simulated on the pad preset ``pad``
+(``fingertip_16x16`` by default; the same seed gives the same contacts on every pad)
+and read through the ``default`` sensor preset with its noise set to ``noise``
+(fraction of that pad's per-taxel full scale; dead taxels, crosstalk, offsets and gain
+spread included). :func:`evaluate` tells the pipeline the preset's
 crosstalk (``perceive(..., crosstalk=)``), as a calibrated sensor would state it.
 """
 
@@ -320,21 +322,30 @@ def score_frame(
     )
 
 
-def generate_frames(seed: int, n: int, noise: float = 0.02, cases: Iterable = CASES):
+def generate_frames(
+    seed: int,
+    n: int,
+    noise: float = 0.02,
+    cases: Iterable = CASES,
+    pad: str = "fingertip_16x16",
+):
     """Yield ``(frame, case name, multi_face, straight_edge)`` for ``n`` random contacts.
 
     Args:
         seed: seed of the poses, loads and sensor noise.
         n: number of frames.
-        noise: sensor white noise [-], fraction of full scale (``default`` preset
-            otherwise); 0 gives ideal frames.
+        noise: sensor white noise [-], fraction of full scale of ``pad``'s per-taxel
+            range (``default`` preset otherwise); 0 gives ideal frames.
         cases: ``(object, surface, multi_face, straight_edge)`` tuples to draw from.
+        pad: pad preset name (:func:`tactile_grasp.sensor.pad_names`) or
+            :class:`~tactile_grasp.sensor.TactilePad`; the poses and loads do not
+            depend on it (the same seed gives the same contacts on every pad).
     """
     from ..objects import get_object
     from ..sensor import FAULT_PRESETS, TactileSensor, get_pad, simulate
 
     noise = check_nonnegative("noise", noise, "-")
-    pad = get_pad("fingertip_16x16")
+    pad = get_pad(pad)  # unknown names list the presets
     cases = tuple(cases)
     rng = np.random.default_rng(seed)
     faults = replace(FAULT_PRESETS["default"], noise=noise) if noise > 0 else None
@@ -398,39 +409,46 @@ def evaluate(
     progress=None,
     known_crosstalk: bool = True,
     line_models: bool = True,
+    pad: str = "fingertip_16x16",
 ) -> dict:
-    """Generate ``n`` frames from ``seed`` and score the pipeline on them.
+    """Generate ``n`` frames from ``seed`` on ``pad`` and score the pipeline on them.
 
     With ``known_crosstalk`` the pipeline is told the sensor's crosstalk (the
     ``default`` preset's, as a calibrated sensor would state it; 0 for ideal frames)
     and removes it (:func:`~tactile_grasp.perception.pipeline.remove_crosstalk`);
     without, it sees the raw frames. The time per frame includes that step.
     ``line_models`` False runs ``perceive(ridge=False)``: the direction rules alone, no
-    line-profile model of a catalogue tool (the ridge and valley tests).
+    line-profile model of a catalogue tool (the ridge and valley tests). ``pad`` (a
+    preset name, default ``fingertip_16x16``) is the pad the frames are simulated on;
+    the noise is a fraction of its per-taxel range and the resolvable IoU's detection
+    floor (:func:`resolvable_void`) follows its normal range.
 
     Returns:
         ``{"segmentation_miou", "segmentation_miou_resolvable", "resolvable_fraction",
         "normal_err_deg": {"median", "p95", "n"},
         "edge_angle_err_deg": {...}, "orientation_err_deg": {...}, "us_per_frame",
         "per_case": {...}, "n_frames", "noise", "crosstalk_removed", "line_models",
-        "seed"}``; angles in degrees. ``per_case`` holds per case the mIoU, the normal
+        "seed", "pad"}``; angles in degrees. ``per_case`` holds per case the mIoU, the normal
         error median and the shares of its frames the line models split (``ridge_two_
         faces``, ``ridge_one_face``, ``valley``).
     """
     check_positive("n", n)
-    from ..sensor import FAULT_PRESETS
+    from ..sensor import FAULT_PRESETS, get_pad
+
+    pad = get_pad(pad)  # before any frame: unknown names list the presets
 
     xt = FAULT_PRESETS["default"].crosstalk if known_crosstalk and noise > 0 else 0.0
     scores: list[FrameScore] = []
     times = []
-    for k, (frame, case, multi, straight) in enumerate(generate_frames(seed, n, noise)):
+    for k, (frame, case, multi, straight) in enumerate(generate_frames(seed, n, noise, pad=pad)):
         _ = perceive(frame, crosstalk=xt, ridge=line_models).edges  # warm caches for this pad
         t0 = time.perf_counter()
         for _ in range(5):
             p = perceive(frame, crosstalk=xt, ridge=line_models)
             _ = p.edges  # the whole pipeline: edges are computed on first access
         times.append((time.perf_counter() - t0) / 5)
-        # the frame's normal-force noise [N]: the resolvable IoU's detection floor
+        # the frame's normal-force noise [N], of the chosen pad's per-taxel range: the
+        # resolvable IoU's detection floor
         noise_sigma = float(noise) * frame.pad.normal_range
         scores.append(score_frame(p, frame, case, straight, multi, noise_sigma))
         if progress:
@@ -477,4 +495,5 @@ def evaluate(
         "crosstalk_removed": xt,
         "line_models": bool(line_models),
         "seed": seed,
+        "pad": pad.name,
     }

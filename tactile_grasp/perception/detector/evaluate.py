@@ -93,44 +93,113 @@ MULTI_CONTACT = {
 
 
 def multi_contact_frames(
-    seed: int, n: int, noise: float | None = None, max_rounds: int = 12
+    seed: int,
+    n: int,
+    noise: float | None = None,
+    max_rounds: int = 12,
+    *,
+    pad: str = "fingertip_16x16",
+    progress: bool = False,
 ) -> FrameSet:
     """Up to ``n`` fresh test-split frames of :data:`MULTI_CONTACT` surfaces with >= 2
     target boxes.
 
-    Each round draws the whole off-grid test sweep of those surfaces from the base seed
-    ``seed + 100000 * round`` (test seed stream: never a training seed) and keeps the
-    frames with two or more boxes, until ``n`` are found or ``max_rounds`` have run.
+    Each round walks the off-grid test sweep of those surfaces from the base seed
+    ``seed + 100000 * round`` (test seed stream: never a training seed) in its fixed
+    order, rendered as :func:`~.data.simulate_frames` renders it (the same frame for
+    the same sample), and keeps the frames with two or more boxes, until ``n`` are
+    found or ``max_rounds`` have run. Rendering stops at the ``n``-th frame found, so
+    the frames are the first ``n`` of those the whole sweeps would give and a small
+    ``n`` costs a few renders, not a round (600 frames, about 50 s).
+
+    Args:
+        seed: base seed of the test split.
+        n: number of frames wanted (0: an empty set, nothing rendered).
+        noise: white-noise fraction of full scale (``None``: the default preset's).
+        max_rounds: the most sweeps to walk.
+        pad: pad preset name (the detector's pad).
+        progress: a tqdm bar on stderr counting the frames found.
     """
-    from .data import simulate_frames
+    import sys
+    from dataclasses import replace
 
-    parts = []
-    found = 0
-    for r in range(max_rounds):
-        fs = simulate_frames(
-            "test",
-            seed=seed + 100000 * r,
-            objects=MULTI_CONTACT["objects"],
-            surfaces=MULTI_CONTACT["surfaces"],
-            noise=noise,
-        )
-        fs = fs.subset(np.array([len(b) >= 2 for b in fs.boxes], dtype=bool))
-        parts.append(fs)
-        found += len(fs)
-        if found >= n:
-            break
-    out = parts[0]
-    if len(parts) > 1:
-        from dataclasses import replace
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.objects import OBJECT_NAMES
+    from tactile_grasp.sensor import get_faults, get_pad
 
-        out = replace(
-            out,
-            forces=np.concatenate([p.forces for p in parts]),
-            boxes=tuple(b for p in parts for b in p.boxes),
-            labels=tuple(x for p in parts for x in p.labels),
-            objects=tuple(o for p in parts for o in p.objects),
+    from .data import _render, sweep_samples
+
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+        raise InputError("n", n, "a number of frames >= 0")
+    pad_obj = get_pad(pad)
+    faults = get_faults("default")
+    if noise is not None:
+        from tactile_grasp._checks import check_nonnegative
+
+        faults = replace(faults, noise=check_nonnegative("noise", noise))
+    class_names = tuple(OBJECT_NAMES)
+    class_index = {name: i for i, name in enumerate(class_names)}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=int(n), desc="simulate multi-contact frames", file=sys.stderr, unit="frame"
         )
-    return out.subset(np.arange(min(n, len(out))))
+    forces, boxes, labels, objects = [], [], [], []
+    rounds = 0
+    try:
+        for r in range(max_rounds if n > 0 else 0):
+            rounds = r + 1
+            samples = sweep_samples(
+                "test",
+                seed=seed + 100000 * r,
+                objects=MULTI_CONTACT["objects"],
+                surfaces=MULTI_CONTACT["surfaces"],
+            )
+            for smp in samples:
+                f, b, lab = _render(smp, pad_obj, faults, class_index)
+                if len(b) < 2:
+                    continue
+                forces.append(f)
+                boxes.append(b)
+                labels.append(lab)
+                objects.append(smp["object"])
+                if bar is not None:
+                    bar.update(1)
+                if len(forces) >= n:
+                    break
+            if len(forces) >= n:
+                break
+    finally:
+        if bar is not None:
+            bar.close()
+    # the pad, class and meta fields as simulate_frames fills them
+    return FrameSet(
+        np.stack(forces) if forces else np.zeros((0, pad_obj.rows, pad_obj.cols, 3), np.float32),
+        tuple(boxes),
+        tuple(labels),
+        class_names,
+        {
+            "name": pad_obj.name,
+            "rows": pad_obj.rows,
+            "cols": pad_obj.cols,
+            "pitch_m": pad_obj.pitch,
+            "normal_range_N": pad_obj.normal_range,
+        },
+        tuple(objects),
+        {
+            "source": "simulator",
+            "split": "test",
+            "seed": int(seed),
+            "n_frames": len(forces),
+            "objects": list(MULTI_CONTACT["objects"]),
+            "surfaces": list(MULTI_CONTACT["surfaces"]),
+            "rounds": rounds,
+            "multi_contact": True,
+            "faults": "default" if noise is None else f"default, noise={float(noise):g}",
+        },
+    )
 
 
 def nms_study(detector: Detector, fs: FrameSet, score_threshold: float = 0.5) -> dict:
@@ -232,13 +301,16 @@ def evaluate_detector(
 def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
     """How the line-profile verifier acts on the hex-key and Torx-key frames of ``fs``:
     how many it decides, why it leaves the rest to the network (its gates), how often
-    its own call is right on those it decides, and its time per call [us]."""
+    its own call (the sign of its log-likelihood ratio, before the detector combines it
+    with the network's score) is right on those it decides, and its median time per
+    call [us], after one untimed warm-up call (the first call compiles its kernels)."""
     v = detector.verifier
     n, gated, right, decided, times = 0, {}, 0, 0, []
     clock = time.perf_counter
-    for f, obj in zip(fs.forces, fs.objects):
-        if obj not in ("hex_key", "star_key"):
-            continue
+    keys = [(f, obj) for f, obj in zip(fs.forces, fs.objects) if obj in ("hex_key", "star_key")]
+    if keys:
+        v.hex_torx(keys[0][0])  # warm-up: not timed, not counted
+    for f, obj in keys:
         n += 1
         t0 = clock()
         call = v.hex_torx(f)

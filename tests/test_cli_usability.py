@@ -1,0 +1,330 @@
+"""Fresh-user findings on the commands: eval perception's --pad, the NMS study's default
+size and progress, the verifier's own-call summary, help texts, flags checked before
+any work (dataset --backend, run --export-html's suffix, run --object), a clean
+no-contact inspection, simulate's indentation warning and what --faults none reads."""
+
+import json
+import time
+import warnings
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from tactile_grasp.cli import main
+
+
+class Stop(Exception):
+    """Raised by a stand-in to end a command once it has been reached."""
+
+
+def _help(capsys, *argv) -> str:
+    with pytest.raises(SystemExit):
+        main([*argv, "--help"])
+    return " ".join(capsys.readouterr().out.split())  # argparse wraps the lines
+
+
+# -- 1. eval perception --pad --------------------------------------------------------
+
+
+def test_generate_frames_takes_the_pad_and_draws_the_same_contacts_on_every_pad():
+    from tactile_grasp.perception.evaluate import generate_frames
+
+    default = list(generate_frames(5, 2))
+    fine = list(generate_frames(5, 2, pad="fingertip_32x32"))
+    assert [f.pad.name for f, *_ in default] == ["fingertip_16x16"] * 2
+    assert [f.pad.name for f, *_ in fine] == ["fingertip_32x32"] * 2
+    assert fine[0][0].forces.shape == (32, 32, 3)
+    for (a, case_a, *_), (b, case_b, *_) in zip(default, fine):
+        assert case_a == case_b
+        np.testing.assert_allclose(a.truth.applied_force, b.truth.applied_force, rtol=1e-12)
+        assert a.truth.axis_angle == b.truth.axis_angle
+
+
+def test_evaluate_scores_on_the_chosen_pad_with_its_noise_floor(monkeypatch):
+    import tactile_grasp.perception.evaluate as ev
+
+    seen = []
+    score = ev.score_frame
+
+    def spy(p, frame, case, straight, multi, noise_sigma):
+        seen.append((frame.pad.name, noise_sigma))
+        return score(p, frame, case, straight, multi, noise_sigma)
+
+    monkeypatch.setattr(ev, "score_frame", spy)
+    r = ev.evaluate(seed=3, n=1, noise=0.02, pad="fingertip_32x32")
+    assert r["pad"] == "fingertip_32x32"
+    # the resolvable IoU's floor: 2 % of the 0.5 mm pad's 0.125 N range, not the 0.5 N one
+    assert seen == [("fingertip_32x32", pytest.approx(0.02 * 0.125))]
+
+
+def test_eval_perception_pad_flag(capsys):
+    assert main(["eval", "perception", "--n", "1", "--pad", "fingertip_32x32", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["pad"] == "fingertip_32x32"
+    assert "fingertip_32x32" in _help(capsys, "eval", "perception")
+
+
+@pytest.mark.parametrize(
+    "flags,text",
+    [
+        (["--pad", "palm"], "--pad='palm': expected one of fingertip_16x16, fingertip_32x32"),
+        (["--noise", "2"], "--noise=2.0: expected a fraction in [0, 1) (of full scale)"),
+        (["--noise", "1"], "--noise=1.0: expected a fraction in [0, 1)"),
+    ],
+)
+def test_eval_perception_checks_pad_and_noise_before_any_frame(flags, text, capsys, monkeypatch):
+    import tactile_grasp.perception.evaluate as ev
+
+    def no_frames(*args, **kwargs):
+        raise AssertionError("frames generated before the flags were checked")
+
+    monkeypatch.setattr(ev, "generate_frames", no_frames)
+    assert main(["eval", "perception", *flags]) == 2
+    assert f"tactile-grasp eval perception: error: {text}" in capsys.readouterr().err
+
+
+def test_check_fraction_accepts_zero_to_just_below_one():
+    from tactile_grasp.commands._args import check_fraction
+    from tactile_grasp.exceptions import InputError
+
+    assert check_fraction("--noise", 0.0) == 0.0
+    assert check_fraction("--noise", 0.999) == 0.999
+    for bad in (1.0, -0.01, float("inf"), "x"):
+        with pytest.raises(InputError, match="--noise"):
+            check_fraction("--noise", bad)
+
+
+# -- 2. eval detector: the NMS study's size and progress -----------------------------
+
+
+@pytest.mark.parametrize(
+    "flags,n,progress",
+    [
+        (["--n", "3"], 3, True),  # min(240, --n)
+        (["--n", "3", "--no-progress"], 3, False),
+        (["--n", "3", "--multi-n", "5", "--no-progress"], 5, False),
+    ],
+)
+def test_eval_detector_multi_n_defaults_to_min_240_n(flags, n, progress, monkeypatch):
+    import tactile_grasp.perception.detector.evaluate as ev
+
+    calls = []
+
+    def record(seed, k, noise, **kw):
+        calls.append((k, kw))
+        raise Stop
+
+    monkeypatch.setattr(ev, "multi_contact_frames", record)
+    with pytest.raises(Stop):
+        main(["eval", "detector", *flags])
+    assert calls[0][0] == n
+    assert calls[0][1]["progress"] is progress
+    assert calls[0][1]["pad"] == "fingertip_16x16"  # the detector's pad
+
+
+def test_default_multi_n_keeps_240_for_the_default_n():
+    from tactile_grasp.commands.eval_detector import default_multi_n
+
+    assert default_multi_n(700) == 240 and default_multi_n(8) == 8
+
+
+def _fake_sweep(monkeypatch, box_counts):
+    """``multi_contact_frames`` on a stand-in sweep: each round's samples carry the number
+    of boxes their frame has; returns the list of rendered (round seed, index)."""
+    import tactile_grasp.perception.detector.data as data
+
+    rendered = []
+
+    def sweep(split, *, seed, objects, surfaces):
+        return [
+            {"object": "hex_key", "seed": seed, "i": i, "k": k} for i, k in enumerate(box_counts)
+        ]
+
+    def render(smp, pad, faults, index):
+        rendered.append((smp["seed"], smp["i"]))
+        f = np.full((pad.rows, pad.cols, 3), smp["i"], np.float32)
+        return f, np.zeros((smp["k"], 4)), np.zeros(smp["k"], np.int64)
+
+    monkeypatch.setattr(data, "sweep_samples", sweep)
+    monkeypatch.setattr(data, "_render", render)
+    return rendered
+
+
+def test_multi_contact_frames_stops_rendering_at_the_nth_frame(monkeypatch, capsys):
+    from tactile_grasp.perception.detector.evaluate import multi_contact_frames
+
+    rendered = _fake_sweep(monkeypatch, [1, 2, 3, 1])
+    fs = multi_contact_frames(7, 3, progress=True)
+    # round 0 gives two frames with >= 2 boxes, round 1 (seed + 100000) the third
+    assert [len(b) for b in fs.boxes] == [2, 3, 2]
+    assert rendered == [(7, 0), (7, 1), (7, 2), (7, 3), (100007, 0), (100007, 1)]
+    assert fs.forces[:, 0, 0, 0].tolist() == [1, 2, 1] and fs.meta["rounds"] == 2
+    assert "simulate multi-contact frames" in capsys.readouterr().err
+    rendered.clear()
+    assert len(multi_contact_frames(7, 0)) == 0 and rendered == []
+    assert len(multi_contact_frames(7, 50, max_rounds=2)) == 4  # what two rounds hold
+
+
+# -- 3. the verifier's summary -------------------------------------------------------
+
+
+def test_verifier_summary_warms_up_before_timing():
+    from tactile_grasp.perception.detector.evaluate import verifier_summary
+
+    calls = []
+
+    def hex_torx(frame):
+        if not calls:
+            time.sleep(0.2)  # the first call compiles
+        calls.append(frame)
+        return SimpleNamespace(applies=True, log_ratio=1.0, reason="")
+
+    det = SimpleNamespace(verifier=SimpleNamespace(hex_torx=hex_torx), verify_weight=1.0)
+    fs = SimpleNamespace(forces=[0, 1, 2], objects=("hex_key", "button_rect", "star_key"))
+    s = verifier_summary(det, fs)
+    assert s["key_frames"] == 2 and s["decided"] == 2 and s["accuracy_decided"] == 0.5
+    assert len(calls) == 3  # one warm-up, then one per key frame
+    assert s["us_per_call"] < 0.05e6  # the 0.2 s first call is not among the timed ones
+
+
+def test_eval_detector_labels_the_verifiers_own_call(capsys):
+    assert main(["eval", "detector", "--n", "2", "--multi-n", "0", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "its own call before it is combined with the network's" in out
+    assert "us per call (median, after a warm-up call)" in out
+
+
+# -- 4. help texts and the run command's --object ------------------------------------
+
+
+def test_help_texts_show_defaults_and_choices(capsys):
+    from tactile_grasp.bench import area_names as bench_areas
+    from tactile_grasp.commands.validate import area_names as validate_areas
+
+    text = _help(capsys, "run")
+    for s in ("trials (default 10)", "base seed (default 0)", "fault preset (default none)"):
+        assert s in text
+    assert f"areas to check: {', '.join(validate_areas())}" in _help(capsys, "validate")
+    assert f"areas to run: {', '.join(bench_areas())}" in _help(capsys, "bench")
+    text = _help(capsys, "train", "detector")
+    assert "frames per training step (default 64)" in text
+    assert "peak Adam learning rate" in text and "(default 0.004)" in text
+    text = _help(capsys, "eval", "detector")
+    assert "--score-threshold S detection confidence in [0, 1]" in text
+    assert "default: min(240, --n), 240 for the default --n" in text
+
+
+def _no_trials(*args, **kwargs):
+    raise AssertionError("trials ran before the flags were checked")
+
+
+def test_run_names_the_object_flag(capsys, monkeypatch):
+    monkeypatch.setattr("tactile_grasp.commands.trial_flags.run_trials", _no_trials)
+    assert main(["run", "tool", "--object", "spanner", "--trials", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "tactile-grasp run: error: --object='spanner': expected one of hex_key" in err
+
+
+@pytest.mark.parametrize(
+    "flags,text",
+    [
+        (["--batch-size", "0"], "--batch-size=0: expected a positive integer (frames per step)"),
+        (["--lr", "-1"], "--lr=-1.0: expected a finite positive number"),
+    ],
+)
+def test_train_detector_checks_batch_size_and_lr_first(flags, text, capsys, tmp_path, monkeypatch):
+    def no_frames(*args, **kwargs):
+        raise AssertionError("frames simulated before the flags were checked")
+
+    monkeypatch.setattr("tactile_grasp.perception.detector.data.simulate_frames", no_frames)
+    argv = ["train", "detector", "--no-progress", "--out", str(tmp_path / "d.pt"), *flags]
+    assert main(argv) == 2
+    assert f"tactile-grasp train detector: error: {text}" in capsys.readouterr().err
+
+
+# -- 5. dataset: run flags before anything is written --------------------------------
+
+
+@pytest.mark.parametrize(
+    "flags,text",
+    [
+        (["--backend", "dask"], "--backend='dask': expected one of process, ray"),
+        (["--on-corrupt", "skip"], "--on-corrupt='skip': expected one of raise, regenerate"),
+        (["--workers", "0"], "--workers=0: expected a positive integer (worker processes)"),
+        (["--max-shards", "-1"], "--max-shards=-1: expected an integer >= 0"),
+    ],
+)
+def test_dataset_checks_run_flags_before_writing(flags, text, capsys, tmp_path):
+    out = tmp_path / "ds"
+    assert main(["dataset", "--out", str(out), "--objects", "button_round", *flags]) == 2
+    err = capsys.readouterr().err
+    assert f"tactile-grasp dataset: error: {text}" in err
+    assert not out.exists()  # no manifest.json, no lock
+    assert "%|" not in err  # no progress bar started
+
+
+# -- 6. run --export-html must name an HTML file -------------------------------------
+
+
+def test_export_html_refuses_other_suffixes(capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr("tactile_grasp.commands.trial_flags.run_trials", _no_trials)
+    png = tmp_path / "x.png"
+    assert main(["run", "knob", "--trials", "1", "--export-html", str(png)]) == 2
+    err = capsys.readouterr().err
+    assert f"--export-html='{png}': expected a file name ending in .html or .htm" in err
+    assert not png.exists()
+
+    def stop(*args, **kwargs):
+        raise Stop
+
+    monkeypatch.setattr("tactile_grasp.commands.trial_flags.run_trials", stop)
+    for name in ("a.HTML", "b.htm"):  # accepted: the trials start
+        with pytest.raises(Stop):
+            main(["run", "knob", "--trials", "1", "--export-html", str(tmp_path / name)])
+
+
+# -- 7. inspect: a no-contact frame draws without warnings ---------------------------
+
+
+@pytest.mark.parametrize("flags", [["--force", "0"], []], ids=["no contact", "no shear"])
+def test_inspect_png_without_contact_or_shear_has_no_warnings(flags, capsys, tmp_path):
+    png = tmp_path / "frame.png"
+    with warnings.catch_warnings():
+        # quiver leaked "Mean of empty slice" (no contact) and "divide by zero" (a
+        # contact without shear, the default press)
+        warnings.simplefilter("error")
+        assert main(["inspect", "--object", "hex_key", *flags, "--png", str(png)]) == 0
+    assert png.stat().st_size > 1000
+    assert ("0 surface(s)" in capsys.readouterr().out) == bool(flags)
+
+
+# -- 8. simulate: past one elastomer thickness; what --faults none reads -------------
+
+
+def test_simulate_warns_past_one_elastomer_thickness(capsys):
+    assert main(["simulate", "--object", "hex_key", "--force", "30"]) == 0
+    err = capsys.readouterr().err
+    assert "tactile-grasp simulate: warning: the approach 4.84 mm exceeds the 3 mm " in err
+    assert "elastomer thickness of pad fingertip_16x16" in err
+    assert main(["simulate", "--object", "hex_key"]) == 0  # 0.37 mm: no warning
+    assert "warning" not in capsys.readouterr().err
+
+
+def test_faults_none_reads_through_the_ideal_sensor_that_clips(capsys):
+    from tactile_grasp.sensor import get_pad, simulate
+
+    pad = get_pad("fingertip_16x16")
+    assert main(["simulate", "--object", "hex_key", "--force", "30", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    f = np.array(data["forces_N"])
+    # saturated taxels are clipped ones: at the range, and the frame short of the load
+    assert data["saturated_taxels"] == 36 and f[..., 2].max() == pytest.approx(pad.normal_range)
+    assert data["total_force_N"][2] < 30.0
+    assert main(["simulate", "--object", "hex_key", "--force", "30"]) == 0
+    assert "36 taxels saturated: clipped at the pad's per-taxel range" in capsys.readouterr().out
+    # below the range the ideal sensor reads the ideal frame exactly
+    assert main(["simulate", "--object", "hex_key", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    ideal = simulate(pad, "hex_key")
+    np.testing.assert_array_equal(np.array(data["forces_N"]), ideal.forces)
+    assert data["saturated_taxels"] == 0
