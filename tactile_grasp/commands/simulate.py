@@ -194,7 +194,7 @@ def frame_from_args(args):
                 f"a load pad {pad.name} can carry with less than {limit_mm:g} mm of indentation",
                 str(exc),
             ) from exc
-        if exc.argument != "transform_object_to_pad":
+        if exc.argument not in ("transform_object_to_pad", "offset", "lateral"):
             raise
         raise InputError(
             "--offset-mm",
