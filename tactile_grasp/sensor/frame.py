@@ -71,28 +71,28 @@ def check_reading(name: str, forces: Any, pad: TactilePad, noise_std: float) -> 
         noise_std: the normal-force noise of one reading [N] (> 0).
     """
     f = np.asarray(forces, dtype=float)
-    rng = np.array([pad.shear_range, pad.shear_range, pad.normal_range], dtype=float)
-    with np.errstate(invalid="ignore"):
-        ratio = np.abs(f) / rng
-    worst = float(np.nanmax(ratio)) if np.isfinite(ratio).any() else 0.0
-    if worst > RANGE_FACTOR:
-        axis = int(np.nanargmax(ratio.reshape(-1, 3)) % 3)
-        peak = float(np.nanmax(np.abs(f[..., axis])))
-        raise InputError(
-            name,
-            f"<{('fx', 'fy', 'fn')[axis]} up to {peak:.4g}>",
-            f"forces in N within the pad's range ({pad.normal_range:g} N normal, "
-            f"{pad.shear_range:g} N shear per taxel; {RANGE_FACTOR:g} x that is no reading: "
-            "a frame in mN?)",
-        )
-    fn = f[..., 2]
-    v = fn[np.isfinite(fn)]
-    if v.size == 0:
-        return
-    if float(v.min()) >= -3.0 * noise_std:
-        return  # no taxel reads below the noise: no flipped contact (the fast path)
-    med = float(np.median(v))
-    sd = max(noise_std, 1.4826 * float(np.median(np.abs(v - med))))
+    flat = f.reshape(-1)
+    # the largest |value| (fmax/fmin ignore NaN): about a microsecond, every frame
+    big = max(float(np.fmax.reduce(flat)), -float(np.fmin.reduce(flat)))
+    limits = (pad.shear_range, pad.shear_range, pad.normal_range)
+    if big > RANGE_FACTOR * min(limits):  # then per axis
+        peak = np.fmax.reduce(np.abs(f.reshape(-1, 3)), axis=0)
+        for axis in (2, 0, 1):
+            if peak[axis] > RANGE_FACTOR * limits[axis]:
+                raise InputError(
+                    name,
+                    f"<{('fx', 'fy', 'fn')[axis]} up to {float(peak[axis]):.4g}>",
+                    f"forces in N within the pad's range ({pad.normal_range:g} N normal, "
+                    f"{pad.shear_range:g} N shear per taxel; {RANGE_FACTOR:g} x that is no "
+                    "reading: a frame in mN?)",
+                )
+    fn = f[..., 2].ravel()
+    if not np.fmin.reduce(fn) < -3.0 * noise_std:
+        return  # no taxel reads below the noise: no flipped contact (also: all NaN)
+    v = fn[fn == fn]
+    k = v.size // 2  # the (upper) median: a partition, not a sort
+    med = float(np.partition(v, k)[k])
+    sd = max(noise_std, 1.4826 * float(np.partition(np.abs(v - med), k)[k]))
     low = float(np.maximum(med - v - 3.0 * sd, 0.0).sum())
     if low >= TENSILE_SIGMAS * sd:
         high = float(np.maximum(v - med - 3.0 * sd, 0.0).sum())
