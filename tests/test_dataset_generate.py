@@ -271,3 +271,12 @@ def test_live_writer_lock_is_respected_and_stale_one_taken_over(tmp_path):
     (tmp_path / ".lock").write_text(str(dead.pid))  # its writer died
     result = generate_dataset(SPEC, tmp_path, source=SOURCE, progress=False)
     assert result.complete and not (tmp_path / ".lock").exists()
+
+
+def test_unknown_backend_is_refused_before_anything_is_written(tmp_path):
+    from tactile_grasp.exceptions import UnknownNameError
+
+    out = tmp_path / "ds"
+    with pytest.raises(UnknownNameError, match="backend"):
+        generate_dataset(SPEC, out, source=SOURCE, backend="dask", progress=False)
+    assert not out.exists()  # no directory, manifest or lock left behind

@@ -44,7 +44,7 @@ import numpy as np
 
 from .._checks import check_name
 from ..exceptions import ConfigurationError, CorruptShardError, InputError
-from .backends import run_tasks
+from .backends import BACKENDS, run_tasks
 from .spec import SPLITS, SampleSpec, ShardPlan, SweepSpec, expand_sweep, plan_shards
 from .store import FORMAT, MANIFEST, read_manifest, read_shard, write_json_atomic, write_shard
 from .worker import Tables
@@ -207,6 +207,7 @@ def generate_dataset(
     """
     t_start = time.perf_counter()
     check_name("on_corrupt", on_corrupt, CORRUPT_POLICIES)
+    check_name("backend", backend, BACKENDS)  # before anything is written
     if max_shards is not None and (
         isinstance(max_shards, bool) or not isinstance(max_shards, int) or max_shards < 0
     ):
