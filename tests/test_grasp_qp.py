@@ -418,3 +418,7 @@ def test_grip_budget_nan_is_refused():
     with pytest.raises(InputError, match="grip_budget"):
         ContactForceQP(cs, objective="max_margin", grip_budget=float("nan"), f_max=10.0)
     ContactForceQP(cs, objective="min_norm", grip_budget=float("inf"))  # "no budget"
+    with pytest.raises(InputError, match="grip_budget='abc': expected None or a number"):
+        ContactForceQP(cs, objective="min_norm", grip_budget="abc")
+    with pytest.raises(InputError, match=r"None \(or inf\) unless"):
+        ContactForceQP(cs, objective="min_norm", grip_budget=10.0)

@@ -292,6 +292,22 @@ def test_frames_and_configurations_in_the_wrong_units_are_refused(hand):
         flipped[p] = f.with_forces(g)
     with pytest.raises(InputError, match=r"frames\['left'\].*compressive normal forces"):
         planner.step(flipped, q, 0.0)
+    # the same through a noisy calibrated sensor (default faults), at the 3 N grip
+    wn = PinchWorld(hand, "hex_key", faults="default", seed=3)
+    cal = wn.calibrate(3)
+    wn.place(-0.02, 0.175)
+    wn.step(3.0, support=1.0)
+    wsn = wn.step(3.0, support=0.0)
+    noisy = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False, calibrations=cal)
+    flipped_noisy = {}
+    for p, f in wsn.frames.items():
+        g = f.forces.copy()
+        dT = f.temperature - cal[p].reference_temperature  # fn flipped after compensation:
+        g[..., 2] = 2.0 * (cal[p].offset + cal[p].offset_tc * dT)[..., 2] - g[..., 2]
+        flipped_noisy[p] = f.with_forces(g)
+    with pytest.raises(InputError, match=r"frames\['(left|right)'\].*compressive normal forces"):
+        noisy.step(flipped_noisy, wn.q, 0.0)
+    assert noisy.step(wsn.frames, wn.q, 0.0).action != "abort"
     from tactile_grasp.sensor import simulate
 
     other = simulate("fingertip_32x32", "hex_key", normal_force=2.0)  # another pad's frame
@@ -319,3 +335,14 @@ def test_a_pad_without_a_detector_is_reported(hand):
     with pytest.warns(RuntimeWarning, match="no detector for pad preset 'fingertip_32x32'"):
         step = planner.step({"left": fr, "right": fr}, h32.home(), 0.0)
     assert planner.detector() is None and step.detections == {}
+
+
+def test_a_hand_with_a_custom_pad_preset_still_plans(hand):
+    # the reading checks need a catalogue preset; a custom one skips them (as before)
+    pads = [
+        {"name": "left", "link": "left_finger", "preset": "my_pad"},
+        {"name": "right", "link": "right_finger", "preset": "my_pad"},
+    ]
+    custom = Hand.from_urdf(hand.urdf_path, pads=pads)
+    planner = GraspPlanner(custom, ToolTask("hex_key"), use_detector=False)
+    assert planner.step({"left": None, "right": None}, custom.home(), 0.0).action

@@ -90,21 +90,39 @@ def test_saturation_is_recorded(pad):
 
 def test_check_reading_refuses_mn_and_flipped_contacts_not_offsets():
     from tactile_grasp.exceptions import InputError
-    from tactile_grasp.sensor import get_pad, simulate
+    from tactile_grasp.sensor import TactileSensor, get_pad, simulate
     from tactile_grasp.sensor.frame import check_reading
 
     pad = get_pad("fingertip_16x16")
     sd = 0.0112  # the default preset's additive noise on the normal axis [N]
-    fr = simulate(
-        pad, "hex_key", surface="long_arm_edge", normal_force=3.0, sensor="default", seed=2
-    )
+    kw = {"normal_force": 3.0, "sensor": "default"}
+    fr = simulate(pad, "hex_key", surface="long_arm_edge", seed=2, **kw)
     check_reading("f", fr.forces, pad, sd)  # a reading in N passes
     with pytest.raises(InputError, match="a frame in mN"):
         check_reading("f", fr.forces * 1000.0, pad, sd)
-    flipped = fr.forces * np.array([1.0, 1.0, -1.0])
-    with pytest.raises(InputError, match="f=.*below their median.*compressive"):
-        check_reading("f", flipped, pad, sd)
-    # a coherent offset of every taxel (-2.6 N over the pad) is no flipped contact
-    check_reading("f", fr.forces - np.array([0.0, 0.0, 0.01]), pad, sd)
-    rng = np.random.default_rng(0)
-    check_reading("f", rng.normal(0.0, sd, (16, 16, 3)), pad, sd)  # noise alone
+    flip = np.array([1.0, 1.0, -1.0])
+    # noisy flipped contacts of 2-3 N, narrow and wide (the noise is taken above the
+    # median, which a flipped contact leaves alone)
+    for obj, surface, load in (
+        ("hex_key", "long_arm_edge", 2.0),
+        ("hex_key", "long_arm_flat", 3.0),
+        ("screwdriver", "handle_land", 2.0),
+        ("button_round", None, 3.0),
+        ("knob_eccentric", None, 3.0),
+    ):
+        extra = {} if surface is None else {"surface": surface}
+        g = simulate(pad, obj, normal_force=load, sensor="default", seed=1, **extra)
+        check_reading("f", g.forces, pad, sd)
+        with pytest.raises(InputError, match="f=.*below their median.*compressive"):
+            check_reading("f", g.forces * flip, pad, sd)
+    # a coherent offset of every taxel (-0.02 N: the frame sums to -1.9 N) is no flipped
+    # contact, nor is noise, raw or offset, of the default and harsh presets
+    shifted = fr.forces - np.array([0.0, 0.0, 0.02])
+    assert np.nansum(shifted[..., 2]) < -1.5
+    check_reading("f", shifted, pad, sd)
+    zero = fr.with_forces(np.zeros(fr.forces.shape))
+    for preset in ("default", "harsh"):
+        for seed in range(20):
+            noise = TactileSensor(pad, preset, seed=seed).read(zero).forces
+            for off in (0.0, -0.02):
+                check_reading("f", noise + np.array([0.0, 0.0, off]), pad, sd)

@@ -156,6 +156,22 @@ def surface_text(args) -> str:
     return f"{name} (the default" + (f"; others: {', '.join(others)}" if others else "") + ")"
 
 
+def _reach_mm(args, pad, pose) -> str:
+    """``"; it reaches it for offsets in [a, b] mm along and [c, d] mm across"`` (the
+    simulator's pose ranges), or ``""`` where the object has none."""
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.sensor.simulator import pose_ranges
+
+    r = pose_ranges(get_object(args.object), pad, pose.get("surface"), pose["angle"])
+    if r is None:
+        return ""
+    (a, b), (c, d) = r["offset"], r["lateral"]
+    return (
+        f"; it reaches the pad for --offset-mm in [{a * 1e3:.1f}, {b * 1e3:.1f}] along and "
+        f"[{c * 1e3:.1f}, {d * 1e3:.1f}] across"
+    )
+
+
 def frame_from_args(args):
     """The frame the contact flags of :func:`add_arguments` describe (also ``inspect``)."""
     from tactile_grasp.sensor import get_pad
@@ -200,7 +216,8 @@ def frame_from_args(args):
             "--offset-mm",
             list(args.offset_mm),
             "a grasp offset that keeps the object over the pad",
-            f"{args.object} at --angle-deg {args.angle_deg:g} misses pad {pad.name}",
+            f"{args.object} at --angle-deg {args.angle_deg:g} misses pad {pad.name}"
+            + _reach_mm(args, pad, pose),
         ) from exc
     warning = indentation_warning(frame)
     if warning:

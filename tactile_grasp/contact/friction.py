@@ -14,8 +14,8 @@ Model and assumptions
   coordinate axis (x, y, z order) with the smallest ``|n . e|``; ``t2 = n x t1``.
   Where the rule switches axes (``|n_x| = |n_y|``, ...) the pyramid turns about ``n``
   at once, so a force QP's normal forces can jump there by up to ``1/cos(pi/m) - 1``
-  (3.6 % at ``m = 8``: an antipodal pinch along ``n = (0.3, 0.3 +/- 1e-9, 0.905)``
-  with its load across the axis needs 2.072 or 2.000 N). Smooth in the normal
+  (8.2 % at ``m = 8``; an antipodal pinch along ``n = (0.3, 0.3 +/- 1e-9, 0.905)``
+  with its load across the axis needs 2.072 or 2.000 N, 3.6 %). Smooth in the normal
   elsewhere; the error is on the safe side (the pyramid is inside the cone).
   In the plane (2-D normals), the tangent is ``t = (-n_y, n_x)`` and the "pyramid" is
   the exact 2-D cone with the two edges ``n +/- mu t``.

@@ -600,13 +600,16 @@ class ContactForceQP:
 
     def _budget(self, grip_budget) -> float:
         if self.objective != "max_margin":
-            if grip_budget is not None and not (
-                isinstance(grip_budget, (int, float, np.floating)) and grip_budget == _INF
-            ):
-                raise InputError("grip_budget", grip_budget, "None unless objective='max_margin'")
+            if grip_budget is not None:
+                try:
+                    b = float(grip_budget)
+                except (TypeError, ValueError) as exc:
+                    raise InputError("grip_budget", grip_budget, "None or a number") from exc
+                if b != _INF:  # NaN too
+                    raise InputError(
+                        "grip_budget", grip_budget, "None (or inf) unless objective='max_margin'"
+                    )
             return _INF
-        if grip_budget is not None and np.isnan(grip_budget):
-            raise InputError("grip_budget", grip_budget, "a total normal force in N, not NaN")
         if grip_budget is None:
             total = float(np.sum(self.f_max))
             if not np.isfinite(total):

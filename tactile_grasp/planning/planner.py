@@ -388,9 +388,16 @@ class GraspPlanner:
 
         # each pad's preset (shape and range of its frames) and the normal-force noise
         # of one default-preset reading [N], for the checks of step()'s frames
-        self._pad_presets = {p: get_pad(hand.pad(p).preset) for p in self.pads}
+        self._pad_presets = {}
+        for p in self.pads:
+            try:
+                self._pad_presets[p] = get_pad(hand.pad(p).preset)
+            except InputError:  # a custom pad: its frames are checked by their own pad
+                self._pad_presets[p] = None
         sd = get_faults("default").additive_std
-        self._reading_noise = {p: sd * pp.normal_range for p, pp in self._pad_presets.items()}
+        self._reading_noise = {
+            p: None if pp is None else sd * pp.normal_range for p, pp in self._pad_presets.items()
+        }
         self.objective = check_name("objective", objective, OBJECTIVES)
         self.n_edges = int(n_edges)
         self.safety_factor = check_range("safety_factor", safety_factor, 1.0, 100.0)
@@ -540,8 +547,9 @@ class GraspPlanner:
                 "a TactileFrame or None (a force array needs its pad and time: "
                 "tactile_grasp.sensor.TactileFrame)",
             )
-        want = self._pad_presets[pad].shape + (3,)
-        if tuple(np.shape(frame.forces)) != want:
+        preset = self._pad_presets[pad]
+        want = None if preset is None else preset.shape + (3,)
+        if want is not None and tuple(np.shape(frame.forces)) != want:
             raise ShapeError(
                 f"frames[{pad!r}].forces", np.shape(frame.forces), f"{want} (pad {pad!r})"
             )
@@ -619,9 +627,11 @@ class GraspPlanner:
             InputError: ``t`` lies before the previous step's; a joint of ``q`` lies
                 outside its limits (a configuration in mm or degrees); a frame is not a
                 ``TactileFrame``, or its compensated forces are no reading of the pad
-                in N (beyond 10 times its range: mN) or are tensile (normal forces
-                summing well below zero: a flipped sign convention;
-                :func:`tactile_grasp.sensor.frame.check_reading`).
+                in N (beyond 10 times its range: mN) or show a contact pressed with
+                its sign flipped (normal forces far below the frame's median, little
+                above it: :func:`tactile_grasp.sensor.frame.check_reading`; a flipped
+                contact over most of the pad is not caught). Pads whose preset is not
+                a catalogue one skip the reading checks.
             ShapeError: a frame's forces do not have its pad's shape.
         """
         from ..perception import perceive
@@ -646,7 +656,7 @@ class GraspPlanner:
         # compensated force arrays (the calibration's model, without building frames)
         arrays = {p: (None if f is None else self._compensated(p, f)) for p, f in frames.items()}
         for p, a in arrays.items():
-            if a is not None:  # mN or a flipped sign: an error, not "no contact"
+            if a is not None and self._pad_presets[p] is not None:  # mN or a flipped sign
                 check_reading(f"frames[{p!r}]", a, self._pad_presets[p], self._reading_noise[p])
         # a frame without a valid taxel is a sensor fault: handled as a dropped frame
         faulty = [

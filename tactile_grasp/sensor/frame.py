@@ -42,27 +42,29 @@ TEMPERATURE_RANGE = (200.0, 400.0)
 #: A reading beyond this many times the pad's per-axis range is no reading of the pad
 #: in newtons (a frame in mN, or of another sensor): :func:`check_reading` [-].
 RANGE_FACTOR = 10.0
-#: A frame whose normal forces fall below their median by more than 3 noise levels,
+#: A frame whose normal forces fall below their median by more than 2 noise levels,
 #: summed, by at least this many noise levels, with under a tenth of that above it, is
 #: a contact read with the wrong sign (tensile; fn > 0 presses the pad):
 #: :func:`check_reading` [-].
-TENSILE_SIGMAS = 20.0
+TENSILE_SIGMAS = 10.0
 
 
 def check_reading(name: str, forces: Any, pad: TactilePad, noise_std: float) -> None:
     """Raise an :class:`InputError` naming ``name`` when a frame's forces [N] cannot be a
     reading of ``pad`` in this package's convention: a finite value beyond
     ``RANGE_FACTOR`` times the pad's per-axis range (a frame in mN), or a contact read
-    with its sign flipped (tensile: the normal forces fall more than 3 noise levels
+    with its sign flipped (tensile: the normal forces fall more than 2 noise levels
     below their median by ``TENSILE_SIGMAS`` noise levels or more in sum, and rise
-    above it by under a tenth of that). The test looks at the shape of the frame, not
-    its sum: a coherent offset (a raw or badly compensated frame of a warm pad, whose
-    every taxel reads a little low: -2.6 N over a 16 x 16 pad under the harsh faults)
-    moves the median with it and passes; so does a flipped contact that covers most of
-    the pad (its median lies inside it), which only the sum tells (the detector's gate
-    tests the sum of raw frames too). The noise level is the larger of
-    ``noise_std`` [N] and the frame's own median absolute deviation. NaN taxels are
-    ignored.
+    above it by under a tenth of that). The noise level is the larger of ``noise_std``
+    [N] and the spread of the readings *above* the median (a half-normal median), the
+    side a flipped contact leaves alone, so a light noisy contact is not hidden in its
+    own spread. The test looks at the shape of the frame, not its sum: a coherent
+    offset (a raw or badly compensated frame of a warm pad whose every taxel reads a
+    little low: -2.6 N over a 16 x 16 pad under the harsh faults) moves the median
+    with it and passes; so does a flipped contact that covers most of the pad (its
+    median lies inside it), which only the sum tells (the detector's gate also tests
+    the sum of raw frames, and with it refuses a coherent offset below -5 noise levels
+    times sqrt(taxels)). NaN taxels are ignored.
 
     Args:
         name: what to call the frame in the error (e.g. ``"frames['left']"``).
@@ -92,10 +94,16 @@ def check_reading(name: str, forces: Any, pad: TactilePad, noise_std: float) -> 
     v = fn[fn == fn]
     k = v.size // 2  # the (upper) median: a partition, not a sort
     med = float(np.partition(v, k)[k])
-    sd = max(noise_std, 1.4826 * float(np.partition(np.abs(v - med), k)[k]))
-    low = float(np.maximum(med - v - 3.0 * sd, 0.0).sum())
+    # the noise from the side of the median a flipped contact leaves alone (above it;
+    # a compressive contact inflates it, so that one is never called flipped)
+    up = v[v > med] - med
+    sd = noise_std
+    if up.size >= 8:
+        j = up.size // 2
+        sd = max(sd, float(np.partition(up, j)[j]) / 0.6745)  # half-normal median
+    low = float(np.maximum(med - v - 2.0 * sd, 0.0).sum())
     if low >= TENSILE_SIGMAS * sd:
-        high = float(np.maximum(v - med - 3.0 * sd, 0.0).sum())
+        high = float(np.maximum(v - med - 2.0 * sd, 0.0).sum())
         if high < 0.1 * low:
             raise InputError(
                 name,

@@ -40,10 +40,11 @@ frames of test seeds 1, 5, 9 and validation seeds 1000-1002 (loads from 0.7 N) n
 stopped. A frame that is no reading of the pad in this package's units and signs raises
 :class:`InputError` (:func:`tactile_grasp.sensor.frame.check_reading`): a contact read
 with its sign flipped (normal forces ``GATE_NEGATIVE_SIGMAS`` robust noise levels below
-their median in sum, ``fn >= 0`` is compressive; a coherent offset passes), and a value
-beyond 10 times the pad's range (a frame in mN got three "button_irregular" boxes
-before); so does one whose normal forces sum to ``-GATE_NEGATIVE_SUM_SIGMAS`` robust
-noise levels or less (a flipped contact over most of the pad).
+their median in sum, ``fn >= 0`` is compressive), and a value beyond 10 times the
+pad's range (a frame in mN got three "button_irregular" boxes before); so does one
+whose normal forces sum to ``-GATE_NEGATIVE_SUM_SIGMAS`` robust noise levels or less (a
+flipped contact over most of the pad, which the shape test misses; a raw frame whose
+every taxel reads low by a coherent offset that large is refused by it too, as before).
 ``Detector(contact_gate=False)`` turns the gate off.
 
 Inference paths: ``detect_batch`` runs the traced, batch-norm-folded torch graph;
@@ -102,7 +103,7 @@ GATE_SUM_SIGMAS = 3.5
 #: per valid taxel (12 σ_n on a 16 x 16 pad) [-] ...
 GATE_EXCESS = 12.0 / 256.0
 #: ... and one whose normal forces fall below their median by this many standard
-#: deviations in sum (beyond 3 each), with little above it, is a contact read with its
+#: deviations in sum (beyond 2 each), with little above it, is a contact read with its
 #: sign flipped (tensile), an InputError [-] (``sensor.frame.TENSILE_SIGMAS``).
 GATE_NEGATIVE_SIGMAS = TENSILE_SIGMAS
 #: ... as is one whose normal forces sum to this many robust standard deviations below
