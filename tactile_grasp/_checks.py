@@ -30,6 +30,7 @@ __all__ = [
     "check_name",
     "check_seed",
     "check_unit_vector",
+    "check_tilt",
 ]
 
 
@@ -116,6 +117,21 @@ def check_range(
         br = "[]" if inclusive else "()"
         u = f" {unit}" if unit else ""
         raise OutOfRangeError(name, value, f"a number in {br[0]}{low}, {high}{br[1]}{u}")
+    return out
+
+
+def check_tilt(
+    name: str, value: Any, what: str = "a tilt of the tool axis from the horizontal"
+) -> float:
+    """An angle [rad] strictly inside (-pi/2, pi/2), or an :class:`OutOfRangeError`
+    naming ``name`` (with the value in degrees, and a hint when it reads as degrees:
+    ``tilt=20`` meant 20 deg; at +-pi/2 the axis is vertical)."""
+    out = as_finite_float(name, value)
+    if not abs(out) < 0.5 * np.pi:
+        hint = f"{out:g} rad is {np.degrees(out):.4g} deg"
+        if 0.5 * np.pi < abs(out) < 90.0:
+            hint += f"; in degrees? {out:g} deg = {np.radians(out):.4g} rad"
+        raise OutOfRangeError(name, value, f"{what} in (-pi/2, pi/2) rad", hint)
     return out
 
 

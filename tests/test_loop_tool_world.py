@@ -202,7 +202,7 @@ def test_place_refuses_a_tilt_at_or_beyond_a_right_angle(hand, tilt):
     msg = str(info.value)
     assert msg.startswith(f"tilt={tilt!r}: expected a tilt of the tool axis from the horizontal")
     assert "in (-pi/2, pi/2) rad" in msg
-    if abs(tilt) < 90.0:
+    if 0.5 * math.pi < abs(tilt) < 90.0:  # at +-pi/2 the value is no degree slip
         assert f"in degrees? {tilt:g} deg = {math.radians(tilt):.4g} rad" in msg
     world.place(-0.01, np.deg2rad(20.0))  # the trials' range, in radians
     assert world.in_grasp

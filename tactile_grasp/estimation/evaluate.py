@@ -45,8 +45,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._bootstrap import summary
-from .._checks import as_finite_float, check_name, check_nonnegative
-from ..exceptions import InputError, OutOfRangeError
+from .._checks import check_name, check_nonnegative, check_tilt
+from ..exceptions import InputError
 from .estimator import PinchEstimator
 from .measure import Tare
 from .pose import GRAVITY, PadContext, tilt_from_axis
@@ -203,17 +203,7 @@ def build_scene(
     from ..sensor import PadSimulator
     from ..sensor.simulator import check_pose_arguments
 
-    tilt = as_finite_float("tilt", tilt)
-    if not abs(tilt) < 0.5 * np.pi:
-        raise OutOfRangeError(
-            "tilt",
-            tilt,
-            "a tilt of the tool axis to the horizontal in (-pi/2, pi/2) rad",
-            f"{tilt:g} rad is {np.degrees(tilt):.4g} deg; in degrees? {tilt:g} deg = "
-            f"{np.radians(tilt):.4g} rad"
-            if abs(tilt) < 90.0
-            else "",
-        )
+    tilt = check_tilt("tilt", tilt, "a tilt of the tool axis to the horizontal")
     sim = PadSimulator("fingertip_16x16", warm_start=True) if simulator is None else simulator
     # warm starts only within this scene: its frames do not depend on earlier scenes
     # (an object evaluated alone reproduces its figures of a full run)

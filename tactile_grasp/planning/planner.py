@@ -531,7 +531,7 @@ class GraspPlanner:
                     f"named from the frames ({_PRETRAINED_ERROR.get(pad, 'unavailable')}); "
                     "use_detector=False silences this",
                     RuntimeWarning,
-                    stacklevel=3,
+                    stacklevel=4,  # the caller of step() (step -> _detect -> detector)
                 )
                 return None
         return self._detector

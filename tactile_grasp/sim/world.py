@@ -61,6 +61,7 @@ from .._checks import (
     check_positive,
     check_range,
     check_seed,
+    check_tilt,
 )
 from ..exceptions import InputError, OutOfRangeError
 from ..sensor import get_pad
@@ -344,18 +345,9 @@ class PinchWorld:
         from ..objects import rotation_x
 
         offset = as_finite_float("offset", offset)
-        tilt = as_finite_float("tilt", tilt)
-        if not abs(tilt) < 0.5 * np.pi:  # tilt=20 meant degrees; +-pi/2: the axis vertical
-            raise OutOfRangeError(
-                "tilt",
-                tilt,
-                "a tilt of the tool axis from the horizontal, about the pinch axis, in "
-                "(-pi/2, pi/2) rad",
-                f"{tilt:g} rad is {np.degrees(tilt):.4g} deg; in degrees? {tilt:g} deg = "
-                f"{np.radians(tilt):.4g} rad"
-                if abs(tilt) < 90.0
-                else "",
-            )
+        tilt = check_tilt(
+            "tilt", tilt, "a tilt of the tool axis from the horizontal, about the pinch axis,"
+        )
         lo, hi = self.catalogue_object.contact_surface(self.surface).sweep_range
         if not lo <= offset <= hi:
             raise OutOfRangeError(
