@@ -266,3 +266,21 @@ def test_grasp_planner_runs_the_turning_steps_with_the_knob_estimator():
     assert abs(w.angle - theta0 - task.target) < 1.0 * DEG
     assert np.linalg.norm(est.axis_in_hand[:2] - w.axis_in_hand) < 0.3e-3
     assert w.slips == 0
+
+
+def test_knob_planner_refuses_frames_in_mn_and_raw_arrays():
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.tasks.knob import KnobPlanner
+
+    w = _closed_world()
+    planner = KnobPlanner(KnobTask("knob_eccentric", 0.5))
+    planner.set_grip(12.0)
+    obs = w._observe()
+    with pytest.raises(InputError, match=r"frames\['left'\]='<ndarray>': expected a TactileFrame"):
+        planner.cycle({p: f.forces for p, f in obs.frames.items()}, obs.q, obs.t)
+    with pytest.raises(InputError, match=r"frames\['left'\].*a frame in mN"):
+        planner.cycle(
+            {p: f.with_forces(f.forces * 1000) for p, f in obs.frames.items()}, obs.q, obs.t
+        )
+    est, _, _ = planner.cycle(obs.frames, obs.q, obs.t)  # the frames in N are fused
+    assert est is not None

@@ -610,9 +610,11 @@ class KnobPlanner:
 
         self.hand = Hand.load("pinch_gripper")
         self.pad = self.hand.pad(PADS[0]).preset
-        from ..sensor import get_pad
+        from ..sensor import get_faults, get_pad
 
         self.pad = get_pad(self.pad)
+        #: normal-force noise of one default-preset reading [N] (the frame checks)
+        self._reading_sd = get_faults("default").additive_std * self.pad.normal_range
         self.obj = make_knob(self.task.knob, 0.0)
         self.radius = self.task.knob.cap_radius
         self.estimator = KnobAxisEstimator(self.radius)
@@ -654,7 +656,10 @@ class KnobPlanner:
         Returns:
             (estimate, force solution or None, required normal force per pad [N]).
         """
+        from ..sensor.frame import check_reading
+
         t0 = time.perf_counter()
+        q = self.hand.check_q_limits(q)
         meas: dict[str, _Meas] = {}
         lost = []
         self.stale = False
@@ -663,9 +668,16 @@ class KnobPlanner:
             if fr is None:  # dropped frame: nothing is fused this cycle (the loop holds)
                 self.stale = True
                 continue
+            if not (hasattr(fr, "forces") and hasattr(fr, "pad")):
+                raise InputError(
+                    f"frames[{p!r}]", f"<{type(fr).__name__}>", "a TactileFrame or None"
+                )
+            comp = self._comp(p, fr).forces
+            # as GraspPlanner.step: a frame in mN or with fn's sign flipped is an error
+            check_reading(f"frames[{p!r}]", comp, self.pad, self._reading_sd)
             tare = self.tares.get(p)
             m = measure_rim(
-                self._comp(p, fr).forces,
+                comp,
                 self.pad.pitch,
                 None if tare is None else tare.offset,
                 noise_std=0.0 if tare is None else float(tare.noise_std[2]),
