@@ -491,6 +491,14 @@ def simulate_frames(
         "faults": "default" if noise is None else f"default, noise={float(noise):g}",
         "seed_scheme": "SeedSequence(seed, spawn_key=(split_code, index)), train 0 / test 2",
     }
+    return frame_set(
+        forces, boxes, labels, class_names, pad_obj, [s["object"] for s in samples], meta
+    )
+
+
+def frame_set(forces, boxes, labels, class_names, pad_obj, objects, meta) -> FrameSet:
+    """A :class:`FrameSet` of rendered frames of ``pad_obj`` (a ``TactilePad``), with its
+    pad record as :func:`simulate_frames` writes it (an empty set keeps the pad shape)."""
     return FrameSet(
         np.stack(forces) if forces else np.zeros((0, pad_obj.rows, pad_obj.cols, 3), np.float32),
         tuple(boxes),
@@ -503,7 +511,7 @@ def simulate_frames(
             "pitch_m": pad_obj.pitch,
             "normal_range_N": pad_obj.normal_range,
         },
-        tuple(s["object"] for s in samples),
+        tuple(objects),
         meta,
     )
 

@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 from ..metrics import bootstrap_intervals, evaluate_detections, pr_curves, precision_recall_f1
-from .data import FrameSet
+from .data import FrameSet, frame_set
 from .detector import Detector
 
 __all__ = [
@@ -175,19 +175,13 @@ def multi_contact_frames(
         if bar is not None:
             bar.close()
     # the pad, class and meta fields as simulate_frames fills them
-    return FrameSet(
-        np.stack(forces) if forces else np.zeros((0, pad_obj.rows, pad_obj.cols, 3), np.float32),
-        tuple(boxes),
-        tuple(labels),
+    return frame_set(
+        forces,
+        boxes,
+        labels,
         class_names,
-        {
-            "name": pad_obj.name,
-            "rows": pad_obj.rows,
-            "cols": pad_obj.cols,
-            "pitch_m": pad_obj.pitch,
-            "normal_range_N": pad_obj.normal_range,
-        },
-        tuple(objects),
+        pad_obj,
+        objects,
         {
             "source": "simulator",
             "split": "test",
