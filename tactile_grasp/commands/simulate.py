@@ -162,7 +162,7 @@ def _reach_mm(args, pad, pose) -> str:
     from tactile_grasp.objects import get_object
     from tactile_grasp.sensor.simulator import pose_ranges
 
-    r = pose_ranges(get_object(args.object), pad, pose.get("surface"), pose["angle"])
+    r = pose_ranges(get_object(args.object), pad, pose["angle"])
     if r is None:
         return ""
     (a, b), (c, d) = r["offset"], r["lateral"]

@@ -69,7 +69,7 @@ from ..exceptions import (
     SolverError,
     UnknownNameError,
 )
-from ..sensor.frame import check_reading
+from ..sensor.frame import check_frame_type, check_reading, reading_noise
 
 __all__ = [
     "ACTIONS",
@@ -84,10 +84,8 @@ __all__ = [
     "DEFAULT_GRAVITY_IN_HAND",
 ]
 
-#: pad preset -> the shipped detector (None when its weights are missing or unusable)
-_PRETRAINED: dict[str, Any] = {}
-#: why the shipped detector could not be loaded for a pad preset
-_PRETRAINED_ERROR: dict[str, str] = {}
+#: pad preset -> (the shipped detector, "") or (None, why it could not be loaded)
+_PRETRAINED: dict[str, tuple[Any, str]] = {}
 
 
 #: Every action a planner step can return.
@@ -384,19 +382,17 @@ class GraspPlanner:
         self.pads = tuple(task.pads or hand.pad_names)
         for p in self.pads:
             check_name("pads", p, hand.pad_names)
-        from ..sensor import get_faults, get_pad
+        from ..sensor import get_pad
 
-        # each pad's preset (shape and range of its frames) and the normal-force noise
-        # of one default-preset reading [N], for the checks of step()'s frames
+        # each pad's preset (shape and range of its frames), for the checks of step()
         self._pad_presets = {}
         for p in self.pads:
             try:
                 self._pad_presets[p] = get_pad(hand.pad(p).preset)
-            except InputError:  # a custom pad: its frames are checked by their own pad
+            except InputError:  # a custom pad: no reading checks
                 self._pad_presets[p] = None
-        sd = get_faults("default").additive_std
         self._reading_noise = {
-            p: None if pp is None else sd * pp.normal_range for p, pp in self._pad_presets.items()
+            p: None if pp is None else reading_noise(pp) for p, pp in self._pad_presets.items()
         }
         self.objective = check_name("objective", objective, OBJECTIVES)
         self.n_edges = int(n_edges)
@@ -517,18 +513,17 @@ class GraspPlanner:
                 try:
                     from ..perception.detector import Detector
 
-                    _PRETRAINED[pad] = Detector.pretrained(pad=pad)
+                    _PRETRAINED[pad] = (Detector.pretrained(pad=pad), "")
                 except (CheckpointError, OptionalDependencyError, FileNotFoundError, OSError) as e:
-                    _PRETRAINED[pad] = None
-                    _PRETRAINED_ERROR[pad] = str(e)
-            self._detector = _PRETRAINED[pad]
+                    _PRETRAINED[pad] = (None, str(e))
+            self._detector, why = _PRETRAINED[pad]
             if self._detector is None:
                 self._detector_failed = True
                 # the loop goes on with the task's object (no class from the frames):
                 # say so once, with the cause, instead of planning on in silence
                 warnings.warn(
                     f"GraspPlanner: no detector for pad preset {pad!r}, the object is not "
-                    f"named from the frames ({_PRETRAINED_ERROR.get(pad, 'unavailable')}); "
+                    f"named from the frames ({why}); "
                     "use_detector=False silences this",
                     RuntimeWarning,
                     stacklevel=4,  # the caller of step() (step -> _detect -> detector)
@@ -540,13 +535,7 @@ class GraspPlanner:
         """A frame of ``pad`` must be None or a ``TactileFrame`` of the pad's shape."""
         if frame is None:
             return
-        if not (hasattr(frame, "forces") and hasattr(frame, "pad")):
-            raise InputError(
-                f"frames[{pad!r}]",
-                f"<{type(frame).__name__}>",
-                "a TactileFrame or None (a force array needs its pad and time: "
-                "tactile_grasp.sensor.TactileFrame)",
-            )
+        check_frame_type(f"frames[{pad!r}]", frame)
         preset = self._pad_presets[pad]
         want = None if preset is None else preset.shape + (3,)
         if want is not None and tuple(np.shape(frame.forces)) != want:

@@ -28,7 +28,15 @@ from .._checks import as_array, as_finite_float, check_range
 from ..exceptions import InputError, ShapeError
 from .pad import TactilePad
 
-__all__ = ["TactileFrame", "FrameTruth", "TEMPERATURE_RANGE", "RANGE_FACTOR", "check_reading"]
+__all__ = [
+    "TactileFrame",
+    "FrameTruth",
+    "TEMPERATURE_RANGE",
+    "RANGE_FACTOR",
+    "check_reading",
+    "check_frame_type",
+    "reading_noise",
+]
 
 #: Accepted pad temperatures [K] (-73 to 127 °C): a generous operating range of a
 #: silicone-skin tactile sensor; the sensor model's temperature terms are linear
@@ -47,6 +55,27 @@ RANGE_FACTOR = 10.0
 #: a contact read with the wrong sign (tensile; fn > 0 presses the pad):
 #: :func:`check_reading` [-].
 TENSILE_SIGMAS = 10.0
+
+
+def reading_noise(pad: TactilePad) -> float:
+    """The normal-force noise of one untared ``default``-preset reading of ``pad`` [N]:
+    ``FaultConfig.additive_std`` (white noise and offset spread) times the pad's normal
+    range (the detector's no-contact gate and the loops' :func:`check_reading`)."""
+    from .faults import get_faults
+
+    return float(get_faults("default").additive_std * pad.normal_range)
+
+
+def check_frame_type(name: str, frame: Any) -> None:
+    """``frame`` must be a ``TactileFrame`` (its ``forces`` and ``pad``), or an
+    :class:`InputError` naming ``name`` (a bare force array has no pad, pitch or time)."""
+    if not (hasattr(frame, "forces") and hasattr(frame, "pad")):
+        raise InputError(
+            name,
+            f"<{type(frame).__name__}>",
+            "a TactileFrame or None (a force array needs its pad and time: "
+            "tactile_grasp.sensor.TactileFrame)",
+        )
 
 
 def check_reading(name: str, forces: Any, pad: TactilePad, noise_std: float) -> None:

@@ -134,7 +134,8 @@ class IndentationLimitError(OutOfRangeError):
     Attributes:
         indentation: the indentation the depth or load would need [m] (the rigid
             approach minus the object's first-touch gap over the pad).
-        limit: the largest indentation simulated, ``INDENTATION_LIMIT * pad.thickness`` [m].
+        thickness: the pad's elastomer thickness [m].
+        limit: the largest indentation simulated, ``INDENTATION_LIMIT * thickness`` [m].
         pad_name: the pad.
         first_touch: the first-touch gap [m] (depth control; 0 for a touching pose).
     """
@@ -143,7 +144,8 @@ class IndentationLimitError(OutOfRangeError):
         self, argument: str, value: Any, pad: TactilePad, indentation: float, first_touch=0.0
     ):
         self.indentation = float(indentation)
-        self.limit = INDENTATION_LIMIT * pad.thickness
+        self.thickness = float(pad.thickness)
+        self.limit = INDENTATION_LIMIT * self.thickness
         self.pad_name = pad.name
         self.first_touch = float(first_touch)
         what = "a depth" if argument == "depth" else "a load"
@@ -168,7 +170,7 @@ class IndentationLimitError(OutOfRangeError):
         return (
             f"pressed too deep: the pad would indent {self.indentation * 1e3:.1f} mm, beyond "
             f"the simulator's {self.limit * 1e3:.3g} mm limit ({INDENTATION_LIMIT:g} x the "
-            f"{self.limit / INDENTATION_LIMIT * 1e3:.3g} mm elastomer of pad {self.pad_name!r})"
+            f"{self.thickness * 1e3:.3g} mm elastomer of pad {self.pad_name!r})"
         )
 
 
@@ -275,10 +277,11 @@ def _projected_box(shape: Any, rows: np.ndarray):
 
 
 def pose_ranges(
-    obj: Any, pad: TactilePad | str, surface: str | None = None, angle: float = 0.0
+    obj: Any, pad: TactilePad | str, angle: float = 0.0
 ) -> dict[str, tuple[float, float]] | None:
     """Ranges of ``pose_on_pad``'s ``offset`` and ``lateral`` [m] within which part of
-    a catalogue object can lie over the pad footprint (outside them none can).
+    a catalogue object can lie over the pad footprint (outside them none can), for any
+    of its contact surfaces (the bounds come from the whole object's bounding box).
 
     Tools and the knob: the pad centre's distance along the principal axis from the
     COG must reach the object's extent along the axis within the footprint's
@@ -336,7 +339,7 @@ def check_pose_arguments(
     :class:`~tactile_grasp.exceptions.OutOfRangeError` naming the argument, its value
     in m and the range (with a hint when the value reads as millimetres)."""
     pad = get_pad(pad)
-    ranges = pose_ranges(obj, pad, surface, angle)
+    ranges = pose_ranges(obj, pad, angle)
     if ranges is None:
         return
     where = f"surface {surface!r}, " if surface is not None else ""

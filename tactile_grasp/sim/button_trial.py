@@ -129,11 +129,9 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     if success:
         why = ""
     elif too_deep is not None:
-        why = too_deep.reason
-        if damaged or neighbours:
-            why += (
-                "; " + ", ".join(damaged or neighbours) + (" damaged" if damaged else " triggered")
-            )
+        facts = [f"{', '.join(damaged)} damaged"] if damaged else []
+        facts += [f"{', '.join(neighbours)} triggered"] if neighbours else []
+        why = "; ".join([too_deep.reason, *facts])
     elif damaged:
         why = f"damage force on {', '.join(damaged)}"
     elif neighbours:

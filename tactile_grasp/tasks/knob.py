@@ -79,6 +79,7 @@ import numpy as np
 from .._checks import check_positive
 from ..exceptions import InputError
 from ..grasp import ContactForceQP
+from ..sensor.frame import check_frame_type, check_reading, reading_noise
 from .base import Task, patch_contact
 
 __all__ = [
@@ -610,11 +611,11 @@ class KnobPlanner:
 
         self.hand = Hand.load("pinch_gripper")
         self.pad = self.hand.pad(PADS[0]).preset
-        from ..sensor import get_faults, get_pad
+        from ..sensor import get_pad
 
         self.pad = get_pad(self.pad)
         #: normal-force noise of one default-preset reading [N] (the frame checks)
-        self._reading_sd = get_faults("default").additive_std * self.pad.normal_range
+        self._reading_sd = reading_noise(self.pad)
         self.obj = make_knob(self.task.knob, 0.0)
         self.radius = self.task.knob.cap_radius
         self.estimator = KnobAxisEstimator(self.radius)
@@ -656,8 +657,6 @@ class KnobPlanner:
         Returns:
             (estimate, force solution or None, required normal force per pad [N]).
         """
-        from ..sensor.frame import check_reading
-
         t0 = time.perf_counter()
         q = self.hand.check_q_limits(q)
         meas: dict[str, _Meas] = {}
@@ -668,10 +667,7 @@ class KnobPlanner:
             if fr is None:  # dropped frame: nothing is fused this cycle (the loop holds)
                 self.stale = True
                 continue
-            if not (hasattr(fr, "forces") and hasattr(fr, "pad")):
-                raise InputError(
-                    f"frames[{p!r}]", f"<{type(fr).__name__}>", "a TactileFrame or None"
-                )
+            check_frame_type(f"frames[{p!r}]", fr)
             comp = self._comp(p, fr).forces
             # as GraspPlanner.step: a frame in mN or with fn's sign flipped is an error
             check_reading(f"frames[{p!r}]", comp, self.pad, self._reading_sd)

@@ -439,15 +439,7 @@ def simulate_frames(
         jitter: training angles jittered within their bins, tools shifted sideways
             (module docstring; train split only).
     """
-    from tactile_grasp.objects import OBJECT_NAMES
-    from tactile_grasp.sensor import get_faults, get_pad
-
-    pad_obj = get_pad(pad)
-    faults = get_faults("default")
-    if noise is not None:
-        faults = replace(faults, noise=check_nonnegative("noise", noise))
-    class_names = tuple(OBJECT_NAMES)
-    class_index = {n: i for i, n in enumerate(class_names)}
+    pad_obj, faults, class_names, class_index = render_setup(pad, noise)
     samples = sweep_samples(
         split,
         seed=seed,
@@ -494,6 +486,20 @@ def simulate_frames(
     return frame_set(
         forces, boxes, labels, class_names, pad_obj, [s["object"] for s in samples], meta
     )
+
+
+def render_setup(pad, noise):
+    """``(pad, faults, class names, class index)`` of a rendered frame set: the pad
+    preset, the ``default`` fault preset (its white noise ``noise`` [-] when given) and
+    the catalogue's classes, as :func:`simulate_frames` renders with them."""
+    from tactile_grasp.objects import OBJECT_NAMES
+    from tactile_grasp.sensor import get_faults, get_pad
+
+    faults = get_faults("default")
+    if noise is not None:
+        faults = replace(faults, noise=check_nonnegative("noise", noise))
+    class_names = tuple(OBJECT_NAMES)
+    return get_pad(pad), faults, class_names, {n: i for i, n in enumerate(class_names)}
 
 
 def frame_set(forces, boxes, labels, class_names, pad_obj, objects, meta) -> FrameSet:

@@ -72,7 +72,7 @@ import torch
 
 from tactile_grasp._checks import as_array, check_name, check_range
 from tactile_grasp.exceptions import CheckpointError, InputError, ShapeError
-from tactile_grasp.sensor.frame import TENSILE_SIGMAS, check_reading
+from tactile_grasp.sensor.frame import TENSILE_SIGMAS, check_reading, reading_noise
 
 from ..metrics import BoxSet
 from ..nms import NMS_METHODS, nms_core
@@ -266,8 +266,10 @@ class Detector:
         self.verifier = self._make_verifier(verifier)
         if not isinstance(contact_gate, (bool, np.bool_)):
             raise InputError("contact_gate", contact_gate, "True or False")
-        self.contact_noise = self._gate_noise() if contact_gate else None
+        # the gate's pad preset and its noise σ_n [N] (the default preset's white noise
+        # and offset spread times the normal full scale); None: no gate
         self._gate_pad = self._preset_pad() if contact_gate else None
+        self.contact_noise = None if self._gate_pad is None else reading_noise(self._gate_pad)
 
     def _preset_pad(self):
         """The pad preset of the checkpoint's pad (None: no preset of that shape)."""
@@ -278,16 +280,6 @@ class Detector:
         except (InputError, KeyError):
             return None
         return pad if (pad.rows, pad.cols) == self.shape else None
-
-    def _gate_noise(self) -> float | None:
-        """``σ_n`` [N] of the no-contact gate: the ``default`` preset's white noise and
-        offset spread times the pad's normal full scale (None: the pad is no preset)."""
-        from tactile_grasp.sensor import get_faults
-
-        pad = self._preset_pad()
-        if pad is None:
-            return None
-        return float(get_faults("default").additive_std * pad.normal_range)
 
     @property
     def contact_gate(self) -> bool:

@@ -121,24 +121,14 @@ def multi_contact_frames(
         progress: a tqdm bar on stderr counting the frames found.
     """
     import sys
-    from dataclasses import replace
 
     from tactile_grasp.exceptions import InputError
-    from tactile_grasp.objects import OBJECT_NAMES
-    from tactile_grasp.sensor import get_faults, get_pad
 
-    from .data import _render, sweep_samples
+    from .data import _render, render_setup, sweep_samples
 
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
         raise InputError("n", n, "a number of frames >= 0")
-    pad_obj = get_pad(pad)
-    faults = get_faults("default")
-    if noise is not None:
-        from tactile_grasp._checks import check_nonnegative
-
-        faults = replace(faults, noise=check_nonnegative("noise", noise))
-    class_names = tuple(OBJECT_NAMES)
-    class_index = {name: i for i, name in enumerate(class_names)}
+    pad_obj, faults, class_names, class_index = render_setup(pad, noise)
     bar = None
     if progress:
         from tqdm import tqdm
