@@ -114,29 +114,14 @@ def _components(nodes, pair_i, pair_j, linked, out):
 
 
 @njit(cache=True, error_model="numpy")
-def front(
-    ft, nan_flat, pair_i, pair_j, nbr4t, relative_threshold, noise_sigmas,
-    contact_threshold, edge_angle, max_extra,
-):  # fmt: skip
-    """Contact mask, unit forces, direction links and both component labellings.
-
-    Args:
-        ft: (3, N) rows ``fx, fy, fn`` [N] (invalid taxels zeroed).
-        nan_flat: (N,) bool invalid taxels (all False when none).
-        pair_i, pair_j: (P,) the 4-neighbour pairs; ``nbr4t`` (4, N) the
-            4-neighbours (-1 off the pad).
-        relative_threshold, noise_sigmas: the automatic threshold's parameters.
-        contact_threshold: the given threshold [N], or a negative number for the
-            automatic one.
-        edge_angle, max_extra: link angle and its largest noise allowance [rad].
-
-    Returns:
-        ``(cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg, n_reg)``: contact
-        taxels (N,) bool, threshold [N], peak ``fn`` [N], unit forces (3, N) (0
-        off-contact), ``|F|`` (N,), tangential noise level [N],
-        linked-graph labels (N,) and count, contact-region labels (N,) (4-connected
-        ``cf | nan``) and count.
-    """
+def contact_pass(ft, nbr4t, relative_threshold, noise_sigmas, contact_threshold):
+    """The contact part of :func:`front`: ``(cf, thr, peak, ut, mag, inv_mag, sigma_t,
+    n_cf)``, the contact taxels (N,) bool, threshold [N], peak ``fn`` [N], unit forces
+    (3, N) and ``|F|`` (N,) as :func:`front` returns them, ``1/|F|`` on the contact (0
+    off it), the tangential noise level [N] and the number of contact taxels (before
+    the low threshold's growth; 0, or a peak ``fn <= 0``: ``ut``, ``inv_mag`` and
+    ``sigma_t`` zero). The line splits (:func:`segment.segment_ridge`,
+    :func:`segment.segment_valley`) need only this."""
     n = ft.shape[1]
     fn = ft[2]
     peak = -np.inf
@@ -160,14 +145,12 @@ def front(
     cf = fn > thr
     ut = np.zeros((3, n))
     mag = np.zeros(n)
-    comp = np.zeros(n, dtype=np.intp)
-    reg = np.zeros(n, dtype=np.intp)
     n_cf = 0
     for i in range(n):
         if cf[i]:
             n_cf += 1
     if peak <= 0.0 or n_cf == 0:
-        return cf, thr, peak, ut, mag, 0.0, comp, 0, reg, 0
+        return cf, thr, peak, ut, mag, np.zeros(n), 0.0, n_cf
     if use_low and low < thr:
         grown = cf.copy()
         for i in range(n):
@@ -196,6 +179,41 @@ def front(
     sigma_t = 0.0
     if noise_sigmas > 0.0 and n_off >= 8:
         sigma_t = math.sqrt(off_sum / (2 * n_off))
+    return cf, thr, peak, ut, mag, inv_mag, sigma_t, n_cf
+
+
+@njit(cache=True, error_model="numpy")
+def front(
+    ft, nan_flat, pair_i, pair_j, nbr4t, relative_threshold, noise_sigmas,
+    contact_threshold, edge_angle, max_extra,
+):  # fmt: skip
+    """Contact mask, unit forces, direction links and both component labellings.
+
+    Args:
+        ft: (3, N) rows ``fx, fy, fn`` [N] (invalid taxels zeroed).
+        nan_flat: (N,) bool invalid taxels (all False when none).
+        pair_i, pair_j: (P,) the 4-neighbour pairs; ``nbr4t`` (4, N) the
+            4-neighbours (-1 off the pad).
+        relative_threshold, noise_sigmas: the automatic threshold's parameters.
+        contact_threshold: the given threshold [N], or a negative number for the
+            automatic one.
+        edge_angle, max_extra: link angle and its largest noise allowance [rad].
+
+    Returns:
+        ``(cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg, n_reg)``: contact
+        taxels (N,) bool, threshold [N], peak ``fn`` [N], unit forces (3, N) (0
+        off-contact), ``|F|`` (N,), tangential noise level [N],
+        linked-graph labels (N,) and count, contact-region labels (N,) (4-connected
+        ``cf | nan``) and count.
+    """
+    n = ft.shape[1]
+    cf, thr, peak, ut, mag, inv_mag, sigma_t, n_cf = contact_pass(
+        ft, nbr4t, relative_threshold, noise_sigmas, contact_threshold
+    )
+    comp = np.zeros(n, dtype=np.intp)
+    reg = np.zeros(n, dtype=np.intp)
+    if peak <= 0.0 or n_cf == 0:
+        return cf, thr, peak, ut, mag, 0.0, comp, 0, reg, 0
     n_p = pair_i.size
     linked = np.zeros(n_p, dtype=np.bool_)
     cos_edge = math.cos(edge_angle)

@@ -508,12 +508,16 @@ def segment_surfaces(
     return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb)
 
 
-def _front(forces, pitch, contact_threshold, relative_threshold, noise_sigmas, edge_angle):
+def _front(
+    forces, pitch, contact_threshold, relative_threshold, noise_sigmas, edge_angle, links=True
+):
     """The checked frame and the compiled front pass of :func:`segment_surfaces`:
     ``(f, ft, nan, pitch, rows, cols, tables, front)`` with ``f`` the frame with invalid
     taxels zeroed, ``ft`` its (3, N) rows, ``nan`` the (rows, cols) invalid mask or None,
     and ``front`` the outputs of :func:`._segment_kernels.front` (contact mask, unit
-    forces, direction links and the components of both labellings)."""
+    forces, direction links and the components of both labellings); ``links`` False:
+    those of :func:`._segment_kernels.contact_pass` (the contact alone: the line
+    splits)."""
     f = _forces(forces)
     if not (type(pitch) is float and 0.0 < pitch < math.inf):  # fast path: a float
         pitch = check_positive("pitch", pitch, "m")
@@ -533,6 +537,9 @@ def _front(forces, pitch, contact_threshold, relative_threshold, noise_sigmas, e
     else:
         given = check_nonnegative("contact_threshold", contact_threshold, "N")
     tb = _tables(rows, cols)
+    if not links:
+        front = _k.contact_pass(ft, tb.nbr4t, relative_threshold, noise_sigmas, given)
+        return f, ft, nan, pitch, rows, cols, tb, front
     # Contact mask, unit forces, noise-aware direction links and the components of
     # the linked graph and of the contact regions, in one compiled pass.
     front = _k.front(
@@ -557,7 +564,8 @@ def segment_ridge(
     them): the contact mask of :func:`segment_surfaces`, then the ridge labels and
     normals of :func:`relabel_ridge`. The same labels and normals (tests). ``options``
     are :func:`segment_surfaces`' keyword options, checked as it checks them; only the
-    contact threshold's, ``edge_angle`` and ``shear_sigmas`` act here. ``contact``: as
+    contact threshold's and ``shear_sigmas`` act here (``edge_angle`` only links
+    directions, which a line split does not use). ``contact``: as
     :func:`relabel_ridge`'s."""
     return _line_split(forces, pitch, bool(two_faces), angle, lateral, contact, options, False)
 
@@ -589,10 +597,10 @@ def _line_split(forces, pitch, two_faces, angle, lateral, contact, options, refi
     angle = as_finite_float("angle", angle)
     lateral = as_finite_float("lateral", lateral)
     f, ft, nan, pitch, rows, cols, tb, front = _front(
-        forces, pitch, contact_threshold, relative_threshold, noise_sigmas, edge_angle
+        forces, pitch, contact_threshold, relative_threshold, noise_sigmas, edge_angle, False
     )
     cf, thr, peak, ut = front[0], front[1], front[2], front[3]
-    if peak <= 0.0 or front[7] == 0:
+    if peak <= 0.0 or front[7] == 0:  # no contact taxel
         return _empty(f, nan, thr, pitch)
     return _ridge_segmentation(
         ft, f, nan, cf, ut.T, thr, pitch, rows, cols, tb, two_faces, angle, lateral, shear_sigmas,

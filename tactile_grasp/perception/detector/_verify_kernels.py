@@ -88,12 +88,44 @@ def _chord(th, lat, half_x, half_y):
 
 
 @njit(cache=True, error_model="numpy")
-def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes):
+def _fit(
+    h,
+    th,
+    lat,
+    load,
+    xs,
+    ys,
+    fo,
+    cx,
+    cy,
+    g,
+    cb,
+    g2,
+    has2,
+    geo,
+    loads,
+    av,
+    bv,
+    passes,
+    ws=None,
+    use=None,
+):
     """``(sse, th, lat)``: the weighted SSE of hypothesis ``h`` after ``passes``
     Gauss-Newton steps on the line's angle and lateral offset, and that line pose
     (module docstring of :mod:`.verify`). ``geo``: ``(s0, ds, dd, s2_0, ds2, dd2,
     theta_step, half_x, half_y, near_gn)``; the steps fit only the taxels within
-    ``near_gn`` [m] of the current line, the final fit all of ``xs, ys``."""
+    ``near_gn`` [m] of the current line, the final fit all of ``xs, ys``. ``ws`` (7, n)
+    and ``use`` (n,) bool: scratch space (None: allocated here; ``verify_pass`` gives
+    one for all its fits).
+
+    The table lookups interpolate as :func:`_profile_at`, :func:`_rim_factor` and
+    :func:`_rim_profile` do (the same operations in the same order, on views of the
+    four angle-load cells), and the normal equations are accumulated entry by entry
+    over the design rows' nonzero entries (channel fn: the scale and the two pose
+    derivatives; fx, fy: also their uniform shear and the rotation), in the order of a
+    dense accumulation: the same sums, a third less time (``eval perception``: every
+    figure the same).
+    """
     s0, ds, dd, s20, ds2, dd2, dth, half_x, half_y = (
         geo[0],
         geo[1],
@@ -109,26 +141,41 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
     n = xs.shape[0]
     ns = g.shape[3]
     nt = g.shape[1]
+    nd = cb.shape[3]
+    n2s = g2.shape[3]
+    n2d = g2.shape[4]
+    rim_d = n2d * dd2
+    rim_s = -s20
+    h2 = has2[h]
+    if ws is None:
+        ws = np.empty((7, n))
+        use = np.empty(n, np.bool_)
+    gz = ws[0]
+    px = ws[1]
+    py = ws[2]
+    dz = ws[3]
+    dpx = ws[4]
+    dpy = ws[5]
+    tt = ws[6]
     v = np.zeros(3)
     dv = np.zeros(3)
     w2 = np.zeros(3)
-    gz = np.zeros(n)
-    px = np.zeros(n)
-    py = np.zeros(n)
-    dz = np.zeros(n)
-    dpx = np.zeros(n)
-    dpy = np.zeros(n)
-    tt = np.zeros(n)
-    use = np.ones(n, np.bool_)
     ata = np.zeros((6, 6))
     atb = np.zeros(6)
-    row = np.zeros(6)
     for ig in range(passes + 1):
         final = ig == passes
         sn = math.sin(th)
         cs = math.cos(th)
         lo, hi = _chord(th, lat, half_x, half_y)  # where the line leaves the pad
         it, ft, il, fl = _bins(_fold(th), dth, nt, load, loads)
+        gA = g[h, it, il]
+        gB = g[h, it, il + 1]
+        gC = g[h, it + 1, il]
+        gD = g[h, it + 1, il + 1]
+        cA = cb[h, it, il]
+        cB = cb[h, it, il + 1]
+        cC = cb[h, it + 1, il]
+        cD = cb[h, it + 1, il + 1]
         sgz = 0.0
         for i in range(n):
             s = -sn * xs[i] + cs * ys[i] - lat
@@ -138,20 +185,41 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
                 continue
             k, fk = _cell((s - s0) / ds, ns)
             for c in range(3):
-                a0 = _profile_at(g, h, it, ft, il, fl, k, c)
-                a1 = _profile_at(g, h, it, ft, il, fl, k + 1, c)
+                a0 = (1 - ft) * ((1 - fl) * gA[k, c] + fl * gB[k, c]) + ft * (
+                    (1 - fl) * gC[k, c] + fl * gD[k, c]
+                )
+                a1 = (1 - ft) * ((1 - fl) * gA[k + 1, c] + fl * gB[k + 1, c]) + ft * (
+                    (1 - fl) * gC[k + 1, c] + fl * gD[k + 1, c]
+                )
                 v[c] = a0 * (1 - fk) + a1 * fk
                 dv[c] = (a1 - a0) / ds
             d = min(tt[i] - lo, hi - tt[i])  # along-line distance to the rim
-            rim = _rim_factor(cb, h, it, ft, il, fl, d, dd)
+            kd = int(d / dd) if d > 0.0 else 0
+            if kd > nd - 1:
+                kd = nd - 1
+            rim = (1 - ft) * ((1 - fl) * cA[kd] + fl * cB[kd]) + ft * (
+                (1 - fl) * cC[kd] + fl * cD[kd]
+            )
             for c in range(3):
                 v[c] *= rim
                 dv[c] *= rim
-            if _in_rim_table(has2, h, g2, d, s, geo):
+            if h2 and d < rim_d and abs(s) < rim_s:
+                j0, f2 = _cell((s - s20) / ds2, n2s)
+                k2 = int(d / dd2) if d > 0.0 else 0
+                if k2 > n2d - 1:
+                    k2 = n2d - 1
                 missing = False
                 for c in range(3):
-                    w2[c] = _rim_profile(g2, h, it, ft, il, fl, s, d, s20, ds2, dd2, c)
-                    missing = missing or math.isnan(w2[c])
+                    tot = 0.0
+                    for jj in range(2):
+                        wj = f2 if jj else 1 - f2
+                        for ti in range(2):
+                            wt = ft if ti else 1 - ft
+                            for lj in range(2):
+                                wl = fl if lj else 1 - fl
+                                tot += wj * wt * wl * g2[h, it + ti, il + lj, j0 + jj, k2, c]
+                    w2[c] = tot
+                    missing = missing or math.isnan(tot)
                 if not missing:
                     for c in range(3):
                         v[c] = w2[c]
@@ -172,45 +240,69 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
             if not use[i]:
                 continue
             q = gz[i] / sgz
-            for ch in range(3):
-                for j in range(6):
-                    row[j] = 0.0
-                if ch == 0:
-                    pred = gz[i]
-                    obs = fo[i, 2]
-                    var = av[2] + bv * pred * pred
-                    row[0] = pred
-                    slope = dz[i]
-                elif ch == 1:
+            t_i = tt[i]
+            # channel 0 (fn): entries 0, 4, 5 of the design row
+            pred = gz[i]
+            iw = 1.0 / math.sqrt(av[2] + bv * pred * pred)
+            ob = fo[i, 2] * iw
+            btb += ob * ob
+            r0 = pred * iw
+            atb[0] += r0 * ob
+            ata[0, 0] += r0 * r0
+            if not final:
+                slope = dz[i]
+                r4 = -t_i * slope * iw
+                r5 = -slope * iw
+                ata[0, 4] += r0 * r4
+                ata[0, 5] += r0 * r5
+                atb[4] += r4 * ob
+                ata[4, 4] += r4 * r4
+                ata[4, 5] += r4 * r5
+                atb[5] += r5 * ob
+                ata[5, 5] += r5 * r5
+            # channels 1, 2 (fx, fy): entries 0, 1 or 2, 3, 4, 5
+            for ch in range(1, 3):
+                if ch == 1:
                     pred = px[i]
                     obs = fo[i, 0]
                     var = av[0] + bv * pred * pred
-                    row[0] = pred
-                    row[1] = q
-                    row[3] = -q * (ys[i] - cy)
+                    rq = -q * (ys[i] - cy)
                     slope = dpx[i]
                 else:
                     pred = py[i]
                     obs = fo[i, 1]
                     var = av[1] + bv * pred * pred
-                    row[0] = pred
-                    row[2] = q
-                    row[3] = q * (xs[i] - cx)
+                    rq = q * (xs[i] - cx)
                     slope = dpy[i]
-                # d pred / d th = -t dpred/ds ; d pred / d lat = -dpred/ds
-                row[4] = -tt[i] * slope
-                row[5] = -slope
                 iw = 1.0 / math.sqrt(var)
                 ob = obs * iw
                 btb += ob * ob
-                for j in range(m):
-                    row[j] *= iw
-                for j in range(m):
-                    rj = row[j]
-                    if rj != 0.0:
-                        atb[j] += rj * ob
-                        for k in range(j, m):  # upper triangle: the matrix is symmetric
-                            ata[j, k] += rj * row[k]
+                r0 = pred * iw
+                r1 = q * iw
+                r3 = rq * iw
+                atb[0] += r0 * ob
+                atb[ch] += r1 * ob
+                atb[3] += r3 * ob
+                ata[0, 0] += r0 * r0
+                ata[0, ch] += r0 * r1
+                ata[0, 3] += r0 * r3
+                ata[ch, ch] += r1 * r1
+                ata[ch, 3] += r1 * r3
+                ata[3, 3] += r3 * r3
+                if not final:
+                    r4 = -t_i * slope * iw
+                    r5 = -slope * iw
+                    ata[0, 4] += r0 * r4
+                    ata[0, 5] += r0 * r5
+                    ata[ch, 4] += r1 * r4
+                    ata[ch, 5] += r1 * r5
+                    ata[3, 4] += r3 * r4
+                    ata[3, 5] += r3 * r5
+                    atb[4] += r4 * ob
+                    ata[4, 4] += r4 * r4
+                    ata[4, 5] += r4 * r5
+                    atb[5] += r5 * ob
+                    ata[5, 5] += r5 * r5
         a = np.empty((m, m))
         b = np.empty(m)
         for j in range(m):
@@ -221,7 +313,7 @@ def _fit(h, th, lat, load, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, 
             a[j, j] += 1e-9
         beta = np.linalg.solve(a, b)
         if not np.isfinite(beta).all():
-            return math.nan, th, lat  # a degenerate fit: no score, no pose update
+            return math.nan, th, lat
         if final:
             return btb - np.dot(beta, b), th, lat
         scale = max(beta[0], 0.3)
@@ -361,6 +453,8 @@ def verify_pass(
         ys[j] = y[idx[j]]
         for c in range(3):
             fo[j, c] = f[idx[j], c]
+    ws = np.empty((7, n))
+    use = np.empty(n, np.bool_)
     hload = np.full(out.shape[0], load)  # per hypothesis
     for h in hyps:
         hload[h] = _dead_corrected(g, geo, loads, h, th, lat, load, xs, ys, dead[:nd])
@@ -370,19 +464,57 @@ def verify_pass(
         if starts.size:
             # the moments' angle of a short, wide contact (a valley's two lines) can be
             # degrees off, and the steps stop in the side minimum nearest to it
-            best = _fit(h, th, lat, lh, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, 0)[
-                0
-            ]
+            best = _fit(
+                h, th, lat, lh, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, 0, ws, use
+            )[0]
             for d in starts:
                 t1 = th + d
                 l1 = -math.sin(t1) * cx + math.cos(t1) * cy
-                e = _fit(h, t1, l1, lh, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, 0)[
-                    0
-                ]
+                e = _fit(
+                    h,
+                    t1,
+                    l1,
+                    lh,
+                    xs,
+                    ys,
+                    fo,
+                    cx,
+                    cy,
+                    g,
+                    cb,
+                    g2,
+                    has2,
+                    geo,
+                    loads,
+                    av,
+                    bv,
+                    0,
+                    ws,
+                    use,
+                )[0]
                 if e < best:
                     best, t0, l0 = e, t1, l1
         out[h], pose[h, 0], pose[h, 1] = _fit(
-            h, t0, l0, lh, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes[h]
+            h,
+            t0,
+            l0,
+            lh,
+            xs,
+            ys,
+            fo,
+            cx,
+            cy,
+            g,
+            cb,
+            g2,
+            has2,
+            geo,
+            loads,
+            av,
+            bv,
+            passes[h],
+            ws,
+            use,
         )
     first = pose.copy()  # the second starts use the first fits' poses, in any order
     for h in hyps:
@@ -391,7 +523,7 @@ def verify_pass(
             continue
         e, t2, l2 = _fit(
             h, first[o, 0], first[o, 1], hload[h], xs, ys, fo, cx, cy, g, cb, g2, has2, geo,
-            loads, av, bv, passes[h],
+            loads, av, bv, passes[h], ws, use,
         )  # fmt: skip
         if math.isfinite(e) and not e >= out[h]:  # also when the first fit was NaN
             out[h], pose[h, 0], pose[h, 1] = e, t2, l2
