@@ -88,6 +88,40 @@ def _chord(th, lat, half_x, half_y):
 
 
 @njit(cache=True, error_model="numpy")
+def _spd_solve(ata, b, m, L, x):
+    """``x[:m]`` solving ``(A + 1e-9 I) x = b`` for the symmetric ``A`` whose upper
+    triangle is ``ata[:m, :m]`` (positive semi-definite: normal equations), by a
+    Cholesky factorisation into ``L`` (lower, scratch); all NaN when ``A + 1e-9 I`` is
+    not positive definite (a NaN entry: a degenerate fit). Against the LAPACK LU solve used
+    before: the same solutions to ~1e-14 relative, without its copies."""
+    for j in range(m):
+        d = ata[j, j] + 1e-9
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            x[:m] = math.nan
+            return x[:m]
+        d = math.sqrt(d)
+        L[j, j] = d
+        for i in range(j + 1, m):
+            v = ata[j, i]
+            for k in range(j):
+                v -= L[i, k] * L[j, k]
+            L[i, j] = v / d
+    for i in range(m):  # L y = b
+        v = b[i]
+        for k in range(i):
+            v -= L[i, k] * x[k]
+        x[i] = v / L[i, i]
+    for i in range(m - 1, -1, -1):  # L^T x = y
+        v = x[i]
+        for k in range(i + 1, m):
+            v -= L[k, i] * x[k]
+        x[i] = v / L[i, i]
+    return x[:m]
+
+
+@njit(cache=True, error_model="numpy")
 def _fit(
     h,
     th,
@@ -123,7 +157,8 @@ def _fit(
     four angle-load cells), and the normal equations are accumulated entry by entry
     over the design rows' nonzero entries (channel fn: the scale and the two pose
     derivatives; fx, fy: also their uniform shear and the rotation), in the order of a
-    dense accumulation: the same sums, a third less time (``eval perception``: every
+    dense accumulation: the same sums, a third less time; the 4- or 6-parameter
+    solve is :func:`_spd_solve`'s Cholesky (``eval perception``: every
     figure the same).
     """
     s0, ds, dd, s20, ds2, dd2, dth, half_x, half_y = (
@@ -162,6 +197,8 @@ def _fit(
     w2 = np.zeros(3)
     ata = np.zeros((6, 6))
     atb = np.zeros(6)
+    chol = np.zeros((6, 6))
+    beta_buf = np.zeros(6)
     for ig in range(passes + 1):
         final = ig == passes
         sn = math.sin(th)
@@ -303,15 +340,8 @@ def _fit(
                     ata[4, 5] += r4 * r5
                     atb[5] += r5 * ob
                     ata[5, 5] += r5 * r5
-        a = np.empty((m, m))
-        b = np.empty(m)
-        for j in range(m):
-            b[j] = atb[j]
-            for k in range(j, m):
-                a[j, k] = ata[j, k]
-                a[k, j] = ata[j, k]
-            a[j, j] += 1e-9
-        beta = np.linalg.solve(a, b)
+        b = atb[:m]
+        beta = _spd_solve(ata, b, m, chol, beta_buf)
         if not np.isfinite(beta).all():
             return math.nan, th, lat
         if final:
