@@ -519,3 +519,113 @@ def test_the_sensors_crosstalk_is_taken_out_before_the_fit(verifier):
     for bad in (-0.01, 0.3, float("nan"), True, "0.01"):
         with pytest.raises(InputError, match="crosstalk"):
             LineVerifier(crosstalk=bad)
+
+
+def _fit_reference(v, h, th, lat, load, xs, ys, fo, cx, cy, passes):
+    """The Gauss-Newton fit of ``_verify_kernels._fit`` written densely in Python: each
+    taxel's profile from the kernels' interpolation helpers, its three design rows in
+    full, the normal equations by ``numpy.linalg.solve``."""
+    from tactile_grasp.perception.detector import _verify_kernels as k
+
+    t = v.table
+    g, cb, g2, geo = t.g, t.border, v._g2, v._geo
+    s0, ds, dd, s20, ds2, dd2, dth, half_x, half_y, near_gn = geo
+    for ig in range(passes + 1):
+        final = ig == passes
+        sn, cs = math.sin(th), math.cos(th)
+        lo, hi = k._chord(th, lat, half_x, half_y)
+        it, ft, il, fl = k._bins(k._fold(th), dth, g.shape[1], load, t.loads)
+        rows, obs, use = [], [], []
+        for i in range(xs.size):
+            s = -sn * xs[i] + cs * ys[i] - lat
+            if not (final or abs(s) < near_gn):
+                continue
+            kk, fk = k._cell((s - s0) / ds, g.shape[3])
+            a0 = np.array([k._profile_at(g, h, it, ft, il, fl, kk, c) for c in range(3)])
+            a1 = np.array([k._profile_at(g, h, it, ft, il, fl, kk + 1, c) for c in range(3)])
+            val, dv = a0 * (1 - fk) + a1 * fk, (a1 - a0) / ds
+            tt = cs * xs[i] + sn * ys[i]
+            d = min(tt - lo, hi - tt)
+            rim = k._rim_factor(cb, h, it, ft, il, fl, d, dd)
+            val, dv = val * rim, dv * rim
+            if k._in_rim_table(v._has2, h, g2, d, s, geo):
+                w = np.array([k._rim_profile(g2, h, it, ft, il, fl, s, d, s20, ds2, dd2, c) for c in range(3)])  # fmt: skip
+                if not np.isnan(w).any():
+                    val = w
+            use.append((i, tt, val, dv))
+        sgz = max(sum(u[2][0] for u in use), 1e-9)
+        m = 4 if final else 6
+        for i, tt, val, dv in use:
+            q = val[0] / sgz
+            pred = (val[0], -sn * val[1] + cs * val[2], cs * val[1] + sn * val[2])
+            slope = (dv[0], -sn * dv[1] + cs * dv[2], cs * dv[1] + sn * dv[2])
+            for ch, o in ((0, fo[i, 2]), (1, fo[i, 0]), (2, fo[i, 1])):
+                row = np.zeros(6)
+                row[0] = pred[ch]
+                if ch == 1:
+                    row[1], row[3] = q, -q * (ys[i] - cy)
+                elif ch == 2:
+                    row[2], row[3] = q, q * (xs[i] - cx)
+                row[4], row[5] = -tt * slope[ch], -slope[ch]
+                var = v._av[(2, 0, 1)[ch]] + v._bv * pred[ch] ** 2
+                rows.append(row[:m] / math.sqrt(var))
+                obs.append(o / math.sqrt(var))
+        a, b = np.array(rows), np.array(obs)
+        ata = a.T @ a + 1e-9 * np.eye(m)
+        beta = np.linalg.solve(ata, a.T @ b)
+        if final:
+            return b @ b - beta @ (a.T @ b), th, lat
+        scale = max(beta[0], 0.3)
+        th += min(max(beta[4] / scale, -0.05), 0.05)
+        lat += min(max(beta[5] / scale, -0.2e-3), 0.2e-3)
+
+
+def test_the_compiled_fit_matches_a_dense_reference(verifier):
+    """The compiled fit (views of the table cells, normal equations accumulated over the
+    design rows' nonzero entries, a Cholesky solve) gives the SSE and the line pose of
+    the dense formulation, for every hypothesis, on noisy edge, lobe, flat and valley
+    frames, at the rim and inside."""
+    from tactile_grasp.perception.detector import _verify_kernels as k
+    from tactile_grasp.sensor import TactileSensor, get_faults, get_pad
+
+    rng = np.random.default_rng(5)
+    pad = get_pad("fingertip_16x16")
+    v = verifier
+    checked = 0
+    for j in range(8):
+        obj, surf = SURFACES[j % 4]
+        sensor = TactileSensor(pad, get_faults("default"), seed=int(rng.integers(2**31)))
+        f = v._rows(_frame(obj, surf, rng, sensor))
+        ok, _, cx, cy, th, *_ = k._line_moments(f, v._x, v._y, v._moment_thr)
+        lat = -math.sin(th) * cx + math.cos(th) * cy
+        s = -math.sin(th) * v._x + math.cos(th) * v._y - lat
+        sel = ok & (np.abs(s) < v._near)
+        xs, ys, fo = v._x[sel].copy(), v._y[sel].copy(), np.ascontiguousarray(f[sel])
+        load = float(fo[:, 2].sum())
+        for h in range(4):
+            t = v.table
+            got = k._fit(
+                h, th, lat, load, xs, ys, fo, cx, cy, t.g, t.border, v._g2, v._has2, v._geo,
+                t.loads, v._av, v._bv, 3,
+            )  # fmt: skip
+            want = _fit_reference(v, h, th, lat, load, xs, ys, fo, cx, cy, 3)
+            np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+            checked += 1
+    assert checked == 32
+
+
+def test_spd_solve_matches_numpy_and_refuses_indefinite_systems():
+    from tactile_grasp.perception.detector._verify_kernels import _spd_solve
+
+    rng = np.random.default_rng(3)
+    for m in (4, 6):
+        a = rng.normal(size=(9, m))
+        a[:, -1] *= 1e3  # badly scaled columns, as the pose derivatives are
+        ata, b = a.T @ a, rng.normal(size=m)
+        up = np.zeros((6, 6))
+        up[:m, :m] = np.triu(ata)  # the solver reads the upper triangle only
+        x = _spd_solve(up, b, m, np.zeros((6, 6)), np.zeros(6))
+        np.testing.assert_allclose(x, np.linalg.solve(ata + 1e-9 * np.eye(m), b), rtol=1e-8)
+    bad = np.zeros((6, 6))
+    bad[0, 0] = -1.0
+    assert np.isnan(_spd_solve(bad, np.ones(4), 4, np.zeros((6, 6)), np.zeros(6))).all()

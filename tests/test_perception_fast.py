@@ -317,3 +317,34 @@ def test_quickselect_median_matches_partition(seed):
             x = np.round(x, 1)  # many duplicates
         for rank in {0, n // 2, n - 1}:
             assert kern._select(x, rank) == np.partition(x, rank)[rank]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_contact_pass_is_the_front_pass_contact(seed):
+    # The line splits take the contact pass alone: the front pass's contact mask,
+    # threshold, peak, unit forces and magnitudes, on noisy frames with dead taxels,
+    # the automatic threshold and a given one, and on a contact-free frame.
+    from tactile_grasp.perception.segment import _NO_NAN
+    from tactile_grasp.sensor import TactileSensor, get_faults, get_pad
+
+    pad = get_pad("fingertip_16x16")
+    sensor = TactileSensor(pad, get_faults("harsh"), seed=seed)
+    frames = [
+        simulate(pad, "hex_key", normal_force=3.0, surface="long_arm_edge", angle=0.3 + seed,
+                 sensor=sensor).forces,
+        simulate(pad, "star_key", normal_force=2.0, surface="long_arm_valley", angle=seed,
+                 sensor=sensor).forces,
+        np.zeros((16, 16, 3)),
+    ]  # fmt: skip
+    tb = _tables(16, 16)
+    for f in frames:
+        ft, _, nan, _ = kern.frame_rows(np.asarray(f, dtype=float))
+        for given in (-1.0, 0.05):
+            full = kern.front(
+                ft, nan if nan.any() else _NO_NAN[256], tb.pair_i, tb.pair_j, tb.nbr4t, 0.05,
+                3.0, given, math.radians(10.0), math.radians(10.0),
+            )  # fmt: skip
+            part = kern.contact_pass(ft, tb.nbr4t, 0.05, 3.0, given)
+            for a, b in zip(full[:5], part[:5]):
+                assert _same(a, b)
+            assert (full[7] == 0) == (part[7] == 0)  # no component <=> no contact taxel
