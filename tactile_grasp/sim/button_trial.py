@@ -17,7 +17,7 @@ from ..hand import Hand
 from ..planning.planner import GraspPlanner
 from ..sensor.simulator import IndentationLimitError
 from ..tasks.button import TARE_FRAMES
-from .button_world import ButtonWorld, ButtonWorldConfig
+from .button_world import ButtonWorld, ButtonWorldConfig, PadTiltError
 from .trial import TrialResult
 
 __all__ = ["run_trial"]
@@ -50,7 +50,10 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
         ``final_offset_mm``, ``trigger_cue``, ``max_joint_torque_Nm``,
         ``too_deep_indentation_mm``, ...). A command that would press the pad past the
         simulator's indentation limit (:class:`~tactile_grasp.sensor.simulator.IndentationLimitError`)
-        ends the trial as a failure (``"pressed too deep: ..."``), not the run.
+        ends the trial as a failure (``"pressed too deep: ..."``), not the run; so does
+        one the hand reaches only with the pad bent away from the panel
+        (:class:`~tactile_grasp.sim.button_world.PadTiltError`: ``"out of reach: ..."``,
+        metric ``out_of_reach_tilt_deg``).
     """
     config = options.pop("config", None) or ButtonWorldConfig()
     max_steps = int(options.pop("max_steps", 300))
@@ -91,6 +94,7 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     steps = 0
     tau_max = 0.0
     too_deep: IndentationLimitError | None = None
+    out_of_reach: PadTiltError | None = None
     while steps < max_steps:
         steps += 1
         ps = planner.step({world.pad_name: obs.frame}, obs.q, obs.t)
@@ -120,6 +124,12 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
             too_deep = exc
             final = "too deep"
             break
+        except PadTiltError as exc:
+            # a position outside the finger's workspace: the world does not simulate a
+            # pad bent that far from the panel; the press has failed, the run goes on
+            out_of_reach = exc
+            final = "out of reach"
+            break
         tau_max = max(tau_max, float(np.max(np.abs(obs.joint_torques))))
     # outcome from the world's truth
     trig = world.triggered
@@ -128,10 +138,10 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     success = object_name in trig and not neighbours and not damaged and final == "release"
     if success:
         why = ""
-    elif too_deep is not None:
+    elif too_deep is not None or out_of_reach is not None:
         facts = [f"{', '.join(damaged)} damaged"] if damaged else []
         facts += [f"{', '.join(neighbours)} triggered"] if neighbours else []
-        why = "; ".join([too_deep.reason, *facts])
+        why = "; ".join([(too_deep or out_of_reach).reason, *facts])
     elif damaged:
         why = f"damage force on {', '.join(damaged)}"
     elif neighbours:
@@ -169,6 +179,9 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
         "elastic_solves": world.solves,
         "max_joint_torque_Nm": tau_max,
         "too_deep_indentation_mm": math.nan if too_deep is None else too_deep.indentation * 1e3,
+        "out_of_reach_tilt_deg": (
+            math.nan if out_of_reach is None else math.degrees(out_of_reach.tilt)
+        ),
     }
     result = TrialResult(
         task="button",

@@ -12,7 +12,12 @@ Model and assumptions (SI units):
   its outward normal (+z of the panel frame) is the opposite of the pad normal at the
   hover pose. Every commanded pad position is reached by IK (position + normal); the
   joint configuration gives the true pad pose by forward kinematics and the static
-  joint torques ``tau = J^T f`` of the contact force.
+  joint torques ``tau = J^T f`` of the contact force. The contact model below assumes
+  the pad faces the panel squarely (the IK holds the normal to < 0.1 deg over the
+  default-fault trials); a command the hand can only reach with the pad tilted more
+  than ``MAX_PAD_TILT`` from the press normal (a position outside the finger's
+  workspace, where the joint limits bend the pad away) is not simulated:
+  :meth:`ButtonWorld.move_pad` raises :class:`PadTiltError` and the trial ends on it.
 * **Fingertip crown.** A real fingertip is crowned: its surface lies
   ``r^2 / (2 R_f)`` behind the pad plane at a distance ``r`` from the pad centre
   (``R_f = crown_radius``, 20 mm by default, the low end of fingertip crowns of 20-30 mm). For an elastic half-space the contact
@@ -54,18 +59,21 @@ paper Eq. 4 (F = P A).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from .._checks import check_name, check_nonnegative, check_positive, check_seed
-from ..exceptions import InputError
+from ..exceptions import InputError, OutOfRangeError
 from ..objects import ButtonCap, ButtonPanel, SwitchState, get_object, homogeneous, rotation_z
 from ..objects.shapes import CompositeShape, Shape, TransformedShape
 from ..sensor import get_pad
 
 __all__ = [
+    "MAX_PAD_TILT",
+    "PadTiltError",
     "ButtonWorldConfig",
     "ButtonObservation",
     "ButtonWorld",
@@ -74,6 +82,50 @@ __all__ = [
     "FAULT_TEMPERATURE_RISE",
     "FAULT_DROP_RATE",
 ]
+
+#: The largest angle [rad] between the achieved pad normal and the press normal that
+#: the world simulates: its contact and switch model take the pad facing the panel
+#: (the travel's gap change is exact for a square press). Over 6 trials of each button
+#: at faults none / default the IK held it below 0.1 deg; harsh trials that command
+#: positions outside the finger's workspace reached 33-83 deg (before this limit they
+#: were simulated at that tilt, and the irregular cap's surface refused the pose).
+MAX_PAD_TILT = math.radians(2.0)
+
+
+class PadTiltError(OutOfRangeError):
+    """A commanded pad position that the hand reaches only with the pad tilted more
+    than :data:`MAX_PAD_TILT` from the press normal (outside the finger's workspace).
+
+    A closed loop that commands it ends its trial on it (a failure with
+    :attr:`reason`), as on an :class:`~tactile_grasp.sensor.simulator.IndentationLimitError`.
+
+    Attributes:
+        tilt: the achieved angle between the pad normal and the press normal [rad].
+        limit: :data:`MAX_PAD_TILT` [rad].
+        miss: distance from the commanded position to the reached one [m].
+    """
+
+    def __init__(self, target, tilt: float, miss: float):
+        self.tilt = float(tilt)
+        self.limit = MAX_PAD_TILT
+        self.miss = float(miss)
+        super().__init__(
+            "position_in_hand",
+            np.round(np.asarray(target, float), 6).tolist(),
+            f"a pad position the hand reaches with the pad within {self.limit:.4g} rad of "
+            "the press normal",
+            f"the IK tilts it {self.tilt:.4g} rad and misses the position by {self.miss:.3g} m",
+        )
+
+    @property
+    def reason(self) -> str:
+        """A trial's failure reason, in degrees and mm: ``"out of reach: ..."``."""
+        return (
+            f"out of reach: the commanded pad position needs the pad tilted "
+            f"{math.degrees(self.tilt):.1f} deg from the press normal (limit "
+            f"{math.degrees(self.limit):.1f} deg; reached {self.miss * 1e3:.1f} mm from it)"
+        )
+
 
 #: Pad temperature above the sensor's reference per fault preset [K].
 FAULT_TEMPERATURE_RISE = {"none": 0.0, "default": 10.0, "harsh": 20.0}
@@ -409,6 +461,9 @@ class ButtonWorld:
                 ``INDENTATION_LIMIT`` elastomer thicknesses or more
                 (:mod:`tactile_grasp.sensor.simulator`); the world has moved and cannot
                 give a frame there: a trial ends on it (``error.reason``).
+            PadTiltError: the hand reaches the position only with the pad tilted more
+                than :data:`MAX_PAD_TILT` from the press normal; the world has moved
+                and does not simulate that pose: a trial ends on it.
         """
         cfg = self.config
         target = np.asarray(position_in_hand, float).reshape(3).copy()
@@ -424,6 +479,10 @@ class ButtonWorld:
             e = self._exec_rng.normal(0.0, sigma, 3)
             target = target + (e - (e @ n) * n)
         self.q = self._track(target, n)
+        pose = self.pad_pose()
+        tilt = math.acos(min(1.0, abs(float(pose.rotation[:, 2] @ n))))
+        if tilt > MAX_PAD_TILT:
+            raise PadTiltError(target, tilt, float(np.linalg.norm(target - pose.position)))
         return self.settle()
 
     def _track(self, position: np.ndarray, normal: np.ndarray, iterations: int = 6) -> np.ndarray:
