@@ -17,26 +17,6 @@ PAD = get_pad("fingertip_16x16")
 TOO_DEEP = "pressed too deep: the pad would indent "
 
 
-def test_harsh_button_run_ends_the_out_of_reach_trial_and_goes_on():
-    """Trial 1 of seed 0 with harsh faults commands a pad position ~40 mm beside the
-    cap (its re-centring leaves the cap: see the review). The hand reached it only with
-    the pad bent 40 deg off the press normal, which the world went on simulating, and
-    drove that tilted pad 11.6 mm into the panel: an IndentationLimitError that raised
-    out of run_trials and lost trial 0's result (then a 'pressed too deep' failure).
-    Now the world refuses the bent pose (PadTiltError) and the trial fails on it; the
-    too-deep path is checked below with a stand-in world."""
-    run = run_trials("button", "button_round", trials=2, seed=0, faults="harsh", progress=False)
-    assert len(run.trials) == 2
-    first, bent = run.trials
-    assert not first.failure_reason.startswith("out of reach")
-    assert not bent.success
-    assert bent.failure_reason.startswith("out of reach: the commanded pad position needs ")
-    assert bent.failure_reason.endswith("mm from it)")
-    assert bent.metrics["out_of_reach_tilt_deg"] > 30.0
-    assert np.isnan(first.metrics["out_of_reach_tilt_deg"])
-    assert np.isnan(bent.metrics["too_deep_indentation_mm"])
-
-
 def test_pinch_world_step_beyond_the_indentation_limit_raises_it():
     """The exposure of the tool task's world: a grip the simulator cannot model."""
     world = PinchWorld(Hand.load("pinch_gripper"), "hex_key", grip_limit=500.0)
@@ -98,38 +78,43 @@ def test_button_trial_too_deep_keeps_the_neighbour_fact(monkeypatch):
 
 def test_a_pad_position_out_of_the_fingers_reach_is_refused():
     """The button world simulates the pad facing the panel: a position the IK reaches
-    only by bending the pad away (here 60 mm beside the hover pose, past the index
-    finger's workspace) raises PadTiltError, naming the tilt and the miss; a press at
+    only by bending the pad away (here 20 mm beside the hover pose, past the index
+    finger's workspace in that direction: 8.5 deg) raises PadTiltError, naming the tilt and the miss; a press at
     the hover pose keeps the pad square (well inside MAX_PAD_TILT)."""
     import math
 
     from tactile_grasp.sim.button_world import MAX_PAD_TILT, ButtonWorld, PadTiltError
 
-    world = ButtonWorld("button_rect", 0, hand=button_trial._hand("allegro_right"))
+    hand = button_trial._hand("allegro_right")
+    world = ButtonWorld("button_rect", 0, hand=hand)
     n = world.press_normal_in_hand
     hover = world.pad_pose(world.hover_q).position
     world.move_pad(hover + 1e-3 * n, lateral=False)
     z = world.pad_pose().rotation[:, 2]
     assert math.acos(min(1.0, abs(float(z @ n)))) < 0.05 * MAX_PAD_TILT
-    side = np.cross(n, [1.0, 0.0, 0.0])
-    side /= np.linalg.norm(side)
+    # 20 mm along -(n x (n x e_x)) from the hover pose: past the finger's reach there
+    e1 = np.cross(n, [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    world = ButtonWorld("button_rect", 0, hand=hand)
     with pytest.raises(PadTiltError) as info:
-        world.move_pad(hover + 60e-3 * side, lateral=False)
+        world.move_pad(hover - 20e-3 * np.cross(n, e1), lateral=False)
     err = info.value
     assert err.tilt > MAX_PAD_TILT and err.miss > 1e-3
     assert err.argument == "position_in_hand"
-    assert err.reason.startswith("out of reach: the commanded pad position needs the pad tilted ")
+    assert err.reason.startswith("out of reach: the hand gets to the commanded pad position only ")
 
 
 def test_harsh_irregular_button_run_ends_the_out_of_reach_trial_and_goes_on():
-    """Trial 0 of seed 0 with harsh faults commands a pad position 32 mm beside the
-    panel; the hand reached it with the pad tilted 33 deg, and the irregular cap's
-    surface refused that pose: an InputError out of run_trials, which lost the run. Now
-    it is a failed trial with the reason, and the next trial runs."""
-    run = run_trials("button", "button_irregular", trials=2, seed=0, faults="harsh", progress=False)
-    assert len(run.trials) == 2
-    first = run.trials[0]
-    assert not first.success
-    assert first.failure_reason.startswith("out of reach: ")
-    assert first.metrics["out_of_reach_tilt_deg"] > 2.0
-    assert np.isnan(run.trials[1].metrics["out_of_reach_tilt_deg"]) or not run.trials[1].success
+    """Seed 0 with harsh faults: a cap fit 5 mm off sends the pad toward a position the
+    index finger reaches only bent away from the panel. The world's undamped IK steps
+    diverged there and bent the pad 33 deg, and the irregular cap's surface refused
+    that pose with an InputError out of run_trials: the run was lost. Now the world
+    refuses the bent pose (PadTiltError), that trial fails on it, and the others run."""
+    run = run_trials("button", "button_irregular", trials=3, seed=0, faults="harsh", progress=False)
+    assert len(run.trials) == 3
+    bent = [t for t in run.trials if t.failure_reason.startswith("out of reach: ")]
+    assert len(bent) == 1 and not bent[0].success
+    assert bent[0].metrics["out_of_reach_tilt_deg"] > 2.0
+    assert bent[0].failure_reason.endswith("mm short of it")
+    others = [t for t in run.trials if t is not bent[0]]
+    assert all(np.isnan(t.metrics["out_of_reach_tilt_deg"]) for t in others)

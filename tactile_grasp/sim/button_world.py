@@ -85,11 +85,22 @@ __all__ = [
 
 #: The largest angle [rad] between the achieved pad normal and the press normal that
 #: the world simulates: its contact and switch model take the pad facing the panel
-#: (the travel's gap change is exact for a square press). Over 6 trials of each button
-#: at faults none / default the IK held it below 0.1 deg; harsh trials that command
-#: positions outside the finger's workspace reached 33-83 deg (before this limit they
-#: were simulated at that tilt, and the irregular cap's surface refused the pose).
+#: (the travel's gap change is exact for a square press). The index finger has 4
+#: joints for the 5 constraints of a position and a normal, so its IK trades them
+#: (``_IK_ANGLE_WEIGHT``): over 6 trials of each button at faults none / default the
+#: pad stayed within 0.1 deg. A command outside the finger's workspace ends tilted:
+#: a target 20 mm from the hover pose in the weak direction 8.5 deg; harsh trials
+#: (phantom contacts and cap fits off by 5 mm, re-centred on) bent it 5-43 deg on 3
+#: of 18 (with the undamped IK steps of before, 5-83 deg on 9 of 18, simulated as they
+#: were, and the irregular cap's surface refused its 33 deg pose with an InputError).
 MAX_PAD_TILT = math.radians(2.0)
+#: damping [m] of the world's IK steps (:meth:`ButtonWorld._track`: without it, the
+#: steps at the joint limits overshot and diverged on targets out of reach) and their
+#: largest joint step [rad]
+_IK_DAMPING = 1e-4
+#: [m/rad]: weight of the pad normal's residual against the position's in those steps
+_IK_ANGLE_WEIGHT = 0.02
+_IK_MAX_STEP = 0.2
 
 
 class PadTiltError(OutOfRangeError):
@@ -121,9 +132,9 @@ class PadTiltError(OutOfRangeError):
     def reason(self) -> str:
         """A trial's failure reason, in degrees and mm: ``"out of reach: ..."``."""
         return (
-            f"out of reach: the commanded pad position needs the pad tilted "
-            f"{math.degrees(self.tilt):.1f} deg from the press normal (limit "
-            f"{math.degrees(self.limit):.1f} deg; reached {self.miss * 1e3:.1f} mm from it)"
+            f"out of reach: the hand gets to the commanded pad position only with the pad "
+            f"bent {math.degrees(self.tilt):.1f} deg off the press normal (limit "
+            f"{math.degrees(self.limit):.1f} deg), {self.miss * 1e3:.1f} mm short of it"
         )
 
 
@@ -487,11 +498,16 @@ class ButtonWorld:
 
     def _track(self, position: np.ndarray, normal: np.ndarray, iterations: int = 6) -> np.ndarray:
         """Differential IK from the current q: pad origin to ``position`` [m] with its
-        normal along ``normal`` (Gauss-Newton on position and normal, joint limits by
-        clipping); small moves converge in 2-3 iterations."""
+        normal along ``normal`` (damped least squares on position and normal, damping
+        ``_IK_DAMPING``, steps of at most ``_IK_MAX_STEP`` rad per joint, joint limits by
+        clipping); small moves converge in 2-3 iterations. A position outside the
+        finger's workspace ends at the nearest one it reaches with the normal held (the
+        position control saturates there): undamped Gauss-Newton steps overshot at the
+        joint limits and bent the pad 16-83 deg off the normal on such commands."""
         q = self.q.copy()
         lo, hi = self.hand.lower_limits, self.hand.upper_limits
-        w_ang = 0.02  # [m/rad] mixes the angle residual with the position residual
+        w_ang = _IK_ANGLE_WEIGHT
+        damp = np.eye(6) * _IK_DAMPING**2
         for _ in range(iterations):
             kin = self.hand.pad_kinematics(q)
             pose = kin.poses[self.pad_name]
@@ -504,7 +520,10 @@ class ButtonWorld:
             proj = np.eye(3) - np.outer(z, z)
             J = np.vstack([jac[:3], w_ang * proj @ jac[3:]])
             r = np.concatenate([e_p, w_ang * e_n])
-            dq = np.linalg.lstsq(J, r, rcond=1e-6)[0]
+            dq = J.T @ np.linalg.solve(J @ J.T + damp, r)
+            big = float(np.max(np.abs(dq)))
+            if big > _IK_MAX_STEP:
+                dq *= _IK_MAX_STEP / big
             q = np.clip(q + dq, lo, hi)
         return q
 
