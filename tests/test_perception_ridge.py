@@ -658,3 +658,69 @@ def test_the_line_models_on_the_fine_pad():
             else:
                 assert per.segmentation.n_surfaces == 1
     assert calls == {"long_arm_lobe": ["one face"] * 3, "long_arm_edge": ["two faces"] * 3}
+
+
+def test_border_taxels_take_their_side_at_the_inset_centre():
+    """rim_inset moves the border taxels' side test (and nothing else) into the pad: a
+    line 0.2 mm beside the centre of a border column flips that column's taxels, the
+    corners move both ways, interior taxels and 0 keep the geometric centres; bad
+    insets are named."""
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.perception.segment import _side_positions
+
+    x0, y0 = _side_positions(16, 16, PITCH, 0.0)
+    x, y = _side_positions(16, 16, PITCH, 0.4e-3)
+    col, row = np.arange(256) % 16, np.arange(256) // 16
+    np.testing.assert_allclose(x - x0, np.where(col == 0, 0.4e-3, np.where(col == 15, -0.4e-3, 0)))
+    np.testing.assert_allclose(y - y0, np.where(row == 0, 0.4e-3, np.where(row == 15, -0.4e-3, 0)))
+    assert not x.flags.writeable
+    # a vertical line (angle pi/2: -x = lateral) between column 0 (x = -7.5 mm) and its
+    # inset centre (-7.1 mm): at the centres column 0 lies on one side, inset on the other
+    sf = _synthetic(90.0, tilt=20.0)
+    f = sf.forces.copy()
+    f[..., 2] = 1.0  # every taxel in contact
+    lat = 7.3e-3  # the line x = -7.3 mm
+    a = segment_ridge(f, PITCH, True, math.pi / 2, lat)
+    b = segment_ridge(f, PITCH, True, math.pi / 2, lat, rim_inset=0.4e-3)
+    assert a.n_surfaces == 2 and b.n_surfaces == 1  # column 0 joined its neighbours' side
+    c = segment_ridge(f, PITCH, True, math.pi / 2, 7.0e-3, rim_inset=0.4e-3)
+    d = segment_ridge(f, PITCH, True, math.pi / 2, 7.0e-3)
+    np.testing.assert_array_equal(c.labels, d.labels)  # 0.5 mm off: no border taxel moves
+    for bad in (-1e-4, 0.5e-3, math.nan, "0.4"):
+        with pytest.raises(InputError, match="rim_inset"):
+            segment_ridge(f, PITCH, True, 0.0, 0.0, rim_inset=bad)
+
+
+def test_the_pads_rounded_rim_unloads_the_outer_part_of_its_border_taxels():
+    """The model behind the inset, against the simulator's fine pressure field: hex-key
+    edges at 1.5-5 N on the 16x16 pad (rim radius 1 mm = one pitch) put the pressure
+    centroid of every loaded border taxel 0.1-0.35 mm inside its centre; the pipeline
+    uses the inset on pads whose rim spans the border taxels only."""
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.perception.pipeline import RIM_SIDE_INSET, rim_inset_of
+    from tactile_grasp.sensor import PadSimulator, get_pad
+
+    pad = get_pad("fingertip_16x16")
+    sim = PadSimulator(pad)
+    half, p = 0.5 * pad.cols * pad.pitch, pad.pitch
+    insets = []
+    for load, angle in ((1.5, 0.3), (3.0, 1.1), (5.0, 2.0)):
+        sim.simulate(get_object("hex_key"), surface="long_arm_edge", normal_force=load, angle=angle)
+        fl = sim.last_field
+        for u, along in (
+            (fl.x + half, fl.y),
+            (half - fl.x, fl.y),
+            (fl.y + half, fl.x),
+            (half - fl.y, fl.x),
+        ):
+            m = (u < p) & (np.abs(along) < half - p)  # a border column / row, no corners
+            for k in range(1, pad.rows - 1):  # each border taxel of that column / row
+                t = m & (np.floor((along + half) / p) == k)
+                w = fl.pressure * t
+                if w.sum() > 0.0:
+                    insets.append(float((w * u).sum() / w.sum()) - 0.5 * p)
+    insets = np.array(insets)
+    assert insets.size >= 12
+    assert np.all(insets > 0.1e-3) and np.all(insets < 0.35e-3), insets
+    assert rim_inset_of(pad) == pytest.approx(RIM_SIDE_INSET * p)
+    assert rim_inset_of("uskin_4x4") == 0.0  # its 2 mm rim within a 4.7 mm taxel

@@ -41,7 +41,7 @@ from .segment import Segmentation, prism_normals, segment_ridge, segment_surface
 from .segment import _forces as _frame_forces
 from .summary import ContactSummary, summarize_all
 
-__all__ = ["Perception", "perceive", "remove_crosstalk"]
+__all__ = ["Perception", "perceive", "remove_crosstalk", "rim_inset_of", "RIM_SIDE_INSET"]
 
 
 @dataclass(frozen=True)
@@ -171,6 +171,32 @@ def _ridge_verifier(rows: int, cols: int, pitch: float, test: str = "ridge"):
     )  # fmt: skip
 
 
+#: The line splits' border-taxel inset [pitch] on a pad whose rounded rim spans its
+#: border taxels (``TactilePad.edge_radius >= pitch``): each border taxel's side of the
+#: fitted line is taken at its centre moved this far into the pad
+#: (:func:`~tactile_grasp.perception.segment.relabel_ridge`, ``rim_inset``; the rim
+#: leaves the taxel's outer part unloaded). Hex-key edge IoU, tuning seeds 7 / 11 / 13
+#: (``eval perception --n 480`` frames, 288 edges): 0.855 without, 0.860 / 0.864 /
+#: 0.865 / 0.863 / 0.857 with 0.2 / 0.3 / 0.4 / 0.5 / 0.7; on the noise-free frames
+#: 0.896 -> 0.909 at 0.4 (best there too), so the rim is no noise effect. Held-out
+#: seeds 1 / 2 / 3 (n 480): mIoU 0.884 / 0.882 / 0.910 -> 0.892 / 0.887 / 0.918, the
+#: Torx valleys within 0.0001; the 32x32 pad (rim two rings wide, the inset on the
+#: outer one) seeds 1 / 7: 0.882 / 0.887 -> 0.884 / 0.887.
+RIM_SIDE_INSET = 0.4
+
+
+def rim_inset_of(pad) -> float:
+    """The line splits' border-taxel inset [m] for a pad preset name or ``TactilePad``
+    (``RIM_SIDE_INSET`` pitches when its rounded rim spans the border taxels, else 0;
+    0 for a pad record that states no ``edge_radius``)."""
+    if isinstance(pad, str):
+        from ..sensor import get_pad
+
+        pad = get_pad(pad)
+    edge = getattr(pad, "edge_radius", 0.0)
+    return RIM_SIDE_INSET * pad.pitch if edge >= pad.pitch else 0.0
+
+
 #: A line model's contact replaces the thresholded one on the frames the line models
 #: segment (ridges and valleys; :meth:`LineVerifier.model_contact`): the taxels where
 #: the fitted model predicts normal force, within the measured contact's extent along
@@ -269,7 +295,7 @@ def _model_contact(v, rows, h: int, pose):
     return lambda inside: v._model_contact(rows, h, pose, inside)[0]
 
 
-def _ridge(forces, pitch: float, segment_options: dict, ctx):
+def _ridge(forces, pitch: float, segment_options: dict, ctx, inset: float = 0.0):
     """``(segmentation, verdict)`` of a narrow ridge frame by the ridge test
     (:func:`perceive`), or None (not a ridge)."""
     v, rows, elongation = ctx
@@ -292,12 +318,12 @@ def _ridge(forces, pitch: float, segment_options: dict, ctx):
     # segment_ridge checks every option as segment_surfaces does
     seg = segment_ridge(
         forces, pitch, two, float(pose[h, 0]), float(pose[h, 1]),
-        contact=_model_contact(v, rows, h, pose[h]), **segment_options,
+        contact=_model_contact(v, rows, h, pose[h]), rim_inset=inset, **segment_options,
     )  # fmt: skip
     return seg, "two faces" if two else "one face"
 
 
-def _valley(forces, pitch: float, segment_options: dict, ctx):
+def _valley(forces, pitch: float, segment_options: dict, ctx, inset: float = 0.0):
     """``(segmentation, "valley")`` of a two-lobe valley frame by the valley test
     (``VALLEY_ELONGATION``), or None."""
     _, rows, elongation = ctx
@@ -315,7 +341,7 @@ def _valley(forces, pitch: float, segment_options: dict, ctx):
         return None
     seg = segment_valley(
         forces, pitch, float(pose[3, 0]), float(pose[3, 1]),
-        contact=_model_contact(v, rows, 3, pose[3]), **segment_options,
+        contact=_model_contact(v, rows, 3, pose[3]), rim_inset=inset, **segment_options,
     )  # fmt: skip
     if seg.n_surfaces != 2:
         return None  # not two flanks: the direction rules decide
@@ -374,6 +400,7 @@ def perceive(
     *,
     ridge: bool = True,
     crosstalk: float = 0.0,
+    rim_inset: float | None = None,
     **segment_options,
 ) -> Perception:
     """Run the perception pipeline on a frame.
@@ -399,6 +426,9 @@ def perceive(
         crosstalk: the sensor's nearest-neighbour crosstalk fraction [-] (its
             calibration value; :class:`tactile_grasp.sensor.FaultConfig` ``crosstalk``):
             when positive, :func:`remove_crosstalk` is applied to the forces first.
+        rim_inset: the line splits' border-taxel inset [m]
+            (:func:`~tactile_grasp.perception.segment.relabel_ridge`); None: that of
+            the frame's pad (:func:`rim_inset_of`), 0 for an array.
         **segment_options: passed to :func:`segment_surfaces` (thresholds, angles).
 
     Returns:
@@ -407,10 +437,14 @@ def perceive(
     forces = getattr(frame, "forces", None)
     if forces is not None:
         pitch = frame.pad.pitch
+        if rim_inset is None:
+            rim_inset = rim_inset_of(frame.pad)
     else:
         forces = frame
         if pitch is None:
             raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
+    if rim_inset is None:
+        rim_inset = 0.0
     if not (type(crosstalk) is float and 0.0 <= crosstalk <= 0.2):  # fast path: a float
         crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)
     if crosstalk:
@@ -418,9 +452,9 @@ def perceive(
     ctx = _line_context(forces, pitch) if ridge else None
     got = None
     if ctx is not None:
-        got = _ridge(forces, pitch, segment_options, ctx)
+        got = _ridge(forces, pitch, segment_options, ctx, rim_inset)
         if got is None:
-            got = _valley(forces, pitch, segment_options, ctx)
+            got = _valley(forces, pitch, segment_options, ctx, rim_inset)
     if got is not None:
         seg, verdict = got
     else:

@@ -557,21 +557,31 @@ def segment_ridge(
     lateral: float,
     *,
     contact=None,
+    rim_inset: float = 0.0,
     **options,
 ) -> Segmentation:
     """``relabel_ridge(segment_surfaces(forces, pitch, **options), two_faces, angle,
-    lateral)`` without the direction rules' passes (the ridge labels do not depend on
+    lateral, rim_inset=rim_inset)`` without the direction rules' passes (the ridge labels do not depend on
     them): the contact mask of :func:`segment_surfaces`, then the ridge labels and
     normals of :func:`relabel_ridge`. The same labels and normals (tests). ``options``
     are :func:`segment_surfaces`' keyword options, checked as it checks them; only the
     contact threshold's and ``shear_sigmas`` act here (``edge_angle`` only links
-    directions, which a line split does not use). ``contact``: as
+    directions, which a line split does not use). ``contact``, ``rim_inset``: as
     :func:`relabel_ridge`'s."""
-    return _line_split(forces, pitch, bool(two_faces), angle, lateral, contact, options, False)
+    return _line_split(
+        forces, pitch, bool(two_faces), angle, lateral, contact, options, False, rim_inset
+    )
 
 
 def segment_valley(
-    forces, pitch: float, angle: float, lateral: float, *, contact=None, **options
+    forces,
+    pitch: float,
+    angle: float,
+    lateral: float,
+    *,
+    contact=None,
+    rim_inset: float = 0.0,
+    **options,
 ) -> Segmentation:
     """A contact on both flanks of a valley (the two lobes of a Torx key either side of
     the valley between them, pressed together on the pad), split along the valley's
@@ -584,12 +594,15 @@ def segment_valley(
     fitted line puts the split where the valley is. The contact is the thresholded one
     unless ``contact`` is given (as :func:`relabel_ridge`'s:
     :func:`~tactile_grasp.perception.pipeline.perceive` passes the fitted valley
-    profile's). ``options``: :func:`segment_surfaces`' keyword options, checked as it
-    checks them; the contact threshold's and ``shear_sigmas`` act here."""
-    return _line_split(forces, pitch, True, angle, lateral, contact, options, True)
+    profile's); ``rim_inset`` as :func:`relabel_ridge`'s. ``options``:
+    :func:`segment_surfaces`' keyword options, checked as it checks them; the contact
+    threshold's and ``shear_sigmas`` act here."""
+    return _line_split(forces, pitch, True, angle, lateral, contact, options, True, rim_inset)
 
 
-def _line_split(forces, pitch, two_faces, angle, lateral, contact, options, refine_sides):
+def _line_split(
+    forces, pitch, two_faces, angle, lateral, contact, options, refine_sides, rim_inset=0.0
+):
     """:func:`segment_ridge` / :func:`segment_valley`: the checked options and line, the
     front pass's contact, then :func:`_ridge_segmentation`."""
     contact_threshold, opts = _checked_options(options)
@@ -604,7 +617,7 @@ def _line_split(forces, pitch, two_faces, angle, lateral, contact, options, refi
         return _empty(f, nan, thr, pitch)
     return _ridge_segmentation(
         ft, f, nan, cf, ut.T, thr, pitch, rows, cols, tb, two_faces, angle, lateral, shear_sigmas,
-        _contact_rule(contact, (rows, cols)), refine_sides,
+        _contact_rule(contact, (rows, cols)), refine_sides, _check_inset(rim_inset, pitch),
     )  # fmt: skip
 
 
@@ -654,14 +667,18 @@ def _ridge_segmentation(
     shear_sigmas,
     contact=None,
     refine_sides=False,
+    rim_inset=0.0,
 ) -> Segmentation:
     """The ridge labels, cores and normals (:func:`relabel_ridge`) and the result.
     ``contact``: None (the thresholded mask ``cf``, or the fitted ridge's line contact),
     or a callable taking the valid thresholded contact (N,) and returning the contact
     (N,) bool to split (a line model's: :func:`~.pipeline.perceive`).
     ``refine_sides``: the two sides' normals by :func:`_refine_normals` instead of the
-    ridge fit (:func:`segment_valley`)."""
+    ridge fit (:func:`segment_valley`). ``rim_inset`` [m]: the border taxels' side of
+    the line (and core) at their centres moved that far into the pad
+    (:func:`_side_positions`)."""
     g = grid(rows, cols, float(pitch))
+    sx, sy = _side_positions(rows, cols, float(pitch), float(rim_inset))
     nan_f = None if nan is None else nan.ravel()
     valid = _NOT_NAN[cf.size] if nan is None else ~nan_f
     inside = cf if nan is None else cf & valid
@@ -670,7 +687,7 @@ def _ridge_segmentation(
     # contact adds taxels of noise-level force); a model's contact is split below
     none = _NO_NAN[cf.size]
     lab, core, nf = _k.ridge_labels(
-        ft, inside, none, g.x, g.y, float(angle), float(lateral), bool(two_faces),
+        ft, inside, none, sx, sy, float(angle), float(lateral), bool(two_faces),
         _RIDGE_CORE * pitch,
     )  # fmt: skip
     fitted = False
@@ -688,7 +705,7 @@ def _ridge_segmentation(
             modelled = True
             inside, extra = (cf, none) if nan is None else (cf & valid, cf & nan_f)
             lab, core, _ = _k.ridge_labels(
-                ft, inside, extra, g.x, g.y, float(angle), float(lateral), True,
+                ft, inside, extra, sx, sy, float(angle), float(lateral), True,
                 _RIDGE_CORE * pitch,
             )  # fmt: skip
     if given:
@@ -697,7 +714,7 @@ def _ridge_segmentation(
         if not inside.any():
             return _empty(f, nan, thr, pitch)  # the model's contact holds no valid taxel
         lab, core, nf_model = _k.ridge_labels(
-            ft, inside, extra, g.x, g.y, float(angle), float(lateral), nf.shape[0] == 2,
+            ft, inside, extra, sx, sy, float(angle), float(lateral), nf.shape[0] == 2,
             _RIDGE_CORE * pitch,
         )  # fmt: skip
         if nf_model.shape[0] != nf.shape[0]:  # the model's contact left one side empty
@@ -707,6 +724,40 @@ def _ridge_segmentation(
         nf = _prism_directions(nf, float(angle))  # the ridge fit's normals have that form
     # a model's contact has labelled its invalid taxels; those outside it are off-contact
     return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb, not modelled)
+
+
+def _check_inset(rim_inset, pitch: float) -> float:
+    """``rim_inset`` [m] checked: a number in ``[0, pitch / 2)``."""
+    if type(rim_inset) is float and 0.0 <= rim_inset < 0.5 * pitch:  # fast path
+        return rim_inset
+    v = as_finite_float("rim_inset", rim_inset)
+    if not 0.0 <= v < 0.5 * pitch:
+        raise InputError(
+            "rim_inset", rim_inset, f"a distance in [0, {0.5 * pitch:g}) m (half a pitch)"
+        )
+    return v
+
+
+@lru_cache(maxsize=16)
+def _side_positions(rows: int, cols: int, pitch: float, inset: float):
+    """``(x, y)`` (N,) [m]: the taxel centres, those of the border rows and columns
+    moved ``inset`` [m] into the pad (a corner both ways): where a border taxel's force
+    acts when the pad's rounded rim leaves its outer part unloaded (the line splits'
+    side of the line, :func:`relabel_ridge`). Read-only; the grid's own arrays for 0."""
+    g = grid(rows, cols, pitch)
+    if inset == 0.0:
+        return g.x, g.y
+    x = g.x.copy()
+    y = g.y.copy()
+    if cols > 1:
+        x[g.col == 0] += inset
+        x[g.col == cols - 1] -= inset
+    if rows > 1:
+        y[g.row == 0] += inset
+        y[g.row == rows - 1] -= inset
+    for a in (x, y):
+        a.setflags(write=False)
+    return x, y
 
 
 def _given_contact(contact, inside) -> np.ndarray:
@@ -870,6 +921,7 @@ def relabel_ridge(
     shear_sigmas: float = 3.0,
     *,
     contact=None,
+    rim_inset: float = 0.0,
 ) -> Segmentation:
     """The contact of ``seg`` re-segmented as one narrow ridge along a known line
     (``angle``, ``lateral``: finite numbers, else an :class:`InputError` naming them).
@@ -906,6 +958,17 @@ def relabel_ridge(
     the contact of the fitted line-profile model,
     :meth:`~tactile_grasp.perception.detector.verify.LineVerifier.model_contact`).
 
+    ``rim_inset`` [m] (in ``[0, pitch / 2)``): a border taxel's side of the line (and
+    whether it is a core taxel) is taken at its centre moved that far into the pad.
+    Model: a pad whose rounded rim spans the border taxels (``TactilePad.edge_radius``
+    >= pitch) leaves their outer part unloaded, so their force, and each face's share
+    of it, sits inside their centre (on the simulator's fine field, hex-key edges at
+    1.5-5 N: the border taxels' pressure centroid 0.18-0.23 mm inside, 16x16 pad). A
+    geometric side put border taxels up to 0.24 mm from the line on the wrong face
+    (their other face's share 0.52-0.6). The pipeline's
+    (:data:`~tactile_grasp.perception.pipeline.RIM_SIDE_INSET`) is fitted to those
+    shares; 0 (the default) takes the centres.
+
     Invalid taxels as in :func:`segment_surfaces` (compiled part:
     :func:`._segment_kernels.ridge_labels`). A segmentation without surfaces is
     returned as it is.
@@ -923,7 +986,7 @@ def relabel_ridge(
     return _ridge_segmentation(
         ft, seg.forces, nan, cf, seg.unit_forces, seg.threshold, seg.pitch, rows, cols,
         _tables(rows, cols), bool(two_faces), angle, lateral, shear_sigmas,
-        _contact_rule(contact, shape),
+        _contact_rule(contact, shape), False, _check_inset(rim_inset, seg.pitch),
     )  # fmt: skip
 
 
