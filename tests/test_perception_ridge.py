@@ -724,3 +724,37 @@ def test_the_pads_rounded_rim_unloads_the_outer_part_of_its_border_taxels():
     assert np.all(insets > 0.1e-3) and np.all(insets < 0.35e-3), insets
     assert rim_inset_of(pad) == pytest.approx(RIM_SIDE_INSET * p)
     assert rim_inset_of("uskin_4x4") == 0.0  # its 2 mm rim within a 4.7 mm taxel
+
+
+def test_a_line_split_reports_its_fitted_line_as_the_edge():
+    """The edge between a line split's two surfaces is the line it was split along
+    (Segmentation.line): its angle, a point on it, a direction along it; the direction
+    rules' segmentation has no line and keeps the crossings' fit; a single surface has
+    neither."""
+    from tactile_grasp.perception import find_edges
+    from tactile_grasp.perception.segment import segment_valley
+
+    sf = _synthetic(30.0, tilt=25.0)
+    th, lat = math.radians(30.0), 0.3e-3
+    seg = segment_ridge(sf.forces, PITCH, True, th, lat)
+    assert seg.line == (th, lat)
+    (edge,) = find_edges(seg).lines
+    assert edge.angle == pytest.approx(th, abs=1e-15)
+    assert -math.sin(th) * edge.point[0] + math.cos(th) * edge.point[1] == pytest.approx(lat)
+    assert abs(edge.direction @ [math.cos(th), math.sin(th)]) == pytest.approx(1.0)
+    assert edge.direction_from_normals @ edge.direction > 0.9
+    # the same split with the line a tenth of a degree off: the edge follows the line
+    seg2 = segment_ridge(sf.forces, PITCH, True, th + 1.7e-3, lat)
+    assert find_edges(seg2).lines[0].angle == pytest.approx(th + 1.7e-3, abs=1e-15)
+    # a line at -pi/2 reports the folded angle +pi/2
+    vert = segment_ridge(_synthetic(90.0).forces, PITCH, True, -math.pi / 2, -0.3e-3)
+    if vert.n_surfaces == 2:
+        assert find_edges(vert).lines[0].angle == pytest.approx(math.pi / 2)
+    rules = segment_surfaces(sf.forces, PITCH)
+    assert rules.line is None
+    one = segment_ridge(sf.forces, PITCH, False, th, lat)
+    assert one.n_surfaces == 1 and one.line is None and not find_edges(one).lines
+    rel = relabel_ridge(rules, True, th, lat)
+    assert rel.line == (th, lat)
+    val = segment_valley(sf.forces, PITCH, th, lat)
+    assert val.line == ((th, lat) if val.n_surfaces == 2 else None)

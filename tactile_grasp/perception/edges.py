@@ -13,6 +13,14 @@ Models and assumptions:
   crossings by weighted total least squares (principal axis of the weighted scatter;
   weights: the smaller normal force of the pair). The edge is assumed straight over
   the pad (prism tools); ``rms_residual`` says how well that holds.
+* **A line split's edge.** A segmentation split along a fitted line
+  (``Segmentation.line``: the pipeline's ridge and valley splits, fitted by the
+  line-profile models to every taxel near the line) reports that line for the edge
+  between its two surfaces: its angle, direction and the crossings' centroid projected
+  onto it; ``crossings``, ``length``, ``rms_residual`` (about the crossings' own line)
+  and ``angle_std`` stay the crossings'. Hex-key edges of ``eval perception``
+  (seeds 1 / 2 / 3, 260 frames): line angle error 0.065 deg median (p95 0.24) against
+  0.32 deg (p95 1.15) for the crossings' fit, whose border pairs see the rounded rim.
 * The 3-D edge direction also follows from the normals alone, ``e = n_a x n_b``; its
   in-plane part is reported as ``direction_from_normals`` (independent of the fit).
 * **Symmetric-tilt rule / ridge angle.** In the plane perpendicular to ``e``, with
@@ -45,11 +53,13 @@ principal variance that is at most ~1e-13 relative in ``rms_residual`` and
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
+from .._jit import fold_line
 from . import _edge_kernels as _k
 from ._grid import grid
 from .segment import Segmentation, _new
@@ -135,10 +145,11 @@ def _tables(rows: int, cols: int, pitch: float):
     return g.xy, pairs, g.rldu, valid
 
 
-def _lines(values: np.ndarray, crossings: np.ndarray) -> tuple[SurfaceEdge, ...]:
+def _lines(values: np.ndarray, crossings: np.ndarray, line=None) -> tuple[SurfaceEdge, ...]:
     """The :class:`SurfaceEdge` records of :func:`._edge_kernels.surface_lines`'s rows
     (columns :data:`._edge_kernels.LINE_FIELDS`); their arrays are views of ``values``
-    and ``crossings``."""
+    and ``crossings``. ``line``: a line split's ``(angle, lateral)``, reported for the
+    edge between surfaces 0 and 1 (module docstring)."""
     if not len(values):
         return ()
     lines = []
@@ -147,12 +158,15 @@ def _lines(values: np.ndarray, crossings: np.ndarray) -> tuple[SurfaceEdge, ...]
             fields
         )
         v = values[i]
+        point, direction = v[4:6], v[6:8]
+        if line is not None and (a, b) == (0.0, 1.0):
+            point, direction, angle = _split_line(line, point, direction)
         lines.append(
             _new(
                 SurfaceEdge,
                 surfaces=(int(a), int(b)),
-                point=v[4:6],
-                direction=v[6:8],
+                point=point,
+                direction=direction,
                 angle=angle,
                 direction_from_normals=v[9:11],
                 crossings=crossings[int(lo) : int(hi)],
@@ -166,6 +180,21 @@ def _lines(values: np.ndarray, crossings: np.ndarray) -> tuple[SurfaceEdge, ...]
             )
         )
     return tuple(lines)
+
+
+def _split_line(line, point, direction):
+    """``(point, direction, angle)`` of a line split's line ``(angle, lateral)``: the
+    crossings' centroid ``point`` projected onto it, its unit direction turned to agree
+    with the crossings' ``direction`` (so ``direction_from_normals`` stays aligned), and
+    its angle in ``(-pi/2, pi/2]``."""
+    th, lat = line
+    c, s = math.cos(th), math.sin(th)
+    px, py = float(point[0]), float(point[1])
+    off = -s * px + c * py - lat  # signed distance of the centroid from the line
+    p = np.array([px + s * off, py - c * off])
+    if c * float(direction[0]) + s * float(direction[1]) < 0.0:
+        c, s = -c, -s
+    return p, np.array([c, s]), fold_line(th)
 
 
 def find_edges(seg: Segmentation) -> Edges:
@@ -186,7 +215,7 @@ def find_edges(seg: Segmentation) -> Edges:
             forces, labels, seg.normals, contact, valid, xy, pairs,
             rldu, seg.n_surfaces, seg.pitch, level,
         )  # fmt: skip
-        lines = _lines(values, crossings)
+        lines = _lines(values, crossings, getattr(seg, "line", None))
     else:
         lines = ()
         truncated, points, angle, surface = _k.contact_boundary(

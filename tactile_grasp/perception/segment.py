@@ -253,6 +253,11 @@ class Segmentation:
             direction; the normals are estimated from them).
         threshold: normal-force contact threshold used [N].
         pitch: taxel pitch [m].
+        line: ``(angle [rad], lateral [m])`` of the line ``-sin(angle) x + cos(angle) y
+            = lateral`` between the two surfaces of a line split (:func:`segment_ridge`
+            with two faces, :func:`segment_valley`, :func:`relabel_ridge`: the fitted
+            line the pipeline split along), None otherwise. :func:`~.edges.find_edges`
+            reports it as that pair's edge line.
 
     Properties (computed on access): ``direction`` ``(rows, cols, 3)`` unit contact
     directions ``(-fx, -fy, fn)/|F|``; ``pressure`` ``normal_force / pitch**2`` [Pa];
@@ -270,6 +275,7 @@ class Segmentation:
     core: np.ndarray = field(repr=False)
     threshold: float = 0.0
     pitch: float = 1.0
+    line: tuple[float, float] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         # A Segmentation built or edited by hand (``dataclasses.replace``) is checked
@@ -723,7 +729,10 @@ def _ridge_segmentation(
     if not fitted:
         nf = _prism_directions(nf, float(angle))  # the ridge fit's normals have that form
     # a model's contact has labelled its invalid taxels; those outside it are off-contact
-    return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb, not modelled)
+    seg = _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb, not modelled)
+    if seg.n_surfaces == 2:
+        object.__setattr__(seg, "line", (float(angle), float(lateral)))  # frozen: set once
+    return seg
 
 
 def _check_inset(rim_inset, pitch: float) -> float:
