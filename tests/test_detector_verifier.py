@@ -611,6 +611,16 @@ def test_the_compiled_fit_matches_a_dense_reference(verifier):
             want = _fit_reference(v, h, th, lat, load, xs, ys, fo, cx, cy, 3)
             np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
             checked += 1
+        # one scratch space through all four hypotheses, in both orders (verify_pass
+        # shares one between its fits): the results of fresh scratch every time
+        ws, use = np.full((7, xs.size), np.nan), np.zeros(xs.size, bool)
+        fresh = [k._fit(h, th, lat, load, xs, ys, fo, cx, cy, t.g, t.border, v._g2, v._has2,
+                        v._geo, t.loads, v._av, v._bv, 3) for h in range(4)]  # fmt: skip
+        for order in ((0, 1, 2, 3), (3, 2, 1, 0)):
+            for h in order:
+                again = k._fit(h, th, lat, load, xs, ys, fo, cx, cy, t.g, t.border, v._g2,
+                               v._has2, v._geo, t.loads, v._av, v._bv, 3, ws, use)  # fmt: skip
+                assert again == fresh[h] or np.isnan(again[0]) and np.isnan(fresh[h][0])
     assert checked == 32
 
 
@@ -629,3 +639,6 @@ def test_spd_solve_matches_numpy_and_refuses_indefinite_systems():
     bad = np.zeros((6, 6))
     bad[0, 0] = -1.0
     assert np.isnan(_spd_solve(bad, np.ones(4), 4, np.zeros((6, 6)), np.zeros(6))).all()
+    late = np.diag([2.0, 1.0, 3.0, 1.0, 1.0, 1.0])
+    late[2, 3] = 2.0  # pivot 4 is 1 - 4/3 < 0: indefinite at the fourth column
+    assert np.isnan(_spd_solve(late, np.ones(6), 6, np.zeros((6, 6)), np.zeros(6))).all()

@@ -345,6 +345,13 @@ def test_contact_pass_is_the_front_pass_contact(seed):
                 3.0, given, math.radians(10.0), math.radians(10.0),
             )  # fmt: skip
             part = kern.contact_pass(ft, tb.nbr4t, 0.05, 3.0, given)
-            for a, b in zip(full[:5], part[:5]):
+            for a, b in zip(full[:5], part[:5]):  # cf, thr, peak, ut, mag
                 assert _same(a, b)
+            assert _same(full[5], part[6])  # the tangential noise level
+            cf, ut, inv_mag = part[0], part[3], part[5]
+            if part[7]:  # inv_mag: 1/|F| on the contact, 0 off it
+                mag = np.sqrt((ft**2).sum(axis=0))
+                np.testing.assert_allclose(inv_mag[cf], 1.0 / mag[cf], rtol=1e-15)
+                assert not inv_mag[~cf].any()
+                np.testing.assert_allclose(ut[:, cf] * mag[cf], ft[:, cf], atol=1e-15)
             assert (full[7] == 0) == (part[7] == 0)  # no component <=> no contact taxel

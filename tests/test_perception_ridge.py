@@ -686,9 +686,28 @@ def test_border_taxels_take_their_side_at_the_inset_centre():
     c = segment_ridge(f, PITCH, True, math.pi / 2, 7.0e-3, rim_inset=0.4e-3)
     d = segment_ridge(f, PITCH, True, math.pi / 2, 7.0e-3)
     np.testing.assert_array_equal(c.labels, d.labels)  # 0.5 mm off: no border taxel moves
+    from types import SimpleNamespace
+
+    from tactile_grasp.perception.pipeline import rim_inset_of
+    from tactile_grasp.perception.segment import segment_valley
+
+    empty = np.zeros((16, 16, 3))
+    flat = SimpleNamespace(forces=empty, pad=SimpleNamespace(pitch=PITCH))
     for bad in (-1e-4, 0.5e-3, math.nan, "0.4"):
-        with pytest.raises(InputError, match="rim_inset"):
-            segment_ridge(f, PITCH, True, 0.0, 0.0, rim_inset=bad)
+        # named on every frame, with a contact or without one
+        calls = (
+            lambda b: segment_ridge(f, PITCH, True, 0.0, 0.0, rim_inset=b),
+            lambda b: segment_ridge(empty, PITCH, True, 0.0, 0.0, rim_inset=b),
+            lambda b: segment_valley(empty, PITCH, 0.0, 0.0, rim_inset=b),
+            lambda b: relabel_ridge(segment_surfaces(empty, PITCH), True, 0.0, 0.0, rim_inset=b),
+            lambda b: perceive(flat, rim_inset=b),
+            lambda b: perceive(empty, PITCH, ridge=False, rim_inset=b),
+        )
+        for call in calls:
+            with pytest.raises(InputError, match="rim_inset"):
+                call(bad)
+    with pytest.raises(InputError, match="pad"):
+        rim_inset_of({"pitch_m": 1e-3})  # a detector's pad record, not a pad
 
 
 def test_the_pads_rounded_rim_unloads_the_outer_part_of_its_border_taxels():

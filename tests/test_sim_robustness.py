@@ -77,10 +77,11 @@ def test_button_trial_too_deep_keeps_the_neighbour_fact(monkeypatch):
 
 
 def test_a_pad_position_out_of_the_fingers_reach_is_refused():
-    """The button world simulates the pad facing the panel: a position the IK reaches
-    only by bending the pad away (here 20 mm beside the hover pose, past the index
-    finger's workspace in that direction: 8.5 deg) raises PadTiltError, naming the tilt and the miss; a press at
-    the hover pose keeps the pad square (well inside MAX_PAD_TILT)."""
+    """The button world simulates the pad facing the panel. A press at the hover pose
+    keeps it square; a position beside the panel outside the finger's workspace ends
+    at the nearest pose it reaches, square and short of it (simulated); one also far
+    past the panel can only be reached with the pad bent (16.5 deg): PadTiltError,
+    naming the tilt and the miss, and the world stays where it was."""
     import math
 
     from tactile_grasp.sim.button_world import MAX_PAD_TILT, ButtonWorld, PadTiltError
@@ -89,32 +90,58 @@ def test_a_pad_position_out_of_the_fingers_reach_is_refused():
     world = ButtonWorld("button_rect", 0, hand=hand)
     n = world.press_normal_in_hand
     hover = world.pad_pose(world.hover_q).position
-    world.move_pad(hover + 1e-3 * n, lateral=False)
-    z = world.pad_pose().rotation[:, 2]
-    assert math.acos(min(1.0, abs(float(z @ n)))) < 0.05 * MAX_PAD_TILT
-    # 20 mm along -(n x (n x e_x)) from the hover pose: past the finger's reach there
     e1 = np.cross(n, [1.0, 0.0, 0.0])
     e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+
+    def tilt():
+        z = world.pad_pose().rotation[:, 2]
+        return math.acos(float(np.clip(z @ n, -1.0, 1.0)))
+
+    world.move_pad(hover + 1e-3 * n, lateral=False)
+    assert tilt() < 0.05 * MAX_PAD_TILT
     world = ButtonWorld("button_rect", 0, hand=hand)
+    far = hover - 20e-3 * e2  # the weak direction, in the panel plane
+    world.move_pad(far, lateral=False)
+    assert tilt() < 0.1 * MAX_PAD_TILT
+    assert np.linalg.norm(world.pad_pose().position - far) > 5e-3  # saturated, short
+    world = ButtonWorld("button_rect", 0, hand=hand)
+    q0 = world.q.copy()
     with pytest.raises(PadTiltError) as info:
-        world.move_pad(hover - 20e-3 * np.cross(n, e1), lateral=False)
+        world.move_pad(hover + 10e-3 * e2 + 30e-3 * n, lateral=False)
     err = info.value
-    assert err.tilt > MAX_PAD_TILT and err.miss > 1e-3
+    assert err.tilt > 5 * MAX_PAD_TILT and err.miss > 1e-3
     assert err.argument == "position_in_hand"
     assert err.reason.startswith("out of reach: the hand gets to the commanded pad position only ")
+    np.testing.assert_array_equal(world.q, q0)  # not moved
 
 
-def test_harsh_irregular_button_run_ends_the_out_of_reach_trial_and_goes_on():
-    """Seed 0 with harsh faults: a cap fit 5 mm off sends the pad toward a position the
-    index finger reaches only bent away from the panel. The world's undamped IK steps
-    diverged there and bent the pad 33 deg, and the irregular cap's surface refused
-    that pose with an InputError out of run_trials: the run was lost. Now the world
-    refuses the bent pose (PadTiltError), that trial fails on it, and the others run."""
+def test_a_button_trial_out_of_reach_is_a_failed_trial(monkeypatch):
+    """A PadTiltError ends the trial with its reason and the out-of-reach metric (the
+    run goes on); harsh runs of the irregular button end without an error (its cap
+    surface refused the 33 deg bent pose the old IK reached, which ended the run)."""
+    from tactile_grasp.sim.button_world import ButtonWorld, PadTiltError
+
+    def fail(original):
+        count = {"n": 0}
+
+        def wrapped(self, target, lateral=None):
+            count["n"] += 1
+            if count["n"] > 3:
+                raise PadTiltError(target, 0.1, 4e-3)
+            return original(self, target, lateral)
+
+        return wrapped
+
+    with monkeypatch.context() as m:
+        m.setattr(ButtonWorld, "move_pad", fail(ButtonWorld.move_pad))
+        r = button_trial.run_trial("button_round", 0, faults="none")
+    assert not r.success
+    assert r.failure_reason == (
+        "out of reach: the hand gets to the commanded pad position only with the pad bent "
+        "5.7 deg off the press normal (limit 2.0 deg), 4.0 mm short of it"
+    )
+    assert r.metrics["out_of_reach_tilt_deg"] == pytest.approx(np.degrees(0.1))
+    assert np.isnan(r.metrics["too_deep_indentation_mm"])
     run = run_trials("button", "button_irregular", trials=3, seed=0, faults="harsh", progress=False)
     assert len(run.trials) == 3
-    bent = [t for t in run.trials if t.failure_reason.startswith("out of reach: ")]
-    assert len(bent) == 1 and not bent[0].success
-    assert bent[0].metrics["out_of_reach_tilt_deg"] > 2.0
-    assert bent[0].failure_reason.endswith("mm short of it")
-    others = [t for t in run.trials if t is not bent[0]]
-    assert all(np.isnan(t.metrics["out_of_reach_tilt_deg"]) for t in others)

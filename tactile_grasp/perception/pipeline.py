@@ -193,8 +193,13 @@ def rim_inset_of(pad) -> float:
         from ..sensor import get_pad
 
         pad = get_pad(pad)
+    pitch = getattr(pad, "pitch", None)
+    if not isinstance(pitch, (int, float)) or not pitch > 0.0:
+        raise InputError(
+            "pad", pad, "a TactilePad (or a pad record with its pitch) or a pad preset name"
+        )
     edge = getattr(pad, "edge_radius", 0.0)
-    return RIM_SIDE_INSET * pad.pitch if edge >= pad.pitch else 0.0
+    return RIM_SIDE_INSET * pitch if edge >= pitch else 0.0
 
 
 #: A line model's contact replaces the thresholded one on the frames the line models
@@ -445,6 +450,10 @@ def perceive(
             raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
     if rim_inset is None:
         rim_inset = 0.0
+    elif not (type(rim_inset) is float and 0.0 <= rim_inset < 0.5 * pitch):
+        from .segment import _check_inset
+
+        rim_inset = _check_inset(rim_inset, check_positive("pitch", pitch, "m"))
     if not (type(crosstalk) is float and 0.0 <= crosstalk <= 0.2):  # fast path: a float
         crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)
     if crosstalk:

@@ -618,12 +618,13 @@ def _line_split(
     f, ft, nan, pitch, rows, cols, tb, front = _front(
         forces, pitch, contact_threshold, relative_threshold, noise_sigmas, edge_angle, False
     )
-    cf, thr, peak, ut = front[0], front[1], front[2], front[3]
-    if peak <= 0.0 or front[7] == 0:  # no contact taxel
+    inset = _check_inset(rim_inset, pitch)  # checked on every frame, contact or not
+    cf, thr, peak, ut, _, _, _, n_cf = front  # _k.contact_pass's outputs
+    if peak <= 0.0 or n_cf == 0:  # no contact taxel
         return _empty(f, nan, thr, pitch)
     return _ridge_segmentation(
         ft, f, nan, cf, ut.T, thr, pitch, rows, cols, tb, two_faces, angle, lateral, shear_sigmas,
-        _contact_rule(contact, (rows, cols)), refine_sides, _check_inset(rim_inset, pitch),
+        _contact_rule(contact, (rows, cols)), refine_sides, inset,
     )  # fmt: skip
 
 
@@ -972,11 +973,13 @@ def relabel_ridge(
     Model: a pad whose rounded rim spans the border taxels (``TactilePad.edge_radius``
     >= pitch) leaves their outer part unloaded, so their force, and each face's share
     of it, sits inside their centre (on the simulator's fine field, hex-key edges at
-    1.5-5 N: the border taxels' pressure centroid 0.18-0.23 mm inside, 16x16 pad). A
-    geometric side put border taxels up to 0.24 mm from the line on the wrong face
-    (their other face's share 0.52-0.6). The pipeline's
-    (:data:`~tactile_grasp.perception.pipeline.RIM_SIDE_INSET`) is fitted to those
-    shares; 0 (the default) takes the centres.
+    1.5-5 N on the 16x16 pad: the border taxels' pressure centroid 0.14-0.28 mm inside,
+    median 0.2 mm). A geometric side put border taxels up to 0.24 mm from the line on
+    the wrong face (their other face's share 0.52-0.6). The pipeline's inset
+    (:data:`~tactile_grasp.perception.pipeline.RIM_SIDE_INSET`, 0.4 pitch, about twice
+    that centroid shift) is tuned on the segmentation IoU: which face holds more of a
+    taxel's force is not where its force's centroid lies when the line crosses it
+    obliquely. 0 (the default) takes the centres.
 
     Invalid taxels as in :func:`segment_surfaces` (compiled part:
     :func:`._segment_kernels.ridge_labels`). A segmentation without surfaces is
@@ -985,6 +988,7 @@ def relabel_ridge(
     angle = as_finite_float("angle", angle)
     lateral = as_finite_float("lateral", lateral)
     shear_sigmas = check_nonnegative("shear_sigmas", shear_sigmas, "-")
+    inset = _check_inset(rim_inset, seg.pitch)
     shape = seg.labels.shape
     if seg.n_surfaces == 0:
         return seg
@@ -995,7 +999,7 @@ def relabel_ridge(
     return _ridge_segmentation(
         ft, seg.forces, nan, cf, seg.unit_forces, seg.threshold, seg.pitch, rows, cols,
         _tables(rows, cols), bool(two_faces), angle, lateral, shear_sigmas,
-        _contact_rule(contact, shape), False, _check_inset(rim_inset, seg.pitch),
+        _contact_rule(contact, shape), False, inset,
     )  # fmt: skip
 
 

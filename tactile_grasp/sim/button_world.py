@@ -10,9 +10,10 @@ Model and assumptions (SI units):
 * **Hand.** The Allegro right hand (Pinocchio, :class:`~tactile_grasp.hand.Hand`)
   presses with its index fingertip pad (``fingertip_16x16``). The panel faces the pad:
   its outward normal (+z of the panel frame) is the opposite of the pad normal at the
-  hover pose. Every commanded pad position is reached by IK (position + normal); the
-  joint configuration gives the true pad pose by forward kinematics and the static
-  joint torques ``tau = J^T f`` of the contact force. The contact model below assumes
+  hover pose. Every commanded pad position is tracked by IK (position + normal;
+  outside the finger's workspace, the nearest pose it reaches); the joint
+  configuration gives the true pad pose by forward kinematics and the static joint
+  torques ``tau = J^T f`` of the contact force. The contact model below assumes
   the pad faces the panel squarely (the IK holds the normal to < 0.1 deg over the
   default-fault trials); a command the hand can only reach with the pad tilted more
   than ``MAX_PAD_TILT`` from the press normal (a position outside the finger's
@@ -88,32 +89,41 @@ __all__ = [
 #: (the travel's gap change is exact for a square press). The index finger has 4
 #: joints for the 5 constraints of a position and a normal, so its IK trades them
 #: (``_IK_ANGLE_WEIGHT``): over 6 trials of each button at faults none / default the
-#: pad stayed within 0.1 deg. A command outside the finger's workspace ends tilted:
-#: a target 20 mm from the hover pose in the weak direction 8.5 deg; harsh trials
-#: (phantom contacts and cap fits off by 5 mm, re-centred on) bent it 5-43 deg on 3
-#: of 18 (with the undamped IK steps of before, 5-83 deg on 9 of 18, simulated as they
-#: were, and the irregular cap's surface refused its 33 deg pose with an InputError).
+#: pad stayed within 0.1 deg. A position outside the finger's workspace ends at the
+#: nearest pose it reaches, mostly square (20 mm beside the hover pose in the weak
+#: direction: 0.14 deg, 11.5 mm short), which the world simulates; pressed far past the
+#: panel as well, the finger bends the pad (10 mm beside and 30 mm deep: 16.5 deg),
+#: which it refuses. Harsh trials (phantom contacts, cap fits 5 mm off) refused 1 of 18
+#: (before: 3 of 18 with a fixed count of damped IK steps, 9 of 18 bent 5-83 deg and
+#: simulated as they were with the undamped steps, one of them ending the run with
+#: the irregular cap's surface refusing its 33 deg pose).
 MAX_PAD_TILT = math.radians(2.0)
-#: damping [m] of the world's IK steps (:meth:`ButtonWorld._track`: without it, the
-#: steps at the joint limits overshot and diverged on targets out of reach) and their
-#: largest joint step [rad]
+#: damping [m] of the world's IK steps (:meth:`ButtonWorld._track`; without it the
+#: steps at the joint limits overshot and diverged on targets out of reach)
 _IK_DAMPING = 1e-4
 #: [m/rad]: weight of the pad normal's residual against the position's in those steps
 _IK_ANGLE_WEIGHT = 0.02
+#: the largest joint step [rad] of one IK step
 _IK_MAX_STEP = 0.2
+#: the IK stops when no joint moves more than this [rad] in a step ...
+_IK_STEP_TOL = 1e-9
+#: ... or after this many steps (a small move takes a few; ~0.5 ms median per move)
+_IK_MAX_ITER = 200
 
 
 class PadTiltError(OutOfRangeError):
     """A commanded pad position that the hand reaches only with the pad tilted more
     than :data:`MAX_PAD_TILT` from the press normal (outside the finger's workspace).
 
-    A closed loop that commands it ends its trial on it (a failure with
+    :meth:`ButtonWorld.move_pad` raises it before moving: the world stays at its last
+    pose. A closed loop that commands it ends its trial on it (a failure with
     :attr:`reason`), as on an :class:`~tactile_grasp.sensor.simulator.IndentationLimitError`.
 
     Attributes:
-        tilt: the achieved angle between the pad normal and the press normal [rad].
+        tilt: the angle between the pad normal the IK reaches and the press normal [rad].
         limit: :data:`MAX_PAD_TILT` [rad].
-        miss: distance from the commanded position to the reached one [m].
+        miss: distance from the position the motion aimed at (the command plus its
+            lateral execution error) to the one the IK reaches [m].
     """
 
     def __init__(self, target, tilt: float, miss: float):
@@ -473,8 +483,8 @@ class ButtonWorld:
                 (:mod:`tactile_grasp.sensor.simulator`); the world has moved and cannot
                 give a frame there: a trial ends on it (``error.reason``).
             PadTiltError: the hand reaches the position only with the pad tilted more
-                than :data:`MAX_PAD_TILT` from the press normal; the world has moved
-                and does not simulate that pose: a trial ends on it.
+                than :data:`MAX_PAD_TILT` from the press normal; the world stays at
+                its last pose (that one is not simulated): a trial ends on it.
         """
         cfg = self.config
         target = np.asarray(position_in_hand, float).reshape(3).copy()
@@ -489,26 +499,31 @@ class ButtonWorld:
             sigma = cfg.execution_error + cfg.execution_error_rel * s
             e = self._exec_rng.normal(0.0, sigma, 3)
             target = target + (e - (e @ n) * n)
-        self.q = self._track(target, n)
-        pose = self.pad_pose()
-        tilt = math.acos(min(1.0, abs(float(pose.rotation[:, 2] @ n))))
+        q = self._track(target, n)
+        pose = self.pad_pose(q)
+        tilt = math.acos(float(np.clip(pose.rotation[:, 2] @ n, -1.0, 1.0)))
         if tilt > MAX_PAD_TILT:
-            raise PadTiltError(target, tilt, float(np.linalg.norm(target - pose.position)))
+            miss = float(np.linalg.norm(target - pose.position))
+            raise PadTiltError(position_in_hand, tilt, miss)
+        self.q = q
         return self.settle()
 
-    def _track(self, position: np.ndarray, normal: np.ndarray, iterations: int = 6) -> np.ndarray:
+    def _track(self, position: np.ndarray, normal: np.ndarray) -> np.ndarray:
         """Differential IK from the current q: pad origin to ``position`` [m] with its
-        normal along ``normal`` (damped least squares on position and normal, damping
+        normal along ``normal``, by damped least squares on position and normal (damping
         ``_IK_DAMPING``, steps of at most ``_IK_MAX_STEP`` rad per joint, joint limits by
-        clipping); small moves converge in 2-3 iterations. A position outside the
-        finger's workspace ends at the nearest one it reaches with the normal held (the
-        position control saturates there): undamped Gauss-Newton steps overshot at the
-        joint limits and bent the pad 16-83 deg off the normal on such commands."""
+        clipping) until the step falls below ``_IK_STEP_TOL`` (at most ``_IK_MAX_ITER``
+        steps; small moves take a few). The 4-joint finger cannot hold both exactly: the
+        result is the weighted least-squares compromise (``_IK_ANGLE_WEIGHT``), and for a
+        position outside the finger's workspace the nearest pose it reaches. Undamped
+        Gauss-Newton steps (before) overshot at the joint limits and bent the pad 16-83
+        deg off the normal on such commands; a fixed count of damped steps judged poses
+        it had not reached yet."""
         q = self.q.copy()
         lo, hi = self.hand.lower_limits, self.hand.upper_limits
         w_ang = _IK_ANGLE_WEIGHT
         damp = np.eye(6) * _IK_DAMPING**2
-        for _ in range(iterations):
+        for _ in range(_IK_MAX_ITER):
             kin = self.hand.pad_kinematics(q)
             pose = kin.poses[self.pad_name]
             jac = kin.jacobians[self.pad_name]
@@ -524,7 +539,11 @@ class ButtonWorld:
             big = float(np.max(np.abs(dq)))
             if big > _IK_MAX_STEP:
                 dq *= _IK_MAX_STEP / big
-            q = np.clip(q + dq, lo, hi)
+            q_new = np.clip(q + dq, lo, hi)
+            moved = float(np.max(np.abs(q_new - q)))
+            q = q_new
+            if moved < _IK_STEP_TOL:
+                break
         return q
 
     def settle(self) -> ButtonObservation:

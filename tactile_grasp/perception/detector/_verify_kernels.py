@@ -184,6 +184,7 @@ def _fit(
     h2 = has2[h]
     if ws is None:
         ws = np.empty((7, n))
+    if use is None:
         use = np.empty(n, np.bool_)
     gz = ws[0]
     px = ws[1]
