@@ -105,6 +105,11 @@ def test_eval_command_reports_the_contract():
     for key in ("normal_err_deg", "edge_angle_err_deg", "orientation_err_deg"):
         assert set(r.data[key]) >= {"median", "p95"}
     assert r.data["n_frames"] == 5 and r.data["us_per_frame"] > 0
+    # the same-run machine baseline beside the absolute time (the ratio is their quotient
+    # frame by frame, so near but not equal to the ratio of the medians)
+    assert r.data["baseline_us"] > 0
+    ratio = r.data["us_per_frame"] / r.data["baseline_us"]
+    assert 0.5 * ratio < r.data["frame_per_baseline"] < 2.0 * ratio
 
 
 def test_inspect_command_draws(tmp_path):

@@ -131,7 +131,8 @@ def run(args) -> CommandResult:
         f"normal error [deg]:      {fmt(r['normal_err_deg'])}",
         f"edge angle error [deg]:  {fmt(r['edge_angle_err_deg'])}",
         f"orientation error [deg]: {fmt(r['orientation_err_deg'])}",
-        f"time per frame: {r['us_per_frame']:.0f} us",
+        f"time per frame: {r['us_per_frame']:.0f} us ({r['frame_per_baseline']:.1f} x the "
+        f"machine's baseline of 100 small numpy calls, {r['baseline_us']:.0f} us in this run)",
         "targets: "
         + ", ".join(f"{k} {'ok' if ok else 'MISSED'}" for k, ok in r["targets_met"].items()),
         "per case: "

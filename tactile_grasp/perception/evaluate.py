@@ -427,6 +427,7 @@ def evaluate(
         ``{"segmentation_miou", "segmentation_miou_resolvable", "resolvable_fraction",
         "normal_err_deg": {"median", "p95", "n"},
         "edge_angle_err_deg": {...}, "orientation_err_deg": {...}, "us_per_frame",
+        "baseline_us", "frame_per_baseline",
         "per_case": {...}, "n_frames", "noise", "crosstalk_removed", "line_models",
         "seed", "pad"}``; angles in degrees. ``per_case`` holds per case the mIoU, the normal
         error median and the shares of its frames the line models split (``ridge_two_
@@ -439,7 +440,8 @@ def evaluate(
 
     xt = FAULT_PRESETS["default"].crosstalk if known_crosstalk and noise > 0 else 0.0
     scores: list[FrameScore] = []
-    times = []
+    times, base = [], []
+    a_small = np.random.default_rng(0).random((16, 16))
     for k, (frame, case, multi, straight) in enumerate(generate_frames(seed, n, noise, pad=pad)):
         _ = perceive(frame, crosstalk=xt, ridge=line_models).edges  # warm caches for this pad
         t0 = time.perf_counter()
@@ -447,6 +449,11 @@ def evaluate(
             p = perceive(frame, crosstalk=xt, ridge=line_models)
             _ = p.edges  # the whole pipeline: edges are computed on first access
         times.append((time.perf_counter() - t0) / 5)
+        # the machine's speed beside it: the bench's baseline, 100 small numpy calls
+        t0 = time.perf_counter()
+        for _ in range(100):
+            np.add(a_small, a_small)
+        base.append(time.perf_counter() - t0)
         # the frame's normal-force noise [N], of the chosen pad's per-taxel range: the
         # resolvable IoU's detection floor
         noise_sigma = float(noise) * frame.pad.normal_range
@@ -489,6 +496,10 @@ def evaluate(
         "edge_angle_err_deg": _stats([deg(s.edge_angle_error) for s in scores]),
         "orientation_err_deg": _stats([deg(s.orientation_error) for s in scores]),
         "us_per_frame": float(np.median(times) * 1e6),
+        # the bench's perception.numpy_100_ops, timed after each frame: absolute times
+        # on these machines drift by 1.6x with their load (35-56 us for this one)
+        "baseline_us": float(np.median(base) * 1e6),
+        "frame_per_baseline": float(np.median(np.asarray(times) / np.asarray(base))),
         "per_case": per_case,
         "n_frames": len(scores),
         "noise": noise,
