@@ -244,3 +244,41 @@ def test_infeasible_switch_ends_with_a_clear_status():
     assert r.failure_reason.startswith("aborted: infeasible")
     assert r.steps < 5
     assert r.metrics["damaged"] == []
+
+
+def test_the_untouched_pad_reads_no_touch_at_harsh_noise():
+    """At the hover pose (no contact) the harsh preset's 5 % noise put 0.9-1.9 N into the
+    contact-masked force sum (its threshold is capped at a quarter of a noise frame's
+    peak), past the 1.3 N touch force: the trial 'located' a cap at the hover pose and
+    re-centred on noise. The whole pad's sum is zero-mean: the first frames approach."""
+    from tactile_grasp.sim.trial import trial_seed
+
+    for i in range(3):
+        r = run_trial("button_rect", trial_seed(0, i), faults="harsh", max_steps=5)
+        assert r.history["action"] == ["press"] * 5, r.history["action"]
+
+
+def test_a_cap_located_nearer_a_neighbours_place_is_not_pressed(hand):
+    """The map's guard: a located cap whose centre lies nearer a neighbour's mapped
+    centre than the target's is that neighbour (or a fit astray: the approach error is
+    less than half the 9 mm cap pitch), so the task does not press it."""
+    world = ButtonWorld("button_round", 0, config=ButtonWorldConfig(offset=(0.0, 0.0)), hand=hand)
+    task = _task(world)
+    c0 = task._nominal_centre_in_hand()
+    assert task.nearer_neighbour(c0) is None
+    mapped = {
+        b.name: (task.nominal @ np.array([*b.centre_in_panel, 0.0, 1.0]))[:3]
+        for b in world.panel.buttons
+        if b.name != task.object_name
+    }
+    for cb in mapped.values():
+        assert task.nearer_neighbour(cb) in mapped
+    nearest = min(float(np.linalg.norm(cb - c0)) for cb in mapped.values())
+    adjacent = {k: cb for k, cb in mapped.items() if np.linalg.norm(cb - c0) < 1.01 * nearest}
+    assert adjacent
+    for name, cb in adjacent.items():
+        assert task.nearer_neighbour(cb) == name
+        assert task.nearer_neighbour(c0 + 0.45 * (cb - c0)) is None  # short of half way
+        assert task.nearer_neighbour(c0 + 0.55 * (cb - c0)) == name
+        # along the press normal nothing changes: the test is in the panel plane
+        assert task.nearer_neighbour(c0 + 0.45 * (cb - c0) + 5e-3 * task.normal) is None

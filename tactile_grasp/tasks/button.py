@@ -8,9 +8,12 @@ executing):
    calibration's offsets (drift since calibration, and the calibration's crosstalk
    bias, which over a 16 x 16 pad sums to about a newton).
 1. **Touch.** From the hover pose (the nominal cap position, which misses the true
-   centre by up to 3 mm) the fingertip advances along its normal until the contact
+   centre by up to 3 mm) the fingertip advances along its normal until the pad
    carries the probe force (:data:`PROBE_FORCE`, 1.3 N: the cap moves about 1 mm of
-   the 2.3 mm to its trigger).
+   the 2.3 mm to its trigger), summed over every valid taxel: the calibrated and
+   tared noise is zero-mean there (at the harsh preset's 5 % noise, +-0.46 N over
+   the 256 taxels), where a contact-masked sum of an untouched pad keeps the noise
+   above its threshold (0.9-1.9 N at harsh noise: a touch at the hover pose).
 2. **Locate.** A crowned fingertip pressed on a flat-topped cap touches it over the
    part of its Hertz disc that lies on the cap; where the disc reaches the cap's rim
    the patch is cut off and the pad wraps the fillet, so the force tilts outward
@@ -26,6 +29,10 @@ executing):
    execution error) and touches again; up to three rounds, until the estimated
    offset is below 0.4 mm. Once the press passes 2 N (the disc now spans the cap) the
    fit is refined around the current estimate; more than 1 mm off re-centres again.
+   A cap located nearer a neighbour's place on the map than the target's
+   (:meth:`ButtonTask.nearer_neighbour`: the approach error is less than half the cap
+   pitch) is a neighbour or a fit astray: the task aborts instead of pressing it (at
+   the harsh preset, fits that wandered 11 mm over five rounds pressed a neighbour).
 4. **Press.** The trigger force follows paper Eq. 4, ``F = P A``: the switch behind
    every cap is the same, so the required contact pressure ``P`` of a button type
    (its datasheet value, :attr:`~tactile_grasp.objects.Button.required_pressure`)
@@ -356,8 +363,8 @@ class ButtonEstimator:
     Each cycle: the normal force on the target cap (every valid taxel whose centre
     lies inside the current outline estimate dilated by half a pitch; NaN taxels
     in-painted from their neighbours), on each neighbour (its contact taxels: the
-    off-target contact taxels nearest to its outline in the panel map), the total,
-    and, when the task asks for it (``task.fit_request``), :func:`fit_cap_centre` on
+    off-target contact taxels nearest to its outline in the panel map), the total
+    (every valid taxel of the pad), and, when the task asks for it (``task.fit_request``), :func:`fit_cap_centre` on
     the frame. A dropped frame returns the last estimate marked ``stale``.
 
     Args:
@@ -480,12 +487,18 @@ class ButtonEstimator:
         # force on the target cap (taxels inside its outline, dilated by half a pitch)
         # and on each neighbour (off-target taxels go to the nearest neighbour outline)
         owner, on_target = self._owners(pose)
-        # the target force sums every valid taxel of the target outline (the noise is
-        # zero-mean after calibration, while a contact mask would drop the faint rim
-        # of the patch and under-read); a neighbour's force sums its contact taxels
+        # The target force and the whole pad's sum every valid taxel, contact or not:
+        # the noise is zero-mean after calibration and the tare, while a contact mask
+        # drops the faint rim of a patch (an under-read) and, on a frame without
+        # contact, keeps the noise above its threshold (an over-read: that threshold is
+        # capped at a quarter of the frame's peak, so at the harsh preset's 5 % noise
+        # the masked sum of the untouched pad read 0.9-1.9 N and the touch test fired
+        # at the hover pose). A neighbour's force sums its contact taxels: that
+        # over-read errs on the safe side of the neighbour guard (summing its whole
+        # region, harsh trials triggered a neighbour).
         fz = f[..., 2]
         f_tgt = float(np.sum(fz[on_target]))
-        f_all = f_tgt + float(np.sum(fz[contact & ~on_target]))
+        f_all = float(np.sum(fz))
         nb_forces = {}
         f_off, cen_off = 0.0, np.full(2, np.nan)
         for k, name in enumerate(task.layout_names[1:], start=1):
@@ -660,6 +673,23 @@ class ButtonTask(Task):
         c = self.button.centre_in_panel
         return (self.nominal @ np.array([c[0], c[1], 0.0, 1.0]))[:3]
 
+    def nearer_neighbour(self, centre_in_hand: np.ndarray) -> str | None:
+        """The neighbour whose mapped cap centre lies nearer ``centre_in_hand`` [m]
+        (in the panel plane) than the target's mapped centre, or None. A located cap
+        there is a neighbour, or a fit gone astray: the map's approach error (the
+        world's: up to 3 mm per panel axis) is less than half the 9 mm cap pitch."""
+        c = np.asarray(centre_in_hand, float)
+        d0 = float(np.linalg.norm(_lateral(c - self._nominal_centre_in_hand(), self.normal)))
+        best, name = d0, None
+        for b in self.panel.buttons:
+            if b.name == self.object_name:
+                continue
+            m = (self.nominal @ np.array([*b.centre_in_panel, 0.0, 1.0]))[:3]
+            d = float(np.linalg.norm(_lateral(c - m, self.normal)))
+            if d < best:
+                best, name = d, b.name
+        return name
+
     def depth(self) -> float:
         """Commanded depth of the pad below the hover pose along the normal [m]."""
         return float((self.command - self.lateral) @ self.normal)
@@ -733,6 +763,15 @@ class ButtonTask(Task):
             shift = _lateral(pose.rotation @ np.array([fit.centre[0], fit.centre[1], 0.0]), n)
             self.centre_in_hand = pose.position + shift
             off = float(np.linalg.norm(fit.centre))
+            other = self.nearer_neighbour(self.centre_in_hand)
+            if other is not None:
+                self.phase = "done"
+                return self._move(
+                    "abort",
+                    f"cap located nearer {other}'s place on the map than the target's: "
+                    "not pressing a neighbour",
+                    self.lateral,
+                )
             if off > self.recentre_tolerance and self.locate_rounds < self.max_locate_rounds:
                 return self._relocate(
                     shift,
@@ -779,6 +818,15 @@ class ButtonTask(Task):
                     pose.rotation @ np.array([est.cap_fit.centre[0], est.cap_fit.centre[1], 0.0]),
                     n,
                 )
+                other = self.nearer_neighbour(pose.position + shift)
+                if other is not None:
+                    self.phase = "done"
+                    return self._move(
+                        "abort",
+                        f"refined fit nearer {other}'s place on the map than the target's: "
+                        "not pressing a neighbour",
+                        self.lateral,
+                    )
                 return self._relocate(shift, f"refined fit {off * 1e3:.2f} mm off: re-centring")
         f_t = float(est.target_force)
         f_off = float(est.off_target_force)
