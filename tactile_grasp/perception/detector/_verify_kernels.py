@@ -248,14 +248,7 @@ def _fit(
                     k2 = n2d - 1
                 missing = False
                 for c in range(3):
-                    tot = 0.0
-                    for jj in range(2):
-                        wj = f2 if jj else 1 - f2
-                        for ti in range(2):
-                            wt = ft if ti else 1 - ft
-                            for lj in range(2):
-                                wl = fl if lj else 1 - fl
-                                tot += wj * wt * wl * g2[h, it + ti, il + lj, j0 + jj, k2, c]
+                    tot = _rim_cell(g2, h, it, ft, il, fl, j0, f2, k2, c)
                     w2[c] = tot
                     missing = missing or math.isnan(tot)
                 if not missing:
@@ -497,56 +490,20 @@ def verify_pass(
             # degrees off, and the steps stop in the side minimum nearest to it
             best = _fit(
                 h, th, lat, lh, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, 0, ws, use
-            )[0]
+            )[0]  # fmt: skip
             for d in starts:
                 t1 = th + d
                 l1 = -math.sin(t1) * cx + math.cos(t1) * cy
                 e = _fit(
-                    h,
-                    t1,
-                    l1,
-                    lh,
-                    xs,
-                    ys,
-                    fo,
-                    cx,
-                    cy,
-                    g,
-                    cb,
-                    g2,
-                    has2,
-                    geo,
-                    loads,
-                    av,
-                    bv,
-                    0,
-                    ws,
+                    h, t1, l1, lh, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, 0, ws,
                     use,
-                )[0]
+                )[0]  # fmt: skip
                 if e < best:
                     best, t0, l0 = e, t1, l1
         out[h], pose[h, 0], pose[h, 1] = _fit(
-            h,
-            t0,
-            l0,
-            lh,
-            xs,
-            ys,
-            fo,
-            cx,
-            cy,
-            g,
-            cb,
-            g2,
-            has2,
-            geo,
-            loads,
-            av,
-            bv,
-            passes[h],
-            ws,
+            h, t0, l0, lh, xs, ys, fo, cx, cy, g, cb, g2, has2, geo, loads, av, bv, passes[h], ws,
             use,
-        )
+        )  # fmt: skip
     first = pose.copy()  # the second starts use the first fits' poses, in any order
     for h in hyps:
         o = partner[h]
@@ -748,6 +705,13 @@ def _rim_profile(g2, h, it, ft, il, fl, s, d, s20, ds2, dd2, c):
     k2 = int(d / dd2) if d > 0.0 else 0
     if k2 > g2.shape[4] - 1:
         k2 = g2.shape[4] - 1
+    return _rim_cell(g2, h, it, ft, il, fl, j0, f2, k2, c)
+
+
+@njit(cache=True, error_model="numpy")
+def _rim_cell(g2, h, it, ft, il, fl, j0, f2, k2, c):
+    """Channel ``c`` of ``g2`` interpolated between ``s`` bins ``j0, j0 + 1`` (weight
+    ``f2`` on the second), angle and load, at distance bin ``k2``."""
     tot = 0.0
     for jj in range(2):
         wj = f2 if jj else 1 - f2
