@@ -549,7 +549,12 @@ def _fit_reference(v, h, th, lat, load, xs, ys, fo, cx, cy, passes):
             rim = k._rim_factor(cb, h, it, ft, il, fl, d, dd)
             val, dv = val * rim, dv * rim
             if k._in_rim_table(v._has2, h, g2, d, s, geo):
-                w = np.array([k._rim_profile(g2, h, it, ft, il, fl, s, d, s20, ds2, dd2, c) for c in range(3)])  # fmt: skip
+                w = np.array(
+                    [
+                        k._rim_profile(g2, h, it, ft, il, fl, s, d, s20, ds2, dd2, c)
+                        for c in range(3)
+                    ]
+                )
                 if not np.isnan(w).any():
                     val = w
             use.append((i, tt, val, dv))

@@ -567,8 +567,8 @@ def segment_ridge(
     **options,
 ) -> Segmentation:
     """``relabel_ridge(segment_surfaces(forces, pitch, **options), two_faces, angle,
-    lateral, rim_inset=rim_inset)`` without the direction rules' passes (the ridge labels do not depend on
-    them): the contact mask of :func:`segment_surfaces`, then the ridge labels and
+    lateral, rim_inset=rim_inset)`` without the direction rules' passes (the ridge
+    labels do not depend on them): the contact mask of :func:`segment_surfaces`, then the ridge labels and
     normals of :func:`relabel_ridge`. The same labels and normals (tests). ``options``
     are :func:`segment_surfaces`' keyword options, checked as it checks them; only the
     contact threshold's and ``shear_sigmas`` act here (``edge_angle`` only links

@@ -364,8 +364,9 @@ class ButtonEstimator:
     lies inside the current outline estimate dilated by half a pitch; NaN taxels
     in-painted from their neighbours), on each neighbour (its contact taxels: the
     off-target contact taxels nearest to its outline in the panel map), the total
-    (every valid taxel of the pad), and, when the task asks for it (``task.fit_request``), :func:`fit_cap_centre` on
-    the frame. A dropped frame returns the last estimate marked ``stale``.
+    (every valid taxel of the pad), and, when the task asks for it
+    (``task.fit_request``), :func:`fit_cap_centre` on the frame. A dropped frame
+    returns the last estimate marked ``stale``.
 
     Args:
         task: the owning :class:`ButtonTask`.
