@@ -250,12 +250,53 @@ def test_the_untouched_pad_reads_no_touch_at_harsh_noise():
     """At the hover pose (no contact) the harsh preset's 5 % noise put 0.9-1.9 N into the
     contact-masked force sum (its threshold is capped at a quarter of a noise frame's
     peak), past the 1.3 N touch force: the trial 'located' a cap at the hover pose and
-    re-centred on noise. The whole pad's sum is zero-mean: the first frames approach."""
+    re-centred on noise. The whole pad's sum is zero-mean (its spread and a per-trial
+    tare bias still reach 1.6 N now and then) and a touch needs two frames in a row:
+    over eight seeds the first five frames start no cap fit."""
     from tactile_grasp.sim.trial import trial_seed
 
-    for i in range(3):
+    for i in range(8):
         r = run_trial("button_rect", trial_seed(0, i), faults="harsh", max_steps=5)
-        assert r.history["action"] == ["press"] * 5, r.history["action"]
+        assert r.metrics["locate_rounds"] == 0, (i, r.history["action"])
+        assert "recentre" not in r.history["action"]
+
+
+def _decide_with_fit(world, task, centre_in_pad, phase="locate", rounds=0):
+    """``task.decide`` on a stand-in estimate whose cap fit puts the cap centre at
+    ``centre_in_pad`` [m] (pad frame, the pad at the world's current pose)."""
+    from types import SimpleNamespace
+
+    from tactile_grasp.tasks.button import CapFit
+
+    task.phase = phase
+    task.fit_ready = True
+    task.locate_rounds = rounds
+    fit = CapFit(np.asarray(centre_in_pad, float), 3, 20, 0.0)
+    est = SimpleNamespace(stale=False, in_contact=True, normal_force=1.5, cap_fit=fit)
+    return task.decide(SimpleNamespace(estimate=est, q=world.q))
+
+
+def test_the_map_guard_acts_on_the_point_the_task_presses(hand):
+    """A located cap nearer a neighbour's mapped place: re-centring onto it aborts
+    (phase done, back to the hover point); with the locate rounds used up the task
+    presses where it is, so the guard looks there: the pad still in the target's cell
+    presses on and keeps its last centre estimate (the fit is astray)."""
+    world = ButtonWorld("button_round", 0, config=ButtonWorldConfig(offset=(0.0, 0.0)), hand=hand)
+    task = _task(world)
+    pose = world.pad_pose()
+    c0 = task._nominal_centre_in_hand()
+    nb = next(b for b in world.panel.buttons if b.name != task.object_name)
+    cb = (task.nominal @ np.array([*nb.centre_in_panel, 0.0, 1.0]))[:3]
+    near_nb = pose.rotation.T @ (c0 + 0.8 * (cb - c0) - pose.position)  # pad frame
+    d = _decide_with_fit(world, task, near_nb[:2])
+    assert d.action == "abort" and task.phase == "done"
+    assert d.reason.startswith("cap located nearer ") and "not pressing a neighbour" in d.reason
+    np.testing.assert_allclose(d.pad_targets[task.pad], task.lateral)
+    task.reset()
+    before = task.centre_in_hand.copy()
+    d = _decide_with_fit(world, task, near_nb[:2], rounds=task.max_locate_rounds)
+    assert d.action == "press" and task.phase == "press"
+    np.testing.assert_allclose(task.centre_in_hand, before)  # the astray fit is not kept
 
 
 def test_a_cap_located_nearer_a_neighbours_place_is_not_pressed(hand):

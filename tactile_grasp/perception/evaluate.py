@@ -497,7 +497,7 @@ def evaluate(
         "orientation_err_deg": _stats([deg(s.orientation_error) for s in scores]),
         "us_per_frame": float(np.median(times) * 1e6),
         # the bench's perception.numpy_100_ops, timed after each frame: absolute times
-        # on these machines drift by 1.6x with their load (35-56 us for this one)
+        # on these machines drift by 2x with their load (35-71 us for this one)
         "baseline_us": float(np.median(base) * 1e6),
         "frame_per_baseline": float(np.median(np.asarray(times) / np.asarray(base))),
         "per_case": per_case,

@@ -10,10 +10,12 @@ executing):
 1. **Touch.** From the hover pose (the nominal cap position, which misses the true
    centre by up to 3 mm) the fingertip advances along its normal until the pad
    carries the probe force (:data:`PROBE_FORCE`, 1.3 N: the cap moves about 1 mm of
-   the 2.3 mm to its trigger), summed over every valid taxel: the calibrated and
-   tared noise is zero-mean there (at the harsh preset's 5 % noise, +-0.46 N over
-   the 256 taxels), where a contact-masked sum of an untouched pad keeps the noise
-   above its threshold (0.9-1.9 N at harsh noise: a touch at the hover pose).
+   the 2.3 mm to its trigger) on two frames in a row, summed over the whole pad (dead
+   taxels in-painted): the calibrated and tared noise is zero-mean there (at the
+   harsh preset's 5 % noise a standard deviation of 0.4-0.5 N over the 256 taxels,
+   plus a per-trial tare bias of up to 0.5 N), where a contact-masked sum of an
+   untouched pad keeps the noise above its threshold (0.9-1.9 N at harsh noise: a
+   touch at the hover pose on most harsh trials). False touches are rarer, not gone.
 2. **Locate.** A crowned fingertip pressed on a flat-topped cap touches it over the
    part of its Hertz disc that lies on the cap; where the disc reaches the cap's rim
    the patch is cut off and the pad wraps the fillet, so the force tilts outward
@@ -29,10 +31,12 @@ executing):
    execution error) and touches again; up to three rounds, until the estimated
    offset is below 0.4 mm. Once the press passes 2 N (the disc now spans the cap) the
    fit is refined around the current estimate; more than 1 mm off re-centres again.
-   A cap located nearer a neighbour's place on the map than the target's
-   (:meth:`ButtonTask.nearer_neighbour`: the approach error is less than half the cap
-   pitch) is a neighbour or a fit astray: the task aborts instead of pressing it (at
-   the harsh preset, fits that wandered 11 mm over five rounds pressed a neighbour).
+   The map's guard (:meth:`ButtonTask.nearer_neighbour`: the approach error is less
+   than half the cap pitch): a press point nearer a neighbour's place on the map than
+   the target's (the found centre it would re-centre on, or the pad's place when it
+   presses where it is) aborts instead of pressing a neighbour (at the harsh preset,
+   fits that wandered 11 mm over five rounds pressed one); a fit or refined fit there
+   that the task does not move to is a fit astray and the last centre estimate stays.
 4. **Press.** The trigger force follows paper Eq. 4, ``F = P A``: the switch behind
    every cap is the same, so the required contact pressure ``P`` of a button type
    (its datasheet value, :attr:`~tactile_grasp.objects.Button.required_pressure`)
@@ -296,7 +300,9 @@ class ButtonEstimate:
 
     Button fields:
         pad_position_in_hand: (3,) pad origin [m]; pad_normal_in_hand: (3,) [-].
-        normal_force: total normal force of the contact [N].
+        normal_force: total normal force on the pad [N]: every taxel (dead ones
+            in-painted), contact or not; zero-mean noise without contact (it can be
+            negative).
         target_force: normal force on the taxels of the target cap [N].
         off_target_force: largest normal force on one neighbour cap [N].
         off_target_centroid: (2,) pad-frame centroid of that force [m] (NaN without).
@@ -482,19 +488,21 @@ class ButtonEstimator:
             task.fit_request = None
             task.fit_ready = True
             if req == "refine":  # the split below uses the refined centre
+                task._centre_before_refine = task.centre_in_hand.copy()
                 task.centre_in_hand = pose.position + _lateral(
                     pose.rotation @ np.array([fit.centre[0], fit.centre[1], 0.0]), task.normal
                 )
         # force on the target cap (taxels inside its outline, dilated by half a pitch)
         # and on each neighbour (off-target taxels go to the nearest neighbour outline)
         owner, on_target = self._owners(pose)
-        # The target force and the whole pad's sum every valid taxel, contact or not:
-        # the noise is zero-mean after calibration and the tare, while a contact mask
-        # drops the faint rim of a patch (an under-read) and, on a frame without
-        # contact, keeps the noise above its threshold (an over-read: that threshold is
-        # capped at a quarter of the frame's peak, so at the harsh preset's 5 % noise
-        # the masked sum of the untouched pad read 0.9-1.9 N and the touch test fired
-        # at the hover pose). A neighbour's force sums its contact taxels: that
+        # The target force and the whole pad's sum every taxel (dead ones in-painted),
+        # contact or not: the noise is zero-mean after calibration and the tare, while
+        # a contact mask drops the faint rim of a patch (an under-read) and, on a frame
+        # without contact, keeps the noise above its threshold (an over-read: that
+        # threshold is capped at a quarter of the frame's peak, so at the harsh
+        # preset's 5 % noise the masked sum of the untouched pad read 0.9-1.9 N and the
+        # touch test fired at the hover pose; the whole pad's sum spreads by 0.4-0.5 N
+        # there, plus a tare bias of up to 0.5 N per trial). A neighbour's force sums its contact taxels: that
         # over-read errs on the safe side of the neighbour guard (summing its whole
         # region, harsh trials triggered a neighbour).
         fz = f[..., 2]
@@ -666,6 +674,8 @@ class ButtonTask(Task):
         self.touch_depth: float | None = None
         self.trigger_cue = ""
         self._above = 0  # consecutive frames with the target force above the stop force
+        self._touching = 0  # consecutive frames at the probe force (touch phase)
+        self._centre_before_refine: np.ndarray | None = None
         self.history: list[tuple[float, float]] = []  # (depth [m], target force [N])
         self.fits: list[CapFit] = []
         self.centre_in_hand = self._nominal_centre_in_hand()
@@ -723,6 +733,7 @@ class ButtonTask(Task):
         """Lift, move the press point by ``shift_hand`` [m] and touch again."""
         self.lateral = self.lateral + _lateral(shift_hand, self.normal)
         self.phase = "touch"
+        self._touching = 0
         self.touch_depth = None
         self.refined = False
         return self._move("recentre", reason, self.lateral, **data)
@@ -744,7 +755,10 @@ class ButtonTask(Task):
                 self.lateral,
             )
         if self.phase == "touch":
-            if f_all >= PROBE_FORCE:
+            self._touching = self._touching + 1 if f_all >= PROBE_FORCE else 0
+            if self._touching == 1:  # one frame can be noise: hold and read again
+                return Decision("hold", f"{f_all:.2f} N: confirming the touch")
+            if self._touching >= 2:
                 self.phase = "locate"
                 self.fit_request = "locate"
                 self.fit_ready = False
@@ -762,18 +776,24 @@ class ButtonTask(Task):
             self.locate_rounds += 1
             pose = self.hand.pad_pose(self.pad, q)
             shift = _lateral(pose.rotation @ np.array([fit.centre[0], fit.centre[1], 0.0]), n)
-            self.centre_in_hand = pose.position + shift
+            found = pose.position + shift
             off = float(np.linalg.norm(fit.centre))
-            other = self.nearer_neighbour(self.centre_in_hand)
+            move = off > self.recentre_tolerance and self.locate_rounds < self.max_locate_rounds
+            # the map's guard on the point the task presses next: the found centre when
+            # it re-centres, the pad's place when it presses here
+            other = self.nearer_neighbour(found if move else pose.position)
             if other is not None:
                 self.phase = "done"
+                what = "cap located" if move else "press point"
                 return self._move(
                     "abort",
-                    f"cap located nearer {other}'s place on the map than the target's: "
+                    f"{what} nearer {other}'s place on the map than the target's: "
                     "not pressing a neighbour",
                     self.lateral,
                 )
-            if off > self.recentre_tolerance and self.locate_rounds < self.max_locate_rounds:
+            if move or self.nearer_neighbour(found) is None:
+                self.centre_in_hand = found  # else a fit astray: the split keeps the last
+            if move:
                 return self._relocate(
                     shift,
                     f"cap found {off * 1e3:.2f} mm off ({fit.n_edge} edge taxels): re-centring",
@@ -829,6 +849,9 @@ class ButtonTask(Task):
                         self.lateral,
                     )
                 return self._relocate(shift, f"refined fit {off * 1e3:.2f} mm off: re-centring")
+            back = self._centre_before_refine
+            if back is not None and self.nearer_neighbour(self.centre_in_hand) is not None:
+                self.centre_in_hand = back  # a refined fit astray: the split keeps the last
         f_t = float(est.target_force)
         f_off = float(est.off_target_force)
         depth = self.depth()
