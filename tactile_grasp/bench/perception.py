@@ -31,7 +31,7 @@ import math
 
 from . import BenchCase
 
-__all__ = ["cases"]
+__all__ = ["cases", "numpy_100_ops"]
 
 
 def _frame(obj: str, **pose):
@@ -97,7 +97,10 @@ def _polar():
     return lambda: polar_decomposition(f, (0.0, 0.0, 1.0))
 
 
-def _numpy_100():
+def numpy_100_ops():
+    """The machine's per-call baseline: a callable doing 100 ``np.add`` on 16 x 16
+    arrays (``perception.numpy_100_ops``; ``eval perception`` times it beside its
+    frames)."""
     import numpy as np
 
     a = np.random.default_rng(0).random((16, 16))
@@ -144,7 +147,7 @@ def cases() -> list[BenchCase]:
         ),
         BenchCase(
             "perception.numpy_100_ops",
-            _numpy_100,
+            numpy_100_ops,
             note="100 x np.add on 16x16 arrays (per-call overhead of this machine)",
         ),
         BenchCase(

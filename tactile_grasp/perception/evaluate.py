@@ -440,8 +440,10 @@ def evaluate(
 
     xt = FAULT_PRESETS["default"].crosstalk if known_crosstalk and noise > 0 else 0.0
     scores: list[FrameScore] = []
+    from ..bench.perception import numpy_100_ops
+
     times, base = [], []
-    a_small = np.random.default_rng(0).random((16, 16))
+    baseline = numpy_100_ops()
     for k, (frame, case, multi, straight) in enumerate(generate_frames(seed, n, noise, pad=pad)):
         _ = perceive(frame, crosstalk=xt, ridge=line_models).edges  # warm caches for this pad
         t0 = time.perf_counter()
@@ -451,8 +453,7 @@ def evaluate(
         times.append((time.perf_counter() - t0) / 5)
         # the machine's speed beside it: the bench's baseline, 100 small numpy calls
         t0 = time.perf_counter()
-        for _ in range(100):
-            np.add(a_small, a_small)
+        baseline()
         base.append(time.perf_counter() - t0)
         # the frame's normal-force noise [N], of the chosen pad's per-taxel range: the
         # resolvable IoU's detection floor

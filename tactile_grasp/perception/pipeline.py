@@ -37,7 +37,14 @@ from .._checks import check_positive, check_range
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _segment_kernels as _sk
 from .edges import Edges, find_edges
-from .segment import Segmentation, prism_normals, segment_ridge, segment_surfaces, segment_valley
+from .segment import (
+    Segmentation,
+    _check_inset,
+    prism_normals,
+    segment_ridge,
+    segment_surfaces,
+    segment_valley,
+)
 from .segment import _forces as _frame_forces
 from .summary import ContactSummary, summarize_all
 
@@ -448,12 +455,7 @@ def perceive(
         forces = frame
         if pitch is None:
             raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
-    if rim_inset is None:
-        rim_inset = 0.0
-    elif not (type(rim_inset) is float and 0.0 <= rim_inset < 0.5 * pitch):
-        from .segment import _check_inset
-
-        rim_inset = _check_inset(rim_inset, check_positive("pitch", pitch, "m"))
+    rim_inset = 0.0 if rim_inset is None else _check_inset(rim_inset, pitch)
     if not (type(crosstalk) is float and 0.0 <= crosstalk <= 0.2):  # fast path: a float
         crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)
     if crosstalk:

@@ -737,9 +737,11 @@ def _ridge_segmentation(
 
 
 def _check_inset(rim_inset, pitch: float) -> float:
-    """``rim_inset`` [m] checked: a number in ``[0, pitch / 2)``."""
-    if type(rim_inset) is float and 0.0 <= rim_inset < 0.5 * pitch:  # fast path
-        return rim_inset
+    """``rim_inset`` [m] checked: a number in ``[0, pitch / 2)`` (``pitch`` [m] checked
+    too when the fast path does not take it)."""
+    if type(rim_inset) is float and type(pitch) is float and 0.0 <= rim_inset < 0.5 * pitch:
+        return rim_inset  # fast path
+    pitch = check_positive("pitch", pitch, "m")
     v = as_finite_float("rim_inset", rim_inset)
     if not 0.0 <= v < 0.5 * pitch:
         raise InputError(

@@ -488,7 +488,7 @@ class ButtonEstimator:
             task.fit_request = None
             task.fit_ready = True
             if req == "refine":  # the split below uses the refined centre
-                task._centre_before_refine = task.centre_in_hand.copy()
+                task.centre_before_refine = task.centre_in_hand.copy()
                 task.centre_in_hand = pose.position + _lateral(
                     pose.rotation @ np.array([fit.centre[0], fit.centre[1], 0.0]), task.normal
                 )
@@ -675,7 +675,9 @@ class ButtonTask(Task):
         self.trigger_cue = ""
         self._above = 0  # consecutive frames with the target force above the stop force
         self._touching = 0  # consecutive frames at the probe force (touch phase)
-        self._centre_before_refine: np.ndarray | None = None
+        #: the centre estimate before the estimator's last refine fit replaced it
+        #: (restored when that fit lands nearer a neighbour's place on the map)
+        self.centre_before_refine: np.ndarray | None = None
         self.history: list[tuple[float, float]] = []  # (depth [m], target force [N])
         self.fits: list[CapFit] = []
         self.centre_in_hand = self._nominal_centre_in_hand()
@@ -849,7 +851,7 @@ class ButtonTask(Task):
                         self.lateral,
                     )
                 return self._relocate(shift, f"refined fit {off * 1e3:.2f} mm off: re-centring")
-            back = self._centre_before_refine
+            back = self.centre_before_refine
             if back is not None and self.nearer_neighbour(self.centre_in_hand) is not None:
                 self.centre_in_hand = back  # a refined fit astray: the split keeps the last
         f_t = float(est.target_force)

@@ -122,6 +122,21 @@ def _spd_solve(ata, b, m, L, x):
 
 
 @njit(cache=True, error_model="numpy")
+def _acc_pose(ata, atb, r0, r4, r5, ob):
+    """The pose-derivative entries of one weighted design row in the normal equations
+    of :func:`_fit` (columns 4, 5: angle and lateral offset; ``r0`` the scale column,
+    ``ob`` the weighted observation); each entry gets its own sum, so the order across
+    rows is the dense accumulation's."""
+    ata[0, 4] += r0 * r4
+    ata[0, 5] += r0 * r5
+    atb[4] += r4 * ob
+    ata[4, 4] += r4 * r4
+    ata[4, 5] += r4 * r5
+    atb[5] += r5 * ob
+    ata[5, 5] += r5 * r5
+
+
+@njit(cache=True, error_model="numpy")
 def _fit(
     h,
     th,
@@ -282,15 +297,7 @@ def _fit(
             ata[0, 0] += r0 * r0
             if not final:
                 slope = dz[i]
-                r4 = -t_i * slope * iw
-                r5 = -slope * iw
-                ata[0, 4] += r0 * r4
-                ata[0, 5] += r0 * r5
-                atb[4] += r4 * ob
-                ata[4, 4] += r4 * r4
-                ata[4, 5] += r4 * r5
-                atb[5] += r5 * ob
-                ata[5, 5] += r5 * r5
+                _acc_pose(ata, atb, r0, -t_i * slope * iw, -slope * iw, ob)
             # channels 1, 2 (fx, fy): entries 0, 1 or 2, 3, 4, 5
             for ch in range(1, 3):
                 if ch == 1:
@@ -323,17 +330,11 @@ def _fit(
                 if not final:
                     r4 = -t_i * slope * iw
                     r5 = -slope * iw
-                    ata[0, 4] += r0 * r4
-                    ata[0, 5] += r0 * r5
                     ata[ch, 4] += r1 * r4
                     ata[ch, 5] += r1 * r5
                     ata[3, 4] += r3 * r4
                     ata[3, 5] += r3 * r5
-                    atb[4] += r4 * ob
-                    ata[4, 4] += r4 * r4
-                    ata[4, 5] += r4 * r5
-                    atb[5] += r5 * ob
-                    ata[5, 5] += r5 * r5
+                    _acc_pose(ata, atb, r0, r4, r5, ob)
         b = atb[:m]
         beta = _spd_solve(ata, b, m, chol, beta_buf)
         if not np.isfinite(beta).all():
