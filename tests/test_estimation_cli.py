@@ -49,6 +49,16 @@ def test_eval_pose_json(capsys):
     assert out["all_objects_met"] == all(v["targets_met"].values())
     lo, hi = v["cog_err_mm"]["median_ci95"]
     assert lo <= v["cog_err_mm"]["median"] <= hi
+    assert out["grip_reference"] is True
+
+
+def test_eval_pose_without_the_grip_reference(capsys):
+    args = ["eval", "pose", "--object", "star_key", "--n", "1", "--frames", "2", "--seed", "4"]
+    assert main([*args, "--no-progress", "--no-grip-reference"]) == 0
+    text = capsys.readouterr().out
+    assert "no grip reference" in text
+    assert main([*args, "--no-progress", "--no-grip-reference", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["grip_reference"] is False
 
 
 def test_bootstrap_intervals_bracket_the_figure_narrow_with_n_and_are_reproducible():

@@ -199,3 +199,23 @@ def test_noise_free_frames_fuse_and_become_trusted():
     assert e.trusted, e.trust_reason
     assert e.cog_offset == pytest.approx(-0.012, abs=0.5e-3)
     assert e.tilt == pytest.approx(np.deg2rad(7.0), abs=np.deg2rad(0.5))
+
+
+def test_grip_reference_needs_tares_and_a_regrasp_drops_it(hold):
+    scene, tares, frames = hold
+    est = _estimator(scene, tares)
+    assert not est.grip_referenced
+    grip = [[g.forces + 0.0 for _ in range(3)] for g in scene.grip_frames]
+    with pytest.raises(InputError, match="2 frame sequences"):
+        est.set_grip_reference(grip[:1])
+    bare = PinchEstimator(scene.contexts, class_name="hex_key")
+    with pytest.raises(InputError, match=r"tares\[0\]"):
+        bare.set_grip_reference(grip)
+    est.set_grip_reference(grip)
+    assert est.grip_referenced
+    assert all(t.grip_frames == 3 for t in est.tares)
+    rep = est.step(frames[0])
+    assert all(rep.accepted), rep.reasons
+    est.regrasp(0.002)
+    assert not est.grip_referenced
+    assert all(t.grip is None and t.offset is t0.offset for t, t0 in zip(est.tares, tares))

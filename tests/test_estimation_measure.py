@@ -538,3 +538,148 @@ def test_thin_line_axis_averages_taxel_aliasing_over_the_inscribed_window():
         err.append(abs((d + 90.0) % 180.0 - 90.0))
     assert np.mean(err) <= 0.3
     assert np.percentile(err, 90) <= 0.9
+
+
+# --- grip reference and the shear's crosstalk -----------------------------------------
+
+
+def _flat_tare(shape=(16, 16, 3), sigma=1e-4, n=200):
+    return Tare(offset=np.zeros(shape), noise_std=np.full(3, sigma), n_frames=n)
+
+
+def test_grip_reference_takes_the_conforming_traction_out_of_the_torsion():
+    """The hold = grip (conforming traction, odd across the line) + the load's rigid
+    stick field; with three dead taxels along the line the fill of the conforming part
+    errs, and only the grip-referenced torsion matches the load's analytic torsion."""
+    angle, u, omega = 0.4, (0.004, -0.002), 0.3
+    hold = _conforming_frame(angle=angle, u=u, omega=omega, slope=1.5)
+    grip = _conforming_frame(angle=angle, u=(0.0, 0.0), omega=0.0, slope=1.5)
+    load = hold[..., :2] - grip[..., :2]
+    X, Y = _grid()
+    M_load = float(np.sum(X * load[..., 1] - Y * load[..., 0]))
+    F_load = load.sum(axis=(0, 1))
+    a = np.array([np.cos(angle), np.sin(angle)])
+    xi = a[0] * X + a[1] * Y
+    eta = -a[1] * X + a[0] * Y
+    dead = np.zeros((16, 16), bool)
+    for x0 in (-6e-3, -1.2e-3, 4.5e-3):  # along the line, one taxel off it each
+        k = np.argmin((xi - x0) ** 2 + (eta - 0.6e-3) ** 2)
+        dead.flat[k] = True
+    h, g = hold.copy(), grip.copy()
+    h[dead] = np.nan
+    g[dead] = np.nan
+    tare = _flat_tare()
+    with_grip = tare.with_grip([g, g])
+    m0 = measure_contact(h, tare, pitch=PITCH)
+    m1 = measure_contact(h, with_grip, pitch=PITCH)
+    assert m1.n_imputed == 3
+    assert m1.shear_force == pytest.approx(F_load, rel=0.02)
+
+    def about_origin(m):  # the pose observation's torsion: about the pivot, load known
+        p = m.pivot
+        return m.pivot_torsion + p[0] * F_load[1] - p[1] * F_load[0]
+
+    err0 = abs(about_origin(m0) - M_load)
+    err1 = abs(about_origin(m1) - M_load)
+    assert err1 < 0.01 * abs(M_load), (err1, M_load)
+    assert err1 < 0.2 * err0, (err1, err0)
+    # the grip's contact holds the line; the wrench strip is that contact
+    assert with_grip.grip_contact[(grip[..., 2] > 1e-3) & ~dead].all()
+    assert not with_grip.grip_contact[np.abs(eta) > 2.6e-3].any()
+
+
+def test_grip_reference_subtracts_its_shear_and_the_tares_normal():
+    rng = np.random.default_rng(3)
+    off = rng.normal(0.0, 0.01, (16, 16, 3))
+    tare = Tare(offset=off, noise_std=np.full(3, 0.005), n_frames=200)
+    assert tare.subtracted is tare.offset and tare.shear_frames == 200
+    f, _ = _strip_frame()
+    frames = [off + f + rng.normal(0.0, 0.005, f.shape) for _ in range(50)]
+    g = tare.with_grip(frames)
+    assert g.grip_frames == 50 and g.shear_frames == 50 and g.n_frames == 200
+    sub = g.subtracted
+    assert sub[..., 2] == pytest.approx(off[..., 2])
+    assert sub[..., :2] == pytest.approx(np.mean(frames, axis=0)[..., :2])
+    assert g.without_grip().grip is None
+    assert g.without_grip().subtracted is off
+    assert tare.without_grip() is tare
+
+
+def test_grip_reference_bad_input_names_the_argument():
+    tare = _flat_tare(sigma=0.005)
+    f, _ = _strip_frame()
+    with pytest.raises(InputError, match="at least 2 grip frames"):
+        tare.with_grip([f])
+    with pytest.raises(InputError, match="shape"):
+        tare.with_grip([f[:8], f[:8]])
+    bad = f.copy()
+    bad[3, 3, 0] = np.inf
+    with pytest.raises(InputError, match="inf"):
+        tare.with_grip([bad, f])
+    # unloaded frames passed by mistake: no contact
+    zero = np.random.default_rng(1).normal(0.0, 0.005, (5, 16, 16, 3))
+    with pytest.raises(InputError, match="gripping the object"):
+        tare.with_grip(list(zero))
+    with pytest.raises(InputError, match="grip"):
+        Tare(
+            offset=np.zeros((16, 16, 3)),
+            noise_std=np.ones(3),
+            n_frames=2,
+            grip=np.zeros((4, 4, 2)),
+            grip_frames=2,
+        )
+    with pytest.raises(InputError, match="grip_frames"):
+        Tare(
+            offset=np.zeros((16, 16, 3)),
+            noise_std=np.ones(3),
+            n_frames=2,
+            grip=np.zeros((16, 16, 2)),
+        )
+
+
+def _neighbour_mix(s, c):
+    nb = np.zeros_like(s)
+    nb[1:] += s[:-1]
+    nb[:-1] += s[1:]
+    nb[:, 1:] += s[:, :-1]
+    nb[:, :-1] += s[:, 1:]
+    return s + c * nb
+
+
+def test_shear_unmixing_matches_a_dense_solve_with_dead_taxels():
+    from tactile_grasp.estimation import _kernels as K
+    from tactile_grasp.estimation.measure import _unmix_steps
+
+    rng = np.random.default_rng(7)
+    c = 0.05
+    s = rng.normal(0.0, 1.0, (16, 16, 3))
+    valid = rng.random((16, 16)) > 0.1
+    # dead taxels count zero in their neighbours' sums: the mixing the kernel inverts
+    m = _neighbour_mix(np.where(valid[..., None], s, 0.0), c)
+    m[~valid] = 0.0
+    F = np.ascontiguousarray(m.reshape(-1, 3).T)
+    K.unmix_shear(F, valid.ravel(), 16, 16, c, _unmix_steps(c))
+    got = F[:2].T.reshape(16, 16, 2)
+    assert got[valid] == pytest.approx(s[..., :2][valid], abs=1e-3)
+    assert np.all(got[~valid] == 0.0)
+    assert F[2] == pytest.approx(m[..., 2].ravel())  # the normal row untouched
+
+
+def test_shear_crosstalk_is_unmixed_before_a_narrow_strip(monkeypatch):
+    """Scaling the sums by 1/(1 + 4c) is exact only where the strip holds the spill;
+    unmixing the shear taxel by taxel is exact for any strip."""
+    import tactile_grasp.estimation.measure as M
+
+    f, _ = _strip_frame(angle=0.25)
+    c = 0.02
+    mixed = _neighbour_mix(f, c)
+    ref = measure_contact(f, pitch=PITCH, noise_std=0.0)
+    monkeypatch.setattr(M, "STRIP_MARGIN", 0.0)
+    narrow = measure_contact(f, pitch=PITCH, noise_std=0.0)
+    m1 = measure_contact(mixed, pitch=PITCH, noise_std=0.0, crosstalk=c)
+    assert m1.torsion_origin == pytest.approx(narrow.torsion_origin, rel=2e-4)
+    assert m1.shear_force == pytest.approx(narrow.shear_force, rel=2e-4)
+    monkeypatch.setattr(M, "UNMIX_SHEAR", False)
+    m2 = measure_contact(mixed, pitch=PITCH, noise_std=0.0, crosstalk=c)
+    assert abs(m2.torsion_origin / narrow.torsion_origin - 1.0) > 5e-3
+    assert ref.n_strip > narrow.n_strip

@@ -7,6 +7,7 @@ from tactile_grasp.estimation import (
     GRAVITY,
     ContactMeasurement,
     PadContext,
+    Tare,
     measure_contact,
     observe_pad,
     tilt_from_axis,
@@ -24,10 +25,16 @@ def sim():
     return PadSimulator("fingertip_16x16", warm_start=True)
 
 
-def _ideal_pinch(scene, mass):
-    obs = [
-        observe_pad(measure_contact(f), c, mass=mass) for f, c in zip(scene.frames, scene.contexts)
-    ]
+def _ideal_pinch(scene, mass, grip=False):
+    """Tilt and offset of the two pads' ideal frames (``grip``: measured against the
+    ideal pre-lift frames)."""
+    obs = []
+    for f, g, c in zip(scene.frames, scene.grip_frames, scene.contexts):
+        tare = None
+        if grip:
+            tare = Tare(offset=np.zeros(f.forces.shape), noise_std=np.full(3, 1e-4), n_frames=200)
+            tare = tare.with_grip([g, g])
+        obs.append(observe_pad(measure_contact(f, tare), c, mass=mass))
     return np.mean([o.tilt for o in obs]), np.mean([o.cog_offset for o in obs])
 
 
@@ -157,6 +164,27 @@ def test_accuracy_on_seeded_pinches_against_truth(sim, name):
         tilt, s = _ideal_pinch(scene, mass)
         assert abs(np.rad2deg(tilt - scene.tilt)) < 1.5
         assert abs(s - scene.offset_ref) < 0.7e-3, (j, scene.surface, s, scene.offset_ref)
+
+
+def test_grip_reference_on_ideal_pinches_keeps_the_model_error_small(sim):
+    """Ideal frames against the ideal pre-lift grip: the load's shear alone. The
+    offset's error is the L-keys' unobservable part: their COG lies off the long arm's
+    axis (the short arm), by ~1.1 mm across the contact line on an edge or valley
+    contact, and the tilt's along-axis load turns that into ``δ·tan(tilt)`` of
+    apparent offset (0.4 mm at 20°); lobes, flats and the screwdriver give < 0.1 mm."""
+    for name in ("screwdriver", "hex_key", "star_key"):
+        mass = get_object(name).mass
+        for j in range(4):
+            scene = make_scene(name, np.random.default_rng(100 + j), sim)
+            assert len(scene.grip_frames) == 2
+            for f, g in zip(scene.frames, scene.grip_frames):
+                assert g.forces[..., 2] == pytest.approx(f.forces[..., 2], abs=1e-6)  # solver tol.
+                assert g.truth.applied_torsion == 0.0
+            tilt, s = _ideal_pinch(scene, mass, grip=True)
+            assert abs(np.rad2deg(tilt - scene.tilt)) < 1.5
+            edge = scene.surface.endswith(("edge", "valley"))
+            bound = 0.45e-3 * abs(np.tan(scene.tilt)) / np.tan(np.deg2rad(20.0)) + 0.1e-3
+            assert abs(s - scene.offset_ref) < (bound if edge else 0.1e-3), (name, j, scene.surface)
 
 
 def test_noisy_hold_accuracy_hex_key(sim):

@@ -3,7 +3,9 @@
 Each sample is a fresh two-pad pinch of a tool (offsets uniform in 0–40 mm from the
 COG, tilts within ±30°, continuous positions off the 2 mm dataset grid, random pad
 roll, lateral shift and grip force), read through the ``default`` sensor faults with
-the white noise set by ``--noise``, tared, and estimated by
+the white noise set by ``--noise``, tared, referenced to the pre-lift grip (the pads
+closed on the tool while its support still carries the weight; ``--no-grip-reference``
+measures the hold against the unloaded tare alone), and estimated by
 :class:`tactile_grasp.estimation.PinchEstimator` (see
 :mod:`tactile_grasp.estimation.evaluate`). Prints the median and 95th percentile of
 the absolute tilt error [deg] and COG-offset error [mm] for the fused hold of
@@ -60,6 +62,12 @@ def add_arguments(parser) -> None:
         choices=("none", "default", "harsh"),
         help="sensor fault preset (default: default; its noise is set by --noise)",
     )
+    parser.add_argument(
+        "--no-grip-reference",
+        action="store_true",
+        help="measure the hold's shear against the unloaded tare only, without the "
+        "pre-lift grip's (the conforming traction then stays in the torsion)",
+    )
     parser.add_argument("--no-progress", action="store_true")
 
 
@@ -92,6 +100,7 @@ def run(args) -> CommandResult:
         noise=args.noise,
         frames=args.frames,
         faults=args.faults,
+        grip_reference=not args.no_grip_reference,
         progress=progress,
     )
     a, c = rep["angle_err_deg"], rep["cog_err_mm"]
@@ -106,7 +115,8 @@ def run(args) -> CommandResult:
     s1 = rep["single_frame"]
     lines = [
         f"pose estimate on {rep['n_per_object']} fresh pinches per object, seed {args.seed}, "
-        f"noise {args.noise:g} FS, faults {args.faults!r}, 2 pads, class given",
+        f"noise {args.noise:g} FS, faults {args.faults!r}, 2 pads, class given, "
+        + ("pre-lift grip reference" if rep["grip_reference"] else "no grip reference"),
         f"fused ({args.frames} frames/pad; 95 % bootstrap intervals in brackets): angle error "
         f"median {_ci(a, 'median', '°')} p95 {_ci(a, 'p95', '°')}   COG error median "
         f"{_ci(c, 'median', ' mm')} p95 {_ci(c, 'p95', ' mm')}",

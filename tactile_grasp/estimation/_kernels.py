@@ -33,6 +33,7 @@ __all__ = [
     "fill_apply",
     "filled_terms",
     "strip_change",
+    "unmix_shear",
 ]
 
 _HALF_PI = 0.5 * math.pi
@@ -358,6 +359,43 @@ def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin):
 
 
 @njit(cache=True, error_model="numpy")
+def unmix_shear(F, valid, rows, cols, c, sweeps):
+    """Take the nearest-neighbour crosstalk out of the shear rows of ``F`` in place.
+
+    Solves ``s + c·N(s) = m`` for the shear ``s`` of each axis (``N``: the sum of the
+    4-neighbours, zero beyond the pad border) by ``sweeps`` Gauss-Seidel sweeps from
+    ``s = m`` (the 5-point stencil is consistently ordered, so a sweep gains what two
+    Jacobi steps of :func:`tactile_grasp.perception.remove_crosstalk` gain: error at
+    most ``(4c)^(2k)`` of the solution after ``k``, and no copies). Invalid taxels
+    (``valid`` False, zero in ``F``) count as zero in their neighbours' sums and stay
+    zero. The normal row is left as it is.
+    """
+    n = rows * cols
+    m = np.empty((2, n))
+    for k in range(2):
+        for i in range(n):
+            m[k, i] = F[k, i]
+    for _ in range(sweeps):
+        for k in range(2):
+            s = F[k]
+            for r in range(rows):
+                for q in range(cols):
+                    i = r * cols + q
+                    if not valid[i]:
+                        continue
+                    acc = 0.0
+                    if r > 0:
+                        acc += s[i - cols]
+                    if r < rows - 1:
+                        acc += s[i + cols]
+                    if q > 0:
+                        acc += s[i - 1]
+                    if q < cols - 1:
+                        acc += s[i + 1]
+                    s[i] = m[k, i] - c * acc
+
+
+@njit(cache=True, error_model="numpy")
 def fill_apply(F, bad, good, wmat):
     """Fill the ``bad`` taxels of the (3, n) field ``F`` in place: ``wmat @ F[:, good]``."""
     for t in range(bad.size):
@@ -382,6 +420,7 @@ def filled_terms(
     xs,
     ys,
     rels,
+    rels_shear,
     good,
     dmat,
     eta_scale,
@@ -396,14 +435,15 @@ def filled_terms(
 ):
     """Uncertainty terms of one frame's filled-in taxels (:func:`.measure._filled_terms`).
 
-    ``bad``: their indices, ``xs, ys, rels``: their positions [m] and relative
-    uncertainties; ``wxe``: the axis angle's per-taxel sensitivity (windowed ``w·ξ·η``
+    ``bad``: their indices, ``xs, ys``: their positions [m], ``rels`` and
+    ``rels_shear`` the relative uncertainties of their normal force and shear;
+    ``wxe``: the axis angle's per-taxel sensitivity (windowed ``w·ξ·η``
     or the gradient axis' ``∂θ/∂p``); ``dmat`` (k, m): the fill's slope smoother over
     the ``good`` taxels, ``eta_scale`` the line's lateral uncertainty in pitch;
     ``resid`` (k, 2) the residual variances of the fills' local fits along and across
     the axis (:func:`fill_residuals`) and ``noise_var`` the white noise's share of them:
     a filled shear component is uncertain by
-    ``√(max((rel·f)², resid - noise_var) + (|∂f/∂|η||·eta_scale)²)``. Returns
+    ``√(max((rel_shear·f)², resid - noise_var) + (|∂f/∂|η||·eta_scale)²)``. Returns
     ``(√Σ (wxe·rel·fn⁺)², Σ (y² var fx + x² var fy), ξ_p, pivot-torsion variance)``.
     """
     ax2 = 0.0
@@ -427,7 +467,7 @@ def filled_terms(
         x = xs[t]
         y = ys[t]
         rel = rels[t]
-        r2 = rel * rel
+        r2 = rels_shear[t] * rels_shear[t]
         b = wxe[i] * rel * (fz if fz > 0.0 else 0.0)
         ax2 += b * b
         gx = 0.0  # the fit's slope in |η| of fx, fy at the filled taxel

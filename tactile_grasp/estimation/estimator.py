@@ -217,12 +217,45 @@ class PinchEstimator:
             },
         )
 
+    def set_grip_reference(self, frames: Sequence[Sequence[Any]]) -> None:
+        """Measure the load's shear against each pad's pre-lift grip from now on.
+
+        ``frames``: one sequence of frames per pad, read while the pads grip the object
+        at the hold's grip force and its support still carries the weight
+        (:meth:`.measure.Tare.with_grip`; needs the unloaded tares). The conforming
+        traction of the pads wrapping the object, the same before and after the lift,
+        then drops out of the torsion, and with it the error of filling it in at dead
+        taxels. A re-grasp (:meth:`regrasp`) drops the references.
+
+        Raises:
+            InputError: no tare for a pad, a count of frame sets other than the pads',
+                or frames :meth:`~.measure.Tare.with_grip` refuses.
+        """
+        sets = list(frames)
+        if len(sets) != self.n_pads:
+            raise InputError("frames", len(sets), f"{self.n_pads} frame sequences (one per pad)")
+        for i, t in enumerate(self.tares):
+            if t is None:
+                raise InputError(
+                    f"tares[{i}]", None, "an unloaded tare for every pad before a grip reference"
+                )
+        self.tares = tuple(t.with_grip(fs) for t, fs in zip(self.tares, sets))
+        for d in self.detectors:
+            d.reset()  # the shear is measured from a new reference
+
+    @property
+    def grip_referenced(self) -> bool:
+        """Whether the shear is measured against pre-lift grip references."""
+        return any(t is not None and t.grip is not None for t in self.tares)
+
     def regrasp(self, delta: float, delta_std: float = 0.0, **kwargs: Any) -> None:
         """A re-grasp moved the grasp point by ``delta`` [m] along the estimate's axis.
 
-        The slip detectors' shear references are reset (a new contact).
+        The slip detectors' shear references are reset (a new contact), and so are the
+        grip references (:meth:`set_grip_reference` takes new ones before the lift).
         """
         self.filter.shift(delta, delta_std, **kwargs)
+        self.tares = tuple(None if t is None else t.without_grip() for t in self.tares)
         for d in self.detectors:
             d.reset()
 

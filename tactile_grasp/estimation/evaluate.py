@@ -17,11 +17,17 @@ Scene of one sample (all random numbers from one seeded generator):
   (computed from the ideal frame's centre of pressure); the grip force starts uniform
   in [4, 8] N and is raised ×1.4 until neither pad slips grossly or over more than
   half its contact area (a grip with a safety margin, as a planner would hold it);
+  the same grip without the load is the **pre-lift** frame: the fingers closed on the
+  tool while its support (the table, the holder) still carries the weight;
 * the sensor: the ``default`` fault preset (noise, 5 % dead taxels flagged NaN,
   crosstalk, gain and offset spread, drift) with the white noise set by ``noise``;
   a fresh sensor realisation per pad and sample, calibrated
   (:func:`tactile_grasp.sensor.calibrate`) and compensated; 200 unloaded frames at
-  1 kHz are the tare, then ``frames`` frames of the static hold follow at 100 Hz.
+  1 kHz are the tare; with ``grip_reference`` (the default, as a pick-up reads it)
+  200 pre-lift frames at 1 kHz follow, whose mean shear is each pad's grip reference
+  (:meth:`~tactile_grasp.estimation.Tare.with_grip`: the shear the load adds is
+  measured, not the conforming traction of the pad wrapping the tool); then
+  ``frames`` frames of the static hold follow at 100 Hz.
 
 Reported (each figure with its 95 % bootstrap interval, ``median_ci95``/``p95_ci95``):
 single-frame errors (one frame of each pad, fused) and fused errors (the
@@ -64,6 +70,7 @@ EVAL_OBJECTS = ("screwdriver", "hex_key", "star_key")
 _FRAME_DT = 0.01  # [s] 100 Hz hold
 _TARE_DT = 0.001  # [s] 1 kHz tare
 _N_TARE = 200
+_N_GRIP = 200  # pre-lift frames at 1 kHz (0.2 s of the closed grip before the lift)
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,6 +86,8 @@ class PinchScene:
         normal_force: grip force per pad [N].
         frames: the two ideal frames (pad 1, pad 2).
         contexts: the two :class:`PadContext`.
+        grip_frames: the two ideal pre-lift frames: the same grip without the load
+            (the support carries the weight).
     """
 
     object_name: str
@@ -90,6 +99,7 @@ class PinchScene:
     normal_force: float
     frames: tuple
     contexts: tuple
+    grip_frames: tuple = ()
 
 
 def _half_extent(pad, angle: float) -> float:
@@ -227,6 +237,7 @@ def build_scene(
     fn = float(normal_force)
     for _ in range(8):
         frames = []
+        grips = []
         ok = True
         for T, gd in ((T1, g1), (T2, g2)):
             f0 = sim.simulate(obj, T, normal_force=fn)
@@ -237,6 +248,7 @@ def build_scene(
             fr = sim.simulate(obj, T, normal_force=fn, tangential_force=ft, torsion=M)
             ok &= not fr.truth.gross_slip and fr.truth.slip_fraction < 0.5
             frames.append(fr)
+            grips.append(f0)
         if ok:
             break
         fn *= 1.4
@@ -254,6 +266,7 @@ def build_scene(
         normal_force=float(fn),
         frames=tuple(frames),
         contexts=(PadContext(g1, 1), PadContext(g2, -1)),
+        grip_frames=tuple(grips),
     )
 
 
@@ -267,8 +280,10 @@ def run_hold(
     timer: list | None = None,
     faults=None,
     calibrated: bool = True,
+    grip_reference: bool = True,
 ):
-    """Tare, then ``n_frames`` noisy frames of both pads through a :class:`PinchEstimator`.
+    """Tare, the pre-lift grip reference (``grip_reference``), then ``n_frames`` noisy
+    frames of both pads through a :class:`PinchEstimator`.
 
     Returns ``(single-frame estimate, fused estimate)``; ``timer`` (a list) collects
     the per-pad-frame estimator times [s].
@@ -293,10 +308,21 @@ def run_hold(
         tares.append(
             Tare.from_frames([read(k, t_cal + _TARE_DT * (i + 1), zero) for i in range(_N_TARE)])
         )
+    t0 = t_cal + _TARE_DT * _N_TARE
     name = scene.object_name if class_name is None else class_name
     est = PinchEstimator(scene.contexts, class_name=name, tares=tares, crosstalk=cfg.crosstalk)
+    if grip_reference:
+        if len(scene.grip_frames) != len(pads):
+            raise InputError("scene", "<no pre-lift frames>", "a scene from build_scene")
+        est.set_grip_reference(
+            [
+                [read(k, t0 + _TARE_DT * (i + 1), fr) for i in range(_N_GRIP)]
+                for k, fr in enumerate(scene.grip_frames)
+            ]
+        )
+        t0 += _TARE_DT * _N_GRIP
     single = None
-    t0 = t_cal + _TARE_DT * _N_TARE + _FRAME_DT
+    t0 += _FRAME_DT
     # the hold's frames are read first, so the timed steps run back to back (the
     # estimator's own cost, not that of the sensor model run between them)
     hold = [
@@ -339,6 +365,7 @@ def evaluate_pose(
     noise: float = 0.02,
     frames: int = 30,
     faults: str = "default",
+    grip_reference: bool = True,
     progress: Callable[[str], None] | None = None,
 ) -> dict:
     """Accuracy of the pose estimate on fresh pinches (module docstring).
@@ -351,6 +378,8 @@ def evaluate_pose(
         frames: frames per pad fused in the hold (K) [-].
         faults: sensor fault preset (``"none"``, ``"default"``, ``"harsh"``); its
             white noise is replaced by ``noise``.
+        grip_reference: subtract each pad's pre-lift grip shear (module docstring);
+            False measures the hold's shear against the unloaded tare alone.
         progress: called with a short text per object.
 
     Returns:
@@ -393,6 +422,7 @@ def evaluate_pose(
                 seed=sensor_seed,
                 timer=timer,
                 faults=fault_cfg,
+                grip_reference=grip_reference,
             )
             e1 = _errors(scene, single)
             ef = _errors(scene, fused)
@@ -435,6 +465,7 @@ def evaluate_pose(
         "pads": 2,
         "noise": noise,
         "faults": faults,
+        "grip_reference": bool(grip_reference),
         "seed": int(seed),
         "n_per_object": int(n),
         "class_source": "given (true class)",

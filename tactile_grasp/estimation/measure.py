@@ -62,8 +62,11 @@ Steps and their assumptions:
    fluted handle.
    The shear wrench is summed over the strip: force ``F = Σ (fx, fy)`` [N] and the
    torsion about the pad origin ``M_o = Σ x·fy - y·fx`` [N·m]. A linear
-   nearest-neighbour crosstalk ``c`` scales every sum by ``1 + 4c`` (exact away from
-   the pad border), which is divided out when ``crosstalk`` is given.
+   nearest-neighbour crosstalk ``c`` (when ``crosstalk`` is given) is taken out of the
+   shear taxel by taxel before the sums (``UNMIX_SHEAR``, :func:`._kernels.unmix_shear`):
+   scaling the sums by ``1/(1 + 4c)`` is exact only where the strip holds all the
+   spill, and the strip of a line contact does not (at 1 % crosstalk the COG offset
+   read 0.3-0.6 % short, noise-free ``eval pose`` seed 7; 0.05-0.2 % unmixed).
 5. **Uncertainty** (white noise ``σ`` per taxel and axis, independent): ``σ_F = σ·√N``
    (inflated by ``√(1 + 1/n_tare)``), ``σ_M = σ·√(Σ |r_i|²)`` per frame; the static
    part, the same in every frame of a hold, is ``σ_M/√n_tare`` (the tare's own noise)
@@ -116,10 +119,33 @@ Steps and their assumptions:
    aliasing); the pads' fusion is within ~0.2 mm (p95) of an oracle picking the better
    pad. What would help is information the frame lacks (a re-grasp that moves the dead
    taxels along the line, a load ramp whose change holds no conforming shear).
+7. **Grip reference** (:meth:`Tare.with_grip`): that load ramp is the lift itself. A
+   pick-up closes the pads on the tool while its support (a table, a holder) still
+   carries the weight; the mean shear of those pre-lift frames replaces the tare's
+   shear offset, so a hold's shear is the shear the load adds: the rigid stick field
+   of the weight and its torsion, without the conforming traction of the pads
+   wrapping the tool (the same before and after the lift: normal and tangential
+   problems uncoupled, the contact not moved by the load; a re-grasp or a changed
+   grip force needs a new reference). A dead taxel's fill then misses a fraction of a
+   few-mN stick shear instead of up to 25 mN of conforming traction (its relative
+   uncertainty ``IMPUTE_REL_GRIP``), and a line contact's wrench is summed over the
+   grip's contact (``Tare.grip_contact``: averaged over the pre-lift frames it holds
+   the low-pressure fringe a single frame's noise hides, where a high grip's slipping
+   rim carries up to 7 % of the torsion) plus ``WRENCH_MARGIN``. ``eval pose`` (40
+   pinches per tool, default faults), seeds 7 / 11 / 13 / 1 / 3 / 5: star-key COG
+   median 0.36 / 0.25 / 0.29 / 0.33 / 0.43 / 0.26 mm, p95 1.23 / 0.94 / 0.73 / 1.64 /
+   1.13 / 0.68 mm (without it 0.52 / 0.54 / 0.72 / 0.42 / 0.65 / 0.71 mm, p95 up to
+   3.4 mm); hex key 0.35 / 0.26 / 0.25 / 0.34 / 0.31 / 0.30 mm (without it 0.45 /
+   0.41 / 0.45 / 0.47 / 0.33 / 0.45). What remains on the L-keys' edge and valley
+   contacts is not in the frames: their COG lies ~1.1 mm across the contact line (the
+   short arm), and the along-axis part of the load at a tilt turns that into
+   ``δ·tan(tilt)`` of apparent offset (0.4 mm at 20°), which one hold cannot tell from
+   an offset along the axis.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -141,8 +167,35 @@ _ONES3 = np.ones(3)
 IMPUTE_REL = 0.3
 #: the same within two taxels of the pad border (the rim) [-]
 IMPUTE_REL_RIM = 1.0
+#: the same two for the shear a load adds, measured against a grip reference (no
+#: conforming traction to fill in; chosen on ``eval pose`` tuning seeds 7 / 11 / 13:
+#: 0.1 / 0.3 against 0.3 / 1.0 lowered the star key's COG median 0.33 -> 0.31 mm and
+#: its p95 1.22 -> 1.18 mm, the hex key's p95 0.98 -> 0.87 mm, on 40 pinches each)
+IMPUTE_REL_GRIP = 0.1
+IMPUTE_REL_RIM_GRIP = 0.3
 #: margin of the contact strip beyond the thresholded contact [pitch]
 STRIP_MARGIN = 1.0
+#: a taxel is in the grip's contact (``Tare.grip_contact``) when the grip frames'
+#: mean normal force exceeds this many standard deviations of that mean [-]
+GRIP_CONTACT_SIGMA = 4.0
+#: margin [pitch] beyond the grip's contact (``Tare.grip_contact``) of the strip the
+#: wrench of a line contact (half-width below ``AXIS_GRADIENT_HALF``) is summed over
+#: when it is measured against a grip reference. The load's shear lies where the grip
+#: touched, a high grip's low-pressure fringe included: on a lobe of the star key at
+#: 7.9 N, the taxels 2-3 mm off the line carry 0.5 % of the normal force but 7 % of
+#: the load's torsion, below a frame's noise and outside the thresholded contact's
+#: strip (which lost 4-10 % of that torsion, a COG error of 0.8-2.2 mm at a 22 mm
+#: offset). ``eval pose`` seeds 7 / 11 / 13 / 1 / 3 / 5, 40 pinches each, star-key
+#: COG median / p95 averaged over the seeds: 0.32 / 1.06 mm with 0 pitch beyond the
+#: grip's contact, 0.35 / 1.08 with 0.25, 0.39 / 1.15 with 0.5; the thresholded
+#: contact's strip with 0.5 pitch: 0.34 / 1.29 (1.0 pitch: 0.40 / 1.20). Without a grip
+#: reference the strip of ``STRIP_MARGIN`` stays.
+WRENCH_MARGIN = 0.0
+#: take the crosstalk out of the shear taxel by taxel before the sums (True), or
+#: scale the sums by 1/(1 + 4c) (False: exact only when the strip holds the spill)
+UNMIX_SHEAR = True
+#: relative error to which the shear's crosstalk is inverted [-]
+UNMIX_TOL = 1e-4
 #: half-width [pitch] from which the pressure gradients pick the principal axis
 AXIS_GRADIENT_HALF = 3.0
 #: second-moment ratio above which the thresholded contact is a single line [-]
@@ -178,15 +231,130 @@ TARE_MAX_NORMAL_FRACTION = 0.8
 class Tare:
     """Unloaded reading of a sensor, subtracted before estimation.
 
+    With a **grip reference** (:meth:`with_grip`) the shear subtracted is instead the
+    mean shear the pad read while it gripped the object before the lift, the support
+    still carrying the weight: what is left is the shear the load adds (module
+    docstring, step 7).
+
     Attributes:
         offset: (rows, cols, 3) mean unloaded reading [N] (NaN where a taxel read NaN).
         noise_std: (3,) white-noise standard deviation per axis (fx, fy, fn) [N].
         n_frames: frames averaged [-].
+        grip: (rows, cols, 2) mean shear (fx, fy) of the grip frames [N], or None
+            (no grip reference).
+        grip_frames: grip frames averaged (0 without a grip reference) [-].
+        grip_contact: (rows, cols) bool, the taxels in contact during the grip (their
+            mean normal force above ``GRIP_CONTACT_SIGMA`` standard deviations of a
+            ``grip_frames`` mean, with a neighbour that is too), or None: where the
+            load's shear can lie, down to the low-pressure fringe a single frame's
+            noise hides.
     """
 
     offset: np.ndarray
     noise_std: np.ndarray
     n_frames: int
+    grip: np.ndarray | None = None
+    grip_frames: int = 0
+    grip_contact: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.grip is not None:
+            want = (*np.shape(self.offset)[:2], 2)
+            if np.shape(self.grip) != want:
+                raise InputError(
+                    "grip", np.shape(self.grip), f"a (rows, cols, 2) shear of shape {want}"
+                )
+            if isinstance(self.grip_frames, bool) or int(self.grip_frames) < 1:
+                raise InputError("grip_frames", self.grip_frames, "the grip frames averaged, >= 1")
+
+    @property
+    def subtracted(self) -> np.ndarray:
+        """(rows, cols, 3) what the measurement subtracts from a frame [N]: the
+        unloaded offset, its shear replaced by the grip reference when there is one."""
+        sub = self.__dict__.get("_subtracted")
+        if sub is None:
+            sub = self.offset
+            if self.grip is not None:
+                sub = np.concatenate([self.grip, self.offset[..., 2:]], axis=-1)
+                sub.setflags(write=False)
+            object.__setattr__(self, "_subtracted", sub)
+        return sub
+
+    @property
+    def shear_frames(self) -> int:
+        """Frames behind the subtracted shear (the grip's, else the tare's) [-]: its
+        own noise is the part of the shear error that is the same in every frame."""
+        return self.grip_frames if self.grip is not None else self.n_frames
+
+    def with_grip(self, frames: Iterable[Any], *, min_load: float = 10.0) -> Tare:
+        """This tare with a grip reference: the mean shear of ``frames``.
+
+        ``frames`` (``TactileFrame`` s or (rows, cols, 3) arrays [N], raw like the
+        tare's) are what the pad reads while it grips the object before the lift:
+        fingers closed at the grip force the hold will use, the weight still on the
+        support (a table, a holder). Their shear is the pad's conforming traction (the
+        elastomer wrapping the object's shape) plus the offsets; subtracting it leaves
+        the shear the load adds when the support lets go, which has no conforming part
+        (module docstring, step 7). It is valid while the contact stays as it was: a
+        re-grasp, a changed grip force or a slip needs a new one
+        (:meth:`without_grip`).
+
+        Args:
+            frames: at least two grip frames of this tare's shape.
+            min_load: the grip frames must show a contact: their mean normal force
+                above the tare, summed over the valid taxels, must exceed ``min_load``
+                standard deviations of that sum's white noise (unloaded frames passed
+                by mistake are refused) [-].
+
+        Raises:
+            InputError: fewer than two frames, a shape other than the tare's, inf
+                readings, or no contact in the frames.
+        """
+        arrs = [forces_of(f) for f in frames]
+        if len(arrs) < 2:
+            raise InputError("frames", len(arrs), "at least 2 grip frames")
+        shape = self.offset.shape
+        for a in arrs:
+            if a.shape != shape:
+                raise InputError("frames", a.shape, f"grip frames of the tare's shape {shape}")
+        stack = np.stack(arrs)
+        if np.isinf(stack).any():
+            raise InputError("frames", "<inf values>", "finite readings or NaN")
+        check_positive("min_load", min_load)
+        with np.errstate(invalid="ignore"):
+            mean = stack.mean(axis=0)
+            load = mean[..., 2] - self.offset[..., 2]
+        ok = np.isfinite(load)
+        total = float(load[ok].sum())
+        sd = float(self.noise_std[2]) * math.sqrt(np.count_nonzero(ok) / len(arrs))
+        if not total > float(min_load) * sd:
+            raise InputError(
+                "frames",
+                f"<normal force {total:.3g} N above the tare>",
+                f"frames of the pad gripping the object: more than {min_load:g} x the "
+                f"{sd:.3g} N noise of their summed normal force",
+            )
+        grip = np.ascontiguousarray(mean[..., :2])
+        grip.setflags(write=False)
+        lo = GRIP_CONTACT_SIGMA * float(self.noise_std[2]) / math.sqrt(len(arrs))
+        on = np.where(ok, load, 0.0) > lo
+        nb = np.zeros_like(on)
+        nb[1:] |= on[:-1]
+        nb[:-1] |= on[1:]
+        nb[:, 1:] |= on[:, :-1]
+        nb[:, :-1] |= on[:, 1:]
+        contact = on & nb
+        contact.setflags(write=False)
+        return Tare(
+            offset=self.offset, noise_std=self.noise_std, n_frames=self.n_frames,
+            grip=grip, grip_frames=len(arrs), grip_contact=contact,
+        )  # fmt: skip
+
+    def without_grip(self) -> Tare:
+        """This tare without its grip reference (itself when it has none)."""
+        if self.grip is None:
+            return self
+        return Tare(offset=self.offset, noise_std=self.noise_std, n_frames=self.n_frames)
 
     @classmethod
     def from_frames(
@@ -333,6 +501,8 @@ class _Grid:
         # relative uncertainty of a filled-in taxel: the rim (outer two rings) breaks the
         # along-axis invariance the filling relies on
         self.impute_rel = np.where(ring < 2, IMPUTE_REL_RIM, IMPUTE_REL)
+        # ... of the shear a load adds (a grip reference subtracted): no conforming part
+        self.impute_rel_grip = np.where(ring < 2, IMPUTE_REL_RIM_GRIP, IMPUTE_REL_GRIP)
         # taxels the gradient axis may use: off the outer GRADIENT_RIM_RINGS rings
         self.inner = (ring >= GRADIENT_RIM_RINGS).astype(float)
         self.n = n
@@ -445,7 +615,7 @@ class _Fill:
     (2, k) its position (rows x, y) [m].
     """
 
-    __slots__ = ("pose", "bad", "good", "wmat", "dmat", "design", "ainv", "rel", "xy")
+    __slots__ = ("pose", "bad", "good", "wmat", "dmat", "design", "ainv", "rel", "rel_grip", "xy")
 
     def __init__(self, pose, bad, good, wmat, g: _Grid, dmat=None, design=None, ainv=None):
         self.pose = pose
@@ -459,6 +629,7 @@ class _Fill:
         self.design = np.zeros((k, m, 4)) if design is None else design
         self.ainv = np.zeros((k, 5, 5)) if ainv is None else ainv
         self.rel = g.impute_rel[bad]
+        self.rel_grip = g.impute_rel_grip[bad]
         self.xy = np.stack([g.x[bad], g.y[bad]])  # (2, k)
 
 
@@ -524,6 +695,13 @@ def _impute(
         return None
     _k.fill_apply(f, hit.bad, hit.good, hit.wmat)
     return hit
+
+
+@functools.lru_cache(maxsize=16)
+def _unmix_steps(c: float) -> int:
+    """Gauss-Seidel sweeps that invert crosstalk ``c`` (> 0) to ``UNMIX_TOL``: error
+    ``(4c)^(2k)`` after ``k`` (:func:`._kernels.unmix_shear`)."""
+    return max(1, math.ceil(math.log(UNMIX_TOL) / (2.0 * math.log(4.0 * c))))
 
 
 def _xi_eta(angle: float, cx: float, cy: float, g: _Grid):
@@ -710,7 +888,7 @@ def _measure_batch(
         if fo.shape != shape:  # pragma: no cover - measure_contacts groups by shape
             raise InputError("frames", fo.shape, f"frames of one shape {shape}")
         if tared:
-            off = tares[j].offset
+            off = tares[j].subtracted
             if off.shape != shape:
                 raise InputError("tare", off.shape, f"a tare of shape {shape}")
             np.subtract(fo.reshape(n, 3).T, off.reshape(n, 3).T, out=F[j])
@@ -794,13 +972,23 @@ def _measure_batch(
         thr_l = [threshold] * P
     x, y = g.x, g.y
     margin = STRIP_MARGIN * pitch
+    wmargin = WRENCH_MARGIN * pitch
+    grip_l = [tared and tares[j].grip is not None for j in range(P)]
+    # the noise of a sum over a region passes the crosstalk's inverse with gain
+    # ~1/(1 + 4c); the shear itself is unmixed taxel by taxel (UNMIX_SHEAR), else the
+    # sums are scaled by that gain (exact only where the strip holds all the spill)
     scale = 1.0 / (1.0 + 4.0 * crosstalk)
+    unmix = bool(crosstalk) and UNMIX_SHEAR
+    value_scale = 1.0 if unmix else scale
+    steps = _unmix_steps(crosstalk) if unmix else 0
     res: list = []
     for j in range(P):
         Fj = F[j]
         valid = valid_l[j]
         vmask = g.all_valid if valid is None else valid
         thr = thr_l[j]
+        if unmix:
+            _k.unmix_shear(Fj, vmask, rows, cols, crosstalk, steps)
         # pass 1: rough axis, strip (thresholded half-width + margin), dead-taxel filling
         count, ang, cx, cy, half, above, on, strip = _k.rough_pass(
             Fj, x, y, rows, cols, thr, margin, ELONGATED_RATIO
@@ -856,14 +1044,31 @@ def _measure_batch(
             continue
         # the strip about the refined axis (half-width of the filled thresholded
         # contact) and its sums: shear force, torsion, normal load, torsion capacity
+        if grip_l[j] and half < AXIS_GRADIENT_HALF * pitch and tares[j].grip_contact is not None:
+            # a line contact against a grip reference: the load's shear lies where the
+            # grip touched, its low-pressure fringe included
+            strip_in, on_w, m_w = g.all_valid, tares[j].grip_contact.reshape(-1), wmargin
+        else:
+            strip_in, on_w, m_w = strip, on, margin
         strip, wxe, wxe2, sh, pn, sm, cap, field = _k.sums_pass(
-            Fj, x, y, strip, above, on, thr, filled is not None, ang, cx, cy, win, margin
+            Fj, x, y, strip_in, above, on_w, thr, filled is not None, ang, cx, cy, win, m_w
         )
         noise = (sig_l[j], sig_t_l[j], sig_n_l[j])
         axis = (ang, cx, cy, W, lam, sens if wide else None)
         sums = (wxe, wxe2, sh, pn, sm, cap, field, strip)
         res.append(
-            _result(Fj, filled, tares[j], stamps[j], noise, n_valid_l[j], g, scale, axis, sums)
+            _result(
+                Fj,
+                filled,
+                tares[j],
+                stamps[j],
+                noise,
+                n_valid_l[j],
+                g,
+                (scale, value_scale),
+                axis,
+                sums,
+            )  # fmt: skip
         )
     return res
 
@@ -875,6 +1080,7 @@ def _result(Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums) -> Conta
     None)``; ``sums``: what :func:`._kernels.sums_pass` returned.
     """
     sig, sig_t, sig_n = noise
+    scale, value_scale = scale
     ang, cx, cy, W, lam, sens = axis
     wxe, wxe2, sh, pn, sm, cap, field, strip = sums
     ca, sa = math.cos(ang), math.sin(ang)
@@ -887,16 +1093,16 @@ def _result(Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums) -> Conta
     axis_bias_std = 0.0
     Fx, Fy, Mo = sh.tolist()
     Fn, pnx, pny = pn.tolist()
-    Fx *= scale
-    Fy *= scale
-    Mo *= scale
+    Fx *= value_scale
+    Fy *= value_scale
+    Mo *= value_scale
     copx, copy = pnx / Fn, pny / Fn
     Mc = Mo - (copx * Fy - copy * Fx)
     n_s, sx_s, sy_s, sxx_s, _, syy_s = sm.tolist()
     n_strip = int(n_s)
     r2_strip = sxx_s + syy_s
     var_M = sig_t * sig_t * r2_strip
-    var_B = 0.0 if t is None else var_M / t.n_frames
+    var_B = 0.0 if t is None else var_M / t.shear_frames
     xi_p = 0.0
     var_P = 0.0
     if filled is not None:
@@ -912,19 +1118,20 @@ def _result(Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums) -> Conta
             sig_t * sig_t * n_strip,
             g,
             sig_t * sig_t,
+            t is not None and t.grip is not None,
         )
         axis_bias_std *= inv_wl
         var_B += var_B_f
     sig_M = math.sqrt(var_M) * scale
     sig_B = math.sqrt(var_B) * scale
-    inflate = 1.0 if t is None else math.sqrt(1.0 + 1.0 / t.n_frames)
+    inflate = 1.0 if t is None else math.sqrt(1.0 + 1.0 / t.shear_frames)
     sig_F = sig_t * math.sqrt(n_strip) * inflate * scale
     px, py = cx + xi_p * ca, cy + xi_p * sa
     Mp = Mo - (px * Fy - py * Fx)
     # white noise of Σ (r - p) × f over the strip: σ²·Σ |r_i - p|²
     rp2 = r2_strip - 2.0 * (px * sx_s + py * sy_s) + n_strip * (px * px + py * py)
     var_Mp = sig_t * sig_t * max(rp2, 0.0)
-    var_P += 0.0 if t is None else var_Mp / t.n_frames
+    var_P += 0.0 if t is None else var_Mp / t.shear_frames
     rows, cols = g.rows, g.cols
     return fast_new(
         ContactMeasurement,
@@ -957,7 +1164,18 @@ def _result(Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums) -> Conta
 
 
 def _filled_terms(
-    filled: _Fill, F, wxe, strip, ca, sa, cx, cy, shrink_n, g: _Grid, noise_var: float = 0.0
+    filled: _Fill,
+    F,
+    wxe,
+    strip,
+    ca,
+    sa,
+    cx,
+    cy,
+    shrink_n,
+    g: _Grid,
+    noise_var: float = 0.0,
+    grip: bool = False,
 ):
     """Uncertainty terms of the filled-in taxels of one frame (module docstring 5, 6).
 
@@ -969,7 +1187,8 @@ def _filled_terms(
     on the axis line where the filled taxels' across-axis shear has no lever (only
     filled taxels in the refined strip count), shrunk towards the centre by the white
     noise a far pivot adds over a hold of ``PIVOT_FRAMES`` frames (``shrink_n`` is
-    ``σ²·N``). Compiled: :func:`._kernels.filled_terms`.
+    ``σ²·N``). ``grip``: the shear is measured against a grip reference (its fills'
+    relative uncertainty ``IMPUTE_REL_GRIP``). Compiled: :func:`._kernels.filled_terms`.
     """
     return _k.filled_terms(
         filled.bad,
@@ -979,6 +1198,7 @@ def _filled_terms(
         filled.xy[0],
         filled.xy[1],
         filled.rel,
+        filled.rel_grip if grip else filled.rel,
         filled.good,
         filled.dmat,
         IMPUTE_ETA_STD / g.pitch,
