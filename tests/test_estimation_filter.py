@@ -219,3 +219,77 @@ def test_grip_reference_needs_tares_and_a_regrasp_drops_it(hold):
     est.regrasp(0.002)
     assert not est.grip_referenced
     assert all(t.grip is None and t.offset is t0.offset for t, t0 in zip(est.tares, tares))
+
+
+def test_a_slip_or_a_changed_grip_force_drops_the_grip_reference(hold, monkeypatch):
+    from types import SimpleNamespace
+
+    from tactile_grasp.estimation import estimator as E
+
+    scene, tares, frames = hold
+    grip = [[g.forces + 0.0 for _ in range(3)] for g in scene.grip_frames]
+    est = _estimator(scene, tares)
+    est.set_grip_reference(grip)
+    monkeypatch.setattr(
+        est.detectors[1], "update", lambda m: SimpleNamespace(slipping=True, reason="test")
+    )
+    rep = est.step(frames[0])
+    assert rep.reasons[1].startswith("slip")
+    assert est.tares[0].grip is not None and est.tares[1].grip is None
+    # a grip 30 % harder than the reference: measured without it, then dropped
+    est = _estimator(scene, tares)
+    est.set_grip_reference(grip)
+    for k in range(E.GRIP_STALE_FRAMES):
+        assert est.grip_referenced
+        est.step(
+            [
+                f.with_forces(t.offset + 1.3 * (f.forces - t.offset))
+                for f, t in zip(frames[k], tares)
+            ]
+        )
+    assert not est.grip_referenced
+
+
+def test_tilt_only_update_is_a_scalar_kalman_step():
+    f = ObjectFilter(prior_tilt_std=1e3, prior_offset_std=1e3, gate=0)
+    # a correlated observation first, so the tilt update also moves the offset
+    cov = np.array([[0.02**2, 0.5 * 0.02 * 0.003], [0.5 * 0.02 * 0.003, 0.003**2]])
+    ob = _obs(0.10, 0.010, 0.02, 0.003)
+    f.update(PoseObservation(**{**ob.__dict__, "covariance": cov}))
+    x0, x1, p00, p01, p11 = f._pads[-1][:5]
+    r = 0.01**2
+    f.update_tilt(0.16, r)
+    y0, y1, q00, q01, q11 = f._pads[-1][:5]
+    k0, k1 = p00 / (p00 + r), p01 / (p00 + r)
+    assert y0 == pytest.approx(x0 + k0 * (0.16 - x0), rel=1e-12)
+    assert y1 == pytest.approx(x1 + k1 * (0.16 - x0), rel=1e-12)
+    assert q00 == pytest.approx(p00 * r / (p00 + r), rel=1e-12)
+    assert q11 == pytest.approx(p11 - p01**2 / (p00 + r), rel=1e-12)
+    assert f.estimate.n_frames == 1  # not a frame
+    with pytest.raises(InputError, match="variance"):
+        f.update_tilt(0.1, 0.0)
+    with pytest.raises(InputError, match="tilt"):
+        f.update_tilt(float("nan"), 1e-4)
+
+
+def test_grip_frames_tilt_shrinks_the_tilt_uncertainty(hold):
+    """The grip frames' mean (50 frames) adds the white weight of ~50 frames to each
+    pad's tilt; the static part (tare, filled taxels, model floor) stays."""
+    scene, tares, frames = hold
+    sensors = [TactileSensor(f.pad, "default", seed=40 + k) for k, f in enumerate(scene.frames)]
+    grip = [
+        [s_.read(g, timestamp=0.1 + 1e-3 * i) for i in range(50)]
+        for s_, g in zip(sensors, scene.grip_frames)
+    ]
+    white, total = [], []
+    for tilt in (False, True):
+        est = _estimator(scene, tares)
+        est.set_grip_reference(grip, tilt=tilt)
+        for fr in frames[:4]:
+            est.step(fr)
+        white.append([est.filter._pads[k][2] for k in range(2)])  # per-pad white P00
+        total.append(est.estimate.tilt_std)
+        err = abs(est.estimate.tilt - scene.tilt)
+        assert err < max(4 * est.estimate.tilt_std, np.deg2rad(0.3))
+    assert all(w1 < 0.2 * w0 for w0, w1 in zip(*white)), white
+    assert total[1] < total[0]

@@ -648,21 +648,67 @@ def _neighbour_mix(s, c):
 
 def test_shear_unmixing_matches_a_dense_solve_with_dead_taxels():
     from tactile_grasp.estimation import _kernels as K
-    from tactile_grasp.estimation.measure import _unmix_steps
+    from tactile_grasp.estimation.measure import UNMIX_TOL, _unmix_steps
 
     rng = np.random.default_rng(7)
-    c = 0.05
-    s = rng.normal(0.0, 1.0, (16, 16, 3))
-    valid = rng.random((16, 16)) > 0.1
-    # dead taxels count zero in their neighbours' sums: the mixing the kernel inverts
-    m = _neighbour_mix(np.where(valid[..., None], s, 0.0), c)
-    m[~valid] = 0.0
-    F = np.ascontiguousarray(m.reshape(-1, 3).T)
-    K.unmix_shear(F, valid.ravel(), 16, 16, c, _unmix_steps(c))
-    got = F[:2].T.reshape(16, 16, 2)
-    assert got[valid] == pytest.approx(s[..., :2][valid], abs=1e-3)
-    assert np.all(got[~valid] == 0.0)
-    assert F[2] == pytest.approx(m[..., 2].ravel())  # the normal row untouched
+    n = 16
+    valid = rng.random((n, n)) > 0.1
+    idx = -np.ones((n, n), int)
+    idx[valid] = np.arange(valid.sum())
+    for c in (0.01, 0.05, 0.2):
+        s = rng.normal(0.0, 1.0, (n, n, 3))
+        s[~valid] = 0.0
+        # dense system over the valid taxels: m = (I + c N) s, dead ones count zero
+        A = np.eye(valid.sum())
+        for r, q in zip(*np.nonzero(valid)):
+            for dr, dq in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                rr, qq = r + dr, q + dq
+                if 0 <= rr < n and 0 <= qq < n and valid[rr, qq]:
+                    A[idx[r, q], idx[rr, qq]] = c
+        m = np.zeros_like(s)
+        m[valid] = A @ s[valid]
+        F = np.ascontiguousarray(m.reshape(-1, 3).T)
+        K.unmix_shear(F, valid.ravel(), n, n, c, _unmix_steps(c))
+        got = F[:2].T.reshape(n, n, 2)
+        exact = np.linalg.solve(A, m[valid][:, :2])
+        err = np.abs(got[valid] - exact).max() / np.abs(exact).max()
+        assert err <= UNMIX_TOL, (c, err)
+        assert np.all(got[~valid] == 0.0)
+        assert F[2] == pytest.approx(m[..., 2].ravel())  # the normal row untouched
+
+
+def test_dead_taxels_spill_is_taken_out_after_their_fill():
+    """The sensor mixes the crosstalk before it flags dead taxels: a dead taxel's share
+    stays in its neighbours, and comes out with its filled value."""
+    f, _ = _strip_frame(angle=0.25)
+    c = 0.04
+    mixed = _neighbour_mix(f, c)
+    X, Y = _grid()
+    ref = measure_contact(f, pitch=PITCH, noise_std=0.0)
+    on = np.argwhere(ref.strip & (f[..., 2] > 0.05))
+    g = mixed.copy()
+    for r, q in on[:: max(1, len(on) // 4)][:4]:
+        g[r, q] = np.nan
+    m = measure_contact(g, pitch=PITCH, noise_std=0.0, crosstalk=c)
+    assert m.n_imputed == 4
+    # against the same dead taxels without crosstalk (the fill's own error taken out)
+    dead = np.isnan(g[..., 0])
+    h = f.copy()
+    h[dead] = np.nan
+    m0 = measure_contact(h, pitch=PITCH, noise_std=0.0)
+    assert m.shear_force == pytest.approx(m0.shear_force, rel=2e-3)
+    err_new = abs(m.torsion_origin / m0.torsion_origin - 1.0)
+    # unmixed before the fill, the dead taxels' spill stays in their neighbours
+    from tactile_grasp.estimation import _kernels as K
+    from tactile_grasp.estimation.measure import _unmix_steps
+
+    F = np.ascontiguousarray(np.where(dead[..., None], 0.0, g).reshape(-1, 3).T)
+    K.unmix_shear(F, (~dead).ravel(), 16, 16, c, _unmix_steps(c))
+    u = F.T.reshape(16, 16, 3).copy()
+    u[dead] = np.nan
+    old = measure_contact(u, pitch=PITCH, noise_std=0.0)
+    err_old = abs(old.torsion_origin / m0.torsion_origin - 1.0)
+    assert err_new < 0.03 and err_new < 0.5 * err_old, (err_new, err_old)
 
 
 def test_shear_crosstalk_is_unmixed_before_a_narrow_strip(monkeypatch):
@@ -683,3 +729,87 @@ def test_shear_crosstalk_is_unmixed_before_a_narrow_strip(monkeypatch):
     m2 = measure_contact(mixed, pitch=PITCH, noise_std=0.0, crosstalk=c)
     assert abs(m2.torsion_origin / narrow.torsion_origin - 1.0) > 5e-3
     assert ref.n_strip > narrow.n_strip
+
+
+def _scaled_grip(scale, angle=0.4):
+    """Grip frames of :func:`_conforming_frame` at ``scale`` times the pressure (and so
+    the conforming traction), without the load."""
+    return scale * _conforming_frame(angle=angle, u=(0.0, 0.0), omega=0.0, slope=1.5)
+
+
+def test_grip_force_change_scales_or_drops_the_reference():
+    hold = _conforming_frame(angle=0.4, u=(0.004, -0.002), omega=0.3, slope=1.5)
+    load = hold[..., :2] - _scaled_grip(1.0)[..., :2]
+    X, Y = _grid()
+    M_load = float(np.sum(X * load[..., 1] - Y * load[..., 0]))
+    tare = _flat_tare()
+    # 3 % softer grip: within GRIP_FORCE_TOL, the conforming part scaled (exact here)
+    g97 = _scaled_grip(0.97)
+    m = measure_contact(hold, tare.with_grip([g97, g97]), pitch=PITCH)
+    g100 = _scaled_grip(1.0)
+    matched = measure_contact(hold, tare.with_grip([g100, g100]), pitch=PITCH)
+    assert m.grip_referenced
+    assert m.torsion_origin == pytest.approx(matched.torsion_origin, rel=1e-6)
+    assert matched.torsion_origin == pytest.approx(M_load, rel=0.01)
+    # 10 % softer: beyond the tolerance, the unloaded tare's shear (no grip)
+    g90 = _scaled_grip(0.9)
+    m90 = measure_contact(hold, tare.with_grip([g90, g90]), pitch=PITCH)
+    plain = measure_contact(hold, tare, pitch=PITCH)
+    assert not m90.grip_referenced and not plain.grip_referenced
+    assert m90.torsion_origin == pytest.approx(plain.torsion_origin, rel=1e-9)
+
+
+def test_far_noise_in_the_grip_does_not_widen_the_wrench_strip():
+    grip = _scaled_grip(1.0)
+    hold = _conforming_frame(angle=0.4, u=(0.004, -0.002), omega=0.3, slope=1.5)
+    tare = Tare(offset=np.zeros((16, 16, 3)), noise_std=np.full(3, 0.005), n_frames=200)
+    clean = tare.with_grip([grip, grip])
+    bumped = grip.copy()
+    bumped[0, 14:16, 2] += 0.01  # a pair of taxels lifted by noise or drift, far away
+    spur = tare.with_grip([bumped, bumped])
+    assert not spur.grip_contact[0, 14:16].any()
+    a = measure_contact(hold, clean, pitch=PITCH)
+    b = measure_contact(hold, spur, pitch=PITCH)
+    assert b.n_strip == a.n_strip
+    # a uniform drift of every offset since the tare raises the contact threshold
+    drift = grip + np.random.default_rng(2).normal(0.0, 0.004, grip.shape) * [0, 0, 1]
+    d = tare.with_grip([drift, drift])
+    assert d.grip_contact.sum() <= clean.grip_contact.sum() + 4
+
+
+def test_a_dropout_in_one_grip_frame_does_not_kill_the_taxel():
+    grip = _scaled_grip(1.0)
+    frames = [grip.copy() for _ in range(10)]
+    r, q = np.unravel_index(np.argmax(grip[..., 2]), (16, 16))
+    frames[3][r, q] = np.nan
+    g = _flat_tare().with_grip(frames)
+    assert np.isfinite(g.subtracted[r, q]).all() and g.grip_contact[r, q]
+    for k in range(6):  # invalid in more than half the frames: invalid
+        frames[k][r, q] = np.nan
+    assert np.isnan(_flat_tare().with_grip(frames).subtracted[r, q, :2]).all()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        (
+            {
+                "grip": np.zeros((16, 16, 2)),
+                "grip_frames": 2,
+                "grip_contact": np.ones((4, 4), bool),
+            },
+            "grip_contact",
+        ),
+        (
+            {"grip": np.zeros((16, 16, 2)), "grip_frames": 2, "grip_contact": np.ones((16, 16))},
+            "grip_contact",
+        ),
+        ({"grip": np.zeros((16, 16, 2)), "grip_frames": "3"}, "grip_frames"),
+        ({"grip": np.zeros((16, 16, 2)), "grip_frames": 2.5}, "grip_frames"),
+        ({"grip_contact": np.zeros((16, 16), bool), "grip_frames": 7}, "grip"),
+    ],
+)
+def test_tare_grip_fields_are_checked(kwargs, name):
+    with pytest.raises(InputError) as info:
+        Tare(offset=np.zeros((16, 16, 3)), noise_std=np.ones(3), n_frames=2, **kwargs)
+    assert info.value.argument == name

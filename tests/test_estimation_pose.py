@@ -167,8 +167,8 @@ def test_accuracy_on_seeded_pinches_against_truth(sim, name):
 
 
 def test_grip_reference_on_ideal_pinches_keeps_the_model_error_small(sim):
-    """Ideal frames against the ideal pre-lift grip: the load's shear alone. The
-    offset's error is the L-keys' unobservable part: their COG lies off the long arm's
+    """Ideal frames against the ideal pre-lift grip: the load's shear alone (the grip
+    frames are the hold's without the load). The offset's error is the L-keys' unobservable part: their COG lies off the long arm's
     axis (the short arm), by ~1.1 mm across the contact line on an edge or valley
     contact, and the tilt's along-axis load turns that into ``δ·tan(tilt)`` of
     apparent offset (0.4 mm at 20°); lobes, flats and the screwdriver give < 0.1 mm."""
@@ -181,6 +181,10 @@ def test_grip_reference_on_ideal_pinches_keeps_the_model_error_small(sim):
                 assert g.forces[..., 2] == pytest.approx(f.forces[..., 2], abs=1e-6)  # solver tol.
                 assert g.truth.applied_torsion == 0.0
             tilt, s = _ideal_pinch(scene, mass, grip=True)
+            # no dead taxels here: the conforming traction cancels with or without the
+            # reference, so both read alike (what the reference changes is the fill)
+            tilt0, s0 = _ideal_pinch(scene, mass)
+            assert abs(s - s0) < 0.25e-3 and abs(tilt - tilt0) < np.deg2rad(0.05)
             assert abs(np.rad2deg(tilt - scene.tilt)) < 1.5
             edge = scene.surface.endswith(("edge", "valley"))
             bound = 0.45e-3 * abs(np.tan(scene.tilt)) / np.tan(np.deg2rad(20.0)) + 0.1e-3

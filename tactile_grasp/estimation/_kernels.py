@@ -262,14 +262,15 @@ def axis_pass(F, x, y, rows, cols, strip, valid, cx0, cy0, R, guess, grad, win0,
 
 
 @njit(cache=True, error_model="numpy")
-def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin):
+def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin, hmax):
     """Final strip about the refined axis and the sums of steps 4-5 of one frame.
 
     Returns ``(strip, wxe, Σ wxe², shear (3,), torsion sums, normal sums (3,),
     strip moments (6,), torsion capacity, shear field (n, 2))``:
 
     * ``strip``: taxels within the (filled) thresholded contact's half-width plus
-      ``margin`` [m] of the line (a subset of the given strip);
+      ``margin`` [m] of the line, at most ``hmax`` [m] (taxels of ``on`` beyond
+      ``hmax`` set no width; a subset of the given strip);
     * ``wxe``: the windowed ``w·ξ·η`` of the strip (axis-angle noise);
     * ``(Σ fx, Σ fy, Σ x·fy - y·fx)`` over the strip, ``(Σ fn⁺, Σ x fn⁺, Σ y fn⁺)``,
       ``(N, Σx, Σy, Σx², Σxy, Σy²)`` of the strip taxels, ``Σ fn⁺·|r - cop|``.
@@ -295,7 +296,7 @@ def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin):
         sup = on[i]
         if filled and fn[i] > thr and not ab:
             sup = True  # a filled taxel above the threshold: a fit, not a spike
-        if sup and strip[i]:
+        if sup and strip[i] and a_i <= hmax:  # a taxel beyond hmax sets no width
             sel_any = True
             if a_i > hm:
                 hm = a_i
@@ -307,6 +308,8 @@ def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin):
                 if a_i > hm:
                     hm = a_i
     hm += margin
+    if hm > hmax:
+        hm = hmax
     out = np.zeros(n, np.bool_)
     wxe = np.zeros(n)
     field = np.zeros((n, 2))
@@ -364,11 +367,10 @@ def unmix_shear(F, valid, rows, cols, c, sweeps):
 
     Solves ``s + c·N(s) = m`` for the shear ``s`` of each axis (``N``: the sum of the
     4-neighbours, zero beyond the pad border) by ``sweeps`` Gauss-Seidel sweeps from
-    ``s = m`` (the 5-point stencil is consistently ordered, so a sweep gains what two
-    Jacobi steps of :func:`tactile_grasp.perception.remove_crosstalk` gain: error at
-    most ``(4c)^(2k)`` of the solution after ``k``, and no copies). Invalid taxels
-    (``valid`` False, zero in ``F``) count as zero in their neighbours' sums and stay
-    zero. The normal row is left as it is.
+    ``s = m``, in place (error at most ``4c·(2c/(1 - 2c))^k`` of the largest shear
+    after ``k`` sweeps: :func:`.measure._unmix_steps`). Invalid taxels (``valid``
+    False, zero in ``F``) count as zero in their neighbours' sums and stay zero. The
+    normal row is left as it is.
     """
     n = rows * cols
     m = np.empty((2, n))

@@ -18,11 +18,20 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from .._checks import check_positive, check_range
 from ..exceptions import InputError
 from .errors import FrameRejectedError
 from .filter import ObjectEstimate, ObjectFilter
-from .measure import ContactMeasurement, Tare, fast_new, measure_contact, measure_contacts
+from .measure import (
+    ContactMeasurement,
+    Tare,
+    fast_new,
+    forces_of,
+    measure_contact,
+    measure_contacts,
+)
 from .pose import PadContext, PoseObservation, observe_pad
 from .slip import SlipDetector, SlipStatus
 
@@ -46,6 +55,11 @@ class StepReport:
     observations: tuple[PoseObservation | None, ...]
     slip: tuple[SlipStatus | None, ...]
     estimate: ObjectEstimate
+
+
+#: frames in a row whose normal force left the grip reference's tolerance before the
+#: reference is dropped (one frame's summed normal force scatters by ~2 % at 4 N) [-]
+GRIP_STALE_FRAMES = 3
 
 
 class PinchEstimator:
@@ -86,6 +100,7 @@ class PinchEstimator:
         if len(tares) != self.n_pads:
             raise InputError("tares", len(tares), f"{self.n_pads} tares (one per pad)")
         self.tares = tuple(tares)
+        self._grip_misses = [0] * self.n_pads
         self.crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)  # as perceive()
         self._slip_kwargs = dict(slip_kwargs or {})
         self.filter = ObjectFilter(None, **(filter_kwargs or {}))
@@ -185,8 +200,17 @@ class PinchEstimator:
                 obs_out.append(None)
                 slips.append(None)
                 continue
+            t_i = self.tares[i]
+            if t_i is not None and t_i.grip is not None:
+                # the grip force changed (GRIP_STALE_FRAMES frames in a row outside the
+                # tolerance, not one frame's noise): the reference is stale
+                self._grip_misses[i] = 0 if m.grip_referenced else self._grip_misses[i] + 1
+                if self._grip_misses[i] >= GRIP_STALE_FRAMES:
+                    self._drop_grip(i)
             status = self.detectors[i].update(m) if self.detectors else None
             slips.append(status)
+            if status is not None and status.slipping and self.tares[i] is not None:
+                self._drop_grip(i)  # the contact moved: the reference is stale
             if status is not None and (status.slipping or status.reason):
                 why = f"slip: {status.reason}"
                 self.filter.reject(why, timestamp=ts, pad=i)
@@ -217,7 +241,7 @@ class PinchEstimator:
             },
         )
 
-    def set_grip_reference(self, frames: Sequence[Sequence[Any]]) -> None:
+    def set_grip_reference(self, frames: Sequence[Sequence[Any]], *, tilt: bool = True) -> None:
         """Measure the load's shear against each pad's pre-lift grip from now on.
 
         ``frames``: one sequence of frames per pad, read while the pads grip the object
@@ -225,7 +249,21 @@ class PinchEstimator:
         (:meth:`.measure.Tare.with_grip`; needs the unloaded tares). The conforming
         traction of the pads wrapping the object, the same before and after the lift,
         then drops out of the torsion, and with it the error of filling it in at dead
-        taxels. A re-grasp (:meth:`regrasp`) drops the references.
+        taxels. A pad's reference is dropped (its shear measured against the unloaded
+        tare again) when it slips, when the normal force over the grip's contact leaves
+        ``measure.GRIP_FORCE_TOL`` of the grip's on ``GRIP_STALE_FRAMES`` frames in a
+        row (a changed grip force; a single such frame is measured without it), and on
+        a re-grasp (:meth:`regrasp`); take a new one before the next lift. Frames
+        fused before and after are estimates of the same COG, with the larger static
+        uncertainty of the unreferenced ones.
+
+        ``tilt``: also fuse each pad's tilt from the grip frames' mean (``TactileFrame``
+        s: their pad gives the pitch; the contact the hold will have, its white noise
+        that of ``len(frames[i])`` frames:
+        :meth:`.filter.ObjectFilter.update_tilt`). A noise-limited axis gains most:
+        the screwdriver's fluted handle, a wide contact of low pressure contrast whose
+        gradient axis scatters by 3-10° per frame (``eval pose`` seeds 7 / 13: tilt
+        p95 1.27 / 1.06° -> 0.79 / 0.86°).
 
         Raises:
             InputError: no tare for a pad, a count of frame sets other than the pads',
@@ -239,9 +277,48 @@ class PinchEstimator:
                 raise InputError(
                     f"tares[{i}]", None, "an unloaded tare for every pad before a grip reference"
                 )
+        plain = self.tares
         self.tares = tuple(t.with_grip(fs) for t, fs in zip(self.tares, sets))
+        self._grip_misses = [0] * self.n_pads
+        if tilt:
+            for i, (fs, t) in enumerate(zip(sets, plain)):
+                self._grip_tilt(i, fs, t)
         for d in self.detectors:
             d.reset()  # the shear is measured from a new reference
+
+    def _grip_tilt(self, pad: int, frames: list, tare: Tare) -> None:
+        """Fuse the tilt of the mean of pad ``pad``'s grip ``frames`` (unloaded ``tare``)."""
+        arrs = np.stack([forces_of(f) for f in frames])
+        valid = ~np.isnan(arrs).any(axis=-1)
+        count = valid.sum(axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = np.where(valid[..., None], arrs, 0.0).sum(axis=0) / count[..., None]
+        mean[count < 0.5 * len(frames)] = np.nan
+        pad_ = getattr(frames[0], "pad", None)
+        if pad_ is None:
+            return  # raw arrays: no pitch to measure them with (the shear still counts)
+        try:
+            m = measure_contact(
+                mean,
+                tare,
+                pitch=pad_.pitch,
+                noise_std=np.asarray(tare.noise_std) / np.sqrt(len(frames)),
+                crosstalk=self.crosstalk,
+            )
+            ob = observe_pad(m, self.contexts[pad], mass=self.mass, n_pads=self.n_pads)
+        except FrameRejectedError:
+            return  # no contact or no gravity direction: nothing to fuse
+        white = float(ob.covariance[0, 0]) - float(ob.bias_covariance[0, 0])
+        if white > 0.0:
+            self.filter.update_tilt(ob.tilt, white, pad=pad)
+
+    def _drop_grip(self, pad: int) -> None:
+        self._grip_misses[pad] = 0
+        t = self.tares[pad]
+        if t is not None and t.grip is not None:
+            tares = list(self.tares)
+            tares[pad] = t.without_grip()
+            self.tares = tuple(tares)
 
     @property
     def grip_referenced(self) -> bool:

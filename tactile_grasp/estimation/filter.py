@@ -296,6 +296,35 @@ class ObjectFilter:
         self._since_slip += 1
         self._slipping = False
 
+    def update_tilt(self, tilt: float, variance: float, *, pad: int = -1) -> None:
+        """Fuse a tilt-only observation of pad ``pad`` (the COG offset unobserved).
+
+        A scalar Kalman update of the pad's state with ``H = (1, 0)`` and white
+        variance ``variance`` [rad²]: the tilt and, through their covariance, the
+        offset move; it is not a frame (the frame counts and the static covariance
+        ``B̄`` stay). :meth:`PinchEstimator.set_grip_reference` feeds it the axis of the
+        grip frames' mean, the contact the hold will have.
+
+        Raises:
+            InputError: a non-finite tilt or a variance that is not positive.
+        """
+        z = as_finite_float("tilt", tilt)
+        r = check_positive("variance", variance, "rad^2")
+        key = int(pad)
+        st = self._pads.get(key)
+        if st is None:
+            st = self._new_pad()
+        x0, x1, p00, p01, p11 = st[0], st[1], st[2], st[3], st[4]
+        s00 = p00 + r
+        k0, k1 = p00 / s00, p01 / s00
+        nu = z - x0
+        st[0] = x0 + k0 * nu
+        st[1] = x1 + k1 * nu
+        st[2] = p00 - k0 * p00
+        st[3] = p01 - k0 * p01
+        st[4] = p11 - k1 * p01
+        self._pads[key] = st
+
     def shift(
         self,
         delta: float,

@@ -176,8 +176,22 @@ IMPUTE_REL_RIM_GRIP = 0.3
 #: margin of the contact strip beyond the thresholded contact [pitch]
 STRIP_MARGIN = 1.0
 #: a taxel is in the grip's contact (``Tare.grip_contact``) when the grip frames'
-#: mean normal force exceeds this many standard deviations of that mean [-]
+#: mean normal load exceeds this many standard deviations of its noise [-] and this
+#: fraction of the peak [-], connected to the taxels above ``GRIP_CORE`` of the peak
 GRIP_CONTACT_SIGMA = 4.0
+GRIP_CONTACT_FLOOR = 0.001
+GRIP_CORE = 0.15
+#: ... or in a patch apart from the core whose summed load exceeds this many standard
+#: deviations of that sum [-]
+GRIP_PATCH_SIGMA = 10.0
+#: the wrench strip reaches at most this far beyond the hold's thresholded contact
+#: [pitch] (the lobes' fringe: 2-3 mm off the line, the thresholded contact ~1 mm)
+GRIP_FRINGE_MAX = 2.0
+#: a hold whose normal force over the grip's contact differs from the grip's by more
+#: than this fraction is measured without the grip reference (a changed grip force
+#: changes the conforming traction the reference holds); within it the reference's
+#: conforming part is scaled by the force ratio (first order) [-]
+GRIP_FORCE_TOL = 0.05
 #: margin [pitch] beyond the grip's contact (``Tare.grip_contact``) of the strip the
 #: wrench of a line contact (half-width below ``AXIS_GRADIENT_HALF``) is summed over
 #: when it is measured against a grip reference. The load's shear lies where the grip
@@ -243,11 +257,13 @@ class Tare:
         grip: (rows, cols, 2) mean shear (fx, fy) of the grip frames [N], or None
             (no grip reference).
         grip_frames: grip frames averaged (0 without a grip reference) [-].
-        grip_contact: (rows, cols) bool, the taxels in contact during the grip (their
-            mean normal force above ``GRIP_CONTACT_SIGMA`` standard deviations of a
-            ``grip_frames`` mean, with a neighbour that is too), or None: where the
-            load's shear can lie, down to the low-pressure fringe a single frame's
-            noise hides.
+        grip_contact: (rows, cols) bool, the taxels in contact during the grip, or
+            None: where the load's shear can lie, down to the low-pressure fringe a
+            single frame's noise hides (:meth:`with_grip`).
+        grip_load: (rows, cols) the grip frames' mean normal force above the tare [N]
+            (NaN where invalid): a hold whose normal force over ``grip_contact``
+            differs from it by more than ``GRIP_FORCE_TOL`` is measured without the
+            grip reference, within it with the conforming part scaled by the ratio.
     """
 
     offset: np.ndarray
@@ -256,16 +272,35 @@ class Tare:
     grip: np.ndarray | None = None
     grip_frames: int = 0
     grip_contact: np.ndarray | None = None
+    grip_load: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        if self.grip is not None:
-            want = (*np.shape(self.offset)[:2], 2)
-            if np.shape(self.grip) != want:
+        rows_cols = tuple(np.shape(self.offset)[:2])
+        if self.grip is None:
+            if self.grip_contact is not None or self.grip_frames:
                 raise InputError(
-                    "grip", np.shape(self.grip), f"a (rows, cols, 2) shear of shape {want}"
+                    "grip", None, "a grip shear with grip_frames and grip_contact (or none of them)"
                 )
-            if isinstance(self.grip_frames, bool) or int(self.grip_frames) < 1:
-                raise InputError("grip_frames", self.grip_frames, "the grip frames averaged, >= 1")
+            return
+        want = (*rows_cols, 2)
+        if np.shape(self.grip) != want:
+            raise InputError(
+                "grip", np.shape(self.grip), f"a (rows, cols, 2) shear of shape {want}"
+            )
+        n = self.grip_frames
+        if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise InputError(
+                "grip_frames", n, "the number of grip frames averaged, an integer >= 1"
+            )
+        gc = self.grip_contact
+        if gc is not None and (
+            not isinstance(gc, np.ndarray) or gc.dtype != np.bool_ or gc.shape != rows_cols
+        ):
+            raise InputError(
+                "grip_contact",
+                f"<{type(gc).__name__} {np.shape(gc)}>",
+                f"a boolean array of shape {rows_cols}",
+            )
 
     @property
     def subtracted(self) -> np.ndarray:
@@ -321,8 +356,14 @@ class Tare:
         if np.isinf(stack).any():
             raise InputError("frames", "<inf values>", "finite readings or NaN")
         check_positive("min_load", min_load)
+        # a taxel's grip value is the mean of the frames it read (a dropout in one frame
+        # does not kill it for the hold); a taxel valid in fewer than half is invalid
+        valid = ~np.isnan(stack).any(axis=-1)
+        count = valid.sum(axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = np.where(valid[..., None], stack, 0.0).sum(axis=0) / count[..., None]
+        mean[count < 0.5 * len(arrs)] = np.nan
         with np.errstate(invalid="ignore"):
-            mean = stack.mean(axis=0)
             load = mean[..., 2] - self.offset[..., 2]
         ok = np.isfinite(load)
         total = float(load[ok].sum())
@@ -336,18 +377,12 @@ class Tare:
             )
         grip = np.ascontiguousarray(mean[..., :2])
         grip.setflags(write=False)
-        lo = GRIP_CONTACT_SIGMA * float(self.noise_std[2]) / math.sqrt(len(arrs))
-        on = np.where(ok, load, 0.0) > lo
-        nb = np.zeros_like(on)
-        nb[1:] |= on[:-1]
-        nb[:-1] |= on[1:]
-        nb[:, 1:] |= on[:, :-1]
-        nb[:, :-1] |= on[:, 1:]
-        contact = on & nb
+        contact = _grip_contact(np.where(ok, load, 0.0), ok, self, len(arrs))
         contact.setflags(write=False)
         return Tare(
             offset=self.offset, noise_std=self.noise_std, n_frames=self.n_frames,
             grip=grip, grip_frames=len(arrs), grip_contact=contact,
+            grip_load=_frozen_copy(load),
         )  # fmt: skip
 
     def without_grip(self) -> Tare:
@@ -430,8 +465,8 @@ class ContactMeasurement:
         torsion_std: standard deviation of either torsion from this frame's white
             noise [N·m].
         torsion_bias_std: standard deviation of the part of the torsion error that
-            is the same in every frame of a hold (the tare's own noise, filled-in dead
-            taxels) [N·m].
+            is the same in every frame of a hold (the tare's or the grip reference's
+            own noise, filled-in dead taxels) [N·m].
         torsion_capacity: ``Σ fn_i·|r_i - cop|`` over the strip [N·m]: the torsion of a
             fully sliding pure rotation per unit friction coefficient.
         n_strip: taxels in the strip [-].
@@ -452,7 +487,11 @@ class ContactMeasurement:
             ``Σ (r_i - pivot) × f_i`` [N·m]; ``torsion_origin = pivot_torsion +
             pivot × shear_force``.
         pivot_torsion_std: its white-noise standard deviation per frame [N·m].
-        pivot_torsion_bias_std: its static part (tare noise, filled taxels) [N·m].
+        pivot_torsion_bias_std: its static part (tare or grip noise, filled taxels)
+            [N·m].
+        grip_referenced: the shear is the load's, measured against the tare's grip
+            reference (False without one, or when the frame's normal force over the
+            grip's contact left ``GRIP_FORCE_TOL`` of it: the unloaded tare's shear).
     """
 
     axis_angle: float
@@ -478,6 +517,7 @@ class ContactMeasurement:
     pivot_torsion: float = float("nan")
     pivot_torsion_std: float = float("nan")
     pivot_torsion_bias_std: float = float("nan")
+    grip_referenced: bool = False
 
     @property
     def axis(self) -> np.ndarray:
@@ -534,6 +574,60 @@ def forces_of(frame: Any) -> np.ndarray:
     if f is None:
         f = as_array("frame", frame, (None, None, 3), allow_nan=True)
     return f
+
+
+def _grip_ratio(Fj: np.ndarray, tare: Tare) -> float:
+    """A frame's normal force over the grip's contact (its valid taxels; ``Fj`` the
+    tared (3, n) field) over the grip reference's there [-] (NaN without a contact)."""
+    gc = tare.grip_contact.reshape(-1)
+    fn = Fj[2][gc]
+    ref = tare.grip_load.reshape(-1)[gc]
+    ok = ~np.isnan(fn)
+    total = float(ref[ok].sum())
+    return float(fn[ok].sum()) / total if total > 0.0 else math.nan
+
+
+def _frozen_copy(a: np.ndarray) -> np.ndarray:
+    out = np.array(a, dtype=float, copy=True)
+    out.setflags(write=False)
+    return out
+
+
+def _grip_contact(load: np.ndarray, ok: np.ndarray, tare: Tare, n_grip: int) -> np.ndarray:
+    """(rows, cols) bool: the grip's contact, from its mean normal load above the tare.
+
+    A taxel is in contact when its load exceeds ``GRIP_CONTACT_SIGMA`` times the load's
+    noise (the larger of the white noise of the two means, ``σ·√(1/n_grip +
+    1/n_tare)``, and the MAD scatter of the taxels away from the contact, which holds
+    the offsets' drift since the tare) and ``GRIP_CONTACT_FLOOR`` of the peak, and when
+    it is 4-connected to the core (taxels above ``GRIP_CORE`` of the peak) or lies in a
+    patch whose summed load is ``GRIP_PATCH_SIGMA`` standard deviations: a far taxel
+    or pair that noise or drift lifts does not join it, a second feature touching the
+    pad does.
+    """
+    from scipy import ndimage
+
+    peak = float(load.max())
+    core = load >= GRIP_CORE * peak
+    away = ok & ~ndimage.binary_dilation(core, iterations=3)
+    s_white = float(tare.noise_std[2]) * math.sqrt(1.0 / n_grip + 1.0 / tare.n_frames)
+    s_emp = _MAD * float(np.median(np.abs(load[away]))) if np.count_nonzero(away) >= 16 else 0.0
+    lo = max(GRIP_CONTACT_SIGMA * max(s_white, s_emp), GRIP_CONTACT_FLOOR * peak)
+    on = ok & (load > lo)
+    lab, n_lab = ndimage.label(on | core)
+    if n_lab == 0:
+        return on
+    keep = np.zeros(n_lab + 1, bool)
+    keep[np.unique(lab[core])] = True
+    # a patch apart from the core (a second feature touching the pad) stays when its
+    # summed load is significant; a pair that noise or drift lifts is not
+    idx = np.arange(1, n_lab + 1)
+    size = ndimage.sum_labels(on, lab, idx)
+    total = ndimage.sum_labels(np.where(on, load, 0.0), lab, idx)
+    s = max(s_white, s_emp, GRIP_CONTACT_FLOOR * peak / GRIP_CONTACT_SIGMA)
+    keep[1:] |= total > GRIP_PATCH_SIGMA * s * np.sqrt(np.maximum(size, 1.0))
+    keep[0] = False
+    return on & keep[lab]
 
 
 def fast_new(cls: type, fields: dict[str, Any]) -> Any:
@@ -699,9 +793,12 @@ def _impute(
 
 @functools.lru_cache(maxsize=16)
 def _unmix_steps(c: float) -> int:
-    """Gauss-Seidel sweeps that invert crosstalk ``c`` (> 0) to ``UNMIX_TOL``: error
-    ``(4c)^(2k)`` after ``k`` (:func:`._kernels.unmix_shear`)."""
-    return max(1, math.ceil(math.log(UNMIX_TOL) / (2.0 * math.log(4.0 * c))))
+    """Gauss-Seidel sweeps that invert crosstalk ``c`` in (0, 0.2] to ``UNMIX_TOL`` of
+    the largest shear: after ``k`` sweeps from ``s = m`` the error is at most
+    ``4c·(2c/(1 - 2c))^k`` of it in the max norm (each sweep's update of a taxel sees
+    two updated and two old neighbours; :func:`._kernels.unmix_shear`)."""
+    rate = 2.0 * c / (1.0 - 2.0 * c)
+    return max(1, math.ceil(math.log(UNMIX_TOL / (4.0 * c)) / math.log(rate)))
 
 
 def _xi_eta(angle: float, cx: float, cy: float, g: _Grid):
@@ -748,8 +845,8 @@ def measure_contact(
         pitch: taxel pitch [m], only for an array ``frame``.
         noise_std: (3,) or scalar white-noise std per axis [N]; default from ``tare``,
             else estimated from the frame (negative normal readings, off-contact shear).
-        crosstalk: nearest-neighbour crosstalk fraction of the sensor [-] (divided
-            out of the shear sums).
+        crosstalk: nearest-neighbour crosstalk fraction of the sensor [-] (taken out
+            of the shear taxel by taxel, module docstring step 4).
         threshold: normal force [N] above which a taxel is in contact for the first
             (rough) axis fit and the strip width; default ``max(3σ_n, 0.15·max fn)``.
         window_radius: radius of the moment window [m]; default adapts to the
@@ -883,15 +980,29 @@ def _measure_batch(
         crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)
     tared = tares[0] is not None
     F = np.empty((P, 3, n))
+    eff_tares = list(tares)  # per frame: the tare applied (its grip dropped if stale)
     for j in range(P):
         fo = forces_l[j]
         if fo.shape != shape:  # pragma: no cover - measure_contacts groups by shape
             raise InputError("frames", fo.shape, f"frames of one shape {shape}")
         if tared:
-            off = tares[j].subtracted
+            t = tares[j]
+            off = t.subtracted
             if off.shape != shape:
                 raise InputError("tare", off.shape, f"a tare of shape {shape}")
             np.subtract(fo.reshape(n, 3).T, off.reshape(n, 3).T, out=F[j])
+            if t.grip is not None and t.grip_load is not None:
+                ratio = _grip_ratio(F[j], t)
+                if not abs(ratio - 1.0) <= GRIP_FORCE_TOL:
+                    # the grip force changed beyond the tolerance: the unloaded tare's
+                    t = t.without_grip()
+                    np.subtract(fo.reshape(n, 3).T, t.offset.reshape(n, 3).T, out=F[j])
+                elif abs(ratio - 1.0) > 1e-3:
+                    # within it, the conforming traction scales with the pressure:
+                    # subtract offset + ratio·(grip - offset), a first-order correction
+                    d = (1.0 - ratio) * (t.grip - t.offset[..., :2]).reshape(n, 2).T
+                    F[j, :2] += np.nan_to_num(d)
+            eff_tares[j] = t
         else:
             F[j] = fo.reshape(n, 3).T
     if noise_std is not None:
@@ -973,7 +1084,7 @@ def _measure_batch(
     x, y = g.x, g.y
     margin = STRIP_MARGIN * pitch
     wmargin = WRENCH_MARGIN * pitch
-    grip_l = [tared and tares[j].grip is not None for j in range(P)]
+    grip_l = [tared and eff_tares[j].grip is not None for j in range(P)]
     # the noise of a sum over a region passes the crosstalk's inverse with gain
     # ~1/(1 + 4c); the shear itself is unmixed taxel by taxel (UNMIX_SHEAR), else the
     # sums are scaled by that gain (exact only where the strip holds all the spill)
@@ -987,8 +1098,6 @@ def _measure_batch(
         valid = valid_l[j]
         vmask = g.all_valid if valid is None else valid
         thr = thr_l[j]
-        if unmix:
-            _k.unmix_shear(Fj, vmask, rows, cols, crosstalk, steps)
         # pass 1: rough axis, strip (thresholded half-width + margin), dead-taxel filling
         count, ang, cx, cy, half, above, on, strip = _k.rough_pass(
             Fj, x, y, rows, cols, thr, margin, ELONGATED_RATIO
@@ -1044,14 +1153,26 @@ def _measure_batch(
             continue
         # the strip about the refined axis (half-width of the filled thresholded
         # contact) and its sums: shear force, torsion, normal load, torsion capacity
-        if grip_l[j] and half < AXIS_GRADIENT_HALF * pitch and tares[j].grip_contact is not None:
+        if unmix:
+            # after the fills: the sensor spills a dead taxel's force before it flags
+            # it, so its filled value's share comes out of its neighbours too
+            uv = vmask
+            if filled is not None:
+                uv = vmask.copy()
+                uv[filled.bad] = True
+            _k.unmix_shear(Fj, uv, rows, cols, crosstalk, steps)
+        hmax = math.inf
+        if grip_l[j] and half < AXIS_GRADIENT_HALF * pitch:
             # a line contact against a grip reference: the load's shear lies where the
-            # grip touched, its low-pressure fringe included
-            strip_in, on_w, m_w = g.all_valid, tares[j].grip_contact.reshape(-1), wmargin
+            # grip touched (its low-pressure fringe included) or the hold does, at most
+            # GRIP_FRINGE_MAX beyond the hold's thresholded contact
+            strip_in, m_w = g.all_valid, wmargin
+            on_w = eff_tares[j].grip_contact.reshape(-1) | on
+            hmax = half + GRIP_FRINGE_MAX * pitch
         else:
             strip_in, on_w, m_w = strip, on, margin
         strip, wxe, wxe2, sh, pn, sm, cap, field = _k.sums_pass(
-            Fj, x, y, strip_in, above, on_w, thr, filled is not None, ang, cx, cy, win, m_w
+            Fj, x, y, strip_in, above, on_w, thr, filled is not None, ang, cx, cy, win, m_w, hmax
         )
         noise = (sig_l[j], sig_t_l[j], sig_n_l[j])
         axis = (ang, cx, cy, W, lam, sens if wide else None)
@@ -1060,7 +1181,7 @@ def _measure_batch(
             _result(
                 Fj,
                 filled,
-                tares[j],
+                eff_tares[j],
                 stamps[j],
                 noise,
                 n_valid_l[j],
@@ -1159,6 +1280,7 @@ def _result(Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums) -> Conta
             "pivot_torsion": Mp,
             "pivot_torsion_std": math.sqrt(var_Mp) * scale,
             "pivot_torsion_bias_std": math.sqrt(var_P) * scale,
+            "grip_referenced": t is not None and t.grip is not None,
         },
     )
 
