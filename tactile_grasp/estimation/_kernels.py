@@ -34,6 +34,8 @@ __all__ = [
     "filled_terms",
     "strip_change",
     "unmix_shear",
+    "grip_sums",
+    "add_scaled_shear",
 ]
 
 _HALF_PI = 0.5 * math.pi
@@ -359,6 +361,30 @@ def sums_pass(F, x, y, strip, above, on, thr, filled, ang, cx, cy, win, margin, 
         cap,
         field,
     )
+
+
+@njit(cache=True, error_model="numpy")
+def grip_sums(F, idx, ref):
+    """``(Σ fn, Σ ref, count)`` over the taxels ``idx`` whose normal force in ``F`` is
+    not NaN: a frame's normal force over a grip's contact and the grip's there."""
+    a = 0.0
+    b = 0.0
+    k = 0
+    for t in range(idx.size):
+        v = F[2, idx[t]]
+        if v == v:
+            a += v
+            b += ref[t]
+            k += 1
+    return a, b, k
+
+
+@njit(cache=True, error_model="numpy")
+def add_scaled_shear(F, conf, s):
+    """``F[:2] += s·conf`` in place (NaN taxels stay NaN)."""
+    for k in range(2):
+        for i in range(F.shape[1]):
+            F[k, i] += s * conf[k, i]
 
 
 @njit(cache=True, error_model="numpy")

@@ -192,6 +192,9 @@ GRIP_FRINGE_MAX = 2.0
 #: changes the conforming traction the reference holds); within it the reference's
 #: conforming part is scaled by the force ratio (first order) [-]
 GRIP_FORCE_TOL = 0.05
+#: ... and the scaling applies only to a change beyond this many standard deviations
+#: of the summed normal force's white noise (a noisy ratio would add noise) [-]
+GRIP_SCALE_SIGMA = 3.0
 #: margin [pitch] beyond the grip's contact (``Tare.grip_contact``) of the strip the
 #: wrench of a line contact (half-width below ``AXIS_GRADIENT_HALF``) is summed over
 #: when it is measured against a grip reference. The load's shear lies where the grip
@@ -314,6 +317,22 @@ class Tare:
                 sub.setflags(write=False)
             object.__setattr__(self, "_subtracted", sub)
         return sub
+
+    @property
+    def grip_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(indices, loads, conforming)`` of the grip reference (cached): the flat
+        indices of ``grip_contact``, the grip's mean normal load there [N], and the
+        (2, n) shear it subtracts beyond the unloaded offset [N] (zero where invalid),
+        for the per-frame force check and its scaling."""
+        tab = self.__dict__.get("_grip_tables")
+        if tab is None:
+            idx = np.flatnonzero(self.grip_contact).astype(np.int64)
+            ref = np.ascontiguousarray(self.grip_load.reshape(-1)[idx], dtype=float)
+            n = self.grip.shape[0] * self.grip.shape[1]
+            conf = np.nan_to_num(self.grip - self.offset[..., :2]).reshape(n, 2).T
+            tab = (idx, ref, np.ascontiguousarray(conf))
+            object.__setattr__(self, "_grip_tables", tab)
+        return tab
 
     @property
     def shear_frames(self) -> int:
@@ -574,17 +593,6 @@ def forces_of(frame: Any) -> np.ndarray:
     if f is None:
         f = as_array("frame", frame, (None, None, 3), allow_nan=True)
     return f
-
-
-def _grip_ratio(Fj: np.ndarray, tare: Tare) -> float:
-    """A frame's normal force over the grip's contact (its valid taxels; ``Fj`` the
-    tared (3, n) field) over the grip reference's there [-] (NaN without a contact)."""
-    gc = tare.grip_contact.reshape(-1)
-    fn = Fj[2][gc]
-    ref = tare.grip_load.reshape(-1)[gc]
-    ok = ~np.isnan(fn)
-    total = float(ref[ok].sum())
-    return float(fn[ok].sum()) / total if total > 0.0 else math.nan
 
 
 def _frozen_copy(a: np.ndarray) -> np.ndarray:
@@ -992,16 +1000,20 @@ def _measure_batch(
                 raise InputError("tare", off.shape, f"a tare of shape {shape}")
             np.subtract(fo.reshape(n, 3).T, off.reshape(n, 3).T, out=F[j])
             if t.grip is not None and t.grip_load is not None:
-                ratio = _grip_ratio(F[j], t)
+                idx, ref, conf = t.grip_tables
+                fsum, rsum, k = _k.grip_sums(F[j], idx, ref)
+                ratio = fsum / rsum if rsum > 0.0 else math.nan
                 if not abs(ratio - 1.0) <= GRIP_FORCE_TOL:
                     # the grip force changed beyond the tolerance: the unloaded tare's
                     t = t.without_grip()
                     np.subtract(fo.reshape(n, 3).T, t.offset.reshape(n, 3).T, out=F[j])
-                elif abs(ratio - 1.0) > 1e-3:
-                    # within it, the conforming traction scales with the pressure:
-                    # subtract offset + ratio·(grip - offset), a first-order correction
-                    d = (1.0 - ratio) * (t.grip - t.offset[..., :2]).reshape(n, 2).T
-                    F[j, :2] += np.nan_to_num(d)
+                elif (
+                    abs(ratio - 1.0)
+                    > GRIP_SCALE_SIGMA * float(t.noise_std[2]) * math.sqrt(k) / rsum
+                ):
+                    # a change beyond the sum's noise: the conforming traction scales
+                    # with the pressure, subtract offset + ratio·(grip - offset)
+                    _k.add_scaled_shear(F[j], conf, 1.0 - ratio)
             eff_tares[j] = t
         else:
             F[j] = fo.reshape(n, 3).T
