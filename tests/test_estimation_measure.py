@@ -620,21 +620,6 @@ def test_grip_reference_bad_input_names_the_argument():
     zero = np.random.default_rng(1).normal(0.0, 0.005, (5, 16, 16, 3))
     with pytest.raises(InputError, match="gripping the object"):
         tare.with_grip(list(zero))
-    with pytest.raises(InputError, match="grip"):
-        Tare(
-            offset=np.zeros((16, 16, 3)),
-            noise_std=np.ones(3),
-            n_frames=2,
-            grip=np.zeros((4, 4, 2)),
-            grip_frames=2,
-        )
-    with pytest.raises(InputError, match="grip_frames"):
-        Tare(
-            offset=np.zeros((16, 16, 3)),
-            noise_std=np.ones(3),
-            n_frames=2,
-            grip=np.zeros((16, 16, 2)),
-        )
 
 
 def _neighbour_mix(s, c):
@@ -806,6 +791,8 @@ def test_a_dropout_in_one_grip_frame_does_not_kill_the_taxel():
         ),
         ({"grip": np.zeros((16, 16, 2)), "grip_frames": "3"}, "grip_frames"),
         ({"grip": np.zeros((16, 16, 2)), "grip_frames": 2.5}, "grip_frames"),
+        ({"grip": np.zeros((4, 4, 2)), "grip_frames": 2}, "grip"),
+        ({"grip": np.zeros((16, 16, 2))}, "grip_frames"),
         ({"grip_contact": np.zeros((16, 16), bool), "grip_frames": 7}, "grip"),
     ],
 )
