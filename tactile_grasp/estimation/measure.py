@@ -126,17 +126,21 @@ Steps and their assumptions:
    of the weight and its torsion, without the conforming traction of the pads
    wrapping the tool (the same before and after the lift: normal and tangential
    problems uncoupled, the contact not moved by the load; a re-grasp or a changed
-   grip force needs a new reference). A dead taxel's fill then misses a fraction of a
-   few-mN stick shear instead of up to 25 mN of conforming traction (its relative
-   uncertainty ``IMPUTE_REL_GRIP``), and a line contact's wrench is summed over the
-   grip's contact (``Tare.grip_contact``: averaged over the pre-lift frames it holds
-   the low-pressure fringe a single frame's noise hides, where a high grip's slipping
-   rim carries up to 7 % of the torsion) plus ``WRENCH_MARGIN``. ``eval pose`` (40
-   pinches per tool, default faults), seeds 7 / 11 / 13 / 1 / 3 / 5: star-key COG
-   median 0.36 / 0.25 / 0.29 / 0.33 / 0.43 / 0.26 mm, p95 1.23 / 0.94 / 0.73 / 1.64 /
-   1.13 / 0.68 mm (without it 0.52 / 0.54 / 0.72 / 0.42 / 0.65 / 0.71 mm, p95 up to
-   3.4 mm); hex key 0.35 / 0.26 / 0.25 / 0.34 / 0.31 / 0.30 mm (without it 0.45 /
-   0.41 / 0.45 / 0.47 / 0.33 / 0.45). What remains on the L-keys' edge and valley
+   grip force needs a new reference: a frame whose normal force over the grip's
+   contact differs from the grip's by more than ``GRIP_FORCE_TOL`` is measured against
+   the unloaded tare, within it the reference's conforming part is scaled by the
+   ratio). A dead taxel's fill then misses a fraction of a few-mN stick shear instead
+   of up to 25 mN of conforming traction (its relative uncertainty
+   ``IMPUTE_REL_GRIP``), and a line contact's wrench is summed over the grip's contact
+   united with the hold's thresholded one (``Tare.grip_contact``: averaged over the
+   pre-lift frames it holds the low-pressure fringe a single frame's noise hides,
+   where a high grip's slipping rim carries up to 7 % of the torsion) plus
+   ``WRENCH_MARGIN``, at most ``GRIP_FRINGE_MAX`` beyond the thresholded contact.
+   ``eval pose`` (40 pinches per tool, default faults), seeds 7 / 11 / 13 / 1 / 3 / 5:
+   star-key COG median 0.37 / 0.29 / 0.30 / 0.43 / 0.36 / 0.28 mm, p95 1.32 / 1.06 /
+   0.83 / 1.37 / 1.01 / 0.76 mm (without it 0.52 / 0.54 / 0.72 / 0.42 / 0.65 / 0.71
+   mm, p95 up to 3.4 mm); hex key 0.32 / 0.29 / 0.26 / 0.32 / 0.39 / 0.33 mm (without
+   it 0.45 / 0.41 / 0.45 / 0.47 / 0.33 / 0.45). What remains on the L-keys' edge and valley
    contacts is not in the frames: their COG lies ~1.1 mm across the contact line (the
    short arm), and the along-axis part of the load at a tilt turns that into
    ``δ·tan(tilt)`` of apparent offset (0.4 mm at 20°), which one hold cannot tell from
