@@ -264,6 +264,7 @@ def test_tilt_only_update_is_a_scalar_kalman_step():
     assert y0 == pytest.approx(x0 + k0 * (0.16 - x0), rel=1e-12)
     assert y1 == pytest.approx(x1 + k1 * (0.16 - x0), rel=1e-12)
     assert q00 == pytest.approx(p00 * r / (p00 + r), rel=1e-12)
+    assert q01 == pytest.approx(p01 * r / (p00 + r), rel=1e-12)
     assert q11 == pytest.approx(p11 - p01**2 / (p00 + r), rel=1e-12)
     assert f.estimate.n_frames == 1  # not a frame
     with pytest.raises(InputError, match="variance"):
@@ -293,3 +294,39 @@ def test_grip_frames_tilt_shrinks_the_tilt_uncertainty(hold):
         assert err < max(4 * est.estimate.tilt_std, np.deg2rad(0.3))
     assert all(w1 < 0.2 * w0 for w0, w1 in zip(*white)), white
     assert total[1] < total[0]
+
+
+def test_one_frame_off_the_grip_force_is_not_a_slip_and_keeps_the_reference(hold):
+    """A frame whose grip force leaves the tolerance is measured against the unloaded
+    tare: its shear field jumps by the conforming traction, which the slip detector
+    must not read as a slip (it reset the reference)."""
+    scene, tares, frames = hold
+    sensors = [TactileSensor(f.pad, "default", seed=40 + k) for k, f in enumerate(scene.frames)]
+    grip = [
+        [s_.read(g, timestamp=0.1 + 1e-3 * i) for i in range(50)]
+        for s_, g in zip(sensors, scene.grip_frames)
+    ]
+    est = _estimator(scene, tares)
+    est.set_grip_reference(grip)
+    for k, fr in enumerate(frames):
+        if k == 6:
+            fr = [f.with_forces(t.offset + 1.07 * (f.forces - t.offset)) for f, t in zip(fr, tares)]
+        rep = est.step(fr)
+        assert all(rep.accepted), (k, rep.reasons)
+    assert est.grip_referenced
+
+
+def test_no_tilt_from_the_grip_without_a_pad_pose(hold):
+    from tactile_grasp.estimation import PadContext
+
+    scene, tares, frames = hold
+    grip = [[g.forces + 0.0 for _ in range(3)] for g in scene.grip_frames]
+    sensors = [TactileSensor(f.pad, "default", seed=40 + k) for k, f in enumerate(scene.frames)]
+    grip = [
+        [s_.read(g, timestamp=0.1 + 1e-3 * i) for i in range(50)]
+        for s_, g in zip(sensors, scene.grip_frames)
+    ]
+    blind = [PadContext(None, c.view_sign) for c in scene.contexts]
+    est = PinchEstimator(blind, class_name="hex_key", tares=tares, crosstalk=0.01)
+    est.set_grip_reference(grip)
+    assert est.filter._pads == {}  # nothing fused: the grip's shear is not gravity's

@@ -744,22 +744,33 @@ def test_grip_force_change_scales_or_drops_the_reference():
     assert m90.torsion_origin == pytest.approx(plain.torsion_origin, rel=1e-9)
 
 
-def test_far_noise_in_the_grip_does_not_widen_the_wrench_strip():
+def test_far_noise_in_the_grip_does_not_widen_the_wrench_strip(monkeypatch):
+    import tactile_grasp.estimation.measure as M
+
     grip = _scaled_grip(1.0)
     hold = _conforming_frame(angle=0.4, u=(0.004, -0.002), omega=0.3, slope=1.5)
     tare = Tare(offset=np.zeros((16, 16, 3)), noise_std=np.full(3, 0.005), n_frames=200)
     clean = tare.with_grip([grip, grip])
     bumped = grip.copy()
-    bumped[0, 14:16, 2] += 0.01  # a pair of taxels lifted by noise or drift, far away
+    bumped[0, 15, 2] += 0.03  # one taxel far away, lifted by noise or drift (8 white sigma)
     spur = tare.with_grip([bumped, bumped])
-    assert not spur.grip_contact[0, 14:16].any()
+    assert not spur.grip_contact[0, 15]
     a = measure_contact(hold, clean, pitch=PITCH)
     b = measure_contact(hold, spur, pitch=PITCH)
     assert b.n_strip == a.n_strip
-    # a uniform drift of every offset since the tare raises the contact threshold
-    drift = grip + np.random.default_rng(2).normal(0.0, 0.004, grip.shape) * [0, 0, 1]
+    # offsets drifted since the tare (2 % FS rms per taxel, 2x the white noise): no
+    # taxel off the contact joins it (a white-noise threshold alone would take ~16 %
+    # of them), the contact keeps most of its taxels
+    X, Y = _grid()
+    eta = -np.sin(0.4) * X + np.cos(0.4) * Y
+    drift = grip.copy()
+    drift[..., 2] += np.random.default_rng(2).normal(0.0, 0.01, (16, 16))
     d = tare.with_grip([drift, drift])
-    assert d.grip_contact.sum() <= clean.grip_contact.sum() + 4
+    assert not d.grip_contact[np.abs(eta) > 3.0e-3].any()
+    assert clean.grip_contact.sum() - 16 <= d.grip_contact.sum() <= clean.grip_contact.sum() + 4
+    monkeypatch.setattr(M, "GRIP_PATCH_SIGMA", 0.0)  # every patch kept: far taxels join
+    monkeypatch.setattr(M, "_MAD", 0.0)
+    assert tare.with_grip([drift, drift]).grip_contact[np.abs(eta) > 3.0e-3].any()
 
 
 def test_a_dropout_in_one_grip_frame_does_not_kill_the_taxel():
@@ -793,7 +804,21 @@ def test_a_dropout_in_one_grip_frame_does_not_kill_the_taxel():
         ({"grip": np.zeros((16, 16, 2)), "grip_frames": 2.5}, "grip_frames"),
         ({"grip": np.zeros((4, 4, 2)), "grip_frames": 2}, "grip"),
         ({"grip": np.zeros((16, 16, 2))}, "grip_frames"),
-        ({"grip_contact": np.zeros((16, 16), bool), "grip_frames": 7}, "grip"),
+        ({"grip_contact": np.zeros((16, 16), bool), "grip_frames": 7}, "grip_frames"),
+        ({"grip_contact": np.zeros((16, 16), bool)}, "grip_contact"),
+        (
+            {
+                "grip": np.zeros((16, 16, 2)),
+                "grip_frames": 2,
+                "grip_contact": np.ones((16, 16), bool),
+                "grip_load": np.zeros((16, 16, 3)),
+            },
+            "grip_load",
+        ),
+        (
+            {"grip": np.zeros((16, 16, 2)), "grip_frames": 2, "grip_load": np.zeros((16, 16))},
+            "grip_load",
+        ),
     ],
 )
 def test_tare_grip_fields_are_checked(kwargs, name):

@@ -168,10 +168,11 @@ def test_accuracy_on_seeded_pinches_against_truth(sim, name):
 
 def test_grip_reference_on_ideal_pinches_keeps_the_model_error_small(sim):
     """Ideal frames against the ideal pre-lift grip: the load's shear alone (the grip
-    frames are the hold's without the load). The offset's error is the L-keys' unobservable part: their COG lies off the long arm's
-    axis (the short arm), by ~1.1 mm across the contact line on an edge or valley
-    contact, and the tilt's along-axis load turns that into ``δ·tan(tilt)`` of
-    apparent offset (0.4 mm at 20°); lobes, flats and the screwdriver give < 0.1 mm."""
+    frames are the hold's without the load). The offset's error is the L-keys'
+    unobservable part: their COG lies off the long arm's axis (the short arm), by
+    ~1.1 mm across the contact line on an edge or valley contact, and the tilt's
+    along-axis load turns that into ``δ·tan(tilt)`` of apparent offset (0.4 mm at
+    20°); lobes, flats and the screwdriver give < 0.1 mm."""
     for name in ("screwdriver", "hex_key", "star_key"):
         mass = get_object(name).mass
         for j in range(4):

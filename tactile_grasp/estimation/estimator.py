@@ -101,6 +101,7 @@ class PinchEstimator:
             raise InputError("tares", len(tares), f"{self.n_pads} tares (one per pad)")
         self.tares = tuple(tares)
         self._grip_misses = [0] * self.n_pads
+        self._last_ref = [False] * self.n_pads  # the last frame's grip_referenced
         self.crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)  # as perceive()
         self._slip_kwargs = dict(slip_kwargs or {})
         self.filter = ObjectFilter(None, **(filter_kwargs or {}))
@@ -207,6 +208,12 @@ class PinchEstimator:
                 self._grip_misses[i] = 0 if m.grip_referenced else self._grip_misses[i] + 1
                 if self._grip_misses[i] >= GRIP_STALE_FRAMES:
                     self._drop_grip(i)
+            switched = m.grip_referenced != self._last_ref[i]
+            self._last_ref[i] = m.grip_referenced
+            if switched and self.detectors:
+                # the shear's reference changed (a frame measured without the grip's,
+                # or the first after it): not a change of the contact's shear field
+                self.detectors[i].reset()
             status = self.detectors[i].update(m) if self.detectors else None
             slips.append(status)
             if status is not None and status.slipping and self.tares[i] is not None:
@@ -258,8 +265,9 @@ class PinchEstimator:
         uncertainty of the unreferenced ones.
 
         ``tilt``: also fuse each pad's tilt from the grip frames' mean (``TactileFrame``
-        s: their pad gives the pitch; the contact the hold will have, its white noise
-        that of ``len(frames[i])`` frames:
+        s, whose pad gives the pitch, and a pad pose: ``PadContext.gravity_in_pad``;
+        the contact the hold will have, its white noise that of ``len(frames[i])``
+        frames; it enters the estimate with the pad's first hold frame:
         :meth:`.filter.ObjectFilter.update_tilt`). A noise-limited axis gains most:
         the screwdriver's fluted handle, a wide contact of low pressure contrast whose
         gradient axis scatters by 3-10° per frame (``eval pose`` seeds 7 / 13: tilt
@@ -269,7 +277,7 @@ class PinchEstimator:
             InputError: no tare for a pad, a count of frame sets other than the pads',
                 or frames :meth:`~.measure.Tare.with_grip` refuses.
         """
-        sets = list(frames)
+        sets = [list(fs) for fs in frames]
         if len(sets) != self.n_pads:
             raise InputError("frames", len(sets), f"{self.n_pads} frame sequences (one per pad)")
         for i, t in enumerate(self.tares):
@@ -295,8 +303,10 @@ class PinchEstimator:
             mean = np.where(valid[..., None], arrs, 0.0).sum(axis=0) / count[..., None]
         mean[count < 0.5 * len(frames)] = np.nan
         pad_ = getattr(frames[0], "pad", None)
-        if pad_ is None:
-            return  # raw arrays: no pitch to measure them with (the shear still counts)
+        if pad_ is None or self.contexts[pad].gravity_in_pad is None:
+            # raw arrays: no pitch to measure them with; no pad pose: the grip's shear
+            # is not gravity's (the support carries the weight), so no tilt from it
+            return
         try:
             m = measure_contact(
                 mean,

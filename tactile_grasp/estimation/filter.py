@@ -303,13 +303,15 @@ class ObjectFilter:
         variance ``variance`` [rad²]: the tilt and, through their covariance, the
         offset move; it is not a frame (the frame counts and the static covariance
         ``B̄`` stay). :meth:`PinchEstimator.set_grip_reference` feeds it the axis of the
-        grip frames' mean, the contact the hold will have.
+        grip frames' mean, the contact the hold will have. The pads' states combine
+        into the estimate once the pad has a fused frame, so a pad that never gets one
+        does not contribute its tilt.
 
         Raises:
             InputError: a non-finite tilt or a variance that is not positive.
         """
         z = as_finite_float("tilt", tilt)
-        r = check_positive("variance", variance, "rad^2")
+        r = max(check_positive("variance", variance, "rad^2"), WHITE_FLOOR[0] ** 2)
         key = int(pad)
         st = self._pads.get(key)
         if st is None:

@@ -188,8 +188,10 @@ GRIP_CORE = 0.15
 #: ... or in a patch apart from the core whose summed load exceeds this many standard
 #: deviations of that sum [-]
 GRIP_PATCH_SIGMA = 10.0
-#: the wrench strip reaches at most this far beyond the hold's thresholded contact
-#: [pitch] (the lobes' fringe: 2-3 mm off the line, the thresholded contact ~1 mm)
+#: the wrench strip reaches at most this far beyond the hold's thresholded contact,
+#: and its dead taxels are filled out to there [pitch]: a high grip's lobe fringe lies
+#: 2-3 mm off the line, the thresholded contact's half-width ~1 mm (1 pitch instead:
+#: COG error -2.1 mm against -0.01 mm on an ideal 8.4 N star-key lobe pinch)
 GRIP_FRINGE_MAX = 2.0
 #: a hold whose normal force over the grip's contact differs from the grip's by more
 #: than this fraction is measured without the grip reference (a changed grip force
@@ -284,10 +286,12 @@ class Tare:
     def __post_init__(self) -> None:
         rows_cols = tuple(np.shape(self.offset)[:2])
         if self.grip is None:
-            if self.grip_contact is not None or self.grip_frames:
-                raise InputError(
-                    "grip", None, "a grip shear with grip_frames and grip_contact (or none of them)"
-                )
+            for name in ("grip_frames", "grip_contact", "grip_load"):
+                v = getattr(self, name)
+                if v is not None and not (name == "grip_frames" and v == 0):
+                    raise InputError(
+                        name, f"<{type(v).__name__}>", "no grip field without a grip shear (grip)"
+                    )
             return
         want = (*rows_cols, 2)
         if np.shape(self.grip) != want:
@@ -307,6 +311,13 @@ class Tare:
                 "grip_contact",
                 f"<{type(gc).__name__} {np.shape(gc)}>",
                 f"a boolean array of shape {rows_cols}",
+            )
+        gl = self.grip_load
+        if gl is not None and (gc is None or np.shape(gl) != rows_cols):
+            raise InputError(
+                "grip_load",
+                f"<{type(gl).__name__} {np.shape(gl)}>",
+                f"a normal load of shape {rows_cols}, given with grip_contact",
             )
 
     @property
@@ -401,6 +412,10 @@ class Tare:
         grip = np.ascontiguousarray(mean[..., :2])
         grip.setflags(write=False)
         contact = _grip_contact(np.where(ok, load, 0.0), ok, self, len(arrs))
+        if not contact.any():  # pragma: no cover - the load test above implies a contact
+            raise InputError(
+                "frames", "<no taxel in contact>", "frames of the pad gripping the object"
+            )
         contact.setflags(write=False)
         return Tare(
             offset=self.offset, noise_std=self.noise_std, n_frames=self.n_frames,
@@ -612,10 +627,10 @@ def _grip_contact(load: np.ndarray, ok: np.ndarray, tare: Tare, n_grip: int) -> 
     noise (the larger of the white noise of the two means, ``σ·√(1/n_grip +
     1/n_tare)``, and the MAD scatter of the taxels away from the contact, which holds
     the offsets' drift since the tare) and ``GRIP_CONTACT_FLOOR`` of the peak, and when
-    it is 4-connected to the core (taxels above ``GRIP_CORE`` of the peak) or lies in a
-    patch whose summed load is ``GRIP_PATCH_SIGMA`` standard deviations: a far taxel
-    or pair that noise or drift lifts does not join it, a second feature touching the
-    pad does.
+    it lies in the peak's 4-connected patch (with the taxels above ``GRIP_CORE`` of the
+    peak) or in a patch whose summed load is ``GRIP_PATCH_SIGMA`` standard deviations
+    of that sum: a far taxel or pair that noise or drift lifts does not join it, a
+    valley's second line or a second feature touching the pad does.
     """
     from scipy import ndimage
 
@@ -630,9 +645,10 @@ def _grip_contact(load: np.ndarray, ok: np.ndarray, tare: Tare, n_grip: int) -> 
     if n_lab == 0:
         return on
     keep = np.zeros(n_lab + 1, bool)
-    keep[np.unique(lab[core])] = True
-    # a patch apart from the core (a second feature touching the pad) stays when its
-    # summed load is significant; a pair that noise or drift lifts is not
+    keep[lab.flat[int(np.argmax(load))]] = True  # the peak's patch
+    # another patch (the second line of a valley, a second feature touching the pad)
+    # stays when its summed load is significant; a taxel or pair that noise or drift
+    # lifts is not, even above GRIP_CORE of a light grip's peak
     idx = np.arange(1, n_lab + 1)
     size = ndimage.sum_labels(on, lab, idx)
     total = ndimage.sum_labels(np.where(on, load, 0.0), lab, idx)
@@ -811,6 +827,13 @@ def _unmix_steps(c: float) -> int:
     two updated and two old neighbours; :func:`._kernels.unmix_shear`)."""
     rate = 2.0 * c / (1.0 - 2.0 * c)
     return max(1, math.ceil(math.log(UNMIX_TOL / (4.0 * c)) / math.log(rate)))
+
+
+def _fringe_region(strip, angle: float, cx: float, cy: float, half: float, g: _Grid):
+    """The strip united with the taxels within ``half + GRIP_FRINGE_MAX`` pitch of the
+    axis line through (cx, cy): where a grip-referenced line contact's wrench is summed."""
+    _, eta = _xi_eta(angle, cx, cy, g)
+    return strip | (np.abs(eta) <= half + GRIP_FRINGE_MAX * g.pitch)
 
 
 def _xi_eta(angle: float, cx: float, cy: float, g: _Grid):
@@ -1003,7 +1026,7 @@ def _measure_batch(
             if off.shape != shape:
                 raise InputError("tare", off.shape, f"a tare of shape {shape}")
             np.subtract(fo.reshape(n, 3).T, off.reshape(n, 3).T, out=F[j])
-            if t.grip is not None and t.grip_load is not None:
+            if t.grip is not None and t.grip_load is not None:  # (grip_contact with it)
                 idx, ref, conf = t.grip_tables
                 fsum, rsum, k = _k.grip_sums(F[j], idx, ref)
                 ratio = fsum / rsum if rsum > 0.0 else math.nan
@@ -1126,10 +1149,19 @@ def _measure_batch(
             )
             continue
         filled = None
+        # a line contact against a grip reference sums its wrench up to GRIP_FRINGE_MAX
+        # beyond the thresholded contact: its dead taxels are filled out to there
+        gline = (
+            grip_l[j]
+            and half < AXIS_GRADIENT_HALF * pitch
+            and eff_tares[j].grip_contact is not None
+        )
+        fkey = vkey_l[j] + b"g" if gline else vkey_l[j]
         if valid is not None:
             # the filling weights depend on the geometry only: cached per dead-taxel
             # mask and reused while the axis pose stays within 1.5° and 0.5 mm (a hold)
-            filled = _impute(Fj, valid, g, strip, pitch, (vkey_l[j], ang, cx, cy, half), 4.0)
+            region = _fringe_region(strip, ang, cx, cy, half, g) if gline else strip
+            filled = _impute(Fj, valid, g, region, pitch, (fkey, ang, cx, cy, half), 4.0)
         # pass 2: windowed moments of every strip taxel (no threshold); a wide contact
         # (a double line across a flute) whose moments are nearly isotropic takes its
         # angle from the pressure gradients (the moments still give its centre)
@@ -1147,7 +1179,8 @@ def _measure_batch(
             # fill again about the refined axis (the rough one can be off, even by 90°
             # for a wide contact) and refine the axis once more
             Fj[:, filled.bad] = 0.0
-            filled = _impute(Fj, valid, g, strip, pitch, (vkey_l[j] + b"2", ang, cx, cy, half))
+            region = _fringe_region(strip, ang, cx, cy, half, g) if gline else strip
+            filled = _impute(Fj, valid, g, region, pitch, (fkey + b"2", ang, cx, cy, half))
             ok, ang, cx, cy, W, lam, wide, win, sens = _k.axis_pass(
                 Fj,
                 x,
@@ -1178,7 +1211,7 @@ def _measure_batch(
                 uv[filled.bad] = True
             _k.unmix_shear(Fj, uv, rows, cols, crosstalk, steps)
         hmax = math.inf
-        if grip_l[j] and half < AXIS_GRADIENT_HALF * pitch:
+        if gline:
             # a line contact against a grip reference: the load's shear lies where the
             # grip touched (its low-pressure fringe included) or the hold does, at most
             # GRIP_FRINGE_MAX beyond the hold's thresholded contact
