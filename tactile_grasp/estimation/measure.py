@@ -188,10 +188,13 @@ GRIP_CORE = 0.15
 #: ... or in a patch apart from the core whose summed load exceeds this many standard
 #: deviations of that sum [-]
 GRIP_PATCH_SIGMA = 10.0
-#: the wrench strip reaches at most this far beyond the hold's thresholded contact,
-#: and its dead taxels are filled out to there [pitch]: a high grip's lobe fringe lies
-#: 2-3 mm off the line, the thresholded contact's half-width ~1 mm (1 pitch instead:
-#: COG error -2.1 mm against -0.01 mm on an ideal 8.4 N star-key lobe pinch)
+#: the wrench strip reaches at most this far beyond the hold's thresholded contact
+#: [pitch]: a high grip's lobe fringe lies 2-3 mm off the line, the thresholded
+#: contact's half-width ~1 mm (1 pitch instead: COG error -2.1 mm against -0.01 mm on
+#: an ideal 8.4 N star-key lobe pinch). Limitation: dead taxels are filled within the
+#: ``STRIP_MARGIN`` strip only, so one in the outer pitch counts zero (~0.3 % of the
+#: torsion each; one or two such taxels on 2 of 8 hex-key pads). Filling out to here
+#: cost 9 µs a frame (larger fits), beyond the per-frame budget.
 GRIP_FRINGE_MAX = 2.0
 #: a hold whose normal force over the grip's contact differs from the grip's by more
 #: than this fraction is measured without the grip reference (a changed grip force
@@ -829,13 +832,6 @@ def _unmix_steps(c: float) -> int:
     return max(1, math.ceil(math.log(UNMIX_TOL / (4.0 * c)) / math.log(rate)))
 
 
-def _fringe_region(strip, angle: float, cx: float, cy: float, half: float, g: _Grid):
-    """The strip united with the taxels within ``half + GRIP_FRINGE_MAX`` pitch of the
-    axis line through (cx, cy): where a grip-referenced line contact's wrench is summed."""
-    _, eta = _xi_eta(angle, cx, cy, g)
-    return strip | (np.abs(eta) <= half + GRIP_FRINGE_MAX * g.pitch)
-
-
 def _xi_eta(angle: float, cx: float, cy: float, g: _Grid):
     """Taxel coordinates along (ξ) and across (η) the axis line through (cx, cy) [m]."""
     ca, sa = math.cos(angle), math.sin(angle)
@@ -1150,18 +1146,16 @@ def _measure_batch(
             continue
         filled = None
         # a line contact against a grip reference sums its wrench up to GRIP_FRINGE_MAX
-        # beyond the thresholded contact: its dead taxels are filled out to there
+        # beyond the thresholded contact (its dead taxels are filled within the strip)
         gline = (
             grip_l[j]
             and half < AXIS_GRADIENT_HALF * pitch
             and eff_tares[j].grip_contact is not None
         )
-        fkey = vkey_l[j] + b"g" if gline else vkey_l[j]
         if valid is not None:
             # the filling weights depend on the geometry only: cached per dead-taxel
             # mask and reused while the axis pose stays within 1.5° and 0.5 mm (a hold)
-            region = _fringe_region(strip, ang, cx, cy, half, g) if gline else strip
-            filled = _impute(Fj, valid, g, region, pitch, (fkey, ang, cx, cy, half), 4.0)
+            filled = _impute(Fj, valid, g, strip, pitch, (vkey_l[j], ang, cx, cy, half), 4.0)
         # pass 2: windowed moments of every strip taxel (no threshold); a wide contact
         # (a double line across a flute) whose moments are nearly isotropic takes its
         # angle from the pressure gradients (the moments still give its centre)
@@ -1179,8 +1173,7 @@ def _measure_batch(
             # fill again about the refined axis (the rough one can be off, even by 90°
             # for a wide contact) and refine the axis once more
             Fj[:, filled.bad] = 0.0
-            region = _fringe_region(strip, ang, cx, cy, half, g) if gline else strip
-            filled = _impute(Fj, valid, g, region, pitch, (fkey + b"2", ang, cx, cy, half))
+            filled = _impute(Fj, valid, g, strip, pitch, (vkey_l[j] + b"2", ang, cx, cy, half))
             ok, ang, cx, cy, W, lam, wide, win, sens = _k.axis_pass(
                 Fj,
                 x,
