@@ -137,8 +137,8 @@ Steps and their assumptions:
    where a high grip's slipping rim carries up to 7 % of the torsion) plus
    ``WRENCH_MARGIN``, at most ``GRIP_FRINGE_MAX`` beyond the thresholded contact.
    ``eval pose`` (40 pinches per tool, default faults), seeds 7 / 11 / 13 / 1 / 3 / 5:
-   star-key COG median 0.37 / 0.29 / 0.30 / 0.43 / 0.36 / 0.28 mm, p95 1.32 / 1.06 /
-   0.83 / 1.37 / 1.01 / 0.76 mm (without it 0.52 / 0.54 / 0.72 / 0.42 / 0.65 / 0.71
+   star-key COG median 0.36 / 0.27 / 0.30 / 0.43 / 0.36 / 0.28 mm, p95 1.32 / 1.05 /
+   0.83 / 1.38 / 1.01 / 0.76 mm (without it 0.52 / 0.54 / 0.72 / 0.42 / 0.65 / 0.71
    mm, p95 up to 3.4 mm); hex key 0.32 / 0.29 / 0.26 / 0.32 / 0.39 / 0.33 mm (without
    it 0.45 / 0.41 / 0.45 / 0.47 / 0.33 / 0.45). What remains on the L-keys' edge and valley
    contacts is not in the frames: their COG lies ~1.1 mm across the contact line (the
