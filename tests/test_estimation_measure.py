@@ -710,9 +710,10 @@ def test_shear_crosstalk_is_unmixed_before_a_narrow_strip(monkeypatch):
     m1 = measure_contact(mixed, pitch=PITCH, noise_std=0.0, crosstalk=c)
     assert m1.torsion_origin == pytest.approx(narrow.torsion_origin, rel=2e-4)
     assert m1.shear_force == pytest.approx(narrow.shear_force, rel=2e-4)
-    monkeypatch.setattr(M, "UNMIX_SHEAR", False)
-    m2 = measure_contact(mixed, pitch=PITCH, noise_std=0.0, crosstalk=c)
-    assert abs(m2.torsion_origin / narrow.torsion_origin - 1.0) > 5e-3
+    # the former correction: the mixed field's sums over the same strip over 1 + 4c
+    m2 = measure_contact(mixed, pitch=PITCH, noise_std=0.0)
+    assert m2.n_strip == m1.n_strip
+    assert abs(m2.torsion_origin / (1.0 + 4.0 * c) / narrow.torsion_origin - 1.0) > 5e-3
     assert ref.n_strip > narrow.n_strip
 
 

@@ -286,7 +286,7 @@ def test_the_map_guard_acts_on_the_point_the_task_presses(hand):
     pose = world.pad_pose()
     c0 = task._nominal_centre_in_hand()
     nb = next(b for b in world.panel.buttons if b.name != task.object_name)
-    cb = (task.nominal @ np.array([*nb.centre_in_panel, 0.0, 1.0]))[:3]
+    cb = task._mapped_centre_in_hand(nb)
     near_nb = pose.rotation.T @ (c0 + 0.8 * (cb - c0) - pose.position)  # pad frame
     d = _decide_with_fit(world, task, near_nb[:2])
     assert d.action == "abort" and task.phase == "done"
@@ -308,7 +308,7 @@ def test_a_cap_located_nearer_a_neighbours_place_is_not_pressed(hand):
     c0 = task._nominal_centre_in_hand()
     assert task.nearer_neighbour(c0) is None
     mapped = {
-        b.name: (task.nominal @ np.array([*b.centre_in_panel, 0.0, 1.0]))[:3]
+        b.name: task._mapped_centre_in_hand(b)
         for b in world.panel.buttons
         if b.name != task.object_name
     }

@@ -767,8 +767,8 @@ def test_a_line_split_reports_its_fitted_line_as_the_edge():
     assert find_edges(seg2).lines[0].angle == pytest.approx(th + 1.7e-3, abs=1e-15)
     # a line at -pi/2 reports the folded angle +pi/2
     vert = segment_ridge(_synthetic(90.0).forces, PITCH, True, -math.pi / 2, -0.3e-3)
-    if vert.n_surfaces == 2:
-        assert find_edges(vert).lines[0].angle == pytest.approx(math.pi / 2)
+    assert vert.n_surfaces == 2
+    assert find_edges(vert).lines[0].angle == pytest.approx(math.pi / 2)
     rules = segment_surfaces(sf.forces, PITCH)
     assert rules.line is None
     one = segment_ridge(sf.forces, PITCH, False, th, lat)
@@ -776,4 +776,4 @@ def test_a_line_split_reports_its_fitted_line_as_the_edge():
     rel = relabel_ridge(rules, True, th, lat)
     assert rel.line == (th, lat)
     val = segment_valley(sf.forces, PITCH, th, lat)
-    assert val.line == ((th, lat) if val.n_surfaces == 2 else None)
+    assert val.n_surfaces == 2 and val.line == (th, lat)

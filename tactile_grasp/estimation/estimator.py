@@ -24,14 +24,7 @@ from .._checks import check_positive, check_range
 from ..exceptions import InputError
 from .errors import FrameRejectedError
 from .filter import ObjectEstimate, ObjectFilter
-from .measure import (
-    ContactMeasurement,
-    Tare,
-    fast_new,
-    forces_of,
-    measure_contact,
-    measure_contacts,
-)
+from .measure import ContactMeasurement, Tare, fast_new, measure_contact, measure_contacts
 from .pose import PadContext, PoseObservation, observe_pad
 from .slip import SlipDetector, SlipStatus
 
@@ -58,7 +51,8 @@ class StepReport:
 
 
 #: frames in a row whose normal force left the grip reference's tolerance before the
-#: reference is dropped (one frame's summed normal force scatters by ~2 % at 4 N) [-]
+#: reference is dropped (one frame's force ratio scatters by 0.8-1.7 % at 5.6 N on the
+#: default preset, so 5 % is a 3-6 sigma event on one frame) [-]
 GRIP_STALE_FRAMES = 3
 
 
@@ -289,30 +283,26 @@ class PinchEstimator:
         self.tares = tuple(t.with_grip(fs) for t, fs in zip(self.tares, sets))
         self._grip_misses = [0] * self.n_pads
         if tilt:
-            for i, (fs, t) in enumerate(zip(sets, plain)):
-                self._grip_tilt(i, fs, t)
+            for i, (fs, g, t) in enumerate(zip(sets, self.tares, plain)):
+                self._grip_tilt(i, g, t, getattr(fs[0], "pad", None))
         for d in self.detectors:
             d.reset()  # the shear is measured from a new reference
 
-    def _grip_tilt(self, pad: int, frames: list, tare: Tare) -> None:
-        """Fuse the tilt of the mean of pad ``pad``'s grip ``frames`` (unloaded ``tare``)."""
-        arrs = np.stack([forces_of(f) for f in frames])
-        valid = ~np.isnan(arrs).any(axis=-1)
-        count = valid.sum(axis=0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mean = np.where(valid[..., None], arrs, 0.0).sum(axis=0) / count[..., None]
-        mean[count < 0.5 * len(frames)] = np.nan
-        pad_ = getattr(frames[0], "pad", None)
-        if pad_ is None or self.contexts[pad].gravity_in_pad is None:
+    def _grip_tilt(self, pad: int, grip: Tare, tare: Tare, pad_model: Any) -> None:
+        """Fuse the tilt of pad ``pad``'s grip frames' mean, as ``grip`` (its grip
+        reference) holds it, measured against the unloaded ``tare``."""
+        if pad_model is None or self.contexts[pad].gravity_in_pad is None:
             # raw arrays: no pitch to measure them with; no pad pose: the grip's shear
             # is not gravity's (the support carries the weight), so no tilt from it
             return
+        normal = grip.grip_load + tare.offset[..., 2]  # the grip frames' mean reading
+        mean = np.concatenate([grip.grip, normal[..., None]], axis=-1)
         try:
             m = measure_contact(
                 mean,
                 tare,
-                pitch=pad_.pitch,
-                noise_std=np.asarray(tare.noise_std) / np.sqrt(len(frames)),
+                pitch=pad_model.pitch,
+                noise_std=np.asarray(tare.noise_std) / np.sqrt(grip.grip_frames),
                 crosstalk=self.crosstalk,
             )
             ob = observe_pad(m, self.contexts[pad], mass=self.mass, n_pads=self.n_pads)

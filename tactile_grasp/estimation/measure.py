@@ -63,7 +63,7 @@ Steps and their assumptions:
    The shear wrench is summed over the strip: force ``F = Σ (fx, fy)`` [N] and the
    torsion about the pad origin ``M_o = Σ x·fy - y·fx`` [N·m]. A linear
    nearest-neighbour crosstalk ``c`` (when ``crosstalk`` is given) is taken out of the
-   shear taxel by taxel before the sums (``UNMIX_SHEAR``, :func:`._kernels.unmix_shear`):
+   shear taxel by taxel before the sums (:func:`._kernels.unmix_shear`):
    scaling the sums by ``1/(1 + 4c)`` is exact only where the strip holds all the
    spill, and the strip of a line contact does not (at 1 % crosstalk the COG offset
    read 0.3-0.6 % short, noise-free ``eval pose`` seed 7; 0.05-0.2 % unmixed).
@@ -217,9 +217,6 @@ GRIP_SCALE_SIGMA = 3.0
 #: contact's strip with 0.5 pitch: 0.34 / 1.29 (1.0 pitch: 0.40 / 1.20). Without a grip
 #: reference the strip of ``STRIP_MARGIN`` stays.
 WRENCH_MARGIN = 0.0
-#: take the crosstalk out of the shear taxel by taxel before the sums (True), or
-#: scale the sums by 1/(1 + 4c) (False: exact only when the strip holds the spill)
-UNMIX_SHEAR = True
 #: relative error to which the shear's crosstalk is inverted [-]
 UNMIX_TOL = 1e-4
 #: half-width [pitch] from which the pressure gradients pick the principal axis
@@ -1120,12 +1117,10 @@ def _measure_batch(
     margin = STRIP_MARGIN * pitch
     wmargin = WRENCH_MARGIN * pitch
     grip_l = [tared and eff_tares[j].grip is not None for j in range(P)]
-    # the noise of a sum over a region passes the crosstalk's inverse with gain
-    # ~1/(1 + 4c); the shear itself is unmixed taxel by taxel (UNMIX_SHEAR), else the
-    # sums are scaled by that gain (exact only where the strip holds all the spill)
+    # the shear is unmixed taxel by taxel; the noise of a sum over a region passes the
+    # crosstalk's inverse with gain ~1/(1 + 4c), which scales the standard deviations
     scale = 1.0 / (1.0 + 4.0 * crosstalk)
-    unmix = bool(crosstalk) and UNMIX_SHEAR
-    value_scale = 1.0 if unmix else scale
+    unmix = bool(crosstalk)
     steps = _unmix_steps(crosstalk) if unmix else 0
     res: list = []
     for j in range(P):
@@ -1228,7 +1223,7 @@ def _measure_batch(
                 noise,
                 n_valid_l[j],
                 g,
-                (scale, value_scale),
+                scale,
                 axis,
                 sums,
             )  # fmt: skip
@@ -1243,7 +1238,6 @@ def _result(Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums) -> Conta
     None)``; ``sums``: what :func:`._kernels.sums_pass` returned.
     """
     sig, sig_t, sig_n = noise
-    scale, value_scale = scale
     ang, cx, cy, W, lam, sens = axis
     wxe, wxe2, sh, pn, sm, cap, field, strip = sums
     ca, sa = math.cos(ang), math.sin(ang)
@@ -1256,9 +1250,6 @@ def _result(Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums) -> Conta
     axis_bias_std = 0.0
     Fx, Fy, Mo = sh.tolist()
     Fn, pnx, pny = pn.tolist()
-    Fx *= value_scale
-    Fy *= value_scale
-    Mo *= value_scale
     copx, copy = pnx / Fn, pny / Fn
     Mc = Mo - (copx * Fy - copy * Fx)
     n_s, sx_s, sy_s, sxx_s, _, syy_s = sm.tolist()

@@ -215,7 +215,7 @@ def find_edges(seg: Segmentation) -> Edges:
             forces, labels, seg.normals, contact, valid, xy, pairs,
             rldu, seg.n_surfaces, seg.pitch, level,
         )  # fmt: skip
-        lines = _lines(values, crossings, getattr(seg, "line", None))
+        lines = _lines(values, crossings, seg.line)
     else:
         lines = ()
         truncated, points, angle, surface = _k.contact_boundary(

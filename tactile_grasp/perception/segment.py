@@ -730,10 +730,8 @@ def _ridge_segmentation(
     if not fitted:
         nf = _prism_directions(nf, float(angle))  # the ridge fit's normals have that form
     # a model's contact has labelled its invalid taxels; those outside it are off-contact
-    seg = _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb, not modelled)
-    if seg.n_surfaces == 2:
-        object.__setattr__(seg, "line", (float(angle), float(lateral)))  # frozen: set once
-    return seg
+    line = (float(angle), float(lateral))
+    return _finish(lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb, not modelled, line)
 
 
 def _check_inset(rim_inset, pitch: float) -> float:
@@ -880,12 +878,13 @@ def _ridge_normals(ft, inside, valid, g, angle, lateral, pitch, nf):
 
 
 def _finish(
-    lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb, fill: bool = True
+    lab, core, nf, ft, f, nan, cf, u, thr, pitch, rows, cols, tb, fill: bool = True, line=None
 ) -> Segmentation:
     """The :class:`Segmentation` of flat labels ``lab`` (N,) with the unit force
     directions ``nf`` (k, 3) of its surfaces: normal-projected forces, surfaces sorted by
     decreasing normal force, invalid taxels labelled from their neighbours (``fill``;
-    False: labels already final)."""
+    False: labels already final); ``line``: the split line ``(angle, lateral)`` a
+    two-surface result records (``Segmentation.line``)."""
     n_surf = nf.shape[0]
     bad = _NO_BAD if nan is None or not fill else nan.ravel().nonzero()[0]
     lab, p, totals, perm, n_per = _k.finish_pass(ft, lab, nf, bad, tb.nbr4t)
@@ -907,6 +906,7 @@ def _finish(
         core=core.reshape(rows, cols),
         threshold=float(thr),
         pitch=pitch,
+        line=line if n_surf == 2 else None,
     )
     tl = totals.tolist()
     surfaces = tuple(

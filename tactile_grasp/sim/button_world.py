@@ -569,7 +569,8 @@ class ButtonWorld:
         elastic solves. The undeformed gap is sampled once: a cap's travel along the
         panel normal raises its gap by the travel divided by the normal's pad-z
         component (exact for a translation of the cap when the panel faces the pad
-        squarely; the IK keeps the tilt below 1e-3 rad)."""
+        squarely; the pad's tilt stays below ``MAX_PAD_TILT``, 2°: a pose bent more is
+        refused as out of reach)."""
         cfg = self.config
         sim = self.simulator
         self._shape.set_travel(np.zeros_like(self.travel))

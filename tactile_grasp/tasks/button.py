@@ -683,7 +683,11 @@ class ButtonTask(Task):
         self.centre_in_hand = self._nominal_centre_in_hand()
 
     def _nominal_centre_in_hand(self) -> np.ndarray:
-        c = self.button.centre_in_panel
+        return self._mapped_centre_in_hand(self.button)
+
+    def _mapped_centre_in_hand(self, button) -> np.ndarray:
+        """A cap's centre in the hand frame through the map (the nominal panel pose)."""
+        c = button.centre_in_panel
         return (self.nominal @ np.array([c[0], c[1], 0.0, 1.0]))[:3]
 
     def nearer_neighbour(self, centre_in_hand: np.ndarray) -> str | None:
@@ -697,8 +701,7 @@ class ButtonTask(Task):
         for b in self.panel.buttons:
             if b.name == self.object_name:
                 continue
-            m = (self.nominal @ np.array([*b.centre_in_panel, 0.0, 1.0]))[:3]
-            d = float(np.linalg.norm(_lateral(c - m, self.normal)))
+            d = float(np.linalg.norm(_lateral(c - self._mapped_centre_in_hand(b), self.normal)))
             if d < best:
                 best, name = d, b.name
         return name
