@@ -211,6 +211,28 @@ def test_pose_known_oracle_separates_hex_edge_from_torx_lobe():
     assert rep["accuracy"]["same_mass"] >= 0.85, rep
 
 
+def test_offset_unknown_bound_is_below_the_oracle_and_exact_without_noise():
+    """The Bayes test with the grasp offset integrated out: at zero white noise (the
+    1 % offsets still in the frames) it names every sampled frame; at the default noise
+    it cannot beat the same test told the offset (recorded, 240 frames of seed 1: 0.954
+    against 0.983), and the offset it fits for the true key lies near the truth."""
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.perception.detector.evaluate import hex_torx_bound
+
+    quiet = hex_torx_bound(seed=1, n=6, noise=0.0)
+    assert quiet["n"] == 6
+    assert quiet["accuracy"]["offset_unknown"] == 1.0, quiet["accuracy"]
+    errs = [abs(r["offset_fit"][r["object"]] - r["offset"]) for r in quiet["samples"]]
+    assert np.median(errs) < 2e-3, errs
+    rep = hex_torx_bound(seed=1, n=12)
+    acc = rep["accuracy"]
+    assert acc["offset_unknown"] <= acc["offset_known"], acc
+    assert acc["offset_unknown"] >= 0.75, acc
+    assert rep["confusion_floor"] == pytest.approx(0.5 * (1.0 - acc["offset_unknown"]))
+    with pytest.raises(InputError, match="n"):
+        hex_torx_bound(n=0)
+
+
 def test_eval_command_json_and_coco(tmp_path, capsys):
     from tactile_grasp.cli import main
 

@@ -12,6 +12,14 @@ what the verifier's own call decided on the hex/Torx-key frames (before it is co
 with the network's score; the figures above are the combined detector's), its time
 per call and the frames/s without it, measured in the same run. The NMS study uses
 ``--multi-n`` dedicated frames, ``min(240, --n)`` by default.
+
+``--grip-frames K`` evaluates the pick-up protocol instead of single frames: each
+pinched sample is read by one sensor as a pick-up reads it (``--tare-frames`` unloaded
+frames, ``K`` grip frames with the support still carrying the weight, then the frame
+with its load; :func:`~tactile_grasp.perception.detector.data.simulate_frames`), and
+the detector gets each frame's grip reference (``Detector.detect(frame, grip=)``: the
+hex/Torx call from the grip's tared mean). The speed figures and the NMS study stay
+single-frame.
 """
 
 from __future__ import annotations
@@ -71,6 +79,21 @@ def add_arguments(parser) -> None:
         action="store_true",
         help="the network's hex/Torx call alone (no line-profile verifier)",
     )
+    parser.add_argument(
+        "--grip-frames",
+        type=int,
+        default=0,
+        metavar="K",
+        help="the pick-up protocol: K >= 2 pre-lift grip frames per pinched sample, whose "
+        "tared mean decides hex key against Torx key (default 0: single frames)",
+    )
+    parser.add_argument(
+        "--tare-frames",
+        type=int,
+        default=100,
+        metavar="K",
+        help="unloaded frames of the pick-up protocol's tare (default 100; with --grip-frames)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -106,6 +129,9 @@ def run(args) -> CommandResult:
     check_count("--multi-n", multi_n, minimum=0, what="0: no multi-contact study")
     if args.coco_out is not None:
         check_output_dir("--coco-out", args.coco_out)
+    if args.grip_frames != 0:
+        check_count("--grip-frames", args.grip_frames, minimum=2, what="0: single frames")
+    check_count("--tare-frames", args.tare_frames, minimum=2, what="the tare's unloaded frames")
     det = Detector.load(args.weights) if args.weights else Detector.pretrained()
     if args.nms is not None:
         det = det.with_nms(args.nms)
@@ -118,6 +144,8 @@ def run(args) -> CommandResult:
         pad=det.pad["name"],
         noise=args.noise,
         progress=not args.no_progress,
+        grip_frames=args.grip_frames,
+        tare_frames=args.tare_frames,
     )
     if tuple(fs.class_names) != det.class_names:
         from tactile_grasp.exceptions import CheckpointError
@@ -147,9 +175,17 @@ def run(args) -> CommandResult:
     rep["targets_met"] = {
         k: (rep[k] <= v if k == "hex_star_confusion" else rep[k] >= v) for k, v in TARGETS.items()
     }
+    pick = rep.get("pickup")
     lines = [
         f"detector on {rep['n_frames']} fresh frames ({rep['n_boxes']} boxes), seed {args.seed}, "
-        f"noise {rep['noise']:g} FS, score >= {args.score_threshold}",
+        f"noise {rep['noise']:g} FS, score >= {args.score_threshold}"
+        + (
+            f"; pick-up protocol: the hex/Torx call from {pick['grip_frames']} pre-lift grip "
+            f"frames tared by {pick['tare_frames']} unloaded ones (speed and NMS figures: "
+            "single frames)"
+            if pick
+            else "; single frames"
+        ),
         f"mAP@0.5 {rep['map50']:.4f}   mAP@[.5:.95] {rep['map50_95']:.4f}   precision "
         f"{rep['precision']:.4f}   recall {rep['recall']:.4f}   F1 {rep['f1']:.4f}",
         "95 % frame-bootstrap intervals: "

@@ -520,18 +520,16 @@ def verify_pass(
 
 
 @njit(cache=True, error_model="numpy")
-def line_end_inside(f, x, y, half_x, half_y, thr, on_thr, gap):
-    """Does the contact line stop inside the pad (a key's end on the pad)?
-
-    The line from the moments of ``max(fn - thr, 0)``; the taxels within 1 mm of it
-    with ``fn > on_thr`` [N] are the line's; True when the loaded stretch stops more than
-    ``gap`` [m] short of either point where the line leaves the pad (or when nothing is
-    loaded: the infinite-line model has nothing to fit).
-    """
+def line_span(f, x, y, half_x, half_y, thr, on_thr):
+    """``(th, lat, tmin, tmax, lo, hi)`` of the contact line: its pose from the moments
+    of ``max(fn - thr, 0)`` (angle [rad], lateral offset [m]; NaN when nothing is
+    loaded), the along-line extent ``[tmin, tmax]`` [m] of the taxels within 1 mm of it
+    with ``fn > on_thr`` [N] (``tmax < tmin`` when there are none) and where the line
+    leaves the pad, ``[lo, hi]`` [m] (:func:`_chord`)."""
     nt = f.shape[0]
     ok, w, cx, cy, th, _, _, _ = _line_moments(f, x, y, thr)
     if not math.isfinite(th):
-        return True
+        return th, math.nan, 1e9, -1e9, math.nan, math.nan
     c = math.cos(th)
     s = math.sin(th)
     lat = -s * cx + c * cy
@@ -542,9 +540,21 @@ def line_end_inside(f, x, y, half_x, half_y, thr, on_thr, gap):
             t = c * x[i] + s * y[i]
             tmin = min(tmin, t)
             tmax = max(tmax, t)
-    if tmax < tmin:
-        return True
     lo, hi = _chord(th, lat, half_x, half_y)
+    return th, lat, tmin, tmax, lo, hi
+
+
+@njit(cache=True, error_model="numpy")
+def line_end_inside(f, x, y, half_x, half_y, thr, on_thr, gap):
+    """Does the contact line stop inside the pad (a key's end on the pad)?
+
+    The line and its loaded stretch from :func:`line_span`; True when that stretch
+    stops more than ``gap`` [m] short of either point where the line leaves the pad (or
+    when nothing is loaded: the infinite-line model has nothing to fit).
+    """
+    th, _, tmin, tmax, lo, hi = line_span(f, x, y, half_x, half_y, thr, on_thr)
+    if not math.isfinite(th) or tmax < tmin:
+        return True
     return tmin > lo + gap or tmax < hi - gap
 
 

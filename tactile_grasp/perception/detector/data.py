@@ -44,6 +44,14 @@ In-process sweep (:func:`simulate_frames`, used by ``train detector`` without
   none.
 * Sensor faults: the ``"default"`` preset (2 % FS noise, 5 % dead taxels read NaN,
   crosstalk, offsets, drift); ``noise`` overrides its white-noise fraction.
+* Pick-up protocol (``grip_frames=K``, ``eval detector --grip-frames K``): each
+  pinched sample (tools and the knob) is read as a pick-up reads it, by one sensor (one
+  fault realisation, its drift running at ``GRIP_RATE``): ``tare_frames`` unloaded
+  frames (the tare), ``K`` grip frames (the same contact with the support carrying the
+  weight: no gravity share, no torsion), then the frame itself with its load. The frame
+  set keeps, per frame, the :class:`tactile_grasp.estimation.Tare` with that grip
+  reference (``FrameSet.grips``; None for the pressed buttons), which
+  :meth:`~.detector.Detector.detect` takes as ``grip=``.
 * Seeds: sample ``i`` of ``split`` gets
   ``SeedSequence(seed, spawn_key=(split_code, i))`` (train 0, test 2), so test seeds
   never coincide with training seeds, whatever the base seeds (``split="val"``, code
@@ -76,6 +84,8 @@ __all__ = [
     "CONTAINED",
     "MIN_PER_OBJECT",
     "JITTER_LATERAL",
+    "GRIP_RATE",
+    "TARE_FRAMES",
     "detection_boxes",
     "sample_seed",
     "sweep_samples",
@@ -99,6 +109,10 @@ MIN_PER_OBJECT = 600
 JITTER_LATERAL = 0.5e-3
 #: Standard gravity [m/s^2].
 GRAVITY = 9.80665
+#: Frame rate of the pick-up protocol's tare and grip reads [Hz].
+GRIP_RATE = 1000.0
+#: Unloaded frames of the pick-up protocol's tare, by default [-].
+TARE_FRAMES = 100
 _SPLIT_CODE = {"train": 0, "val": 1, "test": 2}
 
 
@@ -114,6 +128,10 @@ class FrameSet:
         pad: ``{"name", "rows", "cols", "pitch_m", "normal_range_N"}``.
         objects: (N,) object name of each frame.
         meta: how the frames were made (JSON-serialisable).
+        grips: per frame the pick-up's grip reference (a
+            :class:`tactile_grasp.estimation.Tare` with a grip, or None), or None for
+            the whole set: frames rendered without the pick-up protocol (module
+            docstring). Not written by :meth:`save`.
     """
 
     forces: np.ndarray
@@ -123,6 +141,7 @@ class FrameSet:
     pad: dict
     objects: tuple
     meta: dict = field(default_factory=dict)
+    grips: tuple | None = None
 
     def __len__(self) -> int:
         return int(self.forces.shape[0])
@@ -140,6 +159,7 @@ class FrameSet:
             boxes=tuple(self.boxes[i] for i in idx),
             labels=tuple(self.labels[i] for i in idx),
             objects=tuple(self.objects[i] for i in idx),
+            grips=None if self.grips is None else tuple(self.grips[i] for i in idx),
         )
 
     def save(self, path) -> Path:
@@ -367,6 +387,30 @@ def detection_boxes(
     return np.array(out, dtype=float).reshape(-1, 4)
 
 
+def _render_pickup(
+    sample: dict, pad, faults, class_index: dict, grip_frames: int, tare_frames: int
+):
+    """The frame of ``sample`` read at the end of a pick-up (module docstring):
+    ``(forces, target boxes, labels, grip reference)``; the grip reference is a
+    :class:`tactile_grasp.estimation.Tare` with the grip (None for a button)."""
+    from tactile_grasp.estimation import Tare
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.sensor import TactileSensor
+
+    if get_object(sample["object"]).kind == "button":
+        return (*_render(sample, pad, faults, class_index), None)
+    sensor = TactileSensor(pad, faults, seed=sample["seed"])
+    temp, dt = faults.reference_temperature, 1.0 / GRIP_RATE
+    zeros = np.zeros((pad.rows, pad.cols, 3))
+    tare = [sensor.measure(zeros, temp, i * dt)[0] for i in range(tare_frames)]
+    ideal = _render(sample, pad, None, class_index, mass=0.0)[0].astype(float)
+    grip = [sensor.measure(ideal, temp, (tare_frames + i) * dt)[0] for i in range(grip_frames)]
+    held, boxes, labels = _render(sample, pad, None, class_index)
+    forces = sensor.measure(held.astype(float), temp, (tare_frames + grip_frames) * dt)[0]
+    ref = Tare.from_frames(tare, normal_range=pad.normal_range).with_grip(grip)
+    return forces.astype(np.float32), boxes, labels, ref
+
+
 def _render(sample: dict, pad, sensor_config, class_index: dict, mass: float | None = None):
     """One frame of ``sample``: ``(forces, target boxes, labels)``; ``mass`` [kg]
     overrides the object's mass in the gravity share (analysis only)."""
@@ -419,6 +463,8 @@ def simulate_frames(
     progress: bool = False,
     surfaces: Sequence[str] | None = None,
     jitter: bool = False,
+    grip_frames: int = 0,
+    tare_frames: int = TARE_FRAMES,
 ) -> FrameSet:
     """Render the sweep (module docstring) with the pad simulator.
 
@@ -438,8 +484,16 @@ def simulate_frames(
         surfaces: only these contact-surface names (``None``: all).
         jitter: training angles jittered within their bins, tools shifted sideways
             (module docstring; train split only).
+        grip_frames: > 0: the pick-up protocol with this many grip frames (module
+            docstring; at least 2), 0: single frames.
+        tare_frames: the pick-up protocol's unloaded frames (at least 2).
     """
     pad_obj, faults, class_names, class_index = render_setup(pad, noise)
+    for name, v, lo in (("grip_frames", grip_frames, 0), ("tare_frames", tare_frames, 2)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+            raise InputError(name, v, f"a number of frames >= {lo}")
+    if grip_frames == 1:
+        raise InputError("grip_frames", grip_frames, "0 (single frames) or at least 2")
     samples = sweep_samples(
         split,
         seed=seed,
@@ -463,9 +517,15 @@ def simulate_frames(
         from tqdm import tqdm
 
         it = tqdm(samples, desc=f"simulate {split} frames", file=sys.stderr, unit="frame")
-    forces, boxes, labels = [], [], []
+    forces, boxes, labels, grips = [], [], [], []
     for s in it:
-        f, b, lab = _render(s, pad_obj, faults, class_index)
+        if grip_frames:
+            f, b, lab, g = _render_pickup(
+                s, pad_obj, faults, class_index, int(grip_frames), int(tare_frames)
+            )
+            grips.append(g)
+        else:
+            f, b, lab = _render(s, pad_obj, faults, class_index)
         forces.append(f)
         boxes.append(b)
         labels.append(lab)
@@ -483,9 +543,16 @@ def simulate_frames(
         "faults": "default" if noise is None else f"default, noise={float(noise):g}",
         "seed_scheme": "SeedSequence(seed, spawn_key=(split_code, index)), train 0 / test 2",
     }
-    return frame_set(
+    if grip_frames:
+        meta["pickup"] = {
+            "grip_frames": int(grip_frames),
+            "tare_frames": int(tare_frames),
+            "rate_Hz": GRIP_RATE,
+        }
+    out = frame_set(
         forces, boxes, labels, class_names, pad_obj, [s["object"] for s in samples], meta
     )
+    return replace(out, grips=tuple(grips)) if grip_frames else out
 
 
 def render_setup(pad, noise):

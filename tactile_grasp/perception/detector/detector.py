@@ -23,6 +23,21 @@ the frame's contact line with both keys' ideal line profiles and adds
 turn away (a key end on the pad, a flat or valley fitting best) keep the network's
 ``p``. On by default when the shipped line table is for this detector's pad.
 
+Grip evidence (``detect(frame, grip=tare)``). A pick-up closes the pads on the tool
+while its support still carries the weight, and reads those grip frames anyway (the
+pose estimator's grip reference, :meth:`tactile_grasp.estimation.Tare.with_grip`).
+Their tared mean is quiet (the white noise over ``sqrt`` of the frames, no static
+offsets) and carries no weight or torsion shear, so the verifier's call on it is far
+surer than on one frame: on the validation split's edge/lobe frames right on 0.98 of
+those it decides, against 0.86-0.90 on single frames. With ``grip=`` the hex/Torx
+ratio comes from that mean instead of the frame (the boxes and the network's ``p``
+still from the frame), its weights take the mean's noise
+(:meth:`~.verify.LineVerifier.with_noise`: the tare's measured white noise times
+``sqrt(1 / grip_frames + 1 / tare_frames)``), a key end on the pad is fitted too
+(``hex_torx(ends=True)``) and ``VERIFY_SKIP`` does not apply. Assumption: the grip
+frames are of the same grasp as the frame, before the lift (after it the weight's
+shear and torsion return as nuisances, and a re-grasp changes the contact).
+
 No-contact gate. The network was trained on frames that hold a contact, and an
 unloaded pad's noise looks to it like a light press of the irregular button (75 of 100
 unloaded ``default``-preset frames gave a box scored >= 0.5 before the gate). So a
@@ -357,8 +372,29 @@ class Detector:
         except (CheckpointError, InputError, KeyError):
             return None  # no table for this pad: the network's class alone
 
-    def _verified(self, p: np.ndarray, forces: np.ndarray) -> np.ndarray:
-        """The frame class distribution ``p`` (K,) after the verifier (module docstring)."""
+    def _grip_evidence(self, grip: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``(mean, noise_std)``: the tared mean (rows, cols, 3) [N] of a grip
+        reference and its white noise (3,) [N] (module docstring), or InputError."""
+        from tactile_grasp.estimation import Tare
+
+        if not isinstance(grip, Tare) or grip.grip is None:
+            raise InputError(
+                "grip",
+                f"<{type(grip).__name__}>",
+                "a Tare with a grip reference (Tare.from_frames(unloaded).with_grip(frames))",
+            )
+        want = (self.pad["rows"], self.pad["cols"], 3)
+        if grip.offset.shape != want:
+            raise InputError("grip", grip.offset.shape, f"a grip reference of this pad {want}")
+        mean = np.concatenate([grip.grip - grip.offset[..., :2], grip.grip_load[..., None]], -1)
+        std = np.asarray(grip.noise_std, float) * math.sqrt(
+            1.0 / grip.grip_frames + 1.0 / grip.n_frames
+        )
+        return mean, std
+
+    def _verified(self, p: np.ndarray, forces: np.ndarray, grip: Any = None) -> np.ndarray:
+        """The frame class distribution ``p`` (K,) after the verifier (module
+        docstring), its ratio from the grip reference ``grip`` when given."""
         if self.verifier is None or self.verify_weight == 0.0:
             return p
         h, s = self._pair
@@ -366,9 +402,13 @@ class Detector:
             return p
         m = p[h] + p[s]
         q0 = min(max(p[h] / m, 1e-9), 1.0 - 1e-9)
-        if min(q0, 1.0 - q0) < VERIFY_SKIP:
+        if grip is not None:
+            mean, std = self._grip_evidence(grip)
+            call = self.verifier.with_noise(std).hex_torx(mean, ends=True)
+        elif min(q0, 1.0 - q0) < VERIFY_SKIP:
             return p
-        call = self.verifier.hex_torx(forces)
+        else:
+            call = self.verifier.hex_torx(forces)
         if not call.applies:
             return p
         z = math.log(q0 / (1.0 - q0)) + self.verify_weight * call.log_ratio
@@ -408,9 +448,12 @@ class Detector:
         with torch.inference_mode():
             return self._fast(torch.from_numpy(np.ascontiguousarray(forces))).numpy()
 
-    def _decode(self, raw: np.ndarray, forces: np.ndarray | None = None) -> list[Detections]:
+    def _decode(
+        self, raw: np.ndarray, forces: np.ndarray | None = None, grips: Sequence | None = None
+    ) -> list[Detections]:
         """Detections of every frame of a raw head batch (N, S_r, S_c, 5B + 2K);
-        ``forces`` (N, rows, cols, 3): the frames, for the verifier."""
+        ``forces`` (N, rows, cols, 3): the frames, for the verifier; ``grips``: a grip
+        reference or None per frame (module docstring)."""
         cfg = self.config
         nb, k_n = cfg.boxes_per_cell, cfg.n_classes
         n, sr, sc, _ = raw.shape
@@ -430,7 +473,7 @@ class Detector:
             p = 0.5 * (p + pf / pf.sum(axis=-1, keepdims=True))
             if forces is not None:
                 for f in range(n):
-                    p[f] = self._verified(p[f], forces[f])
+                    p[f] = self._verified(p[f], forces[f], None if grips is None else grips[f])
             k = p.argmax(axis=-1)
             score = conf * p[np.arange(n), k][:, None, None, None]
             label = np.broadcast_to(k[:, None, None], (n, sr, sc))
@@ -483,11 +526,15 @@ class Detector:
         return out
 
     def _decode_one(
-        self, cells: np.ndarray, frame: np.ndarray, forces: np.ndarray | None = None
+        self,
+        cells: np.ndarray,
+        frame: np.ndarray,
+        forces: np.ndarray | None = None,
+        grip: Any = None,
     ) -> Detections:
         """:meth:`_decode` of one frame from :class:`~.single.SingleFrameNet` outputs:
         ``cells`` (S_r * S_c, 5B + K), the frame logits ``frame`` (K,) and the frame's
-        ``forces`` (rows, cols, 3), for the verifier."""
+        ``forces`` (rows, cols, 3) and grip reference, for the verifier."""
         cfg = self.config
         nb, k_n = cfg.boxes_per_cell, cfg.n_classes
         box = cells[:, : 5 * nb].reshape(-1, nb, 5)
@@ -501,7 +548,7 @@ class Detector:
             pf = np.exp(frame - frame.max())
             p = 0.5 * (p + pf / pf.sum())
             if forces is not None:
-                p = self._verified(p, forces)
+                p = self._verified(p, forces, grip)
             k = int(p.argmax())
             score = conf * p[k]
             label = None
@@ -532,7 +579,7 @@ class Detector:
             lab = label[cell[idx]].astype(np.int64)
         return Detections(boxes[idx], res.scores[: self.max_detections], lab, self.class_names)
 
-    def detect(self, frame: Any) -> Detections:
+    def detect(self, frame: Any, *, grip: Any = None) -> Detections:
         """Detect contact regions in one frame.
 
         Runs the network as :class:`~.single.SingleFrameNet` (numpy and ``torch.mm``;
@@ -542,25 +589,40 @@ class Detector:
         Args:
             frame: a ``TactileFrame`` or its (rows, cols, 3) forces ``(fx, fy, fn)`` [N]
                 (NaN = invalid taxel).
+            grip: the grasp's pre-lift grip reference, a
+                :class:`tactile_grasp.estimation.Tare` from ``with_grip`` (its mean
+                decides a hex key against a Torx key: module docstring), or None.
         """
         forces = self._forces(frame, batched=False)
+        if grip is not None:
+            self._grip_evidence(grip)  # checked before the gate can return
         why = self._gate(forces)
         if why:
             return replace(self._empty, reason=why)
         if self.alternatives:
-            return self._decode(self.raw(forces[None]), forces[None])[0]
+            return self._decode(self.raw(forces[None]), forces[None], [grip])[0]
         cells, logits = self._single(forces)
-        return self._decode_one(cells, logits, forces)
+        return self._decode_one(cells, logits, forces, grip)
 
-    def detect_batch(self, frames: Any) -> list[Detections]:
+    def detect_batch(self, frames: Any, *, grips: Sequence | None = None) -> list[Detections]:
         """Detect in a batch of frames (N, rows, cols, 3) [N]; one result per frame.
 
         Frames the no-contact gate keeps from the network get no boxes and their
         reason, as in :meth:`detect`; a tensile frame (a sign error) raises for the
-        batch, naming ``frames[i]``."""
+        batch, naming ``frames[i]``. ``grips``: a grip reference or None per frame
+        (:meth:`detect`)."""
         forces = self._forces(frames, batched=True)
+        if grips is not None:
+            grips = list(grips)
+            if len(grips) != len(forces):
+                raise InputError(
+                    "grips", len(grips), f"one grip reference or None per frame ({len(forces)})"
+                )
+            for g in grips:
+                if g is not None:
+                    self._grip_evidence(g)
         gated = [self._gate(f, i) for i, f in enumerate(forces)]
-        out = self._decode(self.raw(forces), forces)
+        out = self._decode(self.raw(forces), forces, grips)
         for i, why in enumerate(gated):
             if why:
                 out[i] = replace(self._empty, reason=why)

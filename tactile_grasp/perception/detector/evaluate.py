@@ -19,6 +19,8 @@
 hex key's edge from the Torx key's lobe (the pair the detector confuses): a
 likelihood-ratio test that knows each test sample's pose and load (but not its
 noise) and compares the noisy frame with the two ideal frames of that pose.
+:func:`hex_torx_bound` is the same test without the grasp's offset from the COG, which
+no detector frame gives: the Bayes accuracy of that call, an upper bound for a detector.
 """
 
 from __future__ import annotations
@@ -27,6 +29,9 @@ import time
 
 import numpy as np
 import torch
+
+from tactile_grasp._checks import check_nonnegative
+from tactile_grasp.exceptions import InputError
 
 from ..metrics import bootstrap_intervals, evaluate_detections, pr_curves, precision_recall_f1
 from .data import FrameSet, frame_set
@@ -43,6 +48,7 @@ __all__ = [
     "multi_contact_frames",
     "MULTI_CONTACT",
     "hex_torx_oracle",
+    "hex_torx_bound",
     "HEX_TORX_PAIR",
 ]
 
@@ -207,7 +213,7 @@ def nms_study(detector: Detector, fs: FrameSet, score_threshold: float = 0.5) ->
 
     for key, (method, thr) in variants.items():
         det = detector.with_nms(method, thr)
-        dets = [d.to_boxset() for d in det.detect_batch(sub.forces)]
+        dets = [d.to_boxset() for d in det.detect_batch(sub.forces, grips=sub.grips)]
         at = precision_recall_f1(truths, dets, score_threshold=score_threshold)
         allk = precision_recall_f1(truths, dets, score_threshold=0.0)
         ap = average_precision(truths, dets, fs.class_names, iou_thresholds=[0.5])
@@ -237,7 +243,7 @@ def evaluate_detector(
         lists (for COCO export).
     """
     truths = fs.truths()
-    dets = [d.to_boxset() for d in detector.detect_batch(fs.forces)]
+    dets = [d.to_boxset() for d in detector.detect_batch(fs.forces, grips=fs.grips)]
     m = evaluate_detections(truths, dets, fs.class_names, score_threshold=score_threshold)
     report = m.as_dict()
     report["hex_star_confusion"] = hex_star_confusion(m.confusion)
@@ -267,6 +273,9 @@ def evaluate_detector(
         report["verifier"] = verifier_summary(detector, fs)
     report["n_frames"] = len(fs)
     report["n_boxes"] = int(sum(len(b) for b in fs.boxes))
+    # the pick-up protocol's figures use each grasp's grip reference; the speed figures
+    # above are of single frames (a grip is read once per grasp)
+    report["pickup"] = fs.meta.get("pickup")
     report["nms_method"] = detector.nms_method
     report["nms_threshold"] = detector.nms_threshold
     if detector.frame_class and not detector.alternatives:
@@ -274,7 +283,7 @@ def evaluate_detector(
         # runner-up class at its own confidence (a separate figure; the numbers above
         # are single-label)
         alt = detector.with_nms(detector.nms_method, alternatives=True)
-        da = [d.to_boxset() for d in alt.detect_batch(fs.forces)]
+        da = [d.to_boxset() for d in alt.detect_batch(fs.forces, grips=fs.grips)]
         ma = evaluate_detections(truths, da, fs.class_names, score_threshold=score_threshold)
         report["multi_label"] = {"map50": ma.map50, "map50_95": ma.map50_95}
     if study_nms:
@@ -287,17 +296,31 @@ def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
     how many it decides, why it leaves the rest to the network (its gates), how often
     its own call (the sign of its log-likelihood ratio, before the detector combines it
     with the network's score) is right on those it decides, and its median time per
-    call [us], after one untimed warm-up call (the first call compiles its kernels)."""
+    call [us], after one untimed warm-up call (the first call compiles its kernels).
+    With grip references (``fs.grips``) the calls are those the detector makes on them:
+    on the grip's tared mean, with its noise and the key ends fitted."""
     v = detector.verifier
     n, gated, right, decided, times = 0, {}, 0, 0, []
     clock = time.perf_counter
-    keys = [(f, obj) for f, obj in zip(fs.forces, fs.objects) if obj in ("hex_key", "star_key")]
+    grips = fs.grips if fs.grips is not None else (None,) * len(fs)
+
+    def call_of(f, grip):
+        if grip is None:
+            return v.hex_torx(f)
+        mean, std = detector._grip_evidence(grip)
+        return v.with_noise(std).hex_torx(mean, ends=True)
+
+    keys = [
+        (f, obj, g)
+        for f, obj, g in zip(fs.forces, fs.objects, grips)
+        if obj in ("hex_key", "star_key")
+    ]
     if keys:
-        v.hex_torx(keys[0][0])  # warm-up: not timed, not counted
-    for f, obj in keys:
+        call_of(keys[0][0], keys[0][2])  # warm-up: not timed, not counted
+    for f, obj, grip in keys:
         n += 1
         t0 = clock()
-        call = v.hex_torx(f)
+        call = call_of(f, grip)
         times.append(clock() - t0)
         if not call.applies:
             gated[call.reason] = gated.get(call.reason, 0) + 1
@@ -414,4 +437,158 @@ def hex_torx_oracle(seed: int = 1, n: int | None = None, noise: float | None = N
         "n": len(samples),
         "accuracy": {k: v / m for k, v in hits.items()},
         "median_margin": float(np.median(margins)) if margins else float("nan"),
+    }
+
+
+#: Grid of :func:`hex_torx_bound`'s offset integral: a coarse pass over the whole sweep
+#: range, then a fine one around each hypothesis' best coarse offset [m] (seed 1, 240
+#: frames: the same calls with a 0.125 mm fine step).
+BOUND_COARSE_STEP = 2e-3
+BOUND_FINE_STEP = 0.25e-3
+BOUND_FINE_HALF = 4e-3
+
+
+def hex_torx_bound(
+    seed: int = 1,
+    n: int | None = None,
+    noise: float | None = None,
+    *,
+    progress: bool = False,
+) -> dict:
+    """Bayes accuracy of the hex-edge / Torx-lobe call when the grasp offset is unknown.
+
+    :func:`hex_torx_oracle` knows everything but the noise. A detector frame does not
+    give the grasp's offset ``d`` from the COG, which sets the torsion ``m g d / 2``
+    and, near a key's end, where the line stops. This test knows each sample's angle,
+    lateral shift and normal load, and integrates ``d`` out over its test prior (uniform
+    on the surface's sweep range) for each key with its own mass:
+    ``p(F | key) = (1 / |D|) ∫ p(F | key, d) dd``, the classifier that picks the larger
+    is the Bayes classifier of that information. A detector, which must also find the
+    angle, the shift and the load, can do no better on these frames, apart from the
+    approximations below.
+
+    Likelihood: the sensor model of :class:`tactile_grasp.sensor.FaultConfig` at the
+    frame's temperature (the reference) and time 0, over the valid taxels: the ideal
+    frame ``I`` with the preset's crosstalk applied (deterministic), then independent
+    Gaussian terms per taxel and channel of variance ``(noise^2 + offset^2) FS^2 +
+    gain^2 I^2`` (the static offsets and gains are Gaussian draws, so this marginal is
+    exact to first order in the gain; saturation, unreached at these loads, is not
+    modelled). The integral over ``d``: the trapezoid-free sum of a
+    ``BOUND_COARSE_STEP`` grid over the range and a ``BOUND_FINE_STEP`` grid within
+    ``BOUND_FINE_HALF`` of each hypothesis' best coarse point (the likelihood's peak
+    is ~1 mm wide), about 70 renders per hypothesis and frame.
+
+    Recorded (``tactile_grasp/data/detector_default.md``), 240 frames per seed:
+    accuracy 0.954 / 0.979 / 0.946 on seeds 1 / 2 / 5 (pose and offset known: 0.983 /
+    0.992 / 0.979). Since every hex- or star-key frame of the test split is one box
+    and half of those frames are edges or lobes, the expected hex/Torx confusion of any
+    detector on the split is at least half this test's error rate.
+
+    Returns:
+        ``{"n", "accuracy": {"offset_unknown", "offset_known", "hex_key",
+        "star_key"}, "confusion_floor", "samples": [{"object", "offset", "log_ratio",
+        "offset_fit": {key: best offset}}]}`` (``log_ratio``: ``log p(F | hex) - log
+        p(F | star)``, offset unknown; ``hex_key`` / ``star_key``: the offset-unknown
+        accuracy on that key's frames; ``confusion_floor``: half the offset-unknown
+        error rate).
+    """
+    import sys
+    from dataclasses import replace as _replace
+
+    from scipy.special import logsumexp
+
+    from tactile_grasp._arrays import neighbour_sum
+    from tactile_grasp.objects import OBJECT_NAMES, get_object
+    from tactile_grasp.sensor import get_faults, get_pad
+
+    from .data import _render, sweep_samples
+
+    if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1):
+        raise InputError("n", n, "a number of samples >= 1, or None for all")
+    pad = get_pad("fingertip_16x16")
+    faults = get_faults("default")
+    if noise is not None:
+        faults = _replace(faults, noise=check_nonnegative("noise", noise))
+    surf = dict(HEX_TORX_PAIR)
+    samples = [
+        smp
+        for smp in sweep_samples("test", seed=seed, objects=tuple(surf))
+        if smp["surface"] == surf[smp["object"]]
+    ]
+    if n is not None:
+        rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(11,)))
+        pick = np.sort(rng.choice(len(samples), size=min(int(n), len(samples)), replace=False))
+        samples = [samples[i] for i in pick]
+    index = {name: i for i, name in enumerate(OBJECT_NAMES)}
+    full = np.array([pad.shear_range, pad.shear_range, pad.normal_range])
+    a_var = max(faults.noise**2 + faults.offset_std**2, 1e-12) * full**2
+    c = faults.crosstalk
+
+    def log_like(f, ok, hyp):
+        ideal = _render(hyp, pad, None, index)[0].astype(float)
+        ideal = ideal + c * np.stack([neighbour_sum(ideal[..., k]) for k in range(3)], -1)
+        var = a_var + faults.gain_std**2 * ideal**2
+        return -0.5 * float(((f - ideal) ** 2 / var + np.log(var))[ok].sum())
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(samples), desc="hex/Torx bound", file=sys.stderr, unit="frame")
+    rows = []
+    try:
+        for smp in samples:
+            f = _render(smp, pad, faults, index)[0].astype(float)
+            ok = ~np.isnan(f).any(axis=-1)
+            row = {"object": smp["object"], "offset": float(smp["offset"]), "offset_fit": {}}
+            marg, known = {}, {}
+            for obj, sname in HEX_TORX_PAIR:
+                lo, hi = get_object(obj).contact_surface(sname).sweep_range
+                hyp = {**smp, "object": obj, "surface": sname}
+                known[obj] = log_like(f, ok, hyp)
+                coarse = np.arange(lo, hi, BOUND_COARSE_STEP)
+                lc = np.array([log_like(f, ok, {**hyp, "offset": float(d)}) for d in coarse])
+                mid = coarse[int(np.argmax(lc))]
+                fine = np.arange(
+                    mid - BOUND_FINE_HALF, mid + BOUND_FINE_HALF + 1e-9, BOUND_FINE_STEP
+                )
+                fine = fine[(fine >= lo) & (fine < hi)]
+                lf = np.array([log_like(f, ok, {**hyp, "offset": float(d)}) for d in fine])
+                # the coarse points the fine grid covers are left out of the sum
+                out = (coarse < fine[0] - 0.5 * BOUND_COARSE_STEP) | (
+                    coarse > fine[-1] + 0.5 * BOUND_COARSE_STEP
+                )
+                terms = np.concatenate(
+                    [lc[out] + np.log(BOUND_COARSE_STEP), lf + np.log(BOUND_FINE_STEP)]
+                )
+                marg[obj] = float(logsumexp(terms) - np.log(hi - lo))
+                row["offset_fit"][obj] = float(fine[int(np.argmax(lf))])
+            (h, _), (s, _) = HEX_TORX_PAIR
+            row["log_ratio"] = marg[h] - marg[s]
+            row["known_log_ratio"] = known[h] - known[s]
+            rows.append(row)
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+
+    def acc(key, objs):
+        sub = [r for r in rows if r["object"] in objs]
+        if not sub:
+            return float("nan")
+        return float(np.mean([(r[key] > 0) == (r["object"] == h) for r in sub]))
+
+    (h, _), (s, _) = HEX_TORX_PAIR
+    unknown = acc("log_ratio", (h, s))
+    return {
+        "n": len(rows),
+        "accuracy": {
+            "offset_unknown": unknown,
+            "offset_known": acc("known_log_ratio", (h, s)),
+            h: acc("log_ratio", (h,)),
+            s: acc("log_ratio", (s,)),
+        },
+        "confusion_floor": 0.5 * (1.0 - unknown),
+        "samples": rows,
     }

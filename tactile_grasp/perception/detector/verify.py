@@ -78,6 +78,7 @@ and ``END_ON`` scale with the taxel area). No test or training frame enters them
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import time
@@ -176,6 +177,15 @@ _NOISE_FLOOR = 1e-3
 END_ON = 0.04
 #: ... and the loaded stretch stops this far short of the rim [m].
 END_GAP = 1.8e-3
+#: An end fit (:meth:`LineVerifier.hex_torx` with ``ends=True``) leaves out the taxels
+#: within this of a key's end on the pad, and those beyond it [m]: the infinite-line
+#: profiles do not hold there. Picked on the validation split's edge/lobe frames that
+#: end on the pad, fitted on tared 20-frame grip means (val seeds 1000 and 1001, 51
+#: frames): right on 46 with 0 (only the taxels beyond the end left out), 48 with 1 and
+#: 2 mm, 49 with 3 mm.
+END_MASK = 3.0e-3
+#: ... and fits only a stretch at least this long that is left [m].
+END_MIN_STRETCH = 4.0e-3
 
 
 @dataclass(frozen=True)
@@ -745,17 +755,83 @@ class LineVerifier:
             )
         )
 
-    def hex_torx(self, forces) -> VerifierCall:
-        """The hex-edge vs Torx-lobe verdict on one frame, with its gates."""
+    def hex_torx(self, forces, *, ends: bool = False) -> VerifierCall:
+        """The hex-edge vs Torx-lobe verdict on one frame, with its gates.
+
+        ``ends``: a key end on the pad is fitted too instead of gated: the taxels within
+        ``END_MASK`` of the end and beyond it are left out, and the line's load is
+        scaled from the stretch left to the whole chord (the table's profiles are for a
+        line across the pad; :meth:`_end_sse`). Default False: on single frames the
+        network reads a key's cut end better than this fit (validation mAP@0.5 0.9641
+        against 0.9673, ``detector_default.md``); the detector sets it for a grip's
+        mean (:meth:`Detector.detect` with ``grip=``), where the fit is right on 49 of
+        the validation split's 51 end frames (``END_MASK``).
+        """
+        if not isinstance(ends, (bool, np.bool_)):
+            raise InputError("ends", ends, "True or False")
         f = self._rows(forces)
         sse = self._sse(f)
         if not np.isfinite(sse).all():
             return VerifierCall(math.nan, "no line", sse)
         if self._line_end(f):
-            return VerifierCall(math.nan, "line end", sse)
+            if not ends:
+                return VerifierCall(math.nan, "line end", sse)
+            sse = self._end_sse(f)
+            if not np.isfinite(sse).all():
+                return VerifierCall(math.nan, "line end", sse)
         if sse[2:].min() < sse[:2].min():
             return VerifierCall(math.nan, "flat or valley", sse)
         return VerifierCall(0.5 * float(sse[1] - sse[0]), "", sse)
+
+    def _end_sse(self, f: np.ndarray, scale_load: bool = True) -> np.ndarray:
+        """(H,) SSE of the checked rows ``f`` of a frame whose line ends on the pad, the
+        end's taxels left out (:meth:`hex_torx`); NaN when the stretch left is shorter
+        than ``END_MIN_STRETCH``. ``scale_load=False``: the load of the stretch left as
+        it is (for the tests: a worse fit)."""
+        th, lat, tmin, tmax, lo, hi = _k.line_span(
+            f, self._x, self._y, self._half[0], self._half[1], self._moment_thr, self._end_on
+        )
+        H = self.table.g.shape[0]
+        if not math.isfinite(th) or tmax < tmin:
+            return np.full(H, np.nan)
+        t = math.cos(th) * self._x + math.sin(th) * self._y
+        drop = np.zeros(t.shape, dtype=bool)
+        keep_lo, keep_hi = lo, hi
+        if tmin > lo + END_GAP:
+            keep_lo = tmin + END_MASK
+            drop |= t < keep_lo
+        if tmax < hi - END_GAP:
+            keep_hi = tmax - END_MASK
+            drop |= t > keep_hi
+        if keep_hi - keep_lo < END_MIN_STRETCH:
+            return np.full(H, np.nan)
+        g = f.copy()
+        g[drop] = np.nan
+        t_ = self.table
+        out, pose = np.empty(H), np.empty((H, 2))
+        # the kernel's load is the normal-force sum over its gain: a gain smaller by
+        # the chord's share left puts the load of a whole line on the table's bins
+        gain = self._gain * ((keep_hi - keep_lo) / (hi - lo) if scale_load else 1.0)
+        _k.verify_pass(
+            g, self._x, self._y, t_.g, t_.border, self._g2, self._has2, self._geo, t_.loads,
+            self._av, self._bv, self._passes, self._near, self._moment_thr, gain, self._all,
+            self._partner, self._starts, self._dead_share, out, pose,
+        )  # fmt: skip
+        return out
+
+    def with_noise(self, noise_std) -> LineVerifier:
+        """This verifier with the additive noise of its fit weights set to
+        ``noise_std`` (3,) [N] per axis (fx, fy, fn), floored at ``_NOISE_FLOOR`` of the
+        full scale: for frames quieter than the fault preset's, such as a tared mean of
+        grip frames (:meth:`Detector.detect` with ``grip=``). Gains and crosstalk keep
+        the preset's model."""
+        sd = as_array("noise_std", noise_std, (3,))
+        if not np.all(sd >= 0.0):
+            raise InputError("noise_std", sd.tolist(), "three standard deviations >= 0 [N]")
+        full = np.array([self.pad.shear_range, self.pad.shear_range, self.pad.normal_range])
+        other = copy.copy(self)
+        other._av = np.ascontiguousarray(np.maximum(sd, _NOISE_FLOOR * full) ** 2)
+        return other
 
 
 @lru_cache(maxsize=1)

@@ -1,0 +1,235 @@
+"""The pick-up protocol: a grasp's pre-lift grip reference decides hex key against Torx
+key (``Detector.detect(frame, grip=)``), key ends fitted, and its frames and eval."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from tactile_grasp.exceptions import InputError
+from tactile_grasp.perception.detector.verify import DEFAULT_TABLE, LineVerifier
+
+pytestmark = pytest.mark.skipif(not DEFAULT_TABLE.exists(), reason="no shipped line table")
+
+PAD = "fingertip_16x16"
+FAULTS_KEY = {"hex_key": "long_arm_edge", "star_key": "long_arm_lobe"}
+
+
+@pytest.fixture(scope="module")
+def verifier():
+    return LineVerifier()
+
+
+@pytest.fixture(scope="module")
+def detector():
+    from tactile_grasp.perception.detector import DEFAULT_WEIGHTS, Detector
+
+    if not DEFAULT_WEIGHTS.exists():
+        pytest.skip("no shipped weights")
+    return Detector.pretrained()
+
+
+def _sample(obj, surface, offset, angle, load, seed=5):
+    return {
+        "object": obj,
+        "surface": surface,
+        "offset": float(offset),
+        "lateral": 0.0,
+        "angle": float(angle),
+        "load": float(load),
+        "seed": int(seed),
+    }
+
+
+def _pickup(smp, grip_frames=20, tare_frames=100):
+    from tactile_grasp.objects import OBJECT_NAMES
+    from tactile_grasp.perception.detector.data import _render_pickup
+    from tactile_grasp.sensor import get_faults, get_pad
+
+    idx = {n: i for i, n in enumerate(OBJECT_NAMES)}
+    return _render_pickup(smp, get_pad(PAD), get_faults("default"), idx, grip_frames, tare_frames)
+
+
+def _ideal(smp, mass=None):
+    from tactile_grasp.objects import OBJECT_NAMES
+    from tactile_grasp.perception.detector.data import _render
+    from tactile_grasp.sensor import get_pad
+
+    idx = {n: i for i, n in enumerate(OBJECT_NAMES)}
+    return _render(smp, get_pad(PAD), None, idx, mass=mass)[0].astype(float)
+
+
+def _end_offset(obj):
+    from tactile_grasp.objects import get_object
+
+    lo = get_object(obj).contact_surface(FAULTS_KEY[obj]).sweep_range[0]
+    return float(lo) + 2e-3  # the key's end lies on the pad
+
+
+def test_pickup_frames_are_one_sensors_tare_grip_and_hold():
+    """The grip reference's tared mean is the ideal frame without the weight's load (no
+    gravity share, no torsion) to within its noise and the sensor's gains; the frame
+    itself carries the load."""
+    smp = _sample("hex_key", "long_arm_edge", -0.01, 0.4, 2.5)
+    forces, boxes, labels, ref = _pickup(smp)
+    assert ref.grip_frames == 20 and ref.n_frames == 100
+    mean = np.concatenate([ref.grip - ref.offset[..., :2], ref.grip_load[..., None]], -1)
+    ideal = _ideal(smp, mass=0.0)
+    ok = np.isfinite(mean).all(-1)
+    assert 0.8 * ok.size < ok.sum() < ok.size  # the preset's dead taxels stay NaN
+    err = (mean - ideal)[ok]
+    # white noise of a 20-frame mean minus a 100-frame tare, gains 3 %, 1 % crosstalk
+    full = np.array([0.25, 0.25, 0.5])
+    sd = 0.02 * full * math.sqrt(1 / 20 + 1 / 100)
+    bound = 5 * sd + 0.06 * np.abs(ideal[ok]) + 0.04 * np.abs(ideal).max(axis=(0, 1))
+    assert np.all(np.abs(err) < bound), np.abs(err).max(axis=0)
+    # the grip carries no weight, the held frame the weight's share ("down" across the
+    # key's axis): summed over the contact, the grip's mean is the unloaded ideal's and
+    # not the loaded one's, and the held frame the loaded one's
+    from tactile_grasp.objects import get_object
+
+    w = get_object("hex_key").mass * 9.80665 / 2
+    loaded = _ideal(smp)
+    contact = ok & (ideal[..., 2] > 0.01)
+    assert contact.sum() >= 10
+
+    def shear_sum(a):
+        return np.nansum(a[contact][:, :2], axis=0)
+
+    assert np.hypot(*shear_sum(mean - ideal)) < 0.35 * w
+    assert np.hypot(*shear_sum(mean - loaded)) > 0.6 * w
+    held = forces - ref.offset
+    assert np.hypot(*shear_sum(held - loaded)) < 0.8 * w  # one frame's noise: 0.03 N
+    np.testing.assert_allclose(
+        shear_sum(loaded - ideal),
+        [w * np.sin(smp["angle"]), -w * np.cos(smp["angle"])],
+        atol=0.2 * w,
+    )  # fmt: skip (the dead taxels on the contact hold their share of it)
+    assert len(boxes) == len(labels) >= 1
+
+
+def test_a_button_has_no_grip():
+    from tactile_grasp.objects import get_object
+
+    name = "button_round"
+    cs = get_object(name).contact_surfaces[0]
+    smp = _sample(name, cs.name, 0.0, 0.0, 2.0)
+    *_, ref = _pickup(smp)
+    assert ref is None
+
+
+def test_key_ends_are_fitted_on_a_grip_mean(verifier):
+    """A key whose end lies on the pad is gated on single frames; fitted on a grip's
+    quiet mean with the end's taxels left out, each key's ideal grip frame is named
+    right, at several angles."""
+    for obj in ("hex_key", "star_key"):
+        for angle in (0.2, 0.9, 2.0):
+            smp = _sample(obj, FAULTS_KEY[obj], _end_offset(obj), angle, 2.5)
+            g = _ideal(smp, mass=0.0)
+            assert verifier.hex_torx(g).reason == "line end"
+            quiet = verifier.with_noise([0.001, 0.001, 0.002])
+            call = quiet.hex_torx(g, ends=True)
+            assert call.applies, (obj, angle, call.reason)
+            assert (call.log_ratio > 0) == (obj == "hex_key"), (obj, angle, call.log_ratio)
+    with pytest.raises(InputError, match="ends"):
+        verifier.hex_torx(g, ends="yes")
+
+
+def test_end_fit_scales_the_load_and_refuses_a_short_stretch(verifier):
+    """The table's profiles are for a line across the pad: the stretch left by an end
+    fit carries only its share of that line's load, and scaling its load up to the
+    whole chord's is what makes the true key's ideal frame fit (a lower SSE than
+    without the scaling); a contact that is all end is not fitted."""
+    for obj, h in (("hex_key", 0), ("star_key", 1)):
+        for angle in (0.3, 1.2):
+            smp = _sample(obj, FAULTS_KEY[obj], _end_offset(obj), angle, 2.5)
+            f = verifier._rows(_ideal(smp, mass=0.0))
+            scaled = verifier._end_sse(f)[h]
+            assert scaled < verifier._end_sse(f, scale_load=False)[h], (obj, angle)
+    stub = np.zeros((16, 16, 3))
+    stub[7:9, 5:9, 2] = 0.3
+    assert not verifier.hex_torx(stub, ends=True).applies
+
+
+def test_with_noise_reweights_the_fit(verifier):
+    """The preset's own noise gives the same scores; a 4x quieter noise model gives
+    larger weighted SSEs, up to 16x where the additive noise rules; bad input raises."""
+    from tactile_grasp.sensor import get_faults, get_pad
+
+    pad, fc = get_pad(PAD), get_faults("default")
+    full = np.array([pad.shear_range, pad.shear_range, pad.normal_range])
+    smp = _sample("star_key", "long_arm_lobe", -0.01, 0.7, 2.0)
+    rng = np.random.default_rng(0)
+    f = _ideal(smp) + rng.normal(0.0, 0.02, (16, 16, 3)) * full
+    same = verifier.with_noise(fc.additive_std * full)
+    np.testing.assert_allclose(same.sse(f), verifier.sse(f), rtol=1e-12)
+    quiet = verifier.with_noise(fc.additive_std * full / 4)
+    ratio = quiet.sse(f) / verifier.sse(f)
+    assert np.all((ratio > 1.5) & (ratio <= 16.0 + 1e-9)), ratio
+    assert verifier._av is not quiet._av  # the original is untouched
+    for bad in ([-1.0, 0.0, 0.0], [1.0, 2.0]):
+        with pytest.raises(InputError, match="noise_std"):
+            verifier.with_noise(bad)
+
+
+def test_the_detector_takes_its_hex_torx_call_from_the_grip(detector):
+    """A Torx lobe frame the verifier cannot call (its end on the pad) is named from
+    the grip; a grip of a hex edge swapped in turns the call (the grip, not the frame,
+    decides); bad grips are refused by name."""
+    rows = []
+    for obj in ("hex_key", "star_key"):
+        smp = _sample(obj, FAULTS_KEY[obj], _end_offset(obj), 0.9, 2.5, seed=11)
+        forces, _, _, ref = _pickup(smp)
+        rows.append((forces, ref))
+    (f_hex, g_hex), (f_star, g_star) = rows
+    for f, g, want in ((f_hex, g_hex, "hex_key"), (f_star, g_star, "star_key")):
+        d = detector.detect(f, grip=g)
+        assert d.names[0] == want
+    swapped = detector.detect(f_star, grip=g_hex)
+    assert swapped.names[0] == "hex_key"
+    batch = detector.detect_batch(np.stack([f_hex, f_star]), grips=[g_hex, g_star])
+    assert [b.names[0] for b in batch] == ["hex_key", "star_key"]
+    plain = detector.detect_batch(np.stack([f_hex, f_star]), grips=[None, None])
+    bare = detector.detect_batch(np.stack([f_hex, f_star]))
+    for x, y in zip(plain, bare):
+        np.testing.assert_array_equal(x.scores, y.scores)
+
+    from tactile_grasp.estimation import Tare
+
+    with pytest.raises(InputError, match="grip"):
+        detector.detect(f_hex, grip=np.zeros((16, 16, 3)))
+    with pytest.raises(InputError, match="grip"):
+        detector.detect(f_hex, grip=Tare(g_hex.offset, g_hex.noise_std, g_hex.n_frames))
+    with pytest.raises(InputError, match="grips"):
+        detector.detect_batch(np.stack([f_hex, f_star]), grips=[g_hex])
+
+
+def test_simulated_pickup_set_and_eval_command(capsys):
+    from tactile_grasp.cli import main
+    from tactile_grasp.estimation import Tare
+    from tactile_grasp.perception.detector.data import simulate_frames
+
+    fs = simulate_frames("test", seed=4, n_frames=12, grip_frames=4, tare_frames=10)
+    assert len(fs.grips) == 12
+    for obj, g in zip(fs.objects, fs.grips):
+        assert (g is None) == obj.startswith("button"), obj
+        assert g is None or (isinstance(g, Tare) and g.grip_frames == 4)
+    assert fs.meta["pickup"] == {"grip_frames": 4, "tare_frames": 10, "rate_Hz": 1000.0}
+    sub = fs.subset(np.arange(3))
+    assert sub.grips == fs.grips[:3]
+    assert simulate_frames("test", seed=4, n_frames=2).grips is None
+    for bad in ({"grip_frames": 1}, {"grip_frames": -2}, {"tare_frames": 1}):
+        with pytest.raises(InputError, match=next(iter(bad))):
+            simulate_frames("test", seed=4, n_frames=2, **bad)
+
+    rc = main(
+        ["eval", "detector", "--n", "30", "--seed", "6", "--grip-frames", "5", "--json"]
+        + ["--no-progress", "--multi-n", "0"]
+    )
+    assert rc == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["pickup"]["grip_frames"] == 5
+    assert rep["n_frames"] == 30
+    assert main(["eval", "detector", "--grip-frames", "1", "--no-progress"]) == 2
+    assert "--grip-frames" in capsys.readouterr().err
