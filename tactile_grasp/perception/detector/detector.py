@@ -28,8 +28,9 @@ while its support still carries the weight, and reads those grip frames anyway (
 pose estimator's grip reference, :meth:`tactile_grasp.estimation.Tare.with_grip`).
 Their tared mean is quiet (the white noise over ``sqrt`` of the frames, no static
 offsets) and carries no weight or torsion shear, so the verifier's call on it is far
-surer than on one frame: on the validation split's edge/lobe frames right on 0.98 of
-those it decides, against 0.86-0.90 on single frames. With ``grip=`` the hex/Torx
+surer than on one frame: right on 0.981 / 0.990 of the key frames it decides on
+validation seeds 1000 / 1001 with 20 grip frames, against 0.85-0.90 on single frames
+(test seeds 1 / 5 / 9; ``detector_default.md``). With ``grip=`` the hex/Torx
 ratio comes from that mean instead of the frame (the boxes and the network's ``p``
 still from the frame), its weights take the mean's noise
 (:meth:`~.verify.LineVerifier.with_noise`: the tare's measured white noise times
