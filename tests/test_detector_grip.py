@@ -173,10 +173,35 @@ def test_with_noise_reweights_the_fit(verifier):
             verifier.with_noise(bad)
 
 
-def test_the_detector_takes_its_hex_torx_call_from_the_grip(detector):
+def test_grip_evidence_is_the_tared_mean_with_its_noise(detector):
+    """What the detector fits from a grip reference: the grip frames' mean less the
+    tare's, and their white noise scaled to that difference, on synthetic readings
+    with known offsets and signal."""
+    from tactile_grasp.estimation import Tare
+
+    rng = np.random.default_rng(2)
+    sigma = np.array([0.005, 0.005, 0.01])
+    offset = rng.normal(0.0, 0.01, (16, 16, 3))
+    signal = np.zeros((16, 16, 3))
+    signal[6:10, 3:13] = [0.01, -0.02, 0.2]
+    k0, k = 50, 30
+    tare = [offset + sigma * rng.standard_normal((16, 16, 3)) for _ in range(k0)]
+    grip = [offset + signal + sigma * rng.standard_normal((16, 16, 3)) for _ in range(k)]
+    ref = Tare.from_frames(tare).with_grip(grip)
+    mean, std = detector._grip_evidence(ref)
+    sd = sigma * math.sqrt(1 / k + 1 / k0)
+    assert np.all(np.abs(mean - signal) < 5 * sd), np.abs(mean - signal).max(axis=(0, 1))
+    np.testing.assert_allclose(std, ref.noise_std * math.sqrt(1 / k + 1 / k0))
+    np.testing.assert_allclose(ref.noise_std, sigma, rtol=0.1)
+
+
+def test_the_detector_takes_its_hex_torx_call_from_the_grip(detector, monkeypatch):
     """A Torx lobe frame the verifier cannot call (its end on the pad) is named from
     the grip; a grip of a hex edge swapped in turns the call (the grip, not the frame,
-    decides); bad grips are refused by name."""
+    decides, even where the network alone would be sure enough to skip the verifier);
+    bad grips are refused by name, also on a frame without a contact."""
+    import tactile_grasp.perception.detector.detector as det_mod
+
     rows = []
     for obj in ("hex_key", "star_key"):
         smp = _sample(obj, FAULTS_KEY[obj], _end_offset(obj), 0.9, 2.5, seed=11)
@@ -188,6 +213,13 @@ def test_the_detector_takes_its_hex_torx_call_from_the_grip(detector):
         assert d.names[0] == want
     swapped = detector.detect(f_star, grip=g_hex)
     assert swapped.names[0] == "hex_key"
+    monkeypatch.setattr(det_mod, "VERIFY_SKIP", 0.6)  # the network alone: always sure
+    assert (
+        detector.detect(f_star).names[0]
+        == detector.with_nms(detector.nms_method, verify=False).detect(f_star).names[0]
+    )
+    assert detector.detect(f_star, grip=g_hex).names[0] == "hex_key"
+    monkeypatch.undo()
     batch = detector.detect_batch(np.stack([f_hex, f_star]), grips=[g_hex, g_star])
     assert [b.names[0] for b in batch] == ["hex_key", "star_key"]
     plain = detector.detect_batch(np.stack([f_hex, f_star]), grips=[None, None])
@@ -203,6 +235,40 @@ def test_the_detector_takes_its_hex_torx_call_from_the_grip(detector):
         detector.detect(f_hex, grip=Tare(g_hex.offset, g_hex.noise_std, g_hex.n_frames))
     with pytest.raises(InputError, match="grips"):
         detector.detect_batch(np.stack([f_hex, f_star]), grips=[g_hex])
+    with pytest.raises(InputError, match=r"grips\[1\].*Tare without a grip"):
+        detector.detect_batch(
+            np.stack([f_hex, f_star]),
+            grips=[g_hex, Tare(g_star.offset, g_star.noise_std, g_star.n_frames)],
+        )
+    with pytest.raises(InputError, match="grip"):  # checked before the no-contact gate
+        detector.detect(np.zeros((16, 16, 3)), grip="tare")
+
+
+def test_evaluation_uses_the_grips_and_a_saved_set_drops_them(detector, tmp_path, monkeypatch):
+    from dataclasses import replace
+
+    from tactile_grasp.perception.detector.data import FrameSet, simulate_frames
+    from tactile_grasp.perception.detector.evaluate import evaluate_detector
+
+    fs = simulate_frames(
+        "test", seed=8, n_frames=6, objects=("hex_key", "star_key"), grip_frames=4, tare_frames=10
+    )
+    seen = []
+    real = detector.detect_batch
+
+    def spy(frames, *, grips=None):
+        seen.append(grips)
+        return real(frames, grips=grips)
+
+    monkeypatch.setattr(detector, "detect_batch", spy)
+    rep, _, _ = evaluate_detector(detector, fs, fps_frames=0, study_nms=False)
+    assert rep["pickup"]["grip_frames"] == 4
+    assert seen and all(g is not None and list(g) == list(fs.grips) for g in seen)
+    seen.clear()
+    rep, _, _ = evaluate_detector(detector, replace(fs, grips=None), fps_frames=0, study_nms=False)
+    assert rep["pickup"] is None and seen and all(g is None for g in seen)
+    back = FrameSet.load(fs.save(tmp_path / "set.npz"))
+    assert back.grips is None and "pickup" not in back.meta
 
 
 def test_simulated_pickup_set_and_eval_command(capsys):
@@ -233,3 +299,5 @@ def test_simulated_pickup_set_and_eval_command(capsys):
     assert rep["n_frames"] == 30
     assert main(["eval", "detector", "--grip-frames", "1", "--no-progress"]) == 2
     assert "--grip-frames" in capsys.readouterr().err
+    assert main(["eval", "detector", "--grip-frames", "5", "--no-verify", "--no-progress"]) == 2
+    assert "--no-verify" in capsys.readouterr().err

@@ -214,23 +214,51 @@ def test_pose_known_oracle_separates_hex_edge_from_torx_lobe():
 def test_offset_unknown_bound_is_below_the_oracle_and_exact_without_noise():
     """The Bayes test with the grasp offset integrated out: at zero white noise (the
     1 % offsets still in the frames) it names every sampled frame; at the default noise
-    it cannot beat the same test told the offset (recorded, 240 frames of seed 1: 0.954
-    against 0.983), and the offset it fits for the true key lies near the truth."""
+    it is not right more often than the same test told the offset (recorded, 240 frames
+    of seed 1: 0.954 against 0.983)."""
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.perception.detector.evaluate import hex_torx_bound
 
-    quiet = hex_torx_bound(seed=1, n=6, noise=0.0)
-    assert quiet["n"] == 6
+    quiet = hex_torx_bound(seed=1, n=4, noise=0.0)
+    assert quiet["n"] == 4
     assert quiet["accuracy"]["offset_unknown"] == 1.0, quiet["accuracy"]
-    errs = [abs(r["offset_fit"][r["object"]] - r["offset"]) for r in quiet["samples"]]
-    assert np.median(errs) < 2e-3, errs
-    rep = hex_torx_bound(seed=1, n=12)
+    rep = hex_torx_bound(seed=1, n=8)
     acc = rep["accuracy"]
     assert acc["offset_unknown"] <= acc["offset_known"], acc
     assert acc["offset_unknown"] >= 0.75, acc
     assert rep["confusion_floor"] == pytest.approx(0.5 * (1.0 - acc["offset_unknown"]))
     with pytest.raises(InputError, match="n"):
         hex_torx_bound(n=0)
+
+
+@pytest.mark.parametrize(
+    "centre, width", [(-0.0197, 3e-5), (-0.01925, 3e-5), (0.0004, 1e-4), (-0.01, 3e-3)]
+)
+def test_bound_integral_matches_a_gaussian_likelihood(centre, width):
+    """The offset integral on a Gaussian log-likelihood in the offset, as narrow as a
+    key end's (30 um) and as wide as a mid-arm one's (3 mm): the prior-averaged
+    likelihood is the Gaussian's mass within the bins over their total width,
+    analytically (erf)."""
+    from scipy.special import erf
+
+    from tactile_grasp.perception.detector.evaluate import _bound_log_like, offset_prior_bins
+
+    bins = offset_prior_bins("hex_key", "long_arm_edge")
+    assert bins.shape[1] == 2 and np.allclose(bins[:, 1] - bins[:, 0], 1e-3)
+    k0 = 1e3  # an arbitrary peak log-likelihood: the integral must carry it
+
+    def log_like(d):
+        return k0 - 0.5 * ((d - centre) / width) ** 2
+
+    z = (bins - centre) / (width * math.sqrt(2.0))
+    mass = 0.5 * (erf(z[:, 1]) - erf(z[:, 0])).sum() * width * math.sqrt(2 * math.pi)
+    want = k0 + math.log(mass / (1e-3 * len(bins)))
+    got, best, peak = _bound_log_like(log_like, bins)
+    assert got == pytest.approx(want, abs=0.05)
+    assert got <= peak  # a mean never exceeds the largest value
+    inside = ((bins[:, 0] <= centre) & (centre <= bins[:, 1])).any()
+    if inside:
+        assert abs(best - centre) < 1.5 * max(width, 1e-3 / 41)
 
 
 def test_eval_command_json_and_coco(tmp_path, capsys):

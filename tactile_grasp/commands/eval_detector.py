@@ -131,6 +131,12 @@ def run(args) -> CommandResult:
         check_output_dir("--coco-out", args.coco_out)
     if args.grip_frames != 0:
         check_count("--grip-frames", args.grip_frames, minimum=2, what="0: single frames")
+        if args.no_verify:
+            raise InputError(
+                "--grip-frames",
+                args.grip_frames,
+                "0 with --no-verify (the grip's frames only feed the verifier)",
+            )
     check_count("--tare-frames", args.tare_frames, minimum=2, what="the tare's unloaded frames")
     det = Detector.load(args.weights) if args.weights else Detector.pretrained()
     if args.nms is not None:

@@ -163,7 +163,9 @@ class FrameSet:
         )
 
     def save(self, path) -> Path:
-        """Write an ``.npz`` cache (boxes flattened with offsets)."""
+        """Write an ``.npz`` cache (boxes flattened with offsets). The grip references
+        are not written: a set read back is one of single frames (its meta loses the
+        ``"pickup"`` record)."""
         import json
 
         path = Path(path)
@@ -183,7 +185,7 @@ class FrameSet:
                         "class_names": list(self.class_names),
                         "pad": self.pad,
                         "objects": list(self.objects),
-                        "meta": self.meta,
+                        "meta": {k: v for k, v in self.meta.items() if k != "pickup"},
                     }
                 )
             ),

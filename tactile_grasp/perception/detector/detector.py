@@ -28,9 +28,9 @@ while its support still carries the weight, and reads those grip frames anyway (
 pose estimator's grip reference, :meth:`tactile_grasp.estimation.Tare.with_grip`).
 Their tared mean is quiet (the white noise over ``sqrt`` of the frames, no static
 offsets) and carries no weight or torsion shear, so the verifier's call on it is far
-surer than on one frame: right on 0.981 / 0.990 of the key frames it decides on
-validation seeds 1000 / 1001 with 20 grip frames, against 0.85-0.90 on single frames
-(test seeds 1 / 5 / 9; ``detector_default.md``). With ``grip=`` the hex/Torx
+surer than on one frame: on test seeds 1 / 5 / 9 it is right on 0.99 / 0.99 / 0.94 of
+the key frames it decides with 200 grip frames (0.96 / 0.95 on seeds 1 / 5 with 20),
+against 0.85-0.90 on single frames (``detector_default.md``). With ``grip=`` the hex/Torx
 ratio comes from that mean instead of the frame (the boxes and the network's ``p``
 still from the frame), its weights take the mean's noise
 (:meth:`~.verify.LineVerifier.with_noise`: the tare's measured white noise times
@@ -373,20 +373,22 @@ class Detector:
         except (CheckpointError, InputError, KeyError):
             return None  # no table for this pad: the network's class alone
 
-    def _grip_evidence(self, grip: Any) -> tuple[np.ndarray, np.ndarray]:
+    def _grip_evidence(self, grip: Any, name: str = "grip") -> tuple[np.ndarray, np.ndarray]:
         """``(mean, noise_std)``: the tared mean (rows, cols, 3) [N] of a grip
-        reference and its white noise (3,) [N] (module docstring), or InputError."""
+        reference and its white noise (3,) [N] (module docstring), or InputError
+        naming the argument ``name``."""
         from tactile_grasp.estimation import Tare
 
         if not isinstance(grip, Tare) or grip.grip is None:
+            what = "<Tare without a grip>" if isinstance(grip, Tare) else f"<{type(grip).__name__}>"
             raise InputError(
-                "grip",
-                f"<{type(grip).__name__}>",
+                name,
+                what,
                 "a Tare with a grip reference (Tare.from_frames(unloaded).with_grip(frames))",
             )
         want = (self.pad["rows"], self.pad["cols"], 3)
         if grip.offset.shape != want:
-            raise InputError("grip", grip.offset.shape, f"a grip reference of this pad {want}")
+            raise InputError(name, grip.offset.shape, f"a grip reference of this pad {want}")
         mean = np.concatenate([grip.grip - grip.offset[..., :2], grip.grip_load[..., None]], -1)
         std = np.asarray(grip.noise_std, float) * math.sqrt(
             1.0 / grip.grip_frames + 1.0 / grip.n_frames
@@ -619,9 +621,9 @@ class Detector:
                 raise InputError(
                     "grips", len(grips), f"one grip reference or None per frame ({len(forces)})"
                 )
-            for g in grips:
+            for i, g in enumerate(grips):
                 if g is not None:
-                    self._grip_evidence(g)
+                    self._grip_evidence(g, f"grips[{i}]")
         gated = [self._gate(f, i) for i, f in enumerate(forces)]
         out = self._decode(self.raw(forces), forces, grips)
         for i, why in enumerate(gated):

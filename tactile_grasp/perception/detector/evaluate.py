@@ -49,6 +49,7 @@ __all__ = [
     "MULTI_CONTACT",
     "hex_torx_oracle",
     "hex_torx_bound",
+    "offset_prior_bins",
     "HEX_TORX_PAIR",
 ]
 
@@ -275,7 +276,7 @@ def evaluate_detector(
     report["n_boxes"] = int(sum(len(b) for b in fs.boxes))
     # the pick-up protocol's figures use each grasp's grip reference; the speed figures
     # above are of single frames (a grip is read once per grasp)
-    report["pickup"] = fs.meta.get("pickup")
+    report["pickup"] = fs.meta.get("pickup") if fs.grips is not None else None
     report["nms_method"] = detector.nms_method
     report["nms_threshold"] = detector.nms_threshold
     if detector.frame_class and not detector.alternatives:
@@ -440,12 +441,57 @@ def hex_torx_oracle(seed: int = 1, n: int | None = None, noise: float | None = N
     }
 
 
-#: Grid of :func:`hex_torx_bound`'s offset integral: a coarse pass over the whole sweep
-#: range, then a fine one around each hypothesis' best coarse offset [m] (seed 1, 240
-#: frames: the same calls with a 0.125 mm fine step).
-BOUND_COARSE_STEP = 2e-3
-BOUND_FINE_STEP = 0.25e-3
-BOUND_FINE_HALF = 4e-3
+#: :func:`hex_torx_bound`'s offset integral: every prior bin is first scored at its
+#: centre; the bins within ``BOUND_REFINE_WITHIN`` of the best centre's log-likelihood
+#: (at least the ``BOUND_REFINE_TOP`` best) are averaged over ``BOUND_COARSE_POINTS``
+#: points (midpoint rule), and those whose points still differ by more than
+#: ``BOUND_SMOOTH`` in log-likelihood over ``BOUND_BIN_POINTS`` (0.024 mm apart in a 1
+#: mm bin: finer than the likelihood's narrowest peak, about 0.03-0.1 mm wide where a
+#: key's end lies on the pad; away from the ends it spans millimetres); the other bins
+#: count with their centre's value, below ``exp(-BOUND_REFINE_WITHIN)`` of the best.
+BOUND_REFINE_WITHIN = 20.0
+BOUND_REFINE_TOP = 3
+BOUND_COARSE_POINTS = 5
+BOUND_SMOOTH = 1.0
+BOUND_BIN_POINTS = 41
+
+
+def offset_prior_bins(obj: str, surface: str, step: float = 2e-3) -> np.ndarray:
+    """(k, 2) the intervals [m] the test split draws a surface's offsets from, each
+    equally likely: a midpoint between consecutive training-grid offsets plus a uniform
+    jitter of ``step / 4`` either way (:func:`~.data.sweep_samples`; ``step`` its
+    default)."""
+    from tactile_grasp.objects import get_object
+
+    grid = np.asarray(get_object(obj).contact_surface(surface).offsets(step), dtype=float)
+    mids = 0.5 * (grid[:-1] + grid[1:])
+    return np.stack([mids - 0.25 * step, mids + 0.25 * step], axis=1)
+
+
+def _bound_log_like(log_like, bins: np.ndarray, bin_points: int = BOUND_BIN_POINTS):
+    """``(log p, best offset)``: the log of the prior-averaged likelihood over the
+    equally likely ``bins`` (k, 2) [m] of ``log_like(offset)`` (module constants above),
+    and the best offset scored."""
+    from scipy.special import logsumexp
+
+    centres = bins.mean(axis=1)
+    lc = np.array([log_like(float(c)) for c in centres])
+    order = np.argsort(-lc)
+    refine = set(order[:BOUND_REFINE_TOP].tolist())
+    refine |= set(np.flatnonzero(lc >= lc.max() - BOUND_REFINE_WITHIN).tolist())
+    per_bin = lc.copy()  # log of the bin's mean likelihood
+    best, best_d = lc[order[0]], float(centres[order[0]])
+    for k in sorted(refine):
+        a, b = bins[k]
+        for m in (BOUND_COARSE_POINTS, bin_points):
+            pts = a + (np.arange(m) + 0.5) * (b - a) / m
+            lp = np.array([log_like(float(d)) for d in pts])
+            if np.abs(np.diff(lp, 2)).max() <= BOUND_SMOOTH:
+                break  # no sharper feature than the points resolve
+        per_bin[k] = float(logsumexp(lp) - np.log(pts.size))
+        if lp.max() > best:
+            best, best_d = float(lp.max()), float(pts[int(np.argmax(lp))])
+    return float(logsumexp(per_bin) - np.log(len(bins))), best_d, float(best)
 
 
 def hex_torx_bound(
@@ -460,45 +506,44 @@ def hex_torx_bound(
     :func:`hex_torx_oracle` knows everything but the noise. A detector frame does not
     give the grasp's offset ``d`` from the COG, which sets the torsion ``m g d / 2``
     and, near a key's end, where the line stops. This test knows each sample's angle,
-    lateral shift and normal load, and integrates ``d`` out over its test prior (uniform
-    on the surface's sweep range) for each key with its own mass:
-    ``p(F | key) = (1 / |D|) ∫ p(F | key, d) dd``, the classifier that picks the larger
-    is the Bayes classifier of that information. A detector, which must also find the
-    angle, the shift and the load, can do no better on these frames, apart from the
-    approximations below.
+    lateral shift and normal load, and integrates ``d`` out over the test split's own
+    prior for each key (its own mass, its own offset bins:
+    :func:`offset_prior_bins`): ``p(F | key) = mean over bins of the bin-averaged
+    p(F | key, d)``. The classifier that picks the larger is the Bayes classifier of
+    that information on the test split's distribution. So, up to the approximations
+    below, no detector that labels these frames hex key or Torx key (one of the two)
+    can be right more often; one that must also find the angle, the shift and the load
+    is below it.
 
     Likelihood: the sensor model of :class:`tactile_grasp.sensor.FaultConfig` at the
-    frame's temperature (the reference) and time 0, over the valid taxels: the ideal
-    frame ``I`` with the preset's crosstalk applied (deterministic), then independent
-    Gaussian terms per taxel and channel of variance ``(noise^2 + offset^2) FS^2 +
-    gain^2 I^2`` (the static offsets and gains are Gaussian draws, so this marginal is
-    exact to first order in the gain; saturation, unreached at these loads, is not
-    modelled). The integral over ``d``: the trapezoid-free sum of a
-    ``BOUND_COARSE_STEP`` grid over the range and a ``BOUND_FINE_STEP`` grid within
-    ``BOUND_FINE_HALF`` of each hypothesis' best coarse point (the likelihood's peak
-    is ~1 mm wide), about 70 renders per hypothesis and frame.
+    frame's temperature (the reference) and time 0, over the valid taxels. The ideal
+    frame with the preset's crosstalk applied (deterministic) is read with independent
+    Gaussian static offsets, gains and white noise per taxel and channel, so each
+    reading is Gaussian with variance ``(noise^2 + offset^2) FS^2 + gain^2 I^2``
+    (``I`` the crosstalked ideal force): an exact marginal, up to saturation (unreached
+    at these loads) and the dead taxels (left out, as the sensor flags them). The
+    integral over ``d``: :func:`_bound_log_like` (about 200 renders per hypothesis and
+    frame).
 
-    Recorded (``tactile_grasp/data/detector_default.md``), 240 frames per seed:
-    accuracy 0.954 / 0.979 / 0.946 on seeds 1 / 2 / 5 (pose and offset known: 0.983 /
-    0.992 / 0.979). Since every hex- or star-key frame of the test split is one box
-    and half of those frames are edges or lobes, the expected hex/Torx confusion of any
-    detector on the split is at least half this test's error rate.
+    Recorded (``tactile_grasp/data/detector_default.md``): 240 frames per seed. Every
+    hex- or star-key frame of the test split is one box and half of them are edges
+    or lobes, so on the whole split a detector of that kind swaps hex and Torx on at
+    least half this test's error rate of the key detections (``confusion_floor``;
+    a sample of ``n < 240`` frames only estimates it).
 
     Returns:
         ``{"n", "accuracy": {"offset_unknown", "offset_known", "hex_key",
         "star_key"}, "confusion_floor", "samples": [{"object", "offset", "log_ratio",
-        "offset_fit": {key: best offset}}]}`` (``log_ratio``: ``log p(F | hex) - log
-        p(F | star)``, offset unknown; ``hex_key`` / ``star_key``: the offset-unknown
-        accuracy on that key's frames; ``confusion_floor``: half the offset-unknown
-        error rate).
+        "known_log_ratio", "offset_fit": {key: best offset}}]}`` (``log_ratio``:
+        ``log p(F | hex) - log p(F | star)``, offset unknown; ``hex_key`` /
+        ``star_key``: the offset-unknown accuracy on that key's frames;
+        ``confusion_floor``: half the offset-unknown error rate).
     """
     import sys
     from dataclasses import replace as _replace
 
-    from scipy.special import logsumexp
-
     from tactile_grasp._arrays import neighbour_sum
-    from tactile_grasp.objects import OBJECT_NAMES, get_object
+    from tactile_grasp.objects import OBJECT_NAMES
     from tactile_grasp.sensor import get_faults, get_pad
 
     from .data import _render, sweep_samples
@@ -523,8 +568,9 @@ def hex_torx_bound(
     full = np.array([pad.shear_range, pad.shear_range, pad.normal_range])
     a_var = max(faults.noise**2 + faults.offset_std**2, 1e-12) * full**2
     c = faults.crosstalk
+    bins = {obj: offset_prior_bins(obj, sname) for obj, sname in HEX_TORX_PAIR}
 
-    def log_like(f, ok, hyp):
+    def frame_log_like(f, ok, hyp):
         ideal = _render(hyp, pad, None, index)[0].astype(float)
         ideal = ideal + c * np.stack([neighbour_sum(ideal[..., k]) for k in range(3)], -1)
         var = a_var + faults.gain_std**2 * ideal**2
@@ -543,26 +589,12 @@ def hex_torx_bound(
             row = {"object": smp["object"], "offset": float(smp["offset"]), "offset_fit": {}}
             marg, known = {}, {}
             for obj, sname in HEX_TORX_PAIR:
-                lo, hi = get_object(obj).contact_surface(sname).sweep_range
                 hyp = {**smp, "object": obj, "surface": sname}
-                known[obj] = log_like(f, ok, hyp)
-                coarse = np.arange(lo, hi, BOUND_COARSE_STEP)
-                lc = np.array([log_like(f, ok, {**hyp, "offset": float(d)}) for d in coarse])
-                mid = coarse[int(np.argmax(lc))]
-                fine = np.arange(
-                    mid - BOUND_FINE_HALF, mid + BOUND_FINE_HALF + 1e-9, BOUND_FINE_STEP
+                known[obj] = frame_log_like(f, ok, hyp)
+                marg[obj], row["offset_fit"][obj], _ = _bound_log_like(
+                    lambda d, hyp=hyp, f=f, ok=ok: frame_log_like(f, ok, {**hyp, "offset": d}),
+                    bins[obj],
                 )
-                fine = fine[(fine >= lo) & (fine < hi)]
-                lf = np.array([log_like(f, ok, {**hyp, "offset": float(d)}) for d in fine])
-                # the coarse points the fine grid covers are left out of the sum
-                out = (coarse < fine[0] - 0.5 * BOUND_COARSE_STEP) | (
-                    coarse > fine[-1] + 0.5 * BOUND_COARSE_STEP
-                )
-                terms = np.concatenate(
-                    [lc[out] + np.log(BOUND_COARSE_STEP), lf + np.log(BOUND_FINE_STEP)]
-                )
-                marg[obj] = float(logsumexp(terms) - np.log(hi - lo))
-                row["offset_fit"][obj] = float(fine[int(np.argmax(lf))])
             (h, _), (s, _) = HEX_TORX_PAIR
             row["log_ratio"] = marg[h] - marg[s]
             row["known_log_ratio"] = known[h] - known[s]

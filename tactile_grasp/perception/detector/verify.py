@@ -810,12 +810,14 @@ class LineVerifier:
         t_ = self.table
         out, pose = np.empty(H), np.empty((H, 2))
         # the kernel's load is the normal-force sum over its gain: a gain smaller by
-        # the chord's share left puts the load of a whole line on the table's bins
+        # the chord's share left puts the load of a whole line on the table's bins (and
+        # the taxels left out are not dead ones whose share ``dead_share`` would put
+        # back: that would count the missing load twice)
         gain = self._gain * ((keep_hi - keep_lo) / (hi - lo) if scale_load else 1.0)
         _k.verify_pass(
             g, self._x, self._y, t_.g, t_.border, self._g2, self._has2, self._geo, t_.loads,
             self._av, self._bv, self._passes, self._near, self._moment_thr, gain, self._all,
-            self._partner, self._starts, self._dead_share, out, pose,
+            self._partner, self._starts, False, out, pose,
         )  # fmt: skip
         return out
 
