@@ -73,8 +73,8 @@ def test_pickup_frames_are_one_sensors_tare_grip_and_hold():
     itself carries the load."""
     smp = _sample("hex_key", "long_arm_edge", -0.01, 0.4, 2.5)
     forces, boxes, labels, ref = _pickup(smp)
-    assert ref.grip_frames == 20 and ref.n_frames == 100
-    mean = np.concatenate([ref.grip - ref.offset[..., :2], ref.grip_load[..., None]], -1)
+    assert ref.grip_frames == 20 and ref.tare_frames == 100
+    mean = ref.forces
     ideal = _ideal(smp, mass=0.0)
     ok = np.isfinite(mean).all(-1)
     assert 0.8 * ok.size < ok.sum() < ok.size  # the preset's dead taxels stay NaN
@@ -99,8 +99,9 @@ def test_pickup_frames_are_one_sensors_tare_grip_and_hold():
 
     assert np.hypot(*shear_sum(mean - ideal)) < 0.35 * w
     assert np.hypot(*shear_sum(mean - loaded)) > 0.6 * w
-    held = forces - ref.offset
-    assert np.hypot(*shear_sum(held - loaded)) < 0.8 * w  # one frame's noise: 0.03 N
+    # the held frame, less the mean of the frames before the grip (the tare:
+    # the grip frames less their tared mean), reads the loaded ideal
+    assert np.hypot(*shear_sum(forces - loaded)) < 1.5 * w  # offsets and noise: 0.05 N
     np.testing.assert_allclose(
         shear_sum(loaded - ideal),
         [w * np.sin(smp["angle"]), -w * np.cos(smp["angle"])],
@@ -174,10 +175,11 @@ def test_with_noise_reweights_the_fit(verifier):
 
 
 def test_grip_evidence_is_the_tared_mean_with_its_noise(detector):
-    """What the detector fits from a grip reference: the grip frames' mean less the
-    tare's, and their white noise scaled to that difference, on synthetic readings
-    with known offsets and signal."""
+    """What the detector fits from a grip: the grip frames' mean less the tare's, and
+    their white noise scaled to that difference, on synthetic readings with known
+    offsets and signal; the estimator's grip reference gives the same record."""
     from tactile_grasp.estimation import Tare
+    from tactile_grasp.perception.detector import GripMean
 
     rng = np.random.default_rng(2)
     sigma = np.array([0.005, 0.005, 0.01])
@@ -187,12 +189,24 @@ def test_grip_evidence_is_the_tared_mean_with_its_noise(detector):
     k0, k = 50, 30
     tare = [offset + sigma * rng.standard_normal((16, 16, 3)) for _ in range(k0)]
     grip = [offset + signal + sigma * rng.standard_normal((16, 16, 3)) for _ in range(k)]
-    ref = Tare.from_frames(tare).with_grip(grip)
-    mean, std = detector._grip_evidence(ref)
+    tare[3][2, 2, 0] = np.nan  # a dropout in the tare: that taxel is invalid
+    grip[5][4, 4, 1] = np.nan  # one in a grip frame: the taxel's other frames count
+    gm = GripMean.from_frames(tare, grip)
+    mean, std = detector._grip_evidence(gm)
     sd = sigma * math.sqrt(1 / k + 1 / k0)
-    assert np.all(np.abs(mean - signal) < 5 * sd), np.abs(mean - signal).max(axis=(0, 1))
-    np.testing.assert_allclose(std, ref.noise_std * math.sqrt(1 / k + 1 / k0))
-    np.testing.assert_allclose(ref.noise_std, sigma, rtol=0.1)
+    ok = np.isfinite(mean).all(-1)
+    assert not ok[2, 2] and ok.sum() == 255
+    assert np.all(np.abs(mean - signal)[ok] < 5 * sd), np.abs(mean - signal)[ok].max(axis=0)
+    np.testing.assert_allclose(std, gm.noise_std)
+    np.testing.assert_allclose(gm.noise_std / math.sqrt(1 / k + 1 / k0), sigma, rtol=0.1)
+    ref = Tare.from_frames(tare).with_grip(grip)
+    mean2, std2 = detector._grip_evidence(ref)
+    np.testing.assert_allclose(mean2, mean, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(std2, std, rtol=1e-12)
+    with pytest.raises(InputError, match="tare_frames"):
+        GripMean.from_frames(tare[:1], grip)
+    with pytest.raises(InputError, match="grip_frames"):
+        GripMean.from_frames(tare, [g[:8] for g in grip])
 
 
 def test_the_detector_takes_its_hex_torx_call_from_the_grip(detector, monkeypatch):
@@ -223,23 +237,21 @@ def test_the_detector_takes_its_hex_torx_call_from_the_grip(detector, monkeypatc
     batch = detector.detect_batch(np.stack([f_hex, f_star]), grips=[g_hex, g_star])
     assert [b.names[0] for b in batch] == ["hex_key", "star_key"]
     plain = detector.detect_batch(np.stack([f_hex, f_star]), grips=[None, None])
-    bare = detector.detect_batch(np.stack([f_hex, f_star]))
-    for x, y in zip(plain, bare):
+    without = detector.detect_batch(np.stack([f_hex, f_star]))
+    for x, y in zip(plain, without):
         np.testing.assert_array_equal(x.scores, y.scores)
 
     from tactile_grasp.estimation import Tare
 
-    with pytest.raises(InputError, match="grip"):
+    no_grip = Tare.from_frames([np.zeros((16, 16, 3)), np.full((16, 16, 3), 1e-3)])
+    with pytest.raises(InputError, match="grip.*GripMean"):
         detector.detect(f_hex, grip=np.zeros((16, 16, 3)))
-    with pytest.raises(InputError, match="grip"):
-        detector.detect(f_hex, grip=Tare(g_hex.offset, g_hex.noise_std, g_hex.n_frames))
+    with pytest.raises(InputError, match="grip.*Tare without a grip"):
+        detector.detect(f_hex, grip=no_grip)
     with pytest.raises(InputError, match="grips"):
         detector.detect_batch(np.stack([f_hex, f_star]), grips=[g_hex])
     with pytest.raises(InputError, match=r"grips\[1\].*Tare without a grip"):
-        detector.detect_batch(
-            np.stack([f_hex, f_star]),
-            grips=[g_hex, Tare(g_star.offset, g_star.noise_std, g_star.n_frames)],
-        )
+        detector.detect_batch(np.stack([f_hex, f_star]), grips=[g_hex, no_grip])
     with pytest.raises(InputError, match="grip"):  # checked before the no-contact gate
         detector.detect(np.zeros((16, 16, 3)), grip="tare")
 
@@ -273,14 +285,14 @@ def test_evaluation_uses_the_grips_and_a_saved_set_drops_them(detector, tmp_path
 
 def test_simulated_pickup_set_and_eval_command(capsys):
     from tactile_grasp.cli import main
-    from tactile_grasp.estimation import Tare
+    from tactile_grasp.perception.detector import GripMean
     from tactile_grasp.perception.detector.data import simulate_frames
 
     fs = simulate_frames("test", seed=4, n_frames=12, grip_frames=4, tare_frames=10)
     assert len(fs.grips) == 12
     for obj, g in zip(fs.objects, fs.grips):
         assert (g is None) == obj.startswith("button"), obj
-        assert g is None or (isinstance(g, Tare) and g.grip_frames == 4)
+        assert g is None or (isinstance(g, GripMean) and g.grip_frames == 4)
     assert fs.meta["pickup"] == {"grip_frames": 4, "tare_frames": 10, "rate_Hz": 1000.0}
     sub = fs.subset(np.arange(3))
     assert sub.grips == fs.grips[:3]

@@ -5,10 +5,12 @@ Modules: :mod:`.model` (network and input channels), :mod:`.loss` (paper Eqs. 7-
 batch-1 network in numpy for ``Detector.detect``), :mod:`.data` (training and
 test frames from the simulator or the dataset store), :mod:`.train` (training loop),
 :mod:`.evaluate` (COCO mAP, P/R/F1, confusion, speed, hard vs soft NMS), :mod:`.verify`
-(the line-profile verifier: hex-key edge vs Torx-key lobe).
+(the line-profile verifier: hex-key edge vs Torx-key lobe), :mod:`.grip` (a pick-up's
+pre-lift grip mean, the verifier's evidence with ``Detector.detect(frame, grip=)``).
 """
 
 from .detector import CHECKPOINT_FORMAT, DEFAULT_WEIGHTS, Detections, Detector
+from .grip import GripMean
 from .loss import EncodedTargets, LossTerms, encode_targets, yolo_loss
 from .model import ModelConfig, TactileYOLO, frame_channels
 from .verify import LineTable, LineVerifier, VerifierCall, build_line_table
@@ -18,6 +20,7 @@ __all__ = [
     "DEFAULT_WEIGHTS",
     "Detections",
     "Detector",
+    "GripMean",
     "EncodedTargets",
     "LossTerms",
     "encode_targets",

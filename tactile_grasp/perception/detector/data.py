@@ -49,8 +49,8 @@ In-process sweep (:func:`simulate_frames`, used by ``train detector`` without
   fault realisation, its drift running at ``GRIP_RATE``): ``tare_frames`` unloaded
   frames (the tare), ``K`` grip frames (the same contact with the support carrying the
   weight: no gravity share, no torsion), then the frame itself with its load. The frame
-  set keeps, per frame, the :class:`tactile_grasp.estimation.Tare` with that grip
-  reference (``FrameSet.grips``; None for the pressed buttons), which
+  set keeps, per frame, the tared grip mean (a :class:`~.grip.GripMean`,
+  ``FrameSet.grips``; None for the pressed buttons), which
   :meth:`~.detector.Detector.detect` takes as ``grip=``.
 * Seeds: sample ``i`` of ``split`` gets
   ``SeedSequence(seed, spawn_key=(split_code, i))`` (train 0, test 2), so test seeds
@@ -128,10 +128,9 @@ class FrameSet:
         pad: ``{"name", "rows", "cols", "pitch_m", "normal_range_N"}``.
         objects: (N,) object name of each frame.
         meta: how the frames were made (JSON-serialisable).
-        grips: per frame the pick-up's grip reference (a
-            :class:`tactile_grasp.estimation.Tare` with a grip, or None), or None for
-            the whole set: frames rendered without the pick-up protocol (module
-            docstring). Not written by :meth:`save`.
+        grips: per frame the pick-up's grip (a :class:`~.grip.GripMean`, or None),
+            or None for the whole set: frames rendered without the pick-up protocol
+            (module docstring). Not written by :meth:`save`.
     """
 
     forces: np.ndarray
@@ -393,11 +392,12 @@ def _render_pickup(
     sample: dict, pad, faults, class_index: dict, grip_frames: int, tare_frames: int
 ):
     """The frame of ``sample`` read at the end of a pick-up (module docstring):
-    ``(forces, target boxes, labels, grip reference)``; the grip reference is a
-    :class:`tactile_grasp.estimation.Tare` with the grip (None for a button)."""
-    from tactile_grasp.estimation import Tare
+    ``(forces, target boxes, labels, grip)``; the grip is a
+    :class:`~.grip.GripMean` (None for a button)."""
     from tactile_grasp.objects import get_object
     from tactile_grasp.sensor import TactileSensor
+
+    from .grip import GripMean
 
     if get_object(sample["object"]).kind == "button":
         return (*_render(sample, pad, faults, class_index), None)
@@ -409,8 +409,7 @@ def _render_pickup(
     grip = [sensor.measure(ideal, temp, (tare_frames + i) * dt)[0] for i in range(grip_frames)]
     held, boxes, labels = _render(sample, pad, None, class_index)
     forces = sensor.measure(held.astype(float), temp, (tare_frames + grip_frames) * dt)[0]
-    ref = Tare.from_frames(tare, normal_range=pad.normal_range).with_grip(grip)
-    return forces.astype(np.float32), boxes, labels, ref
+    return forces.astype(np.float32), boxes, labels, GripMean.from_frames(tare, grip)
 
 
 def _render(sample: dict, pad, sensor_config, class_index: dict, mass: float | None = None):

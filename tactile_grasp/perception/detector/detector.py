@@ -23,10 +23,11 @@ the frame's contact line with both keys' ideal line profiles and adds
 turn away (a key end on the pad, a flat or valley fitting best) keep the network's
 ``p``. On by default when the shipped line table is for this detector's pad.
 
-Grip evidence (``detect(frame, grip=tare)``). A pick-up closes the pads on the tool
-while its support still carries the weight, and reads those grip frames anyway (the
-pose estimator's grip reference, :meth:`tactile_grasp.estimation.Tare.with_grip`).
-Their tared mean is quiet (the white noise over ``sqrt`` of the frames, no static
+Grip evidence (``detect(frame, grip=)``, :mod:`.grip`). A pick-up closes the pads on
+the tool while its support still carries the weight, and reads those grip frames
+anyway (the pose estimator's grip reference,
+:meth:`tactile_grasp.estimation.Tare.with_grip`, which ``grip=`` also takes). Their
+tared mean (:class:`~.grip.GripMean`) is quiet (the white noise over ``sqrt`` of the frames, no static
 offsets) and carries no weight or torsion shear, so the verifier's call on it is far
 surer than on one frame: on test seeds 1 / 5 / 9 it is right on 0.99 / 0.99 / 0.94 of
 the key frames it decides with 200 grip frames (0.96 / 0.95 on seeds 1 / 5 with 20),
@@ -92,6 +93,7 @@ from tactile_grasp.sensor.frame import TENSILE_SIGMAS, check_reading, reading_no
 
 from ..metrics import BoxSet
 from ..nms import NMS_METHODS, nms_core
+from .grip import GripMean
 from .model import SIZE_GAIN, ModelConfig, TactileYOLO
 from .single import SingleFrameNet
 from .verify import LineVerifier, check_weight
@@ -375,25 +377,13 @@ class Detector:
 
     def _grip_evidence(self, grip: Any, name: str = "grip") -> tuple[np.ndarray, np.ndarray]:
         """``(mean, noise_std)``: the tared mean (rows, cols, 3) [N] of a grip
-        reference and its white noise (3,) [N] (module docstring), or InputError
-        naming the argument ``name``."""
-        from tactile_grasp.estimation import Tare
-
-        if not isinstance(grip, Tare) or grip.grip is None:
-            what = "<Tare without a grip>" if isinstance(grip, Tare) else f"<{type(grip).__name__}>"
-            raise InputError(
-                name,
-                what,
-                "a Tare with a grip reference (Tare.from_frames(unloaded).with_grip(frames))",
-            )
+        (:meth:`.grip.GripMean.of`: a ``GripMean`` or an estimator's grip reference)
+        and its white noise (3,) [N], or InputError naming the argument ``name``."""
+        g = GripMean.of(grip, name)
         want = (self.pad["rows"], self.pad["cols"], 3)
-        if grip.offset.shape != want:
-            raise InputError(name, grip.offset.shape, f"a grip reference of this pad {want}")
-        mean = np.concatenate([grip.grip - grip.offset[..., :2], grip.grip_load[..., None]], -1)
-        std = np.asarray(grip.noise_std, float) * math.sqrt(
-            1.0 / grip.grip_frames + 1.0 / grip.n_frames
-        )
-        return mean, std
+        if g.forces.shape != want:
+            raise InputError(name, g.forces.shape, f"a grip of this pad {want}")
+        return g.forces, g.noise_std
 
     def _verified(self, p: np.ndarray, forces: np.ndarray, grip: Any = None) -> np.ndarray:
         """The frame class distribution ``p`` (K,) after the verifier (module
@@ -592,9 +582,10 @@ class Detector:
         Args:
             frame: a ``TactileFrame`` or its (rows, cols, 3) forces ``(fx, fy, fn)`` [N]
                 (NaN = invalid taxel).
-            grip: the grasp's pre-lift grip reference, a
-                :class:`tactile_grasp.estimation.Tare` from ``with_grip`` (its mean
-                decides a hex key against a Torx key: module docstring), or None.
+            grip: the grasp's pre-lift grip, a :class:`~.grip.GripMean` or the pose
+                estimator's grip reference (a :class:`tactile_grasp.estimation.Tare`
+                from ``with_grip``): its mean decides a hex key against a Torx key
+                (module docstring). None: the frame alone.
         """
         forces = self._forces(frame, batched=False)
         if grip is not None:

@@ -303,7 +303,9 @@ def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
     v = detector.verifier
     n, gated, right, decided, times = 0, {}, 0, 0, []
     clock = time.perf_counter
-    grips = fs.grips if fs.grips is not None else (None,) * len(fs)
+    grips = getattr(fs, "grips", None)
+    if grips is None:
+        grips = (None,) * len(fs.forces)
 
     def call_of(f, grip):
         if grip is None:
@@ -522,10 +524,12 @@ def hex_torx_bound(
     reading is Gaussian with variance ``(noise^2 + offset^2) FS^2 + gain^2 I^2``
     (``I`` the crosstalked ideal force): an exact marginal, up to saturation (unreached
     at these loads) and the dead taxels (left out, as the sensor flags them). The
-    integral over ``d``: :func:`_bound_log_like` (about 200 renders per hypothesis and
+    integral over ``d``: :func:`_bound_log_like` (60-160 renders per hypothesis and
     frame).
 
-    Recorded (``tactile_grasp/data/detector_default.md``): 240 frames per seed. Every
+    Recorded (``tactile_grasp/data/detector_default.md``), 240 frames per seed: right
+    on 0.954 / 0.983 / 0.967 / 0.950 / 0.958 on seeds 1 / 2 / 3 / 5 / 9 (offset
+    known: 0.983 / 0.992 / 0.988 / 0.979 / 0.988), about 5 minutes a seed here. Every
     hex- or star-key frame of the test split is one box and half of them are edges
     or lobes, so on the whole split a detector of that kind swaps hex and Torx on at
     least half this test's error rate of the key detections (``confusion_floor``;
