@@ -369,6 +369,24 @@ def plot_pr_curves(truths, dets, class_names, path, title: str = "") -> None:
 HEX_TORX_PAIR = (("hex_key", "long_arm_edge"), ("star_key", "long_arm_lobe"))
 
 
+def _pair_samples(seed: int, n: int | None) -> list[dict]:
+    """The test split's samples of the :data:`HEX_TORX_PAIR` surfaces (seeded as in
+    :func:`~.data.simulate_frames`), or ``n`` of them drawn from seed ``(seed, 11)``."""
+    from .data import sweep_samples
+
+    surf = dict(HEX_TORX_PAIR)
+    samples = [
+        smp
+        for smp in sweep_samples("test", seed=seed, objects=tuple(surf))
+        if smp["surface"] == surf[smp["object"]]
+    ]
+    if n is not None:
+        rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(11,)))
+        pick = np.sort(rng.choice(len(samples), size=min(int(n), len(samples)), replace=False))
+        samples = [samples[i] for i in pick]
+    return samples
+
+
 def hex_torx_oracle(seed: int = 1, n: int | None = None, noise: float | None = None) -> dict:
     """Pose-known separability of the hex-key edge and the Torx-key lobe frames.
 
@@ -392,23 +410,14 @@ def hex_torx_oracle(seed: int = 1, n: int | None = None, noise: float | None = N
     from tactile_grasp.objects import OBJECT_NAMES, get_object
     from tactile_grasp.sensor import get_faults, get_pad
 
-    from .data import _render, sweep_samples
+    from .data import _render
 
     pad = get_pad("fingertip_16x16")
     faults = get_faults("default")
     if noise is not None:
         faults = _replace(faults, noise=float(noise))
     objects = tuple(o for o, _ in HEX_TORX_PAIR)
-    surf = dict(HEX_TORX_PAIR)
-    samples = [
-        smp
-        for smp in sweep_samples("test", seed=seed, objects=objects)
-        if smp["surface"] == surf[smp["object"]]
-    ]
-    if n is not None:
-        rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(11,)))
-        pick = np.sort(rng.choice(len(samples), size=min(int(n), len(samples)), replace=False))
-        samples = [samples[i] for i in pick]
+    samples = _pair_samples(seed, n)
     index = {name: i for i, name in enumerate(OBJECT_NAMES)}
     fs = np.array([pad.shear_range, pad.shear_range, pad.normal_range])
     a_var = (faults.noise**2 + faults.offset_std**2) * fs**2
@@ -550,7 +559,7 @@ def hex_torx_bound(
     from tactile_grasp.objects import OBJECT_NAMES
     from tactile_grasp.sensor import get_faults, get_pad
 
-    from .data import _render, sweep_samples
+    from .data import _render
 
     if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1):
         raise InputError("n", n, "a number of samples >= 1, or None for all")
@@ -558,16 +567,7 @@ def hex_torx_bound(
     faults = get_faults("default")
     if noise is not None:
         faults = _replace(faults, noise=check_nonnegative("noise", noise))
-    surf = dict(HEX_TORX_PAIR)
-    samples = [
-        smp
-        for smp in sweep_samples("test", seed=seed, objects=tuple(surf))
-        if smp["surface"] == surf[smp["object"]]
-    ]
-    if n is not None:
-        rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(11,)))
-        pick = np.sort(rng.choice(len(samples), size=min(int(n), len(samples)), replace=False))
-        samples = [samples[i] for i in pick]
+    samples = _pair_samples(seed, n)
     index = {name: i for i, name in enumerate(OBJECT_NAMES)}
     full = np.array([pad.shear_range, pad.shear_range, pad.normal_range])
     a_var = max(faults.noise**2 + faults.offset_std**2, 1e-12) * full**2
