@@ -99,9 +99,11 @@ def test_pickup_frames_are_one_sensors_tare_grip_and_hold():
 
     assert np.hypot(*shear_sum(mean - ideal)) < 0.35 * w
     assert np.hypot(*shear_sum(mean - loaded)) > 0.6 * w
-    # the held frame, less the mean of the frames before the grip (the tare:
-    # the grip frames less their tared mean), reads the loaded ideal
-    assert np.hypot(*shear_sum(forces - loaded)) < 1.5 * w  # offsets and noise: 0.05 N
+    # the held frame is raw (offsets in), one frame's noise: it reads the loaded ideal
+    # only to about 0.05 N over the contact
+    assert np.hypot(*shear_sum(forces - loaded)) < 1.5 * w
+    # one sensor: the held frame's dead taxels are the tare's and the grip's
+    np.testing.assert_array_equal(np.isnan(forces).any(-1), ~ok)
     np.testing.assert_allclose(
         shear_sum(loaded - ideal),
         [w * np.sin(smp["angle"]), -w * np.cos(smp["angle"])],
@@ -191,11 +193,15 @@ def test_grip_evidence_is_the_tared_mean_with_its_noise(detector):
     grip = [offset + signal + sigma * rng.standard_normal((16, 16, 3)) for _ in range(k)]
     tare[3][2, 2, 0] = np.nan  # a dropout in the tare: that taxel is invalid
     grip[5][4, 4, 1] = np.nan  # one in a grip frame: the taxel's other frames count
+    for i in range(15):  # half the grip frames: still valid; one more: invalid
+        grip[i][9, 9] = np.nan
+        grip[i][9, 10] = np.nan
+    grip[15][9, 10] = np.nan
     gm = GripMean.from_frames(tare, grip)
     mean, std = detector._grip_evidence(gm)
     sd = sigma * math.sqrt(1 / k + 1 / k0)
     ok = np.isfinite(mean).all(-1)
-    assert not ok[2, 2] and ok.sum() == 255
+    assert np.isnan(mean[2, 2, 0]) and ok[9, 9] and not ok[9, 10] and ok.sum() == 254
     assert np.all(np.abs(mean - signal)[ok] < 5 * sd), np.abs(mean - signal)[ok].max(axis=0)
     np.testing.assert_allclose(std, gm.noise_std)
     np.testing.assert_allclose(gm.noise_std / math.sqrt(1 / k + 1 / k0), sigma, rtol=0.1)
@@ -207,6 +213,23 @@ def test_grip_evidence_is_the_tared_mean_with_its_noise(detector):
         GripMean.from_frames(tare[:1], grip)
     with pytest.raises(InputError, match="grip_frames"):
         GripMean.from_frames(tare, [g[:8] for g in grip])
+    with pytest.raises(InputError, match=r"grip_frames\[1\]"):
+        GripMean.from_frames(tare, [grip[0], "frame", grip[2]])
+    with pytest.raises(InputError, match="gripping the object"):
+        GripMean.from_frames(tare, tare[:10])  # no contact: unloaded frames again
+    with pytest.raises(InputError, match="noise_std"):
+        GripMean(mean, [0.1, -1.0, 0.0], 3, 3)
+    with pytest.raises(InputError, match="grip_frames"):
+        GripMean(mean, std, 0, 3)
+    assert not gm.forces.flags.writeable
+    from types import SimpleNamespace
+
+    half = SimpleNamespace(
+        offset=ref.offset, noise_std=ref.noise_std, n_frames=k0, grip=ref.grip, grip_load=None,
+        grip_frames=k,
+    )  # fmt: skip
+    with pytest.raises(InputError, match="grip"):
+        detector._grip_evidence(half)
 
 
 def test_the_detector_takes_its_hex_torx_call_from_the_grip(detector, monkeypatch):

@@ -261,6 +261,27 @@ def test_bound_integral_matches_a_gaussian_likelihood(centre, width):
         assert abs(best - centre) < 1.5 * max(width, 1e-3 / 41)
 
 
+def test_bound_integral_refines_every_bin_near_the_best():
+    """Four equal narrow peaks in four bins, off their bins' centres: the three best
+    centres alone would miss the fourth (its centre 18 below the best), so every bin
+    whose centre lies within BOUND_REFINE_WITHIN of the best is refined. (A narrow peak
+    whose centre value lies further below is missed: the screen's documented limit.)"""
+    from scipy.special import logsumexp
+
+    from tactile_grasp.perception.detector.evaluate import _bound_log_like, offset_prior_bins
+
+    bins = offset_prior_bins("star_key", "long_arm_lobe")
+    width = 5e-5
+    peaks = bins[[5, 12, 20, 31]].mean(axis=1) + [0.2e-3, -0.3e-3, 0.1e-3, 0.25e-3]
+
+    def log_like(d):
+        return float(logsumexp(-0.5 * ((d - peaks) / width) ** 2))
+
+    want = math.log(4 * width * math.sqrt(2 * math.pi) / (1e-3 * len(bins)))
+    got = _bound_log_like(log_like, bins)[0]
+    assert got == pytest.approx(want, abs=0.05)
+
+
 def test_eval_command_json_and_coco(tmp_path, capsys):
     from tactile_grasp.cli import main
 

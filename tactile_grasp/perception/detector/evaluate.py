@@ -455,11 +455,17 @@ def hex_torx_oracle(seed: int = 1, n: int | None = None, noise: float | None = N
 #: :func:`hex_torx_bound`'s offset integral: every prior bin is first scored at its
 #: centre; the bins within ``BOUND_REFINE_WITHIN`` of the best centre's log-likelihood
 #: (at least the ``BOUND_REFINE_TOP`` best) are averaged over ``BOUND_COARSE_POINTS``
-#: points (midpoint rule), and those whose points still differ by more than
-#: ``BOUND_SMOOTH`` in log-likelihood over ``BOUND_BIN_POINTS`` (0.024 mm apart in a 1
-#: mm bin: finer than the likelihood's narrowest peak, about 0.03-0.1 mm wide where a
-#: key's end lies on the pad; away from the ends it spans millimetres); the other bins
+#: points (midpoint rule), and those whose log-likelihood's second differences over
+#: those points exceed ``BOUND_SMOOTH`` over ``BOUND_BIN_POINTS`` (0.024 mm apart in a
+#: 1 mm bin; the likelihood's narrowest peaks, where a key's end lies on the pad, are
+#: about 0.03-0.1 mm wide, away from the ends it spans millimetres); the other bins
 #: count with their centre's value, below ``exp(-BOUND_REFINE_WITHIN)`` of the best.
+#: Limitations: a narrow peak far off its bin's centre, whose centre value lies more
+#: than ``BOUND_REFINE_WITHIN`` below the best's and outside the top bins, and one on a
+#: smooth plateau that the 5 points straddle, are not seen (the review's synthetic
+#: case: off by up to 9.8 in log-likelihood). On 23 real frames of seed 1 (key ends and
+#: the closest calls) the rule agreed with 81 points a bin to 0.26 in log ratio and
+#: changed no call.
 BOUND_REFINE_WITHIN = 20.0
 BOUND_REFINE_TOP = 3
 BOUND_COARSE_POINTS = 5
@@ -480,9 +486,9 @@ def offset_prior_bins(obj: str, surface: str, step: float = 2e-3) -> np.ndarray:
 
 
 def _bound_log_like(log_like, bins: np.ndarray, bin_points: int = BOUND_BIN_POINTS):
-    """``(log p, best offset)``: the log of the prior-averaged likelihood over the
-    equally likely ``bins`` (k, 2) [m] of ``log_like(offset)`` (module constants above),
-    and the best offset scored."""
+    """``(log p, best offset, its log-likelihood)``: the log of the prior-averaged
+    likelihood over the equally likely ``bins`` (k, 2) [m] of ``log_like(offset)``
+    (module constants above), the best offset scored [m] and its value."""
     from scipy.special import logsumexp
 
     centres = bins.mean(axis=1)
@@ -523,8 +529,8 @@ def hex_torx_bound(
     p(F | key, d)``. The classifier that picks the larger is the Bayes classifier of
     that information on the test split's distribution. So, up to the approximations
     below, no detector that labels these frames hex key or Torx key (one of the two)
-    can be right more often; one that must also find the angle, the shift and the load
-    is below it.
+    can be right more often, least of all one that must also find the angle, the
+    shift and the load.
 
     Likelihood: the sensor model of :class:`tactile_grasp.sensor.FaultConfig` at the
     frame's temperature (the reference) and time 0, over the valid taxels. The ideal
@@ -533,7 +539,7 @@ def hex_torx_bound(
     reading is Gaussian with variance ``(noise^2 + offset^2) FS^2 + gain^2 I^2``
     (``I`` the crosstalked ideal force): an exact marginal, up to saturation (unreached
     at these loads) and the dead taxels (left out, as the sensor flags them). The
-    integral over ``d``: :func:`_bound_log_like` (60-160 renders per hypothesis and
+    integral over ``d``: :func:`_bound_log_like` (55-180 renders per hypothesis and
     frame).
 
     Recorded (``tactile_grasp/data/detector_default.md``), 240 frames per seed: right
