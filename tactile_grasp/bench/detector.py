@@ -12,6 +12,10 @@
   where the line-profile verifier runs (:mod:`~tactile_grasp.perception.detector.verify`);
   baseline ``detector.detect_b1_keys_plain``, the same frames without the verifier;
   ``detector.verify``: the verifier alone on those frames [us].
+* ``detector.detect_b1_keys_grip``: the same with each frame's pick-up grip
+  (``Detector.detect(frame, grip=)``: the verifier fits the grip's tared mean, key ends
+  included, and is never skipped), frames/s; baseline ``detector.detect_b1_keys``. A
+  grip is read once per grasp, so this is the cost of naming a grasped key.
 
 The frames are real simulator frames when the sensor and catalogue import, otherwise
 seeded synthetic force arrays of the same shape (speed does not depend on content
@@ -66,6 +70,17 @@ def _cycling(fn, frames):
 def _detect_b1_keys(verify: bool = True):
     d = _detector()
     return _cycling(d.with_nms(d.nms_method, verify=verify).detect, _key_frames(64))
+
+
+def _detect_b1_keys_grip():
+    from tactile_grasp.perception.detector.data import simulate_frames
+
+    d = _detector()
+    fs = simulate_frames(
+        n_frames=64, seed=0, split="test", objects=("hex_key", "star_key"), grip_frames=20
+    )
+    pairs = list(zip(fs.forces, fs.grips))
+    return _cycling(lambda p: d.detect(p[0], grip=p[1]), pairs)
 
 
 def _verify():
@@ -178,6 +193,15 @@ def cases() -> list[BenchCase]:
             warmup=50,
             repeats=1000,
             note="frames/s, batch 1, hex/Torx-key frames, verifier off",
+        ),
+        BenchCase(
+            "detector.detect_b1_keys_grip",
+            _detect_b1_keys_grip,
+            unit="per_s",
+            warmup=50,
+            repeats=1000,
+            baseline="detector.detect_b1_keys",
+            note="frames/s, batch 1, hex/Torx-key frames with their pick-up grip",
         ),
         BenchCase(
             "detector.verify",
