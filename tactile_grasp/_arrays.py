@@ -13,7 +13,16 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["frozen", "cross3", "norm3", "neighbour_sum", "grow4", "BoundedCache"]
+__all__ = [
+    "frozen",
+    "cross3",
+    "norm3",
+    "neighbour_sum",
+    "grow4",
+    "BoundedCache",
+    "unloaded_mean",
+    "valid_mean",
+]
 
 
 class BoundedCache(dict):
@@ -75,3 +84,31 @@ def grow4(mask: np.ndarray) -> np.ndarray:
     out[:, 1:] |= mask[:, :-1]
     out[:, :-1] |= mask[:, 1:]
     return out
+
+
+def unloaded_mean(stack: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """``(offset, ok, noise)`` of unloaded frames ``stack`` (n, rows, cols, 3): the
+    per-taxel mean (NaN where a frame read NaN), the taxels valid on every axis, and the
+    square root of the median over them of the per-axis sample variance (3,), or None
+    when no taxel is valid (the tare's rules: ``Tare.from_frames`` and the detector's
+    ``GripMean.from_frames``)."""
+    with np.errstate(invalid="ignore"):
+        offset = stack.mean(axis=0)
+        ok = np.isfinite(offset).all(axis=-1)
+        if not ok.any():
+            return offset, ok, None
+        var = stack[:, ok].var(axis=0, ddof=1)  # (n_ok, 3)
+    return offset, ok, np.sqrt(np.median(var, axis=0))
+
+
+def valid_mean(stack: np.ndarray, min_share: float = 0.5) -> np.ndarray:
+    """Per-taxel mean (rows, cols, 3) of frames ``stack`` (n, rows, cols, 3) over the
+    frames where the taxel read validly on every axis; NaN where that is fewer than
+    ``min_share`` of them (a dropout in one frame does not kill the taxel: the grip
+    references' rule)."""
+    valid = ~np.isnan(stack).any(axis=-1)
+    count = valid.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(valid[..., None], stack, 0.0).sum(axis=0) / count[..., None]
+    mean[count < min_share * len(stack)] = np.nan
+    return mean

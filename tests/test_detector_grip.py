@@ -198,7 +198,8 @@ def test_grip_evidence_is_the_tared_mean_with_its_noise(detector):
         grip[i][9, 10] = np.nan
     grip[15][9, 10] = np.nan
     gm = GripMean.from_frames(tare, grip)
-    mean, std = detector._grip_evidence(gm)
+    checked = detector._checked_grip(gm)
+    mean, std = checked.forces, checked.noise_std
     sd = sigma * math.sqrt(1 / k + 1 / k0)
     ok = np.isfinite(mean).all(-1)
     assert np.isnan(mean[2, 2, 0]) and ok[9, 9] and not ok[9, 10] and ok.sum() == 254
@@ -206,7 +207,8 @@ def test_grip_evidence_is_the_tared_mean_with_its_noise(detector):
     np.testing.assert_allclose(std, gm.noise_std)
     np.testing.assert_allclose(gm.noise_std / math.sqrt(1 / k + 1 / k0), sigma, rtol=0.1)
     ref = Tare.from_frames(tare).with_grip(grip)
-    mean2, std2 = detector._grip_evidence(ref)
+    from_ref = detector._checked_grip(ref)
+    mean2, std2 = from_ref.forces, from_ref.noise_std
     np.testing.assert_allclose(mean2, mean, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(std2, std, rtol=1e-12)
     with pytest.raises(InputError, match="tare_frames"):
@@ -229,7 +231,7 @@ def test_grip_evidence_is_the_tared_mean_with_its_noise(detector):
         grip_frames=k,
     )  # fmt: skip
     with pytest.raises(InputError, match="grip"):
-        detector._grip_evidence(half)
+        detector._checked_grip(half)
 
 
 def test_the_detector_takes_its_hex_torx_call_from_the_grip(detector, monkeypatch):

@@ -157,7 +157,7 @@ from typing import Any
 
 import numpy as np
 
-from .._arrays import BoundedCache
+from .._arrays import BoundedCache, unloaded_mean, valid_mean
 from .._checks import as_array, check_nonnegative, check_positive, check_range
 from ..exceptions import InputError
 from . import _kernels as _k
@@ -392,11 +392,7 @@ class Tare:
         check_positive("min_load", min_load)
         # a taxel's grip value is the mean of the frames it read (a dropout in one frame
         # does not kill it for the hold); a taxel valid in fewer than half is invalid
-        valid = ~np.isnan(stack).any(axis=-1)
-        count = valid.sum(axis=0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mean = np.where(valid[..., None], stack, 0.0).sum(axis=0) / count[..., None]
-        mean[count < 0.5 * len(arrs)] = np.nan
+        mean = valid_mean(stack, 0.5)
         with np.errstate(invalid="ignore"):
             load = mean[..., 2] - self.offset[..., 2]
         ok = np.isfinite(load)
@@ -458,13 +454,9 @@ class Tare:
         stack = np.stack(arrs)
         if not np.all(np.isfinite(stack) | np.isnan(stack)):
             raise InputError("frames", "<inf values>", "finite readings or NaN")
-        with np.errstate(invalid="ignore"):
-            offset = stack.mean(axis=0)
-            ok = np.isfinite(offset).all(axis=-1)
-            if not ok.any():
-                raise InputError("frames", "<all NaN>", "frames with valid taxels")
-            var = stack[:, ok].var(axis=0, ddof=1)  # (n_ok, 3)
-        noise = np.sqrt(np.median(var, axis=0))
+        offset, ok, noise = unloaded_mean(stack)
+        if noise is None:
+            raise InputError("frames", "<all NaN>", "frames with valid taxels")
         frac = check_range("max_normal_fraction", max_normal_fraction, 0.0, 1.0)
         if normal_range is None:
             pad = next((f.pad for f in frames if getattr(f, "pad", None) is not None), None)

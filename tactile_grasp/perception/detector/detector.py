@@ -375,19 +375,24 @@ class Detector:
         except (CheckpointError, InputError, KeyError):
             return None  # no table for this pad: the network's class alone
 
-    def _grip_evidence(self, grip: Any, name: str = "grip") -> tuple[np.ndarray, np.ndarray]:
-        """``(mean, noise_std)``: the tared mean (rows, cols, 3) [N] of a grip
-        (:meth:`.grip.GripMean.of`: a ``GripMean`` or an estimator's grip reference)
-        and its white noise (3,) [N], or InputError naming the argument ``name``."""
+    def _checked_grip(self, grip: Any, name: str = "grip") -> GripMean:
+        """``grip`` as a :class:`~.grip.GripMean` of this detector's pad
+        (:meth:`.grip.GripMean.of`: a ``GripMean`` or an estimator's grip reference),
+        or InputError naming the argument ``name``."""
         g = GripMean.of(grip, name)
         want = (self.pad["rows"], self.pad["cols"], 3)
         if g.forces.shape != want:
             raise InputError(name, g.forces.shape, f"a grip of this pad {want}")
-        return g.forces, g.noise_std
+        return g
+
+    def _grip_call(self, grip: GripMean):
+        """The verifier's hex/Torx call on a checked grip's tared mean: its weights
+        take the mean's noise and a key end on the pad is fitted (module docstring)."""
+        return self.verifier.with_noise(grip.noise_std).hex_torx(grip.forces, ends=True)
 
     def _verified(self, p: np.ndarray, forces: np.ndarray, grip: Any = None) -> np.ndarray:
         """The frame class distribution ``p`` (K,) after the verifier (module
-        docstring), its ratio from the grip reference ``grip`` when given."""
+        docstring), its ratio from the checked grip ``grip`` when given."""
         if self.verifier is None or self.verify_weight == 0.0:
             return p
         h, s = self._pair
@@ -396,8 +401,7 @@ class Detector:
         m = p[h] + p[s]
         q0 = min(max(p[h] / m, 1e-9), 1.0 - 1e-9)
         if grip is not None:
-            mean, std = self._grip_evidence(grip)
-            call = self.verifier.with_noise(std).hex_torx(mean, ends=True)
+            call = self._grip_call(grip)
         elif min(q0, 1.0 - q0) < VERIFY_SKIP:
             return p
         else:
@@ -589,7 +593,7 @@ class Detector:
         """
         forces = self._forces(frame, batched=False)
         if grip is not None:
-            self._grip_evidence(grip)  # checked before the gate can return
+            grip = self._checked_grip(grip)  # before the gate can return
         why = self._gate(forces)
         if why:
             return replace(self._empty, reason=why)
@@ -612,9 +616,10 @@ class Detector:
                 raise InputError(
                     "grips", len(grips), f"one grip reference or None per frame ({len(forces)})"
                 )
-            for i, g in enumerate(grips):
-                if g is not None:
-                    self._grip_evidence(g, f"grips[{i}]")
+            grips = [
+                None if g is None else self._checked_grip(g, f"grips[{i}]")
+                for i, g in enumerate(grips)
+            ]
         gated = [self._gate(f, i) for i, f in enumerate(forces)]
         out = self._decode(self.raw(forces), forces, grips)
         for i, why in enumerate(gated):

@@ -310,8 +310,7 @@ def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
     def call_of(f, grip):
         if grip is None:
             return v.hex_torx(f)
-        mean, std = detector._grip_evidence(grip)
-        return v.with_noise(std).hex_torx(mean, ends=True)
+        return detector._grip_call(detector._checked_grip(grip))
 
     keys = [
         (f, obj, g)

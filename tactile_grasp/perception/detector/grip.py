@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from tactile_grasp._arrays import unloaded_mean, valid_mean
 from tactile_grasp.exceptions import InputError
 
 __all__ = ["GripMean"]
@@ -122,17 +123,10 @@ class GripMean:
         """
         tare = _stack("tare_frames", tare_frames, None)
         grip = _stack("grip_frames", grip_frames, tare.shape[1:])
-        offset = tare.mean(axis=0)
-        ok = np.isfinite(offset).all(axis=-1)
-        if not ok.any():
+        offset, _, noise = unloaded_mean(tare)
+        if noise is None:
             raise InputError("tare_frames", "<all NaN>", "frames with valid taxels")
-        noise = np.sqrt(np.median(tare[:, ok].var(axis=0, ddof=1), axis=0))
-        valid = ~np.isnan(grip).any(axis=-1)
-        count = valid.sum(axis=0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mean = np.where(valid[..., None], grip, 0.0).sum(axis=0) / count[..., None]
-        mean[count < 0.5 * grip.shape[0]] = np.nan
-        forces = mean - offset
+        forces = valid_mean(grip, 0.5) - offset
         load = forces[..., 2]
         good = np.isfinite(load)
         total = float(load[good].sum())

@@ -679,16 +679,26 @@ class LineVerifier:
             hyps = np.ascontiguousarray(raw, dtype=np.int64)
         return self._fit(self._rows(forces), hyps)
 
-    def _fit(self, f: np.ndarray, hyps: np.ndarray | None = None):
-        """``(sse (H,), pose (H, 2))`` of the checked frame rows ``f`` (N, 3). The
-        outputs are fresh arrays per call: one verifier may serve several threads."""
+    def _fit(
+        self,
+        f: np.ndarray,
+        hyps: np.ndarray | None = None,
+        *,
+        gain: float | None = None,
+        dead_share: bool | None = None,
+    ):
+        """``(sse (H,), pose (H, 2))`` of the checked frame rows ``f`` (N, 3); ``gain``
+        and ``dead_share`` override the kernel's load gain and dead-share setting (the
+        end fit, :meth:`_end_sse`). The outputs are fresh arrays per call: one verifier
+        may serve several threads."""
         t = self.table
         H = t.g.shape[0]
         out, pose = np.empty(H), np.empty((H, 2))
         _k.verify_pass(
             f, self._x, self._y, t.g, t.border, self._g2, self._has2, self._geo, t.loads,
-            self._av, self._bv, self._passes, self._near, self._moment_thr, self._gain,
-            self._all if hyps is None else hyps, self._partner, self._starts, self._dead_share,
+            self._av, self._bv, self._passes, self._near, self._moment_thr,
+            self._gain if gain is None else gain, self._all if hyps is None else hyps,
+            self._partner, self._starts, self._dead_share if dead_share is None else dead_share,
             out, pose,
         )  # fmt: skip
         return out, pose
@@ -807,19 +817,12 @@ class LineVerifier:
             return np.full(H, np.nan)
         g = f.copy()
         g[drop] = np.nan
-        t_ = self.table
-        out, pose = np.empty(H), np.empty((H, 2))
         # the kernel's load is the normal-force sum over its gain: a gain smaller by
         # the chord's share left puts the load of a whole line on the table's bins (and
         # the taxels left out are not dead ones whose share ``dead_share`` would put
         # back: that would count the missing load twice)
         gain = self._gain * ((keep_hi - keep_lo) / (hi - lo) if scale_load else 1.0)
-        _k.verify_pass(
-            g, self._x, self._y, t_.g, t_.border, self._g2, self._has2, self._geo, t_.loads,
-            self._av, self._bv, self._passes, self._near, self._moment_thr, gain, self._all,
-            self._partner, self._starts, False, out, pose,
-        )  # fmt: skip
-        return out
+        return self._fit(g, gain=gain, dead_share=False)[0]
 
     def with_noise(self, noise_std) -> LineVerifier:
         """This verifier with the additive noise of its fit weights set to
