@@ -185,13 +185,14 @@ def test_verifier_summary_warms_up_before_timing():
     assert s["key_frames"] == 2 and s["decided"] == 2 and s["accuracy_decided"] == 0.5
     assert len(calls) == 3  # one warm-up, then one per key frame
     assert s["us_per_call"] < 0.05e6  # the 0.2 s first call is not among the timed ones
+    assert s["us_per_decided_call"] < 0.05e6
 
 
 def test_eval_detector_labels_the_verifiers_own_call(capsys):
     assert main(["eval", "detector", "--n", "2", "--multi-n", "0", "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert "its own call before it is combined with the network's" in out
-    assert "us per call (median, after a warm-up call)" in out
+    assert "us per call, " in out and "per decided call (medians, after a warm-up call)" in out
 
 
 # -- 4. help texts and the run command's --object ------------------------------------

@@ -139,6 +139,79 @@ def test_key_ends_are_fitted_on_a_grip_mean(verifier):
         verifier.hex_torx(g, ends="yes")
 
 
+def _crosstalked(g):
+    """An ideal frame as the sensor's crosstalk mixes it (the preset's, no noise)."""
+    from tactile_grasp._arrays import neighbour_sum
+    from tactile_grasp.sensor import get_faults
+
+    c = get_faults("default").crosstalk
+    return g + c * np.stack([neighbour_sum(g[..., k]) for k in range(3)], -1)
+
+
+def _grip_weights(verifier, grip_frames=200, tare_frames=100):
+    """``verifier`` weighted for a tared mean of ``grip_frames`` frames."""
+    from tactile_grasp.sensor import get_faults, get_pad
+
+    pad, fc = get_pad(PAD), get_faults("default")
+    full = np.array([pad.shear_range, pad.shear_range, pad.normal_range])
+    return verifier.with_noise(
+        fc.additive_std * full * math.sqrt(1 / grip_frames + 1 / tare_frames)
+    )
+
+
+#: Noise-free grip frames that the table's profiles call wrong at a 200-frame mean's
+#: weights (from the validation split, seed 1001): object, offset [m], angle [rad],
+#: load [N].
+TABLE_MISFITS = (("hex_key", -0.0073, 0.637, 2.703), ("star_key", 0.0161, 5.418, 3.139))
+
+
+def test_exact_refit_reproduces_the_simulators_frame_where_the_table_misfits(verifier):
+    """On noise-free grip frames (the simulator's ideal frame as the sensor's crosstalk
+    mixes it) that the table fit calls wrong, with weighted SSEs in the thousands, the
+    exact refit started from the table's pose reproduces the true key's frame (SSE
+    below 0.01: the refit's model is the simulator itself) and calls both right; the
+    ratio is the exact fits'; a call does not depend on the one before it."""
+    quiet = _grip_weights(verifier)
+    first = None
+    for obj, offset, angle, load in TABLE_MISFITS:
+        h = 0 if obj == "hex_key" else 1
+        g = _crosstalked(_ideal(_sample(obj, FAULTS_KEY[obj], offset, angle, load), mass=0.0))
+        table = quiet.hex_torx(g, ends=True)
+        assert table.applies and table.exact is None
+        assert (table.log_ratio > 0) != (obj == "hex_key"), table.log_ratio  # a misfit
+        assert table.sse[h] > 1000.0
+        call = quiet.hex_torx(g, ends=True, exact=True)
+        assert call.applies and call.exact[h] < 0.01, call.exact
+        assert call.exact[1 - h] > 100.0
+        assert call.log_ratio == pytest.approx(0.5 * (call.exact[1] - call.exact[0]))
+        assert (call.log_ratio > 0) == (obj == "hex_key"), call.log_ratio
+        np.testing.assert_array_equal(call.sse, table.sse)  # the gate's table fits
+        if first is None:
+            first = (g, call)
+    again = quiet.hex_torx(first[0], ends=True, exact=True)  # after the other frame
+    np.testing.assert_array_equal(again.exact, first[1].exact)
+    with pytest.raises(InputError, match="exact"):
+        quiet.hex_torx(first[0], exact=1)
+
+
+def test_exact_refit_names_key_ends_and_leaves_the_gates_alone(verifier):
+    """A key end on the pad: the exact refit fits the taxels the end fit keeps, and
+    names each key's ideal grip frame right; a flat stays gated, and a single frame's
+    key end stays gated without ``ends``."""
+    quiet = _grip_weights(verifier)
+    for obj in ("hex_key", "star_key"):
+        for angle in (0.2, 2.0):
+            smp = _sample(obj, FAULTS_KEY[obj], _end_offset(obj), angle, 2.5)
+            g = _crosstalked(_ideal(smp, mass=0.0))
+            call = quiet.hex_torx(g, ends=True, exact=True)
+            assert call.applies and call.exact is not None, (obj, angle, call.reason)
+            assert (call.log_ratio > 0) == (obj == "hex_key"), (obj, angle, call.log_ratio)
+            assert quiet.hex_torx(g, exact=True).reason == "line end"
+    flat = _crosstalked(_ideal(_sample("hex_key", "long_arm_flat", -0.01, 0.5, 2.5), mass=0.0))
+    gated = quiet.hex_torx(flat, ends=True, exact=True)
+    assert gated.reason == "flat or valley" and gated.exact is None
+
+
 def test_end_fit_scales_the_load_and_refuses_a_short_stretch(verifier):
     """The table's profiles are for a line across the pad: the stretch left by an end
     fit carries only its share of that line's load, and scaling its load up to the
@@ -250,6 +323,7 @@ def test_the_detector_takes_its_hex_torx_call_from_the_grip(detector, monkeypatc
     for f, g, want in ((f_hex, g_hex, "hex_key"), (f_star, g_star, "star_key")):
         d = detector.detect(f, grip=g)
         assert d.names[0] == want
+        assert detector._grip_call(detector._checked_grip(g)).exact is not None  # refitted
     swapped = detector.detect(f_star, grip=g_hex)
     assert swapped.names[0] == "hex_key"
     monkeypatch.setattr(det_mod, "VERIFY_SKIP", 0.6)  # the network alone: always sure

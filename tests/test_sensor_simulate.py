@@ -262,6 +262,23 @@ def test_warm_start_gives_the_same_physics(pad):
         np.testing.assert_allclose(a.forces, b.forces, atol=1e-6)
 
 
+def test_a_frame_without_its_truth_has_the_same_forces(pad):
+    """``with_truth=False`` skips the ground truth only: the same forces, to the bit,
+    with and without a sensor; a flag that is not a bool is refused by name."""
+    sim = PadSimulator(pad)
+    kw = dict(normal_force=2.5, surface="long_arm_edge", angle=0.4, tangential_force=(0.05, 0))
+    full = sim.simulate("hex_key", **kw)
+    bare = sim.simulate("hex_key", with_truth=False, **kw)
+    assert full.truth is not None and bare.truth is None
+    np.testing.assert_array_equal(full.forces, bare.forces)
+    read = sim.simulate("hex_key", with_truth=False, sensor="default", seed=3, **kw)
+    np.testing.assert_array_equal(
+        read.forces, sim.simulate("hex_key", sensor="default", seed=3, **kw).forces
+    )
+    with pytest.raises(InputError, match="with_truth"):
+        sim.simulate("hex_key", with_truth="no", **kw)
+
+
 def test_bad_inputs_raise_clear_errors(pad):
     with pytest.raises(UnknownNameError) as info:
         simulate(pad, "spanner")

@@ -14,8 +14,9 @@
   ``detector.verify``: the verifier alone on those frames [us].
 * ``detector.detect_b1_keys_grip``: the same with each frame's pick-up grip
   (``Detector.detect(frame, grip=)``: the verifier fits the grip's tared mean, key ends
-  included, and is never skipped), frames/s; baseline ``detector.detect_b1_keys``. A
-  grip is read once per grasp, so this is the cost of naming a grasped key.
+  included, is never skipped, and refits the frames it decides with the simulator's
+  own frames), frames/s; baseline ``detector.detect_b1_keys``. A grip is read once per
+  grasp, so this is the cost of naming a grasped key.
 
 The frames are real simulator frames when the sensor and catalogue import, otherwise
 seeded synthetic force arrays of the same shape (speed does not depend on content
@@ -198,8 +199,8 @@ def cases() -> list[BenchCase]:
             "detector.detect_b1_keys_grip",
             _detect_b1_keys_grip,
             unit="per_s",
-            warmup=50,
-            repeats=1000,
+            warmup=5,
+            repeats=100,  # the exact refit: tens of ms a decided grip
             baseline="detector.detect_b1_keys",
             note="frames/s, batch 1, hex/Torx-key frames with their pick-up grip",
         ),

@@ -437,9 +437,15 @@ class PadSimulator:
         timestamp: float = 0.0,
         sensor: TactileSensor | FaultConfig | str | None = None,
         seed: int | None = None,
+        with_truth: bool = True,
         **pose_kwargs: Any,
     ) -> TactileFrame:
-        """One frame; see :func:`simulate` for the arguments."""
+        """One frame; see :func:`simulate` for the arguments. ``with_truth=False``: the
+        frame's ``truth`` is None (its regions, boxes and labels are not worked out:
+        about half the time of an ideal frame, for a caller that needs the forces
+        alone)."""
+        if not isinstance(with_truth, (bool, np.bool_)):
+            raise InputError("with_truth", with_truth, "True or False")
         pad = self.pad
         seed = check_seed("seed", seed, allow_none=True)
         obj = _resolve_object(obj)
@@ -577,24 +583,28 @@ class PadSimulator:
             normal_in_pad=n,
             cell_area=A,
         )
-        truth = self._truth(
-            obj,
-            T,
-            sol,
-            sample,
-            forces,
-            contact,
-            cop,
-            mu,
-            applied=np.array([ft[0], ft[1], sol.total_force]),
-            applied_m=mz,
-            held=np.array([held_t[0], held_t[1], sol.total_force]),
-            held_m=held_m,
-            contact_m=contact_m,
-            slip_fraction=slip_fraction,
-            gross=gross,
-            disp=disp,
-            rot=rot,
+        truth = (
+            None
+            if not with_truth
+            else self._truth(
+                obj,
+                T,
+                sol,
+                sample,
+                forces,
+                contact,
+                cop,
+                mu,
+                applied=np.array([ft[0], ft[1], sol.total_force]),
+                applied_m=mz,
+                held=np.array([held_t[0], held_t[1], sol.total_force]),
+                held_m=held_m,
+                contact_m=contact_m,
+                slip_fraction=slip_fraction,
+                gross=gross,
+                disp=disp,
+                rot=rot,
+            )
         )
         frame = TactileFrame(
             forces=forces, pad=pad, timestamp=timestamp, temperature=temperature, truth=truth

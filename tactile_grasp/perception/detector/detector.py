@@ -29,14 +29,17 @@ anyway (the pose estimator's grip reference,
 :meth:`tactile_grasp.estimation.Tare.with_grip`, which ``grip=`` also takes). Their
 tared mean (:class:`~.grip.GripMean`) is quiet (the white noise over ``sqrt`` of the frames, no static
 offsets) and carries no weight or torsion shear, so the verifier's call on it is far
-surer than on one frame: on test seeds 1 / 5 / 9 it is right on 0.99 / 0.99 / 0.94 of
-the key frames it decides with 200 grip frames (0.96 / 0.95 on seeds 1 / 5 with 20),
-against 0.85-0.90 on single frames (``detector_default.md``). With ``grip=`` the hex/Torx
-ratio comes from that mean instead of the frame (the boxes and the network's ``p``
-still from the frame), its weights take the mean's noise
+surer than on one frame: with 200 grip frames it is right on 0.99 / 1.00 / 0.99 / 0.99 /
+1.00 of the key frames it decides on test seeds 1 / 2 / 3 / 5 / 9 (0.99 / 0.98 on seeds 1
+/ 5 with 20), against 0.85-0.90 on single frames (``detector_default.md``). With
+``grip=`` the hex/Torx ratio comes from that mean instead of the frame (the boxes and the
+network's ``p`` still from the frame), its weights take the mean's noise
 (:meth:`~.verify.LineVerifier.with_noise`: the tare's measured white noise times
 ``sqrt(1 / grip_frames + 1 / tare_frames)``), a key end on the pad is fitted too
-(``hex_torx(ends=True)``) and ``VERIFY_SKIP`` does not apply. Assumption: the grip
+(``hex_torx(ends=True)``), a frame the gates let through is refitted with the
+simulator's own frames (``exact=True``: once the noise has averaged out, the table's
+misfit is what is left; about 40 ms a decided grip) and ``VERIFY_SKIP`` does not
+apply. Assumption: the grip
 frames are of the same grasp as the frame, before the lift (after it the weight's
 shear and torsion return as nuisances, and a re-grasp changes the contact).
 
@@ -388,7 +391,8 @@ class Detector:
     def _grip_call(self, grip: GripMean):
         """The verifier's hex/Torx call on a checked grip's tared mean: its weights
         take the mean's noise and a key end on the pad is fitted (module docstring)."""
-        return self.verifier.with_noise(grip.noise_std).hex_torx(grip.forces, ends=True)
+        v = self.verifier.with_noise(grip.noise_std)
+        return v.hex_torx(grip.forces, ends=True, exact=True)
 
     def _verified(self, p: np.ndarray, forces: np.ndarray, grip: Any = None) -> np.ndarray:
         """The frame class distribution ``p`` (K,) after the verifier (module

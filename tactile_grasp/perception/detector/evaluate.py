@@ -297,11 +297,12 @@ def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
     how many it decides, why it leaves the rest to the network (its gates), how often
     its own call (the sign of its log-likelihood ratio, before the detector combines it
     with the network's score) is right on those it decides, and its median time per
-    call [us], after one untimed warm-up call (the first call compiles its kernels).
+    call and per decided call [us], after one untimed warm-up call (the first call
+    compiles its kernels).
     With grip references (``fs.grips``) the calls are those the detector makes on them:
     on the grip's tared mean, with its noise and the key ends fitted."""
     v = detector.verifier
-    n, gated, right, decided, times = 0, {}, 0, 0, []
+    n, gated, right, decided, times, decided_times = 0, {}, 0, 0, [], []
     clock = time.perf_counter
     grips = getattr(fs, "grips", None)
     if grips is None:
@@ -328,6 +329,7 @@ def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
             gated[call.reason] = gated.get(call.reason, 0) + 1
             continue
         decided += 1
+        decided_times.append(times[-1])
         right += (call.log_ratio > 0) == (obj == "hex_key")
     return {
         "weight": detector.verify_weight,
@@ -336,6 +338,10 @@ def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
         "gated": gated,
         "accuracy_decided": right / decided if decided else float("nan"),
         "us_per_call": float(np.median(times) * 1e6) if times else float("nan"),
+        # the exact refit runs on the decided frames only: their own median
+        "us_per_decided_call": (
+            float(np.median(decided_times) * 1e6) if decided_times else float("nan")
+        ),
     }
 
 

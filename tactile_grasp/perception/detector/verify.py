@@ -81,6 +81,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -186,6 +187,15 @@ END_GAP = 1.8e-3
 END_MASK = 3.0e-3
 #: ... and fits only a stretch at least this long that is left [m].
 END_MIN_STRETCH = 4.0e-3
+#: Exact refit (:meth:`LineVerifier.hex_torx` with ``exact=True``): Gauss-Newton steps
+#: on the line's angle, lateral offset and load with the simulator's own frames, from
+#: the table fit's pose. On the validation split's edge/lobe grip means (seeds 1000 and
+#: 1001, 480 frames each with 200 and with 20 grip frames) the call was right on 956 of
+#: the 960 with no step (the exact frames at the table's pose), 958 with 1, 959 with 2
+#: and 3 (the table fit: 935; 467 and 468).
+EXACT_PASSES = 2
+#: ... their finite-difference steps: angle [rad], lateral offset [m], load [share].
+EXACT_STEPS = (math.radians(0.2), 10e-6, 0.01)
 
 
 @dataclass(frozen=True)
@@ -499,12 +509,16 @@ class VerifierCall:
         reason: ``""`` when the ratio applies, else why not: ``"no line"`` (nothing
             to fit), ``"line end"`` (a key end on the pad), ``"flat or valley"`` (a
             flat or valley hypothesis fits best).
-        sse: (4,) weighted SSE per hypothesis of :data:`SURFACES` [-].
+        sse: (4,) weighted SSE per hypothesis of :data:`SURFACES` [-] (the table's).
+        exact: (2,) the exact refit's weighted SSE of the edge and the lobe [-]
+            (``hex_torx(exact=True)`` on a frame it decides; else None): the ratio is
+            then ``(exact[1] - exact[0]) / 2``.
     """
 
     log_ratio: float
     reason: str
     sse: np.ndarray
+    exact: np.ndarray | None = None
 
     @property
     def applies(self) -> bool:
@@ -647,6 +661,7 @@ class LineVerifier:
             raise InputError("dead_share", dead_share, "True or False")
         self._dead_share = bool(dead_share)
         self.names = tuple(f"{o}:{s}" for o, s in t.surfaces)
+        self._sims = threading.local()  # the exact refit's simulators, made on first use
 
     def _rows(self, forces) -> np.ndarray:
         f = getattr(forces, "forces", forces)
@@ -765,45 +780,66 @@ class LineVerifier:
             )
         )
 
-    def hex_torx(self, forces, *, ends: bool = False) -> VerifierCall:
+    def hex_torx(self, forces, *, ends: bool = False, exact: bool = False) -> VerifierCall:
         """The hex-edge vs Torx-lobe verdict on one frame, with its gates.
 
         ``ends``: a key end on the pad is fitted too instead of gated: the taxels within
         ``END_MASK`` of the end and beyond it are left out, and the line's load is
         scaled from the stretch left to the whole chord (the table's profiles are for a
-        line across the pad; :meth:`_end_sse`). Default False: on single frames the
+        line across the pad; :meth:`_end_fit`). Default False: on single frames the
         network reads a key's cut end better than this fit (validation mAP@0.5 0.9641
         against 0.9673, ``detector_default.md``); the detector sets it for a grip's
         mean (:meth:`Detector.detect` with ``grip=``), where the fit is right on 49 of
         the validation split's 51 end frames (``END_MASK``).
+
+        ``exact``: on a frame the gates let through, the edge and the lobe are fitted
+        again with the simulator's own ideal frames instead of the table
+        (:meth:`_exact_sse`), and the ratio comes from those fits. For frames that
+        carry no friction, such as a grip's mean: the refit's nuisance is the table
+        fit's (a load scale, a uniform shear and a rotation), not a held tool's
+        partial slip. About 0.1 s a call (18 renders); the detector sets it for a
+        grip's mean, where the table's own misfit (about 1 mN a taxel near the
+        diagonals at 2.5-3.7 N) is what is left once the noise has averaged out.
         """
-        if not isinstance(ends, (bool, np.bool_)):
-            raise InputError("ends", ends, "True or False")
+        for name, flag in (("ends", ends), ("exact", exact)):
+            if not isinstance(flag, (bool, np.bool_)):
+                raise InputError(name, flag, "True or False")
         f = self._rows(forces)
-        sse = self._sse(f)
+        sse, pose = self._fit(f)
         if not np.isfinite(sse).all():
             return VerifierCall(math.nan, "no line", sse)
+        left_out, share = None, 1.0
         if self._line_end(f):
             if not ends:
                 return VerifierCall(math.nan, "line end", sse)
-            sse = self._end_sse(f)
+            sse, pose, left_out, share = self._end_fit(f)
             if not np.isfinite(sse).all():
                 return VerifierCall(math.nan, "line end", sse)
         if sse[2:].min() < sse[:2].min():
             return VerifierCall(math.nan, "flat or valley", sse)
+        if exact:
+            e = self._exact_sse(f, pose, left_out, share)
+            if np.isfinite(e).all():
+                return VerifierCall(0.5 * float(e[1] - e[0]), "", sse, e)
         return VerifierCall(0.5 * float(sse[1] - sse[0]), "", sse)
 
     def _end_sse(self, f: np.ndarray, scale_load: bool = True) -> np.ndarray:
-        """(H,) SSE of the checked rows ``f`` of a frame whose line ends on the pad, the
-        end's taxels left out (:meth:`hex_torx`); NaN when the stretch left is shorter
-        than ``END_MIN_STRETCH``. ``scale_load=False``: the load of the stretch left as
-        it is (for the tests: a worse fit)."""
+        """(H,) SSE of :meth:`_end_fit` (``scale_load=False``: the load of the stretch
+        left as it is, for the tests: a worse fit)."""
+        return self._end_fit(f, scale_load)[0]
+
+    def _end_fit(self, f: np.ndarray, scale_load: bool = True):
+        """``(sse (H,), pose (H, 2), left_out (n,) bool, share)`` of the checked rows
+        ``f`` of a frame whose line ends on the pad, the end's taxels left out
+        (:meth:`hex_torx`), ``share`` the chord's share left; the SSE is NaN when the
+        stretch left is shorter than ``END_MIN_STRETCH``."""
         th, lat, tmin, tmax, lo, hi = _k.line_span(
             f, self._x, self._y, self._half[0], self._half[1], self._moment_thr, self._end_on
         )
         H = self.table.g.shape[0]
+        none = (np.full(H, np.nan), np.full((H, 2), np.nan), None, 1.0)
         if not math.isfinite(th) or tmax < tmin:
-            return np.full(H, np.nan)
+            return none
         t = math.cos(th) * self._x + math.sin(th) * self._y
         drop = np.zeros(t.shape, dtype=bool)
         keep_lo, keep_hi = lo, hi
@@ -814,15 +850,120 @@ class LineVerifier:
             keep_hi = tmax - END_MASK
             drop |= t > keep_hi
         if keep_hi - keep_lo < END_MIN_STRETCH:
-            return np.full(H, np.nan)
+            return none
         g = f.copy()
         g[drop] = np.nan
         # the kernel's load is the normal-force sum over its gain: a gain smaller by
         # the chord's share left puts the load of a whole line on the table's bins (and
         # the taxels left out are not dead ones whose share ``dead_share`` would put
         # back: that would count the missing load twice)
-        gain = self._gain * ((keep_hi - keep_lo) / (hi - lo) if scale_load else 1.0)
-        return self._fit(g, gain=gain, dead_share=False)[0]
+        share = (keep_hi - keep_lo) / (hi - lo) if scale_load else 1.0
+        sse, pose = self._fit(g, gain=self._gain * share, dead_share=False)
+        return sse, pose, drop, share
+
+    def _simulator(self):
+        """The pad simulator of :meth:`_exact_sse`, one per thread, shared by copies.
+        Its elastic solves start from the previous render's pressure (the refit's
+        renders differ by small steps); :meth:`_exact_sse` drops that start at each
+        call, so a call does not depend on the calls before it."""
+        sim = getattr(self._sims, "sim", None)
+        if sim is None:
+            from tactile_grasp.sensor import PadSimulator
+
+            sim = self._sims.sim = PadSimulator(self.pad, warm_start=True)
+        return sim
+
+    def _exact_sse(self, f: np.ndarray, pose: np.ndarray, left_out=None, share: float = 1.0):
+        """(2,) weighted SSE of the edge and the lobe refitted with the simulator's ideal
+        frames (:meth:`hex_torx` with ``exact=True``; NaN: a degenerate fit).
+
+        Model: the ideal frame ``I(angle, lateral, load)`` of the hypothesis' key pressed
+        along a line across the pad (offset 0; the crosstalk the frame still holds
+        applied), plus the table fit's linear nuisance (a load scale, a uniform shear
+        and a rotation about the contact centre, both distributed like ``I``'s normal
+        force), against the valid taxels of the checked rows ``f`` not ``left_out``
+        (a key end's, :meth:`_end_fit`), weighted by the noise model at ``I``. The
+        pose starts from the table fit's ``pose[h]`` and the load from the fitted
+        taxels' normal force over the chord's ``share``; ``EXACT_PASSES``
+        Gauss-Newton steps with finite differences (``EXACT_STEPS``), each kept only
+        when it lowers the SSE.
+        """
+        from tactile_grasp._arrays import neighbour_sum
+        from tactile_grasp.exceptions import OutOfRangeError
+        from tactile_grasp.objects import get_object
+
+        use = ~np.isnan(f).any(axis=1)
+        if left_out is not None:
+            use &= ~left_out
+        fu, xu, yu = f[use], self._x[use], self._y[use]
+        n = int(use.sum())
+        load0 = float(fu[:, 2].sum()) / (self._gain * share)
+        rows, cols = self.pad.rows, self.pad.cols
+        xt = 0.25 * (self._gain - 1.0)  # the crosstalk the frame still holds
+        obs = fu.T.ravel()  # fx..., fy..., fn...
+        out = np.full(2, np.nan)
+        if n < 6 or not load0 > 0.0:
+            return out
+
+        sim = self._simulator()
+        sim.forget()
+
+        def residual(obj, surface, p):
+            try:
+                fr = sim.simulate(
+                    obj, normal_force=p[2], surface=surface, offset=0.0, lateral=p[1],
+                    angle=p[0], with_truth=False,
+                )  # fmt: skip
+            except OutOfRangeError:
+                return None
+            ideal = np.asarray(fr.forces, dtype=np.float64)
+            if xt > 0.0:
+                ideal = ideal + xt * np.stack([neighbour_sum(ideal[..., c]) for c in range(3)], -1)
+            iu = ideal.reshape(rows * cols, 3)[use]
+            w = 1.0 / np.sqrt(self._av[None, :] + self._bv * iu**2)
+            q = iu[:, 2] / max(float(iu[:, 2].sum()), 1e-12)
+            cx, cy = float(q @ xu), float(q @ yu)
+            a = np.zeros((3 * n, 4))
+            a[:, 0] = iu.T.ravel()
+            a[:n, 1] = q
+            a[n : 2 * n, 2] = q
+            a[:n, 3] = -q * (yu - cy)
+            a[n : 2 * n, 3] = q * (xu - cx)
+            wv = w.T.ravel()
+            aw, bw = a * wv[:, None], obs * wv
+            beta = np.linalg.lstsq(aw, bw, rcond=None)[0]
+            return bw - aw @ beta
+
+        for h in range(2):
+            obj, surface = self.table.surfaces[h]
+            obj = get_object(obj)
+            p = np.array([pose[h, 0], pose[h, 1], load0])
+            if not np.isfinite(p).all():
+                continue
+            r = residual(obj, surface, p)
+            if r is None:
+                continue
+            e = float(r @ r)
+            for _ in range(EXACT_PASSES):
+                steps = (EXACT_STEPS[0], EXACT_STEPS[1], EXACT_STEPS[2] * p[2])
+                jac = np.empty((r.size, 3))
+                for j in range(3):
+                    q = p.copy()
+                    q[j] += steps[j]
+                    rj = residual(obj, surface, q)
+                    if rj is None:
+                        break
+                    jac[:, j] = (rj - r) / steps[j]
+                else:
+                    dp = np.linalg.lstsq(jac, -r, rcond=None)[0]
+                    dp = np.clip(dp, [-0.05, -0.2e-3, -0.3 * p[2]], [0.05, 0.2e-3, 0.3 * p[2]])
+                    r2 = residual(obj, surface, p + dp)
+                    if r2 is not None and float(r2 @ r2) < e:
+                        p, r, e = p + dp, r2, float(r2 @ r2)
+                        continue
+                break
+            out[h] = e
+        return out
 
     def with_noise(self, noise_std) -> LineVerifier:
         """This verifier with the additive noise of its fit weights set to
