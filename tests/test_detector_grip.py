@@ -412,3 +412,91 @@ def test_simulated_pickup_set_and_eval_command(capsys):
     assert "--grip-frames" in capsys.readouterr().err
     assert main(["eval", "detector", "--grip-frames", "5", "--no-verify", "--no-progress"]) == 2
     assert "--no-verify" in capsys.readouterr().err
+    for flags in (["--no-verify"], ["--grip-frames", "5"]):
+        assert main(["eval", "detector", "--exact-verifier", *flags, "--no-progress"]) == 2
+        assert "--exact-verifier" in capsys.readouterr().err
+    rc = main(["eval", "detector", "--n", "12", "--seed", "6", "--exact-verifier", "--json"]
+              + ["--no-progress", "--multi-n", "0"])  # fmt: skip
+    assert rc == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["exact_verifier"] is True and rep["n_frames"] == 12
+
+
+# -- the held-key refit of single frames (Detector(verify_exact=True)) -----------------
+
+#: Single frames of the validation split (seed 1000, edge/lobe samples 85 and 214) at
+#: the default preset that the table fit calls wrong and the held-key refit right.
+HELD_CASES = (
+    {
+        "object": "hex_key",
+        "surface": "long_arm_edge",
+        "offset": -0.03923165487961733,
+        "lateral": 0.0,
+        "angle": 2.2935840884043612,
+        "load": 2.8883277219212253,
+        "seed": 8832653104561814735,
+    },
+    {
+        "object": "star_key",
+        "surface": "long_arm_lobe",
+        "offset": -0.02127077759749068,
+        "lateral": 0.0,
+        "angle": 4.186343751892968,
+        "load": 3.6289611728316538,
+        "seed": 2391406035000103177,
+    },
+)
+
+
+def _measured(smp):
+    from tactile_grasp.objects import OBJECT_NAMES
+    from tactile_grasp.perception.detector.data import _render
+    from tactile_grasp.sensor import get_faults, get_pad
+
+    idx = {n: i for i, n in enumerate(OBJECT_NAMES)}
+    return _render(smp, get_pad(PAD), get_faults("default"), idx)[0].astype(float)
+
+
+def test_held_refit_reproduces_the_simulators_friction(verifier):
+    """A held key's noise-free frame (its weight's share across the line and the
+    torsion of its grasp offset, as the sensor's crosstalk mixes it): the held-key refit
+    of the true key reproduces it (weighted SSE below 1e-3, the grasp offset found from
+    a scan over the arm), where the frictionless refit and the table fit, which must
+    fit the friction with a uniform shear and a rotation, leave 100 times more; both
+    keys are named right."""
+    for obj, offset, angle, load in (
+        ("hex_key", -0.012, 0.637, 2.0),
+        ("star_key", 0.016, 5.418, 1.5),
+    ):
+        h = 0 if obj == "hex_key" else 1
+        g = _crosstalked(_ideal(_sample(obj, FAULTS_KEY[obj], offset, angle, load)))
+        held = verifier.hex_torx(g, exact=True, held=True)
+        assert held.applies and held.exact[h] < 1e-3, held.exact
+        assert (held.log_ratio > 0) == (obj == "hex_key"), held.log_ratio
+        plain = verifier.hex_torx(g, exact=True)
+        assert plain.exact[h] > 100 * max(held.exact[h], 1e-4)
+        assert held.sse[h] > 100 * max(held.exact[h], 1e-4)
+    with pytest.raises(InputError, match="held"):
+        verifier.hex_torx(g, exact=True, held="yes")
+
+
+def test_detector_with_the_exact_verifier_names_frames_the_table_misses(detector, tmp_path):
+    """Two measured single frames that the table fit calls wrong: the held-key refit
+    calls them right, and so does ``Detector(verify_exact=True)``; the setting survives
+    a checkpoint and is checked."""
+    from tactile_grasp.perception.detector import Detector
+
+    exact = detector.with_nms(detector.nms_method, verify_exact=True)
+    assert not detector.verify_exact and exact.verify_exact
+    for smp in HELD_CASES:
+        f = _measured(smp)
+        is_hex = smp["object"] == "hex_key"
+        table = detector.verifier.hex_torx(f)
+        assert table.applies and (table.log_ratio > 0) != is_hex, table.log_ratio
+        held = detector.verifier.hex_torx(f, exact=True, held=True)
+        assert (held.log_ratio > 0) == is_hex and abs(held.log_ratio) > 10, held.log_ratio
+        assert exact.detect(f).names[0] == smp["object"]
+    back = Detector.load(exact.save(tmp_path / "exact.pt"))
+    assert back.verify_exact
+    with pytest.raises(InputError, match="verify_exact"):
+        detector.with_nms(detector.nms_method, verify_exact="yes")

@@ -20,6 +20,11 @@ with its load; :func:`~tactile_grasp.perception.detector.data.simulate_frames`),
 the detector gets each frame's grip reference (``Detector.detect(frame, grip=)``: the
 hex/Torx call from the grip's tared mean). The speed figures and the NMS study stay
 single-frame.
+
+``--exact-verifier`` (single frames): the verifier refits the key frames it decides
+with the simulator's frames of a held key, its weight's share and a fitted grasp
+offset's torsion included (``Detector(verify_exact=True)``); about 0.2 s a decided
+frame, which the speed figures then include.
 """
 
 from __future__ import annotations
@@ -78,6 +83,12 @@ def add_arguments(parser) -> None:
         "--no-verify",
         action="store_true",
         help="the network's hex/Torx call alone (no line-profile verifier)",
+    )
+    parser.add_argument(
+        "--exact-verifier",
+        action="store_true",
+        help="single frames: the verifier refits the key frames it decides with the "
+        "simulator's frames of a held key (about 0.2 s a decided frame; off by default)",
     )
     parser.add_argument(
         "--grip-frames",
@@ -141,6 +152,16 @@ def run(args) -> CommandResult:
     det = Detector.load(args.weights) if args.weights else Detector.pretrained()
     if args.nms is not None:
         det = det.with_nms(args.nms)
+    if args.exact_verifier:
+        if args.no_verify:
+            raise InputError("--exact-verifier", True, "not with --no-verify")
+        if args.grip_frames:
+            raise InputError(
+                "--exact-verifier",
+                True,
+                "single frames only (a grip's call is always refitted, without friction)",
+            )
+        det = det.with_nms(det.nms_method, verify_exact=True)
     if args.no_verify:
         det = det.with_nms(det.nms_method, verify=False)
     fs = simulate_frames(
@@ -173,6 +194,7 @@ def run(args) -> CommandResult:
         det, fs, score_threshold=args.score_threshold, multi=multi, study_nms=multi_n > 0
     )
     rep["seed"] = args.seed
+    rep["exact_verifier"] = bool(args.exact_verifier)
     rep["multi_n"] = multi_n
     rep["noise"] = args.noise if args.noise is not None else 0.02
     if args.coco_out is not None:
@@ -191,6 +213,7 @@ def run(args) -> CommandResult:
             "single frames)"
             if pick
             else "; single frames"
+            + ("; exact verifier (held-key refit)" if args.exact_verifier else "")
         ),
         f"mAP@0.5 {rep['map50']:.4f}   mAP@[.5:.95] {rep['map50_95']:.4f}   precision "
         f"{rep['precision']:.4f}   recall {rep['recall']:.4f}   F1 {rep['f1']:.4f}",

@@ -43,6 +43,20 @@ apply. Assumption: the grip
 frames are of the same grasp as the frame, before the lift (after it the weight's
 shear and torsion return as nuisances, and a re-grasp changes the contact).
 
+Exact single-frame calls (``Detector(verify_exact=True)``, ``eval detector
+--exact-verifier``; off by default). On one held frame the table fit's nuisance (a
+uniform shear and a rotation distributed like the normal force) stands in for the
+held key's friction, and the shape evidence that tells the keys apart drowns in the
+noise. The exact refit models that friction as the data's pinch does: each pad carries
+half the key's weight across its axis and the torsion of the grasp's offset from the
+COG, the offset fitted (:meth:`~.verify.LineVerifier.hex_torx` with ``exact=True,
+held=True``). On test seeds 1 / 5 / 9 the verifier's own call on the frames it decides
+rises from 0.85-0.90 to 0.93 / 0.96 / 0.94 and the hex/Torx confusion falls from 7.8 /
+7.2 / 4.5 % to 5.7 / 5.7 / 4.0 %, at about 0.2 s a decided frame (the mean-time
+frames/s fall to about 65; ``detector_default.md``). Assumption: the key is held as the
+data holds it, pinched between two pads, its axis horizontal; a tilted or unequally
+shared key gets a wrong weight model. Key ends on the pad stay with the network.
+
 No-contact gate. The network was trained on frames that hold a contact, and an
 unloaded pad's noise looks to it like a light press of the irregular button (75 of 100
 unloaded ``default``-preset frames gave a box scored >= 0.5 before the gate). So a
@@ -229,6 +243,11 @@ class Detector:
             is for this pad and both keys are classes, else none), a
             :class:`~.verify.LineVerifier`, or ``None`` (the network's class alone).
         verify_weight: weight of the verifier's log-likelihood ratio [-] (>= 0).
+        verify_exact: on single frames, refit the key frames the verifier decides with
+            the simulator's frames of a held key (its weight's share and a fitted
+            grasp offset's torsion: ``hex_torx(exact=True, held=True)``; module
+            docstring, "Exact single-frame calls"); about 0.2 s a decided frame, so off
+            by default. A grip's call is always refitted (without friction).
         contact_gate: send only frames that show a contact to the network (module
             docstring); its noise level comes from the pad preset named in ``pad``
             (a pad that is no preset: no gate).
@@ -250,6 +269,7 @@ class Detector:
         verifier: Any = "auto",
         verify_weight: float = VERIFY_WEIGHT,
         contact_gate: bool = True,
+        verify_exact: bool = False,
     ):
         self.class_names = tuple(str(c) for c in class_names)
         if len(self.class_names) != model.config.n_classes:
@@ -285,6 +305,9 @@ class Detector:
             else None
         )
         self.verifier = self._make_verifier(verifier)
+        if not isinstance(verify_exact, (bool, np.bool_)):
+            raise InputError("verify_exact", verify_exact, "True or False")
+        self.verify_exact = bool(verify_exact)
         if not isinstance(contact_gate, (bool, np.bool_)):
             raise InputError("contact_gate", contact_gate, "True or False")
         # the gate's pad preset and its noise σ_n [N] (the default preset's white noise
@@ -409,7 +432,7 @@ class Detector:
         elif min(q0, 1.0 - q0) < VERIFY_SKIP:
             return p
         else:
-            call = self.verifier.hex_torx(forces)
+            call = self.verifier.hex_torx(forces, exact=self.verify_exact, held=self.verify_exact)
         if not call.applies:
             return p
         z = math.log(q0 / (1.0 - q0)) + self.verify_weight * call.log_ratio
@@ -647,6 +670,7 @@ class Detector:
                 "frame_class": self.frame_class,
                 "verify_weight": self.verify_weight,
                 "verify": self.verifier is not None,
+                "verify_exact": self.verify_exact,
                 "contact_gate": self.contact_gate,
             },
             "training": self.training,
@@ -730,6 +754,7 @@ class Detector:
             verify_weight=n.get("verify_weight", VERIFY_WEIGHT),
             verifier="auto" if n.get("verify", True) else None,
             contact_gate=bool(n.get("contact_gate", True)),
+            verify_exact=bool(n.get("verify_exact", False)),
         )
 
     @classmethod
@@ -746,11 +771,12 @@ class Detector:
         frame_class: bool | None = None,
         alternatives: bool | None = None,
         verify: bool | None = None,
+        verify_exact: bool | None = None,
     ) -> Detector:
         """A detector sharing this network with another NMS (or class pooling) setting;
         ``verify=False`` drops the verifier, ``True`` keeps (or makes) the shipped one
         (none when this detector has no hex and Torx classes or the table is for
-        another pad)."""
+        another pad); ``verify_exact`` sets the exact single-frame refit."""
         other = object.__new__(Detector)
         other.__dict__.update(self.__dict__)
         if verify is not None:
@@ -759,6 +785,10 @@ class Detector:
             other.frame_class = bool(frame_class)
         if alternatives is not None:
             other.alternatives = bool(alternatives)
+        if verify_exact is not None:
+            if not isinstance(verify_exact, (bool, np.bool_)):
+                raise InputError("verify_exact", verify_exact, "True or False")
+            other.verify_exact = bool(verify_exact)
         other.nms_method = check_name("method", method, NMS_METHODS)
         if threshold is not None:
             other.nms_threshold = check_range("threshold", threshold, 0.0, 1.0)

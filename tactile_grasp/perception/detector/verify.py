@@ -62,6 +62,14 @@ at face value; the validation split's mAP@0.5 is flat within 0.001 for weights
 0.75-2, ``detector_default.md``), to the logit of the network's hex-vs-Torx share of
 the frame class.
 
+Exact refits (``hex_torx(exact=True)``, :meth:`LineVerifier._exact_sse`). A frame the
+gates let through can be fitted again with the simulator's own frames of each key
+instead of the table: without friction for a grip's quiet mean (where the table's
+misfit of about 1 mN a taxel is what is left), or with the held key's friction
+(``held=True``: its weight's share and a fitted grasp offset's torsion) for one held
+frame, where it replaces the nuisance model above. The detector uses the first for
+every grip and the second when asked (``Detector(verify_exact=True)``).
+
 The perception pipeline uses the same fit, edge and lobe hypotheses only, to tell a
 narrow ridge's two faces from one curved face
 (:func:`tactile_grasp.perception.pipeline.perceive`,
@@ -194,8 +202,13 @@ END_MIN_STRETCH = 4.0e-3
 #: the 960 with no step (the exact frames at the table's pose), 958 with 1, 959 with 2
 #: and 3 (the table fit: 935; 467 and 468).
 EXACT_PASSES = 2
-#: ... their finite-difference steps: angle [rad], lateral offset [m], load [share].
-EXACT_STEPS = (math.radians(0.2), 10e-6, 0.01)
+#: ... their finite-difference steps: angle [rad], lateral offset [m], load [share],
+#: grasp offset [m] (the held model's).
+EXACT_STEPS = (math.radians(0.2), 10e-6, 0.01, 0.5e-3)
+#: The held model (``hex_torx(exact=True, held=True)``): its Gauss-Newton steps, and the
+#: grasp offsets tried first per way down (evenly over the surface's offset range).
+HELD_PASSES = 3
+HELD_SCAN = 9
 
 
 @dataclass(frozen=True)
@@ -780,7 +793,9 @@ class LineVerifier:
             )
         )
 
-    def hex_torx(self, forces, *, ends: bool = False, exact: bool = False) -> VerifierCall:
+    def hex_torx(
+        self, forces, *, ends: bool = False, exact: bool = False, held: bool = False
+    ) -> VerifierCall:
         """The hex-edge vs Torx-lobe verdict on one frame, with its gates.
 
         ``ends``: a key end on the pad is fitted too instead of gated: the taxels within
@@ -797,11 +812,16 @@ class LineVerifier:
         (:meth:`_exact_sse`), and the ratio comes from those fits. For frames that
         carry no friction, such as a grip's mean: the refit's nuisance is the table
         fit's (a load scale, a uniform shear and a rotation), not a held tool's
-        partial slip. About 0.1 s a call (18 renders); the detector sets it for a
+        partial slip. About 40 ms a call (18 renders); the detector sets it for a
         grip's mean, where the table's own misfit (about 1 mN a taxel near the
         diagonals at 2.5-3.7 N) is what is left once the noise has averaged out.
+
+        ``held`` (with ``exact``): the refit's frames are of a held key, its weight's
+        share and the torsion of a fitted grasp offset included (the data's pinch
+        model, :meth:`_exact_sse`), for single frames (``Detector(verify_exact=True)``);
+        about 0.2 s a call (about 70 renders).
         """
-        for name, flag in (("ends", ends), ("exact", exact)):
+        for name, flag in (("ends", ends), ("exact", exact), ("held", held)):
             if not isinstance(flag, (bool, np.bool_)):
                 raise InputError(name, flag, "True or False")
         f = self._rows(forces)
@@ -818,7 +838,7 @@ class LineVerifier:
         if sse[2:].min() < sse[:2].min():
             return VerifierCall(math.nan, "flat or valley", sse)
         if exact:
-            e = self._exact_sse(f, pose, left_out, share)
+            e = self._exact_sse(f, pose, left_out, share, held=bool(held))
             if np.isfinite(e).all():
                 return VerifierCall(0.5 * float(e[1] - e[0]), "", sse, e)
         return VerifierCall(0.5 * float(sse[1] - sse[0]), "", sse)
@@ -873,24 +893,45 @@ class LineVerifier:
             sim = self._sims.sim = PadSimulator(self.pad, warm_start=True)
         return sim
 
-    def _exact_sse(self, f: np.ndarray, pose: np.ndarray, left_out=None, share: float = 1.0):
-        """(2,) weighted SSE of the edge and the lobe refitted with the simulator's ideal
-        frames (:meth:`hex_torx` with ``exact=True``; NaN: a degenerate fit).
+    def _exact_sse(
+        self,
+        f: np.ndarray,
+        pose: np.ndarray,
+        left_out=None,
+        share: float = 1.0,
+        held: bool = False,
+    ) -> np.ndarray:
+        """(2,) weighted SSE of the edge and the lobe refitted with the simulator's frames
+        (:meth:`hex_torx` with ``exact=True``; NaN: a degenerate fit).
 
-        Model: the ideal frame ``I(angle, lateral, load)`` of the hypothesis' key pressed
-        along a line across the pad (offset 0; the crosstalk the frame still holds
-        applied), plus the table fit's linear nuisance (a load scale, a uniform shear
-        and a rotation about the contact centre, both distributed like ``I``'s normal
-        force), against the valid taxels of the checked rows ``f`` not ``left_out``
-        (a key end's, :meth:`_end_fit`), weighted by the noise model at ``I``. The
-        pose starts from the table fit's ``pose[h]`` and the load from the fitted
-        taxels' normal force over the chord's ``share``; ``EXACT_PASSES``
+        Model: the frame ``I`` that :class:`~tactile_grasp.sensor.PadSimulator` renders
+        of the hypothesis' key pressed along the line ``(angle, lateral)`` with the
+        normal load ``load`` (the crosstalk the frame still holds applied), against the
+        valid taxels of the checked rows ``f`` not ``left_out`` (a key end's,
+        :meth:`_end_fit`), weighted by the noise model at ``I``.
+
+        * ``held=False`` (a grip's mean): the key along a line across the pad (offset
+          0) with no friction, plus the table fit's linear nuisance (a load scale, a
+          uniform shear and a rotation about the contact centre, both distributed like
+          ``I``'s normal force); parameters ``(angle, lateral, load)``.
+        * ``held=True`` (one frame of a held key): the data's pinch model
+          (:mod:`.data`): each pad carries half the key's weight across the key's axis,
+          ``m g / 2``, and the torsion ``m g d / 2`` of the grasp's offset ``d`` from
+          the COG, the key's own mass ``m``; no further nuisance. Parameters ``(angle,
+          lateral, load, d)``; the angle and its reverse (which way is down) are both
+          tried, each with ``d`` at ``HELD_SCAN`` points over the surface's offset range,
+          and the best start is stepped from.
+
+        Start: the table fit's ``pose[h]``, the load from the fitted taxels' normal
+        force over the chord's ``share``; then ``EXACT_PASSES`` (``HELD_PASSES``)
         Gauss-Newton steps with finite differences (``EXACT_STEPS``), each kept only
         when it lowers the SSE.
         """
         from tactile_grasp._arrays import neighbour_sum
         from tactile_grasp.exceptions import OutOfRangeError
         from tactile_grasp.objects import get_object
+
+        from .data import GRAVITY
 
         use = ~np.isnan(f).any(axis=1)
         if left_out is not None:
@@ -909,10 +950,18 @@ class LineVerifier:
         sim.forget()
 
         def residual(obj, surface, p):
+            kw = {"offset": 0.0}
+            if held:
+                w = obj.mass * GRAVITY / 2.0
+                kw = {
+                    "offset": p[3],
+                    "tangential_force": (w * math.sin(p[0]), -w * math.cos(p[0])),
+                    "torsion": w * p[3],
+                }
             try:
                 fr = sim.simulate(
-                    obj, normal_force=p[2], surface=surface, offset=0.0, lateral=p[1],
-                    angle=p[0], with_truth=False,
+                    obj, normal_force=p[2], surface=surface, lateral=p[1], angle=p[0],
+                    with_truth=False, **kw,
                 )  # fmt: skip
             except OutOfRangeError:
                 return None
@@ -920,7 +969,10 @@ class LineVerifier:
             if xt > 0.0:
                 ideal = ideal + xt * np.stack([neighbour_sum(ideal[..., c]) for c in range(3)], -1)
             iu = ideal.reshape(rows * cols, 3)[use]
-            w = 1.0 / np.sqrt(self._av[None, :] + self._bv * iu**2)
+            wv = (1.0 / np.sqrt(self._av[None, :] + self._bv * iu**2)).T.ravel()
+            bw = obs * wv
+            if held:
+                return bw - iu.T.ravel() * wv
             q = iu[:, 2] / max(float(iu[:, 2].sum()), 1e-12)
             cx, cy = float(q @ xu), float(q @ yu)
             a = np.zeros((3 * n, 4))
@@ -929,25 +981,42 @@ class LineVerifier:
             a[n : 2 * n, 2] = q
             a[:n, 3] = -q * (yu - cy)
             a[n : 2 * n, 3] = q * (xu - cx)
-            wv = w.T.ravel()
-            aw, bw = a * wv[:, None], obs * wv
+            aw = a * wv[:, None]
             beta = np.linalg.lstsq(aw, bw, rcond=None)[0]
             return bw - aw @ beta
 
+        passes = HELD_PASSES if held else EXACT_PASSES
         for h in range(2):
-            obj, surface = self.table.surfaces[h]
-            obj = get_object(obj)
-            p = np.array([pose[h, 0], pose[h, 1], load0])
-            if not np.isfinite(p).all():
+            name, surface = self.table.surfaces[h]
+            obj = get_object(name)
+            th, lat = float(pose[h, 0]), float(pose[h, 1])
+            if not (math.isfinite(th) and math.isfinite(lat)):
                 continue
-            r = residual(obj, surface, p)
-            if r is None:
+            if held:
+                lo, hi = (float(v) for v in obj.contact_surface(surface).sweep_range)
+                starts = [
+                    np.array([th + k * math.pi, (1 - 2 * k) * lat, load0, d])
+                    for k in (0, 1)
+                    for d in np.linspace(lo, hi, HELD_SCAN)
+                ]
+                upper = np.array([0.05, 0.2e-3, 0.3, 5e-3])
+            else:
+                lo, hi = -math.inf, math.inf
+                starts = [np.array([th, lat, load0])]
+                upper = np.array([0.05, 0.2e-3, 0.3])
+            best = None
+            for p in starts:
+                r = residual(obj, surface, p)
+                if r is not None and (best is None or float(r @ r) < best[2]):
+                    best = (p, r, float(r @ r))
+            if best is None:
                 continue
-            e = float(r @ r)
-            for _ in range(EXACT_PASSES):
-                steps = (EXACT_STEPS[0], EXACT_STEPS[1], EXACT_STEPS[2] * p[2])
-                jac = np.empty((r.size, 3))
-                for j in range(3):
+            p, r, e = best
+            m = p.size
+            for _ in range(passes):
+                steps = np.array(EXACT_STEPS[:m]) * np.array([1.0, 1.0, p[2], 1.0][:m])
+                jac = np.empty((r.size, m))
+                for j in range(m):
                     q = p.copy()
                     q[j] += steps[j]
                     rj = residual(obj, surface, q)
@@ -955,11 +1024,13 @@ class LineVerifier:
                         break
                     jac[:, j] = (rj - r) / steps[j]
                 else:
-                    dp = np.linalg.lstsq(jac, -r, rcond=None)[0]
-                    dp = np.clip(dp, [-0.05, -0.2e-3, -0.3 * p[2]], [0.05, 0.2e-3, 0.3 * p[2]])
-                    r2 = residual(obj, surface, p + dp)
+                    lim = upper * np.array([1.0, 1.0, p[2], 1.0][:m])
+                    q = p + np.clip(np.linalg.lstsq(jac, -r, rcond=None)[0], -lim, lim)
+                    if held:
+                        q[3] = min(max(q[3], lo), hi)
+                    r2 = residual(obj, surface, q)
                     if r2 is not None and float(r2 @ r2) < e:
-                        p, r, e = p + dp, r2, float(r2 @ r2)
+                        p, r, e = q, r2, float(r2 @ r2)
                         continue
                 break
             out[h] = e
