@@ -190,6 +190,12 @@ def test_exact_refit_reproduces_the_simulators_frame_where_the_table_misfits(ver
             first = (g, call)
     again = quiet.hex_torx(first[0], ends=True, exact=True)  # after the other frame
     np.testing.assert_array_equal(again.exact, first[1].exact)
+    import pickle
+
+    copied = pickle.loads(pickle.dumps(quiet))  # the thread-local simulators stay behind
+    np.testing.assert_array_equal(
+        copied.hex_torx(first[0], ends=True, exact=True).exact, again.exact
+    )
     with pytest.raises(InputError, match="exact"):
         quiet.hex_torx(first[0], exact=1)
 
@@ -478,6 +484,8 @@ def test_held_refit_reproduces_the_simulators_friction(verifier):
         assert held.sse[h] > 100 * max(held.exact[h], 1e-4)
     with pytest.raises(InputError, match="held"):
         verifier.hex_torx(g, exact=True, held="yes")
+    with pytest.raises(InputError, match="held.*exact=True"):
+        verifier.hex_torx(g, held=True)
 
 
 def test_detector_with_the_exact_verifier_names_frames_the_table_misses(detector, tmp_path):

@@ -824,6 +824,10 @@ class LineVerifier:
         for name, flag in (("ends", ends), ("exact", exact), ("held", held)):
             if not isinstance(flag, (bool, np.bool_)):
                 raise InputError(name, flag, "True or False")
+        if held and not exact:
+            raise InputError(
+                "held", held, "False without exact=True (held is the exact refit's model)"
+            )
         f = self._rows(forces)
         sse, pose = self._fit(f)
         if not np.isfinite(sse).all():
@@ -880,6 +884,17 @@ class LineVerifier:
         share = (keep_hi - keep_lo) / (hi - lo) if scale_load else 1.0
         sse, pose = self._fit(g, gain=self._gain * share, dead_share=False)
         return sse, pose, drop, share
+
+    def __getstate__(self) -> dict:
+        # the exact refit's per-thread simulators do not travel (a thread-local object
+        # does not pickle); the copy makes its own on first use
+        state = dict(self.__dict__)
+        state.pop("_sims", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._sims = threading.local()
 
     def _simulator(self):
         """The pad simulator of :meth:`_exact_sse`, one per thread, shared by copies.
