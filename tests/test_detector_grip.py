@@ -421,11 +421,27 @@ def test_simulated_pickup_set_and_eval_command(capsys):
     for flags in (["--no-verify"], ["--grip-frames", "5"]):
         assert main(["eval", "detector", "--exact-verifier", *flags, "--no-progress"]) == 2
         assert "--exact-verifier" in capsys.readouterr().err
-    rc = main(["eval", "detector", "--n", "12", "--seed", "6", "--exact-verifier", "--json"]
-              + ["--no-progress", "--multi-n", "0"])  # fmt: skip
+    import tactile_grasp.perception.detector.verify as verify_mod
+
+    held_calls = []
+    real = verify_mod.LineVerifier._exact_sse
+
+    def counting(self, *args, held=False, **kw):
+        held_calls.append(held)
+        return real(self, *args, held=held, **kw)
+
+    verify_mod.LineVerifier._exact_sse = counting
+    try:
+        rc = main(
+            ["eval", "detector", "--n", "30", "--seed", "6", "--exact-verifier", "--json"]
+            + ["--no-progress", "--multi-n", "0"]
+        )
+    finally:
+        verify_mod.LineVerifier._exact_sse = real
     assert rc == 0
     rep = json.loads(capsys.readouterr().out)
-    assert rep["exact_verifier"] is True and rep["n_frames"] == 12
+    assert rep["exact_verifier"] is True and rep["n_frames"] == 30
+    assert held_calls and all(held_calls)  # the single frames went through the held refit
 
 
 # -- the held-key refit of single frames (Detector(verify_exact=True)) -----------------
@@ -470,10 +486,13 @@ def test_held_refit_reproduces_the_simulators_friction(verifier):
     a scan over the arm), where the frictionless refit and the table fit, which must
     fit the friction with a uniform shear and a rotation, leave 100 times more; both
     keys are named right."""
-    for obj, offset, angle, load in (
+    cases = (
         ("hex_key", -0.012, 0.637, 2.0),
         ("star_key", 0.016, 5.418, 1.5),
-    ):
+        ("hex_key", 0.02, 2.2, 1.2),  # found on the reversed line (angle + pi)
+        ("star_key", -0.04, 1.0, 3.0),  # an offset whose mirror image is off the arm
+    )
+    for obj, offset, angle, load in cases:
         h = 0 if obj == "hex_key" else 1
         g = _crosstalked(_ideal(_sample(obj, FAULTS_KEY[obj], offset, angle, load)))
         held = verifier.hex_torx(g, exact=True, held=True)
@@ -482,6 +501,12 @@ def test_held_refit_reproduces_the_simulators_friction(verifier):
         plain = verifier.hex_torx(g, exact=True)
         assert plain.exact[h] > 100 * max(held.exact[h], 1e-4)
         assert held.sse[h] > 100 * max(held.exact[h], 1e-4)
+    # a key end on the pad pins which way is down (across the whole pad the reversed
+    # line with the opposite weight share gives the same frame)
+    obj = "star_key"
+    g = _crosstalked(_ideal(_sample(obj, FAULTS_KEY[obj], _end_offset(obj), 0.9, 2.5)))
+    end = verifier.hex_torx(g, ends=True, exact=True, held=True)
+    assert end.applies and end.exact[1] < 10.0 and end.log_ratio < 0, end  # flipped: ~200
     with pytest.raises(InputError, match="held"):
         verifier.hex_torx(g, exact=True, held="yes")
     with pytest.raises(InputError, match="held.*exact=True"):
@@ -504,6 +529,18 @@ def test_detector_with_the_exact_verifier_names_frames_the_table_misses(detector
         held = detector.verifier.hex_torx(f, exact=True, held=True)
         assert (held.log_ratio > 0) == is_hex and abs(held.log_ratio) > 10, held.log_ratio
         assert exact.detect(f).names[0] == smp["object"]
+        np.testing.assert_array_equal(exact._frame_call(f).exact, held.exact)
+        assert detector._frame_call(f).exact is None
+    from types import SimpleNamespace
+
+    from tactile_grasp.perception.detector.evaluate import verifier_summary
+
+    fs = SimpleNamespace(
+        forces=[_measured(smp) for smp in HELD_CASES],
+        objects=tuple(smp["object"] for smp in HELD_CASES),
+    )
+    assert verifier_summary(detector, fs)["accuracy_decided"] == 0.0
+    assert verifier_summary(exact, fs)["accuracy_decided"] == 1.0
     back = Detector.load(exact.save(tmp_path / "exact.pt"))
     assert back.verify_exact
     with pytest.raises(InputError, match="verify_exact"):

@@ -30,7 +30,7 @@ anyway (the pose estimator's grip reference,
 tared mean (:class:`~.grip.GripMean`) is quiet (the white noise over ``sqrt`` of the frames, no static
 offsets) and carries no weight or torsion shear, so the verifier's call on it is far
 surer than on one frame: with 200 grip frames it is right on 0.99 / 1.00 / 0.99 / 0.99 /
-1.00 of the key frames it decides on test seeds 1 / 2 / 3 / 5 / 9 (0.99 / 0.98 on seeds 1
+0.99 of the key frames it decides on test seeds 1 / 2 / 3 / 5 / 9 (0.99 / 0.98 on seeds 1
 / 5 with 20), against 0.85-0.90 on single frames (``detector_default.md``). With
 ``grip=`` the hex/Torx ratio comes from that mean instead of the frame (the boxes and the
 network's ``p`` still from the frame), its weights take the mean's noise
@@ -417,6 +417,11 @@ class Detector:
         v = self.verifier.with_noise(grip.noise_std)
         return v.hex_torx(grip.forces, ends=True, exact=True)
 
+    def _frame_call(self, forces: np.ndarray):
+        """The verifier's hex/Torx call on one frame (no grip): the table fit, or with
+        ``verify_exact`` the held-key refit (module docstring)."""
+        return self.verifier.hex_torx(forces, exact=self.verify_exact, held=self.verify_exact)
+
     def _verified(self, p: np.ndarray, forces: np.ndarray, grip: Any = None) -> np.ndarray:
         """The frame class distribution ``p`` (K,) after the verifier (module
         docstring), its ratio from the checked grip ``grip`` when given."""
@@ -432,7 +437,7 @@ class Detector:
         elif min(q0, 1.0 - q0) < VERIFY_SKIP:
             return p
         else:
-            call = self.verifier.hex_torx(forces, exact=self.verify_exact, held=self.verify_exact)
+            call = self._frame_call(forces)
         if not call.applies:
             return p
         z = math.log(q0 / (1.0 - q0)) + self.verify_weight * call.log_ratio

@@ -302,18 +302,15 @@ def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
     With grip references (``fs.grips``) the calls are those the detector makes on them:
     on the grip's tared mean, with its noise and the key ends fitted; with
     ``detector.verify_exact`` the single-frame calls are the held-key refit's."""
-    v = detector.verifier
     n, gated, right, decided, times, decided_times = 0, {}, 0, 0, [], []
     clock = time.perf_counter
     grips = getattr(fs, "grips", None)
     if grips is None:
         grips = (None,) * len(fs.forces)
 
-    exact = bool(getattr(detector, "verify_exact", False))
-
     def call_of(f, grip):
         if grip is None:
-            return v.hex_torx(f, exact=True, held=True) if exact else v.hex_torx(f)
+            return detector._frame_call(f)
         return detector._grip_call(detector._checked_grip(grip))
 
     keys = [

@@ -935,7 +935,10 @@ class LineVerifier:
           the COG, the key's own mass ``m``; no further nuisance. Parameters ``(angle,
           lateral, load, d)``; the angle and its reverse (which way is down) are both
           tried, each with ``d`` at ``HELD_SCAN`` points over the surface's offset range,
-          and the best start is stepped from.
+          and the best start is stepped from. On a line across the whole pad the way
+          down is not identifiable from the weight's sign alone (the reversed line with
+          the opposite share gives the same frame); a key end on the pad
+          (``ends=True``) pins it.
 
         Start: the table fit's ``pose[h]``, the load from the fitted taxels' normal
         force over the chord's ``share``; then ``EXACT_PASSES`` (``HELD_PASSES``)
@@ -979,7 +982,11 @@ class LineVerifier:
                     with_truth=False, **kw,
                 )  # fmt: skip
             except OutOfRangeError:
-                return None
+                return None  # a load or an offset the simulator refuses
+            except InputError as exc:
+                if exc.argument != "transform_object_to_pad":
+                    raise
+                return None  # a line that misses the pad
             ideal = np.asarray(fr.forces, dtype=np.float64)
             if xt > 0.0:
                 ideal = ideal + xt * np.stack([neighbour_sum(ideal[..., c]) for c in range(3)], -1)
