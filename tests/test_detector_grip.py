@@ -193,6 +193,10 @@ def test_exact_refit_reproduces_the_simulators_frame_where_the_table_misfits(ver
     import pickle
 
     copied = pickle.loads(pickle.dumps(quiet))  # the thread-local simulators stay behind
+    import copy
+
+    assert copy.copy(quiet)._sims is quiet._sims  # shallow copies share them
+    assert quiet.with_noise(quiet._av**0.5)._sims is quiet._sims
     np.testing.assert_array_equal(
         copied.hex_torx(first[0], ends=True, exact=True).exact, again.exact
     )
@@ -539,8 +543,9 @@ def test_detector_with_the_exact_verifier_names_frames_the_table_misses(detector
         forces=[_measured(smp) for smp in HELD_CASES],
         objects=tuple(smp["object"] for smp in HELD_CASES),
     )
-    assert verifier_summary(detector, fs)["accuracy_decided"] == 0.0
-    assert verifier_summary(exact, fs)["accuracy_decided"] == 1.0
+    plain_summary, exact_summary = verifier_summary(detector, fs), verifier_summary(exact, fs)
+    assert plain_summary["accuracy_decided"] == 0.0 and exact_summary["accuracy_decided"] == 1.0
+    assert plain_summary["refit_fallbacks"] == exact_summary["refit_fallbacks"] == 0
     back = Detector.load(exact.save(tmp_path / "exact.pt"))
     assert back.verify_exact
     with pytest.raises(InputError, match="verify_exact"):

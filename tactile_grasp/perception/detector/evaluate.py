@@ -298,11 +298,15 @@ def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
     its own call (the sign of its log-likelihood ratio, before the detector combines it
     with the network's score) is right on those it decides, and its median time per
     call and per decided call [us], after one untimed warm-up call (the first call
-    compiles its kernels).
+    compiles its kernels), and how many decided calls that should have been refitted
+    (a grip's; every one with ``detector.verify_exact``) kept the table's ratio
+    because the refit failed (``refit_fallbacks``).
     With grip references (``fs.grips``) the calls are those the detector makes on them:
     on the grip's tared mean, with its noise and the key ends fitted; with
     ``detector.verify_exact`` the single-frame calls are the held-key refit's."""
     n, gated, right, decided, times, decided_times = 0, {}, 0, 0, [], []
+    fallbacks = 0  # decided calls whose exact refit failed (the table's ratio stood)
+    exact = bool(getattr(detector, "verify_exact", False))
     clock = time.perf_counter
     grips = getattr(fs, "grips", None)
     if grips is None:
@@ -330,6 +334,7 @@ def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
             continue
         decided += 1
         decided_times.append(times[-1])
+        fallbacks += (grip is not None or exact) and getattr(call, "exact", None) is None
         right += (call.log_ratio > 0) == (obj == "hex_key")
     return {
         "weight": detector.verify_weight,
@@ -338,6 +343,7 @@ def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
         "gated": gated,
         "accuracy_decided": right / decided if decided else float("nan"),
         "us_per_call": float(np.median(times) * 1e6) if times else float("nan"),
+        "refit_fallbacks": int(fallbacks),
         # the exact refit runs on the decided frames only: their own median
         "us_per_decided_call": (
             float(np.median(decided_times) * 1e6) if decided_times else float("nan")

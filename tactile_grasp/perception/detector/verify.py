@@ -524,8 +524,9 @@ class VerifierCall:
             flat or valley hypothesis fits best).
         sse: (4,) weighted SSE per hypothesis of :data:`SURFACES` [-] (the table's).
         exact: (2,) the exact refit's weighted SSE of the edge and the lobe [-]
-            (``hex_torx(exact=True)`` on a frame it decides; else None): the ratio is
-            then ``(exact[1] - exact[0]) / 2``.
+            (``hex_torx(exact=True)`` on a frame it decides; else None, also where the
+            refit failed and the table's ratio stands): the ratio is then
+            ``(exact[1] - exact[0]) / 2``.
     """
 
     log_ratio: float
@@ -809,7 +810,10 @@ class LineVerifier:
 
         ``exact``: on a frame the gates let through, the edge and the lobe are fitted
         again with the simulator's own ideal frames instead of the table
-        (:meth:`_exact_sse`), and the ratio comes from those fits. For frames that
+        (:meth:`_exact_sse`), and the ratio comes from those fits. Where the refit of
+        either fails (no render of its starts: a line off the pad, a load the
+        simulator refuses) the call falls back to the table's ratio, with ``exact``
+        None. For frames that
         carry no friction, such as a grip's mean: the refit's nuisance is the table
         fit's (a load scale, a uniform shear and a rotation), not a held tool's
         partial slip. About 40 ms a call (18 renders); the detector sets it for a
@@ -896,11 +900,19 @@ class LineVerifier:
         self.__dict__.update(state)
         self._sims = threading.local()
 
+    def __copy__(self) -> LineVerifier:
+        # a shallow copy (with_noise) shares the per-thread simulators, as it shares the
+        # table
+        other = object.__new__(type(self))
+        other.__dict__.update(self.__dict__)
+        return other
+
     def _simulator(self):
-        """The pad simulator of :meth:`_exact_sse`, one per thread, shared by copies.
-        Its elastic solves start from the previous render's pressure (the refit's
-        renders differ by small steps); :meth:`_exact_sse` drops that start at each
-        call, so a call does not depend on the calls before it."""
+        """The pad simulator of :meth:`_exact_sse`, one per thread, shared by shallow
+        copies (not by pickled or deep ones). Its elastic solves start from the
+        previous render's pressure (the refit's renders differ by small steps);
+        :meth:`_exact_sse` drops that start at each call, so a call does not depend on
+        the calls before it."""
         sim = getattr(self._sims, "sim", None)
         if sim is None:
             from tactile_grasp.sensor import PadSimulator
