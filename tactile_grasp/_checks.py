@@ -143,6 +143,13 @@ def check_name(name: str, value: Any, valid: Iterable[str]) -> str:
     return value
 
 
+def check_flag(name: str, value: Any) -> bool:
+    """``value`` must be a bool (numpy's too; not 0/1 or a string); returns it as one."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InputError(name, value, "True or False")
+    return bool(value)
+
+
 def check_seed(name: str, value: Any, *, allow_none: bool = False) -> int | None:
     """A random seed: a non-negative integer (``None`` too when ``allow_none``).
 

@@ -180,7 +180,10 @@ def test_verifier_summary_warms_up_before_timing():
         return SimpleNamespace(applies=True, log_ratio=1.0, reason="")
 
     det = SimpleNamespace(
-        verifier=SimpleNamespace(hex_torx=hex_torx), verify_weight=1.0, _frame_call=hex_torx
+        verifier=SimpleNamespace(hex_torx=hex_torx),
+        verify_weight=1.0,
+        verify_exact=False,
+        _frame_call=hex_torx,
     )
     fs = SimpleNamespace(forces=[0, 1, 2], objects=("hex_key", "button_rect", "star_key"))
     s = verifier_summary(det, fs)

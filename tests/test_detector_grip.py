@@ -192,11 +192,10 @@ def test_exact_refit_reproduces_the_simulators_frame_where_the_table_misfits(ver
     np.testing.assert_array_equal(again.exact, first[1].exact)
     import pickle
 
-    copied = pickle.loads(pickle.dumps(quiet))  # the thread-local simulators stay behind
-    import copy
+    copied = pickle.loads(pickle.dumps(quiet))
+    from tactile_grasp.perception.detector.verify import _refit_simulator
 
-    assert copy.copy(quiet)._sims is quiet._sims  # shallow copies share them
-    assert quiet.with_noise(quiet._av**0.5)._sims is quiet._sims
+    assert _refit_simulator(copied.pad) is _refit_simulator(quiet.pad)  # one per pad
     np.testing.assert_array_equal(
         copied.hex_torx(first[0], ends=True, exact=True).exact, again.exact
     )
@@ -231,8 +230,8 @@ def test_end_fit_scales_the_load_and_refuses_a_short_stretch(verifier):
         for angle in (0.3, 1.2):
             smp = _sample(obj, FAULTS_KEY[obj], _end_offset(obj), angle, 2.5)
             f = verifier._rows(_ideal(smp, mass=0.0))
-            scaled = verifier._end_sse(f)[h]
-            assert scaled < verifier._end_sse(f, scale_load=False)[h], (obj, angle)
+            scaled = verifier._end_fit(f)[0][h]
+            assert scaled < verifier._end_fit(f, scale_load=False)[0][h], (obj, angle)
     stub = np.zeros((16, 16, 3))
     stub[7:9, 5:9, 2] = 0.3
     assert not verifier.hex_torx(stub, ends=True).applies

@@ -69,6 +69,14 @@ def test_seed_check():
             _checks.check_seed("seed", bad)
 
 
+def test_flag_check():
+    assert _checks.check_flag("exact", True) is True
+    assert _checks.check_flag("exact", np.bool_(False)) is False
+    for bad in (1, 0, "yes", None, 1.0):
+        with pytest.raises(InputError, match="exact=.*expected True or False"):
+            _checks.check_flag("exact", bad)
+
+
 def test_unit_vector_check():
     _checks.check_unit_vector("normal", [0, 0, 1])
     with pytest.raises(InputError) as info:

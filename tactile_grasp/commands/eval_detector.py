@@ -242,7 +242,7 @@ def run(args) -> CommandResult:
                 f"{100 * vs['accuracy_decided']:.1f} % of those, gated "
                 + (", ".join(f"{k} {n}" for k, n in vs["gated"].items()) or "none")
                 + f"; {vs['us_per_call']:.0f} us per call, "
-                f"{vs.get('us_per_decided_call', float('nan')):.0f} per decided call "
+                f"{vs['us_per_decided_call']:.0f} per decided call "
                 "(medians, after a warm-up call); "
                 f"the detector without it "
                 f"{rep.get('fps_without_verifier', float('nan')):.0f} frames/s (mean-time "

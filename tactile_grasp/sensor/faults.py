@@ -43,6 +43,7 @@ import numpy as np
 from .._arrays import neighbour_sum as _neighbour_sum
 from .._checks import (
     as_finite_float,
+    check_flag,
     check_name,
     check_nonnegative,
     check_positive,
@@ -122,8 +123,7 @@ class FaultConfig:
             check_positive("reference_temperature", self.reference_temperature, "K"),
         )
         check_name("dead_mode", self.dead_mode, _DEAD_MODES)
-        if not isinstance(self.saturation, (bool, np.bool_)):
-            raise InputError("saturation", self.saturation, "True or False")
+        check_flag("saturation", self.saturation)
 
     @property
     def additive_std(self) -> float:

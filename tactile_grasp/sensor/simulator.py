@@ -82,6 +82,7 @@ from .._arrays import BoundedCache
 from .._checks import (
     as_array,
     as_finite_float,
+    check_flag,
     check_nonnegative,
     check_positive,
     check_range,
@@ -444,8 +445,7 @@ class PadSimulator:
         frame's ``truth`` is None (its regions, boxes and labels are not worked out:
         about half the time of an ideal frame, for a caller that needs the forces
         alone)."""
-        if not isinstance(with_truth, (bool, np.bool_)):
-            raise InputError("with_truth", with_truth, "True or False")
+        check_flag("with_truth", with_truth)
         pad = self.pad
         seed = check_seed("seed", seed, allow_none=True)
         obj = _resolve_object(obj)

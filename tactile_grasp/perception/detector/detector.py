@@ -38,7 +38,7 @@ network's ``p`` still from the frame), its weights take the mean's noise
 ``sqrt(1 / grip_frames + 1 / tare_frames)``), a key end on the pad is fitted too
 (``hex_torx(ends=True)``), a frame the gates let through is refitted with the
 simulator's own frames (``exact=True``: once the noise has averaged out, the table's
-misfit is what is left; about 40 ms a decided grip) and ``VERIFY_SKIP`` does not
+misfit is what is left; 40-55 ms a decided grip) and ``VERIFY_SKIP`` does not
 apply. Assumption: the grip
 frames are of the same grasp as the frame, before the lift (after it the weight's
 shear and torsion return as nuisances, and a re-grasp changes the contact).
@@ -104,7 +104,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from tactile_grasp._checks import as_array, check_name, check_range
+from tactile_grasp._checks import as_array, check_flag, check_name, check_range
 from tactile_grasp.exceptions import CheckpointError, InputError, ShapeError
 from tactile_grasp.sensor.frame import TENSILE_SIGMAS, check_reading, reading_noise
 
@@ -305,11 +305,8 @@ class Detector:
             else None
         )
         self.verifier = self._make_verifier(verifier)
-        if not isinstance(verify_exact, (bool, np.bool_)):
-            raise InputError("verify_exact", verify_exact, "True or False")
-        self.verify_exact = bool(verify_exact)
-        if not isinstance(contact_gate, (bool, np.bool_)):
-            raise InputError("contact_gate", contact_gate, "True or False")
+        self.verify_exact = check_flag("verify_exact", verify_exact)
+        check_flag("contact_gate", contact_gate)
         # the gate's pad preset and its noise σ_n [N] (the default preset's white noise
         # and offset spread times the normal full scale); None: no gate
         self._gate_pad = self._preset_pad() if contact_gate else None
@@ -791,9 +788,7 @@ class Detector:
         if alternatives is not None:
             other.alternatives = bool(alternatives)
         if verify_exact is not None:
-            if not isinstance(verify_exact, (bool, np.bool_)):
-                raise InputError("verify_exact", verify_exact, "True or False")
-            other.verify_exact = bool(verify_exact)
+            other.verify_exact = check_flag("verify_exact", verify_exact)
         other.nms_method = check_name("method", method, NMS_METHODS)
         if threshold is not None:
             other.nms_threshold = check_range("threshold", threshold, 0.0, 1.0)

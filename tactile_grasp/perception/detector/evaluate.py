@@ -306,7 +306,7 @@ def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
     ``detector.verify_exact`` the single-frame calls are the held-key refit's."""
     n, gated, right, decided, times, decided_times = 0, {}, 0, 0, [], []
     fallbacks = 0  # decided calls whose exact refit failed (the table's ratio stood)
-    exact = bool(getattr(detector, "verify_exact", False))
+    exact = detector.verify_exact
     clock = time.perf_counter
     grips = getattr(fs, "grips", None)
     if grips is None:
@@ -334,7 +334,7 @@ def verifier_summary(detector: Detector, fs: FrameSet) -> dict:
             continue
         decided += 1
         decided_times.append(times[-1])
-        fallbacks += (grip is not None or exact) and getattr(call, "exact", None) is None
+        fallbacks += (grip is not None or exact) and call.exact is None
         right += (call.log_ratio > 0) == (obj == "hex_key")
     return {
         "weight": detector.verify_weight,

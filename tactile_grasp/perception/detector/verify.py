@@ -99,7 +99,7 @@ from typing import Any
 
 import numpy as np
 
-from tactile_grasp._checks import as_array, check_range
+from tactile_grasp._checks import as_array, check_flag, check_range
 from tactile_grasp.exceptions import CheckpointError, InputError, ShapeError
 
 from . import _verify_kernels as _k
@@ -658,8 +658,7 @@ class LineVerifier:
             raise InputError("valley_passes", valley_passes, "an integer in [0, 10]")
         passes = {0: int(gn_passes), 1: int(gn_passes), 3: int(valley_passes)}
         self._passes = np.array([passes.get(h, GATE_PASSES) for h in range(H)])
-        if not isinstance(cross_start, (bool, np.bool_)):
-            raise InputError("cross_start", cross_start, "True or False")
+        check_flag("cross_start", cross_start)
         # the pair's second starts (table order: hex edge 0, Torx lobe 1)
         self._partner = np.array(
             [1 - h if (cross_start and h < 2) else -1 for h in range(H)], dtype=np.int64
@@ -671,11 +670,9 @@ class LineVerifier:
         if so.ndim != 1 or not np.all(np.abs(so) <= math.radians(30.0)):
             raise InputError("start_offsets", start_offsets, "angle offsets within ±30° in rad")
         self._starts = np.ascontiguousarray(so)
-        if not isinstance(dead_share, (bool, np.bool_)):
-            raise InputError("dead_share", dead_share, "True or False")
+        check_flag("dead_share", dead_share)
         self._dead_share = bool(dead_share)
         self.names = tuple(f"{o}:{s}" for o, s in t.surfaces)
-        self._sims = threading.local()  # the exact refit's simulators, made on first use
 
     def _rows(self, forces) -> np.ndarray:
         f = getattr(forces, "forces", forces)
@@ -718,7 +715,7 @@ class LineVerifier:
     ):
         """``(sse (H,), pose (H, 2))`` of the checked frame rows ``f`` (N, 3); ``gain``
         and ``dead_share`` override the kernel's load gain and dead-share setting (the
-        end fit, :meth:`_end_sse`). The outputs are fresh arrays per call: one verifier
+        end fit, :meth:`_end_fit`). The outputs are fresh arrays per call: one verifier
         may serve several threads."""
         t = self.table
         H = t.g.shape[0]
@@ -826,8 +823,7 @@ class LineVerifier:
         about 0.2 s a call (about 70 renders).
         """
         for name, flag in (("ends", ends), ("exact", exact), ("held", held)):
-            if not isinstance(flag, (bool, np.bool_)):
-                raise InputError(name, flag, "True or False")
+            check_flag(name, flag)
         if held and not exact:
             raise InputError(
                 "held", held, "False without exact=True (held is the exact refit's model)"
@@ -851,16 +847,12 @@ class LineVerifier:
                 return VerifierCall(0.5 * float(e[1] - e[0]), "", sse, e)
         return VerifierCall(0.5 * float(sse[1] - sse[0]), "", sse)
 
-    def _end_sse(self, f: np.ndarray, scale_load: bool = True) -> np.ndarray:
-        """(H,) SSE of :meth:`_end_fit` (``scale_load=False``: the load of the stretch
-        left as it is, for the tests: a worse fit)."""
-        return self._end_fit(f, scale_load)[0]
-
     def _end_fit(self, f: np.ndarray, scale_load: bool = True):
         """``(sse (H,), pose (H, 2), left_out (n,) bool, share)`` of the checked rows
         ``f`` of a frame whose line ends on the pad, the end's taxels left out
         (:meth:`hex_torx`), ``share`` the chord's share left; the SSE is NaN when the
-        stretch left is shorter than ``END_MIN_STRETCH``."""
+        stretch left is shorter than ``END_MIN_STRETCH``. ``scale_load=False``: the
+        load of the stretch left as it is (for the tests: a worse fit)."""
         th, lat, tmin, tmax, lo, hi = _k.line_span(
             f, self._x, self._y, self._half[0], self._half[1], self._moment_thr, self._end_on
         )
@@ -888,37 +880,6 @@ class LineVerifier:
         share = (keep_hi - keep_lo) / (hi - lo) if scale_load else 1.0
         sse, pose = self._fit(g, gain=self._gain * share, dead_share=False)
         return sse, pose, drop, share
-
-    def __getstate__(self) -> dict:
-        # the exact refit's per-thread simulators do not travel (a thread-local object
-        # does not pickle); the copy makes its own on first use
-        state = dict(self.__dict__)
-        state.pop("_sims", None)
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        self._sims = threading.local()
-
-    def __copy__(self) -> LineVerifier:
-        # a shallow copy (with_noise) shares the per-thread simulators, as it shares the
-        # table
-        other = object.__new__(type(self))
-        other.__dict__.update(self.__dict__)
-        return other
-
-    def _simulator(self):
-        """The pad simulator of :meth:`_exact_sse`, one per thread, shared by shallow
-        copies (not by pickled or deep ones). Its elastic solves start from the
-        previous render's pressure (the refit's renders differ by small steps);
-        :meth:`_exact_sse` drops that start at each call, so a call does not depend on
-        the calls before it."""
-        sim = getattr(self._sims, "sim", None)
-        if sim is None:
-            from tactile_grasp.sensor import PadSimulator
-
-            sim = self._sims.sim = PadSimulator(self.pad, warm_start=True)
-        return sim
 
     def _exact_sse(
         self,
@@ -976,7 +937,7 @@ class LineVerifier:
         if n < 6 or not load0 > 0.0:
             return out
 
-        sim = self._simulator()
+        sim = _refit_simulator(self.pad)
         sim.forget()
 
         def residual(obj, surface, p):
@@ -1048,7 +1009,8 @@ class LineVerifier:
             p, r, e = best
             m = p.size
             for _ in range(passes):
-                steps = np.array(EXACT_STEPS[:m]) * np.array([1.0, 1.0, p[2], 1.0][:m])
+                per = np.array([1.0, 1.0, p[2], 1.0][:m])  # the load's are shares of it
+                steps = np.array(EXACT_STEPS[:m]) * per
                 jac = np.empty((r.size, m))
                 for j in range(m):
                     q = p.copy()
@@ -1058,7 +1020,7 @@ class LineVerifier:
                         break
                     jac[:, j] = (rj - r) / steps[j]
                 else:
-                    lim = upper * np.array([1.0, 1.0, p[2], 1.0][:m])
+                    lim = upper * per
                     q = p + np.clip(np.linalg.lstsq(jac, -r, rcond=None)[0], -lim, lim)
                     if held:
                         q[3] = min(max(q[3], lo), hi)
@@ -1083,6 +1045,27 @@ class LineVerifier:
         other = copy.copy(self)
         other._av = np.ascontiguousarray(np.maximum(sd, _NOISE_FLOOR * full) ** 2)
         return other
+
+
+#: The exact refit's pad simulators, per thread and per pad (a warm-started simulator
+#: keeps the last pressure, so threads do not share one).
+_REFIT_SIMS = threading.local()
+
+
+def _refit_simulator(pad):
+    """This thread's simulator of ``pad`` for :meth:`LineVerifier._exact_sse`. Its
+    elastic solves start from the previous render's pressure (the refit's renders differ
+    by small steps); :meth:`~LineVerifier._exact_sse` drops that start at each call, so
+    a call does not depend on the calls before it."""
+    sims = getattr(_REFIT_SIMS, "by_pad", None)
+    if sims is None:
+        sims = _REFIT_SIMS.by_pad = {}
+    sim = sims.get(pad)
+    if sim is None:
+        from tactile_grasp.sensor import PadSimulator
+
+        sim = sims[pad] = PadSimulator(pad, warm_start=True)
+    return sim
 
 
 @lru_cache(maxsize=1)
