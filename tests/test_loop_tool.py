@@ -35,6 +35,10 @@ def test_tool_pickup_succeeds(name, seed, faults):
     assert abs(log[0]["offset_true"]) == pytest.approx(abs(setup["offset"]), abs=1e-9)
     assert abs(log[-1]["offset_true"]) == pytest.approx(r.final_cog_offset, abs=1e-9)
     assert len(r.history["t"]) == r.steps == len(r.metrics["loop_cycle_s"])
+    # the detector names the tool from the lifted frames (the screwdriver's handle read
+    # as the knob on the frames before the lift)
+    assert r.metrics["named_object"] == name
+    assert r.metrics["name_source"] == "lifted"
 
 
 def test_same_seed_same_result():
@@ -95,6 +99,23 @@ def test_runner_aggregates_tool_trials():
     assert s.loop_hz > 0
     assert 0.0 <= s.success_rate <= 1.0
     assert s.as_dict()["trials"][0]["task"] == "tool"
+    assert s.named_rate == pytest.approx(
+        np.mean([t.metrics["named_object"] == "hex_key" for t in s.trials])
+    )
+    assert s.as_dict()["named_rate"] == s.named_rate
+
+
+def test_named_rate_counts_the_trials_that_name_something():
+    from tactile_grasp.sim.trial import RunSummary, TrialResult
+
+    def trial(name):
+        return TrialResult("tool", "star_key", 0, "none", True, metrics={"named_object": name})
+
+    s = RunSummary("tool", "star_key", "none", (trial("star_key"), trial("hex_key")), 1.0, 1.0)
+    assert s.named_rate == 0.5
+    s = RunSummary("tool", "star_key", "none", (trial(None), trial("star_key")), 1.0, 1.0)
+    assert s.named_rate == 1.0  # a trial whose detector named nothing is not counted
+    assert RunSummary("tool", "star_key", "none", (trial(None),), 1.0, 1.0).named_rate is None
 
 
 def test_bad_arguments():

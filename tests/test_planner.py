@@ -170,6 +170,67 @@ def test_the_object_is_named_on_the_first_frames_that_touch_it(hand):
     assert planner.object_name == "hex_key"
 
 
+def test_the_lifted_frames_name_the_tool_again(hand):
+    """The detector was trained on tools hanging in the grasp: the frames before the
+    lift (the support carries the weight) name the object provisionally, and the first
+    frames after ``begin_estimate`` name it again; that name stands, with the task's
+    friction when it agrees."""
+    world = PinchWorld(hand, "screwdriver", faults="none", seed=3)
+    world.place(-0.03, 0.1)
+    task = ToolTask("screwdriver")
+    planner = GraspPlanner(hand, task)
+    ws = world.step(3.0, support=1.0)
+    st = planner.step(ws.frames, world.q, ws.t)
+    assert planner.name_source == "contact" and planner.object_name is not None
+    ws = world.step(3.0, support=0.5)
+    st = planner.step(ws.frames, world.q, ws.t)
+    assert not st.detections  # named: the detector rests until the lift
+    ws = world.step(3.0, support=0.0)
+    planner.begin_estimate()
+    st = planner.step(ws.frames, world.q, ws.t)
+    assert st.detections
+    assert planner.object_name == "screwdriver" and planner.name_source == "lifted"
+    assert planner.mu == task.mu
+    assert st.estimate.object_name == "screwdriver"
+    planner.regrasp_done()  # a new grasp: named again from its first frames
+    ws = world.step(3.0, support=0.0)
+    st = planner.step(ws.frames, world.q, ws.t)
+    assert st.detections and planner.name_source == "contact"
+
+
+class _Names:
+    """A stand-in detector that names every frame ``name`` (score 0.9)."""
+
+    def __init__(self, name):
+        from tactile_grasp.objects import OBJECT_NAMES
+
+        self.classes = tuple(OBJECT_NAMES)
+        self.label = self.classes.index(name)
+
+    def detect(self, frame):
+        from tactile_grasp.perception.detector import Detections
+
+        return Detections(np.zeros((1, 4)), np.array([0.9]), np.array([self.label]), self.classes)
+
+
+@pytest.mark.parametrize(
+    ("task_mu", "named", "want"),
+    [
+        (None, "hex_key", 0.6),  # agrees: the task's (catalogue) friction
+        (0.3, "hex_key", 0.3),  # agrees: the task's own guess stands
+        (None, "knob_eccentric", 0.5),  # the knob's ABS is the smaller
+        (None, "screwdriver", 0.6),  # the task's steel is the smaller
+    ],
+)
+def test_a_name_that_disagrees_with_the_task_takes_the_smaller_friction(hand, task_mu, named, want):
+    world, ws = _held(hand)
+    task = ToolTask("hex_key", mu=task_mu)
+    planner = GraspPlanner(hand, task, detector=_Names(named))
+    planner.step(ws.frames, world.q, ws.t)
+    assert planner.object_name == named and planner.name_source == "contact"
+    assert planner.mu == pytest.approx(want)
+
+
 def test_a_sensor_that_stays_down_ends_the_grasp(hand):
     """Dropped frames reuse the pad's last perception, but not for ever: after
     ``max_stale_steps`` steps without a usable frame from a pad the planner aborts,

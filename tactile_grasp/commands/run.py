@@ -26,10 +26,14 @@ def run(args) -> CommandResult:
         f"task {summary.task} / {summary.object_name}, faults={summary.faults}: "
         f"success {summary.success_rate:.1%} over {len(summary.trials)} trials, "
         f"loop {summary.loop_hz:.0f} Hz, {summary.wall_time:.1f} s"
+        + ("" if summary.named_rate is None else f", named right {summary.named_rate:.0%}")
     ]
     for t in summary.trials:
         status = "ok  " if t.success else "FAIL"
         extra = "" if t.success else f"  ({t.failure_reason})"
+        named = t.metrics.get("named_object")
+        if named and named != t.object_name:
+            extra += f"  named {named}"
         off = (
             f"{t.final_cog_offset * 1e3:5.2f} mm"
             if t.final_cog_offset == t.final_cog_offset

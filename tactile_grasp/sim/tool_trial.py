@@ -100,7 +100,9 @@ def run_trial(
         ``initial_tilt_rad``, ``push_N``, ``final_offset_est_m`` / ``_std_m``,
         ``mass_est_kg`` / ``mass_true_kg``, ``pivots`` and ``slides`` (world events),
         ``final_grip_N``, ``regrasp_log`` (true offset after each re-grasp, the
-        estimate that triggered it, the method). ``history``: per cycle ``t``,
+        estimate that triggered it, the method), ``named_object`` (the planner's
+        detector's name for the tool at the end, None without one) and
+        ``name_source`` (``"lifted"`` or ``"contact"``: the frames that named it). ``history``: per cycle ``t``,
         ``phase``, ``action``, ``reason``, ``grip``, the two normal forces, the true
         and estimated offsets, the estimate's standard error and the re-grasp count.
         A grip that would indent a pad past the simulator's limit
@@ -284,6 +286,8 @@ def run_trial(
         "regrasp_log": regrasp_log,
         "wall_time_s": time.perf_counter() - t_wall,
         "detector": planner.detector() is not None,
+        "named_object": planner.object_name,
+        "name_source": planner.name_source,
     }
     result = TrialResult(
         task="tool",

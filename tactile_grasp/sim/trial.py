@@ -99,12 +99,23 @@ class RunSummary:
     def success_rate(self) -> float:
         return float(np.mean([t.success for t in self.trials])) if self.trials else 0.0
 
+    @property
+    def named_rate(self) -> float | None:
+        """Share of the trials whose planner named the object right (its detector's
+        ``metrics["named_object"]``), over the trials that report a name; None when none
+        does (no detector, or a task that names nothing)."""
+        named = [t.metrics["named_object"] for t in self.trials if t.metrics.get("named_object")]
+        if not named:
+            return None
+        return float(np.mean([n == self.object_name for n in named]))
+
     def as_dict(self) -> dict[str, Any]:
         return {
             "task": self.task,
             "object": self.object_name,
             "faults": self.faults,
             "success_rate": self.success_rate,
+            "named_rate": self.named_rate,
             "loop_hz": self.loop_hz,
             "wall_time_s": self.wall_time,
             "trials": [t.as_dict() for t in self.trials],
