@@ -114,7 +114,7 @@ def test_val_on_grid_test_off_grid(source):
 def test_gravity_shear_on_pinched_surface(source):
     spec = SweepSpec(angles=(0.0, math.pi / 2), n_pads=2)
     samples = expand_sweep(spec, source)
-    weight = 0.03 * 9.81
+    weight = 0.03 * 9.80665  # standard gravity, as the sources
     side = [s for s in samples if s.surface == "side"]
     assert side
     for s in side:

@@ -204,3 +204,33 @@ def test_lower_floors_never_import_higher_ones():
             if floor.get(target, 0) > floor[rel[0]]:
                 bad.append(f"{'/'.join(rel)}:{node.lineno} imports {mod}")
     assert not bad, bad
+
+
+def test_one_gravity_for_every_model():
+    """The simulators, estimators, planner and detector read one standard gravity, and no
+    module spells its own (a frame rendered with 9.81 and read with 9.80665 biases
+    every mass and lever arm by 0.03 %)."""
+    import re
+    from pathlib import Path
+
+    import tactile_grasp
+    from tactile_grasp._constants import GRAVITY
+    from tactile_grasp.dataset.simulator import GRAVITY as g_dataset
+    from tactile_grasp.estimation import DEFAULT_GRAVITY_IN_HAND
+    from tactile_grasp.estimation import GRAVITY as g_pose
+    from tactile_grasp.perception.detector.data import GRAVITY as g_detector
+    from tactile_grasp.tasks import GRAVITY as g_tasks
+
+    assert GRAVITY == 9.80665
+    assert g_dataset == g_pose == g_detector == g_tasks == DEFAULT_GRAVITY_IN_HAND[2] == GRAVITY
+    root = Path(tactile_grasp.__file__).parent
+    literal = re.compile(r"(?<![\d.])9\.8(?:0665|1)?(?![\d])")
+    spelled = []
+    for path in root.rglob("*.py"):
+        if path.name == "_constants.py":
+            continue
+        for n, line in enumerate(path.read_text().splitlines(), 1):
+            code = line.split("#", 1)[0]
+            if literal.search(code) and "``" not in code:
+                spelled.append(f"{path.relative_to(root)}:{n}: {line.strip()}")
+    assert not spelled, spelled

@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from tactile_grasp._constants import GRAVITY
 from tactile_grasp.bench import BenchCase
 
 __all__ = ["cases", "wrench_trajectory", "four_finger_grasp"]
@@ -43,7 +44,7 @@ def wrench_trajectory(n: int = _N_STEPS, seed: int = 0) -> np.ndarray:
     rng = np.random.default_rng(seed)
     k = np.arange(n)
     tilt = 0.3 * np.sin(2 * math.pi * k / n)
-    mg = 0.2 * 9.81
+    mg = 0.2 * GRAVITY
     w = np.zeros((n, 6))
     w[:, 0] = mg * np.sin(tilt)
     w[:, 2] = -mg * np.cos(tilt)

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import os
 
+from tactile_grasp._constants import GRAVITY
+
 from . import CommandResult
 
 NAME = "demo"
@@ -32,7 +34,7 @@ def _frames(out: str) -> tuple[list[str], dict]:
     pad = get_pad()
     lines, data = [], {}
     button = simulate(pad, "button_round", normal_force=2.0, offset=0.002, seed=1)
-    g = 9.81
+    g = GRAVITY
     sd = get_object("screwdriver")
     offset = 0.025  # [m] grasp point from the COG
     weight_share = sd.mass * g / 2  # [N] per pad of a two-pad pinch

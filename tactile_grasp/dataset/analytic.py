@@ -31,11 +31,12 @@ import math
 import numpy as np
 
 from .._checks import check_name, check_positive
+from .._constants import GRAVITY
 from .source import FrameRecord, GravityShear, SurfaceSweep
 
 __all__ = ["AnalyticSource", "hertz_radius"]
 
-_G = 9.81  # [m/s^2]
+_G = GRAVITY  # [m/s^2]
 _OBJECTS = {
     # name: (radius [m], mass [kg], surfaces)
     "sphere_small": (

@@ -32,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._checks import check_name
+from .._constants import GRAVITY
 from .source import FrameRecord, GravityShear, SurfaceSweep
 
 __all__ = [
@@ -42,8 +43,6 @@ __all__ = [
     "TRUTH_KEYS",
 ]
 
-#: Standard gravity [m/s²].
-GRAVITY = 9.80665
 
 # Per-process caches (a worker renders many shards; each task unpickles a fresh
 # source, which then reuses the simulator with its FFT kernels and the objects).

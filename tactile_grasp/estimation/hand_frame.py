@@ -31,13 +31,14 @@ from .._arrays import grow4 as _grow
 from .._arrays import neighbour_sum as _neighbour_sum
 from .._arrays import norm3 as _norm
 from .._checks import as_array, check_positive, check_range
+from .._constants import GRAVITY
 from ..exceptions import InputError
 
 __all__ = ["DEFAULT_GRAVITY_IN_HAND", "GraspEstimate", "LeverArmEstimator", "patch_load"]
 
 #: Gravity in the hand base frame when the gripper points down (fingers along +z of
 #: the base, which faces the floor) [m/s^2].
-DEFAULT_GRAVITY_IN_HAND = (0.0, 0.0, 9.80665)
+DEFAULT_GRAVITY_IN_HAND = (0.0, 0.0, GRAVITY)
 
 
 @dataclass(frozen=True)

@@ -58,6 +58,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_array, check_positive
+from .._constants import GRAVITY
 from ..exceptions import InputError
 from .errors import FrameRejectedError
 from .measure import ContactMeasurement, fast_new
@@ -72,8 +73,6 @@ __all__ = [
     "tilt_from_axis",
 ]
 
-#: standard gravity [m/s²] (the value the simulators and the planner use)
-GRAVITY = 9.80665
 #: model-error floor of the tilt (taxel sampling of narrow lines, rim effects) [rad];
 #: filled-in taxels add ``ContactMeasurement.axis_bias_std``
 MODEL_TILT_STD = float(np.deg2rad(0.2))

@@ -33,6 +33,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 from tactile_grasp._checks import as_array, check_nonnegative, check_positive
+from tactile_grasp._constants import GRAVITY
 from tactile_grasp.exceptions import ConfigurationError, InputError, ShapeError, SolverError
 
 from .contact import check_contacts
@@ -49,7 +50,7 @@ __all__ = [
     "task_quality",
 ]
 
-_G = (0.0, 0.0, -9.80665)  # standard gravity [m/s²], as the planner and simulators
+_G = (0.0, 0.0, -GRAVITY)  # standard gravity [m/s²], as the planner and simulators
 
 
 @dataclass(frozen=True, eq=False)

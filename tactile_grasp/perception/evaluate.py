@@ -71,6 +71,7 @@ from scipy import ndimage
 
 from .._bootstrap import mean_interval, summary
 from .._checks import check_nonnegative, check_positive
+from .._constants import GRAVITY
 from ..exceptions import InputError
 from .pipeline import Perception, perceive
 
@@ -371,7 +372,7 @@ def generate_frames(
             off = float(np.clip(rng.uniform(-10e-3, 10e-3), lo, hi))
             pose["offset"] = off
             phi = rng.uniform(0.0, 2 * math.pi)
-            t_vec = 0.5 * obj.mass * 9.81 * np.array([math.cos(phi), math.sin(phi)])
+            t_vec = 0.5 * obj.mass * GRAVITY * np.array([math.cos(phi), math.sin(phi)])
             axis = np.array([math.cos(angle), math.sin(angle)])
             lever = -off * axis  # COG relative to the grasp point, pad plane [m]
             torsion = float(lever[0] * t_vec[1] - lever[1] * t_vec[0])

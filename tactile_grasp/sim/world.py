@@ -63,6 +63,7 @@ from .._checks import (
     check_seed,
     check_tilt,
 )
+from .._constants import GRAVITY
 from ..exceptions import InputError, OutOfRangeError
 from ..sensor import get_pad
 
@@ -172,7 +173,7 @@ class PinchWorld:
         seed: int = 0,
         mass_scale: float = 1.0,
         mu_scale: float = 1.0,
-        gravity_in_hand: Any = (0.0, 0.0, 9.80665),
+        gravity_in_hand: Any = (0.0, 0.0, GRAVITY),
         dt: float = 0.01,
         execution_error: float = 2e-4,
         grip_limit: float = 20.0,

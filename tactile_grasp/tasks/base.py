@@ -61,6 +61,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import check_positive
+from .._constants import GRAVITY
 from ..grasp import Contact
 from ..planning.planner import ACTIONS, Decision, DecisionContext
 
@@ -72,9 +73,6 @@ __all__ = [
     "Task",
     "patch_contact",
 ]
-
-#: Standard gravity [m/s^2].
-GRAVITY = 9.80665
 
 
 def patch_contact(

@@ -13,6 +13,8 @@ import math
 
 import numpy as np
 
+from tactile_grasp._constants import GRAVITY
+
 __all__ = ["cases", "brute_force_epsilon", "max_margin_lp"]
 
 
@@ -200,7 +202,7 @@ def cases() -> list[dict]:
     )
 
     out = []
-    g0 = 9.80665  # standard gravity, as gravity_task
+    g0 = GRAVITY  # standard gravity, as gravity_task
 
     # 1. planar antipodal pinch on a disc: eps and volume in closed form
     mu, r, s = 0.5, 0.04, 0.02

@@ -71,6 +71,7 @@ from pathlib import Path
 import numpy as np
 
 from tactile_grasp._checks import check_name, check_nonnegative, check_positive
+from tactile_grasp._constants import GRAVITY
 from tactile_grasp.exceptions import DataError, InputError
 
 from ..metrics import BoxSet
@@ -107,8 +108,6 @@ CONTAINED = 0.5
 MIN_PER_OBJECT = 600
 #: Half-range of the sideways shift of tools and the knob with ``jitter`` [m].
 JITTER_LATERAL = 0.5e-3
-#: Standard gravity [m/s^2].
-GRAVITY = 9.80665
 #: Frame rate of the pick-up protocol's tare and grip reads [Hz].
 GRIP_RATE = 1000.0
 #: Unloaded frames of the pick-up protocol's tare, by default [-].

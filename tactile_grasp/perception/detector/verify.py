@@ -922,7 +922,7 @@ class LineVerifier:
         from tactile_grasp.exceptions import OutOfRangeError
         from tactile_grasp.objects import get_object
 
-        from .data import GRAVITY
+        from tactile_grasp._constants import GRAVITY
 
         use = ~np.isnan(f).any(axis=1)
         if left_out is not None:
