@@ -919,10 +919,9 @@ class LineVerifier:
         when it lowers the SSE.
         """
         from tactile_grasp._arrays import neighbour_sum
+        from tactile_grasp._constants import GRAVITY
         from tactile_grasp.exceptions import OutOfRangeError
         from tactile_grasp.objects import get_object
-
-        from tactile_grasp._constants import GRAVITY
 
         use = ~np.isnan(f).any(axis=1)
         if left_out is not None:
