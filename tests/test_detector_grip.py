@@ -421,6 +421,8 @@ def test_simulated_pickup_set_and_eval_command(capsys):
     assert "--grip-frames" in capsys.readouterr().err
     assert main(["eval", "detector", "--grip-frames", "5", "--no-verify", "--no-progress"]) == 2
     assert "--no-verify" in capsys.readouterr().err
+    assert main(["eval", "detector", "--tare-frames", "5", "--no-progress"]) == 2
+    assert "--tare-frames=5: expected --grip-frames K with it" in capsys.readouterr().err
     for flags in (["--no-verify"], ["--grip-frames", "5"]):
         assert main(["eval", "detector", "--exact-verifier", *flags, "--no-progress"]) == 2
         assert "--exact-verifier" in capsys.readouterr().err

@@ -344,3 +344,15 @@ def test_training_jitter_stays_in_the_angle_bins_and_on_the_offset_grid():
         else:  # buttons keep their 2-D grid
             assert j["lateral"] == p["lateral"]
     assert np.std([j["lateral"] for j in jit if j["object"] == "hex_key"]) > 0.2e-3
+
+
+def test_hex_star_confusion_counts_swaps_over_key_detections():
+    from tactile_grasp.perception.detector.evaluate import hex_star_confusion
+
+    labels = ["hex_key", "star_key", "knob", "background"]
+    # rows: truth, columns: detected (the last: missed); 1 swap each way in 10 + 10
+    cm = [[9, 1, 0, 3], [1, 9, 0, 0], [0, 0, 5, 0], [0, 0, 0, 0]]
+    assert hex_star_confusion({"labels": labels, "matrix": cm}) == pytest.approx(0.1)
+    # nothing matched a key box: no figure (not a 0 % that meets the target)
+    cm = [[0, 0, 0, 4], [0, 0, 0, 4], [0, 0, 5, 0], [0, 0, 0, 0]]
+    assert np.isnan(hex_star_confusion({"labels": labels, "matrix": cm}))

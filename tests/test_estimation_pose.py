@@ -244,3 +244,25 @@ def test_build_scene_checks_offset_lateral_and_tilt_first(kwargs, name, value):
         assert "given in mm? -12 mm = -0.012 m lies in the range" in msg
     if value == 7.0:
         assert "in degrees? 7 deg = 0.1222 rad" in msg
+
+
+def test_the_estimator_refuses_frames_that_are_no_reading():
+    """Frames in mN (1000 x the forces) would give a lever arm 1000 x too long, trusted:
+    refused by name, as the planner and the detector refuse them; and unknown options
+    of the estimator's parts name the argument."""
+    from tactile_grasp.estimation import PinchEstimator
+    from tactile_grasp.estimation.evaluate import build_scene
+    from tactile_grasp.exceptions import InputError
+
+    sc = build_scene("hex_key", offset=-0.012, tilt=np.deg2rad(7.0))
+    est = PinchEstimator(sc.contexts, class_name="hex_key")
+    est.step(sc.frames)  # in N: fine
+    with pytest.raises(InputError, match=r"frames\[0\].*mN"):
+        est.step([f.with_forces(f.forces * 1000.0) for f in sc.frames])
+    flipped = sc.frames[1].with_forces(sc.frames[1].forces * np.array([1.0, 1.0, -1.0]))
+    with pytest.raises(InputError, match=r"frames\[1\]"):
+        est.step([sc.frames[0], flipped])
+    with pytest.raises(InputError, match="slip_kwargs"):
+        PinchEstimator(sc.contexts, slip_kwargs={"nope": 1})
+    with pytest.raises(InputError, match="filter_kwargs"):
+        PinchEstimator(sc.contexts, filter_kwargs={"nope": 1})

@@ -206,3 +206,17 @@ def test_place_refuses_a_tilt_at_or_beyond_a_right_angle(hand, tilt):
         assert f"in degrees? {tilt:g} deg = {math.radians(tilt):.4g} rad" in msg
     world.place(-0.01, np.deg2rad(20.0))  # the trials' range, in radians
     assert world.in_grasp
+
+
+def test_a_configuration_beyond_the_joint_limits_is_refused():
+    """A target of 100 (m or rad) is no configuration: refused by joint, not clipped."""
+
+    hand = Hand.load("pinch_gripper")
+    world = PinchWorld(hand, "hex_key", seed=0)
+    world.place(0.025, 0.1)
+    q = world.q.copy()
+    q[0] = 100.0
+    with pytest.raises(InputError, match=r"q_target\[0\].*limits"):
+        world.regrasp(q)
+    with pytest.raises(InputError, match=r"q\[0\].*limits"):
+        PinchWorld(hand, "hex_key", seed=0).place(0.025, 0.1, q=q)

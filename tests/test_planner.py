@@ -187,8 +187,11 @@ def test_the_lifted_frames_name_the_tool_again(hand):
     assert not st.detections  # named: the detector rests until the lift
     ws = world.step(3.0, support=0.0)
     planner.begin_estimate()
-    st = planner.step(ws.frames, world.q, ws.t)
-    assert st.detections
+    for _ in range(planner.name_frames):  # the name is the vote of name_frames steps
+        assert planner.name_source == "contact"
+        ws = world.step(3.0, support=0.0)
+        st = planner.step(ws.frames, world.q, ws.t)
+        assert st.detections
     assert planner.object_name == "screwdriver" and planner.name_source == "lifted"
     assert planner.mu == task.mu
     assert st.estimate.object_name == "screwdriver"
@@ -199,18 +202,44 @@ def test_the_lifted_frames_name_the_tool_again(hand):
 
 
 class _Names:
-    """A stand-in detector that names every frame ``name`` (score 0.9)."""
+    """A stand-in detector that names every frame ``name`` (score 0.9), or the frames
+    of successive calls after the names of ``name`` when it is a list."""
 
     def __init__(self, name):
         from tactile_grasp.objects import OBJECT_NAMES
 
         self.classes = tuple(OBJECT_NAMES)
-        self.label = self.classes.index(name)
+        self.names = [name] if isinstance(name, str) else list(name)
+        self.calls = 0
 
     def detect(self, frame):
         from tactile_grasp.perception.detector import Detections
 
-        return Detections(np.zeros((1, 4)), np.array([0.9]), np.array([self.label]), self.classes)
+        name = self.names[min(self.calls, len(self.names) - 1)]
+        self.calls += 1
+        label = self.classes.index(name)
+        return Detections(np.zeros((1, 4)), np.array([0.9]), np.array([label]), self.classes)
+
+
+@pytest.mark.parametrize(("name_frames", "want"), [(1, "star_key"), (3, "hex_key")])
+def test_the_lifted_name_is_the_vote_of_name_frames_steps(hand, name_frames, want):
+    """Once lifted the scores of ``name_frames`` steps (both pads each) are summed per
+    class: one step's star key against two steps' hex key."""
+    world, ws = _held(hand)
+    calls = ["hex_key"] * 2 + ["star_key"] * 2 + ["hex_key"] * 4  # 2 pads a step
+    planner = GraspPlanner(
+        hand, ToolTask("hex_key"), detector=_Names(calls), name_frames=name_frames
+    )
+    planner.step(ws.frames, world.q, ws.t)  # the contact's name
+    assert planner.object_name == "hex_key" and planner.name_source == "contact"
+    planner.begin_estimate()
+    t = ws.t
+    for _ in range(name_frames):
+        t += 0.01
+        planner.step(ws.frames, world.q, t)
+    assert planner.object_name == want and planner.name_source == "lifted"
+    with pytest.raises(InputError, match="name_frames"):
+        GraspPlanner(hand, ToolTask("hex_key"), name_frames=0)
 
 
 @pytest.mark.parametrize(
@@ -407,3 +436,27 @@ def test_a_hand_with_a_custom_pad_preset_still_plans(hand):
     custom = Hand.from_urdf(hand.urdf_path, pads=pads)
     planner = GraspPlanner(custom, ToolTask("hex_key"), use_detector=False)
     assert planner.step({"left": None, "right": None}, custom.home(), 0.0).action
+
+
+def test_a_detector_that_is_none_or_fails_is_said(hand):
+    """``detector=`` must be a detector; one that raises on a frame does not stop the
+    loop, but it is warned about once and counted."""
+    with pytest.raises(InputError, match="detector"):
+        GraspPlanner(hand, ToolTask("hex_key"), detector="x")
+
+    class Broken:
+        def detect(self, frame):
+            raise RuntimeError("no weights")
+
+    world, ws = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), detector=Broken())
+    with pytest.warns(RuntimeWarning, match="detector failed.*no weights"):
+        st = planner.step(ws.frames, world.q, ws.t)
+    assert st.action in ACTIONS and planner.object_name is None
+    assert planner.detector_failures == 2  # both pads
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # said once
+        planner.step(ws.frames, world.q, ws.t + 0.01)
+    assert planner.detector_failures == 4

@@ -94,6 +94,8 @@ def test_the_summary_names_the_contact_surface(command, capsys):
         (["--tangential", "0", "inf"], "--tangential=[0.0, inf]: expected two finite numbers"),
         (["--torsion", "nan"], "--torsion=nan: expected a finite number"),
         (["--temperature-k", "0"], "--temperature-k=0.0: expected a number in [200, 400] in K"),
+        (["--seed", "5"], "--seed=5: expected --faults default or harsh with it"),
+        (["--png", "x.txt"], "--png='x.txt': expected a file name ending in .png"),
         (["--temperature-k", "500"], "--temperature-k=500.0: expected a number in [200, 400]"),
         (["--depth-mm", "50"], "--depth-mm=50.0: expected an indentation below 9 mm"),
         (["--force", "1e6"], "--force=1000000.0: expected a load pad fingertip_16x16 can carry"),

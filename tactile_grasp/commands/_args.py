@@ -25,6 +25,7 @@ __all__ = [
     "check_fraction",
     "check_choice",
     "check_output_file",
+    "check_png_file",
     "check_output_dir",
     "make_parent",
 ]
@@ -132,6 +133,16 @@ def check_output_file(flag: str, path: Any) -> Path:
     if p.exists() and not os.access(p, os.W_OK):
         raise InputError(flag, str(path), "a writable file", "permission denied")
     _check_location(flag, str(path), p.parent)
+    return p
+
+
+def check_png_file(flag: str, path: Any) -> Path:
+    """:func:`check_output_file` for a picture written as PNG: the name must end in
+    ``.png`` (matplotlib picks the format from it; another suffix would write another
+    format, or fail after the work is done)."""
+    p = check_output_file(flag, path)
+    if p.suffix.lower() != ".png":
+        raise InputError(flag, str(path), "a file name ending in .png", "the picture is a PNG")
     return p
 
 

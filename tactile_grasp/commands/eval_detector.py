@@ -101,9 +101,9 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         "--tare-frames",
         type=int,
-        default=100,
+        default=None,
         metavar="K",
-        help="unloaded frames of the pick-up protocol's tare (default 100; with --grip-frames)",
+        help="unloaded frames of the pick-up protocol's tare (default 100; needs --grip-frames)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -116,7 +116,7 @@ def default_multi_n(n: int) -> int:
 def run(args) -> CommandResult:
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.perception.detector import Detector
-    from tactile_grasp.perception.detector.data import simulate_frames
+    from tactile_grasp.perception.detector.data import TARE_FRAMES, simulate_frames
     from tactile_grasp.perception.detector.evaluate import evaluate_detector, multi_contact_frames
     from tactile_grasp.perception.metrics import write_coco
 
@@ -148,7 +148,15 @@ def run(args) -> CommandResult:
                 args.grip_frames,
                 "0 with --no-verify (the grip's frames only feed the verifier)",
             )
-    check_count("--tare-frames", args.tare_frames, minimum=2, what="the tare's unloaded frames")
+    if args.tare_frames is not None:
+        check_count("--tare-frames", args.tare_frames, minimum=2, what="the tare's unloaded frames")
+        if not args.grip_frames:
+            raise InputError(
+                "--tare-frames",
+                args.tare_frames,
+                "--grip-frames K with it (single frames have no tare)",
+            )
+    tare_frames = TARE_FRAMES if args.tare_frames is None else args.tare_frames
     det = Detector.load(args.weights) if args.weights else Detector.pretrained()
     if args.nms is not None:
         det = det.with_nms(args.nms)
@@ -172,7 +180,7 @@ def run(args) -> CommandResult:
         noise=args.noise,
         progress=not args.no_progress,
         grip_frames=args.grip_frames,
-        tare_frames=args.tare_frames,
+        tare_frames=tare_frames,
     )
     if tuple(fs.class_names) != det.class_names:
         from tactile_grasp.exceptions import CheckpointError
@@ -231,7 +239,12 @@ def run(args) -> CommandResult:
             if "multi_label" in rep
             else []
         ),
-        f"hex/star-key confusion {100 * rep['hex_star_confusion']:.2f} %   batch-1 "
+        (
+            f"hex/star-key confusion {100 * rep['hex_star_confusion']:.2f} %"
+            if rep["hex_star_confusion"] == rep["hex_star_confusion"]
+            else "hex/star-key confusion n/a (no detection matched a hex- or star-key box)"
+        )
+        + f"   batch-1 "
         f"{rep['fps']:.0f} frames/s (1 thread, NMS {det.nms_method}; mean-time "
         f"{rep.get('fps_mean', float('nan')):.0f})",
         *(

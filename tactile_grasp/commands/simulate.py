@@ -86,9 +86,20 @@ def add_arguments(parser) -> None:
         "no noise or faults, clipping at the pad's per-taxel range)",
     )
     parser.add_argument(
-        "--temperature-k", type=float, default=293.15, metavar="K", help="pad temperature [K]"
+        "--temperature-k",
+        type=float,
+        default=293.15,
+        metavar="K",
+        help="pad temperature [K], recorded in the frame (it moves the offsets and gains "
+        "of --faults default|harsh; the ideal sensor reads the same at any temperature)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor faults/noise")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the sensor faults and noise (default 0; needs --faults default|harsh: "
+        "the ideal sensor has none)",
+    )
     parser.add_argument(
         "--png", default=None, metavar="FILE", help="save a picture of the frame (PNG)"
     )
@@ -105,7 +116,7 @@ def check_args(args) -> None:
         check_choice,
         check_finite,
         check_nonnegative,
-        check_output_file,
+        check_png_file,
         check_range,
         check_seed,
     )
@@ -132,9 +143,17 @@ def check_args(args) -> None:
     from tactile_grasp.sensor.simulator import TEMPERATURE_RANGE
 
     check_range("--temperature-k", args.temperature_k, *TEMPERATURE_RANGE, "K")
-    check_seed("--seed", args.seed)
+    if args.seed is not None:
+        check_seed("--seed", args.seed)
+        if args.faults == "none":
+            raise InputError(
+                "--seed",
+                args.seed,
+                "--faults default or harsh with it (the ideal sensor of --faults none has "
+                "no noise or faults for a seed to draw)",
+            )
     if args.png is not None:
-        check_output_file("--png", args.png)
+        check_png_file("--png", args.png)
 
 
 def surface_of(args) -> tuple[str, bool]:
@@ -260,7 +279,7 @@ def _simulate(args, pad, pose):
         # FAULT_PRESETS, which clips at the pad's range (as in the closed loops and in
         # simulate(sensor="none")), so "saturated" taxels are clipped ones
         sensor=args.faults,
-        seed=args.seed,
+        seed=0 if args.seed is None else args.seed,
         **pose,
     )
 
@@ -311,7 +330,7 @@ def run(args) -> CommandResult:
         "surface": surface_of(args)[0],
         "pad": pad.to_dict(),
         "faults": args.faults,
-        "seed": args.seed,
+        "seed": None if args.faults == "none" else (0 if args.seed is None else args.seed),
         "total_force_N": [float(v) for v in tot],
         "torsion_Nm": frame.torsion,
         "centre_of_pressure_m": frame.centre_of_pressure.tolist(),

@@ -117,7 +117,7 @@ def run(args) -> CommandResult:
     check_seed("--seed", args.seed)
     if args.n_seeds < 1:
         raise InputError("--n-seeds", args.n_seeds, "a positive integer")
-    from ._args import check_count, check_output_file, check_positive
+    from ._args import check_count, check_output_file, check_png_file, check_positive
 
     check_count("--batch-size", args.batch_size, what="frames per step")
     check_positive("--lr", args.lr)
@@ -125,7 +125,7 @@ def run(args) -> CommandResult:
     check_output_file("--out", args.out)
     for suffix in (".json", ".md"):  # the record and summary written next to it
         check_output_file("--out", Path(args.out).with_suffix(suffix))
-    check_output_file("--pr-png", args.pr_png or Path(args.out).with_suffix(".pr.png"))
+    check_png_file("--pr-png", args.pr_png or Path(args.out).with_suffix(".pr.png"))
     if args.cache is not None:  # read when it exists (a read-only one too), else written
         cache = Path(args.cache)
         if cache.is_dir():

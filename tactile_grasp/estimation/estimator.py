@@ -22,6 +22,7 @@ import numpy as np
 
 from .._checks import check_positive, check_range
 from ..exceptions import InputError
+from ..sensor.frame import check_reading, reading_noise
 from .errors import FrameRejectedError
 from .filter import ObjectEstimate, ObjectFilter
 from .measure import ContactMeasurement, Tare, fast_new, measure_contact, measure_contacts
@@ -98,7 +99,14 @@ class PinchEstimator:
         self._last_ref = [False] * self.n_pads  # the last frame's grip_referenced
         self.crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)  # as perceive()
         self._slip_kwargs = dict(slip_kwargs or {})
-        self.filter = ObjectFilter(None, **(filter_kwargs or {}))
+        self._noise: dict[str, float] = {}  # pad name -> reading_noise (check_reading)
+        try:
+            self.filter = ObjectFilter(None, **(filter_kwargs or {}))
+            SlipDetector(1.0, **self._slip_kwargs)  # unknown options fail here, by name
+        except TypeError as exc:
+            which = "filter_kwargs" if "ObjectFilter" in str(exc) else "slip_kwargs"
+            given = filter_kwargs if which == "filter_kwargs" else slip_kwargs
+            raise InputError(which, given, f"options of the estimator's parts ({exc})") from None
         self.mass: float | None = None
         self.mu: float | None = None
         self.detectors: tuple[SlipDetector, ...] = ()
@@ -161,11 +169,25 @@ class PinchEstimator:
 
         The pads' frames are measured together (:func:`.measure.measure_contacts`),
         then each pad's slip test, observation and filter update run in pad order.
+
+        Raises:
+            InputError: a count of frames other than the pads'; a ``TactileFrame``
+                that is no reading of its pad in N (beyond 10 times its range: a frame
+                in mN) or shows a contact read with its sign flipped
+                (:func:`tactile_grasp.sensor.frame.check_reading`, as the planner and
+                the detector check theirs).
         """
         frames = list(frames)
         if len(frames) != self.n_pads:
             raise InputError("frames", len(frames), f"{self.n_pads} frames (one per pad)")
         got = [i for i, fr in enumerate(frames) if fr is not None]
+        for i in got:  # a frame in mN, or read with its sign flipped, is no reading
+            pad = getattr(frames[i], "pad", None)
+            if pad is not None and hasattr(pad, "normal_range"):
+                noise = self._noise.get(pad.name)
+                if noise is None:
+                    noise = self._noise[pad.name] = reading_noise(pad)
+                check_reading(f"frames[{i}]", frames[i].forces, pad, noise)
         measured = dict(
             zip(
                 got,

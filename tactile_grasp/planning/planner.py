@@ -4,15 +4,20 @@ One call, :meth:`GraspPlanner.step`, runs a whole perceive → estimate → QP c
 the latest tactile frames and returns a frozen :class:`PlanStep`:
 
 1. **detect** — the tactile detector (``Detector.pretrained()``, loaded lazily) names
-   the object on the first contact and after each re-grasp, and names it again on the
-   first frames after :meth:`~GraspPlanner.begin_estimate` (the object lifted): the
-   detector was trained on frames of a loaded contact, a pinched tool hanging in the
-   grasp with its weight's shear and torsion on the pads, and the frames read while a
-   support still carries the weight lack them, so the lifted name replaces the
-   contact's (:attr:`~GraspPlanner.name_source`). In 20 tool trials per tool with the
-   ``default`` sensor faults (the seeds of ``run_trials(seed=0)``) the grasps' contact
-   frames named the screwdriver the knob in 41 of 43 grasps and none right, the lifted
-   frames 43 of 43 right; over the three tools 85 against 133 of 137 grasps right.
+   the object on the first contact and after each re-grasp, and names it again once
+   the object is lifted (:meth:`~GraspPlanner.begin_estimate`), from the detections
+   of the first ``name_frames`` steps that hold a contact, their scores summed per
+   class. The detector was trained on frames of a loaded contact, a pinched tool
+   hanging in the grasp with its weight's shear and torsion on the pads; the frames
+   read while a support still carries the weight lack them, so the lifted name
+   replaces the contact's (:attr:`~GraspPlanner.name_source`). In 20 tool trials per
+   tool with the ``default`` sensor faults (``run_trials(seed=0)``'s seeds) the
+   contact frames named the screwdriver the knob in 41 of 43 grasps and none right,
+   one lifted step 43 of 43 right; over the three tools 85 against 133 of 137 grasps.
+   The re-grasps near the COG, where the torsion is small, are the hard ones: one
+   lifted step named 91 of 103 Torx-key grasps right in the first 40 of those trials
+   (default faults), the vote of 5
+   steps 101 (10 steps: 101; hex key and screwdriver 93 / 93 and 83 / 83 with 5).
    The friction coefficient is the task's while the name agrees with the task's
    object; a name that disagrees (a wrong guess by either) takes the smaller of the
    task's and the named object's catalogue value, the side that does not let the grip
@@ -355,6 +360,9 @@ class GraspPlanner:
             planner aborts (a single noisy frame must not end a trial).
         quality_refresh_distance: ... or when a contact moves by more than this
             relative to the contacts' centre [m] (or its normal turns by ~0.05 rad).
+        name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
+            detections of this many steps whose frames hold a contact, their scores
+            summed per class (module docstring, step 1).
     """
 
     def __init__(
@@ -385,6 +393,7 @@ class GraspPlanner:
         slip_angle: float = np.deg2rad(3.0),
         infeasible_patience: int = 5,
         max_stale_steps: int = 50,
+        name_frames: int = 5,
     ) -> None:
         from ..grasp import OBJECTIVES
 
@@ -436,6 +445,10 @@ class GraspPlanner:
         if not ok or max_stale_steps < 1:
             raise InputError("max_stale_steps", max_stale_steps, "an integer >= 1")
         self.max_stale_steps = int(max_stale_steps)
+        ok = isinstance(name_frames, (int, np.integer)) and not isinstance(name_frames, bool)
+        if not ok or name_frames < 1:
+            raise InputError("name_frames", name_frames, "an integer >= 1")
+        self.name_frames = int(name_frames)
         # normals compare at 0.05 rad per quality_refresh_distance
         self._normal_scale = float(quality_refresh_distance) / 0.05
         self.quality_refresh_distance = check_positive(
@@ -444,7 +457,15 @@ class GraspPlanner:
         self.gravity_in_hand = as_array("gravity_in_hand", gravity_in_hand, (3,))
         self.calibrations = dict(calibrations or {})
         self.use_detector = bool(use_detector)
+        if detector is not None and not callable(getattr(detector, "detect", None)):
+            raise InputError(
+                "detector",
+                f"<{type(detector).__name__}>",
+                "a Detector (an object with detect(frame) -> Detections) or None",
+            )
         self._detector = detector
+        #: calls of the detector that raised (the loop goes on without their names)
+        self.detector_failures = 0
         self._detector_failed = False
         self.estimator = estimator or LeverArmEstimator(
             self.gravity_in_hand, mass_prior=float(getattr(task, "mass", task.object.mass))
@@ -465,6 +486,8 @@ class GraspPlanner:
         self._was_in_contact = False
         self._need_detect = True
         self._lifted = False
+        self._lift_votes: dict[str, float] = {}
+        self._lift_steps = 0
         self._name_source: str | None = None
         self._last_t: float | None = None
         self._stale_run: dict[str, int] = {}
@@ -487,6 +510,8 @@ class GraspPlanner:
         self.estimator.reset()
         self._lifted = True
         self._need_detect = True
+        self._lift_votes = {}
+        self._lift_steps = 0
 
     def regrasp_done(self) -> None:
         """Tell the planner that its re-grasp targets were executed (new contacts).
@@ -604,14 +629,33 @@ class GraspPlanner:
                 continue
             try:
                 d = det.detect(fr)
-            except Exception:  # noqa: BLE001 - a detector failure must not stop the loop
+            except Exception as exc:  # noqa: BLE001 - a detector failure must not stop the loop
+                self.detector_failures += 1
+                if self.detector_failures == 1:  # said once, counted always
+                    warnings.warn(
+                        f"GraspPlanner: the detector failed on frames[{name!r}] ({exc!r}); "
+                        "the object is not named from such frames (detector_failures "
+                        "counts them)",
+                        RuntimeWarning,
+                        stacklevel=4,
+                    )
                 continue
             out[name] = d
             for lab, sc in zip(d.names, d.scores):  # none when the frame held no contact
                 votes[lab] = votes.get(lab, 0.0) + float(sc)
+        steps = 1
+        if self._lifted and votes:
+            # once lifted: the votes of the first name_frames steps whose frames held a
+            # contact, summed (the detector's single-frame errors are partly noise)
+            for lab, v in votes.items():
+                self._lift_votes[lab] = self._lift_votes.get(lab, 0.0) + v
+            self._lift_steps += 1
+            if self._lift_steps < self.name_frames:
+                return out, False
+            votes, steps = self._lift_votes, self._lift_steps
         if votes:
             best = max(votes, key=votes.get)
-            if votes[best] >= 0.3:
+            if votes[best] >= 0.3 * steps:
                 self._name(best)
                 return out, True
         return out, False

@@ -272,7 +272,7 @@ class KnobWorld:
     # ------------------------------------------------------------------ actions
     def close(self, q: Any, grip_force: float) -> KnobObservation:
         """Move the open hand to ``q`` (wrist part) and close with ``grip_force`` [N]."""
-        q = self.hand.check_q(q)
+        q = self.hand.check_q_limits(q)
         self.q = q.copy()
         self.grip = round(check_positive("grip_force", grip_force, "N") / _FORCE_RES) * _FORCE_RES
         law = self._law(self.grip)
@@ -304,7 +304,7 @@ class KnobWorld:
                 the hand is closed (force control).
             grip_force: new normal force per pad [N] (None: keep).
         """
-        qt = self.hand.check_q(q_target)
+        qt = self.hand.check_q_limits(q_target, "q_target")
         if grip_force is not None:
             self.grip = (
                 round(check_positive("grip_force", grip_force, "N") / _FORCE_RES) * _FORCE_RES

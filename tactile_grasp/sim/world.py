@@ -337,7 +337,8 @@ class PinchWorld:
                 hex key about -51..+29 mm; beyond it neither pad touches the tool).
             tilt: rotation of the axis about the pinch axis from the horizontal [rad],
                 in (-pi/2, pi/2) (a value in degrees, tilt=20, is refused).
-            q: hand configuration (default: the home pose with open fingers).
+            q: hand configuration within the joint limits (default: the home pose);
+                the fingers open.
 
         Raises:
             OutOfRangeError: ``offset`` puts the grasp off the tool, or ``tilt`` is
@@ -358,7 +359,7 @@ class PinchWorld:
                 f"{self.surface} surface of {self.object.name})",
             )
 
-        q0 = self.hand.home() if q is None else self.hand.check_q(q)
+        q0 = self.hand.home() if q is None else self.hand.check_q_limits(q)
         q0 = q0.copy()
         q0[6:8] = self.hand.upper_limits[6:8]
         self.q = q0
@@ -596,12 +597,18 @@ class PinchWorld:
         """Put the tool on its support, move to ``q_target`` (with execution error), close.
 
         Args:
-            q_target: planned configuration [rad or m], (nq,).
+            q_target: planned configuration [rad or m], (nq,), within the joint limits
+                (the wrist's execution error added to it is clipped to them: the arm
+                stops at its limits).
 
         Returns:
             ``{"execution_error": (3,) wrist error [m], "closed": bool}``.
+
+        Raises:
+            InputError: ``q_target`` outside the joint limits (a configuration in mm or
+                degrees), of the wrong shape or not finite.
         """
-        q = self.hand.check_q(q_target).copy()
+        q = self.hand.check_q_limits(q_target, "q_target").copy()
         err = (
             self._exec_rng.normal(0.0, self.execution_error, 3)
             if self.execution_error

@@ -81,7 +81,9 @@ def frame_times(detector: Detector, forces: np.ndarray, max_frames: int = 500) -
 
 
 def hex_star_confusion(confusion: dict) -> float:
-    """Hex-key <-> star-key confusions / detections matched to hex- or star-key boxes."""
+    """Hex-key <-> star-key confusions / detections matched to hex- or star-key boxes;
+    NaN when no detection matched one (nothing was measured: not a 0 % that meets the
+    target)."""
     labels = confusion["labels"]
     if "hex_key" not in labels or "star_key" not in labels:
         return float("nan")
@@ -89,7 +91,7 @@ def hex_star_confusion(confusion: dict) -> float:
     h, s = labels.index("hex_key"), labels.index("star_key")
     k = len(labels) - 1
     matched = cm[h, :k].sum() + cm[s, :k].sum()
-    return float((cm[h, s] + cm[s, h]) / matched) if matched else 0.0
+    return float((cm[h, s] + cm[s, h]) / matched) if matched else float("nan")
 
 
 #: Contact surfaces that give two or more target boxes (lobes, edge flats, flutes).
