@@ -81,7 +81,10 @@ def as_array(
 
 
 def as_finite_float(name: str, value: Any) -> float:
-    """A finite Python float, or an :class:`InputError` naming ``name``."""
+    """A finite Python float, or an :class:`InputError` naming ``name`` (text and bools
+    are no numbers here: ``"3"`` or ``True`` passed for a force is a caller's slip)."""
+    if isinstance(value, (str, bytes, bool, np.bool_)):
+        raise InputError(name, value, "a number")
     try:
         out = float(value)
     except (TypeError, ValueError) as exc:

@@ -356,3 +356,12 @@ def test_hex_star_confusion_counts_swaps_over_key_detections():
     # nothing matched a key box: no figure (not a 0 % that meets the target)
     cm = [[0, 0, 0, 4], [0, 0, 0, 4], [0, 0, 5, 0], [0, 0, 0, 0]]
     assert np.isnan(hex_star_confusion({"labels": labels, "matrix": cm}))
+
+
+def test_a_file_that_is_no_checkpoint_and_a_missing_frame_are_said(tmp_path):
+    bad = tmp_path / "fake.pt"
+    bad.write_text("hello")
+    with pytest.raises(CheckpointError, match="not a torch.save file"):
+        Detector.load(bad)
+    with pytest.raises(InputError, match="frame=None: expected a TactileFrame"):
+        Detector.pretrained().detect(None)

@@ -266,3 +266,14 @@ def test_the_estimator_refuses_frames_that_are_no_reading():
         PinchEstimator(sc.contexts, slip_kwargs={"nope": 1})
     with pytest.raises(InputError, match="filter_kwargs"):
         PinchEstimator(sc.contexts, filter_kwargs={"nope": 1})
+
+
+def test_build_scene_refuses_what_is_no_pinched_tool():
+    from tactile_grasp.exceptions import InputError
+
+    with pytest.raises(InputError, match="object_name='button_rect'"):
+        build_scene("button_rect")
+    with pytest.raises(InputError, match="flip='no'"):
+        build_scene("hex_key", flip="no", offset=-0.012, tilt=0.1)
+    with pytest.raises(InputError, match="normal_force=0"):
+        build_scene("hex_key", normal_force=0, offset=-0.012, tilt=0.1)

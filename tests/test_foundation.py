@@ -234,3 +234,18 @@ def test_one_gravity_for_every_model():
             if literal.search(code) and "``" not in code:
                 spelled.append(f"{path.relative_to(root)}:{n}: {line.strip()}")
     assert not spelled, spelled
+
+
+def test_text_and_bools_are_no_numbers():
+    """``"3"`` or ``True`` for a force is a caller's slip: refused by name, as ``[3.0]``
+    is, not read as 3 N or 1 N."""
+    from tactile_grasp._checks import as_finite_float, check_positive
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.sensor import simulate
+
+    assert as_finite_float("x", np.float32(2.5)) == 2.5
+    for bad in ("3", b"3", True, np.bool_(True)):
+        with pytest.raises(InputError, match="x=.*expected a number"):
+            check_positive("x", bad)
+    with pytest.raises(InputError, match="normal_force"):
+        simulate("fingertip_16x16", "hex_key", normal_force="3")

@@ -131,3 +131,5 @@ def test_bad_arguments():
         run_trials("tool", "hex_key", trials=1, seed=-1, progress=False)
     with pytest.raises(InputError, match="base_seed=-2"):
         trial_seed(-2, 0)
+    with pytest.raises(InputError, match="trials=True"):
+        run_trials("tool", "hex_key", trials=True, progress=False)

@@ -345,6 +345,16 @@ def test_bad_options_raise(hand):
         GraspPlanner(hand, task, max_regrasps=-1)
     with pytest.raises(InputError, match="objective"):
         GraspPlanner(hand, task, objective="fastest")
+    # a count with a fraction, and thresholds in mm or degrees read as m or rad
+    for kw, text in (
+        ({"n_edges": 3.5}, "n_edges=3.5: expected an integer >= 3"),
+        ({"slip_angle": 3.0}, "slip_angle=3.0: expected .*in degrees"),
+        ({"recentre_tolerance": 1.0}, "recentre_tolerance=1.0: expected .*at most 50 mm"),
+        ({"slip_distance": 0.6}, "slip_distance=0.6: expected .*at most 10 mm"),
+        ({"slip_angle": 0.0}, "slip_angle=0.0: expected a threshold > 0"),
+    ):
+        with pytest.raises(InputError, match=text):
+            GraspPlanner(hand, task, **kw)
     planner = GraspPlanner(hand, task, use_detector=False)
     with pytest.raises(InputError, match="frames"):
         planner.step([None, None], hand.home(), 0.0)

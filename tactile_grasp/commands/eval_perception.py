@@ -70,6 +70,7 @@ def add_arguments(parser) -> None:
         help="do not tell the pipeline the sensor's crosstalk (default: it removes the "
         "default preset's 1 %%, as for a calibrated sensor)",
     )
+    parser.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
 
 
 def run(args) -> CommandResult:
@@ -94,7 +95,7 @@ def run(args) -> CommandResult:
         seed=args.seed,
         n=args.n,
         noise=args.noise,
-        progress=progress,
+        progress=None if getattr(args, "no_progress", False) else progress,
         known_crosstalk=not args.raw_crosstalk,
         line_models=not args.no_line_models,
         pad=pad,

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._bootstrap import summary
-from .._checks import check_name, check_nonnegative, check_tilt
+from .._checks import check_flag, check_name, check_nonnegative, check_positive, check_tilt
 from ..exceptions import InputError
 from .estimator import PinchEstimator
 from .measure import Tare
@@ -209,11 +209,15 @@ def build_scene(
         normal_force: initial grip force per pad [N] (raised ×1.4 while a pad slips).
         simulator: a ``PadSimulator`` to reuse.
     """
-    from ..objects import get_object
+    from ..objects import OBJECT_NAMES, get_object
     from ..sensor import PadSimulator
     from ..sensor.simulator import check_pose_arguments
 
+    tools = [n for n in OBJECT_NAMES if get_object(n).kind == "tool"]
+    check_name("object_name", object_name, tools)  # a pinched tool, not a button
     tilt = check_tilt("tilt", tilt, "a tilt of the tool axis to the horizontal")
+    flip = check_flag("flip", flip)
+    normal_force = check_positive("normal_force", normal_force, "N")
     sim = PadSimulator("fingertip_16x16", warm_start=True) if simulator is None else simulator
     # warm starts only within this scene: its frames do not depend on earlier scenes
     # (an object evaluated alone reproduces its figures of a full run)

@@ -415,10 +415,19 @@ class GraspPlanner:
             p: None if pp is None else reading_noise(pp) for p, pp in self._pad_presets.items()
         }
         self.objective = check_name("objective", objective, OBJECTIVES)
+        ok = isinstance(n_edges, (int, np.integer)) and not isinstance(n_edges, bool)
+        if not ok or n_edges < 3:
+            raise InputError("n_edges", n_edges, "an integer >= 3 (friction-pyramid edges)")
         self.n_edges = int(n_edges)
         self.safety_factor = check_range("safety_factor", safety_factor, 1.0, 100.0)
         self.slip_squeeze = check_range("slip_squeeze", slip_squeeze, 1.0, 10.0)
-        self.recentre_tolerance = check_positive("recentre_tolerance", recentre_tolerance, "m")
+        # an offset tolerance, a slip distance or a pivot angle past these is no test (a
+        # value in mm or degrees read as m or rad)
+        self.recentre_tolerance = check_range(
+            "recentre_tolerance", recentre_tolerance, 0.0, 0.05, unit="m (at most 50 mm)"
+        )
+        if self.recentre_tolerance <= 0.0:
+            raise InputError("recentre_tolerance", recentre_tolerance, "a tolerance > 0 m")
         if int(max_regrasps) != max_regrasps or max_regrasps < 0:
             raise InputError("max_regrasps", max_regrasps, "an integer >= 0")
         self.max_regrasps = int(max_regrasps)
@@ -434,8 +443,15 @@ class GraspPlanner:
         self._kin_cache: tuple | None = None
         self._comp_cache: dict[str, tuple] = {}
         self._qp_contacts: tuple | None = None
-        self.slip_distance = check_positive("slip_distance", slip_distance, "m")
-        self.slip_angle = check_positive("slip_angle", slip_angle, "rad")
+        self.slip_distance = check_range(
+            "slip_distance", slip_distance, 0.0, 0.01, unit="m (at most 10 mm)"
+        )
+        self.slip_angle = check_range(
+            "slip_angle", slip_angle, 0.0, 0.5 * math.pi, unit="rad (at most pi/2: in degrees?)"
+        )
+        for name in ("slip_distance", "slip_angle"):
+            if getattr(self, name) <= 0.0:
+                raise InputError(name, locals()[name], "a threshold > 0")
         if int(infeasible_patience) != infeasible_patience or infeasible_patience < 1:
             raise InputError("infeasible_patience", infeasible_patience, "an integer >= 1")
         self.infeasible_patience = int(infeasible_patience)

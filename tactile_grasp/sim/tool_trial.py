@@ -96,11 +96,13 @@ def run_trial(
     Returns:
         :class:`~tactile_grasp.sim.trial.TrialResult`. ``metrics``: ``loop_cycle_s``
         (wall time of every planner cycle without re-plan or detection [s]),
-        ``loop_cycle_cpu_s`` (its thread CPU time [s]), ``initial_offset_m``,
+        ``loop_cycle_cpu_s`` (its thread CPU time [s]), ``initial_offset_m`` (grasp
+        point − COG along the tool axis, :meth:`PinchWorld.place`'s ``offset`` [m]),
         ``initial_tilt_rad``, ``push_N``, ``final_offset_est_m`` / ``_std_m``,
         ``mass_est_kg`` / ``mass_true_kg``, ``pivots`` and ``slides`` (world events),
-        ``final_grip_N``, ``regrasp_log`` (true offset after each re-grasp, the
-        estimate that triggered it, the method), ``named_object`` (the planner's
+        ``final_grip_N``, ``regrasp_log`` (``offset_true``: the COG − grasp centre after
+        each re-grasp, :meth:`PinchWorld.cog_offset`, the opposite sign of
+        ``initial_offset_m``; the estimate that triggered it, the method), ``named_object`` (the planner's
         detector's name for the tool at the end, None without one) and
         ``name_source`` (``"lifted"`` or ``"contact"``: the frames that named it). ``history``: per cycle ``t``,
         ``phase``, ``action``, ``reason``, ``grip``, the two normal forces, the true

@@ -156,7 +156,7 @@ def run_trials(
     check_name("object", object_name, TASKS[task])
     check_name("faults", faults, FAULT_PRESETS)
     seed = check_seed("seed", seed)
-    if int(trials) != trials or trials <= 0:
+    if isinstance(trials, bool) or int(trials) != trials or trials <= 0:
         raise InputError("trials", trials, "a positive integer")
     if trial_fn is None:
         trial_fn = importlib.import_module(f"tactile_grasp.sim.{task}_trial").run_trial

@@ -455,6 +455,12 @@ class Detector:
     # --- inference ----------------------------------------------------------------
     def _forces(self, frames: Any, batched: bool) -> np.ndarray:
         forces = getattr(frames, "forces", frames)
+        if forces is None:
+            raise InputError(
+                "frames" if batched else "frame",
+                None,
+                "a TactileFrame or a (rows, cols, 3) array of forces [N]",
+            )
         arr = as_array("frame", forces, allow_nan=True, dtype=np.float32)
         want = (*self.shape, 3)
         if batched:
@@ -704,8 +710,11 @@ class Detector:
             ck = torch.load(path, map_location="cpu", weights_only=True)
         except FileNotFoundError as exc:
             raise CheckpointError(f"detector checkpoint {path} does not exist") from exc
-        except Exception as exc:  # torch raises many kinds here
-            raise CheckpointError(f"cannot read detector checkpoint {path}: {exc}") from exc
+        except Exception as exc:  # torch raises many kinds here (a KeyError of a byte)
+            raise CheckpointError(
+                f"cannot read detector checkpoint {path}: not a torch.save file of "
+                f"tactile_grasp.Detector.save ({type(exc).__name__}: {exc})"
+            ) from exc
         if not isinstance(ck, dict) or ck.get("format") != CHECKPOINT_FORMAT:
             raise CheckpointError(
                 f"{path} is not a tactile_grasp detector checkpoint (format "
