@@ -365,3 +365,10 @@ def test_a_file_that_is_no_checkpoint_and_a_missing_frame_are_said(tmp_path):
         Detector.load(bad)
     with pytest.raises(InputError, match="frame=None: expected a TactileFrame"):
         Detector.pretrained().detect(None)
+
+
+def test_with_nms_without_a_method_keeps_the_nms():
+    det = Detector.pretrained().with_nms("hard", 0.4)
+    other = det.with_nms(verify_exact=True)
+    assert (other.nms_method, other.nms_threshold, other.verify_exact) == ("hard", 0.4, True)
+    assert det.verify_exact is False  # a copy

@@ -23,8 +23,8 @@ single-frame.
 
 ``--exact-verifier`` (single frames): the verifier refits the key frames it decides
 with the simulator's frames of a held key, its weight's share and a fitted grasp
-offset's torsion included (``Detector(verify_exact=True)``); about 0.2 s a decided
-frame, which the speed figures then include.
+offset's torsion included (``Detector.pretrained().with_nms(verify_exact=True)``);
+about 0.2 s a decided frame, which the speed figures then include.
 """
 
 from __future__ import annotations

@@ -43,8 +43,8 @@ apply. Assumption: the grip
 frames are of the same grasp as the frame, before the lift (after it the weight's
 shear and torsion return as nuisances, and a re-grasp changes the contact).
 
-Exact single-frame calls (``Detector(verify_exact=True)``, ``eval detector
---exact-verifier``; off by default). On one held frame the table fit's nuisance (a
+Exact single-frame calls (``Detector.pretrained().with_nms(verify_exact=True)``,
+``eval detector --exact-verifier``; off by default). On one held frame the table fit's nuisance (a
 uniform shear and a rotation distributed like the normal force) stands in for the
 held key's friction, and the shape evidence that tells the keys apart drowns in the
 noise. The exact refit models that friction as the data's pinch does: each pad carries
@@ -776,7 +776,7 @@ class Detector:
 
     def with_nms(
         self,
-        method: str,
+        method: str | None = None,
         threshold: float | None = None,
         *,
         frame_class: bool | None = None,
@@ -787,7 +787,8 @@ class Detector:
         """A detector sharing this network with another NMS (or class pooling) setting;
         ``verify=False`` drops the verifier, ``True`` keeps (or makes) the shipped one
         (none when this detector has no hex and Torx classes or the table is for
-        another pad); ``verify_exact`` sets the exact single-frame refit."""
+        another pad); ``verify_exact`` sets the exact single-frame refit. ``method``
+        None keeps this detector's NMS (``with_nms(verify_exact=True)``)."""
         other = object.__new__(Detector)
         other.__dict__.update(self.__dict__)
         if verify is not None:
@@ -798,7 +799,8 @@ class Detector:
             other.alternatives = bool(alternatives)
         if verify_exact is not None:
             other.verify_exact = check_flag("verify_exact", verify_exact)
-        other.nms_method = check_name("method", method, NMS_METHODS)
+        if method is not None:
+            other.nms_method = check_name("method", method, NMS_METHODS)
         if threshold is not None:
             other.nms_threshold = check_range("threshold", threshold, 0.0, 1.0)
         return other

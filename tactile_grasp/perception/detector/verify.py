@@ -68,7 +68,7 @@ instead of the table: without friction for a grip's quiet mean (where the table'
 misfit of about 1 mN a taxel is what is left), or with the held key's friction
 (``held=True``: its weight's share and a fitted grasp offset's torsion) for one held
 frame, where it replaces the nuisance model above. The detector uses the first for
-every grip and the second when asked (``Detector(verify_exact=True)``).
+every grip and the second when asked (``Detector.pretrained().with_nms(verify_exact=True)``).
 
 The perception pipeline uses the same fit, edge and lobe hypotheses only, to tell a
 narrow ridge's two faces from one curved face
@@ -819,8 +819,9 @@ class LineVerifier:
 
         ``held`` (with ``exact``): the refit's frames are of a held key, its weight's
         share and the torsion of a fitted grasp offset included (the data's pinch
-        model, :meth:`_exact_sse`), for single frames (``Detector(verify_exact=True)``);
-        about 0.2 s a call (about 70 renders).
+        model, :meth:`_exact_sse`), for single frames
+        (``Detector.pretrained().with_nms(verify_exact=True)``); about 0.2 s a call (about
+        70 renders).
         """
         for name, flag in (("ends", ends), ("exact", exact), ("held", held)):
             check_flag(name, flag)
