@@ -258,6 +258,12 @@ def test_train_detector_checks_batch_size_and_lr_first(flags, text, capsys, tmp_
         (["--on-corrupt", "skip"], "--on-corrupt='skip': expected one of raise, regenerate"),
         (["--workers", "0"], "--workers=0: expected a positive integer (worker processes)"),
         (["--max-shards", "-1"], "--max-shards=-1: expected an integer >= 0"),
+        # the sweep's fields are named by the flags that set them
+        (["--loads", "-1"], "--loads[0]=-1.0: expected a positive number"),
+        (["--faults", "nope"], "--faults='nope': expected one of default, harsh, none"),
+        (["--pad", "nope"], "--pad='nope': expected one of fingertip_16x16"),
+        (["--shard-size", "0"], "--shard-size=0: expected an integer >= 1"),
+        (["--n-seeds", "0"], "--n-seeds=0: expected an integer >= 1"),
     ],
 )
 def test_dataset_checks_run_flags_before_writing(flags, text, capsys, tmp_path):

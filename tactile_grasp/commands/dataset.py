@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import math
 
+from tactile_grasp.exceptions import InputError
+
 from . import CommandResult
 
 NAME = "dataset"
@@ -54,15 +56,48 @@ def add_arguments(parser) -> None:
 
 
 def build_spec(args):
-    """The :class:`~tactile_grasp.dataset.SweepSpec` of parsed arguments."""
+    """The :class:`~tactile_grasp.dataset.SweepSpec` of parsed arguments; its errors name
+    the flags."""
     from tactile_grasp._checks import check_positive
     from tactile_grasp.dataset import SweepSpec
 
     step = check_positive("--step-mm", args.step_mm, "mm") * 1e-3
-    if args.pad is not None:
-        from tactile_grasp.sensor import get_pad
+    try:
+        if args.pad is not None:
+            from tactile_grasp.sensor import get_pad
 
-        get_pad(args.pad)  # unknown names list the presets
+            get_pad(args.pad)  # unknown names list the presets
+        return _spec(SweepSpec, args, step)
+    except InputError as exc:
+        raise flag_error(exc) from None
+
+
+def flag_error(exc: InputError) -> InputError:
+    """``exc`` naming the flag that set the spec field it names (``exc`` itself for
+    other arguments)."""
+    field, _, index = exc.argument.partition("[")
+    flag = _FLAGS.get(field)
+    if flag is None:
+        return exc
+    return InputError(flag + (f"[{index}" if index else ""), exc.value, exc.expected)
+
+
+#: SweepSpec fields -> the flags that set them (the angle fields are in rad, their flags
+#: in degrees: their errors keep the field's name and unit)
+_FLAGS = {
+    "objects": "--objects",
+    "loads": "--loads",
+    "faults": "--faults",
+    "seed": "--seed",
+    "n_seeds": "--n-seeds",
+    "val_seeds": "--val-seeds",
+    "test_seeds": "--test-seeds",
+    "shard_size": "--shard-size",
+    "pad": "--pad",
+}
+
+
+def _spec(SweepSpec, args, step):
     return SweepSpec(
         objects=tuple(args.objects) if args.objects else None,
         step=step,
@@ -101,16 +136,19 @@ def run(args) -> CommandResult:
 
     spec = build_spec(args)
     check_args(args)
-    result = generate_dataset(
-        spec,
-        args.out,
-        workers=args.workers,
-        backend=args.backend,
-        max_shards=args.max_shards,
-        on_corrupt=args.on_corrupt,
-        progress=not args.no_progress,
-        ray_address=args.ray_address,
-    )
+    try:
+        result = generate_dataset(
+            spec,
+            args.out,
+            workers=args.workers,
+            backend=args.backend,
+            max_shards=args.max_shards,
+            on_corrupt=args.on_corrupt,
+            progress=not args.no_progress,
+            ray_address=args.ray_address,
+        )
+    except InputError as exc:  # the spec's fields checked against the catalogue
+        raise flag_error(exc) from None
     data = result.as_dict()
     data["spec"] = spec.to_dict()
     data["pad"] = _pad_of(result.out_dir)
