@@ -470,3 +470,26 @@ def test_a_detector_that_is_none_or_fails_is_said(hand):
         warnings.simplefilter("error")  # said once
         planner.step(ws.frames, world.q, ws.t + 0.01)
     assert planner.detector_failures == 4
+
+
+def test_uncompensated_sensor_frames_without_a_calibration_are_warned_about(hand):
+    """Frames of a faulty simulated sensor read without its calibration carry its
+    offsets as forces: warned once per pad; compensated or ideal frames are not."""
+    import warnings
+
+    world = PinchWorld(hand, "hex_key", faults="default", seed=3)
+    world.place(-0.02, 0.175)
+    ws = world.step(3.0, support=1.0)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    with pytest.warns(RuntimeWarning, match=r"frames\['(left|right)'\] come from a sensor") as rec:
+        planner.step(ws.frames, world.q, ws.t)
+    assert len([w for w in rec if "come from a sensor" in str(w.message)]) == 2  # per pad
+    cal = world.calibrate(3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ws = world.step(3.0, support=1.0)
+        planner.step(ws.frames, world.q, ws.t)  # warned once
+        calibrated = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False, calibrations=cal)
+        calibrated.step(ws.frames, world.q, ws.t)
+        ideal, wsi = _held(hand)
+        GraspPlanner(hand, ToolTask("hex_key"), use_detector=False).step(wsi.frames, ideal.q, wsi.t)

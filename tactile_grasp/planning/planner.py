@@ -442,6 +442,7 @@ class GraspPlanner:
         self.contact_tolerance = check_positive("contact_tolerance", contact_tolerance, "m")
         self._kin_cache: tuple | None = None
         self._comp_cache: dict[str, tuple] = {}
+        self._raw_warned: set[str] = set()  # pads warned of uncompensated sensor frames
         self._qp_contacts: tuple | None = None
         self.slip_distance = check_range(
             "slip_distance", slip_distance, 0.0, 0.01, unit="m (at most 10 mm)"
@@ -610,6 +611,27 @@ class GraspPlanner:
                 f"frames[{pad!r}].forces", np.shape(frame.forces), f"{want} (pad {pad!r})"
             )
 
+    def _warn_raw(self, pad: str, frame) -> None:
+        """Warn once per pad when its frame comes from a simulated sensor with per-taxel
+        offsets or gains (``frame.meta["faults"]``), not compensated, and the planner has
+        no calibration for it: the offsets then read as contact forces (an uncalibrated
+        hex-key pick-up with the ``default`` faults held on "grasp stable" while the
+        tool pivoted 20-34 degrees in the pads)."""
+        self._raw_warned.add(pad)
+        meta = getattr(frame, "meta", None) or {}
+        faults = meta.get("faults")
+        if not isinstance(faults, Mapping) or meta.get("compensated"):
+            return
+        if faults.get("offset_std", 0.0) or faults.get("gain_std", 0.0):
+            warnings.warn(
+                f"GraspPlanner: frames[{pad!r}] come from a sensor with per-taxel offsets "
+                "and gains and are not compensated, and there is no calibration for the "
+                "pad: pass calibrations={pad: Calibration} (sensor.calibrate), or "
+                "compensate the frames first",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+
     def _compensated(self, pad: str, frame) -> np.ndarray:
         """The frame's forces compensated with the pad's calibration [N], (rows, cols, 3).
 
@@ -740,6 +762,9 @@ class GraspPlanner:
         for p, f in frames.items():
             self._check_frame(p, f)
         # compensated force arrays (the calibration's model, without building frames)
+        for p, f in frames.items():
+            if f is not None and p not in self.calibrations and p not in self._raw_warned:
+                self._warn_raw(p, f)
         arrays = {p: (None if f is None else self._compensated(p, f)) for p, f in frames.items()}
         for p, a in arrays.items():
             if a is not None and self._pad_presets[p] is not None:  # mN or a flipped sign
