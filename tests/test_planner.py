@@ -152,6 +152,7 @@ def test_all_nan_frames_are_a_frame_fault_not_a_drop(hand):
     assert st.perceptions["left"] is st0.perceptions["left"]
 
 
+@pytest.mark.filterwarnings("ignore:GraspPlanner.*come from a sensor")  # raw on purpose
 def test_the_object_is_named_on_the_first_frames_that_touch_it(hand):
     """Frames read before the fingers touch give the detector nothing (its no-contact
     gate): the planner names no object from them and detects again on the next step,
@@ -422,6 +423,7 @@ def test_frames_and_configurations_in_the_wrong_units_are_refused(hand):
     assert step.action in ("hold", "squeeze", "regrasp", "lift")
 
 
+@pytest.mark.filterwarnings("ignore:GraspPlanner.*come from a sensor")  # raw on purpose
 def test_a_pad_without_a_detector_is_reported(hand):
     from tactile_grasp.sensor import simulate
 
@@ -460,7 +462,7 @@ def test_a_detector_that_is_none_or_fails_is_said(hand):
 
     world, ws = _held(hand)
     planner = GraspPlanner(hand, ToolTask("hex_key"), detector=Broken())
-    with pytest.warns(RuntimeWarning, match="detector failed.*no weights"):
+    with pytest.warns(RuntimeWarning, match="detector failed on frames.*no weights"):
         st = planner.step(ws.frames, world.q, ws.t)
     assert st.action in ACTIONS and planner.object_name is None
     assert planner.detector_failures == 2  # both pads

@@ -670,10 +670,12 @@ class GraspPlanner:
             except Exception as exc:  # noqa: BLE001 - a detector failure must not stop the loop
                 self.detector_failures += 1
                 if self.detector_failures == 1:  # said once, counted always
+                    what = "refused" if isinstance(exc, InputError) else "failed on"
                     warnings.warn(
-                        f"GraspPlanner: the detector failed on frames[{name!r}] ({exc!r}); "
-                        "the object is not named from such frames (detector_failures "
-                        "counts them)",
+                        f"GraspPlanner: the detector {what} frames[{name!r}] ({exc}); the "
+                        "object is not named from such frames (detector_failures counts "
+                        "them; a compensated frame of a pad far from its calibration "
+                        "temperature reads a coherent offset the detector's gate refuses)",
                         RuntimeWarning,
                         stacklevel=4,
                     )
