@@ -22,6 +22,7 @@ __all__ = [
     "BoundedCache",
     "unloaded_mean",
     "valid_mean",
+    "jsonable",
 ]
 
 
@@ -112,3 +113,20 @@ def valid_mean(stack: np.ndarray, min_share: float = 0.5) -> np.ndarray:
         mean = np.where(valid[..., None], stack, 0.0).sum(axis=0) / count[..., None]
     mean[count < min_share * len(stack)] = np.nan
     return mean
+
+
+def jsonable(obj: Any) -> Any:
+    """``obj`` with numpy arrays and scalars as Python lists and numbers, dict keys as
+    strings, and NaN or infinite floats as None (JSON's null: ``json.dumps(...,
+    allow_nan=False)`` writes it; bare ``NaN`` tokens are no JSON)."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj

@@ -16,6 +16,7 @@ import os
 import sys
 from collections.abc import Sequence
 
+from ._arrays import jsonable
 from .commands import COMMANDS, CommandResult
 from .exceptions import TactileGraspError
 
@@ -38,22 +39,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _to_jsonable(obj):
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {str(k): _to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _to_jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, float) and (obj != obj or obj in (float("inf"), float("-inf"))):
-        return None
-    return obj
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -67,7 +52,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         if args.json:
-            print(json.dumps(_to_jsonable(result.data), allow_nan=False))
+            print(json.dumps(jsonable(result.data), allow_nan=False))
         else:
             print(result.summary)
         sys.stdout.flush()

@@ -422,3 +422,13 @@ def test_grip_budget_nan_is_refused():
         ContactForceQP(cs, objective="min_norm", grip_budget="abc")
     with pytest.raises(InputError, match=r"None \(or inf\) unless"):
         ContactForceQP(cs, objective="min_norm", grip_budget=10.0)
+
+
+def test_an_infeasible_solution_is_still_json():
+    import json
+
+    contacts = [Contact([0.03, 0.0], [-1.0, 0.0], 0.5), Contact([-0.03, 0.0], [1.0, 0.0], 0.5)]
+    sol = solve_contact_forces(contacts, [0.0, -100.0, 0.0], f_max=1.0)
+    assert sol.status != "optimal"
+    d = json.loads(json.dumps(sol.as_dict(), allow_nan=False))  # NaN as null
+    assert d["status"] == sol.status

@@ -133,3 +133,21 @@ def test_ik_backends(gripper, solver):
     targets = [IKTarget(n, p.position, p.normal) for n, p in poses.items()]
     res = gripper.solve_ik(targets, solver=solver)
     _check_result(gripper, res, targets)
+
+
+@pytest.mark.parametrize(
+    "option",
+    [
+        {"restarts": -1},
+        {"restarts": 1.5},
+        {"max_iterations": 0},
+        {"damping": -1.0},
+        {"max_step_revolute": -0.1},
+        {"max_step_prismatic": 0.0},
+        {"seed": -1},
+    ],
+)
+def test_ik_options_are_checked(gripper, option):
+    name = next(iter(option))
+    with pytest.raises(InputError, match=name):
+        solve_ik(gripper, {"left": [0.0, 0.0, 0.1]}, **option)

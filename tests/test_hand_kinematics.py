@@ -230,6 +230,10 @@ def test_torque_limit_names_joint(gripper):
     assert err.value.torque == pytest.approx(-55.0)
     assert err.value.limit == pytest.approx(40.0)
     assert "left_finger" in str(err.value)
+    # the argument the efforts came from, and the unit of that (prismatic) joint
+    assert str(err.value).startswith("wrenches=") and "<= 40 N at joint" in str(err.value)
+    with pytest.raises(TorqueLimitError, match=r"^tau="):
+        gripper.check_torques(gripper.joint_torques(too_much, q))
 
 
 def test_bad_wrench_inputs(gripper):
@@ -238,6 +242,11 @@ def test_bad_wrench_inputs(gripper):
         gripper.joint_torques({"thumb": [0, 0, 1]}, q)
     with pytest.raises(ShapeError):
         gripper.joint_torques({"left": [0, 0, 1, 0]}, q)
+    # a contact point of an unknown pad, or of a pad without a wrench, is not dropped
+    with pytest.raises(UnknownNameError, match="points_in_pad key='rightx'"):
+        gripper.joint_torques({"left": [0, 0, 1]}, q, points_in_pad={"rightx": [0, 0, 0]})
+    with pytest.raises(InputError, match=r"points_in_pad\['right'\]"):
+        gripper.joint_torques({"left": [0, 0, 1]}, q, points_in_pad={"right": [0, 0, 0]})
 
 
 def test_pad_mount_validation():

@@ -199,6 +199,14 @@ def test_input_errors(gripper, optimizer):
         PlacementWeights(align_axis="z")
     with pytest.raises(ShapeError):
         optimizer.solve(PlacementProblem(surf, _pose(), [0, 0, 0]), np.zeros(3))
+    # a COG 30 (mm typed as m) from the handle, a configuration in degrees: refused
+    with pytest.raises(InputError, match=r"cog_in_object=.*within 1 m .*in mm\?"):
+        PlacementProblem(surf, _pose(), [0.0, 0.0, 30.0])
+    PlacementProblem(surf, _pose(), [0.0, 0.0, 0.2])  # beyond the handle's end: fine
+    q = gripper.home()
+    q[3] = 90.0
+    with pytest.raises(InputError, match=r"q0\[3\].*limits"):
+        optimizer.solve(PlacementProblem(surf, _pose(), [0, 0, 0]), q)
 
 
 @pytest.mark.parametrize("opening", [0.0, 0.005, 0.03])

@@ -141,7 +141,8 @@ def pyramid_edges(normal, mu, n_edges: int = 8) -> np.ndarray:
     Args:
         normal: unit normal into the object, (3,) or (2,).
         mu: friction coefficient (> 0).
-        n_edges: number of edges ``m`` (>= 3); ignored in 2-D (two exact edges).
+        n_edges: number of edges ``m`` (>= 3); not used in 2-D (two exact
+            edges), but checked there too.
 
     Returns:
         (m, 3) array ``e_k = n + mu (cos th_k t1 + sin th_k t2)``, ``th_k = 2 pi k/m``
@@ -170,7 +171,7 @@ def pyramid_facets(normal, mu, n_edges: int = 8) -> np.ndarray:
     Args:
         normal: unit normal into the object, (3,) or (2,).
         mu: friction coefficient (> 0).
-        n_edges: number of edges (>= 3); ignored in 2-D.
+        n_edges: number of edges (>= 3); not used in 2-D (checked there too).
 
     Returns:
         (m, 3) array (3-D) or (2, 2) array (2-D).

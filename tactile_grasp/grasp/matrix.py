@@ -127,7 +127,8 @@ def primitive_wrenches(
 
     Args:
         contacts: sequence of :class:`Contact`.
-        n_edges: pyramid edges per contact (>= 3; planar cones are exact, 2 edges).
+        n_edges: pyramid edges per contact (>= 3, checked in 2-D too, where the planar
+            cones are exact with their 2 edges).
         torque_scale: length ``s`` [m] dividing the torques (> 0), so all entries are
             forces [N] per 1 N of normal force.
         soft_primitives: ``"normal_bound"`` or ``"pure_torque"`` (module docstring).

@@ -75,6 +75,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from tactile_grasp._arrays import jsonable
 from tactile_grasp._checks import as_array, check_name, check_positive
 from tactile_grasp.contact.friction import check_n_edges
 from tactile_grasp.exceptions import (
@@ -261,23 +262,25 @@ class ForceSolution:
         return self
 
     def as_dict(self) -> dict:
-        """JSON-friendly summary (SI units)."""
-        return {
-            "status": self.status,
-            "reason": self.reason,
-            "binding": list(self.binding),
-            "forces_N": self.forces.tolist(),
-            "torsions_Nm": self.torsions.tolist(),
-            "normal_forces_N": self.normal_forces.tolist(),
-            "friction_margins_N": self.friction_margins.tolist(),
-            "residual": self.residual,
-            "max_violation": self.max_violation,
-            "objective": self.objective,
-            "objective_value": self.objective_value,
-            "solve_time_s": self.solve_time_s,
-            "iterations": self.iterations,
-            "solver": self.solver,
-        }
+        """JSON-friendly summary (SI units; the NaN of an infeasible solve as None)."""
+        return jsonable(
+            {
+                "status": self.status,
+                "reason": self.reason,
+                "binding": list(self.binding),
+                "forces_N": self.forces.tolist(),
+                "torsions_Nm": self.torsions.tolist(),
+                "normal_forces_N": self.normal_forces.tolist(),
+                "friction_margins_N": self.friction_margins.tolist(),
+                "residual": self.residual,
+                "max_violation": self.max_violation,
+                "objective": self.objective,
+                "objective_value": self.objective_value,
+                "solve_time_s": self.solve_time_s,
+                "iterations": self.iterations,
+                "solver": self.solver,
+            }
+        )
 
 
 # --------------------------------------------------------------------------- structure

@@ -26,15 +26,29 @@ class TorqueLimitError(InputError):
         torques: all joint torques [N m or N], shape (nv,).
     """
 
-    def __init__(self, joint: str, torque: float, limit: float, torques=None):
+    def __init__(
+        self,
+        joint: str,
+        torque: float,
+        limit: float,
+        torques=None,
+        *,
+        argument: str = "tau",
+        prismatic: bool | None = None,
+    ):
         self.joint = joint
         self.torque = float(torque)
         self.limit = float(limit)
         self.torques = torques
+        unit = (
+            "N m, or N for a prismatic joint"
+            if prismatic is None
+            else ("N" if prismatic else "N m")
+        )
         super().__init__(
-            "forces",
+            argument,
             f"<joint {joint!r} needs {self.torque:.4g}>",
-            f"|torque| <= {self.limit:.4g} (N m, or N for a prismatic joint) at joint {joint!r}",
+            f"|{'force' if prismatic else 'torque'}| <= {self.limit:.4g} {unit} at joint {joint!r}",
             f"{abs(self.torque) / self.limit:.3g} x its limit" if self.limit > 0 else "",
         )
 

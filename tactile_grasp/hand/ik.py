@@ -28,7 +28,14 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, check_name, check_positive, check_unit_vector
+from .._checks import (
+    as_array,
+    check_name,
+    check_nonnegative,
+    check_positive,
+    check_seed,
+    check_unit_vector,
+)
 from ..exceptions import InputError, SolverError
 
 __all__ = ["IKTarget", "IKResult", "solve_ik", "default_qp_solver"]
@@ -207,6 +214,13 @@ def solve_ik(
     check_positive("position_tolerance", position_tolerance, "m")
     check_positive("angle_tolerance", angle_tolerance, "rad")
     check_positive("angle_scale", angle_scale, "m/rad")
+    check_nonnegative("damping", damping, "m^2")
+    check_positive("max_step_revolute", max_step_revolute, "rad")
+    check_positive("max_step_prismatic", max_step_prismatic, "m")
+    for name, v, low in (("max_iterations", max_iterations, 1), ("restarts", restarts, 0)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+            raise InputError(name, v, f"an integer >= {low}")
+    check_seed("seed", seed)
     solver = solver or default_qp_solver()
     check_name("solver", solver, qpsolvers.available_solvers)
     lo, hi = hand.lower_limits, hand.upper_limits

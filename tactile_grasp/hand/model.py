@@ -468,6 +468,14 @@ class Hand:
         """
         kin = self.pad_kinematics(q)
         tau = np.zeros(self.nv)
+        for name in points_in_pad or {}:  # a point of no wrench would be dropped
+            check_name("points_in_pad key", name, self.pad_names)
+            if name not in wrenches:
+                raise InputError(
+                    f"points_in_pad[{name!r}]",
+                    points_in_pad[name],
+                    f"a point of a pad in wrenches ({', '.join(wrenches) or 'none'})",
+                )
         for name, w in wrenches.items():
             check_name("wrenches key", name, self.pad_names)
             w = np.asarray(w, dtype=float)
@@ -484,17 +492,23 @@ class Hand:
             if w.shape == (6,):
                 tau += jw.T @ w[3:]
         if check:
-            self.check_torques(tau)
+            self.check_torques(tau, "wrenches")
         return tau
 
-    def check_torques(self, tau: Any) -> np.ndarray:
-        """Raise :class:`TorqueLimitError` naming the worst joint if |τ| exceeds a limit."""
+    def check_torques(self, tau: Any, name: str = "tau") -> np.ndarray:
+        """Raise :class:`TorqueLimitError` naming the worst joint if |τ| exceeds a limit
+        (``name``: the argument the efforts came from)."""
         tau = as_array("tau", tau, (self.nv,))
         ratio = np.abs(tau) / self._torque_limits
         worst = int(np.argmax(ratio))
         if ratio[worst] > 1.0:
             raise TorqueLimitError(
-                self._joint_names[worst], tau[worst], self._torque_limits[worst], tau.copy()
+                self._joint_names[worst],
+                tau[worst],
+                self._torque_limits[worst],
+                tau.copy(),
+                argument=name,
+                prismatic=bool(self.prismatic[worst]),
             )
         return tau
 

@@ -151,6 +151,10 @@ class PlacementWeights:
             check_name("align_axis", self.align_axis, ("x", "y"))
 
 
+#: Farthest a COG may lie from the grasp surface [m] (:class:`PlacementProblem`).
+MAX_COG_DISTANCE = 1.0
+
+
 @dataclass(frozen=True)
 class PlacementProblem:
     """One re-plan request.
@@ -182,9 +186,21 @@ class PlacementProblem:
                 "transform_object_to_hand", t.tolist(), "a 4x4 rigid transform (proper rotation)"
             )
         object.__setattr__(self, "transform_object_to_hand", _frozen(t))
-        object.__setattr__(
-            self, "cog_in_object", _frozen(as_array("cog_in_object", self.cog_in_object, (3,)))
-        )
+        cog = as_array("cog_in_object", self.cog_in_object, (3,))
+        # distance of the COG from the graspable segment: a hand-held object's COG lies
+        # within a metre of its handle; 30 (mm typed as m) is a unit slip
+        sf = self.surface
+        s = min(max(float(cog[2]), sf.s_min), sf.s_max)
+        far = float(np.linalg.norm(cog - np.array([0.0, 0.0, s])))
+        if far > MAX_COG_DISTANCE:
+            raise InputError(
+                "cog_in_object",
+                cog.tolist(),
+                f"a COG within {MAX_COG_DISTANCE:g} m of the grasp surface in the object "
+                "frame (a position in mm?)",
+                f"{far:.3g} m from it",
+            )
+        object.__setattr__(self, "cog_in_object", _frozen(cog))
         object.__setattr__(self, "grip_force", check_positive("grip_force", self.grip_force, "N"))
 
 
@@ -202,7 +218,9 @@ class PlacementResult:
         force_shares: λᵢ (dimensionless, Σ = n).
         grasp_centre_in_object: mean contact point [m], (3,).
         cog_in_object: the COG estimate the solve aimed at [m], (3,).
-        cog_distance: ‖grasp centre − COG‖ [m].
+        cog_distance: ‖grasp centre − COG‖ [m]; ``success`` says the solve found its
+            optimum, not that it reached the COG: one beyond the surface's ends, or off
+            its axis, leaves this distance (the best placement is the nearest one).
         net_wrench: the quality surrogate's residual [Σλn; Σλ(c−c̄)×n/ℓ_q] (dimensionless).
         joint_torques: τ at the solution for the problem's grip force [N m or N], (nv,).
         objective: IPOPT objective value; terms: the value of each objective term.
@@ -497,7 +515,8 @@ class PlacementOptimizer:
 
         Args:
             problem: :class:`PlacementProblem`.
-            q0: current configuration (also the motion term's reference), (nq,).
+            q0: current configuration (also the motion term's reference), (nq,), within
+                the joint limits.
             surface_coords0: current contact coordinates (n, 2) [m, rad]; default: the
                 pads' current positions projected on the surface.
             warm_start: reuse the previous solve's multipliers (IPOPT warm start).
@@ -505,7 +524,8 @@ class PlacementOptimizer:
         hand = self.hand
         if not isinstance(problem, PlacementProblem):
             raise InputError("problem", problem, "a PlacementProblem")
-        q0 = np.clip(hand.check_q(q0, "q0"), hand.lower_limits, hand.upper_limits)
+        # within the limits (a configuration in degrees is refused), then onto them
+        q0 = np.clip(hand.check_q_limits(q0, "q0"), hand.lower_limits, hand.upper_limits)
         n = len(self.pads)
         if surface_coords0 is None:
             coords = self.initial_coordinates(problem, q0)
