@@ -68,7 +68,7 @@ smallest forces; `max_margin` keeps them deep inside the cones for a given grip 
     (
         "code",
         """
-g = np.array([0.0, -9.81, 0.0])  # gravity in the object frame
+g = np.array([0.0, -9.80665, 0.0])  # standard gravity in the object frame
 w = np.concatenate([tool.mass * g, np.zeros(3)])  # gravity's wrench about the COG
 c = pinch("soft")
 for objective in ("min_norm", "max_margin"):
@@ -244,7 +244,7 @@ divided by the tangential load is the lever arm to the centre of gravity (notebo
 button = simulate(pad, "button_round", normal_force=2.0, offset=0.002, seed=1)
 pb = perceive(button)
 print("button contact centroid [mm]:", np.round(pb.contact.centroid * 1e3, 2), "(cap centre is 2 mm off)")
-w = 0.138 * 9.81 / 2   # per-pad share of the screwdriver's weight [N]
+w = 0.138 * 9.80665 / 2   # per-pad share of the screwdriver's weight [N]
 tool = simulate(pad, "screwdriver", normal_force=8.0, offset=0.025, tangential_force=(0.0, w), torsion=w * 0.025, seed=2)
 pt = perceive(tool)
 ft = np.hypot(*pt.contact.total_force[:2])

@@ -284,3 +284,23 @@ def test_knob_planner_refuses_frames_in_mn_and_raw_arrays():
         )
     est, _, _ = planner.cycle(obs.frames, obs.q, obs.t)  # the frames in N are fused
     assert est is not None
+
+
+def test_the_wrist_target_is_checked_the_fingers_are_the_worlds():
+    """A finger out of travel leaves the world's own q beyond the finger limits (and
+    the hand open); moving to it again is no error. A wrist joint beyond its limits
+    (a yaw in degrees) is refused by name."""
+    w = KnobWorld(EccentricKnob(), (0, 0), 0.0)
+    w.move(HOME_Q)
+    w.close(HOME_Q, 8.0)
+    qt = w.q.copy()
+    qt[1] += 0.02
+    w.move(qt, 8.0)
+    assert w.q[6] < 0.0 and not w.closed  # out of travel
+    w.move(w.q)  # the trial's retry on a stale frame
+    bad = HOME_Q.copy()
+    bad[5] = 90.0
+    with pytest.raises(InputError, match=r"q_target\[5\].*limits"):
+        w.move(bad)
+    with pytest.raises(InputError, match=r"q\[5\].*limits"):
+        w.close(bad, 8.0)

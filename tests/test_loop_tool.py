@@ -108,14 +108,18 @@ def test_runner_aggregates_tool_trials():
 def test_named_rate_counts_the_trials_that_name_something():
     from tactile_grasp.sim.trial import RunSummary, TrialResult
 
-    def trial(name):
-        return TrialResult("tool", "star_key", 0, "none", True, metrics={"named_object": name})
+    def trial(name, detector=True):
+        m = {"named_object": name, "detector": detector}
+        return TrialResult("tool", "star_key", 0, "none", True, metrics=m)
 
-    s = RunSummary("tool", "star_key", "none", (trial("star_key"), trial("hex_key")), 1.0, 1.0)
-    assert s.named_rate == 0.5
-    s = RunSummary("tool", "star_key", "none", (trial(None), trial("star_key")), 1.0, 1.0)
-    assert s.named_rate == 1.0  # a trial whose detector named nothing is not counted
-    assert RunSummary("tool", "star_key", "none", (trial(None),), 1.0, 1.0).named_rate is None
+    def rate(*trials):
+        return RunSummary("tool", "star_key", "none", trials, 1.0, 1.0).named_rate
+
+    assert rate(trial("star_key"), trial("hex_key")) == 0.5
+    assert rate(trial(None), trial("star_key")) == 0.5  # a detector that never named: wrong
+    assert rate(trial(None, detector=False), trial("star_key")) == 1.0  # no detector: left out
+    assert rate(trial(None, detector=False)) is None
+    assert RunSummary("knob", "knob_eccentric", "none", (), 1.0, 1.0).named_rate is None
 
 
 def test_bad_arguments():

@@ -203,44 +203,94 @@ def test_the_lifted_frames_name_the_tool_again(hand):
 
 
 class _Names:
-    """A stand-in detector that names every frame ``name`` (score 0.9), or the frames
-    of successive calls after the names of ``name`` when it is a list."""
+    """A stand-in detector: every frame ``name`` (score 0.9); or, for a list, the calls
+    in turn (the last repeated), each a name, ``(name, score)`` or None (no boxes)."""
 
     def __init__(self, name):
         from tactile_grasp.objects import OBJECT_NAMES
 
         self.classes = tuple(OBJECT_NAMES)
-        self.names = [name] if isinstance(name, str) else list(name)
+        self.calls_of = [name] if isinstance(name, str) else list(name)
         self.calls = 0
 
     def detect(self, frame):
         from tactile_grasp.perception.detector import Detections
 
-        name = self.names[min(self.calls, len(self.names) - 1)]
+        item = self.calls_of[min(self.calls, len(self.calls_of) - 1)]
         self.calls += 1
+        if item is None:
+            return Detections(np.zeros((0, 4)), np.zeros(0), np.zeros(0, int), self.classes)
+        name, score = (item, 0.9) if isinstance(item, str) else item
         label = self.classes.index(name)
-        return Detections(np.zeros((1, 4)), np.array([0.9]), np.array([label]), self.classes)
+        return Detections(np.zeros((1, 4)), np.array([score]), np.array([label]), self.classes)
 
 
-@pytest.mark.parametrize(("name_frames", "want"), [(1, "star_key"), (3, "hex_key")])
-def test_the_lifted_name_is_the_vote_of_name_frames_steps(hand, name_frames, want):
-    """Once lifted the scores of ``name_frames`` steps (both pads each) are summed per
-    class: one step's star key against two steps' hex key."""
+def _steps(*per_step):
+    """Detector calls of whole steps (both pads read the same)."""
+    return [c for c in per_step for _ in range(2)]
+
+
+def _lifted_planner(hand, calls, name_frames):
     world, ws = _held(hand)
-    calls = ["hex_key"] * 2 + ["star_key"] * 2 + ["hex_key"] * 4  # 2 pads a step
     planner = GraspPlanner(
         hand, ToolTask("hex_key"), detector=_Names(calls), name_frames=name_frames
     )
     planner.step(ws.frames, world.q, ws.t)  # the contact's name
-    assert planner.object_name == "hex_key" and planner.name_source == "contact"
     planner.begin_estimate()
-    t = ws.t
+    state = {"t": ws.t}
+
+    def step():
+        state["t"] += 0.01
+        planner.step(ws.frames, world.q, state["t"])
+
+    return planner, step
+
+
+@pytest.mark.parametrize(("name_frames", "want"), [(1, "star_key"), (4, "hex_key")])
+def test_the_lifted_name_is_the_vote_of_name_frames_steps(hand, name_frames, want):
+    """Once lifted the scores of ``name_frames`` steps (both pads each) are summed per
+    class: two steps' star key (0.9 and 0.5 a box) against two steps' hex key (0.9),
+    whatever the last step says."""
+    calls = _steps("knob_eccentric", "star_key", "hex_key", "hex_key", ("star_key", 0.5))
+    planner, step = _lifted_planner(hand, calls, name_frames)
+    assert planner.object_name == "knob_eccentric" and planner.name_source == "contact"
     for _ in range(name_frames):
-        t += 0.01
-        planner.step(ws.frames, world.q, t)
+        step()
     assert planner.object_name == want and planner.name_source == "lifted"
     with pytest.raises(InputError, match="name_frames"):
         GraspPlanner(hand, ToolTask("hex_key"), name_frames=0)
+
+
+def test_the_lifted_vote_counts_steps_with_boxes_and_needs_0_3_a_step(hand):
+    # two gated steps (no boxes) are not counted: the name comes after 3 boxed steps
+    calls = _steps("knob_eccentric", None, None, "hex_key", "hex_key", "hex_key")
+    planner, step = _lifted_planner(hand, calls, 3)
+    for _ in range(4):
+        step()
+    assert planner.name_source == "contact"
+    step()
+    assert planner.object_name == "hex_key" and planner.name_source == "lifted"
+    # weak boxes (0.2 a step for both pads) name nothing until their sum reaches
+    # 0.3 a step: never, here
+    weak = ("hex_key", 0.1)
+    planner, step = _lifted_planner(hand, _steps("knob_eccentric", weak), 3)
+    for _ in range(6):
+        step()
+    assert planner.object_name == "knob_eccentric" and planner.name_source == "contact"
+
+
+def test_begin_estimate_starts_the_vote_afresh(hand):
+    """Votes of an earlier, undecided lifted vote do not carry into the next: three
+    strong star-key steps, then begin_estimate, then five weaker hex-key steps."""
+    hexes = [("hex_key", 0.5)] * 5
+    calls = _steps("knob_eccentric", "star_key", "star_key", "star_key", *hexes)
+    planner, step = _lifted_planner(hand, calls, 5)
+    for _ in range(3):
+        step()
+    planner.begin_estimate()
+    for _ in range(5):
+        step()
+    assert planner.object_name == "hex_key" and planner.name_source == "lifted"
 
 
 @pytest.mark.parametrize(

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from tactile_grasp.exceptions import InputError
+from tactile_grasp.exceptions import InputError, UnknownNameError
 
 from . import CommandResult
 
@@ -79,7 +79,10 @@ def flag_error(exc: InputError) -> InputError:
     flag = _FLAGS.get(field)
     if flag is None:
         return exc
-    return InputError(flag + (f"[{index}" if index else ""), exc.value, exc.expected)
+    name = flag + (f"[{index}" if index else "")
+    if isinstance(exc, UnknownNameError):  # keeps its type (a KeyError too) and .valid
+        return UnknownNameError(name, exc.value, exc.valid)
+    return InputError(name, exc.value, exc.expected)
 
 
 #: SweepSpec fields -> the flags that set them (the angle fields are in rad, their flags

@@ -227,7 +227,11 @@ def run(args) -> CommandResult:
         f"{rep['precision']:.4f}   recall {rep['recall']:.4f}   F1 {rep['f1']:.4f}",
         "95 % frame-bootstrap intervals: "
         + "   ".join(
-            f"{k} {rep[k + '_ci95'][0]:.4f}-{rep[k + '_ci95'][1]:.4f}"
+            (
+                f"{k} {rep[k + '_ci95'][0]:.4f}-{rep[k + '_ci95'][1]:.4f}"
+                if rep[k + "_ci95"][0] == rep[k + "_ci95"][0]
+                else f"{k} n/a"
+            )
             for k in ("map50", "precision", "recall", "f1", "hex_star_confusion")
         ),
         *(

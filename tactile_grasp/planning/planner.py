@@ -361,8 +361,9 @@ class GraspPlanner:
         quality_refresh_distance: ... or when a contact moves by more than this
             relative to the contacts' centre [m] (or its normal turns by ~0.05 rad).
         name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
-            detections of this many steps whose frames hold a contact, their scores
-            summed per class (module docstring, step 1).
+            detections of this many steps whose frames give boxes, their scores summed
+            per class (module docstring, step 1); while the best sum stays below 0.3 a
+            step, the next steps are added until it does.
     """
 
     def __init__(
@@ -550,6 +551,8 @@ class GraspPlanner:
         self.estimator.reset()
         self._need_detect = True
         self._lifted = False
+        self._lift_votes = {}
+        self._lift_steps = 0
         self._quality_cache = None
         self._last_centroids = {}
 
@@ -677,7 +680,7 @@ class GraspPlanner:
                         "them; a compensated frame of a pad far from its calibration "
                         "temperature reads a coherent offset the detector's gate refuses)",
                         RuntimeWarning,
-                        stacklevel=4,
+                        stacklevel=3,  # the caller of step() (step -> _detect)
                     )
                 continue
             out[name] = d

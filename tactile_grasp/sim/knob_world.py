@@ -239,6 +239,16 @@ class KnobWorld:
         t[:3, 3] = [self.axis_in_hand[0], self.axis_in_hand[1], PANEL_Z]
         return t
 
+    def _wrist_q(self, q: Any, name: str) -> np.ndarray:
+        """``q`` checked, its wrist joints within their limits (the finger entries
+        6 and 7 are the world's to set: force control, and a finger out of travel
+        leaves them beyond the limits on purpose)."""
+        q = self.hand.check_q(q, name)
+        wrist = q.copy()
+        wrist[6:8] = np.clip(wrist[6:8], self.hand.lower_limits[6:8], self.hand.upper_limits[6:8])
+        self.hand.check_q_limits(wrist, name)
+        return q
+
     def _finger_q(self, q: np.ndarray, approach: float) -> np.ndarray:
         ex, ey = self._axes(q)
         d = float((self.cap_centre - q[:2]) @ ey)
@@ -272,7 +282,7 @@ class KnobWorld:
     # ------------------------------------------------------------------ actions
     def close(self, q: Any, grip_force: float) -> KnobObservation:
         """Move the open hand to ``q`` (wrist part) and close with ``grip_force`` [N]."""
-        q = self.hand.check_q_limits(q)
+        q = self._wrist_q(q, "q")
         self.q = q.copy()
         self.grip = round(check_positive("grip_force", grip_force, "N") / _FORCE_RES) * _FORCE_RES
         law = self._law(self.grip)
@@ -300,11 +310,11 @@ class KnobWorld:
         """Move the wrist (x, y, yaw) quasi-statically to ``q_target``; fingers keep force.
 
         Args:
-            q_target: joint target (8,) [m, rad]; its finger entries are ignored while
-                the hand is closed (force control).
+            q_target: joint target (8,) [m, rad], its wrist joints within their limits;
+                its finger entries are ignored while the hand is closed (force control).
             grip_force: new normal force per pad [N] (None: keep).
         """
-        qt = self.hand.check_q_limits(q_target, "q_target")
+        qt = self._wrist_q(q_target, "q_target")
         if grip_force is not None:
             self.grip = (
                 round(check_positive("grip_force", grip_force, "N") / _FORCE_RES) * _FORCE_RES

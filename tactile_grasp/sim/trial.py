@@ -102,9 +102,14 @@ class RunSummary:
     @property
     def named_rate(self) -> float | None:
         """Share of the trials whose planner named the object right (its detector's
-        ``metrics["named_object"]``), over the trials that report a name; None when none
-        does (no detector, or a task that names nothing)."""
-        named = [t.metrics["named_object"] for t in self.trials if t.metrics.get("named_object")]
+        ``metrics["named_object"]``), over the trials whose planner had a detector
+        (``metrics["detector"]``; one that never named the object counts as wrong);
+        None when none had (a task that names nothing, or no detector)."""
+        named = [
+            t.metrics.get("named_object")
+            for t in self.trials
+            if "named_object" in t.metrics and t.metrics.get("detector", True)
+        ]
         if not named:
             return None
         return float(np.mean([n == self.object_name for n in named]))
