@@ -248,8 +248,9 @@ def test_build_scene_checks_offset_lateral_and_tilt_first(kwargs, name, value):
 
 def test_the_estimator_refuses_frames_that_are_no_reading():
     """Frames in mN (1000 x the forces) would give a lever arm 1000 x too long, trusted:
-    refused by name, as the planner and the detector refuse them; and unknown options
-    of the estimator's parts name the argument."""
+    refused by name, as the planner and the detector refuse them; a flipped frame is
+    rejected with its reason; unknown options of the estimator's parts name the
+    argument."""
     from tactile_grasp.estimation import PinchEstimator
     from tactile_grasp.estimation.evaluate import build_scene
     from tactile_grasp.exceptions import InputError
@@ -260,8 +261,8 @@ def test_the_estimator_refuses_frames_that_are_no_reading():
     with pytest.raises(InputError, match=r"frames\[0\].*mN"):
         est.step([f.with_forces(f.forces * 1000.0) for f in sc.frames])
     flipped = sc.frames[1].with_forces(sc.frames[1].forces * np.array([1.0, 1.0, -1.0]))
-    with pytest.raises(InputError, match=r"frames\[1\]"):
-        est.step([sc.frames[0], flipped])
+    report = est.step([sc.frames[0], flipped])  # rejected, with its reason
+    assert report.accepted[1] is False and report.reasons[1].startswith("no contact")
     with pytest.raises(InputError, match="slip_kwargs"):
         PinchEstimator(sc.contexts, slip_kwargs={"nope": 1})
     with pytest.raises(InputError, match="filter_kwargs"):

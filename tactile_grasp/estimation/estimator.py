@@ -173,21 +173,22 @@ class PinchEstimator:
         Raises:
             InputError: a count of frames other than the pads'; a ``TactileFrame``
                 that is no reading of its pad in N (beyond 10 times its range: a frame
-                in mN) or shows a contact read with its sign flipped
-                (:func:`tactile_grasp.sensor.frame.check_reading`, as the planner and
-                the detector check theirs).
+                in mN; :func:`tactile_grasp.sensor.frame.check_reading`'s range test,
+                as the planner and the detector check theirs). A frame read with its
+                sign flipped is rejected by the measurement ("no contact"), with its
+                reason in the report, at no cost to the loop.
         """
         frames = list(frames)
         if len(frames) != self.n_pads:
             raise InputError("frames", len(frames), f"{self.n_pads} frames (one per pad)")
         got = [i for i, fr in enumerate(frames) if fr is not None]
-        for i in got:  # a frame in mN, or read with its sign flipped, is no reading
+        for i in got:  # a frame in mN is no reading (a flipped one reads "no contact")
             pad = getattr(frames[i], "pad", None)
             if pad is not None and hasattr(pad, "normal_range"):
                 noise = self._noise.get(pad.name)
                 if noise is None:
                     noise = self._noise[pad.name] = reading_noise(pad)
-                check_reading(f"frames[{i}]", frames[i].forces, pad, noise)
+                check_reading(f"frames[{i}]", frames[i].forces, pad, noise, sign=False)
         measured = dict(
             zip(
                 got,

@@ -78,7 +78,9 @@ def check_frame_type(name: str, frame: Any) -> None:
         )
 
 
-def check_reading(name: str, forces: Any, pad: TactilePad, noise_std: float) -> None:
+def check_reading(
+    name: str, forces: Any, pad: TactilePad, noise_std: float, *, sign: bool = True
+) -> None:
     """Raise an :class:`InputError` naming ``name`` when a frame's forces [N] cannot be a
     reading of ``pad`` in this package's convention: a finite value beyond
     ``RANGE_FACTOR`` times the pad's per-axis range (a frame in mN), or a contact read
@@ -100,6 +102,9 @@ def check_reading(name: str, forces: Any, pad: TactilePad, noise_std: float) -> 
         forces: (rows, cols, 3) forces ``(fx, fy, fn)`` [N].
         pad: the pad the frame is of (its ``shear_range``, ``normal_range``).
         noise_std: the normal-force noise of one reading [N] (> 0).
+        sign: also test for a contact read with its sign flipped (False: the range
+            test alone, about a microsecond, for a caller that rejects such a frame
+            itself).
     """
     f = np.asarray(forces, dtype=float)
     flat = f.reshape(-1)
@@ -117,6 +122,8 @@ def check_reading(name: str, forces: Any, pad: TactilePad, noise_std: float) -> 
                     f"{pad.shear_range:g} N shear per taxel; {RANGE_FACTOR:g} x that is no "
                     "reading: a frame in mN?)",
                 )
+    if not sign:
+        return
     fn = f[..., 2].ravel()
     if not np.fmin.reduce(fn) < -3.0 * noise_std:
         return  # no taxel reads below the noise: no flipped contact (also: all NaN)
