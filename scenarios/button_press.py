@@ -4,7 +4,7 @@ Runs seeded closed-loop trials of the button task (``tactile_grasp.tasks.button`
 the quasi-static button world (``tactile_grasp.sim.button_world``): the Allegro index
 fingertip (a crowned 16 x 16 tactile pad) approaches ``button_rect``, ``button_round``
 or ``button_irregular`` on a panel of neighbours at 9 mm pitch, missing the cap centre
-by up to 3 mm; it touches lightly, fits the cap outline to the contact patch and the
+by up to 3 mm per panel axis; it touches lightly, fits the cap outline to the contact patch and the
 outward (wrapping) shear at the rim, re-centres, and presses until the force on the
 cap reaches F = P A (paper Eq. 4), backing off if a neighbour is loaded. Prints, per
 trial, the approach and final offsets, the locate rounds, the forces on the target and

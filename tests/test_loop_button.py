@@ -323,3 +323,49 @@ def test_a_cap_located_nearer_a_neighbours_place_is_not_pressed(hand):
         assert task.nearer_neighbour(c0 + 0.55 * (cb - c0)) == name
         # along the press normal nothing changes: the test is in the panel plane
         assert task.nearer_neighbour(c0 + 0.45 * (cb - c0) + 5e-3 * task.normal) is None
+
+
+def test_the_viewer_gets_the_force_the_pad_applies_to_the_panel():
+    """The scene draws ``contact_forces`` as the force the pad applies to the object:
+    at the press's peak it points out of the pad (along its outward normal), into the
+    panel."""
+
+    class Rec:
+        def __init__(self):
+            self.hand, self.peak = None, (0.0, None)
+
+        def start_trial(self, task, object_name, hand, obj):
+            self.hand = hand
+
+        def record(self, t, *, q, contact_forces, cog_true_in_hand, **kw):
+            ((pad, f),) = contact_forces.items()
+            f = np.asarray(f, float)
+            if np.linalg.norm(f) > self.peak[0]:
+                out = self.hand.pad_poses(q)[pad].normal  # the pad's outward normal
+                self.peak = (float(np.linalg.norm(f)), float(f @ out))
+
+        def end_trial(self, result):
+            pass
+
+    rec = Rec()
+    assert run_trial("button_round", 0, recorder=rec).success
+    force, along = rec.peak
+    assert force > 2.0 and along > 0.9 * force
+
+
+@pytest.mark.parametrize(
+    ("option", "name"),
+    [
+        ({"press_margin": float("nan")}, "press_margin"),
+        ({"crown_radius": -1.0}, "crown_radius"),
+        ({"max_locate_rounds": 2.7}, "max_locate_rounds"),
+        ({"max_locate_rounds": 0}, "max_locate_rounds"),
+        ({"max_shifts": -1}, "max_shifts"),
+    ],
+)
+def test_button_task_checks_its_options(option, name):
+    world = ButtonWorld("button_round", 0)
+    with pytest.raises(InputError, match=name):
+        world.task(**option)
+    with pytest.raises(InputError, match="hover_position_in_hand"):
+        world.task(start=[float("nan")] * 3)

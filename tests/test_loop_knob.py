@@ -304,3 +304,44 @@ def test_the_wrist_target_is_checked_the_fingers_are_the_worlds():
         w.move(bad)
     with pytest.raises(InputError, match=r"q\[5\].*limits"):
         w.close(bad, 8.0)
+
+
+def test_a_turn_beyond_the_wrists_range_is_refused_and_the_release_is_reported():
+    """A target past +-pi is refused by name (the run would have died on the wrist's
+    yaw limit); a done trial reports the error after the hand lets go too, when the
+    detents pull the knob into the friction band of the nearest one."""
+    with pytest.raises(InputError, match="target=4.0: expected a turn within"):
+        run_trial(seed=1, target=4.0)
+    with pytest.raises(InputError, match="target"):
+        run_trial(seed=1, target="abc")
+    r = run_trial(seed=1, target=0.5)
+    assert r.success
+    knob = EccentricKnob()
+    band = math.asin(knob.friction_torque / knob.detent_torque) / knob.detents_per_rev
+    turned = 0.5 + r.metrics["released_angle_error_rad"]
+    # released: within the friction band of a detent, measured from the start's detent
+    start = r.metrics["turned_true_rad"] - 0.5 - r.metrics["final_angle_error_rad"]
+    off = (turned + start) % knob.detent_pitch
+    assert min(off, knob.detent_pitch - off) <= 2 * band + 1e-6
+
+
+def test_knob_task_world_and_planner_check_their_arguments():
+    from tactile_grasp.tasks.knob import KnobPlanner
+
+    with pytest.raises(UnknownNameError, match="object_name='button_round'"):
+        KnobTask("button_round", 0.5)
+    with pytest.raises(InputError, match="grip_min=20"):
+        KnobTask("knob_eccentric", 0.5, grip_min=20.0, grip_max=5.0)
+    with pytest.raises(InputError, match="target='abc'"):
+        KnobTask("knob_eccentric", "abc")
+    planner = KnobPlanner(KnobTask("knob_eccentric", 0.5))
+    for bad in (float("nan"), 0.0):
+        with pytest.raises(InputError, match="grip="):
+            planner.set_grip(bad)
+    for kw, name in (
+        ({"angle": float("nan")}, "angle"),
+        ({"frame_interval": -1.0}, "frame_interval"),
+        ({"drop_every": 0}, "drop_every"),
+    ):
+        with pytest.raises(InputError, match=name):
+            KnobWorld(KNOB, (0.0, 0.0), **kw)

@@ -56,4 +56,5 @@ def test_validate_summary_prints_relative_errors_in_percent(capsys):
     out = capsys.readouterr().out
     sphere = next(line for line in out.splitlines() if "hertz_sphere" in line)
     assert re.search(r"contact_radius [0-9.e+-]+ %", sphere), sphere
+    assert "hertz_sphere (0.5 N)" in out and "hertz_sphere (5 N)" in out  # told apart
     assert "_m=" not in out and "_Pa" not in out and "=" not in out

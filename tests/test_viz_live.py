@@ -28,3 +28,17 @@ def test_live_viewer_lifecycle(capsys):
     rec.close()
     assert proc.poll() is not None  # the meshcat-server subprocess is gone
     assert capsys.readouterr().out == ""
+
+
+def test_recorder_options_are_checked(tmp_path):
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.viz.recorder import Recorder
+
+    for kw, name in (
+        ({"max_frames": -1}, "max_frames"),
+        ({"max_frames": 0}, "max_frames"),
+        ({"fps": 2.7}, "fps"),
+        ({"export_html": str(tmp_path)}, "export_html"),
+    ):
+        with pytest.raises(InputError, match=name):
+            Recorder(**kw)

@@ -27,7 +27,9 @@ def recorded_stream(object_name: str = "button_round", n: int = _N_FRAMES, seed:
 
     The pad is put over the true cap centre and pressed in 0.05 mm steps from the
     touch to the trigger; the planner is built as in
-    :func:`tactile_grasp.sim.button_trial.run_trial` (tared calibration, no detector).
+    :func:`tactile_grasp.sim.button_trial.run_trial` (no detector), with the world's
+    calibration as it is (the trial re-tares it on unloaded frames first; the cycle's
+    cost is the same).
     """
     from tactile_grasp.planning import GraspPlanner
     from tactile_grasp.sim.button_trial import _hand

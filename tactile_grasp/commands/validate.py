@@ -65,10 +65,29 @@ def run(args) -> CommandResult:
     for c in cases:
         errs = ", ".join(format_error(c, k, v) for k, v in c.get("errors", {}).items())
         lines.append(
-            f"[{'PASS' if c['passed'] else 'FAIL'}] {c['name']}" + (f": {errs}" if errs else "")
+            f"[{'PASS' if c['passed'] else 'FAIL'}] {case_label(c, cases)}"
+            + (f": {errs}" if errs else "")
         )
     n_ok = sum(c["passed"] for c in cases)
     lines.append(f"{n_ok}/{len(cases)} cases passed")
     return CommandResult(
         "\n".join(lines), {"cases": cases}, exit_code=0 if n_ok == len(cases) else 1
     )
+
+
+def case_label(case: dict, cases: list[dict]) -> str:
+    """The case's name, with the inputs that tell it from the other cases of that name,
+    in their units (``hertz_sphere (2 N)``)."""
+    same = [c for c in cases if c["name"] == case["name"]]
+    inputs = case.get("inputs", {})
+    differ = [k for k, v in inputs.items() if any(c.get("inputs", {}).get(k) != v for c in same)]
+    if len(same) < 2 or not differ:
+        return case["name"]
+    units = {"_N": "N", "_m": "m", "_Pa": "Pa", "_rad": "rad", "_deg": "deg", "_Nm": "N m"}
+    parts = []
+    for k in differ:
+        v = inputs[k]
+        unit = next((u for suf, u in units.items() if k.endswith(suf)), None)
+        text = f"{v:g}" if isinstance(v, (int, float)) else str(v)
+        parts.append(f"{text} {unit}" if unit else f"{k.replace('_', ' ')} {text}")
+    return f"{case['name']} ({', '.join(parts)})"

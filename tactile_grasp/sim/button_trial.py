@@ -46,8 +46,8 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
 
     Returns:
         :class:`~tactile_grasp.sim.trial.TrialResult` (metrics: ``loop_cycle_s``,
-        ``triggered``, ``target_force_N``, ``neighbour_max_force_N``, ``offset_mm``,
-        ``final_offset_mm``, ``trigger_cue``, ``max_joint_torque_Nm``,
+        ``triggered``, ``target_max_force_N``, ``neighbour_max_force_N``,
+        ``initial_offset_mm``, ``final_offset_mm``, ``trigger_cue``, ``max_joint_torque_Nm``,
         ``too_deep_indentation_mm``, ...). A command that would press the pad past the
         simulator's indentation limit (:class:`~tactile_grasp.sensor.simulator.IndentationLimitError`)
         ends the trial as a failure (``"pressed too deep: ..."``), not the run; so does
@@ -211,7 +211,7 @@ def _record(recorder, world, obs, est) -> None:
         q=obs.q,
         transform_object_to_hand=T_obj_hand,
         frames=frames,
-        contact_forces={world.pad_name: -obs.contact_force_in_hand},
+        contact_forces={world.pad_name: obs.contact_force_in_hand},  # pad on the panel
         cog_true_in_hand=world.true_cap_centre_in_hand(),
         cog_est_in_hand=getattr(est, "cog_in_hand", None),
     )

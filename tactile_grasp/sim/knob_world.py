@@ -59,7 +59,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, check_name, check_positive, check_seed
+from .._checks import as_array, as_finite_float, check_name, check_positive, check_seed
 from ..exceptions import InputError
 
 __all__ = ["KnobWorld", "KnobObservation", "PADS", "PANEL_Z", "HOME_Q"]
@@ -181,7 +181,12 @@ class KnobWorld:
             if not hasattr(self.knob, attr):
                 raise InputError("knob", self.knob, "an EccentricKnob", f"no {attr!r}")
         self.axis_in_hand = np.array(as_array("axis_in_hand", self.axis_in_hand, (2,)))
-        self.angle = float(self.angle)
+        self.angle = as_finite_float("angle", self.angle)  # [rad]
+        self.frame_interval = check_positive("frame_interval", self.frame_interval, "s")
+        if isinstance(self.drop_every, bool) or not isinstance(self.drop_every, (int, np.integer)):
+            raise InputError("drop_every", self.drop_every, "an integer >= 1 (frames)")
+        if self.drop_every < 1:
+            raise InputError("drop_every", self.drop_every, "an integer >= 1 (frames)")
         self.hand = Hand.load("pinch_gripper")
         self.obj = make_knob(self.knob, 0.0)
         self.mu = float(self.obj.material.mu)

@@ -138,12 +138,14 @@ class Task:
         self.pads = None if pads is None else tuple(pads)
         self.mu = float(self.object.material.mu) if mu is None else check_positive("mu", mu)
         self.mass = float(self.object.mass) if mass is None else check_positive("mass", mass, "kg")
-        if grip_min < 0:
-            from ..exceptions import NegativeValueError
+        from .._checks import check_nonnegative
 
-            raise NegativeValueError("grip_min", grip_min, "a force >= 0 N")
-        self.grip_min = float(grip_min)
+        self.grip_min = check_nonnegative("grip_min", grip_min, "N")
         self.grip_max = check_positive("grip_max", grip_max, "N")
+        if self.grip_min > self.grip_max:
+            from ..exceptions import InputError
+
+            raise InputError("grip_min", grip_min, f"a force <= grip_max ({self.grip_max:g} N)")
         self.requires_closure = bool(requires_closure)
 
     # ------------------------------------------------------------------ wrenches

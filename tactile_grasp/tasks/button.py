@@ -8,7 +8,7 @@ executing):
    calibration's offsets (drift since calibration, and the calibration's crosstalk
    bias, which over a 16 x 16 pad sums to about a newton).
 1. **Touch.** From the hover pose (the nominal cap position, which misses the true
-   centre by up to 3 mm) the fingertip advances along its normal until the pad
+   centre by up to 3 mm per panel axis) the fingertip advances along its normal until the pad
    carries the probe force (:data:`PROBE_FORCE`, 1.3 N: the cap moves about 1 mm of
    the 2.3 mm to its trigger) on two frames in a row, summed over the whole pad (dead
    taxels in-painted): the calibrated and tared noise is zero-mean there (at the
@@ -61,7 +61,7 @@ reaction ``-F n`` (no force closure needed: ``requires_closure=False``) and maps
 contact force to the joint torques.
 
 Assumptions: the planner knows the panel layout (button types, switch datasheet,
-nominal pose) but not the exact cap position (offset up to 3 mm, angle error up to
+nominal pose) but not the exact cap position (offset up to 3 mm per panel axis, angle error up to
 3 degrees); it knows its fingertip (crown radius, elastomer modulus); the pad presses
 along its normal only; quasi-static steps. A dropped frame holds the state for a
 cycle.
@@ -76,7 +76,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_name, check_positive
+from .._checks import as_array, as_finite_float, check_name, check_positive
 from ..exceptions import InputError
 from ..sensor import get_pad
 from .base import Decision, DecisionContext, Task
@@ -602,17 +602,28 @@ class ButtonTask(Task):
         self.taxel_centres = tpad.taxel_centers()
         self.pad_size = tpad.size
         #: the planner's model of its fingertip: crown radius [m], elastomer E* [Pa]
-        self.crown_radius = float(crown_radius)
+        self.crown_radius = check_positive("crown_radius", crown_radius, "m")
         self.modulus = float(tpad.E / (1.0 - tpad.nu**2))
-        self.nominal = np.asarray(nominal_transform_panel_to_hand, float)
-        n = np.asarray(press_normal_in_hand, float)
+        self.nominal = as_array(
+            "nominal_transform_panel_to_hand", nominal_transform_panel_to_hand, (4, 4)
+        )
+        n = as_array("press_normal_in_hand", press_normal_in_hand, (3,))
+        if not np.linalg.norm(n) > 1e-9:
+            raise InputError("press_normal_in_hand", n.tolist(), "a non-zero direction")
         self.normal = n / np.linalg.norm(n)
-        self.hover = np.asarray(hover_position_in_hand, float).copy()
-        if press_margin <= 1.0:
+        self.hover = as_array("hover_position_in_hand", hover_position_in_hand, (3,)).copy()
+        press_margin = as_finite_float("press_margin", press_margin)
+        if not press_margin > 1.0:
             raise InputError("press_margin", press_margin, "a factor > 1")
-        self.press_margin = float(press_margin)
+        self.press_margin = press_margin
         self.neighbour_limit = check_positive("neighbour_limit", neighbour_limit)
         self.recentre_tolerance = check_positive("recentre_tolerance", recentre_tolerance, "m")
+        for name, v, low in (
+            ("max_locate_rounds", max_locate_rounds, 1),
+            ("max_shifts", max_shifts, 0),
+        ):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+                raise InputError(name, v, f"an integer >= {low}")
         self.max_locate_rounds = int(max_locate_rounds)
         self.max_shifts = int(max_shifts)
         #: paper Eq. 4: required contact pressure of this button type [Pa] times the

@@ -76,8 +76,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_positive
-from ..exceptions import InputError
+from .._checks import as_finite_float, check_name, check_positive
 from ..grasp import ContactForceQP
 from ..sensor.frame import check_frame_type, check_reading, reading_noise
 from .base import Task, patch_contact
@@ -291,7 +290,9 @@ class KnobTask(Task):
         torque_margin: factor on the catalogue torque τ_d + τ_f in the task wrench set.
         grip_min, grip_max: normal force bounds per pad [N].
         step_angle: largest turning increment of :meth:`decide` [rad].
-        stop_tolerance: :meth:`decide` releases within this of the target [rad].
+        stop_tolerance: :meth:`decide` releases within this of the target [rad] (the
+            GraspPlanner path; :func:`~tactile_grasp.sim.knob_trial.run_trial`'s
+            KnobPlanner loop stops within 0.05 deg, module docstring).
     """
 
     name = "knob"
@@ -309,13 +310,12 @@ class KnobTask(Task):
         step_angle: float = math.radians(4.0),
         stop_tolerance: float = math.radians(0.2),
     ):
+        check_name("object_name", object_name, KNOB_OBJECTS)
         super().__init__(object_name, PADS, grip_min=grip_min, grip_max=grip_max)
         from ..objects import EccentricKnob
 
         self.knob = EccentricKnob() if knob is None else knob
-        if not math.isfinite(float(target)):
-            raise InputError("target", target, "a finite angle in rad")
-        self.target = float(target)
+        self.target = as_finite_float("target", target)  # [rad]
         self.tolerance = check_positive("tolerance", tolerance, "rad")
         self.torque_margin = check_positive("torque_margin", torque_margin)
         self.step_angle = check_positive("step_angle", step_angle, "rad")
@@ -628,7 +628,7 @@ class KnobPlanner:
 
     def set_grip(self, grip: float) -> None:
         """Command a grip force per pad [N] (its stick law is prepared here)."""
-        self.grip = float(grip)
+        self.grip = check_positive("grip", grip, "N")
         self.law(self.grip)
 
     def law(self, grip: float) -> _StickLaw:

@@ -42,6 +42,16 @@ class Recorder:
         max_frames: int = 80,
         fps: int = 20,
     ):
+        from ..exceptions import InputError
+
+        for name, v in (("max_frames", max_frames), ("fps", fps)):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise InputError(name, v, "an integer >= 1")
+        if export_html is not None:
+            if not isinstance(export_html, (str, os.PathLike)) or not str(export_html):
+                raise InputError("export_html", export_html, "a file path")
+            if os.path.isdir(export_html):
+                raise InputError("export_html", str(export_html), "a file path, not a directory")
         self.export_html = export_html
         self.max_frames = int(max_frames)
         self.fps = int(fps)
