@@ -369,3 +369,11 @@ def test_button_task_checks_its_options(option, name):
         world.task(**option)
     with pytest.raises(InputError, match="hover_position_in_hand"):
         world.task(start=[float("nan")] * 3)
+
+
+def test_move_pad_names_its_argument():
+    w = ButtonWorld("button_round", 0)
+    with pytest.raises(InputError, match="position_in_hand"):
+        w.move_pad([float("nan"), 0.0, 0.0])
+    with pytest.raises(InputError, match="position_in_hand"):
+        w.move_pad([0.0, 0.0])

@@ -162,7 +162,7 @@ class EccentricKnob:
             raise InputError("direction", direction, "+1 or -1")
         tau_d = float(self.torque_at(a))
         tau_f = direction * self.friction_torque
-        lever = float(self.rim_radius(contact_direction, a))
+        lever = float(self.rim_radius(as_finite_float("contact_direction", contact_direction), a))
         total = tau_d + tau_f
         return KnobTurn(a, tau_d, tau_f, total, total / lever, lever)
 

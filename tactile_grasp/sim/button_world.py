@@ -66,7 +66,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_name, check_nonnegative, check_positive, check_seed
+from .._checks import as_array, check_name, check_nonnegative, check_positive, check_seed
 from ..exceptions import InputError, OutOfRangeError
 from ..objects import ButtonCap, ButtonPanel, SwitchState, get_object, homogeneous, rotation_z
 from ..objects.shapes import CompositeShape, Shape, TransformedShape
@@ -487,7 +487,7 @@ class ButtonWorld:
                 its last pose (that one is not simulated): a trial ends on it.
         """
         cfg = self.config
-        target = np.asarray(position_in_hand, float).reshape(3).copy()
+        target = as_array("position_in_hand", position_in_hand, (3,)).copy()
         current = self.pad_pose().position
         n = self._press_normal
         move = target - current
