@@ -306,23 +306,24 @@ def test_the_wrist_target_is_checked_the_fingers_are_the_worlds():
         w.close(bad, 8.0)
 
 
-def test_a_turn_beyond_the_wrists_range_is_refused_and_the_release_is_reported():
-    """A target past +-pi is refused by name (the run would have died on the wrist's
-    yaw limit); a done trial reports the error after the hand lets go too, when the
-    detents pull the knob into the friction band of the nearest one."""
-    with pytest.raises(InputError, match="target=4.0: expected a turn within"):
-        run_trial(seed=1, target=4.0)
+def test_a_turn_beyond_the_wrists_range_fails_the_trial_and_the_release_is_reported():
+    """A turn whose wrist target leaves the yaw range fails that trial (the run goes
+    on: it died on the limit before); a done trial reports the knob after the hand
+    lets go too, at rest in the friction band of a detent, while its other figures
+    stay the held knob's."""
+    r = run_trial(seed=0, target=5.0)
+    assert not r.success and r.failure_reason.startswith("wrist out of its range")
     with pytest.raises(InputError, match="target"):
         run_trial(seed=1, target="abc")
-    r = run_trial(seed=1, target=0.5)
-    assert r.success
+    r = run_trial(seed=2, target=0.75)  # 43 deg: between two detents (30 deg apart)
+    m = r.metrics
+    assert r.success and abs(m["final_angle_error_rad"]) <= math.radians(1.0)
+    assert m["turned_true_rad"] == pytest.approx(0.75 + m["final_angle_error_rad"], abs=1e-12)
     knob = EccentricKnob()
     band = math.asin(knob.friction_torque / knob.detent_torque) / knob.detents_per_rev
-    turned = 0.5 + r.metrics["released_angle_error_rad"]
-    # released: within the friction band of a detent, measured from the start's detent
-    start = r.metrics["turned_true_rad"] - 0.5 - r.metrics["final_angle_error_rad"]
-    off = (turned + start) % knob.detent_pitch
-    assert min(off, knob.detent_pitch - off) <= 2 * band + 1e-6
+    off = m["released_knob_angle_rad"] % knob.detent_pitch
+    assert min(off, knob.detent_pitch - off) <= band + 1e-9  # at rest on a detent
+    assert abs(m["released_angle_error_rad"] - m["final_angle_error_rad"]) > math.radians(1.0)
 
 
 def test_knob_task_world_and_planner_check_their_arguments():
@@ -330,7 +331,7 @@ def test_knob_task_world_and_planner_check_their_arguments():
 
     with pytest.raises(UnknownNameError, match="object_name='button_round'"):
         KnobTask("button_round", 0.5)
-    with pytest.raises(InputError, match="grip_min=20"):
+    with pytest.raises(InputError, match="grip_max=5.0: expected a force >= grip_min"):
         KnobTask("knob_eccentric", 0.5, grip_min=20.0, grip_max=5.0)
     with pytest.raises(InputError, match="target='abc'"):
         KnobTask("knob_eccentric", "abc")

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_finite_float, check_seed
-from ..exceptions import InputError, OutOfRangeError
+from ..exceptions import InputError
 from ..objects import EccentricKnob
 from ..sensor.simulator import IndentationLimitError
 from ..tasks.knob import KnobPlanner, KnobTask, _rotate_about, turn_target
@@ -55,11 +55,13 @@ def run_trial(
         recorder: optional viewer recorder.
         knob: knob model of the world (default: the catalogue knob); the planner
             assumes the same R, τ_d, τ_f.
-        target: rotation to achieve [rad], in (-π, π) (default: seeded, ±U(20°, 120°)).
+        target: rotation to achieve [rad] (default: seeded, ±U(20°, 120°)); a turn
+            whose wrist target leaves the yaw range ends the trial as a failure.
             Success is judged while the hand holds the knob (the issue's criterion);
             ``metrics["released_angle_error_rad"]`` is the error after the hand lets
             go, when the detents pull the knob into the friction band of the nearest
-            one (off a detent, up to half the detent pitch).
+            one (off a detent, up to half the detent pitch); ``released_knob_angle_rad``
+            the knob's angle then.
         grip_max: largest normal force per pad [N]. A grip that would indent a pad
             past the simulator's limit
             (:class:`~tactile_grasp.sensor.simulator.IndentationLimitError`) ends the
@@ -88,14 +90,6 @@ def run_trial(
     if target is None:
         target = float(rng.choice([-1.0, 1.0]) * math.radians(rng.uniform(20.0, 120.0)))
     target = as_finite_float("target", target)
-    if not abs(target) < math.pi:
-        raise OutOfRangeError(
-            "target",
-            target,
-            "a turn within (-pi, pi) rad: the wrist's yaw range (a larger turn needs a "
-            "re-grasp, which the trial does not do)",
-            f"{math.degrees(target):.4g} deg",
-        )
     approach_err = rng.uniform(-1.5e-3, 1.5e-3, 2)
     world = KnobWorld(knob, axis, angle0, faults=faults, seed=int(rng.integers(2**31)))
     task = KnobTask(object_name, target, knob=knob, grip_max=grip_max, step_angle=step_angle)
@@ -277,12 +271,16 @@ def run_trial(
 
     final_err = world.angle - theta_true0 - target
     true_slips = world.slips
-    released_err = float("nan")
+    turned_true = world.angle - theta_true0  # held
+    sim_time = world.t
+    released_err = released_angle = float("nan")
     if status == "done":
         # the hand lets go: the detents pull the knob into the friction band of the
-        # nearest one (the success criterion is the issue's, judged while held)
+        # nearest one (the success criterion is the issue's, judged while held; the
+        # other figures are of the held knob too)
         world.open()
         released_err = world.angle - theta_true0 - target
+        released_angle = world.angle
     success = status == "done" and abs(final_err) <= task.tolerance and true_slips == 0
     if not reason:
         if true_slips:
@@ -297,7 +295,8 @@ def run_trial(
         "final_angle_error_rad": float(final_err),
         "final_angle_error_deg": math.degrees(final_err),
         "released_angle_error_rad": float(released_err),
-        "turned_true_rad": float(world.angle - theta_true0),
+        "released_knob_angle_rad": float(released_angle),
+        "turned_true_rad": float(turned_true),
         "turned_est_rad": float(np.nan if est is None else est.turned),
         "axis_error_m": float("nan")
         if a_est is None
@@ -319,7 +318,7 @@ def run_trial(
         slips=int(slips_detected),
         drops=int(drops),
         steps=int(steps),
-        sim_time=float(world.t),
+        sim_time=float(sim_time),
         metrics=metrics,
         history=log,
     )

@@ -145,7 +145,7 @@ class Task:
         if self.grip_min > self.grip_max:
             from ..exceptions import InputError
 
-            raise InputError("grip_min", grip_min, f"a force <= grip_max ({self.grip_max:g} N)")
+            raise InputError("grip_max", grip_max, f"a force >= grip_min ({self.grip_min:g} N)")
         self.requires_closure = bool(requires_closure)
 
     # ------------------------------------------------------------------ wrenches
