@@ -146,6 +146,15 @@ def check_name(name: str, value: Any, valid: Iterable[str]) -> str:
     return value
 
 
+def check_int(name: str, value: Any, minimum: int = 0, what: str = "") -> int:
+    """An integer >= ``minimum`` (numpy's too; not a bool, not 2.7 truncated to 2), or
+    an :class:`InputError` naming ``name``; ``what`` says what it counts."""
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if not ok or value < minimum:
+        raise InputError(name, value, f"an integer >= {minimum}" + (f" ({what})" if what else ""))
+    return int(value)
+
+
 def check_flag(name: str, value: Any) -> bool:
     """``value`` must be a bool (numpy's too; not 0/1 or a string); returns it as one."""
     if not isinstance(value, (bool, np.bool_)):

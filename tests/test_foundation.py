@@ -249,3 +249,13 @@ def test_text_and_bools_are_no_numbers():
             check_positive("x", bad)
     with pytest.raises(InputError, match="normal_force"):
         simulate("fingertip_16x16", "hex_key", normal_force="3")
+
+
+def test_check_int_refuses_what_is_no_count():
+    from tactile_grasp._checks import check_int
+    from tactile_grasp.exceptions import InputError
+
+    assert check_int("n", np.int64(3), 1) == 3 and type(check_int("n", 3)) is int
+    for bad in (2.7, True, np.bool_(True), "3", 0):
+        with pytest.raises(InputError, match=r"n=.*expected an integer >= 1 \(frames\)"):
+            check_int("n", bad, 1, "frames")

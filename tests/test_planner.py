@@ -400,9 +400,13 @@ def test_bad_options_raise(hand):
     for kw, text in (
         ({"n_edges": 3.5}, "n_edges=3.5: expected an integer >= 3"),
         ({"slip_angle": 3.0}, "slip_angle=3.0: expected .*in degrees"),
-        ({"recentre_tolerance": 1.0}, "recentre_tolerance=1.0: expected .*at most 50 mm"),
-        ({"slip_distance": 0.6}, "slip_distance=0.6: expected .*at most 10 mm"),
-        ({"slip_angle": 0.0}, "slip_angle=0.0: expected a threshold > 0"),
+        (
+            {"recentre_tolerance": 1.0},
+            r"recentre_tolerance=1.0: expected a number in \(0.0, 0.05\) m",
+        ),
+        ({"slip_distance": 0.6}, r"slip_distance=0.6: expected a number in \(0.0, 0.01\) m"),
+        ({"slip_angle": 0.0}, r"slip_angle=0.0: expected a number in \(0.0, 1.57"),
+        ({"recentre_tolerance": 0.0}, r"recentre_tolerance=0.0: expected a number in \(0.0"),
     ):
         with pytest.raises(InputError, match=text):
             GraspPlanner(hand, task, **kw)

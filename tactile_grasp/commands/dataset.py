@@ -67,7 +67,21 @@ def build_spec(args):
             from tactile_grasp.sensor import get_pad
 
             get_pad(args.pad)  # unknown names list the presets
-        return _spec(SweepSpec, args, step)
+        return SweepSpec(
+            objects=tuple(args.objects) if args.objects else None,
+            step=step,
+            loads=tuple(args.loads),
+            angles=tuple(math.radians(a) for a in args.angles_deg),
+            roll_offsets=tuple(math.radians(r) for r in args.roll_offsets_deg),
+            faults=tuple(args.faults),
+            seed=args.seed,
+            n_seeds=args.n_seeds,
+            val_seeds=args.val_seeds,
+            test_seeds=args.test_seeds,
+            gravity=not args.no_gravity,
+            shard_size=args.shard_size,
+            pad=args.pad,
+        )
     except InputError as exc:
         raise flag_error(exc) from None
 
@@ -98,24 +112,6 @@ _FLAGS = {
     "shard_size": "--shard-size",
     "pad": "--pad",
 }
-
-
-def _spec(SweepSpec, args, step):
-    return SweepSpec(
-        objects=tuple(args.objects) if args.objects else None,
-        step=step,
-        loads=tuple(args.loads),
-        angles=tuple(math.radians(a) for a in args.angles_deg),
-        roll_offsets=tuple(math.radians(r) for r in args.roll_offsets_deg),
-        faults=tuple(args.faults),
-        seed=args.seed,
-        n_seeds=args.n_seeds,
-        val_seeds=args.val_seeds,
-        test_seeds=args.test_seeds,
-        gravity=not args.no_gravity,
-        shard_size=args.shard_size,
-        pad=args.pad,
-    )
 
 
 def check_args(args) -> None:

@@ -29,6 +29,7 @@ about 0.2 s a decided frame, which the speed figures then include.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from . import CommandResult
@@ -229,7 +230,7 @@ def run(args) -> CommandResult:
         + "   ".join(
             (
                 f"{k} {rep[k + '_ci95'][0]:.4f}-{rep[k + '_ci95'][1]:.4f}"
-                if rep[k + "_ci95"][0] == rep[k + "_ci95"][0]
+                if not math.isnan(rep[k + "_ci95"][0])
                 else f"{k} n/a"
             )
             for k in ("map50", "precision", "recall", "f1", "hex_star_confusion")
@@ -245,7 +246,7 @@ def run(args) -> CommandResult:
         ),
         (
             f"hex/star-key confusion {100 * rep['hex_star_confusion']:.2f} %"
-            if rep["hex_star_confusion"] == rep["hex_star_confusion"]
+            if not math.isnan(rep["hex_star_confusion"])
             else "hex/star-key confusion n/a (no detection matched a hex- or star-key box)"
         )
         + f"   batch-1 "

@@ -25,8 +25,7 @@ def run(args) -> CommandResult:
     lines = [
         f"task {summary.task} / {summary.object_name}, faults={summary.faults}: "
         f"success {summary.success_rate:.1%} over {len(summary.trials)} trials, "
-        f"loop {summary.loop_hz:.0f} Hz, {summary.wall_time:.1f} s"
-        + ("" if summary.named_rate is None else f", named right {summary.named_rate:.0%}")
+        f"loop {summary.loop_hz:.0f} Hz, {summary.wall_time:.1f} s" + summary.named_text
     ]
     for t in summary.trials:
         status = "ok  " if t.success else "FAIL"

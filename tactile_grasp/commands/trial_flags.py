@@ -114,8 +114,7 @@ def scenario_main(task: str, argv, describe, *, description: str = "", trials: i
     name = getattr(args, "object", None) or TASKS[task][0]
     print(
         f"{name}, faults={args.faults}: success {summary.success_rate:.0%} over "
-        f"{len(summary.trials)} trials, loop {summary.loop_hz:.0f} Hz"
-        + ("" if summary.named_rate is None else f", named right {summary.named_rate:.0%}")
+        f"{len(summary.trials)} trials, loop {summary.loop_hz:.0f} Hz" + summary.named_text
     )
     for t in summary.trials:
         status = "ok" if t.success else "FAIL: " + t.failure_reason

@@ -30,6 +30,7 @@ import numpy as np
 
 from .._checks import (
     as_array,
+    check_int,
     check_name,
     check_nonnegative,
     check_positive,
@@ -217,9 +218,8 @@ def solve_ik(
     check_nonnegative("damping", damping, "m^2")
     check_positive("max_step_revolute", max_step_revolute, "rad")
     check_positive("max_step_prismatic", max_step_prismatic, "m")
-    for name, v, low in (("max_iterations", max_iterations, 1), ("restarts", restarts, 0)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
-            raise InputError(name, v, f"an integer >= {low}")
+    check_int("max_iterations", max_iterations, 1)
+    check_int("restarts", restarts, 0)
     check_seed("seed", seed)
     solver = solver or default_qp_solver()
     check_name("solver", solver, qpsolvers.available_solvers)

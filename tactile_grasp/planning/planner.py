@@ -16,8 +16,8 @@ the latest tactile frames and returns a frozen :class:`PlanStep`:
    one lifted step 43 of 43 right; over the three tools 85 against 133 of 137 grasps.
    The re-grasps near the COG, where the torsion is small, are the hard ones: one
    lifted step named 91 of 103 Torx-key grasps right in the first 40 of those trials
-   (default faults), the vote of 5
-   steps 101 (10 steps: 101; hex key and screwdriver 93 / 93 and 83 / 83 with 5).
+   (default faults), the vote of 5 steps 101 (10 steps: 101; hex key and screwdriver
+   93 / 93 and 83 / 83 with 5).
    The friction coefficient is the task's while the name agrees with the task's
    object; a name that disagrees (a wrong guess by either) takes the smaller of the
    task's and the named object's catalogue value, the side that does not let the grip
@@ -75,7 +75,15 @@ import numpy as np
 
 from .._arrays import cross3 as _cross3
 from .._arrays import frozen as _frozen
-from .._checks import as_array, as_finite_float, check_name, check_positive, check_range
+from .._checks import (
+    as_array,
+    as_finite_float,
+    check_int,
+    check_name,
+    check_positive,
+    check_range,
+)
+from ..contact.friction import check_n_edges
 from ..estimation.hand_frame import DEFAULT_GRAVITY_IN_HAND, GraspEstimate, LeverArmEstimator
 from ..exceptions import (
     CheckpointError,
@@ -416,19 +424,14 @@ class GraspPlanner:
             p: None if pp is None else reading_noise(pp) for p, pp in self._pad_presets.items()
         }
         self.objective = check_name("objective", objective, OBJECTIVES)
-        ok = isinstance(n_edges, (int, np.integer)) and not isinstance(n_edges, bool)
-        if not ok or n_edges < 3:
-            raise InputError("n_edges", n_edges, "an integer >= 3 (friction-pyramid edges)")
-        self.n_edges = int(n_edges)
+        self.n_edges = check_n_edges(n_edges)
         self.safety_factor = check_range("safety_factor", safety_factor, 1.0, 100.0)
         self.slip_squeeze = check_range("slip_squeeze", slip_squeeze, 1.0, 10.0)
         # an offset tolerance, a slip distance or a pivot angle past these is no test (a
         # value in mm or degrees read as m or rad)
         self.recentre_tolerance = check_range(
-            "recentre_tolerance", recentre_tolerance, 0.0, 0.05, unit="m (at most 50 mm)"
+            "recentre_tolerance", recentre_tolerance, 0.0, 0.05, inclusive=False, unit="m"
         )
-        if self.recentre_tolerance <= 0.0:
-            raise InputError("recentre_tolerance", recentre_tolerance, "a tolerance > 0 m")
         if int(max_regrasps) != max_regrasps or max_regrasps < 0:
             raise InputError("max_regrasps", max_regrasps, "an integer >= 0")
         self.max_regrasps = int(max_regrasps)
@@ -446,27 +449,16 @@ class GraspPlanner:
         self._raw_warned: set[str] = set()  # pads warned of uncompensated sensor frames
         self._qp_contacts: tuple | None = None
         self.slip_distance = check_range(
-            "slip_distance", slip_distance, 0.0, 0.01, unit="m (at most 10 mm)"
+            "slip_distance", slip_distance, 0.0, 0.01, inclusive=False, unit="m"
         )
         self.slip_angle = check_range(
-            "slip_angle", slip_angle, 0.0, 0.5 * math.pi, unit="rad (at most pi/2: in degrees?)"
+            "slip_angle", slip_angle, 0.0, 0.5 * math.pi, inclusive=False, unit="rad (in degrees?)"
         )
-        for name in ("slip_distance", "slip_angle"):
-            if getattr(self, name) <= 0.0:
-                raise InputError(name, locals()[name], "a threshold > 0")
         if int(infeasible_patience) != infeasible_patience or infeasible_patience < 1:
             raise InputError("infeasible_patience", infeasible_patience, "an integer >= 1")
         self.infeasible_patience = int(infeasible_patience)
-        ok = isinstance(max_stale_steps, (int, np.integer)) and not isinstance(
-            max_stale_steps, bool
-        )
-        if not ok or max_stale_steps < 1:
-            raise InputError("max_stale_steps", max_stale_steps, "an integer >= 1")
-        self.max_stale_steps = int(max_stale_steps)
-        ok = isinstance(name_frames, (int, np.integer)) and not isinstance(name_frames, bool)
-        if not ok or name_frames < 1:
-            raise InputError("name_frames", name_frames, "an integer >= 1")
-        self.name_frames = int(name_frames)
+        self.max_stale_steps = check_int("max_stale_steps", max_stale_steps, 1)
+        self.name_frames = check_int("name_frames", name_frames, 1, "lifted steps")
         # normals compare at 0.05 rad per quality_refresh_distance
         self._normal_scale = float(quality_refresh_distance) / 0.05
         self.quality_refresh_distance = check_positive(
@@ -503,9 +495,7 @@ class GraspPlanner:
         self._last_perception: dict[str, Any] = {}
         self._was_in_contact = False
         self._need_detect = True
-        self._lifted = False
-        self._lift_votes: dict[str, float] = {}
-        self._lift_steps = 0
+        self._new_vote(lifted=False)
         self._name_source: str | None = None
         self._last_t: float | None = None
         self._stale_run: dict[str, int] = {}
@@ -526,10 +516,8 @@ class GraspPlanner:
         The next frames are also sent to the detector, and the object's name from them
         replaces the one from the first contact (module docstring, step 1)."""
         self.estimator.reset()
-        self._lifted = True
+        self._new_vote(lifted=True)
         self._need_detect = True
-        self._lift_votes = {}
-        self._lift_steps = 0
 
     def regrasp_done(self) -> None:
         """Tell the planner that its re-grasp targets were executed (new contacts).
@@ -550,9 +538,7 @@ class GraspPlanner:
         self.regrasps += 1
         self.estimator.reset()
         self._need_detect = True
-        self._lifted = False
-        self._lift_votes = {}
-        self._lift_steps = 0
+        self._new_vote(lifted=False)
         self._quality_cache = None
         self._last_centroids = {}
 
@@ -560,6 +546,13 @@ class GraspPlanner:
     def object_name(self) -> str | None:
         """Object class named by the detector (None until detected)."""
         return self._object_name
+
+    def _new_vote(self, lifted: bool) -> None:
+        """Start a grasp's naming afresh: from its first contact, or once lifted (the
+        summed votes of ``name_frames`` steps, module docstring step 1)."""
+        self._lifted = bool(lifted)
+        self._lift_votes: dict[str, float] = {}
+        self._lift_steps = 0
 
     @property
     def name_source(self) -> str | None:

@@ -59,7 +59,14 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, as_finite_float, check_name, check_positive, check_seed
+from .._checks import (
+    as_array,
+    as_finite_float,
+    check_int,
+    check_name,
+    check_positive,
+    check_seed,
+)
 from ..exceptions import InputError
 
 __all__ = ["KnobWorld", "KnobObservation", "PADS", "PANEL_Z", "HOME_Q"]
@@ -183,10 +190,7 @@ class KnobWorld:
         self.axis_in_hand = np.array(as_array("axis_in_hand", self.axis_in_hand, (2,)))
         self.angle = as_finite_float("angle", self.angle)  # [rad]
         self.frame_interval = check_positive("frame_interval", self.frame_interval, "s")
-        if isinstance(self.drop_every, bool) or not isinstance(self.drop_every, (int, np.integer)):
-            raise InputError("drop_every", self.drop_every, "an integer >= 1 (frames)")
-        if self.drop_every < 1:
-            raise InputError("drop_every", self.drop_every, "an integer >= 1 (frames)")
+        self.drop_every = check_int("drop_every", self.drop_every, 1, "frames")
         self.hand = Hand.load("pinch_gripper")
         self.obj = make_knob(self.knob, 0.0)
         self.mu = float(self.obj.material.mu)
@@ -208,7 +212,7 @@ class KnobWorld:
         ref = self.sensors[PADS[0]].faults.reference_temperature
         self.temperature = ref + (10.0 if faulty else 0.0)
         self._drop_rng = np.random.default_rng(s_drop)
-        self._drop_p = (1.0 / check_positive("drop_every", self.drop_every)) if faulty else 0.0
+        self._drop_p = (1.0 / self.drop_every) if faulty else 0.0
         self._laws: dict[float, _BrushLaw] = {}
         self.q = HOME_Q.copy()
         # the calibration readings (1.95 s at 10 ms) come first on the sensors' clocks

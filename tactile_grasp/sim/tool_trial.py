@@ -102,10 +102,10 @@ def run_trial(
         ``mass_est_kg`` / ``mass_true_kg``, ``pivots`` and ``slides`` (world events),
         ``final_grip_N``, ``regrasp_log`` (``offset_true``: the COG − grasp centre after
         each re-grasp, :meth:`PinchWorld.cog_offset`, the opposite sign of
-        ``initial_offset_m``; the estimate that triggered it, the method), ``named_object`` (the planner's
-        detector's name for the tool at the end, None without one) and
-        ``name_source`` (``"lifted"`` or ``"contact"``: the frames that named it). ``history``: per cycle ``t``,
-        ``phase``, ``action``, ``reason``, ``grip``, the two normal forces, the true
+        ``initial_offset_m``; the estimate that triggered it, the method),
+        ``named_object`` (the planner's detector's name for the tool at the end, None
+        without one) and ``name_source`` (``"lifted"`` or ``"contact"``: the frames
+        that named it). ``history``: per cycle ``t``, ``phase``, ``action``, ``reason``, ``grip``, the two normal forces, the true
         and estimated offsets, the estimate's standard error and the re-grasp count.
         A grip that would indent a pad past the simulator's limit
         (:class:`~tactile_grasp.sensor.simulator.IndentationLimitError`) ends the trial

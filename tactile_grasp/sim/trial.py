@@ -114,6 +114,12 @@ class RunSummary:
             return None
         return float(np.mean([n == self.object_name for n in named]))
 
+    @property
+    def named_text(self) -> str:
+        """``", named right 96 %"`` for a summary line, ``""`` when no name is reported."""
+        rate = self.named_rate
+        return "" if rate is None else f", named right {rate:.0%}"
+
     def as_dict(self) -> dict[str, Any]:
         return {
             "task": self.task,

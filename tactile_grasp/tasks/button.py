@@ -76,7 +76,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, as_finite_float, check_name, check_positive
+from .._checks import as_array, as_finite_float, check_int, check_name, check_positive
 from ..exceptions import InputError
 from ..sensor import get_pad
 from .base import Decision, DecisionContext, Task
@@ -618,14 +618,8 @@ class ButtonTask(Task):
         self.press_margin = press_margin
         self.neighbour_limit = check_positive("neighbour_limit", neighbour_limit)
         self.recentre_tolerance = check_positive("recentre_tolerance", recentre_tolerance, "m")
-        for name, v, low in (
-            ("max_locate_rounds", max_locate_rounds, 1),
-            ("max_shifts", max_shifts, 0),
-        ):
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
-                raise InputError(name, v, f"an integer >= {low}")
-        self.max_locate_rounds = int(max_locate_rounds)
-        self.max_shifts = int(max_shifts)
+        self.max_locate_rounds = check_int("max_locate_rounds", max_locate_rounds, 1)
+        self.max_shifts = check_int("max_shifts", max_shifts, 0)
         #: paper Eq. 4: required contact pressure of this button type [Pa] times the
         #: cap area [m^2] gives the press force [N]
         self.required_pressure = float(b.required_pressure)

@@ -42,11 +42,11 @@ class Recorder:
         max_frames: int = 80,
         fps: int = 20,
     ):
+        from .._checks import check_int
         from ..exceptions import InputError
 
-        for name, v in (("max_frames", max_frames), ("fps", fps)):
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise InputError(name, v, "an integer >= 1")
+        check_int("max_frames", max_frames, 1)
+        check_int("fps", fps, 1, "frames per second")
         if export_html is not None:
             if not isinstance(export_html, (str, os.PathLike)) or not str(export_html):
                 raise InputError("export_html", export_html, "a file path")
