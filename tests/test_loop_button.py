@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tactile_grasp.exceptions import InputError
-from tactile_grasp.objects import ButtonPanel, MicroSwitch, SwitchState
+from tactile_grasp.objects import Button, ButtonPanel, MicroSwitch, SwitchState, get_object
 from tactile_grasp.sim.button_trial import _hand, run_trial
 from tactile_grasp.sim.button_world import ButtonWorld, ButtonWorldConfig, CrownedPanel
 from tactile_grasp.tasks.button import ButtonTask, fit_cap_centre, hertz_radius
@@ -377,3 +377,30 @@ def test_move_pad_names_its_argument():
         w.move_pad([float("nan"), 0.0, 0.0])
     with pytest.raises(InputError, match="position_in_hand"):
         w.move_pad([0.0, 0.0])
+
+
+def test_a_panel_of_one_button_is_pressed():
+    # no neighbour to protect: the task's neighbour limit is infinite (it raised on
+    # min() of no neighbours before)
+    panel = ButtonPanel((Button("button_round", get_object("button_round")),))
+    r = run_trial("button_round", 0, panel=panel)
+    assert r.success, r.failure_reason
+    assert r.metrics["triggered"] == ["button_round"]
+    assert r.metrics["neighbour_max_force_N"] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("option", "name"),
+    [
+        ({"max_equilibrium_iter": 2.5}, "max_equilibrium_iter"),
+        ({"max_equilibrium_iter": 0}, "max_equilibrium_iter"),
+        ({"max_offset": 3.0}, "max_offset"),  # 3 mm typed as m
+        ({"offset": (1e-3,)}, "offset"),
+        ({"offset": (1e-3, float("nan"))}, "offset"),
+        ({"offset": (2.0, 0.0)}, "offset"),
+    ],
+)
+def test_button_world_config_checks_its_fields(option, name):
+    with pytest.raises(InputError, match=name):
+        ButtonWorldConfig(**option)
+    assert ButtonWorldConfig(offset=np.array([1e-3, -2e-3])).offset == (1e-3, -2e-3)

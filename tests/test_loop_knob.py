@@ -35,6 +35,17 @@ def test_measure_rim_matches_the_applied_load():
     np.testing.assert_allclose(m.centre_of_pressure, fr.truth.centre_of_pressure, atol=0.2e-3)
 
 
+def test_measure_rim_checks_its_arguments():
+    f = np.zeros((16, 16, 3))
+    with pytest.raises(InputError, match="forces"):
+        measure_rim(f[..., 2], 1e-3)
+    with pytest.raises(InputError, match="offset"):
+        measure_rim(f, 1e-3, np.zeros((16, 16)))
+    for pitch in (0.0, float("nan"), -1e-3):
+        with pytest.raises(InputError, match="pitch"):
+            measure_rim(f, pitch)
+
+
 def test_measure_rim_with_default_faults_after_compensation_and_tare():
     obj = get_object("knob_eccentric")
     sim = PadSimulator("fingertip_16x16")

@@ -155,3 +155,23 @@ def test_knob_eccentric_rim_geometry():
     assert s.height[0] == pytest.approx(0.05 - (r - e), abs=1e-6)  # lowest rim: R - e below
     with pytest.raises(InputError):
         EccentricKnob(eccentricity=0.02)
+
+
+@pytest.mark.parametrize("pitch", [7e-3, 3e-3, 1e-6])
+def test_a_panel_of_overlapping_caps_is_refused(pitch):
+    # two round caps (r 4 mm) side by side: the default 9 mm pitch leaves a 1 mm gap,
+    # at 8 mm they touch (allowed), below it they overlap
+    with pytest.raises(InputError, match="caps 'button_r.*overlap"):
+        ButtonPanel.default(pitch=pitch)
+    ButtonPanel.default(pitch=8e-3)
+
+
+def test_a_rotated_cap_is_checked_in_its_own_orientation():
+    rect, rnd = get_object("button_rect"), get_object("button_round")
+    hu, hv = rect.shape.outline.half_u, rect.shape.outline.half_v
+    assert hv > hu + 0.5e-3  # an oblong cap, long along its v axis
+    x = hu + 4e-3 + 0.5e-3  # the round cap (r 4 mm) 0.5 mm beside the short half-width
+    beside = Button("b", rnd, centre_in_panel=np.array([x, 0.0]))
+    ButtonPanel((Button("a", rect), beside))
+    with pytest.raises(InputError, match="overlap"):  # turned: its long side reaches it
+        ButtonPanel((Button("a", rect, angle=np.pi / 2), beside))

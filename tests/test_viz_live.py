@@ -42,3 +42,34 @@ def test_recorder_options_are_checked(tmp_path):
     ):
         with pytest.raises(InputError, match=name):
             Recorder(**kw)
+
+
+def test_recorder_checks_each_step_when_it_is_recorded(tmp_path):
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.hand import Hand
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.viz.recorder import Recorder
+
+    hand = Hand.load("pinch_gripper")
+    out = tmp_path / "run.html"
+    rec = Recorder(export_html=str(out))
+    with pytest.raises(InputError, match="start_trial"):
+        rec.record(0.0, hand.home())
+    rec.start_trial("tool", "screwdriver", hand, get_object("screwdriver"))
+    q = hand.home()
+    for kw, name in (
+        ({"q": np.append(q, 0.0)}, "q"),
+        ({"q": q, "transform_object_to_hand": np.eye(3)}, "transform_object_to_hand"),
+        ({"q": q, "contact_forces": {"left": [0.0, 1.0]}}, r"contact_forces\['left'\]"),
+        ({"q": q, "cog_true_in_hand": [0.0, np.nan, 0.1]}, "cog_true_in_hand"),
+        ({"q": q, "cog_est_in_hand": [0.0, np.inf, 0.1]}, "cog_est_in_hand"),
+    ):
+        with pytest.raises(InputError, match=name):
+            rec.record(0.0, **kw)
+    with pytest.raises(InputError, match="'t'|t="):
+        rec.record(float("nan"), q)
+    # an estimate not made yet (NaN) is recorded without its marker
+    rec.record(0.0, q, transform_object_to_hand=np.eye(4), cog_est_in_hand=[np.nan] * 3)
+    rec.end_trial()
+    rec.close()
+    assert out.stat().st_size > 0

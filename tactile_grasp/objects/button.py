@@ -224,6 +224,13 @@ class Button:
         u, v = self.to_cap(*check_xy(x, y))
         return self.cap.outline.contains(u, v)
 
+    def boundary_in_panel(self, n: int = 256) -> tuple[np.ndarray, np.ndarray]:
+        """``n`` points of the cap outline in the panel plane [m]."""
+        pts, _ = self.cap.outline.boundary(n)
+        u, v = pts[:, 0], pts[:, 1]
+        c, s = np.cos(self.angle), np.sin(self.angle)
+        return self.centre_in_panel[0] + c * u - s * v, self.centre_in_panel[1] + s * u + c * v
+
     def press(self, force: float) -> ButtonPress:
         """Quasi-static press by a normal force [N]."""
         f = check_nonnegative("force", force, "N")
@@ -274,6 +281,13 @@ class PanelResponse:
         return any(n != target for n in self.triggered)
 
 
+def _overlap(a: Button, b: Button, tol: float = 1e-6) -> bool:
+    """Whether a point of ``a``'s outline lies more than ``tol`` [m] inside ``b``'s
+    (caps that only touch do not overlap)."""
+    u, v = b.to_cap(*a.boundary_in_panel())
+    return bool(np.any(b.cap.outline.sdf(u, v)[0] < -tol))
+
+
 @dataclass(frozen=True)
 class ButtonPanel:
     """Buttons side by side on a panel (panel frame: x, y in the panel plane, z out of
@@ -281,6 +295,9 @@ class ButtonPanel:
 
     Attributes:
         buttons: the buttons (unique names).
+
+    Raises:
+        InputError: no buttons, two with one name, or two caps whose outlines overlap.
     """
 
     buttons: tuple[Button, ...]
@@ -289,6 +306,20 @@ class ButtonPanel:
         names = [b.name for b in self.buttons]
         if not names or len(set(names)) != len(names):
             raise InputError("buttons", names, "a non-empty tuple of uniquely named buttons")
+        # caps move only along the panel normal, side by side: two outlines that
+        # overlap are no panel (a pitch in mm typed as m would pass, 1e-3 gets here)
+        for i, a in enumerate(self.buttons):
+            for b in self.buttons[i + 1 :]:
+                reach = a.cap.outline.max_radius() + b.cap.outline.max_radius()
+                if np.hypot(*(a.centre_in_panel - b.centre_in_panel)) >= reach:
+                    continue
+                if _overlap(a, b) or _overlap(b, a):
+                    gap = np.hypot(*(a.centre_in_panel - b.centre_in_panel))
+                    raise InputError(
+                        "buttons",
+                        f"<caps {a.name!r} and {b.name!r}, centres {gap * 1e3:.2f} mm apart>",
+                        "caps whose outlines do not overlap on the panel",
+                    )
 
     @classmethod
     def default(cls, pitch: float = 9e-3, switch: MicroSwitch | None = None) -> ButtonPanel:

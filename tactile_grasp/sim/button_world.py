@@ -66,7 +66,15 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, check_name, check_nonnegative, check_positive, check_seed
+from .._checks import (
+    as_array,
+    check_int,
+    check_name,
+    check_nonnegative,
+    check_positive,
+    check_range,
+    check_seed,
+)
 from ..exceptions import InputError, OutOfRangeError
 from ..objects import ButtonCap, ButtonPanel, SwitchState, get_object, homogeneous, rotation_z
 from ..objects.shapes import CompositeShape, Shape, TransformedShape
@@ -274,13 +282,20 @@ class ButtonWorldConfig:
 
     def __post_init__(self):
         check_positive("crown_radius", self.crown_radius, "m")
-        check_nonnegative("max_offset", self.max_offset, "m")
+        # an approach miss beyond 50 mm leaves the panel (a miss in mm typed as m)
+        check_range("max_offset", self.max_offset, 0.0, 0.05, unit="m")
         check_nonnegative("angle_error", self.angle_error, "rad")
         check_nonnegative("hover", self.hover, "m")
         check_nonnegative("execution_error", self.execution_error, "m")
         check_nonnegative("execution_error_rel", self.execution_error_rel)
         check_positive("dt", self.dt, "s")
         check_positive("equilibrium_tol", self.equilibrium_tol, "m")
+        check_int("max_equilibrium_iter", self.max_equilibrium_iter, 1, "Newton iterations")
+        if self.offset is not None:
+            off = as_array("offset", self.offset, (2,))
+            if not np.all(np.abs(off) <= 0.05):
+                raise InputError("offset", off.tolist(), "a miss of at most 0.05 m per panel axis")
+            object.__setattr__(self, "offset", (float(off[0]), float(off[1])))
 
 
 @dataclass(frozen=True, eq=False)

@@ -627,8 +627,10 @@ class ButtonTask(Task):
         self.press_force = self.required_pressure * self.cap_area
         self.stop_force = self.press_margin * self.press_force
         self.damage_limit = 0.5 * float(b.switch.damage_force)
+        # a panel of one button has no neighbour to keep below its trigger force
         self.neighbour_force_limit = self.neighbour_limit * min(
-            bb.switch.trigger_force for bb in panel.buttons if bb.name != object_name
+            (bb.switch.trigger_force for bb in panel.buttons if bb.name != object_name),
+            default=math.inf,
         )
         self.estimator = ButtonEstimator(self)
         self.reset()

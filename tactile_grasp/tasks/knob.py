@@ -77,6 +77,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_finite_float, check_name, check_positive
+from ..exceptions import ShapeError
 from ..grasp import ContactForceQP
 from ..sensor.frame import check_frame_type, check_reading, reading_noise
 from .base import Task, patch_contact
@@ -410,7 +411,17 @@ def measure_rim(
 
     Returns:
         :class:`RimMeasurement`, or None without contact or with too few valid taxels.
+
+    Raises:
+        ShapeError: ``forces`` is no (rows, cols, 3) array, or ``offset`` has another
+            shape.
+        InputError: ``pitch`` is not a positive length.
     """
+    if np.ndim(forces) != 3 or np.shape(forces)[-1] != 3:
+        raise ShapeError("forces", np.shape(forces), "(rows, cols, 3)")
+    if offset is not None and np.shape(offset) != np.shape(forces):
+        raise ShapeError("offset", np.shape(offset), f"forces' shape {np.shape(forces)}")
+    check_positive("pitch", pitch, "m")
     f = forces if offset is None else forces - offset
     bad = np.isnan(f).any(axis=-1)
     n_bad = int(bad.sum())

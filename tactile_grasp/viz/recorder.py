@@ -77,6 +77,7 @@ class Recorder:
     # -------------------------------------------------------------- loop interface
     def start_trial(self, task: str, object_name: str, hand, obj) -> None:
         self._trials += 1
+        self._nq = int(hand.nq)
         if self._live is not None:
             self._live["tactile_grasp"].delete()
             self._live_scene = GraspScene(self._live, hand, obj)
@@ -97,19 +98,49 @@ class Recorder:
         cog_true_in_hand=None,
         cog_est_in_hand=None,
     ) -> None:
+        """Record one step (module docstring), checked here, not when the page is
+        written at the end of the run.
+
+        Args:
+            t: time [s].
+            q: (nq,) hand configuration [rad or m].
+            transform_object_to_hand: (4, 4) homogeneous object pose in the hand frame.
+            frames: pad name -> ``TactileFrame`` shown on the pads.
+            contact_forces: pad name -> (3,) force on the object [N], hand frame.
+            cog_true_in_hand, cog_est_in_hand: (3,) COG positions [m], hand frame (an
+                estimate with NaN, none made yet, shows no marker).
+
+        Raises:
+            InputError: before :meth:`start_trial`, or an argument of the wrong shape
+                or not finite.
+        """
+        from .._checks import as_array, as_finite_float
+        from ..exceptions import InputError
+
+        if not self._trials:
+            raise InputError("record", "<before start_trial>", "start_trial(...) first")
+        as_finite_float("t", t)
+        nq = getattr(self, "_nq", None)
+
+        def vec(name, v, shape):
+            return None if v is None else as_array(name, v, shape)
+
+        # an estimate not made yet (NaN) shows no marker
+        est = None
+        if cog_est_in_hand is not None:
+            est = as_array("cog_est_in_hand", cog_est_in_hand, (3,), allow_nan=True)
+        cf = None
+        if contact_forces:
+            cf = {k: as_array(f"contact_forces[{k!r}]", v, (3,)) for k, v in contact_forces.items()}
         state = dict(
-            q=np.array(q, float),
-            transform_object_to_hand=None
-            if transform_object_to_hand is None
-            else np.array(transform_object_to_hand, float),
+            q=as_array("q", q, (nq,)),
+            transform_object_to_hand=vec(
+                "transform_object_to_hand", transform_object_to_hand, (4, 4)
+            ),
             frames=dict(frames) if frames else None,
-            contact_forces={k: np.array(v, float) for k, v in contact_forces.items()}
-            if contact_forces
-            else None,
-            cog_true_in_hand=None
-            if cog_true_in_hand is None
-            else np.array(cog_true_in_hand, float),
-            cog_est_in_hand=None if cog_est_in_hand is None else np.array(cog_est_in_hand, float),
+            contact_forces=cf,
+            cog_true_in_hand=vec("cog_true_in_hand", cog_true_in_hand, (3,)),
+            cog_est_in_hand=est if est is None or np.isfinite(est).all() else None,
         )
         if self._live_scene is not None:
             self._live_scene.update(**state)
