@@ -149,8 +149,9 @@ def test_symmetry_and_translation():
 def test_rectangular_grid_transposes():
     spacing = 1.5e-4
     gap, _ = _sphere_gap(40, spacing, ny=30, shift=(2e-4, 1e-4))
-    a = ElasticHalfSpace((30, 40), spacing, E_STAR).solve(gap, load=0.8, tol=1e-9)
-    b = ElasticHalfSpace((40, 30), spacing, E_STAR).solve(gap.T, load=0.8, tol=1e-9)
+    # the contact reaches the short side: the same truncated problem either way
+    a = ElasticHalfSpace((30, 40), spacing, E_STAR).solve(gap, load=0.8, tol=1e-9, edge="ignore")
+    b = ElasticHalfSpace((40, 30), spacing, E_STAR).solve(gap.T, load=0.8, tol=1e-9, edge="ignore")
     np.testing.assert_allclose(a.pressure.T, b.pressure, atol=1e-7 * a.pressure.max())
     assert a.approach == pytest.approx(b.approach, rel=1e-9)
 
@@ -252,7 +253,7 @@ def test_bad_inputs_raise_clear_errors():
 
 
 def test_solution_is_frozen():
-    sol = solve_normal_contact(np.zeros((4, 4)), 1e-4, 1e6, load=0.1)
+    sol = solve_normal_contact(np.zeros((4, 4)), 1e-4, 1e6, load=0.1, edge="ignore")
     with pytest.raises(AttributeError):
         sol.approach = 0.0  # type: ignore[misc]
 
@@ -281,14 +282,15 @@ def test_rough_indenter_matches_independent_nnls_solution(seed):
     b = solve_triangular(lower, -(gap.ravel() - alpha), lower=True)
     p_ref, _ = nnls(lower.T, b, maxiter=5000)
     hs = ElasticHalfSpace(shape, spacing, E_STAR)
-    sol = hs.solve(gap, approach=alpha, tol=1e-10, max_iter=1000)
-    assert sol.converged
+    # the rough indenter covers the grid: NNLS solves the same grid-bounded problem
+    sol = hs.solve(gap, approach=alpha, tol=1e-10, max_iter=1000, edge="ignore")
+    assert sol.converged and sol.at_edge
     scale = p_ref.max()
     np.testing.assert_allclose(sol.pressure.ravel(), p_ref, atol=1e-6 * scale)
     force = p_ref.sum() * spacing**2
     assert sol.total_force == pytest.approx(force, rel=1e-7)
     # and load control with that force recovers α and the same field
-    by_load = hs.solve(gap, load=force, tol=1e-10, max_iter=1000)
+    by_load = hs.solve(gap, load=force, tol=1e-10, max_iter=1000, edge="ignore")
     assert by_load.approach == pytest.approx(alpha, rel=1e-6)
     np.testing.assert_allclose(by_load.pressure.ravel(), p_ref, atol=1e-6 * scale)
 
@@ -334,12 +336,12 @@ def test_pruned_fft_matches_scipy_fft(rng):
 
 def test_tiny_grids_and_single_cell():
     # 1x1 and 2x3 grids exercise the continuum preconditioner fallback
-    one = solve_normal_contact(np.zeros((1, 1)), 1e-3, 1e6, load=1.0)
+    one = solve_normal_contact(np.zeros((1, 1)), 1e-3, 1e6, load=1.0, edge="ignore")
     assert one.total_force == pytest.approx(1.0) and one.converged
     k00 = influence_kernel((1, 1), 1e-3, 1e6)[0, 0]
     assert one.approach == pytest.approx(k00 * 1.0 / 1e-6, rel=1e-9)
     small = solve_normal_contact(
-        np.array([[0.0, 1e-6, 2e-6], [1e-6, 2e-6, 3e-6]]), 1e-3, 1e6, load=0.5
+        np.array([[0.0, 1e-6, 2e-6], [1e-6, 2e-6, 3e-6]]), 1e-3, 1e6, load=0.5, edge="ignore"
     )
     assert small.converged and small.total_force == pytest.approx(0.5)
 
@@ -367,3 +369,24 @@ def test_warm_start_from_a_different_indenter_position_is_harmless():
     np.testing.assert_allclose(warm.pressure, cold.pressure, atol=1e-6 * cold.pressure.max())
     warm_d = hs.solve(gap_b, approach=cold.approach, tol=1e-9, max_iter=500, initial_pressure=stale)
     assert warm_d.total_force == pytest.approx(1.0, rel=1e-6)
+
+
+def test_a_contact_cut_off_by_the_grid_is_said():
+    # the docstring's 32 x 32 grid of 0.25 mm under a 10 mm sphere: 2 N fits, 20 N
+    # reaches the border (the approach 9 % and the peak pressure 2.5 times Hertz's)
+    hs = ElasticHalfSpace((32, 32), 0.25e-3, E_STAR)
+    gap, _ = _sphere_gap(32, 0.25e-3)
+    fits = hs.solve(gap, load=2.0, edge="raise")
+    assert not fits.at_edge
+    assert fits.approach == pytest.approx(hertz_sphere(2.0, 0.01, E_STAR).approach, rel=0.02)
+    with pytest.warns(RuntimeWarning, match="border of the 32 x 32 grid"):
+        cut = hs.solve(gap, load=20.0)
+    assert cut.at_edge and cut.converged
+    assert cut.approach > 1.05 * hertz_sphere(20.0, 0.01, E_STAR).approach
+    with pytest.raises(InputError, match="contains the contact"):
+        hs.solve(gap, load=20.0, edge="raise")
+    with pytest.raises(InputError, match="edge"):
+        hs.solve(gap, load=2.0, edge="quiet")
+    for bad in ("1e-4", True):
+        with pytest.raises(InputError, match="approach"):
+            hs.solve(gap, approach=bad)

@@ -42,7 +42,8 @@ Assumptions:
 * Frictionless normal contact; tangential/normal coupling ignored (exact for an
   incompressible pad, ν = 0.5, or identical materials).
 * Pressure uniform over each cell; displacement sampled at cell centres.
-* Nothing outside the grid carries pressure (the grid must contain the contact).
+* Nothing outside the grid carries pressure (the grid must contain the contact:
+  :meth:`ElasticHalfSpace.solve` warns, or raises, when the contact reaches its border).
 
 Units: SI — lengths and gaps in m, pressures and moduli in Pa, forces in N.
 
@@ -69,6 +70,7 @@ Example::
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -76,7 +78,14 @@ from typing import Any
 import numpy as np
 import scipy.fft as sfft
 
-from tactile_grasp._checks import as_array, check_nonnegative, check_positive, check_range
+from tactile_grasp._checks import (
+    as_array,
+    as_finite_float,
+    check_name,
+    check_nonnegative,
+    check_positive,
+    check_range,
+)
 from tactile_grasp.exceptions import InputError, NonFiniteError, ShapeError
 
 from .layer import layer_correction_kernel
@@ -104,6 +113,11 @@ class NormalContactSolution:
             (Polonsky–Keer criterion; 0 for a solve that finds no contact).
         displacement: (ny, nx) surface normal displacement u [m] of ``pressure``
             (positive into the pad).
+        at_edge: cells on the grid's border carry pressure: the grid cut the contact
+            off, and the result is that of a pad of the grid's size (no material
+            beyond it), not the half-space's (a 32 x 32 grid of 0.25 mm under a
+            20 mm sphere at 20 N gave an approach 9 % and a peak pressure 2.5 times
+            the Hertz values).
     """
 
     pressure: np.ndarray
@@ -114,6 +128,7 @@ class NormalContactSolution:
     converged: bool
     residual: float
     displacement: np.ndarray | None = None
+    at_edge: bool = False
 
 
 def _corner(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -414,6 +429,7 @@ class ElasticHalfSpace:
         tol: float = 1e-6,
         max_iter: int = 200,
         initial_pressure: np.ndarray | None = None,
+        edge: str = "warn",
     ) -> NormalContactSolution:
         """Solve the frictionless normal contact of a rigid indenter.
 
@@ -428,6 +444,10 @@ class ElasticHalfSpace:
             initial_pressure: (ny, nx) pressure [Pa] to warm-start from (e.g. the
                 previous frame's solution); negative values and cells with infinite
                 gap are zeroed; under load control it is rescaled to the load.
+            edge: what a contact that reaches the grid's border does
+                (``NormalContactSolution.at_edge``): ``"warn"`` (a RuntimeWarning),
+                ``"raise"`` (an :class:`InputError`: enlarge the grid) or ``"ignore"``
+                (the grid is the pad's whole surface, as in the pad simulator).
 
         Returns:
             :class:`NormalContactSolution`. Under load control with zero load,
@@ -451,13 +471,32 @@ class ElasticHalfSpace:
             p0 = np.where(active & (p0 > 0.0), p0, 0.0)
             if not p0.any():
                 p0 = None
+        check_name("edge", edge, ("warn", "raise", "ignore"))
         if load is not None:
             w = check_nonnegative("load", load, "N")
-            return self._solve_load(h, active, w, tol, max_iter, p0)
-        alpha = float(approach)
-        if not math.isfinite(alpha):
-            raise NonFiniteError("approach", 1, 1)
-        return self._solve_approach(h, active, alpha, tol, max_iter, p0)
+            sol = self._solve_load(h, active, w, tol, max_iter, p0)
+        else:
+            alpha = as_finite_float("approach", approach)
+            sol = self._solve_approach(h, active, alpha, tol, max_iter, p0)
+        if sol.at_edge and edge != "ignore":
+            why = (
+                f"a contact reaching the border of the {self.shape[0]} x {self.shape[1]} grid "
+                f"of {self.spacing:g} m cells (the grid cut it off: not the half-space's "
+                "solution)"
+            )
+            if edge == "raise":
+                raise InputError(
+                    "gap",
+                    f"<a contact on the border of the {self.shape[0]} x {self.shape[1]} grid>",
+                    "a grid that contains the contact (enlarge it)",
+                )
+            warnings.warn(
+                f"ElasticHalfSpace.solve: {why}; enlarge the grid, or pass edge='ignore' "
+                "when the grid is the pad's whole surface",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        return sol
 
     def _box(self, candidates: np.ndarray) -> tuple[slice, slice]:
         """Bounding box of ``candidates`` (rounded up to multiples of 4 cells)."""
@@ -490,6 +529,7 @@ class ElasticHalfSpace:
             converged=converged,
             residual=float(residual),
             displacement=displacement,
+            at_edge=bool(p[0].any() or p[-1].any() or p[:, 0].any() or p[:, -1].any()),
         )
 
     def _solve_load(

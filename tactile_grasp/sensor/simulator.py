@@ -514,6 +514,7 @@ class PadSimulator:
             tol=self.tol,
             max_iter=self.max_iter,
             initial_pressure=init,
+            edge="ignore",  # the grid is the pad: a contact may cover all of it
         )
         if depth is None and sol.approach - h_touch >= INDENTATION_LIMIT * pad.thickness:
             raise IndentationLimitError("normal_force", normal_force, pad, sol.approach - h_touch)

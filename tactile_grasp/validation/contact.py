@@ -129,8 +129,10 @@ def flat_punch_case(
     spacing = 2.0 * punch_radius_m / cells_across
     xx, yy = _grid(cells_across, spacing)
     gap = np.where(np.hypot(xx, yy) <= punch_radius_m, 0.0, np.inf)
+    # the grid is the punch's bounding box: its rim cells touch the border, and
+    # nothing lies beyond it (edge="ignore")
     sol = ElasticHalfSpace((cells_across, cells_across), spacing, e_star).solve(
-        gap, approach=depth_m
+        gap, approach=depth_m, edge="ignore"
     )
     ref = flat_punch(punch_radius_m, e_star, depth=depth_m)
     errors = {"force_N": _rel(sol.total_force, ref.force)}
