@@ -305,6 +305,26 @@ def test_soft_closure_needs_normal_force_for_torsion():
     # an antipodal soft pinch: both primitive sets agree
     pinch_cs = pinch(0.5, "soft", 3e-3)
     assert is_force_closure(pinch_cs) and is_force_closure(pinch_cs, soft_primitives="pure_torque")
+    # grasp_quality's pure-torque epsilon is positive, yet its in_force_closure is the
+    # admissible forces' answer (it said True before, with the epsilon)
+    q = grasp_quality(cs, torque_scale=0.02)
+    assert q.epsilon > 0.0 and not q.in_force_closure
+    assert grasp_quality(pinch_cs, torque_scale=0.02).in_force_closure
+
+
+def test_grasp_quality_closure_agrees_with_force_closure_on_random_soft_grasps():
+    rng = np.random.default_rng(3)
+    differ_eps = 0
+    for _ in range(150):
+        k = int(rng.integers(2, 4))
+        pts = rng.normal(size=(k, 3)) * 0.015
+        nrm = -pts / np.linalg.norm(pts, axis=1, keepdims=True) + 0.3 * rng.normal(size=(k, 3))
+        nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+        cs = [Contact.soft_from_patch(p, n, 0.4, 0.005) for p, n in zip(pts, nrm)]
+        q = grasp_quality(cs, torque_scale=0.02)
+        assert q.in_force_closure == force_closure(cs).in_force_closure
+        differ_eps += (q.epsilon > 0.0) != q.in_force_closure
+    assert differ_eps > 0  # the pure-torque epsilon alone would have disagreed
 
 
 def test_contact_wrench_refuses_torsion_on_a_point_contact():

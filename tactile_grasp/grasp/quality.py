@@ -83,7 +83,11 @@ class GraspQuality:
     Attributes:
         epsilon: Ferrari-Canny L1 epsilon (dimensionless; N per N of normal force).
         volume: GWS volume (scaled wrench units; 0 if degenerate).
-        in_force_closure: whether the origin is strictly inside the GWS.
+        in_force_closure: whether the grasp is in force closure: the origin strictly
+            inside the ``"normal_bound"`` GWS, whatever ``soft_primitives`` the epsilon
+            and volume use, so it agrees with :func:`~tactile_grasp.grasp.force_closure`
+            (a ``"pure_torque"`` epsilon can be positive for three or more soft
+            contacts that no admissible forces hold: :mod:`~tactile_grasp.grasp.closure`).
         degenerate: the primitive wrenches span fewer than ``d`` dimensions.
         weakest_direction: unit direction (d,) in scaled wrench space of the nearest
             facet, along which the grasp applies the least wrench (None if degenerate).
@@ -145,17 +149,25 @@ def grasp_quality(
         contacts: sequence of :class:`~tactile_grasp.grasp.Contact`.
         n_edges: pyramid edges per contact (>= 3; planar cones are exact).
         torque_scale: length dividing the torques [m] (> 0), e.g. the object's radius.
-        soft_primitives: ``"normal_bound"`` or ``"pure_torque"``.
+        soft_primitives: ``"normal_bound"`` or ``"pure_torque"``: the primitives of
+            the epsilon and the volume (``in_force_closure`` is the normal-bound test).
     """
     h = wrench_hull(contacts, n_edges, torque_scale, soft_primitives)
     eps = h.epsilon
+    closed = eps > 0.0
+    if closed and soft_primitives == "pure_torque":
+        # the pure-torque set adds torsion without normal force: closure is judged
+        # on the forces the contacts can apply (one more hull, soft contacts only)
+        cs = check_contacts(contacts)
+        if any(c.model == "soft" for c in cs):
+            closed = wrench_hull(cs, n_edges, torque_scale, "normal_bound").epsilon > 0.0
     direction = None
     if not h.degenerate and h.offsets.size:
         direction = h.normals[int(np.argmin(h.offsets))].copy()
     return GraspQuality(
         epsilon=eps,
         volume=h.volume,
-        in_force_closure=eps > 0.0,
+        in_force_closure=bool(closed),
         degenerate=h.degenerate,
         weakest_direction=direction,
         n_edges=int(n_edges),
