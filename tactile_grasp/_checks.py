@@ -61,6 +61,10 @@ def as_array(
         finite: reject NaN and inf.
         allow_nan: accept NaN (but not inf) even when ``finite`` is set (masked taxels).
     """
+    if dtype is float:
+        raw = np.asarray(value)
+        if raw.dtype.kind in "bUS":  # bools and text are no numbers here
+            raise InputError(name, value, "an array of numbers")
     try:
         arr = np.asarray(value, dtype=dtype)
     except (TypeError, ValueError) as exc:
@@ -76,7 +80,9 @@ def as_array(
             bad &= ~np.isnan(arr)
         n_bad = int(np.count_nonzero(bad))
         if n_bad:
-            raise NonFiniteError(name, n_bad, arr.size)
+            n_nan = int(np.count_nonzero(np.isnan(arr[bad])))
+            kind = "NaN" if n_nan == n_bad else "inf" if n_nan == 0 else "NaN or inf"
+            raise NonFiniteError(name, n_bad, arr.size, kind)
     return arr
 
 
@@ -90,7 +96,7 @@ def as_finite_float(name: str, value: Any) -> float:
     except (TypeError, ValueError) as exc:
         raise InputError(name, value, "a number") from exc
     if not np.isfinite(out):
-        raise NonFiniteError(name, 1, 1)
+        raise NonFiniteError(name, 1, 1, "NaN" if out != out else f"{out:g}")
     return out
 
 

@@ -63,13 +63,14 @@ class ShapeError(InputError):
 class NonFiniteError(InputError):
     """An argument holds NaN or inf where finite numbers are required."""
 
-    def __init__(self, argument: str, count: int, total: int):
+    def __init__(self, argument: str, count: int, total: int, kind: str = "NaN or inf"):
         self.count = count
         self.total = total
+        self.kind = kind
         super().__init__(
             argument,
-            f"<{count} of {total} values NaN or inf>",
-            "finite numbers",
+            f"<{count} of {total} values {kind}>" if total != 1 else f"<{kind}>",
+            "finite numbers" if total != 1 else "a finite number",
         )
 
 

@@ -5,13 +5,14 @@
 * :mod:`.elastic` — FFT-accelerated elastic half-space with a Polonsky–Keer
   conjugate-gradient normal contact solver (load or displacement control).
 * :mod:`.layer` — optional finite-thickness correction (pad bonded to a rigid finger).
-* :mod:`.friction` — friction cones (point, soft-finger); owned and exported by the
-  grasp engineer, who adds its import line below.
+* :mod:`.friction` — friction cones (point, soft-finger) and their linearisation.
 
 All quantities in SI units (m, N, Pa).
 """
 
 from .elastic import ElasticHalfSpace, NormalContactSolution, influence_kernel, solve_normal_contact
+from .friction import *  # noqa: F403  (friction cones: names in friction.__all__)
+from .friction import __all__ as _friction_all
 from .hertz import (
     YIELD_PRESSURE_FACTOR,
     FlatPunchResult,
@@ -26,8 +27,6 @@ from .hertz import (
     yield_onset,
 )
 from .layer import layer_compliance_factor
-
-# friction exports (friction.py) are added by the grasp engineer
 
 __all__ = [
     "ElasticHalfSpace",
@@ -46,5 +45,5 @@ __all__ = [
     "yield_onset",
     "YIELD_PRESSURE_FACTOR",
     "layer_compliance_factor",
+    *_friction_all,
 ]
-from .friction import *  # noqa: E402, F403  (friction cones: names in friction.__all__)

@@ -415,7 +415,7 @@ class ElasticHalfSpace:
             raise ShapeError("gap", h.shape, str(self.shape))
         n_nan = int(np.count_nonzero(np.isnan(h)))
         if n_nan:
-            raise NonFiniteError("gap", n_nan, h.size)
+            raise NonFiniteError("gap", n_nan, h.size, "NaN")
         if np.any(h == -np.inf):
             raise InputError("gap", "<array with -inf>", "finite values or +inf [m]")
         return h

@@ -39,7 +39,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from tactile_grasp._checks import check_positive, check_range
+from tactile_grasp._checks import as_array, check_positive, check_range
+from tactile_grasp.exceptions import NegativeValueError
 
 __all__ = [
     "layer_compliance_factor",
@@ -54,7 +55,9 @@ def layer_compliance_factor(t: np.ndarray | float, nu: float) -> np.ndarray:
     ``k`` [1/m] for thickness ``H`` [m] (``t = kH``) and Poisson ratio ``nu`` [-]."""
     nu = check_range("nu", nu, 0.0, 0.5)
     kap = 3.0 - 4.0 * nu
-    t = np.asarray(t, dtype=float)
+    t = as_array("t", t)
+    if np.any(t < 0.0):
+        raise NegativeValueError("t", f"<min {float(t.min()):g}>", "wavenumber x thickness >= 0")
     out = np.ones_like(t)
     small = t < 30.0  # beyond, f = 1 to machine precision
     ts = t[small]

@@ -493,10 +493,14 @@ def _index_blocks(st: _Structure) -> None:
 
 
 def _per_contact(name: str, value, nc: int) -> np.ndarray:
+    want = f"a number or an array of {nc} numbers in N"
+    raw = np.asarray(value)
+    if raw.dtype.kind not in "iuf":  # text ("2" was read as 2 N), bools, objects
+        raise InputError(name, value, want)
     try:
-        arr = np.array(np.broadcast_to(np.asarray(value, dtype=float), (nc,)))
+        arr = np.array(np.broadcast_to(raw.astype(float, copy=False), (nc,)))
     except (TypeError, ValueError) as exc:
-        raise InputError(name, value, f"a number or an array of {nc} numbers in N") from exc
+        raise InputError(name, value, want) from exc
     if np.any(np.isnan(arr)):
         raise InputError(name, value, "numbers in N, not NaN")
     return arr

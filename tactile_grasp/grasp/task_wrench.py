@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog
 
-from tactile_grasp._checks import as_array, check_nonnegative, check_positive
+from tactile_grasp._checks import as_array, check_int, check_nonnegative, check_positive
 from tactile_grasp._constants import GRAVITY
 from tactile_grasp.exceptions import ConfigurationError, InputError, ShapeError, SolverError
 
@@ -175,14 +175,14 @@ def button_push_task(
     p = as_array("tip_position", tip_position, (d.shape[0],))
     f = check_positive("force", force, "N")
     mu = check_nonnegative("lateral_ratio", lateral_ratio)
+    # checked whether it is used or not (2-D, or no friction): a wrong value is a slip
+    n_lateral = check_int("n_lateral", n_lateral, 3, "directions of the tangential reaction")
     reactions = [-f * d]
     if mu > 0:
         if d.shape[0] == 2:
             t = np.array([-d[1], d[0]])
             reactions = [-f * d + mu * f * t, -f * d - mu * f * t]
         else:
-            if isinstance(n_lateral, bool) or int(n_lateral) != n_lateral or n_lateral < 3:
-                raise InputError("n_lateral", n_lateral, "an integer >= 3")
             e = np.zeros(3)
             e[int(np.argmin(np.abs(d)))] = 1.0
             t1 = np.cross(e, d)

@@ -21,6 +21,7 @@ Assumptions:
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -31,8 +32,8 @@ import numpy as np
 import pinocchio as pin
 
 from .._arrays import frozen as _frozen
-from .._checks import as_array, check_name, check_range
-from ..exceptions import InputError, ShapeError
+from .._checks import as_array, as_finite_float, check_name, check_range, check_seed
+from ..exceptions import InputError, OutOfRangeError, ShapeError
 from .errors import HandFileError, TorqueLimitError
 from .pads import HandFile, PadMount, available_hands, hand_file_path, read_hand_file
 
@@ -341,7 +342,13 @@ class Hand:
         return self._home.copy()
 
     def random_configuration(self, seed: int | np.random.Generator = 0, margin: float = 0.0):
-        """Uniform random q within the limits shrunk by ``margin`` (fraction of the range)."""
+        """Uniform random q within the limits shrunk by ``margin`` (fraction of the range,
+        in [0, 0.5)); ``seed`` a non-negative integer or a ``numpy`` Generator."""
+        margin = as_finite_float("margin", margin)
+        if not 0.0 <= margin < 0.5:
+            raise OutOfRangeError("margin", margin, "a fraction in [0, 0.5) of each joint's range")
+        if not isinstance(seed, np.random.Generator):
+            seed = check_seed("seed", seed)
         rng = np.random.default_rng(seed)
         span = self._upper - self._lower
         return rng.uniform(self._lower + margin * span, self._upper - margin * span)
@@ -466,6 +473,10 @@ class Hand:
                 pad origin); the Jacobian is shifted to that point.
             check: raise :class:`TorqueLimitError` when a joint exceeds its limit.
         """
+        if not isinstance(wrenches, Mapping):
+            raise InputError("wrenches", wrenches, "a mapping pad name -> (3,) or (6,) array")
+        if points_in_pad is not None and not isinstance(points_in_pad, Mapping):
+            raise InputError("points_in_pad", points_in_pad, "a mapping pad name -> (3,) point")
         kin = self.pad_kinematics(q)
         tau = np.zeros(self.nv)
         for name in points_in_pad or {}:  # a point of no wrench would be dropped
@@ -478,14 +489,20 @@ class Hand:
                 )
         for name, w in wrenches.items():
             check_name("wrenches key", name, self.pad_names)
-            w = np.asarray(w, dtype=float)
+            w = as_array(f"wrenches[{name!r}]", w)
             if w.shape not in ((3,), (6,)):
                 raise ShapeError(f"wrenches[{name!r}]", w.shape, "(3,) force or (6,) wrench")
-            w = as_array(f"wrenches[{name!r}]", w)
             jac = kin.jacobians[name]
             jv, jw = jac[:3], jac[3:]
             if points_in_pad and name in points_in_pad:
                 r_pad = as_array(f"points_in_pad[{name!r}]", points_in_pad[name], (3,))
+                reach = 0.5 * math.hypot(*self.pad(name).size) + 0.01
+                if not float(np.linalg.norm(r_pad)) <= reach:  # a point in mm is off the pad
+                    raise InputError(
+                        f"points_in_pad[{name!r}]",
+                        r_pad.tolist(),
+                        f"a point on the pad, within {reach:g} m of its origin (in m)",
+                    )
                 r = kin.poses[name].rotation @ r_pad  # offset in base axes [m]
                 jv = jv - _skew(r) @ jw  # velocity of the contact point: v + ω × r
             tau += jv.T @ w[:3]

@@ -35,7 +35,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import as_array, as_finite_float, check_name, check_positive, check_unit_vector
+from .._checks import (
+    as_array,
+    as_finite_float,
+    check_name,
+    check_positive,
+    check_range,
+    check_unit_vector,
+)
 from ..exceptions import InputError
 from .cap import ButtonCap
 from .knob import RIM, EccentricKnob
@@ -197,6 +204,14 @@ class CatalogueObject:
         ang = as_finite_float("angle", angle)
         lat = as_finite_float("lateral", lateral)
         rl = cs.roll if roll is None else as_finite_float("roll", roll)
+        # the pad over the object: within its length of the COG (tools, knob), within
+        # 50 mm of the cap (buttons); beyond, the offset was given in mm
+        reach = 0.05 if self.kind == "button" else float(self.principal_length)
+        for name, v in (("offset", off), ("lateral", lat)):
+            if not abs(v) <= reach:
+                raise InputError(
+                    name, v, f"a shift of at most {reach:g} m (the pad over {self.name}; in m)"
+                )
         along = np.array([np.cos(ang), np.sin(ang), 0.0])
         across = np.array([-np.sin(ang), np.cos(ang), 0.0])
         if self.kind == "button":
@@ -327,10 +342,11 @@ def make_screwdriver(
     Faces: lands 0–5, flutes 6–11, handle butt 12, handle front 13, shaft side 20,
     shaft back 21 (hidden), shaft tip 22.
     """
-    rh = 0.5 * check_positive("handle_diameter", handle_diameter, "m")
-    lh = check_positive("handle_length", handle_length, "m")
-    rs = 0.5 * check_positive("shaft_diameter", shaft_diameter, "m")
-    ls = check_positive("shaft_length", shaft_length, "m")
+    # a hand tool's sizes, in m (32 for a 32 mm handle made a 100 t screwdriver)
+    rh = 0.5 * check_range("handle_diameter", handle_diameter, 0.0, 1.0, inclusive=False, unit="m")
+    lh = check_range("handle_length", handle_length, 0.0, 1.0, inclusive=False, unit="m")
+    rs = 0.5 * check_range("shaft_diameter", shaft_diameter, 0.0, 1.0, inclusive=False, unit="m")
+    ls = check_range("shaft_length", shaft_length, 0.0, 1.0, inclusive=False, unit="m")
     names = {k: f"handle_land_{k}" for k in range(6)}
     names.update({6 + k: f"handle_flute_{k}" for k in range(6)})
     names.update({12: "handle_butt", 13: "handle_front"})
@@ -486,8 +502,10 @@ def _star_key() -> CatalogueObject:
 
 def make_knob(knob: EccentricKnob | None = None, angle: float = 0.0) -> CatalogueObject:
     """Catalogue object of an eccentric knob at knob angle ``angle`` [rad]."""
+    if knob is not None and not isinstance(knob, EccentricKnob):
+        raise InputError("knob", knob, "an EccentricKnob or None (the default knob)")
     k = EccentricKnob() if knob is None else knob
-    shape = k.shape_at(angle)
+    shape = k.shape_at(as_finite_float("angle", angle))
     cog = k.cog_in_object(angle)
     sweep = _sweep(2e-3, k.height - 2e-3, cog[0])
     rim = (RIM,)

@@ -33,7 +33,7 @@ class Material:
     Attributes:
         name: readable name.
         E: Young's modulus [Pa].
-        nu: Poisson's ratio [-] (0 <= ν < 0.5).
+        nu: Poisson's ratio [-] (0 <= ν <= 0.5; 0.5: incompressible).
         mu: Coulomb friction coefficient against the silicone pad [-].
         yield_strength: tensile yield strength [Pa], or None if not relevant.
         density: mass density [kg/m³] (extension; 0 means unknown).

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_array, check_positive
+from .._checks import as_array, check_int, check_positive
 from ..exceptions import InputError
 
 __all__ = [
@@ -369,7 +369,9 @@ def fluted_section(
     """
     r0 = check_positive("radius", radius, "m")
     d = check_positive("flute_depth", flute_depth, "m")
-    m = int(n_flutes)
+    if not d < r0:  # the flute bottom r = R - depth must stay outside the axis
+        raise InputError("flute_depth", d, f"less than the radius {r0:g} m")
+    m = check_int("n_flutes", n_flutes, 2)
     phi0 = -0.5 * np.pi
     pitch = 2.0 * np.pi / m
 

@@ -392,11 +392,11 @@ def remove_crosstalk(forces, crosstalk: float) -> np.ndarray:
         c = check_range("crosstalk", crosstalk, 0.0, 0.2)
     if c == 0.0:
         if np.isinf(f).any():
-            raise NonFiniteError("forces", int(np.isinf(f).sum()), f.size)
+            raise NonFiniteError("forces", int(np.isinf(f).sum()), f.size, "inf")
         return f.astype(float, copy=True)
     out, n_inf = _sk.unmix_crosstalk(f, c, _crosstalk_steps(c))
     if n_inf:
-        raise NonFiniteError("forces", n_inf, f.size)
+        raise NonFiniteError("forces", n_inf, f.size, "inf")
     return out
 
 

@@ -532,7 +532,7 @@ def _front(
     nan = nan_flat = None
     ft, f0, nan_flat, n_inf = _k.frame_rows(f)  # (3, N) contiguous rows fx, fy, fn
     if n_inf:
-        raise NonFiniteError("forces", n_inf, f.size)
+        raise NonFiniteError("forces", n_inf, f.size, "inf")
     if nan_flat.any():  # invalid taxels: zero in f and ft
         nan = nan_flat.reshape(rows, cols)
         f = f0

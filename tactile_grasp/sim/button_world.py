@@ -606,7 +606,9 @@ class ButtonWorld:
         self.converged = False
         for _ in range(cfg.max_equilibrium_iter):
             lift = np.concatenate([self.travel, [0.0]])[idx].reshape(h0.shape) / cos_t
-            sol = solver.solve(h0 + lift, approach=depth, tol=sim.tol, initial_pressure=p0)
+            sol = solver.solve(  # the grid is the pad: a press may reach its edge
+                h0 + lift, approach=depth, tol=sim.tol, initial_pressure=p0, edge="ignore"
+            )
             solves += 1
             p = sol.pressure
             p0 = p if p.sum() > 0 else None
