@@ -12,6 +12,7 @@ from tactile_grasp.estimation import (
     observe_pad,
     tilt_from_axis,
 )
+from tactile_grasp.estimation.estimator import PinchEstimator
 from tactile_grasp.estimation.evaluate import build_scene, make_scene, run_hold
 from tactile_grasp.exceptions import InputError
 from tactile_grasp.objects import get_object
@@ -278,3 +279,25 @@ def test_build_scene_refuses_what_is_no_pinched_tool():
         build_scene("hex_key", flip="no", offset=-0.012, tilt=0.1)
     with pytest.raises(InputError, match="normal_force=0"):
         build_scene("hex_key", normal_force=0, offset=-0.012, tilt=0.1)
+
+
+def test_an_offset_longer_than_the_object_is_not_trusted():
+    # the pad centre 109 mm from the butt, past the 105 mm handle: the truncated patch
+    # read as a 0.49 m offset at 89 deg, trusted with a 0.2 mm standard error
+    sc = build_scene("screwdriver", offset=0.015, tilt=np.deg2rad(-10.0))
+    est = PinchEstimator(sc.contexts, class_name="screwdriver")
+    for j in range(30):
+        rep = est.step([f.with_forces(f.forces, timestamp=0.01 * j) for f in sc.frames])
+    e = rep.estimate
+    assert abs(e.cog_offset) > get_object("screwdriver").principal_length
+    assert not e.trusted and "beyond the object's length 255.0 mm" in e.trust_reason
+    assert est.filter.max_offset == get_object("screwdriver").principal_length
+    # the same grasp on the handle is trusted (and right)
+    sc = build_scene("screwdriver", offset=0.005, tilt=np.deg2rad(-10.0))
+    est = PinchEstimator(sc.contexts, class_name="screwdriver")
+    for j in range(30):
+        rep = est.step([f.with_forces(f.forces, timestamp=0.01 * j) for f in sc.frames])
+    assert rep.estimate.trusted
+    assert rep.estimate.cog_offset == pytest.approx(0.005, abs=0.5e-3)
+    est.set_class(None)
+    assert est.filter.max_offset == float("inf")

@@ -14,6 +14,7 @@ pads.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -118,15 +119,18 @@ class PinchEstimator:
     ) -> None:
         """Set the object class (catalogue mass and μ) without resetting the filter."""
         cat_mass = cat_mu = None
+        length = math.inf
         if class_name is not None:
             from ..objects import get_object
 
             obj = get_object(class_name)
             cat_mass = obj.mass
             cat_mu = float(obj.material.mu)
+            length = float(obj.principal_length)
         self.mass = check_positive("mass", mass, "kg") if mass is not None else cat_mass
         self.mu = check_positive("mu", mu) if mu is not None else cat_mu
         self.filter.class_name = class_name
+        self.filter.max_offset = length  # no COG lies farther from the grasp
         if self.mu is not None:
             self.detectors = tuple(
                 SlipDetector(self.mu, **self._slip_kwargs) for _ in range(self.n_pads)

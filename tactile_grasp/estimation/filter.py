@@ -156,6 +156,10 @@ class ObjectFilter:
         trust_offset_std: largest offset standard deviation for trust [m].
         slip_quarantine: frames after a slip during which the estimate is not
             trusted [-].
+        max_offset: largest COG offset that can be trusted [m] (the object's length:
+            :meth:`~.estimator.PinchEstimator.set_class` sets it from the catalogue;
+            a pad over the end of a screwdriver's handle gave 0.49 m of a 0.255 m
+            tool, tilted 89 deg instead of 10, with a standard error of 0.2 mm).
     """
 
     def __init__(
@@ -169,8 +173,12 @@ class ObjectFilter:
         trust_tilt_std: float = np.deg2rad(0.5),
         trust_offset_std: float = 1e-3,
         slip_quarantine: int = 3,
+        max_offset: float = math.inf,
     ):
         self.class_name = class_name
+        self.max_offset = (
+            math.inf if max_offset == math.inf else check_positive("max_offset", max_offset, "m")
+        )
         self._p0 = np.diag(
             [
                 check_positive("prior_tilt_std", prior_tilt_std, "rad") ** 2,
@@ -357,7 +365,7 @@ class ObjectFilter:
     predict = shift
 
     # ------------------------------------------------------------------------------
-    def _trust(self, c00: float, c11: float) -> tuple[bool, str]:
+    def _trust(self, c00: float, c11: float, x1: float) -> tuple[bool, str]:
         if self.n_frames < self.min_frames:
             return False, f"{self.n_frames} of {self.min_frames} frames fused"
         if self._since_slip < self.slip_quarantine:
@@ -370,6 +378,11 @@ class ObjectFilter:
             )
         if os_ > self.trust_offset_std:
             return False, f"offset std {1e3 * os_:.2f} mm > {1e3 * self.trust_offset_std:.2f} mm"
+        if not abs(x1) <= self.max_offset:  # no COG lies that far from the grasp
+            return False, (
+                f"offset {1e3 * x1:.1f} mm beyond the object's length "
+                f"{1e3 * self.max_offset:.1f} mm (a contact the pose model does not explain)"
+            )
         return True, (
             f"{self.n_frames} frames, tilt ±{math.degrees(ts):.2f}°, offset ±{1e3 * os_:.2f} mm"
         )
@@ -427,7 +440,7 @@ class ObjectFilter:
     def estimate(self) -> ObjectEstimate:
         """The current :class:`ObjectEstimate`."""
         x0, x1, c00, c01, c11 = self._combine_floats(True)
-        trusted, why = self._trust(c00, c11)
+        trusted, why = self._trust(c00, c11, x1)
         return fast_new(
             ObjectEstimate,
             {
