@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tactile_grasp._checks import as_array, check_positive, check_range
+from tactile_grasp._checks import as_array, check_flag, check_int, check_range, check_seed
 from tactile_grasp.exceptions import InputError, ShapeError
 
 from .._bootstrap import percentile_interval
@@ -91,11 +91,19 @@ class BoxSet:
             b = b.reshape(0, 4)
         if b.ndim != 2 or b.shape[1] != 4:
             raise ShapeError("boxes", b.shape, "(k, 4)")
+        flipped = (b[:, 2] < b[:, 0]) | (b[:, 3] < b[:, 1])
+        if flipped.any():
+            k = int(np.argmax(flipped))
+            raise InputError(
+                f"boxes[{k}]", b[k].tolist(), "(x1, y1, x2, y2) with x2 >= x1, y2 >= y1"
+            )
         lab = np.asarray(self.labels)
         if lab.size == 0:
             lab = lab.reshape(0)
         if lab.shape != (b.shape[0],) or (lab.size and lab.dtype.kind not in "iu"):
             raise InputError("labels", self.labels, f"({b.shape[0]},) integer class ids")
+        if lab.size and lab.min() < 0:
+            raise InputError("labels", lab.tolist(), "class ids >= 0")
         object.__setattr__(self, "boxes", b)
         object.__setattr__(self, "labels", lab.astype(np.int64))
         if self.scores is not None:
@@ -104,6 +112,8 @@ class BoxSet:
                 s = s.reshape(0)
             if s.shape != (b.shape[0],):
                 raise ShapeError("scores", s.shape, f"({b.shape[0]},)")
+            if s.size and not (s.min() >= 0.0 and s.max() <= 1.0):
+                raise InputError("scores", s.tolist(), "confidences in [0, 1]")
             object.__setattr__(self, "scores", s)
 
     def __len__(self) -> int:
@@ -225,7 +235,9 @@ class DetectionMetrics:
         }
 
 
-def _check_pairs(truths: Sequence[BoxSet], detections: Sequence[BoxSet]) -> None:
+def _check_pairs(
+    truths: Sequence[BoxSet], detections: Sequence[BoxSet], n_classes: int | None = None
+) -> None:
     if len(truths) != len(detections):
         raise InputError(
             "detections",
@@ -235,6 +247,25 @@ def _check_pairs(truths: Sequence[BoxSet], detections: Sequence[BoxSet]) -> None
     for i, d in enumerate(detections):
         if d.scores is None:
             raise InputError(f"detections[{i}].scores", None, "detection scores")
+    if n_classes is not None:
+        _check_labels("truths", truths, n_classes)
+        _check_labels("detections", detections, n_classes)
+
+
+def _check_labels(name: str, sets: Sequence[BoxSet], n_classes: int) -> None:
+    """Every label of ``sets`` a class id in [0, n_classes) (one outside was counted as
+    background or dropped)."""
+    for i, b in enumerate(sets):
+        if len(b) and int(b.labels.max()) >= n_classes:
+            raise InputError(
+                f"{name}[{i}].labels",
+                b.labels.tolist(),
+                f"class ids in [0, {n_classes}) ({n_classes} class names)",
+            )
+
+
+def _check_max_dets(max_dets) -> int:
+    return check_int("max_dets", max_dets, 1, "detections kept per frame and class")
 
 
 def _match(gt_boxes: np.ndarray, det_boxes: np.ndarray, thresholds: np.ndarray) -> np.ndarray:
@@ -362,12 +393,14 @@ def average_precision(
         :class:`APResult`.
     """
     names = _class_names(class_names)
-    _check_pairs(truths, detections)
+    _check_pairs(truths, detections, len(names))
     thr = IOU_THRESHOLDS if iou_thresholds is None else as_array("iou_thresholds", iou_thresholds)
     thr = np.atleast_1d(thr).astype(float)
+    if thr.size == 0:
+        raise InputError("iou_thresholds", [], "at least one IoU threshold")
     for t in thr:
         check_range("iou_thresholds", t, 0.0, 1.0)
-    max_dets = int(check_positive("max_dets", max_dets))
+    max_dets = _check_max_dets(max_dets)
     precision, max_recall, _ = _ap_core(truths, detections, len(names), thr, max_dets)
     ap = np.where(precision[:, 0, :] < 0, -1.0, precision.mean(axis=1))
     valid = ap[0] >= 0
@@ -394,9 +427,9 @@ def pr_curves(
         max_dets: detections kept per frame and class.
     """
     names = _class_names(class_names)
-    _check_pairs(truths, detections)
+    _check_pairs(truths, detections, len(names))
     thr = np.array([check_range("iou_threshold", iou_threshold, 0.0, 1.0)])
-    precision, _, raws = _ap_core(truths, detections, len(names), thr, int(max_dets))
+    precision, _, raws = _ap_core(truths, detections, len(names), thr, _check_max_dets(max_dets))
     out = []
     for k, name in enumerate(names):
         if raws[k][0] is None:
@@ -427,6 +460,7 @@ def precision_recall_f1(
         class_aware: a detection must also have the right class to be a TP.
     """
     _check_pairs(truths, detections)
+    class_aware = check_flag("class_aware", class_aware)
     s_thr = check_range("score_threshold", score_threshold, 0.0, 1.0)
     thr = np.array([check_range("iou_threshold", iou_threshold, 0.0, 1.0)])
     tp = fp = n_gt = 0
@@ -459,8 +493,8 @@ def confusion_matrix(
     by score, best IoU ``>= iou_threshold``). Row K counts unmatched detections by
     predicted class; column K counts unmatched ground truth by true class.
     """
-    _check_pairs(truths, detections)
-    n = int(check_positive("n_classes", n_classes))
+    n = check_int("n_classes", n_classes, 1)
+    _check_pairs(truths, detections, n)
     s_thr = check_range("score_threshold", score_threshold, 0.0, 1.0)
     thr = np.array([check_range("iou_threshold", iou_threshold, 0.0, 1.0)])
     cm = np.zeros((n + 1, n + 1), dtype=np.int64)
@@ -630,8 +664,9 @@ def bootstrap_intervals(
     The seed is fixed by default: the interval is a reproducible property of the sample.
     """
     names = _class_names(class_names)
-    _check_pairs(truths, detections)
-    n_resamples = int(check_positive("n_resamples", n_resamples))
+    _check_pairs(truths, detections, len(names))
+    n_resamples = check_int("n_resamples", n_resamples, 1)
+    seed = check_seed("seed", seed)
     table = _FrameTable(truths, detections, len(names), score_threshold, iou_threshold)
     F = table.n_frames
     keys = ("map50", "precision", "recall", "f1", *(extra or {}))
@@ -668,7 +703,16 @@ def to_coco(
         the COCO results list.
     """
     names = _class_names(class_names)
+    if (
+        np.ndim(image_shape) != 1
+        or len(image_shape) != 2
+        or not all(isinstance(v, (int, np.integer)) and v > 0 for v in image_shape)
+    ):
+        raise InputError("image_shape", image_shape, "(rows, cols), two positive integers [taxel]")
     rows, cols = (int(v) for v in image_shape)
+    _check_labels("truths", truths, len(names))
+    if detections is not None:
+        _check_labels("detections", detections, len(names))
     images, anns, dets = [], [], []
     aid = 1
     for i, truth in enumerate(truths):

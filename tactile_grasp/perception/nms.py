@@ -36,10 +36,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tactile_grasp._checks import as_array, check_name, check_nonnegative, check_range
-from tactile_grasp.exceptions import InputError, ShapeError
+from tactile_grasp._checks import as_array, check_name, check_range
+from tactile_grasp.exceptions import InputError, OutOfRangeError, ShapeError
 
 __all__ = [
+    "check_nms_threshold",
     "NMSResult",
     "NMS_METHODS",
     "box_iou",
@@ -86,6 +87,8 @@ def _check_scores(name: str, scores, n: int) -> np.ndarray:
     arr = as_array(name, scores, dtype=float)
     if arr.shape != (n,):
         raise ShapeError(name, arr.shape, f"({n},)")
+    if n and not (arr.min() >= 0.0 and arr.max() <= 1.0):
+        raise InputError(name, arr.tolist(), "confidences in [0, 1]")
     return arr
 
 
@@ -95,7 +98,24 @@ def _check_labels(labels, n: int) -> np.ndarray | None:
     arr = np.asarray(labels)
     if arr.shape != (n,):
         raise ShapeError("labels", arr.shape, f"({n},)")
+    if n and arr.dtype.kind not in "iu":  # 0.5 or NaN labels suppressed nothing
+        raise InputError("labels", arr.tolist(), "integer class ids")
     return arr
+
+
+def check_nms_threshold(name: str, method: str, value) -> float:
+    """``value`` as the threshold of NMS ``method``: hard NMS's IoU in (0, 1] (at 0 a
+    box deletes the disjoint ones, IoU 0 >= 0), soft-NMS's ``N_t`` in [0.3, 0.7] (paper
+    Eq. 11; the Gaussian variant takes it too, through :func:`nms`), the overlap-count
+    ``beta`` in [0, 1], anything in [0, 1] for ``"none"``."""
+    if method == "hard":
+        out = check_range(name, value, 0.0, 1.0)
+        if out == 0.0:
+            raise OutOfRangeError(name, value, "an IoU threshold in (0, 1] for hard NMS")
+        return out
+    if method in ("linear", "gaussian"):
+        return check_range(name, value, 0.3, 0.7)
+    return check_range(name, value, 0.0, 1.0)
 
 
 def box_iou(a, b) -> np.ndarray:
@@ -153,7 +173,7 @@ def hard_nms(boxes, scores, iou_threshold: float = 0.5, labels=None) -> NMSResul
         boxes: (n, 4) boxes ``(x1, y1, x2, y2)`` [taxel].
         scores: (n,) confidences [dimensionless].
         iou_threshold: a box whose IoU with a kept, higher-scored box is ``>=`` this is
-            deleted [dimensionless, in [0, 1]].
+            deleted [dimensionless, in (0, 1]].
         labels: optional (n,) class ids; suppression then acts within a class only.
 
     Returns:
@@ -163,7 +183,7 @@ def hard_nms(boxes, scores, iou_threshold: float = 0.5, labels=None) -> NMSResul
     n = boxes.shape[0]
     scores = _check_scores("scores", scores, n)
     labels = _check_labels(labels, n)
-    thr = check_range("iou_threshold", iou_threshold, 0.0, 1.0)
+    thr = check_nms_threshold("iou_threshold", "hard", iou_threshold)
     if n == 0:
         return NMSResult(np.zeros(0, dtype=np.int64), np.zeros(0))
     order = np.argsort(-scores, kind="stable")
@@ -212,7 +232,7 @@ def soft_nms(
     labels = _check_labels(labels, n)
     nt = check_range("nt", nt, 0.3, 0.7)
     sigma = check_range("sigma", sigma, 0.0, np.inf, inclusive=False)
-    score_threshold = check_nonnegative("score_threshold", score_threshold)
+    score_threshold = check_range("score_threshold", score_threshold, 0.0, 1.0)
     if n == 0:
         return NMSResult(np.zeros(0, dtype=np.int64), np.zeros(0))
     iou = _iou(boxes, boxes, 0.0)

@@ -104,12 +104,12 @@ from typing import Any
 import numpy as np
 import torch
 
-from tactile_grasp._checks import as_array, check_flag, check_name, check_range
+from tactile_grasp._checks import as_array, check_flag, check_int, check_name, check_range
 from tactile_grasp.exceptions import CheckpointError, InputError, ShapeError
 from tactile_grasp.sensor.frame import TENSILE_SIGMAS, check_reading, reading_noise
 
 from ..metrics import BoxSet
-from ..nms import NMS_METHODS, nms_core
+from ..nms import NMS_METHODS, check_nms_threshold, nms_core
 from .grip import GripMean
 from .model import SIZE_GAIN, ModelConfig, TactileYOLO
 from .single import SingleFrameNet
@@ -282,11 +282,11 @@ class Detector:
         if (self.pad["rows"], self.pad["cols"]) != (model.config.rows, model.config.cols):
             raise InputError("pad", pad, f"a {model.config.rows}x{model.config.cols} pad")
         self.nms_method = check_name("nms_method", nms_method, NMS_METHODS)
-        self.nms_threshold = check_range("nms_threshold", nms_threshold, 0.0, 1.0)
+        self.nms_threshold = check_nms_threshold("nms_threshold", self.nms_method, nms_threshold)
         self.min_score = check_range("min_score", min_score, 0.0, 1.0)
-        self.max_detections = int(max_detections)
-        self.frame_class = bool(frame_class)
-        self.alternatives = bool(alternatives)
+        self.max_detections = check_int("max_detections", max_detections, 1, "boxes per frame")
+        self.frame_class = check_flag("frame_class", frame_class)
+        self.alternatives = check_flag("alternatives", alternatives)
         self.training = dict(training or {})
         self.model = model.eval()
         self._upper = np.array([model.config.cols, model.config.rows] * 2, dtype=float)
@@ -792,15 +792,21 @@ class Detector:
         other = object.__new__(Detector)
         other.__dict__.update(self.__dict__)
         if verify is not None:
+            verify = check_flag("verify", verify)
             other.verifier = (self.verifier or self._make_verifier("auto")) if verify else None
         if frame_class is not None:
-            other.frame_class = bool(frame_class)
+            other.frame_class = check_flag("frame_class", frame_class)
         if alternatives is not None:
-            other.alternatives = bool(alternatives)
+            other.alternatives = check_flag("alternatives", alternatives)
         if verify_exact is not None:
             other.verify_exact = check_flag("verify_exact", verify_exact)
         if method is not None:
             other.nms_method = check_name("method", method, NMS_METHODS)
+        # the threshold must suit the method (a hard NMS's 0.2 is no soft-NMS N_t)
         if threshold is not None:
-            other.nms_threshold = check_range("threshold", threshold, 0.0, 1.0)
+            other.nms_threshold = check_nms_threshold("threshold", other.nms_method, threshold)
+        elif method is not None:
+            other.nms_threshold = check_nms_threshold(
+                "threshold", other.nms_method, other.nms_threshold
+            )
         return other
