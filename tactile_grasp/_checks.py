@@ -129,6 +129,20 @@ def check_range(
     return out
 
 
+#: largest taxel pitch a reading is taken to have [m]: tactile arrays of robot skins go
+#: to about 1-2 cm; 1.25 typed for 1.25 mm gave a 56 m^2 contact
+MAX_PITCH = 0.05
+
+
+def check_pitch(name: str, value: Any) -> float:
+    """A taxel pitch [m] in (0, ``MAX_PITCH``], or an :class:`InputError` naming ``name``
+    (a pitch in mm reads 1000 times too large)."""
+    out = check_positive(name, value, "m")
+    if out > MAX_PITCH:
+        raise OutOfRangeError(name, value, f"a taxel pitch in m (at most {MAX_PITCH:g} m)")
+    return out
+
+
 def check_tilt(
     name: str, value: Any, what: str = "a tilt of the tool axis from the horizontal"
 ) -> float:

@@ -133,9 +133,10 @@ def test_pose_on_pad_refuses_an_offset_off_the_object():
     from tactile_grasp.objects import get_object
 
     key = get_object("hex_key")
-    for kw in ({"offset": 25.0}, {"offset": 0.5}, {"lateral": 3.0}):
+    for kw in ({"offset": 25.0}, {"offset": 0.5}, {"lateral": 3.0}):  # mm typed as m
         with pytest.raises(InputError, match=f"{next(iter(kw))}=.*the pad over hex_key"):
             key.pose_on_pad(**kw)
     key.pose_on_pad(offset=0.025)
+    key.pose_on_pad(offset=0.1)  # off the pad, but a pose (pose_ranges' edges need it)
     with pytest.raises(InputError, match="offset"):
         get_object("button_round").pose_on_pad(offset=2.0)

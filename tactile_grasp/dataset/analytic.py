@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .._checks import check_name, check_positive
+from .._checks import check_name, check_pitch, check_positive
 from .._constants import GRAVITY
 from .source import FrameRecord, GravityShear, SurfaceSweep
 
@@ -83,7 +83,7 @@ class AnalyticSource:
         n_sub: int = 4,
     ):
         self.rows, self.cols, self.n_sub = int(rows), int(cols), int(n_sub)
-        self.pitch = check_positive("pitch", pitch, "m")
+        self.pitch = check_pitch("pitch", pitch)
         self.young = check_positive("young", young, "Pa")
         self.poisson = float(poisson)
         self.full_scale = check_positive("full_scale", full_scale, "N")

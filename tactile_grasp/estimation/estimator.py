@@ -95,6 +95,9 @@ class PinchEstimator:
             tares = [None] * self.n_pads
         if len(tares) != self.n_pads:
             raise InputError("tares", len(tares), f"{self.n_pads} tares (one per pad)")
+        for i, t in enumerate(tares):
+            if t is not None and not isinstance(t, Tare):
+                raise InputError(f"tares[{i}]", t, "a Tare (Tare.from_frames) or None")
         self.tares = tuple(tares)
         self._grip_misses = [0] * self.n_pads
         self._last_ref = [False] * self.n_pads  # the last frame's grip_referenced
@@ -182,6 +185,10 @@ class PinchEstimator:
                 sign flipped is rejected by the measurement ("no contact"), with its
                 reason in the report, at no cost to the loop.
         """
+        if isinstance(frames, (str, bytes, np.ndarray)) or not isinstance(frames, Sequence):
+            raise InputError(
+                "frames", type(frames).__name__, f"a sequence of {self.n_pads} frames (one per pad)"
+            )
         frames = list(frames)
         if len(frames) != self.n_pads:
             raise InputError("frames", len(frames), f"{self.n_pads} frames (one per pad)")

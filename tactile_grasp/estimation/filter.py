@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_finite_float, check_nonnegative, check_positive
-from ..exceptions import InputError
+from ..exceptions import InputError, OutOfRangeError
 from .measure import fast_new
 from .pose import PoseObservation
 
@@ -347,12 +347,16 @@ class ObjectFilter:
 
         Args:
             delta: commanded displacement of the grasp point along the estimate's
-                axis (the right-pointing axis of :attr:`ObjectEstimate.axis_angle`) [m].
+                axis (the right-pointing axis of :attr:`ObjectEstimate.axis_angle`) [m],
+                at most the object's length (``max_offset``) and 1 m.
             delta_std: its standard deviation (execution error) [m].
             tilt_change: known change of the tilt [rad].
             tilt_change_std: its standard deviation [rad].
         """
         d = as_finite_float("delta", delta)
+        reach = min(self.max_offset, 1.0)  # a move along the object, in m (not mm)
+        if not abs(d) <= reach:
+            raise OutOfRangeError("delta", d, f"a move of at most {reach:g} m along the object")
         ds = check_nonnegative("delta_std", delta_std, "m")
         dt = as_finite_float("tilt_change", tilt_change)
         dts = check_nonnegative("tilt_change_std", tilt_change_std, "rad")

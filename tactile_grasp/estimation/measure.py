@@ -158,7 +158,7 @@ from typing import Any
 import numpy as np
 
 from .._arrays import BoundedCache, unloaded_mean, valid_mean
-from .._checks import as_array, check_nonnegative, check_positive, check_range
+from .._checks import as_array, check_nonnegative, check_pitch, check_positive, check_range
 from ..exceptions import InputError
 from . import _kernels as _k
 from .errors import FrameRejectedError
@@ -947,7 +947,7 @@ def measure_contacts(
             raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
         else:
             if p_arg is None:
-                p_arg = check_positive("pitch", pitch, "m")
+                p_arg = check_pitch("pitch", pitch)
             pitches.append(p_arg)
     kw = {
         "noise_std": noise_std,

@@ -204,9 +204,10 @@ class CatalogueObject:
         ang = as_finite_float("angle", angle)
         lat = as_finite_float("lateral", lateral)
         rl = cs.roll if roll is None else as_finite_float("roll", roll)
-        # the pad over the object: within its length of the COG (tools, knob), within
-        # 50 mm of the cap (buttons); beyond, the offset was given in mm
-        reach = 0.05 if self.kind == "button" else float(self.principal_length)
+        # no pad reaches the object from beyond its length + 50 mm of the COG (a cap:
+        # 100 mm); such an offset was given in mm (simulate checks the pad's own
+        # ranges, tactile_grasp.sensor.simulator.pose_ranges)
+        reach = 0.1 if self.kind == "button" else float(self.principal_length) + 0.05
         for name, v in (("offset", off), ("lateral", lat)):
             if not abs(v) <= reach:
                 raise InputError(

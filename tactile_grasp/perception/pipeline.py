@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_positive, check_range
+from .._checks import check_pitch, check_range
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _segment_kernels as _sk
 from .edges import Edges, find_edges
@@ -279,7 +279,7 @@ def _line_context(forces, pitch: float):
     error)."""
     try:
         f = _frame_forces(forces)
-        pitch = check_positive("pitch", pitch, "m")
+        pitch = check_pitch("pitch", pitch)
     except (InputError, ShapeError):
         return None  # segment_surfaces raises the same error
     if np.isinf(f).any():

@@ -122,7 +122,14 @@ from functools import lru_cache
 
 import numpy as np
 
-from .._checks import as_array, as_finite_float, check_nonnegative, check_positive, check_range
+from .._checks import (
+    MAX_PITCH,
+    as_array,
+    as_finite_float,
+    check_nonnegative,
+    check_pitch,
+    check_range,
+)
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _segment_kernels as _k
 from ._grid import grid
@@ -525,8 +532,8 @@ def _front(
     those of :func:`._segment_kernels.contact_pass` (the contact alone: the line
     splits)."""
     f = _forces(forces)
-    if not (type(pitch) is float and 0.0 < pitch < math.inf):  # fast path: a float
-        pitch = check_positive("pitch", pitch, "m")
+    if not (type(pitch) is float and 0.0 < pitch <= MAX_PITCH):  # fast path: a float
+        pitch = check_pitch("pitch", pitch)
     rows, cols, _ = f.shape
     n_tax = rows * cols
     nan = nan_flat = None
@@ -739,7 +746,7 @@ def _check_inset(rim_inset, pitch: float) -> float:
     too when the fast path does not take it)."""
     if type(rim_inset) is float and type(pitch) is float and 0.0 <= rim_inset < 0.5 * pitch:
         return rim_inset  # fast path
-    pitch = check_positive("pitch", pitch, "m")
+    pitch = check_pitch("pitch", pitch)
     v = as_finite_float("rim_inset", rim_inset)
     if not 0.0 <= v < 0.5 * pitch:
         raise InputError(

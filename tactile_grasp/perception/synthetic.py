@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_array, check_nonnegative, check_positive
+from .._checks import as_array, check_nonnegative, check_pitch
 
 __all__ = ["SyntheticFrame", "synthetic_frame", "ridge_planes"]
 
@@ -109,7 +109,7 @@ def synthetic_frame(
         supersample: sub-points per taxel side [-].
     """
     pl = as_array("planes", planes, (None, 3))
-    pitch = check_positive("pitch", pitch, "m")
+    pitch = check_pitch("pitch", pitch)
     check_nonnegative("depth", depth, "m")
     check_nonnegative("noise", noise, "N")
     m = int(supersample)

@@ -33,10 +33,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .._checks import as_array, check_positive, check_range, check_seed
+from .._checks import as_array, as_finite_float, check_int, check_positive, check_range, check_seed
 from ..exceptions import InputError
 from .faults import TactileSensor
-from .frame import TactileFrame
+from .frame import TEMPERATURE_RANGE, TactileFrame
 from .pad import TactilePad
 
 __all__ = ["Calibration", "calibrate", "compensation_error"]
@@ -81,6 +81,8 @@ class Calibration:
             raise InputError("frame", frame, "a TactileFrame")
         if frame.pad != self.pad:
             raise InputError("frame", frame.pad.name, f"a frame of pad {self.pad.name!r}")
+        if frame.meta.get("compensated"):  # twice would divide the gains in again
+            raise InputError("frame", "<a compensated frame>", "a raw frame of the sensor")
         dT = frame.temperature - self.reference_temperature
         g = self.gain + self.gain_tc * dT
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -91,7 +93,13 @@ class Calibration:
         return frame.with_forces(f, saturated=frame.saturated, meta=meta)
 
     def retare(self, frame: TactileFrame) -> Calibration:
-        """A calibration whose offsets are re-zeroed on a no-load ``frame``."""
+        """A calibration whose offsets are re-zeroed on a no-load raw ``frame``."""
+        if not isinstance(frame, TactileFrame):
+            raise InputError("frame", frame, "a TactileFrame")
+        if frame.pad != self.pad:
+            raise InputError("frame", frame.pad.name, f"a frame of pad {self.pad.name!r}")
+        if frame.meta.get("compensated"):
+            raise InputError("frame", "<a compensated frame>", "a raw frame of the sensor")
         dT = frame.temperature - self.reference_temperature
         new_offset = np.where(
             np.isfinite(frame.forces), frame.forces - self.offset_tc * dT, self.offset
@@ -123,15 +131,19 @@ def calibrate(
 
     Args:
         sensor: the sensor to calibrate (its drift state advances).
-        temperatures: chamber temperatures [K] (>= 2 distinct); default
+        temperatures: chamber temperatures [K] (>= 2 distinct, each in
+            ``TEMPERATURE_RANGE``: 20 is no 20 degC); default
             ``T_ref + (-10, 0, 10, 20, 30)`` K with ``T_ref`` the sensor's reference;
-            ``T_cal`` is the second entry (the default's ``T_ref``).
+            ``T_cal`` is the second entry of three or more (the default's ``T_ref``),
+            the first of two.
         n_loads: random known loads per temperature (plus one no-load tare).
         repeats: readings per load (averaging the noise).
         load_fraction: loads within this fraction of full scale (normal in
             ``[0, load_fraction·FS]``, shear in ``±load_fraction·FS``).
-        min_gain: taxels with a fitted gain below this on any axis are dead [-].
-        start_time: timestamp of the first reading [s].
+        min_gain: taxels with a fitted gain below this on any axis are dead [-], in
+            (0, 1).
+        start_time: timestamp of the first reading [s], not before the sensor's last
+            reading (a second calibration of one sensor starts after the first).
         frame_interval: time between readings [s].
         seed: seed of the known loads.
     """
@@ -144,14 +156,29 @@ def calibrate(
         t_cal = t_ref
     else:
         temps = as_array("temperatures", temperatures, (None,))
-        if len(np.unique(temps)) < 2 or np.any(temps <= 0):
-            raise InputError("temperatures", temperatures, "at least 2 distinct temperatures > 0 K")
+        lo, hi = TEMPERATURE_RANGE
+        if len(np.unique(temps)) < 2 or np.any(temps < lo) or np.any(temps > hi):
+            raise InputError(
+                "temperatures",
+                temperatures,
+                f"at least 2 distinct temperatures in [{lo:g}, {hi:g}] K (kelvin, not degC)",
+            )
         temperatures = tuple(float(t) for t in temps)
         t_cal = temperatures[1] if len(temperatures) > 2 else temperatures[0]
-    if n_loads < 1 or repeats < 1:
-        raise InputError("n_loads/repeats", (n_loads, repeats), "positive integers")
+    check_int("n_loads", n_loads, 1, "known loads per temperature")
+    check_int("repeats", repeats, 1, "readings per load")
     load_fraction = check_range("load_fraction", load_fraction, 0.0, 1.0, inclusive=False)
+    min_gain = check_range("min_gain", min_gain, 0.0, 1.0, inclusive=False)
     check_positive("frame_interval", frame_interval, "s")
+    start_time = as_finite_float("start_time", start_time)
+    last = sensor.last_timestamp
+    if last is not None and start_time < last:
+        raise InputError(
+            "start_time",
+            start_time,
+            f"a time >= the sensor's last reading, {last:g} s (calibrate(sensor, "
+            f"start_time={last + frame_interval:g}) calibrates it again)",
+        )
     rng = np.random.default_rng(check_seed("seed", seed, allow_none=True))
     inputs, readings, dts = [], [], []
     t = float(start_time)

@@ -298,7 +298,7 @@ class TactileSensor:
 
         Args:
             forces: (rows, cols, 3) ideal forces (fx, fy, fn) [N].
-            temperature: pad temperature [K].
+            temperature: pad temperature [K] in ``TEMPERATURE_RANGE``.
             timestamp: time of the reading [s], not earlier than the previous one.
 
         Returns:
@@ -310,7 +310,7 @@ class TactileSensor:
             from ..exceptions import ShapeError
 
             raise ShapeError("forces", f.shape, f"({pad.rows}, {pad.cols}, 3)")
-        T = check_positive("temperature", temperature, "K")
+        T = check_range("temperature", temperature, *TEMPERATURE_RANGE, unit="K")
         t = as_finite_float("timestamp", timestamp)
         if self._last_time is not None and t < self._last_time:
             raise InputError(

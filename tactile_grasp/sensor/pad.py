@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_name, check_positive, check_range
+from .._checks import check_name, check_pitch, check_positive, check_range
 from ..exceptions import InputError
 
 __all__ = ["TactilePad", "PAD_PRESETS", "DEFAULT_PAD", "get_pad", "pad_names"]
@@ -109,7 +109,7 @@ class TactilePad:
         set_(self, "rows", _check_int("rows", self.rows, 1, 4096))
         set_(self, "cols", _check_int("cols", self.cols, 1, 4096))
         set_(self, "oversample", _check_int("oversample", self.oversample, 1, 64))
-        set_(self, "pitch", check_positive("pitch", self.pitch, "m"))
+        set_(self, "pitch", check_pitch("pitch", self.pitch))
         set_(self, "E", check_positive("E", self.E, "Pa"))
         nu = check_range("nu", self.nu, 0.0, 0.5, inclusive=True)
         if nu >= 0.5:

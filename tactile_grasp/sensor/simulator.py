@@ -1089,7 +1089,10 @@ def simulate(
         timestamp: time of the frame [s].
         sensor: ``None`` (ideal frame), a :class:`TactileSensor` (its state advances)
             or a fault preset / :class:`FaultConfig` (a fresh sensor seeded ``seed``).
-        seed: seed of the fault realisation and noise when ``sensor`` is a preset.
+        seed: seed of the fault realisation and noise when ``sensor`` is a preset
+            (None: 0, so two calls give the same frame). It has no effect with no
+            sensor (an ideal frame holds nothing random) or with a ``TactileSensor``
+            (seeded when it was made), so code that passes it either way may.
         **pose_kwargs: ``surface``, ``offset`` [m], ``angle`` [rad], ``roll`` [rad],
             ``lateral`` [m] (and ``pad_size``) of ``obj.pose_on_pad``; for a surface
             that needs it (the screwdriver shaft) ``pad_size`` defaults to the pad's.

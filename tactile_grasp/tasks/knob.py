@@ -76,7 +76,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_finite_float, check_name, check_positive
+from .._checks import as_finite_float, check_name, check_pitch, check_positive
 from ..exceptions import ShapeError
 from ..grasp import ContactForceQP
 from ..sensor.frame import check_frame_type, check_reading, reading_noise
@@ -421,7 +421,7 @@ def measure_rim(
         raise ShapeError("forces", np.shape(forces), "(rows, cols, 3)")
     if offset is not None and np.shape(offset) != np.shape(forces):
         raise ShapeError("offset", np.shape(offset), f"forces' shape {np.shape(forces)}")
-    check_positive("pitch", pitch, "m")
+    check_pitch("pitch", pitch)
     f = forces if offset is None else forces - offset
     bad = np.isnan(f).any(axis=-1)
     n_bad = int(bad.sum())

@@ -105,7 +105,7 @@ import numpy as np
 import torch
 
 from tactile_grasp._checks import as_array, check_flag, check_int, check_name, check_range
-from tactile_grasp.exceptions import CheckpointError, InputError, ShapeError
+from tactile_grasp.exceptions import CheckpointError, InputError, NonFiniteError, ShapeError
 from tactile_grasp.sensor.frame import TENSILE_SIGMAS, check_reading, reading_noise
 
 from ..metrics import BoxSet
@@ -454,14 +454,21 @@ class Detector:
 
     # --- inference ----------------------------------------------------------------
     def _forces(self, frames: Any, batched: bool) -> np.ndarray:
+        name = "frames" if batched else "frame"
         forces = getattr(frames, "forces", frames)
         if forces is None:
-            raise InputError(
-                "frames" if batched else "frame",
-                None,
-                "a TactileFrame or a (rows, cols, 3) array of forces [N]",
-            )
-        arr = as_array("frame", forces, allow_nan=True, dtype=np.float32)
+            raise InputError(name, None, "a TactileFrame or a (rows, cols, 3) array of forces [N]")
+        if batched and isinstance(forces, (list, tuple)):  # a list of frames or arrays
+            forces = [getattr(f, "forces", f) for f in forces]
+        try:
+            arr = as_array(name, forces, allow_nan=True, dtype=np.float32)
+        except NonFiniteError:
+            if not batched:
+                raise
+            a = np.asarray(forces, dtype=np.float32)
+            i = int(np.argmax(np.isinf(a).reshape(len(a), -1).any(axis=1)))
+            as_array(f"frames[{i}]", a[i], allow_nan=True, dtype=np.float32)  # raises
+            raise
         want = (*self.shape, 3)
         if batched:
             if arr.ndim != 4 or arr.shape[1:] != want:
