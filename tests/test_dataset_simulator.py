@@ -143,6 +143,12 @@ def test_cli_dataset_resume_and_json(tmp_path, capsys):
     [
         (["--objects", "teapot"], "screwdriver"),
         (["--step-mm", "0"], "--step-mm"),
+        (["--step-mm", "1000"], "--step-mm=1000.0: expected a number in [0.05, 100.0] mm"),
+        (["--step-mm", "0.002"], "--step-mm"),  # ran on past 30 s, writing nothing
+        (["--angles-deg", "nan"], "--angles-deg[0]"),
+        (["--angles-deg", "0", "1000"], "--angles-deg[1]=1000.0"),
+        (["--roll-offsets-deg", "720"], "--roll-offsets-deg[0]"),
+        (["--loads", "1", "2000"], "--loads[1]=2000.0: expected a load the pad can read"),
         (["--faults", "broken"], "harsh"),
         (["--backend", "dask"], "ray"),
         (["--workers", "0"], "workers"),

@@ -115,3 +115,18 @@ def test_detector_settings_are_checked():
     ):
         with pytest.raises(InputError, match=name):
             Detector(model, **kw, **opt)
+
+
+def test_detect_batch_takes_a_list_of_frames_and_names_the_bad_one():
+    from tactile_grasp.sensor import simulate
+
+    det = Detector.pretrained()
+    f = simulate("fingertip_16x16", "hex_key", normal_force=2.0)
+    stacked = det.detect_batch(np.stack([f.forces, f.forces]))
+    for frames in ([f, f], [f.forces, f.forces]):
+        got = det.detect_batch(frames)
+        assert [d.names for d in got] == [d.names for d in stacked]
+    bad = np.stack([f.forces, f.forces])
+    bad[1, 2, 2, 2] = np.inf
+    with pytest.raises(InputError, match=r"frames\[1\]"):
+        det.detect_batch(bad)

@@ -102,3 +102,11 @@ def test_estimator_arguments_of_the_wrong_type():
     with pytest.raises(InputError, match="delta"):
         est.regrasp(5.0)  # 5 mm typed as m
     est.regrasp(0.005)
+
+
+def test_perceive_names_an_unknown_option():
+    from tactile_grasp.exceptions import UnknownNameError
+
+    with pytest.raises(UnknownNameError, match="segment_options='foo'.*edge_angle"):
+        perceive(PRESS, pitch=1.25e-3, foo=1)
+    assert perceive(PRESS, pitch=1.25e-3, edge_angle=0.3).contact is not None

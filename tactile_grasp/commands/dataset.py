@@ -58,15 +58,27 @@ def add_arguments(parser) -> None:
 def build_spec(args):
     """The :class:`~tactile_grasp.dataset.SweepSpec` of parsed arguments; its errors name
     the flags."""
-    from tactile_grasp._checks import check_positive
+    from tactile_grasp._checks import check_range
     from tactile_grasp.dataset import SweepSpec
+    from tactile_grasp.dataset.spec import MIN_STEP
 
-    step = check_positive("--step-mm", args.step_mm, "mm") * 1e-3
+    step = check_range("--step-mm", args.step_mm, MIN_STEP * 1e3, 100.0, unit="mm") * 1e-3
+    for flag, values in (
+        ("--angles-deg", args.angles_deg),
+        ("--roll-offsets-deg", args.roll_offsets_deg),
+    ):
+        for i, v in enumerate(values):  # degrees: one turn either way (1000 was taken)
+            check_range(f"{flag}[{i}]", v, -360.0, 360.0, unit="deg")
     try:
-        if args.pad is not None:
-            from tactile_grasp.sensor import get_pad
+        from tactile_grasp.sensor import get_pad
 
-            get_pad(args.pad)  # unknown names list the presets
+        pad = get_pad(args.pad) if args.pad is not None else get_pad()  # names the presets
+        most = pad.normal_range * pad.rows * pad.cols  # every taxel at its full scale
+        for i, f in enumerate(args.loads):  # 2000 failed in the first shard, not here
+            if f > most:
+                raise InputError(
+                    f"loads[{i}]", f, f"a load the pad can read, at most {most:g} N ({pad.name})"
+                )
         return SweepSpec(
             objects=tuple(args.objects) if args.objects else None,
             step=step,

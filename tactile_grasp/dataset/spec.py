@@ -69,6 +69,10 @@ _SPLIT_CODE = {"train": 0, "val": 1, "test": 2}
 _JITTER_KEY = 7
 
 
+#: Smallest sweep step [m] (a twentieth of a 1 mm taxel).
+MIN_STEP = 5e-5
+
+
 def _tuple_of_floats(name: str, values, *, positive=False, nonneg=False) -> tuple:
     if isinstance(values, (int, float)):
         values = (values,)
@@ -153,8 +157,10 @@ class SweepSpec:
         if self.pad is not None and (not isinstance(self.pad, str) or not self.pad):
             raise InputError("pad", self.pad, "a pad preset name or None")
         object.__setattr__(self, "step", check_positive("step", self.step, "m"))
-        if self.step > 0.1:
-            raise InputError("step", self.step, "a step in metres (<= 0.1 m)")
+        # below 0.05 mm (a twentieth of a taxel) a sweep has millions of poses per
+        # surface: 0.002 for 2 um ran on past 30 s writing nothing
+        if not MIN_STEP <= self.step <= 0.1:
+            raise InputError("step", self.step, f"a step in metres in [{MIN_STEP:g}, 0.1] m")
         object.__setattr__(self, "loads", _tuple_of_floats("loads", self.loads, positive=True))
         object.__setattr__(self, "angles", _tuple_of_floats("angles", self.angles))
         object.__setattr__(

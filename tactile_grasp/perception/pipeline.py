@@ -34,12 +34,13 @@ from typing import Any
 import numpy as np
 
 from .._checks import check_pitch, check_range
-from ..exceptions import InputError, NonFiniteError, ShapeError
+from ..exceptions import InputError, NonFiniteError, ShapeError, UnknownNameError
 from . import _segment_kernels as _sk
 from .edges import Edges, find_edges
 from .segment import (
     Segmentation,
     _check_inset,
+    _option_defaults,
     prism_normals,
     segment_ridge,
     segment_surfaces,
@@ -445,7 +446,15 @@ def perceive(
 
     Returns:
         A :class:`Perception`; its ``edges`` are computed on first access.
+
+    Raises:
+        UnknownNameError: a ``segment_options`` name :func:`segment_surfaces` lacks.
     """
+    if segment_options:
+        known = _option_defaults()[0]
+        for k in segment_options:
+            if k not in known:  # a TypeError from deep inside before
+                raise UnknownNameError("segment_options", k, list(known))
     forces = getattr(frame, "forces", None)
     if forces is not None:
         pitch = frame.pad.pitch

@@ -193,7 +193,9 @@ class TactileSensor:
         pad: the pad (or a preset name).
         faults: a :class:`FaultConfig` or a preset name (``"none"``, ``"default"``,
             ``"harsh"``).
-        seed: seed of the fault realisation and of the noise/drift stream.
+        seed: seed of the fault realisation and of the noise/drift stream (default 0;
+            None: fresh entropy, a different sensor each time, unlike ``simulate``'s
+            seed=None, which is 0).
 
     Attributes:
         dead: (rows, cols) bool, dead taxels.
