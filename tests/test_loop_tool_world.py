@@ -84,11 +84,30 @@ def test_off_centre_tool_pivots_toward_hanging(hand):
     r1 = world.cog_in_hand() - world.grasp_centre()
     horizontal1 = np.linalg.norm(r1 - (r1 @ g) * g)
     assert horizontal1 < horizontal0  # the lever arm of gravity shrank
+    assert r1 @ g > 0.3 * np.linalg.norm(r1)  # the COG went down, under the grasp point
     assert np.linalg.norm(r1) == pytest.approx(np.linalg.norm(r0), rel=1e-9)  # rigid
     # after the pivot the grasp holds: the next step neither pivots nor slips
     ws2 = world.step(2.0)
     assert not (ws2.pivoted or ws2.slipped or ws2.dropped)
     assert world.pivots == 1
+
+
+@pytest.mark.parametrize(("name", "offset", "tilt", "grip"), [("hex_key", 0.02, 0.0, 0.5),
+    ("hex_key", -0.02, 0.2, 0.5), ("screwdriver", -0.03, -0.3, 1.0),
+    ("screwdriver", -0.01, 0.3, 1.0), ("star_key", 0.02, -0.2, 0.5)])  # fmt: skip
+def test_a_pivot_lowers_the_cog(hand, name, offset, tilt, grip):
+    # either side of the COG, tilted either way: the tool turns with gravity's moment
+    world = PinchWorld(hand, name, seed=0)
+    world.place(offset, tilt)
+    g = world.gravity / np.linalg.norm(world.gravity)
+    r0 = world.cog_in_hand() - world.grasp_centre()
+    e = world.pinch_axis()
+    moment = float(np.cross(r0, g) @ e)
+    ws = world.step(grip, support=0.0)
+    assert ws.pivoted
+    r1 = world.cog_in_hand() - world.grasp_centre()
+    assert r1 @ g > r0 @ g + 1e-3  # at least 1 mm lower
+    assert np.sign(ws.pivot_angle) == np.sign(moment)
 
 
 def test_grip_on_the_cog_does_not_pivot(hand):
@@ -213,10 +232,27 @@ def test_a_configuration_beyond_the_joint_limits_is_refused():
 
     hand = Hand.load("pinch_gripper")
     world = PinchWorld(hand, "hex_key", seed=0)
-    world.place(0.025, 0.1)
+    world.place(-0.025, 0.1)
     q = world.q.copy()
     q[0] = 100.0
     with pytest.raises(InputError, match=r"q_target\[0\].*limits"):
         world.regrasp(q)
     with pytest.raises(InputError, match=r"q\[0\].*limits"):
-        PinchWorld(hand, "hex_key", seed=0).place(0.025, 0.1, q=q)
+        PinchWorld(hand, "hex_key", seed=0).place(-0.025, 0.1, q=q)
+
+
+def test_a_grasp_whose_pads_reach_past_the_surface_end_is_said(hand):
+    # hex key at +25 mm: the pads (8 mm half-width) reach the bend at +29.5 mm, its
+    # short arm presses into one pad, and the estimated tool axis was 42 deg off
+    world = PinchWorld(hand, "hex_key", seed=0)
+    lo, hi = world.catalogue_object.contact_surface(world.surface).sweep_range
+    with pytest.warns(RuntimeWarning, match="within their half-width"):
+        world.place(0.025, 0.1)
+    with pytest.warns(RuntimeWarning, match="within their half-width"):
+        world.place(lo + 0.0059, 0.1)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        world.place(hi - 0.0061, 0.1)  # 1.9 mm past the end: a taxel or two
+        world.place(lo + 0.0061, 0.1)

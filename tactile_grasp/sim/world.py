@@ -48,6 +48,7 @@ Seeded and deterministic: the same seed gives the same run.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -79,6 +80,12 @@ __all__ = [
 FAULT_DROP_PROBABILITY = {"none": 0.0, "default": 0.05, "harsh": 0.10}
 #: Pad temperature above the sensor's reference, per fault preset [K].
 FAULT_TEMPERATURE_OFFSET = {"none": 0.0, "default": 10.0, "harsh": 20.0}
+
+
+#: :meth:`PinchWorld.place` warns when the pads reach this far past the end of the
+#: grasped surface [m] (two taxels; a screwdriver pinched at its COG reaches 0.2 mm past
+#: the handle's end, the hex key at +25 mm 3.5 mm onto its bend).
+OVERHANG_WARN = 2e-3
 
 
 def rotation_about(axis: Any, angle: float) -> np.ndarray:
@@ -334,7 +341,9 @@ class PinchWorld:
         Args:
             offset: grasp point minus COG along the axis [m], within the contact
                 surface's ``sweep_range`` (the grasp centre must lie on the tool:
-                hex key about -51..+29 mm; beyond it neither pad touches the tool).
+                hex key about -51..+29 mm; beyond it neither pad touches the tool);
+                pads reaching more than ``OVERHANG_WARN`` (2 mm) past its ends get a
+                RuntimeWarning: they also touch what lies beyond (a key's bend).
             tilt: rotation of the axis about the pinch axis from the horizontal [rad],
                 in (-pi/2, pi/2) (a value in degrees, tilt=20, is refused).
             q: hand configuration within the joint limits (default: the home pose);
@@ -357,6 +366,22 @@ class PinchWorld:
                 offset,
                 f"an offset in [{lo:.4g}, {hi:.4g}] m (the grasp point on the "
                 f"{self.surface} surface of {self.object.name})",
+            )
+        half = 0.5 * max(max(self.hand.pad(p).size) for p in self.pads)
+        if not lo + half - OVERHANG_WARN <= offset <= hi - half + OVERHANG_WARN:
+            # the pads reach past the surface's end: an L-key's bend (its short arm
+            # pressed into one pad), a handle's end; the estimate then reads a contact
+            # the lever-arm model does not hold (the hex key at +25 mm: the tool axis
+            # 42 deg off from the first frame)
+            end = hi if offset > hi - half else lo
+            warnings.warn(
+                f"PinchWorld.place: offset {offset * 1e3:.1f} mm puts the pads within their "
+                f"half-width ({half * 1e3:.0f} mm) of the {self.surface} surface's end at "
+                f"{end * 1e3:.1f} mm, more than {OVERHANG_WARN * 1e3:g} mm past it: they "
+                "also touch what lies beyond (the trials keep offsets in "
+                f"[{(lo + half) * 1e3:.1f}, {(hi - half) * 1e3:.1f}] mm)",
+                RuntimeWarning,
+                stacklevel=2,
             )
 
         q0 = self.hand.home() if q is None else self.hand.check_q_limits(q)
@@ -471,7 +496,9 @@ class PinchWorld:
         e = self.pinch_axis()
         r = self.cog_in_hand() - self.grasp_centre()
         m_e = float(np.cross(r, self.mass * g * (1 - self.support) + dist_f) @ e + dist_t @ e)
-        sign = -1.0 if m_e > 0 else 1.0  # rotate so that the moment shrinks
+        # turn with the moment (d(r.g)/dangle = e.(r x g) = m_e / m: the COG goes down);
+        # against it, the COG rose above the grasp point (34 mm for a screwdriver)
+        sign = 1.0 if m_e > 0 else -1.0
         # hanging angle: the COG straight below the grasp point (moment zero)
         r_perp = r - (r @ e) * e
         gh = g / np.linalg.norm(g)
