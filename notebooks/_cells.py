@@ -352,8 +352,9 @@ for name, fr in (("hex edge", hex_frame), ("Torx lobe", lobe_frame)):
         """
 ## Hard NMS against soft-NMS on a multi-contact frame
 
-A star key pressed in a valley gives two lobes whose boxes overlap; hard NMS at IoU 0.5
-can delete one of them, the linear soft-NMS of paper Eq. 11 only lowers its score.
+A star key pressed in a valley gives two lobes whose boxes overlap (IoU 1/3 here); hard
+NMS at an IoU threshold of 0.3 deletes one of them, the linear soft-NMS of paper Eq. 11
+with N_t = 0.3 only lowers its score.
 """,
     ),
     (
@@ -376,7 +377,8 @@ NB04 = [
         """
 # 04 — Closed-loop re-planning toward the centre of gravity
 
-The pinch gripper grasps a hex key 25 mm away from its centre of gravity (COG). Gravity's
+The pinch gripper grasps a hex key 25 mm away from its centre of gravity (COG), on the
+long arm's side (on the other side, at +25 mm, the pads would reach its bend). Gravity's
 torque about the pinch axis must then be carried by torsional friction in the pads, which
 shows up in the tactile shear field as a swirl. The `GraspPlanner` reads the lever arm
 (torsion / tangential load) from the two pads, solves the friction-cone QP for the grip,
@@ -395,7 +397,7 @@ from tactile_grasp.tasks.tool import ToolTask
 
 hand = Hand.load("pinch_gripper")
 world = PinchWorld(hand, "hex_key", seed=0)
-world.place(0.025, np.deg2rad(10.0))       # grasp 25 mm off the COG, tool tilted 10 deg
+world.place(-0.025, np.deg2rad(10.0))      # grasp 25 mm off the COG, tool tilted 10 deg
 task = ToolTask("hex_key")
 planner = GraspPlanner(hand, task, perceive_edges=False)
 print(f"true offset {world.cog_offset() * 1e3:.1f} mm, mass {world.mass * 1e3:.1f} g")
