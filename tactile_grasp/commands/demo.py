@@ -21,9 +21,15 @@ HELP = "simulate a button press and a screwdriver pinch, then run closed-loop to
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--out", default="out/demo", help="folder for pictures and the HTML export")
-    parser.add_argument("--trials", type=int, default=3, help="closed-loop trials per tool")
-    parser.add_argument("--seed", type=int, default=0, help="base seed")
+    parser.add_argument(
+        "--out",
+        default="out/demo",
+        help="folder for pictures and the HTML export (default out/demo)",
+    )
+    parser.add_argument(
+        "--trials", type=int, default=3, help="closed-loop trials per tool (default 3)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
     parser.add_argument("--no-loop", action="store_true", help="skip the closed-loop part")
 
 

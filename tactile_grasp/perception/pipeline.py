@@ -449,6 +449,11 @@ def perceive(
 
     Raises:
         UnknownNameError: a ``segment_options`` name :func:`segment_surfaces` lacks.
+
+    The reading's sign and units are not checked here (about 6 µs a frame, 3 % of this
+    call; the detector, the estimators and the planner run
+    :func:`tactile_grasp.sensor.frame.check_reading` on their frames): a frame with
+    its sign flipped reads as no contact, one in mN as a contact 1000 times too hard.
     """
     if segment_options:
         known = _option_defaults()[0]
