@@ -61,13 +61,15 @@ def as_array(
         finite: reject NaN and inf.
         allow_nan: accept NaN (but not inf) even when ``finite`` is set (masked taxels).
     """
-    if dtype is float:
-        raw = np.asarray(value)
-        if raw.dtype.kind in "bUS":  # bools and text are no numbers here
-            raise InputError(name, value, "an array of numbers")
     try:
+        if dtype is float or dtype is np.float64:
+            raw = np.asarray(value)
+            if raw.dtype.kind in "bUS":  # bools and text are no numbers here
+                raise InputError(name, value, "an array of numbers")
         arr = np.asarray(value, dtype=dtype)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError) as exc:  # ragged or not numeric
+        if isinstance(exc, InputError):
+            raise
         raise InputError(name, value, "an array of numbers") from exc
     if shape is not None:
         if arr.ndim != len(shape) or any(

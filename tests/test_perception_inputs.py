@@ -62,7 +62,7 @@ def test_detection_caps_and_thresholds_are_checked():
         average_precision(gt, det, ["a"], iou_thresholds=[])
     with pytest.raises(InputError, match="class_aware"):
         precision_recall_f1(gt, det, class_aware="no")
-    for shape in ((16,), (16, -2), (16.0, 16.0)):
+    for shape in ((16,), (16, -2), (16.0, 16.0), (True, True)):
         with pytest.raises(InputError, match="image_shape"):
             to_coco(gt, det, ["a"], shape)
     for kw in ({"seed": -1}, {"seed": 1.5}, {"n_resamples": 3.7}):
@@ -101,8 +101,9 @@ def test_detector_settings_are_checked():
         with pytest.raises(InputError, match=name):
             det.with_nms(**kw)
     hard = det.with_nms("hard", 0.2)
-    with pytest.raises(InputError, match="threshold"):  # 0.2 is no soft-NMS N_t
-        hard.with_nms("linear")
+    with pytest.raises(InputError, match="threshold=.*0.2 of hard NMS.*with_nms"):
+        hard.with_nms("linear")  # 0.2 is no soft-NMS N_t; the caller passed none
+    assert hard.with_nms("gaussian").nms_threshold == 0.2  # sigma decays: no N_t read
     assert hard.with_nms("linear", 0.4).nms_threshold == 0.4
     model = det.model
     kw = {"class_names": det.class_names, "pad": det.pad}

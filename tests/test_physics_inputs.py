@@ -27,6 +27,11 @@ def test_text_and_bools_are_no_numbers_in_arrays():
         with pytest.raises(InputError, match="x=.*an array of numbers"):
             as_array("x", bad)
     np.testing.assert_array_equal(as_array("x", np.array([1, 2], np.int64)), [1.0, 2.0])
+    for ragged in ([0.0, [0.0, 1.0], 0.0], [[1.0], [1.0, 2.0]]):  # numpy's ValueError before
+        with pytest.raises(InputError, match="an array of numbers"):
+            as_array("x", ragged)
+        with pytest.raises(InputError, match="position"):
+            Contact(ragged, [0.0, 0.0, 1.0], 0.5)
     with pytest.raises(InputError, match="normal"):
         Contact(np.zeros(3), [True, False, False], 0.5)
 
@@ -58,6 +63,8 @@ def test_force_qp_bounds_refuse_text_and_bools():
         for bad in ("2", True):
             with pytest.raises(InputError, match=name):
                 solve_contact_forces(_pinch(), w, **{name: bad})
+    with pytest.raises(InputError, match="f_min"):
+        solve_contact_forces(_pinch(), w, f_min=[1.0, [2.0]])
     sol = solve_contact_forces(_pinch(), w, f_min=np.int64(2))
     assert sol.status == "optimal"
     np.testing.assert_allclose(sol.normal_forces, [2.0, 2.0], atol=1e-6)

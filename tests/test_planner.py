@@ -463,6 +463,12 @@ def test_frames_and_configurations_in_the_wrong_units_are_refused(hand):
     with pytest.raises(InputError, match=r"frames\['(left|right)'\].*compressive normal forces"):
         noisy.step(flipped_noisy, wn.q, 0.0)
     assert noisy.step(wsn.frames, wn.q, 0.0).action != "abort"
+    # a frame compensated already, with the calibration given too: twice compensated
+    done = {p: cal[p].compensate(f) for p, f in wsn.frames.items()}
+    with pytest.raises(InputError, match=r"frames\['left'\]=.*compensated.*a raw frame"):
+        noisy.step(done, wn.q, 0.01)
+    bare = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    assert bare.step(done, wn.q, 0.0).action != "abort"  # no calibration: taken as they are
     from tactile_grasp.sensor import simulate
 
     other = simulate("fingertip_32x32", "hex_key", normal_force=2.0)  # another pad's frame
@@ -549,3 +555,41 @@ def test_uncompensated_sensor_frames_without_a_calibration_are_warned_about(hand
         calibrated.step(ws.frames, world.q, ws.t)
         ideal, wsi = _held(hand)
         GraspPlanner(hand, ToolTask("hex_key"), use_detector=False).step(wsi.frames, ideal.q, wsi.t)
+
+
+def test_a_decisive_estimate_regrasps_before_it_converges(hand):
+    from dataclasses import replace
+
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    world = PinchWorld(hand, "hex_key", seed=0)
+    world.place(-0.02, 0.1)
+    ws = world.step(2.0, support=0.0)
+    est = planner.step(ws.frames, world.q, ws.t).estimate
+    n = planner.estimator.min_frames
+    base = replace(est, converged=False, n_frames=n)
+    # 2.5 +- 0.35 mm: 2 sigma beyond the 1 mm tolerance, the sigma within it
+    assert planner._decisive(replace(base, cog_offset=-2.5e-3, cog_offset_std=0.35e-3))
+    assert not planner._decisive(replace(base, cog_offset=-1.6e-3, cog_offset_std=0.35e-3))
+    assert not planner._decisive(replace(base, cog_offset=-8e-3, cog_offset_std=1.2e-3))
+    assert not planner._decisive(
+        replace(base, cog_offset=-2.5e-3, cog_offset_std=0.35e-3, n_frames=n - 1)
+    )
+    assert planner._decisive(replace(base, converged=True, cog_offset_std=math.inf))
+    off = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False, regrasp_confidence=0.0)
+    assert not off._decisive(replace(base, cog_offset=-2.5e-3, cog_offset_std=0.35e-3))
+    with pytest.raises(InputError, match="regrasp_confidence"):
+        GraspPlanner(hand, ToolTask("hex_key"), regrasp_confidence=-1.0)
+
+
+def test_the_hex_key_left_2_mm_off_is_regrasped(hand):
+    # seed 1's trial 23 (default faults): after one re-grasp the key sat 2.05 mm off;
+    # the estimate read -2.5 +- 0.35 mm after 80 steps, never converged to 0.3 mm, and
+    # the trial held there and failed; the decisive estimate re-grasps it to 0.6 mm
+    from tactile_grasp.sim.tool_trial import run_trial
+    from tactile_grasp.sim.trial import trial_seed
+
+    seed = trial_seed(1, 23)
+    old = run_trial("hex_key", seed, faults="default", planner_options={"regrasp_confidence": 0})
+    assert not old.success and old.final_cog_offset > 2e-3
+    new = run_trial("hex_key", seed, faults="default")
+    assert new.success and new.final_cog_offset < 1e-3 and new.regrasps == 2

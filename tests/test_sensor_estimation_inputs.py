@@ -95,10 +95,12 @@ def test_estimator_arguments_of_the_wrong_type():
     est = PinchEstimator(sc.contexts, class_name="hex_key")
     with pytest.raises(InputError, match="frames=.*TactileFrame.*one per pad"):
         est.step(sc.frames[0])  # a frame, not a list of frames
-    for bad in (True, 1.0, 2):
+    for bad in (True, np.bool_(True), 0.5, 2, "1"):
         with pytest.raises(InputError, match="view_sign"):
             PadContext(gravity_in_pad=(0.0, -1.0), view_sign=bad)
-    assert PadContext(gravity_in_pad=(0.0, -1.0), view_sign=np.int64(-1)).view_sign == -1
+    for sign in (np.int64(-1), np.sign(-0.3), 1.0):  # np.sign(n1 @ n2) is a float
+        ctx = PadContext(gravity_in_pad=(0.0, -1.0), view_sign=sign)
+        assert ctx.view_sign == int(sign) and type(ctx.view_sign) is int
     with pytest.raises(InputError, match="delta"):
         est.regrasp(5.0)  # 5 mm typed as m
     est.regrasp(0.005)
@@ -110,3 +112,14 @@ def test_perceive_names_an_unknown_option():
     with pytest.raises(UnknownNameError, match="segment_options='foo'.*edge_angle"):
         perceive(PRESS, pitch=1.25e-3, foo=1)
     assert perceive(PRESS, pitch=1.25e-3, edge_angle=0.3).contact is not None
+
+
+def test_a_callers_offset_bound_is_kept_by_set_class():
+    sc = build_scene("hex_key", offset=0.012, tilt=0.1)
+    assert PinchEstimator(sc.contexts, filter_kwargs={"max_offset": 0.1}).filter.max_offset == 0.1
+    est = PinchEstimator(sc.contexts, class_name="hex_key", filter_kwargs={"max_offset": 0.05})
+    assert est.filter.max_offset == 0.05  # narrower than the key's 0.09 m
+    est.set_class("screwdriver")
+    assert est.filter.max_offset == 0.05
+    est.set_class(None)
+    assert est.filter.max_offset == 0.05

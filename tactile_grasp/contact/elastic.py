@@ -116,7 +116,7 @@ class NormalContactSolution:
         at_edge: cells on the grid's border carry pressure: the grid cut the contact
             off, and the result is that of a pad of the grid's size (no material
             beyond it), not the half-space's (a 32 x 32 grid of 0.25 mm under a
-            20 mm sphere at 20 N gave an approach 9 % and a peak pressure 2.5 times
+            10 mm sphere at 20 N gave an approach 9 % and a peak pressure 2.5 times
             the Hertz values).
     """
 
@@ -791,7 +791,7 @@ def solve_normal_contact(
         thickness: pad layer thickness [m] (``None``: half-space); see
             :class:`ElasticHalfSpace`.
         nu: pad Poisson ratio [-] (with ``thickness`` only).
-        **kw: ``tol``, ``max_iter``, ``initial_pressure`` of
+        **kw: ``tol``, ``max_iter``, ``initial_pressure``, ``edge`` of
             :meth:`ElasticHalfSpace.solve`.
     """
     h = np.asarray(gap, dtype=float)

@@ -106,6 +106,8 @@ class PinchEstimator:
         self._noise: dict[str, float] = {}  # pad name -> reading_noise (check_reading)
         try:
             self.filter = ObjectFilter(None, **(filter_kwargs or {}))
+            # the caller's bound, which set_class narrows to the object's length
+            self._max_offset = self.filter.max_offset
             SlipDetector(1.0, **self._slip_kwargs)  # unknown options fail here, by name
         except TypeError as exc:
             which = "filter_kwargs" if "ObjectFilter" in str(exc) else "slip_kwargs"
@@ -133,7 +135,7 @@ class PinchEstimator:
         self.mass = check_positive("mass", mass, "kg") if mass is not None else cat_mass
         self.mu = check_positive("mu", mu) if mu is not None else cat_mu
         self.filter.class_name = class_name
-        self.filter.max_offset = length  # no COG lies farther from the grasp
+        self.filter.max_offset = min(self._max_offset, length)  # no COG lies farther
         if self.mu is not None:
             self.detectors = tuple(
                 SlipDetector(self.mu, **self._slip_kwargs) for _ in range(self.n_pads)

@@ -103,13 +103,10 @@ class PadContext:
             gdir = gdir / n
             gdir.setflags(write=False)
             object.__setattr__(self, "gravity_in_pad", gdir)
-        vs = self.view_sign
-        if (
-            isinstance(vs, (bool, np.bool_))
-            or not isinstance(vs, (int, np.integer))
-            or vs not in (1, -1)
-        ):
-            raise InputError("view_sign", vs, "the integer +1 or -1")
+        vs = self.view_sign  # +-1, np.sign(n1 @ n2) too; a bool is no sign
+        ok = isinstance(vs, (int, float, np.integer, np.floating))
+        if isinstance(vs, (bool, np.bool_)) or not ok or vs not in (1, -1):
+            raise InputError("view_sign", vs, "+1 or -1")
         object.__setattr__(self, "view_sign", int(vs))
 
     @classmethod

@@ -494,12 +494,12 @@ def _index_blocks(st: _Structure) -> None:
 
 def _per_contact(name: str, value, nc: int) -> np.ndarray:
     want = f"a number or an array of {nc} numbers in N"
-    raw = np.asarray(value)
-    if raw.dtype.kind not in "iuf":  # text ("2" was read as 2 N), bools, objects
-        raise InputError(name, value, want)
     try:
+        raw = np.asarray(value)
+        if raw.dtype.kind not in "iuf":  # text ("2" was read as 2 N), bools, objects
+            raise TypeError(raw.dtype)
         arr = np.array(np.broadcast_to(raw.astype(float, copy=False), (nc,)))
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError) as exc:  # ragged, not numeric, not broadcastable
         raise InputError(name, value, want) from exc
     if np.any(np.isnan(arr)):
         raise InputError(name, value, "numbers in N, not NaN")

@@ -9,7 +9,10 @@ Model
   origin-centred ball inside that hull, i.e. the smallest distance from the origin to a
   hull facet: ``eps = min_facets b_f`` for facets ``a_f . w <= b_f``, ``|a_f| = 1``.
   Units: N of wrench per N of total normal force (dimensionless). ``eps = 0`` when the
-  grasp is not in force closure (the origin is not strictly inside).
+  origin is not strictly inside the hull; with the default ``"pure_torque"`` primitives
+  of soft contacts that can still be a grasp no admissible forces hold
+  (:mod:`~tactile_grasp.grasp.closure`), so :attr:`GraspQuality.in_force_closure` is
+  judged on the ``"normal_bound"`` hull.
 * The hull comes from qhull (``scipy.spatial.ConvexHull``). Degenerate point sets
   (fewer than ``d + 1`` affinely independent wrenches, e.g. two point contacts, whose
   wrenches span 5 of 6 dimensions) give ``eps = 0``, ``volume = 0`` and
@@ -143,7 +146,8 @@ def grasp_quality(
     torque_scale: float = 1.0,
     soft_primitives: str = "pure_torque",
 ) -> GraspQuality:
-    """Ferrari-Canny epsilon, GWS volume and closure from one qhull call.
+    """Ferrari-Canny epsilon, GWS volume and closure (one qhull call; a second, on the
+    normal-bound primitives, for soft contacts with a pure-torque epsilon > 0).
 
     Args:
         contacts: sequence of :class:`~tactile_grasp.grasp.Contact`.

@@ -706,7 +706,10 @@ def to_coco(
     if (
         np.ndim(image_shape) != 1
         or len(image_shape) != 2
-        or not all(isinstance(v, (int, np.integer)) and v > 0 for v in image_shape)
+        or not all(
+            isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v > 0
+            for v in image_shape
+        )
     ):
         raise InputError("image_shape", image_shape, "(rows, cols), two positive integers [taxel]")
     rows, cols = (int(v) for v in image_shape)

@@ -107,13 +107,14 @@ def check_nms_threshold(name: str, method: str, value) -> float:
     """``value`` as the threshold of NMS ``method``: hard NMS's IoU in (0, 1] (at 0 a
     box deletes the disjoint ones, IoU 0 >= 0), soft-NMS's ``N_t`` in [0.3, 0.7] (paper
     Eq. 11; the Gaussian variant takes it too, through :func:`nms`), the overlap-count
-    ``beta`` in [0, 1], anything in [0, 1] for ``"none"``."""
+    ``beta`` in [0, 1], anything in [0, 1] for ``"none"`` and ``"gaussian"`` (its decay
+    is ``sigma``'s: :func:`nms_core` does not read the threshold)."""
     if method == "hard":
         out = check_range(name, value, 0.0, 1.0)
         if out == 0.0:
             raise OutOfRangeError(name, value, "an IoU threshold in (0, 1] for hard NMS")
         return out
-    if method in ("linear", "gaussian"):
+    if method == "linear":
         return check_range(name, value, 0.3, 0.7)
     return check_range(name, value, 0.0, 1.0)
 

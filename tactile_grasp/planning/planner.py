@@ -49,8 +49,10 @@ the latest tactile frames and returns a frozen :class:`PlanStep`:
    cycle up to the limit: the patch, hence the torsion limit, grows with it); ``regrasp``
    (fingertip placement toward the estimated COG with the casadi/IPOPT
    :class:`~tactile_grasp.planning.placement.PlacementOptimizer`, IK as a fallback)
-   when the converged estimate puts the grasp farther than ``recentre_tolerance``
-   from the COG or the grip it needs exceeds the limit; ``hold`` otherwise.
+   when the estimate puts the grasp farther than ``recentre_tolerance`` from the COG
+   (converged, or decisive: ``regrasp_confidence`` standard errors beyond the tolerance
+   with a standard error within it) or the grip it needs exceeds the limit; ``hold``
+   otherwise.
 
 Frames: everything is in the hand base frame; the grasp analysis uses the base
 frame's axes with the origin at the estimated COG (:mod:`tactile_grasp.tasks.base`).
@@ -337,6 +339,12 @@ class GraspPlanner:
         safety_factor: grip command over the QP's required grip (>= 1).
         slip_squeeze: grip multiplier on a detected slip (>= 1).
         recentre_tolerance: |estimated COG offset| that triggers a re-grasp [m].
+        regrasp_confidence: an estimate not converged yet also triggers a re-grasp once
+            its offset lies this many standard errors beyond ``recentre_tolerance`` and
+            its standard error is within it [-] (0: converged estimates only). Near
+            the COG the lever, and so the torsion, is small: a hex key 2.5 mm off read
+            -2.5 +- 0.35 mm after 80 steps, short of the 0.3 mm convergence, and the
+            trial held 2.05 mm off, a failure.
         max_regrasps: re-grasps allowed before the planner holds or aborts.
         uncertainty_sigmas: the task wrench set is widened by the COG moved by this
             many standard errors along the axis.
@@ -403,6 +411,7 @@ class GraspPlanner:
         infeasible_patience: int = 5,
         max_stale_steps: int = 50,
         name_frames: int = 5,
+        regrasp_confidence: float = 2.0,
     ) -> None:
         from ..grasp import OBJECTIVES
 
@@ -432,6 +441,7 @@ class GraspPlanner:
         self.recentre_tolerance = check_range(
             "recentre_tolerance", recentre_tolerance, 0.0, 0.05, inclusive=False, unit="m"
         )
+        self.regrasp_confidence = check_range("regrasp_confidence", regrasp_confidence, 0.0, 10.0)
         if int(max_regrasps) != max_regrasps or max_regrasps < 0:
             raise InputError("max_regrasps", max_regrasps, "an integer >= 0")
         self.max_regrasps = int(max_regrasps)
@@ -638,6 +648,13 @@ class GraspPlanner:
         cal = self.calibrations.get(pad)
         if cal is None:
             return frame.forces
+        meta = getattr(frame, "meta", None)
+        if meta and meta.get("compensated"):  # twice would divide the gains in again
+            raise InputError(
+                f"frames[{pad!r}]",
+                "<a compensated frame>",
+                "a raw frame when the planner has the pad's calibration (or no calibrations=)",
+            )
         dT = frame.temperature - cal.reference_temperature
         hit = self._comp_cache.get(pad)
         if hit is None or hit[0] != dT:
@@ -737,7 +754,9 @@ class GraspPlanner:
                 its sign flipped (normal forces far below the frame's median, little
                 above it: :func:`tactile_grasp.sensor.frame.check_reading`; a flipped
                 contact over most of the pad is not caught). Pads whose preset is not
-                a catalogue one skip the reading checks.
+                a catalogue one skip the reading checks. A frame compensated already
+                (``frame.meta["compensated"]``) of a pad the planner has a calibration
+                for.
             ShapeError: a frame's forces do not have its pad's shape.
         """
         from ..perception import perceive
@@ -1162,12 +1181,13 @@ class GraspPlanner:
                 return "abort", f"contact lost on {', '.join(lost)}: object dropped", gmin
             return "squeeze", "closing on the object", max(self._grip, gmin)
         can_regrasp = self.regrasps < self.max_regrasps
-        off = abs(est.cog_offset) if est.converged else math.nan
+        decided = self._decisive(est)
+        off = abs(est.cog_offset) if decided else math.nan
         if not quality.qp_ok and self._hopeless:
             return "abort", self._hopeless, gmax
         if not quality.qp_ok:
             why = ", ".join(quality.binding) or "no admissible forces"
-            if est.converged and off > self.recentre_tolerance and can_regrasp:
+            if decided and off > self.recentre_tolerance and can_regrasp:
                 return (
                     "regrasp",
                     f"grip needed exceeds {gmax:.1f} N ({why}); re-grasp toward the COG",
@@ -1193,7 +1213,7 @@ class GraspPlanner:
             grip = self._grip + 0.3 * (grip - self._grip)
         if slipping:
             return "squeeze", "slip detected", min(gmax, max(grip, self.slip_squeeze * self._grip))
-        if est.converged and off > self.recentre_tolerance and can_regrasp:
+        if decided and off > self.recentre_tolerance and can_regrasp:
             return (
                 "regrasp",
                 f"grasp {off * 1e3:.2f} mm from the estimated COG (> {self.recentre_tolerance * 1e3:.1f} mm)",
@@ -1202,6 +1222,18 @@ class GraspPlanner:
         if not quality.torque_ok and math.isfinite(quality.torque_ratio):
             return "hold", f"torque ratio {quality.torque_ratio:.2f} > 1", grip
         return "hold", "grasp stable", grip
+
+    def _decisive(self, est) -> bool:
+        """Whether ``est`` may decide a re-grasp: converged, or (module docstring, step 5)
+        ``regrasp_confidence`` standard errors beyond ``recentre_tolerance`` with a
+        standard error within it, over the estimator's ``min_frames`` frames at least."""
+        if est.converged:
+            return True
+        z, tol = self.regrasp_confidence, self.recentre_tolerance
+        if z <= 0.0 or est.n_frames < getattr(self.estimator, "min_frames", 2):
+            return False
+        std = float(est.cog_offset_std)
+        return bool(std <= tol and abs(est.cog_offset) - z * std > tol)
 
     def _replan(self, est, q, grip) -> PlanTargets | None:
         """Placement toward the estimated COG (casadi/IPOPT), IK as a fallback."""

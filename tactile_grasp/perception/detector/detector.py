@@ -813,7 +813,13 @@ class Detector:
         if threshold is not None:
             other.nms_threshold = check_nms_threshold("threshold", other.nms_method, threshold)
         elif method is not None:
-            other.nms_threshold = check_nms_threshold(
-                "threshold", other.nms_method, other.nms_threshold
-            )
+            try:
+                check_nms_threshold("threshold", other.nms_method, other.nms_threshold)
+            except InputError:
+                raise InputError(
+                    "threshold",
+                    f"<none given: this detector's {other.nms_threshold:g} of {self.nms_method} NMS>",
+                    f"a threshold for {other.nms_method} NMS: with_nms({other.nms_method!r}, "
+                    "threshold=...)",
+                ) from None
         return other
