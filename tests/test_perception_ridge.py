@@ -189,8 +189,10 @@ def test_ridge_path_input_errors_match_segment_surfaces():
     from tactile_grasp.exceptions import InputError, NonFiniteError
 
     frame = _ideal("hex_key", "long_arm_edge", 0.4, 0.0)
-    with pytest.raises(TypeError, match="min_cores"):
-        perceive(frame, min_cores=3)
+    from tactile_grasp.exceptions import UnknownNameError
+
+    with pytest.raises(UnknownNameError, match="segment_options='min_cores'.*min_core,"):
+        perceive(frame, min_cores=3)  # a TypeError from segment_surfaces before
     with pytest.raises(InputError, match="valley_ratio"):
         perceive(frame, valley_ratio=5.0)
     seg = segment_surfaces(frame.forces, PITCH)
