@@ -137,3 +137,58 @@ def test_bad_arguments():
         trial_seed(-2, 0)
     with pytest.raises(InputError, match="trials=True"):
         run_trials("tool", "hex_key", trials=True, progress=False)
+
+
+def test_a_frame_the_planner_refuses_fails_the_trial_not_the_run(monkeypatch):
+    from tactile_grasp.planning import GraspPlanner
+
+    real = GraspPlanner.step
+    calls = {"n": 0}
+
+    def refusing(self, frames, q, t):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise InputError("frames['right']", "<a false alarm>", "compressive normal forces")
+        return real(self, frames, q, t)
+
+    monkeypatch.setattr(GraspPlanner, "step", refusing)
+    r = run_trial("hex_key", 0, faults="default")
+    assert not r.success and r.steps == 2
+    assert r.failure_reason.startswith("frame refused by the planner: frames['right']")
+
+    def broken(self, frames, q, t):
+        raise InputError("q", "<bad>", "a configuration")
+
+    monkeypatch.setattr(GraspPlanner, "step", broken)
+    with pytest.raises(InputError, match="q="):  # the caller's error still raises
+        run_trial("hex_key", 0)
+
+
+def test_a_noisy_sensors_frame_is_no_flipped_contact():
+    # harsh faults (5 % noise): the planner's reading checks took the default preset's
+    # noise (0.011 N) and refused this compensated frame (hex key, harsh, run_trials
+    # seed 2, trial 3: -2.7 N over the pad, 19 taxels below -0.05 N, none above
+    # 0.05 N) as a flipped contact, which ended the whole run; with the calibration's
+    # normal residual (0.026 N) as the noise it passes
+    from pathlib import Path
+
+    from tactile_grasp.hand import Hand
+    from tactile_grasp.planning import GraspPlanner
+    from tactile_grasp.sensor import get_pad
+    from tactile_grasp.sensor.frame import check_reading, reading_noise
+    from tactile_grasp.sim.world import PinchWorld
+    from tactile_grasp.tasks.tool import ToolTask
+
+    f = np.load(Path(__file__).parent / "data" / "harsh_compensated_frame.npy")
+    pad = get_pad("fingertip_16x16")
+    with pytest.raises(InputError, match="compressive"):
+        check_reading("frame", f, pad, reading_noise(pad))
+    hand = Hand.load("pinch_gripper")
+    world = PinchWorld(hand, "hex_key", faults="harsh", seed=1)
+    cal = world.calibrate(seed=1)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), calibrations=cal, use_detector=False)
+    noise = planner._reading_noise["right"]
+    assert noise == pytest.approx(float(cal["right"].residual_rms[2])) and noise > 0.02
+    check_reading("frame", f, pad, noise)
+    default = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    assert default._reading_noise["right"] == reading_noise(pad)  # no calibration

@@ -560,31 +560,57 @@ def test_uncompensated_sensor_frames_without_a_calibration_are_warned_about(hand
 def test_a_decisive_estimate_regrasps_before_it_converges(hand):
     from dataclasses import replace
 
+    from tactile_grasp.planning.planner import DECISIVE_BIAS
+
     planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
     world = PinchWorld(hand, "hex_key", seed=0)
     world.place(-0.02, 0.1)
     ws = world.step(2.0, support=0.0)
     est = planner.step(ws.frames, world.q, ws.t).estimate
-    n = planner.estimator.min_frames
+    n = 2 * planner.estimator.min_frames
     base = replace(est, converged=False, n_frames=n)
-    # 2.5 +- 0.35 mm: 2 sigma beyond the 1 mm tolerance, the sigma within it
+    err = math.hypot(0.35e-3, DECISIVE_BIAS)  # 0.61 mm: the standard error and the bias
+    # 2.5 mm: 2 errors beyond the 1 mm tolerance; 2.2 mm is not
     assert planner._decisive(replace(base, cog_offset=-2.5e-3, cog_offset_std=0.35e-3))
-    assert not planner._decisive(replace(base, cog_offset=-1.6e-3, cog_offset_std=0.35e-3))
-    assert not planner._decisive(replace(base, cog_offset=-8e-3, cog_offset_std=1.2e-3))
+    assert not planner._decisive(
+        replace(base, cog_offset=-(1e-3 + 1.95 * err), cog_offset_std=0.35e-3)
+    )
+    assert not planner._decisive(
+        replace(base, cog_offset=-8e-3, cog_offset_std=0.9e-3)
+    )  # err > tol
     assert not planner._decisive(
         replace(base, cog_offset=-2.5e-3, cog_offset_std=0.35e-3, n_frames=n - 1)
     )
     assert planner._decisive(replace(base, converged=True, cog_offset_std=math.inf))
+    planner.regrasps = planner.max_regrasps - 1  # the last re-grasp waits for convergence
+    assert not planner._decisive(replace(base, cog_offset=-2.5e-3, cog_offset_std=0.35e-3))
+    assert planner._decisive(replace(base, converged=True))
     off = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False, regrasp_confidence=0.0)
     assert not off._decisive(replace(base, cog_offset=-2.5e-3, cog_offset_std=0.35e-3))
     with pytest.raises(InputError, match="regrasp_confidence"):
         GraspPlanner(hand, ToolTask("hex_key"), regrasp_confidence=-1.0)
+    # _default acts on it: a decisive estimate re-grasps where the converged rule held
+    planner.regrasps = 0
+    est2 = replace(base, cog_offset=-2.5e-3, cog_offset_std=0.35e-3)
+    stable = _stable_check()
+    action = planner._default(est2, stable, {"left": True, "right": True}, False, 1.0)[0]
+    held = off._default(est2, stable, {"left": True, "right": True}, False, 1.0)[0]
+    assert (action, held) == ("regrasp", "hold")
+
+
+def _stable_check():
+    from tactile_grasp.planning import StabilityCheck
+
+    return StabilityCheck(
+        qp_ok=True, force_closure=True, epsilon=0.1, min_friction_margin=0.5,
+        min_torsion_margin=0.5, torque_ratio=0.2, torque_ok=True, grip_required=1.0, binding=(),
+    )  # fmt: skip
 
 
 def test_the_hex_key_left_2_mm_off_is_regrasped(hand):
     # seed 1's trial 23 (default faults): after one re-grasp the key sat 2.05 mm off;
-    # the estimate read -2.5 +- 0.35 mm after 80 steps, never converged to 0.3 mm, and
-    # the trial held there and failed; the decisive estimate re-grasps it to 0.6 mm
+    # the estimate read -2.5 +- 0.35 mm after the trial's 80 steps, never converged to
+    # 0.3 mm, and the trial held there and failed; a decisive estimate re-grasps it
     from tactile_grasp.sim.tool_trial import run_trial
     from tactile_grasp.sim.trial import trial_seed
 

@@ -50,9 +50,9 @@ the latest tactile frames and returns a frozen :class:`PlanStep`:
    (fingertip placement toward the estimated COG with the casadi/IPOPT
    :class:`~tactile_grasp.planning.placement.PlacementOptimizer`, IK as a fallback)
    when the estimate puts the grasp farther than ``recentre_tolerance`` from the COG
-   (converged, or decisive: ``regrasp_confidence`` standard errors beyond the tolerance
-   with a standard error within it) or the grip it needs exceeds the limit; ``hold``
-   otherwise.
+   (converged, or decisive: ``regrasp_confidence`` errors beyond the tolerance with an
+   error within it, the standard error and ``DECISIVE_BIAS`` together) or the grip it
+   needs exceeds the limit; ``hold`` otherwise.
 
 Frames: everything is in the hand base frame; the grasp analysis uses the base
 frame's axes with the origin at the estimated COG (:mod:`tactile_grasp.tasks.base`).
@@ -109,6 +109,13 @@ __all__ = [
     "GraspPlanner",
     "DEFAULT_GRAVITY_IN_HAND",
 ]
+
+#: The hand-frame estimate's error that no number of frames of one grasp removes [m]
+#: (calibration residue, dead taxels, the grip changing, an L-key's off-axis COG): its
+#: standard error leaves it out, and near the COG the hex and Torx keys' estimates sat
+#: 0.4-0.8 mm off on average whatever the frame count (default faults). A decisive
+#: estimate (:meth:`GraspPlanner._decisive`) counts it with its standard error.
+DECISIVE_BIAS = 0.5e-3
 
 #: pad preset -> (the shipped detector, "") or (None, why it could not be loaded)
 _PRETRAINED: dict[str, tuple[Any, str]] = {}
@@ -340,11 +347,14 @@ class GraspPlanner:
         slip_squeeze: grip multiplier on a detected slip (>= 1).
         recentre_tolerance: |estimated COG offset| that triggers a re-grasp [m].
         regrasp_confidence: an estimate not converged yet also triggers a re-grasp once
-            its offset lies this many standard errors beyond ``recentre_tolerance`` and
-            its standard error is within it [-] (0: converged estimates only). Near
-            the COG the lever, and so the torsion, is small: a hex key 2.5 mm off read
-            -2.5 +- 0.35 mm after 80 steps, short of the 0.3 mm convergence, and the
-            trial held 2.05 mm off, a failure.
+            its offset lies this many errors beyond ``recentre_tolerance`` and its
+            error is within it, the error being its standard error and
+            ``DECISIVE_BIAS`` (0.5 mm) together, after twice the estimator's
+            ``min_frames`` frames, for any re-grasp but the last allowed [-] (0:
+            converged estimates only). Near the COG the standard error falls slowly
+            against the fixed 0.3 mm of convergence: a hex key left 2.05 mm off read
+            -2.5 +- 0.35 mm after the trial's 80 steps, did not converge, and was held
+            there, a failure.
         max_regrasps: re-grasps allowed before the planner holds or aborts.
         uncertainty_sigmas: the task wrench set is widened by the COG moved by this
             many standard errors along the axis.
@@ -476,6 +486,13 @@ class GraspPlanner:
         )
         self.gravity_in_hand = as_array("gravity_in_hand", gravity_in_hand, (3,))
         self.calibrations = dict(calibrations or {})
+        for p, cal in self.calibrations.items():
+            # a noisier sensor than the default preset (harsh: 0.026 N a reading against
+            # 0.011) read its no-contact frames as flipped contacts: the reading checks
+            # take the calibration's normal-force residual when it is the larger
+            rms = getattr(cal, "residual_rms", None)
+            if self._reading_noise.get(p) is not None and rms is not None:
+                self._reading_noise[p] = max(self._reading_noise[p], float(np.asarray(rms)[2]))
         self.use_detector = bool(use_detector)
         if detector is not None and not callable(getattr(detector, "detect", None)):
             raise InputError(
@@ -1225,15 +1242,19 @@ class GraspPlanner:
 
     def _decisive(self, est) -> bool:
         """Whether ``est`` may decide a re-grasp: converged, or (module docstring, step 5)
-        ``regrasp_confidence`` standard errors beyond ``recentre_tolerance`` with a
-        standard error within it, over the estimator's ``min_frames`` frames at least."""
+        ``regrasp_confidence`` errors beyond ``recentre_tolerance`` with an error within
+        it, the error being the standard error and ``DECISIVE_BIAS`` together, over
+        twice the estimator's ``min_frames`` frames, and not for the last re-grasp
+        allowed (which waits for convergence)."""
         if est.converged:
             return True
         z, tol = self.regrasp_confidence, self.recentre_tolerance
-        if z <= 0.0 or est.n_frames < getattr(self.estimator, "min_frames", 2):
+        if z <= 0.0 or self.regrasps + 1 >= self.max_regrasps:
             return False
-        std = float(est.cog_offset_std)
-        return bool(std <= tol and abs(est.cog_offset) - z * std > tol)
+        if est.n_frames < 2 * getattr(self.estimator, "min_frames", 2):
+            return False
+        err = math.hypot(float(est.cog_offset_std), DECISIVE_BIAS)
+        return bool(err <= tol and abs(est.cog_offset) - z * err > tol)
 
     def _replan(self, est, q, grip) -> PlanTargets | None:
         """Placement toward the estimated COG (casadi/IPOPT), IK as a fallback."""

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import check_name, check_seed
+from ..exceptions import InputError
 from ..planning import GraspPlanner
 from ..sensor.simulator import IndentationLimitError
 from ..tasks.tool import TOOL_OBJECTS, ToolTask
@@ -259,6 +260,13 @@ def run_trial(
         # the grip would indent a pad past the simulator's limit (3 elastomer
         # thicknesses): no frame exists there; the trial fails, the run goes on
         failure = exc.reason
+    except InputError as exc:
+        # a frame the planner's reading checks refuse (a false alarm of the sign test
+        # on a very noisy sensor): the trial fails with it, the run goes on; any other
+        # bad input is the caller's and raises
+        if not str(exc.argument).startswith("frames["):
+            raise
+        failure = f"frame refused by the planner: {exc}"
     if world.dropped:
         drops = 1
     final_offset = abs(world.cog_offset())
