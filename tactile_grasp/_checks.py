@@ -61,15 +61,14 @@ def as_array(
         finite: reject NaN and inf.
         allow_nan: accept NaN (but not inf) even when ``finite`` is set (masked taxels).
     """
-    try:
-        if dtype is float or dtype is np.float64:
-            raw = np.asarray(value)
-            if raw.dtype.kind in "bUS":  # bools and text are no numbers here
-                raise InputError(name, value, "an array of numbers")
-        arr = np.asarray(value, dtype=dtype)
-    except (TypeError, ValueError) as exc:  # ragged or not numeric
-        if isinstance(exc, InputError):
-            raise
+    try:  # one conversion: the input's own dtype first, then the one asked for
+        raw = np.asarray(value)
+        if raw.dtype.kind in "bUS" and (dtype is float or dtype is np.float64):
+            raise TypeError(raw.dtype)  # bools and text are no numbers here
+        if raw.dtype.kind == "c" and np.dtype(dtype).kind != "c":
+            raise TypeError(raw.dtype)  # astype would drop the imaginary part
+        arr = raw.astype(dtype, copy=False)
+    except (TypeError, ValueError) as exc:  # ragged, not numeric, bools or text
         raise InputError(name, value, "an array of numbers") from exc
     if shape is not None:
         if arr.ndim != len(shape) or any(

@@ -27,6 +27,11 @@ def test_text_and_bools_are_no_numbers_in_arrays():
         with pytest.raises(InputError, match="x=.*an array of numbers"):
             as_array("x", bad)
     np.testing.assert_array_equal(as_array("x", np.array([1, 2], np.int64)), [1.0, 2.0])
+    for dtype in (float, np.float32):  # one conversion must not drop an imaginary part
+        with pytest.raises(InputError, match="an array of numbers"):
+            as_array("x", [1.0, 2j], dtype=dtype)
+    same = np.zeros(3)
+    assert as_array("x", same) is same  # no copy of a float64 array
     for ragged in ([0.0, [0.0, 1.0], 0.0], [[1.0], [1.0, 2.0]]):  # numpy's ValueError before
         with pytest.raises(InputError, match="an array of numbers"):
             as_array("x", ragged)

@@ -311,10 +311,8 @@ class ButtonPanel:
         for i, a in enumerate(self.buttons):
             for b in self.buttons[i + 1 :]:
                 reach = a.cap.outline.max_radius() + b.cap.outline.max_radius()
-                if np.hypot(*(a.centre_in_panel - b.centre_in_panel)) >= reach:
-                    continue
-                if _overlap(a, b) or _overlap(b, a):
-                    gap = np.hypot(*(a.centre_in_panel - b.centre_in_panel))
+                gap = float(np.hypot(*(a.centre_in_panel - b.centre_in_panel)))
+                if gap < reach and (_overlap(a, b) or _overlap(b, a)):
                     raise InputError(
                         "buttons",
                         f"<caps {a.name!r} and {b.name!r}, centres {gap * 1e3:.2f} mm apart>",

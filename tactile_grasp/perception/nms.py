@@ -104,11 +104,11 @@ def _check_labels(labels, n: int) -> np.ndarray | None:
 
 
 def check_nms_threshold(name: str, method: str, value) -> float:
-    """``value`` as the threshold of NMS ``method``: hard NMS's IoU in (0, 1] (at 0 a
-    box deletes the disjoint ones, IoU 0 >= 0), soft-NMS's ``N_t`` in [0.3, 0.7] (paper
-    Eq. 11; the Gaussian variant takes it too, through :func:`nms`), the overlap-count
-    ``beta`` in [0, 1], anything in [0, 1] for ``"none"`` and ``"gaussian"`` (its decay
-    is ``sigma``'s: :func:`nms_core` does not read the threshold)."""
+    """``value`` as the detector's threshold for NMS ``method``: hard NMS's IoU in
+    (0, 1] (at 0 a box deletes the disjoint ones, IoU 0 >= 0), linear soft-NMS's ``N_t``
+    in [0.3, 0.7] (paper Eq. 11), the overlap-count ``beta`` in [0, 1], and anything in
+    [0, 1] for ``"gaussian"`` (its decay is ``sigma``'s: :func:`nms_core` does not read
+    the threshold) and ``"none"``."""
     if method == "hard":
         out = check_range(name, value, 0.0, 1.0)
         if out == 0.0:

@@ -61,6 +61,7 @@ class Recorder:
         self._scene = None
         self._records: list[dict] = []
         self._trials = 0
+        self._nq: int | None = None  # the hand's, from start_trial
         self._exported = False
         if meshcat:
             try:
@@ -120,7 +121,6 @@ class Recorder:
         if not self._trials:
             raise InputError("record", "<before start_trial>", "start_trial(...) first")
         as_finite_float("t", t)
-        nq = getattr(self, "_nq", None)
 
         def vec(name, v, shape):
             return None if v is None else as_array(name, v, shape)
@@ -133,7 +133,7 @@ class Recorder:
         if contact_forces:
             cf = {k: as_array(f"contact_forces[{k!r}]", v, (3,)) for k, v in contact_forces.items()}
         state = dict(
-            q=as_array("q", q, (nq,)),
+            q=as_array("q", q, (self._nq,)),
             transform_object_to_hand=vec(
                 "transform_object_to_hand", transform_object_to_hand, (4, 4)
             ),

@@ -465,10 +465,9 @@ class Detector:
         except NonFiniteError:
             if not batched:
                 raise
-            a = np.asarray(forces, dtype=np.float32)
-            i = int(np.argmax(np.isinf(a).reshape(len(a), -1).any(axis=1)))
-            as_array(f"frames[{i}]", a[i], allow_nan=True, dtype=np.float32)  # raises
-            raise
+            inf = np.isinf(np.asarray(forces, dtype=np.float32))  # name the frame
+            i = int(np.argmax(inf.reshape(len(inf), -1).any(axis=1)))
+            raise NonFiniteError(f"frames[{i}]", int(inf[i].sum()), inf[i].size, "inf") from None
         want = (*self.shape, 3)
         if batched:
             if arr.ndim != 4 or arr.shape[1:] != want:
