@@ -387,6 +387,18 @@ def test_a_contact_cut_off_by_the_grid_is_said():
         hs.solve(gap, load=20.0, edge="raise")
     with pytest.raises(InputError, match="edge"):
         hs.solve(gap, load=2.0, edge="quiet")
+    # both verbs name the user's line, not one of their own
+    for solve in (
+        lambda: hs.solve(gap, load=20.0),
+        lambda: solve_normal_contact(gap, 0.25e-3, E_STAR, load=20.0),
+    ):
+        with pytest.warns(RuntimeWarning, match="border") as caught:
+            solve()
+        assert [w.filename for w in caught] == [__file__]
+    with pytest.raises(InputError, match="contains the contact"):
+        solve_normal_contact(gap, 0.25e-3, E_STAR, load=20.0, edge="raise")
+    with pytest.raises(InputError, match="edge"):
+        solve_normal_contact(gap, 0.25e-3, E_STAR, load=2.0, edge="quiet")
     for bad in ("1e-4", True):
         with pytest.raises(InputError, match="approach"):
             hs.solve(gap, approach=bad)

@@ -478,25 +478,26 @@ class ElasticHalfSpace:
         else:
             alpha = as_finite_float("approach", approach)
             sol = self._solve_approach(h, active, alpha, tol, max_iter, p0)
-        if sol.at_edge and edge != "ignore":
-            why = (
-                f"a contact reaching the border of the {self.shape[0]} x {self.shape[1]} grid "
-                f"of {self.spacing:g} m cells (the grid cut it off: not the half-space's "
-                "solution)"
+        if sol.at_edge and edge == "raise":
+            raise InputError(
+                "gap",
+                f"<a contact on the border of the {self.shape[0]} x {self.shape[1]} grid>",
+                "a grid that contains the contact (enlarge it)",
             )
-            if edge == "raise":
-                raise InputError(
-                    "gap",
-                    f"<a contact on the border of the {self.shape[0]} x {self.shape[1]} grid>",
-                    "a grid that contains the contact (enlarge it)",
-                )
-            warnings.warn(
-                f"ElasticHalfSpace.solve: {why}; enlarge the grid, or pass edge='ignore' "
-                "when the grid is the pad's whole surface",
-                RuntimeWarning,
-                stacklevel=2,
-            )
+        if sol.at_edge and edge == "warn":
+            self._warn_edge("ElasticHalfSpace.solve", stacklevel=3)
         return sol
+
+    def _warn_edge(self, caller: str, stacklevel: int) -> None:
+        """Warn that a solution reaches the grid's border (``stacklevel``: the user's call)."""
+        warnings.warn(
+            f"{caller}: a contact reaching the border of the {self.shape[0]} x "
+            f"{self.shape[1]} grid of {self.spacing:g} m cells (the grid cut it off: not the "
+            "half-space's solution); enlarge the grid, or pass edge='ignore' when the grid "
+            "is the pad's whole surface",
+            RuntimeWarning,
+            stacklevel=stacklevel,
+        )
 
     def _box(self, candidates: np.ndarray) -> tuple[slice, slice]:
         """Bounding box of ``candidates`` (rounded up to multiples of 4 cells)."""
@@ -804,4 +805,10 @@ def solve_normal_contact(
         None if thickness is None else check_positive("thickness", thickness, "m"),
         check_range("nu", nu, 0.0, 0.5),
     )
-    return solver.solve(h, load=load, approach=approach, **kw)
+    edge = check_name("edge", kw.pop("edge", "warn"), ("warn", "raise", "ignore"))
+    sol = solver.solve(
+        h, load=load, approach=approach, edge="ignore" if edge == "warn" else edge, **kw
+    )
+    if sol.at_edge and edge == "warn":
+        solver._warn_edge("solve_normal_contact", stacklevel=3)
+    return sol
