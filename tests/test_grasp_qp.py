@@ -432,3 +432,31 @@ def test_an_infeasible_solution_is_still_json():
     assert sol.status != "optimal"
     d = json.loads(json.dumps(sol.as_dict(), allow_nan=False))  # NaN as null
     assert d["status"] == sol.status
+
+
+def test_a_polished_point_that_is_not_stationary_is_not_certified():
+    # a random 4-point grasp whose cold OSQP polish reported success on a point 1.8 mN
+    # off stationarity (contact 2 held on a facet it does not need): the sign test
+    # alone passed it. The strictly convex min-norm QP has one optimum (Clarabel's).
+    pts = [
+        ([0.008315381753811094, 0.02501114099443011, 0.017562805058227642],
+         [-0.1020472465139624, -0.7949648943719534, -0.5980110167840619], 0.8876055417295847),
+        ([-0.0034421112750705526, -0.027848368206044007, -0.012304769352128847],
+         [0.26259683489004904, 0.964788739188622, 0.015019688430775315], 0.7988762397562572),
+        ([-0.0070716649704911675, 0.03027936568046975, 0.0013946952181074618],
+         [0.04157220032507652, -0.9479717134470091, -0.31562855172571663], 0.39063572365137045),
+        ([-0.006117481244538237, 0.022904035995905684, -0.023850597050483997],
+         [0.6676196840534081, -0.6560105622771057, 0.3520427525817045], 0.48070305441456584),
+    ]  # fmt: skip
+    w = np.array([-1.8204458063115478, 1.3208568293492986, 2.7561678398232456,
+                  0.008303912076457117, 0.034357080502736184, -0.026335868350542878])  # fmt: skip
+    cs = [Contact(np.array(p), np.array(n) / np.linalg.norm(n), mu) for p, n, mu in pts]
+    ref = solve_contact_forces(cs, w, f_max=15.0, solver="clarabel")
+    for sol in (
+        solve_contact_forces(cs, w, f_max=15.0),
+        ContactForceQP(cs, f_max=15.0, active_set=False).solve(w),
+    ):
+        assert sol.ok and sol.solver == "osqp"
+        np.testing.assert_allclose(sol.forces, ref.forces, atol=1e-5)
+        assert sol.friction_margins[2] == pytest.approx(1.114e-3, abs=1e-5)
+        assert sol.objective_value <= ref.objective_value + 1e-9

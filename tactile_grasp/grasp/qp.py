@@ -43,12 +43,14 @@ pattern: new contact positions/normals/patches change only the numbers
 (``update(Ax=...)``), a new wrench or new bounds change ``l``/``u``, and each solve is
 warm-started from the previous one. ADMM runs to ``eps = 1e-3`` and the solution is
 then polished (an exact KKT solve on the guessed active set), so the balance and the
-cones hold to ~1e-12 N. Every returned solution is certified: primal feasibility
+cones hold to ~1e-12 N. Every returned OSQP solution is certified by the KKT
+conditions, which for this convex QP make it the optimum: primal feasibility
 (balance, facets, torsion, bounds to 1e-6 N, relative to the wrench when it exceeds
-1) and the signs of the polished multipliers (which make the KKT conditions hold,
-hence optimality); one that fails continues ADMM to ``1e-6`` and polishes again, then
-to ``1e-10``, and is finally re-solved cold with an independent solver (Clarabel when
-installed). Torque rows are divided by the largest lever arm inside OSQP so all rows
+1), stationarity ``P x + q + A^T y = 0`` to the same tolerance (polishing can report
+success on a point a millinewton off it), and the multipliers' signs. One that fails
+continues ADMM to ``1e-6`` and polishes again, then to ``1e-10`` (where ADMM's own
+point is taken if it passes, polished or not), and is finally re-solved cold with an
+independent solver (Clarabel when installed). Torque rows are divided by the largest lever arm inside OSQP so all rows
 are in N; with ``f_min = 0`` the normal-force rows are left free there (the facets
 already imply ``f_n >= 0``, and redundant active rows slow ADMM). The compiled
 OSQP solver is called directly when available (osqp >= 1.0), because the Python
@@ -866,20 +868,18 @@ class ContactForceQP:
                     return out
                 # the polished active set was wrong: tighter ADMM, then polish again
                 try:
-                    for k, eps in enumerate(_REFINE_EPS):
+                    for eps in _REFINE_EPS:
                         self._osqp.update_settings(eps_abs=eps, eps_rel=eps)
                         x, y, status, polished, more = self._osqp_solve()
                         iters += more
                         if status != 1:
                             break
                         out = self._result(x, time.perf_counter() - t0, int(iters), "osqp", warm)
-                        last = k == len(_REFINE_EPS) - 1
                         if self._certified(out, y, polished):
                             self._remember(y)
                             return out
-                        if last and self._accurate(out):
-                            self._wset = None
-                            return out
+                    if status == 1 and self._certified(out, y, None):
+                        return out  # ADMM's point at 1e-10; its active set is not kept
                 finally:
                     self._osqp.update_settings(eps_abs=self.eps_abs, eps_rel=self.eps_rel)
                 elapsed = time.perf_counter() - t0
@@ -963,8 +963,27 @@ class ContactForceQP:
         return None
 
     def _certified(self, out: ForceSolution, y: np.ndarray, polished: int) -> bool:
-        """Polished, primal feasible to 1e-6 N and KKT multiplier signs right."""
-        return polished == 1 and self._accurate(out) and self._multipliers_ok(y, out)
+        """Primal feasible to 1e-6 N, stationary and KKT multiplier signs right; polished
+        (``polished == 1``), or ADMM's own point when ``polished`` is None (the last,
+        1e-10 tolerance, where polishing can fail on a degenerate active set)."""
+        return (
+            (polished is None or polished == 1)
+            and self._accurate(out)
+            and self._stationary(out._x, y)
+            and self._multipliers_ok(y, out)
+        )
+
+    def _stationary(self, x: np.ndarray, y: np.ndarray) -> bool:
+        """``P x + q + A^T y = 0`` to ``1e-6`` of the wrench scale [N].
+
+        OSQP's polish solves the guessed active set's KKT system with its own
+        regularisation and refinement steps; it can report success on a point whose
+        gradient is off by a millinewton (a random 4-contact grasp: 1.8e-3), which the
+        sign test alone does not see. ``y`` belongs to OSQP's row-scaled ``A``.
+        """
+        st = self._st
+        g = self._pdiag * x + self._q + st.dense.T @ (self._row_scale * y)
+        return bool(np.abs(g).max() <= _ACCURACY * self._wscale)
 
     def _accurate(self, out: ForceSolution) -> bool:
         return out.max_violation <= _ACCURACY * self._wscale
