@@ -48,6 +48,26 @@ def test_wrong_frame_shape_is_clear(detector):
     assert "(16, 16, 3)" in str(info.value) and "fingertip_16x16" in str(info.value)
 
 
+def test_a_frame_of_another_pad_geometry_is_refused(detector):
+    # 16 x 16 taxels at 2 mm: the shape passes, but a hex key edge read at this pitch was
+    # named the star key at 0.99 before
+    from dataclasses import replace
+
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.sensor import get_pad, simulate
+
+    pad = get_pad("fingertip_16x16")
+    wide = replace(pad, name="my16_2mm", pitch=2 * pad.pitch)
+    fr = simulate(wide, "hex_key", surface="long_arm_edge", normal_force=3.0, angle=0.4, seed=1)
+    with pytest.raises(InputError, match=r"frame\.pad=.*my16_2mm.*2 mm.*fingertip_16x16"):
+        detector.detect(fr)
+    ok = simulate(pad, "hex_key", surface="long_arm_edge", normal_force=3.0, angle=0.4, seed=1)
+    with pytest.raises(InputError, match=r"frames\[1\]\.pad"):
+        detector.detect_batch([ok, fr])
+    assert detector.detect(ok).names[0] == "hex_key"
+    assert detector.detect(fr.forces).names  # a bare array carries no pad: not checked
+
+
 def test_unloaded_and_invalid_frames_give_no_detections(detector, fresh, tmp_path):
     """The no-contact gate: frames of an unloaded pad read through the default preset
     (noise, offsets, dead taxels) and frames without valid taxels reach no network and

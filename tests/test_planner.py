@@ -467,6 +467,15 @@ def test_frames_and_configurations_in_the_wrong_units_are_refused(hand):
     done = {p: cal[p].compensate(f) for p, f in wsn.frames.items()}
     with pytest.raises(InputError, match=r"frames\['left'\]=.*compensated.*a raw frame"):
         noisy.step(done, wn.q, 0.01)
+    # the mount's taxel count at another pitch: another pad, not the mount's
+    from dataclasses import replace
+
+    wide = {
+        p: f.with_forces(f.forces, pad=replace(f.pad, pitch=2 * f.pad.pitch))
+        for p, f in ws.frames.items()
+    }
+    with pytest.raises(InputError, match=r"frames\['left'\]\.pad\.pitch=0\.002.*0\.001 m"):
+        planner.step(wide, q, 0.0)
     bare = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
     assert bare.step(done, wn.q, 0.0).action != "abort"  # no calibration: taken as they are
     from tactile_grasp.sensor import simulate

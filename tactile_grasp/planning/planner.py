@@ -633,6 +633,15 @@ class GraspPlanner:
             raise ShapeError(
                 f"frames[{pad!r}].forces", np.shape(frame.forces), f"{want} (pad {pad!r})"
             )
+        # the same taxel count at another pitch is another pad: its perception, the
+        # detector and the reading checks would all use the mount's geometry
+        if preset is not None and not math.isclose(frame.pad.pitch, preset.pitch, rel_tol=1e-6):
+            raise InputError(
+                f"frames[{pad!r}].pad.pitch",
+                frame.pad.pitch,
+                f"{preset.pitch:g} m, the pitch of the hand's pad preset {preset.name!r} "
+                f"for {pad!r} (frames of another pad need a hand file that mounts it)",
+            )
 
     def _warn_raw(self, pad: str, frame) -> None:
         """Warn once per pad when its frame comes from a simulated sensor with per-taxel

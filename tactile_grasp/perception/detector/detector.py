@@ -79,7 +79,9 @@ pad's range (a frame in mN got three "button_irregular" boxes before); so does o
 whose normal forces sum to ``-GATE_NEGATIVE_SUM_SIGMAS`` robust noise levels or less (a
 flipped contact over most of the pad, which the shape test misses; a raw frame whose
 every taxel reads low by a coherent offset that large is refused by it too, as before).
-``Detector(contact_gate=False)`` turns the gate off.
+``Detector(contact_gate=False)`` turns the gate off. A :class:`TactileFrame` of another
+pad geometry than the checkpoint's (the same taxel count at another pitch) raises
+:class:`InputError`; a bare force array carries no pad and is read as the checkpoint's.
 
 Inference paths: ``detect_batch`` runs the traced, batch-norm-folded torch graph;
 ``detect`` (batch 1) runs the same network as :class:`~.single.SingleFrameNet` (numpy
@@ -459,7 +461,11 @@ class Detector:
         if forces is None:
             raise InputError(name, None, "a TactileFrame or a (rows, cols, 3) array of forces [N]")
         if batched and isinstance(forces, (list, tuple)):  # a list of frames or arrays
+            for i, f in enumerate(forces):
+                self._check_frame_pad(f"frames[{i}]", f)
             forces = [getattr(f, "forces", f) for f in forces]
+        elif not batched:
+            self._check_frame_pad(name, frames)
         try:
             arr = as_array(name, forces, allow_nan=True, dtype=np.float32)
         except NonFiniteError:
@@ -480,6 +486,26 @@ class Detector:
                 "was trained for)",
             )
         return arr
+
+    def _check_frame_pad(self, name: str, frame: Any) -> None:
+        """A :class:`TactileFrame` of another pad geometry than the one trained for (the
+        same taxel count at another pitch reads other shapes: a 2 mm pad's hex key edge
+        looked like a Torx lobe) is refused; plain arrays carry no pad and pass."""
+        pad = getattr(frame, "pad", None)
+        if pad is None or not hasattr(pad, "pitch"):
+            return
+        mine = self.pad
+        same = (int(pad.rows), int(pad.cols)) == (mine["rows"], mine["cols"]) and math.isclose(
+            float(pad.pitch), float(mine["pitch_m"]), rel_tol=1e-6
+        )
+        if not same:
+            raise InputError(
+                f"{name}.pad",
+                f"{pad.name} ({pad.rows}x{pad.cols} at {pad.pitch * 1e3:g} mm)",
+                f"a frame of the pad this detector was trained for, '{mine['name']}' "
+                f"({mine['rows']}x{mine['cols']} at {mine['pitch_m'] * 1e3:g} mm); "
+                "train one for this pad (tactile-grasp train detector)",
+            )
 
     def raw(self, forces: np.ndarray) -> np.ndarray:
         """Head output (N, S_r, S_c, 5B + K) of frames (N, rows, cols, 3) [N]."""
