@@ -63,7 +63,7 @@ def as_array(
     """
     try:  # one conversion: the input's own dtype first, then the one asked for
         raw = np.asarray(value)
-        if raw.dtype.kind in "bUS" and (dtype is float or dtype is np.float64):
+        if raw.dtype.kind in "bUS" and np.dtype(dtype).kind in "fc":
             raise TypeError(raw.dtype)  # bools and text are no numbers here
         if raw.dtype.kind == "c" and np.dtype(dtype).kind != "c":
             raise TypeError(raw.dtype)  # astype would drop the imaginary part

@@ -24,8 +24,9 @@ def _pinch():
 
 def test_text_and_bools_are_no_numbers_in_arrays():
     for bad in (["1", "2"], [True, False], np.array([1, 0], bool)):
-        with pytest.raises(InputError, match="x=.*an array of numbers"):
-            as_array("x", bad)
+        for dtype in (float, np.float32):  # the detector converts to float32
+            with pytest.raises(InputError, match="x=.*an array of numbers"):
+                as_array("x", bad, dtype=dtype)
     np.testing.assert_array_equal(as_array("x", np.array([1, 2], np.int64)), [1.0, 2.0])
     for dtype in (float, np.float32):  # one conversion must not drop an imaginary part
         with pytest.raises(InputError, match="an array of numbers"):
