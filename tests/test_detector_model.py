@@ -258,6 +258,21 @@ def test_checkpoint_roundtrip_and_mismatch(small_detector, tmp_path):
         Detector.load(tmp_path / "other.pt")
     with pytest.raises(CheckpointError, match="does not exist"):
         Detector.load(tmp_path / "missing.pt")
+    # every with_nms setting survives the round trip (alternatives was lost)
+    alt = small_detector.with_nms(alternatives=True).save(tmp_path / "alt.pt")
+    assert Detector.load(alt).alternatives is True
+    # a pad record the caller gives is checked, not a KeyError / ValueError
+    with pytest.raises(InputError, match=r"pad=.*missing pitch_m"):
+        Detector.load(p, pad={"rows": 16, "cols": 16})
+    with pytest.raises(InputError, match=r"pad\['pitch_m'\]='abc'"):
+        Detector.load(p, pad={**PAD, "pitch_m": "abc"})
+    with pytest.raises(InputError, match=r"pad\['pitch_m'\]=1"):
+        Detector.load(p, pad={**PAD, "pitch_m": 1.0})  # mm typed as m
+    # a checkpoint whose records disagree with its own network names the file
+    ck = torch.load(p, weights_only=True)
+    torch.save({**ck, "class_names": ["a", "b"]}, tmp_path / "few.pt")
+    with pytest.raises(CheckpointError, match=r"few\.pt is inconsistent.*class_names"):
+        Detector.load(tmp_path / "few.pt")
 
 
 def test_wrong_frame_shape(small_detector):
@@ -372,3 +387,53 @@ def test_with_nms_without_a_method_keeps_the_nms():
     other = det.with_nms(verify_exact=True)
     assert (other.nms_method, other.nms_threshold, other.verify_exact) == ("hard", 0.4, True)
     assert det.verify_exact is False  # a copy
+
+
+def test_train_on_a_store_validates_on_its_val_split_or_says_why_not(tmp_path, capsys):
+    # an unreadable val split used to be skipped in silence ("validation": null, no
+    # PR curve, rc 0), --val-n 0 validated on the whole split and -3 on all but 3 frames
+    import json
+    from pathlib import Path
+
+    from tactile_grasp.cli import main
+    from tactile_grasp.perception.detector.data import load_store
+
+    data = tmp_path / "ds"
+    flags = ["--objects", "button_round", "--step-mm", "8", "--loads", "2", "--angles-deg", "0"]
+    assert main(["dataset", "--out", str(data), *flags, "--no-progress"]) == 0
+    capsys.readouterr()
+    train = ["train", "detector", "--data", str(data), "--epochs", "1", "--threads", "1"]
+    train += ["--no-progress", "--json"]
+    assert main([*train, "--out", str(tmp_path / "a.pt")]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert set(rec["validation"]) >= {"map50", "precision"} and Path(rec["pr_png"]).is_file()
+    assert json.loads((tmp_path / "a.json").read_text())["validation"]["data"]["n_frames"] == 2
+    assert main([*train, "--out", str(tmp_path / "b.pt"), "--val-n", "0"]) == 0
+    assert json.loads(capsys.readouterr().out)["validation"] is None
+    assert main([*train, "--out", str(tmp_path / "c.pt"), "--val-n", "-3"]) == 2
+    assert "--val-n=-3" in capsys.readouterr().err
+    for bad in (0, -5, 2.5):
+        with pytest.raises(InputError, match="limit"):
+            load_store(data, "val", limit=bad)
+    assert len(load_store(data, "val", limit=1)) == 1
+    (data / "val-00000.h5").unlink()
+    assert main([*train, "--out", str(tmp_path / "d.pt")]) == 2
+    assert "val-00000.h5: file is missing" in capsys.readouterr().err
+
+
+def test_simulate_frames_refuses_counts_and_seeds_it_cannot_honour(capsys):
+    # n_frames beyond the split was cut to its size in silence (1636 for 10**6; the eval
+    # command printed "on 1636 fresh frames" for --n 5000), 2.7 became 2, and seed -1
+    # was numpy's unnamed ValueError
+    from tactile_grasp.cli import main
+    from tactile_grasp.perception.detector.data import simulate_frames, sweep_samples
+
+    n = len(sweep_samples("test", seed=1))
+    with pytest.raises(InputError, match=rf"n_frames=1000000: expected at most {n}"):
+        simulate_frames("test", seed=1, n_frames=10**6)
+    with pytest.raises(InputError, match="n_frames=2.7"):
+        simulate_frames("test", seed=1, n_frames=2.7)
+    with pytest.raises(InputError, match="seed=-1"):
+        simulate_frames("test", seed=-1, n_frames=3)
+    assert main(["eval", "detector", "--n", str(n + 1), "--no-progress"]) == 2
+    assert f"--n={n + 1}: expected at most {n}" in capsys.readouterr().err

@@ -348,3 +348,37 @@ def test_eval_command_json_and_coco(tmp_path, capsys):
         ev.summarize()
     assert ev.stats[1] == pytest.approx(out["map50"], abs=1e-9)
     assert ev.stats[0] == pytest.approx(out["map50_95"], abs=1e-9)
+
+
+def test_a_boolean_frame_is_no_reading(detector):
+    # True read as 1 N gave a button_rect at 0.99999
+    from tactile_grasp.exceptions import InputError
+
+    fr = np.zeros((16, 16, 3), bool)
+    fr[5:9, 5:9, 2] = True
+    with pytest.raises(InputError, match="frame=(.|\n)*an array of numbers"):
+        detector.detect(fr)
+    with pytest.raises(InputError, match="frames=(.|\n)*an array of numbers"):
+        detector.detect_batch(fr[None])
+
+
+def test_detecting_leaves_the_threads_float_flags_as_they_were(detector, fresh):
+    # the constructor used to flush subnormals for the whole thread, numpy included
+    import torch
+
+    from tactile_grasp.perception.detector.detector import _denormals_flushed
+
+    assert not _denormals_flushed()
+    Detector.pretrained().detect(fresh.forces[0])
+    detector.detect_batch(fresh.forces[:2])
+    assert not _denormals_flushed()
+    assert np.float32(1e-40) * np.float32(1.0) > 0.0
+    torch.set_flush_denormal(True)
+    try:
+        a = detector.detect(fresh.forces[0])
+        assert _denormals_flushed()  # a caller's own setting stays too
+    finally:
+        torch.set_flush_denormal(False)
+    b = detector.detect(fresh.forces[0])
+    np.testing.assert_array_equal(a.boxes, b.boxes)
+    np.testing.assert_array_equal(a.labels, b.labels)

@@ -114,7 +114,7 @@ def _detect_batch():
 def _forward_b1():
     det = _detector()
     x = _frames(1)[0]
-    return lambda: det._single(x)
+    return lambda: det._net_one(x)
 
 
 def _forward_b1_graph():

@@ -106,7 +106,14 @@ from typing import Any
 import numpy as np
 import torch
 
-from tactile_grasp._checks import as_array, check_flag, check_int, check_name, check_range
+from tactile_grasp._checks import (
+    as_array,
+    check_flag,
+    check_int,
+    check_name,
+    check_pitch,
+    check_range,
+)
 from tactile_grasp.exceptions import CheckpointError, InputError, NonFiniteError, ShapeError
 from tactile_grasp.sensor.frame import TENSILE_SIGMAS, check_reading, reading_noise
 
@@ -189,11 +196,23 @@ class Detections:
 
 
 def pad_record(pad: Any) -> dict:
-    """``{"name", "rows", "cols", "pitch_m"}`` of a pad (a ``TactilePad`` or preset name)."""
+    """``{"name", "rows", "cols", "pitch_m"}`` of a pad (a ``TactilePad``, a preset name
+    or such a record, checked)."""
     if isinstance(pad, str):
         from tactile_grasp.sensor import get_pad
 
         pad = get_pad(pad)
+    if isinstance(pad, dict):
+        want = "a pad record {'rows', 'cols', 'pitch_m' [m], optional 'name'}"
+        missing = [k for k in ("rows", "cols", "pitch_m") if k not in pad]
+        if missing:
+            raise InputError("pad", pad, f"{want} (missing {', '.join(missing)})")
+        return {
+            "name": str(pad.get("name", "?")),
+            "rows": check_int("pad['rows']", pad["rows"], 1, "taxel rows"),
+            "cols": check_int("pad['cols']", pad["cols"], 1, "taxel columns"),
+            "pitch_m": check_pitch("pad['pitch_m']", pad["pitch_m"]),
+        }
     try:
         return {
             "name": str(pad.name),
@@ -203,6 +222,27 @@ def pad_record(pad: Any) -> dict:
         }
     except AttributeError as exc:
         raise InputError("pad", pad, "a TactilePad or a pad preset name") from exc
+
+
+def _denormals_flushed() -> bool:
+    """Whether this thread flushes subnormal floats to zero (the CPU's FTZ/DAZ flags,
+    which numpy's arithmetic follows too)."""
+    return bool(np.float32(1e-40) * np.float32(1.0) == 0.0)
+
+
+def _without_denormals(fn, *args):
+    """``fn(*args)`` with subnormal floats flushed to zero, the thread's own setting
+    restored after. Subnormals in the trained activations slow the CPU convolutions
+    down several-fold; flushing them changes results by < 1e-38. Set around each call
+    (about 1 us), not once for the process: the flags also change every other float
+    computation of the caller's thread."""
+    if _denormals_flushed():
+        return fn(*args)
+    torch.set_flush_denormal(True)
+    try:
+        return fn(*args)
+    finally:
+        torch.set_flush_denormal(False)
 
 
 def _compile(model: TactileYOLO):
@@ -292,9 +332,6 @@ class Detector:
         self.training = dict(training or {})
         self.model = model.eval()
         self._upper = np.array([model.config.cols, model.config.rows] * 2, dtype=float)
-        # subnormal floats in the trained activations slow CPU convolutions down
-        # several-fold; flushing them to zero changes results by < 1e-38
-        torch.set_flush_denormal(True)
         self._fast = _compile(model)
         self._single = SingleFrameNet(model)
         self._empty = Detections(
@@ -509,8 +546,13 @@ class Detector:
 
     def raw(self, forces: np.ndarray) -> np.ndarray:
         """Head output (N, S_r, S_c, 5B + K) of frames (N, rows, cols, 3) [N]."""
+        x = torch.from_numpy(np.ascontiguousarray(forces))
         with torch.inference_mode():
-            return self._fast(torch.from_numpy(np.ascontiguousarray(forces))).numpy()
+            return _without_denormals(self._fast, x).numpy()
+
+    def _net_one(self, forces: np.ndarray):
+        """The network on one frame (rows, cols, 3): (cells, frame logits)."""
+        return _without_denormals(self._single, forces)
 
     def _decode(
         self, raw: np.ndarray, forces: np.ndarray | None = None, grips: Sequence | None = None
@@ -666,7 +708,7 @@ class Detector:
             return replace(self._empty, reason=why)
         if self.alternatives:
             return self._decode(self.raw(forces[None]), forces[None], [grip])[0]
-        cells, logits = self._single(forces)
+        cells, logits = self._net_one(forces)
         return self._decode_one(cells, logits, forces, grip)
 
     def detect_batch(self, frames: Any, *, grips: Sequence | None = None) -> list[Detections]:
@@ -712,6 +754,7 @@ class Detector:
                 "verify": self.verifier is not None,
                 "verify_exact": self.verify_exact,
                 "contact_gate": self.contact_gate,
+                "alternatives": self.alternatives,
             },
             "training": self.training,
             "state_dict": {k: v.detach().clone() for k, v in self.model.state_dict().items()},
@@ -760,7 +803,7 @@ class Detector:
                 f"not {list(class_names)}"
             )
         if pad is not None:
-            want = pad if isinstance(pad, dict) else pad_record(pad)
+            want = pad_record(pad)
             have = ck["pad"]
             same = (
                 int(want["rows"]) == have["rows"]
@@ -784,21 +827,25 @@ class Detector:
                 f"checkpoint {path.name} does not fit the network: {exc}"
             ) from exc
         n = ck.get("nms", {})
-        return cls(
-            model,
-            names,
-            ck["pad"],
-            nms_method=n.get("method", "linear"),
-            nms_threshold=n.get("threshold", 0.5),
-            min_score=n.get("min_score", 0.05),
-            max_detections=n.get("max_detections", 20),
-            frame_class=n.get("frame_class", True),
-            training=ck.get("training", {}),
-            verify_weight=n.get("verify_weight", VERIFY_WEIGHT),
-            verifier="auto" if n.get("verify", True) else None,
-            contact_gate=bool(n.get("contact_gate", True)),
-            verify_exact=bool(n.get("verify_exact", False)),
-        )
+        try:  # the checkpoint's own records must agree with its network
+            return cls(
+                model,
+                names,
+                ck["pad"],
+                nms_method=n.get("method", "linear"),
+                nms_threshold=n.get("threshold", 0.5),
+                min_score=n.get("min_score", 0.05),
+                max_detections=n.get("max_detections", 20),
+                frame_class=n.get("frame_class", True),
+                alternatives=n.get("alternatives", False),
+                training=ck.get("training", {}),
+                verify_weight=n.get("verify_weight", VERIFY_WEIGHT),
+                verifier="auto" if n.get("verify", True) else None,
+                contact_gate=bool(n.get("contact_gate", True)),
+                verify_exact=bool(n.get("verify_exact", False)),
+            )
+        except InputError as exc:
+            raise CheckpointError(f"checkpoint {path.name} is inconsistent: {exc}") from exc
 
     @classmethod
     def pretrained(cls, *, pad: Any = None, class_names: Sequence[str] | None = None) -> Detector:
