@@ -117,7 +117,11 @@ def default_multi_n(n: int) -> int:
 def run(args) -> CommandResult:
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.perception.detector import Detector
-    from tactile_grasp.perception.detector.data import TARE_FRAMES, simulate_frames
+    from tactile_grasp.perception.detector.data import (
+        TARE_FRAMES,
+        simulate_frames,
+        sweep_samples,
+    )
     from tactile_grasp.perception.detector.evaluate import evaluate_detector, multi_contact_frames
     from tactile_grasp.perception.metrics import write_coco
 
@@ -158,7 +162,19 @@ def run(args) -> CommandResult:
                 "--grip-frames K with it (single frames have no tare)",
             )
     tare_frames = TARE_FRAMES if args.tare_frames is None else args.tare_frames
+    available = len(sweep_samples("test", seed=args.seed))
+    if args.n > available:
+        raise InputError("--n", args.n, f"at most {available}, the test split's samples")
     det = Detector.load(args.weights) if args.weights else Detector.pretrained()
+    from tactile_grasp.objects import OBJECT_NAMES as catalogue
+
+    if tuple(catalogue) != det.class_names:  # before minutes of simulation
+        from tactile_grasp.exceptions import CheckpointError
+
+        raise CheckpointError(
+            f"detector classes {list(det.class_names)} differ from the catalogue's "
+            f"{list(catalogue)}"
+        )
     if args.nms is not None:
         det = det.with_nms(args.nms)
     if args.exact_verifier:
@@ -183,13 +199,6 @@ def run(args) -> CommandResult:
         grip_frames=args.grip_frames,
         tare_frames=tare_frames,
     )
-    if tuple(fs.class_names) != det.class_names:
-        from tactile_grasp.exceptions import CheckpointError
-
-        raise CheckpointError(
-            f"detector classes {list(det.class_names)} differ from the catalogue's "
-            f"{list(fs.class_names)}"
-        )
     multi = None
     if multi_n > 0:
         multi = multi_contact_frames(

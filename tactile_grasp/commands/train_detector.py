@@ -44,7 +44,12 @@ def add_arguments(parser) -> None:
         help="peak Adam learning rate, cosine-decayed to 5 %% of it over the epochs "
         "(default 0.004)",
     )
-    parser.add_argument("--val-n", type=int, default=400, help="validation frames (default 400)")
+    parser.add_argument(
+        "--val-n",
+        type=int,
+        default=400,
+        help="validation frames, at most (default 400; 0: no validation and no PR curve)",
+    )
     parser.add_argument(
         "--cache", metavar="NPZ", help="cache of the simulated training frames (read/written)"
     )
@@ -120,6 +125,7 @@ def run(args) -> CommandResult:
     from ._args import check_count, check_output_file, check_png_file, check_positive
 
     check_count("--batch-size", args.batch_size, what="frames per step")
+    check_count("--val-n", args.val_n, minimum=0, what="0: no validation")
     check_positive("--lr", args.lr)
 
     check_output_file("--out", args.out)
@@ -191,11 +197,16 @@ def run(args) -> CommandResult:
     val = None
     if args.val_n > 0 and not args.data:
         val = simulate_frames("val", seed=args.seed, n_frames=args.val_n, progress=progress)
-    elif args.data:
-        try:
-            val = load_store(args.data, "val", limit=args.val_n or None)
-        except Exception:  # no val split: skip the PR curve
-            val = None
+    elif args.data and args.val_n > 0:
+        from tactile_grasp.dataset import DatasetReader
+
+        if "val" in DatasetReader(args.data).splits:  # any other read error is raised
+            val = load_store(args.data, "val", limit=args.val_n)
+        else:
+            print(
+                f"train detector: {args.data} has no 'val' split: no validation, no PR curve",
+                file=sys.stderr,
+            )
     out = Path(args.out)
     rep = None
     png = Path(args.pr_png) if args.pr_png else out.with_suffix(".pr.png")

@@ -70,7 +70,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tactile_grasp._checks import check_name, check_nonnegative, check_positive
+from tactile_grasp._checks import check_int, check_name, check_nonnegative, check_positive
 from tactile_grasp._constants import GRAVITY
 from tactile_grasp.exceptions import DataError, InputError
 
@@ -257,6 +257,7 @@ def sweep_samples(
     "load" [N], "seed"}``.
     """
     check_name("split", split, ("train", "val", "test"))
+    check_int("seed", seed, 0, "a base seed")
     check_positive("step", step, "m")
     from tactile_grasp.objects import OBJECT_NAMES, get_object
 
@@ -506,10 +507,15 @@ def simulate_frames(
         jitter=jitter,
     )
     if n_frames is not None:
-        if int(n_frames) < 1:
-            raise InputError("n_frames", n_frames, "a positive number of frames")
+        k = check_int("n_frames", n_frames, 1, "frames to draw")
+        if k > len(samples):
+            raise InputError(
+                "n_frames",
+                n_frames,
+                f"at most {len(samples)}, the {split} split's samples at these settings "
+                "(drawn without replacement; None: all)",
+            )
         rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(8,)))
-        k = min(int(n_frames), len(samples))
         pick = np.sort(rng.choice(len(samples), size=k, replace=False))
         samples = [samples[i] for i in pick]
     it = samples
@@ -602,6 +608,8 @@ def load_store(directory, split: str = "train", *, limit: int | None = None) -> 
     """
     from tactile_grasp.dataset import DatasetReader
 
+    if limit is not None:
+        check_int("limit", limit, 1, "frames to read (None: all)")
     reader = DatasetReader(directory)
     check_name("split", split, reader.splits)
     forces, boxes, labels, objs = [], [], [], []
