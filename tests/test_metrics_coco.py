@@ -3,6 +3,7 @@
 import contextlib
 import io
 import json
+import math
 
 import numpy as np
 import pytest
@@ -58,6 +59,10 @@ def test_iou_threshold_dependence():
     r = average_precision(truths, dets, ["a"])
     np.testing.assert_allclose(r.ap[:, 0], [1, 1, 1, 0, 0, 0, 0, 0, 0, 0])
     assert r.map50_95 == pytest.approx(0.3)
+    assert r.per_class() == {"a": {"ap50": pytest.approx(1.0), "ap50_95": pytest.approx(0.3)}}
+    # without 0.5 among the thresholds there is no AP50 (per_class gave AP@0.75's 0)
+    r75 = average_precision(truths, dets, ["a"], iou_thresholds=[0.75])
+    assert math.isnan(r75.map50) and math.isnan(r75.per_class()["a"]["ap50"])
 
 
 def test_missing_class_excluded_and_wrong_class_is_fp():
@@ -173,6 +178,11 @@ def test_bad_inputs():
         average_precision([_gt([[0, 0, 1, 1]], [0])], [], NAMES)
     with pytest.raises(InputError, match="scores"):
         average_precision([_gt([[0, 0, 1, 1]], [0])], [_gt([[0, 0, 1, 1]], [0])], NAMES)
+    # two classes of one name would be merged into one per_class entry
+    with pytest.raises(InputError, match=r"class_names=.*distinct names \(\['a'\] twice\)"):
+        average_precision(
+            [_gt([[0, 0, 1, 1]], [0])], [_det([[0, 0, 1, 1]], [0], [0.9])], ["a", "a"]
+        )
 
 
 @pytest.mark.parametrize("seed", [1, 2])

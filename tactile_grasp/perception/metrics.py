@@ -186,14 +186,17 @@ class APResult:
     map50_95: float
 
     def per_class(self) -> dict[str, dict[str, float]]:
-        """``{name: {"ap50", "ap50_95"}}`` for the classes with ground truth."""
+        """``{name: {"ap50", "ap50_95"}}`` for the classes with ground truth; ``ap50`` is
+        NaN when 0.5 is not among the IoU thresholds (as ``map50``), and ``ap50_95`` is
+        the mean over the thresholds given (COCO's ten by default)."""
         out = {}
-        i50 = int(np.argmin(np.abs(self.iou_thresholds - 0.5)))
+        i50 = np.flatnonzero(np.isclose(self.iou_thresholds, 0.5))
         for k, name in enumerate(self.class_names):
             col = self.ap[:, k]
             if col[0] < 0:
                 continue
-            out[name] = {"ap50": float(col[i50]), "ap50_95": float(np.mean(col))}
+            ap50 = float(col[i50[0]]) if i50.size else float("nan")
+            out[name] = {"ap50": ap50, "ap50_95": float(np.mean(col))}
         return out
 
 
@@ -368,6 +371,9 @@ def _class_names(class_names: Sequence[str]) -> tuple[str, ...]:
     names = tuple(str(c) for c in class_names)
     if not names:
         raise InputError("class_names", class_names, "at least one class name")
+    if len(set(names)) != len(names):  # per_class would merge them into one entry
+        twice = sorted({n for n in names if names.count(n) > 1})
+        raise InputError("class_names", class_names, f"distinct names ({twice} twice)")
     return names
 
 
