@@ -131,12 +131,43 @@ def test_dropped_frame_reuses_the_last_perception(hand):
     world, ws = _held(hand)
     planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
     st0 = planner.step(ws.frames, world.q, ws.t)
-    frames = dict(ws.frames)
+    frames = dict(world.step(world.grip).frames)
     frames["left"] = None
     st1 = planner.step(frames, world.q, ws.t + 0.01)
     assert st1.stale == {"left": True, "right": False}
     assert st1.perceptions["left"] is st0.perceptions["left"]
     assert st1.action != "abort"
+
+
+def test_a_repeated_frame_is_not_fused_twice(hand):
+    """A frame with its pad's previous timestamp is the same reading (a loop faster
+    than the sensor): it keeps the loop going on the last perception, but the
+    estimator fuses it once (30 copies of one step's frames were fused as 30 frames,
+    with an error bar as if they were); a timestamp that goes back is an error."""
+    world, ws = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    planner.begin_estimate()
+    st = planner.step(ws.frames, world.q, ws.t)
+    n0 = st.estimate.n_frames
+    for k in range(1, 3 * planner.max_stale_steps):
+        st = planner.step(ws.frames, world.q, ws.t + 0.001 * k)
+        assert st.estimate.n_frames == n0 and st.action != "abort"
+        assert "repeated frame on left, right" in st.reason
+        assert st.stale == {"left": True, "right": True}
+    fresh = world.step(world.grip)
+    st = planner.step(fresh.frames, world.q, ws.t + 1.0)
+    assert st.estimate.n_frames > n0 and "repeated" not in st.reason
+    older = {p: f.with_forces(f.forces, timestamp=ws.t) for p, f in fresh.frames.items()}
+    with pytest.raises(InputError, match=r"frames\['left'\]\.timestamp=.*previous frame's"):
+        planner.step(older, world.q, ws.t + 2.0)
+    # timestamp 0 (the default) is no timestamp: such frames are each a reading
+    unset = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    unset.begin_estimate()
+    for k in range(3):
+        frames = world.step(world.grip).frames
+        frames = {p: f.with_forces(f.forces, timestamp=0.0) for p, f in frames.items()}
+        st = unset.step(frames, world.q, 0.01 * k)
+    assert "repeated" not in st.reason and st.estimate.n_frames >= 3
 
 
 def test_all_nan_frames_are_a_frame_fault_not_a_drop(hand):

@@ -525,6 +525,7 @@ class GraspPlanner:
         self._new_vote(lifted=False)
         self._name_source: str | None = None
         self._last_t: float | None = None
+        self._last_stamp: dict[str, float] = {}
         self._stale_run: dict[str, int] = {}
         self._object_name: str | None = None
         self._mu = float(self.task.mu)
@@ -642,6 +643,25 @@ class GraspPlanner:
                 f"{preset.pitch:g} m, the pitch of the hand's pad preset {preset.name!r} "
                 f"for {pad!r} (frames of another pad need a hand file that mounts it)",
             )
+
+    def _repeated_frames(self, frames: Mapping[str, Any]) -> list[str]:
+        """Pads whose frame carries the timestamp of their previous frame (timestamp
+        0, the default, counts as not set); a timestamp before it raises."""
+        out = []
+        for p, f in frames.items():
+            if f is None:
+                continue
+            ts, last = float(f.timestamp), self._last_stamp.get(p)
+            if last is not None and ts < last:
+                raise InputError(
+                    f"frames[{p!r}].timestamp",
+                    ts,
+                    f"a time >= the pad's previous frame's {last:g} s (reset() starts anew)",
+                )
+            if ts != 0.0 and ts == last:
+                out.append(p)
+            self._last_stamp[p] = ts
+        return out
 
     def _warn_raw(self, pad: str, frame) -> None:
         """Warn once per pad when its frame comes from a simulated sensor with per-taxel
@@ -762,7 +782,12 @@ class GraspPlanner:
                 without one finite taxel (all NaN: a sensor or driver fault) is
                 handled as a dropped frame: the pad's last perception is reused,
                 marked stale, and the reason names the fault (it is no evidence
-                that the object was lost).
+                that the object was lost). A frame whose ``timestamp`` equals its
+                pad's previous frame's is that reading again (a loop faster than the
+                sensor, a driver re-sending its last sample; 0, the default, counts
+                as no timestamp): its last perception is reused and marked stale, the
+                estimator does not fuse it a second time, and it does not count
+                towards ``max_stale_steps``.
             q: current hand configuration [rad or m], (nq,).
             t: time [s], finite, not before the previous step's (``reset`` starts a
                 new grasp and its clock).
@@ -773,7 +798,8 @@ class GraspPlanner:
         Raises:
             UnknownNameError: a key of ``frames`` is not a pad of the hand.
             NonFiniteError: ``t`` is NaN or infinite.
-            InputError: ``t`` lies before the previous step's; a joint of ``q`` lies
+            InputError: ``t`` lies before the previous step's, or a frame's
+                ``timestamp`` before its pad's previous frame's; a joint of ``q`` lies
                 outside its limits (a configuration in mm or degrees); a frame is not a
                 ``TactileFrame``, or its compensated forces are no reading of the pad
                 in N (beyond 10 times its range: mN) or show a contact pressed with
@@ -818,6 +844,10 @@ class GraspPlanner:
         ]
         for p in faulty:
             frames[p] = arrays[p] = None
+        # a frame with its pad's previous timestamp is that reading again (a loop
+        # faster than the sensor, a driver re-sending its last sample): its perception
+        # is the last one, and the estimator does not fuse it twice
+        repeated = self._repeated_frames(frames)
         t0 = time.perf_counter()
         detections: dict[str, Any] = {}
         if self._need_detect and any(f is not None for f in frames.values()):
@@ -835,7 +865,7 @@ class GraspPlanner:
         perceptions: dict[str, Any] = {}
         stale: dict[str, bool] = {}
         for p, fr in frames.items():
-            if fr is None:
+            if fr is None or (p in repeated and p in self._last_perception):
                 perceptions[p] = self._last_perception.get(p)
                 stale[p] = True
             else:
@@ -853,7 +883,8 @@ class GraspPlanner:
         t2 = time.perf_counter()
         timings["perceive"] = t2 - t1
         for p in self.pads:  # steps in a row each pad went without a usable frame
-            self._stale_run[p] = self._stale_run.get(p, 0) + 1 if stale[p] else 0
+            down_now = stale[p] and p not in repeated  # a repeat is a reading: not down
+            self._stale_run[p] = self._stale_run.get(p, 0) + 1 if down_now else 0
         down = [p for p in self.pads if self._stale_run[p] > self.max_stale_steps]
         # -- 2. estimate
         poses = self._kinematics(q).poses
@@ -936,6 +967,11 @@ class GraspPlanner:
             reason += (
                 f"; frame fault on {', '.join(faulty)}: no valid taxel, handled as a dropped "
                 "frame (last perception reused)"
+            )
+        if repeated:
+            reason += (
+                f"; repeated frame on {', '.join(repeated)}: the timestamp of the pad's "
+                "previous frame (last perception reused, not fused again)"
             )
         if action == "squeeze" and slipping:
             self.slips += 1
