@@ -115,6 +115,27 @@ def test_covariance_shrinks_as_frames_accumulate(hold):
     assert not est2.step(frames[0]).estimate.trusted
 
 
+def test_a_repeated_frame_is_fused_once_and_time_cannot_go_back(hold):
+    # the same frames fed again were fused again: 30 copies of one step reported a
+    # converged estimate with the error bar of 60 independent frames
+    scene, tares, frames = hold
+    est = _estimator(scene, tares)
+    assert all(est.step(frames[0]).accepted)
+    for _ in range(5):
+        rep = est.step(frames[0])
+        assert rep.accepted == (False, False)
+        assert rep.reasons[0] == "repeated frame: the timestamp of the pad's previous frame"
+    assert est.estimate.n_frames == 2  # one frame per pad
+    assert all(est.step(frames[1]).accepted)
+    with pytest.raises(InputError, match=r"frames\[0\]\.timestamp=0\.2: expected a time >="):
+        est.step(frames[0])
+    # timestamp 0 (the default) is no timestamp: each such frame is a reading
+    unset = _estimator(scene, tares)
+    for fr in frames[:3]:
+        rep = unset.step([f.with_forces(f.forces, timestamp=0.0) for f in fr])
+        assert all(rep.accepted), rep.reasons
+
+
 def test_nan_and_missing_frames_are_rejected_with_reasons(hold):
     scene, tares, frames = hold
     est = _estimator(scene, tares)

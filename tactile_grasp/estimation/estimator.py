@@ -101,6 +101,7 @@ class PinchEstimator:
         self.tares = tuple(tares)
         self._grip_misses = [0] * self.n_pads
         self._last_ref = [False] * self.n_pads  # the last frame's grip_referenced
+        self._last_stamp: list[float | None] = [None] * self.n_pads  # per pad [s]
         self.crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)  # as perceive()
         self._slip_kwargs = dict(slip_kwargs or {})
         self._noise: dict[str, float] = {}  # pad name -> reading_noise (check_reading)
@@ -183,9 +184,17 @@ class PinchEstimator:
             InputError: a count of frames other than the pads'; a ``TactileFrame``
                 that is no reading of its pad in N (beyond 10 times its range: a frame
                 in mN; :func:`tactile_grasp.sensor.frame.check_reading`'s range test,
-                as the planner and the detector check theirs). A frame read with its
-                sign flipped is rejected by the measurement ("no contact"), with its
-                reason in the report, at no cost to the loop.
+                as the planner and the detector check theirs). The sign is not
+                checked here (about 5 us of the 90 us pad frame): a frame read with
+                its sign flipped mostly finds "no contact", but noise taxels of a
+                noisy one can read as contact and be fused (a README hold with every
+                frame negated: 36 of 60 pad frames; the estimate came out untrusted).
+                Check raw data once with
+                :func:`tactile_grasp.sensor.frame.check_reading`, or use the
+                planner, which does. A frame whose timestamp
+                lies before its pad's previous frame's. A frame with the timestamp of
+                its pad's previous frame is that reading again and is rejected
+                ("repeated frame"; timestamp 0, the default, counts as none).
         """
         if isinstance(frames, (str, bytes, np.ndarray)) or not isinstance(frames, Sequence):
             raise InputError(
@@ -194,8 +203,22 @@ class PinchEstimator:
         frames = list(frames)
         if len(frames) != self.n_pads:
             raise InputError("frames", len(frames), f"{self.n_pads} frames (one per pad)")
-        got = [i for i, fr in enumerate(frames) if fr is not None]
-        for i in got:  # a frame in mN is no reading (a flipped one reads "no contact")
+        # a frame with its pad's previous timestamp is that reading again: rejected
+        # (fused once); 0, the default, counts as no timestamp; one earlier raises
+        repeated = set()
+        for i, fr in enumerate(frames):
+            if fr is None or not hasattr(fr, "timestamp"):
+                continue
+            ts, last = float(fr.timestamp), self._last_stamp[i]
+            if last is not None and ts < last:
+                raise InputError(
+                    f"frames[{i}].timestamp", ts, f"a time >= the pad's previous frame's {last:g} s"
+                )
+            if ts != 0.0 and ts == last:
+                repeated.add(i)
+            self._last_stamp[i] = ts
+        got = [i for i, fr in enumerate(frames) if fr is not None and i not in repeated]
+        for i in got:  # a frame in mN is no reading (the sign: see the docstring)
             pad = getattr(frames[i], "pad", None)
             if pad is not None and hasattr(pad, "normal_range"):
                 noise = self._noise.get(pad.name)
@@ -215,10 +238,15 @@ class PinchEstimator:
         accepted, reasons, obs_out, slips = [], [], [], []
         for i, frame in enumerate(frames):
             ts = float(getattr(frame, "timestamp", 0.0)) if frame is not None else 0.0
-            if frame is None:
-                self.filter.reject("dropped frame: no frame received", timestamp=ts, pad=i)
+            if frame is None or i in repeated:
+                why = (
+                    "dropped frame: no frame received"
+                    if frame is None
+                    else "repeated frame: the timestamp of the pad's previous frame"
+                )
+                self.filter.reject(why, timestamp=ts, pad=i)
                 accepted.append(False)
-                reasons.append("dropped frame: no frame received")
+                reasons.append(why)
                 obs_out.append(None)
                 slips.append(None)
                 continue
