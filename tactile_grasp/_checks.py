@@ -31,6 +31,10 @@ __all__ = [
     "check_seed",
     "check_unit_vector",
     "check_tilt",
+    "check_object_point",
+    "check_patch_radius",
+    "MAX_OBJECT_DISTANCE",
+    "MAX_PATCH_RADIUS",
 ]
 
 
@@ -141,6 +145,51 @@ def check_pitch(name: str, value: Any) -> float:
     out = check_positive(name, value, "m")
     if out > MAX_PITCH:
         raise OutOfRangeError(name, value, f"a taxel pitch in m (at most {MAX_PITCH:g} m)")
+    return out
+
+
+#: farthest a contact point, a tool tip or the centre of gravity may lie from the
+#: object frame's reference point (the COG, or the grasp surface) [m]: this package plans
+#: for hand-held objects, well under a metre across; 25 typed for 25 mm put the COG 25 m
+#: away (the placement's COG check and the grasp's contact and task geometry share it)
+MAX_OBJECT_DISTANCE = 1.0
+
+#: largest contact patch radius [m]: a fingertip's patch is a few mm (the 16 mm x 16 mm
+#: pads of the bundled hands touch with a <= 8 mm radius, a human fingertip's pad about
+#: 10 mm); 0.05 m is five times that and still catches a radius in mm (2 for 2 mm)
+MAX_PATCH_RADIUS = 0.05
+
+
+def check_object_point(
+    name: str, value: Any, shape: Sequence[int | None] | None = None
+) -> np.ndarray:
+    """A finite point [m] (``as_array`` with ``shape``) within ``MAX_OBJECT_DISTANCE`` of
+    the origin of its frame (the COG), or an :class:`OutOfRangeError` naming ``name``
+    with its distance and a hint (a position in mm reads 1000 times too far)."""
+    arr = as_array(name, value, shape)
+    far = float(np.linalg.norm(arr))
+    if far > MAX_OBJECT_DISTANCE:
+        raise OutOfRangeError(
+            name,
+            arr.tolist(),
+            f"a point within {MAX_OBJECT_DISTANCE:g} m of the COG (a hand-held object)",
+            f"{far:.3g} m from it; a position in mm typed as m?",
+        )
+    return arr
+
+
+def check_patch_radius(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    """A contact patch radius [m] in (0, ``MAX_PATCH_RADIUS``] ([0, ...] when
+    ``allow_zero``), or an :class:`InputError` naming ``name`` (a radius in mm reads
+    1000 times too large)."""
+    out = check_nonnegative(name, value, "m") if allow_zero else check_positive(name, value, "m")
+    if out > MAX_PATCH_RADIUS:
+        raise OutOfRangeError(
+            name,
+            value,
+            f"a fingertip contact patch radius in m (at most {MAX_PATCH_RADIUS:g} m)",
+            "a radius in mm typed as m?",
+        )
     return out
 
 

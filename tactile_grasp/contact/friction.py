@@ -42,11 +42,12 @@ import math
 
 import numpy as np
 
-from tactile_grasp._checks import as_array, check_nonnegative, check_positive
-from tactile_grasp.exceptions import InputError, ShapeError
+from tactile_grasp._checks import MAX_PATCH_RADIUS, as_array, check_patch_radius, check_positive
+from tactile_grasp.exceptions import InputError, OutOfRangeError, ShapeError
 
 __all__ = [
     "torsion_coefficient",
+    "check_torsion_coefficient",
     "check_mu",
     "check_n_edges",
     "tangent_basis",
@@ -95,16 +96,46 @@ def torsion_coefficient(mu, patch_radius) -> float:
 
     Args:
         mu: friction coefficient (dimensionless, > 0).
-        patch_radius: contact patch radius ``a`` [m] (>= 0), e.g. the Hertz radius or
-            the radius measured from the taxels.
+        patch_radius: contact patch radius ``a`` [m] in [0, ``MAX_PATCH_RADIUS`` =
+            0.05 m], e.g. the Hertz radius or the radius measured from the taxels (a
+            fingertip's patch is a few mm; 5 for 5 mm is refused).
 
     Returns:
         ``gamma`` [m] such that the largest torsional friction moment is
         ``gamma * f_n`` [N m].
     """
     mu = check_mu(mu)
-    a = check_nonnegative("patch_radius", patch_radius, "m")
+    a = check_patch_radius("patch_radius", patch_radius, allow_zero=True)
     return 3.0 * math.pi / 16.0 * mu * a
+
+
+def check_torsion_coefficient(gamma, mu: float, name: str = "torsion_coefficient") -> float:
+    """A soft-finger torsion coefficient ``gamma`` [m] in (0, ``mu * MAX_PATCH_RADIUS``].
+
+    The torsional moment of a patch of radius ``a`` is ``int mu p r dA <= mu a int p dA``
+    (equality when the whole load sits on the rim), so ``gamma <= mu a`` for any
+    pressure distribution (Hertz: ``(3 pi/16) mu a``, uniform: ``(2/3) mu a``); with the
+    fingertip bound ``a <= MAX_PATCH_RADIUS`` (0.05 m) that is ``gamma <= 0.05 mu`` m.
+    A larger ``gamma`` is a length in mm (2 for 2 mm), and would let the force QP hold
+    a torsion with a fraction of the grip it needs.
+
+    Args:
+        gamma: the torsion coefficient [m].
+        mu: the contact's friction coefficient (> 0, checked).
+        name: argument name in the error.
+    """
+    mu = check_mu(mu)
+    out = check_positive(name, gamma, "m")
+    bound = mu * MAX_PATCH_RADIUS
+    if out > bound:
+        raise OutOfRangeError(
+            name,
+            gamma,
+            f"a torsion coefficient in m of at most mu * {MAX_PATCH_RADIUS:g} m = {bound:.3g} m "
+            f"(mu = {mu:g}; a fingertip patch of radius <= {MAX_PATCH_RADIUS:g} m)",
+            "a length in mm typed as m?",
+        )
+    return out
 
 
 def tangent_basis(normal) -> tuple[np.ndarray, np.ndarray]:

@@ -3,7 +3,11 @@
 Conventions
 -----------
 * ``position`` [m] is in the **object frame, relative to the object's centre of
-  gravity** (COG); wrenches are ``[force; torque]`` about the COG.
+  gravity** (COG); wrenches are ``[force; torque]`` about the COG. The object is
+  hand-held: a contact more than ``MAX_OBJECT_DISTANCE`` (1 m) from the COG is refused
+  (a position in mm), and so is a torsion coefficient above ``mu * MAX_PATCH_RADIUS``
+  (a fingertip patch has a radius of at most 0.05 m; ``gamma <= mu a`` for any
+  pressure distribution).
 * ``normal`` is the unit contact normal pointing **into** the object (the direction in
   which the finger can push).
 * A 3-D contact (3-vectors) belongs to a spatial grasp (6-D wrenches
@@ -27,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tactile_grasp._checks import as_array, check_name, check_positive
-from tactile_grasp.contact.friction import check_mu, torsion_coefficient
+from tactile_grasp._checks import as_array, check_name, check_object_point, check_patch_radius
+from tactile_grasp.contact.friction import check_mu, check_torsion_coefficient, torsion_coefficient
 from tactile_grasp.exceptions import ConfigurationError, InputError, ShapeError
 
 __all__ = ["Contact", "CONTACT_MODELS", "check_contacts"]
@@ -42,13 +46,14 @@ class Contact:
     """One contact of a grasp.
 
     Args:
-        position: contact point in the object frame relative to the COG [m], (3,) or (2,).
+        position: contact point in the object frame relative to the COG [m], (3,) or (2,),
+            within 1 m of it (``MAX_OBJECT_DISTANCE``).
         normal: unit normal pointing into the object, same shape as ``position``
             (norm 1 within 1e-6; it is renormalised exactly).
         mu: Coulomb friction coefficient (dimensionless, > 0).
         model: ``"point"`` or ``"soft"`` (soft finger, spatial only).
-        torsion_coefficient: ``gamma`` [m] (> 0) for a soft contact, so that the
-            torsional moment obeys ``|M| <= gamma f_n``; required when
+        torsion_coefficient: ``gamma`` [m] in (0, ``mu`` * 0.05 m] for a soft contact, so
+            that the torsional moment obeys ``|M| <= gamma f_n``; required when
             ``model="soft"``, must be ``None`` for a point contact.
     """
 
@@ -62,6 +67,7 @@ class Contact:
         p = as_array("position", self.position)
         if p.ndim != 1 or p.shape[0] not in (2, 3):
             raise ShapeError("position", p.shape, "(3,) or (2,)")
+        p = check_object_point("position", p)
         n = as_array("normal", self.normal)
         if n.shape != p.shape:
             raise ShapeError("normal", n.shape, f"({p.shape[0]},) like position")
@@ -89,7 +95,7 @@ class Contact:
                     "a positive length in m for a soft contact "
                     "(e.g. contact.friction.torsion_coefficient(mu, patch_radius))",
                 )
-            gamma = check_positive("torsion_coefficient", gamma, "m")
+            gamma = check_torsion_coefficient(gamma, mu)
         elif gamma is not None:
             raise InputError("torsion_coefficient", gamma, "None for a point contact")
         p = p.copy()
@@ -109,9 +115,9 @@ class Contact:
             position: contact point relative to the COG [m], (3,).
             normal: unit normal into the object, (3,).
             mu: friction coefficient (> 0).
-            patch_radius: contact patch radius ``a`` [m] (> 0).
+            patch_radius: contact patch radius ``a`` [m] in (0, 0.05] (``MAX_PATCH_RADIUS``).
         """
-        check_positive("patch_radius", patch_radius, "m")
+        check_patch_radius("patch_radius", patch_radius)
         return cls(position, normal, mu, "soft", torsion_coefficient(mu, patch_radius))
 
     @property

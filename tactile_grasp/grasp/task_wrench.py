@@ -32,7 +32,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog
 
-from tactile_grasp._checks import as_array, check_int, check_nonnegative, check_positive
+from tactile_grasp._checks import (
+    as_array,
+    check_int,
+    check_nonnegative,
+    check_object_point,
+    check_positive,
+)
 from tactile_grasp._constants import GRAVITY
 from tactile_grasp.exceptions import ConfigurationError, InputError, ShapeError, SolverError
 
@@ -136,7 +142,8 @@ def gravity_task(
     Args:
         mass: object mass [kg] (> 0).
         gravity: gravity vector in the object frame [m/s^2], (3,) or planar (2,).
-        cog_offset: true COG relative to the frame origin [m] (estimate error); default 0.
+        cog_offset: true COG relative to the frame origin [m] (estimate error), within
+            1 m (``MAX_OBJECT_DISTANCE``: a hand-held object); default 0.
         force_disturbance: half-width of the disturbance box per force axis [N] (>= 0).
         torque_disturbance: half-width per torque axis [N m] (>= 0).
 
@@ -148,7 +155,7 @@ def gravity_task(
     if g.ndim != 1 or g.shape[0] not in (2, 3):
         raise ShapeError("gravity", g.shape, "(3,) or (2,)")
     d = g.shape[0]
-    c = np.zeros(d) if cog_offset is None else as_array("cog_offset", cog_offset, (d,))
+    c = np.zeros(d) if cog_offset is None else check_object_point("cog_offset", cog_offset, (d,))
     df = check_nonnegative("force_disturbance", force_disturbance, "N")
     dt = check_nonnegative("torque_disturbance", torque_disturbance, "N m")
     w0 = _wrench(m * g, c)
@@ -162,7 +169,8 @@ def button_push_task(
     """Reaction of a button pushed by a tool tip, from 0 up to ``force``.
 
     Args:
-        tip_position: tool tip in the object frame, relative to the COG [m], (3,) or (2,).
+        tip_position: tool tip in the object frame, relative to the COG [m], (3,) or (2,),
+            within 1 m of it.
         push_direction: direction the tip pushes the button (normalised), same shape.
         force: largest push force [N] (> 0), e.g. the switch force ``P A`` (paper Eq. 4).
         lateral_ratio: tip friction, largest tangential / normal reaction (>= 0).
@@ -172,7 +180,7 @@ def button_push_task(
         :class:`TaskWrenchSet`: the zero wrench (button released) and the reactions.
     """
     d = _unit("push_direction", push_direction)
-    p = as_array("tip_position", tip_position, (d.shape[0],))
+    p = check_object_point("tip_position", tip_position, (d.shape[0],))
     f = check_positive("force", force, "N")
     mu = check_nonnegative("lateral_ratio", lateral_ratio)
     # checked whether it is used or not (2-D, or no friction): a wrong value is a slip
@@ -203,7 +211,7 @@ def knob_torque_task(axis, torque, axis_point=None, axial_force=0.0) -> TaskWren
         axis: knob rotation axis in the object (hand-held tool) frame, (3,), normalised.
         torque: largest resisting torque (detent) [N m] (> 0).
         axis_point: a point of the axis relative to the COG [m] (where the axial
-            reaction acts); default the COG.
+            reaction acts), within 1 m of it; default the COG.
         axial_force: push along ``axis`` onto the knob [N] (>= 0); the knob pushes back.
 
     Returns:
@@ -211,7 +219,7 @@ def knob_torque_task(axis, torque, axis_point=None, axial_force=0.0) -> TaskWren
     """
     a = _unit("axis", axis, dims=(3,))
     tq = check_positive("torque", torque, "N m")
-    p = np.zeros(3) if axis_point is None else as_array("axis_point", axis_point, (3,))
+    p = np.zeros(3) if axis_point is None else check_object_point("axis_point", axis_point, (3,))
     fa = check_nonnegative("axial_force", axial_force, "N")
     base = _wrench(-fa * a, p)
     couple = np.concatenate([np.zeros(3), tq * a])

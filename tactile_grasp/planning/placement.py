@@ -57,7 +57,14 @@ import casadi as ca
 import numpy as np
 
 from .._arrays import frozen as _frozen
-from .._checks import as_array, check_name, check_nonnegative, check_positive, check_range
+from .._checks import (
+    MAX_OBJECT_DISTANCE,
+    as_array,
+    check_name,
+    check_nonnegative,
+    check_positive,
+    check_range,
+)
 from ..exceptions import InfeasibleError, InputError, SolverError
 
 __all__ = [
@@ -151,8 +158,9 @@ class PlacementWeights:
             check_name("align_axis", self.align_axis, ("x", "y"))
 
 
-#: Farthest a COG may lie from the grasp surface [m] (:class:`PlacementProblem`).
-MAX_COG_DISTANCE = 1.0
+#: Farthest a COG may lie from the grasp surface [m] (:class:`PlacementProblem`): the
+#: package's one bound for a hand-held object's geometry.
+MAX_COG_DISTANCE = MAX_OBJECT_DISTANCE
 
 
 @dataclass(frozen=True)
