@@ -97,6 +97,34 @@ def test_replan_follows_moving_cog_warm(gripper):
         q = res.q
 
 
+@pytest.mark.parametrize("off_axis", [[0.0023, 0.0, 0.0], [0.0, 0.0023, 0.0]])
+def test_off_axis_cog_keeps_the_antipodal_pinch(gripper, off_axis):
+    """An L-key's COG 2.3 mm off the handle axis: the pads stay antipodal, the centre
+    reaches the COG along the axis, and the wrist does not move for the unreachable
+    radial part (before: contacts 4 deg from antipodal at the normal tolerance and, with
+    the offset along the closing direction, a -1.49 rad roll and 0.10 m of wrist travel
+    for a 0.35 mm shorter centre distance)."""
+    opt = PlacementOptimizer(gripper)
+    surf = CylinderSurface.centred(0.01, 0.2)
+    cog = np.array(off_axis) + [0.0, 0.0, 0.02]
+    problem = PlacementProblem(surf, _pose(centre=(0.0, 0.0, 0.11)), cog)
+    q0 = _q_open(gripper, 0.02)
+    res = opt.solve(problem, q0)
+    _check_geometry(gripper, problem, res)
+    opt.reset_warm_start()
+    on_axis = opt.solve(
+        PlacementProblem(surf, problem.transform_object_to_hand, cog * [0, 0, 1]), q0
+    )
+    n1, n2 = res.contact_normals_in_object
+    assert n1 @ n2 == pytest.approx(-1.0, abs=1e-8)
+    assert np.linalg.norm(res.net_wrench) <= 1e-4
+    assert res.grasp_centre_in_object[2] == pytest.approx(0.02, abs=1e-6)
+    np.testing.assert_allclose(res.grasp_centre_in_object[:2], 0.0, atol=1e-6)
+    assert res.cog_distance == pytest.approx(0.0023, abs=1e-6)  # the radial part, left
+    # the same hand configuration as for the COG on the axis: no wrist motion for it
+    np.testing.assert_allclose(res.q, on_axis.q, atol=1e-5)
+
+
 def test_cog_beyond_handle_stops_at_the_end(gripper, optimizer):
     """A COG past the graspable length: the centre stops at s_max minus the pad inset."""
     surf = CylinderSurface(0.016, -0.04, 0.04)

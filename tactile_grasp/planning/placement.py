@@ -17,8 +17,13 @@ surface coordinates [m, rad], and each pad's share λᵢ (dimensionless, Σλᵢ
 
 Objective (each term dimensionless):
 
-- centre: ‖c̄ − cog‖² / ℓ², the grasp centre c̄ (mean contact point) at the estimated
-  centre of gravity (object frame); ℓ = ``weights.length_scale`` [m];
+- centre: (c̄_z − cog_z)² / ℓ², the grasp centre c̄ (mean contact point) at the estimated
+  centre of gravity along the handle's axis (object z); ℓ = ``weights.length_scale``
+  [m]. Only the axial part is what a re-grasp can change: a COG off the axis (an
+  L-shaped key's, a few mm) cannot be reached by pads on the surface, and rewarding the
+  radial part made both pads tilt to ``normal_tolerance`` (contacts 4 deg from
+  antipodal, exploiting the point-pad model: flat pads touch a cylinder antipodally)
+  and, along the closing direction, rolled the wrist 1.5 rad for 0.35 mm;
 - quality: ‖Σλᵢ nᵢ‖² + ‖Σλᵢ (cᵢ − c̄) × nᵢ‖² / ℓ_q², the net wrench of the squeeze
   forces (unit normals nᵢ into the object), a smooth surrogate of the wrench-space
   measure: it vanishes when pure normal forces hold the object in equilibrium
@@ -129,7 +134,7 @@ class PlacementWeights:
     """Objective weights (dimensionless) and scales.
 
     Attributes:
-        centre: weight of the grasp-centre-to-COG term.
+        centre: weight of the grasp-centre-to-COG term (along the handle's axis).
         quality: weight of the net-wrench (force-closure) surrogate.
         effort: weight of Σ (τ/τ_max)².
         alignment: weight of the pad-axis-across-the-bar term.
@@ -444,7 +449,7 @@ class PlacementOptimizer:
         q_scale = ca.DM(np.where(hand.prismatic, 10.0, 1.0))
         dq = (q - q_now) * q_scale
         terms = {
-            "centre": ca.sumsqr(centre - cog) / w.length_scale**2,
+            "centre": (centre[2] - cog[2]) ** 2 / w.length_scale**2,
             "quality": ca.sumsqr(f_net) + ca.sumsqr(m_net),
             "effort": ca.sumsqr(tau_rel),
             "alignment": align,
