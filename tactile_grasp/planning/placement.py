@@ -39,7 +39,11 @@ Objective (each term dimensionless):
 
 Constraints: each pad origin on the surface (Rᵀ(pᵢ(q) − t) = c(sᵢ, φᵢ), 3 per pad); its
 outward normal opposed to the surface normal (zᵢ · Rn(φᵢ) ≤ −cos α_tol); joint limits
-(bounds on q); s within the handle, inset by half the pad; no pad–pad collision, each
+(bounds on q); s within the handle, inset by half the pad's longer side so that the
+pad stays on the surface whatever its in-plane turn about the normal's axis (the
+half-width :meth:`~tactile_grasp.sim.world.PinchWorld.place` measures its overhang
+with; a surface shorter than the pad raises :class:`InfeasibleError` instead of
+letting a 16 mm pad pinch a 5 mm handle); no pad–pad collision, each
 finger being a sphere of radius ρ (half the pad diagonal) just behind its pad
 (‖(pᵢ − ρzᵢ) − (pⱼ − ρzⱼ)‖ ≥ 2ρ); reachability is the surface constraint itself.
 
@@ -399,6 +403,8 @@ class PlacementOptimizer:
         tau = ca.SX.zeros(nq, 1)
         align = 0
         rho = max(hand.pad(name).half_diagonal for name in self.pads)
+        #: half the longest pad side [m]: the pad centre's inset from the surface's ends
+        self._inset = 0.5 * max(max(hand.pad(name).size) for name in self.pads)
         cos_tol = float(np.cos(self.normal_tolerance))
         for i, name in enumerate(self.pads):
             pos, r_pad = poses[name]
@@ -533,6 +539,9 @@ class PlacementOptimizer:
             surface_coords0: current contact coordinates (n, 2) [m, rad]; default: the
                 pads' current positions projected on the surface.
             warm_start: reuse the previous solve's multipliers (IPOPT warm start).
+
+        Raises:
+            InfeasibleError: the surface is shorter than the pads' longer side.
         """
         hand = self.hand
         if not isinstance(problem, PlacementProblem):
@@ -545,7 +554,16 @@ class PlacementOptimizer:
         else:
             coords = as_array("surface_coords0", surface_coords0, (n, 2))
         surf = problem.surface
-        inset = min(self._rho * 0.5, 0.25 * (surf.s_max - surf.s_min))
+        inset = self._inset
+        length = surf.s_max - surf.s_min
+        if length < 2.0 * inset:
+            raise InfeasibleError(
+                f"placement: the graspable surface s in [{surf.s_min:g}, {surf.s_max:g}] m is "
+                f"{length * 1e3:.3g} mm long, shorter than the pads ({2e3 * inset:.3g} mm, "
+                "their longer side): a pad would reach past its ends",
+                reason="surface shorter than the pad",
+                solver="ipopt",
+            )
         s_lo, s_hi = surf.s_min + inset, surf.s_max - inset
         coords = coords.copy()
         coords[:, 0] = np.clip(coords[:, 0], s_lo, s_hi)
