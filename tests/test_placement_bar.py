@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from tactile_grasp.exceptions import InfeasibleError, InputError, ShapeError, UnknownNameError
+from tactile_grasp.exceptions import (
+    InfeasibleError,
+    InputError,
+    NonFiniteError,
+    OutOfRangeError,
+    ShapeError,
+    UnknownNameError,
+)
 from tactile_grasp.hand import Hand
 from tactile_grasp.planning import (
     CylinderSurface,
@@ -237,6 +244,35 @@ def test_build_nlp_for_inspection(optimizer):
     # 3 + 1 per pad, one clearance pair, one share sum
     assert len(nlp["g_names"]) == 2 * 4 + 1 + 1
     assert nlp["x"].shape[0] == 8 + 3 * 2
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "argument", "error"),
+    [
+        ({"s_min": "-0.1"}, "s_min", InputError),  # text
+        ({"s_min": False, "s_max": True}, "s_min", InputError),  # bools
+        ({"s_min": np.nan}, "s_min", NonFiniteError),  # named itself, not s_max
+        ({"s_min": [-0.1]}, "s_min", InputError),  # was a raw TypeError
+        ({"s_min": -np.inf, "s_max": np.inf}, "s_min", NonFiniteError),
+        ({"s_max": np.nan}, "s_max", NonFiniteError),
+        ({"s_min": -100.0}, "s_min", OutOfRangeError),  # -100 mm typed as m
+        ({"s_max": 100.0}, "s_max", OutOfRangeError),
+        ({"radius": 10.0}, "radius", OutOfRangeError),  # 10 mm typed as m
+        ({"radius": True}, "radius", InputError),
+    ],
+)
+def test_cylinder_surface_inputs(kwargs, argument, error):
+    args = {"radius": 0.01, "s_min": -0.1, "s_max": 0.1, **kwargs}
+    with pytest.raises(error) as info:
+        CylinderSurface(**args)
+    assert info.value.argument == argument
+    assert "expected" in str(info.value)
+
+
+def test_cylinder_surface_bounds_accepted():
+    s = CylinderSurface(np.float64(0.1), -1.0, 1.0)  # the bounds themselves, numpy floats
+    assert (type(s.radius), s.radius, s.s_min, s.s_max) == (float, pytest.approx(0.1), -1.0, 1.0)
+    assert CylinderSurface.centred(0.01, 0.2) == CylinderSurface(0.01, -0.1, 0.1)
 
 
 def test_input_errors(gripper, optimizer):

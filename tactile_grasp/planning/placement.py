@@ -74,7 +74,7 @@ from .._checks import (
     check_positive,
     check_range,
 )
-from ..exceptions import InfeasibleError, InputError, SolverError
+from ..exceptions import InfeasibleError, InputError, OutOfRangeError, SolverError
 
 __all__ = [
     "CylinderSurface",
@@ -86,14 +86,20 @@ __all__ = [
 ]
 
 
+#: largest handle radius [m]: a hand grasps bars up to about 10 cm across (a 20 cm
+#: diameter is beyond any pinch); 10 typed for 10 mm is refused
+MAX_HANDLE_RADIUS = 0.1
+
+
 @dataclass(frozen=True)
 class CylinderSurface:
     """A bar / handle: cylinder of ``radius`` about the object z axis.
 
     Attributes:
-        radius: r [m] (> 0).
-        s_min: lower end of the graspable length along z [m].
-        s_max: upper end [m] (> s_min).
+        radius: r [m] in (0, ``MAX_HANDLE_RADIUS`` = 0.1 m].
+        s_min: lower end of the graspable length along z [m], in [-1, 1] m
+            (``MAX_OBJECT_DISTANCE``: a hand-held object).
+        s_max: upper end [m] (> s_min), in [-1, 1] m.
     """
 
     radius: float
@@ -101,12 +107,20 @@ class CylinderSurface:
     s_max: float
 
     def __post_init__(self) -> None:
-        check_positive("radius", self.radius, "m")
-        lo = float(self.s_min)
-        hi = float(self.s_max)
+        r = check_positive("radius", self.radius, "m")
+        if r > MAX_HANDLE_RADIUS:
+            raise OutOfRangeError(
+                "radius",
+                self.radius,
+                f"a handle radius in m (at most {MAX_HANDLE_RADIUS:g} m, a hand-held object)",
+                "a radius in mm typed as m?",
+            )
+        # finite numbers (no text, bools, NaN, inf or arrays), within 1 m of the origin
+        lo = check_range("s_min", self.s_min, -MAX_OBJECT_DISTANCE, MAX_OBJECT_DISTANCE, unit="m")
+        hi = check_range("s_max", self.s_max, -MAX_OBJECT_DISTANCE, MAX_OBJECT_DISTANCE, unit="m")
         if not hi > lo:
-            raise InputError("s_max", self.s_max, f"a number > s_min = {lo} m")
-        object.__setattr__(self, "radius", float(self.radius))
+            raise InputError("s_max", self.s_max, f"a number > s_min = {lo:g} m")
+        object.__setattr__(self, "radius", r)
         object.__setattr__(self, "s_min", lo)
         object.__setattr__(self, "s_max", hi)
 
