@@ -11,3 +11,9 @@ __all__ = ["GRAVITY"]
 
 #: Standard acceleration of gravity [m/s^2] (3rd CGPM, 1901; ISO 80000-3).
 GRAVITY = 9.80665
+
+#: how far a pad may reach past the end of the surface it grasps [m] (two taxels of the
+#: 1 mm pads): the placement plans within it, :meth:`tactile_grasp.sim.world.PinchWorld.place`
+#: warns beyond it. A screwdriver pinched at its COG reaches 0.2 mm past the handle's
+#: end; the hex key pinched at +25 mm reaches 3.5 mm onto its bend.
+MAX_PAD_OVERHANG = 2e-3

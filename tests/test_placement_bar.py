@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from tactile_grasp._constants import MAX_PAD_OVERHANG
 from tactile_grasp.exceptions import (
     InfeasibleError,
     InputError,
@@ -138,16 +139,17 @@ def test_cog_beyond_handle_stops_at_the_end(gripper, optimizer):
     problem = PlacementProblem(surf, _pose(), [0.0, 0.0, 0.07])
     res = optimizer.solve(problem, _q_open(gripper))
     _check_geometry(gripper, problem, res)
-    inset = 0.5 * max(gripper.pad("left").size)  # the pad ends on the surface's end
+    # the pad reaches MAX_PAD_OVERHANG past the surface's end, no farther
+    inset = 0.5 * max(gripper.pad("left").size) - MAX_PAD_OVERHANG
     assert res.grasp_centre_in_object[2] == pytest.approx(0.04 - inset, abs=1e-5)
     assert res.cog_distance == pytest.approx(0.03 + inset, abs=1e-5)
 
 
 def test_cog_at_the_end_keeps_the_pads_on_the_handle(gripper, optimizer):
-    """COG at the handle's end (s = 0.1 m): the pad centres stop half a pad (8 mm) inside,
-    so the pad edge is at the end, within PinchWorld's overhang check (before: the inset
-    was half of half the diagonal, 5.66 mm, and the pad reached 2.34 mm past the end, more
-    than OVERHANG_WARN)."""
+    """COG at the handle's end (s = 0.1 m): the pad centres stop half a pad less the
+    2 mm allowance (6 mm) inside, so the pad reaches MAX_PAD_OVERHANG past the end, where
+    PinchWorld.place starts to warn (before: the inset was half of half the diagonal,
+    5.66 mm, and the pad reached 2.34 mm past the end)."""
     from tactile_grasp.sim.world import OVERHANG_WARN
 
     surf = CylinderSurface.centred(0.01, 0.2)
@@ -155,20 +157,22 @@ def test_cog_at_the_end_keeps_the_pads_on_the_handle(gripper, optimizer):
     res = optimizer.solve(problem, _q_open(gripper, 0.02))
     _check_geometry(gripper, problem, res)
     half = 0.5 * max(gripper.pad("left").size)
-    np.testing.assert_allclose(res.surface_coords[:, 0], 0.1 - half, atol=1e-7)
-    assert res.surface_coords[:, 0].max() + half <= surf.s_max + 1e-7 < surf.s_max + OVERHANG_WARN
+    np.testing.assert_allclose(res.surface_coords[:, 0], 0.1 - half + OVERHANG_WARN, atol=1e-7)
+    reach = res.surface_coords[:, 0].max() + half - surf.s_max
+    assert reach <= OVERHANG_WARN + 1e-7
 
 
 def test_surface_shorter_than_the_pad_is_refused(gripper, optimizer):
     """A 5 mm handle under 16 mm pads: InfeasibleError, not a pinch whose pads reach
-    5.5 mm past both ends (the old 0.25 * length fallback inset); a handle exactly as
-    long as the pad leaves one place, its middle."""
+    5.5 mm past both ends (the old 0.25 * length fallback inset); a handle as long as
+    the pad less the allowance at both ends leaves one place, its middle; the tool
+    task's screwdriver (15.6 mm about the COG) is planned."""
     q = _q_open(gripper, 0.02)
     short = PlacementProblem(CylinderSurface.centred(0.01, 0.005), _pose(), [0.0, 0.0, 0.0])
     with pytest.raises(InfeasibleError, match="shorter than the pads") as info:
         optimizer.solve(short, q)
     assert info.value.reason == "surface shorter than the pad"
-    side = max(gripper.pad("left").size)
+    side = max(gripper.pad("left").size) - 2 * MAX_PAD_OVERHANG
     exact = PlacementProblem(CylinderSurface.centred(0.01, side), _pose(), [0.0, 0.0, 0.003])
     res = optimizer.solve(exact, q)
     _check_geometry(gripper, exact, res)

@@ -39,11 +39,13 @@ Objective (each term dimensionless):
 
 Constraints: each pad origin on the surface (Rᵀ(pᵢ(q) − t) = c(sᵢ, φᵢ), 3 per pad); its
 outward normal opposed to the surface normal (zᵢ · Rn(φᵢ) ≤ −cos α_tol); joint limits
-(bounds on q); s within the handle, inset by half the pad's longer side so that the
-pad stays on the surface whatever its in-plane turn about the normal's axis (the
-half-width :meth:`~tactile_grasp.sim.world.PinchWorld.place` measures its overhang
-with; a surface shorter than the pad raises :class:`InfeasibleError` instead of
-letting a 16 mm pad pinch a 5 mm handle); no pad–pad collision, each
+(bounds on q); s within the handle, inset by half the pad's longer side less the
+overhang allowed, ``_constants.MAX_PAD_OVERHANG`` (2 mm), so that the pad reaches at
+most that far past an end whatever its in-plane turn about the normal's axis (the
+half-width and the allowance :meth:`~tactile_grasp.sim.world.PinchWorld.place` warns
+with; the screwdriver's 15.6 mm of handle on either side of its COG takes the 16 mm
+pads; a shorter surface raises :class:`InfeasibleError` instead of letting a 16 mm pad
+pinch a 5 mm handle); no pad–pad collision, each
 finger being a sphere of radius ρ (half the pad diagonal) just behind its pad
 (‖(pᵢ − ρzᵢ) − (pⱼ − ρzⱼ)‖ ≥ 2ρ); reachability is the surface constraint itself.
 
@@ -74,6 +76,7 @@ from .._checks import (
     check_positive,
     check_range,
 )
+from .._constants import MAX_PAD_OVERHANG
 from ..exceptions import InfeasibleError, InputError, OutOfRangeError, SolverError
 
 __all__ = [
@@ -417,8 +420,10 @@ class PlacementOptimizer:
         tau = ca.SX.zeros(nq, 1)
         align = 0
         rho = max(hand.pad(name).half_diagonal for name in self.pads)
-        #: half the longest pad side [m]: the pad centre's inset from the surface's ends
-        self._inset = 0.5 * max(max(hand.pad(name).size) for name in self.pads)
+        #: the pad centre's inset from the surface's ends [m]: half the longest pad side,
+        #: less the overhang allowed (``MAX_PAD_OVERHANG``)
+        half_side = 0.5 * max(max(hand.pad(name).size) for name in self.pads)
+        self._inset = max(half_side - MAX_PAD_OVERHANG, 0.0)
         cos_tol = float(np.cos(self.normal_tolerance))
         for i, name in enumerate(self.pads):
             pos, r_pad = poses[name]
@@ -573,8 +578,9 @@ class PlacementOptimizer:
         if length < 2.0 * inset:
             raise InfeasibleError(
                 f"placement: the graspable surface s in [{surf.s_min:g}, {surf.s_max:g}] m is "
-                f"{length * 1e3:.3g} mm long, shorter than the pads ({2e3 * inset:.3g} mm, "
-                "their longer side): a pad would reach past its ends",
+                f"{length * 1e3:.3g} mm long, shorter than the pads' longer side less "
+                f"{MAX_PAD_OVERHANG * 1e3:g} mm at either end ({2e3 * inset:.3g} mm): a pad "
+                "would reach farther past its ends",
                 reason="surface shorter than the pad",
                 solver="ipopt",
             )

@@ -64,7 +64,7 @@ from .._checks import (
     check_seed,
     check_tilt,
 )
-from .._constants import GRAVITY
+from .._constants import GRAVITY, MAX_PAD_OVERHANG
 from ..exceptions import InputError, OutOfRangeError
 from ..sensor import get_pad
 
@@ -82,10 +82,10 @@ FAULT_DROP_PROBABILITY = {"none": 0.0, "default": 0.05, "harsh": 0.10}
 FAULT_TEMPERATURE_OFFSET = {"none": 0.0, "default": 10.0, "harsh": 20.0}
 
 
-#: :meth:`PinchWorld.place` warns when the pads reach this far past the end of the
-#: grasped surface [m] (two taxels; a screwdriver pinched at its COG reaches 0.2 mm past
-#: the handle's end, the hex key at +25 mm 3.5 mm onto its bend).
-OVERHANG_WARN = 2e-3
+#: :meth:`PinchWorld.place` warns when the pads reach farther than this past the end of
+#: the grasped surface [m] (``_constants.MAX_PAD_OVERHANG``, which the placement plans
+#: within).
+OVERHANG_WARN = MAX_PAD_OVERHANG
 
 
 def rotation_about(axis: Any, angle: float) -> np.ndarray:
