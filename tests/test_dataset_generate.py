@@ -222,7 +222,10 @@ def test_corrupt_shard_can_raise(tmp_path):
 def test_other_dataset_in_same_directory_is_refused(tmp_path):
     generate_dataset(SPEC, tmp_path, source=SOURCE, max_shards=1, progress=False)
     other = SweepSpec(**{**SPEC.to_dict(), "loads": [0.5]})
-    with pytest.raises(ConfigurationError, match="spec"):
+    # the error names the field that differs, with both values
+    with pytest.raises(
+        ConfigurationError, match=r"spec\.loads \(there \[0\.5, 1\.5\], now \[0\.5\]\)"
+    ):
         generate_dataset(other, tmp_path, source=SOURCE, progress=False)
     with pytest.raises(ConfigurationError, match="differs"):
         generate_dataset(SPEC, tmp_path, source=AnalyticSource(rows=5, cols=5), progress=False)

@@ -131,6 +131,8 @@ def test_overlap_count_uses_plus_one_convention():
 def test_dispatch_and_empty():
     assert nms(BOXES, SCORES, "hard").indices.tolist() == [0, 2]
     assert nms(BOXES, SCORES, "none").indices.tolist() == [0, 1, 2]
+    with pytest.raises((InputError, ShapeError), match="labels"):  # checked like the others'
+        nms(BOXES, SCORES, "none", labels=[0, 1])
     assert len(nms(np.zeros((0, 4)), np.zeros(0), "linear")) == 0
     assert len(hard_nms(np.zeros((0, 4)), np.zeros(0))) == 0
 

@@ -126,6 +126,7 @@ def run(args) -> CommandResult:
 
     check_count("--batch-size", args.batch_size, what="frames per step")
     check_count("--val-n", args.val_n, minimum=0, what="0: no validation")
+    check_count("--threads", args.threads, what="torch threads")
     check_positive("--lr", args.lr)
 
     check_output_file("--out", args.out)

@@ -156,7 +156,11 @@ _IDENTITY_KEYS = ("spec", "source", "class_names", "tables", "splits")
 
 def _same_dataset(old: dict, new: dict) -> str | None:
     for key in _IDENTITY_KEYS:
-        if old.get(key) != new.get(key):
+        a, b = old.get(key), new.get(key)
+        if a != b:
+            if isinstance(a, dict) and isinstance(b, dict):  # name the fields
+                keys = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
+                return ", ".join(f"{key}.{k} (there {a.get(k)!r}, now {b.get(k)!r})" for k in keys)
             return key
     strip = [{k: v for k, v in s.items() if k != "sha256"} for s in old.get("shards", [])]
     fresh = [{k: v for k, v in s.items() if k != "sha256"} for s in new["shards"]]

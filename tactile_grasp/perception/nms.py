@@ -432,5 +432,6 @@ def nms(
         return overlap_count_filter(boxes, scores, alpha, iou_threshold, labels=labels)
     boxes = _check_boxes("boxes", boxes)
     scores = _check_scores("scores", scores, boxes.shape[0])
+    _check_labels(labels, boxes.shape[0])  # unused without suppression, but checked
     idx = np.argsort(-scores, kind="stable").astype(np.int64)
     return NMSResult(idx, scores[idx].copy())
