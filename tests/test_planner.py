@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -659,3 +660,26 @@ def test_the_hex_key_left_2_mm_off_is_regrasped(hand):
     assert not old.success and old.final_cog_offset > 2e-3
     new = run_trial("hex_key", seed, faults="default")
     assert new.success and new.final_cog_offset < 1e-3 and new.regrasps == 2
+
+
+def test_a_hold_that_cannot_estimate_the_cog_says_so(hand):
+    """A key at 2 % of its mass (0.4 g, its weight within the pads' noise) is held
+    'grasp stable' for ever without a re-grasp: the reason now says the estimate has
+    not converged, with its error, once 4 x min_frames frames are in."""
+    world = PinchWorld(hand, "hex_key", faults="default", seed=3, mass_scale=0.02)
+    cal = world.calibrate(3)
+    world.place(-0.025, 0.1)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False, calibrations=cal)
+    grip = 1.0
+    for support in (1.0, 0.5, 0.0):
+        grip = planner.step(world.step(grip, support=support).frames, world.q, world.t).grip_force
+    planner.begin_estimate()
+    need = 4 * planner.estimator.min_frames
+    for _ in range(need + 10):  # some frames are dropped (the default faults)
+        st = planner.step(world.step(grip).frames, world.q, world.t)
+        grip = st.grip_force
+    assert st.action == "hold" and not st.estimate.converged
+    assert st.estimate.n_frames >= need
+    m = re.search(r"COG estimate not converged after \d+ frames \(\+-([\d.]+) mm\)", st.reason)
+    assert m and float(m.group(1)) == pytest.approx(st.estimate.cog_offset_std * 1e3, rel=1e-2)
+    assert abs(world.cog_offset()) > 0.02  # held there: the trial fails on the offset

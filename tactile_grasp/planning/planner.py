@@ -1283,6 +1283,16 @@ class GraspPlanner:
             )
         if not quality.torque_ok and math.isfinite(quality.torque_ratio):
             return "hold", f"torque ratio {quality.torque_ratio:.2f} > 1", grip
+        min_frames = getattr(self.estimator, "min_frames", 10)
+        if not decided and est.n_frames >= 4 * min_frames:
+            # say why the hold does not re-centre: an object too light for the sensor
+            # (a 0.4 g key: its weight within the pads' noise) never converges
+            return (
+                "hold",
+                f"grasp stable; COG estimate not converged after {est.n_frames} frames "
+                f"(+-{est.cog_offset_std * 1e3:.3g} mm)",
+                grip,
+            )
         return "hold", "grasp stable", grip
 
     def _decisive(self, est) -> bool:
