@@ -37,7 +37,10 @@ def test_unknown_hand_lists_valid_names():
 
 def test_bad_urdf_path(tmp_path):
     with pytest.raises(InputError) as err:
-        Hand.from_urdf(tmp_path / "missing.urdf", pads=[{"name": "a", "link": "x"}])
+        Hand.from_urdf(
+            tmp_path / "missing.urdf",
+            pads=[{"name": "a", "link": "x", "preset": "fingertip_16x16"}],
+        )
     assert "missing.urdf" in str(err.value) and "URDF" in str(err.value)
 
 
@@ -45,12 +48,15 @@ def test_unparsable_urdf(tmp_path):
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='x'><link name='a'/><joint name='j' type='revolute'>")
     with pytest.raises(HandFileError):
-        Hand.from_urdf(bad, pads=[{"name": "a", "link": "a"}])
+        Hand.from_urdf(bad, pads=[{"name": "a", "link": "a", "preset": "fingertip_16x16"}])
 
 
 def test_pad_on_unknown_link(gripper):
     with pytest.raises(HandFileError) as err:
-        Hand.from_urdf(gripper.urdf_path, pads=[{"name": "p", "link": "no_such_link"}])
+        Hand.from_urdf(
+            gripper.urdf_path,
+            pads=[{"name": "p", "link": "no_such_link", "preset": "fingertip_16x16"}],
+        )
     assert "no_such_link" in str(err.value) and "left_finger" in str(err.value)
 
 
@@ -254,20 +260,30 @@ def test_pad_mount_validation():
         PadMount("p", "l", rotation_pad_to_link=np.diag([1.0, 1.0, -1.0]))
     with pytest.raises(InputError):
         PadMount("p", "l", size=(0.016, -0.01))
-    m = PadMount.from_dict({"name": "p", "link": "l", "z_axis": [0, 0, 2], "x_axis": [1, 0, 1]})
+    m = PadMount.from_dict(
+        {
+            "name": "p",
+            "link": "l",
+            "preset": "fingertip_16x16",
+            "z_axis": [0, 0, 2],
+            "x_axis": [1, 0, 1],
+        }
+    )
     np.testing.assert_allclose(m.rotation_pad_to_link, np.eye(3), atol=1e-12)
 
 
 def test_pad_file_torque_override(tmp_path, gripper):
     h = Hand.from_urdf(
         gripper.urdf_path,
-        pads=[{"name": "left", "link": "left_finger"}],
+        pads=[{"name": "left", "link": "left_finger", "preset": "fingertip_16x16"}],
         torque_limits={"left_finger": 25.0},
     )
     assert h.torque_limits[h.joint_names.index("left_finger")] == 25.0
     with pytest.raises(UnknownNameError):
         Hand.from_urdf(
-            gripper.urdf_path, pads=[{"name": "a", "link": "palm"}], torque_limits={"j": 1}
+            gripper.urdf_path,
+            pads=[{"name": "a", "link": "palm", "preset": "fingertip_16x16"}],
+            torque_limits={"j": 1},
         )
 
 
@@ -308,7 +324,7 @@ def test_nan_torque_limit_and_out_of_range_home_are_refused(gripper):
     with pytest.raises(HandFileError, match="left_finger.*nan"):
         Hand.from_urdf(
             gripper.urdf_path,
-            pads=[{"name": "left", "link": "left_finger"}],
+            pads=[{"name": "left", "link": "left_finger", "preset": "fingertip_16x16"}],
             torque_limits={"left_finger": float("nan")},
         )
     model = pin.buildModelFromUrdf(str(gripper.urdf_path))
@@ -322,3 +338,47 @@ def test_nan_torque_limit_and_out_of_range_home_are_refused(gripper):
             name="g",
             home={"wrist_x": float("nan")},
         )
+
+
+# ---------------------------------------------------------------- hand-file validation
+def _write_pads(tmp_path, gripper, mutate=None, name="my.pads.json"):
+    """A copy of the gripper's hand file (its URDF by absolute path), after ``mutate``."""
+    import json
+
+    from tactile_grasp.hand.pads import hand_file_path
+
+    data = json.loads(hand_file_path("pinch_gripper").read_text())
+    data["urdf"] = {"file": str(gripper.urdf_path)}
+    if mutate is not None:
+        mutate(data)
+    path = tmp_path / name
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_pad_preset_is_checked_when_the_file_is_read(tmp_path, gripper):
+    def typo(d):
+        d["pads"][1]["preset"] = "fingertip_8x8"
+
+    path = _write_pads(tmp_path, gripper, typo)
+    with pytest.raises(UnknownNameError) as err:
+        Hand.from_urdf(gripper.urdf_path, path)
+    msg = str(err.value)
+    assert str(path) in msg and "pad 'right' preset='fingertip_8x8'" in msg
+    assert "fingertip_16x16" in msg and "fingertip_32x32" in msg
+    with pytest.raises(UnknownNameError, match="pad 'p' preset"):
+        PadMount.from_dict({"name": "p", "link": "l", "preset": "fingertip_8x8"})
+    with pytest.raises(UnknownNameError, match="preset='fingertip_8x8'"):
+        PadMount("p", "l", preset="fingertip_8x8")
+
+
+def test_pad_preset_is_required_and_a_name(tmp_path, gripper):
+    path = _write_pads(tmp_path, gripper, lambda d: d["pads"][0].pop("preset"))
+    with pytest.raises(HandFileError, match=r"pad 'left' has no 'preset'.*fingertip_16x16"):
+        Hand.from_urdf(gripper.urdf_path, path)
+    path = _write_pads(tmp_path, gripper, lambda d: d["pads"][0].update(preset=5))
+    with pytest.raises(InputError, match=r"pad 'left' preset=5: expected a pad preset name"):
+        Hand.from_urdf(gripper.urdf_path, path)
+    with pytest.raises(HandFileError, match="has no 'preset'"):
+        Hand.from_urdf(gripper.urdf_path, [{"name": "left", "link": "left_finger"}])
+    assert PadMount("p", "l").preset == "fingertip_16x16"  # Python's documented default

@@ -540,12 +540,21 @@ def test_a_pad_without_a_detector_is_reported(hand):
     assert planner.detector() is None and step.detections == {}
 
 
-def test_a_hand_with_a_custom_pad_preset_still_plans(hand):
-    # the reading checks need a catalogue preset; a custom one skips them (as before)
+def test_a_hand_with_a_custom_pad_preset_still_plans(hand, monkeypatch):
+    # a preset name must be in PAD_PRESETS when the hand is built (a typo is refused
+    # there, not deep in the planner); a pad of one's own is added to it first
+    from dataclasses import replace
+
+    from tactile_grasp.sensor import PAD_PRESETS
+
     pads = [
         {"name": "left", "link": "left_finger", "preset": "my_pad"},
         {"name": "right", "link": "right_finger", "preset": "my_pad"},
     ]
+    with pytest.raises(UnknownNameError, match="pad 'left' preset='my_pad'"):
+        Hand.from_urdf(hand.urdf_path, pads=pads)
+    my_pad = replace(PAD_PRESETS["fingertip_16x16"], name="my_pad", normal_range=2.0)
+    monkeypatch.setitem(PAD_PRESETS, "my_pad", my_pad)
     custom = Hand.from_urdf(hand.urdf_path, pads=pads)
     planner = GraspPlanner(custom, ToolTask("hex_key"), use_detector=False)
     assert planner.step({"left": None, "right": None}, custom.home(), 0.0).action

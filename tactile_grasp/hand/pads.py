@@ -2,8 +2,16 @@
 
 A hand file (``robots/<hand>.pads.json``) names the URDF of a hand, and for each
 fingertip pad: the link it is fixed to, the :class:`~tactile_grasp.sensor.TactilePad`
-preset it uses (resolved lazily through ``tactile_grasp.sensor.get_pad``), its size, and
-its frame relative to the link. Optionally it overrides joint torque limits
+preset it uses, its size, and its frame relative to the link.
+
+``preset`` is required in every pad entry of a hand file (and of the pad dicts given
+to ``Hand.from_urdf``): it fixes the pad's taxel grid, the shape of its frames and the
+planner's reading checks, so a pad left without one must not quietly become a
+``fingertip_16x16`` next to pads that name another. It must name a preset of
+``tactile_grasp.sensor.PAD_PRESETS`` when the entry is read (a typo is refused there,
+naming the file and the pad, not deep in the planner); a pad of your own is added to
+that dict before the hand is loaded. Only :class:`PadMount` built directly in Python
+keeps the default ``DEFAULT_PAD`` (``fingertip_16x16``), which its signature shows. Optionally it overrides joint torque limits
 (``{"joint": limit}``, ``"*"`` for every joint) and gives a home configuration.
 
 Pad frame (CONTRIBUTING): origin at the pad centre on the undeformed elastomer surface,
@@ -45,6 +53,21 @@ __all__ = [
 ]
 
 
+def _where(where: Any) -> Any:
+    """The file a pad entry came from, or what names pad dicts given in Python."""
+    return "(the pads argument)" if where is None else where
+
+
+def _check_preset(name: str, value: Any) -> str:
+    """``value`` must name a pad preset of ``tactile_grasp.sensor.PAD_PRESETS`` (looked
+    up now, so a preset added to that dict before loading is accepted)."""
+    from ..sensor.pad import PAD_PRESETS  # lazy: the sensor package is not needed before
+
+    if not isinstance(value, str):
+        raise InputError(name, value, "a pad preset name, one of " + ", ".join(sorted(PAD_PRESETS)))
+    return check_name(name, value, PAD_PRESETS)
+
+
 def pad_rotation_from_axes(z_axis: Any, x_axis: Any, name: str = "pad") -> np.ndarray:
     """Rotation (3, 3) whose columns are the pad's x, y, z axes in the link frame.
 
@@ -72,7 +95,8 @@ class PadMount:
     Attributes:
         name: pad name (``"index"``, ``"left"``, ...).
         link: URDF link (Pinocchio body frame) that carries the pad.
-        preset: name of the ``TactilePad`` preset (``tactile_grasp.sensor.get_pad``).
+        preset: name of the ``TactilePad`` preset (``tactile_grasp.sensor.get_pad``); it
+            must be in ``tactile_grasp.sensor.PAD_PRESETS`` when the mount is built.
         size: pad extent along its x and y axes [m].
         position_in_link: pad origin in the link frame [m], shape (3,).
         rotation_pad_to_link: rotation (3, 3) mapping pad-frame vectors to link-frame
@@ -91,6 +115,7 @@ class PadMount:
             raise InputError("name", self.name, "a non-empty pad name")
         if not isinstance(self.link, str) or not self.link:
             raise InputError("link", self.link, "a non-empty link name")
+        _check_preset("preset", self.preset)
         pos = np.zeros(3) if self.position_in_link is None else self.position_in_link
         pos = as_array("position_in_link", pos, (3,)).copy()
         rot = np.eye(3) if self.rotation_pad_to_link is None else self.rotation_pad_to_link
@@ -123,19 +148,35 @@ class PadMount:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], where: Any = None) -> PadMount:
-        """Build from a hand-file entry (keys: name, link, preset, size, xyz, z_axis, x_axis)."""
+        """Build from a hand-file entry (keys: name, link, preset, size, xyz, z_axis, x_axis).
+
+        ``name``, ``link`` and ``preset`` are required (module docstring); ``where`` (the
+        hand file) is named in the errors, with the pad.
+        """
         try:
             name = data["name"]
             link = data["link"]
         except (KeyError, TypeError) as exc:
-            raise HandFileError(where, f"pad entry {data!r} needs 'name' and 'link'") from exc
+            raise HandFileError(
+                _where(where), f"pad entry {data!r} needs 'name' and 'link'"
+            ) from exc
+        ctx = f"{where}: pad {name!r} " if where is not None else f"pad {name!r} "
+        if "preset" not in data:
+            from ..sensor.pad import PAD_PRESETS
+
+            raise HandFileError(
+                _where(where),
+                f"pad {name!r} has no 'preset': expected one of {', '.join(sorted(PAD_PRESETS))} "
+                "(required in every pad entry: it fixes the taxel grid; there is no default)",
+            )
+        preset = _check_preset(f"{ctx}preset", data["preset"])
         rot = pad_rotation_from_axes(
             data.get("z_axis", (0.0, 0.0, 1.0)), data.get("x_axis", (1.0, 0.0, 0.0)), name
         )
         return cls(
             name=name,
             link=link,
-            preset=str(data.get("preset", "fingertip_16x16")),
+            preset=preset,
             size=tuple(data.get("size", (0.016, 0.016))),
             position_in_link=data.get("xyz", (0.0, 0.0, 0.0)),
             rotation_pad_to_link=rot,
