@@ -382,3 +382,38 @@ def test_pad_preset_is_required_and_a_name(tmp_path, gripper):
     with pytest.raises(HandFileError, match="has no 'preset'"):
         Hand.from_urdf(gripper.urdf_path, [{"name": "left", "link": "left_finger"}])
     assert PadMount("p", "l").preset == "fingertip_16x16"  # Python's documented default
+
+
+@pytest.mark.parametrize(
+    "key, value", [("x_axs", [0.0, 0.0, 1.0]), ("Size", [0.016, 0.016]), ("zaxis", [0, 1, 0])]
+)
+def test_unknown_pad_keys_are_refused_by_name(tmp_path, gripper, key, value):
+    path = _write_pads(tmp_path, gripper, lambda d: d["pads"][0].update({key: value}))
+    with pytest.raises(UnknownNameError) as err:
+        Hand.from_urdf(gripper.urdf_path, path)
+    msg = str(err.value)
+    assert str(path) in msg and f"pad 'left' key={key!r}" in msg
+    assert all(k in msg for k in ("x_axis", "z_axis", "xyz", "size", "preset"))
+
+
+@pytest.mark.parametrize("key", ["pitch", "rows", "cols"])
+def test_preset_fields_in_a_pad_entry_are_refused(tmp_path, gripper, key):
+    path = _write_pads(tmp_path, gripper, lambda d: d["pads"][1].update({key: 8}))
+    with pytest.raises(InputError, match=rf"pad 'right' {key}=8: expected no such key.*preset"):
+        Hand.from_urdf(gripper.urdf_path, path)
+
+
+def test_unknown_file_keys_are_refused_and_notes_kept(tmp_path, gripper):
+    path = _write_pads(tmp_path, gripper, lambda d: d.update(hom={"wrist_x": 0.0}))
+    with pytest.raises(UnknownNameError, match=r"my.pads.json: key='hom'.*home"):
+        Hand.from_urdf(gripper.urdf_path, path)
+    path = _write_pads(tmp_path, gripper, lambda d: d["urdf"].update(package="example-robot-data"))
+    with pytest.raises(UnknownNameError, match="urdf key='package'"):
+        Hand.from_urdf(gripper.urdf_path, path)
+
+    def notes(d):
+        d["pads"][0]["description"] = "left pad"
+        d["pads"][0]["size_note"] = "16 mm"
+        d["home_note"] = "none"
+
+    assert Hand.from_urdf(gripper.urdf_path, _write_pads(tmp_path, gripper, notes)).pads

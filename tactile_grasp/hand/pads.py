@@ -19,6 +19,13 @@ x and y in the pad plane, z the pad's outward normal (towards the object). In th
 is given by ``xyz`` [m] (origin in the link frame) and the link-frame directions of its
 ``z_axis`` and ``x_axis`` (x is orthogonalised against z; y = z × x).
 
+Keys: a pad entry takes ``name``, ``link``, ``preset``, ``size``, ``xyz``, ``z_axis``,
+``x_axis`` (:data:`PAD_KEYS`), a file ``hand``, ``urdf``, ``pads``, ``torque_limits``,
+``home`` (:data:`FILE_KEYS`); free text goes in ``description``, ``units`` or a key
+ending in ``_note``. Any other key is refused by name (a misspelled ``x_axs`` would
+otherwise leave x at its default and turn the pad 90 degrees), and so are a preset's
+own fields (``rows``, ``cols``, ``pitch``, ...), which the preset alone sets.
+
 Locating files: the project's ``robots/`` folder is found next to the package source
 (``TACTILE_GRASP_ROBOTS`` overrides it). A URDF given as ``{"package": ..., "path":
 ...}`` is looked up in an installed data package (example-robot-data), never copied.
@@ -38,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_array, check_name, check_positive
-from ..exceptions import InputError
+from ..exceptions import InputError, UnknownNameError
 from .errors import HandFileError
 
 __all__ = [
@@ -51,6 +58,37 @@ __all__ = [
     "find_data_package_file",
     "pad_rotation_from_axes",
 ]
+
+
+#: keys of a pad entry; free text goes in ``description`` or a key ending in ``_note``
+PAD_KEYS = ("name", "link", "preset", "size", "xyz", "z_axis", "x_axis", "description")
+#: keys of a hand file (free text: ``description``, ``units`` or a key ending in ``_note``)
+FILE_KEYS = ("hand", "description", "units", "urdf", "torque_limits", "home", "pads")
+
+
+def _check_keys(name: str, data: Mapping[str, Any], valid: tuple[str, ...]) -> None:
+    """Every key of ``data`` in ``valid`` (or a free-text ``*_note``), else an
+    :class:`UnknownNameError` naming it: a misspelled key ("x_axs") is not left out."""
+    for key in data:
+        if key in valid or (isinstance(key, str) and key.endswith("_note")):
+            continue
+        if valid is PAD_KEYS and key in _pad_fields():
+            raise InputError(
+                f"{name}{key}",
+                data[key],
+                "no such key in a pad entry",
+                "the taxel grid and the elastomer are the preset's: name a preset of "
+                "tactile_grasp.sensor.PAD_PRESETS, or add your TactilePad to it before loading",
+            )
+        raise UnknownNameError(f"{name}key", key, [*valid, "<anything>_note"])
+
+
+def _pad_fields() -> tuple[str, ...]:
+    from dataclasses import fields
+
+    from ..sensor.pad import TactilePad
+
+    return tuple(f.name for f in fields(TactilePad))
 
 
 def _where(where: Any) -> Any:
@@ -161,6 +199,7 @@ class PadMount:
                 _where(where), f"pad entry {data!r} needs 'name' and 'link'"
             ) from exc
         ctx = f"{where}: pad {name!r} " if where is not None else f"pad {name!r} "
+        _check_keys(ctx, data, PAD_KEYS)
         if "preset" not in data:
             from ..sensor.pad import PAD_PRESETS
 
@@ -310,13 +349,20 @@ def read_hand_file(path: str | os.PathLike) -> HandFile:
         raise HandFileError(path, f"cannot read JSON: {exc}") from exc
     if not isinstance(data, dict) or "pads" not in data or "urdf" not in data:
         raise HandFileError(path, "expected an object with 'urdf' and 'pads'")
+    _check_keys(f"{path}: ", data, FILE_KEYS)
     urdf = data["urdf"]
     package_dirs: list[Path] = [path.parent]
     if isinstance(urdf, str):
         urdf = {"file": urdf}
+    if not isinstance(urdf, dict):
+        raise InputError(
+            f"{path}: urdf", urdf, "a file name, {'file': ...} or {'package': ..., 'path': ...}"
+        )
     if "file" in urdf:
+        _check_keys(f"{path}: urdf ", urdf, ("file",))
         urdf_path = (path.parent / urdf["file"]).resolve()
     elif "package" in urdf and "path" in urdf:
+        _check_keys(f"{path}: urdf ", urdf, ("package", "path"))
         urdf_path, share = find_data_package_file(urdf["package"], urdf["path"])
         package_dirs.insert(0, share)
     else:
