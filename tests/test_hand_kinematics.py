@@ -6,8 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tactile_grasp.exceptions import InputError, ShapeError, UnknownNameError
+from tactile_grasp.exceptions import InputError, OutOfRangeError, ShapeError, UnknownNameError
 from tactile_grasp.hand import Hand, HandFileError, PadMount, TorqueLimitError
+from tactile_grasp.hand.pads import pad_rotation_from_axes
 from tactile_grasp.sensor import get_pad
 
 HANDS = ["allegro_right", "pinch_gripper"]
@@ -266,7 +267,7 @@ def test_pad_mount_validation():
             "link": "l",
             "preset": "fingertip_16x16",
             "z_axis": [0, 0, 2],
-            "x_axis": [1, 0, 1],
+            "x_axis": [1, 0, 5e-4],  # within MAX_AXIS_TILT of the pad plane: projected
         }
     )
     np.testing.assert_allclose(m.rotation_pad_to_link, np.eye(3), atol=1e-12)
@@ -417,3 +418,48 @@ def test_unknown_file_keys_are_refused_and_notes_kept(tmp_path, gripper):
         d["home_note"] = "none"
 
     assert Hand.from_urdf(gripper.urdf_path, _write_pads(tmp_path, gripper, notes)).pads
+
+
+def test_pad_size_must_match_its_preset(tmp_path, gripper):
+    # in mm: refused, with the conversion
+    path = _write_pads(tmp_path, gripper, lambda d: d["pads"][0].update(size=[16, 16]))
+    with pytest.raises(OutOfRangeError, match=r"pad 'left' size=\[16, 16\].*in mm\? 16 x 16 mm"):
+        Hand.from_urdf(gripper.urdf_path, path)
+    # another size than the preset's taxel grid: refused, naming the preset's
+    path = _write_pads(tmp_path, gripper, lambda d: d["pads"][1].update(size=[0.03, 0.01]))
+    with pytest.raises(OutOfRangeError, match=r"pad 'right' size=.*'fingertip_16x16': \[0.016"):
+        Hand.from_urdf(gripper.urdf_path, path)
+    for bad in (0.016, [0.016], "16 mm"):
+        path = _write_pads(tmp_path, gripper, lambda d, b=bad: d["pads"][0].update(size=b))
+        with pytest.raises(InputError, match=r"pad 'left' size="):
+            Hand.from_urdf(gripper.urdf_path, path)
+    # within SIZE_TOLERANCE the preset's own size is kept; left out, it is taken
+    path = _write_pads(tmp_path, gripper, lambda d: d["pads"][0].update(size=[0.016004, 0.016]))
+    assert Hand.from_urdf(gripper.urdf_path, path).pad("left").size == (0.016, 0.016)
+    path = _write_pads(tmp_path, gripper, lambda d: d["pads"][0].pop("size"))
+    assert Hand.from_urdf(gripper.urdf_path, path).pad("left").size == (0.016, 0.016)
+    assert PadMount("p", "l", preset="uskin_4x4").size == pytest.approx((0.0188, 0.0188))
+    with pytest.raises(OutOfRangeError, match="size"):
+        PadMount("p", "l", preset="uskin_4x4", size=(0.016, 0.016))
+
+
+def test_pad_origin_in_mm_is_refused(tmp_path, gripper):
+    path = _write_pads(tmp_path, gripper, lambda d: d["pads"][0].update(xyz=[0, 0, 45]))
+    with pytest.raises(OutOfRangeError, match=r"pad 'left' xyz=.*45 mm = 0.045 m"):
+        Hand.from_urdf(gripper.urdf_path, path)
+    with pytest.raises(OutOfRangeError, match="position_in_link"):
+        PadMount("p", "l", position_in_link=[0.0, 0.0, 45.0])
+
+
+def test_pad_x_axis_off_the_pad_plane_is_refused(tmp_path, gripper):
+    # 26.6 deg out of the plane normal to z = -y: a wrong axis, not a rounding
+    path = _write_pads(tmp_path, gripper, lambda d: d["pads"][0].update(x_axis=[0, -0.5, 1.0]))
+    with pytest.raises(InputError, match=r"pad 'left' x_axis=.*26.6 deg off.*\[0.0, 0.0, 1.0\]"):
+        Hand.from_urdf(gripper.urdf_path, path)
+    path = _write_pads(tmp_path, gripper, lambda d: d["pads"][1].pop("x_axis"))
+    with pytest.raises(HandFileError, match="pad 'right' gives 'z_axis' but no 'x_axis'"):
+        Hand.from_urdf(gripper.urdf_path, path)
+    with pytest.raises(InputError, match="45 deg off"):
+        pad_rotation_from_axes([0, 0, 1], [1, 0, 1])
+    rot = pad_rotation_from_axes([0, 0, 1], [1, 0, 1], max_tilt=np.pi / 2)  # asked for
+    np.testing.assert_allclose(rot, np.eye(3), atol=1e-12)

@@ -16,8 +16,13 @@ keeps the default ``DEFAULT_PAD`` (``fingertip_16x16``), which its signature sho
 
 Pad frame (CONTRIBUTING): origin at the pad centre on the undeformed elastomer surface,
 x and y in the pad plane, z the pad's outward normal (towards the object). In the file it
-is given by ``xyz`` [m] (origin in the link frame) and the link-frame directions of its
-``z_axis`` and ``x_axis`` (x is orthogonalised against z; y = z × x).
+is given by ``xyz`` [m] (origin in the link frame; default the link origin; within
+:data:`MAX_PAD_OFFSET` of it, so a value in mm is refused) and the link-frame directions
+of its ``z_axis`` and ``x_axis`` (both or neither, which keeps the link's axes; y = z ×
+x). ``x_axis`` must lie in the pad plane within :data:`MAX_AXIS_TILT` rad (only that
+much is projected away: more is a wrong axis, and the error gives the nearest in-plane
+direction). ``size`` [m] is optional and must match the preset's own size within
+:data:`SIZE_TOLERANCE` (the preset's taxel grid fixes it; the preset's value is kept).
 
 Keys: a pad entry takes ``name``, ``link``, ``preset``, ``size``, ``xyz``, ``z_axis``,
 ``x_axis`` (:data:`PAD_KEYS`), a file ``hand``, ``urdf``, ``pads``, ``torque_limits``,
@@ -44,8 +49,8 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, check_name, check_positive
-from ..exceptions import InputError, UnknownNameError
+from .._checks import as_array, check_name, check_nonnegative, check_positive
+from ..exceptions import InputError, OutOfRangeError, UnknownNameError
 from .errors import HandFileError
 
 __all__ = [
@@ -106,24 +111,102 @@ def _check_preset(name: str, value: Any) -> str:
     return check_name(name, value, PAD_PRESETS)
 
 
-def pad_rotation_from_axes(z_axis: Any, x_axis: Any, name: str = "pad") -> np.ndarray:
-    """Rotation (3, 3) whose columns are the pad's x, y, z axes in the link frame.
+#: a ``size`` may differ from its preset's by this much [m] (decimals); the preset's wins
+SIZE_TOLERANCE = 1e-5
+#: farthest a pad origin may lie from its link's origin [m]: a fingertip pad sits a few
+#: cm from its link frame, the largest hands are about 0.3 m long; a value typed in mm
+#: lies 1000 times too far (``"xyz": [0, 0, 45]`` put the pad 45 m away)
+MAX_PAD_OFFSET = 0.5
+#: largest angle [rad] between ``x_axis`` and the pad plane that is projected away: the
+#: rounding of typed decimals (4 digits: ~1e-4); more is a wrong z or x axis
+MAX_AXIS_TILT = 1e-3
 
-    ``x_axis`` is projected onto the plane normal to ``z_axis``; both are normalised.
-    """
-    z = as_array(f"{name}.z_axis", z_axis, (3,))
-    x = as_array(f"{name}.x_axis", x_axis, (3,))
-    nz = np.linalg.norm(z)
+
+def _check_size(name: str, value: Any, preset: str) -> tuple[float, float]:
+    """The preset's size when ``value`` (two lengths [m]) matches it within
+    :data:`SIZE_TOLERANCE` or is ``None``; else an error naming ``name``."""
+    from ..sensor.pad import PAD_PRESETS
+
+    pad = PAD_PRESETS[preset]
+    want = (float(pad.size[0]), float(pad.size[1]))
+    if value is None:
+        return want
+    expected = f"[x, y] in m, the size of preset {preset!r}: [{want[0]:g}, {want[1]:g}]"
+    arr = as_array(name, value)
+    if arr.shape != (2,):
+        raise InputError(name, value, expected)
+    got = [check_positive(f"{name}[{i}]", v, "m") for i, v in enumerate(arr)]
+    if max(abs(g - w) for g, w in zip(got, want)) > SIZE_TOLERANCE:
+        hint = (
+            f"the preset's {pad.cols} x {pad.rows} taxels at {pad.pitch * 1e3:g} mm pitch fix "
+            "it; leave 'size' out to take it"
+        )
+        if max(abs(1e-3 * g - w) for g, w in zip(got, want)) <= SIZE_TOLERANCE:
+            hint = f"given in mm? {got[0]:g} x {got[1]:g} mm = {want[0]:g} x {want[1]:g} m; " + hint
+        raise OutOfRangeError(name, value, f"{expected} within {SIZE_TOLERANCE:g} m", hint)
+    return want
+
+
+def _check_offset(name: str, value: Any) -> np.ndarray:
+    """A pad origin [m] in its link frame, within :data:`MAX_PAD_OFFSET` of the link's."""
+    pos = as_array(name, value, (3,))
+    dist = float(np.linalg.norm(pos))
+    if dist > MAX_PAD_OFFSET:
+        hint = f"{dist:g} m from the link origin"
+        if 1e-3 * dist <= MAX_PAD_OFFSET:
+            hint += f"; given in mm? {dist:g} mm = {1e-3 * dist:g} m"
+        raise OutOfRangeError(
+            name,
+            pos.tolist(),
+            f"a point in m within {MAX_PAD_OFFSET:g} m of the link origin",
+            hint,
+        )
+    return pos
+
+
+def _rotation(zname: str, z_axis: Any, xname: str, x_axis: Any, max_tilt: float) -> np.ndarray:
+    z = as_array(zname, z_axis, (3,))
+    x = as_array(xname, x_axis, (3,))
+    nz, nx = float(np.linalg.norm(z)), float(np.linalg.norm(x))
     if nz < 1e-12:
-        raise InputError(f"{name}.z_axis", z_axis, "a non-zero 3-vector")
+        raise InputError(zname, z_axis, "a non-zero 3-vector")
+    if nx < 1e-12:
+        raise InputError(xname, x_axis, "a non-zero 3-vector")
     z = z / nz
-    x = x - np.dot(x, z) * z
-    nx = np.linalg.norm(x)
-    if nx < 1e-9:
-        raise InputError(f"{name}.x_axis", x_axis, "a 3-vector not parallel to z_axis")
     x = x / nx
+    tilt = float(np.arcsin(min(1.0, abs(float(np.dot(x, z))))))
+    x = x - np.dot(x, z) * z
+    if tilt > max_tilt:
+        detail = f"{np.degrees(tilt):.3g} deg off the plane"
+        if np.linalg.norm(x) > 1e-9:
+            near = x / np.linalg.norm(x)
+            detail += f"; the in-plane direction nearest to it is {np.round(near, 4).tolist()}"
+        raise InputError(
+            xname,
+            x_axis,
+            f"a direction in the pad plane (normal to {zname.rsplit(' ', 1)[-1]} "
+            f"{np.round(z, 4).tolist()}) within {max_tilt:g} rad",
+            detail,
+        )
+    x = x / np.linalg.norm(x)
     y = np.cross(z, x)
     return np.column_stack([x, y, z])
+
+
+def pad_rotation_from_axes(
+    z_axis: Any, x_axis: Any, name: str = "pad", max_tilt: float = MAX_AXIS_TILT
+) -> np.ndarray:
+    """Rotation (3, 3) whose columns are the pad's x, y, z axes in the link frame.
+
+    Both axes are normalised, and ``x_axis`` is projected onto the plane normal to
+    ``z_axis``, but only when it lies within ``max_tilt`` [rad] of that plane (the
+    rounding of typed decimals): an ``x_axis`` farther off means a wrong z or x axis
+    (the pad would be turned by an angle nobody wrote) and is an :class:`InputError`
+    that says how far off it is and gives the nearest in-plane direction.
+    """
+    return _rotation(
+        f"{name}.z_axis", z_axis, f"{name}.x_axis", x_axis, check_nonnegative("max_tilt", max_tilt)
+    )
 
 
 @dataclass(frozen=True)
@@ -135,8 +218,11 @@ class PadMount:
         link: URDF link (Pinocchio body frame) that carries the pad.
         preset: name of the ``TactilePad`` preset (``tactile_grasp.sensor.get_pad``); it
             must be in ``tactile_grasp.sensor.PAD_PRESETS`` when the mount is built.
-        size: pad extent along its x and y axes [m].
-        position_in_link: pad origin in the link frame [m], shape (3,).
+        size: pad extent along its x and y axes [m]: the preset's (``None``, the default,
+            takes it; another value must match it within :data:`SIZE_TOLERANCE`, as the
+            preset's taxel grid fixes it).
+        position_in_link: pad origin in the link frame [m], shape (3,), within
+            :data:`MAX_PAD_OFFSET` of the link origin.
         rotation_pad_to_link: rotation (3, 3) mapping pad-frame vectors to link-frame
             vectors; its z column is the outward normal.
     """
@@ -144,7 +230,7 @@ class PadMount:
     name: str
     link: str
     preset: str = "fingertip_16x16"
-    size: tuple[float, float] = (0.016, 0.016)
+    size: tuple[float, float] | None = None
     position_in_link: np.ndarray = None  # type: ignore[assignment]
     rotation_pad_to_link: np.ndarray = None  # type: ignore[assignment]
 
@@ -155,16 +241,14 @@ class PadMount:
             raise InputError("link", self.link, "a non-empty link name")
         _check_preset("preset", self.preset)
         pos = np.zeros(3) if self.position_in_link is None else self.position_in_link
-        pos = as_array("position_in_link", pos, (3,)).copy()
+        pos = _check_offset("position_in_link", pos).copy()
         rot = np.eye(3) if self.rotation_pad_to_link is None else self.rotation_pad_to_link
         rot = as_array("rotation_pad_to_link", rot, (3, 3)).copy()
         if not np.allclose(rot.T @ rot, np.eye(3), atol=1e-9) or np.linalg.det(rot) < 0:
             raise InputError(
                 "rotation_pad_to_link", rot.tolist(), "a proper rotation matrix (R^T R = I, det 1)"
             )
-        size = tuple(check_positive(f"size[{i}]", s, "m") for i, s in enumerate(self.size))
-        if len(size) != 2:
-            raise InputError("size", self.size, "two lengths (x, y) in m")
+        size = _check_size("size", self.size, self.preset)
         pos.flags.writeable = False
         rot.flags.writeable = False
         object.__setattr__(self, "position_in_link", pos)
@@ -209,15 +293,27 @@ class PadMount:
                 "(required in every pad entry: it fixes the taxel grid; there is no default)",
             )
         preset = _check_preset(f"{ctx}preset", data["preset"])
-        rot = pad_rotation_from_axes(
-            data.get("z_axis", (0.0, 0.0, 1.0)), data.get("x_axis", (1.0, 0.0, 0.0)), name
+        if ("z_axis" in data) != ("x_axis" in data):
+            given, missing = ("z_axis", "x_axis") if "z_axis" in data else ("x_axis", "z_axis")
+            raise HandFileError(
+                _where(where),
+                f"pad {name!r} gives {given!r} but no {missing!r}: give both (the pad's "
+                "outward normal and its x direction, in the link frame) or neither (the "
+                "link's own axes)",
+            )
+        rot = _rotation(
+            f"{ctx}z_axis",
+            data.get("z_axis", (0.0, 0.0, 1.0)),
+            f"{ctx}x_axis",
+            data.get("x_axis", (1.0, 0.0, 0.0)),
+            MAX_AXIS_TILT,
         )
         return cls(
             name=name,
             link=link,
             preset=preset,
-            size=tuple(data.get("size", (0.016, 0.016))),
-            position_in_link=data.get("xyz", (0.0, 0.0, 0.0)),
+            size=_check_size(f"{ctx}size", data.get("size"), preset),
+            position_in_link=_check_offset(f"{ctx}xyz", data.get("xyz", (0.0, 0.0, 0.0))),
             rotation_pad_to_link=rot,
         )
 
