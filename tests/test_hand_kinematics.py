@@ -463,3 +463,43 @@ def test_pad_x_axis_off_the_pad_plane_is_refused(tmp_path, gripper):
         pad_rotation_from_axes([0, 0, 1], [1, 0, 1])
     rot = pad_rotation_from_axes([0, 0, 1], [1, 0, 1], max_tilt=np.pi / 2)  # asked for
     np.testing.assert_allclose(rot, np.eye(3), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "mutate, match",
+    [
+        (
+            lambda d: d.update(torque_limits={"*": "abc"}),
+            r"torque_limits\['\*'\]='abc': expected a",
+        ),
+        (lambda d: d.update(torque_limits={"left_finger": [1]}), r"torque_limits\['left_finger'\]"),
+        (lambda d: d.update(torque_limits=[1.0]), r"torque_limits=\[1.0\]: expected an object"),
+        (
+            lambda d: d.update(home={"wrist_x": "abc"}),
+            r"home\['wrist_x'\]='abc': expected a number",
+        ),
+        (lambda d: d.update(home={"wrist_x": None}), r"home\['wrist_x'\]=None"),
+        (lambda d: d.update(home={"wrist_q": 0.0}), r"home key='wrist_q'.*wrist_x"),
+        (lambda d: d.update(home={"wrist_x": 5.0}), r"home\['wrist_x'\]=5.0: expected a number in"),
+        (lambda d: d.update(torque_limits={"jx": 1.0}), r"torque_limits key='jx'"),
+        (lambda d: d.update(pads={"left": 1}), r"pads=\{'left': 1\}: expected a list"),
+        (lambda d: d.update(hand=5), r"hand=5: expected a non-empty hand name"),
+        (lambda d: d.update(urdf=5), r"urdf=5: expected a file name"),
+        (lambda d: d["pads"][0].update(link=3), r"pad 'left' link=3"),
+    ],
+)
+def test_bad_file_values_are_the_projects_errors_naming_file_and_field(
+    tmp_path, gripper, mutate, match
+):
+    path = _write_pads(tmp_path, gripper, mutate)
+    with pytest.raises(InputError, match=match) as err:
+        Hand.from_urdf(gripper.urdf_path, path)
+    assert str(err.value).startswith(str(path))
+
+
+def test_torque_limit_argument_that_is_no_number_is_named(gripper):
+    pads = [{"name": "left", "link": "left_finger", "preset": "fingertip_16x16"}]
+    with pytest.raises(InputError, match=r"torque_limits\['\*'\]='abc'"):
+        Hand.from_urdf(gripper.urdf_path, pads, torque_limits={"*": "abc"})
+    h = Hand.from_urdf(gripper.urdf_path, pads, torque_limits={"*": float("inf")})
+    assert np.isinf(h.torque_limits).all()

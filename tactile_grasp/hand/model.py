@@ -35,7 +35,15 @@ from .._arrays import frozen as _frozen
 from .._checks import as_array, as_finite_float, check_name, check_range, check_seed
 from ..exceptions import InputError, OutOfRangeError, ShapeError
 from .errors import HandFileError, TorqueLimitError
-from .pads import HandFile, PadMount, available_hands, hand_file_path, read_hand_file
+from .pads import (
+    HandFile,
+    PadMount,
+    _joint_map,
+    available_hands,
+    hand_file_path,
+    read_hand_file,
+    torque_limit_value,
+)
 
 __all__ = ["Pose", "PadKinematics", "Hand"]
 
@@ -129,7 +137,10 @@ class Hand:
         package_dirs: Sequence[Path] = (),
         torque_limits: Mapping[str, float] | None = None,
         home: Mapping[str, float] | None = None,
+        source: str | os.PathLike | None = None,
     ) -> None:
+        """``source``: where ``torque_limits`` and ``home`` come from (a hand file),
+        named in their errors."""
         self.name = name
         self.urdf_path = urdf_path
         self.package_dirs = tuple(package_dirs)
@@ -162,28 +173,30 @@ class Hand:
         self._joint_names = tuple(model.names[1:])
         self._lower = _frozen(model.lowerPositionLimit)
         self._upper = _frozen(model.upperPositionLimit)
+        pre = "" if source is None else f"{source}: "
         limits = np.array(model.effortLimit, dtype=float)
-        for key, value in (torque_limits or {}).items():
+        for key, value in _joint_map(f"{pre}torque_limits", torque_limits or {}).items():
+            value = torque_limit_value(f"{pre}torque_limits[{key!r}]", value)
             if key == "*":
                 limits[:] = value
             else:
-                check_name("torque_limits key", key, list(self._joint_names) + ["*"])
+                check_name(f"{pre}torque_limits key", key, list(self._joint_names) + ["*"])
                 limits[self._joint_names.index(key)] = value
         bad_limit = ~(limits > 0)  # NaN too: a NaN limit would switch the check off
         if np.any(bad_limit):
             k = int(np.argmax(bad_limit))
             raise HandFileError(
-                urdf_path,
+                urdf_path if source is None else source,
                 f"joint {self._joint_names[k]!r} has torque limit {float(limits[k])}: expected a "
                 "positive number of N m (inf for none)",
             )
         self._torque_limits = _frozen(limits)
         q_home = np.clip(pin.neutral(model), self._lower, self._upper)
-        for key, value in (home or {}).items():
-            check_name("home key", key, self._joint_names)
+        for key, value in _joint_map(f"{pre}home", home or {}).items():
+            check_name(f"{pre}home key", key, self._joint_names)
             k = self._joint_names.index(key)
             lo, hi = float(self._lower[k]), float(self._upper[k])
-            check_range(f"home[{key!r}]", value, lo, hi, unit="rad or m")
+            check_range(f"{pre}home[{key!r}]", value, lo, hi, unit="rad or m")
             q_home[k] = value
         self._home = _frozen(q_home)
         self._symbolic = None
@@ -213,6 +226,7 @@ class Hand:
             package_dirs=hf.package_dirs,
             torque_limits=hf.torque_limits,
             home=hf.home,
+            source=hf.path,
         )
 
     @classmethod
@@ -239,10 +253,12 @@ class Hand:
         if not urdf.is_file():
             raise InputError("path", str(path), "an existing URDF file")
         home: Mapping[str, float] = {}
+        source = None
         if isinstance(pads, (str, os.PathLike)):
             hf = read_hand_file(pads)
             mounts = hf.pads
-            torque_limits = {**hf.torque_limits, **(torque_limits or {})}
+            source = hf.path if not torque_limits else f"{hf.path} or the torque_limits argument"
+            torque_limits = {**hf.torque_limits, **_joint_map("torque_limits", torque_limits or {})}
             home = hf.home
         else:
             mounts = tuple(p if isinstance(p, PadMount) else PadMount.from_dict(p) for p in pads)
@@ -254,6 +270,7 @@ class Hand:
             package_dirs=tuple(Path(p) for p in package_dirs) or (urdf.parent,),
             torque_limits=torque_limits,
             home=home,
+            source=source,
         )
 
     def _check_joints(self) -> None:

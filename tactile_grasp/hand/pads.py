@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, check_name, check_nonnegative, check_positive
+from .._checks import as_array, as_finite_float, check_name, check_nonnegative, check_positive
 from ..exceptions import InputError, OutOfRangeError, UnknownNameError
 from .errors import HandFileError
 
@@ -282,7 +282,11 @@ class PadMount:
             raise HandFileError(
                 _where(where), f"pad entry {data!r} needs 'name' and 'link'"
             ) from exc
+        if not isinstance(name, str) or not name:
+            raise InputError(f"{_where(where)}: pad name", name, "a non-empty pad name")
         ctx = f"{where}: pad {name!r} " if where is not None else f"pad {name!r} "
+        if not isinstance(link, str) or not link:
+            raise InputError(f"{ctx}link", link, "a non-empty link name")
         _check_keys(ctx, data, PAD_KEYS)
         if "preset" not in data:
             from ..sensor.pad import PAD_PRESETS
@@ -434,6 +438,27 @@ def find_data_package_file(package: str, relative: str) -> tuple[Path, Path]:
     )
 
 
+def _joint_map(name: str, value: Any) -> Mapping[str, Any]:
+    """``value`` as ``{joint name: value}``, or an :class:`InputError` naming ``name``."""
+    if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
+        raise InputError(name, value, "an object {joint name: number}")
+    return value
+
+
+def torque_limit_value(name: str, value: Any) -> float:
+    """A torque limit as a float [N m, or N for a prismatic joint]; text, bools and
+    other non-numbers are an :class:`InputError` naming ``name`` (``inf``: no limit;
+    whether it is positive is the :class:`~tactile_grasp.hand.Hand`'s check, which
+    names the joint)."""
+    expected = "a positive number in N m (N for a prismatic joint), inf for none"
+    if isinstance(value, (str, bytes, bool, np.bool_)):
+        raise InputError(name, value, expected)
+    try:
+        return float(value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(name, value, expected) from exc
+
+
 def read_hand_file(path: str | os.PathLike) -> HandFile:
     """Parse a hand file (JSON) and resolve its URDF."""
     path = Path(path)
@@ -463,14 +488,25 @@ def read_hand_file(path: str | os.PathLike) -> HandFile:
         package_dirs.insert(0, share)
     else:
         raise HandFileError(path, "'urdf' needs 'file' or 'package' and 'path'")
+    if not isinstance(data["pads"], list):
+        raise InputError(f"{path}: pads", data["pads"], "a list of pad entries")
     pads = tuple(PadMount.from_dict(p, path) for p in data["pads"])
     names = [p.name for p in pads]
     if len(set(names)) != len(names):
         raise HandFileError(path, f"duplicate pad names in {names}")
-    limits = {str(k): float(v) for k, v in data.get("torque_limits", {}).items()}
-    home = {str(k): float(v) for k, v in data.get("home", {}).items()}
+    limits = {
+        k: torque_limit_value(f"{path}: torque_limits[{k!r}]", v)
+        for k, v in _joint_map(f"{path}: torque_limits", data.get("torque_limits", {})).items()
+    }
+    home = {
+        k: as_finite_float(f"{path}: home[{k!r}]", v)
+        for k, v in _joint_map(f"{path}: home", data.get("home", {})).items()
+    }
+    hand = data.get("hand", path.name.split(".")[0])
+    if not isinstance(hand, str) or not hand:
+        raise InputError(f"{path}: hand", hand, "a non-empty hand name")
     return HandFile(
-        name=str(data.get("hand", path.name.split(".")[0])),
+        name=hand,
         path=path,
         urdf_path=urdf_path,
         package_dirs=tuple(package_dirs),
