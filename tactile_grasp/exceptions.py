@@ -83,11 +83,12 @@ class OutOfRangeError(InputError):
 
 
 class UnknownNameError(InputError, KeyError):
-    """An unknown object, preset, hand, solver, ... name; lists the valid ones."""
+    """An unknown object, preset, hand, solver, ... name; lists the valid ones (and
+    ``detail``, when given: where else a valid value may come from)."""
 
-    def __init__(self, argument: str, value: Any, valid: Iterable[str]):
+    def __init__(self, argument: str, value: Any, valid: Iterable[str], detail: str = ""):
         self.valid = sorted(valid)
-        super().__init__(argument, value, "one of " + ", ".join(self.valid))
+        super().__init__(argument, value, "one of " + ", ".join(self.valid), detail)
 
     def __str__(self) -> str:  # KeyError would quote the message otherwise
         return self.args[0]

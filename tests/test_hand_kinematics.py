@@ -503,3 +503,37 @@ def test_torque_limit_argument_that_is_no_number_is_named(gripper):
         Hand.from_urdf(gripper.urdf_path, pads, torque_limits={"*": "abc"})
     h = Hand.from_urdf(gripper.urdf_path, pads, torque_limits={"*": float("inf")})
     assert np.isinf(h.torque_limits).all()
+
+
+def test_load_takes_the_path_of_a_hand_file_and_its_own_urdf(tmp_path, gripper, monkeypatch):
+    import shutil
+
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    shutil.copy(gripper.urdf_path, folder / "my_gripper.urdf")
+
+    def own(d):
+        d["urdf"] = {"file": "my_gripper.urdf"}  # relative to the hand file
+        d["hand"] = "my_gripper"
+
+    path = _write_pads(folder, gripper, own)
+    monkeypatch.chdir(tmp_path)  # not the file's folder
+    for arg in (path, str(path), "mine/my.pads.json"):
+        h = Hand.load(arg)
+        assert h.name == "my_gripper" and h.urdf_path == (folder / "my_gripper.urdf").resolve()
+        q = gripper.random_configuration(1)
+        np.testing.assert_allclose(
+            h.pad_pose("left", q).transform, gripper.pad_pose("left", q).transform, atol=1e-15
+        )
+    with pytest.raises(InputError, match=r"a URDF carries no pads: Hand.from_urdf"):
+        Hand.load(folder / "my_gripper.urdf")
+    with pytest.raises(InputError, match="an existing hand file"):
+        Hand.load(folder / "none.pads.json")
+
+
+def test_unknown_hand_name_says_how_else_to_load_one():
+    with pytest.raises(UnknownNameError) as err:
+        Hand.load("my_gripper")
+    msg = str(err.value)
+    assert "pinch_gripper" in msg and "TACTILE_GRASP_ROBOTS" in msg
+    assert ".pads.json" in msg and "Hand.from_urdf" in msg

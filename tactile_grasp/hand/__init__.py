@@ -1,6 +1,6 @@
 """The hand: Pinocchio models with tactile fingertip pads.
 
-``Hand.load("allegro_right")`` / ``Hand.load("pinch_gripper")`` /
+``Hand.load("allegro_right")`` / ``Hand.load("pinch_gripper")`` / ``Hand.load("my.pads.json")`` /
 ``Hand.from_urdf(path, pads=...)``; forward kinematics (``pad_poses``), Jacobians, joint
 and torque limits, the static torque map τ = Σ Jᵢᵀ wᵢ, inverse kinematics
 (``solve_ik``) and casadi kinematics (``symbolic``). Frames: every pose, Jacobian and

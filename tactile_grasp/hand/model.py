@@ -41,6 +41,7 @@ from .pads import (
     _joint_map,
     available_hands,
     hand_file_path,
+    is_hand_file_path,
     read_hand_file,
     torque_limit_value,
 )
@@ -117,7 +118,8 @@ _REFERENCE = {
 class Hand:
     """A fixed-base hand with tactile pads (see the module docstring for assumptions).
 
-    Build it with :meth:`load` (a named hand in ``robots/``) or :meth:`from_urdf`.
+    Build it with :meth:`load` (a named hand in ``robots/``, or the path of a hand file)
+    or :meth:`from_urdf` (a URDF and pads).
 
     Attributes:
         name: hand name.
@@ -208,11 +210,32 @@ class Hand:
         return available_hands()
 
     @classmethod
-    def load(cls, name: str) -> Hand:
-        """Load a named hand (``"allegro_right"``, ``"pinch_gripper"``, ...).
+    def load(cls, name: str | os.PathLike) -> Hand:
+        """Load a named hand, or a hand file given by its path.
 
-        Raises :class:`~tactile_grasp.exceptions.UnknownNameError` listing the valid names.
+        Args:
+            name: a hand of the project's ``robots/`` folder (``"allegro_right"``,
+                ``"pinch_gripper"``, ...: :meth:`available`; ``$TACTILE_GRASP_ROBOTS``
+                names another folder), or the path of a hand file
+                (``"my_hand.pads.json"``: a ``PathLike``, or text ending in ``.json`` or
+                holding a ``/``). The file's ``"urdf"`` entry is resolved relative to
+                the file (:func:`~tactile_grasp.hand.pads.read_hand_file`); to pair a
+                pad file with another URDF, use :meth:`from_urdf`.
+
+        Raises:
+            UnknownNameError: an unknown name; it lists the valid names and the other
+                ways to load a hand.
+            InputError: a path that is no hand file (a URDF: use :meth:`from_urdf`).
         """
+        if is_hand_file_path(name):
+            if str(name).endswith(".urdf"):
+                raise InputError(
+                    "name",
+                    str(name),
+                    "a hand name or a hand file (<hand>.pads.json)",
+                    "a URDF carries no pads: Hand.from_urdf(urdf, pads=<hand file or pad dicts>)",
+                )
+            return cls._from_hand_file(read_hand_file(name))
         return cls._from_hand_file(read_hand_file(hand_file_path(name)))
 
     @classmethod
@@ -243,8 +266,9 @@ class Hand:
 
         Args:
             path: URDF file.
-            pads: a hand file (``.pads.json``; its own URDF entry is ignored) or the pad
-                mounts (:class:`PadMount` or hand-file dicts).
+            pads: a hand file (``.pads.json``; its own URDF entry is ignored, ``path``
+                wins: :meth:`load` of the file's path uses it) or the pad mounts
+                (:class:`PadMount` or hand-file dicts).
             name: hand name (default: the URDF file stem).
             torque_limits: overrides ``{joint or "*": limit}`` [N m or N].
             package_dirs: folders resolving ``package://`` URIs (meshes; optional).

@@ -59,6 +59,7 @@ __all__ = [
     "robots_dir",
     "available_hands",
     "hand_file_path",
+    "is_hand_file_path",
     "read_hand_file",
     "find_data_package_file",
     "pad_rotation_from_axes",
@@ -371,9 +372,27 @@ def available_hands() -> list[str]:
 
 
 def hand_file_path(name: str) -> Path:
-    """Path of the hand file of ``name``; :class:`UnknownNameError` lists the valid names."""
-    check_name("name", name, available_hands())
+    """Path of the hand file of ``name``; :class:`UnknownNameError` lists the valid names,
+    and says where else a hand may come from (a path, ``Hand.from_urdf``, the folder)."""
+    valid = available_hands()
+    if name not in valid:
+        raise UnknownNameError(
+            "name",
+            name,
+            valid,
+            f"the hands in {robots_dir()} (set TACTILE_GRASP_ROBOTS to use another folder); "
+            "a hand of your own: Hand.load('path/to/<hand>.pads.json') or "
+            "Hand.from_urdf(urdf, pads)",
+        )
     return robots_dir() / f"{name}.pads.json"
+
+
+def is_hand_file_path(value: Any) -> bool:
+    """Whether ``Hand.load(value)`` reads ``value`` as a path, not a hand name: a
+    ``PathLike``, or text that ends in ``.json`` or holds a path separator."""
+    if isinstance(value, os.PathLike):
+        return True
+    return isinstance(value, str) and (value.endswith(".json") or "/" in value or os.sep in value)
 
 
 def _data_package_roots(package: str) -> list[Path]:
