@@ -123,6 +123,19 @@ def test_ik_input_errors(gripper):
         gripper.solve_ik([IKTarget("left", [0, 0, 0.1])], q0=np.zeros(3))
 
 
+def test_ik_refuses_a_start_beyond_the_joint_limits(gripper):
+    """A q0 in degrees (30 for 30 deg) is refused as PlacementOptimizer.solve refuses
+    it, not clipped into the limits and reported converged from there."""
+    target = {"left": gripper.pad_pose("left", gripper.home()).position}
+    with pytest.raises(InputError, match=r"q0\[\d\]=30.0: expected joint '.*' within its limits"):
+        gripper.solve_ik(target, q0=np.full(gripper.nq, 30.0))
+    q = gripper.home()
+    k = gripper.joint_names.index("left_finger")
+    q[k] = gripper.upper_limits[k] + 5e-7  # within check_q_limits' tolerance: clipped
+    res = gripper.solve_ik(target, q0=q)
+    assert res.converged and gripper.within_limits(res.q)
+
+
 @pytest.mark.parametrize("solver", ["daqp", "clarabel"])
 def test_ik_backends(gripper, solver):
     import qpsolvers

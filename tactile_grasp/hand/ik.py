@@ -196,7 +196,11 @@ def solve_ik(
     Args:
         hand: the :class:`~tactile_grasp.hand.model.Hand`.
         targets: :class:`IKTarget` objects (or ``{pad: position}``), base frame, SI units.
-        q0: start configuration [rad or m] (default: ``hand.home()``); clipped into limits.
+        q0: start configuration [rad or m] (default: ``hand.home()``), within the joint
+            limits as :meth:`~tactile_grasp.hand.Hand.check_q_limits` checks them (as
+            ``PlacementOptimizer.solve`` does): a q0 in degrees or mm is refused, not
+            clipped into the limits and solved from there; only that check's 1e-6
+            tolerance beyond a limit is clipped.
         position_tolerance: convergence threshold on every pad's distance [m].
         angle_tolerance: convergence threshold on every normal's angle [rad].
         max_iterations: QP iterations per (re)start.
@@ -224,8 +228,8 @@ def solve_ik(
     solver = solver or default_qp_solver()
     check_name("solver", solver, qpsolvers.available_solvers)
     lo, hi = hand.lower_limits, hand.upper_limits
-    q_start = hand.home() if q0 is None else hand.check_q(q0, "q0")
-    q_start = np.clip(q_start, lo, hi)
+    q_start = hand.home() if q0 is None else hand.check_q_limits(q0, "q0")
+    q_start = np.clip(q_start, lo, hi)  # within the check's tolerance
     step = np.where(hand.prismatic, max_step_prismatic, max_step_revolute)
     rng = np.random.default_rng(seed)
     eye = np.eye(hand.nv)
