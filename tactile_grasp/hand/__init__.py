@@ -1,7 +1,7 @@
 """The hand: Pinocchio models with tactile fingertip pads.
 
-``Hand.load("allegro_right")`` / ``Hand.load("pinch_gripper")`` / ``Hand.load("my.pads.json")`` /
-``Hand.from_urdf(path, pads=...)``; forward kinematics (``pad_poses``), Jacobians, joint
+``Hand.load("allegro_right")`` / ``Hand.load("pinch_gripper")`` /
+``Hand.load("my.pads.json")`` / ``Hand.from_urdf(path, pads=...)``; forward kinematics (``pad_poses``), Jacobians, joint
 and torque limits, the static torque map τ = Σ Jᵢᵀ wᵢ, inverse kinematics
 (``solve_ik``) and casadi kinematics (``symbolic``). Frames: every pose, Jacobian and
 force is in the hand base frame (the URDF root link). Units: m, rad, N, N m.

@@ -2,7 +2,9 @@
 
 A hand file (``robots/<hand>.pads.json``) names the URDF of a hand, and for each
 fingertip pad: the link it is fixed to, the :class:`~tactile_grasp.sensor.TactilePad`
-preset it uses, its size, and its frame relative to the link.
+preset it uses, its size, and its frame relative to the link. Optionally it overrides
+joint torque limits (``{"joint": limit}``, ``"*"`` for every joint) and gives a home
+configuration.
 
 ``preset`` is required in every pad entry of a hand file (and of the pad dicts given
 to ``Hand.from_urdf``): it fixes the pad's taxel grid, the shape of its frames and the
@@ -11,8 +13,7 @@ planner's reading checks, so a pad left without one must not quietly become a
 ``tactile_grasp.sensor.PAD_PRESETS`` when the entry is read (a typo is refused there,
 naming the file and the pad, not deep in the planner); a pad of your own is added to
 that dict before the hand is loaded. Only :class:`PadMount` built directly in Python
-keeps the default ``DEFAULT_PAD`` (``fingertip_16x16``), which its signature shows. Optionally it overrides joint torque limits
-(``{"joint": limit}``, ``"*"`` for every joint) and gives a home configuration.
+keeps the default ``DEFAULT_PAD`` (``fingertip_16x16``), which its signature shows.
 
 Pad frame (CONTRIBUTING): origin at the pad centre on the undeformed elastomer surface,
 x and y in the pad plane, z the pad's outward normal (towards the object). In the file it
