@@ -208,11 +208,12 @@ def check_tilt(
     return out
 
 
-def check_name(name: str, value: Any, valid: Iterable[str]) -> str:
-    """``value`` must be one of ``valid``; the error lists them."""
+def check_name(name: str, value: Any, valid: Iterable[str], detail: str = "") -> str:
+    """``value`` must be one of ``valid``; the error lists them (and ``detail``: where
+    else a valid value may come from)."""
     valid = list(valid)
     if value not in valid:
-        raise UnknownNameError(name, value, valid)
+        raise UnknownNameError(name, value, valid, detail)
     return value
 
 

@@ -537,3 +537,17 @@ def test_unknown_hand_name_says_how_else_to_load_one():
     msg = str(err.value)
     assert "pinch_gripper" in msg and "TACTILE_GRASP_ROBOTS" in msg
     assert ".pads.json" in msg and "Hand.from_urdf" in msg
+
+
+def test_the_hands_preset_table_is_the_sensors():
+    # the hand (a floor below the sensor) checks presets against _pad_grids
+    from dataclasses import fields
+
+    from tactile_grasp._pad_grids import PAD_FIELDS, PAD_GRIDS, grid_size
+    from tactile_grasp.sensor import PAD_PRESETS, TactilePad
+
+    assert set(PAD_GRIDS) == set(PAD_PRESETS)
+    for name, pad in PAD_PRESETS.items():
+        assert PAD_GRIDS[name] == (pad.rows, pad.cols, pad.pitch)
+        assert grid_size(name) == pad.size
+    assert PAD_FIELDS == tuple(f.name for f in fields(TactilePad))

@@ -541,11 +541,12 @@ def test_a_pad_without_a_detector_is_reported(hand):
 
 
 def test_a_hand_with_a_custom_pad_preset_still_plans(hand, monkeypatch):
-    # a preset name must be in PAD_PRESETS when the hand is built (a typo is refused
-    # there, not deep in the planner); a pad of one's own is added to it first
+    # a preset name must be known when the hand is built (a typo is refused there, not
+    # deep in the planner); a pad of one's own is registered first
     from dataclasses import replace
 
-    from tactile_grasp.sensor import PAD_PRESETS
+    from tactile_grasp._pad_grids import PAD_GRIDS
+    from tactile_grasp.sensor import PAD_PRESETS, register_pad
 
     pads = [
         {"name": "left", "link": "left_finger", "preset": "my_pad"},
@@ -554,7 +555,12 @@ def test_a_hand_with_a_custom_pad_preset_still_plans(hand, monkeypatch):
     with pytest.raises(UnknownNameError, match="pad 'left' preset='my_pad'"):
         Hand.from_urdf(hand.urdf_path, pads=pads)
     my_pad = replace(PAD_PRESETS["fingertip_16x16"], name="my_pad", normal_range=2.0)
-    monkeypatch.setitem(PAD_PRESETS, "my_pad", my_pad)
+    monkeypatch.setitem(PAD_PRESETS, "my_pad", None)  # undone after the test, with
+    monkeypatch.setitem(PAD_GRIDS, "my_pad", None)  # what register_pad writes
+    del PAD_PRESETS["my_pad"], PAD_GRIDS["my_pad"]
+    assert register_pad(my_pad) is my_pad and register_pad(my_pad) is my_pad
+    with pytest.raises(InputError, match="pad.name='my_pad': expected a name no other"):
+        register_pad(replace(my_pad, normal_range=1.0))
     custom = Hand.from_urdf(hand.urdf_path, pads=pads)
     planner = GraspPlanner(custom, ToolTask("hex_key"), use_detector=False)
     assert planner.step({"left": None, "right": None}, custom.home(), 0.0).action

@@ -11,8 +11,9 @@ to ``Hand.from_urdf``): it fixes the pad's taxel grid, the shape of its frames a
 planner's reading checks, so a pad left without one must not quietly become a
 ``fingertip_16x16`` next to pads that name another. It must name a preset of
 ``tactile_grasp.sensor.PAD_PRESETS`` when the entry is read (a typo is refused there,
-naming the file and the pad, not deep in the planner); a pad of your own is added to
-that dict before the hand is loaded. Only :class:`PadMount` built directly in Python
+naming the file and the pad, not deep in the planner); a pad of your own is registered
+with ``tactile_grasp.sensor.register_pad`` before the hand is loaded. (The names and
+grids are read from ``tactile_grasp._pad_grids``: this floor never imports the sensor.) Only :class:`PadMount` built directly in Python
 keeps the default ``DEFAULT_PAD`` (``fingertip_16x16``), which its signature shows.
 
 Pad frame (CONTRIBUTING): origin at the pad centre on the undeformed elastomer surface,
@@ -51,6 +52,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_array, as_finite_float, check_name, check_nonnegative, check_positive
+from .._pad_grids import PAD_FIELDS, PAD_GRIDS, grid_size
 from ..exceptions import InputError, OutOfRangeError, UnknownNameError
 from .errors import HandFileError
 
@@ -79,23 +81,15 @@ def _check_keys(name: str, data: Mapping[str, Any], valid: tuple[str, ...]) -> N
     for key in data:
         if key in valid or (isinstance(key, str) and key.endswith("_note")):
             continue
-        if valid is PAD_KEYS and key in _pad_fields():
+        if valid is PAD_KEYS and key in PAD_FIELDS:
             raise InputError(
                 f"{name}{key}",
                 data[key],
                 "no such key in a pad entry",
-                "the taxel grid and the elastomer are the preset's: name a preset of "
-                "tactile_grasp.sensor.PAD_PRESETS, or add your TactilePad to it before loading",
+                "the taxel grid and the elastomer are the preset's: name a preset, or "
+                "register your TactilePad with tactile_grasp.sensor.register_pad first",
             )
         raise UnknownNameError(f"{name}key", key, [*valid, "<anything>_note"])
-
-
-def _pad_fields() -> tuple[str, ...]:
-    from dataclasses import fields
-
-    from ..sensor.pad import TactilePad
-
-    return tuple(f.name for f in fields(TactilePad))
 
 
 def _where(where: Any) -> Any:
@@ -103,14 +97,17 @@ def _where(where: Any) -> Any:
     return "(the pads argument)" if where is None else where
 
 
-def _check_preset(name: str, value: Any) -> str:
-    """``value`` must name a pad preset of ``tactile_grasp.sensor.PAD_PRESETS`` (looked
-    up now, so a preset added to that dict before loading is accepted)."""
-    from ..sensor.pad import PAD_PRESETS  # lazy: the sensor package is not needed before
+_OWN_PAD = "a pad of your own: tactile_grasp.sensor.register_pad(TactilePad(...)) first"
 
+
+def _check_preset(name: str, value: Any) -> str:
+    """``value`` must name a pad preset (``tactile_grasp._pad_grids.PAD_GRIDS``, which
+    ``tactile_grasp.sensor.register_pad`` extends; looked up now)."""
     if not isinstance(value, str):
-        raise InputError(name, value, "a pad preset name, one of " + ", ".join(sorted(PAD_PRESETS)))
-    return check_name(name, value, PAD_PRESETS)
+        raise InputError(
+            name, value, "a pad preset name, one of " + ", ".join(sorted(PAD_GRIDS)), _OWN_PAD
+        )
+    return check_name(name, value, PAD_GRIDS, _OWN_PAD)
 
 
 #: a ``size`` may differ from its preset's by this much [m] (decimals); the preset's wins
@@ -127,10 +124,8 @@ MAX_AXIS_TILT = 1e-3
 def _check_size(name: str, value: Any, preset: str) -> tuple[float, float]:
     """The preset's size when ``value`` (two lengths [m]) matches it within
     :data:`SIZE_TOLERANCE` or is ``None``; else an error naming ``name``."""
-    from ..sensor.pad import PAD_PRESETS
-
-    pad = PAD_PRESETS[preset]
-    want = (float(pad.size[0]), float(pad.size[1]))
+    rows, cols, pitch = PAD_GRIDS[preset]
+    want = grid_size(preset)
     if value is None:
         return want
     expected = f"[x, y] in m, the size of preset {preset!r}: [{want[0]:g}, {want[1]:g}]"
@@ -140,7 +135,7 @@ def _check_size(name: str, value: Any, preset: str) -> tuple[float, float]:
     got = [check_positive(f"{name}[{i}]", v, "m") for i, v in enumerate(arr)]
     if max(abs(g - w) for g, w in zip(got, want)) > SIZE_TOLERANCE:
         hint = (
-            f"the preset's {pad.cols} x {pad.rows} taxels at {pad.pitch * 1e3:g} mm pitch fix "
+            f"the preset's {cols} x {rows} taxels at {pitch * 1e3:g} mm pitch fix "
             "it; leave 'size' out to take it"
         )
         if max(abs(1e-3 * g - w) for g, w in zip(got, want)) <= SIZE_TOLERANCE:
@@ -219,7 +214,8 @@ class PadMount:
         name: pad name (``"index"``, ``"left"``, ...).
         link: URDF link (Pinocchio body frame) that carries the pad.
         preset: name of the ``TactilePad`` preset (``tactile_grasp.sensor.get_pad``); it
-            must be in ``tactile_grasp.sensor.PAD_PRESETS`` when the mount is built.
+            must be a preset (or registered with ``tactile_grasp.sensor.register_pad``)
+            when the mount is built.
         size: pad extent along its x and y axes [m]: the preset's (``None``, the default,
             takes it; another value must match it within :data:`SIZE_TOLERANCE`, as the
             preset's taxel grid fixes it).
@@ -291,11 +287,9 @@ class PadMount:
             raise InputError(f"{ctx}link", link, "a non-empty link name")
         _check_keys(ctx, data, PAD_KEYS)
         if "preset" not in data:
-            from ..sensor.pad import PAD_PRESETS
-
             raise HandFileError(
                 _where(where),
-                f"pad {name!r} has no 'preset': expected one of {', '.join(sorted(PAD_PRESETS))} "
+                f"pad {name!r} has no 'preset': expected one of {', '.join(sorted(PAD_GRIDS))} "
                 "(required in every pad entry: it fixes the taxel grid; there is no default)",
             )
         preset = _check_preset(f"{ctx}preset", data["preset"])
@@ -375,16 +369,14 @@ def available_hands() -> list[str]:
 def hand_file_path(name: str) -> Path:
     """Path of the hand file of ``name``; :class:`UnknownNameError` lists the valid names,
     and says where else a hand may come from (a path, ``Hand.from_urdf``, the folder)."""
-    valid = available_hands()
-    if name not in valid:
-        raise UnknownNameError(
-            "name",
-            name,
-            valid,
-            f"the hands in {robots_dir()} (set TACTILE_GRASP_ROBOTS to use another folder); "
-            "a hand of your own: Hand.load('path/to/<hand>.pads.json') or "
-            "Hand.from_urdf(urdf, pads)",
-        )
+    check_name(
+        "name",
+        name,
+        available_hands(),
+        f"the hands in {robots_dir()} (set TACTILE_GRASP_ROBOTS to use another folder); "
+        "a hand of your own: Hand.load('path/to/<hand>.pads.json') or "
+        "Hand.from_urdf(urdf, pads)",
+    )
     return robots_dir() / f"{name}.pads.json"
 
 

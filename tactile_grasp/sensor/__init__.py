@@ -17,7 +17,7 @@
 from .calibration import Calibration, calibrate, compensation_error
 from .faults import FAULT_PRESETS, FaultConfig, TactileSensor, get_faults
 from .frame import FrameTruth, TactileFrame
-from .pad import DEFAULT_PAD, PAD_PRESETS, TactilePad, get_pad, pad_names
+from .pad import DEFAULT_PAD, PAD_PRESETS, TactilePad, get_pad, pad_names, register_pad
 from .plot import plot_frame, save_frame_png
 from .simulator import DEFAULT_NORMAL_FORCE, ContactField, PadSimulator, simulate
 from .traction import BrushSolution, solve_brush_traction
@@ -28,6 +28,7 @@ __all__ = [
     "DEFAULT_PAD",
     "get_pad",
     "pad_names",
+    "register_pad",
     "TactileFrame",
     "FrameTruth",
     "simulate",

@@ -42,9 +42,10 @@ from typing import Any
 import numpy as np
 
 from .._checks import check_name, check_pitch, check_positive, check_range
+from .._pad_grids import PAD_GRIDS
 from ..exceptions import InputError
 
-__all__ = ["TactilePad", "PAD_PRESETS", "DEFAULT_PAD", "get_pad", "pad_names"]
+__all__ = ["TactilePad", "PAD_PRESETS", "DEFAULT_PAD", "get_pad", "pad_names", "register_pad"]
 
 
 @lru_cache(maxsize=64)
@@ -233,12 +234,18 @@ class TactilePad:
 #: Name of the default pad preset.
 DEFAULT_PAD = "fingertip_16x16"
 
+
+def _grid(name: str) -> dict:
+    rows, cols, pitch = PAD_GRIDS[name]
+    return {"rows": rows, "cols": cols, "pitch": pitch}
+
+
+#: the presets, on the grids of ``tactile_grasp._pad_grids.PAD_GRIDS`` (which the hand
+#: package checks hand files against); add a pad of your own with :func:`register_pad`
 PAD_PRESETS: dict[str, TactilePad] = {
     "fingertip_16x16": TactilePad(
         name="fingertip_16x16",
-        rows=16,
-        cols=16,
-        pitch=1.0e-3,
+        **_grid("fingertip_16x16"),
         E=0.5e6,
         nu=0.49,
         thickness=3.0e-3,
@@ -249,9 +256,7 @@ PAD_PRESETS: dict[str, TactilePad] = {
     ),
     "uskin_4x4": TactilePad(
         name="uskin_4x4",
-        rows=4,
-        cols=4,
-        pitch=4.7e-3,
+        **_grid("uskin_4x4"),
         E=0.5e6,
         nu=0.49,
         thickness=2.5e-3,
@@ -262,9 +267,7 @@ PAD_PRESETS: dict[str, TactilePad] = {
     ),
     "fingertip_32x32": TactilePad(
         name="fingertip_32x32",
-        rows=32,
-        cols=32,
-        pitch=0.5e-3,
+        **_grid("fingertip_32x32"),
         E=0.5e6,
         nu=0.49,
         thickness=3.0e-3,
@@ -274,6 +277,21 @@ PAD_PRESETS: dict[str, TactilePad] = {
         edge_radius=1.0e-3,
     ),
 }
+
+
+def register_pad(pad: TactilePad) -> TactilePad:
+    """Add a pad of your own to :data:`PAD_PRESETS` under ``pad.name``, so that
+    :func:`get_pad` and hand files (``"preset": pad.name``, checked by the hand package
+    when the file is read) know it. Registering the same pad again is a no-op; a name
+    another pad already has is an :class:`InputError`."""
+    if not isinstance(pad, TactilePad):
+        raise InputError("pad", pad, "a TactilePad")
+    old = PAD_PRESETS.get(pad.name)
+    if old is not None and old != pad:
+        raise InputError("pad.name", pad.name, "a name no other preset has", f"{old!r} has it")
+    PAD_PRESETS[pad.name] = pad
+    PAD_GRIDS[pad.name] = (pad.rows, pad.cols, pad.pitch)
+    return pad
 
 
 def pad_names() -> list[str]:
