@@ -129,11 +129,22 @@ def test_a_repeated_frame_is_fused_once_and_time_cannot_go_back(hold):
     assert all(est.step(frames[1]).accepted)
     with pytest.raises(InputError, match=r"frames\[0\]\.timestamp=0\.2: expected a time >="):
         est.step(frames[0])
-    # timestamp 0 (the default) is no timestamp: each such frame is a reading
+    # timestamp 0 (the default) is no timestamp: each such frame is a reading, also
+    # after stamped ones (it raised as going back in time), but a repeat is warned of
     unset = _estimator(scene, tares)
     for fr in frames[:3]:
         rep = unset.step([f.with_forces(f.forces, timestamp=0.0) for f in fr])
         assert all(rep.accepted), rep.reasons
+    zero = [f.with_forces(f.forces, timestamp=0.0) for f in frames[2]]
+    with pytest.warns(RuntimeWarning, match=r"frames\[[01]\] repeats its previous.*no timestamp"):
+        unset.step(zero)
+    assert all(est.step([f.with_forces(f.forces, timestamp=0.0) for f in frames[3]]).accepted)
+    # a step that raises consumes no reading: the corrected retry is fused
+    fresh = _estimator(scene, tares)
+    in_mn = [frames[0][0], frames[0][1].with_forces(frames[0][1].forces * 1000)]
+    with pytest.raises(InputError, match="mN"):
+        fresh.step(in_mn)
+    assert all(fresh.step(frames[0]).accepted)
 
 
 def test_nan_and_missing_frames_are_rejected_with_reasons(hold):
@@ -205,6 +216,7 @@ def test_static_errors_weigh_pads_and_floor_the_covariance():
     assert e.cog_offset_std > 1.0 / np.sqrt(1 / b0**2 + 1 / b1**2)  # never below the floor
 
 
+@pytest.mark.filterwarnings("ignore:PinchEstimator.*no timestamp")  # one frame, fed 30 x
 def test_noise_free_frames_fuse_and_become_trusted():
     # ideal frames: the white covariance is zero; without a floor every frame after the
     # first was rejected as a singular innovation covariance and the estimate never

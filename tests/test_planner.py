@@ -161,14 +161,94 @@ def test_a_repeated_frame_is_not_fused_twice(hand):
     older = {p: f.with_forces(f.forces, timestamp=ws.t) for p, f in fresh.frames.items()}
     with pytest.raises(InputError, match=r"frames\['left'\]\.timestamp=.*previous frame's"):
         planner.step(older, world.q, ws.t + 2.0)
-    # timestamp 0 (the default) is no timestamp: such frames are each a reading
+    # timestamp 0 (the default) is no timestamp: such frames are each a reading (the
+    # ideal frames of a static hold repeat their forces bit for bit: warned about)
     unset = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
     unset.begin_estimate()
-    for k in range(3):
-        frames = world.step(world.grip).frames
-        frames = {p: f.with_forces(f.forces, timestamp=0.0) for p, f in frames.items()}
-        st = unset.step(frames, world.q, 0.01 * k)
+    with pytest.warns(RuntimeWarning, match="no timestamp"):
+        for k in range(3):
+            frames = world.step(world.grip).frames
+            frames = {p: f.with_forces(f.forces, timestamp=0.0) for p, f in frames.items()}
+            st = unset.step(frames, world.q, 0.01 * k)
     assert "repeated" not in st.reason and st.estimate.n_frames >= 3
+
+
+def test_pads_read_at_different_ticks_are_fused_once_each(hand):
+    """A loop at 3 x the sensor rate whose right pad's reading lands a tick after the
+    left's: a cycle is fused once both pads have a reading not fused yet (no cycle had
+    both fresh, and nothing was ever fused); pads in step give the same count."""
+    world, _ = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    planner.begin_estimate()
+    last = {"left": None, "right": None}
+    for k in range(30):
+        fresh = world.step(world.grip).frames if k % 3 == 0 else None
+        frames = {}
+        for p, lag in (("left", 0), ("right", 1)):
+            if k % 3 == lag:
+                src = fresh if fresh is not None else world.step(world.grip).frames
+                last[p] = src[p].with_forces(src[p].forces, timestamp=0.001 * (k + 1))
+            frames[p] = last[p]
+        if frames["right"] is None:
+            frames["right"] = None
+        st = planner.step(frames, world.q, 0.001 * (k + 1))
+    assert st.estimate.n_frames == 10  # one per sensor period: 30 ticks / 3
+    # a None on alternate pads (each pad's frame dropped every other step): fused too
+    other = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    other.begin_estimate()
+    for k in range(20):
+        frames = world.step(world.grip).frames
+        frames = {p: (f if (k + (p == "right")) % 2 else None) for p, f in frames.items()}
+        st = other.step(frames, world.q, 0.01 * k)
+    assert st.estimate.n_frames >= 9
+
+
+def test_a_step_that_raises_consumes_no_reading(hand):
+    """A step refused for one pad's timestamp keeps the other pad's reading unconsumed
+    (the corrected retry was taken for a repeat); timestamp 0 after stamped frames is
+    no timestamp (it raised as going back in time); an unstamped frame that repeats
+    its pad's previous forces is warned about (it is fused again)."""
+    world, ws = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    planner.step(ws.frames, world.q, 1.0)
+    new = world.step(world.grip).frames
+    bad = {"left": new["left"].with_forces(new["left"].forces, timestamp=9.0)}
+    bad["right"] = new["right"].with_forces(new["right"].forces, timestamp=0.001)
+    with pytest.raises(InputError, match=r"frames\['right'\]\.timestamp=0\.001"):
+        planner.step(bad, world.q, 1.01)
+    good = {p: f.with_forces(f.forces, timestamp=9.0) for p, f in new.items()}
+    st = planner.step(good, world.q, 1.02)
+    assert "repeated" not in st.reason and st.stale == {"left": False, "right": False}
+    unset = {p: f.with_forces(f.forces, timestamp=0.0) for p, f in new.items()}
+    st = planner.step(unset, world.q, 1.03)  # no timestamp: not compared
+    with pytest.warns(
+        RuntimeWarning, match=r"frames\['(left|right)'\] repeats its previous.*no timestamp"
+    ):
+        planner.step(unset, world.q, 1.04)
+
+
+def test_a_repeated_frame_gets_no_second_detection(hand):
+    """The name vote counts readings: a repeated frame was detected when it was new."""
+    calls = []
+
+    class Counting:
+        def __init__(self):
+            from tactile_grasp.perception.detector import Detector
+
+            self.det = Detector.pretrained()
+
+        def detect(self, frame):
+            calls.append(frame)
+            return self.det.detect(frame)
+
+    world, ws = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), detector=Counting())
+    planner.begin_estimate()
+    planner.step(ws.frames, world.q, ws.t)
+    n = len(calls)
+    assert n == 2
+    planner.step(ws.frames, world.q, ws.t + 0.01)  # the same readings
+    assert len(calls) == n
 
 
 def test_all_nan_frames_are_a_frame_fault_not_a_drop(hand):
@@ -271,9 +351,12 @@ def _lifted_planner(hand, calls, name_frames):
     planner.begin_estimate()
     state = {"t": ws.t}
 
-    def step():
+    def step():  # the held frame read again: a new reading, so a new timestamp
         state["t"] += 0.01
-        planner.step(ws.frames, world.q, state["t"])
+        t = state["t"]
+        planner.step(
+            {p: f.with_forces(f.forces, timestamp=t) for p, f in ws.frames.items()}, world.q, t
+        )
 
     return planner, step
 
@@ -586,7 +669,7 @@ def test_a_detector_that_is_none_or_fails_is_said(hand):
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # said once
-        planner.step(ws.frames, world.q, ws.t + 0.01)
+        planner.step(world.step(world.grip).frames, world.q, ws.t + 0.01)
     assert planner.detector_failures == 4
 
 
@@ -698,3 +781,32 @@ def test_a_hold_that_cannot_estimate_the_cog_says_so(hand):
     m = re.search(r"COG estimate not converged after \d+ frames \(\+-([\d.]+) mm\)", st.reason)
     assert m and float(m.group(1)) == pytest.approx(st.estimate.cog_offset_std * 1e3, rel=1e-2)
     assert abs(world.cog_offset()) > 0.02  # held there: the trial fails on the offset
+
+
+def test_a_pad_released_before_the_lift_is_a_drop_not_an_error(hand):
+    """Before the lift the lever-arm estimate is metres off (moment over a load near
+    zero); with one pad in contact the task's contacts took that COG and Contact
+    refused a position more than 1 m from it, so step raised instead of aborting."""
+    world = PinchWorld(hand, "hex_key", faults="none", seed=0)
+    world.place(-0.02, 0.175)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    for _ in range(6):
+        ws = world.step(3.0, support=1.0)
+        st = planner.step(ws.frames, world.q, ws.t)
+    far = np.linalg.norm(np.asarray(st.estimate.cog_in_hand) - st.estimate.grasp_point_in_hand)
+    assert far > 1.0  # the case: no hand-held object's COG
+    ws = world.step(3.0, support=1.0)
+    frames = dict(ws.frames)
+    frames["right"] = frames["right"].with_forces(np.zeros_like(frames["right"].forces))
+    st = planner.step(frames, world.q, ws.t)
+    assert st.action == "abort" and "contact lost on right" in st.reason
+
+
+def test_patch_contact_refuses_an_area_in_mm2():
+    # it bypassed Contact.soft_from_patch's radius bound (0.05 m) up to ~0.085 m
+    from tactile_grasp.exceptions import OutOfRangeError
+
+    with pytest.raises(OutOfRangeError, match=r"area=.*radius 0.06 m; an area in mm\^2"):
+        patch_contact([0.0, 0.0, 0.01], [0.0, 0.0, 1.0], 0.5, math.pi * 0.06**2)
+    c = patch_contact([0.0, 0.0, 0.01], [0.0, 0.0, 1.0], 0.5, math.pi * 0.004**2)
+    assert c.torsion_coefficient == pytest.approx(3 * math.pi / 16 * 0.5 * 0.004)

@@ -15,6 +15,7 @@ pads.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -102,6 +103,8 @@ class PinchEstimator:
         self._grip_misses = [0] * self.n_pads
         self._last_ref = [False] * self.n_pads  # the last frame's grip_referenced
         self._last_stamp: list[float | None] = [None] * self.n_pads  # per pad [s]
+        self._last_forces: list[Any] = [None] * self.n_pads  # of frames without timestamps
+        self._unstamped_warned: set[int] = set()
         self.crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)  # as perceive()
         self._slip_kwargs = dict(slip_kwargs or {})
         self._noise: dict[str, float] = {}  # pad name -> reading_noise (check_reading)
@@ -205,18 +208,33 @@ class PinchEstimator:
             raise InputError("frames", len(frames), f"{self.n_pads} frames (one per pad)")
         # a frame with its pad's previous timestamp is that reading again: rejected
         # (fused once); 0, the default, counts as no timestamp; one earlier raises
-        repeated = set()
+        repeated, stamps = set(), {}
         for i, fr in enumerate(frames):
             if fr is None or not hasattr(fr, "timestamp"):
                 continue
             ts, last = float(fr.timestamp), self._last_stamp[i]
-            if last is not None and ts < last:
+            if ts != 0.0 and last is not None and ts < last:
                 raise InputError(
                     f"frames[{i}].timestamp", ts, f"a time >= the pad's previous frame's {last:g} s"
                 )
             if ts != 0.0 and ts == last:
                 repeated.add(i)
-            self._last_stamp[i] = ts
+            elif ts == 0.0 and i not in self._unstamped_warned:
+                prev = self._last_forces[i]
+                if prev is not None and (
+                    prev is fr.forces or np.array_equal(prev, fr.forces, equal_nan=True)
+                ):
+                    self._unstamped_warned.add(i)
+                    warnings.warn(
+                        f"PinchEstimator: frames[{i}] repeats its previous frame's forces and "
+                        "has no timestamp (0): it is fused again as a new reading; give each "
+                        "reading its timestamp so a repeat is fused once",
+                        RuntimeWarning,
+                        stacklevel=2,
+                    )
+                self._last_forces[i] = fr.forces
+            if ts != 0.0:  # 0: no timestamp, neither compared nor kept
+                stamps[i] = ts
         got = [i for i, fr in enumerate(frames) if fr is not None and i not in repeated]
         for i in got:  # a frame in mN is no reading (the sign: see the docstring)
             pad = getattr(frames[i], "pad", None)
@@ -295,6 +313,8 @@ class PinchEstimator:
             accepted.append(ok)
             reasons.append("" if ok else self.filter.estimate.rejections[-1].reason)
             obs_out.append(ob)
+        for i, ts in stamps.items():  # the readings are consumed: the step is done
+            self._last_stamp[i] = ts
         return fast_new(
             StepReport,
             {

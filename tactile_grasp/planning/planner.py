@@ -433,12 +433,8 @@ class GraspPlanner:
         from ..sensor import get_pad
 
         # each pad's preset (shape and range of its frames), for the checks of step()
-        self._pad_presets = {}
-        for p in self.pads:
-            try:
-                self._pad_presets[p] = get_pad(hand.pad(p).preset)
-            except InputError:  # a custom pad: no reading checks
-                self._pad_presets[p] = None
+        # (a mount's preset is a registered pad: PadMount refuses any other name)
+        self._pad_presets = {p: get_pad(hand.pad(p).preset) for p in self.pads}
         self._reading_noise = {
             p: None if pp is None else reading_noise(pp) for p, pp in self._pad_presets.items()
         }
@@ -526,6 +522,9 @@ class GraspPlanner:
         self._name_source: str | None = None
         self._last_t: float | None = None
         self._last_stamp: dict[str, float] = {}
+        self._last_forces: dict[str, Any] = {}  # of frames without a timestamp
+        self._unstamped_warned: set[str] = set()
+        self._unfused: set[str] = set()  # pads with a reading not fused yet
         self._stale_run: dict[str, int] = {}
         self._object_name: str | None = None
         self._mu = float(self.task.mu)
@@ -544,6 +543,7 @@ class GraspPlanner:
         The next frames are also sent to the detector, and the object's name from them
         replaces the one from the first contact (module docstring, step 1)."""
         self.estimator.reset()
+        self._unfused.clear()
         self._new_vote(lifted=True)
         self._need_detect = True
 
@@ -565,6 +565,7 @@ class GraspPlanner:
         self._grip = float(self.task.grip_min)
         self.regrasps += 1
         self.estimator.reset()
+        self._unfused.clear()
         self._need_detect = True
         self._new_vote(lifted=False)
         self._quality_cache = None
@@ -644,15 +645,19 @@ class GraspPlanner:
                 f"for {pad!r} (frames of another pad need a hand file that mounts it)",
             )
 
-    def _repeated_frames(self, frames: Mapping[str, Any]) -> list[str]:
+    def _repeated_frames(self, frames: Mapping[str, Any]) -> tuple[list[str], dict]:
         """Pads whose frame carries the timestamp of their previous frame (timestamp
-        0, the default, counts as not set); a timestamp before it raises."""
-        out = []
+        0, the default, counts as not set), and the frames' timestamps (kept by
+        ``step`` once it returns: a step that raises consumes no reading); a
+        timestamp before the previous raises. Frames without timestamps that repeat
+        their pad's previous forces are warned about once per pad (they are fused
+        again: give each reading its timestamp)."""
+        out, stamps = [], {}
         for p, f in frames.items():
             if f is None:
                 continue
             ts, last = float(f.timestamp), self._last_stamp.get(p)
-            if last is not None and ts < last:
+            if ts != 0.0 and last is not None and ts < last:
                 raise InputError(
                     f"frames[{p!r}].timestamp",
                     ts,
@@ -660,8 +665,24 @@ class GraspPlanner:
                 )
             if ts != 0.0 and ts == last:
                 out.append(p)
-            self._last_stamp[p] = ts
-        return out
+            elif ts == 0.0 and p not in self._unstamped_warned:
+                prev = self._last_forces.get(p)
+                if prev is not None and (
+                    prev is f.forces or np.array_equal(prev, f.forces, equal_nan=True)
+                ):
+                    self._unstamped_warned.add(p)
+                    warnings.warn(
+                        f"GraspPlanner: frames[{p!r}] repeats its previous frame's forces "
+                        "and has no timestamp (0): it is fused again as a new reading; give "
+                        "each reading its timestamp (TactileFrame(timestamp=...)) so a repeat "
+                        "is fused once",
+                        RuntimeWarning,
+                        stacklevel=3,
+                    )
+                self._last_forces[p] = f.forces
+            if ts != 0.0:  # 0: no timestamp, neither compared nor kept
+                stamps[p] = ts
+        return out, stamps
 
     def _warn_raw(self, pad: str, frame) -> None:
         """Warn once per pad when its frame comes from a simulated sensor with per-taxel
@@ -805,8 +826,10 @@ class GraspPlanner:
                 in N (beyond 10 times its range: mN) or show a contact pressed with
                 its sign flipped (normal forces far below the frame's median, little
                 above it: :func:`tactile_grasp.sensor.frame.check_reading`; a flipped
-                contact over most of the pad is not caught). Pads whose preset is not
-                a catalogue one skip the reading checks. A frame compensated already
+                contact over most of the pad is not caught, nor, often, a light one
+                on a pad of few taxels: on an 8 x 8 pad 19-21 of 30 flipped frames
+                passed). A pad of your own (``sensor.register_pad``) is checked with its
+                own ranges. A frame compensated already
                 (``frame.meta["compensated"]``) of a pad the planner has a calibration
                 for.
             ShapeError: a frame's forces do not have its pad's shape.
@@ -847,16 +870,21 @@ class GraspPlanner:
         # a frame with its pad's previous timestamp is that reading again (a loop
         # faster than the sensor, a driver re-sending its last sample): its perception
         # is the last one, and the estimator does not fuse it twice
-        repeated = self._repeated_frames(frames)
+        repeated, stamps = self._repeated_frames(frames)
         t0 = time.perf_counter()
         detections: dict[str, Any] = {}
-        if self._need_detect and any(f is not None for f in frames.values()):
+        # a repeated frame was detected (and voted with) when it was new
+        if self._need_detect and any(
+            f is not None and p not in repeated for p, f in frames.items()
+        ):
             if self.calibrations:
                 frames = {
                     p: (f if f is None else f.with_forces(arrays[p], saturated=f.saturated))
                     for p, f in frames.items()
                 }
-            detections, named = self._detect(frames)
+            detections, named = self._detect(
+                {p: (None if p in repeated else f) for p, f in frames.items()}
+            )
             # done once the boxes name the object (a frame before contact gives none:
             # the detector's no-contact gate), or when there is no detector
             self._need_detect = not named and not self._detector_failed and self.use_detector
@@ -886,10 +914,19 @@ class GraspPlanner:
             down_now = stale[p] and p not in repeated  # a repeat is a reading: not down
             self._stale_run[p] = self._stale_run.get(p, 0) + 1 if down_now else 0
         down = [p for p in self.pads if self._stale_run[p] > self.max_stale_steps]
-        # -- 2. estimate
+        # -- 2. estimate: a cycle is fused once every pad has a reading it has not
+        # fused yet (its newest; a pad read a tick after the other, or a frame dropped
+        # on one pad, waits for the other instead of never being fused)
+        for p in self.pads:
+            if not stale[p]:
+                self._unfused.add(p)
+        ready = self._unfused.issuperset(self.pads)
+        est_stale = stale if not ready else dict.fromkeys(self.pads, False)
+        if ready:
+            self._unfused.clear()
         poses = self._kinematics(q).poses
         est = self.estimator.update(
-            perceptions, poses, t, stale=stale, object_name=self._object_name, mu=self._mu
+            perceptions, poses, t, stale=est_stale, object_name=self._object_name, mu=self._mu
         )
         t3 = time.perf_counter()
         timings["estimate"] = t3 - t2
@@ -983,6 +1020,7 @@ class GraspPlanner:
         total = time.perf_counter() - t_start
         timings["total"] = total
         timings["cycle"] = total - timings["replan"] - timings["detect"]
+        self._last_stamp.update(stamps)  # the readings are consumed: the step is done
         return PlanStep(
             t=float(t),
             action=action,
