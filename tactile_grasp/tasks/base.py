@@ -60,8 +60,9 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_positive
+from .._checks import MAX_OBJECT_DISTANCE, MAX_PATCH_RADIUS, check_positive
 from .._constants import GRAVITY
+from ..exceptions import OutOfRangeError
 from ..grasp import Contact
 from ..planning.planner import ACTIONS, Decision, DecisionContext
 
@@ -92,6 +93,13 @@ def patch_contact(
         ``gamma = (3 pi / 16) mu a`` [m] (Hertz patch, Johnson 1985 §7.2).
     """
     a = max(math.sqrt(max(float(area), 0.0) / math.pi), float(min_radius))
+    if a > MAX_PATCH_RADIUS:  # as Contact.soft_from_patch's radius
+        raise OutOfRangeError(
+            "area",
+            area,
+            f"a patch area in m^2, of radius at most {MAX_PATCH_RADIUS:g} m (a fingertip's)",
+            f"radius {a:.3g} m; an area in mm^2 typed as m^2?",
+        )
     n = np.asarray(normal, float)
     n = n / np.linalg.norm(n)
     return Contact(np.asarray(position, float), n, float(mu), "soft", 3.0 * math.pi / 16.0 * mu * a)
@@ -178,25 +186,31 @@ class Task:
 
         Returns:
             Contacts in pad order, skipping pads without contact. Position: the
-            patch centroid mapped to the hand frame, minus the estimated COG [m];
+            patch centroid mapped to the hand frame, minus the estimated COG [m] (the
+            contacts' mean point while the estimate lies more than
+            ``MAX_OBJECT_DISTANCE``, 1 m, away);
             normal: the pad's outward normal (a flat pad touching a rigid object
             shares its tangent plane), which points into the object.
         """
         cog = np.asarray(getattr(estimate, "cog_in_hand", np.zeros(3)), float)
-        out = []
+        found = []
         for name, per in perceptions.items():
             if per is None or per.contact is None:
                 continue
             c = per.contact
             pose = pad_poses[name]
-            rot = pose.rotation
             p_pad = np.array([c.centroid[0], c.centroid[1], 0.0])
-            p_hand = pose.position + rot @ p_pad
-            # a flat pad on a rigid object: the common tangent plane is the pad plane,
-            # so the contact normal is the pad's outward normal (the patch's force
-            # direction would include the friction shear)
-            out.append(patch_contact(p_hand - cog, pose.normal, self.mu, c.area))
-        return tuple(out)
+            found.append((pose.position + pose.rotation @ p_pad, pose.normal, c.area))
+        if found:
+            mid = np.mean([f[0] for f in found], axis=0)
+            if not np.linalg.norm(cog - mid) <= MAX_OBJECT_DISTANCE:
+                # no hand-held object's COG (an unloaded pinch's lever arm, moment over
+                # a load near zero): the QP takes the negligible weight at the contacts
+                cog = mid
+        # a flat pad on a rigid object: the common tangent plane is the pad plane, so
+        # the contact normal is the pad's outward normal (the patch's force direction
+        # would include the friction shear)
+        return tuple(patch_contact(p - cog, n, self.mu, area) for p, n, area in found)
 
     # ------------------------------------------------------------------ policy
     def decide(self, context: DecisionContext) -> Decision | None:
