@@ -460,3 +460,20 @@ def test_a_polished_point_that_is_not_stationary_is_not_certified():
         np.testing.assert_allclose(sol.forces, ref.forces, atol=1e-5)
         assert sol.friction_margins[2] == pytest.approx(1.114e-3, abs=1e-5)
         assert sol.objective_value <= ref.objective_value + 1e-9
+
+
+def test_an_osqp_point_that_never_certifies_ends_on_the_independent_solver(monkeypatch):
+    # the last refinement used to return ADMM's point whenever it was feasible; it must
+    # pass the KKT test too, else the cold re-solve with Clarabel answers
+    rng = np.random.default_rng(500)
+    cs = random_grasp(rng, n=4)
+    w = feasible_wrench(rng, cs)
+    qp = ContactForceQP(cs, f_min=0.05, active_set=False)
+    monkeypatch.setattr(ContactForceQP, "_stationary", lambda self, x, y: False)
+    sol = qp.solve(w)
+    assert sol.ok and sol.solver == "clarabel"
+    check_solution(cs, w, sol, f_min=0.05)
+    monkeypatch.undo()
+    ref = ContactForceQP(cs, f_min=0.05, active_set=False).solve(w)
+    assert ref.solver == "osqp"
+    np.testing.assert_allclose(sol.forces, ref.forces, atol=1e-5)
