@@ -527,8 +527,31 @@ def test_load_takes_the_path_of_a_hand_file_and_its_own_urdf(tmp_path, gripper, 
         )
     with pytest.raises(InputError, match=r"a URDF carries no pads: Hand.from_urdf"):
         Hand.load(folder / "my_gripper.urdf")
+    monkeypatch.chdir(folder)  # a bare file name is a path too, not a hand name
+    with pytest.raises(InputError, match=r"a URDF carries no pads: Hand.from_urdf"):
+        Hand.load("my_gripper.urdf")
     with pytest.raises(InputError, match="an existing hand file"):
         Hand.load(folder / "none.pads.json")
+
+
+def test_a_hand_files_mistakes_name_the_hand_file_and_a_missing_urdf_says_so(tmp_path, gripper):
+    # a link typo, a pad name that is a URDF frame and no pads named the URDF (the file
+    # without the mistake); a missing URDF was Pinocchio's parse error
+    from tactile_grasp.hand.errors import HandFileError
+
+    cases = {
+        "typo": (lambda d: d["pads"][0].update(link="left_fingr"), "link 'left_fingr'"),
+        "clash": (lambda d: d["pads"][0].update(name="left_finger"), "clashes"),
+        "empty": (lambda d: d.update(pads=[]), "at least one pad"),
+    }
+    for key, (mutate, what) in cases.items():
+        path = _write_pads(tmp_path, gripper, mutate, name=f"{key}.pads.json")
+        with pytest.raises(HandFileError, match=what) as err:
+            Hand.load(path)
+        assert f"{key}.pads.json" in str(err.value)
+    gone = _write_pads(tmp_path, gripper, lambda d: d.update(urdf={"file": "nope.urdf"}))
+    with pytest.raises(HandFileError, match="nope.urdf.*does not exist"):
+        Hand.load(gone)
 
 
 def test_unknown_hand_name_says_how_else_to_load_one():

@@ -149,21 +149,24 @@ class Hand:
         self.model = model
         self._check_joints()
         self.pads = tuple(pads)
+        # the pads' mistakes are the hand file's when there is one, else the caller's
+        # pad list against this URDF
+        where = urdf_path if source is None else source
         if not self.pads:
-            raise HandFileError(urdf_path, "a hand needs at least one pad")
+            raise HandFileError(where, "a hand needs at least one pad")
         self._pad_frame: dict[str, int] = {}
         body_frames = {f.name for f in model.frames if f.type == pin.FrameType.BODY}
         for pad in self.pads:
             if pad.name in self._pad_frame:
-                raise HandFileError(urdf_path, f"duplicate pad name {pad.name!r}")
+                raise HandFileError(where, f"duplicate pad name {pad.name!r}")
             if not model.existFrame(pad.link, pin.FrameType.BODY):
                 raise HandFileError(
-                    urdf_path,
+                    where,
                     f"pad {pad.name!r}: link {pad.link!r} is not in the URDF (links: "
                     f"{', '.join(sorted(body_frames))})",
                 )
             if model.existFrame(pad.name):
-                raise HandFileError(urdf_path, f"pad name {pad.name!r} clashes with a URDF frame")
+                raise HandFileError(where, f"pad name {pad.name!r} clashes with a URDF frame")
             link_id = model.getFrameId(pad.link, pin.FrameType.BODY)
             link = model.frames[link_id]
             placement = link.placement * pin.SE3(pad.rotation_pad_to_link, pad.position_in_link)
@@ -594,6 +597,8 @@ def _skew(v: np.ndarray) -> np.ndarray:
 
 
 def _build_model(urdf: Path) -> pin.Model:
+    if not Path(urdf).is_file():  # before Pinocchio's parse error and its C++ noise
+        raise HandFileError(urdf, "the URDF file does not exist")
     try:
         return pin.buildModelFromUrdf(str(urdf))
     except (RuntimeError, ValueError, OSError) as exc:

@@ -382,10 +382,13 @@ def hand_file_path(name: str) -> Path:
 
 def is_hand_file_path(value: Any) -> bool:
     """Whether ``Hand.load(value)`` reads ``value`` as a path, not a hand name: a
-    ``PathLike``, or text that ends in ``.json`` or holds a path separator."""
+    ``PathLike``, or text that ends in ``.json`` or ``.urdf`` or holds a path
+    separator."""
     if isinstance(value, os.PathLike):
         return True
-    return isinstance(value, str) and (value.endswith(".json") or "/" in value or os.sep in value)
+    return isinstance(value, str) and (
+        value.endswith((".json", ".urdf")) or "/" in value or os.sep in value
+    )
 
 
 def _data_package_roots(package: str) -> list[Path]:
