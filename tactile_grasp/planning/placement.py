@@ -40,10 +40,10 @@ Objective (each term dimensionless):
 Constraints: each pad origin on the surface (Rᵀ(pᵢ(q) − t) = c(sᵢ, φᵢ), 3 per pad); its
 outward normal opposed to the surface normal (zᵢ · Rn(φᵢ) ≤ −cos α_tol); joint limits
 (bounds on q); s within the handle, inset by half the pad's longer side less the
-overhang allowed, ``_constants.MAX_PAD_OVERHANG`` (2 mm), so that the pad reaches at
-most that far past an end whatever its in-plane turn about the normal's axis (the
-half-width and the allowance :meth:`~tactile_grasp.sim.world.PinchWorld.place` warns
-with; the screwdriver's 15.6 mm of handle on either side of its COG takes the 16 mm
+overhang allowed, ``_constants.MAX_PAD_OVERHANG`` (2 mm), so that a pad whose side
+lies along the axis reaches at most that far past an end (a pad turned about its
+normal reaches farther: up to half its diagonal; the half-width and the allowance are
+those :meth:`~tactile_grasp.sim.world.PinchWorld.place` warns with; the screwdriver's 15.6 mm of handle on either side of its COG takes the 16 mm
 pads; a shorter surface raises :class:`InfeasibleError` instead of letting a 16 mm pad
 pinch a 5 mm handle); no pad–pad collision, each
 finger being a sphere of radius ρ (half the pad diagonal) just behind its pad
