@@ -62,6 +62,11 @@ GRIP_STALE_FRAMES = 3
 class PinchEstimator:
     """Running estimate of a tool held between ``len(contexts)`` pads.
 
+    Validated on the 1 mm pad (``eval pose``) and the 0.5 mm one. On a coarser pad a
+    line contact about one taxel wide is blurred by the grid, and the tilt's error bar
+    does not cover that: a 2 mm-pitch 8 x 8 pad of a user's read a hex key tilted 7 deg
+    as 3.9 +- 0.2 deg, trusted (the COG offset stayed within its error bar).
+
     Args:
         contexts: one :class:`PadContext` per pad (gravity direction, view sign); the
             first pad is the reference view.

@@ -541,7 +541,8 @@ class Detector:
                 f"{pad.name} ({pad.rows}x{pad.cols} at {pad.pitch * 1e3:g} mm)",
                 f"a frame of the pad this detector was trained for, '{mine['name']}' "
                 f"({mine['rows']}x{mine['cols']} at {mine['pitch_m'] * 1e3:g} mm); "
-                "train one for this pad (tactile-grasp train detector)",
+                "train one for this pad (tactile-grasp train detector; for a pad registered "
+                "in Python, tactile_grasp.perception.detector.train.train_detector)",
             )
 
     def raw(self, forces: np.ndarray) -> np.ndarray:
@@ -817,7 +818,10 @@ class Detector:
                     f"not '{want.get('name', '?')}' ({want['rows']}x{want['cols']} at "
                     f"{float(want['pitch_m']) * 1e3:g} mm): render a dataset for that pad "
                     f"(`tactile-grasp dataset --pad {want.get('name', 'NAME')} --out DIR`), "
-                    "then train on it (`tactile-grasp train detector --data DIR`)"
+                    "then train on it (`tactile-grasp train detector --data DIR`); a pad "
+                    "registered in Python (sensor.register_pad) is known to that process "
+                    "only: generate and train there (tactile_grasp.dataset.generate_dataset, "
+                    "tactile_grasp.perception.detector.train.train_detector)"
                 )
         try:
             model = TactileYOLO(ModelConfig(**ck["model_config"]))
