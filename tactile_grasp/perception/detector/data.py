@@ -70,7 +70,13 @@ from pathlib import Path
 
 import numpy as np
 
-from tactile_grasp._checks import check_int, check_name, check_nonnegative, check_positive
+from tactile_grasp._checks import (
+    check_int,
+    check_name,
+    check_nonnegative,
+    check_positive,
+    check_seed,
+)
 from tactile_grasp._constants import GRAVITY
 from tactile_grasp.exceptions import DataError, InputError
 
@@ -257,7 +263,7 @@ def sweep_samples(
     "load" [N], "seed"}``.
     """
     check_name("split", split, ("train", "val", "test"))
-    check_int("seed", seed, 0, "a base seed")
+    check_seed("seed", seed)
     check_positive("step", step, "m")
     from tactile_grasp.objects import OBJECT_NAMES, get_object
 
