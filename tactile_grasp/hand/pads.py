@@ -28,8 +28,8 @@ direction). ``size`` [m] is optional and must match the preset's own size within
 
 Keys: a pad entry takes ``name``, ``link``, ``preset``, ``size``, ``xyz``, ``z_axis``,
 ``x_axis`` (:data:`PAD_KEYS`), a file ``hand``, ``urdf``, ``pads``, ``torque_limits``,
-``home`` (:data:`FILE_KEYS`); free text goes in ``description``, ``units`` or a key
-ending in ``_note``. Any other key is refused by name (a misspelled ``x_axs`` would
+``home`` (:data:`FILE_KEYS`); free text goes in ``description`` or a key ending in
+``_note`` (a file's ``units`` too). Any other key is refused by name (a misspelled ``x_axs`` would
 otherwise leave x at its default and turn the pad 90 degrees), and so are a preset's
 own fields (``rows``, ``cols``, ``pitch``, ...), which the preset alone sets.
 
