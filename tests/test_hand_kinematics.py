@@ -550,7 +550,7 @@ def test_a_hand_files_mistakes_name_the_hand_file_and_a_missing_urdf_says_so(tmp
             Hand.load(path)
         assert f"{key}.pads.json" in str(err.value)
     gone = _write_pads(tmp_path, gripper, lambda d: d.update(urdf={"file": "nope.urdf"}))
-    with pytest.raises(HandFileError, match="nope.urdf.*does not exist"):
+    with pytest.raises(HandFileError, match="nope.urdf: no such URDF file"):
         Hand.load(gone)
 
 

@@ -150,11 +150,17 @@ def test_a_repeated_frame_is_not_fused_twice(hand):
     planner.begin_estimate()
     st = planner.step(ws.frames, world.q, ws.t)
     n0 = st.estimate.n_frames
-    for k in range(1, 3 * planner.max_stale_steps):
+    for k in range(1, planner.max_stale_steps + 1):
         st = planner.step(ws.frames, world.q, ws.t + 0.001 * k)
         assert st.estimate.n_frames == n0 and st.action != "abort"
         assert "repeated frame on left, right" in st.reason
         assert st.stale == {"left": True, "right": True}
+    # a driver that froze: as many repeats as a sensor that stays down
+    frozen = planner.step(ws.frames, world.q, ws.t + 0.2)
+    assert frozen.action == "abort" and "no usable frame from left, right" in frozen.reason
+    planner.reset()
+    planner.begin_estimate()
+    assert planner.step(ws.frames, world.q, ws.t).estimate.n_frames == n0
     fresh = world.step(world.grip)
     st = planner.step(fresh.frames, world.q, ws.t + 1.0)
     assert st.estimate.n_frames > n0 and "repeated" not in st.reason
@@ -432,23 +438,27 @@ def test_a_sensor_that_stays_down_ends_the_grasp(hand):
     naming the pad; a frame that arrives in time resets the count."""
     world, ws = _held(hand)
     planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False, max_stale_steps=5)
+
+    def read(p, t):  # the held frame read again: a new reading of that pad
+        return ws.frames[p].with_forces(ws.frames[p].forces, timestamp=t)
+
     t = ws.t
     planner.step(ws.frames, world.q, t)
     nan = ws.frames["left"].with_forces(np.full_like(ws.frames["left"].forces, np.nan))
     for k in range(5):  # dropped, then faulty: both count
         t += 0.01
-        frames = {"left": None if k % 2 else nan, "right": ws.frames["right"]}
+        frames = {"left": None if k % 2 else nan, "right": read("right", t)}
         assert planner.step(frames, world.q, t).action != "abort"
     t += 0.01
-    planner.step(ws.frames, world.q, t)  # the sensor is back: the count restarts
+    planner.step({p: read(p, t) for p in ws.frames}, world.q, t)  # back: the count restarts
     for _ in range(5):
         t += 0.01
-        assert (
-            planner.step({"left": None, "right": ws.frames["right"]}, world.q, t).action != "abort"
-        )
+        st = planner.step({"left": None, "right": read("right", t)}, world.q, t)
+        assert st.action != "abort"
     t += 0.01
-    st = planner.step({"left": None, "right": ws.frames["right"]}, world.q, t)
+    st = planner.step({"left": None, "right": read("right", t)}, world.q, t)
     assert st.action == "abort" and st.reason.startswith("sensor fault: no usable frame from left")
+    assert "right" not in st.reason
     with pytest.raises(InputError, match="max_stale_steps"):
         GraspPlanner(hand, ToolTask("hex_key"), max_stale_steps=0)
 
@@ -810,3 +820,53 @@ def test_patch_contact_refuses_an_area_in_mm2():
         patch_contact([0.0, 0.0, 0.01], [0.0, 0.0, 1.0], 0.5, math.pi * 0.06**2)
     c = patch_contact([0.0, 0.0, 0.01], [0.0, 0.0, 1.0], 0.5, math.pi * 0.004**2)
     assert c.torsion_coefficient == pytest.approx(3 * math.pi / 16 * 0.5 * 0.004)
+
+
+def test_a_reading_fused_before_an_error_is_not_fused_again(hand):
+    """Once the estimator has a cycle's readings they are consumed: a task policy that
+    raises later in the step let the retry fuse the same readings a second time."""
+
+    class Flaky(ToolTask):
+        boom = False
+
+        def decide(self, ctx):
+            if self.boom:
+                self.boom = False
+                raise RuntimeError("transient")
+            return super().decide(ctx)
+
+    world, _ = _held(hand)
+    task = Flaky("hex_key")
+    planner = GraspPlanner(hand, task, use_detector=False)
+    planner.begin_estimate()
+    for _ in range(3):
+        ws = world.step(world.grip)
+        st = planner.step(ws.frames, world.q, ws.t)
+    ws = world.step(world.grip)
+    task.boom = True
+    with pytest.raises(RuntimeError, match="transient"):
+        planner.step(ws.frames, world.q, ws.t)
+    n = planner.estimator._n
+    st = planner.step(ws.frames, world.q, ws.t)  # the same readings again
+    assert st.estimate.n_frames == n and "repeated frame" in st.reason
+
+
+def test_a_reading_too_old_is_not_paired_with_a_new_one(hand):
+    """A pad's unfused reading waits for the other pad's for max_pair_age (by t); an
+    older one waits for a new reading of its own instead of being paired."""
+    world, _ = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False, max_pair_age=0.02)
+    planner.begin_estimate()
+    ws = world.step(world.grip)
+    planner.step(ws.frames, world.q, 0.0)
+    n0 = planner.estimator._n
+    ws = world.step(world.grip)
+    planner.step({"left": ws.frames["left"], "right": None}, world.q, 0.01)
+    ws = world.step(world.grip)
+    st = planner.step({"left": None, "right": ws.frames["right"]}, world.q, 0.04)
+    assert st.estimate.n_frames == n0  # left's reading 30 ms old: not paired
+    ws = world.step(world.grip)
+    st = planner.step({"left": ws.frames["left"], "right": None}, world.q, 0.05)
+    assert st.estimate.n_frames == n0 + 1  # right's 10 ms old one is
+    with pytest.raises(InputError, match="max_pair_age"):
+        GraspPlanner(hand, ToolTask("hex_key"), max_pair_age=-1.0)

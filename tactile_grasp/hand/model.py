@@ -598,7 +598,7 @@ def _skew(v: np.ndarray) -> np.ndarray:
 
 def _build_model(urdf: Path) -> pin.Model:
     if not Path(urdf).is_file():  # before Pinocchio's parse error and its C++ noise
-        raise HandFileError(urdf, "the URDF file does not exist")
+        raise HandFileError(urdf, "no such URDF file (check the hand file's urdf entry)")
     try:
         return pin.buildModelFromUrdf(str(urdf))
     except (RuntimeError, ValueError, OSError) as exc:

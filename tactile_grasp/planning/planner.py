@@ -382,6 +382,11 @@ class GraspPlanner:
             or no valid taxel) on its last perception before the planner aborts: a
             sensor or link that stays down is no grasp to hold on to (50: half a second
             at the 100 Hz of the simulated loops).
+        max_pair_age: a cycle is fused once every pad has a reading not fused yet
+            (pads read at different loop ticks are fused together); a pad's reading
+            older than this [s] (by the step times ``t``) waits for a new one instead
+            of being paired with the other pads' (default 0.05 s: five 100 Hz ticks;
+            the contact may have moved in between).
         infeasible_patience: consecutive infeasible QPs at the grip limit before the
             planner aborts (a single noisy frame must not end a trial).
         quality_refresh_distance: ... or when a contact moves by more than this
@@ -420,6 +425,7 @@ class GraspPlanner:
         slip_angle: float = np.deg2rad(3.0),
         infeasible_patience: int = 5,
         max_stale_steps: int = 50,
+        max_pair_age: float = 0.05,
         name_frames: int = 5,
         regrasp_confidence: float = 2.0,
     ) -> None:
@@ -474,6 +480,7 @@ class GraspPlanner:
             raise InputError("infeasible_patience", infeasible_patience, "an integer >= 1")
         self.infeasible_patience = int(infeasible_patience)
         self.max_stale_steps = check_int("max_stale_steps", max_stale_steps, 1)
+        self.max_pair_age = check_range("max_pair_age", max_pair_age, 0.0, 10.0)
         self.name_frames = check_int("name_frames", name_frames, 1, "lifted steps")
         # normals compare at 0.05 rad per quality_refresh_distance
         self._normal_scale = float(quality_refresh_distance) / 0.05
@@ -524,7 +531,7 @@ class GraspPlanner:
         self._last_stamp: dict[str, float] = {}
         self._last_forces: dict[str, Any] = {}  # of frames without a timestamp
         self._unstamped_warned: set[str] = set()
-        self._unfused: set[str] = set()  # pads with a reading not fused yet
+        self._unfused: dict[str, float] = {}  # pad -> time [s] of its reading not fused yet
         self._stale_run: dict[str, int] = {}
         self._object_name: str | None = None
         self._mu = float(self.task.mu)
@@ -806,9 +813,9 @@ class GraspPlanner:
                 that the object was lost). A frame whose ``timestamp`` equals its
                 pad's previous frame's is that reading again (a loop faster than the
                 sensor, a driver re-sending its last sample; 0, the default, counts
-                as no timestamp): its last perception is reused and marked stale, the
-                estimator does not fuse it a second time, and it does not count
-                towards ``max_stale_steps``.
+                as no timestamp): its last perception is reused and marked stale, and
+                the estimator does not fuse it a second time; repeats count towards
+                ``max_stale_steps`` (a driver that froze).
             q: current hand configuration [rad or m], (nq,).
             t: time [s], finite, not before the previous step's (``reset`` starts a
                 new grasp and its clock).
@@ -910,24 +917,31 @@ class GraspPlanner:
                 stale[p] = False
         t2 = time.perf_counter()
         timings["perceive"] = t2 - t1
-        for p in self.pads:  # steps in a row each pad went without a usable frame
-            down_now = stale[p] and p not in repeated  # a repeat is a reading: not down
-            self._stale_run[p] = self._stale_run.get(p, 0) + 1 if down_now else 0
+        for p in self.pads:  # steps in a row each pad went without a new usable frame
+            # (a repeat counts: a loop faster than the sensor sees a new one every few
+            # steps, a frozen driver never)
+            self._stale_run[p] = self._stale_run.get(p, 0) + 1 if stale[p] else 0
         down = [p for p in self.pads if self._stale_run[p] > self.max_stale_steps]
         # -- 2. estimate: a cycle is fused once every pad has a reading it has not
         # fused yet (its newest; a pad read a tick after the other, or a frame dropped
         # on one pad, waits for the other instead of never being fused)
         for p in self.pads:
             if not stale[p]:
-                self._unfused.add(p)
-        ready = self._unfused.issuperset(self.pads)
+                self._unfused[p] = t
+        for p, t_read in list(self._unfused.items()):  # too old to pair with a new one
+            if t - t_read > self.max_pair_age:
+                del self._unfused[p]
+        ready = len(self._unfused) == len(self.pads)
         est_stale = stale if not ready else dict.fromkeys(self.pads, False)
-        if ready:
-            self._unfused.clear()
         poses = self._kinematics(q).poses
         est = self.estimator.update(
             perceptions, poses, t, stale=est_stale, object_name=self._object_name, mu=self._mu
         )
+        # the readings are consumed once the estimator has them: a later error must
+        # not let a retry fuse them again
+        if ready:
+            self._unfused.clear()
+        self._last_stamp.update(stamps)
         t3 = time.perf_counter()
         timings["estimate"] = t3 - t2
         in_contact = {
@@ -1020,7 +1034,6 @@ class GraspPlanner:
         total = time.perf_counter() - t_start
         timings["total"] = total
         timings["cycle"] = total - timings["replan"] - timings["detect"]
-        self._last_stamp.update(stamps)  # the readings are consumed: the step is done
         return PlanStep(
             t=float(t),
             action=action,
