@@ -259,3 +259,21 @@ def test_check_int_refuses_what_is_no_count():
     for bad in (2.7, True, np.bool_(True), "3", 0):
         with pytest.raises(InputError, match=r"n=.*expected an integer >= 1 \(frames\)"):
             check_int("n", bad, 1, "frames")
+
+
+@pytest.mark.parametrize(
+    ("area", "case"), [("loop_tool", "hex_key"), ("loop_button", "button_round")]
+)
+def test_the_loop_benches_replay_their_stream_more_than_once(area, case):
+    # the full-scale bench replays its recorded stream several times; the frames kept
+    # their timestamps, so the planner refused the second lap as going back in time
+    import importlib
+
+    mod = importlib.import_module(f"tactile_grasp.bench.{area}")
+    call = mod._cycle(case)()
+    for _ in range(2 * mod._N_FRAMES + 3):
+        step = call()
+    from tactile_grasp.planning.planner import ACTIONS
+
+    assert step.action in ACTIONS and step.action != "abort", step.reason
+    assert "repeated" not in step.reason

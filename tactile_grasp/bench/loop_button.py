@@ -68,9 +68,28 @@ def _cycle(object_name: str):
             stream[-1][2] - stream[0][2] + (stream[-1][2] - stream[0][2]) / max(len(stream) - 1, 1)
         )
 
+        laps = {0: [fr for fr, _, _ in stream]}
+
+        def replay(lap):  # the stream's frames, read lap * period later (built once a lap)
+            if lap not in laps:
+                laps.clear()
+                laps[lap] = [
+                    {
+                        p: f
+                        if f is None
+                        else f.with_forces(
+                            f.forces, timestamp=f.timestamp + lap * period, saturated=f.saturated
+                        )
+                        for p, f in fr.items()
+                    }
+                    for fr, _, _ in stream
+                ]
+            return laps[lap]
+
         def call():
             lap, k = divmod(state["i"], len(stream))
-            frames, q, t = stream[k]
+            _, q, t = stream[k]
+            frames = replay(lap)[k]
             state["i"] += 1
             t += lap * period  # each replay of the stream later than the last
             task.phase = "press"
