@@ -139,6 +139,12 @@ def test_a_repeated_frame_is_fused_once_and_time_cannot_go_back(hold):
     with pytest.warns(RuntimeWarning, match=r"frames\[[01]\] repeats its previous.*no timestamp"):
         unset.step(zero)
     assert all(est.step([f.with_forces(f.forces, timestamp=0.0) for f in frames[3]]).accepted)
+    # a frame without valid taxels is no reading of its time: the valid data of that
+    # time is fused, not called a repeat
+    nan = _estimator(scene, tares)
+    dead = [f.with_forces(np.full_like(f.forces, np.nan)) for f in frames[0]]
+    assert nan.step(dead).accepted == (False, False)
+    assert all(nan.step(frames[0]).accepted)
     # a step that raises consumes no reading: the corrected retry is fused
     fresh = _estimator(scene, tares)
     in_mn = [frames[0][0], frames[0][1].with_forces(frames[0][1].forces * 1000)]

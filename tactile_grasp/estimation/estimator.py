@@ -319,6 +319,9 @@ class PinchEstimator:
             reasons.append("" if ok else self.filter.estimate.rejections[-1].reason)
             obs_out.append(ob)
         for i, ts in stamps.items():  # the readings are consumed: the step is done
+            m = measured.get(i)
+            if isinstance(m, FrameRejectedError) and m.reason.startswith("dropped frame"):
+                continue  # too few valid taxels: no reading of that time was had
             self._last_stamp[i] = ts
         return fast_new(
             StepReport,
