@@ -77,7 +77,7 @@ def _pad_frame():
 
     def run():
         k[0] += 1
-        est._last_stamp[:] = (None, None)  # the 32-frame cycle goes back in time
+        est._readings.forget()  # the 32-frame cycle goes back in time
         est.step([measured[0][k[0] % 32], measured[1][k[0] % 32]])
 
     return run

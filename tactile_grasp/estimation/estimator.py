@@ -15,7 +15,6 @@ pads.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -24,7 +23,7 @@ import numpy as np
 
 from .._checks import check_positive, check_range
 from ..exceptions import InputError
-from ..sensor.frame import check_reading, reading_noise
+from ..sensor.frame import ReadingLog, check_reading, reading_noise
 from .errors import FrameRejectedError
 from .filter import ObjectEstimate, ObjectFilter
 from .measure import ContactMeasurement, Tare, fast_new, measure_contact, measure_contacts
@@ -107,9 +106,7 @@ class PinchEstimator:
         self.tares = tuple(tares)
         self._grip_misses = [0] * self.n_pads
         self._last_ref = [False] * self.n_pads  # the last frame's grip_referenced
-        self._last_stamp: list[float | None] = [None] * self.n_pads  # per pad [s]
-        self._last_forces: list[Any] = [None] * self.n_pads  # of frames without timestamps
-        self._unstamped_warned: set[int] = set()
+        self._readings = ReadingLog("PinchEstimator")
         self.crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)  # as perceive()
         self._slip_kwargs = dict(slip_kwargs or {})
         self._noise: dict[str, float] = {}  # pad name -> reading_noise (check_reading)
@@ -215,31 +212,10 @@ class PinchEstimator:
         # (fused once); 0, the default, counts as no timestamp; one earlier raises
         repeated, stamps = set(), {}
         for i, fr in enumerate(frames):
-            if fr is None or not hasattr(fr, "timestamp"):
-                continue
-            ts, last = float(fr.timestamp), self._last_stamp[i]
-            if ts != 0.0 and last is not None and ts < last:
-                raise InputError(
-                    f"frames[{i}].timestamp", ts, f"a time >= the pad's previous frame's {last:g} s"
-                )
-            if ts != 0.0 and ts == last:
-                repeated.add(i)
-            elif ts == 0.0 and i not in self._unstamped_warned:
-                prev = self._last_forces[i]
-                if prev is not None and (
-                    prev is fr.forces or np.array_equal(prev, fr.forces, equal_nan=True)
-                ):
-                    self._unstamped_warned.add(i)
-                    warnings.warn(
-                        f"PinchEstimator: frames[{i}] repeats its previous frame's forces and "
-                        "has no timestamp (0): it is fused again as a new reading; give each "
-                        "reading its timestamp so a repeat is fused once",
-                        RuntimeWarning,
-                        stacklevel=2,
-                    )
-                self._last_forces[i] = fr.forces
-            if ts != 0.0:  # 0: no timestamp, neither compared nor kept
-                stamps[i] = ts
+            if fr is not None and hasattr(fr, "timestamp"):
+                again, stamps[i] = self._readings.sort(f"frames[{i}]", i, fr)
+                if again:
+                    repeated.add(i)
         got = [i for i, fr in enumerate(frames) if fr is not None and i not in repeated]
         for i in got:  # a frame in mN is no reading (the sign: see the docstring)
             pad = getattr(frames[i], "pad", None)
@@ -322,7 +298,7 @@ class PinchEstimator:
             m = measured.get(i)
             if isinstance(m, FrameRejectedError) and m.reason.startswith("dropped frame"):
                 continue  # too few valid taxels: no reading of that time was had
-            self._last_stamp[i] = ts
+            self._readings.keep(i, ts)
         return fast_new(
             StepReport,
             {

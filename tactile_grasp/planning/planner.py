@@ -95,7 +95,7 @@ from ..exceptions import (
     SolverError,
     UnknownNameError,
 )
-from ..sensor.frame import check_frame_type, check_reading, reading_noise
+from ..sensor.frame import ReadingLog, check_frame_type, check_reading, reading_noise
 
 __all__ = [
     "ACTIONS",
@@ -528,9 +528,7 @@ class GraspPlanner:
         self._new_vote(lifted=False)
         self._name_source: str | None = None
         self._last_t: float | None = None
-        self._last_stamp: dict[str, float] = {}
-        self._last_forces: dict[str, Any] = {}  # of frames without a timestamp
-        self._unstamped_warned: set[str] = set()
+        self._readings = ReadingLog("GraspPlanner", " (reset() starts anew)")
         self._unfused: dict[str, float] = {}  # pad -> time [s] of its reading not fused yet
         self._stale_run: dict[str, int] = {}
         self._object_name: str | None = None
@@ -653,42 +651,14 @@ class GraspPlanner:
             )
 
     def _repeated_frames(self, frames: Mapping[str, Any]) -> tuple[list[str], dict]:
-        """Pads whose frame carries the timestamp of their previous frame (timestamp
-        0, the default, counts as not set), and the frames' timestamps (kept by
-        ``step`` once it returns: a step that raises consumes no reading); a
-        timestamp before the previous raises. Frames without timestamps that repeat
-        their pad's previous forces are warned about once per pad (they are fused
-        again: give each reading its timestamp)."""
+        """Pads whose frame is their previous reading again, and the frames' timestamps,
+        kept by ``step`` once the estimator has them (:class:`~..sensor.frame.ReadingLog`)."""
         out, stamps = [], {}
         for p, f in frames.items():
-            if f is None:
-                continue
-            ts, last = float(f.timestamp), self._last_stamp.get(p)
-            if ts != 0.0 and last is not None and ts < last:
-                raise InputError(
-                    f"frames[{p!r}].timestamp",
-                    ts,
-                    f"a time >= the pad's previous frame's {last:g} s (reset() starts anew)",
-                )
-            if ts != 0.0 and ts == last:
-                out.append(p)
-            elif ts == 0.0 and p not in self._unstamped_warned:
-                prev = self._last_forces.get(p)
-                if prev is not None and (
-                    prev is f.forces or np.array_equal(prev, f.forces, equal_nan=True)
-                ):
-                    self._unstamped_warned.add(p)
-                    warnings.warn(
-                        f"GraspPlanner: frames[{p!r}] repeats its previous frame's forces "
-                        "and has no timestamp (0): it is fused again as a new reading; give "
-                        "each reading its timestamp (TactileFrame(timestamp=...)) so a repeat "
-                        "is fused once",
-                        RuntimeWarning,
-                        stacklevel=3,
-                    )
-                self._last_forces[p] = f.forces
-            if ts != 0.0:  # 0: no timestamp, neither compared nor kept
-                stamps[p] = ts
+            if f is not None:
+                again, stamps[p] = self._readings.sort(f"frames[{p!r}]", p, f, stacklevel=3)
+                if again:
+                    out.append(p)
         return out, stamps
 
     def _warn_raw(self, pad: str, frame) -> None:
@@ -941,7 +911,8 @@ class GraspPlanner:
         # not let a retry fuse them again
         if ready:
             self._unfused.clear()
-        self._last_stamp.update(stamps)
+        for p, ts in stamps.items():
+            self._readings.keep(p, ts)
         t3 = time.perf_counter()
         timings["estimate"] = t3 - t2
         in_contact = {

@@ -18,6 +18,7 @@ friction cannot hold it); see :mod:`tactile_grasp.sensor.simulator`.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -36,6 +37,7 @@ __all__ = [
     "check_reading",
     "check_frame_type",
     "reading_noise",
+    "ReadingLog",
 ]
 
 #: Accepted pad temperatures [K] (-73 to 127 °C): a generous operating range of a
@@ -493,3 +495,64 @@ class TactileFrame:
         }
         kw.update(changes)
         return TactileFrame(forces=forces, **kw)
+
+
+class ReadingLog:
+    """Which frames are new readings, per pad, for a consumer that fuses them (the
+    planner, the pose estimator).
+
+    A frame with its pad's previous timestamp is that reading again (a loop faster than
+    the sensor, a driver re-sending its last sample); one before it raises. Timestamp 0,
+    the default, counts as none: neither compared nor kept, but a frame without one
+    that repeats its pad's previous forces is warned about once per pad (it will be
+    fused again). :meth:`sort` reads; the caller :meth:`keep` s a frame's timestamp
+    once its step has consumed it, so a step that raises consumes nothing.
+
+    Args:
+        owner: who warns (``"GraspPlanner"``).
+        hint: how that owner starts anew, for the error (``" (reset() starts anew)"``).
+    """
+
+    def __init__(self, owner: str, hint: str = "") -> None:
+        self.owner, self.hint = owner, hint
+        self._stamp: dict[Any, float] = {}
+        self._forces: dict[Any, Any] = {}  # of frames without a timestamp
+        self._warned: set = set()
+
+    def sort(self, name: str, pad: Any, frame: Any, stacklevel: int = 2) -> tuple[bool, float]:
+        """``(repeated, timestamp)`` of ``frame`` of ``pad`` (called ``name`` in the error
+        and the warning; ``stacklevel`` counts from the caller of ``sort``)."""
+        ts, last = float(frame.timestamp), self._stamp.get(pad)
+        if ts == 0.0:
+            if pad not in self._warned:
+                prev = self._forces.get(pad)
+                if prev is not None and (
+                    prev is frame.forces or np.array_equal(prev, frame.forces, equal_nan=True)
+                ):
+                    self._warned.add(pad)
+                    warnings.warn(
+                        f"{self.owner}: {name} repeats its previous frame's forces and has no "
+                        "timestamp (0): it is fused again as a new reading; give each reading "
+                        "its timestamp (TactileFrame(timestamp=...)) so a repeat is fused once",
+                        RuntimeWarning,
+                        stacklevel=stacklevel + 1,
+                    )
+                self._forces[pad] = frame.forces
+            return False, ts
+        if last is not None and ts < last:
+            raise InputError(
+                f"{name}.timestamp",
+                ts,
+                f"a time >= the pad's previous frame's {last:g} s{self.hint}",
+            )
+        return ts == last, ts
+
+    def keep(self, pad: Any, timestamp: float) -> None:
+        """The reading of ``pad`` at ``timestamp`` was consumed (0: none kept)."""
+        if timestamp != 0.0:
+            self._stamp[pad] = timestamp
+
+    def forget(self) -> None:
+        """Forget the timestamps (a replayed stream starts over; warnings stay said)."""
+        self._stamp.clear()
+        self._forces.clear()
