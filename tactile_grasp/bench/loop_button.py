@@ -17,6 +17,8 @@ from __future__ import annotations
 
 from tactile_grasp.bench import BenchCase
 
+from ._replay import replayer
+
 __all__ = ["cases", "recorded_stream"]
 
 _N_FRAMES = 40
@@ -63,35 +65,10 @@ def recorded_stream(object_name: str = "button_round", n: int = _N_FRAMES, seed:
 def _cycle(object_name: str):
     def setup():
         planner, task, stream = recorded_stream(object_name)
-        state = {"i": 0}
-        period = (
-            stream[-1][2] - stream[0][2] + (stream[-1][2] - stream[0][2]) / max(len(stream) - 1, 1)
-        )
-
-        laps = {0: [fr for fr, _, _ in stream]}
-
-        def replay(lap):  # the stream's frames, read lap * period later (built once a lap)
-            if lap not in laps:
-                laps.clear()
-                laps[lap] = [
-                    {
-                        p: f
-                        if f is None
-                        else f.with_forces(
-                            f.forces, timestamp=f.timestamp + lap * period, saturated=f.saturated
-                        )
-                        for p, f in fr.items()
-                    }
-                    for fr, _, _ in stream
-                ]
-            return laps[lap]
+        next_step = replayer(stream)
 
         def call():
-            lap, k = divmod(state["i"], len(stream))
-            _, q, t = stream[k]
-            frames = replay(lap)[k]
-            state["i"] += 1
-            t += lap * period  # each replay of the stream later than the last
+            frames, q, t = next_step()
             task.phase = "press"
             task._above = 0
             task.refined = True

@@ -17,6 +17,8 @@ import numpy as np
 
 from tactile_grasp.bench import BenchCase
 
+from ._replay import replayer
+
 __all__ = ["cases", "recorded_stream"]
 
 _N_FRAMES = 60
@@ -54,35 +56,10 @@ def recorded_stream(object_name: str = "hex_key", n: int = _N_FRAMES, seed: int 
 def _cycle(object_name: str):
     def setup():
         _, planner, stream = recorded_stream(object_name)
-        state = {"i": 0}
-        period = (
-            stream[-1][2] - stream[0][2] + (stream[-1][2] - stream[0][2]) / max(len(stream) - 1, 1)
-        )
-
-        laps = {0: [fr for fr, _, _ in stream]}
-
-        def replay(lap):  # the stream's frames, read lap * period later (built once a lap)
-            if lap not in laps:
-                laps.clear()
-                laps[lap] = [
-                    {
-                        p: f
-                        if f is None
-                        else f.with_forces(
-                            f.forces, timestamp=f.timestamp + lap * period, saturated=f.saturated
-                        )
-                        for p, f in fr.items()
-                    }
-                    for fr, _, _ in stream
-                ]
-            return laps[lap]
+        next_step = replayer(stream)
 
         def call():
-            lap, k = divmod(state["i"], len(stream))
-            _, q, t = stream[k]
-            frames = replay(lap)[k]
-            state["i"] += 1
-            t += lap * period  # each replay of the stream later than the last
+            frames, q, t = next_step()
             return planner.step(frames, q, t)
 
         return call
