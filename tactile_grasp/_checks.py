@@ -31,6 +31,8 @@ __all__ = [
     "check_seed",
     "check_unit_vector",
     "check_tilt",
+    "check_length",
+    "check_point_within",
     "check_object_point",
     "check_patch_radius",
     "MAX_OBJECT_DISTANCE",
@@ -139,13 +141,41 @@ def check_range(
 MAX_PITCH = 0.05
 
 
-def check_pitch(name: str, value: Any) -> float:
-    """A taxel pitch [m] in (0, ``MAX_PITCH``], or an :class:`InputError` naming ``name``
-    (a pitch in mm reads 1000 times too large)."""
-    out = check_positive(name, value, "m")
-    if out > MAX_PITCH:
-        raise OutOfRangeError(name, value, f"a taxel pitch in m (at most {MAX_PITCH:g} m)")
+def check_length(
+    name: str, value: Any, maximum: float, what: str, *, allow_zero: bool = False
+) -> float:
+    """A length [m] in (0, ``maximum``] ([0, ...] with ``allow_zero``), or an
+    :class:`InputError` naming ``name``; ``what`` says what it is (a length in mm reads
+    1000 times too large)."""
+    out = check_nonnegative(name, value, "m") if allow_zero else check_positive(name, value, "m")
+    if out > maximum:
+        raise OutOfRangeError(
+            name, value, f"{what} in m (at most {maximum:g} m)", "a length in mm typed as m?"
+        )
     return out
+
+
+def check_point_within(
+    name: str, value: Any, maximum: float, of: str, shape: Sequence[int | None] | None = None
+) -> np.ndarray:
+    """A finite point [m] (``as_array`` with ``shape``) within ``maximum`` of the origin
+    of its frame (``of`` names it), or an :class:`OutOfRangeError` naming ``name`` with
+    its distance (and the point in m when it reads as given in mm)."""
+    arr = as_array(name, value, shape)
+    dist = float(np.linalg.norm(arr))
+    if dist > maximum:
+        hint = f"{dist:.3g} m from {of}"
+        if 1e-3 * dist <= maximum:
+            hint += f"; given in mm? {dist:g} mm = {1e-3 * dist:g} m"
+        raise OutOfRangeError(
+            name, arr.tolist(), f"a point in m within {maximum:g} m of {of}", hint
+        )
+    return arr
+
+
+def check_pitch(name: str, value: Any) -> float:
+    """A taxel pitch [m] in (0, ``MAX_PITCH``], or an :class:`InputError` naming ``name``."""
+    return check_length(name, value, MAX_PITCH, "a taxel pitch")
 
 
 #: farthest a contact point, a tool tip or the centre of gravity may lie from the
@@ -163,34 +193,17 @@ MAX_PATCH_RADIUS = 0.05
 def check_object_point(
     name: str, value: Any, shape: Sequence[int | None] | None = None
 ) -> np.ndarray:
-    """A finite point [m] (``as_array`` with ``shape``) within ``MAX_OBJECT_DISTANCE`` of
-    the origin of its frame (the COG), or an :class:`OutOfRangeError` naming ``name``
-    with its distance and a hint (a position in mm reads 1000 times too far)."""
-    arr = as_array(name, value, shape)
-    far = float(np.linalg.norm(arr))
-    if far > MAX_OBJECT_DISTANCE:
-        raise OutOfRangeError(
-            name,
-            arr.tolist(),
-            f"a point within {MAX_OBJECT_DISTANCE:g} m of the COG (a hand-held object)",
-            f"{far:.3g} m from it; a position in mm typed as m?",
-        )
-    return arr
+    """A point [m] within ``MAX_OBJECT_DISTANCE`` of the COG (a hand-held object):
+    :func:`check_point_within`."""
+    return check_point_within(name, value, MAX_OBJECT_DISTANCE, "the COG", shape)
 
 
 def check_patch_radius(name: str, value: Any, *, allow_zero: bool = False) -> float:
     """A contact patch radius [m] in (0, ``MAX_PATCH_RADIUS``] ([0, ...] when
-    ``allow_zero``), or an :class:`InputError` naming ``name`` (a radius in mm reads
-    1000 times too large)."""
-    out = check_nonnegative(name, value, "m") if allow_zero else check_positive(name, value, "m")
-    if out > MAX_PATCH_RADIUS:
-        raise OutOfRangeError(
-            name,
-            value,
-            f"a fingertip contact patch radius in m (at most {MAX_PATCH_RADIUS:g} m)",
-            "a radius in mm typed as m?",
-        )
-    return out
+    ``allow_zero``): :func:`check_length`."""
+    return check_length(
+        name, value, MAX_PATCH_RADIUS, "a fingertip contact patch radius", allow_zero=allow_zero
+    )
 
 
 def check_tilt(

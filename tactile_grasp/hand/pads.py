@@ -51,7 +51,14 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, as_finite_float, check_name, check_nonnegative, check_positive
+from .._checks import (
+    as_array,
+    as_finite_float,
+    check_name,
+    check_nonnegative,
+    check_point_within,
+    check_positive,
+)
 from .._pad_grids import PAD_FIELDS, PAD_GRIDS, grid_size
 from ..exceptions import InputError, OutOfRangeError, UnknownNameError
 from .errors import HandFileError
@@ -146,19 +153,7 @@ def _check_size(name: str, value: Any, preset: str) -> tuple[float, float]:
 
 def _check_offset(name: str, value: Any) -> np.ndarray:
     """A pad origin [m] in its link frame, within :data:`MAX_PAD_OFFSET` of the link's."""
-    pos = as_array(name, value, (3,))
-    dist = float(np.linalg.norm(pos))
-    if dist > MAX_PAD_OFFSET:
-        hint = f"{dist:g} m from the link origin"
-        if 1e-3 * dist <= MAX_PAD_OFFSET:
-            hint += f"; given in mm? {dist:g} mm = {1e-3 * dist:g} m"
-        raise OutOfRangeError(
-            name,
-            pos.tolist(),
-            f"a point in m within {MAX_PAD_OFFSET:g} m of the link origin",
-            hint,
-        )
-    return pos
+    return check_point_within(name, value, MAX_PAD_OFFSET, "the link origin", (3,))
 
 
 def _rotation(zname: str, z_axis: Any, xname: str, x_axis: Any, max_tilt: float) -> np.ndarray:

@@ -71,13 +71,14 @@ from .._arrays import frozen as _frozen
 from .._checks import (
     MAX_OBJECT_DISTANCE,
     as_array,
+    check_length,
     check_name,
     check_nonnegative,
     check_positive,
     check_range,
 )
 from .._constants import MAX_PAD_OVERHANG
-from ..exceptions import InfeasibleError, InputError, OutOfRangeError, SolverError
+from ..exceptions import InfeasibleError, InputError, SolverError
 
 __all__ = [
     "CylinderSurface",
@@ -110,14 +111,7 @@ class CylinderSurface:
     s_max: float
 
     def __post_init__(self) -> None:
-        r = check_positive("radius", self.radius, "m")
-        if r > MAX_HANDLE_RADIUS:
-            raise OutOfRangeError(
-                "radius",
-                self.radius,
-                f"a handle radius in m (at most {MAX_HANDLE_RADIUS:g} m, a hand-held object)",
-                "a radius in mm typed as m?",
-            )
+        r = check_length("radius", self.radius, MAX_HANDLE_RADIUS, "a handle radius")
         # finite numbers (no text, bools, NaN, inf or arrays), within 1 m of the origin
         lo = check_range("s_min", self.s_min, -MAX_OBJECT_DISTANCE, MAX_OBJECT_DISTANCE, unit="m")
         hi = check_range("s_max", self.s_max, -MAX_OBJECT_DISTANCE, MAX_OBJECT_DISTANCE, unit="m")
