@@ -76,6 +76,14 @@ __all__ = [
 ]
 
 
+def contact_origin(cog: np.ndarray, mid: np.ndarray) -> np.ndarray:
+    """The origin of a task's contact positions [m]: the estimated COG, or the contacts'
+    mean point ``mid`` while the estimate lies more than ``MAX_OBJECT_DISTANCE`` (1 m)
+    from it (no hand-held object's COG: an unloaded pinch's lever arm, a moment over a
+    load near zero; the QP then takes the negligible weight at the contacts)."""
+    return cog if np.linalg.norm(cog - mid) <= MAX_OBJECT_DISTANCE else mid
+
+
 def patch_contact(
     position: np.ndarray, normal: np.ndarray, mu: float, area: float, min_radius: float = 2e-4
 ) -> Contact:
@@ -202,11 +210,7 @@ class Task:
             p_pad = np.array([c.centroid[0], c.centroid[1], 0.0])
             found.append((pose.position + pose.rotation @ p_pad, pose.normal, c.area))
         if found:
-            mid = np.mean([f[0] for f in found], axis=0)
-            if not np.linalg.norm(cog - mid) <= MAX_OBJECT_DISTANCE:
-                # no hand-held object's COG (an unloaded pinch's lever arm, moment over
-                # a load near zero): the QP takes the negligible weight at the contacts
-                cog = mid
+            cog = contact_origin(cog, np.mean([f[0] for f in found], axis=0))
         # a flat pad on a rigid object: the common tangent plane is the pad plane, so
         # the contact normal is the pad's outward normal (the patch's force direction
         # would include the friction shear)

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import MAX_OBJECT_DISTANCE, check_name, check_nonnegative, check_positive
+from .._checks import check_name, check_nonnegative, check_positive
 from ..exceptions import InputError
 from .base import Task
 
@@ -128,7 +128,7 @@ class ToolTask(Task):
         lies more than ``MAX_OBJECT_DISTANCE`` (1 m) away (an unloaded pinch's lever
         arm, no hand-held object's).
         """
-        from .base import patch_contact
+        from .base import contact_origin, patch_contact
 
         names = [n for n, p in perceptions.items() if p is not None and p.contact is not None]
         if len(names) != 2:
@@ -142,11 +142,7 @@ class ToolTask(Task):
                 pose.position + pose.rotation @ np.array([c.centroid[0], c.centroid[1], 0.0])
             )
         mid = 0.5 * (pts[0] + pts[1])
-        if not np.linalg.norm(cog - mid) <= MAX_OBJECT_DISTANCE:
-            # no hand-held object's COG: before the lift the load is ~1e-10 N and the
-            # lever arm (moment / load) is noise (up to 50 m, its standard error 1e5 m);
-            # the QP then takes the (negligible) weight at the grasp point
-            cog = mid
+        cog = contact_origin(cog, mid)  # before the lift the lever arm is metres off
         out = []
         for name, p in zip(names, pts):
             n = np.asarray(pad_poses[name].normal, float)
