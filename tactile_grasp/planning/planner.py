@@ -441,9 +441,7 @@ class GraspPlanner:
         # each pad's preset (shape and range of its frames), for the checks of step()
         # (a mount's preset is a registered pad: PadMount refuses any other name)
         self._pad_presets = {p: get_pad(hand.pad(p).preset) for p in self.pads}
-        self._reading_noise = {
-            p: None if pp is None else reading_noise(pp) for p, pp in self._pad_presets.items()
-        }
+        self._reading_noise = {p: reading_noise(pp) for p, pp in self._pad_presets.items()}
         self.objective = check_name("objective", objective, OBJECTIVES)
         self.n_edges = check_n_edges(n_edges)
         self.safety_factor = check_range("safety_factor", safety_factor, 1.0, 100.0)
@@ -494,7 +492,7 @@ class GraspPlanner:
             # 0.011) read its no-contact frames as flipped contacts: the reading checks
             # take the calibration's normal-force residual when it is the larger
             rms = getattr(cal, "residual_rms", None)
-            if self._reading_noise.get(p) is not None and rms is not None:
+            if p in self._reading_noise and rms is not None:
                 self._reading_noise[p] = max(self._reading_noise[p], float(np.asarray(rms)[2]))
         self.use_detector = bool(use_detector)
         if detector is not None and not callable(getattr(detector, "detect", None)):
@@ -635,14 +633,14 @@ class GraspPlanner:
             return
         check_frame_type(f"frames[{pad!r}]", frame)
         preset = self._pad_presets[pad]
-        want = None if preset is None else preset.shape + (3,)
-        if want is not None and tuple(np.shape(frame.forces)) != want:
+        want = preset.shape + (3,)
+        if tuple(np.shape(frame.forces)) != want:
             raise ShapeError(
                 f"frames[{pad!r}].forces", np.shape(frame.forces), f"{want} (pad {pad!r})"
             )
         # the same taxel count at another pitch is another pad: its perception, the
         # detector and the reading checks would all use the mount's geometry
-        if preset is not None and not math.isclose(frame.pad.pitch, preset.pitch, rel_tol=1e-6):
+        if not math.isclose(frame.pad.pitch, preset.pitch, rel_tol=1e-6):
             raise InputError(
                 f"frames[{pad!r}].pad.pitch",
                 frame.pad.pitch,
@@ -836,7 +834,7 @@ class GraspPlanner:
                 self._warn_raw(p, f)
         arrays = {p: (None if f is None else self._compensated(p, f)) for p, f in frames.items()}
         for p, a in arrays.items():
-            if a is not None and self._pad_presets[p] is not None:  # mN or a flipped sign
+            if a is not None:  # mN or a flipped sign
                 check_reading(f"frames[{p!r}]", a, self._pad_presets[p], self._reading_noise[p])
         # a frame without a valid taxel is a sensor fault: handled as a dropped frame
         faulty = [
