@@ -184,21 +184,17 @@ def test_pads_read_at_different_ticks_are_fused_once_each(hand):
     left's: a cycle is fused once both pads have a reading not fused yet (no cycle had
     both fresh, and nothing was ever fused); pads in step give the same count."""
     world, _ = _held(hand)
-    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
-    planner.begin_estimate()
-    last = {"left": None, "right": None}
-    for k in range(30):
-        fresh = world.step(world.grip).frames if k % 3 == 0 else None
-        frames = {}
-        for p, lag in (("left", 0), ("right", 1)):
-            if k % 3 == lag:
-                src = fresh if fresh is not None else world.step(world.grip).frames
-                last[p] = src[p].with_forces(src[p].forces, timestamp=0.001 * (k + 1))
-            frames[p] = last[p]
-        if frames["right"] is None:
-            frames["right"] = None
-        st = planner.step(frames, world.q, 0.001 * (k + 1))
-    assert st.estimate.n_frames == 10  # one per sensor period: 30 ticks / 3
+    for lags, want in (((0, 1), 10), ((0, 0), 10)):  # staggered by a tick, in step
+        planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+        planner.begin_estimate()
+        last = {"left": None, "right": None}
+        for k in range(30):
+            for p, lag in zip(last, lags):
+                if k % 3 == lag:  # a new reading of pad p, at this tick
+                    f = world.step(world.grip).frames[p]
+                    last[p] = f.with_forces(f.forces, timestamp=0.001 * (k + 1))
+            st = planner.step(dict(last), world.q, 0.001 * (k + 1))
+        assert st.estimate.n_frames == want  # one per sensor period: 30 ticks / 3
     # a None on alternate pads (each pad's frame dropped every other step): fused too
     other = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
     other.begin_estimate()
