@@ -702,6 +702,54 @@ def test_uncompensated_sensor_frames_without_a_calibration_are_warned_about(hand
         GraspPlanner(hand, ToolTask("hex_key"), use_detector=False).step(wsi.frames, ideal.q, wsi.t)
 
 
+def test_an_estimator_without_min_frames_gets_one_default_for_every_rule(hand):
+    """A custom estimator without ``min_frames`` is read as ``DEFAULT_MIN_FRAMES`` by the
+    decide rule as by the settle and hold rules (the decide rule once read 2); a bad
+    value is refused when the planner is built."""
+    from dataclasses import replace
+
+    from tactile_grasp.planning.planner import DEFAULT_MIN_FRAMES
+
+    class Bare:
+        def __init__(self, inner):
+            self.inner = inner
+
+        def update(self, *args, **kwargs):
+            return self.inner.update(*args, **kwargs)
+
+        def reset(self):
+            self.inner.reset()
+
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    bare = GraspPlanner(
+        hand, ToolTask("hex_key"), use_detector=False, estimator=Bare(planner.estimator)
+    )
+    world = PinchWorld(hand, "hex_key", seed=0)
+    world.place(-0.02, 0.1)
+    ws = world.step(2.0, support=0.0)
+    est = bare.step(ws.frames, world.q, ws.t).estimate
+    decisive = replace(est, converged=False, cog_offset=-2.5e-3, cog_offset_std=0.35e-3)
+    n = 2 * DEFAULT_MIN_FRAMES
+    assert bare._decisive(replace(decisive, n_frames=n))
+    assert not bare._decisive(replace(decisive, n_frames=n - 1))
+    # the hold names the unconverged estimate after 4 x the same count
+    stable = _stable_check()
+    held = replace(est, converged=False, cog_offset=0.0, cog_offset_std=2e-3)
+    both = {"left": True, "right": True}
+    _, why, _ = bare._default(
+        replace(held, n_frames=4 * DEFAULT_MIN_FRAMES), stable, both, False, 1.0
+    )
+    assert "not converged after 40 frames" in why
+    _, why, _ = bare._default(
+        replace(held, n_frames=4 * DEFAULT_MIN_FRAMES - 1), stable, both, False, 1.0
+    )
+    assert why == "grasp stable"
+    for bad in (0, 2.5, "12", True):
+        planner.estimator.min_frames = bad
+        with pytest.raises(InputError, match=r"estimator\.min_frames"):
+            GraspPlanner(hand, ToolTask("hex_key"), use_detector=False, estimator=planner.estimator)
+
+
 def test_a_decisive_estimate_regrasps_before_it_converges(hand):
     from dataclasses import replace
 

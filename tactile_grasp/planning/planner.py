@@ -117,6 +117,10 @@ __all__ = [
 #: estimate (:meth:`GraspPlanner._decisive`) counts it with its standard error.
 DECISIVE_BIAS = 0.5e-3
 
+#: Frames a custom estimator without a ``min_frames`` attribute is taken to need before
+#: its estimate may settle an abort or decide a re-grasp [-].
+DEFAULT_MIN_FRAMES = 10
+
 #: pad preset -> (the shipped detector, "") or (None, why it could not be loaded)
 _PRETRAINED: dict[str, tuple[Any, str]] = {}
 
@@ -336,8 +340,10 @@ class GraspPlanner:
             (the planner runs without it when no weights are shipped).
         use_detector: run the detector at all.
         estimator: object with ``update(perceptions, pad_poses, t, *, stale,
-            object_name, mu)`` and ``reset()``; default :class:`LeverArmEstimator` with
-            the task object's catalogue mass as prior.
+            object_name, mu)`` and ``reset()``, and optionally ``min_frames`` (an
+            integer >= 1, the frames its estimate needs; ``DEFAULT_MIN_FRAMES`` when
+            absent); default :class:`LeverArmEstimator` with the task object's catalogue
+            mass as prior.
         calibrations: pad -> :class:`~tactile_grasp.sensor.Calibration` for
             temperature/offset compensation of the measured frames.
         gravity_in_hand: gravity in the hand base frame [m/s^2], (3,).
@@ -508,10 +514,20 @@ class GraspPlanner:
         self.estimator = estimator or LeverArmEstimator(
             self.gravity_in_hand, mass_prior=float(getattr(task, "mass", task.object.mass))
         )
+        self._min_frames  # noqa: B018 (checks the estimator's min_frames now)
         self._placement = None
         self._qp = None
         self._qp_key = None
         self.reset()
+
+    @property
+    def _min_frames(self) -> int:
+        """The estimator's ``min_frames`` (``DEFAULT_MIN_FRAMES`` when it has none): the
+        frame count behind the settle, decide and hold rules [-]."""
+        n = getattr(self.estimator, "min_frames", DEFAULT_MIN_FRAMES)
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise InputError("estimator.min_frames", n, "an integer >= 1")
+        return int(n)
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -1276,7 +1292,7 @@ class GraspPlanner:
                     gmax,
                 )
             self._infeasible_count += 1
-            settled = est.n_frames >= 2 * getattr(self.estimator, "min_frames", 10) or est.converged
+            settled = est.n_frames >= 2 * self._min_frames or est.converged
             if settled and self._infeasible_count >= self.infeasible_patience:
                 return (
                     "abort",
@@ -1303,8 +1319,7 @@ class GraspPlanner:
             )
         if not quality.torque_ok and math.isfinite(quality.torque_ratio):
             return "hold", f"torque ratio {quality.torque_ratio:.2f} > 1", grip
-        min_frames = getattr(self.estimator, "min_frames", 10)
-        if not decided and est.n_frames >= 4 * min_frames:
+        if not decided and est.n_frames >= 4 * self._min_frames:
             # say why the hold does not re-centre: an object too light for the sensor
             # (a 0.4 g key: its weight within the pads' noise) never converges
             return (
@@ -1326,7 +1341,7 @@ class GraspPlanner:
         z, tol = self.regrasp_confidence, self.recentre_tolerance
         if z <= 0.0 or self.regrasps + 1 >= self.max_regrasps:
             return False
-        if est.n_frames < 2 * getattr(self.estimator, "min_frames", 2):
+        if est.n_frames < 2 * self._min_frames:
             return False
         err = math.hypot(float(est.cog_offset_std), DECISIVE_BIAS)
         return bool(err <= tol and abs(est.cog_offset) - z * err > tol)
