@@ -914,3 +914,32 @@ def test_a_reading_too_old_is_not_paired_with_a_new_one(hand):
     assert st.estimate.n_frames == n0 + 1  # right's 10 ms old one is
     with pytest.raises(InputError, match="max_pair_age"):
         GraspPlanner(hand, ToolTask("hex_key"), max_pair_age=-1.0)
+
+
+def test_a_stale_cycle_adds_nothing_to_the_estimate(hand):
+    """A reused perception (``stale``) is fused neither for its load nor for its
+    patches' axis: fed 20 times as stale, a 10-deg frame leaves the axis fused from the
+    fresh frames (it once pulled the axis 20:1 toward the repeated frame)."""
+    from tactile_grasp.perception import perceive
+
+    def cycle(tilt):
+        world, ws = _held(hand, tilt=tilt)
+        pers = {p: perceive(f, ridge=False, valley_ratio=0.0) for p, f in ws.frames.items()}
+        return pers, hand.pad_poses(world.q), ws.t
+
+    flat, tilted = cycle(0.0), cycle(0.175)
+    fresh = {"left": False, "right": False}
+    stale = {"left": True, "right": False}
+    ref = LeverArmEstimator()
+    for pers, poses, t in (flat, tilted):
+        ref_est = ref.update(pers, poses, t, stale=fresh)
+    est = LeverArmEstimator()
+    est.update(*flat, stale=fresh)
+    for _ in range(20):
+        est.update(*tilted, stale=stale)
+    got = est.update(*tilted, stale=fresh)
+    assert got.n_frames == ref_est.n_frames
+    np.testing.assert_allclose(got.axis_in_hand, ref_est.axis_in_hand, atol=1e-12)
+    assert got.cog_offset == pytest.approx(ref_est.cog_offset, abs=1e-12)
+    # the two fresh frames' tilts differ, so a repeat would have moved the axis
+    assert abs(ref_est.tilt) > 0.01

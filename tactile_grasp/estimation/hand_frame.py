@@ -261,7 +261,8 @@ class LeverArmEstimator:
             pad_poses: pad -> :class:`~tactile_grasp.hand.Pose` (hand base frame).
             t: time [s].
             stale: pad -> True when its perception was reused (dropped frame); a
-                cycle with a stale pad is not fused.
+                cycle with a stale pad is not fused (neither its load nor its patches'
+                axis).
             object_name: the detector's object class, if any.
             mu: friction coefficient in use.
         """
@@ -270,6 +271,8 @@ class LeverArmEstimator:
             return self._estimate(t, False, object_name, mu, None, None)
         names = names[:2]
         self._width = None
+        # a reused perception (dropped frame) adds nothing: not its load, nor its axis
+        fresh = not (stale and any(stale.get(n, False) for n in names))
         centroids, forces, moments, origins = [], [], [], []
         for name in names:
             per = perceptions[name]
@@ -281,7 +284,7 @@ class LeverArmEstimator:
             forces.append(rot @ f_pad)
             moments.append(rot @ m_pad)
             origins.append(pose.position)
-            if c.elongation > 1.3:
+            if fresh and c.elongation > 1.3:
                 ang = c.orientation
                 self._add_axis(rot @ np.array([math.cos(ang), math.sin(ang), 0.0]), None)
         centre = 0.5 * (centroids[0] + centroids[1])
@@ -293,7 +296,6 @@ class LeverArmEstimator:
         self._width = abs(float((origins[0] - origins[1]) @ e))
         if self._axis_ref is not None:
             self._axis_sum -= (self._axis_sum @ e) * e
-        fresh = not (stale and any(stale.get(n, False) for n in names))
         if fresh:
             g = self.gravity
             gh = g / _norm(g)
