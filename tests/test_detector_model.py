@@ -85,6 +85,17 @@ def test_encode_targets_cells_neighbours_and_overflow():
     # three boxes centred in cell (0, 0) with B = 2: the smallest is dropped
     assert t.slot[2, 0, 0].all() and t.dropped == 1
     np.testing.assert_allclose(t.boxes[2, 0, 0, 0].numpy(), [0, 0, 2, 2])
+    # a larger box's neighbour copy goes first: the big box centred at x = 3.9 (cell
+    # column 1, 0.95 across) also takes a slot in column 2, so of the two small boxes
+    # centred in cell (2, 2) only the larger gets a slot
+    big_first = encode_targets(
+        [np.array([[0.0, 2.0, 7.8, 8.0], [4.5, 4.5, 5.5, 5.5], [4.8, 4.8, 5.2, 5.2]])],
+        [np.array([0, 1, 2])],
+        CFG,
+    )
+    assert big_first.dropped == 1
+    np.testing.assert_allclose(big_first.boxes[0, 2, 2, 0].numpy(), [0.0, 2.0, 7.8, 8.0])
+    np.testing.assert_allclose(big_first.boxes[0, 2, 2, 1].numpy(), [4.5, 4.5, 5.5, 5.5])
 
 
 def test_noobj_and_class_terms_analytic():

@@ -74,6 +74,22 @@ def test_normal_tangential_of_a_face_force():
     np.testing.assert_allclose(contact_direction(frame * [1, 1, 1])[..., 2] > 0, True)
 
 
+def test_polar_radial_of_a_contact_normal_flips_its_x_and_y():
+    """The docstring's rule: on a tilted face, ``radial = (-n_x, -n_y, n_z)`` gives the
+    compressive normal force and the shear, as ``normal_tangential(n)`` does; ``n``
+    itself does not (``p cos 2t`` plus a shear term)."""
+    t, p = np.deg2rad(20.0), 1.0
+    n = np.array([np.sin(t), 0.0, np.cos(t)])
+    shear = 0.1 * np.array([np.cos(t), 0.0, -np.sin(t)])  # along the face
+    f_pad = -p * n + shear
+    frame = np.array([f_pad[0], f_pad[1], -f_pad[2]])
+    d = polar_decomposition(frame, n * [-1.0, -1.0, 1.0])
+    assert d.f_r == pytest.approx(normal_tangential(frame, n).normal_force, abs=1e-15)
+    assert d.f_r == pytest.approx(p, abs=1e-15)
+    assert d.f_theta == pytest.approx(0.1, abs=1e-15)
+    assert polar_decomposition(frame, n).f_r == pytest.approx(np.cos(2 * t) + 0.1 * np.sin(2 * t))
+
+
 def test_contact_direction_of_conforming_force_is_the_normal():
     n = np.array([0.3, -0.2, 0.0])
     n[2] = np.sqrt(1 - n @ n)

@@ -158,14 +158,18 @@ def polar_decomposition(forces, radial) -> PolarDecomposition:
 
     The decomposition is applied to the frame force vector ``(fx, fy, fn)``, i.e. the
     force on the pad with its normal axis flipped so that a straight press points along
-    ``+z``. Choosing ``radial`` equal to a surface's contact normal makes ``f_r`` the
-    compressive normal force on that surface and ``f_theta`` its shear (the paper's
-    choice for edge recognition).
+    ``+z``. ``radial`` is expressed in those same flipped axes: for a surface's contact
+    normal ``n`` (pad frame, into the object), ``radial = (-n_x, -n_y, n_z)`` makes
+    ``f_r`` the compressive normal force on that surface and ``f_theta`` its shear (the
+    paper's choice for edge recognition). Passing ``n`` itself is wrong on any tilted
+    face (a face tilted by t reads ``f_r = p cos 2t`` without shear: half at 30 deg);
+    :func:`normal_tangential` takes ``n`` directly.
 
     Args:
         forces: ``(..., 3)`` frame forces [N].
         radial: unit radial direction ``(3,)`` or one per taxel ``(..., 3)`` [-],
-            expressed like the forces (pad x, y and compressive normal).
+            expressed like the forces (pad x, y and compressive normal, so a contact
+            normal's x and y change sign).
     """
     f = _forces("forces", forces)
     r_hat = _unit_field("radial", radial, f.shape[:-1])

@@ -353,9 +353,9 @@ def overlap_count_filter(
 
     The boxes are sorted by ascending score (index 1 = lowest). For each box ``p`` the
     count ``Smu_p`` of boxes ``q`` later in that order (higher score) with
-    ``U(p, q) >= beta`` is taken; ``p`` is discarded when ``Smu_p > alpha``. The ``alpha``
-    best boxes can never be discarded (they have at most ``alpha`` better boxes), which
-    is the paper's ``p in [1, n - alpha)``. Unlike greedy NMS, a discarded box still
+    ``U(p, q) >= beta`` is taken; ``p`` is discarded when ``Smu_p > alpha``. The
+    ``alpha + 1`` best boxes can never be discarded (they have at most ``alpha`` better
+    boxes), which is the paper's ``p in [1, n - alpha)``. Unlike greedy NMS, a discarded box still
     counts against lower boxes.
 
     Args:

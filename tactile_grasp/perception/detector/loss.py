@@ -93,7 +93,10 @@ def encode_targets(
     ``neighbour_margin`` [cell] of a cell border, also to the cell across that border
     (and the diagonal one near a corner), as in YOLOv5: near a border either cell may
     see the box, so both are trained to. In each cell, boxes take the predictor slots
-    0, 1, ... by decreasing area.
+    0, 1, ... by decreasing area, neighbour copies included: a larger box's copy can take
+    the last slot of a cell and leave a smaller box centred there without one. A box
+    whose own cell is full is counted in ``dropped`` (a full neighbour cell just gets no
+    copy).
 
     Args:
         boxes: per frame a (k, 4) array ``(x1, y1, x2, y2)`` [taxel].

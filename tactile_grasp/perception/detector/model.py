@@ -60,7 +60,7 @@ class ModelConfig:
         boxes_per_cell: predictors per grid cell B.
         c1, c2: channel widths of the first and the later conv layers.
         context: width of the global context vector.
-        normal_range: per-taxel full-scale normal force [N] (scales channel 5).
+        normal_range: per-taxel full-scale normal force [N] (scales channels 0-3).
     """
 
     rows: int = 16
