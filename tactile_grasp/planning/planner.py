@@ -340,7 +340,10 @@ class GraspPlanner:
             (the planner runs without it when no weights are shipped).
         use_detector: run the detector at all.
         estimator: object with ``update(perceptions, pad_poses, t, *, stale,
-            object_name, mu)`` and ``reset()``, and optionally ``min_frames`` (an
+            object_name, mu)`` and ``reset()`` (``stale`` is pad -> bool, all False
+            exactly on the cycles to fuse, once every pad has a reading not fused yet;
+            an estimator fuses a cycle only when no pad is stale, as
+            :class:`LeverArmEstimator` does), and optionally ``min_frames`` (an
             integer >= 1, the frames its estimate needs; ``DEFAULT_MIN_FRAMES`` when
             absent); default :class:`LeverArmEstimator` with the task object's catalogue
             mass as prior.
