@@ -15,11 +15,26 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["N_RESAMPLES", "summary", "mean_interval", "percentile_interval"]
+__all__ = ["N_RESAMPLES", "summary", "mean_interval", "percentile_interval", "wilson_interval"]
 
 #: bootstrap resamples per interval [-]
 N_RESAMPLES = 2000
 _NAN2 = [float("nan"), float("nan")]
+
+
+def wilson_interval(rate: float, n: float, z: float = 1.959963984540054) -> list[float]:
+    """Wilson score interval ``[lo, hi]`` (95 % by default) of a proportion ``rate``
+    observed on ``n`` independent draws (``n`` may be an effective size, not an
+    integer); NaN when ``n`` is 0. Unlike a percentile bootstrap it is not ``0-0`` for
+    an event never seen: ``0`` of 200 gives ``0-1.9 %``."""
+    if not n > 0 or not np.isfinite(rate):
+        return list(_NAN2)
+    z2n = z * z / n
+    centre = (rate + 0.5 * z2n) / (1.0 + z2n)
+    half = z / (1.0 + z2n) * np.sqrt(max(rate * (1.0 - rate), 0.0) / n + 0.25 * z2n / n)
+    lo = 0.0 if rate <= 0.0 else max(centre - half, 0.0)  # exact ends, not 1e-18
+    hi = 1.0 if rate >= 1.0 else min(centre + half, 1.0)
+    return [float(lo), float(hi)]
 
 
 def percentile_interval(draws) -> list[float]:

@@ -384,6 +384,52 @@ def test_hex_star_confusion_counts_swaps_over_key_detections():
     assert np.isnan(hex_star_confusion({"labels": labels, "matrix": cm}))
 
 
+def test_wilson_interval_matches_hand_values():
+    from tactile_grasp._bootstrap import wilson_interval
+
+    # (k, n) -> interval from the closed form by hand: centre (k + z^2/2)/(n + z^2),
+    # half-width z sqrt(k (n - k)/n + z^2/4)/(n + z^2)
+    z = 1.959963984540054
+    for k, n in ((0, 200), (13, 992), (5, 20), (20, 20)):
+        c = (k + z * z / 2) / (n + z * z)
+        h = z * np.sqrt(k * (n - k) / n + z * z / 4) / (n + z * z)
+        assert wilson_interval(k / n, n) == pytest.approx([max(c - h, 0), min(c + h, 1)], abs=1e-12)
+    assert wilson_interval(0.0, 200) == pytest.approx([0.0, 0.018845], abs=1e-6)  # z^2/(n + z^2)
+    assert wilson_interval(13 / 992, 992) == pytest.approx(
+        [0.0077, 0.0223], abs=5e-5
+    )  # as in detector_default.md
+    assert np.isnan(wilson_interval(0.0, 0)).all()
+
+
+def test_hex_star_interval_counts_frames_and_is_not_zero_width_at_no_swaps():
+    """The confusion's interval: the same rate as :func:`hex_star_confusion` on the
+    summed matrix, a Wilson interval on the frames holding a matched key box (a frame's
+    two boxes count once), and a non-zero upper end when nothing was swapped."""
+    from tactile_grasp._bootstrap import wilson_interval
+    from tactile_grasp.perception.detector.evaluate import hex_star_confusion_interval
+    from tactile_grasp.perception.metrics import BoxSet
+
+    names = ["hex_key", "star_key", "knob"]
+    a, b = [1.0, 1.0, 5.0, 5.0], [8.0, 8.0, 12.0, 12.0]
+
+    def frame(truth, said):
+        t = BoxSet(np.array([a, b][: len(truth)]), np.array(truth))
+        d = BoxSet(np.array([a, b][: len(said)]), np.array(said), np.full(len(said), 0.9))
+        return t, d
+
+    # 40 frames with two hex boxes (one with both swapped), 60 with one star box, 20 knob
+    pairs = [frame([0, 0], [1, 1])] + [frame([0, 0], [0, 0])] * 39
+    pairs += [frame([1], [1])] * 60 + [frame([2], [2])] * 20
+    truths, dets = zip(*pairs)
+    got = hex_star_confusion_interval(truths, dets, names)
+    assert got == pytest.approx(wilson_interval(2 / 140, 100), abs=1e-15)
+    clean = [frame([0, 0], [0, 0])] * 40 + [frame([1], [1])] * 60
+    lo, hi = hex_star_confusion_interval(*zip(*clean), names)
+    assert lo == 0.0 and hi == pytest.approx(wilson_interval(0.0, 100)[1]) and hi > 0.03
+    assert np.isnan(hex_star_confusion_interval(*zip(*[frame([2], [2])] * 5), names)).all()
+    assert np.isnan(hex_star_confusion_interval(truths, dets, ["a", "b", "c"])).all()
+
+
 def test_a_file_that_is_no_checkpoint_and_a_missing_frame_are_said(tmp_path):
     bad = tmp_path / "fake.pt"
     bad.write_text("hello")

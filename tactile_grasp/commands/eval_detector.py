@@ -235,7 +235,7 @@ def run(args) -> CommandResult:
         ),
         f"mAP@0.5 {rep['map50']:.4f}   mAP@[.5:.95] {rep['map50_95']:.4f}   precision "
         f"{rep['precision']:.4f}   recall {rep['recall']:.4f}   F1 {rep['f1']:.4f}",
-        "95 % frame-bootstrap intervals: "
+        "95 % intervals (frame bootstrap; Wilson on the key frames for the confusion): "
         + "   ".join(
             (
                 f"{k} {rep[k + '_ci95'][0]:.4f}-{rep[k + '_ci95'][1]:.4f}"

@@ -33,7 +33,14 @@ import torch
 from tactile_grasp._checks import check_nonnegative
 from tactile_grasp.exceptions import InputError
 
-from ..metrics import bootstrap_intervals, evaluate_detections, pr_curves, precision_recall_f1
+from ..._bootstrap import wilson_interval
+from ..metrics import (
+    bootstrap_intervals,
+    confusion_matrix,
+    evaluate_detections,
+    pr_curves,
+    precision_recall_f1,
+)
 from .data import FrameSet, frame_set
 from .detector import Detector
 
@@ -43,6 +50,7 @@ __all__ = [
     "frame_times",
     "verifier_summary",
     "hex_star_confusion",
+    "hex_star_confusion_interval",
     "plot_pr_curves",
     "nms_study",
     "multi_contact_frames",
@@ -80,6 +88,17 @@ def frame_times(detector: Detector, forces: np.ndarray, max_frames: int = 500) -
     return times
 
 
+def _hex_star_counts(matrix, labels) -> tuple[float, float]:
+    """(hex <-> star swaps, detections matched to hex- or star-key boxes) of a
+    confusion matrix (K+1, K+1), or of per-frame ones (F, K+1, K+1), per frame."""
+    cm = np.asarray(matrix, dtype=float)
+    h, s = labels.index("hex_key"), labels.index("star_key")
+    k = len(labels) - 1
+    swaps = cm[..., h, s] + cm[..., s, h]
+    matched = cm[..., h, :k].sum(axis=-1) + cm[..., s, :k].sum(axis=-1)
+    return swaps, matched
+
+
 def hex_star_confusion(confusion: dict) -> float:
     """Hex-key <-> star-key confusions / detections matched to hex- or star-key boxes;
     NaN when no detection matched one (nothing was measured: not a 0 % that meets the
@@ -87,11 +106,44 @@ def hex_star_confusion(confusion: dict) -> float:
     labels = confusion["labels"]
     if "hex_key" not in labels or "star_key" not in labels:
         return float("nan")
-    cm = np.asarray(confusion["matrix"])
-    h, s = labels.index("hex_key"), labels.index("star_key")
-    k = len(labels) - 1
-    matched = cm[h, :k].sum() + cm[s, :k].sum()
-    return float((cm[h, s] + cm[s, h]) / matched) if matched else float("nan")
+    swaps, matched = _hex_star_counts(confusion["matrix"], labels)
+    return float(swaps / matched) if matched else float("nan")
+
+
+def hex_star_confusion_interval(
+    truths, detections, class_names, *, score_threshold: float = 0.5, iou_threshold: float = 0.5
+) -> list[float]:
+    """95 % interval ``[lo, hi]`` of :func:`hex_star_confusion`: the Wilson score
+    interval of the detections' swap rate on an effective size of the frames holding a
+    matched hex- or star-key detection.
+
+    A frame's key boxes (a hex edge's two flats, a Torx key's lobes) share its pose,
+    noise and class call, so they are counted as one draw: the frame count is the
+    smallest effective size their correlation allows (the interval is the widest it can
+    honestly be, and exact when each frame holds one key box). A percentile bootstrap
+    over frames, used before, gave ``0-0`` for a sample with no swaps; this interval
+    gives ``0-1.9 %`` for none in 200 frames. NaN when nothing was matched.
+    """
+    labels = [*class_names, "background"]
+    if "hex_key" not in labels or "star_key" not in labels:
+        return [float("nan"), float("nan")]
+    per_frame = np.array(
+        [
+            confusion_matrix(
+                [t],
+                [d],
+                len(class_names),
+                score_threshold=score_threshold,
+                iou_threshold=iou_threshold,
+            )
+            for t, d in zip(truths, detections)
+        ]
+    ).reshape(-1, len(labels), len(labels))
+    swaps, matched = _hex_star_counts(per_frame, labels)
+    total = matched.sum()
+    if total == 0:
+        return [float("nan"), float("nan")]
+    return wilson_interval(float(swaps.sum() / total), float(np.count_nonzero(matched)))
 
 
 #: Contact surfaces that give two or more target boxes (lobes, edge flats, flutes).
@@ -250,17 +302,15 @@ def evaluate_detector(
     m = evaluate_detections(truths, dets, fs.class_names, score_threshold=score_threshold)
     report = m.as_dict()
     report["hex_star_confusion"] = hex_star_confusion(m.confusion)
-    # 95 % frame-bootstrap intervals (a figure near its target is settled only when its
-    # interval clears it): "<figure>_ci95" beside each figure
-    ci = bootstrap_intervals(
-        truths,
-        dets,
-        fs.class_names,
-        score_threshold=score_threshold,
-        extra={"hex_star_confusion": hex_star_confusion},
-    )
+    # 95 % intervals (a figure near its target is settled only when its interval clears
+    # it): "<figure>_ci95" beside each figure; frame-bootstrap ones, and a Wilson one for
+    # the confusion (a rare event, where the percentile bootstrap reads 0-0)
+    ci = bootstrap_intervals(truths, dets, fs.class_names, score_threshold=score_threshold)
     for key, interval in ci.items():
         report[f"{key}_ci95"] = interval
+    report["hex_star_confusion_ci95"] = hex_star_confusion_interval(
+        truths, dets, fs.class_names, score_threshold=score_threshold
+    )
     report["fps"] = None
     if fps_frames:
         times = frame_times(detector, fs.forces, fps_frames)
