@@ -404,3 +404,26 @@ def test_button_world_config_checks_its_fields(option, name):
     with pytest.raises(InputError, match=name):
         ButtonWorldConfig(**option)
     assert ButtonWorldConfig(offset=np.array([1e-3, -2e-3])).offset == (1e-3, -2e-3)
+
+
+def test_a_refused_frame_fails_the_trial_and_the_run_goes_on(monkeypatch):
+    """A frame the planner's reading checks refuse (3 of 120 harsh button trials: a
+    false alarm of the sign test) ends that trial with the reason, as in the tool
+    trial; it once raised out of the run and lost every finished trial. Other bad input
+    still raises."""
+    from tactile_grasp.planning.planner import GraspPlanner
+
+    def refuse(self, frames, q, t):
+        raise InputError("frames['index']", "<frame>", "compressive normal forces")
+
+    monkeypatch.setattr(GraspPlanner, "step", refuse)
+    r = run_trial("button_rect", 0)
+    assert not r.success and r.steps == 1
+    assert r.failure_reason.startswith("frame refused by the planner: frames['index']")
+
+    def bad(self, frames, q, t):
+        raise InputError("q", "<q>", "joint angles")
+
+    monkeypatch.setattr(GraspPlanner, "step", bad)
+    with pytest.raises(InputError, match="q="):
+        run_trial("button_rect", 0)

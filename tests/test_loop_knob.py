@@ -357,3 +357,26 @@ def test_knob_task_world_and_planner_check_their_arguments():
     ):
         with pytest.raises(InputError, match=name):
             KnobWorld(KNOB, (0.0, 0.0), **kw)
+
+
+def test_a_refused_frame_fails_the_knob_trial(monkeypatch):
+    """As in the tool and button trials: a frame the reading checks refuse fails the
+    trial with the reason (the run goes on); other bad input raises."""
+    from tactile_grasp.sim import knob_trial
+
+    def refuse(self, frames, q, t):
+        raise InputError("frames['thumb']", "<frame>", "compressive normal forces")
+
+    monkeypatch.setattr(knob_trial.KnobPlanner, "cycle", refuse)
+    r = run_trial("knob_eccentric", 0)
+    assert not r.success
+    assert r.failure_reason == (
+        "frame refused by the planner: frames['thumb']='<frame>': expected compressive normal forces"
+    )
+
+    def bad(self, frames, q, t):
+        raise InputError("q", "<q>", "joint angles")
+
+    monkeypatch.setattr(knob_trial.KnobPlanner, "cycle", bad)
+    with pytest.raises(InputError, match="q="):
+        run_trial("knob_eccentric", 0)

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ..exceptions import InputError
 from ..hand import Hand
 from ..planning.planner import GraspPlanner
 from ..sensor.simulator import IndentationLimitError
@@ -95,9 +96,20 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     tau_max = 0.0
     too_deep: IndentationLimitError | None = None
     out_of_reach: PadTiltError | None = None
+    refused: InputError | None = None
     while steps < max_steps:
         steps += 1
-        ps = planner.step({world.pad_name: obs.frame}, obs.q, obs.t)
+        try:
+            ps = planner.step({world.pad_name: obs.frame}, obs.q, obs.t)
+        except InputError as exc:
+            # a frame the planner's reading checks refuse (a false alarm of the sign
+            # test on a very noisy sensor): the trial fails with it, the run goes on;
+            # any other bad input is the caller's and raises
+            if not str(exc.argument).startswith("frames["):
+                raise
+            refused = exc
+            final = "refused"
+            break
         cycles.append(max(ps.timings["cycle"] - task.estimator.fit_time, 0.0))
         actions[ps.action] = actions.get(ps.action, 0) + 1
         est = ps.estimate
@@ -138,6 +150,8 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     success = object_name in trig and not neighbours and not damaged and final == "release"
     if success:
         why = ""
+    elif refused is not None:
+        why = f"frame refused by the planner: {refused}"
     elif too_deep is not None or out_of_reach is not None:
         facts = [f"{', '.join(damaged)} damaged"] if damaged else []
         facts += [f"{', '.join(neighbours)} triggered"] if neighbours else []

@@ -264,10 +264,15 @@ def run_trial(
         status, reason = "abort", exc.reason
     except InputError as exc:
         # a turn whose wrist target leaves the yaw range (the axis' offset adds to the
-        # target's yaw): the trial fails, the run goes on
-        if not exc.argument.startswith("q_target["):
+        # target's yaw), or a frame the reading checks refuse (a false alarm on a very
+        # noisy sensor): the trial fails, the run goes on; any other bad input raises
+        arg = str(exc.argument)
+        if arg.startswith("q_target["):
+            status, reason = "abort", f"wrist out of its range: {exc}"
+        elif arg.startswith("frames["):
+            status, reason = "abort", f"frame refused by the planner: {exc}"
+        else:
             raise
-        status, reason = "abort", f"wrist out of its range: {exc}"
 
     final_err = world.angle - theta_true0 - target
     true_slips = world.slips
