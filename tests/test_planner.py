@@ -943,3 +943,37 @@ def test_a_stale_cycle_adds_nothing_to_the_estimate(hand):
     assert got.cog_offset == pytest.approx(ref_est.cog_offset, abs=1e-12)
     # the two fresh frames' tilts differ, so a repeat would have moved the axis
     assert abs(ref_est.tilt) > 0.01
+
+
+@pytest.mark.filterwarnings("ignore:.*come from a sensor")
+def test_a_planner_reused_through_reset_matches_a_fresh_one(hand):
+    """``reset()`` forgets the QP's and the placement's warm starts too: the same frames
+    after another grasp give a fresh planner's grips and estimates bit for bit (the OSQP
+    workspace once carried over and changed the last bits from the first cycle)."""
+
+    def frames(seed, offset):
+        world = PinchWorld(hand, "hex_key", faults="default", seed=seed)
+        world.place(offset, 0.1)
+        out = []
+        for k, support in enumerate((1.0, 0.5, 0.0) + (0.0,) * 12):
+            ws = world.step(2.0 + 0.1 * k, support=support)
+            out.append((ws.frames, world.q.copy(), ws.t))
+        return out
+
+    def run(planner, seq):
+        got = []
+        for k, (f, q, t) in enumerate(seq):
+            if k == 3:
+                planner.begin_estimate()
+            st = planner.step(f, q, t)
+            got.append(
+                (st.action, st.grip_force, st.estimate.cog_offset, st.estimate.cog_offset_std)
+            )
+        return got
+
+    first, second = frames(1, -0.03), frames(2, 0.012)
+    fresh = run(GraspPlanner(hand, ToolTask("hex_key"), use_detector=False), second)
+    reused = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    run(reused, first)
+    reused.reset()
+    assert run(reused, second) == fresh

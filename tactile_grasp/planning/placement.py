@@ -682,6 +682,8 @@ def plan_placement(
 ) -> PlacementResult:
     """One-call placement: builds (and caches per hand, pads and weights) the optimiser.
 
+    Each call starts the solver cold, so its result does not depend on earlier calls.
+
     Args:
         hand: the :class:`~tactile_grasp.hand.model.Hand`.
         problem: :class:`PlacementProblem`.
@@ -693,4 +695,5 @@ def plan_placement(
     opt = _CACHE.get(key)
     if opt is None or opt.hand is not hand:
         opt = _CACHE[key] = PlacementOptimizer(hand, pads, weights=weights)
+    opt.reset_warm_start()
     return opt.solve(problem, q0)

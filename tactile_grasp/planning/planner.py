@@ -534,8 +534,14 @@ class GraspPlanner:
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
-        """Forget everything about the current grasp (a new trial)."""
+        """Forget everything about the current grasp (a new trial), the solvers' warm
+        starts included: a planner reused through ``reset()`` gives a fresh one's
+        results, bit for bit."""
         self.estimator.reset()
+        self._qp = None  # the QP's OSQP workspace (rebuilt on the next solve)
+        self._qp_key = None
+        if self._placement is not None:
+            self._placement.reset_warm_start()
         self.regrasps = 0
         self.slips = 0
         self.steps = 0
