@@ -382,3 +382,15 @@ def test_detecting_leaves_the_threads_float_flags_as_they_were(detector, fresh):
     b = detector.detect(fresh.forces[0])
     np.testing.assert_array_equal(a.boxes, b.boxes)
     np.testing.assert_array_equal(a.labels, b.labels)
+
+
+def test_loading_weights_leaves_the_callers_torch_rng_alone():
+    import torch
+
+    """A checkpoint's network is built (random init) and overwritten: the caller's next
+    ``torch.rand`` is the one its own seed gives."""
+    torch.manual_seed(123)
+    want = torch.rand(3)
+    torch.manual_seed(123)
+    Detector.load(DEFAULT_WEIGHTS)
+    assert torch.equal(torch.rand(3), want)

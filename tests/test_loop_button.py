@@ -427,3 +427,10 @@ def test_a_refused_frame_fails_the_trial_and_the_run_goes_on(monkeypatch):
     monkeypatch.setattr(GraspPlanner, "step", bad)
     with pytest.raises(InputError, match="q="):
         run_trial("button_rect", 0)
+
+
+def test_bad_trial_options_are_named():
+    with pytest.raises(InputError, match=r"options\['foo'\]=1: expected a keyword of"):
+        run_trial("button_rect", 0, foo=1)
+    with pytest.raises(InputError, match="max_steps=0: expected an integer >= 1"):
+        run_trial("button_rect", 0, max_steps=0)

@@ -380,3 +380,10 @@ def test_a_refused_frame_fails_the_knob_trial(monkeypatch):
     monkeypatch.setattr(knob_trial.KnobPlanner, "cycle", bad)
     with pytest.raises(InputError, match="q="):
         run_trial("knob_eccentric", 0)
+
+
+def test_bad_knob_trial_budgets_are_named():
+    """``lose_contact_at_step`` 0 or 5.5 injected nothing and the trial succeeded."""
+    for key, bad in (("max_steps", 0), ("lose_contact_at_step", 0), ("lose_contact_at_step", 5.5)):
+        with pytest.raises(InputError, match=f"{key}={bad}: expected an integer >= 1"):
+            run_trial("knob_eccentric", 0, **{key: bad})

@@ -137,6 +137,12 @@ def test_bad_arguments():
         trial_seed(-2, 0)
     with pytest.raises(InputError, match="trials=True"):
         run_trials("tool", "hex_key", trials=True, progress=False)
+    # budgets and options: named, not a "timeout after 6 cycles" or a bare TypeError
+    for key, bad in (("max_steps", 0), ("max_steps", 2.5), ("estimate_steps", -1)):
+        with pytest.raises(InputError, match=f"{key}={bad}: expected an integer >= 1"):
+            run_trial("hex_key", 0, **{key: bad})
+    with pytest.raises(InputError, match=r"planner_options\['bar'\]=2: expected a keyword of"):
+        run_trial("hex_key", 0, planner_options={"bar": 2})
 
 
 def test_a_frame_the_planner_refuses_fails_the_trial_not_the_run(monkeypatch):
@@ -192,3 +198,16 @@ def test_a_noisy_sensors_frame_is_no_flipped_contact():
     check_reading("frame", f, pad, noise)
     default = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
     assert default._reading_noise["right"] == reading_noise(pad)  # no calibration
+
+
+def test_a_regrasp_that_misses_the_tool_and_an_unconverged_estimate_are_said():
+    """A robot told 1/5 of the key's mass reads its COG 134 mm off and re-grasps beside
+    the key: the reason says so (it read "contact lost: object dropped", with no drop
+    counted). An estimate cut short by ``estimate_steps`` is named in the offset
+    failure."""
+    r = run_trial("hex_key", trial_seed(0, 1), known_mass_scale=0.2)
+    assert not r.success and r.drops == 0
+    assert r.failure_reason.startswith("re-grasp missed the tool: targets for a COG +134")
+    r = run_trial("hex_key", trial_seed(0, 1), estimate_steps=2)
+    assert not r.success and r.regrasps == 0
+    assert "after 0 re-grasps; COG estimate not converged within 2 cycles (" in r.failure_reason

@@ -18,6 +18,10 @@ def test_run_json_and_export_html(capsys, tmp_path):
     assert code == 0
     assert {"task", "object", "success_rate", "trials", "loop_hz"} <= set(data)
     assert data["task"] == "knob" and data["object"] == "knob_eccentric"
+    # what reruns it: the base seed, the count and the version
+    from tactile_grasp import __version__
+
+    assert (data["seed"], data["n_trials"], data["version"]) == (3, 1, __version__)
     t = data["trials"][0]
     assert {
         "success",
@@ -177,3 +181,21 @@ def test_demo_checks_trials_before_writing(capsys, tmp_path):
         capsys.readouterr().err
     )
     assert not out.exists()
+
+
+def test_run_no_progress_writes_nothing_to_stderr(capsys):
+    assert main(["run", "knob", "--trials", "1", "--json", "--no-progress"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_a_trial_that_raises_names_itself_for_a_rerun(monkeypatch):
+    from tactile_grasp.sim import trial as trial_mod
+
+    def boom(name, seed, faults="none", recorder=None):
+        raise RuntimeError("boom")
+
+    with pytest.raises(RuntimeError) as info:
+        trial_mod.run_trials("knob", trials=2, seed=5, progress=False, trial_fn=boom)
+    note = info.value.__notes__[0]
+    assert note.startswith("in trial 0 of run_trials('knob', 'knob_eccentric', seed=5")
+    assert f"run_trial('knob_eccentric', {trial_mod.trial_seed(5, 0)}" in note

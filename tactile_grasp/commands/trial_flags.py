@@ -41,6 +41,9 @@ def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) ->
         default="none",
         help="sensor fault preset (default %(default)s)",
     )
+    parser.add_argument(
+        "--no-progress", action="store_true", help="no progress bar on stderr (logs, --json)"
+    )
     parser.add_argument("--meshcat", action="store_true", help="watch in a live meshcat viewer")
     parser.add_argument(
         "--export-html",
@@ -84,6 +87,7 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
             seed=args.seed,
             faults=args.faults,
             recorder=recorder,
+            progress=not getattr(args, "no_progress", False),
         )
     finally:
         if recorder is not None:

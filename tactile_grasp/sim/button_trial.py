@@ -13,13 +13,14 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import check_int
 from ..exceptions import InputError
 from ..hand import Hand
 from ..planning.planner import GraspPlanner
 from ..sensor.simulator import IndentationLimitError
 from ..tasks.button import TARE_FRAMES
 from .button_world import ButtonWorld, ButtonWorldConfig, PadTiltError
-from .trial import TrialResult
+from .trial import TrialResult, check_options
 
 __all__ = ["run_trial"]
 
@@ -56,8 +57,11 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
         (:class:`~tactile_grasp.sim.button_world.PadTiltError`: ``"out of reach: ..."``,
         metric ``out_of_reach_tilt_deg``).
     """
+    from ..tasks.button import ButtonTask
+
+    check_options("options", options, ButtonTask.__init__, also=("config", "max_steps", "panel"))
     config = options.pop("config", None) or ButtonWorldConfig()
-    max_steps = int(options.pop("max_steps", 300))
+    max_steps = check_int("max_steps", options.pop("max_steps", 300), 1)
     options.setdefault("crown_radius", config.crown_radius)
     panel = options.pop("panel", None)
     world = ButtonWorld(

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_finite_float, check_seed
+from .._checks import as_finite_float, check_int, check_seed
 from ..exceptions import InputError
 from ..objects import EccentricKnob
 from ..sensor.simulator import IndentationLimitError
@@ -80,6 +80,10 @@ def run_trial(
 
         raise UnknownNameError("object_name", object_name, ["knob_eccentric"])
     seed = check_seed("seed", seed)
+    max_steps = check_int("max_steps", max_steps, 1)
+    if lose_contact_at_step is not None:
+        # the loop's steps count from 1: a 0 or a fraction injected nothing, silently
+        lose_contact_at_step = check_int("lose_contact_at_step", lose_contact_at_step, 1)
     knob = EccentricKnob() if knob is None else knob
     rng = np.random.default_rng(np.random.SeedSequence([seed, 81]))
     axis = rng.uniform(-5e-3, 5e-3, 2)

@@ -14,12 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_name, check_seed
+from .._checks import check_int, check_name, check_seed
 from ..exceptions import InputError
 from ..planning import GraspPlanner
 from ..sensor.simulator import IndentationLimitError
 from ..tasks.tool import TOOL_OBJECTS, ToolTask
-from .trial import FAULT_PRESETS, TrialResult
+from .trial import FAULT_PRESETS, TrialResult, check_options
 from .world import PinchWorld
 
 __all__ = ["run_trial", "trial_setup"]
@@ -115,6 +115,8 @@ def run_trial(
     check_name("object_name", object_name, TOOL_OBJECTS)
     check_name("faults", faults, FAULT_PRESETS)
     seed = check_seed("seed", seed)
+    max_steps = check_int("max_steps", max_steps, 1)
+    estimate_steps = check_int("estimate_steps", estimate_steps, 1)
     hand = _hand()
     setup = trial_setup(object_name, seed)
     world = PinchWorld(
@@ -124,6 +126,7 @@ def run_trial(
     calibrations = world.calibrate(seed) if faults != "none" else None
     kms = mass_scale if known_mass_scale is None else known_mass_scale
     task = ToolTask(object_name, mass=world.catalogue_object.mass * float(kms))
+    check_options("planner_options", planner_options or {}, GraspPlanner.__init__)
     options = {"perceive_edges": False}
     options.update(planner_options or {})
     planner = GraspPlanner(hand, task, calibrations=calibrations, **options)
@@ -192,6 +195,7 @@ def run_trial(
         return ws, st
 
     failure = ""
+    cut_short = ""  # the last grasp's estimate ran out of cycles unconverged
     drops = 0
     t_wall = time.perf_counter()
 
@@ -215,7 +219,8 @@ def run_trial(
                 break
             planner.begin_estimate()
             regrasped = False
-            for _ in range(int(estimate_steps)):
+            cut_short = ""
+            for k in range(estimate_steps):
                 if state["steps"] >= max_steps:
                     failure = f"timeout after {state['steps']} cycles"
                     break
@@ -224,7 +229,14 @@ def run_trial(
                 if failure:
                     break
                 if st.action == "regrasp" and st.targets is not None and st.targets.q is not None:
-                    world.regrasp(st.targets.q)
+                    if not world.regrasp(st.targets.q)["closed"]:
+                        # the fingers closed beside the tool: the targets left it
+                        failure = (
+                            f"re-grasp missed the tool: targets for a COG "
+                            f"{st.estimate.cog_offset * 1e3:+.1f} mm along the axis put "
+                            "the pads off it"
+                        )
+                        break
                     planner.regrasp_done()
                     state["grip"] = task.grip_min  # the fingers reopened and closed
                     regrasp_log.append(
@@ -239,6 +251,12 @@ def run_trial(
                     break
                 if st.estimate.converged and st.action == "hold":
                     break
+                if k == estimate_steps - 1:
+                    e = st.estimate
+                    cut_short = (
+                        f"COG estimate not converged within {estimate_steps} cycles "
+                        f"({e.cog_offset * 1e3:+.2f} +- {e.cog_offset_std * 1e3:.2f} mm)"
+                    )
             if failure:
                 break
             if not regrasped:
@@ -274,6 +292,8 @@ def run_trial(
     if not failure:
         if final_offset > 2e-3:
             failure = f"offset {final_offset * 1e3:.2f} mm > 2 mm after {regrasps} re-grasps"
+            if cut_short:
+                failure += f"; {cut_short}"
         elif regrasps > 3:
             failure = f"{regrasps} re-grasps > 3"
         elif state["peak"] > task.grip_max * (1.0 + 1e-6):

@@ -94,6 +94,8 @@ class RunSummary:
     trials: tuple[TrialResult, ...]
     loop_hz: float
     wall_time: float
+    #: the base seed of :func:`run_trials` (trial i ran ``trial_seed(seed, i)``)
+    seed: int | None = None
 
     @property
     def success_rate(self) -> float:
@@ -121,16 +123,39 @@ class RunSummary:
         return "" if rate is None else f", named right {rate:.0%}"
 
     def as_dict(self) -> dict[str, Any]:
+        """JSON-ready summary; ``seed`` and ``n_trials`` (with the package ``version``)
+        rerun it: ``run_trials(task, object, trials=n_trials, seed=seed, faults=...)``."""
+        from .. import __version__
+
         return {
             "task": self.task,
             "object": self.object_name,
             "faults": self.faults,
+            "seed": self.seed,
+            "n_trials": len(self.trials),
+            "version": __version__,
             "success_rate": self.success_rate,
             "named_rate": self.named_rate,
             "loop_hz": self.loop_hz,
             "wall_time_s": self.wall_time,
             "trials": [t.as_dict() for t in self.trials],
         }
+
+
+def check_options(name: str, options: dict, target: Callable, *, also: tuple = ()) -> None:
+    """Every key of ``options`` must be a keyword of ``target`` (or in ``also``): an
+    :class:`InputError` naming ``name``, the key and the keywords taken, not the bare
+    ``TypeError`` of the call."""
+    import inspect
+
+    params = inspect.signature(target).parameters
+    taken = {k for k, p in params.items() if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)}
+    taken = (taken | set(also)) - {"self"}
+    for key in options:
+        if key not in taken:
+            raise InputError(
+                f"{name}[{key!r}]", options[key], f"a keyword of {', '.join(sorted(taken))}"
+            )
 
 
 def trial_seed(base_seed: int, index: int) -> int:
@@ -180,7 +205,15 @@ def run_trials(
         bar = tqdm(total=trials, desc=f"{task}/{object_name}", file=sys.stderr, leave=False)
     loop_times: list[float] = []
     for i in range(int(trials)):
-        r = trial_fn(object_name, trial_seed(seed, i), faults=faults, recorder=recorder)
+        s_i = trial_seed(seed, i)
+        try:
+            r = trial_fn(object_name, s_i, faults=faults, recorder=recorder)
+        except Exception as exc:  # say which trial, to rerun it alone
+            exc.add_note(
+                f"in trial {i} of run_trials({task!r}, {object_name!r}, seed={seed}, "
+                f"faults={faults!r}): run_trial({object_name!r}, {s_i}, faults={faults!r})"
+            )
+            raise
         results.append(r)
         lt = r.metrics.get("loop_cycle_s")
         if lt:
@@ -192,4 +225,4 @@ def run_trials(
         bar.close()
     wall = time.perf_counter() - t0
     loop_hz = 1.0 / float(np.median(loop_times)) if loop_times else float("nan")
-    return RunSummary(task, object_name, faults, tuple(results), loop_hz, wall)
+    return RunSummary(task, object_name, faults, tuple(results), loop_hz, wall, seed)

@@ -824,7 +824,10 @@ class Detector:
                     "tactile_grasp.perception.detector.train.train_detector)"
                 )
         try:
-            model = TactileYOLO(ModelConfig(**ck["model_config"]))
+            # the layers' random initial weights are overwritten at once: drawn from a
+            # forked generator, so loading leaves the caller's torch RNG as it was
+            with torch.random.fork_rng(devices=[]):
+                model = TactileYOLO(ModelConfig(**ck["model_config"]))
             model.load_state_dict(ck["state_dict"])
         except (TypeError, RuntimeError, KeyError) as exc:
             raise CheckpointError(

@@ -204,22 +204,25 @@ class TactileYOLO(nn.Module):
 
     @torch.no_grad()
     def fused(self) -> TactileYOLO:
-        """An eval-mode copy with every batch norm folded into its convolution."""
+        """An eval-mode copy with every batch norm folded into its convolution (the new
+        convolutions' random initial weights, overwritten at once, come from a forked
+        generator: the caller's torch RNG is left as it was)."""
         import copy
 
         m = copy.deepcopy(self).eval()
         for blk in [*m.backbone, m.down]:
             conv, bn = blk[0], blk[1]
             scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
-            fused = nn.Conv2d(
-                conv.in_channels,
-                conv.out_channels,
-                3,
-                stride=conv.stride,
-                padding=conv.padding,
-                dilation=conv.dilation,
-                bias=True,
-            )
+            with torch.random.fork_rng(devices=[]):
+                fused = nn.Conv2d(
+                    conv.in_channels,
+                    conv.out_channels,
+                    3,
+                    stride=conv.stride,
+                    padding=conv.padding,
+                    dilation=conv.dilation,
+                    bias=True,
+                )
             fused.weight.copy_(conv.weight * scale.view(-1, 1, 1, 1))
             fused.bias.copy_(bn.bias - bn.running_mean * scale)
             blk[0] = fused
