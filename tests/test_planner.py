@@ -768,9 +768,10 @@ def test_a_decisive_estimate_regrasps_before_it_converges(hand):
     assert not planner._decisive(
         replace(base, cog_offset=-(1e-3 + 1.95 * err), cog_offset_std=0.35e-3)
     )
-    assert not planner._decisive(
-        replace(base, cog_offset=-8e-3, cog_offset_std=0.9e-3)
-    )  # err > tol
+    # an error beyond the tolerance: decisive when the offset is 2 errors beyond it
+    # (8 mm +- 1.03 mm), not when it is not (3 mm +- 1.03 mm: 0.94 mm < 1 mm)
+    assert planner._decisive(replace(base, cog_offset=-8e-3, cog_offset_std=0.9e-3))
+    assert not planner._decisive(replace(base, cog_offset=-3e-3, cog_offset_std=0.9e-3))
     assert not planner._decisive(
         replace(base, cog_offset=-2.5e-3, cog_offset_std=0.35e-3, n_frames=n - 1)
     )
@@ -800,18 +801,20 @@ def _stable_check():
     )  # fmt: skip
 
 
-def test_the_hex_key_left_2_mm_off_is_regrasped(hand):
-    # seed 1's trial 23 (default faults): after one re-grasp the key sat 2.05 mm off;
-    # the estimate read -2.5 +- 0.35 mm after the trial's 80 steps, never converged to
-    # 0.3 mm, and the trial held there and failed; a decisive estimate re-grasps it
+def test_a_decisive_estimate_regrasps_a_far_torx_key(hand):
+    # seed 1's trial 8 (default faults): the Torx key hangs 22.4 mm off; its estimate,
+    # -23.3 +- 6.2 mm (the rim's dead-taxel fills in the error), never converges to
+    # 10 %, and with converged estimates only the trial held there and failed; 2
+    # errors beyond the tolerance, it is decisive and one re-grasp centres the key
     from tactile_grasp.sim.tool_trial import run_trial
     from tactile_grasp.sim.trial import trial_seed
 
-    seed = trial_seed(1, 23)
-    old = run_trial("hex_key", seed, faults="default", planner_options={"regrasp_confidence": 0})
-    assert not old.success and old.final_cog_offset > 2e-3
-    new = run_trial("hex_key", seed, faults="default")
-    assert new.success and new.final_cog_offset < 1e-3 and new.regrasps == 2
+    seed = trial_seed(1, 8)
+    old = run_trial("star_key", seed, faults="default", planner_options={"regrasp_confidence": 0})
+    assert not old.success and old.final_cog_offset > 20e-3 and old.regrasps == 0
+    assert "COG estimate not converged within 80 cycles" in old.failure_reason
+    new = run_trial("star_key", seed, faults="default")
+    assert new.success and new.final_cog_offset < 1e-3 and new.regrasps == 1
 
 
 def test_a_hold_that_cannot_estimate_the_cog_says_so(hand):
@@ -945,6 +948,71 @@ def test_a_stale_cycle_adds_nothing_to_the_estimate(hand):
     assert abs(ref_est.tilt) > 0.01
 
 
+def _line_patch(angle=0.3, dead=(), rows=16, pitch=1e-3, conform=0.08, torsion=0.0):
+    """An ideal line contact through the pad centre: pressure even across the line,
+    conforming traction odd (along the across-line direction), invariant along it,
+    plus a torsional shear ``torsion * (-y, x)`` [N/m]; ``dead`` taxels read NaN."""
+    from types import SimpleNamespace
+
+    c = (np.arange(rows) - 0.5 * (rows - 1)) * pitch
+    x, y = np.meshgrid(c, c)
+    n = np.array([-math.sin(angle), math.cos(angle)])
+    eta = n[0] * x + n[1] * y
+    w = 1.5e-3
+    g = np.exp(-((eta / w) ** 2))
+    t = conform * (eta / w) * g
+    f = np.stack([t * n[0] - torsion * y, t * n[1] + torsion * x, 0.3 * g], axis=-1)
+    ideal = f.copy()
+    valid = np.ones((rows, rows), bool)
+    for r, cc in dead:
+        f[r, cc] = np.nan
+        valid[r, cc] = False
+    seg = SimpleNamespace(forces=f, valid_mask=valid, contact_mask=g > 0.05, pitch=pitch)
+    return seg, ideal
+
+
+def test_dead_taxels_of_a_line_contact_are_filled_across_the_line():
+    """A dead taxel on a flank of a line contact (conforming traction 28 mN there, which
+    cancels against the other flank) is filled from the taxels at the same distance
+    from the line: the summed shear and torsion come back to within 10 % of that
+    taxel's traction and its lever, where the 4-neighbour mean left 2-5 times more;
+    the variance said is 30 % of the filled value per component."""
+    from tactile_grasp.estimation.hand_frame import patch_load, patch_load_with_fill
+
+    # (6, 8): 1.6 mm across the line, on its flank
+    seg, ideal = _line_patch(dead=[(6, 8)])
+    full = _line_patch()[0]
+    f0, m0 = patch_load(full)
+    axis = (0.3, 0.0, 0.0)
+    f_sym, m_sym, fv, mv = patch_load_with_fill(seg, axis=axis)
+    f_nb, m_nb, fv_nb, _ = patch_load_with_fill(seg)
+    traction = np.hypot(*ideal[6, 8, :2])
+    assert traction > 0.025
+    err_sym = np.hypot(*(f_sym - f0)[:2])
+    err_nb = np.hypot(*(f_nb - f0)[:2])
+    assert err_sym < 0.1 * traction and err_nb > 2 * err_sym
+    lever = math.hypot(0.5e-3, 1.5e-3)  # the taxel's distance from the pad origin
+    assert abs(m_sym[2] - m0[2]) < 0.1 * traction * lever
+    assert abs(m_nb[2] - m0[2]) > 2 * abs(m_sym[2] - m0[2])
+    # the variance: (0.3 x the filled value)^2 per force component, with its levers
+    filled = f_sym - (f0 - ideal[6, 8] * [1, 1, -1])  # the filled taxel's F_pad
+    np.testing.assert_allclose(fv, (0.3 * filled) ** 2, rtol=1e-9, atol=1e-12)
+    x, y = 0.5e-3, -1.5e-3  # taxel (6, 8) on the 16 x 16 pad at 1 mm
+    assert mv[2] == pytest.approx(0.09 * (x * x * filled[1] ** 2 + y * y * filled[0] ** 2))
+    assert fv_nb.shape == (3,) and (fv_nb > 0).any()
+    # no dead taxel: nothing filled, no variance; a torsion is read exactly either way
+    seg_t, _ = _line_patch(torsion=2.0)
+    _, m_t, fv_t, mv_t = patch_load_with_fill(seg_t, axis=axis)
+    assert not fv_t.any() and not mv_t.any()
+    _, m_nt = patch_load(_line_patch()[0])
+    # the torsional shear's moment: 2 N/m x sum (x^2 + y^2) over the dilated contact
+    from tactile_grasp._arrays import grow4
+
+    c = (np.arange(16) - 7.5) * 1e-3
+    r2 = c[None, :] ** 2 + c[:, None] ** 2
+    assert m_t[2] - m_nt[2] == pytest.approx(2.0 * r2[grow4(seg_t.contact_mask)].sum(), rel=1e-9)
+
+
 @pytest.mark.filterwarnings("ignore:.*come from a sensor")
 def test_a_planner_reused_through_reset_matches_a_fresh_one(hand):
     """``reset()`` forgets the QP's and the placement's warm starts too: the same frames
@@ -977,3 +1045,57 @@ def test_a_planner_reused_through_reset_matches_a_fresh_one(hand):
     run(reused, first)
     reused.reset()
     assert run(reused, second) == fresh
+
+
+def _hold_and_estimate(world, planner, grip, *, settle, frames):
+    """Lift at a fixed ``grip`` [N], let it settle, then fuse ``frames`` cycles; the
+    last estimate."""
+    world.step(grip, support=1.0)
+    for _ in range(settle):
+        world.step(grip, support=0.0)
+    planner.begin_estimate()
+    for _ in range(frames):
+        ws = world.step(grip, support=0.0)
+        est = planner.step(ws.frames, world.q, ws.t).estimate
+    return est
+
+
+@pytest.mark.parametrize("seed", [0, 6])
+def test_a_torx_key_held_hard_reads_its_lever_arm_through_dead_taxels(hand, seed):
+    """At 7 N the pads' conforming traction on the Torx key's lobes is far larger than
+    the weight's share; dead taxels filled from their 4-neighbours left part of it
+    uncancelled and the lever arm read 39 % short (sensor seed 0) with a standard error
+    that missed it by 5. Filled across the line, the 36 mm lever reads within 12 %,
+    and within 2 standard errors (the fills' static error counted)."""
+    world = PinchWorld(hand, "star_key", faults="default", seed=seed)
+    world.place(-0.036, 0.0)
+    cal = world.calibrate(seed)
+    planner = GraspPlanner(hand, ToolTask("star_key"), use_detector=False, calibrations=cal)
+    est = _hold_and_estimate(world, planner, 7.0, settle=5, frames=15)
+    err = abs(est.cog_offset) - abs(world.cog_offset())
+    assert abs(err) < 0.12 * abs(world.cog_offset())
+    assert abs(err) < 2 * est.cog_offset_std
+
+
+@pytest.mark.parametrize("name", ["hex_key", "star_key"])
+def test_the_planner_takes_the_sensors_crosstalk_out(hand, name):
+    """A sensor with 3 % crosstalk and no other fault: left in, the summed torsion grows
+    by about 4c = 12 % and the mass by 2 % (it leans on its catalogue prior), so the
+    lever arm read 9 % long; with ``crosstalk=0.03`` it is within 0.1 % (2 % asked)."""
+    from tactile_grasp.sensor import FaultConfig, TactileSensor
+
+    def lever(c_planner):
+        world = PinchWorld(hand, name, seed=4)
+        for p in world.pads:
+            world.sensors[p] = TactileSensor(
+                world.tactile_pads[p], FaultConfig(crosstalk=0.03), seed=4
+            )
+        world.place(-0.03, 0.0)
+        planner = GraspPlanner(hand, ToolTask(name), use_detector=False, crosstalk=c_planner)
+        est = _hold_and_estimate(world, planner, 3.0, settle=3, frames=13)
+        return abs(est.cog_offset) / abs(world.cog_offset()) - 1.0
+
+    assert lever(0.0) > 0.07
+    assert abs(lever(0.03)) < 0.02
+    with pytest.raises(InputError, match="crosstalk=0.5"):
+        GraspPlanner(hand, ToolTask(name), crosstalk=0.5)

@@ -33,8 +33,15 @@ from .._arrays import norm3 as _norm
 from .._checks import as_array, check_positive, check_range
 from .._constants import GRAVITY
 from ..exceptions import InputError
+from . import measure as _measure
 
-__all__ = ["DEFAULT_GRAVITY_IN_HAND", "GraspEstimate", "LeverArmEstimator", "patch_load"]
+__all__ = [
+    "DEFAULT_GRAVITY_IN_HAND",
+    "GraspEstimate",
+    "LeverArmEstimator",
+    "patch_load",
+    "patch_load_with_fill",
+]
 
 #: Gravity in the hand base frame when the gripper points down (fingers along +z of
 #: the base, which faces the floor) [m/s^2].
@@ -57,7 +64,9 @@ class GraspEstimate:
             pads' normals, hand kinematics).
         axis_in_hand: unit tool axis (principal axis of the patches) [-], (3,).
         cog_offset: signed COG position along ``axis_in_hand`` from the grasp point [m].
-        cog_offset_std: standard error of ``cog_offset`` [m] (inf before 2 frames).
+        cog_offset_std: standard error of ``cog_offset`` [m] (inf before 2 frames):
+            the frames' noise, the dead taxels' fills and the mass together
+            (:class:`LeverArmEstimator`).
         cog_in_hand: ``grasp_point + cog_offset * axis`` [m], (3,).
         tilt: angle of the axis from the horizontal, in the pad plane [rad].
         object_name: the detector's object class, or None.
@@ -116,40 +125,113 @@ def _coordinates(rows: int, cols: int, pitch: float) -> np.ndarray:
     return out
 
 
-def patch_load(seg, dilate: int = 1) -> tuple[np.ndarray, np.ndarray]:
+def patch_load(seg, dilate: int = 1, *, axis: tuple[float, float, float] | None = None):
     """Force and moment (about the pad origin) the object applies to a pad, pad frame.
 
     Sums ``F_pad = (fx, fy, -fn)`` over the contact taxels dilated by ``dilate`` taxels
-    (the rim carries shear but little pressure). An invalid (dead) taxel with at least
-    two contact taxels among its 4-neighbours is taken as in contact and filled with
-    their mean (interpolation along a line contact); other invalid taxels count zero.
+    (the rim carries shear but little pressure). Invalid (dead) taxels of the contact
+    are filled in (:func:`patch_load_with_fill`).
 
     Returns:
         ((3,) force [N], (3,) moment [N m]) in pad axes.
+    """
+    force, moment, _, _ = patch_load_with_fill(seg, dilate, axis=axis)
+    return force, moment
+
+
+def patch_load_with_fill(
+    seg, dilate: int = 1, *, axis: tuple[float, float, float] | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`patch_load` with the variance its filled-in dead taxels leave.
+
+    Filling. With ``axis = (angle [rad] from pad x, cx, cy [m])``, the axis line of a
+    line contact (a bar pressed along its axis), an invalid taxel within a taxel of the
+    dilated contact is filled from the valid ones at the same distance from the line,
+    on both sides (the pad estimator's fill, :func:`tactile_grasp.estimation.measure`
+    step 3: the pressure is even across the line, the conforming traction odd). That
+    traction grows with the grip, cancels between the line's flanks, and is far larger
+    than the weight's share: filled from its 4-neighbours instead, one dead taxel on a
+    flank of a Torx key's lobe left a load that cancels no more, and the lever arm read
+    at 7 N was off by 17 % (sd over 8 sensors; 4.8 % with this fill, 2.1 % without
+    dead taxels). Without ``axis`` (a round patch), a dead taxel with at least two
+    contact taxels among its 4-neighbours is filled with their mean; other invalid
+    taxels count zero.
+
+    Returns:
+        ``(force, moment, force_var, moment_var)``: the force [N] and moment [N m] of
+        :func:`patch_load` and the variances [N^2], [N^2 m^2] per component of the
+        error the fills leave, ``IMPUTE_REL`` (30 %; 100 % on the pad's two outer
+        rings, where a line ends) of each filled value, independent between taxels.
+        That error is the same in every frame of a hold (the dead taxels do not move).
     """
     contact = seg.contact_mask
     valid = seg.valid_mask
     f = np.asarray(seg.forces, dtype=float)
     rows, cols = contact.shape
-    if not valid.all():
-        f = np.where(valid[..., None], f, 0.0)
-        cf = contact.astype(float)
-        n_contact = _neighbour_sum(cf)
-        dead_in = ~valid & (n_contact >= 2.0)
-        if dead_in.any():
-            fill = _neighbour_sum(f * cf[..., None]) / np.maximum(n_contact, 1.0)[..., None]
-            f[dead_in] = fill[dead_in]
-            contact = contact | dead_in
+    pitch = float(seg.pitch)
+    xyz = _coordinates(rows, cols, pitch)
+    zero = np.zeros(3)
+    force_var, moment_var = zero, zero
     mask = contact
     for _ in range(int(dilate)):
         mask = _grow(mask)
+    if not valid.all():
+        f = np.where(valid[..., None], f, 0.0)
+        filled = None
+        if axis is not None:
+            g = _measure._grid(rows, cols, pitch)
+            region = _grow(mask)
+            vflat = valid.ravel()
+            f3 = np.ascontiguousarray(f.reshape(-1, 3).T)
+            key = (b"lever" + vflat.tobytes() + region.tobytes(), *map(float, axis), 0.0)
+            fill = _measure._impute(f3, vflat, g, region.ravel(), pitch, key)
+            if fill is not None:
+                f = f3.T.reshape(rows, cols, 3)
+                filled = np.zeros(rows * cols, dtype=bool)
+                filled[fill.bad] = True
+                filled = filled.reshape(rows, cols)
+        if filled is None:
+            cf = contact.astype(float)
+            n_contact = _neighbour_sum(cf)
+            filled = ~valid & (n_contact >= 2.0)
+            if filled.any():
+                fill = _neighbour_sum(f * cf[..., None]) / np.maximum(n_contact, 1.0)[..., None]
+                f[filled] = fill[filled]
+        if filled.any():
+            mask = mask | filled
+            rel = np.where(filled, _fill_rel(rows, cols), 0.0)
+            e = (f * rel[..., None]).reshape(-1, 3)  # each filled value's error std
+            x, y = xyz[1], xyz[2]
+            force_var = (e * e).sum(axis=0)
+            moment_var = np.array(
+                [
+                    (y * y * e[:, 2] ** 2).sum(),
+                    (x * x * e[:, 2] ** 2).sum(),
+                    (x * x * e[:, 1] ** 2 + y * y * e[:, 0] ** 2).sum(),
+                ]
+            )
     # one product gives every sum: rows [1, x, y] of the taxel coordinates times the
     # masked forces -> S[0] = sum f, S[1] = sum x f, S[2] = sum y f
-    s = _coordinates(rows, cols, float(seg.pitch)) @ (f.reshape(-1, 3) * mask.reshape(-1, 1))
+    s = xyz @ (f.reshape(-1, 3) * mask.reshape(-1, 1))
     # F = (fx, fy, fn) with fn = -fz; r x F with r = (x, y, 0)
     force = np.array([s[0, 0], s[0, 1], -s[0, 2]])
     moment = np.array([-s[2, 2], s[1, 2], s[1, 1] - s[2, 0]])
-    return force, moment
+    return force, moment, force_var, moment_var
+
+
+#: Relative error of a filled-in dead taxel's value [-]: inside the pad, and on its two
+#: outer rings (where a line contact ends and the field along it changes).
+FILL_REL = 0.3
+FILL_REL_RIM = 1.0
+
+
+@functools.lru_cache(maxsize=8)
+def _fill_rel(rows: int, cols: int) -> np.ndarray:
+    rr, cc = np.divmod(np.arange(rows * cols), cols)
+    ring = np.minimum(np.minimum(rr, rows - 1 - rr), np.minimum(cc, cols - 1 - cc))
+    out = np.where(ring < 2, FILL_REL_RIM, FILL_REL).reshape(rows, cols)
+    out.setflags(write=False)
+    return out
 
 
 class LeverArmEstimator:
@@ -166,7 +248,15 @@ class LeverArmEstimator:
     The state does not move while the object is held, so the estimator averages
     ``M_k`` over the frames since the last reset and divides by the weight term; the
     standard error of ``s`` is the frames' spread of ``M`` over sqrt(n) (the sensor
-    noise dominates it) plus the relative mass uncertainty. The mass fuses the prior
+    noise), the static error of the dead taxels' fills (:func:`patch_load_with_fill`:
+    the same in every frame, so it does not average down) and the relative mass
+    uncertainty together. Measured (default faults, 8 sensor seeds, 36 / 15 / 4 mm off,
+    7 / 4 / 2 N, level and 18 deg tilted): the RMS of error over standard error is
+    0.96 / 1.11 / 1.31 for the Torx key, 0.75 / 0.93 / 0.90 for the hex key and 0.50 /
+    0.26 / 1.56 for the screwdriver (its 0.3 mm errors near the COG are a bias the
+    standard error leaves out; ``DECISIVE_BIAS`` of the planner covers it). Those
+    figures are of frames with the sensor's 1 % crosstalk left in, which read the keys'
+    lever arms 4 % long (the planner's ``crosstalk`` takes it out). The mass fuses the prior
     (the catalogue mass, relative standard deviation ``mass_prior_std``) with the
     measured load along gravity, frame by frame (a scalar Kalman update whose frame
     variance is the measured spread). Noise on the light keys' summed load (tens of
@@ -240,6 +330,8 @@ class LeverArmEstimator:
         self._sum_f = np.zeros(3)
         self._sum_w = 0.0
         self._sum_ww = 0.0
+        self._sum_fill_m = 0.0  # sums of the fills' static error std per frame [N m], [N]
+        self._sum_fill_w = 0.0
         self._axis_sum = np.zeros(3)
         self._axis_ref: np.ndarray | None = None
         self._last: GraspEstimate | None = None
@@ -273,18 +365,27 @@ class LeverArmEstimator:
         self._width = None
         # a reused perception (dropped frame) adds nothing: not its load, nor its axis
         fresh = not (stale and any(stale.get(n, False) for n in names))
-        centroids, forces, moments, origins = [], [], [], []
+        centroids, forces, moments, origins, force_vars, moment_vars = [], [], [], [], [], []
         for name in names:
             per = perceptions[name]
             c = per.contact
             pose = pad_poses[name]
             rot = pose.rotation
             centroids.append(pose.position + rot @ np.array([c.centroid[0], c.centroid[1], 0.0]))
-            f_pad, m_pad = patch_load(per.segmentation, self.dilate)
+            line = c.elongation > 1.3
+            f_pad, m_pad, f_var, m_var = patch_load_with_fill(
+                per.segmentation,
+                self.dilate,
+                axis=(float(c.orientation), float(c.centroid[0]), float(c.centroid[1]))
+                if line
+                else None,
+            )
             forces.append(rot @ f_pad)
             moments.append(rot @ m_pad)
+            force_vars.append((rot * f_var) @ rot.T)
+            moment_vars.append((rot * m_var) @ rot.T)
             origins.append(pose.position)
-            if fresh and c.elongation > 1.3:
+            if fresh and line:
                 ang = c.orientation
                 self._add_axis(rot @ np.array([math.cos(ang), math.sin(ang), 0.0]), None)
         centre = 0.5 * (centroids[0] + centroids[1])
@@ -315,13 +416,21 @@ class LeverArmEstimator:
             if ok_load and ok_dev:
                 m_tot = sum(_cross3(o - centre, f) + m for o, f, m in zip(origins, forces, moments))
                 m_e = float(m_tot @ e)
+                # the fills' static error along e and along gravity (module docstring)
+                var_m = 0.0
+                for o, fv, mv in zip(origins, force_vars, moment_vars):
+                    lever = _cross3(e, o - centre)  # d((o - c) x F) . e = dF . (e x (o - c))
+                    var_m += float(e @ mv @ e + lever @ fv @ lever)
+                var_w = float(gh @ (force_vars[0] + force_vars[1]) @ gh)
                 self._n += 1
                 self._sum_m += m_e
                 self._sum_mm += m_e * m_e
+                self._sum_fill_m += math.sqrt(var_m)
                 self._load_n += 1
                 self._sum_f = self._sum_f + f_tot
                 self._sum_w += w_meas
                 self._sum_ww += w_meas * w_meas
+                self._sum_fill_w += math.sqrt(var_w)
         return self._estimate(t, True, object_name, mu, centre, e)
 
     def _add_axis(self, a: np.ndarray, e: np.ndarray | None) -> None:
@@ -351,8 +460,10 @@ class LeverArmEstimator:
             return m0, math.sqrt(v0)
         mean_w = self._sum_w / n
         var_w = max(self._sum_ww / n - mean_w**2, 1e-12) * n / (n - 1)
-        # variance of the mean measured mass: noise over n frames plus a systematic part
-        v_meas = var_w / g**2 / n + (self.load_bias * mean_w / g) ** 2 + 1e-30
+        # variance of the mean measured mass: noise over n frames plus the systematic
+        # parts (a load bias, the dead taxels' fills: the same in every frame)
+        fill_w = self._sum_fill_w / n
+        v_meas = var_w / g**2 / n + (self.load_bias * mean_w / g) ** 2 + (fill_w / g) ** 2 + 1e-30
         m = (m0 / v0 + (mean_w / g) / v_meas) / (1.0 / v0 + 1.0 / v_meas)
         return m, math.sqrt(1.0 / (1.0 / v0 + 1.0 / v_meas))
 
@@ -405,7 +516,8 @@ class LeverArmEstimator:
             s = m_mean / den
             if n >= 2:
                 var_m = max(self._sum_mm / n - m_mean**2, 0.0) * n / (n - 1)
-                std = math.hypot(math.sqrt(var_m / n) / abs(den), s * mass_std / mass)
+                fill_m = self._sum_fill_m / n  # static: does not average down
+                std = math.sqrt((var_m / n + fill_m**2) / den**2 + (s * mass_std / mass) ** 2)
             else:
                 std = math.inf
         else:

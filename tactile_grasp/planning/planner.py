@@ -50,9 +50,9 @@ the latest tactile frames and returns a frozen :class:`PlanStep`:
    (fingertip placement toward the estimated COG with the casadi/IPOPT
    :class:`~tactile_grasp.planning.placement.PlacementOptimizer`, IK as a fallback)
    when the estimate puts the grasp farther than ``recentre_tolerance`` from the COG
-   (converged, or decisive: ``regrasp_confidence`` errors beyond the tolerance with an
-   error within it, the standard error and ``DECISIVE_BIAS`` together) or the grip it
-   needs exceeds the limit; ``hold`` otherwise.
+   (converged, or decisive: ``regrasp_confidence`` errors beyond the tolerance, the
+   error being the standard error and ``DECISIVE_BIAS`` together) or the grip it needs
+   exceeds the limit; ``hold`` otherwise.
 
 Frames: everything is in the hand base frame; the grasp analysis uses the base
 frame's axes with the origin at the estimated COG (:mod:`tactile_grasp.tasks.base`).
@@ -110,10 +110,11 @@ __all__ = [
     "DEFAULT_GRAVITY_IN_HAND",
 ]
 
-#: The hand-frame estimate's error that no number of frames of one grasp removes [m]
-#: (calibration residue, dead taxels, the grip changing, an L-key's off-axis COG): its
-#: standard error leaves it out, and near the COG the hex and Torx keys' estimates sat
-#: 0.4-0.8 mm off on average whatever the frame count (default faults). A decisive
+#: The hand-frame estimate's error that no number of frames of one grasp removes and
+#: its standard error leaves out [m] (calibration residue and crosstalk, the grip
+#: changing, an L-key's off-axis COG; the dead taxels' fills are in the standard error
+#: now): near the COG the hex and Torx keys' estimates sat 0.4-0.8 mm off on average
+#: whatever the frame count (default faults), the screwdriver's 0.25 mm. A decisive
 #: estimate (:meth:`GraspPlanner._decisive`) counts it with its standard error.
 DECISIVE_BIAS = 0.5e-3
 
@@ -356,9 +357,9 @@ class GraspPlanner:
         slip_squeeze: grip multiplier on a detected slip (>= 1).
         recentre_tolerance: |estimated COG offset| that triggers a re-grasp [m].
         regrasp_confidence: an estimate not converged yet also triggers a re-grasp once
-            its offset lies this many errors beyond ``recentre_tolerance`` and its
-            error is within it, the error being its standard error and
-            ``DECISIVE_BIAS`` (0.5 mm) together, after twice the estimator's
+            its offset lies this many errors beyond ``recentre_tolerance``, the error
+            being its standard error and ``DECISIVE_BIAS`` (0.5 mm) together, after
+            twice the estimator's
             ``min_frames`` frames, for any re-grasp but the last allowed [-] (0:
             converged estimates only). Near the COG the standard error falls slowly
             against the fixed 0.3 mm of convergence: a hex key left 2.05 mm off read
@@ -374,6 +375,12 @@ class GraspPlanner:
             model of the pad holds up to about 2, so 1.5 flags incipient slip).
         quality_refresh_steps: force closure and ε (a qhull hull, ~7 ms) are
             recomputed at least every this many steps ...
+        crosstalk: the sensors' nearest-neighbour crosstalk fraction [-] in [0, 0.2]
+            (a datasheet or calibration value, :class:`tactile_grasp.sensor.FaultConfig`
+            ``crosstalk``), taken out of every frame before perception
+            (:func:`~tactile_grasp.perception.remove_crosstalk`). Left in, 1 % added
+            4 % to the summed torsion while the mass leans on its catalogue prior: the
+            keys' lever arms read 4 % long (1 % with it out, no dead taxels).
         perceive_edges: run the perception's edge finder in every cycle (otherwise it
             runs only when a task reads ``perception.edges``; the pinch never does,
             which saves ~15 % of perception).
@@ -437,6 +444,7 @@ class GraspPlanner:
         max_pair_age: float = 0.05,
         name_frames: int = 5,
         regrasp_confidence: float = 2.0,
+        crosstalk: float = 0.0,
     ) -> None:
         from ..grasp import OBJECTIVES
 
@@ -472,6 +480,7 @@ class GraspPlanner:
             raise InputError("qp_wrenches", qp_wrenches, "an integer >= 1")
         self.qp_wrenches = int(qp_wrenches)
         self.perceive_edges = bool(perceive_edges)
+        self.crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)
         self.contact_tolerance = check_positive("contact_tolerance", contact_tolerance, "m")
         self._kin_cache: tuple | None = None
         self._comp_cache: dict[str, tuple] = {}
@@ -902,7 +911,9 @@ class GraspPlanner:
                 # whole-contact quantities only, so the valley split of the surfaces
                 # (perception.segment._split_valleys) and the ridge re-segmentation
                 # (perception.pipeline, its line fit) are skipped in the loop
-                per = perceive(arrays[p], pitch, ridge=False, valley_ratio=0.0)
+                per = perceive(
+                    arrays[p], pitch, ridge=False, valley_ratio=0.0, crosstalk=self.crosstalk
+                )
                 if self.perceive_edges:
                     per.edges  # noqa: B018  (computed eagerly, inside the timed stage)
                 perceptions[p] = per
@@ -1341,10 +1352,14 @@ class GraspPlanner:
 
     def _decisive(self, est) -> bool:
         """Whether ``est`` may decide a re-grasp: converged, or (module docstring, step 5)
-        ``regrasp_confidence`` errors beyond ``recentre_tolerance`` with an error within
-        it, the error being the standard error and ``DECISIVE_BIAS`` together, over
-        twice the estimator's ``min_frames`` frames, and not for the last re-grasp
-        allowed (which waits for convergence)."""
+        ``regrasp_confidence`` errors beyond ``recentre_tolerance``, the error being
+        the standard error and ``DECISIVE_BIAS`` together, over twice the estimator's
+        ``min_frames`` frames, and not for the last re-grasp allowed (which waits for
+        convergence). With ``regrasp_confidence >= 2`` the move is then expected to at
+        least halve the offset (its error is under half the offset). An error beyond
+        the tolerance does not stop it: a Torx key read -24.0 +- 6.3 mm (true -22.4 mm,
+        dead taxels' fills counted in the error) never converged to 10 % and was held
+        there, a failure."""
         if est.converged:
             return True
         z, tol = self.regrasp_confidence, self.recentre_tolerance
@@ -1353,7 +1368,7 @@ class GraspPlanner:
         if est.n_frames < 2 * self._min_frames:
             return False
         err = math.hypot(float(est.cog_offset_std), DECISIVE_BIAS)
-        return bool(err <= tol and abs(est.cog_offset) - z * err > tol)
+        return bool(abs(est.cog_offset) - z * err > tol)
 
     def _replan(self, est, q, grip) -> PlanTargets | None:
         """Placement toward the estimated COG (casadi/IPOPT), IK as a fallback."""

@@ -127,7 +127,8 @@ def run_trial(
     kms = mass_scale if known_mass_scale is None else known_mass_scale
     task = ToolTask(object_name, mass=world.catalogue_object.mass * float(kms))
     check_options("planner_options", planner_options or {}, GraspPlanner.__init__)
-    options = {"perceive_edges": False}
+    # the planner is told the sensors' crosstalk, as the knob's is (a datasheet value)
+    options = {"perceive_edges": False, "crosstalk": world.sensors[world.pads[0]].faults.crosstalk}
     options.update(planner_options or {})
     planner = GraspPlanner(hand, task, calibrations=calibrations, **options)
     if recorder is not None:
