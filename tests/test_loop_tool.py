@@ -211,3 +211,21 @@ def test_a_regrasp_that_misses_the_tool_and_an_unconverged_estimate_are_said():
     r = run_trial("hex_key", trial_seed(0, 1), estimate_steps=2)
     assert not r.success and r.regrasps == 0
     assert "after 0 re-grasps; COG estimate not converged within 2 cycles (" in r.failure_reason
+
+
+def test_a_trial_records_what_reruns_it():
+    import json
+
+    r = run_trial("hex_key", 0, max_steps=60, planner_options={"max_regrasps": 1})
+    opts = json.loads(json.dumps(r.as_dict()))["metrics"]["options"]
+    assert opts["max_steps"] == 60 and opts["planner_options"] == {"max_regrasps": 1}
+    again = run_trial(
+        r.object_name,
+        r.seed,
+        faults=r.faults,
+        **{k: v for k, v in opts.items() if k != "planner_options"},
+        planner_options=opts["planner_options"],
+    )
+    assert again.as_dict()["failure_reason"] == r.failure_reason
+    assert again.final_cog_offset == r.final_cog_offset and again.steps == r.steps
+    assert r.metrics["detector_failures"] == 0

@@ -104,7 +104,9 @@ def run_trial(
         ``final_grip_N``, ``regrasp_log`` (``offset_true``: the COG − grasp centre after
         each re-grasp, :meth:`PinchWorld.cog_offset`, the opposite sign of
         ``initial_offset_m``; the estimate that triggered it, the method),
-        ``named_object`` (the planner's detector's name for the tool at the end, None
+        ``detector_failures`` (detector calls that raised), ``options`` (the keyword
+        arguments above, to rerun the trial), ``named_object`` (the planner's
+        detector's name for the tool at the end, None
         without one) and ``name_source`` (``"lifted"`` or ``"contact"``: the frames
         that named it). ``history``: per cycle ``t``, ``phase``, ``action``, ``reason``, ``grip``, the two normal forces, the true
         and estimated offsets, the estimate's standard error and the re-grasp count.
@@ -317,6 +319,21 @@ def run_trial(
         "regrasp_log": regrasp_log,
         "wall_time_s": time.perf_counter() - t_wall,
         "detector": planner.detector() is not None,
+        "detector_failures": planner.detector_failures,
+        # what reruns this trial with run_trial (beside its object, seed and faults)
+        "options": {
+            "mass_scale": float(mass_scale),
+            "mu_scale": float(mu_scale),
+            "known_mass_scale": None if known_mass_scale is None else float(known_mass_scale),
+            "max_steps": max_steps,
+            "estimate_steps": estimate_steps,
+            "disturbance": bool(disturbance),
+            # objects (an estimator, calibrations) by their repr: the dict stays JSON
+            "planner_options": {
+                k: v if isinstance(v, (bool, int, float, str, type(None))) else repr(v)
+                for k, v in (planner_options or {}).items()
+            },
+        },
         "named_object": planner.object_name,
         "name_source": planner.name_source,
     }
