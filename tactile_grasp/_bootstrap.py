@@ -7,6 +7,13 @@ interval is a reproducible property of the sample). Values that come in groups
 sharing a cause (the several surface normals of one frame) are resampled by group
 (cluster bootstrap), since resampling them one by one would treat correlated errors
 as independent and give too narrow an interval.
+
+Coverage (measured by simulation, 300 repeats): a median's 95 % interval held the true
+median 92-93 % of the time at 40 to 320 samples; a p95's only 84 % at 40 samples, 91 %
+at 120 and 94 % at 320 (a tail quantile of few samples is resampled from the few values
+beyond it), so a p95 read on 40 pinches is less settled than its interval says. A
+proportion near 0 or 1 is given a Wilson interval (:func:`wilson_interval`) instead: the
+percentile bootstrap of a count of 0 is ``0-0``.
 """
 
 from __future__ import annotations
