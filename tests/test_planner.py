@@ -984,8 +984,8 @@ def test_dead_taxels_of_a_line_contact_are_filled_across_the_line():
     full = _line_patch()[0]
     f0, m0 = patch_load(full)
     axis = (0.3, 0.0, 0.0)
-    f_sym, m_sym, fv, mv = patch_load_with_fill(seg, axis=axis)
-    f_nb, m_nb, fv_nb, _ = patch_load_with_fill(seg)
+    f_sym, m_sym, xy, sd = patch_load_with_fill(seg, axis=axis)
+    f_nb, m_nb, xy_nb, sd_nb = patch_load_with_fill(seg)
     traction = np.hypot(*ideal[6, 8, :2])
     assert traction > 0.025
     err_sym = np.hypot(*(f_sym - f0)[:2])
@@ -994,16 +994,15 @@ def test_dead_taxels_of_a_line_contact_are_filled_across_the_line():
     lever = math.hypot(0.5e-3, 1.5e-3)  # the taxel's distance from the pad origin
     assert abs(m_sym[2] - m0[2]) < 0.1 * traction * lever
     assert abs(m_nb[2] - m0[2]) > 2 * abs(m_sym[2] - m0[2])
-    # the variance: (0.3 x the filled value)^2 per force component, with its levers
+    # its error: 0.3 x the filled value per force component, at the taxel's centre
     filled = f_sym - (f0 - ideal[6, 8] * [1, 1, -1])  # the filled taxel's F_pad
-    np.testing.assert_allclose(fv, (0.3 * filled) ** 2, rtol=1e-9, atol=1e-12)
-    x, y = 0.5e-3, -1.5e-3  # taxel (6, 8) on the 16 x 16 pad at 1 mm
-    assert mv[2] == pytest.approx(0.09 * (x * x * filled[1] ** 2 + y * y * filled[0] ** 2))
-    assert fv_nb.shape == (3,) and (fv_nb > 0).any()
+    np.testing.assert_allclose(xy, [[0.5e-3, -1.5e-3]], atol=1e-15)  # taxel (6, 8)
+    np.testing.assert_allclose(sd, [0.3 * np.abs(filled)], rtol=1e-9, atol=1e-12)
+    assert xy_nb.shape == (1, 2) and (sd_nb > 0).any()
     # no dead taxel: nothing filled, no variance; a torsion is read exactly either way
     seg_t, _ = _line_patch(torsion=2.0)
-    _, m_t, fv_t, mv_t = patch_load_with_fill(seg_t, axis=axis)
-    assert not fv_t.any() and not mv_t.any()
+    _, m_t, xy_t, sd_t = patch_load_with_fill(seg_t, axis=axis)
+    assert xy_t.shape == (0, 2) and sd_t.shape == (0, 3)
     _, m_nt = patch_load(_line_patch()[0])
     # the torsional shear's moment: 2 N/m x sum (x^2 + y^2) over the dilated contact
     from tactile_grasp._arrays import grow4
@@ -1099,3 +1098,41 @@ def test_the_planner_takes_the_sensors_crosstalk_out(hand, name):
     assert abs(lever(0.03)) < 0.02
     with pytest.raises(InputError, match="crosstalk=0.5"):
         GraspPlanner(hand, ToolTask(name), crosstalk=0.5)
+
+
+def test_the_fills_variance_is_the_moment_and_loads_own_monte_carlo():
+    """:func:`fill_variance` against the estimator's own sums perturbed: each filled
+    taxel's force on the pad drawn with its standard deviation, the moment along the
+    pinch axis about the grasp point (``(o - c) x R F + R M``) and the load along
+    gravity recomputed; two pads, rotated, the centre off the pads' origins (the
+    force-moment correlation of one taxel counts: the variance of its moment about the
+    centre is not that about the pad origin plus that of its force)."""
+    from scipy.spatial.transform import Rotation
+
+    from tactile_grasp.estimation.hand_frame import fill_variance
+
+    rng = np.random.default_rng(5)
+    rots = [Rotation.from_euler("xyz", a).as_matrix() for a in ([0.3, -1.2, 0.4], [2.9, 0.2, -0.7])]
+    origins = [np.array([0.004, 0.01, 0.03]), np.array([-0.006, -0.002, 0.02])]
+    xys = [rng.uniform(-7e-3, 7e-3, (3, 2)), rng.uniform(-7e-3, 7e-3, (2, 2))]
+    sds = [rng.uniform(0.01, 0.05, (3, 3)), rng.uniform(0.01, 0.05, (2, 3))]
+    centre = np.array([0.001, 0.006, 0.024])
+    e = np.array([0.2, -0.9, 0.4]) / np.linalg.norm([0.2, -0.9, 0.4])
+    g_hat = np.array([0.1, 0.3, -0.95]) / np.linalg.norm([0.1, 0.3, -0.95])
+    n = 40000
+    m_all = np.zeros(n)
+    w_all = np.zeros(n)
+    for rot, o, xy, sd in zip(rots, origins, xys, sds):
+        d = rng.standard_normal((n, len(xy), 3)) * sd  # force errors, pad axes
+        r = np.concatenate([xy, np.zeros((len(xy), 1))], axis=1)
+        force = d.sum(axis=1) @ rot.T  # R sum dF
+        moment = np.cross(r, d).sum(axis=1) @ rot.T  # R sum r x dF (about the origin)
+        m_e = (np.cross(o - centre, force) + moment) @ e
+        w = force @ g_hat
+        var_m, var_w = fill_variance([(rot, xy, sd)], [o], centre, e, g_hat)
+        assert var_m == pytest.approx(m_e.var(), rel=0.03)
+        assert var_w == pytest.approx(w.var(), rel=0.03)
+        m_all += m_e
+        w_all += w
+    var_m, var_w = fill_variance(list(zip(rots, xys, sds)), origins, centre, e, g_hat)
+    assert (var_m, var_w) == pytest.approx((m_all.var(), w_all.var()), rel=0.03)

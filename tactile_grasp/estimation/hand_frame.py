@@ -41,6 +41,7 @@ __all__ = [
     "LeverArmEstimator",
     "patch_load",
     "patch_load_with_fill",
+    "fill_variance",
 ]
 
 #: Gravity in the hand base frame when the gripper points down (fingers along +z of
@@ -158,11 +159,14 @@ def patch_load_with_fill(
     taxels count zero.
 
     Returns:
-        ``(force, moment, force_var, moment_var)``: the force [N] and moment [N m] of
-        :func:`patch_load` and the variances [N^2], [N^2 m^2] per component of the
-        error the fills leave, ``IMPUTE_REL`` (30 %; 100 % on the pad's two outer
-        rings, where a line ends) of each filled value, independent between taxels.
-        That error is the same in every frame of a hold (the dead taxels do not move).
+        ``(force, moment, fill_xy, fill_std)``: the force [N] and moment [N m] of
+        :func:`patch_load`, and per filled-in taxel its centre ``(k, 2)`` [m] and the
+        standard deviation of the error of its force on the pad ``(k, 3)`` [N]:
+        ``FILL_REL`` (30 %; ``FILL_REL_RIM``, 100 %, on the pad's two outer rings,
+        where a line ends) of each filled component, independent between taxels and
+        components. That error is the same in every frame of a hold (the dead taxels
+        do not move); a force and a moment take it with their own levers
+        (:meth:`LeverArmEstimator.update`).
     """
     contact = seg.contact_mask
     valid = seg.valid_mask
@@ -170,8 +174,7 @@ def patch_load_with_fill(
     rows, cols = contact.shape
     pitch = float(seg.pitch)
     xyz = _coordinates(rows, cols, pitch)
-    zero = np.zeros(3)
-    force_var, moment_var = zero, zero
+    fill_xy, fill_std = _NO_FILL
     mask = contact
     for _ in range(int(dilate)):
         mask = _grow(mask)
@@ -199,24 +202,40 @@ def patch_load_with_fill(
                 f[filled] = fill[filled]
         if filled.any():
             mask = mask | filled
-            rel = np.where(filled, _fill_rel(rows, cols), 0.0)
-            e = (f * rel[..., None]).reshape(-1, 3)  # each filled value's error std
-            x, y = xyz[1], xyz[2]
-            force_var = (e * e).sum(axis=0)
-            moment_var = np.array(
-                [
-                    (y * y * e[:, 2] ** 2).sum(),
-                    (x * x * e[:, 2] ** 2).sum(),
-                    (x * x * e[:, 1] ** 2 + y * y * e[:, 0] ** 2).sum(),
-                ]
-            )
+            at = filled.ravel()
+            fill_xy = xyz[1:, at].T
+            fill_std = np.abs(f.reshape(-1, 3)[at]) * _fill_rel(rows, cols).ravel()[at, None]
     # one product gives every sum: rows [1, x, y] of the taxel coordinates times the
     # masked forces -> S[0] = sum f, S[1] = sum x f, S[2] = sum y f
     s = xyz @ (f.reshape(-1, 3) * mask.reshape(-1, 1))
     # F = (fx, fy, fn) with fn = -fz; r x F with r = (x, y, 0)
     force = np.array([s[0, 0], s[0, 1], -s[0, 2]])
     moment = np.array([-s[2, 2], s[1, 2], s[1, 1] - s[2, 0]])
-    return force, moment, force_var, moment_var
+    return force, moment, fill_xy, fill_std
+
+
+_NO_FILL = (np.zeros((0, 2)), np.zeros((0, 3)))
+
+
+def fill_variance(fills, origins, centre, e, g_hat) -> tuple[float, float]:
+    """Variances of the moment along ``e`` about ``centre`` [N^2 m^2] and of the load
+    along ``g_hat`` [N^2] that the pads' filled-in taxels leave (hand frame).
+
+    ``fills``: per pad ``(rotation (3, 3) pad -> hand, fill_xy (k, 2) [m], fill_std
+    (k, 3) [N])`` of :func:`patch_load_with_fill`; ``origins``: the pads' origins [m]. A
+    filled taxel at ``p`` from the centre with force error ``dF`` moves the moment by
+    ``e . (p x dF) = dF . (e x p)`` and the load by ``dF . g_hat``; taxels and
+    components independent.
+    """
+    var_m = var_w = 0.0
+    for o, (rot, xy, sd) in zip(origins, fills):
+        if sd.shape[0] == 0:
+            continue
+        p = (np.asarray(o) - centre) + xy @ rot[:, :2].T  # (k, 3), hand frame
+        w = np.cross(e, p) @ rot  # (k, 3): e x p in pad axes
+        var_m += float(((sd * w) ** 2).sum())
+        var_w += float(((sd * (g_hat @ rot)) ** 2).sum())
+    return var_m, var_w
 
 
 #: Relative error of a filled-in dead taxel's value [-]: inside the pad, and on its two
@@ -248,8 +267,8 @@ class LeverArmEstimator:
     The state does not move while the object is held, so the estimator averages
     ``M_k`` over the frames since the last reset and divides by the weight term; the
     standard error of ``s`` is the frames' spread of ``M`` over sqrt(n) (the sensor
-    noise), the static error of the dead taxels' fills (:func:`patch_load_with_fill`:
-    the same in every frame, so it does not average down) and the relative mass
+    noise), the static error of the dead taxels' fills (:func:`patch_load_with_fill`,
+    :func:`fill_variance`: the same in every frame, so it does not average down) and the relative mass
     uncertainty together. Measured (default faults, 8 sensor seeds, 36 / 15 / 4 mm off,
     7 / 4 / 2 N, level and 18 deg tilted): the RMS of error over standard error is
     0.96 / 1.11 / 1.31 for the Torx key, 0.75 / 0.93 / 0.90 for the hex key and 0.50 /
@@ -365,7 +384,7 @@ class LeverArmEstimator:
         self._width = None
         # a reused perception (dropped frame) adds nothing: not its load, nor its axis
         fresh = not (stale and any(stale.get(n, False) for n in names))
-        centroids, forces, moments, origins, force_vars, moment_vars = [], [], [], [], [], []
+        centroids, forces, moments, origins, fills = [], [], [], [], []
         for name in names:
             per = perceptions[name]
             c = per.contact
@@ -373,7 +392,7 @@ class LeverArmEstimator:
             rot = pose.rotation
             centroids.append(pose.position + rot @ np.array([c.centroid[0], c.centroid[1], 0.0]))
             line = c.elongation > 1.3
-            f_pad, m_pad, f_var, m_var = patch_load_with_fill(
+            f_pad, m_pad, fill_xy, fill_std = patch_load_with_fill(
                 per.segmentation,
                 self.dilate,
                 axis=(float(c.orientation), float(c.centroid[0]), float(c.centroid[1]))
@@ -382,8 +401,7 @@ class LeverArmEstimator:
             )
             forces.append(rot @ f_pad)
             moments.append(rot @ m_pad)
-            force_vars.append((rot * f_var) @ rot.T)
-            moment_vars.append((rot * m_var) @ rot.T)
+            fills.append((rot, fill_xy, fill_std))
             origins.append(pose.position)
             if fresh and line:
                 ang = c.orientation
@@ -416,12 +434,7 @@ class LeverArmEstimator:
             if ok_load and ok_dev:
                 m_tot = sum(_cross3(o - centre, f) + m for o, f, m in zip(origins, forces, moments))
                 m_e = float(m_tot @ e)
-                # the fills' static error along e and along gravity (module docstring)
-                var_m = 0.0
-                for o, fv, mv in zip(origins, force_vars, moment_vars):
-                    lever = _cross3(e, o - centre)  # d((o - c) x F) . e = dF . (e x (o - c))
-                    var_m += float(e @ mv @ e + lever @ fv @ lever)
-                var_w = float(gh @ (force_vars[0] + force_vars[1]) @ gh)
+                var_m, var_w = fill_variance(fills, origins, centre, e, gh)
                 self._n += 1
                 self._sum_m += m_e
                 self._sum_mm += m_e * m_e
