@@ -403,8 +403,8 @@ def test_wilson_interval_matches_hand_values():
 
 def test_hex_star_interval_counts_frames_and_is_not_zero_width_at_no_swaps():
     """The confusion's interval: the same rate as :func:`hex_star_confusion` on the
-    summed matrix, a Wilson interval on the frames holding a matched key box (a frame's
-    two boxes count once), and a non-zero upper end when nothing was swapped."""
+    summed matrix, a Wilson interval on the frames' Kish effective size (a frame's boxes
+    fully correlated), and a non-zero upper end when nothing was swapped."""
     from tactile_grasp._bootstrap import wilson_interval
     from tactile_grasp.perception.detector.evaluate import hex_star_confusion_interval
     from tactile_grasp.perception.metrics import BoxSet
@@ -422,10 +422,11 @@ def test_hex_star_interval_counts_frames_and_is_not_zero_width_at_no_swaps():
     pairs += [frame([1], [1])] * 60 + [frame([2], [2])] * 20
     truths, dets = zip(*pairs)
     got = hex_star_confusion_interval(truths, dets, names)
-    assert got == pytest.approx(wilson_interval(2 / 140, 100), abs=1e-15)
+    # Kish: (40 x 2 + 60)^2 / (40 x 4 + 60) = 89.1 frames' worth, not 100
+    assert got == pytest.approx(wilson_interval(2 / 140, 140**2 / 220), abs=1e-15)
     clean = [frame([0, 0], [0, 0])] * 40 + [frame([1], [1])] * 60
     lo, hi = hex_star_confusion_interval(*zip(*clean), names)
-    assert lo == 0.0 and hi == pytest.approx(wilson_interval(0.0, 100)[1]) and hi > 0.03
+    assert lo == 0.0 and hi == pytest.approx(wilson_interval(0.0, 140**2 / 220)[1]) and hi > 0.03
     assert np.isnan(hex_star_confusion_interval(*zip(*[frame([2], [2])] * 5), names)).all()
     assert np.isnan(hex_star_confusion_interval(truths, dets, ["a", "b", "c"])).all()
 

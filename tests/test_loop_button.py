@@ -434,3 +434,6 @@ def test_bad_trial_options_are_named():
         run_trial("button_rect", 0, foo=1)
     with pytest.raises(InputError, match="max_steps=0: expected an integer >= 1"):
         run_trial("button_rect", 0, max_steps=0)
+    # a parameter the world passes itself is no option (a "multiple values" TypeError)
+    with pytest.raises(InputError, match=r"options\['pad'\]='x'"):
+        run_trial("button_round", 0, pad="x")

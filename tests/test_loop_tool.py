@@ -141,8 +141,9 @@ def test_bad_arguments():
     for key, bad in (("max_steps", 0), ("max_steps", 2.5), ("estimate_steps", -1)):
         with pytest.raises(InputError, match=f"{key}={bad}: expected an integer >= 1"):
             run_trial("hex_key", 0, **{key: bad})
-    with pytest.raises(InputError, match=r"planner_options\['bar'\]=2: expected a keyword of"):
-        run_trial("hex_key", 0, planner_options={"bar": 2})
+    for bad in ({"bar": 2}, {"hand": 2}):  # "hand": the trial passes it itself
+        with pytest.raises(InputError, match=r"planner_options\['(bar|hand)'\]=2: expected a"):
+            run_trial("hex_key", 0, planner_options=bad)
 
 
 def test_a_frame_the_planner_refuses_fails_the_trial_not_the_run(monkeypatch):

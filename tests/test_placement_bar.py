@@ -325,3 +325,13 @@ def test_pad_pad_clearance_constraint_is_the_sphere_distance(gripper, optimizer,
     rho = gripper.pad("left").half_diagonal
     assert float(g(x, p)) == pytest.approx(((2 * rho + opening) / (2 * rho)) ** 2, rel=1e-12)
     assert nlp["lbg"][row] == 1.0
+
+
+def test_plan_placement_does_not_depend_on_earlier_calls(gripper):
+    """Each call starts the solver cold: the same problem gives the same bits after
+    another problem was solved (a kept warm start changed them)."""
+    a = PlacementProblem(CylinderSurface.centred(0.0025, 0.08), _pose(), [0.0, 0.0, 0.01])
+    b = PlacementProblem(CylinderSurface.centred(0.02, 0.08), _pose(), [0.0, 0.0, -0.02])
+    first = plan_placement(gripper, a, _q_open(gripper)).q.copy()
+    plan_placement(gripper, b, _q_open(gripper))
+    np.testing.assert_array_equal(plan_placement(gripper, a, _q_open(gripper)).q, first)

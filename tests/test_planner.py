@@ -1038,7 +1038,9 @@ def test_a_planner_reused_through_reset_matches_a_fresh_one(hand):
             )
         return got
 
-    first, second = frames(1, -0.03), frames(2, 0.012)
+    # the same placement: the contacts agree within the QP's tolerance, so a kept OSQP
+    # workspace would be reused warm
+    first, second = frames(1, -0.03), frames(2, -0.03)
     fresh = run(GraspPlanner(hand, ToolTask("hex_key"), use_detector=False), second)
     reused = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
     run(reused, first)

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from .._arrays import BoundedCache
 from .._arrays import cross3 as _cross3
 from .._arrays import frozen as _frozen
 from .._arrays import grow4 as _grow
@@ -186,8 +187,9 @@ def patch_load_with_fill(
             region = _grow(mask)
             vflat = valid.ravel()
             f3 = np.ascontiguousarray(f.reshape(-1, 3).T)
-            key = (b"lever" + vflat.tobytes() + region.tobytes(), *map(float, axis), 0.0)
-            fill = _measure._impute(f3, vflat, g, region.ravel(), pitch, key)
+            mask_key = (rows, cols, pitch, vflat.tobytes(), region.tobytes())
+            key = (mask_key, *map(float, axis), 0.0)
+            fill = _measure._impute(f3, vflat, g, region.ravel(), pitch, key, cache=_LEVER_FILLS)
             if fill is not None:
                 f = f3.T.reshape(rows, cols, 3)
                 filled = np.zeros(rows * cols, dtype=bool)
@@ -215,6 +217,9 @@ def patch_load_with_fill(
 
 
 _NO_FILL = (np.zeros((0, 2)), np.zeros((0, 3)))
+#: the line fills of :func:`patch_load_with_fill` (their regions follow the contact, so
+#: they change often): kept apart from the pad estimator's
+_LEVER_FILLS = BoundedCache(32)
 
 
 def fill_variance(fills, origins, centre, e, g_hat) -> tuple[float, float]:

@@ -767,6 +767,7 @@ def _impute(
     pitch: float,
     key: tuple,
     loose: float = 1.0,
+    cache: BoundedCache | None = None,
 ) -> _Fill | None:
     """Fill invalid taxels of ``region`` in place from taxels at the same distance η.
 
@@ -786,7 +787,7 @@ def _impute(
     the taxel grid. Returns the :class:`_Fill` used (None if nothing was filled).
     """
     mask_key, angle, cx, cy, half = key
-    fills = _IMPUTE_CACHE.fetch(mask_key, list)
+    fills = (_IMPUTE_CACHE if cache is None else cache).fetch(mask_key, list)
     hit = None
     for k, fl in enumerate(fills):
         if _pose_close(fl.pose, angle, cx, cy, half, pitch, loose):

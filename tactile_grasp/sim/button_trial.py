@@ -59,7 +59,11 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     """
     from ..tasks.button import ButtonTask
 
-    check_options("options", options, ButtonTask.__init__, also=("config", "max_steps", "panel"))
+    # ButtonWorld.task passes the first 7 (the target, hand, pad, panel, its nominal
+    # pose, the press normal, the start)
+    check_options(
+        "options", options, ButtonTask.__init__, also=("config", "max_steps", "panel"), supplied=7
+    )
     config = options.pop("config", None) or ButtonWorldConfig()
     max_steps = check_int("max_steps", options.pop("max_steps", 300), 1)
     options.setdefault("crown_radius", config.crown_radius)

@@ -128,7 +128,7 @@ def run_trial(
     calibrations = world.calibrate(seed) if faults != "none" else None
     kms = mass_scale if known_mass_scale is None else known_mass_scale
     task = ToolTask(object_name, mass=world.catalogue_object.mass * float(kms))
-    check_options("planner_options", planner_options or {}, GraspPlanner.__init__)
+    check_options("planner_options", planner_options or {}, GraspPlanner.__init__, supplied=2)
     # the planner is told the sensors' crosstalk, as the knob's is (a datasheet value)
     options = {"perceive_edges": False, "crosstalk": world.sensors[world.pads[0]].faults.crosstalk}
     options.update(planner_options or {})

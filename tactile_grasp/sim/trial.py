@@ -142,15 +142,23 @@ class RunSummary:
         }
 
 
-def check_options(name: str, options: dict, target: Callable, *, also: tuple = ()) -> None:
-    """Every key of ``options`` must be a keyword of ``target`` (or in ``also``): an
+def check_options(
+    name: str, options: dict, target: Callable, *, also: tuple = (), supplied: int = 0
+) -> None:
+    """Every key of ``options`` must be a keyword of ``target`` (or in ``also``), other
+    than its first ``supplied`` parameters after ``self`` (the caller passes those): an
     :class:`InputError` naming ``name``, the key and the keywords taken, not the bare
     ``TypeError`` of the call."""
     import inspect
 
-    params = inspect.signature(target).parameters
-    taken = {k for k, p in params.items() if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)}
-    taken = (taken | set(also)) - {"self"}
+    params = [k for k in inspect.signature(target).parameters if k != "self"]
+    kinds = inspect.signature(target).parameters
+    taken = {
+        k
+        for k in params[supplied:]
+        if kinds[k].kind in (kinds[k].KEYWORD_ONLY, kinds[k].POSITIONAL_OR_KEYWORD)
+    }
+    taken |= set(also)
     for key in options:
         if key not in taken:
             raise InputError(
@@ -208,11 +216,12 @@ def run_trials(
         s_i = trial_seed(seed, i)
         try:
             r = trial_fn(object_name, s_i, faults=faults, recorder=recorder)
-        except Exception as exc:  # say which trial, to rerun it alone
-            exc.add_note(
-                f"in trial {i} of run_trials({task!r}, {object_name!r}, seed={seed}, "
-                f"faults={faults!r}): run_trial({object_name!r}, {s_i}, faults={faults!r})"
-            )
+        except Exception as exc:  # say which trial, to rerun it alone (Python >= 3.11)
+            if hasattr(exc, "add_note"):
+                exc.add_note(
+                    f"in trial {i} of run_trials({task!r}, {object_name!r}, seed={seed}, "
+                    f"faults={faults!r}): run_trial({object_name!r}, {s_i}, faults={faults!r})"
+                )
             raise
         results.append(r)
         lt = r.metrics.get("loop_cycle_s")

@@ -114,15 +114,15 @@ def hex_star_confusion_interval(
     truths, detections, class_names, *, score_threshold: float = 0.5, iou_threshold: float = 0.5
 ) -> list[float]:
     """95 % interval ``[lo, hi]`` of :func:`hex_star_confusion`: the Wilson score
-    interval of the detections' swap rate on an effective size of the frames holding a
-    matched hex- or star-key detection.
+    interval of the detections' swap rate on the effective size of its frames.
 
     A frame's key boxes (a hex edge's two flats, a Torx key's lobes) share its pose,
-    noise and class call, so they are counted as one draw: the frame count is the
-    smallest effective size their correlation allows (the interval is the widest it can
-    honestly be, and exact when each frame holds one key box). A percentile bootstrap
-    over frames, used before, gave ``0-0`` for a sample with no swaps; this interval
-    gives ``0-1.9 %`` for none in 200 frames. NaN when nothing was matched.
+    noise and class call, so they are taken as fully correlated: with ``m_f`` matched
+    key boxes in frame ``f``, the effective size is ``(sum m_f)^2 / sum m_f^2`` (Kish;
+    the frame count when every frame holds the same number, less when the counts
+    differ), the smallest their correlation allows. A percentile bootstrap over frames,
+    used before, gave ``0-0`` for a sample with no swaps; this interval gives ``0-1.9 %``
+    for none in 200 one-box frames. NaN when nothing was matched.
     """
     labels = [*class_names, "background"]
     if "hex_key" not in labels or "star_key" not in labels:
@@ -143,7 +143,8 @@ def hex_star_confusion_interval(
     total = matched.sum()
     if total == 0:
         return [float("nan"), float("nan")]
-    return wilson_interval(float(swaps.sum() / total), float(np.count_nonzero(matched)))
+    n_eff = float(total**2 / (matched**2).sum())
+    return wilson_interval(float(swaps.sum() / total), n_eff)
 
 
 #: Contact surfaces that give two or more target boxes (lobes, edge flats, flutes).
