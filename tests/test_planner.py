@@ -755,7 +755,8 @@ def test_a_decisive_estimate_regrasps_before_it_converges(hand):
 
     from tactile_grasp.planning.planner import DECISIVE_BIAS
 
-    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    # the rule at 2 errors (the default is 1, below)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False, regrasp_confidence=2.0)
     world = PinchWorld(hand, "hex_key", seed=0)
     world.place(-0.02, 0.1)
     ws = world.step(2.0, support=0.0)
@@ -772,6 +773,14 @@ def test_a_decisive_estimate_regrasps_before_it_converges(hand):
     # (8 mm +- 1.03 mm), not when it is not (3 mm +- 1.03 mm: 0.94 mm < 1 mm)
     assert planner._decisive(replace(base, cog_offset=-8e-3, cog_offset_std=0.9e-3))
     assert not planner._decisive(replace(base, cog_offset=-3e-3, cog_offset_std=0.9e-3))
+    # an error over half the offset waits (-60 +- 35 mm: 25 mm beyond by 1 error)
+    one = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    assert one.regrasp_confidence == 1.0
+    assert not one._decisive(replace(base, cog_offset=-60e-3, cog_offset_std=35e-3))
+    assert one._decisive(replace(base, cog_offset=-60e-3, cog_offset_std=25e-3))
+    # at 1 error the near-COG hold of seed 1's hex trial 20 (-1.62 +- 0.35 mm) decides
+    assert one._decisive(replace(base, cog_offset=-1.62e-3, cog_offset_std=0.35e-3))
+    assert not planner._decisive(replace(base, cog_offset=-1.62e-3, cog_offset_std=0.35e-3))
     assert not planner._decisive(
         replace(base, cog_offset=-2.5e-3, cog_offset_std=0.35e-3, n_frames=n - 1)
     )
@@ -824,7 +833,11 @@ def test_a_hold_that_cannot_estimate_the_cog_says_so(hand):
     world = PinchWorld(hand, "hex_key", faults="default", seed=3, mass_scale=0.02)
     cal = world.calibrate(3)
     world.place(-0.025, 0.1)
-    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False, calibrations=cal)
+    # at 2 errors its noise never decides a re-grasp (at the default 1 it moves 1.8 mm
+    # once, on an estimate its 50-times-too-large mass prior keeps near zero)
+    planner = GraspPlanner(
+        hand, ToolTask("hex_key"), use_detector=False, calibrations=cal, regrasp_confidence=2.0
+    )
     grip = 1.0
     for support in (1.0, 0.5, 0.0):
         grip = planner.step(world.step(grip, support=support).frames, world.q, world.t).grip_force
@@ -1062,7 +1075,7 @@ def _hold_and_estimate(world, planner, grip, *, settle, frames):
 
 
 @pytest.mark.parametrize("seed", [0, 6])
-def test_a_torx_key_held_hard_reads_its_lever_arm_through_dead_taxels(hand, seed):
+def test_a_torx_key_held_hard_reads_its_lever_arm_through_dead_taxels(hand, seed, monkeypatch):
     """At 7 N the pads' conforming traction on the Torx key's lobes is far larger than
     the weight's share; dead taxels filled from their 4-neighbours left part of it
     uncancelled and the lever arm read 39 % short (sensor seed 0) with a standard error
@@ -1076,6 +1089,24 @@ def test_a_torx_key_held_hard_reads_its_lever_arm_through_dead_taxels(hand, seed
     err = abs(est.cog_offset) - abs(world.cog_offset())
     assert abs(err) < 0.12 * abs(world.cog_offset())
     assert abs(err) < 2 * est.cog_offset_std
+    if seed == 0:  # the fills' static error is in that standard error: without it, less
+        import tactile_grasp.estimation.hand_frame as hf
+
+        monkeypatch.setattr(hf, "FILL_REL", 0.0)
+        monkeypatch.setattr(hf, "FILL_REL_RIM", 0.0)
+        hf._fill_rel.cache_clear()
+        try:
+            world = PinchWorld(hand, "star_key", faults="default", seed=seed)
+            world.place(-0.036, 0.0)
+            bare = GraspPlanner(
+                hand, ToolTask("star_key"), use_detector=False, calibrations=world.calibrate(seed)
+            )
+            no_fill = _hold_and_estimate(world, bare, 7.0, settle=5, frames=15)
+        finally:
+            hf._fill_rel.cache_clear()
+        # (the mass, weighted by its own errors, moves the offset a little: 1.5 %)
+        assert no_fill.cog_offset == pytest.approx(est.cog_offset, rel=0.03)
+        assert no_fill.cog_offset_std < 0.8 * est.cog_offset_std
 
 
 @pytest.mark.parametrize("name", ["hex_key", "star_key"])

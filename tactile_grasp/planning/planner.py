@@ -51,8 +51,8 @@ the latest tactile frames and returns a frozen :class:`PlanStep`:
    :class:`~tactile_grasp.planning.placement.PlacementOptimizer`, IK as a fallback)
    when the estimate puts the grasp farther than ``recentre_tolerance`` from the COG
    (converged, or decisive: ``regrasp_confidence`` errors beyond the tolerance, the
-   error being the standard error and ``DECISIVE_BIAS`` together) or the grip it needs
-   exceeds the limit; ``hold`` otherwise.
+   error being the standard error and ``DECISIVE_BIAS`` together, and at most half the
+   offset) or the grip it needs exceeds the limit; ``hold`` otherwise.
 
 Frames: everything is in the hand base frame; the grasp analysis uses the base
 frame's axes with the origin at the estimated COG (:mod:`tactile_grasp.tasks.base`).
@@ -121,6 +121,11 @@ DECISIVE_BIAS = 0.5e-3
 #: Frames a custom estimator without a ``min_frames`` attribute is taken to need before
 #: its estimate may settle an abort or decide a re-grasp [-].
 DEFAULT_MIN_FRAMES = 10
+
+#: A decisive estimate's error (standard error and ``DECISIVE_BIAS``) is at most this
+#: share of its offset [-]: the move it asks for is expected to at least halve the
+#: offset (an estimate -60 +- 35 mm waits for more frames).
+DECISIVE_MAX_RELATIVE = 0.5
 
 #: pad preset -> (the shipped detector, "") or (None, why it could not be loaded)
 _PRETRAINED: dict[str, tuple[Any, str]] = {}
@@ -358,13 +363,16 @@ class GraspPlanner:
         recentre_tolerance: |estimated COG offset| that triggers a re-grasp [m].
         regrasp_confidence: an estimate not converged yet also triggers a re-grasp once
             its offset lies this many errors beyond ``recentre_tolerance``, the error
-            being its standard error and ``DECISIVE_BIAS`` (0.5 mm) together, after
-            twice the estimator's
-            ``min_frames`` frames, for any re-grasp but the last allowed [-] (0:
-            converged estimates only). Near the COG the standard error falls slowly
-            against the fixed 0.3 mm of convergence: a hex key left 2.05 mm off read
-            -2.5 +- 0.35 mm after the trial's 80 steps, did not converge, and was held
-            there, a failure.
+            being its standard error and ``DECISIVE_BIAS`` (0.5 mm) together and at
+            most half the offset, after twice the estimator's ``min_frames`` frames,
+            for any re-grasp but the last allowed [-] (0: converged estimates only).
+            Near the COG the standard error falls slowly against the fixed 0.3 mm of
+            convergence: a hex key left 2.19 mm off read -1.62 +- 0.35 mm after the
+            trial's 80 steps, did not converge, and was held there, a failure. 1 (an
+            84 % one-sided confidence that the COG lies beyond the tolerance; the last
+            re-grasp still waits for convergence) against 2: hex key 30 / 30 trials
+            with 37 re-grasps against 29 / 30 with 32, Torx key 30 / 30 with 31 against
+            30 / 30 with 30 (seed 1, default faults).
         max_regrasps: re-grasps allowed before the planner holds or aborts.
         uncertainty_sigmas: the task wrench set is widened by the COG moved by this
             many standard errors along the axis.
@@ -443,7 +451,7 @@ class GraspPlanner:
         max_stale_steps: int = 50,
         max_pair_age: float = 0.05,
         name_frames: int = 5,
-        regrasp_confidence: float = 2.0,
+        regrasp_confidence: float = 1.0,
         crosstalk: float = 0.0,
     ) -> None:
         from ..grasp import OBJECTIVES
@@ -1353,13 +1361,12 @@ class GraspPlanner:
     def _decisive(self, est) -> bool:
         """Whether ``est`` may decide a re-grasp: converged, or (module docstring, step 5)
         ``regrasp_confidence`` errors beyond ``recentre_tolerance``, the error being
-        the standard error and ``DECISIVE_BIAS`` together, over twice the estimator's
+        the standard error and ``DECISIVE_BIAS`` together and at most
+        ``DECISIVE_MAX_RELATIVE`` of the offset, over twice the estimator's
         ``min_frames`` frames, and not for the last re-grasp allowed (which waits for
-        convergence). With ``regrasp_confidence >= 2`` the move is then expected to at
-        least halve the offset (its error is under half the offset). An error beyond
-        the tolerance does not stop it: a Torx key read -24.0 +- 6.3 mm (true -22.4 mm,
-        dead taxels' fills counted in the error) never converged to 10 % and was held
-        there, a failure."""
+        convergence). An error beyond the tolerance does not stop it: a Torx key read
+        -24.0 +- 6.3 mm (true -22.4 mm, dead taxels' fills counted in the error), never
+        converged to 10 % and was held there, a failure."""
         if est.converged:
             return True
         z, tol = self.regrasp_confidence, self.recentre_tolerance
@@ -1368,7 +1375,8 @@ class GraspPlanner:
         if est.n_frames < 2 * self._min_frames:
             return False
         err = math.hypot(float(est.cog_offset_std), DECISIVE_BIAS)
-        return bool(abs(est.cog_offset) - z * err > tol)
+        off = abs(est.cog_offset)
+        return bool(off - z * err > tol and err <= DECISIVE_MAX_RELATIVE * off)
 
     def _replan(self, est, q, grip) -> PlanTargets | None:
         """Placement toward the estimated COG (casadi/IPOPT), IK as a fallback."""
