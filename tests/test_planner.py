@@ -813,8 +813,8 @@ def _stable_check():
 def test_a_decisive_estimate_regrasps_a_far_torx_key(hand):
     # seed 1's trial 8 (default faults): the Torx key hangs 22.4 mm off; its estimate,
     # -23.3 +- 6.2 mm (the rim's dead-taxel fills in the error), never converges to
-    # 10 %, and with converged estimates only the trial held there and failed; 2
-    # errors beyond the tolerance, it is decisive and one re-grasp centres the key
+    # 10 %, and with converged estimates only the trial held there and failed; 1
+    # error beyond the tolerance, it is decisive and one re-grasp centres the key
     from tactile_grasp.sim.tool_trial import run_trial
     from tactile_grasp.sim.trial import trial_seed
 
@@ -1169,3 +1169,18 @@ def test_the_fills_variance_is_the_moment_and_loads_own_monte_carlo():
         w_all += w
     var_m, var_w = fill_variance(list(zip(rots, xys, sds)), origins, centre, e, g_hat)
     assert (var_m, var_w) == pytest.approx((m_all.var(), w_all.var()), rel=0.03)
+
+
+def test_the_lever_fills_leave_the_pad_estimators_cache_alone():
+    """The closed loop's line fills (their region follows the contact) keep their own
+    cache: 80 of them once pushed the pad estimator's fills out of its 64 entries."""
+    from tactile_grasp.estimation import measure
+    from tactile_grasp.estimation.hand_frame import _LEVER_FILLS, patch_load_with_fill
+
+    before = dict(measure._IMPUTE_CACHE)
+    n = len(_LEVER_FILLS)
+    for r in range(4, 12):
+        seg, _ = _line_patch(dead=[(6, r)])
+        patch_load_with_fill(seg, axis=(0.3, 0.0, 0.0))
+    assert dict(measure._IMPUTE_CACHE) == before
+    assert len(_LEVER_FILLS) > n or len(_LEVER_FILLS) == _LEVER_FILLS.limit

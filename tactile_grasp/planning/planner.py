@@ -372,7 +372,10 @@ class GraspPlanner:
             84 % one-sided confidence that the COG lies beyond the tolerance; the last
             re-grasp still waits for convergence) against 2: hex key 30 / 30 trials
             with 37 re-grasps against 29 / 30 with 32, Torx key 30 / 30 with 31 against
-            30 / 30 with 30 (seed 1, default faults).
+            30 / 30 with 30 (seed 1, default faults). It trusts the estimate's error: a
+            mass prior 50 times the truth (a 0.4 g key told 18.7 g) holds the estimate
+            near zero with a small error, and at 1 error it asks for a 1.8 mm re-grasp
+            there (at 2 it holds).
         max_regrasps: re-grasps allowed before the planner holds or aborts.
         uncertainty_sigmas: the task wrench set is widened by the COG moved by this
             many standard errors along the axis.
@@ -1365,7 +1368,7 @@ class GraspPlanner:
         ``DECISIVE_MAX_RELATIVE`` of the offset, over twice the estimator's
         ``min_frames`` frames, and not for the last re-grasp allowed (which waits for
         convergence). An error beyond the tolerance does not stop it: a Torx key read
-        -24.0 +- 6.3 mm (true -22.4 mm, dead taxels' fills counted in the error), never
+        -23.3 +- 6.2 mm (true -22.4 mm, dead taxels' fills counted in the error), never
         converged to 10 % and was held there, a failure."""
         if est.converged:
             return True
