@@ -48,7 +48,7 @@ def recorded_stream(object_name: str = "hex_key", n: int = _N_FRAMES, seed: int 
         use_detector=False,
         max_regrasps=0,
         perceive_edges=False,
-        crosstalk=world.sensors[world.pads[0]].faults.crosstalk,  # as the tool trial
+        crosstalk=world.crosstalk,  # as the tool trial
     )
     planner.begin_estimate()
     return hand, planner, stream

@@ -154,7 +154,7 @@ def patch_load_with_fill(
     traction grows with the grip, cancels between the line's flanks, and is far larger
     than the weight's share: filled from its 4-neighbours instead, one dead taxel on a
     flank of a Torx key's lobe left a load that cancels no more, and the lever arm read
-    at 7 N was off by 17 % (sd over 8 sensors; 4.8 % with this fill, 2.1 % without
+    at 7 N was off by 17 % (sd over 8 sensors; 1.5 % with this fill, 2.1 % without
     dead taxels). Without ``axis`` (a round patch), a dead taxel with at least two
     contact taxels among its 4-neighbours is filled with their mean; other invalid
     taxels count zero.
@@ -200,8 +200,8 @@ def patch_load_with_fill(
             n_contact = _neighbour_sum(cf)
             filled = ~valid & (n_contact >= 2.0)
             if filled.any():
-                fill = _neighbour_sum(f * cf[..., None]) / np.maximum(n_contact, 1.0)[..., None]
-                f[filled] = fill[filled]
+                mean = _neighbour_sum(f * cf[..., None]) / np.maximum(n_contact, 1.0)[..., None]
+                f[filled] = mean[filled]
         if filled.any():
             mask = mask | filled
             at = filled.ravel()
@@ -274,13 +274,12 @@ class LeverArmEstimator:
     standard error of ``s`` is the frames' spread of ``M`` over sqrt(n) (the sensor
     noise), the static error of the dead taxels' fills (:func:`patch_load_with_fill`,
     :func:`fill_variance`: the same in every frame, so it does not average down) and the relative mass
-    uncertainty together. Measured (default faults, 8 sensor seeds, 36 / 15 / 4 mm off,
-    7 / 4 / 2 N, level and 18 deg tilted): the RMS of error over standard error is
-    0.96 / 1.11 / 1.31 for the Torx key, 0.75 / 0.93 / 0.90 for the hex key and 0.50 /
-    0.26 / 1.56 for the screwdriver (its 0.3 mm errors near the COG are a bias the
-    standard error leaves out; ``DECISIVE_BIAS`` of the planner covers it). Those
-    figures are of frames with the sensor's 1 % crosstalk left in, which read the keys'
-    lever arms 4 % long (the planner's ``crosstalk`` takes it out). The mass fuses the prior
+    uncertainty together. Measured (default faults with the planner's ``crosstalk``
+    taking the sensor's 1 % out, 8 sensor seeds, 36 / 15 / 4 mm off, 7 / 4 / 2 N, level
+    and 18 deg tilted): the RMS of error over standard error is 0.70 / 0.87 / 1.21 for
+    the Torx key, 0.43 / 0.72 / 0.75 for the hex key and 0.22 / 0.56 / 2.09 for the
+    screwdriver (its 0.2-0.4 mm errors near the COG are a bias the standard error leaves
+    out; ``DECISIVE_BIAS`` of the planner covers it). The mass fuses the prior
     (the catalogue mass, relative standard deviation ``mass_prior_std``) with the
     measured load along gravity, frame by frame (a scalar Kalman update whose frame
     variance is the measured spread). Noise on the light keys' summed load (tens of

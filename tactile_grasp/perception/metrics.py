@@ -57,6 +57,7 @@ __all__ = [
     "pr_curves",
     "average_precision",
     "confusion_matrix",
+    "frame_confusion_matrices",
     "evaluate_detections",
     "bootstrap_intervals",
     "to_coco",
@@ -581,6 +582,24 @@ def evaluate_detections(
 BOOTSTRAP_RESAMPLES = 500
 
 
+def frame_confusion_matrices(
+    truths: Sequence[BoxSet],
+    detections: Sequence[BoxSet],
+    n_classes: int,
+    *,
+    score_threshold: float = 0.5,
+    iou_threshold: float = 0.5,
+) -> np.ndarray:
+    """(F, K+1, K+1) :func:`confusion_matrix` of each frame (matching is per frame, so
+    they sum to the whole set's)."""
+    out = np.zeros((len(truths), n_classes + 1, n_classes + 1))
+    for f, (t, d) in enumerate(zip(truths, detections)):
+        out[f] = confusion_matrix(
+            [t], [d], n_classes, score_threshold=score_threshold, iou_threshold=iou_threshold
+        )
+    return out
+
+
 class _FrameTable:
     """What each frame contributes to the figures, matched once (at one IoU, one score
     threshold), so that a resample of the frames only re-weights sums.
@@ -598,15 +617,18 @@ class _FrameTable:
         self.tp = np.zeros(F)
         self.fp = np.zeros(F)
         self.n_gt = np.zeros(F)
-        self.cm = np.zeros((F, n_classes + 1, n_classes + 1))
+        self.cm = frame_confusion_matrices(
+            truths,
+            detections,
+            n_classes,
+            score_threshold=score_threshold,
+            iou_threshold=iou_threshold,
+        )
         for f, (t, d) in enumerate(zip(truths, detections)):
             r = precision_recall_f1(
                 [t], [d], score_threshold=score_threshold, iou_threshold=iou_threshold
             )
             self.tp[f], self.fp[f], self.n_gt[f] = r.tp, r.fp, len(t)
-            self.cm[f] = confusion_matrix(
-                [t], [d], n_classes, score_threshold=score_threshold, iou_threshold=iou_threshold
-            )
         self.scores, self.matched, self.frame, self.gt = [], [], [], []
         for k in range(n_classes):
             sc, ma, fr = [], [], []

@@ -130,7 +130,7 @@ def run_trial(
     task = ToolTask(object_name, mass=world.catalogue_object.mass * float(kms))
     check_options("planner_options", planner_options or {}, GraspPlanner.__init__, supplied=2)
     # the planner is told the sensors' crosstalk, as the knob's is (a datasheet value)
-    options = {"perceive_edges": False, "crosstalk": world.sensors[world.pads[0]].faults.crosstalk}
+    options = {"perceive_edges": False, "crosstalk": world.crosstalk}
     options.update(planner_options or {})
     planner = GraspPlanner(hand, task, calibrations=calibrations, **options)
     if recorder is not None:

@@ -151,14 +151,9 @@ def check_options(
     ``TypeError`` of the call."""
     import inspect
 
-    params = [k for k in inspect.signature(target).parameters if k != "self"]
-    kinds = inspect.signature(target).parameters
-    taken = {
-        k
-        for k in params[supplied:]
-        if kinds[k].kind in (kinds[k].KEYWORD_ONLY, kinds[k].POSITIONAL_OR_KEYWORD)
-    }
-    taken |= set(also)
+    params = [p for k, p in inspect.signature(target).parameters.items() if k != "self"]
+    keyword = (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    taken = {p.name for p in params[supplied:] if p.kind in keyword} | set(also)
     for key in options:
         if key not in taken:
             raise InputError(

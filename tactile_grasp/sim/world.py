@@ -256,6 +256,12 @@ class PinchWorld:
         """True friction coefficient [-]."""
         return float(self.object.material.mu)
 
+    @property
+    def crosstalk(self) -> float:
+        """The pads' sensor crosstalk fraction [-] (one fault preset for both): the
+        datasheet value a planner is told (``GraspPlanner(crosstalk=)``)."""
+        return float(self.sensors[self.pads[0]].faults.crosstalk)
+
     def axis_in_hand(self) -> np.ndarray:
         """True tool axis (object +x) in the hand frame, (3,)."""
         return self.transform_object_to_hand[:3, :3] @ self.object.principal_axis_in_object

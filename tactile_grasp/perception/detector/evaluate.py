@@ -36,8 +36,8 @@ from tactile_grasp.exceptions import InputError
 from ..._bootstrap import wilson_interval
 from ..metrics import (
     bootstrap_intervals,
-    confusion_matrix,
     evaluate_detections,
+    frame_confusion_matrices,
     pr_curves,
     precision_recall_f1,
 )
@@ -127,18 +127,13 @@ def hex_star_confusion_interval(
     labels = [*class_names, "background"]
     if "hex_key" not in labels or "star_key" not in labels:
         return [float("nan"), float("nan")]
-    per_frame = np.array(
-        [
-            confusion_matrix(
-                [t],
-                [d],
-                len(class_names),
-                score_threshold=score_threshold,
-                iou_threshold=iou_threshold,
-            )
-            for t, d in zip(truths, detections)
-        ]
-    ).reshape(-1, len(labels), len(labels))
+    per_frame = frame_confusion_matrices(
+        truths,
+        detections,
+        len(class_names),
+        score_threshold=score_threshold,
+        iou_threshold=iou_threshold,
+    )
     swaps, matched = _hex_star_counts(per_frame, labels)
     total = matched.sum()
     if total == 0:
