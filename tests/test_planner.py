@@ -652,7 +652,19 @@ def test_a_hand_with_a_custom_pad_preset_still_plans(hand, monkeypatch):
         register_pad(replace(my_pad, normal_range=1.0))
     custom = Hand.from_urdf(hand.urdf_path, pads=pads)
     planner = GraspPlanner(custom, ToolTask("hex_key"), use_detector=False)
-    assert planner.step({"left": None, "right": None}, custom.home(), 0.0).action
+    assert planner.step({"left": None, "right": None}, custom.home(), 0.0).action in ACTIONS
+    # the readings are checked with the registered pad's own ranges: one 10 N taxel is
+    # a reading of my_pad (the default preset's 1 N range would call it mN)
+    from tactile_grasp.sensor import TactileFrame
+
+    def frames(fn, t):
+        f = np.zeros((my_pad.rows, my_pad.cols, 3))
+        f[8, 8, 2] = fn
+        return {p: TactileFrame(f, my_pad, timestamp=t) for p in ("left", "right")}
+
+    planner.step(frames(10.0, 0.01), custom.home(), 0.01)
+    with pytest.raises(InputError, match=r"frames\['left'\].*mN"):
+        planner.step(frames(25.0, 0.02), custom.home(), 0.02)
 
 
 def test_a_detector_that_is_none_or_fails_is_said(hand):

@@ -485,7 +485,6 @@ class PlacementOptimizer:
             [ca.vertcat(*terms.values()), centre, f_net, m_net, tau, ca.horzcat(*points).T],
         )
         self._term_names = tuple(terms)
-        self._rho = rho
         self._nx = nq + 3 * n
         self._solvers: dict[str, Any] = {}
 
