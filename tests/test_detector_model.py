@@ -495,3 +495,84 @@ def test_simulate_frames_refuses_counts_and_seeds_it_cannot_honour(capsys):
         simulate_frames("test", seed=-1, n_frames=3)
     assert main(["eval", "detector", "--n", str(n + 1), "--no-progress"]) == 2
     assert f"--n={n + 1}: expected at most {n}" in capsys.readouterr().err
+
+
+def test_gravity_modes_change_the_gravity_share_and_nothing_else():
+    from tactile_grasp.perception.detector.data import sweep_samples
+
+    objs = ("screwdriver", "button_round")
+    held = sweep_samples("test", seed=4, objects=objs)
+    for mode in ("none", "any", "mixed"):
+        other = sweep_samples("test", seed=4, objects=objs, gravity=mode)
+        # the gravity draws come from a stream of their own: poses, loads, seeds stay
+        strip = [{k: v for k, v in s.items() if k != "gravity"} for s in other]
+        assert strip == [{k: v for k, v in s.items() if k != "gravity"} for s in held]
+    assert {s["gravity"] for s in held} == {(1.0, 0.0)}
+    assert {s["gravity"] for s in sweep_samples("test", seed=4, objects=objs, gravity="none")} == {
+        (0.0, 0.0)
+    }
+    g = np.array(
+        [s["gravity"] for s in sweep_samples("train", seed=4, objects=objs, gravity="any")]
+    )
+    assert g[:, 0].min() >= 0.0 and g[:, 0].max() <= 1.0 and np.ptp(g[:, 1]) > 5.0
+    mixed = [s["gravity"] for s in sweep_samples("train", seed=4, objects=objs, gravity="mixed")]
+    share = np.mean([m == (1.0, 0.0) for m in mixed])
+    assert 0.4 < share < 0.6  # half held, half any
+    with pytest.raises(InputError, match="gravity='up'"):
+        sweep_samples("test", seed=4, objects=objs, gravity="up")
+
+
+@pytest.mark.parametrize("share, phi", [(1.0, 0.0), (0.5, np.pi / 2), (0.8, 2.0), (0.0, 0.0)])
+def test_the_gravity_share_is_the_frames_shear_and_torsion(share, phi):
+    # a level tool held by two pads: each carries half its in-plane weight s m g / 2 as
+    # shear in the drawn direction, and the across-axis part's moment about the grasp
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.perception.detector.data import GRAVITY, _render, render_setup
+
+    pad, _, _, index = render_setup("fingertip_16x16", None)
+    obj = get_object("screwdriver")
+    a, d = 0.4, 0.003  # near the COG at a firm grip: the pad sticks (no gross slip)
+    sample = {
+        "object": "screwdriver",
+        "surface": obj.contact_surfaces[0].name,
+        "offset": d,
+        "lateral": 0.0,
+        "angle": a,
+        "load": 4.0,
+        "seed": 1,
+        "gravity": (share, phi),
+    }
+    f = _render(sample, pad, None, index)[0].astype(float)  # the ideal frame: no clipping
+    from tactile_grasp.sensor import TactileFrame
+
+    frame = TactileFrame(forces=f, pad=pad)
+    w = share * obj.mass * GRAVITY / 2.0
+    across, along = np.array([np.sin(a), -np.cos(a)]), np.array([np.cos(a), np.sin(a)])
+    want = w * (np.cos(phi) * across + np.sin(phi) * along)
+    np.testing.assert_allclose(frame.total_force[:2], want, atol=2e-3)
+    assert frame.torsion == pytest.approx(w * np.cos(phi) * d, abs=2e-5)
+
+
+def test_a_sample_the_pad_cannot_carry_is_listed_not_rendered(monkeypatch, capsys):
+    # a screwdriver's shaft end at the pad's corner: 2 N on that sliver needs more than
+    # the simulator's indentation limit (it ended the shipped recipe's training run)
+    from tactile_grasp.perception.detector import data
+
+    bad = {
+        "object": "screwdriver",
+        "surface": "shaft",
+        "offset": 0.020778518859178807,
+        "lateral": -0.00043668718482973344,
+        "angle": 1.2300110816106218,
+        "load": 2.0,
+        "seed": 6944137307243512483,
+        "gravity": (1.0, 0.0),
+    }
+    good = dict(bad, offset=0.0, lateral=0.0, angle=0.3)
+    monkeypatch.setattr(data, "sweep_samples", lambda *a, **k: [dict(good), dict(bad)])
+    fs = data.simulate_frames("train", seed=0)
+    assert len(fs) == 1 and list(fs.objects) == ["screwdriver"]
+    (skip,) = fs.meta["skipped"]
+    assert skip["index"] == 1 and skip["offset"] == pytest.approx(bad["offset"], abs=1e-6)
+    assert "indent" in skip["reason"] and fs.meta["n_frames"] == 1
+    assert "1 of 2 train samples skipped" in capsys.readouterr().err

@@ -100,7 +100,7 @@ def test_the_summary_names_the_contact_surface(command, capsys):
         (["--depth-mm", "50"], "--depth-mm=50.0: expected an indentation below 9 mm"),
         (["--force", "1e6"], "--force=1000000.0: expected a load pad fingertip_16x16 can carry"),
         (["--surface", "tip"], "--surface='tip': expected one of long_arm_edge, long_arm_flat"),
-        (["--pad", "nopad"], "--pad='nopad': expected one of fingertip_16x16"),
+        (["--pad", "nopad"], "--pad='nopad': expected a pad preset (fingertip_16x16"),
     ],
 )
 @pytest.mark.parametrize("command", ["simulate", "inspect"])

@@ -18,7 +18,18 @@ __all__ = ["COMMANDS", "CommandResult", "discover_targets"]
 
 #: Top-level commands, in the order ``--help`` lists them. A name is listed once its
 #: module exists.
-_ALL = ["simulate", "inspect", "validate", "dataset", "train", "eval", "run", "bench", "demo"]
+_ALL = [
+    "simulate",
+    "inspect",
+    "perceive",
+    "validate",
+    "dataset",
+    "train",
+    "eval",
+    "run",
+    "bench",
+    "demo",
+]
 
 
 def _exists(name: str) -> bool:

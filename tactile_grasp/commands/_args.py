@@ -24,6 +24,7 @@ __all__ = [
     "check_range",
     "check_fraction",
     "check_choice",
+    "pad_of",
     "check_output_file",
     "check_png_file",
     "check_output_dir",
@@ -108,6 +109,26 @@ def check_choice(flag: str, value: Any, valid: Iterable[str]) -> str:
     from tactile_grasp._checks import check_name
 
     return check_name(flag, value, valid)
+
+
+def pad_of(flag: str, value: Any):
+    """The pad a ``--pad`` flag names: a preset, or a pad file ending in ``.json``
+    (:func:`tactile_grasp.sensor.load_pad`: ``TactilePad.to_dict()``'s keys, SI units),
+    so a pad that is no preset needs no Python to be used from the command line."""
+    from tactile_grasp.sensor.pad import PAD_PRESETS, get_pad, load_pad, pad_names
+
+    if isinstance(value, str) and value in PAD_PRESETS:
+        return get_pad(value)
+    if isinstance(value, str) and value.lower().endswith(".json"):
+        try:
+            return load_pad(value)
+        except InputError as exc:
+            raise InputError(
+                flag, value, "a pad file (JSON of TactilePad.to_dict())", str(exc)
+            ) from exc
+    raise InputError(
+        flag, value, f"a pad preset ({', '.join(pad_names())}) or a pad file ending in .json"
+    )
 
 
 def _check_location(flag: str, path: str, folder: Path) -> None:

@@ -106,6 +106,15 @@ def add_arguments(parser) -> None:
         metavar="K",
         help="unloaded frames of the pick-up protocol's tare (default 100; needs --grip-frames)",
     )
+    parser.add_argument(
+        "--gravity",
+        default="held",
+        choices=("held", "none", "any"),
+        help="in-plane gravity share of the pinched test frames: held (level tool, vertical "
+        "pads: the protocol the targets are set on), none (no tangential load: the tool "
+        "still supported, or the pads horizontal), any (random hand orientations). "
+        "Default held",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -153,6 +162,10 @@ def run(args) -> CommandResult:
                 args.grip_frames,
                 "0 with --no-verify (the grip's frames only feed the verifier)",
             )
+    if args.gravity != "held" and args.grip_frames:
+        raise InputError(
+            "--gravity", args.gravity, "held with --grip-frames (the pick-up protocol)"
+        )
     if args.tare_frames is not None:
         check_count("--tare-frames", args.tare_frames, minimum=2, what="the tare's unloaded frames")
         if not args.grip_frames:
@@ -198,6 +211,7 @@ def run(args) -> CommandResult:
         progress=not args.no_progress,
         grip_frames=args.grip_frames,
         tare_frames=tare_frames,
+        gravity=args.gravity,
     )
     multi = None
     if multi_n > 0:
@@ -215,6 +229,7 @@ def run(args) -> CommandResult:
     rep["exact_verifier"] = bool(args.exact_verifier)
     rep["multi_n"] = multi_n
     rep["noise"] = args.noise if args.noise is not None else 0.02
+    rep["gravity"] = args.gravity
     if args.coco_out is not None:
         g, d = write_coco(args.coco_out, truths, dets, fs.class_names, det.shape)
         rep["coco"] = {"gt": str(g), "detections": str(d)}
@@ -232,7 +247,8 @@ def run(args) -> CommandResult:
             if pick
             else "; single frames"
             + ("; exact verifier (held-key refit)" if args.exact_verifier else "")
-        ),
+        )
+        + (f"; gravity {args.gravity}" if args.gravity != "held" else ""),
         f"mAP@0.5 {rep['map50']:.4f}   mAP@[.5:.95] {rep['map50_95']:.4f}   precision "
         f"{rep['precision']:.4f}   recall {rep['recall']:.4f}   F1 {rep['f1']:.4f}",
         "95 % intervals (frame bootstrap; Wilson on the key frames for the confusion): "
@@ -298,5 +314,6 @@ def run(args) -> CommandResult:
     lines.append(
         "targets: "
         + ", ".join(f"{k} {'ok' if ok else 'MISSED'}" for k, ok in rep["targets_met"].items())
+        + (" (the targets are set on the held protocol)" if args.gravity != "held" else "")
     )
     return CommandResult("\n".join(lines), rep)

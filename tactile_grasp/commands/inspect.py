@@ -26,7 +26,7 @@ def add_arguments(parser) -> None:
 def run(args) -> CommandResult:
     from tactile_grasp.perception import perceive
 
-    from .simulate import frame_from_args, surface_of, surface_text
+    from .simulate import frame_from_args, save_out, surface_of, surface_text
 
     frame = frame_from_args(args)
     pad = frame.pad
@@ -37,6 +37,41 @@ def run(args) -> CommandResult:
         f"{len(per.edges.lines)} edge line(s), contact threshold "
         f"{per.segmentation.threshold * 1e3:.1f} mN",
     ]
+    described, surfaces, edges = describe(per)
+    lines += described
+    truth = frame.truth
+    lines.append(
+        f"  truth: {len(truth.boxes)} surface box(es), axis angle "
+        f"{math.degrees(truth.axis_angle):.2f} deg"
+    )
+    png = None
+    if args.png is not None:
+        png = str(save_inspection_png(frame, per, args.png))
+        lines.append(f"picture {png}")
+    out = save_out(args, frame)
+    if out:
+        lines.append(f"frame {out}")
+    data = {
+        "object": args.object,
+        "surface": surface_of(args)[0],
+        "pad": pad.name,
+        "n_surfaces": per.segmentation.n_surfaces,
+        "labels": per.segmentation.labels,
+        "surfaces": surfaces,
+        "edges": edges,
+        "boundary_points_m": per.edges.boundary.points,
+        "contact_orientation_rad": None if per.contact is None else per.contact.orientation,
+        "truth_axis_angle_rad": truth.axis_angle,
+        "png": png,
+        "out": out,
+    }
+    return CommandResult("\n".join(lines), data)
+
+
+def describe(per) -> tuple[list[str], list[dict], list[dict]]:
+    """The readable lines and the JSON records of a perception's surfaces and edges
+    (also ``perceive``'s)."""
+    lines: list[str] = []
     surfaces = []
     for s, summ in zip(per.segmentation.surfaces, per.surfaces):
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(s.normal[2])))))
@@ -74,33 +109,12 @@ def run(args) -> CommandResult:
                 "length_m": e.length,
             }
         )
-    truth = frame.truth
-    lines.append(
-        f"  truth: {len(truth.boxes)} surface box(es), axis angle "
-        f"{math.degrees(truth.axis_angle):.2f} deg"
-    )
-    png = None
-    if args.png is not None:
-        png = str(save_inspection_png(frame, per, args.png))
-        lines.append(f"picture {png}")
-    data = {
-        "object": args.object,
-        "surface": surface_of(args)[0],
-        "pad": pad.name,
-        "n_surfaces": per.segmentation.n_surfaces,
-        "labels": per.segmentation.labels,
-        "surfaces": surfaces,
-        "edges": edges,
-        "boundary_points_m": per.edges.boundary.points,
-        "contact_orientation_rad": None if per.contact is None else per.contact.orientation,
-        "truth_axis_angle_rad": truth.axis_angle,
-        "png": png,
-    }
-    return CommandResult("\n".join(lines), data)
+    return lines, surfaces, edges
 
 
-def save_inspection_png(frame, per, path):
-    """Heat map of fn with surface outlines, shear arrows, edge lines and boundary [mm]."""
+def save_inspection_png(frame, per, path, detections=None):
+    """Heat map of fn with surface outlines, shear arrows, edge lines and boundary [mm];
+    with ``detections`` (a detector's ``Detections``) their boxes, named and scored."""
     from pathlib import Path
 
     import numpy as np
@@ -145,6 +159,25 @@ def save_inspection_png(frame, per, path):
     b = per.edges.boundary
     if len(b.points):
         ax.plot(*(b.points * 1e3).T, "w.", ms=3)
+    if detections is not None:
+        from matplotlib.patches import Rectangle
+
+        for name, score, (x1, y1, x2, y2) in zip(
+            detections.names, detections.scores, detections.boxes
+        ):
+            # taxel (r, c) covers [c, c+1) x [r, r+1): box corners in mm from the centre
+            a, b = (x1 - cols / 2) * h, (y1 - rows / 2) * h
+            ax.add_patch(
+                Rectangle((a, b), (x2 - x1) * h, (y2 - y1) * h, fill=False, ec="orange", lw=1.5)
+            )
+            ax.text(
+                a,
+                (y2 - rows / 2) * h,
+                f"{name} {score:.2f}",
+                color="orange",
+                fontsize=8,
+                va="bottom",
+            )
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
     ax.set_title(

@@ -22,7 +22,8 @@ def add_arguments(parser) -> None:
         "--pad",
         default=DEFAULT_PAD,
         metavar="NAME",
-        help=f"pad preset ({', '.join(pad_names())}; default {DEFAULT_PAD})",
+        help=f"pad preset ({', '.join(pad_names())}; default {DEFAULT_PAD}) or a pad "
+        "file FILE.json (TactilePad.to_dict()'s keys, SI units)",
     )
     parser.add_argument(
         "--surface",
@@ -103,6 +104,12 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         "--png", default=None, metavar="FILE", help="save a picture of the frame (PNG)"
     )
+    parser.add_argument(
+        "--out",
+        default=None,
+        metavar="FILE",
+        help="save the frame as a recording (.npz; tactile-grasp perceive reads it)",
+    )
 
 
 def check_args(args) -> None:
@@ -110,19 +117,20 @@ def check_args(args) -> None:
     errors name the flag and the value as typed (``--depth-mm=-1.0 ... in mm``)."""
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.objects import OBJECT_NAMES, get_object
-    from tactile_grasp.sensor.pad import pad_names
 
     from ._args import (
         check_choice,
         check_finite,
         check_nonnegative,
+        check_output_file,
         check_png_file,
         check_range,
         check_seed,
+        pad_of,
     )
 
     check_choice("--object", args.object, OBJECT_NAMES)
-    check_choice("--pad", args.pad, pad_names())
+    args.pad_ = pad_of("--pad", args.pad)
     if args.surface is not None:
         surfaces = [c.name for c in get_object(args.object).contact_surfaces]
         check_choice("--surface", args.surface, surfaces)
@@ -154,6 +162,19 @@ def check_args(args) -> None:
             )
     if args.png is not None:
         check_png_file("--png", args.png)
+    if args.out is not None:
+        check_output_file("--out", args.out)
+        if not str(args.out).lower().endswith(".npz"):
+            raise InputError("--out", args.out, "a file name ending in .npz (a recording)")
+
+
+def save_out(args, frame) -> str | None:
+    """Write the frame to ``--out`` (a recording), or None without the flag."""
+    if args.out is None:
+        return None
+    from tactile_grasp.sensor.recording import save_frames
+
+    return str(save_frames(args.out, frame))
 
 
 def surface_of(args) -> tuple[str, bool]:
@@ -193,10 +214,8 @@ def _reach_mm(args, pad, pose) -> str:
 
 def frame_from_args(args):
     """The frame the contact flags of :func:`add_arguments` describe (also ``inspect``)."""
-    from tactile_grasp.sensor import get_pad
-
     check_args(args)
-    pad = get_pad(args.pad)
+    pad = args.pad_
     pose = {
         "offset": args.offset_mm[0] * 1e-3,
         "lateral": args.offset_mm[1] * 1e-3,
@@ -325,6 +344,9 @@ def run(args) -> CommandResult:
         )
     if png:
         lines.append(f"picture  {png}")
+    out = save_out(args, frame)
+    if out:
+        lines.append(f"frame    {out}")
     data = {
         "object": truth.object_name,
         "surface": surface_of(args)[0],
@@ -340,5 +362,6 @@ def run(args) -> CommandResult:
         "truth": truth.to_dict(),
         "forces_N": np.where(np.isfinite(frame.forces), frame.forces, np.nan).tolist(),
         "png": png,
+        "out": out,
     }
     return CommandResult("\n".join(lines), data)

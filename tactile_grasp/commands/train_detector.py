@@ -73,6 +73,14 @@ def add_arguments(parser) -> None:
         default=1,
         help="noise seeds (and jitter draws) per training grid point (default 1)",
     )
+    parser.add_argument(
+        "--gravity",
+        default="held",
+        choices=("held", "any", "mixed"),
+        help="in-plane gravity share of the pinched training frames: held (level tool, "
+        "vertical pads: the eval's protocol), any (random hand orientations), mixed (half "
+        "each; the shipped weights). Default held",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -88,7 +96,7 @@ def _markdown(rec: dict, res, out: Path) -> str:
         f"- data: {d.get('source')} ({d.get('n_frames')} frames; "
         + ", ".join(
             f"{k}={d[k]}"
-            for k in ("split", "step_m", "loads_N", "n_seeds", "jitter", "faults")
+            for k in ("split", "step_m", "loads_N", "n_seeds", "jitter", "gravity", "faults")
             if k in d
         )
         + ")",
@@ -152,6 +160,7 @@ def run(args) -> CommandResult:
             progress=progress,
             jitter=args.jitter,
             n_seeds=args.n_seeds,
+            gravity=args.gravity,
         )
         if args.cache:
             fs.save(args.cache)

@@ -11,13 +11,23 @@
   temperature effects (:class:`TactileSensor`, presets ``none|default|harsh``).
 * :mod:`.calibration` — calibration and temperature compensation.
 * :mod:`.indenters` — analytic indenters (sphere, wedge, flat punch) for validation.
+* :mod:`.recording` — frames on disk (``save_frames`` / ``load_frames``: ``.npz``
+  recordings, bare ``.npy`` force arrays), read by ``tactile-grasp perceive``.
 * :mod:`.plot` — heat map with shear arrows (matplotlib, imported lazily).
 """
 
 from .calibration import Calibration, calibrate, compensation_error
 from .faults import FAULT_PRESETS, FaultConfig, TactileSensor, get_faults
 from .frame import FrameTruth, TactileFrame
-from .pad import DEFAULT_PAD, PAD_PRESETS, TactilePad, get_pad, pad_names, register_pad
+from .pad import (
+    DEFAULT_PAD,
+    PAD_PRESETS,
+    TactilePad,
+    get_pad,
+    load_pad,
+    pad_names,
+    register_pad,
+)
 from .plot import plot_frame, save_frame_png
 from .simulator import DEFAULT_NORMAL_FORCE, ContactField, PadSimulator, simulate
 from .traction import BrushSolution, solve_brush_traction
@@ -27,6 +37,7 @@ __all__ = [
     "PAD_PRESETS",
     "DEFAULT_PAD",
     "get_pad",
+    "load_pad",
     "pad_names",
     "register_pad",
     "TactileFrame",

@@ -45,7 +45,15 @@ from .._checks import check_name, check_pitch, check_positive, check_range
 from .._pad_grids import PAD_GRIDS
 from ..exceptions import InputError
 
-__all__ = ["TactilePad", "PAD_PRESETS", "DEFAULT_PAD", "get_pad", "pad_names", "register_pad"]
+__all__ = [
+    "TactilePad",
+    "PAD_PRESETS",
+    "DEFAULT_PAD",
+    "get_pad",
+    "load_pad",
+    "pad_names",
+    "register_pad",
+]
 
 
 @lru_cache(maxsize=64)
@@ -229,6 +237,78 @@ class TactilePad:
             "oversample": self.oversample,
             "edge_radius_m": self.edge_radius,
         }
+
+    @classmethod
+    def from_dict(cls, data: Any, name: str = "pad") -> TactilePad:
+        """The pad a :meth:`to_dict` record describes (SI units, its keys; ``oversample``
+        and ``edge_radius_m`` may be left out for their defaults). A missing or unknown
+        key is an :class:`InputError` naming ``name`` and the key, and every value is
+        checked as the constructor checks it."""
+        if not isinstance(data, dict):
+            raise InputError(name, data, "a dict of TactilePad.to_dict() keys")
+        unknown = sorted(set(data) - set(_RECORD_KEYS))
+        if unknown:
+            raise InputError(
+                f"{name}[{unknown[0]!r}]",
+                data[unknown[0]],
+                f"only the keys {', '.join(_RECORD_KEYS)} (SI units, as TactilePad.to_dict())",
+            )
+        missing = [k for k in _RECORD_KEYS if k not in data and k not in _RECORD_OPTIONAL]
+        if missing:
+            raise InputError(
+                name,
+                f"<record without {', '.join(missing)}>",
+                f"the keys {', '.join(k for k in _RECORD_KEYS if k not in _RECORD_OPTIONAL)}",
+            )
+        kw = {field: data[key] for key, field in _RECORD_KEYS.items() if key in data}
+        try:
+            return cls(**kw)
+        except InputError as exc:  # the record's key, not the field's
+            key = next((k for k, f in _RECORD_KEYS.items() if f == exc.argument), None)
+            if key is None:
+                raise
+            raise InputError(f"{name}[{key!r}]", exc.value, exc.expected) from exc
+
+
+#: :meth:`TactilePad.to_dict`'s keys -> the fields they hold
+_RECORD_KEYS = {
+    "name": "name",
+    "rows": "rows",
+    "cols": "cols",
+    "pitch_m": "pitch",
+    "E_Pa": "E",
+    "nu": "nu",
+    "thickness_m": "thickness",
+    "normal_range_N": "normal_range",
+    "shear_range_N": "shear_range",
+    "oversample": "oversample",
+    "edge_radius_m": "edge_radius",
+}
+_RECORD_OPTIONAL = ("oversample", "edge_radius_m")
+
+
+def load_pad(path: Any) -> TactilePad:
+    """The pad a JSON file describes: one object with :meth:`TactilePad.to_dict`'s keys
+    (SI units), e.g. ``{"name": "my_pad", "rows": 8, "cols": 8, "pitch_m": 0.002,
+    "E_Pa": 5e5, "nu": 0.49, "thickness_m": 0.003, "normal_range_N": 2.0,
+    "shear_range_N": 1.0}``. Write one with ``json.dump(pad.to_dict(), f)``. The pad is
+    not registered (:func:`register_pad` does that).
+
+    Raises:
+        InputError: naming ``path`` when the file is missing or is not such a JSON
+            object, or naming the key whose value the pad refuses.
+    """
+    import json
+    from pathlib import Path
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("path", str(path), "an existing pad file (JSON)")
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError("path", str(path), "a JSON file of one pad", str(exc)) from exc
+    return TactilePad.from_dict(data, name=p.name)
 
 
 #: Name of the default pad preset.

@@ -41,7 +41,15 @@ In-process sweep (:func:`simulate_frames`, used by ``train detector`` without
   tangential load ``m g / 2`` per pad across the principal axis and a torsion
   ``m g d / 2`` about the pad normal, ``d`` the grasp's offset from the COG [m]
   (quasi-static equal-share model, as the dataset generator's). Buttons (pressed) get
-  none.
+  none. That is the held protocol (``gravity="held"``, the default): the tool level,
+  the pads vertical. ``gravity`` draws other hand orientations (``GRAVITY_MODES``):
+  ``"none"`` (the pads horizontal, or the tool still on its support: no tangential
+  load, no torsion); ``"any"`` (a share ``s ~ U(0, 1)`` of the weight in the pad plane,
+  at an angle ``phi ~ U(0, 2 pi)`` from "down" across the axis toward the axis: shear
+  ``s m g / 2`` in that direction and torsion ``s m g d cos(phi) / 2``, the along-axis
+  part passing through the grasp line); ``"mixed"`` (half the samples held, half
+  ``"any"``: what the shipped weights are trained on, so that they name a tool by its
+  contact, not by the one shear direction and size of the held protocol).
 * Sensor faults: the ``"default"`` preset (2 % FS noise, 5 % dead taxels read NaN,
   crosstalk, offsets, drift); ``noise`` overrides its white-noise fraction.
 * Pick-up protocol (``grip_frames=K``, ``eval detector --grip-frames K``): each
@@ -91,6 +99,7 @@ __all__ = [
     "CONTAINED",
     "MIN_PER_OBJECT",
     "JITTER_LATERAL",
+    "GRAVITY_MODES",
     "GRIP_RATE",
     "TARE_FRAMES",
     "detection_boxes",
@@ -114,6 +123,8 @@ CONTAINED = 0.5
 MIN_PER_OBJECT = 600
 #: Half-range of the sideways shift of tools and the knob with ``jitter`` [m].
 JITTER_LATERAL = 0.5e-3
+#: The gravity shares a sweep can give its pinched samples (module docstring).
+GRAVITY_MODES = ("held", "none", "any", "mixed")
 #: Frame rate of the pick-up protocol's tare and grip reads [Hz].
 GRIP_RATE = 1000.0
 #: Unloaded frames of the pick-up protocol's tare, by default [-].
@@ -253,11 +264,15 @@ def sweep_samples(
     min_per_object: int = MIN_PER_OBJECT,
     surfaces: Sequence[str] | None = None,
     jitter: bool = False,
+    gravity: str = "held",
 ) -> list[dict]:
     """The sample list of the sweep (see the module docstring), in a fixed order.
 
     ``jitter`` (train split only): angles jittered within their bins and tools shifted
-    sideways (module docstring).
+    sideways (module docstring). ``gravity``: the in-plane gravity share of the pinched
+    samples (``GRAVITY_MODES``, module docstring); each sample gets ``"gravity": (s,
+    phi)``, drawn from a seed stream of its own (``"held"`` leaves every other draw as it
+    was).
 
     Each sample: ``{"object", "surface", "offset" [m], "lateral" [m], "angle" [rad],
     "load" [N], "seed"}``.
@@ -334,9 +349,36 @@ def sweep_samples(
                     if obj.kind != "button":
                         smp["lateral"] = float(rng.uniform(-1.0, 1.0) * JITTER_LATERAL)
                 out.append(smp)
+    check_name("gravity", gravity, GRAVITY_MODES)
+    g_rng = np.random.default_rng(
+        np.random.SeedSequence(int(seed), spawn_key=(10, _SPLIT_CODE[split]))
+    )
     for i, smp in enumerate(out):
         smp["seed"] = sample_seed(seed, split, i)
+        smp["gravity"] = _gravity_draw(gravity, g_rng)
     return out
+
+
+def _sample_record(s: dict) -> dict:
+    """A sample's pose and load, rounded for a report (SI units)."""
+    out = {k: s[k] for k in ("object", "surface") if k in s}
+    for k in ("offset", "lateral", "angle", "load"):
+        if k in s:
+            out[k] = round(float(s[k]), 6)
+    return out
+
+
+def _gravity_draw(mode: str, rng) -> tuple[float, float]:
+    """``(s, phi)`` of one sample (module docstring): the share of the weight that lies
+    in the pad plane and its direction from the across-axis "down" toward the axis."""
+    if mode == "held":
+        return (1.0, 0.0)
+    if mode == "none":
+        return (0.0, 0.0)
+    u = rng.uniform(size=3)  # three draws whatever the mode: one stream for both
+    if mode == "mixed" and u[0] < 0.5:
+        return (1.0, 0.0)
+    return (float(u[1]), float(2.0 * np.pi * u[2]))
 
 
 def detection_boxes(
@@ -431,10 +473,15 @@ def _render(sample: dict, pad, sensor_config, class_index: dict, mass: float | N
         kw["pad_size"] = (pad.cols * pad.pitch, pad.rows * pad.pitch)
     ft, mz = (0.0, 0.0), 0.0
     if obj.kind != "button":
-        w = (obj.mass if mass is None else float(mass)) * GRAVITY / 2.0
+        share, phi = sample.get("gravity", (1.0, 0.0))
+        w = share * (obj.mass if mass is None else float(mass)) * GRAVITY / 2.0
         a = sample["angle"]
-        ft = (w * np.sin(a), -w * np.cos(a))  # across the axis, "down"
-        mz = w * sample["offset"]
+        across = np.array([np.sin(a), -np.cos(a)])  # across the axis, "down" at phi = 0
+        along = np.array([np.cos(a), np.sin(a)])
+        ft = tuple(w * (np.cos(phi) * across + np.sin(phi) * along))
+        # only the across-axis part has a lever arm about the pad normal: the COG lies
+        # on the axis, so the along-axis part passes through the grasp line
+        mz = w * np.cos(phi) * sample["offset"]
     frame = simulate(
         pad,
         obj,
@@ -472,6 +519,7 @@ def simulate_frames(
     jitter: bool = False,
     grip_frames: int = 0,
     tare_frames: int = TARE_FRAMES,
+    gravity: str = "held",
 ) -> FrameSet:
     """Render the sweep (module docstring) with the pad simulator.
 
@@ -494,6 +542,8 @@ def simulate_frames(
         grip_frames: > 0: the pick-up protocol with this many grip frames (module
             docstring; at least 2), 0: single frames.
         tare_frames: the pick-up protocol's unloaded frames (at least 2).
+        gravity: the in-plane gravity share of the pinched samples (``GRAVITY_MODES``,
+            module docstring; single frames only for other than ``"held"``).
     """
     pad_obj, faults, class_names, class_index = render_setup(pad, noise)
     for name, v, lo in (("grip_frames", grip_frames, 0), ("tare_frames", tare_frames, 2)):
@@ -501,6 +551,9 @@ def simulate_frames(
             raise InputError(name, v, f"a number of frames >= {lo}")
     if grip_frames == 1:
         raise InputError("grip_frames", grip_frames, "0 (single frames) or at least 2")
+    check_name("gravity", gravity, GRAVITY_MODES)
+    if grip_frames and gravity != "held":
+        raise InputError("gravity", gravity, '"held" with grip_frames (the pick-up protocol)')
     samples = sweep_samples(
         split,
         seed=seed,
@@ -511,6 +564,7 @@ def simulate_frames(
         n_seeds=n_seeds,
         surfaces=surfaces,
         jitter=jitter,
+        gravity=gravity,
     )
     if n_frames is not None:
         k = check_int("n_frames", n_frames, 1, "frames to draw")
@@ -529,18 +583,37 @@ def simulate_frames(
         from tqdm import tqdm
 
         it = tqdm(samples, desc=f"simulate {split} frames", file=sys.stderr, unit="frame")
-    forces, boxes, labels, grips = [], [], [], []
-    for s in it:
+    forces, boxes, labels, grips, kept, skipped = [], [], [], [], [], []
+    for i, s in enumerate(it):
+        try:
+            if grip_frames:
+                f, b, lab, g = _render_pickup(
+                    s, pad_obj, faults, class_index, int(grip_frames), int(tare_frames)
+                )
+            else:
+                f, b, lab = _render(s, pad_obj, faults, class_index)
+        except InputError as exc:
+            if exc.argument != "normal_force":
+                raise
+            # a load the pad cannot carry at that pose (a tool's end at the pad's
+            # corner: its sliver of contact would need more than the simulator's
+            # indentation limit): no frame a pinch could give; listed, not rendered
+            skipped.append({**_sample_record(s), "index": i, "reason": str(exc)})
+            continue
         if grip_frames:
-            f, b, lab, g = _render_pickup(
-                s, pad_obj, faults, class_index, int(grip_frames), int(tare_frames)
-            )
             grips.append(g)
-        else:
-            f, b, lab = _render(s, pad_obj, faults, class_index)
+        kept.append(s)
         forces.append(f)
         boxes.append(b)
         labels.append(lab)
+    if skipped:
+        print(
+            f"simulate_frames: {len(skipped)} of {len(samples)} {split} samples skipped, their "
+            f"load too large for the pad at their pose (FrameSet.meta['skipped']); first: "
+            f"{skipped[0]}",
+            file=sys.stderr,
+        )
+    samples = kept
     meta = {
         "source": "simulator",
         "split": split,
@@ -552,9 +625,12 @@ def simulate_frames(
         "angles_rad": [float(x) for x in angles],
         "n_seeds": int(n_seeds),
         "jitter": bool(jitter) and split == "train",
+        "gravity": gravity,
         "faults": "default" if noise is None else f"default, noise={float(noise):g}",
         "seed_scheme": "SeedSequence(seed, spawn_key=(split_code, index)), train 0 / test 2",
     }
+    if skipped:
+        meta["skipped"] = skipped
     if grip_frames:
         meta["pickup"] = {
             "grip_frames": int(grip_frames),

@@ -124,7 +124,14 @@ from .model import SIZE_GAIN, ModelConfig, TactileYOLO
 from .single import SingleFrameNet
 from .verify import LineVerifier, check_weight
 
-__all__ = ["Detections", "Detector", "DEFAULT_WEIGHTS", "CHECKPOINT_FORMAT", "pad_record"]
+__all__ = [
+    "Detections",
+    "Detector",
+    "DEFAULT_WEIGHTS",
+    "CHECKPOINT_FORMAT",
+    "pad_record",
+    "no_contact_reason",
+]
 
 #: Path of the shipped weights.
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "data" / "detector_default.pt"
@@ -261,6 +268,60 @@ def _sigmoid(x: np.ndarray) -> np.ndarray:
     return 1.0 / (1.0 + np.exp(-x))
 
 
+def no_contact_reason(
+    forces: np.ndarray, noise_std: float, *, pad: Any = None, where: str = "frame"
+) -> str:
+    """Why a frame holds no contact, or ``""`` when it does: the detector's no-contact
+    gate (module docstring), for any pad.
+
+    Args:
+        forces: ``(rows, cols, 3)`` forces ``(fx, fy, fn)`` [N], NaN an invalid taxel.
+        noise_std: the normal-force noise of one untared reading [N] (the frame's own
+            spread is taken where it shows more).
+        pad: the frame's ``TactilePad``: then a frame that is no reading of it in N (a
+            frame in mN, a flipped sign) is an :class:`InputError` naming ``where``.
+        where: what to call the frame in errors.
+    """
+    sn = float(noise_std)
+    fn = forces[..., 2]
+    valid = fn == fn  # not NaN
+    n = int(np.count_nonzero(valid))
+    if n == 0:
+        return "no valid taxels"
+    v = fn[valid]
+    total = float(v.sum(dtype=float))
+    root_n = math.sqrt(n)
+    # a frame that is no reading of the pad in N (mN, a flipped sign: tensile)
+    # raises (tactile_grasp.sensor.frame.check_reading); the noise is the preset's
+    # unless the frame shows more (a raw frame away from the calibration
+    # temperature): from the negative readings, which a contact does not raise
+    if pad is not None:
+        check_reading(where, forces, pad, sn)
+    # a wide contact with its sign flipped (its median inside it) shows in the sum
+    if total <= -GATE_NEGATIVE_SUM_SIGMAS * sn * root_n:  # the median only when it may be
+        robust = max(sn, 1.4826 * float(np.median(np.abs(v - np.median(v)))))
+        if total <= -GATE_NEGATIVE_SUM_SIGMAS * robust * root_n:
+            raise InputError(
+                where,
+                f"<normal forces summing to {total:.3g} N>",
+                "compressive normal forces (fn >= 0 in the pad frame; "
+                f"noise alone sums to about ±{robust * root_n:.2g} N)",
+            )
+    neg = np.minimum(v, 0.0)
+    sn = max(sn, math.sqrt(2.0 * float(np.dot(neg, neg)) / n))
+    z = total / (sn * root_n)
+    if z >= GATE_SUM_SIGMAS:
+        return ""
+    excess = float(np.maximum(v - 2.0 * sn, 0.0).sum())
+    if excess >= GATE_EXCESS * n * sn:
+        return ""
+    return (
+        f"no contact: normal force {total:.3g} N ({z:.1f} noise sd, needs "
+        f"{GATE_SUM_SIGMAS:g}), {excess:.3g} N above 2 sd (needs "
+        f"{GATE_EXCESS * n * sn:.3g} N)"
+    )
+
+
 class Detector:
     """A trained tactile detector (see the module docstring).
 
@@ -372,47 +433,10 @@ class Detector:
         return self._gate(self._forces(frame, batched=False))
 
     def _gate(self, forces: np.ndarray, index: int | None = None) -> str:
-        sn = self.contact_noise
-        if sn is None:
+        if self.contact_noise is None:
             return ""
-        fn = forces[..., 2]
-        valid = fn == fn  # not NaN
-        n = int(np.count_nonzero(valid))
-        if n == 0:
-            return "no valid taxels"
-        v = fn[valid]
-        total = float(v.sum(dtype=float))
-        root_n = math.sqrt(n)
-        # a frame that is no reading of the pad in N (mN, a flipped sign: tensile)
-        # raises (tactile_grasp.sensor.frame.check_reading); the noise is the preset's
-        # unless the frame shows more (a raw frame away from the calibration
-        # temperature): from the negative readings, which a contact does not raise
         where = "frame" if index is None else f"frames[{index}]"
-        if self._gate_pad is not None:
-            check_reading(where, forces, self._gate_pad, sn)
-        # a wide contact with its sign flipped (its median inside it) shows in the sum
-        if total <= -GATE_NEGATIVE_SUM_SIGMAS * sn * root_n:  # the median only when it may be
-            robust = max(sn, 1.4826 * float(np.median(np.abs(v - np.median(v)))))
-            if total <= -GATE_NEGATIVE_SUM_SIGMAS * robust * root_n:
-                raise InputError(
-                    where,
-                    f"<normal forces summing to {total:.3g} N>",
-                    "compressive normal forces (fn >= 0 in the pad frame; "
-                    f"noise alone sums to about ±{robust * root_n:.2g} N)",
-                )
-        neg = np.minimum(v, 0.0)
-        sn = max(sn, math.sqrt(2.0 * float(np.dot(neg, neg)) / n))
-        z = total / (sn * root_n)
-        if z >= GATE_SUM_SIGMAS:
-            return ""
-        excess = float(np.maximum(v - 2.0 * sn, 0.0).sum())
-        if excess >= GATE_EXCESS * n * sn:
-            return ""
-        return (
-            f"no contact: normal force {total:.3g} N ({z:.1f} noise sd, needs "
-            f"{GATE_SUM_SIGMAS:g}), {excess:.3g} N above 2 sd (needs "
-            f"{GATE_EXCESS * n * sn:.3g} N)"
-        )
+        return no_contact_reason(forces, self.contact_noise, pad=self._gate_pad, where=where)
 
     def _make_verifier(self, verifier: Any) -> LineVerifier | None:
         if verifier is None or self._pair is None:
@@ -524,6 +548,14 @@ class Detector:
             )
         return arr
 
+    def fits(self, pad: Any) -> bool:
+        """Whether this detector was trained for frames of ``pad``'s geometry (a
+        ``TactilePad``: the same rows, columns and pitch), the frames it accepts."""
+        mine = self.pad
+        return (int(pad.rows), int(pad.cols)) == (mine["rows"], mine["cols"]) and math.isclose(
+            float(pad.pitch), float(mine["pitch_m"]), rel_tol=1e-6
+        )
+
     def _check_frame_pad(self, name: str, frame: Any) -> None:
         """A :class:`TactileFrame` of another pad geometry than the one trained for (the
         same taxel count at another pitch reads other shapes: a 2 mm pad's hex key edge
@@ -532,10 +564,7 @@ class Detector:
         if pad is None or not hasattr(pad, "pitch"):
             return
         mine = self.pad
-        same = (int(pad.rows), int(pad.cols)) == (mine["rows"], mine["cols"]) and math.isclose(
-            float(pad.pitch), float(mine["pitch_m"]), rel_tol=1e-6
-        )
-        if not same:
+        if not self.fits(pad):
             raise InputError(
                 f"{name}.pad",
                 f"{pad.name} ({pad.rows}x{pad.cols} at {pad.pitch * 1e3:g} mm)",
