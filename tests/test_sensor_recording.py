@@ -238,3 +238,59 @@ def test_bad_flags_are_named(capsys, tmp_path, frames, argv, match):
     rc, _, err = _cli(capsys, *argv)
     assert rc == 2
     assert pytest.importorskip("re").search(match, err), err
+
+
+def test_trials_record_their_measured_frames_with_the_joints(tmp_path):
+    from tactile_grasp.sim import run_trials
+    from tactile_grasp.sim.frame_recorder import FrameRecorder, TeeRecorder
+
+    class Count:  # what every recorder is handed, to check the recording against
+        def __init__(self):
+            self.frames, self.q = {}, {}
+
+        def start_trial(self, *a, **k):
+            pass
+
+        def record(self, t, *, q=None, frames=None, **_):
+            for pad, f in (frames or {}).items():
+                if all(g is not f for g in self.frames.get(pad, [])):
+                    self.frames.setdefault(pad, []).append(f)
+                    self.q[id(f)] = np.asarray(q, float)
+
+        def end_trial(self, result=None):
+            pass
+
+        def close(self):
+            pass
+
+    rec, count = FrameRecorder(tmp_path / "frames"), Count()
+    summary = run_trials(
+        "tool", "hex_key", trials=1, seed=3, faults="default", recorder=TeeRecorder(count, rec)
+    )
+    (path,) = rec.paths
+    assert path.name == f"tool_hex_key_{summary.trials[0].seed}.npz"
+    streams = load_streams(path)
+    assert sorted(streams) == sorted(count.frames) == ["left", "right"]
+    for pad, frames in streams.items():
+        seen = count.frames[pad]
+        assert len(frames) == len(seen) > 10
+        for f, g in zip(frames, seen):
+            assert np.array_equal(f.forces, g.forces, equal_nan=True)
+            assert f.timestamp == g.timestamp and f.measured  # default faults: read
+            np.testing.assert_array_equal(f.meta["q"], count.q[id(g)])
+        assert np.all(np.diff([f.timestamp for f in frames]) >= 0.0)
+
+
+def test_run_record_frames_flag(capsys, tmp_path):
+    out = str(tmp_path / "r")
+    argv = ["run", "tool", "--object", "screwdriver", "--trials", "1", "--faults", "default"]
+    assert main([*argv, "--no-progress", "--record-frames", out]) == 0
+    (path,) = (tmp_path / "r").glob("tool_screwdriver_*.npz")
+    rc = main(["perceive", str(path), "--stream", "left", "--no-progress", "--json"])
+    got = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert rc == 0 and got["n_frames"] > 10
+    # the held tool's frames: the shipped detector names it on most of them
+    assert got["detections_by_class"].get("screwdriver", 0) > 0.8 * got["n_frames"]
+    (tmp_path / "file").write_text("x")
+    assert main(["run", "button", "--trials", "1", "--record-frames", str(tmp_path / "file")]) == 2
+    assert "--record-frames=" in capsys.readouterr().err

@@ -57,7 +57,8 @@ def add_arguments(parser) -> None:
         type=float,
         default=None,
         metavar="FRACTION",
-        help="white-noise std, a fraction of full scale in [0, 1) (default: the preset's 0.02)",
+        help="white-noise std, a fraction of full scale in [0, 1) (default: the --faults "
+        "preset's, 0.02 for default)",
     )
     parser.add_argument("--coco-out", metavar="DIR", help="write gt.json and detections.json")
     parser.add_argument("--weights", metavar="PATH", help="checkpoint (default: shipped)")
@@ -114,6 +115,13 @@ def add_arguments(parser) -> None:
         "pads: the protocol the targets are set on), none (no tangential load: the tool "
         "still supported, or the pads horizontal), any (random hand orientations). "
         "Default held",
+    )
+    parser.add_argument(
+        "--faults",
+        default="default",
+        choices=("none", "default", "harsh"),
+        help="sensor fault preset of the test frames (default: default, the protocol the "
+        "targets are set on; none: the ideal sensor)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -212,6 +220,7 @@ def run(args) -> CommandResult:
         grip_frames=args.grip_frames,
         tare_frames=tare_frames,
         gravity=args.gravity,
+        faults=args.faults,
     )
     multi = None
     if multi_n > 0:
@@ -228,8 +237,11 @@ def run(args) -> CommandResult:
     rep["seed"] = args.seed
     rep["exact_verifier"] = bool(args.exact_verifier)
     rep["multi_n"] = multi_n
-    rep["noise"] = args.noise if args.noise is not None else 0.02
+    from tactile_grasp.sensor import get_faults
+
+    rep["noise"] = args.noise if args.noise is not None else get_faults(args.faults).noise
     rep["gravity"] = args.gravity
+    rep["faults"] = args.faults
     if args.coco_out is not None:
         g, d = write_coco(args.coco_out, truths, dets, fs.class_names, det.shape)
         rep["coco"] = {"gt": str(g), "detections": str(d)}
@@ -248,7 +260,8 @@ def run(args) -> CommandResult:
             else "; single frames"
             + ("; exact verifier (held-key refit)" if args.exact_verifier else "")
         )
-        + (f"; gravity {args.gravity}" if args.gravity != "held" else ""),
+        + (f"; gravity {args.gravity}" if args.gravity != "held" else "")
+        + (f"; faults {args.faults}" if args.faults != "default" else ""),
         f"mAP@0.5 {rep['map50']:.4f}   mAP@[.5:.95] {rep['map50_95']:.4f}   precision "
         f"{rep['precision']:.4f}   recall {rep['recall']:.4f}   F1 {rep['f1']:.4f}",
         "95 % intervals (frame bootstrap; Wilson on the key frames for the confusion): "
@@ -314,6 +327,10 @@ def run(args) -> CommandResult:
     lines.append(
         "targets: "
         + ", ".join(f"{k} {'ok' if ok else 'MISSED'}" for k, ok in rep["targets_met"].items())
-        + (" (the targets are set on the held protocol)" if args.gravity != "held" else "")
+        + (
+            " (the targets are set on held frames with the default faults)"
+            if args.gravity != "held" or args.faults != "default"
+            else ""
+        )
     )
     return CommandResult("\n".join(lines), rep)

@@ -187,7 +187,7 @@ def run(args) -> CommandResult:
         # the detector's no-contact test says whether there is a contact to perceive
         idle = no_contact_reason(f.forces, noise, pad=pad, where=f"{args.file}[{i}]")
         per = None if idle else perceive(f, crosstalk=args.crosstalk)
-        d = None if det is None else det.detect(f).above(args.score)
+        d = None if det is None or idle else det.detect(f).above(args.score)
         pers.append(per)
         dets.append(d)
         described, surfaces, edges = ([], [], []) if per is None else describe(per)

@@ -51,6 +51,14 @@ def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) ->
         default=None,
         help="write a static HTML animation (a .html or .htm file)",
     )
+    parser.add_argument(
+        "--record-frames",
+        metavar="DIR",
+        default=None,
+        help="write each trial's measured pad frames (one stream a pad, the joint positions "
+        "in each frame's meta) to DIR/<task>_<object>_<seed>.npz (tactile-grasp perceive "
+        "reads them)",
+    )
 
 
 def run_from_args(args, task: str | None = None) -> RunSummary:
@@ -74,11 +82,20 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
                 "a file name ending in " + " or ".join(HTML_SUFFIXES),
                 "the animation is written as HTML",
             )
+    frames_dir = getattr(args, "record_frames", None)
+    if frames_dir is not None:
+        from ._args import check_output_dir
+
+        check_output_dir("--record-frames", frames_dir)
     recorder = None
     if args.meshcat or args.export_html:
         from tactile_grasp.viz.recorder import make_recorder
 
         recorder = make_recorder(meshcat=args.meshcat, export_html=args.export_html)
+    if frames_dir is not None:
+        from tactile_grasp.sim.frame_recorder import FrameRecorder, TeeRecorder
+
+        recorder = TeeRecorder(recorder, FrameRecorder(frames_dir))
     try:
         return run_trials(
             task,

@@ -236,5 +236,6 @@ def _record(recorder, world, obs, est) -> None:
         contact_forces={world.pad_name: obs.contact_force_in_hand},  # pad on the panel
         cog_true_in_hand=world.true_cap_centre_in_hand(),
         cog_est_in_hand=getattr(est, "cog_in_hand", None),
+        readings={world.pad_name: obs.frame},  # what the planner got: None when dropped
     )
     del pose

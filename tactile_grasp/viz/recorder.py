@@ -98,6 +98,7 @@ class Recorder:
         contact_forces=None,
         cog_true_in_hand=None,
         cog_est_in_hand=None,
+        readings=None,
     ) -> None:
         """Record one step (module docstring), checked here, not when the page is
         written at the end of the run.
@@ -110,6 +111,10 @@ class Recorder:
             contact_forces: pad name -> (3,) force on the object [N], hand frame.
             cog_true_in_hand, cog_est_in_hand: (3,) COG positions [m], hand frame (an
                 estimate with NaN, none made yet, shows no marker).
+            readings: pad name -> the frame the planner was given (None: dropped),
+                where ``frames`` shows another (the noise-free one of a dropped read);
+                not drawn (:class:`tactile_grasp.sim.frame_recorder.FrameRecorder`
+                keeps it).
 
         Raises:
             InputError: before :meth:`start_trial`, or an argument of the wrong shape

@@ -520,6 +520,7 @@ def simulate_frames(
     grip_frames: int = 0,
     tare_frames: int = TARE_FRAMES,
     gravity: str = "held",
+    faults: str = "default",
 ) -> FrameSet:
     """Render the sweep (module docstring) with the pad simulator.
 
@@ -544,8 +545,11 @@ def simulate_frames(
         tare_frames: the pick-up protocol's unloaded frames (at least 2).
         gravity: the in-plane gravity share of the pinched samples (``GRAVITY_MODES``,
             module docstring; single frames only for other than ``"held"``).
+        faults: the sensor's fault preset (``"default"``; ``"none"``: the ideal
+            sensor, ``"harsh"``).
     """
-    pad_obj, faults, class_names, class_index = render_setup(pad, noise)
+    fault_name = faults
+    pad_obj, faults, class_names, class_index = render_setup(pad, noise, fault_name)
     for name, v, lo in (("grip_frames", grip_frames, 0), ("tare_frames", tare_frames, 2)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
             raise InputError(name, v, f"a number of frames >= {lo}")
@@ -626,7 +630,7 @@ def simulate_frames(
         "n_seeds": int(n_seeds),
         "jitter": bool(jitter) and split == "train",
         "gravity": gravity,
-        "faults": "default" if noise is None else f"default, noise={float(noise):g}",
+        "faults": fault_name if noise is None else f"{fault_name}, noise={float(noise):g}",
         "seed_scheme": "SeedSequence(seed, spawn_key=(split_code, index)), train 0 / test 2",
     }
     if skipped:
@@ -643,14 +647,16 @@ def simulate_frames(
     return replace(out, grips=tuple(grips)) if grip_frames else out
 
 
-def render_setup(pad, noise):
+def render_setup(pad, noise, faults: str = "default"):
     """``(pad, faults, class names, class index)`` of a rendered frame set: the pad
-    preset, the ``default`` fault preset (its white noise ``noise`` [-] when given) and
-    the catalogue's classes, as :func:`simulate_frames` renders with them."""
+    preset, the fault preset ``faults`` (``"default"``; its white noise ``noise`` [-]
+    when given) and the catalogue's classes, as :func:`simulate_frames` renders with
+    them."""
     from tactile_grasp.objects import OBJECT_NAMES
-    from tactile_grasp.sensor import get_faults, get_pad
+    from tactile_grasp.sensor import FAULT_PRESETS, get_faults, get_pad
 
-    faults = get_faults("default")
+    check_name("faults", faults, FAULT_PRESETS)
+    faults = get_faults(faults)
     if noise is not None:
         faults = replace(faults, noise=check_nonnegative("noise", noise))
     class_names = tuple(OBJECT_NAMES)
