@@ -168,6 +168,11 @@ def test_perceive_reads_back_what_simulate_wrote(capsys, tmp_path):
     assert got["detector"]["run"] and fr["detections"], "the shipped detector looked"
     assert all(d["score"] >= 0.5 for d in fr["detections"])
     assert (tmp_path / "k.png").stat().st_size > 10_000
+    from tactile_grasp.perception.detector.detector import DEFAULT_WEIGHTS
+
+    rc, text, _ = _cli(capsys, "perceive", str(out), "--weights", str(DEFAULT_WEIGHTS))
+    assert rc == 0 and f"the weights {DEFAULT_WEIGHTS}" in text
+    assert text.count("detected ") == len(fr["detections"])  # the same weights' boxes
 
 
 def test_perceive_lists_a_series_and_says_why_the_detector_did_not_run(capsys, tmp_path):
@@ -227,6 +232,7 @@ def test_perceive_and_simulate_take_a_pad_file(capsys, tmp_path):
         (["perceive", "{npz}", "--period-s", "0.1"], "--period-s"),
         (["perceive", "{npz}", "--score", "2"], "--score"),
         (["perceive", "{npz}", "--png", "x.jpg"], "--png"),
+        (["perceive", "{npz}", "--weights", "none.pt"], "--weights='none.pt'"),
         (["simulate", "--object", "hex_key", "--out", "x.h5"], "--out='x.h5'.*npz"),
         (["simulate", "--object", "hex_key", "--pad", "missing.json"], "--pad='missing.json'"),
     ],

@@ -80,6 +80,9 @@ def add_arguments(parser) -> None:
         help="normal-force noise of one taxel reading [N], for the no-contact test (default: "
         "the simulator's default preset on this pad, 2 %% of its normal range)",
     )
+    parser.add_argument(
+        "--weights", metavar="PT", default=None, help="detector checkpoint (default: shipped)"
+    )
     parser.add_argument("--no-detect", action="store_true", help="perception only")
     parser.add_argument(
         "--png",
@@ -106,6 +109,13 @@ def _check(args):
     check_range("--score", args.score, 0.0, 1.0)
     if args.png is not None:
         check_png_file("--png", args.png)
+    if args.weights is not None:
+        from pathlib import Path
+
+        if not Path(args.weights).is_file():
+            raise InputError("--weights", args.weights, "an existing checkpoint file")
+        if args.no_detect:
+            raise InputError("--weights", args.weights, "no weights with --no-detect")
     return pad
 
 
@@ -131,22 +141,23 @@ def _load(args, pad):
     return frames, index
 
 
-def _detector(pad, off: bool):
+def _detector(pad, off: bool, weights=None):
     """``(detector or None, what the summary says of it)``."""
     if off:
         return None, "not run (--no-detect)"
     from tactile_grasp.perception.detector import Detector
 
-    det = Detector.pretrained()
+    det = Detector.pretrained() if weights is None else Detector.load(weights)
+    which = "the shipped weights" if weights is None else f"the weights {weights}"
     if not det.fits(pad):
         mine = det.pad
         return None, (
-            f"not run: the shipped weights are for pad {mine['name']} ({mine['rows']}x"
+            f"not run: {which} are for pad {mine['name']} ({mine['rows']}x"
             f"{mine['cols']} at {mine['pitch_m'] * 1e3:g} mm), these frames are of "
             f"{pad.name} ({pad.rows}x{pad.cols} at {pad.pitch * 1e3:g} mm); train one "
             "for it (tactile-grasp train detector)"
         )
-    return det, f"shipped weights ({det.pad['name']}; classes {', '.join(det.class_names)})"
+    return det, f"{which} ({det.pad['name']}; classes {', '.join(det.class_names)})"
 
 
 def _box_text(box) -> str:
@@ -163,7 +174,7 @@ def run(args) -> CommandResult:
     pad = _check(args)
     frames, index = _load(args, pad)
     pad = frames[0].pad
-    det, det_text = _detector(pad, args.no_detect)
+    det, det_text = _detector(pad, args.no_detect, args.weights)
     stream = args.stream or _stream_name(args.file)
     t = [frames[i].timestamp for i in index]
     lines = [
