@@ -576,3 +576,26 @@ def test_a_sample_the_pad_cannot_carry_is_listed_not_rendered(monkeypatch, capsy
     assert skip["index"] == 1 and skip["offset"] == pytest.approx(bad["offset"], abs=1e-6)
     assert "indent" in skip["reason"] and fs.meta["n_frames"] == 1
     assert "1 of 2 train samples skipped" in capsys.readouterr().err
+
+
+def test_mixed_faults_draw_each_samples_preset_by_its_weight(monkeypatch):
+    from tactile_grasp.perception.detector import data
+    from tactile_grasp.sensor import get_faults
+
+    seen = []
+
+    def fake(sample, pad, config, index, mass=None):
+        seen.append(config)
+        return np.zeros((pad.rows, pad.cols, 3), np.float32), np.zeros((0, 4)), np.zeros(0)
+
+    monkeypatch.setattr(data, "_render", fake)
+    fs = data.simulate_frames("train", seed=2, objects=("hex_key",), faults="mixed")
+    assert fs.meta["faults"] == "mixed" and len(seen) == len(fs) > 300
+    for name, w in data.FAULT_MIX.items():
+        share = np.mean([c == get_faults(name) for c in seen])
+        assert abs(share - w) < 4.0 * np.sqrt(w * (1 - w) / len(seen)), (name, share)
+    first, seen[:] = list(seen), []
+    data.simulate_frames("train", seed=2, objects=("hex_key",), faults="mixed")
+    assert seen == first  # seeded
+    with pytest.raises(InputError, match="faults='mixed'"):
+        data.simulate_frames("test", seed=2, n_frames=2, faults="mixed", grip_frames=2)

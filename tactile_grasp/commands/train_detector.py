@@ -81,6 +81,13 @@ def add_arguments(parser) -> None:
         "vertical pads: the eval's protocol), any (random hand orientations), mixed (half "
         "each; the shipped weights). Default held",
     )
+    parser.add_argument(
+        "--faults",
+        default="default",
+        choices=("default", "mixed"),
+        help="sensor fault preset of the training frames: default, or mixed (each frame's "
+        "preset drawn: none 1/4, default 1/2, harsh 1/4). Default default",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -161,6 +168,7 @@ def run(args) -> CommandResult:
             jitter=args.jitter,
             n_seeds=args.n_seeds,
             gravity=args.gravity,
+            faults=args.faults,
         )
         if args.cache:
             fs.save(args.cache)

@@ -100,6 +100,7 @@ __all__ = [
     "MIN_PER_OBJECT",
     "JITTER_LATERAL",
     "GRAVITY_MODES",
+    "FAULT_MIX",
     "GRIP_RATE",
     "TARE_FRAMES",
     "detection_boxes",
@@ -123,6 +124,9 @@ CONTAINED = 0.5
 MIN_PER_OBJECT = 600
 #: Half-range of the sideways shift of tools and the knob with ``jitter`` [m].
 JITTER_LATERAL = 0.5e-3
+#: ``simulate_frames(faults="mixed")``: each sample's fault preset, by weight [-]: the
+#: default sensor most of the time, the ideal and the harsh one a quarter each.
+FAULT_MIX = {"none": 0.25, "default": 0.5, "harsh": 0.25}
 #: The gravity shares a sweep can give its pinched samples (module docstring).
 GRAVITY_MODES = ("held", "none", "any", "mixed")
 #: Frame rate of the pick-up protocol's tare and grip reads [Hz].
@@ -546,10 +550,17 @@ def simulate_frames(
         gravity: the in-plane gravity share of the pinched samples (``GRAVITY_MODES``,
             module docstring; single frames only for other than ``"held"``).
         faults: the sensor's fault preset (``"default"``; ``"none"``: the ideal
-            sensor, ``"harsh"``).
+            sensor, ``"harsh"``), or ``"mixed"`` (``FAULT_MIX``: each sample's preset
+            drawn from a seed stream of its own; for training on every sensor quality).
     """
     fault_name = faults
-    pad_obj, faults, class_names, class_index = render_setup(pad, noise, fault_name)
+    mix = None
+    if faults == "mixed":
+        mix = {
+            name: render_setup(pad, noise, name)[1] for name in FAULT_MIX
+        }  # the mix's presets, each with ``noise`` when given
+        faults = "default"
+    pad_obj, faults, class_names, class_index = render_setup(pad, noise, faults)
     for name, v, lo in (("grip_frames", grip_frames, 0), ("tare_frames", tare_frames, 2)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
             raise InputError(name, v, f"a number of frames >= {lo}")
@@ -588,14 +599,22 @@ def simulate_frames(
 
         it = tqdm(samples, desc=f"simulate {split} frames", file=sys.stderr, unit="frame")
     forces, boxes, labels, grips, kept, skipped = [], [], [], [], [], []
+    if mix is not None:
+        if grip_frames:
+            raise InputError("faults", fault_name, "one preset with grip_frames")
+        m_rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(11,)))
+        names = list(FAULT_MIX)
+        p = np.array([FAULT_MIX[n] for n in names])
+        drawn = m_rng.choice(len(names), size=len(samples), p=p / p.sum())
     for i, s in enumerate(it):
+        config = faults if mix is None else mix[names[int(drawn[i])]]
         try:
             if grip_frames:
                 f, b, lab, g = _render_pickup(
-                    s, pad_obj, faults, class_index, int(grip_frames), int(tare_frames)
+                    s, pad_obj, config, class_index, int(grip_frames), int(tare_frames)
                 )
             else:
-                f, b, lab = _render(s, pad_obj, faults, class_index)
+                f, b, lab = _render(s, pad_obj, config, class_index)
         except InputError as exc:
             if exc.argument != "normal_force":
                 raise
