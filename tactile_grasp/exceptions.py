@@ -88,7 +88,10 @@ class UnknownNameError(InputError, KeyError):
 
     def __init__(self, argument: str, value: Any, valid: Iterable[str], detail: str = ""):
         self.valid = sorted(valid)
-        super().__init__(argument, value, "one of " + ", ".join(self.valid), detail)
+        expected = (
+            "one of " + ", ".join(self.valid) if self.valid else "a known name (none is available)"
+        )
+        super().__init__(argument, value, expected, detail)
 
     def __str__(self) -> str:  # KeyError would quote the message otherwise
         return self.args[0]

@@ -574,3 +574,94 @@ def test_the_hands_preset_table_is_the_sensors():
         assert PAD_GRIDS[name] == (pad.rows, pad.cols, pad.pitch)
         assert grid_size(name) == pad.size
     assert PAD_FIELDS == tuple(f.name for f in fields(TactilePad))
+
+
+def _installed_layout(tmp_path, hands=("pinch_gripper",)):
+    """A wheel installed under a prefix that is not ``sys.prefix`` (``pip install --user``):
+    ``<prefix>/lib/site-packages/tactile_grasp-0.1.0.dist-info/RECORD`` names the hand
+    files under ``<prefix>/share/tactile_grasp/robots``, as pip writes them."""
+    import shutil
+    from importlib import metadata
+    from pathlib import Path
+
+    prefix = tmp_path / "userbase"
+    site_packages = prefix / "lib" / "site-packages"
+    info = site_packages / "tactile_grasp-0.1.0.dist-info"
+    info.mkdir(parents=True)
+    share = prefix / "share" / "tactile_grasp" / "robots"
+    share.mkdir(parents=True)
+    record = ["tactile_grasp/__init__.py,,"]
+    for hand in hands:
+        for src in sorted((Path(__file__).resolve().parents[1] / "robots").glob(f"{hand}.*")):
+            shutil.copy(src, share / src.name)
+            record.append(f"../../share/tactile_grasp/robots/{src.name},,")
+    (info / "RECORD").write_text("\n".join(record) + "\n")
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: tactile_grasp\nVersion: 0.1.0\n")
+    return metadata.PathDistribution(info), share
+
+
+@pytest.fixture
+def no_checkout(tmp_path, monkeypatch):
+    """No repository robots/, no env override, nothing under sys.prefix or USER_BASE."""
+    import site
+
+    from tactile_grasp.hand import pads
+
+    monkeypatch.delenv("TACTILE_GRASP_ROBOTS", raising=False)
+    monkeypatch.setattr(pads, "_source_robots_dir", lambda: tmp_path / "checkout" / "robots")
+    monkeypatch.setattr(pads.sys, "prefix", str(tmp_path / "sys_prefix"))
+    monkeypatch.setattr(site, "USER_BASE", str(tmp_path / "user_base"))
+    return pads
+
+
+def test_installed_hand_files_are_found_through_the_distributions_file_list(
+    tmp_path, monkeypatch, no_checkout
+):
+    pads = no_checkout
+    dist, share = _installed_layout(tmp_path)
+    monkeypatch.setattr(pads.metadata, "distribution", lambda name: dist)
+    assert pads.robots_dir() == share
+    assert pads.available_hands() == ["pinch_gripper"]
+    hand = Hand.load("pinch_gripper")
+    assert hand.urdf_path.parent == share and [p.name for p in hand.pads] == ["left", "right"]
+
+
+def test_installed_hand_files_fall_back_to_user_base(tmp_path, monkeypatch, no_checkout):
+    import site
+    from importlib import metadata
+
+    pads = no_checkout
+
+    def missing(name):
+        raise metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(pads.metadata, "distribution", missing)
+    _, share = _installed_layout(tmp_path)
+    monkeypatch.setattr(site, "USER_BASE", str(share.parents[2]))
+    assert pads.robots_dir() == share
+    assert pads.available_hands() == ["pinch_gripper"]
+
+
+def test_no_hand_files_found_says_where_it_looked(tmp_path, monkeypatch, no_checkout):
+    from importlib import metadata
+
+    pads = no_checkout
+
+    def missing(name):
+        raise metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(pads.metadata, "distribution", missing)
+    with pytest.raises(UnknownNameError) as err:
+        Hand.load("pinch_gripper")
+    msg = str(err.value)
+    assert "one of  " not in msg and "none is available" in msg
+    assert "no hand files" in msg and "TACTILE_GRASP_ROBOTS" in msg
+    for folder in ("checkout", "sys_prefix", "user_base"):
+        assert str(tmp_path / folder) in msg
+    # an empty folder given by the override is named alone
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    monkeypatch.setenv("TACTILE_GRASP_ROBOTS", str(empty))
+    with pytest.raises(UnknownNameError, match="no hand files") as err:
+        Hand.load("pinch_gripper")
+    assert f"looked in {empty};" in str(err.value)

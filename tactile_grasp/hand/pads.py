@@ -34,7 +34,9 @@ otherwise leave x at its default and turn the pad 90 degrees), and so are a pres
 own fields (``rows``, ``cols``, ``pitch``, ...), which the preset alone sets.
 
 Locating files: the project's ``robots/`` folder is found next to the package source
-(``TACTILE_GRASP_ROBOTS`` overrides it). A URDF given as ``{"package": ..., "path":
+(a checkout, an editable install), or where an installed wheel put it
+(``<prefix>/share/tactile_grasp/robots``, read from the distribution's file list, so a
+``pip install --user`` is found too); ``TACTILE_GRASP_ROBOTS`` overrides both. A URDF given as ``{"package": ..., "path":
 ...}`` is looked up in an installed data package (example-robot-data), never copied.
 """
 
@@ -67,6 +69,7 @@ __all__ = [
     "PadMount",
     "HandFile",
     "robots_dir",
+    "robots_search_path",
     "available_hands",
     "hand_file_path",
     "is_hand_file_path",
@@ -336,21 +339,73 @@ class HandFile:
     home: Mapping[str, float]
 
 
+#: where a wheel installs the hand files, relative to its install prefix (pyproject's
+#: ``[tool.setuptools.data-files]``)
+ROBOTS_SHARE = ("share", "tactile_grasp", "robots")
+
+#: the distribution whose file list names the installed hand files
+DISTRIBUTION = "tactile_grasp"
+
+
+def _installed_robots_dirs() -> list[Path]:
+    """Candidate folders of an installed wheel's hand files, most likely first: the one
+    the installed distribution's file list names (its ``share/tactile_grasp/robots/``
+    entries, wherever the install's prefix is: a venv, ``pip install --user``,
+    ``--prefix``, ``--target``), then ``sys.prefix`` and ``site.USER_BASE``."""
+    found: list[Path] = []
+    try:
+        dist = metadata.distribution(DISTRIBUTION)
+    except metadata.PackageNotFoundError:
+        dist = None
+    n = len(ROBOTS_SHARE)
+    for f in (dist.files or ()) if dist is not None else ():
+        parts = Path(str(f)).parts
+        for i in range(len(parts) - n):
+            if parts[i : i + n] == ROBOTS_SHARE:
+                found.append(Path(str(dist.locate_file(Path(*parts[: i + n])))))
+                break
+    import site
+
+    prefixes = [sys.prefix, getattr(site, "USER_BASE", None) or site.getuserbase()]
+    found += [Path(p, *ROBOTS_SHARE) for p in prefixes if p]
+    out: list[Path] = []
+    for d in found:
+        d = Path(os.path.normpath(d))
+        if d not in out:
+            out.append(d)
+    return out
+
+
+def robots_search_path() -> list[Path]:
+    """The folders :func:`robots_dir` looks in, in order: ``$TACTILE_GRASP_ROBOTS`` alone
+    when set; else the repository's ``robots/`` (source checkout, editable install),
+    then an installed wheel's (:func:`_installed_robots_dirs`)."""
+    env = os.environ.get("TACTILE_GRASP_ROBOTS")
+    if env:
+        return [Path(env)]
+    return [_source_robots_dir(), *_installed_robots_dirs()]
+
+
+def _source_robots_dir() -> Path:
+    """The repository's ``robots/`` folder next to the package source (a checkout or an
+    editable install; absent under an installed wheel)."""
+    return Path(__file__).resolve().parents[2] / "robots"
+
+
 def robots_dir() -> Path:
     """The project's ``robots/`` folder (``$TACTILE_GRASP_ROBOTS`` overrides).
 
     In a source checkout or editable install it is the repository's ``robots/``; a wheel
-    installs the same files under ``<prefix>/share/tactile_grasp/robots``.
+    installs the same files under ``<prefix>/share/tactile_grasp/robots``, found through
+    the installed distribution's file list (any prefix: a venv, ``pip install --user``),
+    with ``sys.prefix`` and ``site.USER_BASE`` as fallbacks. The first folder of
+    :func:`robots_search_path` that exists; the last one when none does.
     """
-    env = os.environ.get("TACTILE_GRASP_ROBOTS")
-    if env:
-        return Path(env)
-    src = Path(__file__).resolve().parents[2] / "robots"
-    if src.is_dir():
-        return src
-    import sys
-
-    return Path(sys.prefix) / "share" / "tactile_grasp" / "robots"
+    folders = robots_search_path()
+    for folder in folders:
+        if folder.is_dir():
+            return folder
+    return folders[-1]
 
 
 def available_hands() -> list[str]:
@@ -363,14 +418,25 @@ def available_hands() -> list[str]:
 
 def hand_file_path(name: str) -> Path:
     """Path of the hand file of ``name``; :class:`UnknownNameError` lists the valid names,
-    and says where else a hand may come from (a path, ``Hand.from_urdf``, the folder)."""
+    and says where else a hand may come from (a path, ``Hand.from_urdf``, the folder).
+    When no hand file is found at all, the error says so and lists where it looked."""
+    own = "a hand of your own: Hand.load('path/to/<hand>.pads.json') or Hand.from_urdf(urdf, pads)"
+    hands = available_hands()
+    if not hands:
+        looked = ", ".join(str(p) for p in robots_search_path())
+        raise UnknownNameError(
+            "name",
+            name,
+            [],
+            f"no hand files (<hand>.pads.json) were found: looked in {looked}; set "
+            "TACTILE_GRASP_ROBOTS to a folder holding them (the project's robots/ "
+            f"folder: export TACTILE_GRASP_ROBOTS=/path/to/tactile_grasp/robots); {own}",
+        )
     check_name(
         "name",
         name,
-        available_hands(),
-        f"the hands in {robots_dir()} (set TACTILE_GRASP_ROBOTS to use another folder); "
-        "a hand of your own: Hand.load('path/to/<hand>.pads.json') or "
-        "Hand.from_urdf(urdf, pads)",
+        hands,
+        f"the hands in {robots_dir()} (set TACTILE_GRASP_ROBOTS to use another folder); {own}",
     )
     return robots_dir() / f"{name}.pads.json"
 
