@@ -3,7 +3,9 @@
 Each subcommand lives in its own module under :mod:`tactile_grasp.commands`; a module
 defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args) -> CommandResult``.
 This file only dispatches and prints: a readable summary by default, or exactly one
-JSON object on stdout with ``--json``. Progress bars and logs go to stderr, so the
+JSON object on stdout with ``--json``. A :class:`~tactile_grasp.exceptions.TactileGraspError`
+or an ``OSError`` (a file that cannot be written or read) ends the command with one
+line on stderr (and a JSON ``{"error": ..., "message": ...}`` with ``--json``), exit 2. Progress bars and logs go to stderr, so the
 JSON stays machine-readable.
 """
 
@@ -18,6 +20,7 @@ from collections.abc import Sequence
 
 from ._arrays import jsonable
 from .commands import COMMANDS, CommandResult
+from .commands._args import os_error_message
 from .exceptions import TactileGraspError
 
 __all__ = ["main", "build_parser"]
@@ -44,11 +47,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         result: CommandResult = args._module.run(args)
-    except TactileGraspError as exc:
+    except (TactileGraspError, OSError) as exc:
+        # an OSError is a file the command could not write or read (an output folder on a
+        # read-only disk, a path that vanished after the up-front checks): the user's to
+        # fix, so it is reported like a bad argument, not as a traceback
+        message = str(exc) if isinstance(exc, TactileGraspError) else os_error_message(exc)
         if getattr(args, "json", False):
-            print(json.dumps({"error": type(exc).__name__, "message": str(exc)}))
+            print(json.dumps({"error": type(exc).__name__, "message": message}))
         # argparse's own style for the flags it rejects: "tactile-grasp simulate: error: ..."
-        print(f"{getattr(args, '_prog', parser.prog)}: error: {exc}", file=sys.stderr)
+        print(f"{getattr(args, '_prog', parser.prog)}: error: {message}", file=sys.stderr)
         return 2
     try:
         if args.json:

@@ -4,6 +4,7 @@ any work (dataset --backend, run --export-html's suffix, run --object), a clean
 no-contact inspection, simulate's indentation warning and what --faults none reads."""
 
 import json
+import os
 import time
 import warnings
 from types import SimpleNamespace
@@ -340,3 +341,90 @@ def test_faults_none_reads_through_the_ideal_sensor_that_clips(capsys):
     ideal = simulate(pad, "hex_key")
     np.testing.assert_array_equal(np.array(data["forces_N"]), ideal.forces)
     assert data["saturated_taxels"] == 0
+
+
+# -- 9. a file that cannot be written or read: one line, exit 2, JSON too --------------
+
+
+@pytest.mark.parametrize(
+    "exc, line",
+    [
+        (
+            PermissionError(13, "Permission denied", "/data/out.png"),
+            "could not write/read /data/out.png: Permission denied",
+        ),
+        (
+            FileNotFoundError(2, "No such file or directory", "/data/in.npz"),
+            "could not write/read /data/in.npz: No such file or directory",
+        ),
+        (OSError(28, "No space left on device"), "could not write/read a file: No space left"),
+    ],
+)
+@pytest.mark.parametrize("as_json", [False, True])
+def test_an_os_error_in_a_command_is_one_line_and_exit_2(exc, line, as_json, capsys, monkeypatch):
+    from tactile_grasp.commands import simulate
+
+    def fail(args):
+        raise exc
+
+    monkeypatch.setattr(simulate, "run", fail)
+    assert main(["simulate", "--object", "hex_key", *(["--json"] if as_json else [])]) == 2
+    out, err = capsys.readouterr()
+    assert err.startswith(f"tactile-grasp simulate: error: {line}") and err.count("\n") == 1
+    if as_json:
+        data = json.loads(out)  # exactly one JSON object
+        assert data["error"] == type(exc).__name__ and data["message"].startswith(line)
+    else:
+        assert out == ""
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs /proc (a place nothing is written)")
+@pytest.mark.parametrize(
+    "argv, path",
+    [
+        (["simulate", "--object", "hex_key", "--png", "/proc/x.png"], "/proc/x.png"),
+        (["demo", "--out", "/proc/tactile_grasp_demo", "--no-loop"], "/proc/tactile_grasp_demo"),
+    ],
+)
+def test_an_unwritable_output_path_is_one_line_and_exit_2(argv, path, capsys):
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert f"error: could not write/read {path}: " in err and "Traceback" not in err
+    assert main([*argv, "--json"]) == 2
+    data = json.loads(capsys.readouterr().out)
+    assert data["message"].startswith(f"could not write/read {path}: ")
+
+
+def test_a_scenario_reports_an_os_error_as_one_line(capsys, monkeypatch):
+    from tactile_grasp.commands import trial_flags
+
+    def fail(args, task):
+        raise PermissionError(13, "Permission denied", "/data/anim.html")
+
+    monkeypatch.setattr(trial_flags, "run_from_args", fail)
+    assert trial_flags.scenario_main("knob", [], str) == 2
+    assert "error: could not write/read /data/anim.html: Permission denied" in (
+        capsys.readouterr().err
+    )
+
+
+def test_the_trial_bar_is_closed_when_a_trial_fails(monkeypatch):
+    import tqdm
+
+    from tactile_grasp.sim.trial import run_trials
+
+    bars = []
+
+    class Bar(tqdm.tqdm):
+        def __init__(self, *args, **kw):
+            super().__init__(*args, **kw)
+            bars.append(self)
+
+    def fail(*args, **kw):
+        raise PermissionError(13, "Permission denied", "/data/anim.html")
+
+    monkeypatch.setattr(tqdm, "tqdm", Bar)
+    with pytest.raises(PermissionError):
+        run_trials("knob", None, trials=2, trial_fn=fail, progress=True)
+    # closed (and cleared: leave=False) before the error's line is printed after it
+    assert len(bars) == 1 and bars[0].disable

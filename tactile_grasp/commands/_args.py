@@ -29,6 +29,7 @@ __all__ = [
     "check_png_file",
     "check_output_dir",
     "make_parent",
+    "os_error_message",
 ]
 
 
@@ -141,6 +142,15 @@ def _check_location(flag: str, path: str, folder: Path) -> None:
         raise InputError(flag, path, "a path whose folders can be created", f"{a} is a file")
     if not os.access(a, os.W_OK | os.X_OK):
         raise InputError(flag, path, "a writable location", f"{a} is not writable")
+
+
+def os_error_message(exc: OSError) -> str:
+    """One line for a file a command could not write or read: ``could not write/read
+    PATH: REASON`` (both paths of a rename or copy; no path when the OS gave none)."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    paths = [p for p in (exc.filename, getattr(exc, "filename2", None)) if p is not None]
+    where = " -> ".join(os.fsdecode(p) if isinstance(p, bytes) else str(p) for p in paths)
+    return f"could not write/read {where or 'a file'}: {reason}"
 
 
 def check_output_file(flag: str, path: Any) -> Path:

@@ -100,20 +100,23 @@ def scenario_main(task: str, argv, describe, *, description: str = "", trials: i
 
     Returns:
         The exit code: 0 when at least one trial succeeded, 1 otherwise, 2 for a bad
-        argument (printed as ``<script>: error: ...`` on stderr, as argparse does).
+        argument or a file that cannot be written (printed as ``<script>: error: ...`` on stderr, as argparse does).
     """
     import argparse
     import sys
 
     from tactile_grasp.exceptions import TactileGraspError
 
+    from ._args import os_error_message
+
     ap = argparse.ArgumentParser(description=description)
     add_trial_arguments(ap, task, trials=trials)
     args = ap.parse_args(argv)
     try:
         summary = run_from_args(args, task)
-    except TactileGraspError as exc:
-        print(f"{ap.prog}: error: {exc}", file=sys.stderr)
+    except (TactileGraspError, OSError) as exc:  # as ``tactile-grasp run`` reports them
+        message = str(exc) if isinstance(exc, TactileGraspError) else os_error_message(exc)
+        print(f"{ap.prog}: error: {message}", file=sys.stderr)
         return 2
     name = getattr(args, "object", None) or TASKS[task][0]
     print(

@@ -207,26 +207,28 @@ def run_trials(
 
         bar = tqdm(total=trials, desc=f"{task}/{object_name}", file=sys.stderr, leave=False)
     loop_times: list[float] = []
-    for i in range(int(trials)):
-        s_i = trial_seed(seed, i)
-        try:
-            r = trial_fn(object_name, s_i, faults=faults, recorder=recorder)
-        except Exception as exc:  # say which trial, to rerun it alone (Python >= 3.11)
-            if hasattr(exc, "add_note"):
-                exc.add_note(
-                    f"in trial {i} of run_trials({task!r}, {object_name!r}, seed={seed}, "
-                    f"faults={faults!r}): run_trial({object_name!r}, {s_i}, faults={faults!r})"
-                )
-            raise
-        results.append(r)
-        lt = r.metrics.get("loop_cycle_s")
-        if lt:
-            loop_times.extend(np.atleast_1d(lt).tolist())
+    try:
+        for i in range(int(trials)):
+            s_i = trial_seed(seed, i)
+            try:
+                r = trial_fn(object_name, s_i, faults=faults, recorder=recorder)
+            except Exception as exc:  # say which trial, to rerun it alone (Python >= 3.11)
+                if hasattr(exc, "add_note"):
+                    exc.add_note(
+                        f"in trial {i} of run_trials({task!r}, {object_name!r}, seed={seed}, "
+                        f"faults={faults!r}): run_trial({object_name!r}, {s_i}, faults={faults!r})"
+                    )
+                raise
+            results.append(r)
+            lt = r.metrics.get("loop_cycle_s")
+            if lt:
+                loop_times.extend(np.atleast_1d(lt).tolist())
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(success=f"{np.mean([x.success for x in results]):.0%}")
+    finally:  # cleared on an error too: the error's line is not appended to the bar
         if bar is not None:
-            bar.update(1)
-            bar.set_postfix(success=f"{np.mean([x.success for x in results]):.0%}")
-    if bar is not None:
-        bar.close()
+            bar.close()
     wall = time.perf_counter() - t0
     loop_hz = 1.0 / float(np.median(loop_times)) if loop_times else float("nan")
     return RunSummary(task, object_name, faults, tuple(results), loop_hz, wall, seed)
