@@ -99,11 +99,17 @@ def test_other_seed_gives_other_noise(serial, tmp_path):
 def test_resume_after_max_shards(serial, tmp_path):
     first = generate_dataset(SPEC, tmp_path, source=SOURCE, max_shards=3, progress=False)
     assert not first.complete and len(first.generated) == 3
+    assert first.shards_written == 3 and first.frames_written == first.frames_generated
+    assert first.frames_written < first.frames_total
+    written = sum(sum(c.values()) for c in first.counts_written.values())
+    assert written == first.frames_written and first.counts_written.keys() == first.counts.keys()
     second = generate_dataset(SPEC, tmp_path, source=SOURCE, max_shards=2, progress=False)
     assert len(second.generated) == 2 and not set(second.generated) & set(first.generated)
     assert set(second.kept) == set(first.generated)
     third = generate_dataset(SPEC, tmp_path, source=SOURCE, workers=2, progress=False)
     assert third.complete
+    assert (third.shards_written, third.frames_written) == (third.shards_total, third.frames_total)
+    assert third.counts_written == third.counts
     done = first.generated + second.generated + third.generated
     assert len(done) == len(set(done)) == third.shards_total
     _assert_each_sample_once(tmp_path)

@@ -138,6 +138,30 @@ def test_cli_dataset_resume_and_json(tmp_path, capsys):
     assert "complete" in text and "22 frames" in text
 
 
+def test_cli_incomplete_summary_says_what_is_written_and_what_is_left(tmp_path, capsys):
+    # the tester's run: 3 shards planned (train 6, val 6, test 4 frames), 1 written
+    argv = ["dataset", "--out", str(tmp_path), "--objects", "button_round", "--step-mm", "4",
+            "--max-shards", "1", "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "INCOMPLETE: 1 of 3 shards written (6 of 16 frames)" in text
+    assert "rerun the same command to resume" in text
+    assert "16 frames in 3 shards" not in text
+    assert "  train       6 of 6 frames written: button_round 6/6" in text
+    assert "  val         0 of 6 frames written: button_round 0/6" in text
+    assert "  test        0 of 4 frames written: button_round 0/4" in text
+    assert main([*argv, "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert (data["shards_written"], data["frames_written"]) == (2, 12)
+    assert data["counts_written"] == {
+        "train": {"button_round": 6}, "val": {"button_round": 6}, "test": {"button_round": 0}
+    }  # fmt: skip
+    assert data["counts"]["test"] == {"button_round": 4}  # the plan, unchanged
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "complete, 16 frames in 3 shards" in text and "INCOMPLETE" not in text
+
+
 @pytest.mark.parametrize(
     "extra, text",
     [

@@ -163,10 +163,17 @@ def run(args) -> CommandResult:
     data = result.as_dict()
     data["spec"] = spec.to_dict()
     data["pad"] = _pad_of(result.out_dir)
+    about = f"(pad {data['pad']}, step {spec.step * 1e3:g} mm, seed {spec.seed})"
+    if result.complete:
+        head = f"complete, {result.frames_total} frames in {result.shards_total} shards {about}"
+    else:
+        head = (
+            f"INCOMPLETE: {result.shards_written} of {result.shards_total} shards written "
+            f"({result.frames_written} of {result.frames_total} frames) {about}; rerun the "
+            "same command to resume"
+        )
     lines = [
-        f"data set {result.out_dir}: {'complete' if result.complete else 'INCOMPLETE'}, "
-        f"{result.frames_total} frames in {result.shards_total} shards "
-        f"(pad {data['pad']}, step {spec.step * 1e3:g} mm, seed {spec.seed})",
+        f"data set {result.out_dir}: {head}",
         f"this run: {len(result.generated)} shards / {result.frames_generated} frames "
         f"generated, {len(result.kept)} kept, {len(result.adopted)} adopted, "
         f"{len(result.regenerated)} regenerated; {result.elapsed_s:.2f} s, "
@@ -175,10 +182,16 @@ def run(args) -> CommandResult:
     for name, reason in result.regenerated:
         lines.append(f"  regenerated {name}: {reason}")
     for split, per_obj in result.counts.items():
-        parts = ", ".join(f"{k} {v}" for k, v in per_obj.items())
-        lines.append(f"  {split:<5} {sum(per_obj.values()):>7} frames: {parts}")
-    if not result.complete:
-        lines.append("  run the same command again to resume")
+        done = result.counts_written.get(split, {})
+        if result.complete:
+            parts = ", ".join(f"{k} {v}" for k, v in per_obj.items())
+            lines.append(f"  {split:<5} {sum(per_obj.values()):>7} frames: {parts}")
+        else:  # written of planned, per split and object
+            parts = ", ".join(f"{k} {done.get(k, 0)}/{v}" for k, v in per_obj.items())
+            lines.append(
+                f"  {split:<5} {sum(done.values()):>7} of {sum(per_obj.values())} frames "
+                f"written: {parts}"
+            )
     return CommandResult("\n".join(lines), data)
 
 

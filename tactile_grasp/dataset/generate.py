@@ -73,8 +73,14 @@ class GenerationResult:
         regenerated: ``(name, reason)`` of corrupt/missing shards rendered again.
         elapsed_s: wall time of this call [s].
         frames_per_s: ``frames_generated / render time`` [1/s] (0 when none).
-        counts: frames per split and object, ``{split: {object: n}}``.
+        counts: frames per split and object of the whole data set (planned),
+            ``{split: {object: n}}``.
         backend: backend used; workers: number of workers.
+        shards_written: shards on disk and recorded after this call (kept, adopted and
+            generated ones: ``shards_total`` when ``complete``).
+        frames_written: frames in those shards.
+        counts_written: frames per split and object in those shards (every split and
+            object of ``counts``, 0 where none is written yet).
     """
 
     out_dir: str
@@ -91,6 +97,9 @@ class GenerationResult:
     counts: dict = field(default_factory=dict)
     backend: str = "process"
     workers: int = 1
+    shards_written: int = 0
+    frames_written: int = 0
+    counts_written: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
         return {
@@ -106,6 +115,9 @@ class GenerationResult:
             "elapsed_s": self.elapsed_s,
             "frames_per_s": self.frames_per_s,
             "counts": self.counts,
+            "shards_written": self.shards_written,
+            "frames_written": self.frames_written,
+            "counts_written": self.counts_written,
             "backend": self.backend,
             "workers": self.workers,
         }
@@ -376,6 +388,13 @@ def _generate(
         manifest["complete"] = complete
         write_json_atomic(manifest_path, manifest)
     render_s = time.perf_counter() - t_render
+    written = [e for e in manifest["shards"] if e["sha256"] is not None]
+    counts_written = {
+        split: {obj: 0 for obj in per_obj} for split, per_obj in manifest["counts"].items()
+    }
+    for e in written:
+        for obj, n in e["frames_per_object"].items():
+            counts_written[e["split"]][obj] += n
     return GenerationResult(
         out_dir=str(out),
         complete=complete,
@@ -391,6 +410,9 @@ def _generate(
         counts=manifest["counts"],
         backend=backend,
         workers=workers,
+        shards_written=len(written),
+        frames_written=sum(e["count"] for e in written),
+        counts_written=counts_written,
     )
 
 
