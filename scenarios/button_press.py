@@ -16,6 +16,7 @@ Usage::
     python scenarios/button_press.py --faults default --trials 10
     python scenarios/button_press.py --meshcat            # watch in a meshcat viewer
     python scenarios/button_press.py --export-html button.html
+    python scenarios/button_press.py --json --no-progress   # the run summary as one JSON object
 """
 
 from __future__ import annotations

@@ -10,6 +10,7 @@ Usage::
     python scenarios/knob_turn.py --trials 5 --seed 0 --faults default
     python scenarios/knob_turn.py --meshcat            # watch in a meshcat viewer
     python scenarios/knob_turn.py --export-html knob.html
+    python scenarios/knob_turn.py --json --no-progress   # the run summary as one JSON object
 """
 
 from __future__ import annotations

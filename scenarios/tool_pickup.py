@@ -13,6 +13,7 @@ Usage::
     python scenarios/tool_pickup.py --object hex_key --trials 5 --seed 0 --faults default
     python scenarios/tool_pickup.py --meshcat            # watch in a meshcat viewer
     python scenarios/tool_pickup.py --export-html tool.html
+    python scenarios/tool_pickup.py --json --no-progress   # the run summary as one JSON object
 """
 
 from __future__ import annotations

@@ -56,3 +56,31 @@ def test_scenario_script_exits_2_without_a_traceback():
     )
     assert proc.returncode == 2
     assert proc.stderr.strip() == "knob_turn.py: error: --trials=0: expected a positive integer"
+
+
+def test_scenario_json_is_the_run_commands_summary(capsys):
+    import json
+
+    from tactile_grasp.cli import main as cli_main
+
+    argv = ["--trials", "1", "--seed", "1", "--no-progress", "--json"]
+    assert _load("knob_turn").main(argv) == 0
+    data = json.loads(capsys.readouterr().out)  # exactly one JSON object on stdout
+    assert cli_main(["run", "knob", *argv]) == 0
+    run = json.loads(capsys.readouterr().out)
+    assert data.keys() == run.keys()
+    for key in ("task", "object", "faults", "seed", "n_trials", "success_rate"):
+        assert data[key] == run[key]
+    assert [t["seed"] for t in data["trials"]] == [t["seed"] for t in run["trials"]]
+    assert data["success_rate"] == 1.0
+
+
+def test_scenario_json_error_is_one_json_object(capsys):
+    import json
+
+    assert _load("knob_turn").main(["--trials", "0", "--json"]) == 2
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    assert data["error"] == "InputError"
+    assert data["message"] == "--trials=0: expected a positive integer"
+    assert "error: --trials=0" in captured.err

@@ -96,28 +96,40 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
 
 def scenario_main(task: str, argv, describe, *, description: str = "", trials: int = 5) -> int:
     """The body of a ``scenarios/`` script: parse its flags, run the trials, print a
-    header and one line per trial (``describe(trial) -> str``).
+    header and one line per trial (``describe(trial) -> str``); with ``--json``, one
+    JSON object on stdout instead: the run summary, as ``tactile-grasp run --json``
+    prints it (an error too: ``{"error": ..., "message": ...}``).
 
     Returns:
         The exit code: 0 when at least one trial succeeded, 1 otherwise, 2 for a bad
-        argument or a file that cannot be written (printed as ``<script>: error: ...`` on stderr, as argparse does).
+        argument or a file that cannot be written (printed as ``<script>: error: ...``
+        on stderr, as argparse does).
     """
     import argparse
+    import json
     import sys
 
+    from tactile_grasp._arrays import jsonable
     from tactile_grasp.exceptions import TactileGraspError
 
     from ._args import os_error_message
 
     ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_trial_arguments(ap, task, trials=trials)
     args = ap.parse_args(argv)
     try:
         summary = run_from_args(args, task)
     except (TactileGraspError, OSError) as exc:  # as ``tactile-grasp run`` reports them
         message = str(exc) if isinstance(exc, TactileGraspError) else os_error_message(exc)
+        if args.json:
+            print(json.dumps({"error": type(exc).__name__, "message": message}))
         print(f"{ap.prog}: error: {message}", file=sys.stderr)
         return 2
+    code = 0 if summary.success_rate > 0 else 1
+    if args.json:
+        print(json.dumps(jsonable(summary.as_dict()), allow_nan=False))
+        return code
     name = getattr(args, "object", None) or TASKS[task][0]
     print(
         f"{name}, faults={args.faults}: success {summary.success_rate:.0%} over "
@@ -128,4 +140,4 @@ def scenario_main(task: str, argv, describe, *, description: str = "", trials: i
         print(f"  seed {t.seed:>10}  {describe(t)}  {status}")
     if args.export_html:
         print(f"wrote {args.export_html}")
-    return 0 if summary.success_rate > 0 else 1
+    return code
