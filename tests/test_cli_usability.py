@@ -276,6 +276,30 @@ def test_dataset_checks_run_flags_before_writing(flags, text, capsys, tmp_path):
     assert "%|" not in err  # no progress bar started
 
 
+def test_dataset_backend_ray_without_ray_fails_before_the_progress_bar(
+    capsys, tmp_path, monkeypatch
+):
+    import sys
+
+    from tactile_grasp.dataset import AnalyticSource, SweepSpec, generate_dataset
+    from tactile_grasp.exceptions import OptionalDependencyError
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
+    out = tmp_path / "ds"
+    argv = ["dataset", "--out", str(out), "--objects", "button_round", "--backend", "ray"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        "tactile-grasp dataset: error: ray backend needs the package 'ray': install it "
+        "with `pip install 'tactile_grasp[ray]'`\n"
+    )  # one line: no progress bar before it
+    assert not out.exists()  # no manifest.json, no lock
+    spec = SweepSpec(objects=("button_round",), loads=(1.0,), faults=("none",))
+    with pytest.raises(OptionalDependencyError, match="tactile_grasp\\[ray\\]"):
+        generate_dataset(spec, out, source=AnalyticSource(rows=6, cols=6), backend="ray")
+    assert not out.exists()
+
+
 # -- 6. run --export-html must name an HTML file -------------------------------------
 
 

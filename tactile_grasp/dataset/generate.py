@@ -44,7 +44,7 @@ import numpy as np
 
 from .._checks import check_name
 from ..exceptions import ConfigurationError, CorruptShardError, InputError
-from .backends import BACKENDS, run_tasks
+from .backends import BACKENDS, import_ray, run_tasks
 from .spec import SPLITS, SampleSpec, ShardPlan, SweepSpec, expand_sweep, plan_shards
 from .store import FORMAT, MANIFEST, read_manifest, read_shard, write_json_atomic, write_shard
 from .worker import Tables
@@ -217,6 +217,8 @@ def generate_dataset(
 
     Raises:
         UnknownNameError: unknown object, backend or policy names.
+        OptionalDependencyError: ``backend="ray"`` without ray installed (before
+            anything is written).
         ConfigurationError: ``out_dir`` holds a different data set.
         CorruptShardError: a corrupt shard with ``on_corrupt="raise"``.
         DataError: a shard failed to render (shards finished before stay valid).
@@ -224,6 +226,8 @@ def generate_dataset(
     t_start = time.perf_counter()
     check_name("on_corrupt", on_corrupt, CORRUPT_POLICIES)
     check_name("backend", backend, BACKENDS)  # before anything is written
+    if backend == "ray":  # nor a progress bar started: the extra may be missing
+        import_ray()
     if max_shards is not None and (
         isinstance(max_shards, bool) or not isinstance(max_shards, int) or max_shards < 0
     ):
