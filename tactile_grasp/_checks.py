@@ -222,9 +222,14 @@ def check_tilt(
 
 
 def check_name(name: str, value: Any, valid: Iterable[str], detail: str = "") -> str:
-    """``value`` must be one of ``valid``; the error lists them (and ``detail``: where
-    else a valid value may come from)."""
+    """``value`` must be one of ``valid`` (names: text); the error lists them (and
+    ``detail``: where else a valid value may come from). A value that is no ``str`` is
+    refused as such before any comparison (an array passed where a name goes, e.g. the
+    arguments of ``hand.pad_pose(name, q)`` swapped, would compare elementwise)."""
     valid = list(valid)
+    if not isinstance(value, str):
+        kind = f"a name (str), not {type(value).__name__}"
+        raise UnknownNameError(name, value, valid, detail, kind=kind)
     if value not in valid:
         raise UnknownNameError(name, value, valid, detail)
     return value

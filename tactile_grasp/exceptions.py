@@ -84,13 +84,19 @@ class OutOfRangeError(InputError):
 
 class UnknownNameError(InputError, KeyError):
     """An unknown object, preset, hand, solver, ... name; lists the valid ones (and
-    ``detail``, when given: where else a valid value may come from)."""
+    ``detail``, when given: where else a valid value may come from). ``kind`` says what
+    the value must be before the list (``"a name (str)"`` for a value that is no text:
+    an array passed where a pad name goes)."""
 
-    def __init__(self, argument: str, value: Any, valid: Iterable[str], detail: str = ""):
+    def __init__(
+        self, argument: str, value: Any, valid: Iterable[str], detail: str = "", *, kind: str = ""
+    ):
         self.valid = sorted(valid)
         expected = (
             "one of " + ", ".join(self.valid) if self.valid else "a known name (none is available)"
         )
+        if kind:
+            expected = f"{kind}, {expected}"
         super().__init__(argument, value, expected, detail)
 
     def __str__(self) -> str:  # KeyError would quote the message otherwise

@@ -59,6 +59,23 @@ def test_unknown_name_lists_valid_names():
     assert isinstance(info.value, KeyError) and isinstance(info.value, ValueError)
 
 
+@pytest.mark.parametrize(
+    "value, kind",
+    [(np.zeros(8), "ndarray"), (np.zeros(1), "ndarray"), (["left"], "list"), (3, "int"),
+     (None, "NoneType"), (b"left", "bytes")],
+)  # fmt: skip
+def test_check_name_refuses_what_is_no_name(value, kind):
+    # an array compared with the names raised numpy's "truth value ... is ambiguous"
+    with pytest.raises(UnknownNameError) as info:
+        _checks.check_name("pad", value, ["left", "right"])
+    msg = str(info.value)
+    assert (
+        msg.startswith("pad=") and f"expected a name (str), not {kind}, one of left, right" in msg
+    )
+    assert info.value.valid == ["left", "right"] and info.value.value is value
+    assert _checks.check_name("pad", np.str_("left"), ["left", "right"]) == "left"
+
+
 def test_seed_check():
     assert _checks.check_seed("seed", np.uint32(7)) == 7
     assert _checks.check_seed("seed", None, allow_none=True) is None

@@ -665,3 +665,19 @@ def test_no_hand_files_found_says_where_it_looked(tmp_path, monkeypatch, no_chec
     with pytest.raises(UnknownNameError, match="no hand files") as err:
         Hand.load("pinch_gripper")
     assert f"looked in {empty};" in str(err.value)
+
+
+def test_swapped_name_and_q_are_named_errors(gripper):
+    # pad_pose(q, "left") raised numpy's "truth value of an array is ambiguous"
+    q = gripper.home()
+    with pytest.raises(UnknownNameError, match=r"^pad=array\(.*expected a name \(str\), not nd"):
+        gripper.pad_pose(q, "left")
+    with pytest.raises(UnknownNameError, match=r"^pad=.*expected a name \(str\)"):
+        gripper.pad_jacobian(q, q)
+    for call in (gripper.frame_pose, gripper.frame_jacobian):
+        with pytest.raises(UnknownNameError, match=r"^frame=.*expected a name \(str\)"):
+            call(q, q)
+    with pytest.raises(InputError, match=r"^q='left': expected an array of 8 numbers"):
+        gripper.frame_pose("left", "left")
+    with pytest.raises(InputError, match=r"^q='left'"):
+        gripper.pad_pose("left", "left")

@@ -440,6 +440,8 @@ class Hand:
 
     def frame_id(self, frame: str) -> int:
         """Pinocchio index of a frame; a name shared by a link and its joint means the link."""
+        if not isinstance(frame, str):  # an array compared with each name: refuse first
+            check_name("frame", frame, self.frame_names)
         matches = [i for i, f in enumerate(self.model.frames) if f.name == frame]
         if not matches:
             check_name("frame", frame, self.frame_names)
