@@ -47,6 +47,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         result: CommandResult = args._module.run(args)
+    except BrokenPipeError:  # the reader of stdout went away: nowhere to report it
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except (TactileGraspError, OSError) as exc:
         # an OSError is a file the command could not write or read (an output folder on a
         # read-only disk, a path that vanished after the up-front checks): the user's to

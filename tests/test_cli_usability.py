@@ -452,3 +452,27 @@ def test_the_trial_bar_is_closed_when_a_trial_fails(monkeypatch):
         run_trials("knob", None, trials=2, trial_fn=fail, progress=True)
     # closed (and cleared: leave=False) before the error's line is printed after it
     assert len(bars) == 1 and bars[0].disable
+
+
+def test_a_broken_pipe_while_a_command_runs_is_no_file_error(capsys, monkeypatch, tmp_path):
+    import io
+    import sys
+
+    from tactile_grasp.commands import simulate
+
+    def fail(args):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    with open(tmp_path / "stdout", "w") as pipe:  # stands in for the closed pipe's fd
+
+        class Stdout(io.StringIO):
+            def fileno(self):
+                return pipe.fileno()
+
+        monkeypatch.setattr(simulate, "run", fail)
+        monkeypatch.setattr(sys, "stdout", Stdout())
+        assert main(["simulate", "--object", "hex_key", "--json"]) == 1
+        assert sys.stdout.getvalue() == ""  # no JSON written into the broken pipe
+        # stdout's fd now goes to devnull: the interpreter's final flush cannot fail
+        assert os.path.samestat(os.fstat(pipe.fileno()), os.stat(os.devnull))
+    assert "could not write/read" not in capsys.readouterr().err

@@ -120,6 +120,8 @@ def scenario_main(task: str, argv, describe, *, description: str = "", trials: i
     args = ap.parse_args(argv)
     try:
         summary = run_from_args(args, task)
+    except BrokenPipeError:  # stdout's reader went away: no file of the run's
+        raise
     except (TactileGraspError, OSError) as exc:  # as ``tactile-grasp run`` reports them
         message = str(exc) if isinstance(exc, TactileGraspError) else os_error_message(exc)
         if args.json:
