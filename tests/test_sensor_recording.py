@@ -77,6 +77,13 @@ def test_bad_recordings_are_refused_with_what_is_wrong(frames, tmp_path):
         save_frames(tmp_path / "r.npz", frames[0].with_forces(frames[0].forces, meta={"x": {1}}))
     with pytest.raises(InputError, match="existing"):
         load_frames(tmp_path / "missing.npz")
+    (tmp_path / "junk.npz").write_bytes(b"PK\x03\x04 not a zip")
+    with pytest.raises(InputError, match="numpy can read"):
+        load_frames(tmp_path / "junk.npz")
+    with open(tmp_path / "array.npz", "wb") as fh:  # one array under a recording's name
+        np.save(fh, np.zeros((16, 16, 3)))
+    with pytest.raises(InputError, match="it is one array"):
+        load_frames(tmp_path / "array.npz")
     np.savez(tmp_path / "plain.npz", forces=np.zeros((1, 16, 16, 3)))
     with pytest.raises(InputError, match="no 'header'"):
         load_frames(tmp_path / "plain.npz")

@@ -35,6 +35,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import zipfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -199,8 +200,12 @@ def load_streams(path: Any, *, check: bool = True) -> dict[str, list[TactileFram
     where = p.name
     try:
         z = np.load(p, allow_pickle=False)
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, zipfile.BadZipFile) as exc:
         raise InputError("path", str(path), "a recording (.npz) numpy can read", str(exc)) from exc
+    if not isinstance(z, np.lib.npyio.NpzFile):  # an .npy array under an .npz name
+        raise InputError(
+            "path", str(path), "a recording (.npz, a zip of arrays)", "it is one array"
+        )
     with z:
         if "header" not in z.files:
             raise InputError("path", str(path), "a tactile_grasp recording (no 'header' in it)")
