@@ -394,3 +394,37 @@ def test_loading_weights_leaves_the_callers_torch_rng_alone():
     torch.manual_seed(123)
     Detector.load(DEFAULT_WEIGHTS)
     assert torch.equal(torch.rand(3), want)
+
+
+@pytest.mark.parametrize(
+    "condition, margin",
+    [({"gravity": "none"}, 0.05), ({"faults": "harsh"}, 0.4), ({"faults": "none"}, 0.0)],
+)
+def test_the_robust_weights_hold_where_the_default_ones_fail(detector, condition, margin):
+    # the default weights lean on the held protocol's gravity shear and the default
+    # sensor's noise: a tool pressed without its weight's shear (0.88 vs 0.97 mAP@0.5
+    # on this set, the screwdriver 0.45 vs 0.96) and a harsh sensor's raw frames (0.06
+    # vs 0.75) are where the robust weights, trained on any orientation and sensor, hold
+    from tactile_grasp.perception.detector.data import simulate_frames
+    from tactile_grasp.perception.detector.evaluate import evaluate_detector
+
+    robust = Detector.pretrained("robust")
+    fs = simulate_frames("test", seed=4243, n_frames=150, **condition)
+    rep, _, _ = evaluate_detector(robust, fs, fps_frames=0, study_nms=False)
+    rep0, _, _ = evaluate_detector(detector, fs, fps_frames=0, study_nms=False)
+    assert rep["map50"] >= rep0["map50"] + margin, (rep["map50"], rep0["map50"])
+    assert rep["map50"] >= (0.7 if condition.get("faults") == "harsh" else 0.95), rep["map50"]
+
+
+def test_the_robust_weights_on_the_held_protocol(fresh):
+    from tactile_grasp.perception.detector.evaluate import evaluate_detector
+
+    robust = Detector.pretrained("robust")
+    assert robust.class_names == Detector.pretrained().class_names
+    assert robust.pad == Detector.pretrained().pad
+    assert robust.training["data"]["gravity"] == "mixed"
+    assert robust.training["data"]["faults"] == "mixed"
+    rep, _, _ = evaluate_detector(robust, fresh, fps_frames=0, study_nms=False)
+    assert rep["map50"] >= 0.95 and rep["hex_star_confusion"] <= 0.12, rep["map50"]
+    with pytest.raises(Exception, match="variant='fast'"):
+        Detector.pretrained("fast")

@@ -180,6 +180,8 @@ def test_perceive_reads_back_what_simulate_wrote(capsys, tmp_path):
     rc, text, _ = _cli(capsys, "perceive", str(out), "--weights", str(DEFAULT_WEIGHTS))
     assert rc == 0 and f"the weights {DEFAULT_WEIGHTS}" in text
     assert text.count("detected ") == len(fr["detections"])  # the same weights' boxes
+    rc, text, _ = _cli(capsys, "perceive", str(out), "--weights", "robust")
+    assert rc == 0 and "the shipped robust weights" in text and "detected hex_key" in text
 
 
 def test_perceive_lists_a_series_and_says_why_the_detector_did_not_run(capsys, tmp_path):
@@ -194,7 +196,7 @@ def test_perceive_lists_a_series_and_says_why_the_detector_did_not_run(capsys, t
         "--no-progress", "--png", str(tmp_path / "u.png"),
     )  # fmt: skip
     assert rc == 0
-    assert "not run: the shipped weights are for pad fingertip_16x16" in text
+    assert "not run: the shipped default weights are for pad fingertip_16x16" in text
     assert "frame 0 at 0.0000 s" in text and "frame 2 at 0.0200 s" in text
     # the unloaded frame reads noise and offsets only: the no-contact test says so
     first = next(line for line in text.splitlines() if "frame 0 at" in line)

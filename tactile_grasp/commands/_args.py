@@ -25,6 +25,7 @@ __all__ = [
     "check_fraction",
     "check_choice",
     "pad_of",
+    "detector_of",
     "check_output_file",
     "check_png_file",
     "check_output_dir",
@@ -130,6 +131,20 @@ def pad_of(flag: str, value: Any):
     raise InputError(
         flag, value, f"a pad preset ({', '.join(pad_names())}) or a pad file ending in .json"
     )
+
+
+def detector_of(flag: str, value: Any):
+    """The detector a ``--weights`` flag names: a shipped variant (``default``,
+    ``robust``: ``Detector.pretrained``) or a checkpoint file; None: the default."""
+    from tactile_grasp.perception.detector import PRETRAINED, Detector
+
+    if value is None or value in PRETRAINED:
+        return Detector.pretrained(value or "default")
+    if not Path(value).is_file():
+        raise InputError(
+            flag, value, f"a shipped variant ({', '.join(PRETRAINED)}) or an existing checkpoint"
+        )
+    return Detector.load(value)
 
 
 def _check_location(flag: str, path: str, folder: Path) -> None:

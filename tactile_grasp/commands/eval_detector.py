@@ -30,7 +30,6 @@ about 0.2 s a decided frame, which the speed figures then include.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 from . import CommandResult
 
@@ -61,7 +60,12 @@ def add_arguments(parser) -> None:
         "preset's, 0.02 for default)",
     )
     parser.add_argument("--coco-out", metavar="DIR", help="write gt.json and detections.json")
-    parser.add_argument("--weights", metavar="PATH", help="checkpoint (default: shipped)")
+    parser.add_argument(
+        "--weights",
+        metavar="PT",
+        help="a shipped variant (default, the targets' weights; robust: trained on any hand "
+        "orientation and sensor quality) or a checkpoint file",
+    )
     parser.add_argument(
         "--score-threshold",
         type=float,
@@ -133,7 +137,6 @@ def default_multi_n(n: int) -> int:
 
 def run(args) -> CommandResult:
     from tactile_grasp.exceptions import InputError
-    from tactile_grasp.perception.detector import Detector
     from tactile_grasp.perception.detector.data import (
         TARE_FRAMES,
         simulate_frames,
@@ -156,8 +159,9 @@ def run(args) -> CommandResult:
         from tactile_grasp.perception.nms import NMS_METHODS
 
         check_choice("--nms", args.nms, NMS_METHODS)
-    if args.weights is not None and not Path(args.weights).is_file():
-        raise InputError("--weights", args.weights, "an existing checkpoint file")
+    from ._args import detector_of
+
+    det = detector_of("--weights", args.weights)
     multi_n = default_multi_n(args.n) if args.multi_n is None else args.multi_n
     check_count("--multi-n", multi_n, minimum=0, what="0: no multi-contact study")
     if args.coco_out is not None:
@@ -186,7 +190,6 @@ def run(args) -> CommandResult:
     available = len(sweep_samples("test", seed=args.seed))
     if args.n > available:
         raise InputError("--n", args.n, f"at most {available}, the test split's samples")
-    det = Detector.load(args.weights) if args.weights else Detector.pretrained()
     from tactile_grasp.objects import OBJECT_NAMES as catalogue
 
     if tuple(catalogue) != det.class_names:  # before minutes of simulation
@@ -240,6 +243,7 @@ def run(args) -> CommandResult:
     from tactile_grasp.sensor import get_faults
 
     rep["noise"] = args.noise if args.noise is not None else get_faults(args.faults).noise
+    rep["weights"] = args.weights or "default"
     rep["gravity"] = args.gravity
     rep["faults"] = args.faults
     if args.coco_out is not None:
@@ -261,7 +265,8 @@ def run(args) -> CommandResult:
             + ("; exact verifier (held-key refit)" if args.exact_verifier else "")
         )
         + (f"; gravity {args.gravity}" if args.gravity != "held" else "")
-        + (f"; faults {args.faults}" if args.faults != "default" else ""),
+        + (f"; faults {args.faults}" if args.faults != "default" else "")
+        + (f"; weights {args.weights}" if args.weights not in (None, "default") else ""),
         f"mAP@0.5 {rep['map50']:.4f}   mAP@[.5:.95] {rep['map50_95']:.4f}   precision "
         f"{rep['precision']:.4f}   recall {rep['recall']:.4f}   F1 {rep['f1']:.4f}",
         "95 % intervals (frame bootstrap; Wilson on the key frames for the confusion): "

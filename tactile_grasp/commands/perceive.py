@@ -81,7 +81,11 @@ def add_arguments(parser) -> None:
         "the simulator's default preset on this pad, 2 %% of its normal range)",
     )
     parser.add_argument(
-        "--weights", metavar="PT", default=None, help="detector checkpoint (default: shipped)"
+        "--weights",
+        metavar="PT",
+        default=None,
+        help="detector: a shipped variant (default; robust: trained on any hand orientation "
+        "and sensor quality, the better choice for frames of another sensor) or a checkpoint",
     )
     parser.add_argument("--no-detect", action="store_true", help="perception only")
     parser.add_argument(
@@ -109,13 +113,8 @@ def _check(args):
     check_range("--score", args.score, 0.0, 1.0)
     if args.png is not None:
         check_png_file("--png", args.png)
-    if args.weights is not None:
-        from pathlib import Path
-
-        if not Path(args.weights).is_file():
-            raise InputError("--weights", args.weights, "an existing checkpoint file")
-        if args.no_detect:
-            raise InputError("--weights", args.weights, "no weights with --no-detect")
+    if args.weights is not None and args.no_detect:
+        raise InputError("--weights", args.weights, "no weights with --no-detect")
     return pad
 
 
@@ -145,10 +144,16 @@ def _detector(pad, off: bool, weights=None):
     """``(detector or None, what the summary says of it)``."""
     if off:
         return None, "not run (--no-detect)"
-    from tactile_grasp.perception.detector import Detector
+    from tactile_grasp.perception.detector import PRETRAINED
 
-    det = Detector.pretrained() if weights is None else Detector.load(weights)
-    which = "the shipped weights" if weights is None else f"the weights {weights}"
+    from ._args import detector_of
+
+    det = detector_of("--weights", weights)
+    which = (
+        f"the shipped {weights or 'default'} weights"
+        if weights is None or weights in PRETRAINED
+        else f"the weights {weights}"
+    )
     if not det.fits(pad):
         mine = det.pad
         return None, (
@@ -172,6 +177,10 @@ def run(args) -> CommandResult:
     from .inspect import describe
 
     pad = _check(args)
+    if args.weights is not None and not args.no_detect:
+        from ._args import detector_of
+
+        detector_of("--weights", args.weights)  # a bad flag before the frames are read
     frames, index = _load(args, pad)
     pad = frames[0].pad
     det, det_text = _detector(pad, args.no_detect, args.weights)

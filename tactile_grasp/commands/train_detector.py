@@ -86,7 +86,7 @@ def add_arguments(parser) -> None:
         default="default",
         choices=("default", "mixed"),
         help="sensor fault preset of the training frames: default, or mixed (each frame's "
-        "preset drawn: none 1/4, default 1/2, harsh 1/4). Default default",
+        "preset drawn: none 1/5, default 3/5, harsh 1/5; the robust weights). Default default",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 

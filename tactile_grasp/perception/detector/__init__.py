@@ -9,7 +9,7 @@ test frames from the simulator or the dataset store), :mod:`.train` (training lo
 pre-lift grip mean, the verifier's evidence with ``Detector.detect(frame, grip=)``).
 """
 
-from .detector import CHECKPOINT_FORMAT, DEFAULT_WEIGHTS, Detections, Detector
+from .detector import CHECKPOINT_FORMAT, DEFAULT_WEIGHTS, PRETRAINED, Detections, Detector
 from .grip import GripMean
 from .loss import EncodedTargets, LossTerms, encode_targets, yolo_loss
 from .model import ModelConfig, TactileYOLO, frame_channels
@@ -18,6 +18,7 @@ from .verify import LineTable, LineVerifier, VerifierCall, build_line_table
 __all__ = [
     "CHECKPOINT_FORMAT",
     "DEFAULT_WEIGHTS",
+    "PRETRAINED",
     "Detections",
     "Detector",
     "GripMean",

@@ -48,8 +48,9 @@ In-process sweep (:func:`simulate_frames`, used by ``train detector`` without
   at an angle ``phi ~ U(0, 2 pi)`` from "down" across the axis toward the axis: shear
   ``s m g / 2`` in that direction and torsion ``s m g d cos(phi) / 2``, the along-axis
   part passing through the grasp line); ``"mixed"`` (half the samples held, half
-  ``"any"``: what the shipped weights are trained on, so that they name a tool by its
-  contact, not by the one shear direction and size of the held protocol).
+  ``"any"``: what the robust weights, ``Detector.pretrained("robust")``, are trained on,
+  with ``faults="mixed"``, so that they name a tool by its contact, not by the one
+  shear direction and size of the held protocol and the default sensor's noise).
 * Sensor faults: the ``"default"`` preset (2 % FS noise, 5 % dead taxels read NaN,
   crosstalk, offsets, drift); ``noise`` overrides its white-noise fraction.
 * Pick-up protocol (``grip_frames=K``, ``eval detector --grip-frames K``): each
@@ -125,8 +126,10 @@ MIN_PER_OBJECT = 600
 #: Half-range of the sideways shift of tools and the knob with ``jitter`` [m].
 JITTER_LATERAL = 0.5e-3
 #: ``simulate_frames(faults="mixed")``: each sample's fault preset, by weight [-]: the
-#: default sensor most of the time, the ideal and the harsh one a quarter each.
-FAULT_MIX = {"none": 0.25, "default": 0.5, "harsh": 0.25}
+#: default sensor most of the time, the ideal and the harsh one a fifth each (the
+#: robust weights' mix; a quarter each lost 0.006 of recall on the default frames of
+#: the validation seeds, ``tactile_grasp/data/detector_robust.md``).
+FAULT_MIX = {"none": 0.2, "default": 0.6, "harsh": 0.2}
 #: The gravity shares a sweep can give its pinched samples (module docstring).
 GRAVITY_MODES = ("held", "none", "any", "mixed")
 #: Frame rate of the pick-up protocol's tare and grip reads [Hz].
@@ -551,7 +554,8 @@ def simulate_frames(
             module docstring; single frames only for other than ``"held"``).
         faults: the sensor's fault preset (``"default"``; ``"none"``: the ideal
             sensor, ``"harsh"``), or ``"mixed"`` (``FAULT_MIX``: each sample's preset
-            drawn from a seed stream of its own; for training on every sensor quality).
+            drawn from a seed stream of its own; for training on every sensor quality,
+            as the robust weights were).
     """
     fault_name = faults
     mix = None

@@ -128,6 +128,7 @@ __all__ = [
     "Detections",
     "Detector",
     "DEFAULT_WEIGHTS",
+    "PRETRAINED",
     "CHECKPOINT_FORMAT",
     "pad_record",
     "no_contact_reason",
@@ -135,6 +136,17 @@ __all__ = [
 
 #: Path of the shipped weights.
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "data" / "detector_default.pt"
+#: The shipped weights by variant (:meth:`Detector.pretrained`): ``"default"`` trained
+#: on the held protocol (tools level in vertical pads, the default sensor), the one the
+#: eval's targets are set on; ``"robust"`` on half of those and half random hand
+#: orientations (any in-plane gravity share and direction), each frame read through the
+#: ideal, default or harsh sensor (1/5, 3/5, 1/5): it names a tool pressed without its
+#: weight's shear and reads an ideal or a harsh sensor's frames, where the default
+#: weights fail (``tactile_grasp/data/detector_robust.md``).
+PRETRAINED = {
+    "default": DEFAULT_WEIGHTS,
+    "robust": DEFAULT_WEIGHTS.with_name("detector_robust.pt"),
+}
 #: Candidates (best scores) that enter NMS at most, per frame.
 _MAX_CANDIDATES = 32
 #: Format tag written into every checkpoint.
@@ -884,10 +896,18 @@ class Detector:
             raise CheckpointError(f"checkpoint {path.name} is inconsistent: {exc}") from exc
 
     @classmethod
-    def pretrained(cls, *, pad: Any = None, class_names: Sequence[str] | None = None) -> Detector:
-        """The shipped weights (``tactile_grasp/data/detector_default.pt``), checked as in
+    def pretrained(
+        cls,
+        variant: str = "default",
+        *,
+        pad: Any = None,
+        class_names: Sequence[str] | None = None,
+    ) -> Detector:
+        """Shipped weights (``PRETRAINED``: ``"default"``,
+        ``tactile_grasp/data/detector_default.pt``, or ``"robust"``), checked as in
         :meth:`load`."""
-        return cls.load(DEFAULT_WEIGHTS, pad=pad, class_names=class_names)
+        check_name("variant", variant, PRETRAINED)
+        return cls.load(PRETRAINED[variant], pad=pad, class_names=class_names)
 
     def with_nms(
         self,
