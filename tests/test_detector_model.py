@@ -591,6 +591,7 @@ def test_mixed_faults_draw_each_samples_preset_by_its_weight(monkeypatch):
     monkeypatch.setattr(data, "_render", fake)
     fs = data.simulate_frames("train", seed=2, objects=("hex_key",), faults="mixed")
     assert fs.meta["faults"] == "mixed" and len(seen) == len(fs) > 300
+    assert fs.meta["fault_mix"] == data.FAULT_MIX  # the record says which mix
     for name, w in data.FAULT_MIX.items():
         share = np.mean([c == get_faults(name) for c in seen])
         assert abs(share - w) < 4.0 * np.sqrt(w * (1 - w) / len(seen)), (name, share)

@@ -656,6 +656,8 @@ def simulate_frames(
         "faults": fault_name if noise is None else f"{fault_name}, noise={float(noise):g}",
         "seed_scheme": "SeedSequence(seed, spawn_key=(split_code, index)), train 0 / test 2",
     }
+    if mix is not None:
+        meta["fault_mix"] = dict(FAULT_MIX)
     if skipped:
         meta["skipped"] = skipped
     if grip_frames:
