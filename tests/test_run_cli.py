@@ -154,7 +154,10 @@ def _no_frames(*args, **kwargs):
         (["--noise", "-1"], "--noise=-1.0: expected a fraction in [0, 1) (of full scale)"),
         (["--noise", "1"], "--noise=1.0: expected a fraction in [0, 1) (of full scale)"),
         (["--nms", "soft"], "--nms='soft': expected one of gaussian, hard"),
-        (["--weights", "nope.pt"], "--weights='nope.pt': expected an existing checkpoint file"),
+        (
+            ["--weights", "nope.pt"],
+            "--weights='nope.pt': expected a shipped variant (default, robust) or an existing checkpoint",
+        ),
     ],
 )
 def test_eval_detector_checks_its_flags_before_simulating(flags, text, capsys, monkeypatch):
