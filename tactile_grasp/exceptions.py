@@ -46,6 +46,7 @@ class InputError(TactileGraspError, ValueError):
         self.argument = argument
         self.value = value
         self.expected = expected
+        self.detail = detail
         msg = f"{argument}={_short(value)}: expected {expected}"
         if detail:
             msg += f" ({detail})"

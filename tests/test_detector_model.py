@@ -600,3 +600,36 @@ def test_mixed_faults_draw_each_samples_preset_by_its_weight(monkeypatch):
     assert seen == first  # seeded
     with pytest.raises(InputError, match="faults='mixed'"):
         data.simulate_frames("test", seed=2, n_frames=2, faults="mixed", grip_frames=2)
+
+
+@pytest.mark.parametrize("phi", [0.0, np.pi / 2, 2.0, -0.7])
+def test_the_gravity_torsion_is_the_weights_moment_at_the_cog(monkeypatch, phi):
+    # the torsion handed to the simulator is (c x F)_z of the share F at the COG c (pad
+    # frame, about the grasp line), on every pinched surface: the rolled keys' COG lies
+    # off their edge's line, where the along-axis part of the weight has a lever arm
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.perception.detector import data
+
+    got = {}
+
+    def fake(pad, obj, *, tangential_force, torsion, **kw):
+        got["F"], got["M"] = np.asarray(tangential_force), torsion
+        raise RuntimeError("captured")
+
+    monkeypatch.setattr("tactile_grasp.sensor.simulate", fake)
+    pad, _, _, index = data.render_setup("fingertip_16x16", None)
+    for name in ("screwdriver", "hex_key", "star_key", "knob_eccentric"):
+        obj = get_object(name)
+        for cs in obj.contact_surfaces:
+            d, a = 0.004, 0.5
+            sample = {"object": name, "surface": cs.name, "offset": d, "angle": a,
+                      "load": 2.0, "seed": 0, "gravity": (0.7, phi)}  # fmt: skip
+            with pytest.raises(RuntimeError, match="captured"):
+                data._render(sample, pad, None, index)
+            kw = {"pad_size": pad.size} if getattr(cs, "needs_pad_size", False) else {}
+            T = obj.pose_on_pad(surface=cs.name, offset=d, angle=a, **kw)
+            c = (T @ np.append(obj.cog_in_object, 1.0))[:2]
+            F = got["F"]
+            w = 0.7 * obj.mass * data.GRAVITY / 2.0
+            assert np.hypot(*F) == pytest.approx(w)
+            assert got["M"] == pytest.approx(c[0] * F[1] - c[1] * F[0], abs=1e-9), (name, cs.name)

@@ -18,7 +18,10 @@ def frames():
     pad = get_pad()
     a = simulate(pad, "hex_key", normal_force=3.0, sensor="default", seed=3)
     b = simulate(pad, "screwdriver", normal_force=2.0, sensor="default", seed=4)
-    return [a, b.with_forces(b.forces, timestamp=0.5)]
+    mask = np.zeros(pad.shape, bool)
+    mask[3, 4] = True  # a clipped taxel, flagged by the sensor
+    c = a.with_forces(a.forces, timestamp=0.7, temperature=310.0, saturated=mask)
+    return [a, b.with_forces(b.forces, timestamp=0.5), c]
 
 
 def _same(f, g):
@@ -35,7 +38,7 @@ def _same(f, g):
 def test_a_recording_gives_back_every_frame_bit_for_bit(frames, tmp_path):
     p = save_frames(tmp_path / "sub" / "rec.npz", frames)
     back = load_frames(p)
-    assert len(back) == 2
+    assert len(back) == 3 and back[2].saturated[3, 4] and back[2].temperature == 310.0
     for f, g in zip(frames, back):
         _same(f, g)
         assert g.truth is None  # what a sensor gives, not the simulator's truth
@@ -58,7 +61,7 @@ def test_streams_keep_their_names_and_pads(frames, tmp_path):
     _same(s["right"][0], uskin.with_forces(uskin.forces, saturated=uskin.saturated))
     with pytest.raises(InputError, match="stream.*left, right"):
         load_frames(p)
-    assert len(load_frames(p, stream="left")) == 2
+    assert len(load_frames(p, stream="left")) == 3
     with pytest.raises(InputError, match="stream='middle'"):
         load_frames(p, stream="middle")
     with pytest.raises(InputError, match="pad=.*recording's own pad"):
@@ -95,6 +98,16 @@ def test_bad_recordings_are_refused_with_what_is_wrong(frames, tmp_path):
     np.savez(tmp_path / "mN.npz", **arrays)
     with pytest.raises(InputError, match=r"mN.npz\['frames'\]\[0\].*a frame in mN"):
         load_frames(tmp_path / "mN.npz")
+    bad = dict(arrays, **{"frames.timestamps": np.array(["a", "b", "c"])})
+    np.savez(tmp_path / "tstr.npz", **bad)
+    with pytest.raises(InputError, match="timestamps"):
+        load_frames(tmp_path / "tstr.npz")
+    raw = bytearray((tmp_path / "ok.npz").read_bytes())  # a damaged member: bad CRC
+    i = raw.find(b"frames.forces.npy")
+    raw[i + 200 : i + 260] = b"\0" * 60
+    (tmp_path / "crc.npz").write_bytes(bytes(raw))
+    with pytest.raises(InputError, match="crc.npz"):
+        load_frames(tmp_path / "crc.npz")
     arrays["frames.forces"] = arrays["frames.forces"][:, :8]
     np.savez(tmp_path / "cut.npz", **arrays)
     with pytest.raises(ShapeError, match=r"\(N, 16, 16, 3\)"):
@@ -102,14 +115,16 @@ def test_bad_recordings_are_refused_with_what_is_wrong(frames, tmp_path):
 
 
 def test_a_bare_force_array_needs_its_pad_and_gets_its_period(frames, tmp_path):
-    np.save(tmp_path / "a.npy", np.stack([f.forces for f in frames]))
+    over = frames[0].forces.copy()
+    over[5, 6, 2] = 0.6  # above the 0.5 N per-taxel range
+    np.save(tmp_path / "a.npy", np.stack([over, frames[1].forces]))
     with pytest.raises(InputError, match="pad=None"):
         load_frames(tmp_path / "a.npy")
     got = load_frames(tmp_path / "a.npy", pad="fingertip_16x16", period=0.01)
     assert [g.timestamp for g in got] == [0.0, 0.01]
     assert np.array_equal(got[1].forces, frames[1].forces, equal_nan=True)
-    # its saturated flags are the pad's range test, as for any frame without them
-    assert np.array_equal(got[0].saturated, got[0].exceeds_range())
+    # its saturated flags are the pad's range test (a bare array carries none)
+    assert got[0].saturated[5, 6] and got[0].saturated.sum() == 1
     np.save(tmp_path / "one.npy", frames[0].forces)
     assert len(load_frames(tmp_path / "one.npy", pad=get_pad())) == 1
     with pytest.raises(ShapeError, match="pad uskin_4x4"):
@@ -309,3 +324,23 @@ def test_run_record_frames_flag(capsys, tmp_path):
     (tmp_path / "file").write_text("x")
     assert main(["run", "button", "--trials", "1", "--record-frames", str(tmp_path / "file")]) == 2
     assert "--record-frames=" in capsys.readouterr().err
+
+
+def test_the_frame_recorder_keeps_what_the_planner_read(frames, tmp_path):
+    from tactile_grasp.sim.frame_recorder import FrameRecorder
+
+    rec = FrameRecorder(tmp_path / "r")
+    rec.start_trial("button", "button_rect")
+    # a dropped read: the viewer shows the noise-free frame, the planner got nothing
+    rec.record(0.0, q=[0.1], frames={"index": frames[0]}, readings={"index": None})
+    rec.record(0.5, q=[0.2], frames={"index": frames[1]}, readings={"index": frames[1]})
+    rec.record(0.5, q=[0.2], frames={"index": frames[1]})  # the same frame handed again
+    rec.end_trial(type("R", (), {"seed": 7})())
+    (path,) = rec.paths
+    assert path.name == "button_button_rect_7.npz"
+    (got,) = load_frames(path)
+    _same(got, frames[1])
+    assert got.meta["q"] == [0.2]
+    rec.start_trial("button", "button_rect")
+    rec.end_trial(None)  # no frame read: no file
+    assert len(rec.paths) == 1

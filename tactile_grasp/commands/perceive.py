@@ -78,7 +78,8 @@ def add_arguments(parser) -> None:
         default=None,
         metavar="N",
         help="normal-force noise of one taxel reading [N], for the no-contact test (default: "
-        "the simulator's default preset on this pad, 2 %% of its normal range)",
+        "the simulator's default preset on this pad, its white noise and offset spread "
+        "together, 2.2 %% of its normal range)",
     )
     parser.add_argument(
         "--weights",
@@ -127,7 +128,7 @@ def _load(args, pad):
     except InputError as exc:
         flag = {"path": "FILE", "stream": "--stream", "pad": "--pad", "period": "--period-s"}
         if exc.argument in flag:
-            raise InputError(flag[exc.argument], exc.value, exc.expected) from exc
+            raise InputError(flag[exc.argument], exc.value, exc.expected, exc.detail) from exc
         raise
     index = list(range(len(frames)))
     if args.frame is not None:
@@ -140,15 +141,13 @@ def _load(args, pad):
     return frames, index
 
 
-def _detector(pad, off: bool, weights=None):
-    """``(detector or None, what the summary says of it)``."""
-    if off:
+def _detector(pad, det, weights=None):
+    """``(detector or None, what the summary says of it)``; ``det`` the loaded one, or
+    None for ``--no-detect``."""
+    if det is None:
         return None, "not run (--no-detect)"
     from tactile_grasp.perception.detector import PRETRAINED
 
-    from ._args import detector_of
-
-    det = detector_of("--weights", weights)
     which = (
         f"the shipped {weights or 'default'} weights"
         if weights is None or weights in PRETRAINED
@@ -177,13 +176,14 @@ def run(args) -> CommandResult:
     from .inspect import describe
 
     pad = _check(args)
-    if args.weights is not None and not args.no_detect:
+    loaded = None
+    if not args.no_detect:  # a bad --weights before the frames are read
         from ._args import detector_of
 
-        detector_of("--weights", args.weights)  # a bad flag before the frames are read
+        loaded = detector_of("--weights", args.weights)
     frames, index = _load(args, pad)
     pad = frames[0].pad
-    det, det_text = _detector(pad, args.no_detect, args.weights)
+    det, det_text = _detector(pad, loaded, args.weights)
     stream = args.stream or _stream_name(args.file)
     t = [frames[i].timestamp for i in index]
     lines = [
@@ -213,7 +213,7 @@ def run(args) -> CommandResult:
         described, surfaces, edges = ([], [], []) if per is None else describe(per)
         tot = f.total_force
         found = [] if d is None else list(zip(d.names, d.scores, d.boxes))
-        for name, _, _ in found:
+        for name in {n for n, _, _ in found}:  # frames that name the class, not boxes
             counts[name] = counts.get(name, 0) + 1
         head = (
             f"frame {i} at {f.timestamp:.4f} s: Fn {tot[2]:.3f} N, shear ({tot[0]:.3f}, "
@@ -270,7 +270,7 @@ def run(args) -> CommandResult:
         lines.append(f"in contact: {n_contact} of {len(index)} frames")
         if det is not None:
             lines.append(
-                "detections: "
+                "frames with a detection of: "
                 + (", ".join(f"{n} {c}" for n, c in sorted(counts.items())) or "none")
             )
     png = None

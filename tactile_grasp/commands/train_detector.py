@@ -78,8 +78,8 @@ def add_arguments(parser) -> None:
         default="held",
         choices=("held", "any", "mixed"),
         help="in-plane gravity share of the pinched training frames: held (level tool, "
-        "vertical pads: the eval's protocol), any (random hand orientations), mixed (half "
-        "each; the shipped weights). Default held",
+        "vertical pads: the eval's protocol; the default weights), any (random hand "
+        "orientations), mixed (half each; the robust weights). Default held",
     )
     parser.add_argument(
         "--faults",

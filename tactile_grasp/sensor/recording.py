@@ -238,7 +238,14 @@ def load_streams(path: Any, *, check: bool = True) -> dict[str, list[TactileFram
                     f"the arrays {', '.join(_ARRAYS)} and a header entry",
                 )
             pad = TactilePad.from_dict(info.get("pad"), name=f"{where}: stream {name!r} pad")
-            arrays = {k: z[f"{name}.{k}"] for k in _ARRAYS}
+            arrays = {}
+            for k in _ARRAYS:  # read here: a damaged or pickled member shows on reading
+                try:
+                    arrays[k] = z[f"{name}.{k}"]
+                except (OSError, ValueError, zipfile.BadZipFile) as exc:
+                    raise InputError(
+                        f"{where}: {name}.{k}", "<unreadable>", "an array numpy can read", str(exc)
+                    ) from exc
             out[name] = _frames(f"{where}[{name!r}]", pad, arrays, info.get("meta"), check)
     return out
 
@@ -258,10 +265,13 @@ def _frames(where: str, pad: TactilePad, a: dict, meta: Any, check: bool) -> lis
     ):
         if a[key].shape != shape:
             raise ShapeError(f"{where} {key}", a[key].shape, str(shape))
-    if not np.issubdtype(forces.dtype, np.floating) or np.isinf(forces).any():
-        raise InputError(
-            f"{where} forces", f"<{forces.dtype} array>", "finite floats or NaN (no inf)"
-        )
+    if not np.issubdtype(forces.dtype, np.floating):
+        raise InputError(f"{where} forces", f"<{forces.dtype} array>", "floats in N (NaN: invalid)")
+    if np.isinf(forces).any():
+        raise InputError(f"{where} forces", "<inf values>", "finite floats or NaN (no inf)")
+    for key in ("timestamps", "temperatures"):
+        if a[key].dtype.kind not in "iuf":
+            raise InputError(f"{where} {key}", f"<{a[key].dtype} array>", "numbers")
     t = np.asarray(a["timestamps"], dtype=float)
     if not np.isfinite(t).all():
         raise InputError(f"{where} timestamps", "<non-finite>", "finite times in s")

@@ -6,7 +6,9 @@ gets) that keeps every frame the planner was given, one stream per pad, and
 writes each trial as a recording (:func:`tactile_grasp.sensor.recording.save_frames`)
 ``<task>_<object>_<seed>.npz`` in its folder (none for a trial that read no frame). Each frame's ``meta`` gains the hand's
 joint positions at that cycle (``"q"`` [rad or m]), so a recorded trial can be read
-back with ``load_streams`` and replayed into a planner, or looked at with
+back with ``load_streams`` and fed to a planner again (with ``--faults default|harsh``
+the trial's planner also had the pads' calibrations, ``PinchWorld.calibrate(seed)``,
+which are not recorded), or looked at with
 ``tactile-grasp perceive FILE --stream PAD``. The simulator's noise-free frames that a
 viewer shows where a read was dropped are not kept: a recording holds what the planner
 read (with ``--faults none`` that is the ideal sensor's frame).

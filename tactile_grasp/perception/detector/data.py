@@ -486,9 +486,16 @@ def _render(sample: dict, pad, sensor_config, class_index: dict, mass: float | N
         across = np.array([np.sin(a), -np.cos(a)])  # across the axis, "down" at phi = 0
         along = np.array([np.cos(a), np.sin(a)])
         ft = tuple(w * (np.cos(phi) * across + np.sin(phi) * along))
-        # only the across-axis part has a lever arm about the pad normal: the COG lies
-        # on the axis, so the along-axis part passes through the grasp line
+        # the moment of the weight's share at the COG about the pad normal through the
+        # grasp line, (c x F)_z with c = -d along + e across: w (d cos phi + e sin phi),
+        # d the grasp's offset from the COG, e the COG's offset across the contact line
+        # in the pad plane (a rolled L-key's COG lies ~1 mm off its edge's line); the
+        # held protocol (phi = 0) needs no pose for it
         mz = w * np.cos(phi) * sample["offset"]
+        if np.sin(phi) != 0.0:
+            T = obj.pose_on_pad(surface=sample["surface"], offset=sample["offset"], angle=a, **kw)
+            cog = T[:3, :3] @ np.asarray(obj.cog_in_object, float) + T[:3, 3]
+            mz += w * np.sin(phi) * float(cog[:2] @ across)
     frame = simulate(
         pad,
         obj,
