@@ -1,6 +1,7 @@
 """Frames on disk (``tactile_grasp.sensor.recording``), pad files, and ``perceive FILE``."""
 
 import json
+import re
 import zipfile
 
 import numpy as np
@@ -267,7 +268,7 @@ def test_bad_flags_are_named(capsys, tmp_path, frames, argv, match):
     argv = [a.format(npy=tmp_path / "a.npy", npz=tmp_path / "a.npz") for a in argv]
     rc, _, err = _cli(capsys, *argv)
     assert rc == 2
-    assert pytest.importorskip("re").search(match, err), err
+    assert re.search(match, err), err
 
 
 def test_trials_record_their_measured_frames_with_the_joints(tmp_path):

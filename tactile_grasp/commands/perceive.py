@@ -205,13 +205,14 @@ def run(args) -> CommandResult:
         f = frames[i]
         # the perception finds the strongest taxels of any frame, of noise alone too:
         # the detector's no-contact test says whether there is a contact to perceive
-        idle = no_contact_reason(f.forces, noise, pad=pad, where=f"{args.file}[{i}]")
+        # (without its reading check: load_frames made it)
+        idle = no_contact_reason(f.forces, noise)
         per = None if idle else perceive(f, crosstalk=args.crosstalk)
         d = None if det is None or idle else det.detect(f).above(args.score)
         pers.append(per)
         dets.append(d)
         described, surfaces, edges = ([], [], []) if per is None else describe(per)
-        tot = f.total_force
+        tot, cop, n_bad = f.total_force, f.centre_of_pressure, int((~f.valid).sum())
         found = [] if d is None else list(zip(d.names, d.scores, d.boxes))
         for name in {n for n, _, _ in found}:  # frames that name the class, not boxes
             counts[name] = counts.get(name, 0) + 1
@@ -219,13 +220,13 @@ def run(args) -> CommandResult:
             f"frame {i} at {f.timestamp:.4f} s: Fn {tot[2]:.3f} N, shear ({tot[0]:.3f}, "
             f"{tot[1]:.3f}) N, "
             + (
-                f"centre of pressure ({f.centre_of_pressure[0] * 1e3:.2f}, "
-                f"{f.centre_of_pressure[1] * 1e3:.2f}) mm, torsion {f.torsion * 1e3:.3f} N·mm, "
+                f"centre of pressure ({cop[0] * 1e3:.2f}, {cop[1] * 1e3:.2f}) mm, torsion "
+                f"{f.torsion * 1e3:.3f} N·mm, "
                 f"{per.segmentation.n_surfaces} surface(s), {len(per.edges.lines)} edge(s)"
                 if per is not None and per.in_contact
                 else idle or "no contact"
             )
-            + ("" if f.valid.all() else f", {int((~f.valid).sum())} invalid taxel(s)")
+            + (f", {n_bad} invalid taxel(s)" if n_bad else "")
         )
         if len(index) == 1:
             lines.append(head)
@@ -246,9 +247,9 @@ def run(args) -> CommandResult:
                 "in_contact": per is not None and per.in_contact,
                 "no_contact_reason": idle or None,
                 "total_force_N": tot,
-                "centre_of_pressure_m": f.centre_of_pressure,
+                "centre_of_pressure_m": cop,
                 "torsion_Nm": f.torsion,
-                "invalid_taxels": int((~f.valid).sum()),
+                "invalid_taxels": n_bad,
                 "saturated_taxels": int(f.saturated.sum()),
                 "n_surfaces": 0 if per is None else per.segmentation.n_surfaces,
                 "ridge": "" if per is None else per.ridge,

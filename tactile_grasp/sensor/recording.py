@@ -142,14 +142,7 @@ def save_frames(path: Any, frames: Any) -> Path:
                     f"the pad of the stream's first frame, {pad.name} (one pad a stream)",
                 )
         t = np.array([f.timestamp for f in seq])
-        back = np.flatnonzero(np.diff(t) < 0.0)
-        if back.size:
-            i = int(back[0]) + 1
-            raise InputError(
-                f"frames[{name!r}][{i}].timestamp",
-                float(t[i]),
-                f"a time >= the frame before's {float(t[i - 1]):g} s (frames in time order)",
-            )
+        _check_order(f"frames[{name!r}]", t)
         meta = []
         for i, f in enumerate(seq):
             try:
@@ -169,6 +162,19 @@ def save_frames(path: Any, frames: Any) -> Path:
     np.savez_compressed(tmp, header=np.array(json.dumps(header)), **arrays)
     os.replace(tmp, p)
     return p
+
+
+def _check_order(where: str, t: np.ndarray) -> None:
+    """A stream's timestamps ``t`` [s] must not decrease: the first frame that goes back
+    in time is named (``where[i].timestamp``)."""
+    back = np.flatnonzero(np.diff(t) < 0.0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise InputError(
+            f"{where}[{i}].timestamp",
+            float(t[i]),
+            f"a time >= the frame before's {float(t[i - 1]):g} s (frames in time order)",
+        )
 
 
 def _npz_path(name: str, path: Any) -> Path:
@@ -275,12 +281,7 @@ def _frames(where: str, pad: TactilePad, a: dict, meta: Any, check: bool) -> lis
     t = np.asarray(a["timestamps"], dtype=float)
     if not np.isfinite(t).all():
         raise InputError(f"{where} timestamps", "<non-finite>", "finite times in s")
-    back = np.flatnonzero(np.diff(t) < 0.0)
-    if back.size:
-        i = int(back[0]) + 1
-        raise InputError(
-            f"{where}[{i}].timestamp", float(t[i]), f"a time >= {float(t[i - 1]):g} s (in order)"
-        )
+    _check_order(where, t)
     if meta is None:
         meta = [{}] * n
     if not isinstance(meta, list) or len(meta) != n or not all(isinstance(m, dict) for m in meta):
