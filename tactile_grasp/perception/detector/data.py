@@ -46,8 +46,10 @@ In-process sweep (:func:`simulate_frames`, used by ``train detector`` without
   ``"none"`` (the pads horizontal, or the tool still on its support: no tangential
   load, no torsion); ``"any"`` (a share ``s ~ U(0, 1)`` of the weight in the pad plane,
   at an angle ``phi ~ U(0, 2 pi)`` from "down" across the axis toward the axis: shear
-  ``s m g / 2`` in that direction and torsion ``s m g d cos(phi) / 2``, the along-axis
-  part passing through the grasp line); ``"mixed"`` (half the samples held, half
+  ``s m g / 2`` in that direction and torsion ``s m g (d cos(phi) + e sin(phi)) / 2``,
+  its moment at the COG, ``e`` the COG's offset across the contact line in the pad
+  plane, about 1 mm for the rolled keys' edge and valley surfaces, 0 where the COG lies
+  on it); ``"mixed"`` (half the samples held, half
   ``"any"``: what the robust weights, ``Detector.pretrained("robust")``, are trained on,
   with ``faults="mixed"``, so that they name a tool by its contact, not by the one
   shear direction and size of the held protocol and the default sensor's noise).
@@ -580,6 +582,8 @@ def simulate_frames(
     check_name("gravity", gravity, GRAVITY_MODES)
     if grip_frames and gravity != "held":
         raise InputError("gravity", gravity, '"held" with grip_frames (the pick-up protocol)')
+    if grip_frames and mix is not None:
+        raise InputError("faults", fault_name, "one preset with grip_frames")
     samples = sweep_samples(
         split,
         seed=seed,
@@ -611,8 +615,6 @@ def simulate_frames(
         it = tqdm(samples, desc=f"simulate {split} frames", file=sys.stderr, unit="frame")
     forces, boxes, labels, grips, kept, skipped = [], [], [], [], [], []
     if mix is not None:
-        if grip_frames:
-            raise InputError("faults", fault_name, "one preset with grip_frames")
         m_rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(11,)))
         names = list(FAULT_MIX)
         p = np.array([FAULT_MIX[n] for n in names])
