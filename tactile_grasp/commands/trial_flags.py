@@ -55,7 +55,7 @@ def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) ->
         "--record-frames",
         metavar="DIR",
         default=None,
-        help="write each trial's measured pad frames (one stream a pad, the joint positions "
+        help="write each trial's pad frames as the planner read them (one stream a pad, the joint positions "
         "in each frame's meta) to DIR/<task>_<object>_<seed>.npz (tactile-grasp perceive "
         "reads them)",
     )
