@@ -68,7 +68,10 @@ def test_eval_perception_pad_flag(capsys):
 @pytest.mark.parametrize(
     "flags,text",
     [
-        (["--pad", "palm"], "--pad='palm': expected one of fingertip_16x16, fingertip_32x32"),
+        (
+            ["--pad", "palm"],
+            "--pad='palm': expected a pad preset (fingertip_16x16, fingertip_32x32",
+        ),
         (["--noise", "2"], "--noise=2.0: expected a fraction in [0, 1) (of full scale)"),
         (["--noise", "1"], "--noise=1.0: expected a fraction in [0, 1)"),
     ],
@@ -108,6 +111,7 @@ def test_check_fraction_accepts_zero_to_just_below_one():
 )
 def test_eval_detector_multi_n_defaults_to_min_240_n(flags, n, progress, monkeypatch):
     import tactile_grasp.perception.detector.evaluate as ev
+    from tactile_grasp.sensor import get_pad
 
     calls = []
 
@@ -120,7 +124,7 @@ def test_eval_detector_multi_n_defaults_to_min_240_n(flags, n, progress, monkeyp
         main(["eval", "detector", *flags])
     assert calls[0][0] == n
     assert calls[0][1]["progress"] is progress
-    assert calls[0][1]["pad"] == "fingertip_16x16"  # the detector's pad
+    assert calls[0][1]["pad"] is get_pad("fingertip_16x16")  # the detector's pad
 
 
 def test_default_multi_n_keeps_240_for_the_default_n():
@@ -262,7 +266,7 @@ def test_train_detector_checks_batch_size_and_lr_first(flags, text, capsys, tmp_
         # the sweep's fields are named by the flags that set them
         (["--loads", "-1"], "--loads[0]=-1.0: expected a positive number"),
         (["--faults", "nope"], "--faults='nope': expected one of default, harsh, none"),
-        (["--pad", "nope"], "--pad='nope': expected one of fingertip_16x16"),
+        (["--pad", "nope"], "--pad='nope': expected a pad preset (fingertip_16x16"),
         (["--shard-size", "0"], "--shard-size=0: expected an integer >= 1"),
         (["--n-seeds", "0"], "--n-seeds=0: expected an integer >= 1"),
     ],

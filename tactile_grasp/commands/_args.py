@@ -25,6 +25,8 @@ __all__ = [
     "check_fraction",
     "check_choice",
     "pad_of",
+    "add_line_table_argument",
+    "register_table_of",
     "detector_of",
     "check_output_file",
     "check_png_file",
@@ -131,6 +133,35 @@ def pad_of(flag: str, value: Any):
     raise InputError(
         flag, value, f"a pad preset ({', '.join(pad_names())}) or a pad file ending in .json"
     )
+
+
+def add_line_table_argument(parser) -> None:
+    """``--line-table FILE.npz``: the verifier's table of a pad of one's own."""
+    parser.add_argument(
+        "--line-table",
+        metavar="FILE.npz",
+        help="the line-profile table of a pad of your own (tactile-grasp train verifier "
+        "--pad FILE.json --out FILE.npz), used for its pad geometry before the shipped "
+        "tables (the detector's hex/Torx verifier, the perception's line tests)",
+    )
+
+
+def register_table_of(flag: str, value: Any):
+    """Register the table a ``--line-table`` flag names (None: nothing); before the
+    detector is loaded, whose verifier looks it up then."""
+    if value is None:
+        return None
+    from tactile_grasp.exceptions import CheckpointError
+    from tactile_grasp.perception.detector.verify import register_line_table
+
+    if not Path(value).is_file():
+        raise InputError(flag, value, "an existing line table file (.npz)")
+    try:
+        return register_line_table(value)
+    except CheckpointError as exc:
+        raise InputError(
+            flag, value, "a line table (tactile-grasp train verifier)", str(exc)
+        ) from exc
 
 
 def detector_of(flag: str, value: Any):

@@ -27,7 +27,13 @@ def add_arguments(parser) -> None:
     parser.add_argument("--workers", type=int, default=1, help="worker processes (1)")
     parser.add_argument("--backend", default="process", help="process | ray (process)")
     parser.add_argument("--ray-address", default=None, help="Ray cluster address (local)")
-    parser.add_argument("--pad", default=None, help="pad preset name (the default pad)")
+    parser.add_argument(
+        "--pad",
+        default=None,
+        metavar="NAME|FILE.json",
+        help="pad preset name (default: the default pad) or a pad file (JSON of "
+        "TactilePad.to_dict(), SI units; the manifest records it whole)",
+    )
     parser.add_argument(
         "--faults", nargs="+", default=["default"], metavar="PRESET", help="fault presets"
     )
@@ -72,7 +78,9 @@ def build_spec(args):
     try:
         from tactile_grasp.sensor import get_pad
 
-        pad = get_pad(args.pad) if args.pad is not None else get_pad()  # names the presets
+        from ._args import pad_of
+
+        pad = pad_of("--pad", args.pad) if args.pad is not None else get_pad()
         most = pad.normal_range * pad.rows * pad.cols  # every taxel at its full scale
         for i, f in enumerate(args.loads):  # 2000 failed in the first shard, not here
             if f > most:
@@ -92,7 +100,7 @@ def build_spec(args):
             test_seeds=args.test_seeds,
             gravity=not args.no_gravity,
             shard_size=args.shard_size,
-            pad=args.pad,
+            pad=None if args.pad is None else pad.name,
         )
     except InputError as exc:
         raise flag_error(exc) from None
@@ -147,10 +155,18 @@ def run(args) -> CommandResult:
 
     spec = build_spec(args)
     check_args(args)
+    source = None
+    if args.pad is not None and args.pad.lower().endswith(".json"):
+        from tactile_grasp.dataset.simulator import SimulatorSource
+
+        from ._args import pad_of
+
+        source = SimulatorSource(pad=pad_of("--pad", args.pad))
     try:
         result = generate_dataset(
             spec,
             args.out,
+            source=source,
             workers=args.workers,
             backend=args.backend,
             max_shards=args.max_shards,

@@ -127,7 +127,40 @@ def add_arguments(parser) -> None:
         help="sensor fault preset of the test frames (default: default, the protocol the "
         "targets are set on; none: the ideal sensor)",
     )
+    parser.add_argument(
+        "--pad",
+        metavar="NAME|FILE.json",
+        help="the pad the test frames are simulated on: a preset or a pad file (JSON of "
+        "TactilePad.to_dict()) of the weights' geometry (default: the pad the weights "
+        "were trained on, as they record it)",
+    )
+    from ._args import add_line_table_argument
+
+    add_line_table_argument(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _pad_for(det, flag_value):
+    """The pad to simulate the test frames on: ``--pad`` (of the weights' geometry),
+    else the one the weights were trained on (:meth:`Detector.trained_pad`)."""
+    from ._args import pad_of
+
+    if flag_value is None:
+        return det.trained_pad()
+    pad = pad_of("--pad", flag_value)
+    if not det.fits(pad):
+        from tactile_grasp.exceptions import InputError
+
+        d = det.pad
+        raise InputError(
+            "--pad",
+            flag_value,
+            f"a pad of the weights' geometry, {d['rows']}x{d['cols']} taxels at "
+            f"{d['pitch_m'] * 1e3:g} mm ('{d['name']}'), not {pad.rows}x{pad.cols} at "
+            f"{pad.pitch * 1e3:g} mm (train weights for it: tactile-grasp train detector "
+            "--pad FILE.json)",
+        )
+    return pad
 
 
 def default_multi_n(n: int) -> int:
@@ -159,9 +192,11 @@ def run(args) -> CommandResult:
         from tactile_grasp.perception.nms import NMS_METHODS
 
         check_choice("--nms", args.nms, NMS_METHODS)
-    from ._args import detector_of
+    from ._args import detector_of, register_table_of
 
+    register_table_of("--line-table", getattr(args, "line_table", None))
     det = detector_of("--weights", args.weights)
+    pad = _pad_for(det, getattr(args, "pad", None))
     multi_n = default_multi_n(args.n) if args.multi_n is None else args.multi_n
     check_count("--multi-n", multi_n, minimum=0, what="0: no multi-contact study")
     if args.coco_out is not None:
@@ -217,7 +252,7 @@ def run(args) -> CommandResult:
         "test",
         seed=args.seed,
         n_frames=args.n,
-        pad=det.pad["name"],
+        pad=pad,
         noise=args.noise,
         progress=not args.no_progress,
         grip_frames=args.grip_frames,
@@ -231,7 +266,7 @@ def run(args) -> CommandResult:
             args.seed,
             multi_n,
             args.noise,
-            pad=det.pad["name"],
+            pad=pad,
             progress=not args.no_progress,
         )
     rep, truths, dets = evaluate_detector(
@@ -244,6 +279,7 @@ def run(args) -> CommandResult:
 
     rep["noise"] = args.noise if args.noise is not None else get_faults(args.faults).noise
     rep["weights"] = args.weights or "default"
+    rep["pad"] = pad.name
     rep["gravity"] = args.gravity
     rep["faults"] = args.faults
     if args.coco_out is not None:
@@ -266,7 +302,8 @@ def run(args) -> CommandResult:
         )
         + (f"; gravity {args.gravity}" if args.gravity != "held" else "")
         + (f"; faults {args.faults}" if args.faults != "default" else "")
-        + (f"; weights {args.weights}" if args.weights not in (None, "default") else ""),
+        + (f"; weights {args.weights}" if args.weights not in (None, "default") else "")
+        + (f"; pad {pad.name}" if pad.name != "fingertip_16x16" else ""),
         f"mAP@0.5 {rep['map50']:.4f}   mAP@[.5:.95] {rep['map50_95']:.4f}   precision "
         f"{rep['precision']:.4f}   recall {rep['recall']:.4f}   F1 {rep['f1']:.4f}",
         "95 % intervals (frame bootstrap; Wilson on the key frames for the confusion): "

@@ -12,8 +12,10 @@ see :func:`tactile_grasp.perception.evaluate.resolvable_void`). The pipeline is 
 the sensor's crosstalk (the ``default`` preset's 1 %, as a calibrated sensor states it)
 and removes it first; ``--raw-crosstalk`` shows it the raw frames, ``--no-line-models``
 runs the direction rules alone (no line-profile model of a catalogue tool). ``--pad``
-simulates the frames on another pad preset (``fingertip_32x32``: the 0.5 mm pad); the
-targets were set for the default ``fingertip_16x16``.
+simulates the frames on another pad preset (``fingertip_32x32``: the 0.5 mm pad) or a
+pad of your own (``FILE.json``; its line tests need its table: ``--line-table``, else
+the direction rules alone decide there); the targets were set for the default
+``fingertip_16x16``.
 """
 
 from __future__ import annotations
@@ -54,9 +56,10 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         "--pad",
         default=DEFAULT_PAD,
-        metavar="NAME",
-        help=f"pad preset the frames are simulated on ({', '.join(pad_names())}; default "
-        f"{DEFAULT_PAD}); the same --seed gives the same contacts on every pad",
+        metavar="NAME|FILE.json",
+        help=f"pad the frames are simulated on: a preset ({', '.join(pad_names())}; default "
+        f"{DEFAULT_PAD}) or a pad file (JSON of TactilePad.to_dict()); the same --seed "
+        "gives the same contacts on every pad",
     )
     parser.add_argument(
         "--no-line-models",
@@ -70,22 +73,26 @@ def add_arguments(parser) -> None:
         help="do not tell the pipeline the sensor's crosstalk (default: it removes the "
         "default preset's 1 %%, as for a calibrated sensor)",
     )
+    from ._args import add_line_table_argument
+
+    add_line_table_argument(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
 
 
 def run(args) -> CommandResult:
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.perception.evaluate import evaluate
-    from tactile_grasp.sensor.pad import DEFAULT_PAD, pad_names
+    from tactile_grasp.sensor.pad import DEFAULT_PAD
 
-    from ._args import check_choice, check_fraction, check_seed
+    from ._args import check_fraction, check_seed, pad_of, register_table_of
 
     check_seed("--seed", args.seed)
     if args.n < 1:
         raise InputError("--n", args.n, "at least 1 frame")
     check_fraction("--noise", args.noise, "of full scale")
     # a Namespace built by hand (tests, scripts) may predate --pad: the default pad
-    pad = check_choice("--pad", getattr(args, "pad", DEFAULT_PAD), pad_names())
+    pad = pad_of("--pad", getattr(args, "pad", DEFAULT_PAD))
+    register_table_of("--line-table", getattr(args, "line_table", None))
 
     def progress(k, case):
         if (k + 1) % 16 == 0 or k + 1 == args.n:  # the last line reads n/n

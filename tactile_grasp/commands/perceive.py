@@ -95,6 +95,9 @@ def add_arguments(parser) -> None:
         metavar="FILE",
         help="save a picture (PNG): one frame's perception, or several frames over time",
     )
+    from ._args import add_line_table_argument
+
+    add_line_table_argument(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -116,6 +119,9 @@ def _check(args):
         check_png_file("--png", args.png)
     if args.weights is not None and args.no_detect:
         raise InputError("--weights", args.weights, "no weights with --no-detect")
+    from ._args import register_table_of
+
+    register_table_of("--line-table", getattr(args, "line_table", None))
     return pad
 
 
@@ -159,9 +165,14 @@ def _detector(pad, det, weights=None):
             f"not run: {which} are for pad {mine['name']} ({mine['rows']}x"
             f"{mine['cols']} at {mine['pitch_m'] * 1e3:g} mm), these frames are of "
             f"{pad.name} ({pad.rows}x{pad.cols} at {pad.pitch * 1e3:g} mm); train one "
-            "for it (tactile-grasp train detector)"
+            "for it (tactile-grasp train detector --pad FILE.json)"
         )
-    return det, f"{which} ({det.pad['name']}; classes {', '.join(det.class_names)})"
+    verifier = (
+        "hex/Torx verifier on"
+        if det.verifier is not None
+        else "no hex/Torx verifier (no line table for this pad: --line-table)"
+    )
+    return det, (f"{which} ({det.pad['name']}; classes {', '.join(det.class_names)}; {verifier})")
 
 
 def _box_text(box) -> str:

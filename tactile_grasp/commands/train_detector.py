@@ -88,7 +88,33 @@ def add_arguments(parser) -> None:
         help="sensor fault preset of the training frames: default, or mixed (each frame's "
         "preset drawn: none 1/5, default 3/5, harsh 1/5; the robust weights). Default default",
     )
+    parser.add_argument(
+        "--pad",
+        metavar="NAME|FILE.json",
+        help="the pad to train for: a preset or a pad file (JSON of TactilePad.to_dict(), "
+        "SI units), simulated in process (default fingertip_16x16); with --data or a "
+        "--cache file the frames' pad, which --pad must match",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _check_frames_pad(flag: str, where: str, fs, pad) -> None:
+    """Frames read from ``where`` (``--data`` / ``--cache``) must be of ``pad``'s
+    geometry when ``--pad`` named one."""
+    have = fs.pad
+    same = (int(have["rows"]), int(have["cols"])) == (pad.rows, pad.cols) and abs(
+        float(have["pitch_m"]) - pad.pitch
+    ) <= 1e-9 * max(pad.pitch, 1.0)
+    if not same:
+        from tactile_grasp.exceptions import InputError
+
+        raise InputError(
+            "--pad",
+            pad.name,
+            f"the pad of the frames in {flag} {where}: '{have['name']}' ({have['rows']}x"
+            f"{have['cols']} at {float(have['pitch_m']) * 1e3:g} mm), not {pad.rows}x"
+            f"{pad.cols} at {pad.pitch * 1e3:g} mm (leave --pad out to train for theirs)",
+        )
 
 
 def _markdown(rec: dict, res, out: Path) -> str:
@@ -108,6 +134,14 @@ def _markdown(rec: dict, res, out: Path) -> str:
         )
         + ")",
         f"- angles [rad]: {d.get('angles_rad')}",
+        *(
+            [
+                f"- pad: {pp['name']} ({pp['rows']}x{pp['cols']} taxels at "
+                f"{pp['pitch_m'] * 1e3:g} mm; {pp})"
+            ]
+            if isinstance(pp := d.get("pad_properties"), dict)
+            else []
+        ),
         f"- seed scheme: {d.get('seed_scheme', 'n/a')}",
         f"- epochs {cfg.get('epochs')}, batch {cfg.get('batch_size')}, lr {cfg.get('lr')}, "
         f"threads {cfg.get('threads')}, augment (90 deg rotations) {cfg.get('augment')}, "
@@ -154,16 +188,30 @@ def run(args) -> CommandResult:
             raise InputError("--cache", str(args.cache), "a file path, not an existing directory")
         if not cache.exists():
             check_output_file("--cache", args.cache)
+    from ._args import pad_of
+
+    pad = None if getattr(args, "pad", None) is None else pad_of("--pad", args.pad)
+    if pad is not None and (pad.rows % 2 or pad.cols % 2):  # before minutes of frames
+        raise InputError(
+            "--pad",
+            args.pad,
+            f"a pad of even taxel counts (the network halves its grid), not {pad.rows}x{pad.cols}",
+        )
     progress = not args.no_progress
     t0 = time.perf_counter()
     if args.data:
         fs = load_store(args.data, "train")
+        if pad is not None:
+            _check_frames_pad("--data", args.data, fs, pad)
     elif args.cache and Path(args.cache).exists():
         fs = FrameSet.load(args.cache)
+        if pad is not None:
+            _check_frames_pad("--cache", args.cache, fs, pad)
     else:
         fs = simulate_frames(
             "train",
             seed=args.seed,
+            pad="fingertip_16x16" if pad is None else pad,
             progress=progress,
             jitter=args.jitter,
             n_seeds=args.n_seeds,
@@ -214,7 +262,11 @@ def run(args) -> CommandResult:
     # validation: off-grid frames from their own seed stream (split code 1)
     val = None
     if args.val_n > 0 and not args.data:
-        val = simulate_frames("val", seed=args.seed, n_frames=args.val_n, progress=progress)
+        # the frames' pad (a cache's may be of another preset or pad than the default)
+        val_pad = pad if pad is not None else det.trained_pad()
+        val = simulate_frames(
+            "val", seed=args.seed, n_frames=args.val_n, pad=val_pad, progress=progress
+        )
     elif args.data and args.val_n > 0:
         from tactile_grasp.dataset import DatasetReader
 

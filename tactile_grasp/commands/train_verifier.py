@@ -18,7 +18,11 @@ HELP = "build the hex-edge / Torx-lobe line-profile verifier's table from the si
 
 def add_arguments(parser) -> None:
     parser.add_argument(
-        "--pad", default="fingertip_16x16", help="pad preset (default fingertip_16x16)"
+        "--pad",
+        default="fingertip_16x16",
+        metavar="NAME|FILE.json",
+        help="a pad preset or a pad file (JSON of TactilePad.to_dict(), SI units; the "
+        "table records it, and --line-table FILE registers it) (default fingertip_16x16)",
     )
     parser.add_argument("--out", required=True, metavar="PATH", help="table file (.npz) to write")
     parser.add_argument("--no-progress", action="store_true")
@@ -28,11 +32,10 @@ def run(args) -> CommandResult:
     import sys
 
     from tactile_grasp.perception.detector.verify import build_line_table
-    from tactile_grasp.sensor import get_pad
 
-    from ._args import check_output_file
+    from ._args import check_output_file, pad_of
 
-    pad = get_pad(args.pad)  # an unknown name raises an InputError naming the presets
+    pad = pad_of("--pad", args.pad)
     check_output_file("--out", args.out)
 
     def progress(line: str) -> None:

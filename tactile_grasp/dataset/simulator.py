@@ -100,19 +100,27 @@ class SimulatorSource:
     """Frames from the pad simulator (see the module docstring).
 
     Args:
-        pad: pad preset name (``tactile_grasp.sensor.get_pad``).
+        pad: pad preset name (``tactile_grasp.sensor.get_pad``), or a
+            :class:`~tactile_grasp.sensor.TactilePad` (a pad of your own:
+            ``load_pad(FILE.json)``; the workers rebuild it from its record).
         temperature: pad temperature of every frame [K].
         tol: elastic solver tolerance [-] (``PadSimulator``).
 
     Picklable: the simulator, objects and pad are rebuilt lazily in each process.
     """
 
-    def __init__(self, pad: str | None = None, temperature: float = 293.15, tol: float = 1e-5):
+    def __init__(self, pad=None, temperature: float = 293.15, tol: float = 1e-5):
         from ..objects import OBJECT_NAMES
-        from ..sensor import FAULT_PRESETS, get_pad
+        from ..sensor import FAULT_PRESETS, TactilePad, get_pad
 
-        self.pad_name = default_pad_name() if pad is None else pad
-        self._pad = get_pad(self.pad_name)  # validates the name
+        if isinstance(pad, TactilePad):
+            self.pad_name = pad.name
+            self._pad_record = pad.to_dict()  # what a worker process rebuilds it from
+            self._pad = pad
+        else:
+            self.pad_name = default_pad_name() if pad is None else pad
+            self._pad_record = None
+            self._pad = get_pad(self.pad_name)  # validates the name
         self.temperature = float(temperature)
         self.tol = float(tol)
         self.object_names = tuple(OBJECT_NAMES)
@@ -129,10 +137,11 @@ class SimulatorSource:
         return state
 
     def __setstate__(self, state: dict) -> None:
-        from ..sensor import get_pad
+        from ..sensor import TactilePad, get_pad
 
         self.__dict__.update(state)
-        self._pad = get_pad(self.pad_name)
+        record = state.get("_pad_record")
+        self._pad = TactilePad.from_dict(record) if record else get_pad(self.pad_name)
 
     # ---------------------------------------------------------------------------------
     @property
@@ -155,7 +164,7 @@ class SimulatorSource:
         if self._sim is None:
             from ..sensor import PadSimulator
 
-            key = (self.pad_name, self.tol)
+            key = (self._pad, self.tol)  # the pad itself: one of your own may share a name
             sim = _SIMULATORS.get(key)
             if sim is None:
                 sim = _SIMULATORS[key] = PadSimulator(self._pad, warm_start=False, tol=self.tol)

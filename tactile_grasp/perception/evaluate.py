@@ -65,6 +65,7 @@ import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from scipy import ndimage
@@ -328,7 +329,7 @@ def generate_frames(
     n: int,
     noise: float = 0.02,
     cases: Iterable = CASES,
-    pad: str = "fingertip_16x16",
+    pad: Any = "fingertip_16x16",
 ):
     """Yield ``(frame, case name, multi_face, straight_edge)`` for ``n`` random contacts.
 
@@ -410,7 +411,7 @@ def evaluate(
     progress=None,
     known_crosstalk: bool = True,
     line_models: bool = True,
-    pad: str = "fingertip_16x16",
+    pad: Any = "fingertip_16x16",
 ) -> dict:
     """Generate ``n`` frames from ``seed`` on ``pad`` and score the pipeline on them.
 

@@ -13,7 +13,13 @@ from .detector import CHECKPOINT_FORMAT, DEFAULT_WEIGHTS, PRETRAINED, Detections
 from .grip import GripMean
 from .loss import EncodedTargets, LossTerms, encode_targets, yolo_loss
 from .model import ModelConfig, TactileYOLO, frame_channels
-from .verify import LineTable, LineVerifier, VerifierCall, build_line_table
+from .verify import (
+    LineTable,
+    LineVerifier,
+    VerifierCall,
+    build_line_table,
+    register_line_table,
+)
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -33,4 +39,5 @@ __all__ = [
     "LineVerifier",
     "VerifierCall",
     "build_line_table",
+    "register_line_table",
 ]

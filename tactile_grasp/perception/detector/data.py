@@ -78,6 +78,7 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -524,7 +525,7 @@ def simulate_frames(
     seed: int = 0,
     n_frames: int | None = None,
     objects: Sequence[str] | None = None,
-    pad: str = "fingertip_16x16",
+    pad: Any = "fingertip_16x16",
     step: float = 2e-3,
     loads: Sequence[float] = DEFAULT_LOADS,
     angles: Sequence[float] = DEFAULT_ANGLES,
@@ -546,7 +547,10 @@ def simulate_frames(
         seed: base seed [-].
         n_frames: draw this many samples (seeded, without replacement); ``None``: all.
         objects: object names (default: the whole catalogue).
-        pad: pad preset name.
+        pad: pad preset name, or a :class:`~tactile_grasp.sensor.TactilePad` (a pad of
+            your own: ``load_pad(FILE.json)``); its whole description is kept in
+            ``meta["pad_properties"]``, so that weights trained on it can be evaluated
+            on the same pad.
         step: sweep step along each surface [m].
         loads: normal loads [N] (test: the range they span).
         angles: in-plane angles [rad] (train only).
@@ -664,6 +668,7 @@ def simulate_frames(
         "gravity": gravity,
         "faults": fault_name if noise is None else f"{fault_name}, noise={float(noise):g}",
         "seed_scheme": "SeedSequence(seed, spawn_key=(split_code, index)), train 0 / test 2",
+        "pad_properties": pad_obj.to_dict(),
     }
     if mix is not None:
         meta["fault_mix"] = dict(FAULT_MIX)
@@ -770,4 +775,7 @@ def load_store(directory, split: str = "train", *, limit: int | None = None) -> 
         "n_frames": int(f.shape[0]),
         "spec": reader.manifest.get("spec", {}),
     }
+    props = reader.manifest.get("source", {}).get("pad_properties")
+    if props is not None:  # the whole pad, as the simulator source rendered it
+        meta["pad_properties"] = props
     return FrameSet(f, tuple(boxes), tuple(labels), reader.class_names, pad, tuple(objs), meta)

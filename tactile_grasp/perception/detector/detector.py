@@ -466,10 +466,8 @@ class Detector:
             raise InputError("verifier", verifier, "'auto', a LineVerifier or None")
         from tactile_grasp.exceptions import CheckpointError
 
-        try:
-            from tactile_grasp.sensor import get_pad
-
-            return LineVerifier(pad=get_pad(self.pad["name"]))
+        try:  # the pad trained on (a pad of one's own too), its table registered or shipped
+            return LineVerifier(pad=self.trained_pad())
         except (CheckpointError, InputError, KeyError):
             return None  # no table for this pad: the network's class alone
 
@@ -568,6 +566,36 @@ class Detector:
             float(pad.pitch), float(mine["pitch_m"]), rel_tol=1e-6
         )
 
+    def trained_pad(self):
+        """The :class:`~tactile_grasp.sensor.TactilePad` these weights were trained on,
+        to simulate frames of it (``eval detector``): the whole pad its training data
+        recorded (``training["data"]["pad_properties"]``, written since pads of one's
+        own could be trained for), else the preset of its name.
+
+        Raises:
+            CheckpointError: neither is known (older weights of a pad registered in
+                another process): name the pad (``eval detector --pad FILE.json``).
+        """
+        from tactile_grasp.sensor.pad import PAD_PRESETS, TactilePad
+
+        data = self.training.get("data")
+        props = data.get("pad_properties") if isinstance(data, dict) else None
+        if props is not None:
+            try:
+                pad = TactilePad.from_dict(props, name="training['data']['pad_properties']")
+            except InputError as exc:
+                raise CheckpointError(f"the detector's recorded pad is unreadable: {exc}") from exc
+        else:
+            pad = PAD_PRESETS.get(self.pad["name"])
+        if pad is None or not self.fits(pad):
+            raise CheckpointError(
+                f"the pad these weights were trained on, '{self.pad['name']}' "
+                f"({self.pad['rows']}x{self.pad['cols']} at {self.pad['pitch_m'] * 1e3:g} mm), "
+                "is neither recorded in them nor a preset of that geometry: name it "
+                "(a TactilePad; on the command line --pad FILE.json)"
+            )
+        return pad
+
     def _check_frame_pad(self, name: str, frame: Any) -> None:
         """A :class:`TactileFrame` of another pad geometry than the one trained for (the
         same taxel count at another pitch reads other shapes: a 2 mm pad's hex key edge
@@ -582,7 +610,8 @@ class Detector:
                 f"{pad.name} ({pad.rows}x{pad.cols} at {pad.pitch * 1e3:g} mm)",
                 f"a frame of the pad this detector was trained for, '{mine['name']}' "
                 f"({mine['rows']}x{mine['cols']} at {mine['pitch_m'] * 1e3:g} mm); "
-                "train one for this pad (tactile-grasp train detector; for a pad registered "
+                "train one for this pad (tactile-grasp train detector --pad FILE.json; for a "
+                "pad registered "
                 "in Python, tactile_grasp.perception.detector.train.train_detector)",
             )
 
@@ -857,11 +886,11 @@ class Detector:
                     f"checkpoint {path.name} was trained for the pad '{have['name']}' "
                     f"({have['rows']}x{have['cols']} taxels at {have['pitch_m'] * 1e3:g} mm), "
                     f"not '{want.get('name', '?')}' ({want['rows']}x{want['cols']} at "
-                    f"{float(want['pitch_m']) * 1e3:g} mm): render a dataset for that pad "
-                    f"(`tactile-grasp dataset --pad {want.get('name', 'NAME')} --out DIR`), "
-                    "then train on it (`tactile-grasp train detector --data DIR`); a pad "
-                    "registered in Python (sensor.register_pad) is known to that process "
-                    "only: generate and train there (tactile_grasp.dataset.generate_dataset, "
+                    f"{float(want['pitch_m']) * 1e3:g} mm): train weights for that pad "
+                    "(`tactile-grasp train detector --pad NAME|FILE.json`, FILE.json its "
+                    "TactilePad.to_dict(); or render a dataset for it, `tactile-grasp "
+                    f"dataset --pad {want.get('name', 'NAME')} --out DIR`, and train on it, "
+                    "`--data DIR`; in Python, "
                     "tactile_grasp.perception.detector.train.train_detector)"
                 )
         try:

@@ -26,6 +26,7 @@ no detector frame gives: the Bayes accuracy of that call, an upper bound for a d
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 import torch
@@ -155,7 +156,7 @@ def multi_contact_frames(
     noise: float | None = None,
     max_rounds: int = 12,
     *,
-    pad: str = "fingertip_16x16",
+    pad: Any = "fingertip_16x16",
     progress: bool = False,
 ) -> FrameSet:
     """Up to ``n`` fresh test-split frames of :data:`MULTI_CONTACT` surfaces with >= 2
@@ -174,7 +175,7 @@ def multi_contact_frames(
         n: number of frames wanted (0: an empty set, nothing rendered).
         noise: white-noise fraction of full scale (``None``: the default preset's).
         max_rounds: the most sweeps to walk.
-        pad: pad preset name (the detector's pad).
+        pad: pad preset name or TactilePad (the detector's pad).
         progress: a tqdm bar on stderr counting the frames found.
     """
     import sys

@@ -111,6 +111,7 @@ __all__ = [
     "build_line_table",
     "DEFAULT_TABLE",
     "default_table",
+    "register_line_table",
     "table_for",
     "SURFACES",
 ]
@@ -241,6 +242,30 @@ class LineTable:
     surfaces: tuple
     pad: dict
     meta: dict = field(default_factory=dict)
+
+    def pad_model(self):
+        """The :class:`~tactile_grasp.sensor.TactilePad` the table was built for: the
+        whole pad its ``meta`` records (tables built since pads of one's own could be),
+        else the preset of its name.
+
+        Raises:
+            CheckpointError: neither (an older table of a pad that is no preset).
+        """
+        from tactile_grasp.sensor.pad import PAD_PRESETS, TactilePad
+
+        props = self.meta.get("pad_properties") if isinstance(self.meta, dict) else None
+        if props is not None:
+            try:
+                return TactilePad.from_dict(props, name="meta['pad_properties']")
+            except InputError as exc:
+                raise CheckpointError(f"line table: its recorded pad is unreadable: {exc}") from exc
+        pad = PAD_PRESETS.get(self.pad.get("name"))
+        if pad is None:
+            raise CheckpointError(
+                f"line table for the pad '{self.pad.get('name')}' records no pad properties "
+                "and names no preset: give LineVerifier its pad (pad=TactilePad)"
+            )
+        return pad
 
     def save(self, path) -> Path:
         """Write the table (float16 arrays, compressed npz); returns the path."""
@@ -506,6 +531,7 @@ def build_line_table(
         pad=pad_record(pad),
         meta={
             "built_by": "tactile_grasp.perception.detector.verify.build_line_table",
+            "pad_properties": pad.to_dict(),
             "thetas_deg": [round(math.degrees(t), 6) for t in thetas],
             "seconds": round(time.perf_counter() - t0, 1),
         },
@@ -602,9 +628,12 @@ class LineVerifier:
         problem = t.problem()
         if problem:
             raise CheckpointError(f"line table: {problem}")
-        pad_obj = (
-            get_pad(t.pad["name"] if pad is None else pad) if not hasattr(pad, "rows") else pad
-        )
+        if hasattr(pad, "rows"):
+            pad_obj = pad
+        elif pad is None:
+            pad_obj = t.pad_model()
+        else:
+            pad_obj = get_pad(pad)
         if (pad_obj.rows, pad_obj.cols) != (t.pad["rows"], t.pad["cols"]) or abs(
             pad_obj.pitch - t.pad["pitch_m"]
         ) > 1e-12:
@@ -1080,22 +1109,51 @@ def _shipped_tables() -> tuple[LineTable, ...]:
     return (default_table(), *(LineTable.load(p) for p in PAD_TABLES))
 
 
+#: Tables registered in this process (:func:`register_line_table`), newest first.
+_REGISTERED: list[LineTable] = []
+
+
+def register_line_table(table: Any) -> LineTable:
+    """Make a table of a pad of your own (``build_line_table(pad)``, or the ``.npz``
+    ``tactile-grasp train verifier --pad FILE.json --out T.npz`` wrote) the one this
+    process uses for its pad geometry: the detector's verifier and the perception
+    pipeline's line tests look registered tables up before the shipped ones (newest
+    first). ``table``: a :class:`LineTable` or a path; returns the table.
+
+    Raises:
+        CheckpointError: an unreadable file, or a table that fails its own checks.
+    """
+    if not isinstance(table, LineTable):
+        table = LineTable.load(table)
+    problem = table.problem()
+    if problem:
+        raise CheckpointError(f"line table: {problem}")
+    _REGISTERED.insert(0, table)
+    from ..pipeline import _ridge_verifier
+
+    _ridge_verifier.cache_clear()  # it may hold "no table" for this geometry
+    return table
+
+
 def _table_of(rows: int, cols: int, pitch: float) -> LineTable:
-    """The shipped table of a pad geometry, or :class:`CheckpointError`."""
-    tables = _shipped_tables()
+    """The registered or shipped table of a pad geometry, or :class:`CheckpointError`."""
+    tables = (*_REGISTERED, *_shipped_tables())
     for t in tables:
         rec = t.pad
         if (rec["rows"], rec["cols"]) == (rows, cols) and abs(rec["pitch_m"] - pitch) <= 1e-12:
             return t
     raise CheckpointError(
-        f"no shipped line table for a {rows}x{cols} pad at {pitch * 1e3:g} mm (tables: "
-        f"{', '.join(t.pad['name'] for t in tables)}; build one with build_line_table(pad))"
+        f"no line table for a {rows}x{cols} pad at {pitch * 1e3:g} mm (tables: "
+        f"{', '.join(t.pad['name'] for t in tables)}; build one with build_line_table(pad) "
+        "or tactile-grasp train verifier --pad FILE.json, and register it: "
+        "register_line_table, --line-table)"
     )
 
 
 def table_for(pad: Any) -> LineTable:
-    """The shipped table for ``pad`` (a ``TactilePad`` or preset name; matched by its
-    geometry: rows, cols, pitch), read once per process.
+    """The table for ``pad`` (a ``TactilePad`` or preset name; matched by its geometry:
+    rows, cols, pitch): a registered one (:func:`register_line_table`), else a shipped
+    one, read once per process.
 
     Raises:
         CheckpointError: no shipped table is for that geometry.

@@ -1,0 +1,211 @@
+"""A pad of one's own, end to end from its JSON file: simulated frames, a data set,
+detector training and evaluation, and the line-profile verifier's table."""
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tactile_grasp.cli import main
+from tactile_grasp.exceptions import CheckpointError
+from tactile_grasp.perception.detector import Detector, LineVerifier, build_line_table
+from tactile_grasp.perception.detector import verify as verify_mod
+from tactile_grasp.perception.detector.data import FrameSet, simulate_frames
+from tactile_grasp.sensor import TactilePad, get_pad
+
+
+@pytest.fixture(scope="module")
+def my_pad():
+    # no preset's geometry (12 x 12 at 1.25 mm) and a stiffer elastomer
+    return replace(get_pad(), name="my_pad", rows=12, cols=12, pitch=1.25e-3, E=0.8e6)
+
+
+@pytest.fixture(scope="module")
+def pad_file(my_pad, tmp_path_factory):
+    path = tmp_path_factory.mktemp("pad") / "my_pad.json"
+    path.write_text(json.dumps(my_pad.to_dict()))
+    return path
+
+
+@pytest.fixture(scope="module")
+def cache(my_pad, tmp_path_factory):
+    fs = simulate_frames("train", seed=0, n_frames=48, pad=my_pad)
+    path = tmp_path_factory.mktemp("cache") / "frames.npz"
+    fs.save(path)
+    return path
+
+
+@pytest.fixture
+def clean_tables():
+    """Tables registered by a test do not outlive it."""
+    before = list(verify_mod._REGISTERED)
+    yield
+    verify_mod._REGISTERED[:] = before
+    from tactile_grasp.perception.pipeline import _ridge_verifier
+
+    _ridge_verifier.cache_clear()
+
+
+def _last_json(capsys):
+    return json.loads(capsys.readouterr().out.splitlines()[-1])
+
+
+def test_frames_of_a_pad_of_ones_own_record_it_whole(my_pad):
+    fs = simulate_frames("test", seed=3, n_frames=6, pad=my_pad)
+    assert fs.forces.shape == (6, 12, 12, 3)
+    assert fs.pad["name"] == "my_pad" and fs.pad["pitch_m"] == 1.25e-3
+    assert TactilePad.from_dict(fs.meta["pad_properties"]) == my_pad
+    # the stiffer elastomer is simulated, not the preset's: another frame
+    soft = simulate_frames("test", seed=3, n_frames=6, pad=replace(my_pad, E=get_pad().E))
+    assert not np.allclose(fs.forces, soft.forces, equal_nan=True)
+
+
+def test_weights_know_the_pad_they_were_trained_on(my_pad, tmp_path):
+    assert Detector.pretrained().trained_pad() is get_pad("fingertip_16x16")  # recorded by name
+    det = Detector.pretrained()
+    rec = {**my_pad.to_dict()}
+    other = Detector(
+        det.model,
+        det.class_names,
+        {"name": "my_pad", "rows": 16, "cols": 16, "pitch_m": 1e-3, "normal_range_N": 0.5},
+        training={"data": {"pad_properties": {**rec, "rows": 16, "cols": 16, "pitch_m": 1e-3}}},
+    )
+    got = other.trained_pad()
+    assert got.name == "my_pad" and math.isclose(got.E, 0.8e6)
+    # neither recorded nor a preset: the error says how to name it
+    bare = Detector(det.model, det.class_names, {**det.pad, "name": "nobody's"}, training={})
+    with pytest.raises(CheckpointError, match="--pad FILE.json"):
+        bare.trained_pad()
+    # a record that is no pad is a checkpoint fault, not a traceback
+    broken = Detector(
+        det.model, det.class_names, det.pad, training={"data": {"pad_properties": {"x": 1}}}
+    )
+    with pytest.raises(CheckpointError, match="recorded pad is unreadable"):
+        broken.trained_pad()
+
+
+def test_train_and_evaluate_a_detector_for_a_pad_file(pad_file, cache, tmp_path, capsys):
+    out = tmp_path / "my.pt"
+    argv = ["train", "detector", "--cache", str(cache), "--pad", str(pad_file)]
+    rc = main([*argv, "--epochs", "1", "--val-n", "6", "--out", str(out), "--no-progress"])
+    assert rc == 0
+    capsys.readouterr()
+    det = Detector.load(out)
+    assert det.shape == (12, 12) and det.trained_pad().name == "my_pad"
+    assert "- pad: my_pad (12x12 taxels at 1.25 mm" in out.with_suffix(".md").read_text()
+    rec = json.loads(out.with_suffix(".json").read_text())
+    assert rec["validation"]["data"]["pad_properties"]["E_Pa"] == 0.8e6  # validated on it
+    # evaluated on the pad it records, without naming it
+    ev = ["eval", "detector", "--weights", str(out), "--n", "4", "--multi-n", "0"]
+    assert main([*ev, "--no-progress", "--json"]) == 0
+    rep = _last_json(capsys)
+    assert rep["pad"] == "my_pad" and rep["n_frames"] == 4
+    # a pad of another geometry is refused, naming the flag and the weights' pad
+    assert main([*ev, "--pad", "fingertip_16x16", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "--pad='fingertip_16x16'" in err and "12x12 taxels at 1.25 mm" in err
+    # frames of another pad than --pad names are refused before training
+    rc = main([*argv[:4], "--pad", "fingertip_16x16", "--epochs", "1", "--out", str(out)])
+    assert rc == 2
+    assert "the pad of the frames in --cache" in capsys.readouterr().err
+    # a pad the network cannot take is refused before its frames are simulated
+    odd = tmp_path / "odd.json"
+    odd.write_text(json.dumps({**json.loads(pad_file.read_text()), "rows": 13}))
+    assert main(["train", "detector", "--pad", str(odd), "--out", str(out)]) == 2
+    assert "even taxel counts" in capsys.readouterr().err
+
+
+def test_a_data_set_of_a_pad_file_through_worker_processes(pad_file, my_pad, tmp_path, capsys):
+    argv = ["dataset", "--pad", str(pad_file), "--objects", "hex_key", "--step-mm", "8"]
+    argv += ["--loads", "2", "--workers", "2", "--shard-size", "8", "--no-progress"]
+    assert main([*argv, "--out", str(tmp_path / "ds")]) == 0
+    capsys.readouterr()
+    manifest = json.loads((tmp_path / "ds" / "manifest.json").read_text())
+    assert TactilePad.from_dict(manifest["source"]["pad_properties"]) == my_pad
+    from tactile_grasp.perception.detector.data import load_store
+
+    fs = load_store(tmp_path / "ds", "train")
+    assert fs.forces.shape[0] > 0 and fs.forces.shape[1:] == (12, 12, 3)
+    # the worker processes rebuilt the pad of the file (its elastomer) from its record:
+    # the frames this process renders, bit for bit
+    one = [*argv[:-5], "--workers", "1", "--shard-size", "8", "--no-progress"]
+    assert main([*one, "--out", str(tmp_path / "ds1")]) == 0
+    capsys.readouterr()
+    ref = load_store(tmp_path / "ds1", "train")
+    np.testing.assert_array_equal(ref.forces, fs.forces)
+    # the same directory with another pad file is another data set: refused
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({**my_pad.to_dict(), "E_Pa": 0.9e6}))
+    i = argv.index(str(pad_file))
+    again = [*argv[:i], str(other), *argv[i + 1 :], "--out", str(tmp_path / "ds")]
+    assert main(again) == 2
+    assert "source.pad_properties" in capsys.readouterr().err
+
+
+def test_a_registered_line_table_gives_a_pad_of_ones_own_its_verifier(
+    my_pad, tmp_path, clean_tables, capsys
+):
+    # a coarse table (two angle and two load bins): its pad, its lookup, not its accuracy
+    table = build_line_table(my_pad, thetas=np.radians([0.0, 3.0]), loads=(1.0, 3.0))
+    assert table.pad_model() == my_pad  # the whole pad, from the table alone
+    with pytest.raises(CheckpointError, match="no line table for a 12x12 pad"):
+        verify_mod.table_for(my_pad)
+    path = table.save(tmp_path / "my_table.npz")
+    from tactile_grasp.perception.detector.model import ModelConfig, TactileYOLO
+
+    det = Detector.pretrained()
+    cfg = {**det.model.config.__dict__, "rows": 12, "cols": 12}
+    mine = Detector(
+        TactileYOLO(ModelConfig(**cfg)),  # untrained: only the verifier's lookup matters
+        det.class_names,
+        {"name": "my_pad", "rows": 12, "cols": 12, "pitch_m": 1.25e-3, "normal_range_N": 0.5},
+        training={"data": {"pad_properties": my_pad.to_dict()}},
+    )
+    assert mine.verifier is None  # no table for it yet
+    verify_mod.register_line_table(path)
+    assert verify_mod.table_for(my_pad).pad["name"] == "my_pad"
+    v = LineVerifier()  # the shipped default table is still the default
+    assert v.pad.name == "fingertip_16x16"
+    v = LineVerifier(verify_mod.table_for(my_pad))
+    assert v.pad == my_pad
+    again = mine.with_nms(verify=True)
+    assert again.verifier is not None and again.verifier.pad == my_pad
+    # the perception pipeline's line tests find it too
+    from tactile_grasp.perception.pipeline import _ridge_verifier
+
+    assert _ridge_verifier(12, 12, 1.25e-3) is not None
+    # on the command line: a file that is no table is refused by its flag
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"no zip")
+    frame = tmp_path / "f.npz"
+    sim = ["simulate", "--object", "hex_key", "--pad", str(path.with_suffix(".json"))]
+    (tmp_path / "my_table.json").write_text(json.dumps(my_pad.to_dict()))
+    assert main([*sim, "--out", str(frame)]) == 0
+    capsys.readouterr()
+    assert main(["perceive", str(frame), "--no-detect", "--line-table", str(bad)]) == 2
+    assert "--line-table=" in capsys.readouterr().err
+    assert main(["perceive", str(frame), "--no-detect", "--line-table", str(path)]) == 0
+
+
+def test_eval_perception_on_a_pad_file(pad_file, capsys):
+    argv = ["eval", "perception", "--pad", str(pad_file), "--n", "2", "--no-progress"]
+    assert main([*argv, "--json"]) == 0
+    rep = _last_json(capsys)
+    assert rep["pad"] == "my_pad" and rep["n_frames"] == 2
+    assert main(["eval", "perception", "--pad", "no_such_pad", "--n", "2"]) == 2
+    assert "a pad preset" in capsys.readouterr().err
+
+
+def test_a_cache_of_another_preset_is_validated_on_its_own_pad(tmp_path, capsys):
+    # before: the validation frames were always of the default pad, whatever was trained
+    fs = simulate_frames("train", seed=0, n_frames=24, pad="fingertip_32x32")
+    cache = tmp_path / "c.npz"
+    fs.save(cache)
+    out = tmp_path / "d.pt"
+    argv = ["train", "detector", "--cache", str(cache), "--epochs", "1", "--val-n", "4"]
+    assert main([*argv, "--out", str(out), "--no-progress"]) == 0
+    assert FrameSet.load(cache).pad["rows"] == 32
+    rec = json.loads(out.with_suffix(".json").read_text())
+    assert rec["validation"]["data"]["pad_properties"]["rows"] == 32
