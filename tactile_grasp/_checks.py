@@ -35,6 +35,8 @@ __all__ = [
     "check_point_within",
     "check_object_point",
     "check_patch_radius",
+    "check_gravity",
+    "GRAVITY_RANGE",
     "MAX_OBJECT_DISTANCE",
     "MAX_PATCH_RADIUS",
 ]
@@ -266,6 +268,28 @@ def check_seed(name: str, value: Any, *, allow_none: bool = False) -> int | None
     if value < 0:
         raise NegativeValueError(name, value, expected)
     return int(value)
+
+
+#: magnitudes a gravity vector [m/s^2] is taken to have: the Moon's 1.62 to three
+#: times the Earth's 9.81; a unit direction (norm 1), a value in g or one in mm/s^2 is
+#: refused (the planner's weight, and the lever arm read from it, scale with |g|: a
+#: unit direction read a screwdriver's 20 mm COG offset as 191 mm)
+GRAVITY_RANGE = (1.5, 30.0)
+
+
+def check_gravity(name: str, value: Any) -> np.ndarray:
+    """A finite (3,) gravity vector [m/s^2] whose norm lies in ``GRAVITY_RANGE``."""
+    g = as_array(name, value, (3,))
+    norm = float(np.linalg.norm(g))
+    lo, hi = GRAVITY_RANGE
+    if not lo <= norm <= hi:
+        raise OutOfRangeError(
+            name,
+            value,
+            f"a gravity vector in m/s^2 of norm in [{lo:g}, {hi:g}] (9.80665 on Earth)",
+            f"norm {norm:.4g}: a unit direction, or a value in g or mm/s^2?",
+        )
+    return g
 
 
 def check_unit_vector(name: str, value: Any, dim: int = 3, tol: float = 1e-6) -> np.ndarray:

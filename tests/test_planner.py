@@ -549,6 +549,24 @@ def test_bad_options_raise(hand):
         Decision("dance")
 
 
+def test_gravity_that_is_no_acceleration_in_m_s2_is_refused(hand):
+    """A unit direction (or a value in g or mm/s^2) as ``gravity_in_hand`` scales the
+    weight, and the lever arm read from it: (0, 0, 1) read a screwdriver's 20 mm COG
+    offset as 191 mm. The planner and its estimator refuse it, naming the norm."""
+    task = ToolTask("screwdriver")
+    for g in ((0.0, 0.0, 1.0), (0.0, 0.0, -9806.65), (0.0, 0.0, 0.0)):
+        with pytest.raises(
+            InputError, match=r"gravity_in_hand=.*expected a gravity vector in m/s\^2"
+        ):
+            GraspPlanner(hand, task, use_detector=False, gravity_in_hand=g)
+        with pytest.raises(InputError, match=r"gravity_in_hand=.*norm in \[1.5, 30\]"):
+            LeverArmEstimator(g)
+    tilted = (0.0, 9.80665 * math.sin(0.3), -9.80665 * math.cos(0.3))  # any direction
+    planner = GraspPlanner(hand, task, use_detector=False, gravity_in_hand=tilted)
+    assert np.allclose(planner.gravity_in_hand, tilted)
+    LeverArmEstimator((0.0, 0.0, 1.62))  # the Moon's
+
+
 def test_frames_and_configurations_in_the_wrong_units_are_refused(hand):
     """Raw arrays, forces in mN, a flipped normal-force sign and joints in mm are
     errors that name what is wrong, not a "closing on the object" or a stable hold."""

@@ -31,7 +31,7 @@ from .._arrays import frozen as _frozen
 from .._arrays import grow4 as _grow
 from .._arrays import neighbour_sum as _neighbour_sum
 from .._arrays import norm3 as _norm
-from .._checks import as_array, check_positive, check_range
+from .._checks import check_gravity, check_positive, check_range
 from .._constants import GRAVITY
 from ..exceptions import InputError
 from . import measure as _measure
@@ -289,7 +289,8 @@ class LeverArmEstimator:
     (elongation > 1.3); without one it is the horizontal across the pinch.
 
     Args:
-        gravity_in_hand: gravity [m/s^2], (3,).
+        gravity_in_hand: gravity [m/s^2], (3,), of norm in [1.5, 30] m/s^2 (a unit
+            direction is refused: the load, and the lever arm, scale with it).
         mass_prior: prior mass [kg] (> 0), e.g. the catalogue mass.
         mass_prior_std: relative standard deviation of the prior [-] (> 0).
         min_frames: frames before the estimate may converge (>= 2).
@@ -325,9 +326,7 @@ class LeverArmEstimator:
         load_noise: float = 0.02,
         dilate: int = 1,
     ) -> None:
-        self.gravity = as_array("gravity_in_hand", gravity_in_hand, (3,))
-        if not np.linalg.norm(self.gravity) > 0:
-            raise InputError("gravity_in_hand", gravity_in_hand, "a non-zero vector in m/s^2")
+        self.gravity = check_gravity("gravity_in_hand", gravity_in_hand)
         self.mass_prior = check_positive("mass_prior", mass_prior, "kg")
         self.mass_prior_std = check_positive("mass_prior_std", mass_prior_std)
         if int(min_frames) != min_frames or min_frames < 2:

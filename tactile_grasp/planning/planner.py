@@ -78,8 +78,8 @@ import numpy as np
 from .._arrays import cross3 as _cross3
 from .._arrays import frozen as _frozen
 from .._checks import (
-    as_array,
     as_finite_float,
+    check_gravity,
     check_int,
     check_name,
     check_positive,
@@ -355,7 +355,8 @@ class GraspPlanner:
             mass as prior.
         calibrations: pad -> :class:`~tactile_grasp.sensor.Calibration` for
             temperature/offset compensation of the measured frames.
-        gravity_in_hand: gravity in the hand base frame [m/s^2], (3,).
+        gravity_in_hand: gravity in the hand base frame [m/s^2], (3,), of norm in
+            [1.5, 30] m/s^2 (a unit direction is refused: the weight scales with it).
         objective: QP objective, ``"min_norm"`` or ``"max_margin"``.
         n_edges: friction-pyramid edges.
         safety_factor: grip command over the QP's required grip (>= 1).
@@ -514,7 +515,7 @@ class GraspPlanner:
         self.quality_refresh_distance = check_positive(
             "quality_refresh_distance", quality_refresh_distance, "m"
         )
-        self.gravity_in_hand = as_array("gravity_in_hand", gravity_in_hand, (3,))
+        self.gravity_in_hand = check_gravity("gravity_in_hand", gravity_in_hand)
         self.calibrations = dict(calibrations or {})
         for p, cal in self.calibrations.items():
             # a noisier sensor than the default preset (harsh: 0.026 N a reading against
