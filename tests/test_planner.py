@@ -567,6 +567,23 @@ def test_gravity_that_is_no_acceleration_in_m_s2_is_refused(hand):
     LeverArmEstimator((0.0, 0.0, 1.62))  # the Moon's
 
 
+def test_counts_and_tolerances_are_checked_not_clipped(hand):
+    """``quality_refresh_steps`` 0, -3 or 2.5 was silently made 1, 1 or 2, and a
+    ``contact_tolerance`` in mm (0.1 for 0.1 mm) kept the QP's contacts for ever."""
+    task = ToolTask("hex_key")
+    for v in (0, -3, 2.5, True):
+        with pytest.raises(
+            InputError, match=rf"quality_refresh_steps={v!r}: expected an integer >= 1"
+        ):
+            GraspPlanner(hand, task, use_detector=False, quality_refresh_steps=v)
+    with pytest.raises(
+        InputError, match=r"contact_tolerance=0.1: expected a number in \(0.0, 0.01\) m"
+    ):
+        GraspPlanner(hand, task, use_detector=False, contact_tolerance=0.1)
+    p = GraspPlanner(hand, task, use_detector=False, quality_refresh_steps=np.int64(3))
+    assert p.quality_refresh_steps == 3 and type(p.quality_refresh_steps) is int
+
+
 def test_frames_and_configurations_in_the_wrong_units_are_refused(hand):
     """Raw arrays, forces in mN, a flipped normal-force sign and joints in mm are
     errors that name what is wrong, not a "closing on the object" or a stable hold."""

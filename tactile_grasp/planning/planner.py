@@ -386,7 +386,7 @@ class GraspPlanner:
             linear interaction of the friction and torsion limits is 1; the brush
             model of the pad holds up to about 2, so 1.5 flags incipient slip).
         quality_refresh_steps: force closure and ε (a qhull hull, ~7 ms) are
-            recomputed at least every this many steps ...
+            recomputed at least every this many steps (an integer >= 1) ...
         crosstalk: the sensors' nearest-neighbour crosstalk fraction [-] in [0, 0.2]
             (a datasheet or calibration value, :class:`tactile_grasp.sensor.FaultConfig`
             ``crosstalk``), taken out of every frame before perception
@@ -397,8 +397,8 @@ class GraspPlanner:
             runs only when a task reads ``perception.edges``; the pinch never does,
             which saves ~15 % of perception).
         contact_tolerance: the QP keeps its contacts while none moves by more than
-            this [m] (and no normal turns or patch changes by ~1 %), which saves the
-            solver's matrix update on a held grasp.
+            this [m], in (0, 0.01) (and no normal turns or patch changes by ~1 %), which
+            saves the solver's matrix update on a held grasp.
         qp_wrenches: the QP is solved for this many task wrenches per cycle, the
             hardest by the load index ``|f| / mu + |tau| / gamma`` (torque about the
             contacts' centre); the grip follows the worst of them.
@@ -487,13 +487,15 @@ class GraspPlanner:
         self.uncertainty_sigmas = check_range("uncertainty_sigmas", uncertainty_sigmas, 0.0, 10.0)
         self.torque_scale = check_positive("torque_scale", torque_scale, "m")
         self.slip_index = check_positive("slip_index", slip_index)
-        self.quality_refresh_steps = max(int(quality_refresh_steps), 1)
+        self.quality_refresh_steps = check_int("quality_refresh_steps", quality_refresh_steps, 1)
         if int(qp_wrenches) != qp_wrenches or qp_wrenches < 1:
             raise InputError("qp_wrenches", qp_wrenches, "an integer >= 1")
         self.qp_wrenches = int(qp_wrenches)
         self.perceive_edges = bool(perceive_edges)
         self.crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)
-        self.contact_tolerance = check_positive("contact_tolerance", contact_tolerance, "m")
+        self.contact_tolerance = check_range(
+            "contact_tolerance", contact_tolerance, 0.0, 0.01, inclusive=False, unit="m"
+        )
         self._kin_cache: tuple | None = None
         self._comp_cache: dict[str, tuple] = {}
         self._raw_warned: set[str] = set()  # pads warned of uncompensated sensor frames
