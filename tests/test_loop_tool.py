@@ -146,6 +146,19 @@ def test_bad_arguments():
             run_trial("hex_key", 0, planner_options=bad)
 
 
+def test_tool_task_refuses_a_cog_uncertainty_in_mm():
+    """``cog_uncertainty=40`` (mm typed as m) widened the task wrench by the weight at
+    a 40 m lever arm; a hand-held tool's COG lies within 1 m of the grasp."""
+    from tactile_grasp.tasks.tool import ToolTask
+
+    for bad in (40.0, 1.0, 0.0):
+        with pytest.raises(
+            InputError, match=rf"cog_uncertainty={bad}: expected a number in \(0.0, 1.0\) m"
+        ):
+            ToolTask("hex_key", cog_uncertainty=bad)
+    assert ToolTask("hex_key", cog_uncertainty=0.02).cog_uncertainty == 0.02
+
+
 def test_a_frame_the_planner_refuses_fails_the_trial_not_the_run(monkeypatch):
     from tactile_grasp.planning import GraspPlanner
 

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_name, check_nonnegative, check_positive
+from .._checks import MAX_OBJECT_DISTANCE, check_name, check_nonnegative, check_range
 from ..exceptions import InputError
 from .base import Task
 
@@ -57,7 +57,7 @@ class ToolTask(Task):
         mass: the tool's mass known to the robot [kg] (default: catalogue).
         mu: friction guess (default: catalogue).
         cog_uncertainty: largest COG offset the grasp must tolerate before it is
-            estimated [m] (the spec's 40 mm).
+            estimated [m], in (0, 1) (``MAX_OBJECT_DISTANCE``; the spec's 40 mm).
     """
 
     name = "tool"
@@ -78,7 +78,11 @@ class ToolTask(Task):
         super().__init__(object_name, mu=mu, mass=mass, grip_min=grip_min, grip_max=grip_max)
         self.disturbance_force = check_nonnegative("disturbance_force", disturbance_force, "N")
         self.disturbance_torque = check_nonnegative("disturbance_torque", disturbance_torque, "N m")
-        self.cog_uncertainty = check_positive("cog_uncertainty", cog_uncertainty, "m")
+        # a hand-held tool's COG lies within a metre of the grasp: 40 (mm typed as m)
+        # widened the task wrench by a 40 m lever arm
+        self.cog_uncertainty = check_range(
+            "cog_uncertainty", cog_uncertainty, 0.0, MAX_OBJECT_DISTANCE, inclusive=False, unit="m"
+        )
         surf = self.object.contact_surfaces[0]
         lo, hi = surf.sweep_range
         #: half-length of the handle usable on either side of the COG [m] (the sign of
