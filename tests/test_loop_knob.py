@@ -346,6 +346,18 @@ def test_knob_task_world_and_planner_check_their_arguments():
         KnobTask("knob_eccentric", 0.5, grip_min=20.0, grip_max=5.0)
     with pytest.raises(InputError, match="target='abc'"):
         KnobTask("knob_eccentric", "abc")
+    # angles in degrees read as rad, and a knob model that is none, are named (a
+    # target of 90 turned 14 revolutions; knob="x" was an AttributeError)
+    for kw, text in (
+        ({"target": 90.0}, r"target=90.0: expected a number in \[-6.28.*in degrees"),
+        ({"tolerance": 1.0}, r"tolerance=1.0: expected a number in \(0.0, 0.78.*in degrees"),
+        ({"step_angle": 4.0}, r"step_angle=4.0: expected a number in \(0.0, 1.57"),
+        ({"stop_tolerance": 0.0}, r"stop_tolerance=0.0: expected a number in \(0.0"),
+        ({"knob": "x"}, r"knob='x': expected an EccentricKnob"),
+    ):
+        with pytest.raises(InputError, match=text):
+            KnobTask("knob_eccentric", **{"target": 0.5, **kw})
+    assert KnobTask("knob_eccentric", -math.radians(120.0)).target == -math.radians(120.0)
     planner = KnobPlanner(KnobTask("knob_eccentric", 0.5))
     for bad in (float("nan"), 0.0):
         with pytest.raises(InputError, match="grip="):

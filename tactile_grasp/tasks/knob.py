@@ -76,8 +76,8 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_finite_float, check_name, check_pitch, check_positive
-from ..exceptions import ShapeError
+from .._checks import check_name, check_pitch, check_positive, check_range
+from ..exceptions import InputError, ShapeError
 from ..grasp import ContactForceQP
 from ..sensor.frame import check_frame_type, check_reading, reading_noise
 from .base import Task, patch_contact
@@ -284,16 +284,18 @@ class KnobTask(Task):
 
     Args:
         object_name: ``"knob_eccentric"``.
-        target: knob rotation to achieve from the start [rad] (sign = direction).
+        target: knob rotation to achieve from the start [rad] (sign = direction), in
+            [-2π, 2π] (a value in degrees is refused).
         knob: the :class:`~tactile_grasp.objects.EccentricKnob` model the planner
             assumes (default: the catalogue knob); only R, τ_d and τ_f are used.
-        tolerance: angle tolerance of success [rad].
+        tolerance: angle tolerance of success [rad], in (0, π/4).
         torque_margin: factor on the catalogue torque τ_d + τ_f in the task wrench set.
         grip_min, grip_max: normal force bounds per pad [N].
-        step_angle: largest turning increment of :meth:`decide` [rad].
-        stop_tolerance: :meth:`decide` releases within this of the target [rad] (the
-            GraspPlanner path; :func:`~tactile_grasp.sim.knob_trial.run_trial`'s
-            KnobPlanner loop stops within 0.05 deg, module docstring).
+        step_angle: largest turning increment of :meth:`decide` [rad], in (0, π/2).
+        stop_tolerance: :meth:`decide` releases within this of the target [rad], in
+            (0, π/4) (the GraspPlanner path;
+            :func:`~tactile_grasp.sim.knob_trial.run_trial`'s KnobPlanner loop stops
+            within 0.05 deg, module docstring).
     """
 
     name = "knob"
@@ -315,12 +317,32 @@ class KnobTask(Task):
         super().__init__(object_name, PADS, grip_min=grip_min, grip_max=grip_max)
         from ..objects import EccentricKnob
 
+        if knob is not None and not isinstance(knob, EccentricKnob):
+            raise InputError("knob", knob, "an EccentricKnob (tactile_grasp.objects) or None")
         self.knob = EccentricKnob() if knob is None else knob
-        self.target = as_finite_float("target", target)  # [rad]
-        self.tolerance = check_positive("tolerance", tolerance, "rad")
+        # angles in rad: a value in degrees (target=90, step_angle=4) is refused
+        self.target = check_range(
+            "target",
+            target,
+            -2.0 * math.pi,
+            2.0 * math.pi,
+            unit="rad, at most one turn (in degrees?)",
+        )
+        self.tolerance = check_range(
+            "tolerance", tolerance, 0.0, math.pi / 4, inclusive=False, unit="rad (in degrees?)"
+        )
         self.torque_margin = check_positive("torque_margin", torque_margin)
-        self.step_angle = check_positive("step_angle", step_angle, "rad")
-        self.stop_tolerance = check_positive("stop_tolerance", stop_tolerance, "rad")
+        self.step_angle = check_range(
+            "step_angle", step_angle, 0.0, math.pi / 2, inclusive=False, unit="rad (in degrees?)"
+        )
+        self.stop_tolerance = check_range(
+            "stop_tolerance",
+            stop_tolerance,
+            0.0,
+            math.pi / 4,
+            inclusive=False,
+            unit="rad (in degrees?)",
+        )
 
     @property
     def max_torque(self) -> float:
