@@ -43,6 +43,19 @@ def test_patch_contact_gamma_is_hertz_soft_finger():
     assert c.torsion_coefficient == pytest.approx(3 * math.pi / 16 * 0.6 * 0.002, rel=1e-12)
 
 
+def test_patch_contact_names_a_bad_area_or_normal():
+    """A negative area was clipped to the smallest radius, a NaN one named as a NaN
+    ``torsion_coefficient``, and a zero normal as NaN with a RuntimeWarning."""
+    for area, text in ((-1e-5, "area=-1e-05: expected a number >= 0 in m"), (math.nan, "area")):
+        with pytest.raises(InputError, match=text):
+            patch_contact([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 0.5, area)
+    with pytest.raises(InputError, match=r"normal=\[0.0, 0.0, 0.0\]: expected a non-zero"):
+        patch_contact([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 0.5, 1e-5)
+    c = patch_contact([0.0, 0.0, 0.0], [0.0, 0.0, 2.0], 0.5, 0.0)  # the smallest patch
+    assert c.normal.tolist() == [0.0, 0.0, 1.0]
+    assert c.torsion_coefficient == pytest.approx(3 * math.pi / 16 * 0.5 * 2e-4)
+
+
 def test_estimator_reads_the_lever_arm(hand):
     """Ideal frames: the COG from torsion / load matches the world's true COG."""
     world, ws = _held(hand, offset=-0.025)

@@ -60,9 +60,15 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import MAX_OBJECT_DISTANCE, MAX_PATCH_RADIUS, check_positive
+from .._checks import (
+    MAX_OBJECT_DISTANCE,
+    MAX_PATCH_RADIUS,
+    as_array,
+    check_nonnegative,
+    check_positive,
+)
 from .._constants import GRAVITY
-from ..exceptions import OutOfRangeError
+from ..exceptions import InputError, OutOfRangeError
 from ..grasp import Contact
 from ..planning.planner import ACTIONS, Decision, DecisionContext
 
@@ -91,16 +97,20 @@ def patch_contact(
 
     Args:
         position: contact point relative to the (estimated) COG [m], (3,).
-        normal: unit normal into the object, (3,).
+        normal: normal into the object, (3,), non-zero (normalised here).
         mu: friction coefficient (dimensionless).
-        area: contact patch area [m^2] (its radius is ``sqrt(area / pi)``).
-        min_radius: smallest patch radius used [m] (a one-taxel patch still twists).
+        area: contact patch area [m^2] (>= 0; its radius is ``sqrt(area / pi)``).
+        min_radius: smallest patch radius used [m] (> 0; a one-taxel patch still
+            twists).
 
     Returns:
         :class:`~tactile_grasp.grasp.Contact` with ``model="soft"`` and
         ``gamma = (3 pi / 16) mu a`` [m] (Hertz patch, Johnson 1985 §7.2).
     """
-    a = max(math.sqrt(max(float(area), 0.0) / math.pi), float(min_radius))
+    # a negative or NaN area is no measurement (it was clipped to min_radius, or named
+    # as a NaN torsion_coefficient)
+    area = check_nonnegative("area", area, "m^2")
+    a = max(math.sqrt(area / math.pi), check_positive("min_radius", min_radius, "m"))
     if a > MAX_PATCH_RADIUS:  # as Contact.soft_from_patch's radius
         raise OutOfRangeError(
             "area",
@@ -108,8 +118,11 @@ def patch_contact(
             f"a patch area in m^2, of radius at most {MAX_PATCH_RADIUS:g} m (a fingertip's)",
             f"radius {a:.3g} m; an area in mm^2 typed as m^2?",
         )
-    n = np.asarray(normal, float)
-    n = n / np.linalg.norm(n)
+    n = as_array("normal", normal, (3,))
+    norm = float(np.linalg.norm(n))
+    if not norm > 0.0:
+        raise InputError("normal", n.tolist(), "a non-zero direction into the object")
+    n = n / norm
     return Contact(np.asarray(position, float), n, float(mu), "soft", 3.0 * math.pi / 16.0 * mu * a)
 
 
