@@ -70,7 +70,11 @@ class GraspEstimate:
             the frames' noise, the dead taxels' fills and the mass together
             (:class:`LeverArmEstimator`).
         cog_in_hand: ``grasp_point + cog_offset * axis`` [m], (3,).
-        tilt: angle of the axis from the horizontal, in the pad plane [rad].
+        tilt: angle of ``axis_in_hand`` below the horizontal, ``asin(a . g / |g|)``
+            [rad]: positive where the axis points down (along gravity). The frames do not
+            fix the axis' sign, so neither is the tilt's: a tool placed at -0.2 rad
+            (:meth:`~tactile_grasp.sim.world.PinchWorld.place`) read +0.21 with the axis
+            against its +x. Read it together with ``axis_in_hand``.
         object_name: the detector's object class, or None.
         mu: friction coefficient in use (dimensionless).
         lever_samples: number of frames whose lever arm was usable (load above noise).
