@@ -251,7 +251,9 @@ class StabilityCheck:
         min_torsion_margin: smallest ``gamma f_n - |M|`` [N m].
         torque_ratio: largest ``|tau_j| / tau_max,j`` over the joints [-].
         torque_ok: ``torque_ratio <= 1``.
-        grip_required: largest normal force per pad the QP needs [N] (NaN if none).
+        grip_required: largest normal force per pad of the QP's solution [N] (NaN if
+            none): the least grip with ``objective="min_norm"``, the budget's
+            ``grip_max`` with ``"max_margin"``.
         binding: the binding constraints when the QP is infeasible.
     """
 
@@ -357,7 +359,11 @@ class GraspPlanner:
             temperature/offset compensation of the measured frames.
         gravity_in_hand: gravity in the hand base frame [m/s^2], (3,), of norm in
             [1.5, 30] m/s^2 (a unit direction is refused: the weight scales with it).
-        objective: QP objective, ``"min_norm"`` or ``"max_margin"``.
+        objective: QP objective, ``"min_norm"`` (the least squeeze: the grip follows
+            what the task needs) or ``"max_margin"``. The latter spends its whole
+            budget, ``grip_max`` per pad (:mod:`tactile_grasp.grasp.qp`), so the planner
+            then commands ``grip_max`` on every step and ``grip_required`` reads it (a
+            300 g screwdriver at mu 0.4: 15 N against min_norm's 3.68 N = m g / 2 mu).
         n_edges: friction-pyramid edges.
         safety_factor: grip command over the QP's required grip (>= 1).
         slip_squeeze: grip multiplier on a detected slip (>= 1).
