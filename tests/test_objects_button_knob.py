@@ -155,6 +155,13 @@ def test_knob_eccentric_rim_geometry():
     assert s.height[0] == pytest.approx(0.05 - (r - e), abs=1e-6)  # lowest rim: R - e below
     with pytest.raises(InputError):
         EccentricKnob(eccentricity=0.02)
+    # lengths in mm typed as m: a 15 m knob was accepted
+    for kw in ({"cap_radius": 15.0, "eccentricity": 3.0}, {"height": 15.0}):
+        name = next(iter(kw))
+        with pytest.raises(
+            InputError, match=rf"{name}=15.0: expected a knob .* in m \(at most 0.1 m\)"
+        ):
+            EccentricKnob(**kw)
 
 
 @pytest.mark.parametrize("pitch", [7e-3, 3e-3, 1e-6])

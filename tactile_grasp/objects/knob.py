@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import as_array, as_finite_float, check_nonnegative, check_positive
+from .._checks import as_array, as_finite_float, check_length, check_nonnegative
 from ..exceptions import InputError
 from .materials import ABS, Material
 from .prism import ExtrudedPrism
@@ -60,14 +60,19 @@ class KnobTurn:
     lever_arm: float
 
 
+#: largest cap radius and rim height of a knob [m]: a hand pinches caps up to about
+#: 10 cm across; a value in mm (15 for 15 mm) is refused
+MAX_KNOB_SIZE = 0.1
+
+
 @dataclass(frozen=True)
 class EccentricKnob:
     """Eccentric knob (see module doc; all lengths in m, torques in N·m).
 
     Attributes:
-        cap_radius: R [m].
+        cap_radius: R [m], in (0, 0.1] (``MAX_KNOB_SIZE``).
         eccentricity: e [m], 0 <= e < R.
-        height: h [m] (rim width along the axis).
+        height: h [m] (rim width along the axis), in (0, 0.1].
         detent_torque: τ_d [N·m].
         detents_per_rev: n [-].
         friction_torque: τ_f [N·m].
@@ -83,11 +88,12 @@ class EccentricKnob:
     material: Material = field(default=ABS)
 
     def __post_init__(self):
-        r = check_positive("cap_radius", self.cap_radius, "m")
+        # a knob a hand pinches: 15 typed for 15 mm is refused
+        r = check_length("cap_radius", self.cap_radius, MAX_KNOB_SIZE, "a knob cap radius")
         e = check_nonnegative("eccentricity", self.eccentricity, "m")
         if e >= r:
             raise InputError("eccentricity", e, f"less than cap_radius = {r:g} m")
-        check_positive("height", self.height, "m")
+        check_length("height", self.height, MAX_KNOB_SIZE, "a knob rim height")
         check_nonnegative("detent_torque", self.detent_torque, "N·m")
         check_nonnegative("friction_torque", self.friction_torque, "N·m")
         if int(self.detents_per_rev) != self.detents_per_rev or self.detents_per_rev < 1:
