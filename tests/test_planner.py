@@ -43,6 +43,19 @@ def test_patch_contact_gamma_is_hertz_soft_finger():
     assert c.torsion_coefficient == pytest.approx(3 * math.pi / 16 * 0.6 * 0.002, rel=1e-12)
 
 
+def test_patch_contact_names_a_bad_area_or_normal():
+    """A negative area was clipped to the smallest radius, a NaN one named as a NaN
+    ``torsion_coefficient``, and a zero normal as NaN with a RuntimeWarning."""
+    for area, text in ((-1e-5, "area=-1e-05: expected a number >= 0 in m"), (math.nan, "area")):
+        with pytest.raises(InputError, match=text):
+            patch_contact([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 0.5, area)
+    with pytest.raises(InputError, match=r"normal=\[0.0, 0.0, 0.0\]: expected a non-zero"):
+        patch_contact([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 0.5, 1e-5)
+    c = patch_contact([0.0, 0.0, 0.0], [0.0, 0.0, 2.0], 0.5, 0.0)  # the smallest patch
+    assert c.normal.tolist() == [0.0, 0.0, 1.0]
+    assert c.torsion_coefficient == pytest.approx(3 * math.pi / 16 * 0.5 * 2e-4)
+
+
 def test_estimator_reads_the_lever_arm(hand):
     """Ideal frames: the COG from torsion / load matches the world's true COG."""
     world, ws = _held(hand, offset=-0.025)
@@ -547,6 +560,41 @@ def test_bad_options_raise(hand):
         LeverArmEstimator(min_frames=1)
     with pytest.raises(InputError, match="action"):
         Decision("dance")
+
+
+def test_gravity_that_is_no_acceleration_in_m_s2_is_refused(hand):
+    """A unit direction (or a value in g or mm/s^2) as ``gravity_in_hand`` scales the
+    weight, and the lever arm read from it: (0, 0, 1) read a screwdriver's 20 mm COG
+    offset as 191 mm. The planner and its estimator refuse it, naming the norm."""
+    task = ToolTask("screwdriver")
+    for g in ((0.0, 0.0, 1.0), (0.0, 0.0, -9806.65), (0.0, 0.0, 0.0)):
+        with pytest.raises(
+            InputError, match=r"gravity_in_hand=.*expected a gravity vector in m/s\^2"
+        ):
+            GraspPlanner(hand, task, use_detector=False, gravity_in_hand=g)
+        with pytest.raises(InputError, match=r"gravity_in_hand=.*norm in \[1.5, 30\]"):
+            LeverArmEstimator(g)
+    tilted = (0.0, 9.80665 * math.sin(0.3), -9.80665 * math.cos(0.3))  # any direction
+    planner = GraspPlanner(hand, task, use_detector=False, gravity_in_hand=tilted)
+    assert np.allclose(planner.gravity_in_hand, tilted)
+    LeverArmEstimator((0.0, 0.0, 1.62))  # the Moon's
+
+
+def test_counts_and_tolerances_are_checked_not_clipped(hand):
+    """``quality_refresh_steps`` 0, -3 or 2.5 was silently made 1, 1 or 2, and a
+    ``contact_tolerance`` in mm (0.1 for 0.1 mm) kept the QP's contacts for ever."""
+    task = ToolTask("hex_key")
+    for v in (0, -3, 2.5, True):
+        with pytest.raises(
+            InputError, match=rf"quality_refresh_steps={v!r}: expected an integer >= 1"
+        ):
+            GraspPlanner(hand, task, use_detector=False, quality_refresh_steps=v)
+    with pytest.raises(
+        InputError, match=r"contact_tolerance=0.1: expected a number in \(0.0, 0.01\) m"
+    ):
+        GraspPlanner(hand, task, use_detector=False, contact_tolerance=0.1)
+    p = GraspPlanner(hand, task, use_detector=False, quality_refresh_steps=np.int64(3))
+    assert p.quality_refresh_steps == 3 and type(p.quality_refresh_steps) is int
 
 
 def test_frames_and_configurations_in_the_wrong_units_are_refused(hand):

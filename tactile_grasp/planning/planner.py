@@ -78,8 +78,8 @@ import numpy as np
 from .._arrays import cross3 as _cross3
 from .._arrays import frozen as _frozen
 from .._checks import (
-    as_array,
     as_finite_float,
+    check_gravity,
     check_int,
     check_name,
     check_positive,
@@ -251,7 +251,9 @@ class StabilityCheck:
         min_torsion_margin: smallest ``gamma f_n - |M|`` [N m].
         torque_ratio: largest ``|tau_j| / tau_max,j`` over the joints [-].
         torque_ok: ``torque_ratio <= 1``.
-        grip_required: largest normal force per pad the QP needs [N] (NaN if none).
+        grip_required: largest normal force per pad of the QP's solution [N] (NaN if
+            none): the least grip with ``objective="min_norm"``, the budget's
+            ``grip_max`` with ``"max_margin"``.
         binding: the binding constraints when the QP is infeasible.
     """
 
@@ -355,8 +357,13 @@ class GraspPlanner:
             mass as prior.
         calibrations: pad -> :class:`~tactile_grasp.sensor.Calibration` for
             temperature/offset compensation of the measured frames.
-        gravity_in_hand: gravity in the hand base frame [m/s^2], (3,).
-        objective: QP objective, ``"min_norm"`` or ``"max_margin"``.
+        gravity_in_hand: gravity in the hand base frame [m/s^2], (3,), of norm in
+            [1.5, 30] m/s^2 (a unit direction is refused: the weight scales with it).
+        objective: QP objective, ``"min_norm"`` (the least squeeze: the grip follows
+            what the task needs) or ``"max_margin"``. The latter spends its whole
+            budget, ``grip_max`` per pad (:mod:`tactile_grasp.grasp.qp`), so the planner
+            then commands ``grip_max`` on every step and ``grip_required`` reads it (a
+            300 g screwdriver at mu 0.4: 15 N against min_norm's 3.68 N = m g / 2 mu).
         n_edges: friction-pyramid edges.
         safety_factor: grip command over the QP's required grip (>= 1).
         slip_squeeze: grip multiplier on a detected slip (>= 1).
@@ -385,7 +392,7 @@ class GraspPlanner:
             linear interaction of the friction and torsion limits is 1; the brush
             model of the pad holds up to about 2, so 1.5 flags incipient slip).
         quality_refresh_steps: force closure and ε (a qhull hull, ~7 ms) are
-            recomputed at least every this many steps ...
+            recomputed at least every this many steps (an integer >= 1) ...
         crosstalk: the sensors' nearest-neighbour crosstalk fraction [-] in [0, 0.2]
             (a datasheet or calibration value, :class:`tactile_grasp.sensor.FaultConfig`
             ``crosstalk``), taken out of every frame before perception
@@ -396,8 +403,8 @@ class GraspPlanner:
             runs only when a task reads ``perception.edges``; the pinch never does,
             which saves ~15 % of perception).
         contact_tolerance: the QP keeps its contacts while none moves by more than
-            this [m] (and no normal turns or patch changes by ~1 %), which saves the
-            solver's matrix update on a held grasp.
+            this [m], in (0, 0.01) (and no normal turns or patch changes by ~1 %), which
+            saves the solver's matrix update on a held grasp.
         qp_wrenches: the QP is solved for this many task wrenches per cycle, the
             hardest by the load index ``|f| / mu + |tau| / gamma`` (torque about the
             contacts' centre); the grip follows the worst of them.
@@ -486,13 +493,15 @@ class GraspPlanner:
         self.uncertainty_sigmas = check_range("uncertainty_sigmas", uncertainty_sigmas, 0.0, 10.0)
         self.torque_scale = check_positive("torque_scale", torque_scale, "m")
         self.slip_index = check_positive("slip_index", slip_index)
-        self.quality_refresh_steps = max(int(quality_refresh_steps), 1)
+        self.quality_refresh_steps = check_int("quality_refresh_steps", quality_refresh_steps, 1)
         if int(qp_wrenches) != qp_wrenches or qp_wrenches < 1:
             raise InputError("qp_wrenches", qp_wrenches, "an integer >= 1")
         self.qp_wrenches = int(qp_wrenches)
         self.perceive_edges = bool(perceive_edges)
         self.crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)
-        self.contact_tolerance = check_positive("contact_tolerance", contact_tolerance, "m")
+        self.contact_tolerance = check_range(
+            "contact_tolerance", contact_tolerance, 0.0, 0.01, inclusive=False, unit="m"
+        )
         self._kin_cache: tuple | None = None
         self._comp_cache: dict[str, tuple] = {}
         self._raw_warned: set[str] = set()  # pads warned of uncompensated sensor frames
@@ -514,7 +523,7 @@ class GraspPlanner:
         self.quality_refresh_distance = check_positive(
             "quality_refresh_distance", quality_refresh_distance, "m"
         )
-        self.gravity_in_hand = as_array("gravity_in_hand", gravity_in_hand, (3,))
+        self.gravity_in_hand = check_gravity("gravity_in_hand", gravity_in_hand)
         self.calibrations = dict(calibrations or {})
         for p, cal in self.calibrations.items():
             # a noisier sensor than the default preset (harsh: 0.026 N a reading against
