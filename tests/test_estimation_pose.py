@@ -1,5 +1,7 @@
 """Tilt and COG offset from simulated pinches, against the simulator's ground truth."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -125,6 +127,71 @@ def test_lever_arm_formula_analytic():
     shift = -(p[0] * err[1] - p[1] * err[0]) / (a[0] * f[1] - a[1] * f[0])
     assert abs(shift) > 4e-4
     assert ob5.cog_offset - s_true == pytest.approx(shift, rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("tilt_deg", "cop_along", "cop_across"),
+    [(0.0, 0.002, 0.0), (25.0, 0.002, 0.0), (-50.0, -0.004, 0.0005), (30.0, 0.0, 0.0)],
+)
+def test_offset_variance_propagates_torsion_and_tilt_noise(tilt_deg, cop_along, cop_across):
+    """var(s) = (σ_M / c)² + (ds/dθ · σ_tilt)², c = (â × f)·ẑ.
+
+    The measured axis line passes through the centre of pressure, so an axis-angle
+    error dθ turns it about that point: ds/dθ = ((s + cop·â)(â·f) - (cop·b̂)(b̂·f)) / c,
+    the COG's along-axis distance from the centre of pressure times tan(tilt) (not s
+    tan(tilt): with the grasp point on the COG, s = 0, the tilt still moves it). The
+    static part adds (σ_bias / c)² and the model floors.
+    """
+    from tactile_grasp.estimation.pose import MODEL_OFFSET_STD, MODEL_TILT_STD
+
+    g = np.array([0.0, -1.0])
+    tilt = np.deg2rad(tilt_deg)
+    mass, s_true = 0.05, 0.031
+    load = mass * GRAVITY / 2
+    a = np.array([np.cos(-tilt), np.sin(-tilt)])
+    b = np.array([-a[1], a[0]])
+    cog = cop_across * b - s_true * a
+    f = load * g
+    axis_std, sig_m, sig_mb = 2e-3, 3e-5, 1e-5
+    m = ContactMeasurement(
+        axis_angle=float(np.arctan2(a[1], a[0])),
+        axis_std=axis_std,
+        centre_of_pressure=cop_along * a + cop_across * b,
+        normal_force=5.0,
+        shear_force=f,
+        shear_force_std=0.01,
+        torsion_origin=cog[0] * f[1] - cog[1] * f[0],
+        torsion=0.0,
+        torsion_std=sig_m,
+        torsion_bias_std=sig_mb,
+        torsion_capacity=0.02,
+        n_strip=40,
+        n_imputed=0,
+        valid_fraction=1.0,
+        noise_std=np.zeros(3),
+        shear_field=np.zeros((16, 16, 2)),
+        strip=np.ones((16, 16), bool),
+    )
+    ob = observe_pad(m, PadContext(g), mass=mass)
+    assert ob.cog_offset == pytest.approx(s_true, abs=1e-12)
+    c = a[0] * f[1] - a[1] * f[0]
+    assert abs(c) == pytest.approx(load * np.cos(tilt), rel=1e-12)
+    # the lever of a tilt error: (s + cop·â) tan(tilt) for a centre of pressure on the line
+    ds = ((s_true + cop_along) * (a @ f) - cop_across * (b @ f)) / c
+    if cop_across == 0.0:
+        assert abs(ds) == pytest.approx(abs((s_true + cop_along) * np.tan(tilt)), abs=1e-15)
+    # and it is the first-order change of the estimate itself (central difference)
+    h = 1e-6
+    up = observe_pad(replace(m, axis_angle=m.axis_angle + h), PadContext(g), mass=mass)
+    dn = observe_pad(replace(m, axis_angle=m.axis_angle - h), PadContext(g), mass=mass)
+    assert (up.cog_offset - dn.cog_offset) / (2 * h) == pytest.approx(ds, rel=1e-6, abs=1e-9)
+    bias_s = (sig_mb / c) ** 2 + MODEL_OFFSET_STD**2
+    bias_t = MODEL_TILT_STD**2
+    var_s = (sig_m / c) ** 2 + (ds * axis_std) ** 2
+    np.testing.assert_allclose(ob.bias_covariance, np.diag([bias_t, bias_s]), rtol=1e-12)
+    np.testing.assert_allclose(
+        ob.covariance, np.diag([axis_std**2 + bias_t, var_s + bias_s]), rtol=1e-12, atol=1e-20
+    )
 
 
 def test_grasp_at_the_cog_reports_zero_offset(sim):

@@ -286,10 +286,17 @@ def observe_pad(
         px, py = m.pivot.tolist()
         Mo = m.pivot_torsion + (px * fy - py * fx)
         sig_m, sig_mb = m.pivot_torsion_std, m.pivot_torsion_bias_std
-    s = (-cop_b * (ax * fx + ay * fy) - Mo) / c
+    a_f = ax * fx + ay * fy  # â·f
+    s = (-cop_b * a_f - Mo) / c
     var_tilt = m.axis_std**2 + var_g
-    tan2 = math.tan(tilt) ** 2
-    var_s = (sig_m / c) ** 2 + s * s * tan2 * var_tilt
+    # an axis-angle error turns the line about the centre of pressure: G and b̂ move
+    # with it, ds/dθ = ((s + cop·â)(â·f) - (cop·b̂)(b̂·f)) / c (= s·tan(tilt) only for
+    # a centre of pressure at the pad origin); the lever is the COG's distance along
+    # the axis from the centre of pressure, not from G
+    cop_a = ax * copx + ay * copy
+    b_f = -ay * fx + ax * fy  # b̂·f
+    ds_dtilt = ((s + cop_a) * a_f - cop_b * b_f) / c
+    var_s = (sig_m / c) ** 2 + ds_dtilt * ds_dtilt * var_tilt
     if load_source == "measured":
         var_s += (s * m.shear_force_std / F) ** 2
     # static part: tare noise and filled-in taxels, plus the model floor
