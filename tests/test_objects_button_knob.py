@@ -175,3 +175,19 @@ def test_a_rotated_cap_is_checked_in_its_own_orientation():
     ButtonPanel((Button("a", rect), beside))
     with pytest.raises(InputError, match="overlap"):  # turned: its long side reaches it
         ButtonPanel((Button("a", rect, angle=np.pi / 2), beside))
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.7, np.pi])
+def test_knob_mass_and_cog_are_the_cylinder_cap(angle):
+    # a solid cylinder cap R x h along object x from 0 to h: mass rho pi R^2 h, COG at
+    # mid-height on the cap axis, which sits e off the rotation axis at the knob angle
+    k = EccentricKnob()
+    r, e, h = k.cap_radius, k.eccentricity, k.height
+    assert k.mass == pytest.approx(k.material.density * np.pi * r * r * h, rel=1e-12)
+    np.testing.assert_allclose(
+        k.cog_in_object(angle), [0.5 * h, e * np.cos(angle), e * np.sin(angle)], atol=1e-15
+    )
+    # the same point as the solid's own centroid (720-gon of the rim)
+    np.testing.assert_allclose(k.cog_in_object(angle), k.shape_at(angle).centroid(), atol=1e-9)
+    obj = get_object("knob_eccentric")
+    assert obj.mass == pytest.approx(k.mass, rel=1e-12)

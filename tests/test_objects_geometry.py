@@ -319,3 +319,47 @@ def test_outline_exact_within_matches_exact_in_band():
     deep = d < -0.4e-3
     assert np.all(d2[deep] <= -0.4e-3 + 1e-15)
     assert np.array_equal(d2 <= 0, d <= 0)
+
+
+def test_section_centroid_follows_a_shift():
+    # the shoelace centroid sum((x_i + x_j) c_ij) / (6 A): a circle section shifted off
+    # the origin has its centroid at the shift (every catalogue section is centred, so
+    # only an off-centre one tells a wrong factor apart)
+    shift = np.array([3e-3, -2e-3])
+    sec = circle_section(R, 720).transformed(rotation=0.3, shift=tuple(shift))
+    np.testing.assert_allclose(sec.centroid(), shift, atol=1e-15)
+    prism = ExtrudedPrism(sec, 0.01, 0.04, (1, 2), NAMES)
+    np.testing.assert_allclose(prism.centroid(), [0.025, *shift], atol=1e-15)
+
+
+def test_composite_centroid_is_volume_weighted():
+    from tactile_grasp.objects.shapes import CompositeShape
+
+    # a thick and a thin rod end to end: the centroid is the volume-weighted mean of the
+    # parts' centroids, not their plain mean
+    big = ExtrudedPrism(circle_section(10e-3, 360, 0), 0.0, 0.10, (1, 2), NAMES)
+    small = ExtrudedPrism(
+        circle_section(5e-3, 360, 10), 0.10, 0.15, (11, 12), {10: "s", 11: "s0", 12: "s1"}
+    )
+    v_big, v_small = big.volume(), small.volume()
+    assert v_big / v_small == pytest.approx(8.0, rel=1e-12)  # (2 r)^2 x (2 l) / (r^2 l)
+    both = CompositeShape([big, small])
+    assert both.volume() == pytest.approx(v_big + v_small, rel=1e-12)
+    x = (v_big * 0.05 + v_small * 0.125) / (v_big + v_small)
+    np.testing.assert_allclose(both.centroid(), [x, 0.0, 0.0], atol=1e-15)
+
+
+def test_round_cap_volume_against_pappus():
+    # exact volume of a round cap (radius a, height h) with a quarter-round top fillet r:
+    # the fillet removes the spandrel, area (1 - pi/4) r^2, whose centroid lies
+    # 2 r / (3 (4 - pi)) in from the fillet's centre line; Pappus turns it about the axis
+    a, rf, h = 4e-3, 0.4e-3, 3e-3
+    cap = ButtonCap(CircleOutline(a), rf, h)
+    spandrel = (1.0 - np.pi / 4.0) * rf**2
+    x_bar = a - rf + 2.0 * rf / (3.0 * (4.0 - np.pi))
+    exact = np.pi * a * a * h - 2.0 * np.pi * x_bar * spandrel
+    # the perimeter rule takes the spandrel at the rim radius a: too much by the O(r^3)
+    # term 2 pi (a - x_bar) (1 - pi/4) r^2 (2 % of the fillet loss here)
+    gap = 2.0 * np.pi * (a - x_bar) * spandrel
+    assert cap.volume() == pytest.approx(exact - gap, rel=1e-12)
+    assert abs(cap.volume() - exact) < 2e-4 * exact
