@@ -129,3 +129,41 @@ def test_builders_and_minkowski_sum():
 def test_bad_input(make, error):
     with pytest.raises(error):
         make()
+
+
+@pytest.mark.parametrize("n_lateral", [3, 4, 8])
+def test_button_push_reactions_circumscribe_the_tip_friction_cone(n_lateral):
+    # the tip's friction cone |f_t| <= mu F must lie inside the task set (a task set
+    # inside it would ask the grasp for less than the button can push back with): the
+    # lateral vertices sit at mu F / cos(pi/n), so the polygon's inradius is mu F
+    f, mu = 2.0, 0.3
+    tws = button_push_task([0.0, 0.0, 0.05], [0.0, 0.0, 1.0], f, mu, n_lateral)
+    forces = tws.vertices[1:, :3]
+    np.testing.assert_allclose(forces[:, 2], -f, atol=1e-12)
+    lateral = forces[:, :2]
+    np.testing.assert_allclose(np.hypot(*lateral.T), mu * f / math.cos(math.pi / n_lateral))
+    # every tangential direction reaches mu F inside the polygon of the lateral vertices
+    edges = np.roll(lateral, -1, axis=0) - lateral
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    support = np.abs(np.sum(normals * lateral, axis=1))
+    np.testing.assert_allclose(support, mu * f, rtol=1e-12)
+    # torque of each reaction about the COG: tip x force
+    np.testing.assert_allclose(tws.vertices[1:, 3:], np.cross([0.0, 0.0, 0.05], forces))
+
+
+def test_facet_alpha_matches_the_lp_on_an_asymmetric_grasp():
+    from tactile_grasp.grasp.quality import wrench_hull
+    from tactile_grasp.grasp.task_wrench import _alpha_lp
+
+    # three contacts, no central symmetry: the facet formula min_f b_f / (a_f . t) over
+    # facets with a_f . t > 0 must give the LP's largest scale for every vertex
+    cs = soft_pinch() + [Contact([0.0, -R, 0.0], [0.0, 1.0, 0.0], 0.6)]
+    task = gravity_task(0.15, cog_offset=[0.0, 0.004, 0.002], force_disturbance=0.3)
+    q = task_quality(cs, task, torque_scale=R)
+    assert q.method == "facets"
+    hull = wrench_hull(cs, 8, R, "normal_bound")
+    t = -task.vertices.copy()
+    t[:, 3:] /= R
+    lp = min(_alpha_lp(hull.primitives, ti) for ti in t)
+    assert q.alpha == pytest.approx(lp, rel=1e-7)
