@@ -89,6 +89,19 @@ def test_wedge_faces_carry_symmetric_tilts_equal_to_the_face_angle(pad):
     np.testing.assert_allclose(fr.truth.face_normals[0], [0, np.sin(angle), -np.cos(angle)])
 
 
+def test_conforming_tilt_is_capped_at_max_tilt(pad):
+    # a 70 deg wedge: beyond MAX_TILT (60 deg) the small-slope model means nothing, and
+    # the conforming traction keeps the capped ratio |f_t| / f_n = tan(60 deg)
+    from tactile_grasp.sensor.simulator import MAX_TILT
+
+    obj, T = wedge_object(np.deg2rad(70.0))
+    fr = simulate(pad, obj, T, normal_force=1.0)
+    fn, fy = fr.normal, fr.shear[..., 1]
+    on = fn > 0
+    assert on.any()
+    np.testing.assert_allclose(np.abs(fy[on]) / fn[on], np.tan(MAX_TILT), rtol=1e-9)
+
+
 def test_hex_key_edge_tilts_are_symmetric(pad):
     obj = get_object("hex_key")
     fr = simulate(pad, obj, normal_force=3.0, roll=np.pi / 6)
