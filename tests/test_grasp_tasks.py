@@ -167,3 +167,9 @@ def test_facet_alpha_matches_the_lp_on_an_asymmetric_grasp():
     t[:, 3:] /= R
     lp = min(_alpha_lp(hull.primitives, ti) for ti in t)
     assert q.alpha == pytest.approx(lp, rel=1e-7)
+    # one-sided: a load along -y is taken by the third finger's push (+y), the opposite
+    # load by the pinch's friction alone, so alpha(t) != alpha(-t)
+    for sign in (1.0, -1.0):
+        w = np.array([[0.0, -sign, 0.0, 0.0, 0.0, 0.0]])
+        ref = _alpha_lp(hull.primitives, -w[0])
+        assert task_quality(cs, w, torque_scale=R).alpha == pytest.approx(ref, rel=1e-7)
