@@ -279,6 +279,8 @@ GRAVITY_RANGE = (1.5, 30.0)
 
 def check_gravity(name: str, value: Any) -> np.ndarray:
     """A finite (3,) gravity vector [m/s^2] whose norm lies in ``GRAVITY_RANGE``."""
+    from ._constants import GRAVITY
+
     g = as_array(name, value, (3,))
     norm = float(np.linalg.norm(g))
     lo, hi = GRAVITY_RANGE
@@ -286,7 +288,7 @@ def check_gravity(name: str, value: Any) -> np.ndarray:
         raise OutOfRangeError(
             name,
             value,
-            f"a gravity vector in m/s^2 of norm in [{lo:g}, {hi:g}] (9.80665 on Earth)",
+            f"a gravity vector in m/s^2 of norm in [{lo:g}, {hi:g}] ({GRAVITY:g} on Earth)",
             f"norm {norm:.4g}: a unit direction, or a value in g or mm/s^2?",
         )
     return g
