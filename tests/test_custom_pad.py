@@ -94,6 +94,15 @@ def test_train_and_evaluate_a_detector_for_a_pad_file(pad_file, cache, tmp_path,
     capsys.readouterr()
     det = Detector.load(out)
     assert det.shape == (12, 12) and det.trained_pad().name == "my_pad"
+    # its no-contact gate is on, at its pad's noise (it was off for a pad of no preset)
+    from tactile_grasp.sensor import TactileSensor
+    from tactile_grasp.sensor.frame import reading_noise
+
+    assert det.contact_gate and det.contact_noise == reading_noise(det.trained_pad())
+    sensor = TactileSensor(det.trained_pad(), "default", seed=2)
+    idle, _ = sensor.measure(np.zeros((12, 12, 3)), 293.15, 0.0)  # unloaded: noise alone
+    got = det.detect(idle)
+    assert len(got.boxes) == 0 and got.reason
     assert "- pad: my_pad (12x12 taxels at 1.25 mm" in out.with_suffix(".md").read_text()
     rec = json.loads(out.with_suffix(".json").read_text())
     assert rec["validation"]["data"]["pad_properties"]["E_Pa"] == 0.8e6  # validated on it

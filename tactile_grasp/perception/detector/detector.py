@@ -421,18 +421,16 @@ class Detector:
         check_flag("contact_gate", contact_gate)
         # the gate's pad preset and its noise σ_n [N] (the default preset's white noise
         # and offset spread times the normal full scale); None: no gate
-        self._gate_pad = self._preset_pad() if contact_gate else None
+        self._gate_pad = self._trained_pad_or_none() if contact_gate else None
         self.contact_noise = None if self._gate_pad is None else reading_noise(self._gate_pad)
 
-    def _preset_pad(self):
-        """The pad preset of the checkpoint's pad (None: no preset of that shape)."""
-        from tactile_grasp.sensor import get_pad
-
+    def _trained_pad_or_none(self):
+        """The pad the checkpoint was trained on (:meth:`trained_pad`: a pad of one's
+        own too, whose range sets the gate's noise), else None (the gate is off)."""
         try:
-            pad = get_pad(self.pad["name"])
-        except (InputError, KeyError):
+            return self.trained_pad()
+        except CheckpointError:
             return None
-        return pad if (pad.rows, pad.cols) == self.shape else None
 
     @property
     def contact_gate(self) -> bool:
