@@ -202,3 +202,58 @@ def test_a_trial_that_raises_names_itself_for_a_rerun(monkeypatch):
     note = info.value.__notes__[0]
     assert note.startswith("in trial 0 of run_trials('knob', 'knob_eccentric', seed=5")
     assert f"run_trial('knob_eccentric', {trial_mod.trial_seed(5, 0)}" in note
+
+
+def test_knob_flags_set_the_turn_and_a_detent_turn_stays_when_released(capsys):
+    import math
+
+    from tactile_grasp.objects import EccentricKnob
+
+    argv = ["run", "knob", "--trials", "3", "--faults", "default", "--json", "--no-progress"]
+    assert main([*argv, "--detents", "-2"]) == 0
+    trials = json.loads(capsys.readouterr().out)["trials"]
+    pitch = EccentricKnob().detent_pitch
+    for t in trials:
+        m = t["metrics"]
+        assert m["target_rad"] == pytest.approx(-2 * pitch)
+        assert t["success"]
+        # a turn of whole detents ends where the start sat in its detent: the detents
+        # hold it there when the hand lets go (a seeded target off a detent moved
+        # by up to half a pitch; README: released median 7 deg)
+        assert abs(m["released_angle_error_rad"]) < math.radians(1.0)
+    assert main([*argv[:3], "1", "--json", "--no-progress", "--target-deg", "45"]) == 0
+    (t,) = json.loads(capsys.readouterr().out)["trials"]
+    assert t["metrics"]["target_rad"] == pytest.approx(math.radians(45.0))
+
+
+@pytest.mark.parametrize(
+    "argv,text",
+    [
+        (["knob", "--detents", "0"], "--detents=0: expected a number of detent positions"),
+        (["knob", "--detents", "13"], "--detents=13: expected a number of detent positions"),
+        (["knob", "--target-deg", "400"], "--target-deg=400.0: expected a rotation"),
+        (["knob", "--target-deg", "nan"], "--target-deg=nan: expected a rotation"),
+        (["tool", "--detents", "2"], "--detents=2: expected no knob flag for the tool task"),
+    ],
+)
+def test_knob_flags_are_checked_before_any_trial(argv, text, capsys):
+    assert main(["run", *argv, "--trials", "1", "--no-progress"]) == 2
+    assert text in capsys.readouterr().err
+
+
+def test_run_trials_options_reach_every_trial_and_unknown_ones_are_named():
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.sim import trial as trial_mod
+
+    seen = []
+
+    def fake(name, seed, faults="none", recorder=None, *, target=None):
+        seen.append(target)
+        return trial_mod.TrialResult("knob", name, seed, faults, True)
+
+    trial_mod.run_trials("knob", trials=2, progress=False, trial_fn=fake, options={"target": 0.3})
+    assert seen == [0.3, 0.3]
+    with pytest.raises(InputError, match=r"options\['tagret'\]"):
+        trial_mod.run_trials("knob", trials=1, progress=False, trial_fn=fake, options={"tagret": 1})
+    with pytest.raises(InputError, match=r"options\['seed'\]"):
+        trial_mod.run_trials("knob", trials=1, progress=False, trial_fn=fake, options={"seed": 1})

@@ -51,6 +51,25 @@ def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) ->
         default=None,
         help="write a static HTML animation (a .html or .htm file)",
     )
+    if task in (None, "knob"):
+        turn = parser.add_mutually_exclusive_group()
+        turn.add_argument(
+            "--target-deg",
+            type=float,
+            default=None,
+            metavar="DEG",
+            help="knob: the rotation every trial turns [deg] (sign: direction; default a "
+            "seeded one, 20-120 deg either way)",
+        )
+        turn.add_argument(
+            "--detents",
+            type=int,
+            default=None,
+            metavar="K",
+            help=f"knob: turn K detent positions (K x {_detent_deg():g} deg on the catalogue "
+            "knob; the sign is the direction), a selector switch's move from one position to "
+            "another: released, the knob stays there",
+        )
     parser.add_argument(
         "--record-frames",
         metavar="DIR",
@@ -82,6 +101,7 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
                 "a file name ending in " + " or ".join(HTML_SUFFIXES),
                 "the animation is written as HTML",
             )
+    options = _task_options(args, task)
     frames_dir = getattr(args, "record_frames", None)
     if frames_dir is not None:
         from ._args import check_output_dir
@@ -105,10 +125,49 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
             faults=args.faults,
             recorder=recorder,
             progress=not getattr(args, "no_progress", False),
+            options=options,
         )
     finally:
         if recorder is not None:
             recorder.close()
+
+
+def _detent_deg() -> float:
+    """The catalogue knob's detent pitch [deg] (for the help text)."""
+    import math
+
+    from tactile_grasp.objects import EccentricKnob
+
+    return math.degrees(EccentricKnob().detent_pitch)
+
+
+def _task_options(args, task: str) -> dict:
+    """The ``run_trial`` keywords the task's flags set (the knob's target), checked."""
+    import math
+
+    from tactile_grasp.exceptions import InputError
+
+    target_deg = getattr(args, "target_deg", None)
+    detents = getattr(args, "detents", None)
+    if task != "knob":
+        for flag, value in (("--target-deg", target_deg), ("--detents", detents)):
+            if value is not None:
+                raise InputError(flag, value, f"no knob flag for the {task} task")
+        return {}
+    from tactile_grasp.objects import EccentricKnob
+
+    if target_deg is not None:
+        if not (math.isfinite(target_deg) and 0.0 < abs(target_deg) <= 360.0):
+            raise InputError("--target-deg", target_deg, "a rotation in [-360, 360] deg, not 0")
+        return {"target": math.radians(target_deg)}
+    if detents is not None:
+        n = EccentricKnob().detents_per_rev
+        if detents == 0 or abs(detents) > n:
+            raise InputError(
+                "--detents", detents, f"a number of detent positions in [-{n}, {n}], not 0"
+            )
+        return {"target": detents * EccentricKnob().detent_pitch}
+    return {}
 
 
 def scenario_main(task: str, argv, describe, *, description: str = "", trials: int = 5) -> int:

@@ -178,6 +178,7 @@ def run_trials(
     recorder: Any = None,
     progress: bool = True,
     trial_fn: Callable[..., TrialResult] | None = None,
+    options: dict | None = None,
 ) -> RunSummary:
     """Run ``trials`` seeded closed-loop trials of ``task`` on ``object_name``.
 
@@ -188,6 +189,9 @@ def run_trials(
         seed: base seed; trial i uses ``trial_seed(seed, i)``.
         faults: sensor fault preset, ``"none"``, ``"default"`` or ``"harsh"``.
         recorder: optional viewer/recorder passed to every trial (meshcat scenes).
+        options: keywords of the task's ``run_trial`` for every trial (e.g. the knob's
+            ``target`` [rad], the tool's ``mass_scale``); an unknown one is an
+            :class:`InputError` naming it, before any trial.
     """
     check_name("task", task, TASKS)
     if object_name is None:
@@ -199,6 +203,18 @@ def run_trials(
         raise InputError("trials", trials, "a positive integer")
     if trial_fn is None:
         trial_fn = importlib.import_module(f"tactile_grasp.sim.{task}_trial").run_trial
+    options = {} if options is None else dict(options)
+    reserved = {"object_name", "seed", "faults", "recorder"} & set(options)
+    if reserved:
+        key = sorted(reserved)[0]
+        raise InputError(f"options[{key!r}]", options[key], "no argument run_trials sets itself")
+    import inspect
+
+    if not any(  # a run_trial(**options) passes them on and checks them itself
+        p.kind is inspect.Parameter.VAR_KEYWORD
+        for p in inspect.signature(trial_fn).parameters.values()
+    ):
+        check_options("options", options, trial_fn, supplied=4)
     results = []
     t0 = time.perf_counter()
     bar = None
@@ -211,12 +227,14 @@ def run_trials(
         for i in range(int(trials)):
             s_i = trial_seed(seed, i)
             try:
-                r = trial_fn(object_name, s_i, faults=faults, recorder=recorder)
+                r = trial_fn(object_name, s_i, faults=faults, recorder=recorder, **options)
             except Exception as exc:  # say which trial, to rerun it alone (Python >= 3.11)
                 if hasattr(exc, "add_note"):
                     exc.add_note(
                         f"in trial {i} of run_trials({task!r}, {object_name!r}, seed={seed}, "
-                        f"faults={faults!r}): run_trial({object_name!r}, {s_i}, faults={faults!r})"
+                        f"faults={faults!r}): run_trial({object_name!r}, {s_i}, faults={faults!r}"
+                        + "".join(f", {k}={v!r}" for k, v in options.items())
+                        + ")"
                     )
                 raise
             results.append(r)
