@@ -119,6 +119,13 @@ def test_train_and_evaluate_a_detector_for_a_pad_file(pad_file, cache, tmp_path,
     rc = main([*argv[:4], "--pad", "fingertip_16x16", "--epochs", "1", "--out", str(out)])
     assert rc == 2
     assert "the pad of the frames in --cache" in capsys.readouterr().err
+    # the record written next to --out must not overwrite the pad file (my_pad.pt's
+    # record is my_pad.json): refused, the pad file left as it was
+    before = pad_file.read_text()
+    clash = pad_file.with_suffix(".pt")
+    assert main(["train", "detector", "--pad", str(pad_file), "--out", str(clash)]) == 2
+    assert "would write over it" in capsys.readouterr().err
+    assert pad_file.read_text() == before and not clash.exists()
     # a pad the network cannot take is refused before its frames are simulated
     odd = tmp_path / "odd.json"
     odd.write_text(json.dumps({**json.loads(pad_file.read_text()), "rows": 13}))

@@ -117,6 +117,37 @@ def _check_frames_pad(flag: str, where: str, fs, pad) -> None:
         )
 
 
+def _check_outputs_spare_inputs(args) -> None:
+    """No file the command writes (``--out``, its ``.json`` record and ``.md`` summary,
+    the PR curve) may be one it reads (``--pad FILE.json``, ``--cache``, ``--init``):
+    ``--pad my_pad.json --out my_pad.pt`` would write the record over the pad file."""
+    from tactile_grasp.exceptions import InputError
+
+    out = Path(args.out)
+    written = {
+        "--out": out,
+        "--out (its .json record)": out.with_suffix(".json"),
+        "--out (its .md summary)": out.with_suffix(".md"),
+        "--pr-png": Path(args.pr_png) if args.pr_png else out.with_suffix(".pr.png"),
+    }
+    read = {
+        "--pad": getattr(args, "pad", None),
+        "--init": args.init,
+        "--cache": args.cache if args.cache and Path(args.cache).exists() else None,
+    }
+    for rflag, rpath in read.items():
+        if rpath is None or not Path(rpath).exists():
+            continue
+        for wflag, wpath in written.items():
+            if Path(rpath).resolve() == wpath.resolve():
+                raise InputError(
+                    "--out",
+                    args.out,
+                    f"an output whose files spare the {rflag} file {rpath} ({wflag} would "
+                    "write over it): another --out name",
+                )
+
+
 def _markdown(rec: dict, res, out: Path) -> str:
     """A short human-readable record of how the weights were trained."""
     d = rec.get("data", {})
@@ -182,6 +213,7 @@ def run(args) -> CommandResult:
     for suffix in (".json", ".md"):  # the record and summary written next to it
         check_output_file("--out", Path(args.out).with_suffix(suffix))
     check_png_file("--pr-png", args.pr_png or Path(args.out).with_suffix(".pr.png"))
+    _check_outputs_spare_inputs(args)
     if args.cache is not None:  # read when it exists (a read-only one too), else written
         cache = Path(args.cache)
         if cache.is_dir():
