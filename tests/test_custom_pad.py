@@ -225,3 +225,37 @@ def test_a_cache_of_another_preset_is_validated_on_its_own_pad(tmp_path, capsys)
     assert FrameSet.load(cache).pad["rows"] == 32
     rec = json.loads(out.with_suffix(".json").read_text())
     assert rec["validation"]["data"]["pad_properties"]["rows"] == 32
+
+
+def test_weights_trained_at_another_noise_gate_and_verify_at_it(tmp_path, capsys):
+    from tactile_grasp.sensor import get_faults
+
+    fs = simulate_frames("train", seed=0, n_frames=24, noise=0.05)
+    assert fs.meta["noise_fs"] == 0.05
+    cache = tmp_path / "noisy.npz"
+    fs.save(cache)
+    out = tmp_path / "noisy.pt"
+    argv = ["train", "detector", "--cache", str(cache), "--epochs", "1", "--val-n", "4"]
+    assert main([*argv, "--out", str(out), "--no-progress", "--noise", "0.05"]) == 0
+    capsys.readouterr()
+    det = Detector.load(out)
+    assert det.trained_faults().noise == 0.05
+    default = get_faults("default")
+    want = math.hypot(0.05, default.offset_std) * det.trained_pad().normal_range
+    assert det.contact_noise == pytest.approx(want)
+    assert Detector.pretrained().contact_noise == pytest.approx(
+        default.additive_std * get_pad().normal_range
+    )  # the shipped weights: the preset's noise, as before
+    assert det.verifier is not None
+    assert det.verifier._av[2] == pytest.approx(want**2)  # the verifier's normal-force noise
+    rec = json.loads(out.with_suffix(".json").read_text())
+    assert rec["validation"]["data"]["noise_fs"] == 0.05  # validated at that noise
+    # evaluated at the noise it was trained at, unless told otherwise
+    ev = ["eval", "detector", "--weights", str(out), "--n", "2", "--multi-n", "0", "--json"]
+    assert main([*ev, "--no-progress"]) == 0
+    assert _last_json(capsys)["noise"] == 0.05
+    assert main([*ev, "--no-progress", "--noise", "0.02"]) == 0
+    assert _last_json(capsys)["noise"] == 0.02
+    # a cache at another noise than --noise names is refused
+    assert main([*argv, "--out", str(out), "--noise", "0.03"]) == 2
+    assert "--noise=0.03: expected the noise of the frames in --cache" in capsys.readouterr().err

@@ -57,7 +57,8 @@ def add_arguments(parser) -> None:
         default=None,
         metavar="FRACTION",
         help="white-noise std, a fraction of full scale in [0, 1) (default: the --faults "
-        "preset's, 0.02 for default)",
+        "preset's, 0.02 for default; with the default faults, the noise weights trained "
+        "with train detector --noise record)",
     )
     parser.add_argument("--coco-out", metavar="DIR", help="write gt.json and detections.json")
     parser.add_argument(
@@ -197,6 +198,12 @@ def run(args) -> CommandResult:
     register_table_of("--line-table", getattr(args, "line_table", None))
     det = detector_of("--weights", args.weights)
     pad = _pad_for(det, getattr(args, "pad", None))
+    # the white noise: --noise, else the one the weights were trained at when they
+    # record one (train detector --noise: the user's sensor), else the preset's
+    data = det.training.get("data")
+    noise = args.noise
+    if noise is None and args.faults == "default" and isinstance(data, dict):
+        noise = data.get("noise_fs")
     multi_n = default_multi_n(args.n) if args.multi_n is None else args.multi_n
     check_count("--multi-n", multi_n, minimum=0, what="0: no multi-contact study")
     if args.coco_out is not None:
@@ -253,7 +260,7 @@ def run(args) -> CommandResult:
         seed=args.seed,
         n_frames=args.n,
         pad=pad,
-        noise=args.noise,
+        noise=noise,
         progress=not args.no_progress,
         grip_frames=args.grip_frames,
         tare_frames=tare_frames,
@@ -265,7 +272,7 @@ def run(args) -> CommandResult:
         multi = multi_contact_frames(
             args.seed,
             multi_n,
-            args.noise,
+            noise,
             pad=pad,
             progress=not args.no_progress,
         )
@@ -277,7 +284,7 @@ def run(args) -> CommandResult:
     rep["multi_n"] = multi_n
     from tactile_grasp.sensor import get_faults
 
-    rep["noise"] = args.noise if args.noise is not None else get_faults(args.faults).noise
+    rep["noise"] = noise if noise is not None else get_faults(args.faults).noise
     rep["weights"] = args.weights or "default"
     rep["pad"] = pad.name
     rep["gravity"] = args.gravity

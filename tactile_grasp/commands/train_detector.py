@@ -89,6 +89,15 @@ def add_arguments(parser) -> None:
         "preset drawn: none 1/5, default 3/5, harsh 1/5; the robust weights). Default default",
     )
     parser.add_argument(
+        "--noise",
+        type=float,
+        default=None,
+        metavar="FRACTION",
+        help="white-noise std of the simulated frames, a fraction of full scale in [0, 1) "
+        "(default: the fault preset's, 0.02): your sensor's; the weights record it, and "
+        "their no-contact gate and verifier take it",
+    )
+    parser.add_argument(
         "--pad",
         metavar="NAME|FILE.json",
         help="the pad to train for: a preset or a pad file (JSON of TactilePad.to_dict(), "
@@ -208,6 +217,13 @@ def run(args) -> CommandResult:
     check_count("--val-n", args.val_n, minimum=0, what="0: no validation")
     check_count("--threads", args.threads, what="torch threads")
     check_positive("--lr", args.lr)
+    noise = getattr(args, "noise", None)
+    if noise is not None:
+        from ._args import check_fraction
+
+        check_fraction("--noise", noise, "of full scale")
+        if args.data:
+            raise InputError("--noise", noise, "no noise with --data (its frames are rendered)")
 
     check_output_file("--out", args.out)
     for suffix in (".json", ".md"):  # the record and summary written next to it
@@ -239,11 +255,19 @@ def run(args) -> CommandResult:
         fs = FrameSet.load(args.cache)
         if pad is not None:
             _check_frames_pad("--cache", args.cache, fs, pad)
+        if noise is not None and fs.meta.get("noise_fs") != noise:
+            raise InputError(
+                "--noise",
+                noise,
+                f"the noise of the frames in --cache {args.cache} "
+                f"({fs.meta.get('noise_fs', 'the preset default')}; leave --noise out)",
+            )
     else:
         fs = simulate_frames(
             "train",
             seed=args.seed,
             pad="fingertip_16x16" if pad is None else pad,
+            noise=noise,
             progress=progress,
             jitter=args.jitter,
             n_seeds=args.n_seeds,
@@ -297,7 +321,12 @@ def run(args) -> CommandResult:
         # the frames' pad (a cache's may be of another preset or pad than the default)
         val_pad = pad if pad is not None else det.trained_pad()
         val = simulate_frames(
-            "val", seed=args.seed, n_frames=args.val_n, pad=val_pad, progress=progress
+            "val",
+            seed=args.seed,
+            n_frames=args.val_n,
+            pad=val_pad,
+            noise=fs.meta.get("noise_fs"),  # a cache's frames' noise, or --noise
+            progress=progress,
         )
     elif args.data and args.val_n > 0:
         from tactile_grasp.dataset import DatasetReader

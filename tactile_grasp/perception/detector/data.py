@@ -670,6 +670,8 @@ def simulate_frames(
         "seed_scheme": "SeedSequence(seed, spawn_key=(split_code, index)), train 0 / test 2",
         "pad_properties": pad_obj.to_dict(),
     }
+    if noise is not None:  # the white noise the frames were read with [full scale]
+        meta["noise_fs"] = float(noise)
     if mix is not None:
         meta["fault_mix"] = dict(FAULT_MIX)
     if skipped:

@@ -115,7 +115,7 @@ from tactile_grasp._checks import (
     check_range,
 )
 from tactile_grasp.exceptions import CheckpointError, InputError, NonFiniteError, ShapeError
-from tactile_grasp.sensor.frame import TENSILE_SIGMAS, check_reading, reading_noise
+from tactile_grasp.sensor.frame import TENSILE_SIGMAS, check_reading
 
 from ..metrics import BoxSet
 from ..nms import NMS_METHODS, check_nms_threshold, nms_core
@@ -419,10 +419,34 @@ class Detector:
         self.verifier = self._make_verifier(verifier)
         self.verify_exact = check_flag("verify_exact", verify_exact)
         check_flag("contact_gate", contact_gate)
-        # the gate's pad preset and its noise σ_n [N] (the default preset's white noise
-        # and offset spread times the normal full scale); None: no gate
+        # the gate's pad and its noise σ_n [N] (the training sensor's white noise and
+        # offset spread times the normal full scale: the default preset's, at the
+        # white noise the weights were trained at); None: no gate
         self._gate_pad = self._trained_pad_or_none() if contact_gate else None
-        self.contact_noise = None if self._gate_pad is None else reading_noise(self._gate_pad)
+        self.contact_noise = (
+            None
+            if self._gate_pad is None
+            else self.trained_faults().additive_std * self._gate_pad.normal_range
+        )
+
+    def trained_faults(self):
+        """The sensor model the weights were trained for: the ``default`` fault preset,
+        at the white noise the training frames had (``training["data"]["noise_fs"]``,
+        ``train detector --noise``; else the preset's). Its noise sets the no-contact
+        gate and the verifier's weights."""
+        from dataclasses import replace as _replace
+
+        from tactile_grasp.sensor import get_faults
+
+        data = self.training.get("data")
+        noise = data.get("noise_fs") if isinstance(data, dict) else None
+        faults = get_faults("default")
+        if noise is None:
+            return faults
+        try:
+            return _replace(faults, noise=check_range("noise_fs", noise, 0.0, 1.0))
+        except InputError as exc:
+            raise CheckpointError(f"the detector's recorded noise is unreadable: {exc}") from exc
 
     def _trained_pad_or_none(self):
         """The pad the checkpoint was trained on (:meth:`trained_pad`: a pad of one's
@@ -465,7 +489,7 @@ class Detector:
         from tactile_grasp.exceptions import CheckpointError
 
         try:  # the pad trained on (a pad of one's own too), its table registered or shipped
-            return LineVerifier(pad=self.trained_pad())
+            return LineVerifier(pad=self.trained_pad(), faults=self.trained_faults())
         except (CheckpointError, InputError, KeyError):
             return None  # no table for this pad: the network's class alone
 
