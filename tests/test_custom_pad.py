@@ -180,7 +180,10 @@ def test_a_registered_line_table_gives_a_pad_of_ones_own_its_verifier(
         training={"data": {"pad_properties": my_pad.to_dict()}},
     )
     assert mine.verifier is None  # no table for it yet
+    saved = mine.save(tmp_path / "mine.pt")  # weights trained before their table was built
     verify_mod.register_line_table(path)
+    # loaded once the table is registered, they verify (their checkpoint kept the wish)
+    assert Detector.load(saved).verifier is not None
     assert verify_mod.table_for(my_pad).pad["name"] == "my_pad"
     v = LineVerifier()  # the shipped default table is still the default
     assert v.pad.name == "fingertip_16x16"
@@ -192,6 +195,14 @@ def test_a_registered_line_table_gives_a_pad_of_ones_own_its_verifier(
     from tactile_grasp.perception.pipeline import _ridge_verifier
 
     assert _ridge_verifier(12, 12, 1.25e-3) is not None
+    # on the command line --line-table turns the verifier on, also for weights saved
+    # without one (as this package saved weights trained before their table was built)
+    off = mine.with_nms(verify=False).save(tmp_path / "off.pt")
+    ev = ["eval", "detector", "--weights", str(off), "--n", "2", "--multi-n", "0", "--json"]
+    assert main([*ev, "--no-progress"]) == 0
+    assert "verifier" not in _last_json(capsys)
+    assert main([*ev, "--no-progress", "--line-table", str(path)]) == 0
+    assert "verifier" in _last_json(capsys)
     # on the command line: a file that is no table is refused by its flag
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"no zip")

@@ -197,6 +197,8 @@ def run(args) -> CommandResult:
 
     register_table_of("--line-table", getattr(args, "line_table", None))
     det = detector_of("--weights", args.weights)
+    if getattr(args, "line_table", None) is not None and not args.no_verify:
+        det = det.with_nms(verify=True)  # a table named is a table to use
     pad = _pad_for(det, getattr(args, "pad", None))
     # the white noise: --noise, else the one the weights were trained at when they
     # record one (train detector --noise: the user's sensor), else the preset's

@@ -192,6 +192,8 @@ def run(args) -> CommandResult:
         from ._args import detector_of
 
         loaded = detector_of("--weights", args.weights)
+        if getattr(args, "line_table", None) is not None:
+            loaded = loaded.with_nms(verify=True)  # a table named is a table to use
     frames, index = _load(args, pad)
     pad = frames[0].pad
     det, det_text = _detector(pad, loaded, args.weights)

@@ -417,6 +417,9 @@ class Detector:
             else None
         )
         self.verifier = self._make_verifier(verifier)
+        # whether a verifier is wanted (saved so): "auto" with no table for the pad yet
+        # gives none now, and one once a table is registered and the weights reloaded
+        self._verify = verifier is not None
         self.verify_exact = check_flag("verify_exact", verify_exact)
         check_flag("contact_gate", contact_gate)
         # the gate's pad and its noise σ_n [N] (the training sensor's white noise and
@@ -844,7 +847,7 @@ class Detector:
                 "max_detections": self.max_detections,
                 "frame_class": self.frame_class,
                 "verify_weight": self.verify_weight,
-                "verify": self.verifier is not None,
+                "verify": self._verify,
                 "verify_exact": self.verify_exact,
                 "contact_gate": self.contact_gate,
                 "alternatives": self.alternatives,
@@ -980,6 +983,7 @@ class Detector:
         if verify is not None:
             verify = check_flag("verify", verify)
             other.verifier = (self.verifier or self._make_verifier("auto")) if verify else None
+            other._verify = verify
         if frame_class is not None:
             other.frame_class = check_flag("frame_class", frame_class)
         if alternatives is not None:
