@@ -218,3 +218,42 @@ def test_a_cache_of_another_preset_is_validated_on_its_own_pad(tmp_path, capsys)
     assert FrameSet.load(cache).pad["rows"] == 32
     rec = json.loads(out.with_suffix(".json").read_text())
     assert rec["validation"]["data"]["pad_properties"]["rows"] == 32
+
+
+@pytest.fixture(scope="module")
+def coarse_table(my_pad, tmp_path_factory):
+    """A coarse line table of ``my_pad`` (two angle and two load bins), as a file."""
+    table = build_line_table(my_pad, thetas=np.radians([0.0, 3.0]), loads=(1.0, 3.0))
+    return table.save(tmp_path_factory.mktemp("table") / "my_table.npz")
+
+
+def _untrained_detector(my_pad, **kw):
+    from tactile_grasp.perception.detector.model import ModelConfig, TactileYOLO
+
+    det = Detector.pretrained()
+    cfg = {**det.model.config.__dict__, "rows": 12, "cols": 12}
+    return Detector(
+        TactileYOLO(ModelConfig(**cfg)),
+        det.class_names,
+        {"name": "my_pad", "rows": 12, "cols": 12, "pitch_m": 1.25e-3, "normal_range_N": 0.5},
+        training={"data": {"pad_properties": my_pad.to_dict()}},
+        **kw,
+    )
+
+
+def test_weights_trained_before_their_table_get_its_verifier(
+    my_pad, coarse_table, tmp_path, clean_tables
+):
+    # trained (and saved) while its pad had no table: the verifier is wanted, not made
+    # (it was saved as "no verifier", so a table registered later was never used)
+    det = _untrained_detector(my_pad)
+    assert det.verifier is None
+    path = det.save(tmp_path / "mine.pt")
+    verify_mod.register_line_table(coarse_table)
+    loaded = Detector.load(path)
+    assert loaded.verifier is not None and loaded.verifier.pad == my_pad
+    # a verifier turned off stays off through a checkpoint
+    off = _untrained_detector(my_pad, verifier=None).save(tmp_path / "off.pt")
+    assert Detector.load(off).verifier is None
+    off = loaded.with_nms(verify=False).save(tmp_path / "off2.pt")
+    assert Detector.load(off).verifier is None

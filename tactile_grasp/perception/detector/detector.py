@@ -417,6 +417,9 @@ class Detector:
             else None
         )
         self.verifier = self._make_verifier(verifier)
+        # whether a verifier is wanted, recorded in the checkpoint: "auto" weights trained
+        # before their pad had a line table get the verifier once a table is registered
+        self._verify_wanted = verifier is not None
         self.verify_exact = check_flag("verify_exact", verify_exact)
         check_flag("contact_gate", contact_gate)
         # the gate's pad preset and its noise σ_n [N] (the default preset's white noise
@@ -820,7 +823,8 @@ class Detector:
                 "max_detections": self.max_detections,
                 "frame_class": self.frame_class,
                 "verify_weight": self.verify_weight,
-                "verify": self.verifier is not None,
+                # wanted, not made: "auto" without a table yet is still "auto"
+                "verify": self._verify_wanted,
                 "verify_exact": self.verify_exact,
                 "contact_gate": self.contact_gate,
                 "alternatives": self.alternatives,
@@ -956,6 +960,7 @@ class Detector:
         if verify is not None:
             verify = check_flag("verify", verify)
             other.verifier = (self.verifier or self._make_verifier("auto")) if verify else None
+            other._verify_wanted = verify
         if frame_class is not None:
             other.frame_class = check_flag("frame_class", frame_class)
         if alternatives is not None:
