@@ -257,3 +257,38 @@ def test_weights_trained_before_their_table_get_its_verifier(
     assert Detector.load(off).verifier is None
     off = loaded.with_nms(verify=False).save(tmp_path / "off2.pt")
     assert Detector.load(off).verifier is None
+
+
+def test_line_table_flag_is_for_the_pad_it_serves(
+    my_pad, coarse_table, tmp_path, clean_tables, capsys
+):
+    # weights whose checkpoint has no verifier (saved so before their table existed)
+    weights = _untrained_detector(my_pad, verifier=None).save(tmp_path / "mine.pt")
+    ev = ["eval", "detector", "--n", "4", "--multi-n", "0", "--no-progress", "--json"]
+    table = ["--line-table", str(coarse_table)]
+    assert main([*ev, "--weights", str(weights), *table]) == 0
+    rep = _last_json(capsys)
+    assert rep["pad"] == "my_pad" and "verifier" in rep  # the table's verifier was used
+    # a table of another pad than the weights' was registered and silently not used
+    # (the shipped table of the default weights' pad decided instead): refused
+    assert main([*ev, *table]) == 2
+    err = capsys.readouterr().err
+    assert "--line-table=" in err and "the weights' pad, 'fingertip_16x16'" in err
+    assert "not of 'my_pad' (12x12 at 1.25 mm)" in err
+    frame = tmp_path / "f.npz"
+    assert main(["simulate", "--object", "hex_key", "--out", str(frame)]) == 0
+    capsys.readouterr()
+    assert main(["perceive", str(frame), "--no-detect", *table]) == 2
+    assert "the frames' pad, 'fingertip_16x16'" in capsys.readouterr().err
+    assert main(["eval", "perception", "--n", "2", *table]) == 2
+    assert "the pad of --pad, 'fingertip_16x16'" in capsys.readouterr().err
+    # on a recording of its own pad, perceive runs the weights with the table's verifier
+    mine = tmp_path / "m.npz"
+    pad_json = tmp_path / "my_pad.json"
+    pad_json.write_text(json.dumps(my_pad.to_dict()))
+    assert (
+        main(["simulate", "--object", "hex_key", "--pad", str(pad_json), "--out", str(mine)]) == 0
+    )
+    capsys.readouterr()
+    assert main(["perceive", str(mine), "--weights", str(weights), *table]) == 0
+    assert "hex/Torx verifier on" in capsys.readouterr().out

@@ -142,7 +142,8 @@ def add_line_table_argument(parser) -> None:
         metavar="FILE.npz",
         help="the line-profile table of a pad of your own (tactile-grasp train verifier "
         "--pad FILE.json --out FILE.npz), used for its pad geometry before the shipped "
-        "tables (the detector's hex/Torx verifier, the perception's line tests)",
+        "tables (the detector's hex/Torx verifier, the perception's line tests); it must "
+        "be of the pad it serves (the weights' or the frames')",
     )
 
 
@@ -162,6 +163,39 @@ def register_table_of(flag: str, value: Any):
         raise InputError(
             flag, value, "a line table (tactile-grasp train verifier)", str(exc)
         ) from exc
+
+
+def check_table_pad(flag: str, value: Any, table: Any, pad: Any, whose: str) -> None:
+    """The table a ``--line-table`` flag registered must be of ``pad``'s geometry (a
+    ``TactilePad`` or a pad record; ``whose`` names it): a table of another
+    pad would be looked up for nothing, and the pad's own (or none) used instead."""
+    if table is None:
+        return
+    from tactile_grasp.perception.detector.detector import pad_record
+
+    want, have = pad_record(pad), table.pad
+    same = (int(have["rows"]), int(have["cols"])) == (want["rows"], want["cols"]) and abs(
+        float(have["pitch_m"]) - want["pitch_m"]
+    ) <= 1e-12
+    if not same:
+        raise InputError(
+            flag,
+            value,
+            f"a line table of {whose}, '{want['name']}' ({want['rows']}x{want['cols']} "
+            f"at {want['pitch_m'] * 1e3:g} mm), not of '{have['name']}' ({have['rows']}x"
+            f"{have['cols']} at {float(have['pitch_m']) * 1e3:g} mm) (build one: "
+            "tactile-grasp train verifier --pad FILE.json --out FILE.npz)",
+        )
+
+
+def detector_with_table(flag: str, value: Any, table: Any, det: Any):
+    """``det`` with the verifier of the table a ``--line-table`` flag registered (None:
+    ``det`` as it is): the table must be of the weights' pad, and weights whose
+    checkpoint has no verifier (trained before their pad had a table) get it."""
+    if table is None:
+        return det
+    check_table_pad(flag, value, table, det.pad, "the weights' pad")
+    return det if det.verifier is not None else det.with_nms(verify=True)
 
 
 def detector_of(flag: str, value: Any):

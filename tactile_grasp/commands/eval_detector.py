@@ -192,10 +192,15 @@ def run(args) -> CommandResult:
         from tactile_grasp.perception.nms import NMS_METHODS
 
         check_choice("--nms", args.nms, NMS_METHODS)
-    from ._args import detector_of, register_table_of
+    from ._args import check_table_pad, detector_of, detector_with_table, register_table_of
 
-    register_table_of("--line-table", getattr(args, "line_table", None))
+    line_table = getattr(args, "line_table", None)
+    table = register_table_of("--line-table", line_table)
     det = detector_of("--weights", args.weights)
+    if not args.no_verify:  # the table's verifier, for the weights' pad
+        det = detector_with_table("--line-table", line_table, table, det)
+    else:
+        check_table_pad("--line-table", line_table, table, det.pad, "the weights' pad")
     pad = _pad_for(det, getattr(args, "pad", None))
     multi_n = default_multi_n(args.n) if args.multi_n is None else args.multi_n
     check_count("--multi-n", multi_n, minimum=0, what="0: no multi-contact study")

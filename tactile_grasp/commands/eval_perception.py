@@ -84,7 +84,7 @@ def run(args) -> CommandResult:
     from tactile_grasp.perception.evaluate import evaluate
     from tactile_grasp.sensor.pad import DEFAULT_PAD
 
-    from ._args import check_fraction, check_seed, pad_of, register_table_of
+    from ._args import check_fraction, check_seed, check_table_pad, pad_of, register_table_of
 
     check_seed("--seed", args.seed)
     if args.n < 1:
@@ -92,7 +92,9 @@ def run(args) -> CommandResult:
     check_fraction("--noise", args.noise, "of full scale")
     # a Namespace built by hand (tests, scripts) may predate --pad: the default pad
     pad = pad_of("--pad", getattr(args, "pad", DEFAULT_PAD))
-    register_table_of("--line-table", getattr(args, "line_table", None))
+    line_table = getattr(args, "line_table", None)
+    table = register_table_of("--line-table", line_table)
+    check_table_pad("--line-table", line_table, table, pad, "the pad of --pad")
 
     def progress(k, case):
         if (k + 1) % 16 == 0 or k + 1 == args.n:  # the last line reads n/n

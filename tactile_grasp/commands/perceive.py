@@ -121,8 +121,8 @@ def _check(args):
         raise InputError("--weights", args.weights, "no weights with --no-detect")
     from ._args import register_table_of
 
-    register_table_of("--line-table", getattr(args, "line_table", None))
-    return pad
+    table = register_table_of("--line-table", getattr(args, "line_table", None))
+    return pad, table
 
 
 def _load(args, pad):
@@ -186,7 +186,7 @@ def run(args) -> CommandResult:
 
     from .inspect import describe
 
-    pad = _check(args)
+    pad, table = _check(args)
     loaded = None
     if not args.no_detect:  # a bad --weights before the frames are read
         from ._args import detector_of
@@ -194,6 +194,12 @@ def run(args) -> CommandResult:
         loaded = detector_of("--weights", args.weights)
     frames, index = _load(args, pad)
     pad = frames[0].pad
+    from ._args import check_table_pad, detector_with_table
+
+    line_table = getattr(args, "line_table", None)
+    check_table_pad("--line-table", line_table, table, pad, "the frames' pad")
+    if loaded is not None and loaded.fits(pad):  # the table's verifier for its weights
+        loaded = detector_with_table("--line-table", line_table, table, loaded)
     det, det_text = _detector(pad, loaded, args.weights)
     stream = args.stream or _stream_name(args.file)
     t = [frames[i].timestamp for i in index]
