@@ -292,3 +292,22 @@ def test_line_table_flag_is_for_the_pad_it_serves(
     capsys.readouterr()
     assert main(["perceive", str(mine), "--weights", str(weights), *table]) == 0
     assert "hex/Torx verifier on" in capsys.readouterr().out
+
+
+def test_training_outputs_never_overwrite_the_pad_file(pad_file, tmp_path, capsys, monkeypatch):
+    # the README's own example wrote the training record (--out's .json) over the pad
+    def no_work(*a, **k):
+        raise AssertionError("the work started: the outputs were not checked first")
+
+    from tactile_grasp.perception.detector import data as data_mod
+
+    monkeypatch.setattr(data_mod, "simulate_frames", no_work)
+    monkeypatch.setattr(verify_mod, "build_line_table", no_work)
+    before = pad_file.read_text()
+    out = pad_file.with_suffix(".pt")
+    assert main(["train", "detector", "--pad", str(pad_file), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"--out='{out}'" in err and "not the --pad file" in err and "my_pad.json" in err
+    assert main(["train", "verifier", "--pad", str(pad_file), "--out", str(pad_file)]) == 2
+    assert "not the --pad file" in capsys.readouterr().err
+    assert pad_file.read_text() == before and not out.exists()

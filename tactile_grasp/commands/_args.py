@@ -247,6 +247,25 @@ def check_output_file(flag: str, path: Any) -> Path:
     return p
 
 
+def check_not_overwriting(flag: str, value: Any, path: Any, inputs: dict) -> None:
+    """``path`` (a file a command writes for ``flag=value``) must not be one of its
+    input files, ``{input flag: path}`` (None: not given): ``train detector --pad
+    my_pad.json --out my_pad.pt`` wrote its record to ``my_pad.json``, over the pad."""
+    out = Path(os.path.abspath(path))
+    for in_flag, in_path in inputs.items():
+        if in_path is None or not Path(in_path).is_file():
+            continue
+        if out == Path(os.path.abspath(in_path)) or (
+            out.exists() and os.path.samefile(out, in_path)
+        ):
+            raise InputError(
+                flag,
+                str(value),
+                f"an output that is not the {in_flag} file: it would write {out.name} over "
+                f"{in_flag} {in_path} (name the output otherwise)",
+            )
+
+
 def check_png_file(flag: str, path: Any) -> Path:
     """:func:`check_output_file` for a picture written as PNG: the name must end in
     ``.png`` (matplotlib picks the format from it; another suffix would write another

@@ -30,7 +30,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--epochs", type=int, default=40, help="training epochs (default 40)")
     parser.add_argument("--seed", type=int, default=0, help="seed of data noise and weights")
     parser.add_argument(
-        "--out", default="detector.pt", help="checkpoint path (default detector.pt)"
+        "--out",
+        default="detector.pt",
+        help="checkpoint path (default detector.pt); its record and summary are written "
+        "next to it, with the suffixes .json and .md",
     )
     parser.add_argument("--pr-png", metavar="PATH", help="PR-curve PNG (default: next to --out)")
     parser.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
@@ -191,6 +194,13 @@ def run(args) -> CommandResult:
     from ._args import pad_of
 
     pad = None if getattr(args, "pad", None) is None else pad_of("--pad", args.pad)
+    from ._args import check_not_overwriting
+
+    inputs = {"--pad": getattr(args, "pad", None), "--init": args.init}
+    for path in (args.out, *(Path(args.out).with_suffix(s) for s in (".json", ".md"))):
+        check_not_overwriting("--out", args.out, path, inputs)  # the record's .json too
+    png = args.pr_png or Path(args.out).with_suffix(".pr.png")
+    check_not_overwriting("--pr-png", png, png, inputs)
     if pad is not None and (pad.rows % 2 or pad.cols % 2):  # before minutes of frames
         raise InputError(
             "--pad",

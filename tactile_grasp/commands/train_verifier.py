@@ -37,6 +37,9 @@ def run(args) -> CommandResult:
 
     pad = pad_of("--pad", args.pad)
     check_output_file("--out", args.out)
+    from ._args import check_not_overwriting
+
+    check_not_overwriting("--out", args.out, args.out, {"--pad": args.pad})
 
     def progress(line: str) -> None:
         if not args.no_progress:
