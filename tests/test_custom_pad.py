@@ -311,3 +311,27 @@ def test_training_outputs_never_overwrite_the_pad_file(pad_file, tmp_path, capsy
     assert main(["train", "verifier", "--pad", str(pad_file), "--out", str(pad_file)]) == 2
     assert "not the --pad file" in capsys.readouterr().err
     assert pad_file.read_text() == before and not out.exists()
+
+
+def test_train_detector_reads_oversample_and_init_before_the_frames(
+    pad_file, tmp_path, capsys, monkeypatch
+):
+    # both were read after the sweep's frames were simulated: minutes, then the error
+    def no_work(*a, **k):
+        raise AssertionError("frames simulated before the flags were read")
+
+    from tactile_grasp.perception.detector import data as data_mod
+
+    monkeypatch.setattr(data_mod, "simulate_frames", no_work)
+    argv = ["train", "detector", "--pad", str(pad_file), "--out", str(tmp_path / "d.pt")]
+    assert main([*argv, "--oversample", "hexkey=3"]) == 2
+    err = capsys.readouterr().err
+    assert "--oversample='hexkey'" in err and "hex_key" in err
+    assert main([*argv, "--oversample", "hex_key=0"]) == 2
+    assert "--oversample='hex_key=0'" in capsys.readouterr().err
+    assert main([*argv, "--init", str(tmp_path / "none.pt")]) == 2
+    assert "--init=" in capsys.readouterr().err
+    from tactile_grasp.perception.detector import PRETRAINED
+
+    assert main([*argv, "--init", str(PRETRAINED["default"])]) == 2  # another pad's
+    assert "trained for the pad 'fingertip_16x16'" in capsys.readouterr().err

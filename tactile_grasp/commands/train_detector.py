@@ -207,6 +207,27 @@ def run(args) -> CommandResult:
             args.pad,
             f"a pad of even taxel counts (the network halves its grid), not {pad.rows}x{pad.cols}",
         )
+    # the flags read before minutes of frames: --oversample, --init
+    from tactile_grasp.objects import OBJECT_NAMES
+    from tactile_grasp.perception.detector import Detector
+
+    oversample = {}
+    for item in args.oversample:
+        name, _, k = item.partition("=")
+        if not k.isdigit() or int(k) < 1:
+            raise InputError("--oversample", item, "CLASS=K with an integer K >= 1")
+        if not args.data and not args.cache:  # the simulator's classes: the catalogue
+            from tactile_grasp._checks import check_name
+
+            check_name("--oversample", name, OBJECT_NAMES)
+        oversample[name] = int(k)
+    if args.init:
+        from tactile_grasp.exceptions import CheckpointError
+
+        try:
+            Detector.load(args.init, pad=pad)
+        except CheckpointError as exc:
+            raise InputError("--init", args.init, "a detector checkpoint", str(exc)) from exc
     progress = not args.no_progress
     t0 = time.perf_counter()
     if args.data:
@@ -231,16 +252,8 @@ def run(args) -> CommandResult:
         if args.cache:
             fs.save(args.cache)
     t_data = time.perf_counter() - t0
-    oversample = {}
-    for item in args.oversample:
-        name, _, k = item.partition("=")
-        if not k.isdigit() or int(k) < 1:
-            raise InputError("--oversample", item, "CLASS=K with an integer K >= 1")
-        oversample[name] = int(k)
     init = None
-    if args.init:
-        from tactile_grasp.perception.detector import Detector
-
+    if args.init:  # the frames' pad and classes
         init = Detector.load(args.init, pad=fs.pad, class_names=fs.class_names)
     cfg = TrainConfig(
         oversample=oversample,
