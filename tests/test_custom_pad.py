@@ -335,3 +335,14 @@ def test_train_detector_reads_oversample_and_init_before_the_frames(
 
     assert main([*argv, "--init", str(PRETRAINED["default"])]) == 2  # another pad's
     assert "trained for the pad 'fingertip_16x16'" in capsys.readouterr().err
+
+
+def test_a_pad_file_given_as_weights_is_one_line_naming_the_flag(pad_file, capsys):
+    # torch's own message (many lines of weights_only advice) was passed on, unnamed
+    argv = ["eval", "detector", "--weights", str(pad_file), "--n", "2", "--multi-n", "0"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"--weights='{pad_file}'" in err
+    assert "no zip archive" in err and "weights_only" not in err
+    with pytest.raises(CheckpointError, match="no zip archive"):
+        Detector.load(pad_file)

@@ -209,7 +209,12 @@ def detector_of(flag: str, value: Any):
         raise InputError(
             flag, value, f"a shipped variant ({', '.join(PRETRAINED)}) or an existing checkpoint"
         )
-    return Detector.load(value)
+    from tactile_grasp.exceptions import CheckpointError
+
+    try:
+        return Detector.load(value)
+    except CheckpointError as exc:
+        raise InputError(flag, value, "a detector checkpoint (Detector.save)", str(exc)) from exc
 
 
 def _check_location(flag: str, path: str, folder: Path) -> None:

@@ -98,6 +98,7 @@ from __future__ import annotations
 
 import math
 import warnings
+import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -854,14 +855,21 @@ class Detector:
             CheckpointError: unreadable file, wrong format, or a pad / class mismatch.
         """
         path = Path(path)
+        if path.is_file() and not zipfile.is_zipfile(path):  # e.g. a pad's JSON file
+            # (torch's own message for it is many lines of weights_only advice)
+            raise CheckpointError(
+                f"cannot read detector checkpoint {path}: not a torch.save file of "
+                "tactile_grasp.Detector.save (no zip archive)"
+            )
         try:
             ck = torch.load(path, map_location="cpu", weights_only=True)
         except FileNotFoundError as exc:
             raise CheckpointError(f"detector checkpoint {path} does not exist") from exc
         except Exception as exc:  # torch raises many kinds here (a KeyError of a byte)
+            first = (str(exc).strip().splitlines() or [""])[0]  # one line
             raise CheckpointError(
                 f"cannot read detector checkpoint {path}: not a torch.save file of "
-                f"tactile_grasp.Detector.save ({type(exc).__name__}: {exc})"
+                f"tactile_grasp.Detector.save ({type(exc).__name__}: {first})"
             ) from exc
         if not isinstance(ck, dict) or ck.get("format") != CHECKPOINT_FORMAT:
             raise CheckpointError(
