@@ -346,3 +346,22 @@ def test_a_pad_file_given_as_weights_is_one_line_naming_the_flag(pad_file, capsy
     assert "no zip archive" in err and "weights_only" not in err
     with pytest.raises(CheckpointError, match="no zip archive"):
         Detector.load(pad_file)
+
+
+def test_a_cache_of_a_changed_pad_file_or_other_flags_is_refused(
+    pad_file, my_pad, cache, tmp_path, capsys
+):
+    # only the geometry was compared: weights for the cache's old pad were trained and
+    # recorded for it under the changed file, and --jitter etc. silently did nothing
+    changed = tmp_path / "my_pad.json"
+    changed.write_text(json.dumps({**my_pad.to_dict(), "normal_range_N": 1.0}))
+    argv = ["train", "detector", "--cache", str(cache), "--epochs", "1", "--val-n", "0"]
+    argv += ["--out", str(tmp_path / "d.pt"), "--no-progress"]
+    assert main([*argv, "--pad", str(changed)]) == 2
+    err = capsys.readouterr().err
+    assert "--pad=" in err and "normal_range_N (0.5 there, 1.0 here)" in err
+    for flag in (["--jitter"], ["--n-seeds", "2"], ["--gravity", "any"], ["--faults", "mixed"]):
+        assert main([*argv, "--pad", str(pad_file), *flag]) == 2
+        err = capsys.readouterr().err
+        assert f"--cache='{cache}'" in err and flag[0][2:].replace("-", "_") in err
+    assert not (tmp_path / "d.pt").exists()

@@ -54,7 +54,10 @@ def add_arguments(parser) -> None:
         help="validation frames, at most (default 400; 0: no validation and no PR curve)",
     )
     parser.add_argument(
-        "--cache", metavar="NPZ", help="cache of the simulated training frames (read/written)"
+        "--cache",
+        metavar="NPZ",
+        help="cache of the simulated training frames (read/written; read back, it must "
+        "hold the frames of the same --pad, --jitter, --n-seeds, --gravity and --faults)",
     )
     parser.add_argument("--init", metavar="PT", help="start from this checkpoint (fine-tune)")
     parser.add_argument(
@@ -117,6 +120,52 @@ def _check_frames_pad(flag: str, where: str, fs, pad) -> None:
             f"the pad of the frames in {flag} {where}: '{have['name']}' ({have['rows']}x"
             f"{have['cols']} at {float(have['pitch_m']) * 1e3:g} mm), not {pad.rows}x"
             f"{pad.cols} at {pad.pitch * 1e3:g} mm (leave --pad out to train for theirs)",
+        )
+    # the whole pad, as the frames record it: a pad file changed since (its range, its
+    # elastomer) trained weights for the frames' old pad under the new file's name
+    rec = fs.meta.get("pad_properties")
+    if isinstance(rec, dict):
+        mine = pad.to_dict()
+        changed = [k for k in mine if k in rec and rec[k] != mine[k]]
+        if changed:
+            from tactile_grasp.exceptions import InputError
+
+            raise InputError(
+                "--pad",
+                pad.name,
+                f"the pad the frames in {flag} {where} were simulated on, which differs in "
+                + ", ".join(f"{k} ({rec[k]!r} there, {mine[k]!r} here)" for k in changed)
+                + (
+                    " (simulate them again: another --cache file)"
+                    if flag == "--cache"
+                    else " (render the data set again: tactile-grasp dataset --pad FILE.json)"
+                ),
+            )
+
+
+def _check_cache_flags(path: str, fs, args) -> None:
+    """A ``--cache`` file read back holds the frames of the flags it was simulated with:
+    another ``--jitter``, ``--n-seeds``, ``--gravity`` or ``--faults`` would silently
+    train on the cached frames of the old ones."""
+    meta = fs.meta
+    if meta.get("source") != "simulator":
+        return
+    want = {
+        "jitter": bool(args.jitter),
+        "n_seeds": int(args.n_seeds),
+        "gravity": args.gravity,
+        "faults": args.faults,
+    }
+    changed = [k for k, v in want.items() if k in meta and meta[k] != v]
+    if changed:
+        from tactile_grasp.exceptions import InputError
+
+        raise InputError(
+            "--cache",
+            path,
+            "a cache of frames simulated with these flags; it holds "
+            + ", ".join(f"{k}={meta[k]!r} (asked: {want[k]!r})" for k in changed)
+            + " (name another --cache file to simulate them, or give its flags)",
         )
 
 
@@ -238,6 +287,7 @@ def run(args) -> CommandResult:
         fs = FrameSet.load(args.cache)
         if pad is not None:
             _check_frames_pad("--cache", args.cache, fs, pad)
+        _check_cache_flags(args.cache, fs, args)
     else:
         fs = simulate_frames(
             "train",
