@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 
@@ -77,3 +79,19 @@ def test_bad_pad_fields_raise(field, value, err):
     with pytest.raises(err) as info:
         get_pad().with_(**{field: value})
     assert field in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "key, value, hint",
+    [("thickness_m", 3.0, "mm typed as m"), ("E_Pa", 0.5, "0.5 MPa = 500000 Pa")],
+)
+def test_a_pad_file_value_in_mm_or_mpa_is_refused_with_the_unit(tmp_path, key, value, hint):
+    # 3 for a 3 mm elastomer was taken as a 3 m one (silently); 0.5 for 0.5 MPa made a
+    # pad a million times too soft, refused only later as a load it cannot carry
+    from tactile_grasp.sensor import get_pad, load_pad
+
+    path = tmp_path / "lab.json"
+    path.write_text(json.dumps({**get_pad().to_dict(), "name": "lab", key: value}))
+    with pytest.raises(InputError, match=rf"lab.json\['{key}'\]") as info:
+        load_pad(path)
+    assert hint in str(info.value)

@@ -41,9 +41,9 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_name, check_pitch, check_positive, check_range
+from .._checks import check_length, check_name, check_pitch, check_positive, check_range
 from .._pad_grids import PAD_GRIDS
-from ..exceptions import InputError
+from ..exceptions import InputError, OutOfRangeError
 
 __all__ = [
     "TactilePad",
@@ -66,6 +66,15 @@ def _taxel_centers(rows: int, cols: int, pitch: float) -> np.ndarray:
     return out
 
 
+#: thickest elastomer layer [m]: fingertip pads are a few mm (the presets 2.5-3 mm); 5 cm
+#: still takes any soft finger and refuses a thickness in mm typed as m (3 for 3 mm)
+MAX_PAD_THICKNESS = 0.05
+
+#: softest elastomer [Pa]: the softest cast silicones and gels are tens of kPa (the
+#: presets 0.5 MPa); 1 kPa still takes them and refuses a modulus in MPa (0.5)
+MIN_PAD_MODULUS = 1e3
+
+
 def _check_int(name: str, value: Any, low: int, high: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InputError(name, value, f"an integer in [{low}, {high}]")
@@ -84,10 +93,10 @@ class TactilePad:
         rows: taxel rows (along pad y), >= 1.
         cols: taxel columns (along pad x), >= 1.
         pitch: taxel pitch [m] (centre-to-centre, and the side of a taxel's area).
-        E: elastomer Young's modulus [Pa].
+        E: elastomer Young's modulus [Pa], at least ``MIN_PAD_MODULUS`` (1 kPa).
         nu: elastomer Poisson's ratio [-], in [0, 0.5).
-        thickness: elastomer thickness [m]; sets the tangential (brush) stiffness
-            G/thickness of the friction model.
+        thickness: elastomer thickness [m], at most ``MAX_PAD_THICKNESS`` (5 cm); sets
+            the tangential (brush) stiffness G/thickness of the friction model.
         normal_range: per-taxel full-scale compressive force [N].
         shear_range: per-taxel full-scale tangential force, each axis [N].
         oversample: fine cells per taxel per axis for the elastic solve (>= 1).
@@ -120,11 +129,22 @@ class TactilePad:
         set_(self, "oversample", _check_int("oversample", self.oversample, 1, 64))
         set_(self, "pitch", check_pitch("pitch", self.pitch))
         set_(self, "E", check_positive("E", self.E, "Pa"))
+        if self.E < MIN_PAD_MODULUS:  # 0.5 for 0.5 MPa: a pad a million times too soft
+            raise OutOfRangeError(
+                "E",
+                self.E,
+                f"an elastomer's Young's modulus in Pa (at least {MIN_PAD_MODULUS:g} Pa)",
+                f"given in MPa? {self.E:g} MPa = {self.E * 1e6:g} Pa",
+            )
         nu = check_range("nu", self.nu, 0.0, 0.5, inclusive=True)
         if nu >= 0.5:
             raise InputError("nu", self.nu, "a Poisson's ratio in [0, 0.5)")
         set_(self, "nu", nu)
-        set_(self, "thickness", check_positive("thickness", self.thickness, "m"))
+        set_(
+            self,
+            "thickness",
+            check_length("thickness", self.thickness, MAX_PAD_THICKNESS, "an elastomer thickness"),
+        )
         set_(self, "normal_range", check_positive("normal_range", self.normal_range, "N"))
         set_(self, "shear_range", check_positive("shear_range", self.shear_range, "N"))
         half = 0.5 * min(self.rows, self.cols) * self.pitch
@@ -267,7 +287,7 @@ class TactilePad:
             key = next((k for k, f in _RECORD_KEYS.items() if f == exc.argument), None)
             if key is None:
                 raise
-            raise InputError(f"{name}[{key!r}]", exc.value, exc.expected) from exc
+            raise InputError(f"{name}[{key!r}]", exc.value, exc.expected, exc.detail) from exc
 
 
 #: :meth:`TactilePad.to_dict`'s keys -> the fields they hold
