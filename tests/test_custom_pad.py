@@ -365,3 +365,23 @@ def test_a_cache_of_a_changed_pad_file_or_other_flags_is_refused(
         err = capsys.readouterr().err
         assert f"--cache='{cache}'" in err and flag[0][2:].replace("-", "_") in err
     assert not (tmp_path / "d.pt").exists()
+
+
+def test_train_detector_in_python_records_the_pad_it_is_given(my_pad, cache):
+    from tactile_grasp.perception.detector.train import TrainConfig, train_detector
+
+    fs = FrameSet.load(cache)
+    args = (fs.forces, fs.boxes, fs.labels, fs.class_names)
+    cfg = TrainConfig(epochs=1, threads=1)
+    det = train_detector(*args, my_pad, cfg).detector  # the TactilePad itself
+    assert det.trained_pad() == my_pad and det.contact_gate
+    assert det.model.config.normal_range == my_pad.normal_range  # its range, not 1 N
+    # the frames' record alone: before, weights without their pad, the gate silently off
+    with pytest.warns(UserWarning, match="no no-contact gate"):
+        bare = train_detector(*args, fs.pad, cfg).detector
+    assert not bare.contact_gate
+    # frames of another shape than the pad's: refused before the training, not after
+    from tactile_grasp.exceptions import ShapeError
+
+    with pytest.raises(ShapeError, match=r"\(N, 10, 12, 3\)"):
+        train_detector(*args, replace(my_pad, rows=10), cfg)

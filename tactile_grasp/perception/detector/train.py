@@ -22,6 +22,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 import torch
@@ -122,15 +123,30 @@ def rotate90(forces: np.ndarray, boxes: Sequence[np.ndarray], k: int):
     return np.ascontiguousarray(f, dtype=np.float32), out_b
 
 
+def _pad_of(pad: Any) -> tuple[dict, dict | None]:
+    """``(checkpoint pad record, whole pad record or None)`` of ``train_detector``'s
+    ``pad``: a ``TactilePad`` or preset name (both), or a pad record (its own keys)."""
+    from tactile_grasp.sensor.pad import TactilePad, get_pad
+
+    from .detector import pad_record
+
+    if isinstance(pad, (TactilePad, str)):
+        p = get_pad(pad)
+        return {**pad_record(p), "normal_range_N": p.normal_range}, p.to_dict()
+    if not isinstance(pad, dict):
+        raise InputError("pad", pad, "a TactilePad, a pad preset name or a pad record")
+    return {**pad, **pad_record(pad)}, None
+
+
 def train_detector(
     forces,
     boxes: Sequence[np.ndarray],
     labels: Sequence[np.ndarray],
     class_names: Sequence[str],
-    pad: dict,
+    pad: Any,
     config: TrainConfig | None = None,
     *,
-    normal_range: float = 1.0,
+    normal_range: float | None = None,
     progress: bool | Callable[[dict], None] = False,
     record: dict | None = None,
     init: Detector | None = None,
@@ -142,9 +158,16 @@ def train_detector(
         boxes: per frame (k, 4) boxes ``(x1, y1, x2, y2)`` [taxel].
         labels: per frame (k,) class ids into ``class_names``.
         class_names: the K classes.
-        pad: pad record ``{"name", "rows", "cols", "pitch_m"}`` stored in the checkpoint.
+        pad: the pad of the frames: a ``TactilePad`` (``load_pad("my_pad.json")``) or
+            preset name, whose whole record the checkpoint keeps (``training["data"]
+            ["pad_properties"]``: :meth:`Detector.trained_pad`, the no-contact gate at
+            its noise, the verifier of its line table), or a pad record ``{"name",
+            "rows", "cols", "pitch_m"}`` (``FrameSet.pad``) stored in the checkpoint; a
+            record of a pad that is no preset needs its whole pad in ``record``
+            (``record={"data": frames.meta}``), else the weights have no gate (warned).
         config: hyper-parameters.
-        normal_range: per-taxel full-scale normal force [N] (input channel scale).
+        normal_range: per-taxel full-scale normal force [N] (input channel scale);
+            default the pad's (``normal_range_N`` of a record), else 1 N.
         progress: ``True`` for a tqdm bar on stderr, or a callback per epoch.
         record: extra training record (data, command) stored in the checkpoint.
         init: start from this detector's weights (fine-tuning; same architecture).
@@ -158,6 +181,16 @@ def train_detector(
         raise InputError("boxes/labels", (len(boxes), len(labels)), f"{n} entries (one per frame)")
     names = tuple(class_names)
     rows, cols = f_all.shape[1:3]
+    pad, props = _pad_of(pad)
+    if (pad["rows"], pad["cols"]) != (rows, cols):  # before the training, not after it
+        raise ShapeError(
+            "forces",
+            f_all.shape,
+            f"(N, {pad['rows']}, {pad['cols']}, 3): frames of pad '{pad['name']}' "
+            f"({pad['rows']} rows x {pad['cols']} columns)",
+        )
+    if normal_range is None:
+        normal_range = float(pad.get("normal_range_N", 1.0))
     mcfg = ModelConfig(
         **{
             **cfg.model,
@@ -261,5 +294,20 @@ def train_detector(
         "final_loss": history[-1]["loss"] if history else None,
         **(record or {}),
     }
+    if props is not None:  # the whole pad, for trained_pad (unless the record has it)
+        data = rec.get("data")
+        data = dict(data) if isinstance(data, dict) else {}
+        data.setdefault("pad_properties", props)
+        rec["data"] = data
     det = Detector(model, names, pad, training=rec)
+    if not det.contact_gate:
+        import warnings
+
+        warnings.warn(
+            f"train_detector: the weights do not know the whole pad '{pad['name']}' (no "
+            "preset has that name, and the record holds none): they have no no-contact "
+            "gate and no line-table verifier; pass the TactilePad as pad= "
+            "(load_pad('my_pad.json')) or record={'data': frames.meta}",
+            stacklevel=2,
+        )
     return TrainResult(det, history, seconds, int(n), int(dropped))
