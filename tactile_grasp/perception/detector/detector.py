@@ -365,8 +365,9 @@ class Detector:
             docstring, "Exact single-frame calls"); about 0.2 s a decided frame, so off
             by default. A grip's call is always refitted (without friction).
         contact_gate: send only frames that show a contact to the network (module
-            docstring); its noise level comes from the pad preset named in ``pad``
-            (a pad that is no preset: no gate).
+            docstring); its noise level comes from the pad trained on
+            (:meth:`trained_pad`: the whole pad ``training`` records, else the preset
+            named in ``pad``; neither known: no gate).
     """
 
     def __init__(
