@@ -95,3 +95,14 @@ def test_a_pad_file_value_in_mm_or_mpa_is_refused_with_the_unit(tmp_path, key, v
     with pytest.raises(InputError, match=rf"lab.json\['{key}'\]") as info:
         load_pad(path)
     assert hint in str(info.value)
+
+
+def test_a_misspelt_pad_file_key_is_answered_with_the_key_it_means(tmp_path):
+    from tactile_grasp.sensor import get_pad, load_pad
+
+    rec = {**get_pad().to_dict(), "name": "lab"}
+    rec["pitch"] = rec.pop("pitch_m")  # the field's name, not the record's
+    path = tmp_path / "lab.json"
+    path.write_text(json.dumps(rec))
+    with pytest.raises(InputError, match=r"lab.json\['pitch'\]=.*did you mean 'pitch_m'\?"):
+        load_pad(path)

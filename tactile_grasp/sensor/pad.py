@@ -268,10 +268,14 @@ class TactilePad:
             raise InputError(name, data, "a dict of TactilePad.to_dict() keys")
         unknown = sorted(set(data) - set(_RECORD_KEYS))
         if unknown:
+            import difflib
+
+            close = difflib.get_close_matches(str(unknown[0]), _RECORD_KEYS, n=1, cutoff=0.5)
             raise InputError(
                 f"{name}[{unknown[0]!r}]",
                 data[unknown[0]],
                 f"only the keys {', '.join(_RECORD_KEYS)} (SI units, as TactilePad.to_dict())",
+                f"did you mean {close[0]!r}?" if close else "",
             )
         missing = [k for k in _RECORD_KEYS if k not in data and k not in _RECORD_OPTIONAL]
         if missing:
