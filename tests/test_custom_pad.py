@@ -124,7 +124,7 @@ def test_train_and_evaluate_a_detector_for_a_pad_file(pad_file, cache, tmp_path,
     before = pad_file.read_text()
     clash = pad_file.with_suffix(".pt")
     assert main(["train", "detector", "--pad", str(pad_file), "--out", str(clash)]) == 2
-    assert "would write over it" in capsys.readouterr().err
+    assert "not the --pad file" in capsys.readouterr().err
     assert pad_file.read_text() == before and not clash.exists()
     # a pad the network cannot take is refused before its frames are simulated
     odd = tmp_path / "odd.json"
@@ -270,3 +270,170 @@ def test_weights_trained_at_another_noise_gate_and_verify_at_it(tmp_path, capsys
     # a cache at another noise than --noise names is refused
     assert main([*argv, "--out", str(out), "--noise", "0.03"]) == 2
     assert "--noise=0.03: expected the noise of the frames in --cache" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def coarse_table(my_pad, tmp_path_factory):
+    """A coarse line table of ``my_pad`` (two angle and two load bins), as a file."""
+    table = build_line_table(my_pad, thetas=np.radians([0.0, 3.0]), loads=(1.0, 3.0))
+    return table.save(tmp_path_factory.mktemp("table") / "my_table.npz")
+
+
+def _untrained_detector(my_pad, **kw):
+    from tactile_grasp.perception.detector.model import ModelConfig, TactileYOLO
+
+    det = Detector.pretrained()
+    cfg = {**det.model.config.__dict__, "rows": 12, "cols": 12}
+    return Detector(
+        TactileYOLO(ModelConfig(**cfg)),
+        det.class_names,
+        {"name": "my_pad", "rows": 12, "cols": 12, "pitch_m": 1.25e-3, "normal_range_N": 0.5},
+        training={"data": {"pad_properties": my_pad.to_dict()}},
+        **kw,
+    )
+
+
+def test_weights_trained_before_their_table_get_its_verifier(
+    my_pad, coarse_table, tmp_path, clean_tables
+):
+    # trained (and saved) while its pad had no table: the verifier is wanted, not made
+    # (it was saved as "no verifier", so a table registered later was never used)
+    det = _untrained_detector(my_pad)
+    assert det.verifier is None
+    path = det.save(tmp_path / "mine.pt")
+    verify_mod.register_line_table(coarse_table)
+    loaded = Detector.load(path)
+    assert loaded.verifier is not None and loaded.verifier.pad == my_pad
+    # a verifier turned off stays off through a checkpoint
+    off = _untrained_detector(my_pad, verifier=None).save(tmp_path / "off.pt")
+    assert Detector.load(off).verifier is None
+    off = loaded.with_nms(verify=False).save(tmp_path / "off2.pt")
+    assert Detector.load(off).verifier is None
+
+
+def test_line_table_flag_is_for_the_pad_it_serves(
+    my_pad, coarse_table, tmp_path, clean_tables, capsys
+):
+    # weights whose checkpoint has no verifier (saved so before their table existed)
+    weights = _untrained_detector(my_pad, verifier=None).save(tmp_path / "mine.pt")
+    ev = ["eval", "detector", "--n", "4", "--multi-n", "0", "--no-progress", "--json"]
+    table = ["--line-table", str(coarse_table)]
+    assert main([*ev, "--weights", str(weights), *table]) == 0
+    rep = _last_json(capsys)
+    assert rep["pad"] == "my_pad" and "verifier" in rep  # the table's verifier was used
+    # a table of another pad than the weights' was registered and silently not used
+    # (the shipped table of the default weights' pad decided instead): refused
+    assert main([*ev, *table]) == 2
+    err = capsys.readouterr().err
+    assert "--line-table=" in err and "the weights' pad, 'fingertip_16x16'" in err
+    assert "not of 'my_pad' (12x12 at 1.25 mm)" in err
+    frame = tmp_path / "f.npz"
+    assert main(["simulate", "--object", "hex_key", "--out", str(frame)]) == 0
+    capsys.readouterr()
+    assert main(["perceive", str(frame), "--no-detect", *table]) == 2
+    assert "the frames' pad, 'fingertip_16x16'" in capsys.readouterr().err
+    assert main(["eval", "perception", "--n", "2", *table]) == 2
+    assert "the pad of --pad, 'fingertip_16x16'" in capsys.readouterr().err
+    # on a recording of its own pad, perceive runs the weights with the table's verifier
+    mine = tmp_path / "m.npz"
+    pad_json = tmp_path / "my_pad.json"
+    pad_json.write_text(json.dumps(my_pad.to_dict()))
+    assert (
+        main(["simulate", "--object", "hex_key", "--pad", str(pad_json), "--out", str(mine)]) == 0
+    )
+    capsys.readouterr()
+    assert main(["perceive", str(mine), "--weights", str(weights), *table]) == 0
+    assert "hex/Torx verifier on" in capsys.readouterr().out
+
+
+def test_training_outputs_never_overwrite_the_pad_file(pad_file, tmp_path, capsys, monkeypatch):
+    # the README's own example wrote the training record (--out's .json) over the pad
+    def no_work(*a, **k):
+        raise AssertionError("the work started: the outputs were not checked first")
+
+    from tactile_grasp.perception.detector import data as data_mod
+
+    monkeypatch.setattr(data_mod, "simulate_frames", no_work)
+    monkeypatch.setattr(verify_mod, "build_line_table", no_work)
+    before = pad_file.read_text()
+    out = pad_file.with_suffix(".pt")
+    assert main(["train", "detector", "--pad", str(pad_file), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"--out='{out}'" in err and "not the --pad file" in err and "my_pad.json" in err
+    assert main(["train", "verifier", "--pad", str(pad_file), "--out", str(pad_file)]) == 2
+    assert "not the --pad file" in capsys.readouterr().err
+    assert pad_file.read_text() == before and not out.exists()
+
+
+def test_train_detector_reads_oversample_and_init_before_the_frames(
+    pad_file, tmp_path, capsys, monkeypatch
+):
+    # both were read after the sweep's frames were simulated: minutes, then the error
+    def no_work(*a, **k):
+        raise AssertionError("frames simulated before the flags were read")
+
+    from tactile_grasp.perception.detector import data as data_mod
+
+    monkeypatch.setattr(data_mod, "simulate_frames", no_work)
+    argv = ["train", "detector", "--pad", str(pad_file), "--out", str(tmp_path / "d.pt")]
+    assert main([*argv, "--oversample", "hexkey=3"]) == 2
+    err = capsys.readouterr().err
+    assert "--oversample='hexkey'" in err and "hex_key" in err
+    assert main([*argv, "--oversample", "hex_key=0"]) == 2
+    assert "--oversample='hex_key=0'" in capsys.readouterr().err
+    assert main([*argv, "--init", str(tmp_path / "none.pt")]) == 2
+    assert "--init=" in capsys.readouterr().err
+    from tactile_grasp.perception.detector import PRETRAINED
+
+    assert main([*argv, "--init", str(PRETRAINED["default"])]) == 2  # another pad's
+    assert "trained for the pad 'fingertip_16x16'" in capsys.readouterr().err
+
+
+def test_a_pad_file_given_as_weights_is_one_line_naming_the_flag(pad_file, capsys):
+    # torch's own message (many lines of weights_only advice) was passed on, unnamed
+    argv = ["eval", "detector", "--weights", str(pad_file), "--n", "2", "--multi-n", "0"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"--weights='{pad_file}'" in err
+    assert "no zip archive" in err and "weights_only" not in err
+    with pytest.raises(CheckpointError, match="no zip archive"):
+        Detector.load(pad_file)
+
+
+def test_a_cache_of_a_changed_pad_file_or_other_flags_is_refused(
+    pad_file, my_pad, cache, tmp_path, capsys
+):
+    # only the geometry was compared: weights for the cache's old pad were trained and
+    # recorded for it under the changed file, and --jitter etc. silently did nothing
+    changed = tmp_path / "my_pad.json"
+    changed.write_text(json.dumps({**my_pad.to_dict(), "normal_range_N": 1.0}))
+    argv = ["train", "detector", "--cache", str(cache), "--epochs", "1", "--val-n", "0"]
+    argv += ["--out", str(tmp_path / "d.pt"), "--no-progress"]
+    assert main([*argv, "--pad", str(changed)]) == 2
+    err = capsys.readouterr().err
+    assert "--pad=" in err and "normal_range_N (0.5 there, 1.0 here)" in err
+    for flag in (["--jitter"], ["--n-seeds", "2"], ["--gravity", "any"], ["--faults", "mixed"]):
+        assert main([*argv, "--pad", str(pad_file), *flag]) == 2
+        err = capsys.readouterr().err
+        assert f"--cache='{cache}'" in err and flag[0][2:].replace("-", "_") in err
+    assert not (tmp_path / "d.pt").exists()
+
+
+def test_train_detector_in_python_records_the_pad_it_is_given(my_pad, cache):
+    from tactile_grasp.perception.detector.train import TrainConfig, train_detector
+
+    fs = FrameSet.load(cache)
+    args = (fs.forces, fs.boxes, fs.labels, fs.class_names)
+    cfg = TrainConfig(epochs=1, threads=1)
+    det = train_detector(*args, my_pad, cfg).detector  # the TactilePad itself
+    assert det.trained_pad() == my_pad and det.contact_gate
+    assert det.model.config.normal_range == my_pad.normal_range  # its range, not 1 N
+    # the frames' record alone: before, weights without their pad, the gate silently off
+    with pytest.warns(UserWarning, match="no no-contact gate"):
+        bare = train_detector(*args, fs.pad, cfg).detector
+    assert not bare.contact_gate
+    # frames of another shape than the pad's: refused before the training, not after
+    from tactile_grasp.exceptions import ShapeError
+
+    with pytest.raises(ShapeError, match=r"\(N, 10, 12, 3\)"):
+        train_detector(*args, replace(my_pad, rows=10), cfg)

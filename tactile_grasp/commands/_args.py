@@ -142,7 +142,8 @@ def add_line_table_argument(parser) -> None:
         metavar="FILE.npz",
         help="the line-profile table of a pad of your own (tactile-grasp train verifier "
         "--pad FILE.json --out FILE.npz), used for its pad geometry before the shipped "
-        "tables (the detector's hex/Torx verifier, the perception's line tests)",
+        "tables (the detector's hex/Torx verifier, the perception's line tests); it must "
+        "be of the pad it serves (the weights' or the frames')",
     )
 
 
@@ -164,6 +165,39 @@ def register_table_of(flag: str, value: Any):
         ) from exc
 
 
+def check_table_pad(flag: str, value: Any, table: Any, pad: Any, whose: str) -> None:
+    """The table a ``--line-table`` flag registered must be of ``pad``'s geometry (a
+    ``TactilePad`` or a pad record; ``whose`` names it): a table of another
+    pad would be looked up for nothing, and the pad's own (or none) used instead."""
+    if table is None:
+        return
+    from tactile_grasp.perception.detector.detector import pad_record
+
+    want, have = pad_record(pad), table.pad
+    same = (int(have["rows"]), int(have["cols"])) == (want["rows"], want["cols"]) and abs(
+        float(have["pitch_m"]) - want["pitch_m"]
+    ) <= 1e-12
+    if not same:
+        raise InputError(
+            flag,
+            value,
+            f"a line table of {whose}, '{want['name']}' ({want['rows']}x{want['cols']} "
+            f"at {want['pitch_m'] * 1e3:g} mm), not of '{have['name']}' ({have['rows']}x"
+            f"{have['cols']} at {float(have['pitch_m']) * 1e3:g} mm) (build one: "
+            "tactile-grasp train verifier --pad FILE.json --out FILE.npz)",
+        )
+
+
+def detector_with_table(flag: str, value: Any, table: Any, det: Any):
+    """``det`` with the verifier of the table a ``--line-table`` flag registered (None:
+    ``det`` as it is): the table must be of the weights' pad, and weights whose
+    checkpoint has no verifier (trained before their pad had a table) get it."""
+    if table is None:
+        return det
+    check_table_pad(flag, value, table, det.pad, "the weights' pad")
+    return det if det.verifier is not None else det.with_nms(verify=True)
+
+
 def detector_of(flag: str, value: Any):
     """The detector a ``--weights`` flag names: a shipped variant (``default``,
     ``robust``: ``Detector.pretrained``) or a checkpoint file; None: the default."""
@@ -175,7 +209,12 @@ def detector_of(flag: str, value: Any):
         raise InputError(
             flag, value, f"a shipped variant ({', '.join(PRETRAINED)}) or an existing checkpoint"
         )
-    return Detector.load(value)
+    from tactile_grasp.exceptions import CheckpointError
+
+    try:
+        return Detector.load(value)
+    except CheckpointError as exc:
+        raise InputError(flag, value, "a detector checkpoint (Detector.save)", str(exc)) from exc
 
 
 def _check_location(flag: str, path: str, folder: Path) -> None:
@@ -211,6 +250,25 @@ def check_output_file(flag: str, path: Any) -> Path:
         raise InputError(flag, str(path), "a writable file", "permission denied")
     _check_location(flag, str(path), p.parent)
     return p
+
+
+def check_not_overwriting(flag: str, value: Any, path: Any, inputs: dict) -> None:
+    """``path`` (a file a command writes for ``flag=value``) must not be one of its
+    input files, ``{input flag: path}`` (None: not given): ``train detector --pad
+    my_pad.json --out my_pad.pt`` wrote its record to ``my_pad.json``, over the pad."""
+    out = Path(os.path.abspath(path))
+    for in_flag, in_path in inputs.items():
+        if in_path is None or not Path(in_path).is_file():
+            continue
+        if out == Path(os.path.abspath(in_path)) or (
+            out.exists() and os.path.samefile(out, in_path)
+        ):
+            raise InputError(
+                flag,
+                str(value),
+                f"an output that is not the {in_flag} file: it would write {out.name} over "
+                f"{in_flag} {in_path} (name the output otherwise)",
+            )
 
 
 def check_png_file(flag: str, path: Any) -> Path:

@@ -193,12 +193,15 @@ def run(args) -> CommandResult:
         from tactile_grasp.perception.nms import NMS_METHODS
 
         check_choice("--nms", args.nms, NMS_METHODS)
-    from ._args import detector_of, register_table_of
+    from ._args import check_table_pad, detector_of, detector_with_table, register_table_of
 
-    register_table_of("--line-table", getattr(args, "line_table", None))
+    line_table = getattr(args, "line_table", None)
+    table = register_table_of("--line-table", line_table)
     det = detector_of("--weights", args.weights)
-    if getattr(args, "line_table", None) is not None and not args.no_verify:
-        det = det.with_nms(verify=True)  # a table named is a table to use
+    if not args.no_verify:  # the table's verifier, for the weights' pad
+        det = detector_with_table("--line-table", line_table, table, det)
+    else:
+        check_table_pad("--line-table", line_table, table, det.pad, "the weights' pad")
     pad = _pad_for(det, getattr(args, "pad", None))
     # the white noise: --noise, else the one the weights were trained at when they
     # record one (train detector --noise: the user's sensor), else the preset's

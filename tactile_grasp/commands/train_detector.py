@@ -30,7 +30,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--epochs", type=int, default=40, help="training epochs (default 40)")
     parser.add_argument("--seed", type=int, default=0, help="seed of data noise and weights")
     parser.add_argument(
-        "--out", default="detector.pt", help="checkpoint path (default detector.pt)"
+        "--out",
+        default="detector.pt",
+        help="checkpoint path (default detector.pt); its record and summary are written "
+        "next to it, with the suffixes .json and .md",
     )
     parser.add_argument("--pr-png", metavar="PATH", help="PR-curve PNG (default: next to --out)")
     parser.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
@@ -51,7 +54,10 @@ def add_arguments(parser) -> None:
         help="validation frames, at most (default 400; 0: no validation and no PR curve)",
     )
     parser.add_argument(
-        "--cache", metavar="NPZ", help="cache of the simulated training frames (read/written)"
+        "--cache",
+        metavar="NPZ",
+        help="cache of the simulated training frames (read/written; read back, it must "
+        "hold the frames of the same --pad, --jitter, --n-seeds, --gravity and --faults)",
     )
     parser.add_argument("--init", metavar="PT", help="start from this checkpoint (fine-tune)")
     parser.add_argument(
@@ -124,37 +130,55 @@ def _check_frames_pad(flag: str, where: str, fs, pad) -> None:
             f"{have['cols']} at {float(have['pitch_m']) * 1e3:g} mm), not {pad.rows}x"
             f"{pad.cols} at {pad.pitch * 1e3:g} mm (leave --pad out to train for theirs)",
         )
+    # the whole pad, as the frames record it: a pad file changed since (its range, its
+    # elastomer) trained weights for the frames' old pad under the new file's name
+    rec = fs.meta.get("pad_properties")
+    if isinstance(rec, dict):
+        mine = pad.to_dict()
+        changed = [k for k in mine if k in rec and rec[k] != mine[k]]
+        if changed:
+            from tactile_grasp.exceptions import InputError
+
+            raise InputError(
+                "--pad",
+                pad.name,
+                f"the pad the frames in {flag} {where} were simulated on, which differs in "
+                + ", ".join(f"{k} ({rec[k]!r} there, {mine[k]!r} here)" for k in changed)
+                + (
+                    " (simulate them again: another --cache file)"
+                    if flag == "--cache"
+                    else " (render the data set again: tactile-grasp dataset --pad FILE.json)"
+                ),
+            )
 
 
-def _check_outputs_spare_inputs(args) -> None:
-    """No file the command writes (``--out``, its ``.json`` record and ``.md`` summary,
-    the PR curve) may be one it reads (``--pad FILE.json``, ``--cache``, ``--init``):
-    ``--pad my_pad.json --out my_pad.pt`` would write the record over the pad file."""
-    from tactile_grasp.exceptions import InputError
-
-    out = Path(args.out)
-    written = {
-        "--out": out,
-        "--out (its .json record)": out.with_suffix(".json"),
-        "--out (its .md summary)": out.with_suffix(".md"),
-        "--pr-png": Path(args.pr_png) if args.pr_png else out.with_suffix(".pr.png"),
+def _check_cache_flags(path: str, fs, args) -> None:
+    """A ``--cache`` file read back holds the frames of the flags it was simulated with:
+    another ``--jitter``, ``--n-seeds``, ``--gravity`` or ``--faults`` would silently
+    train on the cached frames of the old ones."""
+    meta = fs.meta
+    if meta.get("source") != "simulator":
+        return
+    want = {
+        "jitter": bool(args.jitter),
+        "n_seeds": int(args.n_seeds),
+        "gravity": args.gravity,
+        # as simulate_frames records them: the preset, and the white noise when given
+        "faults": args.faults
+        if getattr(args, "noise", None) is None
+        else f"{args.faults}, noise={float(args.noise):g}",
     }
-    read = {
-        "--pad": getattr(args, "pad", None),
-        "--init": args.init,
-        "--cache": args.cache if args.cache and Path(args.cache).exists() else None,
-    }
-    for rflag, rpath in read.items():
-        if rpath is None or not Path(rpath).exists():
-            continue
-        for wflag, wpath in written.items():
-            if Path(rpath).resolve() == wpath.resolve():
-                raise InputError(
-                    "--out",
-                    args.out,
-                    f"an output whose files spare the {rflag} file {rpath} ({wflag} would "
-                    "write over it): another --out name",
-                )
+    changed = [k for k, v in want.items() if k in meta and meta[k] != v]
+    if changed:
+        from tactile_grasp.exceptions import InputError
+
+        raise InputError(
+            "--cache",
+            path,
+            "a cache of frames simulated with these flags; it holds "
+            + ", ".join(f"{k}={meta[k]!r} (asked: {want[k]!r})" for k in changed)
+            + " (name another --cache file to simulate them, or give its flags)",
+        )
 
 
 def _markdown(rec: dict, res, out: Path) -> str:
@@ -229,7 +253,6 @@ def run(args) -> CommandResult:
     for suffix in (".json", ".md"):  # the record and summary written next to it
         check_output_file("--out", Path(args.out).with_suffix(suffix))
     check_png_file("--pr-png", args.pr_png or Path(args.out).with_suffix(".pr.png"))
-    _check_outputs_spare_inputs(args)
     if args.cache is not None:  # read when it exists (a read-only one too), else written
         cache = Path(args.cache)
         if cache.is_dir():
@@ -239,12 +262,40 @@ def run(args) -> CommandResult:
     from ._args import pad_of
 
     pad = None if getattr(args, "pad", None) is None else pad_of("--pad", args.pad)
+    from ._args import check_not_overwriting
+
+    inputs = {"--pad": getattr(args, "pad", None), "--init": args.init, "--cache": args.cache}
+    for path in (args.out, *(Path(args.out).with_suffix(s) for s in (".json", ".md"))):
+        check_not_overwriting("--out", args.out, path, inputs)  # the record's .json too
+    png = args.pr_png or Path(args.out).with_suffix(".pr.png")
+    check_not_overwriting("--pr-png", png, png, inputs)
     if pad is not None and (pad.rows % 2 or pad.cols % 2):  # before minutes of frames
         raise InputError(
             "--pad",
             args.pad,
             f"a pad of even taxel counts (the network halves its grid), not {pad.rows}x{pad.cols}",
         )
+    # the flags read before minutes of frames: --oversample, --init
+    from tactile_grasp.objects import OBJECT_NAMES
+    from tactile_grasp.perception.detector import Detector
+
+    oversample = {}
+    for item in args.oversample:
+        name, _, k = item.partition("=")
+        if not k.isdigit() or int(k) < 1:
+            raise InputError("--oversample", item, "CLASS=K with an integer K >= 1")
+        if not args.data and not args.cache:  # the simulator's classes: the catalogue
+            from tactile_grasp._checks import check_name
+
+            check_name("--oversample", name, OBJECT_NAMES)
+        oversample[name] = int(k)
+    if args.init:
+        from tactile_grasp.exceptions import CheckpointError
+
+        try:
+            Detector.load(args.init, pad=pad)
+        except CheckpointError as exc:
+            raise InputError("--init", args.init, "a detector checkpoint", str(exc)) from exc
     progress = not args.no_progress
     t0 = time.perf_counter()
     if args.data:
@@ -262,6 +313,7 @@ def run(args) -> CommandResult:
                 f"the noise of the frames in --cache {args.cache} "
                 f"({fs.meta.get('noise_fs', 'the preset default')}; leave --noise out)",
             )
+        _check_cache_flags(args.cache, fs, args)
     else:
         fs = simulate_frames(
             "train",
@@ -277,16 +329,8 @@ def run(args) -> CommandResult:
         if args.cache:
             fs.save(args.cache)
     t_data = time.perf_counter() - t0
-    oversample = {}
-    for item in args.oversample:
-        name, _, k = item.partition("=")
-        if not k.isdigit() or int(k) < 1:
-            raise InputError("--oversample", item, "CLASS=K with an integer K >= 1")
-        oversample[name] = int(k)
     init = None
-    if args.init:
-        from tactile_grasp.perception.detector import Detector
-
+    if args.init:  # the frames' pad and classes
         init = Detector.load(args.init, pad=fs.pad, class_names=fs.class_names)
     cfg = TrainConfig(
         oversample=oversample,

@@ -98,6 +98,7 @@ from __future__ import annotations
 
 import math
 import warnings
+import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -364,8 +365,9 @@ class Detector:
             docstring, "Exact single-frame calls"); about 0.2 s a decided frame, so off
             by default. A grip's call is always refitted (without friction).
         contact_gate: send only frames that show a contact to the network (module
-            docstring); its noise level comes from the pad preset named in ``pad``
-            (a pad that is no preset: no gate).
+            docstring); its noise level comes from the pad trained on
+            (:meth:`trained_pad`: the whole pad ``training`` records, else the preset
+            named in ``pad``; neither known: no gate).
     """
 
     def __init__(
@@ -417,9 +419,9 @@ class Detector:
             else None
         )
         self.verifier = self._make_verifier(verifier)
-        # whether a verifier is wanted (saved so): "auto" with no table for the pad yet
-        # gives none now, and one once a table is registered and the weights reloaded
-        self._verify = verifier is not None
+        # whether a verifier is wanted, recorded in the checkpoint: "auto" weights trained
+        # before their pad had a line table get the verifier once a table is registered
+        self._verify_wanted = verifier is not None
         self.verify_exact = check_flag("verify_exact", verify_exact)
         check_flag("contact_gate", contact_gate)
         # the gate's pad and its noise σ_n [N] (the training sensor's white noise and
@@ -847,7 +849,8 @@ class Detector:
                 "max_detections": self.max_detections,
                 "frame_class": self.frame_class,
                 "verify_weight": self.verify_weight,
-                "verify": self._verify,
+                # wanted, not made: "auto" without a table yet is still "auto"
+                "verify": self._verify_wanted,
                 "verify_exact": self.verify_exact,
                 "contact_gate": self.contact_gate,
                 "alternatives": self.alternatives,
@@ -877,14 +880,21 @@ class Detector:
             CheckpointError: unreadable file, wrong format, or a pad / class mismatch.
         """
         path = Path(path)
+        if path.is_file() and not zipfile.is_zipfile(path):  # e.g. a pad's JSON file
+            # (torch's own message for it is many lines of weights_only advice)
+            raise CheckpointError(
+                f"cannot read detector checkpoint {path}: not a torch.save file of "
+                "tactile_grasp.Detector.save (no zip archive)"
+            )
         try:
             ck = torch.load(path, map_location="cpu", weights_only=True)
         except FileNotFoundError as exc:
             raise CheckpointError(f"detector checkpoint {path} does not exist") from exc
         except Exception as exc:  # torch raises many kinds here (a KeyError of a byte)
+            first = (str(exc).strip().splitlines() or [""])[0]  # one line
             raise CheckpointError(
                 f"cannot read detector checkpoint {path}: not a torch.save file of "
-                f"tactile_grasp.Detector.save ({type(exc).__name__}: {exc})"
+                f"tactile_grasp.Detector.save ({type(exc).__name__}: {first})"
             ) from exc
         if not isinstance(ck, dict) or ck.get("format") != CHECKPOINT_FORMAT:
             raise CheckpointError(
@@ -983,7 +993,7 @@ class Detector:
         if verify is not None:
             verify = check_flag("verify", verify)
             other.verifier = (self.verifier or self._make_verifier("auto")) if verify else None
-            other._verify = verify
+            other._verify_wanted = verify
         if frame_class is not None:
             other.frame_class = check_flag("frame_class", frame_class)
         if alternatives is not None:
