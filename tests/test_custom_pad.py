@@ -270,3 +270,27 @@ def test_weights_trained_at_another_noise_gate_and_verify_at_it(tmp_path, capsys
     # a cache at another noise than --noise names is refused
     assert main([*argv, "--out", str(out), "--noise", "0.03"]) == 2
     assert "--noise=0.03: expected the noise of the frames in --cache" in capsys.readouterr().err
+
+
+def test_a_line_table_named_on_the_command_line_is_for_that_command_only(
+    my_pad, pad_file, tmp_path, clean_tables, capsys
+):
+    # --line-table registers its table for the command it is given to: a later command
+    # in the same process (cli.main called again, as tests and scripts do) must not
+    # find it, nor the pipeline's cached line verifier built from it
+    from tactile_grasp.perception.pipeline import _ridge_verifier
+
+    table = build_line_table(my_pad, thetas=np.radians([0.0, 3.0]), loads=(1.0, 3.0))
+    path = table.save(tmp_path / "t.npz")
+    before = list(verify_mod._REGISTERED)
+    argv = ["eval", "perception", "--pad", str(pad_file), "--n", "1", "--no-progress"]
+    assert main([*argv, "--json", "--line-table", str(path)]) == 0
+    capsys.readouterr()
+    assert verify_mod._REGISTERED == before
+    with pytest.raises(CheckpointError, match="no line table for a 12x12 pad"):
+        verify_mod.table_for(my_pad)
+    assert _ridge_verifier(12, 12, 1.25e-3) is None
+    # a refused command leaves none behind either
+    assert main([*argv, "--n", "0", "--line-table", str(path)]) == 2
+    capsys.readouterr()
+    assert verify_mod._REGISTERED == before

@@ -27,6 +27,7 @@ __all__ = [
     "pad_of",
     "add_line_table_argument",
     "register_table_of",
+    "keeps_line_tables",
     "detector_of",
     "check_output_file",
     "check_png_file",
@@ -146,9 +147,26 @@ def add_line_table_argument(parser) -> None:
     )
 
 
+def keeps_line_tables(run):
+    """Decorate a command's ``run``: the tables its ``--line-table`` registers
+    (:func:`register_table_of`) are unregistered when it returns or raises, so they do
+    not leak into a later command of the same process (``cli.main`` called again)."""
+    import functools
+
+    @functools.wraps(run)
+    def wrapper(args):
+        from tactile_grasp.perception.detector.verify import _registrations_restored
+
+        with _registrations_restored():
+            return run(args)
+
+    return wrapper
+
+
 def register_table_of(flag: str, value: Any):
     """Register the table a ``--line-table`` flag names (None: nothing); before the
-    detector is loaded, whose verifier looks it up then."""
+    detector is loaded, whose verifier looks it up then. For the command only: its
+    ``run`` is decorated with :func:`keeps_line_tables`."""
     if value is None:
         return None
     from tactile_grasp.exceptions import CheckpointError

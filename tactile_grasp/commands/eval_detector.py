@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 
 from . import CommandResult
+from ._args import keeps_line_tables
 
 HELP = "evaluate the contact detector on fresh off-grid simulated frames"
 
@@ -169,6 +170,7 @@ def default_multi_n(n: int) -> int:
     return min(MULTI_N, n)
 
 
+@keeps_line_tables  # its --line-table is for this command only
 def run(args) -> CommandResult:
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.perception.detector.data import (

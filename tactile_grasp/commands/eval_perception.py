@@ -24,6 +24,7 @@ import math
 import sys
 
 from . import CommandResult
+from ._args import keeps_line_tables
 
 HELP = "accuracy of segmentation, normals, edges and contact axes on fresh simulated frames"
 
@@ -79,6 +80,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
 
 
+@keeps_line_tables  # its --line-table is for this command only
 def run(args) -> CommandResult:
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.perception.evaluate import evaluate

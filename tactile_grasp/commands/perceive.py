@@ -20,6 +20,7 @@ import sys
 import numpy as np
 
 from . import CommandResult
+from ._args import keeps_line_tables
 
 NAME = "perceive"
 HELP = "show what the perception and the detector see in recorded frames (.npz or .npy)"
@@ -179,6 +180,7 @@ def _box_text(box) -> str:
     return "(" + ", ".join(f"{float(v):.1f}" for v in box) + ")"
 
 
+@keeps_line_tables  # its --line-table is for this command only
 def run(args) -> CommandResult:
     from tactile_grasp.perception import perceive
     from tactile_grasp.perception.detector.detector import no_contact_reason

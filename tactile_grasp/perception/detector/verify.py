@@ -92,6 +92,7 @@ import math
 import threading
 import time
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -1133,6 +1134,22 @@ def register_line_table(table: Any) -> LineTable:
 
     _ridge_verifier.cache_clear()  # it may hold "no table" for this geometry
     return table
+
+
+@contextmanager
+def _registrations_restored():
+    """Undo, on leaving, the tables :func:`register_line_table` registered inside (a
+    command's ``--line-table`` is for that command only: ``cli.main`` called again in
+    the same process must not find it), and the pipeline's verifiers built from them."""
+    before = list(_REGISTERED)
+    try:
+        yield
+    finally:
+        if len(_REGISTERED) != len(before) or any(a is not b for a, b in zip(_REGISTERED, before)):
+            _REGISTERED[:] = before
+            from ..pipeline import _ridge_verifier
+
+            _ridge_verifier.cache_clear()
 
 
 def _table_of(rows: int, cols: int, pitch: float) -> LineTable:
