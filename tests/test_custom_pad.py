@@ -294,3 +294,23 @@ def test_a_line_table_named_on_the_command_line_is_for_that_command_only(
     assert main([*argv, "--n", "0", "--line-table", str(path)]) == 2
     capsys.readouterr()
     assert verify_mod._REGISTERED == before
+
+
+def test_train_detector_refuses_frames_of_another_pad_of_the_same_geometry(
+    my_pad, cache, tmp_path, capsys
+):
+    # the cache's frames record their whole pad: a --pad of the same grid and pitch but
+    # another elastomer is another pad (before: accepted, trained on the cache's pad,
+    # which the weights then recorded, and validated on the --pad file's)
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({**my_pad.to_dict(), "E_Pa": 0.9e6}))
+    out = tmp_path / "o.pt"
+    argv = ["train", "detector", "--cache", str(cache), "--epochs", "1", "--val-n", "2"]
+    assert main([*argv, "--pad", str(other), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert f"--pad={str(other)!r}" in err and "E_Pa 800000.0 there, 900000.0 here" in err
+    assert not out.exists()
+    # the pad the frames record, given as --pad, is theirs
+    same = tmp_path / "same.json"
+    same.write_text(json.dumps(my_pad.to_dict()))
+    assert main([*argv, "--pad", str(same), "--out", str(out), "--no-progress"]) == 0

@@ -107,23 +107,41 @@ def add_arguments(parser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
-def _check_frames_pad(flag: str, where: str, fs, pad) -> None:
-    """Frames read from ``where`` (``--data`` / ``--cache``) must be of ``pad``'s
-    geometry when ``--pad`` named one."""
+def _check_frames_pad(flag: str, where: str, fs, pad, value: str) -> None:
+    """Frames read from ``where`` (``--data`` / ``--cache``) must be of the pad that
+    ``--pad`` (``value``) named: its geometry, and the whole pad where the frames
+    record it (``meta["pad_properties"]``: the weights record that pad, the validation
+    frames are simulated on ``--pad``'s)."""
+    from tactile_grasp.exceptions import InputError
+
     have = fs.pad
     same = (int(have["rows"]), int(have["cols"])) == (pad.rows, pad.cols) and abs(
         float(have["pitch_m"]) - pad.pitch
     ) <= 1e-9 * max(pad.pitch, 1.0)
     if not same:
-        from tactile_grasp.exceptions import InputError
-
         raise InputError(
             "--pad",
-            pad.name,
+            value,
             f"the pad of the frames in {flag} {where}: '{have['name']}' ({have['rows']}x"
             f"{have['cols']} at {float(have['pitch_m']) * 1e3:g} mm), not {pad.rows}x"
             f"{pad.cols} at {pad.pitch * 1e3:g} mm (leave --pad out to train for theirs)",
         )
+    props = fs.meta.get("pad_properties") if isinstance(fs.meta, dict) else None
+    if isinstance(props, dict):
+        mine = pad.to_dict()
+        differ = [
+            f"{k} {props.get(k)!r} there, {mine.get(k)!r} here"
+            for k in sorted(set(props) | set(mine))
+            if props.get(k) != mine.get(k)
+        ]
+        if differ:
+            raise InputError(
+                "--pad",
+                value,
+                f"the pad the frames in {flag} {where} were simulated on, "
+                f"'{props.get('name')}' ({'; '.join(differ)}); leave --pad out to train "
+                "for theirs",
+            )
 
 
 def _check_outputs_spare_inputs(args) -> None:
@@ -250,11 +268,11 @@ def run(args) -> CommandResult:
     if args.data:
         fs = load_store(args.data, "train")
         if pad is not None:
-            _check_frames_pad("--data", args.data, fs, pad)
+            _check_frames_pad("--data", args.data, fs, pad, args.pad)
     elif args.cache and Path(args.cache).exists():
         fs = FrameSet.load(args.cache)
         if pad is not None:
-            _check_frames_pad("--cache", args.cache, fs, pad)
+            _check_frames_pad("--cache", args.cache, fs, pad, args.pad)
         if noise is not None and fs.meta.get("noise_fs") != noise:
             raise InputError(
                 "--noise",
