@@ -314,3 +314,17 @@ def test_train_detector_refuses_frames_of_another_pad_of_the_same_geometry(
     same = tmp_path / "same.json"
     same.write_text(json.dumps(my_pad.to_dict()))
     assert main([*argv, "--pad", str(same), "--out", str(out), "--no-progress"]) == 0
+
+
+def test_perceive_says_why_the_detector_has_no_verifier(tmp_path, capsys):
+    # weights saved without a verifier, for a pad whose table is shipped: the summary
+    # must not send the user after a line table (--line-table) that exists
+    off = Detector.pretrained().with_nms(verify=False).save(tmp_path / "off.pt")
+    frame = tmp_path / "f.npz"
+    assert main(["simulate", "--object", "hex_key", "--out", str(frame)]) == 0
+    capsys.readouterr()
+    assert main(["perceive", str(frame), "--weights", str(off), "--json"]) == 0
+    text = _last_json(capsys)["detector"]["text"]
+    assert "no line table" not in text and "saved without" in text
+    assert main(["perceive", str(frame), "--json"]) == 0
+    assert "hex/Torx verifier on" in _last_json(capsys)["detector"]["text"]

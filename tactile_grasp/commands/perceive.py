@@ -168,11 +168,14 @@ def _detector(pad, det, weights=None):
             f"{pad.name} ({pad.rows}x{pad.cols} at {pad.pitch * 1e3:g} mm); train one "
             "for it (tactile-grasp train detector --pad FILE.json)"
         )
-    verifier = (
-        "hex/Torx verifier on"
-        if det.verifier is not None
-        else "no hex/Torx verifier (no line table for this pad: --line-table)"
-    )
+    if det.verifier is not None:
+        verifier = "hex/Torx verifier on"
+    elif not det._verify:
+        verifier = "hex/Torx verifier off (the weights were saved without one)"
+    elif det._pair is None:
+        verifier = "no hex/Torx verifier (no hex_key and star_key classes)"
+    else:
+        verifier = "no hex/Torx verifier (no line table for this pad: --line-table)"
     return det, (f"{which} ({det.pad['name']}; classes {', '.join(det.class_names)}; {verifier})")
 
 
