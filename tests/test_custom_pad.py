@@ -144,6 +144,8 @@ def test_a_data_set_of_a_pad_file_through_worker_processes(pad_file, my_pad, tmp
 
     fs = load_store(tmp_path / "ds", "train")
     assert fs.forces.shape[0] > 0 and fs.forces.shape[1:] == (12, 12, 3)
+    # the frames read back keep the whole pad (weights trained --data DIR record it)
+    assert TactilePad.from_dict(fs.meta["pad_properties"]) == my_pad
     # the worker processes rebuilt the pad of the file (its elastomer) from its record:
     # the frames this process renders, bit for bit
     one = [*argv[:-5], "--workers", "1", "--shard-size", "8", "--no-progress"]
@@ -181,6 +183,9 @@ def test_a_registered_line_table_gives_a_pad_of_ones_own_its_verifier(
     )
     assert mine.verifier is None  # no table for it yet
     saved = mine.save(tmp_path / "mine.pt")  # weights trained before their table was built
+    from tactile_grasp.perception.pipeline import _ridge_verifier
+
+    assert _ridge_verifier(12, 12, 1.25e-3) is None  # cached: no table for it yet
     verify_mod.register_line_table(path)
     # loaded once the table is registered, they verify (their checkpoint kept the wish)
     assert Detector.load(saved).verifier is not None
@@ -191,9 +196,7 @@ def test_a_registered_line_table_gives_a_pad_of_ones_own_its_verifier(
     assert v.pad == my_pad
     again = mine.with_nms(verify=True)
     assert again.verifier is not None and again.verifier.pad == my_pad
-    # the perception pipeline's line tests find it too
-    from tactile_grasp.perception.pipeline import _ridge_verifier
-
+    # the perception pipeline's line tests find it too (the cached "none" was dropped)
     assert _ridge_verifier(12, 12, 1.25e-3) is not None
     # on the command line --line-table turns the verifier on, also for weights saved
     # without one (as this package saved weights trained before their table was built)
@@ -214,6 +217,10 @@ def test_a_registered_line_table_gives_a_pad_of_ones_own_its_verifier(
     assert main(["perceive", str(frame), "--no-detect", "--line-table", str(bad)]) == 2
     assert "--line-table=" in capsys.readouterr().err
     assert main(["perceive", str(frame), "--no-detect", "--line-table", str(path)]) == 0
+    capsys.readouterr()
+    pv = ["perceive", str(frame), "--weights", str(off), "--json"]
+    assert main([*pv, "--line-table", str(path)]) == 0
+    assert "hex/Torx verifier on" in _last_json(capsys)["detector"]["text"]
 
 
 def test_eval_perception_on_a_pad_file(pad_file, capsys):
@@ -328,3 +335,12 @@ def test_perceive_says_why_the_detector_has_no_verifier(tmp_path, capsys):
     assert "no line table" not in text and "saved without" in text
     assert main(["perceive", str(frame), "--json"]) == 0
     assert "hex/Torx verifier on" in _last_json(capsys)["detector"]["text"]
+
+
+def test_simulator_sources_of_two_pads_of_one_name_keep_their_own_simulators(my_pad):
+    from tactile_grasp.dataset.simulator import SimulatorSource
+
+    soft = replace(my_pad, E=get_pad().E)  # the same name, another elastomer
+    a, b = SimulatorSource(pad=my_pad), SimulatorSource(pad=soft)
+    assert a._simulator() is not b._simulator()
+    assert a._simulator().pad == my_pad and b._simulator().pad == soft

@@ -203,6 +203,16 @@ def test_a_trial_that_raises_names_itself_for_a_rerun(monkeypatch):
     assert note.startswith("in trial 0 of run_trials('knob', 'knob_eccentric', seed=5")
     assert f"run_trial('knob_eccentric', {trial_mod.trial_seed(5, 0)}" in note
 
+    # with options, the rerun the note names passes them too
+    def boom_at(name, seed, faults="none", recorder=None, *, target=None):
+        raise RuntimeError("boom")
+
+    with pytest.raises(RuntimeError) as info:
+        trial_mod.run_trials(
+            "knob", trials=1, seed=5, progress=False, trial_fn=boom_at, options={"target": 0.5}
+        )
+    assert info.value.__notes__[0].endswith("faults='none', target=0.5)")
+
 
 def test_knob_flags_set_the_turn_and_a_detent_turn_stays_when_released(capsys):
     import math
