@@ -144,6 +144,8 @@ def test_a_data_set_of_a_pad_file_through_worker_processes(pad_file, my_pad, tmp
 
     fs = load_store(tmp_path / "ds", "train")
     assert fs.forces.shape[0] > 0 and fs.forces.shape[1:] == (12, 12, 3)
+    # the frames read back keep the whole pad (weights trained --data DIR record it)
+    assert TactilePad.from_dict(fs.meta["pad_properties"]) == my_pad
     # the worker processes rebuilt the pad of the file (its elastomer) from its record:
     # the frames this process renders, bit for bit
     one = [*argv[:-5], "--workers", "1", "--shard-size", "8", "--no-progress"]
@@ -181,6 +183,9 @@ def test_a_registered_line_table_gives_a_pad_of_ones_own_its_verifier(
     )
     assert mine.verifier is None  # no table for it yet
     saved = mine.save(tmp_path / "mine.pt")  # weights trained before their table was built
+    from tactile_grasp.perception.pipeline import _ridge_verifier
+
+    assert _ridge_verifier(12, 12, 1.25e-3) is None  # cached: no table for it yet
     verify_mod.register_line_table(path)
     # loaded once the table is registered, they verify (their checkpoint kept the wish)
     assert Detector.load(saved).verifier is not None
@@ -191,9 +196,7 @@ def test_a_registered_line_table_gives_a_pad_of_ones_own_its_verifier(
     assert v.pad == my_pad
     again = mine.with_nms(verify=True)
     assert again.verifier is not None and again.verifier.pad == my_pad
-    # the perception pipeline's line tests find it too
-    from tactile_grasp.perception.pipeline import _ridge_verifier
-
+    # the perception pipeline's line tests find it too (the cached "none" was dropped)
     assert _ridge_verifier(12, 12, 1.25e-3) is not None
     # on the command line --line-table turns the verifier on, also for weights saved
     # without one (as this package saved weights trained before their table was built)
@@ -214,6 +217,10 @@ def test_a_registered_line_table_gives_a_pad_of_ones_own_its_verifier(
     assert main(["perceive", str(frame), "--no-detect", "--line-table", str(bad)]) == 2
     assert "--line-table=" in capsys.readouterr().err
     assert main(["perceive", str(frame), "--no-detect", "--line-table", str(path)]) == 0
+    capsys.readouterr()
+    pv = ["perceive", str(frame), "--weights", str(off), "--json"]
+    assert main([*pv, "--line-table", str(path)]) == 0
+    assert "hex/Torx verifier on" in _last_json(capsys)["detector"]["text"]
 
 
 def test_eval_perception_on_a_pad_file(pad_file, capsys):
@@ -437,3 +444,70 @@ def test_train_detector_in_python_records_the_pad_it_is_given(my_pad, cache):
 
     with pytest.raises(ShapeError, match=r"\(N, 10, 12, 3\)"):
         train_detector(*args, replace(my_pad, rows=10), cfg)
+
+
+def test_a_line_table_named_on_the_command_line_is_for_that_command_only(
+    my_pad, pad_file, tmp_path, clean_tables, capsys
+):
+    # --line-table registers its table for the command it is given to: a later command
+    # in the same process (cli.main called again, as tests and scripts do) must not
+    # find it, nor the pipeline's cached line verifier built from it
+    from tactile_grasp.perception.pipeline import _ridge_verifier
+
+    table = build_line_table(my_pad, thetas=np.radians([0.0, 3.0]), loads=(1.0, 3.0))
+    path = table.save(tmp_path / "t.npz")
+    before = list(verify_mod._REGISTERED)
+    argv = ["eval", "perception", "--pad", str(pad_file), "--n", "1", "--no-progress"]
+    assert main([*argv, "--json", "--line-table", str(path)]) == 0
+    capsys.readouterr()
+    assert verify_mod._REGISTERED == before
+    with pytest.raises(CheckpointError, match="no line table for a 12x12 pad"):
+        verify_mod.table_for(my_pad)
+    assert _ridge_verifier(12, 12, 1.25e-3) is None
+    # a refused command leaves none behind either
+    assert main([*argv, "--n", "0", "--line-table", str(path)]) == 2
+    capsys.readouterr()
+    assert verify_mod._REGISTERED == before
+
+
+def test_train_detector_refuses_frames_of_another_pad_of_the_same_geometry(
+    my_pad, cache, tmp_path, capsys
+):
+    # the cache's frames record their whole pad: a --pad of the same grid and pitch but
+    # another elastomer is another pad (before: accepted, trained on the cache's pad,
+    # which the weights then recorded, and validated on the --pad file's)
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({**my_pad.to_dict(), "E_Pa": 0.9e6}))
+    out = tmp_path / "o.pt"
+    argv = ["train", "detector", "--cache", str(cache), "--epochs", "1", "--val-n", "2"]
+    assert main([*argv, "--pad", str(other), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "error: --pad='" in err and "E_Pa (800000.0 there, 900000.0 here)" in err
+    assert not out.exists()
+    # the pad the frames record, given as --pad, is theirs
+    same = tmp_path / "same.json"
+    same.write_text(json.dumps(my_pad.to_dict()))
+    assert main([*argv, "--pad", str(same), "--out", str(out), "--no-progress"]) == 0
+
+
+def test_perceive_says_why_the_detector_has_no_verifier(tmp_path, capsys):
+    # weights saved without a verifier, for a pad whose table is shipped: the summary
+    # must not send the user after a line table (--line-table) that exists
+    off = Detector.pretrained().with_nms(verify=False).save(tmp_path / "off.pt")
+    frame = tmp_path / "f.npz"
+    assert main(["simulate", "--object", "hex_key", "--out", str(frame)]) == 0
+    capsys.readouterr()
+    assert main(["perceive", str(frame), "--weights", str(off), "--json"]) == 0
+    text = _last_json(capsys)["detector"]["text"]
+    assert "no line table" not in text and "saved without" in text
+    assert main(["perceive", str(frame), "--json"]) == 0
+    assert "hex/Torx verifier on" in _last_json(capsys)["detector"]["text"]
+
+
+def test_simulator_sources_of_two_pads_of_one_name_keep_their_own_simulators(my_pad):
+    from tactile_grasp.dataset.simulator import SimulatorSource
+
+    soft = replace(my_pad, E=get_pad().E)  # the same name, another elastomer
+    a, b = SimulatorSource(pad=my_pad), SimulatorSource(pad=soft)
+    assert a._simulator() is not b._simulator()
+    assert a._simulator().pad == my_pad and b._simulator().pad == soft

@@ -20,6 +20,7 @@ import sys
 import numpy as np
 
 from . import CommandResult
+from ._args import keeps_line_tables
 
 NAME = "perceive"
 HELP = "show what the perception and the detector see in recorded frames (.npz or .npy)"
@@ -167,11 +168,14 @@ def _detector(pad, det, weights=None):
             f"{pad.name} ({pad.rows}x{pad.cols} at {pad.pitch * 1e3:g} mm); train one "
             "for it (tactile-grasp train detector --pad FILE.json)"
         )
-    verifier = (
-        "hex/Torx verifier on"
-        if det.verifier is not None
-        else "no hex/Torx verifier (no line table for this pad: --line-table)"
-    )
+    if det.verifier is not None:
+        verifier = "hex/Torx verifier on"
+    elif not det._verify_wanted:
+        verifier = "hex/Torx verifier off (the weights were saved without one)"
+    elif det._pair is None:
+        verifier = "no hex/Torx verifier (no hex_key and star_key classes)"
+    else:
+        verifier = "no hex/Torx verifier (no line table for this pad: --line-table)"
     return det, (f"{which} ({det.pad['name']}; classes {', '.join(det.class_names)}; {verifier})")
 
 
@@ -179,6 +183,7 @@ def _box_text(box) -> str:
     return "(" + ", ".join(f"{float(v):.1f}" for v in box) + ")"
 
 
+@keeps_line_tables  # its --line-table is for this command only
 def run(args) -> CommandResult:
     from tactile_grasp.perception import perceive
     from tactile_grasp.perception.detector.detector import no_contact_reason
