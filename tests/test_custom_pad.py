@@ -511,3 +511,23 @@ def test_simulator_sources_of_two_pads_of_one_name_keep_their_own_simulators(my_
     a, b = SimulatorSource(pad=my_pad), SimulatorSource(pad=soft)
     assert a._simulator() is not b._simulator()
     assert a._simulator().pad == my_pad and b._simulator().pad == soft
+
+
+def test_a_gate_off_for_want_of_its_pad_stays_wanted_through_a_checkpoint(
+    my_pad, tmp_path, monkeypatch
+):
+    # weights of a pad neither recorded nor a preset run without their no-contact gate;
+    # saved so, they kept it off even once the pad became known (its state() saved
+    # whether a gate ran, not whether one was wanted)
+    from tactile_grasp.sensor import pad as pad_mod
+
+    lab = replace(my_pad, name="lab_pad_gate")
+    det = _untrained_detector(lab)
+    det = Detector(det.model, det.class_names, {**det.pad, "name": "lab_pad_gate"}, training={})
+    assert not det.contact_gate
+    path = det.save(tmp_path / "lab.pt")
+    monkeypatch.setitem(pad_mod.PAD_PRESETS, "lab_pad_gate", lab)  # register_pad, undone
+    again = Detector.load(path)
+    assert again.contact_gate and again.trained_pad() == lab
+    off = Detector(det.model, det.class_names, det.pad, training={}, contact_gate=False)
+    assert not Detector.load(off.save(tmp_path / "off.pt")).contact_gate

@@ -424,6 +424,9 @@ class Detector:
         self._verify_wanted = verifier is not None
         self.verify_exact = check_flag("verify_exact", verify_exact)
         check_flag("contact_gate", contact_gate)
+        # wanted, as for the verifier: weights of a pad neither recorded nor a preset run
+        # without a gate, but their checkpoint keeps it wanted
+        self._gate_wanted = bool(contact_gate)
         # the gate's pad and its noise σ_n [N] (the training sensor's white noise and
         # offset spread times the normal full scale: the default preset's, at the
         # white noise the weights were trained at); None: no gate
@@ -852,7 +855,7 @@ class Detector:
                 # wanted, not made: "auto" without a table yet is still "auto"
                 "verify": self._verify_wanted,
                 "verify_exact": self.verify_exact,
-                "contact_gate": self.contact_gate,
+                "contact_gate": self._gate_wanted,
                 "alternatives": self.alternatives,
             },
             "training": self.training,
