@@ -56,6 +56,10 @@ def synthetic_set(n, seed, rows=16, cols=16):
 
 
 PAD = {"name": "synthetic_16x16", "rows": 16, "cols": 16, "pitch_m": 1e-3}
+# the synthetic pad is no TactilePad: trained on it, the weights say they have no gate
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:train_detector. the weights do not know the whole pad 'synthetic_16x16'"
+)
 NAMES = ("square", "two_bars", "wide_bar")
 
 
