@@ -531,3 +531,18 @@ def test_a_gate_off_for_want_of_its_pad_stays_wanted_through_a_checkpoint(
     assert again.contact_gate and again.trained_pad() == lab
     off = Detector(det.model, det.class_names, det.pad, training={}, contact_gate=False)
     assert not Detector.load(off.save(tmp_path / "off.pt")).contact_gate
+
+
+def test_a_table_of_the_pad_itself_comes_before_one_of_its_geometry(clean_tables):
+    # a registered table of a pad of one's own with the default pad's grid and pitch
+    # (another elastomer) displaced the shipped table for the shipped weights
+    default = get_pad("fingertip_16x16")
+    stiff = replace(default, name="stiff_16x16", E=0.9e6)
+    shipped = verify_mod.table_for(default)
+    mine = build_line_table(stiff, thetas=np.radians([0.0, 3.0]), loads=(1.0, 3.0))
+    verify_mod.register_line_table(mine)
+    assert verify_mod.table_for(default) is shipped  # the preset's own, as before
+    assert verify_mod.table_for(stiff) is mine  # its own, registered
+    other = replace(default, name="soft_16x16", E=0.3e6)  # no table of its own:
+    assert verify_mod.table_for(other) is mine  # one of its geometry, registered first
+    assert Detector.pretrained().verifier.table is shipped

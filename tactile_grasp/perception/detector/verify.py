@@ -1152,13 +1152,37 @@ def _registrations_restored():
             _ridge_verifier.cache_clear()
 
 
-def _table_of(rows: int, cols: int, pitch: float) -> LineTable:
-    """The registered or shipped table of a pad geometry, or :class:`CheckpointError`."""
+def _same_pad(table: LineTable, pad: Any) -> bool:
+    """Whether ``table`` was built for ``pad`` itself (its elastomer and ranges too, not
+    only its geometry), as far as the table records its pad."""
+    try:
+        mine = table.pad_model()
+    except CheckpointError:
+        return False
+    strip = {"name"}
+    a, b = mine.to_dict(), pad.to_dict()
+    return {k: v for k, v in a.items() if k not in strip} == {
+        k: v for k, v in b.items() if k not in strip
+    }
+
+
+def _table_of(rows: int, cols: int, pitch: float, pad: Any = None) -> LineTable:
+    """The registered or shipped table of a pad geometry, or :class:`CheckpointError`;
+    with ``pad`` (a ``TactilePad`` of that geometry), one built for that very pad comes
+    first (a registered table of another pad of the same grid does not displace the
+    shipped table of a preset), then any of the geometry (registered ones first)."""
     tables = (*_REGISTERED, *_shipped_tables())
-    for t in tables:
-        rec = t.pad
-        if (rec["rows"], rec["cols"]) == (rows, cols) and abs(rec["pitch_m"] - pitch) <= 1e-12:
-            return t
+    fits = [
+        t
+        for t in tables
+        if (t.pad["rows"], t.pad["cols"]) == (rows, cols) and abs(t.pad["pitch_m"] - pitch) <= 1e-12
+    ]
+    if pad is not None:
+        for t in fits:
+            if _same_pad(t, pad):
+                return t
+    if fits:
+        return fits[0]
     raise CheckpointError(
         f"no line table for a {rows}x{cols} pad at {pitch * 1e3:g} mm (tables: "
         f"{', '.join(t.pad['name'] for t in tables)}; build one with build_line_table(pad) "
@@ -1168,9 +1192,9 @@ def _table_of(rows: int, cols: int, pitch: float) -> LineTable:
 
 
 def table_for(pad: Any) -> LineTable:
-    """The table for ``pad`` (a ``TactilePad`` or preset name; matched by its geometry:
-    rows, cols, pitch): a registered one (:func:`register_line_table`), else a shipped
-    one, read once per process.
+    """The table for ``pad`` (a ``TactilePad`` or preset name): one built for that pad
+    (registered with :func:`register_line_table` or shipped), else one of its geometry
+    (rows, cols, pitch; registered ones first), read once per process.
 
     Raises:
         CheckpointError: no shipped table is for that geometry.
@@ -1179,7 +1203,7 @@ def table_for(pad: Any) -> LineTable:
 
     p = get_pad(pad)
     try:
-        return _table_of(int(p.rows), int(p.cols), float(p.pitch))
+        return _table_of(int(p.rows), int(p.cols), float(p.pitch), p)
     except CheckpointError as exc:
         raise CheckpointError(f"pad '{p.name}': {exc}") from None
 
