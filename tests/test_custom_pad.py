@@ -274,9 +274,17 @@ def test_weights_trained_at_another_noise_gate_and_verify_at_it(tmp_path, capsys
     assert _last_json(capsys)["noise"] == 0.05
     assert main([*ev, "--no-progress", "--noise", "0.02"]) == 0
     assert _last_json(capsys)["noise"] == 0.02
-    # a cache at another noise than --noise names is refused
+    # a cache at another noise than --noise names is refused, and one at another noise
+    # than the preset's without --noise
     assert main([*argv, "--out", str(out), "--noise", "0.03"]) == 2
     assert "--noise=0.03: expected the noise of the frames in --cache" in capsys.readouterr().err
+    assert main([*argv, "--out", str(out)]) == 2
+    assert "--noise 0.05, or another --cache file" in capsys.readouterr().err
+    # the preset's own noise named on a cache that records none is that cache's
+    plain = tmp_path / "plain.npz"
+    simulate_frames("train", seed=0, n_frames=24).save(plain)
+    argv[3] = str(plain)
+    assert main([*argv, "--out", str(tmp_path / "p.pt"), "--no-progress", "--noise", "0.02"]) == 0
 
 
 @pytest.fixture(scope="module")

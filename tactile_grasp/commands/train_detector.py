@@ -165,12 +165,12 @@ def _check_cache_flags(path: str, fs, args) -> None:
         "jitter": bool(args.jitter),
         "n_seeds": int(args.n_seeds),
         "gravity": args.gravity,
-        # as simulate_frames records them: the preset, and the white noise when given
-        "faults": args.faults
-        if getattr(args, "noise", None) is None
-        else f"{args.faults}, noise={float(args.noise):g}",
+        "faults": args.faults,  # the preset (its white noise: _check_cache_noise)
     }
-    changed = [k for k, v in want.items() if k in meta and meta[k] != v]
+    have = {**meta}
+    if isinstance(have.get("faults"), str):  # "default, noise=0.05": the preset's name
+        have["faults"] = have["faults"].split(",")[0]
+    changed = [k for k, v in want.items() if k in have and have[k] != v]
     if changed:
         from tactile_grasp.exceptions import InputError
 
@@ -178,8 +178,37 @@ def _check_cache_flags(path: str, fs, args) -> None:
             "--cache",
             path,
             "a cache of frames simulated with these flags; it holds "
-            + ", ".join(f"{k}={meta[k]!r} (asked: {want[k]!r})" for k in changed)
+            + ", ".join(f"{k}={have[k]!r} (asked: {want[k]!r})" for k in changed)
             + " (name another --cache file to simulate them, or give its flags)",
+        )
+
+
+def _check_cache_noise(path: str, fs, faults: str, noise) -> None:
+    """A ``--cache`` read back holds frames at the white noise they were simulated with:
+    ``--noise`` must be it (the preset's when the cache records none), and a cache at
+    another noise than the preset's needs ``--noise`` (the weights record it)."""
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.sensor import get_faults
+
+    if fs.meta.get("source") != "simulator":
+        return
+    recorded = fs.meta.get("noise_fs")
+    preset = get_faults(faults).noise if faults != "mixed" else None
+    have = recorded if recorded is not None else preset
+    if noise is not None and (have is None or abs(float(have) - float(noise)) > 1e-12):
+        raise InputError(
+            "--noise",
+            noise,
+            f"the noise of the frames in --cache {path} "
+            f"({'the presets of the mix' if have is None else f'{have:g}'}; leave --noise out "
+            "or name another --cache file)",
+        )
+    if noise is None and recorded is not None and preset is not None and recorded != preset:
+        raise InputError(
+            "--cache",
+            path,
+            f"frames at the white noise of --noise (they are at {recorded:g}): --noise "
+            f"{recorded:g}, or another --cache file",
         )
 
 
@@ -308,14 +337,8 @@ def run(args) -> CommandResult:
         fs = FrameSet.load(args.cache)
         if pad is not None:
             _check_frames_pad("--cache", args.cache, fs, pad, args.pad)
-        if noise is not None and fs.meta.get("noise_fs") != noise:
-            raise InputError(
-                "--noise",
-                noise,
-                f"the noise of the frames in --cache {args.cache} "
-                f"({fs.meta.get('noise_fs', 'the preset default')}; leave --noise out)",
-            )
         _check_cache_flags(args.cache, fs, args)
+        _check_cache_noise(args.cache, fs, args.faults, noise)
     else:
         fs = simulate_frames(
             "train",
