@@ -8,7 +8,7 @@ of one's own to both. The hand package, a floor below the sensor that never impo
 
 from __future__ import annotations
 
-__all__ = ["PAD_GRIDS", "PAD_FIELDS", "grid_size"]
+__all__ = ["PAD_GRIDS", "PAD_FIELDS", "PAD_FILES", "grid_size"]
 
 #: (rows, cols, pitch [m]) of each pad preset
 PAD_GRIDS: dict[str, tuple[int, int, float]] = {
@@ -16,6 +16,11 @@ PAD_GRIDS: dict[str, tuple[int, int, float]] = {
     "uskin_4x4": (4, 4, 4.7e-3),
     "fingertip_32x32": (32, 32, 0.5e-3),
 }
+
+#: pad files a hand file named as its pads' ``preset`` (``"my_pad.json"``): pad name ->
+#: absolute path; the hand package registers their grids in ``PAD_GRIDS``, and
+#: ``tactile_grasp.sensor.get_pad`` reads the whole pad from the file on first use
+PAD_FILES: dict[str, str] = {}
 
 #: the fields of ``tactile_grasp.sensor.TactilePad`` (a preset's own, not a hand file's)
 PAD_FIELDS = (

@@ -554,3 +554,51 @@ def test_a_table_of_the_pad_itself_comes_before_one_of_its_geometry(clean_tables
     other = replace(default, name="soft_16x16", E=0.3e6)  # no table of its own:
     assert verify_mod.table_for(other) is mine  # one of its geometry, registered first
     assert Detector.pretrained().verifier.table is shipped
+
+
+def test_a_hand_file_names_its_pads_file(my_pad, tmp_path, monkeypatch):
+    # a hand whose pads are no preset: its hand file names the pad file, and the planner
+    # (its reading checks) and get_pad know the pad without register_pad in Python
+    import shutil
+
+    from tactile_grasp._pad_grids import PAD_FILES, PAD_GRIDS
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.hand import Hand
+    from tactile_grasp.hand.pads import robots_dir
+    from tactile_grasp.planning import GraspPlanner
+    from tactile_grasp.sensor import PAD_PRESETS, TactileFrame
+    from tactile_grasp.tasks.tool import ToolTask
+
+    name = "hand_file_pad"
+    pad = replace(my_pad, name=name, normal_range=2.0)
+    for table in (PAD_FILES, PAD_GRIDS, PAD_PRESETS):  # undone after the test
+        monkeypatch.setitem(table, name, None)
+        del table[name]
+    shutil.copy(robots_dir() / "pinch_gripper.urdf", tmp_path / "gripper.urdf")
+    (tmp_path / "pads").mkdir()
+    (tmp_path / "pads" / "lab.json").write_text(json.dumps(pad.to_dict()))
+    hand_file = json.loads((robots_dir() / "pinch_gripper.pads.json").read_text())
+    hand_file["urdf"] = {"file": "gripper.urdf"}
+    for entry in hand_file["pads"]:
+        entry["preset"] = "pads/lab.json"  # relative to the hand file's folder
+        entry.pop("size")
+    path = tmp_path / "lab_gripper.pads.json"
+    path.write_text(json.dumps(hand_file))
+    hand = Hand.load(str(path))
+    assert {hand.pad(p).preset for p in ("left", "right")} == {name}
+    assert get_pad(name) == pad  # the whole pad, read from its file on first use
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    f = np.zeros((12, 12, 3))
+    f[6, 6, 2] = 10.0  # a reading of this 2 N pad (the default 0.5 N range: mN)
+    frames = {p: TactileFrame(f, pad, timestamp=0.01) for p in ("left", "right")}
+    planner.step(frames, hand.home(), 0.01)
+    # a pad file under a preset's name, or a missing one, is refused by its pad entry
+    (tmp_path / "pads" / "fake.json").write_text(
+        json.dumps({**pad.to_dict(), "name": "fingertip_16x16"})
+    )
+    for preset, text in (("pads/fake.json", "a name no preset"), ("pads/no.json", "existing")):
+        for entry in hand_file["pads"]:
+            entry["preset"] = preset
+        path.write_text(json.dumps(hand_file))
+        with pytest.raises(InputError, match=text):
+            Hand.load(str(path))

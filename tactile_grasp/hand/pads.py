@@ -11,8 +11,11 @@ to ``Hand.from_urdf``): it fixes the pad's taxel grid, the shape of its frames a
 planner's reading checks, so a pad left without one must not quietly become a
 ``fingertip_16x16`` next to pads that name another. It must name a preset of
 ``tactile_grasp.sensor.PAD_PRESETS`` when the entry is read (a typo is refused there,
-naming the file and the pad, not deep in the planner); a pad of your own is registered
-with ``tactile_grasp.sensor.register_pad`` before the hand is loaded. (The names and
+naming the file and the pad, not deep in the planner); a pad of your own is named by its
+pad file (``"preset": "my_pad.json"``, ``TactilePad.to_dict()``'s keys, relative to the
+hand file's folder: its grid is read here and registered under the pad's name, which
+no preset may have; the sensor reads the whole pad from the file on first use), or
+registered with ``tactile_grasp.sensor.register_pad`` before the hand is loaded. (The names and
 grids are read from ``tactile_grasp._pad_grids``: this floor never imports the sensor.) Only :class:`PadMount` built directly in Python
 keeps the default ``DEFAULT_PAD`` (``fingertip_16x16``), which its signature shows.
 
@@ -61,7 +64,7 @@ from .._checks import (
     check_point_within,
     check_positive,
 )
-from .._pad_grids import PAD_FIELDS, PAD_GRIDS, grid_size
+from .._pad_grids import PAD_FIELDS, PAD_FILES, PAD_GRIDS, grid_size
 from ..exceptions import InputError, OutOfRangeError, UnknownNameError
 from .errors import HandFileError
 
@@ -108,6 +111,48 @@ def _where(where: Any) -> Any:
 
 
 _OWN_PAD = "a pad of your own: tactile_grasp.sensor.register_pad(TactilePad(...)) first"
+
+
+def _pad_file_preset(name: str, value: str, where: Any) -> str:
+    """A pad entry's ``preset`` that is a pad file (``*.json``, relative to the hand
+    file's folder): its grid registered in ``PAD_GRIDS`` under the pad's name and the
+    file in ``PAD_FILES`` (the sensor reads the whole pad from it); returns the name.
+    Only the grid is read here (this floor never imports the sensor); the sensor checks
+    the rest of the file when the pad is first used."""
+    base = Path(where).parent if isinstance(where, (str, os.PathLike)) else Path.cwd()
+    path = (base / value).resolve()
+    try:
+        data = json.loads(path.read_text())
+    except OSError as exc:
+        raise InputError(name, value, "an existing pad file (JSON)", f"{path}: {exc}") from exc
+    except json.JSONDecodeError as exc:
+        raise InputError(name, value, "a pad file of JSON", f"{path}: {exc}") from exc
+    want = "a pad file of TactilePad.to_dict()'s keys (name, rows, cols, pitch_m, ...)"
+    if not isinstance(data, dict) or not all(k in data for k in ("name", "rows", "cols")):
+        raise InputError(name, value, want, str(path))
+    pad_name = data["name"]
+    if not isinstance(pad_name, str) or not pad_name:
+        raise InputError(f"{name} ({path}) name", pad_name, "a non-empty pad name")
+    try:
+        rows, cols = int(data["rows"]), int(data["cols"])
+        pitch = float(data["pitch_m"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(name, value, want, f"{path}: {exc!r}") from exc
+    other = PAD_FILES.get(pad_name)
+    if other is None and pad_name in PAD_GRIDS:
+        raise InputError(
+            f"{name} ({path}) name",
+            pad_name,
+            "a name no preset or registered pad has (the file would be another pad under "
+            "it): rename the pad in its file",
+        )
+    if other is not None and other != str(path):
+        raise InputError(
+            f"{name} ({path}) name", pad_name, f"a name no other pad file has ({other} has it)"
+        )
+    PAD_GRIDS[pad_name] = (rows, cols, pitch)
+    PAD_FILES[pad_name] = str(path)
+    return pad_name
 
 
 def _check_preset(name: str, value: Any) -> str:
@@ -290,7 +335,10 @@ class PadMount:
                 f"pad {name!r} has no 'preset': expected one of {', '.join(sorted(PAD_GRIDS))} "
                 "(required in every pad entry: it fixes the taxel grid; there is no default)",
             )
-        preset = _check_preset(f"{ctx}preset", data["preset"])
+        preset = data["preset"]
+        if isinstance(preset, str) and preset.lower().endswith(".json"):
+            preset = _pad_file_preset(f"{ctx}preset", preset, where)
+        preset = _check_preset(f"{ctx}preset", preset)
         if ("z_axis" in data) != ("x_axis" in data):
             given, missing = ("z_axis", "x_axis") if "z_axis" in data else ("x_axis", "z_axis")
             raise HandFileError(

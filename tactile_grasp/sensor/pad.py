@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import check_length, check_name, check_pitch, check_positive, check_range
-from .._pad_grids import PAD_GRIDS
+from .._pad_grids import PAD_FILES, PAD_GRIDS
 from ..exceptions import InputError, OutOfRangeError
 
 __all__ = [
@@ -411,5 +411,12 @@ def get_pad(name: str | TactilePad = DEFAULT_PAD) -> TactilePad:
     """
     if isinstance(name, TactilePad):
         return name
+    if isinstance(name, str) and name not in PAD_PRESETS and name in PAD_FILES:
+        # a pad file a hand file named: read whole on first use, then a preset
+        path = PAD_FILES[name]
+        pad = load_pad(path)
+        if pad.name != name or (pad.rows, pad.cols, pad.pitch) != PAD_GRIDS.get(name):
+            raise InputError("pad", name, f"the pad of its file {path} (it changed since)")
+        return register_pad(pad)
     check_name("pad", name, PAD_PRESETS)
     return PAD_PRESETS[name]
