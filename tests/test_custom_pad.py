@@ -602,3 +602,55 @@ def test_a_hand_file_names_its_pads_file(my_pad, tmp_path, monkeypatch):
         path.write_text(json.dumps(hand_file))
         with pytest.raises(InputError, match=text):
             Hand.load(str(path))
+
+
+def _hand_of_pad_file(tmp_path, monkeypatch, pad_record, name="hand_file_pad_2"):
+    """A pinch gripper whose hand file names ``pads/lab.json`` (``pad_record``) as the
+    preset of both pads; the registrations of ``name`` are undone after the test."""
+    import shutil
+
+    from tactile_grasp._pad_grids import PAD_FILES, PAD_GRIDS
+    from tactile_grasp.hand.pads import robots_dir
+    from tactile_grasp.sensor import PAD_PRESETS
+
+    for table in (PAD_FILES, PAD_GRIDS, PAD_PRESETS):
+        monkeypatch.setitem(table, name, None)
+        del table[name]
+    shutil.copy(robots_dir() / "pinch_gripper.urdf", tmp_path / "gripper.urdf")
+    (tmp_path / "pads").mkdir(exist_ok=True)
+    (tmp_path / "pads" / "lab.json").write_text(json.dumps({**pad_record, "name": name}))
+    hand_file = json.loads((robots_dir() / "pinch_gripper.pads.json").read_text())
+    hand_file["urdf"] = {"file": "gripper.urdf"}
+    for entry in hand_file["pads"]:
+        entry["preset"] = "pads/lab.json"
+        entry.pop("size")
+    path = tmp_path / "lab_gripper.pads.json"
+    path.write_text(json.dumps(hand_file))
+    return path
+
+
+@pytest.mark.parametrize(
+    "key, value, text",
+    [
+        ("rows", 8.5, "rows=8.5: expected an integer in"),  # was a hand of 8 rows
+        ("rows", "12", "rows='12': expected an integer in"),  # was 12 rows
+        ("cols", True, "cols=True: expected an integer in"),  # was 1 column
+        ("rows", -3, "rows=-3: expected an integer in"),  # was a negative 'size'
+        ("pitch_m", 0.0, "pitch_m=0"),
+        ("pitch_m", "nan", "pitch_m='nan'"),
+    ],
+)
+def test_a_pad_files_grid_is_checked_when_the_hand_file_is_read(
+    my_pad, tmp_path, monkeypatch, key, value, text
+):
+    # the grid of a hand file's pad file was truncated or coerced (int(8.5), int("12"),
+    # int(True)) into a hand of another grid, refused only at the sensor's first read
+    from tactile_grasp._pad_grids import PAD_GRIDS
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.hand import Hand
+
+    path = _hand_of_pad_file(tmp_path, monkeypatch, {**my_pad.to_dict(), key: value})
+    with pytest.raises(InputError, match=text) as info:
+        Hand.load(str(path))
+    assert "lab.json" in str(info.value) and "pad 'left' preset" in str(info.value)
+    assert "hand_file_pad_2" not in PAD_GRIDS  # nothing registered

@@ -61,6 +61,7 @@ from .._checks import (
     as_finite_float,
     check_name,
     check_nonnegative,
+    check_pitch,
     check_point_within,
     check_positive,
 )
@@ -133,11 +134,15 @@ def _pad_file_preset(name: str, value: str, where: Any) -> str:
     pad_name = data["name"]
     if not isinstance(pad_name, str) or not pad_name:
         raise InputError(f"{name} ({path}) name", pad_name, "a non-empty pad name")
-    try:
-        rows, cols = int(data["rows"]), int(data["cols"])
-        pitch = float(data["pitch_m"])
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(name, value, want, f"{path}: {exc!r}") from exc
+    if "pitch_m" not in data:
+        raise InputError(name, value, want, f"{path}: no 'pitch_m'")
+    # checked as TactilePad checks them (a pad file's 8.5 or "8" rows is no 8-row grid)
+    for k in ("rows", "cols"):
+        v = data[k]
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 4096:
+            raise InputError(f"{name} ({path}) {k}", v, "an integer in [1, 4096] (taxels)")
+    rows, cols = data["rows"], data["cols"]
+    pitch = check_pitch(f"{name} ({path}) pitch_m", data["pitch_m"])
     other = PAD_FILES.get(pad_name)
     if other is None and pad_name in PAD_GRIDS:
         raise InputError(
