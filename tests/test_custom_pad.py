@@ -654,3 +654,22 @@ def test_a_pad_files_grid_is_checked_when_the_hand_file_is_read(
         Hand.load(str(path))
     assert "lab.json" in str(info.value) and "pad 'left' preset" in str(info.value)
     assert "hand_file_pad_2" not in PAD_GRIDS  # nothing registered
+
+
+def test_a_pad_file_whose_grid_changed_since_it_was_read_is_refused(my_pad, tmp_path, monkeypatch):
+    # a hand file read again after its pad file's grid was edited made a hand of the new
+    # grid, while the sensor's pad (and the hands loaded before) kept the old one
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.hand import Hand
+
+    path = _hand_of_pad_file(tmp_path, monkeypatch, my_pad.to_dict())
+    first = Hand.load(str(path))
+    assert get_pad("hand_file_pad_2").rows == 12
+    edited = {**my_pad.to_dict(), "name": "hand_file_pad_2", "rows": 10, "cols": 10}
+    (tmp_path / "pads" / "lab.json").write_text(json.dumps(edited))
+    with pytest.raises(InputError, match=r"grid='10x10 at 1.25 mm': expected the grid of pad"):
+        Hand.load(str(path))
+    assert get_pad("hand_file_pad_2").rows == 12 and first.pad("left").size == (0.015, 0.015)
+    # the same file read again unchanged is the same pad
+    (tmp_path / "pads" / "lab.json").write_text(json.dumps({**edited, "rows": 12, "cols": 12}))
+    assert Hand.load(str(path)).pad("right").preset == "hand_file_pad_2"

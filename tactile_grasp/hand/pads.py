@@ -155,6 +155,17 @@ def _pad_file_preset(name: str, value: str, where: Any) -> str:
         raise InputError(
             f"{name} ({path}) name", pad_name, f"a name no other pad file has ({other} has it)"
         )
+    old = PAD_GRIDS.get(pad_name) if other is not None else None
+    if old is not None and old != (rows, cols, pitch):
+        # the file's grid changed since this process first read it: the hands loaded
+        # then (and the sensor's pad, once read) keep the old one
+        raise InputError(
+            f"{name} ({path}) grid",
+            f"{rows}x{cols} at {pitch * 1e3:g} mm",
+            f"the grid of pad {pad_name!r} when its file was first read in this process "
+            f"({old[0]}x{old[1]} at {old[2] * 1e3:g} mm): restart, or give the edited pad "
+            "a new name",
+        )
     PAD_GRIDS[pad_name] = (rows, cols, pitch)
     PAD_FILES[pad_name] = str(path)
     return pad_name
