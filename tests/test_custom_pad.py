@@ -673,3 +673,19 @@ def test_a_pad_file_whose_grid_changed_since_it_was_read_is_refused(my_pad, tmp_
     # the same file read again unchanged is the same pad
     (tmp_path / "pads" / "lab.json").write_text(json.dumps({**edited, "rows": 12, "cols": 12}))
     assert Hand.load(str(path)).pad("right").preset == "hand_file_pad_2"
+
+
+def test_register_pad_refuses_another_pad_under_a_pad_files_name(my_pad, tmp_path, monkeypatch):
+    # register_pad knew only PAD_PRESETS: another pad under the name of a hand file's pad
+    # file took its place (PAD_GRIDS too) behind the hand, loaded with the file's grid
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.hand import Hand
+    from tactile_grasp.sensor import register_pad
+
+    path = _hand_of_pad_file(tmp_path, monkeypatch, my_pad.to_dict())
+    hand = Hand.load(str(path))
+    mine = replace(my_pad, name="hand_file_pad_2")
+    with pytest.raises(InputError, match="pad.name='hand_file_pad_2': expected a name no other"):
+        register_pad(replace(mine, rows=4, cols=4))
+    assert register_pad(mine) == mine  # the file's own pad is that pad
+    assert get_pad("hand_file_pad_2") == mine and hand.pad("left").size == (0.015, 0.015)

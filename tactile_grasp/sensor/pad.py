@@ -391,10 +391,22 @@ def register_pad(pad: TactilePad) -> TactilePad:
     if not isinstance(pad, TactilePad):
         raise InputError("pad", pad, "a TactilePad")
     old = PAD_PRESETS.get(pad.name)
+    if old is None and pad.name in PAD_FILES:  # a hand file's pad file names it
+        old = _file_pad(pad.name)
     if old is not None and old != pad:
         raise InputError("pad.name", pad.name, "a name no other preset has", f"{old!r} has it")
     PAD_PRESETS[pad.name] = pad
     PAD_GRIDS[pad.name] = (pad.rows, pad.cols, pad.pitch)
+    return pad
+
+
+def _file_pad(name: str) -> TactilePad:
+    """The pad of the pad file a hand file named as a preset (``PAD_FILES[name]``), as
+    the hand package read its grid."""
+    path = PAD_FILES[name]
+    pad = load_pad(path)
+    if pad.name != name or (pad.rows, pad.cols, pad.pitch) != PAD_GRIDS.get(name):
+        raise InputError("pad", name, f"the pad of its file {path} (it changed since)")
     return pad
 
 
@@ -413,10 +425,6 @@ def get_pad(name: str | TactilePad = DEFAULT_PAD) -> TactilePad:
         return name
     if isinstance(name, str) and name not in PAD_PRESETS and name in PAD_FILES:
         # a pad file a hand file named: read whole on first use, then a preset
-        path = PAD_FILES[name]
-        pad = load_pad(path)
-        if pad.name != name or (pad.rows, pad.cols, pad.pitch) != PAD_GRIDS.get(name):
-            raise InputError("pad", name, f"the pad of its file {path} (it changed since)")
-        return register_pad(pad)
+        return register_pad(_file_pad(name))
     check_name("pad", name, PAD_PRESETS)
     return PAD_PRESETS[name]
