@@ -689,3 +689,24 @@ def test_register_pad_refuses_another_pad_under_a_pad_files_name(my_pad, tmp_pat
         register_pad(replace(mine, rows=4, cols=4))
     assert register_pad(mine) == mine  # the file's own pad is that pad
     assert get_pad("hand_file_pad_2") == mine and hand.pad("left").size == (0.015, 0.015)
+
+
+def test_a_mixed_cache_at_another_noise_needs_its_noise_named():
+    # --faults mixed without --noise simulates each preset of the mix at its own noise:
+    # a mixed cache simulated at --noise 0.05 was read back without --noise unasked
+    from types import SimpleNamespace
+
+    from tactile_grasp.commands.train_detector import _check_cache_noise
+    from tactile_grasp.exceptions import InputError
+
+    meta = {"source": "simulator", "faults": "mixed, noise=0.05", "noise_fs": 0.05}
+    fs = SimpleNamespace(meta=meta)
+    with pytest.raises(InputError, match=r"they are at 0.05\): --noise 0.05"):
+        _check_cache_noise("c.npz", fs, "mixed", None)
+    _check_cache_noise("c.npz", fs, "mixed", 0.05)  # named: that cache's
+    with pytest.raises(InputError, match="--noise=0.03"):
+        _check_cache_noise("c.npz", fs, "mixed", 0.03)
+    plain = SimpleNamespace(meta={"source": "simulator", "faults": "mixed"})
+    _check_cache_noise("c.npz", plain, "mixed", None)  # the mix's own noises
+    with pytest.raises(InputError, match="the presets of the mix"):
+        _check_cache_noise("c.npz", plain, "mixed", 0.02)

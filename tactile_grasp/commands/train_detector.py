@@ -186,7 +186,8 @@ def _check_cache_flags(path: str, fs, args) -> None:
 def _check_cache_noise(path: str, fs, faults: str, noise) -> None:
     """A ``--cache`` read back holds frames at the white noise they were simulated with:
     ``--noise`` must be it (the preset's when the cache records none), and a cache at
-    another noise than the preset's needs ``--noise`` (the weights record it)."""
+    another noise than the preset's (under ``--faults mixed``: any recorded noise, the mix's
+    presets keep their own) needs ``--noise`` (the weights record it)."""
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.sensor import get_faults
 
@@ -203,7 +204,8 @@ def _check_cache_noise(path: str, fs, faults: str, noise) -> None:
             f"({'the presets of the mix' if have is None else f'{have:g}'}; leave --noise out "
             "or name another --cache file)",
         )
-    if noise is None and recorded is not None and preset is not None and recorded != preset:
+    # the mix's presets keep their own noises without --noise: a recorded one is --noise's
+    if noise is None and recorded is not None and (preset is None or recorded != preset):
         raise InputError(
             "--cache",
             path,
