@@ -271,7 +271,8 @@ class Hand:
             path: URDF file.
             pads: a hand file (``.pads.json``; its own URDF entry is ignored, ``path``
                 wins: :meth:`load` of the file's path uses it) or the pad mounts
-                (:class:`PadMount` or hand-file dicts).
+                (:class:`PadMount` or hand-file dicts; a dict's pad file preset,
+                ``"preset": "my_pad.json"``, is relative to the working directory).
             name: hand name (default: the URDF file stem).
             torque_limits: overrides ``{joint or "*": limit}`` [N m or N].
             package_dirs: folders resolving ``package://`` URIs (meshes; optional).

@@ -13,7 +13,8 @@ planner's reading checks, so a pad left without one must not quietly become a
 ``tactile_grasp.sensor.PAD_PRESETS`` when the entry is read (a typo is refused there,
 naming the file and the pad, not deep in the planner); a pad of your own is named by its
 pad file (``"preset": "my_pad.json"``, ``TactilePad.to_dict()``'s keys, relative to the
-hand file's folder: its grid is read here and registered under the pad's name, which
+hand file's folder, or to the working directory in the pad dicts given to
+``Hand.from_urdf``: its grid is read here and registered under the pad's name, which
 no preset may have; the sensor reads the whole pad from the file on first use), or
 registered with ``tactile_grasp.sensor.register_pad`` before the hand is loaded. (The names and
 grids are read from ``tactile_grasp._pad_grids``: this floor never imports the sensor.) Only :class:`PadMount` built directly in Python
@@ -116,7 +117,7 @@ _OWN_PAD = "a pad of your own: tactile_grasp.sensor.register_pad(TactilePad(...)
 
 def _pad_file_preset(name: str, value: str, where: Any) -> str:
     """A pad entry's ``preset`` that is a pad file (``*.json``, relative to the hand
-    file's folder): its grid registered in ``PAD_GRIDS`` under the pad's name and the
+    file's folder, ``where``; to the working directory when ``where`` is None): its grid registered in ``PAD_GRIDS`` under the pad's name and the
     file in ``PAD_FILES`` (the sensor reads the whole pad from it); returns the name.
     Only the grid is read here (this floor never imports the sensor); the sensor checks
     the rest of the file when the pad is first used."""
