@@ -602,3 +602,111 @@ def test_a_hand_file_names_its_pads_file(my_pad, tmp_path, monkeypatch):
         path.write_text(json.dumps(hand_file))
         with pytest.raises(InputError, match=text):
             Hand.load(str(path))
+
+
+def _hand_of_pad_file(tmp_path, monkeypatch, pad_record, name="hand_file_pad_2"):
+    """A pinch gripper whose hand file names ``pads/lab.json`` (``pad_record``) as the
+    preset of both pads; the registrations of ``name`` are undone after the test."""
+    import shutil
+
+    from tactile_grasp._pad_grids import PAD_FILES, PAD_GRIDS
+    from tactile_grasp.hand.pads import robots_dir
+    from tactile_grasp.sensor import PAD_PRESETS
+
+    for table in (PAD_FILES, PAD_GRIDS, PAD_PRESETS):
+        monkeypatch.setitem(table, name, None)
+        del table[name]
+    shutil.copy(robots_dir() / "pinch_gripper.urdf", tmp_path / "gripper.urdf")
+    (tmp_path / "pads").mkdir(exist_ok=True)
+    (tmp_path / "pads" / "lab.json").write_text(json.dumps({**pad_record, "name": name}))
+    hand_file = json.loads((robots_dir() / "pinch_gripper.pads.json").read_text())
+    hand_file["urdf"] = {"file": "gripper.urdf"}
+    for entry in hand_file["pads"]:
+        entry["preset"] = "pads/lab.json"
+        entry.pop("size")
+    path = tmp_path / "lab_gripper.pads.json"
+    path.write_text(json.dumps(hand_file))
+    return path
+
+
+@pytest.mark.parametrize(
+    "key, value, text",
+    [
+        ("rows", 8.5, "rows=8.5: expected an integer in"),  # was a hand of 8 rows
+        ("rows", "12", "rows='12': expected an integer in"),  # was 12 rows
+        ("cols", True, "cols=True: expected an integer in"),  # was 1 column
+        ("rows", -3, "rows=-3: expected an integer in"),  # was a negative 'size'
+        ("pitch_m", 0.0, "pitch_m=0"),
+        ("pitch_m", "nan", "pitch_m='nan'"),
+    ],
+)
+def test_a_pad_files_grid_is_checked_when_the_hand_file_is_read(
+    my_pad, tmp_path, monkeypatch, key, value, text
+):
+    # the grid of a hand file's pad file was truncated or coerced (int(8.5), int("12"),
+    # int(True)) into a hand of another grid, refused only at the sensor's first read
+    from tactile_grasp._pad_grids import PAD_GRIDS
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.hand import Hand
+
+    path = _hand_of_pad_file(tmp_path, monkeypatch, {**my_pad.to_dict(), key: value})
+    with pytest.raises(InputError, match=text) as info:
+        Hand.load(str(path))
+    assert "lab.json" in str(info.value) and "pad 'left' preset" in str(info.value)
+    assert "hand_file_pad_2" not in PAD_GRIDS  # nothing registered
+
+
+def test_a_pad_file_whose_grid_changed_since_it_was_read_is_refused(my_pad, tmp_path, monkeypatch):
+    # a hand file read again after its pad file's grid was edited made a hand of the new
+    # grid, while the sensor's pad (and the hands loaded before) kept the old one
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.hand import Hand
+
+    path = _hand_of_pad_file(tmp_path, monkeypatch, my_pad.to_dict())
+    first = Hand.load(str(path))
+    assert get_pad("hand_file_pad_2").rows == 12
+    edited = {**my_pad.to_dict(), "name": "hand_file_pad_2", "rows": 10, "cols": 10}
+    (tmp_path / "pads" / "lab.json").write_text(json.dumps(edited))
+    with pytest.raises(InputError, match=r"grid='10x10 at 1.25 mm': expected the grid of pad"):
+        Hand.load(str(path))
+    assert get_pad("hand_file_pad_2").rows == 12 and first.pad("left").size == (0.015, 0.015)
+    # the same file read again unchanged is the same pad
+    (tmp_path / "pads" / "lab.json").write_text(json.dumps({**edited, "rows": 12, "cols": 12}))
+    assert Hand.load(str(path)).pad("right").preset == "hand_file_pad_2"
+
+
+def test_register_pad_refuses_another_pad_under_a_pad_files_name(my_pad, tmp_path, monkeypatch):
+    # register_pad knew only PAD_PRESETS: another pad under the name of a hand file's pad
+    # file took its place (PAD_GRIDS too) behind the hand, loaded with the file's grid
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.hand import Hand
+    from tactile_grasp.sensor import register_pad
+
+    path = _hand_of_pad_file(tmp_path, monkeypatch, my_pad.to_dict())
+    hand = Hand.load(str(path))
+    mine = replace(my_pad, name="hand_file_pad_2")
+    with pytest.raises(InputError, match="pad.name='hand_file_pad_2': expected a name no other"):
+        register_pad(replace(mine, rows=4, cols=4))
+    assert register_pad(mine) == mine  # the file's own pad is that pad
+    assert get_pad("hand_file_pad_2") == mine and hand.pad("left").size == (0.015, 0.015)
+
+
+def test_a_mixed_cache_at_another_noise_needs_its_noise_named():
+    # --faults mixed without --noise simulates each preset of the mix at its own noise:
+    # a mixed cache simulated at --noise 0.05 was read back without --noise unasked
+    from types import SimpleNamespace
+
+    from tactile_grasp.commands.train_detector import _check_cache_noise
+    from tactile_grasp.exceptions import InputError
+
+    meta = {"source": "simulator", "faults": "mixed, noise=0.05", "noise_fs": 0.05}
+    fs = SimpleNamespace(meta=meta)
+    with pytest.raises(InputError, match=r"they are at 0.05\): --noise 0.05"):
+        _check_cache_noise("c.npz", fs, "mixed", None)
+    _check_cache_noise("c.npz", fs, "mixed", 0.05)  # named: that cache's
+    with pytest.raises(InputError, match="--noise=0.03"):
+        _check_cache_noise("c.npz", fs, "mixed", 0.03)
+    plain = SimpleNamespace(meta={"source": "simulator", "faults": "mixed"})
+    _check_cache_noise("c.npz", plain, "mixed", None)  # the mix's own noises
+    with pytest.raises(InputError, match="the presets of the mix"):
+        _check_cache_noise("c.npz", plain, "mixed", 0.02)

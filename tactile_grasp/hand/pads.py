@@ -13,7 +13,8 @@ planner's reading checks, so a pad left without one must not quietly become a
 ``tactile_grasp.sensor.PAD_PRESETS`` when the entry is read (a typo is refused there,
 naming the file and the pad, not deep in the planner); a pad of your own is named by its
 pad file (``"preset": "my_pad.json"``, ``TactilePad.to_dict()``'s keys, relative to the
-hand file's folder: its grid is read here and registered under the pad's name, which
+hand file's folder, or to the working directory in the pad dicts given to
+``Hand.from_urdf``: its grid is read here and registered under the pad's name, which
 no preset may have; the sensor reads the whole pad from the file on first use), or
 registered with ``tactile_grasp.sensor.register_pad`` before the hand is loaded. (The names and
 grids are read from ``tactile_grasp._pad_grids``: this floor never imports the sensor.) Only :class:`PadMount` built directly in Python
@@ -61,6 +62,7 @@ from .._checks import (
     as_finite_float,
     check_name,
     check_nonnegative,
+    check_pitch,
     check_point_within,
     check_positive,
 )
@@ -115,7 +117,7 @@ _OWN_PAD = "a pad of your own: tactile_grasp.sensor.register_pad(TactilePad(...)
 
 def _pad_file_preset(name: str, value: str, where: Any) -> str:
     """A pad entry's ``preset`` that is a pad file (``*.json``, relative to the hand
-    file's folder): its grid registered in ``PAD_GRIDS`` under the pad's name and the
+    file's folder, ``where``; to the working directory when ``where`` is None): its grid registered in ``PAD_GRIDS`` under the pad's name and the
     file in ``PAD_FILES`` (the sensor reads the whole pad from it); returns the name.
     Only the grid is read here (this floor never imports the sensor); the sensor checks
     the rest of the file when the pad is first used."""
@@ -133,11 +135,15 @@ def _pad_file_preset(name: str, value: str, where: Any) -> str:
     pad_name = data["name"]
     if not isinstance(pad_name, str) or not pad_name:
         raise InputError(f"{name} ({path}) name", pad_name, "a non-empty pad name")
-    try:
-        rows, cols = int(data["rows"]), int(data["cols"])
-        pitch = float(data["pitch_m"])
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(name, value, want, f"{path}: {exc!r}") from exc
+    if "pitch_m" not in data:
+        raise InputError(name, value, want, f"{path}: no 'pitch_m'")
+    # checked as TactilePad checks them (a pad file's 8.5 or "8" rows is no 8-row grid)
+    for k in ("rows", "cols"):
+        v = data[k]
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 4096:
+            raise InputError(f"{name} ({path}) {k}", v, "an integer in [1, 4096] (taxels)")
+    rows, cols = data["rows"], data["cols"]
+    pitch = check_pitch(f"{name} ({path}) pitch_m", data["pitch_m"])
     other = PAD_FILES.get(pad_name)
     if other is None and pad_name in PAD_GRIDS:
         raise InputError(
@@ -149,6 +155,17 @@ def _pad_file_preset(name: str, value: str, where: Any) -> str:
     if other is not None and other != str(path):
         raise InputError(
             f"{name} ({path}) name", pad_name, f"a name no other pad file has ({other} has it)"
+        )
+    old = PAD_GRIDS.get(pad_name) if other is not None else None
+    if old is not None and old != (rows, cols, pitch):
+        # the file's grid changed since this process first read it: the hands loaded
+        # then (and the sensor's pad, once read) keep the old one
+        raise InputError(
+            f"{name} ({path}) grid",
+            f"{rows}x{cols} at {pitch * 1e3:g} mm",
+            f"the grid of pad {pad_name!r} when its file was first read in this process "
+            f"({old[0]}x{old[1]} at {old[2] * 1e3:g} mm): restart, or give the edited pad "
+            "a new name",
         )
     PAD_GRIDS[pad_name] = (rows, cols, pitch)
     PAD_FILES[pad_name] = str(path)
