@@ -710,3 +710,26 @@ def test_a_mixed_cache_at_another_noise_needs_its_noise_named():
     _check_cache_noise("c.npz", plain, "mixed", None)  # the mix's own noises
     with pytest.raises(InputError, match="the presets of the mix"):
         _check_cache_noise("c.npz", plain, "mixed", 0.02)
+
+
+def test_weights_of_a_hand_files_pad_know_it_by_name(my_pad, tmp_path, monkeypatch):
+    # trained_pad looked in PAD_PRESETS only: weights recording no pad properties, of a
+    # pad a hand file named by its file, had no pad (so no gate) until a get_pad
+    from tactile_grasp._pad_grids import PAD_FILES, PAD_GRIDS
+    from tactile_grasp.hand.pads import _pad_file_preset
+    from tactile_grasp.sensor import PAD_PRESETS
+    from tactile_grasp.sensor.pad import known_pad
+
+    name = "hand_file_pad_2"
+    pad = replace(my_pad, name=name)
+    for table in (PAD_FILES, PAD_GRIDS, PAD_PRESETS):  # undone after the test
+        monkeypatch.setitem(table, name, None)
+        del table[name]
+    (tmp_path / "p.json").write_text(json.dumps(pad.to_dict()))
+    assert known_pad(name) is None and known_pad(3) is None
+    assert _pad_file_preset("preset", "p.json", tmp_path / "hand.pads.json") == name
+    assert name not in PAD_PRESETS  # not read yet
+    det = _untrained_detector(pad)
+    det = Detector(det.model, det.class_names, {**det.pad, "name": name}, training={})
+    assert det.trained_pad() == pad and det.contact_gate
+    assert known_pad("fingertip_16x16") is get_pad("fingertip_16x16")

@@ -53,6 +53,7 @@ __all__ = [
     "load_pad",
     "pad_names",
     "register_pad",
+    "known_pad",
 ]
 
 
@@ -408,6 +409,14 @@ def _file_pad(name: str) -> TactilePad:
     if pad.name != name or (pad.rows, pad.cols, pad.pitch) != PAD_GRIDS.get(name):
         raise InputError("pad", name, f"the pad of its file {path} (it changed since)")
     return pad
+
+
+def known_pad(name: Any) -> TactilePad | None:
+    """The pad called ``name`` when one is known (a preset, a registered pad, or the pad
+    file a hand file named), else None: :func:`get_pad` without the error."""
+    if not isinstance(name, str) or (name not in PAD_PRESETS and name not in PAD_FILES):
+        return None
+    return get_pad(name)
 
 
 def pad_names() -> list[str]:

@@ -606,7 +606,7 @@ class Detector:
             CheckpointError: neither is known (older weights of a pad registered in
                 another process): name the pad (``eval detector --pad FILE.json``).
         """
-        from tactile_grasp.sensor.pad import PAD_PRESETS, TactilePad
+        from tactile_grasp.sensor.pad import TactilePad, known_pad
 
         data = self.training.get("data")
         props = data.get("pad_properties") if isinstance(data, dict) else None
@@ -616,7 +616,10 @@ class Detector:
             except InputError as exc:
                 raise CheckpointError(f"the detector's recorded pad is unreadable: {exc}") from exc
         else:
-            pad = PAD_PRESETS.get(self.pad["name"])
+            try:  # a preset, a registered pad or a hand file's pad file
+                pad = known_pad(self.pad["name"])
+            except InputError as exc:  # a pad file that changed since it was read
+                raise CheckpointError(f"the detector's pad: {exc}") from exc
         if pad is None or not self.fits(pad):
             raise CheckpointError(
                 f"the pad these weights were trained on, '{self.pad['name']}' "

@@ -252,7 +252,7 @@ class LineTable:
         Raises:
             CheckpointError: neither (an older table of a pad that is no preset).
         """
-        from tactile_grasp.sensor.pad import PAD_PRESETS, TactilePad
+        from tactile_grasp.sensor.pad import TactilePad, known_pad
 
         props = self.meta.get("pad_properties") if isinstance(self.meta, dict) else None
         if props is not None:
@@ -260,7 +260,10 @@ class LineTable:
                 return TactilePad.from_dict(props, name="meta['pad_properties']")
             except InputError as exc:
                 raise CheckpointError(f"line table: its recorded pad is unreadable: {exc}") from exc
-        pad = PAD_PRESETS.get(self.pad.get("name"))
+        try:  # a preset, a registered pad or a hand file's pad file
+            pad = known_pad(self.pad.get("name"))
+        except InputError as exc:  # a pad file that changed since it was read
+            raise CheckpointError(f"line table: its pad: {exc}") from exc
         if pad is None:
             raise CheckpointError(
                 f"line table for the pad '{self.pad.get('name')}' records no pad properties "
