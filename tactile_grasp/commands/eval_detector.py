@@ -207,10 +207,9 @@ def run(args) -> CommandResult:
     pad = _pad_for(det, getattr(args, "pad", None))
     # the white noise: --noise, else the one the weights were trained at when they
     # record one (train detector --noise: the user's sensor), else the preset's
-    data = det.training.get("data")
     noise = args.noise
-    if noise is None and args.faults == "default" and isinstance(data, dict):
-        noise = data.get("noise_fs")
+    if noise is None and args.faults == "default":
+        noise = det.trained_noise
     multi_n = default_multi_n(args.n) if args.multi_n is None else args.multi_n
     check_count("--multi-n", multi_n, minimum=0, what="0: no multi-contact study")
     if args.coco_out is not None:

@@ -437,24 +437,30 @@ class Detector:
             else self.trained_faults().additive_std * self._gate_pad.normal_range
         )
 
+    @property
+    def trained_noise(self) -> float | None:
+        """The white noise [full scale] the training frames were read with when the
+        weights record one (``training["data"]["noise_fs"]``, ``train detector
+        --noise``), else None (the ``default`` preset's)."""
+        data = self.training.get("data")
+        noise = data.get("noise_fs") if isinstance(data, dict) else None
+        if noise is None:
+            return None
+        try:
+            return check_range("noise_fs", noise, 0.0, 1.0)
+        except InputError as exc:
+            raise CheckpointError(f"the detector's recorded noise is unreadable: {exc}") from exc
+
     def trained_faults(self):
         """The sensor model the weights were trained for: the ``default`` fault preset,
-        at the white noise the training frames had (``training["data"]["noise_fs"]``,
-        ``train detector --noise``; else the preset's). Its noise sets the no-contact
+        at :attr:`trained_noise` when they record one. Its noise sets the no-contact
         gate and the verifier's weights."""
         from dataclasses import replace as _replace
 
         from tactile_grasp.sensor import get_faults
 
-        data = self.training.get("data")
-        noise = data.get("noise_fs") if isinstance(data, dict) else None
-        faults = get_faults("default")
-        if noise is None:
-            return faults
-        try:
-            return _replace(faults, noise=check_range("noise_fs", noise, 0.0, 1.0))
-        except InputError as exc:
-            raise CheckpointError(f"the detector's recorded noise is unreadable: {exc}") from exc
+        faults, noise = get_faults("default"), self.trained_noise
+        return faults if noise is None else _replace(faults, noise=noise)
 
     def _trained_pad_or_none(self):
         """The pad the checkpoint was trained on (:meth:`trained_pad`: a pad of one's
