@@ -59,6 +59,31 @@ def test_tilt_convention_clockwise_positive(axis_deg, gravity, tilt_deg):
     assert a @ right >= 0.0
 
 
+def _line_measurement(a, cop, f, torsion_origin, axis_std, torsion_std, torsion_bias_std):
+    """A hand-made line contact along ``a`` (unit, pad plane) through ``cop`` [m], with
+    the shear force ``f`` [N] and its moment ``torsion_origin`` about the pad origin
+    [N m]; a 5 N press, a 40-taxel strip, no dead or filled taxels."""
+    return ContactMeasurement(
+        axis_angle=float(np.arctan2(a[1], a[0])),
+        axis_std=axis_std,
+        centre_of_pressure=cop,
+        normal_force=5.0,
+        shear_force=f,
+        shear_force_std=0.01,
+        torsion_origin=torsion_origin,
+        torsion=0.0,
+        torsion_std=torsion_std,
+        torsion_bias_std=torsion_bias_std,
+        torsion_capacity=0.02,
+        n_strip=40,
+        n_imputed=0,
+        valid_fraction=1.0,
+        noise_std=np.zeros(3),
+        shear_field=np.zeros((16, 16, 2)),
+        strip=np.ones((16, 16), bool),
+    )
+
+
 def test_lever_arm_formula_analytic():
     """s = (-(cop·b)(a·f) - M_o)/((a×f)·z) for a hand-made measurement."""
     g = np.array([0.0, -1.0])
@@ -71,25 +96,7 @@ def test_lever_arm_formula_analytic():
     cog = lat * b - s_true * a  # grasp point G = lat·b
     f = load * g
     mo = cog[0] * f[1] - cog[1] * f[0]
-    m = ContactMeasurement(
-        axis_angle=float(np.arctan2(a[1], a[0])),
-        axis_std=1e-3,
-        centre_of_pressure=lat * b + 0.002 * a,
-        normal_force=5.0,
-        shear_force=f,
-        shear_force_std=0.01,
-        torsion_origin=mo,
-        torsion=0.0,
-        torsion_std=1e-5,
-        torsion_bias_std=0.0,
-        torsion_capacity=0.02,
-        n_strip=40,
-        n_imputed=0,
-        valid_fraction=1.0,
-        noise_std=np.zeros(3),
-        shear_field=np.zeros((16, 16, 2)),
-        strip=np.ones((16, 16), bool),
-    )
+    m = _line_measurement(a, lat * b + 0.002 * a, f, mo, 1e-3, 1e-5, 0.0)
     ob = observe_pad(m, PadContext(g), mass=mass)
     assert ob.tilt == pytest.approx(tilt, abs=1e-12)
     assert ob.cog_offset == pytest.approx(s_true, abs=1e-12)
@@ -153,25 +160,8 @@ def test_offset_variance_propagates_torsion_and_tilt_noise(tilt_deg, cop_along, 
     cog = cop_across * b - s_true * a
     f = load * g
     axis_std, sig_m, sig_mb = 2e-3, 3e-5, 1e-5
-    m = ContactMeasurement(
-        axis_angle=float(np.arctan2(a[1], a[0])),
-        axis_std=axis_std,
-        centre_of_pressure=cop_along * a + cop_across * b,
-        normal_force=5.0,
-        shear_force=f,
-        shear_force_std=0.01,
-        torsion_origin=cog[0] * f[1] - cog[1] * f[0],
-        torsion=0.0,
-        torsion_std=sig_m,
-        torsion_bias_std=sig_mb,
-        torsion_capacity=0.02,
-        n_strip=40,
-        n_imputed=0,
-        valid_fraction=1.0,
-        noise_std=np.zeros(3),
-        shear_field=np.zeros((16, 16, 2)),
-        strip=np.ones((16, 16), bool),
-    )
+    mo = cog[0] * f[1] - cog[1] * f[0]
+    m = _line_measurement(a, cop_along * a + cop_across * b, f, mo, axis_std, sig_m, sig_mb)
     ob = observe_pad(m, PadContext(g), mass=mass)
     assert ob.cog_offset == pytest.approx(s_true, abs=1e-12)
     c = a[0] * f[1] - a[1] * f[0]
