@@ -139,8 +139,6 @@ def _check_frames_pad(flag: str, where: str, fs, pad, value: str) -> None:
         mine = pad.to_dict()
         changed = [k for k in mine if k in rec and rec[k] != mine[k]]
         if changed:
-            from tactile_grasp.exceptions import InputError
-
             raise InputError(
                 "--pad",
                 value,
@@ -282,10 +280,12 @@ def run(args) -> CommandResult:
         if args.data:
             raise InputError("--noise", noise, "no noise with --data (its frames are rendered)")
 
-    check_output_file("--out", args.out)
-    for suffix in (".json", ".md"):  # the record and summary written next to it
-        check_output_file("--out", Path(args.out).with_suffix(suffix))
-    check_png_file("--pr-png", args.pr_png or Path(args.out).with_suffix(".pr.png"))
+    # the checkpoint, and the record and summary written next to it
+    written = (args.out, *(Path(args.out).with_suffix(s) for s in (".json", ".md")))
+    for path in written:
+        check_output_file("--out", path)
+    png = args.pr_png or Path(args.out).with_suffix(".pr.png")
+    check_png_file("--pr-png", png)
     if args.cache is not None:  # read when it exists (a read-only one too), else written
         cache = Path(args.cache)
         if cache.is_dir():
@@ -298,9 +298,8 @@ def run(args) -> CommandResult:
     from ._args import check_not_overwriting
 
     inputs = {"--pad": getattr(args, "pad", None), "--init": args.init, "--cache": args.cache}
-    for path in (args.out, *(Path(args.out).with_suffix(s) for s in (".json", ".md"))):
+    for path in written:
         check_not_overwriting("--out", args.out, path, inputs)  # the record's .json too
-    png = args.pr_png or Path(args.out).with_suffix(".pr.png")
     check_not_overwriting("--pr-png", png, png, inputs)
     if pad is not None and (pad.rows % 2 or pad.cols % 2):  # before minutes of frames
         raise InputError(
@@ -411,7 +410,7 @@ def run(args) -> CommandResult:
             )
     out = Path(args.out)
     rep = None
-    png = Path(args.pr_png) if args.pr_png else out.with_suffix(".pr.png")
+    png = Path(png)  # the PR curve checked above
     if val is not None and len(val):
         rep, truths, dets = evaluate_detector(det, val, fps_frames=0, study_nms=False)
         png.parent.mkdir(parents=True, exist_ok=True)
