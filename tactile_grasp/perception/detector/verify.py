@@ -1119,10 +1119,11 @@ _REGISTERED: list[LineTable] = []
 
 def register_line_table(table: Any) -> LineTable:
     """Make a table of a pad of your own (``build_line_table(pad)``, or the ``.npz``
-    ``tactile-grasp train verifier --pad FILE.json --out T.npz`` wrote) the one this
-    process uses for its pad geometry: the detector's verifier and the perception
-    pipeline's line tests look registered tables up before the shipped ones (newest
-    first). ``table``: a :class:`LineTable` or a path; returns the table.
+    ``tactile-grasp train verifier --pad FILE.json --out T.npz`` wrote) known to this
+    process: the detector's verifier (:func:`table_for`: a table built for its pad
+    first, then one of its geometry) and the perception pipeline's line tests (by
+    geometry) look registered tables up before the shipped ones (newest first).
+    ``table``: a :class:`LineTable` or a path; returns the table.
 
     Raises:
         CheckpointError: an unreadable file, or a table that fails its own checks.
@@ -1158,15 +1159,13 @@ def _registrations_restored():
 def _same_pad(table: LineTable, pad: Any) -> bool:
     """Whether ``table`` was built for ``pad`` itself (its elastomer and ranges too, not
     only its geometry), as far as the table records its pad."""
+    from dataclasses import replace as _replace
+
     try:
         mine = table.pad_model()
     except CheckpointError:
         return False
-    strip = {"name"}
-    a, b = mine.to_dict(), pad.to_dict()
-    return {k: v for k, v in a.items() if k not in strip} == {
-        k: v for k, v in b.items() if k not in strip
-    }
+    return _replace(mine, name=pad.name) == pad  # every field but the name
 
 
 def _table_of(rows: int, cols: int, pitch: float, pad: Any = None) -> LineTable:
