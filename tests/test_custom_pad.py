@@ -675,6 +675,37 @@ def test_a_pad_file_whose_grid_changed_since_it_was_read_is_refused(my_pad, tmp_
     assert Hand.load(str(path)).pad("right").preset == "hand_file_pad_2"
 
 
+def test_a_failed_hand_load_leaves_its_pad_file_unregistered(my_pad, tmp_path, monkeypatch):
+    # a hand file whose pad file was read but whose pad link is no URDF link: the load
+    # failed and kept the pad file registered, so the fixed hand file in another folder
+    # was refused (its pad file "another pad file of the same name")
+    import shutil
+
+    from tactile_grasp._pad_grids import PAD_FILES, PAD_GRIDS
+    from tactile_grasp.exceptions import TactileGraspError
+    from tactile_grasp.hand import Hand
+
+    path = _hand_of_pad_file(tmp_path, monkeypatch, my_pad.to_dict())
+    good = json.loads(path.read_text())
+    bad = json.loads(path.read_text())
+    bad["pads"][0]["link"] = "no_such_link"
+    path.write_text(json.dumps(bad))
+    with pytest.raises(TactileGraspError, match="no_such_link"):
+        Hand.load(str(path))
+    assert "hand_file_pad_2" not in PAD_GRIDS and "hand_file_pad_2" not in PAD_FILES
+    moved = tmp_path / "moved"
+    shutil.copytree(tmp_path / "pads", moved / "pads")
+    shutil.copy(tmp_path / "gripper.urdf", moved / "gripper.urdf")
+    (moved / "lab_gripper.pads.json").write_text(json.dumps(good))
+    hand = Hand.load(str(moved / "lab_gripper.pads.json"))
+    assert hand.pad("left").preset == "hand_file_pad_2"
+    assert PAD_FILES["hand_file_pad_2"] == str((moved / "pads" / "lab.json").resolve())
+    monkeypatch.chdir(moved)  # a pad dict's pad file is relative to the working directory
+    with pytest.raises(TactileGraspError, match="no_such_link"):  # from_urdf as well
+        Hand.from_urdf(moved / "gripper.urdf", [{**bad["pads"][0], "name": "x"}])
+    assert PAD_GRIDS["hand_file_pad_2"] == (12, 12, 1.25e-3)  # a load's own pad kept
+
+
 def test_register_pad_refuses_another_pad_under_a_pad_files_name(my_pad, tmp_path, monkeypatch):
     # register_pad knew only PAD_PRESETS: another pad under the name of a hand file's pad
     # file took its place (PAD_GRIDS too) behind the hand, loaded with the file's grid

@@ -39,6 +39,7 @@ from .pads import (
     HandFile,
     PadMount,
     _joint_map,
+    _pad_files_undone_on_failure,
     available_hands,
     hand_file_path,
     is_hand_file_path,
@@ -238,8 +239,10 @@ class Hand:
                     "a hand name or a hand file (<hand>.pads.json)",
                     "a URDF carries no pads: Hand.from_urdf(urdf, pads=<hand file or pad dicts>)",
                 )
+        else:
+            name = hand_file_path(name)
+        with _pad_files_undone_on_failure():
             return cls._from_hand_file(read_hand_file(name))
-        return cls._from_hand_file(read_hand_file(hand_file_path(name)))
 
     @classmethod
     def _from_hand_file(cls, hf: HandFile) -> Hand:
@@ -280,6 +283,11 @@ class Hand:
         urdf = Path(path)
         if not urdf.is_file():
             raise InputError("path", str(path), "an existing URDF file")
+        with _pad_files_undone_on_failure():
+            return cls._from_urdf(urdf, pads, name, torque_limits, package_dirs)
+
+    @classmethod
+    def _from_urdf(cls, urdf, pads, name, torque_limits, package_dirs) -> Hand:
         home: Mapping[str, float] = {}
         source = None
         if isinstance(pads, (str, os.PathLike)):

@@ -49,7 +49,8 @@ from __future__ import annotations
 import json
 import os
 import sys
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -170,6 +171,22 @@ def _pad_file_preset(name: str, value: str, where: Any) -> str:
     PAD_GRIDS[pad_name] = (rows, cols, pitch)
     PAD_FILES[pad_name] = str(path)
     return pad_name
+
+
+@contextmanager
+def _pad_files_undone_on_failure() -> Iterator[None]:
+    """Undo, if the block raises, the pad files it registered (``PAD_GRIDS`` and
+    ``PAD_FILES`` as they were): a hand load that fails after reading a pad file must
+    not leave that pad known to the process (a later, fixed or moved copy of the file
+    would be refused as another file of the same name)."""
+    grids, files = dict(PAD_GRIDS), dict(PAD_FILES)
+    try:
+        yield
+    except BaseException:
+        for table, before in ((PAD_GRIDS, grids), (PAD_FILES, files)):
+            for key in [k for k in table if k not in before]:
+                del table[key]
+        raise
 
 
 def _check_preset(name: str, value: Any) -> str:
