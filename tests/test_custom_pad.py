@@ -556,6 +556,25 @@ def test_a_table_of_the_pad_itself_comes_before_one_of_its_geometry(clean_tables
     assert Detector.pretrained().verifier.table is shipped
 
 
+def test_a_table_registered_twice_is_listed_once(clean_tables, tmp_path):
+    # registering one table file twice (two commands' --line-table in one process, or
+    # a script run twice) put it into the lookup list twice
+    stiff = replace(get_pad("fingertip_16x16"), name="stiff_16x16", E=0.9e6)
+    mine = build_line_table(stiff, thetas=np.radians([0.0, 3.0]), loads=(1.0, 3.0))
+    path = mine.save(tmp_path / "t.npz")
+    n = len(verify_mod._REGISTERED)
+    first = verify_mod.register_line_table(path)
+    second = verify_mod.register_line_table(path)  # the file read again: an equal table
+    assert first is not second and verify_mod._equal_tables(first, second)
+    assert len(verify_mod._REGISTERED) == n + 1 and verify_mod._REGISTERED[0] is second
+    verify_mod.register_line_table(first)
+    assert len(verify_mod._REGISTERED) == n + 1 and verify_mod._REGISTERED[0] is first
+    other = build_line_table(stiff, thetas=np.radians([0.0, 4.0]), loads=(1.0, 3.0))
+    assert not verify_mod._equal_tables(first, other)  # other numbers: another table
+    verify_mod.register_line_table(other)
+    assert verify_mod._REGISTERED[0] is other and verify_mod._REGISTERED[1] is first
+
+
 def test_a_hand_file_names_its_pads_file(my_pad, tmp_path, monkeypatch):
     # a hand whose pads are no preset: its hand file names the pad file, and the planner
     # (its reading checks) and get_pad know the pad without register_pad in Python

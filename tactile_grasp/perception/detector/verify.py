@@ -93,7 +93,7 @@ import threading
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -1133,11 +1133,36 @@ def register_line_table(table: Any) -> LineTable:
     problem = table.problem()
     if problem:
         raise CheckpointError(f"line table: {problem}")
+    # the same table registered again (the same file read twice) moves to the front,
+    # not into the list a second time
+    _REGISTERED[:] = [t for t in _REGISTERED if not _equal_tables(t, table)]
     _REGISTERED.insert(0, table)
     from ..pipeline import _ridge_verifier
 
     _ridge_verifier.cache_clear()  # it may hold "no table" for this geometry
     return table
+
+
+def _equal_tables(a: LineTable, b: LineTable) -> bool:
+    """Whether two tables hold the same numbers for the same pad (one file read twice)."""
+    if a is b:
+        return True
+    for f in fields(LineTable):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            same = (
+                isinstance(x, np.ndarray)
+                and isinstance(y, np.ndarray)
+                and np.array_equal(x, y, equal_nan=True)
+            )
+        else:
+            try:
+                same = bool(x == y)
+            except (TypeError, ValueError):  # a meta holding arrays: not comparable
+                same = False
+        if not same:
+            return False
+    return True
 
 
 @contextmanager
