@@ -783,3 +783,78 @@ def test_weights_of_a_hand_files_pad_know_it_by_name(my_pad, tmp_path, monkeypat
     det = Detector(det.model, det.class_names, {**det.pad, "name": name}, training={})
     assert det.trained_pad() == pad and det.contact_gate
     assert known_pad("fingertip_16x16") is get_pad("fingertip_16x16")
+
+
+def test_pad_differences_name_each_property():
+    default = get_pad("fingertip_16x16")
+    assert default.differences(replace(default, name="renamed")) == []
+    stiff = replace(default, name="stiff", E=1.0e6, thickness=2e-3, oversample=5)
+    assert default.differences(stiff) == [
+        "E_Pa 500000 -> 1e+06",
+        "thickness_m 0.003 -> 0.002",
+        "oversample 3 -> 5",
+    ]
+    assert default.differences(stiff, skip=("oversample",))[-1] == "thickness_m 0.003 -> 0.002"
+
+
+def test_a_line_table_flag_replaces_the_verifier_the_weights_came_with(
+    clean_tables, tmp_path, capsys
+):
+    # --line-table with the shipped weights (which carry the shipped table's verifier)
+    # registered the table and then kept the weights' own verifier: the flag did nothing
+    # (a 16 x 16 pad of twice the modulus, eval detector seed 1: confusion 19.2 % with
+    # the shipped table, 9.9 % with the pad's own once the flag took effect)
+    from tactile_grasp.commands._args import detector_with_table
+
+    default = get_pad("fingertip_16x16")
+    stiff = replace(default, name="stiff_16x16_b", E=1.0e6)
+    table = build_line_table(stiff, thetas=np.radians([0.0, 3.0]), loads=(1.0, 3.0))
+    det = Detector.pretrained()
+    shipped = det.verifier.table
+    mine = detector_with_table("--line-table", "t.npz", table, det)
+    assert mine.verifier.table is table and mine.verifier.pad == stiff
+    assert det.verifier.table is shipped  # the shipped detector is untouched
+    np.testing.assert_array_equal(mine.verifier._av, det.verifier._av)  # the weights' noise
+    # on the command line: the report names the table used and how the pads differ
+    path = table.save(tmp_path / "stiff.npz")
+    pad_json = tmp_path / "stiff.json"
+    pad_json.write_text(json.dumps(stiff.to_dict()))
+    ev = ["eval", "detector", "--n", "4", "--multi-n", "0", "--no-progress", "--json"]
+    assert main([*ev, "--pad", str(pad_json), "--line-table", str(path)]) == 0
+    rep = _last_json(capsys)
+    assert rep["verifier_table_pad"] == "stiff_16x16_b" and rep["pad_unlike_table"] == []
+    assert rep["pad_unlike_trained"] == ["E_Pa 500000 -> 1e+06"]
+    assert main([*ev, "--pad", str(pad_json)]) == 0  # no table of its own: the shipped
+    rep = _last_json(capsys)
+    assert rep["verifier_table_pad"] == "fingertip_16x16"
+    assert rep["pad_unlike_table"] == ["E_Pa 500000 -> 1e+06"]
+    assert main(ev[:-1] + ["--pad", str(pad_json)]) == 0  # and says so in words
+    out = capsys.readouterr().out
+    assert "note: pad stiff_16x16_b is not the pad the weights were trained on" in out
+    assert "note: the verifier's line table is of pad fingertip_16x16" in out
+
+
+def test_frames_of_another_elastomer_are_warned_of_once(recwarn):
+    # the shipped weights on frames of a pad of their geometry but twice the modulus
+    # read them as the pad trained on (mAP@0.5 0.89 against 0.97, eval detector seed 1)
+    # and nothing said so
+    from tactile_grasp.perception.detector import detector as det_mod
+    from tactile_grasp.sensor import TactileFrame
+
+    default = get_pad("fingertip_16x16")
+    f = np.zeros((16, 16, 3))
+    f[6:10, 7:9, 2] = 0.2
+    det = Detector.pretrained()
+    det.detect(TactileFrame(f, default, timestamp=0.0))
+    assert not [w for w in recwarn if "has the geometry of the pad" in str(w.message)]
+    stiff = replace(default, name="stiff_16x16_w", E=1.0e6)
+    for _ in range(3):
+        det.detect(TactileFrame(f, stiff, timestamp=0.0))
+    det.detect_batch([TactileFrame(f, stiff, timestamp=0.0)])
+    hits = [w for w in recwarn if "has the geometry of the pad" in str(w.message)]
+    assert len(hits) == 1 and "E_Pa 500000 -> 1e+06" in str(hits[0].message)
+    assert hits[0].filename == __file__  # it points at the caller's line
+    oversampled = replace(default, name="fine_16x16", oversample=5)  # the simulator's only
+    det.detect(TactileFrame(f, oversampled, timestamp=0.0))
+    assert len([w for w in recwarn if "has the geometry of the pad" in str(w.message)]) == 1
+    det_mod._PADS_WARNED.discard(("stiff_16x16_w", ("E_Pa 500000 -> 1e+06",)))

@@ -208,12 +208,22 @@ def check_table_pad(flag: str, value: Any, table: Any, pad: Any, whose: str) -> 
 
 def detector_with_table(flag: str, value: Any, table: Any, det: Any):
     """``det`` with the verifier of the table a ``--line-table`` flag registered (None:
-    ``det`` as it is): the table must be of the weights' pad, and weights whose
-    checkpoint has no verifier (trained before their pad had a table) get it."""
+    ``det`` as it is): the table must be of the weights' pad geometry; it replaces the
+    verifier the weights came with (the shipped weights' own table was kept before, and
+    the flag did nothing), and weights whose checkpoint has no verifier (trained before
+    their pad had a table) get one. Its noise model is the weights' (their recorded
+    training noise)."""
     if table is None:
         return det
     check_table_pad(flag, value, table, det.pad, "the weights' pad")
-    return det if det.verifier is not None else det.with_nms(verify=True)
+    from tactile_grasp.exceptions import CheckpointError
+    from tactile_grasp.perception.detector.verify import LineVerifier
+
+    try:
+        verifier = LineVerifier(table=table, pad=table.pad_model(), faults=det.trained_faults())
+    except CheckpointError as exc:  # a table recording no pad, of no known pad
+        raise InputError(flag, value, "a line table that records its pad", str(exc)) from exc
+    return det.with_verifier(verifier)
 
 
 def detector_of(flag: str, value: Any):

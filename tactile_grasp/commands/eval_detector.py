@@ -142,6 +142,22 @@ def add_arguments(parser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
+def _unlike(made_for, pad) -> list[str] | None:
+    """How ``pad`` differs from the pad ``made_for`` (None: unknown), the simulator's
+    oversampling aside (:meth:`TactilePad.differences`)."""
+    return None if made_for is None else made_for.differences(pad, skip=("oversample",))
+
+
+def _table_pad(table):
+    """The pad a line table was built for, or None where it records none."""
+    from tactile_grasp.exceptions import CheckpointError
+
+    try:
+        return table.pad_model()
+    except CheckpointError:
+        return None
+
+
 def _pad_for(det, flag_value):
     """The pad to simulate the test frames on: ``--pad`` (of the weights' geometry),
     else the one the weights were trained on (:meth:`Detector.trained_pad`)."""
@@ -295,6 +311,12 @@ def run(args) -> CommandResult:
     rep["pad"] = pad.name
     rep["gravity"] = args.gravity
     rep["faults"] = args.faults
+    # what the weights and their verifier's table were made for, against the frames'
+    # pad (a pad of the weights' geometry but another elastomer reads otherwise)
+    rep["pad_unlike_trained"] = _unlike(det.trained_pad(), pad) if det._trained else None
+    vt = det.verifier.table if det.verifier is not None else None
+    rep["verifier_table_pad"] = None if vt is None else vt.pad.get("name")
+    rep["pad_unlike_table"] = None if vt is None else _unlike(_table_pad(vt), pad)
     if args.coco_out is not None:
         g, d = write_coco(args.coco_out, truths, dets, fs.class_names, det.shape)
         rep["coco"] = {"gt": str(g), "detections": str(d)}
@@ -317,6 +339,24 @@ def run(args) -> CommandResult:
         + (f"; faults {args.faults}" if args.faults != "default" else "")
         + (f"; weights {args.weights}" if args.weights not in (None, "default") else "")
         + (f"; pad {pad.name}" if pad.name != "fingertip_16x16" else ""),
+        *(
+            [
+                f"note: pad {pad.name} is not the pad the weights were trained on "
+                f"({'; '.join(rep['pad_unlike_trained'])}); train detector --pad makes weights "
+                "for it"
+            ]
+            if rep["pad_unlike_trained"]
+            else []
+        ),
+        *(
+            [
+                f"note: the verifier's line table is of pad {rep['verifier_table_pad']}, not "
+                f"{pad.name} ({'; '.join(rep['pad_unlike_table'])}); train verifier --pad "
+                "and --line-table give it the pad's own"
+            ]
+            if rep["pad_unlike_table"]
+            else []
+        ),
         f"mAP@0.5 {rep['map50']:.4f}   mAP@[.5:.95] {rep['map50_95']:.4f}   precision "
         f"{rep['precision']:.4f}   recall {rep['recall']:.4f}   F1 {rep['f1']:.4f}",
         "95 % intervals (frame bootstrap; Wilson on the key frames for the confusion): "

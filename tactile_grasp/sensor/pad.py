@@ -259,6 +259,18 @@ class TactilePad:
             "edge_radius_m": self.edge_radius,
         }
 
+    def differences(self, other: TactilePad, *, skip: tuple[str, ...] = ()) -> list[str]:
+        """The :meth:`to_dict` keys, the name aside, in which ``other`` differs from this
+        pad, each as ``"key mine -> theirs"`` (an empty list: the same pad under
+        any name); ``skip``: keys not to compare (e.g. ``"oversample"``, the
+        simulator's resolution, no property of a real pad)."""
+        mine, theirs = self.to_dict(), other.to_dict()
+        return [
+            f"{k} {mine[k]:g} -> {theirs[k]:g}"
+            for k in mine
+            if k != "name" and k not in skip and mine[k] != theirs[k]
+        ]
+
     @classmethod
     def from_dict(cls, data: Any, name: str = "pad") -> TactilePad:
         """The pad a :meth:`to_dict` record describes (SI units, its keys; ``oversample``

@@ -335,6 +335,10 @@ def no_contact_reason(
     )
 
 
+#: (pad name, differences) already warned of by ``Detector._warn_other_pad``, once a process
+_PADS_WARNED: set[tuple[str, tuple[str, ...]]] = set()
+
+
 class Detector:
     """A trained tactile detector (see the module docstring).
 
@@ -430,7 +434,9 @@ class Detector:
         # the gate's pad and its noise σ_n [N] (the training sensor's white noise and
         # offset spread times the normal full scale: the default preset's, at the
         # white noise the weights were trained at); None: no gate
-        self._gate_pad = self._trained_pad_or_none() if contact_gate else None
+        self._trained = self._trained_pad_or_none()
+        self._gate_pad = self._trained if contact_gate else None
+        self._pad_seen: Any = None  # the last frame pad checked against the trained one
         self.contact_noise = (
             None
             if self._gate_pad is None
@@ -653,6 +659,31 @@ class Detector:
                 "pad registered "
                 "in Python, tactile_grasp.perception.detector.train.train_detector)",
             )
+        if pad is not self._pad_seen:
+            self._pad_seen = pad
+            self._warn_other_pad(name, pad)
+
+    def _warn_other_pad(self, name: str, pad: Any) -> None:
+        """Warn (once a pad) when a frame's pad has the trained geometry but another
+        elastomer, layer or range: the network and its verifier table read the
+        force distribution of the pad trained on (the shipped weights on a 16 x 16 pad
+        of twice the modulus: mAP@0.5 0.89 instead of 0.97, ``eval detector --pad``)."""
+        trained = self._trained
+        if trained is None or not hasattr(pad, "to_dict"):
+            return
+        diff = trained.differences(pad, skip=("oversample",))
+        if not diff or (pad.name, tuple(diff)) in _PADS_WARNED:
+            return
+        _PADS_WARNED.add((pad.name, tuple(diff)))
+        warnings.warn(
+            f"{name}.pad: '{pad.name}' has the geometry of the pad this detector was "
+            f"trained on, '{trained.name}', but not its properties ({'; '.join(diff)}): "
+            "its detections there are unmeasured (tactile-grasp eval detector --pad "
+            "FILE.json measures them; train detector --pad FILE.json and train verifier "
+            "--pad FILE.json make weights and a line table for it)",
+            UserWarning,
+            stacklevel=5,  # the caller of detect / detect_batch
+        )
 
     def raw(self, forces: np.ndarray) -> np.ndarray:
         """Head output (N, S_r, S_c, 5B + K) of frames (N, rows, cols, 3) [N]."""
@@ -984,6 +1015,23 @@ class Detector:
         :meth:`load`."""
         check_name("variant", variant, PRETRAINED)
         return cls.load(PRETRAINED[variant], pad=pad, class_names=class_names)
+
+    def with_verifier(self, verifier: LineVerifier | None) -> Detector:
+        """A detector sharing this network with another hex/Torx verifier: a
+        :class:`~.verify.LineVerifier` of this detector's pad geometry (e.g. built on the
+        table of a pad of one's own, ``LineVerifier(table=..., pad=...)``), or None for
+        the network's class alone. :meth:`with_nms` ``(verify=True)`` keeps the one it has.
+
+        Raises:
+            InputError: a verifier of another pad geometry, or not a LineVerifier.
+        """
+        if verifier is not None and not isinstance(verifier, LineVerifier):
+            raise InputError("verifier", verifier, "a LineVerifier or None")
+        other = object.__new__(Detector)
+        other.__dict__.update(self.__dict__)
+        other.verifier = self._make_verifier(verifier)
+        other._verify_wanted = verifier is not None
+        return other
 
     def with_nms(
         self,
