@@ -1244,3 +1244,19 @@ def test_the_lever_fills_leave_the_pad_estimators_cache_alone():
         patch_load_with_fill(seg, axis=(0.3, 0.0, 0.0))
     assert dict(measure._IMPUTE_CACHE) == before
     assert len(_LEVER_FILLS) > n or len(_LEVER_FILLS) == _LEVER_FILLS.limit
+
+
+def test_a_hand_or_task_of_the_wrong_type_is_named(hand):
+    """A hand name or a task's object name in place of the objects failed inside the
+    constructor with an AttributeError ("'str' object has no attribute 'pad_names'")."""
+    task = ToolTask("hex_key")
+    with pytest.raises(
+        InputError, match=r"hand='pinch_gripper': expected a tactile_grasp\.hand\.Hand"
+    ):
+        GraspPlanner("pinch_gripper", task)
+    with pytest.raises(
+        InputError, match=r"task='hex_key': expected a tactile_grasp\.tasks\.base\.Task"
+    ):
+        GraspPlanner(hand, "hex_key")
+    with pytest.raises(InputError, match=r"task='<dict>'"):
+        GraspPlanner(hand, {"object": "hex_key"})

@@ -465,7 +465,24 @@ class GraspPlanner:
         crosstalk: float = 0.0,
     ) -> None:
         from ..grasp import OBJECTIVES
+        from ..hand import Hand
+        from ..tasks.base import Task
 
+        # a hand name or a task's object name in their place failed deep in the
+        # constructor ("'str' object has no attribute 'pad_names'")
+        if not isinstance(hand, Hand):
+            raise InputError(
+                "hand",
+                hand if isinstance(hand, str) else f"<{type(hand).__name__}>",
+                "a tactile_grasp.hand.Hand (Hand.load(name) or Hand.load('my.pads.json'))",
+            )
+        if not isinstance(task, Task):
+            raise InputError(
+                "task",
+                task if isinstance(task, str) else f"<{type(task).__name__}>",
+                "a tactile_grasp.tasks.base.Task (ToolTask(name), ButtonTask(...), "
+                "KnobTask(...), or a Task subclass of your own)",
+            )
         self.hand = hand
         self.task = task
         self.pads = tuple(task.pads or hand.pad_names)
