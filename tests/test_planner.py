@@ -1260,3 +1260,31 @@ def test_a_hand_or_task_of_the_wrong_type_is_named(hand):
         GraspPlanner(hand, "hex_key")
     with pytest.raises(InputError, match=r"task='<dict>'"):
         GraspPlanner(hand, {"object": "hex_key"})
+
+
+def test_calibrations_are_checked_against_the_hands_pads(hand):
+    """A list raised numpy's TypeError from dict(); a calibration keyed by a pad the
+    hand lacks was kept and never applied (the pads went uncompensated without a word);
+    one of another pad's grid failed in step() with a broadcast error."""
+    from tactile_grasp.sensor import TactileSensor, calibrate
+
+    task = ToolTask("hex_key")
+    cal16 = calibrate(TactileSensor("fingertip_16x16", "default", seed=0), seed=0)
+    cal32 = calibrate(TactileSensor("fingertip_32x32", "default", seed=0), seed=0)
+    with pytest.raises(InputError, match=r"calibrations='<list>': expected a mapping pad name"):
+        GraspPlanner(hand, task, calibrations=[cal16, cal16])
+    with pytest.raises(
+        UnknownNameError, match="calibrations key='thumb': expected one of left, right"
+    ):
+        GraspPlanner(hand, task, calibrations={"thumb": cal16})
+    with pytest.raises(InputError, match=r"calibrations\['left'\]='<str>': expected a Calibration"):
+        GraspPlanner(hand, task, calibrations={"left": "cal.npz"})
+    with pytest.raises(
+        InputError,
+        match=r"calibrations\['right'\]='<Calibration of pad fingertip_32x32, 32x32 at "
+        r"0.5 mm>': expected a calibration of the hand's pad preset 'fingertip_16x16'",
+    ):
+        GraspPlanner(hand, task, calibrations={"left": cal16, "right": cal32})
+    planner = GraspPlanner(hand, task, calibrations={"left": cal16, "right": None})
+    assert list(planner.calibrations) == ["left"]  # None: no calibration for that pad
+    assert planner.calibrations["left"] is cal16

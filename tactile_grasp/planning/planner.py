@@ -541,7 +541,7 @@ class GraspPlanner:
             "quality_refresh_distance", quality_refresh_distance, "m"
         )
         self.gravity_in_hand = check_gravity("gravity_in_hand", gravity_in_hand)
-        self.calibrations = dict(calibrations or {})
+        self.calibrations = self._check_calibrations(calibrations)
         for p, cal in self.calibrations.items():
             # a noisier sensor than the default preset (harsh: 0.026 N a reading against
             # 0.011) read its no-contact frames as flipped contacts: the reading checks
@@ -568,6 +568,48 @@ class GraspPlanner:
         self._qp = None
         self._qp_key = None
         self.reset()
+
+    def _check_calibrations(self, calibrations: Any) -> dict[str, Any]:
+        """``calibrations`` as a dict pad -> :class:`~tactile_grasp.sensor.Calibration`
+        of that pad's preset grid, or an error naming the entry: a list, a pad the hand
+        lacks (its calibration was never applied and the pads named went uncompensated
+        without a word) or the calibration of another pad (numpy's broadcast error in
+        ``step``). A ``None`` value is no calibration (the entry is left out)."""
+        from ..sensor import Calibration
+
+        if calibrations is None:
+            return {}
+        if not isinstance(calibrations, Mapping):
+            raise InputError(
+                "calibrations",
+                f"<{type(calibrations).__name__}>",
+                "a mapping pad name -> Calibration (tactile_grasp.sensor.calibrate), or None",
+            )
+        out = {}
+        for p, cal in calibrations.items():
+            check_name("calibrations key", p, self.hand.pad_names)
+            if cal is None:
+                continue
+            if not isinstance(cal, Calibration):
+                raise InputError(
+                    f"calibrations[{p!r}]",
+                    f"<{type(cal).__name__}>",
+                    "a Calibration (tactile_grasp.sensor.calibrate) or None",
+                )
+            preset = self._pad_presets.get(p)
+            if preset is not None and (
+                cal.pad.shape != preset.shape
+                or not math.isclose(cal.pad.pitch, preset.pitch, rel_tol=1e-6)
+            ):
+                raise InputError(
+                    f"calibrations[{p!r}]",
+                    f"<Calibration of pad {cal.pad.name}, {cal.pad.rows}x{cal.pad.cols} "
+                    f"at {cal.pad.pitch * 1e3:g} mm>",
+                    f"a calibration of the hand's pad preset {preset.name!r} for {p!r} "
+                    f"({preset.rows}x{preset.cols} at {preset.pitch * 1e3:g} mm)",
+                )
+            out[p] = cal
+        return out
 
     @property
     def _min_frames(self) -> int:
