@@ -1288,3 +1288,22 @@ def test_calibrations_are_checked_against_the_hands_pads(hand):
     planner = GraspPlanner(hand, task, calibrations={"left": cal16, "right": None})
     assert list(planner.calibrations) == ["left"]  # None: no calibration for that pad
     assert planner.calibrations["left"] is cal16
+
+
+def test_the_quality_lengths_in_mm_are_refused(hand):
+    """torque_scale=10 and quality_refresh_distance=2 (mm typed as m) were taken: the
+    first divided epsilon's torques by 10 m, the second kept a force-closure result
+    while the contacts moved by up to 2 m; the defaults and the grasp package's own
+    1 m torque scale stay valid."""
+    task = ToolTask("hex_key")
+    with pytest.raises(InputError, match=r"torque_scale=10.0: expected a number in \[0.0, 1.0\] m"):
+        GraspPlanner(hand, task, torque_scale=10.0)
+    with pytest.raises(InputError, match="torque_scale=0.0: expected a positive length in m"):
+        GraspPlanner(hand, task, torque_scale=0.0)
+    with pytest.raises(
+        InputError, match=r"quality_refresh_distance=2.0: expected a number in \(0.0, 0.05\) m"
+    ):
+        GraspPlanner(hand, task, quality_refresh_distance=2.0)
+    planner = GraspPlanner(hand, task, torque_scale=1.0, quality_refresh_distance=2e-3)
+    assert planner.torque_scale == 1.0 and planner.quality_refresh_distance == 2e-3
+    assert planner._normal_scale == pytest.approx(2e-3 / 0.05)

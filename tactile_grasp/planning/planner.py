@@ -78,6 +78,7 @@ import numpy as np
 from .._arrays import cross3 as _cross3
 from .._arrays import frozen as _frozen
 from .._checks import (
+    MAX_OBJECT_DISTANCE,
     as_finite_float,
     check_gravity,
     check_int,
@@ -90,6 +91,7 @@ from ..estimation.hand_frame import DEFAULT_GRAVITY_IN_HAND, GraspEstimate, Leve
 from ..exceptions import (
     CheckpointError,
     InputError,
+    NegativeValueError,
     OptionalDependencyError,
     ShapeError,
     SolverError,
@@ -386,7 +388,7 @@ class GraspPlanner:
         max_regrasps: re-grasps allowed before the planner holds or aborts.
         uncertainty_sigmas: the task wrench set is widened by the COG moved by this
             many standard errors along the axis.
-        torque_scale: length dividing torques in ε [m].
+        torque_scale: length dividing torques in ε [m], in (0, 1] (``MAX_OBJECT_DISTANCE``).
         slip_index: a patch is taken as slipping when its load index
             ``|f_t| / (mu f_n) + |M| / (gamma f_n)`` reaches this value [-] (the
             linear interaction of the friction and torsion limits is 1; the brush
@@ -424,7 +426,8 @@ class GraspPlanner:
         infeasible_patience: consecutive infeasible QPs at the grip limit before the
             planner aborts (a single noisy frame must not end a trial).
         quality_refresh_distance: ... or when a contact moves by more than this
-            relative to the contacts' centre [m] (or its normal turns by ~0.05 rad).
+            relative to the contacts' centre [m], in (0, 0.05) (or its normal turns by
+            ~0.05 rad).
         name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
             detections of this many steps whose frames give boxes, their scores summed
             per class (module docstring, step 1); while the best sum stays below 0.3 a
@@ -508,7 +511,14 @@ class GraspPlanner:
             raise InputError("max_regrasps", max_regrasps, "an integer >= 0")
         self.max_regrasps = int(max_regrasps)
         self.uncertainty_sigmas = check_range("uncertainty_sigmas", uncertainty_sigmas, 0.0, 10.0)
-        self.torque_scale = check_positive("torque_scale", torque_scale, "m")
+        # a hand-held object's length: torque_scale=10 (mm typed as m) divided the
+        # torques in epsilon by 10 m, and a refresh distance of 2 (mm) kept a qhull
+        # result while the contacts moved by up to 2 m
+        self.torque_scale = check_range(
+            "torque_scale", torque_scale, 0.0, MAX_OBJECT_DISTANCE, unit="m (in mm?)"
+        )
+        if not self.torque_scale > 0.0:
+            raise NegativeValueError("torque_scale", torque_scale, "a positive length in m")
         self.slip_index = check_positive("slip_index", slip_index)
         self.quality_refresh_steps = check_int("quality_refresh_steps", quality_refresh_steps, 1)
         if int(qp_wrenches) != qp_wrenches or qp_wrenches < 1:
@@ -535,11 +545,16 @@ class GraspPlanner:
         self.max_stale_steps = check_int("max_stale_steps", max_stale_steps, 1)
         self.max_pair_age = check_range("max_pair_age", max_pair_age, 0.0, 10.0)
         self.name_frames = check_int("name_frames", name_frames, 1, "lifted steps")
-        # normals compare at 0.05 rad per quality_refresh_distance
-        self._normal_scale = float(quality_refresh_distance) / 0.05
-        self.quality_refresh_distance = check_positive(
-            "quality_refresh_distance", quality_refresh_distance, "m"
+        self.quality_refresh_distance = check_range(
+            "quality_refresh_distance",
+            quality_refresh_distance,
+            0.0,
+            0.05,
+            inclusive=False,
+            unit="m (in mm?)",
         )
+        # normals compare at 0.05 rad per quality_refresh_distance
+        self._normal_scale = self.quality_refresh_distance / 0.05
         self.gravity_in_hand = check_gravity("gravity_in_hand", gravity_in_hand)
         self.calibrations = self._check_calibrations(calibrations)
         for p, cal in self.calibrations.items():
