@@ -1307,3 +1307,23 @@ def test_the_quality_lengths_in_mm_are_refused(hand):
     planner = GraspPlanner(hand, task, torque_scale=1.0, quality_refresh_distance=2e-3)
     assert planner.torque_scale == 1.0 and planner.quality_refresh_distance == 2e-3
     assert planner._normal_scale == pytest.approx(2e-3 / 0.05)
+
+
+def test_a_task_pad_left_out_of_the_frames_is_an_error(hand):
+    """``{}`` or a frames dict without one of the task's pads read as every missing pad
+    dropped: the planner squeezed "closing on the object" with no word of the missing
+    keys. A dropped frame is an explicit None; the frame of a hand pad the task does not
+    use may still be left out."""
+    world, ws = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    with pytest.raises(
+        InputError,
+        match=r"frames='<keys none>': expected a frame or None \(a dropped frame\) for every "
+        r"pad of the task \(left, right\) \(missing: left, right\)",
+    ):
+        planner.step({}, world.q, ws.t)
+    with pytest.raises(InputError, match=r"frames='<keys left>'.*\(missing: right\)"):
+        planner.step({"left": ws.frames["left"]}, world.q, ws.t)
+    assert planner.steps == 0  # refused before anything was read
+    st = planner.step({"left": ws.frames["left"], "right": None}, world.q, ws.t)
+    assert st.stale == {"left": False, "right": True}

@@ -901,8 +901,9 @@ class GraspPlanner:
 
         Args:
             frames: pad name -> measured :class:`~tactile_grasp.sensor.TactileFrame`,
-                or None for a dropped frame. Every key must be a pad of the hand
-                (frames of hand pads the task does not use are ignored). A frame
+                or None for a dropped frame, for every pad of the task. Every key must
+                be a pad of the hand (frames of hand pads the task does not use are
+                ignored). A frame
                 without one finite taxel (all NaN: a sensor or driver fault) is
                 handled as a dropped frame: the pad's last perception is reused,
                 marked stale, and the reason names the fault (it is no evidence
@@ -921,6 +922,8 @@ class GraspPlanner:
 
         Raises:
             UnknownNameError: a key of ``frames`` is not a pad of the hand.
+            InputError: a pad of the task has no key in ``frames`` (give None for a
+                dropped frame).
             NonFiniteError: ``t`` is NaN or infinite.
             InputError: ``t`` lies before the previous step's, or a frame's
                 ``timestamp`` before its pad's previous frame's; a joint of ``q`` lies
@@ -952,6 +955,17 @@ class GraspPlanner:
         for name in frames:
             if name not in self.hand.pad_names:
                 raise UnknownNameError("frames", name, self.hand.pad_names)
+        # a pad left out is no dropped frame (that is None): {} or a misspelt set of
+        # keys read as every pad dropped, "closing on the object", without a word
+        missing = [p for p in self.pads if p not in frames]
+        if missing:
+            raise InputError(
+                "frames",
+                f"<keys {', '.join(map(str, frames)) or 'none'}>",
+                f"a frame or None (a dropped frame) for every pad of the task "
+                f"({', '.join(self.pads)})",
+                f"missing: {', '.join(missing)}",
+            )
         # -- 1. detect / perceive
         frames = {p: frames.get(p) for p in self.pads}
         for p, f in frames.items():
