@@ -369,3 +369,24 @@ def test_no_tilt_from_the_grip_without_a_pad_pose(hold):
     est = PinchEstimator(blind, class_name="hex_key", tares=tares, crosstalk=0.01)
     est.set_grip_reference(grip)
     assert est.filter._pads == {}  # nothing fused: the grip's shear is not gravity's
+
+
+def test_an_unknown_class_and_a_bare_force_array_are_named_as_the_callers():
+    """An unknown class_name was reported as ``name=`` (get_object's argument), and a
+    bare force array given to step() failed on ``pitch=None``, an argument step() does
+    not have."""
+    from tactile_grasp.exceptions import UnknownNameError
+
+    scene = build_scene("hex_key", offset=-0.012, tilt=0.1)
+    with pytest.raises(UnknownNameError, match="class_name='hexkey': expected one of button"):
+        PinchEstimator(scene.contexts, class_name="hexkey")
+    est = PinchEstimator(scene.contexts, class_name="hex_key")
+    with pytest.raises(UnknownNameError, match="class_name='Hex key'"):
+        est.set_class("Hex key")
+    with pytest.raises(
+        InputError, match=r"frames\[0\]='<ndarray>': expected a TactileFrame or None"
+    ):
+        est.step([f.forces for f in scene.frames])
+    rep = est.step([scene.frames[0], None])  # a frame and a missing one still fuse
+    assert rep.accepted[0] and not rep.accepted[1]
+    assert rep.estimate.cog_offset == pytest.approx(-0.012, abs=1e-3)

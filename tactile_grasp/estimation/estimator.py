@@ -21,9 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_positive, check_range
+from .._checks import check_name, check_positive, check_range
 from ..exceptions import InputError
-from ..sensor.frame import ReadingLog, check_reading, reading_noise
+from ..sensor.frame import ReadingLog, check_frame_type, check_reading, reading_noise
 from .errors import FrameRejectedError
 from .filter import ObjectEstimate, ObjectFilter
 from .measure import ContactMeasurement, Tare, fast_new, measure_contact, measure_contacts
@@ -132,8 +132,10 @@ class PinchEstimator:
         cat_mass = cat_mu = None
         length = math.inf
         if class_name is not None:
-            from ..objects import get_object
+            from ..objects import OBJECT_NAMES, get_object
 
+            # named as the caller's argument (get_object's own is "name")
+            check_name("class_name", class_name, OBJECT_NAMES)
             obj = get_object(class_name)
             cat_mass = obj.mass
             cat_mu = float(obj.material.mu)
@@ -186,7 +188,8 @@ class PinchEstimator:
         then each pad's slip test, observation and filter update run in pad order.
 
         Raises:
-            InputError: a count of frames other than the pads'; a ``TactileFrame``
+            InputError: a count of frames other than the pads'; a frame that is no
+                ``TactileFrame`` (a bare force array has no pitch); a ``TactileFrame``
                 that is no reading of its pad in N (beyond 10 times its range: a frame
                 in mN; :func:`tactile_grasp.sensor.frame.check_reading`'s range test,
                 as the planner and the detector check theirs). The sign is not
@@ -208,6 +211,9 @@ class PinchEstimator:
         frames = list(frames)
         if len(frames) != self.n_pads:
             raise InputError("frames", len(frames), f"{self.n_pads} frames (one per pad)")
+        for i, fr in enumerate(frames):  # a bare force array failed on a "pitch=None"
+            if fr is not None:  # this method has no pitch to give
+                check_frame_type(f"frames[{i}]", fr)
         # a frame with its pad's previous timestamp is that reading again: rejected
         # (fused once); 0, the default, counts as no timestamp; one earlier raises
         repeated, stamps = set(), {}
