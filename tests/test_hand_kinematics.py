@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -550,8 +552,11 @@ def test_a_hand_files_mistakes_name_the_hand_file_and_a_missing_urdf_says_so(tmp
             Hand.load(path)
         assert f"{key}.pads.json" in str(err.value)
     gone = _write_pads(tmp_path, gripper, lambda d: d.update(urdf={"file": "nope.urdf"}))
-    with pytest.raises(HandFileError, match="nope.urdf: no such URDF file"):
+    with pytest.raises(HandFileError, match="nope.urdf: no such URDF file") as err:
         Hand.load(gone)
+    # the hand file whose entry names it, not the URDF as a "hand file"
+    assert str(err.value).startswith(f"hand file {gone}: its urdf entry names ")
+    assert err.value.path == Path(gone)
 
 
 def test_unknown_hand_name_says_how_else_to_load_one():

@@ -243,6 +243,12 @@ class Hand:
 
     @classmethod
     def _from_hand_file(cls, hf: HandFile) -> Hand:
+        if not Path(hf.urdf_path).is_file():  # the hand file's entry is the mistake
+            raise HandFileError(
+                hf.path,
+                f"its urdf entry names {hf.urdf_path}: no such URDF file (a file entry "
+                "is relative to the hand file's folder)",
+            )
         model = _build_model(hf.urdf_path)
         return cls(
             model,
