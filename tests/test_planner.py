@@ -1244,3 +1244,86 @@ def test_the_lever_fills_leave_the_pad_estimators_cache_alone():
         patch_load_with_fill(seg, axis=(0.3, 0.0, 0.0))
     assert dict(measure._IMPUTE_CACHE) == before
     assert len(_LEVER_FILLS) > n or len(_LEVER_FILLS) == _LEVER_FILLS.limit
+
+
+def test_a_hand_or_task_of_the_wrong_type_is_named(hand):
+    """A hand name or a task's object name in place of the objects failed inside the
+    constructor with an AttributeError ("'str' object has no attribute 'pad_names'")."""
+    task = ToolTask("hex_key")
+    with pytest.raises(
+        InputError, match=r"hand='pinch_gripper': expected a tactile_grasp\.hand\.Hand"
+    ):
+        GraspPlanner("pinch_gripper", task)
+    with pytest.raises(
+        InputError, match=r"task='hex_key': expected a tactile_grasp\.tasks\.base\.Task"
+    ):
+        GraspPlanner(hand, "hex_key")
+    with pytest.raises(InputError, match=r"task='<dict>'"):
+        GraspPlanner(hand, {"object": "hex_key"})
+
+
+def test_calibrations_are_checked_against_the_hands_pads(hand):
+    """A list raised numpy's TypeError from dict(); a calibration keyed by a pad the
+    hand lacks was kept and never applied (the pads went uncompensated without a word);
+    one of another pad's grid failed in step() with a broadcast error."""
+    from tactile_grasp.sensor import TactileSensor, calibrate
+
+    task = ToolTask("hex_key")
+    cal16 = calibrate(TactileSensor("fingertip_16x16", "default", seed=0), seed=0)
+    cal32 = calibrate(TactileSensor("fingertip_32x32", "default", seed=0), seed=0)
+    with pytest.raises(InputError, match=r"calibrations='<list>': expected a mapping pad name"):
+        GraspPlanner(hand, task, calibrations=[cal16, cal16])
+    with pytest.raises(
+        UnknownNameError, match="calibrations key='thumb': expected one of left, right"
+    ):
+        GraspPlanner(hand, task, calibrations={"thumb": cal16})
+    with pytest.raises(InputError, match=r"calibrations\['left'\]='<str>': expected a Calibration"):
+        GraspPlanner(hand, task, calibrations={"left": "cal.npz"})
+    with pytest.raises(
+        InputError,
+        match=r"calibrations\['right'\]='<Calibration of pad fingertip_32x32, 32x32 at "
+        r"0.5 mm>': expected a calibration of the hand's pad preset 'fingertip_16x16'",
+    ):
+        GraspPlanner(hand, task, calibrations={"left": cal16, "right": cal32})
+    planner = GraspPlanner(hand, task, calibrations={"left": cal16, "right": None})
+    assert list(planner.calibrations) == ["left"]  # None: no calibration for that pad
+    assert planner.calibrations["left"] is cal16
+
+
+def test_the_quality_lengths_in_mm_are_refused(hand):
+    """torque_scale=10 and quality_refresh_distance=2 (mm typed as m) were taken: the
+    first divided epsilon's torques by 10 m, the second kept a force-closure result
+    while the contacts moved by up to 2 m; the defaults and the grasp package's own
+    1 m torque scale stay valid."""
+    task = ToolTask("hex_key")
+    with pytest.raises(InputError, match=r"torque_scale=10.0: expected a number in \[0.0, 1.0\] m"):
+        GraspPlanner(hand, task, torque_scale=10.0)
+    with pytest.raises(InputError, match="torque_scale=0.0: expected a positive length in m"):
+        GraspPlanner(hand, task, torque_scale=0.0)
+    with pytest.raises(
+        InputError, match=r"quality_refresh_distance=2.0: expected a number in \(0.0, 0.05\) m"
+    ):
+        GraspPlanner(hand, task, quality_refresh_distance=2.0)
+    planner = GraspPlanner(hand, task, torque_scale=1.0, quality_refresh_distance=2e-3)
+    assert planner.torque_scale == 1.0 and planner.quality_refresh_distance == 2e-3
+    assert planner._normal_scale == pytest.approx(2e-3 / 0.05)
+
+
+def test_a_task_pad_left_out_of_the_frames_is_an_error(hand):
+    """``{}`` or a frames dict without one of the task's pads read as every missing pad
+    dropped: the planner squeezed "closing on the object" with no word of the missing
+    keys. A dropped frame is an explicit None; the frame of a hand pad the task does not
+    use may still be left out."""
+    world, ws = _held(hand)
+    planner = GraspPlanner(hand, ToolTask("hex_key"), use_detector=False)
+    with pytest.raises(
+        InputError,
+        match=r"frames='<keys none>': expected a frame or None \(a dropped frame\) for every "
+        r"pad of the task \(left, right\) \(missing: left, right\)",
+    ):
+        planner.step({}, world.q, ws.t)
+    with pytest.raises(InputError, match=r"frames='<keys left>'.*\(missing: right\)"):
+        planner.step({"left": ws.frames["left"]}, world.q, ws.t)
+    assert planner.steps == 0  # refused before anything was read
+    st = planner.step({"left": ws.frames["left"], "right": None}, world.q, ws.t)
+    assert st.stale == {"left": False, "right": True}

@@ -78,6 +78,7 @@ import numpy as np
 from .._arrays import cross3 as _cross3
 from .._arrays import frozen as _frozen
 from .._checks import (
+    MAX_OBJECT_DISTANCE,
     as_finite_float,
     check_gravity,
     check_int,
@@ -90,6 +91,7 @@ from ..estimation.hand_frame import DEFAULT_GRAVITY_IN_HAND, GraspEstimate, Leve
 from ..exceptions import (
     CheckpointError,
     InputError,
+    NegativeValueError,
     OptionalDependencyError,
     ShapeError,
     SolverError,
@@ -386,7 +388,7 @@ class GraspPlanner:
         max_regrasps: re-grasps allowed before the planner holds or aborts.
         uncertainty_sigmas: the task wrench set is widened by the COG moved by this
             many standard errors along the axis.
-        torque_scale: length dividing torques in ε [m].
+        torque_scale: length dividing torques in ε [m], in (0, 1] (``MAX_OBJECT_DISTANCE``).
         slip_index: a patch is taken as slipping when its load index
             ``|f_t| / (mu f_n) + |M| / (gamma f_n)`` reaches this value [-] (the
             linear interaction of the friction and torsion limits is 1; the brush
@@ -424,7 +426,8 @@ class GraspPlanner:
         infeasible_patience: consecutive infeasible QPs at the grip limit before the
             planner aborts (a single noisy frame must not end a trial).
         quality_refresh_distance: ... or when a contact moves by more than this
-            relative to the contacts' centre [m] (or its normal turns by ~0.05 rad).
+            relative to the contacts' centre [m], in (0, 0.05) (or its normal turns by
+            ~0.05 rad).
         name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
             detections of this many steps whose frames give boxes, their scores summed
             per class (module docstring, step 1); while the best sum stays below 0.3 a
@@ -465,7 +468,24 @@ class GraspPlanner:
         crosstalk: float = 0.0,
     ) -> None:
         from ..grasp import OBJECTIVES
+        from ..hand import Hand
+        from ..tasks.base import Task
 
+        # a hand name or a task's object name in their place failed deep in the
+        # constructor ("'str' object has no attribute 'pad_names'")
+        if not isinstance(hand, Hand):
+            raise InputError(
+                "hand",
+                hand if isinstance(hand, str) else f"<{type(hand).__name__}>",
+                "a tactile_grasp.hand.Hand (Hand.load(name) or Hand.load('my.pads.json'))",
+            )
+        if not isinstance(task, Task):
+            raise InputError(
+                "task",
+                task if isinstance(task, str) else f"<{type(task).__name__}>",
+                "a tactile_grasp.tasks.base.Task (ToolTask(name), ButtonTask(...), "
+                "KnobTask(...), or a Task subclass of your own)",
+            )
         self.hand = hand
         self.task = task
         self.pads = tuple(task.pads or hand.pad_names)
@@ -491,7 +511,14 @@ class GraspPlanner:
             raise InputError("max_regrasps", max_regrasps, "an integer >= 0")
         self.max_regrasps = int(max_regrasps)
         self.uncertainty_sigmas = check_range("uncertainty_sigmas", uncertainty_sigmas, 0.0, 10.0)
-        self.torque_scale = check_positive("torque_scale", torque_scale, "m")
+        # a hand-held object's length: torque_scale=10 (mm typed as m) divided the
+        # torques in epsilon by 10 m, and a refresh distance of 2 (mm) kept a qhull
+        # result while the contacts moved by up to 2 m
+        self.torque_scale = check_range(
+            "torque_scale", torque_scale, 0.0, MAX_OBJECT_DISTANCE, unit="m (in mm?)"
+        )
+        if not self.torque_scale > 0.0:
+            raise NegativeValueError("torque_scale", torque_scale, "a positive length in m")
         self.slip_index = check_positive("slip_index", slip_index)
         self.quality_refresh_steps = check_int("quality_refresh_steps", quality_refresh_steps, 1)
         if int(qp_wrenches) != qp_wrenches or qp_wrenches < 1:
@@ -518,13 +545,18 @@ class GraspPlanner:
         self.max_stale_steps = check_int("max_stale_steps", max_stale_steps, 1)
         self.max_pair_age = check_range("max_pair_age", max_pair_age, 0.0, 10.0)
         self.name_frames = check_int("name_frames", name_frames, 1, "lifted steps")
-        # normals compare at 0.05 rad per quality_refresh_distance
-        self._normal_scale = float(quality_refresh_distance) / 0.05
-        self.quality_refresh_distance = check_positive(
-            "quality_refresh_distance", quality_refresh_distance, "m"
+        self.quality_refresh_distance = check_range(
+            "quality_refresh_distance",
+            quality_refresh_distance,
+            0.0,
+            0.05,
+            inclusive=False,
+            unit="m (in mm?)",
         )
+        # normals compare at 0.05 rad per quality_refresh_distance
+        self._normal_scale = self.quality_refresh_distance / 0.05
         self.gravity_in_hand = check_gravity("gravity_in_hand", gravity_in_hand)
-        self.calibrations = dict(calibrations or {})
+        self.calibrations = self._check_calibrations(calibrations)
         for p, cal in self.calibrations.items():
             # a noisier sensor than the default preset (harsh: 0.026 N a reading against
             # 0.011) read its no-contact frames as flipped contacts: the reading checks
@@ -551,6 +583,48 @@ class GraspPlanner:
         self._qp = None
         self._qp_key = None
         self.reset()
+
+    def _check_calibrations(self, calibrations: Any) -> dict[str, Any]:
+        """``calibrations`` as a dict pad -> :class:`~tactile_grasp.sensor.Calibration`
+        of that pad's preset grid, or an error naming the entry: a list, a pad the hand
+        lacks (its calibration was never applied and the pads named went uncompensated
+        without a word) or the calibration of another pad (numpy's broadcast error in
+        ``step``). A ``None`` value is no calibration (the entry is left out)."""
+        from ..sensor import Calibration
+
+        if calibrations is None:
+            return {}
+        if not isinstance(calibrations, Mapping):
+            raise InputError(
+                "calibrations",
+                f"<{type(calibrations).__name__}>",
+                "a mapping pad name -> Calibration (tactile_grasp.sensor.calibrate), or None",
+            )
+        out = {}
+        for p, cal in calibrations.items():
+            check_name("calibrations key", p, self.hand.pad_names)
+            if cal is None:
+                continue
+            if not isinstance(cal, Calibration):
+                raise InputError(
+                    f"calibrations[{p!r}]",
+                    f"<{type(cal).__name__}>",
+                    "a Calibration (tactile_grasp.sensor.calibrate) or None",
+                )
+            preset = self._pad_presets.get(p)
+            if preset is not None and (
+                cal.pad.shape != preset.shape
+                or not math.isclose(cal.pad.pitch, preset.pitch, rel_tol=1e-6)
+            ):
+                raise InputError(
+                    f"calibrations[{p!r}]",
+                    f"<Calibration of pad {cal.pad.name}, {cal.pad.rows}x{cal.pad.cols} "
+                    f"at {cal.pad.pitch * 1e3:g} mm>",
+                    f"a calibration of the hand's pad preset {preset.name!r} for {p!r} "
+                    f"({preset.rows}x{preset.cols} at {preset.pitch * 1e3:g} mm)",
+                )
+            out[p] = cal
+        return out
 
     @property
     def _min_frames(self) -> int:
@@ -827,8 +901,9 @@ class GraspPlanner:
 
         Args:
             frames: pad name -> measured :class:`~tactile_grasp.sensor.TactileFrame`,
-                or None for a dropped frame. Every key must be a pad of the hand
-                (frames of hand pads the task does not use are ignored). A frame
+                or None for a dropped frame, for every pad of the task. Every key must
+                be a pad of the hand (frames of hand pads the task does not use are
+                ignored). A frame
                 without one finite taxel (all NaN: a sensor or driver fault) is
                 handled as a dropped frame: the pad's last perception is reused,
                 marked stale, and the reason names the fault (it is no evidence
@@ -847,6 +922,8 @@ class GraspPlanner:
 
         Raises:
             UnknownNameError: a key of ``frames`` is not a pad of the hand.
+            InputError: a pad of the task has no key in ``frames`` (give None for a
+                dropped frame).
             NonFiniteError: ``t`` is NaN or infinite.
             InputError: ``t`` lies before the previous step's, or a frame's
                 ``timestamp`` before its pad's previous frame's; a joint of ``q`` lies
@@ -878,6 +955,17 @@ class GraspPlanner:
         for name in frames:
             if name not in self.hand.pad_names:
                 raise UnknownNameError("frames", name, self.hand.pad_names)
+        # a pad left out is no dropped frame (that is None): {} or a misspelt set of
+        # keys read as every pad dropped, "closing on the object", without a word
+        missing = [p for p in self.pads if p not in frames]
+        if missing:
+            raise InputError(
+                "frames",
+                f"<keys {', '.join(map(str, frames)) or 'none'}>",
+                f"a frame or None (a dropped frame) for every pad of the task "
+                f"({', '.join(self.pads)})",
+                f"missing: {', '.join(missing)}",
+            )
         # -- 1. detect / perceive
         frames = {p: frames.get(p) for p in self.pads}
         for p, f in frames.items():
