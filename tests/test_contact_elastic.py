@@ -402,3 +402,17 @@ def test_a_contact_cut_off_by_the_grid_is_said():
     for bad in ("1e-4", True):
         with pytest.raises(InputError, match="approach"):
             hs.solve(gap, approach=bad)
+
+
+def test_at_edge_means_the_border_cells_themselves():
+    # a flat punch of rows/cols 1..n-2: the contact ends one cell short of the border
+    n = 12
+    gap = np.full((n, n), np.inf)
+    gap[1:-1, 1:-1] = 0.0
+    hs = ElasticHalfSpace((n, n), 1e-4, E_STAR)
+    inside = hs.solve(gap, load=0.1, edge="raise")
+    assert inside.contact[1:-1, 1:-1].all() and not inside.at_edge
+    for rows, cols in ((slice(None), slice(1, -1)), (slice(1, -1), slice(None))):
+        g = np.full((n, n), np.inf)
+        g[rows, cols] = 0.0  # now reaching two opposite borders
+        assert hs.solve(g, load=0.1, edge="ignore").at_edge

@@ -127,3 +127,10 @@ def test_bad_inputs_raise_named_errors(call, error, argument):
         call()
     assert info.value.argument == argument
     assert argument in str(info.value)
+
+
+def test_hertz_cylinder_mean_pressure_is_pi_over_4_of_the_peak():
+    # Johnson §4.2: p(x) = p0 sqrt(1 - x²/a²) has the mean F'/(2a) = π p0/4 over |x| < a
+    res = hertz_cylinder(100.0, 0.01, 1e6)
+    assert res.mean_pressure == pytest.approx(100.0 / (2 * res.half_width), rel=1e-12)
+    assert res.mean_pressure == pytest.approx(math.pi * res.peak_pressure / 4, rel=1e-12)

@@ -153,3 +153,15 @@ def test_mu_refuses_a_bool():
     with pytest.raises(InputError, match="mu"):
         check_mu(True)
     assert check_mu(0.5) == 0.5
+
+
+def test_planar_facets_are_the_exact_cone(rng):
+    # in 2-D the "pyramid" is the cone: each facet is orthogonal to its edge, and the
+    # facet margin equals the cone margin mu f_n - |f_t| for any force
+    n = np.array([0.6, 0.8])
+    mu = 0.3
+    e = pyramid_edges(n, mu)
+    a = pyramid_facets(n, mu)
+    np.testing.assert_allclose(np.sort(np.abs(a @ e.T), axis=1)[:, 0], 0.0, atol=1e-15)
+    f = rng.standard_normal((50, 2))
+    np.testing.assert_allclose(pyramid_margin(f, n, mu), cone_margin(f, n, mu), atol=1e-14)
