@@ -69,3 +69,25 @@ def test_fitted_coefficients_match_the_realisation():
     np.testing.assert_allclose(
         cal.offset_tc[ok], sensor.offset_tc[ok], atol=3e-4 * pad.normal_range
     )
+
+
+def test_retare_away_from_the_calibration_temperature_reads_zero():
+    # offsets and gains only (no noise, drift or crosstalk): the model is exact, so a
+    # retare at T_cal + 15 K followed by compensation at that temperature reads 0
+    from tactile_grasp.sensor import FaultConfig
+
+    pad = get_pad("uskin_4x4")
+    faults = FaultConfig(offset_std=0.02, gain_std=0.05, temp_offset_std=0.004,
+                         temp_gain_mean=-0.002, temp_gain_std=0.001)  # fmt: skip
+    sensor = TactileSensor(pad, faults, seed=3)
+    cal = calibrate(sensor, seed=0)
+    # T_cal is the second of three or more temperatures (the default's T_ref)
+    assert cal.reference_temperature == pytest.approx(faults.reference_temperature)
+    hot = cal.reference_temperature + 15.0
+    zero = np.zeros(pad.shape + (3,))
+    tare = sensor.read(TactileFrame(zero, pad, timestamp=10.0, temperature=hot))
+    cal2 = cal.retare(tare)
+    np.testing.assert_allclose(cal2.offset, cal.offset, atol=1e-9 * pad.normal_range)
+    f = _loads(pad, np.random.default_rng(1))
+    m = sensor.read(TactileFrame(f, pad, timestamp=11.0, temperature=hot))
+    np.testing.assert_allclose(cal2.compensate(m).forces, f, atol=1e-9 * pad.normal_range)

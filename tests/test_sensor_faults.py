@@ -176,3 +176,12 @@ def test_read_refuses_a_temperature_outside_the_models_range(pad):
             sensor.read(frame, temperature=bad)
     with pytest.raises(InputError, match="temperature=500.0"):  # nor is such a frame made
         TactileFrame(np.zeros((pad.rows, pad.cols, 3)), pad, temperature=500.0)
+
+
+def test_an_overloaded_dead_taxel_is_dead_not_saturated(pad):
+    s = TactileSensor(pad, FaultConfig(dead_fraction=0.05, dead_mode="nan"), seed=4)
+    r, c = np.argwhere(s.dead)[0]
+    f = np.zeros(pad.shape + (3,))
+    f[r, c, 2] = 3.0 * pad.normal_range  # would clip, but the taxel reads nothing
+    out = s.read(TactileFrame(f, pad))
+    assert np.isnan(out.forces[r, c]).all() and not out.saturated.any()

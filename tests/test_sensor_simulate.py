@@ -443,3 +443,30 @@ def test_pose_ranges_are_where_the_object_can_lie_over_the_pad(pad, name):
             lo, hi = r[key]
             T = obj.pose_on_pad(**{key: hi + 1e-4})
             assert not np.isfinite(obj.shape.surface_below(x, y, T).height).any()
+
+
+def test_truth_centre_of_pressure_of_an_off_centre_sphere(pad):
+    # a sphere wholly inside the pad: its pressure is symmetric about the sphere's
+    # centre, so the centre of pressure is that centre (to the fine grid's round-off)
+    obj, T = sphere_object(10e-3, center_xy=(1.3e-3, -0.7e-3))
+    fr = PadSimulator(pad, tol=1e-8).simulate(
+        obj, T, normal_force=1.0, tangential_force=(0.05, -0.03), torsion=2e-4
+    )
+    np.testing.assert_allclose(fr.truth.centre_of_pressure, [1.3e-3, -0.7e-3], atol=2e-6)
+    np.testing.assert_allclose(fr.centre_of_pressure, [1.3e-3, -0.7e-3], atol=5e-6)
+    assert fr.torsion == pytest.approx(2e-4, rel=1e-3)
+
+
+def test_held_force_counts_the_conforming_traction(pad):
+    # one face tilted by 5 deg over the pad (the wedge's edge lies beyond the border):
+    # the conforming traction alone sums to -tan(5 deg) N along y, and friction holds
+    # the rest, so the held load is the applied one (zero shear) and the frame's sum
+    obj, T = wedge_object(np.deg2rad(5.0), center_xy=(0.0, 9e-3))
+    sim = PadSimulator(pad)
+    fr = sim.simulate(obj, T, normal_force=1.0)
+    field = sim.last_field
+    conf = field.conforming.sum(axis=(0, 1)) * field.cell_area
+    assert conf[1] == pytest.approx(-np.tan(np.deg2rad(5.0)), rel=1e-9)
+    assert not fr.truth.gross_slip
+    np.testing.assert_allclose(fr.truth.held_force, fr.truth.applied_force, atol=1e-9)
+    np.testing.assert_allclose(fr.truth.held_force, fr.total_force, atol=1e-9)

@@ -80,3 +80,16 @@ def test_degenerate_contacts_do_not_break():
     assert not held.gross_slip and held.force[0] == pytest.approx(1e-5)
     # frictionless: any load slides
     assert solve_brush_traction([1e4], [[0.0, 0.0]], 1e-8, 0.0, 1e8, [1e-6, 0.0], 0.0).gross_slip
+
+
+def test_gross_slip_displacement_is_the_slip_onset_along_the_sliding_direction():
+    # documented: in gross slip the displacement is the sliding direction scaled to the
+    # slip-onset displacement mu p_max / k of the most loaded cell
+    p, pts, A, a = _hertz_cells()
+    mu, k = 0.5, 1e8
+    N = p.sum() * A
+    sol = solve_brush_traction(p, pts, A, mu, k, [0.0, 1.05 * mu * N], 0.0)
+    assert sol.gross_slip
+    np.testing.assert_allclose(
+        sol.displacement, [0.0, mu * p.max() / k], atol=1e-3 * mu * p.max() / k
+    )
