@@ -313,3 +313,37 @@ def test_noise_merge_joins_the_fragments_of_a_lightly_loaded_face():
         S.NOISE_MERGE_SIGMAS = keep
     assert np.mean(flat_n[0.0]) > 3.0 and np.mean(flat_n[keep]) < 2.5, flat_n
     assert all(np.array_equal(a, b) for a, b in zip(ridge[0.0], ridge[keep]))
+
+
+def test_automatic_threshold_is_three_robust_sigmas_of_gaussian_noise():
+    # 1.4826 MAD is the standard deviation of Gaussian noise: on a mostly unloaded
+    # 48 x 48 pad with 10 mN normal noise the threshold is the median + 3 x 10 mN, and
+    # the unloaded taxels' shear RMS per axis is the 20 mN shear noise
+    from tactile_grasp.perception import _segment_kernels as sk
+    from tactile_grasp.perception.segment import _tables
+
+    n, sigma, sigma_t = 48, 0.01, 0.02
+    rng = np.random.default_rng(0)
+    f = np.zeros((n, n, 3))
+    f[..., :2] = sigma_t * rng.standard_normal((n, n, 2))
+    f[..., 2] = sigma * rng.standard_normal((n, n))
+    yy, xx = np.mgrid[0:n, 0:n]
+    r2 = (xx - 20.3) ** 2 + (yy - 25.1) ** 2
+    f[..., 2] += np.where(r2 < 16, 0.5 * (1 - r2 / 16), 0.0)
+    seg = segment_surfaces(f, 1e-3)
+    med = np.sort(f[..., 2].ravel())[n * n // 2]
+    assert (seg.threshold - med) / 3.0 == pytest.approx(sigma, rel=0.05)
+    ft = np.ascontiguousarray(f.reshape(-1, 3).T)
+    got = sk.contact_pass(ft, _tables(n, n).nbr4t, 0.04, 3.0, -1.0)[6]
+    assert got == pytest.approx(sigma_t, rel=0.02)
+
+
+def test_an_invalid_taxel_takes_a_label_from_two_neighbours_not_one():
+    f = np.zeros((16, 16, 3))
+    f[5:11, 5:11, 2] = 0.2
+    f[7, 7] = np.nan  # inside: four neighbours on the surface
+    f[4, 5] = np.nan  # outside the corner: one neighbour on it
+    seg = segment_surfaces(f, 1e-3)
+    assert seg.n_surfaces == 1
+    assert seg.labels[7, 7] == 0 and seg.labels[4, 5] == -1
+    assert seg.contact_mask.sum() == 35 and (seg.labels == 0).sum() == 36
