@@ -470,3 +470,22 @@ def test_held_force_counts_the_conforming_traction(pad):
     assert not fr.truth.gross_slip
     np.testing.assert_allclose(fr.truth.held_force, fr.truth.applied_force, atol=1e-9)
     np.testing.assert_allclose(fr.truth.held_force, fr.total_force, atol=1e-9)
+
+
+def test_contact_torsion_is_the_moment_of_the_whole_traction_field(pad):
+    # a screwdriver shaft across the pad at 0.5 rad: its conforming traction alone
+    # carries about a third of the torsion (3e-4 of 1e-3 N m); truth.contact_torsion
+    # is the moment of the fine-grid traction (conforming + friction) about the centre
+    # of pressure, the frame's taxel torsion the requested one
+    sim = PadSimulator(pad)
+    fr = sim.simulate(get_object("screwdriver"), normal_force=3.0, torsion=1e-3, angle=0.5)
+    f = sim.last_field
+    cx, cy = fr.truth.centre_of_pressure
+    rx, ry = f.x - cx, f.y - cy
+
+    def moment(q):
+        return f.cell_area * float(np.sum(rx * q[..., 1] - ry * q[..., 0]))
+
+    assert moment(f.conforming) > 2e-4
+    assert fr.truth.contact_torsion == pytest.approx(moment(f.traction), rel=1e-9)
+    assert fr.torsion == pytest.approx(1e-3, rel=1e-3)
