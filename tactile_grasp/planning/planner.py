@@ -340,6 +340,13 @@ class PlanStep:
 # ============================================================================ planner
 
 
+#: what the planner uses of a task (:class:`tactile_grasp.tasks.base.Task` has them all)
+_TASK_MEMBERS = (
+    "pads", "mu", "grip_min", "grip_max", "requires_closure", "object_name",
+    "task_wrench_set", "contacts_from_frames", "decide",
+)  # fmt: skip
+
+
 class GraspPlanner:
     """Closed-loop grasp planner (module docstring).
 
@@ -469,7 +476,6 @@ class GraspPlanner:
     ) -> None:
         from ..grasp import OBJECTIVES
         from ..hand import Hand
-        from ..tasks.base import Task
 
         # a hand name or a task's object name in their place failed deep in the
         # constructor ("'str' object has no attribute 'pad_names'")
@@ -479,7 +485,9 @@ class GraspPlanner:
                 hand if isinstance(hand, str) else f"<{type(hand).__name__}>",
                 "a tactile_grasp.hand.Hand (Hand.load(name) or Hand.load('my.pads.json'))",
             )
-        if not isinstance(task, Task):
+        # by what the planner uses of a task (tasks is a floor above planning: no
+        # isinstance against tasks.base.Task here)
+        if isinstance(task, str) or not all(hasattr(task, a) for a in _TASK_MEMBERS):
             raise InputError(
                 "task",
                 task if isinstance(task, str) else f"<{type(task).__name__}>",
