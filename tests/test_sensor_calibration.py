@@ -58,17 +58,30 @@ def test_negative_seed_is_named():
 
 
 def test_fitted_coefficients_match_the_realisation():
+    # 20 sensors of the default preset (2 % noise, 1 % crosstalk, a dead taxel now and
+    # then), each calibrated with its own loads: the fitted coefficients scatter about
+    # the sensor's own (per-element bounds on one sensor were a 2.5 sigma test of 45
+    # values), and the offsets carry no crosstalk bias (fitted without the neighbours'
+    # loads they read 2.5e-3 FS high on average, 1.4e-3 too much gain)
     pad = get_pad("uskin_4x4")
-    sensor = TactileSensor(pad, "default", seed=2)
-    cal = calibrate(sensor, n_loads=20, repeats=5, seed=0)
-    ok = cal.usable
-    np.testing.assert_allclose(cal.gain[ok], sensor.gain0[ok], atol=0.03)
-    true_tc = (sensor.gain0 * sensor.gain_tc)[ok]
-    np.testing.assert_allclose(cal.gain_tc[ok], true_tc, atol=1.5e-3)
-    assert np.mean(cal.gain_tc[ok]) == pytest.approx(np.mean(true_tc), abs=3e-4)
-    np.testing.assert_allclose(
-        cal.offset_tc[ok], sensor.offset_tc[ok], atol=3e-4 * pad.normal_range
-    )
+    fs = pad.full_scale
+    d_otc, d_gain, d_gtc, d_off = [], [], [], []
+    for seed in range(20):
+        sensor = TactileSensor(pad, "default", seed=seed)
+        cal = calibrate(sensor, n_loads=20, repeats=5, seed=seed)
+        ok = cal.usable
+        d_otc.append(((cal.offset_tc - sensor.offset_tc) / fs)[ok])
+        d_gain.append((cal.gain - sensor.gain0)[ok])
+        d_gtc.append(cal.gain_tc[ok] - (sensor.gain0 * sensor.gain_tc)[ok])
+        t_cal = cal.reference_temperature
+        d_off.append(((cal.offset - sensor.offset(t_cal)) / fs)[ok])
+    d_otc, d_gain, d_gtc, d_off = (np.concatenate(d) for d in (d_otc, d_gain, d_gtc, d_off))
+    rms = lambda d: float(np.sqrt(np.mean(d**2)))  # noqa: E731
+    assert rms(d_otc) < 1.2e-4 and np.abs(d_otc).max() < 5e-4  # [1/K of full scale]
+    assert abs(d_otc.mean()) < 2e-5
+    assert rms(d_gain) < 0.006 and abs(d_gain.mean()) < 5e-4
+    assert rms(d_gtc) < 5e-4 and abs(d_gtc.mean()) < 1e-4
+    assert rms(d_off) < 2.5e-3 and abs(d_off.mean()) < 3e-4
 
 
 def test_retare_away_from_the_calibration_temperature_reads_zero():
@@ -91,3 +104,37 @@ def test_retare_away_from_the_calibration_temperature_reads_zero():
     f = _loads(pad, np.random.default_rng(1))
     m = sensor.read(TactileFrame(f, pad, timestamp=11.0, temperature=hot))
     np.testing.assert_allclose(cal2.compensate(m).forces, f, atol=1e-9 * pad.normal_range)
+
+
+@pytest.mark.parametrize("crosstalk", [0.01, 0.04])
+def test_crosstalk_leaves_the_offsets_unbiased(crosstalk):
+    # an exact sensor but for offsets, gains and crosstalk: the calibration loads of a
+    # taxel's neighbours (mean normal load 0.3 FS) reach it through the crosstalk, and a
+    # fit without them put 4c x 0.3 FS into every offset: an unloaded pad read
+    # -4 mN a taxel after compensation (-0.96 N over the 16 x 16 pad at 1 %). With the
+    # neighbours' loads in the fit the unloaded pad reads 0, and c is recovered.
+    from tactile_grasp.sensor import FaultConfig
+
+    pad = get_pad()
+    faults = FaultConfig(offset_std=0.02, gain_std=0.05, temp_offset_std=0.004,
+                         temp_gain_mean=-0.002, temp_gain_std=0.001,
+                         crosstalk=crosstalk)  # fmt: skip
+    sensor = TactileSensor(pad, faults, seed=3)
+    cal = calibrate(sensor, seed=0)
+    assert cal.crosstalk == pytest.approx(crosstalk, rel=1e-6)
+    zero = np.zeros(pad.shape + (3,))
+    for dT in (0.0, 15.0):
+        t = cal.reference_temperature + dT
+        m = sensor.read(TactileFrame(zero, pad, timestamp=10.0 + dT, temperature=t))
+        np.testing.assert_allclose(cal.compensate(m).forces, 0.0, atol=1e-7 * pad.normal_range)
+    # under a load the crosstalk stays (compensate does not invert it): c times the
+    # neighbours' sum, here a uniform normal load of 0.2 N on an interior taxel
+    f = zero.copy()
+    f[..., 2] = 0.2
+    m = sensor.read(TactileFrame(f, pad, timestamp=40.0, temperature=cal.reference_temperature))
+    assert cal.compensate(m).forces[8, 8, 2] == pytest.approx(0.2 * (1 + 4 * crosstalk))
+
+
+def test_a_sensor_without_crosstalk_fits_none():
+    sensor = TactileSensor(get_pad(), "none", seed=1)
+    assert calibrate(sensor, seed=2).crosstalk == pytest.approx(0.0, abs=1e-6)

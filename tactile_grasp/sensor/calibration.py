@@ -5,11 +5,15 @@ each of a few temperatures, known per-taxel force vectors (a no-load tare and ra
 loads within ``load_fraction`` of full scale, drawn from ``seed``) are applied and
 read ``repeats`` times. For every taxel and axis the linear model
 
-    m = o + o_T·ΔT + (g + g_T·ΔT)·f,        ΔT = T - T_cal
+    m = o + o_T·ΔT + (g + g_T·ΔT)·(f + c·n),        ΔT = T - T_cal
 
 is fitted by least squares (offset ``o`` [N], offset temperature coefficient ``o_T``
 [N/K], gain ``g`` [-] and gain temperature coefficient ``g_T`` [1/K] relative to the
-unit input). Taxels are flagged
+unit input; ``n`` the known loads of the taxel's four neighbours on that axis, summed,
+and ``c`` the pad's crosstalk). ``c`` comes first, as the median over the taxels of
+each one's n coefficient over its gain in a fit with ``n`` and ``ΔT·n`` free; left
+out, the crosstalk went into the offsets, the neighbours' mean normal load not being
+zero. Taxels are flagged
 
 - **dead** when they read NaN (driver flag) or do not respond to load
   (``|g| < min_gain`` on any axis: stuck at zero);
@@ -22,8 +26,10 @@ carry no usable information). It needs the pad temperature, which the frame carr
 (a thermistor on the pad). Saturated readings are kept (and stay flagged).
 
 Assumptions: the sensor is linear in load at fixed temperature and its gain and offset
-vary linearly with temperature over the calibrated range; crosstalk is not inverted
-(it is static and small, and remains as error); drift after calibration is not
+vary linearly with temperature over the calibrated range; the crosstalk is nearest-
+neighbour, as the sensor model's; it is fitted (``Calibration.crosstalk``) but not
+inverted by :meth:`Calibration.compensate` (static and small, it remains as error
+under a contact, none on an unloaded pad); drift after calibration is not
 removed (re-tare with :meth:`Calibration.retare` at no load).
 """
 
@@ -35,7 +41,7 @@ import numpy as np
 
 from .._checks import as_array, as_finite_float, check_int, check_positive, check_range, check_seed
 from ..exceptions import InputError
-from .faults import TactileSensor
+from .faults import TactileSensor, _neighbour_sum
 from .frame import TEMPERATURE_RANGE, TactileFrame
 from .pad import TactilePad
 
@@ -57,6 +63,10 @@ class Calibration:
         shorted: (rows, cols) bool, taxels in a shorted pair.
         residual_rms: (3,) RMS fit residual per axis over usable taxels [N].
         temperatures: calibration temperatures [K].
+        crosstalk: the fitted fraction of each 4-neighbour's force a taxel reads [-]
+            (median over the usable taxels with four usable neighbours; NaN: none).
+            Fitted so that it does not bias the offsets; :meth:`compensate` does not
+            invert it (``tactile_grasp.sensor.remove_crosstalk`` does, given it).
     """
 
     pad: TactilePad
@@ -69,6 +79,7 @@ class Calibration:
     shorted: np.ndarray
     residual_rms: np.ndarray
     temperatures: tuple[float, ...]
+    crosstalk: float = float("nan")
 
     @property
     def usable(self) -> np.ndarray:
@@ -198,23 +209,36 @@ def calibrate(
     dT = np.asarray(dts)[:, None, None, None] * np.ones_like(F)
     nan_taxel = np.isnan(M).any(axis=(0, 3))
     Mz = np.where(np.isnan(M), 0.0, M)
-    # design [1, ΔT, f, ΔT·f] per taxel-axis: batched 4x4 normal equations
-    X = np.stack([np.ones_like(F), dT, F, dT * F], axis=-1)  # (K, r, c, 3, 4)
-    A = np.einsum("kijap,kijaq->ijapq", X, X)
-    b = np.einsum("kijap,kija->ijap", X, Mz)
-    A = A + 1e-12 * np.eye(4) * np.trace(A, axis1=-2, axis2=-1)[..., None, None]
-    coef = np.linalg.solve(A, b[..., None])[..., 0]
+    same_x = np.all(Mz[:, :, 1:] == Mz[:, :, :-1], axis=(0, 3))
+    same_y = np.all(Mz[:, 1:] == Mz[:, :-1], axis=(0, 3))
+    # the known loads of each taxel's 4-neighbours, same axis (zero beyond the border):
+    # the crosstalk's input. Left out, it went into the offsets (the neighbours' mean
+    # normal load times 4c: an unloaded pad read -4 mN a taxel after compensation,
+    # -0.96 N over the default sensor's 16 x 16 pad at 1 % crosstalk).
+    Nb = np.moveaxis(_neighbour_sum(np.moveaxis(F, 0, 2)), 2, 0)  # taxel axes first
+    one = np.ones_like(F)
+    # 1. [1, ΔT, f, ΔT·f, n, ΔT·n]: exact under the sensor model, m = g(T)·(f + c·n) + o(T);
+    # the n coefficient over the gain is the taxel's crosstalk c
+    coef, _ = _least_squares(np.stack([one, dT, F, dT * F, Nb, dT * Nb], axis=-1), Mz)
+    usable = ~(nan_taxel | (np.abs(coef[..., 2]) < min_gain).any(axis=-1))
+    usable &= ~_shorted(same_x, same_y, ~usable)
+    inner = usable.copy()  # taxels whose four neighbours are usable too
+    inner[1:] &= usable[:-1]
+    inner[:-1] &= usable[1:]
+    inner[:, 1:] &= usable[:, :-1]
+    inner[:, :-1] &= usable[:, 1:]
+    crosstalk = (
+        float(np.median(coef[inner][..., 4] / coef[inner][..., 2])) if inner.any() else np.nan
+    )
+    # 2. one c for the pad (the model's: static and symmetric; the median keeps each
+    # taxel's noisy share out), and [1, ΔT, f + c·n, ΔT·(f + c·n)] as before: a free
+    # ΔT·n column would double the spread of o_T (n's mean correlates it with ΔT)
+    Fc = F + (0.0 if np.isnan(crosstalk) else crosstalk) * Nb
+    coef, resid = _least_squares(np.stack([one, dT, Fc, dT * Fc], axis=-1), Mz)
     offset, offset_tc, gain, gain_tc = (coef[..., i] for i in range(4))
-    resid = Mz - np.einsum("kijap,ijap->kija", X, coef)
     stuck = (np.abs(gain) < min_gain).any(axis=-1)
     dead = nan_taxel | stuck
-    shorted = np.zeros(pad.shape, bool)
-    same_x = np.all(Mz[:, :, 1:] == Mz[:, :, :-1], axis=(0, 3)) & ~dead[:, 1:] & ~dead[:, :-1]
-    same_y = np.all(Mz[:, 1:] == Mz[:, :-1], axis=(0, 3)) & ~dead[1:] & ~dead[:-1]
-    shorted[:, 1:] |= same_x
-    shorted[:, :-1] |= same_x
-    shorted[1:] |= same_y
-    shorted[:-1] |= same_y
+    shorted = _shorted(same_x, same_y, dead)
     usable = ~(dead | shorted)
     if usable.any():
         rms = np.sqrt(np.mean(resid[:, usable] ** 2, axis=(0, 1)))
@@ -232,7 +256,31 @@ def calibrate(
         shorted=shorted,
         residual_rms=rms,
         temperatures=tuple(float(x) for x in temperatures),
+        crosstalk=crosstalk,
     )
+
+
+def _least_squares(X: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per taxel-axis least squares of readings ``M`` (K, r, c, 3) on the design ``X``
+    (K, r, c, 3, P), by batched P x P normal equations: (coefficients, residuals)."""
+    A = np.einsum("kijap,kijaq->ijapq", X, X)
+    b = np.einsum("kijap,kija->ijap", X, M)
+    A = A + 1e-12 * np.eye(X.shape[-1]) * np.trace(A, axis1=-2, axis2=-1)[..., None, None]
+    coef = np.linalg.solve(A, b[..., None])[..., 0]
+    return coef, M - np.einsum("kijap,ijap->kija", X, coef)
+
+
+def _shorted(same_x: np.ndarray, same_y: np.ndarray, dead: np.ndarray) -> np.ndarray:
+    """Taxels in a 4-neighbour pair of live taxels that read identically throughout
+    (``same_x``: each with its right neighbour, ``same_y``: with the one below)."""
+    same_x = same_x & ~dead[:, 1:] & ~dead[:, :-1]
+    same_y = same_y & ~dead[1:] & ~dead[:-1]
+    shorted = np.zeros(dead.shape, bool)
+    shorted[:, 1:] |= same_x
+    shorted[:, :-1] |= same_x
+    shorted[1:] |= same_y
+    shorted[:-1] |= same_y
+    return shorted
 
 
 def compensation_error(
