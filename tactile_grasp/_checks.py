@@ -277,11 +277,14 @@ def check_seed(name: str, value: Any, *, allow_none: bool = False) -> int | None
 GRAVITY_RANGE = (1.5, 30.0)
 
 
-def check_gravity(name: str, value: Any) -> np.ndarray:
-    """A finite (3,) gravity vector [m/s^2] whose norm lies in ``GRAVITY_RANGE``."""
+def check_gravity(name: str, value: Any, dims: tuple[int, ...] = (3,)) -> np.ndarray:
+    """A finite gravity vector [m/s^2] of a length in ``dims`` ((3,), or (2,) in a
+    planar problem) whose norm lies in ``GRAVITY_RANGE``."""
     from ._constants import GRAVITY
 
-    g = as_array(name, value, (3,))
+    g = as_array(name, value)
+    if g.ndim != 1 or g.shape[0] not in dims:
+        raise ShapeError(name, g.shape, " or ".join(f"({d},)" for d in dims))
     norm = float(np.linalg.norm(g))
     lo, hi = GRAVITY_RANGE
     if not lo <= norm <= hi:

@@ -13,7 +13,7 @@ import pytest
 
 from tactile_grasp._checks import MAX_OBJECT_DISTANCE, MAX_PATCH_RADIUS
 from tactile_grasp.contact.friction import check_torsion_coefficient, torsion_coefficient
-from tactile_grasp.exceptions import OutOfRangeError
+from tactile_grasp.exceptions import InputError, OutOfRangeError
 from tactile_grasp.grasp import (
     Contact,
     button_push_task,
@@ -74,6 +74,18 @@ def test_positions_in_mm_refused():
     assert c.position[0] == pytest.approx(0.52)
     with pytest.raises(OutOfRangeError):
         Contact([0.02, 0, 0], [-1, 0, 0], 0.5).moved(np.eye(3), [1.5, 0, 0])
+
+
+def test_gravity_task_refuses_a_unit_gravity_direction():
+    # gravity_task(m, (0, 0, -1)) took the direction for the vector: the weight 1/9.81
+    # of m g, and every grip planned on it 9.81 times too small
+    _raises(lambda: gravity_task(0.3, (0, 0, -1)), "gravity", "norm 1")
+    _raises(lambda: gravity_task(0.3, (0, -1)), "gravity", "norm 1")  # planar too
+    _raises(lambda: gravity_task(0.3, (0, 0, -9810.0)), "gravity")  # mm/s^2
+    with pytest.raises(InputError, match=r"gravity.*\(3,\) or \(2,\)"):
+        gravity_task(0.3, (0, 0, 0, -9.81))
+    w = gravity_task(0.3, (0, 0, -9.81)).vertices[0]
+    assert w[2] == pytest.approx(-0.3 * 9.81)  # the weight m g
 
 
 def test_soft_pinch_grip_analytic_for_a_plausible_patch():

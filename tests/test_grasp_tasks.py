@@ -121,7 +121,7 @@ def test_builders_and_minkowski_sum():
         (lambda: TaskWrenchSet(np.zeros((2, 5))), InputError),
         (lambda: task_quality(soft_pinch(), "gravity"), InputError),
         (
-            lambda: task_quality(soft_pinch(), gravity_task(0.1, gravity=[0, -1.0])),
+            lambda: task_quality(soft_pinch(), gravity_task(0.1, gravity=[0, -9.81])),
             ConfigurationError,
         ),
     ],

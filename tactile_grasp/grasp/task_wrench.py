@@ -34,6 +34,7 @@ from scipy.optimize import linprog
 
 from tactile_grasp._checks import (
     as_array,
+    check_gravity,
     check_int,
     check_nonnegative,
     check_object_point,
@@ -151,9 +152,8 @@ def gravity_task(
         :class:`TaskWrenchSet` with up to 64 (planar 8) vertices.
     """
     m = check_positive("mass", mass, "kg")
-    g = as_array("gravity", gravity)
-    if g.ndim != 1 or g.shape[0] not in (2, 3):
-        raise ShapeError("gravity", g.shape, "(3,) or (2,)")
+    # its norm too: a unit direction (0, 0, -1) made the weight 1/9.81 of the mass's
+    g = check_gravity("gravity", gravity, dims=(3, 2))
     d = g.shape[0]
     c = np.zeros(d) if cog_offset is None else check_object_point("cog_offset", cog_offset, (d,))
     df = check_nonnegative("force_disturbance", force_disturbance, "N")
