@@ -686,3 +686,19 @@ def test_swapped_name_and_q_are_named_errors(gripper):
         gripper.frame_pose("left", "left")
     with pytest.raises(InputError, match=r"^q='left'"):
         gripper.pad_pose("left", "left")
+
+
+@pytest.mark.parametrize(
+    "key, value",
+    [("z_axis", [True, 0, 0]), ("x_axis", [0, False, True]), ("xyz", [0.0, 0.0, True])],
+)
+def test_a_hand_files_vectors_of_booleans_are_refused(tmp_path, gripper, key, value):
+    # JSON's true/false went through numpy as 1/0: [true, 0, 0] mounted the pad facing x
+    def edit(d):
+        pad = d["pads"][0]
+        pad.update({"z_axis": [0, 0, 1], "x_axis": [1, 0, 0]})
+        pad[key] = value
+
+    path = _write_pads(tmp_path, gripper, edit)
+    with pytest.raises(InputError, match=rf"{key}=.*expected numbers \(true/false"):
+        Hand.from_urdf(gripper.urdf_path, path)

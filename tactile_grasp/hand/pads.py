@@ -233,14 +233,24 @@ def _check_size(name: str, value: Any, preset: str) -> tuple[float, float]:
     return want
 
 
+def _no_bools(name: str, value: Any) -> Any:
+    """A hand file's vector given as JSON booleans (``[true, 0, 0]``: 1 and 0 to numpy)
+    is no vector: refused, naming it."""
+    if isinstance(value, bool) or (
+        isinstance(value, (list, tuple)) and any(isinstance(v, bool) for v in value)
+    ):
+        raise InputError(name, value, "numbers (true/false are no coordinates)")
+    return value
+
+
 def _check_offset(name: str, value: Any) -> np.ndarray:
     """A pad origin [m] in its link frame, within :data:`MAX_PAD_OFFSET` of the link's."""
-    return check_point_within(name, value, MAX_PAD_OFFSET, "the link origin", (3,))
+    return check_point_within(name, _no_bools(name, value), MAX_PAD_OFFSET, "the link origin", (3,))
 
 
 def _rotation(zname: str, z_axis: Any, xname: str, x_axis: Any, max_tilt: float) -> np.ndarray:
-    z = as_array(zname, z_axis, (3,))
-    x = as_array(xname, x_axis, (3,))
+    z = as_array(zname, _no_bools(zname, z_axis), (3,))
+    x = as_array(xname, _no_bools(xname, x_axis), (3,))
     nz, nx = float(np.linalg.norm(z)), float(np.linalg.norm(x))
     if nz < 1e-12:
         raise InputError(zname, z_axis, "a non-zero 3-vector")
