@@ -279,6 +279,29 @@ def test_grasp_planner_runs_the_turning_steps_with_the_knob_estimator():
     assert w.slips == 0
 
 
+def test_the_knob_estimator_names_its_pinch_pads_and_takes_its_pads_preset():
+    # a hand whose pads are not 'left' / 'right' never started an estimate, and the
+    # stick law was the 16 x 16 pad's whatever the hand's pads were
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.sensor import get_pad
+    from tactile_grasp.tasks.knob import KnobGraspEstimator
+
+    task = KnobTask("knob_eccentric", 12.0 * DEG)
+    est = KnobGraspEstimator(task)
+    with pytest.raises(InputError, match=r"perceptions=\['index', 'thumb'\].*'left', 'right'"):
+        est.update({"thumb": None, "index": None}, {}, 0.0)
+    assert est.update({"left": None, "right": None}, {}, 0.0).n_frames == 0  # dropped
+    from dataclasses import replace
+
+    stiff = replace(get_pad("fingertip_16x16"), name="stiff_knob_pad", E=1.0e6)
+    mine = KnobGraspEstimator(task, pad=stiff)
+    assert mine.pad is stiff and est.pad == get_pad("fingertip_16x16")
+    # the stick law's tangential stiffness is the layer's, G / t per area: twice E, twice k
+    assert mine._law(2.0).k == pytest.approx(2.0 * est._law(2.0).k, rel=1e-12)
+    with pytest.raises(InputError, match="task"):
+        KnobGraspEstimator("knob_eccentric")
+
+
 def test_knob_planner_refuses_frames_in_mn_and_raw_arrays():
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.tasks.knob import KnobPlanner

@@ -533,16 +533,23 @@ class KnobGraspEstimator:
     the measured normal force (0.5 N bins, prepared on first use). A cycle with a
     stale (dropped) frame is not fused; the last estimate is returned.
 
+    Model: a two-finger pinch, its pads named ``"left"`` and ``"right"`` (the pinch
+    gripper's), across the knob's rim; the stick law is that of the pads' elastomer.
+
     Args:
         task: the :class:`KnobTask` (rim radius, object).
+        pad: the pads' preset or :class:`~tactile_grasp.sensor.TactilePad` (the stick
+            law's layer; default the pinch gripper's ``fingertip_16x16``).
     """
 
-    def __init__(self, task: KnobTask):
+    def __init__(self, task: KnobTask, pad: Any = "fingertip_16x16"):
         from ..objects import make_knob
         from ..sensor import get_pad
 
+        if not isinstance(task, KnobTask):
+            raise InputError("task", task, "a KnobTask")
         self.task = task
-        self.pad = get_pad("fingertip_16x16")
+        self.pad = get_pad(pad)
         self.obj = make_knob(task.knob, 0.0)
         self.estimator = KnobAxisEstimator(task.knob.cap_radius)
         self._laws: dict[float, _StickLaw] = {}
@@ -564,7 +571,20 @@ class KnobGraspEstimator:
         return self._laws[key]
 
     def update(self, perceptions, pad_poses, t, *, stale=None, object_name=None, mu=None):
-        """Fuse one planner step; returns a :class:`KnobEstimate`."""
+        """Fuse one planner step; returns a :class:`KnobEstimate`.
+
+        Raises:
+            InputError: ``perceptions`` without the pinch's pads (a hand whose pads
+                have other names: the estimate would never start, without a word).
+        """
+        missing = [p for p in PADS if p not in perceptions]
+        if missing:
+            raise InputError(
+                "perceptions",
+                sorted(perceptions),
+                f"the knob pinch's pads {list(PADS)} (KnobGraspEstimator models a "
+                f"two-finger pinch; no {missing})",
+            )
         stale = stale or {}
         ok = all(
             perceptions.get(p) is not None and perceptions[p].contact is not None for p in PADS
