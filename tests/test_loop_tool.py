@@ -159,6 +159,26 @@ def test_tool_task_refuses_a_cog_uncertainty_in_mm():
     assert ToolTask("hex_key", cog_uncertainty=0.02).cog_uncertainty == 0.02
 
 
+def test_tool_task_refuses_a_mass_in_g_a_friction_in_percent_and_grips_in_mn():
+    # ToolTask(mass=18) planned an 18 kg screwdriver (the first step aborted, the next
+    # ones held); mu=60 planned a 60-fold friction (a 1.5 N grip); grips in mN went to
+    # the hand as 1,500 N commands
+    from tactile_grasp.exceptions import OutOfRangeError
+    from tactile_grasp.tasks.tool import ToolTask
+
+    g = 9.80665
+    # five pads at the 15 N grip limit and mu 0.5 carry 5 x 0.5 x 15 N = 37.5 N: 3.82 kg
+    with pytest.raises(OutOfRangeError, match=r"mass=18.*at most 3.82 kg.*given in g\?"):
+        ToolTask("screwdriver", mass=18.0, mu=0.5)
+    limit = 5 * 0.5 * 15.0 / g
+    assert ToolTask("screwdriver", mass=0.99 * limit, mu=0.5).mass == pytest.approx(0.99 * limit)
+    with pytest.raises(OutOfRangeError, match=r"mu=60"):
+        ToolTask("hex_key", mu=60.0)
+    assert ToolTask("hex_key", mu=1.8).mu == 1.8  # a soft elastomer on a smooth tool
+    with pytest.raises(OutOfRangeError, match=r"grip_max=1500.*given in mN\?"):
+        ToolTask("hex_key", grip_min=1000.0, grip_max=1500.0)
+
+
 def test_a_frame_the_planner_refuses_fails_the_trial_not_the_run(monkeypatch):
     from tactile_grasp.planning import GraspPlanner
 

@@ -126,6 +126,13 @@ def patch_contact(
     return Contact(np.asarray(position, float), n, float(mu), "soft", 3.0 * math.pi / 16.0 * mu * a)
 
 
+#: largest friction coefficient a task takes [-] (soft elastomers on smooth tools reach
+#: 1-2; more is a percentage or another unit)
+MAX_TASK_MU = 5.0
+#: largest grip force per pad a task takes [N] (a robot hand's; more is mN)
+MAX_GRIP = 1000.0
+
+
 class Task:
     """Base class of a closed-loop task.
 
@@ -165,12 +172,24 @@ class Task:
         self.object_name = str(object_name)
         self.object = get_object(self.object_name)
         self.pads = None if pads is None else tuple(pads)
-        self.mu = float(self.object.material.mu) if mu is None else check_positive("mu", mu)
-        self.mass = float(self.object.mass) if mass is None else check_positive("mass", mass, "kg")
-        from .._checks import check_nonnegative
+        from .._checks import check_nonnegative, check_range
 
+        # a plain coefficient (a percentage, mu=60, planned a 60-fold friction) and
+        # grips in N (mN planned 1,000-fold forces)
+        self.mu = (
+            float(self.object.material.mu)
+            if mu is None
+            else check_range("mu", check_positive("mu", mu), 0.0, MAX_TASK_MU)
+        )
+        self.mass = float(self.object.mass) if mass is None else check_positive("mass", mass, "kg")
         self.grip_min = check_nonnegative("grip_min", grip_min, "N")
         self.grip_max = check_positive("grip_max", grip_max, "N")
+        if self.grip_max > MAX_GRIP:
+            from ..exceptions import OutOfRangeError
+
+            raise OutOfRangeError(
+                "grip_max", grip_max, f"a grip force in N up to {MAX_GRIP:g}", "given in mN?"
+            )
         if self.grip_min > self.grip_max:
             from ..exceptions import InputError
 

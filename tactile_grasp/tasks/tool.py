@@ -36,12 +36,18 @@ from typing import Any
 import numpy as np
 
 from .._checks import MAX_OBJECT_DISTANCE, check_name, check_nonnegative, check_range
+from .._constants import GRAVITY
 from ..exceptions import InputError
 from .base import Task
 
 __all__ = ["TOOL_OBJECTS", "ToolTask"]
 
 TOOL_OBJECTS = ("screwdriver", "hex_key", "star_key")
+
+
+#: the most pads a hand holds a tool with (a five-finger hand), for ToolTask's check that
+#: its mass can be held at all
+MAX_PADS = 5
 
 
 class ToolTask(Task):
@@ -76,6 +82,19 @@ class ToolTask(Task):
     ) -> None:
         check_name("object_name", object_name, TOOL_OBJECTS)
         super().__init__(object_name, mu=mu, mass=mass, grip_min=grip_min, grip_max=grip_max)
+        # a tool no hand can hold at grip_max: even five pads at grip_max carry
+        # 5 mu grip_max of friction (mass=18 for an 18 g screwdriver planned 18 kg)
+        need = self.mass * GRAVITY / (MAX_PADS * self.mu)
+        if need > self.grip_max:
+            from ..exceptions import OutOfRangeError
+
+            raise OutOfRangeError(
+                "mass",
+                self.mass,
+                f"a tool that {MAX_PADS} pads at grip_max={self.grip_max:g} N and mu="
+                f"{self.mu:g} can hold (at most {MAX_PADS * self.mu * self.grip_max / GRAVITY:.3g} kg)",
+                "given in g?",
+            )
         self.disturbance_force = check_nonnegative("disturbance_force", disturbance_force, "N")
         self.disturbance_torque = check_nonnegative("disturbance_torque", disturbance_torque, "N m")
         # a hand-held tool's COG lies within a metre of the grasp: 40 (mm typed as m)
