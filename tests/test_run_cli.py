@@ -214,6 +214,20 @@ def test_a_trial_that_raises_names_itself_for_a_rerun(monkeypatch):
     assert info.value.__notes__[0].endswith("faults='none', target=0.5)")
 
 
+def test_large_base_seeds_give_trials_of_their_own():
+    from tactile_grasp.sim.trial import trial_seed
+
+    # the trials of every run reported so far keep their seeds (README, JSON outputs)
+    assert (trial_seed(0, 0), trial_seed(0, 1)) == (2968811710, 3964924996)
+    # a base seed past 32 bits ran its words into the index's: [2**32, 0] hashed as
+    # [0, 1, 0], the same as [0, 1] (trailing zero words do not change a SeedSequence)
+    pairs = [((2**32, 0), (0, 1)), ((5 + 7 * 2**32, 0), (5, 7)), ((2**64, 0), (0, 2**32))]
+    for big, small in pairs:
+        assert trial_seed(*big) != trial_seed(*small), (big, small)
+    seeds = {trial_seed(b, i) for b in (0, 1, 2**32 - 1, 2**32, 2**32 + 1, 2**64) for i in range(8)}
+    assert len(seeds) == 48
+
+
 def test_knob_flags_set_the_turn_and_a_detent_turn_stays_when_released(capsys):
     import math
 

@@ -162,10 +162,21 @@ def check_options(
 
 
 def trial_seed(base_seed: int, index: int) -> int:
-    """Seed of trial ``index`` of a run started from ``base_seed`` (independent streams)."""
+    """Seed of trial ``index`` of a run started from ``base_seed`` (independent streams).
+
+    A base seed of 2**32 or more is the entropy of a ``SeedSequence`` with the index as
+    its spawn key: as one list ``[base_seed, index]`` its 32-bit words ran together
+    with the index's, so that ``trial_seed(2**32, 0)`` was ``trial_seed(0, 1)`` (and
+    ``trial_seed(b + k * 2**32, 0)`` was ``trial_seed(b, k)``). Smaller base seeds keep
+    the list, and with it the trials of every run reported so far.
+    """
     base_seed = check_seed("base_seed", base_seed)
     index = check_seed("index", index)
-    return int(np.random.SeedSequence([base_seed, index]).generate_state(1)[0])
+    if base_seed < 2**32:
+        seq = np.random.SeedSequence([base_seed, index])
+    else:
+        seq = np.random.SeedSequence(base_seed, spawn_key=(index,))
+    return int(seq.generate_state(1)[0])
 
 
 def run_trials(
