@@ -437,3 +437,9 @@ def test_bad_trial_options_are_named():
     # a parameter the world passes itself is no option (a "multiple values" TypeError)
     with pytest.raises(InputError, match=r"options\['pad'\]='x'"):
         run_trial("button_round", 0, pad="x")
+    # the object by its own name (the world calls it its target)
+    with pytest.raises(InputError, match="object_name='hex_key': expected one of button_"):
+        run_trial("hex_key", 0)
+    one = ButtonPanel((ButtonPanel.default().button("button_rect"),))
+    with pytest.raises(InputError, match="object_name='button_round': expected one of button_rect"):
+        run_trial("button_round", 0, panel=one)

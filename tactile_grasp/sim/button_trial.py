@@ -13,14 +13,14 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_int
+from .._checks import check_int, check_name
 from ..exceptions import InputError
 from ..hand import Hand
 from ..planning.planner import GraspPlanner
 from ..sensor.simulator import IndentationLimitError
 from ..tasks.button import TARE_FRAMES
 from .button_world import ButtonWorld, ButtonWorldConfig, PadTiltError
-from .trial import TrialResult, check_options
+from .trial import TASKS, TrialResult, check_options
 
 __all__ = ["run_trial"]
 
@@ -68,6 +68,10 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     max_steps = check_int("max_steps", options.pop("max_steps", 300), 1)
     options.setdefault("crown_radius", config.crown_radius)
     panel = options.pop("panel", None)
+    # named as the caller typed it (the world calls it its ``target``)
+    check_name("object_name", object_name, TASKS["button"])
+    if panel is not None:
+        check_name("object_name", object_name, panel.names)
     world = ButtonWorld(
         object_name, seed, faults, config=config, panel=panel, hand=_hand(config.hand)
     )
