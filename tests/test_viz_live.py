@@ -73,3 +73,47 @@ def test_recorder_checks_each_step_when_it_is_recorded(tmp_path):
     rec.end_trial()
     rec.close()
     assert out.stat().st_size > 0
+
+
+@pytest.mark.xdist_group("kernels")  # binds TCP ports: keep it apart from other port users
+def test_a_terminated_run_stops_its_meshcat_server():
+    # ``timeout`` or a cancelled job sends SIGTERM: the run closes its recorder, whose
+    # meshcat-server child was left running, orphaned, before
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    argv = [sys.executable, "-m", "tactile_grasp", "run", "knob", "--trials", "50"]
+    proc = subprocess.Popen(
+        [*argv, "--meshcat", "--no-progress"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=dict(os.environ),
+    )
+    server = None
+    try:
+        deadline = time.monotonic() + 120
+        while server is None and time.monotonic() < deadline and proc.poll() is None:
+            out = subprocess.run(
+                ["ps", "-o", "pid=", "--ppid", str(proc.pid)], capture_output=True, text=True
+            ).stdout.split()
+            server = int(out[0]) if out else None
+            time.sleep(0.2)
+        assert server is not None, "no meshcat-server started"
+        time.sleep(3.0)  # into the trials
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=60) == 128 + signal.SIGTERM
+        for _ in range(50):  # the server is stopped (and reaped) by the recorder
+            if not os.path.exists(f"/proc/{server}"):
+                break
+            time.sleep(0.1)
+        assert not os.path.exists(f"/proc/{server}"), "meshcat-server left running"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        if server is not None and os.path.exists(f"/proc/{server}"):
+            os.kill(server, signal.SIGKILL)  # not left behind by a failing run

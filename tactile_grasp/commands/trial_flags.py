@@ -4,6 +4,9 @@ scripts in ``scenarios/`` (top floor: it may open the viewer from :mod:`tactile_
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 from pathlib import Path
 
 from tactile_grasp.sim.trial import FAULT_PRESETS, TASKS, RunSummary, run_trials
@@ -117,19 +120,45 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
 
         recorder = TeeRecorder(recorder, FrameRecorder(frames_dir))
     try:
-        return run_trials(
-            task,
-            getattr(args, "object", None),
-            trials=args.trials,
-            seed=args.seed,
-            faults=args.faults,
-            recorder=recorder,
-            progress=not getattr(args, "no_progress", False),
-            options=options,
-        )
+        with _terminated_as_exit(args.meshcat):
+            return run_trials(
+                task,
+                getattr(args, "object", None),
+                trials=args.trials,
+                seed=args.seed,
+                faults=args.faults,
+                recorder=recorder,
+                progress=not getattr(args, "no_progress", False),
+                options=options,
+            )
     finally:
         if recorder is not None:
             recorder.close()
+
+
+@contextlib.contextmanager
+def _terminated_as_exit(live: bool):
+    """With the live viewer, a SIGTERM (``timeout``, a cancelled job) ends the run as a
+    ``SystemExit(143)``, so that the recorder is closed and its meshcat-server stopped:
+    Python's default for SIGTERM ends the process at once and left the server running,
+    orphaned, on its port. Only where SIGTERM still has its default handler, in the main
+    thread; the handler is put back afterwards."""
+    if (
+        not live
+        or threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
+    ):
+        yield
+        return
+
+    def stop(signum, frame):
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _detent_deg() -> float:
