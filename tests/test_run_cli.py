@@ -281,3 +281,12 @@ def test_run_trials_options_reach_every_trial_and_unknown_ones_are_named():
         trial_mod.run_trials("knob", trials=1, progress=False, trial_fn=fake, options={"tagret": 1})
     with pytest.raises(InputError, match=r"options\['seed'\]"):
         trial_mod.run_trials("knob", trials=1, progress=False, trial_fn=fake, options={"seed": 1})
+
+
+def test_run_exits_1_when_no_trial_succeeds(capsys):
+    # the scenario scripts exit 1 when no trial succeeded, tactile-grasp run exited 0
+    # (a full turn is beyond the pinch's wrist: every trial fails)
+    argv = ["run", "knob", "--trials", "1", "--target-deg", "360", "--json", "--no-progress"]
+    assert main(argv) == 1
+    data = json.loads(capsys.readouterr().out)  # the JSON still comes
+    assert data["success_rate"] == 0.0 and "wrist" in data["trials"][0]["failure_reason"]

@@ -44,4 +44,5 @@ def run(args) -> CommandResult:
         )
     if args.export_html:
         lines.append(f"wrote {args.export_html}")
-    return CommandResult("\n".join(lines), data)
+    # as the scenario scripts: 1 when no trial succeeded (a script's `&&` stops there)
+    return CommandResult("\n".join(lines), data, exit_code=0 if summary.success_rate > 0 else 1)
