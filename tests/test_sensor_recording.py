@@ -312,6 +312,27 @@ def test_trials_record_their_measured_frames_with_the_joints(tmp_path):
         assert np.all(np.diff([f.timestamp for f in frames]) >= 0.0)
 
 
+def test_a_knob_trial_records_its_tare_frames(tmp_path, monkeypatch):
+    # the knob planner's 4 unloaded tare frames reached set_tare but not the recording
+    from tactile_grasp.sim import run_trials
+    from tactile_grasp.sim.frame_recorder import FrameRecorder
+    from tactile_grasp.tasks.knob import KnobPlanner
+
+    given = []
+    real = KnobPlanner.set_tare
+    monkeypatch.setattr(
+        KnobPlanner, "set_tare", lambda self, fr: (given.extend(fr), real(self, fr))[1]
+    )
+    rec = FrameRecorder(tmp_path / "frames")
+    run_trials("knob", trials=1, seed=3, faults="default", recorder=rec)
+    streams = load_streams(rec.paths[0])
+    assert len(given) == 4
+    for pad, frames in streams.items():
+        for f, g in zip(frames[:4], given):
+            assert np.array_equal(f.forces, g[pad].forces, equal_nan=True)
+        assert frames[4].timestamp > given[-1][pad].timestamp  # then the grasp's
+
+
 def test_run_record_frames_flag(capsys, tmp_path):
     out = str(tmp_path / "r")
     argv = ["run", "tool", "--object", "screwdriver", "--trials", "1", "--faults", "default"]

@@ -138,9 +138,12 @@ def run_trial(
         q = HOME_Q.copy()
         q[:2] = est_c0
         obs = world.move(q)
+        record(obs, None)  # the tare's frames are frames the planner is given too
         tare_frames = [obs.frames]
         for _ in range(3):
-            tare_frames.append(world.move(q).frames)
+            obs = world.move(q)
+            record(obs, None)
+            tare_frames.append(obs.frames)
         planner.set_tare(tare_frames)
         planner.set_grip(8.0)
         obs = world.close(q, planner.grip)
