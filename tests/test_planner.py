@@ -1329,3 +1329,22 @@ def test_a_task_pad_left_out_of_the_frames_is_an_error(hand):
     assert planner.steps == 0  # refused before anything was read
     st = planner.step({"left": ws.frames["left"], "right": None}, world.q, ws.t)
     assert st.stale == {"left": False, "right": True}
+
+
+def test_a_pinch_task_names_its_two_pads_on_a_hand_of_more():
+    # ToolTask on the Allegro hand planned with all four pads (the default policy waited
+    # for every one to touch); pads= picks the pinch's two
+    from tactile_grasp.hand import Hand
+
+    allegro = Hand.load("allegro_right")
+    with pytest.raises(InputError, match=r"task.pads=None: expected 2 of the hand's pads"):
+        GraspPlanner(allegro, ToolTask("hex_key"), use_detector=False)
+    planner = GraspPlanner(
+        allegro, ToolTask("hex_key", pads=("thumb", "index")), use_detector=False
+    )
+    assert planner.pads == ("thumb", "index")
+    for bad in ("thumb", ("thumb",), ("thumb", "thumb"), ("thumb", "index", "ring")):
+        with pytest.raises(InputError, match="pads=.*expected two distinct pad names"):
+            ToolTask("hex_key", pads=bad)
+    with pytest.raises(InputError, match="pads"):
+        GraspPlanner(allegro, ToolTask("hex_key", pads=("thumb", "pinky")), use_detector=False)

@@ -499,6 +499,17 @@ class GraspPlanner:
         self.pads = tuple(task.pads or hand.pad_names)
         for p in self.pads:
             check_name("pads", p, hand.pad_names)
+        n_pads = getattr(task, "n_pads", None)
+        if n_pads is not None and len(self.pads) != n_pads:
+            # a pinch task on a hand of four pads planned with all four, waiting for
+            # every one to touch
+            raise InputError(
+                "task.pads",
+                task.pads,
+                f"{n_pads} of the hand's pads {list(hand.pad_names)} "
+                f"({type(task).__name__} models {n_pads}: e.g. "
+                f"{type(task).__name__}(..., pads={tuple(hand.pad_names[:n_pads])!r}))",
+            )
         from ..sensor import get_pad
 
         # each pad's preset (shape and range of its frames), for the checks of step()

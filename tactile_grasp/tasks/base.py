@@ -156,6 +156,9 @@ class Task:
 
     name: str = "task"
 
+    #: the number of pads the task's model takes (None: any; the tool task's pinch: 2)
+    n_pads: int | None = None
+
     def __init__(
         self,
         object_name: str,

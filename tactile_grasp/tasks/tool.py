@@ -62,11 +62,16 @@ class ToolTask(Task):
             criterion) [N].
         mass: the tool's mass known to the robot [kg] (default: catalogue).
         mu: friction guess (default: catalogue).
+        pads: the two pads of the hand that pinch (a hand of more pads, e.g. the
+            Allegro's ``("thumb", "index")``; default: the hand's
+            pads, which must then be two).
         cog_uncertainty: largest COG offset the grasp must tolerate before it is
             estimated [m], in (0, 1) (``MAX_OBJECT_DISTANCE``; the spec's 40 mm).
     """
 
     name = "tool"
+
+    n_pads = 2
 
     def __init__(
         self,
@@ -79,9 +84,24 @@ class ToolTask(Task):
         mass: float | None = None,
         mu: float | None = None,
         cog_uncertainty: float = 0.04,
+        pads: tuple[str, str] | None = None,
     ) -> None:
         check_name("object_name", object_name, TOOL_OBJECTS)
-        super().__init__(object_name, mu=mu, mass=mass, grip_min=grip_min, grip_max=grip_max)
+        if pads is not None and (
+            isinstance(pads, str)
+            or len(tuple(pads)) != 2
+            or len(set(pads)) != 2
+            or not all(isinstance(p, str) and p for p in pads)
+        ):
+            raise InputError("pads", pads, "two distinct pad names (the pinch)")
+        super().__init__(
+            object_name,
+            None if pads is None else tuple(pads),
+            mu=mu,
+            mass=mass,
+            grip_min=grip_min,
+            grip_max=grip_max,
+        )
         # a tool no hand can hold at grip_max: even five pads at grip_max carry
         # 5 mu grip_max of friction (mass=18 for an 18 g screwdriver planned 18 kg)
         need = self.mass * GRAVITY / (MAX_PADS * self.mu)
