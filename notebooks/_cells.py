@@ -384,6 +384,11 @@ shows up in the tactile shear field as a swirl. The `GraspPlanner` reads the lev
 (torsion / tangential load) from the two pads, solves the friction-cone QP for the grip,
 and, once the estimate has converged, re-plans the fingertip placement toward the
 estimated COG. The `PinchWorld` owns the truth (the planner never sees it).
+
+The estimate's `cog_offset` is signed along its own `axis_in_hand`, the contact's
+principal axis, whose sign the frames do not fix; the truth's `world.cog_offset()` is
+along the tool's +x. To compare the two, the cells below turn the estimate onto the
+tool's +x (the sign of `axis_in_hand @ world.axis_in_hand()`).
 """,
     ),
     (
@@ -432,8 +437,9 @@ for k in range(80):
     if st.action == "regrasp":
         break
 e = st.estimate
+along_x = lambda est: est.cog_offset * np.sign(est.axis_in_hand @ world.axis_in_hand())  # onto the tool's +x
 print(f"after {k + 1} cycles: action {st.action!r} ({st.reason})")
-print(f"estimated offset {e.cog_offset * 1e3:+.2f} ± {e.cog_offset_std * 1e3:.2f} mm, true {world.cog_offset() * 1e3:+.2f} mm")
+print(f"estimated offset {along_x(e) * 1e3:+.2f} ± {e.cog_offset_std * 1e3:.2f} mm, true {world.cog_offset() * 1e3:+.2f} mm")
 print("grip per pad [N]:", round(st.grip_force, 2), " joint torques [N or N m]:", np.round(st.torques, 3))
 print("force closure:", st.quality.force_closure, " epsilon:", round(st.quality.epsilon, 4), " torque ratio:", round(st.quality.torque_ratio, 3))
 print({k: f"{v * 1e6:.0f} us" for k, v in st.timings.items()})
@@ -456,7 +462,7 @@ for n in range(3):                  # at most 3 re-grasps
         if st.action == "regrasp" or (st.estimate.converged and st.action == "hold"):
             break
     print(f"re-grasp {n + 1}: true offset {world.cog_offset() * 1e3:+.2f} mm, "
-          f"estimated {st.estimate.cog_offset * 1e3:+.2f} mm, next action {st.action!r}, grip {st.grip_force:.2f} N")
+          f"estimated {along_x(st.estimate) * 1e3:+.2f} mm, next action {st.action!r}, grip {st.grip_force:.2f} N")
 """,
     ),
     (

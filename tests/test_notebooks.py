@@ -2,6 +2,7 @@
 
 import glob
 import os
+import re
 
 import nbformat
 import pytest
@@ -52,3 +53,19 @@ def test_notebook_executes(path, tmp_path):
         o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"
     ]
     assert not errors
+    if os.path.basename(path).startswith("04"):
+        _check_estimate_against_truth(nb)
+
+
+def _check_estimate_against_truth(nb):
+    """Notebook 04 prints the COG estimate beside the truth: both along the tool's +x,
+    so they must agree in sign and to within a few standard errors (the estimate's own
+    axis has a sign the frames do not fix; printed raw, -25 mm read against +25 mm)."""
+    text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
+    found = re.search(r"estimated offset ([-+][\d.]+) ± ([\d.]+) mm, true ([-+][\d.]+) mm", text)
+    assert found, text
+    est, std, true = (float(g) for g in found.groups())
+    assert abs(true) > 20.0
+    assert abs(est - true) <= 4.0 * std, (est, std, true)
+    for true, est in re.findall(r"true offset ([-+][\d.]+) mm, estimated ([-+][\d.]+) mm", text):
+        assert abs(float(est) - float(true)) <= 2.0, (true, est)
