@@ -225,6 +225,48 @@ def test_help_texts_show_defaults_and_choices(capsys):
     assert "default: min(240, --n), 240 for the default --n" in text
 
 
+def _options(parser, name=""):
+    """(command path, option action) of every flag of ``parser`` and its subcommands."""
+    import argparse
+
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for sub, p in a.choices.items():
+                yield from _options(p, f"{name} {sub}".strip())
+        elif a.option_strings and a.dest != "help":
+            yield name, a
+
+
+def _shown(value) -> str:
+    if isinstance(value, (list, tuple)):
+        return " ".join(_shown(v) for v in value)
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def test_every_flag_has_help_that_names_its_default():
+    import argparse
+
+    from tactile_grasp.cli import build_parser
+
+    missing, silent = [], []
+    for name, a in _options(build_parser()):
+        flag = f"{name} {a.option_strings[-1]}"
+        if not a.help:
+            missing.append(flag)
+            continue
+        d = a.default
+        zero = isinstance(d, (int, float, list, tuple)) and not any(
+            v for v in (d if isinstance(d, (list, tuple)) else [d])
+        )
+        if d is None or d is argparse.SUPPRESS or isinstance(d, bool) or zero:
+            continue
+        help_text = a.help % {"default": d} if "%(default)" in a.help else a.help
+        if "default" not in help_text.lower() and f"({_shown(d)})" not in help_text:
+            silent.append(f"{flag} (default {d!r})")
+    assert not missing, f"flags without help: {missing}"
+    assert not silent, f"help texts not naming the default: {silent}"
+
+
 def _no_trials(*args, **kwargs):
     raise AssertionError("trials ran before the flags were checked")
 
@@ -480,3 +522,15 @@ def test_a_broken_pipe_while_a_command_runs_is_no_file_error(capsys, monkeypatch
         # stdout's fd now goes to devnull: the interpreter's final flush cannot fail
         assert os.path.samestat(os.fstat(pipe.fileno()), os.stat(os.devnull))
     assert "could not write/read" not in capsys.readouterr().err
+
+
+def test_scenario_object_flag_names_its_default():
+    import argparse
+
+    from tactile_grasp.commands.trial_flags import add_trial_arguments
+
+    parser = argparse.ArgumentParser()
+    add_trial_arguments(parser, "tool")
+    (action,) = [a for a in parser._actions if "--object" in a.option_strings]
+    assert action.default == "screwdriver"
+    assert action.help == "catalogue object (default screwdriver)"

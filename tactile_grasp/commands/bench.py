@@ -24,7 +24,7 @@ def add_arguments(parser) -> None:
         "--scale",
         type=float,
         default=1.0,
-        help="multiply repeats by this (e.g. 0.1 for a smoke run)",
+        help="multiply repeats by this (default 1; e.g. 0.1 for a smoke run)",
     )
 
 

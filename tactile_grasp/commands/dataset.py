@@ -35,21 +35,30 @@ def add_arguments(parser) -> None:
         "TactilePad.to_dict(), SI units; the manifest records it whole)",
     )
     parser.add_argument(
-        "--faults", nargs="+", default=["default"], metavar="PRESET", help="fault presets"
+        "--faults",
+        nargs="+",
+        default=["default"],
+        metavar="PRESET",
+        help="sensor fault presets: none, default, harsh (default: default)",
     )
     parser.add_argument(
-        "--loads", nargs="+", type=float, default=[1.0, 3.0], metavar="N", help="loads [N]"
+        "--loads", nargs="+", type=float, default=[1.0, 3.0], metavar="N", help="loads [N] (1 3)"
     )
     parser.add_argument(
-        "--angles-deg", nargs="+", type=float, default=[0.0], metavar="DEG", help="pad angles"
+        "--angles-deg",
+        nargs="+",
+        type=float,
+        default=[0.0],
+        metavar="DEG",
+        help="pad angles [deg] (0)",
     )
     parser.add_argument(
         "--roll-offsets-deg", nargs="+", type=float, default=[0.0], metavar="DEG",
         help="offsets added to each tool/knob surface's roll (0)",
     )  # fmt: skip
-    parser.add_argument("--n-seeds", type=int, default=1, help="noise seeds per train point")
-    parser.add_argument("--val-seeds", type=int, default=1, help="noise seeds per val point")
-    parser.add_argument("--test-seeds", type=int, default=1, help="noise seeds per test point")
+    parser.add_argument("--n-seeds", type=int, default=1, help="noise seeds per train point (1)")
+    parser.add_argument("--val-seeds", type=int, default=1, help="noise seeds per val point (1)")
+    parser.add_argument("--test-seeds", type=int, default=1, help="noise seeds per test point (1)")
     parser.add_argument("--no-gravity", action="store_true", help="no gravity shear on tools")
     parser.add_argument("--shard-size", type=int, default=256, help="frames per shard (256)")
     parser.add_argument(

@@ -44,7 +44,12 @@ TARGETS = {
 def add_arguments(parser) -> None:
     from tactile_grasp.sensor.pad import DEFAULT_PAD, pad_names
 
-    parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the frames")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=DEFAULT_SEED,
+        help=f"seed of the frames (default {DEFAULT_SEED})",
+    )
     parser.add_argument("--n", type=int, default=96, help="number of frames (default 96)")
     parser.add_argument(
         "--noise",

@@ -68,7 +68,7 @@ def add_arguments(parser) -> None:
         help="measure the hold's shear against the unloaded tare only, without the "
         "pre-lift grip's (the conforming traction then stays in the torsion)",
     )
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
 
 
 def run(args) -> CommandResult:

@@ -91,8 +91,9 @@ def add_arguments(parser) -> None:
         type=float,
         default=293.15,
         metavar="K",
-        help="pad temperature [K], recorded in the frame (it moves the offsets and gains "
-        "of --faults default|harsh; the ideal sensor reads the same at any temperature)",
+        help="pad temperature [K] (default 293.15), recorded in the frame (it moves the "
+        "offsets and gains of --faults default|harsh; the ideal sensor reads the same at any "
+        "temperature)",
     )
     parser.add_argument(
         "--seed",

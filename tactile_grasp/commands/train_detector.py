@@ -28,7 +28,9 @@ HELP = "train the tactile contact detector (YOLO-style CNN, soft-NMS)"
 def add_arguments(parser) -> None:
     parser.add_argument("--data", metavar="DIR", help="data set directory (default: simulate)")
     parser.add_argument("--epochs", type=int, default=40, help="training epochs (default 40)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of data noise and weights")
+    parser.add_argument(
+        "--seed", type=int, default=0, help="seed of data noise and weights (default 0)"
+    )
     parser.add_argument(
         "--out",
         default="detector.pt",

@@ -25,7 +25,7 @@ def add_arguments(parser) -> None:
         "table records it, and --line-table FILE registers it) (default fingertip_16x16)",
     )
     parser.add_argument("--out", required=True, metavar="PATH", help="table file (.npz) to write")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
 
 
 def run(args) -> CommandResult:

@@ -29,7 +29,10 @@ def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) ->
         )
     elif len(TASKS[task]) > 1:
         parser.add_argument(
-            "--object", choices=TASKS[task], default=TASKS[task][0], help="catalogue object"
+            "--object",
+            choices=TASKS[task],
+            default=TASKS[task][0],
+            help=f"catalogue object (default {TASKS[task][0]})",
         )
     parser.add_argument(
         "--trials", type=int, default=trials, help="number of seeded trials (default %(default)s)"
