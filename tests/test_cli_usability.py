@@ -534,3 +534,12 @@ def test_scenario_object_flag_names_its_default():
     (action,) = [a for a in parser._actions if "--object" in a.option_strings]
     assert action.default == "screwdriver"
     assert action.help == "catalogue object (default screwdriver)"
+
+
+def test_train_help_names_every_target(capsys):
+    from tactile_grasp.commands import discover_targets
+
+    text = _help(capsys)  # the top-level listing of the commands
+    line = text[text.index(" train ") :][:120]
+    for target in discover_targets("train"):
+        assert target in line, (target, line)

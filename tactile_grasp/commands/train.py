@@ -3,7 +3,7 @@
 from ._targets import add_target_arguments, run_target
 
 NAME = "train"
-HELP = "train a learned part (the contact detector)"
+HELP = "train a learned part: the contact detector, or the hex/Torx verifier's line table"
 
 
 def add_arguments(parser) -> None:
