@@ -543,3 +543,10 @@ def test_train_help_names_every_target(capsys):
     line = text[text.index(" train ") :][:120]
     for target in discover_targets("train"):
         assert target in line, (target, line)
+
+
+def test_eval_detector_nms_help_lists_every_method(capsys):
+    from tactile_grasp.perception.nms import NMS_METHODS
+
+    text = _help(capsys, "eval", "detector")
+    assert f"NMS method override: {', '.join(NMS_METHODS)} (default: the weights' own)" in text

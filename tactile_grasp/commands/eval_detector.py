@@ -76,8 +76,12 @@ def add_arguments(parser) -> None:
         help="detection confidence in [0, 1] at which precision, recall, F1, the confusion "
         "and the NMS study's recall are counted (default 0.5; mAP uses every score)",
     )
+    from tactile_grasp.perception.nms import NMS_METHODS
+
     parser.add_argument(
-        "--nms", default=None, help="NMS method override (hard, linear, gaussian, ...)"
+        "--nms",
+        default=None,
+        help=f"NMS method override: {', '.join(NMS_METHODS)} (default: the weights' own)",
     )
     parser.add_argument(
         "--multi-n",
