@@ -7,6 +7,13 @@ from tactile_grasp.exceptions import UnknownNameError
 from tactile_grasp.objects import OBJECT_NAMES, SurfaceSample, catalogue, get_object
 from tactile_grasp.objects.materials import CELLULOSE_ACETATE, CHROME_VANADIUM_STEEL
 
+
+def _trapezoid(y, x):
+    """The trapezoid rule (numpy's is trapz before 2.0, trapezoid since; pyproject
+    allows numpy >= 1.24)."""
+    return float(0.5 * np.sum((y[1:] + y[:-1]) * np.diff(x)))
+
+
 GRID = np.meshgrid(np.linspace(-8e-3, 8e-3, 33), np.linspace(-8e-3, 8e-3, 33))
 
 
@@ -78,7 +85,7 @@ def test_screwdriver_mass_and_cog_from_parts():
     # independent volumes: fluted area = ∫ r²/2 dφ, shaft = π r² L
     phi = np.linspace(0, 2 * np.pi, 100001)
     r = 0.016 - 0.6e-3 * (1 - np.cos(6 * phi))
-    area = np.trapezoid(0.5 * r**2, phi)
+    area = _trapezoid(0.5 * r**2, phi)
     assert handle.volume() == pytest.approx(area * 0.105, rel=1e-4)
     assert shaft.volume() == pytest.approx(np.pi * 3.5e-3**2 * 0.15, rel=1e-4)
     assert obj.mass == pytest.approx(m_h + m_s, rel=1e-12)

@@ -21,6 +21,13 @@ from tactile_grasp.objects.sections import (
 )
 from tactile_grasp.objects.shapes import homogeneous, rotation_x, rotation_y, rotation_z
 
+
+def _trapezoid(y, x):
+    """The trapezoid rule (numpy's is trapz before 2.0, trapezoid since; pyproject
+    allows numpy >= 1.24)."""
+    return float(0.5 * np.sum((y[1:] + y[:-1]) * np.diff(x)))
+
+
 R = 0.016
 NAMES = {0: "side", 1: "lo", 2: "hi"}
 
@@ -159,7 +166,7 @@ def test_polar_sections_against_analytic_radius(kind):
     assert sec.area > 0
     # polar area ∫ r²/2 dφ equals the polygon's area
     phi = np.linspace(0, 2 * np.pi, 200001)
-    assert sec.area == pytest.approx(np.trapezoid(0.5 * rad(phi) ** 2, phi), rel=2e-4)
+    assert sec.area == pytest.approx(_trapezoid(0.5 * rad(phi) ** 2, phi), rel=2e-4)
 
 
 def test_rigid_motion_rotates_normals():
