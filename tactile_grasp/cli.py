@@ -17,6 +17,7 @@ import json
 import os
 import sys
 from collections.abc import Sequence
+from contextlib import contextmanager
 
 from ._arrays import jsonable
 from .commands import COMMANDS, CommandResult
@@ -42,11 +43,32 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@contextmanager
+def _one_line_warnings(prog: str):
+    """A context in which a warning prints as one line on stderr, ``"<prog>: warning:
+    <message>"``, not Python's file and source line (the package's own, meaningless to
+    a command-line user). Left as it is where something records warnings already
+    (``warnings.catch_warnings(record=True)``, pytest)."""
+    import warnings
+
+    if warnings.showwarning is not getattr(warnings, "_showwarning_orig", None):
+        yield
+        return
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"{prog}: warning: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        yield
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        result: CommandResult = args._module.run(args)
+        with _one_line_warnings(getattr(args, "_prog", parser.prog)):
+            result: CommandResult = args._module.run(args)
     except BrokenPipeError:  # the reader of stdout went away: nowhere to report it
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1

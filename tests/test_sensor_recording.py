@@ -366,3 +366,25 @@ def test_the_frame_recorder_keeps_what_the_planner_read(frames, tmp_path):
     rec.start_trial("button", "button_rect")
     rec.end_trial(None)  # no frame read: no file
     assert len(rec.paths) == 1
+
+
+def test_the_command_line_prints_a_warning_as_one_line(tmp_path):
+    # a package warning on the command line was Python's "<file>:<line>: UserWarning:"
+    # and the package's source line; it is one line naming the command
+    import subprocess
+    import sys
+
+    pad = get_pad().with_(name="lab_pad_w", normal_range=1.0, shear_range=0.5)
+    f = tmp_path / "lab.json"
+    f.write_text(json.dumps(pad.to_dict()))
+    rec = tmp_path / "lab.npz"
+    run = [sys.executable, "-m", "tactile_grasp"]
+    sim = ["simulate", "--object", "screwdriver", "--pad", str(f), "--out", str(rec)]
+    assert subprocess.run([*run, *sim], capture_output=True).returncode == 0
+    out = subprocess.run(
+        [*run, "perceive", str(rec), "--pad", str(f)], capture_output=True, text=True
+    )
+    assert out.returncode == 0
+    lines = out.stderr.splitlines()
+    assert lines[0].startswith("tactile-grasp perceive: warning: frame.pad: 'lab_pad_w' has the")
+    assert "UserWarning" not in out.stderr and len(lines) == 1
