@@ -138,3 +138,26 @@ def test_crosstalk_leaves_the_offsets_unbiased(crosstalk):
 def test_a_sensor_without_crosstalk_fits_none():
     sensor = TactileSensor(get_pad(), "none", seed=1)
     assert calibrate(sensor, seed=2).crosstalk == pytest.approx(0.0, abs=1e-6)
+
+
+def test_too_few_loads_to_fit_the_crosstalk_leave_it_out():
+    # n_loads=1 at three temperatures gives each taxel three tare rows (spanning 1, ΔT)
+    # and three loads: rank 5 for the six columns of the crosstalk fit, whose n
+    # coefficient is then arbitrary (an ideal sensor fitted c = -0.16, gains off by
+    # up to 24). The crosstalk is not fitted (NaN) and the 4-term fit stays exact.
+    from tactile_grasp.sensor import FaultConfig
+
+    pad = get_pad()
+    sensor = TactileSensor(pad, "none", seed=1)
+    cal = calibrate(sensor, temperatures=(283.15, 293.15, 303.15), n_loads=1, seed=1)
+    assert np.isnan(cal.crosstalk)
+    assert cal.usable.all()
+    np.testing.assert_allclose(cal.gain, 1.0, atol=1e-4)
+    f = _loads(pad, np.random.default_rng(2))
+    m = sensor.read(TactileFrame(f, pad, timestamp=10.0, temperature=298.15))
+    np.testing.assert_allclose(cal.compensate(m).forces, f, atol=1e-5 * pad.normal_range)
+    # one load at four temperatures determines it: an exact crosstalk sensor's c
+    faults = FaultConfig(gain_std=0.05, offset_std=0.02, crosstalk=0.03)
+    temps = (283.15, 293.15, 303.15, 313.15)
+    cal = calibrate(TactileSensor(pad, faults, seed=2), temperatures=temps, n_loads=1)
+    assert cal.crosstalk == pytest.approx(0.03, rel=1e-4)

@@ -64,9 +64,11 @@ class Calibration:
         residual_rms: (3,) RMS fit residual per axis over usable taxels [N].
         temperatures: calibration temperatures [K].
         crosstalk: the fitted fraction of each 4-neighbour's force a taxel reads [-]
-            (median over the usable taxels with four usable neighbours; NaN: none).
+            (median over the usable taxels whose 4-neighbours on the pad are usable;
+            NaN: none, or too few loads and temperatures to tell it from the gain,
+            e.g. ``n_loads=1`` at fewer than four temperatures: fitted as 0).
             Fitted so that it does not bias the offsets; :meth:`compensate` does not
-            invert it (``tactile_grasp.sensor.remove_crosstalk`` does, given it).
+            invert it (``tactile_grasp.perception.remove_crosstalk`` does, given it).
     """
 
     pad: TactilePad
@@ -219,9 +221,14 @@ def calibrate(
     one = np.ones_like(F)
     # 1. [1, ΔT, f, ΔT·f, n, ΔT·n]: exact under the sensor model, m = g(T)·(f + c·n) + o(T);
     # the n coefficient over the gain is the taxel's crosstalk c
-    coef, _ = _least_squares(np.stack([one, dT, F, dT * F, Nb, dT * Nb], axis=-1), Mz)
+    coef, _, rank = _least_squares(
+        np.stack([one, dT, F, dT * F, Nb, dT * Nb], axis=-1), Mz, rank=True
+    )
     usable = ~(nan_taxel | (np.abs(coef[..., 2]) < min_gain).any(axis=-1))
     usable &= ~_shorted(same_x, same_y, ~usable)
+    # too few loads and temperatures (n_loads=1 at two or three) leave the six columns
+    # dependent: the n coefficient is then arbitrary (an ideal sensor fitted c = -0.16)
+    usable &= (rank == 6).all(axis=-1)
     inner = usable.copy()  # taxels whose four neighbours are usable too
     inner[1:] &= usable[:-1]
     inner[:-1] &= usable[1:]
@@ -234,7 +241,7 @@ def calibrate(
     # taxel's noisy share out), and [1, ΔT, f + c·n, ΔT·(f + c·n)] as before: a free
     # ΔT·n column would double the spread of o_T (n's mean correlates it with ΔT)
     Fc = F + (0.0 if np.isnan(crosstalk) else crosstalk) * Nb
-    coef, resid = _least_squares(np.stack([one, dT, Fc, dT * Fc], axis=-1), Mz)
+    coef, resid, _ = _least_squares(np.stack([one, dT, Fc, dT * Fc], axis=-1), Mz)
     offset, offset_tc, gain, gain_tc = (coef[..., i] for i in range(4))
     stuck = (np.abs(gain) < min_gain).any(axis=-1)
     dead = nan_taxel | stuck
@@ -260,14 +267,18 @@ def calibrate(
     )
 
 
-def _least_squares(X: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _least_squares(
+    X: np.ndarray, M: np.ndarray, *, rank: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Per taxel-axis least squares of readings ``M`` (K, r, c, 3) on the design ``X``
-    (K, r, c, 3, P), by batched P x P normal equations: (coefficients, residuals)."""
+    (K, r, c, 3, P), by batched P x P normal equations: (coefficients, residuals, and
+    with ``rank`` the (r, c, 3) rank of each design, P where it determines them all)."""
     A = np.einsum("kijap,kijaq->ijapq", X, X)
+    ranks = np.linalg.matrix_rank(A, hermitian=True) if rank else None
     b = np.einsum("kijap,kija->ijap", X, M)
     A = A + 1e-12 * np.eye(X.shape[-1]) * np.trace(A, axis1=-2, axis2=-1)[..., None, None]
     coef = np.linalg.solve(A, b[..., None])[..., 0]
-    return coef, M - np.einsum("kijap,ijap->kija", X, coef)
+    return coef, M - np.einsum("kijap,ijap->kija", X, coef), ranks
 
 
 def _shorted(same_x: np.ndarray, same_y: np.ndarray, dead: np.ndarray) -> np.ndarray:
