@@ -80,8 +80,7 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     obs = world.settle()
     if world.calibration is not None:
         # tare at no load before touching (the average of a few frames at the hover
-        # pose): removes the offset drift since calibration and the calibration's
-        # crosstalk bias in the offsets
+        # pose): removes the offset drift since calibration
         tare = [world.settle().frame for _ in range(TARE_FRAMES)]
         tare = [f for f in tare if f is not None]
         if tare:

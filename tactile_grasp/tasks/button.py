@@ -5,8 +5,8 @@ cycle, :class:`ButtonTask` deciding, :class:`~tactile_grasp.sim.button_world.But
 executing):
 
 0. **Tare.** With sensor faults on, a few no-load frames at the hover pose re-zero the
-   calibration's offsets (drift since calibration, and the calibration's crosstalk
-   bias, which over a 16 x 16 pad sums to about a newton).
+   calibration's offsets (the drift since calibration; the calibration fits the
+   crosstalk, which left out biased the offsets by about a newton over a 16 x 16 pad).
 1. **Touch.** From the hover pose (the nominal cap position, which misses the true
    centre by up to 3 mm per panel axis) the fingertip advances along its normal until the pad
    carries the probe force (:data:`PROBE_FORCE`, 1.3 N: the cap moves about 1 mm of
