@@ -278,8 +278,9 @@ GRAVITY_RANGE = (1.5, 30.0)
 
 
 def check_gravity(name: str, value: Any, dims: tuple[int, ...] = (3,)) -> np.ndarray:
-    """A finite gravity vector [m/s^2] of a length in ``dims`` ((3,), or (2,) in a
-    planar problem) whose norm lies in ``GRAVITY_RANGE``."""
+    """A finite gravity vector [m/s^2] of a length in ``dims`` whose norm lies in
+    ``GRAVITY_RANGE``; a planar (2,) one is gravity's share in the plane (``g sin θ``
+    on a tilted plane, 0 on a level one), so only its upper bound applies."""
     from ._constants import GRAVITY
 
     g = as_array(name, value)
@@ -287,6 +288,8 @@ def check_gravity(name: str, value: Any, dims: tuple[int, ...] = (3,)) -> np.nda
         raise ShapeError(name, g.shape, " or ".join(f"({d},)" for d in dims))
     norm = float(np.linalg.norm(g))
     lo, hi = GRAVITY_RANGE
+    if g.shape[0] == 2:
+        lo = 0.0
     if not lo <= norm <= hi:
         raise OutOfRangeError(
             name,

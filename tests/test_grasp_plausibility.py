@@ -80,7 +80,10 @@ def test_gravity_task_refuses_a_unit_gravity_direction():
     # gravity_task(m, (0, 0, -1)) took the direction for the vector: the weight 1/9.81
     # of m g, and every grip planned on it 9.81 times too small
     _raises(lambda: gravity_task(0.3, (0, 0, -1)), "gravity", "norm 1")
-    _raises(lambda: gravity_task(0.3, (0, -1)), "gravity", "norm 1")  # planar too
+    _raises(lambda: gravity_task(0.3, (0, -9810.0)), "gravity")  # planar: mm/s^2
+    # planar: gravity's share in the plane, g sin(theta) or 0 on a level plane
+    assert gravity_task(0.3, (0, -1.0)).vertices[0][1] == pytest.approx(-0.3)
+    assert np.allclose(gravity_task(0.3, (0.0, 0.0)).vertices[0], 0.0)
     _raises(lambda: gravity_task(0.3, (0, 0, -9810.0)), "gravity")  # mm/s^2
     with pytest.raises(InputError, match=r"gravity.*\(3,\) or \(2,\)"):
         gravity_task(0.3, (0, 0, 0, -9.81))

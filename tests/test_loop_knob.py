@@ -300,6 +300,14 @@ def test_the_knob_estimator_names_its_pinch_pads_and_takes_its_pads_preset():
     assert mine._law(2.0).k == pytest.approx(2.0 * est._law(2.0).k, rel=1e-12)
     with pytest.raises(InputError, match="task"):
         KnobGraspEstimator("knob_eccentric")
+    # the planner refuses an estimator of other pads than the hand's
+    from tactile_grasp.hand import Hand
+    from tactile_grasp.planning.planner import GraspPlanner
+
+    hand = Hand.load("pinch_gripper")
+    with pytest.raises(InputError, match=r"estimator=.*'stiff_knob_pad'.*pad='fingertip_16x16'"):
+        GraspPlanner(hand, task, estimator=mine, use_detector=False)
+    GraspPlanner(hand, task, estimator=est, use_detector=False)  # its own pads: accepted
 
 
 def test_knob_planner_refuses_frames_in_mn_and_raw_arrays():

@@ -172,7 +172,7 @@ def test_tool_task_refuses_a_mass_in_g_a_friction_in_percent_and_grips_in_mn():
         ToolTask("screwdriver", mass=18.0, mu=0.5)
     limit = 5 * 0.5 * 15.0 / g
     assert ToolTask("screwdriver", mass=0.99 * limit, mu=0.5).mass == pytest.approx(0.99 * limit)
-    with pytest.raises(OutOfRangeError, match=r"mu=60"):
+    with pytest.raises(OutOfRangeError, match=r"mu=60.*a percentage\?"):
         ToolTask("hex_key", mu=60.0)
     assert ToolTask("hex_key", mu=1.8).mu == 1.8  # a soft elastomer on a smooth tool
     with pytest.raises(OutOfRangeError, match=r"grip_max=1500.*given in mN\?"):

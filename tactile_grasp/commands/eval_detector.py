@@ -152,6 +152,16 @@ def _unlike(made_for, pad) -> list[str] | None:
     return None if made_for is None else made_for.differences(pad, skip=("oversample",))
 
 
+def _trained_pad(det):
+    """The pad the weights were trained on, or None where they record none."""
+    from tactile_grasp.exceptions import CheckpointError
+
+    try:
+        return det.trained_pad()
+    except CheckpointError:
+        return None
+
+
 def _table_pad(table):
     """The pad a line table was built for, or None where it records none."""
     from tactile_grasp.exceptions import CheckpointError
@@ -317,7 +327,7 @@ def run(args) -> CommandResult:
     rep["faults"] = args.faults
     # what the weights and their verifier's table were made for, against the frames'
     # pad (a pad of the weights' geometry but another elastomer reads otherwise)
-    rep["pad_unlike_trained"] = _unlike(det.trained_pad(), pad) if det._trained else None
+    rep["pad_unlike_trained"] = _unlike(_trained_pad(det), pad)
     vt = det.verifier.table if det.verifier is not None else None
     rep["verifier_table_pad"] = None if vt is None else vt.pad.get("name")
     rep["pad_unlike_table"] = None if vt is None else _unlike(_table_pad(vt), pad)

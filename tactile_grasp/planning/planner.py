@@ -598,6 +598,18 @@ class GraspPlanner:
             self.gravity_in_hand, mass_prior=float(getattr(task, "mass", task.object.mass))
         )
         self._min_frames  # noqa: B018 (checks the estimator's min_frames now)
+        # an estimator that models the pads (KnobGraspEstimator's stick law) must model
+        # these: the default 16 x 16 pad's law on a hand of other pads went unnoticed
+        est_pad = getattr(self.estimator, "pad", None)
+        if est_pad is not None and hasattr(est_pad, "differences"):
+            for p, pp in self._pad_presets.items():
+                if est_pad.differences(pp, skip=("oversample",)):
+                    raise InputError(
+                        "estimator",
+                        f"<{type(self.estimator).__name__} of pad {est_pad.name!r}>",
+                        f"an estimator of the hand's pads ({p!r} is a {pp.name!r}: e.g. "
+                        f"{type(self.estimator).__name__}(task, pad={pp.name!r}))",
+                    )
         self._placement = None
         self._qp = None
         self._qp_key = None

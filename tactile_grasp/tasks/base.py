@@ -175,15 +175,20 @@ class Task:
         self.object_name = str(object_name)
         self.object = get_object(self.object_name)
         self.pads = None if pads is None else tuple(pads)
-        from .._checks import check_nonnegative, check_range
+        from .._checks import check_nonnegative
 
         # a plain coefficient (a percentage, mu=60, planned a 60-fold friction) and
         # grips in N (mN planned 1,000-fold forces)
-        self.mu = (
-            float(self.object.material.mu)
-            if mu is None
-            else check_range("mu", check_positive("mu", mu), 0.0, MAX_TASK_MU)
-        )
+        self.mu = float(self.object.material.mu) if mu is None else check_positive("mu", mu)
+        if self.mu > MAX_TASK_MU:
+            from ..exceptions import OutOfRangeError
+
+            raise OutOfRangeError(
+                "mu",
+                mu,
+                f"a friction coefficient up to {MAX_TASK_MU:g} (a plain number)",
+                "a percentage?",
+            )
         self.mass = float(self.object.mass) if mass is None else check_positive("mass", mass, "kg")
         self.grip_min = check_nonnegative("grip_min", grip_min, "N")
         self.grip_max = check_positive("grip_max", grip_max, "N")
