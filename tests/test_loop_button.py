@@ -443,3 +443,15 @@ def test_bad_trial_options_are_named():
     one = ButtonPanel((ButtonPanel.default().button("button_rect"),))
     with pytest.raises(InputError, match="object_name='button_round': expected one of button_rect"):
         run_trial("button_round", 0, panel=one)
+
+
+def test_a_failed_press_that_triggered_the_target_says_so():
+    # under the harsh preset a trial triggered its target and then aborted ("no
+    # trigger within 6 mm of travel"): the reason held the planner's belief only
+    from tactile_grasp.sim.button_trial import run_trial
+    from tactile_grasp.sim.trial import trial_seed
+
+    r = run_trial("button_round", trial_seed(0, 4), faults="harsh")
+    assert not r.success and "button_round" in r.metrics["triggered"]
+    assert r.failure_reason.startswith("aborted: ")
+    assert r.failure_reason.endswith("; the target had triggered")

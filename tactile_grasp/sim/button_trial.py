@@ -95,6 +95,9 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
         calibrations=cal,
         use_detector=False,
         perceive_edges=False,
+        # told the sensor's crosstalk, as the tool's and the knob's planners are (a
+        # datasheet value): the compensated frames keep it (calibrate fits it apart)
+        crosstalk=0.0 if world.sensor is None else float(world.sensor.faults.crosstalk),
     )
     if recorder is not None:
         recorder.start_trial("button", object_name, world.hand, world.viewer_object())
@@ -172,9 +175,13 @@ def run_trial(object_name: str, seed: int, faults: str = "none", recorder: Any =
     elif neighbours:
         why = f"neighbour {', '.join(neighbours)} triggered"
     elif final == "abort":
-        why = f"aborted: {reason}"
+        # the planner's reason is its belief; the world's truth beside it (a harsh
+        # sensor's trial triggered the target, then aborted on "no contact")
+        why = f"aborted: {reason}" + ("; the target had triggered" if object_name in trig else "")
     elif final == "timeout":
-        why = f"no decision within {max_steps} steps"
+        why = f"no decision within {max_steps} steps" + (
+            "; the target had triggered" if object_name in trig else ""
+        )
     else:
         why = f"released without trigger ({reason})"
     true_centre = world.true_cap_centre_in_hand()
