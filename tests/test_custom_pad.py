@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tactile_grasp.cli import main
-from tactile_grasp.exceptions import CheckpointError
+from tactile_grasp.exceptions import CheckpointError, InputError
 from tactile_grasp.perception.detector import Detector, LineVerifier, build_line_table
 from tactile_grasp.perception.detector import verify as verify_mod
 from tactile_grasp.perception.detector.data import FrameSet, simulate_frames
@@ -815,6 +815,11 @@ def test_a_line_table_flag_replaces_the_verifier_the_weights_came_with(
     assert mine.verifier.table is table and mine.verifier.pad == stiff
     assert det.verifier.table is shipped  # the shipped detector is untouched
     np.testing.assert_array_equal(mine.verifier._av, det.verifier._av)  # the weights' noise
+    direct = det.with_verifier(table)  # the Python call the flag makes
+    assert direct.verifier.table is table and direct.verifier.pad == stiff
+    assert det.with_verifier(None).verifier is None
+    with pytest.raises(InputError, match="a LineVerifier, a LineTable or None"):
+        det.with_verifier("t.npz")
     # on the command line: the report names the table used and how the pads differ
     path = table.save(tmp_path / "stiff.npz")
     pad_json = tmp_path / "stiff.json"

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterable
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,7 @@ __all__ = [
     "check_fraction",
     "check_choice",
     "pad_of",
+    "named_by_flag",
     "add_line_table_argument",
     "register_table_of",
     "keeps_line_tables",
@@ -35,6 +37,17 @@ __all__ = [
     "make_parent",
     "os_error_message",
 ]
+
+
+@contextmanager
+def named_by_flag(flag: str, value: Any, expected: str, *errors: type[Exception]):
+    """An error of ``errors`` raised in the block, as an :class:`InputError` naming the
+    command-line ``flag``, its ``value`` and what was ``expected`` (the error's own
+    message as the detail)."""
+    try:
+        yield
+    except errors as exc:
+        raise InputError(flag, value, expected, str(exc)) from exc
 
 
 def _unit(unit: str) -> str:
@@ -125,12 +138,8 @@ def pad_of(flag: str, value: Any):
     if isinstance(value, str) and value in PAD_PRESETS:
         return get_pad(value)
     if isinstance(value, str) and value.lower().endswith(".json"):
-        try:
+        with named_by_flag(flag, value, "a pad file (JSON of TactilePad.to_dict())", InputError):
             return load_pad(value)
-        except InputError as exc:
-            raise InputError(
-                flag, value, "a pad file (JSON of TactilePad.to_dict())", str(exc)
-            ) from exc
     raise InputError(
         flag, value, f"a pad preset ({', '.join(pad_names())}) or a pad file ending in .json"
     )
@@ -175,12 +184,8 @@ def register_table_of(flag: str, value: Any):
 
     if not Path(value).is_file():
         raise InputError(flag, value, "an existing line table file (.npz)")
-    try:
+    with named_by_flag(flag, value, "a line table (tactile-grasp train verifier)", CheckpointError):
         return register_line_table(value)
-    except CheckpointError as exc:
-        raise InputError(
-            flag, value, "a line table (tactile-grasp train verifier)", str(exc)
-        ) from exc
 
 
 def check_table_pad(flag: str, value: Any, table: Any, pad: Any, whose: str) -> None:
@@ -217,13 +222,10 @@ def detector_with_table(flag: str, value: Any, table: Any, det: Any):
         return det
     check_table_pad(flag, value, table, det.pad, "the weights' pad")
     from tactile_grasp.exceptions import CheckpointError
-    from tactile_grasp.perception.detector.verify import LineVerifier
 
-    try:
-        verifier = LineVerifier(table=table, pad=table.pad_model(), faults=det.trained_faults())
-    except CheckpointError as exc:  # a table recording no pad, of no known pad
-        raise InputError(flag, value, "a line table that records its pad", str(exc)) from exc
-    return det.with_verifier(verifier)
+    # a table recording no pad, of no known pad: CheckpointError
+    with named_by_flag(flag, value, "a line table that records its pad", CheckpointError):
+        return det.with_verifier(table)
 
 
 def detector_of(flag: str, value: Any):
@@ -239,10 +241,8 @@ def detector_of(flag: str, value: Any):
         )
     from tactile_grasp.exceptions import CheckpointError
 
-    try:
+    with named_by_flag(flag, value, "a detector checkpoint (Detector.save)", CheckpointError):
         return Detector.load(value)
-    except CheckpointError as exc:
-        raise InputError(flag, value, "a detector checkpoint (Detector.save)", str(exc)) from exc
 
 
 def _check_location(flag: str, path: str, folder: Path) -> None:

@@ -123,7 +123,7 @@ from ..nms import NMS_METHODS, check_nms_threshold, nms_core
 from .grip import GripMean
 from .model import SIZE_GAIN, ModelConfig, TactileYOLO
 from .single import SingleFrameNet
-from .verify import LineVerifier, check_weight
+from .verify import LineTable, LineVerifier, check_weight
 
 __all__ = [
     "Detections",
@@ -1016,17 +1016,24 @@ class Detector:
         check_name("variant", variant, PRETRAINED)
         return cls.load(PRETRAINED[variant], pad=pad, class_names=class_names)
 
-    def with_verifier(self, verifier: LineVerifier | None) -> Detector:
+    def with_verifier(self, verifier: LineVerifier | LineTable | None) -> Detector:
         """A detector sharing this network with another hex/Torx verifier: a
-        :class:`~.verify.LineVerifier` of this detector's pad geometry (e.g. built on the
-        table of a pad of one's own, ``LineVerifier(table=..., pad=...)``), or None for
-        the network's class alone. :meth:`with_nms` ``(verify=True)`` keeps the one it has.
+        :class:`~.verify.LineVerifier` of this detector's pad geometry, a
+        :class:`~.verify.LineTable` (the table of a pad of one's own: its verifier for
+        the pad the table records, with the noise these weights were trained at), or
+        None for the network's class alone. :meth:`with_nms` ``(verify=True)`` keeps
+        the one it has.
 
         Raises:
-            InputError: a verifier of another pad geometry, or not a LineVerifier.
+            InputError: a verifier of another pad geometry, or neither of those.
+            CheckpointError: a table that records no pad of its own and names no preset.
         """
+        if isinstance(verifier, LineTable):
+            verifier = LineVerifier(
+                table=verifier, pad=verifier.pad_model(), faults=self.trained_faults()
+            )
         if verifier is not None and not isinstance(verifier, LineVerifier):
-            raise InputError("verifier", verifier, "a LineVerifier or None")
+            raise InputError("verifier", verifier, "a LineVerifier, a LineTable or None")
         other = object.__new__(Detector)
         other.__dict__.update(self.__dict__)
         other.verifier = self._make_verifier(verifier)
