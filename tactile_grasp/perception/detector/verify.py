@@ -1184,13 +1184,11 @@ def _registrations_restored():
 def _same_pad(table: LineTable, pad: Any) -> bool:
     """Whether ``table`` was built for ``pad`` itself (its elastomer and ranges too, not
     only its geometry), as far as the table records its pad."""
-    from dataclasses import replace as _replace
-
     try:
         mine = table.pad_model()
     except CheckpointError:
         return False
-    return _replace(mine, name=pad.name) == pad  # every field but the name
+    return not mine.differences(pad)  # every property but the name
 
 
 def _table_of(rows: int, cols: int, pitch: float, pad: Any = None) -> LineTable:
