@@ -39,6 +39,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .._arrays import grow4
 from .._checks import as_array, as_finite_float, check_int, check_positive, check_range, check_seed
 from ..exceptions import InputError
 from .faults import TactileSensor, _neighbour_sum
@@ -229,11 +230,7 @@ def calibrate(
     # too few loads and temperatures (n_loads=1 at two or three) leave the six columns
     # dependent: the n coefficient is then arbitrary (an ideal sensor fitted c = -0.16)
     usable &= (rank == 6).all(axis=-1)
-    inner = usable.copy()  # taxels whose four neighbours are usable too
-    inner[1:] &= usable[:-1]
-    inner[:-1] &= usable[1:]
-    inner[:, 1:] &= usable[:, :-1]
-    inner[:, :-1] &= usable[:, 1:]
+    inner = usable & ~grow4(~usable)  # taxels whose (in-pad) 4-neighbours are usable too
     crosstalk = (
         float(np.median(coef[inner][..., 4] / coef[inner][..., 2])) if inner.any() else np.nan
     )
