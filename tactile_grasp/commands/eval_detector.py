@@ -147,29 +147,16 @@ def add_arguments(parser) -> None:
 
 
 def _unlike(made_for, pad) -> list[str] | None:
-    """How ``pad`` differs from the pad ``made_for`` (None: unknown), the simulator's
-    oversampling aside (:meth:`TactilePad.differences`)."""
-    return None if made_for is None else made_for.differences(pad, skip=("oversample",))
-
-
-def _trained_pad(det):
-    """The pad the weights were trained on, or None where they record none."""
+    """How ``pad`` differs from the pad ``made_for()`` returns (the weights'
+    ``trained_pad``, a table's ``pad_model``; None where it records none), the
+    simulator's oversampling aside (:meth:`TactilePad.differences`)."""
     from tactile_grasp.exceptions import CheckpointError
 
     try:
-        return det.trained_pad()
+        ref = made_for()
     except CheckpointError:
         return None
-
-
-def _table_pad(table):
-    """The pad a line table was built for, or None where it records none."""
-    from tactile_grasp.exceptions import CheckpointError
-
-    try:
-        return table.pad_model()
-    except CheckpointError:
-        return None
+    return ref.differences(pad, skip=("oversample",))
 
 
 def _pad_for(det, flag_value):
@@ -327,10 +314,10 @@ def run(args) -> CommandResult:
     rep["faults"] = args.faults
     # what the weights and their verifier's table were made for, against the frames'
     # pad (a pad of the weights' geometry but another elastomer reads otherwise)
-    rep["pad_unlike_trained"] = _unlike(_trained_pad(det), pad)
+    rep["pad_unlike_trained"] = _unlike(det.trained_pad, pad)
     vt = det.verifier.table if det.verifier is not None else None
     rep["verifier_table_pad"] = None if vt is None else vt.pad.get("name")
-    rep["pad_unlike_table"] = None if vt is None else _unlike(_table_pad(vt), pad)
+    rep["pad_unlike_table"] = None if vt is None else _unlike(vt.pad_model, pad)
     if args.coco_out is not None:
         g, d = write_coco(args.coco_out, truths, dets, fs.class_names, det.shape)
         rep["coco"] = {"gt": str(g), "detections": str(d)}
