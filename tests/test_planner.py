@@ -1344,7 +1344,7 @@ def test_a_pinch_task_names_its_two_pads_on_a_hand_of_more():
     )
     assert planner.pads == ("thumb", "index")
     for bad in ("thumb", ("thumb",), ("thumb", "thumb"), ("thumb", "index", "ring")):
-        with pytest.raises(InputError, match="pads=.*expected two distinct pad names"):
+        with pytest.raises(InputError, match="pads=.*expected 2 distinct pad names"):
             ToolTask("hex_key", pads=bad)
     with pytest.raises(InputError, match="pads"):
         GraspPlanner(allegro, ToolTask("hex_key", pads=("thumb", "pinky")), use_detector=False)

@@ -174,15 +174,13 @@ class Task:
 
         self.object_name = str(object_name)
         self.object = get_object(self.object_name)
-        self.pads = None if pads is None else tuple(pads)
+        self.pads = None if pads is None else self._check_pads(pads)
         from .._checks import check_nonnegative
 
         # a plain coefficient (a percentage, mu=60, planned a 60-fold friction) and
         # grips in N (mN planned 1,000-fold forces)
         self.mu = float(self.object.material.mu) if mu is None else check_positive("mu", mu)
         if self.mu > MAX_TASK_MU:
-            from ..exceptions import OutOfRangeError
-
             raise OutOfRangeError(
                 "mu",
                 mu,
@@ -193,8 +191,6 @@ class Task:
         self.grip_min = check_nonnegative("grip_min", grip_min, "N")
         self.grip_max = check_positive("grip_max", grip_max, "N")
         if self.grip_max > MAX_GRIP:
-            from ..exceptions import OutOfRangeError
-
             raise OutOfRangeError(
                 "grip_max", grip_max, f"a grip force in N up to {MAX_GRIP:g}", "given in mN?"
             )
@@ -203,6 +199,23 @@ class Task:
 
             raise InputError("grip_max", grip_max, f"a force >= grip_min ({self.grip_min:g} N)")
         self.requires_closure = bool(requires_closure)
+
+    def _check_pads(self, pads: Any) -> tuple[str, ...]:
+        """``pads`` as a tuple of distinct pad names, ``n_pads`` of them when the
+        task's model fixes the number (the hand checks the names: the planner)."""
+        n = self.n_pads
+        want = f"{n} distinct pad names" if n else "distinct pad names"
+        if isinstance(pads, str) or not isinstance(pads, (tuple, list)):
+            raise InputError("pads", pads, f"{want} (a tuple)")
+        out = tuple(pads)
+        if (
+            not out
+            or len(set(out)) != len(out)
+            or not all(isinstance(p, str) and p for p in out)
+            or (n is not None and len(out) != n)
+        ):
+            raise InputError("pads", pads, want + (" (the pinch)" if n == 2 else ""))
+        return out
 
     # ------------------------------------------------------------------ wrenches
     def task_wrench_set(self, estimate: Any) -> np.ndarray:

@@ -87,16 +87,9 @@ class ToolTask(Task):
         pads: tuple[str, str] | None = None,
     ) -> None:
         check_name("object_name", object_name, TOOL_OBJECTS)
-        if pads is not None and (
-            isinstance(pads, str)
-            or len(tuple(pads)) != 2
-            or len(set(pads)) != 2
-            or not all(isinstance(p, str) and p for p in pads)
-        ):
-            raise InputError("pads", pads, "two distinct pad names (the pinch)")
         super().__init__(
             object_name,
-            None if pads is None else tuple(pads),
+            pads,  # checked there against n_pads: the pinch's two
             mu=mu,
             mass=mass,
             grip_min=grip_min,
