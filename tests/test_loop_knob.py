@@ -279,6 +279,62 @@ def test_grasp_planner_runs_the_turning_steps_with_the_knob_estimator():
     assert w.slips == 0
 
 
+def _planner_turn(task, yaw, max_steps=40):
+    """The GraspPlanner path (``decide``) on a closed world: turn, and on a re-grasp
+    unload, let go, re-grasp at the decision's target and tell the planner."""
+    from tactile_grasp.planning.planner import GraspPlanner
+    from tactile_grasp.tasks.knob import UNLOADED_TORQUE, KnobGraspEstimator
+
+    w = _closed_world(axis=(0.5e-3, 0.8e-3), angle=0.0, grip=12.0, yaw=yaw)
+    estimator = KnobGraspEstimator(task)
+    planner = GraspPlanner(w.hand, task, estimator=estimator, use_detector=False)
+    theta0 = w.angle
+    obs = w._observe()
+    actions, moved_free = [], []
+    for _ in range(max_steps):
+        ps = planner.step(obs.frames, obs.q, obs.t)
+        actions.append(ps.action)
+        if ps.action == "regrasp":
+            q = ps.targets.q
+            assert w.hand.within_limits(q)
+            assert ps.targets.data["remaining"] == pytest.approx(task.target - ps.estimate.turned)
+            est = ps.estimate
+            for _ in range(10):
+                if abs(est.pad_torque) < UNLOADED_TORQUE:
+                    break
+                obs = w.move(estimator.unload_target(w.q, est))
+                est = planner.step(obs.frames, obs.q, obs.t).estimate
+            before = w.angle
+            w.open()
+            moved_free.append(w.angle - before)
+            w.move(q)
+            obs = w.close(q, 12.0)
+            planner.regrasp_done()
+            continue
+        if ps.action != "turn":
+            break
+        assert w.hand.within_limits(ps.targets.q)
+        obs = w.move(ps.targets.q, ps.grip_force)
+    return w, ps, actions, moved_free, theta0
+
+
+@pytest.mark.parametrize("target,yaw", [(12.0, -3.05), (60.0, -2.3), (-60.0, 2.3)])
+def test_the_grasp_planner_path_regrasps_before_the_wrists_limit(target, yaw):
+    """Near the wrist's yaw limit, the task's turn step commanded a yaw beyond it (the
+    world refused the target: an InputError out of the user's loop). It now asks for
+    a re-grasp at a yaw that fits the rest of the turn; unloaded first, the knob keeps
+    its angle when let go, ``regrasp_done`` keeps the angle turned so far (it reset
+    the estimate: a 60 deg target turned 89 deg), and the turn ends within the
+    tolerance."""
+    task = KnobTask("knob_eccentric", target * DEG)
+    w, ps, actions, moved_free, theta0 = _planner_turn(task, yaw)
+    assert actions.count("regrasp") == 1 and actions[-1] == "release"
+    assert abs(moved_free[0]) < 0.2 * DEG  # the pads left next to no torque on the knob
+    assert abs(w.angle - theta0 - task.target) < 1.0 * DEG
+    assert ps.estimate.turned == pytest.approx(w.angle - theta0, abs=1.0 * DEG)
+    assert w.slips == 0
+
+
 def test_the_knob_estimator_names_its_pinch_pads_and_takes_its_pads_preset():
     # a hand whose pads are not 'left' / 'right' never started an estimate, and the
     # stick law was the 16 x 16 pad's whatever the hand's pads were
@@ -348,13 +404,64 @@ def test_the_wrist_target_is_checked_the_fingers_are_the_worlds():
         w.close(bad, 8.0)
 
 
-def test_a_turn_beyond_the_wrists_range_fails_the_trial_and_the_release_is_reported():
-    """A turn whose wrist target leaves the yaw range fails that trial (the run goes
-    on: it died on the limit before); a done trial reports the knob after the hand
-    lets go too, at rest in the friction band of a detent, while its other figures
-    stay the held knob's."""
-    r = run_trial(seed=0, target=5.0)
+@pytest.mark.parametrize(
+    "seed,faults,target", [(0, "none", 2.0 * math.pi), (1, "default", -5.0), (5, "default", 4.5)]
+)
+def test_a_turn_beyond_one_grasp_is_made_in_several(seed, faults, target):
+    """The wrist's yaw spans ±π: a full turn failed on it ("wrist out of its range").
+    The trial now lets go before the limit and grasps again further back; the angle
+    estimate carries over the re-grasps, the knob does not move while it is let go
+    (the pads were unloaded), and the turn ends within the tolerance, without slip."""
+    r = run_trial(seed=seed, faults=faults, target=target)
+    assert r.success, r.failure_reason
+    assert abs(r.metrics["final_angle_error_rad"]) <= 1.0 * DEG
+    assert r.metrics["true_slips"] == 0 and r.drops == 0
+    # the first re-placement and at least one re-grasp at the wrist's limit (one
+    # grasp turns at most 2 pi minus the margins; these seeds' first grasp less)
+    assert r.regrasps >= 2
+    h = r.history
+    err = np.abs(np.asarray(h["turned_est"]) - np.asarray(h["turned_true"]))
+    assert err.max() < 1.0 * DEG  # the estimate tracked the knob across every re-grasp
+    assert r.metrics["turned_true_rad"] == pytest.approx(target, abs=1.0 * DEG)
+
+
+def test_the_ablation_keeps_its_grasp_and_a_turn_past_one_revolution_is_refused():
+    """Without the axis estimate there is no re-placement: a turn beyond the wrist's
+    range fails that trial with the reason (the run goes on); a target of more than
+    one turn is refused up front (it was accepted and failed on the wrist)."""
+    r = run_trial(seed=0, target=5.0, use_axis_estimate=False)
     assert not r.success and r.failure_reason.startswith("wrist out of its range")
+    for bad in (2.0 * math.pi + 0.01, -7.0, float("nan")):
+        with pytest.raises(InputError, match="target="):
+            run_trial(seed=0, target=bad)
+
+
+def test_regrasp_rules_against_hand_worked_cases():
+    """:func:`must_regrasp` and :func:`regrasp_yaw` on a ±π wrist (room 0.31 rad)."""
+    from tactile_grasp.tasks.knob import REGRASP_MARGIN, must_regrasp, regrasp_room, regrasp_yaw
+
+    lim = (-math.pi, math.pi)
+    room = regrasp_room(EccentricKnob())
+    assert room == pytest.approx(math.radians(15.0) + REGRASP_MARGIN)
+    # the rest fits this grasp (end yaw -0.93): turn on, even near a limit
+    assert not must_regrasp(0.0, 1.0, 0.07, lim, room)
+    assert not must_regrasp(-3.0, 0.1, 0.07, lim, room)  # ends at -3.03 > -pi + 0.03
+    # the rest does not fit (end yaw -3.93): let go once within room of the limit
+    assert must_regrasp(-3.0, 1.0, 0.07, lim, room)
+    assert not must_regrasp(-2.0, 3.0, 0.07, lim, room)  # far from it yet: turn on
+    assert must_regrasp(3.0, -1.0, -0.07, lim, room)  # the other way round
+    # a yaw that fits the whole rest: psi itself, then psi - pi ...
+    assert regrasp_yaw(0.3, 1.0, lim) == pytest.approx(0.3)
+    assert regrasp_yaw(0.3, -3.2, lim) == pytest.approx(0.3 - math.pi)
+    # none fits 5.5 rad: the one that leaves the most range in the turn's direction
+    assert regrasp_yaw(2.0, 5.5, lim) == pytest.approx(2.0)
+    assert regrasp_yaw(2.0, -5.5, lim) == pytest.approx(2.0 - math.pi)
+    assert regrasp_yaw(-0.3, 5.5, lim) == pytest.approx(-0.3 + math.pi)
+
+
+def test_the_release_of_a_done_trial_is_reported():
+    """A done trial reports the knob after the hand lets go too, at rest in the
+    friction band of a detent, while its other figures stay the held knob's."""
     with pytest.raises(InputError, match="target"):
         run_trial(seed=1, target="abc")
     r = run_trial(seed=2, target=0.75)  # 43 deg: between two detents (30 deg apart)

@@ -283,10 +283,23 @@ def test_run_trials_options_reach_every_trial_and_unknown_ones_are_named():
         trial_mod.run_trials("knob", trials=1, progress=False, trial_fn=fake, options={"seed": 1})
 
 
-def test_run_exits_1_when_no_trial_succeeds(capsys):
+def test_run_exits_1_when_no_trial_succeeds(capsys, monkeypatch):
     # the scenario scripts exit 1 when no trial succeeded, tactile-grasp run exited 0
-    # (a full turn is beyond the pinch's wrist: every trial fails)
+    # (a knob whose detent the pinch cannot hold: every trial fails)
+    import functools
+
+    from tactile_grasp.objects import EccentricKnob
+    from tactile_grasp.sim import knob_trial
+
+    real = knob_trial.run_trial
+
+    @functools.wraps(real)
+    def stiff(*args, **kwargs):
+        return real(*args, **{**kwargs, "knob": EccentricKnob(detent_torque=1.0)})
+
+    monkeypatch.setattr(knob_trial, "run_trial", stiff)
     argv = ["run", "knob", "--trials", "1", "--target-deg", "360", "--json", "--no-progress"]
     assert main(argv) == 1
     data = json.loads(capsys.readouterr().out)  # the JSON still comes
-    assert data["success_rate"] == 0.0 and "wrist" in data["trials"][0]["failure_reason"]
+    assert data["success_rate"] == 0.0
+    assert data["trials"][0]["failure_reason"].startswith("infeasible")

@@ -64,8 +64,9 @@ def add_trial_arguments(parser, task: str | None = None, *, trials: int = 10) ->
             type=float,
             default=None,
             metavar="DEG",
-            help="knob: the rotation every trial turns [deg] (sign: direction; default a "
-            "seeded one, 20-120 deg either way)",
+            help="knob: the rotation every trial turns [deg], at most one turn (sign: "
+            "direction; default a seeded one, 20-120 deg either way); a turn beyond the "
+            "wrist's range is made in several grasps",
         )
         turn.add_argument(
             "--detents",

@@ -362,7 +362,9 @@ class GraspPlanner:
             an estimator fuses a cycle only when no pad is stale, as
             :class:`LeverArmEstimator` does), and optionally ``min_frames`` (an
             integer >= 1, the frames its estimate needs; ``DEFAULT_MIN_FRAMES`` when
-            absent); default :class:`LeverArmEstimator` with the task object's catalogue
+            absent) and ``regrasp()`` (called by :meth:`regrasp_done` instead of
+            ``reset()``, for an estimate a re-grasp leaves true: the knob's axis and
+            angle, :class:`~tactile_grasp.tasks.knob.KnobGraspEstimator`); default :class:`LeverArmEstimator` with the task object's catalogue
             mass as prior.
         calibrations: pad -> :class:`~tactile_grasp.sensor.Calibration` for
             temperature/offset compensation of the measured frames.
@@ -726,7 +728,11 @@ class GraspPlanner:
             self._cog_prior = None
         self._grip = float(self.task.grip_min)
         self.regrasps += 1
-        self.estimator.reset()
+        keep = getattr(self.estimator, "regrasp", None)
+        if callable(keep):  # what it estimates does not change with the grasp
+            keep()
+        else:
+            self.estimator.reset()
         self._unfused.clear()
         self._need_detect = True
         self._new_vote(lifted=False)

@@ -16,20 +16,22 @@ from .._checks import as_finite_float, check_int, check_seed
 from ..exceptions import InputError
 from ..objects import EccentricKnob
 from ..sensor.simulator import IndentationLimitError
-from ..tasks.knob import KnobPlanner, KnobTask, _rotate_about, turn_target
+from ..tasks.knob import (
+    UNLOADED_TORQUE,
+    KnobPlanner,
+    KnobTask,
+    _rotate_about,
+    must_regrasp,
+    regrasp_room,
+    regrasp_yaw,
+    turn_target,
+    unload_angle,
+)
 from .knob_world import HOME_Q, KnobWorld
 from .knob_world import PADS as WPADS
 from .trial import TrialResult
 
 __all__ = ["run_trial"]
-
-
-def _wrap_yaw(psi: float, lo: float, hi: float) -> float | None:
-    for k in (0, -1, 1, -2, 2):
-        v = psi + k * math.pi
-        if lo <= v <= hi:
-            return v
-    return None
 
 
 def run_trial(
@@ -42,7 +44,7 @@ def run_trial(
     target: float | None = None,
     grip_max: float = 15.0,
     step_angle: float = math.radians(4.0),
-    max_steps: int = 150,
+    max_steps: int | None = None,
     lose_contact_at_step: int | None = None,
     use_axis_estimate: bool = True,
 ):
@@ -55,8 +57,12 @@ def run_trial(
         recorder: optional viewer recorder.
         knob: knob model of the world (default: the catalogue knob); the planner
             assumes the same R, τ_d, τ_f.
-        target: rotation to achieve [rad] (default: seeded, ±U(20°, 120°)); a turn
-            whose wrist target leaves the yaw range ends the trial as a failure.
+        target: rotation to achieve [rad] (default: seeded, ±U(20°, 120°)), at most
+            one turn. A turn the wrist's yaw range (±π) cannot make in one grasp is
+            made in several: when the next step would take the wrist out of its range,
+            the hand unloads the pads, lets go, turns back and grasps again (each
+            counted in ``regrasps``, the grasp's yaw chosen to leave the most range),
+            and the axis estimate and the angle carry over.
             Success is judged while the hand holds the knob (the issue's criterion);
             ``metrics["released_angle_error_rad"]`` is the error after the hand lets
             go, when the detents pull the knob into the friction band of the nearest
@@ -67,7 +73,8 @@ def run_trial(
             (:class:`~tactile_grasp.sensor.simulator.IndentationLimitError`) ends the
             trial as a failure (``"pressed too deep: ..."``), not the run.
         step_angle: largest turning increment [rad].
-        max_steps: cycle budget (a trial that exceeds it fails with a clear reason).
+        max_steps: cycle budget (a trial that exceeds it fails with a clear reason);
+            default ``max(150, 2 ceil(|target| / step_angle) + 40)``.
         lose_contact_at_step: fault injection for tests: the fingers lose the knob at
             this cycle (it must be reported as a drop).
         use_axis_estimate: False ignores the axis estimate (an ablation that shows
@@ -80,7 +87,8 @@ def run_trial(
 
         raise UnknownNameError("object_name", object_name, ["knob_eccentric"])
     seed = check_seed("seed", seed)
-    max_steps = check_int("max_steps", max_steps, 1)
+    if max_steps is not None:
+        max_steps = check_int("max_steps", max_steps, 1)
     if lose_contact_at_step is not None:
         # the loop's steps count from 1: a 0 or a fraction injected nothing, silently
         lose_contact_at_step = check_int("lose_contact_at_step", lose_contact_at_step, 1)
@@ -94,6 +102,10 @@ def run_trial(
     if target is None:
         target = float(rng.choice([-1.0, 1.0]) * math.radians(rng.uniform(20.0, 120.0)))
     target = as_finite_float("target", target)
+    if not abs(target) <= 2.0 * math.pi:
+        raise InputError("target", target, "a rotation in [-2 pi, 2 pi] rad, at most one turn")
+    if max_steps is None:
+        max_steps = max(150, 2 * math.ceil(abs(target) / step_angle) + 40)
     approach_err = rng.uniform(-1.5e-3, 1.5e-3, 2)
     world = KnobWorld(knob, axis, angle0, faults=faults, seed=int(rng.integers(2**31)))
     task = KnobTask(object_name, target, knob=knob, grip_max=grip_max, step_angle=step_angle)
@@ -104,6 +116,11 @@ def run_trial(
         recorder.start_trial("knob", object_name, world.hand, world.obj)
 
     steps = 0
+    yaw_lo = float(world.hand.lower_limits[3])
+    yaw_hi = float(world.hand.upper_limits[3])
+    turned_at_grasp = 0.0  # the estimated angle at the last re-grasp
+    # a grasp that cannot finish the turn lets go this far before the wrist's limit
+    room = regrasp_room(knob)
     slips_detected = 0
     regrasps = 0
     drops = 0
@@ -207,11 +224,9 @@ def run_trial(
                 # the pads (k_rot) and the detent (tau_d n) act in series while the knob
                 # follows the fingers back
                 law = planner.law(planner.grip)
-                k_rot = 2.0 * law.f[1] / law.u[1] * planner.radius**2
-                k_det = max(task.knob.detent_torque * task.knob.detents_per_rev, 1e-6)
-                dth = -0.6 * est.pad_torque * (1.0 / k_rot + 1.0 / k_det)
+                dth = unload_angle(est.pad_torque, law, planner.radius, task.knob)
                 unload_steps += 1
-                if abs(est.pad_torque) < 2.5e-3 or unload_steps > 8:
+                if abs(est.pad_torque) < UNLOADED_TORQUE or unload_steps > 8:
                     status = "regrasp"
                     continue
                 obs = world.move(_rotate_about(world.q, est.axis_in_hand[:2], dth), planner.grip)
@@ -224,11 +239,7 @@ def run_trial(
                 d = c - a
                 psi = math.atan2(d[1], d[0])  # e_x along C - A: pinch axis perpendicular
                 remaining = target - est.turned
-                lo = -math.pi + max(0.0, remaining) + 0.05
-                hi = math.pi - max(0.0, -remaining) - 0.05
-                psi = _wrap_yaw(psi, lo, hi)
-                if psi is None:
-                    psi = float(world.q[3])
+                psi = regrasp_yaw(psi, remaining, (yaw_lo, yaw_hi))
                 world.open()
                 planner.estimator.release()
                 qn = world.q.copy()
@@ -237,6 +248,7 @@ def run_trial(
                 world.move(qn)
                 obs = world.close(qn, planner.grip)
                 regrasps += 1
+                turned_at_grasp = est.turned
                 status = "turn"
             elif status == "turn":
                 remaining = target - est.turned
@@ -248,6 +260,26 @@ def run_trial(
                     qt = turn_target(world.q, est, dth)
                 else:
                     qt = _rotate_about(world.q, est.cap_centre_in_hand, dth)
+                if must_regrasp(qt[3], remaining, dth, (yaw_lo, yaw_hi), room):
+                    # the rest of the turn leaves the wrist's range: unload (which may
+                    # turn the pads on by up to half a detent, where the detent pulls
+                    # the knob on), let go, grasp again further back; the estimate
+                    # carries over
+                    if not use_axis_estimate:
+                        status = "abort"
+                        reason = (
+                            f"wrist out of its range at yaw {qt[3]:.3f} rad (the ablation "
+                            "keeps its first grasp)"
+                        )
+                        break
+                    if abs(est.turned - turned_at_grasp) < 0.5 * step_angle:
+                        status = "abort"
+                        reason = (
+                            f"wrist out of its range at yaw {qt[3]:.3f} rad right after a re-grasp"
+                        )
+                        break
+                    status, unload_steps = "unload", 0
+                    continue
                 obs = world.move(qt, planner.grip)
             est, sol, req = cycle(obs)
             for _ in range(5):  # a dropped frame: hold still and read again

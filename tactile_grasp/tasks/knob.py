@@ -41,6 +41,16 @@ the grip force from the contact-force QP (two soft-finger contacts, the detent t
 about the estimated axis as the task wrench set, friction cones, safety factor) →
 stop when the estimated angle is within 0.05° of the target.
 
+A turn the wrist cannot finish in one grasp (its yaw spans ±π, and each yaw of the
+symmetric pinch has a twin π away): the re-place picks the twin that leaves the most
+range (:func:`regrasp_yaw`); before the wrist comes within :func:`regrasp_room` of
+its limit (:func:`must_regrasp`), the hand **unloads** again, re-places at the
+yaw that leaves the most range for the rest, and turns on. The axis estimate and the
+angle carry over; the knob does not move while it is let go (the pads left no
+torque on it). A grasp that does not finish turns at least
+π − :data:`REGRASP_MARGIN` − :func:`regrasp_room` − ``step_angle`` (2.7 rad on the
+catalogue knob), so one turn takes at most two re-grasps after the first re-place.
+
 Stick law: the planner models its pads' tangential stick on the rim (a cylinder of
 the catalogue radius) with the brush model of :mod:`tactile_grasp.sensor` under pure
 translation, ``F(u) = A_c Σ min(k u, μ p_j)``, from one elastic solve of the pad per
@@ -92,6 +102,13 @@ __all__ = [
     "turn_target",
     "RimMeasurement",
     "measure_rim",
+    "must_regrasp",
+    "regrasp_yaw",
+    "regrasp_room",
+    "unload_angle",
+    "UNLOADED_TORQUE",
+    "END_SLACK",
+    "REGRASP_MARGIN",
 ]
 
 PADS = ("left", "right")
@@ -357,6 +374,15 @@ class KnobTask(Task):
         ``"turn"`` by at most :attr:`step_angle` about the estimated axis
         (:func:`turn_target`), keeping the planner's grip command. The probe / unload /
         re-place sequence before the turn is run by :func:`run_trial`.
+
+        A turn the pinch gripper's wrist cannot finish in this grasp (:func:`must_regrasp`)
+        gets ``"regrasp"`` before the wrist reaches its limit, its ``q_target`` the
+        re-grasp pose: the wrist over the estimated cap centre, the yaw of
+        :func:`regrasp_yaw`. The caller unloads the pads first
+        (:meth:`KnobGraspEstimator.unload_target` until ``abs(estimate.pad_torque)`` <
+        :data:`UNLOADED_TORQUE`, as :func:`run_trial` does), opens, moves there,
+        closes and calls the planner's ``regrasp_done()``; the estimate carries over
+        (:meth:`KnobGraspEstimator.regrasp`).
         """
         est = context.estimate
         if not isinstance(est, KnobEstimate) or not all(context.in_contact.values()):
@@ -369,10 +395,24 @@ class KnobTask(Task):
         if abs(remaining) <= self.stop_tolerance:
             return PlannerDecision("release", "target angle reached", data={"remaining": remaining})
         dth = math.copysign(min(abs(remaining), self.step_angle), remaining)
+        q_next = turn_target(context.q, est, dth)
+        yaw_range = _pinch_yaw_range()
+        if must_regrasp(q_next[3], remaining, dth, yaw_range, regrasp_room(self.knob)):
+            d = est.cap_centre_in_hand - est.axis_in_hand[:2]
+            q_grasp = np.array(context.q, float)
+            q_grasp[:2] = est.cap_centre_in_hand
+            q_grasp[3] = regrasp_yaw(math.atan2(d[1], d[0]), remaining, yaw_range)
+            return PlannerDecision(
+                "regrasp",
+                f"the wrist nears its yaw limit with {math.degrees(remaining):.1f} deg to "
+                "turn: unload, let go and grasp again at this yaw",
+                q_target=q_grasp,
+                data={"remaining": remaining, "yaw": float(q_grasp[3])},
+            )
         return PlannerDecision(
             "turn",
             f"turn {math.degrees(dth):.2f} deg about the estimated axis",
-            q_target=turn_target(context.q, est, dth),
+            q_target=q_next,
             data={"dtheta": dth, "remaining": remaining},
         )
 
@@ -554,6 +594,7 @@ class KnobGraspEstimator:
         self.estimator = KnobAxisEstimator(task.knob.cap_radius)
         self._laws: dict[float, _StickLaw] = {}
         self.last: KnobEstimate | None = None
+        self._normal_force = float(task.grip_min)
 
     def reset(self) -> None:
         """Forget everything (a new grasp sequence)."""
@@ -563,6 +604,23 @@ class KnobGraspEstimator:
     def release(self) -> None:
         """The fingers opened (the next contact starts a new stick segment)."""
         self.estimator.release()
+
+    def regrasp(self) -> None:
+        """A re-grasp (:meth:`GraspPlanner.regrasp_done
+        <tactile_grasp.planning.planner.GraspPlanner.regrasp_done>`): the knob's axis
+        and angle stay true, so they carry over; the next contact starts a new stick
+        segment (:meth:`release`). ``reset()`` would forget the angle turned so far
+        and turn the whole target again."""
+        self.release()
+
+    def unload_target(self, q: np.ndarray, estimate: KnobEstimate) -> np.ndarray:
+        """Joint target of one unloading step before a re-grasp: the pinch turned
+        about the estimated axis by :func:`unload_angle` (the stick law at the last
+        fused normal force). Repeat until ``abs(estimate.pad_torque)`` is below
+        :data:`UNLOADED_TORQUE` (a few steps), then let go."""
+        law = self._law(self._normal_force)
+        dth = unload_angle(estimate.pad_torque, law, self.task.knob.cap_radius, self.task.knob)
+        return _rotate_about(np.asarray(q, float), estimate.axis_in_hand[:2], dth)
 
     def _law(self, normal_force: float) -> _StickLaw:
         key = max(round(normal_force / 0.5) * 0.5, 0.5)
@@ -606,7 +664,8 @@ class KnobGraspEstimator:
                 )
             return self.last
         cs = {p: perceptions[p].contact for p in PADS}
-        law = self._law(float(np.mean([c.normal_force for c in cs.values()])))
+        self._normal_force = float(np.mean([c.normal_force for c in cs.values()]))
+        law = self._law(self._normal_force)
         est, _ = _fuse(
             self.estimator,
             self.task,
@@ -640,6 +699,93 @@ def turn_target(q: np.ndarray, estimate: KnobEstimate, dtheta: float, correct: b
         qt[:2] += estimate.common_mode * ex
         qt[:2] += 0.5 * (float(q[6]) - float(q[7])) * ey
     return qt
+
+
+#: The pads' stick lets the wrist lead the knob by a few degrees [rad]: a grasp whose
+#: turn would end within this of the wrist's yaw limit cannot finish it.
+END_SLACK = 0.03
+#: A re-grasp's yaw keeps this far inside the wrist's limits [rad].
+REGRASP_MARGIN = 0.05
+
+
+#: The pads count as unloaded below this torque about the axis [N m]: the knob then
+#: keeps its angle when let go (the catalogue knob's friction torque is 0.02 N m).
+UNLOADED_TORQUE = 2.5e-3
+
+
+def unload_angle(pad_torque: float, law: Any, radius: float, knob: Any) -> float:
+    """The knob-angle step that takes most of the pads' torque off the knob [rad].
+
+    The knob follows the fingers back, so the pads' torsional stick stiffness
+    ``k_rot = 2 (F/u) R^2`` (both pads' initial stick stiffness ``F/u`` of the stick
+    law, lever arm R) acts in series with the detent's ``τ_d n``; 0.6 of the step
+    that would cancel ``pad_torque`` [N m], so that it does not overshoot.
+
+    Args:
+        pad_torque: the estimate's ``pad_torque`` [N m].
+        law: the pads' stick law at the grip (``KnobPlanner.law(grip)``).
+        radius: the cap radius R [m].
+        knob: the :class:`~tactile_grasp.objects.EccentricKnob` model.
+    """
+    k_rot = 2.0 * law.f[1] / law.u[1] * radius**2
+    k_det = max(knob.detent_torque * knob.detents_per_rev, 1e-6)
+    return -0.6 * pad_torque * (1.0 / k_rot + 1.0 / k_det)
+
+
+def regrasp_room(knob: Any) -> float:
+    """How far before the wrist's yaw limit a grasp that cannot finish its turn lets go
+    [rad]: unloading the pads may turn them on by up to half a detent pitch (where the
+    detent pulls the knob on), and :data:`REGRASP_MARGIN` more."""
+    return 0.5 * float(knob.detent_pitch) + REGRASP_MARGIN
+
+
+def must_regrasp(
+    yaw_next: float, remaining: float, dtheta: float, yaw_range: tuple[float, float], room: float
+) -> bool:
+    """Whether a turn has to let go and grasp again before its next step.
+
+    True when the rest of the turn would take the wrist's yaw past its range
+    (the yaw falls by the knob angle, :func:`_rotate_about`; within
+    :data:`END_SLACK`) and the next step, to yaw ``yaw_next`` [rad], would come
+    within ``room`` [rad] (:func:`regrasp_room`) of the limit. A turn that fits its
+    grasp never lets go.
+
+    Args:
+        yaw_next: the wrist yaw of the next step's target [rad].
+        remaining: knob angle still to turn before that step [rad].
+        dtheta: that step's knob angle [rad].
+        yaw_range: the wrist yaw's (lower, upper) limits [rad].
+        room: see above [rad].
+    """
+    lo, hi = yaw_range
+    end_yaw = yaw_next - (remaining - dtheta)
+    return not (lo + room <= yaw_next <= hi - room or lo + END_SLACK <= end_yaw <= hi - END_SLACK)
+
+
+def regrasp_yaw(psi: float, remaining: float, yaw_range: tuple[float, float]) -> float:
+    """The yaw of a re-grasp for a turn of ``remaining`` [rad] still to go.
+
+    ``psi`` [rad] is the yaw that puts the pinch axis across ``C - A`` (equal lever
+    arms); the pinch is symmetric, so ``psi + k π`` are as good. The first of
+    ``psi, psi - π, psi + π, ...`` with which the whole rest fits within the range
+    (:data:`REGRASP_MARGIN` inside it); when none does, the one that leaves the most
+    of the range for the turn (the wrist's yaw falls as the knob angle rises), and
+    the turn goes on with another re-grasp.
+    """
+    lo, hi = yaw_range[0] + REGRASP_MARGIN, yaw_range[1] - REGRASP_MARGIN
+    for k in (0, -1, 1, -2, 2):
+        v = psi + k * math.pi
+        if lo + max(0.0, remaining) <= v <= hi - max(0.0, -remaining):
+            return v
+    vs = [psi + k * math.pi for k in range(-3, 4) if lo <= psi + k * math.pi <= hi]
+    return max(vs) if remaining > 0.0 else min(vs)
+
+
+def _pinch_yaw_range() -> tuple[float, float]:
+    from ..hand import Hand
+
+    hand = Hand.load("pinch_gripper")
+    return float(hand.lower_limits[3]), float(hand.upper_limits[3])
 
 
 @dataclass
