@@ -450,19 +450,33 @@ def test_an_os_error_in_a_command_is_one_line_and_exit_2(exc, line, as_json, cap
 
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs /proc (a place nothing is written)")
 @pytest.mark.parametrize(
-    "argv, path",
+    "argv, flag, path",
     [
-        (["simulate", "--object", "hex_key", "--png", "/proc/x.png"], "/proc/x.png"),
-        (["demo", "--out", "/proc/tactile_grasp_demo", "--no-loop"], "/proc/tactile_grasp_demo"),
+        (["simulate", "--object", "hex_key", "--png", "/proc/x.png"], "--png", "/proc/x.png"),
+        (
+            ["demo", "--out", "/proc/tactile_grasp_demo", "--no-loop"],
+            "--out",
+            "/proc/tactile_grasp_demo",
+        ),
+        (
+            ["run", "knob", "--trials", "1", "--export-html", "/proc/x.html"],
+            "--export-html",
+            "/proc/x.html",
+        ),
     ],
 )
-def test_an_unwritable_output_path_is_one_line_and_exit_2(argv, path, capsys):
+def test_an_unwritable_output_path_is_one_line_and_exit_2(argv, flag, path, capsys):
+    """Refused before the work, naming the flag: the permission bits pass for root on
+    /proc (and on a read-only mount), so the check writes a temporary file there; the
+    write failed after the work before (``run --export-html`` after all its trials)."""
     assert main(argv) == 2
     out, err = capsys.readouterr()
-    assert f"error: could not write/read {path}: " in err and "Traceback" not in err
+    line = f"error: {flag}={path!r}: expected a writable location (/proc takes no new file: "
+    assert line in err and "Traceback" not in err and err.count("\n") == 1
     assert main([*argv, "--json"]) == 2
     data = json.loads(capsys.readouterr().out)
-    assert data["message"].startswith(f"could not write/read {path}: ")
+    assert data["message"].startswith(line[len("error: ") :])
+    assert not os.path.exists(path)
 
 
 def test_a_scenario_reports_an_os_error_as_one_line(capsys, monkeypatch):

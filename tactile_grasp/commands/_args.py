@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import tempfile
 from collections.abc import Iterable
 from contextlib import contextmanager
 from pathlib import Path
@@ -255,6 +256,16 @@ def _check_location(flag: str, path: str, folder: Path) -> None:
         raise InputError(flag, path, "a path whose folders can be created", f"{a} is a file")
     if not os.access(a, os.W_OK | os.X_OK):
         raise InputError(flag, path, "a writable location", f"{a} is not writable")
+    # the permission bits pass for root on a read-only mount and on /proc or /sys,
+    # where the write failed after the work was done: write there, and nothing stays
+    try:
+        with tempfile.TemporaryFile(dir=a):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise InputError(
+            flag, path, "a writable location", f"{a} takes no new file: {reason}"
+        ) from None
 
 
 def os_error_message(exc: OSError) -> str:
