@@ -79,6 +79,7 @@ rests inside its detent friction band when released with unloaded pads.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -781,7 +782,9 @@ def regrasp_yaw(psi: float, remaining: float, yaw_range: tuple[float, float]) ->
     return max(vs) if remaining > 0.0 else min(vs)
 
 
+@functools.lru_cache(maxsize=1)
 def _pinch_yaw_range() -> tuple[float, float]:
+    """The pinch gripper's wrist yaw limits [rad] (its URDF; loaded once: 46 ms)."""
     from ..hand import Hand
 
     hand = Hand.load("pinch_gripper")
