@@ -250,6 +250,29 @@ def test_soft_torsion_limit_is_named():
 # ------------------------------------------------------------------ warm workspace
 
 
+@pytest.mark.parametrize("short", [3e-8, 1e-7])
+@pytest.mark.parametrize("solver", ["osqp", "clarabel"])
+def test_grip_limit_a_fraction_of_a_micronewton_short_is_solved(short, solver):
+    """A pinch whose f_max is 3e-8 or 1e-7 N below the analytic m g / (2 mu): within the
+    phase-1 tolerance (1e-7 N of total relaxation), so not infeasible, while the exact
+    QP has no point; it raised SolverError ("... although the phase-1 LP finds it
+    feasible"). The forces now meet every bound to the 1e-6 N accuracy."""
+    m, mu = 0.1, 0.5
+    need = m * G0 / (2 * mu)  # 0.981 N per finger
+    w = np.array([0, 0, -m * G0, 0, 0, 0])
+    sol = solve_contact_forces(pinch(mu), w, f_max=need - short, solver=solver)
+    assert sol.ok, sol.reason
+    assert sol.max_violation <= 1e-6
+    np.testing.assert_allclose(sol.normal_forces, need, atol=1e-6)
+    np.testing.assert_allclose(sol.forces[:, 2], m * G0 / 2, atol=1e-9)
+    assert sol.residual <= 1e-9
+    assert np.all(sol.normal_forces <= need - short + 1e-6)
+    assert np.all(sol.friction_margins >= -1e-6)
+    # 1e-6 N short is beyond the tolerance: infeasible, named
+    far = solve_contact_forces(pinch(mu), w, f_max=need - 1e-6, solver=solver)
+    assert far.status == "infeasible" and {"friction[0]", "friction[1]"} <= set(far.binding)
+
+
 def test_warm_solves_match_cold_solves_and_follow_moving_contacts(rng):
     cs = four_finger()
     qp = ContactForceQP(cs, f_min=0.1, f_max=30.0)

@@ -63,7 +63,11 @@ elastic slack per friction cone, torsion limit, normal-force bound and grip budg
 finds the smallest total relaxation [N]; the constraints that must be relaxed are
 named in ``ForceSolution.reason``. If even the balance cannot hold (the wrench is
 outside the range of the grasp matrix), the reason says ``balance``. Infeasible
-solutions carry NaN forces, never forces outside the cones.
+solutions carry NaN forces, never forces outside the cones. A total relaxation within
+the phase-1 tolerance (1e-7 N, relative to the wrench when it exceeds 1) counts as
+feasible: where the exact QP has no point (a grip limit 1e-7 N short of the load), it
+is solved with every bound relaxed by that tolerance, and its forces meet the exact
+bounds to it.
 """
 
 from __future__ import annotations
@@ -1013,11 +1017,43 @@ class ContactForceQP:
         diag = self._infeasible(w, elapsed, name)
         if diag is not None:
             return diag
+        # feasible to the phase-1 tolerance but not exactly (a grip limit a fraction of
+        # a micronewton short): the QP with every bound relaxed by that tolerance holds
+        # the phase-1 point, and its optimum meets the exact bounds to the tolerance
+        out = self._relaxed_solve(w, t0, name, kwargs)
+        if out is not None:
+            return out
         raise SolverError(
             f"{name} did not solve the contact-force QP to {_ACCURACY:g} N "
             "although the phase-1 LP finds it feasible",
             solver=name,
         )
+
+    def _relaxed_solve(self, w, t0, name, kwargs) -> ForceSolution | None:
+        """The QP with every bound but the balance relaxed by the phase-1 tolerance
+        ``_PHASE1_TOL`` (times the wrench scale) [N], which the phase-1 LP's point
+        meets when it calls the problem feasible; the solution, judged on the exact
+        bounds, is returned when it meets them to ``_ACCURACY``, else None."""
+        import qpsolvers
+
+        st = self._st
+        delta = _PHASE1_TOL * self._wscale
+        lo, hi = self._lo[st.nw :].copy(), self._hi[st.nw :].copy()
+        try:
+            self._lo[st.nw :] -= delta
+            self._hi[st.nw :] += delta
+            problem = self.problem(w)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                sol = qpsolvers.solve_problem(problem, solver=name, **kwargs)
+        except Exception as exc:  # qpsolvers/backends raise many types
+            raise SolverError(f"{name} failed on the contact-force QP: {exc}", solver=name) from exc
+        finally:
+            self._lo[st.nw :], self._hi[st.nw :] = lo, hi
+        if not (sol.found and sol.x is not None and np.all(np.isfinite(sol.x))):
+            return None
+        out = self._result(np.asarray(sol.x, dtype=float), time.perf_counter() - t0, 0, name, False)
+        return out if self._accurate(out) else None
 
     # ----------------------------------------------------------------- results
     def _result(self, x, elapsed, iters, solver, warm) -> ForceSolution:
