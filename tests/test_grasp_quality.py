@@ -7,7 +7,12 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from tactile_grasp.contact.friction import torsion_coefficient
-from tactile_grasp.exceptions import ConfigurationError, InputError, NegativeValueError
+from tactile_grasp.exceptions import (
+    ConfigurationError,
+    InputError,
+    NegativeValueError,
+    OutOfRangeError,
+)
 from tactile_grasp.grasp import (
     Contact,
     contact_wrench,
@@ -15,8 +20,10 @@ from tactile_grasp.grasp import (
     force_closure,
     grasp_matrix,
     grasp_quality,
+    gravity_task,
     is_force_closure,
     primitive_wrenches,
+    task_quality,
     wrench_space_volume,
 )
 from tactile_grasp.validation.grasp import brute_force_epsilon
@@ -335,3 +342,26 @@ def test_contact_wrench_refuses_torsion_on_a_point_contact():
     with pytest.raises(InputError, match=r"torsions\[0\]"):
         contact_wrench(cs, np.zeros((2, 3)), [0.7, 0.0])
     np.testing.assert_allclose(contact_wrench(cs, np.zeros((2, 3)), [0.0, 0.0]), 0.0)
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda cs, s: ferrari_canny(cs, torque_scale=s),
+        lambda cs, s: grasp_quality(cs, torque_scale=s),
+        lambda cs, s: wrench_space_volume(cs, torque_scale=s),
+        lambda cs, s: primitive_wrenches(cs, torque_scale=s),
+        lambda cs, s: task_quality(cs, gravity_task(0.1), torque_scale=s),
+    ],
+)
+def test_torque_scale_in_mm_is_refused(call):
+    """The planar antipodal pinch's epsilon 1/sqrt(1 + mu^-2 + (R mu / s)^-2) is 0.436
+    at s = 20 mm; s = 20 (mm typed as m) gave 0.0447 without a word. A torque scale
+    above 1 m (the hand-held object bound, as the planner's) is refused, naming it."""
+    mu, s = 0.5, 0.02
+    planar = [Contact([R, 0.0], [-1.0, 0.0], mu), Contact([-R, 0.0], [1.0, 0.0], mu)]
+    eps = ferrari_canny(planar, torque_scale=s)
+    assert eps == pytest.approx(1.0 / math.sqrt(1 + mu**-2 + (R * mu / s) ** -2), rel=1e-12)
+    assert ferrari_canny(planar, torque_scale=1.0) > 0.0  # the default, 1 m, stays valid
+    with pytest.raises(OutOfRangeError, match=r"torque_scale=20: .*at most 1 m.*in mm"):
+        call(pinch(mu, "soft"), 20)

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tactile_grasp._checks import as_array, check_name, check_positive
+from tactile_grasp._checks import MAX_OBJECT_DISTANCE, as_array, check_length, check_name
 from tactile_grasp.contact.friction import check_n_edges, pyramid_edges
 from tactile_grasp.exceptions import InputError
 
@@ -44,10 +44,20 @@ __all__ = [
     "contact_wrench",
     "primitive_wrenches",
     "wrench_dim",
+    "check_torque_scale",
     "SOFT_PRIMITIVES",
 ]
 
 SOFT_PRIMITIVES = ("normal_bound", "pure_torque")
+
+
+def check_torque_scale(torque_scale) -> float:
+    """``torque_scale`` [m] in (0, ``MAX_OBJECT_DISTANCE``] (1 m): a length of the
+    hand-held object (its radius, say), as the planner's ``torque_scale``; 20 typed for
+    20 mm divided the torques by 20 m and the epsilon came out a thousand times off."""
+    return check_length(
+        "torque_scale", torque_scale, MAX_OBJECT_DISTANCE, "a length dividing the torques"
+    )
 
 
 def wrench_dim(contacts) -> int:
@@ -129,7 +139,7 @@ def primitive_wrenches(
         contacts: sequence of :class:`Contact`.
         n_edges: pyramid edges per contact (>= 3, checked in 2-D too, where the planar
             cones are exact with their 2 edges).
-        torque_scale: length ``s`` [m] dividing the torques (> 0), so all entries are
+        torque_scale: length ``s`` [m] dividing the torques, in (0, 1], so all entries are
             forces [N] per 1 N of normal force.
         soft_primitives: ``"normal_bound"`` or ``"pure_torque"`` (module docstring).
 
@@ -138,7 +148,7 @@ def primitive_wrenches(
     """
     cs = check_contacts(contacts)
     m = check_n_edges(n_edges)
-    s = check_positive("torque_scale", torque_scale, "m")
+    s = check_torque_scale(torque_scale)
     mode = check_name("soft_primitives", soft_primitives, SOFT_PRIMITIVES)
     out = []
     for c in cs:

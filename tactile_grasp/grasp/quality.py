@@ -31,11 +31,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from tactile_grasp._checks import check_positive
 from tactile_grasp.contact.friction import check_n_edges
 
 from .contact import check_contacts
-from .matrix import primitive_wrenches, wrench_dim
+from .matrix import check_torque_scale, primitive_wrenches, wrench_dim
 
 __all__ = [
     "GraspQuality",
@@ -118,12 +117,12 @@ def wrench_hull(
     Args:
         contacts: sequence of :class:`~tactile_grasp.grasp.Contact`.
         n_edges: pyramid edges per contact (>= 3).
-        torque_scale: length dividing the torques [m] (> 0).
+        torque_scale: length dividing the torques [m], in (0, 1].
         soft_primitives: ``"normal_bound"`` or ``"pure_torque"``.
     """
     cs = check_contacts(contacts)
     m = check_n_edges(n_edges)
-    s = check_positive("torque_scale", torque_scale, "m")
+    s = check_torque_scale(torque_scale)
     d = wrench_dim(cs)
     w = primitive_wrenches(cs, m, s, soft_primitives)
     pts = np.vstack([np.zeros((1, d)), w])
@@ -152,7 +151,7 @@ def grasp_quality(
     Args:
         contacts: sequence of :class:`~tactile_grasp.grasp.Contact`.
         n_edges: pyramid edges per contact (>= 3; planar cones are exact).
-        torque_scale: length dividing the torques [m] (> 0), e.g. the object's radius.
+        torque_scale: length dividing the torques [m], in (0, 1], e.g. the object's radius.
         soft_primitives: ``"normal_bound"`` or ``"pure_torque"``: the primitives of
             the epsilon and the volume (``in_force_closure`` is the normal-bound test).
     """
@@ -191,7 +190,7 @@ def ferrari_canny(
     Args:
         contacts: sequence of :class:`~tactile_grasp.grasp.Contact`.
         n_edges: pyramid edges per contact (>= 3; planar cones are exact).
-        torque_scale: length dividing the torques [m] (> 0).
+        torque_scale: length dividing the torques [m], in (0, 1].
         soft_primitives: ``"pure_torque"`` (default: the quality convention of
             Ferrari-Canny and Dex-Net, a soft contact's torsion its own unit of
             effort) or ``"normal_bound"`` (torsion needs normal force, as in the force
@@ -217,7 +216,7 @@ def wrench_space_volume(
     Args:
         contacts: sequence of :class:`~tactile_grasp.grasp.Contact`.
         n_edges: pyramid edges per contact (>= 3).
-        torque_scale: length dividing the torques [m] (> 0).
+        torque_scale: length dividing the torques [m], in (0, 1].
         soft_primitives: ``"normal_bound"`` or ``"pure_torque"``.
 
     Returns:

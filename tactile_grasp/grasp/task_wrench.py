@@ -283,7 +283,7 @@ def task_quality(
         task: :class:`TaskWrenchSet` of external wrenches [N, N m], or their vertices as
             a (k, 6) / planar (k, 3) array.
         n_edges: pyramid edges per contact (>= 3).
-        torque_scale: length dividing the torques [m] (> 0).
+        torque_scale: length dividing the torques [m], in (0, 1].
         soft_primitives: ``"normal_bound"`` (the force QP's model) or ``"pure_torque"``.
     """
     cs = check_contacts(contacts)
