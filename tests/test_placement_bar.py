@@ -335,3 +335,19 @@ def test_plan_placement_does_not_depend_on_earlier_calls(gripper):
     first = plan_placement(gripper, a, _q_open(gripper)).q.copy()
     plan_placement(gripper, b, _q_open(gripper))
     np.testing.assert_array_equal(plan_placement(gripper, a, _q_open(gripper)).q, first)
+
+
+def test_object_pose_in_mm_is_refused(gripper, optimizer):
+    """The bar 120 mm in front of the mount typed as 120 (m): it was accepted and IPOPT
+    reported 'left on surface (y)' violated by 119.7 m; now the pose is refused, naming
+    the argument and the distance. 0.6 m (out of the stage's reach) is still solved
+    and reported infeasible (test_out_of_reach_is_infeasible)."""
+    surf = CylinderSurface.centred(0.016, 0.12)
+    with pytest.raises(
+        OutOfRangeError,
+        match=r"transform_object_to_hand translation=\[0\.0, 0\.0, 120\.0\]: expected a point "
+        r"in m within 1 m of the hand base frame's origin .*given in mm\? 120 mm = 0\.12 m",
+    ):
+        PlacementProblem(surf, _pose(centre=(0.0, 0.0, 120.0)), [0.0, 0.0, 0.0])
+    res = optimizer.solve(PlacementProblem(surf, _pose(), [0.0, 0.0, 0.0]), _q_open(gripper))
+    assert res.success and res.cog_distance <= 1e-4  # 0.12 m: the same bar, solved

@@ -74,6 +74,7 @@ from .._checks import (
     check_length,
     check_name,
     check_nonnegative,
+    check_point_within,
     check_positive,
     check_range,
 )
@@ -190,7 +191,8 @@ class PlacementProblem:
     Attributes:
         surface: the object's graspable surface (:class:`CylinderSurface`).
         transform_object_to_hand: 4×4 pose of the object in the hand base frame (maps
-            object-frame points to base-frame points) [m].
+            object-frame points to base-frame points) [m]; its origin within 1 m
+            (``MAX_OBJECT_DISTANCE``) of the base frame's.
         cog_in_object: estimated centre of gravity in the object frame [m], (3,).
         grip_force: squeeze force per pad used in the effort term [N] (> 0).
     """
@@ -213,6 +215,15 @@ class PlacementProblem:
             raise InputError(
                 "transform_object_to_hand", t.tolist(), "a 4x4 rigid transform (proper rotation)"
             )
+        # a hand reaches objects within a metre of its base: 120 (mm typed as m) put
+        # the object 120 m away, and IPOPT reported the pads off its surface
+        check_point_within(
+            "transform_object_to_hand translation",
+            t[:3, 3],
+            MAX_OBJECT_DISTANCE,
+            "the hand base frame's origin",
+            (3,),
+        )
         object.__setattr__(self, "transform_object_to_hand", _frozen(t))
         cog = as_array("cog_in_object", self.cog_in_object, (3,))
         # distance of the COG from the graspable segment: a hand-held object's COG lies
