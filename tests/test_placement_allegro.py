@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tactile_grasp.exceptions import TorqueLimitError
 from tactile_grasp.hand import Hand
 from tactile_grasp.planning import CylinderSurface, PlacementOptimizer, PlacementProblem
 
@@ -44,6 +45,8 @@ def test_allegro_pinch_reaches_cog(setup, cog_s):
     assert res.grasp_centre_in_object[2] == pytest.approx(cog_s, abs=5e-4)
     # 1 N squeeze stays far below the 0.7 N m joint limits
     hand.check_torques(res.joint_torques)
+    ratio = np.max(np.abs(res.joint_torques) / hand.torque_limits)
+    assert res.torque_ratio == pytest.approx(ratio, rel=1e-12) and 0.0 < ratio < 1.0
 
 
 def test_allegro_centre_follows_cog_monotonically(setup):
@@ -55,3 +58,19 @@ def test_allegro_centre_follows_cog_monotonically(setup):
         assert res.success
         centres.append(res.grasp_centre_in_object[2])
     assert np.all(np.diff(centres) > 0)
+
+
+def test_a_grip_beyond_the_joints_shows_in_the_torque_ratio(setup):
+    """The torque limits enter the objective only: a 1000 N grip (mN typed as N) is
+    solved with ``success`` and 100-odd N m on 0.7 N m joints; ``torque_ratio`` says
+    so, and it scales with the grip as the torque map is linear in it."""
+    hand, opt, q, t = setup
+    surface = CylinderSurface.centred(0.016, 0.12)
+    small = opt.solve(PlacementProblem(surface, t, [0.0, 0.0, 0.005], 1.0), q)
+    big = opt.solve(PlacementProblem(surface, t, [0.0, 0.0, 0.005], 1000.0), q)
+    assert small.torque_ratio < 1.0 < big.torque_ratio
+    assert big.torque_ratio == pytest.approx(
+        np.max(np.abs(big.joint_torques) / hand.torque_limits), rel=1e-12
+    )
+    with pytest.raises(TorqueLimitError):
+        hand.check_torques(big.joint_torques)

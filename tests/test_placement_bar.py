@@ -89,6 +89,8 @@ def test_centre_moves_onto_cog(gripper, optimizer, cog_s):
     # squeeze 10 N per pad: each finger pushes with -10 N, the wrist carries nothing
     np.testing.assert_allclose(res.joint_torques[6:], -10.0, atol=1e-3)
     np.testing.assert_allclose(res.joint_torques[:6], 0.0, atol=1e-3)
+    # the fingers' 40 N continuous limit: 10 / 40 of it (the stage and wrist carry ~0)
+    assert res.torque_ratio == pytest.approx(10.0 / 40.0, abs=1e-4)
     np.testing.assert_allclose(res.force_shares, 1.0, atol=1e-6)
     assert np.linalg.norm(res.net_wrench) <= 1e-4
 

@@ -262,6 +262,9 @@ class PlacementResult:
             its axis, leaves this distance (the best placement is the nearest one).
         net_wrench: the quality surrogate's residual [Σλn; Σλ(c−c̄)×n/ℓ_q] (dimensionless).
         joint_torques: τ at the solution for the problem's grip force [N m or N], (nv,).
+        torque_ratio: ``max |τⱼ| / τⱼ,max`` over the hand's torque limits [-]: above 1
+            the joints cannot squeeze with the problem's grip force at this placement
+            (the limits enter the objective only, so ``success`` does not say so).
         objective: IPOPT objective value; terms: the value of each objective term.
         max_violation: largest constraint violation [m or dimensionless].
         success: IPOPT reported an optimal point and constraints hold to 1e-6.
@@ -284,6 +287,7 @@ class PlacementResult:
     net_wrench: np.ndarray
     joint_torques: np.ndarray
     objective: float
+    torque_ratio: float = 0.0
     terms: Mapping[str, float] = field(default_factory=dict)
     max_violation: float = 0.0
     success: bool = False
@@ -664,6 +668,7 @@ class PlacementOptimizer:
             cog_distance=float(np.linalg.norm(centre - problem.cog_in_object)),
             net_wrench=_frozen(np.concatenate([f_net.reshape(3), m_net.reshape(3)])),
             joint_torques=_frozen(tau.reshape(-1)),
+            torque_ratio=float(np.max(np.abs(tau.reshape(-1)) / np.asarray(hand.torque_limits))),
             objective=float(sol["f"]),
             terms={k: float(v) for k, v in zip(self._term_names, vals.reshape(-1))},
             max_violation=max_viol,
