@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tactile_grasp.exceptions import TorqueLimitError
 from tactile_grasp.hand import Hand
+from tactile_grasp.hand.errors import TorqueLimitError
 from tactile_grasp.planning import CylinderSurface, PlacementOptimizer, PlacementProblem
 
 TOL_DEG = 10.0  # rounded fingertips: the flat-pad normal may tilt 10 degrees
