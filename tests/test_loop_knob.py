@@ -450,6 +450,11 @@ def test_regrasp_rules_against_hand_worked_cases():
     assert must_regrasp(-3.0, 1.0, 0.07, lim, room)
     assert not must_regrasp(-2.0, 3.0, 0.07, lim, room)  # far from it yet: turn on
     assert must_regrasp(3.0, -1.0, -0.07, lim, room)  # the other way round
+    # the limit behind the turn does not count: a re-grasp next to the upper limit
+    # for a turn that lowers the yaw turns on (it let go at once: 9 of 100 full turns
+    # failed "right after a re-grasp")
+    assert not must_regrasp(3.0, 6.2, 0.07, lim, room)
+    assert not must_regrasp(-3.0, -6.2, -0.07, lim, room)
     # a yaw that fits the whole rest: psi itself, then psi - pi ...
     assert regrasp_yaw(0.3, 1.0, lim) == pytest.approx(0.3)
     assert regrasp_yaw(0.3, -3.2, lim) == pytest.approx(0.3 - math.pi)

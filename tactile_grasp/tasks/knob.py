@@ -745,11 +745,12 @@ def must_regrasp(
 ) -> bool:
     """Whether a turn has to let go and grasp again before its next step.
 
-    True when the rest of the turn would take the wrist's yaw past its range
-    (the yaw falls by the knob angle, :func:`_rotate_about`; within
+    True when the rest of the turn would take the wrist's yaw past the limit ahead
+    of it (the yaw falls by the knob angle, :func:`_rotate_about`; within
     :data:`END_SLACK`) and the next step, to yaw ``yaw_next`` [rad], would come
-    within ``room`` [rad] (:func:`regrasp_room`) of the limit. A turn that fits its
-    grasp never lets go.
+    within ``room`` [rad] (:func:`regrasp_room`) of that limit. A turn that fits its
+    grasp never lets go, and the limit behind a turn does not count (a re-grasp may
+    start next to it).
 
     Args:
         yaw_next: the wrist yaw of the next step's target [rad].
@@ -760,7 +761,9 @@ def must_regrasp(
     """
     lo, hi = yaw_range
     end_yaw = yaw_next - (remaining - dtheta)
-    return not (lo + room <= yaw_next <= hi - room or lo + END_SLACK <= end_yaw <= hi - END_SLACK)
+    if remaining > 0.0:  # the yaw falls: only the lower limit is ahead
+        return yaw_next < lo + room and end_yaw < lo + END_SLACK
+    return yaw_next > hi - room and end_yaw > hi - END_SLACK
 
 
 def regrasp_yaw(psi: float, remaining: float, yaw_range: tuple[float, float]) -> float:
