@@ -338,6 +338,43 @@ def test_automatic_threshold_is_three_robust_sigmas_of_gaussian_noise():
     assert got == pytest.approx(sigma_t, rel=0.02)
 
 
+def test_a_uniform_load_over_the_whole_pad_is_one_surface_with_no_edge():
+    # A flat face over the whole 16 x 16 pad, 39 mN a taxel, 5 mN white noise on each
+    # axis: no unloaded taxel gives the shear noise, so the contact's own second
+    # differences give it (unbiased, 5 % spread from frame to frame); without it the
+    # noise allowance of the links was off and 6 of these 20 frames read as 2-3
+    # surfaces with edges between them.
+    from tactile_grasp.perception import _segment_kernels as sk
+    from tactile_grasp.perception.edges import find_edges
+    from tactile_grasp.perception.segment import _tables
+
+    load, noise = 10.0 / 256, 0.005
+    levels = []
+    for seed in range(20):
+        f = np.random.default_rng(seed).normal(0.0, noise, (16, 16, 3))
+        f[..., 2] += load
+        seg = segment_surfaces(f, 1e-3)
+        assert seg.n_surfaces == 1, seed
+        assert seg.contact_mask.all()
+        assert find_edges(seg).lines == ()
+        # the normal is the force-weighted tilt: its noise is 5 mN x 16 / 10 N = 0.46 deg
+        # a component (1.5 deg at most here); the scalar map sums to the load read
+        assert _angle_deg(seg.surfaces[0].normal, [0, 0, 1]) < 2.0
+        assert seg.surfaces[0].normal_force.sum() == pytest.approx(f[..., 2].sum(), rel=1e-3)
+        ft = np.ascontiguousarray(f.reshape(-1, 3).T)
+        levels.append(sk.contact_pass(ft, _tables(16, 16).nbr4t, 0.04, 3.0, -1.0)[6])
+        assert levels[-1] == pytest.approx(noise, rel=0.2), seed
+    assert np.mean(levels) == pytest.approx(noise, rel=0.03)
+    # noise-free: no noise, whole pad or not (the pressure, p / pitch**2, is F / area)
+    f = np.zeros((16, 16, 3))
+    f[..., 2] = load
+    seg = segment_surfaces(f, 1e-3)
+    assert seg.n_surfaces == 1
+    np.testing.assert_allclose(seg.pressure, load / 1e-6)
+    ft = np.ascontiguousarray(f.reshape(-1, 3).T)
+    assert sk.contact_pass(ft, _tables(16, 16).nbr4t, 0.04, 3.0, -1.0)[6] == 0.0
+
+
 def test_an_invalid_taxel_takes_a_label_from_two_neighbours_not_one():
     f = np.zeros((16, 16, 3))
     f[5:11, 5:11, 2] = 0.2

@@ -113,6 +113,15 @@ def _components(nodes, pair_i, pair_j, linked, out):
     return n
 
 
+#: fewest unloaded taxels whose shear gives the tangential noise level [-]; on a pad
+#: with fewer (a contact over nearly all of it) the contact's own shear gives it
+#: (:func:`contact_shear_noise`)
+MIN_UNLOADED = 8
+#: ``median |a - 2b + c| / SECOND_DIFF_MAD`` is the standard deviation of white noise
+#: (the second difference of three taxels has ``sqrt(6)`` times its spread) [-]
+SECOND_DIFF_MAD = 0.6744897501960817 * math.sqrt(6.0)
+
+
 @njit(cache=True, error_model="numpy")
 def contact_pass(ft, nbr4t, relative_threshold, noise_sigmas, contact_threshold):
     """The contact part of :func:`front`: ``(cf, thr, peak, ut, mag, inv_mag, sigma_t,
@@ -177,9 +186,38 @@ def contact_pass(ft, nbr4t, relative_threshold, noise_sigmas, contact_threshold)
             off_sum += s2
             n_off += 1
     sigma_t = 0.0
-    if noise_sigmas > 0.0 and n_off >= 8:
+    if noise_sigmas > 0.0 and n_off >= MIN_UNLOADED:
         sigma_t = math.sqrt(off_sum / (2 * n_off))
+    elif noise_sigmas > 0.0:  # a contact over (nearly) the whole pad
+        sigma_t = contact_shear_noise(ft, cf, nbr4t)
     return cf, thr, peak, ut, mag, inv_mag, sigma_t, n_cf
+
+
+@njit(cache=True, error_model="numpy")
+def contact_shear_noise(ft, cf, nbr4t):
+    """Tangential noise level [N] (per component) from the contact's own shear: the
+    median absolute second difference of ``fx`` and ``fy`` over every three contact
+    taxels in a row or a column, over ``SECOND_DIFF_MAD``. A smooth shear field (a
+    uniform or linearly varying stick shear, a face's pressure gradient times its
+    tilt) has none; an edge's step gives the few largest, which the median ignores.
+    0 with fewer than ``MIN_UNLOADED`` such differences. ``nbr4t`` (4, N): the
+    up, down, left and right neighbours (-1 off the pad)."""
+    n = ft.shape[1]
+    d = np.empty(4 * n)
+    m = 0
+    for i in range(n):
+        if not cf[i]:
+            continue
+        for a in (0, 2):  # up and down, left and right
+            j, k = nbr4t[a, i], nbr4t[a + 1, i]
+            if j < 0 or k < 0 or not cf[j] or not cf[k]:
+                continue
+            for c in range(2):
+                d[m] = abs(ft[c, j] - 2.0 * ft[c, i] + ft[c, k])
+                m += 1
+    if m < MIN_UNLOADED:
+        return 0.0
+    return _select(d[:m], m // 2) / SECOND_DIFF_MAD
 
 
 @njit(cache=True, error_model="numpy")

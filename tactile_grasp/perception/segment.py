@@ -15,9 +15,12 @@ Model and assumptions:
   constant. Two 4-neighbour contact taxels are *linked* when the angle between their
   force directions is below ``edge_angle`` plus twice the direction noise of the pair
   (``sigma_t sqrt(1/|F_i|^2 + 1/|F_j|^2)``, ``sigma_t`` the RMS shear of the unloaded
-  taxels). The linked graph's connected components (union-find, numbered in raster
-  order of their first taxel) with at least ``min_core`` taxels are cores; the contact
-  regions are the 4-connected components of the contact (and invalid) taxels.
+  taxels; a contact that leaves fewer than 8 of them, over nearly the whole pad, takes
+  it from its own shear's second differences along rows and columns:
+  :func:`._segment_kernels.contact_shear_noise`). The linked graph's connected
+  components (union-find, numbered in raster order of their first taxel) with at
+  least ``min_core`` taxels are cores; the contact regions are the 4-connected
+  components of the contact (and invalid) taxels.
 * **Direction cores**: a narrow edge contact running
   diagonally over the grid (a hex key on its edge, two or three taxels wide) holds
   each flat's taxels as isolated pairs along a staircase, never 4-connected: the
