@@ -130,6 +130,12 @@ def test_a_bare_force_array_needs_its_pad_and_gets_its_period(frames, tmp_path):
     assert len(load_frames(tmp_path / "one.npy", pad=get_pad())) == 1
     with pytest.raises(ShapeError, match="pad uskin_4x4"):
         load_frames(tmp_path / "one.npy", pad="uskin_4x4")
+    # a period that is no number of seconds is named (float() raised its own error)
+    for bad in ("1ms", [0.01], 0.0, -0.01, float("nan"), True):
+        with pytest.raises(InputError, match="period=.*a positive time between frames in s"):
+            load_frames(tmp_path / "a.npy", pad="fingertip_16x16", period=bad)
+    got = load_frames(tmp_path / "a.npy", pad="fingertip_16x16", period=np.float32(0.25))
+    assert [g.timestamp for g in got] == [0.0, 0.25]
 
 
 def test_a_pad_file_describes_a_pad_of_ones_own(tmp_path):

@@ -375,8 +375,11 @@ def load_frames(
             f"pad {want.name}",
         )
     if period is not None and (
-        isinstance(period, bool) or not math.isfinite(float(period)) or float(period) <= 0.0
-    ):
+        isinstance(period, (bool, np.bool_, str, bytes))
+        or not isinstance(period, (int, float, np.integer, np.floating))
+        or not math.isfinite(float(period))
+        or float(period) <= 0.0
+    ):  # "1ms" or [0.001] raised a ValueError / TypeError of float() before
         raise InputError("period", period, "a positive time between frames in s, or None")
     n = forces.shape[0]
     if forces.dtype.kind == "f":
