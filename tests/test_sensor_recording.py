@@ -130,6 +130,12 @@ def test_a_bare_force_array_needs_its_pad_and_gets_its_period(frames, tmp_path):
     assert len(load_frames(tmp_path / "one.npy", pad=get_pad())) == 1
     with pytest.raises(ShapeError, match="pad uskin_4x4"):
         load_frames(tmp_path / "one.npy", pad="uskin_4x4")
+    # a frame stored (3, rows, cols) is named with the shape the file holds
+    np.save(tmp_path / "t.npy", np.moveaxis(frames[0].forces, -1, 0))
+    with pytest.raises(
+        ShapeError, match=r"of shape \(3, 16, 16\)>'?: expected shape \(16, 16, 3\)"
+    ):
+        load_frames(tmp_path / "t.npy", pad="fingertip_16x16")
     # a period that is no number of seconds is named (float() raised its own error)
     for bad in ("1ms", [0.01], 0.0, -0.01, float("nan"), True):
         with pytest.raises(InputError, match="period=.*a positive time between frames in s"):

@@ -365,12 +365,13 @@ def load_frames(
         forces = np.load(p, allow_pickle=False)
     except (OSError, ValueError) as exc:
         raise InputError("path", str(path), "a .npy array numpy can read", str(exc)) from exc
+    shape = forces.shape  # the file's, for the error
     if forces.ndim == 3:
         forces = forces[None]
     if forces.ndim != 4 or forces.shape[1:] != (want.rows, want.cols, 3):
         raise ShapeError(
             p.name,
-            forces.shape,
+            shape,
             f"({want.rows}, {want.cols}, 3) or (N, {want.rows}, {want.cols}, 3) forces in N of "
             f"pad {want.name}",
         )
