@@ -81,6 +81,14 @@ def test_bad_pad_fields_raise(field, value, err):
     assert field in str(info.value)
 
 
+@pytest.mark.parametrize("nu", [-0.1, 0.5, 0.6])
+def test_a_poissons_ratio_outside_its_range_is_refused_with_the_range_it_has(nu):
+    # -0.1 was answered "a number in [0.0, 0.5]", a range that 0.5 is not in either
+    with pytest.raises(InputError, match=r"nu=.*: expected a Poisson's ratio in \[0, 0\.5\)$"):
+        get_pad().with_(nu=nu)
+    assert get_pad().with_(nu=0.0).nu == 0.0
+
+
 @pytest.mark.parametrize(
     "key, value, hint",
     [("thickness_m", 3.0, "mm typed as m"), ("E_Pa", 0.5, "0.5 MPa = 500000 Pa")],

@@ -41,7 +41,14 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_length, check_name, check_pitch, check_positive, check_range
+from .._checks import (
+    as_finite_float,
+    check_length,
+    check_name,
+    check_pitch,
+    check_positive,
+    check_range,
+)
 from .._pad_grids import PAD_FILES, PAD_GRIDS
 from ..exceptions import InputError, OutOfRangeError
 
@@ -137,9 +144,9 @@ class TactilePad:
                 f"an elastomer's Young's modulus in Pa (at least {MIN_PAD_MODULUS:g} Pa)",
                 f"given in MPa? {self.E:g} MPa = {self.E * 1e6:g} Pa",
             )
-        nu = check_range("nu", self.nu, 0.0, 0.5, inclusive=True)
-        if nu >= 0.5:
-            raise InputError("nu", self.nu, "a Poisson's ratio in [0, 0.5)")
+        nu = as_finite_float("nu", self.nu)
+        if not 0.0 <= nu < 0.5:  # one answer for -0.1 and 0.5 ("[0.0, 0.5]" for -0.1)
+            raise OutOfRangeError("nu", self.nu, "a Poisson's ratio in [0, 0.5)")
         set_(self, "nu", nu)
         set_(
             self,
