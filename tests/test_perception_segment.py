@@ -375,6 +375,23 @@ def test_a_uniform_load_over_the_whole_pad_is_one_surface_with_no_edge():
     assert sk.contact_pass(ft, _tables(16, 16).nbr4t, 0.04, 3.0, -1.0)[6] == 0.0
 
 
+def test_the_hysteresis_grows_the_contact_by_one_4_neighbour_step():
+    # a row of taxels between median + 1 sigma and the threshold, off a strong patch:
+    # the first joins the contact, the next ones do not (one step, as documented)
+    rng = np.random.default_rng(0)
+    f = np.zeros((16, 16, 3))
+    f[..., 2] = rng.normal(0.0, 0.01, (16, 16))
+    f[6:10, 6:10, 2] = 0.3
+    base = segment_surfaces(f, 1e-3)
+    med = np.median(f[..., 2])
+    low = med + 1.4826 * np.median(np.abs(f[..., 2] - med))
+    f[7, 10:13, 2] = 0.5 * (low + base.threshold)
+    seg = segment_surfaces(f, 1e-3)
+    assert low < f[7, 10, 2] < seg.threshold
+    assert seg.contact_mask[7, 10] and not seg.contact_mask[7, 11:13].any()
+    assert not seg.contact_mask[6, 11] and (seg.labels[7, 10:13] == [0, -1, -1]).all()
+
+
 def test_an_invalid_taxel_takes_a_label_from_two_neighbours_not_one():
     f = np.zeros((16, 16, 3))
     f[5:11, 5:11, 2] = 0.2

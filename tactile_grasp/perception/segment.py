@@ -445,8 +445,8 @@ def segment_surfaces(
             ``max(relative_threshold * max(fn), median(fn) + noise_sigmas * sigma)``
             with ``sigma = 1.4826 * MAD(fn)`` the robust noise level of the frame
             (capped at a quarter of the peak); taxels above ``median(fn) + sigma``
-            within two 4-neighbour steps of such a taxel are in contact too
-            (hysteresis, as in Canny's edge detector; one step).
+            that are 4-neighbours of such a taxel are in contact too (hysteresis, as
+            in Canny's edge detector; one step: not their neighbours in turn).
         relative_threshold: fraction [-] of the peak normal force used when
             ``contact_threshold`` is None.
         edge_angle: neighbours whose force directions differ by more than this [rad]
