@@ -365,18 +365,22 @@ def load_frames(
         forces = np.load(p, allow_pickle=False)
     except (OSError, ValueError) as exc:
         raise InputError("path", str(path), "a .npy array numpy can read", str(exc)) from exc
+    shape = forces.shape  # the file's, for the error
     if forces.ndim == 3:
         forces = forces[None]
     if forces.ndim != 4 or forces.shape[1:] != (want.rows, want.cols, 3):
         raise ShapeError(
             p.name,
-            forces.shape,
+            shape,
             f"({want.rows}, {want.cols}, 3) or (N, {want.rows}, {want.cols}, 3) forces in N of "
             f"pad {want.name}",
         )
     if period is not None and (
-        isinstance(period, bool) or not math.isfinite(float(period)) or float(period) <= 0.0
-    ):
+        isinstance(period, (bool, np.bool_, str, bytes))
+        or not isinstance(period, (int, float, np.integer, np.floating))
+        or not math.isfinite(float(period))
+        or float(period) <= 0.0
+    ):  # "1ms" or [0.001] raised a ValueError / TypeError of float() before
         raise InputError("period", period, "a positive time between frames in s, or None")
     n = forces.shape[0]
     if forces.dtype.kind == "f":
