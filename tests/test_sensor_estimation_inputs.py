@@ -123,3 +123,21 @@ def test_a_callers_offset_bound_is_kept_by_set_class():
     assert est.filter.max_offset == 0.05
     est.set_class(None)
     assert est.filter.max_offset == 0.05
+
+
+def test_a_frame_in_mn_is_refused_by_measure_contact():
+    """``measure_contact`` of a pad's frame in mN measured it 1000 x too strong, and
+    the COG offset from it with it; as the estimators do, it now names the frame
+    (a bare array has no pad to compare with and is measured as given)."""
+    from tactile_grasp.estimation.measure import measure_contacts
+    from tactile_grasp.sensor import TactileFrame
+
+    good = simulate("fingertip_16x16", "screwdriver", normal_force=3.0)
+    m = measure_contact(good)
+    assert m.normal_force == pytest.approx(float(np.nansum(good.forces[..., 2])), rel=1e-2)
+    mn = TactileFrame(good.forces * 1000.0, good.pad, good.timestamp)
+    with pytest.raises(InputError, match=r"frame='<fn up to .*a frame in mN\?"):
+        measure_contact(mn)
+    with pytest.raises(InputError, match=r"frames\[1\]="):
+        measure_contacts([good, mn])
+    assert measure_contact(good.forces, pitch=good.pad.pitch).normal_force == m.normal_force

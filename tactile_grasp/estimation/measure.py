@@ -160,6 +160,7 @@ import numpy as np
 from .._arrays import BoundedCache, unloaded_mean, valid_mean
 from .._checks import as_array, check_nonnegative, check_pitch, check_positive, check_range
 from ..exceptions import InputError
+from ..sensor.frame import check_reading
 from . import _kernels as _k
 from .errors import FrameRejectedError
 
@@ -939,10 +940,13 @@ def measure_contacts(
     forces_l = []
     pitches = []
     p_arg = None
-    for fr in frames:
+    for i, fr in enumerate(frames):
         forces_l.append(forces_of(fr))
         pad = getattr(fr, "pad", None)
         if pad is not None:
+            # a frame of a known pad in mN reads 1000 x too strong, and its COG offset
+            # with it (the range test: about a microsecond)
+            check_reading("frame" if P == 1 else f"frames[{i}]", forces_l[-1], pad, 1.0, sign=False)
             pitches.append(pad.pitch)
         elif pitch is None:
             raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
