@@ -155,6 +155,24 @@ def test_mu_refuses_a_bool():
     assert check_mu(0.5) == 0.5
 
 
+def test_mu_refuses_a_percentage_at_every_entry():
+    """``Contact(mu=50)`` built a 50-fold cone (tasks refused it, the contact layer
+    did not): every check of the layer now refuses it, 5 is taken."""
+    from tactile_grasp.exceptions import OutOfRangeError
+    from tactile_grasp.grasp import Contact
+
+    assert check_mu(5.0) == 5.0
+    for bad in (5.01, 50.0):
+        with pytest.raises(
+            OutOfRangeError, match=rf"mu={bad}: expected a friction coefficient up to 5.*percentage"
+        ):
+            check_mu(bad)
+    with pytest.raises(OutOfRangeError, match="mu=50"):
+        Contact(np.zeros(3), np.array([0.0, 0.0, 1.0]), 50.0)
+    c = Contact(np.zeros(3), np.array([0.0, 0.0, 1.0]), 1.5)
+    assert c.mu == 1.5
+
+
 def test_planar_facets_are_the_exact_cone(rng):
     # in 2-D the "pyramid" is the cone: each facet is orthogonal to its edge, and the
     # facet margin equals the cone margin mu f_n - |f_t| for any force

@@ -63,11 +63,22 @@ __all__ = [
 _UNIT_TOL = 1e-6
 
 
+#: largest friction coefficient taken [-] (soft elastomers on smooth tools reach 1-2;
+#: more is a percentage or another unit)
+MAX_MU = 5.0
+
+
 def check_mu(mu) -> float:
-    """``mu`` as a float > 0 (dimensionless friction coefficient; a bool is refused)."""
+    """``mu`` as a float in (0, :data:`MAX_MU`] (dimensionless friction coefficient; a
+    bool is refused, and so is a percentage: ``mu=50`` made a 50-fold cone)."""
     if isinstance(mu, (bool, np.bool_)):
         raise InputError("mu", mu, "a friction coefficient > 0 (a number, not a bool)")
-    return check_positive("mu", mu)
+    mu = check_positive("mu", mu)
+    if mu > MAX_MU:
+        raise OutOfRangeError(
+            "mu", mu, f"a friction coefficient up to {MAX_MU:g} (a plain number)", "a percentage?"
+        )
+    return mu
 
 
 def check_n_edges(n_edges) -> int:

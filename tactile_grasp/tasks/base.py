@@ -68,6 +68,7 @@ from .._checks import (
     check_positive,
 )
 from .._constants import GRAVITY
+from ..contact.friction import MAX_MU
 from ..exceptions import InputError, OutOfRangeError
 from ..grasp import Contact
 from ..planning.planner import ACTIONS, Decision, DecisionContext
@@ -126,9 +127,8 @@ def patch_contact(
     return Contact(np.asarray(position, float), n, float(mu), "soft", 3.0 * math.pi / 16.0 * mu * a)
 
 
-#: largest friction coefficient a task takes [-] (soft elastomers on smooth tools reach
-#: 1-2; more is a percentage or another unit)
-MAX_TASK_MU = 5.0
+#: largest friction coefficient a task takes [-] (the contact layer's bound)
+MAX_TASK_MU = MAX_MU
 #: largest grip force per pad a task takes [N] (a robot hand's; more is mN)
 MAX_GRIP = 1000.0
 
