@@ -17,3 +17,7 @@ GRAVITY = 9.80665
 #: warns beyond it. A screwdriver pinched at its COG reaches 0.2 mm past the handle's
 #: end; the hex key pinched at +25 mm reaches 3.5 mm onto its bend.
 MAX_PAD_OVERHANG = 2e-3
+
+#: Largest grip force per pad taken by tasks and the placement [N] (a robot hand's;
+#: more is a force in mN).
+MAX_GRIP = 1000.0

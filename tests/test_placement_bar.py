@@ -353,3 +353,16 @@ def test_object_pose_in_mm_is_refused(gripper, optimizer):
         PlacementProblem(surf, _pose(centre=(0.0, 0.0, 120.0)), [0.0, 0.0, 0.0])
     res = optimizer.solve(PlacementProblem(surf, _pose(), [0.0, 0.0, 0.0]), _q_open(gripper))
     assert res.success and res.cog_distance <= 1e-4  # 0.12 m: the same bar, solved
+
+
+def test_a_grip_force_in_mn_is_refused():
+    """As tasks refuse ``grip_max`` above 1000 N: a grip in mN (5000 for 5 N) planned
+    with 1000-fold joint torques, ``success`` and all."""
+    surface = CylinderSurface.centred(0.016, 0.12)
+    with pytest.raises(
+        OutOfRangeError, match=r"grip_force=5000.0: expected a grip force in N up to 1000.*mN\?"
+    ):
+        PlacementProblem(surface, _pose(), [0.0, 0.0, 0.0], grip_force=5000.0)
+    assert (
+        PlacementProblem(surface, _pose(), [0.0, 0.0, 0.0], grip_force=1000.0).grip_force == 1000.0
+    )

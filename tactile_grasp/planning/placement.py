@@ -78,8 +78,8 @@ from .._checks import (
     check_positive,
     check_range,
 )
-from .._constants import MAX_PAD_OVERHANG
-from ..exceptions import InfeasibleError, InputError, SolverError
+from .._constants import MAX_GRIP, MAX_PAD_OVERHANG
+from ..exceptions import InfeasibleError, InputError, OutOfRangeError, SolverError
 
 __all__ = [
     "CylinderSurface",
@@ -240,7 +240,15 @@ class PlacementProblem:
                 f"{far:.3g} m from it",
             )
         object.__setattr__(self, "cog_in_object", _frozen(cog))
-        object.__setattr__(self, "grip_force", check_positive("grip_force", self.grip_force, "N"))
+        grip = check_positive("grip_force", self.grip_force, "N")
+        if grip > MAX_GRIP:  # 1000 (mN typed as N) planned 160 x the Allegro's torques
+            raise OutOfRangeError(
+                "grip_force",
+                self.grip_force,
+                f"a grip force in N up to {MAX_GRIP:g}",
+                "given in mN?",
+            )
+        object.__setattr__(self, "grip_force", grip)
 
 
 @dataclass(frozen=True)

@@ -67,7 +67,7 @@ from .._checks import (
     check_nonnegative,
     check_positive,
 )
-from .._constants import GRAVITY
+from .._constants import GRAVITY, MAX_GRIP
 from ..contact.friction import MAX_MU
 from ..exceptions import InputError, OutOfRangeError
 from ..grasp import Contact
@@ -129,8 +129,6 @@ def patch_contact(
 
 #: largest friction coefficient a task takes [-] (the contact layer's bound)
 MAX_TASK_MU = MAX_MU
-#: largest grip force per pad a task takes [N] (a robot hand's; more is mN)
-MAX_GRIP = 1000.0
 
 
 class Task:
