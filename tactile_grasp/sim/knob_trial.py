@@ -59,10 +59,11 @@ def run_trial(
             assumes the same R, τ_d, τ_f.
         target: rotation to achieve [rad] (default: seeded, ±U(20°, 120°)), at most
             one turn. A turn the wrist's yaw range (±π) cannot make in one grasp is
-            made in several: when the next step would take the wrist out of its range,
-            the hand unloads the pads, lets go, turns back and grasps again (each
-            counted in ``regrasps``, the grasp's yaw chosen to leave the most range),
-            and the axis estimate and the angle carry over.
+            made in several: before the wrist comes within
+            :func:`~tactile_grasp.tasks.knob.regrasp_room` of the limit ahead, the
+            hand unloads the pads, lets go, turns back and grasps again (each counted
+            in ``regrasps``, the grasp's yaw chosen to leave the most range), and the
+            axis estimate and the angle carry over.
             Success is judged while the hand holds the knob (the issue's criterion);
             ``metrics["released_angle_error_rad"]`` is the error after the hand lets
             go, when the detents pull the knob into the friction band of the nearest
