@@ -483,6 +483,35 @@ def test_train_on_a_store_validates_on_its_val_split_or_says_why_not(tmp_path, c
     assert "val-00000.h5: file is missing" in capsys.readouterr().err
 
 
+def test_a_limited_store_split_spreads_over_its_objects(tmp_path, capsys):
+    # a split is stored object by object: limit=30 of the 60 val frames (hex_key 56,
+    # then button_round 4) read the first 30, all hex_key, so train detector --data's
+    # --val-n validated on the first objects of the catalogue alone (the default data
+    # set's --val-n 400: screwdriver 344, no star key, no knob)
+    from collections import Counter
+
+    from tactile_grasp.cli import main
+    from tactile_grasp.perception.detector.data import load_store
+
+    data = tmp_path / "ds"
+    flags = ["--objects", "hex_key", "button_round", "--step-mm", "6", "--no-progress"]
+    assert main(["dataset", "--out", str(data), *flags]) == 0
+    capsys.readouterr()
+    full = load_store(data, "val")
+    assert Counter(full.objects) == {"hex_key": 56, "button_round": 4}
+    part = load_store(data, "val", limit=30)
+    want = np.arange(30) * 60 // 30  # every second frame
+    assert Counter(part.objects) == {"hex_key": 28, "button_round": 2}
+    np.testing.assert_array_equal(part.forces, full.forces[want])
+    assert part.objects == tuple(full.objects[i] for i in want)
+    for i, k in enumerate(want):
+        np.testing.assert_array_equal(part.boxes[i], full.boxes[k])
+        np.testing.assert_array_equal(part.labels[i], full.labels[k])
+    assert part.meta["n_frames"] == 30 and part.meta["split_frames"] == 60
+    assert len(load_store(data, "val", limit=60)) == 60  # all of it, as it is
+    assert "split_frames" not in load_store(data, "val", limit=99).meta
+
+
 def test_simulate_frames_refuses_counts_and_seeds_it_cannot_honour(capsys):
     # n_frames beyond the split was cut to its size in silence (1636 for 10**6; the eval
     # command printed "on 1636 fresh frames" for --n 5000), 2.7 became 2, and seed -1

@@ -730,7 +730,9 @@ def load_store(directory, split: str = "train", *, limit: int | None = None) -> 
     Args:
         directory: the data set directory (``manifest.json`` inside).
         split: ``train``, ``val`` or ``test``.
-        limit: read at most this many frames.
+        limit: read at most this many frames, spread evenly over the split (frames
+            ``(k * n) // limit`` of its ``n``): a split is stored object by object, so
+            its first ``limit`` frames would be of its first objects alone.
 
     Raises:
         DataError: no data set there, or the split is empty.
@@ -741,10 +743,16 @@ def load_store(directory, split: str = "train", *, limit: int | None = None) -> 
         check_int("limit", limit, 1, "frames to read (None: all)")
     reader = DatasetReader(directory)
     check_name("split", split, reader.splits)
+    total = reader.num_frames(split)
+    keep = None
+    if limit is not None and limit < total:
+        keep = np.zeros(total, bool)
+        keep[(np.arange(limit) * total) // limit] = True
     forces, boxes, labels, objs = [], [], [], []
     n = 0
     for batch in reader.iter_batches(split, 256):
-        for i in range(len(batch)):
+        take = np.arange(len(batch)) if keep is None else np.flatnonzero(keep[n : n + len(batch)])
+        for i in take:
             b, lab = batch.boxes_of(i)
             tb = detection_boxes(b)
             lab = np.asarray(lab, np.int64).reshape(-1)
@@ -752,15 +760,11 @@ def load_store(directory, split: str = "train", *, limit: int | None = None) -> 
             labels.append(np.full(len(tb), int(lab[0]) if len(lab) else -1, np.int64))
             obj_idx = batch.sample.get("object")
             objs.append(reader.object_names[int(obj_idx[i])] if obj_idx is not None else "")
-        forces.append(np.asarray(batch.forces, np.float32))
+        forces.append(np.asarray(batch.forces[take], np.float32))
         n += len(batch)
-        if limit is not None and n >= limit:
-            break
-    if not forces:
+    if not objs:
         raise DataError(f"data set {directory} has no frames in split {split!r}")
     f = np.concatenate(forces)
-    if limit is not None:
-        f, boxes, labels, objs = f[:limit], boxes[:limit], labels[:limit], objs[:limit]
     src_pad = reader.manifest.get("source", {}).get("pad", {})
     rows, cols = f.shape[1:3]
     pad = {
@@ -777,6 +781,8 @@ def load_store(directory, split: str = "train", *, limit: int | None = None) -> 
         "n_frames": int(f.shape[0]),
         "spec": reader.manifest.get("spec", {}),
     }
+    if keep is not None:  # the split's frames this set spreads over
+        meta["split_frames"] = int(total)
     props = reader.manifest.get("source", {}).get("pad_properties")
     if props is not None:  # the whole pad, as the simulator source rendered it
         meta["pad_properties"] = props
