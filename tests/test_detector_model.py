@@ -512,6 +512,55 @@ def test_a_limited_store_split_spreads_over_its_objects(tmp_path, capsys):
     assert "split_frames" not in load_store(data, "val", limit=99).meta
 
 
+def test_a_frame_cache_reads_back_whole_and_a_damaged_one_is_a_data_error(tmp_path, capsys):
+    # a truncated cache was zipfile.BadZipFile's traceback out of train detector
+    # --cache (exit 1), a bad CRC the same, an .npy under the name a TypeError
+    import zipfile
+
+    from tactile_grasp.cli import main
+    from tactile_grasp.exceptions import DataError
+    from tactile_grasp.perception.detector.data import FrameSet
+
+    rng = np.random.default_rng(3)
+    forces = rng.normal(size=(6, 16, 16, 3)).astype(np.float32)
+    forces[2, 3, 4] = np.nan  # a dead taxel
+    boxes = tuple(np.array([[1.0, 2.0, 5.0, 7.5]] * (i % 3)).reshape(-1, 4) for i in range(6))
+    labels = tuple(np.full(len(b), i % 7, np.int64) for i, b in enumerate(boxes))
+    pad = {"name": "fingertip_16x16", "rows": 16, "cols": 16, "pitch_m": 1e-3}
+    fs = FrameSet(forces, boxes, labels, ("a", "b"), pad, tuple("abcdef"), {"seed": 3})
+    path = fs.save(tmp_path / "set.npz")
+    back = FrameSet.load(path)
+    np.testing.assert_array_equal(back.forces, forces)  # NaN where it was
+    assert [b.tolist() for b in back.boxes] == [b.tolist() for b in boxes]
+    assert [x.tolist() for x in back.labels] == [x.tolist() for x in labels]
+    assert (back.class_names, back.pad, back.objects, back.meta) == (
+        fs.class_names,
+        pad,
+        fs.objects,
+        {"seed": 3},
+    )
+    raw = path.read_bytes()
+    (tmp_path / "cut.npz").write_bytes(raw[: len(raw) // 2])
+    flipped = bytearray(raw)
+    with zipfile.ZipFile(path) as z:
+        info = z.getinfo("forces.npy")
+    at = info.header_offset + 30 + len(info.filename) + len(info.extra) + 100
+    flipped[at : at + 4] = bytes(255 - b for b in flipped[at : at + 4])
+    (tmp_path / "crc.npz").write_bytes(bytes(flipped))
+    np.save(tmp_path / "one.npy", forces)
+    (tmp_path / "one.npz").write_bytes((tmp_path / "one.npy").read_bytes())
+    with np.load(path) as z:
+        parts = {k: z[k] for k in z.files}
+    np.savez(tmp_path / "short.npz", **{**parts, "counts": parts["counts"][:-1]})
+    for name in ("cut.npz", "crc.npz", "one.npz", "short.npz"):
+        with pytest.raises(DataError, match=f"cannot read frame cache .*{name}"):
+            FrameSet.load(tmp_path / name)
+    out = str(tmp_path / "m.pt")
+    args = ["train", "detector", "--epochs", "1", "--no-progress", "--out", out]
+    assert main([*args, "--cache", str(tmp_path / "cut.npz")]) == 2
+    assert "cannot read frame cache" in capsys.readouterr().err
+
+
 def test_simulate_frames_refuses_counts_and_seeds_it_cannot_honour(capsys):
     # n_frames beyond the split was cut to its size in silence (1636 for 10**6; the eval
     # command printed "on 1636 fresh frames" for --n 5000), 2.7 became 2, and seed -1

@@ -219,16 +219,43 @@ class FrameSet:
 
     @classmethod
     def load(cls, path) -> FrameSet:
-        """Read a cache written by :meth:`save`."""
+        """Read a cache written by :meth:`save`.
+
+        Raises:
+            DataError: the file is missing, no ``.npz`` of :meth:`save` (an ``.npy``
+                array, another archive, arrays that disagree), truncated or damaged.
+        """
         import json
+        import zipfile
+        import zlib
 
         try:
-            with np.load(Path(path), allow_pickle=False) as z:
+            z = np.load(Path(path), allow_pickle=False)
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise DataError(f"cannot read frame cache {path}: {exc}") from exc
+        if not isinstance(z, np.lib.npyio.NpzFile):  # an .npy array under an .npz name
+            raise DataError(
+                f"cannot read frame cache {path}: it is one array, not the .npz of FrameSet.save"
+            )
+        try:
+            with z:
                 info = json.loads(str(z["info"]))
                 offs = np.concatenate([[0], np.cumsum(z["counts"])])
                 bx, lb = z["boxes"], z["labels"].astype(np.int64)
+                forces = z["forces"]
+                n = len(z["counts"])
+                if not (
+                    forces.ndim == 4
+                    and len(forces) == n == len(info["objects"])
+                    and offs[-1] == len(bx) == len(lb)
+                ):
+                    raise ValueError(
+                        f"its arrays disagree: forces {forces.shape}, {n} box counts for "
+                        f"{offs[-1]} boxes, {len(bx)} boxes, {len(lb)} labels, "
+                        f"{len(info['objects'])} objects"
+                    )
                 return cls(
-                    z["forces"].astype(np.float32),
+                    forces.astype(np.float32),
                     tuple(bx[a:b] for a, b in zip(offs[:-1], offs[1:])),
                     tuple(lb[a:b] for a, b in zip(offs[:-1], offs[1:])),
                     tuple(info["class_names"]),
@@ -236,7 +263,7 @@ class FrameSet:
                     tuple(info["objects"]),
                     info["meta"],
                 )
-        except (OSError, KeyError, ValueError) as exc:
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
             raise DataError(f"cannot read frame cache {path}: {exc}") from exc
 
 
