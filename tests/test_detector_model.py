@@ -561,6 +561,38 @@ def test_a_frame_cache_reads_back_whole_and_a_damaged_one_is_a_data_error(tmp_pa
     assert "cannot read frame cache" in capsys.readouterr().err
 
 
+def test_train_detector_refuses_outputs_that_would_write_over_one_another(
+    tmp_path, capsys, monkeypatch
+):
+    # --out det.json wrote the checkpoint, then its record over it: "checkpoint:
+    # det.json   record: det.json", exit 0, and no weights left to load
+    import json
+
+    from tactile_grasp.cli import main
+    from tactile_grasp.perception.detector import Detector
+
+    monkeypatch.chdir(tmp_path)  # short paths: the messages shorten long ones
+    flags = ["--objects", "button_round", "--step-mm", "8", "--loads", "2", "--no-progress"]
+    assert main(["dataset", "--out", "ds", *flags]) == 0
+    capsys.readouterr()
+    train = ["train", "detector", "--data", "ds", "--epochs", "1", "--no-progress"]
+    for name in ("det.json", "det.MD"):
+        assert main([*train, "--out", name]) == 2
+        err = capsys.readouterr().err
+        assert f"--out='{name}'" in err and "not ending in .json or .md" in err
+        assert not (tmp_path / name).exists()
+    # --pr-png ends in .png: a checkpoint of that name
+    assert main([*train, "--out", "det.png", "--pr-png", "det.png"]) == 2
+    assert "--pr-png='det.png'" in capsys.readouterr().err
+    assert not (tmp_path / "det.png").exists()
+    assert main([*train, "--out", "det.pt", "--cache", "det.md"]) == 2
+    assert "--cache='det.md'" in capsys.readouterr().err
+    assert not (tmp_path / "det.pt").exists()
+    assert main([*train, "--out", "det.pt", "--val-n", "0"]) == 0  # the three of them
+    assert Detector.load(tmp_path / "det.pt").class_names  # the weights, not their record
+    assert json.loads((tmp_path / "det.json").read_text())["data"]["source"] == "store"
+
+
 def test_simulate_frames_refuses_counts_and_seeds_it_cannot_honour(capsys):
     # n_frames beyond the split was cut to its size in silence (1636 for 10**6; the eval
     # command printed "on 1636 fresh frames" for --n 5000), 2.7 became 2, and seed -1

@@ -303,6 +303,29 @@ def run(args) -> CommandResult:
     for path in written:
         check_not_overwriting("--out", args.out, path, inputs)  # the record's .json too
     check_not_overwriting("--pr-png", png, png, inputs)
+    # the outputs one over another: --out det.json wrote the checkpoint, then its
+    # record over it (the weights lost, the command reporting both as written)
+    import os
+
+    if Path(args.out).suffix.lower() in (".json", ".md"):
+        raise InputError(
+            "--out",
+            args.out,
+            "a checkpoint name not ending in .json or .md (its record and summary are "
+            "written next to it with those suffixes), e.g. detector.pt",
+        )
+    outputs = {os.path.abspath(p) for p in written}
+    if os.path.abspath(png) in outputs:
+        raise InputError(
+            "--pr-png", str(png), "a picture other than the checkpoint, its record or summary"
+        )
+    if args.cache is not None and not Path(args.cache).exists():  # written after the frames
+        if os.path.abspath(args.cache) in outputs | {os.path.abspath(png)}:
+            raise InputError(
+                "--cache",
+                args.cache,
+                "a file other than the checkpoint, its record, summary or PR curve",
+            )
     if pad is not None and (pad.rows % 2 or pad.cols % 2):  # before minutes of frames
         raise InputError(
             "--pad",
