@@ -593,6 +593,46 @@ def test_train_detector_refuses_outputs_that_would_write_over_one_another(
     assert json.loads((tmp_path / "det.json").read_text())["data"]["source"] == "store"
 
 
+def test_train_detector_names_init_and_oversample_flags_checked_against_the_frames(
+    tmp_path, capsys, monkeypatch
+):
+    # an --init checkpoint of another pad was a CheckpointError without the flag (and
+    # without --data only after the minutes of simulated frames); --oversample foo=2
+    # with --data said "oversample='foo'", not the flag
+    import json
+
+    from tactile_grasp.cli import main
+    from tactile_grasp.perception.detector import data as data_mod
+
+    monkeypatch.chdir(tmp_path)
+    pad = {"name": "my12", "rows": 12, "cols": 12, "pitch_m": 1.25e-3, "E_Pa": 5e5}
+    pad.update(nu=0.49, thickness_m=3e-3, normal_range_N=0.5, shear_range_N=0.25)
+    pad.update(oversample=3, edge_radius_m=1e-3)
+    (tmp_path / "my12.json").write_text(json.dumps(pad))
+    flags = ["--objects", "button_round", "--step-mm", "8", "--loads", "2", "--no-progress"]
+    assert main(["dataset", "--out", "ds", *flags]) == 0
+    assert main(["dataset", "--out", "ds12", "--pad", "my12.json", *flags]) == 0
+    capsys.readouterr()
+    train = ["train", "detector", "--epochs", "1", "--val-n", "0", "--no-progress"]
+    assert main([*train, "--data", "ds12", "--out", "m12.pt"]) == 0
+    capsys.readouterr()
+    assert main([*train, "--data", "ds", "--out", "a.pt", "--init", "m12.pt"]) == 2
+    err = capsys.readouterr().err
+    assert "--init='m12.pt'" in err and "'my12'" in err and "fingertip_16x16" in err
+
+    def no_frames(*a, **k):
+        raise AssertionError("frames simulated before --init was checked")
+
+    monkeypatch.setattr(data_mod, "simulate_frames", no_frames)
+    assert main([*train, "--out", "b.pt", "--init", "m12.pt"]) == 2
+    err = capsys.readouterr().err
+    assert "--init='m12.pt'" in err and "'my12'" in err
+    assert main([*train, "--data", "ds", "--out", "c.pt", "--oversample", "foo=2"]) == 2
+    err = capsys.readouterr().err
+    assert "--oversample='foo'" in err and "button_round" in err
+    assert not any((tmp_path / n).exists() for n in ("a.pt", "b.pt", "c.pt"))
+
+
 def test_simulate_frames_refuses_counts_and_seeds_it_cannot_honour(capsys):
     # n_frames beyond the split was cut to its size in silence (1636 for 10**6; the eval
     # command printed "on 1636 fresh frames" for --n 5000), 2.7 became 2, and seed -1

@@ -349,8 +349,12 @@ def run(args) -> CommandResult:
     if args.init:
         from tactile_grasp.exceptions import CheckpointError
 
+        # the frames' pad: --pad, else the simulator's default (with --data or a --cache
+        # the frames' own, checked when they are read)
+        read = args.data or (args.cache and Path(args.cache).exists())
+        early_pad = pad if pad is not None or read else "fingertip_16x16"
         try:
-            Detector.load(args.init, pad=pad)
+            Detector.load(args.init, pad=early_pad)
         except CheckpointError as exc:
             raise InputError("--init", args.init, "a detector checkpoint", str(exc)) from exc
     progress = not args.no_progress
@@ -380,9 +384,19 @@ def run(args) -> CommandResult:
         if args.cache:
             fs.save(args.cache)
     t_data = time.perf_counter() - t0
+    from tactile_grasp._checks import check_name
+
+    for name in oversample:  # the frames' classes (a data set's or a cache's)
+        check_name("--oversample", name, fs.class_names)
     init = None
     if args.init:  # the frames' pad and classes
-        init = Detector.load(args.init, pad=fs.pad, class_names=fs.class_names)
+        from tactile_grasp.exceptions import CheckpointError
+
+        from ._args import named_by_flag
+
+        expected = "a checkpoint of the frames' pad and classes"
+        with named_by_flag("--init", args.init, expected, CheckpointError):
+            init = Detector.load(args.init, pad=fs.pad, class_names=fs.class_names)
     cfg = TrainConfig(
         oversample=oversample,
         epochs=args.epochs,
