@@ -633,6 +633,22 @@ def test_train_detector_names_init_and_oversample_flags_checked_against_the_fram
     assert not any((tmp_path / n).exists() for n in ("a.pt", "b.pt", "c.pt"))
 
 
+def test_train_detector_names_data_that_is_no_data_set(tmp_path, capsys, monkeypatch):
+    # was "nosuch/manifest.json not found: ...", without the flag
+    from tactile_grasp.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "a_file").write_text("x")
+    train = ["train", "detector", "--epochs", "1", "--no-progress", "--out", "d.pt"]
+    for data, why in (("empty", "no manifest.json"), ("nosuch", "does not exist")):
+        assert main([*train, "--data", data]) == 2
+        err = capsys.readouterr().err
+        assert f"--data='{data}': expected a data set directory" in err and why in err
+    assert main([*train, "--data", "a_file"]) == 2
+    assert "--data='a_file'" in capsys.readouterr().err
+
+
 def test_simulate_frames_refuses_counts_and_seeds_it_cannot_honour(capsys):
     # n_frames beyond the split was cut to its size in silence (1636 for 10**6; the eval
     # command printed "on 1636 fresh frames" for --n 5000), 2.7 became 2, and seed -1

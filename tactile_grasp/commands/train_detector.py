@@ -282,6 +282,13 @@ def run(args) -> CommandResult:
         if args.data:
             raise InputError("--noise", noise, "no noise with --data (its frames are rendered)")
 
+    if args.data is not None and not (Path(args.data) / "manifest.json").is_file():
+        what = "a file" if Path(args.data).is_file() else "no manifest.json in it"
+        if not Path(args.data).exists():
+            what = "it does not exist"
+        raise InputError(
+            "--data", args.data, "a data set directory (tactile-grasp dataset --out DIR)", what
+        )
     # the checkpoint, and the record and summary written next to it
     written = (args.out, *(Path(args.out).with_suffix(s) for s in (".json", ".md")))
     for path in written:
