@@ -470,6 +470,10 @@ def test_train_on_a_store_validates_on_its_val_split_or_says_why_not(tmp_path, c
     rec = json.loads(capsys.readouterr().out)
     assert set(rec["validation"]) >= {"map50", "precision"} and Path(rec["pr_png"]).is_file()
     assert json.loads((tmp_path / "a.json").read_text())["validation"]["data"]["n_frames"] == 2
+    # the store's val split lies on the training grid (other noise seeds): "off-grid"
+    # was said of it
+    summary = (tmp_path / "a.md").read_text()
+    assert "off-grid" not in summary and "the training grid, other noise seeds" in summary
     assert main([*train, "--out", str(tmp_path / "b.pt"), "--val-n", "0"]) == 0
     assert json.loads(capsys.readouterr().out)["validation"] is None
     assert main([*train, "--out", str(tmp_path / "c.pt"), "--val-n", "-3"]) == 2

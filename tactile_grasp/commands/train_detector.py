@@ -6,8 +6,9 @@ split) or, without it, the in-process simulator sweep of
 of every catalogue object in 2 mm steps, loads 1/2/4 N, angles 0-75 deg in 15 deg steps,
 default sensor faults, noise seeds from ``--seed``; ``--jitter`` jitters the angles
 within their bins and shifts tools sideways, ``--n-seeds K`` renders every grid point K
-times). After training, a validation set
-(off-grid, its own seed stream) gives the PR curves written as a PNG. The checkpoint
+times). After training, a validation set (simulated: off-grid, its own seed stream;
+with ``--data``: the data set's ``val`` split, the training grid with other noise
+seeds) gives the PR curves written as a PNG. The checkpoint,
 a JSON record (command, seed, data, hyper-parameters, loss history, validation
 metrics) and a markdown summary are written to ``--out`` and ``--out`` with the
 suffixes ``.json`` and ``.md``.
@@ -248,11 +249,20 @@ def _markdown(rec: dict, res, out: Path) -> str:
     v = rec.get("validation")
     if v:
         lines.append(
-            f"- validation ({v['data'].get('n_frames')} off-grid frames, split 'val'): "
+            f"- validation ({v['data'].get('n_frames')} {_val_frames(v['data'])}): "
             f"mAP@0.5 {v['map50']:.4f}, mAP@[.5:.95] {v['map50_95']:.4f}, "
             f"P {v['precision']:.4f}, R {v['recall']:.4f}, F1 {v['f1']:.4f}"
         )
     return "\n".join(lines) + "\n"
+
+
+def _val_frames(meta: dict) -> str:
+    """What the validation frames were: a data set's 'val' split holds the training
+    grid's offsets with noise seeds of its own (``tactile_grasp.dataset.spec``), the
+    simulator's validation set off-grid offsets."""
+    if meta.get("source") == "store":
+        return "frames of the data set's split 'val': the training grid, other noise seeds"
+    return "off-grid frames, split 'val'"
 
 
 def run(args) -> CommandResult:
