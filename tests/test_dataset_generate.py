@@ -271,6 +271,87 @@ def test_ray_backend_matches_process_backend(serial, tmp_path):
     _assert_identical(_shard_data(serial), _shard_data(tmp_path))
 
 
+class _FakeRay:
+    """Ray's calls the backend makes, run in this process; ``init`` refuses
+    ``num_cpus`` with a cluster to join, as Ray's own ``ray.init`` does."""
+
+    class _Ref:
+        def __init__(self, value):
+            self.value = value
+
+    def __init__(self):
+        self.inits = []
+        self.up = False
+
+    def is_initialized(self):
+        return self.up
+
+    def init(self, address=None, num_cpus=None, **kw):
+        from ray._private.services import canonicalize_bootstrap_address as joins
+
+        if address is None and joins(None) is not None and num_cpus is not None:
+            raise ValueError(
+                "When connecting to an existing cluster, num_cpus and num_gpus must not "
+                "be provided."
+            )
+        self.inits.append({"address": address, "num_cpus": num_cpus})
+        self.up = True
+
+    def remote(self, fn):
+        ref = self._Ref
+        get = self.get
+
+        class Remote:
+            def remote(self, *args):
+                return ref(fn(*(get(a) if isinstance(a, ref) else a for a in args)))
+
+        return Remote()
+
+    def put(self, value):
+        return self._Ref(value)
+
+    def get(self, ref):
+        return ref.value
+
+    def wait(self, refs, num_returns=1):
+        return refs[:num_returns], refs[num_returns:]
+
+    def cancel(self, ref):
+        pass
+
+    def shutdown(self):
+        self.up = False
+
+
+def test_ray_backend_joins_the_cluster_ray_start_left(serial, tmp_path, monkeypatch):
+    # README: `ray start --head`, then `tactile-grasp dataset --backend ray --workers
+    # 64`: ray.init(num_cpus=64) found the cluster from ray start's address file and
+    # refused the num_cpus (ValueError traceback, exit 1)
+    pytest.importorskip("ray", reason="the optional 'ray' extra is not installed")
+    from tactile_grasp.dataset import backends
+
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    ray_tmp = tmp_path / "raytmp" / "ray"
+    ray_tmp.mkdir(parents=True)
+    monkeypatch.setenv("RAY_TMPDIR", str(ray_tmp.parent))  # ray start's address file
+    (ray_tmp / "ray_current_cluster").write_text("10.1.2.3:6379\n")
+    fake = _FakeRay()
+    monkeypatch.setattr(backends, "import_ray", lambda: fake)
+    out = tmp_path / "joined"
+    result = generate_dataset(SPEC, out, source=SOURCE, backend="ray", workers=2, progress=False)
+    assert result.complete and fake.inits == [{"address": "10.1.2.3:6379", "num_cpus": None}]
+    _assert_identical(_shard_data(serial), _shard_data(out))
+    (ray_tmp / "ray_current_cluster").unlink()  # no cluster: a local Ray of 2 CPUs
+    fake.inits.clear()
+    out = tmp_path / "local"
+    result = generate_dataset(SPEC, out, source=SOURCE, backend="ray", workers=2, progress=False)
+    assert result.complete and fake.inits == [{"address": None, "num_cpus": 2}]
+    monkeypatch.setenv("RAY_ADDRESS", "10.9.9.9:6379")  # the variable before the file
+    fake.inits.clear()
+    generate_dataset(SPEC, tmp_path / "env", source=SOURCE, backend="ray", progress=False)
+    assert fake.inits == [{"address": "10.9.9.9:6379", "num_cpus": None}]
+
+
 def test_live_writer_lock_is_respected_and_stale_one_taken_over(tmp_path):
     (tmp_path / ".lock").write_text(str(os.getppid()))  # a live process
     with pytest.raises(ConfigurationError, match="being written by process"):

@@ -26,7 +26,12 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="base seed (0)")
     parser.add_argument("--workers", type=int, default=1, help="worker processes (1)")
     parser.add_argument("--backend", default="process", help="process | ray (process)")
-    parser.add_argument("--ray-address", default=None, help="Ray cluster address (local)")
+    parser.add_argument(
+        "--ray-address",
+        default=None,
+        help="Ray cluster address (default: RAY_ADDRESS, else the cluster `ray start` "
+        "started on this machine, else a local Ray of --workers CPUs)",
+    )
     parser.add_argument(
         "--pad",
         default=None,

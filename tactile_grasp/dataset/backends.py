@@ -11,8 +11,10 @@ Ray cluster needs no shared file system and the store has a single writer.
 - ``"ray"``: ``ray.remote`` tasks. Ray is imported lazily; without it
   :class:`~tactile_grasp.exceptions.OptionalDependencyError` names the ``ray`` extra.
   An already initialised Ray is used as is (and left running); otherwise
-  ``ray.init(address=...)`` connects to a cluster (``ray_address`` or ``RAY_ADDRESS``),
-  or starts a local one with ``num_cpus=workers``, and shuts it down at the end.
+  ``ray.init(address=...)`` connects to a cluster (``ray_address``, ``RAY_ADDRESS``,
+  or the one ``ray start`` started on this machine, as Ray itself finds it), or
+  starts a local one with ``num_cpus=workers``, and disconnects (or shuts the local
+  one down) at the end.
 
 At most ``2 × workers`` shards are in flight, which bounds memory. When a task
 fails, pending tasks are cancelled and :class:`~tactile_grasp.exceptions.DataError`
@@ -108,10 +110,24 @@ def import_ray():
     return ray
 
 
+def started_cluster() -> str | None:
+    """The address of the Ray cluster ``ray.init()`` without an address would join:
+    ``RAY_ADDRESS``, else the one the latest ``ray start`` on this machine left its
+    address for (Ray's own lookup); None: none, a local Ray is to be started."""
+    try:
+        from ray._private.services import canonicalize_bootstrap_address
+    except ImportError:  # pragma: no cover - another Ray's layout: RAY_ADDRESS alone
+        return os.environ.get("RAY_ADDRESS") or None
+    return canonicalize_bootstrap_address(None)
+
+
 def _ray(ray, source, tasks: Sequence[Task], tables: Tables, workers: int, address) -> Iterator:
-    address = address or os.environ.get("RAY_ADDRESS")
     started = not ray.is_initialized()
     if started:
+        # a cluster of `ray start` (the README's recipe): ray.init(num_cpus=...) joins
+        # it too, and refuses the num_cpus ("When connecting to an existing cluster,
+        # num_cpus and num_gpus must not be provided"), a traceback
+        address = address or started_cluster()
         if address:
             ray.init(address=address, log_to_driver=False)
         else:
@@ -164,7 +180,8 @@ def run_tasks(
         tables: name/index tables of the data set.
         backend: ``"process"`` or ``"ray"``.
         workers: number of worker processes / Ray CPUs (>= 1).
-        ray_address: Ray cluster address (``None``: local Ray, or ``RAY_ADDRESS``).
+        ray_address: Ray cluster address (``None``: ``RAY_ADDRESS``, else the cluster
+            ``ray start`` started on this machine, else a local Ray of ``workers`` CPUs).
         executor: an existing :class:`concurrent.futures.Executor` for the process
             backend (e.g. :func:`make_process_pool`, kept across runs); ``workers``
             then only bounds the shards in flight (``2 × workers``).
