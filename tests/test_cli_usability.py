@@ -205,6 +205,19 @@ def test_eval_detector_labels_the_verifiers_own_call(capsys):
     assert "us per call, " in out and "per decided call (medians, after a warm-up call)" in out
 
 
+def test_eval_detector_says_an_unmeasured_confusion_is_not_a_missed_target(capsys):
+    # one frame, no hex or Torx key box among it: the confusion is not measured, and
+    # the summary and targets_met called it MISSED (NaN <= 0.02 is False)
+    flags = ["--n", "1", "--multi-n", "0", "--no-progress"]
+    assert main(["eval", "detector", *flags, "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["hex_star_confusion"] is None and rep["targets_met"]["hex_star_confusion"] is None
+    assert rep["targets_met"]["map50"] == (rep["map50"] >= 0.97)  # measured: a bool
+    assert main(["eval", "detector", *flags]) == 0
+    out = capsys.readouterr().out
+    assert "hex_star_confusion n/a" in out and "hex_star_confusion MISSED" not in out
+
+
 # -- 4. help texts and the run command's --object ------------------------------------
 
 

@@ -321,8 +321,11 @@ def run(args) -> CommandResult:
     if args.coco_out is not None:
         g, d = write_coco(args.coco_out, truths, dets, fs.class_names, det.shape)
         rep["coco"] = {"gt": str(g), "detections": str(d)}
-    rep["targets_met"] = {
-        k: (rep[k] <= v if k == "hex_star_confusion" else rep[k] >= v) for k, v in TARGETS.items()
+    rep["targets_met"] = {  # None: not measured (no key box for the confusion: a NaN)
+        k: None
+        if math.isnan(rep[k])
+        else (rep[k] <= v if k == "hex_star_confusion" else rep[k] >= v)
+        for k, v in TARGETS.items()
     }
     pick = rep.get("pickup")
     lines = [
@@ -422,7 +425,10 @@ def run(args) -> CommandResult:
                 )
     lines.append(
         "targets: "
-        + ", ".join(f"{k} {'ok' if ok else 'MISSED'}" for k, ok in rep["targets_met"].items())
+        + ", ".join(
+            f"{k} {'n/a' if ok is None else 'ok' if ok else 'MISSED'}"
+            for k, ok in rep["targets_met"].items()
+        )
         + (
             " (the targets are set on held frames with the default faults)"
             if args.gravity != "held" or args.faults != "default"
