@@ -440,6 +440,9 @@ def test_a_file_that_is_no_checkpoint_and_a_missing_frame_are_said(tmp_path):
     bad.write_text("hello")
     with pytest.raises(CheckpointError, match="not a torch.save file"):
         Detector.load(bad)
+    for path in (5, None, ["a.pt"]):  # was Path()'s TypeError, naming no argument
+        with pytest.raises(InputError, match="path=.*: expected a checkpoint file path"):
+            Detector.load(path)
     with pytest.raises(InputError, match="frame=None: expected a TactileFrame"):
         Detector.pretrained().detect(None)
 

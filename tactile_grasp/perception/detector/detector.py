@@ -921,7 +921,10 @@ class Detector:
 
         Raises:
             CheckpointError: unreadable file, wrong format, or a pad / class mismatch.
+            InputError: ``path`` is no file path (a str or path-like).
         """
+        if not isinstance(path, (str, Path)) and not hasattr(path, "__fspath__"):
+            raise InputError("path", path, "a checkpoint file path (str or path-like)")
         path = Path(path)
         if path.is_file() and not zipfile.is_zipfile(path):  # e.g. a pad's JSON file
             # (torch's own message for it is many lines of weights_only advice)
