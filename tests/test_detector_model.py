@@ -440,6 +440,9 @@ def test_a_file_that_is_no_checkpoint_and_a_missing_frame_are_said(tmp_path):
     bad.write_text("hello")
     with pytest.raises(CheckpointError, match="not a torch.save file"):
         Detector.load(bad)
+    for path in (5, None, ["a.pt"]):  # was Path()'s TypeError, naming no argument
+        with pytest.raises(InputError, match="path=.*: expected a checkpoint file path"):
+            Detector.load(path)
     with pytest.raises(InputError, match="frame=None: expected a TactileFrame"):
         Detector.pretrained().detect(None)
 
@@ -470,6 +473,10 @@ def test_train_on_a_store_validates_on_its_val_split_or_says_why_not(tmp_path, c
     rec = json.loads(capsys.readouterr().out)
     assert set(rec["validation"]) >= {"map50", "precision"} and Path(rec["pr_png"]).is_file()
     assert json.loads((tmp_path / "a.json").read_text())["validation"]["data"]["n_frames"] == 2
+    # the store's val split lies on the training grid (other noise seeds): "off-grid"
+    # was said of it
+    summary = (tmp_path / "a.md").read_text()
+    assert "off-grid" not in summary and "the training grid, other noise seeds" in summary
     assert main([*train, "--out", str(tmp_path / "b.pt"), "--val-n", "0"]) == 0
     assert json.loads(capsys.readouterr().out)["validation"] is None
     assert main([*train, "--out", str(tmp_path / "c.pt"), "--val-n", "-3"]) == 2
@@ -481,6 +488,172 @@ def test_train_on_a_store_validates_on_its_val_split_or_says_why_not(tmp_path, c
     (data / "val-00000.h5").unlink()
     assert main([*train, "--out", str(tmp_path / "d.pt")]) == 2
     assert "val-00000.h5: file is missing" in capsys.readouterr().err
+
+
+def test_a_limited_store_split_spreads_over_its_objects(tmp_path, capsys):
+    # a split is stored object by object: limit=30 of the 60 val frames (hex_key 56,
+    # then button_round 4) read the first 30, all hex_key, so train detector --data's
+    # --val-n validated on the first objects of the catalogue alone (the default data
+    # set's --val-n 400: screwdriver 344, no star key, no knob)
+    from collections import Counter
+
+    from tactile_grasp.cli import main
+    from tactile_grasp.perception.detector.data import load_store
+
+    data = tmp_path / "ds"
+    flags = ["--objects", "hex_key", "button_round", "--step-mm", "6", "--no-progress"]
+    assert main(["dataset", "--out", str(data), *flags]) == 0
+    capsys.readouterr()
+    full = load_store(data, "val")
+    assert Counter(full.objects) == {"hex_key": 56, "button_round": 4}
+    part = load_store(data, "val", limit=30)
+    want = np.arange(30) * 60 // 30  # every second frame
+    assert Counter(part.objects) == {"hex_key": 28, "button_round": 2}
+    np.testing.assert_array_equal(part.forces, full.forces[want])
+    assert part.objects == tuple(full.objects[i] for i in want)
+    for i, k in enumerate(want):
+        np.testing.assert_array_equal(part.boxes[i], full.boxes[k])
+        np.testing.assert_array_equal(part.labels[i], full.labels[k])
+    assert part.meta["n_frames"] == 30 and part.meta["split_frames"] == 60
+    assert len(load_store(data, "val", limit=60)) == 60  # all of it, as it is
+    assert "split_frames" not in load_store(data, "val", limit=99).meta
+
+
+def test_a_frame_cache_reads_back_whole_and_a_damaged_one_is_a_data_error(tmp_path, capsys):
+    # a truncated cache was zipfile.BadZipFile's traceback out of train detector
+    # --cache (exit 1), a bad CRC the same, an .npy under the name a TypeError
+    import zipfile
+
+    from tactile_grasp.cli import main
+    from tactile_grasp.exceptions import DataError
+    from tactile_grasp.perception.detector.data import FrameSet
+
+    rng = np.random.default_rng(3)
+    forces = rng.normal(size=(6, 16, 16, 3)).astype(np.float32)
+    forces[2, 3, 4] = np.nan  # a dead taxel
+    boxes = tuple(np.array([[1.0, 2.0, 5.0, 7.5]] * (i % 3)).reshape(-1, 4) for i in range(6))
+    labels = tuple(np.full(len(b), i % 7, np.int64) for i, b in enumerate(boxes))
+    pad = {"name": "fingertip_16x16", "rows": 16, "cols": 16, "pitch_m": 1e-3}
+    fs = FrameSet(forces, boxes, labels, ("a", "b"), pad, tuple("abcdef"), {"seed": 3})
+    path = fs.save(tmp_path / "set.npz")
+    back = FrameSet.load(path)
+    np.testing.assert_array_equal(back.forces, forces)  # NaN where it was
+    assert [b.tolist() for b in back.boxes] == [b.tolist() for b in boxes]
+    assert [x.tolist() for x in back.labels] == [x.tolist() for x in labels]
+    assert (back.class_names, back.pad, back.objects, back.meta) == (
+        fs.class_names,
+        pad,
+        fs.objects,
+        {"seed": 3},
+    )
+    raw = path.read_bytes()
+    (tmp_path / "cut.npz").write_bytes(raw[: len(raw) // 2])
+    flipped = bytearray(raw)
+    with zipfile.ZipFile(path) as z:
+        info = z.getinfo("forces.npy")
+    at = info.header_offset + 30 + len(info.filename) + len(info.extra) + 100
+    flipped[at : at + 4] = bytes(255 - b for b in flipped[at : at + 4])
+    (tmp_path / "crc.npz").write_bytes(bytes(flipped))
+    np.save(tmp_path / "one.npy", forces)
+    (tmp_path / "one.npz").write_bytes((tmp_path / "one.npy").read_bytes())
+    with np.load(path) as z:
+        parts = {k: z[k] for k in z.files}
+    np.savez(tmp_path / "short.npz", **{**parts, "counts": parts["counts"][:-1]})
+    for name in ("cut.npz", "crc.npz", "one.npz", "short.npz"):
+        with pytest.raises(DataError, match=f"cannot read frame cache .*{name}"):
+            FrameSet.load(tmp_path / name)
+    out = str(tmp_path / "m.pt")
+    args = ["train", "detector", "--epochs", "1", "--no-progress", "--out", out]
+    assert main([*args, "--cache", str(tmp_path / "cut.npz")]) == 2
+    assert "cannot read frame cache" in capsys.readouterr().err
+
+
+def test_train_detector_refuses_outputs_that_would_write_over_one_another(
+    tmp_path, capsys, monkeypatch
+):
+    # --out det.json wrote the checkpoint, then its record over it: "checkpoint:
+    # det.json   record: det.json", exit 0, and no weights left to load
+    import json
+
+    from tactile_grasp.cli import main
+    from tactile_grasp.perception.detector import Detector
+
+    monkeypatch.chdir(tmp_path)  # short paths: the messages shorten long ones
+    flags = ["--objects", "button_round", "--step-mm", "8", "--loads", "2", "--no-progress"]
+    assert main(["dataset", "--out", "ds", *flags]) == 0
+    capsys.readouterr()
+    train = ["train", "detector", "--data", "ds", "--epochs", "1", "--no-progress"]
+    for name in ("det.json", "det.MD"):
+        assert main([*train, "--out", name]) == 2
+        err = capsys.readouterr().err
+        assert f"--out='{name}'" in err and "not ending in .json or .md" in err
+        assert not (tmp_path / name).exists()
+    # --pr-png ends in .png: a checkpoint of that name
+    assert main([*train, "--out", "det.png", "--pr-png", "det.png"]) == 2
+    assert "--pr-png='det.png'" in capsys.readouterr().err
+    assert not (tmp_path / "det.png").exists()
+    assert main([*train, "--out", "det.pt", "--cache", "det.md"]) == 2
+    assert "--cache='det.md'" in capsys.readouterr().err
+    assert not (tmp_path / "det.pt").exists()
+    assert main([*train, "--out", "det.pt", "--val-n", "0"]) == 0  # the three of them
+    assert Detector.load(tmp_path / "det.pt").class_names  # the weights, not their record
+    assert json.loads((tmp_path / "det.json").read_text())["data"]["source"] == "store"
+
+
+def test_train_detector_names_init_and_oversample_flags_checked_against_the_frames(
+    tmp_path, capsys, monkeypatch
+):
+    # an --init checkpoint of another pad was a CheckpointError without the flag (and
+    # without --data only after the minutes of simulated frames); --oversample foo=2
+    # with --data said "oversample='foo'", not the flag
+    import json
+
+    from tactile_grasp.cli import main
+    from tactile_grasp.perception.detector import data as data_mod
+
+    monkeypatch.chdir(tmp_path)
+    pad = {"name": "my12", "rows": 12, "cols": 12, "pitch_m": 1.25e-3, "E_Pa": 5e5}
+    pad.update(nu=0.49, thickness_m=3e-3, normal_range_N=0.5, shear_range_N=0.25)
+    pad.update(oversample=3, edge_radius_m=1e-3)
+    (tmp_path / "my12.json").write_text(json.dumps(pad))
+    flags = ["--objects", "button_round", "--step-mm", "8", "--loads", "2", "--no-progress"]
+    assert main(["dataset", "--out", "ds", *flags]) == 0
+    assert main(["dataset", "--out", "ds12", "--pad", "my12.json", *flags]) == 0
+    capsys.readouterr()
+    train = ["train", "detector", "--epochs", "1", "--val-n", "0", "--no-progress"]
+    assert main([*train, "--data", "ds12", "--out", "m12.pt"]) == 0
+    capsys.readouterr()
+    assert main([*train, "--data", "ds", "--out", "a.pt", "--init", "m12.pt"]) == 2
+    err = capsys.readouterr().err
+    assert "--init='m12.pt'" in err and "'my12'" in err and "fingertip_16x16" in err
+
+    def no_frames(*a, **k):
+        raise AssertionError("frames simulated before --init was checked")
+
+    monkeypatch.setattr(data_mod, "simulate_frames", no_frames)
+    assert main([*train, "--out", "b.pt", "--init", "m12.pt"]) == 2
+    err = capsys.readouterr().err
+    assert "--init='m12.pt'" in err and "'my12'" in err
+    assert main([*train, "--data", "ds", "--out", "c.pt", "--oversample", "foo=2"]) == 2
+    err = capsys.readouterr().err
+    assert "--oversample='foo'" in err and "button_round" in err
+    assert not any((tmp_path / n).exists() for n in ("a.pt", "b.pt", "c.pt"))
+
+
+def test_train_detector_names_data_that_is_no_data_set(tmp_path, capsys, monkeypatch):
+    # was "nosuch/manifest.json not found: ...", without the flag
+    from tactile_grasp.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "a_file").write_text("x")
+    train = ["train", "detector", "--epochs", "1", "--no-progress", "--out", "d.pt"]
+    for data, why in (("empty", "no manifest.json"), ("nosuch", "does not exist")):
+        assert main([*train, "--data", data]) == 2
+        err = capsys.readouterr().err
+        assert f"--data='{data}': expected a data set directory" in err and why in err
+    assert main([*train, "--data", "a_file"]) == 2
+    assert "--data='a_file'" in capsys.readouterr().err
 
 
 def test_simulate_frames_refuses_counts_and_seeds_it_cannot_honour(capsys):

@@ -6,8 +6,9 @@ split) or, without it, the in-process simulator sweep of
 of every catalogue object in 2 mm steps, loads 1/2/4 N, angles 0-75 deg in 15 deg steps,
 default sensor faults, noise seeds from ``--seed``; ``--jitter`` jitters the angles
 within their bins and shifts tools sideways, ``--n-seeds K`` renders every grid point K
-times). After training, a validation set
-(off-grid, its own seed stream) gives the PR curves written as a PNG. The checkpoint
+times). After training, a validation set (simulated: off-grid, its own seed stream;
+with ``--data``: the data set's ``val`` split, the training grid with other noise
+seeds) gives the PR curves written as a PNG. The checkpoint,
 a JSON record (command, seed, data, hyper-parameters, loss history, validation
 metrics) and a markdown summary are written to ``--out`` and ``--out`` with the
 suffixes ``.json`` and ``.md``.
@@ -248,11 +249,20 @@ def _markdown(rec: dict, res, out: Path) -> str:
     v = rec.get("validation")
     if v:
         lines.append(
-            f"- validation ({v['data'].get('n_frames')} off-grid frames, split 'val'): "
+            f"- validation ({v['data'].get('n_frames')} {_val_frames(v['data'])}): "
             f"mAP@0.5 {v['map50']:.4f}, mAP@[.5:.95] {v['map50_95']:.4f}, "
             f"P {v['precision']:.4f}, R {v['recall']:.4f}, F1 {v['f1']:.4f}"
         )
     return "\n".join(lines) + "\n"
+
+
+def _val_frames(meta: dict) -> str:
+    """What the validation frames were: a data set's 'val' split holds the training
+    grid's offsets with noise seeds of its own (``tactile_grasp.dataset.spec``), the
+    simulator's validation set off-grid offsets."""
+    if meta.get("source") == "store":
+        return "frames of the data set's split 'val': the training grid, other noise seeds"
+    return "off-grid frames, split 'val'"
 
 
 def run(args) -> CommandResult:
@@ -282,6 +292,13 @@ def run(args) -> CommandResult:
         if args.data:
             raise InputError("--noise", noise, "no noise with --data (its frames are rendered)")
 
+    if args.data is not None and not (Path(args.data) / "manifest.json").is_file():
+        what = "a file" if Path(args.data).is_file() else "no manifest.json in it"
+        if not Path(args.data).exists():
+            what = "it does not exist"
+        raise InputError(
+            "--data", args.data, "a data set directory (tactile-grasp dataset --out DIR)", what
+        )
     # the checkpoint, and the record and summary written next to it
     written = (args.out, *(Path(args.out).with_suffix(s) for s in (".json", ".md")))
     for path in written:
@@ -303,6 +320,29 @@ def run(args) -> CommandResult:
     for path in written:
         check_not_overwriting("--out", args.out, path, inputs)  # the record's .json too
     check_not_overwriting("--pr-png", png, png, inputs)
+    # the outputs one over another: --out det.json wrote the checkpoint, then its
+    # record over it (the weights lost, the command reporting both as written)
+    import os
+
+    if Path(args.out).suffix.lower() in (".json", ".md"):
+        raise InputError(
+            "--out",
+            args.out,
+            "a checkpoint name not ending in .json or .md (its record and summary are "
+            "written next to it with those suffixes), e.g. detector.pt",
+        )
+    outputs = {os.path.abspath(p) for p in written}
+    if os.path.abspath(png) in outputs:
+        raise InputError(
+            "--pr-png", str(png), "a picture other than the checkpoint, its record or summary"
+        )
+    if args.cache is not None and not Path(args.cache).exists():  # written after the frames
+        if os.path.abspath(args.cache) in outputs | {os.path.abspath(png)}:
+            raise InputError(
+                "--cache",
+                args.cache,
+                "a file other than the checkpoint, its record, summary or PR curve",
+            )
     if pad is not None and (pad.rows % 2 or pad.cols % 2):  # before minutes of frames
         raise InputError(
             "--pad",
@@ -326,8 +366,12 @@ def run(args) -> CommandResult:
     if args.init:
         from tactile_grasp.exceptions import CheckpointError
 
+        # the frames' pad: --pad, else the simulator's default (with --data or a --cache
+        # the frames' own, checked when they are read)
+        read = args.data or (args.cache and Path(args.cache).exists())
+        early_pad = pad if pad is not None or read else "fingertip_16x16"
         try:
-            Detector.load(args.init, pad=pad)
+            Detector.load(args.init, pad=early_pad)
         except CheckpointError as exc:
             raise InputError("--init", args.init, "a detector checkpoint", str(exc)) from exc
     progress = not args.no_progress
@@ -357,9 +401,19 @@ def run(args) -> CommandResult:
         if args.cache:
             fs.save(args.cache)
     t_data = time.perf_counter() - t0
+    from tactile_grasp._checks import check_name
+
+    for name in oversample:  # the frames' classes (a data set's or a cache's)
+        check_name("--oversample", name, fs.class_names)
     init = None
     if args.init:  # the frames' pad and classes
-        init = Detector.load(args.init, pad=fs.pad, class_names=fs.class_names)
+        from tactile_grasp.exceptions import CheckpointError
+
+        from ._args import named_by_flag
+
+        expected = "a checkpoint of the frames' pad and classes"
+        with named_by_flag("--init", args.init, expected, CheckpointError):
+            init = Detector.load(args.init, pad=fs.pad, class_names=fs.class_names)
     cfg = TrainConfig(
         oversample=oversample,
         epochs=args.epochs,
