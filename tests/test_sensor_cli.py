@@ -89,8 +89,10 @@ def test_the_summary_names_the_contact_surface(command, capsys):
         (["--force", "nan"], "--force=nan: expected a finite number >= 0 in N"),
         (["--offset-mm", "nan", "0"], "--offset-mm=[nan, 0.0]: expected two finite numbers"),
         (["--offset-mm", "100", "0"], "--offset-mm=[100.0, 0.0]: expected a grasp offset"),
-        (["--angle-deg", "inf"], "--angle-deg=inf: expected a finite number in deg"),
-        (["--roll-deg", "nan"], "--roll-deg=nan: expected a finite number in deg"),
+        (["--angle-deg", "inf"], "--angle-deg=inf: expected a number in [-360, 360] in deg"),
+        (["--roll-deg", "nan"], "--roll-deg=nan: expected a number in [-360, 360] in deg"),
+        # a turn and more is a typo, as dataset's angles (1e9 wrapped without a word)
+        (["--angle-deg", "1e9"], "--angle-deg=1000000000.0: expected a number in [-360, 360]"),
         (["--tangential", "0", "inf"], "--tangential=[0.0, inf]: expected two finite numbers"),
         (["--torsion", "nan"], "--torsion=nan: expected a finite number"),
         (["--temperature-k", "0"], "--temperature-k=0.0: expected a number in [200, 400] in K"),

@@ -145,9 +145,10 @@ def check_args(args) -> None:
     ):
         if not all(math.isfinite(v) for v in values):
             raise InputError(flag, list(values), f"two finite numbers in {unit}")
-    check_finite("--angle-deg", args.angle_deg, "deg")
+    # as dataset's angles: a value beyond a turn is a typo (1e9 wrapped without a word)
+    check_range("--angle-deg", args.angle_deg, -360.0, 360.0, unit="deg")
     if args.roll_deg is not None:
-        check_finite("--roll-deg", args.roll_deg, "deg")
+        check_range("--roll-deg", args.roll_deg, -360.0, 360.0, unit="deg")
     check_finite("--torsion", args.torsion, "N·m")
     from tactile_grasp.sensor.simulator import TEMPERATURE_RANGE
 
