@@ -241,8 +241,10 @@ def test_bad_arguments(tmp_path):
     with pytest.raises(UnknownNameError) as info:
         generate_dataset(SPEC, tmp_path, source=SOURCE, backend="dask", progress=False)
     assert "process" in str(info.value) and "ray" in str(info.value)
-    with pytest.raises(InputError, match="workers"):
-        generate_dataset(SPEC, tmp_path / "w", source=SOURCE, workers=0, progress=False)
+    for bad in (0, 1.5, True):
+        with pytest.raises(InputError, match=f"workers={bad}: expected an integer >= 1"):
+            generate_dataset(SPEC, tmp_path / "w", source=SOURCE, workers=bad, progress=False)
+    assert not (tmp_path / "w").exists()  # refused before its manifest was written
     with pytest.raises(UnknownNameError, match="regenerate"):
         generate_dataset(SPEC, tmp_path, source=SOURCE, on_corrupt="ignore", progress=False)
     with pytest.raises(InputError, match="max_shards"):

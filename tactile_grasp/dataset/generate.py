@@ -232,6 +232,9 @@ def generate_dataset(
         isinstance(max_shards, bool) or not isinstance(max_shards, int) or max_shards < 0
     ):
         raise InputError("max_shards", max_shards, "None or an integer >= 0")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        # before the manifest is written (the backend refused it after)
+        raise InputError("workers", workers, "an integer >= 1")
     source = _default_source(spec) if source is None else source
     pad_name = source.describe().get("pad", {}).get("name")
     if spec.pad is not None and pad_name != spec.pad:
