@@ -422,6 +422,11 @@ def test_a_turn_beyond_one_grasp_is_made_in_several(seed, faults, target):
     h = r.history
     err = np.abs(np.asarray(h["turned_est"]) - np.asarray(h["turned_true"]))
     assert err.max() < 1.0 * DEG  # the estimate tracked the knob across every re-grasp
+    # nor did the knob turn unseen while let go: with the unloading cut at 8 steps, a
+    # knob rolled back off a detent's crest was let go with 16 mN m on it and turned
+    # on 0.79 deg (seed 5 at 4.5 rad; 0.10 deg on the other re-grasps)
+    d = np.asarray(h["turned_true"]) - np.asarray(h["turned_est"])
+    assert np.abs(np.diff(d)).max() < 0.3 * DEG
     assert r.metrics["turned_true_rad"] == pytest.approx(target, abs=1.0 * DEG)
 
 

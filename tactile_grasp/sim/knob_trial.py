@@ -33,6 +33,9 @@ from .trial import TrialResult
 
 __all__ = ["run_trial"]
 
+#: Unloading steps before a re-grasp lets go however loaded the pads are.
+MAX_UNLOAD_STEPS = 20
+
 
 def run_trial(
     object_name: str = "knob_eccentric",
@@ -223,10 +226,12 @@ def run_trial(
                 # turn back until the pads carry no torque about the axis
                 # the pads (k_rot) and the detent (tau_d n) act in series while the knob
                 # follows the fingers back
+                # (a knob that rolls back off a detent's crest with the fingers takes a
+                # dozen steps; let go loaded, it turns on unseen: 0.8 deg after 8 steps)
                 law = planner.law(planner.grip)
                 dth = unload_angle(est.pad_torque, law, planner.radius, task.knob)
                 unload_steps += 1
-                if abs(est.pad_torque) < UNLOADED_TORQUE or unload_steps > 8:
+                if abs(est.pad_torque) < UNLOADED_TORQUE or unload_steps > MAX_UNLOAD_STEPS:
                     status = "regrasp"
                     continue
                 obs = world.move(_rotate_about(world.q, est.axis_in_hand[:2], dth), planner.grip)
