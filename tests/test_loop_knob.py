@@ -283,7 +283,7 @@ def _planner_turn(task, yaw, max_steps=40):
     """The GraspPlanner path (``decide``) on a closed world: turn, and on a re-grasp
     unload, let go, re-grasp at the decision's target and tell the planner."""
     from tactile_grasp.planning.planner import GraspPlanner
-    from tactile_grasp.tasks.knob import UNLOADED_TORQUE, KnobGraspEstimator
+    from tactile_grasp.tasks.knob import KnobGraspEstimator
 
     w = _closed_world(axis=(0.5e-3, 0.8e-3), angle=0.0, grip=12.0, yaw=yaw)
     estimator = KnobGraspEstimator(task)
@@ -299,8 +299,8 @@ def _planner_turn(task, yaw, max_steps=40):
             assert w.hand.within_limits(q)
             assert ps.targets.data["remaining"] == pytest.approx(task.target - ps.estimate.turned)
             est = ps.estimate
-            for _ in range(10):
-                if abs(est.pad_torque) < UNLOADED_TORQUE:
+            for _ in range(20):
+                if estimator.unloaded(est):
                     break
                 obs = w.move(estimator.unload_target(w.q, est))
                 est = planner.step(obs.frames, obs.q, obs.t).estimate
@@ -318,14 +318,21 @@ def _planner_turn(task, yaw, max_steps=40):
     return w, ps, actions, moved_free, theta0
 
 
-@pytest.mark.parametrize("target,yaw", [(12.0, -3.05), (60.0, -2.3), (-60.0, 2.3)])
+@pytest.mark.parametrize(
+    "target,yaw", [(12.0, -3.05), (60.0, -2.3), (-60.0, 2.3), (60.0, -2.5), (-60.0, 2.5)]
+)
 def test_the_grasp_planner_path_regrasps_before_the_wrists_limit(target, yaw):
     """Near the wrist's yaw limit, the task's turn step commanded a yaw beyond it (the
     world refused the target: an InputError out of the user's loop). It now asks for
     a re-grasp at a yaw that fits the rest of the turn; unloaded first, the knob keeps
     its angle when let go, ``regrasp_done`` keeps the angle turned so far (it reset
     the estimate: a 60 deg target turned 89 deg), and the turn ends within the
-    tolerance."""
+    tolerance. From yaw -/+2.5 the re-grasp comes 16 deg into the turn, just past the
+    detent's crest (n theta = 192 deg), where the pads' torque passes through 0 at the
+    edge of the friction band: let go with the -0.5 mN m braking torque there
+    (``abs(pad_torque) < UNLOADED_TORQUE``), the knob fell 13.05 deg into the next
+    detent unseen (a 13.25 deg error); :meth:`KnobGraspEstimator.unloaded` asks for a
+    torque the way of the turn."""
     task = KnobTask("knob_eccentric", target * DEG)
     w, ps, actions, moved_free, theta0 = _planner_turn(task, yaw)
     assert actions.count("regrasp") == 1 and actions[-1] == "release"
@@ -439,6 +446,28 @@ def test_the_ablation_keeps_its_grasp_and_a_turn_past_one_revolution_is_refused(
     for bad in (2.0 * math.pi + 0.01, -7.0, float("nan")):
         with pytest.raises(InputError, match="target="):
             run_trial(seed=0, target=bad)
+
+
+def test_unloaded_asks_for_a_small_torque_the_way_of_the_turn():
+    """Let go with a braking torque, a knob past a detent's crest falls into the next
+    detent: :func:`unloaded` takes 0 <= sign(direction) tau < UNLOADED_TORQUE, and
+    :func:`unload_angle` aims at the middle of that band."""
+    from tactile_grasp.tasks.knob import UNLOADED_TORQUE, KnobPlanner, unload_angle, unloaded
+
+    u = UNLOADED_TORQUE
+    assert unloaded(0.5 * u, 1.0) and unloaded(-0.5 * u, -1.0) and unloaded(0.0, 0.3)
+    assert not unloaded(-0.1 * u, 1.0) and not unloaded(0.1 * u, -1.0)  # braking
+    assert not unloaded(1.01 * u, 1.0) and not unloaded(-1.01 * u, -1.0)
+    law = KnobPlanner(KnobTask()).law(12.0)
+    r = KNOB.cap_radius
+    assert unload_angle(0.5 * u, law, r, KNOB, 1.0) == 0.0
+    assert unload_angle(-0.5 * u, law, r, KNOB, -1.0) == 0.0
+    # a braking torque is taken off by turning on, the way of the turn
+    assert unload_angle(-0.5 * u, law, r, KNOB, 1.0) > 0.0
+    assert unload_angle(0.5 * u, law, r, KNOB, -1.0) < 0.0
+    k_rot = 2.0 * law.f[1] / law.u[1] * r**2
+    k_det = KNOB.detent_torque * KNOB.detents_per_rev
+    assert unload_angle(0.05, law, r, KNOB) == pytest.approx(-0.6 * 0.05 * (1 / k_rot + 1 / k_det))
 
 
 def test_regrasp_rules_against_hand_worked_cases():

@@ -17,7 +17,6 @@ from ..exceptions import InputError
 from ..objects import EccentricKnob
 from ..sensor.simulator import IndentationLimitError
 from ..tasks.knob import (
-    UNLOADED_TORQUE,
     KnobPlanner,
     KnobTask,
     _rotate_about,
@@ -26,6 +25,7 @@ from ..tasks.knob import (
     regrasp_yaw,
     turn_target,
     unload_angle,
+    unloaded,
 )
 from .knob_world import HOME_Q, KnobWorld
 from .knob_world import PADS as WPADS
@@ -206,6 +206,7 @@ def run_trial(
             )
         probe_step = math.copysign(math.radians(2.0), target)
         probe_left = 3
+        turn_dir = probe_step  # the direction the knob last turned (the unload's)
         unload_steps = 0
         while status not in ("done", "abort"):
             if steps >= max_steps:
@@ -223,15 +224,17 @@ def run_trial(
                 if probe_left == 0:
                     status = "unload"
             elif status == "unload":
-                # turn back until the pads carry no torque about the axis
+                # turn until the pads carry next to no torque about the axis
                 # the pads (k_rot) and the detent (tau_d n) act in series while the knob
                 # follows the fingers back
                 # (a knob that rolls back off a detent's crest with the fingers takes a
                 # dozen steps; let go loaded, it turns on unseen: 0.8 deg after 8 steps)
+                # (to a small torque the way the knob last turned: a braking one lets a
+                # knob past a detent's crest fall into the next detent once let go)
                 law = planner.law(planner.grip)
-                dth = unload_angle(est.pad_torque, law, planner.radius, task.knob)
+                dth = unload_angle(est.pad_torque, law, planner.radius, task.knob, turn_dir)
                 unload_steps += 1
-                if abs(est.pad_torque) < UNLOADED_TORQUE or unload_steps > MAX_UNLOAD_STEPS:
+                if unloaded(est.pad_torque, turn_dir) or unload_steps > MAX_UNLOAD_STEPS:
                     status = "regrasp"
                     continue
                 obs = world.move(_rotate_about(world.q, est.axis_in_hand[:2], dth), planner.grip)
@@ -261,6 +264,7 @@ def run_trial(
                     status = "done"
                     break
                 dth = math.copysign(min(abs(remaining), step_angle), remaining)
+                turn_dir = dth
                 if use_axis_estimate:
                     qt = turn_target(world.q, est, dth)
                 else:

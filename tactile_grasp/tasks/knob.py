@@ -46,8 +46,8 @@ symmetric pinch has a twin π away): the re-place picks the twin that leaves the
 range (:func:`regrasp_yaw`); before the wrist comes within :func:`regrasp_room` of
 its limit (:func:`must_regrasp`), the hand **unloads** again, re-places at the
 yaw that leaves the most range for the rest, and turns on. The axis estimate and the
-angle carry over; the knob does not move while it is let go (the pads left no
-torque on it). A grasp that does not finish turns at least
+angle carry over; the knob does not move while it is let go (the pads left it next
+to no torque, and none braking it: :func:`unloaded`). A grasp that does not finish turns at least
 π − :data:`REGRASP_MARGIN` − :func:`regrasp_room` − ``step_angle`` (2.7 rad on the
 catalogue knob), so one turn takes at most two re-grasps after the first re-place.
 
@@ -107,6 +107,7 @@ __all__ = [
     "regrasp_yaw",
     "regrasp_room",
     "unload_angle",
+    "unloaded",
     "UNLOADED_TORQUE",
     "END_SLACK",
     "REGRASP_MARGIN",
@@ -380,8 +381,8 @@ class KnobTask(Task):
         gets ``"regrasp"`` before the wrist reaches its limit, its ``q_target`` the
         re-grasp pose: the wrist over the estimated cap centre, the yaw of
         :func:`regrasp_yaw`. The caller unloads the pads first
-        (:meth:`KnobGraspEstimator.unload_target` until ``abs(estimate.pad_torque)`` <
-        :data:`UNLOADED_TORQUE`, as :func:`run_trial` does), opens, moves there,
+        (:meth:`KnobGraspEstimator.unload_target` until
+        :meth:`KnobGraspEstimator.unloaded`, as :func:`run_trial` does), opens, moves there,
         closes and calls the planner's ``regrasp_done()``; the estimate carries over
         (:meth:`KnobGraspEstimator.regrasp`).
         """
@@ -617,11 +618,23 @@ class KnobGraspEstimator:
     def unload_target(self, q: np.ndarray, estimate: KnobEstimate) -> np.ndarray:
         """Joint target of one unloading step before a re-grasp: the pinch turned
         about the estimated axis by :func:`unload_angle` (the stick law at the last
-        fused normal force). Repeat until ``abs(estimate.pad_torque)`` is below
-        :data:`UNLOADED_TORQUE` (a few steps), then let go."""
+        fused normal force; the turn's direction, the sign of the task's target less
+        ``estimate.turned``). Repeat until :meth:`unloaded` (a few steps), then let
+        go."""
         law = self._law(self._normal_force)
-        dth = unload_angle(estimate.pad_torque, law, self.task.knob.cap_radius, self.task.knob)
+        dth = unload_angle(
+            estimate.pad_torque,
+            law,
+            self.task.knob.cap_radius,
+            self.task.knob,
+            self.task.target - estimate.turned,
+        )
         return _rotate_about(np.asarray(q, float), estimate.axis_in_hand[:2], dth)
+
+    def unloaded(self, estimate: KnobEstimate) -> bool:
+        """Whether the pads may let go (:func:`unloaded` with the turn's direction,
+        the sign of the task's target less ``estimate.turned``)."""
+        return unloaded(estimate.pad_torque, self.task.target - estimate.turned)
 
     def _law(self, normal_force: float) -> _StickLaw:
         key = max(round(normal_force / 0.5) * 0.5, 0.5)
@@ -709,28 +722,51 @@ END_SLACK = 0.03
 REGRASP_MARGIN = 0.05
 
 
-#: The pads count as unloaded below this torque about the axis [N m]: the knob then
-#: keeps its angle when let go (the catalogue knob's friction torque is 0.02 N m).
+#: The pads count as unloaded below this torque about the axis [N m], pushing the
+#: way the knob last turned (:func:`unloaded`): the knob then keeps its angle when let
+#: go (the catalogue knob's friction torque is 0.02 N m).
 UNLOADED_TORQUE = 2.5e-3
 
 
-def unload_angle(pad_torque: float, law: Any, radius: float, knob: Any) -> float:
+def unloaded(pad_torque: float, direction: float) -> bool:
+    """Whether the pads may let go: the knob then keeps its angle.
+
+    ``0 <= sign(direction) pad_torque < UNLOADED_TORQUE`` [N m], ``direction`` the
+    sign of the knob's last turn [rad]. While the knob turns, the pads' torque is
+    ``τ_d sin(nθ) + sign τ_f`` (detent and bearing friction); a knob past a detent's
+    crest that the detent pulls on is held back by the pads, and there their torque
+    passes through 0 at the edge of the friction band: let go with a braking torque
+    (``sign(direction) pad_torque < 0``, however small), the knob falls into the
+    next detent, unseen (13 deg of a 30 deg pitch). A torque the way of the turn
+    leaves the knob within its friction band (``|τ_d sin(nθ)| <= τ_f``).
+    """
+    s = 1.0 if direction >= 0.0 else -1.0
+    return 0.0 <= s * float(pad_torque) < UNLOADED_TORQUE
+
+
+def unload_angle(
+    pad_torque: float, law: Any, radius: float, knob: Any, direction: float = 0.0
+) -> float:
     """The knob-angle step that takes most of the pads' torque off the knob [rad].
 
     The knob follows the fingers back, so the pads' torsional stick stiffness
     ``k_rot = 2 (F/u) R^2`` (both pads' initial stick stiffness ``F/u`` of the stick
     law, lever arm R) acts in series with the detent's ``τ_d n``; 0.6 of the step
-    that would cancel ``pad_torque`` [N m], so that it does not overshoot.
+    that would take ``pad_torque`` [N m] to ``sign(direction) UNLOADED_TORQUE / 2``
+    (the middle of :func:`unloaded`'s band; 0 for ``direction = 0``), so that it does
+    not overshoot.
 
     Args:
         pad_torque: the estimate's ``pad_torque`` [N m].
         law: the pads' stick law at the grip (``KnobPlanner.law(grip)``).
         radius: the cap radius R [m].
         knob: the :class:`~tactile_grasp.objects.EccentricKnob` model.
+        direction: the sign of the knob's last turn [rad] (0: unload to 0).
     """
     k_rot = 2.0 * law.f[1] / law.u[1] * radius**2
     k_det = max(knob.detent_torque * knob.detents_per_rev, 1e-6)
-    return -0.6 * pad_torque * (1.0 / k_rot + 1.0 / k_det)
+    aim = math.copysign(0.5 * UNLOADED_TORQUE, direction) if direction != 0.0 else 0.0
+    return -0.6 * (pad_torque - aim) * (1.0 / k_rot + 1.0 / k_det)
 
 
 def regrasp_room(knob: Any) -> float:
