@@ -470,6 +470,26 @@ def test_unloaded_asks_for_a_small_torque_the_way_of_the_turn():
     assert unload_angle(0.05, law, r, KNOB) == pytest.approx(-0.6 * 0.05 * (1 / k_rot + 1 / k_det))
 
 
+def test_a_knob_without_detents_is_unloaded_by_the_pads_alone():
+    """A detent no stronger than the bearing friction never pulls the knob after the
+    fingers, so only the pads' stiffness counts in the unloading step; the detent's
+    compliance with a 1e-6 N m/rad floor made it -3e4 rad for 0.05 N m, and a knob
+    without detents failed every trial at its first unloading ('wrist out of its
+    range: q_target[3]=12040.67')."""
+    from tactile_grasp.tasks.knob import KnobPlanner, unload_angle
+
+    plain = EccentricKnob(detent_torque=0.0)
+    law = KnobPlanner(KnobTask(knob=plain)).law(12.0)
+    r = plain.cap_radius
+    k_rot = 2.0 * law.f[1] / law.u[1] * r**2
+    assert unload_angle(0.05, law, r, plain) == pytest.approx(-0.6 * 0.05 / k_rot)
+    weak = EccentricKnob(detent_torque=0.02, friction_torque=0.02)  # never pulls either
+    assert unload_angle(0.05, law, r, weak) == pytest.approx(-0.6 * 0.05 / k_rot)
+    res = run_trial(seed=0, target=1.0, knob=plain)
+    assert res.success, res.failure_reason
+    assert abs(res.metrics["final_angle_error_rad"]) < 0.5 * DEG
+
+
 def test_regrasp_rules_against_hand_worked_cases():
     """:func:`must_regrasp` and :func:`regrasp_yaw` on a ±π wrist (room 0.31 rad)."""
     from tactile_grasp.tasks.knob import REGRASP_MARGIN, must_regrasp, regrasp_room, regrasp_yaw

@@ -751,7 +751,8 @@ def unload_angle(
 
     The knob follows the fingers back, so the pads' torsional stick stiffness
     ``k_rot = 2 (F/u) R^2`` (both pads' initial stick stiffness ``F/u`` of the stick
-    law, lever arm R) acts in series with the detent's ``τ_d n``; 0.6 of the step
+    law, lever arm R) acts in series with the detent's ``τ_d n`` (with ``τ_d > τ_f``;
+    a weaker detent leaves the knob where it is, the pads alone); 0.6 of the step
     that would take ``pad_torque`` [N m] to ``sign(direction) UNLOADED_TORQUE / 2``
     (the middle of :func:`unloaded`'s band; 0 for ``direction = 0``), so that it does
     not overshoot.
@@ -764,9 +765,14 @@ def unload_angle(
         direction: the sign of the knob's last turn [rad] (0: unload to 0).
     """
     k_rot = 2.0 * law.f[1] / law.u[1] * radius**2
-    k_det = max(knob.detent_torque * knob.detents_per_rev, 1e-6)
+    comp = 1.0 / k_rot
+    if knob.detent_torque > knob.friction_torque:
+        # a detent no stronger than the bearing friction never pulls the knob after
+        # the fingers: only the pads give (a 1e-6 N m/rad floor sent the wrist of a
+        # knob without detents 12,000 rad away)
+        comp += 1.0 / (knob.detent_torque * knob.detents_per_rev)
     aim = math.copysign(0.5 * UNLOADED_TORQUE, direction) if direction != 0.0 else 0.0
-    return -0.6 * (pad_torque - aim) * (1.0 / k_rot + 1.0 / k_det)
+    return -0.6 * (pad_torque - aim) * comp
 
 
 def regrasp_room(knob: Any) -> float:
