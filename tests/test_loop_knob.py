@@ -596,3 +596,35 @@ def test_bad_knob_trial_budgets_are_named():
     for key, bad in (("max_steps", 0), ("lose_contact_at_step", 0), ("lose_contact_at_step", 5.5)):
         with pytest.raises(InputError, match=f"{key}={bad}: expected an integer >= 1"):
             run_trial("knob_eccentric", 0, **{key: bad})
+
+
+def test_the_recorded_regrasp_shows_the_open_hand_going_round():
+    """The viewer's animation of a multi-grasp turn: the re-grasp's open and free
+    move were not recorded, so consecutive recorded steps jumped half a turn in yaw
+    with the fingers closed on both (the animation turned the gripping hand about
+    the knob). Those steps are recorded now, with ``readings={}``: not frames the
+    planner was given, so ``--record-frames`` keeps them out."""
+
+    class Capture:
+        def __init__(self):
+            self.q, self.given = [], []
+
+        def start_trial(self, *args, **kwargs):
+            pass
+
+        def end_trial(self, *args, **kwargs):
+            pass
+
+        def record(self, t, q=None, readings=None, **kwargs):
+            self.q.append(np.array(q, float))
+            self.given.append(readings is None or bool(readings))
+
+    rec = Capture()
+    r = run_trial(seed=0, target=-2.0 * math.pi, recorder=rec)
+    assert r.success and r.regrasps == 2
+    q = np.asarray(rec.q)
+    open_ = (q[:, 6] > 0.029) & (q[:, 7] > 0.029)  # HOME_Q's open fingers, 0.03 m
+    jumps = np.where(np.abs(np.diff(q[:, 3])) > 0.1)[0]  # turning steps: 0.07 rad
+    assert len(jumps) == r.regrasps
+    assert open_[jumps].all() and open_[jumps + 1].all()
+    assert rec.given.count(False) == 2 * r.regrasps

@@ -136,18 +136,22 @@ def run_trial(
         "axis_err": [],
     }
 
-    def record(obs, est):
+    def record(obs, est, given=True):
+        # given=False: a step the viewer shows but the planner is not given (the
+        # re-grasp's open hand; readings={} keeps it out of --record-frames)
         if recorder is None:
             return
         a_true = np.array([world.axis_in_hand[0], world.axis_in_hand[1], 0.105])
+        frames = {p: f for p, f in obs.frames.items() if f is not None}
         recorder.record(
             obs.t,
             q=obs.q,
             transform_object_to_hand=world.transform_object_to_hand(),
-            frames={p: f for p, f in obs.frames.items() if f is not None},
+            frames=frames,
             contact_forces=world.contact_forces_in_hand(),
             cog_true_in_hand=a_true,
             cog_est_in_hand=None if est is None else est.axis_in_hand,
+            **({} if given else {"readings": {}}),
         )
 
     est = None
@@ -248,12 +252,14 @@ def run_trial(
                 psi = math.atan2(d[1], d[0])  # e_x along C - A: pinch axis perpendicular
                 remaining = target - est.turned
                 psi = regrasp_yaw(psi, remaining, (yaw_lo, yaw_hi))
-                world.open()
+                # the viewer shows the open hand going round (without these steps the
+                # animation turned the closed hand half a turn about the knob)
+                record(world.open(), est, given=False)
                 planner.estimator.release()
                 qn = world.q.copy()
                 qn[:2] = c
                 qn[3] = psi
-                world.move(qn)
+                record(world.move(qn), est, given=False)
                 obs = world.close(qn, planner.grip)
                 regrasps += 1
                 turned_at_grasp = est.turned
