@@ -17,7 +17,6 @@ from ..exceptions import InputError
 from ..objects import EccentricKnob
 from ..sensor.simulator import IndentationLimitError
 from ..tasks.knob import (
-    UNLOADED_TORQUE,
     KnobPlanner,
     KnobTask,
     _rotate_about,
@@ -26,12 +25,16 @@ from ..tasks.knob import (
     regrasp_yaw,
     turn_target,
     unload_angle,
+    unloaded,
 )
 from .knob_world import HOME_Q, KnobWorld
 from .knob_world import PADS as WPADS
 from .trial import TrialResult
 
 __all__ = ["run_trial"]
+
+#: Unloading steps before a re-grasp lets go however loaded the pads are.
+MAX_UNLOAD_STEPS = 20
 
 
 def run_trial(
@@ -134,18 +137,22 @@ def run_trial(
         "axis_err": [],
     }
 
-    def record(obs, est):
+    def record(obs, est, given=True):
+        # given=False: a step the viewer shows but the planner is not given (the
+        # re-grasp's open hand; readings={} keeps it out of --record-frames)
         if recorder is None:
             return
         a_true = np.array([world.axis_in_hand[0], world.axis_in_hand[1], 0.105])
+        frames = {p: f for p, f in obs.frames.items() if f is not None}
         recorder.record(
             obs.t,
             q=obs.q,
             transform_object_to_hand=world.transform_object_to_hand(),
-            frames={p: f for p, f in obs.frames.items() if f is not None},
+            frames=frames,
             contact_forces=world.contact_forces_in_hand(),
             cog_true_in_hand=a_true,
             cog_est_in_hand=None if est is None else est.axis_in_hand,
+            **({} if given else {"readings": {}}),
         )
 
     est = None
@@ -204,6 +211,7 @@ def run_trial(
             )
         probe_step = math.copysign(math.radians(2.0), target)
         probe_left = 3
+        turn_dir = probe_step  # the direction the knob last turned (the unload's)
         unload_steps = 0
         while status not in ("done", "abort"):
             if steps >= max_steps:
@@ -221,13 +229,17 @@ def run_trial(
                 if probe_left == 0:
                     status = "unload"
             elif status == "unload":
-                # turn back until the pads carry no torque about the axis
+                # turn until the pads carry next to no torque about the axis
                 # the pads (k_rot) and the detent (tau_d n) act in series while the knob
                 # follows the fingers back
+                # (a knob that rolls back off a detent's crest with the fingers takes a
+                # dozen steps; let go loaded, it turns on unseen: 0.8 deg after 8 steps)
+                # (to a small torque the way the knob last turned: a braking one lets a
+                # knob past a detent's crest fall into the next detent once let go)
                 law = planner.law(planner.grip)
-                dth = unload_angle(est.pad_torque, law, planner.radius, task.knob)
+                dth = unload_angle(est.pad_torque, law, planner.radius, task.knob, turn_dir)
                 unload_steps += 1
-                if abs(est.pad_torque) < UNLOADED_TORQUE or unload_steps > 8:
+                if unloaded(est.pad_torque, turn_dir) or unload_steps > MAX_UNLOAD_STEPS:
                     status = "regrasp"
                     continue
                 obs = world.move(_rotate_about(world.q, est.axis_in_hand[:2], dth), planner.grip)
@@ -241,12 +253,14 @@ def run_trial(
                 psi = math.atan2(d[1], d[0])  # e_x along C - A: pinch axis perpendicular
                 remaining = target - est.turned
                 psi = regrasp_yaw(psi, remaining, (yaw_lo, yaw_hi))
-                world.open()
+                # the viewer shows the open hand going round (without these steps the
+                # animation turned the closed hand half a turn about the knob)
+                record(world.open(), est, given=False)
                 planner.estimator.release()
                 qn = world.q.copy()
                 qn[:2] = c
                 qn[3] = psi
-                world.move(qn)
+                record(world.move(qn), est, given=False)
                 obs = world.close(qn, planner.grip)
                 regrasps += 1
                 turned_at_grasp = est.turned
@@ -257,6 +271,7 @@ def run_trial(
                     status = "done"
                     break
                 dth = math.copysign(min(abs(remaining), step_angle), remaining)
+                turn_dir = dth
                 if use_axis_estimate:
                     qt = turn_target(world.q, est, dth)
                 else:
