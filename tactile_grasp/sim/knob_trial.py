@@ -78,7 +78,8 @@ def run_trial(
             trial as a failure (``"pressed too deep: ..."``), not the run.
         step_angle: largest turning increment [rad].
         max_steps: cycle budget (a trial that exceeds it fails with a clear reason);
-            default ``max(150, 2 ceil(|target| / step_angle) + 40)``.
+            default ``max(150, 2 ceil(|target| / step_angle) + 40 + (ceil(|target| / π) + 1)
+            (MAX_UNLOAD_STEPS + 1))``.
         lose_contact_at_step: fault injection for tests: the fingers lose the knob at
             this cycle (it must be reported as a drop).
         use_axis_estimate: False ignores the axis estimate (an ablation that shows
@@ -109,7 +110,11 @@ def run_trial(
     if not abs(target) <= 2.0 * math.pi:
         raise InputError("target", target, "a rotation in [-2 pi, 2 pi] rad, at most one turn")
     if max_steps is None:
-        max_steps = max(150, 2 * math.ceil(abs(target) / step_angle) + 40)
+        # the turn's steps twice over, the probe's, and each re-grasp's unloading
+        n_grasps = math.ceil(abs(target) / math.pi) + 1
+        max_steps = max(
+            150, 2 * math.ceil(abs(target) / step_angle) + 40 + n_grasps * (MAX_UNLOAD_STEPS + 1)
+        )
     approach_err = rng.uniform(-1.5e-3, 1.5e-3, 2)
     world = KnobWorld(knob, axis, angle0, faults=faults, seed=int(rng.integers(2**31)))
     task = KnobTask(object_name, target, knob=knob, grip_max=grip_max, step_angle=step_angle)
