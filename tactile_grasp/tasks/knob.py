@@ -63,9 +63,10 @@ Planner API: :class:`KnobPlanner` runs the loop's cycle (rim fast path
 into ``TrialResult.metrics["loop_cycle_s"]``). The same estimator plugs into the
 general :class:`~tactile_grasp.planning.planner.GraspPlanner` through
 :class:`KnobGraspEstimator`, with :meth:`KnobTask.decide` choosing the ``"turn"``
-targets (:func:`turn_target`) and ``"release"``; that path runs the full perception
-pipeline per pad and is slower (~250 Hz), so :func:`run_trial` uses
-:class:`KnobPlanner`.
+targets (:func:`turn_target`), ``"regrasp"`` and ``"release"``; that path runs the
+full perception pipeline per pad and is slower (about 7 ms a planner step on one
+core, ~140 Hz, measured on a turning pinch) and drifts more (about 0.5 % of the angle
+turned, against 0.04 %), so :func:`run_trial` uses :class:`KnobPlanner`.
 
 Ablation (``run_trial(..., use_axis_estimate=False)``: no re-placement, turning about
 the measured cap centre, no common-mode correction): the pads slip in most trials.
