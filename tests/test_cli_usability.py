@@ -482,9 +482,13 @@ def test_an_unwritable_output_path_is_one_line_and_exit_2(argv, flag, path, caps
     """Refused before the work, naming the flag: the permission bits pass for root on
     /proc (and on a read-only mount), so the check writes a temporary file there; the
     write failed after the work before (``run --export-html`` after all its trials)."""
+    # root passes the permission bits and is refused on the write; anyone else on the
+    # bits (the test asserted root's reason alone and failed for every other user)
+    root = os.access("/proc", os.W_OK | os.X_OK)
+    why = "takes no new file: " if root else "is not writable)"
     assert main(argv) == 2
     out, err = capsys.readouterr()
-    line = f"error: {flag}={path!r}: expected a writable location (/proc takes no new file: "
+    line = f"error: {flag}={path!r}: expected a writable location (/proc {why}"
     assert line in err and "Traceback" not in err and err.count("\n") == 1
     assert main([*argv, "--json"]) == 2
     data = json.loads(capsys.readouterr().out)
