@@ -446,6 +446,14 @@ def test_the_ablation_keeps_its_grasp_and_a_turn_past_one_revolution_is_refused(
     for bad in (2.0 * math.pi + 0.01, -7.0, float("nan")):
         with pytest.raises(InputError, match="target="):
             run_trial(seed=0, target=bad)
+    # a whole turn of 25 detents, 25 x pitch, is 9e-16 past 2 pi: a whole turn
+    knob = EccentricKnob(detents_per_rev=25)
+    full = 25 * knob.detent_pitch
+    assert full > 2.0 * math.pi
+    assert KnobTask("knob_eccentric", full, knob=knob).target == full
+    assert KnobTask("knob_eccentric", -full, knob=knob).target == -full
+    r = run_trial(seed=0, target=full, knob=knob, max_steps=1)  # taken, not refused
+    assert r.metrics["target_rad"] == full and "step limit 1" in r.failure_reason
 
 
 def test_unloaded_asks_for_a_small_torque_the_way_of_the_turn():
@@ -628,3 +636,23 @@ def test_the_recorded_regrasp_shows_the_open_hand_going_round():
     assert len(jumps) == r.regrasps
     assert open_[jumps].all() and open_[jumps + 1].all()
     assert rec.given.count(False) == 2 * r.regrasps
+
+
+def test_decide_times_the_regrasp_by_the_planners_own_hand():
+    """``decide`` took the stock pinch gripper's yaw limits whatever hand the planner
+    was given; it now reads them from the context's hand (the stock ones without)."""
+    from types import SimpleNamespace
+
+    from tactile_grasp.tasks.knob import KnobEstimate
+
+    task = KnobTask("knob_eccentric", 60.0 * DEG)
+    z = np.zeros(3)
+    est = KnobEstimate(0.0, 10, z, np.full(2, 1e-5), z[:2], 0.0, 0.0, 0.0, z, mass=0.05)
+    q = HOME_Q.copy()
+    q[3] = -1.2
+    ctx = SimpleNamespace(estimate=est, in_contact={"left": True, "right": True}, q=q)
+    assert task.decide(SimpleNamespace(**vars(ctx), hand=None)).action == "turn"  # +-pi
+    narrow = SimpleNamespace(lower_limits=np.full(8, -1.5), upper_limits=np.full(8, 1.5))
+    d = task.decide(SimpleNamespace(**vars(ctx), hand=narrow))
+    assert d.action == "regrasp"  # -1.2 - 60 deg leaves [-1.5, 1.5]
+    assert -1.5 + 0.05 <= d.q_target[3] - task.target <= 1.5

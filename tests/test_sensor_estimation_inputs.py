@@ -141,3 +141,5 @@ def test_a_frame_in_mn_is_refused_by_measure_contact():
     with pytest.raises(InputError, match=r"frames\[1\]="):
         measure_contacts([good, mn])
     assert measure_contact(good.forces, pitch=good.pad.pitch).normal_force == m.normal_force
+    # a caller that checked its frames itself (PinchEstimator.step) skips the test
+    assert measure_contacts([mn], check_range=False)[0].normal_force > 900.0 * m.normal_force

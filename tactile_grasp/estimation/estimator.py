@@ -237,6 +237,7 @@ class PinchEstimator:
                     [frames[i] for i in got],
                     [self.tares[i] for i in got],
                     crosstalk=self.crosstalk,
+                    check_range=False,  # checked above, each frame named by its index
                 ),
             )
         )

@@ -909,6 +909,7 @@ def measure_contacts(
     threshold: float | None = None,
     window_radius: float | None = None,
     min_valid_fraction: float = 0.5,
+    check_range: bool = True,
 ) -> list[ContactMeasurement | FrameRejectedError]:
     """:func:`measure_contact` of several frames at once (the pads of a pinch).
 
@@ -922,6 +923,9 @@ def measure_contacts(
         tares: one :class:`Tare` or None per frame (None: no tares).
         pitch, noise_std, crosstalk, threshold, window_radius, min_valid_fraction: as
             for :func:`measure_contact`, shared by all frames.
+        check_range: refuse a ``TactileFrame`` beyond 10 x its pad's range (a frame in
+            mN; :func:`~tactile_grasp.sensor.frame.check_reading`, 2-3 us a frame);
+            False for a caller that has checked its frames so.
 
     Returns:
         One entry per frame: its :class:`ContactMeasurement`, or the
@@ -945,8 +949,10 @@ def measure_contacts(
         pad = getattr(fr, "pad", None)
         if pad is not None:
             # a frame of a known pad in mN reads 1000 x too strong, and its COG offset
-            # with it (the range test: about a microsecond)
-            check_reading("frame" if P == 1 else f"frames[{i}]", forces_l[-1], pad, 1.0, sign=False)
+            # with it (the range test: 2-3 us)
+            if check_range:
+                name = "frame" if P == 1 else f"frames[{i}]"
+                check_reading(name, forces_l[-1], pad, 1.0, sign=False)
             pitches.append(pad.pitch)
         elif pitch is None:
             raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")

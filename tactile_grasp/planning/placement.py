@@ -194,7 +194,8 @@ class PlacementProblem:
             object-frame points to base-frame points) [m]; its origin within 1 m
             (``MAX_OBJECT_DISTANCE``) of the base frame's.
         cog_in_object: estimated centre of gravity in the object frame [m], (3,).
-        grip_force: squeeze force per pad used in the effort term [N] (> 0).
+        grip_force: squeeze force per pad used in the effort term [N], in (0, 1000]
+            (more is a force in mN).
     """
 
     surface: CylinderSurface

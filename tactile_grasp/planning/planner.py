@@ -171,6 +171,7 @@ class DecisionContext:
         in_contact: pad name -> whether that pad touches the object.
         default_action: the action the default policy chose.
         default_reason: its reason.
+        hand: the planner's :class:`~tactile_grasp.hand.Hand` (its joint limits).
     """
 
     t: float
@@ -187,6 +188,7 @@ class DecisionContext:
     in_contact: Mapping[str, bool]
     default_action: str
     default_reason: str
+    hand: Any = None
 
 
 @dataclass(frozen=True)
@@ -362,10 +364,10 @@ class GraspPlanner:
             an estimator fuses a cycle only when no pad is stale, as
             :class:`LeverArmEstimator` does), and optionally ``min_frames`` (an
             integer >= 1, the frames its estimate needs; ``DEFAULT_MIN_FRAMES`` when
-            absent) and ``regrasp()`` (called by :meth:`regrasp_done` instead of
-            ``reset()``, for an estimate a re-grasp leaves true: the knob's axis and
-            angle, :class:`~tactile_grasp.tasks.knob.KnobGraspEstimator`); default :class:`LeverArmEstimator` with the task object's catalogue
-            mass as prior.
+            absent) and ``keep_on_regrasp()`` (called by :meth:`regrasp_done` instead
+            of ``reset()``, for an estimate a re-grasp leaves true: the knob's axis and
+            angle, :class:`~tactile_grasp.tasks.knob.KnobGraspEstimator`); default
+            :class:`LeverArmEstimator` with the task object's catalogue mass as prior.
         calibrations: pad -> :class:`~tactile_grasp.sensor.Calibration` for
             temperature/offset compensation of the measured frames.
         gravity_in_hand: gravity in the hand base frame [m/s^2], (3,), of norm in
@@ -728,7 +730,8 @@ class GraspPlanner:
             self._cog_prior = None
         self._grip = float(self.task.grip_min)
         self.regrasps += 1
-        keep = getattr(self.estimator, "regrasp", None)
+        # (not "regrasp": PinchEstimator.regrasp(delta) shifts its estimate by a move)
+        keep = getattr(self.estimator, "keep_on_regrasp", None)
         if callable(keep):  # what it estimates does not change with the grasp
             keep()
         else:
@@ -1143,6 +1146,7 @@ class GraspPlanner:
                 in_contact=in_contact,
                 default_action=action,
                 default_reason=reason,
+                hand=self.hand,
             )
             decision = self.task.decide(ctx)
             if isinstance(decision, Decision):

@@ -107,7 +107,7 @@ def run_trial(
     if target is None:
         target = float(rng.choice([-1.0, 1.0]) * math.radians(rng.uniform(20.0, 120.0)))
     target = as_finite_float("target", target)
-    if not abs(target) <= 2.0 * math.pi:
+    if not abs(target) <= 2.0 * math.pi + 1e-9:  # n detents x pitch rounds past 2 pi
         raise InputError("target", target, "a rotation in [-2 pi, 2 pi] rad, at most one turn")
     if max_steps is None:
         # the turn's steps twice over, the probe's, and each re-grasp's unloading

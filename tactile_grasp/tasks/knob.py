@@ -344,8 +344,8 @@ class KnobTask(Task):
         self.target = check_range(
             "target",
             target,
-            -2.0 * math.pi,
-            2.0 * math.pi,
+            -2.0 * math.pi - 1e-9,  # a whole turn of detents, n x pitch, rounds past
+            2.0 * math.pi + 1e-9,
             unit="rad, at most one turn (in degrees?)",
         )
         self.tolerance = check_range(
@@ -385,7 +385,7 @@ class KnobTask(Task):
         (:meth:`KnobGraspEstimator.unload_target` until
         :meth:`KnobGraspEstimator.unloaded`, as :func:`run_trial` does), opens, moves there,
         closes and calls the planner's ``regrasp_done()``; the estimate carries over
-        (:meth:`KnobGraspEstimator.regrasp`).
+        (:meth:`KnobGraspEstimator.keep_on_regrasp`).
         """
         est = context.estimate
         if not isinstance(est, KnobEstimate) or not all(context.in_contact.values()):
@@ -399,7 +399,12 @@ class KnobTask(Task):
             return PlannerDecision("release", "target angle reached", data={"remaining": remaining})
         dth = math.copysign(min(abs(remaining), self.step_angle), remaining)
         q_next = turn_target(context.q, est, dth)
-        yaw_range = _pinch_yaw_range()
+        hand = getattr(context, "hand", None)
+        yaw_range = (
+            _pinch_yaw_range()
+            if hand is None
+            else (float(hand.lower_limits[3]), float(hand.upper_limits[3]))
+        )
         if must_regrasp(q_next[3], remaining, dth, yaw_range, regrasp_room(self.knob)):
             d = est.cap_centre_in_hand - est.axis_in_hand[:2]
             q_grasp = np.array(context.q, float)
@@ -608,7 +613,7 @@ class KnobGraspEstimator:
         """The fingers opened (the next contact starts a new stick segment)."""
         self.estimator.release()
 
-    def regrasp(self) -> None:
+    def keep_on_regrasp(self) -> None:
         """A re-grasp (:meth:`GraspPlanner.regrasp_done
         <tactile_grasp.planning.planner.GraspPlanner.regrasp_done>`): the knob's axis
         and angle stay true, so they carry over; the next contact starts a new stick
