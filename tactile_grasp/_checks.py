@@ -25,6 +25,7 @@ __all__ = [
     "as_array",
     "as_finite_float",
     "check_positive",
+    "check_grip_force",
     "check_nonnegative",
     "check_range",
     "check_name",
@@ -114,6 +115,17 @@ def check_positive(name: str, value: Any, unit: str = "") -> float:
     out = as_finite_float(name, value)
     if out <= 0.0:
         raise NegativeValueError(name, value, f"a positive number{' in ' + unit if unit else ''}")
+    return out
+
+
+def check_grip_force(name: str, value: Any) -> float:
+    """A grip force per pad in (0, :data:`~tactile_grasp._constants.MAX_GRIP`] [N]: a
+    robot hand's; more is a force in mN (planned with 1000-fold joint torques)."""
+    from ._constants import MAX_GRIP
+
+    out = check_positive(name, value, "N")
+    if out > MAX_GRIP:
+        raise OutOfRangeError(name, value, f"a grip force in N up to {MAX_GRIP:g}", "given in mN?")
     return out
 
 

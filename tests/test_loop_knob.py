@@ -604,6 +604,10 @@ def test_bad_knob_trial_budgets_are_named():
     for key, bad in (("max_steps", 0), ("lose_contact_at_step", 0), ("lose_contact_at_step", 5.5)):
         with pytest.raises(InputError, match=f"{key}={bad}: expected an integer >= 1"):
             run_trial("knob_eccentric", 0, **{key: bad})
+    # the step is checked (by the task) before the default budget divides by it: a
+    # ZeroDivisionError before
+    with pytest.raises(InputError, match=r"step_angle=0.0: expected a number in \(0.0"):
+        run_trial("knob_eccentric", 0, step_angle=0.0)
 
 
 def test_the_recorded_regrasp_shows_the_open_hand_going_round():

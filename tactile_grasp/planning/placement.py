@@ -71,6 +71,7 @@ from .._arrays import frozen as _frozen
 from .._checks import (
     MAX_OBJECT_DISTANCE,
     as_array,
+    check_grip_force,
     check_length,
     check_name,
     check_nonnegative,
@@ -78,8 +79,8 @@ from .._checks import (
     check_positive,
     check_range,
 )
-from .._constants import MAX_GRIP, MAX_PAD_OVERHANG
-from ..exceptions import InfeasibleError, InputError, OutOfRangeError, SolverError
+from .._constants import MAX_PAD_OVERHANG
+from ..exceptions import InfeasibleError, InputError, SolverError
 
 __all__ = [
     "CylinderSurface",
@@ -241,15 +242,8 @@ class PlacementProblem:
                 f"{far:.3g} m from it",
             )
         object.__setattr__(self, "cog_in_object", _frozen(cog))
-        grip = check_positive("grip_force", self.grip_force, "N")
-        if grip > MAX_GRIP:  # 1000 (mN typed as N) planned 160 x the Allegro's torques
-            raise OutOfRangeError(
-                "grip_force",
-                self.grip_force,
-                f"a grip force in N up to {MAX_GRIP:g}",
-                "given in mN?",
-            )
-        object.__setattr__(self, "grip_force", grip)
+        # 1000 (mN typed as N) planned 160 x the Allegro's torques
+        object.__setattr__(self, "grip_force", check_grip_force("grip_force", self.grip_force))
 
 
 @dataclass(frozen=True)

@@ -21,11 +21,12 @@ from ..tasks.knob import (
     KnobTask,
     _rotate_about,
     must_regrasp,
+    regrasp_pose,
     regrasp_room,
-    regrasp_yaw,
     turn_target,
     unload_angle,
     unloaded,
+    wrist_yaw_range,
 )
 from .knob_world import HOME_Q, KnobWorld
 from .knob_world import PADS as WPADS
@@ -107,8 +108,8 @@ def run_trial(
     if target is None:
         target = float(rng.choice([-1.0, 1.0]) * math.radians(rng.uniform(20.0, 120.0)))
     target = as_finite_float("target", target)
-    if not abs(target) <= 2.0 * math.pi + 1e-9:  # n detents x pitch rounds past 2 pi
-        raise InputError("target", target, "a rotation in [-2 pi, 2 pi] rad, at most one turn")
+    # the task checks the target (at most one turn) and the step before the budget
+    task = KnobTask(object_name, target, knob=knob, grip_max=grip_max, step_angle=step_angle)
     if max_steps is None:
         # the turn's steps twice over, the probe's, and each re-grasp's unloading
         n_grasps = math.ceil(abs(target) / math.pi) + 1
@@ -117,7 +118,6 @@ def run_trial(
         )
     approach_err = rng.uniform(-1.5e-3, 1.5e-3, 2)
     world = KnobWorld(knob, axis, angle0, faults=faults, seed=int(rng.integers(2**31)))
-    task = KnobTask(object_name, target, knob=knob, grip_max=grip_max, step_angle=step_angle)
     crosstalk = world.sensors[WPADS[0]].faults.crosstalk
     planner = KnobPlanner(task, dict(world.calibrations), crosstalk=crosstalk)
     est_c0 = world.cap_centre + approach_err  # "vision": the cap position, ±1.5 mm
@@ -125,8 +125,7 @@ def run_trial(
         recorder.start_trial("knob", object_name, world.hand, world.obj)
 
     steps = 0
-    yaw_lo = float(world.hand.lower_limits[3])
-    yaw_hi = float(world.hand.upper_limits[3])
+    yaw_range = wrist_yaw_range(world.hand)
     turned_at_grasp = 0.0  # the estimated angle at the last re-grasp
     # a grasp that cannot finish the turn lets go this far before the wrist's limit
     room = regrasp_room(knob)
@@ -252,19 +251,11 @@ def run_trial(
                 status = "turn"  # ablation: keep the first grasp
                 continue
             elif status == "regrasp":
-                a = est.axis_in_hand[:2]
-                c = est.cap_centre_in_hand
-                d = c - a
-                psi = math.atan2(d[1], d[0])  # e_x along C - A: pinch axis perpendicular
-                remaining = target - est.turned
-                psi = regrasp_yaw(psi, remaining, (yaw_lo, yaw_hi))
                 # the viewer shows the open hand going round (without these steps the
                 # animation turned the closed hand half a turn about the knob)
                 record(world.open(), est, given=False)
                 planner.estimator.release()
-                qn = world.q.copy()
-                qn[:2] = c
-                qn[3] = psi
+                qn = regrasp_pose(world.q, est, target - est.turned, yaw_range)
                 record(world.move(qn), est, given=False)
                 obs = world.close(qn, planner.grip)
                 regrasps += 1
@@ -281,7 +272,7 @@ def run_trial(
                     qt = turn_target(world.q, est, dth)
                 else:
                     qt = _rotate_about(world.q, est.cap_centre_in_hand, dth)
-                if must_regrasp(qt[3], remaining, dth, (yaw_lo, yaw_hi), room):
+                if must_regrasp(qt[3], remaining, dth, yaw_range, room):
                     # the rest of the turn leaves the wrist's range: unload (which may
                     # turn the pads on by up to half a detent, where the detent pulls
                     # the knob on), let go, grasp again further back; the estimate

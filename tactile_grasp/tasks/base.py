@@ -64,11 +64,12 @@ from .._checks import (
     MAX_OBJECT_DISTANCE,
     MAX_PATCH_RADIUS,
     as_array,
+    check_grip_force,
     check_nonnegative,
     check_positive,
 )
-from .._constants import GRAVITY, MAX_GRIP
-from ..contact.friction import MAX_MU
+from .._constants import GRAVITY
+from ..contact.friction import check_mu
 from ..exceptions import InputError, OutOfRangeError
 from ..grasp import Contact
 from ..planning.planner import ACTIONS, Decision, DecisionContext
@@ -127,10 +128,6 @@ def patch_contact(
     return Contact(np.asarray(position, float), n, float(mu), "soft", 3.0 * math.pi / 16.0 * mu * a)
 
 
-#: largest friction coefficient a task takes [-] (the contact layer's bound)
-MAX_TASK_MU = MAX_MU
-
-
 class Task:
     """Base class of a closed-loop task.
 
@@ -177,21 +174,10 @@ class Task:
 
         # a plain coefficient (a percentage, mu=60, planned a 60-fold friction) and
         # grips in N (mN planned 1,000-fold forces)
-        self.mu = float(self.object.material.mu) if mu is None else check_positive("mu", mu)
-        if self.mu > MAX_TASK_MU:
-            raise OutOfRangeError(
-                "mu",
-                mu,
-                f"a friction coefficient up to {MAX_TASK_MU:g} (a plain number)",
-                "a percentage?",
-            )
+        self.mu = float(self.object.material.mu) if mu is None else check_mu(mu)
         self.mass = float(self.object.mass) if mass is None else check_positive("mass", mass, "kg")
         self.grip_min = check_nonnegative("grip_min", grip_min, "N")
-        self.grip_max = check_positive("grip_max", grip_max, "N")
-        if self.grip_max > MAX_GRIP:
-            raise OutOfRangeError(
-                "grip_max", grip_max, f"a grip force in N up to {MAX_GRIP:g}", "given in mN?"
-            )
+        self.grip_max = check_grip_force("grip_max", grip_max)
         if self.grip_min > self.grip_max:
             from ..exceptions import InputError
 

@@ -106,6 +106,8 @@ __all__ = [
     "measure_rim",
     "must_regrasp",
     "regrasp_yaw",
+    "regrasp_pose",
+    "wrist_yaw_range",
     "regrasp_room",
     "unload_angle",
     "unloaded",
@@ -400,16 +402,9 @@ class KnobTask(Task):
         dth = math.copysign(min(abs(remaining), self.step_angle), remaining)
         q_next = turn_target(context.q, est, dth)
         hand = getattr(context, "hand", None)
-        yaw_range = (
-            _pinch_yaw_range()
-            if hand is None
-            else (float(hand.lower_limits[3]), float(hand.upper_limits[3]))
-        )
+        yaw_range = _pinch_yaw_range() if hand is None else wrist_yaw_range(hand)
         if must_regrasp(q_next[3], remaining, dth, yaw_range, regrasp_room(self.knob)):
-            d = est.cap_centre_in_hand - est.axis_in_hand[:2]
-            q_grasp = np.array(context.q, float)
-            q_grasp[:2] = est.cap_centre_in_hand
-            q_grasp[3] = regrasp_yaw(math.atan2(d[1], d[0]), remaining, yaw_range)
+            q_grasp = regrasp_pose(context.q, est, remaining, yaw_range)
             return PlannerDecision(
                 "regrasp",
                 f"the wrist nears its yaw limit with {math.degrees(remaining):.1f} deg to "
@@ -833,13 +828,30 @@ def regrasp_yaw(psi: float, remaining: float, yaw_range: tuple[float, float]) ->
     return max(vs) if remaining > 0.0 else min(vs)
 
 
+def regrasp_pose(
+    q: np.ndarray, estimate: KnobEstimate, remaining: float, yaw_range: tuple[float, float]
+) -> np.ndarray:
+    """Joint target of a re-grasp: the wrist over the estimated cap centre C, its yaw
+    the :func:`regrasp_yaw` of the one that puts the pinch axis across ``C - A``
+    (equal lever arms about the estimated axis A); the other joints as in ``q``."""
+    d = estimate.cap_centre_in_hand - estimate.axis_in_hand[:2]
+    out = np.array(q, float)
+    out[:2] = estimate.cap_centre_in_hand
+    out[3] = regrasp_yaw(math.atan2(d[1], d[0]), remaining, yaw_range)
+    return out
+
+
+def wrist_yaw_range(hand: Any) -> tuple[float, float]:
+    """The pinch wrist's yaw limits (joint 3) of ``hand`` [rad]."""
+    return float(hand.lower_limits[3]), float(hand.upper_limits[3])
+
+
 @functools.lru_cache(maxsize=1)
 def _pinch_yaw_range() -> tuple[float, float]:
     """The pinch gripper's wrist yaw limits [rad] (its URDF; loaded once: 46 ms)."""
     from ..hand import Hand
 
-    hand = Hand.load("pinch_gripper")
-    return float(hand.lower_limits[3]), float(hand.upper_limits[3])
+    return wrist_yaw_range(Hand.load("pinch_gripper"))
 
 
 @dataclass
