@@ -164,3 +164,16 @@ def test_ik_options_are_checked(gripper, option):
     name = next(iter(option))
     with pytest.raises(InputError, match=name):
         solve_ik(gripper, {"left": [0.0, 0.0, 0.1]}, **option)
+
+
+def test_ik_target_in_mm_is_refused(allegro):
+    """A target typed in mm (the index pad's home position x 1000) is refused, naming the
+    argument and the metre reading, not solved to converged=False about 0.2 m x 1000 off."""
+    p = allegro.pad_pose("index", allegro.home()).position
+    with pytest.raises(InputError, match=r"position=.*within 1 m of the hand base.*given in mm\?"):
+        IKTarget("index", 1000.0 * p)
+    with pytest.raises(InputError, match="position"):
+        allegro.solve_ik({"index": 1000.0 * p})
+    # the metre reading of the same point is taken and solved
+    res = allegro.solve_ik({"index": p}, restarts=0)
+    assert res.converged and res.max_position_error <= 1e-5

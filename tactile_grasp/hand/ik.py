@@ -29,10 +29,11 @@ from typing import Any
 import numpy as np
 
 from .._checks import (
-    as_array,
+    MAX_OBJECT_DISTANCE,
     check_int,
     check_name,
     check_nonnegative,
+    check_point_within,
     check_positive,
     check_seed,
     check_unit_vector,
@@ -48,7 +49,10 @@ class IKTarget:
 
     Attributes:
         pad: pad name.
-        position: target of the pad origin [m], shape (3,).
+        position: target of the pad origin [m], shape (3,), within
+            ``MAX_OBJECT_DISTANCE`` (1 m) of the base frame's origin: a hand reaches no
+            farther, and a target in mm (0.1 typed as 100) is refused, not solved to
+            ``converged=False`` tens of metres off.
         normal: optional unit vector (3,) the pad's outward normal z must point along
             (the direction the pad presses, i.e. into the object).
         weight: relative weight of this target (dimensionless, > 0).
@@ -60,7 +64,9 @@ class IKTarget:
     weight: float = 1.0
 
     def __post_init__(self) -> None:
-        p = as_array("position", self.position, (3,)).copy()
+        p = check_point_within(
+            "position", self.position, MAX_OBJECT_DISTANCE, "the hand base frame's origin", (3,)
+        ).copy()
         p.flags.writeable = False
         object.__setattr__(self, "position", p)
         if self.normal is not None:
