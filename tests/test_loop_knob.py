@@ -279,15 +279,30 @@ def test_grasp_planner_runs_the_turning_steps_with_the_knob_estimator():
     assert w.slips == 0
 
 
-def _planner_turn(task, yaw, max_steps=40):
+def _planner_turn(task, yaw, max_steps=40, faults="none", seed=1):
     """The GraspPlanner path (``decide``) on a closed world: turn, and on a re-grasp
-    unload, let go, re-grasp at the decision's target and tell the planner."""
+    unload, let go, re-grasp at the decision's target and tell the planner; a step
+    without a target (a dropped frame: "squeeze" or "hold") reads the pads again."""
     from tactile_grasp.planning.planner import GraspPlanner
     from tactile_grasp.tasks.knob import KnobGraspEstimator
 
-    w = _closed_world(axis=(0.5e-3, 0.8e-3), angle=0.0, grip=12.0, yaw=yaw)
+    if faults == "none":
+        w = _closed_world(axis=(0.5e-3, 0.8e-3), angle=0.0, grip=12.0, yaw=yaw)
+    else:
+        w = KnobWorld(KNOB, (0.5e-3, 0.8e-3), 0.0, faults=faults, seed=seed)
+        q = HOME_Q.copy()
+        q[:2] = w.cap_centre
+        q[3] = yaw
+        w.close(q, 12.0)
     estimator = KnobGraspEstimator(task)
-    planner = GraspPlanner(w.hand, task, estimator=estimator, use_detector=False)
+    planner = GraspPlanner(
+        w.hand,
+        task,
+        estimator=estimator,
+        use_detector=False,
+        calibrations=dict(w.calibrations),
+        crosstalk=w.sensors["left"].faults.crosstalk,
+    )
     theta0 = w.angle
     obs = w._observe()
     actions, moved_free = [], []
@@ -310,6 +325,9 @@ def _planner_turn(task, yaw, max_steps=40):
             w.move(q)
             obs = w.close(q, 12.0)
             planner.regrasp_done()
+            continue
+        if ps.action in ("squeeze", "hold") and ps.targets is None:
+            obs = w._observe()
             continue
         if ps.action != "turn":
             break
@@ -660,3 +678,49 @@ def test_decide_times_the_regrasp_by_the_planners_own_hand():
     d = task.decide(SimpleNamespace(**vars(ctx), hand=narrow))
     assert d.action == "regrasp"  # -1.2 - 60 deg leaves [-1.5, 1.5]
     assert -1.5 + 0.05 <= d.q_target[3] - task.target <= 1.5
+
+
+@pytest.mark.parametrize("faults,tol", [("none", 0.3), ("default", 0.5)])
+def test_the_grasp_planner_path_measures_the_rim_as_the_knob_planner_does(faults, tol):
+    """The knob estimator behind GraspPlanner read each pad's shear and normal force
+    from the perception's contact summary, which sums the taxels above its contact
+    threshold only: on the rim 9-10 % of the shear and 4-5 % of the normal force
+    were lost, and a 180 deg turn ended 0.83 deg long on ideal frames, 1.6-2.3 deg
+    under the default faults (seeds 0-4). ``measure_rim`` on the segmented forces, as
+    KnobPlanner measures, ends it within 0.2 / 0.35 deg."""
+    task = KnobTask("knob_eccentric", 180.0 * DEG)
+    w, ps, actions, _, theta0 = _planner_turn(task, 1.5, max_steps=80, faults=faults, seed=0)
+    assert actions[-1] == "release"
+    assert abs(w.angle - theta0 - task.target) < tol * DEG
+    assert ps.estimate.turned == pytest.approx(w.angle - theta0, abs=tol * DEG)
+
+
+def test_the_grasp_planner_path_holds_until_a_new_grasp_is_measured():
+    """Right after a re-grasp the turn is measured from the new grasp's first fused
+    frame pair. A dropped frame on the first step after it returned the old
+    estimate, and ``decide`` turned on: that step went unmeasured (2.75 deg lost in a
+    full turn under the default faults). It now holds, and turns once a fresh pair is
+    fused."""
+    from tactile_grasp.planning.planner import GraspPlanner
+    from tactile_grasp.tasks.knob import KnobGraspEstimator
+
+    task = KnobTask("knob_eccentric", 60.0 * DEG)
+    w = _closed_world(axis=(0.5e-3, 0.8e-3), angle=0.0, grip=12.0)
+    estimator = KnobGraspEstimator(task)
+    planner = GraspPlanner(w.hand, task, estimator=estimator, use_detector=False)
+    obs = w._observe()
+    for _ in range(3):
+        ps = planner.step(obs.frames, obs.q, obs.t)
+        assert ps.action == "turn" and ps.estimate.grasp_frames >= 1
+        obs = w.move(ps.targets.q, ps.grip_force)
+    n = ps.estimate.n_frames
+    planner.regrasp_done()  # (the same grasp: the hand lets go and closes here)
+    obs = w._observe()
+    dropped = dict(obs.frames, left=None)
+    ps = planner.step(dropped, obs.q, obs.t)
+    assert ps.action == "hold" and ps.targets is None
+    assert ps.estimate.grasp_frames == 0 and ps.estimate.n_frames == n
+    obs = w._observe()
+    ps = planner.step(obs.frames, obs.q, obs.t)
+    assert ps.action == "turn" and ps.estimate.grasp_frames == 1
+    assert ps.estimate.n_frames == n + 1

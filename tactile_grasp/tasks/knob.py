@@ -65,8 +65,9 @@ general :class:`~tactile_grasp.planning.planner.GraspPlanner` through
 :class:`KnobGraspEstimator`, with :meth:`KnobTask.decide` choosing the ``"turn"``
 targets (:func:`turn_target`), ``"regrasp"`` and ``"release"``; that path runs the
 full perception pipeline per pad and is slower (about 7 ms a planner step on one
-core, ~140 Hz, measured on a turning pinch) and drifts more (about 0.5 % of the angle
-turned, against 0.04 %), so :func:`run_trial` uses :class:`KnobPlanner`.
+core, ~140 Hz, measured on a turning pinch) and drifts more (about 0.1-0.3 % of the
+angle turned under the default faults, against 0.04 %), so :func:`run_trial` uses
+:class:`KnobPlanner`.
 
 Ablation (``run_trial(..., use_axis_estimate=False)``: no re-placement, turning about
 the measured cap centre, no common-mode correction): the pads slip in most trials.
@@ -83,7 +84,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -145,6 +146,11 @@ class KnobEstimate:
         cog_offset, cog_offset_std: 0 (no COG re-grasp for a pinned knob) [m].
         mass: knob mass from the catalogue [kg].
         converged: the axis standard error is below 0.1 mm.
+        grasp_frames: cycles fused since this grasp began (its stick segment): 0 from
+            a re-grasp until the new grasp's first fresh frame pair is fused. The turn
+            is measured from that pair, so a turn commanded before it goes unseen
+            (:meth:`KnobTask.decide` holds instead). Default (None): ``n_frames``,
+            all of them in one grasp.
     """
 
     t: float
@@ -160,6 +166,11 @@ class KnobEstimate:
     cog_offset_std: float = 0.0
     mass: float = 0.0
     converged: bool = False
+    grasp_frames: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.grasp_frames is None:
+            object.__setattr__(self, "grasp_frames", int(self.n_frames))
 
 
 class _StickLaw:
@@ -221,6 +232,8 @@ class KnobAxisEstimator:
     def release(self) -> None:
         """The fingers opened: the next contact starts a new stick segment."""
         self._prev: dict | None = None
+        #: cycles fused in the current stick segment (this grasp) [-]
+        self.grasp_n = 0
 
     def update(
         self,
@@ -258,6 +271,7 @@ class KnobAxisEstimator:
         obs["ey"] = ey
         obs["m"] = float(cap @ ey)
         self.n += 1
+        self.grasp_n += 1
         prev = self._prev
         self._prev = obs
         if self.axis is None:
@@ -387,7 +401,10 @@ class KnobTask(Task):
         (:meth:`KnobGraspEstimator.unload_target` until
         :meth:`KnobGraspEstimator.unloaded`, as :func:`run_trial` does), opens, moves there,
         closes and calls the planner's ``regrasp_done()``; the estimate carries over
-        (:meth:`KnobGraspEstimator.keep_on_regrasp`).
+        (:meth:`KnobGraspEstimator.keep_on_regrasp`). Until the new grasp's first
+        fresh frame pair is fused (``estimate.grasp_frames`` 0: a dropped frame right
+        after the re-grasp) the decision is ``"hold"`` without a target: a turn then
+        would go unmeasured.
         """
         est = context.estimate
         if not isinstance(est, KnobEstimate) or not all(context.in_contact.values()):
@@ -397,6 +414,15 @@ class KnobTask(Task):
         except ImportError:  # pragma: no cover - planner absent
             from .base import Decision as PlannerDecision
         remaining = self.target - est.turned
+        if est.grasp_frames == 0:
+            # a new grasp (or none) without a fused frame: the turn is measured from
+            # the first one, so a step now would go unseen (a dropped frame right
+            # after a re-grasp lost one whole step, 2.75 deg, of a full turn)
+            return PlannerDecision(
+                "hold",
+                "waiting for this grasp's first fresh frames (the turn is measured from them)",
+                data={"remaining": remaining},
+            )
         if abs(remaining) <= self.stop_tolerance:
             return PlannerDecision("release", "target angle reached", data={"remaining": remaining})
         dth = math.copysign(min(abs(remaining), self.step_angle), remaining)
@@ -538,6 +564,15 @@ class _Meas:
     cop: np.ndarray  # (2,) [m]
 
 
+def _rim_of(perception: Any) -> RimMeasurement | None:
+    """:func:`measure_rim` on the forces a :class:`~tactile_grasp.perception.Perception`
+    segmented (crosstalk taken out by :func:`~tactile_grasp.perception.perceive`;
+    invalid taxels NaN again, to be filled), its contact threshold as 3 noise levels."""
+    seg = perception.segmentation
+    f = np.where(seg.valid_mask[..., None], seg.forces, np.nan)
+    return measure_rim(f, seg.pitch, noise_std=float(seg.threshold) / 3.0)
+
+
 def _fuse(estimator, task, shear_y, cops, poses, law, t):
     """Stick displacements from the shear, the estimator update, the estimate."""
     u = {p: law.displacement(-shear_y[p]) for p in PADS}
@@ -561,6 +596,7 @@ def _fuse(estimator, task, shear_y, cops, poses, law, t):
         cog_in_hand=axis3,
         mass=float(task.object.mass),
         converged=bool(np.max(std) < 1e-4),
+        grasp_frames=estimator.grasp_n,
     )
     return est, geo
 
@@ -571,10 +607,16 @@ class KnobGraspEstimator:
     mu)`` and ``reset()``), so that ``GraspPlanner(hand, KnobTask(...),
     estimator=KnobGraspEstimator(task))`` runs the knob task's turning steps.
 
-    It reads each pad's contact summary (``total_force[1]``: the pad-frame y shear,
-    ``centroid``: the centre of pressure, ``normal_force``) and uses the stick law at
-    the measured normal force (0.5 N bins, prepared on first use). A cycle with a
-    stale (dropped) frame is not fused; the last estimate is returned.
+    It measures each pad's rim contact with :func:`measure_rim` on the forces its
+    perception segmented (the sensor's crosstalk already taken out; invalid taxels
+    filled; the pad-frame y shear, the normal force and the centre of pressure over
+    the contact grown by one taxel), as :class:`KnobPlanner` does, and uses the stick
+    law at the measured normal force (0.5 N bins, prepared on first use). The
+    perception's contact summary sums the taxels above its contact threshold only: on
+    the rim it read the normal force 4-5 % and the shear 9-10 % low, and the turn
+    estimate drifted by 1 % of the turn under the default faults (4-5 deg over a whole
+    turn). A cycle with a stale (dropped) frame is not fused; the last estimate is
+    returned (with ``grasp_frames`` 0 while the grasp has no fused frame yet).
 
     Model: a two-finger pinch, its pads named ``"left"`` and ``"right"`` (the pinch
     gripper's), across the knob's rim; the stick law is that of the pads' elastomer.
@@ -663,35 +705,44 @@ class KnobGraspEstimator:
             perceptions.get(p) is not None and perceptions[p].contact is not None for p in PADS
         )
         if not ok or any(stale.get(p, False) for p in PADS):
-            if self.last is None:
-                z = np.zeros(3)
-                return KnobEstimate(
-                    float(t),
-                    0,
-                    z,
-                    np.full(2, np.inf),
-                    z[:2],
-                    0.0,
-                    0.0,
-                    0.0,
-                    z,
-                    mass=float(self.task.object.mass),
-                )
-            return self.last
-        cs = {p: perceptions[p].contact for p in PADS}
-        self._normal_force = float(np.mean([c.normal_force for c in cs.values()]))
+            return self._held(t)
+        ms = {p: _rim_of(perceptions[p]) for p in PADS}
+        if any(m is None for m in ms.values()):  # too few valid taxels: not fused
+            return self._held(t)
+        self._normal_force = float(np.mean([m.normal_force for m in ms.values()]))
         law = self._law(self._normal_force)
         est, _ = _fuse(
             self.estimator,
             self.task,
-            {p: float(cs[p].total_force[1]) for p in PADS},
-            {p: np.asarray(cs[p].centroid, float) for p in PADS},
+            {p: float(ms[p].shear_force[1]) for p in PADS},
+            {p: ms[p].centre_of_pressure for p in PADS},
             pad_poses,
             law,
             t,
         )
         self.last = est
         return est
+
+    def _held(self, t: float) -> KnobEstimate:
+        """The estimate of a cycle that is not fused: the last one (``grasp_frames``
+        0 while this grasp has no fused frame), or an empty one before any."""
+        if self.last is None:
+            z = np.zeros(3)
+            return KnobEstimate(
+                float(t),
+                0,
+                z,
+                np.full(2, np.inf),
+                z[:2],
+                0.0,
+                0.0,
+                0.0,
+                z,
+                mass=float(self.task.object.mass),
+            )
+        if self.estimator.grasp_n == 0:
+            return replace(self.last, grasp_frames=0)
+        return self.last
 
 
 def turn_target(q: np.ndarray, estimate: KnobEstimate, dtheta: float, correct: bool = True):
