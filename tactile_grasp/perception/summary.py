@@ -16,7 +16,13 @@ Definitions (pad frame, SI units):
 * ``projected_area = n_taxels * pitch^2`` [m^2] on the pad plane and
   ``area = projected_area / n_z`` [m^2] on the object face (a face tilted by ``t`` covers
   ``1/cos t`` more surface than its footprint);
-* ``total_force = sum (fx, fy, fn)`` [N] in the frame convention;
+* ``total_force = sum (fx, fy, fn)`` [N] in the frame convention, over the group's
+  taxels: those above the segmentation's contact threshold. It is not the pad's
+  whole load: a soft pad spreads a contact's shear beyond the pressed taxels, and a
+  knob rim across the pad (15 N, 3 N shear, ideal frame) left 0.29 N of the shear
+  (10 %) and 0.66 N of the normal force in the rows below the threshold. For the load,
+  sum the frame or take :func:`tactile_grasp.tasks.knob.measure_rim` (the contact
+  grown by one taxel);
 * ``torsion = sum(((r_i - c) x F_pad_i) . n)`` [N m]: the moment about the surface's
   normal through its centroid of the forces the object applies to the pad
   (``F_pad = (fx, fy, -fn)``), positive counter-clockwise about ``n``.
