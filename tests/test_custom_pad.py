@@ -245,6 +245,24 @@ def test_a_cache_of_another_preset_is_validated_on_its_own_pad(tmp_path, capsys)
     assert rec["validation"]["data"]["pad_properties"]["rows"] == 32
 
 
+def test_a_cache_of_another_seed_says_whose_frames_it_trains_on(tmp_path, capsys):
+    """--seed draws the training frames; a cache's frames keep their own seed. A seed-3
+    run on a seed-0 cache trained on seed 0's frames without a word (the record holds
+    both seeds); it now says so on stderr, and seeds the weights with 3."""
+    fs = simulate_frames("train", seed=0, n_frames=16)
+    cache = tmp_path / "c.npz"
+    fs.save(cache)
+    argv = ["train", "detector", "--cache", str(cache), "--epochs", "1", "--val-n", "0"]
+    out = tmp_path / "d.pt"
+    assert main([*argv, "--out", str(out), "--no-progress", "--seed", "3"]) == 0
+    err = capsys.readouterr().err
+    assert f"--cache {cache} holds the frames of seed 0; --seed 3 seeds the weights" in err
+    rec = json.loads(out.with_suffix(".json").read_text())
+    assert rec["seed"] == 3 and rec["data"]["seed"] == 0
+    assert main([*argv, "--out", str(out), "--no-progress", "--seed", "0"]) == 0
+    assert "holds the frames of seed" not in capsys.readouterr().err
+
+
 def test_weights_trained_at_another_noise_gate_and_verify_at_it(tmp_path, capsys):
     from tactile_grasp.sensor import get_faults
 

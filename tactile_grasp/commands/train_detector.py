@@ -60,7 +60,8 @@ def add_arguments(parser) -> None:
         "--cache",
         metavar="NPZ",
         help="cache of the simulated training frames (read/written; read back, it must "
-        "hold the frames of the same --pad, --jitter, --n-seeds, --gravity and --faults)",
+        "hold the frames of the same --pad, --jitter, --n-seeds, --gravity and --faults; "
+        "its frames keep their own seed, --seed then seeds the weights)",
     )
     parser.add_argument("--init", metavar="PT", help="start from this checkpoint (fine-tune)")
     parser.add_argument(
@@ -386,6 +387,16 @@ def run(args) -> CommandResult:
             _check_frames_pad("--cache", args.cache, fs, pad, args.pad)
         _check_cache_flags(args.cache, fs, args)
         _check_cache_noise(args.cache, fs, args.faults, noise)
+        cached_seed = fs.meta.get("seed")
+        if fs.meta.get("source") == "simulator" and cached_seed not in (None, args.seed):
+            # --seed draws the frames and the weights; the cache's frames keep their
+            # own (the record keeps both: "seed" and data["seed"])
+            print(
+                f"train detector: --cache {args.cache} holds the frames of seed "
+                f"{cached_seed}; --seed {args.seed} seeds the weights and the validation "
+                "frames only (another --cache file simulates frames of this seed)",
+                file=sys.stderr,
+            )
     else:
         fs = simulate_frames(
             "train",
