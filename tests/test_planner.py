@@ -1348,3 +1348,83 @@ def test_a_pinch_task_names_its_two_pads_on_a_hand_of_more():
             ToolTask("hex_key", pads=bad)
     with pytest.raises(InputError, match="pads"):
         GraspPlanner(allegro, ToolTask("hex_key", pads=("thumb", "pinky")), use_detector=False)
+
+
+def test_closure_and_epsilon_do_not_change_when_the_whole_grasp_turns():
+    """The planner reuses its force-closure / Ferrari-Canny check for a grasp that
+    only turned as a whole (``_grasp_residual``): a rotation R of every contact about
+    the torque origin maps each primitive wrench (f, tau) to (R f, R tau), an isometry
+    of wrench space. Checked on a three-finger grasp against qhull's epsilon: up to
+    the friction pyramids' turn about their normals (their tangent bases follow the
+    frame, not the grasp), at most 1 - cos(pi / n_edges) of epsilon, and shrinking so.
+    """
+    from scipy.spatial.transform import Rotation
+
+    from tactile_grasp.grasp import ferrari_canny, is_force_closure
+    from tactile_grasp.planning.planner import _grasp_residual
+
+    pts = np.array([[0.02, 0.0, 0.005], [-0.01, 0.017, 0.0], [-0.01, -0.017, -0.004]])
+    cs = [patch_contact(p, -p / np.linalg.norm(p), 0.6, 3e-5) for p in pts]
+    r = Rotation.from_rotvec([0.3, -0.5, 1.1]).as_matrix()
+    turned = [patch_contact(r @ c.position, r @ c.normal, 0.6, 3e-5) for c in cs]
+    assert is_force_closure(cs, n_edges=8) and is_force_closure(turned, n_edges=8)
+    rels = []  # measured: 0.022, 0.0036, 0.00073
+    for n in (8, 16, 32):
+        eps = ferrari_canny(cs, n, 0.05, "normal_bound")
+        rels.append(abs(ferrari_canny(turned, n, 0.05, "normal_bound") / eps - 1.0))
+        assert eps > 0.1 and rels[-1] <= 1.0 - math.cos(math.pi / n)
+    assert rels[0] > 3.0 * rels[1] > 9.0 * rels[2]
+
+    def key(contacts):
+        m = np.mean([c.position for c in contacts], axis=0)
+        return np.array([c.position - m for c in contacts] + [c.normal * 0.04 for c in contacts])
+
+    assert _grasp_residual(key(cs), key(turned)) < 1e-12
+    assert np.max(np.abs(key(cs) - key(turned))) > 0.01  # the raw keys differ
+    moved = [patch_contact(pts[0] + [0, 0, 0.003], cs[0].normal, 0.6, 3e-5), *cs[1:]]
+    res = _grasp_residual(key(cs), key(moved))  # a real change is not rotated away
+    assert 1e-3 < res <= 0.003
+
+
+def test_a_turning_knob_pinch_reuses_its_grasp_check():
+    """A knob's pinch turns about the knob's axis: every step moved the contacts and
+    their normals past the refresh distance, so the planner ran qhull's epsilon on
+    every step (about 75 % of a 7 ms GraspPlanner knob step). Compared up to the
+    grasp's rotation it runs once per ``quality_refresh_steps`` (25), and the epsilon it
+    reports stays within 5 % of a fresh one on every step (3.4 %: the axis estimate
+    settling after the first check, and the friction pyramids' own turn, up to
+    1 - cos(pi / 8) = 7.6 %)."""
+    import tactile_grasp.grasp as grasp_mod
+    from tactile_grasp.grasp import ferrari_canny
+    from tactile_grasp.sim.knob_world import HOME_Q, KnobWorld
+    from tactile_grasp.tasks.knob import KnobGraspEstimator, KnobTask
+
+    calls = []
+
+    def counted(*a, **k):
+        calls.append(1)
+        return ferrari_canny(*a, **k)
+
+    task = KnobTask("knob_eccentric", math.radians(120.0))
+    w = KnobWorld(task.knob, (0.5e-3, 0.8e-3), 0.0, faults="none", seed=1)
+    q = HOME_Q.copy()
+    q[:2] = w.cap_centre
+    q[3] = 1.0
+    obs = w.close(q, 12.0)
+    planner = GraspPlanner(w.hand, task, estimator=KnobGraspEstimator(task), use_detector=False)
+    mp = pytest.MonkeyPatch()
+    mp.setattr(grasp_mod, "ferrari_canny", counted)
+    rel = []
+    try:
+        for _ in range(30):
+            ps = planner.step(obs.frames, obs.q, obs.t)
+            assert ps.action == "turn"
+            fresh = ferrari_canny(
+                ps.contacts, planner.n_edges, planner.torque_scale, "normal_bound"
+            )
+            rel.append(ps.quality.epsilon / fresh - 1.0)
+            obs = w.move(ps.targets.q, ps.grip_force)
+    finally:
+        mp.undo()
+    assert len(calls) == 2  # steps 0 and 25 (it was 30)
+    assert max(abs(x) for x in rel) < 0.05

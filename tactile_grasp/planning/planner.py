@@ -237,6 +237,25 @@ def _same_contacts(old, new, tol: float) -> bool:
     return True
 
 
+def _grasp_residual(old: np.ndarray, new: np.ndarray) -> float:
+    """Largest coordinate difference [m] between two grasp keys (rows: contact
+    positions about their centre, then scaled normals), as they are or after the
+    proper rotation that best maps ``new`` onto ``old`` (Kabsch: least squares over
+    all rows), whichever is smaller (a grasp that does not turn is compared as before).
+
+    Force closure and the Ferrari-Canny ε are those of the wrench set, and a rotation R
+    of every contact about the torque origin maps each primitive wrench (f, τ) to
+    (R f, R τ), an isometry of wrench space: neither changes. The planner checks the
+    grasp again when this residual, not the raw difference, passes its refresh
+    distance, so a pinch turning a knob reuses the check it made a few degrees back.
+    """
+    h = new.T @ old
+    u, _, vt = np.linalg.svd(h)
+    d = 1.0 if np.linalg.det(vt.T @ u.T) >= 0.0 else -1.0
+    r = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    return float(min(np.max(np.abs(new - old)), np.max(np.abs(new @ r.T - old))))
+
+
 # ============================================================================ results
 
 
@@ -438,7 +457,9 @@ class GraspPlanner:
             planner aborts (a single noisy frame must not end a trial).
         quality_refresh_distance: ... or when a contact moves by more than this
             relative to the contacts' centre [m], in (0, 0.05) (or its normal turns by
-            ~0.05 rad).
+            ~0.05 rad), after the rotation of the whole grasp that best matches the
+            last checked one (:func:`_grasp_residual`: closure and ε do not change
+            when all contacts turn together, as a knob's pinch does about its axis).
         name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
             detections of this many steps whose frames give boxes, their scores summed
             per class (module docstring, step 1); while the best sum stays below 0.3 a
@@ -1388,18 +1409,16 @@ class GraspPlanner:
             # the contact geometry relative to its own centre (the COG estimate wanders
             # with the sensor noise; epsilon changes little with it)
             mean = np.mean([c.position for c in contacts], axis=0)
-            key = np.concatenate(
-                [
-                    np.concatenate([c.position - mean, c.normal * self._normal_scale])
-                    for c in contacts
-                ]
+            key = np.array(
+                [c.position - mean for c in contacts]
+                + [c.normal * self._normal_scale for c in contacts]
             )
             cache = self._quality_cache
             if (
                 cache is not None
                 and cache[0].shape == key.shape
-                and np.max(np.abs(cache[0] - key)) < self.quality_refresh_distance
                 and self.steps - cache[3] < self.quality_refresh_steps
+                and _grasp_residual(cache[0], key) < self.quality_refresh_distance
             ):
                 closure, eps = cache[1], cache[2]
             else:
