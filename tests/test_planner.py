@@ -441,6 +441,35 @@ def test_a_name_that_disagrees_with_the_task_takes_the_smaller_friction(hand, ta
     assert planner.mu == pytest.approx(want)
 
 
+def test_the_qp_plans_with_the_smaller_friction_of_a_name_that_disagrees(hand):
+    """The named object's smaller friction reaches the QP, not only ``planner.mu``: a
+    screwdriver (steel, mu 0.7) held at its COG and named the knob (ABS, 0.5) needs
+    N = W / (2 mu) per pad at 0.5 (the contacts kept the task's 0.7 and the grip
+    W / 1.4), its gammas scaled with mu; a name that agrees plans at 0.7."""
+    grips = {}
+    for named in ("screwdriver", "knob_eccentric"):
+        world = PinchWorld(hand, "screwdriver", faults="none", seed=0)
+        world.place(0.0, 0.0)
+        # the weight alone, the COG at the grasp (no uncertainty moment): friction binds
+        task = ToolTask("screwdriver", grip_min=0.05, cog_uncertainty=1e-9)
+        planner = GraspPlanner(hand, task, detector=_Names(named), uncertainty_sigmas=0.0)
+        for _ in range(3):
+            ws = world.step(5.0, support=0.0)
+            st = planner.step(ws.frames, world.q, ws.t)
+        assert planner.object_name == named and st.quality.qp_ok
+        mu = 0.5 if named == "knob_eccentric" else 0.7
+        assert planner.mu == pytest.approx(mu)
+        assert [c.mu for c in st.contacts] == pytest.approx([mu, mu])
+        a = [math.sqrt(p.contact.area / math.pi) for p in st.perceptions.values()]
+        gammas = [c.torsion_coefficient for c in st.contacts]
+        assert gammas == pytest.approx([3 * math.pi / 16 * mu * max(r, 2e-4) for r in a])
+        w = st.estimate.mass * np.linalg.norm(st.estimate.gravity_in_hand)
+        # the weight lies along a pyramid edge (8 edges, one along the pads' x)
+        assert st.quality.grip_required == pytest.approx(w / (2 * mu), rel=1e-3)
+        grips[named] = st.quality.grip_required
+    assert grips["knob_eccentric"] == pytest.approx(grips["screwdriver"] * 0.7 / 0.5, rel=1e-3)
+
+
 def test_a_sensor_that_stays_down_ends_the_grasp(hand):
     """Dropped frames reuse the pad's last perception, but not for ever: after
     ``max_stale_steps`` steps without a usable frame from a pad the planner aborts,

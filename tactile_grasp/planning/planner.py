@@ -1102,7 +1102,7 @@ class GraspPlanner:
         }
         slipping = self._slip(perceptions, stale, poses)
         # -- 3. QP
-        contacts = self.task.contacts_from_frames(perceptions, poses, est)
+        contacts = self._at_planner_mu(self.task.contacts_from_frames(perceptions, poses, est))
         sol, grip_req, binding = None, math.nan, ()
         torques = None
         qp_ok = False
@@ -1254,6 +1254,31 @@ class GraspPlanner:
         ):
             slip = True
         return slip
+
+    def _at_planner_mu(self, contacts: tuple) -> tuple:
+        """The task's contacts at the planner's friction (module docstring, step 1): a
+        contact built with a larger ``mu`` than :attr:`mu` (the task's, when the named
+        object's catalogue friction is the smaller) gets :attr:`mu`, its soft-finger
+        ``gamma = (3 pi / 16) mu a`` scaled with it. (The tasks build their contacts
+        with their own ``mu``: a screwdriver named the knob planned at the steel's
+        0.7, not the smaller 0.5 the planner reported.)"""
+        mu = self._mu
+        if not any(c.mu > mu for c in contacts):
+            return contacts
+        from dataclasses import replace
+
+        return tuple(
+            c
+            if c.mu <= mu
+            else replace(
+                c,
+                mu=mu,
+                torsion_coefficient=(
+                    None if c.torsion_coefficient is None else c.torsion_coefficient * mu / c.mu
+                ),
+            )
+            for c in contacts
+        )
 
     def _solve(self, contacts, est):
         from ..grasp import ContactForceQP
