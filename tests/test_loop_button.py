@@ -217,6 +217,41 @@ def test_same_seed_same_result():
     assert da == db
 
 
+def test_a_planner_reset_starts_the_button_task_anew(hand):
+    """``GraspPlanner.reset()`` resets the task's own state too (its phase, command and
+    counts): the planner reused on a new panel steps as a fresh one, target for target
+    (the task kept its phase and the pad's commanded depth; a press ended "done" held
+    on "done" for the whole next trial, 300 steps)."""
+    from tactile_grasp.planning import GraspPlanner
+
+    def run(planner, task, world, n):
+        obs, out = world.settle(), []
+        for _ in range(n):
+            st = planner.step({world.pad_name: obs.frame}, obs.q, obs.t)
+            target = st.targets.pad_targets[world.pad_name] if st.targets else None
+            out.append((st.action, st.reason, None if target is None else target.tolist()))
+            obs = world.move_pad(target) if target is not None else world.settle()
+        return out
+
+    def world():
+        return ButtonWorld("button_round", 3, "none", hand=hand)
+
+    w = world()
+    task = w.task()
+    reused = GraspPlanner(w.hand, task, estimator=task.estimator, use_detector=False)
+    run(reused, task, w, 20)
+    assert task.phase == "locate" and task.depth() > 2e-3  # touched at 1.3 N
+    task.phase = "done"  # as after a release
+    reused.reset()
+    assert task.phase == "touch" and task.depth() == 0.0 and task.locate_rounds == 0
+    w2 = world()
+    fresh_task = w2.task()
+    fresh = GraspPlanner(w2.hand, fresh_task, estimator=fresh_task.estimator, use_detector=False)
+    want = run(fresh, fresh_task, w2, 24)  # touch, locate, re-centre, touch again
+    assert any(a == "recentre" for a, _, _ in want)
+    assert run(reused, task, world(), 24) == want
+
+
 def test_recentring_prevents_a_neighbour_trigger():
     """3 mm toward button_round_2: pressing where the approach landed triggers the
     neighbour (reported as the failure), re-centring on the fitted cap does not."""

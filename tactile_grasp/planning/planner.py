@@ -617,7 +617,7 @@ class GraspPlanner:
         self._placement = None
         self._qp = None
         self._qp_key = None
-        self.reset()
+        self._reset_grasp()
 
     def _check_calibrations(self, calibrations: Any) -> dict[str, Any]:
         """``calibrations`` as a dict pad -> :class:`~tactile_grasp.sensor.Calibration`
@@ -674,7 +674,17 @@ class GraspPlanner:
     def reset(self) -> None:
         """Forget everything about the current grasp (a new trial), the solvers' warm
         starts included: a planner reused through ``reset()`` gives a fresh one's
-        results, bit for bit."""
+        results, bit for bit. A task with state of its own gets its ``reset()`` called
+        too (:meth:`ButtonTask.reset <tactile_grasp.tasks.button.ButtonTask.reset>`:
+        its phase; a button pressed once held on ``"done"`` in the next trial)."""
+        task_reset = getattr(self.task, "reset", None)
+        if callable(task_reset):
+            task_reset()
+        self._reset_grasp()
+
+    def _reset_grasp(self) -> None:
+        """The planner's own state of :meth:`reset` (the task's is left alone: a new
+        planner takes its task as given)."""
         self.estimator.reset()
         self._qp = None  # the QP's OSQP workspace (rebuilt on the next solve)
         self._qp_key = None

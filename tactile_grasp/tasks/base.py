@@ -253,6 +253,13 @@ class Task:
         # would include the friction shear)
         return tuple(patch_contact(p - cog, n, self.mu, area) for p, n, area in found)
 
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Start a new trial: :meth:`GraspPlanner.reset
+        <tactile_grasp.planning.planner.GraspPlanner.reset>` calls it. A task that
+        keeps state between steps (a phase, a command) forgets it here; the default
+        has none."""
+
     # ------------------------------------------------------------------ policy
     def decide(self, context: DecisionContext) -> Decision | None:
         """Task-specific action for this step, or ``None`` for the planner's default.
