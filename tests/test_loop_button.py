@@ -252,6 +252,34 @@ def test_a_planner_reset_starts_the_button_task_anew(hand):
     assert run(reused, task, world(), 24) == want
 
 
+def test_the_planner_takes_the_button_tasks_own_estimator(hand):
+    """``GraspPlanner(hand, task)`` without ``estimator=`` plans a button task with its
+    ButtonEstimator: the touch is confirmed on the first two frames whose summed
+    normal force reaches PROBE_FORCE (the ideal frames' truth). With the lever-arm
+    estimator the task saw no contact and pressed blind to its 8 mm abort (13.8 N on the
+    cap at 7.8 mm, three neighbours triggered); an estimator without update/reset is
+    named."""
+    from tactile_grasp.planning import GraspPlanner
+    from tactile_grasp.tasks.button import PROBE_FORCE
+
+    w = ButtonWorld("button_round", 3, "none", hand=hand)
+    task = w.task()
+    planner = GraspPlanner(w.hand, task, use_detector=False)
+    assert planner.estimator is task.estimator
+    obs, forces = w.settle(), []
+    for _ in range(40):
+        forces.append(float(obs.ideal_frame.forces[..., 2].sum()))
+        st = planner.step({w.pad_name: obs.frame}, obs.q, obs.t)
+        if st.action == "hold":
+            break
+        obs = w.move_pad(st.targets.pad_targets[w.pad_name])
+    assert st.reason.endswith("confirming the touch")
+    assert forces[-1] >= PROBE_FORCE > max(forces[:-1])
+    assert not w.triggered
+    with pytest.raises(InputError, match="estimator.*update"):
+        GraspPlanner(w.hand, task, estimator=object(), use_detector=False)
+
+
 def test_recentring_prevents_a_neighbour_trigger():
     """3 mm toward button_round_2: pressing where the approach landed triggers the
     neighbour (reported as the failure), re-centring on the fitted cap does not."""

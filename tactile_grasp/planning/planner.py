@@ -366,8 +366,10 @@ class GraspPlanner:
             integer >= 1, the frames its estimate needs; ``DEFAULT_MIN_FRAMES`` when
             absent) and ``keep_on_regrasp()`` (called by :meth:`regrasp_done` instead
             of ``reset()``, for an estimate a re-grasp leaves true: the knob's axis and
-            angle, :class:`~tactile_grasp.tasks.knob.KnobGraspEstimator`); default
-            :class:`LeverArmEstimator` with the task object's catalogue mass as prior.
+            angle, :class:`~tactile_grasp.tasks.knob.KnobGraspEstimator`); default: the
+            task's own ``task.estimator`` when it has one (``ButtonTask``'s
+            :class:`~tactile_grasp.tasks.button.ButtonEstimator`), else
+            :class:`LeverArmEstimator` with the task's mass as prior.
         calibrations: pad -> :class:`~tactile_grasp.sensor.Calibration` for
             temperature/offset compensation of the measured frames.
         gravity_in_hand: gravity in the hand base frame [m/s^2], (3,), of norm in
@@ -598,6 +600,22 @@ class GraspPlanner:
         #: calls of the detector that raised (the loop goes on without their names)
         self.detector_failures = 0
         self._detector_failed = False
+        if estimator is None:
+            # a task of its own estimator (ButtonTask's ButtonEstimator): the lever-arm
+            # estimator's pinch estimate has no button fields, and the button task then
+            # pressed blind to its 8 mm abort (no touch seen: 13.8 N on the cap, three
+            # neighbours triggered)
+            estimator = getattr(task, "estimator", None)
+        if estimator is not None and not (
+            callable(getattr(estimator, "update", None))
+            and callable(getattr(estimator, "reset", None))
+        ):
+            raise InputError(
+                "estimator",
+                f"<{type(estimator).__name__}>",
+                "an object with update(perceptions, pad_poses, t, *, stale, object_name, "
+                "mu) and reset() (e.g. LeverArmEstimator), or None",
+            )
         self.estimator = estimator or LeverArmEstimator(
             self.gravity_in_hand, mass_prior=float(getattr(task, "mass", task.object.mass))
         )
