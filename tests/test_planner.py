@@ -528,6 +528,50 @@ def test_task_decide_hook_overrides_the_default(hand):
     assert st.targets is not None and st.targets.method == "task"
 
 
+@pytest.mark.parametrize(
+    ("decision", "match"),
+    [
+        (dict(grip_force=20.0), r"Press\.decide\(\.\.\.\)\.grip_force=20.*grip_max 15 N"),
+        (dict(q_target=np.zeros(3)), r"decide\(\.\.\.\)\.q_target.*expected shape \(8,\)"),
+        (dict(pad_targets={"thumb": np.zeros(3)}), r"pad_targets key='thumb'"),
+        (dict(pad_targets={"left": [0.0, 0.1]}), r"pad_targets\['left'\].*shape \(3,\)"),
+    ],
+)
+def test_a_task_decision_beyond_the_limits_is_named(hand, decision, match):
+    """A task's Decision goes to the robot: a grip above the task's grip_max (its
+    actuator or damage limit), a joint target of another hand and a pad target of a
+    pad the hand lacks or of two coordinates are refused, naming the task (20 N was
+    commanded past the 15 N limit); the grip limit itself passes."""
+
+    class Press(Task):
+        name = "press"
+        answer: dict = {}
+
+        def decide(self, context):
+            return Decision("press", "test", **self.answer)
+
+    world, ws = _held(hand)
+    task = Press("hex_key", grip_max=15.0)
+    task.answer = dict(grip_force=15.0)
+    assert GraspPlanner(hand, task, use_detector=False).step(
+        ws.frames, world.q, ws.t
+    ).grip_force == pytest.approx(15.0)
+    task.answer = decision
+    with pytest.raises(InputError, match=match):
+        GraspPlanner(hand, task, use_detector=False).step(ws.frames, world.q, ws.t)
+
+
+@pytest.mark.parametrize(
+    ("grip", "error"),
+    [(-3.0, "NegativeValueError"), (math.nan, "NonFiniteError"), ("5", "InputError")],
+)
+def test_a_decision_grip_that_is_no_force_is_named(grip, error):
+    with pytest.raises(InputError, match="Decision.grip_force") as info:
+        Decision("hold", grip_force=grip)
+    assert type(info.value).__name__ == error
+    assert Decision("hold", grip_force=np.float32(2.5)).grip_force == 2.5
+
+
 def test_regrasp_targets_move_the_grasp_onto_the_cog(hand):
     """Placement toward the estimated COG: the planned pads straddle the COG line."""
     world, ws = _held(hand, offset=-0.02, tilt=np.deg2rad(5.0))

@@ -79,10 +79,12 @@ from .._arrays import cross3 as _cross3
 from .._arrays import frozen as _frozen
 from .._checks import (
     MAX_OBJECT_DISTANCE,
+    as_array,
     as_finite_float,
     check_gravity,
     check_int,
     check_name,
+    check_nonnegative,
     check_positive,
     check_range,
 )
@@ -198,10 +200,11 @@ class Decision:
     Attributes:
         action: one of :data:`ACTIONS`.
         reason: a short human-readable reason (shown in the trial log).
-        grip_force: grip/press force command per pad [N] (None: keep the default).
-        q_target: joint target [rad or m] (None: none).
-        pad_targets: pad name -> target position of the pad origin, hand base frame
-            [m] (None: none).
+        grip_force: grip/press force command per pad [N], >= 0 and at most the
+            task's ``grip_max`` (the planner refuses more) (None: keep the default).
+        q_target: joint target [rad or m], (nq,) of the planner's hand (None: none).
+        pad_targets: pad name (of the planner's hand) -> target position of the pad
+            origin, hand base frame [m], (3,) (None: none).
         data: task-specific numbers (kept in ``PlanStep.targets.data``).
     """
 
@@ -214,6 +217,10 @@ class Decision:
 
     def __post_init__(self) -> None:
         check_name("action", self.action, ACTIONS)
+        if self.grip_force is not None:  # a number in N (its upper bound: the planner's)
+            object.__setattr__(
+                self, "grip_force", check_nonnegative("Decision.grip_force", self.grip_force, "N")
+            )
 
 
 # ============================================================================ estimate
@@ -1178,6 +1185,7 @@ class GraspPlanner:
             )
             decision = self.task.decide(ctx)
             if isinstance(decision, Decision):
+                self._check_decision(decision)
                 action, reason = decision.action, decision.reason or reason
                 if decision.grip_force is not None:
                     grip = float(decision.grip_force)
@@ -1235,6 +1243,26 @@ class GraspPlanner:
         )
 
     # ------------------------------------------------------------------ internals
+    def _check_decision(self, decision: Decision) -> None:
+        """A task's :class:`Decision` within what the planner may command: a grip up to
+        the task's ``grip_max`` (the actuator or damage limit), a joint target of the
+        hand's ``nq`` finite values, pad targets of the hand's pads as (3,) points [m]
+        (a grip of 20 N past a 15 N limit, a NaN grip or a target of another hand went
+        to the robot unchecked)."""
+        where = f"{type(self.task).__name__}.decide(...)"
+        gmax = float(self.task.grip_max)
+        if decision.grip_force is not None and decision.grip_force > gmax:
+            raise InputError(
+                f"{where}.grip_force",
+                decision.grip_force,
+                f"a grip force in N up to the task's grip_max {gmax:g} N",
+            )
+        if decision.q_target is not None:
+            as_array(f"{where}.q_target", decision.q_target, (self.hand.nq,))
+        for p, x in (decision.pad_targets or {}).items():
+            check_name(f"{where}.pad_targets key", p, self.hand.pad_names)
+            as_array(f"{where}.pad_targets[{p!r}]", x, (3,))
+
     def _slip(self, perceptions, stale, poses) -> bool:
         """Slip: a patch at its friction/torsion limit, or the object moving on the pads.
 
