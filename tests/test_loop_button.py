@@ -434,6 +434,39 @@ def test_button_task_checks_its_options(option, name):
         world.task(start=[float("nan")] * 3)
 
 
+def test_button_task_refuses_a_map_in_mm_a_non_rigid_pose_and_wrong_types(hand):
+    """The map's panel pose and the hover point are where the pad is sent: in mm (the
+    hover 121 m from the hand base), or a rotation that is none, they are refused
+    naming the argument; a hand name or a missing panel is named too (an
+    AttributeError before). The world's own map, 0.13 m away, passes."""
+    w = ButtonWorld("button_round", 0, hand=hand)
+    T, n = w.nominal_transform_panel_to_hand, w.press_normal_in_hand
+    hover = w.pad_pose(w.hover_q).position
+    assert 0.05 < np.linalg.norm(hover) < 0.5 and 0.05 < np.linalg.norm(T[:3, 3]) < 0.5
+
+    def task(**kw):
+        args = dict(hand=w.hand, panel=w.panel, nominal=T, hover=hover) | kw
+        return ButtonTask(
+            "button_round", args["hand"], "index", args["panel"], args["nominal"], n, args["hover"]
+        )
+
+    assert task().hover.tolist() == hover.tolist()
+    t_mm = T.copy()
+    t_mm[:3, 3] *= 1e3
+    with pytest.raises(InputError, match=r"nominal_transform_panel_to_hand=.*given in mm"):
+        task(nominal=t_mm)
+    with pytest.raises(InputError, match=r"hover_position_in_hand=.*within 1 m.*given in mm"):
+        task(hover=hover * 1e3)
+    scaled = T.copy()
+    scaled[:3, :3] *= 2.0
+    with pytest.raises(InputError, match=r"(?s)nominal_transform_panel_to_hand.*rigid transform"):
+        task(nominal=scaled)
+    with pytest.raises(InputError, match=r"hand='allegro_right'.*Hand"):
+        task(hand="allegro_right")
+    with pytest.raises(InputError, match=r"panel='<NoneType>'.*ButtonPanel"):
+        task(panel=None)
+
+
 def test_move_pad_names_its_argument():
     w = ButtonWorld("button_round", 0)
     with pytest.raises(InputError, match="position_in_hand"):

@@ -76,8 +76,16 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, as_finite_float, check_int, check_name, check_positive
-from ..exceptions import InputError
+from .._checks import (
+    MAX_OBJECT_DISTANCE,
+    as_array,
+    as_finite_float,
+    check_int,
+    check_name,
+    check_positive,
+)
+from ..exceptions import InputError, OutOfRangeError
+from ..objects.shapes import check_transform
 from ..sensor import get_pad
 from .base import Decision, DecisionContext, Task
 
@@ -583,7 +591,24 @@ class ButtonTask(Task):
         max_shifts: int = 2,
         crown_radius: float = 20e-3,
     ) -> None:
+        from ..hand import Hand
+        from ..objects import ButtonPanel
+
         check_name("object_name", object_name, BUTTON_OBJECTS)
+        # a hand name or a panel left out failed deep inside ("'str' object has no
+        # attribute 'pad'")
+        if not isinstance(hand, Hand):
+            raise InputError(
+                "hand",
+                hand if isinstance(hand, str) else f"<{type(hand).__name__}>",
+                "a tactile_grasp.hand.Hand (Hand.load(name))",
+            )
+        if not isinstance(panel, ButtonPanel):
+            raise InputError(
+                "panel",
+                f"<{type(panel).__name__}>",
+                "a tactile_grasp.objects.ButtonPanel (ButtonPanel.default())",
+            )
         b = panel.button(object_name)
         super().__init__(
             object_name,
@@ -604,9 +629,26 @@ class ButtonTask(Task):
         #: the planner's model of its fingertip: crown radius [m], elastomer E* [Pa]
         self.crown_radius = check_positive("crown_radius", crown_radius, "m")
         self.modulus = float(tpad.E / (1.0 - tpad.nu**2))
-        self.nominal = as_array(
-            "nominal_transform_panel_to_hand", nominal_transform_panel_to_hand, (4, 4)
+        # the map's pose and the hover point are where the pad is sent: a rotation that
+        # is none, or a translation in mm (the hover 133 m away), went to the hand
+        self.nominal = np.array(
+            check_transform("nominal_transform_panel_to_hand", nominal_transform_panel_to_hand)
         )
+        for what, x in (
+            ("nominal_transform_panel_to_hand", self.nominal[:3, 3]),
+            (
+                "hover_position_in_hand",
+                as_array("hover_position_in_hand", hover_position_in_hand, (3,)),
+            ),
+        ):
+            d = float(np.linalg.norm(x))
+            if d > MAX_OBJECT_DISTANCE:
+                raise OutOfRangeError(
+                    what,
+                    x.tolist(),
+                    f"a position in m within {MAX_OBJECT_DISTANCE:g} m of the hand base",
+                    f"{d:.3g} m away: given in mm?",
+                )
         n = as_array("press_normal_in_hand", press_normal_in_hand, (3,))
         if not np.linalg.norm(n) > 1e-9:
             raise InputError("press_normal_in_hand", n.tolist(), "a non-zero direction")
