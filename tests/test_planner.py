@@ -572,6 +572,12 @@ def test_a_decision_grip_that_is_no_force_is_named(grip, error):
     assert Decision("hold", grip_force=np.float32(2.5)).grip_force == 2.5
 
 
+def test_a_task_of_an_object_not_in_the_catalogue_names_object_name():
+    with pytest.raises(UnknownNameError, match=r"object_name='hammer'.*screwdriver"):
+        Task("hammer")
+    assert Task("screwdriver").mass == pytest.approx(0.13847625028295668)
+
+
 def test_regrasp_targets_move_the_grasp_onto_the_cog(hand):
     """Placement toward the estimated COG: the planned pads straddle the COG line."""
     world, ws = _held(hand, offset=-0.02, tilt=np.deg2rad(5.0))

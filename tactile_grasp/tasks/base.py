@@ -65,6 +65,7 @@ from .._checks import (
     MAX_PATCH_RADIUS,
     as_array,
     check_grip_force,
+    check_name,
     check_nonnegative,
     check_positive,
 )
@@ -165,8 +166,10 @@ class Task:
         grip_max: float = 15.0,
         requires_closure: bool = True,
     ) -> None:
-        from ..objects import get_object
+        from ..objects import OBJECT_NAMES, get_object
 
+        # named as the task's argument (get_object's error named it "name")
+        check_name("object_name", object_name, OBJECT_NAMES)
         self.object_name = str(object_name)
         self.object = get_object(self.object_name)
         self.pads = None if pads is None else self._check_pads(pads)
