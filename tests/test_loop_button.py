@@ -217,6 +217,69 @@ def test_same_seed_same_result():
     assert da == db
 
 
+def test_a_planner_reset_starts_the_button_task_anew(hand):
+    """``GraspPlanner.reset()`` resets the task's own state too (its phase, command and
+    counts): the planner reused on a new panel steps as a fresh one, target for target
+    (the task kept its phase and the pad's commanded depth; a press ended "done" held
+    on "done" for the whole next trial, 300 steps)."""
+    from tactile_grasp.planning import GraspPlanner
+
+    def run(planner, task, world, n):
+        obs, out = world.settle(), []
+        for _ in range(n):
+            st = planner.step({world.pad_name: obs.frame}, obs.q, obs.t)
+            target = st.targets.pad_targets[world.pad_name] if st.targets else None
+            out.append((st.action, st.reason, None if target is None else target.tolist()))
+            obs = world.move_pad(target) if target is not None else world.settle()
+        return out
+
+    def world():
+        return ButtonWorld("button_round", 3, "none", hand=hand)
+
+    w = world()
+    task = w.task()
+    reused = GraspPlanner(w.hand, task, estimator=task.estimator, use_detector=False)
+    run(reused, task, w, 20)
+    assert task.phase == "locate" and task.depth() > 2e-3  # touched at 1.3 N
+    task.phase = "done"  # as after a release
+    reused.reset()
+    assert task.phase == "touch" and task.depth() == 0.0 and task.locate_rounds == 0
+    w2 = world()
+    fresh_task = w2.task()
+    fresh = GraspPlanner(w2.hand, fresh_task, estimator=fresh_task.estimator, use_detector=False)
+    want = run(fresh, fresh_task, w2, 24)  # touch, locate, re-centre, touch again
+    assert any(a == "recentre" for a, _, _ in want)
+    assert run(reused, task, world(), 24) == want
+
+
+def test_the_planner_takes_the_button_tasks_own_estimator(hand):
+    """``GraspPlanner(hand, task)`` without ``estimator=`` plans a button task with its
+    ButtonEstimator: the touch is confirmed on the first two frames whose summed
+    normal force reaches PROBE_FORCE (the ideal frames' truth). With the lever-arm
+    estimator the task saw no contact and pressed blind to its 8 mm abort (13.8 N on the
+    cap at 7.8 mm, three neighbours triggered); an estimator without update/reset is
+    named."""
+    from tactile_grasp.planning import GraspPlanner
+    from tactile_grasp.tasks.button import PROBE_FORCE
+
+    w = ButtonWorld("button_round", 3, "none", hand=hand)
+    task = w.task()
+    planner = GraspPlanner(w.hand, task, use_detector=False)
+    assert planner.estimator is task.estimator
+    obs, forces = w.settle(), []
+    for _ in range(40):
+        forces.append(float(obs.ideal_frame.forces[..., 2].sum()))
+        st = planner.step({w.pad_name: obs.frame}, obs.q, obs.t)
+        if st.action == "hold":
+            break
+        obs = w.move_pad(st.targets.pad_targets[w.pad_name])
+    assert st.reason.endswith("confirming the touch")
+    assert forces[-1] >= PROBE_FORCE > max(forces[:-1])
+    assert not w.triggered
+    with pytest.raises(InputError, match="estimator.*update"):
+        GraspPlanner(w.hand, task, estimator=object(), use_detector=False)
+
+
 def test_recentring_prevents_a_neighbour_trigger():
     """3 mm toward button_round_2: pressing where the approach landed triggers the
     neighbour (reported as the failure), re-centring on the fitted cap does not."""
@@ -369,6 +432,39 @@ def test_button_task_checks_its_options(option, name):
         world.task(**option)
     with pytest.raises(InputError, match="hover_position_in_hand"):
         world.task(start=[float("nan")] * 3)
+
+
+def test_button_task_refuses_a_map_in_mm_a_non_rigid_pose_and_wrong_types(hand):
+    """The map's panel pose and the hover point are where the pad is sent: in mm (the
+    hover 121 m from the hand base), or a rotation that is none, they are refused
+    naming the argument; a hand name or a missing panel is named too (an
+    AttributeError before). The world's own map, 0.13 m away, passes."""
+    w = ButtonWorld("button_round", 0, hand=hand)
+    T, n = w.nominal_transform_panel_to_hand, w.press_normal_in_hand
+    hover = w.pad_pose(w.hover_q).position
+    assert 0.05 < np.linalg.norm(hover) < 0.5 and 0.05 < np.linalg.norm(T[:3, 3]) < 0.5
+
+    def task(**kw):
+        args = dict(hand=w.hand, panel=w.panel, nominal=T, hover=hover) | kw
+        return ButtonTask(
+            "button_round", args["hand"], "index", args["panel"], args["nominal"], n, args["hover"]
+        )
+
+    assert task().hover.tolist() == hover.tolist()
+    t_mm = T.copy()
+    t_mm[:3, 3] *= 1e3
+    with pytest.raises(InputError, match=r"nominal_transform_panel_to_hand=.*given in mm"):
+        task(nominal=t_mm)
+    with pytest.raises(InputError, match=r"hover_position_in_hand=.*within 1 m.*given in mm"):
+        task(hover=hover * 1e3)
+    scaled = T.copy()
+    scaled[:3, :3] *= 2.0
+    with pytest.raises(InputError, match=r"(?s)nominal_transform_panel_to_hand.*rigid transform"):
+        task(nominal=scaled)
+    with pytest.raises(InputError, match=r"hand='allegro_right'.*Hand"):
+        task(hand="allegro_right")
+    with pytest.raises(InputError, match=r"panel='<NoneType>'.*ButtonPanel"):
+        task(panel=None)
 
 
 def test_move_pad_names_its_argument():

@@ -79,10 +79,12 @@ from .._arrays import cross3 as _cross3
 from .._arrays import frozen as _frozen
 from .._checks import (
     MAX_OBJECT_DISTANCE,
+    as_array,
     as_finite_float,
     check_gravity,
     check_int,
     check_name,
+    check_nonnegative,
     check_positive,
     check_range,
 )
@@ -198,10 +200,11 @@ class Decision:
     Attributes:
         action: one of :data:`ACTIONS`.
         reason: a short human-readable reason (shown in the trial log).
-        grip_force: grip/press force command per pad [N] (None: keep the default).
-        q_target: joint target [rad or m] (None: none).
-        pad_targets: pad name -> target position of the pad origin, hand base frame
-            [m] (None: none).
+        grip_force: grip/press force command per pad [N], >= 0 and at most the
+            task's ``grip_max`` (the planner refuses more) (None: keep the default).
+        q_target: joint target [rad or m], (nq,) of the planner's hand (None: none).
+        pad_targets: pad name (of the planner's hand) -> target position of the pad
+            origin, hand base frame [m], (3,) (None: none).
         data: task-specific numbers (kept in ``PlanStep.targets.data``).
     """
 
@@ -214,6 +217,10 @@ class Decision:
 
     def __post_init__(self) -> None:
         check_name("action", self.action, ACTIONS)
+        if self.grip_force is not None:  # a number in N (its upper bound: the planner's)
+            object.__setattr__(
+                self, "grip_force", check_nonnegative("Decision.grip_force", self.grip_force, "N")
+            )
 
 
 # ============================================================================ estimate
@@ -385,8 +392,10 @@ class GraspPlanner:
             integer >= 1, the frames its estimate needs; ``DEFAULT_MIN_FRAMES`` when
             absent) and ``keep_on_regrasp()`` (called by :meth:`regrasp_done` instead
             of ``reset()``, for an estimate a re-grasp leaves true: the knob's axis and
-            angle, :class:`~tactile_grasp.tasks.knob.KnobGraspEstimator`); default
-            :class:`LeverArmEstimator` with the task object's catalogue mass as prior.
+            angle, :class:`~tactile_grasp.tasks.knob.KnobGraspEstimator`); default: the
+            task's own ``task.estimator`` when it has one (``ButtonTask``'s
+            :class:`~tactile_grasp.tasks.button.ButtonEstimator`), else
+            :class:`LeverArmEstimator` with the task's mass as prior.
         calibrations: pad -> :class:`~tactile_grasp.sensor.Calibration` for
             temperature/offset compensation of the measured frames.
         gravity_in_hand: gravity in the hand base frame [m/s^2], (3,), of norm in
@@ -619,6 +628,22 @@ class GraspPlanner:
         #: calls of the detector that raised (the loop goes on without their names)
         self.detector_failures = 0
         self._detector_failed = False
+        if estimator is None:
+            # a task of its own estimator (ButtonTask's ButtonEstimator): the lever-arm
+            # estimator's pinch estimate has no button fields, and the button task then
+            # pressed blind to its 8 mm abort (no touch seen: 13.8 N on the cap, three
+            # neighbours triggered)
+            estimator = getattr(task, "estimator", None)
+        if estimator is not None and not (
+            callable(getattr(estimator, "update", None))
+            and callable(getattr(estimator, "reset", None))
+        ):
+            raise InputError(
+                "estimator",
+                f"<{type(estimator).__name__}>",
+                "an object with update(perceptions, pad_poses, t, *, stale, object_name, "
+                "mu) and reset() (e.g. LeverArmEstimator), or None",
+            )
         self.estimator = estimator or LeverArmEstimator(
             self.gravity_in_hand, mass_prior=float(getattr(task, "mass", task.object.mass))
         )
@@ -638,7 +663,7 @@ class GraspPlanner:
         self._placement = None
         self._qp = None
         self._qp_key = None
-        self.reset()
+        self._reset_grasp()
 
     def _check_calibrations(self, calibrations: Any) -> dict[str, Any]:
         """``calibrations`` as a dict pad -> :class:`~tactile_grasp.sensor.Calibration`
@@ -695,7 +720,17 @@ class GraspPlanner:
     def reset(self) -> None:
         """Forget everything about the current grasp (a new trial), the solvers' warm
         starts included: a planner reused through ``reset()`` gives a fresh one's
-        results, bit for bit."""
+        results, bit for bit. A task with state of its own gets its ``reset()`` called
+        too (:meth:`ButtonTask.reset <tactile_grasp.tasks.button.ButtonTask.reset>`:
+        its phase; a button pressed once held on ``"done"`` in the next trial)."""
+        task_reset = getattr(self.task, "reset", None)
+        if callable(task_reset):
+            task_reset()
+        self._reset_grasp()
+
+    def _reset_grasp(self) -> None:
+        """The planner's own state of :meth:`reset` (the task's is left alone: a new
+        planner takes its task as given)."""
         self.estimator.reset()
         self._qp = None  # the QP's OSQP workspace (rebuilt on the next solve)
         self._qp_key = None
@@ -1123,7 +1158,7 @@ class GraspPlanner:
         }
         slipping = self._slip(perceptions, stale, poses)
         # -- 3. QP
-        contacts = self.task.contacts_from_frames(perceptions, poses, est)
+        contacts = self._at_planner_mu(self.task.contacts_from_frames(perceptions, poses, est))
         sol, grip_req, binding = None, math.nan, ()
         torques = None
         qp_ok = False
@@ -1171,6 +1206,7 @@ class GraspPlanner:
             )
             decision = self.task.decide(ctx)
             if isinstance(decision, Decision):
+                self._check_decision(decision)
                 action, reason = decision.action, decision.reason or reason
                 if decision.grip_force is not None:
                     grip = float(decision.grip_force)
@@ -1228,6 +1264,26 @@ class GraspPlanner:
         )
 
     # ------------------------------------------------------------------ internals
+    def _check_decision(self, decision: Decision) -> None:
+        """A task's :class:`Decision` within what the planner may command: a grip up to
+        the task's ``grip_max`` (the actuator or damage limit), a joint target of the
+        hand's ``nq`` finite values, pad targets of the hand's pads as (3,) points [m]
+        (a grip of 20 N past a 15 N limit, a NaN grip or a target of another hand went
+        to the robot unchecked)."""
+        where = f"{type(self.task).__name__}.decide(...)"
+        gmax = float(self.task.grip_max)
+        if decision.grip_force is not None and decision.grip_force > gmax:
+            raise InputError(
+                f"{where}.grip_force",
+                decision.grip_force,
+                f"a grip force in N up to the task's grip_max {gmax:g} N",
+            )
+        if decision.q_target is not None:
+            as_array(f"{where}.q_target", decision.q_target, (self.hand.nq,))
+        for p, x in (decision.pad_targets or {}).items():
+            check_name(f"{where}.pad_targets key", p, self.hand.pad_names)
+            as_array(f"{where}.pad_targets[{p!r}]", x, (3,))
+
     def _slip(self, perceptions, stale, poses) -> bool:
         """Slip: a patch at its friction/torsion limit, or the object moving on the pads.
 
@@ -1275,6 +1331,31 @@ class GraspPlanner:
         ):
             slip = True
         return slip
+
+    def _at_planner_mu(self, contacts: tuple) -> tuple:
+        """The task's contacts at the planner's friction (module docstring, step 1): a
+        contact built with a larger ``mu`` than :attr:`mu` (the task's, when the named
+        object's catalogue friction is the smaller) gets :attr:`mu`, its soft-finger
+        ``gamma = (3 pi / 16) mu a`` scaled with it. (The tasks build their contacts
+        with their own ``mu``: a screwdriver named the knob planned at the steel's
+        0.7, not the smaller 0.5 the planner reported.)"""
+        mu = self._mu
+        if not any(c.mu > mu for c in contacts):
+            return contacts
+        from dataclasses import replace
+
+        return tuple(
+            c
+            if c.mu <= mu
+            else replace(
+                c,
+                mu=mu,
+                torsion_coefficient=(
+                    None if c.torsion_coefficient is None else c.torsion_coefficient * mu / c.mu
+                ),
+            )
+            for c in contacts
+        )
 
     def _solve(self, contacts, est):
         from ..grasp import ContactForceQP

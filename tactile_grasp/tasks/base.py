@@ -65,6 +65,7 @@ from .._checks import (
     MAX_PATCH_RADIUS,
     as_array,
     check_grip_force,
+    check_name,
     check_nonnegative,
     check_positive,
 )
@@ -165,8 +166,10 @@ class Task:
         grip_max: float = 15.0,
         requires_closure: bool = True,
     ) -> None:
-        from ..objects import get_object
+        from ..objects import OBJECT_NAMES, get_object
 
+        # named as the task's argument (get_object's error named it "name")
+        check_name("object_name", object_name, OBJECT_NAMES)
         self.object_name = str(object_name)
         self.object = get_object(self.object_name)
         self.pads = None if pads is None else self._check_pads(pads)
@@ -252,6 +255,13 @@ class Task:
         # the contact normal is the pad's outward normal (the patch's force direction
         # would include the friction shear)
         return tuple(patch_contact(p - cog, n, self.mu, area) for p, n, area in found)
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Start a new trial: :meth:`GraspPlanner.reset
+        <tactile_grasp.planning.planner.GraspPlanner.reset>` calls it. A task that
+        keeps state between steps (a phase, a command) forgets it here; the default
+        has none."""
 
     # ------------------------------------------------------------------ policy
     def decide(self, context: DecisionContext) -> Decision | None:
