@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -284,7 +286,9 @@ def test_recentring_prevents_a_neighbour_trigger():
     """3 mm toward button_round_2: pressing where the approach landed triggers the
     neighbour (reported as the failure), re-centring on the fitted cap does not."""
     cfg = ButtonWorldConfig(offset=(-3e-3, 0.0))
-    blind = run_trial("button_round", 0, config=cfg, recentre_tolerance=1.0, neighbour_limit=100.0)
+    blind = run_trial(
+        "button_round", 0, config=cfg, recentre_tolerance=math.inf, neighbour_limit=math.inf
+    )
     assert not blind.success
     assert "neighbour button_round_2 triggered" in blind.failure_reason
     assert "button_round_2" in blind.metrics["triggered"]
@@ -551,3 +555,31 @@ def test_a_failed_press_that_triggered_the_target_says_so():
     assert not r.success and "button_round" in r.metrics["triggered"]
     assert r.failure_reason.startswith("aborted: ")
     assert r.failure_reason.endswith("; the target had triggered")
+
+
+def test_button_task_guards_take_their_range_or_inf(hand):
+    """A neighbour limit above 1 lets a neighbour trigger before the task backs off, a
+    re-centring tolerance of 0.4 (mm typed as m) never re-centres and a crown radius of
+    20 (mm) made the Hertz contact 1000x too wide: each is refused, naming it; inf
+    switches a guard off."""
+    w = ButtonWorld("button_round", 0, hand=hand)
+    args = (w.hand, "index", w.panel, w.nominal_transform_panel_to_hand, w.press_normal_in_hand)
+    hover = w.pad_pose(w.hover_q).position
+
+    def task(**kw):
+        return ButtonTask("button_round", *args, hover, **kw)
+
+    for kw, text in (
+        ({"neighbour_limit": 1.5}, r"neighbour_limit=1.5: expected a number in \[0.0, 1.0\]"),
+        ({"neighbour_limit": 0.0}, r"neighbour_limit=0.0: expected a fraction in \(0, 1\]"),
+        ({"recentre_tolerance": 0.4}, r"recentre_tolerance=0.4: expected .*\(0.0, 0.05\) m"),
+        ({"crown_radius": 20.0}, r"crown_radius=20.0"),
+    ):
+        with pytest.raises(InputError, match=text):
+            task(**kw)
+    off = task(neighbour_limit=math.inf, recentre_tolerance=math.inf)
+    assert off.neighbour_force_limit == math.inf and off.recentre_tolerance == math.inf
+    t = task(neighbour_limit=1.0, recentre_tolerance=0.049, crown_radius=1.0)
+    assert t.neighbour_force_limit == pytest.approx(
+        min(b.switch.trigger_force for b in w.panel.buttons if b.name != "button_round")
+    )

@@ -81,8 +81,9 @@ from .._checks import (
     as_array,
     as_finite_float,
     check_int,
+    check_length,
     check_name,
-    check_positive,
+    check_range,
 )
 from ..exceptions import InputError, OutOfRangeError
 from ..objects.shapes import check_transform
@@ -562,12 +563,15 @@ class ButtonTask(Task):
         hover_position_in_hand: pad position of the hover pose [m].
         press_margin: stop when the target force reaches this times ``P A`` [-] (> 1).
         neighbour_limit: back off when the force on other caps reaches this fraction
-            of their trigger force [-].
+            of their trigger force [-], in (0, 1] (a neighbour would trigger before a
+            larger one acts), or ``math.inf``: never back off.
         recentre_tolerance: accept the cap position when the estimated offset is
-            below this [m].
+            below this [m], in (0, 0.05) m (a value in mm is refused), or
+            ``math.inf``: press where the approach landed.
         max_locate_rounds: touch-fit-move rounds at most.
         max_shifts: neighbour back-off shifts at most.
-        crown_radius: the fingertip's crown radius the planner assumes [m].
+        crown_radius: the fingertip's crown radius the planner assumes [m], at
+            most 1 m (a flat tip; 20 typed for 20 mm is refused).
     """
 
     name = "button"
@@ -627,7 +631,9 @@ class ButtonTask(Task):
         self.taxel_centres = tpad.taxel_centers()
         self.pad_size = tpad.size
         #: the planner's model of its fingertip: crown radius [m], elastomer E* [Pa]
-        self.crown_radius = check_positive("crown_radius", crown_radius, "m")
+        self.crown_radius = check_length(
+            "crown_radius", crown_radius, 1.0, "a fingertip crown radius in m"
+        )
         self.modulus = float(tpad.E / (1.0 - tpad.nu**2))
         # the map's pose and the hover point are where the pad is sent: a rotation that
         # is none, or a translation in mm (the hover 133 m away), went to the hand
@@ -658,8 +664,30 @@ class ButtonTask(Task):
         if not press_margin > 1.0:
             raise InputError("press_margin", press_margin, "a factor > 1")
         self.press_margin = press_margin
-        self.neighbour_limit = check_positive("neighbour_limit", neighbour_limit)
-        self.recentre_tolerance = check_positive("recentre_tolerance", recentre_tolerance, "m")
+        # math.inf switches a guard off; a finite value past its range is a slip (a
+        # neighbour limit of 1.5 let the neighbour trigger first; 0.4 typed for 0.4 mm
+        # never re-centred)
+        self.neighbour_limit = (
+            math.inf
+            if neighbour_limit == math.inf
+            else check_range("neighbour_limit", neighbour_limit, 0.0, 1.0, unit="(or inf: off)")
+        )
+        if not self.neighbour_limit > 0.0:
+            raise OutOfRangeError(
+                "neighbour_limit", neighbour_limit, "a fraction in (0, 1], or inf (off)"
+            )
+        self.recentre_tolerance = (
+            math.inf
+            if recentre_tolerance == math.inf
+            else check_range(
+                "recentre_tolerance",
+                recentre_tolerance,
+                0.0,
+                0.05,
+                inclusive=False,
+                unit="m (or inf: off; in mm?)",
+            )
+        )
         self.max_locate_rounds = check_int("max_locate_rounds", max_locate_rounds, 1)
         self.max_shifts = check_int("max_shifts", max_shifts, 0)
         #: paper Eq. 4: required contact pressure of this button type [Pa] times the
