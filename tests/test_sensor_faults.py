@@ -185,3 +185,19 @@ def test_an_overloaded_dead_taxel_is_dead_not_saturated(pad):
     f[r, c, 2] = 3.0 * pad.normal_range  # would clip, but the taxel reads nothing
     out = s.read(TactileFrame(f, pad))
     assert np.isnan(out.forces[r, c]).all() and not out.saturated.any()
+
+
+def test_reference_temperature_is_in_kelvin_within_the_frames_range(pad):
+    """A reference of 20 (a room temperature in degC) was taken as 20 K: every reading
+    at 293.15 K then lay 273 K off it, the default preset's -0.2 %/K gain reading
+    1 - 0.002 * 273.15 = 0.45 of the load. It is refused, naming it, with its kelvin."""
+    with pytest.raises(InputError, match=r"reference_temperature=20.0: .*293\.15 K"):
+        FaultConfig(reference_temperature=20.0)
+    for bad in (199.0, 401.0, float("nan")):
+        with pytest.raises(InputError, match="reference_temperature"):
+            get_faults("default").with_(reference_temperature=bad)
+    # a reference in range: no temperature terms at it, the mean gain slope 20 K off it
+    fc = FaultConfig(temp_gain_mean=-0.002, reference_temperature=300.0)
+    s = TactileSensor(pad, fc, seed=0)
+    np.testing.assert_allclose(s.gain(300.0), 1.0, atol=1e-15)
+    np.testing.assert_allclose(s.gain(320.0), 1.0 - 0.002 * 20.0, atol=1e-12)

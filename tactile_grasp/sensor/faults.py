@@ -46,11 +46,10 @@ from .._checks import (
     check_flag,
     check_name,
     check_nonnegative,
-    check_positive,
     check_range,
     check_seed,
 )
-from ..exceptions import InputError
+from ..exceptions import InputError, OutOfRangeError
 from .frame import TEMPERATURE_RANGE, TactileFrame
 from .pad import TactilePad, get_pad
 
@@ -77,7 +76,8 @@ class FaultConfig:
             kelvin [1/K].
         temp_gain_mean: mean relative gain temperature coefficient [1/K].
         temp_gain_std: spread of the relative gain temperature coefficient [1/K].
-        reference_temperature: temperature at which the temperature terms vanish [K].
+        reference_temperature: temperature at which the temperature terms vanish [K], in
+            ``TEMPERATURE_RANGE`` (200-400 K: 20 is no 20 degC).
     """
 
     noise: float = 0.0
@@ -117,11 +117,18 @@ class FaultConfig:
             "temp_gain_mean",
             check_range("temp_gain_mean", self.temp_gain_mean, -0.05, 0.05, unit="1/K"),
         )
-        set_(
-            self,
-            "reference_temperature",
-            check_positive("reference_temperature", self.reference_temperature, "K"),
-        )
+        # in kelvin, in the range frames and readings are taken at: 20 (a room
+        # temperature in degC) put every reading 273 K off its reference
+        t_ref = as_finite_float("reference_temperature", self.reference_temperature)
+        lo, hi = TEMPERATURE_RANGE
+        if not lo <= t_ref <= hi:
+            raise OutOfRangeError(
+                "reference_temperature",
+                self.reference_temperature,
+                f"a temperature in K in [{lo:g}, {hi:g}] (TEMPERATURE_RANGE)",
+                f"in degC? {t_ref:g} degC = {t_ref + 273.15:g} K" if -60 <= t_ref <= 120 else "",
+            )
+        set_(self, "reference_temperature", t_ref)
         check_name("dead_mode", self.dead_mode, _DEAD_MODES)
         check_flag("saturation", self.saturation)
 
