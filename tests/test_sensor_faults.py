@@ -201,3 +201,22 @@ def test_reference_temperature_is_in_kelvin_within_the_frames_range(pad):
     s = TactileSensor(pad, fc, seed=0)
     np.testing.assert_allclose(s.gain(300.0), 1.0, atol=1e-15)
     np.testing.assert_allclose(s.gain(320.0), 1.0 - 0.002 * 20.0, atol=1e-12)
+
+
+def test_fractions_of_full_scale_refuse_a_percentage(pad):
+    """noise=2 meant 2 %: it was taken as 200 % of full scale, a noise twice the range
+    (the CLI's --noise takes [0, 1) only). The fractions and temperature coefficients
+    are bounded, naming the argument; values in range keep their stated meaning."""
+    for name in ("noise", "offset_std", "gain_std"):
+        with pytest.raises(InputError, match=rf"{name}=2: expected a fraction in \[0, 1\).*0\.02"):
+            FaultConfig(**{name: 2})
+        with pytest.raises(InputError, match=name):
+            FaultConfig(**{name: 1.0})
+    for name in ("temp_offset_std", "temp_gain_std"):
+        with pytest.raises(InputError, match=name):
+            FaultConfig(**{name: 0.3})
+    # a 2 % noise in range: its standard deviation is 2 % of each axis' full scale
+    s = TactileSensor(pad, FaultConfig(noise=0.02), seed=1)
+    zero = np.zeros(pad.shape + (3,))
+    err = np.stack([s.measure(zero, 293.15, float(i))[0] for i in range(30)])
+    np.testing.assert_allclose(err.reshape(-1, 3).std(axis=0), 0.02 * pad.full_scale, rtol=0.05)

@@ -62,6 +62,9 @@ _DEAD_MODES = ("nan", "zero")
 class FaultConfig:
     """Switchable sensor non-idealities (fractions are of the per-axis full scale).
 
+    ``noise``, ``offset_std`` and ``gain_std`` are fractions in [0, 1) (2 for 2 % is
+    refused); the temperature coefficients lie within 0.05 per kelvin.
+
     Attributes:
         noise: white-noise standard deviation, fraction of full scale [-].
         crosstalk: fraction of each 4-neighbour's force added to a taxel [-].
@@ -96,15 +99,17 @@ class FaultConfig:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        for name in (
-            "noise",
-            "offset_std",
-            "gain_std",
-            "drift_rate",
-            "temp_offset_std",
-            "temp_gain_std",
-        ):
-            set_(self, name, check_nonnegative(name, getattr(self, name)))
+        for name in ("noise", "offset_std", "gain_std"):
+            # fractions (of full scale; the gain's relative): 1 is an error as large as
+            # the whole range, and 2 for 2 % a percentage (the CLI's --noise: [0, 1))
+            value = check_nonnegative(name, getattr(self, name))
+            if value >= 1.0:
+                hint = f"a percentage? {value:g} % = {value / 100:g}" if value < 100 else ""
+                raise OutOfRangeError(name, getattr(self, name), "a fraction in [0, 1)", hint)
+            set_(self, name, value)
+        set_(self, "drift_rate", check_nonnegative("drift_rate", self.drift_rate))
+        for name in ("temp_offset_std", "temp_gain_std"):  # temp_gain_mean's bound
+            set_(self, name, check_range(name, getattr(self, name), 0.0, 0.05, unit="1/K"))
         set_(self, "crosstalk", check_range("crosstalk", self.crosstalk, 0.0, 0.2))
         set_(self, "dead_fraction", check_range("dead_fraction", self.dead_fraction, 0.0, 1.0))
         set_(
