@@ -220,3 +220,25 @@ def test_fractions_of_full_scale_refuse_a_percentage(pad):
     zero = np.zeros(pad.shape + (3,))
     err = np.stack([s.measure(zero, 293.15, float(i))[0] for i in range(30)])
     np.testing.assert_allclose(err.reshape(-1, 3).std(axis=0), 0.02 * pad.full_scale, rtol=0.05)
+
+
+def test_measure_takes_finite_forces_only(pad):
+    """An inf force was read as a saturated full-scale taxel (clipped, no error), a NaN
+    spread by the crosstalk to the four neighbours, and text failed in numpy without the
+    argument's name. Each is an InputError naming ``forces``; finite forces read as
+    the model says (crosstalk 3 %: the neighbours read 3 % of the taxel)."""
+    s = TactileSensor(pad, FaultConfig(crosstalk=0.03), seed=0)
+    f = np.zeros(pad.shape + (3,))
+    for value, kind in ((np.inf, "inf"), (np.nan, "NaN")):
+        bad = f.copy()
+        bad[5, 6, 2] = value
+        with pytest.raises(InputError, match=rf"forces='<1 of 768 values {kind}>'"):
+            s.measure(bad, 293.15, 0.0)
+    with pytest.raises(InputError, match="forces="):
+        s.measure("0.1 N", 293.15, 0.0)
+    with pytest.raises(InputError, match=r"forces=.*shape \(16, 16, 3\)"):
+        s.measure(np.zeros((16, 16)), 293.15, 0.0)
+    f[5, 6, 2] = 0.4
+    m, sat = s.measure(f, 293.15, 0.0)
+    assert m[5, 6, 2] == pytest.approx(0.4) and m[4, 6, 2] == pytest.approx(0.012)
+    assert not sat.any() and f[4, 6, 2] == 0.0  # the caller's array is left alone

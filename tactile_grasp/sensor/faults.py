@@ -42,6 +42,7 @@ import numpy as np
 
 from .._arrays import neighbour_sum as _neighbour_sum
 from .._checks import (
+    as_array,
     as_finite_float,
     check_flag,
     check_name,
@@ -311,7 +312,7 @@ class TactileSensor:
         """Measured forces and saturation mask for ideal taxel ``forces`` [N].
 
         Args:
-            forces: (rows, cols, 3) ideal forces (fx, fy, fn) [N].
+            forces: (rows, cols, 3) ideal forces (fx, fy, fn) [N], finite.
             temperature: pad temperature [K] in ``TEMPERATURE_RANGE``.
             timestamp: time of the reading [s], not earlier than the previous one.
 
@@ -319,11 +320,9 @@ class TactileSensor:
             (measured (rows, cols, 3) [N], saturated (rows, cols) bool).
         """
         pad, fc = self.pad, self.faults
-        f = np.array(forces, dtype=float)
-        if f.shape != (pad.rows, pad.cols, 3):
-            from ..exceptions import ShapeError
-
-            raise ShapeError("forces", f.shape, f"({pad.rows}, {pad.cols}, 3)")
+        # finite numbers: an inf was read as a saturated full-scale taxel, a NaN spread
+        # to the four neighbours by the crosstalk (an ideal force is never NaN)
+        f = as_array("forces", forces, (pad.rows, pad.cols, 3)).copy()
         T = check_range("temperature", temperature, *TEMPERATURE_RANGE, unit="K")
         t = as_finite_float("timestamp", timestamp)
         if self._last_time is not None and t < self._last_time:
