@@ -489,3 +489,22 @@ def test_contact_torsion_is_the_moment_of_the_whole_traction_field(pad):
     assert moment(f.conforming) > 2e-4
     assert fr.truth.contact_torsion == pytest.approx(moment(f.traction), rel=1e-9)
     assert fr.torsion == pytest.approx(1e-3, rel=1e-3)
+
+
+def test_friction_coefficient_of_a_percentage_is_refused(pad):
+    """mu=60.5 (a percentage typed for 0.605) made a contact no load could slide: a tangential
+    load of 1.5 mu_true N held in stick. It is refused naming obj.material.mu (the
+    friction cones' MAX_MU, 5); 0, a frictionless indenter, and 0.5 keep their physics:
+    at 0.5 a load of 1.5 N on a 2 N press slides, carrying mu N = 1.0 N."""
+    from tactile_grasp.sensor.indenters import IndenterMaterial
+
+    for mu in (60.5, 5.01):
+        obj, T = sphere_object(10e-3, IndenterMaterial(mu=mu))
+        with pytest.raises(OutOfRangeError, match=rf"obj.material.mu={mu!r}: .*percentage"):
+            simulate(pad, obj, T, normal_force=2.0)
+    obj, T = sphere_object(10e-3, IndenterMaterial(mu=0.5))
+    fr = simulate(pad, obj, T, normal_force=2.0, tangential_force=(1.5, 0.0))
+    assert fr.truth.gross_slip and fr.total_force[0] == pytest.approx(1.0, rel=1e-3)
+    obj, T = sphere_object(10e-3, IndenterMaterial(mu=0.0))
+    fr = simulate(pad, obj, T, normal_force=2.0)
+    assert fr.total_force[2] == pytest.approx(2.0) and fr.truth.friction_coefficient == 0.0

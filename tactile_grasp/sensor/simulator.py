@@ -362,6 +362,23 @@ def check_pose_arguments(
         )
 
 
+def _check_material_mu(mu: Any) -> float:
+    """The object's friction coefficient in [0, ``MAX_MU``] (0: a frictionless
+    indenter; more than ``MAX_MU``, 5, is a percentage: 60 for 0.6 made a contact that
+    never slides), or an :class:`OutOfRangeError` naming ``obj.material.mu``."""
+    from ..contact.friction import MAX_MU
+
+    out = check_nonnegative("obj.material.mu", mu)
+    if out > MAX_MU:
+        raise OutOfRangeError(
+            "obj.material.mu",
+            mu,
+            f"a friction coefficient in [0, {MAX_MU:g}] (a plain number)",
+            "a percentage?",
+        )
+    return out
+
+
 def _effective_modulus(pad: TactilePad, material: Any) -> float:
     from ..contact.hertz import effective_modulus
 
@@ -491,7 +508,7 @@ class PadSimulator:
         temperature = check_range("temperature", temperature, *TEMPERATURE_RANGE, unit="K")
         timestamp = as_finite_float("timestamp", timestamp)
         material = obj.material
-        mu = check_nonnegative("obj.material.mu", getattr(material, "mu", 0.5))
+        mu = _check_material_mu(getattr(material, "mu", 0.5))
 
         # 1. geometry
         sample = obj.shape.surface_below(self.x, self.y, T)
