@@ -93,3 +93,18 @@ def test_gross_slip_displacement_is_the_slip_onset_along_the_sliding_direction()
     np.testing.assert_allclose(
         sol.displacement, [0.0, mu * p.max() / k], atol=1e-3 * mu * p.max() / k
     )
+
+
+def test_negative_pressure_is_refused_zero_pressure_carries_nothing():
+    """A negative cell pressure gave a negative Coulomb cap: that cell carried -5000 Pa
+    against the slip, the others 3000 Pa each, and the solve reported convergence. It
+    is refused naming ``pressure``; a cell at zero pressure carries no shear."""
+    from tactile_grasp.exceptions import NegativeValueError
+
+    pts = np.array([[0.0, 0.0], [1e-3, 0.0], [-1e-3, 0.0]])
+    with pytest.raises(NegativeValueError, match=r"pressure='<min -10000 Pa>'"):
+        solve_brush_traction([1e4, -1e4, 1e4], pts, 1e-8, 0.5, 1e8, [1e-5, 0.0], 0.0)
+    sol = solve_brush_traction([1e4, 0.0, 1e4], pts, 1e-8, 0.5, 1e8, [1e-5, 0.0], 0.0)
+    # two loaded cells in stick share the load: 1e-5 N / (2 x 1e-8 m^2) = 500 Pa each
+    np.testing.assert_allclose(sol.traction[:, 0], [500.0, 0.0, 500.0], rtol=1e-9)
+    assert sol.force[0] == pytest.approx(1e-5) and sol.slipping.tolist() == [False, True, False]

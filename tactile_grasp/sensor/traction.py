@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import as_array, as_finite_float, check_nonnegative, check_positive
-from ..exceptions import ShapeError
+from ..exceptions import NegativeValueError, ShapeError
 
 __all__ = ["BrushSolution", "solve_brush_traction"]
 
@@ -110,7 +110,8 @@ def solve_brush_traction(
     """Solve the brush stick-slip problem on the contact cells.
 
     Args:
-        pressure: (n,) contact pressure p > 0 of the cells [Pa].
+        pressure: (n,) contact pressure p >= 0 of the cells [Pa] (a negative one is
+            refused: its Coulomb cap ``mu p`` would be negative).
         points: (n, 2) cell centres relative to the reference point (the centre of
             pressure) [m].
         cell_area: area of one cell [m²].
@@ -128,6 +129,10 @@ def solve_brush_traction(
         :class:`BrushSolution`.
     """
     p = as_array("pressure", pressure, (None,))
+    if p.size and p.min() < 0.0:  # a negative cap pulled the shear against the slip
+        raise NegativeValueError(
+            "pressure", f"<min {float(p.min()):g} Pa>", "contact pressures >= 0 in Pa"
+        )
     r = as_array("points", points, (len(p), 2))
     area = check_positive("cell_area", cell_area, "m^2")
     mu = check_nonnegative("mu", mu)
