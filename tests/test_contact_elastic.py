@@ -416,3 +416,16 @@ def test_at_edge_means_the_border_cells_themselves():
         g = np.full((n, n), np.inf)
         g[rows, cols] = 0.0  # now reaching two opposite borders
         assert hs.solve(g, load=0.1, edge="ignore").at_edge
+
+
+def test_solve_normal_contact_names_a_gap_that_is_no_numbers():
+    """Text or a ragged list for the gap failed in numpy ('could not convert string to
+    float') without the argument; it is an InputError naming ``gap`` (as
+    ElasticHalfSpace.solve does), and a numeric gap still solves: a flat 4 x 4 block
+    of 0.1 mm cells under 0.1 N carries it at 0.1 / 16e-8 Pa on average."""
+    for bad in ("a gap", [[0.0, 0.0], [0.0]]):
+        with pytest.raises(InputError, match=r"gap=.*expected an array of numbers \[m\]"):
+            solve_normal_contact(bad, 1e-4, 1e6, load=1.0)
+    sol = solve_normal_contact(np.zeros((4, 4)), 1e-4, 1e6, load=0.1, edge="ignore")
+    assert sol.total_force == pytest.approx(0.1)
+    assert sol.pressure.mean() == pytest.approx(0.1 / 16e-8)

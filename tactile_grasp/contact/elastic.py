@@ -795,7 +795,10 @@ def solve_normal_contact(
         **kw: ``tol``, ``max_iter``, ``initial_pressure``, ``edge`` of
             :meth:`ElasticHalfSpace.solve`.
     """
-    h = np.asarray(gap, dtype=float)
+    try:
+        h = np.asarray(gap, dtype=float)
+    except (TypeError, ValueError) as exc:  # text or ragged: named as the solver does
+        raise InputError("gap", gap, "an array of numbers [m]") from exc
     if h.ndim != 2:
         raise ShapeError("gap", h.shape, "(ny, nx)")
     solver = _cached_solver(
