@@ -508,3 +508,22 @@ def test_friction_coefficient_of_a_percentage_is_refused(pad):
     obj, T = sphere_object(10e-3, IndenterMaterial(mu=0.0))
     fr = simulate(pad, obj, T, normal_force=2.0)
     assert fr.total_force[2] == pytest.approx(2.0) and fr.truth.friction_coefficient == 0.0
+
+
+def test_pad_simulator_options_are_a_flag_and_a_count(pad):
+    """warm_start="no" was bool("no") = True and max_iter=2.7 silently 2; both are
+    refused naming the argument. Valid options solve the same physics: a 10 mm sphere
+    under 2 N, warm or cold, carries 2 N with Hertz's approach within 1 %."""
+    for kw, name in (({"warm_start": "no"}, "warm_start"), ({"max_iter": 2.7}, "max_iter")):
+        with pytest.raises(InputError, match=name):
+            PadSimulator(pad, **kw)
+    with pytest.raises(InputError, match="max_iter=0"):
+        PadSimulator(pad, max_iter=0)
+    obj, T = sphere_object(10e-3)
+    ref = hertz_sphere(2.0, 10e-3, effective_modulus(pad.E, pad.nu, 200e9, 0.3))
+    for warm in (False, True):
+        fr = PadSimulator(pad, warm_start=warm, max_iter=np.int64(300)).simulate(
+            obj, T, normal_force=2.0
+        )
+        assert fr.total_force[2] == pytest.approx(2.0)
+        assert fr.truth.approach == pytest.approx(ref.approach, rel=0.01)

@@ -83,6 +83,7 @@ from .._checks import (
     as_array,
     as_finite_float,
     check_flag,
+    check_int,
     check_nonnegative,
     check_positive,
     check_range,
@@ -410,9 +411,10 @@ class PadSimulator:
         max_iter: int = 300,
     ):
         self.pad = get_pad(pad)
-        self.warm_start = bool(warm_start)
+        # a flag and a count: bool("no") was True, int(2.7) 2
+        self.warm_start = check_flag("warm_start", warm_start)
         self.tol = check_positive("tol", tol)
-        self.max_iter = int(max_iter)
+        self.max_iter = check_int("max_iter", max_iter, 1, "elastic solver iterations")
         self.x, self.y = self.pad.fine_centers()
         self.x.setflags(write=False)
         self.y.setflags(write=False)
