@@ -185,3 +185,60 @@ def test_an_overloaded_dead_taxel_is_dead_not_saturated(pad):
     f[r, c, 2] = 3.0 * pad.normal_range  # would clip, but the taxel reads nothing
     out = s.read(TactileFrame(f, pad))
     assert np.isnan(out.forces[r, c]).all() and not out.saturated.any()
+
+
+def test_reference_temperature_is_in_kelvin_within_the_frames_range(pad):
+    """A reference of 20 (a room temperature in degC) was taken as 20 K: every reading
+    at 293.15 K then lay 273 K off it, the default preset's -0.2 %/K gain reading
+    1 - 0.002 * 273.15 = 0.45 of the load. It is refused, naming it, with its kelvin."""
+    with pytest.raises(InputError, match=r"reference_temperature=20.0: .*293\.15 K"):
+        FaultConfig(reference_temperature=20.0)
+    for bad in (199.0, 401.0, float("nan")):
+        with pytest.raises(InputError, match="reference_temperature"):
+            get_faults("default").with_(reference_temperature=bad)
+    # a reference in range: no temperature terms at it, the mean gain slope 20 K off it
+    fc = FaultConfig(temp_gain_mean=-0.002, reference_temperature=300.0)
+    s = TactileSensor(pad, fc, seed=0)
+    np.testing.assert_allclose(s.gain(300.0), 1.0, atol=1e-15)
+    np.testing.assert_allclose(s.gain(320.0), 1.0 - 0.002 * 20.0, atol=1e-12)
+
+
+def test_fractions_of_full_scale_refuse_a_percentage(pad):
+    """noise=2 meant 2 %: it was taken as 200 % of full scale, a noise twice the range
+    (the CLI's --noise takes [0, 1) only). The fractions and temperature coefficients
+    are bounded, naming the argument; values in range keep their stated meaning."""
+    for name in ("noise", "offset_std", "gain_std"):
+        with pytest.raises(InputError, match=rf"{name}=2: expected a fraction in \[0, 1\).*0\.02"):
+            FaultConfig(**{name: 2})
+        with pytest.raises(InputError, match=name):
+            FaultConfig(**{name: 1.0})
+    for name in ("temp_offset_std", "temp_gain_std"):
+        with pytest.raises(InputError, match=name):
+            FaultConfig(**{name: 0.3})
+    # a 2 % noise in range: its standard deviation is 2 % of each axis' full scale
+    s = TactileSensor(pad, FaultConfig(noise=0.02), seed=1)
+    zero = np.zeros(pad.shape + (3,))
+    err = np.stack([s.measure(zero, 293.15, float(i))[0] for i in range(30)])
+    np.testing.assert_allclose(err.reshape(-1, 3).std(axis=0), 0.02 * pad.full_scale, rtol=0.05)
+
+
+def test_measure_takes_finite_forces_only(pad):
+    """An inf force was read as a saturated full-scale taxel (clipped, no error), a NaN
+    spread by the crosstalk to the four neighbours, and text failed in numpy without the
+    argument's name. Each is an InputError naming ``forces``; finite forces read as
+    the model says (crosstalk 3 %: the neighbours read 3 % of the taxel)."""
+    s = TactileSensor(pad, FaultConfig(crosstalk=0.03), seed=0)
+    f = np.zeros(pad.shape + (3,))
+    for value, kind in ((np.inf, "inf"), (np.nan, "NaN")):
+        bad = f.copy()
+        bad[5, 6, 2] = value
+        with pytest.raises(InputError, match=rf"forces='<1 of 768 values {kind}>'"):
+            s.measure(bad, 293.15, 0.0)
+    with pytest.raises(InputError, match="forces="):
+        s.measure("0.1 N", 293.15, 0.0)
+    with pytest.raises(InputError, match=r"forces=.*shape \(16, 16, 3\)"):
+        s.measure(np.zeros((16, 16)), 293.15, 0.0)
+    f[5, 6, 2] = 0.4
+    m, sat = s.measure(f, 293.15, 0.0)
+    assert m[5, 6, 2] == pytest.approx(0.4) and m[4, 6, 2] == pytest.approx(0.012)
+    assert not sat.any() and f[4, 6, 2] == 0.0  # the caller's array is left alone

@@ -42,15 +42,15 @@ import numpy as np
 
 from .._arrays import neighbour_sum as _neighbour_sum
 from .._checks import (
+    as_array,
     as_finite_float,
     check_flag,
     check_name,
     check_nonnegative,
-    check_positive,
     check_range,
     check_seed,
 )
-from ..exceptions import InputError
+from ..exceptions import InputError, OutOfRangeError
 from .frame import TEMPERATURE_RANGE, TactileFrame
 from .pad import TactilePad, get_pad
 
@@ -62,6 +62,9 @@ _DEAD_MODES = ("nan", "zero")
 @dataclass(frozen=True)
 class FaultConfig:
     """Switchable sensor non-idealities (fractions are of the per-axis full scale).
+
+    ``noise``, ``offset_std`` and ``gain_std`` are fractions in [0, 1) (2 for 2 % is
+    refused); the temperature coefficients lie within 0.05 per kelvin.
 
     Attributes:
         noise: white-noise standard deviation, fraction of full scale [-].
@@ -77,7 +80,8 @@ class FaultConfig:
             kelvin [1/K].
         temp_gain_mean: mean relative gain temperature coefficient [1/K].
         temp_gain_std: spread of the relative gain temperature coefficient [1/K].
-        reference_temperature: temperature at which the temperature terms vanish [K].
+        reference_temperature: temperature at which the temperature terms vanish [K], in
+            ``TEMPERATURE_RANGE`` (200-400 K: 20 is no 20 degC).
     """
 
     noise: float = 0.0
@@ -96,15 +100,17 @@ class FaultConfig:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        for name in (
-            "noise",
-            "offset_std",
-            "gain_std",
-            "drift_rate",
-            "temp_offset_std",
-            "temp_gain_std",
-        ):
-            set_(self, name, check_nonnegative(name, getattr(self, name)))
+        for name in ("noise", "offset_std", "gain_std"):
+            # fractions (of full scale; the gain's relative): 1 is an error as large as
+            # the whole range, and 2 for 2 % a percentage (the CLI's --noise: [0, 1))
+            value = check_nonnegative(name, getattr(self, name))
+            if value >= 1.0:
+                hint = f"a percentage? {value:g} % = {value / 100:g}" if value < 100 else ""
+                raise OutOfRangeError(name, getattr(self, name), "a fraction in [0, 1)", hint)
+            set_(self, name, value)
+        set_(self, "drift_rate", check_nonnegative("drift_rate", self.drift_rate))
+        for name in ("temp_offset_std", "temp_gain_std"):  # temp_gain_mean's bound
+            set_(self, name, check_range(name, getattr(self, name), 0.0, 0.05, unit="1/K"))
         set_(self, "crosstalk", check_range("crosstalk", self.crosstalk, 0.0, 0.2))
         set_(self, "dead_fraction", check_range("dead_fraction", self.dead_fraction, 0.0, 1.0))
         set_(
@@ -117,11 +123,18 @@ class FaultConfig:
             "temp_gain_mean",
             check_range("temp_gain_mean", self.temp_gain_mean, -0.05, 0.05, unit="1/K"),
         )
-        set_(
-            self,
-            "reference_temperature",
-            check_positive("reference_temperature", self.reference_temperature, "K"),
-        )
+        # in kelvin, in the range frames and readings are taken at: 20 (a room
+        # temperature in degC) put every reading 273 K off its reference
+        t_ref = as_finite_float("reference_temperature", self.reference_temperature)
+        lo, hi = TEMPERATURE_RANGE
+        if not lo <= t_ref <= hi:
+            raise OutOfRangeError(
+                "reference_temperature",
+                self.reference_temperature,
+                f"a temperature in K in [{lo:g}, {hi:g}] (TEMPERATURE_RANGE)",
+                f"in degC? {t_ref:g} degC = {t_ref + 273.15:g} K" if -60 <= t_ref <= 120 else "",
+            )
+        set_(self, "reference_temperature", t_ref)
         check_name("dead_mode", self.dead_mode, _DEAD_MODES)
         check_flag("saturation", self.saturation)
 
@@ -299,7 +312,7 @@ class TactileSensor:
         """Measured forces and saturation mask for ideal taxel ``forces`` [N].
 
         Args:
-            forces: (rows, cols, 3) ideal forces (fx, fy, fn) [N].
+            forces: (rows, cols, 3) ideal forces (fx, fy, fn) [N], finite.
             temperature: pad temperature [K] in ``TEMPERATURE_RANGE``.
             timestamp: time of the reading [s], not earlier than the previous one.
 
@@ -307,11 +320,9 @@ class TactileSensor:
             (measured (rows, cols, 3) [N], saturated (rows, cols) bool).
         """
         pad, fc = self.pad, self.faults
-        f = np.array(forces, dtype=float)
-        if f.shape != (pad.rows, pad.cols, 3):
-            from ..exceptions import ShapeError
-
-            raise ShapeError("forces", f.shape, f"({pad.rows}, {pad.cols}, 3)")
+        # finite numbers: an inf was read as a saturated full-scale taxel, a NaN spread
+        # to the four neighbours by the crosstalk (an ideal force is never NaN)
+        f = as_array("forces", forces, (pad.rows, pad.cols, 3)).copy()
         T = check_range("temperature", temperature, *TEMPERATURE_RANGE, unit="K")
         t = as_finite_float("timestamp", timestamp)
         if self._last_time is not None and t < self._last_time:

@@ -83,6 +83,7 @@ from .._checks import (
     as_array,
     as_finite_float,
     check_flag,
+    check_int,
     check_nonnegative,
     check_positive,
     check_range,
@@ -362,6 +363,23 @@ def check_pose_arguments(
         )
 
 
+def _check_material_mu(mu: Any) -> float:
+    """The object's friction coefficient in [0, ``MAX_MU``] (0: a frictionless
+    indenter; more than ``MAX_MU``, 5, is a percentage: 60 for 0.6 made a contact that
+    never slides), or an :class:`OutOfRangeError` naming ``obj.material.mu``."""
+    from ..contact.friction import MAX_MU
+
+    out = check_nonnegative("obj.material.mu", mu)
+    if out > MAX_MU:
+        raise OutOfRangeError(
+            "obj.material.mu",
+            mu,
+            f"a friction coefficient in [0, {MAX_MU:g}] (a plain number)",
+            "a percentage?",
+        )
+    return out
+
+
 def _effective_modulus(pad: TactilePad, material: Any) -> float:
     from ..contact.hertz import effective_modulus
 
@@ -393,9 +411,10 @@ class PadSimulator:
         max_iter: int = 300,
     ):
         self.pad = get_pad(pad)
-        self.warm_start = bool(warm_start)
+        # a flag and a count: bool("no") was True, int(2.7) 2
+        self.warm_start = check_flag("warm_start", warm_start)
         self.tol = check_positive("tol", tol)
-        self.max_iter = int(max_iter)
+        self.max_iter = check_int("max_iter", max_iter, 1, "elastic solver iterations")
         self.x, self.y = self.pad.fine_centers()
         self.x.setflags(write=False)
         self.y.setflags(write=False)
@@ -491,7 +510,7 @@ class PadSimulator:
         temperature = check_range("temperature", temperature, *TEMPERATURE_RANGE, unit="K")
         timestamp = as_finite_float("timestamp", timestamp)
         material = obj.material
-        mu = check_nonnegative("obj.material.mu", getattr(material, "mu", 0.5))
+        mu = _check_material_mu(getattr(material, "mu", 0.5))
 
         # 1. geometry
         sample = obj.shape.surface_below(self.x, self.y, T)
