@@ -156,3 +156,23 @@ def test_l_key_rolled_over_rests_on_short_arm_tip():
     s = obj.shape.surface_below(np.array([tip[0]]), np.array([tip[1]]), tf)
     assert s.height[0] == pytest.approx(0.0, abs=1e-12)
     assert obj.face_names[int(s.face_id[0])] == "short_arm_tip"
+
+
+def test_a_material_refuses_a_modulus_in_gpa_and_a_friction_percentage():
+    """E=2.2 (GPa typed as Pa) indented the pad 46 m deep and the simulator's limit
+    blamed the normal force; mu=50 built a 50-fold cone. Both are named at the
+    material; the catalogue's own materials pass."""
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.objects.materials import MATERIALS, Material
+    from tactile_grasp.sensor.indenters import IndenterMaterial
+
+    with pytest.raises(InputError, match=r"E=2.2: expected a rigid .* 2.2 GPa = 2.2e\+09 Pa"):
+        Material("abs?", E=2.2, nu=0.35, mu=0.5)
+    with pytest.raises(InputError, match=r"mu=50.0: .*up to 5.*percentage"):
+        Material("abs?", E=2.2e9, nu=0.35, mu=50)
+    with pytest.raises(InputError, match=r"E=2.2: .*2.2 MPa = 2.2e\+06 Pa"):
+        IndenterMaterial(E=2.2)
+    with pytest.raises(InputError, match=r"mu=50: .*\[0, 5\]"):
+        IndenterMaterial(mu=50)
+    assert IndenterMaterial(mu=0.0).mu == 0.0  # frictionless stays
+    assert all(m.E >= 1e9 for m in MATERIALS.values())

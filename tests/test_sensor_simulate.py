@@ -499,7 +499,10 @@ def test_friction_coefficient_of_a_percentage_is_refused(pad):
     from tactile_grasp.sensor.indenters import IndenterMaterial
 
     for mu in (60.5, 5.01):
-        obj, T = sphere_object(10e-3, IndenterMaterial(mu=mu))
+        with pytest.raises(OutOfRangeError, match=rf"mu={mu!r}: .*percentage"):
+            IndenterMaterial(mu=mu)  # refused where it is made, too
+        obj, T = sphere_object(10e-3, IndenterMaterial(mu=0.5))
+        object.__setattr__(obj.material, "mu", mu)  # a material made some other way
         with pytest.raises(OutOfRangeError, match=rf"obj.material.mu={mu!r}: .*percentage"):
             simulate(pad, obj, T, normal_force=2.0)
     obj, T = sphere_object(10e-3, IndenterMaterial(mu=0.5))

@@ -14,6 +14,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .._checks import check_positive, check_range
+from ..contact.friction import check_mu
+from ..exceptions import OutOfRangeError
+
+#: Smallest Young's modulus of a catalogue material [Pa]: the pad model takes objects
+#: as rigid against its 0.1-1 MPa elastomer, so an object as soft as the pad breaks
+#: that assumption, and E=2.2 (GPa typed as Pa) indented the pad 46 m deep before
+#: the simulator's limit named the normal force instead
+MIN_RIGID_MODULUS = 1e7
 
 __all__ = [
     "Material",
@@ -32,9 +40,9 @@ class Material:
 
     Attributes:
         name: readable name.
-        E: Young's modulus [Pa].
+        E: Young's modulus [Pa], at least :data:`MIN_RIGID_MODULUS` (a rigid object).
         nu: Poisson's ratio [-] (0 <= ν <= 0.5; 0.5: incompressible).
-        mu: Coulomb friction coefficient against the silicone pad [-].
+        mu: Coulomb friction coefficient against the silicone pad [-], in (0, 5].
         yield_strength: tensile yield strength [Pa], or None if not relevant.
         density: mass density [kg/m³] (extension; 0 means unknown).
     """
@@ -47,9 +55,17 @@ class Material:
     density: float = 0.0
 
     def __post_init__(self):
-        check_positive("E", self.E, "Pa")
+        e = check_positive("E", self.E, "Pa")
+        if e < MIN_RIGID_MODULUS:
+            raise OutOfRangeError(
+                "E",
+                self.E,
+                f"a rigid object's Young's modulus >= {MIN_RIGID_MODULUS:g} Pa (the pad "
+                "model takes objects as rigid against its 0.1-1 MPa elastomer)",
+                f"given in MPa or GPa? {e:g} GPa = {e * 1e9:g} Pa",
+            )
         check_range("nu", self.nu, 0.0, 0.5, inclusive=True)
-        check_positive("mu", self.mu)
+        check_mu(self.mu)
         if self.yield_strength is not None:
             check_positive("yield_strength", self.yield_strength, "Pa")
         check_range("density", self.density, 0.0, 25000.0, unit="kg/m³")

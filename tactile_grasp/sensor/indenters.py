@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._checks import as_array, check_nonnegative, check_positive
-from ..exceptions import InputError
+from ..contact.friction import MAX_MU
+from ..exceptions import InputError, OutOfRangeError
 from ..objects.shapes import Shape
 
 __all__ = [
@@ -36,15 +37,28 @@ __all__ = [
 
 @dataclass(frozen=True)
 class IndenterMaterial:
-    """Elastic and friction properties: E [Pa] (inf = rigid), ν [-], μ [-]."""
+    """Elastic and friction properties: E [Pa] (inf = rigid; at least 1 kPa, softer
+    than any elastomer: a modulus in MPa or GPa typed as Pa is refused), ν [-], μ [-]
+    in [0, 5] (0: frictionless; a percentage is refused)."""
 
     E: float = 200e9
     nu: float = 0.3
     mu: float = 0.5
 
     def __post_init__(self) -> None:
-        check_positive("E", self.E, "Pa")
-        check_nonnegative("mu", self.mu)
+        e = check_positive("E", self.E, "Pa")
+        if e < 1e3:
+            raise OutOfRangeError(
+                "E",
+                self.E,
+                "a Young's modulus >= 1000 Pa",
+                f"given in MPa or GPa? {e:g} MPa = {e * 1e6:g} Pa",
+            )
+        mu = check_nonnegative("mu", self.mu)
+        if mu > MAX_MU:
+            raise OutOfRangeError(
+                "mu", self.mu, f"a friction coefficient in [0, {MAX_MU:g}]", "a percentage?"
+            )
 
 
 class SphereShape(Shape):
