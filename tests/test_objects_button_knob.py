@@ -198,3 +198,22 @@ def test_knob_mass_and_cog_are_the_cylinder_cap(angle):
     np.testing.assert_allclose(k.cog_in_object(angle), k.shape_at(angle).centroid(), atol=1e-9)
     obj = get_object("knob_eccentric")
     assert obj.mass == pytest.approx(k.mass, rel=1e-12)
+
+
+def test_a_switch_refuses_travels_in_mm_and_forces_in_mn():
+    """MicroSwitch(trigger_force=2500) (mN typed as N) and a travel of 1.8 (mm typed as
+    m) were taken; each is refused naming it. The catalogue's switch keeps its
+    numbers: snap at 2.5 N after 0.5 + 1.8 mm."""
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.objects.button import MicroSwitch
+
+    with pytest.raises(InputError, match=r"trigger_force=2500.0: .*up to 1000 N.*mN"):
+        MicroSwitch(trigger_force=2500.0, damage_force=30000.0)
+    with pytest.raises(InputError, match=r"damage_force=30000.0: .*mN"):
+        MicroSwitch(damage_force=30000.0)
+    for name in ("pretravel_gap", "effective_travel", "over_travel"):
+        with pytest.raises(InputError, match=rf"{name}=1.8: .*at most 0.05 m"):
+            MicroSwitch(**{name: 1.8})
+    sw = MicroSwitch()
+    assert sw.trigger_force == 2.5 and sw.trigger_travel == pytest.approx(2.3e-3)
+    assert MicroSwitch(pretravel_gap=0.0).trigger_travel == pytest.approx(1.8e-3)

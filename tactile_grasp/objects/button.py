@@ -32,8 +32,9 @@ from enum import Enum
 
 import numpy as np
 
-from .._checks import as_array, as_finite_float, check_nonnegative, check_positive
-from ..exceptions import InputError, ShapeError
+from .._checks import as_array, as_finite_float, check_length, check_nonnegative, check_positive
+from .._constants import MAX_GRIP
+from ..exceptions import InputError, OutOfRangeError, ShapeError
 from .cap import ButtonCap
 from .catalogue import CatalogueObject, get_object
 from .shapes import (
@@ -56,6 +57,10 @@ class SwitchState(str, Enum):
     DAMAGED = "damaged"
 
 
+#: Longest travel of a switch stage [m]: a push button's travels are millimetres.
+MAX_SWITCH_TRAVEL = 0.05
+
+
 @dataclass(frozen=True)
 class MicroSwitch:
     """Micro-switch behind a cap (see module doc).
@@ -69,6 +74,10 @@ class MicroSwitch:
         return_stiffness: return-spring stiffness in the gap [N/m].
         stop_stiffness: stiffness at the hard stop [N/m].
         damage_force: force that damages the switch [N].
+
+    The travels are at most :data:`MAX_SWITCH_TRAVEL` (a push button's are millimetres:
+    1.8 typed for 1.8 mm is refused), the forces at most ``MAX_GRIP`` (1000 N; a
+    force in mN is refused).
     """
 
     pretravel_gap: float = 0.5e-3
@@ -81,9 +90,14 @@ class MicroSwitch:
     damage_force: float = 30.0
 
     def __post_init__(self):
-        check_nonnegative("pretravel_gap", self.pretravel_gap, "m")
-        check_positive("effective_travel", self.effective_travel, "m")
-        check_positive("over_travel", self.over_travel, "m")
+        what = "a switch travel"
+        check_length("pretravel_gap", self.pretravel_gap, MAX_SWITCH_TRAVEL, what, allow_zero=True)
+        check_length("effective_travel", self.effective_travel, MAX_SWITCH_TRAVEL, what)
+        check_length("over_travel", self.over_travel, MAX_SWITCH_TRAVEL, what)
+        for name in ("trigger_force", "damage_force", "return_preload"):
+            f = check_positive(name, getattr(self, name), "N")
+            if f > MAX_GRIP:
+                raise OutOfRangeError(name, f, f"a force in N up to {MAX_GRIP:g} N", "given in mN?")
         check_positive("return_preload", self.return_preload, "N")
         check_positive("return_stiffness", self.return_stiffness, "N/m")
         check_positive("stop_stiffness", self.stop_stiffness, "N/m")
