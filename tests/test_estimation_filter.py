@@ -222,6 +222,58 @@ def test_static_errors_weigh_pads_and_floor_the_covariance():
     assert e.cog_offset_std > 1.0 / np.sqrt(1 / b0**2 + 1 / b1**2)  # never below the floor
 
 
+def test_pads_that_disagree_beyond_their_errors_are_not_trusted():
+    """Two pads, 5 frames each of white std 0.01 rad: each pad's state has variance
+    ``P = 1 / (1 / p0 + 5 / σ²)`` and their difference ``Δ`` the χ² ``Δ² / (2 P)``
+    (``Δ`` times the prior's shrinkage ``5 P / σ²``, 1 - 8e-6)
+    (tilt and offset independent): 62.5 for a 0.05 rad disagreement (untrusted,
+    though the combined std is 0.18°), 2.5 for 0.01 rad (trusted)."""
+    import re
+
+    sig_t, sig_s = 0.01, 0.5e-3
+    for delta, want in ((0.05, False), (0.01, True)):
+        f = ObjectFilter()
+        for k in range(5):
+            for pad, tilt in enumerate((0.10, 0.10 + delta)):
+                assert f.update(_obs(tilt, 0.012, sig_t, sig_s, t=k), pad=pad)
+        e = f.estimate
+        p = 1.0 / (1.0 / (np.pi / 2) ** 2 + 5 / sig_t**2)
+        assert e.tilt_std == pytest.approx(np.sqrt(p / 2), rel=1e-6)
+        assert e.tilt_std < np.deg2rad(0.5) and e.cog_offset_std < 1e-3
+        assert e.trusted is want, e.trust_reason
+        chi2, n = f._pads_chi2(e.tilt, e.cog_offset)
+        assert n == 2
+        k = 5 / sig_t**2 * p  # the prior's pull toward 0 shrinks each pad's mean
+        assert chi2 == pytest.approx((k * delta) ** 2 / (2 * p), rel=1e-6)
+        if not want:
+            got = re.search(r"the pads disagree: χ² = ([0-9.]+) > 25.0", e.trust_reason)
+            assert got and float(got.group(1)) == pytest.approx(62.5, abs=0.1)
+    # gate 0 disables the test, as it disables the outlier gate
+    f = ObjectFilter(gate=0)
+    for k in range(5):
+        for pad, tilt in enumerate((0.10, 0.15)):
+            f.update(_obs(tilt, 0.012, sig_t, sig_s, t=k), pad=pad)
+    assert f.estimate.trusted
+
+
+def test_a_pinch_over_the_hex_keys_bend_is_not_trusted():
+    # 35 mm from the COG the second pad presses the key's bend: on ideal frames the
+    # pads read -15.8 and -43.4 deg (truth -15 deg), each to 0.2 deg, and their fusion
+    # -29.6 +- 0.14 deg was trusted
+    scene = build_scene("hex_key", offset=0.035, tilt=np.deg2rad(-15.0))
+    est = PinchEstimator(scene.contexts, class_name="hex_key")
+    for k in range(10):
+        rep = est.step([f.with_forces(f.forces, timestamp=0.01 * (k + 1)) for f in scene.frames])
+    tilts = [np.rad2deg(o.tilt) for o in rep.observations]
+    assert tilts[0] == pytest.approx(-15.8, abs=0.2)
+    assert tilts[1] == pytest.approx(-43.4, abs=0.2)
+    e = rep.estimate
+    assert np.rad2deg(e.tilt) == pytest.approx(-29.6, abs=0.2)
+    assert np.rad2deg(e.tilt_std) < 0.5 and e.cog_offset_std < 1e-3  # precise, and wrong
+    assert not e.trusted
+    assert e.trust_reason.startswith("the pads disagree: χ² = ")
+
+
 @pytest.mark.filterwarnings("ignore:PinchEstimator.*no timestamp")  # one frame, fed 30 x
 def test_noise_free_frames_fuse_and_become_trusted():
     # ideal frames: the white covariance is zero; without a floor every frame after the

@@ -29,8 +29,18 @@ the per-frame noise model is approximate, so only gross outliers are cut) once
 ``min_frames`` frames are fused.
 
 Trust: the estimate is trusted when at least ``min_frames`` frames are fused, its
-standard deviations are below ``trust_tilt_std`` and ``trust_offset_std``, and the
-last ``slip_quarantine`` frames held no slip.
+standard deviations are below ``trust_tilt_std`` and ``trust_offset_std``, the
+last ``slip_quarantine`` frames held no slip, and the pads agree: the residual
+``χ² = Σ_p (x_p - x)ᵀ C_p⁻¹ (x_p - x)`` of the pads' states about the combined one
+(``C_p`` with its static part; for two pads ``dᵀ (C_1 + C_2)⁻¹ d`` of their
+difference ``d``) is at most the gate per pad beyond the first. Pads that see one
+pose stay inside it (``eval pose``, default faults: seed 4, 120 pinches, median 0.3,
+max 13; seed 2, 320 per tool, max 24.6 / 7.4 / 4.3 for the screwdriver / hex key /
+Torx key, the fluted handle's per-pad tilt having the heaviest tail: none of those
+estimates lost its trust), while a contact the pose model does not explain can give
+two precise, contradictory readings whose mean the covariance alone calls trusted: a pinch of the
+hex key 35 mm from its COG, its bend in the second pad, read -15.8° and -43.4° on
+ideal frames (truth -15°), fused -29.6° ± 0.14°.
 """
 
 from __future__ import annotations
@@ -150,7 +160,8 @@ class ObjectFilter:
         class_name: object class, carried into the estimate.
         prior_tilt_std: prior standard deviation of the tilt [rad].
         prior_offset_std: prior standard deviation of the COG offset [m].
-        gate: χ²(2) innovation gate for outlier rejection (0 disables) [-].
+        gate: χ²(2) innovation gate for outlier rejection, and per pad beyond the
+            first the bound of the pads' disagreement for trust (0 disables both) [-].
         min_frames: frames fused before the gate applies and trust is possible [-].
         trust_tilt_std: largest tilt standard deviation for trust [rad].
         trust_offset_std: largest offset standard deviation for trust [m].
@@ -369,7 +380,22 @@ class ObjectFilter:
     predict = shift
 
     # ------------------------------------------------------------------------------
-    def _trust(self, c00: float, c11: float, x1: float) -> tuple[bool, str]:
+    def _pads_chi2(self, x0: float, x1: float) -> tuple[float, int]:
+        """``(χ², pads)``: the residual of the fused pads' states about the combined
+        state ``(x0, x1)``, each weighed by its covariance with its static part
+        (module docstring, Trust), and the number of pads in it."""
+        chi2, used = 0.0, 0
+        for st in self._pads.values():
+            if st[5] <= 0:
+                continue
+            c00, c01, c11 = st[2] + st[6], st[3] + st[7], st[4] + st[8]
+            det = c00 * c11 - c01 * c01
+            d0, d1 = st[0] - x0, st[1] - x1
+            chi2 += (c11 * d0 * d0 - 2.0 * c01 * d0 * d1 + c00 * d1 * d1) / det
+            used += 1
+        return chi2, used
+
+    def _trust(self, c00: float, c11: float, x0: float, x1: float) -> tuple[bool, str]:
         if self.n_frames < self.min_frames:
             return False, f"{self.n_frames} of {self.min_frames} frames fused"
         if self._since_slip < self.slip_quarantine:
@@ -387,6 +413,14 @@ class ObjectFilter:
                 f"offset {1e3 * x1:.1f} mm beyond the object's length "
                 f"{1e3 * self.max_offset:.1f} mm (a contact the pose model does not explain)"
             )
+        if self.gate > 0:
+            chi2, used = self._pads_chi2(x0, x1)
+            limit = self.gate * (used - 1)
+            if used > 1 and not chi2 <= limit:
+                return False, (
+                    f"the pads disagree: χ² = {chi2:.1f} > {limit:.1f} of their estimates "
+                    "about the combined one (a contact the pose model does not explain)"
+                )
         return True, (
             f"{self.n_frames} frames, tilt ±{math.degrees(ts):.2f}°, offset ±{1e3 * os_:.2f} mm"
         )
@@ -444,7 +478,7 @@ class ObjectFilter:
     def estimate(self) -> ObjectEstimate:
         """The current :class:`ObjectEstimate`."""
         x0, x1, c00, c01, c11 = self._combine_floats(True)
-        trusted, why = self._trust(c00, c11, x1)
+        trusted, why = self._trust(c00, c11, x0, x1)
         return fast_new(
             ObjectEstimate,
             {
