@@ -312,6 +312,21 @@ def test_grip_reference_needs_tares_and_a_regrasp_drops_it(hold):
     assert all(t.grip is None and t.offset is t0.offset for t, t0 in zip(est.tares, tares))
 
 
+def test_grip_frames_in_mn_are_refused_as_the_hold_frames_are(hold):
+    # the hold's frames in mN are refused by step(); the grip's were taken, and the
+    # reference (1000 x the grip's normal load) was dropped on the hold's first frames
+    scene, tares, frames = hold
+    est = _estimator(scene, tares)
+    mn = [[g.with_forces(g.forces * 1000.0) for _ in range(3)] for g in scene.grip_frames]
+    with pytest.raises(InputError, match=r"frames\[0\]\[0\]=.*fn up to .*a frame in mN\?"):
+        est.set_grip_reference(mn)
+    assert not est.grip_referenced
+    with pytest.raises(InputError, match=r"frames\[0\].*mN"):
+        est.step([f.with_forces(f.forces * 1000.0) for f in frames[0]])
+    est.set_grip_reference([[g for _ in range(3)] for g in scene.grip_frames])  # in N
+    assert est.grip_referenced
+
+
 def test_a_slip_or_a_changed_grip_force_drops_the_grip_reference(hold, monkeypatch):
     from types import SimpleNamespace
 

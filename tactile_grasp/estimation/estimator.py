@@ -344,11 +344,22 @@ class PinchEstimator:
 
         Raises:
             InputError: no tare for a pad, a count of frame sets other than the pads',
-                or frames :meth:`~.measure.Tare.with_grip` refuses.
+                a ``TactileFrame`` that is no reading of its pad in N (a frame in mN,
+                refused as :meth:`step` refuses it; before, the grip was taken and its
+                reference silently dropped on the hold's first frames), or frames
+                :meth:`~.measure.Tare.with_grip` refuses.
         """
         sets = [list(fs) for fs in frames]
         if len(sets) != self.n_pads:
             raise InputError("frames", len(sets), f"{self.n_pads} frame sequences (one per pad)")
+        for i, fs in enumerate(sets):  # a frame in mN is no reading, as in step()
+            for j, fr in enumerate(fs):
+                pad = getattr(fr, "pad", None)
+                if pad is not None and hasattr(pad, "normal_range"):
+                    noise = self._noise.get(pad.name)
+                    if noise is None:
+                        noise = self._noise[pad.name] = reading_noise(pad)
+                    check_reading(f"frames[{i}][{j}]", fr.forces, pad, noise, sign=False)
         for i, t in enumerate(self.tares):
             if t is None:
                 raise InputError(
