@@ -327,6 +327,39 @@ def test_the_estimator_refuses_frames_that_are_no_reading():
         PinchEstimator(sc.contexts, filter_kwargs={"nope": 1})
 
 
+def test_a_mass_in_grams_is_refused_by_the_estimator():
+    """mass=18.67 for the 18.67 g hex key set a 91.5 N load per pad against the 0.09 N
+    the pads read, and the 12 mm offset came out 0.012 mm, trusted. A weight share
+    beyond the shear all 16 x 16 taxels read at full scale (256 x 0.25 = 64 N) is no
+    load the pads can hold a reading of: refused, as ToolTask refuses it; each
+    catalogue tool's mass in g lies beyond it (the lightest, the 15.3 g Torx key, at
+    74.9 N), a 6 kg tool (29.4 N) passes."""
+    import re
+
+    from tactile_grasp.exceptions import OutOfRangeError
+
+    sc = build_scene("hex_key", offset=-0.012, tilt=np.deg2rad(7.0))
+    frames = [
+        [f.with_forces(f.forces, timestamp=0.01 * (k + 1)) for f in sc.frames] for k in range(5)
+    ]
+    for name in ("screwdriver", "hex_key", "star_key"):
+        grams = float(1e3 * get_object(name).mass)
+        est = PinchEstimator(sc.contexts, class_name=name, mass=grams)
+        load = grams * GRAVITY / 2
+        assert load > 64.0
+        with pytest.raises(
+            OutOfRangeError,
+            match=rf"mass={re.escape(repr(grams))}: .*{load:.4g} N on each of 2 pads.*at most 64 N.*given in g\?",
+        ):
+            est.step(frames[0])
+    est = PinchEstimator(sc.contexts, class_name="hex_key", mass=6.0)
+    est.step(frames[0])  # 29.4 N a pad: a load the pads can read
+    est = PinchEstimator(sc.contexts, class_name="hex_key", mass=HEX.mass)
+    for fr in frames:
+        rep = est.step(fr)
+    assert rep.estimate.cog_offset == pytest.approx(-0.012, abs=0.5e-3)
+
+
 def test_build_scene_refuses_what_is_no_pinched_tool():
     from tactile_grasp.exceptions import InputError
 

@@ -22,7 +22,8 @@ from typing import Any
 import numpy as np
 
 from .._checks import check_name, check_positive, check_range
-from ..exceptions import InputError
+from .._constants import GRAVITY
+from ..exceptions import InputError, OutOfRangeError
 from ..sensor.frame import ReadingLog, check_frame_type, check_reading, reading_noise
 from .errors import FrameRejectedError
 from .filter import ObjectEstimate, ObjectFilter
@@ -203,6 +204,9 @@ class PinchEstimator:
                 lies before its pad's previous frame's. A frame with the timestamp of
                 its pad's previous frame is that reading again and is rejected
                 ("repeated frame"; timestamp 0, the default, counts as none).
+            OutOfRangeError: a ``mass`` whose weight share ``m·g/n_pads`` exceeds the
+                shear all taxels of a frame's pad read at full scale (64 N on the
+                16 x 16 pad): no reading holds that load (a mass given in g).
         """
         if isinstance(frames, (str, bytes, np.ndarray)) or not isinstance(frames, Sequence):
             raise InputError(
@@ -230,6 +234,8 @@ class PinchEstimator:
                 if noise is None:
                     noise = self._noise[pad.name] = reading_noise(pad)
                 check_reading(f"frames[{i}]", frames[i].forces, pad, noise, sign=False)
+                if self.mass is not None:
+                    self._check_load(pad)
         measured = dict(
             zip(
                 got,
@@ -397,6 +403,22 @@ class PinchEstimator:
         white = float(ob.covariance[0, 0]) - float(ob.bias_covariance[0, 0])
         if white > 0.0:
             self.filter.update_tilt(ob.tilt, white, pad=pad)
+
+    def _check_load(self, pad: Any) -> None:
+        """Refuse a mass whose weight share no reading of ``pad`` can hold: beyond the
+        shear its taxels read at full scale, all of them together (a mass in g: 18.7
+        for the 18.7 g hex key read a 12 mm offset as 0.012 mm, trusted)."""
+        load = self.mass * GRAVITY / self.n_pads
+        cap = pad.rows * pad.cols * pad.shear_range
+        if load > cap:
+            raise OutOfRangeError(
+                "mass",
+                self.mass,
+                f"a mass in kg whose weight share the pads can read ({load:.4g} N on each "
+                f"of {self.n_pads} pads; pad '{pad.name}' reads at most {cap:.4g} N of "
+                f"shear, {pad.rows} x {pad.cols} taxels at {pad.shear_range:g} N)",
+                "given in g?",
+            )
 
     def _drop_grip(self, pad: int) -> None:
         self._grip_misses[pad] = 0
