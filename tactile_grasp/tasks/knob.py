@@ -64,8 +64,9 @@ into ``TrialResult.metrics["loop_cycle_s"]``). The same estimator plugs into the
 general :class:`~tactile_grasp.planning.planner.GraspPlanner` through
 :class:`KnobGraspEstimator`, with :meth:`KnobTask.decide` choosing the ``"turn"``
 targets (:func:`turn_target`), ``"regrasp"`` and ``"release"``; that path runs the
-full perception pipeline per pad and is slower (about 7 ms a planner step on one
-core, ~140 Hz, measured on a turning pinch) and drifts more (about 0.1-0.3 % of the
+full perception pipeline per pad and is slower (about 1.8-2.2 ms a planner step on
+one core, ~500 Hz, measured on a turning pinch; 7-8 ms before the planner reused its
+closure / ε check for a grasp that only turned) and drifts more (about 0.1-0.3 % of the
 angle turned under the default faults, against 0.04 %), so :func:`run_trial` uses
 :class:`KnobPlanner`.
 
