@@ -117,3 +117,51 @@ def test_a_terminated_run_stops_its_meshcat_server():
             proc.wait()
         if server is not None and os.path.exists(f"/proc/{server}"):
             os.kill(server, signal.SIGKILL)  # not left behind by a failing run
+
+
+def test_export_hides_force_arrows_and_cog_markers_without_data(tmp_path):
+    # a pad without a contact force drew meshcat's unplaced unit cylinder, 1 m long
+    # through the hand's origin (the Allegro's three idle pads in every button run),
+    # and a released pad kept its last arrow; a COG marker not given sat at the origin
+    import umsgpack
+    from meshcat.servers.tree import find_node
+
+    from tactile_grasp.hand import Hand
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.viz.recorder import Recorder
+
+    hand = Hand.load("pinch_gripper")
+    rec = Recorder(export_html=str(tmp_path / "run.html"))
+    rec.start_trial("tool", "screwdriver", hand, get_object("screwdriver"))
+    q = hand.home()
+    for i in range(4):  # the left pad pushes for two steps, then lets go
+        rec.record(
+            0.1 * i,
+            q,
+            transform_object_to_hand=np.eye(4),
+            contact_forces={"left": [0.0, 2.0, 0.0]} if i < 2 else None,
+            cog_true_in_hand=[0.0, 0.0, 0.1],
+            cog_est_in_hand=[0.0, 0.0, 0.1] if i == 3 else None,
+        )
+    rec.end_trial()
+    tree = rec._offline.window.tree
+
+    def still_visible(*path):  # the last 'visible' the still scene (first state) set
+        props = [umsgpack.unpackb(p) for p in find_node(tree, ["meshcat", *path]).properties]
+        return [p["value"] for p in props if p["property"] == "visible"][-1]
+
+    assert still_visible("tactile_grasp", "forces", "left") is True
+    assert still_visible("tactile_grasp", "forces", "right") is False
+    assert still_visible("tactile_grasp", "cog", "true") is True
+    assert still_visible("tactile_grasp", "cog", "estimate") is False
+    anim = umsgpack.unpackb(tree.animation)  # set_animation: the root's
+    tracks = {}
+    for a in anim["animations"]:
+        for t in a["clip"]["tracks"]:
+            if t["name"] == ".visible":
+                key = "/".join(a["path"].split("/")[-2:])  # "/meshcat/tactile_grasp/..."
+                tracks[key] = [k["value"] for k in t["keys"]]
+    assert tracks["forces/left"] == [True, True, False, False]
+    assert tracks["forces/right"] == [False] * 4
+    assert tracks["cog/true"] == [True] * 4
+    assert tracks["cog/estimate"] == [False, False, False, True]

@@ -98,6 +98,7 @@ class GraspScene:
                 g.MeshLambertMaterial(color=_OBJECT_COLOUR, reflectivity=0.3),
             )
         self._pads = {}
+        self._shown: dict[tuple, bool] = {}  # live visibility of arrows and markers
         for mount in hand.pads:
             pad = get_pad(mount.preset)
             self._pads[mount.name] = pad
@@ -118,6 +119,9 @@ class GraspScene:
             root["forces"][mount.name].set_object(
                 g.Cylinder(1.0, 0.0008), g.MeshLambertMaterial(color=0x1F77B4)
             )
+            # hidden until a force is drawn: the unit cylinder is 1 m long at the origin
+            root["forces"][mount.name].set_property("visible", False)
+            self._shown[("forces", mount.name)] = False
             h = 0.012
             root["cones"][mount.name].set_object(
                 g.Cylinder(h, radiusTop=self.mu * h, radiusBottom=0.0),
@@ -125,6 +129,9 @@ class GraspScene:
             )
         root["cog"]["true"].set_object(g.Sphere(0.0025), g.MeshLambertMaterial(color=0x00AA00))
         root["cog"]["estimate"].set_object(g.Sphere(0.002), g.MeshLambertMaterial(color=0xCC00CC))
+        for key in ("true", "estimate"):  # hidden until placed (not at the hand's origin)
+            root["cog"][key].set_property("visible", False)
+            self._shown[("cog", key)] = False
         self._camera()
 
     def _camera(self) -> None:
@@ -217,7 +224,9 @@ class GraspScene:
                         else:
                             t.set_property("scale", "vector3", [1.0, 1.0, s])
             f = None if contact_forces is None else contact_forces.get(name)
-            if f is not None and np.linalg.norm(f) > 1e-9:
+            shown = f is not None and bool(np.linalg.norm(f) > 1e-9)
+            self._show(root["forces"][name], ("forces", name), shown, live)
+            if shown:
                 f = np.asarray(f, float)
                 L = np.linalg.norm(f) * FORCE_SCALE
                 R = _rotation_y_to(f)
@@ -231,8 +240,20 @@ class GraspScene:
             Rn = _rotation_y_to(pose.normal)
             root["cones"][name].set_transform(_tf(Rn, pose.position + Rn[:, 1] * 0.006))
         for key, p in (("true", cog_true_in_hand), ("estimate", cog_est_in_hand)):
+            self._show(root["cog"][key], ("cog", key), p is not None, live)
             if p is not None:
                 root["cog"][key].set_transform(_tf(np.eye(3), np.asarray(p, float)))
+
+    def _show(self, node, key: tuple, visible: bool, live: bool) -> None:
+        """Show or hide a scene node: on the viewer itself (sent when it changes), or on
+        one animation frame (a boolean track), so that a pad without a contact force,
+        or a state without a COG, draws no arrow or marker rather than the last one
+        (or the unplaced one: a force cylinder 1 m long, a marker at the origin)."""
+        if not live:
+            node.set_property("visible", "boolean", visible)
+        elif self._shown.get(key) is not visible:
+            node.set_property("visible", visible)
+            self._shown[key] = visible
 
 
 def _rgba(colour: int) -> list[float]:
