@@ -191,6 +191,28 @@ def test_run_no_progress_writes_nothing_to_stderr(capsys):
     assert capsys.readouterr().err == ""
 
 
+@pytest.mark.slow
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")  # pyzmq's, on meshcat's import
+def test_demo_loop_writes_its_files_and_no_progress_keeps_stderr_quiet(capsys, tmp_path):
+    # demo had no --no-progress (run, eval, dataset and train have it): its three tool
+    # runs drew progress bars on stderr whatever was asked
+    out = tmp_path / "demo"
+    argv = ["demo", "--trials", "1", "--out", str(out), "--json", "--no-progress"]
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    assert captured.err == ""
+    data = json.loads(captured.out)
+    assert sorted(data["tool_task"]) == ["hex_key", "screwdriver", "star_key"]
+    for obj, run in data["tool_task"].items():
+        assert run["n_trials"] == 1 and run["success_rate"] == 1.0, obj
+        assert abs(run["trials"][0]["final_cog_offset_mm"]) <= 2.0, obj
+        html = out / f"tool_{obj}.html"
+        assert run["html"] == str(html) and html.stat().st_size > 10_000
+        assert (out / f"tool_{obj}_convergence.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for name in ("button_press", "screwdriver_pinch"):
+        assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+
+
 def test_a_trial_that_raises_names_itself_for_a_rerun(monkeypatch):
     from tactile_grasp.sim import trial as trial_mod
 

@@ -31,6 +31,9 @@ def add_arguments(parser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
     parser.add_argument("--no-loop", action="store_true", help="skip the closed-loop part")
+    parser.add_argument(
+        "--no-progress", action="store_true", help="no progress bar on stderr (logs, --json)"
+    )
 
 
 def _frames(out: str) -> tuple[list[str], dict]:
@@ -86,7 +89,14 @@ def run(args) -> CommandResult:
             html = os.path.join(args.out, f"tool_{obj}.html")
             rec = make_recorder(export_html=html)
             try:
-                s = run_trials("tool", obj, trials=args.trials, seed=args.seed, recorder=rec)
+                s = run_trials(
+                    "tool",
+                    obj,
+                    trials=args.trials,
+                    seed=args.seed,
+                    recorder=rec,
+                    progress=not args.no_progress,
+                )
             finally:
                 rec.close()
             png = os.path.join(args.out, f"tool_{obj}_convergence.png")
