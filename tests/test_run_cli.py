@@ -325,3 +325,28 @@ def test_run_exits_1_when_no_trial_succeeds(capsys, monkeypatch):
     data = json.loads(capsys.readouterr().out)  # the JSON still comes
     assert data["success_rate"] == 0.0
     assert data["trials"][0]["failure_reason"].startswith("infeasible")
+
+
+def test_demo_exits_1_when_a_tool_has_no_successful_trial(capsys, tmp_path, monkeypatch):
+    """`run` exits 1 when no trial succeeds; `demo` exited 0 whatever its trials did."""
+    import dataclasses
+
+    from tactile_grasp.sim import tool_trial
+    from tactile_grasp.sim import trial as trial_mod
+
+    real = trial_mod.run_trials
+
+    def failing(task, obj, **kw):
+        def fn(name, seed, faults="none", recorder=None):
+            r = tool_trial.run_trial(name, seed, faults, recorder=recorder)
+            return dataclasses.replace(r, success=False, failure_reason="forced by the test")
+
+        return real(task, obj, **kw, trial_fn=fn if obj == "hex_key" else None)
+
+    monkeypatch.setattr(trial_mod, "run_trials", failing)
+    out = tmp_path / "demo"
+    argv = ["demo", "--trials", "1", "--out", str(out), "--no-progress"]
+    assert main(argv) == 1
+    text = capsys.readouterr().out
+    assert "tool/hex_key      success 0% of 1" in text
+    assert text.rstrip().endswith("no trial succeeded for hex_key")

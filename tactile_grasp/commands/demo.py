@@ -113,4 +113,9 @@ def run(args) -> CommandResult:
                 f"final offsets [{offs}] mm, loop {s.loop_hz:.0f} Hz -> {html}"
             )
         data["tool_task"] = loop
+        # as `run`: a tool none of whose trials succeeded fails the command
+        failed = [obj for obj, d in loop.items() if not d["success_rate"] > 0]
+        if failed:
+            lines.append(f"no trial succeeded for {', '.join(failed)}")
+            return CommandResult("\n".join(lines), data, exit_code=1)
     return CommandResult("\n".join(lines), data)
