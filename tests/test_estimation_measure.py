@@ -261,10 +261,7 @@ def test_batched_frames_equal_one_by_one_measurements():
             one.append(measure_contact(f, pitch=PITCH, noise_std=0.002, crosstalk=0.01))
         except FrameRejectedError as exc:
             one.append(exc)
-    # fresh fill caches give both orders the same weights
-    from tactile_grasp.estimation import measure as M
-
-    M._IMPUTE_CACHE.clear()
+    # each call keeps its fills to itself: both orders get the same weights
     many = measure_contacts(frames, pitch=PITCH, noise_std=0.002, crosstalk=0.01)
     assert len(many) == len(frames)
     assert isinstance(many[1], FrameRejectedError) and "dropped frame" in many[1].reason
@@ -826,3 +823,39 @@ def test_tare_grip_fields_are_checked(kwargs, name):
     with pytest.raises(InputError) as info:
         Tare(offset=np.zeros((16, 16, 3)), noise_std=np.ones(3), n_frames=2, **kwargs)
     assert info.value.argument == name
+
+
+def test_a_measurement_does_not_depend_on_what_was_measured_before():
+    """Dead-taxel fill weights were cached per process and reused for a frame whose
+    axis pose lay within the tolerance of an earlier one's: the same frame of a hex
+    key measured alone or after a frame of the same sensor 0.15 mm and 0.6 deg away
+    differed by 7.9 mN of shear and 17 um of centre of pressure (a README block gave
+    -9.54 mm alone and -9.65 mm after another). A call keeps its fills to itself; a
+    store passed as ``fills`` is reused, as an estimator's is."""
+    from tactile_grasp.estimation import measure_contact
+    from tactile_grasp.estimation.measure import fill_cache
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.sensor import PadSimulator, TactileSensor
+
+    sim = PadSimulator("fingertip_16x16")
+    obj = get_object("hex_key")
+
+    def frame(lateral, angle):
+        pose = obj.pose_on_pad(offset=0.0, angle=angle, lateral=lateral)
+        ideal = sim.simulate(obj, pose, normal_force=5.0, tangential_force=(0.0, 0.2))
+        return TactileSensor(sim.pad, "default", seed=4).read(ideal, timestamp=0.5)
+
+    a, b = frame(0.0, 0.30), frame(0.15e-3, 0.31)
+    alone = measure_contact(b)
+    assert alone.n_imputed > 0  # dead taxels in the strip, filled
+    measure_contact(a)
+    after = measure_contact(b)
+    for f in ("axis_angle", "centre_of_pressure", "shear_force", "torsion"):
+        np.testing.assert_array_equal(getattr(after, f), getattr(alone, f))
+    # a shared store reuses a's fill for b (within its pose tolerance): b then reads
+    # a's weights, close to its own
+    store = fill_cache()
+    measure_contact(a, fills=store)
+    shared = measure_contact(b, fills=store)
+    assert not np.array_equal(shared.shear_force, alone.shear_force)
+    np.testing.assert_allclose(shared.shear_force, alone.shear_force, atol=0.02)

@@ -1312,19 +1312,26 @@ def test_the_fills_variance_is_the_moment_and_loads_own_monte_carlo():
     assert (var_m, var_w) == pytest.approx((m_all.var(), w_all.var()), rel=0.03)
 
 
-def test_the_lever_fills_leave_the_pad_estimators_cache_alone():
-    """The closed loop's line fills (their region follows the contact) keep their own
-    cache: 80 of them once pushed the pad estimator's fills out of its 64 entries."""
-    from tactile_grasp.estimation import measure
-    from tactile_grasp.estimation.hand_frame import _LEVER_FILLS, patch_load_with_fill
+def test_the_lever_fills_keep_to_their_own_store():
+    """The closed loop's line fills (their region follows the contact) go to the store
+    they are given (80 of them once pushed the pad estimator's fills out of a shared
+    one), or without one stay in the call: the load does not depend on what was
+    filled before."""
+    from tactile_grasp.estimation.hand_frame import LeverArmEstimator, patch_load_with_fill
+    from tactile_grasp.estimation.measure import fill_cache
 
-    before = dict(measure._IMPUTE_CACHE)
-    n = len(_LEVER_FILLS)
+    store = fill_cache()
+    loads = []
     for r in range(4, 12):
         seg, _ = _line_patch(dead=[(6, r)])
-        patch_load_with_fill(seg, axis=(0.3, 0.0, 0.0))
-    assert dict(measure._IMPUTE_CACHE) == before
-    assert len(_LEVER_FILLS) > n or len(_LEVER_FILLS) == _LEVER_FILLS.limit
+        loads.append(patch_load_with_fill(seg, axis=(0.3, 0.0, 0.0), fills=store)[0])
+        alone = patch_load_with_fill(seg, axis=(0.3, 0.0, 0.0))[0]
+        np.testing.assert_array_equal(loads[-1], alone)  # each mask's own fill
+    assert len(store) == 8
+    est = LeverArmEstimator()
+    first = est._fills
+    est.reset()  # a reset estimator starts as a fresh one
+    assert est._fills is not first and len(est._fills) == 0
 
 
 def test_a_hand_or_task_of_the_wrong_type_is_named(hand):

@@ -27,7 +27,14 @@ from ..exceptions import InputError, OutOfRangeError
 from ..sensor.frame import ReadingLog, check_frame_type, check_reading, reading_noise
 from .errors import FrameRejectedError
 from .filter import ObjectEstimate, ObjectFilter
-from .measure import ContactMeasurement, Tare, fast_new, measure_contact, measure_contacts
+from .measure import (
+    ContactMeasurement,
+    Tare,
+    fast_new,
+    fill_cache,
+    measure_contact,
+    measure_contacts,
+)
 from .pose import PadContext, PoseObservation, observe_pad
 from .slip import SlipDetector, SlipStatus
 
@@ -108,6 +115,9 @@ class PinchEstimator:
         self._grip_misses = [0] * self.n_pads
         self._last_ref = [False] * self.n_pads  # the last frame's grip_referenced
         self._readings = ReadingLog("PinchEstimator")
+        # this estimator's dead-taxel fill weights: its estimates depend on its own
+        # frames only, not on what another estimator measured in the process before
+        self._fills = fill_cache()
         self.crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)  # as perceive()
         self._slip_kwargs = dict(slip_kwargs or {})
         self._noise: dict[str, float] = {}  # pad name -> reading_noise (check_reading)
@@ -180,7 +190,7 @@ class PinchEstimator:
     # ------------------------------------------------------------------------------
     def measure(self, pad: int, frame: Any) -> ContactMeasurement:
         """Contact measurement of pad ``pad``'s frame (raises FrameRejectedError)."""
-        return measure_contact(frame, self.tares[pad], crosstalk=self.crosstalk)
+        return measure_contact(frame, self.tares[pad], crosstalk=self.crosstalk, fills=self._fills)
 
     def step(self, frames: Sequence[Any]) -> StepReport:
         """Process one frame per pad (None: no frame from that pad this step).
@@ -244,6 +254,7 @@ class PinchEstimator:
                     [self.tares[i] for i in got],
                     crosstalk=self.crosstalk,
                     check_range=False,  # checked above, each frame named by its index
+                    fills=self._fills,
                 ),
             )
         )
@@ -396,6 +407,7 @@ class PinchEstimator:
                 pitch=pad_model.pitch,
                 noise_std=np.asarray(tare.noise_std) / np.sqrt(grip.grip_frames),
                 crosstalk=self.crosstalk,
+                fills=self._fills,
             )
             ob = observe_pad(m, self.contexts[pad], mass=self.mass, n_pads=self.n_pads)
         except FrameRejectedError:

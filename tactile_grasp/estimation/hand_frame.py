@@ -146,7 +146,11 @@ def patch_load(seg, dilate: int = 1, *, axis: tuple[float, float, float] | None 
 
 
 def patch_load_with_fill(
-    seg, dilate: int = 1, *, axis: tuple[float, float, float] | None = None
+    seg,
+    dilate: int = 1,
+    *,
+    axis: tuple[float, float, float] | None = None,
+    fills: BoundedCache | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`patch_load` with the variance its filled-in dead taxels leave.
 
@@ -161,7 +165,9 @@ def patch_load_with_fill(
     at 7 N was off by 17 % (sd over 8 sensors; 1.5 % with this fill, 2.1 % without
     dead taxels). Without ``axis`` (a round patch), a dead taxel with at least two
     contact taxels among its 4-neighbours is filled with their mean; other invalid
-    taxels count zero.
+    taxels count zero. ``fills``: a store of line-fill weights to reuse
+    (:func:`tactile_grasp.estimation.measure.fill_cache`; an estimator keeps one); None:
+    the result depends on this frame alone.
 
     Returns:
         ``(force, moment, fill_xy, fill_std)``: the force [N] and moment [N m] of
@@ -193,7 +199,7 @@ def patch_load_with_fill(
             f3 = np.ascontiguousarray(f.reshape(-1, 3).T)
             mask_key = (rows, cols, pitch, vflat.tobytes(), region.tobytes())
             key = (mask_key, *map(float, axis), 0.0)
-            fill = _measure._impute(f3, vflat, g, region.ravel(), pitch, key, cache=_LEVER_FILLS)
+            fill = _measure._impute(f3, vflat, g, region.ravel(), pitch, key, cache=fills)
             if fill is not None:
                 f = f3.T.reshape(rows, cols, 3)
                 filled = np.zeros(rows * cols, dtype=bool)
@@ -221,9 +227,6 @@ def patch_load_with_fill(
 
 
 _NO_FILL = (np.zeros((0, 2)), np.zeros((0, 3)))
-#: the line fills of :func:`patch_load_with_fill` (their regions follow the contact, so
-#: they change often): kept apart from the pad estimator's
-_LEVER_FILLS = BoundedCache(32)
 
 
 def fill_variance(fills, origins, centre, e, g_hat) -> tuple[float, float]:
@@ -361,6 +364,9 @@ class LeverArmEstimator:
         self._axis_sum = np.zeros(3)
         self._axis_ref: np.ndarray | None = None
         self._last: GraspEstimate | None = None
+        # its own line fills (their regions follow the contact, so they change often):
+        # an estimate depends on this estimator's frames since reset() only
+        self._fills = BoundedCache(32)
 
     def update(
         self,
@@ -405,6 +411,7 @@ class LeverArmEstimator:
                 axis=(float(c.orientation), float(c.centroid[0]), float(c.centroid[1]))
                 if line
                 else None,
+                fills=self._fills,
             )
             forces.append(rot @ f_pad)
             moments.append(rot @ m_pad)

@@ -685,7 +685,16 @@ def _dead_mask(nan_rows: np.ndarray) -> _DeadMask:
     return _DEAD_MASKS.fetch(nan_rows.tobytes(), _DeadMask, nan_rows)
 
 
-_IMPUTE_CACHE = BoundedCache(64)  # dead-mask key -> list of _Fill
+def fill_cache() -> BoundedCache:
+    """A store of dead-taxel fill weights for :func:`measure_contacts` (``fills=``):
+    dead-mask key -> the fills of up to :data:`IMPUTE_POSES` axis poses. A fill is
+    reused for a later frame whose axis pose lies within its tolerance, so what a frame
+    gets depends on the frames measured with the same store before it: an estimator
+    keeps its own (emptied by its ``reset()``); without one a call keeps its fills to
+    itself and its result depends on its frames alone."""
+    return BoundedCache(64)
+
+
 #: axis poses whose fill weights are kept per dead-taxel mask [-]
 IMPUTE_POSES = 8
 #: kernel width of the fill in |η| [pitch] (start; doubled while too few samples)
@@ -788,7 +797,7 @@ def _impute(
     the taxel grid. Returns the :class:`_Fill` used (None if nothing was filled).
     """
     mask_key, angle, cx, cy, half = key
-    fills = (_IMPUTE_CACHE if cache is None else cache).fetch(mask_key, list)
+    fills = (fill_cache() if cache is None else cache).fetch(mask_key, list)
     hit = None
     for k, fl in enumerate(fills):
         if _pose_close(fl.pose, angle, cx, cy, half, pitch, loose):
@@ -858,6 +867,7 @@ def measure_contact(
     threshold: float | None = None,
     window_radius: float | None = None,
     min_valid_fraction: float = 0.5,
+    fills: BoundedCache | None = None,
 ) -> ContactMeasurement:
     """Measure the contact axis, centre of pressure and shear wrench of one frame.
 
@@ -877,6 +887,10 @@ def measure_contact(
             between (a wide contact reaches the pad's rim, whose compliance breaks
             the along-axis invariance).
         min_valid_fraction: below this fraction of valid taxels the frame is dropped.
+        fills: a :func:`fill_cache` to reuse dead-taxel fill weights from and keep this
+            frame's in (a loop over frames of one sensor: a fill costs about as much
+            as the rest of the measurement); None: the result depends on this frame
+            alone, not on what was measured before it.
 
     Returns:
         :class:`ContactMeasurement`.
@@ -893,6 +907,7 @@ def measure_contact(
         threshold=threshold,
         window_radius=window_radius,
         min_valid_fraction=min_valid_fraction,
+        fills=fills,
     )[0]
     if isinstance(out, FrameRejectedError):
         raise out
@@ -910,6 +925,7 @@ def measure_contacts(
     window_radius: float | None = None,
     min_valid_fraction: float = 0.5,
     check_range: bool = True,
+    fills: BoundedCache | None = None,
 ) -> list[ContactMeasurement | FrameRejectedError]:
     """:func:`measure_contact` of several frames at once (the pads of a pinch).
 
@@ -921,8 +937,9 @@ def measure_contacts(
     Args:
         frames: ``TactileFrame`` s or (rows, cols, 3) force arrays [N] (then ``pitch``).
         tares: one :class:`Tare` or None per frame (None: no tares).
-        pitch, noise_std, crosstalk, threshold, window_radius, min_valid_fraction: as
-            for :func:`measure_contact`, shared by all frames.
+        pitch, noise_std, crosstalk, threshold, window_radius, min_valid_fraction,
+            fills: as for :func:`measure_contact`, shared by all frames (without
+            ``fills`` the frames of this call share one store).
         check_range: refuse a ``TactileFrame`` beyond 10 x its pad's range (a frame in
             mN; :func:`~tactile_grasp.sensor.frame.check_reading`, 2-3 us a frame);
             False for a caller that has checked its frames so.
@@ -966,6 +983,7 @@ def measure_contacts(
         "threshold": threshold,
         "window_radius": window_radius,
         "min_valid_fraction": min_valid_fraction,
+        "fills": fill_cache() if fills is None else fills,
     }
     shape = forces_l[0].shape
     tared = tares[0] is not None
@@ -993,6 +1011,7 @@ def _measure_batch(
     threshold: float | None,
     window_radius: float | None,
     min_valid_fraction: float,
+    fills: BoundedCache,
 ) -> list[ContactMeasurement | FrameRejectedError]:
     """The steps of the module docstring for frames of one geometry, all tared or none.
 
@@ -1066,6 +1085,7 @@ def _measure_batch(
                 threshold=threshold,
                 window_radius=window_radius,
                 min_valid_fraction=min_valid_fraction,
+                fills=fills,
             )
         res = [rejected.get(i) for i in range(P)]
         for i, r in zip(keep, rest):
@@ -1153,7 +1173,7 @@ def _measure_batch(
         if valid is not None:
             # the filling weights depend on the geometry only: cached per dead-taxel
             # mask and reused while the axis pose stays within 1.5° and 0.5 mm (a hold)
-            filled = _impute(Fj, valid, g, strip, pitch, (vkey_l[j], ang, cx, cy, half), 4.0)
+            filled = _impute(Fj, valid, g, strip, pitch, (vkey_l[j], ang, cx, cy, half), 4.0, fills)
         # pass 2: windowed moments of every strip taxel (no threshold); a wide contact
         # (a double line across a flute) whose moments are nearly isotropic takes its
         # angle from the pressure gradients (the moments still give its centre)
@@ -1171,7 +1191,9 @@ def _measure_batch(
             # fill again about the refined axis (the rough one can be off, even by 90°
             # for a wide contact) and refine the axis once more
             Fj[:, filled.bad] = 0.0
-            filled = _impute(Fj, valid, g, strip, pitch, (vkey_l[j] + b"2", ang, cx, cy, half))
+            filled = _impute(
+                Fj, valid, g, strip, pitch, (vkey_l[j] + b"2", ang, cx, cy, half), 1.0, fills
+            )
             ok, ang, cx, cy, W, lam, wide, win, sens = _k.axis_pass(
                 Fj,
                 x,
