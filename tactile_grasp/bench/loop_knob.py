@@ -47,9 +47,10 @@ def _cycle():
 
 
 def _cycle_measure_contact():
-    from ..estimation.measure import measure_contact
+    from ..estimation.measure import fill_cache, measure_contact
 
     planner, obs = _setup_state()
+    fills = fill_cache()  # a loop's store of fill weights, as an estimator keeps
     qp = planner._qp
     task = planner.task
     est, _, _ = planner.cycle(obs.frames, obs.q, obs.t)
@@ -58,7 +59,7 @@ def _cycle_measure_contact():
     def run():
         for p in ("left", "right"):
             fr = planner._comp(p, obs.frames[p])
-            measure_contact(fr, planner.tares.get(p), crosstalk=planner.crosstalk)
+            measure_contact(fr, planner.tares.get(p), crosstalk=planner.crosstalk, fills=fills)
         out = [qp.solve(w, contacts) for w in task.task_wrench_set(est)]
         return np.max([np.max(s.normal_forces) for s in out])
 
