@@ -242,3 +242,26 @@ def test_measure_takes_finite_forces_only(pad):
     m, sat = s.measure(f, 293.15, 0.0)
     assert m[5, 6, 2] == pytest.approx(0.4) and m[4, 6, 2] == pytest.approx(0.012)
     assert not sat.any() and f[4, 6, 2] == 0.0  # the caller's array is left alone
+
+
+def test_a_measured_frame_is_not_read_again():
+    """A frame the sensor has read, read again, got the faults twice (the noise's
+    variance doubled, gains squared) without a word; it is refused naming the frame,
+    and new ideal forces on it (measured=False) are read as any ideal frame."""
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.sensor import TactileFrame, TactileSensor, get_pad
+
+    pad = get_pad("fingertip_16x16")
+    sensor = TactileSensor(pad, "default", seed=3)
+    ideal = TactileFrame(np.zeros(pad.shape + (3,)), pad, 0.1, 300.0, None)
+    once = sensor.read(ideal)
+    assert once.measured and not ideal.measured
+    with pytest.raises(InputError, match=r"frame='<a measured TactileFrame>'.*measured=False"):
+        sensor.read(once)
+    again = sensor.read(once.with_forces(np.zeros(pad.shape + (3,)), measured=False))
+    sd = float(np.nanstd(again.forces[..., 2] - np.nanmean(again.forces[..., 2])))
+    assert (
+        0.5 * sensor.faults.noise * pad.normal_range
+        < sd
+        < 3.0 * sensor.faults.noise * pad.normal_range
+    )

@@ -120,7 +120,7 @@ def test_check_reading_refuses_mn_and_flipped_contacts_not_offsets():
     shifted = fr.forces - np.array([0.0, 0.0, 0.02])
     assert np.nansum(shifted[..., 2]) < -1.5
     check_reading("f", shifted, pad, sd)
-    zero = fr.with_forces(np.zeros(fr.forces.shape))
+    zero = fr.with_forces(np.zeros(fr.forces.shape), measured=False)  # ideal: unloaded
     for preset in ("default", "harsh"):
         for seed in range(20):
             noise = TactileSensor(pad, preset, seed=seed).read(zero).forces

@@ -373,6 +373,15 @@ class TactileSensor:
             raise InputError("frame", frame, "a TactileFrame")
         if frame.pad != self.pad:
             raise InputError("frame", frame.pad.name, f"a frame of pad {self.pad.name!r}")
+        if frame.measured:
+            # read again, a measured frame got the faults twice (noise, gains, offsets,
+            # crosstalk, dead taxels), without a word
+            raise InputError(
+                "frame",
+                "<a measured TactileFrame>",
+                "an ideal frame (frame.measured False): this one has been read by a "
+                "sensor already; new ideal forces on it: frame.with_forces(f, measured=False)",
+            )
         if temperature is None:
             T = frame.temperature  # in range: TactileFrame checks it
         else:
