@@ -1425,6 +1425,9 @@ def test_a_pinch_task_names_its_two_pads_on_a_hand_of_more():
     allegro = Hand.load("allegro_right")
     with pytest.raises(InputError, match=r"task.pads=None: expected 2 of the hand's pads"):
         GraspPlanner(allegro, ToolTask("hex_key"), use_detector=False)
+    # the hint opposes the thumb (it suggested index and middle, two parallel fingers)
+    with pytest.raises(InputError, match=re.escape("pads=('thumb', 'index'))")):
+        GraspPlanner(allegro, ToolTask("hex_key"), use_detector=False)
     planner = GraspPlanner(
         allegro, ToolTask("hex_key", pads=("thumb", "index")), use_detector=False
     )

@@ -536,13 +536,17 @@ class GraspPlanner:
         n_pads = getattr(task, "n_pads", None)
         if n_pads is not None and len(self.pads) != n_pads:
             # a pinch task on a hand of four pads planned with all four, waiting for
-            # every one to touch
+            # every one to touch; the hint opposes the thumb where the hand has one (a
+            # pinch of two parallel fingers holds nothing)
+            names = list(hand.pad_names)
+            if "thumb" in names and n_pads >= 2:
+                names = ["thumb"] + [p for p in names if p != "thumb"]
             raise InputError(
                 "task.pads",
                 task.pads,
                 f"{n_pads} of the hand's pads {list(hand.pad_names)} "
                 f"({type(task).__name__} models {n_pads}: e.g. "
-                f"{type(task).__name__}(..., pads={tuple(hand.pad_names[:n_pads])!r}))",
+                f"{type(task).__name__}(..., pads={tuple(names[:n_pads])!r}))",
             )
         from ..sensor import get_pad
 
