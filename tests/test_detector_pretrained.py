@@ -362,6 +362,25 @@ def test_a_boolean_frame_is_no_reading(detector):
         detector.detect_batch(fr[None])
 
 
+def test_a_list_batch_empty_or_with_a_bad_frame(detector, fresh):
+    # an empty list was a ShapeError "(0,)" while an empty (0, 16, 16, 3) array gave [];
+    # a None or a wrong-shaped frame in a list was "frames=[array(...)]: an array of
+    # numbers" for the whole list
+    from tactile_grasp.exceptions import InputError
+
+    assert detector.detect_batch([]) == [] and detector.detect_batch(()) == []
+    assert detector.detect_batch([], grips=[]) == []
+    assert detector.detect_batch(np.zeros((0, 16, 16, 3))) == []
+    f = fresh.forces[0]
+    with pytest.raises(InputError, match=r"frames\[1\]=None"):
+        detector.detect_batch([f, None])
+    with pytest.raises(ShapeError, match=r"frames\[1\]=.*\(8, 16, 3\).*\(16, 16, 3\)"):
+        detector.detect_batch([f, f[:8]])
+    got = detector.detect_batch([f, f.tolist()])  # nested lists are frames too
+    np.testing.assert_array_equal(got[0].boxes, got[1].boxes)
+    np.testing.assert_allclose(got[1].boxes, detector.detect_batch(f[None])[0].boxes, atol=1e-4)
+
+
 def test_detecting_leaves_the_threads_float_flags_as_they_were(detector, fresh):
     # the constructor used to flush subnormals for the whole thread, numpy included
     import torch

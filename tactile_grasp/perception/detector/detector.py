@@ -574,9 +574,21 @@ class Detector:
         if forces is None:
             raise InputError(name, None, "a TactileFrame or a (rows, cols, 3) array of forces [N]")
         if batched and isinstance(forces, (list, tuple)):  # a list of frames or arrays
+            if not forces:  # an empty batch, as an (0, rows, cols, 3) array
+                return np.zeros((0, *self.shape, 3), dtype=np.float32)
             for i, f in enumerate(forces):
                 self._check_frame_pad(f"frames[{i}]", f)
             forces = [getattr(f, "forces", f) for f in forces]
+            want = f"({self.shape[0]}, {self.shape[1]}, 3) (the pad '{self.pad['name']}' this detector was trained for)"
+            for i, f in enumerate(forces):  # name the frame that is no frame of this pad
+                if f is None:
+                    raise InputError(f"frames[{i}]", None, f"a TactileFrame or forces {want}")
+                try:
+                    shape = np.shape(f)
+                except ValueError:  # ragged: as_array below says so
+                    continue
+                if shape != (*self.shape, 3):
+                    raise ShapeError(f"frames[{i}]", shape, want)
         elif not batched:
             self._check_frame_pad(name, frames)
         try:
