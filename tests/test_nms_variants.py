@@ -152,6 +152,25 @@ def test_bad_inputs():
         overlap_count_filter(BOXES, SCORES, alpha=-1)
 
 
+def test_nms_dispatch_checks_its_own_threshold_argument():
+    # nms() named soft_nms's "nt" / the filter's "beta" for its iou_threshold, and the
+    # Gaussian decay, which reads no threshold, refused one outside N_t's [0.3, 0.7]
+    for method, bad in (("linear", 0.2), ("overlap_count", 1.5), ("hard", 0.0)):
+        with pytest.raises(OutOfRangeError, match=r"^iou_threshold="):
+            nms(BOXES, SCORES, method, iou_threshold=bad)
+    with pytest.raises(OutOfRangeError, match=r"^iou_threshold="):
+        nms(BOXES, SCORES, "none", iou_threshold=1.5)
+    # Gaussian: the same decay at any threshold, exp(-IoU^2 / sigma) by hand for box 1
+    ref = soft_nms(BOXES, SCORES, "gaussian", sigma=0.5)
+    for thr in (0.0, 0.2, 0.9):
+        got = nms(BOXES, SCORES, "gaussian", iou_threshold=thr, sigma=0.5)
+        assert got.indices.tolist() == ref.indices.tolist()
+        np.testing.assert_allclose(got.scores, ref.scores, rtol=0, atol=0)
+    u = box_iou(BOXES[:1], BOXES[1:2])[0, 0]
+    k = ref.indices.tolist().index(1)
+    assert ref.scores[k] == pytest.approx(SCORES[1] * np.exp(-(u**2) / 0.5), rel=1e-12)
+
+
 @pytest.mark.parametrize("method", ["hard", "linear", "gaussian"])
 def test_nms_core_matches_checked_functions(method):
     from tactile_grasp.perception.nms import nms_core

@@ -414,8 +414,12 @@ def nms(
         sigma: Gaussian soft-NMS width [dimensionless].
         score_threshold: soft-NMS removal threshold [dimensionless].
         alpha: overlap-count tolerance (integer >= 0).
+
+    ``iou_threshold`` is checked for the method (:func:`check_nms_threshold`) under its
+    own name; the Gaussian method does not read it.
     """
     method = check_name("method", method, NMS_METHODS)
+    iou_threshold = check_nms_threshold("iou_threshold", method, iou_threshold)
     if method == "hard":
         return hard_nms(boxes, scores, iou_threshold, labels=labels)
     if method in ("linear", "gaussian"):
@@ -423,7 +427,7 @@ def nms(
             boxes,
             scores,
             method,
-            nt=iou_threshold,
+            nt=iou_threshold if method == "linear" else 0.5,  # unread by the Gaussian decay
             sigma=sigma,
             score_threshold=score_threshold,
             labels=labels,
