@@ -290,6 +290,20 @@ def test_checkpoint_roundtrip_and_mismatch(small_detector, tmp_path):
         Detector.load(tmp_path / "few.pt")
 
 
+def test_a_checkpoint_without_its_records_is_a_checkpoint_error(small_detector, tmp_path):
+    # a file with the format tag but without "pad" / "class_names" raised a bare KeyError
+    ck = torch.load(small_detector.save(tmp_path / "d.pt"), weights_only=True)
+    for key in ("pad", "class_names", "model_config", "state_dict"):
+        torch.save({k: v for k, v in ck.items() if k != key}, tmp_path / "cut.pt")
+        with pytest.raises(CheckpointError, match=rf"cut\.pt is incomplete: no {key}"):
+            Detector.load(tmp_path / "cut.pt")
+    for pad in ({"name": "x", "rows": 8}, "fingertip_16x16"):
+        torch.save({**ck, "pad": pad}, tmp_path / "pad.pt")
+        with pytest.raises(CheckpointError, match=r"pad\.pt is inconsistent: pad="):
+            Detector.load(tmp_path / "pad.pt")
+    assert Detector.load(tmp_path / "d.pt").pad == small_detector.pad  # kept whole
+
+
 def test_wrong_frame_shape(small_detector):
     with pytest.raises(ShapeError, match="frame") as info:
         small_detector.detect(np.zeros((8, 8, 3)))

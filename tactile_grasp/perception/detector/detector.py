@@ -960,6 +960,18 @@ class Detector:
                 f"{ck.get('format') if isinstance(ck, dict) else type(ck).__name__!r}, "
                 f"expected {CHECKPOINT_FORMAT!r})"
             )
+        missing = [k for k in ("model_config", "class_names", "pad", "state_dict") if k not in ck]
+        if missing:  # (a bare KeyError before)
+            raise CheckpointError(
+                f"checkpoint {path.name} is incomplete: no {', '.join(missing)} "
+                "(Detector.save writes them all)"
+            )
+        try:  # the pad record's fields that the checks below read
+            if not isinstance(ck["pad"], dict):
+                raise InputError("pad", ck["pad"], "a pad record {'rows', 'cols', 'pitch_m'}")
+            pad_record(ck["pad"])
+        except InputError as exc:
+            raise CheckpointError(f"checkpoint {path.name} is inconsistent: {exc}") from exc
         names = tuple(ck["class_names"])
         if class_names is not None and tuple(class_names) != names:
             raise CheckpointError(
