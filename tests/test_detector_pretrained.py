@@ -447,3 +447,31 @@ def test_the_robust_weights_on_the_held_protocol(fresh):
     assert rep["map50"] >= 0.95 and rep["hex_star_confusion"] <= 0.12, rep["map50"]
     with pytest.raises(Exception, match="variant='fast'"):
         Detector.pretrained("fast")
+
+
+def test_a_batch_decodes_only_the_frames_its_gate_passes(detector, fresh, monkeypatch):
+    """detect_batch ran the network's decoding, the verifier and a grip's refit (40-55
+    ms a grip) on the frames its no-contact gate then emptied; now only the passed ones
+    go on, and each result is still detect()'s."""
+    from tactile_grasp.sensor import TactileFrame, TactileSensor, get_pad
+
+    pad = get_pad("fingertip_16x16")
+    ideal = TactileFrame(np.zeros(pad.shape + (3,)), pad, 0.1, 300.0, None)
+    unloaded = TactileSensor(pad, "default", seed=7).read(ideal).forces
+    frames = np.stack([unloaded, fresh.forces[0], unloaded, fresh.forces[1]])
+    decoded = []
+    real = detector._decode
+
+    def counting(raw, forces=None, grips=None):
+        decoded.append(len(raw))
+        return real(raw, forces, grips)
+
+    monkeypatch.setattr(detector, "_decode", counting)
+    got = detector.detect_batch(frames)
+    assert decoded == [2]
+    assert got[0].reason and got[2].reason and len(got[0].boxes) == len(got[2].boxes) == 0
+    for i in (1, 3):
+        one = detector.detect(frames[i])
+        assert got[i].names == one.names
+        np.testing.assert_allclose(got[i].boxes, one.boxes, atol=1e-4)
+        np.testing.assert_allclose(got[i].scores, one.scores, atol=1e-5)

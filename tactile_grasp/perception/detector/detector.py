@@ -883,10 +883,17 @@ class Detector:
                 for i, g in enumerate(grips)
             ]
         gated = [self._gate(f, i) for i, f in enumerate(forces)]
-        out = self._decode(self.raw(forces), forces, grips)
-        for i, why in enumerate(gated):
-            if why:
-                out[i] = replace(self._empty, reason=why)
+        out = [replace(self._empty, reason=why) if why else None for why in gated]
+        # only the frames the gate passes go on (the verifier and a grip's refit, 40-55
+        # ms, ran on the others too, their results thrown away)
+        keep = [i for i, why in enumerate(gated) if not why]
+        if keep:
+            sub = forces if len(keep) == len(forces) else forces[keep]
+            found = self._decode(
+                self.raw(sub), sub, None if grips is None else [grips[i] for i in keep]
+            )
+            for i, d in zip(keep, found):
+                out[i] = d
         return out
 
     # --- checkpoints --------------------------------------------------------------
