@@ -724,3 +724,102 @@ def test_the_grasp_planner_path_holds_until_a_new_grasp_is_measured():
     ps = planner.step(obs.frames, obs.q, obs.t)
     assert ps.action == "turn" and ps.estimate.grasp_frames == 1
     assert ps.estimate.n_frames == n + 1
+
+
+def _staggered_turn(task, yaw, max_steps=80):
+    """The GraspPlanner path with pads read at alternate loop ticks: on each step one
+    pad's frame is new and the other's its last reading again (the planner fuses the
+    pair once both have a new one). A step without a target reads the pads again; the
+    unloading before a re-grasp counts its fused steps (20 at most, as run_trial)."""
+    from tactile_grasp.planning.planner import GraspPlanner
+    from tactile_grasp.tasks.knob import KnobGraspEstimator
+
+    w = _closed_world(axis=(0.5e-3, 0.8e-3), angle=0.0, grip=12.0, yaw=yaw)
+    estimator = KnobGraspEstimator(task)
+    planner = GraspPlanner(w.hand, task, estimator=estimator, use_detector=False)
+    theta0 = w.angle
+    last = dict(w._observe().frames)
+    tick = [0]
+
+    def read():
+        obs = w._observe()
+        tick[0] += 1
+        stale = "right" if tick[0] % 2 == 0 else "left"
+        frames = dict(obs.frames, **{stale: last[stale]})
+        last.update({p: f for p, f in frames.items() if p != stale})
+        return frames, obs
+
+    log = {"steps": [], "peak": 0.0, "moved_free": [], "unload_torque": []}
+    frames, obs = read()
+    for _ in range(max_steps):
+        ps = planner.step(frames, obs.q, obs.t)
+        log["steps"].append(ps)
+        if ps.action == "regrasp":
+            est, fused = ps.estimate, 0
+            while not estimator.unloaded(est) and fused < 20:
+                w.move(estimator.unload_target(w.q, est))
+                frames, obs = read()
+                est = planner.step(frames, obs.q, obs.t).estimate
+                fused += getattr(est, "fused", True)
+            log["unload_torque"].append(est.pad_torque)
+            before = w.angle
+            w.open()
+            log["moved_free"].append(w.angle - before)
+            w.move(ps.targets.q)
+            w.close(ps.targets.q, 12.0)
+            planner.regrasp_done()
+        elif ps.action == "turn":
+            w.move(ps.targets.q, ps.grip_force)
+        elif ps.targets is not None or ps.action not in ("hold", "squeeze"):
+            break
+        log["peak"] = max(log["peak"], w.angle - theta0)
+        frames, obs = read()
+    return w, ps, log, theta0
+
+
+def test_the_grasp_planner_path_holds_on_a_step_without_fused_frames():
+    """A step whose frames are not fused (a dropped or repeated frame, or pads read at
+    alternate ticks waiting for their pair) returns the last estimate, from before
+    the last turn. ``decide`` turned again from it, so each remainder was turned
+    twice: with the pads read at alternate ticks a 20 deg turn reached 26.2 deg, rocked
+    about the target for 33 steps and ended 0.58 deg off, its estimate 0.58 deg from
+    the truth (the pairs mixed a frame from before a move with one after it). It now
+    holds on such a step (``estimate.fused`` False): 15 steps, 0.02 deg."""
+    task = KnobTask("knob_eccentric", 20.0 * DEG)
+    w, ps, log, theta0 = _staggered_turn(task, 1.5)
+    assert ps.action == "release"
+    assert log["peak"] < 22.0 * DEG  # one detent's pull past the target at most
+    assert abs(w.angle - theta0 - task.target) < 0.1 * DEG
+    assert ps.estimate.turned == pytest.approx(w.angle - theta0, abs=0.2 * DEG)
+    assert len(log["steps"]) <= 16
+    for s in log["steps"]:
+        assert s.estimate.fused == (s.action != "hold")
+        if not s.estimate.fused:
+            assert s.targets is None
+
+
+def test_the_knob_unload_holds_still_on_an_estimate_not_fused():
+    """``unload_target`` turned the pinch by the torque of an estimate from before the
+    last unloading step: with the pads read at alternate ticks every step was taken
+    twice, the torque rocked between -20 and +21 mN m for 20 steps and the hand let
+    go at -16.8 mN m, braking (the knob sat next to a detent's centre, or it would
+    have fallen into the next one). On an estimate not fused it keeps ``q``; the
+    unloading then ends within the band after its 12 fused steps."""
+    from dataclasses import replace
+
+    from tactile_grasp.tasks.knob import UNLOADED_TORQUE, KnobGraspEstimator
+
+    task = KnobTask("knob_eccentric", 60.0 * DEG)
+    w, ps, log, theta0 = _staggered_turn(task, -2.5)
+    assert [s.action for s in log["steps"]].count("regrasp") == 1 and ps.action == "release"
+    assert 0.0 <= log["unload_torque"][0] < UNLOADED_TORQUE
+    assert abs(log["moved_free"][0]) < 0.2 * DEG
+    assert abs(w.angle - theta0 - task.target) < 1.0 * DEG
+    assert w.slips == 0
+    # the method itself: the same estimate fused moves, not fused keeps q
+    est = KnobGraspEstimator(task)
+    fused = log["steps"][0].estimate
+    assert fused.fused and abs(fused.pad_torque) > 0.0
+    q = w.q.copy()
+    assert np.max(np.abs(est.unload_target(q, fused) - q)) > 1e-6
+    np.testing.assert_array_equal(est.unload_target(q, replace(fused, fused=False)), q)

@@ -152,6 +152,11 @@ class KnobEstimate:
             is measured from that pair, so a turn commanded before it goes unseen
             (:meth:`KnobTask.decide` holds instead). Default (None): ``n_frames``,
             all of them in one grasp.
+        fused: this step's frames were fused into the estimate. False on a step
+            :class:`KnobGraspEstimator` does not fuse (a dropped or repeated frame,
+            a pad read at another tick waiting for its pair): the estimate is then
+            the last fused one, from before the last move, and
+            :meth:`KnobTask.decide` holds instead of turning again from it.
     """
 
     t: float
@@ -168,6 +173,7 @@ class KnobEstimate:
     mass: float = 0.0
     converged: bool = False
     grasp_frames: int | None = None
+    fused: bool = True
 
     def __post_init__(self) -> None:
         if self.grasp_frames is None:
@@ -405,7 +411,10 @@ class KnobTask(Task):
         (:meth:`KnobGraspEstimator.keep_on_regrasp`). Until the new grasp's first
         fresh frame pair is fused (``estimate.grasp_frames`` 0: a dropped frame right
         after the re-grasp) the decision is ``"hold"`` without a target: a turn then
-        would go unmeasured.
+        would go unmeasured. So it is on any step whose frames were not fused
+        (``estimate.fused`` False: a dropped or repeated frame, or a pad read at
+        another tick than the other): the estimate is then the last one, from before
+        the last turn, and a step from it would turn the same remainder again.
         """
         est = context.estimate
         if not isinstance(est, KnobEstimate) or not all(context.in_contact.values()):
@@ -422,6 +431,15 @@ class KnobTask(Task):
             return PlannerDecision(
                 "hold",
                 "waiting for this grasp's first fresh frames (the turn is measured from them)",
+                data={"remaining": remaining},
+            )
+        if not est.fused:
+            # the last fused estimate, from before the last step's turn: a turn from it
+            # turned that remainder twice (pads read at alternate ticks overshot a
+            # 20 deg target by 6 deg and rocked about it for 32 steps)
+            return PlannerDecision(
+                "hold",
+                "no frame pair fused on this step (the estimate predates the last turn)",
                 data={"remaining": remaining},
             )
         if abs(remaining) <= self.stop_tolerance:
@@ -617,7 +635,9 @@ class KnobGraspEstimator:
     the rim it read the normal force 4-5 % and the shear 9-10 % low, and the turn
     estimate drifted by 1 % of the turn under the default faults (4-5 deg over a whole
     turn). A cycle with a stale (dropped) frame is not fused; the last estimate is
-    returned (with ``grasp_frames`` 0 while the grasp has no fused frame yet).
+    returned, ``fused`` False (with ``grasp_frames`` 0 while the grasp has no fused
+    frame yet): :meth:`KnobTask.decide` holds on it and :meth:`unload_target` keeps
+    ``q``, since its angle and torque predate the last move.
 
     Model: a two-finger pinch, its pads named ``"left"`` and ``"right"`` (the pinch
     gripper's), across the knob's rim; the stick law is that of the pads' elastomer.
@@ -664,7 +684,12 @@ class KnobGraspEstimator:
         about the estimated axis by :func:`unload_angle` (the stick law at the last
         fused normal force; the turn's direction, the sign of the task's target less
         ``estimate.turned``). Repeat until :meth:`unloaded` (a few steps), then let
-        go."""
+        go. An estimate of a step without fused frames (``estimate.fused`` False)
+        gives ``q`` itself: its torque predates the last unloading step, and that
+        step taken again overshot (pads read at alternate ticks rocked the torque
+        between +-20 mN m for 20 steps and let go loaded)."""
+        if not estimate.fused:
+            return np.array(q, float)
         law = self._law(self._normal_force)
         dth = unload_angle(
             estimate.pad_torque,
@@ -726,7 +751,8 @@ class KnobGraspEstimator:
 
     def _held(self, t: float) -> KnobEstimate:
         """The estimate of a cycle that is not fused: the last one (``grasp_frames``
-        0 while this grasp has no fused frame), or an empty one before any."""
+        0 while this grasp has no fused frame), or an empty one before any; ``fused``
+        False."""
         if self.last is None:
             z = np.zeros(3)
             return KnobEstimate(
@@ -740,10 +766,11 @@ class KnobGraspEstimator:
                 0.0,
                 z,
                 mass=float(self.task.object.mass),
+                fused=False,
             )
         if self.estimator.grasp_n == 0:
-            return replace(self.last, grasp_frames=0)
-        return self.last
+            return replace(self.last, grasp_frames=0, fused=False)
+        return replace(self.last, fused=False)
 
 
 def turn_target(q: np.ndarray, estimate: KnobEstimate, dtheta: float, correct: bool = True):
