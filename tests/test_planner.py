@@ -1512,5 +1512,43 @@ def test_a_turning_knob_pinch_reuses_its_grasp_check():
             obs = w.move(ps.targets.q, ps.grip_force)
     finally:
         mp.undo()
-    assert len(calls) == 2  # steps 0 and 25 (it was 30)
+    # steps 0, 1 (the axis estimate settles 3 mm from the first cap centre, the
+    # torque origin: the grasp key is taken about it) and 26 (it was 30)
+    assert len(calls) == 3
     assert max(abs(x) for x in rel) < 0.05
+
+
+def test_the_grasp_check_is_redone_when_the_cog_estimate_moves(hand):
+    """Closure and epsilon are those of the wrenches about the torque origin, the
+    estimated COG. The planner kept its check while the contacts stayed put relative
+    to their own centre, so a COG estimate that moved left it as it was: a hex key
+    held 25 mm off its COG kept the epsilon of the first grip (0.128) through the
+    hold after ``begin_estimate``, where the estimate moved to the COG and a fresh
+    one read 0.050 (2.6 times less). The key is now taken about the origin; the
+    reported epsilon stays within 7 % of a fresh one on every step."""
+    from tactile_grasp.grasp import ferrari_canny
+
+    task = ToolTask("hex_key")
+    world = PinchWorld(hand, "hex_key", faults="default", seed=0)
+    cal = world.calibrate(seed=0)
+    planner = GraspPlanner(hand, task, calibrations=cal, crosstalk=0.01, use_detector=False)
+    world.place(-0.025, 0.1)
+    grip, rel, eps = task.grip_min, [], []
+
+    def step(**kw):
+        ws = world.step(grip, **kw)
+        ps = planner.step(ws.frames, world.q, ws.t)
+        fresh = ferrari_canny(ps.contacts, planner.n_edges, planner.torque_scale, "normal_bound")
+        rel.append(ps.quality.epsilon / fresh - 1.0)
+        eps.append(fresh)
+        return ps
+
+    for support in (1.0, 1.0, 0.75, 0.5, 0.25, 0.0):
+        grip = step(support=support).grip_force
+    planner.begin_estimate()
+    for _ in range(12):
+        ps = step()
+        grip = ps.grip_force
+    assert ps.action == "hold" and planner.steps < planner.quality_refresh_steps
+    assert eps[0] > 2.0 * eps[-1]  # the grasp's epsilon about the moved COG fell
+    assert max(abs(x) for x in rel) < 0.07

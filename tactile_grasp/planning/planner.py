@@ -246,9 +246,10 @@ def _same_contacts(old, new, tol: float) -> bool:
 
 def _grasp_residual(old: np.ndarray, new: np.ndarray) -> float:
     """Largest coordinate difference [m] between two grasp keys (rows: contact
-    positions about their centre, then scaled normals), as they are or after the
-    proper rotation that best maps ``new`` onto ``old`` (Kabsch: least squares over
-    all rows), whichever is smaller (a grasp that does not turn is compared as before).
+    positions about the torque origin, then scaled normals), as they are or after the
+    proper rotation about the origin that best maps ``new`` onto ``old`` (Kabsch: least
+    squares over all rows), whichever is smaller (a grasp that does not turn is
+    compared as before).
 
     Force closure and the Ferrari-Canny ε are those of the wrench set, and a rotation R
     of every contact about the torque origin maps each primitive wrench (f, τ) to
@@ -465,10 +466,11 @@ class GraspPlanner:
         infeasible_patience: consecutive infeasible QPs at the grip limit before the
             planner aborts (a single noisy frame must not end a trial).
         quality_refresh_distance: ... or when a contact moves by more than this
-            relative to the contacts' centre [m], in (0, 0.05) (or its normal turns by
-            ~0.05 rad), after the rotation of the whole grasp that best matches the
-            last checked one (:func:`_grasp_residual`: closure and ε do not change
-            when all contacts turn together, as a knob's pinch does about its axis).
+            relative to the torque origin (the estimated COG, which moves them too)
+            [m], in (0, 0.05) (or its normal turns by ~0.05 rad), after the rotation
+            of the whole grasp about the origin that best matches the last checked
+            one (:func:`_grasp_residual`: closure and ε do not change when all
+            contacts turn together about it, as a knob's pinch does about its axis).
         name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
             detections of this many steps whose frames give boxes, their scores summed
             per class (module docstring, step 1); while the best sum stays below 0.3 a
@@ -1487,12 +1489,12 @@ class GraspPlanner:
     def _quality(self, contacts, sol, grip_req, binding, torques, qp_ok, perceptions):
         closure, eps = False, 0.0
         if contacts and len(contacts) >= 2:
-            # the contact geometry relative to its own centre (the COG estimate wanders
-            # with the sensor noise; epsilon changes little with it)
-            mean = np.mean([c.position for c in contacts], axis=0)
+            # the contact geometry about the torque origin (the estimated COG): epsilon
+            # is that of the wrenches about it (taken about the contacts' own centre,
+            # a hex key's COG estimate moving 25 mm on begin_estimate kept the check
+            # of the first grip, epsilon 0.128 against a fresh 0.050)
             key = np.array(
-                [c.position - mean for c in contacts]
-                + [c.normal * self._normal_scale for c in contacts]
+                [c.position for c in contacts] + [c.normal * self._normal_scale for c in contacts]
             )
             cache = self._quality_cache
             if (
