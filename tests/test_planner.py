@@ -1518,6 +1518,45 @@ def test_a_turning_knob_pinch_reuses_its_grasp_check():
     assert max(abs(x) for x in rel) < 0.05
 
 
+def test_the_grasp_check_is_redone_when_the_grip_changes_the_patch():
+    """A pinch's epsilon is bound by its torsion, ``gamma = (3 pi / 16) mu a`` with the
+    patch radius a, and the patch follows the grip. The planner kept its check while
+    the contacts stayed put (or only turned), whatever their patches: a knob pinch
+    checked on the first step after a re-grasp, at the 12 N it closed with, kept
+    epsilon 0.188 for 25 steps at the 3 N the planner then commanded, where a fresh
+    one read 0.152 (23 % high; 38 % in a 360 deg turn under the default faults). It
+    is checked again once a torsion coefficient moves by more than 10 %; the
+    reported epsilon stays within 6 % of a fresh one (1.2 % here)."""
+    from tactile_grasp.grasp import ferrari_canny
+    from tactile_grasp.objects import EccentricKnob
+    from tactile_grasp.sim.knob_world import HOME_Q, KnobWorld
+    from tactile_grasp.tasks.knob import KnobGraspEstimator, KnobTask
+
+    knob = EccentricKnob(detent_torque=0.0)  # the bearing friction alone: a light grip
+    task = KnobTask("knob_eccentric", math.radians(60.0), knob=knob)
+    w = KnobWorld(knob, (0.5e-3, 0.8e-3), 0.0, faults="none", seed=1)
+    q = HOME_Q.copy()
+    q[:2] = w.cap_centre
+    q[3] = 1.5
+    obs = w.close(q, 12.0)
+    planner = GraspPlanner(w.hand, task, estimator=KnobGraspEstimator(task), use_detector=False)
+    rel, gamma = [], []
+    for k in range(14):
+        if k == 4:  # let go and close again where the hand is (at 12 N)
+            w.open()
+            obs = w.close(w.q, 12.0)
+            planner.regrasp_done()
+        ps = planner.step(obs.frames, obs.q, obs.t)
+        assert ps.action == "turn"
+        fresh = ferrari_canny(ps.contacts, planner.n_edges, planner.torque_scale, "normal_bound")
+        rel.append(ps.quality.epsilon / fresh - 1.0)
+        gamma.append(min(c.torsion_coefficient for c in ps.contacts))
+        obs = w.move(ps.targets.q, ps.grip_force)
+    assert ps.grip_force < 4.0  # the planner's grip, against the 12 N of the close
+    assert gamma[4] > 1.15 * gamma[6]  # the patch of the close, then of the grip
+    assert max(abs(x) for x in rel) < 0.06
+
+
 def test_the_grasp_check_is_redone_when_the_cog_estimate_moves(hand):
     """Closure and epsilon are those of the wrenches about the torque origin, the
     estimated COG. The planner kept its check while the contacts stayed put relative

@@ -244,6 +244,14 @@ def _same_contacts(old, new, tol: float) -> bool:
     return True
 
 
+#: The force-closure / epsilon check is kept while each contact's torsion coefficient
+#: stays within this fraction of the checked one [-]: the patch follows the grip, and a
+#: pinch's epsilon, bound by its torsion, with it (a knob pinch checked at the 12 N it
+#: closed with read 23-38 % high at the 3 N the planner then commanded); the patch's
+#: own noise on a small key's contact, a taxel more or less, stays mostly below it.
+_QUALITY_GAMMA_TOLERANCE = 0.1
+
+
 def _grasp_residual(old: np.ndarray, new: np.ndarray) -> float:
     """Largest coordinate difference [m] between two grasp keys (rows: contact
     positions about the torque origin, then scaled normals), as they are or after the
@@ -470,7 +478,9 @@ class GraspPlanner:
             [m], in (0, 0.05) (or its normal turns by ~0.05 rad), after the rotation
             of the whole grasp about the origin that best matches the last checked
             one (:func:`_grasp_residual`: closure and ε do not change when all
-            contacts turn together about it, as a knob's pinch does about its axis).
+            contacts turn together about it, as a knob's pinch does about its axis),
+            or when a contact's torsion coefficient changes by more than 10 % (its
+            patch follows the grip).
         name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
             detections of this many steps whose frames give boxes, their scores summed
             per class (module docstring, step 1); while the best sum stays below 0.3 a
@@ -1492,15 +1502,21 @@ class GraspPlanner:
             # the contact geometry about the torque origin (the estimated COG): epsilon
             # is that of the wrenches about it (taken about the contacts' own centre,
             # a hex key's COG estimate moving 25 mm on begin_estimate kept the check
-            # of the first grip, epsilon 0.128 against a fresh 0.050)
+            # of the first grip, epsilon 0.128 against a fresh 0.050); and the
+            # contacts' torsion coefficients (_QUALITY_GAMMA_TOLERANCE)
             key = np.array(
                 [c.position for c in contacts] + [c.normal * self._normal_scale for c in contacts]
             )
+            gamma = np.array([c.torsion_coefficient or 0.0 for c in contacts])
             cache = self._quality_cache
             if (
                 cache is not None
                 and cache[0].shape == key.shape
                 and self.steps - cache[3] < self.quality_refresh_steps
+                and np.all(
+                    np.abs(gamma - cache[4])
+                    <= _QUALITY_GAMMA_TOLERANCE * np.maximum(gamma, cache[4])
+                )
                 and _grasp_residual(cache[0], key) < self.quality_refresh_distance
             ):
                 closure, eps = cache[1], cache[2]
@@ -1520,7 +1536,7 @@ class GraspPlanner:
                     )
                 except Exception:  # noqa: BLE001 - qhull degeneracy: no closure
                     closure, eps = False, 0.0
-                self._quality_cache = (key, closure, eps, self.steps)
+                self._quality_cache = (key, closure, eps, self.steps, gamma)
         if torques is not None:
             ratio = float(np.max(np.abs(torques) / self.hand.torque_limits))
         else:
