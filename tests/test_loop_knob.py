@@ -823,3 +823,22 @@ def test_the_knob_unload_holds_still_on_an_estimate_not_fused():
     q = w.q.copy()
     assert np.max(np.abs(est.unload_target(q, fused) - q)) > 1e-6
     np.testing.assert_array_equal(est.unload_target(q, replace(fused, fused=False)), q)
+
+
+def test_the_unloading_helpers_name_bad_input():
+    """unload_target / unloaded given something other than a KnobEstimate, or a q of
+    the wrong shape, raised a bare AttributeError / IndexError."""
+    from tactile_grasp.tasks.knob import KnobEstimate, KnobGraspEstimator
+
+    task = KnobTask("knob_eccentric", 60.0 * DEG)
+    est = KnobGraspEstimator(task)
+    z = np.zeros(3)
+    good = KnobEstimate(0.0, 3, z, np.full(2, 1e-5), z[:2], 0.1, 1e-3, 0.0, z, mass=0.05)
+    with pytest.raises(InputError, match=r"estimate='<dict>': expected a KnobEstimate"):
+        est.unloaded({"pad_torque": 0.0})
+    with pytest.raises(InputError, match=r"estimate='<NoneType>'"):
+        est.unload_target(HOME_Q, None)
+    with pytest.raises(InputError, match=r"q"):
+        est.unload_target(HOME_Q[:3], good)
+    q = est.unload_target(HOME_Q, good)
+    assert q.shape == (8,) and est.unloaded(good)  # 1 mN m the way of the turn

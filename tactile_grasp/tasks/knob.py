@@ -90,7 +90,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import check_name, check_pitch, check_positive, check_range
+from .._checks import as_array, check_name, check_pitch, check_positive, check_range
 from ..exceptions import InputError, ShapeError
 from ..grasp import ContactForceQP
 from ..sensor.frame import check_frame_type, check_reading, reading_noise
@@ -583,6 +583,16 @@ class _Meas:
     cop: np.ndarray  # (2,) [m]
 
 
+def _check_estimate(estimate: Any) -> None:
+    """``estimate`` is a :class:`KnobEstimate` (a planner step's, ``step.estimate``)."""
+    if not isinstance(estimate, KnobEstimate):
+        raise InputError(
+            "estimate",
+            f"<{type(estimate).__name__}>",
+            "a KnobEstimate (the planner step's estimate, step.estimate)",
+        )
+
+
 def _rim_of(perception: Any) -> RimMeasurement | None:
     """:func:`measure_rim` on the forces a :class:`~tactile_grasp.perception.Perception`
     segmented (crosstalk taken out by :func:`~tactile_grasp.perception.perceive`;
@@ -688,6 +698,9 @@ class KnobGraspEstimator:
         gives ``q`` itself: its torque predates the last unloading step, and that
         step taken again overshot (pads read at alternate ticks rocked the torque
         between +-20 mN m for 20 steps and let go loaded)."""
+        _check_estimate(estimate)
+        # the pinch gripper's joints: wrist x, y, z, yaw, pitch, roll, two fingers
+        q = as_array("q", q, (8,))
         if not estimate.fused:
             return np.array(q, float)
         law = self._law(self._normal_force)
@@ -703,6 +716,7 @@ class KnobGraspEstimator:
     def unloaded(self, estimate: KnobEstimate) -> bool:
         """Whether the pads may let go (:func:`unloaded` with the turn's direction,
         the sign of the task's target less ``estimate.turned``)."""
+        _check_estimate(estimate)
         return unloaded(estimate.pad_torque, self.task.target - estimate.turned)
 
     def _law(self, normal_force: float) -> _StickLaw:
