@@ -67,7 +67,8 @@ targets (:func:`turn_target`), ``"regrasp"`` and ``"release"``; that path runs t
 full perception pipeline per pad and is slower (about 1.8-2.2 ms a planner step on
 one core, ~500 Hz, measured on a turning pinch; 7-8 ms before the planner reused its
 closure / ε check for a grasp that only turned) and drifts more (about 0.1-0.3 % of the
-angle turned under the default faults, against 0.04 %), so :func:`run_trial` uses
+angle turned under the default faults, against 0.04 % without faults and 0.05-0.16 %
+under them), so :func:`run_trial` uses
 :class:`KnobPlanner`.
 
 Ablation (``run_trial(..., use_axis_estimate=False)``: no re-placement, turning about
