@@ -372,3 +372,59 @@ def test_unknown_backend_is_refused_before_anything_is_written(tmp_path):
     with pytest.raises(UnknownNameError, match="backend"):
         generate_dataset(SPEC, out, source=SOURCE, backend="dask", progress=False)
     assert not out.exists()  # no directory, manifest or lock left behind
+
+
+_KILL_POOL_SCRIPT = """
+import os, time
+from pathlib import Path
+from tactile_grasp.dataset import AnalyticSource, SweepSpec, generate_dataset
+
+class Slow(AnalyticSource):
+    def __call__(self, sample):
+        Path({pids!r}, str(os.getpid())).touch()  # the worker that renders it
+        time.sleep(0.02)
+        return super().__call__(sample)
+
+if __name__ == "__main__":  # a spawned worker imports this file for Slow
+    spec = SweepSpec(**{spec!r})
+    generate_dataset(spec, {out!r}, source=Slow(rows=6, cols=6), workers=2, progress=False)
+"""
+
+
+def _gone(pid: int) -> bool:
+    """The process ``pid`` has exited (a zombie that nobody reaped counts as gone)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return True
+    return state in ("Z", "X")
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_killed_generator_leaves_no_worker_processes(tmp_path):
+    """SIGKILL of a generator with a process pool: its workers end too (they waited on
+    the pool's queue for good, idle, each holding its memory)."""
+    out, pids = tmp_path / "killed", tmp_path / "pids"
+    pids.mkdir()
+    script = tmp_path / "generate.py"
+    script.write_text(_KILL_POOL_SCRIPT.format(spec=SPEC.to_dict(), out=str(out), pids=str(pids)))
+    proc = subprocess.Popen([sys.executable, str(script)])
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and len(list(pids.iterdir())) < 2:
+            assert proc.poll() is None, "the generator ended before it was killed"
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait()
+    workers = [int(p.name) for p in pids.iterdir()]
+    assert len(workers) == 2
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and not all(_gone(p) for p in workers):
+        time.sleep(0.05)
+    alive = [p for p in workers if not _gone(p)]
+    for p in alive:  # no leftovers from a failing run
+        os.kill(p, signal.SIGKILL)
+    assert not alive, f"workers {alive} outlived their killed generator"
+    result = generate_dataset(SPEC, out, source=SOURCE, progress=False)
+    assert result.complete

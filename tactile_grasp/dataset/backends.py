@@ -7,7 +7,9 @@ Ray cluster needs no shared file system and the store has a single writer.
 
 - ``"process"`` (default): ``workers == 1`` renders in this process; more workers use
   :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn`` start method
-  (safe with threads, CUDA and macOS; the source is pickled to each task).
+  (safe with threads, CUDA and macOS; the source is pickled to each task). A worker
+  ends when the process that started it dies (a generator killed with SIGKILL leaves
+  no workers behind).
 - ``"ray"``: ``ray.remote`` tasks. Ray is imported lazily; without it
   :class:`~tactile_grasp.exceptions.OptionalDependencyError` names the ``ray`` extra.
   An already initialised Ray is used as is (and left running); otherwise
@@ -25,6 +27,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import threading
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -42,13 +45,37 @@ Task = tuple[ShardPlan, Sequence[SampleSpec]]
 
 
 def _worker_init() -> None:
-    """One BLAS thread per worker process (the workers are the parallelism)."""
+    """One BLAS thread per worker process (the workers are the parallelism), and the
+    worker ends with its parent (:func:`_exit_with_parent`)."""
+    _exit_with_parent()
     try:
         from threadpoolctl import threadpool_limits
 
         threadpool_limits(1)
     except ImportError:  # pragma: no cover - optional
         pass
+
+
+def _exit_with_parent() -> None:
+    """End this worker process when the process that started it dies.
+
+    A pool's workers wait on its call queue, which they hold both ends of, so they never
+    see the queue close: a generator killed with SIGKILL (or by the OOM killer) left its
+    workers (and their memory) behind for good, idle. ``parent_process().sentinel``
+    becomes ready when the parent is gone; a daemon thread waits on it and exits.
+    """
+    parent = multiprocessing.parent_process()
+    sentinel = getattr(parent, "sentinel", None)
+    if sentinel is None:  # pragma: no cover - not started by multiprocessing
+        return
+
+    def watch() -> None:
+        from multiprocessing.connection import wait as wait_ready
+
+        wait_ready([sentinel])
+        os._exit(1)  # nobody is left to take the shard this worker renders
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def _serial(source, tasks: Sequence[Task], tables: Tables) -> Iterator:
