@@ -324,6 +324,10 @@ def test_train_detector_checks_batch_size_and_lr_first(flags, text, capsys, tmp_
         (["--pad", "nope"], "--pad='nope': expected a pad preset (fingertip_16x16"),
         (["--shard-size", "0"], "--shard-size=0: expected an integer >= 1"),
         (["--n-seeds", "0"], "--n-seeds=0: expected an integer >= 1"),
+        # a repeated value rendered the same poses again (a fault twice in the table)
+        (["--loads", "1", "2", "1"], "--loads=(1.0, 2.0, 1.0): expected distinct values"),
+        (["--faults", "none", "none"], "--faults=('none', 'none'): expected distinct fault"),
+        (["--angles-deg", "5", "5"], "--angles-deg=[5.0, 5.0]: expected distinct values in deg"),
     ],
 )
 def test_dataset_checks_run_flags_before_writing(flags, text, capsys, tmp_path):

@@ -157,6 +157,10 @@ def test_shards_are_fixed_slices(source):
         ({"shard_size": 0}, InputError, "shard_size"),
         ({"splits": ("train", "holdout")}, UnknownNameError, "holdout"),
         ({"objects": ()}, InputError, "objects"),
+        ({"faults": ("default", "default")}, InputError, "distinct fault preset names"),
+        ({"loads": (1.0, 3.0, 1.0)}, InputError, "loads=(1.0, 3.0, 1.0): expected distinct"),
+        ({"angles": (0.0, 0)}, InputError, "angles"),
+        ({"roll_offsets": (0.1, 0.1)}, InputError, "roll_offsets"),
     ],
 )
 def test_bad_spec(kwargs, error, text):

@@ -89,6 +89,8 @@ def build_spec(args):
     ):
         for i, v in enumerate(values):  # degrees: one turn either way (1000 was taken)
             check_range(f"{flag}[{i}]", v, -360.0, 360.0, unit="deg")
+        if len(set(values)) != len(values):  # named here, in deg (the spec's are in rad)
+            raise InputError(flag, list(values), "distinct values in deg")
     try:
         from tactile_grasp.sensor import get_pad
 

@@ -91,6 +91,10 @@ def _tuple_of_floats(name: str, values, *, positive=False, nonneg=False) -> tupl
             out.append(check_nonnegative(label, v))
         else:
             out.append(as_finite_float(label, v))
+    if len(set(out)) != len(out):
+        # a repeated value renders the same poses again under other noise seeds: the
+        # split grows with no new pose (``n_seeds`` is the count of noise seeds)
+        raise InputError(name, values, "distinct values (more noise seeds: n_seeds)")
     return tuple(out)
 
 
@@ -118,6 +122,8 @@ class SweepSpec:
             that surface) on the surfaces where roll is relevant (tools, knob; not
             buttons, whose rolls are ``(None,)``). ``(0.0,)``: the nominal rolls.
         faults: sensor fault preset names (``"none"``, ``"default"``, ``"harsh"``).
+            The values of ``loads``, ``angles``, ``roll_offsets`` and ``faults`` are
+            distinct (more frames of one pose: ``n_seeds``).
         seed: base seed [-]; all noise seeds and test jitters derive from it.
         n_seeds: noise seeds per train grid point.
         val_seeds: noise seeds per val grid point.
@@ -169,6 +175,8 @@ class SweepSpec:
         faults = (self.faults,) if isinstance(self.faults, str) else tuple(self.faults)
         if not faults or not all(isinstance(f, str) for f in faults):
             raise InputError("faults", self.faults, "a sequence of fault preset names")
+        if len(set(faults)) != len(faults):  # the manifest's fault table names each once
+            raise InputError("faults", self.faults, "distinct fault preset names")
         object.__setattr__(self, "faults", faults)
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
             raise InputError("seed", self.seed, "a non-negative integer")
