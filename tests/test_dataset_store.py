@@ -235,3 +235,76 @@ def test_bench_cases_are_well_formed():
     run, n = bench._read_setup()
     run()
     assert n == cases["dataset.read_batches"].items_per_call
+
+
+_FULL_DISK_SCRIPT = """
+import json, os, resource, signal, sys
+import numpy as np
+from tactile_grasp.dataset.store import ShardArrays, write_json_atomic, write_shard
+
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past the limit fails: EFBIG
+rng = np.random.default_rng(0)
+n = 64
+arrays = {{
+    "forces": rng.normal(size=(n, 16, 16, 3)).astype(np.float32),  # 196 kB, incompressible
+    "box_offsets": np.zeros(n + 1, np.int64),
+    "boxes": np.zeros((0, 4), np.float32),
+    "box_labels": np.zeros(0, np.int16),
+}}
+resource.setrlimit(resource.RLIMIT_FSIZE, (50_000, 50_000))
+out = {{}}
+for key, write in (
+    ("shard", lambda p: write_shard(p, ShardArrays(arrays))),
+    ("manifest", lambda p: write_json_atomic(p, {{"x": "y" * 100_000}})),
+):
+    path = os.path.join({out!r}, key)
+    try:
+        write(path)
+        out[key] = None
+    except OSError as exc:
+        out[key] = [exc.errno, exc.filename]
+print(json.dumps({{"errors": out, "left": sorted(os.listdir({out!r}))}}))
+"""
+
+
+@pytest.mark.skipif(not hasattr(__import__("signal"), "SIGXFSZ"), reason="POSIX file limits")
+def test_a_write_the_disk_refuses_is_an_oserror_naming_the_file(tmp_path):
+    """A shard (or manifest) the file system cannot take: HDF5 segfaulted on closing the
+    file (exit -11, the temporary file left); now an OSError naming the file."""
+    import errno
+    import subprocess
+    import sys
+
+    script = _FULL_DISK_SCRIPT.format(out=str(tmp_path))
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    report = json.loads(proc.stdout.strip().splitlines()[-1])
+    for key in ("shard", "manifest"):
+        assert report["errors"][key] == [errno.EFBIG, str(tmp_path / key)]
+    assert report["left"] == []  # no temporary file, no half-written shard
+
+
+def test_a_lock_the_disk_refuses_is_named_and_removed(tmp_path, monkeypatch):
+    import errno
+    import os
+
+    import tactile_grasp.dataset.generate as gen
+
+    class Full:
+        def __init__(self, fd, mode):
+            os.close(fd)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def write(self, text):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(gen.os, "fdopen", Full)
+    with pytest.raises(OSError) as info:
+        generate_dataset(SPEC, tmp_path, source=AnalyticSource(rows=8, cols=8), progress=False)
+    assert info.value.errno == errno.ENOSPC and info.value.filename == str(tmp_path / ".lock")
+    assert not (tmp_path / ".lock").exists()  # no empty lock left behind

@@ -46,7 +46,15 @@ from .._checks import check_name
 from ..exceptions import ConfigurationError, CorruptShardError, InputError
 from .backends import BACKENDS, import_ray, run_tasks
 from .spec import SPLITS, SampleSpec, ShardPlan, SweepSpec, expand_sweep, plan_shards
-from .store import FORMAT, MANIFEST, read_manifest, read_shard, write_json_atomic, write_shard
+from .store import (
+    FORMAT,
+    MANIFEST,
+    naming_file,
+    read_manifest,
+    read_shard,
+    write_json_atomic,
+    write_shard,
+)
 from .worker import Tables
 
 __all__ = ["GenerationResult", "generate_dataset", "build_manifest", "CORRUPT_POLICIES"]
@@ -280,8 +288,12 @@ class _DirectoryLock:
                     ) from None
                 self.path.unlink(missing_ok=True)  # stale: its writer died
                 continue
-            with os.fdopen(fd, "w") as fh:
-                fh.write(str(os.getpid()))
+            try:
+                with os.fdopen(fd, "w") as fh:
+                    fh.write(str(os.getpid()))
+            except OSError as exc:  # a full disk: no empty lock left, the file named
+                self.path.unlink(missing_ok=True)
+                raise naming_file(exc, self.path) from exc
             return self
         raise ConfigurationError(f"cannot lock {self.path}")  # pragma: no cover
 

@@ -34,6 +34,7 @@ checksum and reported as :class:`~tactile_grasp.exceptions.CorruptShardError`.
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 from dataclasses import dataclass
@@ -111,37 +112,53 @@ def _fsync_dir(path: Path) -> None:
 def write_shard(path: str | Path, shard: ShardArrays, attrs: dict | None = None) -> str:
     """Write ``shard`` to ``path`` atomically; returns its checksum.
 
-    The file is written as ``<path>.tmp-<pid>``, flushed and fsynced, then renamed.
+    The file is built in memory, written as ``<path>.tmp-<pid>``, flushed and fsynced,
+    then renamed. HDF5 itself never writes to the disk: a write it could not make (a
+    full disk, a file size limit) crashed the interpreter (a segmentation fault on
+    closing the file, the lock and the temporary file left behind); here it is an
+    :class:`OSError` naming the file, and the temporary file is removed.
     """
     h5py = _h5py()
     path = Path(path)
     tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
     checksum = shard.checksum
     n = shard.count
+    image = io.BytesIO()
+    with h5py.File(image, "w", track_order=True) as f:
+        for name in sorted(shard.arrays):
+            a = np.ascontiguousarray(shard.arrays[name])
+            kw = {}
+            if a.ndim >= 1 and a.shape[0] > 0:
+                rows = max(1, min(a.shape[0], 64 if a.shape[0] == n else 1024))
+                kw = {"chunks": (rows, *a.shape[1:]), "compression": "gzip"}
+                kw["compression_opts"] = 1
+            f.create_dataset(name, data=a, **kw)
+        f.attrs["format"] = FORMAT
+        f.attrs["sha256"] = checksum
+        f.attrs["count"] = n
+        for k, v in (attrs or {}).items():
+            f.attrs[k] = v
     try:
-        with h5py.File(tmp, "w", track_order=True) as f:
-            for name in sorted(shard.arrays):
-                a = np.ascontiguousarray(shard.arrays[name])
-                kw = {}
-                if a.ndim >= 1 and a.shape[0] > 0:
-                    rows = max(1, min(a.shape[0], 64 if a.shape[0] == n else 1024))
-                    kw = {"chunks": (rows, *a.shape[1:]), "compression": "gzip"}
-                    kw["compression_opts"] = 1
-                f.create_dataset(name, data=a, **kw)
-            f.attrs["format"] = FORMAT
-            f.attrs["sha256"] = checksum
-            f.attrs["count"] = n
-            for k, v in (attrs or {}).items():
-                f.attrs[k] = v
-            f.flush()
-        with open(tmp, "rb+") as fh:
+        with open(tmp, "wb") as fh:
+            fh.write(image.getbuffer())
+            fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
         _fsync_dir(path.parent)
+    except OSError as exc:
+        raise naming_file(exc, path) from exc
     finally:
         if tmp.exists():
             tmp.unlink()
     return checksum
+
+
+def naming_file(exc: OSError, path: Path) -> OSError:
+    """``exc`` naming ``path`` where the OS named no file (a write to an open file that
+    failed: "No space left on device" without a path)."""
+    if exc.filename is not None:
+        return exc
+    return type(exc)(exc.errno, exc.strerror or str(exc), str(path))
 
 
 def read_shard(path: str | Path, expected_sha256: str | None = None) -> ShardArrays:
@@ -204,13 +221,19 @@ def write_json_atomic(path: str | Path, data: dict) -> None:
     """Write JSON to ``path`` via a temporary file and ``os.replace``."""
     path = Path(path)
     tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
-    with open(tmp, "w") as fh:
-        json.dump(data, fh, indent=1, sort_keys=False)
-        fh.write("\n")
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-    _fsync_dir(path.parent)
+    try:
+        with open(tmp, "w") as fh:
+            json.dump(data, fh, indent=1, sort_keys=False)
+            fh.write("\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+        _fsync_dir(path.parent)
+    except OSError as exc:  # a full disk: no half-written temporary file left
+        raise naming_file(exc, path) from exc
+    finally:
+        if tmp.exists():
+            tmp.unlink()
 
 
 def read_manifest(directory: str | Path) -> dict:
