@@ -400,3 +400,37 @@ def test_the_command_line_prints_a_warning_as_one_line(tmp_path):
     lines = out.stderr.splitlines()
     assert lines[0].startswith("tactile-grasp perceive: warning: frame.pad: 'lab_pad_w' has the")
     assert "UserWarning" not in out.stderr and len(lines) == 1
+
+
+_FULL_DISK_SCRIPT = """
+import json, os, resource, signal
+from tactile_grasp.sensor import simulate
+from tactile_grasp.sensor.recording import save_frames
+
+frames = [simulate("fingertip_16x16", "hex_key", sensor="default", seed=s) for s in range(8)]
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past the limit fails: EFBIG
+resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))
+path = os.path.join({out!r}, "rec.npz")
+try:
+    save_frames(path, frames)
+    err = None
+except OSError as exc:
+    err = [exc.errno, exc.filename]
+print(json.dumps({{"error": err, "left": sorted(os.listdir({out!r}))}}))
+"""
+
+
+@pytest.mark.skipif(not hasattr(__import__("signal"), "SIGXFSZ"), reason="POSIX file limits")
+def test_a_recording_the_disk_refuses_names_the_file_and_leaves_nothing(tmp_path):
+    """A full disk left ``rec.npz.tmp.npz`` behind and named no file."""
+    import errno
+    import json
+    import subprocess
+    import sys
+
+    script = _FULL_DISK_SCRIPT.format(out=str(tmp_path))
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    report = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert report["error"] == [errno.EFBIG, str(tmp_path / "rec.npz")]
+    assert report["left"] == []

@@ -159,8 +159,16 @@ def save_frames(path: Any, frames: Any) -> Path:
         arrays[f"{name}.measured"] = np.array([bool(f.measured) for f in seq])
     p.parent.mkdir(parents=True, exist_ok=True)
     tmp = p.with_name(p.name + ".tmp.npz")  # replaced in one step: no half-written file
-    np.savez_compressed(tmp, header=np.array(json.dumps(header)), **arrays)
-    os.replace(tmp, p)
+    try:
+        np.savez_compressed(tmp, header=np.array(json.dumps(header)), **arrays)
+        os.replace(tmp, p)
+    except OSError as exc:  # a full disk: no temporary file left, the file named
+        if exc.filename is None:
+            raise type(exc)(exc.errno, exc.strerror or str(exc), str(p)) from exc
+        raise
+    finally:
+        if tmp.exists():
+            tmp.unlink()
     return p
 
 
