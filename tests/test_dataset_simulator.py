@@ -133,6 +133,9 @@ def test_cli_dataset_resume_and_json(tmp_path, capsys):
     assert second["counts"]["val"] == {"button_rect": 3, "button_round": 5}
     assert second["counts"]["test"] == {"button_rect": 2, "button_round": 4}
     assert second["frames_total"] == 22 and second["spec"]["step"] == pytest.approx(2e-3)
+    # the spec as the manifest records it, the default pad named (it said None)
+    assert second["spec"] == DatasetReader(tmp_path).manifest["spec"]
+    assert second["spec"]["pad"] == second["pad"] == "fingertip_16x16"
     assert main(argv[:-1]) == 0
     text = capsys.readouterr().out
     assert "complete" in text and "22 frames" in text

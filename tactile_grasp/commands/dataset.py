@@ -193,8 +193,11 @@ def run(args) -> CommandResult:
     except InputError as exc:  # the spec's fields checked against the catalogue
         raise flag_error(exc) from None
     data = result.as_dict()
-    data["spec"] = spec.to_dict()
-    data["pad"] = _pad_of(result.out_dir)
+    from tactile_grasp.dataset.store import read_manifest
+
+    manifest = read_manifest(result.out_dir)
+    data["spec"] = manifest["spec"]  # as recorded: the pad named (None before)
+    data["pad"] = manifest["source"]["pad"]["name"]
     about = f"(pad {data['pad']}, step {spec.step * 1e3:g} mm, seed {spec.seed})"
     if result.complete:
         head = f"complete, {result.frames_total} frames in {result.shards_total} shards {about}"
@@ -225,9 +228,3 @@ def run(args) -> CommandResult:
                 f"written: {parts}"
             )
     return CommandResult("\n".join(lines), data)
-
-
-def _pad_of(out_dir: str) -> str:
-    from tactile_grasp.dataset.store import read_manifest
-
-    return read_manifest(out_dir)["source"]["pad"]["name"]
