@@ -249,6 +249,15 @@ def test_bad_arguments(tmp_path):
         generate_dataset(SPEC, tmp_path, source=SOURCE, on_corrupt="ignore", progress=False)
     with pytest.raises(InputError, match="max_shards"):
         generate_dataset(SPEC, tmp_path, source=SOURCE, max_shards=-1, progress=False)
+    # a dict for the spec (AttributeError), a file for the directory (FileExistsError)
+    with pytest.raises(InputError, match=r"spec=\{'loads': \[1.0\]\}: expected a SweepSpec"):
+        generate_dataset({"loads": [1.0]}, tmp_path / "d", source=SOURCE, progress=False)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(InputError, match="out_dir=.*file': expected a directory, not an existing"):
+        generate_dataset(SPEC, tmp_path / "file", source=SOURCE, progress=False)
+    with pytest.raises(InputError, match="out_dir=None: expected a directory path"):
+        generate_dataset(SPEC, None, source=SOURCE, progress=False)
+    assert not (tmp_path / "d").exists()
 
 
 def test_ray_missing_names_the_extra(tmp_path, monkeypatch):

@@ -158,6 +158,7 @@ def test_shards_are_fixed_slices(source):
         ({"splits": ("train", "holdout")}, UnknownNameError, "holdout"),
         ({"objects": ()}, InputError, "objects"),
         ({"faults": ("default", "default")}, InputError, "distinct fault preset names"),
+        ({"faults": None}, InputError, "faults=None: expected a sequence of fault preset"),
         ({"loads": (1.0, 3.0, 1.0)}, InputError, "loads=(1.0, 3.0, 1.0): expected distinct"),
         ({"angles": (0.0, 0)}, InputError, "angles"),
         ({"roll_offsets": (0.1, 0.1)}, InputError, "roll_offsets"),

@@ -224,6 +224,7 @@ def generate_dataset(
             see :func:`~tactile_grasp.dataset.backends.make_process_pool`).
 
     Raises:
+        InputError: ``spec`` is no :class:`SweepSpec`, ``out_dir`` an existing file.
         UnknownNameError: unknown object, backend or policy names.
         OptionalDependencyError: ``backend="ray"`` without ray installed (before
             anything is written).
@@ -232,6 +233,12 @@ def generate_dataset(
         DataError: a shard failed to render (shards finished before stay valid).
     """
     t_start = time.perf_counter()
+    if not isinstance(spec, SweepSpec):
+        raise InputError("spec", spec, "a SweepSpec (SweepSpec.from_dict for a dict)")
+    if not isinstance(out_dir, (str, os.PathLike)) or not str(out_dir):
+        raise InputError("out_dir", out_dir, "a directory path")
+    if Path(out_dir).exists() and not Path(out_dir).is_dir():
+        raise InputError("out_dir", str(out_dir), "a directory, not an existing file")
     check_name("on_corrupt", on_corrupt, CORRUPT_POLICIES)
     check_name("backend", backend, BACKENDS)  # before anything is written
     if backend == "ray":  # nor a progress bar started: the extra may be missing

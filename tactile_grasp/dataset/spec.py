@@ -172,7 +172,10 @@ class SweepSpec:
         object.__setattr__(
             self, "roll_offsets", _tuple_of_floats("roll_offsets", self.roll_offsets)
         )
-        faults = (self.faults,) if isinstance(self.faults, str) else tuple(self.faults)
+        try:
+            faults = (self.faults,) if isinstance(self.faults, str) else tuple(self.faults)
+        except TypeError:  # None, a number: no sequence
+            faults = ()
         if not faults or not all(isinstance(f, str) for f in faults):
             raise InputError("faults", self.faults, "a sequence of fault preset names")
         if len(set(faults)) != len(faults):  # the manifest's fault table names each once
