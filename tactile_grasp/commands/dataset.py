@@ -89,6 +89,8 @@ def build_spec(args):
     ):
         for i, v in enumerate(values):  # degrees: one turn either way (1000 was taken)
             check_range(f"{flag}[{i}]", v, -360.0, 360.0, unit="deg")
+        if len(set(values)) != len(values):  # named here, in deg (the spec's are in rad)
+            raise InputError(flag, list(values), "distinct values in deg")
     try:
         from tactile_grasp.sensor import get_pad
 
@@ -191,8 +193,11 @@ def run(args) -> CommandResult:
     except InputError as exc:  # the spec's fields checked against the catalogue
         raise flag_error(exc) from None
     data = result.as_dict()
-    data["spec"] = spec.to_dict()
-    data["pad"] = _pad_of(result.out_dir)
+    from tactile_grasp.dataset.store import read_manifest
+
+    manifest = read_manifest(result.out_dir)
+    data["spec"] = manifest["spec"]  # as recorded: the pad named (None before)
+    data["pad"] = manifest["source"]["pad"]["name"]
     about = f"(pad {data['pad']}, step {spec.step * 1e3:g} mm, seed {spec.seed})"
     if result.complete:
         head = f"complete, {result.frames_total} frames in {result.shards_total} shards {about}"
@@ -223,9 +228,3 @@ def run(args) -> CommandResult:
                 f"written: {parts}"
             )
     return CommandResult("\n".join(lines), data)
-
-
-def _pad_of(out_dir: str) -> str:
-    from tactile_grasp.dataset.store import read_manifest
-
-    return read_manifest(out_dir)["source"]["pad"]["name"]

@@ -46,7 +46,15 @@ from .._checks import check_name
 from ..exceptions import ConfigurationError, CorruptShardError, InputError
 from .backends import BACKENDS, import_ray, run_tasks
 from .spec import SPLITS, SampleSpec, ShardPlan, SweepSpec, expand_sweep, plan_shards
-from .store import FORMAT, MANIFEST, read_manifest, read_shard, write_json_atomic, write_shard
+from .store import (
+    FORMAT,
+    MANIFEST,
+    naming_file,
+    read_manifest,
+    read_shard,
+    write_json_atomic,
+    write_shard,
+)
 from .worker import Tables
 
 __all__ = ["GenerationResult", "generate_dataset", "build_manifest", "CORRUPT_POLICIES"]
@@ -216,6 +224,7 @@ def generate_dataset(
             see :func:`~tactile_grasp.dataset.backends.make_process_pool`).
 
     Raises:
+        InputError: ``spec`` is no :class:`SweepSpec`, ``out_dir`` an existing file.
         UnknownNameError: unknown object, backend or policy names.
         OptionalDependencyError: ``backend="ray"`` without ray installed (before
             anything is written).
@@ -224,6 +233,12 @@ def generate_dataset(
         DataError: a shard failed to render (shards finished before stay valid).
     """
     t_start = time.perf_counter()
+    if not isinstance(spec, SweepSpec):
+        raise InputError("spec", spec, "a SweepSpec (SweepSpec.from_dict for a dict)")
+    if not isinstance(out_dir, (str, os.PathLike)) or not str(out_dir):
+        raise InputError("out_dir", out_dir, "a directory path")
+    if Path(out_dir).exists() and not Path(out_dir).is_dir():
+        raise InputError("out_dir", str(out_dir), "a directory, not an existing file")
     check_name("on_corrupt", on_corrupt, CORRUPT_POLICIES)
     check_name("backend", backend, BACKENDS)  # before anything is written
     if backend == "ray":  # nor a progress bar started: the extra may be missing
@@ -280,8 +295,12 @@ class _DirectoryLock:
                     ) from None
                 self.path.unlink(missing_ok=True)  # stale: its writer died
                 continue
-            with os.fdopen(fd, "w") as fh:
-                fh.write(str(os.getpid()))
+            try:
+                with os.fdopen(fd, "w") as fh:
+                    fh.write(str(os.getpid()))
+            except OSError as exc:  # a full disk: no empty lock left, the file named
+                self.path.unlink(missing_ok=True)
+                raise naming_file(exc, self.path) from exc
             return self
         raise ConfigurationError(f"cannot lock {self.path}")  # pragma: no cover
 
