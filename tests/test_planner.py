@@ -1514,3 +1514,27 @@ def test_a_turning_knob_pinch_reuses_its_grasp_check():
         mp.undo()
     assert len(calls) == 2  # steps 0 and 25 (it was 30)
     assert max(abs(x) for x in rel) < 0.05
+
+
+def test_the_grasp_check_is_redone_when_a_name_lowers_the_friction(hand):
+    """Force closure and epsilon depend on the contacts' mu: a lifted name that
+    disagrees lowers it (0.7 -> 0.5, a screwdriver named the knob), and the check made
+    at 0.7 was reused for up to ``quality_refresh_steps`` steps (epsilon 0.193 reported
+    against the contacts' own 0.138). Every step's epsilon is that of its contacts."""
+    from tactile_grasp.grasp import ferrari_canny
+
+    world = PinchWorld(hand, "screwdriver", faults="none", seed=0)
+    world.place(0.0, 0.0)
+    calls = _steps("screwdriver") + ["knob_eccentric"] * 20
+    planner = GraspPlanner(hand, ToolTask("screwdriver"), detector=_Names(calls), name_frames=1)
+    mus = []
+    for k in range(8):
+        ws = world.step(5.0, support=0.0)
+        if k == 3:
+            planner.begin_estimate()
+        st = planner.step(ws.frames, world.q, ws.t)
+        mus.append(planner.mu)
+        assert st.quality.force_closure
+        fresh = ferrari_canny(st.contacts, planner.n_edges, planner.torque_scale, "normal_bound")
+        assert st.quality.epsilon == pytest.approx(fresh, rel=1e-9)
+    assert mus[0] == pytest.approx(0.7) and mus[-1] == pytest.approx(0.5)

@@ -468,7 +468,8 @@ class GraspPlanner:
             relative to the contacts' centre [m], in (0, 0.05) (or its normal turns by
             ~0.05 rad), after the rotation of the whole grasp that best matches the
             last checked one (:func:`_grasp_residual`: closure and ε do not change
-            when all contacts turn together, as a knob's pinch does about its axis).
+            when all contacts turn together, as a knob's pinch does about its axis),
+            and at once when the contacts' friction changes (a name that disagrees).
         name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
             detections of this many steps whose frames give boxes, their scores summed
             per class (module docstring, step 1); while the best sum stays below 0.3 a
@@ -1494,10 +1495,15 @@ class GraspPlanner:
                 [c.position - mean for c in contacts]
                 + [c.normal * self._normal_scale for c in contacts]
             )
+            # closure and epsilon depend on the friction too: a name that disagrees
+            # lowers the contacts' mu (_at_planner_mu), and the check made at the
+            # task's larger mu was reused for up to quality_refresh_steps steps
+            mus = tuple(c.mu for c in contacts)
             cache = self._quality_cache
             if (
                 cache is not None
                 and cache[0].shape == key.shape
+                and cache[4] == mus
                 and self.steps - cache[3] < self.quality_refresh_steps
                 and _grasp_residual(cache[0], key) < self.quality_refresh_distance
             ):
@@ -1518,7 +1524,7 @@ class GraspPlanner:
                     )
                 except Exception:  # noqa: BLE001 - qhull degeneracy: no closure
                     closure, eps = False, 0.0
-                self._quality_cache = (key, closure, eps, self.steps)
+                self._quality_cache = (key, closure, eps, self.steps, mus)
         if torques is not None:
             ratio = float(np.max(np.abs(torques) / self.hand.torque_limits))
         else:
