@@ -1,9 +1,9 @@
 """The README's examples print what its comments say (the pose estimator's block), and
 the prose figures quoted from that block are the block's own.
 
-Each block runs in a fresh interpreter, as a reader runs it: the dead-taxel fill
-weights are cached per process and reused for a nearby axis pose, so the same block
-can print another last digit after other pinches ran in the same process.
+Each block runs in a fresh interpreter, as a reader runs it. (The dead-taxel fill
+weights are no longer cached per process, 8899896: each estimator keeps its own store,
+``fills=``, so what ran before in a process no longer changes a block's last digit.)
 """
 
 import os
