@@ -1334,6 +1334,28 @@ def test_the_lever_fills_keep_to_their_own_store():
     assert est._fills is not first and len(est._fills) == 0
 
 
+def test_a_lever_load_without_a_store_does_not_depend_on_what_was_filled_before():
+    """Without ``fills=`` a line fill stays in its call: the same dead taxel's fill
+    about an axis 0.01 rad away (within the fill's 1.5 deg pose tolerance) is reused
+    from a shared store (9 and 30 uN of shear, 0.13 mN of normal force apart), but not
+    from an earlier call without one: the load is the frame's alone, bit for bit."""
+    from tactile_grasp.estimation.hand_frame import patch_load_with_fill
+    from tactile_grasp.estimation.measure import fill_cache
+
+    seg, _ = _line_patch(dead=[(6, 8)])
+    a, b = (0.30, 0.0, 0.0), (0.31, 0.0, 0.0)
+    patch_load_with_fill(seg, axis=a)
+    after = patch_load_with_fill(seg, axis=b)
+    alone = patch_load_with_fill(seg, axis=b, fills=fill_cache())  # a store of its own
+    for x, y in zip(alone, after):
+        np.testing.assert_array_equal(x, y)
+    store = fill_cache()
+    patch_load_with_fill(seg, axis=a, fills=store)
+    shared = patch_load_with_fill(seg, axis=b, fills=store)
+    assert len(store) == 1 and not np.array_equal(shared[0], alone[0])  # a's weights
+    np.testing.assert_allclose(shared[0], alone[0], atol=1e-3)
+
+
 def test_a_hand_or_task_of_the_wrong_type_is_named(hand):
     """A hand name or a task's object name in place of the objects failed inside the
     constructor with an AttributeError ("'str' object has no attribute 'pad_names'")."""
