@@ -570,7 +570,9 @@ def test_button_task_guards_take_their_range_or_inf(hand):
         return ButtonTask("button_round", *args, hover, **kw)
 
     for kw, text in (
-        ({"neighbour_limit": 1.5}, r"neighbour_limit=1.5: expected a number in \[0.0, 1.0\]"),
+        ({"neighbour_limit": 1.5}, r"neighbour_limit=1.5: expected a fraction in \(0, 1\], or inf"),
+        ({"neighbour_limit": -0.5}, r"neighbour_limit=-0.5: expected a fraction in \(0, 1\]"),
+        ({"neighbour_limit": "0.5"}, r"neighbour_limit='0.5': expected a number"),
         ({"neighbour_limit": 0.0}, r"neighbour_limit=0.0: expected a fraction in \(0, 1\]"),
         ({"recentre_tolerance": 0.4}, r"recentre_tolerance=0.4: expected .*\(0.0, 0.05\) m"),
         ({"crown_radius": 20.0}, r"crown_radius=20.0"),

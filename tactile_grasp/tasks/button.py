@@ -667,12 +667,13 @@ class ButtonTask(Task):
         # math.inf switches a guard off; a finite value past its range is a slip (a
         # neighbour limit of 1.5 let the neighbour trigger first; 0.4 typed for 0.4 mm
         # never re-centred)
+        # one expectation for both ends: 1.5 was told "[0.0, 1.0]", whose 0 is refused
         self.neighbour_limit = (
             math.inf
             if neighbour_limit == math.inf
-            else check_range("neighbour_limit", neighbour_limit, 0.0, 1.0, unit="(or inf: off)")
+            else as_finite_float("neighbour_limit", neighbour_limit)
         )
-        if not self.neighbour_limit > 0.0:
+        if not 0.0 < self.neighbour_limit <= 1.0 and self.neighbour_limit != math.inf:
             raise OutOfRangeError(
                 "neighbour_limit", neighbour_limit, "a fraction in (0, 1], or inf (off)"
             )
