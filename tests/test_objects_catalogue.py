@@ -176,3 +176,16 @@ def test_a_material_refuses_a_modulus_in_gpa_and_a_friction_percentage():
         IndenterMaterial(mu=50)
     assert IndenterMaterial(mu=0.0).mu == 0.0  # frictionless stays
     assert all(m.E >= 1e9 for m in MATERIALS.values())
+
+
+def test_a_soft_material_in_pa_is_refused_without_a_unit_hint():
+    """A rubber's 5 MPa, typed in Pa, is too soft for the rigid-object model but no
+    unit slip: it was told "given in MPa or GPa? 5e+06 GPa = 5e+15 Pa"."""
+    from tactile_grasp.exceptions import InputError
+    from tactile_grasp.objects.materials import Material
+
+    with pytest.raises(InputError, match=r"E=5000000.0: expected a rigid") as info:
+        Material("rubber", E=5e6, nu=0.49, mu=0.8)
+    assert "GPa" not in str(info.value) and "MPa?" not in str(info.value)
+    with pytest.raises(InputError, match=r"200 GPa = 2e\+11 Pa; in MPa\? 200 MPa = 2e\+08 Pa"):
+        Material("abs?", E=200.0, nu=0.35, mu=0.5)

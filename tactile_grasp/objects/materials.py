@@ -62,7 +62,10 @@ class Material:
                 self.E,
                 f"a rigid object's Young's modulus >= {MIN_RIGID_MODULUS:g} Pa (the pad "
                 "model takes objects as rigid against its 0.1-1 MPa elastomer)",
-                f"given in MPa or GPa? {e:g} GPa = {e * 1e9:g} Pa",
+                # a unit slip only where the number reads as one (5e6, a rubber in Pa,
+                # was told "5e+06 GPa = 5e+15 Pa")
+                (f"given in GPa? {e:g} GPa = {e * 1e9:g} Pa" if e < 1e3 else "")
+                + (f"; in MPa? {e:g} MPa = {e * 1e6:g} Pa" if 10.0 <= e < 1e3 else ""),
             )
         check_range("nu", self.nu, 0.0, 0.5, inclusive=True)
         check_mu(self.mu)
