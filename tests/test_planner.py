@@ -1334,6 +1334,28 @@ def test_the_lever_fills_keep_to_their_own_store():
     assert est._fills is not first and len(est._fills) == 0
 
 
+def test_a_lever_load_without_a_store_does_not_depend_on_what_was_filled_before():
+    """Without ``fills=`` a line fill stays in its call: the same dead taxel's fill
+    about an axis 0.01 rad away (within the fill's 1.5 deg pose tolerance) is reused
+    from a shared store (9 and 30 uN of shear, 0.13 mN of normal force apart), but not
+    from an earlier call without one: the load is the frame's alone, bit for bit."""
+    from tactile_grasp.estimation.hand_frame import patch_load_with_fill
+    from tactile_grasp.estimation.measure import fill_cache
+
+    seg, _ = _line_patch(dead=[(6, 8)])
+    a, b = (0.30, 0.0, 0.0), (0.31, 0.0, 0.0)
+    patch_load_with_fill(seg, axis=a)
+    after = patch_load_with_fill(seg, axis=b)
+    alone = patch_load_with_fill(seg, axis=b, fills=fill_cache())  # a store of its own
+    for x, y in zip(alone, after):
+        np.testing.assert_array_equal(x, y)
+    store = fill_cache()
+    patch_load_with_fill(seg, axis=a, fills=store)
+    shared = patch_load_with_fill(seg, axis=b, fills=store)
+    assert len(store) == 1 and not np.array_equal(shared[0], alone[0])  # a's weights
+    np.testing.assert_allclose(shared[0], alone[0], atol=1e-3)
+
+
 def test_a_hand_or_task_of_the_wrong_type_is_named(hand):
     """A hand name or a task's object name in place of the objects failed inside the
     constructor with an AttributeError ("'str' object has no attribute 'pad_names'")."""
@@ -1594,3 +1616,27 @@ def test_the_grasp_check_is_redone_when_the_cog_estimate_moves(hand):
     assert ps.action == "hold" and planner.steps < planner.quality_refresh_steps
     assert eps[0] > 2.0 * eps[-1]  # the grasp's epsilon about the moved COG fell
     assert max(abs(x) for x in rel) < 0.07
+
+
+def test_the_grasp_check_is_redone_when_a_name_lowers_the_friction(hand):
+    """Force closure and epsilon depend on the contacts' mu: a lifted name that
+    disagrees lowers it (0.7 -> 0.5, a screwdriver named the knob), and the check made
+    at 0.7 was reused for up to ``quality_refresh_steps`` steps (epsilon 0.193 reported
+    against the contacts' own 0.138). Every step's epsilon is that of its contacts."""
+    from tactile_grasp.grasp import ferrari_canny
+
+    world = PinchWorld(hand, "screwdriver", faults="none", seed=0)
+    world.place(0.0, 0.0)
+    calls = _steps("screwdriver") + ["knob_eccentric"] * 20
+    planner = GraspPlanner(hand, ToolTask("screwdriver"), detector=_Names(calls), name_frames=1)
+    mus = []
+    for k in range(8):
+        ws = world.step(5.0, support=0.0)
+        if k == 3:
+            planner.begin_estimate()
+        st = planner.step(ws.frames, world.q, ws.t)
+        mus.append(planner.mu)
+        assert st.quality.force_closure
+        fresh = ferrari_canny(st.contacts, planner.n_edges, planner.torque_scale, "normal_bound")
+        assert st.quality.epsilon == pytest.approx(fresh, rel=1e-9)
+    assert mus[0] == pytest.approx(0.7) and mus[-1] == pytest.approx(0.5)

@@ -480,7 +480,8 @@ class GraspPlanner:
             one (:func:`_grasp_residual`: closure and ε do not change when all
             contacts turn together about it, as a knob's pinch does about its axis),
             or when a contact's torsion coefficient changes by more than 10 % (its
-            patch follows the grip).
+            patch follows the grip), and at once when the contacts' friction changes
+            (a name that disagrees).
         name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
             detections of this many steps whose frames give boxes, their scores summed
             per class (module docstring, step 1); while the best sum stays below 0.3 a
@@ -1512,10 +1513,15 @@ class GraspPlanner:
                 [c.position for c in contacts] + [c.normal * self._normal_scale for c in contacts]
             )
             gamma = np.array([c.torsion_coefficient or 0.0 for c in contacts])
+            # closure and epsilon depend on the friction too: a name that disagrees
+            # lowers the contacts' mu (_at_planner_mu), and the check made at the
+            # task's larger mu was reused for up to quality_refresh_steps steps
+            mus = tuple(c.mu for c in contacts)
             cache = self._quality_cache
             if (
                 cache is not None
                 and cache[0].shape == key.shape
+                and cache[5] == mus
                 and self.steps - cache[3] < self.quality_refresh_steps
                 and np.all(
                     np.abs(gamma - cache[4])
@@ -1540,7 +1546,7 @@ class GraspPlanner:
                     )
                 except Exception:  # noqa: BLE001 - qhull degeneracy: no closure
                     closure, eps = False, 0.0
-                self._quality_cache = (key, closure, eps, self.steps, gamma)
+                self._quality_cache = (key, closure, eps, self.steps, gamma, mus)
         if torques is not None:
             ratio = float(np.max(np.abs(torques) / self.hand.torque_limits))
         else:
