@@ -98,7 +98,6 @@ class MicroSwitch:
             f = check_positive(name, getattr(self, name), "N")
             if f > MAX_GRIP:
                 raise OutOfRangeError(name, f, f"a force in N up to {MAX_GRIP:g} N", "given in mN?")
-        check_positive("return_preload", self.return_preload, "N")
         check_positive("return_stiffness", self.return_stiffness, "N/m")
         check_positive("stop_stiffness", self.stop_stiffness, "N/m")
         f_gap = self.return_preload + self.return_stiffness * self.pretravel_gap

@@ -83,6 +83,7 @@ from .._checks import (
     check_int,
     check_length,
     check_name,
+    check_point_within,
     check_range,
 )
 from ..exceptions import InputError, OutOfRangeError
@@ -642,19 +643,9 @@ class ButtonTask(Task):
         )
         for what, x in (
             ("nominal_transform_panel_to_hand", self.nominal[:3, 3]),
-            (
-                "hover_position_in_hand",
-                as_array("hover_position_in_hand", hover_position_in_hand, (3,)),
-            ),
+            ("hover_position_in_hand", hover_position_in_hand),
         ):
-            d = float(np.linalg.norm(x))
-            if d > MAX_OBJECT_DISTANCE:
-                raise OutOfRangeError(
-                    what,
-                    x.tolist(),
-                    f"a position in m within {MAX_OBJECT_DISTANCE:g} m of the hand base",
-                    f"{d:.3g} m away: given in mm?",
-                )
+            check_point_within(what, x, MAX_OBJECT_DISTANCE, "the hand base", (3,))
         n = as_array("press_normal_in_hand", press_normal_in_hand, (3,))
         if not np.linalg.norm(n) > 1e-9:
             raise InputError("press_normal_in_hand", n.tolist(), "a non-zero direction")
