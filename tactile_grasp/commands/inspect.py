@@ -187,6 +187,8 @@ def save_inspection_png(frame, per, path, detections=None):
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)  # as every output flag does
-    fig.savefig(out, dpi=110)
+    from tactile_grasp._io import save_figure
+
+    save_figure(fig, out, dpi=110)
     plt.close(fig)
     return out

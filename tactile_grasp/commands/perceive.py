@@ -379,6 +379,8 @@ def save_series_png(frames, index, records, path):
     axes[2].set_xlabel(xlabel)
     fig.suptitle(f"{len(index)} frames of pad {frames[0].pad.name}")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    from tactile_grasp._io import save_figure
+
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path

@@ -131,6 +131,8 @@ def save_frame_png(frame: TactileFrame, path: str | Path, **kwargs) -> Path:
     plot_frame(frame, ax, **kwargs)
     fig.tight_layout()
     out = Path(path)
-    fig.savefig(out, dpi=120)
+    from .._io import save_figure
+
+    save_figure(fig, out, dpi=120)
     plt.close(fig)
     return out

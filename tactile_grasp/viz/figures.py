@@ -39,7 +39,9 @@ def _save(fig, path):
         return fig
     d = os.path.dirname(os.path.abspath(path))
     os.makedirs(d, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    from .._io import save_figure
+
+    save_figure(fig, path, dpi=110, bbox_inches="tight")
     _plt().close(fig)
     return path
 

@@ -421,7 +421,9 @@ def plot_pr_curves(truths, dets, class_names, path, title: str = "") -> None:
     ax.legend(fontsize=7, loc="lower left")
     ax.set_title(title or "tactile detector, PR at IoU 0.5")
     fig.tight_layout()
-    fig.savefig(path)
+    from ..._io import save_figure
+
+    save_figure(fig, path)
     plt.close(fig)
 
 
