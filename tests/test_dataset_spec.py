@@ -186,3 +186,10 @@ def test_unknown_fault_lists_valid_ones(source):
 def test_spec_round_trip():
     spec = SweepSpec(objects=("a", "b"), loads=(1.0, 2.0), roll_offsets=(0.0, 0.5), seed=4)
     assert SweepSpec.from_dict(spec.to_dict()) == spec
+
+
+def test_a_load_error_says_its_unit():
+    from tactile_grasp.dataset.spec import SweepSpec
+
+    with pytest.raises(InputError, match=r"loads\[1\]=-2: expected a positive number in N"):
+        SweepSpec(loads=(1.0, -2))

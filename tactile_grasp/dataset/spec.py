@@ -73,7 +73,7 @@ _JITTER_KEY = 7
 MIN_STEP = 5e-5
 
 
-def _tuple_of_floats(name: str, values, *, positive=False, nonneg=False) -> tuple:
+def _tuple_of_floats(name: str, values, *, positive=False, nonneg=False, unit="") -> tuple:
     if isinstance(values, (int, float)):
         values = (values,)
     try:
@@ -86,9 +86,9 @@ def _tuple_of_floats(name: str, values, *, positive=False, nonneg=False) -> tupl
     for i, v in enumerate(values):
         label = f"{name}[{i}]"
         if positive:
-            out.append(check_positive(label, v))
+            out.append(check_positive(label, v, unit))
         elif nonneg:
-            out.append(check_nonnegative(label, v))
+            out.append(check_nonnegative(label, v, unit))
         else:
             out.append(as_finite_float(label, v))
     if len(set(out)) != len(out):
@@ -167,7 +167,9 @@ class SweepSpec:
         # surface: 0.002 for 2 um ran on past 30 s writing nothing
         if not MIN_STEP <= self.step <= 0.1:
             raise InputError("step", self.step, f"a step in metres in [{MIN_STEP:g}, 0.1] m")
-        object.__setattr__(self, "loads", _tuple_of_floats("loads", self.loads, positive=True))
+        object.__setattr__(
+            self, "loads", _tuple_of_floats("loads", self.loads, positive=True, unit="N")
+        )
         object.__setattr__(self, "angles", _tuple_of_floats("angles", self.angles))
         object.__setattr__(
             self, "roll_offsets", _tuple_of_floats("roll_offsets", self.roll_offsets)
