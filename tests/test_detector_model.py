@@ -297,7 +297,8 @@ def test_a_checkpoint_without_its_records_is_a_checkpoint_error(small_detector, 
         torch.save({k: v for k, v in ck.items() if k != key}, tmp_path / "cut.pt")
         with pytest.raises(CheckpointError, match=rf"cut\.pt is incomplete: no {key}"):
             Detector.load(tmp_path / "cut.pt")
-    for pad in ({"name": "x", "rows": 8}, "fingertip_16x16"):
+    nameless = {k: v for k, v in ck["pad"].items() if k != "name"}  # a bare KeyError 'name'
+    for pad in ({"name": "x", "rows": 8}, "fingertip_16x16", nameless):
         torch.save({**ck, "pad": pad}, tmp_path / "pad.pt")
         with pytest.raises(CheckpointError, match=r"pad\.pt is inconsistent: pad="):
             Detector.load(tmp_path / "pad.pt")

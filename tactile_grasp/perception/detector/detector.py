@@ -974,9 +974,13 @@ class Detector:
                 "(Detector.save writes them all)"
             )
         try:  # the pad record's fields that the checks below read
+            want = "a pad record {'name', 'rows', 'cols', 'pitch_m'} (Detector.save writes it)"
             if not isinstance(ck["pad"], dict):
-                raise InputError("pad", ck["pad"], "a pad record {'rows', 'cols', 'pitch_m'}")
+                raise InputError("pad", ck["pad"], want)
             pad_record(ck["pad"])
+            if "name" not in ck["pad"]:  # read by the gate's pad and the messages
+                # (pad_record's name is optional: a bare KeyError 'name' before)
+                raise InputError("pad", ck["pad"], f"{want} (missing name)")
         except InputError as exc:
             raise CheckpointError(f"checkpoint {path.name} is inconsistent: {exc}") from exc
         names = tuple(ck["class_names"])
