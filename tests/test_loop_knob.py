@@ -391,6 +391,42 @@ def test_the_knob_estimator_names_its_pinch_pads_and_takes_its_pads_preset():
     GraspPlanner(hand, task, estimator=est, use_detector=False)  # its own pads: accepted
 
 
+def test_knob_planner_memory_is_bounded_over_a_long_run(monkeypatch):
+    """A planner run for hours keeps its newest cycle times only: it kept every one
+    (32 bytes a cycle, 115 MB an hour at 1 kHz)."""
+    import gc
+    import tracemalloc
+
+    from tactile_grasp.tasks import knob as knob_mod
+    from tactile_grasp.tasks.knob import KnobPlanner
+
+    monkeypatch.setattr(knob_mod, "CYCLE_TIMES_KEPT", 100)
+    w = _closed_world()
+    planner = KnobPlanner(KnobTask("knob_eccentric", 0.5))
+    planner.set_grip(10.0)
+    obs = w._observe()
+
+    def cycles(n, start):
+        for k in range(n):
+            est, _, _ = planner.cycle(obs.frames, obs.q, obs.t + 0.01 * (start + k))
+            assert est is not None
+
+    cycles(150, 0)
+    tracemalloc.start()
+    try:
+        cycles(1050, 150)  # the first 1200 cycles fill the solvers' and numpy's caches
+        gc.collect()
+        m0 = tracemalloc.get_traced_memory()[0]
+        cycles(600, 1200)
+        gc.collect()
+        grown = tracemalloc.get_traced_memory()[0] - m0
+    finally:
+        tracemalloc.stop()
+    assert len(planner.cycle_times) == 100
+    assert all(t > 0.0 for t in planner.cycle_times)
+    assert grown / 600 < 8.0  # bytes a cycle (32 when every cycle time was kept)
+
+
 def test_knob_planner_refuses_frames_in_mn_and_raw_arrays():
     from tactile_grasp.exceptions import InputError
     from tactile_grasp.tasks.knob import KnobPlanner

@@ -86,6 +86,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+from collections import deque
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -122,6 +123,10 @@ __all__ = [
 PADS = ("left", "right")
 #: The knobs this task turns (catalogue names).
 KNOB_OBJECTS = ("knob_eccentric",)
+
+#: cycle times :class:`KnobPlanner` keeps (the newest; 100 s at 100 Hz, more than a
+#: trial's cycles): a planner run for hours kept every one, 32 bytes a cycle [-]
+CYCLE_TIMES_KEPT = 10_000
 
 
 def _s(v: np.ndarray) -> np.ndarray:
@@ -957,6 +962,8 @@ class KnobPlanner:
         calibrations: pad -> sensor calibration (temperature/offset compensation).
         safety_factor: grip command over the QP's required normal force.
         crosstalk: sensor crosstalk fraction divided out of the shear sums.
+
+    ``cycle_times`` holds the wall time of the last :data:`CYCLE_TIMES_KEPT` cycles [s].
     """
 
     task: KnobTask
@@ -982,7 +989,7 @@ class KnobPlanner:
         self._qp: ContactForceQP | None = None
         self.tares: dict[str, Any] = {}
         self._last: dict[str, _Meas] = {}
-        self.cycle_times: list[float] = []
+        self.cycle_times: deque[float] = deque(maxlen=CYCLE_TIMES_KEPT)
         self.grip = 6.0
 
     def set_grip(self, grip: float) -> None:
