@@ -878,3 +878,17 @@ def test_the_unloading_helpers_name_bad_input():
         est.unload_target(HOME_Q[:3], good)
     q = est.unload_target(HOME_Q, good)
     assert q.shape == (8,) and est.unloaded(good)  # 1 mN m the way of the turn
+
+
+def test_a_reset_knob_estimator_forgets_the_last_normal_force():
+    """reset() kept the last grasp's fused normal force, which the stick law of
+    unload_target reads (H9): a reset estimator now unloads as a fresh one."""
+    from tactile_grasp.tasks.knob import KnobEstimate, KnobGraspEstimator
+
+    task = KnobTask("knob_eccentric", 60.0 * DEG)
+    fresh, used = KnobGraspEstimator(task), KnobGraspEstimator(task)
+    used._normal_force = 14.0  # as after a grasp at 14 N
+    used.reset()
+    z = np.zeros(3)
+    est = KnobEstimate(0.0, 3, z, np.full(2, 1e-5), z[:2], 0.1, 0.02, 0.0, z, mass=0.05)
+    np.testing.assert_array_equal(used.unload_target(HOME_Q, est), fresh.unload_target(HOME_Q, est))

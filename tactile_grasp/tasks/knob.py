@@ -679,9 +679,10 @@ class KnobGraspEstimator:
         self._normal_force = float(task.grip_min)
 
     def reset(self) -> None:
-        """Forget everything (a new grasp sequence)."""
+        """Forget everything (a new grasp sequence), the last fused normal force too."""
         self.estimator.reset()
         self.last = None
+        self._normal_force = float(self.task.grip_min)
 
     def release(self) -> None:
         """The fingers opened (the next contact starts a new stick segment)."""
