@@ -412,16 +412,20 @@ def test_knob_planner_memory_is_bounded_over_a_long_run(monkeypatch):
             assert est is not None
 
     cycles(150, 0)
+    # the memory the knob module's own lines hold (the whole process's total moved by
+    # as much as the effect under xdist, 30 B a cycle in a fresh clone's run)
+    only_knob = [tracemalloc.Filter(True, knob_mod.__file__)]
     tracemalloc.start()
     try:
         cycles(1050, 150)  # the first 1200 cycles fill the solvers' and numpy's caches
         gc.collect()
-        m0 = tracemalloc.get_traced_memory()[0]
+        s0 = tracemalloc.take_snapshot().filter_traces(only_knob)
         cycles(600, 1200)
         gc.collect()
-        grown = tracemalloc.get_traced_memory()[0] - m0
+        s1 = tracemalloc.take_snapshot().filter_traces(only_knob)
     finally:
         tracemalloc.stop()
+    grown = sum(st.size_diff for st in s1.compare_to(s0, "filename"))
     assert len(planner.cycle_times) == 100
     assert all(t > 0.0 for t in planner.cycle_times)
     assert grown / 600 < 8.0  # bytes a cycle (32 when every cycle time was kept)
