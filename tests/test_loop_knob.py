@@ -751,7 +751,7 @@ def test_the_grasp_planner_path_holds_until_a_new_grasp_is_measured():
     obs = w._observe()
     for _ in range(3):
         ps = planner.step(obs.frames, obs.q, obs.t)
-        assert ps.action == "turn" and ps.estimate.grasp_frames >= 1
+        assert ps.action == "turn" and ps.estimate.fused
         obs = w.move(ps.targets.q, ps.grip_force)
     n = ps.estimate.n_frames
     planner.regrasp_done()  # (the same grasp: the hand lets go and closes here)
@@ -759,11 +759,13 @@ def test_the_grasp_planner_path_holds_until_a_new_grasp_is_measured():
     dropped = dict(obs.frames, left=None)
     ps = planner.step(dropped, obs.q, obs.t)
     assert ps.action == "hold" and ps.targets is None
-    assert ps.estimate.grasp_frames == 0 and ps.estimate.n_frames == n
+    assert not ps.estimate.fused and ps.estimate.n_frames == n
+    turned = ps.estimate.turned
     obs = w._observe()
     ps = planner.step(obs.frames, obs.q, obs.t)
-    assert ps.action == "turn" and ps.estimate.grasp_frames == 1
+    assert ps.action == "turn" and ps.estimate.fused
     assert ps.estimate.n_frames == n + 1
+    assert ps.estimate.turned == turned  # the new grasp's first pair: its reference
 
 
 def _staggered_turn(task, yaw, max_steps=80):

@@ -153,16 +153,13 @@ class KnobEstimate:
         cog_offset, cog_offset_std: 0 (no COG re-grasp for a pinned knob) [m].
         mass: knob mass from the catalogue [kg].
         converged: the axis standard error is below 0.1 mm.
-        grasp_frames: cycles fused since this grasp began (its stick segment): 0 from
-            a re-grasp until the new grasp's first fresh frame pair is fused. The turn
-            is measured from that pair, so a turn commanded before it goes unseen
-            (:meth:`KnobTask.decide` holds instead). Default (None): ``n_frames``,
-            all of them in one grasp.
         fused: this step's frames were fused into the estimate. False on a step
             :class:`KnobGraspEstimator` does not fuse (a dropped or repeated frame,
             a pad read at another tick waiting for its pair): the estimate is then
             the last fused one, from before the last move, and
-            :meth:`KnobTask.decide` holds instead of turning again from it.
+            :meth:`KnobTask.decide` holds instead of turning again from it. Right
+            after a re-grasp this also keeps the turn from starting before the new
+            grasp's first frame pair, from which it is measured.
     """
 
     t: float
@@ -178,12 +175,7 @@ class KnobEstimate:
     cog_offset_std: float = 0.0
     mass: float = 0.0
     converged: bool = False
-    grasp_frames: int | None = None
     fused: bool = True
-
-    def __post_init__(self) -> None:
-        if self.grasp_frames is None:
-            object.__setattr__(self, "grasp_frames", int(self.n_frames))
 
 
 class _StickLaw:
@@ -245,8 +237,6 @@ class KnobAxisEstimator:
     def release(self) -> None:
         """The fingers opened: the next contact starts a new stick segment."""
         self._prev: dict | None = None
-        #: cycles fused in the current stick segment (this grasp) [-]
-        self.grasp_n = 0
 
     def update(
         self,
@@ -284,7 +274,6 @@ class KnobAxisEstimator:
         obs["ey"] = ey
         obs["m"] = float(cap @ ey)
         self.n += 1
-        self.grasp_n += 1
         prev = self._prev
         self._prev = obs
         if self.axis is None:
@@ -414,13 +403,12 @@ class KnobTask(Task):
         (:meth:`KnobGraspEstimator.unload_target` until
         :meth:`KnobGraspEstimator.unloaded`, as :func:`run_trial` does), opens, moves there,
         closes and calls the planner's ``regrasp_done()``; the estimate carries over
-        (:meth:`KnobGraspEstimator.keep_on_regrasp`). Until the new grasp's first
-        fresh frame pair is fused (``estimate.grasp_frames`` 0: a dropped frame right
-        after the re-grasp) the decision is ``"hold"`` without a target: a turn then
-        would go unmeasured. So it is on any step whose frames were not fused
-        (``estimate.fused`` False: a dropped or repeated frame, or a pad read at
-        another tick than the other): the estimate is then the last one, from before
-        the last turn, and a step from it would turn the same remainder again.
+        (:meth:`KnobGraspEstimator.keep_on_regrasp`). On a step whose frames were not
+        fused (``estimate.fused`` False: a dropped or repeated frame, or a pad read at
+        another tick than the other) the decision is ``"hold"`` without a target: the
+        estimate is then the last one, from before the last turn, and a step from it
+        would turn the same remainder again; right after a re-grasp, a turn before the
+        new grasp's first fused pair would go unmeasured.
         """
         est = context.estimate
         if not isinstance(est, KnobEstimate) or not all(context.in_contact.values()):
@@ -430,19 +418,11 @@ class KnobTask(Task):
         except ImportError:  # pragma: no cover - planner absent
             from .base import Decision as PlannerDecision
         remaining = self.target - est.turned
-        if est.grasp_frames == 0:
-            # a new grasp (or none) without a fused frame: the turn is measured from
-            # the first one, so a step now would go unseen (a dropped frame right
-            # after a re-grasp lost one whole step, 2.75 deg, of a full turn)
-            return PlannerDecision(
-                "hold",
-                "waiting for this grasp's first fresh frames (the turn is measured from them)",
-                data={"remaining": remaining},
-            )
         if not est.fused:
             # the last fused estimate, from before the last step's turn: a turn from it
             # turned that remainder twice (pads read at alternate ticks overshot a
-            # 20 deg target by 6 deg and rocked about it for 32 steps)
+            # 20 deg target by 6 deg and rocked about it for 32 steps), and right after
+            # a re-grasp went unmeasured (a dropped frame there lost 2.75 deg)
             return PlannerDecision(
                 "hold",
                 "no frame pair fused on this step (the estimate predates the last turn)",
@@ -631,7 +611,6 @@ def _fuse(estimator, task, shear_y, cops, poses, law, t):
         cog_in_hand=axis3,
         mass=float(task.object.mass),
         converged=bool(np.max(std) < 1e-4),
-        grasp_frames=estimator.grasp_n,
     )
     return est, geo
 
@@ -651,8 +630,7 @@ class KnobGraspEstimator:
     the rim it read the normal force 4-5 % and the shear 9-10 % low, and the turn
     estimate drifted by 1 % of the turn under the default faults (4-5 deg over a whole
     turn). A cycle with a stale (dropped) frame is not fused; the last estimate is
-    returned, ``fused`` False (with ``grasp_frames`` 0 while the grasp has no fused
-    frame yet): :meth:`KnobTask.decide` holds on it and :meth:`unload_target` keeps
+    returned, ``fused`` False: :meth:`KnobTask.decide` holds on it and :meth:`unload_target` keeps
     ``q``, since its angle and torque predate the last move.
 
     Model: a two-finger pinch, its pads named ``"left"`` and ``"right"`` (the pinch
@@ -771,9 +749,8 @@ class KnobGraspEstimator:
         return est
 
     def _held(self, t: float) -> KnobEstimate:
-        """The estimate of a cycle that is not fused: the last one (``grasp_frames``
-        0 while this grasp has no fused frame), or an empty one before any; ``fused``
-        False."""
+        """The estimate of a cycle that is not fused: the last one, or an empty one
+        before any; ``fused`` False."""
         if self.last is None:
             z = np.zeros(3)
             return KnobEstimate(
@@ -789,8 +766,6 @@ class KnobGraspEstimator:
                 mass=float(self.task.object.mass),
                 fused=False,
             )
-        if self.estimator.grasp_n == 0:
-            return replace(self.last, grasp_frames=0, fused=False)
         return replace(self.last, fused=False)
 
 
