@@ -43,13 +43,13 @@ from pathlib import Path
 import numpy as np
 
 from .._checks import check_name
+from .._io import naming_file
 from ..exceptions import ConfigurationError, CorruptShardError, InputError
 from .backends import BACKENDS, import_ray, run_tasks
 from .spec import SPLITS, SampleSpec, ShardPlan, SweepSpec, expand_sweep, plan_shards
 from .store import (
     FORMAT,
     MANIFEST,
-    naming_file,
     read_manifest,
     read_shard,
     write_json_atomic,

@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import write_atomically
 from ..exceptions import CorruptShardError, DataError, OptionalDependencyError
 
 __all__ = [
@@ -96,19 +97,6 @@ def arrays_checksum(arrays: dict[str, np.ndarray]) -> str:
     return h.hexdigest()
 
 
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:  # pragma: no cover - platforms without directory fds
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # pragma: no cover
-        pass
-    finally:
-        os.close(fd)
-
-
 def write_shard(path: str | Path, shard: ShardArrays, attrs: dict | None = None) -> str:
     """Write ``shard`` to ``path`` atomically; returns its checksum.
 
@@ -120,7 +108,6 @@ def write_shard(path: str | Path, shard: ShardArrays, attrs: dict | None = None)
     """
     h5py = _h5py()
     path = Path(path)
-    tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
     checksum = shard.checksum
     n = shard.count
     image = io.BytesIO()
@@ -138,27 +125,15 @@ def write_shard(path: str | Path, shard: ShardArrays, attrs: dict | None = None)
         f.attrs["count"] = n
         for k, v in (attrs or {}).items():
             f.attrs[k] = v
-    try:
+
+    def write(tmp: Path) -> None:
         with open(tmp, "wb") as fh:
             fh.write(image.getbuffer())
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, path)
-        _fsync_dir(path.parent)
-    except OSError as exc:
-        raise naming_file(exc, path) from exc
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+
+    write_atomically(path, write, sync_dir=True)
     return checksum
-
-
-def naming_file(exc: OSError, path: Path) -> OSError:
-    """``exc`` naming ``path`` where the OS named no file (a write to an open file that
-    failed: "No space left on device" without a path)."""
-    if exc.filename is not None:
-        return exc
-    return type(exc)(exc.errno, exc.strerror or str(exc), str(path))
 
 
 def read_shard(path: str | Path, expected_sha256: str | None = None) -> ShardArrays:
@@ -219,21 +194,15 @@ def verify_shard(path: str | Path, expected_sha256: str | None = None) -> str:
 
 def write_json_atomic(path: str | Path, data: dict) -> None:
     """Write JSON to ``path`` via a temporary file and ``os.replace``."""
-    path = Path(path)
-    tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
-    try:
+
+    def write(tmp: Path) -> None:
         with open(tmp, "w") as fh:
             json.dump(data, fh, indent=1, sort_keys=False)
             fh.write("\n")
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, path)
-        _fsync_dir(path.parent)
-    except OSError as exc:  # a full disk: no half-written temporary file left
-        raise naming_file(exc, path) from exc
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+
+    write_atomically(path, write, sync_dir=True)
 
 
 def read_manifest(directory: str | Path) -> dict:

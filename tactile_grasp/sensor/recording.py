@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from .._io import write_atomically
 from ..exceptions import InputError, ShapeError
 from .frame import TactileFrame, check_reading, reading_noise
 from .pad import TactilePad, get_pad
@@ -158,18 +159,11 @@ def save_frames(path: Any, frames: Any) -> Path:
         arrays[f"{name}.saturated"] = np.stack([np.asarray(f.saturated, bool) for f in seq])
         arrays[f"{name}.measured"] = np.array([bool(f.measured) for f in seq])
     p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(p.name + ".tmp.npz")  # replaced in one step: no half-written file
-    try:
-        np.savez_compressed(tmp, header=np.array(json.dumps(header)), **arrays)
-        os.replace(tmp, p)
-    except OSError as exc:  # a full disk: no temporary file left, the file named
-        if exc.filename is None:
-            raise type(exc)(exc.errno, exc.strerror or str(exc), str(p)) from exc
-        raise
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return p
+    # replaced in one step: no half-written file, and on a full disk none left, the
+    # file named
+    return write_atomically(
+        p, lambda tmp: np.savez_compressed(tmp, header=np.array(json.dumps(header)), **arrays)
+    )
 
 
 def _check_order(where: str, t: np.ndarray) -> None:
