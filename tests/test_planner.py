@@ -1623,38 +1623,19 @@ def test_the_grasp_check_is_redone_when_a_name_lowers_the_friction(hand):
     disagrees lowers it (0.7 -> 0.5, a screwdriver named the knob), and the check made
     at 0.7 was reused for up to ``quality_refresh_steps`` steps (epsilon 0.193 reported
     against the contacts' own 0.138). Every step's epsilon is that of its contacts."""
-    from tactile_grasp.grasp import ferrari_canny
-
-    world = PinchWorld(hand, "screwdriver", faults="none", seed=0)
-    world.place(0.0, 0.0)
-    calls = _steps("screwdriver") + ["knob_eccentric"] * 20
-    planner = GraspPlanner(hand, ToolTask("screwdriver"), detector=_Names(calls), name_frames=1)
-    mus = []
-    for k in range(8):
-        ws = world.step(5.0, support=0.0)
-        if k == 3:
-            planner.begin_estimate()
-        st = planner.step(ws.frames, world.q, ws.t)
-        mus.append(planner.mu)
-        assert st.quality.force_closure
-        fresh = ferrari_canny(st.contacts, planner.n_edges, planner.torque_scale, "normal_bound")
-        assert st.quality.epsilon == pytest.approx(fresh, rel=1e-9)
+    mus, _ = _renamed_screwdriver_epsilons(hand, ToolTask("screwdriver"))
     assert mus[0] == pytest.approx(0.7) and mus[-1] == pytest.approx(0.5)
 
 
-def test_the_grasp_check_is_keyed_on_the_friction_itself(hand):
-    """The friction is a key of its own, not only through the torsion coefficients it
-    scales: a task at mu 0.55 whose object is named the knob (0.5) moves each gamma by
-    9 %, inside their 10 % tolerance, and with the contacts' mu out of the key the
-    check made at 0.55 was kept (epsilon 0.151 against the contacts' own 0.138).
-    (The 0.7 -> 0.5 of a screwdriver named the knob moves gamma 29 %: that test passes
-    without the friction key.)"""
+def _renamed_screwdriver_epsilons(hand, task):
+    """A screwdriver pinch of ``task`` whose lifted name becomes the knob (mu 0.5): each
+    step's reported epsilon must equal a fresh one of its contacts. Returns the
+    planner's mu and the smallest torsion coefficient per step."""
     from tactile_grasp.grasp import ferrari_canny
 
     world = PinchWorld(hand, "screwdriver", faults="none", seed=0)
     world.place(0.0, 0.0)
     calls = _steps("screwdriver") + ["knob_eccentric"] * 20
-    task = ToolTask("screwdriver", mu=0.55)
     planner = GraspPlanner(hand, task, detector=_Names(calls), name_frames=1)
     mus, gammas = [], []
     for k in range(8):
@@ -1667,5 +1648,16 @@ def test_the_grasp_check_is_keyed_on_the_friction_itself(hand):
         assert st.quality.force_closure
         fresh = ferrari_canny(st.contacts, planner.n_edges, planner.torque_scale, "normal_bound")
         assert st.quality.epsilon == pytest.approx(fresh, rel=1e-9)
+    return mus, gammas
+
+
+def test_the_grasp_check_is_keyed_on_the_friction_itself(hand):
+    """The friction is a key of its own, not only through the torsion coefficients it
+    scales: a task at mu 0.55 whose object is named the knob (0.5) moves each gamma by
+    9 %, inside their 10 % tolerance, and with the contacts' mu out of the key the
+    check made at 0.55 was kept (epsilon 0.151 against the contacts' own 0.138).
+    (The 0.7 -> 0.5 of a screwdriver named the knob moves gamma 29 %: that test passes
+    without the friction key.)"""
+    mus, gammas = _renamed_screwdriver_epsilons(hand, ToolTask("screwdriver", mu=0.55))
     assert mus[0] == pytest.approx(0.55) and mus[-1] == pytest.approx(0.5)
     assert gammas[-1] > 0.9 * gammas[0]  # inside the torsion tolerance: mu decides
