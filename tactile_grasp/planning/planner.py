@@ -71,7 +71,7 @@ import time
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -250,6 +250,17 @@ def _same_contacts(old, new, tol: float) -> bool:
 #: closed with read 23-38 % high at the 3 N the planner then commanded); the patch's
 #: own noise on a small key's contact, a taxel more or less, stays mostly below it.
 _QUALITY_GAMMA_TOLERANCE = 0.1
+
+
+class _QualityCheck(NamedTuple):
+    """The last force-closure / epsilon check and what it was made for."""
+
+    key: np.ndarray  # contact positions about the origin, then scaled normals
+    closure: bool
+    epsilon: float
+    step: int  # the planner step it was made on
+    gamma: np.ndarray  # the contacts' torsion coefficients [m]
+    mus: tuple  # the contacts' friction coefficients
 
 
 def _grasp_residual(old: np.ndarray, new: np.ndarray) -> float:
@@ -768,7 +779,7 @@ class GraspPlanner:
         self._object_name: str | None = None
         self._mu = float(self.task.mu)
         self._grip = float(self.task.grip_min)
-        self._quality_cache: tuple | None = None
+        self._quality_cache: _QualityCheck | None = None
         self._last_centroids: dict[str, tuple] = {}
         self._infeasible_count = 0
         self._last_estimate = None
@@ -1520,16 +1531,16 @@ class GraspPlanner:
             cache = self._quality_cache
             if (
                 cache is not None
-                and cache[0].shape == key.shape
-                and cache[5] == mus
-                and self.steps - cache[3] < self.quality_refresh_steps
+                and cache.key.shape == key.shape
+                and cache.mus == mus
+                and self.steps - cache.step < self.quality_refresh_steps
                 and np.all(
-                    np.abs(gamma - cache[4])
-                    <= _QUALITY_GAMMA_TOLERANCE * np.maximum(gamma, cache[4])
+                    np.abs(gamma - cache.gamma)
+                    <= _QUALITY_GAMMA_TOLERANCE * np.maximum(gamma, cache.gamma)
                 )
-                and _grasp_residual(cache[0], key) < self.quality_refresh_distance
+                and _grasp_residual(cache.key, key) < self.quality_refresh_distance
             ):
-                closure, eps = cache[1], cache[2]
+                closure, eps = cache.closure, cache.epsilon
             else:
                 from ..grasp import ferrari_canny, is_force_closure
 
@@ -1546,7 +1557,7 @@ class GraspPlanner:
                     )
                 except Exception:  # noqa: BLE001 - qhull degeneracy: no closure
                     closure, eps = False, 0.0
-                self._quality_cache = (key, closure, eps, self.steps, gamma, mus)
+                self._quality_cache = _QualityCheck(key, closure, eps, self.steps, gamma, mus)
         if torques is not None:
             ratio = float(np.max(np.abs(torques) / self.hand.torque_limits))
         else:
