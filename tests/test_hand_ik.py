@@ -177,3 +177,31 @@ def test_ik_target_in_mm_is_refused(allegro):
     # the metre reading of the same point is taken and solved
     res = allegro.solve_ik({"index": p}, restarts=0)
     assert res.converged and res.max_position_error <= 1e-5
+
+
+def test_a_restart_within_the_tolerances_is_returned_over_a_cheaper_miss(allegro):
+    """The index finger's 4 joints cannot hold a position and a normal (5 constraints)
+    exactly: a normal tilted 0.8 mrad off the reachable ones has a weighted
+    least-squares optimum (angle_scale 0.1 m/rad) 31 um from the point, outside the
+    10 um tolerance, where the home run stalls. The first restart starts at a pose
+    exactly on the point with the normal 0.8 mrad (< 1 mrad) off: within both
+    tolerances, though its weighted residual is larger. That run is the answer;
+    the cheaper miss was returned, converged=False."""
+    seed = 0
+    q_r = allegro.random_configuration(np.random.default_rng(seed), margin=0.05)
+    kin = allegro.pad_kinematics(q_r)
+    pose, jac = kin.poses["index"], kin.jacobians["index"]
+    idx = [allegro.joint_names.index(f"joint_{k}.0") for k in range(4)]
+    self_motion = np.linalg.svd(jac[:3, idx])[2][-1]  # moves the joints, not the pad
+    dz = np.cross(jac[3:, idx] @ self_motion, pose.normal)  # the normal it turns
+    u = np.cross(pose.normal, dz)
+    u /= np.linalg.norm(u)  # a tilt no configuration at this point reaches
+    ang = 0.8e-3
+    target = IKTarget("index", pose.position, np.cos(ang) * pose.normal + np.sin(ang) * u)
+    miss = allegro.solve_ik([target], restarts=0, seed=seed, angle_scale=0.1)
+    assert miss.status == "stalled" and miss.position_errors["index"] > 2e-5
+    res = allegro.solve_ik([target], restarts=4, seed=seed, angle_scale=0.1)
+    assert res.converged and res.status == "converged" and res.restarts == 1
+    np.testing.assert_array_equal(res.q, q_r)
+    assert res.position_errors["index"] == pytest.approx(0.0, abs=1e-12)
+    assert res.angle_errors["index"] == pytest.approx(ang, rel=1e-6)

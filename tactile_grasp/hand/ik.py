@@ -13,7 +13,7 @@ with qpsolvers, then backtracks until the residual decreases. The position resid
 p* − p [m]; the normal residual is θ·(z × n*)/‖z × n*‖ [rad] (θ the angle between z and
 n*), whose Jacobian is (I − z zᵀ) J_ω, weighted by ``angle_scale`` [m/rad] to mix units.
 A run that stalls before the tolerances restarts from seeded random configurations; the
-best run is returned. An unreachable target therefore comes back with
+best run is returned (a run within the tolerances first, else the lowest residual). An unreachable target therefore comes back with
 ``converged=False`` and the distance and angle left, never a silently wrong q.
 
 References: Sugihara, "Solvability-unconcerned inverse kinematics by the
@@ -295,7 +295,11 @@ def solve_ik(
         else:
             if converged(perr, aerr):
                 status = "converged"
-        if best is None or cost < best[0]:
+        # a run within the tolerances beats any run outside them, whatever the
+        # weighted cost: a least-squares optimum of a target no configuration meets
+        # exactly can cost less and still miss a tolerance that a restart meets
+        done = status == "converged"
+        if best is None or (done, -cost) > (best[4] == "converged", -best[0]):
             best = (cost, q.copy(), perr, aerr, status)
         if status == "converged":
             break
