@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -702,3 +703,22 @@ def test_a_hand_files_vectors_of_booleans_are_refused(tmp_path, gripper, key, va
     path = _write_pads(tmp_path, gripper, edit)
     with pytest.raises(InputError, match=rf"{key}=.*expected numbers \(true/false"):
         Hand.from_urdf(gripper.urdf_path, path)
+
+
+@pytest.mark.parametrize(
+    "limits",
+    [{"*": 0.7, "joint_0.0": 0.5}, {"joint_0.0": 0.5, "*": 0.7}],
+    ids=["star first", "star last"],
+)
+def test_a_joints_own_torque_limit_wins_over_the_star(tmp_path, limits):
+    """A hand file's ``"*"`` is every other joint's limit, whatever the key order of
+    the JSON object (which carries no meaning): with ``"*"`` written last, the index
+    abduction joint's 0.5 N m was overwritten by 0.7."""
+    src = json.loads((Path(__file__).parents[1] / "robots" / "allegro_right.pads.json").read_text())
+    src["torque_limits"] = limits
+    path = tmp_path / "allegro_limits.pads.json"
+    path.write_text(json.dumps(src))
+    hand = Hand.load(path)
+    k = hand.joint_names.index("joint_0.0")
+    assert hand.torque_limits[k] == 0.5
+    np.testing.assert_array_equal(np.delete(hand.torque_limits, k), 0.7)

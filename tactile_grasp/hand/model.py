@@ -181,7 +181,10 @@ class Hand:
         self._upper = _frozen(model.upperPositionLimit)
         pre = "" if source is None else f"{source}: "
         limits = np.array(model.effortLimit, dtype=float)
-        for key, value in _joint_map(f"{pre}torque_limits", torque_limits or {}).items():
+        overrides = _joint_map(f"{pre}torque_limits", torque_limits or {})
+        # "*" first, whatever the key order: a joint's own limit wins over it (a JSON
+        # object's order carries no meaning; {"joint_0.0": 0.5, "*": 0.7} gave 0.7)
+        for key, value in sorted(overrides.items(), key=lambda kv: kv[0] != "*"):
             value = torque_limit_value(f"{pre}torque_limits[{key!r}]", value)
             if key == "*":
                 limits[:] = value

@@ -3,8 +3,8 @@
 A hand file (``robots/<hand>.pads.json``) names the URDF of a hand, and for each
 fingertip pad: the link it is fixed to, the :class:`~tactile_grasp.sensor.TactilePad`
 preset it uses, its size, and its frame relative to the link. Optionally it overrides
-joint torque limits (``{"joint": limit}``, ``"*"`` for every joint) and gives a home
-configuration.
+joint torque limits (``{"joint": limit}``, ``"*"`` for every joint the file does not
+name) and gives a home configuration.
 
 ``preset`` is required in every pad entry of a hand file (and of the pad dicts given
 to ``Hand.from_urdf``): it fixes the pad's taxel grid, the shape of its frames and the
