@@ -722,3 +722,23 @@ def test_a_joints_own_torque_limit_wins_over_the_star(tmp_path, limits):
     k = hand.joint_names.index("joint_0.0")
     assert hand.torque_limits[k] == 0.5
     np.testing.assert_array_equal(np.delete(hand.torque_limits, k), 0.7)
+
+
+def test_the_torque_limits_argument_overrides_a_hand_files(tmp_path):
+    """``Hand.from_urdf(urdf, hand_file, torque_limits=...)``: the argument overrides
+    the file. Its ``"*"`` sets every joint it does not name (the file's joint entry
+    stayed at 0.5 N m under ``{"*": 0.3}``); a joint it names wins over both."""
+    src = json.loads((Path(__file__).parents[1] / "robots" / "allegro_right.pads.json").read_text())
+    src["torque_limits"] = {"*": 0.7, "joint_0.0": 0.5}
+    path = tmp_path / "allegro_limits.pads.json"
+    path.write_text(json.dumps(src))
+    urdf = Hand.load(path).urdf_path
+    k0, k1 = (Hand.load(path).joint_names.index(j) for j in ("joint_0.0", "joint_1.0"))
+    hand = Hand.from_urdf(urdf, path, torque_limits={"*": 0.3})
+    np.testing.assert_array_equal(hand.torque_limits, 0.3)
+    hand = Hand.from_urdf(urdf, path, torque_limits={"*": 0.3, "joint_1.0": 0.2})
+    assert hand.torque_limits[k1] == 0.2
+    np.testing.assert_array_equal(np.delete(hand.torque_limits, k1), 0.3)
+    hand = Hand.from_urdf(urdf, path, torque_limits={"joint_1.0": 0.2})  # no "*": the file's
+    assert (hand.torque_limits[k0], hand.torque_limits[k1]) == (0.5, 0.2)
+    np.testing.assert_array_equal(np.delete(hand.torque_limits, [k0, k1]), 0.7)

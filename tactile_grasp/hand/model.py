@@ -286,7 +286,8 @@ class Hand:
                 (:class:`PadMount` or hand-file dicts; a dict's pad file preset,
                 ``"preset": "my_pad.json"``, is relative to the working directory).
             name: hand name (default: the URDF file stem).
-            torque_limits: overrides ``{joint or "*": limit}`` [N m or N].
+            torque_limits: overrides ``{joint or "*": limit}`` [N m or N], over a hand
+                file's (its "*" over every joint of the file's too).
             package_dirs: folders resolving ``package://`` URIs (meshes; optional).
         """
         urdf = Path(path)
@@ -303,7 +304,10 @@ class Hand:
             hf = read_hand_file(pads)
             mounts = hf.pads
             source = hf.path if not torque_limits else f"{hf.path} or the torque_limits argument"
-            torque_limits = {**hf.torque_limits, **_joint_map("torque_limits", torque_limits or {})}
+            given = _joint_map("torque_limits", torque_limits or {})
+            # the argument overrides the file: its "*" every joint the argument does not
+            # name, the file's own joint entries too ({"*": 0.3} left a file's joint at 0.5)
+            torque_limits = {**({} if "*" in given else hf.torque_limits), **given}
             home = hf.home
         else:
             mounts = tuple(p if isinstance(p, PadMount) else PadMount.from_dict(p) for p in pads)
