@@ -8,7 +8,7 @@ import re
 import numpy as np
 import pytest
 
-from tactile_grasp.exceptions import InputError, UnknownNameError
+from tactile_grasp.exceptions import InputError, OutOfRangeError, UnknownNameError
 from tactile_grasp.hand import Hand
 from tactile_grasp.planning import (
     ACTIONS,
@@ -1459,6 +1459,57 @@ def test_a_pinch_task_names_its_two_pads_on_a_hand_of_more():
             ToolTask("hex_key", pads=bad)
     with pytest.raises(InputError, match="pads"):
         GraspPlanner(allegro, ToolTask("hex_key", pads=("thumb", "pinky")), use_detector=False)
+
+
+#: an Allegro configuration whose index and thumb pads pinch 12.2 mm apart, their
+#: normals 23.0 deg from face to face (a least-squares search for the closest to face
+#: to face at 10 mm; the hand reaches 0 deg only at about 50 mm)
+_ALLEGRO_PINCH_Q = (
+    -0.0171063, 1.61, 0.20812146, -0.227, 1.39599997, 0.01112082, 0.543946, -0.162,
+    0.17640202, 0.14883333, 0.60364615, 0.72020851, -0.05216773, 0.83240658,
+    1.12577884, 1.36895047,
+)  # fmt: skip
+
+
+def test_placement_normal_tolerance_lets_a_hand_whose_pads_never_face_replan():
+    """The Allegro's index and thumb never meet face to face on a thin tool: with the
+    placement's 2 deg the re-plan of the hex key found nothing (the planner held,
+    "re-plan failed"), and no argument reached the optimiser's normal tolerance."""
+    from types import SimpleNamespace
+
+    allegro = Hand.load("allegro_right")
+    q = np.array(_ALLEGRO_PINCH_Q)
+    poses = allegro.pad_poses(q)
+    a, b = poses["index"], poses["thumb"]
+    assert math.degrees(math.acos(-a.normal @ b.normal)) == pytest.approx(23.03, abs=0.01)
+    e = a.position - b.position
+    width = float(np.linalg.norm(e))
+    e = e / width
+    axis = np.cross(e, a.rotation[:, 0])
+    est = SimpleNamespace(
+        axis_in_hand=axis / np.linalg.norm(axis),
+        pinch_axis_in_hand=e,
+        grasp_point_in_hand=0.5 * (a.position + b.position),
+        pinch_width=width,
+        cog_offset=0.004,
+    )
+    task = ToolTask("hex_key", pads=("index", "thumb"))
+    assert GraspPlanner(allegro, task, use_detector=False)._replan(est, q, 2.0) is None
+    tol = math.radians(30.0)
+    planner = GraspPlanner(allegro, task, use_detector=False, placement_normal_tolerance=tol)
+    plan = planner._replan(est, q, 2.0)
+    assert plan is not None and plan.method == "placement" and plan.placement.success
+    assert planner._placement.normal_tolerance == tol
+    # the plan keeps its pads within the tolerance of the surface and moves the grasp
+    # toward the COG (4 mm ahead along the axis; the pads' inset and reach leave 0.35)
+    res = plan.placement
+    assert res.cog_distance < 0.5e-3
+    moved = allegro.pad_poses(res.q)
+    for p in ("index", "thumb"):
+        assert np.linalg.norm(moved[p].position - plan.pad_targets[p]) < 1e-6
+    for bad in (30.0, 0.0, -0.1, math.pi / 2):
+        with pytest.raises(OutOfRangeError, match=r"placement_normal_tolerance=.*\(0\.0, 1\.57"):
+            GraspPlanner(allegro, task, use_detector=False, placement_normal_tolerance=bad)
 
 
 def test_closure_and_epsilon_do_not_change_when_the_whole_grasp_turns():

@@ -493,6 +493,16 @@ class GraspPlanner:
             or when a contact's torsion coefficient changes by more than 10 % (its
             patch follows the grip), and at once when the contacts' friction changes
             (a name that disagrees).
+        placement_normal_tolerance: largest angle between a pad's normal and the inward
+            surface normal in the re-grasp placement [rad], in (0, π/2)
+            (:class:`~tactile_grasp.planning.placement.PlacementOptimizer`
+            ``normal_tolerance``; 2° by default: the flat pads' contact model holds for
+            pads face to face on the surface). A hand whose pads cannot meet face to
+            face needs more: the Allegro's index and thumb pads come at best 23° from
+            face to face at a 12 mm pinch (16° at 20 mm, 0° only at about 50 mm), and
+            its re-plan of the hex key finds no placement up to 15° and one from 20°
+            (the screwdriver from 30°). Beyond a few degrees a flat pad touches the
+            surface off its centre, which the point-pad placement model neglects.
         name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
             detections of this many steps whose frames give boxes, their scores summed
             per class (module docstring, step 1); while the best sum stays below 0.3 a
@@ -531,6 +541,7 @@ class GraspPlanner:
         name_frames: int = 5,
         regrasp_confidence: float = 1.0,
         crosstalk: float = 0.0,
+        placement_normal_tolerance: float = math.radians(2.0),
     ) -> None:
         from ..grasp import OBJECTIVES
         from ..hand import Hand
@@ -607,6 +618,14 @@ class GraspPlanner:
         self.qp_wrenches = int(qp_wrenches)
         self.perceive_edges = bool(perceive_edges)
         self.crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)
+        self.placement_normal_tolerance = check_range(
+            "placement_normal_tolerance",
+            placement_normal_tolerance,
+            0.0,
+            0.5 * math.pi,
+            inclusive=False,
+            unit="rad (in degrees?)",
+        )
         self.contact_tolerance = check_range(
             "contact_tolerance", contact_tolerance, 0.0, 0.01, inclusive=False, unit="m"
         )
@@ -1670,7 +1689,9 @@ class GraspPlanner:
                 from .placement import PlacementOptimizer, PlacementProblem
 
                 if self._placement is None:
-                    self._placement = PlacementOptimizer(self.hand, self.pads)
+                    self._placement = PlacementOptimizer(
+                        self.hand, self.pads, normal_tolerance=self.placement_normal_tolerance
+                    )
                 prob = PlacementProblem(surface, t_obj, cog_obj, grip_force=max(grip, 0.1))
                 res = self._placement.solve(prob, q)
                 if res.success:
