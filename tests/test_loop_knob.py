@@ -175,6 +175,41 @@ def test_estimator_recovers_the_axis_from_noise_free_probes():
     assert est.turned == pytest.approx(w.angle - theta0, abs=0.02 * DEG)
 
 
+def _pinch_pads(centre, radius, yaw):
+    """pad -> 4x4 pad-to-hand pose of a pinch across a rim (hand plane z = 0): the
+    pads at ``centre ± radius e_y``, their y axes (the rim tangents) ``∓e_x``, their
+    normals towards the rim."""
+    ex = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+    ey = np.array([-math.sin(yaw), math.cos(yaw), 0.0])
+    out = {}
+    for p, s in (("left", 1.0), ("right", -1.0)):
+        tf = np.eye(4)
+        tf[:3, :3] = np.column_stack([np.array([0.0, 0.0, 1.0]), -s * ex, -s * ey])
+        tf[:2, 3] = np.asarray(centre, float) + s * radius * ey[:2]
+        out[p] = tf
+    return out
+
+
+@pytest.mark.parametrize("step_deg", [4.0, 8.0, 30.0])
+def test_the_angle_estimate_is_exact_for_finite_steps(step_deg):
+    """A pinch that turns with the knob (no stick change) about the true axis: the
+    estimate is the knob's angle whatever the step. Its first-order sum of the pads'
+    motions (a chord, 2R sin(step)) lost step^3/6 a step: a whole turn in 8 deg
+    steps came to 358.83 deg (the trials' 1.0-1.2 deg drift at step_angle 8 deg)."""
+    r, e = KNOB.cap_radius, 3e-3
+    axis = np.array([1.2e-3, -0.7e-3])
+    est = KnobAxisEstimator(r)
+    step = step_deg * DEG
+    n = round(360.0 / step_deg)
+    zero = {p: np.zeros(2) for p in PADS}
+    u = {p: 0.0 for p in PADS}
+    for k in range(n + 1):
+        th = k * step  # the knob angle about -z; the cap centre and the pinch turn with it
+        c = axis + e * np.array([math.cos(th), -math.sin(th)])
+        est.update(_pinch_pads(c, r, 0.3 - th), zero, u, 0.0)
+    assert est.turned == pytest.approx(2.0 * math.pi, abs=1e-9)
+
+
 def test_estimator_rejects_bad_arguments():
     with pytest.raises(InputError, match="cap_radius"):
         KnobAxisEstimator(-1.0)
@@ -467,6 +502,15 @@ def test_the_wrist_target_is_checked_the_fingers_are_the_worlds():
         w.move(bad)
     with pytest.raises(InputError, match=r"q\[5\].*limits"):
         w.close(bad, 8.0)
+
+
+def test_a_whole_turn_in_large_steps_ends_on_its_target():
+    """step_angle 8 deg (twice the default) over a whole turn ended 1.04 deg past the
+    target (seed 0; 1.03-1.24 deg for seeds 0-4 under the default faults): the
+    estimate lost step^3/6 a step. Now within 0.5 deg, as at the default step."""
+    r = run_trial(seed=0, faults="none", target=2.0 * math.pi, step_angle=8.0 * DEG)
+    assert r.success, r.failure_reason
+    assert abs(r.metrics["final_angle_error_rad"]) < 0.5 * DEG
 
 
 @pytest.mark.parametrize(

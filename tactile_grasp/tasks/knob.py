@@ -18,7 +18,10 @@ moves the rim at ``P_i`` by ``δθ·S(P_i - A)``, so (no slip)
 
 * Summing (1) over both pads: ``t_L·S(P_L - A) + t_R·S(P_R - A) = -2R`` for *any*
   A, so ``δθ = -(δs_L + δs_R - δu_L - δu_R) / (2R)``: the knob angle follows from the
-  kinematics plus the current shear (the sum telescopes; no drift).
+  kinematics plus the current shear (the sum telescopes; no drift). For a finite
+  step the pads' motions sum to ``δs_L + δs_R = 2R δψ`` exactly (δψ: the pinch's yaw
+  change; the tangents stay opposite, so a translation cancels), which the estimator
+  uses: ``δθ = -δψ + (δu_L + δu_R) / (2R)``.
 * The difference of (1) is linear in A: the *common-mode* shear (equal shear in the
   hand frame on both pads, a constraint force taken by the bearing) that a rotation
   about a wrong centre produces measures the axis offset **along the pinch axis**.
@@ -134,6 +137,11 @@ def _s(v: np.ndarray) -> np.ndarray:
 
 
 _ST = np.array([[0.0, -1.0], [1.0, 0.0]])  # S^T: t·S(A) = (S^T t)·A
+
+
+def _signed_angle(a: np.ndarray, b: np.ndarray) -> float:
+    """The angle from planar vector ``a`` to ``b``, counter-clockwise [rad]."""
+    return math.atan2(float(a[0] * b[1] - a[1] * b[0]), float(a @ b))
 
 
 @dataclass(frozen=True)
@@ -289,7 +297,12 @@ class KnobAxisEstimator:
             moved = (np.asarray(pad_transforms[p], float) @ prev["loc"][p])[:2]
             ds[p] = float(prev["t"][p] @ (moved - prev["P"][p]))
             du[p] = obs["u"][p] - prev["u"][p]
-        dth = -(ds["left"] + ds["right"] - du["left"] - du["right"]) / (2.0 * self.radius)
+        # the pads' tangential motions sum to 2R δψ for any finite motion of the pinch
+        # (δψ its yaw change; their tangents stay opposite, the translation cancels):
+        # the first-order sum of ds (2R sin δψ, a chord) lost δψ³/6 a step, 0.026 deg
+        # at 8 deg, 1.2 deg over a whole turn, and 0.3 deg at the default 4 deg
+        dpsi = float(np.mean([_signed_angle(prev["t"][p], tang[p]) for p in PADS]))
+        dth = -dpsi + (du["left"] + du["right"]) / (2.0 * self.radius)
         self.turned += dth
         if abs(dth) < 1e-5:
             return obs
