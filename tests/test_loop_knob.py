@@ -539,6 +539,30 @@ def test_a_turn_beyond_one_grasp_is_made_in_several(seed, faults, target):
     assert r.metrics["turned_true_rad"] == pytest.approx(target, abs=1.0 * DEG)
 
 
+def test_the_knob_keeps_its_angle_when_let_go_for_a_regrasp(monkeypatch):
+    """Pads that unload the knob by turning back (it follows them down a detent) were
+    let go with a small torque the way of the turn, which held it at the edge of its
+    friction band: let go, it settled back by 0.09-0.12 deg each time, unseen (a whole
+    turn, seed 0: -0.221 deg). They now let go with a small torque the way the knob
+    last moved: it keeps its angle and the turn ends on the estimate's target."""
+    moved = []
+    opened = KnobWorld.open
+
+    def open_(self):
+        before, held = self.angle, self.closed
+        obs = opened(self)
+        if held:
+            moved.append(self.angle - before)
+        return obs
+
+    monkeypatch.setattr(KnobWorld, "open", open_)
+    r = run_trial(seed=0, faults="none", target=2.0 * math.pi)
+    assert r.success, r.failure_reason
+    assert r.regrasps >= 2 and len(moved) == r.regrasps + 1  # the last: the release at the end
+    np.testing.assert_allclose(moved[:-1], 0.0, atol=1e-12)
+    assert abs(r.metrics["final_angle_error_rad"]) < 0.05 * DEG
+
+
 def test_the_ablation_keeps_its_grasp_and_a_turn_past_one_revolution_is_refused():
     """Without the axis estimate there is no re-placement: a turn beyond the wrist's
     range fails that trial with the reason (the run goes on); a target of more than

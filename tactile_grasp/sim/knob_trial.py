@@ -215,7 +215,8 @@ def run_trial(
             )
         probe_step = math.copysign(math.radians(2.0), target)
         probe_left = 3
-        turn_dir = probe_step  # the direction the knob last turned (the unload's)
+        turn_dir = probe_step  # the direction the knob last turned
+        unload_dir = turn_dir  # the direction the pads unload it (set as they start)
         unload_steps = 0
         while status not in ("done", "abort"):
             if steps >= max_steps:
@@ -240,10 +241,19 @@ def run_trial(
                 # dozen steps; let go loaded, it turns on unseen: 0.8 deg after 8 steps)
                 # (to a small torque the way the knob last turned: a braking one lets a
                 # knob past a detent's crest fall into the next detent once let go)
+                # (the knob let go keeps its angle when the pads' torque is small and
+                # the way it last moved: the way of the turn if the pads unload it by
+                # turning on; back if they unload it by turning back, the way it follows
+                # them down a detent: with a small torque the way of the turn that knob
+                # settled back by it, unseen, 0.1 deg a let-go on the catalogue knob)
                 law = planner.law(planner.grip)
-                dth = unload_angle(est.pad_torque, law, planner.radius, task.knob, turn_dir)
+                if unload_steps == 0:
+                    unload_dir = turn_dir
+                    if not unloaded(est.pad_torque, turn_dir) and est.pad_torque * turn_dir > 0:
+                        unload_dir = -turn_dir
+                dth = unload_angle(est.pad_torque, law, planner.radius, task.knob, unload_dir)
                 unload_steps += 1
-                if unloaded(est.pad_torque, turn_dir) or unload_steps > MAX_UNLOAD_STEPS:
+                if unloaded(est.pad_torque, unload_dir) or unload_steps > MAX_UNLOAD_STEPS:
                     status = "regrasp"
                     continue
                 obs = world.move(_rotate_about(world.q, est.axis_in_hand[:2], dth), planner.grip)
