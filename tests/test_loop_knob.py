@@ -582,6 +582,27 @@ def test_the_ablation_keeps_its_grasp_and_a_turn_past_one_revolution_is_refused(
     assert r.metrics["target_rad"] == full and "step limit 1" in r.failure_reason
 
 
+def test_a_knob_the_wrist_cannot_turn_is_refused_up_front():
+    """With 1 detent a turn, the re-grasp room (half a pitch, pi, + 0.05) left a grasp
+    that cannot finish its turn nothing to turn (pi - 0.05 - 3.19 - step < 0): a whole
+    turn re-grasped until the step limit (seed 4 of 0-4, default faults: 5 re-grasps,
+    314.5 deg short) or ran the wrist out of its range (seeds 2, 4 before). Such a turn
+    is refused, naming the knob; a turn that fits one grasp, or a knob with 2 detents,
+    is taken."""
+    one = EccentricKnob(detents_per_rev=1)
+    for target in (2.0 * math.pi, -3.1):
+        with pytest.raises(InputError, match=r"knob=.*detents_per_rev=1.*target="):
+            KnobTask("knob_eccentric", target, knob=one)
+    with pytest.raises(InputError, match=r"knob=.*detents_per_rev=1"):
+        run_trial(seed=4, faults="default", target=2.0 * math.pi, knob=one)
+    assert KnobTask("knob_eccentric", 3.0, knob=one).target == 3.0  # within one grasp
+    two = EccentricKnob(detents_per_rev=2)
+    assert KnobTask("knob_eccentric", 2.0 * math.pi, knob=two).knob is two
+    # 2 detents with a step of 1.5 rad: pi - 0.05 - (pi/2 + 0.05) - 1.5 < 0
+    with pytest.raises(InputError, match=r"step_angle"):
+        KnobTask("knob_eccentric", 2.0 * math.pi, knob=two, step_angle=1.5)
+
+
 def test_unloaded_asks_for_a_small_torque_the_way_of_the_turn():
     """Let go with a braking torque, a knob past a detent's crest falls into the next
     detent: :func:`unloaded` takes 0 <= sign(direction) tau < UNLOADED_TORQUE, and

@@ -347,6 +347,12 @@ class KnobTask(Task):
             (0, π/4) (the GraspPlanner path;
             :func:`~tactile_grasp.sim.knob_trial.run_trial`'s KnobPlanner loop stops
             within 0.05 deg, module docstring).
+
+    Raises:
+        InputError: a bad argument, or (named ``knob``) a turn the pinch's wrist cannot
+            make: one that may re-grasp at the yaw limit on a knob whose re-grasp room
+            (:func:`regrasp_room`, half a detent pitch) leaves a grasp nothing to turn
+            with this ``step_angle`` (a knob with 1 detent a turn).
     """
 
     name = "knob"
@@ -394,6 +400,31 @@ class KnobTask(Task):
             inclusive=False,
             unit="rad (in degrees?)",
         )
+        self._check_turnable()
+
+    def _check_turnable(self) -> None:
+        """Refuse a turn the pinch's wrist cannot make: past ``one`` it may re-grasp at
+        the yaw limit, and a grasp that does not finish turns at least ``gain`` (module
+        doc: the yaw range less π, :data:`REGRASP_MARGIN`, :func:`regrasp_room` and a
+        step). With 1 detent a turn, half a pitch of room left no gain: a whole turn
+        re-grasped without end (the step limit) or ran the wrist out of its range."""
+        lo, hi = _pinch_yaw_range()
+        room = regrasp_room(self.knob)
+        one = (hi - lo) - math.pi - 2.0 * REGRASP_MARGIN
+        gain = (hi - lo) - math.pi - REGRASP_MARGIN - room - self.step_angle
+        if abs(self.target) > one and gain <= 0.0:
+            raise InputError(
+                "knob",
+                f"EccentricKnob(detents_per_rev={self.knob.detents_per_rev})",
+                f"a knob the pinch can turn by target={self.target:.3f} rad: past "
+                f"{one:.3f} rad it re-grasps before its wrist's yaw limit, and unloading "
+                f"the pads may turn them on by half a detent pitch "
+                f"({0.5 * self.knob.detent_pitch:.3f} rad), which leaves a grasp "
+                f"{gain:.3f} rad to turn (yaw range {hi - lo:.3f} rad - pi - margin "
+                f"{REGRASP_MARGIN} - regrasp_room {room:.3f} - step_angle "
+                f"{self.step_angle:.3f}); more detents a turn, a smaller step_angle or "
+                f"|target| <= {one:.3f} rad",
+            )
 
     @property
     def max_torque(self) -> float:
