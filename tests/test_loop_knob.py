@@ -175,6 +175,41 @@ def test_estimator_recovers_the_axis_from_noise_free_probes():
     assert est.turned == pytest.approx(w.angle - theta0, abs=0.02 * DEG)
 
 
+def _pinch_pads(centre, radius, yaw):
+    """pad -> 4x4 pad-to-hand pose of a pinch across a rim (hand plane z = 0): the
+    pads at ``centre ± radius e_y``, their y axes (the rim tangents) ``∓e_x``, their
+    normals towards the rim."""
+    ex = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+    ey = np.array([-math.sin(yaw), math.cos(yaw), 0.0])
+    out = {}
+    for p, s in (("left", 1.0), ("right", -1.0)):
+        tf = np.eye(4)
+        tf[:3, :3] = np.column_stack([np.array([0.0, 0.0, 1.0]), -s * ex, -s * ey])
+        tf[:2, 3] = np.asarray(centre, float) + s * radius * ey[:2]
+        out[p] = tf
+    return out
+
+
+@pytest.mark.parametrize("step_deg", [4.0, 8.0, 30.0])
+def test_the_angle_estimate_is_exact_for_finite_steps(step_deg):
+    """A pinch that turns with the knob (no stick change) about the true axis: the
+    estimate is the knob's angle whatever the step. Its first-order sum of the pads'
+    motions (a chord, 2R sin(step)) lost step^3/6 a step: a whole turn in 8 deg
+    steps came to 358.83 deg (the trials' 1.0-1.2 deg drift at step_angle 8 deg)."""
+    r, e = KNOB.cap_radius, 3e-3
+    axis = np.array([1.2e-3, -0.7e-3])
+    est = KnobAxisEstimator(r)
+    step = step_deg * DEG
+    n = round(360.0 / step_deg)
+    zero = {p: np.zeros(2) for p in PADS}
+    u = {p: 0.0 for p in PADS}
+    for k in range(n + 1):
+        th = k * step  # the knob angle about -z; the cap centre and the pinch turn with it
+        c = axis + e * np.array([math.cos(th), -math.sin(th)])
+        est.update(_pinch_pads(c, r, 0.3 - th), zero, u, 0.0)
+    assert est.turned == pytest.approx(2.0 * math.pi, abs=1e-9)
+
+
 def test_estimator_rejects_bad_arguments():
     with pytest.raises(InputError, match="cap_radius"):
         KnobAxisEstimator(-1.0)
@@ -469,6 +504,15 @@ def test_the_wrist_target_is_checked_the_fingers_are_the_worlds():
         w.close(bad, 8.0)
 
 
+def test_a_whole_turn_in_large_steps_ends_on_its_target():
+    """step_angle 8 deg (twice the default) over a whole turn ended 1.04 deg past the
+    target (seed 0; 1.03-1.24 deg for seeds 0-4 under the default faults): the
+    estimate lost step^3/6 a step. Now within 0.5 deg, as at the default step."""
+    r = run_trial(seed=0, faults="none", target=2.0 * math.pi, step_angle=8.0 * DEG)
+    assert r.success, r.failure_reason
+    assert abs(r.metrics["final_angle_error_rad"]) < 0.5 * DEG
+
+
 @pytest.mark.parametrize(
     "seed,faults,target", [(0, "none", 2.0 * math.pi), (1, "default", -5.0), (5, "default", 4.5)]
 )
@@ -495,6 +539,30 @@ def test_a_turn_beyond_one_grasp_is_made_in_several(seed, faults, target):
     assert r.metrics["turned_true_rad"] == pytest.approx(target, abs=1.0 * DEG)
 
 
+def test_the_knob_keeps_its_angle_when_let_go_for_a_regrasp(monkeypatch):
+    """Pads that unload the knob by turning back (it follows them down a detent) were
+    let go with a small torque the way of the turn, which held it at the edge of its
+    friction band: let go, it settled back by 0.09-0.12 deg each time, unseen (a whole
+    turn, seed 0: -0.221 deg). They now let go with a small torque the way the knob
+    last moved: it keeps its angle and the turn ends on the estimate's target."""
+    moved = []
+    opened = KnobWorld.open
+
+    def open_(self):
+        before, held = self.angle, self.closed
+        obs = opened(self)
+        if held:
+            moved.append(self.angle - before)
+        return obs
+
+    monkeypatch.setattr(KnobWorld, "open", open_)
+    r = run_trial(seed=0, faults="none", target=2.0 * math.pi)
+    assert r.success, r.failure_reason
+    assert r.regrasps >= 2 and len(moved) == r.regrasps + 1  # the last: the release at the end
+    np.testing.assert_allclose(moved[:-1], 0.0, atol=1e-12)
+    assert abs(r.metrics["final_angle_error_rad"]) < 0.05 * DEG
+
+
 def test_the_ablation_keeps_its_grasp_and_a_turn_past_one_revolution_is_refused():
     """Without the axis estimate there is no re-placement: a turn beyond the wrist's
     range fails that trial with the reason (the run goes on); a target of more than
@@ -512,6 +580,27 @@ def test_the_ablation_keeps_its_grasp_and_a_turn_past_one_revolution_is_refused(
     assert KnobTask("knob_eccentric", -full, knob=knob).target == -full
     r = run_trial(seed=0, target=full, knob=knob, max_steps=1)  # taken, not refused
     assert r.metrics["target_rad"] == full and "step limit 1" in r.failure_reason
+
+
+def test_a_knob_the_wrist_cannot_turn_is_refused_up_front():
+    """With 1 detent a turn, the re-grasp room (half a pitch, pi, + 0.05) left a grasp
+    that cannot finish its turn nothing to turn (pi - 0.05 - 3.19 - step < 0): a whole
+    turn re-grasped until the step limit (seed 4 of 0-4, default faults: 5 re-grasps,
+    314.5 deg short) or ran the wrist out of its range (seeds 2, 4 before). Such a turn
+    is refused, naming the knob; a turn that fits one grasp, or a knob with 2 detents,
+    is taken."""
+    one = EccentricKnob(detents_per_rev=1)
+    for target in (2.0 * math.pi, -3.1):
+        with pytest.raises(InputError, match=r"knob=.*detents_per_rev=1.*target="):
+            KnobTask("knob_eccentric", target, knob=one)
+    with pytest.raises(InputError, match=r"knob=.*detents_per_rev=1"):
+        run_trial(seed=4, faults="default", target=2.0 * math.pi, knob=one)
+    assert KnobTask("knob_eccentric", 3.0, knob=one).target == 3.0  # within one grasp
+    two = EccentricKnob(detents_per_rev=2)
+    assert KnobTask("knob_eccentric", 2.0 * math.pi, knob=two).knob is two
+    # 2 detents with a step of 1.5 rad: pi - 0.05 - (pi/2 + 0.05) - 1.5 < 0
+    with pytest.raises(InputError, match=r"step_angle"):
+        KnobTask("knob_eccentric", 2.0 * math.pi, knob=two, step_angle=1.5)
 
 
 def test_unloaded_asks_for_a_small_torque_the_way_of_the_turn():

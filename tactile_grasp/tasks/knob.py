@@ -18,7 +18,10 @@ moves the rim at ``P_i`` by ``δθ·S(P_i - A)``, so (no slip)
 
 * Summing (1) over both pads: ``t_L·S(P_L - A) + t_R·S(P_R - A) = -2R`` for *any*
   A, so ``δθ = -(δs_L + δs_R - δu_L - δu_R) / (2R)``: the knob angle follows from the
-  kinematics plus the current shear (the sum telescopes; no drift).
+  kinematics plus the current shear (the sum telescopes; no drift). For a finite
+  step the pads' motions sum to ``δs_L + δs_R = 2R δψ`` exactly (δψ: the pinch's yaw
+  change; the tangents stay opposite, so a translation cancels), which the estimator
+  uses: ``δθ = -δψ + (δu_L + δu_R) / (2R)``.
 * The difference of (1) is linear in A: the *common-mode* shear (equal shear in the
   hand frame on both pads, a constraint force taken by the bearing) that a rotation
   about a wrong centre produces measures the axis offset **along the pinch axis**.
@@ -134,6 +137,11 @@ def _s(v: np.ndarray) -> np.ndarray:
 
 
 _ST = np.array([[0.0, -1.0], [1.0, 0.0]])  # S^T: t·S(A) = (S^T t)·A
+
+
+def _signed_angle(a: np.ndarray, b: np.ndarray) -> float:
+    """The angle from planar vector ``a`` to ``b``, counter-clockwise [rad]."""
+    return math.atan2(float(a[0] * b[1] - a[1] * b[0]), float(a @ b))
 
 
 @dataclass(frozen=True)
@@ -289,7 +297,12 @@ class KnobAxisEstimator:
             moved = (np.asarray(pad_transforms[p], float) @ prev["loc"][p])[:2]
             ds[p] = float(prev["t"][p] @ (moved - prev["P"][p]))
             du[p] = obs["u"][p] - prev["u"][p]
-        dth = -(ds["left"] + ds["right"] - du["left"] - du["right"]) / (2.0 * self.radius)
+        # the pads' tangential motions sum to 2R δψ for any finite motion of the pinch
+        # (δψ its yaw change; their tangents stay opposite, the translation cancels):
+        # the first-order sum of ds (2R sin δψ, a chord) lost δψ³/6 a step, 0.026 deg
+        # at 8 deg, 1.2 deg over a whole turn, and 0.3 deg at the default 4 deg
+        dpsi = float(np.mean([_signed_angle(prev["t"][p], tang[p]) for p in PADS]))
+        dth = -dpsi + (du["left"] + du["right"]) / (2.0 * self.radius)
         self.turned += dth
         if abs(dth) < 1e-5:
             return obs
@@ -334,6 +347,12 @@ class KnobTask(Task):
             (0, π/4) (the GraspPlanner path;
             :func:`~tactile_grasp.sim.knob_trial.run_trial`'s KnobPlanner loop stops
             within 0.05 deg, module docstring).
+
+    Raises:
+        InputError: a bad argument, or (named ``knob``) a turn the pinch's wrist cannot
+            make: one that may re-grasp at the yaw limit on a knob whose re-grasp room
+            (:func:`regrasp_room`, half a detent pitch) leaves a grasp nothing to turn
+            with this ``step_angle`` (a knob with 1 detent a turn).
     """
 
     name = "knob"
@@ -381,6 +400,31 @@ class KnobTask(Task):
             inclusive=False,
             unit="rad (in degrees?)",
         )
+        self._check_turnable()
+
+    def _check_turnable(self) -> None:
+        """Refuse a turn the pinch's wrist cannot make: past ``one`` it may re-grasp at
+        the yaw limit, and a grasp that does not finish turns at least ``gain`` (module
+        doc: the yaw range less π, :data:`REGRASP_MARGIN`, :func:`regrasp_room` and a
+        step). With 1 detent a turn, half a pitch of room left no gain: a whole turn
+        re-grasped without end (the step limit) or ran the wrist out of its range."""
+        lo, hi = _pinch_yaw_range()
+        room = regrasp_room(self.knob)
+        one = (hi - lo) - math.pi - 2.0 * REGRASP_MARGIN
+        gain = (hi - lo) - math.pi - REGRASP_MARGIN - room - self.step_angle
+        if abs(self.target) > one and gain <= 0.0:
+            raise InputError(
+                "knob",
+                f"EccentricKnob(detents_per_rev={self.knob.detents_per_rev})",
+                f"a knob the pinch can turn by target={self.target:.3f} rad: past "
+                f"{one:.3f} rad it re-grasps before its wrist's yaw limit, and unloading "
+                f"the pads may turn them on by half a detent pitch "
+                f"({0.5 * self.knob.detent_pitch:.3f} rad), which leaves a grasp "
+                f"{gain:.3f} rad to turn (yaw range {hi - lo:.3f} rad - pi - margin "
+                f"{REGRASP_MARGIN} - regrasp_room {room:.3f} - step_angle "
+                f"{self.step_angle:.3f}); more detents a turn, a smaller step_angle or "
+                f"|target| <= {one:.3f} rad",
+            )
 
     @property
     def max_torque(self) -> float:
