@@ -395,6 +395,22 @@ def test_the_grasp_planner_path_regrasps_before_the_wrists_limit(target, yaw):
     assert w.slips == 0
 
 
+def test_the_grasp_planner_path_lets_go_without_the_knob_settling_back():
+    """The GraspPlanner path's unloading (``unload_target`` / ``unloaded``) aimed at a
+    small torque the way of the turn also where the pads unload the knob by turning
+    back, the knob following them down its detent: let go, the knob settled back by
+    that torque, unseen, 0.111 and 0.094 deg at the two let-goes of a whole turn
+    (ended 0.261 deg short, no faults), 0.092 deg in this half turn (ended 0.152 deg
+    short). The estimator now keeps the unloading's direction from the grasp's
+    first unloading step (as the trial loop does): 0.002 deg, 0.068 deg short."""
+    task = KnobTask("knob_eccentric", 180.0 * DEG)
+    w, ps, actions, moved_free, theta0 = _planner_turn(task, -1.0, max_steps=200)
+    assert ps.action == "release" and actions.count("regrasp") == 1
+    assert abs(moved_free[0]) < 0.01 * DEG
+    assert abs(w.angle - theta0 - task.target) < 0.1 * DEG
+    assert ps.estimate.turned == pytest.approx(w.angle - theta0, abs=0.05 * DEG)
+
+
 def test_the_knob_estimator_names_its_pinch_pads_and_takes_its_pads_preset():
     # a hand whose pads are not 'left' / 'right' never started an estimate, and the
     # stick law was the 16 x 16 pad's whatever the hand's pads were

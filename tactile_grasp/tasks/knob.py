@@ -699,16 +699,36 @@ class KnobGraspEstimator:
         self._laws: dict[float, _StickLaw] = {}
         self.last: KnobEstimate | None = None
         self._normal_force = float(task.grip_min)
+        #: the direction the pads unload the knob in, set by the first unloading step
+        #: of a grasp (:meth:`unload_target`), None before it
+        self._unload_dir: float | None = None
 
     def reset(self) -> None:
         """Forget everything (a new grasp sequence), the last fused normal force too."""
         self.estimator.reset()
         self.last = None
         self._normal_force = float(self.task.grip_min)
+        self._unload_dir = None
 
     def release(self) -> None:
         """The fingers opened (the next contact starts a new stick segment)."""
         self.estimator.release()
+        self._unload_dir = None
+
+    def _unload_direction(self, estimate: KnobEstimate) -> float:
+        """The direction the pads unload the knob in [rad, its sign]: the one set by
+        this grasp's first unloading step, else the turn's (the sign of the task's
+        target less ``estimate.turned``) or, when the pads still push the knob the
+        way of the turn, back: it follows them down its detent, and let go with a
+        small torque the way of the turn it settled back by it, unseen (0.09-0.11 deg
+        a let-go on the catalogue knob: the same as the trial loop,
+        :func:`~tactile_grasp.sim.knob_trial.run_trial`)."""
+        if self._unload_dir is not None:
+            return self._unload_dir
+        d = 1.0 if self.task.target - estimate.turned >= 0.0 else -1.0
+        if not unloaded(estimate.pad_torque, d) and estimate.pad_torque * d > 0.0:
+            d = -d
+        return d
 
     def keep_on_regrasp(self) -> None:
         """A re-grasp (:meth:`GraspPlanner.regrasp_done
@@ -733,20 +753,19 @@ class KnobGraspEstimator:
         if not estimate.fused:
             return np.array(q, float)
         law = self._law(self._normal_force)
+        self._unload_dir = self._unload_direction(estimate)
         dth = unload_angle(
-            estimate.pad_torque,
-            law,
-            self.task.knob.cap_radius,
-            self.task.knob,
-            self.task.target - estimate.turned,
+            estimate.pad_torque, law, self.task.knob.cap_radius, self.task.knob, self._unload_dir
         )
         return _rotate_about(np.asarray(q, float), estimate.axis_in_hand[:2], dth)
 
     def unloaded(self, estimate: KnobEstimate) -> bool:
-        """Whether the pads may let go (:func:`unloaded` with the turn's direction,
-        the sign of the task's target less ``estimate.turned``)."""
+        """Whether the pads may let go (:func:`unloaded` with the unloading's
+        direction: the turn's, the sign of the task's target less
+        ``estimate.turned``, or back where the pads unload the knob by turning back,
+        as the first :meth:`unload_target` of the grasp set it)."""
         _check_estimate(estimate)
-        return unloaded(estimate.pad_torque, self.task.target - estimate.turned)
+        return unloaded(estimate.pad_torque, self._unload_direction(estimate))
 
     def _law(self, normal_force: float) -> _StickLaw:
         key = max(round(normal_force / 0.5) * 0.5, 0.5)
