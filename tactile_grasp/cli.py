@@ -6,7 +6,9 @@ This file only dispatches and prints: a readable summary by default, or exactly 
 JSON object on stdout with ``--json``. A :class:`~tactile_grasp.exceptions.TactileGraspError`
 or an ``OSError`` (a file that cannot be written or read) ends the command with one
 line on stderr (and a JSON ``{"error": ..., "message": ...}`` with ``--json``), exit 2. Progress bars and logs go to stderr, so the
-JSON stays machine-readable.
+JSON stays machine-readable. Ctrl-C (SIGINT) and SIGTERM stop a command the same way,
+its temporary files and worker processes cleaned up, with one line on stderr saying
+what output it kept, exit 130 and 143 (:mod:`tactile_grasp.commands._interrupt`).
 """
 
 from __future__ import annotations
@@ -19,7 +21,6 @@ import sys
 from collections.abc import Sequence
 from contextlib import contextmanager
 
-from ._arrays import jsonable
 from .commands import COMMANDS, CommandResult
 from .commands._args import os_error_message
 from .exceptions import TactileGraspError
@@ -64,8 +65,23 @@ def _one_line_warnings(prog: str):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from .commands._interrupt import report, stoppable
+
+    parsed: dict = {}
+    try:
+        with stoppable():
+            return _main(argv, parsed)
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM, the command unwound: no traceback
+        args = parsed.get("args")
+        return report(getattr(args, "_prog", "tactile-grasp"), exc, getattr(args, "json", False))
+
+
+def _main(argv: Sequence[str] | None, parsed: dict) -> int:
+    from ._arrays import jsonable  # numpy: imported in main, where Ctrl-C is handled
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    parsed["args"] = args
     try:
         with _one_line_warnings(getattr(args, "_prog", parser.prog)):
             result: CommandResult = args._module.run(args)

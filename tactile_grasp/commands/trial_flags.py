@@ -212,9 +212,24 @@ def scenario_main(task: str, argv, describe, *, description: str = "", trials: i
     Returns:
         The exit code: 0 when at least one trial succeeded, 1 otherwise, 2 for a bad
         argument or a file that cannot be written (printed as ``<script>: error: ...``
-        on stderr, as argparse does).
+        on stderr, as argparse does), 130 for Ctrl-C and 143 for SIGTERM.
     """
     import argparse
+
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_trial_arguments(ap, task, trials=trials)
+    args = ap.parse_args(argv)
+    from ._interrupt import report, stoppable
+
+    try:  # Ctrl-C, SIGTERM: one line and 130, 143, as ``tactile-grasp run``
+        with stoppable():
+            return _scenario_run(ap, args, task, describe)
+    except KeyboardInterrupt as exc:
+        return report(ap.prog, exc, args.json)
+
+
+def _scenario_run(ap, args, task: str, describe) -> int:
     import json
     import sys
 
@@ -223,10 +238,6 @@ def scenario_main(task: str, argv, describe, *, description: str = "", trials: i
 
     from ._args import os_error_message
 
-    ap = argparse.ArgumentParser(description=description)
-    ap.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    add_trial_arguments(ap, task, trials=trials)
-    args = ap.parse_args(argv)
     try:
         summary = run_from_args(args, task)
     except BrokenPipeError:  # stdout's reader went away: no file of the run's

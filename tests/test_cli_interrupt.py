@@ -1,0 +1,109 @@
+"""Ctrl-C (SIGINT) and SIGTERM at the command line: one line on stderr, the shell's
+exit status (130, 143), no traceback, no process left behind, no unfinished output
+under the names a command promised."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _env() -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), env.get("PYTHONPATH", "")])
+    return env
+
+
+class _Command:
+    """A command in a process group of its own (a terminal's foreground job), its
+    stderr read as it comes."""
+
+    def __init__(self, argv, cwd):
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "tactile_grasp", *argv],
+            cwd=cwd,
+            env=_env(),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            start_new_session=True,
+        )
+        self.err = b""
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self):
+        while chunk := os.read(self.proc.stderr.fileno(), 4096):
+            self.err += chunk
+
+    def wait_for(self, marker: bytes, timeout: float = 60.0) -> None:
+        end = time.monotonic() + timeout
+        while marker not in self.err:
+            assert self.proc.poll() is None, self.err.decode()
+            assert time.monotonic() < end, self.err.decode()
+            time.sleep(0.02)
+
+    def stop(self, signum) -> tuple[int, str, str]:
+        os.killpg(self.proc.pid, signum)  # the whole group, as the terminal sends Ctrl-C
+        out = self.proc.stdout.read().decode()
+        rc = self.proc.wait(timeout=60)
+        self._reader.join(timeout=10)
+        return rc, out, self.err.decode()
+
+    def group_left(self) -> bool:
+        try:
+            os.killpg(self.proc.pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+
+
+@pytest.mark.parametrize(
+    "signum, code, line",
+    [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated (SIGTERM)")],
+)
+def test_a_stopped_command_says_so_in_one_line_and_exits_128_plus_the_signal(
+    tmp_path, signum, code, line
+):
+    cmd = _Command(["run", "tool", "--trials", "50", "--json"], tmp_path)
+    cmd.wait_for(b"tool/screwdriver")  # the progress bar: the trials have started
+    rc, out, err = cmd.stop(signum)
+    assert rc == code, err
+    assert "Traceback" not in err, err
+    assert err.rstrip().splitlines()[-1].split("\r")[-1].strip() == f"tactile-grasp run: {line}"
+    # --json: still exactly one JSON object on stdout, the error's
+    assert json.loads(out) == {
+        "error": "KeyboardInterrupt" if signum == signal.SIGINT else "Terminated",
+        "message": line,
+    }
+    assert not cmd.group_left()
+
+
+def test_an_interrupt_python_dropped_is_raised_again():
+    """A KeyboardInterrupt raised in a ctypes callback (numba's compiler calls back into
+    Python) is printed as "Exception ignored" and dropped: the command ran on, as if
+    Ctrl-C had not been pressed. Within ``stoppable`` it is raised again."""
+    script = """
+import ctypes, time
+from tactile_grasp.commands._interrupt import stoppable
+callback = ctypes.CFUNCTYPE(None)(lambda: (_ for _ in ()).throw(KeyboardInterrupt()))
+try:
+    with stoppable():
+        callback()
+        time.sleep(5)  # woken: a Ctrl-C wakes a wait
+        print("ran on")
+except KeyboardInterrupt:
+    print("stopped")
+"""
+    proc = subprocess.run(
+        [sys.executable, "-c", script], env=_env(), capture_output=True, text=True, timeout=60
+    )
+    assert proc.stdout.split() == ["stopped"], proc.stdout + proc.stderr
+    assert "Exception ignored" not in proc.stderr, proc.stderr
