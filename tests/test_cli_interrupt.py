@@ -107,3 +107,27 @@ except KeyboardInterrupt:
     )
     assert proc.stdout.split() == ["stopped"], proc.stdout + proc.stderr
     assert "Exception ignored" not in proc.stderr, proc.stderr
+
+
+def test_an_interrupt_that_left_a_string_exec_still_exits_130(tmp_path):
+    """CPython records an interrupt that left ``exec(text)`` (dataclasses build their
+    methods so; torch's import runs hundreds) as unhandled, caught or not: under
+    ``python -m`` the process then killed itself with SIGINT after the command had
+    returned 130 (intermittently, when Ctrl-C came during such an exec)."""
+    (tmp_path / "stopped_in_exec.py").write_text(
+        "import sys\n"
+        "from tactile_grasp import cli\n"
+        "from tactile_grasp.commands import validate\n"
+        "validate.run = lambda args: exec('raise KeyboardInterrupt', {})\n"
+        "sys.exit(cli.main(['validate']))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-m", "stopped_in_exec"],
+        cwd=tmp_path,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 130, proc.stderr
+    assert proc.stderr == "tactile-grasp validate: interrupted\n"

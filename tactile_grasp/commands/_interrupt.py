@@ -69,6 +69,7 @@ def stoppable():
         yield
         return
     previous_hook = sys.unraisablehook
+    timers: list[threading.Timer] = []
 
     def hook(unraisable) -> None:
         exc = unraisable.exc_value
@@ -78,6 +79,7 @@ def stoppable():
             # again (the main thread in the next callback) comes back here
             timer = threading.Timer(0.05, _signal_main, (_signum(exc),))
             timer.daemon = True
+            timers.append(timer)
             timer.start()
             return
         previous_hook(unraisable)
@@ -93,8 +95,22 @@ def stoppable():
         yield
     finally:
         sys.unraisablehook = previous_hook
+        for timer in timers:  # none is to come after the command
+            timer.cancel()
         if term:
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _forget_unhandled_interrupt() -> None:
+    """Clear CPython's record of an interrupt that left a string ``exec``.
+
+    An interrupt raised in code run by ``exec(text, ...)`` (``dataclasses`` build their
+    methods so; ``import torch`` runs hundreds) is recorded by CPython as unhandled even
+    when it is caught later, and under ``python -m`` the interpreter then kills itself
+    with SIGINT once the command has returned: its 130 or 143 lost (a caller's
+    ``subprocess`` reads -2). Every string ``exec`` clears the record first.
+    """
+    exec("pass", {})
 
 
 def report(prog: str, exc: BaseException, as_json: bool) -> int:
@@ -102,6 +118,7 @@ def report(prog: str, exc: BaseException, as_json: bool) -> int:
     status, 128 + the signal."""
     import json
 
+    _forget_unhandled_interrupt()
     what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
     message = "; ".join([what, *getattr(exc, "_tactile_grasp_kept", [])])
     if as_json:
