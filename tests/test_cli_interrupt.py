@@ -10,6 +10,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -131,3 +132,78 @@ def test_an_interrupt_that_left_a_string_exec_still_exits_130(tmp_path):
     )
     assert proc.returncode == 130, proc.stderr
     assert proc.stderr == "tactile-grasp validate: interrupted\n"
+
+
+@pytest.mark.parametrize("trials_done", [0, 1])
+def test_a_stopped_run_leaves_no_page_of_an_unfinished_trial(tmp_path, monkeypatch, trials_done):
+    """``run --export-html`` wrote, when Ctrl-C stopped the first trial, the page of the
+    part recorded so far under the promised name (the recorder's close writes an
+    unwritten page). Now it writes none; a page and recordings of trials done stay, and
+    the interrupt names them."""
+    import argparse
+
+    from tactile_grasp.commands import trial_flags
+    from tactile_grasp.hand import Hand
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.sensor import get_pad, simulate
+
+    hand, obj = Hand.load("pinch_gripper"), get_object("screwdriver")
+    frames = {m.name: simulate(get_pad(m.preset), obj, normal_force=1.0) for m in hand.pads}
+
+    def trial(recorder, seed):
+        recorder.start_trial("tool", obj.name, hand, obj)
+        recorder.record(0.0, q=hand.home(), frames=frames)
+
+    def run_trials(task, object_name, *, recorder, **kw):
+        for seed in range(trials_done):
+            trial(recorder, seed)
+            recorder.end_trial(SimpleNamespace(seed=seed))
+        trial(recorder, trials_done)
+        raise KeyboardInterrupt  # Ctrl-C in the middle of a trial
+
+    monkeypatch.setattr(trial_flags, "run_trials", run_trials)
+    parser = argparse.ArgumentParser()
+    trial_flags.add_trial_arguments(parser)
+    html, folder = tmp_path / "run.html", tmp_path / "frames"
+    args = parser.parse_args(
+        ["tool", "--export-html", str(html), "--record-frames", str(folder), "--no-progress"]
+    )
+    with pytest.raises(KeyboardInterrupt) as info:
+        trial_flags.run_from_args(args)
+    kept = getattr(info.value, "_tactile_grasp_kept", [])
+    left = sorted(p.name for p in tmp_path.rglob("*") if p.is_file())
+    if trials_done == 0:
+        assert left == [] and kept == []
+    else:
+        assert left == ["run.html", "tool_screwdriver_0.npz"]
+        assert "MeshCat.Viewer" in html.read_text()
+        assert kept == [
+            f"kept {html} (the first trial's animation)",
+            f"kept the recordings of the 1 trial done in {folder}",
+        ]
+
+
+def test_a_stopped_demo_names_the_files_it_kept_and_leaves_no_unfinished_page(
+    tmp_path, monkeypatch
+):
+    from tactile_grasp.cli import build_parser
+    from tactile_grasp.commands import demo
+    from tactile_grasp.hand import Hand
+    from tactile_grasp.objects import get_object
+    from tactile_grasp.sim import trial
+
+    hand = Hand.load("pinch_gripper")
+
+    def run_trials(task, object_name, *, recorder, **kw):
+        recorder.start_trial(task, object_name, hand, get_object(object_name))
+        recorder.record(0.0, hand.home())
+        raise KeyboardInterrupt  # Ctrl-C in the first tool's first trial
+
+    monkeypatch.setattr(trial, "run_trials", run_trials)
+    out = tmp_path / "demo"
+    with pytest.raises(KeyboardInterrupt) as info:
+        demo.run(build_parser().parse_args(["demo", "--out", str(out), "--no-progress"]))
+    assert sorted(p.name for p in out.iterdir()) == ["button_press.png", "screwdriver_pinch.png"]
+    assert info.value._tactile_grasp_kept == [
+        f"kept {out / 'button_press.png'}, {out / 'screwdriver_pinch.png'} (complete)"
+    ]

@@ -36,7 +36,7 @@ def add_arguments(parser) -> None:
     )
 
 
-def _frames(out: str) -> tuple[list[str], dict]:
+def _frames(out: str, written: list[str]) -> tuple[list[str], dict]:
     from tactile_grasp.objects import get_object
     from tactile_grasp.sensor import get_pad, save_frame_png, simulate
 
@@ -59,6 +59,7 @@ def _frames(out: str) -> tuple[list[str], dict]:
     for name, frame in (("button_press", button), ("screwdriver_pinch", screw)):
         path = os.path.join(out, f"{name}.png")
         save_frame_png(frame, path)
+        written.append(path)
         f = frame.total_force
         lines.append(
             f"{name:<18} total force ({f[0]:+.3f}, {f[1]:+.3f}, {f[2]:+.3f}) N, "
@@ -79,7 +80,19 @@ def run(args) -> CommandResult:
     check_count("--trials", args.trials)
     check_output_dir("--out", args.out)
     os.makedirs(args.out, exist_ok=True)
-    lines, data = _frames(args.out)
+    written: list[str] = []  # the files done, named when Ctrl-C stops the demo
+    try:
+        return _run(args, written)
+    except KeyboardInterrupt as exc:
+        if written:
+            from ._interrupt import keep
+
+            keep(exc, f"kept {', '.join(written)} (complete)")
+        raise
+
+
+def _run(args, written: list[str]) -> CommandResult:
+    lines, data = _frames(args.out, written)
     if not args.no_loop:
         from tactile_grasp.sim.trial import TASKS, run_trials
         from tactile_grasp.viz.recorder import make_recorder
@@ -97,13 +110,19 @@ def run(args) -> CommandResult:
                     recorder=rec,
                     progress=not args.no_progress,
                 )
+            except KeyboardInterrupt:  # no page of part of a trial
+                rec.discard()
+                raise
             finally:
                 rec.close()
+                if rec.exported:
+                    written.append(html)
             png = os.path.join(args.out, f"tool_{obj}_convergence.png")
             try:
                 from tactile_grasp.viz.figures import plot_convergence
 
                 plot_convergence(s.trials, png)
+                written.append(png)
             except (ImportError, KeyError):  # history not recorded by the task
                 png = None
             loop[obj] = {**s.as_dict(), "html": html, "convergence_png": png}

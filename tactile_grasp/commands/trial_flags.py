@@ -114,15 +114,16 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
         from ._args import check_output_dir
 
         check_output_dir("--record-frames", frames_dir)
-    recorder = None
+    recorder = viewer = frame_recorder = None
     if args.meshcat or args.export_html:
         from tactile_grasp.viz.recorder import make_recorder
 
-        recorder = make_recorder(meshcat=args.meshcat, export_html=args.export_html)
+        recorder = viewer = make_recorder(meshcat=args.meshcat, export_html=args.export_html)
     if frames_dir is not None:
         from tactile_grasp.sim.frame_recorder import FrameRecorder, TeeRecorder
 
-        recorder = TeeRecorder(recorder, FrameRecorder(frames_dir))
+        frame_recorder = FrameRecorder(frames_dir)
+        recorder = TeeRecorder(viewer, frame_recorder)
     try:
         with _terminated_as_exit(args.meshcat):
             return run_trials(
@@ -135,6 +136,17 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
                 progress=not getattr(args, "no_progress", False),
                 options=options,
             )
+    except KeyboardInterrupt as exc:  # Ctrl-C: no file of an unfinished trial
+        from ._interrupt import keep
+
+        if recorder is not None:
+            recorder.discard()
+        if viewer is not None and viewer.export_html and viewer.exported:
+            keep(exc, f"kept {viewer.export_html} (the first trial's animation)")
+        if frame_recorder is not None and frame_recorder.paths:
+            n = len(frame_recorder.paths)
+            keep(exc, f"kept the recordings of the {n} trial{'s' * (n != 1)} done in {frames_dir}")
+        raise
     finally:
         if recorder is not None:
             recorder.close()

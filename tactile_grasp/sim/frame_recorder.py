@@ -77,6 +77,11 @@ class FrameRecorder:
         name = f"{trial['task']}_{trial['object']}_{seed}.npz"
         self.paths.append(save_frames(self.directory / name, trial["streams"]))
 
+    def discard(self) -> None:
+        """Drop the unfinished trial's frames (the run was stopped); the recordings
+        of the trials done stay."""
+        self._trial = None
+
     def close(self) -> None:
         self._trial = None
 
@@ -99,6 +104,11 @@ class TeeRecorder:
     def end_trial(self, *args: Any, **kw: Any) -> None:
         for r in self.recorders:
             r.end_trial(*args, **kw)
+
+    def discard(self) -> None:
+        for r in self.recorders:
+            if hasattr(r, "discard"):
+                r.discard()
 
     def close(self) -> None:
         errors = []

@@ -156,6 +156,20 @@ class Recorder:
         if self._scene is not None and self._trials == 1 and not self._exported:
             self._write()
 
+    @property
+    def exported(self) -> bool:
+        """Whether the page has been written (at the end of the first trial)."""
+        return self._exported
+
+    def discard(self) -> None:
+        """Drop the export not written yet (the first trial unfinished: the run was
+        stopped), so that :meth:`close` writes no page of part of a trial under the
+        ``export_html`` name; a page written already stays. The viewer stays open
+        until :meth:`close`."""
+        if not self._exported:
+            self._scene = None
+            self._records = []
+
     def close(self) -> None:
         if self._scene is not None and not self._exported:
             self._write()
@@ -187,8 +201,9 @@ class Recorder:
         html = self._offline.window.static_html(title=self._title)
         d = os.path.dirname(os.path.abspath(self.export_html))
         os.makedirs(d, exist_ok=True)
-        with open(self.export_html, "w", encoding="utf-8") as f:
-            f.write(html)
+        from .._io import write_atomically  # the whole page or none (Ctrl-C, full disk)
+
+        write_atomically(self.export_html, lambda tmp: tmp.write_text(html, encoding="utf-8"))
         self._exported = True
         self._records = []
 
