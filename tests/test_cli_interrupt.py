@@ -207,3 +207,29 @@ def test_a_stopped_demo_names_the_files_it_kept_and_leaves_no_unfinished_page(
     assert info.value._tactile_grasp_kept == [
         f"kept {out / 'button_press.png'}, {out / 'screwdriver_pinch.png'} (complete)"
     ]
+
+
+def test_a_stopped_dataset_run_names_the_shards_it_kept(tmp_path, monkeypatch):
+    import tactile_grasp.dataset as dataset
+    from tactile_grasp.cli import build_parser
+    from tactile_grasp.commands import dataset as command
+    from tactile_grasp.dataset.store import read_manifest
+
+    generate = dataset.generate_dataset
+
+    def stopped(spec, out, **kw):  # Ctrl-C after two shards
+        generate(spec, out, **{**kw, "max_shards": 2})
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(dataset, "generate_dataset", stopped)
+    out = tmp_path / "ds"
+    argv = ["dataset", "--out", str(out), "--objects", "button_round", "--step-mm", "4"]
+    args = build_parser().parse_args([*argv, "--shard-size", "4", "--no-progress"])
+    with pytest.raises(KeyboardInterrupt) as info:
+        command.run(args)
+    shards = read_manifest(out)["shards"]
+    assert sum(e["sha256"] is not None for e in shards) == 2 < len(shards)
+    assert info.value._tactile_grasp_kept == [
+        f"kept 2 of {len(shards)} shards in {out} (each complete; the same command resumes)"
+    ]
+    assert not list(out.glob("*.tmp-*"))

@@ -192,6 +192,9 @@ def run(args) -> CommandResult:
         )
     except InputError as exc:  # the spec's fields checked against the catalogue
         raise flag_error(exc) from None
+    except KeyboardInterrupt as exc:  # Ctrl-C: the shards written are complete and kept
+        _keep_written(exc, args.out)
+        raise
     data = result.as_dict()
     from tactile_grasp.dataset.store import read_manifest
 
@@ -228,3 +231,22 @@ def run(args) -> CommandResult:
                 f"written: {parts}"
             )
     return CommandResult("\n".join(lines), data)
+
+
+def _keep_written(exc: BaseException, out) -> None:
+    """Name the shards an interrupted run leaves (each complete, in the manifest)."""
+    from tactile_grasp.dataset.store import read_manifest
+    from tactile_grasp.exceptions import DataError
+
+    from ._interrupt import keep
+
+    try:
+        shards = read_manifest(out)["shards"]
+    except (DataError, KeyError, TypeError):  # stopped before the manifest was written
+        return
+    written = sum(e.get("sha256") is not None for e in shards)
+    keep(
+        exc,
+        f"kept {written} of {len(shards)} shards in {out} (each complete; the same "
+        "command resumes)",
+    )
