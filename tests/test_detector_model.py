@@ -1,5 +1,7 @@
 """Detector network, loss (paper Eqs. 7-10), augmentation, checkpoints, bad input."""
 
+import os
+
 import numpy as np
 import pytest
 import torch
@@ -825,3 +827,25 @@ def test_the_gravity_torsion_is_the_weights_moment_at_the_cog(monkeypatch, phi):
             w = 0.7 * obj.mass * data.GRAVITY / 2.0
             assert np.hypot(*F) == pytest.approx(w)
             assert got["M"] == pytest.approx(c[0] * F[1] - c[1] * F[0], abs=1e-9), (name, cs.name)
+
+
+def test_a_frame_cache_is_written_whole_under_the_name_given(tmp_path, monkeypatch):
+    """``--cache frames.cache`` was written as ``frames.cache.npz`` (numpy adds the
+    suffix to a name), never read back; and a run stopped while it wrote the cache left
+    a truncated one under the name, refused by the next run."""
+    from tactile_grasp.perception.detector.data import FrameSet
+
+    f, b, lab = synthetic_set(4, seed=2)
+    cache = FrameSet(f, tuple(b), tuple(lab), NAMES, {**PAD, "normal_range_N": 0.1}, ("x",) * 4)
+    path = cache.save(tmp_path / "frames.cache")
+    assert path == tmp_path / "frames.cache" and os.listdir(tmp_path) == ["frames.cache"]
+    np.testing.assert_array_equal(FrameSet.load(path).forces, f.astype(np.float32))
+
+    def stopped(fh, **arrays):  # Ctrl-C halfway through the archive
+        fh.write(b"PK\x03\x04 half an archive")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(np, "savez_compressed", stopped)
+    with pytest.raises(KeyboardInterrupt):
+        cache.save(tmp_path / "new.npz")
+    assert os.listdir(tmp_path) == ["frames.cache"]  # no new.npz, no temporary

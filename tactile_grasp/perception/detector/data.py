@@ -188,16 +188,19 @@ class FrameSet:
         )
 
     def save(self, path) -> Path:
-        """Write an ``.npz`` cache (boxes flattened with offsets). The grip references
-        are not written: a set read back is one of single frames (its meta loses the
-        ``"pickup"`` record)."""
+        """Write an ``.npz`` cache (boxes flattened with offsets) to ``path`` as named
+        (numpy would add ``.npz`` to another name), whole or not at all (written to a
+        temporary file and renamed: a run stopped while it writes leaves no truncated
+        cache to be read back). The grip references are not written: a set read back is
+        one of single frames (its meta loses the ``"pickup"`` record)."""
         import json
+
+        from tactile_grasp._io import write_atomically
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         counts = np.array([len(b) for b in self.boxes], dtype=np.int64)
-        np.savez_compressed(
-            path,
+        arrays = dict(
             forces=self.forces,
             boxes=np.concatenate(
                 [np.reshape(b, (-1, 4)) for b in self.boxes] or [np.zeros((0, 4))]
@@ -215,7 +218,12 @@ class FrameSet:
                 )
             ),
         )
-        return path
+
+        def write(tmp: Path) -> None:
+            with open(tmp, "wb") as fh:  # a file object: the name is kept as it is
+                np.savez_compressed(fh, **arrays)
+
+        return write_atomically(path, write)
 
     @classmethod
     def load(cls, path) -> FrameSet:
