@@ -434,3 +434,17 @@ def test_a_recording_the_disk_refuses_names_the_file_and_leaves_nothing(tmp_path
     report = json.loads(proc.stdout.strip().splitlines()[-1])
     assert report["error"] == [errno.EFBIG, str(tmp_path / "rec.npz")]
     assert report["left"] == []
+
+
+@pytest.mark.parametrize("name, pad", [("empty.npz", None), ("empty.npy", "fingertip_16x16")])
+def test_an_empty_frame_file_is_refused_by_name_not_with_eoferror(tmp_path, capsys, name, pad):
+    """An empty file (a write that was stopped, ``touch``) made numpy raise EOFError,
+    which ``perceive`` printed as a traceback, exit 1."""
+    path = tmp_path / name
+    path.write_bytes(b"")
+    with pytest.raises(InputError, match=r"path='.*empty\.np[zy]'.*numpy can read"):
+        load_frames(path, pad=pad)
+    argv = ["perceive", str(path), "--no-detect"] + (["--pad", pad] if pad else [])
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tactile-grasp perceive: error: ") and "No data left in file" in err

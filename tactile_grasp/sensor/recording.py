@@ -208,7 +208,7 @@ def load_streams(path: Any, *, check: bool = True) -> dict[str, list[TactileFram
     where = p.name
     try:
         z = np.load(p, allow_pickle=False)
-    except (OSError, ValueError, zipfile.BadZipFile) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:  # EOFError: empty
         raise InputError("path", str(path), "a recording (.npz) numpy can read", str(exc)) from exc
     if not isinstance(z, np.lib.npyio.NpzFile):  # an .npy array under an .npz name
         raise InputError(
@@ -365,7 +365,7 @@ def load_frames(
         raise InputError("pad", None, "the pad of a .npy force array (a preset name or pad)")
     try:
         forces = np.load(p, allow_pickle=False)
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, EOFError) as exc:  # EOFError: an empty file
         raise InputError("path", str(path), "a .npy array numpy can read", str(exc)) from exc
     shape = forces.shape  # the file's, for the error
     if forces.ndim == 3:
