@@ -442,8 +442,9 @@ def test_an_empty_frame_file_is_refused_by_name_not_with_eoferror(tmp_path, caps
     which ``perceive`` printed as a traceback, exit 1."""
     path = tmp_path / name
     path.write_bytes(b"")
-    with pytest.raises(InputError, match=r"path='.*empty\.np[zy]'.*numpy can read"):
+    with pytest.raises(InputError, match=r"numpy can read \(No data left in file\)") as info:
         load_frames(path, pad=pad)
+    assert (info.value.argument, info.value.value) == ("path", str(path))
     argv = ["perceive", str(path), "--no-detect"] + (["--pad", pad] if pad else [])
     assert main(argv) == 2
     err = capsys.readouterr().err
