@@ -114,15 +114,16 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
         from ._args import check_output_dir
 
         check_output_dir("--record-frames", frames_dir)
-    recorder = None
+    recorder = viewer = frame_recorder = None
     if args.meshcat or args.export_html:
         from tactile_grasp.viz.recorder import make_recorder
 
-        recorder = make_recorder(meshcat=args.meshcat, export_html=args.export_html)
+        recorder = viewer = make_recorder(meshcat=args.meshcat, export_html=args.export_html)
     if frames_dir is not None:
         from tactile_grasp.sim.frame_recorder import FrameRecorder, TeeRecorder
 
-        recorder = TeeRecorder(recorder, FrameRecorder(frames_dir))
+        frame_recorder = FrameRecorder(frames_dir)
+        recorder = TeeRecorder(viewer, frame_recorder)
     try:
         with _terminated_as_exit(args.meshcat):
             return run_trials(
@@ -135,6 +136,17 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
                 progress=not getattr(args, "no_progress", False),
                 options=options,
             )
+    except KeyboardInterrupt as exc:  # Ctrl-C: no file of an unfinished trial
+        from ._interrupt import keep
+
+        if recorder is not None:
+            recorder.discard()
+        if viewer is not None and viewer.export_html and viewer.exported:
+            keep(exc, f"kept {viewer.export_html} (the first trial's animation)")
+        if frame_recorder is not None and frame_recorder.paths:
+            n = len(frame_recorder.paths)
+            keep(exc, f"kept the recordings of the {n} trial{'s' * (n != 1)} done in {frames_dir}")
+        raise
     finally:
         if recorder is not None:
             recorder.close()
@@ -212,9 +224,24 @@ def scenario_main(task: str, argv, describe, *, description: str = "", trials: i
     Returns:
         The exit code: 0 when at least one trial succeeded, 1 otherwise, 2 for a bad
         argument or a file that cannot be written (printed as ``<script>: error: ...``
-        on stderr, as argparse does).
+        on stderr, as argparse does), 130 for Ctrl-C and 143 for SIGTERM.
     """
     import argparse
+
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_trial_arguments(ap, task, trials=trials)
+    args = ap.parse_args(argv)
+    from ._interrupt import report, stoppable
+
+    try:  # Ctrl-C, SIGTERM: one line and 130, 143, as ``tactile-grasp run``
+        with stoppable():
+            return _scenario_run(ap, args, task, describe)
+    except KeyboardInterrupt as exc:
+        return report(ap.prog, exc, args.json)
+
+
+def _scenario_run(ap, args, task: str, describe) -> int:
     import json
     import sys
 
@@ -223,10 +250,6 @@ def scenario_main(task: str, argv, describe, *, description: str = "", trials: i
 
     from ._args import os_error_message
 
-    ap = argparse.ArgumentParser(description=description)
-    ap.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    add_trial_arguments(ap, task, trials=trials)
-    args = ap.parse_args(argv)
     try:
         summary = run_from_args(args, task)
     except BrokenPipeError:  # stdout's reader went away: no file of the run's
