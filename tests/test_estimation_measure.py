@@ -742,6 +742,39 @@ def test_grip_force_change_scales_or_drops_the_reference():
     assert m90.torsion_origin == pytest.approx(plain.torsion_origin, rel=1e-9)
 
 
+def test_grip_force_tolerance_covers_the_force_ratios_noise():
+    """A 7.5 % force ratio is beyond GRIP_FORCE_TOL, but not beyond 3 sigma of the
+    ratio's white noise of a noisy sensor: the reference stays (before, a fixed 5 %
+    dropped it on noise at 5 % white noise); on a quiet sensor it goes, and on the
+    noisy one a 43 % change still drops it."""
+    import tactile_grasp.estimation.measure as M
+
+    hold = _conforming_frame(angle=0.4, u=(0.004, -0.002), omega=0.3, slope=1.5)
+    g93 = _scaled_grip(0.93)
+    left = hold[..., :2] - g93[..., :2]  # the load and 7 % of the conforming traction
+    X, Y = _grid()
+    M_left = float(np.sum(X * left[..., 1] - Y * left[..., 0]))
+    sigma = 0.0125  # the normal force's white noise per taxel [N]
+    noisy = _flat_tare(sigma=sigma).with_grip([g93] * 200)
+    idx, ref, _ = noisy.grip_tables
+    sd_ratio = sigma * np.sqrt(idx.size) / ref.sum()
+    ratio = 1.0 / 0.93
+    assert M.GRIP_FORCE_TOL < ratio - 1.0 < 3.0 * sd_ratio  # the case
+    m = measure_contact(hold, noisy, pitch=PITCH)
+    assert m.grip_referenced
+    # measured against the grip (the 2 % its noisy threshold leaves out of the strip);
+    # against the unloaded tare it reads the whole conforming traction, 2.4 x that
+    assert m.torsion_origin == pytest.approx(M_left, rel=0.03)
+    quiet = _flat_tare(sigma=1e-4).with_grip([g93] * 200)
+    q = measure_contact(hold, quiet, pitch=PITCH)
+    assert not q.grip_referenced
+    assert q.torsion_origin > 2.0 * M_left
+    g70 = _scaled_grip(0.7)
+    assert 1.0 / 0.7 - 1.0 > 3.0 * sd_ratio
+    far = _flat_tare(sigma=sigma).with_grip([g70] * 200)
+    assert not measure_contact(hold, far, pitch=PITCH).grip_referenced
+
+
 def test_far_noise_in_the_grip_does_not_widen_the_wrench_strip(monkeypatch):
     import tactile_grasp.estimation.measure as M
 

@@ -61,8 +61,9 @@ class StepReport:
 
 
 #: frames in a row whose normal force left the grip reference's tolerance before the
-#: reference is dropped (one frame's force ratio scatters by 0.8-1.7 % at 5.6 N on the
-#: default preset, so 5 % is a 3-6 sigma event on one frame) [-]
+#: reference is dropped (one frame's force ratio scatters by 0.8-1.7 % at 5.6 N on a
+#: line contact at the default preset's noise, so 5 % is a 3-6 sigma event on one
+#: frame; the tolerance is at least ``measure.GRIP_FORCE_SIGMA`` times that scatter) [-]
 GRIP_STALE_FRAMES = 3
 
 
@@ -344,8 +345,8 @@ class PinchEstimator:
         then drops out of the torsion, and with it the error of filling it in at dead
         taxels. A pad's reference is dropped (its shear measured against the unloaded
         tare again) when it slips, when the normal force over the grip's contact leaves
-        ``measure.GRIP_FORCE_TOL`` of the grip's on ``GRIP_STALE_FRAMES`` frames in a
-        row (a changed grip force; a single such frame is measured without it), and on
+        ``measure.GRIP_FORCE_TOL`` of the grip's (or ``measure.GRIP_FORCE_SIGMA`` times
+        its noise, the larger) on ``GRIP_STALE_FRAMES`` frames in a row (a changed grip force; a single such frame is measured without it), and on
         a re-grasp (:meth:`regrasp`); take a new one before the next lift. Frames
         fused before and after are estimates of the same COG, with the larger static
         uncertainty of the unreferenced ones.

@@ -127,9 +127,10 @@ Steps and their assumptions:
    wrapping the tool (the same before and after the lift: normal and tangential
    problems uncoupled, the contact not moved by the load; a re-grasp or a changed
    grip force needs a new reference: a frame whose normal force over the grip's
-   contact differs from the grip's by more than ``GRIP_FORCE_TOL`` is measured against
-   the unloaded tare, within it the reference's conforming part is scaled by the
-   ratio). A dead taxel's fill then misses a fraction of a few-mN stick shear instead
+   contact differs from the grip's by more than ``GRIP_FORCE_TOL``, and by more than
+   ``GRIP_FORCE_SIGMA`` standard deviations of that ratio's white noise, is measured
+   against the unloaded tare, within it the reference's conforming part is scaled by
+   the ratio). A dead taxel's fill then misses a fraction of a few-mN stick shear instead
    of up to 25 mN of conforming traction (its relative uncertainty
    ``IMPUTE_REL_GRIP``), and a line contact's wrench is summed over the grip's contact
    united with the hold's thresholded one (``Tare.grip_contact``: averaged over the
@@ -202,6 +203,14 @@ GRIP_FRINGE_MAX = 2.0
 #: changes the conforming traction the reference holds); within it the reference's
 #: conforming part is scaled by the force ratio (first order) [-]
 GRIP_FORCE_TOL = 0.05
+#: ... or by more than this many standard deviations of the ratio's white noise
+#: (``σ_n·√k / Σ grip load`` over the grip contact's ``k`` taxels), the larger of the
+#: two: a noisier sensor cannot tell a 5 % change from its noise. On the fluted
+#: screwdriver handle (120-185 contact taxels at 5-6 N) that noise is 2.4-2.8 % of the
+#: force at 2 % white noise (1 % on a key's line) and 5.8-6.8 % at 5 %, where a fixed
+#: 5 % dropped the reference on noise (three frames in a row,
+#: ``estimator.GRIP_STALE_FRAMES``) [-]
+GRIP_FORCE_SIGMA = 3.0
 #: ... and the scaling applies only to a change beyond this many standard deviations
 #: of the summed normal force's white noise (a noisy ratio would add noise) [-]
 GRIP_SCALE_SIGMA = 3.0
@@ -272,8 +281,9 @@ class Tare:
             single frame's noise hides (:meth:`with_grip`).
         grip_load: (rows, cols) the grip frames' mean normal force above the tare [N]
             (NaN where invalid): a hold whose normal force over ``grip_contact``
-            differs from it by more than ``GRIP_FORCE_TOL`` is measured without the
-            grip reference, within it with the conforming part scaled by the ratio.
+            differs from it by more than ``GRIP_FORCE_TOL`` (and ``GRIP_FORCE_SIGMA``
+            times the ratio's noise) is measured without the grip reference, within it
+            with the conforming part scaled by the ratio.
     """
 
     offset: np.ndarray
@@ -522,7 +532,8 @@ class ContactMeasurement:
             [N·m].
         grip_referenced: the shear is the load's, measured against the tare's grip
             reference (False without one, or when the frame's normal force over the
-            grip's contact left ``GRIP_FORCE_TOL`` of it: the unloaded tare's shear).
+            grip's contact left ``GRIP_FORCE_TOL`` of it, beyond ``GRIP_FORCE_SIGMA``
+            times the ratio's noise: the unloaded tare's shear).
     """
 
     axis_angle: float
@@ -1045,14 +1056,13 @@ def _measure_batch(
                 idx, ref, conf = t.grip_tables
                 fsum, rsum, k = _k.grip_sums(F[j], idx, ref)
                 ratio = fsum / rsum if rsum > 0.0 else math.nan
-                if not abs(ratio - 1.0) <= GRIP_FORCE_TOL:
+                # the ratio's white noise (relative) [-]
+                sd_ratio = float(t.noise_std[2]) * math.sqrt(k) / rsum if rsum > 0.0 else 0.0
+                if not abs(ratio - 1.0) <= max(GRIP_FORCE_TOL, GRIP_FORCE_SIGMA * sd_ratio):
                     # the grip force changed beyond the tolerance: the unloaded tare's
                     t = t.without_grip()
                     np.subtract(fo.reshape(n, 3).T, t.offset.reshape(n, 3).T, out=F[j])
-                elif (
-                    abs(ratio - 1.0)
-                    > GRIP_SCALE_SIGMA * float(t.noise_std[2]) * math.sqrt(k) / rsum
-                ):
+                elif abs(ratio - 1.0) > GRIP_SCALE_SIGMA * sd_ratio:
                     # a change beyond the sum's noise: the conforming traction scales
                     # with the pressure, subtract offset + ratio·(grip - offset)
                     _k.add_scaled_shear(F[j], conf, 1.0 - ratio)
