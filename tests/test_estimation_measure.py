@@ -775,6 +775,33 @@ def test_grip_force_tolerance_covers_the_force_ratios_noise():
     assert not measure_contact(hold, far, pitch=PITCH).grip_referenced
 
 
+def test_a_wide_grip_contact_sums_the_hold_wrench_over_all_of_it():
+    """A fluted handle's wide, low-pressure contact (30 mN a taxel over 12 x 12, two
+    ridge rows at 100 mN) read at 25 mN of white noise: only the ridges pass the
+    hold's 3-sigma threshold, and the strip about them held half the load's force and
+    31 % of its torsion. The grip's contact (the mean of 200 frames) holds the whole
+    block; the load's sums over it are exact."""
+    X, Y = _grid()
+    block = np.zeros((16, 16), bool)
+    block[2:14, 2:14] = True
+    grip = np.zeros((16, 16, 3))
+    grip[..., 2] = np.where(block, 0.03, 0.0)
+    grip[7:9, 2:14, 2] = 0.1
+    hold = grip.copy()  # + the load's rigid stick shear over the contact
+    hold[..., 0] = np.where(block, 0.004 / 144 - 0.015 * Y, 0.0)
+    hold[..., 1] = np.where(block, -0.002 / 144 + 0.015 * X, 0.0)
+    M_load = float(np.sum(X * hold[..., 1] - Y * hold[..., 0]))
+    tare = _flat_tare(sigma=0.025).with_grip([grip] * 200)
+    assert tare.grip_contact.sum() == 144
+    m = measure_contact(hold, tare, pitch=PITCH)
+    assert m.grip_referenced
+    assert m.shear_force == pytest.approx([0.004, -0.002], rel=1e-9)
+    assert m.torsion_origin == pytest.approx(M_load, rel=1e-9)
+    assert tare.grip_half_width == pytest.approx(5.5)  # [pitch]: 12 taxels across
+    line = _flat_tare().with_grip([_scaled_grip(1.0)] * 2)
+    assert line.grip_half_width < 3.0  # a line's grip contact keeps its strip rule
+
+
 def test_far_noise_in_the_grip_does_not_widen_the_wrench_strip(monkeypatch):
     import tactile_grasp.estimation.measure as M
 

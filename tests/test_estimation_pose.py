@@ -391,3 +391,21 @@ def test_an_offset_longer_than_the_object_is_not_trusted():
     assert rep.estimate.cog_offset == pytest.approx(0.005, abs=0.5e-3)
     est.set_class(None)
     assert est.filter.max_offset == float("inf")
+
+
+def test_fluted_handle_at_5_percent_noise_is_within_3_sigma(sim):
+    """``eval pose --noise 0.05`` seed 1's screwdriver pinches 6 / 20 / 22 on the fluted
+    handle (truth +22.3 / +28.7 / -24.5 mm), 10 frames per pad: the flute's 10-70 mN a
+    taxel lies under the hold's 3-sigma threshold, and with the wrench strip about the
+    few taxels above it the COG read 6.6-10.9 mm off at 0.5-0.6 mm (z 13-18). Summed
+    over the grip's contact, each error lies within 3 of its standard deviations, and
+    within 1 mm (0.0-0.3 mm at 0.6-0.8 mm)."""
+    for j in (6, 20, 22):
+        rng = np.random.default_rng(np.random.SeedSequence([1, 7, 0, j]))
+        scene = make_scene("screwdriver", rng, sim)
+        assert scene.surface == "handle_flute"
+        _, fused = run_hold(scene, n_frames=10, noise=0.05, seed=j)
+        err = fused.cog_offset - scene.offset_ref
+        assert abs(err) < 3.0 * fused.cog_offset_std, (j, err, fused.cog_offset_std)
+        assert abs(err) < 1e-3, (j, err)
+        assert abs(fused.tilt - scene.tilt) < 3.0 * fused.tilt_std, j

@@ -136,7 +136,14 @@ Steps and their assumptions:
    united with the hold's thresholded one (``Tare.grip_contact``: averaged over the
    pre-lift frames it holds the low-pressure fringe a single frame's noise hides,
    where a high grip's slipping rim carries up to 7 % of the torsion) plus
-   ``WRENCH_MARGIN``, at most ``GRIP_FRINGE_MAX`` beyond the thresholded contact.
+   ``WRENCH_MARGIN``, at most ``GRIP_FRINGE_MAX`` beyond the thresholded contact. A
+   grip contact that is itself wide (``Tare.grip_half_width`` from
+   ``AXIS_GRADIENT_HALF`` pitch: the fluted screwdriver handle) sums the wrench over
+   all of it united with the hold's, whatever the hold's own thresholded contact: at
+   5 % white noise (25 mN a taxel) the flute's 10-70 mN a taxel lies under the
+   ``3σ_n`` threshold, which keeps a few ridge taxels and noise peaks, and the strip
+   about them lost up to 90 % of the torsion (``eval pose`` seed 1, the 18 flute
+   pinches of 40: COG median 4.3 mm, 16 beyond 3σ; 0.48 mm and none with it).
    ``eval pose`` (40 pinches per tool, default faults), seeds 7 / 11 / 13 / 1 / 3 / 5:
    star-key COG median 0.36 / 0.27 / 0.30 / 0.43 / 0.36 / 0.28 mm, p95 1.32 / 1.05 /
    0.83 / 1.38 / 1.01 / 0.76 mm (without it 0.52 / 0.54 / 0.72 / 0.42 / 0.65 / 0.71
@@ -215,8 +222,9 @@ GRIP_FORCE_SIGMA = 3.0
 #: of the summed normal force's white noise (a noisy ratio would add noise) [-]
 GRIP_SCALE_SIGMA = 3.0
 #: margin [pitch] beyond the grip's contact (``Tare.grip_contact``) of the strip the
-#: wrench of a line contact (half-width below ``AXIS_GRADIENT_HALF``) is summed over
-#: when it is measured against a grip reference. The load's shear lies where the grip
+#: wrench of a line contact (half-width below ``AXIS_GRADIENT_HALF``, or any contact
+#: whose grip contact is wider) is summed over when it is measured against a grip
+#: reference. The load's shear lies where the grip
 #: touched, a high grip's low-pressure fringe included: on a lobe of the star key at
 #: 7.9 N, the taxels 2-3 mm off the line carry 0.5 % of the normal force but 7 % of
 #: the load's torsion, below a frame's noise and outside the thresholded contact's
@@ -343,6 +351,23 @@ class Tare:
                 sub.setflags(write=False)
             object.__setattr__(self, "_subtracted", sub)
         return sub
+
+    @property
+    def grip_half_width(self) -> float:
+        """Half-width [taxel pitches] of the narrowest band holding ``grip_contact``
+        (over directions in 1° steps; cached; NaN without one): from
+        ``AXIS_GRADIENT_HALF`` on, the grip's contact is wide and a hold's wrench is
+        summed over all of it (module docstring, step 7)."""
+        h = self.__dict__.get("_grip_half_width")
+        if h is None:
+            h = math.nan
+            if self.grip_contact is not None:
+                r, c = np.nonzero(self.grip_contact)
+                a = np.deg2rad(np.arange(180.0))[:, None]
+                e = np.cos(a) * r - np.sin(a) * c  # across a line at each angle
+                h = float(0.5 * np.min(e.max(axis=1) - e.min(axis=1)))
+            object.__setattr__(self, "_grip_half_width", h)
+        return h
 
     @property
     def grip_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -1174,12 +1199,13 @@ def _measure_batch(
             continue
         filled = None
         # a line contact against a grip reference sums its wrench up to GRIP_FRINGE_MAX
-        # beyond the thresholded contact (its dead taxels are filled within the strip)
-        gline = (
-            grip_l[j]
-            and half < AXIS_GRADIENT_HALF * pitch
-            and eff_tares[j].grip_contact is not None
-        )
+        # beyond the thresholded contact (its dead taxels are filled within the strip);
+        # any contact whose grip contact is wide over all of that (the hold's own
+        # thresholded contact, a few ridge taxels and noise peaks at high noise, does
+        # not set its reach)
+        gc = eff_tares[j].grip_contact if grip_l[j] else None
+        gwide = gc is not None and eff_tares[j].grip_half_width >= AXIS_GRADIENT_HALF
+        gline = gc is not None and (half < AXIS_GRADIENT_HALF * pitch or gwide)
         if valid is not None:
             # the filling weights depend on the geometry only: cached per dead-taxel
             # mask and reused while the axis pose stays within 1.5° and 0.5 mm (a hold)
@@ -1237,10 +1263,11 @@ def _measure_batch(
         if gline:
             # a line contact against a grip reference: the load's shear lies where the
             # grip touched (its low-pressure fringe included) or the hold does, at most
-            # GRIP_FRINGE_MAX beyond the hold's thresholded contact
+            # GRIP_FRINGE_MAX beyond the hold's thresholded contact (a wide grip
+            # contact: all of it)
             strip_in, m_w = g.all_valid, wmargin
-            on_w = eff_tares[j].grip_contact.reshape(-1) | on
-            hmax = half + GRIP_FRINGE_MAX * pitch
+            on_w = gc.reshape(-1) | on
+            hmax = math.inf if gwide else half + GRIP_FRINGE_MAX * pitch
         else:
             strip_in, on_w, m_w = strip, on, margin
         strip, wxe, wxe2, sh, pn, sm, cap, field = _k.sums_pass(
