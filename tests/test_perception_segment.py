@@ -401,3 +401,66 @@ def test_an_invalid_taxel_takes_a_label_from_two_neighbours_not_one():
     assert seg.n_surfaces == 1
     assert seg.labels[7, 7] == 0 and seg.labels[4, 5] == -1
     assert seg.contact_mask.sum() == 35 and (seg.labels == 0).sum() == 36
+
+
+def _oblique(angle_deg, tilt_deg, offset=0.2e-3):
+    planes = ridge_planes(np.deg2rad(angle_deg), np.deg2rad(tilt_deg), np.deg2rad(tilt_deg), offset)
+    return synthetic_frame(planes, pitch=1e-3, depth=1.0e-3, stiffness=2e8)
+
+
+@pytest.mark.parametrize("angle, tilt", [(5.0, 15.0), (10.0, 20.0), (10.0, 25.0)])
+def test_oblique_shallow_ridge_is_two_faces(angle, tilt):
+    """A ridge line a few degrees off the taxel rows, faces 15-25 deg: along the edge
+    the straddling taxels' area share changes by tan(angle) of a taxel per taxel, so
+    their directions differ by less than ``edge_angle`` from one taxel to the next and
+    linked both faces into one component (one surface at 0 deg before). Cut at its
+    direction steps: the two faces, their normals exact (pure face forces), the edge
+    along the ridge line."""
+    from tactile_grasp.perception.edges import find_edges
+
+    sf = _oblique(angle, tilt)
+    seg = segment_surfaces(sf.forces, 1e-3)
+    assert seg.n_surfaces == 2
+    errs = [min(_angle_deg(s.normal, n) for s in seg.surfaces) for n in sf.normals]
+    assert max(errs) < 0.05, errs
+    assert _best_iou(seg.labels, sf.face_id, 2, sf.forces) > 0.9
+    (line,) = find_edges(seg).lines
+    assert abs(np.degrees(line.angle) - angle) < 0.5
+
+
+def test_oblique_shallow_ridge_through_the_default_sensor():
+    """15 deg off the rows, faces 20 deg, read through the default sensor preset (2 %
+    noise, dead taxels, crosstalk; seeds 0-5): one surface at 0 deg before on every
+    seed; now the two strongest surfaces are the two faces, within 3 deg (recorded: the
+    worse face 0.85-2.26 deg), and 5 of 6 frames have exactly two."""
+    from tactile_grasp.sensor import TactileSensor
+
+    sf = _oblique(15.0, 20.0)
+    n_two = 0
+    for seed in range(6):
+        sensor = TactileSensor("fingertip_16x16", "default", seed=seed)
+        f, _ = sensor.measure(sf.forces, 293.15, 0.0)
+        seg = segment_surfaces(f, 1e-3)
+        assert seg.n_surfaces >= 2, seed
+        n_two += seg.n_surfaces == 2
+        a, b = seg.surfaces[0].normal, seg.surfaces[1].normal
+        err = min(
+            max(_angle_deg(a, sf.normals[0]), _angle_deg(b, sf.normals[1])),
+            max(_angle_deg(a, sf.normals[1]), _angle_deg(b, sf.normals[0])),
+        )
+        assert err < 3.0, (seed, err)
+    assert n_two >= 5
+
+
+def test_torsion_swirl_over_an_elongated_land_stays_one_surface():
+    """A flat land under a torsion at the slip limit: the shear turns the force
+    direction along the land's length, by more than ``merge_angle`` end to end, with
+    direction steps at the rim. No straight edge separates its two ends (the edge of
+    two faces would run along their cross product, here along the land), so it is not
+    cut: one surface (the cut without that test called it two)."""
+    sf = synthetic_frame(np.array([[0.0, 0.0, 0.0]]), pitch=1e-3, depth=0.1e-3, stiffness=2e8,
+                         footprint_axes=(7.5e-3, 1.8e-3), footprint_angle=1.0,
+                         torsion_rate=200.0, mu=0.8)  # fmt: skip
+    seg = segment_surfaces(sf.forces, 1e-3)
+    assert seg.n_surfaces == 1
+    assert _angle_deg(seg.normals[0], [0.0, 0.0, 1.0]) < 1.0

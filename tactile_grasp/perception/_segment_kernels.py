@@ -238,11 +238,12 @@ def front(
         edge_angle, max_extra: link angle and its largest noise allowance [rad].
 
     Returns:
-        ``(cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg, n_reg)``: contact
-        taxels (N,) bool, threshold [N], peak ``fn`` [N], unit forces (3, N) (0
+        ``(cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg, n_reg, linked)``:
+        contact taxels (N,) bool, threshold [N], peak ``fn`` [N], unit forces (3, N) (0
         off-contact), ``|F|`` (N,), tangential noise level [N],
         linked-graph labels (N,) and count, contact-region labels (N,) (4-connected
-        ``cf | nan``) and count.
+        ``cf | nan``) and count, the direction links (P,) bool of the pairs (empty
+        without contact).
     """
     n = ft.shape[1]
     cf, thr, peak, ut, mag, inv_mag, sigma_t, n_cf = contact_pass(
@@ -251,7 +252,7 @@ def front(
     comp = np.zeros(n, dtype=np.intp)
     reg = np.zeros(n, dtype=np.intp)
     if peak <= 0.0 or n_cf == 0:
-        return cf, thr, peak, ut, mag, 0.0, comp, 0, reg, 0
+        return cf, thr, peak, ut, mag, 0.0, comp, 0, reg, 0, np.zeros(0, dtype=np.bool_)
     n_p = pair_i.size
     linked = np.zeros(n_p, dtype=np.bool_)
     cos_edge = math.cos(edge_angle)
@@ -270,7 +271,7 @@ def front(
     region = cf | nan_flat
     all_pairs = np.ones(n_p, dtype=np.bool_)
     n_reg = _components(region, pair_i, pair_j, all_pairs, reg)
-    return cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg, n_reg
+    return cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg, n_reg, linked
 
 
 @njit(cache=True, error_model="numpy")
@@ -942,6 +943,215 @@ def _direction_cores(
     return comp, n_bins + n_new
 
 
+#: :func:`split_chains` tests a component's spread on the taxels whose direction noise
+#: ``sigma_t / |F|`` [rad] is below this share of ``merge_angle`` [-] (noisy rim taxels
+#: differ by that much by chance: a cut tried on most noisy frames, about 4 us each)
+CHAIN_NOISE_SHARE = 1.0 / 6.0
+#: :func:`_edge_consistent`: how far [taxels] two faces' taxels may reach past the
+#: line between them (the edge's direction estimated from noisy normals)
+CHAIN_EDGE_OVERLAP = 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _distinct_groups(pc, px, py, pz, s2, merge_angle):
+    """Greedy grouping of pieces (strongest ``pz`` first) by the merge rule of
+    :func:`group_cores`: a piece joins the group closest in direction among those
+    within ``merge_angle`` plus three standard errors, or starts one. Returns the group
+    per piece (-1 for ``pc`` 0, not a piece) and the number of groups."""
+    m = pc.size
+    grp = np.full(m, -1, dtype=np.intp)
+    order = np.argsort(-pz, kind="mergesort")
+    gx = np.zeros(m)
+    gy = np.zeros(m)
+    gz = np.zeros(m)
+    gc = np.zeros(m)
+    n_g = 0
+    for q in range(m):
+        p = order[q]
+        if pc[p] == 0:
+            continue
+        nrm = math.sqrt(px[p] * px[p] + py[p] * py[p] + pz[p] * pz[p])
+        var_p = s2 * pc[p] / (pz[p] * pz[p])
+        best_angle = np.inf
+        for g in range(n_g):
+            gn = math.sqrt(gx[g] * gx[g] + gy[g] * gy[g] + gz[g] * gz[g])
+            dot = (gx[g] * px[p] + gy[g] * py[p] + gz[g] * pz[p]) / (gn * nrm)
+            ang = math.acos(max(-1.0, min(1.0, dot)))
+            var_g = s2 * gc[g] / (gz[g] * gz[g])
+            if ang < merge_angle + 3.0 * math.sqrt(var_p + var_g) and ang < best_angle:
+                grp[p], best_angle = g, ang
+        if grp[p] < 0:
+            grp[p] = n_g
+            n_g += 1
+        g = grp[p]
+        gx[g] += px[p]
+        gy[g] += py[p]
+        gz[g] += pz[p]
+        gc[g] += pc[p]
+    return grp, n_g
+
+
+@njit(cache=True, error_model="numpy")
+def _edge_consistent(grp, n_g, piece, nodes, ft, cols):
+    """Join the groups of :func:`split_chains` that no straight edge between two flat
+    faces explains: the edge of two faces runs along ``e = n_a x n_b``, so a line
+    along ``e`` separates their taxels (to ``CHAIN_EDGE_OVERLAP``); two groups that
+    overlap more across ``e`` are one face whose direction turns along it (a torsion
+    swirl over an elongated land). Returns the renumbered ``(grp, n_g)``."""
+    gx = np.zeros(n_g)
+    gy = np.zeros(n_g)
+    gz = np.zeros(n_g)
+    for i in range(nodes.size):
+        if nodes[i] and grp[piece[i]] >= 0:
+            g = grp[piece[i]]
+            gx[g] += ft[0, i]
+            gy[g] += ft[1, i]
+            gz[g] += ft[2, i]
+    root = np.arange(n_g)
+    for g in range(n_g):
+        for h in range(g + 1, n_g):
+            # contact directions (-fx, -fy, fn); the in-plane part of their cross product
+            ax, ay, az = -gx[g], -gy[g], gz[g]
+            bx, by, bz = -gx[h], -gy[h], gz[h]
+            ex, ey = ay * bz - az * by, az * bx - ax * bz
+            ne = math.hypot(ex, ey)
+            if ne <= 0.0:
+                continue
+            px, py = -ey / ne, ex / ne  # across the edge
+            lo_g = lo_h = np.inf
+            hi_g = hi_h = -np.inf
+            for i in range(nodes.size):
+                if not nodes[i] or grp[piece[i]] < 0:
+                    continue
+                k = grp[piece[i]]
+                if k != g and k != h:
+                    continue
+                t = px * (i % cols) + py * (i // cols)
+                if k == g:
+                    lo_g, hi_g = min(lo_g, t), max(hi_g, t)
+                else:
+                    lo_h, hi_h = min(lo_h, t), max(hi_h, t)
+            gap = max(lo_h - hi_g, lo_g - hi_h)
+            if gap < -CHAIN_EDGE_OVERLAP:
+                rg, rh = _find(root, g), _find(root, h)
+                root[max(rg, rh)] = min(rg, rh)
+    out = np.full(n_g, -1, dtype=np.intp)
+    k = 0
+    for g in range(n_g):
+        r = _find(root, g)
+        if out[r] < 0:
+            out[r] = k
+            k += 1
+        out[g] = out[r]
+    new = grp.copy()
+    for p in range(grp.size):
+        if grp[p] >= 0:
+            new[p] = out[grp[p]]
+    return new, k
+
+
+@njit(cache=True, error_model="numpy")
+def split_chains(
+    comp, n_comp, counts, sx, sy, sz, ok, cf, ut, ft, mag, linked, pair_i, pair_j, sigma_t,
+    merge_angle, min_core, min_core_fraction, cols,
+):  # fmt: skip
+    """Cut the linked components that chain two faces through an oblique edge's
+    straddling taxels (:func:`segment.segment_surfaces`, *Chains*).
+
+    Along an edge at a small angle to the grid the area share of the straddling taxels
+    changes by about ``tan(angle)`` of a taxel per taxel, so neighbours along the edge
+    differ by that fraction of the faces' angle and are linked, and one linked
+    component holds both faces. A core component (``ok``; ``counts``, ``sx, sy, sz``
+    its :func:`comp_sums`) of at least ``2 min_core`` taxels whose directions span
+    more than ``merge_angle`` (the taxel farthest from its mean direction against the
+    taxel farthest from that one, among the taxels whose direction noise
+    ``sigma_t / |F|`` is below ``CHAIN_NOISE_SHARE`` of ``merge_angle``) is cut:
+    without its taxels that have an unlinked contact 4-neighbour (a direction step:
+    the edge), its linked pieces of ``min_core`` taxels and ``min_core_fraction`` of
+    the force are grouped by the merge rule of :func:`group_cores`
+    (:func:`_distinct_groups`), and groups that no straight edge separates are joined
+    (:func:`_edge_consistent`); two or more groups replace the component (new labels
+    after ``n_comp``; the cut taxels and the smaller pieces 0, no component: they are
+    assigned later by direction). Otherwise it stays whole: a face under a torsion
+    swirl, whose direction turns smoothly, has no step to cut, and an elongated land
+    whose direction turns along it has no edge between its ends.
+
+    Returns ``(comp, n_comp)``; ``comp`` is a new array when a component was cut.
+    """
+    n = comp.size
+    n_bins = n_comp + 1
+    cos_m = math.cos(merge_angle)
+    quiet = CHAIN_NOISE_SHARE * merge_angle
+    # farthest member from the mean, then the member farthest from it
+    far_a = np.full(n_bins, -1, dtype=np.intp)
+    best = np.full(n_bins, np.inf)
+    for i in range(n):
+        c = comp[i]
+        if c == 0 or not ok[c] or counts[c] < 2 * min_core or sigma_t > quiet * mag[i]:
+            continue
+        nrm = math.sqrt(sx[c] * sx[c] + sy[c] * sy[c] + sz[c] * sz[c])
+        d = (ut[0, i] * sx[c] + ut[1, i] * sy[c] + ut[2, i] * sz[c]) / nrm
+        if d < best[c]:
+            best[c], far_a[c] = d, i
+    spread = np.zeros(n_bins, dtype=np.bool_)
+    any_spread = False
+    for i in range(n):
+        c = comp[i]
+        if c == 0 or far_a[c] < 0 or spread[c] or sigma_t > quiet * mag[i]:
+            continue
+        a = far_a[c]
+        if ut[0, i] * ut[0, a] + ut[1, i] * ut[1, a] + ut[2, i] * ut[2, a] < cos_m:
+            spread[c] = True
+            any_spread = True
+    if not any_spread:
+        return comp, n_comp
+    total = 0.0
+    for c in range(1, n_bins):
+        total += sz[c]
+    limit = min_core_fraction * total
+    step = np.zeros(n, dtype=np.bool_)
+    for k in range(pair_i.size):
+        a, b = pair_i[k], pair_j[k]
+        if not linked[k] and cf[a] and cf[b]:
+            step[a] = True
+            step[b] = True
+    out = comp
+    s2 = sigma_t * sigma_t
+    piece = np.zeros(n, dtype=np.intp)
+    nodes = np.zeros(n, dtype=np.bool_)
+    for c in range(1, n_bins):
+        if not spread[c]:
+            continue
+        n_nodes = 0
+        for i in range(n):
+            nodes[i] = comp[i] == c and not step[i]
+            n_nodes += nodes[i]
+        if n_nodes < 2 * min_core:
+            continue
+        n_p = _components(nodes, pair_i, pair_j, linked, piece)
+        if n_p < 2:
+            continue
+        pc, px, py, pz = comp_sums(piece, n_p + 1, ft)
+        pc[0] = 0
+        for p in range(1, n_p + 1):
+            if pc[p] < min_core or pz[p] < limit:
+                pc[p] = 0
+        grp, n_g = _distinct_groups(pc, px, py, pz, s2, merge_angle)
+        if n_g < 2:
+            continue
+        grp, n_g = _edge_consistent(grp, n_g, piece, nodes, ft, cols)
+        if n_g < 2:
+            continue
+        if out is comp:
+            out = comp.copy()
+        for i in range(n):
+            if comp[i] == c:
+                g = grp[piece[i]] if nodes[i] else -1
+                out[i] = n_comp + 1 + g if g >= 0 else 0
+        n_comp += n_g
+    return out, n_comp
+
+
 @njit(cache=True, error_model="numpy")
 def touching(comp, n_bins, pair_i, pair_j):
     """(n_bins, n_bins) bool: components (labels > 0) holding 4-neighbour taxels
@@ -970,13 +1180,14 @@ def reaches(touch, ok, c, d):
 @njit(cache=True, error_model="numpy")
 def group_cores(
     comp, n_comp, cf, ut, ft, mag, reg, n_reg, sigma_t, edge_angle, merge_angle,
-    min_core, min_core_fraction, extra_cores, touching_only, pair_i, pair_j,
+    min_core, min_core_fraction, extra_cores, touching_only, pair_i, pair_j, linked, cols,
 ):  # fmt: skip
     """Cores, their merging into surfaces and the assignment of the other taxels.
 
     The steps of :func:`segment.segment_surfaces` between the direction links and the
     mixed-strip dissolution (its docstring: cores, direction cores, merging, assignment):
-    the cores of the linked components, the direction-cluster cores, one core per
+    the cores of the linked components (those chaining two faces cut:
+    :func:`split_chains`), the direction-cluster cores, one core per
     contact region without one, the greedy merge of cores (strongest first) whose
     normals agree within ``merge_angle`` plus three standard errors and that touch
     (directly or through one non-core component, when ``touching_only``), and the
@@ -991,6 +1202,14 @@ def group_cores(
     n_bins = n_comp + 1
     counts, sx, sy, sz = comp_sums(comp, n_bins, ft)
     ok = _core_flags(counts, sz, min_core, min_core_fraction)
+    comp2, n2 = split_chains(
+        comp, n_comp, counts, sx, sy, sz, ok, cf, ut, ft, mag, linked, pair_i, pair_j,
+        sigma_t, merge_angle, min_core, min_core_fraction, cols,
+    )  # fmt: skip
+    if n2 > n_comp:
+        comp, n_bins = comp2, n2 + 1
+        counts, sx, sy, sz = comp_sums(comp, n_bins, ft)
+        ok = _core_flags(counts, sz, min_core, min_core_fraction)
     if extra_cores:
         comp2, n2 = _direction_cores(
             comp, n_bins, ok, sx, sy, sz, ut, ft, cf, mag, reg, sigma_t, edge_angle,

@@ -21,6 +21,18 @@ Model and assumptions:
   components (union-find, numbered in raster order of their first taxel) with at
   least ``min_core`` taxels are cores; the contact regions are the 4-connected
   components of the contact (and invalid) taxels.
+* **Chains** (:func:`._segment_kernels.split_chains`): along an edge a few degrees off
+  the taxel rows the straddling taxels' area share changes by about ``tan(angle)`` of
+  a taxel per taxel, so their directions step by less than ``edge_angle`` from one to
+  the next and link the two faces into one component (15-25 deg faces at 5-20 deg to
+  the grid read as one surface at 0 deg). A core whose taxel directions span more
+  than ``merge_angle`` is cut without its taxels that have an unlinked contact
+  neighbour (the direction steps); it is replaced when its pieces fall into groups
+  that the merge rule below keeps apart and that a straight line along their edge
+  direction ``n_a x n_b`` separates (an elongated land whose direction turns along it
+  under torsion has no such edge and stays whole). Ideal two-face frames of
+  :func:`~.synthetic.ridge_planes` 1 mm deep: 15-30 deg faces at 0-45 deg all two
+  surfaces with exact normals (before: 8 of the 36 poses at 5-45 deg one surface).
 * **Direction cores**: a narrow edge contact running
   diagonally over the grid (a hex key on its edge, two or three taxels wide) holds
   each flat's taxels as isolated pairs along a staircase, never 4-connected: the
@@ -490,7 +502,7 @@ def segment_surfaces(
     f, ft, nan, pitch, rows, cols, tb, front = _front(
         forces, pitch, contact_threshold, relative_threshold, noise_sigmas, edge_angle
     )
-    cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg_flat, n_reg = front
+    cf, thr, peak, ut, mag, sigma_t, comp, n_comp, reg_flat, n_reg, linked = front
     fn = ft[2]
     if peak <= 0.0 or n_comp == 0:
         return _empty(f, nan, thr, pitch)
@@ -498,7 +510,8 @@ def segment_surfaces(
     # and the assignment of the other contact taxels (compiled).
     lab, core, nf = _k.group_cores(
         comp, n_comp, cf, ut, ft, mag, reg_flat, n_reg, sigma_t, edge_angle, merge_angle,
-        min_core, min_core_fraction, extra_cores, touching_only, tb.pair_i, tb.pair_j,
+        min_core, min_core_fraction, extra_cores, touching_only, tb.pair_i, tb.pair_j, linked,
+        cols,
     )  # fmt: skip
     n_surf = nf.shape[0]
     u = ut.T  # (N, 3) view: unit frame forces per taxel
