@@ -492,8 +492,12 @@ def run(args) -> CommandResult:
     import json
 
     rec_path = out.with_suffix(".json")
-    rec_path.write_text(json.dumps(det.training, indent=1, default=float))
-    out.with_suffix(".md").write_text(_markdown(det.training, res, out))
+    from .._io import write_atomically
+
+    record = json.dumps(det.training, indent=1, default=float)
+    write_atomically(rec_path, lambda tmp: tmp.write_text(record))
+    notes = _markdown(det.training, res, out)
+    write_atomically(out.with_suffix(".md"), lambda tmp: tmp.write_text(notes))
     data = {
         "checkpoint": str(out),
         "record": str(rec_path),

@@ -799,6 +799,10 @@ def write_coco(
     d.mkdir(parents=True, exist_ok=True)
     gt, dets = to_coco(truths, detections, class_names, image_shape)
     gt_path, det_path = d / "gt.json", d / "detections.json"
-    gt_path.write_text(json.dumps(gt))
-    det_path.write_text(json.dumps(dets))
+    from .._io import write_atomically
+
+    # each file whole or not at all (a stopped or full-disk write left a truncated
+    # JSON that a COCO tool reads as corrupt)
+    write_atomically(gt_path, lambda tmp: tmp.write_text(json.dumps(gt)))
+    write_atomically(det_path, lambda tmp: tmp.write_text(json.dumps(dets)))
     return gt_path, det_path

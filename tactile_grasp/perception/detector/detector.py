@@ -922,11 +922,14 @@ class Detector:
         }
 
     def save(self, path) -> Path:
-        """Write the checkpoint to ``path``; returns it."""
+        """Write the checkpoint to ``path`` (whole or not at all: a stopped or
+        full-disk write leaves no truncated checkpoint under the name); returns it."""
+        from ..._io import write_atomically
+
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        torch.save(self.state(), path)
-        return path
+        state = self.state()
+        return write_atomically(path, lambda tmp: torch.save(state, tmp))
 
     @classmethod
     def load(cls, path, *, pad: Any = None, class_names: Sequence[str] | None = None) -> Detector:

@@ -284,14 +284,19 @@ class LineTable:
             "pad": self.pad,
             "meta": self.meta,
         }
-        with open(path, "wb") as fh:
-            np.savez_compressed(
-                fh,
-                head=np.array(json.dumps(head)),
-                g=self.g.astype(np.float16),
-                border=self.border.astype(np.float16),
-                g2=self.g2.astype(np.float16),
-            )
+        from ..._io import write_atomically
+
+        def write(tmp):
+            with open(tmp, "wb") as fh:  # a handle: numpy adds no .npz to the name
+                np.savez_compressed(
+                    fh,
+                    head=np.array(json.dumps(head)),
+                    g=self.g.astype(np.float16),
+                    border=self.border.astype(np.float16),
+                    g2=self.g2.astype(np.float16),
+                )
+
+        write_atomically(path, write)  # whole or not at all (a stopped or full-disk write)
         return path
 
     @classmethod
