@@ -859,3 +859,17 @@ def test_a_measurement_does_not_depend_on_what_was_measured_before():
     shared = measure_contact(b, fills=store)
     assert not np.array_equal(shared.shear_force, alone.shear_force)
     np.testing.assert_allclose(shared.shear_force, alone.shear_force, atol=0.02)
+
+
+def test_mixed_batch_keeps_each_frames_timestamp():
+    # frames measured one by one (one tared, one not): each result has its own
+    # frame's time, not the last frame's (2.0 for both before)
+    from tactile_grasp.estimation import measure_contacts
+    from tactile_grasp.sensor import TactileFrame, get_pad
+
+    pad = get_pad("fingertip_16x16")
+    f, _ = _strip_frame()
+    frames = [TactileFrame(f, pad, timestamp=1.0), TactileFrame(f, pad, timestamp=2.0)]
+    tare = Tare(offset=np.zeros(f.shape), noise_std=np.full(3, 1e-3), n_frames=10)
+    out = measure_contacts(frames, [tare, None], noise_std=1e-3)
+    assert [m.timestamp for m in out] == [1.0, 2.0]

@@ -993,7 +993,7 @@ def measure_contacts(
     ):
         # mixed geometries: one by one
         out = []
-        for fo, p_, t in zip(forces_l, pitches, tares):
+        for fo, p_, t, fr in zip(forces_l, pitches, tares, frames):
             out += _measure_batch([fo], [t], [getattr(fr, "timestamp", 0.0)], p_, **kw)
         return out
     stamps = [getattr(fr, "timestamp", 0.0) for fr in frames]
