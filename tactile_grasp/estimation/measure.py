@@ -27,7 +27,10 @@ Steps and their assumptions:
    which the pressure varies least (smaller directional-gradient energy). The
    **contact strip** is every taxel within the thresholded contact's half-width plus
    ``STRIP_MARGIN`` pitch (which also collects the crosstalk spill-over) of the line.
-3. **Invalid taxels** (NaN, flagged dead) inside the strip are filled from valid strip
+3. **Invalid taxels** (NaN, flagged dead; and the taxels a ``TactileFrame`` records as
+   saturated, ``frame.saturated``: a reading clipped at the pad's range is a lower
+   bound of the force, no value of it, and read as NaN; ``ContactMeasurement``
+   counts them, ``n_saturated``) inside the strip are filled from valid strip
    taxels of both sides of the line at the same distance ``|η|`` from it
    (:func:`_impute`, :func:`_fill_weights`: the field is invariant along the axis up
    to the linear torsion part, the pressure is even in ``η`` and the conforming
@@ -160,7 +163,7 @@ import numpy as np
 from .._arrays import BoundedCache, unloaded_mean, valid_mean
 from .._checks import as_array, check_nonnegative, check_pitch, check_positive, check_range
 from ..exceptions import InputError
-from ..sensor.frame import check_reading
+from ..sensor.frame import check_reading, clipped_taxels
 from . import _kernels as _k
 from .errors import FrameRejectedError
 
@@ -178,6 +181,11 @@ IMPUTE_REL_RIM = 1.0
 #: its p95 1.22 -> 1.18 mm, the hex key's p95 0.98 -> 0.87 mm, on 40 pinches each)
 IMPUTE_REL_GRIP = 0.1
 IMPUTE_REL_RIM_GRIP = 0.3
+#: the same for a clipped (saturated) taxel's fill, with or without a grip reference
+#: [-]: clipping takes the contact's most loaded taxels (a lobe's crest, its flanks'
+#: peak conforming shear), often every taxel at their distance from the line, so the
+#: fill extrapolates across the line (module docstring, step 3)
+IMPUTE_REL_SAT = 1.0
 #: margin of the contact strip beyond the thresholded contact [pitch]
 STRIP_MARGIN = 1.0
 #: a taxel is in the grip's contact (``Tare.grip_contact``) when the grip frames'
@@ -367,7 +375,9 @@ class Tare:
         the shear the load adds when the support lets go, which has no conforming part
         (module docstring, step 7). It is valid while the contact stays as it was: a
         re-grasp, a changed grip force or a slip needs a new one
-        (:meth:`without_grip`).
+        (:meth:`without_grip`). A taxel a ``TactileFrame`` of them records as
+        saturated (``frame.saturated``) has no reference (NaN): the hold's frames fill
+        it in as a dead taxel.
 
         Args:
             frames: at least two grip frames of this tare's shape.
@@ -380,6 +390,7 @@ class Tare:
             InputError: fewer than two frames, a shape other than the tare's, inf
                 readings, or no contact in the frames.
         """
+        frames = list(frames)
         arrs = [forces_of(f) for f in frames]
         if len(arrs) < 2:
             raise InputError("frames", len(arrs), "at least 2 grip frames")
@@ -390,6 +401,13 @@ class Tare:
         stack = np.stack(arrs)
         if np.isinf(stack).any():
             raise InputError("frames", "<inf values>", "finite readings or NaN")
+        # a taxel saturated (clipped) in any grip frame has no reference: its mean
+        # over the other frames would be a censored, low one. NaN: the hold's frames
+        # fill it in, as a dead taxel (the module docstring, step 3)
+        for f in frames:
+            sat = clipped_taxels(f)
+            if sat is not None:
+                stack[:, sat] = np.nan
         check_positive("min_load", min_load)
         # a taxel's grip value is the mean of the frames it read (a dropout in one frame
         # does not kill it for the hold); a taxel valid in fewer than half is invalid
@@ -442,14 +460,15 @@ class Tare:
         every fault preset's unloaded offsets, raw or compensated, up to T_ref + 30 K).
         The full scale is ``normal_range`` [N] or, by default, the first frame's
         ``pad.normal_range``; raw arrays without ``normal_range`` have no full scale
-        and are not checked.
+        and are not checked. A taxel a ``TactileFrame`` records as saturated
+        (``frame.saturated``) counts as invalid (NaN), as in a frame read NaN.
 
         Raises:
             InputError: fewer than two frames, inf readings, no valid taxel, or a
                 taxel loaded beyond the limit (the message names it).
         """
         frames = list(frames)
-        arrs = [forces_of(f) for f in frames]
+        arrs = [unsaturated_forces(f)[0] for f in frames]
         if len(arrs) < 2:
             raise InputError("frames", len(arrs), "at least 2 unloaded frames")
         stack = np.stack(arrs)
@@ -501,7 +520,7 @@ class ContactMeasurement:
         torsion_capacity: ``Σ fn_i·|r_i - cop|`` over the strip [N·m]: the torsion of a
             fully sliding pure rotation per unit friction coefficient.
         n_strip: taxels in the strip [-].
-        n_imputed: invalid taxels filled from neighbours [-].
+        n_imputed: invalid taxels (dead or saturated) filled from neighbours [-].
         valid_fraction: valid taxels / all taxels [-].
         noise_std: (3,) white-noise standard deviation used (fx, fy, fn) [N].
         shear_field: (rows, cols, 2) cleaned shear, zero outside the strip [N] (for the
@@ -523,6 +542,10 @@ class ContactMeasurement:
         grip_referenced: the shear is the load's, measured against the tare's grip
             reference (False without one, or when the frame's normal force over the
             grip's contact left ``GRIP_FORCE_TOL`` of it: the unloaded tare's shear).
+        n_saturated: taxels the frame records as saturated (``frame.saturated``:
+            clipped at the pad's range), measured as invalid (filled in, their fill
+            error in the static uncertainty; counted in ``n_imputed`` and
+            ``valid_fraction`` too) [-]. A force array records none.
     """
 
     axis_angle: float
@@ -549,6 +572,7 @@ class ContactMeasurement:
     pivot_torsion_std: float = float("nan")
     pivot_torsion_bias_std: float = float("nan")
     grip_referenced: bool = False
+    n_saturated: int = 0
 
     @property
     def axis(self) -> np.ndarray:
@@ -605,6 +629,22 @@ def forces_of(frame: Any) -> np.ndarray:
     if f is None:
         f = as_array("frame", frame, (None, None, 3), allow_nan=True)
     return f
+
+
+def unsaturated_forces(frame: Any) -> tuple[np.ndarray, np.ndarray | None]:
+    """``(forces, saturated)``: the frame's (rows, cols, 3) forces [N] with its
+    clipped taxels (:func:`~tactile_grasp.sensor.frame.clipped_taxels`: the saturated
+    ones of a measured frame) set to NaN on every axis, as a dead taxel reads, and that mask (None: none). A
+    clipped reading is a lower bound of the force, no value of it: the measurement
+    fills it in from the contact's symmetry as it fills a dead taxel, and counts its
+    fill's uncertainty (module docstring, step 3)."""
+    f = forces_of(frame)
+    sat = clipped_taxels(frame)
+    if sat is None:
+        return f, None
+    f = np.array(f, dtype=float, copy=True)
+    f[sat] = np.nan
+    return f, sat
 
 
 def _frozen_copy(a: np.ndarray) -> np.ndarray:
@@ -778,6 +818,7 @@ def _impute(
     key: tuple,
     loose: float = 1.0,
     cache: BoundedCache | None = None,
+    clipped: np.ndarray | None = None,
 ) -> _Fill | None:
     """Fill invalid taxels of ``region`` in place from taxels at the same distance η.
 
@@ -794,7 +835,10 @@ def _impute(
     1.5° and half a pitch (``loose`` times that: the first, provisional fill before the refill about
     the refined axis reuses weights of a nearby pose).
     ``f`` is the (3, n) field (rows fx, fy, fn) with zeros at invalid taxels; ``g``
-    the taxel grid. Returns the :class:`_Fill` used (None if nothing was filled).
+    the taxel grid; ``clipped`` the (n,) bool mask of the invalid taxels that are
+    clipped (saturated), not dead, or None (their fills' relative uncertainty is
+    ``IMPUTE_REL_SAT``; ``key`` must tell the masks apart). Returns the
+    :class:`_Fill` used (None if nothing was filled).
     """
     mask_key, angle, cx, cy, half = key
     fills = (fill_cache() if cache is None else cache).fetch(mask_key, list)
@@ -814,6 +858,10 @@ def _impute(
             xi, eta = _xi_eta(angle, cx, cy, g)
             wmat, dmat, design, ainv = _fill_weights(xi, eta, bad, good, pitch)
             hit = _Fill((angle, cx, cy, half), bad, good, wmat, g, dmat, design, ainv)
+            if clipped is not None:
+                at = clipped[bad]
+                hit.rel = np.where(at, np.maximum(hit.rel, IMPUTE_REL_SAT), hit.rel)
+                hit.rel_grip = np.where(at, np.maximum(hit.rel_grip, IMPUTE_REL_SAT), hit.rel_grip)
         fills.insert(0, hit)
         del fills[IMPUTE_POSES:]
     if hit.bad.size == 0:
@@ -959,10 +1007,13 @@ def measure_contacts(
     if P == 0:
         return []
     forces_l = []
+    sats = []  # per frame: its clipped taxels (read as NaN, dead, below) or None
     pitches = []
     p_arg = None
     for i, fr in enumerate(frames):
-        forces_l.append(forces_of(fr))
+        fo, sat = unsaturated_forces(fr)
+        forces_l.append(fo)
+        sats.append(None if sat is None else sat.reshape(-1))
         pad = getattr(fr, "pad", None)
         if pad is not None:
             # a frame of a known pad in mN reads 1000 x too strong, and its COG offset
@@ -993,11 +1044,11 @@ def measure_contacts(
     ):
         # mixed geometries: one by one
         out = []
-        for fo, p_, t, fr in zip(forces_l, pitches, tares, frames):
-            out += _measure_batch([fo], [t], [getattr(fr, "timestamp", 0.0)], p_, **kw)
+        for fo, p_, t, fr, ns in zip(forces_l, pitches, tares, frames, sats):
+            out += _measure_batch([fo], [t], [getattr(fr, "timestamp", 0.0)], p_, [ns], **kw)
         return out
     stamps = [getattr(fr, "timestamp", 0.0) for fr in frames]
-    return _measure_batch(forces_l, tares, stamps, pitches[0], **kw)
+    return _measure_batch(forces_l, tares, stamps, pitches[0], sats, **kw)
 
 
 def _measure_batch(
@@ -1005,6 +1056,7 @@ def _measure_batch(
     tares: list,
     stamps: list,
     pitch: float,
+    sats: list,
     *,
     noise_std: Any,
     crosstalk: float,
@@ -1080,6 +1132,7 @@ def _measure_batch(
                 [tares[i] for i in keep],
                 [stamps[i] for i in keep],
                 pitch,
+                [sats[i] for i in keep],
                 noise_std=noise_std,
                 crosstalk=crosstalk,
                 threshold=threshold,
@@ -1113,6 +1166,8 @@ def _measure_batch(
                 continue
             F[j].reshape(-1).put(mk.dead3, 0.0)
             valid_l[j], n_valid_l[j], vkey_l[j] = mk.valid, mk.n_valid, mk.key
+            if sats[j] is not None:  # which of them are clipped: their fills' errors
+                vkey_l[j] += b"s" + sats[j].tobytes()
         if not math.isfinite(float(np.add.reduce(F, None))) and not np.isfinite(F).all():
             raise InputError("frame", "<inf values>", "finite readings or NaN")
     if rejected:
@@ -1173,7 +1228,9 @@ def _measure_batch(
         if valid is not None:
             # the filling weights depend on the geometry only: cached per dead-taxel
             # mask and reused while the axis pose stays within 1.5° and 0.5 mm (a hold)
-            filled = _impute(Fj, valid, g, strip, pitch, (vkey_l[j], ang, cx, cy, half), 4.0, fills)
+            filled = _impute(
+                Fj, valid, g, strip, pitch, (vkey_l[j], ang, cx, cy, half), 4.0, fills, sats[j]
+            )
         # pass 2: windowed moments of every strip taxel (no threshold); a wide contact
         # (a double line across a flute) whose moments are nearly isotropic takes its
         # angle from the pressure gradients (the moments still give its centre)
@@ -1192,7 +1249,15 @@ def _measure_batch(
             # for a wide contact) and refine the axis once more
             Fj[:, filled.bad] = 0.0
             filled = _impute(
-                Fj, valid, g, strip, pitch, (vkey_l[j] + b"2", ang, cx, cy, half), 1.0, fills
+                Fj,
+                valid,
+                g,
+                strip,
+                pitch,
+                (vkey_l[j] + b"2", ang, cx, cy, half),
+                1.0,
+                fills,
+                sats[j],
             )
             ok, ang, cx, cy, W, lam, wide, win, sens = _k.axis_pass(
                 Fj,
@@ -1251,12 +1316,15 @@ def _measure_batch(
                 scale,
                 axis,
                 sums,
+                0 if sats[j] is None else int(np.count_nonzero(sats[j])),
             )  # fmt: skip
         )
     return res
 
 
-def _result(Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums) -> ContactMeasurement:
+def _result(
+    Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums, n_saturated=0
+) -> ContactMeasurement:
     """The :class:`ContactMeasurement` of one frame from its sums (steps 4-6).
 
     ``noise``: ``(σ (3,), σ_t, σ_n)``; ``axis``: ``(angle, cx, cy, W, λ1 - λ2, ∂θ/∂p or
@@ -1339,6 +1407,7 @@ def _result(Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums) -> Conta
             "pivot_torsion_std": math.sqrt(var_Mp) * scale,
             "pivot_torsion_bias_std": math.sqrt(var_P) * scale,
             "grip_referenced": t is not None and t.grip is not None,
+            "n_saturated": int(n_saturated),
         },
     )
 

@@ -37,6 +37,7 @@ __all__ = [
     "check_reading",
     "check_frame_type",
     "reading_noise",
+    "clipped_taxels",
     "ReadingLog",
 ]
 
@@ -57,6 +58,25 @@ RANGE_FACTOR = 10.0
 #: a contact read with the wrong sign (tensile; fn > 0 presses the pad):
 #: :func:`check_reading` [-].
 TENSILE_SIGMAS = 10.0
+
+
+def clipped_taxels(frame: Any) -> np.ndarray | None:
+    """(rows, cols) bool: the taxels of ``frame`` whose reading is no value of the force
+    but a lower bound of it (clipped at the pad's range), or None when there is none.
+
+    Those are the ``saturated`` taxels of a measured frame (``frame.measured``: read
+    by a sensor, or loaded from a recording), unless the sensor model that read it
+    does not clip (``meta["faults"]["saturation"]`` False: a reading beyond the range
+    is the model's value). An ideal frame's ``saturated`` taxels read the true force
+    (beyond the range), and a force array records no saturation: None.
+    """
+    sat = getattr(frame, "saturated", None)
+    if sat is None or not getattr(frame, "measured", False) or not sat.any():
+        return None
+    faults = getattr(frame, "meta", {}).get("faults")
+    if isinstance(faults, dict) and faults.get("saturation") is False:
+        return None
+    return sat
 
 
 def reading_noise(pad: TactilePad) -> float:

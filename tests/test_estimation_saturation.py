@@ -1,0 +1,122 @@
+"""Saturated (clipped) taxels in the contact measurement: read as invalid and filled,
+not taken for values (a clipped reading is a lower bound of the force)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tactile_grasp.estimation import Tare, measure_contact
+from tactile_grasp.estimation.evaluate import build_scene
+from tactile_grasp.estimation.pose import observe_pad
+from tactile_grasp.objects import get_object
+from tactile_grasp.sensor import FaultConfig, PadSimulator, TactileSensor
+from tactile_grasp.sensor.frame import clipped_taxels
+
+
+@pytest.fixture(scope="module")
+def lobe_pinch():
+    """The Torx key pinched on a lobe at 12 N, 20 mm from its COG: 8 taxels of each
+    pad's ideal hold frame exceed the 16 x 16 pad's range (0.5 N normal, 0.25 N
+    shear: the crest's pressure and the flanks' conforming shear)."""
+    sim = PadSimulator("fingertip_16x16")
+    return build_scene(
+        "star_key",
+        surface="long_arm_lobe",
+        offset=-0.02,
+        tilt=-0.3,
+        gravity_angle=-2.0,
+        normal_force=12.0,
+        simulator=sim,
+    )
+
+
+def _pad_cog(scene, saturation: bool, as_array: bool = False):
+    """COG offset [m], its standard deviation [m] and the measurement of pad 0, read
+    noise-free through a sensor that clips (or not), with a tare and a grip
+    reference as a pick-up takes them; ``as_array``: the hold frame passed as its
+    force array (which records no saturation: what the measurement did before)."""
+    fr, grip = scene.frames[0], scene.grip_frames[0]
+    s = TactileSensor(fr.pad, FaultConfig(saturation=saturation), seed=1)
+    zero = fr.with_forces(np.zeros(fr.forces.shape), truth=None)
+    tare = Tare.from_frames([s.read(zero, timestamp=0.001 * (i + 1)) for i in range(2)])
+    tare = Tare(offset=tare.offset, noise_std=np.full(3, 1e-4), n_frames=200)
+    grips = [s.read(grip, timestamp=0.01 + 0.001 * i) for i in range(3)]
+    ref = tare.with_grip(grips, min_load=1.0)
+    hold = s.read(fr, timestamp=1.0)
+    if as_array:
+        m = measure_contact(hold.forces, _array_grip(ref, grips), pitch=fr.pad.pitch)
+    else:
+        m = measure_contact(hold, ref)
+    mass = get_object("star_key").mass
+    ob = observe_pad(m, scene.contexts[0], mass=mass, n_pads=2)
+    return ob.cog_offset, math.sqrt(float(ob.covariance[1, 1])), m, hold
+
+
+def _array_grip(tare, grips):
+    """The grip reference of ``grips`` taken from their force arrays (no saturation)."""
+    return tare.without_grip().with_grip([g.forces for g in grips], min_load=1.0)
+
+
+def test_clipped_taxels_are_filled_not_read_as_values(lobe_pinch):
+    truth = lobe_pinch.offset_ref
+    assert truth == pytest.approx(-0.02, abs=1e-9)
+    # the clipped readings taken for values (the arrays record no saturation, as the
+    # measurement read frames before): the load's shear on the clipped taxels is
+    # lost, the COG offset reads 3.0 mm short, ten standard deviations
+    old, old_sd, m_old, hold = _pad_cog(lobe_pinch, True, as_array=True)
+    assert int(hold.saturated.sum()) == 8
+    assert m_old.n_saturated == 0 and m_old.n_imputed == 0
+    assert old - truth == pytest.approx(3.0e-3, abs=0.2e-3)
+    assert abs(old - truth) > 5.0 * old_sd
+    # read as invalid and filled from the contact's symmetry: within its (larger)
+    # standard deviation of the truth
+    new, new_sd, m_new, _ = _pad_cog(lobe_pinch, True)
+    assert m_new.n_saturated == 8 and m_new.n_imputed == 8
+    assert m_new.valid_fraction == pytest.approx(1.0 - 8 / 256)
+    assert abs(new - truth) < 0.3e-3
+    assert abs(new - truth) < new_sd
+    assert new_sd > old_sd  # the fills' uncertainty is counted
+
+
+def test_a_sensor_that_does_not_clip_is_measured_as_before(lobe_pinch):
+    # FaultConfig(saturation=False) records the taxels beyond the range but does not
+    # clip them: their readings are values, and the measurement is the array's
+    got, got_sd, m, hold = _pad_cog(lobe_pinch, False)
+    assert int(hold.saturated.sum()) == 8 and clipped_taxels(hold) is None
+    assert m.n_saturated == 0 and m.n_imputed == 0
+    ref, ref_sd, _, _ = _pad_cog(lobe_pinch, False, as_array=True)
+    assert got == ref and got_sd == ref_sd
+    assert got == pytest.approx(lobe_pinch.offset_ref, abs=1e-5)
+
+
+def test_clipped_taxels_of_measured_frames_only(lobe_pinch):
+    fr = lobe_pinch.frames[0]
+    # an ideal frame's saturated taxels read the true force (beyond the range)
+    assert int(fr.saturated.sum()) == 8 and clipped_taxels(fr) is None
+    m = TactileSensor(fr.pad, FaultConfig(), seed=0).read(fr)
+    assert np.array_equal(clipped_taxels(m), m.saturated)
+    none = m.with_forces(np.zeros(fr.forces.shape))
+    assert clipped_taxels(none) is None
+
+
+def test_grip_reference_has_no_value_where_a_grip_frame_clipped(lobe_pinch):
+    fr, grip = lobe_pinch.frames[0], lobe_pinch.grip_frames[0]
+    s = TactileSensor(fr.pad, FaultConfig(), seed=0)
+    zero = fr.with_forces(np.zeros(fr.forces.shape), truth=None)
+    tare = Tare.from_frames([s.read(zero, timestamp=0.001 * (i + 1)) for i in range(2)])
+    tare = Tare(offset=tare.offset, noise_std=np.full(3, 1e-4), n_frames=200)
+    frames = [s.read(grip, timestamp=0.01 + 0.001 * i) for i in range(3)]
+    clipped = frames[0].saturated.copy()
+    assert clipped.any()
+    # one frame's clipped taxel (the others unclipped there): still no reference, as
+    # the mean of the rest would be a censored one
+    forces = frames[1].forces.copy()
+    r, c = np.argwhere(clipped)[0]
+    frames[1] = frames[1].with_forces(forces, saturated=np.zeros_like(clipped))
+    frames[2] = frames[2].with_forces(frames[2].forces, saturated=np.zeros_like(clipped))
+    ref = tare.with_grip(frames, min_load=1.0)
+    assert np.isnan(ref.grip[clipped]).all()
+    assert np.isnan(ref.grip_load[clipped]).all()
+    assert not ref.grip_contact[r, c]
+    assert np.isfinite(ref.grip[~clipped]).all()
