@@ -6,11 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from tactile_grasp.estimation import Tare, measure_contact
-from tactile_grasp.estimation.evaluate import build_scene
+from tactile_grasp.estimation import ObjectFilter, PoseObservation, Tare, measure_contact
+from tactile_grasp.estimation.evaluate import build_scene, run_hold
+from tactile_grasp.estimation.filter import SATURATED_LOAD_MAX
 from tactile_grasp.estimation.pose import observe_pad
 from tactile_grasp.objects import get_object
-from tactile_grasp.sensor import FaultConfig, PadSimulator, TactileSensor
+from tactile_grasp.sensor import FAULT_PRESETS, FaultConfig, PadSimulator, TactileSensor
 from tactile_grasp.sensor.frame import clipped_taxels
 
 
@@ -120,3 +121,79 @@ def test_grip_reference_has_no_value_where_a_grip_frame_clipped(lobe_pinch):
     assert np.isnan(ref.grip_load[clipped]).all()
     assert not ref.grip_contact[r, c]
     assert np.isfinite(ref.grip[~clipped]).all()
+
+
+def test_saturated_load_is_the_share_of_the_normal_force_on_clipped_taxels(lobe_pinch):
+    # noise-free, the fills near the truth (test above): the share is about the
+    # ideal frame's, the clipped taxels' normal force over the strip's
+    _, _, m, hold = _pad_cog(lobe_pinch, True)
+    ideal = lobe_pinch.frames[0].forces[..., 2]
+    on = m.strip & hold.saturated
+    truth = ideal[on].sum() / ideal[m.strip & (ideal > 0)].sum()
+    assert on.sum() == 8 and truth == pytest.approx(0.305, abs=0.005)
+    # the fills' share: 0.283 (their normal force 10 % under the truth's)
+    assert m.saturated_load == pytest.approx(truth, rel=0.1)
+    # no clipped taxel (the force array; a sensor that does not clip): no share
+    assert _pad_cog(lobe_pinch, True, as_array=True)[2].saturated_load == 0.0
+    assert _pad_cog(lobe_pinch, False)[2].saturated_load == 0.0
+
+
+def _obs(s, share=0.0, n_sat=0):
+    return PoseObservation(
+        tilt=0.1,
+        cog_offset=s,
+        covariance=np.diag([1e-3**2, 0.5e-3**2]),
+        axis_angle=0.0,
+        load=0.1,
+        load_source="catalogue",
+        gravity_source="pose",
+        n_saturated=n_sat,
+        saturated_load=share,
+    )
+
+
+def test_the_filter_does_not_trust_frames_resting_on_saturated_taxels():
+    assert SATURATED_LOAD_MAX == 0.15
+
+    def fused(shares):
+        f = ObjectFilter()
+        for k, share in enumerate(shares):
+            f.update(_obs(0.01 + 1e-4 * (k % 3), share, 6 if share else 0), pad=k % 2)
+        return f.estimate
+
+    clean = fused([0.0] * 12)
+    assert clean.trusted
+    # pad 1's frames carry 20 % of its normal force on clipped taxels: not trusted,
+    # with the same state (the frames are fused, not rejected)
+    e = fused([0.0, 0.2] * 6)
+    assert not e.trusted and e.n_frames == 12 and e.n_rejected == 0
+    assert e.trust_reason.startswith("saturated taxels: 20 % of pad 1's normal force")
+    assert "6.0 a frame over its 6 fused frames" in e.trust_reason
+    assert e.cog_offset == clean.cog_offset and np.array_equal(e.covariance, clean.covariance)
+    # the rule is on the mean share over the pad's fused frames: 2 of 6 at 30 % is 10 %
+    mixed = fused([0.0, 0.3, 0.0, 0.3] + [0.0] * 8)
+    assert mixed.trusted
+    f = ObjectFilter(trust_saturated_load=0.25)
+    for _ in range(6):
+        f.update(_obs(0.01, 0.2), pad=0)
+    assert f.estimate.trusted
+    f.reset()  # a new object forgets the shares
+    for _ in range(6):
+        f.update(_obs(0.01), pad=0)
+    assert f.estimate.trusted and f._pads[0][9] == 0.0
+
+
+def test_a_noisy_saturated_pinch_is_not_trusted(lobe_pinch):
+    # 12 N on the lobe, 2 % noise: taxels near full scale clip in some frames only and
+    # the fill extrapolates; the COG offset reads 5 mm off, beyond 3 standard
+    # deviations (trusted before the rule); a sensor that does not clip reads it
+    sat = FAULT_PRESETS["default"]
+    _, e = run_hold(lobe_pinch, n_frames=30, noise=0.02, seed=101, faults=sat)
+    err = e.cog_offset - lobe_pinch.offset_ref
+    assert abs(err) > 3.0 * e.cog_offset_std
+    assert not e.trusted and e.trust_reason.startswith("saturated taxels: ")
+    _, e0 = run_hold(
+        lobe_pinch, n_frames=30, noise=0.02, seed=101, faults=sat.with_(saturation=False)
+    )
+    assert e0.trusted
+    assert abs(e0.cog_offset - lobe_pinch.offset_ref) < 3.0 * e0.cog_offset_std

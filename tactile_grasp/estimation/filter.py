@@ -41,6 +41,24 @@ estimates lost its trust), while a contact the pose model does not explain can g
 two precise, contradictory readings whose mean the covariance alone calls trusted: a pinch of the
 hex key 35 mm from its COG, its bend in the second pad, read -15.8° and -43.4° on
 ideal frames (truth -15°), fused -29.6° ± 0.14°.
+
+Saturated taxels: a reading clipped at the pad's range (0.5 N normal, 0.25 N shear
+per taxel on ``fingertip_16x16``) is filled in from the contact's symmetry as a dead
+taxel is (:mod:`.measure`, step 3), but the fill's error is not honest in the
+covariance when much of the contact rests on it: with 2 % noise, taxels near full
+scale clip in some frames only, whole bands at one distance from the line are blanked
+and the fill extrapolates. So the estimate is not trusted ("saturated taxels: ...")
+while, for any pad, the mean over its fused frames (since :meth:`ObjectFilter.reset`;
+a re-grasp's :meth:`~ObjectFilter.shift` keeps them, as it keeps their state) of the
+share of its contact's normal force on saturated taxels
+(``PoseObservation.saturated_load``) exceeds ``trust_saturated_load``
+(``SATURATED_LOAD_MAX`` = 15 %). The frames are fused (a pinch at 12 N clips every
+frame: rejecting them leaves no estimate). Measured on a Torx-key lobe pinch 10 to
+30 mm off its COG, default faults: at 12 N the pads' shares are 17-27 % and the COG
+offset errors +5.2, -6.8, -2.2, -0.7 mm (z +5.6, -3.9, -2.5, -0.8; three of them were
+trusted), at 11 N a share of 18 % read +4.1 mm (z 4.1); the Torx pinches of ``eval
+pose`` whose noise clips a few taxels (seeds 1-3) carry at most 9 %, within their
+standard deviations, and stay trusted. A hold that clips no taxel is untouched.
 """
 
 from __future__ import annotations
@@ -56,7 +74,12 @@ from ..exceptions import InputError, OutOfRangeError
 from .measure import fast_new
 from .pose import PoseObservation
 
-__all__ = ["Rejection", "ObjectEstimate", "ObjectFilter", "WHITE_FLOOR"]
+__all__ = ["Rejection", "ObjectEstimate", "ObjectFilter", "WHITE_FLOOR", "SATURATED_LOAD_MAX"]
+
+#: Largest mean share of a pad's contact normal force on saturated (clipped, filled-in)
+#: taxels over its fused frames with which the estimate can be trusted [-] (module
+#: docstring, Trust)
+SATURATED_LOAD_MAX = 0.15
 
 #: Floor on the white (per-frame) standard deviations ``(tilt [rad], offset [m])``: 1
 #: µrad and 0.1 µm, the numerics of one frame. Without it noise-free frames (a
@@ -171,6 +194,9 @@ class ObjectFilter:
             :meth:`~.estimator.PinchEstimator.set_class` sets it from the catalogue;
             a pad over the end of a screwdriver's handle gave 0.49 m of a 0.255 m
             tool, tilted 89 deg instead of 10, with a standard error of 0.2 mm).
+        trust_saturated_load: largest mean share of a pad's contact normal force on
+            saturated (clipped, filled-in) taxels over its fused frames for trust [-]
+            (module docstring, Trust; ``SATURATED_LOAD_MAX``).
     """
 
     def __init__(
@@ -185,6 +211,7 @@ class ObjectFilter:
         trust_offset_std: float = 1e-3,
         slip_quarantine: int = 3,
         max_offset: float = math.inf,
+        trust_saturated_load: float = SATURATED_LOAD_MAX,
     ):
         self.class_name = class_name
         self.max_offset = (
@@ -203,6 +230,7 @@ class ObjectFilter:
         self.trust_tilt_std = check_positive("trust_tilt_std", trust_tilt_std, "rad")
         self.trust_offset_std = check_positive("trust_offset_std", trust_offset_std, "m")
         self.slip_quarantine = int(slip_quarantine)
+        self.trust_saturated_load = check_nonnegative("trust_saturated_load", trust_saturated_load)
         self.reset()
 
     def reset(self) -> None:
@@ -214,8 +242,9 @@ class ObjectFilter:
         self._rejections: list[Rejection] = []
         self._since_slip = 10**9
         self._slipping = False
-        # pad -> [x0, x1, P00, P01, P11, n fused, B̄00, B̄01, B̄11] (B̄ the mean static
-        # covariance; plain floats: the update is scalar arithmetic)
+        # pad -> [x0, x1, P00, P01, P11, n fused, B̄00, B̄01, B̄11, s̄, k̄] (B̄ the mean
+        # static covariance, s̄ the mean saturated load share, k̄ the mean count of
+        # saturated taxels; plain floats: the update is scalar arithmetic)
         self._pads: dict[int, list] = {}
 
     # ------------------------------------------------------------------------------
@@ -296,6 +325,9 @@ class ObjectFilter:
             st[6] += (b00 - st[6]) / n
             st[7] += (b01 - st[7]) / n
             st[8] += (b11 - st[8]) / n
+        # running means of the frames' saturated load share and taxel count (Trust)
+        st[9] += (observation.saturated_load - st[9]) / n
+        st[10] += (observation.n_saturated - st[10]) / n
         self._pads[key] = st
         if self.n_frames == 0 or not math.isfinite(self.axis_angle):
             self.axis_angle = observation.axis_angle
@@ -306,9 +338,22 @@ class ObjectFilter:
         return True
 
     def _new_pad(self) -> list:
-        """State of a pad without observations: ``[x0, x1, P00, P01, P11, n, B̄00, B̄01, B̄11]``."""
+        """State of a pad without observations:
+        ``[x0, x1, P00, P01, P11, n, B̄00, B̄01, B̄11, s̄, k̄]``."""
         p = self._p0
-        return [0.0, 0.0, float(p[0, 0]), float(p[0, 1]), float(p[1, 1]), 0, 0.0, 0.0, 0.0]
+        return [
+            0.0,
+            0.0,
+            float(p[0, 0]),
+            float(p[0, 1]),
+            float(p[1, 1]),
+            0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ]
 
     def mark_stable(self) -> None:
         """Count a slip-free frame towards the quarantine without fusing it."""
@@ -400,6 +445,15 @@ class ObjectFilter:
             return False, f"{self.n_frames} of {self.min_frames} frames fused"
         if self._since_slip < self.slip_quarantine:
             return False, f"slip {self._since_slip} frame(s) ago"
+        worst = max(((st[9], pad) for pad, st in self._pads.items() if st[5] > 0), default=(0.0, 0))
+        if not worst[0] <= self.trust_saturated_load:
+            st = self._pads[worst[1]]
+            return False, (
+                f"saturated taxels: {100 * st[9]:.0f} % of pad {worst[1]}'s normal force on "
+                f"clipped (filled-in) taxels, {st[10]:.1f} a frame over its {st[5]} fused "
+                f"frames (> {100 * self.trust_saturated_load:.0f} %: the fills' error is "
+                "not in the covariance)"
+            )
         ts = math.sqrt(c00)
         os_ = math.sqrt(c11)
         if ts > self.trust_tilt_std:

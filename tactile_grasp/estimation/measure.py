@@ -546,6 +546,10 @@ class ContactMeasurement:
             clipped at the pad's range), measured as invalid (filled in, their fill
             error in the static uncertainty; counted in ``n_imputed`` and
             ``valid_fraction`` too) [-]. A force array records none.
+        saturated_load: the share of the strip's normal force ``normal_force`` that
+            its saturated taxels carry, as filled in [-] (0 without any): how much of
+            the contact rests on values that were not read. The estimate's trust
+            depends on it (:mod:`.filter`, "Trust").
     """
 
     axis_angle: float
@@ -573,6 +577,7 @@ class ContactMeasurement:
     pivot_torsion_bias_std: float = float("nan")
     grip_referenced: bool = False
     n_saturated: int = 0
+    saturated_load: float = 0.0
 
     @property
     def axis(self) -> np.ndarray:
@@ -1316,14 +1321,14 @@ def _measure_batch(
                 scale,
                 axis,
                 sums,
-                0 if sats[j] is None else int(np.count_nonzero(sats[j])),
+                sats[j],
             )  # fmt: skip
         )
     return res
 
 
 def _result(
-    Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums, n_saturated=0
+    Fj, filled, t, stamp, noise, n_valid, g, scale, axis, sums, sat=None
 ) -> ContactMeasurement:
     """The :class:`ContactMeasurement` of one frame from its sums (steps 4-6).
 
@@ -1380,6 +1385,15 @@ def _result(
     var_Mp = sig_t * sig_t * max(rp2, 0.0)
     var_P += 0.0 if t is None else var_Mp / t.shear_frames
     rows, cols = g.rows, g.cols
+    n_saturated, sat_load = 0, 0.0
+    if sat is not None:
+        # the share of the strip's normal force that its saturated taxels carry, as
+        # filled in (the fills' own share: what the measurement did not read)
+        n_saturated = int(np.count_nonzero(sat))
+        on = sat & strip
+        if Fn > 0.0 and on.any():
+            fn = Fj[2][on]
+            sat_load = float(fn[fn > 0.0].sum()) / Fn
     return fast_new(
         ContactMeasurement,
         {
@@ -1407,7 +1421,8 @@ def _result(
             "pivot_torsion_std": math.sqrt(var_Mp) * scale,
             "pivot_torsion_bias_std": math.sqrt(var_P) * scale,
             "grip_referenced": t is not None and t.grip is not None,
-            "n_saturated": int(n_saturated),
+            "n_saturated": n_saturated,
+            "saturated_load": sat_load,
         },
     )
 

@@ -156,6 +156,11 @@ class PoseObservation:
         load_source: ``"catalogue"`` (m·g/n) or ``"measured"``.
         gravity_source: ``"pose"`` or ``"shear"``.
         timestamp: frame time [s].
+        n_saturated: the measurement's saturated (clipped, filled-in) taxels [-]
+            (``ContactMeasurement.n_saturated``).
+        saturated_load: the share of the contact's normal force on them [-]
+            (``ContactMeasurement.saturated_load``): the filter does not trust an
+            estimate whose frames rest on them (:mod:`.filter`, "Trust").
     """
 
     tilt: float
@@ -167,6 +172,8 @@ class PoseObservation:
     gravity_source: str
     timestamp: float = 0.0
     bias_covariance: np.ndarray | None = None
+    n_saturated: int = 0
+    saturated_load: float = 0.0
 
     @property
     def vector(self) -> np.ndarray:
@@ -316,5 +323,7 @@ def observe_pad(
             "gravity_source": gravity_source,
             "timestamp": m.timestamp,
             "bias_covariance": np.array([[bias_tilt, 0.0], [0.0, bias_s]]),
+            "n_saturated": m.n_saturated,
+            "saturated_load": m.saturated_load,
         },
     )
