@@ -35,6 +35,7 @@ import numpy as np
 
 from .._checks import check_pitch, check_range
 from ..exceptions import InputError, NonFiniteError, ShapeError, UnknownNameError
+from ..sensor.frame import clipped_taxels
 from . import _segment_kernels as _sk
 from .edges import Edges, find_edges
 from .segment import (
@@ -66,6 +67,13 @@ class Perception:
             ``"one face"`` when the frame was segmented as a narrow ridge, ``"valley"``
             when it was split as a valley between two lobes, ``""`` when the direction
             rules segmented it.
+        n_saturated: the frame's saturated taxels, clipped at the pad's range
+            (:func:`tactile_grasp.sensor.frame.clipped_taxels`: a measured
+            ``TactileFrame``'s ``saturated``) [-]; 0 for a force array, which records
+            none. Their readings are lower bounds of the force: the summaries take
+            them as read (the estimators' measurement fills them in,
+            :mod:`tactile_grasp.estimation.measure`).
+        n_saturated_contact: those of them in the contact (``labels >= 0``) [-].
     """
 
     segmentation: Segmentation
@@ -73,6 +81,8 @@ class Perception:
     surfaces: tuple[ContactSummary, ...]
     contact: ContactSummary | None
     ridge: str = ""
+    n_saturated: int = 0
+    n_saturated_contact: int = 0
 
     @property
     def in_contact(self) -> bool:
@@ -87,13 +97,22 @@ class Perception:
         raise AttributeError(name)
 
 
-def _lazy(seg: Segmentation, surfaces, contact, ridge: str = "") -> Perception:
-    """A :class:`Perception` whose ``edges`` are found on first access."""
+def _lazy(
+    seg: Segmentation, surfaces, contact, ridge: str = "", sat: np.ndarray | None = None
+) -> Perception:
+    """A :class:`Perception` whose ``edges`` are found on first access (``sat``: the
+    frame's clipped taxels or None)."""
     out = object.__new__(Perception)
     object.__setattr__(out, "segmentation", seg)
     object.__setattr__(out, "surfaces", surfaces)
     object.__setattr__(out, "contact", contact)
     object.__setattr__(out, "ridge", ridge)
+    n = n_on = 0
+    if sat is not None:
+        n = int(np.count_nonzero(sat))
+        n_on = int(np.count_nonzero(sat & (seg.labels >= 0)))
+    object.__setattr__(out, "n_saturated", n)
+    object.__setattr__(out, "n_saturated_contact", n_on)
     return out
 
 
@@ -445,7 +464,9 @@ def perceive(
         **segment_options: passed to :func:`segment_surfaces` (thresholds, angles).
 
     Returns:
-        A :class:`Perception`; its ``edges`` are computed on first access.
+        A :class:`Perception`; its ``edges`` are computed on first access; a
+        ``TactileFrame``'s saturated (clipped) taxels are counted
+        (``Perception.n_saturated``), not filled in.
 
     Raises:
         UnknownNameError: a ``segment_options`` name :func:`segment_surfaces` lacks.
@@ -461,7 +482,9 @@ def perceive(
             if k not in known:  # a TypeError from deep inside before
                 raise UnknownNameError("segment_options", k, list(known))
     forces = getattr(frame, "forces", None)
+    sat = None
     if forces is not None:
+        sat = clipped_taxels(frame)
         pitch = frame.pad.pitch
         if rim_inset is None:
             rim_inset = rim_inset_of(frame.pad)
@@ -487,4 +510,4 @@ def perceive(
         if ctx is not None and seg.n_surfaces == 1 and ctx[2] >= PRISM_ELONGATION:
             seg = prism_normals(seg, _axis_angle(ctx))
     surfaces, contact = summarize_all(seg)
-    return _lazy(seg, surfaces, contact, verdict)
+    return _lazy(seg, surfaces, contact, verdict, sat)
