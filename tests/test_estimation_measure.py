@@ -802,6 +802,29 @@ def test_a_wide_grip_contact_sums_the_hold_wrench_over_all_of_it():
     assert line.grip_half_width < 3.0  # a line's grip contact keeps its strip rule
 
 
+def test_grip_half_width_of_an_empty_grip_contact_is_nan():
+    """A Tare built with a grip reference whose contact holds no taxel: its half-width
+    is NaN, as without a contact (numpy's zero-size max raised a ValueError), and a
+    hold measured against it reads as against the unloaded tare."""
+    base = _flat_tare()
+    tare = Tare(
+        offset=base.offset,
+        noise_std=base.noise_std,
+        n_frames=base.n_frames,
+        grip=np.zeros((16, 16, 2)),
+        grip_frames=3,
+        grip_contact=np.zeros((16, 16), bool),
+        grip_load=np.zeros((16, 16)),
+    )
+    assert np.isnan(tare.grip_half_width)
+    assert np.isnan(base.grip_half_width)
+    hold = _conforming_frame(angle=0.4, u=(0.004, -0.002), omega=0.3, slope=1.5)
+    m = measure_contact(hold, tare, pitch=PITCH)
+    plain = measure_contact(hold, base, pitch=PITCH)
+    assert not m.grip_referenced
+    assert m.torsion_origin == pytest.approx(plain.torsion_origin, rel=1e-12)
+
+
 def test_far_noise_in_the_grip_does_not_widen_the_wrench_strip(monkeypatch):
     import tactile_grasp.estimation.measure as M
 

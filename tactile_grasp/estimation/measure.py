@@ -363,13 +363,14 @@ class Tare:
     @property
     def grip_half_width(self) -> float:
         """Half-width [taxel pitches] of the narrowest band holding ``grip_contact``
-        (over directions in 1° steps; cached; NaN without one): from
+        (over directions in 1° steps; cached; NaN without one, or with no taxel in
+        it): from
         ``AXIS_GRADIENT_HALF`` on, the grip's contact is wide and a hold's wrench is
         summed over all of it (module docstring, step 7)."""
         h = self.__dict__.get("_grip_half_width")
         if h is None:
             h = math.nan
-            if self.grip_contact is not None:
+            if self.grip_contact is not None and self.grip_contact.any():
                 r, c = np.nonzero(self.grip_contact)
                 a = np.deg2rad(np.arange(180.0))[:, None]
                 e = np.cos(a) * r - np.sin(a) * c  # across a line at each angle
