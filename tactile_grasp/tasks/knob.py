@@ -741,8 +741,10 @@ class KnobGraspEstimator:
     def unload_target(self, q: np.ndarray, estimate: KnobEstimate) -> np.ndarray:
         """Joint target of one unloading step before a re-grasp: the pinch turned
         about the estimated axis by :func:`unload_angle` (the stick law at the last
-        fused normal force; the turn's direction, the sign of the task's target less
-        ``estimate.turned``). Repeat until :meth:`unloaded` (a few steps), then let
+        fused normal force; the unloading's direction, set by the grasp's first such
+        step: the turn's, the sign of the task's target less ``estimate.turned``, or
+        back where the pads push the knob the way of the turn, :meth:`_unload_direction`).
+        Repeat until :meth:`unloaded` (a few steps), then let
         go. An estimate of a step without fused frames (``estimate.fused`` False)
         gives ``q`` itself: its torque predates the last unloading step, and that
         step taken again overshot (pads read at alternate ticks rocked the torque
