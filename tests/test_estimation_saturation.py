@@ -197,3 +197,31 @@ def test_a_noisy_saturated_pinch_is_not_trusted(lobe_pinch):
     )
     assert e0.trusted
     assert abs(e0.cog_offset - lobe_pinch.offset_ref) < 3.0 * e0.cog_offset_std
+
+
+def test_a_clipping_sensors_frames_saved_as_a_bare_array_keep_their_clipped_taxels(
+    lobe_pinch, tmp_path
+):
+    """A bare .npy array was flagged saturated only beyond the pad's range, so the
+    readings a clipping sensor gives at its full scale (lower bounds of the force)
+    loaded as values: the measurement took them so. At the range they now count as
+    saturated, and a loaded frame is measured as the sensor's own."""
+    from tactile_grasp.sensor.recording import load_frames
+
+    fr = lobe_pinch.frames[0]
+    hold = TactileSensor(fr.pad, "none", seed=1).read(fr, timestamp=1.0)
+    assert hold.saturated.sum() == 8
+    path = tmp_path / "hold.npy"
+    np.save(path, hold.forces)
+    (loaded,) = load_frames(path, pad=fr.pad)
+    np.testing.assert_array_equal(loaded.saturated, hold.saturated)
+    np.testing.assert_array_equal(clipped_taxels(loaded), hold.saturated)
+    # the reading just under the full scale is a value
+    under = hold.forces.copy()
+    under[hold.saturated, 2] = np.minimum(under[hold.saturated, 2], 0.999 * fr.pad.normal_range)
+    under[..., :2] = np.clip(
+        under[..., :2], -0.999 * fr.pad.shear_range, 0.999 * fr.pad.shear_range
+    )
+    np.save(path, under)
+    (loaded,) = load_frames(path, pad=fr.pad)
+    assert not loaded.saturated.any() and clipped_taxels(loaded) is None

@@ -23,7 +23,10 @@ this package's convention: CONTRIBUTING.md, :mod:`.frame`) loads too, with its p
 named (``pad=``) and, for several frames, their period (``period=``; without it every
 frame has timestamp 0, which is fine for perception but not for a closed loop). Its
 frames are taken at 293.15 K, as measured readings (``measured=True``), saturated where
-a force exceeds the pad's per-taxel range.
+a force reaches the pad's per-taxel range (``SATURATION_SHARE`` of it or more: a sensor
+that clips reads its full scale there, a lower bound of the force, which the estimators
+fill in, :func:`~.frame.clipped_taxels`; a reading beyond the range is beyond what the
+pad is stated to measure, and counts so too).
 
 Loading checks what a reading must be (:func:`~.frame.check_reading`: a force beyond
 ten times the pad's range is no reading in N, e.g. a frame in mN; a contact with its
@@ -66,6 +69,12 @@ _UNITS = {"forces": "N", "timestamps": "s", "temperatures": "K"}
 #: the temperature a bare array's frames are given [K] (it carries none)
 _ROOM = 293.15
 _ARRAYS = ("forces", "timestamps", "temperatures", "saturated", "measured")
+
+
+#: a bare array's taxel reading at least this share of the pad's range is taken as
+#: saturated [-]: a clipping sensor's full scale, within a float's rounding of a gain
+#: applied after the clip
+SATURATION_SHARE = 1.0 - 1e-9
 
 
 def _json_value(value: Any):
@@ -388,8 +397,12 @@ def load_frames(
     if forces.dtype.kind == "f":
         forces = forces.astype(float, copy=False)
     with np.errstate(invalid="ignore"):  # a bare array carries no flags: the range test's
-        saturated = (np.abs(forces[..., :2]) > want.shear_range).any(axis=-1) | (
-            np.abs(forces[..., 2]) > want.normal_range
+        # (at the full scale: a clipping sensor's reading there is a lower bound; only
+        # beyond it, a device clipped at exactly 0.5 N went unflagged and its readings
+        # were measured as values, 3 mm short on a 12 N Torx pinch)
+        lim = SATURATION_SHARE
+        saturated = (np.abs(forces[..., :2]) >= lim * want.shear_range).any(axis=-1) | (
+            np.abs(forces[..., 2]) >= lim * want.normal_range
         )
     arrays = {
         "forces": forces,
