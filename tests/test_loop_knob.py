@@ -1003,3 +1003,17 @@ def test_a_reset_knob_estimator_forgets_the_last_normal_force():
     z = np.zeros(3)
     est = KnobEstimate(0.0, 3, z, np.full(2, 1e-5), z[:2], 0.1, 0.02, 0.0, z, mass=0.05)
     np.testing.assert_array_equal(used.unload_target(HOME_Q, est), fresh.unload_target(HOME_Q, est))
+
+
+def test_the_unloading_direction_is_back_only_while_the_pads_push_the_turn_on():
+    """One rule for the trial loop and the GraspPlanner path (``unload_direction``):
+    back while the pads push the knob the way of the turn beyond the unloaded band,
+    else the turn's way (a braking torque, or one already inside the band)."""
+    from tactile_grasp.tasks.knob import UNLOADED_TORQUE, unload_direction
+
+    small = 0.5 * UNLOADED_TORQUE
+    for turn in (1.0, -1.0):
+        assert unload_direction(turn * 10 * UNLOADED_TORQUE, turn) == -turn
+        assert unload_direction(turn * small, turn) == turn
+        assert unload_direction(-turn * 10 * UNLOADED_TORQUE, turn) == turn
+        assert unload_direction(0.0, turn) == turn

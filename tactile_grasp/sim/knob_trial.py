@@ -25,6 +25,7 @@ from ..tasks.knob import (
     regrasp_room,
     turn_target,
     unload_angle,
+    unload_direction,
     unloaded,
     wrist_yaw_range,
 )
@@ -241,16 +242,11 @@ def run_trial(
                 # dozen steps; let go loaded, it turns on unseen: 0.8 deg after 8 steps)
                 # (to a small torque the way the knob last turned: a braking one lets a
                 # knob past a detent's crest fall into the next detent once let go)
-                # (the knob let go keeps its angle when the pads' torque is small and
-                # the way it last moved: the way of the turn if the pads unload it by
-                # turning on; back if they unload it by turning back, the way it follows
-                # them down a detent: with a small torque the way of the turn that knob
-                # settled back by it, unseen, 0.1 deg a let-go on the catalogue knob)
+                # (the way the knob last moved: back where the pads unload it by
+                # turning back, unload_direction)
                 law = planner.law(planner.grip)
                 if unload_steps == 0:
-                    unload_dir = turn_dir
-                    if not unloaded(est.pad_torque, turn_dir) and est.pad_torque * turn_dir > 0:
-                        unload_dir = -turn_dir
+                    unload_dir = unload_direction(est.pad_torque, turn_dir)
                 dth = unload_angle(est.pad_torque, law, planner.radius, task.knob, unload_dir)
                 unload_steps += 1
                 if unloaded(est.pad_torque, unload_dir) or unload_steps > MAX_UNLOAD_STEPS:

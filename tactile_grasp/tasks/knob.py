@@ -117,6 +117,7 @@ __all__ = [
     "wrist_yaw_range",
     "regrasp_room",
     "unload_angle",
+    "unload_direction",
     "unloaded",
     "UNLOADED_TORQUE",
     "END_SLACK",
@@ -725,10 +726,7 @@ class KnobGraspEstimator:
         :func:`~tactile_grasp.sim.knob_trial.run_trial`)."""
         if self._unload_dir is not None:
             return self._unload_dir
-        d = 1.0 if self.task.target - estimate.turned >= 0.0 else -1.0
-        if not unloaded(estimate.pad_torque, d) and estimate.pad_torque * d > 0.0:
-            d = -d
-        return d
+        return unload_direction(estimate.pad_torque, self.task.target - estimate.turned)
 
     def keep_on_regrasp(self) -> None:
         """A re-grasp (:meth:`GraspPlanner.regrasp_done
@@ -883,6 +881,22 @@ def unloaded(pad_torque: float, direction: float) -> bool:
     """
     s = 1.0 if direction >= 0.0 else -1.0
     return 0.0 <= s * float(pad_torque) < UNLOADED_TORQUE
+
+
+def unload_direction(pad_torque: float, turn_direction: float) -> float:
+    """The direction the pads unload the knob in, ±1, at the first unloading step.
+
+    The turn's (the sign of ``turn_direction`` [rad]), unless the pads still push the
+    knob that way (their torque ``pad_torque`` [N m] beyond :func:`unloaded`'s band):
+    then back, as unloading turns the pinch back and the knob follows it down its
+    detent. Let go with a small torque the way of the turn there, the knob settled back
+    by it, unseen (0.09-0.12 deg a let-go on the catalogue knob); with a small one the
+    way it last moved it keeps its angle. Kept for the rest of the unloading.
+    """
+    d = 1.0 if turn_direction >= 0.0 else -1.0
+    if not unloaded(pad_torque, d) and pad_torque * d > 0.0:
+        return -d
+    return d
 
 
 def unload_angle(
