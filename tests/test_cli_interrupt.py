@@ -233,3 +233,49 @@ def test_a_stopped_dataset_run_names_the_shards_it_kept(tmp_path, monkeypatch):
         f"kept 2 of {len(shards)} shards in {out} (each complete; the same command resumes)"
     ]
     assert not list(out.glob("*.tmp-*"))
+
+
+_LIBRARY_SIGTERM = r"""
+import argparse, os, signal, sys, time
+from types import SimpleNamespace
+from tactile_grasp.commands import trial_flags
+from tactile_grasp.hand import Hand
+from tactile_grasp.objects import get_object
+
+hand, obj = Hand.load("pinch_gripper"), get_object("screwdriver")
+
+def run_trials(task, object_name, *, recorder, **kw):
+    recorder.start_trial("tool", obj.name, hand, obj)
+    recorder.record(0.0, q=hand.home())
+    os.kill(os.getpid(), signal.SIGTERM)  # a cancelled job, in the middle of a trial
+    time.sleep(5.0)
+    print("not stopped", flush=True)
+
+trial_flags.run_trials = run_trials
+parser = argparse.ArgumentParser()
+trial_flags.add_trial_arguments(parser)
+args = parser.parse_args(["tool", "--export-html", sys.argv[1], "--no-progress"])
+try:
+    trial_flags.run_from_args(args)
+except KeyboardInterrupt as exc:
+    print(type(exc).__name__, flush=True)
+    sys.exit(3)
+"""
+
+
+def test_a_sigterm_in_run_from_args_as_a_library_unwinds_and_leaves_no_page(tmp_path):
+    """``run_from_args`` called as a library (no CLI around it) turned a SIGTERM into a
+    clean exit only with the live viewer (its own handler, a copy of the CLI's);
+    with ``--export-html`` alone the process died at once. It now unwinds as Ctrl-C
+    does: the unfinished trial's page is dropped and the interrupt reaches the caller."""
+    html = tmp_path / "run.html"
+    proc = subprocess.run(
+        [sys.executable, "-c", _LIBRARY_SIGTERM, str(html)],
+        cwd=tmp_path,
+        env=_env(),
+        capture_output=True,
+        timeout=120,
+    )
+    assert proc.returncode == 3, proc.stderr.decode()[-2000:]
+    assert proc.stdout.decode().split() == ["Terminated"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

@@ -4,9 +4,6 @@ scripts in ``scenarios/`` (top floor: it may open the viewer from :mod:`tactile_
 
 from __future__ import annotations
 
-import contextlib
-import signal
-import threading
 from pathlib import Path
 
 from tactile_grasp.sim.trial import FAULT_PRESETS, TASKS, RunSummary, run_trials
@@ -124,8 +121,13 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
 
         frame_recorder = FrameRecorder(frames_dir)
         recorder = TeeRecorder(viewer, frame_recorder)
+    from ._interrupt import stoppable
+
     try:
-        with _terminated_as_exit(args.meshcat):
+        # a SIGTERM (``timeout``, a cancelled job) unwinds the run as Ctrl-C does, so the
+        # recorder drops an unfinished trial's page and stops its meshcat-server (left
+        # running, orphaned, on its port by Python's default); called as a library too
+        with stoppable():
             return run_trials(
                 task,
                 getattr(args, "object", None),
@@ -150,31 +152,6 @@ def run_from_args(args, task: str | None = None) -> RunSummary:
     finally:
         if recorder is not None:
             recorder.close()
-
-
-@contextlib.contextmanager
-def _terminated_as_exit(live: bool):
-    """With the live viewer, a SIGTERM (``timeout``, a cancelled job) ends the run as a
-    ``SystemExit(143)``, so that the recorder is closed and its meshcat-server stopped:
-    Python's default for SIGTERM ends the process at once and left the server running,
-    orphaned, on its port. Only where SIGTERM still has its default handler, in the main
-    thread; the handler is put back afterwards."""
-    if (
-        not live
-        or threading.current_thread() is not threading.main_thread()
-        or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
-    ):
-        yield
-        return
-
-    def stop(signum, frame):
-        raise SystemExit(128 + signum)
-
-    signal.signal(signal.SIGTERM, stop)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _detent_deg() -> float:
