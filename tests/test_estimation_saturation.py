@@ -7,29 +7,12 @@ import numpy as np
 import pytest
 
 from tactile_grasp.estimation import ObjectFilter, PoseObservation, Tare, measure_contact
-from tactile_grasp.estimation.evaluate import build_scene, run_hold
+from tactile_grasp.estimation.evaluate import run_hold
 from tactile_grasp.estimation.filter import SATURATED_LOAD_MAX
 from tactile_grasp.estimation.pose import observe_pad
 from tactile_grasp.objects import get_object
-from tactile_grasp.sensor import FAULT_PRESETS, FaultConfig, PadSimulator, TactileSensor
+from tactile_grasp.sensor import FAULT_PRESETS, FaultConfig, TactileSensor
 from tactile_grasp.sensor.frame import clipped_taxels
-
-
-@pytest.fixture(scope="module")
-def lobe_pinch():
-    """The Torx key pinched on a lobe at 12 N, 20 mm from its COG: 8 taxels of each
-    pad's ideal hold frame exceed the 16 x 16 pad's range (0.5 N normal, 0.25 N
-    shear: the crest's pressure and the flanks' conforming shear)."""
-    sim = PadSimulator("fingertip_16x16")
-    return build_scene(
-        "star_key",
-        surface="long_arm_lobe",
-        offset=-0.02,
-        tilt=-0.3,
-        gravity_angle=-2.0,
-        normal_force=12.0,
-        simulator=sim,
-    )
 
 
 def _pad_cog(scene, saturation: bool, as_array: bool = False):

@@ -3,25 +3,15 @@
 import numpy as np
 import pytest
 
-from tactile_grasp.estimation.evaluate import build_scene
 from tactile_grasp.perception import perceive
-from tactile_grasp.sensor import FaultConfig, PadSimulator, TactileSensor
+from tactile_grasp.sensor import FaultConfig, TactileSensor
 
 
 @pytest.fixture(scope="module")
-def lobe():
-    """The Torx key pinched on a lobe at 12 N: 8 taxels of pad 0's ideal frame exceed
-    the 16 x 16 pad's range (0.5 N normal, 0.25 N shear), in the contact."""
-    sc = build_scene(
-        "star_key",
-        surface="long_arm_lobe",
-        offset=-0.02,
-        tilt=-0.3,
-        gravity_angle=-2.0,
-        normal_force=12.0,
-        simulator=PadSimulator("fingertip_16x16"),
-    )
-    return sc.frames[0]
+def lobe(lobe_pinch):
+    """Pad 0's ideal hold frame of the lobe pinch: its 8 taxels beyond the range lie in
+    the contact."""
+    return lobe_pinch.frames[0]
 
 
 def test_perceive_counts_the_clipped_taxels_of_a_measured_frame(lobe):
