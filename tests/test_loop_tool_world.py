@@ -256,3 +256,48 @@ def test_a_grasp_whose_pads_reach_past_the_surface_end_is_said(hand):
         warnings.simplefilter("error")
         world.place(hi - 0.0061, 0.1)  # 1.9 mm past the end: a taxel or two
         world.place(lo + 0.0061, 0.1)
+
+
+def test_the_pads_torsion_balances_gravity_about_the_patches(hand):
+    """After a re-grasp the pad centres lie off the tool axis (its execution error);
+    with the fingers square to a tool tilted against gravity that offset has a lever
+    arm about the pinch axis. The pads' torsion is gravity's moment about the pinch
+    axis through the contact patches (their centres of pressure, from the frames),
+    not through the pad centres: taken there, 0.5 mm off the axis at 30 deg, the
+    screwdriver's 0.5 mm lever arm read 0.3 mm off from an ideal sensor."""
+    g, tilt, delta = 9.80665, np.deg2rad(30.0), 5e-4
+    probe = PinchWorld(hand, "screwdriver")
+    probe.place(-5e-4, 0.0)
+    finger = probe.hand.pad_poses(probe.q)[probe.pads[0]].rotation[:, 0]
+    h = probe.axis_in_hand()  # the tool across the fingers, square to them
+    gravity = g * (math.cos(tilt) * finger + math.sin(tilt) * h)
+    world = PinchWorld(hand, "screwdriver", gravity_in_hand=gravity, execution_error=0.0)
+    world.place(-5e-4, 0.0)
+    q = world.q.copy()
+    q[:3] += delta * finger  # the wrist's translation, hand base frame
+    assert world.regrasp(q)["closed"]
+    centre = world.grasp_centre()
+    ws = world.step(3.0, support=0.0)
+    assert not (ws.pivoted or ws.slipped or ws.dropped)
+    poses = world.hand.pad_poses(world.q)
+    cops = []
+    for pad in world.pads:
+        fr, tp, rot = ws.frames[pad], world.tactile_pads[pad], poses[pad].rotation
+        ri, ci = np.divmod(np.arange(tp.rows * tp.cols), tp.cols)
+        xy = np.stack(
+            [(ci - 0.5 * (tp.cols - 1)) * tp.pitch, (ri - 0.5 * (tp.rows - 1)) * tp.pitch]
+        )
+        fn = fr.forces[..., 2].ravel()
+        cops.append(poses[pad].position + rot[:, :2] @ (xy @ fn / fn.sum()))
+    c = 0.5 * (cops[0] + cops[1])
+    e = world.pinch_axis()
+    assert float((centre - c) @ finger) == pytest.approx(delta, abs=2e-5)  # pads off the axis
+    _, m_e = _pad_loads(world, ws)
+    w = world.mass * world.gravity
+    expected = float(np.cross(world.cog_in_hand() - c, w) @ e)
+    about_pads = float(np.cross(world.cog_in_hand() - centre, w) @ e)
+    assert abs(expected - about_pads) == pytest.approx(
+        world.mass * g * delta * math.sin(tilt), rel=0.02
+    )
+    assert m_e == pytest.approx(expected, abs=0.03 * abs(expected - about_pads))
+    np.testing.assert_allclose(world.contact_centre(), c, atol=3e-5)

@@ -18,7 +18,8 @@ Model (SI units, hand base frame, gravity ``g`` known in that frame):
   carries during a lift (fraction ``support`` of the weight), plus a disturbance
   (force at the COG and torque, hand frame). In equilibrium the pads carry it,
   shared equally: each pad gets half the tangential load (in its plane) and half the
-  moment about the pinch axis ``e`` as torsion about its normal; the load along
+  moment about the pinch axis ``e`` through the contact (the tool axis' point between
+  the pads, :meth:`PinchWorld.contact_centre`) as torsion about its normal; the load along
   ``e`` changes the two normal forces by ``∓ W_e / 2``. Moments about axes in the pad
   plane are carried by the pressure distribution and not modelled.
 * **Friction (Coulomb with torsion).** Each pad's frame comes from the brush stick-slip
@@ -282,6 +283,33 @@ class PinchWorld:
         poses = self.hand.pad_poses(self.q)
         return 0.5 * (poses[self.pads[0]].position + poses[self.pads[1]].position)
 
+    def contact_centre(self) -> np.ndarray:
+        """Where the pads touch the tool [m], hand frame: the mean over the pads of the
+        middle of the tool axis' chord across the pad's footprint (a symmetric
+        cross-section puts each patch along that chord; what lies past the contact
+        surface's ends, a handle's end, an L-key's bend, touches too). The pads' torsion balances gravity's moment about the pinch
+        axis through this point: the pad centres lie off the axis after a re-grasp
+        (its execution error, 0.3-0.7 mm), and where the fingers are turned square to
+        a tilted tool that offset has a lever arm about the pinch axis (the lever arm
+        read 0.3-0.6 mm off, the screwdriver at 31-38 deg, an ideal sensor)."""
+        a = self.axis_in_hand()
+        p0 = self.transform_object_to_hand[:3, 3]  # the axis passes through the origin
+        out = np.zeros(3)
+        for pad, pose in self.hand.pad_poses(self.q).items():
+            tp = self.tactile_pads[pad]
+            half = (0.5 * tp.cols * tp.pitch, 0.5 * tp.rows * tp.pitch)
+            # the axis p0 + l a across the footprint |x| <= hx, |y| <= hy (pad axes)
+            d = pose.rotation[:, :2].T @ a
+            r = pose.rotation[:, :2].T @ (p0 - pose.position)
+            l0, l1 = -math.inf, math.inf
+            for k in range(2):
+                if abs(d[k]) > 1e-12:
+                    ends = sorted(((-half[k] - r[k]) / d[k], (half[k] - r[k]) / d[k]))
+                    l0, l1 = max(l0, ends[0]), min(l1, ends[1])
+            lam = 0.5 * (l0 + l1) if l1 >= l0 else float((pose.position - p0) @ a)
+            out += p0 + lam * a
+        return out / len(self.pads)
+
     def cog_offset(self) -> float:
         """Signed COG position along the tool axis from the grasp centre's projection [m]."""
         return float((self.cog_in_hand() - self.grasp_centre()) @ self.axis_in_hand())
@@ -426,8 +454,8 @@ class PinchWorld:
         g = self.gravity
         weight = self.mass * g * (1.0 - self.support)
         f_ext = weight + disturbance_force
-        centre = self.grasp_centre()
-        r = self.cog_in_hand() - centre
+        # the moment about the contact, where the pads' loads act (contact_centre)
+        r = self.cog_in_hand() - self.contact_centre()
         m_ext = np.cross(r, f_ext) + disturbance_torque
         e = self.pinch_axis()
         poses = self.hand.pad_poses(self.q)
@@ -489,7 +517,7 @@ class PinchWorld:
 
     def _rotate_about_pinch(self, angle: float) -> None:
         e = self.pinch_axis()
-        c = self.grasp_centre()
+        c = self.contact_centre()  # the tool turns about its contact with the pads
         r = rotation_about(e, angle)
         t = self.transform_object_to_hand.copy()
         t[:3, :3] = r @ t[:3, :3]
@@ -500,7 +528,7 @@ class PinchWorld:
         """Pivot toward hanging until friction holds; returns the angle [rad]."""
         g = self.gravity
         e = self.pinch_axis()
-        r = self.cog_in_hand() - self.grasp_centre()
+        r = self.cog_in_hand() - self.contact_centre()
         m_e = float(np.cross(r, self.mass * g * (1 - self.support) + dist_f) @ e + dist_t @ e)
         # turn with the moment (d(r.g)/dangle = e.(r x g) = m_e / m: the COG goes down);
         # against it, the COG rose above the grasp point (34 mm for a screwdriver)
