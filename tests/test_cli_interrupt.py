@@ -199,10 +199,13 @@ def test_a_stopped_demo_names_the_files_it_kept_and_leaves_no_unfinished_page(
         recorder.record(0.0, hand.home())
         raise KeyboardInterrupt  # Ctrl-C in the first tool's first trial
 
-    monkeypatch.setattr(trial, "run_trials", run_trials)
     out = tmp_path / "demo"
+    # the parser first (it imports trial_flags, whose module-level run_trials would
+    # otherwise bind the stand-in below for every later test of the process)
+    args = build_parser().parse_args(["demo", "--out", str(out), "--no-progress"])
+    monkeypatch.setattr(trial, "run_trials", run_trials)
     with pytest.raises(KeyboardInterrupt) as info:
-        demo.run(build_parser().parse_args(["demo", "--out", str(out), "--no-progress"]))
+        demo.run(args)
     assert sorted(p.name for p in out.iterdir()) == ["button_press.png", "screwdriver_pinch.png"]
     assert info.value._tactile_grasp_kept == [
         f"kept {out / 'button_press.png'}, {out / 'screwdriver_pinch.png'} (complete)"
@@ -221,10 +224,10 @@ def test_a_stopped_dataset_run_names_the_shards_it_kept(tmp_path, monkeypatch):
         generate(spec, out, **{**kw, "max_shards": 2})
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(dataset, "generate_dataset", stopped)
     out = tmp_path / "ds"
     argv = ["dataset", "--out", str(out), "--objects", "button_round", "--step-mm", "4"]
     args = build_parser().parse_args([*argv, "--shard-size", "4", "--no-progress"])
+    monkeypatch.setattr(dataset, "generate_dataset", stopped)  # after the imports
     with pytest.raises(KeyboardInterrupt) as info:
         command.run(args)
     shards = read_manifest(out)["shards"]
