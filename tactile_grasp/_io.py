@@ -61,6 +61,19 @@ def write_atomically(path: Any, write: Callable[[Path], Any], *, sync_dir: bool 
     return p
 
 
+def save_npz(path: Any, **arrays: Any) -> Path:
+    """``np.savez_compressed`` of ``arrays`` to ``path`` as named (numpy adds ``.npz``
+    to any other name it is given as a path; a handle keeps it), atomically; returns
+    ``Path(path)``."""
+    import numpy as np
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+
+    return write_atomically(path, write)
+
+
 def save_figure(fig: Any, path: Any, **kwargs: Any) -> Path:
     """``fig.savefig(path, **kwargs)``, atomically; returns ``Path(path)``.
 

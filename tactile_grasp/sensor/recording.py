@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import write_atomically
+from .._io import save_npz
 from ..exceptions import InputError, ShapeError
 from .frame import TactileFrame, check_reading, reading_noise
 from .pad import TactilePad, get_pad
@@ -170,9 +170,7 @@ def save_frames(path: Any, frames: Any) -> Path:
     p.parent.mkdir(parents=True, exist_ok=True)
     # replaced in one step: no half-written file, and on a full disk none left, the
     # file named
-    return write_atomically(
-        p, lambda tmp: np.savez_compressed(tmp, header=np.array(json.dumps(header)), **arrays)
-    )
+    return save_npz(p, header=np.array(json.dumps(header)), **arrays)
 
 
 def _check_order(where: str, t: np.ndarray) -> None:

@@ -195,7 +195,7 @@ class FrameSet:
         one of single frames (its meta loses the ``"pickup"`` record)."""
         import json
 
-        from tactile_grasp._io import write_atomically
+        from tactile_grasp._io import save_npz
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -218,12 +218,7 @@ class FrameSet:
                 )
             ),
         )
-
-        def write(tmp: Path) -> None:
-            with open(tmp, "wb") as fh:  # a file object: the name is kept as it is
-                np.savez_compressed(fh, **arrays)
-
-        return write_atomically(path, write)
+        return save_npz(path, **arrays)
 
     @classmethod
     def load(cls, path) -> FrameSet:

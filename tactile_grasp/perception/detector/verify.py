@@ -284,20 +284,15 @@ class LineTable:
             "pad": self.pad,
             "meta": self.meta,
         }
-        from ..._io import write_atomically
+        from ..._io import save_npz
 
-        def write(tmp):
-            with open(tmp, "wb") as fh:  # a handle: numpy adds no .npz to the name
-                np.savez_compressed(
-                    fh,
-                    head=np.array(json.dumps(head)),
-                    g=self.g.astype(np.float16),
-                    border=self.border.astype(np.float16),
-                    g2=self.g2.astype(np.float16),
-                )
-
-        write_atomically(path, write)  # whole or not at all (a stopped or full-disk write)
-        return path
+        return save_npz(  # whole or not at all (a stopped or full-disk write)
+            path,
+            head=np.array(json.dumps(head)),
+            g=self.g.astype(np.float16),
+            border=self.border.astype(np.float16),
+            g2=self.g2.astype(np.float16),
+        )
 
     @classmethod
     def load(cls, path) -> LineTable:
