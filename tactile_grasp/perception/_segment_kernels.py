@@ -954,10 +954,12 @@ CHAIN_EDGE_OVERLAP = 1.0
 
 @njit(cache=True, error_model="numpy")
 def _distinct_groups(pc, px, py, pz, s2, merge_angle):
-    """Greedy grouping of pieces (strongest ``pz`` first) by the merge rule of
-    :func:`group_cores`: a piece joins the group closest in direction among those
-    within ``merge_angle`` plus three standard errors, or starts one. Returns the group
-    per piece (-1 for ``pc`` 0, not a piece) and the number of groups."""
+    """Greedy grouping of pieces (strongest ``pz`` first) by the angle test of
+    :func:`group_cores`' merge: a piece joins the group closest in direction among
+    those within ``merge_angle`` plus three standard errors, or starts one. Unlike that
+    merge, a group's direction is the sum of its pieces' (not its first one's) and no
+    touching or region test applies. Returns the group per piece (-1 for ``pc`` 0, not
+    a piece) and the number of groups."""
     m = pc.size
     grp = np.full(m, -1, dtype=np.intp)
     order = np.argsort(-pz, kind="mergesort")
