@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -283,19 +284,23 @@ class PinchWorld:
         poses = self.hand.pad_poses(self.q)
         return 0.5 * (poses[self.pads[0]].position + poses[self.pads[1]].position)
 
-    def contact_centre(self) -> np.ndarray:
+    def contact_centre(self, poses: Mapping[str, Any] | None = None) -> np.ndarray:
         """Where the pads touch the tool [m], hand frame: the mean over the pads of the
         middle of the tool axis' chord across the pad's footprint (a symmetric
         cross-section puts each patch along that chord; what lies past the contact
-        surface's ends, a handle's end, an L-key's bend, touches too). The pads' torsion balances gravity's moment about the pinch
-        axis through this point: the pad centres lie off the axis after a re-grasp
-        (its execution error, 0.3-0.7 mm), and where the fingers are turned square to
-        a tilted tool that offset has a lever arm about the pinch axis (the lever arm
-        read 0.3-0.6 mm off, the screwdriver at 31-38 deg, an ideal sensor)."""
+        surface's ends, a handle's end, an L-key's bend, touches too). The pads' torsion
+        balances gravity's moment about the pinch axis through this point: the pad
+        centres lie off the axis after a re-grasp (its execution error, 0.3-0.7 mm), and
+        where the fingers are turned square to a tilted tool that offset has a lever arm
+        about the pinch axis (the lever arm read 0.3-0.6 mm off, the screwdriver at
+        31-38 deg, an ideal sensor). ``poses``: the hand's pad poses at ``q`` when the
+        caller has them (otherwise computed)."""
         a = self.axis_in_hand()
         p0 = self.transform_object_to_hand[:3, 3]  # the axis passes through the origin
         out = np.zeros(3)
-        for pad, pose in self.hand.pad_poses(self.q).items():
+        poses = self.hand.pad_poses(self.q) if poses is None else poses  # (the caller's FK)
+        for pad in self.pads:
+            pose = poses[pad]
             tp = self.tactile_pads[pad]
             half = (0.5 * tp.cols * tp.pitch, 0.5 * tp.rows * tp.pitch)
             # the axis p0 + l a across the footprint |x| <= hx, |y| <= hy (pad axes)
@@ -454,11 +459,11 @@ class PinchWorld:
         g = self.gravity
         weight = self.mass * g * (1.0 - self.support)
         f_ext = weight + disturbance_force
+        poses = self.hand.pad_poses(self.q)
         # the moment about the contact, where the pads' loads act (contact_centre)
-        r = self.cog_in_hand() - self.contact_centre()
+        r = self.cog_in_hand() - self.contact_centre(poses)
         m_ext = np.cross(r, f_ext) + disturbance_torque
         e = self.pinch_axis()
-        poses = self.hand.pad_poses(self.q)
         out = {}
         for i, pad in enumerate(self.pads):
             rot = poses[pad].rotation
