@@ -69,11 +69,15 @@ class Perception:
             rules segmented it.
         n_saturated: the frame's saturated taxels, clipped at the pad's range
             (:func:`tactile_grasp.sensor.frame.clipped_taxels`: a measured
-            ``TactileFrame``'s ``saturated``) [-]; 0 for a force array, which records
-            none. Their readings are lower bounds of the force: the summaries take
-            them as read (the estimators' measurement fills them in,
+            ``TactileFrame``'s ``saturated``, or the ``saturated`` given beside an
+            array) [-]; 0 for a force array without it. Their readings are lower
+            bounds of the force: the summaries take them as read (the pad-frame
+            estimators' measurement fills them in,
             :mod:`tactile_grasp.estimation.measure`).
         n_saturated_contact: those of them in the contact (``labels >= 0``) [-].
+        saturated: (rows, cols) bool, those taxels (read-only), or None without any
+            (the hand-frame estimator counts them,
+            :class:`~tactile_grasp.estimation.LeverArmEstimator`).
     """
 
     segmentation: Segmentation
@@ -83,6 +87,7 @@ class Perception:
     ridge: str = ""
     n_saturated: int = 0
     n_saturated_contact: int = 0
+    saturated: np.ndarray | None = None
 
     @property
     def in_contact(self) -> bool:
@@ -111,8 +116,14 @@ def _lazy(
     if sat is not None:
         n = int(np.count_nonzero(sat))
         n_on = int(np.count_nonzero(sat & (seg.labels >= 0)))
+    if not n:
+        sat = None
+    elif sat.flags.writeable:
+        sat = sat.copy()
+        sat.setflags(write=False)
     object.__setattr__(out, "n_saturated", n)
     object.__setattr__(out, "n_saturated_contact", n_on)
+    object.__setattr__(out, "saturated", sat)
     return out
 
 
@@ -426,6 +437,16 @@ def _crosstalk_steps(c: float) -> int:
     return max(1, math.ceil(math.log(CROSSTALK_TOL) / math.log(4.0 * c)) - 1)
 
 
+def _check_saturated(saturated: Any, shape: tuple) -> np.ndarray:
+    """``saturated`` as a (rows, cols) bool mask of an array of ``shape``."""
+    sat = np.asarray(saturated)
+    if sat.dtype != bool:
+        raise InputError("saturated", f"<{sat.dtype} array>", "a bool mask of the clipped taxels")
+    if len(shape) == 3 and sat.shape != tuple(shape[:2]):  # (a bad frame: its own error)
+        raise ShapeError("saturated", sat.shape, f"{tuple(shape[:2])} (the frame's taxels)")
+    return sat
+
+
 def perceive(
     frame: Any,
     pitch: float | None = None,
@@ -433,6 +454,7 @@ def perceive(
     ridge: bool = True,
     crosstalk: float = 0.0,
     rim_inset: float | None = None,
+    saturated: Any = None,
     **segment_options,
 ) -> Perception:
     """Run the perception pipeline on a frame.
@@ -461,12 +483,17 @@ def perceive(
         rim_inset: the line splits' border-taxel inset [m]
             (:func:`~tactile_grasp.perception.segment.relabel_ridge`); None: that of
             the frame's pad (:func:`rim_inset_of`), 0 for an array.
+        saturated: for an array, its clipped taxels, (rows, cols) bool (a sensor's
+            frame's :func:`~tactile_grasp.sensor.frame.clipped_taxels`, which a loop
+            that reads the frame's forces hands on beside them), or None (none
+            recorded); a ``TactileFrame`` records its own (give None).
         **segment_options: passed to :func:`segment_surfaces` (thresholds, angles).
 
     Returns:
         A :class:`Perception`; its ``edges`` are computed on first access; a
-        ``TactileFrame``'s saturated (clipped) taxels are counted
-        (``Perception.n_saturated``), not filled in.
+        ``TactileFrame``'s saturated (clipped) taxels, or an array's ``saturated``,
+        are counted (``Perception.n_saturated``) and kept
+        (``Perception.saturated``), not filled in.
 
     Raises:
         UnknownNameError: a ``segment_options`` name :func:`segment_surfaces` lacks.
@@ -484,6 +511,12 @@ def perceive(
     forces = getattr(frame, "forces", None)
     sat = None
     if forces is not None:
+        if saturated is not None:
+            raise InputError(
+                "saturated",
+                "<a mask>",
+                "None with a TactileFrame (its clipped taxels are read from the frame)",
+            )
         sat = clipped_taxels(frame)
         pitch = frame.pad.pitch
         if rim_inset is None:
@@ -492,6 +525,8 @@ def perceive(
         forces = frame
         if pitch is None:
             raise InputError("pitch", pitch, "the taxel pitch in m when frame is an array")
+        if saturated is not None:
+            sat = _check_saturated(saturated, np.shape(forces))
     rim_inset = 0.0 if rim_inset is None else _check_inset(rim_inset, pitch)
     if not (type(crosstalk) is float and 0.0 <= crosstalk <= 0.2):  # fast path: a float
         crosstalk = check_range("crosstalk", crosstalk, 0.0, 0.2)

@@ -99,7 +99,13 @@ from ..exceptions import (
     SolverError,
     UnknownNameError,
 )
-from ..sensor.frame import ReadingLog, check_frame_type, check_reading, reading_noise
+from ..sensor.frame import (
+    ReadingLog,
+    check_frame_type,
+    check_reading,
+    clipped_taxels,
+    reading_noise,
+)
 
 __all__ = [
     "ACTIONS",
@@ -1055,7 +1061,12 @@ class GraspPlanner:
                 sensor, a driver re-sending its last sample; 0, the default, counts
                 as no timestamp): its last perception is reused and marked stale, and
                 the estimator does not fuse it a second time; repeats count towards
-                ``max_stale_steps`` (a driver that froze).
+                ``max_stale_steps`` (a driver that froze). A frame's clipped taxels
+                (``saturated`` of a frame with ``measured=True``: a real sensor's
+                frame states them so, :func:`~tactile_grasp.sensor.frame.clipped_taxels`)
+                reach the perception (``Perception.saturated``) and the estimator,
+                which counts them (``GraspEstimate.n_saturated``; it takes them as
+                read, :class:`LeverArmEstimator`).
             q: current hand configuration [rad or m], (nq,).
             t: time [s], finite, not before the previous step's (``reset`` starts a
                 new grasp and its clock).
@@ -1161,9 +1172,16 @@ class GraspPlanner:
                 # edges are computed when first read; the planner and the tasks read
                 # whole-contact quantities only, so the valley split of the surfaces
                 # (perception.segment._split_valleys) and the ridge re-segmentation
-                # (perception.pipeline, its line fit) are skipped in the loop
+                # (perception.pipeline, its line fit) are skipped in the loop; the
+                # frame's clipped taxels go with its compensated forces (counted, as
+                # perceive(frame) counts them; the estimator reports them)
                 per = perceive(
-                    arrays[p], pitch, ridge=False, valley_ratio=0.0, crosstalk=self.crosstalk
+                    arrays[p],
+                    pitch,
+                    ridge=False,
+                    valley_ratio=0.0,
+                    crosstalk=self.crosstalk,
+                    saturated=clipped_taxels(fr),
                 )
                 if self.perceive_edges:
                     per.edges  # noqa: B018  (computed eagerly, inside the timed stage)
