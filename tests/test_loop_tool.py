@@ -35,6 +35,11 @@ def test_tool_pickup_succeeds(name, seed, faults):
     assert abs(log[0]["offset_true"]) == pytest.approx(abs(setup["offset"]), abs=1e-9)
     assert abs(log[-1]["offset_true"]) == pytest.approx(r.final_cog_offset, abs=1e-9)
     assert len(r.history["t"]) == r.steps == len(r.metrics["loop_cycle_s"])
+    # the end-of-trial estimate is the last cycle's, after the push test's (5 push
+    # cycles, 5 quiet ones), not the one that ended the estimation
+    assert r.history["phase"][-10:] == ["hold"] * 10
+    assert r.metrics["final_offset_est_m"] == r.history["offset_est"][-1]
+    assert r.metrics["final_offset_std_m"] == r.history["offset_std"][-1]
     # the detector names the tool from the lifted frames (the screwdriver's handle read
     # as the knob on the frames before the lift)
     assert r.metrics["named_object"] == name

@@ -99,8 +99,13 @@ def run_trial(
         (wall time of every planner cycle without re-plan or detection [s]),
         ``loop_cycle_cpu_s`` (its thread CPU time [s]), ``initial_offset_m`` (grasp
         point − COG along the tool axis, :meth:`PinchWorld.place`'s ``offset`` [m]),
-        ``initial_tilt_rad``, ``push_N``, ``final_offset_est_m`` / ``_std_m``,
-        ``mass_est_kg`` / ``mass_true_kg``, ``pivots`` and ``slides`` (world events),
+        ``initial_tilt_rad``, ``push_N``, ``final_offset_est_m`` / ``_std_m`` (the
+        planner's estimate at the trial's end: with ``disturbance``, after the push
+        test's 5 cycles of the push and 5 quiet ones, all of them given to the
+        estimator; it fuses a push frame only where its load passes the estimator's
+        load-deviation test: of 20 trials each, seed 1, default faults, none of the
+        keys' push frames and 38 of the screwdriver's 100 (9 trials), whose 1.4 N
+        weight is closer to the 0.5-1 N push), ``mass_est_kg`` / ``mass_true_kg``, ``pivots`` and ``slides`` (world events),
         ``final_grip_N``, ``regrasp_log`` (``offset_true``: the COG − grasp centre after
         each re-grasp, :meth:`PinchWorld.cog_offset`, the opposite sign of
         ``initial_offset_m``; the estimate that triggered it, the method),
