@@ -50,6 +50,18 @@ def test_eval_pose_json(capsys):
     lo, hi = v["cog_err_mm"]["median_ci95"]
     assert lo <= v["cog_err_mm"]["median"] <= hi
     assert out["grip_reference"] is True
+    # every pinch's truth, estimate and σ, and the error bars' calibration from them
+    pinches = v["pinches"]
+    assert len(pinches) == 2
+    for q, unit in (("tilt", "rad"), ("cog_offset", "m")):
+        z = [(p[f"{q}_{unit}"] - p[f"{q}_true_{unit}"]) / p[f"{q}_std_{unit}"] for p in pinches]
+        c = v["calibration"][q]
+        assert c["n"] == 2
+        assert c["mean"] == pytest.approx(np.mean(z), rel=1e-9, abs=1e-12)
+        assert c["std"] == pytest.approx(np.std(z, ddof=1), rel=1e-9)
+        assert c["beyond_3"] == np.mean(np.abs(z) > 3.0)
+    e_mm = [1e3 * abs(p["cog_offset_m"] - p["cog_offset_true_m"]) for p in pinches]
+    assert max(e_mm) == pytest.approx(v["cog_err_mm"]["max"], rel=1e-9)
 
 
 def test_eval_pose_without_the_grip_reference(capsys):

@@ -10,6 +10,9 @@ measures the hold against the unloaded tare alone), and estimated by
 :mod:`tactile_grasp.estimation.evaluate`). Prints the median and 95th percentile of
 the absolute tilt error [deg] and COG-offset error [mm] for the fused hold of
 ``--frames`` frames per pad (and for a single frame per pad), per object and overall,
+the calibration of the reported error bars (``z = (estimate − truth)/σ`` of the tilt
+and of the COG offset per object: mean, standard deviation, fractions beyond 2σ and
+3σ; every pinch's truth, estimate and σ are in the JSON, ``per_object.<tool>.pinches``),
 and the estimator's time per pad frame on one core [µs].
 """
 
@@ -132,6 +135,21 @@ def run(args) -> CommandResult:
             f"{v['cog_err_mm']['median']:8.3f} {v['cog_err_mm']['p95']:8.3f} "
             f"{v['single_frame']['cog_err_mm']['p95']:10.3f} {v['trusted_fraction']:8.2f} "
             f"{v['cog_z']['median']:8.2f} {v['cog_z']['p95']:8.2f}"
+        )
+    lines.append(
+        "error-bar calibration, z = (estimate - truth)/σ (calibrated: std 1, 4.6 % beyond "
+        "2σ, 0.27 % beyond 3σ; per pinch in the JSON's per_object.<tool>.pinches):"
+    )
+    for name, v in rep["per_object"].items():
+        cal = v["calibration"]
+        lines.append(
+            f"  {name:<12} "
+            + "   ".join(
+                f"{q} mean {c['mean']:+.2f} std {c['std']:.2f} >2σ {100 * c['beyond_2']:.1f} % "
+                f">3σ {100 * c['beyond_3']:.1f} %"
+                for q, c in (("tilt", cal["tilt"]), ("COG", cal["cog_offset"]))
+            )
+            + f" (n {cal['cog_offset']['n']})"
         )
     lines.append(f"estimator time {rep['us_per_frame']:.1f} µs per pad frame (1 core)")
     lines.append(

@@ -35,7 +35,14 @@ filter over ``frames`` frames of both pads): tilt error [deg] and COG-offset err
 [mm], median and 95th percentile, per object and overall; per object the COG error
 in units of its reported standard deviation (``cog_z``: |z| median and p95, a
 calibrated covariance gives 0.67 and 1.96, and the trusted estimates beyond 3σ);
-the estimator's time per
+per object the calibration of the fused estimate's error bars (``calibration``:
+for the tilt and the COG offset, ``z = (estimate − truth)/σ`` with σ the reported
+standard deviation, its count ``n``, ``mean``, standard deviation ``std`` (1 for
+calibrated error bars, below 1 over-cautious, above 1 overconfident) and the
+fractions beyond 2σ and 3σ, 4.6 % and 0.27 % for a normal error; :func:`calibration`)
+and every pinch's record (``pinches``: truth, fused estimate and σ of the tilt [rad]
+and of the COG offset [m], the surface, the grip force, whether trusted), from which a
+user can recompute it; the estimator's time per
 pad frame (measurement + observation + filter update) on one core [µs], median over
 every step, the steps of a hold timed back to back once its frames are read.
 The object class is given (the true one) unless a detector names it.
@@ -64,6 +71,7 @@ __all__ = [
     "build_scene",
     "run_hold",
     "evaluate_pose",
+    "calibration",
 ]
 
 EVAL_OBJECTS = ("screwdriver", "hex_key", "star_key")
@@ -361,6 +369,36 @@ def _stats(values: Sequence[float]) -> dict:
     return out
 
 
+def calibration(errors: Sequence[float], stds: Sequence[float]) -> dict:
+    """Calibration of error bars: ``z = error/σ`` over samples (module docstring).
+
+    Args:
+        errors: estimate − truth per sample (any unit).
+        stds: the reported standard deviation per sample (the same unit, > 0).
+
+    Returns:
+        ``{"n", "mean", "std", "beyond_2", "beyond_3"}``: the count, the mean and the
+        sample standard deviation (``ddof=1``) of ``z``, and the fractions of
+        ``|z| > 2`` and ``|z| > 3``; NaN statistics without samples (``std`` with
+        fewer than two).
+    """
+    e = np.asarray(errors, dtype=float)
+    s = np.asarray(stds, dtype=float)
+    if e.shape != s.shape or e.ndim != 1:
+        raise InputError("stds", s.shape, f"one standard deviation per error, shape {e.shape}")
+    if np.any(~(s > 0.0)):
+        raise InputError("stds", "<a value <= 0 or NaN>", "standard deviations > 0")
+    z = e / s
+    nan = float("nan")
+    return {
+        "n": int(z.size),
+        "mean": float(z.mean()) if z.size else nan,
+        "std": float(z.std(ddof=1)) if z.size > 1 else nan,
+        "beyond_2": float(np.mean(np.abs(z) > 2.0)) if z.size else nan,
+        "beyond_3": float(np.mean(np.abs(z) > 3.0)) if z.size else nan,
+    }
+
+
 def evaluate_pose(
     objects: Sequence[str] = EVAL_OBJECTS,
     *,
@@ -414,6 +452,7 @@ def evaluate_pose(
             progress(f"eval pose: {name} ({n} pinches)")
         f_t, f_s, s_t, s_s, trusted, fn, t_s = [], [], [], [], 0, [], []
         z_all, z_trusted = [], []
+        pinches = []
         for j in range(int(n)):
             sub = np.random.SeedSequence([int(seed), 7, oi, j])
             rng = np.random.default_rng(sub)
@@ -442,6 +481,19 @@ def evaluate_pose(
                 t_s.append(ef[1])
                 z_trusted.append(z)
             fn.append(scene.normal_force)
+            pinches.append(
+                {
+                    "surface": scene.surface,
+                    "normal_force_N": float(scene.normal_force),
+                    "tilt_true_rad": float(scene.tilt),
+                    "tilt_rad": float(fused.tilt),
+                    "tilt_std_rad": fused.tilt_std,
+                    "cog_offset_true_m": float(scene.offset_ref),
+                    "cog_offset_m": float(fused.cog_offset),
+                    "cog_offset_std_m": fused.cog_offset_std,
+                    "trusted": bool(fused.trusted),
+                }
+            )
         per_object[name] = {
             "angle_err_deg": _stats(f_t),
             "cog_err_mm": _stats(f_s),
@@ -454,6 +506,15 @@ def evaluate_pose(
             },
             "grip_force_N": {"median": float(np.median(fn)), "max": float(np.max(fn))},
             "n": int(n),
+            "calibration": {
+                "tilt": calibration(
+                    [math.radians(e) for e in f_t], [p["tilt_std_rad"] for p in pinches]
+                ),
+                "cog_offset": calibration(
+                    [1e-3 * e for e in f_s], [p["cog_offset_std_m"] for p in pinches]
+                ),
+            },
+            "pinches": pinches,
         }
         all_f["t"] += f_t
         all_f["s"] += f_s
