@@ -35,7 +35,14 @@ from .measure import (
     measure_contact,
     measure_contacts,
 )
-from .pose import PadContext, PoseObservation, observe_pad
+from .pose import (
+    MODEL_OFFSET_STD,
+    MODEL_OFFSET_STD_KNOWN,
+    PadContext,
+    PoseObservation,
+    cog_off_axis,
+    observe_pad,
+)
 from .slip import SlipDetector, SlipStatus
 
 __all__ = ["PinchEstimator", "StepReport"]
@@ -124,6 +131,7 @@ class PinchEstimator:
         self._noise: dict[str, float] = {}  # pad name -> reading_noise (check_reading)
         try:
             self.filter = ObjectFilter(None, **(filter_kwargs or {}))
+            self._given_off_axis = (filter_kwargs or {}).get("cog_off_axis")
             # the caller's bound, which set_class narrows to the object's length
             self._max_offset = self.filter.max_offset
             SlipDetector(1.0, **self._slip_kwargs)  # unknown options fail here, by name
@@ -143,6 +151,9 @@ class PinchEstimator:
         """Set the object class (catalogue mass and μ) without resetting the filter."""
         cat_mass = cat_mu = None
         length = math.inf
+        # the offset's model error: a catalogue tool's off-axis COG as the pads' common
+        # error and a small floor per pad; an unknown geometry's 0.3 mm floor per pad
+        off_axis, self._model_offset_std = 0.0, MODEL_OFFSET_STD
         if class_name is not None:
             from ..objects import OBJECT_NAMES, get_object
 
@@ -152,6 +163,10 @@ class PinchEstimator:
             cat_mass = obj.mass
             cat_mu = float(obj.material.mu)
             length = float(obj.principal_length)
+            off_axis, self._model_offset_std = cog_off_axis(obj), MODEL_OFFSET_STD_KNOWN
+        if self._given_off_axis is not None:  # the caller's filter_kwargs decide
+            off_axis = self._given_off_axis
+        self.filter.cog_off_axis = off_axis
         self.mass = check_positive("mass", mass, "kg") if mass is not None else cat_mass
         self.mu = check_positive("mu", mu) if mu is not None else cat_mu
         self.filter.class_name = class_name
@@ -308,7 +323,13 @@ class PinchEstimator:
                 obs_out.append(None)
                 continue
             try:
-                ob = observe_pad(m, self.contexts[i], mass=self.mass, n_pads=self.n_pads)
+                ob = observe_pad(
+                    m,
+                    self.contexts[i],
+                    mass=self.mass,
+                    n_pads=self.n_pads,
+                    model_offset_std=self._model_offset_std,
+                )
             except FrameRejectedError as exc:
                 self.filter.reject(exc.reason, timestamp=ts, pad=i)
                 accepted.append(False)

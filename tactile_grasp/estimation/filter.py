@@ -16,6 +16,23 @@ filled-in dead taxels, model floor; ``PoseObservation.bias_covariance`` ``B``):
   less against a clean one as frames accumulate, and the covariance levels off at the
   static floor instead of shrinking as ``1/n`` for ever.
 
+An error common to every pad is not averaged down by the combination: the COG of an
+L-key lies off the contact line by up to ``l`` (:func:`~.pose.cog_off_axis`, the
+short arm; its sign not observable), which the along-axis part of the load turns into
+an offset error ``l·tan(tilt)`` that every pad of the pinch reads alike. The reported
+covariance adds ``(l·tan(tilt))²`` to the offset's variance after the combination
+(``cog_off_axis``; a common error leaves the generalised least-squares weights and the
+pads' disagreement as they are). Measured (``eval pose``, default faults, seeds 1 / 2 /
+3, 40 pinches per tool; ``per_object.<tool>.calibration``): the standard deviation of
+z = error/σ of the COG offset is 0.89 / 1.17 / 0.99 for the screwdriver, 0.82 / 0.95 /
+0.94 for the hex key and 0.98 / 0.86 / 0.88 for the Torx key, none of the 360 beyond
+3σ; with a 0.3 mm floor on every pad standing in for that term
+(``pose.MODEL_OFFSET_STD``, still the floor of an object of unknown geometry) it was
+0.53 / 0.70 / 0.60, 0.93 / 1.07 / 1.05 and 1.09 / 1.01 / 0.98 (the screwdriver's σ
+about twice its error's spread). The keys' error bars stay a little wide: the term
+takes the edge / valley contacts' ``l`` for the flats and lobes too, whose COG lies on
+the contact line (the frames do not tell them apart).
+
 Between re-grasps nothing moves, so there is no process noise; a re-grasp moves the
 grasp point by a known commanded displacement ``δ`` along the axis
 (:meth:`ObjectFilter.shift`: ``s ← s + δ``, ``P_ss ← P_ss + σ_δ²`` for every pad), and
@@ -197,6 +214,10 @@ class ObjectFilter:
         trust_saturated_load: largest mean share of a pad's contact normal force on
             saturated (clipped, filled-in) taxels over its fused frames for trust [-]
             (module docstring, Trust; ``SATURATED_LOAD_MAX``).
+        cog_off_axis: largest distance of the COG from the contact line in the pad
+            plane [m], an error ``cog_off_axis·tan(tilt)`` of the offset common to the
+            pads (module docstring; :meth:`~.estimator.PinchEstimator.set_class` sets
+            it from the catalogue, :func:`~.pose.cog_off_axis`).
     """
 
     def __init__(
@@ -212,8 +233,10 @@ class ObjectFilter:
         slip_quarantine: int = 3,
         max_offset: float = math.inf,
         trust_saturated_load: float = SATURATED_LOAD_MAX,
+        cog_off_axis: float = 0.0,
     ):
         self.class_name = class_name
+        self.cog_off_axis = check_nonnegative("cog_off_axis", cog_off_axis, "m")
         self.max_offset = (
             math.inf if max_offset == math.inf else check_positive("max_offset", max_offset, "m")
         )
@@ -508,6 +531,15 @@ class ObjectFilter:
         v00, v01, v11 = w11 / det, -w01 / det, w00 / det
         return v00 * b0 + v01 * b1, v01 * b0 + v11 * b1, v00, v01, v11
 
+    def _combined_with_common(self) -> tuple[float, float, float, float, float]:
+        """:meth:`_combine_floats` with the static parts and the pads' common error
+        ``(cog_off_axis·tan(tilt))²`` of the offset (module docstring)."""
+        x0, x1, c00, c01, c11 = self._combine_floats(True)
+        if self.cog_off_axis > 0.0 and self.n_frames > 0:
+            e = self.cog_off_axis * math.tan(x0)
+            c11 += e * e
+        return x0, x1, c00, c01, c11
+
     def _combine(self, with_bias: bool) -> tuple[np.ndarray, np.ndarray]:
         """Generalised least-squares combination of the pads' states (module docstring)."""
         x0, x1, c00, c01, c11 = self._combine_floats(with_bias)
@@ -525,13 +557,15 @@ class ObjectFilter:
 
     @property
     def covariance(self) -> np.ndarray:
-        """(2, 2) reported covariance: white and static parts of every pad combined."""
-        return self._combine(True)[1]
+        """(2, 2) reported covariance: white and static parts of every pad combined,
+        and the pads' common error (``cog_off_axis``)."""
+        _, _, c00, c01, c11 = self._combined_with_common()
+        return np.array([[c00, c01], [c01, c11]])
 
     @property
     def estimate(self) -> ObjectEstimate:
         """The current :class:`ObjectEstimate`."""
-        x0, x1, c00, c01, c11 = self._combine_floats(True)
+        x0, x1, c00, c01, c11 = self._combined_with_common()
         trusted, why = self._trust(c00, c11, x0, x1)
         return fast_new(
             ObjectEstimate,

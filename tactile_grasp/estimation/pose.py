@@ -40,7 +40,11 @@ Physics (a tool held in a two-pad pinch, quasi-static):
   at 30° tilt; ideal-frame holds on the keys' edge/valley surfaces, roll 30°, give
   ``(1.1 ± 0.1 mm)·tan(tilt)``, i.e. ``l = z_cog·sin 30°``). The sign of ``l`` (which
   way the short arm points) is not observable from one hold: the section looks the same
-  at ±30°. Loads are assumed shared equally by the pads.
+  at ±30°. Every pad of the pinch reads that error alike, so it is no per-pad floor:
+  for a catalogue tool the filter adds ``(l·tan(tilt))²`` to the fused offset's
+  variance (:func:`cog_off_axis`, ``ObjectFilter.cog_off_axis``), and each pad's static
+  part holds ``MODEL_OFFSET_STD_KNOWN`` (``MODEL_OFFSET_STD`` when the object is not
+  known). Loads are assumed shared equally by the pads.
 * Simulation convention (for the world model): pad ``i`` gets the tangential load
   ``f_i = (m·g/n)·ĝ_i`` and the torsion ``M_i = ((p_cog - cop_i) × f_i)·ẑ`` about its
   centre of pressure ``cop_i`` (``sensor.simulate``'s ``torsion`` reference point).
@@ -67,7 +71,9 @@ __all__ = [
     "GRAVITY",
     "MODEL_TILT_STD",
     "MODEL_OFFSET_STD",
+    "MODEL_OFFSET_STD_KNOWN",
     "PadContext",
+    "cog_off_axis",
     "PoseObservation",
     "observe_pad",
     "tilt_from_axis",
@@ -76,8 +82,18 @@ __all__ = [
 #: model-error floor of the tilt (taxel sampling of narrow lines, rim effects) [rad];
 #: filled-in taxels add ``ContactMeasurement.axis_bias_std``
 MODEL_TILT_STD = float(np.deg2rad(0.2))
-#: model-error floor of the offset (off-axis COG of L-keys × tan(tilt), ...) [m]
+#: model-error floor of the offset of an object whose geometry is not known (no class,
+#: or ``model_offset_std`` not given): it covers the off-axis COG of an L-key ×
+#: tan(tilt) too, which for a catalogue tool the filter carries instead as an error
+#: common to the pads (``ObjectFilter.cog_off_axis``, :func:`cog_off_axis`) [m]
 MODEL_OFFSET_STD = 0.3e-3
+#: model-error floor of the offset of a catalogue tool, each pad's own [m]: the
+#: estimator's error on noise-free frames of the contacts whose COG lies on the
+#: contact line (the screwdriver, the keys' flats and lobes: below 0.1 mm,
+#: ``tests/test_estimation_pose.py``); the old 0.3 mm floor on top of the measured
+#: noise made the screwdriver's error bars twice too wide (``eval pose`` seeds 1-3, the
+#: std of error/σ 0.53-0.70)
+MODEL_OFFSET_STD_KNOWN = 0.1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -214,6 +230,30 @@ def _tilt_xy(axis_angle: float, gx: float, gy: float) -> tuple[float, float, flo
     return tilt, ax, ay
 
 
+def cog_off_axis(obj: Any) -> float:
+    """Largest distance of a tool's COG from its contact line in the pad plane [m].
+
+    A pad pressed on contact surface ``k`` (roll ``ρ_k`` about the tool's axis, x) sees
+    the COG's section offset ``(y, z)`` turned by the roll, ``y·cos ρ - z·sin ρ``
+    across the line in its plane (the sections are symmetric about the line a pad
+    touches); the frames tell neither the surface nor the sign (the section looks the
+    same at ±ρ), so the largest over the surfaces is the standard deviation of an
+    error ``l·tan(tilt)`` of the offset (module docstring, Limitation), conservative for
+    the contacts where it is smaller (an L-key's flats and lobes: 0). Catalogue:
+    screwdriver 0, hex key 1.14 mm, Torx key 1.11 mm (their COG 2.27 / 2.23 mm off the
+    long arm's axis, the edges and valleys at 30°).
+    """
+    _, y, z = (float(v) for v in np.asarray(obj.cog_in_object, dtype=float))
+    return max(
+        (
+            abs(y * math.cos(cs.roll) + sg * z * math.sin(cs.roll))
+            for cs in obj.contact_surfaces
+            for sg in (1.0, -1.0)
+        ),
+        default=math.hypot(y, z),
+    )
+
+
 def observe_pad(
     measurement: ContactMeasurement,
     context: PadContext | None = None,
@@ -222,6 +262,7 @@ def observe_pad(
     n_pads: int = 2,
     load: float | None = None,
     pivot: bool = True,
+    model_offset_std: float = MODEL_OFFSET_STD,
 ) -> PoseObservation:
     """Tilt and COG offset from one pad's contact measurement (module docstring).
 
@@ -235,6 +276,10 @@ def observe_pad(
         pivot: with a known load (``mass`` or ``load``), take the torsion about the
             origin as ``pivot_torsion + pivot × f`` with the known load vector ``f``
             instead of the strip's sum (module docstring); False: the strip's sum.
+        model_offset_std: this pad's model-error floor of the offset [m], in the
+            static part (``MODEL_OFFSET_STD`` for an object of unknown geometry,
+            ``MODEL_OFFSET_STD_KNOWN`` for a catalogue tool, whose off-axis COG the
+            filter carries: :func:`cog_off_axis`).
 
     Raises:
         FrameRejectedError: no gravity direction (shear below noise and no pose), or
@@ -308,7 +353,7 @@ def observe_pad(
         var_s += (s * m.shear_force_std / F) ** 2
     # static part: tare noise and filled-in taxels, plus the model floor
     bias_tilt = MODEL_TILT_STD**2 + m.axis_bias_std**2
-    bias_s = (sig_mb / c) ** 2 + MODEL_OFFSET_STD**2
+    bias_s = (sig_mb / c) ** 2 + model_offset_std * model_offset_std
     sign = ctx.view_sign
     cov = np.array([[var_tilt + bias_tilt, 0.0], [0.0, var_s + bias_s]])
     return fast_new(
