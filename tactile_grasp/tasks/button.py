@@ -26,7 +26,12 @@ executing):
    ``|f_t| / f_n`` above a threshold) lie on a rim with the outline's normal along
    the shear; contact patches lighter than :data:`PATCH_FORCE` are dropped as sensor
    noise and a truncated loss keeps unmodelled contacts from pulling. Without the rim
-   in the patch the fit keeps the prior (the pad centre).
+   in the patch the fit keeps the prior (the pad centre). The pad holds still while
+   it confirms the touch, so the fit takes the mean of the last :data:`FIT_FRAMES`
+   frames read at that pose (the locate waits for them) and the segmentation's
+   contact mask of that mean: at the harsh preset a single frame's fit landed
+   farther from the cap centre than the pad itself (median 3.5 mm against 3.1 mm
+   of approach error over six seeds; 1.3 mm from five frames).
 3. **Re-centre.** The pad lifts, moves by the estimated offset (the world adds an
    execution error) and touches again; up to three rounds, until the estimated
    offset is below 0.4 mm. Once the press passes 2 N (the disc now spans the cap) the
@@ -88,6 +93,7 @@ from .._checks import (
 )
 from ..exceptions import InputError, OutOfRangeError
 from ..objects.shapes import check_transform
+from ..perception.segment import segment_surfaces
 from ..sensor import get_pad
 from .base import Decision, DecisionContext, Task
 
@@ -102,6 +108,7 @@ __all__ = [
     "PROBE_FORCE",
     "PATCH_FORCE",
     "TARE_FRAMES",
+    "FIT_FRAMES",
 ]
 
 #: The panel's buttons this task presses (catalogue names).
@@ -113,6 +120,9 @@ PROBE_FORCE = 1.3
 PATCH_FORCE = 0.12
 #: No-load frames averaged for the tare at the hover pose (faults on).
 TARE_FRAMES = 5
+#: Frames at most, read at one pad pose (the touch's confirming holds and the fit's
+#: own), whose mean the cap fit takes.
+FIT_FRAMES = 5
 
 
 # ============================================================================ the cap fit
@@ -381,8 +391,9 @@ class ButtonEstimator:
     in-painted from their neighbours), on each neighbour (its contact taxels: the
     off-target contact taxels nearest to its outline in the panel map), the total
     (every valid taxel of the pad), and, when the task asks for it
-    (``task.fit_request``), :func:`fit_cap_centre` on the frame. A dropped frame
-    returns the last estimate marked ``stale``.
+    (``task.fit_request``), :func:`fit_cap_centre` on the mean of the frames read at
+    the current pad pose (at most :data:`FIT_FRAMES`; a ``"locate"`` fit waits until
+    it has that many). A dropped frame returns the last estimate marked ``stale``.
 
     Args:
         task: the owning :class:`ButtonTask`.
@@ -399,6 +410,10 @@ class ButtonEstimator:
         self.fit_time = 0.0
         self._owner_key: np.ndarray | None = None
         self._owner_cache: tuple[np.ndarray, np.ndarray] | None = None
+        #: the fused frames read at the current pad pose, newest last (forces with
+        #: NaN for invalid taxels): the cap fit averages them (see :meth:`update`)
+        self._still: list[np.ndarray] = []
+        self._still_key: np.ndarray | None = None
 
     def _owners(self, pose) -> tuple[np.ndarray, np.ndarray]:
         """Per taxel: index into the task's layout of the cap it lies on (0: target,
@@ -468,19 +483,37 @@ class ButtonEstimator:
         raw = seg.forces.copy()
         raw[~seg.valid_mask] = np.nan
         f = _inpaint(raw)
-        fn = np.where(contact, f[..., 2], 0.0)
         centres = task.taxel_centres
+        key = np.concatenate([np.asarray(pose.position, float), np.ravel(pose.rotation)])
+        if self._still_key is None or not np.allclose(key, self._still_key, rtol=0, atol=1e-9):
+            self._still = []
+            self._still_key = key
+        self._still = [*self._still, raw][-FIT_FRAMES:]
         req = task.fit_request
+        if req == "locate" and len(self._still) < FIT_FRAMES:
+            req = None  # the locating touch holds still: wait for its frames
         if req is not None:
             t0 = time.perf_counter()
             rot = task.cap_rotation_in_pad(pose)
-            f_c = float(np.sum(fn))
+            fit_raw, fit_contact, fit_thr = raw, contact, float(seg.threshold)
+            if len(self._still) > 1:
+                # the pad has not moved since these frames (the touch's confirming
+                # holds): their mean has the noise over sqrt(k); the contact mask is
+                # the segmentation's of that mean (its threshold, capped at a quarter
+                # of the peak, sat at 0.8 sigma of one harsh frame's noise on a light
+                # touch and put a fifth of the untouched taxels in contact)
+                fit_raw = np.mean(self._still, axis=0)
+                s2 = segment_surfaces(fit_raw, task.pitch, valley_ratio=0.0)
+                fit_contact = np.asarray(s2.contact_mask, bool) | (np.asarray(s2.labels) >= 0)
+                fit_thr = float(s2.threshold)
+            fn_fit = np.where(fit_contact, _inpaint(fit_raw)[..., 2], 0.0)
+            f_c = float(np.sum(fn_fit))
             a = 0.9 * hertz_radius(f_c, task.crown_radius, task.modulus)
             peak = 3.0 * f_c / (2.0 * math.pi * max(a / 0.9, 1e-6) ** 2) * task.pitch**2
             prior = task.target_centre_in_pad(pose) if req == "refine" else np.zeros(2)
             fit = fit_cap_centre(
-                raw,
-                contact,
+                fit_raw,
+                fit_contact,
                 centres,
                 task.cap.outline,
                 rot,
@@ -489,8 +522,8 @@ class ButtonEstimator:
                 prior=prior,
                 others=task.neighbour_map(rot, pose, prior),
                 peak_taxel_force=peak,
-                contact_threshold=float(seg.threshold),
-                min_fn=max(0.04, 0.15 * float(np.max(fn))),
+                contact_threshold=fit_thr,
+                min_fn=max(0.04, 0.15 * float(np.max(fn_fit))),
                 min_patch_force=PATCH_FORCE,
                 search=1.5e-3 if req == "refine" else 4.5e-3,
             )
