@@ -551,8 +551,8 @@ def test_a_failed_press_that_triggered_the_target_says_so():
     from tactile_grasp.sim.button_trial import run_trial
     from tactile_grasp.sim.trial import trial_seed
 
-    r = run_trial("button_round", trial_seed(0, 1), faults="harsh")
-    assert not r.success and "button_round" in r.metrics["triggered"]
+    r = run_trial("button_rect", trial_seed(0, 2), faults="harsh")
+    assert not r.success and "button_rect" in r.metrics["triggered"]
     assert r.failure_reason.startswith("aborted: ")
     assert r.failure_reason.endswith("; the target had triggered")
 
@@ -635,3 +635,58 @@ def test_the_cap_fit_averages_the_still_frames_of_a_harsh_touch(hand):
     assert np.median(err) < 2.0e-3, err
     assert np.median(err) < 0.7 * np.median(approach), (err, approach)
     assert err.max() < 6e-3, err
+
+
+def test_a_fit_the_task_does_not_move_to_does_not_move_its_belief(hand):
+    """With the locate rounds used up the task presses where the pad is; a last fit
+    2 mm off (past the 1 mm the refine re-centres on, not nearer a neighbour) was
+    still taken as the cap centre, so the force split looked for the cap 2 mm beside
+    the pad (at the harsh preset a fit 5.5 mm off put the target's force on a
+    neighbour, and its guard aborted). Such a fit leaves the estimate where it was;
+    one within 1 mm is taken, as before."""
+    world = ButtonWorld("button_round", 0, config=ButtonWorldConfig(offset=(0.0, 0.0)), hand=hand)
+    task = _task(world)
+    before = task.centre_in_hand.copy()
+    d = _decide_with_fit(world, task, (2.0e-3, 0.0), rounds=task.max_locate_rounds)
+    assert d.action == "press" and task.phase == "press"
+    np.testing.assert_allclose(task.centre_in_hand, before, atol=1e-12)
+    task.reset()
+    pose = world.pad_pose()
+    d = _decide_with_fit(world, task, (0.6e-3, 0.0), rounds=task.max_locate_rounds)
+    assert d.action == "press"
+    expect = pose.position + pose.rotation[:, 0] * 0.6e-3
+    expect = expect - ((expect - pose.position) @ task.normal) * task.normal
+    np.testing.assert_allclose(task.centre_in_hand, expect, atol=1e-9)
+
+
+def test_a_refined_fit_the_task_does_not_move_to_is_undone(hand):
+    """The refine fit replaces the centre estimate in the estimator; one more than
+    1 mm off re-centres while a round is left, and with none left the task presses on:
+    that fit is then undone (the estimate before it comes back), as one nearer a
+    neighbour was."""
+    from types import SimpleNamespace
+
+    from tactile_grasp.tasks.button import CapFit
+
+    world = ButtonWorld("button_round", 0, config=ButtonWorldConfig(offset=(0.0, 0.0)), hand=hand)
+    task = _task(world)
+    back = task.centre_in_hand.copy()
+    pose = world.pad_pose()
+    task.phase, task.refined, task.fit_ready, task.fit_request = "press", True, True, None
+    task.locate_rounds = task.max_locate_rounds + 1
+    task.centre_before_refine = back.copy()
+    task.centre_in_hand = back + 2.0e-3 * pose.rotation[:, 0]
+    fit = CapFit(np.array([2.0e-3, 0.0]), 3, 20, 0.0)
+    est = SimpleNamespace(
+        stale=False,
+        in_contact=True,
+        normal_force=2.2,
+        target_force=1.0,
+        target_force_std=0.0,
+        off_target_force=0.0,
+        off_target_centroid=np.full(2, np.nan),
+        cap_fit=fit,
+    )
+    d = task.decide(SimpleNamespace(estimate=est, q=world.q))
+    assert d.action == "press"
+    np.testing.assert_allclose(task.centre_in_hand, back, atol=1e-12)

@@ -898,8 +898,15 @@ class ButtonTask(Task):
                     "not pressing a neighbour",
                     self.lateral,
                 )
-            if move or self.nearer_neighbour(found) is None:
-                self.centre_in_hand = found  # else a fit astray: the split keeps the last
+            if move or (
+                off <= max(1.0e-3, self.recentre_tolerance) and self.nearer_neighbour(found) is None
+            ):
+                # else a fit astray, or one farther off than the refine would re-centre
+                # on while the task presses here: the split keeps the last estimate
+                # (taking it split the press's force onto a neighbour's cap: at the
+                # harsh preset a last round's fit 5.5 mm off put the target's 1.1 N on
+                # a neighbour and the guard backed off the target twice, then aborted)
+                self.centre_in_hand = found
             if move:
                 return self._relocate(
                     shift,
@@ -957,8 +964,12 @@ class ButtonTask(Task):
                     )
                 return self._relocate(shift, f"refined fit {off * 1e3:.2f} mm off: re-centring")
             back = self.centre_before_refine
-            if back is not None and self.nearer_neighbour(self.centre_in_hand) is not None:
-                self.centre_in_hand = back  # a refined fit astray: the split keeps the last
+            if back is not None and (
+                off > limit or self.nearer_neighbour(self.centre_in_hand) is not None
+            ):
+                # a refined fit astray, or one too far off that the task does not
+                # re-centre on (its rounds used up): the split keeps the last estimate
+                self.centre_in_hand = back
         f_t = float(est.target_force)
         f_off = float(est.off_target_force)
         depth = self.depth()
