@@ -551,7 +551,7 @@ def test_a_failed_press_that_triggered_the_target_says_so():
     from tactile_grasp.sim.button_trial import run_trial
     from tactile_grasp.sim.trial import trial_seed
 
-    r = run_trial("button_rect", trial_seed(0, 2), faults="harsh")
+    r = run_trial("button_rect", trial_seed(1, 1), faults="harsh")
     assert not r.success and "button_rect" in r.metrics["triggered"]
     assert r.failure_reason.startswith("aborted: ")
     assert r.failure_reason.endswith("; the target had triggered")
@@ -690,3 +690,139 @@ def test_a_refined_fit_the_task_does_not_move_to_is_undone(hand):
     d = task.decide(SimpleNamespace(estimate=est, q=world.q))
     assert d.action == "press"
     np.testing.assert_allclose(task.centre_in_hand, back, atol=1e-12)
+
+
+def _estimate_of(world, task, forces):
+    """The button estimator's estimate of a frame of ``forces`` [N] (rows, cols, 3) at
+    the world's pad pose."""
+    from tactile_grasp.perception import perceive
+
+    per = perceive(np.asarray(forces, float), task.pitch, ridge=False, valley_ratio=0.0)
+    task.estimator.reset()
+    return task.estimator.update({task.pad: per}, {task.pad: world.pad_pose()}, 0.0)
+
+
+def _noisy_frame(rng, rows=16, cols=16, sigma=0.025):
+    """The harsh preset's white noise (5 % of the 0.5 N normal and 0.25 N shear range)."""
+    f = np.empty((rows, cols, 3))
+    f[..., :2] = rng.normal(0.0, 0.5 * sigma, (rows, cols, 2))
+    f[..., 2] = rng.normal(0.0, sigma, (rows, cols))
+    return f
+
+
+def _patch(task, centre, radius, force):
+    """A paraboloid normal-force patch of ``force`` [N] in total, radius ``radius`` [m]
+    about ``centre`` (pad frame [m])."""
+    c = task.taxel_centres
+    r2 = ((c[..., 0] - centre[0]) ** 2 + (c[..., 1] - centre[1]) ** 2) / radius**2
+    w = np.clip(1.0 - r2, 0.0, None)
+    out = np.zeros((*w.shape, 3))
+    out[..., 2] = force * w / w.sum()
+    return out
+
+
+def test_a_neighbours_force_is_not_read_from_the_noise(hand):
+    """The neighbour guard's force: at the harsh preset's noise the contact mask (its
+    threshold capped at a quarter of the peak: 0.8-2 noise sigmas) put a fifth of the
+    untouched taxels in contact, and their sum on an untouched neighbour read 1-2 N,
+    near the guard's 2.1 N. Only taxels above the frame's noise, in patches of at
+    least PATCH_FORCE, count: over 12 seeded noise frames with a 1.3 N touch on the
+    target the most an untouched neighbour reads is 0.2 N on average and 0.4 N at
+    most (the bare contact mask: 0.9 N and 1.3 N), and a 1 N patch on a neighbour's
+    cap reads 0.8-1.3 N."""
+    world = ButtonWorld(
+        "button_rect", 0, config=ButtonWorldConfig(offset=(0.0, 0.0), angle_error=0.0), hand=hand
+    )
+    task = _task(world)
+    rot = task.cap_rotation_in_pad(world.pad_pose())
+    offsets = dict(zip(task.layout_names, (off for _, off in task.layout(rot))))
+    nb = "button_round"
+    u = offsets[nb] / np.linalg.norm(offsets[nb])
+    rng = np.random.default_rng(7)
+    idle, pressed = [], []
+    for _ in range(12):
+        touch = _patch(task, (0.0, 0.0), 3.0e-3, 1.3)
+        est = _estimate_of(world, task, touch + _noisy_frame(rng))
+        idle.append(max(est.neighbour_forces.values()))
+        on_nb = _patch(task, 6.5e-3 * u, 1.5e-3, 1.0)
+        est = _estimate_of(world, task, touch + on_nb + _noisy_frame(rng))
+        pressed.append(est.neighbour_forces[nb])
+    assert np.mean(idle) < 0.3 and max(idle) < 0.45, idle
+    assert 0.7 < min(pressed) and max(pressed) < 1.35, pressed
+
+
+def test_the_target_force_carries_its_noise(hand):
+    """The target force sums every taxel of the cap's outline, most of them unloaded on
+    a large cap: its standard error is the taxel noise times sqrt(n). The robust
+    noise level of seeded white noise of 0.025 N comes out within 6 %, and the
+    estimate's ``target_force_std`` is that times the square root of the taxels
+    summed."""
+    from tactile_grasp.tasks.button import _noise_level
+
+    world = ButtonWorld(
+        "button_irregular",
+        0,
+        config=ButtonWorldConfig(offset=(0.0, 0.0), angle_error=0.0),
+        hand=hand,
+    )
+    task = _task(world)
+    rng = np.random.default_rng(3)
+    frame = _noisy_frame(rng) + _patch(task, (0.0, 0.0), 3.0e-3, 1.3)
+    _, sigma = _noise_level(frame[..., 2], np.ones((16, 16), bool))
+    assert sigma == pytest.approx(0.025, rel=0.06)
+    est = _estimate_of(world, task, frame)
+    _, on_target = task.estimator._owners(world.pad_pose())
+    assert on_target.sum() > 150  # the irregular cap covers most of the pad
+    assert est.target_force_std == pytest.approx(sigma * math.sqrt(on_target.sum()), rel=1e-9)
+
+
+def _press_decisions(world, task, forces, std):
+    """``task.decide`` in the press phase on stand-in estimates with these target
+    forces [N] and standard error ``std`` [N], the pad stepping down as told."""
+    from types import SimpleNamespace
+
+    task.reset()
+    task.phase, task.touch_depth = "press", 0.0
+    out = []
+    for f in forces:
+        est = SimpleNamespace(
+            stale=False,
+            in_contact=True,
+            normal_force=f,
+            target_force=f,
+            target_force_std=std,
+            off_target_force=0.0,
+            off_target_centroid=np.full(2, np.nan),
+            cap_fit=None,
+        )
+        task.refined = True  # no refine fit in between
+        out.append(task.decide(SimpleNamespace(estimate=est, q=world.q)).action)
+    return out
+
+
+def test_the_force_cue_takes_the_target_force_one_standard_error_down(hand):
+    """Two frames 0.1 N past the stop force release a noise-free press; with a
+    standard error of 0.3 N (the harsh preset on a large cap, whose presses released
+    on noise before the 2.5 N trigger) the press goes on until the force less its
+    standard error passes the stop force."""
+    world = ButtonWorld("button_round", 0, config=ButtonWorldConfig(offset=(0.0, 0.0)), hand=hand)
+    task = _task(world)
+    s = task.stop_force
+    assert _press_decisions(world, task, [s + 0.1, s + 0.1], 0.0) == ["press", "release"]
+    assert _press_decisions(world, task, [s + 0.1] * 3, 0.3) == ["press"] * 3
+    assert _press_decisions(world, task, [s + 0.35, s + 0.35], 0.3) == ["press", "release"]
+
+
+def test_the_stiffness_cue_takes_the_slope_one_standard_error_down(hand):
+    """The bottoming-out cue's stiffness is the least-squares slope of the target force
+    over depth less its standard error, ``std / sqrt(sum (d - mean d)^2)``: samples on
+    a 5 N/mm line 0.1 mm apart give 5 N/mm exactly without noise and that less
+    ``std / 0.4183 mm`` with it."""
+    world = ButtonWorld("button_round", 0, config=ButtonWorldConfig(offset=(0.0, 0.0)), hand=hand)
+    task = _task(world)
+    d = np.arange(6) * 0.1e-3
+    task.history = [(float(x), 1.0 + 5000.0 * float(x)) for x in d]
+    assert task._stiffness() == pytest.approx(5000.0, rel=1e-9)
+    spread = math.sqrt(float(((d - d.mean()) ** 2).sum()))
+    assert spread == pytest.approx(0.4183e-3, rel=1e-3)
+    assert task._stiffness(0.3) == pytest.approx(5000.0 - 0.3 / spread, rel=1e-9)

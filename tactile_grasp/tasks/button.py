@@ -324,6 +324,9 @@ class ButtonEstimate:
             in-painted), contact or not; zero-mean noise without contact (it can be
             negative).
         target_force: normal force on the taxels of the target cap [N].
+        target_force_std: its standard error from the frame's noise [N]: the robust
+            noise level of one taxel (:func:`_noise_level`) times the square root of
+            the number of taxels summed (0 on a noise-free frame).
         off_target_force: largest normal force on one neighbour cap [N].
         off_target_centroid: (2,) pad-frame centroid of that force [m] (NaN without).
         neighbour_forces: neighbour name -> normal force assigned to it [N].
@@ -345,6 +348,7 @@ class ButtonEstimate:
     pad_normal_in_hand: np.ndarray
     normal_force: float = 0.0
     target_force: float = 0.0
+    target_force_std: float = 0.0
     off_target_force: float = 0.0
     off_target_centroid: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
     neighbour_forces: dict = field(default_factory=dict)
@@ -381,6 +385,33 @@ def _inpaint(forces: np.ndarray) -> np.ndarray:
     cnt[:, :-1] += ok[:, 1:]
     fill = acc / np.maximum(cnt, 1.0)[..., None]
     return np.where(bad[..., None], fill, z)
+
+
+def _noise_level(fz: np.ndarray, valid: np.ndarray) -> tuple[float, float]:
+    """``(median, sigma)`` [N] of the normal forces ``fz`` of the ``valid`` taxels:
+    sigma is 1.4826 times their median absolute deviation (a robust noise level while
+    a contact covers less than half the pad; more, and it only grows)."""
+    v = fz[np.asarray(valid, bool)]
+    if v.size == 0:
+        return 0.0, 0.0
+    med = float(np.median(v))
+    return med, 1.4826 * float(np.median(np.abs(v - med)))
+
+
+def _above_noise(fz: np.ndarray, contact: np.ndarray, valid: np.ndarray, min_patch: float):
+    """The contact taxels of normal forces ``fz`` [N] (rows, cols) above the frame's
+    noise: above the median of the ``valid`` taxels plus one robust sigma
+    (:func:`_noise_level`), in 4-connected patches carrying at least ``min_patch``
+    [N]."""
+    from scipy import ndimage
+
+    med, sigma = _noise_level(fz, valid)
+    m = np.asarray(contact, bool) & np.asarray(valid, bool) & (fz > med + sigma)
+    if not m.any():
+        return m
+    lab, k = ndimage.label(m)
+    patch = ndimage.sum(fz, lab, index=np.arange(1, k + 1))
+    return np.concatenate([[False], np.asarray(patch) >= min_patch])[lab]
 
 
 class ButtonEstimator:
@@ -545,16 +576,23 @@ class ButtonEstimator:
         # threshold is capped at a quarter of the frame's peak, so at the harsh
         # preset's 5 % noise the masked sum of the untouched pad read 0.9-1.9 N and the
         # touch test fired at the hover pose; the whole pad's sum spreads by 0.4-0.5 N
-        # there, plus a tare bias of up to 0.5 N per trial). A neighbour's force sums its contact taxels: that
-        # over-read errs on the safe side of the neighbour guard (summing its whole
-        # region, harsh trials triggered a neighbour).
+        # there, plus a tare bias of up to 0.5 N per trial). A neighbour's force sums its
+        # contact taxels that stand out of the frame's noise (above its median plus one
+        # robust sigma, in 4-connected patches of at least PATCH_FORCE, the cap fit's
+        # noise rule): that errs on the safe side of the neighbour guard (summing its
+        # whole region, harsh trials triggered a neighbour), while the bare contact
+        # mask read the harsh preset's noise (its threshold at 0.8-2 sigma) as 0.3 N
+        # on an untouched neighbour on average, 1.9 N at its 99th percentile, and the
+        # guard (2.1 N) backed off and aborted presses that had triggered the target.
         fz = f[..., 2]
         f_tgt = float(np.sum(fz[on_target]))
         f_all = float(np.sum(fz))
+        sd_tgt = _noise_level(fz, seg.valid_mask)[1] * math.sqrt(float(np.count_nonzero(on_target)))
+        nb_contact = _above_noise(fz, contact, seg.valid_mask, PATCH_FORCE)
         nb_forces = {}
         f_off, cen_off = 0.0, np.full(2, np.nan)
         for k, name in enumerate(task.layout_names[1:], start=1):
-            m = (owner == k) & contact & ~on_target
+            m = (owner == k) & nb_contact & ~on_target
             w = fz[m]
             fk = float(np.sum(w))
             nb_forces[name] = fk
@@ -569,6 +607,7 @@ class ButtonEstimator:
             cog_in_hand=p_hand,
             normal_force=f_all,
             target_force=f_tgt,
+            target_force_std=sd_tgt,
             off_target_force=f_off,
             off_target_centroid=cen_off,
             neighbour_forces=nb_forces,
@@ -928,16 +967,21 @@ class ButtonTask(Task):
             return self._press(est, q, f_all)
         return Decision("hold", "done")
 
-    def _stiffness(self) -> float:
+    def _stiffness(self, force_std: float = 0.0) -> float:
         """Series stiffness d(target force)/d(depth) [N/m]: least-squares slope over the
-        last samples spanning at least 0.2 mm (0 without enough of them)."""
+        last samples spanning at least 0.2 mm (0 without enough of them), less its
+        standard error for samples of standard error ``force_std`` [N] (over the
+        press's last steps, 0.05-0.12 mm apart, 1-2 N/mm at the harsh preset's 0.45 N
+        on the irregular cap: two of its presses "bottomed out" at 4.2-4.3 N/mm
+        without a trigger)."""
         h = self.history[-6:]
         if len(h) < 4 or h[-1][0] - h[0][0] < 0.2e-3:
             return 0.0
         d = np.array([x[0] for x in h])
         f = np.array([x[1] for x in h])
         d = d - d.mean()
-        return float((d @ (f - f.mean())) / max(d @ d, 1e-18))
+        dd = max(float(d @ d), 1e-18)
+        return float((d @ (f - f.mean())) / dd) - force_std / math.sqrt(dd)
 
     def _press(self, est, q, f_all: float) -> Decision:
         n = self.normal
@@ -980,8 +1024,13 @@ class ButtonTask(Task):
                 f"force {f_all:.1f} N reached the damage guard {self.damage_limit:.1f} N",
                 self.lateral,
             )
-        self._above = self._above + 1 if f_t >= self.stop_force else 0
-        if self._above >= 2 or f_t >= 1.1 * self.stop_force:
+        # the force cue takes the target force one standard error down (its noise: a
+        # sum over the cap's taxels, most of them unloaded on a large cap; at the
+        # harsh preset 0.2 N on the rectangular cap, 0.45 N on the irregular one;
+        # presses released on noise 0.5-0.9 N over the truth, short of the trigger)
+        f_low = f_t - float(getattr(est, "target_force_std", 0.0))
+        self._above = self._above + 1 if f_low >= self.stop_force else 0
+        if self._above >= 2 or f_low >= 1.1 * self.stop_force:
             self.trigger_cue = "force"
             self.phase = "done"
             return self._move(
@@ -990,8 +1039,8 @@ class ButtonTask(Task):
                 self.lateral,
                 cue="force",
             )
-        k = self._stiffness()
-        if f_t > self.press_force and k > 4000.0:
+        k = self._stiffness(f_t - f_low)
+        if f_low > self.press_force and k > 4000.0:
             self.trigger_cue = "bottomed"
             self.phase = "done"
             return self._move(
