@@ -398,14 +398,16 @@ def _noise_level(fz: np.ndarray, valid: np.ndarray) -> tuple[float, float]:
     return med, 1.4826 * float(np.median(np.abs(v - med)))
 
 
-def _above_noise(fz: np.ndarray, contact: np.ndarray, valid: np.ndarray, min_patch: float):
+def _above_noise(
+    fz: np.ndarray, contact: np.ndarray, valid: np.ndarray, min_patch: float, level=None
+):
     """The contact taxels of normal forces ``fz`` [N] (rows, cols) above the frame's
     noise: above the median of the ``valid`` taxels plus one robust sigma
-    (:func:`_noise_level`), in 4-connected patches carrying at least ``min_patch``
-    [N]."""
+    (:func:`_noise_level`, or ``level``, its ``(median, sigma)`` when known), in
+    4-connected patches carrying at least ``min_patch`` [N]."""
     from scipy import ndimage
 
-    med, sigma = _noise_level(fz, valid)
+    med, sigma = _noise_level(fz, valid) if level is None else level
     m = np.asarray(contact, bool) & np.asarray(valid, bool) & (fz > med + sigma)
     if not m.any():
         return m
@@ -587,8 +589,9 @@ class ButtonEstimator:
         fz = f[..., 2]
         f_tgt = float(np.sum(fz[on_target]))
         f_all = float(np.sum(fz))
-        sd_tgt = _noise_level(fz, seg.valid_mask)[1] * math.sqrt(float(np.count_nonzero(on_target)))
-        nb_contact = _above_noise(fz, contact, seg.valid_mask, PATCH_FORCE)
+        level = _noise_level(fz, seg.valid_mask)
+        sd_tgt = level[1] * math.sqrt(float(np.count_nonzero(on_target)))
+        nb_contact = _above_noise(fz, contact, seg.valid_mask, PATCH_FORCE, level)
         nb_forces = {}
         f_off, cen_off = 0.0, np.full(2, np.nan)
         for k, name in enumerate(task.layout_names[1:], start=1):
