@@ -26,7 +26,12 @@ executing):
    ``|f_t| / f_n`` above a threshold) lie on a rim with the outline's normal along
    the shear; contact patches lighter than :data:`PATCH_FORCE` are dropped as sensor
    noise and a truncated loss keeps unmodelled contacts from pulling. Without the rim
-   in the patch the fit keeps the prior (the pad centre).
+   in the patch the fit keeps the prior (the pad centre). The pad holds still while
+   it confirms the touch, so the fit takes the mean of the last :data:`FIT_FRAMES`
+   frames read at that pose (the locate waits for them) and the segmentation's
+   contact mask of that mean: at the harsh preset a single frame's fit landed
+   farther from the cap centre than the pad itself (median 3.5 mm against 3.1 mm
+   of approach error over six seeds; 1.3 mm from five frames).
 3. **Re-centre.** The pad lifts, moves by the estimated offset (the world adds an
    execution error) and touches again; up to three rounds, until the estimated
    offset is below 0.4 mm. Once the press passes 2 N (the disc now spans the cap) the
@@ -88,6 +93,7 @@ from .._checks import (
 )
 from ..exceptions import InputError, OutOfRangeError
 from ..objects.shapes import check_transform
+from ..perception.segment import segment_surfaces
 from ..sensor import get_pad
 from .base import Decision, DecisionContext, Task
 
@@ -102,6 +108,7 @@ __all__ = [
     "PROBE_FORCE",
     "PATCH_FORCE",
     "TARE_FRAMES",
+    "FIT_FRAMES",
 ]
 
 #: The panel's buttons this task presses (catalogue names).
@@ -113,6 +120,9 @@ PROBE_FORCE = 1.3
 PATCH_FORCE = 0.12
 #: No-load frames averaged for the tare at the hover pose (faults on).
 TARE_FRAMES = 5
+#: Frames at most, read at one pad pose (the touch's confirming holds and the fit's
+#: own), whose mean the cap fit takes.
+FIT_FRAMES = 5
 
 
 # ============================================================================ the cap fit
@@ -314,6 +324,9 @@ class ButtonEstimate:
             in-painted), contact or not; zero-mean noise without contact (it can be
             negative).
         target_force: normal force on the taxels of the target cap [N].
+        target_force_std: its standard error from the frame's noise [N]: the robust
+            noise level of one taxel (:func:`_noise_level`) times the square root of
+            the number of taxels summed (0 on a noise-free frame).
         off_target_force: largest normal force on one neighbour cap [N].
         off_target_centroid: (2,) pad-frame centroid of that force [m] (NaN without).
         neighbour_forces: neighbour name -> normal force assigned to it [N].
@@ -335,6 +348,7 @@ class ButtonEstimate:
     pad_normal_in_hand: np.ndarray
     normal_force: float = 0.0
     target_force: float = 0.0
+    target_force_std: float = 0.0
     off_target_force: float = 0.0
     off_target_centroid: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
     neighbour_forces: dict = field(default_factory=dict)
@@ -373,6 +387,35 @@ def _inpaint(forces: np.ndarray) -> np.ndarray:
     return np.where(bad[..., None], fill, z)
 
 
+def _noise_level(fz: np.ndarray, valid: np.ndarray) -> tuple[float, float]:
+    """``(median, sigma)`` [N] of the normal forces ``fz`` of the ``valid`` taxels:
+    sigma is 1.4826 times their median absolute deviation (a robust noise level while
+    a contact covers less than half the pad; more, and it only grows)."""
+    v = fz[np.asarray(valid, bool)]
+    if v.size == 0:
+        return 0.0, 0.0
+    med = float(np.median(v))
+    return med, 1.4826 * float(np.median(np.abs(v - med)))
+
+
+def _above_noise(
+    fz: np.ndarray, contact: np.ndarray, valid: np.ndarray, min_patch: float, level=None
+):
+    """The contact taxels of normal forces ``fz`` [N] (rows, cols) above the frame's
+    noise: above the median of the ``valid`` taxels plus one robust sigma
+    (:func:`_noise_level`, or ``level``, its ``(median, sigma)`` when known), in
+    4-connected patches carrying at least ``min_patch`` [N]."""
+    from scipy import ndimage
+
+    med, sigma = _noise_level(fz, valid) if level is None else level
+    m = np.asarray(contact, bool) & np.asarray(valid, bool) & (fz > med + sigma)
+    if not m.any():
+        return m
+    lab, k = ndimage.label(m)
+    patch = ndimage.sum(fz, lab, index=np.arange(1, k + 1))
+    return np.concatenate([[False], np.asarray(patch) >= min_patch])[lab]
+
+
 class ButtonEstimator:
     """Force split and cap location for :class:`ButtonTask` (the planner's estimator).
 
@@ -381,8 +424,9 @@ class ButtonEstimator:
     in-painted from their neighbours), on each neighbour (its contact taxels: the
     off-target contact taxels nearest to its outline in the panel map), the total
     (every valid taxel of the pad), and, when the task asks for it
-    (``task.fit_request``), :func:`fit_cap_centre` on the frame. A dropped frame
-    returns the last estimate marked ``stale``.
+    (``task.fit_request``), :func:`fit_cap_centre` on the mean of the frames read at
+    the current pad pose (at most :data:`FIT_FRAMES`; a ``"locate"`` fit waits until
+    it has that many). A dropped frame returns the last estimate marked ``stale``.
 
     Args:
         task: the owning :class:`ButtonTask`.
@@ -399,6 +443,10 @@ class ButtonEstimator:
         self.fit_time = 0.0
         self._owner_key: np.ndarray | None = None
         self._owner_cache: tuple[np.ndarray, np.ndarray] | None = None
+        #: the fused frames read at the current pad pose, newest last (forces with
+        #: NaN for invalid taxels): the cap fit averages them (see :meth:`update`)
+        self._still: list[np.ndarray] = []
+        self._still_key: np.ndarray | None = None
 
     def _owners(self, pose) -> tuple[np.ndarray, np.ndarray]:
         """Per taxel: index into the task's layout of the cap it lies on (0: target,
@@ -468,19 +516,37 @@ class ButtonEstimator:
         raw = seg.forces.copy()
         raw[~seg.valid_mask] = np.nan
         f = _inpaint(raw)
-        fn = np.where(contact, f[..., 2], 0.0)
         centres = task.taxel_centres
+        key = np.concatenate([np.asarray(pose.position, float), np.ravel(pose.rotation)])
+        if self._still_key is None or not np.allclose(key, self._still_key, rtol=0, atol=1e-9):
+            self._still = []
+            self._still_key = key
+        self._still = [*self._still, raw][-FIT_FRAMES:]
         req = task.fit_request
+        if req == "locate" and len(self._still) < FIT_FRAMES:
+            req = None  # the locating touch holds still: wait for its frames
         if req is not None:
             t0 = time.perf_counter()
             rot = task.cap_rotation_in_pad(pose)
-            f_c = float(np.sum(fn))
+            fit_raw, fit_contact, fit_thr = raw, contact, float(seg.threshold)
+            if len(self._still) > 1:
+                # the pad has not moved since these frames (the touch's confirming
+                # holds): their mean has the noise over sqrt(k); the contact mask is
+                # the segmentation's of that mean (its threshold, capped at a quarter
+                # of the peak, sat at 0.8 sigma of one harsh frame's noise on a light
+                # touch and put a fifth of the untouched taxels in contact)
+                fit_raw = np.mean(self._still, axis=0)
+                s2 = segment_surfaces(fit_raw, task.pitch, valley_ratio=0.0)
+                fit_contact = np.asarray(s2.contact_mask, bool) | (np.asarray(s2.labels) >= 0)
+                fit_thr = float(s2.threshold)
+            fn_fit = np.where(fit_contact, _inpaint(fit_raw)[..., 2], 0.0)
+            f_c = float(np.sum(fn_fit))
             a = 0.9 * hertz_radius(f_c, task.crown_radius, task.modulus)
             peak = 3.0 * f_c / (2.0 * math.pi * max(a / 0.9, 1e-6) ** 2) * task.pitch**2
             prior = task.target_centre_in_pad(pose) if req == "refine" else np.zeros(2)
             fit = fit_cap_centre(
-                raw,
-                contact,
+                fit_raw,
+                fit_contact,
                 centres,
                 task.cap.outline,
                 rot,
@@ -489,8 +555,8 @@ class ButtonEstimator:
                 prior=prior,
                 others=task.neighbour_map(rot, pose, prior),
                 peak_taxel_force=peak,
-                contact_threshold=float(seg.threshold),
-                min_fn=max(0.04, 0.15 * float(np.max(fn))),
+                contact_threshold=fit_thr,
+                min_fn=max(0.04, 0.15 * float(np.max(fn_fit))),
                 min_patch_force=PATCH_FORCE,
                 search=1.5e-3 if req == "refine" else 4.5e-3,
             )
@@ -512,16 +578,24 @@ class ButtonEstimator:
         # threshold is capped at a quarter of the frame's peak, so at the harsh
         # preset's 5 % noise the masked sum of the untouched pad read 0.9-1.9 N and the
         # touch test fired at the hover pose; the whole pad's sum spreads by 0.4-0.5 N
-        # there, plus a tare bias of up to 0.5 N per trial). A neighbour's force sums its contact taxels: that
-        # over-read errs on the safe side of the neighbour guard (summing its whole
-        # region, harsh trials triggered a neighbour).
+        # there, plus a tare bias of up to 0.5 N per trial). A neighbour's force sums its
+        # contact taxels that stand out of the frame's noise (above its median plus one
+        # robust sigma, in 4-connected patches of at least PATCH_FORCE, the cap fit's
+        # noise rule): that errs on the safe side of the neighbour guard (summing its
+        # whole region, harsh trials triggered a neighbour), while the bare contact
+        # mask read the harsh preset's noise (its threshold at 0.8-2 sigma) as 0.3 N
+        # on an untouched neighbour on average, 1.9 N at its 99th percentile, and the
+        # guard (2.1 N) backed off and aborted presses that had triggered the target.
         fz = f[..., 2]
         f_tgt = float(np.sum(fz[on_target]))
         f_all = float(np.sum(fz))
+        level = _noise_level(fz, seg.valid_mask)
+        sd_tgt = level[1] * math.sqrt(float(np.count_nonzero(on_target)))
+        nb_contact = _above_noise(fz, contact, seg.valid_mask, PATCH_FORCE, level)
         nb_forces = {}
         f_off, cen_off = 0.0, np.full(2, np.nan)
         for k, name in enumerate(task.layout_names[1:], start=1):
-            m = (owner == k) & contact & ~on_target
+            m = (owner == k) & nb_contact & ~on_target
             w = fz[m]
             fk = float(np.sum(w))
             nb_forces[name] = fk
@@ -536,6 +610,7 @@ class ButtonEstimator:
             cog_in_hand=p_hand,
             normal_force=f_all,
             target_force=f_tgt,
+            target_force_std=sd_tgt,
             off_target_force=f_off,
             off_target_centroid=cen_off,
             neighbour_forces=nb_forces,
@@ -865,8 +940,15 @@ class ButtonTask(Task):
                     "not pressing a neighbour",
                     self.lateral,
                 )
-            if move or self.nearer_neighbour(found) is None:
-                self.centre_in_hand = found  # else a fit astray: the split keeps the last
+            if move or (
+                off <= max(1.0e-3, self.recentre_tolerance) and self.nearer_neighbour(found) is None
+            ):
+                # else a fit astray, or one farther off than the refine would re-centre
+                # on while the task presses here: the split keeps the last estimate
+                # (taking it split the press's force onto a neighbour's cap: at the
+                # harsh preset a last round's fit 5.5 mm off put the target's 1.1 N on
+                # a neighbour and the guard backed off the target twice, then aborted)
+                self.centre_in_hand = found
             if move:
                 return self._relocate(
                     shift,
@@ -888,16 +970,21 @@ class ButtonTask(Task):
             return self._press(est, q, f_all)
         return Decision("hold", "done")
 
-    def _stiffness(self) -> float:
+    def _stiffness(self, force_std: float = 0.0) -> float:
         """Series stiffness d(target force)/d(depth) [N/m]: least-squares slope over the
-        last samples spanning at least 0.2 mm (0 without enough of them)."""
+        last samples spanning at least 0.2 mm (0 without enough of them), less its
+        standard error for samples of standard error ``force_std`` [N] (over the
+        press's last steps, 0.05-0.12 mm apart, 1-2 N/mm at the harsh preset's 0.45 N
+        on the irregular cap: two of its presses "bottomed out" at 4.2-4.3 N/mm
+        without a trigger)."""
         h = self.history[-6:]
         if len(h) < 4 or h[-1][0] - h[0][0] < 0.2e-3:
             return 0.0
         d = np.array([x[0] for x in h])
         f = np.array([x[1] for x in h])
         d = d - d.mean()
-        return float((d @ (f - f.mean())) / max(d @ d, 1e-18))
+        dd = max(float(d @ d), 1e-18)
+        return float((d @ (f - f.mean())) / dd) - force_std / math.sqrt(dd)
 
     def _press(self, est, q, f_all: float) -> Decision:
         n = self.normal
@@ -924,8 +1011,12 @@ class ButtonTask(Task):
                     )
                 return self._relocate(shift, f"refined fit {off * 1e3:.2f} mm off: re-centring")
             back = self.centre_before_refine
-            if back is not None and self.nearer_neighbour(self.centre_in_hand) is not None:
-                self.centre_in_hand = back  # a refined fit astray: the split keeps the last
+            if back is not None and (
+                off > limit or self.nearer_neighbour(self.centre_in_hand) is not None
+            ):
+                # a refined fit astray, or one too far off that the task does not
+                # re-centre on (its rounds used up): the split keeps the last estimate
+                self.centre_in_hand = back
         f_t = float(est.target_force)
         f_off = float(est.off_target_force)
         depth = self.depth()
@@ -936,8 +1027,13 @@ class ButtonTask(Task):
                 f"force {f_all:.1f} N reached the damage guard {self.damage_limit:.1f} N",
                 self.lateral,
             )
-        self._above = self._above + 1 if f_t >= self.stop_force else 0
-        if self._above >= 2 or f_t >= 1.1 * self.stop_force:
+        # the force cue takes the target force one standard error down (its noise: a
+        # sum over the cap's taxels, most of them unloaded on a large cap; at the
+        # harsh preset 0.2 N on the rectangular cap, 0.45 N on the irregular one;
+        # presses released on noise 0.5-0.9 N over the truth, short of the trigger)
+        f_low = f_t - float(getattr(est, "target_force_std", 0.0))
+        self._above = self._above + 1 if f_low >= self.stop_force else 0
+        if self._above >= 2 or f_low >= 1.1 * self.stop_force:
             self.trigger_cue = "force"
             self.phase = "done"
             return self._move(
@@ -946,8 +1042,8 @@ class ButtonTask(Task):
                 self.lateral,
                 cue="force",
             )
-        k = self._stiffness()
-        if f_t > self.press_force and k > 4000.0:
+        k = self._stiffness(f_t - f_low)
+        if f_low > self.press_force and k > 4000.0:
             self.trigger_cue = "bottomed"
             self.phase = "done"
             return self._move(
