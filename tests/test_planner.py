@@ -1712,3 +1712,40 @@ def test_the_grasp_check_is_keyed_on_the_friction_itself(hand):
     mus, gammas = _renamed_screwdriver_epsilons(hand, ToolTask("screwdriver", mu=0.55))
     assert mus[0] == pytest.approx(0.55) and mus[-1] == pytest.approx(0.5)
     assert gammas[-1] > 0.9 * gammas[0]  # inside the torsion tolerance: mu decides
+
+
+def _lifted_name_at_harsh(hand, seed):
+    """The default detector's name for the hex key once lifted, the harsh sensor preset
+    (the tool trial's placement, calibration, crosstalk and lift of ``seed``)."""
+    from tactile_grasp.sim.tool_trial import trial_setup
+
+    setup = trial_setup("hex_key", seed)
+    world = PinchWorld(hand, "hex_key", faults="harsh", seed=seed)
+    world.place(setup["offset"], setup["tilt"])
+    task = ToolTask("hex_key")
+    planner = GraspPlanner(
+        hand,
+        task,
+        calibrations=world.calibrate(seed),
+        crosstalk=world.crosstalk,
+        perceive_edges=False,
+    )
+    grip = task.grip_min
+    for support in (1.0, 1.0, 0.75, 0.5, 0.25, 0.0):
+        ws = world.step(grip, support=support)
+        grip = planner.step(ws.frames, world.q, ws.t).grip_force
+    planner.begin_estimate()
+    for _ in range(planner.name_frames):
+        ws = world.step(grip)
+        grip = planner.step(ws.frames, world.q, ws.t).grip_force
+    return planner.object_name, planner.name_source
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 3])
+def test_the_lifted_hex_key_is_named_from_the_mean_of_its_frames_at_harsh_noise(hand, seed):
+    """The default weights were trained at 2 % white noise; one frame of the harsh
+    preset's 5 % called the lifted hex key the screwdriver or the Torx key (every one
+    of these holds, each frame fed alone). The lifted hold is static: named from the
+    mean of its frames so far (5 frames: 2.2 % noise) it is the hex key."""
+    assert _lifted_name_at_harsh(hand, seed) == ("hex_key", "lifted")

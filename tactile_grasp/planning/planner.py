@@ -7,8 +7,11 @@ the latest tactile frames and returns a frozen :class:`PlanStep`:
    the object on the first contact and after each re-grasp, and names it again once
    the object is lifted (:meth:`~GraspPlanner.begin_estimate`), from the detections
    of the first ``name_frames`` steps that hold a contact, their scores summed per
-   class. The detector was trained on frames of a loaded contact, a pinched tool
-   hanging in the grasp with its weight's shear and torsion on the pads; the frames
+   class; once lifted, each step's detector frame is the mean of the pad's frames
+   since the lift (the static hold's white noise falls as ``1/sqrt(k)``; single
+   frames at the harsh preset's 5 % named the hex key the screwdriver,
+   :meth:`GraspPlanner._lifted_mean`). The detector was trained on frames of a
+   loaded contact, a pinched tool hanging in the grasp with its weight's shear and torsion on the pads; the frames
    read while a support still carries the weight lack them, so the lifted name
    replaces the contact's (:attr:`~GraspPlanner.name_source`). In 20 tool trials per
    tool with the ``default`` sensor faults (``run_trials(seed=0)``'s seeds) the
@@ -504,7 +507,8 @@ class GraspPlanner:
             (the screwdriver from 30°). Beyond a few degrees a flat pad touches the
             surface off its centre, which the point-pad placement model neglects.
         name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
-            detections of this many steps whose frames give boxes, their scores summed
+            detections of this many steps whose frames give boxes (each step's the
+            mean of the pad's frames since the lift), their scores summed
             per class (module docstring, step 1); while the best sum stays below 0.3 a
             step, the next steps are added until it does.
     """
@@ -856,6 +860,8 @@ class GraspPlanner:
         self._lifted = bool(lifted)
         self._lift_votes: dict[str, float] = {}
         self._lift_steps = 0
+        # pad -> [sum of its lifted frames' forces, saturated in any, count]
+        self._lift_sums: dict[str, list] = {}
 
     @property
     def name_source(self) -> str | None:
@@ -991,6 +997,8 @@ class GraspPlanner:
         for name, fr in frames.items():
             if fr is None:
                 continue
+            if self._lifted:
+                fr = self._lifted_mean(name, fr)
             try:
                 d = det.detect(fr)
             except Exception as exc:  # noqa: BLE001 - a detector failure must not stop the loop
@@ -1025,6 +1033,32 @@ class GraspPlanner:
                 self._name(best)
                 return out, True
         return out, False
+
+    def _lifted_mean(self, pad: str, frame):
+        """The mean of ``pad``'s new frames since the lift (:meth:`begin_estimate`),
+        ``frame`` the newest: the frame the detector names the lifted object from.
+
+        The lifted hold is static, so the mean keeps its contact and lowers the white
+        noise by ``sqrt(k)`` after ``k`` frames; a taxel saturated in any of them is
+        recorded saturated in the mean. The default weights were trained at the
+        ``default`` preset's 2 % noise. At the ``harsh`` preset's 5 % (the tool
+        trials' placements, calibrations and lift, seeds 0-7) the vote of 5 single
+        frames called the lifted hex key the screwdriver in 6 holds and the Torx key
+        in 2; with the noise at 2 % and every other harsh fault kept it named all 8
+        right, and with the crosstalk at 1 %, the dead taxels at 5 % or the default
+        offsets and gains it named none right (the noise decides). The vote of these
+        means (the k-th step's frame the mean of k, 2.2 % at the fifth) names 7 of 8
+        right, and the default preset's 8 of 8 as before.
+        """
+        acc = self._lift_sums.get(pad)
+        forces = np.asarray(frame.forces, dtype=float)
+        if acc is None:
+            self._lift_sums[pad] = [forces.copy(), np.array(frame.saturated, dtype=bool), 1]
+            return frame
+        acc[0] += forces
+        acc[1] |= frame.saturated
+        acc[2] += 1
+        return frame.with_forces(acc[0] / acc[2], saturated=acc[1].copy())
 
     def _name(self, name: str) -> None:
         """Take ``name`` as the object's, with the friction of the module docstring
