@@ -1749,3 +1749,56 @@ def test_the_lifted_hex_key_is_named_from_the_mean_of_its_frames_at_harsh_noise(
     of these holds, each frame fed alone). The lifted hold is static: named from the
     mean of its frames so far (5 frames: 2.2 % noise) it is the hex key."""
     assert _lifted_name_at_harsh(hand, seed) == ("hex_key", "lifted")
+
+
+class _Recorder(_Names):
+    """A stand-in detector trained at the default preset's noise that keeps the
+    forces of every frame it is given."""
+
+    def __init__(self, name):
+        super().__init__(name)
+        self.seen = []
+
+    def trained_faults(self):
+        from tactile_grasp.sensor import get_faults
+
+        return get_faults("default")
+
+    def detect(self, frame):
+        self.seen.append(np.array(frame.forces))
+        return super().detect(frame)
+
+
+@pytest.mark.parametrize(("faults", "window"), [("default", 1), ("harsh", 6)])
+def test_the_lifted_detector_frame_averages_to_the_training_noise(hand, faults, window):
+    """Once lifted the detector gets the mean of the pad's latest k frames, k the
+    (rounded) square of the pad's calibrated noise over the training noise: 1 at the
+    default preset (the frame itself), 6 at the harsh one (0.025 against 0.010 N)."""
+    world = PinchWorld(hand, "hex_key", faults=faults, seed=3)
+    world.place(-0.02, 0.175)
+    det = _Recorder("hex_key")
+    planner = GraspPlanner(
+        hand,
+        ToolTask("hex_key"),
+        calibrations=world.calibrate(3),
+        detector=det,
+        name_frames=8,  # named at the eighth lifted step: every step is detected
+    )
+    world.step(3.0, support=1.0)
+    ws = world.step(3.0, support=0.0)
+    planner.step(ws.frames, world.q, ws.t)
+    planner.begin_estimate()
+    det.seen.clear()
+    given = []
+    while len(given) < 8:
+        ws = world.step(3.0, support=0.0)
+        if any(f is None for f in ws.frames.values()):
+            continue  # a dropped frame: keep the two pads' streams in step
+        given.append({p: planner._compensated(p, f) for p, f in ws.frames.items()})
+        planner.step(ws.frames, world.q, ws.t)
+    assert planner.name_source == "lifted"
+    assert len(det.seen) == 2 * len(given)
+    for i in range(len(given)):
+        for j, p in enumerate(world.pads):
+            want = np.mean([g[p] for g in given[max(0, i + 1 - window) : i + 1]], axis=0)
+            np.testing.assert_allclose(det.seen[2 * i + j], want, rtol=1e-12, atol=1e-15)

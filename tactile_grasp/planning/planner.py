@@ -860,8 +860,10 @@ class GraspPlanner:
         self._lifted = bool(lifted)
         self._lift_votes: dict[str, float] = {}
         self._lift_steps = 0
-        # pad -> [sum of its lifted frames' forces, saturated in any, count]
-        self._lift_sums: dict[str, list] = {}
+        # pad -> its latest lifted frames' (forces, saturated), and how many the
+        # detector's frame averages (_lifted_mean)
+        self._lift_frames: dict[str, list] = {}
+        self._lift_window: dict[str, int] = {}
 
     @property
     def name_source(self) -> str | None:
@@ -998,7 +1000,7 @@ class GraspPlanner:
             if fr is None:
                 continue
             if self._lifted:
-                fr = self._lifted_mean(name, fr)
+                fr = self._lifted_mean(name, fr, det)
             try:
                 d = det.detect(fr)
             except Exception as exc:  # noqa: BLE001 - a detector failure must not stop the loop
@@ -1034,31 +1036,52 @@ class GraspPlanner:
                 return out, True
         return out, False
 
-    def _lifted_mean(self, pad: str, frame):
-        """The mean of ``pad``'s new frames since the lift (:meth:`begin_estimate`),
-        ``frame`` the newest: the frame the detector names the lifted object from.
+    def _lifted_mean(self, pad: str, frame, det):
+        """The frame the detector names the lifted object from: the mean of ``pad``'s
+        latest ``k`` new frames since the lift (:meth:`begin_estimate`), ``frame`` the
+        newest, with ``k`` the number that brings the pad's white noise closest to the
+        one ``det`` was trained at, ``round((σ_pad / σ_trained)^2)``: ``σ_pad`` the
+        normal-force residual of the pad's calibration (a reading's white noise),
+        ``σ_trained`` the detector's training noise times the normal range
+        (``trained_faults().noise``). Without a calibration, or where the sensor is no
+        noisier than that (the ``default`` preset: 0.0099 against 0.010 N), ``k`` is 1:
+        the frame itself.
 
         The lifted hold is static, so the mean keeps its contact and lowers the white
-        noise by ``sqrt(k)`` after ``k`` frames; a taxel saturated in any of them is
-        recorded saturated in the mean. The default weights were trained at the
-        ``default`` preset's 2 % noise. At the ``harsh`` preset's 5 % (the tool
+        noise by ``sqrt(k)``; a taxel saturated in any of the frames is recorded
+        saturated in the mean. A mean quieter than the training frames is outside
+        what the weights saw, as an ideal frame is (the running mean of every lifted
+        frame on the ``default`` preset named 18 of 20 hex keys right, seed 1, against
+        20 of 20 single frames). At the ``harsh`` preset's 5 % (``k`` = 6; the tool
         trials' placements, calibrations and lift, seeds 0-7) the vote of 5 single
         frames called the lifted hex key the screwdriver in 6 holds and the Torx key
         in 2; with the noise at 2 % and every other harsh fault kept it named all 8
         right, and with the crosstalk at 1 %, the dead taxels at 5 % or the default
-        offsets and gains it named none right (the noise decides). The vote of these
-        means (the k-th step's frame the mean of k, 2.2 % at the fifth) names 7 of 8
-        right, and the default preset's 8 of 8 as before.
+        offsets and gains none (the noise decides); the vote of these means (2.2 % at
+        the fifth step) names 7 of 8 right.
         """
-        acc = self._lift_sums.get(pad)
-        forces = np.asarray(frame.forces, dtype=float)
-        if acc is None:
-            self._lift_sums[pad] = [forces.copy(), np.array(frame.saturated, dtype=bool), 1]
+        k = self._lift_window.get(pad)
+        if k is None:
+            k = 1
+            cal = self.calibrations.get(pad)
+            rms = getattr(cal, "residual_rms", None)
+            trained = getattr(det, "trained_faults", None)
+            if rms is not None and callable(trained):
+                sd_pad = float(np.asarray(rms)[2])
+                sd_trained = float(trained().noise) * self._pad_presets[pad].normal_range
+                if math.isfinite(sd_pad) and sd_trained > 0.0:
+                    k = max(1, round((sd_pad / sd_trained) ** 2))
+            self._lift_window[pad] = k
+        if k == 1:
             return frame
-        acc[0] += forces
-        acc[1] |= frame.saturated
-        acc[2] += 1
-        return frame.with_forces(acc[0] / acc[2], saturated=acc[1].copy())
+        recent = self._lift_frames.setdefault(pad, [])
+        recent.append((np.asarray(frame.forces, dtype=float), np.asarray(frame.saturated)))
+        del recent[:-k]
+        if len(recent) == 1:
+            return frame
+        forces = np.mean([f for f, _ in recent], axis=0)
+        saturated = np.any([sat for _, sat in recent], axis=0)
+        return frame.with_forces(forces, saturated=saturated)
 
     def _name(self, name: str) -> None:
         """Take ``name`` as the object's, with the friction of the module docstring
