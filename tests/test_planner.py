@@ -1712,3 +1712,93 @@ def test_the_grasp_check_is_keyed_on_the_friction_itself(hand):
     mus, gammas = _renamed_screwdriver_epsilons(hand, ToolTask("screwdriver", mu=0.55))
     assert mus[0] == pytest.approx(0.55) and mus[-1] == pytest.approx(0.5)
     assert gammas[-1] > 0.9 * gammas[0]  # inside the torsion tolerance: mu decides
+
+
+def _lifted_name_at_harsh(hand, seed):
+    """The default detector's name for the hex key once lifted, the harsh sensor preset
+    (the tool trial's placement, calibration, crosstalk and lift of ``seed``)."""
+    from tactile_grasp.sim.tool_trial import trial_setup
+
+    setup = trial_setup("hex_key", seed)
+    world = PinchWorld(hand, "hex_key", faults="harsh", seed=seed)
+    world.place(setup["offset"], setup["tilt"])
+    task = ToolTask("hex_key")
+    planner = GraspPlanner(
+        hand,
+        task,
+        calibrations=world.calibrate(seed),
+        crosstalk=world.crosstalk,
+        perceive_edges=False,
+    )
+    grip = task.grip_min
+    for support in (1.0, 1.0, 0.75, 0.5, 0.25, 0.0):
+        ws = world.step(grip, support=support)
+        grip = planner.step(ws.frames, world.q, ws.t).grip_force
+    planner.begin_estimate()
+    for _ in range(planner.name_frames):
+        ws = world.step(grip)
+        grip = planner.step(ws.frames, world.q, ws.t).grip_force
+    return planner.object_name, planner.name_source
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 3])
+def test_the_lifted_hex_key_is_named_from_the_mean_of_its_frames_at_harsh_noise(hand, seed):
+    """The default weights were trained at 2 % white noise; one frame of the harsh
+    preset's 5 % called the lifted hex key the screwdriver or the Torx key (every one
+    of these holds, each frame fed alone). The lifted hold is static: named from the
+    mean of its frames so far (5 frames: 2.2 % noise) it is the hex key."""
+    assert _lifted_name_at_harsh(hand, seed) == ("hex_key", "lifted")
+
+
+class _Recorder(_Names):
+    """A stand-in detector trained at the default preset's noise that keeps the
+    forces of every frame it is given."""
+
+    def __init__(self, name):
+        super().__init__(name)
+        self.seen = []
+
+    def trained_faults(self):
+        from tactile_grasp.sensor import get_faults
+
+        return get_faults("default")
+
+    def detect(self, frame):
+        self.seen.append(np.array(frame.forces))
+        return super().detect(frame)
+
+
+@pytest.mark.parametrize(("faults", "window"), [("default", 1), ("harsh", 6)])
+def test_the_lifted_detector_frame_averages_to_the_training_noise(hand, faults, window):
+    """Once lifted the detector gets the mean of the pad's latest k frames, k the
+    (rounded) square of the pad's calibrated noise over the training noise: 1 at the
+    default preset (the frame itself), 6 at the harsh one (0.025 against 0.010 N)."""
+    world = PinchWorld(hand, "hex_key", faults=faults, seed=3)
+    world.place(-0.02, 0.175)
+    det = _Recorder("hex_key")
+    planner = GraspPlanner(
+        hand,
+        ToolTask("hex_key"),
+        calibrations=world.calibrate(3),
+        detector=det,
+        name_frames=8,  # named at the eighth lifted step: every step is detected
+    )
+    world.step(3.0, support=1.0)
+    ws = world.step(3.0, support=0.0)
+    planner.step(ws.frames, world.q, ws.t)
+    planner.begin_estimate()
+    det.seen.clear()
+    given = []
+    while len(given) < 8:
+        ws = world.step(3.0, support=0.0)
+        if any(f is None for f in ws.frames.values()):
+            continue  # a dropped frame: keep the two pads' streams in step
+        given.append({p: planner._compensated(p, f) for p, f in ws.frames.items()})
+        planner.step(ws.frames, world.q, ws.t)
+    assert planner.name_source == "lifted"
+    assert len(det.seen) == 2 * len(given)
+    for i in range(len(given)):
+        for j, p in enumerate(world.pads):
+            want = np.mean([g[p] for g in given[max(0, i + 1 - window) : i + 1]], axis=0)
+            np.testing.assert_allclose(det.seen[2 * i + j], want, rtol=1e-12, atol=1e-15)

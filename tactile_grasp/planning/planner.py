@@ -7,8 +7,11 @@ the latest tactile frames and returns a frozen :class:`PlanStep`:
    the object on the first contact and after each re-grasp, and names it again once
    the object is lifted (:meth:`~GraspPlanner.begin_estimate`), from the detections
    of the first ``name_frames`` steps that hold a contact, their scores summed per
-   class. The detector was trained on frames of a loaded contact, a pinched tool
-   hanging in the grasp with its weight's shear and torsion on the pads; the frames
+   class; once lifted, each step's detector frame is the mean of the pad's frames
+   since the lift (the static hold's white noise falls as ``1/sqrt(k)``; single
+   frames at the harsh preset's 5 % named the hex key the screwdriver,
+   :meth:`GraspPlanner._lifted_mean`). The detector was trained on frames of a
+   loaded contact, a pinched tool hanging in the grasp with its weight's shear and torsion on the pads; the frames
    read while a support still carries the weight lack them, so the lifted name
    replaces the contact's (:attr:`~GraspPlanner.name_source`). In 20 tool trials per
    tool with the ``default`` sensor faults (``run_trials(seed=0)``'s seeds) the
@@ -510,7 +513,8 @@ class GraspPlanner:
             (the screwdriver from 30°). Beyond a few degrees a flat pad touches the
             surface off its centre, which the point-pad placement model neglects.
         name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
-            detections of this many steps whose frames give boxes, their scores summed
+            detections of this many steps whose frames give boxes (each step's the
+            mean of the pad's frames since the lift), their scores summed
             per class (module docstring, step 1); while the best sum stays below 0.3 a
             step, the next steps are added until it does.
     """
@@ -862,6 +866,10 @@ class GraspPlanner:
         self._lifted = bool(lifted)
         self._lift_votes: dict[str, float] = {}
         self._lift_steps = 0
+        # pad -> its latest lifted frames' (forces, saturated), and how many the
+        # detector's frame averages (_lifted_mean)
+        self._lift_frames: dict[str, list] = {}
+        self._lift_window: dict[str, int] = {}
 
     @property
     def name_source(self) -> str | None:
@@ -997,6 +1005,8 @@ class GraspPlanner:
         for name, fr in frames.items():
             if fr is None:
                 continue
+            if self._lifted:
+                fr = self._lifted_mean(name, fr, det)
             try:
                 d = det.detect(fr)
             except Exception as exc:  # noqa: BLE001 - a detector failure must not stop the loop
@@ -1031,6 +1041,53 @@ class GraspPlanner:
                 self._name(best)
                 return out, True
         return out, False
+
+    def _lifted_mean(self, pad: str, frame, det):
+        """The frame the detector names the lifted object from: the mean of ``pad``'s
+        latest ``k`` new frames since the lift (:meth:`begin_estimate`), ``frame`` the
+        newest, with ``k`` the number that brings the pad's white noise closest to the
+        one ``det`` was trained at, ``round((σ_pad / σ_trained)^2)``: ``σ_pad`` the
+        normal-force residual of the pad's calibration (a reading's white noise),
+        ``σ_trained`` the detector's training noise times the normal range
+        (``trained_faults().noise``). Without a calibration, or where the sensor is no
+        noisier than that (the ``default`` preset: 0.0099 against 0.010 N), ``k`` is 1:
+        the frame itself.
+
+        The lifted hold is static, so the mean keeps its contact and lowers the white
+        noise by ``sqrt(k)``; a taxel saturated in any of the frames is recorded
+        saturated in the mean. A mean quieter than the training frames is outside
+        what the weights saw, as an ideal frame is (the running mean of every lifted
+        frame on the ``default`` preset named 18 of 20 hex keys right, seed 1, against
+        20 of 20 single frames). At the ``harsh`` preset's 5 % (``k`` = 6; the tool
+        trials' placements, calibrations and lift, seeds 0-7) the vote of 5 single
+        frames called the lifted hex key the screwdriver in 6 holds and the Torx key
+        in 2; with the noise at 2 % and every other harsh fault kept it named all 8
+        right, and with the crosstalk at 1 %, the dead taxels at 5 % or the default
+        offsets and gains none (the noise decides); the vote of these means (2.2 % at
+        the fifth step) names 7 of 8 right.
+        """
+        k = self._lift_window.get(pad)
+        if k is None:
+            k = 1
+            cal = self.calibrations.get(pad)
+            rms = getattr(cal, "residual_rms", None)
+            trained = getattr(det, "trained_faults", None)
+            if rms is not None and callable(trained):
+                sd_pad = float(np.asarray(rms)[2])
+                sd_trained = float(trained().noise) * self._pad_presets[pad].normal_range
+                if math.isfinite(sd_pad) and sd_trained > 0.0:
+                    k = max(1, round((sd_pad / sd_trained) ** 2))
+            self._lift_window[pad] = k
+        if k == 1:
+            return frame
+        recent = self._lift_frames.setdefault(pad, [])
+        recent.append((np.asarray(frame.forces, dtype=float), np.asarray(frame.saturated)))
+        del recent[:-k]
+        if len(recent) == 1:
+            return frame
+        forces = np.mean([f for f, _ in recent], axis=0)
+        saturated = np.any([sat for _, sat in recent], axis=0)
+        return frame.with_forces(forces, saturated=saturated)
 
     def _name(self, name: str) -> None:
         """Take ``name`` as the object's, with the friction of the module docstring
