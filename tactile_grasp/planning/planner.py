@@ -7,10 +7,11 @@ the latest tactile frames and returns a frozen :class:`PlanStep`:
    the object on the first contact and after each re-grasp, and names it again once
    the object is lifted (:meth:`~GraspPlanner.begin_estimate`), from the detections
    of the first ``name_frames`` steps that hold a contact, their scores summed per
-   class; once lifted, each step's detector frame is the mean of the pad's frames
-   since the lift (the static hold's white noise falls as ``1/sqrt(k)``; single
-   frames at the harsh preset's 5 % named the hex key the screwdriver,
-   :meth:`GraspPlanner._lifted_mean`). The detector was trained on frames of a
+   class; once lifted, each step's detector frame is the mean of the pad's latest
+   ``k`` frames since the lift, ``k`` the count that brings the pad's calibrated white
+   noise down to the detector's training noise (1 at the ``default`` preset: the frame
+   itself; 6 at the ``harsh`` preset's 5 %, where single frames named the hex key the
+   screwdriver; :meth:`GraspPlanner._lifted_mean`). The detector was trained on frames of a
    loaded contact, a pinched tool hanging in the grasp with its weight's shear and torsion on the pads; the frames
    read while a support still carries the weight lack them, so the lifted name
    replaces the contact's (:attr:`~GraspPlanner.name_source`). In 20 tool trials per
@@ -514,7 +515,8 @@ class GraspPlanner:
             surface off its centre, which the point-pad placement model neglects.
         name_frames: once lifted (:meth:`begin_estimate`), the object is named from the
             detections of this many steps whose frames give boxes (each step's the
-            mean of the pad's frames since the lift), their scores summed
+            mean of the pad's latest frames since the lift, as many as match the
+            detector's training noise: :meth:`_lifted_mean`), their scores summed
             per class (module docstring, step 1); while the best sum stays below 0.3 a
             step, the next steps are added until it does.
     """
