@@ -826,3 +826,61 @@ def test_the_stiffness_cue_takes_the_slope_one_standard_error_down(hand):
     spread = math.sqrt(float(((d - d.mean()) ** 2).sum()))
     assert spread == pytest.approx(0.4183e-3, rel=1e-3)
     assert task._stiffness(0.3) == pytest.approx(5000.0 - 0.3 / spread, rel=1e-9)
+
+
+def _straddle_reads(hand, target, neighbour, seed, frames=8):
+    """A tared harsh-preset pad pressed halfway from the ``target`` cap toward the
+    ``neighbour`` cap (the task's map true) until the neighbour's cap carries the task's
+    neighbour guard force: the true force on it [N] and the neighbour force the button
+    estimator reads on ``frames`` frames there [N]."""
+    from tactile_grasp.perception import perceive
+    from tactile_grasp.tasks.button import TARE_FRAMES
+
+    w = ButtonWorld(
+        target,
+        seed,
+        "harsh",
+        config=ButtonWorldConfig(offset=(0.0, 0.0), angle_error=0.0),
+        hand=hand,
+    )
+    task = _task(w)
+    w.settle()
+    tare = [f for f in (w.settle().frame for _ in range(TARE_FRAMES)) if f is not None]
+    cal = w.calibration.retare(tare[-1].with_forces(np.mean([f.forces for f in tare], axis=0)))
+    d = w.true_cap_centre_in_hand(neighbour) - w.true_cap_centre_in_hand(target)
+    p = w.pad_pose(w.hover_q).position + 0.5 * d
+    obs = w.move_pad(p, lateral=False)
+    while obs.cap_forces[neighbour] < task.neighbour_force_limit:
+        p = p + 0.02e-3 * w.press_normal_in_hand
+        obs = w.move_pad(p, lateral=False)
+    truth, reads = obs.cap_forces[neighbour], []
+    while len(reads) < frames:
+        obs = w.settle()
+        if obs.frame is None:
+            continue
+        per = perceive(
+            np.asarray(cal.compensate(obs.frame).forces, float),
+            task.pitch,
+            ridge=False,
+            valley_ratio=0.0,
+            crosstalk=float(w.sensor.faults.crosstalk),
+        )
+        est = task.estimator.update({task.pad: per}, {task.pad: w.pad_pose()}, obs.t)
+        reads.append(est.neighbour_forces[neighbour])
+    return truth, np.array(reads)
+
+
+@pytest.mark.parametrize(
+    ("target", "neighbour", "seed"),
+    [("button_round", "button_rect", 2), ("button_rect", "button_round", 1)],
+)
+def test_a_neighbour_at_its_guard_force_reads_it_at_harsh_noise(hand, target, neighbour, seed):
+    """A press straddling two caps, the neighbour's cap at the guard force (0.85 of its
+    trigger force): the neighbour force the guard reads must not fall short of it, or
+    the neighbour triggers first. Summing only the taxels above the frame's noise (about
+    2 sigmas in a pressed frame) cut the patch's rim: 1.47 and 1.64 N read on average
+    for 2.13 N here (in half of 36 such presses the neighbour triggered before the guard
+    fired); with the patches grown by their rim, within 10 % of the truth."""
+    truth, reads = _straddle_reads(hand, target, neighbour, seed)
+    assert truth == pytest.approx(2.13, abs=0.03)
+    assert abs(reads.mean() - truth) < 0.1 * truth, (truth, reads)

@@ -416,6 +416,16 @@ def _above_noise(
     return np.concatenate([[False], np.asarray(patch) >= min_patch])[lab]
 
 
+def _grow(mask: np.ndarray) -> np.ndarray:
+    """``mask`` grown by one taxel, 4-connected (the rim of its patches)."""
+    out = mask.copy()
+    out[1:] |= mask[:-1]
+    out[:-1] |= mask[1:]
+    out[:, 1:] |= mask[:, :-1]
+    out[:, :-1] |= mask[:, 1:]
+    return out
+
+
 class ButtonEstimator:
     """Force split and cap location for :class:`ButtonTask` (the planner's estimator).
 
@@ -586,12 +596,18 @@ class ButtonEstimator:
         # mask read the harsh preset's noise (its threshold at 0.8-2 sigma) as 0.3 N
         # on an untouched neighbour on average, 1.9 N at its 99th percentile, and the
         # guard (2.1 N) backed off and aborted presses that had triggered the target.
+        # Those patches grown by one taxel are summed: the threshold (about 2 noise
+        # sigmas in a pressed frame, whose contact widens the robust sigma) cuts a
+        # real patch's rim, and at the harsh preset a neighbour carrying its guard
+        # force (2.1 N) read 1.5-1.9 N without the rim (half the presses straddling two
+        # caps triggered the neighbour before the guard fired), 2.0-2.2 N with it;
+        # the rim's noise is zero-mean (an untouched neighbour: 0.01-0.04 N on average).
         fz = f[..., 2]
         f_tgt = float(np.sum(fz[on_target]))
         f_all = float(np.sum(fz))
         level = _noise_level(fz, seg.valid_mask)
         sd_tgt = level[1] * math.sqrt(float(np.count_nonzero(on_target)))
-        nb_contact = _above_noise(fz, contact, seg.valid_mask, PATCH_FORCE, level)
+        nb_contact = _grow(_above_noise(fz, contact, seg.valid_mask, PATCH_FORCE, level))
         nb_forces = {}
         f_off, cen_off = 0.0, np.full(2, np.nan)
         for k, name in enumerate(task.layout_names[1:], start=1):
