@@ -409,3 +409,22 @@ def test_fluted_handle_at_5_percent_noise_is_within_3_sigma(sim):
         assert abs(err) < 3.0 * fused.cog_offset_std, (j, err, fused.cog_offset_std)
         assert abs(err) < 1e-3, (j, err)
         assert abs(fused.tilt - scene.tilt) < 3.0 * fused.tilt_std, j
+
+
+def test_the_model_offset_floor_is_the_static_variance_it_adds():
+    """``model_offset_std`` [m] enters the offset's static variance as its square (the
+    rest of it unchanged), and a value that is no finite length >= 0 is refused by name
+    (a negative one squared to a valid floor; NaN made the covariance NaN)."""
+    g = np.array([0.0, -1.0])
+    a = np.array([1.0, 0.0])
+    m = _line_measurement(a, np.array([0.002, 0.0]), 0.1 * g, -2e-4, 1e-3, 1e-5, 0.0)
+    lo = observe_pad(m, PadContext(g), mass=0.02, model_offset_std=0.1e-3)
+    hi = observe_pad(m, PadContext(g), mass=0.02, model_offset_std=0.4e-3)
+    assert hi.bias_covariance[1, 1] - lo.bias_covariance[1, 1] == pytest.approx(
+        0.4e-3**2 - 0.1e-3**2, rel=1e-9
+    )
+    assert hi.covariance[1, 1] - lo.covariance[1, 1] == pytest.approx(0.15e-6, rel=1e-9)
+    assert hi.cog_offset == lo.cog_offset and hi.tilt == lo.tilt
+    for bad in (-0.1e-3, float("nan"), float("inf"), "0.1 mm"):
+        with pytest.raises(InputError, match="model_offset_std"):
+            observe_pad(m, PadContext(g), mass=0.02, model_offset_std=bad)

@@ -61,7 +61,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, check_positive
+from .._checks import as_array, check_nonnegative, check_positive
 from .._constants import GRAVITY
 from ..exceptions import InputError
 from .errors import FrameRejectedError
@@ -284,8 +284,11 @@ def observe_pad(
     Raises:
         FrameRejectedError: no gravity direction (shear below noise and no pose), or
             the axis is vertical (no torque from gravity).
+        InputError: ``model_offset_std`` is not a finite number >= 0 [m].
     """
     ctx = _DEFAULT_CONTEXT if context is None else context
+    if not (type(model_offset_std) is float and 0.0 <= model_offset_std < math.inf):
+        model_offset_std = check_nonnegative("model_offset_std", model_offset_std, "m")
     if type(n_pads) is not int and (
         isinstance(n_pads, bool) or not isinstance(n_pads, (int, np.integer))
     ):
