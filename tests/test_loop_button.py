@@ -726,10 +726,11 @@ def test_a_neighbours_force_is_not_read_from_the_noise(hand):
     threshold capped at a quarter of the peak: 0.8-2 noise sigmas) put a fifth of the
     untouched taxels in contact, and their sum on an untouched neighbour read 1-2 N,
     near the guard's 2.1 N. Only taxels above the frame's noise, in patches of at
-    least PATCH_FORCE, count: over 12 seeded noise frames with a 1.3 N touch on the
-    target the most an untouched neighbour reads is 0.2 N on average and 0.4 N at
-    most (the bare contact mask: 0.9 N and 1.3 N), and a 1 N patch on a neighbour's
-    cap reads 0.8-1.3 N."""
+    least PATCH_FORCE, grown by their rim, count: over 12 seeded noise frames with a
+    1.3 N touch on the target the most an untouched neighbour reads is 0.12 N on
+    average and 0.22 N at most (without the rim 0.22 / 0.37 N; the bare contact mask:
+    0.9 N and 1.3 N), and a 1 N patch on a neighbour's cap reads 0.91-1.22 N (without
+    the rim 0.80-1.27 N)."""
     world = ButtonWorld(
         "button_rect", 0, config=ButtonWorldConfig(offset=(0.0, 0.0), angle_error=0.0), hand=hand
     )
