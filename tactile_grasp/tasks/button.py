@@ -81,6 +81,7 @@ from typing import Any
 
 import numpy as np
 
+from .._arrays import grow4
 from .._checks import (
     MAX_OBJECT_DISTANCE,
     as_array,
@@ -416,16 +417,6 @@ def _above_noise(
     return np.concatenate([[False], np.asarray(patch) >= min_patch])[lab]
 
 
-def _grow(mask: np.ndarray) -> np.ndarray:
-    """``mask`` grown by one taxel, 4-connected (the rim of its patches)."""
-    out = mask.copy()
-    out[1:] |= mask[:-1]
-    out[:-1] |= mask[1:]
-    out[:, 1:] |= mask[:, :-1]
-    out[:, :-1] |= mask[:, 1:]
-    return out
-
-
 class ButtonEstimator:
     """Force split and cap location for :class:`ButtonTask` (the planner's estimator).
 
@@ -607,7 +598,7 @@ class ButtonEstimator:
         f_all = float(np.sum(fz))
         level = _noise_level(fz, seg.valid_mask)
         sd_tgt = level[1] * math.sqrt(float(np.count_nonzero(on_target)))
-        nb_contact = _grow(_above_noise(fz, contact, seg.valid_mask, PATCH_FORCE, level))
+        nb_contact = grow4(_above_noise(fz, contact, seg.valid_mask, PATCH_FORCE, level))
         nb_forces = {}
         f_off, cen_off = 0.0, np.full(2, np.nan)
         for k, name in enumerate(task.layout_names[1:], start=1):
