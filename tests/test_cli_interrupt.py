@@ -282,3 +282,44 @@ def test_a_sigterm_in_run_from_args_as_a_library_unwinds_and_leaves_no_page(tmp_
     assert proc.returncode == 3, proc.stderr.decode()[-2000:]
     assert proc.stdout.decode().split() == ["Terminated"]
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def _swallowed_interrupt() -> None:
+    """A Ctrl-C that a library drops without a trace (as numba's compiler callback
+    can): the handler runs, its interrupt is caught and forgotten."""
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(2.0)  # the handler runs here, in the main thread
+    except KeyboardInterrupt:
+        pass
+
+
+def test_an_interrupt_a_library_swallowed_still_stops_the_command():
+    from tactile_grasp.commands._interrupt import stoppable
+
+    before = signal.getsignal(signal.SIGINT)
+    assert before is signal.default_int_handler  # what a command starts with
+    with pytest.raises(KeyboardInterrupt):
+        with stoppable():
+            _swallowed_interrupt()
+    assert signal.getsignal(signal.SIGINT) is before  # put back
+    with stoppable():  # nothing left recorded for the next command
+        pass
+
+
+def test_run_trials_stops_after_the_trial_in_which_an_interrupt_was_swallowed():
+    from tactile_grasp.commands._interrupt import stoppable
+    from tactile_grasp.sim.trial import TrialResult, run_trials
+
+    calls = []
+
+    def trial(object_name, seed, faults="none", recorder=None):
+        calls.append(seed)
+        if len(calls) == 1:
+            _swallowed_interrupt()
+        return TrialResult("tool", object_name, seed, faults, True)
+
+    with pytest.raises(KeyboardInterrupt):
+        with stoppable():
+            run_trials("tool", "hex_key", trials=5, progress=False, trial_fn=trial)
+    assert len(calls) == 1  # not on to the other four trials

@@ -64,7 +64,11 @@ def _signal_main(signum: int) -> None:
 def stoppable():
     """A context in which SIGTERM raises :class:`Terminated` (where it has Python's
     default, in the main thread) and a dropped interrupt is raised again (module
-    docstring); both are put back afterwards."""
+    docstring); both are put back afterwards. Each SIGINT and SIGTERM is recorded
+    (:mod:`tactile_grasp._stop`): one that a library swallowed without a trace is
+    raised between two trials of ``run_trials`` or, at the latest, when the block
+    returns (a Ctrl-C while numba compiled the first trial's kernels let a clean
+    clone's ``run tool --trials 50`` run to its end and exit 0)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -84,21 +88,40 @@ def stoppable():
             return
         previous_hook(unraisable)
 
+    from .. import _stop
+
     def stop(signum, frame):
+        _stop._received.append(int(signum))
         raise Terminated(signum)
 
+    def interrupt(signum, frame):
+        _stop._received.append(int(signum))
+        raise KeyboardInterrupt
+
     term = signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    intr = signal.getsignal(signal.SIGINT) is signal.default_int_handler
     if term:
         signal.signal(signal.SIGTERM, stop)
+    if intr:  # the outermost stoppable keeps the record (tactile_grasp._stop)
+        del _stop._received[:]
+        signal.signal(signal.SIGINT, interrupt)
     sys.unraisablehook = hook
     try:
         yield
+        if intr:  # an interrupt a library swallowed: the command ends as stopped
+            _stop.raise_pending()
+    except KeyboardInterrupt:
+        if intr:
+            del _stop._received[:]  # this one is on its way out
+        raise
     finally:
         sys.unraisablehook = previous_hook
         for timer in timers:  # none is to come after the command
             timer.cancel()
         if term:
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        if intr:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def _forget_unhandled_interrupt() -> None:

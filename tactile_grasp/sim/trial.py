@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import check_name, check_seed
+from .._stop import raise_pending
 from ..exceptions import InputError
 from ..tasks.button import BUTTON_OBJECTS
 from ..tasks.knob import KNOB_OBJECTS
@@ -249,6 +250,7 @@ def run_trials(
                     )
                 raise
             results.append(r)
+            raise_pending()  # a Ctrl-C a library swallowed in that trial stops here
             lt = r.metrics.get("loop_cycle_s")
             if lt:
                 loop_times.extend(np.atleast_1d(lt).tolist())
