@@ -23,6 +23,17 @@ def _env() -> dict:
     return env
 
 
+def _as_from_a_terminal() -> None:
+    """In the child before its exec: SIGINT and SIGTERM at their defaults and
+    unblocked, as a shell starts a foreground job. A child inherits an ignored or
+    blocked signal from the pytest worker, whatever another test or library left
+    there (Python then ignores Ctrl-C for good: in 2 of 4 clean-clone runs the SIGINT
+    case ran its 50 trials and exited 0)."""
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+
+
 class _Command:
     """A command in a process group of its own (a terminal's foreground job), its
     stderr read as it comes."""
@@ -35,6 +46,7 @@ class _Command:
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             start_new_session=True,
+            preexec_fn=_as_from_a_terminal,
         )
         self.err = b""
         self._reader = threading.Thread(target=self._read, daemon=True)
@@ -51,7 +63,19 @@ class _Command:
             assert time.monotonic() < end, self.err.decode()
             time.sleep(0.02)
 
+    def signal_masks(self) -> str:
+        """The child's ignored, blocked and caught signal masks (Linux /proc), for a
+        failure's message."""
+        try:
+            with open(f"/proc/{self.proc.pid}/status") as fh:
+                return " ".join(
+                    ln.strip() for ln in fh if ln.startswith(("SigBlk", "SigIgn", "SigCgt"))
+                )
+        except OSError:
+            return "(no /proc)"
+
     def stop(self, signum) -> tuple[int, str, str]:
+        self.masks = self.signal_masks()
         os.killpg(self.proc.pid, signum)  # the whole group, as the terminal sends Ctrl-C
         out = self.proc.stdout.read().decode()
         rc = self.proc.wait(timeout=60)
@@ -76,7 +100,7 @@ def test_a_stopped_command_says_so_in_one_line_and_exits_128_plus_the_signal(
     cmd = _Command(["run", "tool", "--trials", "50", "--json"], tmp_path)
     cmd.wait_for(b"tool/screwdriver")  # the progress bar: the trials have started
     rc, out, err = cmd.stop(signum)
-    assert rc == code, err
+    assert rc == code, f"{cmd.masks}\n{err[-2000:]}"
     assert "Traceback" not in err, err
     assert err.rstrip().splitlines()[-1].split("\r")[-1].strip() == f"tactile-grasp run: {line}"
     # --json: still exactly one JSON object on stdout, the error's
