@@ -128,7 +128,12 @@ except KeyboardInterrupt:
     print("stopped")
 """
     proc = subprocess.run(
-        [sys.executable, "-c", script], env=_env(), capture_output=True, text=True, timeout=60
+        [sys.executable, "-c", script],
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=60,
+        preexec_fn=_as_from_a_terminal,
     )
     assert proc.stdout.split() == ["stopped"], proc.stdout + proc.stderr
     assert "Exception ignored" not in proc.stderr, proc.stderr
@@ -150,6 +155,7 @@ def test_an_interrupt_that_left_a_string_exec_still_exits_130(tmp_path):
         [sys.executable, "-m", "stopped_in_exec"],
         cwd=tmp_path,
         env=_env(),
+        preexec_fn=_as_from_a_terminal,
         capture_output=True,
         text=True,
         timeout=60,
@@ -302,6 +308,7 @@ def test_a_sigterm_in_run_from_args_as_a_library_unwinds_and_leaves_no_page(tmp_
         env=_env(),
         capture_output=True,
         timeout=120,
+        preexec_fn=_as_from_a_terminal,
     )
     assert proc.returncode == 3, proc.stderr.decode()[-2000:]
     assert proc.stdout.decode().split() == ["Terminated"]
@@ -318,7 +325,17 @@ def _swallowed_interrupt() -> None:
         pass
 
 
-def test_an_interrupt_a_library_swallowed_still_stops_the_command():
+@pytest.fixture
+def default_sigint():
+    """SIGINT at Python's default handler for the test, as a command starts (the pytest
+    worker may have it ignored: another test or library left it so), then put back."""
+    before = signal.getsignal(signal.SIGINT)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
+def test_an_interrupt_a_library_swallowed_still_stops_the_command(default_sigint):
     from tactile_grasp.commands._interrupt import stoppable
 
     before = signal.getsignal(signal.SIGINT)
@@ -331,7 +348,7 @@ def test_an_interrupt_a_library_swallowed_still_stops_the_command():
         pass
 
 
-def test_run_trials_stops_after_the_trial_in_which_an_interrupt_was_swallowed():
+def test_run_trials_stops_after_the_trial_in_which_an_interrupt_was_swallowed(default_sigint):
     from tactile_grasp.commands._interrupt import stoppable
     from tactile_grasp.sim.trial import TrialResult, run_trials
 
