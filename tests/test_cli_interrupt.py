@@ -364,3 +364,22 @@ def test_run_trials_stops_after_the_trial_in_which_an_interrupt_was_swallowed(de
         with stoppable():
             run_trials("tool", "hex_key", trials=5, progress=False, trial_fn=trial)
     assert len(calls) == 1  # not on to the other four trials
+
+
+def test_a_sigterm_recorded_with_sigint_ignored_is_not_raised_again_later():
+    """With SIGINT ignored (a background job) stoppable still handles SIGTERM; the
+    signal it recorded leaves with the command and does not stop a later run."""
+    from tactile_grasp import _stop
+    from tactile_grasp.commands._interrupt import Terminated, stoppable
+
+    before = signal.getsignal(signal.SIGINT)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with pytest.raises(Terminated):
+            with stoppable():
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(2.0)
+    finally:
+        signal.signal(signal.SIGINT, before)
+    assert _stop._received == []
+    _stop.raise_pending()  # a later run_trials outside stoppable: nothing raised

@@ -100,20 +100,21 @@ def stoppable():
 
     term = signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
     intr = signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    # the stoppable that installs a handler keeps the record (tactile_grasp._stop),
+    # empty on the way in and out: a signal recorded here is never raised later, by a
+    # run_trials called outside any stoppable
+    owner = term or intr
+    if owner:
+        del _stop._received[:]
     if term:
         signal.signal(signal.SIGTERM, stop)
-    if intr:  # the outermost stoppable keeps the record (tactile_grasp._stop)
-        del _stop._received[:]
+    if intr:
         signal.signal(signal.SIGINT, interrupt)
     sys.unraisablehook = hook
     try:
         yield
-        if intr:  # an interrupt a library swallowed: the command ends as stopped
+        if owner:  # an interrupt a library swallowed: the command ends as stopped
             _stop.raise_pending()
-    except KeyboardInterrupt:
-        if intr:
-            del _stop._received[:]  # this one is on its way out
-        raise
     finally:
         sys.unraisablehook = previous_hook
         for timer in timers:  # none is to come after the command
@@ -122,6 +123,8 @@ def stoppable():
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
         if intr:
             signal.signal(signal.SIGINT, signal.default_int_handler)
+        if owner:
+            del _stop._received[:]
 
 
 def _forget_unhandled_interrupt() -> None:
